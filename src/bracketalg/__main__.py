@@ -1,0 +1,3 @@
+from bracketalg.cli import main
+
+raise SystemExit(main())

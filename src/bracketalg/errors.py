@@ -1,0 +1,46 @@
+"""Typed errors raised by the library; the CLI turns them into messages and exit codes."""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+
+class BracketalgError(Exception):
+    """Base class of every error the library raises on purpose."""
+
+
+@dataclass
+class SourceLocation:
+    """Where in a user file something happened (1-based line and column)."""
+
+    file: str
+    line: int
+    column: int
+
+    def __str__(self) -> str:
+        return f"{self.file}:{self.line}:{self.column}"
+
+
+class InputError(BracketalgError):
+    """Bad user input. Carries the location when the input came from a file.
+
+    >>> str(InputError("expected a name", SourceLocation("a.geo", 3, 7)))
+    'a.geo:3:7: expected a name'
+    """
+
+    def __init__(self, message: str, location: SourceLocation | None = None):
+        self.message = message
+        self.location = location
+        super().__init__(f"{location}: {message}" if location else message)
+
+
+class SchemaError(InputError):
+    """A data file (catalog, index) of an unknown or corrupt format."""
+
+
+class InfeasibleError(BracketalgError):
+    """A request that is well formed but has no answer (no realization, no order...)."""
+
+
+class TooExpensiveError(BracketalgError):
+    """A request whose estimated cost is beyond the configured limit; the message says how to force it."""
