@@ -41,12 +41,12 @@ def map_unordered(
             yield i, fn(item)
         return
     futures = {executor.submit(fn, item): i for i, item in enumerate(items)}
-    try:
+    if all(isinstance(f, Future) for f in futures):
         from concurrent.futures import as_completed
 
         for fut in as_completed(list(futures)):
             yield futures[fut], fut.result()
-    except TypeError:  # a Dask client's futures are not concurrent.futures.Future
+    else:  # a Dask client's futures are not concurrent.futures.Future
         from distributed import as_completed as dask_as_completed  # type: ignore[import-not-found]
 
         for fut in dask_as_completed(list(futures)):

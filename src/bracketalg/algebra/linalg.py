@@ -19,8 +19,9 @@ import flint
 
 #: A 62-bit prime (2^62 - 57); fits flint's word-size ``nmod``.
 DEFAULT_PRIME = 4611686018427387847
-#: A prime p = 1 mod 4 (so that i = sqrt(-1) exists mod p): 2^62 - 131.
-PRIME_1_MOD_4 = 4611686018427387773
+#: A prime p = 1 mod 4 (so that i = sqrt(-1) exists mod p): 2^62 - 143.
+#: (2^62 - 131, used before, is 199 * 23174301600137627.)
+PRIME_1_MOD_4 = 4611686018427387761
 
 Row = Sequence[int]
 

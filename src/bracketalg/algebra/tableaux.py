@@ -16,7 +16,6 @@ they choose.
 from __future__ import annotations
 
 from collections.abc import Iterator, Sequence
-from itertools import combinations
 
 Tableau = tuple[tuple[int, ...], ...]
 
@@ -34,54 +33,81 @@ def standard_tableaux(content: Sequence[int], k: int, limit: int | None = None) 
     """Yield the standard tableaux with ``content[i]`` copies of letter ``i`` and rows of length ``k``.
 
     Rows are strictly increasing ``k``-tuples; consecutive rows are componentwise
-    non-decreasing.  Yields in lexicographic order of the rows.
+    non-decreasing.  Transposed, these are the semistandard Young tableaux of the rectangle
+    with ``k`` rows and ``w = Σ content / k`` columns; we build those letter by letter, each
+    letter adding a horizontal strip (at most one box per column), which never backtracks
+    far.
 
     >>> list(standard_tableaux([1, 1, 1, 1], 2))
-    [((0, 1), (2, 3)), ((0, 2), (1, 3))]
+    [((0, 2), (1, 3)), ((0, 1), (2, 3))]
     >>> sum(1 for _ in standard_tableaux([2, 2, 2], 2))   # only [ab][ac][bc]
     1
     """
-    content = list(content)
+    content = [int(m) for m in content]
     if not tableau_shape_ok(content, k):
         return
-    nrows = sum(content) // k
+    w = sum(content) // k
     nletters = len(content)
-    remaining = content[:]
-    rows: list[tuple[int, ...]] = []
-    count = 0
+    suffix = [0] * (nletters + 1)
+    for i in range(nletters - 1, -1, -1):
+        suffix[i] = suffix[i + 1] + content[i]
+    strips: list[tuple[int, ...]] = []
+    produced = 0
 
-    def feasible(rows_left: int) -> bool:
-        # every letter still has to fit, one per row, in the rows left
-        return all(m <= rows_left for m in remaining)
+    def strips_of(lam: tuple[int, ...], size: int) -> Iterator[tuple[int, ...]]:
+        # a_j boxes in row j: lam_j + a_j <= (lam_{j-1} old, or w for j = 0); sum = size
+        out: list[int] = []
 
-    def extend() -> Iterator[Tableau]:
-        nonlocal count
-        if len(rows) == nrows:
-            count += 1
-            yield tuple(rows)
+        def rec(j: int, left: int) -> Iterator[tuple[int, ...]]:
+            if j == k:
+                if left == 0:
+                    yield tuple(out)
+                return
+            cap = (w if j == 0 else lam[j - 1]) - lam[j]
+            # rows below j can take at most their caps in total
+            rest_cap = sum((lam[i - 1] if i else w) - lam[i] for i in range(j + 1, k))
+            for a in range(min(cap, left), max(0, left - rest_cap) - 1, -1):
+                out.append(a)
+                yield from rec(j + 1, left - a)
+                out.pop()
+
+        yield from rec(0, size)
+
+    def feasible(lam: tuple[int, ...], i: int) -> bool:
+        # necessary: every row's empty boxes can still be filled by the letters left
+        later = nletters - i
+        return all(w - lam[j] <= suffix[i] and (w - lam[j] == 0 or later > 0) for j in range(k))
+
+    def rec(i: int, lam: tuple[int, ...]) -> Iterator[Tableau]:
+        nonlocal produced
+        if i == nletters:
+            if all(x == w for x in lam):
+                produced += 1
+                yield _strips_to_rows(strips, k, w)
             return
-        prev = rows[-1] if rows else None
-        rows_left = nrows - len(rows)
-        # letters that must appear in this row: those needed in every remaining row
-        forced = [i for i in range(nletters) if remaining[i] == rows_left]
-        available = [i for i in range(nletters) if remaining[i] > 0]
-        for row in combinations(available, k):
-            if prev is not None and any(a < b for a, b in zip(row, prev)):
+        for a in strips_of(lam, content[i]):
+            new = tuple(x + y for x, y in zip(lam, a))
+            if not feasible(new, i + 1):
                 continue
-            if forced and not set(forced).issubset(row):
-                continue
-            for i in row:
-                remaining[i] -= 1
-            if feasible(rows_left - 1):
-                rows.append(row)
-                yield from extend()
-                rows.pop()
-            for i in row:
-                remaining[i] += 1
-            if limit is not None and count >= limit:
+            strips.append(a)
+            yield from rec(i + 1, new)
+            strips.pop()
+            if limit is not None and produced >= limit:
                 return
 
-    yield from extend()
+    yield from rec(0, (0,) * k)
+
+
+def _strips_to_rows(strips: list[tuple[int, ...]], k: int, w: int) -> Tableau:
+    """Columns of the semistandard tableau built from the strips = rows of the bracket tableau."""
+    grid = [[0] * w for _ in range(k)]
+    filled = [0] * k
+    for letter, a in enumerate(strips):
+        for j in range(k):
+            for _ in range(a[j]):
+                grid[j][filled[j]] = letter
+                filled[j] += 1
+    return tuple(tuple(grid[j][c] for j in range(k)) for c in range(w))
 
 
 def count_standard_tableaux(content: Sequence[int], k: int) -> int:

@@ -1,0 +1,95 @@
+"""``bracketalg discover FILE --degree D``: theorems of a configuration, component by component."""
+
+from __future__ import annotations
+
+import json
+import sys
+import time
+
+from bracketalg.fileio import atomic_write_json
+from bracketalg.geometry.config import read_configuration
+from bracketalg.geometry.discover import GROUPS, ComponentResult, Discovery, discover
+from bracketalg.parallel import make_executor
+
+
+def register(subparsers) -> None:
+    p = subparsers.add_parser(
+        "discover", help="discover the bracket relations (theorems) of a configuration",
+        description="Search every homogeneous component of degree <= D of the bracket algebra "
+        "for relations that hold on the configuration (Bondyfalat-Mourrain-Papadopoulo, 4.2).")
+    p.add_argument("file", help="configuration (.geo or .mpl)")
+    p.add_argument("--degree", type=int, required=True, help="largest number of factors")
+    p.add_argument("--group", choices=GROUPS, default="projective",
+                   help="projective: points only; affine: + H; euclidean: + I, J (plane) "
+                   "or + H, Q (space)")
+    p.add_argument("--points", help="comma-separated subset of the points (default: all)")
+    p.add_argument("--json", action="store_true", help="print the result as JSON")
+    p.add_argument("--output", help="also write the JSON here, rewritten as components finish")
+    p.add_argument("--executor", choices=("serial", "processes", "dask"), default="serial")
+    p.add_argument("--workers", type=int, default=2, help="processes (processes, dask)")
+    p.add_argument("--scheduler", help="address of a running Dask scheduler")
+    p.add_argument("--seed", type=int, default=0)
+    p.add_argument("--fast", action="store_true",
+                   help="skip the exact verification of the relations at rational instances")
+    p.add_argument("--max-monomials", type=int, default=500_000)
+    p.add_argument("--quiet", action="store_true", help="no progress on stderr")
+    p.set_defaults(func=run)
+
+
+class _Stream:
+    """Progress on stderr and the partial result rewritten (atomically) to ``--output``."""
+
+    def __init__(self, args, group: str):
+        self.args, self.group = args, group
+        self.done: list[ComponentResult] = []
+        self.last_write = 0.0
+        self.found = 0
+        self.start = time.perf_counter()
+
+    def __call__(self, result: ComponentResult, done: int, total: int) -> None:
+        self.done.append(result)
+        self.found += sum(1 for r in result.relations if not r.hypothesis)
+        if not self.args.quiet and (sys.stderr.isatty() or done == total):
+            # one self-overwriting line on a terminal, a summary line otherwise
+            print(f"\r[{done}/{total}] components, degree {result.degree}, "
+                  f"{self.found} relations", end="" if done < total else "\n", file=sys.stderr)
+        now = time.perf_counter()
+        if self.args.output and (now - self.last_write > 0.5 or done == total):
+            self.write(complete=False)
+            self.last_write = now
+
+    def write(self, complete: bool, final: Discovery | None = None) -> None:
+        disc = final or Discovery(tuple(self.done), self.args.seed,
+                                  time.perf_counter() - self.start, self.group)
+        atomic_write_json(self.args.output, dict(disc.to_json(), complete=complete))
+
+
+def run(args) -> int:
+    config = read_configuration(args.file)
+    points = [x.strip() for x in args.points.split(",") if x.strip()] if args.points else None
+    stream = _Stream(args, args.group)
+    with make_executor(args.executor, args.workers, args.scheduler) as executor:
+        result = discover(config, args.degree, group=args.group, points=points,
+                          executor=executor, seed=args.seed, fast=args.fast,
+                          on_result=stream, max_monomials=args.max_monomials)
+    if args.output:
+        stream.write(complete=True, final=result)
+    if args.json:
+        print(json.dumps(dict(result.to_json(), complete=True), indent=1))
+        return 0
+    print(f"{len(result.components)} components of degree <= {args.degree} ({args.group}), "
+          f"seed {result.seed}, {result.seconds:.2f} s")
+    for c in result.components:
+        for r in c.relations:
+            if r.hypothesis:
+                continue
+            note = "" if r.verified is None else ("  [verified]" if r.verified else "  [FAILED]")
+            print(f"{r.interpretation or '(no reading)'}: {r.relation} = 0{note}")
+            for e in r.equivalent:
+                print(f"    = {e.interpretation or '(no reading)'}: {e.relation}")
+    hyps = result.hypotheses
+    if hyps:
+        print(f"implied by the hypotheses ({len(hyps)}):")
+        for r in hyps:
+            print(f"    {r.interpretation or '(no reading)'}: {r.relation} = 0")
+    return 0

@@ -1,0 +1,89 @@
+"""``bracketalg fit POINTS.csv --degree 4``: fit an implicit polynomial to a contour or point set."""
+
+from __future__ import annotations
+
+import io
+import json
+
+import numpy as np
+
+from bracketalg.datasets import read_points
+from bracketalg.evaluators.fitting import METHODS, ImplicitPolynomial, fit_implicit
+from bracketalg.fileio import atomic_write_bytes, atomic_write_json
+
+
+def register(subparsers) -> None:
+    p = subparsers.add_parser(
+        "fit",
+        help="fit an implicit polynomial (3L) to points",
+        description="Fit an implicit polynomial to an ordered 2D contour or unordered 3D points "
+        "(CSV, one point per line) by the 3L method; prints the coefficients a_ij of x^i y^j.",
+    )
+    p.add_argument("points", help="CSV file of points (x,y or x,y,z per line)")
+    p.add_argument("--degree", type=int, default=4, help="polynomial degree (default 4)")
+    p.add_argument("--method", choices=METHODS, default="3l")
+    p.add_argument("--c", type=float, default=None,
+                   help="level-set offset as a fraction of the RMS radius (default 0.05)")
+    p.add_argument("--ridge", type=float, default=0.0, help="ridge regularization (default 0)")
+    p.add_argument("--open", action="store_true", help="the 2D contour is open (not closed)")
+    p.add_argument("--json", action="store_true", help="print JSON")
+    p.add_argument("--output", help="also write the JSON result to this file")
+    p.add_argument("--png", help="plot the data and the zero set to this PNG file (2D)")
+    p.set_defaults(func=run)
+
+
+def coefficient_name(e: tuple[int, ...]) -> str:
+    return "a" + ("".join(map(str, e)) if max(e, default=0) <= 9 else "_" + "_".join(map(str, e)))
+
+
+def result_json(poly: ImplicitPolynomial, method: str, source: str) -> dict:
+    return {
+        "source": source,
+        "method": method,
+        "degree": poly.degree,
+        "variables": ["x", "y", "z"][: poly.nvars],
+        "coefficients": {coefficient_name(e): c for e, c in poly.coefficients.items()},
+    }
+
+
+def plot_png(poly: ImplicitPolynomial, pts: np.ndarray, path: str) -> None:
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    lo, hi = pts.min(axis=0), pts.max(axis=0)
+    margin = 0.25 * (hi - lo).max()
+    bounds = np.stack([lo - margin, hi + margin], axis=1)
+    fig, ax = plt.subplots(figsize=(5, 5))
+    ax.plot(pts[:, 0], pts[:, 1], ".", ms=2, color="0.3", label="data")
+    for k, curve in enumerate(poly.zero_set(bounds)):
+        ax.plot(curve[:, 0], curve[:, 1], "-", color="tab:red", lw=1,
+                label=f"degree-{poly.degree} zero set" if k == 0 else None)
+    ax.set_aspect("equal")
+    ax.legend(loc="best", fontsize=8)
+    buf = io.BytesIO()
+    fig.savefig(buf, format="png", dpi=120)
+    plt.close(fig)
+    atomic_write_bytes(path, buf.getvalue())
+
+
+def run(args) -> int:
+    pts = read_points(args.points)
+    poly = fit_implicit(pts, args.degree, method=args.method, c=args.c, ridge=args.ridge,
+                        closed=False if args.open else None)
+    result = result_json(poly, args.method, args.points)
+    if args.output:
+        atomic_write_json(args.output, result)
+    if args.png:
+        if poly.nvars != 2:
+            print("bracketalg fit: --png plots 2D curves only; skipped")
+        else:
+            plot_png(poly, pts, args.png)
+    if args.json:
+        print(json.dumps(result, indent=1))
+    else:
+        print(f"degree-{poly.degree} {args.method} fit of {len(pts)} points:")
+        for name, c in result["coefficients"].items():
+            print(f"  {name} = {c:.12g}")
+    return 0

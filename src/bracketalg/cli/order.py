@@ -1,0 +1,80 @@
+"""``bracketalg order FILE``: constructive order, degrees of freedom, dependence graph."""
+
+from __future__ import annotations
+
+import json
+
+from bracketalg.algebra.linalg import DEFAULT_PRIME
+from bracketalg.fileio import atomic_write_bytes, atomic_write_text
+from bracketalg.geometry.config import read_configuration
+from bracketalg.geometry.planner import plan
+
+
+def register(subparsers) -> None:
+    p = subparsers.add_parser("order", help="constructive order and degrees of freedom of a configuration",
+                              description="Sort the objects of a .geo/.mpl configuration into a "
+                              "constructive order (with backtracking) and report degrees of freedom.")
+    p.add_argument("file", help="configuration (.geo or .mpl)")
+    p.add_argument("--json", action="store_true", help="print the result as JSON")
+    p.add_argument("--dot", metavar="FILE", help="write the dependence graph (graphviz DOT)")
+    p.add_argument("--png", metavar="FILE", help="draw the dependence graph (needs matplotlib)")
+    p.add_argument("--seed", type=int, default=0, help="seed of the random instantiation")
+    p.add_argument("--exact", action="store_true", help="compute over QQ instead of GF(p)")
+    p.set_defaults(func=run)
+
+
+def run(args) -> int:
+    config = read_configuration(args.file)
+    result = plan(config, seed=args.seed, p=None if args.exact else DEFAULT_PRIME)
+    if args.dot:
+        atomic_write_text(args.dot, result.to_dot())
+    if args.png:
+        atomic_write_bytes(args.png, _png(result))
+    if args.json:
+        print(json.dumps(result.to_json(), indent=1))
+        return 0
+    print(f"order: {' '.join(result.order)}")
+    for name in result.order:
+        o = result.objects[name]
+        parents = ", ".join(o.depends_on) or "-"
+        print(f"  {name:>12} {o.kind:<7} dof {o.dof}  from {parents}")
+    print(f"free parameters: {result.free_parameters} ({' '.join(result.free_variables)})")
+    red = result.redundant_constraints
+    print(f"redundant constraints: {', '.join(map(str, red)) if red else 'none'}")
+    print(f"backtracks: {result.backtracks}  seed: {result.seed}")
+    return 0
+
+
+def _png(result) -> bytes:
+    """The dependence graph drawn with matplotlib in the paper's style."""
+    import io
+
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+    import networkx as nx
+
+    g = result.graph()
+    depth = {}
+    for n in nx.topological_sort(g):
+        depth[n] = 1 + max((depth[m] for m in g.predecessors(n)), default=-1)
+    for n in g.nodes:
+        g.nodes[n]["layer"] = depth[n]
+    pos = nx.multipartite_layout(g, subset_key="layer", align="horizontal")
+    pos = {n: (x, -y) for n, (x, y) in pos.items()}
+    fig, ax = plt.subplots(figsize=(max(6, len(g) * 0.35), 8))
+    markers = {"point": "o", "line": "D", "plane": "s", "circle": "h", "sphere": "8"}
+    greys = {0: "white", 1: "lightgrey", 2: "grey", 3: "darkgrey"}
+    for kind, marker in markers.items():
+        nodes = [n for n, d in g.nodes(data=True) if d["kind"] == kind]
+        if nodes:
+            nx.draw_networkx_nodes(g, pos, nodelist=nodes, node_shape=marker, ax=ax, edgecolors="black",
+                                   node_color=[greys.get(g.nodes[n]["dof"], "dimgrey") for n in nodes])
+    nx.draw_networkx_edges(g, pos, ax=ax, arrows=True)
+    nx.draw_networkx_labels(g, pos, ax=ax, font_size=7)
+    ax.set_axis_off()
+    buf = io.BytesIO()
+    fig.savefig(buf, format="png", dpi=100, bbox_inches="tight")
+    plt.close(fig)
+    return buf.getvalue()

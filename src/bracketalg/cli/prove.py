@@ -1,0 +1,52 @@
+"""``bracketalg prove FILE [GOAL ...]``: check goals on a configuration (exit 0/1/2)."""
+
+from __future__ import annotations
+
+import json
+
+from bracketalg.geometry.config import read_configuration
+from bracketalg.geometry.goals import parse_goal
+from bracketalg.geometry.prove import Prover
+
+
+def register(subparsers) -> None:
+    p = subparsers.add_parser(
+        "prove", help="check goals on a configuration",
+        description="Check the file's 'prove' goals and/or goals given on the command line "
+        "(in .geo syntax, e.g. 'collinear A B C').  Exit status 0 when every goal holds, 1 when "
+        "one does not, 2 on bad input.")
+    p.add_argument("file", help="configuration (.geo or .mpl)")
+    p.add_argument("goals", nargs="*", metavar="GOAL", help="a goal, e.g. 'parallel A B C D'")
+    p.add_argument("--json", action="store_true", help="print the results as JSON")
+    p.add_argument("--seed", type=int, default=0, help="seed of the random instances")
+    p.add_argument("--trials", type=int, default=2, help="random instances per goal")
+    mode = p.add_mutually_exclusive_group()
+    mode.add_argument("--exact", action="store_true", help="always reduce symbolically")
+    mode.add_argument("--probabilistic", action="store_true", help="never reduce symbolically")
+    p.set_defaults(func=run)
+
+
+def run(args) -> int:
+    config = read_configuration(args.file)
+    goals = list(config.goals) + [parse_goal(g, config) for g in args.goals]
+    if not goals:
+        from bracketalg.errors import InputError
+
+        raise InputError(f"{args.file}: no goals (add 'prove ...' lines or give goals on the command line)")
+    prover = Prover(config, seed=args.seed)
+    exact = True if args.exact else (False if args.probabilistic else "auto")
+    results = [prover.check(g, trials=args.trials, exact=exact) for g in goals]
+    if args.json:
+        print(json.dumps({"goals": [r.to_json() for r in results], "seed": args.seed}, indent=1))
+    else:
+        for r in results:
+            verdict = "holds" if r.holds else "FALSE"
+            extra = f" (failure probability <= {r.failure_probability:.3g})" if r.failure_probability else ""
+            print(f"{r.goal}: {verdict} [{r.method}, {r.seconds:.3f} s]{extra}")
+            for c in r.nondegeneracy:
+                print(f"    provided {c}")
+            if r.counterexample:
+                pts = ", ".join(f"{n}=({', '.join(f'{x:.6g}' if isinstance(x, float) else str(x) for x in v)})"
+                                for n, v in r.counterexample["points"].items())
+                print(f"    counterexample over {r.counterexample['field']}: {pts}")
+    return 0 if all(r.holds for r in results) else 1

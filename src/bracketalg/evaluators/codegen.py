@@ -1,0 +1,715 @@
+"""Generate standalone numeric evaluators (numpy, numba or C) from exact polynomials.
+
+The generator turns the exact invariants of a catalog (or any python-flint polynomials) into
+one optimised straight-line program (:mod:`bracketalg.evaluators.optimize`: shared CSE,
+multivariate Horner, powers once, flat code) and renders it as a Python module that imports only
+numpy (plus numba for the ``numba`` backend; the ``c`` backend writes a ``.c`` file and a ctypes
+loader that builds it with ``cc``).  The module exposes ``COEFFICIENTS``, ``INVARIANTS``,
+``ABSOLUTE``, ``evaluate(C)``, ``error_bound(C)``, ``absolute(C)`` and one function per invariant.
+
+Only validated identifiers, integers and fixed text enter the generated code: catalog text
+(polynomials, symbols, expressions) is never copied in except a bracket symbol that matches a
+strict pattern.
+
+Accuracy (stated in every module): ``|computed_k - exact_k| ≤ GAMMA[k] · M_k(C)`` where ``M_k``
+is the absolute-value program (see :mod:`bracketalg.evaluators.optimize`), returned by
+``error_bound``; ``evaluate(C, check=True)`` flags rows where that bound exceeds ``rtol·|value|``.
+"""
+
+from __future__ import annotations
+
+import hashlib
+import importlib.util
+import keyword
+import os
+import re
+import shutil
+import tempfile
+import threading
+import types
+from collections.abc import Mapping, Sequence
+from dataclasses import dataclass
+from pathlib import Path
+from typing import Any, Callable
+
+from bracketalg import __version__
+from bracketalg.algebra.polynomials import is_identifier
+from bracketalg.errors import InputError, SchemaError
+from bracketalg.evaluators.optimize import (
+    OpCount,
+    Program,
+    absolute_program,
+    build_program,
+    gamma,
+    integer_terms,
+    naive_cost,
+)
+from bracketalg.fileio import atomic_write_bytes, atomic_write_text
+from bracketalg.invariants.catalog import Catalog, invariant_ids, read_catalog
+from bracketalg.invariants.forms import FORM_KINDS
+
+BACKENDS = ("numpy", "numba", "c")
+NUMPY_BLOCK = 4096  # rows per block: amortises numpy call overhead, temporaries stay in L2
+C_LANES = 8  # rows per C vector statement (AVX-512 width; narrower targets split it)
+# Never -ffast-math: reassociation would void the error bound; contraction into FMA is fine.
+C_FLAGS = ("-O2", "-march=native", "-ffp-contract=fast", "-fno-math-errno", "-shared", "-fPIC")
+
+# Names a generated module defines or uses; an invariant id must not shadow them.
+_RESERVED = frozenset({
+    "np", "numba", "ctypes", "os", "subprocess", "tempfile", "hashlib", "Path", "range", "len",
+    "float", "int", "tuple", "dict", "ValueError", "ImportError", "OSError", "evaluate",
+    "error_bound", "absolute", "SCHEMA", "FORM", "GROUP", "CATALOG_SHA256", "BACKEND",
+    "COEFFICIENTS", "INVARIANTS", "ABSOLUTE", "DEGREES", "WEIGHTS", "GAMMA", "OPS_BEFORE",
+    "OPS_AFTER", "BLOCK", "GENERATOR", "PAD",
+})
+_SYMBOL = re.compile(r"[A-Za-z0-9_\[\]()^*, |+\-]{1,200}\Z")
+
+
+@dataclass(frozen=True)
+class OutputInfo:
+    """What the docstring of one output function states (validated values only)."""
+
+    name: str
+    degree: int | None = None
+    weight: int | None = None
+    symbol: str | None = None
+    terms: int = 0
+
+
+@dataclass(frozen=True)
+class EvaluatorPlan:
+    """Everything the renderers need: validated metadata plus the optimised program.
+
+    ``program.outputs[:len(outputs)]`` are the selected outputs; further program outputs are
+    invariants needed only by the absolute invariants.  ``absolute`` lists
+    ``(id, ((program output position, exponent), ...))``.
+    """
+
+    title: str
+    provenance: tuple[tuple[str, Any], ...]
+    coefficients: tuple[str, ...]
+    outputs: tuple[OutputInfo, ...]
+    program: Program
+    absolute: tuple[tuple[str, tuple[tuple[int, int], ...]], ...]
+    before: OpCount
+
+    @property
+    def after(self) -> OpCount:
+        return self.program.cost()
+
+    def report(self) -> str:
+        """Operations per evaluation (one row, all outputs) before and after optimisation."""
+        b, a = self.before, self.after
+        return (f"{len(self.outputs)} outputs in {len(self.coefficients)} inputs: "
+                f"expanded {b.mul} mul + {b.add} add = {b.flops} flops; "
+                f"optimised {a.mul} mul + {a.add} add = {a.flops} flops per evaluation "
+                f"({b.flops / max(a.flops, 1):.1f}x fewer)")
+
+
+# --- planning ---------------------------------------------------------------------------------
+
+def _check_function_name(name: str, what: str) -> None:
+    if (not is_identifier(name) or keyword.iskeyword(name) or name in _RESERVED
+            or name.startswith("_")):
+        raise SchemaError(f"{what} {name!r} cannot name a generated function (not an identifier, "
+                          "a Python keyword, reserved, or starting with '_')")
+
+
+def _safe_symbol(symbol: Any) -> str | None:
+    return symbol if isinstance(symbol, str) and _SYMBOL.match(symbol) else None
+
+
+def _form_provenance(catalog: Catalog) -> dict[str, Any]:
+    form = catalog.form
+    out: dict[str, Any] = {}
+    kind = form.get("kind")
+    if isinstance(kind, str) and kind in FORM_KINDS:
+        out["kind"] = kind
+    if isinstance(form.get("nvars"), int):
+        out["nvars"] = int(form["nvars"])
+    degrees = form.get("degrees")
+    if isinstance(degrees, list | tuple) and all(isinstance(d, int) for d in degrees):
+        out["degrees"] = tuple(int(d) for d in degrees)
+    variables = form.get("variables")
+    if isinstance(variables, list | tuple) and all(isinstance(v, str) and is_identifier(v)
+                                                  for v in variables):
+        out["variables"] = tuple(variables)
+    return out
+
+
+def plan_catalog(catalog: Catalog, ids: Sequence[str] | None = None,
+                 absolute: bool = False) -> EvaluatorPlan:
+    """Validate a selection of ``catalog`` and build its optimised program.
+
+    ``ids`` selects invariants (default all).  Absolute invariants whose factors are all
+    selected are included; ``absolute=True`` includes every absolute invariant of the catalog,
+    computing the invariants they need without adding them to ``INVARIANTS``.
+    """
+    if ids is not None and len(ids) == 0:
+        raise InputError("empty selection: no invariant ids given")
+    selected = invariant_ids(catalog, ids)
+    if not selected:
+        raise InputError("empty selection: the catalog has no invariants")
+    if absolute and not catalog.absolute:
+        raise InputError("the catalog has no absolute invariants (--absolute)")
+    for inv_id in selected:
+        _check_function_name(inv_id, "invariant id")
+    chosen = [a for a in catalog.absolute if absolute or set(a.factors) <= set(selected)]
+    for a in chosen:
+        if not is_identifier(a.id):
+            raise SchemaError(f"absolute invariant id {a.id!r} is not an identifier")
+    extra = sorted({f for a in chosen for f in a.factors} - set(selected))
+    order = list(selected) + extra
+    polys = catalog.polynomials()
+    by_id = {inv.id: inv for inv in catalog.invariants}
+    names = catalog.coefficient_names
+    ctx_names = catalog.ring.names
+    term_sets, dens = [], []
+    for inv_id in order:
+        terms, den = integer_terms(polys[inv_id], ctx_names, names)
+        term_sets.append(terms)
+        dens.append(den)
+    program = build_program(term_sets, dens, len(names))
+    position = {inv_id: k for k, inv_id in enumerate(order)}
+    form = _form_provenance(catalog)
+    title = (f"{catalog.group} invariants of the {form.get('kind', 'unknown')} form(s) of "
+             f"degree {', '.join(map(str, form.get('degrees', ()))) or 'unknown'}")
+    provenance = (("SCHEMA", "bracketalg.catalog/1"), ("FORM", form), ("GROUP", catalog.group),
+                  ("CATALOG_SHA256", catalog.digest()))
+    outputs = tuple(OutputInfo(i, by_id[i].degree, by_id[i].weight, _safe_symbol(by_id[i].symbol),
+                               len(term_sets[k])) for k, i in enumerate(selected))
+    abs_spec = tuple((a.id, tuple((position[f], int(e)) for f, e in sorted(a.factors.items())))
+                     for a in chosen)
+    return EvaluatorPlan(title, provenance, names, outputs, program, abs_spec,
+                         naive_cost(term_sets))
+
+
+def plan_polynomials(polys: Sequence | Mapping, variables: Sequence[str],
+                     names: Sequence[str] | None = None) -> EvaluatorPlan:
+    """Plan for arbitrary flint polynomials (``fmpz_mpoly``/``fmpq_mpoly``) in ``variables``."""
+    if isinstance(polys, Mapping):
+        if names is not None:
+            raise InputError("give output names either as mapping keys or as names, not both")
+        names, polys = list(polys.keys()), list(polys.values())
+    polys = list(polys)
+    if not polys:
+        raise InputError("empty selection: no polynomials given")
+    names = [f"p{k}" for k in range(len(polys))] if names is None else list(names)
+    if len(names) != len(polys):
+        raise InputError(f"{len(names)} names for {len(polys)} polynomials")
+    if len(set(names)) != len(names):
+        raise InputError("repeated output names")
+    for name in names:
+        _check_function_name(name, "output name")
+    variables = tuple(variables)
+    bad = [v for v in variables if not is_identifier(v)]
+    if bad or len(set(variables)) != len(variables):
+        raise InputError(f"variables must be distinct identifiers: {bad or variables}")
+    term_sets, dens = [], []
+    for name, p in zip(names, polys, strict=True):
+        try:
+            terms, den = integer_terms(p, p.context().names(), variables)
+        except ValueError as exc:
+            raise InputError(f"polynomial {name}: {exc}") from exc
+        term_sets.append(terms)
+        dens.append(den)
+    program = build_program(term_sets, dens, len(variables))
+    outputs = tuple(OutputInfo(n, terms=len(t)) for n, t in zip(names, term_sets, strict=True))
+    return EvaluatorPlan("polynomials", (), variables, outputs, program, (), naive_cost(term_sets))
+
+
+# --- rendering --------------------------------------------------------------------------------
+
+def _literal(c: int) -> str:
+    try:
+        return repr(float(c))
+    except OverflowError as exc:
+        raise InputError(f"integer coefficient {c} exceeds the float64 range") from exc
+
+
+def _kernel_numpy(fname: str, prog: Program, outs: Sequence[int]) -> list[str]:
+    """A numpy kernel over blocks of BLOCK rows, temporaries register-allocated to few buffers."""
+    live = prog.live_ops(outs)
+    compute = [i for i in live if prog.ops[i][0] in ("add", "sub", "mul")]
+    last_use: dict[int, int] = {}
+    for i in compute:
+        for a in prog.ops[i][1:]:
+            last_use[a] = i
+    writes: dict[int, list[int]] = {}
+    for j, k in enumerate(outs):
+        writes.setdefault(prog.outputs[k], []).append(j)
+    slot: dict[int, int] = {}
+    free: list[int] = []
+    nslots = 0
+    body: list[str] = []
+
+    def operand(i: int) -> str:
+        op = prog.ops[i]
+        if op[0] == "var":
+            return f"x{op[1]}"
+        if op[0] == "const":
+            return _literal(op[1])
+        return f"s{slot[i]}"
+
+    def write(node: int) -> None:
+        for j in writes.get(node, ()):
+            den = prog.denominators[outs[j]]
+            src = operand(node)
+            if den == 1:
+                body.append(f"        O[{j}, lo:hi] = {src}")
+            else:
+                body.append(f"        div({src}, {_literal(den)}, O[{j}, lo:hi])")
+
+    for node in writes:
+        if prog.ops[node][0] in ("var", "const"):
+            write(node)
+    fn = {"add": "add", "sub": "sub", "mul": "mul"}
+    for i in compute:
+        kind, a, b = prog.ops[i]
+        for x in {a, b}:
+            if last_use.get(x) == i and x in slot:
+                free.append(slot[x])
+        if free:
+            slot[i] = free.pop()
+        else:
+            slot[i] = nslots
+            nslots += 1
+        body.append(f"        {fn[kind]}({operand(a)}, {operand(b)}, s{slot[i]})")
+        write(i)
+        if i not in last_use and i in writes:
+            free.append(slot[i])
+    used_vars = sorted({prog.ops[i][1] for i in live if prog.ops[i][0] == "var"})
+    head = [f"def {fname}(X, O):",
+            "    add, sub, mul, div = np.add, np.subtract, np.multiply, np.divide",
+            f"    T = np.empty(({max(nslots, 1)}, BLOCK))"]
+    if nslots:
+        names = ", ".join(f"s{k}" for k in range(nslots))
+        head.append(f"    {names}{',' if nslots == 1 else ''} = T")
+    head.append("    for lo in range(0, X.shape[1], BLOCK):")
+    head.append("        hi = lo + BLOCK")
+    for v in used_vars:
+        head.append(f"        x{v} = X[{v}, lo:hi]")
+    return head + body + [""]
+
+
+def _scalar_body(prog: Program, outs: Sequence[int], c: bool) -> list[str]:
+    """Per-row statements (numba: scalars; C: vectors of LANES rows), constants inlined."""
+    live = prog.live_ops(outs)
+
+    def operand(i: int) -> str:
+        op = prog.ops[i]
+        return _literal(op[1]) if op[0] == "const" else f"t{i}"
+
+    lines = []
+    for i in live:
+        op = prog.ops[i]
+        if op[0] == "const":
+            continue
+        if op[0] == "var":
+            src = f"ld(X + {op[1]} * n + i)" if c else f"X[{op[1]}, i]"
+        else:
+            sym = {"add": "+", "sub": "-", "mul": "*"}[op[0]]
+            src = f"{operand(op[1])} {sym} {operand(op[2])}"
+        lines.append(f"const vd t{i} = {src};" if c else f"t{i} = {src}")
+    for j, k in enumerate(outs):
+        node, den = prog.outputs[k], prog.denominators[k]
+        val = operand(node)
+        if prog.ops[node][0] == "const" and c:
+            val = f"((vd){{}} + {val})"
+        if den != 1:
+            val = f"{val} / {_literal(den)}"
+        lines.append(f"st(O + {j} * n + i, {val});" if c else f"O[{j}, i] = {val}")
+    return lines
+
+
+def _kernel_numba(fname: str, prog: Program, outs: Sequence[int]) -> list[str]:
+    lines = ["@numba.njit(fastmath={'contract'}, error_model='numpy', cache=_CACHE)",
+             f"def {fname}(X, O):", "    n = X.shape[1]", "    for i in range(n):"]
+    return lines + ["        " + s for s in _scalar_body(prog, outs, c=False)] + [""]
+
+
+_C_PRELUDE = f"""#include <string.h>
+/* GCC/Clang vector extension: every statement works on LANES consecutive rows at once. */
+#define LANES {C_LANES}
+typedef double vd __attribute__((vector_size(LANES * sizeof(double))));
+static inline vd ld(const double *p) {{ vd v; memcpy(&v, p, sizeof v); return v; }}
+static inline void st(double *p, vd v) {{ memcpy(p, &v, sizeof v); }}
+"""
+
+
+def _kernel_c(fname: str, prog: Program, outs: Sequence[int], group: str) -> list[str]:
+    """One kernel, compiled only when ``BRACKETALG_<GROUP>`` is defined (built on first use)."""
+    lines = [f"#ifdef BRACKETALG_{group.upper()}",
+             f"void {fname}(const double *restrict X, long n, double *restrict O)", "{",
+             "    for (long i = 0; i < n; i += LANES) {"]
+    body = ["        " + s for s in _scalar_body(prog, outs, c=True)]
+    return lines + body + ["    }", "}", "#endif", ""]
+
+
+def _group(kernel: str) -> str:
+    """The C library a kernel belongs to: the main one is built at import, others on demand."""
+    return "main" if kernel in ("_k_all", "_k_absin") else kernel.lstrip("_").replace("k_", "k")
+
+
+def _kernels(plan: EvaluatorPlan) -> list[tuple[str, Program, tuple[int, ...]]]:
+    """(kernel name, program, output positions): all, bounds, absolute inputs, one per output."""
+    prog, mprog = plan.program, absolute_program(plan.program)
+    sel = tuple(range(len(plan.outputs)))
+    out = [("_k_all", prog, sel), ("_k_bound", mprog, sel)]
+    need = tuple(sorted({p for _, fs in plan.absolute for p, _ in fs}))
+    if plan.absolute:
+        out.append(("_k_absin", prog, need))
+    if len(sel) > 1:
+        out += [(f"_k_{k}", prog, (k,)) for k in sel]
+    return out
+
+
+def _module_doc(plan: EvaluatorPlan, backend: str) -> list[str]:
+    return [
+        '"""Numeric evaluator of the ' + plan.title + '.',
+        "",
+        f"Generated by bracketalg {__version__} (`bracketalg codegen`, backend {backend}); do not",
+        "edit, regenerate.  Provenance: SCHEMA, FORM, GROUP, CATALOG_SHA256 below.",
+        "",
+        "``evaluate(C)`` takes float64 coefficient rows, shape (N, len(COEFFICIENTS)), and returns",
+        "shape (N, len(INVARIANTS)); the invariant functions return shape (N,).",
+        "",
+        "Accuracy: for invariant k, |evaluate(C)[:, k] - exact| <= error_bound(C)[:, k] =",
+        "GAMMA[k] * M_k(C), M_k being the same straight-line program run on |C| with absolute",
+        "constants and no subtractions (GAMMA[k] = g(1+g), g = d u/(1 - d u), d the rounding",
+        "depth, u = 2**-53; no overflow or underflow).  The relative error is at most GAMMA[k]",
+        "times the condition number M_k/|I_k|; ``evaluate(C, check=True)`` also returns a mask of",
+        "the entries whose bound exceeds rtol*|value| (results dominated by cancellation).",
+        '"""',
+        "",
+    ]
+
+
+def _constants(plan: EvaluatorPlan, backend: str) -> list[str]:
+    lines = [f"{key} = {value!r}" for key, value in plan.provenance]
+    outs = plan.outputs
+    prog = plan.program
+    gam = tuple(gamma(prog.depths[k]) for k in range(len(outs)))
+    lines += [
+        f"BACKEND = {backend!r}",
+        f"GENERATOR = {'bracketalg ' + __version__!r}",
+        f"COEFFICIENTS = {plan.coefficients!r}",
+        f"INVARIANTS = {tuple(o.name for o in outs)!r}",
+        f"ABSOLUTE = {tuple(a for a, _ in plan.absolute)!r}",
+        f"DEGREES = {dict((o.name, o.degree) for o in outs if o.degree is not None)!r}",
+        f"WEIGHTS = {dict((o.name, o.weight) for o in outs if o.weight is not None)!r}",
+        f"GAMMA = {gam!r}",
+        f"OPS_BEFORE = {{'mul': {plan.before.mul}, 'add': {plan.before.add}}}",
+        f"OPS_AFTER = {{'mul': {plan.after.mul}, 'add': {plan.after.add}}}",
+        f"BLOCK = {NUMPY_BLOCK}",
+        "",
+    ]
+    return lines
+
+
+_API = '''
+def _columns(C):
+    C = np.asarray(C, dtype=np.float64)
+    if C.ndim != 2 or C.shape[1] != len(COEFFICIENTS):
+        raise ValueError(f"expected rows of shape (N, {len(COEFFICIENTS)}), got {C.shape}")
+    n = C.shape[0]
+    m = -(-n // PAD) * PAD
+    X = np.zeros((C.shape[1], m))
+    X[:, :n] = C.T
+    return X, n
+
+
+def _run(kernel, nout, X, n):
+    O = np.empty((nout, X.shape[1]))
+    if X.shape[1]:
+        kernel(X, O)
+    return O[:, :n].T
+
+
+def evaluate(C, check=False, rtol=1e-8):
+    """All invariants, shape (N, len(INVARIANTS)); with ``check=True`` also a boolean mask of
+    the entries whose error bound exceeds ``rtol * |value|`` (dominated by cancellation)."""
+    X, n = _columns(C)
+    values = _run(_k_all, len(INVARIANTS), X, n)
+    if not check:
+        return values
+    return values, _bound(X, n) > rtol * np.abs(values)
+
+
+def _bound(X, n):
+    return _run(_k_bound, len(INVARIANTS), np.abs(X), n) * np.asarray(GAMMA)
+
+
+def error_bound(C):
+    """Absolute forward error bounds of ``evaluate(C)``, shape (N, len(INVARIANTS))."""
+    X, n = _columns(C)
+    return _bound(X, n)
+
+
+def absolute(C):
+    """The absolute invariants ABSOLUTE (products of integer powers of invariants), shape
+    (N, len(ABSOLUTE)); the relative error is at most sum_j |e_j| (rel_j + 2u) for factor
+    relative errors rel_j (see ``error_bound``)."""
+    X, n = _columns(C)
+    out = np.empty((n, len(ABSOLUTE)))
+    if not ABSOLUTE:
+        return out
+    base = _run(_k_absin, len(_ABS_NEED), X, n)
+    with np.errstate(divide="ignore", invalid="ignore"):
+        for a, factors in enumerate(_ABS_FACTORS):
+            value = np.ones(n)
+            for col, e in factors:
+                value *= base[:, col] ** e
+            out[:, a] = value
+    return out
+'''
+
+
+def _api(plan: EvaluatorPlan, pad: int) -> list[str]:
+    need = sorted({p for _, fs in plan.absolute for p, _ in fs})
+    col = {p: c for c, p in enumerate(need)}
+    factors = tuple(tuple((col[p], e) for p, e in fs) for _, fs in plan.absolute)
+    lines = [f"PAD = {pad!r}", f"_ABS_NEED = {tuple(need)!r}", f"_ABS_FACTORS = {factors!r}"]
+    lines += _API.splitlines()
+    multi = len(plan.outputs) > 1
+    for k, o in enumerate(plan.outputs):
+        kernel = f"_k_{k}" if multi else "_k_all"
+        facts = []
+        if o.degree is not None:
+            facts.append(f"degree {o.degree}")
+        if o.weight is not None:
+            facts.append(f"weight {o.weight}")
+        if o.symbol:
+            facts.append(f"bracket symbol {o.symbol}")
+        facts.append(f"{o.terms} terms")
+        lines += ["", "",
+                  f"def {o.name}(C):",
+                  f'    """Invariant {o.name}: {", ".join(facts)}; shape (N,)."""',
+                  "    X, n = _columns(C)",
+                  f"    return _run({kernel}, 1, X, n)[:, 0]"]
+    return lines + [""]
+
+
+_C_LOADER = '''
+_C_SHA256 = {sha!r}
+_CFLAGS = {flags!r}
+_FUNCTIONS = {{}}
+
+
+def _library(group):
+    """Load (building with ``$CC``, default cc, when needed) one group of kernels of
+    ``<module>.c``; the shared library goes beside the module, else to the temporary folder."""
+    src = Path(__file__).with_suffix(".c")
+    try:
+        text = src.read_bytes()
+    except OSError as exc:
+        raise ImportError(f"C evaluator source {{src}} is missing") from exc
+    if hashlib.sha256(text).hexdigest() != _C_SHA256:
+        raise ImportError(f"{{src}} does not match this loader (regenerate both)")
+    name = f"bracketalg_{{_C_SHA256[:20]}}_{{group}}.so"
+    places = [src.parent / name, Path(tempfile.gettempdir()) / "bracketalg-codegen" / name]
+    for lib in places:
+        if lib.exists():
+            return ctypes.CDLL(str(lib))
+    cc = os.environ.get("CC", "cc")
+    errors = []
+    for lib in places:
+        tmp = lib.with_name(f".{{lib.name}}.{{os.getpid()}}.tmp")
+        try:
+            lib.parent.mkdir(parents=True, exist_ok=True)
+            subprocess.run([cc, *_CFLAGS, f"-DBRACKETALG_{{group.upper()}}", str(src), "-o",
+                            str(tmp)], check=True, capture_output=True, text=True)
+            os.replace(tmp, lib)
+            return ctypes.CDLL(str(lib))
+        except (OSError, subprocess.CalledProcessError) as exc:
+            errors.append(str(getattr(exc, "stderr", "") or exc)[-2000:])
+    raise ImportError(f"cannot build {{src}} with {{cc!r}}: " + "; ".join(errors))
+
+
+def _bind(name, group):
+    def kernel(X, O):
+        fn = _FUNCTIONS.get(name)
+        if fn is None:
+            fn = getattr(_library(group), name)
+            fn.restype = None
+            fn.argtypes = [ctypes.c_void_p, ctypes.c_long, ctypes.c_void_p]
+            _FUNCTIONS[name] = fn
+        fn(X.ctypes.data, X.shape[1], O.ctypes.data)
+    return kernel
+
+
+_library("main")
+'''
+
+
+def render(plan: EvaluatorPlan, backend: str = "numpy") -> dict[str, str]:
+    """The generated files: ``{"py": module text}`` plus ``"c"`` for the C backend."""
+    if backend not in BACKENDS:
+        raise InputError(f"unknown backend {backend!r}: expected one of {', '.join(BACKENDS)}")
+    kernels = _kernels(plan)
+    lines = _module_doc(plan, backend)
+    files: dict[str, str] = {}
+    if backend == "numpy":
+        lines += ["import numpy as np", "", ""] + _constants(plan, backend)
+        for name, prog, outs in kernels:
+            lines += [""] + _kernel_numpy(name, prog, outs)
+        lines += _api(plan, pad=NUMPY_BLOCK)
+    elif backend == "numba":
+        lines += ["import numba", "import numpy as np", "", ""] + _constants(plan, backend)
+        lines += ["_CACHE = __file__.endswith('.py') and not __file__.startswith('<')", ""]
+        for name, prog, outs in kernels:
+            lines += [""] + _kernel_numba(name, prog, outs)
+        lines += _api(plan, pad=1)
+    else:
+        csrc = [f"/* Kernels of the {plan.title}; generated by bracketalg {__version__}. */",
+                "/* X: inputs, column-major (ncoef x n); O: outputs (nout x n); n % LANES == 0. */",
+                _C_PRELUDE]
+        for name, prog, outs in kernels:
+            csrc += _kernel_c(name.lstrip("_"), prog, outs, _group(name))
+        files["c"] = "\n".join(csrc)
+        sha = hashlib.sha256(files["c"].encode()).hexdigest()
+        lines += ["import ctypes", "import hashlib", "import os", "import subprocess",
+                  "import tempfile", "from pathlib import Path", "", "import numpy as np", "", ""]
+        lines += _constants(plan, backend)
+        lines += _C_LOADER.format(sha=sha, flags=C_FLAGS).splitlines()
+        for name, _, _ in kernels:
+            lines.append(f"{name} = _bind({name.lstrip('_')!r}, {_group(name)!r})")
+        lines += [""] + _api(plan, pad=C_LANES)
+    files["py"] = "\n".join(lines)
+    return files
+
+
+# --- public entry points ----------------------------------------------------------------------
+
+def _as_catalog(catalog_or_path: Catalog | str | os.PathLike) -> Catalog:
+    if isinstance(catalog_or_path, Catalog):
+        return catalog_or_path
+    return read_catalog(catalog_or_path)
+
+
+def generate_source(catalog: Catalog | str | os.PathLike, backend: str = "numpy",
+                    ids: Sequence[str] | None = None, absolute: bool = False) -> str:
+    """Text of the standalone evaluator module of ``catalog`` (for ``c``, the loader; see
+    :func:`generate_files`)."""
+    return generate_files(catalog, backend, ids, absolute)["py"]
+
+
+def generate_files(catalog: Catalog | str | os.PathLike, backend: str = "numpy",
+                   ids: Sequence[str] | None = None, absolute: bool = False) -> dict[str, str]:
+    """``{"py": module, "c": kernels (C backend only)}`` for ``catalog``."""
+    if backend not in BACKENDS:
+        raise InputError(f"unknown backend {backend!r}: expected one of {', '.join(BACKENDS)}")
+    return render(plan_catalog(_as_catalog(catalog), ids, absolute), backend)
+
+
+def write_evaluator(catalog: Catalog | str | os.PathLike, output: str | os.PathLike,
+                    backend: str = "numpy", ids: Sequence[str] | None = None,
+                    absolute: bool = False) -> list[Path]:
+    """Write the evaluator module of ``catalog`` to ``output`` (see :func:`write_plan`)."""
+    if backend not in BACKENDS:
+        raise InputError(f"unknown backend {backend!r}: expected one of {', '.join(BACKENDS)}")
+    return write_plan(plan_catalog(_as_catalog(catalog), ids, absolute), output, backend)
+
+
+def write_plan(plan: EvaluatorPlan, output: str | os.PathLike,
+               backend: str = "numpy") -> list[Path]:
+    """Write ``output`` (``.py``; the C backend also writes the ``.c`` beside it and builds it
+    when a compiler is present).  Everything is generated before anything is written."""
+    output = Path(output)
+    if output.suffix != ".py":
+        raise InputError(f"output {output} must be a .py file")
+    files = render(plan, backend)
+    written = []
+    if "c" in files:
+        written.append(atomic_write_text(output.with_suffix(".c"), files["c"]))
+    written.append(atomic_write_text(output, files["py"]))
+    if "c" in files and shutil.which(os.environ.get("CC", "cc")):
+        _import_file(output)  # builds the main shared library next to the module
+    return written
+
+
+def _import_file(path: Path) -> types.ModuleType:
+    spec = importlib.util.spec_from_file_location("_bracketalg_written_evaluator", path)
+    module = importlib.util.module_from_spec(spec)
+    spec.loader.exec_module(module)
+    return module
+
+
+def _cache_dir() -> Path:
+    return Path(tempfile.gettempdir()) / "bracketalg-codegen"
+
+
+def module_from_files(files: Mapping[str, str],
+                      name: str = "bracketalg_evaluator") -> types.ModuleType:
+    """Execute generated files as an in-memory module.  The C backend needs its ``.c`` on disk
+    to compile: it goes to a per-content cache folder in the temporary directory."""
+    module = types.ModuleType(name)
+    if "c" in files:
+        key = hashlib.sha256(files["c"].encode()).hexdigest()[:20]
+        cpath = _cache_dir() / f"{key}.c"
+        if not cpath.exists():
+            atomic_write_bytes(cpath, files["c"].encode())
+        module.__file__ = str(cpath.with_suffix(".py"))
+    else:
+        module.__file__ = f"<{name}>"
+    code = compile(files["py"], module.__file__, "exec")
+    exec(code, module.__dict__)  # our own generated text, built from validated values only
+    return module
+
+
+_CACHE: dict[tuple, types.ModuleType] = {}
+_CACHE_LOCK = threading.Lock()
+
+
+def load_evaluator(catalog_or_path: Catalog | str | os.PathLike, backend: str = "numpy",
+                   ids: Sequence[str] | None = None, absolute: bool = False) -> types.ModuleType:
+    """The evaluator module of a catalog, built in memory (cached by catalog digest, backend and
+    selection); same interface as the written module."""
+    catalog = _as_catalog(catalog_or_path)
+    key = (catalog.digest(), backend, None if ids is None else tuple(ids), bool(absolute))
+    with _CACHE_LOCK:
+        if key not in _CACHE:
+            files = generate_files(catalog, backend, ids, absolute)
+            _CACHE[key] = module_from_files(files, f"bracketalg_eval_{key[0][:12]}_{backend}")
+        return _CACHE[key]
+
+
+@dataclass(frozen=True, eq=False)
+class CompiledPolynomials:
+    """A vectorised evaluator of several polynomials: ``f(X)`` maps (N, len(variables)) float64
+    rows to (N, len(names)).  ``f(X, check=True)`` also returns the cancellation mask and
+    :meth:`error_bound` the forward error bounds (see the module docstring)."""
+
+    module: types.ModuleType
+    plan: EvaluatorPlan
+
+    @property
+    def names(self) -> tuple[str, ...]:
+        return self.module.INVARIANTS
+
+    @property
+    def variables(self) -> tuple[str, ...]:
+        return self.module.COEFFICIENTS
+
+    def __call__(self, X, check: bool = False, rtol: float = 1e-8):
+        return self.module.evaluate(X, check=check, rtol=rtol)
+
+    def error_bound(self, X):
+        return self.module.error_bound(X)
+
+
+def compile_polynomials(polys: Sequence | Mapping, variables: Sequence[str],
+                        names: Sequence[str] | None = None,
+                        backend: str = "numpy") -> Callable:
+    """Compile flint polynomials (a sequence, or a mapping name → polynomial) into a vectorised
+    float64 evaluator whose columns are ``variables`` (see :class:`CompiledPolynomials`)."""
+    plan = plan_polynomials(polys, variables, names)
+    files = render(plan, backend)
+    return CompiledPolynomials(module_from_files(files, "bracketalg_compiled"), plan)
+
+
+__all__ = [
+    "BACKENDS", "CompiledPolynomials", "EvaluatorPlan", "compile_polynomials", "generate_files",
+    "generate_source", "load_evaluator", "module_from_files", "plan_catalog", "plan_polynomials",
+    "render", "write_evaluator", "write_plan",
+]

@@ -1,0 +1,285 @@
+"""Straight-line programs for fast, accurate float64 evaluation of exact polynomials.
+
+:func:`build_program` turns a family of integer/rational python-flint polynomials into one
+straight-line program (SLP) of ``add``, ``sub`` and ``mul`` on float64 values:
+
+* **multivariate Horner** (greedy): ``p = Σ_k v^k p_k`` with ``v`` the variable occurring in
+  the most terms of ``p``, evaluated as ``p_K v^(K-k') + p_k' ...`` (Horner in ``v`` over the
+  powers present), the ``p_k`` factored recursively in the remaining variables;
+* **shared CSE**: every sub-polynomial is normalised (positive primitive part times a signed
+  integer content) and memoised, so equal sub-polynomials of *all* outputs are computed once;
+  operations are hash-consed as well;
+* **powers once**: ``v^k`` is built by repeated squaring from a per-variable cache, and
+  monomials from a prefix cache.
+
+The SLP is a flat list, so code generated from it has no deep expression nesting (a flat
+3,000-term sum made Python's compiler raise ``RecursionError``).
+
+**Error bound.** Each output records its *depth* ``d``: the largest number of rounded
+operations (including the rounding of an inexact integer constant and the final division by
+the common denominator) on a path from an input to the output.  By the standard induction
+(Higham, *Accuracy and Stability of Numerical Algorithms*, §3.1) every term of the expanded
+computation carries at most ``d`` factors ``(1 + δ)``, ``|δ| ≤ u = 2^-53``, hence
+
+    |fl(p(x)) - p(x)| ≤ γ_d · M(x),   γ_d = d u / (1 - d u),
+
+where ``M(x)`` is the same program run on ``|x|`` with absolute constants and every ``sub``
+turned into ``add`` (:func:`absolute_program`); computed in float64 it is itself within a factor
+``1 + γ_d`` of its exact value.  Fused multiply-adds only remove roundings, so the bound holds for
+compiled backends too.  ``M(x) / |p(x)|`` is the condition number of the evaluation: a row whose
+bound is large relative to its value is dominated by cancellation.  Overflow and underflow are
+excluded.
+"""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Mapping, Sequence
+from dataclasses import dataclass
+from fractions import Fraction
+
+import flint
+
+UNIT_ROUNDOFF = 2.0**-53
+_EXACT_INT = 2**53  # integers of smaller magnitude are exact doubles
+
+Exps = tuple[int, ...]
+
+
+@dataclass(frozen=True)
+class OpCount:
+    """Floating-point operations per evaluation (one row)."""
+
+    mul: int
+    add: int
+
+    @property
+    def flops(self) -> int:
+        return self.mul + self.add
+
+
+@dataclass(frozen=True)
+class Program:
+    """A straight-line program.
+
+    ``ops[i]`` is ``("var", j)`` (input column ``j``), ``("const", c)`` (integer ``c``), or
+    ``(kind, a, b)`` with ``kind`` in ``add``/``sub``/``mul`` and ``a, b < i`` earlier ops.
+    Output ``k`` is ``value(ops[outputs[k]]) / denominators[k]``; ``depths[k]`` is its rounding
+    depth (the ``d`` of the module's error bound).
+    """
+
+    nvars: int
+    ops: tuple[tuple, ...]
+    outputs: tuple[int, ...]
+    denominators: tuple[int, ...]
+    depths: tuple[int, ...]
+
+    def cost(self, outputs: Sequence[int] | None = None) -> OpCount:
+        """Operations needed for the given output positions (all by default)."""
+        live = self.live_ops(range(len(self.outputs)) if outputs is None else outputs)
+        mul = sum(1 for i in live if self.ops[i][0] == "mul")
+        add = sum(1 for i in live if self.ops[i][0] in ("add", "sub"))
+        div = sum(1 for k in (outputs if outputs is not None else range(len(self.outputs)))
+                  if self.denominators[k] != 1)
+        return OpCount(mul + div, add)
+
+    def live_ops(self, outputs: Sequence[int]) -> list[int]:
+        """Indices of the ops that the given output positions depend on, in program order."""
+        need = [False] * len(self.ops)
+        for k in outputs:
+            need[self.outputs[k]] = True
+        for i in range(len(self.ops) - 1, -1, -1):
+            if need[i] and self.ops[i][0] in ("add", "sub", "mul"):
+                need[self.ops[i][1]] = need[self.ops[i][2]] = True
+        return [i for i, flag in enumerate(need) if flag]
+
+
+def gamma(depth: int) -> float:
+    """``γ_d (1 + γ_d)`` rounded up: the factor of the computed ``M(x)`` in the error bound."""
+    du = depth * UNIT_ROUNDOFF
+    g = du / (1.0 - du)
+    return math.nextafter(g * (1.0 + g) * (1.0 + 4 * UNIT_ROUNDOFF), math.inf)
+
+
+def integer_terms(poly, ctx_names: Sequence[str],
+                  variables: Sequence[str]) -> tuple[dict[Exps, int], int]:
+    """``poly`` (fmpz/fmpq_mpoly over ``ctx_names``) as ``(terms, D)`` with integer ``terms``
+    over ``variables`` and ``poly = terms / D``."""
+    index = {name: i for i, name in enumerate(variables)}
+    perm = [index.get(name, -1) for name in ctx_names]
+    coeffs = [Fraction(int(flint.fmpq(c).p), int(flint.fmpq(c).q)) for c in poly.coeffs()]
+    den = 1
+    for c in coeffs:
+        den = den * c.denominator // math.gcd(den, c.denominator)
+    out: dict[Exps, int] = {}
+    n = len(variables)
+    for mono, c in zip(poly.monoms(), coeffs, strict=True):
+        e = [0] * n
+        for j, k in enumerate(mono):
+            if k:
+                if perm[j] < 0:
+                    raise ValueError(f"polynomial uses {ctx_names[j]!r}, not among the variables")
+                e[perm[j]] = int(k)
+        out[tuple(e)] = int(c * den)
+    return out, den
+
+
+def naive_cost(term_sets: Sequence[Mapping[Exps, int]]) -> OpCount:
+    """Operations of the expanded evaluation: each monomial by repeated multiplication, times
+    its coefficient, then the flat sum (no sharing)."""
+    mul = add = 0
+    for terms in term_sets:
+        add += max(len(terms) - 1, 0)
+        for e, c in terms.items():
+            deg = sum(e)
+            mul += max(deg - 1, 0) + (1 if deg and abs(c) != 1 else 0)
+    return OpCount(mul, add)
+
+
+class _Builder:
+    """Hash-consed SLP construction with memoised Horner factoring."""
+
+    def __init__(self, nvars: int):
+        self.nvars = nvars
+        self.ops: list[tuple] = []
+        self.depth: list[int] = []
+        self.index: dict[tuple, int] = {}
+        self.poly_memo: dict[frozenset, tuple[int, int]] = {}
+        self.mono_memo: dict[Exps, int] = {}
+        self.pow_memo: dict[tuple[int, int], int] = {}
+
+    def emit(self, op: tuple) -> int:
+        if op[0] in ("add", "sub", "mul"):
+            a, b = self.ops[op[1]], self.ops[op[2]]
+            if a[0] == "const" and b[0] == "const":  # fold: no op between two constants
+                value = {"add": a[1] + b[1], "sub": a[1] - b[1], "mul": a[1] * b[1]}[op[0]]
+                return self.const(value)
+            if op[0] == "mul" and ("const", 1) in (a, b):
+                return op[2] if a == ("const", 1) else op[1]
+        if op[0] in ("add", "mul") and op[1] > op[2]:
+            op = (op[0], op[2], op[1])
+        found = self.index.get(op)
+        if found is not None:
+            return found
+        if op[0] == "var":
+            d = 0
+        elif op[0] == "const":
+            d = 0 if abs(op[1]) <= _EXACT_INT else 1
+        else:
+            d = 1 + max(self.depth[op[1]], self.depth[op[2]])
+        self.ops.append(op)
+        self.depth.append(d)
+        self.index[op] = len(self.ops) - 1
+        return len(self.ops) - 1
+
+    def const(self, c: int) -> int:
+        return self.emit(("const", c))
+
+    def power(self, v: int, k: int) -> int:
+        if k == 1:
+            return self.emit(("var", v))
+        key = (v, k)
+        if key not in self.pow_memo:
+            half = self.power(v, k // 2)
+            self.pow_memo[key] = self.emit(("mul", half, self.power(v, k - k // 2)))
+        return self.pow_memo[key]
+
+    def monomial(self, e: Exps) -> int:
+        """Node of ``x^e`` (``e`` non-zero), sharing prefixes."""
+        if e in self.mono_memo:
+            return self.mono_memo[e]
+        support = [v for v, k in enumerate(e) if k]
+        last = support[-1]
+        p = self.power(last, e[last])
+        if len(support) > 1:
+            head = tuple(k if v != last else 0 for v, k in enumerate(e))
+            p = self.emit(("mul", self.monomial(head), p))
+        self.mono_memo[e] = p
+        return p
+
+    def scaled(self, c: int, node: int) -> tuple[int, int]:
+        """``(s, n)`` with ``c * node = s * value(n)``, ``s = ±1``."""
+        s = -1 if c < 0 else 1
+        if abs(c) == 1:
+            return s, node
+        return s, self.emit(("mul", self.const(abs(c)), node))
+
+    def signed_sum(self, s1: int, n1: int, s2: int, n2: int) -> tuple[int, int]:
+        if s1 == s2:
+            return s1, self.emit(("add", n1, n2))
+        return s1, self.emit(("sub", n1, n2))
+
+    def poly(self, terms: dict[Exps, int]) -> tuple[int, int]:
+        """``(s, n)`` with ``terms = s * value(n)``; ``terms`` non-empty."""
+        content = 0
+        for c in terms.values():
+            content = math.gcd(content, c)
+        if terms[max(terms)] < 0:
+            content = -content
+        prim = terms if content == 1 else {e: c // content for e, c in terms.items()}
+        key = frozenset(prim.items())
+        found = self.poly_memo.get(key)
+        if found is None:
+            found = self.poly_memo[key] = self._factor(prim)
+        s, n = self.scaled(content, found[1])
+        return s * found[0], n
+
+    def _factor(self, terms: dict[Exps, int]) -> tuple[int, int]:
+        """``(s, n)`` with ``terms = s * value(n)``: Horner in the most frequent variable."""
+        if len(terms) == 1:
+            (e, c), = terms.items()
+            if not any(e):
+                return (-1 if c < 0 else 1), self.const(abs(c))
+            return self.scaled(c, self.monomial(e))
+        counts = [0] * self.nvars
+        for e in terms:
+            for v, k in enumerate(e):
+                if k:
+                    counts[v] += 1
+        v = max(range(self.nvars), key=lambda j: (counts[j], -j))
+        groups: dict[int, dict[Exps, int]] = {}
+        for e, c in terms.items():
+            groups.setdefault(e[v], {})[e[:v] + (0,) + e[v + 1:]] = c
+        ks = sorted(groups, reverse=True)
+        s, n = self.poly(groups[ks[0]])
+        for hi, lo in zip(ks, ks[1:], strict=False):
+            n = self.emit(("mul", self.power(v, hi - lo), n))
+            sr, nr = self.poly(groups[lo])
+            s, n = self.signed_sum(sr, nr, s, n)
+        if ks[-1]:
+            n = self.emit(("mul", self.power(v, ks[-1]), n))
+        return s, n
+
+
+def build_program(term_sets: Sequence[Mapping[Exps, int]], denominators: Sequence[int],
+                  nvars: int) -> Program:
+    """One SLP evaluating ``terms_k / denominators_k`` for every ``k`` (see the module doc)."""
+    b = _Builder(nvars)
+    outputs, depths = [], []
+    for terms, den in zip(term_sets, denominators, strict=True):
+        terms = {tuple(e): int(c) for e, c in terms.items() if c}
+        if not terms:
+            node = b.const(0)
+        else:
+            s, node = b.poly(terms)
+            if s < 0:
+                node = b.emit(("sub", b.const(0), node))
+        outputs.append(node)
+        depths.append(b.depth[node] + (1 if den != 1 else 0))
+    return Program(nvars, tuple(b.ops), tuple(outputs), tuple(int(d) for d in denominators),
+                   tuple(depths))
+
+
+def absolute_program(program: Program) -> Program:
+    """The program of ``M(x)``: inputs ``|x|``, constants ``|c|``, ``sub`` → ``add``.
+
+    Its inputs are the absolute values of the original inputs (the caller passes ``|x|``)."""
+    ops = []
+    for op in program.ops:
+        if op[0] == "const":
+            ops.append(("const", abs(op[1])))
+        elif op[0] == "sub":
+            ops.append(("add", op[1], op[2]))
+        else:
+            ops.append(op)
+    return Program(program.nvars, tuple(ops), program.outputs, program.denominators, program.depths)

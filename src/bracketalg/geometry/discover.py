@@ -1,0 +1,764 @@
+"""Theorem discovery in the homogeneous components of the bracket algebra.
+
+Section 4.2 (Algorithm 3) of Bondyfalat–Mourrain–Papadopoulo: the theorems of a configuration
+are homogeneous bracket relations of small degree.  For every *support* (multiset of letters:
+points, ``H``, ``Q``, or in the plane ``I``, ``J``) the monomials with that support form a
+*homogeneous component*; a relation Σ u_k m_k = 0 that holds on the configuration is a
+linear condition on ``u``.  Here the reduction by the reductor set is replaced by its
+equivalent on instances: the monomials are evaluated on random instances of the
+configuration (GF(p), p = 1 mod 4, so that ``I``, ``J`` exist) and the kernel is taken.
+
+Three subspaces of the coefficient space of a component (all monomials ``M`` of the support)
+are separated:
+
+* the identities of the bracket ring (Grassmann–Plücker, and Cramer-type identities between
+  brackets and ``H``): the kernel of the evaluation at *generic* points.  A basis of the
+  component free of them is chosen among the standard monomials -- bracket parts that are
+  standard tableaux (straightening law, :mod:`bracketalg.algebra.tableaux`) times ``H``/``Q``
+  factors -- as the pivot columns of the generic evaluation matrix (for pure bracket
+  components these are all the standard tableaux, by the straightening law);
+* the multiples of lower-degree relations (including the degree-1 consequences of the
+  hypotheses): products of every relation found at a sub-support with the monomials of the
+  complementary support;
+* the new relations: the kernel modulo the two others.  Each is reported as a sparse integer
+  form (single monomials, binomials from proportional columns, table properties, LLL-reduced
+  kernel vectors; sparsest first), with the other sparse forms congruent to it (modulo the
+  two subspaces above) as ``equivalent``.
+
+Certificates: a reported relation is non-zero at a generic integer point (so it is not an
+identity: deterministic) and independent, mod p, of the multiples of lower relations (which
+implies independence over QQ).  That it holds on the configuration is checked, unless
+``fast``, by exact evaluation at rational instances (probabilistic: a false relation of
+degree d survives a random instance with probability at most d / (size of the sampling
+range) each time); the kernel being complete holds with probability >= 1 - n d / p.
+"""
+
+from __future__ import annotations
+
+import math
+import random
+import time
+from collections import Counter
+from collections.abc import Callable, Iterable, Mapping, Sequence
+from concurrent.futures import Executor
+from dataclasses import dataclass, field
+from itertools import combinations, combinations_with_replacement
+from typing import Any
+
+import flint
+
+from bracketalg.algebra.linalg import PRIME_1_MOD_4, IncrementalEchelon, lll_reduce
+from bracketalg.errors import InputError, TooExpensiveError
+from bracketalg.geometry.brackets import (
+    Bracket,
+    BracketExpression,
+    Factor,
+    HForm,
+    Monomial,
+    QForm,
+    canonical_factors,
+    evaluate_factor,
+    point_names_ok,
+    sqrt_minus_one,
+)
+from bracketalg.geometry.interpret import PRIORITY, Facts, Property, candidate_properties, read
+from bracketalg.parallel import map_unordered
+
+GROUPS = ("projective", "affine", "euclidean")
+#: Components are batched into tasks of about this estimated cost (microseconds): Dask
+#: spends 2-4 ms per task, so tasks of ~50 ms keep its overhead under 10%.
+BATCH_COST = 50_000
+#: At most this many equivalent forms are listed with a relation.
+MAX_EQUIVALENT = 8
+Support = tuple[tuple[str, int], ...]
+
+
+def extra_letters(group: str, dimension: int) -> tuple[str, ...]:
+    """The letters besides points: none (projective), ``H`` (affine), and for the Euclidean
+    group ``I``, ``J`` in the plane (they stand for ``Q``, and ``|P I J|`` for ``H(P)``) or
+    ``H``, ``Q`` in space."""
+    if group not in GROUPS:
+        raise InputError(f"unknown group {group!r}: expected one of {', '.join(GROUPS)}")
+    if group == "projective":
+        return ()
+    if group == "affine":
+        return ("H",)
+    return ("I", "J") if dimension == 2 else ("H", "Q")
+
+
+# -- components ---------------------------------------------------------------------------
+
+@dataclass(frozen=True)
+class Component:
+    """The monomials of one support; the first ``candidates`` are the standard ones."""
+
+    support: Support
+    degree: int
+    monomials: tuple[Monomial, ...]
+    candidates: int
+
+    @property
+    def pure_brackets(self) -> bool:
+        return not any(x in ("H", "Q") for x, _ in self.support)
+
+
+def all_factors(points: Sequence[str], dimension: int, letters: Sequence[str]) -> list[Factor]:
+    """Every bracket, ``H(P)`` and ``Q(P, R)`` over the points and letters, in canonical order."""
+    bracket_letters = list(points) + [x for x in ("I", "J") if x in letters]
+    out: list[Factor] = [Bracket(c) for c in combinations(bracket_letters, dimension + 1)]
+    if "H" in letters:
+        out += [HForm(x) for x in points]
+    if "Q" in letters:
+        out += [QForm(a, b) for a, b in combinations_with_replacement(points, 2)]
+    return out
+
+
+def _is_standard(factors: Sequence[Factor], rank: Mapping[str, int]) -> bool:
+    """The bracket rows (sorted, in lexicographic order) have non-decreasing columns."""
+    rows = [[rank[x] for x in f.letters] for f in factors if isinstance(f, Bracket)]
+    return all(a <= b for r, s in zip(rows, rows[1:], strict=False)
+               for a, b in zip(r, s, strict=True))
+
+
+def enumerate_components(points: Sequence[str], dimension: int, degree: int,
+                         letters: Sequence[str] = (), max_monomials: int = 500_000
+                         ) -> list[Component]:
+    """The homogeneous components of monomials with exactly ``degree`` factors.
+
+    A factor is a bracket of ``dimension + 1`` distinct letters (points, and ``I``, ``J``
+    when in ``letters``), ``H(P)`` or ``Q(P, R)``.  Components are sorted by support.
+    """
+    factors = all_factors(points, dimension, letters)
+    count = math.comb(len(factors) + degree - 1, degree)
+    if count > max_monomials:
+        raise TooExpensiveError(
+            f"{count} monomials of degree {degree} over {len(factors)} factors: restrict the "
+            f"points (--points) or raise the limit (--max-monomials {count})")
+    rank = {x: k for k, x in enumerate(list(points) + ["I", "J"])}
+    groups: dict[Support, list[tuple[Factor, ...]]] = {}
+    for idx in combinations_with_replacement(range(len(factors)), degree):
+        fs = tuple(factors[i] for i in idx)
+        key = tuple(sorted(Counter(x for f in fs for x in f.support).items(),
+                           key=lambda xm: _support_key(xm[0], rank)))
+        groups.setdefault(key, []).append(fs)
+    out = []
+    for key in sorted(groups, key=lambda s: [(_support_key(x, rank), m) for x, m in s]):
+        monos = groups[key]
+        std = [m for m in monos if _is_standard(m, rank)]
+        rest = [m for m in monos if not _is_standard(m, rank)]
+        out.append(Component(key, degree, tuple(Monomial(m) for m in std + rest), len(std)))
+    return out
+
+
+def _support_key(letter: str, rank: Mapping[str, int]) -> tuple[int, int]:
+    return ({"H": 1, "Q": 2}.get(letter, 0), rank.get(letter, -1))
+
+
+def _sub_multiset(small: Support, big: Mapping[str, int]) -> dict[str, int] | None:
+    rest = dict(big)
+    for x, m in small:
+        if rest.get(x, 0) < m:
+            return None
+        rest[x] -= m
+    return {x: m for x, m in rest.items() if m}
+
+
+# -- results ------------------------------------------------------------------------------
+
+@dataclass(frozen=True)
+class Reading:
+    """A relation in one sparse form with its geometric reading (``None`` when unmatched)."""
+
+    relation: BracketExpression
+    interpretation: str | None
+
+    def to_json(self) -> dict:
+        return {"relation": str(self.relation), "interpretation": self.interpretation}
+
+
+@dataclass(frozen=True)
+class Relation:
+    """A relation of a component, its reading, and the other sparse forms congruent to it
+    modulo ring identities and multiples of lower-degree relations."""
+
+    relation: BracketExpression
+    interpretation: str | None
+    equivalent: tuple[Reading, ...] = ()
+    hypothesis: bool = False
+    verified: bool | None = None  # None: not checked (fast mode)
+
+    def readings(self) -> list[str]:
+        return [r for r in [self.interpretation, *(e.interpretation for e in self.equivalent)] if r]
+
+    def to_json(self) -> dict:
+        return {"relation": str(self.relation), "interpretation": self.interpretation,
+                "equivalent": [e.to_json() for e in self.equivalent], "verified": self.verified}
+
+
+@dataclass(frozen=True)
+class ComponentResult:
+    """What one component gave: its standard basis, the dimensions, its relations."""
+
+    support: Support
+    degree: int
+    monomials: tuple[Monomial, ...]  # the basis free of ring identities
+    relation_dimension: int  # dim of the relations of the configuration in this component
+    lower_dimension: int  # ... of which multiples of lower-degree relations
+    relations: tuple[Relation, ...]  # new relations (hypotheses included, flagged)
+    seconds: float = 0.0
+    unresolved: int = 0  # new relations for which no integer form was recovered
+
+    def to_json(self) -> dict:
+        out = {"support": dict(self.support), "degree": self.degree,
+               "monomials": [str(m) for m in self.monomials],
+               "relation_dimension": self.relation_dimension,
+               "lower_dimension": self.lower_dimension,
+               "relations": [r.to_json() for r in self.relations if not r.hypothesis]}
+        if self.unresolved:
+            out["unresolved"] = self.unresolved
+        return out
+
+
+@dataclass(frozen=True)
+class Discovery:
+    components: tuple[ComponentResult, ...]
+    seed: int
+    seconds: float
+    group: str = "projective"
+
+    @property
+    def theorems(self) -> list[Relation]:
+        return [r for c in self.components for r in c.relations if not r.hypothesis]
+
+    @property
+    def hypotheses(self) -> list[Relation]:
+        return [r for c in self.components for r in c.relations if r.hypothesis]
+
+    def to_json(self) -> dict:
+        return {"components": [c.to_json() for c in self.components],
+                "hypotheses": [dict(r.to_json(), support=dict(c.support), degree=c.degree)
+                               for c in self.components for r in c.relations if r.hypothesis],
+                "group": self.group, "seed": self.seed, "seconds": round(self.seconds, 3)}
+
+
+# -- the per-component computation ---------------------------------------------------------
+
+@dataclass(frozen=True)
+class Context:
+    """Everything a worker needs besides the component (plain, picklable data)."""
+
+    dimension: int
+    order: tuple[str, ...]  # point order (the tableau order; I, J after)
+    p: int
+    instances: tuple[dict, ...]  # configuration instances, coordinates ints mod p
+    generic: tuple[dict, ...]  # generic points, ints mod p
+    exact: tuple[dict, ...] = ()  # rational instances for verification (empty: fast)
+    facts: Facts = field(default_factory=Facts)
+    is_hypothesis: Callable[[Property], bool] | None = None
+
+    @property
+    def i_unit(self) -> int:
+        return sqrt_minus_one(self.p)
+
+
+@dataclass(frozen=True)
+class Job:
+    component: Component
+    multiples: tuple[BracketExpression, ...]  # lower relations times complementary monomials
+
+
+def _evaluate_rows(monomials: Sequence[Monomial], instances: Sequence[Mapping], ctx: Context
+                   ) -> list[list[int]]:
+    p, dim, i_unit = ctx.p, ctx.dimension, ctx.i_unit
+    factors = {f for m in monomials for f in m.factors}
+    rows = []
+    for inst in instances:
+        vals = {f: int(evaluate_factor(f, inst, dim, i_unit)) % p for f in factors}
+        row = []
+        for m in monomials:
+            v = 1
+            for f in m.factors:
+                v = v * vals[f] % p
+            row.append(v)
+        rows.append(row)
+    return rows
+
+
+def _matrix(rows: Sequence[Sequence[int]], ncols: int, p: int) -> flint.nmod_mat:
+    return flint.nmod_mat(len(rows), ncols, [x for r in rows for x in r], p)
+
+
+def _rational_reconstruct(a: int, p: int) -> tuple[int, int] | None:
+    """(n, d) with n / d = a mod p, |n|, d < sqrt(p / 2) (Wang's algorithm), or None."""
+    bound = math.isqrt(p // 2)
+    r0, r1, s0, s1 = p, a % p, 0, 1
+    while r1 > bound:
+        q = r0 // r1
+        r0, r1, s0, s1 = r1, r0 - q * r1, s1, s0 - q * s1
+    if s1 == 0 or abs(s1) > bound or math.gcd(r1, abs(s1)) != 1:
+        return None
+    return (r1, s1) if s1 > 0 else (-r1, -s1)
+
+
+def _small_ratio(a: int, b: int, p: int, limit: int = 1000) -> tuple[int, int] | None:
+    """(u, v) small with u * a + v * b = 0 mod p, or None."""
+    rr = _rational_reconstruct(-b * pow(a, -1, p) % p, p)  # u / v = -b / a
+    if rr is None or abs(rr[0]) > limit or rr[1] > limit:
+        return None
+    return rr
+
+
+class _Space:
+    """Vectors of F_p^r modulo a subspace (an incremental echelon basis)."""
+
+    def __init__(self, r: int, p: int, base: IncrementalEchelon | None = None):
+        self.ech = IncrementalEchelon(ncols=r, p=p, rows=dict(base.rows) if base else {})
+
+    def contains(self, x: Sequence[int]) -> bool:
+        return not any(self.ech.reduce(x))
+
+    def add(self, x: Sequence[int]) -> bool:
+        return self.ech.add(x)
+
+    def copy(self) -> _Space:
+        return _Space(self.ech.ncols, self.ech.p, self.ech)
+
+
+def analyze_component(job: Job, ctx: Context) -> ComponentResult:
+    """Basis, relation space, lower multiples and sparse new relations of one component."""
+    start = time.perf_counter()
+    comp = job.component
+    p = ctx.p
+    monos = comp.monomials
+    n = len(monos)
+    index = {m.factors: k for k, m in enumerate(monos)}
+    rank_order = {x: k for k, x in enumerate(list(ctx.order) + ["I", "J"])}
+    need = comp.candidates + 3
+    if len(ctx.generic) < need or len(ctx.instances) < need:
+        raise ValueError(f"component {dict(comp.support)} needs {need} instances")
+    # 1. ring identities: the generic evaluation; its RREF maps M to basis coordinates
+    gen = _matrix(_evaluate_rows(monos, ctx.generic[:need], ctx), n, p)
+    rref, r = gen.rref()
+    rows_r = [[int(x) for x in row] for row in rref.tolist()[:r]]
+    pivots = [next(j for j, x in enumerate(row) if x) for row in rows_r]
+    if comp.pure_brackets and pivots != list(range(comp.candidates)):
+        raise RuntimeError(f"standard monomials of {dict(comp.support)} are not a basis "
+                           "(straightening law violated: evaluation bug)")
+    basis = tuple(monos[j] for j in pivots)
+
+    def coords(vec: Mapping[int, int]) -> list[int]:
+        return [sum(row[j] * c for j, c in vec.items()) % p for row in rows_r]
+
+    def to_vec(expr: BracketExpression) -> dict[int, int]:
+        out: dict[int, int] = {}
+        for c, m in expr.terms:
+            sign, fs = canonical_factors(m.factors, rank_order)
+            if sign:
+                out[index[fs]] = out.get(index[fs], 0) + sign * c
+        return {j: c for j, c in out.items() if c}
+
+    # 2. relations on the configuration (in basis coordinates)
+    conf_rows = _evaluate_rows(monos, ctx.instances[:need], ctx)
+    e_basis = _matrix([[row[j] for j in pivots] for row in conf_rows], r, p)
+    kernel, k = e_basis.nullspace()
+    if k == 0:
+        return ComponentResult(comp.support, comp.degree, basis, 0, 0, (),
+                               time.perf_counter() - start)
+    kcols = kernel.tolist()
+    kernel_vectors = [[int(kcols[i][j]) for i in range(r)] for j in range(k)]
+
+    def vanishes(x: Sequence[int]) -> bool:
+        return all(sum(int(row[j]) * c for j, c in zip(pivots, x, strict=True)) % p == 0
+                   for row in conf_rows)
+
+    # 3. multiples of lower-degree relations
+    lower = _Space(r, p)
+    for expr in job.multiples:
+        x = coords(to_vec(expr))
+        if not vanishes(x):
+            raise RuntimeError(f"a lower relation's multiple {expr} does not vanish")
+        lower.add(x)
+    l_dim = lower.ech.rank
+    new = k - l_dim
+    if new == 0:
+        return ComponentResult(comp.support, comp.degree, basis, k, l_dim, (),
+                               time.perf_counter() - start)
+
+    # 4. sparse candidates: vanishing monomials, binomials, table properties, LLL vectors
+    props = candidate_properties(dict(comp.support), ctx.dimension, ctx.order)
+    prop_vecs = [(pr, to_vec(pr.expression)) for pr in props]
+    prop_coords = {pr.expression: coords(v) for pr, v in prop_vecs}
+    cands: list[tuple[dict[int, int], Property | None]] = []
+    columns: dict[tuple[int, ...], list[int]] = {}
+    for j in range(n):
+        col = [row[j] for row in conf_rows]
+        lead = next((x for x in col if x), None)
+        if lead is None:
+            cands.append(({j: 1}, None))
+            continue
+        inv = pow(lead, -1, p)
+        columns.setdefault(tuple(x * inv % p for x in col), []).append(j)
+    for group in columns.values():
+        row0 = next(i for i, row in enumerate(conf_rows) if row[group[0]])
+        for a, b in combinations(group, 2):
+            ratio = _small_ratio(conf_rows[row0][a], conf_rows[row0][b], p)
+            if ratio is not None:
+                cands.append(({a: ratio[0], b: ratio[1]}, None))
+    cands += [(v, pr) for pr, v in prop_vecs]
+    cands += [({pivots[i]: c for i, c in enumerate(vec) if c}, None)
+              for vec in _short_integer_basis(kernel_vectors, p)]
+
+    def reading(x: Sequence[int]) -> Property | None:
+        """The table property proportional to x modulo ring identities only."""
+        found = read(props, lambda e: _proportional(x, prop_coords[e], p), ctx.facts)
+        return found[0] if found else None
+
+    scored = []
+    seen: set[tuple] = set()
+    for vec, prop in cands:
+        ident = tuple(sorted(_expression(vec, range(n)).terms))
+        if ident in seen:
+            continue
+        seen.add(ident)
+        x = coords(vec)
+        if not any(x) or (prop is not None and not vanishes(x)):
+            continue  # a ring identity (e.g. a binomial Grassmann–Plücker relation) or false
+        rd = reading(x)
+        key = (len(vec), rd is None, PRIORITY.index(rd.name) if rd else 0,
+               max(abs(c) for c in vec.values()), sorted(vec.items()))
+        scored.append((key, vec, x, rd))
+    scored.sort(key=lambda t: t[0])
+
+    space = lower.copy()
+    chosen: list[tuple[dict[int, int], list[int], Property | None, _Space]] = []
+    others = []
+    for _, vec, x, rd in scored:
+        if lower.contains(x):
+            continue
+        if len(chosen) < new and space.add(x):
+            with_s = lower.copy()
+            with_s.add(x)
+            chosen.append((vec, x, rd, with_s))
+        else:
+            others.append((vec, x, rd))
+    relations = []
+    for vec, _x, rd, with_s in chosen:
+        expr = _expression(vec, monos)
+        eq: dict[str, tuple[Reading, Property | None]] = {}
+        for vec2, x2, rd2 in others:
+            if not with_s.contains(x2) or (rd2 is not None and str(rd2) == str(rd)):
+                continue
+            form = _expression(vec2, monos)
+            eq.setdefault(str(rd2) if rd2 is not None else str(form),
+                          (Reading(form, str(rd2) if rd2 is not None else None), rd2))
+        equivalent = sorted(eq.values(), key=lambda t: (t[1] is None, len(t[0].relation.terms)))
+        props_here = [q for q in [rd, *(q for _, q in equivalent)] if q is not None]
+        hyp = ctx.is_hypothesis is not None and any(ctx.is_hypothesis(q) for q in props_here)
+        verified = None
+        if ctx.exact:
+            verified = all(_exact_zero(expr, inst, ctx.dimension) for inst in ctx.exact)
+        relations.append(Relation(expr, str(rd) if rd is not None else None,
+                                  tuple(e for e, _ in equivalent[:MAX_EQUIVALENT]), hyp, verified))
+    return ComponentResult(comp.support, comp.degree, basis, k, l_dim, tuple(relations),
+                           time.perf_counter() - start, new - len(relations))
+
+
+def _proportional(x: Sequence[int], y: Sequence[int], p: int) -> bool:
+    """x and y are non-zero and proportional mod p."""
+    ref = next((k for k, a in enumerate(x) if a), None)
+    if ref is None or not y[ref]:
+        return False
+    return all((a * y[ref] - x[ref] * b) % p == 0 for a, b in zip(x, y, strict=True))
+
+
+def _expression(vec: Mapping[int, int], monos: Sequence[Monomial]) -> BracketExpression:
+    """The relation Σ vec[j] monos[j], leading coefficient positive."""
+    items = sorted(vec.items())
+    sign = -1 if items and items[0][1] < 0 else 1
+    return BracketExpression(tuple((sign * c, monos[j]) for j, c in items if c))
+
+
+def _short_integer_basis(vectors: Sequence[Sequence[int]], p: int) -> list[list[int]]:
+    """Small integer vectors spanning the same space as ``vectors`` mod p.
+
+    The reduced echelon basis is lifted to QQ by rational reconstruction (the kernel of an
+    integer matrix has a rational echelon basis; its entries are recovered when their
+    heights are below sqrt(p/2)), cleared of denominators and LLL-reduced.  Rows that do not
+    lift are dropped -- the caller then reports fewer relations than the kernel holds.
+    """
+    if not vectors:
+        return []
+    r = len(vectors[0])
+    mat = flint.nmod_mat(len(vectors), r, [x for v in vectors for x in v], p)
+    red, rank = mat.rref()
+    lifted = []
+    for row in red.tolist()[:rank]:
+        fracs = []
+        for x in row:
+            rr = _rational_reconstruct(int(x), p)
+            if rr is None:
+                break
+            fracs.append(rr)
+        else:
+            den = math.lcm(*(d for _, d in fracs))
+            lifted.append([num * (den // d) for num, d in fracs])
+    return lll_reduce(lifted) if lifted else []
+
+
+def _exact_zero(expr: BracketExpression, instance: Mapping[str, Sequence], dimension: int) -> bool:
+    """Does ``expr`` vanish exactly at a rational instance?  With I, J: in QQ[i]/(i^2 + 1)."""
+    letters = expr.letters
+    if not ({"I", "J"} & letters):
+        return expr.evaluate(instance, dimension) == 0
+    ctx = flint.fmpq_mpoly_ctx.get(("i",), "degrevlex")
+    (i,) = ctx.gens()
+    value = expr.evaluate(instance, dimension, i_unit=i)
+    return (value % (i * i + 1)) == 0
+
+
+# -- hypotheses of a configuration ---------------------------------------------------------
+
+@dataclass(frozen=True)
+class HypothesisTable:
+    """Which table properties the constraints of a configuration state directly.
+
+    ``lines``/``planes``/``circles`` are the point sets of the configuration's objects (a
+    plane holds the points of its lines, a midpoint lies on its segment's line);
+    ``parallel``/``perpendicular`` pairs of point sets of lines given parallel/perpendicular.
+    """
+
+    lines: tuple[frozenset[str], ...] = ()
+    planes: tuple[frozenset[str], ...] = ()
+    circles: tuple[frozenset[str], ...] = ()
+    parallel: tuple[tuple[frozenset[str], frozenset[str]], ...] = ()
+    perpendicular: tuple[tuple[frozenset[str], frozenset[str]], ...] = ()
+    midpoints: frozenset[tuple[str, frozenset[str]]] = frozenset()
+
+    def __call__(self, prop: Property) -> bool:
+        sets = [frozenset(a) for a in prop.args]
+        if prop.name == "collinear":
+            return any(sets[0] <= s for s in self.lines)
+        if prop.name == "coplanar":
+            return (any(sets[0] <= s for s in self.planes)
+                    or any(len(sets[0] & s) >= 3 for s in self.lines))
+        if prop.name == "midpoint":
+            return (prop.args[0][0], sets[1]) in self.midpoints
+        if prop.name == "concyclic":
+            return any(sets[0] <= s for s in self.circles)
+        if prop.name in ("parallel", "perpendicular"):
+            pairs = self.parallel if prop.name == "parallel" else self.perpendicular
+            a, b = sets
+            return any((a <= s and b <= t) or (a <= t and b <= s) for s, t in pairs)
+        return False
+
+    @classmethod
+    def from_configuration(cls, config) -> HypothesisTable:
+        """The table of a :class:`bracketalg.geometry.config.Configuration`."""
+        cfg = config.normalized
+        kinds = cfg.kinds
+        on: dict[str, set[str]] = {o.name: set() for o in cfg.objects if o.kind != "point"}
+        line_in_plane: list[tuple[str, str]] = []
+        midpoint_lines, midpoints = [], set()
+        for c in cfg.constraints:
+            if c.kind == "on" and kinds[c.args[0]] == "point":
+                on[c.args[1]].add(c.args[0])
+            elif c.kind == "on" and kinds[c.args[0]] == "line" and kinds[c.args[1]] == "plane":
+                line_in_plane.append((c.args[0], c.args[1]))
+            elif c.kind == "midpoint":
+                midpoint_lines.append(frozenset(c.args))
+                midpoints.add((c.args[0], frozenset(c.args[1:])))
+        for line, plane in line_in_plane:
+            on[plane] |= on[line]
+
+        def of(kind: str) -> tuple[frozenset[str], ...]:
+            return tuple(frozenset(s) for name, s in on.items() if kinds[name] == kind)
+
+        def pairs(kind: str):
+            return tuple((frozenset(on[a]), frozenset(on[b])) for c in cfg.constraints
+                         if c.kind == kind and len(c.args) == 2
+                         and kinds[c.args[0]] == kinds[c.args[1]] == "line"
+                         for a, b in [c.args])
+
+        return cls(of("line") + tuple(midpoint_lines), of("plane"), of("circle"),
+                   pairs("parallel"), pairs("perpendicular"), frozenset(midpoints))
+
+
+def facts_of(config) -> Facts:
+    """The midpoints of a configuration, for the reader (harmonic + midpoint = parallel)."""
+    return Facts(frozenset(tuple(c.args) for c in config.normalized.constraints
+                           if c.kind == "midpoint"))
+
+
+# -- driving the search ---------------------------------------------------------------------
+
+def plan_components(points: Sequence[str], dimension: int, degree: int, group: str = "projective",
+                    max_monomials: int = 500_000) -> list[list[Component]]:
+    """The components of degrees 1..degree (one list per degree)."""
+    point_names_ok(points)
+    if len(set(points)) != len(points):
+        raise InputError("repeated point names")
+    if degree < 1:
+        raise InputError(f"the degree must be at least 1, not {degree}")
+    letters = extra_letters(group, dimension)
+    return [enumerate_components(points, dimension, d, letters, max_monomials)
+            for d in range(1, degree + 1)]
+
+
+def instances_needed(components: Iterable[Iterable[Component]]) -> int:
+    """How many instances the largest component needs (its standard monomials + 3)."""
+    return max((c.candidates + 3 for layer in components for c in layer), default=3)
+
+
+def generic_points(points: Sequence[str], dimension: int, count: int, p: int, seed: int
+                   ) -> list[dict[str, tuple[int, ...]]]:
+    """Random points of GF(p)^(dimension+1): instances of no constraint (for ring identities)."""
+    rng = random.Random(f"generic-{seed}")
+    return [{x: tuple(rng.randrange(1, p) for _ in range(dimension + 1)) for x in points}
+            for _ in range(count)]
+
+
+def _mod_p(value: Any, p: int) -> int:
+    if isinstance(value, flint.fmpq):
+        return int(value.p) * pow(int(value.q), -1, p) % p
+    return int(value) % p
+
+
+def _run_batch(task: tuple[tuple[Job, ...], Context]) -> list[ComponentResult]:
+    jobs, ctx = task
+    return [analyze_component(job, ctx) for job in jobs]
+
+
+def _batches(jobs: Sequence[Job], limit: int) -> list[tuple[Job, ...]]:
+    out: list[tuple[Job, ...]] = []
+    current: list[Job] = []
+    cost = 0
+    for job in jobs:
+        c = job.component
+        current.append(job)
+        # measured: ~0.15 ms fixed, then ~25 us per monomial evaluation and factor
+        cost += 150 + 25 * len(c.monomials) * (c.candidates + 3) * c.degree
+        if cost >= limit:
+            out.append(tuple(current))
+            current, cost = [], 0
+    if current:
+        out.append(tuple(current))
+    return out
+
+
+def run_components(layers: Sequence[Sequence[Component]], ctx: Context,
+                   executor: Executor | None = None,
+                   on_result: Callable[[ComponentResult, int, int], None] | None = None,
+                   seed: int = 0, group: str = "projective", batch_cost: int = BATCH_COST
+                   ) -> Discovery:
+    """Analyse the components degree by degree (a degree needs the relations below it).
+
+    Within a degree the components are independent jobs on ``executor`` (``None``: serial);
+    jobs cheaper than ``batch_cost`` are batched.  ``on_result(result, done, total)`` is
+    called as each component finishes.  The result does not depend on the executor.
+    """
+    start = time.perf_counter()
+    rank = {x: k for k, x in enumerate(list(ctx.order) + ["I", "J"])}
+    by_support = {c.support: c for layer in layers for c in layer}
+    found: list[tuple[Support, int, BracketExpression]] = []
+    results: list[ComponentResult] = []
+    total = sum(len(layer) for layer in layers)
+    for layer in layers:
+        jobs = [Job(c, _multiples(c, found, by_support, rank)) for c in layer]
+        batch_results: dict[int, list[ComponentResult]] = {}
+        for i, res in map_unordered(_run_batch, [(b, ctx) for b in _batches(jobs, batch_cost)],
+                                    executor):
+            batch_results[i] = res
+            for cr in res:
+                results.append(cr)
+                if on_result is not None:
+                    on_result(cr, len(results), total)
+        for i in sorted(batch_results):
+            for cr in batch_results[i]:
+                found += [(cr.support, cr.degree, r.relation) for r in cr.relations]
+    order = {c.support: k for k, c in enumerate(c for layer in layers for c in layer)}
+    results.sort(key=lambda cr: order[cr.support])
+    return Discovery(tuple(results), seed, time.perf_counter() - start, group)
+
+
+def _multiples(comp: Component, found: Sequence[tuple[Support, int, BracketExpression]],
+               by_support: Mapping[Support, Component], rank: Mapping[str, int]
+               ) -> tuple[BracketExpression, ...]:
+    """Every lower relation with support inside comp's, times the complementary monomials."""
+    big = dict(comp.support)
+    out = []
+    for support, degree, rel in found:
+        if degree >= comp.degree:
+            continue
+        rest = _sub_multiset(support, big)
+        if rest is None:
+            continue
+        key = tuple(sorted(rest.items(), key=lambda xm: _support_key(xm[0], rank)))
+        other = by_support.get(key)
+        if other is None:
+            continue
+        for m in other.monomials[:other.candidates]:
+            out.append(BracketExpression(tuple((c, mono * m) for c, mono in rel.terms)))
+    return tuple(out)
+
+
+def discover_instances(instances: Sequence[Mapping[str, Sequence]], dimension: int, degree: int,
+                       *, points: Sequence[str] | None = None, group: str = "projective",
+                       exact: Sequence[Mapping[str, Sequence]] = (), facts: Facts | None = None,
+                       is_hypothesis: Callable[[Property], bool] | None = None,
+                       executor: Executor | None = None, seed: int = 0, p: int = PRIME_1_MOD_4,
+                       on_result: Callable[[ComponentResult, int, int], None] | None = None,
+                       max_monomials: int = 500_000) -> Discovery:
+    """Discover the relations of degree <= ``degree`` holding on given instances.
+
+    ``instances`` map point names to homogeneous coordinates (ints mod ``p``, ``fmpq`` or
+    ints); there must be :func:`instances_needed` of them.  ``exact`` are rational instances
+    used to verify every reported relation (empty: no verification).
+    """
+    names = list(points) if points is not None else list(instances[0])
+    layers = plan_components(names, dimension, degree, group, max_monomials)
+    need = instances_needed(layers)
+    if len(instances) < need:
+        raise ValueError(f"{len(instances)} instances given, {need} needed")
+    ctx = Context(
+        dimension=dimension, order=tuple(names), p=p,
+        instances=tuple({x: tuple(_mod_p(v, p) for v in inst[x]) for x in names}
+                        for inst in instances[:need]),
+        generic=tuple(generic_points(names, dimension, need, p, seed)),
+        exact=tuple({x: tuple(inst[x]) for x in names} for inst in exact),
+        facts=facts or Facts(), is_hypothesis=is_hypothesis)
+    return run_components(layers, ctx, executor, on_result, seed, group)
+
+
+def discover(config, degree: int, *, group: str = "projective",
+             points: Sequence[str] | None = None, executor: Executor | None = None,
+             seed: int = 0, fast: bool = False, verify_instances: int = 2,
+             on_result: Callable[[ComponentResult, int, int], None] | None = None,
+             max_monomials: int = 500_000) -> Discovery:
+    """Discover the relations of degree <= ``degree`` of a configuration.
+
+    Instances come from :func:`bracketalg.geometry.realize.sample_instances` (GF(p) for the
+    search; ``verify_instances`` rational ones for the exact check, skipped when ``fast``).
+    Relations stated by the constraints are flagged as hypotheses.
+    """
+    from bracketalg.geometry.planner import plan as make_plan
+    from bracketalg.geometry.realize import sample_instances
+
+    all_points = [o.name for o in config.objects if o.kind == "point" and not o.auxiliary]
+    names = list(points) if points else all_points
+    unknown = [x for x in names if x not in all_points]
+    if unknown:
+        raise InputError(f"not points of the configuration: {', '.join(unknown)}")
+    layers = plan_components(names, config.dimension, degree, group, max_monomials)
+    need = instances_needed(layers)
+    p = PRIME_1_MOD_4
+    plan = make_plan(config, seed=seed, p=p)
+    instances = sample_instances(config, need, p=p, seed=seed, plan=plan)
+    exact = [] if fast else sample_instances(config, verify_instances, seed=seed + 1, plan=plan)
+    ctx = Context(
+        dimension=config.dimension, order=tuple(names), p=p,
+        instances=tuple({x: tuple(_mod_p(v, p) for v in inst[x]) for x in names}
+                        for inst in instances),
+        generic=tuple(generic_points(names, config.dimension, need, p, seed)),
+        exact=tuple({x: tuple(inst[x]) for x in names} for inst in exact),
+        facts=facts_of(config), is_hypothesis=HypothesisTable.from_configuration(config))
+    return run_components(layers, ctx, executor, on_result, seed, group)

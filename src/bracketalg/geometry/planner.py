@@ -1,0 +1,329 @@
+"""Constructive order with backtracking (Bondyfalat, Mourrain, Papadopoulo, section 4.1).
+
+Repeatedly build an unbuilt object of minimal degree of freedom (ties: smallest dimension,
+then most active constraints -- those whose other objects are all built), placing it at random
+(:mod:`bracketalg.geometry.realize`).  A constraint becomes *active* for the last of its
+objects to be built; only the objects it activates have their degree of freedom recomputed,
+so the work grows with the number of constraints (plus a heap: n log n).  When a choice leads
+to a degenerate component (an object equal to another of its kind, or whose constraints have
+become inconsistent) the planner undoes the steps back to the last choice with an untried
+alternative of the same degree of freedom and dimension, as the paper does.
+"""
+
+from __future__ import annotations
+
+import heapq
+import random
+from collections.abc import Sequence
+from dataclasses import dataclass, field
+from typing import Any
+
+import networkx as nx
+
+from bracketalg.algebra.linalg import DEFAULT_PRIME
+from bracketalg.errors import InfeasibleError
+from bracketalg.geometry.config import Configuration, Constraint
+from bracketalg.geometry.dof import Analysis, Field, coordinate_names, ncoords
+from bracketalg.geometry.realize import analysis_of, place
+
+
+@dataclass(frozen=True)
+class ObjectPlan:
+    """One object of the order: its degree of freedom, parents, constraints used, free
+    coordinates (the paper's independent variables) and redundant constraints."""
+
+    name: str
+    kind: str
+    dof: int
+    depends_on: tuple[str, ...]
+    constraints: tuple[Constraint, ...]
+    redundant: tuple[Constraint, ...]
+    free: tuple[str, ...]
+    analysis: Analysis = field(repr=False, compare=False)
+
+
+@dataclass(frozen=True)
+class Plan:
+    """A constructive order of a (normalized) configuration and one random realization."""
+
+    config: Configuration
+    order: tuple[str, ...]
+    objects: dict[str, ObjectPlan]
+    backtracks: int
+    realization: dict[str, tuple]
+    seed: int
+    p: int | None
+
+    @property
+    def free_parameters(self) -> int:
+        return sum(o.dof for o in self.objects.values())
+
+    @property
+    def free_variables(self) -> list[str]:
+        return [v for name in self.order for v in self.objects[name].free]
+
+    @property
+    def redundant_constraints(self) -> list[Constraint]:
+        return [c for name in self.order for c in self.objects[name].redundant]
+
+    def to_json(self) -> dict:
+        """The plan as JSON data (keys of ``bracketalg order --json``)."""
+        return {
+            "order": list(self.order),
+            "objects": {n: {"type": o.kind, "dof": o.dof, "depends_on": list(o.depends_on),
+                            "constraints": [str(c) for c in o.constraints],
+                            "free": list(o.free)}
+                        for n, o in self.objects.items()},
+            "free_parameters": self.free_parameters,
+            "free_variables": self.free_variables,
+            "redundant_constraints": [str(c) for c in self.redundant_constraints],
+            "backtracks": self.backtracks,
+            "field": f"GF({self.p})" if self.p else "QQ",
+            "realization": {n: describe_object(self.objects[n].kind, v, self.config.dimension)
+                            for n, v in self.realization.items()},
+            "seed": self.seed,
+        }
+
+    def graph(self) -> nx.DiGraph:
+        """Dependence graph: an edge parent -> child for each constraint used to build child."""
+        g = nx.DiGraph()
+        for name in self.order:
+            o = self.objects[name]
+            g.add_node(name, kind=o.kind, dof=o.dof)
+        for name in self.order:
+            for c in self.objects[name].constraints:
+                for a in c.args:
+                    if a != name:
+                        prev = g.get_edge_data(a, name, {}).get("label")
+                        label = c.kind if prev is None else f"{prev}, {c.kind}"
+                        g.add_edge(a, name, label=label)
+        return g
+
+    def to_dot(self) -> str:
+        """The graph in the paper's style: points ellipses, lines diamonds, planes boxes, grey
+        levels by degree of freedom (dark grey 3, grey 2, light grey 1, white 0)."""
+        shapes = {"point": "ellipse", "line": "diamond", "plane": "box", "circle": "circle",
+                  "sphere": "doublecircle"}
+        greys = {0: "white", 1: "lightgrey", 2: "grey", 3: "darkgrey"}
+        g = self.graph()
+        lines = ["digraph constructive_order {", "  node [style=filled];"]
+        for n, d in g.nodes(data=True):
+            colour = greys.get(d["dof"], "dimgrey")
+            lines.append(f'  "{n}" [shape={shapes[d["kind"]]}, fillcolor={colour}];')
+        for a, b, d in g.edges(data=True):
+            lines.append(f'  "{a}" -> "{b}" [label="{d["label"]}"];')
+        lines.append("}")
+        return "\n".join(lines) + "\n"
+
+
+#: Dimension of the object as a set (the paper's tie-break: points, then lines, then planes).
+GEOMETRIC_DIMENSION = {"point": 0, "line": 1, "circle": 1, "plane": 2, "sphere": 2}
+
+
+class _Search:
+    """Mutable state of the planner: built objects, active-constraint counts, dof cache."""
+
+    def __init__(self, config: Configuration, fld: Field, rng: random.Random, prefer: Sequence[str]):
+        self.config, self.field, self.rng = config, fld, rng
+        self.names = [o.name for o in config.objects]
+        self.index = {n: i for i, n in enumerate(self.names)}
+        self.cons = list(config.constraints)
+        self.cons_of: dict[str, list[int]] = {n: [] for n in self.names}
+        for ci, c in enumerate(self.cons):
+            for a in dict.fromkeys(c.args):
+                self.cons_of[a].append(ci)
+        self.remaining = [len(set(c.args)) for c in self.cons]
+        self.values: dict[str, tuple] = {}
+        self.seen: dict[tuple, str] = {}
+        self.order: list[str] = []
+        self.steps: dict[str, tuple[Analysis, list[Constraint]]] = {}
+        self.info: dict[str, tuple[int, int]] = {}  # name -> (dof, nactive)
+        self.version = dict.fromkeys(self.names, 0)
+        self.heap: list = []
+        self.log: list[tuple[str, dict]] = []
+        self.prefer = [n for n in prefer if n in self.index]
+        for n in self.names:
+            self.info[n] = (ncoords(config.kind_of(n), config.dimension), 0)
+            self._push(n)
+
+    def _key(self, n: str):
+        dof, nact = self.info[n]
+        return (dof, GEOMETRIC_DIMENSION[self.config.kind_of(n)], -nact, self.index[n])
+
+    def _push(self, n: str) -> None:
+        self.version[n] += 1
+        heapq.heappush(self.heap, (self._key(n), self.version[n], n))
+
+    def active(self, n: str) -> list[Constraint]:
+        return [self.cons[ci] for ci in self.cons_of[n] if self.remaining[ci] == 1]
+
+    def select(self, tried: set[str], group) -> str | None:
+        """The best unbuilt object not in ``tried`` whose (dof, ncoords) is ``group`` (any
+        group when ``group`` is None); (dof, dimension) for the tie group."""
+        popped, found = [], None
+        while self.heap:
+            entry = heapq.heappop(self.heap)
+            key, ver, n = entry
+            if n in self.values or ver != self.version[n]:
+                continue
+            popped.append(entry)
+            if group is not None and key[:2] != group:
+                break
+            if n not in tried:
+                found = n
+                break
+        for e in popped:
+            heapq.heappush(self.heap, e)
+        return found
+
+    def group_of(self, n: str):
+        return self._key(n)[:2]
+
+    def build(self, n: str) -> str | None:
+        """Place ``n``; None on success, else why the branch is degenerate (the build is
+        still logged, so that :meth:`undo` restores the state)."""
+        cons = self.active(n)
+        an, cands = place(self.config, n, cons, self.values, self.field, self.rng)
+        saved: dict[str, tuple[int, int]] = {}
+        kind = self.config.kind_of(n)
+        if not an.consistent:
+            return f"{n}: its constraints {'; '.join(map(str, cons))} are inconsistent"
+        good = [v for v in cands if (kind,) + v not in self.seen]
+        if not good:
+            if not cands:
+                return f"{n}: no point of its solution set found in the field"
+            return (f"{n} ({'; '.join(map(str, cons)) or 'free'}) coincides with "
+                    f"{self.seen[(kind,) + cands[0]]} (degenerate component)")
+        value = good[0]
+        self.values[n] = value
+        self.seen[(kind,) + value] = n
+        self.order.append(n)
+        self.steps[n] = (an, cons)
+        self.log.append((n, saved))
+        dirty = []
+        for ci in self.cons_of[n]:
+            self.remaining[ci] -= 1
+            if self.remaining[ci] == 1:
+                dirty.extend(a for a in self.cons[ci].args if a not in self.values)
+        failure = None
+        for m in dict.fromkeys(dirty):
+            saved.setdefault(m, self.info[m])
+            act = self.active(m)
+            an_m, _ = analysis_of(self.config, m, act, self.values, self.field)
+            if not an_m.consistent:
+                failure = (f"{m}: its constraints {'; '.join(map(str, act))} are inconsistent "
+                           f"once {n} is built")
+                break
+            self.info[m] = (an_m.dof, len(act))
+            self._push(m)
+        return failure
+
+    def undo(self) -> None:
+        n, saved = self.log.pop()
+        self.order.pop()
+        del self.seen[(self.config.kind_of(n),) + self.values.pop(n)]
+        del self.steps[n]
+        for ci in self.cons_of[n]:
+            self.remaining[ci] += 1
+        for m, old in saved.items():
+            self.info[m] = old
+            self._push(m)
+        self._push(n)
+
+
+def plan(config: Configuration, *, seed: int = 0, p: int | None = DEFAULT_PRIME,
+         prefer: Sequence[str] = (), order: Sequence[str] | None = None,
+         max_backtracks: int = 1000) -> Plan:
+    """A constructive order of ``config`` with degrees of freedom and a random realization.
+
+    Computations are exact over GF(p) (default) or over QQ (``p=None``).  ``prefer`` lists
+    objects to try first whenever they are unbuilt (a hint the planner backs out of when it
+    leads to a degenerate component); ``order`` imposes the whole order instead of searching.
+    Raises :class:`InfeasibleError` when no order with a non-degenerate realization is found.
+    """
+    norm = config.normalized
+    rng = random.Random(seed)
+    search = _Search(norm, Field(p), rng, prefer)
+    backtracks = 0
+    if order is not None:
+        missing = set(search.names) - set(order) - {o.name for o in norm.objects if o.auxiliary}
+        if missing or len(set(order)) != len(order) or not set(order) <= set(search.names):
+            raise InfeasibleError(f"the order must list every object once (missing: {sorted(missing)})")
+        forced = list(order) + [o.name for o in norm.objects if o.auxiliary and o.name not in order]
+        for n in forced:
+            why = search.build(n)
+            if why:
+                raise InfeasibleError(f"the given order is degenerate: {why}")
+        return _finish(norm, search, 0, seed, p)
+    frames: list[tuple[set[str], Any]] = []  # (tried, group) per step
+    failures: dict[str, None] = {}  # distinct reasons, in the order met
+    while len(search.order) < len(search.names):
+        first = next((n for n in search.prefer if n not in search.values), None)
+        best = search.select(set(), None)
+        if first is None:
+            first = best
+        frames.append(({first}, search.group_of(best)))
+        why = search.build(first)
+        while why is not None:
+            backtracks += 1
+            failures[why] = None
+            if backtracks > max_backtracks:
+                raise InfeasibleError(f"no non-degenerate constructive order found after "
+                                      f"{max_backtracks} backtracks; {_summary(failures)}")
+            while frames:
+                tried, group = frames[-1]
+                while len(search.order) >= len(frames):
+                    search.undo()
+                alt = search.select(tried, group)
+                if alt is not None:
+                    tried.add(alt)
+                    why = search.build(alt)
+                    break
+                frames.pop()
+            else:
+                raise InfeasibleError(f"no non-degenerate realization: {_summary(failures)}")
+    return _finish(norm, search, backtracks, seed, p)
+
+
+def _summary(failures: dict[str, None], most: int = 6) -> str:
+    reasons = list(failures)
+    more = f" (and {len(reasons) - most} more)" if len(reasons) > most else ""
+    return "every order met a failure: " + "; ".join(reasons[:most]) + more
+
+
+def _finish(norm: Configuration, search: _Search, backtracks: int, seed: int, p) -> Plan:
+    objects = {}
+    for n in search.order:
+        an, cons = search.steps[n]
+        kind = norm.kind_of(n)
+        names = coordinate_names(n, kind, norm.dimension)
+        parents = tuple(dict.fromkeys(a for c in cons for a in c.args if a != n))
+        objects[n] = ObjectPlan(
+            n, kind, an.dof, parents, tuple(cons[i] for i in an.used),
+            tuple(cons[i] for i in an.redundant), tuple(names[f] for f in an.free[: an.dof]), an)
+    return Plan(norm, tuple(search.order), objects, backtracks, dict(search.values), seed, p)
+
+
+def _num(x):
+    """A JSON number for a field element: an int mod p, an int or "p/q" string over QQ."""
+    if hasattr(x, "q"):
+        return int(x.p) if x.q == 1 else f"{x.p}/{x.q}"
+    return int(x)
+
+
+def describe_object(kind: str, v: Sequence, dimension: int) -> Any:
+    """Geometric description of coordinates: point -> list; line -> ``{point, direction}``;
+    plane -> ``{normal, offset}`` (normal . x = offset); circle/sphere -> ``{center, radius2}``."""
+    if kind == "point":
+        return [_num(x) for x in v]
+    if kind == "line":
+        if dimension == 3:
+            return {"point": [_num(v[0]), _num(v[1]), 0], "direction": [_num(v[2]), _num(v[3]), 1]}
+        a, b = v
+        pt = [0, -1 / b] if b != 0 else [-1 / a, 0]
+        return {"point": [_num(x) for x in pt], "direction": [_num(b), _num(-a)]}
+    if kind == "plane":
+        return {"normal": [_num(x) for x in v], "offset": -1}
+    centre = [-x / 2 for x in v[:dimension]]
+    r2 = sum((c * c for c in centre), v[0] * 0) - v[dimension]
+    return {"center": [_num(x) for x in centre], "radius2": _num(r2)}

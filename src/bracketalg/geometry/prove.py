@@ -1,0 +1,180 @@
+"""Checking theorems on configurations: ``prove(config, goal) -> ProofResult``.
+
+Two checks, on the sparse reductor set of :mod:`bracketalg.geometry.reductor`:
+
+* **probabilistic**: the goal's polynomials evaluated exactly mod a 62-bit prime at ``trials``
+  random instances (fresh free parameters along the constructive order).  A non-zero value is
+  a counterexample (the goal is false on the generic component).  If all vanish, the goal
+  holds except with probability at most ``(d / p) ** trials`` (Schwartz-Zippel), ``d`` a bound
+  on the degree of the goal as a rational function of the free parameters; the bound is
+  rigorous along rational rules and heuristic when an implicit (quadratic) rule is involved.
+* **exact**: symbolic reduction by the reductor set on flint polynomials; zero means the goal
+  holds on the generic component, under the non-degeneracy conditions of the rules used.
+
+The default runs the probabilistic check and confirms a "holds" exactly when the reduction
+stays under a size limit; ``method`` says which was used.
+"""
+
+from __future__ import annotations
+
+import random
+import time
+from collections.abc import Iterable, Sequence
+from dataclasses import dataclass
+
+import flint
+import networkx as nx
+
+from bracketalg.algebra.linalg import PRIME_1_MOD_4
+from bracketalg.errors import InfeasibleError, TooExpensiveError
+from bracketalg.geometry.config import Configuration, Goal
+from bracketalg.geometry.dof import Field
+from bracketalg.geometry.goals import goal_polynomials, parse_goal
+from bracketalg.geometry.planner import Plan, plan as make_plan
+from bracketalg.geometry.realize import realize_order
+from bracketalg.geometry.reductor import I_UNIT, ReductorSet
+
+
+@dataclass(frozen=True)
+class ProofResult:
+    """The verdict on one goal and how it was reached."""
+
+    goal: str
+    holds: bool
+    method: str  # "exact", "probabilistic", "probabilistic+exact"
+    nondegeneracy: tuple[str, ...]
+    seconds: float
+    failure_probability: float  # 0 for an exact verdict or a counterexample
+    seed: int
+    counterexample: dict | None = None
+    note: str = ""
+
+    def to_json(self) -> dict:
+        return {"goal": self.goal, "holds": self.holds, "method": self.method,
+                "nondegeneracy": list(self.nondegeneracy), "seconds": round(self.seconds, 6),
+                "failure_probability": self.failure_probability, "seed": self.seed,
+                "counterexample": self.counterexample, "note": self.note}
+
+
+class Prover:
+    """A configuration with its constructive order and reductor set, ready to check goals."""
+
+    def __init__(self, config: Configuration, *, plan: Plan | None = None, seed: int = 0,
+                 p: int = PRIME_1_MOD_4):
+        self.config = config
+        self.seed, self.p = seed, p
+        self.plan = plan if plan is not None else make_plan(config, seed=seed)
+        self.reductor = ReductorSet(config, self.plan)
+        self.norm = self.plan.config
+        self.field = Field(p)
+        self.i_unit = flint.nmod(p - 1, p).sqrt()
+        self._rng = random.Random(seed)
+        self._instances: list[dict] = []
+
+    def goal(self, goal: Goal | str) -> Goal:
+        return parse_goal(goal, self.config) if isinstance(goal, str) else goal
+
+    def instances(self, count: int) -> list[dict]:
+        """``count`` random instances mod p, drawn once (seeded) and shared by all goals: each
+        goal's failure bound holds for it individually."""
+        while len(self._instances) < count:
+            self._instances.append(realize_order(self.norm, self.plan.order, self.field, self._rng))
+        return self._instances[:count]
+
+    def check(self, goal: Goal | str, *, trials: int = 2, exact: bool | str = "auto",
+              max_terms: int = 200_000) -> ProofResult:
+        """Check one goal; ``exact`` is True (always reduce), False (never) or "auto"."""
+        t0 = time.perf_counter()
+        goal = self.goal(goal)
+        rng = random.Random(self.seed + 1)
+        text = str(goal)
+        if exact is not True:
+            for inst in self.instances(trials):
+                values = goal_polynomials(self.norm, goal, inst, self.i_unit)
+                if any(v != 0 for v in values):
+                    return ProofResult(text, False, "probabilistic", (), time.perf_counter() - t0, 0.0,
+                                       self.seed, self._counterexample(goal, rng, inst),
+                                       "a generic instance violates the goal")
+        polys = goal_polynomials(self.norm, goal, self.reductor.symbols, self.reductor.gens[I_UNIT])
+        polys = [self.reductor._poly(q) for q in polys]
+        degree = max((self.reductor.degree_bound(q) for q in polys), default=0)
+        implicit = any(r.kind == "implicit" for r in self.reductor.rules.values())
+        bound = min(1.0, (max(degree, 1) / self.p) ** trials)
+        note = f"Schwartz-Zippel: degree <= {degree} in the free parameters, {trials} trials mod p={self.p}"
+        if implicit:
+            note += " (an implicit rule is involved: the bound is heuristic)"
+        if exact is False:
+            return ProofResult(text, True, "probabilistic", self._ancestors_conditions(goal),
+                               time.perf_counter() - t0, bound, self.seed, None, note)
+        try:
+            reductions = [self.reductor.reduce(q, max_terms) for q in polys]
+        except TooExpensiveError as exc:
+            if exact is True:
+                raise
+            return ProofResult(text, True, "probabilistic", self._ancestors_conditions(goal),
+                               time.perf_counter() - t0, bound, self.seed, None, f"{note}; {exc}")
+        conditions = tuple(dict.fromkeys(c for r in reductions for c in r.conditions))
+        method = "exact" if exact is True else "probabilistic+exact"
+        if all(r.remainder == 0 for r in reductions):
+            return ProofResult(text, True, method, conditions, time.perf_counter() - t0, 0.0, self.seed,
+                               None, "the reductor set reduces the goal to zero")
+        if not any(r.implicit_used for r in reductions):
+            return ProofResult(text, False, method, conditions, time.perf_counter() - t0, 0.0, self.seed,
+                               self._counterexample(goal, rng, None),
+                               "non-zero remainder in the free parameters")
+        if exact is True:  # inconclusive symbolically: decide by evaluation
+            return self.check(goal, trials=trials, exact=False)
+        return ProofResult(text, True, "probabilistic", conditions, time.perf_counter() - t0, bound,
+                           self.seed, None, note + "; exact pseudo-remainder by an implicit rule is "
+                           "non-zero (inconclusive)")
+
+    def _ancestors_conditions(self, goal: Goal) -> tuple[str, ...]:
+        g = self.plan.graph()
+        names = set(goal.args) or {n for n in self.plan.order if self.norm.kind_of(n) == "point"}
+        if goal.kind == "bracket":
+            from bracketalg.geometry.brackets import parse_bracket_expression
+
+            names = set(parse_bracket_expression(goal.text, goal.location).points)
+        objs = set(names)
+        for n in names:
+            objs |= nx.ancestors(g, n)
+        out = []
+        for n in self.plan.order:
+            r = self.reductor.rules[n]
+            if n in objs and r.condition and r.kind != "free" and not r.denominator.is_constant():
+                out.append(r.condition)
+        return tuple(dict.fromkeys(out))
+
+    def _counterexample(self, goal: Goal, rng: random.Random, modular) -> dict:
+        """A rational instance violating the goal (points as floats and exact fractions), or
+        the modular one when no rational instance is found."""
+        for _ in range(3):
+            try:
+                inst = realize_order(self.norm, self.plan.order, Field(None), rng, tries=2)
+            except InfeasibleError:
+                break
+            if any(v != 0 for v in goal_polynomials(self.norm, goal, inst, None)
+                   if goal.kind != "bracket" or "I" not in goal.text and "J" not in goal.text):
+                return {"field": "QQ", "points": {
+                    n: [float(x.p) / float(x.q) for x in v] for n, v in inst.items()
+                    if self.norm.kind_of(n) == "point" and not n.startswith("_")},
+                    "exact": {n: [str(x) for x in v] for n, v in inst.items()
+                              if self.norm.kind_of(n) == "point"}}
+        if modular is None:
+            modular = realize_order(self.norm, self.plan.order, self.field, rng)
+        return {"field": f"GF({self.p})", "points": {n: [int(x) for x in v] for n, v in modular.items()
+                                                    if self.norm.kind_of(n) == "point"}}
+
+
+def prove(config: Configuration, goal: Goal | str, *, seed: int = 0, trials: int = 2,
+          exact: bool | str = "auto", plan: Plan | None = None) -> ProofResult:
+    """Check ``goal`` (a :class:`Goal` or its ``.geo`` text, e.g. ``"collinear A B C"``)."""
+    return Prover(config, plan=plan, seed=seed).check(goal, trials=trials, exact=exact)
+
+
+def prove_all(config: Configuration, goals: Iterable[Goal | str] | None = None, *, seed: int = 0,
+              trials: int = 2, exact: bool | str = "auto") -> list[ProofResult]:
+    """Check several goals (default: the file's ``prove`` lines) sharing one reductor set."""
+    prover = Prover(config, seed=seed)
+    todo: Sequence = list(config.goals if goals is None else goals)
+    return [prover.check(g, trials=trials, exact=exact) for g in todo]

@@ -1,0 +1,66 @@
+"""``bracketalg discover``: JSON output, streaming file, located errors."""
+
+from __future__ import annotations
+
+import json
+from pathlib import Path
+
+import flint
+
+from bracketalg.cli import main
+from bracketalg.geometry.brackets import parse_bracket_expression
+
+EXAMPLES = Path(__file__).resolve().parents[2] / "examples"
+
+
+def _medians_symbolic():
+    ctx = flint.fmpq_mpoly_ctx.get(("ax", "ay", "bx", "by", "cx", "cy"), "degrevlex")
+    ax, ay, bx, by, cx, cy = ctx.gens()
+    one = ctx.from_dict({(0,) * 6: 1})
+    a, b, c = (ax, ay), (bx, by), (cx, cy)
+    mid = lambda p, q: tuple(flint.fmpq(1, 2) * (u + v) for u, v in zip(p, q, strict=True))  # noqa: E731
+    pts = {"A": a, "B": b, "C": c, "A1": mid(b, c), "B1": mid(a, c), "C1": mid(a, b)}
+    return {n: xy + (one,) for n, xy in pts.items()}
+
+
+def test_json_output(capsys, tmp_path):
+    out = tmp_path / "found.json"
+    rc = main(["discover", str(EXAMPLES / "triangle_medians.geo"), "--degree", "2", "--json",
+               "--output", str(out), "--quiet", "--seed", "7"])
+    assert rc == 0
+    data = json.loads(capsys.readouterr().out)
+    assert data["seed"] == 7 and data["complete"] is True
+    assert json.loads(out.read_text())["components"] == data["components"]
+    comp = next(c for c in data["components"]
+                if c["support"] == {x: 1 for x in ["A", "B", "C", "A1", "B1", "C1"]})
+    assert comp["degree"] == 2 and len(comp["monomials"]) == 5
+    [rel] = comp["relations"]
+    readings = [rel["interpretation"]] + [e["interpretation"] for e in rel["equivalent"]]
+    assert "concurrent(A A1, B B1, C C1)" in readings and "parallel(B1 C1, B C)" in readings
+    pts = _medians_symbolic()
+    for form in [rel["relation"]] + [e["relation"] for e in rel["equivalent"]]:
+        assert parse_bracket_expression(form).evaluate(pts, 2) == 0
+    hyps = {h["interpretation"] for h in data["hypotheses"]}
+    assert hyps == {"collinear(A B C1)", "collinear(A C B1)", "collinear(B C A1)"}
+
+
+def test_text_output_and_point_subset(capsys):
+    rc = main(["discover", str(EXAMPLES / "rectangle.geo"), "--degree", "2", "--group",
+               "euclidean", "--points", "A,B,D", "--fast", "--quiet"])
+    assert rc == 0
+    text = capsys.readouterr().out
+    assert "perpendicular(A B, A D): |A B I| |A D J| + |A B J| |A D I| = 0" in text
+
+
+def test_unknown_point_is_an_input_error(capsys):
+    rc = main(["discover", str(EXAMPLES / "triangle_medians.geo"), "--degree", "1",
+               "--points", "A,Z", "--quiet"])
+    assert rc == 2
+    assert "not points of the configuration: Z" in capsys.readouterr().err
+
+
+def test_too_many_monomials_is_refused(capsys):
+    rc = main(["discover", str(EXAMPLES / "triangle_medians.geo"), "--degree", "3",
+               "--max-monomials", "100", "--quiet"])
+    assert rc == 2
+    assert "--points" in capsys.readouterr().err

@@ -1,0 +1,220 @@
+"""Theorem discovery: the paper's Examples 4-6, checked by symbolic substitution (the paper's
+rewriting rules), by independent exact realizations, and by generic points (no theorems)."""
+
+from __future__ import annotations
+
+import math
+import random
+from pathlib import Path
+
+import flint
+import pytest
+
+from bracketalg.algebra.linalg import PRIME_1_MOD_4
+from bracketalg.algebra.tableaux import count_standard_tableaux
+from bracketalg.geometry.brackets import BracketExpression
+from bracketalg.geometry.config import Configuration, read_configuration
+from bracketalg.geometry.discover import (
+    Discovery,
+    HypothesisTable,
+    discover,
+    discover_instances,
+    enumerate_components,
+    instances_needed,
+    plan_components,
+)
+from bracketalg.geometry.interpret import Facts
+from bracketalg.parallel import SerialExecutor, make_executor
+
+EXAMPLES = Path(__file__).resolve().parents[2] / "examples"
+MEDIAN_FACTS = Facts(frozenset({("A1", "B", "C"), ("B1", "A", "C"), ("C1", "A", "B")}))
+MEDIAN_LINES = HypothesisTable(lines=tuple(frozenset(t) for t in MEDIAN_FACTS.midpoints))
+
+
+def _symbolic(names: list[str], extra: tuple[str, ...] = ()):
+    ctx = flint.fmpq_mpoly_ctx.get(tuple(f"{n}_{c}" for n in names for c in "xy") + extra,
+                                   "degrevlex")
+    g = ctx.gens()
+    pts = {n: (g[2 * k], g[2 * k + 1], ctx.from_dict({(0,) * ctx.nvars(): 1}))
+           for k, n in enumerate(names)}
+    return ctx, g, pts
+
+
+def _median_symbolic():
+    """A, B, C generic; the paper's rewriting rules A1 -> (B + C)/2, ..."""
+    ctx, _, pts = _symbolic(["A", "B", "C"])
+    half = flint.fmpq(1, 2)
+    for m, (p, q) in {"A1": "BC", "B1": "AC", "C1": "AB"}.items():
+        pts[m] = tuple(half * (a + b) for a, b in zip(pts[p], pts[q], strict=True))
+    return pts
+
+
+def _median_instances(count: int, seed: int):
+    rng = random.Random(seed)
+    out = []
+    for _ in range(count):
+        a, b, c = [(flint.fmpq(rng.randint(-99, 99)), flint.fmpq(rng.randint(-99, 99)))
+                   for _ in range(3)]
+        mid = {"A1": (b, c), "B1": (a, c), "C1": (a, b)}
+        pts = {"A": a, "B": b, "C": c}
+        pts.update({m: ((p[0] + q[0]) / 2, (p[1] + q[1]) / 2) for m, (p, q) in mid.items()})
+        out.append({n: (x, y, flint.fmpq(1)) for n, (x, y) in pts.items()})
+    return out
+
+
+def _generic_value(expr: BracketExpression, dimension: int, seed: int = 5) -> int:
+    """The value mod p at random points (non-zero proves expr is not a ring identity)."""
+    from bracketalg.geometry.brackets import sqrt_minus_one
+
+    p = PRIME_1_MOD_4
+    rng = random.Random(seed)
+    pts = {n: tuple(rng.randrange(p) for _ in range(dimension + 1)) for n in expr.points}
+    return expr.evaluate(pts, dimension, sqrt_minus_one(p)) % p
+
+
+@pytest.fixture(scope="module")
+def median() -> Discovery:
+    layers = plan_components(["A", "B", "C", "A1", "B1", "C1"], 2, 2)
+    inst = _median_instances(instances_needed(layers), seed=11)
+    return discover_instances(inst, 2, 2, points=["A", "B", "C", "A1", "B1", "C1"],
+                              exact=_median_instances(2, seed=12), facts=MEDIAN_FACTS,
+                              is_hypothesis=MEDIAN_LINES, seed=3)
+
+
+def test_median_component_has_exactly_one_new_relation(median):
+    comp = next(c for c in median.components
+                if dict(c.support) == {x: 1 for x in ["A", "B", "C", "A1", "B1", "C1"]})
+    # the straightening law: the standard tableaux of shape 2x3 (hook length formula: 5)
+    assert len(comp.monomials) == 5 == math.factorial(6) // (4 * 3 * 2 * 3 * 2 * 1)
+    assert comp.relation_dimension == 4  # the paper's R = |ABC|^2 (one linear form in u)
+    assert comp.lower_dimension == 3  # |A B C1| |C A1 B1| and its two companions
+    assert len(comp.relations) == 1
+    rel = comp.relations[0]
+    readings = rel.readings()
+    assert "concurrent(A A1, B B1, C C1)" in readings
+    assert "parallel(B1 C1, B C)" in readings
+    assert rel.verified is True
+
+
+def test_median_relations_vanish_on_medians_only(median):
+    pts = _median_symbolic()
+    rels = [r for c in median.components for r in c.relations]
+    assert rels
+    for r in rels:
+        for form in [r.relation, *(e.relation for e in r.equivalent)]:
+            assert form.evaluate(pts, 2) == 0, form  # exact: the paper's rewriting rules
+        assert _generic_value(r.relation, 2) != 0  # not an identity of the bracket ring
+
+
+def test_median_hypotheses_are_the_collinearities(median):
+    hyps = {r.interpretation for r in median.hypotheses}
+    assert hyps == {"collinear(A B C1)", "collinear(A C B1)", "collinear(B C A1)"}
+    assert all(c.degree == 1 for c in median.components if any(r.hypothesis for r in c.relations))
+
+
+def test_free_points_have_no_theorems():
+    # generic points satisfy no relation: nothing reported means no ring identity slipped in
+    names = ["A", "B", "C", "D", "E"]
+    for group in ("projective", "euclidean", "affine"):
+        layers = plan_components(names, 2, 2, group)
+        rng = random.Random(group)
+        p = PRIME_1_MOD_4
+        inst = [{n: (rng.randrange(p), rng.randrange(p), 1) for n in names}
+                for _ in range(instances_needed(layers))]
+        result = discover_instances(inst, 2, 2, points=names, group=group)
+        assert not [r for c in result.components for r in c.relations], group
+
+
+def test_components_match_the_paper_counts():
+    comps = enumerate_components(["A", "B", "C", "A1", "B1", "C1"], 2, 2)
+    # the paper counts 31 degree-2 components with >= 5 distinct letters
+    assert sum(1 for c in comps if len(c.support) >= 5) == 31
+    assert sum(len(c.monomials) for c in comps) == math.comb(20 + 1, 2)
+    for c in comps:
+        content = [m for _, m in c.support]
+        assert c.candidates == count_standard_tableaux(content, 3)
+
+
+def test_median_from_the_configuration_file():
+    config = read_configuration(EXAMPLES / "triangle_medians.geo")
+    result = discover(config, 2, seed=1)
+    theorems = {r.interpretation for r in result.theorems}
+    assert "concurrent(A A1, B B1, C C1)" in theorems
+    assert {r.interpretation for r in result.hypotheses} == {
+        "collinear(A B C1)", "collinear(A C B1)", "collinear(B C A1)"}
+    assert all(r.verified for r in result.theorems)
+
+
+def test_rectangle_right_angle():
+    config = read_configuration(EXAMPLES / "rectangle.geo")
+    result = discover(config, 2, group="euclidean", points=["A", "B", "C", "D"], seed=2)
+    comp = next(c for c in result.components
+                if dict(c.support) == {"A": 2, "B": 1, "D": 1, "I": 1, "J": 1})
+    assert len(comp.monomials) == 2  # |A B D||A I J|, |A B I||A D J| (standard)
+    assert [r.interpretation for r in comp.relations] == ["perpendicular(A B, A D)"]
+    # exact check on the paper's frame A(0,0), B(x1,0), D(0,x5), C = B + D, in QQ[i]/(i^2+1)
+    ctx = flint.fmpq_mpoly_ctx.get(("x1", "x5", "i"), "degrevlex")
+    x1, x5, i = ctx.gens()
+    zero, one = ctx.from_dict({}), ctx.from_dict({(0, 0, 0): 1})
+    pts = {"A": (zero, zero, one), "B": (x1, zero, one), "D": (zero, x5, one),
+           "C": (x1, x5, one)}
+    rel = comp.relations[0].relation
+    assert rel.evaluate(pts, 2, i) % (i * i + 1) == 0
+    assert _generic_value(rel, 2) != 0
+
+
+def _arcades_13() -> Configuration:
+    """Figure 9: the points p1..p13 of the arcades scene, the lines and planes through them
+    and the constraints among those objects."""
+    full = read_configuration(EXAMPLES / "place_des_arcades.mpl")
+    keep = {f"p{k}" for k in range(1, 14)}
+    kinds = full.kinds
+    objects = keep | {c.args[1] for c in full.constraints
+                      if c.kind == "on" and c.args[0] in keep}
+    cons = [c for c in full.constraints if set(c.args) <= objects]
+    objs = [o for o in full.objects if o.name in objects]
+    assert sum(kinds[o.name] == "point" for o in objs) == 13
+    return Configuration(full.dimension, tuple(objs), tuple(cons), (), "arcades-13")
+
+
+def test_example6_perpendicularity():
+    config = _arcades_13()
+    result = discover(config, 3, group="euclidean", points=["p4", "p6", "p8", "p9"], seed=4)
+    target = {"p4": 1, "p6": 1, "p8": 1, "p9": 1, "H": 2, "Q": 1}
+    comp = next(c for c in result.components if dict(c.support) == target)
+    assert len(comp.monomials) == 6  # the paper's u1..u6
+    assert [r.interpretation for r in comp.relations] == ["perpendicular(p4 p6, p8 p9)"]
+    # the only relation with each of the four points once
+    once = [r for c in result.components for r in c.relations
+            if all(dict(c.support).get(x) == 1 for x in ["p4", "p6", "p8", "p9"])]
+    assert len(once) == 1
+    assert all("perpendicular(p4 p6, p6 p8)" not in r.readings() for r in result.theorems)
+    # an independent exact realization (another seed, over QQ)
+    from bracketalg.geometry.realize import sample_instances
+
+    for inst in sample_instances(config, 2, seed=99):
+        assert comp.relations[0].relation.evaluate(inst, 3) == 0
+    assert _generic_value(comp.relations[0].relation, 3) != 0
+
+
+def _strip(d: Discovery) -> dict:
+    out = d.to_json()
+    out.pop("seconds")
+    return out
+
+
+def test_processes_and_serial_agree():
+    config = read_configuration(EXAMPLES / "triangle_medians.geo")
+    serial = discover(config, 2, seed=5, fast=True, executor=SerialExecutor())
+    with make_executor("processes", 2) as pool:
+        par = discover(config, 2, seed=5, fast=True, executor=pool)
+    assert _strip(serial) == _strip(par)
+
+
+def test_dask_and_serial_agree():
+    pytest.importorskip("distributed")
+    config = read_configuration(EXAMPLES / "triangle_medians.geo")
+    serial = discover(config, 2, seed=6, fast=True)
+    with make_executor("dask", 2) as client:
+        dask = discover(config, 2, seed=6, fast=True, executor=client)
+    assert _strip(serial) == _strip(dask)

@@ -1,0 +1,214 @@
+"""Degrees of freedom, the constructive-order planner with backtracking, random instances."""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+import flint
+import pytest
+from hypothesis import HealthCheck, given, settings
+from hypothesis import strategies as st
+
+from bracketalg.algebra.linalg import DEFAULT_PRIME
+from bracketalg.errors import InfeasibleError
+from bracketalg.geometry.config import Configuration, parse_configuration, read_configuration
+from bracketalg.geometry.dof import constraint_equations, coordinate_names
+from bracketalg.geometry.planner import plan
+from bracketalg.geometry.realize import sample_instances
+
+EXAMPLES = Path(__file__).resolve().parents[2] / "examples"
+PAPER_ORDER = (
+    "p6, l1, p4, l2, p3, H2, H1, H11, H3, p10, H5, l4, l15, p11, p2, p7, p12, p14, l6, l3, p8, H4, "
+    "l5, p9, H6, l8, p13, l7, l9, p16, l10, p15, H10, l12, p20, l11, p23, l14, l16, p21, l13, p22, "
+    "p17, p18, l17, p19, p1, p5").split(", ")
+# the paper's 30 independent variables (section 5.1), counted per object
+PAPER_FREE = {"p6": 3, "l1": 2, "p18": 2, "p1": 2, "p5": 2, **{n: 1 for n in (
+    "p4 l2 p3 p10 p11 p2 p7 p12 p14 l6 p8 p13 p16 H10 p20 p23 p21 p17 p19".split())}}
+
+
+def jacobian_nullity(config: Configuration, values: dict, p: int = DEFAULT_PRIME) -> int:
+    """Nullity of the Jacobian of all constraint equations at ``values`` (an independent check
+    of the total degree of freedom: the tangent space of the solution variety)."""
+    norm = config.normalized
+    names = {o.name: coordinate_names(o.name, o.kind, norm.dimension) for o in norm.objects}
+    flat = [v for o in norm.objects for v in names[o.name]]
+    ctx = flint.nmod_mpoly_ctx.get(flat, modulus=p)
+    gens = dict(zip(flat, ctx.gens()))
+    point = [int(x) for o in norm.objects for x in values[o.name]]
+    rows = []
+    for c in norm.constraints:
+        coords = [[gens[v] for v in names[a]] for a in c.args]
+        kinds = [norm.kind_of(a) for a in c.args]
+        for eq in constraint_equations(c.kind, kinds, coords, norm.dimension):
+            assert eq(*point) == 0  # the realization satisfies the constraint
+            rows.append([int(eq.derivative(i)(*point)) for i in range(len(flat))])
+    rank = flint.nmod_mat(len(rows), len(flat), [x for r in rows for x in r], p).rank()
+    return len(flat) - rank
+
+
+def _distinct(plan_) -> bool:
+    seen = {}
+    for n, v in plan_.realization.items():
+        key = (plan_.config.kind_of(n), tuple(int(x) for x in v))
+        if key in seen:
+            return False
+        seen[key] = n
+    return True
+
+
+@pytest.mark.parametrize("seed", [0, 1, 2])
+def test_example1_twelve_parameters_never_h11_equal_h2(seed):
+    cfg = read_configuration(EXAMPLES / "arcades_example1.mpl")
+    result = plan(cfg, seed=seed)
+    assert result.free_parameters == 12
+    assert result.realization["H11"] != result.realization["H2"]
+    assert _distinct(result)
+    assert result.order.index("H11") < result.order.index("H3")
+    assert jacobian_nullity(cfg, result.realization) == 12
+
+
+def test_example1_h3_before_h11_is_the_degenerate_component():
+    cfg = read_configuration(EXAMPLES / "arcades_example1.mpl")
+    good = "p2 l1 p1 l2 p3 H2 H1 H11 H3 p4".split()
+    assert plan(cfg, order=good).free_parameters == 12
+    bad = "p2 l1 p1 l2 p3 H2 H1 H3 H11 p4".split()
+    with pytest.raises(InfeasibleError, match=r"H11 \(.*\) coincides with H2"):
+        plan(cfg, order=bad)
+
+
+def test_example1_backtracks_out_of_a_bad_choice():
+    # the paper's heuristic picks H3 first; hinting H3 makes the planner do so and back out
+    cfg = read_configuration(EXAMPLES / "arcades_example1.mpl")
+    result = plan(cfg, prefer=["H3"])
+    assert result.backtracks >= 1
+    assert result.free_parameters == 12
+    assert result.order.index("H11") < result.order.index("H3")
+    assert result.realization["H11"] != result.realization["H2"]
+
+
+def test_arcades_paper_order_matches_the_reference_degrees_of_freedom():
+    cfg = read_configuration(EXAMPLES / "place_des_arcades.mpl")
+    result = plan(cfg, order=PAPER_ORDER)
+    dofs = {n: o.dof for n, o in result.objects.items() if o.dof}
+    assert dofs == PAPER_FREE
+    assert result.free_parameters == 30
+    assert _distinct(result)
+
+
+def test_arcades_planner_finds_thirty_free_parameters():
+    cfg = read_configuration(EXAMPLES / "place_des_arcades.mpl")
+    result = plan(cfg, seed=3)
+    assert len(result.order) == 48 and result.free_parameters == 30
+    assert _distinct(result)
+    assert jacobian_nullity(cfg, result.realization) == 30
+    g = result.graph()
+    assert set(g.nodes) == set(result.order)
+    # every edge goes from an earlier to a later object: the order is constructive
+    pos = {n: i for i, n in enumerate(result.order)}
+    assert all(pos[a] < pos[b] for a, b in g.edges)
+    dot = result.to_dot()
+    assert '"p6" [shape=ellipse' in dot and '"H1" [shape=box' in dot and '"l1" [shape=diamond' in dot
+
+
+def test_point_on_two_parallel_planes_is_impossible():
+    cfg = parse_configuration("dimension 3\npoint P\nplane H K\nparallel H K\non P H\non P K\n")
+    with pytest.raises(InfeasibleError) as info:
+        plan(cfg)
+    # whichever order: the second plane is forced onto the first, or the point has no place
+    msg = str(info.value)
+    assert "on P H" in msg or "on P K" in msg
+    assert ("K (" in msg and "coincides with H" in msg) or "inconsistent" in msg
+
+
+def test_circle_on_a_diameter_reports_the_redundant_incidence():
+    cfg = read_configuration(EXAMPLES / "circle_diameter.geo")
+    result = plan(cfg)
+    assert [str(c) for c in result.redundant_constraints] == ["on B c"]
+    # A, B free (4) and P on the circle (1)
+    assert result.free_parameters == 5
+    assert jacobian_nullity(cfg, result.realization) == 5
+
+
+@pytest.mark.parametrize("name, dof", [
+    ("triangle_medians.geo", 6), ("parallelogram.geo", 6), ("rectangle.geo", 5),
+    ("circle_three_points.geo", 7), ("pappus.geo", 10), ("desargues.geo", 11),
+    ("orthocentre.geo", 6), ("euler_line.geo", 6), ("simson.geo", 7),
+])
+def test_planar_examples(name, dof):
+    # classical counts: a triangle has 6 parameters, each point on a line or circle adds 1 ...
+    cfg = read_configuration(EXAMPLES / name)
+    result = plan(cfg, seed=5)
+    assert result.free_parameters == dof
+    assert jacobian_nullity(cfg, result.realization) == dof
+
+
+def _det(rows):
+    return flint.fmpq_mat(rows).det()
+
+
+def test_rational_instances_of_the_simson_scene_are_exact():
+    cfg = read_configuration(EXAMPLES / "simson.geo")
+    for inst in sample_instances(cfg, 3, seed=11):
+        assert all(isinstance(x, flint.fmpq) for v in inst.values() for x in v)
+        A, B, C, P, D = (inst[n] for n in "ABCPD")
+        # P on the circle through A, B, C: the classical 4x4 concyclicity determinant
+        assert _det([[x * x + y * y, x, y, 1] for x, y, _ in (A, B, C, P)]) == 0
+        assert _det([B, C, D]) == 0  # D on BC
+        assert (D[0] - P[0]) * (C[0] - B[0]) + (D[1] - P[1]) * (C[1] - B[1]) == 0
+
+
+def test_modular_instances_of_the_medians():
+    p = 1000003
+    cfg = read_configuration(EXAMPLES / "triangle_medians.geo")
+    insts = sample_instances(cfg, 4, p=p, seed=2)
+    assert len({inst["A"] for inst in insts}) == 4  # generic: fresh parameters each time
+    inv2 = pow(2, -1, p)
+    for inst in insts:
+        assert all(0 <= x < p for v in inst.values() for x in v)
+        assert inst["A1"] == tuple((b + c) * inv2 % p for b, c in zip(inst["B"][:2], inst["C"][:2])) + (1,)
+
+
+def test_sample_instances_raises_when_infeasible():
+    cfg = parse_configuration("dimension 2\npoint A B\nline l m\nparallel l m\non A l\non A m\n"
+                              "on B l\non B m\n")
+    with pytest.raises(InfeasibleError):
+        sample_instances(cfg, 1)
+
+
+_KINDS2 = ["point", "point", "point", "line", "line", "circle"]
+_KINDS3 = ["point", "point", "point", "line", "plane", "plane"]
+
+
+@st.composite
+def random_configurations(draw):
+    dim = draw(st.sampled_from([2, 3]))
+    kinds = _KINDS2 if dim == 2 else _KINDS3
+    n = draw(st.integers(2, 6))
+    objs = [(f"o{i}", draw(st.sampled_from(kinds))) for i in range(n)]
+    names = [o for o, _ in objs]
+    cons = []
+    for _ in range(draw(st.integers(0, 8))):
+        kind = draw(st.sampled_from(["on", "parallel", "perpendicular", "midpoint", "center",
+                                     "equal_distance", "collinear"]))
+        arity = {"on": 2, "parallel": 2, "perpendicular": 2, "midpoint": 3, "center": 2,
+                 "equal_distance": 4, "collinear": 3}[kind]
+        cons.append((kind, *draw(st.lists(st.sampled_from(names), min_size=arity, max_size=arity))))
+    return dim, objs, cons
+
+
+@settings(max_examples=60, deadline=None, suppress_health_check=[HealthCheck.too_slow])
+@given(random_configurations())
+def test_random_constraint_sets_never_crash_the_planner(data):
+    from bracketalg.errors import InputError
+
+    dim, objs, cons = data
+    try:
+        cfg = Configuration.build(dim, objs, cons)
+    except InputError:
+        return  # ill-typed: rejected by validation, with a message
+    try:
+        result = plan(cfg, seed=1, max_backtracks=50)
+    except InfeasibleError:
+        return
+    assert set(result.order) == {o.name for o in cfg.normalized.objects}
+    assert jacobian_nullity(cfg, result.realization) >= result.free_parameters

@@ -1,0 +1,101 @@
+"""Sparse reductor sets: shape, sparsity, rules against an independent solver, reduction."""
+
+from __future__ import annotations
+
+import random
+from pathlib import Path
+
+import flint
+import sympy
+
+from bracketalg.geometry.config import read_configuration
+from bracketalg.geometry.dof import Field
+from bracketalg.geometry.planner import plan
+from bracketalg.geometry.realize import realize_order
+from bracketalg.geometry.reductor import pseudo_remainder, reductor_set
+
+EXAMPLES = Path(__file__).resolve().parents[2] / "examples"
+
+
+def test_arcades_triangular_set_has_the_papers_131_polynomials():
+    cfg = read_configuration(EXAMPLES / "place_des_arcades.mpl")
+    rs = reductor_set(cfg, seed=2)
+    polys = rs.polynomials()
+    # the paper: "This triangular set has 131 polynomials" (161 coordinates - 30 parameters)
+    assert len(polys) == 131 == len(rs.dependent_variables)
+    assert len(rs.free_variables) == 30
+    order = rs.free_variables + rs.dependent_variables
+    rank = {v: i for i, v in enumerate(order)}
+    names = rs.ring.names
+    for v, p in polys:
+        support = [names[i] for i, d in enumerate(p.degrees()) if d > 0]
+        assert v in support and max(support, key=rank.get) == v  # triangular
+        assert len(support) <= 12  # sparse: a few parents, never all 161 variables
+        # the polynomial vanishes at the planner's own instance (mod p)
+        assert int(p(*rs.point)) % rs.p == 0
+
+
+def test_rules_reproduce_an_independent_rational_instance():
+    # rules by Cramer's formulas vs coordinates solved by row reduction at a fresh instance
+    cfg = read_configuration(EXAMPLES / "place_des_arcades.mpl")
+    rs = reductor_set(cfg, seed=1)
+    inst = realize_order(rs.config, rs.plan.order, Field(None), random.Random(7))
+    flat = [x for n in rs.plan.order for x in inst[n]] + [flint.fmpq(0)]
+    value = dict(zip(rs.ring.names, flat))
+    qctx = rs.ring.qq
+    checked = 0
+    for n in rs.plan.order:
+        r = rs.rules[n]
+        for v, num in zip(r.dependent, r.numerators):
+            den = qctx.from_dict(r.denominator.to_dict())(*flat)
+            assert den != 0
+            assert qctx.from_dict(num.to_dict())(*flat) / den == value[v]
+            checked += 1
+    assert checked == 131
+
+
+def test_pseudo_remainder_agrees_with_sympy():
+    ctx = flint.fmpz_mpoly_ctx.get(("x", "y", "u"), "degrevlex")
+    x, y, u = ctx.gens()
+    f = (x * u**3 + y * u + 3) * (u - x) + y**2 * u + 1
+    g = (x + y) * u**2 + x * u - 2
+    r = pseudo_remainder(f, g, 2)
+    X, Y, U = sympy.symbols("x y u")
+    expected = sympy.prem(sympy.sympify(str(f).replace("^", "**")), sympy.sympify(str(g).replace("^", "**")), U)
+    # flint's pseudo-remainder may differ from sympy's by a power of the leading coefficient
+    lc = sympy.sympify(str(x + y))
+    mine = sympy.sympify(str(r).replace("^", "**"))
+    assert any(sympy.expand(mine * lc**k - expected) == 0 or sympy.expand(mine - expected * lc**k) == 0
+               for k in range(3))
+    assert r.degrees()[2] < 2
+
+
+def test_midpoint_rules_are_explicit_and_constant_denominator():
+    cfg = read_configuration(EXAMPLES / "triangle_medians.geo")
+    rs = reductor_set(cfg, plan=plan(cfg, seed=0))
+    for n in ("A1", "B1", "C1"):
+        r = rs.rules[n]
+        if r.kind == "rational" and len(r.dependent) == 2:
+            assert r.denominator.is_constant()  # A1 = (B + C) / 2: no non-degeneracy needed
+
+
+def test_second_intersection_of_a_secant_is_rational():
+    from bracketalg.geometry.config import parse_configuration
+    from bracketalg.geometry.prove import prove
+
+    cfg = parse_configuration("dimension 2\npoint A B C D P\ncircle c\non A c\non B c\non C c\n"
+                              "collinear A D P\non P c\n")
+    result = plan(cfg, order=["A", "B", "C", "c", "D", "line_A_D_P", "P"])
+    rs = reductor_set(cfg, plan=result)
+    assert rs.rules["P"].kind == "second_intersection"
+    assert "not tangent" in rs.rules["P"].condition
+    # P is on the circle through A, B, C: exact reduction with the rational rule
+    assert prove(cfg, "concyclic A B C P", plan=result, exact=True).holds
+    assert not prove(cfg, "collinear B D P", plan=result, exact=True).holds
+
+
+def test_a_point_with_a_free_parameter_on_a_circle_gets_an_implicit_rule():
+    cfg = read_configuration(EXAMPLES / "circle_diameter.geo")
+    rs = reductor_set(cfg)
+    r = rs.rules["P"]
+    assert r.kind == "implicit" and r.implicit.degrees()[rs.index[r.implicit_var]] == 2
