@@ -149,8 +149,9 @@ def main(argv=None) -> int:
                     table[m]["terr"].append(np.mean(r[m]["terr"]))
                 row += f"{e.mean():10.3f}/{e.max():5.1f}"
             print(row)
-        print(f"{'mean':10s}" + "".join(
-            f"{np.mean(table[m]['mean']):10.3f}/{np.mean(table[m]['worst']):5.1f}" for m in methods))
+        means = [f"{np.mean(table[m]['mean']):10.3f}/{np.mean(table[m]['worst']):5.1f}"
+                 for m in methods]
+        print(f"{'mean':10s}" + "".join(means))
         for m in methods:
             t = f"{100 * np.mean(table[m]['terr']):.2f}% of RMS radius" if table[m]["terr"] else "-"
             print(f"  {m:15s} worst start {np.max(table[m]['worst']):6.2f} deg, translation "

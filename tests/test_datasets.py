@@ -25,7 +25,8 @@ def test_horse_contour_encloses_the_silhouette():
     assert abs(abs(polygon_area(pts)) - pixels) < 0.03 * pixels
     resampled = datasets.horse_contour(n_points=500)
     steps = np.linalg.norm(np.diff(resampled, axis=0), axis=1)
-    assert len(resampled) == 500 and steps.std() < 0.1 * steps.mean()  # equal arc length; chords differ at corners
+    # equal arc length; the chords are shorter at corners
+    assert len(resampled) == 500 and steps.std() < 0.1 * steps.mean()
 
 
 def test_glyph_outlines_match_the_text_path():

@@ -12,18 +12,35 @@ EXAMPLES = Path(__file__).resolve().parents[2] / "examples"
 
 def test_order_json_for_the_arcades_scene(capsys, tmp_path):
     dot = tmp_path / "g.dot"
-    rc = main(["order", str(EXAMPLES / "place_des_arcades.mpl"), "--json", "--dot", str(dot), "--seed", "4"])
+    rc = main(
+        [
+            "order",
+            str(EXAMPLES / "place_des_arcades.mpl"),
+            "--json",
+            "--dot",
+            str(dot),
+            "--seed",
+            "4",
+        ]
+    )
     assert rc == 0
     data = json.loads(capsys.readouterr().out)
-    assert set(data) >= {"order", "objects", "free_parameters", "redundant_constraints",
-                         "backtracks", "realization", "seed"}
+    assert set(data) >= {
+        "order",
+        "objects",
+        "free_parameters",
+        "redundant_constraints",
+        "backtracks",
+        "realization",
+        "seed",
+    }
     assert data["free_parameters"] == 30 and data["seed"] == 4
     assert sum(o["dof"] for o in data["objects"].values()) == 30
     assert set(data["objects"]["l1"]) >= {"type", "dof", "depends_on", "constraints"}
     # the realization satisfies an incidence the file states: p1 on H1 (normal . x = offset)
     h1, p1 = data["realization"]["H1"], data["realization"]["p1"]
     p = int(data["field"][3:-1])
-    assert (sum(a * b for a, b in zip(h1["normal"], p1)) - h1["offset"]) % p == 0
+    assert (sum(a * b for a, b in zip(h1["normal"], p1, strict=False)) - h1["offset"]) % p == 0
     assert set(data["realization"]["l1"]) == {"point", "direction"}
     assert dot.read_text().startswith("digraph")
 
@@ -34,11 +51,16 @@ def test_order_exact_realization_is_rational(capsys):
     from fractions import Fraction
 
     c = data["realization"]["c"]
-    a, b = (Fraction(x) for x in data["realization"]["A"]), (Fraction(x) for x in data["realization"]["B"])
+    a, b = (
+        (Fraction(x) for x in data["realization"]["A"]),
+        (Fraction(x) for x in data["realization"]["B"]),
+    )
     a, b = list(a), list(b)
     centre = [Fraction(x) for x in c["center"]]
-    assert centre == [(x + y) / 2 for x, y in zip(a, b)]  # centred at the midpoint of AB
-    assert Fraction(c["radius2"]) == sum((x - y) ** 2 for x, y in zip(a, centre))
+    assert centre == [
+        (x + y) / 2 for x, y in zip(a, b, strict=False)
+    ]  # centred at the midpoint of AB
+    assert Fraction(c["radius2"]) == sum((x - y) ** 2 for x, y in zip(a, centre, strict=False))
     assert data["redundant_constraints"] == ["on B c"]
 
 

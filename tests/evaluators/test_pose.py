@@ -147,6 +147,13 @@ def test_stability_flags_a_near_circular_leading_form():
     g = circle.transformed(rotation(0.5), [1.0, 0.0])
     p = estimate_pose(circle, g)
     assert not p.reliable and np.isnan(p.angle)
+    # an annulus-like quartic (x^2 + y^2)^2 - 3 (x^2 + y^2) + 1 is rotation invariant: the
+    # angle is undefined, the translation is not
+    ring = ImplicitPolynomial.from_coefficients(
+        {(4, 0): 1, (2, 2): 2, (0, 4): 1, (2, 0): -3, (0, 2): -3, (0, 0): 1}
+    )
+    p = estimate_pose(ring, ring.transformed(rotation(1.0), [2.0, -1.0]))
+    assert np.isnan(p.angle) and not p.reliable and np.allclose(p.translation, [2.0, -1.0])
     for eps, reliable in ((1e-3, False), (0.5, True)):
         values = circle.values + eps * rng.normal(size=len(circle.values))
         f = ImplicitPolynomial(2, 4, values)

@@ -51,7 +51,9 @@ op(map(OnObject,[p1,p2],H)), OnObject(p1,l), OnObject(l,H), PerpendicularConstra
 def test_goals_are_kept_with_raw_bracket_text():
     cfg = parse_configuration(
         "dimension 2\npoint A B C D E F\nprove collinear A B C\n"
-        "prove bracket |A B C| |D E F| - |A B D| |C E F|   # note\n", source="t.geo")
+        "prove bracket |A B C| |D E F| - |A B D| |C E F|   # note\n",
+        source="t.geo",
+    )
     g0, g1 = cfg.goals
     assert (g0.kind, g0.args) == ("collinear", ("A", "B", "C"))
     assert g1.kind == "bracket" and g1.text == "|A B C| |D E F| - |A B D| |C E F|"
@@ -59,8 +61,12 @@ def test_goals_are_kept_with_raw_bracket_text():
 
 
 def test_build_from_python_validates_in_one_place():
-    cfg = Configuration.build(2, [("A", "point"), ("B", "point"), ("l", "line")],
-                              [("on", "A", "l"), ("on", "B", "l")], [("parallel", "l", "l2")][:0])
+    cfg = Configuration.build(
+        2,
+        [("A", "point"), ("B", "point"), ("l", "line")],
+        [("on", "A", "l"), ("on", "B", "l")],
+        [("parallel", "l", "l2")][:0],
+    )
     assert cfg.kind_of("l") == "line"
     with pytest.raises(InputError, match="undeclared"):
         Configuration.build(2, [("A", "point")], [("on", "A", "m")])
@@ -71,8 +77,10 @@ def test_build_from_python_validates_in_one_place():
 
 
 def test_normalized_shares_lines_through_two_points():
-    cfg = parse_configuration("dimension 2\npoint B C D P\nline l\non B l\non C l\n"
-                              "collinear B C D\nperpendicular P D B C\n")
+    cfg = parse_configuration(
+        "dimension 2\npoint B C D P\nline l\non B l\non C l\n"
+        "collinear B C D\nperpendicular P D B C\n"
+    )
     norm = cfg.normalized
     aux = [o.name for o in norm.objects if o.auxiliary]
     # B C D lie on l; the perpendicular's line BC is l too; only the line PD is new
@@ -80,17 +88,20 @@ def test_normalized_shares_lines_through_two_points():
     assert ("on", ("D", "l")) in [(c.kind, c.args) for c in norm.constraints]
 
 
-@pytest.mark.parametrize("text, line, column, message", [
-    ("dimension 2\npoint A B\non A $\n", 3, 6, "unexpected character"),
-    ("dimension 2\npoint A B\nline l\non A m\n", 4, 6, "undeclared name 'm'"),
-    ("dimension 2\npoint A B C\nmidpoint A B\n", 3, 1, "midpoint expects three points"),
-    ("dimension 2\npoint A B\ntangent A B\n", 3, 1, "unknown statement 'tangent'"),
-    ("dimension 2\npoint A B\npoint A\n", 3, 7, "already declared"),
-    ("dimension 2\npoint A B\nprove frobnicate A B\n", 3, 7, "unknown goal"),
-    ("point A B\n", 1, 1, "missing 'dimension"),
-    ("dimension 4\n", 1, 11, "expected 2 or 3"),
-    ("dimension 2\npoint A\nline l\non l A\n", 4, 1, "a point on a line"),
-])
+@pytest.mark.parametrize(
+    "text, line, column, message",
+    [
+        ("dimension 2\npoint A B\non A $\n", 3, 6, "unexpected character"),
+        ("dimension 2\npoint A B\nline l\non A m\n", 4, 6, "undeclared name 'm'"),
+        ("dimension 2\npoint A B C\nmidpoint A B\n", 3, 1, "midpoint expects three points"),
+        ("dimension 2\npoint A B\ntangent A B\n", 3, 1, "unknown statement 'tangent'"),
+        ("dimension 2\npoint A B\npoint A\n", 3, 7, "already declared"),
+        ("dimension 2\npoint A B\nprove frobnicate A B\n", 3, 7, "unknown goal"),
+        ("point A B\n", 1, 1, "missing 'dimension"),
+        ("dimension 4\n", 1, 11, "expected 2 or 3"),
+        ("dimension 2\npoint A\nline l\non l A\n", 4, 1, "a point on a line"),
+    ],
+)
 def test_located_geo_errors(text, line, column, message):
     with pytest.raises(InputError, match=message) as info:
         parse_configuration(text, source="bad.geo")
@@ -98,14 +109,17 @@ def test_located_geo_errors(text, line, column, message):
     assert (loc.file, loc.line, loc.column) == ("bad.geo", line, column)
 
 
-@pytest.mark.parametrize("text, line, column, message", [
-    ("point(p1), plane(H):\nOnObject(p1 H):", 2, 13, "expected ',' or ')'"),
-    ("point(p1):\nOnObject(p1, H):", 2, 1, "undeclared name 'H'"),
-    ("point(p1), plane(H):\nTangent(p1, H):", 2, 1, "unknown function 'Tangent'"),
-    ("point(p1), plane(H):\nOnObject(p1):", 2, 1, "OnObject expects two arguments"),
-    ("seq(point(p.i),i=1..2), point(p2):", 1, 25, "already declared"),
-    ("point(p1) plane(H):", 1, 11, "between statements"),
-])
+@pytest.mark.parametrize(
+    "text, line, column, message",
+    [
+        ("point(p1), plane(H):\nOnObject(p1 H):", 2, 13, "expected ',' or ')'"),
+        ("point(p1):\nOnObject(p1, H):", 2, 1, "undeclared name 'H'"),
+        ("point(p1), plane(H):\nTangent(p1, H):", 2, 1, "unknown function 'Tangent'"),
+        ("point(p1), plane(H):\nOnObject(p1):", 2, 1, "OnObject expects two arguments"),
+        ("seq(point(p.i),i=1..2), point(p2):", 1, 25, "already declared"),
+        ("point(p1) plane(H):", 1, 11, "between statements"),
+    ],
+)
 def test_located_maple_errors(text, line, column, message):
     with pytest.raises(InputError, match=re.escape(message)) as info:
         parse_configuration(text, source="bad.mpl", format="mpl")

@@ -142,7 +142,8 @@ def test_median_from_the_configuration_file():
     assert "concurrent(A A1, B B1, C C1)" in theorems
     assert {r.interpretation for r in result.hypotheses} == {
         "collinear(A B C1)", "collinear(A C B1)", "collinear(B C A1)"}
-    assert all(r.verified for r in result.theorems)
+    # every relation reduced to zero by the sparse reductor set (issue 5): exact
+    assert all(r.verified and r.verification == "exact" for r in result.theorems)
 
 
 def test_rectangle_right_angle():
@@ -152,6 +153,7 @@ def test_rectangle_right_angle():
                 if dict(c.support) == {"A": 2, "B": 1, "D": 1, "I": 1, "J": 1})
     assert len(comp.monomials) == 2  # |A B D||A I J|, |A B I||A D J| (standard)
     assert [r.interpretation for r in comp.relations] == ["perpendicular(A B, A D)"]
+    assert comp.relations[0].verified and comp.relations[0].verification == "exact"
     # exact check on the paper's frame A(0,0), B(x1,0), D(0,x5), C = B + D, in QQ[i]/(i^2+1)
     ctx = flint.fmpq_mpoly_ctx.get(("x1", "x5", "i"), "degrevlex")
     x1, x5, i = ctx.gens()
@@ -179,11 +181,18 @@ def _arcades_13() -> Configuration:
 
 def test_example6_perpendicularity():
     config = _arcades_13()
-    result = discover(config, 3, group="euclidean", points=["p4", "p6", "p8", "p9"], seed=4)
+    result = discover(config, 3, group="euclidean", points=["p4", "p6", "p8", "p9"], seed=4,
+                      fast=True)
     target = {"p4": 1, "p6": 1, "p8": 1, "p9": 1, "H": 2, "Q": 1}
     comp = next(c for c in result.components if dict(c.support) == target)
     assert len(comp.monomials) == 6  # the paper's u1..u6
     assert [r.interpretation for r in comp.relations] == ["perpendicular(p4 p6, p8 p9)"]
+    # exact: the sparse reductor set of issue 5 reduces it to zero
+    from bracketalg.geometry.config import Goal
+    from bracketalg.geometry.prove import Prover
+
+    proof = Prover(config, seed=4).check(Goal("bracket", (), str(comp.relations[0].relation)))
+    assert proof.holds and "exact" in proof.method
     # the only relation with each of the four points once
     once = [r for c in result.components for r in c.relations
             if all(dict(c.support).get(x) == 1 for x in ["p4", "p6", "p8", "p9"])]
@@ -218,3 +227,27 @@ def test_dask_and_serial_agree():
     with make_executor("dask", 2) as client:
         dask = discover(config, 2, seed=6, fast=True, executor=client)
     assert _strip(serial) == _strip(dask)
+
+
+def test_relation_dimensions_agree_with_groebner_elimination(median):
+    # the approach the paper cites: normal forms modulo a Gröbner basis of the hypotheses
+    sympy = pytest.importorskip("sympy")
+    names = ["A", "B", "C", "A1", "B1", "C1"]
+    xs = {n: sympy.symbols(f"{n}x {n}y") for n in names}
+    eqs = [2 * xs[m][k] - xs[p][k] - xs[q][k]
+           for m, (p, q) in {"A1": "BC", "B1": "AC", "C1": "AB"}.items() for k in range(2)]
+    gens = [v for n in names for v in xs[n]]
+    gb = sympy.groebner(eqs, *gens, order="lex")
+    coords = {n: (*xs[n], sympy.Integer(1)) for n in names}
+    checked = 0
+    for comp in median.components:
+        if comp.degree < 2 or len(comp.monomials) < 2:
+            continue
+        polys = [sympy.Poly(gb.reduce(sympy.expand(m.evaluate(coords, 2)))[1], *gens)
+                 for m in comp.monomials]
+        monos = sorted({t for q in polys for t in q.monoms()})
+        rank = sympy.Matrix([[q.coeff_monomial(t) for q in polys] for t in monos]).rank() \
+            if monos else 0
+        assert len(polys) - rank == comp.relation_dimension, dict(comp.support)
+        checked += 1
+    assert checked > 20

@@ -20,10 +20,20 @@ EXAMPLES = Path(__file__).resolve().parents[2] / "examples"
 PAPER_ORDER = (
     "p6, l1, p4, l2, p3, H2, H1, H11, H3, p10, H5, l4, l15, p11, p2, p7, p12, p14, l6, l3, p8, H4, "
     "l5, p9, H6, l8, p13, l7, l9, p16, l10, p15, H10, l12, p20, l11, p23, l14, l16, p21, l13, p22, "
-    "p17, p18, l17, p19, p1, p5").split(", ")
+    "p17, p18, l17, p19, p1, p5"
+).split(", ")
 # the paper's 30 independent variables (section 5.1), counted per object
-PAPER_FREE = {"p6": 3, "l1": 2, "p18": 2, "p1": 2, "p5": 2, **{n: 1 for n in (
-    "p4 l2 p3 p10 p11 p2 p7 p12 p14 l6 p8 p13 p16 H10 p20 p23 p21 p17 p19".split())}}
+PAPER_FREE = {
+    "p6": 3,
+    "l1": 2,
+    "p18": 2,
+    "p1": 2,
+    "p5": 2,
+    **{
+        n: 1
+        for n in ("p4 l2 p3 p10 p11 p2 p7 p12 p14 l6 p8 p13 p16 H10 p20 p23 p21 p17 p19".split())
+    },
+}
 
 
 def jacobian_nullity(config: Configuration, values: dict, p: int = DEFAULT_PRIME) -> int:
@@ -33,7 +43,7 @@ def jacobian_nullity(config: Configuration, values: dict, p: int = DEFAULT_PRIME
     names = {o.name: coordinate_names(o.name, o.kind, norm.dimension) for o in norm.objects}
     flat = [v for o in norm.objects for v in names[o.name]]
     ctx = flint.nmod_mpoly_ctx.get(flat, modulus=p)
-    gens = dict(zip(flat, ctx.gens()))
+    gens = dict(zip(flat, ctx.gens(), strict=False))
     point = [int(x) for o in norm.objects for x in values[o.name]]
     rows = []
     for c in norm.constraints:
@@ -107,7 +117,9 @@ def test_arcades_planner_finds_thirty_free_parameters():
     pos = {n: i for i, n in enumerate(result.order)}
     assert all(pos[a] < pos[b] for a, b in g.edges)
     dot = result.to_dot()
-    assert '"p6" [shape=ellipse' in dot and '"H1" [shape=box' in dot and '"l1" [shape=diamond' in dot
+    assert (
+        '"p6" [shape=ellipse' in dot and '"H1" [shape=box' in dot and '"l1" [shape=diamond' in dot
+    )
 
 
 def test_point_on_two_parallel_planes_is_impossible():
@@ -129,11 +141,20 @@ def test_circle_on_a_diameter_reports_the_redundant_incidence():
     assert jacobian_nullity(cfg, result.realization) == 5
 
 
-@pytest.mark.parametrize("name, dof", [
-    ("triangle_medians.geo", 6), ("parallelogram.geo", 6), ("rectangle.geo", 5),
-    ("circle_three_points.geo", 7), ("pappus.geo", 10), ("desargues.geo", 11),
-    ("orthocentre.geo", 6), ("euler_line.geo", 6), ("simson.geo", 7),
-])
+@pytest.mark.parametrize(
+    "name, dof",
+    [
+        ("triangle_medians.geo", 6),
+        ("parallelogram.geo", 6),
+        ("rectangle.geo", 5),
+        ("circle_three_points.geo", 7),
+        ("pappus.geo", 10),
+        ("desargues.geo", 11),
+        ("orthocentre.geo", 6),
+        ("euler_line.geo", 6),
+        ("simson.geo", 7),
+    ],
+)
 def test_planar_examples(name, dof):
     # classical counts: a triangle has 6 parameters, each point on a line or circle adds 1 ...
     cfg = read_configuration(EXAMPLES / name)
@@ -165,12 +186,15 @@ def test_modular_instances_of_the_medians():
     inv2 = pow(2, -1, p)
     for inst in insts:
         assert all(0 <= x < p for v in inst.values() for x in v)
-        assert inst["A1"] == tuple((b + c) * inv2 % p for b, c in zip(inst["B"][:2], inst["C"][:2])) + (1,)
+        assert inst["A1"] == tuple(
+            (b + c) * inv2 % p for b, c in zip(inst["B"][:2], inst["C"][:2], strict=False)
+        ) + (1,)
 
 
 def test_sample_instances_raises_when_infeasible():
-    cfg = parse_configuration("dimension 2\npoint A B\nline l m\nparallel l m\non A l\non A m\n"
-                              "on B l\non B m\n")
+    cfg = parse_configuration(
+        "dimension 2\npoint A B\nline l m\nparallel l m\non A l\non A m\non B l\non B m\n"
+    )
     with pytest.raises(InfeasibleError):
         sample_instances(cfg, 1)
 
@@ -188,10 +212,28 @@ def random_configurations(draw):
     names = [o for o, _ in objs]
     cons = []
     for _ in range(draw(st.integers(0, 8))):
-        kind = draw(st.sampled_from(["on", "parallel", "perpendicular", "midpoint", "center",
-                                     "equal_distance", "collinear"]))
-        arity = {"on": 2, "parallel": 2, "perpendicular": 2, "midpoint": 3, "center": 2,
-                 "equal_distance": 4, "collinear": 3}[kind]
+        kind = draw(
+            st.sampled_from(
+                [
+                    "on",
+                    "parallel",
+                    "perpendicular",
+                    "midpoint",
+                    "center",
+                    "equal_distance",
+                    "collinear",
+                ]
+            )
+        )
+        arity = {
+            "on": 2,
+            "parallel": 2,
+            "perpendicular": 2,
+            "midpoint": 3,
+            "center": 2,
+            "equal_distance": 4,
+            "collinear": 3,
+        }[kind]
         cons.append((kind, *draw(st.lists(st.sampled_from(names), min_size=arity, max_size=arity))))
     return dim, objs, cons
 

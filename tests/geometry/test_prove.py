@@ -68,9 +68,9 @@ def test_counterexample_is_a_genuine_instance():
     assert res.counterexample["field"] == "QQ"
     P = {n: _f(v) for n, v in res.counterexample["exact"].items()}
     for m, a, b in (("A1", "B", "C"), ("B1", "A", "C"), ("C1", "A", "B")):
-        assert P[m] == [(x + y) / 2 for x, y in zip(P[a], P[b])]
-    u = [x - y for x, y in zip(P["B1"], P["A1"])]
-    v = [x - y for x, y in zip(P["C"], P["B"])]
+        assert P[m] == [(x + y) / 2 for x, y in zip(P[a], P[b], strict=False)]
+    u = [x - y for x, y in zip(P["B1"], P["A1"], strict=False)]
+    v = [x - y for x, y in zip(P["C"], P["B"], strict=False)]
     assert u[0] * v[1] - u[1] * v[0] != 0
 
 

@@ -41,12 +41,12 @@ def test_rules_reproduce_an_independent_rational_instance():
     rs = reductor_set(cfg, seed=1)
     inst = realize_order(rs.config, rs.plan.order, Field(None), random.Random(7))
     flat = [x for n in rs.plan.order for x in inst[n]] + [flint.fmpq(0)]
-    value = dict(zip(rs.ring.names, flat))
+    value = dict(zip(rs.ring.names, flat, strict=False))
     qctx = rs.ring.qq
     checked = 0
     for n in rs.plan.order:
         r = rs.rules[n]
-        for v, num in zip(r.dependent, r.numerators):
+        for v, num in zip(r.dependent, r.numerators, strict=False):
             den = qctx.from_dict(r.denominator.to_dict())(*flat)
             assert den != 0
             assert qctx.from_dict(num.to_dict())(*flat) / den == value[v]
@@ -61,12 +61,16 @@ def test_pseudo_remainder_agrees_with_sympy():
     g = (x + y) * u**2 + x * u - 2
     r = pseudo_remainder(f, g, 2)
     X, Y, U = sympy.symbols("x y u")
-    expected = sympy.prem(sympy.sympify(str(f).replace("^", "**")), sympy.sympify(str(g).replace("^", "**")), U)
+    expected = sympy.prem(
+        sympy.sympify(str(f).replace("^", "**")), sympy.sympify(str(g).replace("^", "**")), U
+    )
     # flint's pseudo-remainder may differ from sympy's by a power of the leading coefficient
     lc = sympy.sympify(str(x + y))
     mine = sympy.sympify(str(r).replace("^", "**"))
-    assert any(sympy.expand(mine * lc**k - expected) == 0 or sympy.expand(mine - expected * lc**k) == 0
-               for k in range(3))
+    assert any(
+        sympy.expand(mine * lc**k - expected) == 0 or sympy.expand(mine - expected * lc**k) == 0
+        for k in range(3)
+    )
     assert r.degrees()[2] < 2
 
 
@@ -83,8 +87,9 @@ def test_second_intersection_of_a_secant_is_rational():
     from bracketalg.geometry.config import parse_configuration
     from bracketalg.geometry.prove import prove
 
-    cfg = parse_configuration("dimension 2\npoint A B C D P\ncircle c\non A c\non B c\non C c\n"
-                              "collinear A D P\non P c\n")
+    cfg = parse_configuration(
+        "dimension 2\npoint A B C D P\ncircle c\non A c\non B c\non C c\ncollinear A D P\non P c\n"
+    )
     result = plan(cfg, order=["A", "B", "C", "c", "D", "line_A_D_P", "P"])
     rs = reductor_set(cfg, plan=result)
     assert rs.rules["P"].kind == "second_intersection"

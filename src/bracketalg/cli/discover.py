@@ -83,7 +83,8 @@ def run(args) -> int:
         for r in c.relations:
             if r.hypothesis:
                 continue
-            note = "" if r.verified is None else ("  [verified]" if r.verified else "  [FAILED]")
+            note = ("" if r.verified is None else f"  [verified: {r.verification}]"
+                    if r.verified else "  [VERIFICATION FAILED]")
             print(f"{r.interpretation or '(no reading)'}: {r.relation} = 0{note}")
             for e in r.equivalent:
                 print(f"    = {e.interpretation or '(no reading)'}: {e.relation}")

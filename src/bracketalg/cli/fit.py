@@ -1,4 +1,4 @@
-"""``bracketalg fit POINTS.csv --degree 4``: fit an implicit polynomial to a contour or point set."""
+"""``bracketalg fit POINTS.csv --degree 4``: fit an implicit polynomial to points."""
 
 from __future__ import annotations
 

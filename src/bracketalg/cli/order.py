@@ -11,9 +11,12 @@ from bracketalg.geometry.planner import plan
 
 
 def register(subparsers) -> None:
-    p = subparsers.add_parser("order", help="constructive order and degrees of freedom of a configuration",
-                              description="Sort the objects of a .geo/.mpl configuration into a "
-                              "constructive order (with backtracking) and report degrees of freedom.")
+    p = subparsers.add_parser(
+        "order",
+        help="constructive order and degrees of freedom of a configuration",
+        description="Sort the objects of a .geo/.mpl configuration into a "
+        "constructive order (with backtracking) and report degrees of freedom.",
+    )
     p.add_argument("file", help="configuration (.geo or .mpl)")
     p.add_argument("--json", action="store_true", help="print the result as JSON")
     p.add_argument("--dot", metavar="FILE", help="write the dependence graph (graphviz DOT)")
@@ -69,8 +72,15 @@ def _png(result) -> bytes:
     for kind, marker in markers.items():
         nodes = [n for n, d in g.nodes(data=True) if d["kind"] == kind]
         if nodes:
-            nx.draw_networkx_nodes(g, pos, nodelist=nodes, node_shape=marker, ax=ax, edgecolors="black",
-                                   node_color=[greys.get(g.nodes[n]["dof"], "dimgrey") for n in nodes])
+            nx.draw_networkx_nodes(
+                g,
+                pos,
+                nodelist=nodes,
+                node_shape=marker,
+                ax=ax,
+                edgecolors="black",
+                node_color=[greys.get(g.nodes[n]["dof"], "dimgrey") for n in nodes],
+            )
     nx.draw_networkx_edges(g, pos, ax=ax, arrows=True)
     nx.draw_networkx_labels(g, pos, ax=ax, font_size=7)
     ax.set_axis_off()

@@ -11,10 +11,12 @@ from bracketalg.geometry.prove import Prover
 
 def register(subparsers) -> None:
     p = subparsers.add_parser(
-        "prove", help="check goals on a configuration",
+        "prove",
+        help="check goals on a configuration",
         description="Check the file's 'prove' goals and/or goals given on the command line "
         "(in .geo syntax, e.g. 'collinear A B C').  Exit status 0 when every goal holds, 1 when "
-        "one does not, 2 on bad input.")
+        "one does not, 2 on bad input.",
+    )
     p.add_argument("file", help="configuration (.geo or .mpl)")
     p.add_argument("goals", nargs="*", metavar="GOAL", help="a goal, e.g. 'parallel A B C D'")
     p.add_argument("--json", action="store_true", help="print the results as JSON")
@@ -32,7 +34,9 @@ def run(args) -> int:
     if not goals:
         from bracketalg.errors import InputError
 
-        raise InputError(f"{args.file}: no goals (add 'prove ...' lines or give goals on the command line)")
+        raise InputError(
+            f"{args.file}: no goals (add 'prove ...' lines or give goals on the command line)"
+        )
     prover = Prover(config, seed=args.seed)
     exact = True if args.exact else (False if args.probabilistic else "auto")
     results = [prover.check(g, trials=args.trials, exact=exact) for g in goals]
@@ -41,12 +45,18 @@ def run(args) -> int:
     else:
         for r in results:
             verdict = "holds" if r.holds else "FALSE"
-            extra = f" (failure probability <= {r.failure_probability:.3g})" if r.failure_probability else ""
+            extra = (
+                f" (failure probability <= {r.failure_probability:.3g})"
+                if r.failure_probability
+                else ""
+            )
             print(f"{r.goal}: {verdict} [{r.method}, {r.seconds:.3f} s]{extra}")
             for c in r.nondegeneracy:
                 print(f"    provided {c}")
             if r.counterexample:
-                pts = ", ".join(f"{n}=({', '.join(f'{x:.6g}' if isinstance(x, float) else str(x) for x in v)})"
-                                for n, v in r.counterexample["points"].items())
+                pts = ", ".join(
+                    f"{n}=({', '.join(f'{x:.6g}' if isinstance(x, float) else str(x) for x in v)})"
+                    for n, v in r.counterexample["points"].items()
+                )
                 print(f"    counterexample over {r.counterexample['field']}: {pts}")
     return 0 if all(r.holds for r in results) else 1

@@ -9,9 +9,12 @@ from bracketalg.geometry.reductor import reductor_set
 
 
 def register(subparsers) -> None:
-    p = subparsers.add_parser("reductor", help="sparse reductor set of a configuration",
-                              description="Print the sparse triangular set of a configuration along "
-                              "its constructive order, with the rewriting rules and their sparsity.")
+    p = subparsers.add_parser(
+        "reductor",
+        help="sparse reductor set of a configuration",
+        description="Print the sparse triangular set of a configuration along "
+        "its constructive order, with the rewriting rules and their sparsity.",
+    )
     p.add_argument("file", help="configuration (.geo or .mpl)")
     p.add_argument("--json", action="store_true", help="print the result as JSON")
     p.add_argument("--seed", type=int, default=0, help="seed of the random instantiation")
@@ -25,14 +28,22 @@ def run(args) -> int:
         print(json.dumps(data, indent=1))
         return 0
     print(f"free variables ({len(data['free_variables'])}): {' '.join(data['free_variables'])}")
-    print(f"dependent variables ({len(data['dependent_variables'])}): {' '.join(data['dependent_variables'])}")
-    print(f"triangular set: {data['count']} polynomials, at most "
-          f"{data['max_variables_per_polynomial']} variables each")
+    print(
+        f"dependent variables ({len(data['dependent_variables'])}): "
+        f"{' '.join(data['dependent_variables'])}"
+    )
+    print(
+        f"triangular set: {data['count']} polynomials, at most "
+        f"{data['max_variables_per_polynomial']} variables each"
+    )
     for entry in data["polynomials"]:
         print(f"  [{entry['variables']:>2} vars] {entry['polynomial']}")
     print("rules:")
     for rule in data["rules"]:
-        print(f"  {rule['object']} ({rule['type']})" + (f": provided {rule['nondegeneracy']}" if rule["nondegeneracy"] else ""))
+        print(
+            f"  {rule['object']} ({rule['type']})"
+            + (f": provided {rule['nondegeneracy']}" if rule["nondegeneracy"] else "")
+        )
         for line in rule["rules"]:
             print(f"    {line}")
         if rule["implicit"]:

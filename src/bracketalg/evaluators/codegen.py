@@ -60,7 +60,7 @@ _RESERVED = frozenset({
     "float", "int", "tuple", "dict", "ValueError", "ImportError", "OSError", "evaluate",
     "error_bound", "absolute", "SCHEMA", "FORM", "GROUP", "CATALOG_SHA256", "BACKEND",
     "COEFFICIENTS", "INVARIANTS", "ABSOLUTE", "DEGREES", "WEIGHTS", "GAMMA", "OPS_BEFORE",
-    "OPS_AFTER", "BLOCK", "GENERATOR", "PAD",
+    "OPS_AFTER", "BLOCK", "GENERATOR",
 })
 _SYMBOL = re.compile(r"[A-Za-z0-9_\[\]()^*, |+\-]{1,200}\Z")
 
@@ -279,8 +279,9 @@ def _kernel_numpy(fname: str, prog: Program, outs: Sequence[int]) -> list[str]:
         if i not in last_use and i in writes:
             free.append(slot[i])
     used_vars = sorted({prog.ops[i][1] for i in live if prog.ops[i][0] == "var"})
-    head = [f"def {fname}(X, O):",
+    head = [f"def {fname}(X):",
             "    add, sub, mul, div = np.add, np.subtract, np.multiply, np.divide",
+            f"    O = np.empty(({len(outs)}, X.shape[1]))",
             f"    T = np.empty(({max(nslots, 1)}, BLOCK))"]
     if nslots:
         names = ", ".join(f"s{k}" for k in range(nslots))
@@ -289,11 +290,12 @@ def _kernel_numpy(fname: str, prog: Program, outs: Sequence[int]) -> list[str]:
     head.append("        hi = lo + BLOCK")
     for v in used_vars:
         head.append(f"        x{v} = X[{v}, lo:hi]")
-    return head + body + [""]
+    return head + body + ["    return O", ""]
 
 
 def _scalar_body(prog: Program, outs: Sequence[int], c: bool) -> list[str]:
-    """Per-row statements (numba: scalars; C: vectors of LANES rows), constants inlined."""
+    """Per-row statements (numba: scalars of row i; C: vectors of LANES rows), constants
+    inlined.  Inputs and outputs are row-major."""
     live = prog.live_ops(outs)
 
     def operand(i: int) -> str:
@@ -306,7 +308,7 @@ def _scalar_body(prog: Program, outs: Sequence[int], c: bool) -> list[str]:
         if op[0] == "const":
             continue
         if op[0] == "var":
-            src = f"ld(X + {op[1]} * n + i)" if c else f"X[{op[1]}, i]"
+            src = f"ld(X + {op[1]})" if c else f"X[i, {op[1]}]"
         else:
             sym = {"add": "+", "sub": "-", "mul": "*"}[op[0]]
             src = f"{operand(op[1])} {sym} {operand(op[2])}"
@@ -318,32 +320,58 @@ def _scalar_body(prog: Program, outs: Sequence[int], c: bool) -> list[str]:
             val = f"((vd){{}} + {val})"
         if den != 1:
             val = f"{val} / {_literal(den)}"
-        lines.append(f"st(O + {j} * n + i, {val});" if c else f"O[{j}, i] = {val}")
+        lines.append(f"st(O + {j}, {val});" if c else f"O[i, {j}] = {val}")
     return lines
 
 
 def _kernel_numba(fname: str, prog: Program, outs: Sequence[int]) -> list[str]:
+    # O is allocated here so that LLVM knows it does not alias X (and vectorises the loop).
     lines = ["@numba.njit(fastmath={'contract'}, error_model='numpy', cache=_CACHE)",
-             f"def {fname}(X, O):", "    n = X.shape[1]", "    for i in range(n):"]
-    return lines + ["        " + s for s in _scalar_body(prog, outs, c=False)] + [""]
+             f"def {fname}(X):", "    n = X.shape[0]", f"    O = np.empty((n, {len(outs)}))",
+             "    for i in range(n):"]
+    body = ["        " + s for s in _scalar_body(prog, outs, c=False)]
+    return lines + body + ["    return O", ""]
 
 
 _C_PRELUDE = f"""#include <string.h>
 /* GCC/Clang vector extension: every statement works on LANES consecutive rows at once. */
 #define LANES {C_LANES}
 typedef double vd __attribute__((vector_size(LANES * sizeof(double))));
-static inline vd ld(const double *p) {{ vd v; memcpy(&v, p, sizeof v); return v; }}
-static inline void st(double *p, vd v) {{ memcpy(p, &v, sizeof v); }}
+/* ld/st move one column of a block of LANES rows (row stride NC inputs, NO outputs). */
+#define ld(p) ld_((p), NC)
+#define st(p, v) st_((p), NO, (v))
+static inline vd ld_(const double *p, long stride)
+{{
+    vd v;
+    for (int l = 0; l < LANES; ++l) v[l] = p[l * stride];
+    return v;
+}}
+static inline void st_(double *p, long stride, vd v)
+{{
+    for (int l = 0; l < LANES; ++l) p[l * stride] = v[l];
+}}
 """
 
 
-def _kernel_c(fname: str, prog: Program, outs: Sequence[int], group: str) -> list[str]:
-    """One kernel, compiled only when ``BRACKETALG_<GROUP>`` is defined (built on first use)."""
-    lines = [f"#ifdef BRACKETALG_{group.upper()}",
-             f"void {fname}(const double *restrict X, long n, double *restrict O)", "{",
-             "    for (long i = 0; i < n; i += LANES) {"]
-    body = ["        " + s for s in _scalar_body(prog, outs, c=True)]
-    return lines + body + ["    }", "}", "#endif", ""]
+def _kernel_c(fname: str, prog: Program, outs: Sequence[int], group: str, nc: int) -> list[str]:
+    """One kernel, compiled only when ``BRACKETALG_<GROUP>`` is defined (built on first use).
+    Row-major X (n x NC) and O (n x NO); a last partial block goes through a padded copy."""
+    no = len(outs)
+    lines = [f"#ifdef BRACKETALG_{group.upper()}", f"#define NC {nc}", f"#define NO {no}",
+             f"static __attribute__((noinline)) void {fname}_block(const double *restrict X, "
+             "double *restrict O)", "{"]
+    body = ["    " + s for s in _scalar_body(prog, outs, c=True)]
+    tail = ["}", "",
+            f"void {fname}(const double *restrict X, long n, double *restrict O)", "{",
+            "    long i = 0;",
+            f"    for (; i + LANES <= n; i += LANES) {fname}_block(X + i * NC, O + i * NO);",
+            "    if (i < n) {",
+            "        double xb[LANES * NC] = {0}, ob[LANES * NO];",
+            "        memcpy(xb, X + i * NC, (size_t)(n - i) * NC * sizeof(double));",
+            f"        {fname}_block(xb, ob);",
+            "        memcpy(O + i * NO, ob, (size_t)(n - i) * NO * sizeof(double));",
+            "    }", "}", "#undef NC", "#undef NO", "#endif", ""]
+    return lines + body + tail
 
 
 def _group(kernel: str) -> str:
@@ -407,42 +435,55 @@ def _constants(plan: EvaluatorPlan, backend: str) -> list[str]:
     return lines
 
 
-_API = '''
-def _columns(C):
-    C = np.asarray(C, dtype=np.float64)
-    if C.ndim != 2 or C.shape[1] != len(COEFFICIENTS):
-        raise ValueError(f"expected rows of shape (N, {len(COEFFICIENTS)}), got {C.shape}")
+_LAYOUT_NUMPY = '''
+def _prepare(C):
+    C = _rows(C)
     n = C.shape[0]
-    m = -(-n // PAD) * PAD
-    X = np.zeros((C.shape[1], m))
+    X = np.zeros((C.shape[1], -(-n // BLOCK) * BLOCK))  # columns, padded to whole blocks
     X[:, :n] = C.T
     return X, n
 
 
-def _run(kernel, nout, X, n):
-    O = np.empty((nout, X.shape[1]))
-    if X.shape[1]:
-        kernel(X, O)
-    return O[:, :n].T
+def _run(kernel, X, n):
+    return np.ascontiguousarray(kernel(X)[:, :n].T)
+'''
+
+_LAYOUT_ROWS = '''
+def _prepare(C):
+    C = np.ascontiguousarray(_rows(C))
+    return C, C.shape[0]
+
+
+def _run(kernel, X, n):
+    return kernel(X)
+'''
+
+_API = '''
+
+def _rows(C):
+    C = np.asarray(C, dtype=np.float64)
+    if C.ndim != 2 or C.shape[1] != len(COEFFICIENTS):
+        raise ValueError(f"expected rows of shape (N, {len(COEFFICIENTS)}), got {C.shape}")
+    return C
 
 
 def evaluate(C, check=False, rtol=1e-8):
     """All invariants, shape (N, len(INVARIANTS)); with ``check=True`` also a boolean mask of
     the entries whose error bound exceeds ``rtol * |value|`` (dominated by cancellation)."""
-    X, n = _columns(C)
-    values = _run(_k_all, len(INVARIANTS), X, n)
+    X, n = _prepare(C)
+    values = _run(_k_all, X, n)
     if not check:
         return values
     return values, _bound(X, n) > rtol * np.abs(values)
 
 
 def _bound(X, n):
-    return _run(_k_bound, len(INVARIANTS), np.abs(X), n) * np.asarray(GAMMA)
+    return _run(_k_bound, np.abs(X), n) * np.asarray(GAMMA)
 
 
 def error_bound(C):
     """Absolute forward error bounds of ``evaluate(C)``, shape (N, len(INVARIANTS))."""
-    X, n = _columns(C)
+    X, n = _prepare(C)
     return _bound(X, n)
 
 
@@ -450,11 +491,11 @@ def absolute(C):
     """The absolute invariants ABSOLUTE (products of integer powers of invariants), shape
     (N, len(ABSOLUTE)); the relative error is at most sum_j |e_j| (rel_j + 2u) for factor
     relative errors rel_j (see ``error_bound``)."""
-    X, n = _columns(C)
+    X, n = _prepare(C)
     out = np.empty((n, len(ABSOLUTE)))
     if not ABSOLUTE:
         return out
-    base = _run(_k_absin, len(_ABS_NEED), X, n)
+    base = _run(_k_absin, X, n)
     with np.errstate(divide="ignore", invalid="ignore"):
         for a, factors in enumerate(_ABS_FACTORS):
             value = np.ones(n)
@@ -465,12 +506,12 @@ def absolute(C):
 '''
 
 
-def _api(plan: EvaluatorPlan, pad: int) -> list[str]:
+def _api(plan: EvaluatorPlan, numpy: bool) -> list[str]:
     need = sorted({p for _, fs in plan.absolute for p, _ in fs})
     col = {p: c for c, p in enumerate(need)}
     factors = tuple(tuple((col[p], e) for p, e in fs) for _, fs in plan.absolute)
-    lines = [f"PAD = {pad!r}", f"_ABS_NEED = {tuple(need)!r}", f"_ABS_FACTORS = {factors!r}"]
-    lines += _API.splitlines()
+    lines = [f"_ABS_NEED = {tuple(need)!r}", f"_ABS_FACTORS = {factors!r}"]
+    lines += (_LAYOUT_NUMPY if numpy else _LAYOUT_ROWS).splitlines() + _API.splitlines()
     multi = len(plan.outputs) > 1
     for k, o in enumerate(plan.outputs):
         kernel = f"_k_{k}" if multi else "_k_all"
@@ -485,8 +526,8 @@ def _api(plan: EvaluatorPlan, pad: int) -> list[str]:
         lines += ["", "",
                   f"def {o.name}(C):",
                   f'    """Invariant {o.name}: {", ".join(facts)}; shape (N,)."""',
-                  "    X, n = _columns(C)",
-                  f"    return _run({kernel}, 1, X, n)[:, 0]"]
+                  "    X, n = _prepare(C)",
+                  f"    return _run({kernel}, X, n)[:, 0]"]
     return lines + [""]
 
 
@@ -526,15 +567,17 @@ def _library(group):
     raise ImportError(f"cannot build {{src}} with {{cc!r}}: " + "; ".join(errors))
 
 
-def _bind(name, group):
-    def kernel(X, O):
+def _bind(name, group, nout):
+    def kernel(X):
         fn = _FUNCTIONS.get(name)
         if fn is None:
             fn = getattr(_library(group), name)
             fn.restype = None
             fn.argtypes = [ctypes.c_void_p, ctypes.c_long, ctypes.c_void_p]
             _FUNCTIONS[name] = fn
-        fn(X.ctypes.data, X.shape[1], O.ctypes.data)
+        O = np.empty((X.shape[0], nout))
+        fn(X.ctypes.data, X.shape[0], O.ctypes.data)
+        return O
     return kernel
 
 
@@ -553,28 +596,28 @@ def render(plan: EvaluatorPlan, backend: str = "numpy") -> dict[str, str]:
         lines += ["import numpy as np", "", ""] + _constants(plan, backend)
         for name, prog, outs in kernels:
             lines += [""] + _kernel_numpy(name, prog, outs)
-        lines += _api(plan, pad=NUMPY_BLOCK)
+        lines += _api(plan, numpy=True)
     elif backend == "numba":
         lines += ["import numba", "import numpy as np", "", ""] + _constants(plan, backend)
         lines += ["_CACHE = __file__.endswith('.py') and not __file__.startswith('<')", ""]
         for name, prog, outs in kernels:
             lines += [""] + _kernel_numba(name, prog, outs)
-        lines += _api(plan, pad=1)
+        lines += _api(plan, numpy=False)
     else:
         csrc = [f"/* Kernels of the {plan.title}; generated by bracketalg {__version__}. */",
-                "/* X: inputs, column-major (ncoef x n); O: outputs (nout x n); n % LANES == 0. */",
+                "/* X: input rows (n x NC); O: output rows (n x NO). */",
                 _C_PRELUDE]
         for name, prog, outs in kernels:
-            csrc += _kernel_c(name.lstrip("_"), prog, outs, _group(name))
+            csrc += _kernel_c(name.lstrip("_"), prog, outs, _group(name), len(plan.coefficients))
         files["c"] = "\n".join(csrc)
         sha = hashlib.sha256(files["c"].encode()).hexdigest()
         lines += ["import ctypes", "import hashlib", "import os", "import subprocess",
                   "import tempfile", "from pathlib import Path", "", "import numpy as np", "", ""]
         lines += _constants(plan, backend)
         lines += _C_LOADER.format(sha=sha, flags=C_FLAGS).splitlines()
-        for name, _, _ in kernels:
-            lines.append(f"{name} = _bind({name.lstrip('_')!r}, {_group(name)!r})")
-        lines += [""] + _api(plan, pad=C_LANES)
+        for name, _, outs in kernels:
+            lines.append(f"{name} = _bind({name.lstrip('_')!r}, {_group(name)!r}, {len(outs)})")
+        lines += [""] + _api(plan, numpy=False)
     files["py"] = "\n".join(lines)
     return files
 

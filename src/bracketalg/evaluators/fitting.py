@@ -118,7 +118,7 @@ def compose_affine(
         total += c * acc
     exps = monomial_exponents(nvars, degree)
     values = total[np.asarray(exps, dtype=int) @ place]
-    return {e: float(v) for e, v in zip(exps, values) if v != 0.0}
+    return {e: float(v) for e, v in zip(exps, values, strict=True) if v != 0.0}
 
 
 # --- the polynomial value ---------------------------------------------------------------------
@@ -189,7 +189,7 @@ class ImplicitPolynomial:
 
     @property
     def coefficients(self) -> dict[tuple[int, ...], float]:
-        return dict(zip(self.exponents, map(float, self.values)))
+        return dict(zip(self.exponents, map(float, self.values), strict=True))
 
     def coefficient_vector(self, keys: Iterable[str | Sequence[int]]) -> np.ndarray:
         """Coefficients in the order of ``keys``: exponent tuples or names ``a{i}{j}``."""
@@ -208,7 +208,8 @@ class ImplicitPolynomial:
 
     def form(self, d: int) -> np.ndarray:
         """Coefficients of the homogeneous part of degree ``d`` (monomial order as above)."""
-        return np.asarray([c for e, c in zip(self.exponents, self.values) if sum(e) == d])
+        mask = np.asarray([sum(e) == d for e in self.exponents])
+        return self.values[mask].copy()
 
     def leading_form(self) -> np.ndarray:
         return self.form(self.degree)
@@ -219,7 +220,7 @@ class ImplicitPolynomial:
         if self.nvars != 2:
             return None
         C = np.zeros((self.degree + 1, self.degree + 1))
-        for (i, j), c in zip(self.exponents, self.values):
+        for (i, j), c in zip(self.exponents, self.values, strict=True):
             C[i, j] = c
         return C
 
@@ -233,8 +234,22 @@ class ImplicitPolynomial:
 
     def gradient(self, points) -> np.ndarray:
         """``grad f`` at each point, shape (N, nvars)."""
+        return self.value_and_gradient(points)[1]
+
+    def value_and_gradient(self, points) -> tuple[np.ndarray, np.ndarray]:
+        """``f`` and ``grad f`` at each point, sharing the powers of the coordinates."""
         pts = np.atleast_2d(np.asarray(points, dtype=float))
-        return np.stack([d(pts) for d in self._derivatives], axis=1)
+        if self._grid is None:
+            return self(pts), np.stack([d(pts) for d in self._derivatives], axis=1)
+        n = self.degree
+        X, Y = _powers(pts[:, 0], n), _powers(pts[:, 1], n)
+        k = np.arange(1, n + 1)
+        dX, dY = np.zeros_like(X), np.zeros_like(Y)
+        dX[:, 1:], dY[:, 1:] = X[:, :-1] * k, Y[:, :-1] * k  # d/dx x^i = i x^(i-1)
+        XC = X @ self._grid
+        value = np.sum(XC * Y, axis=1)
+        grad = np.stack([np.sum((dX @ self._grid) * Y, axis=1), np.sum(XC * dY, axis=1)], axis=1)
+        return value, grad
 
     @cached_property
     def _derivatives(self) -> tuple[ImplicitPolynomial, ...]:
@@ -242,7 +257,7 @@ class ImplicitPolynomial:
 
     def derivative(self, v: int) -> ImplicitPolynomial:
         terms: dict[tuple[int, ...], float] = {}
-        for e, c in zip(self.exponents, self.values):
+        for e, c in zip(self.exponents, self.values, strict=True):
             if e[v] > 0 and c != 0.0:
                 f = list(e)
                 f[v] -= 1

@@ -38,8 +38,8 @@ from bracketalg.evaluators.pose_derivation import (
 GROUPS = ("euclidean", "similarity", "nonuniform")
 ESTIMATORS = ("stationary", "elimination")
 DEFAULT_DEGREE = 4
-DEFAULT_STABILITY_THRESHOLD = 25.0
-CANDIDATE_MATCH_RATIO = 0.5  # candidates tried against the points: match >= this * best  # radians per unit relative coefficient change
+DEFAULT_STABILITY_THRESHOLD = 5.0  # rad per unit relative change: 1% moves theta ~3 deg
+CANDIDATE_MATCH_RATIO = 0.5  # candidates tried against the points: match >= this * best
 
 
 @dataclass(frozen=True, eq=False)
@@ -48,7 +48,7 @@ class Pose:
 
     ``stability`` is ``|d theta / d(a, b)|`` for unit-norm leading forms (thesis section 4.3);
     ``reliable`` is False when it exceeds the threshold or the rotation is undefined (then
-    ``angle`` is NaN).  ``half_turn_resolved`` is False when nothing distinguishes ``angle``
+    ``angle`` is NaN and the translation is the one for angle 0).  ``half_turn_resolved`` is False when nothing distinguishes ``angle``
     from ``angle + pi`` (a centrally symmetric model, e.g. a conic).
     """
 
@@ -245,8 +245,6 @@ def _translation(model: ImplicitPolynomial, data: ImplicitPolynomial, L: np.ndar
     gy = g0.derivative(1).form(n - 1)
     rhs = g0.form(n - 1) - data.form(n - 1) / mu
     A = np.stack([gx, gy], axis=1)
-    if n == 1:
-        raise InputError("a translation needs degree >= 2 implicit polynomials")
     t, *_ = np.linalg.lstsq(A, rhs, rcond=None)
     wl = bombieri_weights(n - 1)
     resid = A @ t - rhs
@@ -261,15 +259,16 @@ def _register_translation(model, pts, L, model_pts=None, iterations: int = 8) ->
     the data mapped back at t = 0): rough under occlusion, but within reach of the minimum.
     """
     Linv = np.linalg.inv(L)
+    size = _rms_radius(pts)
     start = pts.mean(axis=0) - (L @ model_pts.mean(axis=0) if model_pts is not None else 0.0)
     t = np.asarray(start, dtype=float)
     for _ in range(iterations):
         u = (pts - t) @ Linv.T
-        r = model(u)
-        J = -model.gradient(u) @ Linv  # d r / d t
+        r, g = model.value_and_gradient(u)
+        J = -g @ Linv  # d r / d t
         step = np.linalg.solve(J.T @ J, -J.T @ r)
         t = t + step
-        if np.max(np.abs(step)) < 1e-10 * (1 + np.max(np.abs(t))):
+        if np.max(np.abs(step)) < 1e-9 * size:  # quadratic convergence: one more is noise
             break
     return t
 
@@ -354,14 +353,14 @@ def estimate_pose(
     else:
         thetas, degenerate = rotation_candidates(a, b, estimator)
         rho = 1.0
-    if degenerate or not thetas:
-        return Pose(
-            angle=float("nan"), translation=np.full(2, np.nan), scale=(np.nan, np.nan),
-            group=group, stability=float("inf"), reliable=False, half_turn_resolved=False,
-            residual=float("nan"), degree=n,
-        )
-    if group == "nonuniform" or data_pts is None:
-        chosen = [thetas[0] if group == "nonuniform" else max(thetas, key=lambda t: _match(a, b, t))]
+    degenerate = degenerate or not thetas
+    if degenerate:
+        # the rotation is undefined (e.g. a circle): report NaN, but still place the shape
+        thetas, chosen = [0.0], [0.0]
+    elif group == "nonuniform":
+        chosen = [thetas[0]]
+    elif data_pts is None:
+        chosen = [max(thetas, key=lambda t: _match(a, b, t))]
     else:
         # near-symmetric leading forms have several good stationary points: keep those that
         # match at least half as well as the best and let the data points decide
@@ -392,7 +391,7 @@ def estimate_pose(
     angle, translation, residual = th0, t0, r0
 
     refined = False
-    if refine:
+    if refine and not degenerate:
         if data_pts is None:
             raise InputError("refine=True needs the data as points")
         field = refine_model
@@ -407,7 +406,9 @@ def estimate_pose(
         )
         refined = True
 
-    if group == "nonuniform":
+    if degenerate:
+        angle, stability, reliable, resolved = float("nan"), float("inf"), False, False
+    elif group == "nonuniform":
         stability, reliable = float("nan"), True  # no stability analysis for this group
     else:
         stability = rotation_stability(a, b, angle)
@@ -512,8 +513,7 @@ def _refine(model, pts, theta, t, scale, group, iterations: int = 15):
         dRt = np.array([[-s, c], [-c, -s]])
         q = pts - tt
         u = (q @ Rt.T) / sc
-        r = model(u)
-        g = model.gradient(u)
+        r, g = model.value_and_gradient(u)
         cols = [np.sum(g * ((q @ dRt.T) / sc), axis=1)]
         dudt = -(Rt / sc[:, None])  # du/dt (2x2)
         cols += [g @ dudt[:, 0], g @ dudt[:, 1]]

@@ -34,8 +34,6 @@ import math
 from dataclasses import dataclass
 from functools import lru_cache
 
-import flint
-
 from bracketalg.algebra.polynomials import PolynomialRing
 
 

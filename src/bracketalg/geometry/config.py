@@ -7,7 +7,8 @@ paper's Maple syntax (:mod:`bracketalg.geometry.formats.maple`), or built from P
 :meth:`Configuration.build`.  Names and argument types are validated in one place,
 :func:`validate`, whichever way the configuration was made.
 
->>> cfg = parse_configuration("dimension 2\\npoint A B C M\\nmidpoint M B C\\nprove collinear B C M")
+>>> text = "dimension 2\\npoint A B C M\\nmidpoint M B C\\nprove collinear B C M"
+>>> cfg = parse_configuration(text)
 >>> [o.name for o in cfg.objects], cfg.constraints[0].args, cfg.goals[0].kind
 (['A', 'B', 'C', 'M'], ('M', 'B', 'C'), 'collinear')
 """
@@ -27,8 +28,15 @@ from bracketalg.geometry.formats import Token, tokenize
 
 OBJECT_KINDS = ("point", "line", "plane", "circle", "sphere")
 CONSTRAINT_KINDS = (
-    "on", "parallel", "perpendicular", "midpoint", "collinear", "coplanar", "center",
-    "equal_distance", "concyclic",
+    "on",
+    "parallel",
+    "perpendicular",
+    "midpoint",
+    "collinear",
+    "coplanar",
+    "center",
+    "equal_distance",
+    "concyclic",
 )
 GOAL_KINDS = CONSTRAINT_KINDS + ("concurrent", "bracket")
 
@@ -97,7 +105,9 @@ class Configuration:
         'line'
         """
         objs = tuple(o if isinstance(o, GeoObject) else GeoObject(o[0], o[1]) for o in objects)
-        cons = tuple(c if isinstance(c, Constraint) else Constraint(c[0], tuple(c[1:])) for c in constraints)
+        cons = tuple(
+            c if isinstance(c, Constraint) else Constraint(c[0], tuple(c[1:])) for c in constraints
+        )
         gls = tuple(g if isinstance(g, Goal) else Goal(g[0], tuple(g[1:])) for g in goals)
         return cls(dimension, objs, cons, gls, source)
 
@@ -110,7 +120,9 @@ class Configuration:
         return self.kinds[name]
 
     def with_goals(self, goals: Iterable[Goal]) -> Configuration:
-        return Configuration(self.dimension, self.objects, self.constraints, tuple(goals), self.source)
+        return Configuration(
+            self.dimension, self.objects, self.constraints, tuple(goals), self.source
+        )
 
     @cached_property
     def normalized(self) -> Configuration:
@@ -128,8 +140,9 @@ class Configuration:
         cons: list[Constraint] = []
         # points already known to lie on each line/plane/circle: a sugar line through two of
         # them is that object (so that two descriptions of one line never become two lines)
-        through: dict[str, list[str]] = {o.name: [] for o in self.objects
-                                         if o.kind in ("line", "plane", "circle")}
+        through: dict[str, list[str]] = {
+            o.name: [] for o in self.objects if o.kind in ("line", "plane", "circle")
+        }
         for c in self.constraints:
             if c.kind == "on" and c.args[1] in through and self.kinds[c.args[0]] == "point":
                 through[c.args[1]].append(c.args[0])
@@ -177,8 +190,14 @@ def _err(message: str, location: SourceLocation | None) -> InputError:
     return InputError(message, location)
 
 
-def check_arguments(kind: str, args: Sequence[str], kinds: dict[str, str], dimension: int,
-                    location: SourceLocation | None = None, goal: bool = False) -> None:
+def check_arguments(
+    kind: str,
+    args: Sequence[str],
+    kinds: dict[str, str],
+    dimension: int,
+    location: SourceLocation | None = None,
+    goal: bool = False,
+) -> None:
     """Raise :class:`InputError` unless ``kind(args)`` is a well-typed constraint (or goal)."""
     allowed = GOAL_KINDS if goal else CONSTRAINT_KINDS
     what = "goal" if goal else "constraint"
@@ -189,7 +208,11 @@ def check_arguments(kind: str, args: Sequence[str], kinds: dict[str, str], dimen
     for a in args:
         if a not in kinds:
             raise _err(f"undeclared name {a!r} in {kind}", location)
-    pairs = kind in ("equal_distance", "parallel", "perpendicular", "concurrent") and len(args) % 2 == 0 and len(args) >= 4
+    pairs = (
+        kind in ("equal_distance", "parallel", "perpendicular", "concurrent")
+        and len(args) % 2 == 0
+        and len(args) >= 4
+    )
     if pairs:  # lines/segments given by point pairs may share points, not within a pair
         if any(args[i] == args[i + 1] for i in range(0, len(args), 2)):
             raise _err(f"{kind}: a pair of equal points in {' '.join(args)}", location)
@@ -199,21 +222,28 @@ def check_arguments(kind: str, args: Sequence[str], kinds: dict[str, str], dimen
 
     def need(cond: bool, expected: str) -> None:
         if not cond:
-            got = ", ".join(f"{a} ({t})" for a, t in zip(args, types)) or "nothing"
+            got = ", ".join(f"{a} ({t})" for a, t in zip(args, types, strict=False)) or "nothing"
             raise _err(f"{kind} expects {expected}; got {got}", location)
 
     points = all(t == "point" for t in types)
     if kind == "on":
         need(len(args) == 2, "two arguments: an object and what it lies on")
-        ok = {("point", "line"), ("point", "plane"), ("point", "circle"), ("point", "sphere"),
-              ("line", "plane")}
+        ok = {
+            ("point", "line"),
+            ("point", "plane"),
+            ("point", "circle"),
+            ("point", "sphere"),
+            ("line", "plane"),
+        }
         need(tuple(types) in ok, "a point on a line/plane/circle/sphere, or a line in a plane")
     elif kind in ("parallel", "perpendicular"):
         if len(args) == 4:
             need(points, "four points (lines AB and CD) or two lines/planes")
         else:
-            need(len(args) == 2 and all(t in _LINEAR for t in types),
-                 "two lines/planes, or four points (lines AB and CD)")
+            need(
+                len(args) == 2 and all(t in _LINEAR for t in types),
+                "two lines/planes, or four points (lines AB and CD)",
+            )
             need(dimension == 3 or "plane" not in types, "lines (planes exist in 3D only)")
     elif kind == "midpoint":
         need(len(args) == 3 and points, "three points M A B")
@@ -224,13 +254,17 @@ def check_arguments(kind: str, args: Sequence[str], kinds: dict[str, str], dimen
     elif kind == "concyclic":
         need(len(args) >= 4 and points and dimension == 2, "at least four points in 2D")
     elif kind == "center":
-        need(len(args) == 2 and types[0] == "point" and types[1] in ("circle", "sphere"),
-             "a point and a circle/sphere")
+        need(
+            len(args) == 2 and types[0] == "point" and types[1] in ("circle", "sphere"),
+            "a point and a circle/sphere",
+        )
     elif kind == "equal_distance":
         need(len(args) == 4 and points, "four points A B C D (|AB| = |CD|)")
     elif kind == "concurrent":
-        need((len(args) == 6 and points) or (len(args) == 3 and all(t == "line" for t in types)),
-             "six points (lines through pairs) or three lines")
+        need(
+            (len(args) == 6 and points) or (len(args) == 3 and all(t == "line" for t in types)),
+            "six points (lines through pairs) or three lines",
+        )
         need(dimension == 2, "a planar configuration (concurrency is checked in 2D)")
 
 
@@ -298,8 +332,11 @@ def parse_geo(text: str, source: str = "<string>") -> Configuration:
     for toks in lines:
         head, rest = toks[0], toks[1:]
         if head.kind != "name":
-            raise InputError(f"expected a keyword (dimension, an object kind, a constraint or "
-                             f"prove), found {head.text!r}", head.location)
+            raise InputError(
+                f"expected a keyword (dimension, an object kind, a constraint or "
+                f"prove), found {head.text!r}",
+                head.location,
+            )
         key = head.text
         if key == "dimension":
             if len(rest) != 1 or rest[0].text not in ("2", "3"):
@@ -311,7 +348,7 @@ def parse_geo(text: str, source: str = "<string>") -> Configuration:
         elif key in OBJECT_KINDS:
             if not rest:
                 raise InputError(f"expected object names after {key!r}", head.location)
-            for t, name in zip(rest, _names(rest, f"a {key} name")):
+            for t, name in zip(rest, _names(rest, f"a {key} name"), strict=False):
                 if name in declared:
                     raise InputError(f"{name} is already declared at {declared[name]}", t.location)
                 declared[name] = t.location
@@ -323,9 +360,11 @@ def parse_geo(text: str, source: str = "<string>") -> Configuration:
         elif key == "prove":
             goals.append(_parse_goal(rest, head, text, declared))
         else:
-            raise InputError(f"unknown statement {key!r}; expected dimension, "
-                             f"{', '.join(OBJECT_KINDS)}, {', '.join(CONSTRAINT_KINDS)} or prove",
-                             head.location)
+            raise InputError(
+                f"unknown statement {key!r}; expected dimension, "
+                f"{', '.join(OBJECT_KINDS)}, {', '.join(CONSTRAINT_KINDS)} or prove",
+                head.location,
+            )
     if dimension is None:
         loc = lines[0][0].location if lines else SourceLocation(source, 1, 1)
         raise InputError("missing 'dimension 2' or 'dimension 3'", loc)
@@ -351,13 +390,17 @@ def _parse_goal(rest: list[Token], head: Token, text: str, declared) -> Goal:
         raise InputError(f"expected a goal kind after 'prove' ({', '.join(GOAL_KINDS)})", where)
     kind_tok, args_toks = rest[0], rest[1:]
     if kind_tok.text not in GOAL_KINDS:
-        raise InputError(f"unknown goal {kind_tok.text!r}; expected one of {', '.join(GOAL_KINDS)}",
-                         kind_tok.location)
+        raise InputError(
+            f"unknown goal {kind_tok.text!r}; expected one of {', '.join(GOAL_KINDS)}",
+            kind_tok.location,
+        )
     if kind_tok.text == "bracket":
         if not args_toks:
-            raise InputError("expected a bracket expression after 'prove bracket'", kind_tok.location)
+            raise InputError(
+                "expected a bracket expression after 'prove bracket'", kind_tok.location
+            )
         line = text.splitlines()[args_toks[0].location.line - 1]
-        raw = line[args_toks[0].location.column - 1:].split("#", 1)[0].strip()
+        raw = line[args_toks[0].location.column - 1 :].split("#", 1)[0].strip()
         return Goal("bracket", (), raw, args_toks[0].location)
     args = _names(args_toks, "an object name")
     _check_located(kind_tok.text, args, args_toks, declared, kind_tok.location)
@@ -380,7 +423,9 @@ def read_configuration(path: str | os.PathLike[str]) -> Configuration:
     path = Path(path)
     fmt = {".geo": "geo", ".mpl": "mpl"}.get(path.suffix.lower())
     if fmt is None:
-        raise InputError(f"{path}: unknown configuration suffix {path.suffix!r} (expected .geo or .mpl)")
+        raise InputError(
+            f"{path}: unknown configuration suffix {path.suffix!r} (expected .geo or .mpl)"
+        )
     try:
         text = path.read_text(encoding="utf-8")
     except OSError as exc:

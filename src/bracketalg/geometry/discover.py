@@ -28,9 +28,11 @@ are separated:
 Certificates: a reported relation is non-zero at a generic integer point (so it is not an
 identity: deterministic) and independent, mod p, of the multiples of lower relations (which
 implies independence over QQ).  That it holds on the configuration is checked, unless
-``fast``, by exact evaluation at rational instances (probabilistic: a false relation of
-degree d survives a random instance with probability at most d / (size of the sampling
-range) each time); the kernel being complete holds with probability >= 1 - n d / p.
+``fast``, by the prover of :mod:`bracketalg.geometry.prove`: fresh instances, then symbolic
+reduction by the sparse reductor set (exact, under the rules' non-degeneracy conditions).
+:func:`discover_instances` (no configuration, hence no reductor) checks at given rational
+instances instead (probabilistic).  The kernel being complete holds with probability
+>= 1 - n d / p.
 """
 
 from __future__ import annotations
@@ -41,7 +43,7 @@ import time
 from collections import Counter
 from collections.abc import Callable, Iterable, Mapping, Sequence
 from concurrent.futures import Executor
-from dataclasses import dataclass, field
+from dataclasses import dataclass, field, replace
 from itertools import combinations, combinations_with_replacement
 from typing import Any
 
@@ -186,13 +188,15 @@ class Relation:
     equivalent: tuple[Reading, ...] = ()
     hypothesis: bool = False
     verified: bool | None = None  # None: not checked (fast mode)
+    verification: str | None = None  # "exact" (symbolic reduction) or "probabilistic"
 
     def readings(self) -> list[str]:
         return [r for r in [self.interpretation, *(e.interpretation for e in self.equivalent)] if r]
 
     def to_json(self) -> dict:
         return {"relation": str(self.relation), "interpretation": self.interpretation,
-                "equivalent": [e.to_json() for e in self.equivalent], "verified": self.verified}
+                "equivalent": [e.to_json() for e in self.equivalent], "verified": self.verified,
+                "verification": self.verification}
 
 
 @dataclass(frozen=True)
@@ -454,11 +458,13 @@ def analyze_component(job: Job, ctx: Context) -> ComponentResult:
         equivalent = sorted(eq.values(), key=lambda t: (t[1] is None, len(t[0].relation.terms)))
         props_here = [q for q in [rd, *(q for _, q in equivalent)] if q is not None]
         hyp = ctx.is_hypothesis is not None and any(ctx.is_hypothesis(q) for q in props_here)
-        verified = None
+        verified, how = None, None
         if ctx.exact:
             verified = all(_exact_zero(expr, inst, ctx.dimension) for inst in ctx.exact)
+            how = "probabilistic"
         relations.append(Relation(expr, str(rd) if rd is not None else None,
-                                  tuple(e for e, _ in equivalent[:MAX_EQUIVALENT]), hyp, verified))
+                                  tuple(e for e, _ in equivalent[:MAX_EQUIVALENT]), hyp,
+                                  verified, how))
     return ComponentResult(comp.support, comp.degree, basis, k, l_dim, tuple(relations),
                            time.perf_counter() - start, new - len(relations))
 
@@ -648,13 +654,16 @@ def _batches(jobs: Sequence[Job], limit: int) -> list[tuple[Job, ...]]:
 def run_components(layers: Sequence[Sequence[Component]], ctx: Context,
                    executor: Executor | None = None,
                    on_result: Callable[[ComponentResult, int, int], None] | None = None,
-                   seed: int = 0, group: str = "projective", batch_cost: int = BATCH_COST
+                   seed: int = 0, group: str = "projective", batch_cost: int = BATCH_COST,
+                   verify: Callable[[BracketExpression], tuple[bool, str]] | None = None
                    ) -> Discovery:
     """Analyse the components degree by degree (a degree needs the relations below it).
 
     Within a degree the components are independent jobs on ``executor`` (``None``: serial);
     jobs cheaper than ``batch_cost`` are batched.  ``on_result(result, done, total)`` is
-    called as each component finishes.  The result does not depend on the executor.
+    called as each component finishes.  ``verify(relation) -> (holds, method)``, when given,
+    checks every relation in this process (e.g. by the reductor set).  The result does not
+    depend on the executor.
     """
     start = time.perf_counter()
     rank = {x: k for k, x in enumerate(list(ctx.order) + ["I", "J"])}
@@ -667,6 +676,10 @@ def run_components(layers: Sequence[Sequence[Component]], ctx: Context,
         batch_results: dict[int, list[ComponentResult]] = {}
         for i, res in map_unordered(_run_batch, [(b, ctx) for b in _batches(jobs, batch_cost)],
                                     executor):
+            if verify is not None:
+                res = [replace(cr, relations=tuple(
+                    replace(r, verified=ok, verification=how) for r in cr.relations
+                    for ok, how in [verify(r.relation)])) for cr in res]
             batch_results[i] = res
             for cr in res:
                 results.append(cr)
@@ -736,11 +749,15 @@ def discover(config, degree: int, *, group: str = "projective",
              max_monomials: int = 500_000) -> Discovery:
     """Discover the relations of degree <= ``degree`` of a configuration.
 
-    Instances come from :func:`bracketalg.geometry.realize.sample_instances` (GF(p) for the
-    search; ``verify_instances`` rational ones for the exact check, skipped when ``fast``).
-    Relations stated by the constraints are flagged as hypotheses.
+    Instances come from :func:`bracketalg.geometry.realize.sample_instances` (GF(p)).  Unless
+    ``fast``, every relation is checked by :class:`bracketalg.geometry.prove.Prover`: at
+    ``verify_instances`` fresh instances, then by symbolic reduction by the sparse reductor
+    set (``verification == "exact"``; ``"probabilistic"`` when the reduction is too large or
+    inconclusive).  Relations stated by the constraints are flagged as hypotheses.
     """
+    from bracketalg.geometry.config import Goal
     from bracketalg.geometry.planner import plan as make_plan
+    from bracketalg.geometry.prove import Prover
     from bracketalg.geometry.realize import sample_instances
 
     all_points = [o.name for o in config.objects if o.kind == "point" and not o.auxiliary]
@@ -753,12 +770,17 @@ def discover(config, degree: int, *, group: str = "projective",
     p = PRIME_1_MOD_4
     plan = make_plan(config, seed=seed, p=p)
     instances = sample_instances(config, need, p=p, seed=seed, plan=plan)
-    exact = [] if fast else sample_instances(config, verify_instances, seed=seed + 1, plan=plan)
+    verify = None
+    if not fast:
+        prover = Prover(config, plan=plan, seed=seed, p=p)
+
+        def verify(expr: BracketExpression) -> tuple[bool, str]:
+            res = prover.check(Goal("bracket", (), str(expr)), trials=verify_instances)
+            return res.holds, "exact" if "exact" in res.method else "probabilistic"
     ctx = Context(
         dimension=config.dimension, order=tuple(names), p=p,
         instances=tuple({x: tuple(_mod_p(v, p) for v in inst[x]) for x in names}
                         for inst in instances),
         generic=tuple(generic_points(names, config.dimension, need, p, seed)),
-        exact=tuple({x: tuple(inst[x]) for x in names} for inst in exact),
         facts=facts_of(config), is_hypothesis=HypothesisTable.from_configuration(config))
-    return run_components(layers, ctx, executor, on_result, seed, group)
+    return run_components(layers, ctx, executor, on_result, seed, group, verify=verify)

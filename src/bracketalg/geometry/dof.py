@@ -35,8 +35,13 @@ from bracketalg.geometry.config import Configuration, Constraint
 
 def ncoords(kind: str, dimension: int) -> int:
     """Number of coordinates of an object of ``kind`` in ``dimension``."""
-    return {"point": dimension, "line": 2 if dimension == 2 else 4, "plane": 3,
-            "circle": 3, "sphere": 4}[kind]
+    return {
+        "point": dimension,
+        "line": 2 if dimension == 2 else 4,
+        "plane": 3,
+        "circle": 3,
+        "sphere": 4,
+    }[kind]
 
 
 def coordinate_names(name: str, kind: str, dimension: int) -> list[str]:
@@ -45,6 +50,7 @@ def coordinate_names(name: str, kind: str, dimension: int) -> list[str]:
 
 
 # ----------------------------------------------------------------------------- forms
+
 
 class Form:
     """A polynomial of degree <= 2 in ``n`` unknowns with coefficients in any ring.
@@ -108,9 +114,10 @@ class Form:
 
 # ----------------------------------------------------------------------------- equations
 
+
 def _dot(u, v):
     total: Any = 0
-    for a, b in zip(u, v):
+    for a, b in zip(u, v, strict=False):
         total = total + a * b
     return total
 
@@ -130,7 +137,9 @@ def _sq(v):
     return _dot(v, v)
 
 
-def constraint_equations(kind: str, kinds: Sequence[str], coords: Sequence[Sequence], dimension: int) -> list:
+def constraint_equations(
+    kind: str, kinds: Sequence[str], coords: Sequence[Sequence], dimension: int
+) -> list:
     """The polynomials (generic in the coordinate ring) that vanish when ``kind(args)`` holds.
 
     ``kinds`` and ``coords`` are the kinds and coordinate tuples of the arguments.  Only the
@@ -170,11 +179,15 @@ def constraint_equations(kind: str, kinds: Sequence[str], coords: Sequence[Seque
         return [2 * o[i] + c[i] for i in range(dimension)]
     elif kind == "equal_distance":
         a, b, c, d = coords
-        return [_sq([a[i] - b[i] for i in range(dimension)]) - _sq([c[i] - d[i] for i in range(dimension)])]
+        return [
+            _sq([a[i] - b[i] for i in range(dimension)])
+            - _sq([c[i] - d[i] for i in range(dimension)])
+        ]
     raise ValueError(f"no equations for {kind} {sig} in dimension {dimension}")
 
 
 # ----------------------------------------------------------------------------- fields
+
 
 @dataclass(frozen=True)
 class Field:
@@ -206,6 +219,7 @@ class Field:
 
 
 # ----------------------------------------------------------------------------- analysis
+
 
 @dataclass(frozen=True)
 class Analysis:
@@ -247,11 +261,13 @@ def _linear_rows(forms: list[Form], n: int, field: Field):
 def _sphere_part(f: Form, m: int, field: Field):
     """The coefficient q if the quadratic part of ``f`` is ``q (X_0^2 + ... + X_{m-1}^2)``."""
     q = field(f.coefficient((0, 0)))
-    for (k, v) in f.terms.items():
+    for k, v in f.terms.items():
         if len(k) == 2:
             want = q if (k[0] == k[1] and k[0] < m) else 0
             if field(v) != want:
-                raise NotImplementedError("a quadratic system that is not spherical (|X|^2 + linear)")
+                raise NotImplementedError(
+                    "a quadratic system that is not spherical (|X|^2 + linear)"
+                )
     return q
 
 
@@ -263,7 +279,14 @@ def _solve_affine(rows: list[list], n: int, field: Field):
     """
     if not rows:
         zero = field(0)
-        return 0, 0, tuple([zero] * n), tuple(tuple(field(int(i == j)) for i in range(n)) for j in range(n)), (), tuple(range(n))
+        return (
+            0,
+            0,
+            tuple([zero] * n),
+            tuple(tuple(field(int(i == j)) for i in range(n)) for j in range(n)),
+            (),
+            tuple(range(n)),
+        )
     perm = list(range(n - 1, -1, -1))  # reversed columns
     mat = field.matrix([[r[j] for j in perm] + [-r[n]] for r in rows], n + 1)
     red, rank_aug = mat.rref()
@@ -295,8 +318,10 @@ def _solve_affine(rows: list[list], n: int, field: Field):
 def _restrict(sphere: Form, x0, basis, field: Field) -> Form:
     """The form ``sphere(x0 + sum t_j basis_j)`` in the parameters ``t``."""
     k = len(basis)
-    xs = [Form({(): x0[i]}) + sum((Form({(j,): basis[j][i]}) for j in range(k)), Form({}))
-          for i in range(len(x0))]
+    xs = [
+        Form({(): x0[i]}) + sum((Form({(j,): basis[j][i]}) for j in range(k)), Form({}))
+        for i in range(len(x0))
+    ]
     total = Form({})
     for key, c in sphere.terms.items():
         term = Form({(): field(c)})
@@ -334,8 +359,14 @@ def analyze(equations: Sequence[Sequence], n: int, field: Field, point_dim: int 
     quad: Form | None = None
     used, redundant = [], []
     dim = n
-    state = (n, tuple([field(0)] * n), tuple(tuple(field(int(i == j)) for i in range(n)) for j in range(n)),
-             (), tuple(range(n)), None)
+    state = (
+        n,
+        tuple([field(0)] * n),
+        tuple(tuple(field(int(i == j)) for i in range(n)) for j in range(n)),
+        (),
+        tuple(range(n)),
+        None,
+    )
     for ci, eqs in enumerate(equations):
         new_rows, quads = _linear_rows(list(eqs), n, field)
         new_quad = quad
@@ -359,8 +390,19 @@ def analyze(equations: Sequence[Sequence], n: int, field: Field, point_dim: int 
         quad = new_quad
         dim, state = trial[0], trial
     k, x0, basis, pivots, free, q = state
-    return Analysis(n, dim, True, x0, basis, pivots, free, q, tuple(used), tuple(redundant),
-                    _independent_rows(rows, n, field))
+    return Analysis(
+        n,
+        dim,
+        True,
+        x0,
+        basis,
+        pivots,
+        free,
+        q,
+        tuple(used),
+        tuple(redundant),
+        _independent_rows(rows, n, field),
+    )
 
 
 def _independent_rows(rows, n, field) -> tuple[int, ...]:
@@ -376,8 +418,13 @@ def _independent_rows(rows, n, field) -> tuple[int, ...]:
     return tuple(chosen)
 
 
-def object_equations(config: Configuration, cons: Sequence[Constraint], unknown: str,
-                     values: dict[str, Sequence], field: Field) -> list[list]:
+def object_equations(
+    config: Configuration,
+    cons: Sequence[Constraint],
+    unknown: str,
+    values: dict[str, Sequence],
+    field: Field,
+) -> list[list]:
     """For each constraint, its equations with ``unknown``'s coordinates as :class:`Form`
     variables and every other argument at its value in ``values``."""
     n = ncoords(config.kind_of(unknown), config.dimension)

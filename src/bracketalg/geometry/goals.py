@@ -30,7 +30,12 @@ def parse_goal(text: str, config: Configuration, source: str = "<command line>")
         if loc is not None and loc.line == header.count("\n") + 1:
             loc = type(loc)(source, 1, max(1, loc.column - len("prove ")))
         raise InputError(exc.message, loc) from None
-    return Goal(goal.kind, goal.args, goal.text, type(goal.location)(source, 1, 1) if goal.location else None)
+    return Goal(
+        goal.kind,
+        goal.args,
+        goal.text,
+        type(goal.location)(source, 1, 1) if goal.location else None,
+    )
 
 
 def _homogeneous(v: Sequence) -> list:
@@ -38,7 +43,7 @@ def _homogeneous(v: Sequence) -> list:
 
 
 def _sub(a: Sequence, b: Sequence) -> list:
-    return [x - y for x, y in zip(a, b)]
+    return [x - y for x, y in zip(a, b, strict=False)]
 
 
 def _cross3(u, v):
@@ -49,8 +54,9 @@ def _parallel_vectors(u, v, dim):
     return [u[0] * v[1] - u[1] * v[0]] if dim == 2 else _cross3(u, v)
 
 
-def goal_polynomials(config: Configuration, goal: Goal, coords: Mapping[str, Sequence],
-                     i_unit: Any = None) -> list:
+def goal_polynomials(
+    config: Configuration, goal: Goal, coords: Mapping[str, Sequence], i_unit: Any = None
+) -> list:
     """The polynomials of ``goal`` at the coordinates ``coords`` (name -> coordinate tuple)."""
     check_arguments(goal.kind, goal.args, config.kinds, config.dimension, goal.location, goal=True)
     dim, k, args = config.dimension, goal.kind, goal.args
@@ -88,8 +94,15 @@ def goal_polynomials(config: Configuration, goal: Goal, coords: Mapping[str, Seq
         u, v = _sub(pts[1], pts[0]), _sub(pts[3], pts[2])
         if k == "parallel":
             return _parallel_vectors(u, v, dim)
-        return [sum((x * y for x, y in zip(u, v)), 0 * u[0])]
-    if k in ("collinear", "parallel", "perpendicular", "on", "midpoint", "center", "equal_distance"):
+        return [sum((x * y for x, y in zip(u, v, strict=False)), 0 * u[0])]
+    if k in (
+        "collinear",
+        "parallel",
+        "perpendicular",
+        "on",
+        "midpoint",
+        "center",
+        "equal_distance",
+    ):
         return constraint_equations(k, kinds, pts, dim)
     raise InputError(f"goal {k} is not supported", goal.location)
-

@@ -70,17 +70,25 @@ class Plan:
         """The plan as JSON data (keys of ``bracketalg order --json``)."""
         return {
             "order": list(self.order),
-            "objects": {n: {"type": o.kind, "dof": o.dof, "depends_on": list(o.depends_on),
-                            "constraints": [str(c) for c in o.constraints],
-                            "free": list(o.free)}
-                        for n, o in self.objects.items()},
+            "objects": {
+                n: {
+                    "type": o.kind,
+                    "dof": o.dof,
+                    "depends_on": list(o.depends_on),
+                    "constraints": [str(c) for c in o.constraints],
+                    "free": list(o.free),
+                }
+                for n, o in self.objects.items()
+            },
             "free_parameters": self.free_parameters,
             "free_variables": self.free_variables,
             "redundant_constraints": [str(c) for c in self.redundant_constraints],
             "backtracks": self.backtracks,
             "field": f"GF({self.p})" if self.p else "QQ",
-            "realization": {n: describe_object(self.objects[n].kind, v, self.config.dimension)
-                            for n, v in self.realization.items()},
+            "realization": {
+                n: describe_object(self.objects[n].kind, v, self.config.dimension)
+                for n, v in self.realization.items()
+            },
             "seed": self.seed,
         }
 
@@ -102,8 +110,13 @@ class Plan:
     def to_dot(self) -> str:
         """The graph in the paper's style: points ellipses, lines diamonds, planes boxes, grey
         levels by degree of freedom (dark grey 3, grey 2, light grey 1, white 0)."""
-        shapes = {"point": "ellipse", "line": "diamond", "plane": "box", "circle": "circle",
-                  "sphere": "doublecircle"}
+        shapes = {
+            "point": "ellipse",
+            "line": "diamond",
+            "plane": "box",
+            "circle": "circle",
+            "sphere": "doublecircle",
+        }
         greys = {0: "white", 1: "lightgrey", 2: "grey", 3: "darkgrey"}
         g = self.graph()
         lines = ["digraph constructive_order {", "  node [style=filled];"]
@@ -123,7 +136,9 @@ GEOMETRIC_DIMENSION = {"point": 0, "line": 1, "circle": 1, "plane": 2, "sphere":
 class _Search:
     """Mutable state of the planner: built objects, active-constraint counts, dof cache."""
 
-    def __init__(self, config: Configuration, fld: Field, rng: random.Random, prefer: Sequence[str]):
+    def __init__(
+        self, config: Configuration, fld: Field, rng: random.Random, prefer: Sequence[str]
+    ):
         self.config, self.field, self.rng = config, fld, rng
         self.names = [o.name for o in config.objects]
         self.index = {n: i for i, n in enumerate(self.names)}
@@ -192,8 +207,10 @@ class _Search:
         if not good:
             if not cands:
                 return f"{n}: no point of its solution set found in the field"
-            return (f"{n} ({'; '.join(map(str, cons)) or 'free'}) coincides with "
-                    f"{self.seen[(kind,) + cands[0]]} (degenerate component)")
+            return (
+                f"{n} ({'; '.join(map(str, cons)) or 'free'}) coincides with "
+                f"{self.seen[(kind,) + cands[0]]} (degenerate component)"
+            )
         value = good[0]
         self.values[n] = value
         self.seen[(kind,) + value] = n
@@ -211,8 +228,10 @@ class _Search:
             act = self.active(m)
             an_m, _ = analysis_of(self.config, m, act, self.values, self.field)
             if not an_m.consistent:
-                failure = (f"{m}: its constraints {'; '.join(map(str, act))} are inconsistent "
-                           f"once {n} is built")
+                failure = (
+                    f"{m}: its constraints {'; '.join(map(str, act))} are inconsistent "
+                    f"once {n} is built"
+                )
                 break
             self.info[m] = (an_m.dof, len(act))
             self._push(m)
@@ -231,9 +250,15 @@ class _Search:
         self._push(n)
 
 
-def plan(config: Configuration, *, seed: int = 0, p: int | None = DEFAULT_PRIME,
-         prefer: Sequence[str] = (), order: Sequence[str] | None = None,
-         max_backtracks: int = 1000) -> Plan:
+def plan(
+    config: Configuration,
+    *,
+    seed: int = 0,
+    p: int | None = DEFAULT_PRIME,
+    prefer: Sequence[str] = (),
+    order: Sequence[str] | None = None,
+    max_backtracks: int = 1000,
+) -> Plan:
     """A constructive order of ``config`` with degrees of freedom and a random realization.
 
     Computations are exact over GF(p) (default) or over QQ (``p=None``).  ``prefer`` lists
@@ -248,7 +273,9 @@ def plan(config: Configuration, *, seed: int = 0, p: int | None = DEFAULT_PRIME,
     if order is not None:
         missing = set(search.names) - set(order) - {o.name for o in norm.objects if o.auxiliary}
         if missing or len(set(order)) != len(order) or not set(order) <= set(search.names):
-            raise InfeasibleError(f"the order must list every object once (missing: {sorted(missing)})")
+            raise InfeasibleError(
+                f"the order must list every object once (missing: {sorted(missing)})"
+            )
         forced = list(order) + [o.name for o in norm.objects if o.auxiliary and o.name not in order]
         for n in forced:
             why = search.build(n)
@@ -268,8 +295,10 @@ def plan(config: Configuration, *, seed: int = 0, p: int | None = DEFAULT_PRIME,
             backtracks += 1
             failures[why] = None
             if backtracks > max_backtracks:
-                raise InfeasibleError(f"no non-degenerate constructive order found after "
-                                      f"{max_backtracks} backtracks; {_summary(failures)}")
+                raise InfeasibleError(
+                    f"no non-degenerate constructive order found after "
+                    f"{max_backtracks} backtracks; {_summary(failures)}"
+                )
             while frames:
                 tried, group = frames[-1]
                 while len(search.order) >= len(frames):
@@ -299,8 +328,15 @@ def _finish(norm: Configuration, search: _Search, backtracks: int, seed: int, p)
         names = coordinate_names(n, kind, norm.dimension)
         parents = tuple(dict.fromkeys(a for c in cons for a in c.args if a != n))
         objects[n] = ObjectPlan(
-            n, kind, an.dof, parents, tuple(cons[i] for i in an.used),
-            tuple(cons[i] for i in an.redundant), tuple(names[f] for f in an.free[: an.dof]), an)
+            n,
+            kind,
+            an.dof,
+            parents,
+            tuple(cons[i] for i in an.used),
+            tuple(cons[i] for i in an.redundant),
+            tuple(names[f] for f in an.free[: an.dof]),
+            an,
+        )
     return Plan(norm, tuple(search.order), objects, backtracks, dict(search.values), seed, p)
 
 

@@ -30,9 +30,10 @@ from bracketalg.errors import InfeasibleError, TooExpensiveError
 from bracketalg.geometry.config import Configuration, Goal
 from bracketalg.geometry.dof import Field
 from bracketalg.geometry.goals import goal_polynomials, parse_goal
-from bracketalg.geometry.planner import Plan, plan as make_plan
+from bracketalg.geometry.planner import Plan
+from bracketalg.geometry.planner import plan as make_plan
 from bracketalg.geometry.realize import realize_order
-from bracketalg.geometry.reductor import I_UNIT, ReductorSet
+from bracketalg.geometry.reductor import I_UNIT, ReductorSet, pseudo_remainder
 
 
 @dataclass(frozen=True)
@@ -50,17 +51,30 @@ class ProofResult:
     note: str = ""
 
     def to_json(self) -> dict:
-        return {"goal": self.goal, "holds": self.holds, "method": self.method,
-                "nondegeneracy": list(self.nondegeneracy), "seconds": round(self.seconds, 6),
-                "failure_probability": self.failure_probability, "seed": self.seed,
-                "counterexample": self.counterexample, "note": self.note}
+        return {
+            "goal": self.goal,
+            "holds": self.holds,
+            "method": self.method,
+            "nondegeneracy": list(self.nondegeneracy),
+            "seconds": round(self.seconds, 6),
+            "failure_probability": self.failure_probability,
+            "seed": self.seed,
+            "counterexample": self.counterexample,
+            "note": self.note,
+        }
 
 
 class Prover:
     """A configuration with its constructive order and reductor set, ready to check goals."""
 
-    def __init__(self, config: Configuration, *, plan: Plan | None = None, seed: int = 0,
-                 p: int = PRIME_1_MOD_4):
+    def __init__(
+        self,
+        config: Configuration,
+        *,
+        plan: Plan | None = None,
+        seed: int = 0,
+        p: int = PRIME_1_MOD_4,
+    ):
         self.config = config
         self.seed, self.p = seed, p
         self.plan = plan if plan is not None else make_plan(config, seed=seed)
@@ -81,8 +95,14 @@ class Prover:
             self._instances.append(realize_order(self.norm, self.plan.order, self.field, self._rng))
         return self._instances[:count]
 
-    def check(self, goal: Goal | str, *, trials: int = 2, exact: bool | str = "auto",
-              max_terms: int = 200_000) -> ProofResult:
+    def check(
+        self,
+        goal: Goal | str,
+        *,
+        trials: int = 2,
+        exact: bool | str = "auto",
+        max_terms: int = 200_000,
+    ) -> ProofResult:
         """Check one goal; ``exact`` is True (always reduce), False (never) or "auto"."""
         t0 = time.perf_counter()
         goal = self.goal(goal)
@@ -92,41 +112,95 @@ class Prover:
             for inst in self.instances(trials):
                 values = goal_polynomials(self.norm, goal, inst, self.i_unit)
                 if any(v != 0 for v in values):
-                    return ProofResult(text, False, "probabilistic", (), time.perf_counter() - t0, 0.0,
-                                       self.seed, self._counterexample(goal, rng, inst),
-                                       "a generic instance violates the goal")
+                    return ProofResult(
+                        text,
+                        False,
+                        "probabilistic",
+                        (),
+                        time.perf_counter() - t0,
+                        0.0,
+                        self.seed,
+                        self._counterexample(goal, rng, inst),
+                        "a generic instance violates the goal",
+                    )
         polys = goal_polynomials(self.norm, goal, self.reductor.symbols, self.reductor.gens[I_UNIT])
         polys = [self.reductor._poly(q) for q in polys]
         degree = max((self.reductor.degree_bound(q) for q in polys), default=0)
         implicit = any(r.kind == "implicit" for r in self.reductor.rules.values())
         bound = min(1.0, (max(degree, 1) / self.p) ** trials)
-        note = f"Schwartz-Zippel: degree <= {degree} in the free parameters, {trials} trials mod p={self.p}"
+        note = (
+            f"Schwartz-Zippel: degree <= {degree} in the free parameters, "
+            f"{trials} trials mod p={self.p}"
+        )
         if implicit:
             note += " (an implicit rule is involved: the bound is heuristic)"
         if exact is False:
-            return ProofResult(text, True, "probabilistic", self._ancestors_conditions(goal),
-                               time.perf_counter() - t0, bound, self.seed, None, note)
+            return ProofResult(
+                text,
+                True,
+                "probabilistic",
+                self._ancestors_conditions(goal),
+                time.perf_counter() - t0,
+                bound,
+                self.seed,
+                None,
+                note,
+            )
         try:
             reductions = [self.reductor.reduce(q, max_terms) for q in polys]
         except TooExpensiveError as exc:
             if exact is True:
                 raise
-            return ProofResult(text, True, "probabilistic", self._ancestors_conditions(goal),
-                               time.perf_counter() - t0, bound, self.seed, None, f"{note}; {exc}")
+            return ProofResult(
+                text,
+                True,
+                "probabilistic",
+                self._ancestors_conditions(goal),
+                time.perf_counter() - t0,
+                bound,
+                self.seed,
+                None,
+                f"{note}; {exc}",
+            )
         conditions = tuple(dict.fromkeys(c for r in reductions for c in r.conditions))
         method = "exact" if exact is True else "probabilistic+exact"
         if all(r.remainder == 0 for r in reductions):
-            return ProofResult(text, True, method, conditions, time.perf_counter() - t0, 0.0, self.seed,
-                               None, "the reductor set reduces the goal to zero")
+            return ProofResult(
+                text,
+                True,
+                method,
+                conditions,
+                time.perf_counter() - t0,
+                0.0,
+                self.seed,
+                None,
+                "the reductor set reduces the goal to zero",
+            )
         if not any(r.implicit_used for r in reductions):
-            return ProofResult(text, False, method, conditions, time.perf_counter() - t0, 0.0, self.seed,
-                               self._counterexample(goal, rng, None),
-                               "non-zero remainder in the free parameters")
+            return ProofResult(
+                text,
+                False,
+                method,
+                conditions,
+                time.perf_counter() - t0,
+                0.0,
+                self.seed,
+                self._counterexample(goal, rng, None),
+                "non-zero remainder in the free parameters",
+            )
         if exact is True:  # inconclusive symbolically: decide by evaluation
             return self.check(goal, trials=trials, exact=False)
-        return ProofResult(text, True, "probabilistic", conditions, time.perf_counter() - t0, bound,
-                           self.seed, None, note + "; exact pseudo-remainder by an implicit rule is "
-                           "non-zero (inconclusive)")
+        return ProofResult(
+            text,
+            True,
+            "probabilistic",
+            conditions,
+            time.perf_counter() - t0,
+            bound,
+            self.seed,
+            None,
+            note + "; exact pseudo-remainder by an implicit rule is non-zero (inconclusive)",
+        )
 
     def _ancestors_conditions(self, goal: Goal) -> tuple[str, ...]:
         g = self.plan.graph()
@@ -145,6 +219,14 @@ class Prover:
                 out.append(r.condition)
         return tuple(dict.fromkeys(out))
 
+    def _violated_over_q(self, goal: Goal, inst: dict) -> bool:
+        """Whether the goal fails at a rational instance; brackets with I, J are evaluated
+        in QQ[i] / (i^2 + 1)."""
+        qi = flint.fmpq_mpoly_ctx.get(("i",), "lex")
+        i = qi.gens()[0]
+        values = goal_polynomials(self.norm, goal, inst, i)
+        return any(pseudo_remainder(qi.constant(0) + v, i * i + 1, 0) != 0 for v in values)
+
     def _counterexample(self, goal: Goal, rng: random.Random, modular) -> dict:
         """A rational instance violating the goal (points as floats and exact fractions), or
         the modular one when no rational instance is found."""
@@ -153,27 +235,53 @@ class Prover:
                 inst = realize_order(self.norm, self.plan.order, Field(None), rng, tries=2)
             except InfeasibleError:
                 break
-            if any(v != 0 for v in goal_polynomials(self.norm, goal, inst, None)
-                   if goal.kind != "bracket" or "I" not in goal.text and "J" not in goal.text):
-                return {"field": "QQ", "points": {
-                    n: [float(x.p) / float(x.q) for x in v] for n, v in inst.items()
-                    if self.norm.kind_of(n) == "point" and not n.startswith("_")},
-                    "exact": {n: [str(x) for x in v] for n, v in inst.items()
-                              if self.norm.kind_of(n) == "point"}}
+            if self._violated_over_q(goal, inst):
+                return {
+                    "field": "QQ",
+                    "points": {
+                        n: [float(x.p) / float(x.q) for x in v]
+                        for n, v in inst.items()
+                        if self.norm.kind_of(n) == "point" and not n.startswith("_")
+                    },
+                    "exact": {
+                        n: [str(x) for x in v]
+                        for n, v in inst.items()
+                        if self.norm.kind_of(n) == "point"
+                    },
+                }
         if modular is None:
             modular = realize_order(self.norm, self.plan.order, self.field, rng)
-        return {"field": f"GF({self.p})", "points": {n: [int(x) for x in v] for n, v in modular.items()
-                                                    if self.norm.kind_of(n) == "point"}}
+        return {
+            "field": f"GF({self.p})",
+            "points": {
+                n: [int(x) for x in v]
+                for n, v in modular.items()
+                if self.norm.kind_of(n) == "point"
+            },
+        }
 
 
-def prove(config: Configuration, goal: Goal | str, *, seed: int = 0, trials: int = 2,
-          exact: bool | str = "auto", plan: Plan | None = None) -> ProofResult:
+def prove(
+    config: Configuration,
+    goal: Goal | str,
+    *,
+    seed: int = 0,
+    trials: int = 2,
+    exact: bool | str = "auto",
+    plan: Plan | None = None,
+) -> ProofResult:
     """Check ``goal`` (a :class:`Goal` or its ``.geo`` text, e.g. ``"collinear A B C"``)."""
     return Prover(config, plan=plan, seed=seed).check(goal, trials=trials, exact=exact)
 
 
-def prove_all(config: Configuration, goals: Iterable[Goal | str] | None = None, *, seed: int = 0,
-              trials: int = 2, exact: bool | str = "auto") -> list[ProofResult]:
+def prove_all(
+    config: Configuration,
+    goals: Iterable[Goal | str] | None = None,
+    *,
+    seed: int = 0,
+    trials: int = 2,
+    exact: bool | str = "auto",
+) -> list[ProofResult]:
     """Check several goals (default: the file's ``prove`` lines) sharing one reductor set."""
     prover = Prover(config, seed=seed)
     todo: Sequence = list(config.goals if goals is None else goals)

@@ -35,12 +35,14 @@ def form_value(f: Form, xs: Sequence) -> Any:
 
 def _combine(x0, basis, t, field: Field) -> tuple:
     out = list(x0)
-    for tj, b in zip(t, basis):
-        out = [o + tj * bi for o, bi in zip(out, b)]
+    for tj, b in zip(t, basis, strict=False):
+        out = [o + tj * bi for o, bi in zip(out, b, strict=False)]
     return tuple(field(0) + o for o in out)
 
 
-def candidates(an: Analysis, field: Field, rng: random.Random, known: Sequence[tuple] = ()) -> list[tuple]:
+def candidates(
+    an: Analysis, field: Field, rng: random.Random, known: Sequence[tuple] = ()
+) -> list[tuple]:
     """Candidate values of the object (random along its free parameters); one value, or the
     two points of a line-quadric intersection; empty when no point was found in the field."""
     k = len(an.basis)
@@ -98,18 +100,27 @@ def active_constraints(config: Configuration, order: Sequence[str]) -> dict[str,
     return out
 
 
-def known_point_names(config: Configuration, name: str, cons: Sequence[Constraint], values) -> list[str]:
+def known_point_names(
+    config: Configuration, name: str, cons: Sequence[Constraint], values
+) -> list[str]:
     """Placed points lying on a circle/sphere that ``name`` must lie on (named circles, and
     ``equal_distance P Q P name``)."""
-    round_ = {c.args[1] for c in cons if c.kind == "on" and c.args[0] == name
-              and config.kind_of(c.args[1]) in ("circle", "sphere")}
+    round_ = {
+        c.args[1]
+        for c in cons
+        if c.kind == "on"
+        and c.args[0] == name
+        and config.kind_of(c.args[1]) in ("circle", "sphere")
+    }
     pts = []
     for c in config.normalized.constraints:
         if c.kind == "on" and c.args[1] in round_ and c.args[0] != name and c.args[0] in values:
             pts.append(c.args[0])
     for c in cons:  # |PQ| = |PX|: Q is on the circle of centre P through X
         if c.kind == "equal_distance" and name in c.args:
-            pair, other = (c.args[2:], c.args[:2]) if name in c.args[2:] else (c.args[:2], c.args[2:])
+            pair, other = (
+                (c.args[2:], c.args[:2]) if name in c.args[2:] else (c.args[:2], c.args[2:])
+            )
             centre = pair[0] if pair[1] == name else pair[1]
             if centre in other:
                 q = other[0] if other[1] == centre else other[1]
@@ -118,29 +129,46 @@ def known_point_names(config: Configuration, name: str, cons: Sequence[Constrain
     return list(dict.fromkeys(pts))
 
 
-def analysis_of(config: Configuration, name: str, cons: Sequence[Constraint], values: dict,
-                field: Field) -> tuple[Analysis, list[list]]:
+def analysis_of(
+    config: Configuration, name: str, cons: Sequence[Constraint], values: dict, field: Field
+) -> tuple[Analysis, list[list]]:
     """The solution set of ``name`` under its active constraints ``cons`` at ``values``."""
     kind = config.kind_of(name)
     eqs = object_equations(config, cons, name, values, field)
-    an = analyze(eqs, ncoords(kind, config.dimension), field,
-                 config.dimension if kind == "point" else 0)
+    an = analyze(
+        eqs, ncoords(kind, config.dimension), field, config.dimension if kind == "point" else 0
+    )
     return an, eqs
 
 
-def place(config: Configuration, name: str, cons: Sequence[Constraint], values: dict, field: Field,
-          rng: random.Random) -> tuple[Analysis, list[tuple]]:
+def place(
+    config: Configuration,
+    name: str,
+    cons: Sequence[Constraint],
+    values: dict,
+    field: Field,
+    rng: random.Random,
+) -> tuple[Analysis, list[tuple]]:
     """Analyze ``name``'s active constraints at ``values`` and propose candidate values."""
     an, eqs = analysis_of(config, name, cons, values, field)
     if not an.consistent:
         return an, []
-    known = [values[y] for y in known_point_names(config, name, cons, values)] if an.sphere is not None else []
-    known = [y for y in known if all(form_value(f, y) == 0 for e in eqs for f in e if isinstance(f, Form))]
+    known = (
+        [values[y] for y in known_point_names(config, name, cons, values)]
+        if an.sphere is not None
+        else []
+    )
+    known = [
+        y
+        for y in known
+        if all(form_value(f, y) == 0 for e in eqs for f in e if isinstance(f, Form))
+    ]
     return an, candidates(an, field, rng, known)
 
 
-def realize_order(config: Configuration, order: Sequence[str], field: Field, rng: random.Random,
-                  tries: int = 8) -> dict[str, tuple]:
+def realize_order(
+    config: Configuration, order: Sequence[str], field: Field, rng: random.Random, tries: int = 8
+) -> dict[str, tuple]:
     """A random non-degenerate realization along a fixed ``order`` (every object placed, no two
     objects of a kind equal); retried ``tries`` times before :class:`InfeasibleError`."""
     config = config.normalized
@@ -157,8 +185,11 @@ def realize_order(config: Configuration, order: Sequence[str], field: Field, rng
             kind = config.kind_of(name)
             good = [v for v in cands if (kind,) + v not in seen]
             if not good:
-                last = (f"{name}: no point of its solution set in the field" if not cands else
-                        f"{name} coincides with {seen[(kind,) + cands[0]]}")
+                last = (
+                    f"{name}: no point of its solution set in the field"
+                    if not cands
+                    else f"{name} coincides with {seen[(kind,) + cands[0]]}"
+                )
                 break
             values[name] = good[0]
             seen[(kind,) + good[0]] = name
@@ -167,7 +198,9 @@ def realize_order(config: Configuration, order: Sequence[str], field: Field, rng
     raise InfeasibleError(f"no non-degenerate realization along the order: {last}")
 
 
-def homogeneous_points(config: Configuration, values: dict[str, tuple], p: int | None) -> dict[str, tuple]:
+def homogeneous_points(
+    config: Configuration, values: dict[str, tuple], p: int | None
+) -> dict[str, tuple]:
     """Every point's homogeneous coordinates ``(x, y[, z], 1)``: ints in [0, p) or ``fmpq``."""
     out = {}
     for o in config.objects:
@@ -177,8 +210,9 @@ def homogeneous_points(config: Configuration, values: dict[str, tuple], p: int |
     return out
 
 
-def sample_instances(config: Configuration, count: int, *, p: int | None = None, seed: int = 0,
-                     plan=None) -> list[dict[str, tuple]]:
+def sample_instances(
+    config: Configuration, count: int, *, p: int | None = None, seed: int = 0, plan=None
+) -> list[dict[str, tuple]]:
     """``count`` generic random instances: point name -> homogeneous coordinates.
 
     Over GF(p) (Python ints in [0, p)) when ``p`` is given, else exact ``flint.fmpq``.  The
@@ -191,5 +225,7 @@ def sample_instances(config: Configuration, count: int, *, p: int | None = None,
         plan = make_plan(config, seed=seed, p=p)
     rng = random.Random(seed)
     field = Field(p)
-    return [homogeneous_points(config, realize_order(config, plan.order, field, rng), p)
-            for _ in range(count)]
+    return [
+        homogeneous_points(config, realize_order(config, plan.order, field, rng), p)
+        for _ in range(count)
+    ]

@@ -34,7 +34,8 @@ from bracketalg.algebra.polynomials import PolynomialRing
 from bracketalg.errors import TooExpensiveError
 from bracketalg.geometry.config import Configuration, Constraint
 from bracketalg.geometry.dof import Form, constraint_equations, coordinate_names
-from bracketalg.geometry.planner import Plan, plan as make_plan
+from bracketalg.geometry.planner import Plan
+from bracketalg.geometry.planner import plan as make_plan
 
 I_UNIT = "i_unit"  # the symbolic square root of -1 (rule i_unit^2 + 1 = 0) for brackets with I, J
 
@@ -46,8 +47,8 @@ class Rule:
     ``kind`` is ``"free"``, ``"rational"``, ``"second_intersection"`` or ``"implicit"``.
     ``dependent[j]`` is rewritten as ``numerators[j] / denominator`` (these may involve
     ``implicit_var``); then an implicit rule is ``implicit = 0``, quadratic in ``implicit_var``,
-    and a second intersection rewrites ``implicit_var`` as ``implicit_numerator / implicit``.  ``condition`` says in words what the
-    denominator's (or leading coefficient's) non-vanishing means.
+    and a second intersection rewrites ``implicit_var`` as ``implicit_numerator / implicit``.
+    ``condition`` says in words what the denominator's non-vanishing means.
     """
 
     name: str
@@ -84,7 +85,7 @@ def _det(m: list[list]):
     for j in range(n):
         if m[0][j] == 0:
             continue
-        minor = [row[:j] + row[j + 1:] for row in m[1:]]
+        minor = [row[:j] + row[j + 1 :] for row in m[1:]]
         term = m[0][j] * _det(minor)
         total = total + term if j % 2 == 0 else total - term
     return total
@@ -125,8 +126,9 @@ def display_name(config: Configuration, name: str) -> str:
     return f"{obj.kind}({' '.join(pts)})"
 
 
-def describe_condition(config: Configuration, name: str, cons: Sequence[Constraint], kind: str,
-                       dof: int = 0) -> str:
+def describe_condition(
+    config: Configuration, name: str, cons: Sequence[Constraint], kind: str, dof: int = 0
+) -> str:
     """The geometric meaning of a rule's non-degeneracy (denominator != 0); empty when it is a
     condition of the coordinate chart only (an object with free parameters)."""
     if dof > 0:
@@ -137,13 +139,22 @@ def describe_condition(config: Configuration, name: str, cons: Sequence[Constrai
     through = [c.args[0] for c in cons if c.kind == "on" and c.args[1] == name]
     kinds_on = [config.kind_of(x) for x in on]
     if kind == "second_intersection":
-        return (f"{dn(name)} is a second intersection point: the line (plane) and the "
-                f"circle (sphere) through it are not tangent")
-    if okind == "point" and len(on) >= 2 and all(k == "line" for k in kinds_on) and config.dimension == 2:
+        return (
+            f"{dn(name)} is a second intersection point: the line (plane) and the "
+            f"circle (sphere) through it are not tangent"
+        )
+    if (
+        okind == "point"
+        and len(on) >= 2
+        and all(k == "line" for k in kinds_on)
+        and config.dimension == 2
+    ):
         return f"lines {dn(on[0])} and {dn(on[1])} are not parallel"
     if okind == "point" and sorted(kinds_on) == ["line", "plane"]:
-        return (f"line {dn(on[kinds_on.index('line')])} is not parallel to plane "
-                f"{dn(on[kinds_on.index('plane')])}")
+        return (
+            f"line {dn(on[kinds_on.index('line')])} is not parallel to plane "
+            f"{dn(on[kinds_on.index('plane')])}"
+        )
     if okind == "point" and kinds_on.count("plane") >= 3:
         return f"planes {', '.join(on[:3])} meet in a single point"
     if okind in ("line", "plane", "circle") and len(through) == len(cons):
@@ -153,8 +164,10 @@ def describe_condition(config: Configuration, name: str, cons: Sequence[Constrai
             return f"points {', '.join(through[:need])} are {what}"
     if okind == "point" and all(c.kind == "midpoint" for c in cons):
         return ""  # a midpoint never degenerates
-    return (f"{dn(name)} is in general position for {'; '.join(map(str, cons))} "
-            f"(a minor of its equations, in the chosen frame, is non-zero)")
+    return (
+        f"{dn(name)} is in general position for {'; '.join(map(str, cons))} "
+        f"(a minor of its equations, in the chosen frame, is non-zero)"
+    )
 
 
 class ReductorSet:
@@ -170,7 +183,7 @@ class ReductorSet:
         ctx = self.ring.zz
         self.ctx = ctx
         self.index = {v: i for i, v in enumerate(names)}
-        self.gens = dict(zip(names, ctx.gens()))
+        self.gens = dict(zip(names, ctx.gens(), strict=False))
         self.symbols = {n: tuple(self.gens[v] for v in self.coords[n]) for n in plan.order}
         self.p = plan.p
         if self.p is None:
@@ -191,7 +204,7 @@ class ReductorSet:
 
     def _rule(self, name: str, cons: list[Constraint]) -> Rule:
         cfg, an = self.config, self.plan.objects[name].analysis
-        kind = cfg.kind_of(name)
+        cfg.kind_of(name)
         xs_names = self.coords[name]
         n = len(xs_names)
         if not cons:
@@ -217,13 +230,13 @@ class ReductorSet:
         rhs = []
         for r in sel:
             total = -self._poly(r.coefficient(()))
-            for f, xf in zip(free, x_free):
+            for f, xf in zip(free, x_free, strict=False):
                 total = total - r.coefficient((f,)) * xf
             rhs.append(total)
         den = self._poly(_det(a_piv))
         nums = []
         for j in range(len(piv)):
-            m = [row[:j] + [rhs[i]] + row[j + 1:] for i, row in enumerate(a_piv)]
+            m = [row[:j] + [rhs[i]] + row[j + 1 :] for i, row in enumerate(a_piv)]
             nums.append(self._poly(_det(m)))
         g = den
         for x in nums:
@@ -237,10 +250,10 @@ class ReductorSet:
         cond = describe_condition(cfg, name, [cons[i] for i in an.used], "rational", an.dof)
         if an.sphere is None:
             return Rule(name, "rational", free_names, dep_names, tuple(nums), den, condition=cond)
-        # the sphere equation restricted to the linear solutions: quadratic in the last free coordinate
+        # the sphere equation on the linear solutions: quadratic in the last free coordinate
         u = free[-1]
         values = {j: nums[k] for k, j in enumerate(piv)}
-        for f, xf in zip(free, x_free):
+        for f, xf in zip(free, x_free, strict=False):
             values[f] = den * xf
         q = self.ctx.constant(0)
         for key, c in sphere.terms.items():
@@ -254,11 +267,29 @@ class ReductorSet:
         if known is not None and len(free) == 1:
             q2, q1 = qc.get(2, self.ctx.constant(0)), qc.get(1, self.ctx.constant(0))
             num_u = -q1 - q2 * known
-            return Rule(name, "second_intersection", free_names[:-1], dep_names, tuple(nums), den,
-                        implicit_var=xs_names[u], implicit=q2, implicit_numerator=num_u,
-                        condition=describe_condition(cfg, name, cons, "second_intersection", an.dof))
-        return Rule(name, "implicit", free_names[:-1], dep_names, tuple(nums), den,
-                    implicit_var=xs_names[u], implicit=q, condition=cond)
+            return Rule(
+                name,
+                "second_intersection",
+                free_names[:-1],
+                dep_names,
+                tuple(nums),
+                den,
+                implicit_var=xs_names[u],
+                implicit=q2,
+                implicit_numerator=num_u,
+                condition=describe_condition(cfg, name, cons, "second_intersection", an.dof),
+            )
+        return Rule(
+            name,
+            "implicit",
+            free_names[:-1],
+            dep_names,
+            tuple(nums),
+            den,
+            implicit_var=xs_names[u],
+            implicit=q,
+            condition=cond,
+        )
 
     def _known_point(self, name: str, cons, u: int):
         """The symbolic coordinate ``u`` of a built point on the same circle/sphere that solves
@@ -271,7 +302,8 @@ class ReductorSet:
         for p_name in known_point_names(self.config, name, cons, values):
             y = values[p_name]
             if y != self.plan.realization[name] and all(
-                    form_value(f, y) == 0 for e in eqs for f in e if isinstance(f, Form)):
+                form_value(f, y) == 0 for e in eqs for f in e if isinstance(f, Form)
+            ):
                 return self.symbols[p_name][u]
         return None
 
@@ -296,12 +328,14 @@ class ReductorSet:
         out = []
         for n in self.plan.order:
             r = self.rules[n]
-            for v, num in zip(r.dependent, r.numerators):
+            for v, num in zip(r.dependent, r.numerators, strict=False):
                 out.append((v, r.denominator * self.gens[v] - num))
             if r.kind == "implicit":
                 out.append((r.implicit_var, r.implicit))
             elif r.kind == "second_intersection":
-                out.append((r.implicit_var, r.implicit * self.gens[r.implicit_var] - r.implicit_numerator))
+                out.append(
+                    (r.implicit_var, r.implicit * self.gens[r.implicit_var] - r.implicit_numerator)
+                )
         return out
 
     def to_json(self) -> dict:
@@ -311,16 +345,31 @@ class ReductorSet:
             "order": list(self.plan.order),
             "free_variables": self.free_variables,
             "dependent_variables": self.dependent_variables,
-            "polynomials": [{"variable": v, "polynomial": to_s(p), "terms": len(p),
-                             "variables": len(_support(p))} for v, p in polys],
+            "polynomials": [
+                {
+                    "variable": v,
+                    "polynomial": to_s(p),
+                    "terms": len(p),
+                    "variables": len(_support(p)),
+                }
+                for v, p in polys
+            ],
             "count": len(polys),
             "max_variables_per_polynomial": max((len(_support(p)) for _, p in polys), default=0),
-            "rules": [{"object": n, "type": r.kind,
-                       "rules": [f"{v} = ({to_s(num)}) / ({to_s(r.denominator)})"
-                                 for v, num in zip(r.dependent, r.numerators)],
-                       "implicit": to_s(r.implicit) if r.kind == "implicit" else None,
-                       "nondegeneracy": r.condition}
-                      for n, r in self.rules.items() if r.kind != "free"],
+            "rules": [
+                {
+                    "object": n,
+                    "type": r.kind,
+                    "rules": [
+                        f"{v} = ({to_s(num)}) / ({to_s(r.denominator)})"
+                        for v, num in zip(r.dependent, r.numerators, strict=False)
+                    ],
+                    "implicit": to_s(r.implicit) if r.kind == "implicit" else None,
+                    "nondegeneracy": r.condition,
+                }
+                for n, r in self.rules.items()
+                if r.kind != "free"
+            ],
             "seed": self.plan.seed,
         }
 
@@ -337,17 +386,21 @@ class ReductorSet:
             if r.kind == "free" or g == 0:
                 continue
             used = False
-            for v, num in zip(r.dependent, r.numerators):
+            for v, num in zip(r.dependent, r.numerators, strict=False):
                 if self.index[v] in _support(g):
                     g = g.resultant(r.denominator * self.gens[v] - num, v)
                     g, k = self._divide_out(g, r.denominator)
                     stripped += k
                     used = True
                     if len(g) > max_terms:
-                        raise TooExpensiveError(f"exact reduction exceeds {max_terms} terms at {n}; "
-                                                "the probabilistic check still applies")
+                        raise TooExpensiveError(
+                            f"exact reduction exceeds {max_terms} terms at {n}; "
+                            "the probabilistic check still applies"
+                        )
             if r.kind == "second_intersection" and self.index[r.implicit_var] in _support(g):
-                g = g.resultant(r.implicit * self.gens[r.implicit_var] - r.implicit_numerator, r.implicit_var)
+                g = g.resultant(
+                    r.implicit * self.gens[r.implicit_var] - r.implicit_numerator, r.implicit_var
+                )
                 g, k = self._divide_out(g, r.implicit)
                 stripped += k
                 used = True
@@ -419,8 +472,10 @@ class ReductorSet:
             if r.kind == "implicit":
                 bounds[self.index[r.implicit_var]] = (1, 0)  # algebraic: heuristic only
             if r.kind == "second_intersection":
-                bounds[self.index[r.implicit_var]] = _ratio(r.implicit_numerator, r.implicit, bounds)
-            for v, num in zip(r.dependent, r.numerators):
+                bounds[self.index[r.implicit_var]] = _ratio(
+                    r.implicit_numerator, r.implicit, bounds
+                )
+            for v, num in zip(r.dependent, r.numerators, strict=False):
                 bounds[self.index[v]] = _ratio(num, r.denominator, bounds)
         return {self.ring.names[i]: b for i, b in bounds.items()}
 
@@ -446,7 +501,9 @@ def _bound(poly, bounds: dict[int, tuple[int, int]]) -> tuple[int, int]:
     num = 0
     for exps in poly.monoms():
         exps = [int(e) for e in exps]
-        s = sum(e * bounds[i][0] + (top[i] - e) * bounds[i][1] for i, e in enumerate(exps) if i in top)
+        s = sum(
+            e * bounds[i][0] + (top[i] - e) * bounds[i][1] for i, e in enumerate(exps) if i in top
+        )
         num = max(num, s)
     return num, den
 
@@ -469,5 +526,3 @@ def reductor_set(config: Configuration, plan: Plan | None = None, *, seed: int =
     if plan is None:
         plan = make_plan(config, seed=seed)
     return ReductorSet(config, plan)
-
-

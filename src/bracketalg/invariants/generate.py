@@ -98,7 +98,7 @@ def _kernel_dimension(system: FormSystem, group: str, degree: int, p: int) -> in
     fn = getattr(lie, "kernel_invariant_space", None)
     if fn is None:
         return None
-    return int(fn(system, group, degree, p=p).dimension)
+    return int(fn(system, group, degree, p=p, basis=False).dimension)
 
 
 def invariant_space(
@@ -107,6 +107,7 @@ def invariant_space(
     degree: int,
     *,
     dimension: int | None = None,
+    use_kernel: bool = True,
     seed: int = 0,
     p: int = DEFAULT_PRIME,
     max_candidates: int = DEFAULT_MAX_CANDIDATES,
@@ -116,16 +117,18 @@ def invariant_space(
 ) -> DegreeSpace:
     """A basis of the invariants of total degree ``degree`` by the symbolic method.
 
-    ``dimension``: the known dimension (else the kernel method's, else exhaustive screening).
+    ``dimension``: the known dimension (else, with ``use_kernel``, the kernel method's mod-p
+    dimension; else exhaustive screening of every candidate).
     ``seed`` fixes the random screening points; results never depend on it except through
     which of equivalent bases is found.
     """
     check_group(group, system.nvars)
     start = time.perf_counter()
     source = "given" if dimension is not None else ""
-    if dimension is None:
+    if dimension is None and use_kernel:
         dimension = _kernel_dimension(system, group, degree, p)
-        source = "kernel" if dimension is not None else "exhaustive"
+        source = "kernel" if dimension is not None else ""
+    source = source or "exhaustive"
     if dimension == 0:
         return DegreeSpace(degree, 0, (), dimension_source=source,
                            seconds=time.perf_counter() - start)

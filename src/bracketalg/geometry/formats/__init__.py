@@ -22,8 +22,10 @@ class Token:
     location: SourceLocation
 
 
-def tokenize(text: str, source: str, pattern: re.Pattern, skip: tuple[str, ...] = ("ws",)) -> list[Token]:
-    """Split ``text`` with the named-group ``pattern``; an unmatched character is a located error."""
+def tokenize(
+    text: str, source: str, pattern: re.Pattern, skip: tuple[str, ...] = ("ws",)
+) -> list[Token]:
+    """Split ``text`` by the named groups of ``pattern``; an unmatched character is an error."""
     tokens: list[Token] = []
     line, line_start, pos = 1, 0, 0
     while pos < len(text):
@@ -33,7 +35,9 @@ def tokenize(text: str, source: str, pattern: re.Pattern, skip: tuple[str, ...] 
             raise InputError(f"unexpected character {text[pos]!r}", loc)
         kind = m.lastgroup or ""
         if kind not in skip:
-            tokens.append(Token(kind, m.group(), SourceLocation(source, line, pos - line_start + 1)))
+            tokens.append(
+                Token(kind, m.group(), SourceLocation(source, line, pos - line_start + 1))
+            )
         for k in range(pos, m.end()):
             if text[k] == "\n":
                 line, line_start = line + 1, k + 1

@@ -22,8 +22,11 @@ _LEX = re.compile(
 )
 
 _OBJECTS = ("point", "line", "plane", "circle", "sphere")
-_CONSTRAINTS = {"OnObject": "on", "ParallelConstraint": "parallel",
-                "PerpendicularConstraint": "perpendicular"}
+_CONSTRAINTS = {
+    "OnObject": "on",
+    "ParallelConstraint": "parallel",
+    "PerpendicularConstraint": "perpendicular",
+}
 
 
 @dataclass(frozen=True)
@@ -50,7 +53,11 @@ class _Parser:
 
     def take(self, text: str | None = None, kind: str | None = None) -> Token:
         t = self.peek()
-        if t is None or (text is not None and t.text != text) or (kind is not None and t.kind != kind):
+        if (
+            t is None
+            or (text is not None and t.text != text)
+            or (kind is not None and t.kind != kind)
+        ):
             raise self.error(repr(text) if text else (kind or "a token"))
         self.i += 1
         return t
@@ -103,7 +110,11 @@ class _Parser:
             return _Node("call", t.location, t.text, tuple(self.arguments(")")))
         if nxt is not None and nxt.text == ".":
             self.i += 1
-            idx = self.take(kind="name") if self.peek() and self.peek().kind == "name" else self.take(kind="num")
+            idx = (
+                self.take(kind="name")
+                if self.peek() and self.peek().kind == "name"
+                else self.take(kind="num")
+            )
             return _Node("concat", t.location, t.text, (_Node(idx.kind, idx.location, idx.text),))
         return _Node("name", t.location, t.text)
 
@@ -184,7 +195,7 @@ def _apply(fn: _Node, values: list, env, out: _Result, loc):
 
 
 def _call(name: str, values: list, out: _Result, loc: SourceLocation, arg_locs) -> None:
-    for v, aloc in zip(values, arg_locs):
+    for v, aloc in zip(values, arg_locs, strict=False):
         if name != "dimension" and not isinstance(v, str):
             raise InputError(f"expected an object name as argument of {name}", aloc)
     if name in _OBJECTS:

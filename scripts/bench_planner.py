@@ -1,0 +1,87 @@
+"""Benchmark of the constructive-order planner (issue 4).
+
+The arcades scene, then synthetic "city blocks": copies of the arcades scene, each copy's
+facade H2 parallel to the previous one's and its point p5 on the previous copy's H1, so the
+copies are linked (one free parameter less per link); sizes of about 100, 1,000 and 5,000 objects.  Each size runs in
+a fresh process so that the peak memory (ru_maxrss) is its own.
+
+    python scripts/bench_planner.py [--sizes 100 1000 5000] [--seed 0]
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import resource
+import subprocess
+import sys
+import time
+from pathlib import Path
+
+ROOT = Path(__file__).resolve().parents[1]
+
+
+def city(blocks: int):
+    """``blocks`` linked copies of the arcades scene (48 objects each)."""
+    from bracketalg.geometry.config import Configuration, Constraint, GeoObject, read_configuration
+
+    base = read_configuration(ROOT / "examples" / "place_des_arcades.mpl")
+    objects, cons = [], []
+    for b in range(blocks):
+        ren = {o.name: f"b{b}_{o.name}" for o in base.objects}
+        objects += [GeoObject(ren[o.name], o.kind) for o in base.objects]
+        cons += [Constraint(c.kind, tuple(ren[a] for a in c.args)) for c in base.constraints]
+        if b:
+            cons.append(Constraint("parallel", (f"b{b}_H2", f"b{b - 1}_H2")))
+            cons.append(Constraint("on", (f"b{b}_p5", f"b{b - 1}_H1")))
+    return Configuration(3, tuple(objects), tuple(cons), (), f"city({blocks})")
+
+
+def run_one(blocks: int, seed: int) -> dict:
+    from bracketalg.geometry.config import read_configuration
+    from bracketalg.geometry.planner import plan
+
+    if blocks == 0:
+        cfg = read_configuration(ROOT / "examples" / "place_des_arcades.mpl")
+    else:
+        cfg = city(blocks)
+    t0 = time.perf_counter()
+    result = plan(cfg, seed=seed)
+    seconds = time.perf_counter() - t0
+    peak = resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 1024
+    return {"scene": cfg.source if blocks else "place_des_arcades", "objects": len(cfg.objects),
+            "constraints": len(cfg.constraints), "seconds": round(seconds, 3),
+            "free_parameters": result.free_parameters, "backtracks": result.backtracks,
+            "peak_rss_mib": round(peak, 1)}
+
+
+def main() -> None:
+    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    ap.add_argument("--sizes", type=int, nargs="*", default=[100, 1000, 5000])
+    ap.add_argument("--seed", type=int, default=0)
+    ap.add_argument("--one", type=int, help=argparse.SUPPRESS)
+    args = ap.parse_args()
+    if args.one is not None:
+        print(json.dumps(run_one(args.one, args.seed)))
+        return
+    rows = []
+    for blocks in [0] + [max(1, round(n / 48)) for n in args.sizes]:
+        out = subprocess.run([sys.executable, __file__, "--one", str(blocks), "--seed", str(args.seed)],
+                             capture_output=True, text=True, check=True)
+        rows.append(json.loads(out.stdout))
+        r = rows[-1]
+        print(f"{r['scene']:>20}: {r['objects']:>5} objects {r['constraints']:>6} constraints "
+              f"{r['seconds']:>8.3f} s  free {r['free_parameters']:>5}  backtracks {r['backtracks']:>3}  "
+              f"peak {r['peak_rss_mib']:.0f} MiB", flush=True)
+    big = rows[1:]
+    if len(big) >= 2:
+        import math
+
+        (a, b) = big[0], big[-1]
+        slope = math.log(b["seconds"] / a["seconds"]) / math.log(b["objects"] / a["objects"])
+        print(f"growth exponent between {a['objects']} and {b['objects']} objects: {slope:.2f} "
+              "(1 = linear; n log n reads about 1.1)")
+
+
+if __name__ == "__main__":
+    main()

@@ -1,0 +1,237 @@
+"""Build invariant catalogs: degree by degree, generate → (prune) → absolute invariants → file.
+
+This is the library behind ``bracketalg catalog``.  Each completed degree is written to the
+output file atomically (a catalog whose ``max_degree`` is the last completed degree), so an
+interrupted run keeps every completed degree, and ``resume=`` continues such a catalog.
+"""
+
+from __future__ import annotations
+
+import os
+import time
+from collections.abc import Callable, Sequence
+from concurrent.futures import Executor
+from pathlib import Path
+
+from bracketalg import __version__
+from bracketalg.algebra.linalg import DEFAULT_PRIME, saturated_kernel_basis
+from bracketalg.errors import InputError
+from bracketalg.invariants.catalog import (
+    AbsoluteInvariant,
+    Catalog,
+    CatalogInvariant,
+    write_catalog,
+)
+from bracketalg.invariants.forms import FormSystem
+from bracketalg.invariants.generate import DegreeSpace, Invariant, invariant_space
+from bracketalg.invariants.groups import check_group
+
+METHODS = ("symbolic", "kernel")
+PRUNERS = ("none", "linear", "groebner")
+
+
+def weight_is_integral(system: FormSystem, group: str, degree: int) -> bool:
+    """Whether some invariant of this total degree can exist for weight reasons.
+
+    Projective: k·w = Σ n_i d_i for some split of the degree.  Affine/Euclidean: ξ and inner
+    products absorb any remainder, so every degree is possible."""
+    if group != "projective":
+        return True
+    from bracketalg.invariants.tableaux import multidegrees
+
+    k = system.nvars
+    return any(sum(f.degree * d for f, d in zip(system.forms, degs)) % k == 0
+               for degs in multidegrees(system, degree))
+
+
+def kernel_space(system: FormSystem, group: str, degree: int, seed: int = 0) -> DegreeSpace:
+    """The degree's invariants by the weight-zero kernel method (exact; no bracket symbols)."""
+    from bracketalg.invariants.lie import kernel_invariant_space
+
+    start = time.perf_counter()
+    space = kernel_invariant_space(system, group, degree, exact=True)
+    invariants = tuple(Invariant(degree=degree, weight=w, symbol=None, polynomial=poly)
+                       for w, poly in zip(space.weights, space.basis))
+    return DegreeSpace(degree=degree, dimension=space.dimension, invariants=invariants,
+                       dimension_source="kernel (exact)", seconds=time.perf_counter() - start)
+
+
+def absolute_invariants(ids: Sequence[str], degrees: Sequence[int], weights: Sequence[int],
+                        group: str, limit: int = 8) -> list[AbsoluteInvariant]:
+    """Short integer exponent vectors e with Σ e_j·degree_j = 0 and Σ e_j·weight_j = 0.
+
+    ``ids`` should be algebraically independent generators (else some ratios are constants).
+    The lattice of such e is LLL-reduced; each vector gives ``Π I_j^{e_j}`` (thesis 3.3.2,
+    e.g. I³/J² for the binary quartic).
+    """
+    if len(ids) < 2:
+        return []
+    rows = [list(degrees)]
+    if group != "euclidean":
+        rows.append(list(weights))
+    basis = saturated_kernel_basis(rows, len(ids))
+    out = []
+    for n, vec in enumerate(sorted(basis, key=lambda v: (sum(abs(x) for x in v), v))[:limit], 1):
+        if vec[next(i for i, x in enumerate(vec) if x)] < 0:
+            vec = [-x for x in vec]
+        factors = {ids[i]: int(e) for i, e in enumerate(vec) if e}
+        num = "*".join(f"{i}**{e}" if e > 1 else i for i, e in factors.items() if e > 0)
+        den = "*".join(f"{i}**{-e}" if e < -1 else i for i, e in factors.items() if e < 0)
+        out.append(AbsoluteInvariant(id=f"A{n}", factors=factors,
+                                     expression=f"({num or '1'})/({den or '1'})"))
+    return out
+
+
+def _catalog_invariants(spaces: Sequence[DegreeSpace], system: FormSystem,
+                        generator_flags: dict[tuple[int, int], bool] | None) -> list[CatalogInvariant]:
+    out = []
+    for space in spaces:
+        for j, inv in enumerate(space.invariants):
+            poly = inv.polynomial
+            out.append(CatalogInvariant(
+                id=f"I{space.degree}_{j + 1}",
+                degree=space.degree,
+                weight=inv.weight,
+                symbol=inv.symbol,
+                polynomial=system.ring.to_string(poly),
+                terms=len(poly.to_dict()),
+                generator=None if generator_flags is None else generator_flags[(space.degree, j)],
+            ))
+    return out
+
+
+def spaces_from_catalog(catalog: Catalog, system: FormSystem) -> list[DegreeSpace]:
+    """Recover the per-degree bases stored in a catalog (for ``resume``)."""
+    by_degree: dict[int, list[Invariant]] = {}
+    for inv in catalog.invariants:
+        poly = system.ring.to_zz_primitive(system.ring.parse(inv.polynomial))
+        by_degree.setdefault(inv.degree, []).append(
+            Invariant(degree=inv.degree, weight=inv.weight, symbol=inv.symbol, polynomial=poly))
+    return [DegreeSpace(degree=d, dimension=catalog.dimensions.get(d, 0),
+                        invariants=tuple(by_degree.get(d, ())), dimension_source="resumed")
+            for d in range(1, catalog.max_degree + 1)]
+
+
+def build_catalog(
+    system: FormSystem,
+    group: str,
+    max_degree: int,
+    *,
+    method: str = "symbolic",
+    pruner: str = "none",
+    seed: int = 0,
+    output: str | os.PathLike[str] | None = None,
+    format: str = "json",
+    resume: Catalog | None = None,
+    executor: Executor | None = None,
+    max_candidates: int | None = None,
+    progress: Callable[[str], None] | None = None,
+) -> Catalog:
+    """Compute the catalog of ``system`` under ``group`` through ``max_degree``.
+
+    With ``output``, every completed degree is written there atomically (JSON checkpoints,
+    so ``resume`` works even when ``format`` is not JSON; the final file has ``format``).
+    """
+    check_group(group, system.nvars)
+    if method not in METHODS:
+        raise InputError(f"unknown method {method!r}: expected {' or '.join(METHODS)}")
+    if pruner not in PRUNERS:
+        raise InputError(f"unknown pruner {pruner!r}: expected one of {', '.join(PRUNERS)}")
+    if max_degree < 1:
+        raise InputError(f"--max-degree must be at least 1, got {max_degree}")
+    start = time.perf_counter()
+    spaces: list[DegreeSpace] = []
+    if resume is not None:
+        _check_resume(resume, system, group)
+        spaces = spaces_from_catalog(resume, system)[:max_degree]
+    extra_kwargs = {} if max_candidates is None else {"max_candidates": max_candidates}
+    catalog = None
+    for degree in range(len(spaces) + 1, max_degree + 1):
+        if not weight_is_integral(system, group, degree):
+            spaces.append(DegreeSpace(degree, 0, (), dimension_source="weight not integral"))
+        elif method == "kernel":
+            spaces.append(kernel_space(system, group, degree, seed))
+        else:
+            spaces.append(invariant_space(system, group, degree, seed=seed, executor=executor,
+                                          progress=progress, **extra_kwargs))
+        if progress:
+            s = spaces[-1]
+            progress(f"degree {degree}: dimension {s.dimension} ({s.seconds:.2f} s)\n")
+        catalog = assemble_catalog(system, group, spaces, method=method, pruner=pruner, seed=seed,
+                                   seconds=time.perf_counter() - start)
+        if output is not None:
+            write_catalog(catalog, output, "json")
+    if catalog is None:
+        catalog = assemble_catalog(system, group, spaces, method=method, pruner=pruner, seed=seed,
+                                   seconds=time.perf_counter() - start)
+    if output is not None and format != "json":
+        write_catalog(catalog, output, format)
+    return catalog
+
+
+def _check_resume(resume: Catalog, system: FormSystem, group: str) -> None:
+    if resume.group != group or list(resume.form.get("degrees", [])) != list(system.degrees) \
+            or resume.form.get("nvars") != system.nvars:
+        raise InputError("--resume: the catalog being extended is for another form or group")
+
+
+def assemble_catalog(system: FormSystem, group: str, spaces: Sequence[DegreeSpace], *,
+                     method: str, pruner: str, seed: int, seconds: float) -> Catalog:
+    """Turn per-degree bases into a :class:`Catalog` (pruning and absolute invariants here)."""
+    flags = None
+    extra: dict = {}
+    prune_result = None
+    if pruner != "none":
+        prune_result = run_pruner(spaces, pruner, seed)
+        flags = prune_result_flags(prune_result)
+        extra.update(prune_result_fields(prune_result))
+    invariants = _catalog_invariants(spaces, system, flags)
+    absolute: list[AbsoluteInvariant] = []
+    if flags is not None:
+        gens = [inv for inv in invariants if inv.generator]
+        independent = set(extra.get("algebraically_independent", {}).get("ids", [g.id for g in gens]))
+        gens = [g for g in gens if g.id in independent]
+        absolute = absolute_invariants([g.id for g in gens], [g.degree for g in gens],
+                                       [g.weight for g in gens], group)
+    dims = {s.degree: s.dimension for s in spaces}
+    return Catalog(
+        form={"kind": system.forms[0].kind, "nvars": system.nvars, "degrees": list(system.degrees),
+              "variables": list(system.variables)},
+        group=group,
+        max_degree=len(spaces),
+        coefficients=dict(system.coefficients),
+        dimensions=dims,
+        invariants=tuple(invariants),
+        absolute=tuple(absolute),
+        provenance={
+            "version": __version__, "method": method, "pruner": pruner,
+            "seconds": round(seconds, 3), "seed": seed, "prime": DEFAULT_PRIME,
+            "tableaux": {str(s.degree): {"generated": s.generated, "zero": s.zero,
+                                         "dependent": s.dependent, "skipped_orbits": s.skipped_orbits,
+                                         "dimension_source": s.dimension_source}
+                         for s in spaces if s.generated},
+        },
+        extra=extra,
+    )
+
+
+def run_pruner(spaces: Sequence[DegreeSpace], pruner: str, seed: int):
+    try:
+        from bracketalg.invariants.prune import prune
+    except ImportError as exc:
+        raise InputError(f"the {pruner} pruner is not available yet in this version") from exc
+    return prune(spaces, method=pruner, seed=seed)
+
+
+def prune_result_flags(result) -> dict[tuple[int, int], bool]:
+    """(degree, index in the degree's basis) → generator?  (adapter to the pruner's result)."""
+    return {tuple(k): bool(v) for k, v in result.generator_flags.items()}
+
+
+def prune_result_fields(result) -> dict:
+    return result.catalog_fields()
+
+
+def default_output_name(system: FormSystem, group: str) -> Path:
+    degs = "_".join(map(str, system.degrees))
+    return Path("catalogs") / f"{system.forms[0].kind}{degs}_{group}.json"

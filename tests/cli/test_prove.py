@@ -1,0 +1,58 @@
+"""``bracketalg prove`` and ``bracketalg reductor``: exit statuses 0/1/2 and JSON."""
+
+from __future__ import annotations
+
+import json
+from pathlib import Path
+
+from bracketalg.cli import main
+
+EXAMPLES = Path(__file__).resolve().parents[2] / "examples"
+
+
+def test_prove_file_goals_hold(capsys):
+    assert main(["prove", str(EXAMPLES / "triangle_medians.geo"), "--json"]) == 0
+    data = json.loads(capsys.readouterr().out)
+    assert len(data["goals"]) == 3
+    for g in data["goals"]:
+        assert set(g) >= {"goal", "holds", "method", "nondegeneracy", "seconds"}
+        assert g["holds"] is True
+
+
+def test_prove_false_command_line_goal_exits_1(capsys):
+    rc = main(["prove", str(EXAMPLES / "place_des_arcades.mpl"), "perpendicular p4 p6 p6 p8"])
+    assert rc == 1
+    out = capsys.readouterr().out
+    assert "FALSE" in out and "counterexample" in out
+
+
+def test_prove_arcades_theorem_exits_0(capsys):
+    rc = main(
+        [
+            "prove",
+            str(EXAMPLES / "place_des_arcades.mpl"),
+            "perpendicular p4 p6 p8 p9",
+            "--probabilistic",
+            "--json",
+        ]
+    )
+    assert rc == 0
+    g = json.loads(capsys.readouterr().out)["goals"][0]
+    assert g["method"] == "probabilistic" and g["failure_probability"] < 1e-9
+
+
+def test_prove_bad_goal_exits_2(capsys):
+    assert main(["prove", str(EXAMPLES / "triangle_medians.geo"), "tangent A B"]) == 2
+    assert "unknown goal 'tangent'" in capsys.readouterr().err
+
+
+def test_prove_without_goals_exits_2(capsys):
+    assert main(["prove", str(EXAMPLES / "place_des_arcades.mpl")]) == 2
+
+
+def test_reductor_json_counts(capsys):
+    assert main(["reductor", str(EXAMPLES / "place_des_arcades.mpl"), "--json"]) == 0
+    data = json.loads(capsys.readouterr().out)
+    assert data["count"] == 131 and len(data["free_variables"]) == 30
+    assert data["max_variables_per_polynomial"] <= 12
+    assert all(e["variables"] <= 12 for e in data["polynomials"])
