@@ -4,10 +4,11 @@ Workloads: the discriminants of the binary quintic and septic (59 and 1,103 term
 resultants) and every catalog given with ``--catalog`` (default: the committed affine
 quartic-curve and binary sextic catalogs under ``catalogs/`` when present).  For each
 backend: set-up seconds (generation + compilation + first call), evaluations per second on
-``--rows`` random rows, flops per evaluation, GFLOP/s, and the maximum relative error against
-exact rational evaluation (flint) on 200 of the rows (overall, and over rows whose condition
-number M/|p| is at most 1e3).  Peers (``--peers``) are timed on ``--peer-rows`` rows and
-skipped above ``--peer-max-terms`` terms (sympy's horner alone takes minutes there).
+``--rows`` random rows (best of 3), flops per evaluation, GFLOP/s, and the maximum relative
+error against exact rational evaluation (flint) on 200 of the rows (overall, and over rows
+whose condition number M/|p| is at most 1e3).  Peers (``--peers``) are timed on
+``--peer-rows`` rows and skipped above ``--peer-max-terms`` terms (sympy's horner alone takes
+minutes there).
 
     python scripts/bench_codegen.py --rows 1000000 --peers
 """
@@ -96,7 +97,7 @@ def bench_ours(name, polys, names, catalog, X, backends):
             continue
         _, t_first = timed(f, X[:8])
         bound(X[:8])
-        _, t_eval = timed(f, X)
+        t_eval = min(timed(f, X)[1] for _ in range(3))
         values, bounds = f(sample), bound(sample)
         rel, rel_ok = max_rel_error(values, bounds, _gammas(polys, names, catalog), polys, sample)
         rate = len(X) / t_eval

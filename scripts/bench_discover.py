@@ -1,8 +1,9 @@
 """Benchmark of theorem discovery (``bracketalg discover``), issue 6.
 
 For the median (Example 4), rectangle (Example 5) and arcades sub-configuration (Example 6)
-at degrees 1..3: components, seconds and components per second, serially, on a pool of 2
-processes and on a local Dask cluster of 2 workers; then the Gröbner baseline the paper cites
+at degrees 1..3: components, seconds and components per second of the search (without
+verification), serially, on a pool of 2 processes and on a local Dask cluster of 2 workers;
+the time with the default verification; then the Gröbner baseline the paper cites
 (sympy: a lex Gröbner basis of the hypothesis ideal, eliminating the coordinates of the
 points not searched, and the normal forms of each component's standard monomials) on the
 same question, with its relation dimensions compared to ours.
@@ -56,19 +57,29 @@ def run_discovery(degrees, use_dask: bool) -> dict:
     for label, kind in executors:
         t0 = time.perf_counter()
         with make_executor(kind or "serial", 2) as ex:
-            if kind == "dask":
-                print(f"(dask local cluster started in {time.perf_counter() - t0:.2f} s)")
+            # start the workers and import the package there before timing
+            discover(CASES["median"][0](), 2, executor=ex, verification="none")
+            print(f"({label}: started and warmed in {time.perf_counter() - t0:.2f} s)")
             for name, (make, group, points) in CASES.items():
                 config = make()
                 for d in degrees:
                     t = time.perf_counter()
-                    res = discover(config, d, group=group, points=points, executor=ex, seed=0)
+                    res = discover(config, d, group=group, points=points, executor=ex, seed=0,
+                                   verification="none")
                     sec = time.perf_counter() - t
                     n = len(res.components)
                     out[(name, d, label)] = res
                     print(f"{name:10} {d:>3} {label:12} {n:>10} {sec:>8.2f} {n / sec:>8.0f} "
                           f"{len(res.theorems):>9}")
                     sys.stdout.flush()
+    print("\nverification of the relations found (default --verify auto), serial:")
+    for name, (make, group, points) in CASES.items():
+        d = max(degrees)
+        t = time.perf_counter()
+        res = discover(make(), d, group=group, points=points, seed=0)
+        kinds = sorted({r.verification for c in res.components for r in c.relations})
+        print(f"{name:10} {d:>3} {time.perf_counter() - t:8.2f} s in all, "
+              f"{len(res.theorems)} theorems, verification: {', '.join(map(str, kinds))}")
     return out
 
 

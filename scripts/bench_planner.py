@@ -2,8 +2,9 @@
 
 The arcades scene, then synthetic "city blocks": copies of the arcades scene, each copy's
 facade H2 parallel to the previous one's and its point p5 on the previous copy's H1, so the
-copies are linked (one free parameter less per link); sizes of about 100, 1,000 and 5,000 objects.  Each size runs in
-a fresh process so that the peak memory (ru_maxrss) is its own.
+copies are linked (three free parameters less per link); sizes of about 100, 1,000 and
+5,000 objects.  Each size runs in a fresh process so that the peak memory (ru_maxrss) is
+its own.
 
     python scripts/bench_planner.py [--sizes 100 1000 5000] [--seed 0]
 """
@@ -49,10 +50,15 @@ def run_one(blocks: int, seed: int) -> dict:
     result = plan(cfg, seed=seed)
     seconds = time.perf_counter() - t0
     peak = resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 1024
-    return {"scene": cfg.source if blocks else "place_des_arcades", "objects": len(cfg.objects),
-            "constraints": len(cfg.constraints), "seconds": round(seconds, 3),
-            "free_parameters": result.free_parameters, "backtracks": result.backtracks,
-            "peak_rss_mib": round(peak, 1)}
+    return {
+        "scene": cfg.source if blocks else "place_des_arcades",
+        "objects": len(cfg.objects),
+        "constraints": len(cfg.constraints),
+        "seconds": round(seconds, 3),
+        "free_parameters": result.free_parameters,
+        "backtracks": result.backtracks,
+        "peak_rss_mib": round(peak, 1),
+    }
 
 
 def main() -> None:
@@ -66,21 +72,31 @@ def main() -> None:
         return
     rows = []
     for blocks in [0] + [max(1, round(n / 48)) for n in args.sizes]:
-        out = subprocess.run([sys.executable, __file__, "--one", str(blocks), "--seed", str(args.seed)],
-                             capture_output=True, text=True, check=True)
+        out = subprocess.run(
+            [sys.executable, __file__, "--one", str(blocks), "--seed", str(args.seed)],
+            capture_output=True,
+            text=True,
+            check=True,
+        )
         rows.append(json.loads(out.stdout))
         r = rows[-1]
-        print(f"{r['scene']:>20}: {r['objects']:>5} objects {r['constraints']:>6} constraints "
-              f"{r['seconds']:>8.3f} s  free {r['free_parameters']:>5}  backtracks {r['backtracks']:>3}  "
-              f"peak {r['peak_rss_mib']:.0f} MiB", flush=True)
+        print(
+            f"{r['scene']:>20}: {r['objects']:>5} objects {r['constraints']:>6} constraints "
+            f"{r['seconds']:>8.3f} s  free {r['free_parameters']:>5}  "
+            f"backtracks {r['backtracks']:>3}  "
+            f"peak {r['peak_rss_mib']:.0f} MiB",
+            flush=True,
+        )
     big = rows[1:]
     if len(big) >= 2:
         import math
 
         (a, b) = big[0], big[-1]
         slope = math.log(b["seconds"] / a["seconds"]) / math.log(b["objects"] / a["objects"])
-        print(f"growth exponent between {a['objects']} and {b['objects']} objects: {slope:.2f} "
-              "(1 = linear; n log n reads about 1.1)")
+        print(
+            f"growth exponent between {a['objects']} and {b['objects']} objects: {slope:.2f} "
+            "(1 = linear; n log n reads about 1.1)"
+        )
 
 
 if __name__ == "__main__":

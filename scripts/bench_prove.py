@@ -4,7 +4,8 @@ For each scene and goal, in separate processes (so that peak memory, ru_maxrss, 
 one's own):
 
 * ``sparse-exact``: reductor set + exact reduction (bracketalg);
-* ``sparse-prob``: the probabilistic check mod p (2 random instances), per goal;
+* ``sparse-prob``: the probabilistic check mod p (2 random instances), per goal, once the
+  instances and degree bounds shared by all goals of the scene are made (in ``setup_s``);
 * ``dense``: sympy's ``groebner`` of all hypotheses (grevlex) and reduction of the goal --
   cut off after ``--limit`` seconds.
 
@@ -27,7 +28,8 @@ from pathlib import Path
 ROOT = Path(__file__).resolve().parents[1]
 PAPER_ORDER = (
     "p6 l1 p4 l2 p3 H2 H1 H11 H3 p10 H5 l4 l15 p11 p2 p7 p12 p14 l6 l3 p8 H4 l5 p9 H6 l8 p13 l7 "
-    "l9 p16 l10 p15 H10 l12 p20 l11 p23 l14 l16 p21 l13 p22 p17 p18 l17 p19 p1 p5").split()
+    "l9 p16 l10 p15 H10 l12 p20 l11 p23 l14 l16 p21 l13 p22 p17 p18 l17 p19 p1 p5"
+).split()
 SCENES = [
     ("triangle_medians.geo", None, "concurrent A A1 B B1 C C1"),
     ("orthocentre.geo", None, "perpendicular C H A B"),
@@ -59,12 +61,18 @@ def sparse(name, prefix, goal, exact: bool) -> dict:
     cfg, order = load(name, prefix)
     t0 = time.perf_counter()
     prover = Prover(cfg, plan=plan(cfg, order=order) if order else None)
+    prover.instances(2)  # instances and degree bounds are shared by all goals of a scene
+    prover.reductor.degree_bounds  # noqa: B018
     setup = time.perf_counter() - t0
-    prover.instances(2)
     res = prover.check(goal, exact=True if exact else False)
-    return {"setup_s": round(setup, 4), "check_s": round(res.seconds, 5), "holds": res.holds,
-            "method": res.method, "variables": prover.reductor.ring.nvars - 1,
-            "polynomials": len(prover.reductor.polynomials())}
+    return {
+        "setup_s": round(setup, 4),
+        "check_s": round(res.seconds, 5),
+        "holds": res.holds,
+        "method": res.method,
+        "variables": prover.reductor.ring.nvars - 1,
+        "polynomials": len(prover.reductor.polynomials()),
+    }
 
 
 def dense(name, prefix, goal) -> dict:
@@ -82,25 +90,35 @@ def dense(name, prefix, goal) -> dict:
     hyps = []
     for c in norm.constraints:
         coords = [rs.symbols[a] for a in c.args]
-        hyps += [rs._poly(e) for e in constraint_equations(c.kind, [norm.kind_of(a) for a in c.args],
-                                                           coords, norm.dimension)]
+        hyps += [
+            rs._poly(e)
+            for e in constraint_equations(
+                c.kind, [norm.kind_of(a) for a in c.args], coords, norm.dimension
+            )
+        ]
     g = rs._poly(goal_polynomials(norm, parse_goal(goal, cfg), rs.symbols)[0])
     names = [n for n in rs.ring.names if n != "i_unit"]
     syms = sympy.symbols(names)
-    loc = dict(zip(names, syms))
+    loc = dict(zip(names, syms, strict=False))
     to_sym = lambda p: sympy.sympify(str(p).replace("^", "**"), locals=loc)  # noqa: E731
     t0 = time.perf_counter()
     basis = sympy.groebner([to_sym(h) for h in hyps], *syms, order="grevlex")
     _, rem = basis.reduce(to_sym(g))
-    return {"check_s": round(time.perf_counter() - t0, 3), "variables": len(names),
-            "hypotheses": len(hyps), "reduced_to_zero": rem == 0}
+    return {
+        "check_s": round(time.perf_counter() - t0, 3),
+        "variables": len(names),
+        "hypotheses": len(hyps),
+        "reduced_to_zero": rem == 0,
+    }
 
 
 def child(args) -> None:
     name, prefix, goal = SCENES[args.scene]
-    out = {"sparse-exact": lambda: sparse(name, prefix, goal, True),
-           "sparse-prob": lambda: sparse(name, prefix, goal, False),
-           "dense": lambda: dense(name, prefix, goal)}[args.method]()
+    out = {
+        "sparse-exact": lambda: sparse(name, prefix, goal, True),
+        "sparse-prob": lambda: sparse(name, prefix, goal, False),
+        "dense": lambda: dense(name, prefix, goal),
+    }[args.method]()
     out["peak_rss_mib"] = round(resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 1024, 1)
     print(json.dumps(out))
 
@@ -119,11 +137,19 @@ def main() -> None:
         for method in ("sparse-prob", "sparse-exact", "dense"):
             cmd = [sys.executable, __file__, "--scene", str(i), "--method", method]
             try:
-                out = subprocess.run(cmd, capture_output=True, text=True, check=True,
-                                     timeout=args.limit if method == "dense" else None)
+                out = subprocess.run(
+                    cmd,
+                    capture_output=True,
+                    text=True,
+                    check=True,
+                    timeout=args.limit if method == "dense" else None,
+                )
                 print(f"{label:>28} {goal:<28} {method:<13} {out.stdout.strip()}", flush=True)
             except subprocess.TimeoutExpired:
-                print(f"{label:>28} {goal:<28} {method:<13} gave up after {args.limit:.0f} s", flush=True)
+                print(
+                    f"{label:>28} {goal:<28} {method:<13} gave up after {args.limit:.0f} s",
+                    flush=True,
+                )
 
 
 if __name__ == "__main__":

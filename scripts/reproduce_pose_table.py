@@ -5,9 +5,11 @@ points), the model is the 3L fit of the whole contour.  The contour is rotated b
 about a point off its centroid and translated; a contiguous 5% or 10% of it is removed at 50
 equally spaced start positions; each remainder is fitted and its pose estimated.  Reported:
 mean and worst absolute angle error over the starts, mean translation error relative to the
-RMS radius, and time per estimate, for
+RMS radius, and CPU time per estimate (``time.process_time``: the machines this runs on
+are shared, wall time mostly measures the neighbours), for
 
-* ``conic`` / ``quartic``: the generated closed-form estimators on the fitted IPs, with the
+* ``conic`` / ``quartic``: the generated closed-form estimators on the IPs fitted as
+  :func:`estimate_pose` fits contours (``c = DEFAULT_FIT_C``), with the
   half turn (and near-symmetric candidates) decided on the points, translation registered
   on the model IP (the time excludes the two fits);
 * ``quartic+refine``: the quartic closed form polished by Levenberg-Marquardt on the data
@@ -37,6 +39,7 @@ import numpy as np  # noqa: E402
 
 from bracketalg.datasets import glyph_contours, horse_contour, resample_contour  # noqa: E402
 from bracketalg.evaluators import estimate_pose, fit_implicit  # noqa: E402
+from bracketalg.evaluators.pose import DEFAULT_FIT_C  # noqa: E402
 
 GLYPHS = "ABEFGKPRY"
 
@@ -93,14 +96,15 @@ def run_shape(pts, theta, missing, starts, methods):
     pivot = centre + np.array([0.1, 0.05]) * rms
     moved = (pts - pivot) @ R.T + pivot + shift
     t_true = pivot + shift - R @ pivot
-    models = {deg: fit_implicit(pts, deg) for deg in (2, 4, 8)}
+    models = {deg: fit_implicit(pts, deg, c=DEFAULT_FIT_C) for deg in (2, 4)}
+    models[8] = fit_implicit(pts, 8)  # the refinement field: the default, sharper offset
     remove = int(round(missing * n))
     res = {m: {"err": [], "terr": [], "time": []} for m in methods}
     for s in np.linspace(0, n, starts, endpoint=False).astype(int):
         keep = np.roll(moved, -(s + remove), axis=0)[: n - remove]
-        fits = {deg: fit_implicit(keep, deg, closed=False) for deg in (2, 4)}
+        fits = {deg: fit_implicit(keep, deg, closed=False, c=DEFAULT_FIT_C) for deg in (2, 4)}
         for m in methods:
-            t0 = time.perf_counter()
+            t0 = time.process_time()
             if m in ("conic", "quartic"):
                 deg = 2 if m == "conic" else 4
                 p = estimate_pose(models[deg], fits[deg], model_points=pts, data_points=keep)
@@ -115,7 +119,7 @@ def run_shape(pts, theta, missing, starts, methods):
             else:
                 err = angle_error(moment_angle(keep) - moment_angle(pts), theta, np.pi)
                 p = None
-            res[m]["time"].append(time.perf_counter() - t0)
+            res[m]["time"].append(time.process_time() - t0)
             res[m]["err"].append(err)
             if p is not None:
                 res[m]["terr"].append(float(np.linalg.norm(p.translation - t_true)) / rms)
@@ -155,7 +159,7 @@ def main(argv=None) -> int:
         for m in methods:
             t = f"{100 * np.mean(table[m]['terr']):.2f}% of RMS radius" if table[m]["terr"] else "-"
             print(f"  {m:15s} worst start {np.max(table[m]['worst']):6.2f} deg, translation "
-                  f"{t}, {np.mean(table[m]['ms']):.2f} ms per estimate")
+                  f"{t}, {np.mean(table[m]['ms']):.2f} CPU ms per estimate")
         summary[f"{int(missing * 100)}%"] = {
             m: {k: float(np.mean(v)) if v else None for k, v in table[m].items()}
             | {"worst_any": float(np.max(table[m]["worst"]))}

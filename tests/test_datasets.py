@@ -76,6 +76,24 @@ def test_off_reader(tmp_path):
         datasets.read_off(path)
 
 
+def test_cgal_archive_reader(tmp_path):
+    import io
+    import tarfile
+
+    archive = tmp_path / "data.tar.gz"
+    body = b"OFF\n3 1 0\n0 0 0\n1 0 0\n0 1 0\n3 0 1 2\n"
+    with tarfile.open(archive, "w:gz") as tar:
+        info = tarfile.TarInfo("data/meshes/tri.off")
+        info.size = len(body)
+        tar.addfile(info, io.BytesIO(body))
+    verts = datasets.cgal_mesh("tri", archive=archive)
+    assert np.allclose(verts, [[0, 0, 0], [1, 0, 0], [0, 1, 0]])
+    with pytest.raises(InputError, match="available: tri"):
+        datasets.cgal_mesh("cow", archive=archive)
+    with pytest.raises(datasets.MissingDependencyError, match="apt-get install libcgal-demo"):
+        datasets.cgal_mesh("cow", archive=tmp_path / "absent.tar.gz")
+
+
 def test_optional_sources_say_what_to_install():
     try:
         pts = datasets.cgal_mesh("elephant")

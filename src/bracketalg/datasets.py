@@ -30,8 +30,8 @@ EXAMPLES_SHAPES = Path(__file__).resolve().parents[2] / "examples" / "shapes"
 ANIMAL_MNIST_CLASSES = (
     "bear", "bird", "cat", "cow", "dog", "elephant", "giraffe", "horse", "sheep", "zebra",
 )
-CGAL_DIRS = (Path("/usr/share/doc/libcgal-demo/examples"), Path("/usr/share/cgal"),
-             Path("/usr/share/doc/libcgal-demo"))
+# Debian's libcgal-demo ships its sample data as one tarball; meshes are data/meshes/*.off
+CGAL_DATA = Path("/usr/share/doc/libcgal-dev/data.tar.gz")
 
 
 class MissingDependencyError(BracketalgError, ImportError):
@@ -183,60 +183,83 @@ def animal_mnist(
 
 
 def read_off(path: str | Path) -> tuple[np.ndarray, list[list[int]]]:
-    """Vertices and faces of an OFF mesh file (``OFF``, counts, vertices, faces)."""
+    """Vertices and faces of an OFF mesh file."""
     path = Path(path)
+    try:
+        text = path.read_text()
+    except OSError as exc:
+        raise InputError(f"cannot read {path}: {exc.strerror}") from None
+    return parse_off(text, str(path))
+
+
+def parse_off(text: str, source: str = "<string>") -> tuple[np.ndarray, list[list[int]]]:
+    """Parse OFF text: ``OFF``, the vertex/face/edge counts, vertices, faces (``#`` comments)."""
     tokens: list[tuple[str, int, int]] = []
-    for lineno, line in enumerate(path.read_text().splitlines(), 1):
+    for lineno, line in enumerate(text.splitlines(), 1):
         body = line.split("#", 1)[0]
         col = 0
         for word in body.split():
             col = body.index(word, col)
             tokens.append((word, lineno, col + 1))
             col += len(word)
-    pos = 0
+    pos = 1
 
     def take(kind: type, what: str):
         nonlocal pos
         if pos >= len(tokens):
-            last = tokens[-1] if tokens else ("", 1, 1)
+            last = tokens[-1]
             raise InputError(f"expected {what}, found end of file",
-                             SourceLocation(str(path), last[1], last[2]))
+                             SourceLocation(source, last[1], last[2] + len(last[0])))
         word, line, col = tokens[pos]
         pos += 1
         try:
             return kind(word)
         except ValueError:
             raise InputError(f"expected {what}, found {word!r}",
-                             SourceLocation(str(path), line, col)) from None
+                             SourceLocation(source, line, col)) from None
 
-    if not tokens or not tokens[0][0].endswith("OFF"):
-        raise InputError("expected the OFF header", SourceLocation(str(path), 1, 1))
-    pos = 1
-    nv, nf, _ne = take(int, "the vertex count"), take(int, "the face count"), take(int, "edges")
+    if not tokens or tokens[0][0] != "OFF":
+        where = (tokens[0][1], tokens[0][2]) if tokens else (1, 1)
+        raise InputError("expected the OFF header", SourceLocation(source, *where))
+    nv, nf = take(int, "the vertex count"), take(int, "the face count")
+    take(int, "the edge count")
     verts = np.array([[take(float, "a coordinate") for _ in range(3)] for _ in range(nv)])
     faces = []
     for _ in range(nf):
         m = take(int, "a face size")
         faces.append([take(int, "a vertex index") for _ in range(m)])
+        while pos < len(tokens) and tokens[pos][1] == tokens[pos - 1][1]:
+            pos += 1  # optional per-face colour on the same line
     return verts.reshape(nv, 3), faces
 
 
-def cgal_mesh(name: str = "elephant") -> np.ndarray:
-    """Vertices (an unordered 3D point set) of the mesh ``name``.off of ``libcgal-demo``."""
-    for root in CGAL_DIRS:
-        if root.is_dir():
-            hits = sorted(root.rglob(f"{name}.off")) + sorted(root.rglob(f"{name}.off.gz"))
-            for hit in hits:
-                if hit.suffix == ".gz":
-                    text = gzip.open(hit, "rt").read()
-                    tmp = Path("/tmp") / f"bracketalg-{name}.off"
-                    atomic_write_text(tmp, text)
-                    hit = tmp
-                return read_off(hit)[0]
-    raise MissingDependencyError(
-        f"no CGAL mesh {name!r}: install Debian's demo data with "
-        "`apt-get install libcgal-demo` (searched " + ", ".join(map(str, CGAL_DIRS)) + ")"
-    )
+def cgal_mesh(name: str = "elephant", archive: str | Path | None = None) -> np.ndarray:
+    """Vertices (an unordered 3D point set) of ``data/meshes/<name>.off`` of CGAL's data.
+
+    ``archive`` defaults to the tarball installed by ``apt-get install libcgal-demo``.
+    """
+    import tarfile
+
+    path = Path(archive) if archive is not None else CGAL_DATA
+    if not path.exists():
+        raise MissingDependencyError(
+            f"CGAL's sample meshes are not installed ({path} is missing): "
+            "`apt-get install libcgal-demo`"
+        )
+    member = f"data/meshes/{name}.off"
+    with tarfile.open(path, "r:*") as tar:
+        try:
+            handle = tar.extractfile(member)
+        except KeyError:
+            handle = None
+        if handle is None:
+            known = sorted(
+                Path(m).stem for m in tar.getnames()
+                if m.startswith("data/meshes/") and m.endswith(".off")
+            )
+            raise InputError(f"no mesh {name!r} in {path}; available: {', '.join(known)}")
+        text = handle.read().decode("utf-8", errors="replace")
+    return parse_off(text, f"{path}:{member}")[0]
 
 
 def read_points(path: str | Path) -> np.ndarray:

@@ -64,3 +64,16 @@ def test_too_many_monomials_is_refused(capsys):
                "--max-monomials", "100", "--quiet"])
     assert rc == 2
     assert "--points" in capsys.readouterr().err
+
+
+def test_verification_modes(capsys):
+    base = ["discover", str(EXAMPLES / "triangle_medians.geo"), "--degree", "2", "--json",
+            "--quiet"]
+    modes = {}
+    for mode in ("probabilistic", "exact", "none"):
+        assert main(base + ["--verify", mode]) == 0
+        data = json.loads(capsys.readouterr().out)
+        rels = [r for c in data["components"] for r in c["relations"]]
+        modes[mode] = {(r["verified"], r["verification"]) for r in rels}
+    assert modes == {"probabilistic": {(True, "probabilistic")}, "exact": {(True, "exact")},
+                     "none": {(None, None)}}

@@ -10,6 +10,7 @@ import shutil
 import subprocess
 import sys
 from fractions import Fraction
+from pathlib import Path
 
 import flint
 import numpy as np
@@ -25,7 +26,7 @@ from bracketalg.evaluators.codegen import (
     write_evaluator,
 )
 from bracketalg.evaluators.optimize import UNIT_ROUNDOFF
-from bracketalg.invariants.catalog import catalog_from_json
+from bracketalg.invariants.catalog import catalog_from_json, read_catalog
 from bracketalg.invariants.forms import FormSystem
 
 SEED = 20261214
@@ -352,3 +353,24 @@ def test_gamma_is_the_stated_constant():
     g = d * UNIT_ROUNDOFF / (1 - d * UNIT_ROUNDOFF)
     assert math.isclose(ev.GAMMA[0], g * (1 + g), rel_tol=1e-14)
     assert Fraction(ev.GAMMA[0]) >= Fraction(g) * (1 + Fraction(g))
+
+
+# --- committed catalogs ------------------------------------------------------------------------
+
+COMMITTED = sorted((Path(__file__).resolve().parents[2] / "catalogs").glob("*.json"))
+
+
+@pytest.mark.parametrize("path", COMMITTED, ids=[p.stem for p in COMMITTED])
+def test_committed_evaluator_is_current_and_within_bound(path):
+    """``catalogs/<name>_eval.py`` is what the generator writes today, and its values on random
+    rows equal exact evaluation within the stated bound (every invariant)."""
+    cat = read_catalog(path)
+    committed = path.with_name(path.stem + "_eval.py")
+    assert committed.exists(), "run scripts/generate_evaluators.py"
+    assert committed.read_text() == generate_source(cat), "stale: rerun generate_evaluators.py"
+    ev = load_evaluator(cat)
+    X = np.random.default_rng(SEED + 9).standard_normal((4, len(cat.coefficient_names)))
+    values, bounds = ev.evaluate(X), ev.error_bound(X)
+    polys = cat.polynomials()
+    for k, inv_id in enumerate(ev.INVARIANTS):
+        assert_within_bound(polys[inv_id], values[:, k], bounds[:, k], X)

@@ -13,7 +13,7 @@ from bracketalg.datasets import glyph_contours
 from bracketalg.errors import InputError
 from bracketalg.evaluators import ImplicitPolynomial, estimate_pose, fit_implicit
 from bracketalg.evaluators.fitting import monomial_exponents
-from bracketalg.evaluators.pose import _evaluators, rotate_form, rotation_stability
+from bracketalg.evaluators.pose import _stationary_ev, rotate_form, rotation_stability
 from bracketalg.evaluators.pose_derivation import derive_nonuniform, derive_rotation
 
 SEED = 7
@@ -92,10 +92,9 @@ def test_nonuniform_equation_vanishes_exactly():
 
 def test_generated_code_matches_exact_evaluation():
     d = derive_rotation(4)
-    ev = _evaluators(4)
     rng = np.random.default_rng(SEED)
     row = [sympy.Rational(int(v), 7) for v in rng.integers(-20, 20, size=11)]
-    got = ev.stationary(np.array([[float(v) for v in row]]))[0]
+    got = _stationary_ev(4)(np.array([[float(v) for v in row]]))[0]
     want = [float(flint_value(p, d.ring.names, row)) for p in d.stationary + d.stationary_cot]
     assert np.allclose(got, want, rtol=1e-12, atol=1e-12 * np.max(np.abs(want)))
 
@@ -104,7 +103,9 @@ def random_poly(n, rng):
     return ImplicitPolynomial(2, n, rng.normal(size=len(monomial_exponents(2, n))))
 
 
-@pytest.mark.parametrize("n", [2, 3, 4, 5, 6])
+@pytest.mark.parametrize(
+    "n", [2, 3, 4, 5, *(pytest.param(n, marks=pytest.mark.slow) for n in (6, 7))]
+)
 @pytest.mark.parametrize("estimator", ["stationary", "elimination"])
 def test_exact_recovery_euclidean(n, estimator):
     rng = np.random.default_rng(SEED + 10 * n)
@@ -196,6 +197,20 @@ def test_contour_pose_with_missing_data():
     r = estimate_pose(pts, keep, refine=True)
     assert abs(r.degrees - 80.0) < 0.5
     assert np.linalg.norm(r.translation - t_true) < 0.015 * rms
+
+
+def test_contour_groups_exact_without_occlusion():
+    """On an exactly transformed contour the closed forms (Euclidean, similarity: 3L fits are
+    similarity covariant) and the refined non-uniform estimate return the transformation."""
+    pts = glyph_contours("P", n_points=300)[("DejaVu Sans", "P")]
+    theta, t = np.radians(130.0), np.array([20.0, -5.0])
+    cases = (("euclidean", np.eye(2), False), ("similarity", 1.7 * np.eye(2), False),
+             ("nonuniform", np.diag([1.5, 0.8]), True))
+    for group, D, refine in cases:
+        p = estimate_pose(pts, pts @ (rotation(theta) @ D).T + t, group=group, refine=refine)
+        assert abs(p.angle - theta) < 1e-6, group
+        assert np.allclose(p.scale, np.diag(D), rtol=1e-6)
+        assert np.allclose(p.translation, t, atol=1e-5)
 
 
 def test_bad_pose_input():

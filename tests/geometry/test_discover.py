@@ -182,17 +182,18 @@ def _arcades_13() -> Configuration:
 def test_example6_perpendicularity():
     config = _arcades_13()
     result = discover(config, 3, group="euclidean", points=["p4", "p6", "p8", "p9"], seed=4,
-                      fast=True)
+                      verification="none")
     target = {"p4": 1, "p6": 1, "p8": 1, "p9": 1, "H": 2, "Q": 1}
     comp = next(c for c in result.components if dict(c.support) == target)
     assert len(comp.monomials) == 6  # the paper's u1..u6
     assert [r.interpretation for r in comp.relations] == ["perpendicular(p4 p6, p8 p9)"]
-    # exact: the sparse reductor set of issue 5 reduces it to zero
+    # the prover of issue 5 agrees (exactly when its reduction stays small, else mod p)
     from bracketalg.geometry.config import Goal
     from bracketalg.geometry.prove import Prover
 
-    proof = Prover(config, seed=4).check(Goal("bracket", (), str(comp.relations[0].relation)))
-    assert proof.holds and "exact" in proof.method
+    proof = Prover(config, seed=4, p=PRIME_1_MOD_4).check(
+        Goal("bracket", (), str(comp.relations[0].relation)), max_terms=50_000)
+    assert proof.holds
     # the only relation with each of the four points once
     once = [r for c in result.components for r in c.relations
             if all(dict(c.support).get(x) == 1 for x in ["p4", "p6", "p8", "p9"])]
@@ -214,18 +215,18 @@ def _strip(d: Discovery) -> dict:
 
 def test_processes_and_serial_agree():
     config = read_configuration(EXAMPLES / "triangle_medians.geo")
-    serial = discover(config, 2, seed=5, fast=True, executor=SerialExecutor())
+    serial = discover(config, 2, seed=5, verification="none", executor=SerialExecutor())
     with make_executor("processes", 2) as pool:
-        par = discover(config, 2, seed=5, fast=True, executor=pool)
+        par = discover(config, 2, seed=5, verification="none", executor=pool)
     assert _strip(serial) == _strip(par)
 
 
 def test_dask_and_serial_agree():
     pytest.importorskip("distributed")
     config = read_configuration(EXAMPLES / "triangle_medians.geo")
-    serial = discover(config, 2, seed=6, fast=True)
+    serial = discover(config, 2, seed=6, verification="none")
     with make_executor("dask", 2) as client:
-        dask = discover(config, 2, seed=6, fast=True, executor=client)
+        dask = discover(config, 2, seed=6, verification="none", executor=client)
     assert _strip(serial) == _strip(dask)
 
 

@@ -123,3 +123,40 @@ def test_candidates_only_for_matching_supports():
     assert candidate_properties({"A": 1, "B": 1}, 2) == []
     perp = candidate_properties({"A": 2, "B": 1, "D": 1, "I": 1, "J": 1}, 2)
     assert {str(p) for p in perp} == {"perpendicular(A B, A D)", "parallel(A B, A D)"}
+
+
+def _area(a, b, c) -> Fraction:
+    """Signed area by the shoelace formula."""
+    return ((b[0] - a[0]) * (c[1] - a[1]) - (c[0] - a[0]) * (b[1] - a[1])) / 2
+
+
+def test_area_ratio_reading_against_the_shoelace_formula():
+    from bracketalg.geometry.interpret import ratio_reading
+
+    rel = parse_bracket_expression("|A B A1| H(B1) - 2 |A A1 B1| H(B)")
+    prop = ratio_reading(rel)
+    assert str(prop) == "ratio(A B A1, A A1 B1) = 2"
+    rng = random.Random(9)
+    a, b, c = [(Fraction(rng.randint(-30, 30)), Fraction(rng.randint(-30, 30))) for _ in range(3)]
+    mid = lambda p, q: ((p[0] + q[0]) / 2, (p[1] + q[1]) / 2)  # noqa: E731
+    pts = {"A": a, "B": b, "C": c, "A1": mid(b, c), "B1": mid(a, c)}
+    t1, t2 = (tuple(pts[x] for x in g) for g in prop.args)
+    assert _area(*t1) / _area(*t2) == Fraction(prop.value)
+    # the same with |x I J| standing for H(x), and non-binomials have no ratio reading
+    assert ratio_reading(parse_bracket_expression("|A B C| |D I J| + 3 |A B D| |C I J|")).value \
+        == "-3"
+    assert ratio_reading(parse_bracket_expression("|A B C| |D E F| - |A B D| |C E F|")) is None
+
+
+def test_plane_parallel_to_line_in_space():
+    # plane XYZ and the line UV with direction in that plane: |X Y Z U| H(V) = |X Y Z V| H(U)
+    rng = random.Random(10)
+    pts = {n: tuple(Fraction(rng.randint(-9, 9)) for _ in range(3)) for n in "XYZU"}
+    x, y, z, u = (pts[n] for n in "XYZU")
+    s, t = Fraction(2, 3), Fraction(-5, 7)
+    pts["V"] = tuple(u[k] + s * (y[k] - x[k]) + t * (z[k] - x[k]) for k in range(3))
+    text = "|X Y Z U| H(V) - |X Y Z V| H(U)"
+    assert _value(text, _pts(pts), 3) == 0
+    generic = {n: tuple(rng.randrange(P) for _ in range(3)) + (1,) for n in pts}
+    assert _value(text, generic, 3) != 0
+    assert str(interpret(parse_bracket_expression(text), 3)) == "parallel(X Y Z, U V)"

@@ -40,8 +40,8 @@ def test_rules_reproduce_an_independent_rational_instance():
     cfg = read_configuration(EXAMPLES / "place_des_arcades.mpl")
     rs = reductor_set(cfg, seed=1)
     inst = realize_order(rs.config, rs.plan.order, Field(None), random.Random(7))
-    flat = [x for n in rs.plan.order for x in inst[n]] + [flint.fmpq(0)]
-    value = dict(zip(rs.ring.names, flat, strict=False))
+    value = {c: x for n in rs.plan.order for c, x in zip(rs.coords[n], inst[n], strict=True)}
+    flat = [value.get(v, flint.fmpq(0)) for v in rs.ring.names]
     qctx = rs.ring.qq
     checked = 0
     for n in rs.plan.order:
@@ -99,8 +99,19 @@ def test_second_intersection_of_a_secant_is_rational():
     assert not prove(cfg, "collinear B D P", plan=result, exact=True).holds
 
 
-def test_a_point_with_a_free_parameter_on_a_circle_gets_an_implicit_rule():
+def test_points_on_circles_through_known_points_are_rational():
+    # Thales: P on the circle with diameter AB is A + s (1, m): a slope parameter, no implicit rule
     cfg = read_configuration(EXAMPLES / "circle_diameter.geo")
     rs = reductor_set(cfg)
     r = rs.rules["P"]
+    assert r.kind == "second_intersection" and r.free == ("P_m2",)
+    assert "implicit" not in {x.kind for x in rs.rules.values()}
+
+
+def test_a_point_on_a_circle_without_known_point_gets_an_implicit_rule():
+    from bracketalg.geometry.config import parse_configuration
+
+    cfg = parse_configuration("dimension 2\npoint O A\ncircle c\ncenter O c\non A c\n")
+    rs = reductor_set(cfg, plan=plan(cfg, order=["O", "c", "A"]))
+    r = rs.rules["A"]
     assert r.kind == "implicit" and r.implicit.degrees()[rs.index[r.implicit_var]] == 2

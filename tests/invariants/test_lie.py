@@ -195,11 +195,9 @@ def _rename(poly, ring, ctx):
 def test_lie_operator_counts():
     s = FormSystem.of("ternary", [2])
     assert [len(x) for x in lie_operators(s, "projective")] == [6, 3]
-    assert [len(x) for x in lie_operators(s, "affine")] == [
-        4,
-        2,
-    ]  # gl_2 off-diagonal + 2 translations
-    assert [len(x) for x in lie_operators(s, "euclidean")] == [3, 0]  # one rotation, 2 translations
+    # affine: gl_2 off-diagonal and 2 translations; euclidean: one rotation and 2 translations
+    assert [len(x) for x in lie_operators(s, "affine")] == [4, 2]
+    assert [len(x) for x in lie_operators(s, "euclidean")] == [3, 0]
 
 
 # ------------------------------------------------------------------------------------------
@@ -422,10 +420,7 @@ def test_every_kernel_basis_element_verifies(system, group, degree):
         assert verify_by_group_elements(poly, system, group, w, samples=1, seed=9).ok
     # the basis is independent: rank of the coefficient matrix over QQ
     monos = sorted({m for poly in space.basis for m in poly.monoms()})
-    rows = [
-        [int(poly.coefficient(poly.monoms().index(m))) if m in poly.monoms() else 0 for m in monos]
-        for poly in space.basis
-    ]
+    rows = [[int(poly.to_dict().get(m, 0)) for m in monos] for poly in space.basis]
     assert flint.fmpz_mat(rows).rank() == space.dimension
 
 

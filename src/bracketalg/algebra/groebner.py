@@ -22,8 +22,8 @@ makes divisibility one subtraction: ``l | m`` iff ``((m | H) - l) & H == H``.
 
 from __future__ import annotations
 
-from collections.abc import Iterable, Sequence
 import dataclasses
+from collections.abc import Iterable, Sequence
 from dataclasses import dataclass
 
 import flint
@@ -36,6 +36,7 @@ GB_PRIME = 2147483647
 
 
 # --- coefficient fields -------------------------------------------------------------------------
+
 
 @dataclass(frozen=True)
 class ModP:
@@ -152,6 +153,7 @@ def first_independent_rows(mat: np.ndarray, fld) -> list[int]:
 
 # --- packed monomials ---------------------------------------------------------------------------
 
+
 @dataclass(frozen=True)
 class Packing:
     """Exponent vectors with entries < 2^(width-1) packed into one integer (guard bit per field)."""
@@ -190,24 +192,17 @@ class Packing:
         return tuple((m >> (i * self.width)) & mask for i in range(self.nvars))
 
     def divisible(self, m, lms: np.ndarray) -> np.ndarray:
-        """Boolean array: which packed monomials in ``lms`` divide ``m``."""
+        """Boolean array (broadcasting): which packed monomials in ``lms`` divide ``m``."""
         h = self.guard
         return ((m | h) - lms) & h == h
 
 
-def _lcm(a: tuple[int, ...], b: tuple[int, ...]) -> tuple[int, ...]:
-    return tuple(max(x, y) for x, y in zip(a, b))
-
-
 def _divides(a: tuple[int, ...], b: tuple[int, ...]) -> bool:
-    return all(x <= y for x, y in zip(a, b))
-
-
-def _disjoint(a: tuple[int, ...], b: tuple[int, ...]) -> bool:
-    return not any(x and y for x, y in zip(a, b))
+    return all(x <= y for x, y in zip(a, b, strict=True))
 
 
 # --- the engine ---------------------------------------------------------------------------------
+
 
 @dataclass(frozen=True)
 class _Element:
@@ -221,14 +216,6 @@ class _Element:
     @property
     def lm(self):
         return self.monos[0]
-
-
-@dataclass(frozen=True)
-class _Pair:
-    degree: int
-    i: int
-    j: int
-    lcm: tuple[int, ...]
 
 
 @dataclass
@@ -251,13 +238,16 @@ class TruncatedGroebner:
     p: int = GB_PRIME
     degree: int = 0
     elements: list[_Element] = dataclasses.field(default_factory=list)
-    pairs: list[_Pair] = dataclasses.field(default_factory=list)
     alive: list[int] = dataclasses.field(default_factory=list)
-    stats: dict = dataclasses.field(default_factory=lambda: {"pairs": 0, "rows": 0, "reducers": 0, "steps": 0})
+    stats: dict = dataclasses.field(
+        default_factory=lambda: {"pairs": 0, "rows": 0, "reducers": 0, "steps": 0}
+    )
 
     def __post_init__(self) -> None:
         self.fld = make_field(self.field, self.p)
         self.packing = Packing.for_degree(self.nvars, self.max_degree)
+        self.pairs = np.zeros((0, 3 + self.nvars), dtype=np.int64)  # (degree, i, j, lcm...)
+        self.lms = np.zeros((0, self.nvars), dtype=np.int64)  # leading exponents by element
 
     # -- conversion ----------------------------------------------------------------------------
 
@@ -271,7 +261,9 @@ class TruncatedGroebner:
         if not exps:
             return None
         if any(len(e) != self.nvars for e in exps):
-            raise InputError(f"polynomial in {len(exps[0])} variables given to a basis in {self.nvars}")
+            raise InputError(
+                f"polynomial in {len(exps[0])} variables given to a basis in {self.nvars}"
+            )
         degs = {sum(e) for e in exps}
         if len(degs) != 1:
             raise InputError("the truncated Gröbner engine takes homogeneous polynomials only")
@@ -290,7 +282,10 @@ class TruncatedGroebner:
     def terms(self, index: int) -> list[tuple[tuple[int, ...], object]]:
         """Terms ``(exponents, coefficient)`` of basis element ``index``, leading term first."""
         el = self.elements[index]
-        return [(self.packing.unpack(m), self.fld.to_python(c)) for m, c in zip(el.monos, el.coeffs)]
+        return [
+            (self.packing.unpack(m), self.fld.to_python(c))
+            for m, c in zip(el.monos, el.coeffs, strict=True)
+        ]
 
     def polynomials(self, names: Sequence[str]) -> list:
         """The basis as flint polynomials: ``nmod_mpoly`` (mod p) or ``fmpq_mpoly`` (QQ)."""
@@ -306,7 +301,9 @@ class TruncatedGroebner:
 
     # -- linear algebra on Macaulay matrices ---------------------------------------------------
 
-    def _reduce_rows(self, rows: list[tuple[np.ndarray, np.ndarray]]) -> tuple[np.ndarray, np.ndarray]:
+    def _reduce_rows(
+        self, rows: list[tuple[np.ndarray, np.ndarray]]
+    ) -> tuple[np.ndarray, np.ndarray]:
         """Reduce homogeneous rows (same degree) by multiples of the basis.
 
         Returns ``(W, monos)``: the reduced rows restricted to the irreducible columns ``monos``
@@ -320,15 +317,14 @@ class TruncatedGroebner:
         frontier = known
         reducers: dict = {}  # packed monomial -> element index
         while frontier.size and self.elements:
-            h = pk.guard
-            div = (((frontier[:, None] | h) - lms[None, :]) & h) == h
+            div = pk.divisible(frontier[:, None], lms[None, :])
             has = np.flatnonzero(div.any(axis=1))
             if has.size == 0:
                 break
             cost = np.where(div[has], nterms[None, :], np.iinfo(np.int64).max)
             choice = cost.argmin(axis=1)
             new_monos = []
-            for m, gi in zip(frontier[has], choice):
+            for m, gi in zip(frontier[has], choice, strict=True):
                 reducers[m] = int(gi)
                 el = self.elements[gi]
                 new_monos.append(el.monos + (m - el.lm))
@@ -367,36 +363,57 @@ class TruncatedGroebner:
             self._update_pairs(len(self.elements) - 1)
 
     def _update_pairs(self, h: int) -> None:
-        """Gebauer–Möller installation of the pairs of a new element ``h`` (Becker–Weispfenning)."""
-        lh = self.elements[h].lm_exps
-        lm = [el.lm_exps for el in self.elements]
-        cands = [(g, _lcm(lh, lm[g])) for g in self.alive]
-        kept: list[tuple[int, tuple[int, ...]]] = []
-        while cands:
-            g1, l1 = cands.pop(0)
-            if _disjoint(lh, lm[g1]) or not any(_divides(l2, l1) for _, l2 in cands + kept):
-                kept.append((g1, l1))
-        new_pairs = [_Pair(sum(l1), g, h, l1) for g, l1 in kept if not _disjoint(lh, lm[g])]
-        self.pairs = [pr for pr in self.pairs if not (
-            _divides(lh, pr.lcm) and _lcm(lm[pr.i], lh) != pr.lcm and _lcm(lh, lm[pr.j]) != pr.lcm)]
-        self.pairs.extend(pr for pr in new_pairs if pr.degree <= self.max_degree)
-        self.alive = [g for g in self.alive if not _divides(lh, lm[g])] + [h]
+        """Gebauer–Möller installation of the pairs of a new element ``h`` (Becker–Weispfenning
+        UPDATE), on arrays: ``pairs`` rows are (degree, i, j, lcm exponents...)."""
+        lh = np.array(self.elements[h].lm_exps, dtype=np.int64)
+        self.lms = np.vstack([self.lms, lh])
+        alive = np.array(self.alive, dtype=np.int64)
+        if alive.size:
+            lm_alive = self.lms[alive]
+            lcm = np.maximum(lm_alive, lh)
+            disjoint = ~np.any((lm_alive > 0) & (lh > 0), axis=1)
+            # div[a, b]: lcm b divides lcm a (a pair other than a itself)
+            div = np.all(lcm[None, :, :] <= lcm[:, None, :], axis=2)
+            np.fill_diagonal(div, False)
+            order = np.arange(alive.size)
+            kept = np.zeros(alive.size, dtype=bool)
+            for a in range(alive.size):
+                kept[a] = disjoint[a] or not np.any(div[a] & ((order > a) | kept))
+            sel = kept & ~disjoint  # the product criterion drops the disjoint ones
+            new = np.column_stack(
+                [lcm[sel].sum(axis=1), alive[sel], np.full(int(sel.sum()), h), lcm[sel]]
+            ).astype(np.int64)
+        else:
+            new = np.zeros((0, 3 + self.nvars), dtype=np.int64)
+        if self.pairs.shape[0]:
+            lp = self.pairs[:, 3:]
+            chain = (
+                np.all(lh <= lp, axis=1)
+                & np.any(np.maximum(self.lms[self.pairs[:, 1]], lh) != lp, axis=1)
+                & np.any(np.maximum(self.lms[self.pairs[:, 2]], lh) != lp, axis=1)
+            )
+            self.pairs = self.pairs[~chain]
+        self.pairs = np.vstack([self.pairs, new[new[:, 0] <= self.max_degree]])
+        if alive.size:
+            alive = alive[~np.all(lh <= self.lms[alive], axis=1)]
+        self.alive = [*alive.tolist(), h]
 
     # -- public operations ---------------------------------------------------------------------
 
     def complete(self, degree: int) -> None:
         """Process the S-pairs of every degree up to ``degree`` (capped at ``max_degree``)."""
         for e in range(self.degree + 1, min(degree, self.max_degree) + 1):
-            todo = [pr for pr in self.pairs if pr.degree == e]
-            self.pairs = [pr for pr in self.pairs if pr.degree != e]
-            if todo:
-                self.stats["pairs"] += len(todo)
+            now = self.pairs[:, 0] == e
+            todo, self.pairs = self.pairs[now], self.pairs[~now]
+            if todo.shape[0]:
+                self.stats["pairs"] += int(todo.shape[0])
                 self.stats["steps"] += 1
                 rows, seen = [], set()
                 for pr in todo:
-                    for g in (pr.i, pr.j):
+                    lcm = pr[3:]
+                    for g in (int(pr[1]), int(pr[2])):
                         el = self.elements[g]
-                        shift = self.packing.pack([tuple(a - b for a, b in zip(pr.lcm, el.lm_exps))])[0]
+                        shift = self.packing.pack([lcm - self.lms[g]])[0]
                         if (g, shift) not in seen:
                             seen.add((g, shift))
                             rows.append((el.monos + shift, el.coeffs))
@@ -420,8 +437,10 @@ class TruncatedGroebner:
             raise InputError("insert() takes generators of a single degree at a time")
         d = degs.pop()
         if d < self.degree:
-            raise InputError(f"the basis is already complete through degree {self.degree}; "
-                             f"generators of degree {d} must be inserted earlier")
+            raise InputError(
+                f"the basis is already complete through degree {self.degree}; "
+                f"generators of degree {d} must be inserted earlier"
+            )
         self.complete(d)
         live = [i for i, s in enumerate(sparse) if s is not None]
         reduced, monos = self._reduce_rows([(sparse[i][1], sparse[i][2]) for i in live])
@@ -466,7 +485,9 @@ class TruncatedGroebner:
         self.complete(d)
         reduced, free = self._reduce_rows([(monos, coeffs)])
         row = reduced[0]
-        return [(self.packing.unpack(free[k]), self.fld.to_python(row[k])) for k in np.flatnonzero(row)]
+        return [
+            (self.packing.unpack(free[k]), self.fld.to_python(row[k])) for k in np.flatnonzero(row)
+        ]
 
     def normal_form(self, poly, names: Sequence[str]):
         """Normal form as a flint polynomial (``nmod_mpoly`` or ``fmpq_mpoly``) in ``names``."""
@@ -496,8 +517,14 @@ class TruncatedGroebner:
         return count
 
 
-def groebner_basis(polys: Sequence, max_degree: int, *, field: str = "modp", p: int = GB_PRIME,
-                   nvars: int | None = None) -> TruncatedGroebner:
+def groebner_basis(
+    polys: Sequence,
+    max_degree: int,
+    *,
+    field: str = "modp",
+    p: int = GB_PRIME,
+    nvars: int | None = None,
+) -> TruncatedGroebner:
     """The truncated Gröbner basis (complete through ``max_degree``) of homogeneous ``polys``."""
     polys = [f for f in polys if not (hasattr(f, "is_zero") and f.is_zero())]
     if nvars is None:

@@ -15,6 +15,7 @@ they choose.
 
 from __future__ import annotations
 
+import random
 from collections.abc import Iterator, Sequence
 
 Tableau = tuple[tuple[int, ...], ...]
@@ -29,14 +30,16 @@ def tableau_shape_ok(content: Sequence[int], k: int) -> bool:
     return all(0 <= m <= rows for m in content)
 
 
-def standard_tableaux(content: Sequence[int], k: int, limit: int | None = None) -> Iterator[Tableau]:
+def standard_tableaux(content: Sequence[int], k: int, limit: int | None = None,
+                      rng: random.Random | None = None) -> Iterator[Tableau]:
     """Yield the standard tableaux with ``content[i]`` copies of letter ``i`` and rows of length ``k``.
 
     Rows are strictly increasing ``k``-tuples; consecutive rows are componentwise
     non-decreasing.  Transposed, these are the semistandard Young tableaux of the rectangle
     with ``k`` rows and ``w = Σ content / k`` columns; we build those letter by letter, each
     letter adding a horizontal strip (at most one box per column), which never backtracks
-    far.
+    far.  With ``rng``, the choices are tried in a random order (the same tableaux, shuffled
+    depth-first; deterministic for a seeded ``rng``).
 
     >>> list(standard_tableaux([1, 1, 1, 1], 2))
     [((0, 2), (1, 3)), ((0, 1), (2, 3))]
@@ -85,7 +88,11 @@ def standard_tableaux(content: Sequence[int], k: int, limit: int | None = None) 
                 produced += 1
                 yield _strips_to_rows(strips, k, w)
             return
-        for a in strips_of(lam, content[i]):
+        choices = strips_of(lam, content[i])
+        if rng is not None:
+            choices = list(choices)
+            rng.shuffle(choices)
+        for a in choices:
             new = tuple(x + y for x, y in zip(lam, a))
             if not feasible(new, i + 1):
                 continue
@@ -96,6 +103,22 @@ def standard_tableaux(content: Sequence[int], k: int, limit: int | None = None) 
                 return
 
     yield from rec(0, (0,) * k)
+
+
+def random_standard_tableau(content: Sequence[int], k: int, rng: random.Random,
+                            tries: int = 50) -> Tableau | None:
+    """One standard tableau of the content by a random descent (None if ``tries`` dead ends).
+
+    Not uniform, but independent draws spread over the whole set, unlike a shuffled
+    depth-first enumeration, which stays in one subtree for a long time."""
+    content = [int(m) for m in content]
+    if not tableau_shape_ok(content, k):
+        return None
+    for _ in range(tries):
+        tab = next(standard_tableaux(content, k, limit=1, rng=rng), None)
+        if tab is not None:
+            return tab
+    return None
 
 
 def _strips_to_rows(strips: list[tuple[int, ...]], k: int, w: int) -> Tableau:

@@ -8,7 +8,13 @@ import time
 
 from bracketalg.fileio import atomic_write_json
 from bracketalg.geometry.config import read_configuration
-from bracketalg.geometry.discover import GROUPS, ComponentResult, Discovery, discover
+from bracketalg.geometry.discover import (
+    GROUPS,
+    VERIFICATIONS,
+    ComponentResult,
+    Discovery,
+    discover,
+)
 from bracketalg.parallel import make_executor
 
 
@@ -29,8 +35,10 @@ def register(subparsers) -> None:
     p.add_argument("--workers", type=int, default=2, help="processes (processes, dask)")
     p.add_argument("--scheduler", help="address of a running Dask scheduler")
     p.add_argument("--seed", type=int, default=0)
-    p.add_argument("--fast", action="store_true",
-                   help="skip the exact verification of the relations at rational instances")
+    p.add_argument("--verify", choices=VERIFICATIONS, default="auto",
+                   help="check every relation: exact (symbolic reduction by the reductor set), "
+                   "probabilistic (fresh instances), auto (exact for small configurations), none")
+    p.add_argument("--fast", action="store_true", help="the same as --verify none")
     p.add_argument("--max-monomials", type=int, default=500_000)
     p.add_argument("--quiet", action="store_true", help="no progress on stderr")
     p.set_defaults(func=run)
@@ -70,7 +78,8 @@ def run(args) -> int:
     stream = _Stream(args, args.group)
     with make_executor(args.executor, args.workers, args.scheduler) as executor:
         result = discover(config, args.degree, group=args.group, points=points,
-                          executor=executor, seed=args.seed, fast=args.fast,
+                          executor=executor, seed=args.seed,
+                          verification="none" if args.fast else args.verify,
                           on_result=stream, max_monomials=args.max_monomials)
     if args.output:
         stream.write(complete=True, final=result)

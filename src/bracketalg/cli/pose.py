@@ -5,6 +5,7 @@ from __future__ import annotations
 import json
 
 from bracketalg.datasets import read_points
+from bracketalg.errors import InputError
 from bracketalg.evaluators.pose import DEFAULT_DEGREE, ESTIMATORS, GROUPS, estimate_pose
 
 
@@ -30,6 +31,9 @@ def register(subparsers) -> None:
 
 def run(args) -> int:
     model, data = read_points(args.model), read_points(args.data)
+    for path, pts in ((args.model, model), (args.data, data)):
+        if pts.shape[1] != 2:
+            raise InputError(f"{path}: pose estimation takes 2D contours (x,y per line)")
     pose = estimate_pose(model, data, group=args.group, degree=args.degree,
                          estimator=args.estimator, refine=args.refine)
     if args.json:

@@ -50,6 +50,7 @@ from bracketalg.invariants.forms import FORM_KINDS
 
 BACKENDS = ("numpy", "numba", "c")
 NUMPY_BLOCK = 4096  # rows per block: amortises numpy call overhead, temporaries stay in L2
+NUMBA_BLOCK = 512  # rows per block of the numba kernels
 C_LANES = 8  # rows per C vector statement (AVX-512 width; narrower targets split it)
 # Never -ffast-math: reassociation would void the error bound; contraction into FMA is fine.
 C_FLAGS = ("-O2", "-march=native", "-ffp-contract=fast", "-fno-math-errno", "-shared", "-fPIC")
@@ -62,7 +63,7 @@ _RESERVED = frozenset({
     "COEFFICIENTS", "INVARIANTS", "ABSOLUTE", "DEGREES", "WEIGHTS", "GAMMA", "OPS_BEFORE",
     "OPS_AFTER", "BLOCK", "GENERATOR",
 })
-_SYMBOL = re.compile(r"[A-Za-z0-9_\[\]()^*, |+\-]{1,200}\Z")
+_SYMBOL = re.compile(r"[A-Za-z0-9_\[\]()^*, |+\-\u03b1-\u03c9]{1,200}\Z")  # ASCII, Greek (ξ)
 
 
 @dataclass(frozen=True)
@@ -228,7 +229,8 @@ def _literal(c: int) -> str:
 
 
 def _kernel_numpy(fname: str, prog: Program, outs: Sequence[int]) -> list[str]:
-    """A numpy kernel over blocks of BLOCK rows, temporaries register-allocated to few buffers."""
+    """A numpy kernel over blocks of BLOCK rows (transposed into columns block by block, which
+    stays in cache), temporaries register-allocated to few buffers."""
     live = prog.live_ops(outs)
     compute = [i for i in live if prog.ops[i][0] in ("add", "sub", "mul")]
     last_use: dict[int, int] = {}
@@ -256,9 +258,9 @@ def _kernel_numpy(fname: str, prog: Program, outs: Sequence[int]) -> list[str]:
             den = prog.denominators[outs[j]]
             src = operand(node)
             if den == 1:
-                body.append(f"        O[{j}, lo:hi] = {src}")
+                body.append(f"        copy(y{j}, {src})")
             else:
-                body.append(f"        div({src}, {_literal(den)}, O[{j}, lo:hi])")
+                body.append(f"        div({src}, {_literal(den)}, y{j})")
 
     for node in writes:
         if prog.ops[node][0] in ("var", "const"):
@@ -279,23 +281,29 @@ def _kernel_numpy(fname: str, prog: Program, outs: Sequence[int]) -> list[str]:
         if i not in last_use and i in writes:
             free.append(slot[i])
     used_vars = sorted({prog.ops[i][1] for i in live if prog.ops[i][0] == "var"})
-    head = [f"def {fname}(X):",
-            "    add, sub, mul, div = np.add, np.subtract, np.multiply, np.divide",
-            f"    O = np.empty(({len(outs)}, X.shape[1]))",
+    nout = len(outs)
+    head = [f"def {fname}(C):",
+            "    add, sub, mul, div, copy = np.add, np.subtract, np.multiply, np.divide, np.copyto",
+            "    n = C.shape[0]",
+            f"    O = np.empty((n, {nout}))",
+            "    XB = np.zeros((C.shape[1], BLOCK))",
+            f"    YB = np.empty(({nout}, BLOCK))",
             f"    T = np.empty(({max(nslots, 1)}, BLOCK))"]
     if nslots:
         names = ", ".join(f"s{k}" for k in range(nslots))
         head.append(f"    {names}{',' if nslots == 1 else ''} = T")
-    head.append("    for lo in range(0, X.shape[1], BLOCK):")
-    head.append("        hi = lo + BLOCK")
-    for v in used_vars:
-        head.append(f"        x{v} = X[{v}, lo:hi]")
+    head += [f"    x{v} = XB[{v}]" for v in used_vars]
+    head += [f"    y{j} = YB[{j}]" for j in range(nout)]
+    head += ["    for lo in range(0, n, BLOCK):",
+             "        hi = min(lo + BLOCK, n)",
+             "        XB[:, :hi - lo] = C[lo:hi].T  # a block transposes in cache"]
+    body.append("        O[lo:hi] = YB[:, :hi - lo].T")
     return head + body + ["    return O", ""]
 
 
 def _scalar_body(prog: Program, outs: Sequence[int], c: bool) -> list[str]:
-    """Per-row statements (numba: scalars of row i; C: vectors of LANES rows), constants
-    inlined.  Inputs and outputs are row-major."""
+    """Per-row statements, constants inlined: numba, scalars of row ``i`` of column-major
+    ``X``/``O``; C, vectors of LANES rows of row-major blocks (``ld``/``st``)."""
     live = prog.live_ops(outs)
 
     def operand(i: int) -> str:
@@ -308,7 +316,7 @@ def _scalar_body(prog: Program, outs: Sequence[int], c: bool) -> list[str]:
         if op[0] == "const":
             continue
         if op[0] == "var":
-            src = f"ld(X + {op[1]})" if c else f"X[i, {op[1]}]"
+            src = f"ld(X + {op[1]})" if c else f"X[{op[1]}, i]"
         else:
             sym = {"add": "+", "sub": "-", "mul": "*"}[op[0]]
             src = f"{operand(op[1])} {sym} {operand(op[2])}"
@@ -320,17 +328,30 @@ def _scalar_body(prog: Program, outs: Sequence[int], c: bool) -> list[str]:
             val = f"((vd){{}} + {val})"
         if den != 1:
             val = f"{val} / {_literal(den)}"
-        lines.append(f"st(O + {j}, {val});" if c else f"O[i, {j}] = {val}")
+        lines.append(f"st(O + {j}, {val});" if c else f"O[{j}, i] = {val}")
     return lines
 
 
 def _kernel_numba(fname: str, prog: Program, outs: Sequence[int]) -> list[str]:
-    # O is allocated here so that LLVM knows it does not alias X (and vectorises the loop).
+    """Blocks of NUMBA_BLOCK rows: transposed in cache, then a loop over contiguous columns
+    that LLVM vectorises across rows."""
+    nout = len(outs)
     lines = ["@numba.njit(fastmath={'contract'}, error_model='numpy', cache=_CACHE)",
-             f"def {fname}(X):", "    n = X.shape[0]", f"    O = np.empty((n, {len(outs)}))",
-             "    for i in range(n):"]
-    body = ["        " + s for s in _scalar_body(prog, outs, c=False)]
-    return lines + body + ["    return O", ""]
+             f"def {fname}(C):",
+             "    n, nc = C.shape",
+             f"    O = np.empty((n, {nout}))",
+             f"    X = np.empty((nc, {NUMBA_BLOCK}))",
+             f"    Y = np.empty(({nout}, {NUMBA_BLOCK}))",
+             f"    for lo in range(0, n, {NUMBA_BLOCK}):",
+             f"        m = min({NUMBA_BLOCK}, n - lo)",
+             "        for i in range(m):",
+             "            for v in range(nc):",
+             "                X[v, i] = C[lo + i, v]",
+             "        for i in range(m):"]
+    body = ["            " + s.replace("O[", "Y[") for s in _scalar_body(prog, outs, c=False)]
+    tail = ["        for i in range(m):", f"            for j in range({nout}):",
+            "                O[lo + i, j] = Y[j, i]", "    return O", ""]
+    return lines + body + tail
 
 
 _C_PRELUDE = f"""#include <string.h>
@@ -435,33 +456,10 @@ def _constants(plan: EvaluatorPlan, backend: str) -> list[str]:
     return lines
 
 
-_LAYOUT_NUMPY = '''
-def _prepare(C):
-    C = _rows(C)
-    n = C.shape[0]
-    X = np.zeros((C.shape[1], -(-n // BLOCK) * BLOCK))  # columns, padded to whole blocks
-    X[:, :n] = C.T
-    return X, n
-
-
-def _run(kernel, X, n):
-    return np.ascontiguousarray(kernel(X)[:, :n].T)
-'''
-
-_LAYOUT_ROWS = '''
-def _prepare(C):
-    C = np.ascontiguousarray(_rows(C))
-    return C, C.shape[0]
-
-
-def _run(kernel, X, n):
-    return kernel(X)
-'''
-
 _API = '''
 
 def _rows(C):
-    C = np.asarray(C, dtype=np.float64)
+    C = np.ascontiguousarray(C, dtype=np.float64)
     if C.ndim != 2 or C.shape[1] != len(COEFFICIENTS):
         raise ValueError(f"expected rows of shape (N, {len(COEFFICIENTS)}), got {C.shape}")
     return C
@@ -470,32 +468,32 @@ def _rows(C):
 def evaluate(C, check=False, rtol=1e-8):
     """All invariants, shape (N, len(INVARIANTS)); with ``check=True`` also a boolean mask of
     the entries whose error bound exceeds ``rtol * |value|`` (dominated by cancellation)."""
-    X, n = _prepare(C)
-    values = _run(_k_all, X, n)
+    X = _rows(C)
+    values = _k_all(X)
     if not check:
         return values
-    return values, _bound(X, n) > rtol * np.abs(values)
+    return values, _bound(X) > rtol * np.abs(values)
 
 
-def _bound(X, n):
-    return _run(_k_bound, np.abs(X), n) * np.asarray(GAMMA)
+def _bound(X):
+    return _k_bound(np.abs(X)) * np.asarray(GAMMA)
 
 
 def error_bound(C):
     """Absolute forward error bounds of ``evaluate(C)``, shape (N, len(INVARIANTS))."""
-    X, n = _prepare(C)
-    return _bound(X, n)
+    return _bound(_rows(C))
 
 
 def absolute(C):
     """The absolute invariants ABSOLUTE (products of integer powers of invariants), shape
     (N, len(ABSOLUTE)); the relative error is at most sum_j |e_j| (rel_j + 2u) for factor
     relative errors rel_j (see ``error_bound``)."""
-    X, n = _prepare(C)
+    X = _rows(C)
+    n = X.shape[0]
     out = np.empty((n, len(ABSOLUTE)))
     if not ABSOLUTE:
         return out
-    base = _run(_k_absin, X, n)
+    base = _k_absin(X)
     with np.errstate(divide="ignore", invalid="ignore"):
         for a, factors in enumerate(_ABS_FACTORS):
             value = np.ones(n)
@@ -506,12 +504,12 @@ def absolute(C):
 '''
 
 
-def _api(plan: EvaluatorPlan, numpy: bool) -> list[str]:
+def _api(plan: EvaluatorPlan) -> list[str]:
     need = sorted({p for _, fs in plan.absolute for p, _ in fs})
     col = {p: c for c, p in enumerate(need)}
     factors = tuple(tuple((col[p], e) for p, e in fs) for _, fs in plan.absolute)
     lines = [f"_ABS_NEED = {tuple(need)!r}", f"_ABS_FACTORS = {factors!r}"]
-    lines += (_LAYOUT_NUMPY if numpy else _LAYOUT_ROWS).splitlines() + _API.splitlines()
+    lines += _API.splitlines()
     multi = len(plan.outputs) > 1
     for k, o in enumerate(plan.outputs):
         kernel = f"_k_{k}" if multi else "_k_all"
@@ -526,8 +524,7 @@ def _api(plan: EvaluatorPlan, numpy: bool) -> list[str]:
         lines += ["", "",
                   f"def {o.name}(C):",
                   f'    """Invariant {o.name}: {", ".join(facts)}; shape (N,)."""',
-                  "    X, n = _prepare(C)",
-                  f"    return _run({kernel}, X, n)[:, 0]"]
+                  f"    return {kernel}(_rows(C))[:, 0]"]
     return lines + [""]
 
 
@@ -596,13 +593,13 @@ def render(plan: EvaluatorPlan, backend: str = "numpy") -> dict[str, str]:
         lines += ["import numpy as np", "", ""] + _constants(plan, backend)
         for name, prog, outs in kernels:
             lines += [""] + _kernel_numpy(name, prog, outs)
-        lines += _api(plan, numpy=True)
+        lines += _api(plan)
     elif backend == "numba":
         lines += ["import numba", "import numpy as np", "", ""] + _constants(plan, backend)
         lines += ["_CACHE = __file__.endswith('.py') and not __file__.startswith('<')", ""]
         for name, prog, outs in kernels:
             lines += [""] + _kernel_numba(name, prog, outs)
-        lines += _api(plan, numpy=False)
+        lines += _api(plan)
     else:
         csrc = [f"/* Kernels of the {plan.title}; generated by bracketalg {__version__}. */",
                 "/* X: input rows (n x NC); O: output rows (n x NO). */",
@@ -617,7 +614,7 @@ def render(plan: EvaluatorPlan, backend: str = "numpy") -> dict[str, str]:
         lines += _C_LOADER.format(sha=sha, flags=C_FLAGS).splitlines()
         for name, _, outs in kernels:
             lines.append(f"{name} = _bind({name.lstrip('_')!r}, {_group(name)!r}, {len(outs)})")
-        lines += [""] + _api(plan, numpy=False)
+        lines += [""] + _api(plan)
     files["py"] = "\n".join(lines)
     return files
 

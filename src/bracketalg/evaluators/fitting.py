@@ -311,10 +311,13 @@ class ImplicitPolynomial:
         raise NotImplementedError("zero_set is implemented for curves and surfaces only")
 
 
+@lru_cache(maxsize=None)
 def bombieri_weights(degree: int) -> np.ndarray:
     """``1 / C(n, i)`` for the binary form coefficients ``x^(n-i) y^i``: the rotation-invariant
     inner product ``<a, b> = sum_i a_i b_i / C(n, i)`` on raw coefficients."""
-    return np.asarray([1.0 / comb(degree, i) for i in range(degree + 1)])
+    w = np.asarray([1.0 / comb(degree, i) for i in range(degree + 1)])
+    w.setflags(write=False)
+    return w
 
 
 # --- input checks -----------------------------------------------------------------------------

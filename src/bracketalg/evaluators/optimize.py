@@ -3,9 +3,10 @@
 :func:`build_program` turns a family of integer/rational python-flint polynomials into one
 straight-line program (SLP) of ``add``, ``sub`` and ``mul`` on float64 values:
 
-* **multivariate Horner** (greedy): ``p = Σ_k v^k p_k`` with ``v`` the variable occurring in
-  the most terms of ``p``, evaluated as ``p_K v^(K-k') + p_k' ...`` (Horner in ``v`` over the
-  powers present), the ``p_k`` factored recursively in the remaining variables;
+* **multivariate Horner**: ``p = Σ_k v^k p_k``, evaluated as ``(p_K v^(K-k') + p_k') ...``
+  (Horner in ``v`` over the powers present), the ``p_k`` factored recursively in the remaining
+  variables; ``v`` is the first variable of ``p`` in a variable order, or the one occurring in
+  the most terms -- several orders are tried and the cheapest program is kept;
 * **shared CSE**: every sub-polynomial is normalised (positive primitive part times a signed
   integer content) and memoised, so equal sub-polynomials of *all* outputs are computed once;
   operations are hash-consed as well;
@@ -139,8 +140,9 @@ def naive_cost(term_sets: Sequence[Mapping[Exps, int]]) -> OpCount:
 class _Builder:
     """Hash-consed SLP construction with memoised Horner factoring."""
 
-    def __init__(self, nvars: int):
+    def __init__(self, nvars: int, rank: Sequence[int] | None = None):
         self.nvars = nvars
+        self.rank = rank  # Horner variable order; None: the most frequent variable first
         self.ops: list[tuple] = []
         self.depth: list[int] = []
         self.index: dict[tuple, int] = {}
@@ -225,7 +227,7 @@ class _Builder:
         return s * found[0], n
 
     def _factor(self, terms: dict[Exps, int]) -> tuple[int, int]:
-        """``(s, n)`` with ``terms = s * value(n)``: Horner in the most frequent variable."""
+        """``(s, n)`` with ``terms = s * value(n)``: Horner in the first variable (see rank)."""
         if len(terms) == 1:
             (e, c), = terms.items()
             if not any(e):
@@ -236,7 +238,10 @@ class _Builder:
             for v, k in enumerate(e):
                 if k:
                     counts[v] += 1
-        v = max(range(self.nvars), key=lambda j: (counts[j], -j))
+        if self.rank is None:
+            v = max(range(self.nvars), key=lambda j: (counts[j], -j))
+        else:
+            v = min((j for j in range(self.nvars) if counts[j]), key=self.rank.__getitem__)
         groups: dict[int, dict[Exps, int]] = {}
         for e, c in terms.items():
             groups.setdefault(e[v], {})[e[:v] + (0,) + e[v + 1:]] = c
@@ -253,11 +258,34 @@ class _Builder:
 
 def build_program(term_sets: Sequence[Mapping[Exps, int]], denominators: Sequence[int],
                   nvars: int) -> Program:
-    """One SLP evaluating ``terms_k / denominators_k`` for every ``k`` (see the module doc)."""
-    b = _Builder(nvars)
+    """One SLP evaluating ``terms_k / denominators_k`` for every ``k`` (see the module doc).
+
+    The Horner variable order decides the cost; a few orders are tried (the most frequent
+    variable at each step, the column order and its reverse, the global frequency order) and
+    the program with the fewest operations is kept."""
+    sets = [{tuple(e): int(c) for e, c in terms.items() if c} for terms in term_sets]
+    freq = [0] * nvars
+    for terms in sets:
+        for e in terms:
+            for v, k in enumerate(e):
+                if k:
+                    freq[v] += 1
+    by_freq = sorted(range(nvars), key=lambda v: (-freq[v], v))
+    ranks: list[Sequence[int] | None] = [None, list(range(nvars)), list(range(nvars))[::-1],
+                                         [by_freq.index(v) for v in range(nvars)]]
+    best = None
+    for rank in ranks:
+        prog = _build(sets, denominators, nvars, rank)
+        if best is None or prog.cost().flops < best.cost().flops:
+            best = prog
+    return best
+
+
+def _build(sets: Sequence[dict[Exps, int]], denominators: Sequence[int], nvars: int,
+           rank: Sequence[int] | None) -> Program:
+    b = _Builder(nvars, rank)
     outputs, depths = [], []
-    for terms, den in zip(term_sets, denominators, strict=True):
-        terms = {tuple(e): int(c) for e, c in terms.items() if c}
+    for terms, den in zip(sets, denominators, strict=True):
         if not terms:
             node = b.const(0)
         else:

@@ -68,8 +68,15 @@ class RotationDerivation:
     pairwise: tuple  # b_i P_j - b_j P_i, i < j
     stationary: tuple  # coefficients of G(k) in powers of k (polynomials in a, b)
     stationary_cot: tuple
-    elimination: tuple  # (D0, D1): k = -D0 / D1
-    elimination_cot: tuple
+
+    @property
+    def elimination(self) -> tuple:
+        """(D0, D1) with k = -D0 / D1 (computed on first use: large for high degrees)."""
+        return derive_elimination(self.degree)[0]
+
+    @property
+    def elimination_cot(self) -> tuple:
+        return derive_elimination(self.degree)[1]
 
     @property
     def a_names(self) -> tuple[str, ...]:
@@ -166,9 +173,6 @@ def derive_rotation(n: int) -> RotationDerivation:
     def pairs(P):
         return [b[i] * P[j] - b[j] * P[i] for i in range(n + 1) for j in range(i + 1, n + 1)]
 
-    def against_first(P):
-        return [b[0] * P[j] - b[j] * P[0] for j in range(1, n + 1)]
-
     def to_ring(polys):
         return tuple(p.project_to_context(ring.zz) for p in polys)
 
@@ -180,9 +184,21 @@ def derive_rotation(n: int) -> RotationDerivation:
         pairwise=to_ring(pairs(rotated_w)),
         stationary=to_ring(stationary(rotated_w)),
         stationary_cot=to_ring(stationary(rotated_cot_w)),
-        elimination=to_ring(_elimination(against_first(rotated_w), k_index, n, ctx)),
-        elimination_cot=to_ring(_elimination(against_first(rotated_cot_w), k_index, n, ctx)),
     )
+
+
+@lru_cache(maxsize=None)
+def derive_elimination(n: int) -> tuple[tuple, tuple]:
+    """The thesis' closed form for tan and for cot: ``((D0, D1), (D0~, D1~))``, k = -D0/D1."""
+    d = derive_rotation(n)
+    ctx = d.ring.zz
+    gens = ctx.gens()
+    b, k_index = gens[n + 1 : 2 * n + 2], 2 * n + 2
+    out = []
+    for P in (d.rotated, d.rotated_cot):
+        against_first = [b[0] * P[j] - b[j] * P[0] for j in range(1, n + 1)]
+        out.append(_elimination(against_first, k_index, n, ctx))
+    return out[0], out[1]
 
 
 @lru_cache(maxsize=None)

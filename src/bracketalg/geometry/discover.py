@@ -27,9 +27,10 @@ are separated:
 
 Certificates: a reported relation is non-zero at a generic integer point (so it is not an
 identity: deterministic) and independent, mod p, of the multiples of lower relations (which
-implies independence over QQ).  That it holds on the configuration is checked, unless
-``fast``, by the prover of :mod:`bracketalg.geometry.prove`: fresh instances, then symbolic
-reduction by the sparse reductor set (exact, under the rules' non-degeneracy conditions).
+implies independence over QQ).  That it holds on the configuration is checked by the
+prover of :mod:`bracketalg.geometry.prove`: fresh instances, then (for configurations small
+enough) symbolic reduction by the sparse reductor set (exact, under the rules'
+non-degeneracy conditions).
 :func:`discover_instances` (no configuration, hence no reductor) checks at given rational
 instances instead (probabilistic).  The kernel being complete holds with probability
 >= 1 - n d / p.
@@ -49,7 +50,12 @@ from typing import Any
 
 import flint
 
-from bracketalg.algebra.linalg import PRIME_1_MOD_4, IncrementalEchelon, lll_reduce
+from bracketalg.algebra.linalg import (
+    PRIME_1_MOD_4,
+    IncrementalEchelon,
+    nullspace_exact,
+    saturated_kernel_basis,
+)
 from bracketalg.errors import InputError, TooExpensiveError
 from bracketalg.geometry.brackets import (
     Bracket,
@@ -63,10 +69,25 @@ from bracketalg.geometry.brackets import (
     point_names_ok,
     sqrt_minus_one,
 )
-from bracketalg.geometry.interpret import PRIORITY, Facts, Property, candidate_properties, read
+from bracketalg.geometry.interpret import (
+    PRIORITY,
+    Facts,
+    Property,
+    candidate_properties,
+    ratio_reading,
+    read,
+)
 from bracketalg.parallel import map_unordered
 
 GROUPS = ("projective", "affine", "euclidean")
+VERIFICATIONS = ("auto", "exact", "probabilistic", "none")
+#: ``verification="auto"`` reduces symbolically up to this many objects (plan order, auxiliary
+#: lines included).  Measured: the 36 objects of the arcades' Example 6 reduce a
+#: perpendicularity in 1.4 s; on the 48 of the whole scene one coplanarity exceeds 20000 terms
+#: or exhausts memory inside a resultant.
+EXACT_OBJECT_LIMIT = 40
+#: Exact reductions give up (and stay probabilistic) beyond this many terms.
+EXACT_MAX_TERMS = 50_000
 #: Components are batched into tasks of about this estimated cost (microseconds): Dask
 #: spends 2-4 ms per task, so tasks of ~50 ms keep its overhead under 10%.
 BATCH_COST = 50_000
@@ -187,7 +208,7 @@ class Relation:
     interpretation: str | None
     equivalent: tuple[Reading, ...] = ()
     hypothesis: bool = False
-    verified: bool | None = None  # None: not checked (fast mode)
+    verified: bool | None = None  # None: not checked
     verification: str | None = None  # "exact" (symbolic reduction) or "probabilistic"
 
     def readings(self) -> list[str]:
@@ -256,7 +277,7 @@ class Context:
     p: int
     instances: tuple[dict, ...]  # configuration instances, coordinates ints mod p
     generic: tuple[dict, ...]  # generic points, ints mod p
-    exact: tuple[dict, ...] = ()  # rational instances for verification (empty: fast)
+    exact: tuple[dict, ...] = ()  # rational instances for verification (empty: none)
     facts: Facts = field(default_factory=Facts)
     is_hypothesis: Callable[[Property], bool] | None = None
 
@@ -427,7 +448,7 @@ def analyze_component(job: Job, ctx: Context) -> ComponentResult:
         x = coords(vec)
         if not any(x) or (prop is not None and not vanishes(x)):
             continue  # a ring identity (e.g. a binomial Grassmann–Plücker relation) or false
-        rd = reading(x)
+        rd = reading(x) or ratio_reading(_expression(vec, monos))
         key = (len(vec), rd is None, PRIORITY.index(rd.name) if rd else 0,
                max(abs(c) for c in vec.values()), sorted(vec.items()))
         scored.append((key, vec, x, rd))
@@ -489,8 +510,9 @@ def _short_integer_basis(vectors: Sequence[Sequence[int]], p: int) -> list[list[
 
     The reduced echelon basis is lifted to QQ by rational reconstruction (the kernel of an
     integer matrix has a rational echelon basis; its entries are recovered when their
-    heights are below sqrt(p/2)), cleared of denominators and LLL-reduced.  Rows that do not
-    lift are dropped -- the caller then reports fewer relations than the kernel holds.
+    heights are below sqrt(p/2)), cleared of denominators, saturated and LLL-reduced.  Rows
+    that do not lift are dropped -- the caller then reports fewer relations than the kernel
+    holds (``unresolved``).
     """
     if not vectors:
         return []
@@ -508,7 +530,10 @@ def _short_integer_basis(vectors: Sequence[Sequence[int]], p: int) -> list[list[
         else:
             den = math.lcm(*(d for _, d in fracs))
             lifted.append([num * (den // d) for num, d in fracs])
-    return lll_reduce(lifted) if lifted else []
+    if not lifted:
+        return []
+    # the saturated lattice span(lifted) ∩ Z^r, as the kernel of the dual, LLL-reduced
+    return saturated_kernel_basis(nullspace_exact(lifted, r), r)
 
 
 def _exact_zero(expr: BracketExpression, instance: Mapping[str, Sequence], dimension: int) -> bool:
@@ -744,16 +769,19 @@ def discover_instances(instances: Sequence[Mapping[str, Sequence]], dimension: i
 
 def discover(config, degree: int, *, group: str = "projective",
              points: Sequence[str] | None = None, executor: Executor | None = None,
-             seed: int = 0, fast: bool = False, verify_instances: int = 2,
+             seed: int = 0, verification: str = "auto", verify_instances: int = 2,
              on_result: Callable[[ComponentResult, int, int], None] | None = None,
              max_monomials: int = 500_000) -> Discovery:
     """Discover the relations of degree <= ``degree`` of a configuration.
 
-    Instances come from :func:`bracketalg.geometry.realize.sample_instances` (GF(p)).  Unless
-    ``fast``, every relation is checked by :class:`bracketalg.geometry.prove.Prover`: at
-    ``verify_instances`` fresh instances, then by symbolic reduction by the sparse reductor
-    set (``verification == "exact"``; ``"probabilistic"`` when the reduction is too large or
-    inconclusive).  Relations stated by the constraints are flagged as hypotheses.
+    Instances come from :func:`bracketalg.geometry.realize.sample_instances` (GF(p)).  Every
+    relation is then checked by :class:`bracketalg.geometry.prove.Prover` according to
+    ``verification``: ``"probabilistic"`` (``verify_instances`` fresh instances),
+    ``"exact"`` (then symbolic reduction by the sparse reductor set; the relation's
+    ``verification`` says ``"probabilistic"`` when the reduction was too large or
+    inconclusive), ``"auto"`` (exact for configurations of at most
+    :data:`EXACT_OBJECT_LIMIT` objects, else probabilistic) or ``"none"``.  Relations stated
+    by the constraints are flagged as hypotheses.
     """
     from bracketalg.geometry.config import Goal
     from bracketalg.geometry.planner import plan as make_plan
@@ -770,12 +798,19 @@ def discover(config, degree: int, *, group: str = "projective",
     p = PRIME_1_MOD_4
     plan = make_plan(config, seed=seed, p=p)
     instances = sample_instances(config, need, p=p, seed=seed, plan=plan)
+    if verification not in VERIFICATIONS:
+        raise InputError(f"unknown verification {verification!r}: expected one of "
+                         f"{', '.join(VERIFICATIONS)}")
+    if verification == "auto":
+        verification = "exact" if len(plan.order) <= EXACT_OBJECT_LIMIT else "probabilistic"
     verify = None
-    if not fast:
+    if verification != "none":
         prover = Prover(config, plan=plan, seed=seed, p=p)
+        exact = verification == "exact"
 
         def verify(expr: BracketExpression) -> tuple[bool, str]:
-            res = prover.check(Goal("bracket", (), str(expr)), trials=verify_instances)
+            res = prover.check(Goal("bracket", (), str(expr)), trials=verify_instances,
+                               exact="auto" if exact else False, max_terms=EXACT_MAX_TERMS)
             return res.holds, "exact" if "exact" in res.method else "probabilistic"
     ctx = Context(
         dimension=config.dimension, order=tuple(names), p=p,

@@ -14,6 +14,7 @@ concurrent(XY, ZW, UV)    ``|X Y W| |Z U V| - |X Y Z| |W U V|`` (XY∩ZW on UV) 
 harmonic(P Q, XY, ZW)     ``|X Y P| |Z W Q| + |X Y Q| |Z W P|`` (P, Q, XY∩PQ, ZW∩PQ)  plane
 parallel(XY, ZW)          ``|X Y W| H(Z) - |X Y Z| H(W)`` (XY∩ZW at infinity)         + H
 parallel(XY, ZW)          ``|X Y W| |Z I J| - |X Y Z| |W I J|``                       + I, J
+parallel(XYZ, UV)         ``|X Y Z U| H(V) - |X Y Z V| H(U)`` (plane XYZ, line UV)    space + H
 perpendicular(XY, ZW)     ``|X Y I| |Z W J| + |X Y J| |Z W I|`` (Laguerre)            + I, J
 perpendicular(PR, ST)     ``Q(H(P) R - H(R) P, H(S) T - H(T) S)`` expanded            + H, Q
 concyclic(A B C D)        ``|A I C||A J D||B I D||B J C| - |A I D||A J C||B I C||B J D|`` + I, J
@@ -22,7 +23,9 @@ bisects(XM, PQ)           ``|X P M| H(Q) - |X M Q| H(P)`` (XM through the midpoi
 ========================  ==========================================================  =======
 
 With the hypothesis ``midpoint(N; P, Q)`` and N on XM, ``bisects(XM, PQ)`` reads
-``midpoint(N, PQ)``.
+``midpoint(N, PQ)``.  A binomial ``c1 |T1| H(U1) + c2 |T2| H(U2)`` (or with ``|x I J|`` for
+``H(x)``) that matches nothing reads as a ratio of normalized areas,
+``ratio(T1, T2) = -c2/c1`` (:func:`ratio_reading`).
 
 With the hypothesis ``midpoint(M; P, Q)`` (:class:`Facts`), a harmonic division
 ``harmonic(P Q, XY, ZW)`` with M on XY puts ZW∩PQ at infinity: it reads ``parallel(ZW, PQ)``
@@ -34,6 +37,7 @@ from __future__ import annotations
 import random
 from collections.abc import Callable, Mapping, Sequence
 from dataclasses import dataclass, field
+from fractions import Fraction
 from itertools import combinations
 
 from bracketalg.algebra.linalg import PRIME_1_MOD_4
@@ -49,7 +53,7 @@ from bracketalg.geometry.brackets import (
 
 #: Order in which readings are preferred when several properties match.
 PRIORITY = ("collinear", "coplanar", "concurrent", "parallel", "perpendicular", "midpoint",
-            "concyclic", "bisects", "harmonic")
+            "concyclic", "bisects", "harmonic", "ratio")
 
 
 @dataclass(frozen=True)
@@ -59,9 +63,11 @@ class Property:
     name: str
     args: tuple[tuple[str, ...], ...]
     expression: BracketExpression = field(compare=False, hash=False, repr=False)
+    value: str | None = None  # the ratio of a ``ratio`` reading
 
     def __str__(self) -> str:
-        return f"{self.name}({', '.join(' '.join(g) for g in self.args)})"
+        text = f"{self.name}({', '.join(' '.join(g) for g in self.args)})"
+        return text if self.value is None else f"{text} = {self.value}"
 
 
 @dataclass(frozen=True)
@@ -147,6 +153,11 @@ def candidate_properties(support: Mapping[str, int], dimension: int,
                 continue
             out.append(Property("parallel", ((x, y), (z, w)), _expr(
                 (1, [_b(x, y, w), HForm(z)]), (-1, [_b(x, y, z), HForm(w)]))))
+    if dimension == 3 and extra == {"H": 1} and len(pts) == 5 and distinct:
+        for u, v in combinations(_sorted(pts, rank), 2):
+            x, y, z = _sorted([w for w in pts if w not in (u, v)], rank)
+            out.append(Property("parallel", ((x, y, z), (u, v)), _expr(
+                (1, [_b(x, y, z, u), HForm(v)]), (-1, [_b(x, y, z, v), HForm(u)]))))
     if dimension == 2 and len(pts) == 4 and distinct and extra in ({"H": 1}, {"I": 1, "J": 1}):
         # the line XM through the midpoint of PQ: triangles X P M and X M Q of equal areas
         def h(v: str) -> list:
@@ -224,11 +235,45 @@ def interpret(relation: BracketExpression, dimension: int, facts: Facts | None =
     if not relation.terms or not relation.is_homogeneous:
         return None
     candidates = candidate_properties(relation.support, dimension, order)
-    if not candidates:
+    found = []
+    if candidates:
+        found = read(candidates, proportional_on_random_points(relation, dimension, seed, samples),
+                     facts)
+    return found[0] if found else ratio_reading(relation)
+
+
+def ratio_reading(relation: BracketExpression) -> Property | None:
+    """``ratio(T1, T2) = r`` for a binomial ``c1 |T1| h(U1) + c2 |T2| h(U2)`` whose other
+    factors ``h`` are all ``H(x)`` or all ``|x I J|`` (= -2i H(x)).
+
+    Dividing by the product of ``H`` over the support turns each term into the normalized
+    area (volume) |T| / Π H(t) of its simplex, an affine invariant: the relation says
+    area(T1) / area(T2) = -c2 / c1 (signed; 1 for equal areas).
+    """
+    if len(relation.terms) != 2:
         return None
-    matches = proportional_on_random_points(relation, dimension, seed, samples)
-    found = read(candidates, matches, facts)
-    return found[0] if found else None
+    simplices = []
+    kinds = set()
+    for _, m in relation.terms:
+        main = []
+        for f in m.factors:
+            if isinstance(f, HForm):
+                kinds.add("H")
+            elif isinstance(f, Bracket) and set(CIRCULAR) <= set(f.letters):
+                kinds.add("IJ")
+            elif isinstance(f, Bracket) and not set(f.letters) & set(CIRCULAR):
+                main.append(f)
+            else:
+                return None
+        if len(main) != 1:
+            return None
+        simplices.append(main[0].letters)
+    if len(kinds) != 1:
+        return None
+    (c1, _), (c2, _) = relation.terms
+    q = Fraction(-c2, c1)
+    value = str(q.numerator) if q.denominator == 1 else f"{q.numerator}/{q.denominator}"
+    return Property("ratio", tuple(simplices), relation, value)
 
 
 def proportional_on_random_points(relation: BracketExpression, dimension: int, seed: int = 0,

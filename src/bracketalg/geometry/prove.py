@@ -101,7 +101,7 @@ class Prover:
         *,
         trials: int = 2,
         exact: bool | str = "auto",
-        max_terms: int = 200_000,
+        max_terms: int = 400_000,
     ) -> ProofResult:
         """Check one goal; ``exact`` is True (always reduce), False (never) or "auto"."""
         t0 = time.perf_counter()

@@ -38,6 +38,7 @@ from bracketalg.geometry.planner import Plan
 from bracketalg.geometry.planner import plan as make_plan
 
 I_UNIT = "i_unit"  # the symbolic square root of -1 (rule i_unit^2 + 1 = 0) for brackets with I, J
+S_TMP = "s_tmp"  # the distance parameter along a secant, eliminated while building a rule
 
 
 @dataclass(frozen=True)
@@ -45,10 +46,11 @@ class Rule:
     """The rewriting rule of one object.
 
     ``kind`` is ``"free"``, ``"rational"``, ``"second_intersection"`` or ``"implicit"``.
-    ``dependent[j]`` is rewritten as ``numerators[j] / denominator`` (these may involve
-    ``implicit_var``); then an implicit rule is ``implicit = 0``, quadratic in ``implicit_var``,
-    and a second intersection rewrites ``implicit_var`` as ``implicit_numerator / implicit``.
-    ``condition`` says in words what the denominator's non-vanishing means.
+    ``dependent[j]`` is rewritten as ``numerators[j] / denominator`` (in terms of the parents
+    and the object's remaining coordinates); then a second intersection rewrites those
+    coordinates ``second[j]`` as ``second_numerators[j] / second_denominator`` in terms of the
+    slope parameters ``free``, and an implicit rule is ``implicit = 0``, quadratic in
+    ``implicit_var``.  ``condition`` says in words what the denominator's non-vanishing means.
     """
 
     name: str
@@ -59,7 +61,9 @@ class Rule:
     denominator: object = field(repr=False)
     implicit_var: str | None = None
     implicit: object = field(default=None, repr=False)
-    implicit_numerator: object = field(default=None, repr=False)
+    second: tuple[str, ...] = ()
+    second_numerators: tuple = field(default=(), repr=False)
+    second_denominator: object = field(default=1, repr=False)
     condition: str = ""
 
 
@@ -131,18 +135,18 @@ def describe_condition(
 ) -> str:
     """The geometric meaning of a rule's non-degeneracy (denominator != 0); empty when it is a
     condition of the coordinate chart only (an object with free parameters)."""
+    dn = lambda x: display_name(config, x)  # noqa: E731
+    if kind == "second_intersection":
+        return (
+            f"{dn(name)} is a second intersection point: the secant through the known point "
+            f"is not tangent (nor isotropic)"
+        )
     if dof > 0:
         return ""
     okind = config.kind_of(name)
-    dn = lambda x: display_name(config, x)  # noqa: E731
     on = [c.args[1] for c in cons if c.kind == "on" and c.args[0] == name]
     through = [c.args[0] for c in cons if c.kind == "on" and c.args[1] == name]
     kinds_on = [config.kind_of(x) for x in on]
-    if kind == "second_intersection":
-        return (
-            f"{dn(name)} is a second intersection point: the line (plane) and the "
-            f"circle (sphere) through it are not tangent"
-        )
     if (
         okind == "point"
         and len(on) >= 2
@@ -178,26 +182,56 @@ class ReductorSet:
         self.plan = plan
         dim = self.config.dimension
         self.coords = {n: coordinate_names(n, self.config.kind_of(n), dim) for n in plan.order}
-        names = [v for n in plan.order for v in self.coords[n]] + [I_UNIT]
+        self.p = plan.p
+        if self.p is None:
+            raise ValueError("the reductor set needs a plan computed mod p")
+        active = _active(self.config, plan.order)
+        # a point on a circle/sphere through a built point Y is Y + s (1, m_2, ..., m_k): the
+        # slopes m_j are its parameters (the paper's "second intersection" rule)
+        self.known = {
+            n: self._known_point(n, active[n])
+            for n in plan.order
+            if plan.objects[n].analysis.sphere is not None
+        }
+        self.slopes = {
+            n: [f"{n}_m{j}" for j in range(2, len(plan.objects[n].analysis.free) + 1)]
+            for n, y in self.known.items()
+            if y is not None
+        }
+        names = [v for n in plan.order for v in self.coords[n] + self.slopes.get(n, [])]
+        names += [S_TMP, I_UNIT]
         self.ring = PolynomialRing(tuple(names))
         ctx = self.ring.zz
         self.ctx = ctx
         self.index = {v: i for i, v in enumerate(names)}
         self.gens = dict(zip(names, ctx.gens(), strict=False))
         self.symbols = {n: tuple(self.gens[v] for v in self.coords[n]) for n in plan.order}
-        self.p = plan.p
-        if self.p is None:
-            raise ValueError("the reductor set needs a plan computed mod p")
-        self.point = [int(x) for n in plan.order for x in plan.realization[n]] + [0]
+        self.point = self._instance_point(names)
         self.rules: dict[str, Rule] = {}
         self._factor_cache: dict[int, tuple] = {}
         self.cons: dict[str, list[Constraint]] = {}
-        active = _active(self.config, plan.order)
         for n in plan.order:
             self.cons[n] = active[n]
             self.rules[n] = self._rule(n, active[n])
 
     # -- construction ---------------------------------------------------------------------
+
+    def _instance_point(self, names: list[str]) -> list[int]:
+        """Values mod p of every ring variable at the plan's instance (slopes included)."""
+        value = {}
+        for n in self.plan.order:
+            v = self.plan.realization[n]
+            value.update({c: int(x) for c, x in zip(self.coords[n], v, strict=True)})
+            if n in self.slopes:
+                free = self.plan.objects[n].analysis.free
+                y = self.plan.realization[self.known[n]]
+                d = [v[f] - y[f] for f in free]
+                if d[0] == 0:
+                    raise ValueError(f"{n}: degenerate instance for its slope parameters")
+                value.update(
+                    {m: int(dj / d[0]) for m, dj in zip(self.slopes[n], d[1:], strict=True)}
+                )
+        return [value.get(x, 0) for x in names]
 
     def _poly(self, x):
         return x + self.ctx.constant(0) if not isinstance(x, flint.fmpz_mpoly) else x
@@ -261,24 +295,9 @@ class ReductorSet:
             for i in key:
                 term = term * values[i]
             q = q + term
-        ui = self.index[xs_names[u]]
-        qc = _coefficients(q, ui)
-        known = self._known_point(name, cons, u)
-        if known is not None and len(free) == 1:
-            q2, q1 = qc.get(2, self.ctx.constant(0)), qc.get(1, self.ctx.constant(0))
-            num_u = -q1 - q2 * known
-            return Rule(
-                name,
-                "second_intersection",
-                free_names[:-1],
-                dep_names,
-                tuple(nums),
-                den,
-                implicit_var=xs_names[u],
-                implicit=q2,
-                implicit_numerator=num_u,
-                condition=describe_condition(cfg, name, cons, "second_intersection", an.dof),
-            )
+        known = self.known.get(name)
+        if known is not None:
+            return self._second_intersection(name, q, free, dep_names, nums, den, cons, an.dof)
         return Rule(
             name,
             "implicit",
@@ -291,20 +310,55 @@ class ReductorSet:
             condition=cond,
         )
 
-    def _known_point(self, name: str, cons, u: int):
-        """The symbolic coordinate ``u`` of a built point on the same circle/sphere that solves
-        ``name``'s system at the plan's instance (so it is the other root), or None."""
+    def _second_intersection(self, name, q, free, dep_names, nums, den, cons, dof) -> Rule:
+        """``t = t_Y + s (1, m_2, ..., m_k)`` in the free coordinates ``t``: the quadratic
+        ``q(t) = a s^2 + b s`` (``s = 0`` is Y) gives the other root ``s = -b / a``."""
+        xs_names = self.coords[name]
+        y = self.symbols[self.known[name]]
+        s = self.gens[S_TMP]
+        direction = [self.ctx.constant(1)] + [self.gens[m] for m in self.slopes[name]]
+        images = list(self.ctx.gens())
+        for f, d in zip(free, direction, strict=True):
+            images[self.index[xs_names[f]]] = y[f] + s * d
+        qs = _coefficients(q.compose(*images), self.index[S_TMP])
+        a = qs.get(2, self.ctx.constant(0))
+        b = qs.get(1, self.ctx.constant(0))
+        snums = [a * y[f] - b * d for f, d in zip(free, direction, strict=True)]
+        g = a
+        for x in snums:
+            g = g.gcd(x)
+        if not g.is_constant() or abs(int(g.leading_coefficient())) > 1:
+            a, snums = a / g, [x / g for x in snums]
+        cond = describe_condition(self.config, name, cons, "second_intersection", dof)
+        return Rule(
+            name,
+            "second_intersection",
+            tuple(self.slopes[name]),
+            dep_names,
+            tuple(nums),
+            den,
+            second=tuple(xs_names[f] for f in free),
+            second_numerators=tuple(snums),
+            second_denominator=a,
+            condition=cond,
+        )
+
+    def _known_point(self, name: str, cons) -> str | None:
+        """A built point on the same circle/sphere that solves ``name``'s system at the
+        plan's instance (so that ``name`` is the other intersection), or None."""
         from bracketalg.geometry.dof import Field, object_equations
         from bracketalg.geometry.realize import form_value, known_point_names
 
-        values = {n: v for n, v in self.plan.realization.items() if n != name}
-        eqs = object_equations(self.config, cons, name, values, Field(self.plan.p))
+        values = {
+            n: self.plan.realization[n] for n in self.plan.order[: self.plan.order.index(name)]
+        }
+        eqs = object_equations(self.config, cons, name, values, Field(self.p))
         for p_name in known_point_names(self.config, name, cons, values):
             y = values[p_name]
             if y != self.plan.realization[name] and all(
                 form_value(f, y) == 0 for e in eqs for f in e if isinstance(f, Form)
             ):
-                return self.symbols[p_name][u]
+                return p_name
         return None
 
     # -- output ---------------------------------------------------------------------------
@@ -319,6 +373,7 @@ class ReductorSet:
         for n in self.plan.order:
             r = self.rules[n]
             out.extend(r.dependent)
+            out.extend(r.second)
             if r.implicit_var is not None:
                 out.append(r.implicit_var)
         return out
@@ -330,12 +385,10 @@ class ReductorSet:
             r = self.rules[n]
             for v, num in zip(r.dependent, r.numerators, strict=False):
                 out.append((v, r.denominator * self.gens[v] - num))
+            for v, num in zip(r.second, r.second_numerators, strict=True):
+                out.append((v, r.second_denominator * self.gens[v] - num))
             if r.kind == "implicit":
                 out.append((r.implicit_var, r.implicit))
-            elif r.kind == "second_intersection":
-                out.append(
-                    (r.implicit_var, r.implicit * self.gens[r.implicit_var] - r.implicit_numerator)
-                )
         return out
 
     def to_json(self) -> dict:
@@ -363,6 +416,10 @@ class ReductorSet:
                     "rules": [
                         f"{v} = ({to_s(num)}) / ({to_s(r.denominator)})"
                         for v, num in zip(r.dependent, r.numerators, strict=False)
+                    ]
+                    + [
+                        f"{v} = ({to_s(num)}) / ({to_s(r.second_denominator)})"
+                        for v, num in zip(r.second, r.second_numerators, strict=True)
                     ],
                     "implicit": to_s(r.implicit) if r.kind == "implicit" else None,
                     "nondegeneracy": r.condition,
@@ -375,7 +432,7 @@ class ReductorSet:
 
     # -- reduction ------------------------------------------------------------------------
 
-    def reduce(self, poly, max_terms: int = 200_000) -> Reduction:
+    def reduce(self, poly, max_terms: int = 400_000) -> Reduction:
         """Reduce ``poly`` (in the coordinates) to a polynomial in the free parameters."""
         conditions: dict[str, None] = {}
         implicit_used = False
@@ -389,26 +446,25 @@ class ReductorSet:
             for v, num in zip(r.dependent, r.numerators, strict=False):
                 if self.index[v] in _support(g):
                     g = g.resultant(r.denominator * self.gens[v] - num, v)
-                    g, k = self._divide_out(g, r.denominator)
-                    stripped += k
-                    used = True
                     if len(g) > max_terms:
                         raise TooExpensiveError(
                             f"exact reduction exceeds {max_terms} terms at {n}; "
                             "the probabilistic check still applies"
                         )
-            if r.kind == "second_intersection" and self.index[r.implicit_var] in _support(g):
-                g = g.resultant(
-                    r.implicit * self.gens[r.implicit_var] - r.implicit_numerator, r.implicit_var
-                )
-                g, k = self._divide_out(g, r.implicit)
-                stripped += k
-                used = True
+                    g, k = self._divide_out(g, r.denominator)
+                    stripped += k
+                    used = True
+            for v, num in zip(r.second, r.second_numerators, strict=True):
+                if self.index[v] in _support(g):
+                    g = g.resultant(r.second_denominator * self.gens[v] - num, v)
+                    g, k = self._divide_out(g, r.second_denominator)
+                    stripped += k
+                    used = True
             if r.kind == "implicit" and self.index[r.implicit_var] in _support(g):
                 g = pseudo_remainder(g, r.implicit, self.index[r.implicit_var])
                 used, implicit_used = True, True
             if used:
-                if r.condition and not r.denominator.is_constant():
+                if r.condition and not (r.denominator.is_constant() and not r.second):
                     conditions[r.condition] = None
                 if g != 0:
                     g, k = self._strip(g)
@@ -438,7 +494,7 @@ class ReductorSet:
                 g, dropped = q, dropped + 1
         return g, dropped
 
-    def _strip(self, g, full_below: int = 3000):
+    def _strip(self, g, full_below: int = 30000):
         """Drop the irreducible factors of ``g`` that do not vanish at the plan's instance.
 
         Such a factor is non-zero on the generic component (the instance lies on it and
@@ -451,14 +507,19 @@ class ReductorSet:
             return g, 0
         if len(g) > full_below:  # factoring is the expensive step: then keep the content only
             return g.primitive()[1], 0
-        _, factors = g.factor()
-        keep, dropped = self.ctx.constant(1), 0
-        for f, _e in factors:
-            if self.index[I_UNIT] not in _support(f) and int(f(*self.point)) % self.p != 0:
+        # factor in the ring of the variables that occur (much faster than in all of them)
+        sup = _support(g)
+        ctx = flint.fmpz_mpoly_ctx.get(tuple(self.ring.names[i] for i in sup), "degrevlex")
+        local = g.project_to_context(ctx)
+        point = [self.point[i] for i in sup]
+        imag = sup.index(self.index[I_UNIT]) if self.index[I_UNIT] in sup else None
+        keep, dropped = ctx.constant(1), 0
+        for f, _e in local.factor()[1]:
+            if (imag is None or f.degrees()[imag] == 0) and int(f(*point)) % self.p != 0:
                 dropped += 1
             else:
                 keep = keep * f
-        return keep, dropped
+        return keep.project_to_context(self.ctx), dropped
 
     @cached_property
     def degree_bounds(self) -> dict[str, tuple[int, int]]:
@@ -471,10 +532,8 @@ class ReductorSet:
                 bounds[self.index[v]] = (1, 0)
             if r.kind == "implicit":
                 bounds[self.index[r.implicit_var]] = (1, 0)  # algebraic: heuristic only
-            if r.kind == "second_intersection":
-                bounds[self.index[r.implicit_var]] = _ratio(
-                    r.implicit_numerator, r.implicit, bounds
-                )
+            for v, num in zip(r.second, r.second_numerators, strict=True):
+                bounds[self.index[v]] = _ratio(num, r.second_denominator, bounds)
             for v, num in zip(r.dependent, r.numerators, strict=False):
                 bounds[self.index[v]] = _ratio(num, r.denominator, bounds)
         return {self.ring.names[i]: b for i, b in bounds.items()}
@@ -483,6 +542,7 @@ class ReductorSet:
         """A bound on the degree of ``poly``'s numerator as a function of the free parameters."""
         b = {self.index[k]: v for k, v in self.degree_bounds.items()}
         b[self.index[I_UNIT]] = (1, 0)
+        b[self.index[S_TMP]] = (1, 0)
         return _bound(poly, b)[0]
 
 

@@ -73,6 +73,10 @@ class Form:
     def exponents(self) -> tuple[tuple[int, ...], ...]:
         return tuple(exponent_vectors(self.nvars, self.degree))
 
+    @cached_property
+    def exponent_index(self) -> dict[tuple[int, ...], int]:
+        return {e: i for i, e in enumerate(self.exponents)}
+
     def coefficient_name(self, exps: Sequence[int]) -> str:
         head = exps[:-1]
         if self.degree <= 9:

@@ -205,10 +205,17 @@ def _evaluate(poly, values: Sequence[flint.fmpq]):
     return poly(*values)
 
 
-def _torus_weight(poly, system: FormSystem, i: int) -> int:
-    """The x_i-weight of the leading monomial of ``poly``."""
+def _resolve_weight(poly, system: FormSystem, group: str, weight: int | None) -> int:
+    """The weight to check: 0 for Euclidean motions, else ``weight`` or, when None, the
+    x_1-weight of the leading monomial of ``poly``."""
+    if group == "euclidean":
+        if weight not in (None, 0):
+            raise InputError("Euclidean invariants have weight 0")
+        return 0
+    if weight is not None:
+        return operator.index(weight)
     lead = poly.monoms()[0]
-    return sum(m * e[i] for m, e in zip(lead, system.coefficients.values(), strict=True))
+    return sum(m * e[0] for m, e in zip(lead, system.coefficients.values(), strict=True))
 
 
 def verify_invariant(poly, system: FormSystem, group: str,
@@ -221,12 +228,7 @@ def verify_invariant(poly, system: FormSystem, group: str,
     if poly.is_zero():
         return VerificationResult(False, group, weight, ("zero polynomial",))
     annihilators, torus = lie_operators(system, group)
-    if group == "euclidean":
-        if weight not in (None, 0):
-            raise InputError("Euclidean invariants have weight 0")
-        weight = 0
-    elif weight is None:
-        weight = _torus_weight(poly, system, 0)
+    weight = _resolve_weight(poly, system, group, weight)
     failing = [op.name for op in annihilators if not op(poly).is_zero()]
     failing += [f"{op.name}-{weight}" for op in torus if op(poly) != weight * poly]
     return VerificationResult(not failing, group, weight, tuple(failing))
@@ -304,10 +306,7 @@ def verify_by_group_elements(poly, system: FormSystem, group: str, weight: int |
     poly = _coerce(poly, system)
     if poly.is_zero():
         return VerificationResult(False, group, weight, ("zero polynomial",))
-    if group == "euclidean":
-        weight = 0
-    elif weight is None:
-        weight = _torus_weight(poly, system, 0)
+    weight = _resolve_weight(poly, system, group, weight)
     rng = random.Random(seed)
     failing = []
     for n in range(samples):

@@ -152,8 +152,8 @@ def build_catalog(
         elif method == "kernel":
             spaces.append(kernel_space(system, group, degree, seed))
         else:
-            spaces.append(invariant_space(system, group, degree, seed=seed, executor=executor,
-                                          progress=progress, **extra_kwargs))
+            spaces.append(invariant_space(system, group, degree, lower=spaces, seed=seed,
+                                          executor=executor, progress=progress, **extra_kwargs))
         if progress:
             s = spaces[-1]
             progress(f"degree {degree}: dimension {s.dimension} ({s.seconds:.2f} s)\n")
@@ -182,15 +182,15 @@ def assemble_catalog(system: FormSystem, group: str, spaces: Sequence[DegreeSpac
     extra: dict = {}
     prune_result = None
     if pruner != "none":
-        prune_result = run_pruner(spaces, pruner, seed)
-        flags = prune_result_flags(prune_result)
-        extra.update(prune_result_fields(prune_result))
+        prune_result = run_pruner(spaces, pruner, group, seed)
+        flags = {(d, j): bool(f) for d, row in prune_result.flags.items() for j, f in enumerate(row)}
+        extra.update(prune_result.catalog_fields())
     invariants = _catalog_invariants(spaces, system, flags)
     absolute: list[AbsoluteInvariant] = []
-    if flags is not None:
-        gens = [inv for inv in invariants if inv.generator]
-        independent = set(extra.get("algebraically_independent", {}).get("ids", [g.id for g in gens]))
-        gens = [g for g in gens if g.id in independent]
+    if prune_result is not None:
+        by_position = {(inv.degree, int(inv.id.rsplit("_", 1)[1]) - 1): inv for inv in invariants}
+        gens = [by_position[(prune_result.generators[i].degree, prune_result.generators[i].index)]
+                for i in prune_result.independent]
         absolute = absolute_invariants([g.id for g in gens], [g.degree for g in gens],
                                        [g.weight for g in gens], group)
     dims = {s.degree: s.dimension for s in spaces}
@@ -215,21 +215,10 @@ def assemble_catalog(system: FormSystem, group: str, spaces: Sequence[DegreeSpac
     )
 
 
-def run_pruner(spaces: Sequence[DegreeSpace], pruner: str, seed: int):
-    try:
-        from bracketalg.invariants.prune import prune
-    except ImportError as exc:
-        raise InputError(f"the {pruner} pruner is not available yet in this version") from exc
-    return prune(spaces, method=pruner, seed=seed)
+def run_pruner(spaces: Sequence[DegreeSpace], pruner: str, group: str, seed: int):
+    from bracketalg.invariants.prune import prune
 
-
-def prune_result_flags(result) -> dict[tuple[int, int], bool]:
-    """(degree, index in the degree's basis) → generator?  (adapter to the pruner's result)."""
-    return {tuple(k): bool(v) for k, v in result.generator_flags.items()}
-
-
-def prune_result_fields(result) -> dict:
-    return result.catalog_fields()
+    return prune(spaces, method=pruner, group=group, seed=seed)
 
 
 def default_output_name(system: FormSystem, group: str) -> Path:

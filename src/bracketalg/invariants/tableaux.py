@@ -17,12 +17,13 @@ dimension is not reached).
 
 from __future__ import annotations
 
+import random
 from collections import Counter
 from collections.abc import Iterator, Sequence
 from dataclasses import dataclass
 from itertools import combinations, combinations_with_replacement
 
-from bracketalg.algebra.tableaux import standard_tableaux
+from bracketalg.algebra.tableaux import random_standard_tableau, standard_tableaux
 from bracketalg.invariants.forms import FormSystem
 from bracketalg.invariants.groups import XI, Bracket
 
@@ -58,8 +59,12 @@ def _letter_content(system: FormSystem, degrees: Sequence[int]) -> list[int]:
     return [f.degree for f, d in zip(system.forms, degrees) for _ in range(d)]
 
 
-def candidates(system: FormSystem, group: str, degrees: Sequence[int]) -> Iterator[Candidate]:
-    """Yield the candidate bracket monomials of one multidegree (see the module docstring)."""
+def candidates(system: FormSystem, group: str, degrees: Sequence[int],
+               rng: random.Random | None = None) -> Iterator[Candidate]:
+    """Yield the candidate bracket monomials of one multidegree (see the module docstring).
+
+    With ``rng`` the standard tableaux come in a shuffled order: the lexicographically first
+    ones are the most symmetric, and those often evaluate to zero."""
     k = system.nvars
     content = _letter_content(system, degrees)
     total = sum(content)
@@ -69,20 +74,46 @@ def candidates(system: FormSystem, group: str, degrees: Sequence[int]) -> Iterat
     if group == "projective":
         if total % k:
             return
-        for tab in standard_tableaux(content, k):
+        for tab in standard_tableaux(content, k, rng=rng):
             yield Candidate(tuple(Bracket("det", row) for row in tab), degrees, total // k)
     elif group == "affine":
         nl = len(content)
         for m in range(0, total // (k - 1) + 1):
             if (total + m) % k:
                 continue
-            for tab in standard_tableaux(content + [m], k):
+            for tab in standard_tableaux(content + [m], k, rng=rng):
                 mono = tuple(Bracket("det", tuple(XI if x == nl else x for x in row)) for row in tab)
                 yield Candidate(mono, degrees, (total + m) // k)
     elif group == "euclidean":
         yield from _euclidean_candidates(content, k, degrees)
     else:
         raise ValueError(group)
+
+
+def random_candidates(system: FormSystem, group: str, degrees: Sequence[int], rng: random.Random,
+                      count: int) -> Iterator[Candidate]:
+    """Up to ``count`` independent random draws among the projective/affine candidates (with
+    repetitions; the caller removes duplicates).  Euclidean candidates are not sampled."""
+    k = system.nvars
+    content = _letter_content(system, degrees)
+    total = sum(content)
+    degrees = tuple(int(d) for d in degrees)
+    if total == 0 or group == "euclidean":
+        return
+    if group == "projective":
+        shapes = [(content, total // k)] if total % k == 0 else []
+    else:
+        shapes = [(content + [m], (total + m) // k) for m in range(0, total // (k - 1) + 1)
+                  if (total + m) % k == 0]
+    if not shapes:
+        return
+    nl = len(content)
+    for _ in range(count):
+        shape, weight = shapes[rng.randrange(len(shapes))]
+        tab = random_standard_tableau(shape, k, rng)
+        if tab is not None:
+            yield Candidate(tuple(Bracket("det", tuple(XI if x == nl else x for x in row)) for row in tab),
+                            degrees, weight)
 
 
 def _euclidean_candidates(content: list[int], k: int, degrees: tuple[int, ...]) -> Iterator[Candidate]:

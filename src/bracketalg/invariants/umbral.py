@@ -48,38 +48,74 @@ class LetterLayout:
 
 
 def contraction_order(monomial: BracketMonomial, nletters: int) -> list[int]:
-    """A greedy elimination order of the letters (min new-frontier first)."""
+    """A greedy elimination order of the letters: next, the letter whose closing keeps the
+    open frontier smallest (ties: already open, fewest new letters, lowest index)."""
     incident: list[list[int]] = [[] for _ in range(nletters)]
-    for b_index, b in enumerate(monomial):
-        for letter in set(b.letters):
-            if letter != XI:
-                incident[letter].append(b_index)
+    members = [frozenset(x for x in b.letters if x != XI) for b in monomial]
+    for b_index, letters in enumerate(members):
+        for letter in letters:
+            incident[letter].append(b_index)
     opened: set[int] = set()
-    closed: set[int] = set()
-    used: set[int] = set()
+    used = [False] * len(monomial)
+    remaining = set(range(nletters))
     order: list[int] = []
-    while len(order) < nletters:
-        best, best_cost = None, None
-        for letter in range(nletters):
-            if letter in closed:
-                continue
-            new = set()
+    while remaining:
+        best, best_cost = -1, None
+        for letter in remaining:
+            new: set[int] = set()
             for bi in incident[letter]:
-                if bi not in used:
-                    new.update(x for x in monomial[bi].letters if x != XI and x not in opened)
+                if not used[bi]:
+                    new |= members[bi]
+            new -= opened
             new.discard(letter)
-            cost = (len(opened | new | {letter}), letter not in opened, len(new))
+            cost = (len(opened) + len(new) + (letter not in opened), letter not in opened, len(new), letter)
             if best_cost is None or cost < best_cost:
                 best, best_cost = letter, cost
-        assert best is not None
         for bi in incident[best]:
-            if bi not in used:
-                used.add(bi)
-                opened.update(x for x in monomial[bi].letters if x != XI)
+            if not used[bi]:
+                used[bi] = True
+                opened |= members[bi]
         opened.discard(best)
-        closed.add(best)
+        remaining.discard(best)
         order.append(best)
     return order
+
+
+@dataclass(frozen=True)
+class ContractionPlan:
+    """How to evaluate one monomial: for each step, the brackets to multiply in (as tuples of
+    slot indices, ``XI`` kept) and then the slot to contract with the letter's form."""
+
+    steps: tuple[tuple[tuple[tuple[str, tuple[int, ...]], ...], int, int], ...]  # (brackets, slot, form)
+    slots: int
+
+
+def contraction_plan(monomial: BracketMonomial, letter_form: Sequence[int]) -> ContractionPlan:
+    nletters = len(letter_form)
+    order = contraction_order(monomial, nletters)
+    free: list[int] = []
+    nslots = 0
+    slot_of: dict[int, int] = {}
+    used = [False] * len(monomial)
+    steps = []
+    for letter in order:
+        brackets = []
+        for bi, b in enumerate(monomial):
+            if used[bi] or letter not in b.letters:
+                continue
+            used[bi] = True
+            for x in b.letters:
+                if x != XI and x not in slot_of:
+                    if free:
+                        slot_of[x] = free.pop()
+                    else:
+                        slot_of[x] = nslots
+                        nslots += 1
+            brackets.append((b.kind, tuple(XI if x == XI else slot_of[x] for x in b.letters)))
+        slot = slot_of.pop(letter)
+        steps.append((tuple(brackets), slot, letter_form[letter]))
+        free.append(slot)
+    return ContractionPlan(tuple(steps), max(nslots, 1))
 
 
 def max_frontier(monomial: BracketMonomial, order: Sequence[int]) -> int:
@@ -105,111 +141,104 @@ class UmbralEvaluator:
     symbol variables ``u{s}_{i}``; a letter occupies a slot while it is open.
     """
 
-    def __init__(self, layout: LetterLayout, slots: int):
+    def __init__(self, layout: LetterLayout, slots: int | None = None):
         self.layout = layout
         self.k = layout.system.nvars
         self.slots = slots
 
-    # --- rings ---------------------------------------------------------------------------
-    @cached_property
-    def symbol_names(self) -> tuple[str, ...]:
-        return tuple(f"u{s}_{i}" for s in range(self.slots) for i in range(self.k))
+    def plan(self, monomial: BracketMonomial) -> ContractionPlan:
+        return contraction_plan(monomial, self.layout.letter_form)
 
-    @cached_property
-    def exact_ctx(self) -> flint.fmpz_mpoly_ctx:
-        names = self.layout.system.coefficient_names + self.symbol_names
+    # --- rings ---------------------------------------------------------------------------
+    def _symbol_names(self, slots: int) -> tuple[str, ...]:
+        return tuple(f"u{s}_{i}" for s in range(slots) for i in range(self.k))
+
+    def exact_ctx(self, slots: int) -> flint.fmpz_mpoly_ctx:
+        names = self.layout.system.coefficient_names + self._symbol_names(slots)
         return flint.fmpz_mpoly_ctx.get(names, "degrevlex")
 
-    def modular_ctx(self, p: int) -> flint.nmod_mpoly_ctx:
-        return flint.nmod_mpoly_ctx.get(self.symbol_names, modulus=p)
+    def modular_ctx(self, slots: int, p: int) -> flint.nmod_mpoly_ctx:
+        return flint.nmod_mpoly_ctx.get(self._symbol_names(slots), modulus=p)
 
     # --- evaluation ----------------------------------------------------------------------
-    def evaluate_exact(self, monomial: BracketMonomial) -> flint.fmpz_mpoly:
+    def evaluate_exact(self, monomial: BracketMonomial, plan: ContractionPlan | None = None) -> flint.fmpz_mpoly:
         """``Π n_i!^{d_i}`` times the umbral image, as a polynomial in the coefficients."""
-        ctx = self.exact_ctx
+        plan = plan or self.plan(monomial)
+        ctx = self.exact_ctx(plan.slots)
         ncoef = len(self.layout.system.coefficient_names)
         gens = ctx.gens()
         coeff_values = [gens[i] for i in range(ncoef)]
-        poly = self._run(monomial, ctx, gens[ncoef:], coeff_values, offset=ncoef)
-        # drop the symbol variables (all gone) back to the coefficient ring
+        brackets = self._bracket_polys(plan, gens[ncoef:], ctx)
+        poly = self._run(plan, brackets, ctx, coeff_values, offset=ncoef)
         zz = self.layout.system.ring.zz
         return zz.from_dict({e[:ncoef]: c for e, c in poly.to_dict().items()})
 
-    def evaluate_modular(self, monomial: BracketMonomial, values: Sequence[int], p: int) -> int:
-        """The same quantity at coefficient values ``values`` (mod p)."""
-        ctx = self.modular_ctx(p)
-        coeff_values = [int(v) % p for v in values]
-        poly = self._run(monomial, ctx, ctx.gens(), coeff_values, offset=0)
-        if poly.is_zero():
-            return 0
-        return int(poly.leading_coefficient())
+    def evaluate_modular(self, monomial: BracketMonomial, points: Sequence[Sequence[int]], p: int,
+                         plan: ContractionPlan | None = None) -> list[int]:
+        """The same quantity at each coefficient point of ``points`` (mod p)."""
+        plan = plan or self.plan(monomial)
+        ctx = self.modular_ctx(plan.slots, p)
+        brackets = self._bracket_polys(plan, ctx.gens(), ctx)
+        out = []
+        for values in points:
+            poly = self._run(plan, brackets, ctx, [int(v) % p for v in values], offset=0)
+            out.append(0 if poly.is_zero() else int(poly.leading_coefficient()))
+            if not out[-1] and not out[0]:
+                # a monomial that vanishes at two generic points is (almost surely) zero: the
+                # caller treats all-zero vectors as zero, and a zero invariant vanishes anywhere
+                if len(out) >= 2:
+                    return out + [0] * (len(points) - len(out))
+        return out
 
-    def _run(self, monomial, ctx, symbol_gens, coeff_values, offset):
+    def _bracket_polys(self, plan: ContractionPlan, gens, ctx) -> list[list]:
         k = self.k
-        order = contraction_order(monomial, self.layout.nletters)
-        free = list(range(self.slots - 1, -1, -1))
-        slot_of: dict[int, int] = {}
-        used = [False] * len(monomial)
-        poly = ctx.constant(1)
+        out = []
+        for brackets, _slot, _form in plan.steps:
+            polys = []
+            for kind, slots in brackets:
+                if kind == "dot":
+                    a, b = slots
+                    polys.append(sum((gens[a * k + i] * gens[b * k + i] for i in range(k - 1)),
+                                     ctx.constant(0)))
+                else:
+                    rows = []
+                    for s in slots:
+                        if s == XI:
+                            rows.append([ctx.constant(0)] * (k - 1) + [ctx.constant(1)])
+                        else:
+                            rows.append([gens[s * k + i] for i in range(k)])
+                    polys.append(_det(rows, ctx))
+            out.append(polys)
+        return out
+
+    def _run(self, plan: ContractionPlan, brackets, ctx, coeff_values, offset):
         system = self.layout.system
         slices = system.coefficient_slices()
-        for letter in order:
-            for bi, b in enumerate(monomial):
-                if used[bi] or letter not in b.letters:
-                    continue
-                used[bi] = True
-                for x in b.letters:
-                    if x != XI and x not in slot_of:
-                        if not free:
-                            raise RuntimeError("umbral evaluator ran out of symbol slots")
-                        slot_of[x] = free.pop()
-                poly = poly * self._bracket_poly(b, slot_of, symbol_gens, ctx)
-                if poly.is_zero():
-                    return poly
-            slot = slot_of.pop(letter)
-            form = system.forms[self.layout.letter_form[letter]]
-            sl = slices[self.layout.letter_form[letter]]
-            poly = self._contract(poly, slot, form, coeff_values[sl], ctx, offset)
-            free.append(slot)
+        poly = ctx.constant(1)
+        for (_, slot, form_index), factors in zip(plan.steps, brackets):
+            for factor in factors:
+                poly = poly * factor
+            form = system.forms[form_index]
+            poly = self._contract(poly, slot, form, coeff_values[slices[form_index]], offset)
             if poly.is_zero():
                 return poly
         return poly
 
-    def _bracket_poly(self, bracket: Bracket, slot_of, gens, ctx):
-        k = self.k
-        if bracket.kind == "dot":
-            a, b = bracket.letters
-            ua = [gens[slot_of[a] * k + i] for i in range(k - 1)]
-            ub = [gens[slot_of[b] * k + i] for i in range(k - 1)]
-            return sum((x * y for x, y in zip(ua, ub)), ctx.constant(0))
-        rows = []
-        for x in bracket.letters:
-            if x == XI:
-                rows.append([ctx.constant(0)] * (k - 1) + [ctx.constant(1)])
-            else:
-                rows.append([gens[slot_of[x] * k + i] for i in range(k)])
-        return _det(rows, ctx)
-
-    def _contract(self, poly, slot, form, coeff_values, ctx, offset):
+    def _contract(self, poly, slot, form, coeff_values, offset):
         """Σ_e a_e · (∂^e poly)|_{slot vars = 0}, over the form's exponents e."""
         k = self.k
         var = [offset + slot * k + i for i in range(k)]
-        result = ctx.constant(0)
-        index = {e: j for j, e in enumerate(form.exponents)}
+        terms = []
+        index = form.exponent_index
 
         def recurse(p, i, remaining, exps):
-            nonlocal result
-            if p.is_zero():
-                return
             if i == k - 1:
                 q = p
                 for _ in range(remaining):
                     q = q.derivative(var[i])
                     if q.is_zero():
                         return
-                q = q.subs({var[i]: 0})
-                e = (*exps, remaining)
-                result = result + q * coeff_values[index[e]]
+                terms.append(q.subs({var[i]: 0}) * coeff_values[index[(*exps, remaining)]])
                 return
             q = p
             for j in range(remaining + 1):
@@ -219,6 +248,9 @@ class UmbralEvaluator:
                     return
 
         recurse(poly, 0, form.degree, ())
+        result = poly * 0
+        for t in terms:
+            result += t
         return result
 
 
