@@ -317,6 +317,38 @@ def test_published_dimension_table(shared_dir):
         assert list(got.values()) == table[n][:12]
 
 
+@pytest.mark.slow
+def test_published_dimension_table_in_high_degree(shared_dir):
+    text = (shared_dir / "reference" / "invariant_generators.md").read_text()
+    rows = [line.split() for line in text.split("```")[1].strip().splitlines()[1:]]
+    table = {int(r[0]): [int(x) for x in r[1:]] for r in rows}
+    for n, top in ((5, 20), (6, 18), (7, 16)):
+        got = kernel_dimensions(FormSystem.of("binary", [n]), "projective", top)
+        assert list(got.values()) == table[n][:top], n
+
+
+@pytest.mark.parametrize(
+    "kind,n,generators,top",
+    [
+        ("binary", 4, (2, 3), 12),  # I, J
+        ("ternary", 2, (3,), 9),  # the determinant
+        ("ternary", 3, (4, 6), 12),  # Aronhold S, T
+        ("quaternary", 2, (4,), 8),  # the determinant
+    ],
+)
+def test_polynomial_invariant_rings(kind, n, generators, top):
+    """Where the invariant ring is a polynomial ring on classical generators (of the given
+    degrees, algebraically independent), dim = number of monomials in them of degree d."""
+
+    def monomials(d, degs):
+        if not degs:
+            return int(d == 0)
+        return sum(monomials(d - k * degs[0], degs[1:]) for k in range(d // degs[0] + 1))
+
+    dims = kernel_dimensions(FormSystem.of(kind, [n]), "projective", top)
+    assert dims == {d: monomials(d, generators) for d in range(1, top + 1)}
+
+
 def test_ternary_cubic_and_euclidean_conic_dimensions():
     assert list(kernel_dimensions(FormSystem.of("ternary", [3]), "projective", 6).values()) == [
         0,

@@ -24,9 +24,10 @@ degree d, and a candidate is redundant when it lies in S_d + span(earlier accept
 Randomness and exactness: points are seeded; ranks are computed mod p (``DEFAULT_PRIME``) on
 exact integer values, so an independent set found mod p is independent over QQ.  A rank mod p
 can only be *lower* than over QQ; ``exact=True`` recomputes the rank of every product matrix
-over ZZ and the Gröbner pruner's counts against it, so that the reported generators are
-certified minimal.  Without it the failure probability is below (number of rank computations) ×
-(size of the minors) / p, negligible for the 62-bit prime.
+over ZZ, so that the reported generators are certified minimal.  The Gröbner pruner's choices
+are checked against the same ranks (mod p, or exactly with ``exact=True``).  Without
+``exact`` the failure probability is below (number of rank computations) × (size of the
+minors) / p, negligible for the 62-bit prime.
 """
 
 from __future__ import annotations

@@ -28,6 +28,7 @@ from bracketalg.invariants.forms import FormSystem
 from bracketalg.invariants.groups import XI, Bracket
 
 LETTER_ALPHABETS = ("abcdefghijklmno", "pqrstuvw", "ABCDEFGH", "IJKLMNOP")
+SINGLE_FORM_ALPHABET = "abcdefghijklmnopqrstuvw"
 
 
 @dataclass(frozen=True)
@@ -227,11 +228,13 @@ def orbit_key(monomial: Sequence[Bracket], letter_form: Sequence[int], rounds: i
 
 
 def letter_names(letter_form: Sequence[int]) -> list[str]:
-    """Names of the umbral letters: a, b, c, ... for form 0; p, q, r, ... for form 1; ..."""
-    counters = Counter()
+    """Names of the umbral letters: a, b, c, ... (a..w for one form; joint forms: a..o for form
+    0, p..w for form 1, ...), numbered beyond the alphabet."""
+    counters: Counter = Counter()
     names = []
+    single = len(set(letter_form)) <= 1
     for f in letter_form:
-        alphabet = LETTER_ALPHABETS[f % len(LETTER_ALPHABETS)]
+        alphabet = SINGLE_FORM_ALPHABET if single else LETTER_ALPHABETS[f % len(LETTER_ALPHABETS)]
         i = counters[f]
         counters[f] += 1
         names.append(alphabet[i] if i < len(alphabet) else f"{alphabet[0]}{i}")
