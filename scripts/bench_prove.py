@@ -91,13 +91,13 @@ def dense(name, prefix, goal) -> dict:
     for c in norm.constraints:
         coords = [rs.symbols[a] for a in c.args]
         hyps += [
-            rs._poly(e)
+            rs.as_poly(e)
             for e in constraint_equations(
                 c.kind, [norm.kind_of(a) for a in c.args], coords, norm.dimension
             )
         ]
-    g = rs._poly(goal_polynomials(norm, parse_goal(goal, cfg), rs.symbols)[0])
-    names = [n for n in rs.ring.names if n != "i_unit"]
+    g = rs.as_poly(goal_polynomials(norm, parse_goal(goal, cfg), rs.symbols)[0])
+    names = [n for n in rs.ring.names if n not in ("i_unit", "s_tmp")]
     syms = sympy.symbols(names)
     loc = dict(zip(names, syms, strict=False))
     to_sym = lambda p: sympy.sympify(str(p).replace("^", "**"), locals=loc)  # noqa: E731
@@ -132,6 +132,7 @@ def main() -> None:
     if args.scene is not None:
         child(args)
         return
+    arcades_goals()
     for i, (name, prefix, goal) in enumerate(SCENES):
         label = f"{name}{'' if prefix is None else f'[:{prefix}]'}"
         for method in ("sparse-prob", "sparse-exact", "dense"):
@@ -150,6 +151,35 @@ def main() -> None:
                     f"{label:>28} {goal:<28} {method:<13} gave up after {args.limit:.0f} s",
                     flush=True,
                 )
+
+
+ARCADES_GOALS = [
+    "perpendicular p4 p6 p8 p9",  # the paper's Example 6: a consequence
+    "parallel p6 p10 p8 p9",
+    "coplanar p6 p8 p9 p10",
+    "on p9 H4",
+    "perpendicular l4 l6",
+    "perpendicular p4 p6 p6 p8",  # not a consequence
+    "parallel l3 l5",  # not a consequence
+]
+
+
+def arcades_goals() -> None:
+    """Every goal above on the whole scene, along the planner's own order."""
+    from bracketalg.geometry.config import read_configuration
+    from bracketalg.geometry.prove import Prover
+
+    prover = Prover(read_configuration(ROOT / "examples" / "place_des_arcades.mpl"))
+    prover.instances(2)
+    prover.reductor.degree_bounds  # noqa: B018
+    for goal in ARCADES_GOALS:
+        fast = prover.check(goal, exact=False)
+        exact = prover.check(goal, exact=True)
+        print(
+            f"{'arcades (own order)':>28} {goal:<28} prob {fast.seconds * 1e3:7.2f} ms "
+            f"exact {exact.seconds:6.3f} s  holds {exact.holds}",
+            flush=True,
+        )
 
 
 if __name__ == "__main__":

@@ -178,7 +178,8 @@ def main() -> int:
         lin, gro = r["linear"], r["groebner"]
         agree = "" if lin["degrees"] == gro["degrees"] else "  DISAGREE"
         print(
-            f"{name:22} {r['gen_cpu']:7.2f}/{r['gen_wall']:<7.2f} {lin['cpu']:9.2f}/{lin['wall']:<8.2f}"
+            f"{name:22} {r['gen_cpu']:7.2f}/{r['gen_wall']:<7.2f}"
+            f" {lin['cpu']:9.2f}/{lin['wall']:<8.2f}"
             f" {gro['cpu']:10.2f}/{gro['wall']:<9.2f} {r['peak_mib']:9.0f}  {lin['degrees']}{agree}"
         )
     print("\nGröbner basis of the binary quintic's I4, I8, I12 (truncated at degree 18):")

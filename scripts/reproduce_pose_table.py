@@ -1,8 +1,9 @@
 """Thesis Table 4.1 protocol: rotation (and translation) under 5% / 10% missing boundary.
 
-For each shape (scikit-image's horse and nine glyphs of DejaVu Sans, resampled to ``--points``
-points), the model is the 3L fit of the whole contour.  The contour is rotated by 80 degrees
-about a point off its centroid and translated; a contiguous 5% or 10% of it is removed at 50
+For each shape (scikit-image's horse and nine glyphs of DejaVu Sans, resampled to
+``2 --points`` points), the model is the 3L fit of the even points.  The odd points (no sample
+in common with the model) are rotated by 80 degrees about a point off the centroid and
+translated; a contiguous 5% or 10% of it is removed at 50
 equally spaced start positions; each remainder is fitted and its pose estimated.  Reported:
 mean and worst absolute angle error over the starts, mean translation error relative to the
 RMS radius, and CPU time per estimate (``time.process_time``: the machines this runs on
@@ -45,8 +46,10 @@ GLYPHS = "ABEFGKPRY"
 
 
 def shapes(n_points: int) -> dict[str, np.ndarray]:
-    out = {"horse": resample_contour(horse_contour(), n_points)}
-    for (_font, ch), pts in glyph_contours(GLYPHS, n_points=n_points).items():
+    """Contours of ``2 n_points`` points: the model takes the even ones, the data the odd
+    ones, so model and data share no sample (as two images of one shape would not)."""
+    out = {"horse": resample_contour(horse_contour(), 2 * n_points)}
+    for (_font, ch), pts in glyph_contours(GLYPHS, n_points=2 * n_points).items():
         out[f"glyph {ch}"] = pts
     return out
 
@@ -87,14 +90,15 @@ def moment_angle(pts: np.ndarray) -> float:
     return 0.5 * float(np.arctan2(2 * mu11, mu20 - mu02))
 
 
-def run_shape(pts, theta, missing, starts, methods):
+def run_shape(contour, theta, missing, starts, methods):
+    pts, other = contour[0::2], contour[1::2]
     n = len(pts)
     centre = pts.mean(axis=0)
     rms = float(np.sqrt(np.mean(np.sum((pts - centre) ** 2, axis=1))))
     R = rotation(theta)
     shift = np.array([0.3, -0.2]) * rms
     pivot = centre + np.array([0.1, 0.05]) * rms
-    moved = (pts - pivot) @ R.T + pivot + shift
+    moved = (other - pivot) @ R.T + pivot + shift
     t_true = pivot + shift - R @ pivot
     models = {deg: fit_implicit(pts, deg, c=DEFAULT_FIT_C) for deg in (2, 4)}
     models[8] = fit_implicit(pts, 8)  # the refinement field: the default, sharper offset

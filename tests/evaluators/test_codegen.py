@@ -177,6 +177,13 @@ def test_septic_discriminant_within_bound_and_accurate():
     assert rel[cond < 100].max() <= 1e-13
     before, after = f.plan.before, f.plan.after
     assert after.flops * 4 < before.flops and after.add <= before.add
+    # refinement: flagged rows exactly, correctly rounded; all entries to 1e-13
+    refined, flags = f(X, check=True, rtol=1e-13, refine=True)
+    assert flags.any() and not flags.all()
+    assert np.all(np.abs(refined[:, 0] - ex) <= 1e-13 * np.abs(ex))
+    for i in np.flatnonzero(flags[:, 0]):
+        e = exact(poly, X[i])
+        assert refined[i, 0] == float(Fraction(int(e.p), int(e.q)))
 
 
 def test_random_3000_term_polynomials_exact_without_recursion_error():

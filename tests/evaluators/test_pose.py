@@ -199,6 +199,25 @@ def test_contour_pose_with_missing_data():
     assert np.linalg.norm(r.translation - t_true) < 0.015 * rms
 
 
+def test_polynomials_only_pose_under_occlusion():
+    """Without points: rotation, half turn and the thesis' weighted translation, which does
+    better than the degree n-1 part alone."""
+    from bracketalg.evaluators.pose import DEFAULT_FIT_C, _translation
+
+    pts = glyph_contours("R", n_points=300)[("DejaVu Sans", "R")]
+    theta, centre = np.radians(80.0), pts.mean(axis=0)
+    rms = np.sqrt(np.mean(np.sum((pts - centre) ** 2, axis=1)))
+    moved = (pts - centre) @ rotation(theta).T + centre + [5.0, -3.0]
+    t_true = centre + [5.0, -3.0] - rotation(theta) @ centre
+    model = fit_implicit(pts, 4, c=DEFAULT_FIT_C)
+    data = fit_implicit(np.roll(moved, -40, axis=0)[:-15], 4, closed=False, c=DEFAULT_FIT_C)
+    p = estimate_pose(model, data)
+    assert abs(p.degrees - 80.0) < 2.0 and p.half_turn_resolved
+    linear, _mu, _res = _translation(model, data, rotation(p.angle))
+    assert np.linalg.norm(p.translation - t_true) < np.linalg.norm(linear - t_true)
+    assert np.linalg.norm(p.translation - t_true) < 0.1 * rms
+
+
 def test_contour_groups_exact_without_occlusion():
     """On an exactly transformed contour the closed forms (Euclidean, similarity: 3L fits are
     similarity covariant) and the refined non-uniform estimate return the transformation."""

@@ -132,3 +132,18 @@ def test_every_shipped_example_reads():
     assert len(files) >= 10
     for f in files:
         read_configuration(f)
+
+
+@pytest.mark.parametrize(
+    "goal, message",
+    [
+        ("bracket |A B C| |C", "expected"),
+        ("bracket |A B Z|", "undeclared name 'Z'"),
+        ("bracket |A B l|", "l is a line, not a point"),
+        ("bracket |A B C D|", "brackets of 4 points in a 2D"),
+    ],
+)
+def test_bracket_goals_are_checked_when_read(goal, message):
+    with pytest.raises(InputError, match=re.escape(message)) as info:
+        parse_configuration(f"dimension 2\npoint A B C D\nline l\nprove {goal}\n", source="b.geo")
+    assert info.value.location.file == "b.geo" and info.value.location.line == 4

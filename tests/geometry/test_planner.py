@@ -254,3 +254,19 @@ def test_random_constraint_sets_never_crash_the_planner(data):
         return
     assert set(result.order) == {o.name for o in cfg.normalized.objects}
     assert jacobian_nullity(cfg, result.realization) >= result.free_parameters
+
+
+def test_equilateral_triangle_moves_to_a_prime_where_three_is_a_square():
+    from bracketalg.geometry.dof import SPLIT_PRIME
+
+    # sqrt(3) does not exist mod the default prime (Euler's criterion), so the apex has no
+    # coordinates there; the planner redoes the search mod SPLIT_PRIME
+    assert pow(3, (DEFAULT_PRIME - 1) // 2, DEFAULT_PRIME) == DEFAULT_PRIME - 1
+    cfg = parse_configuration(
+        "dimension 2\npoint A B C\nequal_distance A B A C\nequal_distance B A B C\n"
+    )
+    result = plan(cfg)
+    assert result.p == SPLIT_PRIME and result.free_parameters == 4
+    a, b, c = (tuple(int(x) for x in result.realization[n]) for n in "ABC")
+    d2 = lambda u, v: ((u[0] - v[0]) ** 2 + (u[1] - v[1]) ** 2) % SPLIT_PRIME  # noqa: E731
+    assert d2(a, b) == d2(a, c) == d2(b, c) != 0

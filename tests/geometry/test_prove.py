@@ -6,6 +6,8 @@ from fractions import Fraction
 from pathlib import Path
 
 import pytest
+from hypothesis import HealthCheck, given, settings
+from hypothesis import strategies as st
 
 from bracketalg.errors import InputError
 from bracketalg.geometry.config import read_configuration
@@ -109,3 +111,85 @@ def test_bad_goal_text_is_a_located_error():
     assert info.value.location.file == "<command line>"
     with pytest.raises(InputError):
         prove(cfg, "bracket |A B| |C")
+
+
+def test_prove_all_on_an_executor_matches_serial():
+    from concurrent.futures import ThreadPoolExecutor
+
+    cfg = read_configuration(EXAMPLES / "rectangle.geo")
+    goals = ["perpendicular A B A D", "perpendicular A C B D", "parallel A D B C"]
+    serial = prove_all(cfg, goals)
+    with ThreadPoolExecutor(max_workers=2) as ex:
+        parallel = prove_all(cfg, goals, executor=ex)
+    assert [r.holds for r in serial] == [r.holds for r in parallel] == [True, False, True]
+
+
+@pytest.mark.parametrize("name", sorted(p.name for p in EXAMPLES.glob("*.geo")))
+def test_every_hypothesis_holds_as_a_goal(name):
+    # a hypothesis is true on the configuration by definition: an oracle for every goal kind
+    from bracketalg.geometry.config import Goal
+
+    cfg = read_configuration(EXAMPLES / name)
+    prover = Prover(cfg)
+    for c in cfg.constraints:
+        res = prover.check(Goal(c.kind, c.args), exact=True)
+        assert res.holds, c
+
+
+def test_arcades_hypotheses_hold_probabilistically():
+    from bracketalg.geometry.config import Goal
+
+    cfg = read_configuration(EXAMPLES / "place_des_arcades.mpl")
+    prover = Prover(cfg)
+    assert all(prover.check(Goal(c.kind, c.args), exact=False).holds for c in cfg.constraints)
+
+
+_GOAL_KINDS = {"collinear": 3, "parallel": 4, "perpendicular": 4, "equal_distance": 4}
+
+
+@settings(max_examples=25, deadline=None, suppress_health_check=[HealthCheck.too_slow])
+@given(st.data())
+def test_exact_and_probabilistic_verdicts_agree(data):
+    # two different algorithms (symbolic reduction, evaluation at random instances) must agree
+    from bracketalg.errors import InfeasibleError as Infeasible
+    from bracketalg.errors import InputError as BadInput
+    from bracketalg.geometry.config import Configuration, Goal
+
+    n = data.draw(st.integers(3, 5))
+    objs = [(f"P{i}", "point") for i in range(n)] + [("l", "line")]
+    names = [o for o, _ in objs]
+    cons = []
+    for _ in range(data.draw(st.integers(1, 4))):
+        kind = data.draw(st.sampled_from(["on", "midpoint", "perpendicular", "parallel"]))
+        if kind == "on":
+            cons.append(("on", data.draw(st.sampled_from(names[:-1])), "l"))
+        elif kind == "midpoint":
+            cons.append(("midpoint", *data.draw(st.permutations(names[:-1]))[:3]))
+        else:
+            cons.append(
+                (kind, *data.draw(st.permutations(names[:-1]))[:4])
+                if n >= 4
+                else ("on", names[0], "l")
+            )
+    kind = data.draw(st.sampled_from(sorted(_GOAL_KINDS)))
+    args = data.draw(st.permutations(names[:-1]))[: _GOAL_KINDS[kind]]
+    if len(args) < _GOAL_KINDS[kind]:
+        return
+    try:
+        cfg = Configuration.build(2, objs, cons)
+        prover = Prover(cfg, seed=1)
+    except (BadInput, Infeasible):
+        return
+    goal = Goal(kind, tuple(args))
+    assert prover.check(goal, exact=True).holds == prover.check(goal, exact=False).holds
+
+
+def test_equilateral_triangle_goals():
+    from bracketalg.geometry.config import parse_configuration
+
+    cfg = parse_configuration(
+        "dimension 2\npoint A B C\nequal_distance A B A C\nequal_distance B A B C\n"
+    )
+    assert prove(cfg, "equal_distance C A C B", exact=True).holds
+    res = prove(cfg, "perpendicular A B A C")
+    assert not res.holds and res.counterexample["field"].startswith("GF(")  # no rational one

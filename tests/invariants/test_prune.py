@@ -16,7 +16,6 @@ import flint
 import pytest
 import sympy
 
-from bracketalg.algebra.groebner import TruncatedGroebner
 from bracketalg.algebra.linalg import nullspace_exact
 from bracketalg.errors import BracketalgError, InputError
 from bracketalg.invariants.forms import FormSystem
@@ -240,14 +239,28 @@ def test_catalog_fields_are_json_ready():
     assert isinstance(res, PruneResult)
 
 
-def test_groebner_engine_state_grows_degree_by_degree():
-    # the pruner's engine on I, J of the binary quartic: no S-pair of degree ≤ 5 survives the
-    # product criterion's absence, and J is new modulo (I)
-    spaces = kernel_spaces("binary", 4, 3)
-    gb = TruncatedGroebner(5, 6)
-    assert gb.insert([spaces[1].invariants[0].polynomial]) == [True]
-    assert gb.insert([spaces[2].invariants[0].polynomial]) == [True]
-    assert gb.degree == 3
+def test_groebner_engine_mod_p_matches_rationals_on_the_quintic_ideal():
+    # the ideal (I4, I8, I12) of the binary quintic: the truncated reduced basis over QQ,
+    # reduced mod p, is the basis computed mod p (p is a good prime for it)
+    from bracketalg.algebra.groebner import GB_PRIME, groebner_basis
+
+    gens = [g.polynomial for g in prune(kernel_spaces("binary", 5, 12), "linear").generators]
+    over_qq = groebner_basis(gens, 14, field="qq")
+    mod_p = groebner_basis(gens, 14)
+    expected = {
+        frozenset(
+            (e, int(c.p) * pow(int(c.q), -1, GB_PRIME) % GB_PRIME) for e, c in over_qq.terms(i)
+        )
+        for i in range(len(over_qq.elements))
+    }
+    assert {frozenset(mod_p.terms(i)) for i in range(len(mod_p.elements))} == expected
+    # membership: products of generators are in; a5^12 is not, since every invariant vanishes
+    # at the unstable form x^5 (coefficient point e_5) while a5^12 does not
+    assert mod_p.contains(gens[0] ** 3) and mod_p.contains(gens[0] * gens[1])
+    point = [0] * 5 + [1]
+    assert all(int(g(*point)) == 0 for g in gens)
+    a5 = gens[0].context().gens()[5]
+    assert not mod_p.contains(a5**12)
 
 
 def test_affine_invariants_of_the_quartic_curve_same_counts_with_both_pruners():
@@ -275,3 +288,22 @@ def test_executor_gives_the_same_result():
     with ThreadPoolExecutor(max_workers=2) as pool:
         parallel = prune(spaces, "linear", seed=5, executor=pool)
     assert parallel.flags == serial.flags
+
+
+def test_rational_input_polynomials_give_the_same_generators():
+    spaces = kernel_spaces("binary", 4, 6)
+    names = spaces[1].invariants[0].polynomial.context().names()
+    qq = flint.fmpq_mpoly_ctx.get(names, "degrevlex")
+
+    def scaled(f):
+        return qq.from_dict({e: flint.fmpq(int(c), 7) for e, c in f.to_dict().items()})
+
+    rational = [
+        DegreeSpace(s.degree, s.dimension,
+                    tuple(Invariant(i.degree, i.weight, None, scaled(i.polynomial))
+                          for i in s.invariants))
+        for s in spaces
+    ]  # fmt: skip
+    for method in ("linear", "groebner"):
+        res = prune(rational, method, group="projective")
+        assert res.flags == prune(spaces, method, group="projective").flags

@@ -18,6 +18,7 @@ is the absolute-value program (see :mod:`bracketalg.evaluators.optimize`), retur
 
 from __future__ import annotations
 
+import builtins
 import hashlib
 import importlib.util
 import keyword
@@ -55,14 +56,14 @@ C_LANES = 8  # rows per C vector statement (AVX-512 width; narrower targets spli
 # Never -ffast-math: reassociation would void the error bound; contraction into FMA is fine.
 C_FLAGS = ("-O2", "-march=native", "-ffp-contract=fast", "-fno-math-errno", "-shared", "-fPIC")
 
-# Names a generated module defines or uses; an invariant id must not shadow them.
-_RESERVED = frozenset({
-    "np", "numba", "ctypes", "os", "subprocess", "tempfile", "hashlib", "Path", "range", "len",
-    "float", "int", "tuple", "dict", "ValueError", "ImportError", "OSError", "evaluate",
-    "error_bound", "absolute", "SCHEMA", "FORM", "GROUP", "CATALOG_SHA256", "BACKEND",
-    "COEFFICIENTS", "INVARIANTS", "ABSOLUTE", "DEGREES", "WEIGHTS", "GAMMA", "OPS_BEFORE",
-    "OPS_AFTER", "BLOCK", "GENERATOR",
-})
+# Names a generated module defines or uses (and every builtin): an invariant id must not
+# shadow them.
+_RESERVED = frozenset(dir(builtins)) | {
+    "np", "numba", "ctypes", "os", "subprocess", "tempfile", "hashlib", "Path", "Fraction",
+    "evaluate", "error_bound", "absolute", "SCHEMA", "FORM", "GROUP", "CATALOG_SHA256",
+    "BACKEND", "COEFFICIENTS", "INVARIANTS", "ABSOLUTE", "DEGREES", "WEIGHTS", "GAMMA",
+    "OPS_BEFORE", "OPS_AFTER", "BLOCK", "GENERATOR",
+}
 _SYMBOL = re.compile(r"[A-Za-z0-9_\[\]()^*, |+\-\u03b1-\u03c9]{1,200}\Z")  # ASCII, Greek (ξ)
 
 
@@ -228,79 +229,6 @@ def _literal(c: int) -> str:
         raise InputError(f"integer coefficient {c} exceeds the float64 range") from exc
 
 
-def _kernel_numpy(fname: str, prog: Program, outs: Sequence[int]) -> list[str]:
-    """A numpy kernel over blocks of BLOCK rows (transposed into columns block by block, which
-    stays in cache), temporaries register-allocated to few buffers."""
-    live = prog.live_ops(outs)
-    compute = [i for i in live if prog.ops[i][0] in ("add", "sub", "mul")]
-    last_use: dict[int, int] = {}
-    for i in compute:
-        for a in prog.ops[i][1:]:
-            last_use[a] = i
-    writes: dict[int, list[int]] = {}
-    for j, k in enumerate(outs):
-        writes.setdefault(prog.outputs[k], []).append(j)
-    slot: dict[int, int] = {}
-    free: list[int] = []
-    nslots = 0
-    body: list[str] = []
-
-    def operand(i: int) -> str:
-        op = prog.ops[i]
-        if op[0] == "var":
-            return f"x{op[1]}"
-        if op[0] == "const":
-            return _literal(op[1])
-        return f"s{slot[i]}"
-
-    def write(node: int) -> None:
-        for j in writes.get(node, ()):
-            den = prog.denominators[outs[j]]
-            src = operand(node)
-            if den == 1:
-                body.append(f"        copy(y{j}, {src})")
-            else:
-                body.append(f"        div({src}, {_literal(den)}, y{j})")
-
-    for node in writes:
-        if prog.ops[node][0] in ("var", "const"):
-            write(node)
-    fn = {"add": "add", "sub": "sub", "mul": "mul"}
-    for i in compute:
-        kind, a, b = prog.ops[i]
-        for x in {a, b}:
-            if last_use.get(x) == i and x in slot:
-                free.append(slot[x])
-        if free:
-            slot[i] = free.pop()
-        else:
-            slot[i] = nslots
-            nslots += 1
-        body.append(f"        {fn[kind]}({operand(a)}, {operand(b)}, s{slot[i]})")
-        write(i)
-        if i not in last_use and i in writes:
-            free.append(slot[i])
-    used_vars = sorted({prog.ops[i][1] for i in live if prog.ops[i][0] == "var"})
-    nout = len(outs)
-    head = [f"def {fname}(C):",
-            "    add, sub, mul, div, copy = np.add, np.subtract, np.multiply, np.divide, np.copyto",
-            "    n = C.shape[0]",
-            f"    O = np.empty((n, {nout}))",
-            "    XB = np.zeros((C.shape[1], BLOCK))",
-            f"    YB = np.empty(({nout}, BLOCK))",
-            f"    T = np.empty(({max(nslots, 1)}, BLOCK))"]
-    if nslots:
-        names = ", ".join(f"s{k}" for k in range(nslots))
-        head.append(f"    {names}{',' if nslots == 1 else ''} = T")
-    head += [f"    x{v} = XB[{v}]" for v in used_vars]
-    head += [f"    y{j} = YB[{j}]" for j in range(nout)]
-    head += ["    for lo in range(0, n, BLOCK):",
-             "        hi = min(lo + BLOCK, n)",
-             "        XB[:, :hi - lo] = C[lo:hi].T  # a block transposes in cache"]
-    body.append("        O[lo:hi] = YB[:, :hi - lo].T")
-    return head + body + ["    return O", ""]
-
-
 def _scalar_body(prog: Program, outs: Sequence[int], c: bool) -> list[str]:
     """Per-row statements, constants inlined: numba, scalars of row ``i`` of column-major
     ``X``/``O``; C, vectors of LANES rows of row-major blocks (``ld``/``st``)."""
@@ -428,7 +356,10 @@ def _module_doc(plan: EvaluatorPlan, backend: str) -> list[str]:
         "constants and no subtractions (GAMMA[k] = g(1+g), g = d u/(1 - d u), d the rounding",
         "depth, u = 2**-53; no overflow or underflow).  The relative error is at most GAMMA[k]",
         "times the condition number M_k/|I_k|; ``evaluate(C, check=True)`` also returns a mask of",
-        "the entries whose bound exceeds rtol*|value| (results dominated by cancellation).",
+        "the entries whose bound exceeds rtol*|value| (results dominated by cancellation), and",
+        "``evaluate(C, refine=True, rtol=1e-13)`` recomputes their rows exactly (integer",
+        "arithmetic on the program _SLP, one final rounding): every entry then has relative",
+        "error <= about rtol.",
         '"""',
         "",
     ]
@@ -456,6 +387,98 @@ def _constants(plan: EvaluatorPlan, backend: str) -> list[str]:
     return lines
 
 
+_NUMPY_RUNTIME = '''
+
+def _schedule(nodes):
+    """The ops of _SLP that ``nodes`` need, in order, as (kind, a, b, slot) with operand
+    references (0, column) / (1, integer) / (2, slot); temporaries share BLOCK-row buffers
+    (a slot is reused once its value is dead).  Output j is copied out when computed."""
+    key = tuple(nodes)
+    if key in _SCHEDULES:
+        return _SCHEDULES[key]
+    need = [False] * len(_SLP)
+    for node in nodes:
+        need[node] = True
+    for i in range(len(_SLP) - 1, -1, -1):
+        if need[i] and _SLP[i][0] >= 2:
+            need[_SLP[i][1]] = need[_SLP[i][2]] = True
+    last = {}
+    for i, (kind, a, b) in enumerate(_SLP):
+        if need[i] and kind >= 2:
+            last[a] = last[b] = i
+    outputs = {}
+    for j, node in enumerate(nodes):
+        outputs.setdefault(node, []).append(j)
+    slot, free, steps, nslots = {}, [], [], 0
+
+    def ref(i):
+        kind, a, _ = _SLP[i]
+        return (kind, a) if kind < 2 else (2, slot[i])
+
+    for node, js in outputs.items():
+        if _SLP[node][0] < 2:
+            steps += [(-1, ref(node), j, None) for j in js]
+    for i, (kind, a, b) in enumerate(_SLP):
+        if not need[i] or kind < 2:
+            continue
+        ra, rb = ref(a), ref(b)
+        for x in {a, b}:
+            if last.get(x) == i and x in slot:
+                free.append(slot[x])
+        if free:
+            slot[i] = free.pop()
+        else:
+            slot[i], nslots = nslots, nslots + 1
+        steps.append((kind, ra, rb, slot[i]))
+        steps += [(-1, (2, slot[i]), j, None) for j in outputs.get(i, ())]
+        if i not in last:
+            free.append(slot[i])
+    _SCHEDULES[key] = steps, nslots
+    return steps, nslots
+
+
+def _kernel(nodes, dens, bound=False):
+    """Evaluate rows C (N x len(COEFFICIENTS)) block by block; ``bound``: the program of M
+    (absolute constants, sub -> add) -- the caller passes |C|."""
+    def kernel(C):
+        steps, nslots = _schedule(nodes)
+        n, nout = C.shape[0], len(nodes)
+        O = np.empty((n, nout))
+        XB = np.zeros((C.shape[1], BLOCK))
+        YB = np.empty((nout, BLOCK))
+        T = np.empty((max(nslots, 1), BLOCK))
+        ufunc = (None, None, np.add, np.add if bound else np.subtract, np.multiply)
+
+        def operand(r):
+            kind, v = r
+            if kind == 0:
+                return XB[v]
+            if kind == 1:
+                return float(abs(v) if bound else v)
+            return T[v]
+
+        ops = []
+        for kind, ra, rb, out in steps:
+            if kind < 0:  # output rb = value ra / denominator
+                ops.append((np.divide, operand(ra), float(dens[rb]), YB[rb]))
+            else:
+                ops.append((ufunc[kind], operand(ra), operand(rb), T[out]))
+        for lo in range(0, n, BLOCK):
+            hi = min(lo + BLOCK, n)
+            XB[:, :hi - lo] = C[lo:hi].T  # a block transposes in cache
+            for f, a, b, out in ops:
+                f(a, b, out)
+            O[lo:hi] = YB[:, :hi - lo].T
+        return O
+    return kernel
+
+
+_SCHEDULES = {}
+_k_all = _kernel(_OUT, _DEN)
+_k_bound = _kernel(_OUT, _DEN, bound=True)
+_k_absin = _kernel(_ABS_OUT, _ABS_DEN)
+'''
+
 _API = '''
 
 def _rows(C):
@@ -465,14 +488,52 @@ def _rows(C):
     return C
 
 
-def evaluate(C, check=False, rtol=1e-8):
-    """All invariants, shape (N, len(INVARIANTS)); with ``check=True`` also a boolean mask of
-    the entries whose error bound exceeds ``rtol * |value|`` (dominated by cancellation)."""
+def evaluate(C, check=False, rtol=1e-8, refine=False):
+    """All invariants, shape (N, len(INVARIANTS)).
+
+    ``check=True`` also returns a boolean mask of the entries whose error bound exceeds
+    ``rtol * |value|`` (dominated by cancellation); ``refine=True`` recomputes the rows of those
+    entries exactly (pure-Python integers) and rounds them once, so that every returned entry
+    has relative error at most about ``rtol`` (e.g. ``refine=True, rtol=1e-13``)."""
     X = _rows(C)
     values = _k_all(X)
-    if not check:
+    if not (check or refine):
         return values
-    return values, _bound(X) > rtol * np.abs(values)
+    flags = _bound(X) > rtol * np.abs(values)
+    if refine:
+        for i in np.flatnonzero(flags.any(axis=1)):
+            values[i] = _exact_row(X[i])
+    return (values, flags) if check else values
+
+
+def _exact_row(row):
+    """The selected invariants at one row, exactly, correctly rounded to float64.
+
+    Runs the straight-line program _SLP on dyadic numbers (m, k) = m * 2**k."""
+    val = []
+    for kind, a, b in _SLP:
+        if kind == 0:
+            p, q = float(row[a]).as_integer_ratio()
+            val.append((p, 1 - q.bit_length()))
+        elif kind == 1:
+            val.append((a, 0))
+        elif kind == 4:
+            (m1, k1), (m2, k2) = val[a], val[b]
+            val.append((m1 * m2, k1 + k2))
+        else:
+            (m1, k1), (m2, k2) = val[a], val[b]
+            k = min(k1, k2)
+            m1, m2 = m1 << (k1 - k), m2 << (k2 - k)
+            val.append((m1 + m2 if kind == 2 else m1 - m2, k))
+    out = []
+    for node, den in zip(_OUT, _DEN):
+        m, k = val[node]
+        exact = Fraction(m * 2**k) if k >= 0 else Fraction(m, 2**-k)
+        try:
+            out.append(float(exact / den))
+        except OverflowError:
+            out.append(float("inf") if m > 0 else float("-inf"))
+    return out
 
 
 def _bound(X):
@@ -504,15 +565,41 @@ def absolute(C):
 '''
 
 
-def _api(plan: EvaluatorPlan) -> list[str]:
+def _api(plan: EvaluatorPlan, numpy: bool = False) -> list[str]:
     need = sorted({p for _, fs in plan.absolute for p, _ in fs})
     col = {p: c for c, p in enumerate(need)}
     factors = tuple(tuple((col[p], e) for p, e in fs) for _, fs in plan.absolute)
-    lines = [f"_ABS_NEED = {tuple(need)!r}", f"_ABS_FACTORS = {factors!r}"]
+    prog = plan.program
+    code = {"var": 0, "const": 1, "add": 2, "sub": 3, "mul": 4}
+    flat: list[int] = []
+    for i, op in enumerate(prog.ops):
+        if op[0] in ("var", "const"):
+            flat += [code[op[0]], int(op[1]), 0]
+        else:  # operands as backward distances: short numbers
+            flat += [code[op[0]], i - op[1], i - op[2]]
+    sel = range(len(plan.outputs))
+    lines = [f"_ABS_NEED = {tuple(need)!r}", f"_ABS_FACTORS = {factors!r}", "", "",
+             "def _decode(data):",
+             '    """The program: (kind, a, b) with kind 0 input column a, 1 integer a, 2 add,',
+             '    3 sub, 4 mul of the earlier entries a, b (stored as backward distances)."""',
+             "    ops = []",
+             "    for i in range(0, len(data), 3):",
+             "        kind, a, b = data[i:i + 3]",
+             "        ops.append((kind, a, b) if kind < 2 else (kind, len(ops) - a, len(ops) - b))",
+             "    return tuple(ops)", "", "",
+             f"_SLP = _decode(({','.join(map(str, flat))},))",
+             f"_OUT = {tuple(prog.outputs[k] for k in sel)!r}",
+             f"_DEN = {tuple(prog.denominators[k] for k in sel)!r}",
+             f"_ABS_OUT = {tuple(prog.outputs[k] for k in need)!r}",
+             f"_ABS_DEN = {tuple(prog.denominators[k] for k in need)!r}"]
+    if numpy:
+        lines += _NUMPY_RUNTIME.splitlines()
     lines += _API.splitlines()
     multi = len(plan.outputs) > 1
     for k, o in enumerate(plan.outputs):
         kernel = f"_k_{k}" if multi else "_k_all"
+        if numpy and multi:
+            lines.append(f"{kernel} = _kernel(_OUT[{k}:{k + 1}], _DEN[{k}:{k + 1}])")
         facts = []
         if o.degree is not None:
             facts.append(f"degree {o.degree}")
@@ -590,12 +677,11 @@ def render(plan: EvaluatorPlan, backend: str = "numpy") -> dict[str, str]:
     lines = _module_doc(plan, backend)
     files: dict[str, str] = {}
     if backend == "numpy":
-        lines += ["import numpy as np", "", ""] + _constants(plan, backend)
-        for name, prog, outs in kernels:
-            lines += [""] + _kernel_numpy(name, prog, outs)
-        lines += _api(plan)
+        lines += ["from fractions import Fraction", "", "import numpy as np", "", ""]
+        lines += _constants(plan, backend) + _api(plan, numpy=True)
     elif backend == "numba":
-        lines += ["import numba", "import numpy as np", "", ""] + _constants(plan, backend)
+        lines += ["from fractions import Fraction", "", "import numba", "import numpy as np", "",
+                  ""] + _constants(plan, backend)
         lines += ["_CACHE = __file__.endswith('.py') and not __file__.startswith('<')", ""]
         for name, prog, outs in kernels:
             lines += [""] + _kernel_numba(name, prog, outs)
@@ -609,7 +695,8 @@ def render(plan: EvaluatorPlan, backend: str = "numpy") -> dict[str, str]:
         files["c"] = "\n".join(csrc)
         sha = hashlib.sha256(files["c"].encode()).hexdigest()
         lines += ["import ctypes", "import hashlib", "import os", "import subprocess",
-                  "import tempfile", "from pathlib import Path", "", "import numpy as np", "", ""]
+                  "import tempfile", "from fractions import Fraction", "from pathlib import Path",
+                  "", "import numpy as np", "", ""]
         lines += _constants(plan, backend)
         lines += _C_LOADER.format(sha=sha, flags=C_FLAGS).splitlines()
         for name, _, outs in kernels:
@@ -717,8 +804,9 @@ def load_evaluator(catalog_or_path: Catalog | str | os.PathLike, backend: str = 
 @dataclass(frozen=True, eq=False)
 class CompiledPolynomials:
     """A vectorised evaluator of several polynomials: ``f(X)`` maps (N, len(variables)) float64
-    rows to (N, len(names)).  ``f(X, check=True)`` also returns the cancellation mask and
-    :meth:`error_bound` the forward error bounds (see the module docstring)."""
+    rows to (N, len(names)).  ``f(X, check=True)`` also returns the cancellation mask,
+    ``f(X, refine=True, rtol=...)`` recomputes flagged rows exactly, and :meth:`error_bound`
+    gives the forward error bounds (see the module docstring)."""
 
     module: types.ModuleType
     plan: EvaluatorPlan
@@ -731,8 +819,8 @@ class CompiledPolynomials:
     def variables(self) -> tuple[str, ...]:
         return self.module.COEFFICIENTS
 
-    def __call__(self, X, check: bool = False, rtol: float = 1e-8):
-        return self.module.evaluate(X, check=check, rtol=rtol)
+    def __call__(self, X, check: bool = False, rtol: float = 1e-8, refine: bool = False):
+        return self.module.evaluate(X, check=check, rtol=rtol, refine=refine)
 
     def error_bound(self, X):
         return self.module.error_bound(X)

@@ -7,8 +7,9 @@ derived exactly by :mod:`bracketalg.evaluators.pose_derivation` and evaluated th
 generated code.  Each real root gives a candidate; the candidate whose rotated model leading
 form best matches the data's (rotation-invariant inner product) is kept.  An even-degree
 leading form cannot tell ``theta`` from ``theta + pi``: both are tried, the translation is
-solved from the degree n-1 coefficients (linear in t), and the better match of the lower-degree
-part -- or of the data points when they are given -- decides.
+solved from the degree n-1 coefficients (linear in t) and polished by the weighted least squares
+of all lower-degree coefficients, and the better match of the lower-degree part -- or of the data
+points when they are given -- decides.
 
 When the data are points, a Gauss-Newton refinement (``refine=True``) can polish the pose by
 minimizing ``sum f_model(T^-1 d_i)^2``: 3L fits approximate the distance, so this is a
@@ -44,6 +45,7 @@ DEFAULT_FIT_C = 0.2
 DEFAULT_STABILITY_THRESHOLD = 5.0  # rad per unit relative change: 1% moves theta ~3 deg
 CANDIDATE_MATCH_RATIO = 0.5  # candidates tried against the points: match >= this * best
 SCREEN_POINTS = 100  # data points used to tell candidates apart
+CONSTANT_TERM_WEIGHT = 0.01  # delta(0) of the thesis' weighted translation fit: least reliable
 
 
 @dataclass(frozen=True, eq=False)
@@ -257,6 +259,43 @@ def _translation(model: ImplicitPolynomial, data: ImplicitPolynomial, L: np.ndar
     return t, mu, rel
 
 
+def _weighted_translation(model, data, L, t0, mu, iterations: int = 6):
+    """The thesis' weighted least squares of the lower-degree coefficients (section 4.2.2).
+
+    Minimizes ``sum_d delta(d) |b_d - mu c_d(t)|^2 / |b_d|^2`` over degrees d < n, where
+    ``c(t)`` are the coefficients of ``model o T^-1``: each degree's residual is relative (the
+    blocks scale differently with units) and the constant term, which collects every
+    translation error, gets ``delta(0) = CONSTANT_TERM_WEIGHT``.  Gauss-Newton from ``t0``;
+    returns t and the norm of the weighted residual.
+    """
+    n = model.degree
+    g0 = model.transformed(L, np.zeros(2))
+    blocks = [d for d in range(n) if np.any(data.form(d))]
+    if not blocks:  # nothing below the leading form: no translation to see
+        return np.asarray(t0, dtype=float), 0.0
+    weights = {d: (CONSTANT_TERM_WEIGHT if d == 0 else 1.0) for d in blocks}
+
+    def residual(t):
+        c = g0.compose(np.eye(2), -np.asarray(t))
+        return np.concatenate([
+            np.sqrt(weights[d] * bombieri_weights(d)) * (data.form(d) - mu * c.form(d))
+            / _norm(data.form(d))
+            for d in blocks
+        ])
+
+    t = np.asarray(t0, dtype=float)
+    h = 1e-6 * (1.0 + np.max(np.abs(t)))
+    for _ in range(iterations):
+        r = residual(t)
+        J = np.stack([(residual(t + h * e) - residual(t - h * e)) / (2 * h) for e in np.eye(2)],
+                     axis=1)
+        step, *_ = np.linalg.lstsq(J, -r, rcond=None)
+        t = t + step
+        if np.max(np.abs(step)) < 1e-12 * (1.0 + np.max(np.abs(t))):
+            break
+    return t, float(np.linalg.norm(residual(t)))
+
+
 def _register_translation(
     model, pts, L, model_pts=None, iterations: int = 8, start=None, tol: float = 1e-9,
     target=None,
@@ -336,7 +375,8 @@ def estimate_pose(
     least half as well as the best) are told apart by the mean distance of the data points to
     the mapped model points (or to the model's zero set, through ``|f_model|``, when only the
     model polynomial is known), and the translation is registered on the model polynomial.
-    Without points the translation comes from the degree n-1 coefficients.  ``refine=True``
+    Without points the translation comes from the degree n-1 coefficients (linear), polished by
+    the thesis' weighted least squares over all lower-degree coefficients.  ``refine=True``
     polishes angle, translation and scales by Levenberg-Marquardt against ``refine_model``
     (default: a degree-``refine_degree`` 3L fit of the model points, or the model itself).
     """
@@ -396,7 +436,8 @@ def estimate_pose(
         R = np.array([[np.cos(th), -np.sin(th)], [np.sin(th), np.cos(th)]])
         L = R @ np.diag(scale)
         if data_pts is None:
-            t, _mu, score = _translation(model_p, data_p, L)
+            t, mu, _ = _translation(model_p, data_p, L)
+            t, score = _weighted_translation(model_p, data_p, L, t, mu)
         else:  # screening: a rough translation tells the candidates apart
             t = _register_translation(
                 model_p, sample, L, model_pts, iterations=3, tol=1e-3, target=target[::stride]

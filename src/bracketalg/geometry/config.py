@@ -290,6 +290,28 @@ def validate(config: Configuration) -> None:
         check_arguments(c.kind, c.args, kinds, config.dimension, c.location)
     for g in config.goals:
         check_arguments(g.kind, g.args, kinds, config.dimension, g.location, goal=True)
+        if g.kind == "bracket":
+            _check_bracket(g, kinds, config.dimension)
+
+
+def _check_bracket(goal: Goal, kinds: dict[str, str], dimension: int) -> None:
+    """A bracket goal parses, names declared points only, and has brackets of the right size."""
+    from bracketalg.geometry.brackets import parse_bracket_expression
+
+    expr = parse_bracket_expression(goal.text, goal.location)
+    for name in sorted(expr.points):
+        if kinds.get(name) != "point":
+            what = (
+                "undeclared name"
+                if name not in kinds
+                else f"{name} is a {kinds[name]}, not a point:"
+            )
+            raise InputError(f"{what} {name!r} in the bracket expression", goal.location)
+    if expr.dimension not in (None, dimension):
+        raise InputError(
+            f"brackets of {expr.dimension + 1} points in a {dimension}D configuration",
+            goal.location,
+        )
 
 
 # ----------------------------------------------------------------------------- .geo reader
@@ -405,6 +427,18 @@ def _parse_goal(rest: list[Token], head: Token, text: str, declared) -> Goal:
     args = _names(args_toks, "an object name")
     _check_located(kind_tok.text, args, args_toks, declared, kind_tok.location)
     return Goal(kind_tok.text, args, " ".join((kind_tok.text,) + args), kind_tok.location)
+
+
+def parse_goal_line(text: str, config: Configuration, source: str = "<string>") -> Goal:
+    """One goal statement (what follows ``prove``) against the objects of ``config``."""
+    toks = tokenize(text.strip(), source, _GEO_LEX)
+    if not toks:
+        raise InputError("expected a goal", SourceLocation(source, 1, 1))
+    head = Token("name", "prove", SourceLocation(source, 1, 1))
+    declared = {o.name: None for o in config.objects}
+    goal = _parse_goal([t for t in toks if t.kind != "nl"], head, text.strip(), declared)
+    check_arguments(goal.kind, goal.args, config.kinds, config.dimension, goal.location, goal=True)
+    return goal
 
 
 def parse_configuration(text: str, source: str = "<string>", format: str = "geo") -> Configuration:

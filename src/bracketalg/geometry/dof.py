@@ -32,6 +32,11 @@ import flint
 
 from bracketalg.geometry.config import Configuration, Constraint
 
+#: A 62-bit prime p = 1 mod 120: -1, 2, 3 and 5 are squares mod p, so scenes whose points
+#: need sqrt(2), sqrt(3), sqrt(5) or i (equilateral triangles, regular polygons) have points
+#: mod p.  The planner and the prover fall back on it when a point has none in their field.
+SPLIT_PRIME = 4611686018427387241
+
 
 def ncoords(kind: str, dimension: int) -> int:
     """Number of coordinates of an object of ``kind`` in ``dimension``."""

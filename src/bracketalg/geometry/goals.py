@@ -14,28 +14,14 @@ from typing import Any
 
 from bracketalg.errors import InputError
 from bracketalg.geometry.brackets import determinant, parse_bracket_expression
-from bracketalg.geometry.config import Configuration, Goal, check_arguments, parse_geo
+from bracketalg.geometry.config import Configuration, Goal, check_arguments, parse_goal_line
 from bracketalg.geometry.dof import constraint_equations
 
 
 def parse_goal(text: str, config: Configuration, source: str = "<command line>") -> Goal:
     """Read one goal in ``.geo`` syntax (``collinear A B C``, ``bracket |A B C| ...``) against
-    the objects of ``config``."""
-    decl = "\n".join(f"{o.kind} {o.name}" for o in config.objects if not o.auxiliary)
-    header = f"dimension {config.dimension}\n{decl}\n"
-    try:
-        goal = parse_geo(header + "prove " + text.strip() + "\n", source).goals[0]
-    except InputError as exc:  # re-locate on the goal text itself
-        loc = exc.location
-        if loc is not None and loc.line == header.count("\n") + 1:
-            loc = type(loc)(source, 1, max(1, loc.column - len("prove ")))
-        raise InputError(exc.message, loc) from None
-    return Goal(
-        goal.kind,
-        goal.args,
-        goal.text,
-        type(goal.location)(source, 1, 1) if goal.location else None,
-    )
+    the objects of ``config``; errors are located in ``text`` (line 1)."""
+    return parse_goal_line(text, config, source)
 
 
 def _homogeneous(v: Sequence) -> list:

@@ -21,10 +21,10 @@ from typing import Any
 import networkx as nx
 
 from bracketalg.algebra.linalg import DEFAULT_PRIME
-from bracketalg.errors import InfeasibleError
+from bracketalg.errors import InfeasibleError, InputError
 from bracketalg.geometry.config import Configuration, Constraint
-from bracketalg.geometry.dof import Analysis, Field, coordinate_names, ncoords
-from bracketalg.geometry.realize import analysis_of, place
+from bracketalg.geometry.dof import SPLIT_PRIME, Analysis, Field, coordinate_names, ncoords
+from bracketalg.geometry.realize import NO_POINT, analysis_of, place
 
 
 @dataclass(frozen=True)
@@ -206,7 +206,7 @@ class _Search:
         good = [v for v in cands if (kind,) + v not in self.seen]
         if not good:
             if not cands:
-                return f"{n}: no point of its solution set found in the field"
+                return f"{n}: {NO_POINT}"
             return (
                 f"{n} ({'; '.join(map(str, cons)) or 'free'}) coincides with "
                 f"{self.seen[(kind,) + cands[0]]} (degenerate component)"
@@ -264,8 +264,20 @@ def plan(
     Computations are exact over GF(p) (default) or over QQ (``p=None``).  ``prefer`` lists
     objects to try first whenever they are unbuilt (a hint the planner backs out of when it
     leads to a degenerate component); ``order`` imposes the whole order instead of searching.
+    When a point has no coordinates in GF(p) (a square root that does not exist mod p, as
+    sqrt(3) for an equilateral triangle mod some primes), the search is redone mod
+    :data:`~bracketalg.geometry.dof.SPLIT_PRIME`; ``Plan.p`` says which prime was used.
     Raises :class:`InfeasibleError` when no order with a non-degenerate realization is found.
     """
+    try:
+        return _plan(config, seed, p, prefer, order, max_backtracks)
+    except InfeasibleError as exc:
+        if p is None or p == SPLIT_PRIME or NO_POINT not in str(exc):
+            raise
+        return _plan(config, seed, SPLIT_PRIME, prefer, order, max_backtracks)
+
+
+def _plan(config, seed, p, prefer, order, max_backtracks) -> Plan:
     norm = config.normalized
     rng = random.Random(seed)
     search = _Search(norm, Field(p), rng, prefer)
@@ -273,8 +285,10 @@ def plan(
     if order is not None:
         missing = set(search.names) - set(order) - {o.name for o in norm.objects if o.auxiliary}
         if missing or len(set(order)) != len(order) or not set(order) <= set(search.names):
-            raise InfeasibleError(
-                f"the order must list every object once (missing: {sorted(missing)})"
+            unknown = sorted(set(order) - set(search.names))
+            raise InputError(
+                f"the order must list every object once (missing: {sorted(missing)}, "
+                f"unknown: {unknown})"
             )
         forced = list(order) + [o.name for o in norm.objects if o.auxiliary and o.name not in order]
         for n in forced:

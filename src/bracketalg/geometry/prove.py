@@ -20,6 +20,7 @@ from __future__ import annotations
 import random
 import time
 from collections.abc import Iterable, Sequence
+from concurrent.futures import Executor
 from dataclasses import dataclass
 
 import flint
@@ -28,12 +29,13 @@ import networkx as nx
 from bracketalg.algebra.linalg import PRIME_1_MOD_4
 from bracketalg.errors import InfeasibleError, TooExpensiveError
 from bracketalg.geometry.config import Configuration, Goal
-from bracketalg.geometry.dof import Field
+from bracketalg.geometry.dof import SPLIT_PRIME, Field
 from bracketalg.geometry.goals import goal_polynomials, parse_goal
 from bracketalg.geometry.planner import Plan
 from bracketalg.geometry.planner import plan as make_plan
-from bracketalg.geometry.realize import realize_order
+from bracketalg.geometry.realize import NO_POINT, realize_order
 from bracketalg.geometry.reductor import I_UNIT, ReductorSet, pseudo_remainder
+from bracketalg.parallel import map_unordered
 
 
 @dataclass(frozen=True)
@@ -80,20 +82,32 @@ class Prover:
         self.plan = plan if plan is not None else make_plan(config, seed=seed)
         self.reductor = ReductorSet(config, self.plan)
         self.norm = self.plan.config
-        self.field = Field(p)
-        self.i_unit = flint.nmod(p - 1, p).sqrt()
+        self._set_prime(p)
         self._rng = random.Random(seed)
-        self._instances: list[dict] = []
+        self._graph = None
 
     def goal(self, goal: Goal | str) -> Goal:
         return parse_goal(goal, self.config) if isinstance(goal, str) else goal
 
     def instances(self, count: int) -> list[dict]:
         """``count`` random instances mod p, drawn once (seeded) and shared by all goals: each
-        goal's failure bound holds for it individually."""
+        goal's failure bound holds for it individually.  When a point has no coordinates mod
+        p, the prover moves to :data:`~bracketalg.geometry.dof.SPLIT_PRIME`."""
         while len(self._instances) < count:
-            self._instances.append(realize_order(self.norm, self.plan.order, self.field, self._rng))
+            try:
+                inst = realize_order(self.norm, self.plan.order, self.field, self._rng)
+            except InfeasibleError as exc:
+                if self.p == SPLIT_PRIME or NO_POINT not in str(exc):
+                    raise
+                self._set_prime(SPLIT_PRIME)
+                continue
+            self._instances.append(inst)
         return self._instances[:count]
+
+    def _set_prime(self, p: int) -> None:
+        self.p, self.field = p, Field(p)
+        self.i_unit = flint.nmod(p - 1, p).sqrt()
+        self._instances = []
 
     def check(
         self,
@@ -124,7 +138,7 @@ class Prover:
                         "a generic instance violates the goal",
                     )
         polys = goal_polynomials(self.norm, goal, self.reductor.symbols, self.reductor.gens[I_UNIT])
-        polys = [self.reductor._poly(q) for q in polys]
+        polys = [self.reductor.as_poly(q) for q in polys]
         degree = max((self.reductor.degree_bound(q) for q in polys), default=0)
         implicit = any(r.kind == "implicit" for r in self.reductor.rules.values())
         bound = min(1.0, (max(degree, 1) / self.p) ** trials)
@@ -203,7 +217,9 @@ class Prover:
         )
 
     def _ancestors_conditions(self, goal: Goal) -> tuple[str, ...]:
-        g = self.plan.graph()
+        if self._graph is None:
+            self._graph = self.plan.graph()
+        g = self._graph
         names = set(goal.args) or {n for n in self.plan.order if self.norm.kind_of(n) == "point"}
         if goal.kind == "bracket":
             from bracketalg.geometry.brackets import parse_bracket_expression
@@ -274,6 +290,11 @@ def prove(
     return Prover(config, plan=plan, seed=seed).check(goal, trials=trials, exact=exact)
 
 
+def _check_one(job: tuple) -> ProofResult:
+    config, goal, seed, trials, exact = job
+    return prove(config, goal, seed=seed, trials=trials, exact=exact)
+
+
 def prove_all(
     config: Configuration,
     goals: Iterable[Goal | str] | None = None,
@@ -281,8 +302,19 @@ def prove_all(
     seed: int = 0,
     trials: int = 2,
     exact: bool | str = "auto",
+    executor: Executor | None = None,
 ) -> list[ProofResult]:
-    """Check several goals (default: the file's ``prove`` lines) sharing one reductor set."""
-    prover = Prover(config, seed=seed)
+    """Check several goals (default: the file's ``prove`` lines), in order.
+
+    Serially they share one reductor set; with an ``executor`` each goal is a job of its own
+    (each worker builds the set again: worth it when exact reductions dominate).
+    """
     todo: Sequence = list(config.goals if goals is None else goals)
-    return [prover.check(g, trials=trials, exact=exact) for g in todo]
+    if executor is None:
+        prover = Prover(config, seed=seed)
+        return [prover.check(g, trials=trials, exact=exact) for g in todo]
+    jobs = [(config, g, seed, trials, exact) for g in todo]
+    out: list[ProofResult | None] = [None] * len(jobs)
+    for i, res in map_unordered(_check_one, jobs, executor):
+        out[i] = res
+    return out  # type: ignore[return-value]

@@ -21,6 +21,9 @@ from bracketalg.errors import InfeasibleError
 from bracketalg.geometry.config import Configuration, Constraint
 from bracketalg.geometry.dof import Analysis, Field, Form, analyze, ncoords, object_equations
 
+#: The failure when a quadratic has no root in the field (another prime may have one).
+NO_POINT = "no point of its solution set in the field"
+
 
 def form_value(f: Form, xs: Sequence) -> Any:
     """The value of a :class:`Form` at ``xs``."""
@@ -186,7 +189,7 @@ def realize_order(
             good = [v for v in cands if (kind,) + v not in seen]
             if not good:
                 last = (
-                    f"{name}: no point of its solution set in the field"
+                    f"{name}: {NO_POINT}"
                     if not cands
                     else f"{name} coincides with {seen[(kind,) + cands[0]]}"
                 )

@@ -233,12 +233,12 @@ class ReductorSet:
                 )
         return [value.get(x, 0) for x in names]
 
-    def _poly(self, x):
+    def as_poly(self, x):
+        """``x`` (an integer or a polynomial of the ring) as an ``fmpz_mpoly`` of the ring."""
         return x + self.ctx.constant(0) if not isinstance(x, flint.fmpz_mpoly) else x
 
     def _rule(self, name: str, cons: list[Constraint]) -> Rule:
         cfg, an = self.config, self.plan.objects[name].analysis
-        cfg.kind_of(name)
         xs_names = self.coords[name]
         n = len(xs_names)
         if not cons:
@@ -259,19 +259,19 @@ class ReductorSet:
                     rows.append(f * sphere_q - sphere * f.coefficient((0, 0)))
         sel = [rows[i] for i in an.rows]
         piv, free = list(an.pivots), list(an.free)
-        a_piv = [[self._poly(r.coefficient((j,))) for j in piv] for r in sel]
+        a_piv = [[self.as_poly(r.coefficient((j,))) for j in piv] for r in sel]
         x_free = [self.gens[xs_names[f]] for f in free]
         rhs = []
         for r in sel:
-            total = -self._poly(r.coefficient(()))
+            total = -self.as_poly(r.coefficient(()))
             for f, xf in zip(free, x_free, strict=False):
                 total = total - r.coefficient((f,)) * xf
             rhs.append(total)
-        den = self._poly(_det(a_piv))
+        den = self.as_poly(_det(a_piv))
         nums = []
         for j in range(len(piv)):
             m = [row[:j] + [rhs[i]] + row[j + 1 :] for i, row in enumerate(a_piv)]
-            nums.append(self._poly(_det(m)))
+            nums.append(self.as_poly(_det(m)))
         g = den
         for x in nums:
             g = g.gcd(x)
@@ -291,7 +291,7 @@ class ReductorSet:
             values[f] = den * xf
         q = self.ctx.constant(0)
         for key, c in sphere.terms.items():
-            term = self._poly(c) * den ** (2 - len(key))
+            term = self.as_poly(c) * den ** (2 - len(key))
             for i in key:
                 term = term * values[i]
             q = q + term
@@ -555,15 +555,14 @@ def _bound(poly, bounds: dict[int, tuple[int, int]]) -> tuple[int, int]:
     with the given bounds (common denominator prod d_j^{max e_j})."""
     if poly == 0 or (hasattr(poly, "is_constant") and poly.is_constant()):
         return 0, 0
-    degs = [int(d) for d in poly.degrees()]
-    top = {i: d for i, d in enumerate(degs) if d}
-    den = sum(d * bounds[i][1] for i, d in top.items())
+    top = [(i, int(d)) for i, d in enumerate(poly.degrees()) if d]
+    den = sum(d * bounds[i][1] for i, d in top)
     num = 0
     for exps in poly.monoms():
-        exps = [int(e) for e in exps]
-        s = sum(
-            e * bounds[i][0] + (top[i] - e) * bounds[i][1] for i, e in enumerate(exps) if i in top
-        )
+        s = 0
+        for i, d in top:
+            e = int(exps[i])
+            s += e * bounds[i][0] + (d - e) * bounds[i][1]
         num = max(num, s)
     return num, den
 

@@ -31,8 +31,8 @@ For the affine group the translations form an ideal, so ``D_k1`` and the raising
 gl_{k-1} suffice on the monomials of gl_{k-1}-weight (w, …, w); for the Euclidean group
 ``R_{i,i+1}`` and ``D_k1`` generate the Lie algebra, and since rotations keep and translations
 raise the scaling degree ``h = Σ_{i<k} (x_i-weight)``, every invariant splits into invariants
-homogeneous in h, so each h is treated separately.  (In each case the generators generate
-the annihilating part of the Lie algebra, since their brackets give the rest.)  Where the swap
+homogeneous in h, so each h is treated separately.  (A vector killed by two operators is
+killed by their bracket, and the brackets of these generators span the rest.)  Where the swap
 x_1 ↔ x_2 (det −1) lies in the group, invariants of weight w are (−1)^w-eigenvectors of it,
 so the search runs on that eigenspace (about half the monomials).  The common kernel is
 computed in two stages: the kernel of one operator block by block (the connected components
@@ -90,7 +90,7 @@ def polarization(system: FormSystem, i: int, j: int) -> Derivation:
     """``D_ij`` (0-based ``i, j``): the coefficient derivation of ``f ↦ x_i ∂f/∂x_j``."""
     k = system.nvars
     if not (0 <= i < k and 0 <= j < k):
-        raise InputError(f"operator indices must lie in 1..{k}")
+        raise InputError(f"operator indices must lie in 0..{k - 1}")
     index = {(f.prefix, e): n for n, (f, e) in enumerate(
         (f, e) for f in system.forms for e in f.exponents)}
     terms = []
@@ -650,7 +650,7 @@ class KernelSpace:
     (exact, primitive) or ``nmod_mpoly`` (mod ``modulus``) polynomials, or is empty when
     only the dimension was asked for.  A mod-p dimension is an upper bound of the rational
     one, equal unless p divides a non-zero minor of the operator matrices; ``exact=True``
-    computes over QQ."""
+    computes over QQ.  ``monomials`` counts the monomials of the weight spaces searched."""
 
     group: str
     degree: int | tuple[int, ...]

@@ -50,6 +50,7 @@ from bracketalg.algebra.linalg import (
     rank_exact,
     rref_mod_p,
 )
+from bracketalg.algebra.polynomials import primitive_integer_polynomial
 from bracketalg.errors import BracketalgError, InputError
 from bracketalg.parallel import map_unordered
 
@@ -160,10 +161,20 @@ def _evaluate_job(job):
     return [int(poly(*pt)) for pt in points]
 
 
+def _integral(poly):
+    """A rational polynomial's primitive integer multiple (spans and ranks do not change)."""
+    if isinstance(poly, flint.fmpq_mpoly):
+        ctx = flint.fmpz_mpoly_ctx.get(poly.context().names(), "degrevlex")
+        return primitive_integer_polynomial(poly, ctx)
+    return poly
+
+
 def evaluate_at_points(
     polys: Sequence, points: Sequence[Sequence[int]], executor: Executor | None = None
 ) -> list[list[int]]:
-    """Exact integer values ``[[f(pt) for pt in points] for f in polys]``."""
+    """Exact integer values ``[[f(pt) for pt in points] for f in polys]`` (rational polynomials
+    are replaced by their primitive integer multiples)."""
+    polys = [_integral(f) for f in polys]
     if executor is None or not polys:
         return [[int(f(*pt)) for pt in points] for f in polys]
     nvars = polys[0].context().nvars()
@@ -619,6 +630,7 @@ def algebraically_independent(
     ech = IncrementalEchelon(ncols=nvars, p=p)
     out = []
     for k, f in enumerate(polys):
+        f = _integral(f)
         grad = [int(f.derivative(j)(*pt)) % p for j in range(nvars)]
         if ech.add(grad):
             out.append(k)

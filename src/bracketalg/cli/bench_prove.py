@@ -1,0 +1,50 @@
+"""``bracketalg bench-prove FILE...``: prove every problem of AlphaGeometry problem files."""
+
+from __future__ import annotations
+
+import json
+
+from bracketalg.geometry.formats.alphageometry import bench_problems, read_problems, summarize
+from bracketalg.parallel import make_executor
+
+
+def register(subparsers) -> None:
+    p = subparsers.add_parser(
+        "bench-prove",
+        help="prove the problems of AlphaGeometry problem files and tabulate the results",
+        description="For each file: problems, proved, refuted (a goal false: a reading error "
+        "on our side), unsupported (with the constructions), undecided, timed out, and the "
+        "median/max seconds of the proved problems.",
+    )
+    p.add_argument("files", nargs="+", metavar="FILE", help="problem file (name line, problem line)")
+    p.add_argument("--timeout", type=float, default=10.0, help="seconds per problem (0: none)")
+    p.add_argument("--workers", type=int, default=1, help="worker processes")
+    p.add_argument("--seed", type=int, default=0, help="seed of the random instances")
+    p.add_argument("--json", action="store_true", help="print per-problem results as JSON")
+    p.set_defaults(func=run)
+
+
+def run(args) -> int:
+    report = {}
+    with make_executor("processes", args.workers) as ex:
+        for f in args.files:
+            results = bench_problems(
+                read_problems(f, strict=False), timeout=args.timeout or None, seed=args.seed, executor=ex
+            )
+            report[f] = {"summary": summarize(results), "problems": [r.to_json() for r in results]}
+    if args.json:
+        print(json.dumps({"files": report, "seed": args.seed}, indent=1))
+        return 0
+    head = ("file", "problems", "proved", "refuted", "unsupported", "undecided", "timeout",
+            "median s", "max s")
+    print(" | ".join(head))
+    for f, r in report.items():
+        s = r["summary"]
+        med, mx = s["median_seconds"], s["max_seconds"]
+        row = [f] + [str(s[k]) for k in head[1:7]]
+        row += [f"{med:.3f}" if med is not None else "-", f"{mx:.3f}" if mx is not None else "-"]
+        print(" | ".join(row))
+        if s["unsupported_constructions"]:
+            what = ", ".join(f"{k} ({v})" for k, v in s["unsupported_constructions"].items())
+            print(f"    unsupported: {what}")
+    return 0

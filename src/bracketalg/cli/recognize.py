@@ -1,0 +1,134 @@
+"""``bracketalg recognize build|query|plot``: shape recognition by absolute affine invariants."""
+
+from __future__ import annotations
+
+import json
+from pathlib import Path
+
+from bracketalg.datasets import read_points
+from bracketalg.errors import InputError
+from bracketalg.evaluators.fitting import METHODS
+from bracketalg.evaluators.recognize import (
+    CLASSIFIERS,
+    DEFAULT_CATALOGS,
+    DEFAULT_DROP,
+    ShapeIndex,
+    affine_queries,
+    confusion_matrix,
+    dataset_shapes,
+    directory_shapes,
+)
+
+DATASETS = ("glyphs", "horse", "animal-mnist")
+
+
+def register(subparsers) -> None:
+    p = subparsers.add_parser(
+        "recognize", help="shape recognition in invariant space",
+        description="Index labelled contours by absolute affine invariants of fitted implicit "
+        "polynomials (Civi's thesis, section 3.3) and classify new contours.")
+    sub = p.add_subparsers(dest="action", metavar="ACTION", required=True)
+
+    b = sub.add_parser("build", help="build an index from a directory of CSV contours or a "
+                       "bundled dataset")
+    src = b.add_mutually_exclusive_group(required=True)
+    src.add_argument("directory", nargs="?", help="DIR/*.csv (class = file name) or "
+                     "DIR/CLASS/*.csv (class = sub-directory)")
+    src.add_argument("--dataset", choices=DATASETS)
+    b.add_argument("-o", "--output", required=True, help="index file to write (.npz)")
+    b.add_argument("--catalog", action="append", default=None,
+                   help=f"affine catalog(s) to use (repeatable; default {DEFAULT_CATALOGS})")
+    b.add_argument("--method", choices=METHODS, default="3l-whitened")
+    b.add_argument("--augment", type=int, default=30,
+                   help="random affine images per shape (default 30)")
+    b.add_argument("--drop", type=float, default=DEFAULT_DROP,
+                   help="augmented images lose a random arc of up to this fraction "
+                   f"(default {DEFAULT_DROP})")
+    b.add_argument("--seed", type=int, default=0)
+    b.add_argument("--fonts", help="glyphs: comma-separated font names")
+    b.add_argument("--per-class", type=int, default=10, help="animal-mnist: images per class")
+    b.set_defaults(func=run)
+
+    q = sub.add_parser("query", help="classify a contour (CSV)")
+    q.add_argument("index")
+    q.add_argument("points", help="CSV contour, one x,y per line")
+    q.add_argument("--classifier", choices=CLASSIFIERS, default="mahalanobis")
+    q.add_argument("-k", type=int, default=1, help="neighbours for knn")
+    q.add_argument("--top", type=int, default=5, help="classes listed (default 5)")
+    q.add_argument("--json", action="store_true")
+    q.set_defaults(func=run)
+
+    g = sub.add_parser("plot", help="draw the invariant space, the fits or a confusion matrix")
+    g.add_argument("index")
+    g.add_argument("-o", "--output", required=True, help="PNG file")
+    g.add_argument("--kind", choices=("scatter", "zero-sets", "confusion"), default="scatter")
+    g.add_argument("--features", default="0,1", help="scatter: two feature columns")
+    g.add_argument("--classes", help="comma-separated classes to draw (default: the first 12)")
+    g.add_argument("--classifier", choices=CLASSIFIERS, default="mahalanobis")
+    g.add_argument("--queries", type=int, default=5,
+                   help="confusion: random affine queries per shape (default 5)")
+    g.add_argument("--seed", type=int, default=1)
+    g.set_defaults(func=run)
+
+
+def run(args) -> int:
+    return {"build": _build, "query": _query, "plot": _plot}[args.action](args)
+
+
+def _build(args) -> int:
+    if args.dataset:
+        fonts = None if not args.fonts else [f.strip() for f in args.fonts.split(",")]
+        shapes = dataset_shapes(args.dataset, fonts=fonts, per_class=args.per_class)
+    else:
+        shapes = directory_shapes(args.directory)
+    index = ShapeIndex.build(shapes, args.catalog or DEFAULT_CATALOGS, method=args.method,
+                             augment=args.augment, drop=args.drop, seed=args.seed)
+    path = index.save(args.output)
+    print(f"indexed {len(index.points)} shapes in {len(index.classes)} classes "
+          f"({len(index.features)} samples, {index.features.shape[1]} features) -> {path}")
+    return 0
+
+
+def _query(args) -> int:
+    index = ShapeIndex.load(args.index)
+    decision = index.classify(read_points(args.points), args.classifier, args.k)
+    ranked = sorted(decision.scores.items(), key=lambda kv: kv[1])[: max(args.top, 1)]
+    if args.json:
+        out = decision.to_json_dict()
+        out.update(classifier=args.classifier, index=str(args.index),
+                   scores=dict(ranked))
+        print(json.dumps(out, indent=1))
+    else:
+        print(f"{decision.label}  (score {decision.score:.4g}, margin {decision.margin:.4g}, "
+              f"{args.classifier})")
+        for name, score in ranked:
+            print(f"  {score:12.4g}  {name}")
+    return 0
+
+
+def _plot(args) -> int:
+    from bracketalg.evaluators import plots
+
+    index = ShapeIndex.load(args.index)
+    classes = None if not args.classes else [c.strip() for c in args.classes.split(",")]
+    if args.kind == "scatter":
+        try:
+            cols = tuple(int(c) for c in args.features.split(","))
+        except ValueError:
+            raise InputError(f"--features takes two integers, got {args.features!r}") from None
+        if len(cols) != 2:
+            raise InputError(f"--features takes two integers, got {args.features!r}")
+        path = plots.plot_invariant_space(index, args.output, cols, classes)
+    elif args.kind == "zero-sets":
+        shapes = None
+        if classes is not None:
+            wanted = {index.classes.index(c) for c in classes if c in index.classes}
+            shapes = [k for k, c in enumerate(index.shape_class) if c in wanted]
+        path = plots.plot_zero_sets(index, args.output, shapes)
+    else:
+        queries = affine_queries(index, args.queries, seed=args.seed)
+        M = confusion_matrix(index, queries, args.classifier)
+        path = plots.plot_confusion(M, index.classes, args.output,
+                                    f"random affine images, {args.classifier}")
+    print(f"wrote {Path(path)}")
+    return 0

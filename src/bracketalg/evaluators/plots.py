@@ -1,0 +1,126 @@
+"""Pictures of a shape index (matplotlib, written as PNG): the invariant-space clouds of the
+classes (thesis figures 3.3-3.4), the fitted zero sets over the data (figure 3.2) and a
+confusion matrix."""
+
+from __future__ import annotations
+
+import io
+import os
+from collections.abc import Sequence
+from pathlib import Path
+
+import numpy as np
+
+from bracketalg.errors import InputError
+from bracketalg.fileio import atomic_write_bytes
+
+
+def _figure(*args, **kwargs):
+    import matplotlib
+
+    matplotlib.use("Agg")  # files only: never open a window
+    import matplotlib.pyplot as plt
+
+    return plt, plt.figure(*args, **kwargs)
+
+
+def _save(plt, fig, path: str | os.PathLike) -> Path:
+    buf = io.BytesIO()
+    fig.savefig(buf, format="png", dpi=110, bbox_inches="tight")
+    plt.close(fig)
+    return atomic_write_bytes(path, buf.getvalue())
+
+
+def _pick(index, classes: Sequence[str] | None, limit: int) -> list[int]:
+    if classes is None:
+        return list(range(min(limit, len(index.classes))))
+    pos = {c: i for i, c in enumerate(index.classes)}
+    unknown = [c for c in classes if c not in pos]
+    if unknown:
+        raise InputError(f"classes not in the index: {unknown}")
+    return [pos[c] for c in classes]
+
+
+def plot_invariant_space(index, path: str | os.PathLike, features: tuple[int, int] = (0, 1),
+                         classes: Sequence[str] | None = None, limit: int = 12) -> Path:
+    """Scatter of two feature columns, one colour per class (each class a cloud of its shape's
+    random affine images); the class' enclosing ellipse (Khachiyan) is drawn around it."""
+    i, j = features
+    D = index.features.shape[1]
+    if not (0 <= i < D and 0 <= j < D and i != j):
+        raise InputError(f"features must be two distinct columns in 0..{D - 1}")
+    picked = _pick(index, classes, limit)
+    plt, fig = _figure(figsize=(6.5, 5.5))
+    ax = fig.add_subplot()
+    cmap = plt.get_cmap("tab20")
+    names = index.feature_names
+    cs, As = index.ellipsoids
+    t = np.linspace(0, 2 * np.pi, 200)
+    scale = index.scale[[i, j]]
+    for n, k in enumerate(picked):
+        Z = index.features[index.sample_class == k][:, [i, j]]
+        colour = cmap(n % 20)
+        ax.scatter(Z[:, 0], Z[:, 1], s=6, color=colour, label=index.classes[k], alpha=0.7)
+        # the 2D shadow of the class ellipsoid: its projection has shape matrix (A^-1)_{ij}
+        S = np.linalg.inv(As[k])[np.ix_([i, j], [i, j])]
+        w, V = np.linalg.eigh(S)
+        ring = (V * np.sqrt(np.maximum(w, 0))) @ np.stack([np.cos(t), np.sin(t)])
+        ax.plot((cs[k][[i, j]][:, None] + ring)[0] * scale[0],
+                (cs[k][[i, j]][:, None] + ring)[1] * scale[1], color=colour, lw=0.8)
+    ax.set_xlabel(names[i])
+    ax.set_ylabel(names[j])
+    ax.set_title("absolute affine invariants under random affine maps")
+    ax.legend(fontsize=7, markerscale=2, loc="best", ncol=2)
+    return _save(plt, fig, path)
+
+
+def plot_zero_sets(index, path: str | os.PathLike, shapes: Sequence[int] | None = None,
+                   limit: int = 12) -> Path:
+    """The data of each indexed shape (dots) and the zero set of its fitted polynomial."""
+    picked = list(range(min(limit, len(index.points)))) if shapes is None else list(shapes)
+    if not picked or not all(0 <= k < len(index.points) for k in picked):
+        raise InputError(f"shapes must be indices in 0..{len(index.points) - 1}")
+    cols = min(4, len(picked))
+    rows = -(-len(picked) // cols)
+    plt, fig = _figure(figsize=(3 * cols, 3 * rows))
+    for n, k in enumerate(picked):
+        ax = fig.add_subplot(rows, cols, n + 1)
+        pts = index.points[k]
+        poly = index.base_polynomial(k)
+        lo, hi = pts.min(axis=0), pts.max(axis=0)
+        pad = 0.25 * (hi - lo).max()
+        bounds = np.stack([lo - pad, hi + pad], axis=1)
+        ax.plot(pts[:, 0], pts[:, 1], ".", ms=1.5, color="0.5")
+        for line in poly.zero_set(bounds, resolution=200):
+            ax.plot(line[:, 0], line[:, 1], color="C3", lw=1.2)
+        ax.set_xlim(*bounds[0])
+        ax.set_ylim(*bounds[1])
+        ax.set_aspect("equal")
+        ax.set_xticks([])
+        ax.set_yticks([])
+        ax.set_title(index.classes[int(index.shape_class[k])], fontsize=8)
+    fig.suptitle(f"degree-{index.base_polynomial(picked[0]).degree} fits "
+                 f"({index.settings.get('method', '')})")
+    return _save(plt, fig, path)
+
+
+def plot_confusion(matrix, classes: Sequence[str], path: str | os.PathLike,
+                   title: str = "confusion matrix") -> Path:
+    """Row-normalised confusion matrix (rows: true class, columns: decision)."""
+    M = np.asarray(matrix, dtype=float)
+    if M.shape != (len(classes), len(classes)):
+        raise InputError(f"a confusion matrix of {len(classes)} classes is square, got {M.shape}")
+    R = M / np.maximum(M.sum(axis=1, keepdims=True), 1)
+    size = min(14, 2 + 0.3 * len(classes))
+    plt, fig = _figure(figsize=(size, size * 0.9))
+    ax = fig.add_subplot()
+    im = ax.imshow(R, cmap="Blues", vmin=0, vmax=1)
+    if len(classes) <= 40:
+        ax.set_xticks(range(len(classes)), classes, rotation=90, fontsize=7)
+        ax.set_yticks(range(len(classes)), classes, fontsize=7)
+    ax.set_xlabel("decision")
+    ax.set_ylabel("true class")
+    acc = np.trace(M) / max(M.sum(), 1)
+    ax.set_title(f"{title} (accuracy {acc:.3f}, {int(M.sum())} queries)")
+    fig.colorbar(im, ax=ax, fraction=0.046)
+    return _save(plt, fig, path)

@@ -1,0 +1,262 @@
+"""AlphaGeometry problems: reader, construction translations, goals, prover verdicts.
+
+Oracles: the predicates that ag_defs.txt asserts for each construction (its 4th line),
+evaluated exactly mod p on random instances of our translation; numeric angles and lengths
+(numpy) for the bracket forms of eqangle / eqratio / simtri; random instances for refutations.
+"""
+
+from __future__ import annotations
+
+import cmath
+import math
+import random
+import re
+
+import flint
+import pytest
+
+from bracketalg.algebra.linalg import PRIME_1_MOD_4
+from bracketalg.errors import InputError
+from bracketalg.geometry.brackets import parse_bracket_expression
+from bracketalg.geometry.formats.alphageometry import (
+    CONSTRUCTIONS,
+    UNSUPPORTED,
+    Problem,
+    bench_problems,
+    eqangle_bracket,
+    eqratio_bracket,
+    make_prover,
+    parse_problem,
+    parse_problems,
+    prove_problem,
+    read_problems,
+    simtri_bracket,
+    summarize,
+    translate,
+)
+from bracketalg.geometry.goals import goal_polynomials
+
+DSL = "benchmarks/alphageometry-dsl"
+
+
+def _definitions(shared_dir) -> dict[str, list[str]]:
+    """ag_defs.txt: name -> its 5 lines (signature, dependencies, preconditions, predicates,
+    numeric sketch)."""
+    lines = (shared_dir / DSL / "ag_defs.txt").read_text().split("\n")
+    out, i = {}, 0
+    while i < len(lines):
+        if not lines[i].strip():
+            i += 1
+            continue
+        block = [ln.rstrip() for ln in lines[i : i + 5]]  # the 2nd line may be blank
+        out[block[0].split()[0]] = block
+        i += 5
+    return out
+
+
+def _predicates(line: str) -> list[str]:
+    """The predicates of a definition's 4th line (``x : cong x a x b, ...; y : ...``)."""
+    out = []
+    for part in line.split(";"):
+        body = part.split(":", 1)[1] if ":" in part else part
+        out.extend(p.strip() for p in body.split(",") if p.strip())
+    return out
+
+
+def _problem_for(lines: list[str]) -> str:
+    """A problem building the construction on free inputs, its predicates as goals."""
+    sig = lines[0].split()
+    name, pts = sig[0], sig[1:]
+    outs = [q for part in re.split("[,;]", lines[1]) if ":" in part
+            for q in part.split(":")[0].split()]
+    assert len(outs) == CONSTRUCTIONS[name][1]  # the outputs are the signature's first points
+    ins = [p for p in pts if p not in outs]
+    clauses = [f"{p} = free {p}" for p in ins]
+    clauses.append(f"{' '.join(outs)} = {name} {' '.join(pts)}")
+    return "; ".join(clauses) + " ? " + "; ".join(_predicates(lines[3]))
+
+
+def test_every_definition_is_translated_or_reported(shared_dir):
+    defs = _definitions(shared_dir)
+    assert len(defs) == 68
+    missing = [n for n in defs if n not in CONSTRUCTIONS and n not in UNSUPPORTED]
+    assert missing == []
+
+
+@pytest.mark.parametrize("name", sorted(n for n in CONSTRUCTIONS if not n.startswith("iso_t")
+                                        and n != "on_pline0"))
+def test_construction_asserts_its_predicates(shared_dir, name):
+    defs = _definitions(shared_dir)
+    if name not in defs:
+        pytest.skip(f"{name} is a Newclid name, not in ag_defs.txt")
+    lines = defs[name]
+    preds = _predicates(lines[3])
+    if not preds:  # free shapes: only the shape itself
+        tr = translate(parse_problem(f"{' '.join(lines[0].split()[1:])} = {lines[0]}"))
+        assert tr.unsupported == ()
+        return
+    text = _problem_for(lines)
+    tr = translate(parse_problem(text, name))
+    assert tr.unsupported == (), tr.unsupported
+    prover = make_prover(tr, seed=7)
+    for inst in prover.instances(3):  # exact values mod p at 3 random instances
+        for g in tr.goals:
+            values = goal_polynomials(prover.norm, g, inst, prover.i_unit)
+            assert all(v == 0 for v in values), (name, str(g))
+
+
+def test_unsupported_constructions_are_reported_by_name():
+    tr = translate(parse_problem("a b c = triangle a b c; x y = trisect x y a b c ? coll x a c"))
+    assert tr.config is None and tr.unsupported == ("trisect",)
+    res = prove_problem(parse_problem("a b = segment a b; x = s_angle a b x 30 ? perp a b a x"))
+    assert res.status == "unsupported" and res.unsupported == ("s_angle",)
+
+
+# ----------------------------------------------------------------------------- bracket goals
+
+
+def _angle(u: complex, v: complex) -> float:
+    """Directed angle from line u to line v, mod pi, in [0, pi)."""
+    return (cmath.phase(v) - cmath.phase(u)) % math.pi
+
+
+def _value(expr: str, pts: dict[str, complex]) -> complex:
+    """The bracket expression at Gaussian-integer points, exactly (reduced by i^2 = -1)."""
+    homog = {n: (flint.fmpq(int(z.real)), flint.fmpq(int(z.imag)), flint.fmpq(1))
+             for n, z in pts.items()}
+    ring = flint.fmpq_mpoly_ctx.get(("i",), "lex")
+    v = parse_bracket_expression(expr).evaluate(homog, 2, ring.gens()[0])
+    return sum(int(c) * (1j ** int(k[0])) for k, c in v.to_dict().items())
+
+
+def _gauss(rng: random.Random) -> complex:
+    return complex(rng.randint(-6, 6), rng.randint(-6, 6))
+
+
+def test_eqangle_bracket_is_laguerre():
+    rng = random.Random(3)
+    checked = 0
+    while checked < 20:
+        a, b, c, d, p, q, u = (_gauss(rng) for _ in range(7))
+        if 0 in (b - a, d - c, q - p):
+            continue
+        # arg((d - c) conj(b - a)) is the angle from ab to cd: rotate pq's direction by it
+        v = u + (q - p) * (d - c) * (b - a).conjugate()
+        pts = dict(a=a, b=b, c=c, d=d, p=p, q=q, u=u, v=v)
+        assert abs(_angle(b - a, d - c) - _angle(q - p, v - u)) % math.pi < 1e-9
+        assert _value(eqangle_bracket(*"abcdpquv"), pts) == 0
+        pts["v"] = u + (q - p) * (d - c) * (b - a).conjugate() * complex(1, 2)
+        assert min(abs(_angle(b - a, d - c) - _angle(q - p, pts["v"] - u)),
+                   math.pi - abs(_angle(b - a, d - c) - _angle(q - p, pts["v"] - u))) > 1e-3
+        assert _value(eqangle_bracket(*"abcdpquv"), pts) != 0
+        checked += 1
+
+
+def test_eqratio_and_simtri_brackets():
+    rng = random.Random(5)
+    for _ in range(10):
+        a, b, c, p = (complex(rng.randint(-9, 9), rng.randint(-9, 9)) for _ in range(4))
+        if len({a, b, c, p}) < 4 or b == a:
+            continue
+        w = complex(rng.randint(-3, 3), rng.randint(-3, 3)) or 1
+        q, r = p + w * (b - a), p + w * (c - a)  # direct similarity
+        pts = dict(a=a, b=b, c=c, p=p, q=q, r=r)
+        assert _value(simtri_bracket(*"abcpqr"), pts) == 0
+        assert _value(eqratio_bracket(*"abacpqpr"), pts) == 0
+        mirrored = dict(pts, q=p + w * (b - a).conjugate(), r=p + w * (c - a).conjugate())
+        assert _value(simtri_bracket(*"abcpqr", reflect=True), mirrored) == 0
+        if ((c - a) / (b - a)).imag != 0:
+            assert _value(simtri_bracket(*"abcpqr"), mirrored) != 0
+
+
+# ----------------------------------------------------------------------------- reader
+
+
+def test_outputs_may_be_omitted():
+    long = parse_problem("a b c = triangle a b c; h = on_tline h b a c, on_tline h c a b "
+                         "? perp a h b c")
+    short = parse_problem("a b c = triangle; h = on_tline b a c, on_tline c a b ? perp a h b c")
+    assert translate(long).config.constraints == translate(short).config.constraints
+
+
+@pytest.mark.parametrize(
+    "line, column, expect",
+    [
+        ("a b c = triangle a b c; h = on_tline h b a c ? perp a h b", 48, "perp expects 4"),
+        ("a b c = triangle a b c; = on_tline h b a c ? perp a h b c", 25, "expected point"),
+        ("a b c = triangle a b c; h = on_tline h b a c, ? perp a h b c", 47, "construction"),
+        ("a b c = triangle a b c; h = on_tline h b ? perp a h b c", 29, "takes 4 points"),
+        ("a b c = triangle a b c; h = on_tline h b a z ? perp a h b c", 29, "before it is"),
+        ("a b c = triangle a b c; h = on_tline h b a c ! perp a h b c", 46, "unexpected"),
+    ],
+)
+def test_malformed_line_gives_located_error(line, column, expect):
+    with pytest.raises(InputError) as err:
+        problems = parse_problems(f"name\n{line}\n", "p.txt")
+        for p in problems:
+            translate(p)
+    loc = err.value.location
+    assert (loc.file, loc.line, loc.column) == ("p.txt", 2, column), str(err.value)
+    assert expect in str(err.value).replace("goal perp", "perp")
+
+
+def test_non_strict_reading_reports_the_error():
+    ps = parse_problems("good\na b = segment a b ? cong a b b a\nbad\na b = ! x\n", strict=False)
+    assert ps[0].error == "" and "unexpected character" in ps[1].error
+    res = prove_problem(ps[1])
+    assert res.status == "unsupported" and "reading error" in res.unsupported[0]
+
+
+# ----------------------------------------------------------------------------- proving
+
+
+def test_ag_examples_are_proved(shared_dir):
+    problems = read_problems(shared_dir / DSL / "ag_examples.txt")
+    assert [p.name for p in problems] == ["orthocenter", "orthocenter_aux",
+                                          "incenter_excenter", "euler"]
+    for res in bench_problems(problems, timeout=60):
+        assert res.status == "proved", (res.name, res.note)
+
+
+@pytest.mark.parametrize(
+    "text",
+    [
+        "a b c = triangle a b c; h = orthocenter h a b c ? perp a h a c",
+        "a b c = triangle a b c; o = circle o a b c; m = midpoint m a b ? cong o m m a",
+        "a b c = triangle a b c; d = angle_bisector d b a c, on_line d b c ? cong d b d c",
+        "a b c = triangle a b c; d = incenter d a b c ? eqangle a d a b b d b c",
+    ],
+)
+def test_false_goals_are_refuted(text):
+    """Goals false on a generic triangle (an isosceles/equilateral one would be needed)."""
+    res = prove_problem(parse_problem(text))
+    assert res.status == "refuted", res
+    ce = next(g.counterexample for g in res.goals if not g.holds)
+    assert ce is not None
+
+
+def test_bisector_component_is_the_internal_one():
+    """The incentre's foot on BC splits it as |BD| : |DC| = |AB| : |AC| (internal bisector
+    theorem); for the external bisector the same ratio holds, so also check the classical
+    tangent lengths |BX| = s - b of the incircle, which fail for an excentre."""
+    res = prove_problem(parse_problem(
+        "a b c = triangle a b c; x y z i = incenter2 x y z i a b c ? cong a y a z"))
+    assert res.status == "proved"
+    res = prove_problem(parse_problem(
+        "a b c = triangle a b c; x y z i = incenter2 x y z i a b c; "
+        "e1 e2 e3 e = excenter2 e1 e2 e3 e a b c ? perp i b b e"))
+    assert res.status == "proved"
+    res = prove_problem(parse_problem(
+        "a b c = triangle a b c; x y z i = incenter2 x y z i a b c; "
+        "e1 e2 e3 e = excenter2 e1 e2 e3 e a b c ? perp i a a e"))
+    assert res.status == "refuted"
+
+
+def test_summary_counts():
+    ps = [parse_problem("a b = segment a b; m = midpoint m a b ? cong m a m b", "ok"),
+          parse_problem("a b c = triangle a b c; x y = trisect x y a b c ? coll x a c", "no"),
+          Problem("bad", (), (), "", "unexpected character")]
+    s = summarize(bench_problems(ps, timeout=30))
+    assert (s["problems"], s["proved"], s["unsupported"]) == (3, 1, 2)
+    assert s["unsupported_constructions"]["trisect"] == 1
+    assert PRIME_1_MOD_4 % 4 == 1
