@@ -87,9 +87,13 @@ def max_rel_error(values, bounds, gammas, polys, X):
     return worst, worst_ok
 
 
-def bench_ours(name, polys, names, catalog, X, backends):
+def bench_ours(name, polys, names, catalog, X, backends, max_numba):
     sample = X[:200]
     for backend in backends:
+        if backend == "numba" and sum(len(p.to_dict()) for p in polys.values()) > max_numba:
+            print(f"  {name:>16} {backend:>8}: skipped (over --numba-max-terms {max_numba}: "
+                  "numba's front end takes about 2.5 ms per statement)")
+            continue
         try:
             (f, bound, flops), t_build = timed(build, backend, polys, names, catalog)
         except ImportError as exc:
@@ -191,6 +195,7 @@ def main():
     ap.add_argument("--peers", action="store_true", help="also time the peers")
     ap.add_argument("--peer-rows", type=int, default=10**5)
     ap.add_argument("--peer-max-terms", type=int, default=1200)
+    ap.add_argument("--numba-max-terms", type=int, default=5000)
     ap.add_argument("--seed", type=int, default=0)
     args = ap.parse_args()
     tempfile.tempdir = tempfile.mkdtemp(prefix="bench-codegen-")  # C set-up includes compiling
@@ -200,7 +205,7 @@ def main():
         X = rng.standard_normal((args.rows, len(names)))
         terms = sum(len(p.to_dict()) for p in polys.values())
         print(f"{name}: {len(polys)} polynomials, {terms} terms, {len(names)} coefficients")
-        bench_ours(name, polys, names, catalog, X, args.backends.split(","))
+        bench_ours(name, polys, names, catalog, X, args.backends.split(","), args.numba_max_terms)
         if args.peers:
             bench_peers(name, polys, names, X[: args.peer_rows], args.peer_max_terms)
 

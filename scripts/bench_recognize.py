@@ -41,9 +41,14 @@ def cv_contour(pts: np.ndarray) -> np.ndarray:
     return pts.astype(np.float32).reshape(-1, 1, 2)
 
 
-def run_queries(index, database, labels, queries, classifiers=("mahalanobis", "knn")):
-    """Top-1 accuracy of our classifiers and of the peers (nearest database shape)."""
-    hits = {c: 0 for c in classifiers}
+CLASSIFIERS = (("ellipsoid", "ellipsoid", 1), ("mahalanobis", "mahalanobis", 1),
+               ("knn", "knn", 1), ("knn5", "knn", 5))
+
+
+def run_queries(index, database, labels, queries, classifiers=CLASSIFIERS):
+    """Top-1 accuracy of our classifiers (name, classifier, k) and of the peers (nearest
+    database shape)."""
+    hits = {name: 0 for name, _, _ in classifiers}
     seconds = []
     if cv2 is not None:
         hits.update(hu=0, matchShapes=0)
@@ -52,10 +57,12 @@ def run_queries(index, database, labels, queries, classifiers=("mahalanobis", "k
     for label, pts in queries:
         t0 = time.perf_counter()
         feats = index.featurize(pts, check_simple=False)
-        scores = {c: index.scores(feats, c)[0] for c in classifiers}
-        seconds.append(time.perf_counter() - t0)
-        for c in classifiers:
-            hits[c] += index.classes[int(np.argmin(scores[c]))] == label
+        first, c0, k0 = classifiers[0]
+        scores = {first: index.scores(feats, c0, k0)[0]}
+        seconds.append(time.perf_counter() - t0)  # one query: fit, features, one classifier
+        scores.update({name: index.scores(feats, c, k)[0] for name, c, k in classifiers[1:]})
+        for name in scores:
+            hits[name] += index.classes[int(np.argmin(scores[name]))] == label
         if cv2 is not None:
             hits["hu"] += labels[int(np.argmin(np.abs(hu_db - hu_vector(pts)).sum(1)))] == label
             q = cv_contour(pts)

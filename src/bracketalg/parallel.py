@@ -77,8 +77,12 @@ def make_executor(kind: str = "serial", workers: int = 1, scheduler: str | None 
             finally:
                 client.close()
         else:
-            with LocalCluster(n_workers=workers, threads_per_worker=1, processes=True,
-                              dashboard_address=None) as cluster, Client(cluster) as client:
+            with (
+                LocalCluster(
+                    n_workers=workers, threads_per_worker=1, processes=True, dashboard_address=None
+                ) as cluster,
+                Client(cluster) as client,
+            ):
                 yield client
     else:
         raise ValueError(f"unknown executor kind {kind!r}: expected serial, processes or dask")

@@ -27,8 +27,13 @@ R = PolynomialRing(("a0", "a1", "a2"))
 
 
 @settings(max_examples=40, deadline=None)
-@given(st.dictionaries(st.tuples(*[st.integers(0, 3)] * 3),
-                       st.fractions(max_denominator=7).filter(lambda x: x != 0), max_size=8))
+@given(
+    st.dictionaries(
+        st.tuples(*[st.integers(0, 3)] * 3),
+        st.fractions(max_denominator=7).filter(lambda x: x != 0),
+        max_size=8,
+    )
+)
 def test_text_round_trip(terms):
     poly = R.qq.from_dict({e: flint.fmpq(c.numerator, c.denominator) for e, c in terms.items()})
     assert R.parse(R.to_string(poly)) == poly
@@ -36,11 +41,20 @@ def test_text_round_trip(terms):
 
 def test_parser_precedence_and_powers():
     a0, a1, a2 = R.gens()
-    assert R.parse("-a0**2*a1 + (a1 - 2)^2/4") == -a0**2 * a1 + (a1 - 2) ** 2 / 4
+    assert R.parse("-a0**2*a1 + (a1 - 2)^2/4") == -(a0**2) * a1 + (a1 - 2) ** 2 / 4
 
 
-@pytest.mark.parametrize("text,column", [("a0 + b", 6), ("a0 +* a1", 5), ("(a0 + a1", 9), ("a0 $ a1", 4),
-                                         ("a0 / a1", 6), ("a0 ** a1", 7)])
+@pytest.mark.parametrize(
+    "text,column",
+    [
+        ("a0 + b", 6),
+        ("a0 +* a1", 5),
+        ("(a0 + a1", 9),
+        ("a0 $ a1", 4),
+        ("a0 / a1", 6),
+        ("a0 ** a1", 7),
+    ],
+)
 def test_parser_errors_are_located(text, column):
     with pytest.raises(InputError) as err:
         parse_polynomial(text, R.names, source="cat.json")

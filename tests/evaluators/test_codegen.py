@@ -291,6 +291,21 @@ def test_compiled_backends_agree_with_numpy(backend):
     assert f(np.empty((0, len(names)))).shape == (0, 2)
 
 
+@pytest.mark.skipif(not HAVE_CC, reason="no cc")
+def test_c_kernels_split_into_chunks(monkeypatch):
+    """Values crossing the splits of a long C kernel (through the scratch array) stay exact."""
+    import bracketalg.evaluators.codegen as codegen
+
+    monkeypatch.setattr(codegen, "C_CHUNK", 7)
+    poly, names = discriminant(4)
+    f = compile_polynomials([poly, 5 * poly + 1], names, backend="c")
+    assert "void k_all_3(" in Path(f.module.__file__).with_suffix(".c").read_text()
+    X = np.random.default_rng(SEED + 10).standard_normal((19, len(names)))
+    bounds = f.error_bound(X)
+    for k, p in enumerate([poly, 5 * poly + 1]):
+        assert_within_bound(p, f(X)[:, k], bounds[:, k], X)
+
+
 def test_module_interface_and_provenance():
     cat = quartic_catalog()
     src = generate_source(cat)
@@ -364,10 +379,12 @@ def test_gamma_is_the_stated_constant():
 
 # --- committed catalogs ------------------------------------------------------------------------
 
-COMMITTED = sorted((Path(__file__).resolve().parents[2] / "catalogs").glob("*.json"))
+CATALOGS = Path(__file__).resolve().parents[2] / "catalogs"
+COMMITTED = [pytest.param(p, id=p.stem, marks=[pytest.mark.slow] if p.stat().st_size > 1e5 else [])
+             for p in sorted(CATALOGS.glob("*.json"))]  # large catalogs: --runslow
 
 
-@pytest.mark.parametrize("path", COMMITTED, ids=[p.stem for p in COMMITTED])
+@pytest.mark.parametrize("path", COMMITTED)
 def test_committed_evaluator_is_current_and_within_bound(path):
     """``catalogs/<name>_eval.py`` is what the generator writes today, and its values on random
     rows equal exact evaluation within the stated bound (every invariant)."""

@@ -10,7 +10,7 @@ import numpy as np
 import pytest
 
 from bracketalg.errors import SchemaError
-from bracketalg.evaluators.fitting import ImplicitPolynomial, monomial_exponents
+from bracketalg.evaluators.fitting import ImplicitPolynomial, contour_is_closed, monomial_exponents
 from bracketalg.evaluators.recognize import (
     CLASSIFIERS,
     SCHEMA,
@@ -19,6 +19,7 @@ from bracketalg.evaluators.recognize import (
     _as_catalog,
     affine_queries,
     class_ellipsoid,
+    close_gap,
     confusion_matrix,
     drop_arc,
     glyph_shapes,
@@ -63,6 +64,22 @@ def test_features_are_absolute_invariants(name):
     # and they are not trivially constant: another polynomial gives other values
     g = ImplicitPolynomial(2, feats.degree, rng.normal(size=len(exps)))
     assert not np.allclose(feats(feats.coefficients([g]))[0], base, rtol=1e-3)
+
+
+@pytest.mark.parametrize("name", ["ternary4_affine.json", "ternary3_affine.json"])
+def test_catalog_absolute_invariants_are_products_of_the_features(name):
+    """log|A| = Σ_j e_j log|I_j| for each catalog absolute invariant A = Π I_j^e_j; since
+    e ⊥ (degrees, weights), this equals Σ_j e_j log|r_j| / γ for the features r."""
+    cat = _as_catalog(name)
+    feats = InvariantFeatures(cat, gamma=0.5)
+    rng = np.random.default_rng(SEED)
+    C = rng.normal(size=(6, len(cat.coefficients)))
+    ids = feats.evaluator.INVARIANTS
+    E = np.array([[a.factors.get(k, 0) for k in ids] for a in cat.absolute], dtype=float)
+    assert len(E), "the catalog lists absolute invariants"
+    catalog_values = feats.evaluator.absolute(C)
+    ours = np.log(np.abs(feats(C))) @ E.T / feats.gamma
+    assert np.allclose(np.log(np.abs(catalog_values)), ours, rtol=1e-8, atol=1e-8)
 
 
 def test_generated_backends_agree():
@@ -133,6 +150,22 @@ def test_drop_arc_removes_a_contiguous_arc():
     assert len(out) == 90
     steps = np.diff(out[:, 0]) % 100
     assert np.all(steps == 1)  # consecutive along the contour (cyclically)
+
+
+def test_close_gap_bridges_a_missing_arc_by_its_chord():
+    u = np.linspace(0, 2 * np.pi, 200, endpoint=False)
+    circle = np.stack([np.cos(u), np.sin(u)], 1)
+    open_arc = drop_arc(circle, 0.1, seed=SEED)
+    closed = close_gap(open_arc)
+    assert contour_is_closed(closed) and not contour_is_closed(open_arc)
+    added = closed[len(open_arc):]
+    a, b = open_arc[-1], open_arc[0]
+    # the added points lie on the segment from the last point to the first, in order
+    cross = (added[:, 0] - a[0]) * (b[1] - a[1]) - (added[:, 1] - a[1]) * (b[0] - a[0])
+    assert np.allclose(cross, 0, atol=1e-12)
+    s = (added - a) @ (b - a) / ((b - a) @ (b - a))
+    assert np.all(np.diff(s) > 0) and 0 < s[0] and s[-1] < 1
+    assert np.array_equal(close_gap(circle), circle)  # a closed contour is left alone
 
 
 def test_index_round_trips_through_its_file(index, shapes, tmp_path):

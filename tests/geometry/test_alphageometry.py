@@ -10,12 +10,10 @@ from __future__ import annotations
 import cmath
 import math
 import random
-import re
 
 import flint
 import pytest
 
-from bracketalg.algebra.linalg import PRIME_1_MOD_4
 from bracketalg.errors import InputError
 from bracketalg.geometry.brackets import parse_bracket_expression
 from bracketalg.geometry.formats.alphageometry import (
@@ -26,6 +24,7 @@ from bracketalg.geometry.formats.alphageometry import (
     eqangle_bracket,
     eqratio_bracket,
     make_prover,
+    output_positions,
     parse_problem,
     parse_problems,
     prove_problem,
@@ -67,10 +66,9 @@ def _problem_for(lines: list[str]) -> str:
     """A problem building the construction on free inputs, its predicates as goals."""
     sig = lines[0].split()
     name, pts = sig[0], sig[1:]
-    outs = [q for part in re.split("[,;]", lines[1]) if ":" in part
-            for q in part.split(":")[0].split()]
-    assert len(outs) == CONSTRUCTIONS[name][1]  # the outputs are the signature's first points
-    ins = [p for p in pts if p not in outs]
+    ins = lines[2].split("=")[0].split()  # the preconditions name the inputs
+    outs = [p for p in pts if p not in ins]
+    assert outs == [pts[i] for i in output_positions(name)]
     clauses = [f"{p} = free {p}" for p in ins]
     clauses.append(f"{' '.join(outs)} = {name} {' '.join(pts)}")
     return "; ".join(clauses) + " ? " + "; ".join(_predicates(lines[3]))
@@ -83,12 +81,19 @@ def test_every_definition_is_translated_or_reported(shared_dir):
     assert missing == []
 
 
-@pytest.mark.parametrize("name", sorted(n for n in CONSTRUCTIONS if not n.startswith("iso_t")
-                                        and n != "on_pline0"))
+NEWCLID_ONLY = (
+    "iso_triangle_vertex",
+    "iso_triangle_vertex_angle",
+    "on_pline0",
+    "on_aline0",
+    "between",
+)
+
+
+@pytest.mark.parametrize("name", sorted(n for n in CONSTRUCTIONS if n not in NEWCLID_ONLY))
 def test_construction_asserts_its_predicates(shared_dir, name):
     defs = _definitions(shared_dir)
-    if name not in defs:
-        pytest.skip(f"{name} is a Newclid name, not in ag_defs.txt")
+    assert name in defs  # every other translated name is one of ag_defs.txt
     lines = defs[name]
     preds = _predicates(lines[3])
     if not preds:  # free shapes: only the shape itself
@@ -122,8 +127,9 @@ def _angle(u: complex, v: complex) -> float:
 
 def _value(expr: str, pts: dict[str, complex]) -> complex:
     """The bracket expression at Gaussian-integer points, exactly (reduced by i^2 = -1)."""
-    homog = {n: (flint.fmpq(int(z.real)), flint.fmpq(int(z.imag)), flint.fmpq(1))
-             for n, z in pts.items()}
+    homog = {
+        n: (flint.fmpq(int(z.real)), flint.fmpq(int(z.imag)), flint.fmpq(1)) for n, z in pts.items()
+    }
     ring = flint.fmpq_mpoly_ctx.get(("i",), "lex")
     v = parse_bracket_expression(expr).evaluate(homog, 2, ring.gens()[0])
     return sum(int(c) * (1j ** int(k[0])) for k, c in v.to_dict().items())
@@ -146,8 +152,13 @@ def test_eqangle_bracket_is_laguerre():
         assert abs(_angle(b - a, d - c) - _angle(q - p, v - u)) % math.pi < 1e-9
         assert _value(eqangle_bracket(*"abcdpquv"), pts) == 0
         pts["v"] = u + (q - p) * (d - c) * (b - a).conjugate() * complex(1, 2)
-        assert min(abs(_angle(b - a, d - c) - _angle(q - p, pts["v"] - u)),
-                   math.pi - abs(_angle(b - a, d - c) - _angle(q - p, pts["v"] - u))) > 1e-3
+        assert (
+            min(
+                abs(_angle(b - a, d - c) - _angle(q - p, pts["v"] - u)),
+                math.pi - abs(_angle(b - a, d - c) - _angle(q - p, pts["v"] - u)),
+            )
+            > 1e-3
+        )
         assert _value(eqangle_bracket(*"abcdpquv"), pts) != 0
         checked += 1
 
@@ -173,8 +184,9 @@ def test_eqratio_and_simtri_brackets():
 
 
 def test_outputs_may_be_omitted():
-    long = parse_problem("a b c = triangle a b c; h = on_tline h b a c, on_tline h c a b "
-                         "? perp a h b c")
+    long = parse_problem(
+        "a b c = triangle a b c; h = on_tline h b a c, on_tline h c a b ? perp a h b c"
+    )
     short = parse_problem("a b c = triangle; h = on_tline b a c, on_tline c a b ? perp a h b c")
     assert translate(long).config.constraints == translate(short).config.constraints
 
@@ -212,8 +224,12 @@ def test_non_strict_reading_reports_the_error():
 
 def test_ag_examples_are_proved(shared_dir):
     problems = read_problems(shared_dir / DSL / "ag_examples.txt")
-    assert [p.name for p in problems] == ["orthocenter", "orthocenter_aux",
-                                          "incenter_excenter", "euler"]
+    assert [p.name for p in problems] == [
+        "orthocenter",
+        "orthocenter_aux",
+        "incenter_excenter",
+        "euler",
+    ]
     for res in bench_problems(problems, timeout=60):
         assert res.status == "proved", (res.name, res.note)
 
@@ -236,27 +252,96 @@ def test_false_goals_are_refuted(text):
 
 
 def test_bisector_component_is_the_internal_one():
-    """The incentre's foot on BC splits it as |BD| : |DC| = |AB| : |AC| (internal bisector
-    theorem); for the external bisector the same ratio holds, so also check the classical
-    tangent lengths |BX| = s - b of the incircle, which fail for an excentre."""
-    res = prove_problem(parse_problem(
-        "a b c = triangle a b c; x y z i = incenter2 x y z i a b c ? cong a y a z"))
-    assert res.status == "proved"
-    res = prove_problem(parse_problem(
-        "a b c = triangle a b c; x y z i = incenter2 x y z i a b c; "
-        "e1 e2 e3 e = excenter2 e1 e2 e3 e a b c ? perp i b b e"))
-    assert res.status == "proved"
-    res = prove_problem(parse_problem(
-        "a b c = triangle a b c; x y z i = incenter2 x y z i a b c; "
-        "e1 e2 e3 e = excenter2 e1 e2 e3 e a b c ? perp i a a e"))
-    assert res.status == "refuted"
+    """At rational instances of the rewritten incentre, the point is the classical incentre
+    (|BC| A + |CA| B + |AB| C) / perimeter whenever C lies on both rays of the auxiliary
+    points (the real region the rewriting relies on), and a tritangent centre otherwise."""
+    import numpy as np
+
+    from bracketalg.geometry.planner import plan
+    from bracketalg.geometry.realize import sample_instances
+
+    tr = translate(parse_problem("a b c = triangle a b c; i = incenter i a b c ? coll a b c"))
+    ray = {
+        c.args[0]: c.args[2]
+        for c in tr.config.constraints
+        if c.kind == "collinear" and c.args[1] == "c" and c.args[2].startswith("_")
+    }
+    pl = plan(tr.config, prefer=tr.prefer, p=None, seed=1)
+    seen_inside = 0
+    for inst in sample_instances(tr.config, 12, p=None, seed=1, plan=pl):
+        pt = {n: np.array([float(x) for x in v[:2]]) for n, v in inst.items()}
+        a, b, c, i = pt["a"], pt["b"], pt["c"], pt["i"]
+        la, lb, lc = np.linalg.norm(b - c), np.linalg.norm(c - a), np.linalg.norm(a - b)
+        on_rays = all(np.dot(pt[d] - pt[v], c - pt[v]) > 0 for v, d in ray.items())
+        centres = [
+            (sa * la * a + sb * lb * b + lc * c) / (sa * la + sb * lb + lc)
+            for sa, sb in ((1, 1), (-1, 1), (1, -1), (-1, -1))
+        ]
+        if on_rays:
+            seen_inside += 1
+            assert np.allclose(i, centres[0], atol=1e-9 * (1 + np.abs(i).max()))
+        else:
+            assert min(np.linalg.norm(i - q) for q in centres) < 1e-6 * (1 + np.abs(i).max())
+    assert seen_inside > 0
+    res = prove_problem(
+        parse_problem(
+            "a b c = triangle a b c; x y z i = incenter2 x y z i a b c; "
+            "e1 e2 e3 e = excenter2 e1 e2 e3 e a b c ? perp i a a e"
+        )
+    )
+    assert res.status == "refuted"  # i, a, e are collinear: the goal is false
 
 
 def test_summary_counts():
-    ps = [parse_problem("a b = segment a b; m = midpoint m a b ? cong m a m b", "ok"),
-          parse_problem("a b c = triangle a b c; x y = trisect x y a b c ? coll x a c", "no"),
-          Problem("bad", (), (), "", "unexpected character")]
+    ps = [
+        parse_problem("a b = segment a b; m = midpoint m a b ? cong m a m b", "ok"),
+        parse_problem("a b c = triangle a b c; x y = trisect x y a b c ? coll x a c", "no"),
+        Problem("bad", (), (), "", "unexpected character"),
+    ]
     s = summarize(bench_problems(ps, timeout=30))
     assert (s["problems"], s["proved"], s["unsupported"]) == (3, 1, 2)
     assert s["unsupported_constructions"]["trisect"] == 1
-    assert PRIME_1_MOD_4 % 4 == 1
+
+
+# ----------------------------------------------------------------------------- command line
+
+
+def test_cli_prove_and_bench(tmp_path, capsys):
+    import json
+
+    from bracketalg.cli import main
+
+    f = tmp_path / "p.txt"
+    f.write_text(
+        "median\na b c = triangle a b c; m = midpoint m b c; n = midpoint n a c "
+        "? para m n a b\nwrong\na b c = triangle a b c; m = midpoint m b c "
+        "? perp a m b c\n"
+    )
+    assert main(["prove", "--format", "alphageometry", str(f), "--name", "median"]) == 0
+    assert "median: proved" in capsys.readouterr().out
+    assert main(["prove", "--format", "alphageometry", str(f), "--name", "wrong"]) == 1
+    assert main(["prove", "--format", "alphageometry", str(f)]) == 2  # which problem?
+    capsys.readouterr()
+    assert main(["bench-prove", str(f), "--json"]) == 0
+    report = json.loads(capsys.readouterr().out)["files"][str(f)]
+    assert report["summary"]["proved"] == 1 and report["summary"]["refuted"] == 1
+    assert [p["status"] for p in report["problems"]] == ["proved", "refuted"]
+
+
+@pytest.mark.parametrize(
+    "text",
+    [  # Newclid's constructions with the predicates its definitions list
+        "a b c = triangle a b c; d e f g = quadrangle d e f g; x = on_aline0 x a b c d e f g "
+        "? eqangle a b c d e f g x",
+        "a b c = triangle a b c; x = on_aline0 x b a b c b c b ? eqangle b a b c b c b x",
+        "c a b = between c a b ? coll a b c",
+        "a b = segment a b; x = iso_triangle_vertex x a b ? cong x a x b",
+        "a b c = triangle a b c; x = on_pline0 x a b c ? para x a b c",
+    ],
+)
+def test_newclid_constructions_assert_their_predicates(text):
+    tr = translate(parse_problem(text))
+    prover = make_prover(tr, seed=3)
+    for inst in prover.instances(3):
+        for g in tr.goals:
+            assert all(v == 0 for v in goal_polynomials(prover.norm, g, inst, prover.i_unit))

@@ -21,17 +21,21 @@ def test_json_round_trip(tmp_path):
     assert back.dimensions == {1: 0, 2: 1, 3: 1, 4: 1}
     for inv in back.invariants:
         assert back.polynomial(inv.id) == system.ring.qq.from_dict(
-            cat.polynomials()[inv.id].to_dict())
+            cat.polynomials()[inv.id].to_dict()
+        )
     assert back.digest() == cat.digest()
 
 
-@pytest.mark.parametrize("mutate,message", [
-    (lambda d: d.update(schema="bracketalg.catalog/9"), "unknown catalog schema"),
-    (lambda d: d["invariants"][0].update(polynomial="a0 + os.system"), "expected"),
-    (lambda d: d["coefficients"].update({"not a name": [1, 2]}), "not an identifier"),
-    (lambda d: d.pop("dimensions"), "missing field"),
-    (lambda d: d.update(group="conformal"), "unknown group"),
-])
+@pytest.mark.parametrize(
+    "mutate,message",
+    [
+        (lambda d: d.update(schema="bracketalg.catalog/9"), "unknown catalog schema"),
+        (lambda d: d["invariants"][0].update(polynomial="a0 + os.system"), "expected"),
+        (lambda d: d["coefficients"].update({"not a name": [1, 2]}), "not an identifier"),
+        (lambda d: d.pop("dimensions"), "missing field"),
+        (lambda d: d.update(group="conformal"), "unknown group"),
+    ],
+)
 def test_corrupt_catalogs_are_rejected(tmp_path, mutate, message):
     cat = build_catalog(FormSystem.of("binary", [2]), "projective", 2)
     data = cat.to_json_dict()
@@ -57,8 +61,9 @@ def test_resume_extends_without_recomputing(tmp_path):
     resumed = build_catalog(system, "projective", 6, output=out, resume=read_catalog(out))
     full = build_catalog(system, "projective", 6)
     assert resumed.dimensions == full.dimensions
-    assert [i.polynomial for i in resumed.invariants[: len(first.invariants)]] == \
-        [i.polynomial for i in first.invariants]
+    assert [i.polynomial for i in resumed.invariants[: len(first.invariants)]] == [
+        i.polynomial for i in first.invariants
+    ]
     assert read_catalog(out).max_degree == 6
 
 
@@ -71,8 +76,9 @@ def test_absolute_invariant_of_the_binary_quartic_is_I3_over_J2():
 
 def test_absolute_invariants_are_numerically_invariant():
     """A ratio of relative invariants of equal degree and weight is unchanged by the group."""
-    from bracketalg.invariants.lie import random_group_element, transform_coefficients
     import random
+
+    from bracketalg.invariants.lie import random_group_element, transform_coefficients
 
     system = FormSystem.of("binary", [4])
     cat = build_catalog(system, "projective", 3)

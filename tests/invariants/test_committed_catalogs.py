@@ -29,8 +29,9 @@ def test_catalog_invariants_verify(path):
         weight = None if catalog.group == "euclidean" else inv.weight
         assert verify_invariant(poly, system, catalog.group, weight).ok, inv_id
         if inv.terms <= 400:
-            assert verify_by_group_elements(poly, system, catalog.group, weight, samples=1,
-                                            seed=inv.degree).ok, inv_id
+            assert verify_by_group_elements(
+                poly, system, catalog.group, weight, samples=1, seed=inv.degree
+            ).ok, inv_id
 
 
 @pytest.mark.parametrize("path", CATALOGS, ids=[p.stem for p in CATALOGS])
@@ -39,12 +40,12 @@ def test_catalog_bases_are_independent(path):
     from bracketalg.algebra.linalg import rank_exact
 
     catalog = read_catalog(path)
-    polys = catalog.polynomials()
+    terms = {inv_id: poly.to_dict() for inv_id, poly in catalog.polynomials().items()}
     for degree, dim in catalog.dimensions.items():
-        invs = [i for i in catalog.invariants if i.degree == degree]
+        invs = [i.id for i in catalog.invariants if i.degree == degree]
         assert len(invs) == dim
-        if not invs or dim > 12:
+        if not invs:
             continue
-        monos = sorted({e for i in invs for e in polys[i.id].to_dict()})
-        rows = [[int(polys[i.id].to_dict().get(e, 0)) for e in monos] for i in invs]
+        monos = sorted({e for i in invs for e in terms[i]})
+        rows = [[int(terms[i].get(e, 0)) for e in monos] for i in invs]
         assert rank_exact(rows) == dim

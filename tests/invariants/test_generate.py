@@ -84,8 +84,13 @@ def test_binary_quadratic_and_cubic_discriminants():
     system, inv = single_invariant("binary", 3, 4)
     a0, a1, a2, a3 = system.ring.gens()
     # f = a3 x^3 + a2 x^2 y + a1 x y^2 + a0 y^3
-    disc = (a2**2 * a1**2 - 4 * a3 * a1**3 - 4 * a2**3 * a0 - 27 * a3**2 * a0**2
-            + 18 * a3 * a2 * a1 * a0)
+    disc = (
+        a2**2 * a1**2
+        - 4 * a3 * a1**3
+        - 4 * a2**3 * a0
+        - 27 * a3**2 * a0**2
+        + 18 * a3 * a2 * a1 * a0
+    )
     assert proportional(inv, system.ring.to_zz_primitive(disc))
 
 
@@ -103,12 +108,16 @@ def test_binary_quartic_I_and_J():
 def test_ternary_quadratic_determinant():
     system, inv = single_invariant("ternary", 2, 3)
     g = dict(zip(system.coefficient_names, system.ring.gens()))
-    m = [[2 * g["a20"], g["a11"], g["a10"]],
-         [g["a11"], 2 * g["a02"], g["a01"]],
-         [g["a10"], g["a01"], 2 * g["a00"]]]
-    det = (m[0][0] * (m[1][1] * m[2][2] - m[1][2] * m[2][1])
-           - m[0][1] * (m[1][0] * m[2][2] - m[1][2] * m[2][0])
-           + m[0][2] * (m[1][0] * m[2][1] - m[1][1] * m[2][0]))
+    m = [
+        [2 * g["a20"], g["a11"], g["a10"]],
+        [g["a11"], 2 * g["a02"], g["a01"]],
+        [g["a10"], g["a01"], 2 * g["a00"]],
+    ]
+    det = (
+        m[0][0] * (m[1][1] * m[2][2] - m[1][2] * m[2][1])
+        - m[0][1] * (m[1][0] * m[2][2] - m[1][2] * m[2][0])
+        + m[0][2] * (m[1][0] * m[2][1] - m[1][1] * m[2][0])
+    )
     assert proportional(inv, system.ring.to_zz_primitive(det))
 
 
@@ -118,7 +127,9 @@ def test_aronhold_invariants_on_the_hesse_family():
     ctx = flint.fmpq_mpoly_ctx.get(("m",), "lex")
     (m,) = ctx.gens()
     values = {name: ctx.from_dict({}) for name in system.coefficient_names}
-    values.update({"a30": ctx.constant(1), "a03": ctx.constant(1), "a00": ctx.constant(1), "a11": 6 * m})
+    values.update(
+        {"a30": ctx.constant(1), "a03": ctx.constant(1), "a00": ctx.constant(1), "a11": 6 * m}
+    )
     args = [values[n] for n in system.coefficient_names]
     expected = {4: m - m**4, 6: 1 - 20 * m**3 - 8 * m**6}
     for degree, target in expected.items():
@@ -129,11 +140,13 @@ def test_aronhold_invariants_on_the_hesse_family():
         assert proportional(restricted, target)
 
 
-THESIS_I3 = ("144*a40*a04*a00 - 36*a40*a03*a01 + 12*a40*a02*a02 - 36*a31*a13*a00 + 9*a31*a12*a01"
-             " - 6*a31*a11*a02 + 9*a31*a10*a03 + 9*a30*a13*a01 - 6*a30*a12*a02 + 9*a30*a11*a03"
-             " - 36*a30*a10*a04 + 12*a22*a22*a00 - 6*a22*a21*a01 + 4*a22*a20*a02 - 6*a22*a12*a10"
-             " + 2*a22*a11*a11 + 2*a21*a21*a02 - 6*a21*a20*a03 + 9*a21*a13*a10 - a21*a12*a11"
-             " + 12*a20*a20*a04 - 6*a20*a13*a11 + 2*a20*a12*a12")
+THESIS_I3 = (
+    "144*a40*a04*a00 - 36*a40*a03*a01 + 12*a40*a02*a02 - 36*a31*a13*a00 + 9*a31*a12*a01"
+    " - 6*a31*a11*a02 + 9*a31*a10*a03 + 9*a30*a13*a01 - 6*a30*a12*a02 + 9*a30*a11*a03"
+    " - 36*a30*a10*a04 + 12*a22*a22*a00 - 6*a22*a21*a01 + 4*a22*a20*a02 - 6*a22*a12*a10"
+    " + 2*a22*a11*a11 + 2*a21*a21*a02 - 6*a21*a20*a03 + 9*a21*a13*a10 - a21*a12*a11"
+    " + 12*a20*a20*a04 - 6*a20*a13*a11 + 2*a20*a12*a12"
+)
 THESIS_I2 = "6*a22**3 - 27*a13*a22*a31 + 81*a04*a31**2 + 81*a13**2*a40 - 216*a04*a22*a40"
 
 
@@ -150,7 +163,9 @@ def test_thesis_I2_is_an_affine_invariant_of_degree_3():
     system = FormSystem.of("ternary", [4])
     space = invariant_space(system, "affine", 3)
     I2 = system.ring.to_zz_primitive(system.ring.parse(THESIS_I2))
-    monos = sorted({e for inv in space.invariants for e in inv.polynomial.to_dict()} | set(I2.to_dict()))
+    monos = sorted(
+        {e for inv in space.invariants for e in inv.polynomial.to_dict()} | set(I2.to_dict())
+    )
     rows = [[int(inv.polynomial.to_dict().get(e, 0)) for e in monos] for inv in space.invariants]
     i2_row = [int(I2.to_dict().get(e, 0)) for e in monos]
     assert rank_exact(rows + [i2_row]) == rank_exact(rows) == space.dimension
@@ -163,10 +178,19 @@ def test_euclidean_conic_dimensions():
     assert [invariant_space(system, "euclidean", d).dimension for d in (1, 2, 3)] == [1, 2, 3]
 
 
-CASES = [("binary", 4, "projective", 4), ("binary", 5, "projective", 8), ("binary", 6, "projective", 6),
-         ("ternary", 3, "projective", 6), ("ternary", 2, "affine", 3), ("ternary", 3, "affine", 3),
-         ("ternary", 4, "affine", 2), ("ternary", 2, "euclidean", 3), ("ternary", 3, "euclidean", 2),
-         ("quaternary", 2, "projective", 4), ("quaternary", 2, "affine", 2)]
+CASES = [
+    ("binary", 4, "projective", 4),
+    ("binary", 5, "projective", 8),
+    ("binary", 6, "projective", 6),
+    ("ternary", 3, "projective", 6),
+    ("ternary", 2, "affine", 3),
+    ("ternary", 3, "affine", 3),
+    ("ternary", 4, "affine", 2),
+    ("ternary", 2, "euclidean", 3),
+    ("ternary", 3, "euclidean", 2),
+    ("quaternary", 2, "projective", 4),
+    ("quaternary", 2, "affine", 2),
+]
 
 
 @pytest.mark.parametrize("kind,n,group,top", CASES)
@@ -194,7 +218,9 @@ def test_seed_changes_nothing_but_the_basis():
     system = FormSystem.of("binary", [6])
     a = invariant_space(system, "projective", 6, seed=1)
     b = invariant_space(system, "projective", 6, seed=2)
-    rows = lambda s: [[int(inv.polynomial.to_dict().get(e, 0)) for e in monos] for inv in s.invariants]  # noqa: E731
+    rows = lambda s: [
+        [int(inv.polynomial.to_dict().get(e, 0)) for e in monos] for inv in s.invariants
+    ]  # noqa: E731
     monos = sorted({e for s in (a, b) for inv in s.invariants for e in inv.polynomial.to_dict()})
     assert rank_exact(rows(a)) == rank_exact(rows(a) + rows(b)) == 3
 
@@ -203,7 +229,9 @@ def test_random_invariant_combinations_verify():
     rng = random.Random(5)
     system = FormSystem.of("binary", [4])
     space = invariant_space(system, "projective", 6)
-    combo = sum((rng.randint(-5, 5) * inv.polynomial for inv in space.invariants),
-                system.ring.zz.from_dict({}))
+    combo = sum(
+        (rng.randint(-5, 5) * inv.polynomial for inv in space.invariants),
+        system.ring.zz.from_dict({}),
+    )
     if not combo.is_zero():
         assert verify_invariant(combo, system, "projective", 12).ok

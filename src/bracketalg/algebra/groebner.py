@@ -408,19 +408,30 @@ class TruncatedGroebner:
             if todo.shape[0]:
                 self.stats["pairs"] += int(todo.shape[0])
                 self.stats["steps"] += 1
-                rows, seen = [], set()
-                for pr in todo:
-                    lcm = pr[3:]
-                    for g in (int(pr[1]), int(pr[2])):
-                        el = self.elements[g]
-                        shift = self.packing.pack([lcm - self.lms[g]])[0]
-                        if (g, shift) not in seen:
-                            seen.add((g, shift))
-                            rows.append((el.monos + shift, el.coeffs))
+                rows = [s for s in (self._spoly(pr) for pr in todo) if s[0].size]
+                if not rows:
+                    self.degree = e
+                    continue
                 reduced, monos = self._reduce_rows(rows)
                 echelon, _ = rref(reduced, self.fld)
                 self._add_elements(echelon, monos, e)
             self.degree = e
+
+    def _spoly(self, pair: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        """The S-polynomial (lcm/lm_i) g_i − (lcm/lm_j) g_j of a pair row (monic elements)."""
+        lcm, (i, j) = pair[3:], (int(pair[1]), int(pair[2]))
+        parts = []
+        for g in (i, j):
+            el = self.elements[g]
+            parts.append((el.monos + self.packing.pack([lcm - self.lms[g]])[0], el.coeffs))
+        (mi, ci), (mj, cj) = parts
+        monos = np.union1d(mi, mj)
+        vec = self.fld.zeros((1, monos.size))
+        vec[0, np.searchsorted(monos, mi)] = ci
+        idx = np.searchsorted(monos, mj)
+        vec[:, idx] = self.fld.submul(vec[:, idx], np.ones(1, dtype=self.fld.dtype), cj)
+        keep = np.flatnonzero(vec[0])
+        return monos[keep], vec[0, keep]
 
     def insert(self, polys: Sequence) -> list[bool]:
         """Add homogeneous generators of one degree d ≥ :attr:`degree`.

@@ -32,13 +32,17 @@ def _as_rows(matrix) -> list[list]:
     return [list(r) for r in matrix]
 
 
-def nmod_matrix(rows: Sequence[Row], p: int = DEFAULT_PRIME, ncols: int | None = None) -> flint.nmod_mat:
+def nmod_matrix(
+    rows: Sequence[Row], p: int = DEFAULT_PRIME, ncols: int | None = None
+) -> flint.nmod_mat:
     """The matrix of ``rows`` reduced mod ``p`` (rational entries are reduced too)."""
     rows = _as_rows(rows)
     n = ncols if ncols is not None else (len(rows[0]) if rows else 0)
     if not rows:
         return flint.nmod_mat(0, n, p)
-    flat = [int(x) % p if not isinstance(x, flint.fmpq) else _fmpq_mod(x, p) for r in rows for x in r]
+    flat = [
+        int(x) % p if not isinstance(x, flint.fmpq) else _fmpq_mod(x, p) for r in rows for x in r
+    ]
     return flint.nmod_mat(len(rows), n, flat, p)
 
 
@@ -81,7 +85,9 @@ def rank_exact(rows: Sequence[Row]) -> int:
     return fmpz_matrix(rows).rank()
 
 
-def nullspace_mod_p(rows: Sequence[Row], p: int = DEFAULT_PRIME, ncols: int | None = None) -> list[list[int]]:
+def nullspace_mod_p(
+    rows: Sequence[Row], p: int = DEFAULT_PRIME, ncols: int | None = None
+) -> list[list[int]]:
     """A basis (as row vectors with entries in [0, p)) of {x : M x = 0} over GF(p)."""
     mat = nmod_matrix(rows, p, ncols)
     basis, nullity = mat.nullspace()
@@ -170,8 +176,11 @@ def saturated_kernel_basis(rows: Sequence[Row], ncols: int | None = None) -> lis
         return []
     # Saturate: the lattice Q-span ∩ Z^n is the kernel of the kernel of the basis.
     dual = nullspace_exact(basis)
-    saturated = nullspace_exact(dual, len(basis[0])) if dual else [
-        [int(i == j) for i in range(len(basis[0]))] for j in range(len(basis[0]))]
+    saturated = (
+        nullspace_exact(dual, len(basis[0]))
+        if dual
+        else [[int(i == j) for i in range(len(basis[0]))] for j in range(len(basis[0]))]
+    )
     return lll_reduce(saturated)
 
 

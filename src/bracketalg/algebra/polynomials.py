@@ -80,21 +80,25 @@ class PolynomialRing:
         import sympy
 
         syms = sympy.symbols(self.names)
-        return sympy.Add(*[
-            sympy.Rational(int(flint.fmpq(c).p), int(flint.fmpq(c).q))
-            * sympy.Mul(*[s**k for s, k in zip(syms, e)])
-            for e, c in poly.to_dict().items()
-        ])
+        return sympy.Add(
+            *[
+                sympy.Rational(int(flint.fmpq(c).p), int(flint.fmpq(c).q))
+                * sympy.Mul(*[s**k for s, k in zip(syms, e)])
+                for e, c in poly.to_dict().items()
+            ]
+        )
 
     def from_sympy(self, expr):
         import sympy
 
         syms = sympy.symbols(self.names)
         p = sympy.Poly(sympy.expand(expr), *syms)
-        return self.qq.from_dict({
-            tuple(m): flint.fmpq(int(sympy.Rational(c).p), int(sympy.Rational(c).q))
-            for m, c in p.terms()
-        })
+        return self.qq.from_dict(
+            {
+                tuple(m): flint.fmpq(int(sympy.Rational(c).p), int(sympy.Rational(c).q))
+                for m, c in p.terms()
+            }
+        )
 
 
 def primitive_integer_polynomial(poly, zz_ctx: flint.fmpz_mpoly_ctx) -> flint.fmpz_mpoly:
@@ -172,7 +176,9 @@ class _Parser:
             if not m or m.end() == pos:
                 if text[pos:].strip() == "":
                     break
-                self.fail(pos + (len(text[pos:]) - len(text[pos:].lstrip())), "unexpected character")
+                self.fail(
+                    pos + (len(text[pos:]) - len(text[pos:].lstrip())), "unexpected character"
+                )
             kind = m.lastgroup
             self.tokens.append((kind, m.group(kind), m.start(kind)))
             pos = m.end()
@@ -252,7 +258,10 @@ class _Parser:
             if not (k2 == "op" and v2 == ")"):
                 self.fail(p2, "expected ')'")
             return inner
-        self.fail(pos, "expected a number, a name or '('" + (f", found {val!r}" if val else ", found the end"))
+        self.fail(
+            pos,
+            "expected a number, a name or '('" + (f", found {val!r}" if val else ", found the end"),
+        )
 
 
 def parse_polynomial(text: str, names: Sequence[str], ctx=None, source: str = "<string>"):

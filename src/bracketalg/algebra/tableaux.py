@@ -30,8 +30,9 @@ def tableau_shape_ok(content: Sequence[int], k: int) -> bool:
     return all(0 <= m <= rows for m in content)
 
 
-def standard_tableaux(content: Sequence[int], k: int, limit: int | None = None,
-                      rng: random.Random | None = None) -> Iterator[Tableau]:
+def standard_tableaux(
+    content: Sequence[int], k: int, limit: int | None = None, rng: random.Random | None = None
+) -> Iterator[Tableau]:
     """Yield the standard tableaux with ``content[i]`` copies of letter ``i`` and rows of length ``k``.
 
     Rows are strictly increasing ``k``-tuples; consecutive rows are componentwise
@@ -105,8 +106,9 @@ def standard_tableaux(content: Sequence[int], k: int, limit: int | None = None,
     yield from rec(0, (0,) * k)
 
 
-def random_standard_tableau(content: Sequence[int], k: int, rng: random.Random,
-                            tries: int = 50) -> Tableau | None:
+def random_standard_tableau(
+    content: Sequence[int], k: int, rng: random.Random, tries: int = 50
+) -> Tableau | None:
     """One standard tableau of the content by a random descent (None if ``tries`` dead ends).
 
     Not uniform, but independent draws spread over the whole set, unlike a shuffled

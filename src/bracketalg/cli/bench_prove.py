@@ -4,7 +4,13 @@ from __future__ import annotations
 
 import json
 
-from bracketalg.geometry.formats.alphageometry import bench_problems, read_problems, summarize
+from bracketalg.geometry.formats.alphageometry import (
+    bench_problems,
+    find_problem,
+    prove_problem,
+    read_problems,
+    summarize,
+)
 from bracketalg.parallel import make_executor
 
 
@@ -16,7 +22,9 @@ def register(subparsers) -> None:
         "on our side), unsupported (with the constructions), undecided, timed out, and the "
         "median/max seconds of the proved problems.",
     )
-    p.add_argument("files", nargs="+", metavar="FILE", help="problem file (name line, problem line)")
+    p.add_argument(
+        "files", nargs="+", metavar="FILE", help="problem file (name line, problem line)"
+    )
     p.add_argument("--timeout", type=float, default=10.0, help="seconds per problem (0: none)")
     p.add_argument("--workers", type=int, default=1, help="worker processes")
     p.add_argument("--seed", type=int, default=0, help="seed of the random instances")
@@ -29,14 +37,26 @@ def run(args) -> int:
     with make_executor("processes", args.workers) as ex:
         for f in args.files:
             results = bench_problems(
-                read_problems(f, strict=False), timeout=args.timeout or None, seed=args.seed, executor=ex
+                read_problems(f, strict=False),
+                timeout=args.timeout or None,
+                seed=args.seed,
+                executor=ex,
             )
             report[f] = {"summary": summarize(results), "problems": [r.to_json() for r in results]}
     if args.json:
         print(json.dumps({"files": report, "seed": args.seed}, indent=1))
         return 0
-    head = ("file", "problems", "proved", "refuted", "unsupported", "undecided", "timeout",
-            "median s", "max s")
+    head = (
+        "file",
+        "problems",
+        "proved",
+        "refuted",
+        "unsupported",
+        "undecided",
+        "timeout",
+        "median s",
+        "max s",
+    )
     print(" | ".join(head))
     for f, r in report.items():
         s = r["summary"]
@@ -48,3 +68,33 @@ def run(args) -> int:
             what = ", ".join(f"{k} ({v})" for k, v in s["unsupported_constructions"].items())
             print(f"    unsupported: {what}")
     return 0
+
+
+def run_problem(args) -> int:
+    """``bracketalg prove --format alphageometry FILE [--name NAME]``: exit 0 when proved."""
+    if args.goals:
+        from bracketalg.errors import InputError
+
+        raise InputError("with --format alphageometry the goals come from the problem line")
+    problem = find_problem(read_problems(args.file), args.name)
+    exact = True if args.exact else (False if args.probabilistic else "auto")
+    res = prove_problem(problem, seed=args.seed, trials=args.trials, exact=exact)
+    if args.json:
+        print(json.dumps({**res.to_json(), "seed": args.seed}, indent=1))
+        return 0 if res.status == "proved" else 1
+    print(f"{res.name}: {res.status} [{res.method or '-'}, {res.seconds:.3f} s]")
+    if res.unsupported:
+        print(f"    unsupported: {', '.join(res.unsupported)}")
+    if res.note:
+        print(f"    {res.note}")
+    for g in res.goals:
+        verdict = "holds" if g.holds else "FALSE"
+        extra = (
+            f" (failure probability <= {g.failure_probability:.3g})"
+            if g.failure_probability
+            else ""
+        )
+        print(f"  {g.goal}: {verdict} [{g.method}]{extra}")
+        for c in g.nondegeneracy:
+            print(f"    provided {c}")
+    return 0 if res.status == "proved" else 1

@@ -13,27 +13,54 @@ from bracketalg.invariants.pipeline import METHODS, PRUNERS, build_catalog
 
 def register(subparsers) -> None:
     p = subparsers.add_parser(
-        "catalog", help="generate the invariants of a form (or joint forms) under a group",
+        "catalog",
+        help="generate the invariants of a form (or joint forms) under a group",
         description="Invariants by the symbolic method (standard tableaux, umbral evaluation), "
-        "degree by degree, written as a bracketalg.catalog/1 file.")
+        "degree by degree, written as a bracketalg.catalog/1 file.",
+    )
     p.add_argument("--form", required=True, choices=sorted(FORM_KINDS), help="number of variables")
-    p.add_argument("--degree", required=True, type=int, action="append",
-                   help="degree of the form; repeat for joint invariants of several forms")
+    p.add_argument(
+        "--degree",
+        required=True,
+        type=int,
+        action="append",
+        help="degree of the form; repeat for joint invariants of several forms",
+    )
     p.add_argument("--group", default="projective", choices=GROUPS)
-    p.add_argument("--max-degree", required=True, type=int,
-                   help="largest degree of the invariants in the coefficients")
-    p.add_argument("--pruner", default="none", choices=PRUNERS,
-                   help="none: a basis of every degree; linear/groebner: minimal generators")
-    p.add_argument("--method", default="symbolic", choices=METHODS,
-                   help="symbolic (bracket symbols recorded) or kernel (Lie-operator kernel)")
+    p.add_argument(
+        "--max-degree",
+        required=True,
+        type=int,
+        help="largest degree of the invariants in the coefficients",
+    )
+    p.add_argument(
+        "--pruner",
+        default="linear",
+        choices=PRUNERS,
+        help="linear (default, the faster) or groebner: flag the minimal generators "
+        "among each degree's basis; none: the bases only",
+    )
+    p.add_argument(
+        "--method",
+        default="symbolic",
+        choices=METHODS,
+        help="symbolic (bracket symbols recorded) or kernel (Lie-operator kernel)",
+    )
     p.add_argument("-o", "--output", help="output file (default: standard output)")
     p.add_argument("--format", default="json", choices=("json", "markdown", "latex"))
     p.add_argument("--seed", type=int, default=0, help="seed of the random screening points")
     p.add_argument("--workers", type=int, default=1, help="processes for tableau screening")
-    p.add_argument("--max-tableaux", type=int, default=None,
-                   help="stop with an error beyond this many candidate tableaux per degree")
-    p.add_argument("--resume", action="store_true",
-                   help="extend the catalog already in --output instead of starting over")
+    p.add_argument(
+        "--max-tableaux",
+        type=int,
+        default=None,
+        help="stop with an error beyond this many candidate tableaux per degree",
+    )
+    p.add_argument(
+        "--resume",
+        action="store_true",
+        help="extend the catalog already in --output instead of starting over",
+    )
     p.add_argument("-q", "--quiet", action="store_true", help="no progress on standard error")
     p.set_defaults(func=run)
 
@@ -61,17 +88,32 @@ def run(args: argparse.Namespace) -> int:
 
     kind = "processes" if args.workers > 1 else "serial"
     with make_executor(kind, args.workers) as executor:
-        catalog = build_catalog(system, args.group, args.max_degree, method=args.method,
-                                pruner=args.pruner, seed=args.seed, output=args.output,
-                                format=args.format, resume=resume, executor=executor,
-                                max_candidates=args.max_tableaux, progress=progress)
+        catalog = build_catalog(
+            system,
+            args.group,
+            args.max_degree,
+            method=args.method,
+            pruner=args.pruner,
+            seed=args.seed,
+            output=args.output,
+            format=args.format,
+            resume=resume,
+            executor=executor,
+            max_candidates=args.max_tableaux,
+            progress=progress,
+        )
     if not args.output:
         sys.stdout.write(render_catalog(catalog, args.format))
     elif not args.quiet:
         n = len(catalog.invariants)
-        print(f"wrote {args.output}: {n} invariants through degree {catalog.max_degree}",
-              file=sys.stderr)
+        print(
+            f"wrote {args.output}: {n} invariants through degree {catalog.max_degree}",
+            file=sys.stderr,
+        )
     if all(v == 0 for v in catalog.dimensions.values()) and not args.quiet:
-        print("no invariants exist in these degrees (the weight is not integral, or the "
-              "spaces are zero)", file=sys.stderr)
+        print(
+            "no invariants exist in these degrees (the weight is not integral, or the "
+            "spaces are zero)",
+            file=sys.stderr,
+        )
     return 0

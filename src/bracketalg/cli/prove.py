@@ -17,7 +17,14 @@ def register(subparsers) -> None:
         "(in .geo syntax, e.g. 'collinear A B C').  Exit status 0 when every goal holds, 1 when "
         "one does not, 2 on bad input.",
     )
-    p.add_argument("file", help="configuration (.geo or .mpl)")
+    p.add_argument("file", help="configuration (.geo or .mpl), or a problem file (--format)")
+    p.add_argument(
+        "--format",
+        choices=("native", "alphageometry"),
+        default="native",
+        help="alphageometry: a file of AlphaGeometry-language problems (choose one with --name)",
+    )
+    p.add_argument("--name", help="the problem to prove in an alphageometry file")
     p.add_argument("goals", nargs="*", metavar="GOAL", help="a goal, e.g. 'parallel A B C D'")
     p.add_argument("--json", action="store_true", help="print the results as JSON")
     p.add_argument("--seed", type=int, default=0, help="seed of the random instances")
@@ -29,6 +36,10 @@ def register(subparsers) -> None:
 
 
 def run(args) -> int:
+    if args.format == "alphageometry":
+        from bracketalg.cli.bench_prove import run_problem
+
+        return run_problem(args)
     config = read_configuration(args.file)
     goals = list(config.goals) + [parse_goal(g, config) for g in args.goals]
     if not goals:

@@ -45,6 +45,8 @@ def register(subparsers) -> None:
                    help="augmented images lose a random arc of up to this fraction "
                    f"(default {DEFAULT_DROP})")
     b.add_argument("--seed", type=int, default=0)
+    b.add_argument("--no-close", action="store_true",
+                   help="do not close open contours by their chord before fitting")
     b.add_argument("--fonts", help="glyphs: comma-separated font names")
     b.add_argument("--per-class", type=int, default=10, help="animal-mnist: images per class")
     b.set_defaults(func=run)
@@ -52,7 +54,7 @@ def register(subparsers) -> None:
     q = sub.add_parser("query", help="classify a contour (CSV)")
     q.add_argument("index")
     q.add_argument("points", help="CSV contour, one x,y per line")
-    q.add_argument("--classifier", choices=CLASSIFIERS, default="mahalanobis")
+    q.add_argument("--classifier", choices=CLASSIFIERS, default="ellipsoid")
     q.add_argument("-k", type=int, default=1, help="neighbours for knn")
     q.add_argument("--top", type=int, default=5, help="classes listed (default 5)")
     q.add_argument("--json", action="store_true")
@@ -64,9 +66,11 @@ def register(subparsers) -> None:
     g.add_argument("--kind", choices=("scatter", "zero-sets", "confusion"), default="scatter")
     g.add_argument("--features", default="0,1", help="scatter: two feature columns")
     g.add_argument("--classes", help="comma-separated classes to draw (default: the first 12)")
-    g.add_argument("--classifier", choices=CLASSIFIERS, default="mahalanobis")
+    g.add_argument("--classifier", choices=CLASSIFIERS, default="ellipsoid")
     g.add_argument("--queries", type=int, default=5,
                    help="confusion: random affine queries per shape (default 5)")
+    g.add_argument("--missing", type=float, default=0.0,
+                   help="confusion: fraction of each query's boundary removed (default 0)")
     g.add_argument("--seed", type=int, default=1)
     g.set_defaults(func=run)
 
@@ -82,7 +86,8 @@ def _build(args) -> int:
     else:
         shapes = directory_shapes(args.directory)
     index = ShapeIndex.build(shapes, args.catalog or DEFAULT_CATALOGS, method=args.method,
-                             augment=args.augment, drop=args.drop, seed=args.seed)
+                             augment=args.augment, drop=args.drop, seed=args.seed,
+                             close=not args.no_close)
     path = index.save(args.output)
     print(f"indexed {len(index.points)} shapes in {len(index.classes)} classes "
           f"({len(index.features)} samples, {index.features.shape[1]} features) -> {path}")
@@ -126,9 +131,10 @@ def _plot(args) -> int:
             shapes = [k for k, c in enumerate(index.shape_class) if c in wanted]
         path = plots.plot_zero_sets(index, args.output, shapes)
     else:
-        queries = affine_queries(index, args.queries, seed=args.seed)
+        queries = affine_queries(index, args.queries, seed=args.seed, drop=args.missing)
         M = confusion_matrix(index, queries, args.classifier)
-        path = plots.plot_confusion(M, index.classes, args.output,
-                                    f"random affine images, {args.classifier}")
+        path = plots.plot_confusion(
+            M, index.classes, args.output,
+            f"random affine images, {args.missing:.0%} missing, {args.classifier}")
     print(f"wrote {Path(path)}")
     return 0

@@ -5,7 +5,9 @@ one optimised straight-line program (:mod:`bracketalg.evaluators.optimize`: shar
 multivariate Horner, powers once, flat code) and renders it as a Python module that imports only
 numpy (plus numba for the ``numba`` backend; the ``c`` backend writes a ``.c`` file and a ctypes
 loader that builds it with ``cc``).  The module exposes ``COEFFICIENTS``, ``INVARIANTS``,
-``ABSOLUTE``, ``evaluate(C)``, ``error_bound(C)``, ``absolute(C)`` and one function per invariant.
+``ABSOLUTE``, ``evaluate(C)``, ``error_bound(C)``, ``absolute(C)`` and one function per invariant,
+and embeds the program as data (``_SLP``), which the numpy backend interprets block by block and
+every backend uses for exact refinement (``evaluate(C, refine=True)``).
 
 Only validated identifiers, integers and fixed text enter the generated code: catalog text
 (polynomials, symbols, expressions) is never copied in except a bracket symbol that matches a
@@ -52,6 +54,7 @@ from bracketalg.invariants.forms import FORM_KINDS
 BACKENDS = ("numpy", "numba", "c")
 NUMPY_BLOCK = 4096  # rows per block: amortises numpy call overhead, temporaries stay in L2
 NUMBA_BLOCK = 512  # rows per block of the numba kernels
+C_CHUNK = 2000  # statements per C function
 C_LANES = 8  # rows per C vector statement (AVX-512 width; narrower targets split it)
 # Never -ffast-math: reassociation would void the error bound; contraction into FMA is fine.
 C_FLAGS = ("-O2", "-march=native", "-ffp-contract=fast", "-fno-math-errno", "-shared", "-fPIC")
@@ -139,14 +142,27 @@ def _form_provenance(catalog: Catalog) -> dict[str, Any]:
     return out
 
 
+_PLANS: dict[tuple, EvaluatorPlan] = {}
+_PLANS_LOCK = threading.Lock()
+
+
 def plan_catalog(catalog: Catalog, ids: Sequence[str] | None = None,
                  absolute: bool = False) -> EvaluatorPlan:
-    """Validate a selection of ``catalog`` and build its optimised program.
+    """Validate a selection of ``catalog`` and build its optimised program (cached by catalog
+    digest and selection).
 
     ``ids`` selects invariants (default all).  Absolute invariants whose factors are all
     selected are included; ``absolute=True`` includes every absolute invariant of the catalog,
     computing the invariants they need without adding them to ``INVARIANTS``.
     """
+    key = (catalog.digest(), None if ids is None else tuple(ids), bool(absolute))
+    with _PLANS_LOCK:
+        if key not in _PLANS:
+            _PLANS[key] = _plan_catalog(catalog, ids, absolute)
+        return _PLANS[key]
+
+
+def _plan_catalog(catalog: Catalog, ids: Sequence[str] | None, absolute: bool) -> EvaluatorPlan:
     if ids is not None and len(ids) == 0:
         raise InputError("empty selection: no invariant ids given")
     selected = invariant_ids(catalog, ids)
@@ -229,40 +245,24 @@ def _literal(c: int) -> str:
         raise InputError(f"integer coefficient {c} exceeds the float64 range") from exc
 
 
-def _scalar_body(prog: Program, outs: Sequence[int], c: bool) -> list[str]:
-    """Per-row statements, constants inlined: numba, scalars of row ``i`` of column-major
-    ``X``/``O``; C, vectors of LANES rows of row-major blocks (``ld``/``st``)."""
-    live = prog.live_ops(outs)
+def _operand(prog: Program, i: int) -> str:
+    """An op's value in scalar/vector code: a literal for constants, else its temporary."""
+    op = prog.ops[i]
+    return _literal(op[1]) if op[0] == "const" else f"t{i}"
 
-    def operand(i: int) -> str:
-        op = prog.ops[i]
-        return _literal(op[1]) if op[0] == "const" else f"t{i}"
 
-    lines = []
-    for i in live:
-        op = prog.ops[i]
-        if op[0] == "const":
-            continue
-        if op[0] == "var":
-            src = f"ld(X + {op[1]})" if c else f"X[{op[1]}, i]"
-        else:
-            sym = {"add": "+", "sub": "-", "mul": "*"}[op[0]]
-            src = f"{operand(op[1])} {sym} {operand(op[2])}"
-        lines.append(f"const vd t{i} = {src};" if c else f"t{i} = {src}")
-    for j, k in enumerate(outs):
-        node, den = prog.outputs[k], prog.denominators[k]
-        val = operand(node)
-        if prog.ops[node][0] == "const" and c:
-            val = f"((vd){{}} + {val})"
-        if den != 1:
-            val = f"{val} / {_literal(den)}"
-        lines.append(f"st(O + {j}, {val});" if c else f"O[{j}, i] = {val}")
-    return lines
+def _expression(prog: Program, i: int, load: str) -> str:
+    """Right-hand side of op ``i`` (``load`` formats an input column ``{v}``)."""
+    op = prog.ops[i]
+    if op[0] == "var":
+        return load.format(v=op[1])
+    sym = {"add": "+", "sub": "-", "mul": "*"}[op[0]]
+    return f"{_operand(prog, op[1])} {sym} {_operand(prog, op[2])}"
 
 
 def _kernel_numba(fname: str, prog: Program, outs: Sequence[int]) -> list[str]:
-    """Blocks of NUMBA_BLOCK rows: transposed in cache, then a loop over contiguous columns
-    that LLVM vectorises across rows."""
+    """Blocks of NUMBA_BLOCK rows: transposed in cache, then a scalar loop over contiguous
+    columns that LLVM vectorises across rows (FMA contraction allowed, no reassociation)."""
     nout = len(outs)
     lines = ["@numba.njit(fastmath={'contract'}, error_model='numpy', cache=_CACHE)",
              f"def {fname}(C):",
@@ -276,13 +276,20 @@ def _kernel_numba(fname: str, prog: Program, outs: Sequence[int]) -> list[str]:
              "            for v in range(nc):",
              "                X[v, i] = C[lo + i, v]",
              "        for i in range(m):"]
-    body = ["            " + s.replace("O[", "Y[") for s in _scalar_body(prog, outs, c=False)]
+    for i in prog.live_ops(outs):
+        if prog.ops[i][0] != "const":
+            lines.append(f"            t{i} = {_expression(prog, i, 'X[{v}, i]')}")
+    for j, k in enumerate(outs):
+        den = prog.denominators[k]
+        val = _operand(prog, prog.outputs[k]) + (f" / {_literal(den)}" if den != 1 else "")
+        lines.append(f"            Y[{j}, i] = {val}")
     tail = ["        for i in range(m):", f"            for j in range({nout}):",
             "                O[lo + i, j] = Y[j, i]", "    return O", ""]
-    return lines + body + tail
+    return lines + tail
 
 
-_C_PRELUDE = f"""#include <string.h>
+_C_PRELUDE = f"""#include <stdlib.h>
+#include <string.h>
 /* GCC/Clang vector extension: every statement works on LANES consecutive rows at once. */
 #define LANES {C_LANES}
 typedef double vd __attribute__((vector_size(LANES * sizeof(double))));
@@ -304,23 +311,63 @@ static inline void st_(double *p, long stride, vd v)
 
 def _kernel_c(fname: str, prog: Program, outs: Sequence[int], group: str, nc: int) -> list[str]:
     """One kernel, compiled only when ``BRACKETALG_<GROUP>`` is defined (built on first use).
-    Row-major X (n x NC) and O (n x NO); a last partial block goes through a padded copy."""
+
+    Row-major X (n x NC) and O (n x NO); a last partial block goes through a padded copy.  The
+    statements are split into functions of C_CHUNK statements (compile time grows faster than
+    linearly with function size); values crossing a split go through the scratch array S."""
     no = len(outs)
-    lines = [f"#ifdef BRACKETALG_{group.upper()}", f"#define NC {nc}", f"#define NO {no}",
-             f"static __attribute__((noinline)) void {fname}_block(const double *restrict X, "
-             "double *restrict O)", "{"]
-    body = ["    " + s for s in _scalar_body(prog, outs, c=True)]
-    tail = ["}", "",
-            f"void {fname}(const double *restrict X, long n, double *restrict O)", "{",
-            "    long i = 0;",
-            f"    for (; i + LANES <= n; i += LANES) {fname}_block(X + i * NC, O + i * NO);",
-            "    if (i < n) {",
-            "        double xb[LANES * NC] = {0}, ob[LANES * NO];",
-            "        memcpy(xb, X + i * NC, (size_t)(n - i) * NC * sizeof(double));",
-            f"        {fname}_block(xb, ob);",
-            "        memcpy(O + i * NO, ob, (size_t)(n - i) * NO * sizeof(double));",
-            "    }", "}", "#undef NC", "#undef NO", "#endif", ""]
-    return lines + body + tail
+    live = [i for i in prog.live_ops(outs) if prog.ops[i][0] != "const"]
+    chunk_of = {i: pos // C_CHUNK for pos, i in enumerate(live)}
+    nchunks = max(chunk_of.values(), default=0) + 1
+    spill: dict[int, int] = {}
+    uses: list[list[int]] = [[] for _ in range(nchunks)]
+    for i in live:
+        op = prog.ops[i]
+        if op[0] in ("add", "sub", "mul"):
+            uses[chunk_of[i]] += [x for x in op[1:] if prog.ops[x][0] != "const"]
+    out_nodes = [prog.outputs[k] for k in outs if prog.ops[prog.outputs[k]][0] != "const"]
+    uses[nchunks - 1] += out_nodes
+    for c, used in enumerate(uses):
+        for x in used:
+            if chunk_of[x] < c and x not in spill:
+                spill[x] = len(spill)
+
+    bodies: list[list[str]] = [[] for _ in range(nchunks)]
+    for c, used in enumerate(uses):
+        for x in dict.fromkeys(used):
+            if chunk_of[x] < c:
+                bodies[c].append(f"const vd t{x} = S[{spill[x]}];")
+    for i in live:
+        body = bodies[chunk_of[i]]
+        body.append(f"const vd t{i} = {_expression(prog, i, 'ld(X + {v})')};")
+        if i in spill:
+            body.append(f"S[{spill[i]}] = t{i};")
+    for j, k in enumerate(outs):
+        node, den = prog.outputs[k], prog.denominators[k]
+        val = _operand(prog, node)
+        if prog.ops[node][0] == "const":
+            val = f"((vd){{}} + {val})"
+        if den != 1:
+            val = f"{val} / {_literal(den)}"
+        bodies[-1].append(f"st(O + {j}, {val});")
+    sig = "(const double *restrict X, double *restrict O, vd *restrict S)"
+    lines = [f"#ifdef BRACKETALG_{group.upper()}", f"#define NC {nc}", f"#define NO {no}"]
+    for c, body in enumerate(bodies):
+        lines += [f"static __attribute__((noinline)) void {fname}_{c}{sig}", "{"]
+        lines += ["    " + t for t in body] + ["}", ""]
+    lines += [f"static void {fname}_block{sig}", "{"]
+    lines += [f"    {fname}_{c}(X, O, S);" for c in range(nchunks)] + ["}", ""]
+    lines += [f"void {fname}(const double *restrict X, long n, double *restrict O)", "{",
+              f"    vd *S = aligned_alloc(sizeof(vd), sizeof(vd) * {max(len(spill), 1)});",
+              "    long i = 0;",
+              f"    for (; i + LANES <= n; i += LANES) {fname}_block(X + i * NC, O + i * NO, S);",
+              "    if (i < n) {",
+              "        double xb[LANES * NC] = {0}, ob[LANES * NO];",
+              "        memcpy(xb, X + i * NC, (size_t)(n - i) * NC * sizeof(double));",
+              f"        {fname}_block(xb, ob, S);",
+              "        memcpy(O + i * NO, ob, (size_t)(n - i) * NO * sizeof(double));",
+              "    }", "    free(S);", "}", "#undef NC", "#undef NO", "#endif", ""]
+    return lines
 
 
 def _group(kernel: str) -> str:

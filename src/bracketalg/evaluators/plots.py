@@ -12,6 +12,7 @@ from pathlib import Path
 import numpy as np
 
 from bracketalg.errors import InputError
+from bracketalg.evaluators.recognize import class_ellipsoid
 from bracketalg.fileio import atomic_write_bytes
 
 
@@ -44,7 +45,7 @@ def _pick(index, classes: Sequence[str] | None, limit: int) -> list[int]:
 def plot_invariant_space(index, path: str | os.PathLike, features: tuple[int, int] = (0, 1),
                          classes: Sequence[str] | None = None, limit: int = 12) -> Path:
     """Scatter of two feature columns, one colour per class (each class a cloud of its shape's
-    random affine images); the class' enclosing ellipse (Khachiyan) is drawn around it."""
+    random affine images), each cloud inside its minimal enclosing ellipse (Khachiyan)."""
     i, j = features
     D = index.features.shape[1]
     if not (0 <= i < D and 0 <= j < D and i != j):
@@ -54,19 +55,17 @@ def plot_invariant_space(index, path: str | os.PathLike, features: tuple[int, in
     ax = fig.add_subplot()
     cmap = plt.get_cmap("tab20")
     names = index.feature_names
-    cs, As = index.ellipsoids
     t = np.linspace(0, 2 * np.pi, 200)
-    scale = index.scale[[i, j]]
+    spread = np.ptp(index.features[:, [i, j]], axis=0).max()
     for n, k in enumerate(picked):
         Z = index.features[index.sample_class == k][:, [i, j]]
         colour = cmap(n % 20)
         ax.scatter(Z[:, 0], Z[:, 1], s=6, color=colour, label=index.classes[k], alpha=0.7)
-        # the 2D shadow of the class ellipsoid: its projection has shape matrix (A^-1)_{ij}
-        S = np.linalg.inv(As[k])[np.ix_([i, j], [i, j])]
-        w, V = np.linalg.eigh(S)
-        ring = (V * np.sqrt(np.maximum(w, 0))) @ np.stack([np.cos(t), np.sin(t)])
-        ax.plot((cs[k][[i, j]][:, None] + ring)[0] * scale[0],
-                (cs[k][[i, j]][:, None] + ring)[1] * scale[1], color=colour, lw=0.8)
+        # the minimal ellipse of the plotted cloud (Khachiyan), as section 3.4 proposes
+        c, A = class_ellipsoid(Z, floor=1e-3 * max(spread, 1e-12))
+        w, V = np.linalg.eigh(np.linalg.inv(A))
+        ring = c[:, None] + (V * np.sqrt(np.maximum(w, 0))) @ np.stack([np.cos(t), np.sin(t)])
+        ax.plot(ring[0], ring[1], color=colour, lw=0.8)
     ax.set_xlabel(names[i])
     ax.set_ylabel(names[j])
     ax.set_title("absolute affine invariants under random affine maps")

@@ -1,8 +1,9 @@
 """Shape recognition in invariant space (Civi's thesis, sections 3.3-3.4).
 
-A shape (an ordered 2D contour) is fitted by implicit polynomials of the degrees of the chosen
-catalogs; the catalogs' relative affine invariants ``I_k`` are evaluated by the generated
-evaluator and turned into *absolute* features; each shape of the database becomes a cloud in
+A shape (an ordered 2D contour; an open one is first closed by its chord, see
+:func:`close_gap`) is fitted by implicit polynomials of the degrees of the chosen catalogs;
+the catalogs' relative affine invariants ``I_k`` are evaluated by the generated evaluator and
+turned into *absolute* features; each shape of the database becomes a cloud in
 feature space under random affine maps (the thesis' SVD parametrisation), and a query is
 classified by Mahalanobis distance to each cloud, by each cloud's minimum-volume enclosing
 ellipsoid (Khachiyan's algorithm, section 3.4), or by nearest neighbours.
@@ -13,11 +14,14 @@ map ``L -> P L`` with ``P`` the orthogonal projector onto the complement of ``sp
 removes both factors, so ``r = sign(I) exp(P L)`` are absolute invariants (weight- and
 rank-normalised ratios ``I_k / Π_j |I_j|^(a_kj)``; every monomial absolute invariant of the
 catalog is a product of powers of them).  The feature is ``sign(r_k) |r_k|^gamma`` (``gamma``
-compresses the dynamic range; the sign of ``f`` is fixed by the fit, outside positive).
+compresses the dynamic range; the sign of ``f`` is fixed by the fit, outside positive; with
+an odd weight the sign of ``I_k`` also records orientation, which random affine maps with
+``det > 0`` keep).
 
 Index files (``.npz``, read with ``allow_pickle=False``): arrays ``features`` (N, D),
-``sample_class`` (N,), ``classes`` (K,) unicode, ``polynomials`` (K, M) (the base fits, for
-pictures), ``points`` (P, 2) with ``point_offsets`` (K+1,), and ``meta``, one JSON string with
+``sample_class`` (N,), ``classes`` (K,) unicode, ``shape_class`` (S,), ``polynomials`` (S, M)
+(the top-degree fit of each contour, for pictures), ``points`` (P, 2) with ``point_offsets``
+(S+1,), and ``meta``, one JSON string with
 ``schema`` (:data:`SCHEMA`), the fit settings, the augmentation settings and seed, the feature
 names and the embedded catalogs.
 """
@@ -37,7 +41,12 @@ import numpy as np
 
 from bracketalg.errors import InputError, SchemaError
 from bracketalg.evaluators.codegen import load_evaluator
-from bracketalg.evaluators.fitting import ImplicitPolynomial, fit_implicit
+from bracketalg.evaluators.fitting import (
+    ImplicitPolynomial,
+    _segment_intersections,
+    as_points,
+    fit_implicit,
+)
 from bracketalg.fileio import atomic_write_bytes
 from bracketalg.invariants.catalog import Catalog, catalog_from_json, read_catalog
 
@@ -96,6 +105,25 @@ def drop_arc(points, fraction: float, seed: int | np.random.Generator = 0) -> np
     rolled = np.roll(pts, -start, axis=0)
     keep = len(pts) - int(round(fraction * len(pts)))
     return rolled[:keep]
+
+
+def close_gap(points) -> np.ndarray:
+    """An open contour closed by its chord: points at the median spacing along the segment
+    from the last point back to the first (nothing added to a closed contour).
+
+    A missing arc of a boundary is replaced by the straight segment between its ends; segments
+    map to segments under affine maps, so the closed contour of an affine image is the image
+    of the closed contour (up to the number of points on the chord)."""
+    pts = np.asarray(points, dtype=float)
+    if len(pts) < 3:
+        return pts
+    step = float(np.median(np.linalg.norm(np.diff(pts, axis=0), axis=1)))
+    gap = float(np.linalg.norm(pts[0] - pts[-1]))
+    k = int(round(gap / step)) - 1 if step > 0 else 0
+    if k < 1:
+        return pts
+    s = np.arange(1, k + 1)[:, None] / (k + 1)
+    return np.vstack([pts, pts[-1] + s * (pts[0] - pts[-1])])
 
 
 # --- features ---------------------------------------------------------------------------------
@@ -263,7 +291,7 @@ class ShapeIndex:
     """A database of shapes indexed by absolute affine invariants.
 
     ``features[i]`` is the feature vector of sample ``i`` of class ``classes[sample_class[i]]``
-    (sample 0 of each class is the shape itself, the rest its random affine images);
+    (each shape contributes its own features and those of its random affine images);
     ``polynomials[k]`` is the fit of shape ``k`` at the highest catalog degree, ``points[k]``
     the contour and ``shape_class[k]`` its class (for pictures).  ``settings`` records the fit
     method, feature exponent, augmentation and seed.  Build with :meth:`build`.
@@ -290,8 +318,13 @@ class ShapeIndex:
         if f.shape[1] != len(self.feature_names):
             raise SchemaError(f"shape index: {f.shape[1]} feature columns but the catalogs "
                               f"give {len(self.feature_names)}")
+        shc = np.asarray(self.shape_class, dtype=np.int64)
+        if shc.shape != (len(self.points),) or len(np.atleast_2d(self.polynomials)) != len(
+                self.points) or (len(shc) and (shc.min() < 0 or shc.max() >= len(self.classes))):
+            raise SchemaError("shape index: one class and one polynomial per indexed contour")
         object.__setattr__(self, "features", f)
         object.__setattr__(self, "sample_class", sc)
+        object.__setattr__(self, "shape_class", shc)
 
     # -- features
 
@@ -325,6 +358,8 @@ class ShapeIndex:
         max_angle: float = 90.0,
         gamma: float = 0.5,
         ridge: float = 0.0,
+        shrink: float = 1.0,
+        close: bool = True,
         backend: str = "auto",
         executor=None,
     ) -> ShapeIndex:
@@ -334,7 +369,10 @@ class ShapeIndex:
         Each contour contributes itself and ``augment`` random affine images (λ in
         ``stretch``; with ``drop > 0`` each image also loses a random arc of up to that
         fraction of its points).  As in the thesis, an image is discarded when its fit, mapped
-        back, makes an angle above ``max_angle`` degrees with the original fit.  ``executor``
+        back, makes an angle above ``max_angle`` degrees with the original fit.  ``gamma`` is
+        the feature exponent, ``ridge`` the fits' ridge and ``shrink`` the weight of the pooled
+        covariance in each class' Mahalanobis metric; ``close`` closes open contours by their
+        chord (:func:`close_gap`) before fitting, here and at query time.  ``executor``
         (a ``concurrent.futures.Executor``) fits the shapes in parallel; ``backend`` picks
         the generated evaluator (``numpy``, ``numba``, ``c`` or ``auto``).
         """
@@ -353,7 +391,8 @@ class ShapeIndex:
                                  f"implicit curve); got a {c.group} catalog of {c.form}")
         settings = {"method": method, "augment": int(augment), "seed": int(seed),
                     "stretch": [float(s) for s in stretch], "drop": float(drop),
-                    "max_angle": float(max_angle), "gamma": float(gamma), "ridge": float(ridge)}
+                    "max_angle": float(max_angle), "gamma": float(gamma), "ridge": float(ridge),
+                    "shrink": float(shrink), "close": bool(close)}
         contours = [np.asarray(pts, dtype=float) for _, pts in items]
         work = partial(_augment_job, catalogs=tuple(c.to_json_dict() for c in cats),
                        settings=settings, backend=backend)
@@ -383,7 +422,7 @@ class ShapeIndex:
         A class covariance from n samples in d dimensions is noisy or singular (the cloud of
         an exactly covariant fit is a point), so it is shrunk towards the pooled within-class
         covariance W: ``(n S_c + ν W) / (n + ν)`` with ``ν = settings["shrink"]`` (default
-        2d), plus a small ridge."""
+        1: on glyphs the class' own spread matters more than the pooled one), plus a ridge."""
         Z = self.features / self.scale
         d = Z.shape[1]
         K = len(self.classes)
@@ -395,7 +434,7 @@ class ShapeIndex:
         W = R.T @ R / max(len(Z) - K, 1)
         total = np.cov(Z.T).reshape(d, d) if len(Z) > 1 else np.eye(d)
         floor = 1e-4 * max(float(np.trace(total)) / d, 1e-300)
-        nu = float(self.settings.get("shrink", 2 * d))
+        nu = float(self.settings.get("shrink", 1.0))
         invs, logdets = [], []
         for k in range(K):
             Rk = R[self.sample_class == k]
@@ -413,7 +452,7 @@ class ShapeIndex:
                  for k in range(len(self.classes))]
         return np.array([c for c, _ in pairs]), np.array([A for _, A in pairs])
 
-    def scores(self, features, classifier: str = "mahalanobis", k: int = 1) -> np.ndarray:
+    def scores(self, features, classifier: str = "ellipsoid", k: int = 1) -> np.ndarray:
         """Class scores (Q, K) of feature rows (Q, D): smaller is closer.
 
         ``mahalanobis``: distance to the class mean in the metric of the class covariance;
@@ -442,7 +481,7 @@ class ShapeIndex:
             return out
         raise InputError(f"unknown classifier {classifier!r}; expected one of {CLASSIFIERS}")
 
-    def classify(self, points, classifier: str = "mahalanobis", k: int = 1,
+    def classify(self, points, classifier: str = "ellipsoid", k: int = 1,
                  check_simple: bool = True) -> Decision:
         """The class of one contour, with its margin."""
         feats = self.featurize(points, check_simple)
@@ -515,6 +554,13 @@ class ShapeIndex:
 def _fits(points, extractors: Sequence[InvariantFeatures], settings: Mapping[str, Any],
           check_simple: bool = True) -> dict[int, ImplicitPolynomial]:
     method, ridge = settings.get("method", "3l-whitened"), float(settings.get("ridge", 0.0))
+    if settings.get("close", False):
+        if check_simple:  # the data must be simple; the closing chord may cross a concavity
+            crossings = _segment_intersections(as_points(points), closed=False)
+            if crossings:
+                raise InputError(f"contour crosses itself ({crossings} segment crossings): "
+                                 "pass an ordered, simple contour")
+        points, check_simple = close_gap(points), False
     return {e.degree: fit_shape(points, e.degree, method, check_simple, ridge)
             for e in extractors}
 
@@ -620,7 +666,7 @@ def affine_queries(index: ShapeIndex, per_shape: int = 5, seed: int = 1, drop: f
 
 
 def confusion_matrix(index: ShapeIndex, queries: Sequence[tuple[str, np.ndarray]],
-                     classifier: str = "mahalanobis") -> np.ndarray:
+                     classifier: str = "ellipsoid") -> np.ndarray:
     """Counts (K, K): row = true class, column = decided class, over labelled query contours."""
     pos = {c: i for i, c in enumerate(index.classes)}
     M = np.zeros((len(index.classes),) * 2, dtype=np.int64)
@@ -630,8 +676,9 @@ def confusion_matrix(index: ShapeIndex, queries: Sequence[tuple[str, np.ndarray]
 
 
 __all__ = [
-    "CLASSIFIERS", "DEFAULT_CATALOGS", "DEFAULT_DROP", "GLYPH_FONTS", "SCHEMA", "Decision", "InvariantFeatures",
-    "ShapeIndex", "affine_queries", "class_ellipsoid", "confusion_matrix", "dataset_shapes",
-    "directory_shapes", "drop_arc", "fit_shape", "glyph_shapes", "khachiyan_ellipsoid",
-    "random_affine", "random_similarity",
+    "CLASSIFIERS", "DEFAULT_CATALOGS", "DEFAULT_DROP", "GLYPH_FONTS", "SCHEMA", "Decision",
+    "InvariantFeatures", "ShapeIndex", "affine_queries", "class_ellipsoid", "close_gap",
+    "confusion_matrix", "dataset_shapes", "directory_shapes", "drop_arc", "fit_shape",
+    "glyph_shapes", "khachiyan_ellipsoid", "random_affine", "random_similarity",
+    "resolve_backend",
 ]

@@ -77,8 +77,10 @@ class Catalog:
         raise KeyError(inv_id)
 
     def polynomials(self) -> dict[str, Any]:
-        return {inv.id: self.ring.parse(inv.polynomial, source=f"catalog invariant {inv.id}")
-                for inv in self.invariants}
+        return {
+            inv.id: self.ring.parse(inv.polynomial, source=f"catalog invariant {inv.id}")
+            for inv in self.invariants
+        }
 
     def to_json_dict(self) -> dict[str, Any]:
         out: dict[str, Any] = {
@@ -116,7 +118,9 @@ def catalog_from_json(data: Mapping[str, Any], source: str = "<catalog>") -> Cat
         raise SchemaError(f"{source}: a catalog is a JSON object")
     schema = data.get("schema")
     if schema != SCHEMA:
-        raise SchemaError(f"{source}: unknown catalog schema {schema!r}; this version reads {SCHEMA!r}")
+        raise SchemaError(
+            f"{source}: unknown catalog schema {schema!r}; this version reads {SCHEMA!r}"
+        )
     form = _require(data, "form", dict, source)
     group = _require(data, "group", str, source)
     if group not in GROUPS:
@@ -148,29 +152,53 @@ def catalog_from_json(data: Mapping[str, Any], source: str = "<catalog>") -> Cat
         seen.add(inv_id)
         text = _require(raw, "polynomial", str, where)
         ring.parse(text, source=f"{where}.polynomial")  # validates syntax and names
-        invariants.append(CatalogInvariant(
-            id=inv_id,
-            degree=_require(raw, "degree", int, where),
-            weight=_require(raw, "weight", int, where),
-            symbol=raw.get("symbol"),
-            polynomial=text,
-            terms=_require(raw, "terms", int, where),
-            generator=raw.get("generator"),
-        ))
+        invariants.append(
+            CatalogInvariant(
+                id=inv_id,
+                degree=_require(raw, "degree", int, where),
+                weight=_require(raw, "weight", int, where),
+                symbol=raw.get("symbol"),
+                polynomial=text,
+                terms=_require(raw, "terms", int, where),
+                generator=raw.get("generator"),
+            )
+        )
     absolute = []
     for i, raw in enumerate(data.get("absolute", [])):
         where = f"{source}: absolute[{i}]"
         factors = _require(raw, "factors", dict, where)
         if not all(k in seen and isinstance(v, int) for k, v in factors.items()):
             raise SchemaError(f"{where}: factors must map invariant ids to integer exponents")
-        absolute.append(AbsoluteInvariant(_require(raw, "id", str, where), dict(factors),
-                                          _require(raw, "expression", str, where)))
-    known = {"schema", "form", "group", "max_degree", "coefficients", "dimensions", "invariants",
-             "absolute", "provenance"}
+        absolute.append(
+            AbsoluteInvariant(
+                _require(raw, "id", str, where),
+                dict(factors),
+                _require(raw, "expression", str, where),
+            )
+        )
+    known = {
+        "schema",
+        "form",
+        "group",
+        "max_degree",
+        "coefficients",
+        "dimensions",
+        "invariants",
+        "absolute",
+        "provenance",
+    }
     extra = {k: v for k, v in data.items() if k not in known}
-    return Catalog(form=dict(form), group=group, max_degree=max_degree, coefficients=coefficients,
-                   dimensions=dimensions, invariants=tuple(invariants), absolute=tuple(absolute),
-                   provenance=dict(data.get("provenance", {})), extra=extra)
+    return Catalog(
+        form=dict(form),
+        group=group,
+        max_degree=max_degree,
+        coefficients=coefficients,
+        dimensions=dimensions,
+        invariants=tuple(invariants),
+        absolute=tuple(absolute),
+        provenance=dict(data.get("provenance", {})),
+        extra=extra,
+    )
 
 
 def read_catalog(path: str | Path) -> Catalog:
@@ -206,13 +234,20 @@ def _form_title(catalog: Catalog) -> str:
 
 
 def _render_markdown(catalog: Catalog) -> str:
-    lines = [f"# {_form_title(catalog)}", "",
-             f"Up to degree {catalog.max_degree}. Dimensions of the invariant spaces by degree: "
-             + ", ".join(f"{d}: {n}" for d, n in sorted(catalog.dimensions.items())), "",
-             "| id | degree | weight | symbol | terms | generator |", "|---|---|---|---|---|---|"]
+    lines = [
+        f"# {_form_title(catalog)}",
+        "",
+        f"Up to degree {catalog.max_degree}. Dimensions of the invariant spaces by degree: "
+        + ", ".join(f"{d}: {n}" for d, n in sorted(catalog.dimensions.items())),
+        "",
+        "| id | degree | weight | symbol | terms | generator |",
+        "|---|---|---|---|---|---|",
+    ]
     for inv in catalog.invariants:
-        lines.append(f"| {inv.id} | {inv.degree} | {inv.weight} | {inv.symbol or ''} | {inv.terms} "
-                     f"| {'' if inv.generator is None else ('yes' if inv.generator else 'no')} |")
+        lines.append(
+            f"| {inv.id} | {inv.degree} | {inv.weight} | {inv.symbol or ''} | {inv.terms} "
+            f"| {'' if inv.generator is None else ('yes' if inv.generator else 'no')} |"
+        )
     lines.append("")
     for inv in catalog.invariants:
         if inv.terms <= 40:
@@ -232,7 +267,11 @@ def _latex_poly(text: str) -> str:
 
 def _render_latex(catalog: Catalog) -> str:
     out = [f"% {_form_title(catalog)}", r"\begin{align*}"]
-    rows = [f"{inv.id} &= {_latex_poly(inv.polynomial)}" for inv in catalog.invariants if inv.terms <= 60]
+    rows = [
+        f"{inv.id} &= {_latex_poly(inv.polynomial)}"
+        for inv in catalog.invariants
+        if inv.terms <= 60
+    ]
     out.append(" \\\\\n".join(rows))
     out.append(r"\end{align*}")
     return "\n".join(out) + "\n"

@@ -153,11 +153,17 @@ class FormSystem:
 
     def describe(self) -> str:
         kind = self.forms[0].kind
-        return f"{kind} form" + ("s" if len(self.forms) > 1 else "") + " of degree " + ", ".join(
-            map(str, self.degrees))
+        return (
+            f"{kind} form"
+            + ("s" if len(self.forms) > 1 else "")
+            + " of degree "
+            + ", ".join(map(str, self.degrees))
+        )
 
 
-def homogenize(terms: Mapping[tuple[int, ...], object], degree: int | None = None) -> dict[tuple[int, ...], object]:
+def homogenize(
+    terms: Mapping[tuple[int, ...], object], degree: int | None = None
+) -> dict[tuple[int, ...], object]:
     """Homogenise an implicit polynomial in ``k - 1`` variables to a form in ``k``.
 
     ``terms`` maps exponent vectors (length k-1) to coefficients; the result maps length-k

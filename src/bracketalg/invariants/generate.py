@@ -47,6 +47,7 @@ from bracketalg.invariants.tableaux import (
     symbol_string,
 )
 from bracketalg.invariants.umbral import LetterLayout, UmbralEvaluator
+from bracketalg.parallel import SerialExecutor
 
 #: Screening stops with an error beyond this many candidates unless the caller raises it.
 DEFAULT_MAX_CANDIDATES = 200_000
@@ -75,11 +76,11 @@ class DegreeSpace:
     degree: int
     dimension: int
     invariants: tuple[Invariant, ...]
-    generated: int = 0          # candidate tableaux produced
-    skipped_orbits: int = 0     # skipped in the first pass (same orbit key as an earlier one)
-    zero: int = 0               # evaluated to zero
-    dependent: int = 0          # evaluated to a combination of earlier ones
-    products: int = 0           # basis elements that are products of lower-degree ones
+    generated: int = 0  # candidate tableaux produced
+    skipped_orbits: int = 0  # skipped in the first pass (same orbit key as an earlier one)
+    zero: int = 0  # evaluated to zero
+    dependent: int = 0  # evaluated to a combination of earlier ones
+    products: int = 0  # basis elements that are products of lower-degree ones
     dimension_source: str = ""  # "exhaustive", "kernel", "given"
     seconds: float = 0.0
     stats: dict = field(default_factory=dict)
@@ -114,10 +115,15 @@ def exact_invariant(system: FormSystem, cand: Candidate, degree: int) -> Invaria
     """Expand a candidate exactly; returns its primitive integer polynomial."""
     layout = LetterLayout.for_degrees(system, cand.degrees)
     poly = UmbralEvaluator(layout).evaluate_exact(cand.monomial)
-    return Invariant(degree=degree, weight=cand.weight,
-                     symbol=symbol_string(cand.monomial, layout.letter_form),
-                     polynomial=primitive_integer_polynomial(poly, system.ring.zz),
-                     degrees=cand.degrees, monomial=cand.monomial, letter_form=layout.letter_form)
+    return Invariant(
+        degree=degree,
+        weight=cand.weight,
+        symbol=symbol_string(cand.monomial, layout.letter_form),
+        polynomial=primitive_integer_polynomial(poly, system.ring.zz),
+        degrees=cand.degrees,
+        monomial=cand.monomial,
+        letter_form=layout.letter_form,
+    )
 
 
 def product_invariant(system: FormSystem, a: Invariant, b: Invariant) -> Invariant:
@@ -131,8 +137,15 @@ def product_invariant(system: FormSystem, a: Invariant, b: Invariant) -> Invaria
         symbol = symbol_string(monomial, letter_form)
     elif a.symbol and b.symbol:
         symbol = f"({a.symbol})({b.symbol})"
-    return Invariant(degree=a.degree + b.degree, weight=a.weight + b.weight, symbol=symbol,
-                     polynomial=poly, degrees=degrees, monomial=monomial, letter_form=letter_form)
+    return Invariant(
+        degree=a.degree + b.degree,
+        weight=a.weight + b.weight,
+        symbol=symbol,
+        polynomial=poly,
+        degrees=degrees,
+        monomial=monomial,
+        letter_form=letter_form,
+    )
 
 
 def _concatenate(a: Invariant, b: Invariant):
@@ -151,7 +164,11 @@ def _concatenate(a: Invariant, b: Invariant):
         xi = [x for x in letters if x == XI]
         return Bracket(br.kind, tuple(sorted(x for x in letters if x != XI)) + tuple(xi))
 
-    mono = tuple(sorted([rename(x, mapping_a) for x in a.monomial] + [rename(x, mapping_b) for x in b.monomial]))
+    mono = tuple(
+        sorted(
+            [rename(x, mapping_a) for x in a.monomial] + [rename(x, mapping_b) for x in b.monomial]
+        )
+    )
     return mono, tuple(letter_form)
 
 
@@ -193,7 +210,9 @@ def invariant_space(
         source = "kernel"
     source = source or "exhaustive"
     if dimension == 0:
-        return DegreeSpace(degree, 0, (), dimension_source=source, seconds=time.perf_counter() - start)
+        return DegreeSpace(
+            degree, 0, (), dimension_source=source, seconds=time.perf_counter() - start
+        )
     npts = (dimension + 4) if dimension is not None else 24
     points = screening_points(system, npts, seed, p)
     echelon = IncrementalEchelon(ncols=npts, p=p)
@@ -248,7 +267,9 @@ def invariant_space(
     def stream():
         tried: set = set()
         for _ in range(random_draws):
-            for cand in random_candidates(system, group, splits[rng.randrange(len(splits))], rng, 1):
+            for cand in random_candidates(
+                system, group, splits[rng.randrange(len(splits))], rng, 1
+            ):
                 if (cand.degrees, cand.monomial) not in tried:
                     tried.add((cand.degrees, cand.monomial))
                     yield cand
@@ -268,7 +289,8 @@ def invariant_space(
                     raise TooExpensiveError(
                         f"degree {degree}: more than {max_candidates} candidate tableaux were "
                         f"needed (found {len(kept)} of {dimension if dimension is not None else '?'} "
-                        "basis invariants); raise the limit with --max-tableaux to force it")
+                        "basis invariants); raise the limit with --max-tableaux to force it"
+                    )
                 letter_form = LetterLayout.for_degrees(system, cand.degrees).letter_form
                 key = (cand.degrees, cand.weight, orbit_key(cand.monomial, letter_form))
                 if key in seen_keys:
@@ -288,8 +310,10 @@ def invariant_space(
                 break
             offer(cand, vals)
         if progress:
-            progress(f"degree {degree}: {counts['generated']} tableaux, {echelon.rank}"
-                     f"/{dimension if dimension is not None else '?'} invariants")
+            progress(
+                f"degree {degree}: {counts['generated']} tableaux, {echelon.rank}"
+                f"/{dimension if dimension is not None else '?'} invariants"
+            )
 
     if not full():
         run(stream(), first_pass=True)
@@ -300,19 +324,31 @@ def invariant_space(
     elif echelon.rank < dimension:
         raise RuntimeError(
             f"degree {degree}: the tableaux gave {echelon.rank} independent invariants but the "
-            f"kernel method says {dimension}; this is a bug, please report it")
-    invariants = tuple(product_invariant(system, *item) if isinstance(item, tuple)
-                       else exact_invariant(system, item, degree) for item in kept)
+            f"kernel method says {dimension}; this is a bug, please report it"
+        )
+    invariants = tuple(
+        product_invariant(system, *item)
+        if isinstance(item, tuple)
+        else exact_invariant(system, item, degree)
+        for item in kept
+    )
     return DegreeSpace(
-        degree=degree, dimension=dimension, invariants=invariants, generated=counts["generated"],
-        skipped_orbits=len(skipped), zero=counts["zero"], dependent=counts["dependent"],
-        products=counts["products"], dimension_source=source, seconds=time.perf_counter() - start,
+        degree=degree,
+        dimension=dimension,
+        invariants=invariants,
+        generated=counts["generated"],
+        skipped_orbits=len(skipped),
+        zero=counts["zero"],
+        dependent=counts["dependent"],
+        products=counts["products"],
+        dimension_source=source,
+        seconds=time.perf_counter() - start,
     )
 
 
 def _evaluate_batches(system, batch, points, p, executor) -> list[list[int]]:
     """Screen a batch in the calling process, or split over the executor's workers."""
-    if executor is None or len(batch) < 2 or type(executor).__name__ == "SerialExecutor":
+    if executor is None or len(batch) < 2 or isinstance(executor, SerialExecutor):
         return _screen_batch((system, batch, points, p))
     parts = 4
     chunks = [batch[i::parts] for i in range(parts)]

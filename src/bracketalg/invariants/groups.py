@@ -41,5 +41,6 @@ def check_group(group: str, nvars: int) -> str:
     if group != "projective" and nvars < 3:
         raise InputError(
             f"the {group} group acts on implicit curves and surfaces: use a ternary form "
-            "(plane curve) or a quaternary form (surface); binary forms are projective only")
+            "(plane curve) or a quaternary form (surface); binary forms are projective only"
+        )
     return group

@@ -40,8 +40,10 @@ def weight_is_integral(system: FormSystem, group: str, degree: int) -> bool:
     from bracketalg.invariants.tableaux import multidegrees
 
     k = system.nvars
-    return any(sum(f.degree * d for f, d in zip(system.forms, degs)) % k == 0
-               for degs in multidegrees(system, degree))
+    return any(
+        sum(f.degree * d for f, d in zip(system.forms, degs)) % k == 0
+        for degs in multidegrees(system, degree)
+    )
 
 
 def kernel_space(system: FormSystem, group: str, degree: int, seed: int = 0) -> DegreeSpace:
@@ -50,14 +52,22 @@ def kernel_space(system: FormSystem, group: str, degree: int, seed: int = 0) -> 
 
     start = time.perf_counter()
     space = kernel_invariant_space(system, group, degree, exact=True)
-    invariants = tuple(Invariant(degree=degree, weight=w, symbol=None, polynomial=poly)
-                       for w, poly in zip(space.weights, space.basis))
-    return DegreeSpace(degree=degree, dimension=space.dimension, invariants=invariants,
-                       dimension_source="kernel (exact)", seconds=time.perf_counter() - start)
+    invariants = tuple(
+        Invariant(degree=degree, weight=w, symbol=None, polynomial=poly)
+        for w, poly in zip(space.weights, space.basis)
+    )
+    return DegreeSpace(
+        degree=degree,
+        dimension=space.dimension,
+        invariants=invariants,
+        dimension_source="kernel (exact)",
+        seconds=time.perf_counter() - start,
+    )
 
 
-def absolute_invariants(ids: Sequence[str], degrees: Sequence[int], weights: Sequence[int],
-                        group: str, limit: int = 8) -> list[AbsoluteInvariant]:
+def absolute_invariants(
+    ids: Sequence[str], degrees: Sequence[int], weights: Sequence[int], group: str, limit: int = 8
+) -> list[AbsoluteInvariant]:
     """Short integer exponent vectors e with Σ e_j·degree_j = 0 and Σ e_j·weight_j = 0.
 
     ``ids`` should be algebraically independent generators (else some ratios are constants).
@@ -77,26 +87,36 @@ def absolute_invariants(ids: Sequence[str], degrees: Sequence[int], weights: Seq
         factors = {ids[i]: int(e) for i, e in enumerate(vec) if e}
         num = "*".join(f"{i}**{e}" if e > 1 else i for i, e in factors.items() if e > 0)
         den = "*".join(f"{i}**{-e}" if e < -1 else i for i, e in factors.items() if e < 0)
-        out.append(AbsoluteInvariant(id=f"A{n}", factors=factors,
-                                     expression=f"({num or '1'})/({den or '1'})"))
+        out.append(
+            AbsoluteInvariant(
+                id=f"A{n}", factors=factors, expression=f"({num or '1'})/({den or '1'})"
+            )
+        )
     return out
 
 
-def _catalog_invariants(spaces: Sequence[DegreeSpace], system: FormSystem,
-                        generator_flags: dict[tuple[int, int], bool] | None) -> list[CatalogInvariant]:
+def _catalog_invariants(
+    spaces: Sequence[DegreeSpace],
+    system: FormSystem,
+    generator_flags: dict[tuple[int, int], bool] | None,
+) -> list[CatalogInvariant]:
     out = []
     for space in spaces:
         for j, inv in enumerate(space.invariants):
             poly = inv.polynomial
-            out.append(CatalogInvariant(
-                id=f"I{space.degree}_{j + 1}",
-                degree=space.degree,
-                weight=inv.weight,
-                symbol=inv.symbol,
-                polynomial=system.ring.to_string(poly),
-                terms=len(poly.to_dict()),
-                generator=None if generator_flags is None else generator_flags[(space.degree, j)],
-            ))
+            out.append(
+                CatalogInvariant(
+                    id=f"I{space.degree}_{j + 1}",
+                    degree=space.degree,
+                    weight=inv.weight,
+                    symbol=inv.symbol,
+                    polynomial=system.ring.to_string(poly),
+                    terms=len(poly.to_dict()),
+                    generator=None
+                    if generator_flags is None
+                    else generator_flags[(space.degree, j)],
+                )
+            )
     return out
 
 
@@ -106,10 +126,17 @@ def spaces_from_catalog(catalog: Catalog, system: FormSystem) -> list[DegreeSpac
     for inv in catalog.invariants:
         poly = system.ring.to_zz_primitive(system.ring.parse(inv.polynomial))
         by_degree.setdefault(inv.degree, []).append(
-            Invariant(degree=inv.degree, weight=inv.weight, symbol=inv.symbol, polynomial=poly))
-    return [DegreeSpace(degree=d, dimension=catalog.dimensions.get(d, 0),
-                        invariants=tuple(by_degree.get(d, ())), dimension_source="resumed")
-            for d in range(1, catalog.max_degree + 1)]
+            Invariant(degree=inv.degree, weight=inv.weight, symbol=inv.symbol, polynomial=poly)
+        )
+    return [
+        DegreeSpace(
+            degree=d,
+            dimension=catalog.dimensions.get(d, 0),
+            invariants=tuple(by_degree.get(d, ())),
+            dimension_source="resumed",
+        )
+        for d in range(1, catalog.max_degree + 1)
+    ]
 
 
 def build_catalog(
@@ -118,7 +145,7 @@ def build_catalog(
     max_degree: int,
     *,
     method: str = "symbolic",
-    pruner: str = "none",
+    pruner: str = "linear",
     seed: int = 0,
     output: str | os.PathLike[str] | None = None,
     format: str = "json",
@@ -146,57 +173,109 @@ def build_catalog(
         spaces = spaces_from_catalog(resume, system)[:max_degree]
     extra_kwargs = {} if max_candidates is None else {"max_candidates": max_candidates}
     catalog = None
+    pruned = None  # the pruner's result so far (extended one degree at a time)
+    if pruner != "none" and spaces:
+        pruned = run_pruner(spaces, pruner, group, seed)
     for degree in range(len(spaces) + 1, max_degree + 1):
         if not weight_is_integral(system, group, degree):
             spaces.append(DegreeSpace(degree, 0, (), dimension_source="weight not integral"))
         elif method == "kernel":
             spaces.append(kernel_space(system, group, degree, seed))
         else:
-            spaces.append(invariant_space(system, group, degree, lower=spaces, seed=seed,
-                                          executor=executor, progress=progress, **extra_kwargs))
+            spaces.append(
+                invariant_space(
+                    system,
+                    group,
+                    degree,
+                    lower=spaces,
+                    seed=seed,
+                    executor=executor,
+                    progress=progress,
+                    **extra_kwargs,
+                )
+            )
         if progress:
             s = spaces[-1]
             progress(f"degree {degree}: dimension {s.dimension} ({s.seconds:.2f} s)\n")
-        catalog = assemble_catalog(system, group, spaces, method=method, pruner=pruner, seed=seed,
-                                   seconds=time.perf_counter() - start)
+        if pruner != "none":
+            pruned = run_pruner(spaces[-1:], pruner, group, seed, previous=pruned)
+        catalog = assemble_catalog(
+            system,
+            group,
+            spaces,
+            method=method,
+            pruner=pruner,
+            seed=seed,
+            seconds=time.perf_counter() - start,
+            pruned=pruned,
+        )
         if output is not None:
             write_catalog(catalog, output, "json")
     if catalog is None:
-        catalog = assemble_catalog(system, group, spaces, method=method, pruner=pruner, seed=seed,
-                                   seconds=time.perf_counter() - start)
+        catalog = assemble_catalog(
+            system,
+            group,
+            spaces,
+            method=method,
+            pruner=pruner,
+            seed=seed,
+            seconds=time.perf_counter() - start,
+            pruned=pruned,
+        )
     if output is not None and format != "json":
         write_catalog(catalog, output, format)
     return catalog
 
 
 def _check_resume(resume: Catalog, system: FormSystem, group: str) -> None:
-    if resume.group != group or list(resume.form.get("degrees", [])) != list(system.degrees) \
-            or resume.form.get("nvars") != system.nvars:
+    if (
+        resume.group != group
+        or list(resume.form.get("degrees", [])) != list(system.degrees)
+        or resume.form.get("nvars") != system.nvars
+    ):
         raise InputError("--resume: the catalog being extended is for another form or group")
 
 
-def assemble_catalog(system: FormSystem, group: str, spaces: Sequence[DegreeSpace], *,
-                     method: str, pruner: str, seed: int, seconds: float) -> Catalog:
-    """Turn per-degree bases into a :class:`Catalog` (pruning and absolute invariants here)."""
+def assemble_catalog(
+    system: FormSystem,
+    group: str,
+    spaces: Sequence[DegreeSpace],
+    *,
+    method: str,
+    pruner: str,
+    seed: int,
+    seconds: float,
+    pruned=None,
+) -> Catalog:
+    """Turn per-degree bases (and the pruner's result for them, if any) into a :class:`Catalog`
+    with generator flags and absolute invariants."""
     flags = None
     extra: dict = {}
-    prune_result = None
-    if pruner != "none":
-        prune_result = run_pruner(spaces, pruner, group, seed)
-        flags = {(d, j): bool(f) for d, row in prune_result.flags.items() for j, f in enumerate(row)}
+    prune_result = pruned
+    if prune_result is not None:
+        flags = {
+            (d, j): bool(f) for d, row in prune_result.flags.items() for j, f in enumerate(row)
+        }
         extra.update(prune_result.catalog_fields())
     invariants = _catalog_invariants(spaces, system, flags)
     absolute: list[AbsoluteInvariant] = []
     if prune_result is not None:
         by_position = {(inv.degree, int(inv.id.rsplit("_", 1)[1]) - 1): inv for inv in invariants}
-        gens = [by_position[(prune_result.generators[i].degree, prune_result.generators[i].index)]
-                for i in prune_result.independent]
-        absolute = absolute_invariants([g.id for g in gens], [g.degree for g in gens],
-                                       [g.weight for g in gens], group)
+        gens = [
+            by_position[(prune_result.generators[i].degree, prune_result.generators[i].index)]
+            for i in prune_result.independent
+        ]
+        absolute = absolute_invariants(
+            [g.id for g in gens], [g.degree for g in gens], [g.weight for g in gens], group
+        )
     dims = {s.degree: s.dimension for s in spaces}
     return Catalog(
-        form={"kind": system.forms[0].kind, "nvars": system.nvars, "degrees": list(system.degrees),
-              "variables": list(system.variables)},
+        form={
+            "kind": system.forms[0].kind,
+            "nvars": system.nvars,
+            "degrees": list(system.degrees),
+            "variables": list(system.variables),
+        },
         group=group,
         max_degree=len(spaces),
         coefficients=dict(system.coefficients),
@@ -204,21 +283,33 @@ def assemble_catalog(system: FormSystem, group: str, spaces: Sequence[DegreeSpac
         invariants=tuple(invariants),
         absolute=tuple(absolute),
         provenance={
-            "version": __version__, "method": method, "pruner": pruner,
-            "seconds": round(seconds, 3), "seed": seed, "prime": DEFAULT_PRIME,
-            "tableaux": {str(s.degree): {"generated": s.generated, "zero": s.zero,
-                                         "dependent": s.dependent, "skipped_orbits": s.skipped_orbits,
-                                         "dimension_source": s.dimension_source}
-                         for s in spaces if s.generated},
+            "version": __version__,
+            "method": method,
+            "pruner": pruner,
+            "seconds": round(seconds, 3),
+            "seed": seed,
+            "prime": DEFAULT_PRIME,
+            "tableaux": {
+                str(s.degree): {
+                    "generated": s.generated,
+                    "zero": s.zero,
+                    "dependent": s.dependent,
+                    "skipped_orbits": s.skipped_orbits,
+                    "dimension_source": s.dimension_source,
+                }
+                for s in spaces
+                if s.generated
+            },
         },
         extra=extra,
     )
 
 
-def run_pruner(spaces: Sequence[DegreeSpace], pruner: str, group: str, seed: int):
+def run_pruner(spaces: Sequence[DegreeSpace], pruner: str, group: str, seed: int, previous=None):
+    """Prune ``spaces`` (consecutive degrees, continuing ``previous`` when given)."""
     from bracketalg.invariants.prune import prune
 
-    return prune(spaces, method=pruner, group=group, seed=seed)
+    return prune(spaces, method=pruner, group=group, seed=seed, previous=previous)
 
 
 def default_output_name(system: FormSystem, group: str) -> Path:

@@ -60,8 +60,9 @@ def _letter_content(system: FormSystem, degrees: Sequence[int]) -> list[int]:
     return [f.degree for f, d in zip(system.forms, degrees) for _ in range(d)]
 
 
-def candidates(system: FormSystem, group: str, degrees: Sequence[int],
-               rng: random.Random | None = None) -> Iterator[Candidate]:
+def candidates(
+    system: FormSystem, group: str, degrees: Sequence[int], rng: random.Random | None = None
+) -> Iterator[Candidate]:
     """Yield the candidate bracket monomials of one multidegree (see the module docstring).
 
     With ``rng`` the standard tableaux come in a shuffled order: the lexicographically first
@@ -83,7 +84,9 @@ def candidates(system: FormSystem, group: str, degrees: Sequence[int],
             if (total + m) % k:
                 continue
             for tab in standard_tableaux(content + [m], k, rng=rng):
-                mono = tuple(Bracket("det", tuple(XI if x == nl else x for x in row)) for row in tab)
+                mono = tuple(
+                    Bracket("det", tuple(XI if x == nl else x for x in row)) for row in tab
+                )
                 yield Candidate(mono, degrees, (total + m) // k)
     elif group == "euclidean":
         yield from _euclidean_candidates(content, k, degrees)
@@ -91,8 +94,9 @@ def candidates(system: FormSystem, group: str, degrees: Sequence[int],
         raise ValueError(group)
 
 
-def random_candidates(system: FormSystem, group: str, degrees: Sequence[int], rng: random.Random,
-                      count: int) -> Iterator[Candidate]:
+def random_candidates(
+    system: FormSystem, group: str, degrees: Sequence[int], rng: random.Random, count: int
+) -> Iterator[Candidate]:
     """Up to ``count`` independent random draws among the projective/affine candidates (with
     repetitions; the caller removes duplicates).  Euclidean candidates are not sampled."""
     k = system.nvars
@@ -104,8 +108,11 @@ def random_candidates(system: FormSystem, group: str, degrees: Sequence[int], rn
     if group == "projective":
         shapes = [(content, total // k)] if total % k == 0 else []
     else:
-        shapes = [(content + [m], (total + m) // k) for m in range(0, total // (k - 1) + 1)
-                  if (total + m) % k == 0]
+        shapes = [
+            (content + [m], (total + m) // k)
+            for m in range(0, total // (k - 1) + 1)
+            if (total + m) % k == 0
+        ]
     if not shapes:
         return
     nl = len(content)
@@ -113,11 +120,16 @@ def random_candidates(system: FormSystem, group: str, degrees: Sequence[int], rn
         shape, weight = shapes[rng.randrange(len(shapes))]
         tab = random_standard_tableau(shape, k, rng)
         if tab is not None:
-            yield Candidate(tuple(Bracket("det", tuple(XI if x == nl else x for x in row)) for row in tab),
-                            degrees, weight)
+            yield Candidate(
+                tuple(Bracket("det", tuple(XI if x == nl else x for x in row)) for row in tab),
+                degrees,
+                weight,
+            )
 
 
-def _euclidean_candidates(content: list[int], k: int, degrees: tuple[int, ...]) -> Iterator[Candidate]:
+def _euclidean_candidates(
+    content: list[int], k: int, degrees: tuple[int, ...]
+) -> Iterator[Candidate]:
     """Monomials in det brackets (≤ 1 with ξ) and inner products, letters sorted canonically."""
     nl = len(content)
     total = sum(content)
@@ -222,9 +234,12 @@ def orbit_key(monomial: Sequence[Bracket], letter_form: Sequence[int], rounds: i
         palette = {c: i for i, c in enumerate(sorted(set(map(repr, new.values()))))}
         colour = {x: (letter_form[x], palette[repr(new[x])]) for x in new}
         colour[XI] = "xi"
-    return tuple(sorted(
-        (b.kind, mult, tuple(sorted(repr(colour[y]) for y in b.letters))) for b, mult in counts.items()
-    ))
+    return tuple(
+        sorted(
+            (b.kind, mult, tuple(sorted(repr(colour[y]) for y in b.letters)))
+            for b, mult in counts.items()
+        )
+    )
 
 
 def letter_names(letter_form: Sequence[int]) -> list[str]:

@@ -17,7 +17,6 @@ from __future__ import annotations
 
 from collections.abc import Sequence
 from dataclasses import dataclass
-from functools import cached_property
 from math import factorial
 
 import flint
@@ -68,7 +67,12 @@ def contraction_order(monomial: BracketMonomial, nletters: int) -> list[int]:
                     new |= members[bi]
             new -= opened
             new.discard(letter)
-            cost = (len(opened) + len(new) + (letter not in opened), letter not in opened, len(new), letter)
+            cost = (
+                len(opened) + len(new) + (letter not in opened),
+                letter not in opened,
+                len(new),
+                letter,
+            )
             if best_cost is None or cost < best_cost:
                 best, best_cost = letter, cost
         for bi in incident[best]:
@@ -86,7 +90,9 @@ class ContractionPlan:
     """How to evaluate one monomial: for each step, the brackets to multiply in (as tuples of
     slot indices, ``XI`` kept) and then the slot to contract with the letter's form."""
 
-    steps: tuple[tuple[tuple[tuple[str, tuple[int, ...]], ...], int, int], ...]  # (brackets, slot, form)
+    steps: tuple[
+        tuple[tuple[tuple[str, tuple[int, ...]], ...], int, int], ...
+    ]  # (brackets, slot, form)
     slots: int
 
 
@@ -161,7 +167,9 @@ class UmbralEvaluator:
         return flint.nmod_mpoly_ctx.get(self._symbol_names(slots), modulus=p)
 
     # --- evaluation ----------------------------------------------------------------------
-    def evaluate_exact(self, monomial: BracketMonomial, plan: ContractionPlan | None = None) -> flint.fmpz_mpoly:
+    def evaluate_exact(
+        self, monomial: BracketMonomial, plan: ContractionPlan | None = None
+    ) -> flint.fmpz_mpoly:
         """``Π n_i!^{d_i}`` times the umbral image, as a polynomial in the coefficients."""
         plan = plan or self.plan(monomial)
         ctx = self.exact_ctx(plan.slots)
@@ -173,8 +181,13 @@ class UmbralEvaluator:
         zz = self.layout.system.ring.zz
         return zz.from_dict({e[:ncoef]: c for e, c in poly.to_dict().items()})
 
-    def evaluate_modular(self, monomial: BracketMonomial, points: Sequence[Sequence[int]], p: int,
-                         plan: ContractionPlan | None = None) -> list[int]:
+    def evaluate_modular(
+        self,
+        monomial: BracketMonomial,
+        points: Sequence[Sequence[int]],
+        p: int,
+        plan: ContractionPlan | None = None,
+    ) -> list[int]:
         """The same quantity at each coefficient point of ``points`` (mod p)."""
         plan = plan or self.plan(monomial)
         ctx = self.modular_ctx(plan.slots, p)
@@ -198,8 +211,12 @@ class UmbralEvaluator:
             for kind, slots in brackets:
                 if kind == "dot":
                     a, b = slots
-                    polys.append(sum((gens[a * k + i] * gens[b * k + i] for i in range(k - 1)),
-                                     ctx.constant(0)))
+                    polys.append(
+                        sum(
+                            (gens[a * k + i] * gens[b * k + i] for i in range(k - 1)),
+                            ctx.constant(0),
+                        )
+                    )
                 else:
                     rows = []
                     for s in slots:
@@ -266,7 +283,7 @@ def _det(rows, ctx):
         entry = rows[0][j]
         if entry.is_zero():
             continue
-        minor = [r[:j] + r[j + 1:] for r in rows[1:]]
+        minor = [r[:j] + r[j + 1 :] for r in rows[1:]]
         term = entry * _det(minor, ctx)
         total = total + term if j % 2 == 0 else total - term
     return total

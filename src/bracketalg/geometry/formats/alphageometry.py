@@ -34,7 +34,7 @@ from __future__ import annotations
 import os
 import re
 from collections.abc import Callable, Sequence
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
 from pathlib import Path
 
 from bracketalg.errors import InputError, SourceLocation
@@ -175,7 +175,9 @@ def parse_problems(text: str, source: str = "<string>", strict: bool = True) -> 
     ]
     if len(lines) % 2:
         k, ln = lines[-1]
-        raise InputError(f"a name line without a problem line: {ln!r}", SourceLocation(source, k, 1))
+        raise InputError(
+            f"a name line without a problem line: {ln!r}", SourceLocation(source, k, 1)
+        )
     out = []
     for (_, name), (k, body) in zip(lines[::2], lines[1::2], strict=True):
         try:
@@ -234,6 +236,7 @@ class _Builder:
         self.first: list[str] = []  # points the planner should build early (bisector rays)
         self.deferred: set[str] = set()  # points better built after them
         self.sequence: list[str] = []  # points in the problem's construction order
+        self.ray: dict[str, tuple[str, str, str]] = {}  # bisector point d -> (b, a, c)
 
     def point(self, name: str) -> str:
         if name not in self.points:
@@ -251,6 +254,11 @@ class _Builder:
             # the line through a point parallel/perpendicular to bc is unique: a second
             # description of it must say so (else the configuration has two equal lines)
             x, a, *base = args
+            if kind == "parallel" and {x, a} & set(base):  # the line through x, a is the base
+                extra = [q for q in (x, a) if q not in base]
+                if extra:
+                    self.cons.append(Constraint("collinear", (*base, *extra), self.location))
+                return
             lines = self._lines.setdefault((kind, frozenset(base)), [])
             line = next((ln for ln in lines if x in ln or a in ln), None)
             if line is not None:
@@ -290,6 +298,7 @@ class _Builder:
             d = self.new()  # on ray b c with |bd| = |ba|
             self.first.append(d)
             self.deferred.add(c)
+            self.ray[d] = (b, a, c)
             self.add("equal_distance", b, a, b, d)
             self.add("collinear", b, c, d)
             self._bisector[key] = self.midpoint(a, d)
@@ -298,11 +307,22 @@ class _Builder:
     def angle_copy(self, a: str, b: str, u: tuple[str, str], v: tuple[str, str]) -> str:
         """A point ``x`` with ``angle(a b, a x) = angle(u, v)`` (directed lines, mod pi)."""
         z = self.new()
-        pu, pv = self.new(), self.new()
-        self.add("parallel", a, pu, *u)
-        self.add("concyclic", a, b, z, pu)
-        self.add("parallel", a, pv, *v)
-        self.add("concyclic", a, b, z, pv)
+        chord = []
+        for w in (u, v):  # the second point of the line through a parallel to w on the circle
+            if set(w) == {a, b}:
+                chord.append(b)
+                continue
+            pw = self.new()
+            self.add("parallel", a, pw, *w)
+            self.add("concyclic", a, b, z, pw)
+            chord.append(pw)
+        pu, pv = chord
+        if pv == b:  # angle(ab, ax) = angle(u, ab): x is the mirror of P_u in line ab
+            if pu == b:
+                raise Unsupported("a zero angle copy")
+            x = self.new()
+            self.add("midpoint", self.foot(pu, a, b), pu, x)
+            return x
         x = self.new()  # P_u x // P_v b
         self.add("parallel", pu, x, pv, b)
         self.add("concyclic", a, b, z, x)
@@ -451,6 +471,16 @@ def _on_aline(b, p):  # x a b c d e: angle(a x, a b) = angle(d c, d e)
     b.add("collinear", x, a, b.angle_copy(a, bb, (d, e), (d, c)))
 
 
+def _on_aline0(b, p):  # x a b c d e f g: angle(a b, c d) = angle(e f, g x)
+    x, a, bb, c, d, e, f, g = p
+    if g in (e, f):
+        h = f if g == e else e
+    else:  # a second point on the line through g parallel to e f
+        h = b.new()
+        b.add("parallel", h, g, e, f)
+    b.add("collinear", x, g, b.angle_copy(g, h, (a, bb), (c, d)))
+
+
 def _on_aline2(b, p):  # x a b c d e: angle(x a, x b) = angle(d c, d e)
     x, a, bb, c, d, e = p
     b.add("concyclic", a, bb, b.angle_arc(a, bb, (d, c), (d, e)), x)
@@ -562,7 +592,9 @@ CONSTRUCTIONS: dict[str, tuple[int, int, Callable]] = {
     "eqangle3": (6, 1, _eqangle3),
     "tangent": (5, 2, _tangent),
     "on_circum": (4, 1, _c("concyclic", 1, 2, 3, 0)),
-    # Newclid's extra names for the same loci
+    # Newclid's extra constructions and names for the same loci
+    "on_aline0": (8, 1, _on_aline0),
+    "between": (3, 3, _c("collinear", 0, 1, 2)),  # c on segment ab: the inequality is moot
     "on_pline0": (4, 1, _c("parallel", 0, 1, 2, 3)),
     "iso_triangle_vertex": (3, 1, _c("equal_distance", 0, 1, 0, 2)),
     "iso_triangle_vertex_angle": (3, 1, _c("equal_distance", 0, 1, 0, 2)),
@@ -570,7 +602,7 @@ CONSTRUCTIONS: dict[str, tuple[int, int, Callable]] = {
 
 # ag_defs.txt constructions not expressible yet, and why (reported, never skipped)
 UNSUPPORTED: dict[str, str] = {
-    "eqangle2": "an angle locus through a conic-free but unfinished rewriting",
+    "eqangle2": "a conic locus (angle(ab, ax) = angle(cx, cb)), not a line or circle",
     "s_angle": "a fixed numeric angle",
     "2l1c": "circle tangent to two lines and a circle",
     "e5128": "a compound of tangencies (square roots)",
@@ -631,8 +663,7 @@ def eqratio_bracket(a, b, c, d, p, q, u, v) -> str:
 def rconst_bracket(a, b, c, d, r: tuple[int, int]) -> str:
     """``|ab| / |cd| = p / q`` squared: ``q^2 |ab|^2 - p^2 |cd|^2``."""
     p, q = r
-    return (f"{q * q} {_ij(a, b, 'I')} {_ij(a, b, 'J')} - "
-            f"{p * p} {_ij(c, d, 'I')} {_ij(c, d, 'J')}")
+    return f"{q * q} {_ij(a, b, 'I')} {_ij(a, b, 'J')} - {p * p} {_ij(c, d, 'I')} {_ij(c, d, 'J')}"
 
 
 def _fraction(text: str, loc) -> tuple[int, int]:
@@ -658,11 +689,14 @@ def _goals(term: Term) -> list[Goal]:
     if k == "rconst" and len(a) == 6:  # ag_defs.txt writes the ratio as "1 2"
         a = a[:4] + (f"{a[4]}/{a[5]}",)
     if (n is None and len(a) < 3) or (n is not None and len(a) != n):
-        raise InputError(
-            f"goal {k} expects {n if n else 'at least 3'} points, got {len(a)}", loc
-        )
-    simple = {"coll": "collinear", "para": "parallel", "perp": "perpendicular",
-              "cong": "equal_distance", "midp": "midpoint"}
+        raise InputError(f"goal {k} expects {n if n else 'at least 3'} points, got {len(a)}", loc)
+    simple = {
+        "coll": "collinear",
+        "para": "parallel",
+        "perp": "perpendicular",
+        "cong": "equal_distance",
+        "midp": "midpoint",
+    }
     if k in simple:
         return [Goal(simple[k], a, str(term), loc)]
     if k == "cyclic":
@@ -680,13 +714,24 @@ def _goals(term: Term) -> list[Goal]:
     return out
 
 
+# where the new points sit in a signature, when not first (``parallelogram a b c x``)
+_OUTPUT_POSITIONS = {"parallelogram": (3,), "square": (2, 3)}
+
+
+def output_positions(name: str) -> tuple[int, ...]:
+    """Positions of the new points in the signature of construction ``name``."""
+    return _OUTPUT_POSITIONS.get(name, tuple(range(CONSTRUCTIONS[name][1])))
+
+
 def construction_points(term: Term, outputs: Sequence[str]) -> tuple[str, ...]:
-    """The full signature of ``term``: its arguments, with the outputs prepended when omitted."""
+    """The full signature of ``term``: its arguments, with the outputs inserted when omitted."""
     n, _k, _ = CONSTRUCTIONS[term.name]
     if len(term.args) == n:
         return term.args
     if len(term.args) + len(outputs) == n:
-        return tuple(outputs) + term.args
+        rest, outs = iter(term.args), iter(outputs)
+        where = output_positions(term.name)
+        return tuple(next(outs) if i in where else next(rest) for i in range(n))
     raise InputError(
         f"{term.name} takes {n} points ({n - len(outputs)} without the outputs), "
         f"got {len(term.args)}",
@@ -717,11 +762,15 @@ def translate(problem: Problem) -> Translation:
             _, k, build = CONSTRUCTIONS[term.name]
             if build is _none:
                 b.free.extend(pts)
-            build(b, pts)
+            try:
+                build(b, pts)
+            except Unsupported as exc:
+                missing.append(f"{term.name} ({exc})")
         for o in clause.outputs:
             b.point(o)
-        b.sequence.extend(_clause_order(clause, [a for a in b.points if a in b.aux
-                                                 and a not in b.sequence]))
+        b.sequence.extend(
+            _clause_order(clause, [a for a in b.points if a in b.aux and a not in b.sequence])
+        )
     goals: list[Goal] = []
     for g in problem.goals:
         if g.name not in _GOAL_ARITY:
@@ -736,16 +785,32 @@ def translate(problem: Problem) -> Translation:
             missing.append(str(exc))
     if missing:
         return Translation(problem, None, (), tuple(dict.fromkeys(missing)))
+    for d in b.first:  # build d before c when a and b come first: the bisector is rational
+        vertex, a, c = b.ray[d]
+        seq = b.sequence
+        if c in b.free and max(seq.index(vertex), seq.index(a)) < seq.index(c):
+            seq.remove(d)
+            seq.insert(seq.index(c), d)
     objects = [GeoObject(n, "point") for n in b.points]
     config = Configuration(2, tuple(objects), tuple(b.cons), tuple(goals), problem.name)
     prefer = [p for p in b.free if p not in b.deferred] + b.first if b.first else []
-    return Translation(problem, config, tuple(goals), (), tuple(dict.fromkeys(prefer)),
-                       tuple(b.sequence))
+    return Translation(
+        problem, config, tuple(goals), (), tuple(dict.fromkeys(prefer)), tuple(b.sequence)
+    )
 
 
 # shapes whose last output is built from the others through auxiliary points
-_LAST_FROM_AUX = {"parallelogram", "rectangle", "square", "isquare", "shift", "eq_trapezoid",
-                  "eq_quadrangle", "eqdia_quadrangle", "triangle12"}
+_LAST_FROM_AUX = {
+    "parallelogram",
+    "rectangle",
+    "square",
+    "isquare",
+    "shift",
+    "eq_trapezoid",
+    "eq_quadrangle",
+    "eqdia_quadrangle",
+    "triangle12",
+}
 
 
 def _clause_order(clause: Clause, aux: list[str]) -> list[str]:
@@ -775,22 +840,23 @@ def construction_order(config: Configuration, sequence: Sequence[str]) -> list[s
             partners.setdefault(c.args[1], set()).add(c.args[0])
     order = list(sequence)
     pending = [o.name for o in norm.objects if o.kind != "point"]
-    while pending:
-        progress = False
-        for name in list(pending):
-            pos = {n: i for i, n in enumerate(order)}
-            need = 1 if partners.get(name) else (3 if norm.kind_of(name) == "circle" else 2)
+    while pending:  # place the object with the earliest spot first (lines before their users)
+        pos = {n: i for i, n in enumerate(order)}
+        best: tuple[int, str] | None = None
+        for name in pending:
             pts = sorted(pos[q] for q in on.get(name, []) if q in pos)
-            refs = partners.get(name, set())
-            if len(pts) < need or any(r not in pos for r in refs):
-                continue
-            at = max([pts[need - 1]] + [pos[r] for r in refs]) + 1
-            order.insert(at, name)
-            pending.remove(name)
-            progress = True
-        if not progress:  # lines waiting for each other: append what is left
+            need = 3 if norm.kind_of(name) == "circle" else 2
+            spots = [pts[need - 1] + 1] if len(pts) >= need else []
+            placed = [pos[r] for r in partners.get(name, ()) if r in pos]
+            if pts and placed:  # through a point, parallel/perpendicular to a placed line
+                spots.append(max(pts[0], min(placed)) + 1)
+            if spots and (best is None or min(spots) < best[0]):
+                best = (min(spots), name)
+        if best is None:  # nothing placeable is left: append the rest
             order.extend(pending)
             break
+        order.insert(best[0], best[1])
+        pending.remove(best[1])
     return order
 
 
@@ -831,6 +897,29 @@ class ProblemResult:
         }
 
 
+_CUT = "the exact reduction was cut off by the time limit"
+
+
+def _check_goals(prover, goals, trials, exact, on_fast=None) -> tuple:
+    """Every goal checked probabilistically first (``on_fast`` receives those verdicts),
+    then (``exact`` not False) reduced exactly; when a time limit
+    (:func:`prove_with_timeout`) cuts the exact reductions short, the probabilistic verdicts
+    stand -- their ``method`` says so."""
+    fast = [prover.check(g, trials=trials, exact=False) for g in goals]
+    if exact is False or not all(r.holds for r in fast):
+        return tuple(fast)
+    if on_fast is not None:
+        on_fast(tuple(replace(r, note=f"{r.note}; {_CUT}") for r in fast))
+    out = []
+    try:
+        for g in goals:
+            out.append(prover.check(g, trials=trials, exact=exact))
+    except _Alarm:
+        rest = [replace(r, note=f"{r.note}; {_CUT}") for r in fast[len(out) :]]
+        return tuple(out + rest)
+    return tuple(out)
+
+
 def make_prover(tr: Translation, seed: int = 0, attempts: int = 3):
     """A :class:`~bracketalg.geometry.prove.Prover` for the translation: the planner's order
     (trying the preferred points first), else the problem's own construction order.  A
@@ -844,8 +933,9 @@ def make_prover(tr: Translation, seed: int = 0, attempts: int = 3):
     for given in (None, construction_order(tr.config, tr.sequence)):
         for k in range(attempts):
             try:
-                pl = plan(tr.config, seed=seed + k, prefer=tr.prefer, order=given,
-                          max_backtracks=200)
+                pl = plan(
+                    tr.config, seed=seed + k, prefer=tr.prefer, order=given, max_backtracks=200
+                )
                 return Prover(tr.config, seed=seed + k, plan=pl)
             except InfeasibleError as exc:
                 last = exc
@@ -853,38 +943,64 @@ def make_prover(tr: Translation, seed: int = 0, attempts: int = 3):
 
 
 def prove_problem(
-    problem: Problem, *, seed: int = 0, trials: int = 2, exact: bool | str = "auto"
+    problem: Problem,
+    *,
+    seed: int = 0,
+    trials: int = 2,
+    exact: bool | str = "auto",
+    progress: Callable[[ProblemResult], None] | None = None,
 ) -> ProblemResult:
-    """Translate ``problem`` and check its goals with :class:`bracketalg.geometry.prove.Prover`."""
+    """Translate ``problem`` and check its goals with :class:`bracketalg.geometry.prove.Prover`.
+
+    ``progress`` receives the provisional (probabilistic) result before the exact reductions.
+    """
     import time
 
     from bracketalg.errors import InfeasibleError
 
     t0 = time.perf_counter()
     if problem.error:
-        return ProblemResult(problem.name, "unsupported", 0.0,
-                             unsupported=(f"reading error: {problem.error}",))
+        return ProblemResult(
+            problem.name, "unsupported", 0.0, unsupported=(f"reading error: {problem.error}",)
+        )
     tr = translate(problem)
     if tr.unsupported:
-        return ProblemResult(problem.name, "unsupported", time.perf_counter() - t0,
-                             unsupported=tr.unsupported)
+        return ProblemResult(
+            problem.name, "unsupported", time.perf_counter() - t0, unsupported=tr.unsupported
+        )
     if not tr.goals:
         raise InputError(f"problem {problem.name!r} has no goal ('? predicate ...')")
     try:
         prover = make_prover(tr, seed)
     except InfeasibleError as exc:
-        return ProblemResult(problem.name, "undecided", time.perf_counter() - t0,
-                             note=f"no constructive order: {exc}")
+        return ProblemResult(
+            problem.name,
+            "undecided",
+            time.perf_counter() - t0,
+            note=f"no constructive order: {exc}",
+        )
     implicit = [n for n, r in prover.reductor.rules.items() if r.kind == "implicit"]
-    results = tuple(prover.check(g, trials=trials, exact=exact) for g in tr.goals)
+    note = f"implicit (quadratic) rules for {', '.join(implicit)}" if implicit else ""
+
+    def on_fast(fast: tuple) -> None:
+        if progress is not None:
+            why = "; ".join(filter(None, (note, _CUT)))
+            seconds = time.perf_counter() - t0
+            progress(ProblemResult(problem.name, "proved", seconds, "probabilistic", (), fast, why))
+
+    results = _check_goals(prover, tr.goals, trials, exact, on_fast)
     method = max((r.method for r in results), key=_STRENGTH.__getitem__)
     seconds = time.perf_counter() - t0
     if all(r.holds for r in results):
-        note = f"implicit (quadratic) rules for {', '.join(implicit)}" if implicit else ""
         return ProblemResult(problem.name, "proved", seconds, method, (), results, note)
     if implicit:
         return ProblemResult(
-            problem.name, "undecided", seconds, method, (), results,
+            problem.name,
+            "undecided",
+            seconds,
+            method,
+            (),
+            results,
             f"a goal fails at a random root of the implicit rules of {', '.join(implicit)}: "
             "that may be the other component",
         )
@@ -906,22 +1022,50 @@ def _confirm_in_problem_order(tr, results, seed, trials, exact, t0) -> ProblemRe
         pl = plan(tr.config, seed=seed, order=construction_order(tr.config, tr.sequence))
         prover = Prover(tr.config, seed=seed, plan=pl)
     except InfeasibleError as exc:
-        return ProblemResult(name, "undecided", time.perf_counter() - t0, "", (), results,
-                             f"a goal fails in the planner's order, and the problem's order "
-                             f"is not realizable here ({exc})")
+        return ProblemResult(
+            name,
+            "undecided",
+            time.perf_counter() - t0,
+            "",
+            (),
+            results,
+            f"a goal fails in the planner's order, and the problem's order "
+            f"is not realizable here ({exc})",
+        )
     implicit = [n for n, r in prover.reductor.rules.items() if r.kind == "implicit"]
-    again = tuple(prover.check(g, trials=trials, exact=exact) for g in tr.goals)
+    again = _check_goals(prover, tr.goals, trials, exact)
     method = max((r.method for r in again), key=_STRENGTH.__getitem__)
     seconds = time.perf_counter() - t0
     if all(r.holds for r in again):
-        return ProblemResult(name, "proved", seconds, method, (), again,
-                             "proved in the problem's construction order (the planner's "
-                             "order reached a degenerate component)")
+        return ProblemResult(
+            name,
+            "proved",
+            seconds,
+            method,
+            (),
+            again,
+            "proved in the problem's construction order (the planner's "
+            "order reached a degenerate component)",
+        )
     if implicit:
-        return ProblemResult(name, "undecided", seconds, method, (), again,
-                             "a goal fails in both orders, at random roots of implicit rules")
-    return ProblemResult(name, "refuted", seconds, method, (), again,
-                         "a goal is false on the generic component of the problem's order")
+        return ProblemResult(
+            name,
+            "undecided",
+            seconds,
+            method,
+            (),
+            again,
+            "a goal fails in both orders, at random roots of implicit rules",
+        )
+    return ProblemResult(
+        name,
+        "refuted",
+        seconds,
+        method,
+        (),
+        again,
+        "a goal is false on the generic component of the problem's order",
+    )
 
 
 # ----------------------------------------------------------------------------- benchmarks
@@ -935,30 +1079,74 @@ def _on_alarm(signum, frame):
     raise _Alarm
 
 
-def prove_with_timeout(job: tuple) -> ProblemResult:
-    """``prove_problem`` under a wall-clock limit (``job = (problem, timeout, seed)``); the
-    limit is a POSIX interval timer, so the job must run in a process's main thread (the
-    serial executor, or a process pool)."""
+def _prove_soft(problem: Problem, seed: int, soft: float | None, progress=None) -> ProblemResult:
+    """``prove_problem`` with a POSIX interval timer after ``soft`` seconds: exact reductions
+    still running then give way to the probabilistic verdicts (main thread only)."""
     import signal
+
+    if soft:
+        old = signal.signal(signal.SIGALRM, _on_alarm)
+        signal.setitimer(signal.ITIMER_REAL, soft)
+    try:
+        return prove_problem(problem, seed=seed, progress=progress)
+    except _Alarm:
+        return ProblemResult(problem.name, "timeout", soft or 0.0, note=f"over {soft:.3g} s")
+    except InputError as exc:
+        return ProblemResult(
+            problem.name, "unsupported", 0.0, unsupported=(f"reading error: {exc}",)
+        )
+    finally:
+        if soft:
+            signal.setitimer(signal.ITIMER_REAL, 0)
+            signal.signal(signal.SIGALRM, old)
+
+
+def _child(conn, problem: Problem, seed: int, soft: float | None) -> None:
+    conn.send(_prove_soft(problem, seed, soft, lambda r: conn.send(("partial", r))))
+    conn.close()
+
+
+def prove_with_timeout(job: tuple) -> ProblemResult:
+    """``prove_problem`` under a wall-clock limit (``job = (problem, timeout, seed)``).
+
+    The problem runs in a forked child that is killed at the limit (flint's C code cannot be
+    interrupted otherwise); at 80% of it, a timer inside the child lets the probabilistic
+    verdicts stand for exact reductions still running.  No limit: run here.
+    """
+    import multiprocessing
     import time
 
     problem, timeout, seed = job
+    if not timeout:
+        return _prove_soft(problem, seed, None)
     t0 = time.perf_counter()
-    old = signal.signal(signal.SIGALRM, _on_alarm) if timeout else None
-    if timeout:
-        signal.setitimer(signal.ITIMER_REAL, timeout)
+    ctx = multiprocessing.get_context("fork")
+    recv, send = ctx.Pipe(duplex=False)
+    child = ctx.Process(target=_child, args=(send, problem, seed, 0.8 * timeout))
+    child.start()
+    send.close()
+    partial = None
     try:
-        return prove_problem(problem, seed=seed)
-    except _Alarm:
-        return ProblemResult(problem.name, "timeout", time.perf_counter() - t0,
-                             note=f"over {timeout} s")
-    except InputError as exc:
-        return ProblemResult(problem.name, "unsupported", time.perf_counter() - t0,
-                             unsupported=(f"reading error: {exc}",))
+        while True:
+            left = timeout - (time.perf_counter() - t0)
+            if left <= 0 or not recv.poll(left):
+                break
+            msg = recv.recv()
+            if isinstance(msg, ProblemResult):
+                return msg
+            partial = msg[1]
+    except EOFError:  # the child died without a final answer (e.g. out of memory)
+        pass
     finally:
-        if timeout:
-            signal.setitimer(signal.ITIMER_REAL, 0)
-            signal.signal(signal.SIGALRM, old)
+        if child.is_alive():
+            child.kill()
+        child.join()
+        recv.close()
+    if partial is not None:  # the probabilistic verdicts (their time); the exact one unfinished
+        return replace(partial, note=f"{partial.note} (stopped at {timeout:g} s)")
+    return ProblemResult(
+        problem.name, "timeout", time.perf_counter() - t0, note=f"over {timeout:g} s"
+    )
 
 
 def bench_problems(
