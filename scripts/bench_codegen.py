@@ -50,7 +50,7 @@ def default_catalogs():
 
 
 def workloads(args):
-    for n in (5, 7):
+    for n in () if args.catalogs_only else (5, 7):
         polys, names = discriminant(n)
         yield f"disc{n}", polys, names, None
     for path in args.catalog or default_catalogs():
@@ -196,6 +196,7 @@ def main():
     ap.add_argument("--peer-rows", type=int, default=10**5)
     ap.add_argument("--peer-max-terms", type=int, default=1200)
     ap.add_argument("--numba-max-terms", type=int, default=5000)
+    ap.add_argument("--catalogs-only", action="store_true", help="skip the discriminants")
     ap.add_argument("--seed", type=int, default=0)
     args = ap.parse_args()
     tempfile.tempdir = tempfile.mkdtemp(prefix="bench-codegen-")  # C set-up includes compiling

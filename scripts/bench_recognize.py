@@ -6,7 +6,8 @@
 (b) the same with random affine distortions (the thesis' ranges) and 5 % missing;
 (c) Animal-MNIST: 1-nearest-class of rotated test silhouettes.
 
-OpenCV is optional (``pip install opencv-python-headless``); without it the peers are skipped.
+OpenCV is optional (``pip install opencv-python-headless``, or ``bracketalg[bench]``); without
+it the peers are skipped.
 Usage: ``python scripts/bench_recognize.py [--queries 100] [--augment 20] [--seed 0]``.
 """
 
@@ -90,6 +91,8 @@ def main(argv=None) -> int:
     ap.add_argument("--augment", type=int, default=20)
     ap.add_argument("--drop", type=float, default=0.12)
     ap.add_argument("--seed", type=int, default=0)
+    ap.add_argument("--fit-c", type=float, default=None, help="3L level-set offset")
+    ap.add_argument("--skip-animal", action="store_true")
     ap.add_argument("--fonts", type=int, default=None, help="use only the first N fonts")
     ap.add_argument("--animal-train", type=int, default=30)
     ap.add_argument("--animal-test", type=int, default=10)
@@ -103,7 +106,8 @@ def main(argv=None) -> int:
     fonts = GLYPH_FONTS[: args.fonts] if args.fonts else GLYPH_FONTS
     shapes = glyph_shapes(fonts, n_points=400)
     t0 = time.perf_counter()
-    index = ShapeIndex.build(shapes, augment=args.augment, drop=args.drop, seed=args.seed)
+    index = ShapeIndex.build(shapes, augment=args.augment, drop=args.drop, seed=args.seed,
+                             c=args.fit_c)
     results["glyphs"] = {"outlines": len(shapes), "build_s": round(time.perf_counter() - t0, 1)}
     labels = list(shapes)
     database = [shapes[k] for k in labels]
@@ -120,6 +124,8 @@ def main(argv=None) -> int:
     try:
         from bracketalg import datasets
 
+        if args.skip_animal:
+            raise ImportError("--skip-animal")
         data = datasets.animal_mnist(per_class=args.animal_train + args.animal_test)
     except ImportError as exc:
         results["animal_mnist"] = f"skipped: {exc}"
@@ -131,7 +137,7 @@ def main(argv=None) -> int:
         test = [(c, p) for c, ps in by_class.items() for p in ps[args.animal_train:]]
         t0 = time.perf_counter()
         aindex = ShapeIndex.build(train, augment=max(args.augment // 4, 2), drop=0.0,
-                                  seed=args.seed)
+                                  seed=args.seed, c=args.fit_c)
         build_s = time.perf_counter() - t0
         queries = []
         for c, p in test:

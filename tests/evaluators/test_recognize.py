@@ -144,6 +144,17 @@ def test_missing_arcs_are_learned_by_augmentation(shapes):
     assert np.trace(M) >= 0.75 * len(queries)
 
 
+def test_parallel_build_equals_the_serial_one(shapes):
+    from concurrent.futures import ThreadPoolExecutor
+
+    few = {k: shapes[k] for k in list(shapes)[:3]}
+    serial = ShapeIndex.build(few, augment=3, seed=SEED)
+    with ThreadPoolExecutor(2) as pool:
+        threaded = ShapeIndex.build(few, augment=3, seed=SEED, executor=pool)
+    assert np.array_equal(serial.features, threaded.features)
+    assert np.array_equal(serial.sample_class, threaded.sample_class)
+
+
 def test_drop_arc_removes_a_contiguous_arc():
     pts = np.arange(100.0)[:, None] * np.ones((1, 2))
     out = drop_arc(pts, 0.1, seed=SEED)

@@ -136,8 +136,42 @@ def _strips_to_rows(strips: list[tuple[int, ...]], k: int, w: int) -> Tableau:
 
 
 def count_standard_tableaux(content: Sequence[int], k: int) -> int:
-    """Number of standard tableaux of the content (the dimension of the bracket-ring component)."""
-    return sum(1 for _ in standard_tableaux(content, k))
+    """Number of standard tableaux of the content (the dimension of the bracket-ring
+    component; a Kostka number), by dynamic programming over the strips -- no enumeration.
+
+    >>> count_standard_tableaux([1] * 6, 3), count_standard_tableaux([4] * 9, 3)
+    (5, 67530)
+    """
+    from functools import lru_cache
+
+    content = [int(m) for m in content]
+    if not tableau_shape_ok(content, k):
+        return 0
+    w = sum(content) // k
+    n = len(content)
+
+    @lru_cache(maxsize=None)
+    def count(i: int, lam: tuple[int, ...]) -> int:
+        if i == n:
+            return int(all(x == w for x in lam))
+        total = 0
+
+        def rec(j: int, left: int, new: list[int]) -> None:
+            nonlocal total
+            if j == k:
+                if left == 0:
+                    total += count(i + 1, tuple(new))
+                return
+            cap = (w if j == 0 else lam[j - 1]) - lam[j]
+            for a in range(min(cap, left) + 1):
+                new.append(lam[j] + a)
+                rec(j + 1, left - a, new)
+                new.pop()
+
+        rec(0, content[i], [])
+        return total
+
+    return count(0, (0,) * k)
 
 
 def bracket_sign_sort(row: Sequence[int]) -> tuple[int, tuple[int, ...]]:

@@ -183,9 +183,11 @@ def resolve_backend(backend: str) -> str:
 
 
 def fit_shape(points, degree: int, method: str = "3l-whitened", check_simple: bool = True,
-              ridge: float = 0.0) -> ImplicitPolynomial:
-    """The implicit polynomial of ``degree`` fitted to a contour (affine-covariant by default)."""
-    return fit_implicit(points, degree, method=method, check_simple=check_simple, ridge=ridge)
+              ridge: float = 0.0, c: float | None = None) -> ImplicitPolynomial:
+    """The implicit polynomial of ``degree`` fitted to a contour (affine-covariant by default);
+    ``c`` is the 3L level-set offset (see :func:`~bracketalg.evaluators.fitting.fit_implicit`)."""
+    return fit_implicit(points, degree, method=method, c=c, check_simple=check_simple,
+                        ridge=ridge)
 
 
 # --- classifiers ------------------------------------------------------------------------------
@@ -360,6 +362,7 @@ class ShapeIndex:
         ridge: float = 0.0,
         shrink: float = 1.0,
         close: bool = True,
+        c: float | None = None,
         backend: str = "auto",
         executor=None,
     ) -> ShapeIndex:
@@ -372,7 +375,8 @@ class ShapeIndex:
         back, makes an angle above ``max_angle`` degrees with the original fit.  ``gamma`` is
         the feature exponent, ``ridge`` the fits' ridge and ``shrink`` the weight of the pooled
         covariance in each class' Mahalanobis metric; ``close`` closes open contours by their
-        chord (:func:`close_gap`) before fitting, here and at query time.  ``executor``
+        chord (:func:`close_gap`) before fitting, here and at query time; ``c`` is the 3L
+        offset (default that of :func:`fit_implicit`).  ``executor``
         (a ``concurrent.futures.Executor``) fits the shapes in parallel; ``backend`` picks
         the generated evaluator (``numpy``, ``numba``, ``c`` or ``auto``).
         """
@@ -385,16 +389,18 @@ class ShapeIndex:
             raise InputError("need augment >= 0, 0 <= drop < 1 and 0 < stretch[0] <= stretch[1]")
         classes = tuple(dict.fromkeys(str(name) for name, _ in items))
         cats = tuple(_as_catalog(c) for c in catalogs)
-        for c in cats:
-            if c.group != "affine" or c.form.get("nvars") != 3 or len(c.form["degrees"]) != 1:
+        for cat in cats:
+            if cat.group != "affine" or cat.form.get("nvars") != 3 or len(
+                    cat.form["degrees"]) != 1:
                 raise InputError("recognition uses affine catalogs of one ternary form (an "
-                                 f"implicit curve); got a {c.group} catalog of {c.form}")
+                                 f"implicit curve); got a {cat.group} catalog of {cat.form}")
         settings = {"method": method, "augment": int(augment), "seed": int(seed),
                     "stretch": [float(s) for s in stretch], "drop": float(drop),
                     "max_angle": float(max_angle), "gamma": float(gamma), "ridge": float(ridge),
-                    "shrink": float(shrink), "close": bool(close)}
+                    "shrink": float(shrink), "close": bool(close),
+                    "c": None if c is None else float(c)}
         contours = [np.asarray(pts, dtype=float) for _, pts in items]
-        work = partial(_augment_job, catalogs=tuple(c.to_json_dict() for c in cats),
+        work = partial(_augment_job, catalogs=tuple(cat.to_json_dict() for cat in cats),
                        settings=settings, backend=backend)
         jobs = [(pts, seed * 1_000_003 + k) for k, pts in enumerate(contours)]
         done = dict(map_unordered(work, jobs, executor or SerialExecutor()))
@@ -406,6 +412,7 @@ class ShapeIndex:
         return cls(cats, classes, np.vstack(feats), np.concatenate(labels),
                    np.array([done[k][1] for k in range(len(items))]),
                    tuple(contours), shape_class, settings, backend)
+
     # -- classification
 
     @cached_property
@@ -561,7 +568,8 @@ def _fits(points, extractors: Sequence[InvariantFeatures], settings: Mapping[str
                 raise InputError(f"contour crosses itself ({crossings} segment crossings): "
                                  "pass an ordered, simple contour")
         points, check_simple = close_gap(points), False
-    return {e.degree: fit_shape(points, e.degree, method, check_simple, ridge)
+    c = settings.get("c")
+    return {e.degree: fit_shape(points, e.degree, method, check_simple, ridge, c)
             for e in extractors}
 
 

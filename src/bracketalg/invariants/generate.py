@@ -41,6 +41,7 @@ from bracketalg.invariants.groups import XI, Bracket, check_group
 from bracketalg.invariants.tableaux import (
     Candidate,
     candidates,
+    count_candidates,
     multidegrees,
     orbit_key,
     random_candidates,
@@ -286,10 +287,13 @@ def invariant_space(
             if first_pass:
                 counts["generated"] += 1
                 if counts["generated"] > max_candidates:
+                    estimate = count_candidates(system, group, degree)
                     raise TooExpensiveError(
-                        f"degree {degree}: more than {max_candidates} candidate tableaux were "
-                        f"needed (found {len(kept)} of {dimension if dimension is not None else '?'} "
-                        "basis invariants); raise the limit with --max-tableaux to force it"
+                        f"degree {degree}: {max_candidates} candidate tableaux screened without "
+                        f"completing the basis ({echelon.rank} of "
+                        f"{dimension if dimension is not None else '?'} invariants found; "
+                        f"{'an unknown number' if estimate is None else f'{estimate:,}'} "
+                        "candidates in all); raise the limit with --max-tableaux N to force it"
                     )
                 letter_form = LetterLayout.for_degrees(system, cand.degrees).letter_form
                 key = (cand.degrees, cand.weight, orbit_key(cand.monomial, letter_form))

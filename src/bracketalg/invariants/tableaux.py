@@ -23,7 +23,11 @@ from collections.abc import Iterator, Sequence
 from dataclasses import dataclass
 from itertools import combinations, combinations_with_replacement
 
-from bracketalg.algebra.tableaux import random_standard_tableau, standard_tableaux
+from bracketalg.algebra.tableaux import (
+    count_standard_tableaux,
+    random_standard_tableau,
+    standard_tableaux,
+)
 from bracketalg.invariants.forms import FormSystem
 from bracketalg.invariants.groups import XI, Bracket
 
@@ -92,6 +96,22 @@ def candidates(
         yield from _euclidean_candidates(content, k, degrees)
     else:
         raise ValueError(group)
+
+
+def count_candidates(system: FormSystem, group: str, degree: int) -> int | None:
+    """Number of projective/affine candidate tableaux of a total degree (None: Euclidean)."""
+    if group == "euclidean":
+        return None
+    k = system.nvars
+    total = 0
+    for degs in multidegrees(system, degree):
+        content = _letter_content(system, degs)
+        s = sum(content)
+        ms = [0] if group == "projective" else range(0, s // (k - 1) + 1)
+        for m in ms:
+            if (s + m) % k == 0 and s:
+                total += count_standard_tableaux(content + ([m] if group == "affine" else []), k)
+    return total
 
 
 def random_candidates(
