@@ -9,7 +9,7 @@ import zipfile
 import numpy as np
 import pytest
 
-from bracketalg.errors import SchemaError
+from bracketalg.errors import InputError, SchemaError
 from bracketalg.evaluators.fitting import ImplicitPolynomial, contour_is_closed, monomial_exponents
 from bracketalg.evaluators.recognize import (
     CLASSIFIERS,
@@ -153,6 +153,16 @@ def test_parallel_build_equals_the_serial_one(shapes):
         threaded = ShapeIndex.build(few, augment=3, seed=SEED, executor=pool)
     assert np.array_equal(serial.features, threaded.features)
     assert np.array_equal(serial.sample_class, threaded.sample_class)
+
+
+def test_build_rejects_bad_settings(shapes):
+    few = {k: shapes[k] for k in list(shapes)[:2]}
+    with pytest.raises(InputError, match="affine catalogs"):
+        ShapeIndex.build(few, ["ternary3_euclidean.json"], augment=0)
+    with pytest.raises(InputError, match="drop"):
+        ShapeIndex.build(few, augment=2, drop=1.5)
+    with pytest.raises(InputError, match="no shapes"):
+        ShapeIndex.build({})
 
 
 def test_drop_arc_removes_a_contiguous_arc():

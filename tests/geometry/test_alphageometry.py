@@ -334,6 +334,10 @@ def test_cli_prove_and_bench(tmp_path, capsys):
         "a b c = triangle a b c; d e f g = quadrangle d e f g; x = on_aline0 x a b c d e f g "
         "? eqangle a b c d e f g x",
         "a b c = triangle a b c; x = on_aline0 x b a b c b c b ? eqangle b a b c b c b x",
+        "a b c = triangle a b c; d e = segment d e; x = on_aline0 x a b d e d e c "
+        "? eqangle a b d e d e c x",
+        "a b = segment a b; x = free x; y = on_aline0 y a b a x a b b ? eqangle a b a x a b b y",
+        "a b = segment a b; q = free q; p = eqangle3 p a b q a b ? eqangle p a p b q a q b",
         "c a b = between c a b ? coll a b c",
         "a b = segment a b; x = iso_triangle_vertex x a b ? cong x a x b",
         "a b c = triangle a b c; x = on_pline0 x a b c ? para x a b c",

@@ -235,3 +235,15 @@ def test_random_invariant_combinations_verify():
     )
     if not combo.is_zero():
         assert verify_invariant(combo, system, "projective", 12).ok
+
+
+def test_process_pool_gives_the_same_space():
+    """Screening on a process pool (the forms and rings must pickle) finds the same space."""
+    from concurrent.futures import ProcessPoolExecutor
+
+    system = FormSystem.of("ternary", [3])
+    serial = invariant_space(system, "projective", 6, seed=3)
+    with ProcessPoolExecutor(max_workers=2) as pool:
+        pooled = invariant_space(system, "projective", 6, seed=3, executor=pool, batch_size=4)
+    assert pooled.dimension == serial.dimension == 1
+    assert proportional(pooled.invariants[0].polynomial, serial.invariants[0].polynomial)

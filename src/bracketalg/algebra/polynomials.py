@@ -47,6 +47,10 @@ class PolynomialRing:
         if len(set(self.names)) != len(self.names):
             raise InputError("repeated variable names")
 
+    def __reduce__(self):
+        # flint contexts do not pickle: rebuild them on the other side
+        return (PolynomialRing, (self.names, self.ordering))
+
     @cached_property
     def zz(self) -> flint.fmpz_mpoly_ctx:
         return flint.fmpz_mpoly_ctx.get(self.names or ("_",), self.ordering)

@@ -65,6 +65,10 @@ class Form:
         if not is_identifier(self.prefix):
             raise InputError(f"coefficient prefix {self.prefix!r} is not an identifier")
 
+    def __reduce__(self):
+        # pickle the defining fields only, not the cached properties
+        return (Form, (self.nvars, self.degree, self.prefix))
+
     @property
     def variables(self) -> tuple[str, ...]:
         return VARIABLE_NAMES[self.nvars]
@@ -105,6 +109,10 @@ class FormSystem:
             raise InputError("joint forms must share their variables")
         if len({f.prefix for f in self.forms}) != len(self.forms):
             raise InputError("joint forms need distinct coefficient prefixes")
+
+    def __reduce__(self):
+        # the cached ring holds flint contexts, which do not pickle
+        return (FormSystem, (self.forms,))
 
     @classmethod
     def of(cls, kind: str | int, degrees: Sequence[int]) -> FormSystem:

@@ -330,6 +330,9 @@ class _Builder:
 
     def angle_arc(self, a: str, b: str, u: tuple[str, str], v: tuple[str, str]) -> str:
         """A point ``y`` with ``angle(y a, y b) = angle(u, v)``: the arc through a, b, y."""
+        common = set(u) & set(v)
+        if a in u and b in v and len(common) == 1 and not common & {a, b}:
+            return common.pop()  # u = (y, a), v = (y, b): y itself
         y = self.new()
         self.add("parallel", y, a, *u)
         self.add("parallel", y, b, *v)
@@ -473,12 +476,16 @@ def _on_aline(b, p):  # x a b c d e: angle(a x, a b) = angle(d c, d e)
 
 def _on_aline0(b, p):  # x a b c d e f g: angle(a b, c d) = angle(e f, g x)
     x, a, bb, c, d, e, f, g = p
+    if {a, bb} == {e, f}:  # angle(ef, cd) = angle(ef, gx): gx is parallel to cd
+        b.add("parallel", x, g, c, d)
+        return
     if g in (e, f):
         h = f if g == e else e
     else:  # a second point on the line through g parallel to e f
         h = b.new()
         b.add("parallel", h, g, e, f)
-    b.add("collinear", x, g, b.angle_copy(g, h, (a, bb), (c, d)))
+    v = (g, h) if {c, d} == {e, f} else (c, d)  # the base line itself: a mirror image
+    b.add("collinear", x, g, b.angle_copy(g, h, (a, bb), v))
 
 
 def _on_aline2(b, p):  # x a b c d e: angle(x a, x b) = angle(d c, d e)
