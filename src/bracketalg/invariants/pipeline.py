@@ -172,10 +172,15 @@ def build_catalog(
         _check_resume(resume, system, group)
         spaces = spaces_from_catalog(resume, system)[:max_degree]
     extra_kwargs = {} if max_candidates is None else {"max_candidates": max_candidates}
-    catalog = None
+    catalog: Catalog | None = None
     pruned = None  # the pruner's result so far (extended one degree at a time)
     if pruner != "none" and spaces:
         pruned = run_pruner(spaces, pruner, group, seed)
+
+    def current() -> Catalog:
+        return assemble_catalog(system, group, spaces, method=method, pruner=pruner, seed=seed,
+                                seconds=time.perf_counter() - start, pruned=pruned)
+
     for degree in range(len(spaces) + 1, max_degree + 1):
         if not weight_is_integral(system, group, degree):
             spaces.append(DegreeSpace(degree, 0, (), dimension_source="weight not integral"))
@@ -199,29 +204,11 @@ def build_catalog(
             progress(f"degree {degree}: dimension {s.dimension} ({s.seconds:.2f} s)\n")
         if pruner != "none":
             pruned = run_pruner(spaces[-1:], pruner, group, seed, previous=pruned)
-        catalog = assemble_catalog(
-            system,
-            group,
-            spaces,
-            method=method,
-            pruner=pruner,
-            seed=seed,
-            seconds=time.perf_counter() - start,
-            pruned=pruned,
-        )
-        if output is not None:
+        catalog = current()
+        if output is not None:  # checkpoint: every completed degree is on disk
             write_catalog(catalog, output, "json")
-    if catalog is None:
-        catalog = assemble_catalog(
-            system,
-            group,
-            spaces,
-            method=method,
-            pruner=pruner,
-            seed=seed,
-            seconds=time.perf_counter() - start,
-            pruned=pruned,
-        )
+    if catalog is None:  # nothing to compute (a resumed catalog already that far)
+        catalog = current()
     if output is not None and format != "json":
         write_catalog(catalog, output, format)
     return catalog
