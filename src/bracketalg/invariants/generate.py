@@ -267,13 +267,21 @@ def invariant_space(
 
     def stream():
         tried: set = set()
-        for _ in range(random_draws):
-            for cand in random_candidates(
-                system, group, splits[rng.randrange(len(splits))], rng, 1
-            ):
-                if (cand.degrees, cand.monomial) not in tried:
-                    tried.add((cand.degrees, cand.monomial))
-                    yield cand
+        # random draws pay off only when the enumeration is large (the count is exact and cheap)
+        total = count_candidates(system, group, degree)
+        draws = random_draws if total is not None and total > 4 * random_draws else 0
+        misses = 0
+        for _ in range(draws):
+            degs = splits[rng.randrange(len(splits))]
+            for cand in random_candidates(system, group, degs, rng, 1):
+                if (cand.degrees, cand.monomial) in tried:
+                    misses += 1
+                    continue
+                misses = 0
+                tried.add((cand.degrees, cand.monomial))
+                yield cand
+            if misses > 100:  # the draws keep repeating themselves: enumerate instead
+                break
         for degs in splits:
             for cand in candidates(system, group, degs):
                 if (cand.degrees, cand.monomial) not in tried:
