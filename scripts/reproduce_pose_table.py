@@ -6,8 +6,9 @@ in common with the model) are rotated by 80 degrees about a point off the centro
 translated; a contiguous 5% or 10% of it is removed at 50
 equally spaced start positions; each remainder is fitted and its pose estimated.  Reported:
 mean and worst absolute angle error over the starts, mean translation error relative to the
-RMS radius, and CPU time per estimate (``time.process_time``: the machines this runs on
-are shared, wall time mostly measures the neighbours), for
+RMS radius (and the error of the image of the model's centroid, which does not depend on where
+the model's coordinate origin lies), and CPU time per estimate (``time.process_time``: the
+machines this runs on are shared, wall time mostly measures the neighbours), for
 
 * ``conic`` / ``quartic``: the generated closed-form estimators on the IPs fitted as
   :func:`estimate_pose` fits contours (``c = DEFAULT_FIT_C``), with the
@@ -103,7 +104,7 @@ def run_shape(contour, theta, missing, starts, methods):
     models = {deg: fit_implicit(pts, deg, c=DEFAULT_FIT_C) for deg in (2, 4)}
     models[8] = fit_implicit(pts, 8)  # the refinement field: the default, sharper offset
     remove = int(round(missing * n))
-    res = {m: {"err": [], "terr": [], "time": []} for m in methods}
+    res = {m: {"err": [], "terr": [], "cerr": [], "time": []} for m in methods}
     for s in np.linspace(0, n, starts, endpoint=False).astype(int):
         keep = np.roll(moved, -(s + remove), axis=0)[: n - remove]
         fits = {deg: fit_implicit(keep, deg, closed=False, c=DEFAULT_FIT_C) for deg in (2, 4)}
@@ -127,6 +128,11 @@ def run_shape(contour, theta, missing, starts, methods):
             res[m]["err"].append(err)
             if p is not None:
                 res[m]["terr"].append(float(np.linalg.norm(p.translation - t_true)) / rms)
+                # the translation depends on where the model's origin is (here 1.5-2 RMS
+                # radii away: an angle error moves it by that lever arm); the image of the
+                # model's centroid does not
+                cerr = np.linalg.norm(p.apply(centre[None])[0] - (R @ centre + t_true))
+                res[m]["cerr"].append(float(cerr) / rms)
     return res
 
 
@@ -142,7 +148,7 @@ def main(argv=None) -> int:
     summary = {}
     shape_set = shapes(args.points)
     for missing in (0.05, 0.10):
-        table = {m: {"mean": [], "worst": [], "terr": [], "ms": []} for m in methods}
+        table = {m: {"mean": [], "worst": [], "terr": [], "cerr": [], "ms": []} for m in methods}
         print(f"\n{int(missing * 100)}% missing, rotation {args.angle} deg, {args.starts} starts")
         print(f"{'shape':10s}" + "".join(f"{m:>16s}" for m in methods))
         for name, pts in shape_set.items():
@@ -155,13 +161,15 @@ def main(argv=None) -> int:
                 table[m]["ms"].append(1e3 * np.mean(r[m]["time"]))
                 if r[m]["terr"]:
                     table[m]["terr"].append(np.mean(r[m]["terr"]))
+                    table[m]["cerr"].append(np.mean(r[m]["cerr"]))
                 row += f"{e.mean():10.3f}/{e.max():5.1f}"
             print(row)
         means = [f"{np.mean(table[m]['mean']):10.3f}/{np.mean(table[m]['worst']):5.1f}"
                  for m in methods]
         print(f"{'mean':10s}" + "".join(means))
         for m in methods:
-            t = f"{100 * np.mean(table[m]['terr']):.2f}% of RMS radius" if table[m]["terr"] else "-"
+            t = (f"{100 * np.mean(table[m]['terr']):.2f}% of RMS radius (centroid "
+                 f"{100 * np.mean(table[m]['cerr']):.2f}%)" if table[m]["terr"] else "-")
             print(f"  {m:15s} worst start {np.max(table[m]['worst']):6.2f} deg, translation "
                   f"{t}, {np.mean(table[m]['ms']):.2f} CPU ms per estimate")
         summary[f"{int(missing * 100)}%"] = {

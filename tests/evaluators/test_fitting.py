@@ -14,6 +14,7 @@ from bracketalg.evaluators.fitting import (
     compose_affine,
     contour_normals,
     monomial_exponents,
+    monomial_matrix,
     quadric_center,
     surface_normals,
 )
@@ -196,3 +197,20 @@ def test_self_overlapping_and_repeated_points():
         fit_implicit(pts, 2, method="lsq")
     with pytest.raises(InputError, match="positive integer"):
         fit_implicit(pts, 0)
+
+
+@pytest.mark.parametrize("degree", [1, 4, 8])
+def test_value_and_gradient_match_the_monomial_matrix(degree):
+    """The curve fast path (one power table, matrix products) against the generic monomial
+    matrix applied to the polynomial and its derivative polynomials."""
+    rng = np.random.default_rng(degree)
+    exps = monomial_exponents(2, degree)
+    f = ImplicitPolynomial(2, degree, rng.normal(size=len(exps)))
+    p = rng.normal(size=(50, 2))
+    value, grad = f.value_and_gradient(p)
+    assert np.allclose(value, monomial_matrix(p, exps) @ f.values, rtol=1e-12, atol=1e-12)
+    assert np.allclose(f(p), value, rtol=1e-12, atol=1e-12)
+    for v in range(2):
+        d = f.derivative(v)
+        expected = monomial_matrix(p, d.exponents) @ d.values
+        assert np.allclose(grad[:, v], expected, rtol=1e-12, atol=1e-12)

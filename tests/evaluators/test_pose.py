@@ -243,3 +243,52 @@ def test_bad_pose_input():
     sphere = fit_implicit(np.random.default_rng(1).normal(size=(60, 3)), 2, check_simple=False)
     with pytest.raises(NotImplementedError):
         estimate_pose(sphere, sphere)
+
+
+def test_rotation_candidates_are_the_stationary_points_once():
+    """Each stationary point of ``<b, R(theta) a>`` (located by sign changes of its
+    derivative on a fine grid of [0, pi): the form changes at most its sign over a half turn)
+    appears once among the tan/cot candidates."""
+    from bracketalg.evaluators.fitting import bombieri_weights
+    from bracketalg.evaluators.pose import rotation_candidates
+
+    rng = np.random.default_rng(SEED)
+    for n in (2, 3, 4):
+        w = bombieri_weights(n)
+        for _ in range(5):
+            a, b = rng.normal(size=n + 1), rng.normal(size=n + 1)
+            grid = np.linspace(0.0, np.pi, 4001)[:-1]
+            F = np.array([np.sum(w * rotate_form(a, t) * b) for t in grid])
+            dF = np.gradient(F)
+            crossings = grid[:-1][np.sign(dF[:-1]) != np.sign(dF[1:])]
+            thetas, degenerate = rotation_candidates(a, b)
+            assert not degenerate
+            found = np.sort(np.mod(thetas, np.pi))
+            assert len(found) == len(crossings), (n, found, crossings)
+            gap = np.abs(found[:, None] - crossings[None, :])
+            assert np.all(np.min(np.minimum(gap, np.pi - gap), axis=1) < 2e-3)
+
+
+def test_batched_translation_registration():
+    """Several candidate linear parts registered together: the true one recovers the exact
+    translation, and each result is a least-squares optimum (scipy's solver as the oracle)."""
+    from scipy.optimize import least_squares
+
+    from bracketalg.evaluators.pose import _register_translation
+
+    rng = np.random.default_rng(SEED)
+    model = random_poly(4, rng)
+    pts = rng.normal(size=(120, 2))
+    t_true = np.array([0.7, -0.4])
+    data = pts @ rotation(0.9).T + t_true
+    Ls = np.stack([rotation(0.9), rotation(0.95), 1.1 * rotation(0.85)])
+    target = model(pts)
+    ts = _register_translation(model, data, Ls, start=t_true + 0.05, iterations=60, tol=1e-13,
+                               target=target)
+    assert np.allclose(ts[0], t_true, atol=1e-9)
+    for L, t in zip(Ls, ts, strict=True):
+        def residual(tt, L=L):
+            return model(np.linalg.solve(L, (data - tt).T).T) - target
+
+        ref = least_squares(residual, t_true + 0.05, xtol=1e-14, ftol=1e-14, gtol=1e-14)
+        assert np.sum(residual(t) ** 2) <= np.sum(ref.fun**2) * (1 + 1e-8) + 1e-20

@@ -87,6 +87,14 @@ NEWCLID_ONLY = (
     "on_pline0",
     "on_aline0",
     "between",
+    "simtri",
+    "simtrir",
+    "contri",
+    "contrir",
+    "eqratio",
+    "rconst",
+    "rconst2",
+    "lconst",
 )
 
 
@@ -349,3 +357,145 @@ def test_newclid_constructions_assert_their_predicates(text):
     for inst in prover.instances(3):
         for g in tr.goals:
             assert all(v == 0 for v in goal_polynomials(prover.norm, g, inst, prover.i_unit))
+
+
+def _numeric_instances(text: str, count: int = 4, seed: int = 2):
+    """Rational instances of the translation as complex numbers (floats)."""
+    from bracketalg.errors import InfeasibleError
+    from bracketalg.geometry.formats.alphageometry import construction_order
+    from bracketalg.geometry.planner import plan
+    from bracketalg.geometry.realize import sample_instances
+
+    tr = translate(parse_problem(text))
+    assert tr.unsupported == (), tr.unsupported
+    try:
+        pl = plan(tr.config, prefer=tr.prefer, p=None, seed=seed)
+    except InfeasibleError:  # as make_prover: the problem's own order
+        order = construction_order(tr.config, tr.sequence)
+        pl = plan(tr.config, p=None, seed=seed, order=order)
+    for inst in sample_instances(tr.config, count, p=None, seed=seed, plan=pl):
+        yield {n: complex(float(v[0]), float(v[1])) for n, v in inst.items()}
+
+
+_SEVEN = "; ".join(f"{x} = free {x}" for x in "abcdefg")
+
+
+@pytest.mark.parametrize(
+    "text, check",
+    [  # Newclid's ratio and similarity constructions against their defining formulas
+        (
+            "a b c = triangle a b c; p q = segment p q; r = simtri r a b c p q "
+            "? simtri a b c p q r",
+            lambda z: (z["r"] - z["p"]) / (z["q"] - z["p"]) - (z["c"] - z["a"]) / (z["b"] - z["a"]),
+        ),
+        (
+            "a b c = triangle a b c; p q = segment p q; r = simtrir r a b c p q "
+            "? simtrir a b c p q r",
+            lambda z: (
+                (z["r"] - z["p"]) / (z["q"] - z["p"])
+                - ((z["c"] - z["a"]) / (z["b"] - z["a"])).conjugate()
+            ),
+        ),
+        (
+            "a b c = triangle a b c; p = free p; q r = contri q r a b c p ? contri a b c p q r",
+            lambda z: (
+                abs(z["r"] - z["p"] - (z["q"] - z["p"]) * (z["c"] - z["a"]) / (z["b"] - z["a"]))
+                + abs(abs(z["q"] - z["p"]) - abs(z["b"] - z["a"]))
+            ),
+        ),
+        (
+            "a b c = triangle a b c; p = free p; q r = contrir q r a b c p ? contrir a b c p q r",
+            lambda z: (
+                abs(
+                    z["r"]
+                    - z["p"]
+                    - (z["q"] - z["p"]) * ((z["c"] - z["a"]) / (z["b"] - z["a"])).conjugate()
+                )
+                + abs(abs(z["q"] - z["p"]) - abs(z["b"] - z["a"]))
+            ),
+        ),
+        (  # |ab| / |cd| = |ef| / |gx|
+            _SEVEN + "; x = eqratio x a b c d e f g ? eqratio a b c d e f g x",
+            lambda z: (
+                abs(z["a"] - z["b"]) * abs(z["g"] - z["x"])
+                - abs(z["c"] - z["d"]) * abs(z["e"] - z["f"])
+            ),
+        ),
+        (  # a zero angle (c on line a b): the similar point lies on line e f
+            "a b = segment a b; c = on_line c a b; e f = segment e f; g = free g; "
+            "x = eqratio x a b a c e f g ? eqratio a b a c e f g x",
+            lambda z: (
+                abs(z["a"] - z["b"]) * abs(z["g"] - z["x"])
+                - abs(z["a"] - z["c"]) * abs(z["e"] - z["f"])
+            ),
+        ),
+        (  # |ab| / |cx| = 3/4
+            "a b = segment a b; c = free c; x = rconst a b c x 3/4 ? rconst a b c x 3/4",
+            lambda z: 4 * abs(z["a"] - z["b"]) - 3 * abs(z["c"] - z["x"]),
+        ),
+        (  # |ax| / |bx| = 2/3 and 3/1 (Apollonius circles), 1/1 (the bisector)
+            "a b = segment a b; x = rconst2 x a b 2/3 ? rconst a x b x 2/3",
+            lambda z: 3 * abs(z["a"] - z["x"]) - 2 * abs(z["b"] - z["x"]),
+        ),
+        (
+            "a b = segment a b; x = rconst2 x a b 3/1 ? rconst a x b x 3/1",
+            lambda z: abs(z["a"] - z["x"]) - 3 * abs(z["b"] - z["x"]),
+        ),
+        (
+            "a b = segment a b; x = rconst2 x a b 1/1 ? cong a x b x",
+            lambda z: abs(z["a"] - z["x"]) - abs(z["b"] - z["x"]),
+        ),
+        (  # lengths 4 and 6 in one (free) unit, and 5 = 4 + 1 through the shared chain
+            "a = free a; b = lconst b a 4; c = free c; d = lconst d c 6; e = lconst e a 5 "
+            "? rconst a b c d 2/3; rconst a e c d 5/6",
+            lambda z: (
+                abs(3 * abs(z["a"] - z["b"]) - 2 * abs(z["c"] - z["d"]))
+                + abs(6 * abs(z["a"] - z["e"]) - 5 * abs(z["c"] - z["d"]))
+            ),
+        ),
+    ],
+)
+def test_ratio_and_similarity_constructions(text, check):
+    """Numerically (complex floats at rational instances) the construction's defining
+    formula; exactly mod p the predicate its Newclid definition asserts."""
+    seen = 0
+    for z in _numeric_instances(text):
+        scale = 1 + max(abs(w) for w in z.values()) ** 2
+        assert abs(check(z)) < 1e-9 * scale, text
+        seen += 1
+    assert seen > 0
+    tr = translate(parse_problem(text))
+    prover = make_prover(tr, seed=3)
+    for inst in prover.instances(3):
+        for g in tr.goals:
+            assert all(v == 0 for v in goal_polynomials(prover.norm, g, inst, prover.i_unit))
+
+
+@pytest.mark.parametrize(
+    "text, status",
+    [
+        ("a b c = triangle a b c; o = circle o a b c ? circle o a b c", "proved"),
+        ("a b c = triangle a b c; m = midpoint m a b ? circle m a b c", "refuted"),
+        ("a b c = r_triangle a b c; m = midpoint m b c ? circle m a b c", "proved"),  # Thales
+        ("a = free a; b = lconst b a 4; m = midpoint m a b ? lconst m a 2", "proved"),
+        ("a = free a; b = lconst b a 4; m = midpoint m a b ? lconst m a 3", "refuted"),
+        # 3-4-5: c is either intersection of two circles (an implicit rule); both are right
+        ("a = free a; b = lconst b a 4; c = lconst c a 5, lconst c b 3 ? perp a b b c", "proved"),
+    ],
+)
+def test_circle_and_length_goals(text, status):
+    res = prove_problem(parse_problem(text))
+    assert res.status == status, res
+
+
+def test_second_intersection_through_an_auxiliary_point_is_not_refuted():
+    """d on line o b and on the circle of centre b through the point that the ratio gives
+    (itself on line o b): the planner takes the other intersection, where ab // cd fails;
+    the written problem allows both, so the verdict is undecided, never refuted."""
+    res = prove_problem(
+        parse_problem(
+            "o = free o; a = free a; b = free b; c = on_line c a o; "
+            "d = eqratio d o a a c o b b, on_line d o b ? para a b c d"
+        )
+    )
+    assert res.status == "undecided", res

@@ -52,13 +52,13 @@ def monomial_exponents(nvars: int, degree: int) -> tuple[tuple[int, ...], ...]:
     return tuple(e for d in range(degree, -1, -1) for e in of_degree(d, nvars))
 
 
-def _powers(values: np.ndarray, degree: int) -> np.ndarray:
-    """``out[i, k] = values[i] ** k`` for k = 0..degree, by cumulative products."""
-    out = np.empty((len(values), degree + 1))
-    out[:, 0] = 1.0
+def _coordinate_powers(points: np.ndarray, degree: int) -> np.ndarray:
+    """``out[v, i, k] = points[i, v] ** k``: the powers of every coordinate in one pass."""
+    out = np.empty((points.shape[1], len(points), degree + 1))
+    out[:, :, 0] = 1.0
     if degree:
-        out[:, 1:] = values[:, None]
-        np.cumprod(out[:, 1:], axis=1, out=out[:, 1:])
+        out[:, :, 1:] = points.T[:, :, None]
+        np.cumprod(out[:, :, 1:], axis=2, out=out[:, :, 1:])
     return out
 
 
@@ -67,9 +67,10 @@ def monomial_matrix(points: np.ndarray, exponents: Sequence[tuple[int, ...]]) ->
     pts = np.asarray(points, dtype=float)
     exps = np.asarray(exponents, dtype=int).reshape(len(exponents), pts.shape[1])
     degree = int(exps.max()) if exps.size else 0
+    powers = _coordinate_powers(pts, degree)
     out = np.ones((pts.shape[0], len(exps)))
     for v in range(pts.shape[1]):
-        out *= _powers(pts[:, v], degree)[:, exps[:, v]]
+        out *= powers[v][:, exps[:, v]]
     return out
 
 
@@ -227,9 +228,8 @@ class ImplicitPolynomial:
     def __call__(self, points) -> np.ndarray:
         pts = np.atleast_2d(np.asarray(points, dtype=float))
         if self._grid is not None:  # f = sum_ij C_ij x^i y^j as one matrix product
-            X = _powers(pts[:, 0], self.degree)
-            Y = _powers(pts[:, 1], self.degree)
-            return np.sum((X @ self._grid) * Y, axis=1)
+            X, Y = _coordinate_powers(pts, self.degree)
+            return np.einsum("ij,ij->i", X @ self._grid, Y)
         return monomial_matrix(pts, self.exponents) @ self.values
 
     def gradient(self, points) -> np.ndarray:
@@ -241,15 +241,15 @@ class ImplicitPolynomial:
         pts = np.atleast_2d(np.asarray(points, dtype=float))
         if self._grid is None:
             return self(pts), np.stack([d(pts) for d in self._derivatives], axis=1)
-        n = self.degree
-        X, Y = _powers(pts[:, 0], n), _powers(pts[:, 1], n)
-        k = np.arange(1, n + 1)
-        dX, dY = np.zeros_like(X), np.zeros_like(Y)
-        dX[:, 1:], dY[:, 1:] = X[:, :-1] * k, Y[:, :-1] * k  # d/dx x^i = i x^(i-1)
-        XC = X @ self._grid
-        value = np.sum(XC * Y, axis=1)
-        grad = np.stack([np.sum((dX @ self._grid) * Y, axis=1), np.sum(XC * dY, axis=1)], axis=1)
-        return value, grad
+        n, C = self.degree, self._grid
+        X, Y = _coordinate_powers(pts, n)
+        k = np.arange(1.0, n + 1)
+        XC = X @ C
+        value = np.einsum("ij,ij->i", XC, Y)
+        # d/dx x^i = i x^(i-1): the derivative shifts the power index down by one
+        gx = np.einsum("ij,ij->i", (X[:, :-1] * k) @ C[1:], Y)
+        gy = np.einsum("ij,ij->i", XC[:, 1:], Y[:, :-1] * k)
+        return value, np.stack([gx, gy], axis=1)
 
     @cached_property
     def _derivatives(self) -> tuple[ImplicitPolynomial, ...]:

@@ -45,6 +45,7 @@ DEFAULT_FIT_C = 0.2
 DEFAULT_STABILITY_THRESHOLD = 5.0  # rad per unit relative change: 1% moves theta ~3 deg
 CANDIDATE_MATCH_RATIO = 0.5  # candidates tried against the points: match >= this * best
 SCREEN_POINTS = 100  # data points used to tell candidates apart
+REFINE_STEP_TOL = 1e-4  # refinement stops at steps of 0.006 deg / 0.01% of the radius
 CONSTANT_TERM_WEIGHT = 0.01  # delta(0) of the thesis' weighted translation fit: least reliable
 
 
@@ -196,8 +197,10 @@ def rotation_candidates(a: np.ndarray, b: np.ndarray, estimator: str = "stationa
         return [], True
     thetas: list[float] = []
     if estimator == "stationary":
-        thetas += [float(np.arctan(k)) for k in _real_roots(g[: n + 1])]
-        thetas += [float(np.arctan2(1.0, m)) for m in _real_roots(g[n + 1 :])]
+        # both equations have every stationary point as a root; each angle is taken from the
+        # one that is well conditioned there (|k| <= 1 or |m| < 1), so each appears once
+        thetas += [float(np.arctan(k)) for k in _real_roots(g[: n + 1]) if abs(k) <= 1 + 1e-6]
+        thetas += [float(np.arctan2(1.0, m)) for m in _real_roots(g[n + 1 :]) if abs(m) < 1]
     elif estimator == "elimination":
         d0, d1, e0, e1 = _elimination_ev(n)(row)[0]
         if d1 != 0:
@@ -298,50 +301,81 @@ def _weighted_translation(model, data, L, t0, mu, iterations: int = 6):
 
 def _register_translation(
     model, pts, L, model_pts=None, iterations: int = 8, start=None, tol: float = 1e-9,
-    target=None,
+    target=None, size=None,
 ) -> np.ndarray:
     """Translation minimizing ``sum (f_model(L^-1 (d_i - t)) - target_i)^2`` (Gauss-Newton).
 
     ``target`` is the data polynomial at its own points (over the scale): 3L fits are not
     zero on their data, and matching the two fields there, rather than driving the model's
     to zero, removes the bias this leaves in t.  Starts from the difference of the centroids.
+    ``L`` may be a stack ``(m, 2, 2)`` of candidate linear parts: the m problems are solved
+    together (one polynomial evaluation per iteration for all) and ``(m, 2)`` is returned.
+    ``size`` (default: the points' RMS radius) sets the convergence tolerance.
     """
-    Linv = np.linalg.inv(L)
-    size = _rms_radius(pts)
+    L = np.asarray(L, dtype=float)
+    single = L.ndim == 2
+    Linv = np.linalg.inv(L.reshape(-1, 2, 2))
+    size = _rms_radius(pts) if size is None else size
     if start is None:
-        start = pts.mean(axis=0) - (L @ model_pts.mean(axis=0) if model_pts is not None else 0)
-    t = np.asarray(start, dtype=float)
+        start = pts.mean(axis=0) - (
+            L.reshape(-1, 2, 2) @ model_pts.mean(axis=0) if model_pts is not None else 0
+        )
+    t = np.array(np.broadcast_to(start, (len(Linv), 2)), dtype=float)
     for _ in range(iterations):
-        u = (pts - t) @ Linv.T
-        r, g = model.value_and_gradient(u)
+        u = _map_back(pts, Linv, t)
+        r, g = model.value_and_gradient(u.reshape(-1, 2))
+        r = r.reshape(len(Linv), -1)
         if target is not None:
             r = r - target
-        J = -g @ Linv  # d r / d t
-        try:
-            step = np.linalg.solve(J.T @ J, -J.T @ r)
-        except np.linalg.LinAlgError:  # flat field (no gradient at the points): keep t
-            break
-        t = t + step
+        J = -np.matmul(g.reshape(len(Linv), -1, 2), Linv)  # d r / d t
+        step = _gauss_newton_step_2(J, r)
+        t += step
         if np.max(np.abs(step)) < tol * size:
             break
-    return t
+    return t[0] if single else t
+
+
+def _map_back(pts: np.ndarray, Linv: np.ndarray, t: np.ndarray) -> np.ndarray:
+    """``L_m^-1 (d_i - t_m)`` for each candidate m: shape (m, N, 2)."""
+    return np.matmul(pts[None, :, :] - t[:, None, :], np.transpose(Linv, (0, 2, 1)))
+
+
+def _gauss_newton_step_2(J: np.ndarray, r: np.ndarray) -> np.ndarray:
+    """The steps ``-(J_m^T J_m)^-1 J_m^T r_m`` for m problems in two unknowns, by Cramer's
+    rule (``np.linalg.solve`` on 2x2 systems costs more in set-up than in arithmetic); zero
+    where ``J^T J`` is numerically singular (a flat field: no gradient at the points)."""
+    H = np.einsum("mni,mnj->mij", J, J)
+    g = np.einsum("mni,mn->mi", J, r)
+    det = H[:, 0, 0] * H[:, 1, 1] - H[:, 0, 1] * H[:, 1, 0]
+    ok = np.isfinite(det) & (np.abs(det) > 1e-14 * np.abs(H[:, 0, 0] * H[:, 1, 1]))
+    det = np.where(ok, det, 1.0)
+    step = np.stack([H[:, 0, 1] * g[:, 1] - H[:, 1, 1] * g[:, 0],
+                     H[:, 1, 0] * g[:, 0] - H[:, 0, 0] * g[:, 1]], axis=1) / det[:, None]
+    return np.where(ok[:, None], step, 0.0)
+
+
+def _rotations(angles: np.ndarray) -> np.ndarray:
+    """The rotation matrices ``R(theta)``, shape (m, 2, 2)."""
+    c, s = np.cos(angles), np.sin(angles)
+    return np.stack([np.stack([c, -s], axis=-1), np.stack([s, c], axis=-1)], axis=-2)
 
 
 def _rms_radius(pts: np.ndarray) -> float:
     return float(np.sqrt(np.mean(np.sum((pts - pts.mean(axis=0)) ** 2, axis=1))))
 
 
-def _chamfer(model_pts: np.ndarray, pts: np.ndarray, L, t) -> float:
-    """Mean distance from each data point to the nearest mapped model point."""
-    from scipy.spatial import cKDTree
+def _chamfer(tree, pts: np.ndarray, Linv: np.ndarray, t: np.ndarray) -> np.ndarray:
+    """For each candidate m, the mean distance in the model frame from the data points mapped
+    back by ``L_m^-1 (d - t_m)`` to the nearest model point (``tree``: a KD-tree of the model
+    points, built once for all candidates)."""
+    dist, _ = tree.query(_map_back(pts, Linv, t).reshape(-1, 2))
+    return dist.reshape(len(t), -1).mean(axis=1)
 
-    dist, _ = cKDTree(model_pts @ L.T + t).query(pts)
-    return float(np.mean(dist))
 
-
-def _point_residual(model: ImplicitPolynomial, pts: np.ndarray, L, t) -> float:
-    u = np.linalg.solve(L, (pts - t).T).T
-    return float(np.sqrt(np.mean(model(u) ** 2)))
+def _point_residual(model: ImplicitPolynomial, pts: np.ndarray, Linv, t) -> np.ndarray:
+    """For each candidate m, the RMS of the model polynomial at the mapped-back points."""
+    values = model(_map_back(pts, Linv, t).reshape(-1, 2)).reshape(len(t), -1)
+    return np.sqrt(np.mean(values**2, axis=1))
 
 
 def estimate_pose(
@@ -430,33 +464,42 @@ def estimate_pose(
     if data_pts is not None:  # screening needs no more than ~100 points
         stride = max(1, len(data_pts) // SCREEN_POINTS)
         sample = data_pts[::stride]
+        size = _rms_radius(sample)
         # a 3L fit scales like the distance: data_p = sigma * model o T^-1
         target = data_p(data_pts) / np.sqrt(scale[0] * scale[1])
-    for th in [c + h for c in chosen for h in (0.0, np.pi)]:
-        R = np.array([[np.cos(th), -np.sin(th)], [np.sin(th), np.cos(th)]])
-        L = R @ np.diag(scale)
-        if data_pts is None:
+        if model_pts is not None:
+            from scipy.spatial import cKDTree
+
+            tree = cKDTree(model_pts)
+    angles = np.array([c + h for c in chosen for h in (0.0, np.pi)])
+    Ls = _rotations(angles) * np.asarray(scale)[None, None, :]  # R diag(scale)
+    if data_pts is None:
+        for th, L in zip(angles, Ls, strict=True):
             t, mu, _ = _translation(model_p, data_p, L)
             t, score = _weighted_translation(model_p, data_p, L, t, mu)
-        else:  # screening: a rough translation tells the candidates apart
-            t = _register_translation(
-                model_p, sample, L, model_pts, iterations=3, tol=1e-3, target=target[::stride]
-            )
-            score = (
-                _chamfer(model_pts, sample, L, t)
-                if model_pts is not None
-                else _point_residual(model_p, sample, L, t)
-            ) / _rms_radius(sample)
-        options.append((score, th % (2 * np.pi), t))
+            options.append((score, th % (2 * np.pi), t))
+    else:  # screening: a rough translation tells the candidates apart
+        ts = _register_translation(
+            model_p, sample, Ls, model_pts, iterations=3, tol=1e-3, target=target[::stride],
+            size=size,
+        )
+        Linvs = np.linalg.inv(Ls)
+        scores = (
+            _chamfer(tree, sample, Linvs, ts)
+            if model_pts is not None
+            else _point_residual(model_p, sample, Linvs, ts)
+        ) / size
+        options = [(float(sc), th % (2 * np.pi), t)
+                   for sc, th, t in zip(scores, angles, ts, strict=True)]
     options.sort(key=lambda o: o[0])
     (r0, th0, t0) = options[0]
     twin = next(o[0] for o in options if abs((o[1] - th0) % (2 * np.pi) - np.pi) < 1e-9)
     resolved = bool(twin - r0 > 1e-6 * twin + 1e-9)  # scores are relative: ties are noise
     angle, translation, residual = th0, t0, r0
-    if data_pts is not None:
-        R = np.array([[np.cos(angle), -np.sin(angle)], [np.sin(angle), np.cos(angle)]])
+    if data_pts is not None and not refine:  # the refinement re-estimates t itself
         translation = _register_translation(
-            model_p, data_pts, R @ np.diag(scale), start=t0, target=target
+            model_p, data_pts, _rotations(np.array([angle]))[0] * np.asarray(scale),
+            start=t0, target=target, tol=1e-6,  # far below the occlusion's 1% bias
         )
 
     refined = False
@@ -471,7 +514,8 @@ def estimate_pose(
                 else model_p
             )
         angle, translation, scale, residual = _refine(
-            field, data_pts, angle, translation, scale, group, model_pts
+            field, data_pts, angle, translation, scale, group, model_pts,
+            tree=tree if model_pts is not None else None,
         )
         refined = True
 
@@ -563,17 +607,21 @@ def _rho_candidates(a: np.ndarray, q: np.ndarray) -> list[float]:
     return out or [1.0]
 
 
-def _refine(model, pts, theta, t, scale, group, model_pts=None, iterations: int = 8):
+def _refine(model, pts, theta, t, scale, group, model_pts=None, iterations: int = 8,
+            tree=None):
     """Levenberg-Marquardt on ``r_i = f(D^-1 R^T (d_i - t)) - f(m_i)`` over the group's
-    parameters, ``m_i`` the model point nearest to the mapped-back data point.
+    parameters, ``m_i`` the model point nearest to the mapped-back data point (``tree``: a
+    KD-tree of ``model_pts``, built here when not given).
 
     Subtracting the field's own (non-zero) value on the model contour makes the exact pose a
     zero of the residual; without model points it is ``f`` alone.
     """
     if model_pts is not None:
-        from scipy.spatial import cKDTree
+        if tree is None:
+            from scipy.spatial import cKDTree
 
-        tree, on_model = cKDTree(model_pts), model(model_pts)
+            tree = cKDTree(model_pts)
+        on_model = model(model_pts)
     nscale = {"euclidean": 0, "similarity": 1, "nonuniform": 2}[group]
     params = np.concatenate([[theta], t, np.log(scale[:nscale])])
 
@@ -603,6 +651,10 @@ def _refine(model, pts, theta, t, scale, group, model_pts=None, iterations: int 
             cols += [-g[:, 0] * u[:, 0], -g[:, 1] * u[:, 1]]
         return r, np.stack(cols, axis=1)
 
+    # The nearest-point residual is piecewise smooth: once the correspondences settle, steps
+    # shrink to ~1e-4 and then wander at that level.  A step below REFINE_STEP_TOL (radians;
+    # of the RMS radius for t; relative for scales) is taken without evaluating it, and ends.
+    step_unit = np.r_[1.0, np.full(2, _rms_radius(pts)), np.ones(nscale)]
     lam = 1e-3
     r, J = residual_and_jacobian(params)
     cost = float(r @ r)
@@ -610,6 +662,9 @@ def _refine(model, pts, theta, t, scale, group, model_pts=None, iterations: int 
         H = J.T @ J
         step = np.linalg.solve(H + lam * np.diag(np.diag(H) + 1e-12), -J.T @ r)
         trial = params + step
+        if np.max(np.abs(step) / step_unit) < REFINE_STEP_TOL:
+            params = trial
+            break
         r2, J2 = residual_and_jacobian(trial)
         cost2 = float(r2 @ r2)
         if cost2 < cost:

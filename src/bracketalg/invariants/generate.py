@@ -115,7 +115,13 @@ def _screen_batch(args):
 def exact_invariant(system: FormSystem, cand: Candidate, degree: int) -> Invariant:
     """Expand a candidate exactly; returns its primitive integer polynomial."""
     layout = LetterLayout.for_degrees(system, cand.degrees)
-    poly = UmbralEvaluator(layout).evaluate_exact(cand.monomial)
+    try:
+        poly = UmbralEvaluator(layout).evaluate_exact(cand.monomial)
+    except TooExpensiveError as exc:
+        raise TooExpensiveError(
+            f"degree {degree}: {exc} for the tableau "
+            f"{symbol_string(cand.monomial, layout.letter_form)}; use --method kernel for these "
+            "degrees (exact invariants without bracket symbols)") from exc
     return Invariant(
         degree=degree,
         weight=cand.weight,

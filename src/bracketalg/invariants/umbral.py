@@ -21,10 +21,14 @@ from math import factorial
 
 import flint
 
+from bracketalg.errors import TooExpensiveError
 from bracketalg.invariants.forms import FormSystem
 from bracketalg.invariants.groups import XI, Bracket
 
 BracketMonomial = tuple[Bracket, ...]
+
+#: Exact expansions stop beyond this many terms in an intermediate polynomial (~ GBs).
+DEFAULT_MAX_TERMS = 4_000_000
 
 
 @dataclass(frozen=True)
@@ -168,16 +172,22 @@ class UmbralEvaluator:
 
     # --- evaluation ----------------------------------------------------------------------
     def evaluate_exact(
-        self, monomial: BracketMonomial, plan: ContractionPlan | None = None
+        self,
+        monomial: BracketMonomial,
+        plan: ContractionPlan | None = None,
+        max_terms: int | None = DEFAULT_MAX_TERMS,
     ) -> flint.fmpz_mpoly:
-        """``Π n_i!^{d_i}`` times the umbral image, as a polynomial in the coefficients."""
+        """``Π n_i!^{d_i}`` times the umbral image, as a polynomial in the coefficients.
+
+        Raises :class:`TooExpensiveError` when an intermediate polynomial passes
+        ``max_terms`` terms (about 100 bytes a term), before memory runs out."""
         plan = plan or self.plan(monomial)
         ctx = self.exact_ctx(plan.slots)
         ncoef = len(self.layout.system.coefficient_names)
         gens = ctx.gens()
         coeff_values = [gens[i] for i in range(ncoef)]
         brackets = self._bracket_polys(plan, gens[ncoef:], ctx)
-        poly = self._run(plan, brackets, ctx, coeff_values, offset=ncoef)
+        poly = self._run(plan, brackets, ctx, coeff_values, offset=ncoef, max_terms=max_terms)
         zz = self.layout.system.ring.zz
         return zz.from_dict({e[:ncoef]: c for e, c in poly.to_dict().items()})
 
@@ -228,12 +238,16 @@ class UmbralEvaluator:
             out.append(polys)
         return out
 
-    def _run(self, plan: ContractionPlan, brackets, ctx, coeff_values, offset):
+    def _run(self, plan: ContractionPlan, brackets, ctx, coeff_values, offset, max_terms=None):
         system = self.layout.system
         slices = system.coefficient_slices()
         poly = ctx.constant(1)
         for (_, slot, form_index), factors in zip(plan.steps, brackets):
             for factor in factors:
+                if max_terms is not None and len(poly) > max_terms:
+                    raise TooExpensiveError(
+                        f"the exact expansion passed {max_terms:,} terms in an intermediate "
+                        "polynomial")
                 poly = poly * factor
             form = system.forms[form_index]
             poly = self._contract(poly, slot, form, coeff_values[slices[form_index]], offset)

@@ -35,6 +35,7 @@ import os
 import re
 from collections.abc import Callable, Sequence
 from dataclasses import dataclass, replace
+from fractions import Fraction
 from pathlib import Path
 
 from bracketalg.errors import InputError, SourceLocation
@@ -237,6 +238,9 @@ class _Builder:
         self.deferred: set[str] = set()  # points better built after them
         self.sequence: list[str] = []  # points in the problem's construction order
         self.ray: dict[str, tuple[str, str, str]] = {}  # bisector point d -> (b, a, c)
+        self._unit: tuple[str, str] | None = None
+        self._made: dict[tuple, str] = {}
+        self.through: set[str] = set()  # auxiliary points drawn circles pass through
 
     def point(self, name: str) -> str:
         if name not in self.points:
@@ -271,24 +275,47 @@ class _Builder:
         self.cons.append(Constraint(kind, tuple(args), self.location))
 
     # reusable rational constructions -------------------------------------------------
+    def _memo(self, key: tuple, make: Callable[[], str]) -> str:
+        """One auxiliary point per derived point: two equal points would be a degenerate
+        configuration."""
+        if key not in self._made:
+            self._made[key] = make()
+        return self._made[key]
+
     def midpoint(self, a: str, b: str) -> str:
-        m = self.new()
-        self.add("midpoint", m, a, b)
-        return m
+        def make() -> str:
+            m = self.new()
+            self.add("midpoint", m, a, b)
+            return m
+
+        return self._memo(("midpoint", frozenset((a, b))), make)
+
+    def collinear_known(self, *pts: str) -> bool:
+        """``pts`` lie on one line by a stated ``collinear`` constraint (or repeat)."""
+        s = set(pts)
+        return len(s) <= 2 or any(c.kind == "collinear" and s <= set(c.args) for c in self.cons)
 
     def translate(self, a: str, b: str, c: str) -> str:
         """The point ``a + c - b`` (``a b c x`` a parallelogram)."""
         if b in (a, c):
             return c if b == a else a
-        x = self.new()
-        self.add("midpoint", a if a == c else self.midpoint(a, c), b, x)
-        return x
+
+        def make() -> str:
+            m = a if a == c else self.midpoint(a, c)  # created first: the problem's order
+            x = self.new()
+            self.add("midpoint", m, b, x)
+            return x
+
+        return self._memo(("translate", frozenset((a, c)), b), make)
 
     def foot(self, a: str, b: str, c: str) -> str:
-        f = self.new()
-        self.add("perpendicular", f, a, b, c)
-        self.add("collinear", f, b, c)
-        return f
+        def make() -> str:
+            f = self.new()
+            self.add("perpendicular", f, a, b, c)
+            self.add("collinear", f, b, c)
+            return f
+
+        return self._memo(("foot", a, frozenset((b, c))), make)
 
     def bisector_point(self, b: str, a: str, c: str) -> str:
         """A point ``m`` with ``b m`` the internal bisector of angle ``a b c`` (cached, so that
@@ -327,6 +354,99 @@ class _Builder:
         self.add("parallel", pu, x, pv, b)
         self.add("concyclic", a, b, z, x)
         return x
+
+    def circle_point(self, x: str, o: str, through: str) -> None:
+        """``x`` on the circle of centre ``o`` through ``through``; an auxiliary
+        ``through`` is recorded, for it may itself be where ``x`` is meant to be."""
+        if through in self.aux:
+            self.through.add(through)
+        self.add("equal_distance", o, x, o, through)
+
+    def _mirror(self, p: str, x: str) -> str:
+        """The new point ``2 x - p``."""
+        y = self.new()
+        self.add("midpoint", x, p, y)
+        return y
+
+    def scaled(self, p: str, a: str, b: str, t: Fraction) -> str:
+        """The point ``p + t (b - a)`` for a rational ``t``, one auxiliary point per value
+        (equal points would be degenerate): ``2 s`` as the mirror of ``p`` in ``s``,
+        ``(k + 1) s = k s + s`` by a translation, halvings by midpoints, and ``1 / m`` for an
+        odd ``m`` by the homothety of centre ``p`` that maps ``p + m (z - p)``, ``z`` a free
+        auxiliary point, back to ``z``."""
+        if t < 0:
+            a, b, t = b, a, -t
+        if t == 0:
+            return p
+        if t == 1:
+            return self.translate(p, a, b)
+        n, m = t.numerator, t.denominator
+
+        def make() -> str:
+            if n > 1 and n % 2 == 0:
+                return self._mirror(p, self.scaled(p, a, b, t / 2))
+            if n > 1:
+                unit = Fraction(1, m)
+                return self.translate(self.scaled(p, a, b, t - unit), p, self.scaled(p, a, b, unit))
+            if m % 2 == 0:
+                return self.midpoint(p, self.scaled(p, a, b, 2 * t))
+            z = self.new()
+            zm, one = self.scaled(p, p, z, Fraction(m)), self.scaled(p, a, b, Fraction(1))
+            y = self.new()  # on line p one (line a b itself when p is a or b), z y // zm one
+            self.add("collinear", y, *((a, b) if p in (a, b) else (p, one)))
+            self.add("parallel", y, z, one, zm)
+            return y
+
+        return self._memo(("scaled", p, a, b, t), make)
+
+    def unit(self) -> tuple[str, str]:
+        """Two free auxiliary points whose distance is the unit of Newclid's numeric lengths
+        (the statements are similarity invariant, so a generic unit is no loss)."""
+        if self._unit is None:
+            self._unit = (self.new(), self.new())
+        return self._unit
+
+    def similar(
+        self,
+        p: str,
+        q: str,
+        u: tuple[str, str],
+        v: tuple[str, str],
+        y: str | None = None,
+        reflect: bool = False,
+    ) -> str:
+        """The point ``y`` with ``(y - p) / (q - p) = (d - c) / (b - a)`` as complex numbers,
+        ``u = (a, b)``, ``v = (c, d)`` (its conjugate when ``reflect``): on the line through
+        ``p`` with ``angle(pq, py) = angle(u, v)`` (an angle copy; ``-angle`` when
+        ``reflect``) and on the perpendicular to ``pq`` at ``g = p + t (q - p)``,
+        ``t = (d - c).(b - a) / |b - a|^2``, ``f = a + t (b - a)`` being the foot of
+        ``a + d - c`` on ``u`` (see :meth:`_ratio_point`).  When ``u`` and ``v`` are one
+        stated line, ``y = g``."""
+        a, b = u
+        d2 = self.translate(a, v[0], v[1])
+        if self.collinear_known(a, b, *v):  # a zero angle: y is g, on line p q
+            f = d2
+            if (p, q) == (a, b):
+                if y is None:
+                    return f
+                raise Unsupported("a degenerate similar triangle")
+            return self._ratio_point(p, q, a, b, f, y)
+        x1 = self.angle_copy(p, q, *((v, u) if reflect else (u, v)))
+        f = self.foot(d2, a, b)
+        g = f if (p, q) == (a, b) else self._ratio_point(p, q, a, b, f)
+        y = y or self.new()
+        self.add("collinear", y, p, x1)
+        self.add("perpendicular", y, g, p, q)
+        return y
+
+    def _ratio_point(self, p: str, q: str, a: str, b: str, f: str, g: str | None = None) -> str:
+        """``g = p + t (q - p)`` for ``f = a + t (b - a)``: ``g`` on line ``p q`` with
+        ``g f2`` parallel to ``q b2``, ``b2 = p + b - a``, ``f2 = p + f - a``."""
+        b2, f2 = self.translate(p, a, b), self.translate(p, a, f)
+        g = g or self.new()  # after b2, f2: the problem's order builds g from them
+        self.add("collinear", g, p, q)
+        self.add("parallel", g, f2, q, b2)
+        return g
 
     def angle_arc(self, a: str, b: str, u: tuple[str, str], v: tuple[str, str]) -> str:
         """A point ``y`` with ``angle(y a, y b) = angle(u, v)``: the arc through a, b, y."""
@@ -420,7 +540,7 @@ def _ninepoints(b, p):
 def _eqdistance(b, p):  # x a b c: |xa| = |bc|
     x, a, bb, c = p
     through = c if a == bb else bb if a == c else b.translate(a, bb, c)
-    b.add("equal_distance", a, x, a, through)
+    b.circle_point(x, a, through)
 
 
 def _translate_to(x, a, bb, c):
@@ -503,6 +623,52 @@ def _tangent(b, p):  # x y a o b: tangents from a to the circle (o, |ob|)
     for t in (x, y):
         b.add("equal_distance", o, t, o, bb)
         b.add("perpendicular", a, t, o, t)
+
+
+def _simtri(reflect: bool) -> Callable:
+    def build(b, p):  # r a b c p q: triangle a b c similar to p q r (reflected)
+        r, a, bb, c, pp, q = p
+        b.similar(pp, q, (a, bb), (a, c), r, reflect)
+
+    return build
+
+
+def _contri(reflect: bool) -> Callable:
+    def build(b, p):  # q r a b c p: triangle a b c congruent to p q r (reflected)
+        q, r, a, bb, c, pp = p
+        b.add("equal_distance", pp, q, pp, b.translate(pp, a, bb))
+        b.sequence.extend([x for x in b.points if x in b.aux and x not in b.sequence] + [q])
+        b.similar(pp, q, (a, bb), (a, c), r, reflect)
+
+    return build
+
+
+def _eqratio(b, p):  # x a b c d e f g: |ab| / |cd| = |ef| / |gx|
+    x, a, bb, c, d, e, f, g = p
+    y = b.similar(e, f, (a, bb), (c, d))  # y - e = (f - e)(d - c)/(b - a)
+    b.circle_point(x, g, b.translate(g, e, y))
+
+
+def _rconst(b, p):  # a b c x r: |ab| / |cx| = r, i.e. |cx| = |ab| / r
+    a, bb, c, x, r = p
+    b.circle_point(x, c, b.scaled(c, a, bb, 1 / Fraction(*_fraction(r, b.location))))
+
+
+def _rconst2(b, p):  # x a b r: |ax| / |bx| = r, the Apollonius circle
+    x, a, bb, r = p
+    k = Fraction(*_fraction(r, b.location))
+    if k == 1:
+        b.add("equal_distance", x, a, x, bb)
+        return
+    # a + t (b - a) with t = k / (1 + k) and k / (k - 1) divide ab in the ratio k (inside
+    # and outside): the circle on them as a diameter
+    inner, outer = k / (1 + k), k / (k - 1)
+    b.circle_point(x, b.scaled(a, a, bb, (inner + outer) / 2), b.scaled(a, a, bb, inner))
+
+
+def _lconst(b, p):  # x a l: |ax| = l units
+    x, a, length = p
+    b.circle_point(x, a, b.scaled(a, *b.unit(), Fraction(*_fraction(length, b.location))))
 
 
 def _square_rest(b, p, a, bb, x, y):
@@ -605,7 +771,18 @@ CONSTRUCTIONS: dict[str, tuple[int, int, Callable]] = {
     "on_pline0": (4, 1, _c("parallel", 0, 1, 2, 3)),
     "iso_triangle_vertex": (3, 1, _c("equal_distance", 0, 1, 0, 2)),
     "iso_triangle_vertex_angle": (3, 1, _c("equal_distance", 0, 1, 0, 2)),
+    "simtri": (6, 1, _simtri(False)),
+    "simtrir": (6, 1, _simtri(True)),
+    "contri": (6, 2, _contri(False)),
+    "contrir": (6, 2, _contri(True)),
+    "eqratio": (8, 1, _eqratio),
+    "rconst": (5, 1, _rconst),
+    "rconst2": (4, 1, _rconst2),
+    "lconst": (3, 1, _lconst),
 }
+
+# constructions whose last argument is a number (a ratio m/n or a length), not a point
+NUMERIC_LAST = frozenset({"rconst", "rconst2", "lconst"})
 
 # ag_defs.txt constructions not expressible yet, and why (reported, never skipped)
 UNSUPPORTED: dict[str, str] = {
@@ -634,6 +811,8 @@ _GOAL_ARITY = {
     "contri": 6,
     "contrir": 6,
     "rconst": 5,
+    "lconst": 3,
+    "circle": 4,
 }
 
 
@@ -647,6 +826,7 @@ class Translation:
     unsupported: tuple[str, ...]
     prefer: tuple[str, ...] = ()
     sequence: tuple[str, ...] = ()  # the problem's construction order, auxiliary points included
+    through: frozenset[str] = frozenset()  # auxiliary points that circles are drawn through
 
 
 def _ij(x: str, y: str, c: str) -> str:
@@ -687,7 +867,7 @@ def simtri_bracket(a, b, c, p, q, r, reflect: bool = False) -> str:
     return f"{_ij(a, c, 'I')} {_ij(p, q, k1)} - {_ij(p, r, k2)} {_ij(a, b, 'I')}"
 
 
-def _goals(term: Term) -> list[Goal]:
+def _goals(term: Term, unit: Callable[[], tuple[str, str]]) -> list[Goal]:
     k, a = term.name, term.args
     loc = term.location
     if k not in _GOAL_ARITY:
@@ -708,6 +888,11 @@ def _goals(term: Term) -> list[Goal]:
         return [Goal(simple[k], a, str(term), loc)]
     if k == "cyclic":
         return [Goal("concyclic", a, str(term), loc)]
+    if k == "circle":  # o is the centre of the circle through a, b, c
+        o, *rest = a
+        return [Goal("equal_distance", (o, rest[0], o, q), str(term), loc) for q in rest[1:]]
+    if k == "lconst":  # |xa| = l units
+        return [Goal("bracket", (), rconst_bracket(*a[:2], *unit(), _fraction(a[2], loc)), loc)]
     if k == "eqangle":
         return [Goal("bracket", (), eqangle_bracket(*a), loc)]
     if k == "eqratio":
@@ -722,7 +907,7 @@ def _goals(term: Term) -> list[Goal]:
 
 
 # where the new points sit in a signature, when not first (``parallelogram a b c x``)
-_OUTPUT_POSITIONS = {"parallelogram": (3,), "square": (2, 3)}
+_OUTPUT_POSITIONS = {"parallelogram": (3,), "square": (2, 3), "rconst": (3,)}
 
 
 def output_positions(name: str) -> tuple[int, ...]:
@@ -761,7 +946,7 @@ def translate(problem: Problem) -> Translation:
                 missing.append(term.name)
                 continue
             pts = construction_points(term, clause.outputs)
-            for x in pts:
+            for x in pts[:-1] if term.name in NUMERIC_LAST else pts:
                 if x not in b.points and x not in clause.outputs:
                     raise InputError(f"point {x} is used before it is constructed", term.location)
             for o in clause.outputs:
@@ -775,23 +960,23 @@ def translate(problem: Problem) -> Translation:
                 missing.append(f"{term.name} ({exc})")
         for o in clause.outputs:
             b.point(o)
-        b.sequence.extend(
-            _clause_order(clause, [a for a in b.points if a in b.aux and a not in b.sequence])
-        )
+        order = _clause_order(clause, [a for a in b.points if a in b.aux and a not in b.sequence])
+        b.sequence.extend(x for x in order if x not in b.sequence)
     goals: list[Goal] = []
     for g in problem.goals:
         if g.name not in _GOAL_ARITY:
             missing.append(f"goal {g.name}")
             continue
-        for x in g.args[: 4 if g.name == "rconst" else None]:
+        for x in g.args[: {"rconst": 4, "lconst": 2}.get(g.name)]:
             if x not in b.points or x in b.aux:
                 raise InputError(f"goal names an unknown point {x!r}", g.location)
         try:
-            goals.extend(_goals(g))
+            goals.extend(_goals(g, b.unit))
         except Unsupported as exc:
             missing.append(str(exc))
     if missing:
         return Translation(problem, None, (), tuple(dict.fromkeys(missing)))
+    b.sequence[:0] = [q for q in b.points if q not in b.sequence]  # a unit made by a goal
     for d in b.first:  # build d before c when a and b come first: the bisector is rational
         vertex, a, c = b.ray[d]
         seq = b.sequence
@@ -802,7 +987,13 @@ def translate(problem: Problem) -> Translation:
     config = Configuration(2, tuple(objects), tuple(b.cons), tuple(goals), problem.name)
     prefer = [p for p in b.free if p not in b.deferred] + b.first if b.first else []
     return Translation(
-        problem, config, tuple(goals), (), tuple(dict.fromkeys(prefer)), tuple(b.sequence)
+        problem,
+        config,
+        tuple(goals),
+        (),
+        tuple(dict.fromkeys(prefer)),
+        tuple(b.sequence),
+        frozenset(b.through),
     )
 
 
@@ -1063,6 +1254,22 @@ def _confirm_in_problem_order(tr, results, seed, trials, exact, t0) -> ProblemRe
             (),
             again,
             "a goal fails in both orders, at random roots of implicit rules",
+        )
+    through = sorted(
+        f"{n} (through {y})"
+        for n, y in prover.reductor.known.items()
+        if y in tr.through and not prover.reductor.rules[n].free
+    )
+    if through:  # a point fixed by two loci: the auxiliary one may be the intended one
+        return ProblemResult(
+            name,
+            "undecided",
+            seconds,
+            method,
+            (),
+            again,
+            "a goal fails at the second intersections of "
+            f"{', '.join(through)}: the auxiliary point is also on both loci",
         )
     return ProblemResult(
         name,
