@@ -95,6 +95,10 @@ NEWCLID_ONLY = (
     "rconst",
     "rconst2",
     "lconst",
+    "l2const",
+    "between_bound",
+    "test_r20",
+    "test_r25",
 )
 
 
@@ -349,6 +353,9 @@ def test_cli_prove_and_bench(tmp_path, capsys):
         "c a b = between c a b ? coll a b c",
         "a b = segment a b; x = iso_triangle_vertex x a b ? cong x a x b",
         "a b c = triangle a b c; x = on_pline0 x a b c ? para x a b c",
+        "o a b c = test_r20 o a b c ? circle o a b c; coll o a c",
+        "a b c d m = test_r25 a b c d m ? midp m a b; midp m c d",
+        "a b = segment a b; x = between_bound x a b ? coll x a b",
     ],
 )
 def test_newclid_constructions_assert_their_predicates(text):
@@ -479,6 +486,16 @@ def test_ratio_and_similarity_constructions(text, check):
         ("a b c = r_triangle a b c; m = midpoint m b c ? circle m a b c", "proved"),  # Thales
         ("a = free a; b = lconst b a 4; m = midpoint m a b ? lconst m a 2", "proved"),
         ("a = free a; b = lconst b a 4; m = midpoint m a b ? lconst m a 3", "refuted"),
+        ("a = free a; b = l2const b a 9/4; c = lconst c a 3 ? rconst a c a b 2/1", "proved"),
+        (
+            "a b = segment a b; c = on_tline c a a b, on_circle c a b ? r2const b c a b 2/1",
+            "proved",
+        ),
+        (
+            "a b = segment a b; c = on_tline c a a b, on_circle c a b ? r2const b c a b 3/1",
+            "undecided",
+        ),
+        ("a = free a; b = l2const b a 2 ? lconst a b 1", "unsupported"),
         # 3-4-5: c is either intersection of two circles (an implicit rule); both are right
         ("a = free a; b = lconst b a 4; c = lconst c a 5, lconst c b 3 ? perp a b b c", "proved"),
     ],

@@ -49,3 +49,13 @@ def test_catalog_bases_are_independent(path):
         monos = sorted({e for i in invs for e in terms[i]})
         rows = [[int(terms[i].get(e, 0)) for e in monos] for i in invs]
         assert rank_exact(rows) == dim
+
+
+@pytest.mark.parametrize("path", [p for p in CATALOGS if p.stem.startswith("binary")],
+                         ids=lambda p: p.stem)
+def test_binary_catalog_dimensions_are_cayley_sylvester(path):
+    from tests.invariants.test_generate import cayley_sylvester
+
+    catalog = read_catalog(path)
+    n = catalog.form["degrees"][0]
+    assert catalog.dimensions == {d: cayley_sylvester(n, d) for d in catalog.dimensions}

@@ -184,6 +184,49 @@ def saturated_kernel_basis(rows: Sequence[Row], ncols: int | None = None) -> lis
     return lll_reduce(saturated)
 
 
+def determinant(rows: Sequence[Sequence]):
+    """Determinant of a square matrix over any commutative ring (ints, fmpq, nmod, flint
+    polynomials): cofactor expansion along the first row, skipping zeros, up to 4×4; above
+    that fraction-free Bareiss elimination, whose divisions are exact (entries must support
+    exact ``/``: flint polynomials, fmpq).
+    """
+    m = [list(r) for r in rows]
+    n = len(m)
+    if n == 0:
+        return 1
+    if n <= 4:
+        return _cofactor(m)
+    sign, prev = 1, None
+    for c in range(n - 1):
+        if m[c][c] == 0:
+            swap = next((r for r in range(c + 1, n) if m[r][c] != 0), None)
+            if swap is None:
+                return m[0][0] * 0
+            m[c], m[swap] = m[swap], m[c]
+            sign = -sign
+        for r in range(c + 1, n):
+            for j in range(c + 1, n):
+                val = m[r][j] * m[c][c] - m[r][c] * m[c][j]
+                m[r][j] = val if prev is None else val / prev
+        prev = m[c][c]
+    return sign * m[n - 1][n - 1]
+
+
+def _cofactor(m):
+    n = len(m)
+    if n == 1:
+        return m[0][0]
+    if n == 2:
+        return m[0][0] * m[1][1] - m[0][1] * m[1][0]
+    total = m[0][0] * 0
+    for j in range(n):
+        if m[0][j] == 0:
+            continue
+        term = m[0][j] * _cofactor([row[:j] + row[j + 1:] for row in m[1:]])
+        total = total + term if j % 2 == 0 else total - term
+    return total
+
+
 @dataclass
 class IncrementalEchelon:
     """Incremental row echelon basis over GF(p): add vectors one at a time, keep the independent ones.

@@ -5,6 +5,7 @@ from __future__ import annotations
 import argparse
 import sys
 
+from bracketalg.errors import SchemaError
 from bracketalg.invariants.catalog import read_catalog, render_catalog
 from bracketalg.invariants.forms import FORM_KINDS, FormSystem
 from bracketalg.invariants.groups import GROUPS
@@ -79,7 +80,7 @@ def run(args: argparse.Namespace) -> int:
             raise InputError("--resume needs --output (the catalog to extend)")
         try:
             resume = read_catalog(args.output)
-        except Exception as exc:  # noqa: BLE001 - reported as bad input below
+        except (OSError, SchemaError) as exc:
             raise InputError(f"--resume: cannot read {args.output}: {exc}") from exc
 
     def progress(message: str) -> None:

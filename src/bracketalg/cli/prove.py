@@ -62,6 +62,8 @@ def run(args) -> int:
                 else ""
             )
             print(f"{r.goal}: {verdict} [{r.method}, {r.seconds:.3f} s]{extra}")
+            if getattr(r, "note", None):
+                print(f"    note: {r.note}")
             for c in r.nondegeneracy:
                 print(f"    provided {c}")
             if r.counterexample:

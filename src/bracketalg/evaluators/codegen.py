@@ -668,6 +668,17 @@ _CFLAGS = {flags!r}
 _FUNCTIONS = {{}}
 
 
+def _private_dir():
+    """A per-user cache folder that nobody else can write (a shared one could hold a planted
+    library)."""
+    d = Path(tempfile.gettempdir()) / f"bracketalg-codegen-{{os.getuid()}}"
+    d.mkdir(mode=0o700, exist_ok=True)
+    st = d.stat()
+    if st.st_uid != os.getuid() or st.st_mode & 0o077:
+        raise ImportError(f"{{d}} is not private to this user: remove it")
+    return d
+
+
 def _library(group):
     """Load (building with ``$CC``, default cc, when needed) one group of kernels of
     ``<module>.c``; the shared library goes beside the module, else to the temporary folder."""
@@ -679,7 +690,7 @@ def _library(group):
     if hashlib.sha256(text).hexdigest() != _C_SHA256:
         raise ImportError(f"{{src}} does not match this loader (regenerate both)")
     name = f"bracketalg_{{_C_SHA256[:20]}}_{{group}}.so"
-    places = [src.parent / name, Path(tempfile.gettempdir()) / "bracketalg-codegen" / name]
+    places = [src.parent / name, _private_dir() / name]
     for lib in places:
         if lib.exists():
             return ctypes.CDLL(str(lib))
@@ -810,7 +821,13 @@ def _import_file(path: Path) -> types.ModuleType:
 
 
 def _cache_dir() -> Path:
-    return Path(tempfile.gettempdir()) / "bracketalg-codegen"
+    """Per-user cache folder (mode 0700, owner checked) for C sources built in memory."""
+    d = Path(tempfile.gettempdir()) / f"bracketalg-codegen-{os.getuid()}"
+    d.mkdir(mode=0o700, exist_ok=True)
+    st = d.stat()
+    if st.st_uid != os.getuid() or st.st_mode & 0o077:
+        raise OSError(f"{d} is not private to this user: remove it")
+    return d
 
 
 def module_from_files(files: Mapping[str, str],

@@ -406,9 +406,10 @@ def estimate_pose(
     :func:`~bracketalg.evaluators.pose_derivation.derive_nonuniform`).
 
     With data points, the candidates (both half turns of every stationary point matching at
-    least half as well as the best) are told apart by the mean distance of the data points to
-    the mapped model points (or to the model's zero set, through ``|f_model|``, when only the
-    model polynomial is known), and the translation is registered on the model polynomial.
+    least half as well as the best) are told apart by the mean distance of the mapped-back
+    data points to the model points (or to the model's zero set, through ``|f_model|``, when
+    only the model polynomial is known), and the translation is registered on the model
+    polynomial.
     Without points the translation comes from the degree n-1 coefficients (linear), polished by
     the thesis' weighted least squares over all lower-degree coefficients.  ``refine=True``
     polishes angle, translation and scales by Levenberg-Marquardt against ``refine_model``
@@ -485,7 +486,8 @@ def estimate_pose(
         )
         Linvs = np.linalg.inv(Ls)
         scores = (
-            _chamfer(tree, sample, Linvs, ts)
+            # model-frame distances, back in data units (exact for similarities)
+            _chamfer(tree, sample, Linvs, ts) * np.sqrt(scale[0] * scale[1])
             if model_pts is not None
             else _point_residual(model_p, sample, Linvs, ts)
         ) / size

@@ -34,6 +34,7 @@ import math
 from dataclasses import dataclass
 from functools import lru_cache
 
+from bracketalg.algebra.linalg import determinant
 from bracketalg.algebra.polynomials import PolynomialRing
 
 
@@ -117,33 +118,12 @@ def _substituted_form(n: int, ctx, coeffs, x_image, y_image, x, y) -> list:
     return out
 
 
-def _determinant(rows: list[list]):
-    """Fraction-free (Bareiss) determinant of a square matrix of flint polynomials."""
-    m = [list(r) for r in rows]
-    size = len(m)
-    sign = 1
-    prev = None
-    for c in range(size - 1):
-        if m[c][c].is_zero():
-            swap = next((r for r in range(c + 1, size) if not m[r][c].is_zero()), None)
-            if swap is None:
-                return m[0][0] * 0
-            m[c], m[swap] = m[swap], m[c]
-            sign = -sign
-        for r in range(c + 1, size):
-            for j in range(c + 1, size):
-                val = m[r][j] * m[c][c] - m[r][c] * m[c][j]
-                m[r][j] = val if prev is None else val / prev
-        prev = m[c][c]
-    return sign * m[size - 1][size - 1]
-
-
 def _elimination(pairwise_ref: list, k_index: int, n: int, ctx) -> tuple:
     """Cramer elimination of k^n..k^2 from n equations: returns (D0, D1), k = -D0/D1."""
     M = [_coefficients_in(e, k_index, n, ctx) for e in pairwise_ref]
     high = list(range(n, 1, -1))
-    D0 = _determinant([[row[j] for j in high] + [row[0]] for row in M])
-    D1 = _determinant([[row[j] for j in high] + [row[1]] for row in M])
+    D0 = determinant([[row[j] for j in high] + [row[0]] for row in M])
+    D1 = determinant([[row[j] for j in high] + [row[1]] for row in M])
     return D0, D1
 
 

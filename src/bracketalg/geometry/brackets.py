@@ -40,7 +40,9 @@ from collections.abc import Mapping, Sequence
 from dataclasses import dataclass
 from typing import Any, Union
 
+from bracketalg.algebra.linalg import determinant
 from bracketalg.algebra.polynomials import is_identifier
+from bracketalg.algebra.tableaux import bracket_sign_sort
 from bracketalg.errors import InputError, SourceLocation
 
 #: Letters with a fixed meaning; never point names.
@@ -234,14 +236,12 @@ def canonical_factors(factors: Sequence[Factor], rank: Mapping[str, int] | None 
 
 
 def _sign_sort(letters: Sequence[str], rank) -> tuple[int, tuple[str, ...]]:
-    if len(set(letters)) != len(letters):
-        return 0, tuple(letters)
     keys = [_letter_key(x, rank) for x in letters]
+    sign, _ = bracket_sign_sort(keys)
+    if sign == 0:
+        return 0, tuple(letters)
     perm = sorted(range(len(letters)), key=keys.__getitem__)
-    # parity of the permutation by counting inversions
-    inversions = sum(1 for i in range(len(perm)) for j in range(i + 1, len(perm))
-                     if perm[i] > perm[j])
-    return (-1 if inversions % 2 else 1), tuple(letters[k] for k in perm)
+    return sign, tuple(letters[k] for k in perm)
 
 
 # -- evaluation ---------------------------------------------------------------------------
@@ -279,27 +279,6 @@ def _vector(name: str, points: Mapping[str, Sequence[Any]], dimension: int, i_un
     if len(vec) != dimension + 1:
         raise ValueError(f"point {name!r} needs {dimension + 1} homogeneous coordinates")
     return vec
-
-
-def determinant(rows: Sequence[Sequence[Any]]):
-    """Determinant of a 3x3 or 4x4 matrix over any commutative ring (cofactor expansion)."""
-    n = len(rows)
-    if n == 3:
-        (a, b, c), (d, e, f), (g, h, i) = rows
-        return a * (e * i - f * h) - b * (d * i - f * g) + c * (d * h - e * g)
-    if n == 4:
-        # Laplace expansion along the first two rows: 6 products of 2x2 minors
-        r0, r1, r2, r3 = rows
-        total: Any = 0
-        pairs = [(0, 1), (0, 2), (0, 3), (1, 2), (1, 3), (2, 3)]
-        for a, b in pairs:
-            c, d = (k for k in range(4) if k not in (a, b))
-            top = r0[a] * r1[b] - r0[b] * r1[a]
-            bottom = r2[c] * r3[d] - r2[d] * r3[c]
-            sign = 1 if (a + b) % 2 else -1  # (-1)^((0+1) + (a+b)) for rows 0, 1
-            total = total + sign * top * bottom
-        return total
-    raise ValueError(f"determinant of size {n}: only 3 and 4 are used")
 
 
 # -- parsing ------------------------------------------------------------------------------

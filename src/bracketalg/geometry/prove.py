@@ -21,7 +21,7 @@ import random
 import time
 from collections.abc import Iterable, Sequence
 from concurrent.futures import Executor
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
 
 import flint
 import networkx as nx
@@ -202,8 +202,11 @@ class Prover:
                 self._counterexample(goal, rng, None),
                 "non-zero remainder in the free parameters",
             )
-        if exact is True:  # inconclusive symbolically: decide by evaluation
-            return self.check(goal, trials=trials, exact=False)
+        if exact is True:  # inconclusive symbolically: decide by evaluation, and say so
+            result = self.check(goal, trials=trials, exact=False)
+            return replace(result, note=(
+                "exact reduction was inconclusive (an implicit rule left a non-zero remainder): "
+                "the verdict is probabilistic. " + (result.note or "")).strip())
         return ProofResult(
             text,
             True,

@@ -30,6 +30,7 @@ from functools import cached_property
 
 import flint
 
+from bracketalg.algebra.linalg import determinant
 from bracketalg.algebra.polynomials import PolynomialRing
 from bracketalg.errors import TooExpensiveError
 from bracketalg.geometry.config import Configuration, Constraint
@@ -76,23 +77,6 @@ class Reduction:
     conditions: tuple[str, ...]
     implicit_used: bool
     stripped: int = 0
-
-
-def _det(m: list[list]):
-    """Determinant by Laplace expansion (sizes up to 4; the objects have <= 4 coordinates)."""
-    n = len(m)
-    if n == 0:
-        return 1
-    if n == 1:
-        return m[0][0]
-    total = 0
-    for j in range(n):
-        if m[0][j] == 0:
-            continue
-        minor = [row[:j] + row[j + 1 :] for row in m[1:]]
-        term = m[0][j] * _det(minor)
-        total = total + term if j % 2 == 0 else total - term
-    return total
 
 
 def _coefficients(poly, index: int) -> dict[int, object]:
@@ -267,11 +251,11 @@ class ReductorSet:
             for f, xf in zip(free, x_free, strict=False):
                 total = total - r.coefficient((f,)) * xf
             rhs.append(total)
-        den = self.as_poly(_det(a_piv))
+        den = self.as_poly(determinant(a_piv))
         nums = []
         for j in range(len(piv)):
             m = [row[:j] + [rhs[i]] + row[j + 1 :] for i, row in enumerate(a_piv)]
-            nums.append(self.as_poly(_det(m)))
+            nums.append(self.as_poly(determinant(m)))
         g = den
         for x in nums:
             g = g.gcd(x)

@@ -159,14 +159,6 @@ class FormSystem:
             start += len(f.exponents)
         return out
 
-    def describe(self) -> str:
-        kind = self.forms[0].kind
-        return (
-            f"{kind} form"
-            + ("s" if len(self.forms) > 1 else "")
-            + " of degree "
-            + ", ".join(map(str, self.degrees))
-        )
 
 
 def homogenize(

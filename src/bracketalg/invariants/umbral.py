@@ -17,10 +17,10 @@ from __future__ import annotations
 
 from collections.abc import Sequence
 from dataclasses import dataclass
-from math import factorial
 
 import flint
 
+from bracketalg.algebra.linalg import determinant
 from bracketalg.errors import TooExpensiveError
 from bracketalg.invariants.forms import FormSystem
 from bracketalg.invariants.groups import XI, Bracket
@@ -128,21 +128,6 @@ def contraction_plan(monomial: BracketMonomial, letter_form: Sequence[int]) -> C
     return ContractionPlan(tuple(steps), max(nslots, 1))
 
 
-def max_frontier(monomial: BracketMonomial, order: Sequence[int]) -> int:
-    """Largest number of simultaneously open letters along ``order``."""
-    opened: set[int] = set()
-    used: set[int] = set()
-    worst = 0
-    for letter in order:
-        for bi, b in enumerate(monomial):
-            if bi not in used and letter in b.letters:
-                used.add(bi)
-                opened.update(x for x in b.letters if x != XI)
-        worst = max(worst, len(opened))
-        opened.discard(letter)
-    return worst
-
-
 class UmbralEvaluator:
     """Evaluates bracket monomials of one letter layout, exactly (``fmpz_mpoly`` in the
     coefficients) or at numeric coefficient values mod ``p`` (``nmod_mpoly``).
@@ -234,7 +219,7 @@ class UmbralEvaluator:
                             rows.append([ctx.constant(0)] * (k - 1) + [ctx.constant(1)])
                         else:
                             rows.append([gens[s * k + i] for i in range(k)])
-                    polys.append(_det(rows, ctx))
+                    polys.append(determinant(rows))
             out.append(polys)
         return out
 
@@ -283,29 +268,3 @@ class UmbralEvaluator:
         for t in terms:
             result += t
         return result
-
-
-def _det(rows, ctx):
-    """Determinant of a small square matrix of ring elements (Laplace expansion)."""
-    n = len(rows)
-    if n == 1:
-        return rows[0][0]
-    if n == 2:
-        return rows[0][0] * rows[1][1] - rows[0][1] * rows[1][0]
-    total = ctx.constant(0)
-    for j in range(n):
-        entry = rows[0][j]
-        if entry.is_zero():
-            continue
-        minor = [r[:j] + r[j + 1 :] for r in rows[1:]]
-        term = entry * _det(minor, ctx)
-        total = total + term if j % 2 == 0 else total - term
-    return total
-
-
-def umbral_scale(system: FormSystem, degrees: Sequence[int]) -> int:
-    """The factor ``Π (n_i!)^{d_i}`` by which :meth:`UmbralEvaluator.evaluate_exact` scales."""
-    out = 1
-    for form, d in zip(system.forms, degrees):
-        out *= factorial(form.degree) ** d
-    return out

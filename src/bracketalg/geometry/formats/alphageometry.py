@@ -31,6 +31,7 @@ lengths, trisections, ...) are reported by name in :attr:`Translation.unsupporte
 
 from __future__ import annotations
 
+import math
 import os
 import re
 from collections.abc import Callable, Sequence
@@ -363,15 +364,15 @@ class _Builder:
         self.add("equal_distance", o, x, o, through)
 
     def _mirror(self, p: str, x: str) -> str:
-        """The new point ``2 x - p``."""
+        """The new point ``2 x - p`` (``p`` mirrored in ``x``)."""
         y = self.new()
         self.add("midpoint", x, p, y)
         return y
 
     def scaled(self, p: str, a: str, b: str, t: Fraction) -> str:
         """The point ``p + t (b - a)`` for a rational ``t``, one auxiliary point per value
-        (equal points would be degenerate): ``2 s`` as the mirror of ``p`` in ``s``,
-        ``(k + 1) s = k s + s`` by a translation, halvings by midpoints, and ``1 / m`` for an
+        (equal points would be degenerate): ``n / m`` as the mirror of ``(n - 2) / m`` in
+        ``(n - 1) / m``, halvings by midpoints, and ``1 / m`` for an
         odd ``m`` by the homothety of centre ``p`` that maps ``p + m (z - p)``, ``z`` a free
         auxiliary point, back to ``z``."""
         if t < 0:
@@ -383,11 +384,10 @@ class _Builder:
         n, m = t.numerator, t.denominator
 
         def make() -> str:
-            if n > 1 and n % 2 == 0:
-                return self._mirror(p, self.scaled(p, a, b, t / 2))
-            if n > 1:
-                unit = Fraction(1, m)
-                return self.translate(self.scaled(p, a, b, t - unit), p, self.scaled(p, a, b, unit))
+            if n > 1:  # the mirror of (n - 2) / m in (n - 1) / m
+                step = Fraction(1, m)
+                back = self.scaled(p, a, b, t - 2 * step)
+                return self._mirror(back, self.scaled(p, a, b, t - step))
             if m % 2 == 0:
                 return self.midpoint(p, self.scaled(p, a, b, 2 * t))
             z = self.new()
@@ -671,6 +671,15 @@ def _lconst(b, p):  # x a l: |ax| = l units
     b.circle_point(x, a, b.scaled(a, *b.unit(), Fraction(*_fraction(length, b.location))))
 
 
+def _l2const(b, p):  # x a l: |ax|^2 = l units^2
+    x, a, square = p
+    m, n = _fraction(square, b.location)
+    root = (math.isqrt(m), math.isqrt(n))
+    if root[0] ** 2 != m or root[1] ** 2 != n:
+        raise Unsupported("a length that is not rational")
+    b.circle_point(x, a, b.scaled(a, *b.unit(), Fraction(*root)))
+
+
 def _square_rest(b, p, a, bb, x, y):
     """Given a b x with x = b + rot(b - a): y = a + x - b."""
     b.add("perpendicular", p[a], p[bb], p[bb], p[x])
@@ -768,6 +777,9 @@ CONSTRUCTIONS: dict[str, tuple[int, int, Callable]] = {
     # Newclid's extra constructions and names for the same loci
     "on_aline0": (8, 1, _on_aline0),
     "between": (3, 3, _c("collinear", 0, 1, 2)),  # c on segment ab: the inequality is moot
+    "between_bound": (3, 1, _c("collinear", 0, 1, 2)),  # x on segment ab: likewise
+    "test_r20": (4, 4, _seq(_c("midpoint", 0, 1, 3), _c("equal_distance", 0, 2, 0, 1))),
+    "test_r25": (5, 5, _seq(_c("midpoint", 4, 0, 1), _c("midpoint", 4, 2, 3))),
     "on_pline0": (4, 1, _c("parallel", 0, 1, 2, 3)),
     "iso_triangle_vertex": (3, 1, _c("equal_distance", 0, 1, 0, 2)),
     "iso_triangle_vertex_angle": (3, 1, _c("equal_distance", 0, 1, 0, 2)),
@@ -779,10 +791,11 @@ CONSTRUCTIONS: dict[str, tuple[int, int, Callable]] = {
     "rconst": (5, 1, _rconst),
     "rconst2": (4, 1, _rconst2),
     "lconst": (3, 1, _lconst),
+    "l2const": (3, 1, _l2const),
 }
 
 # constructions whose last argument is a number (a ratio m/n or a length), not a point
-NUMERIC_LAST = frozenset({"rconst", "rconst2", "lconst"})
+NUMERIC_LAST = frozenset({"rconst", "rconst2", "lconst", "l2const"})
 
 # ag_defs.txt constructions not expressible yet, and why (reported, never skipped)
 UNSUPPORTED: dict[str, str] = {
@@ -812,6 +825,7 @@ _GOAL_ARITY = {
     "contrir": 6,
     "rconst": 5,
     "lconst": 3,
+    "r2const": 5,
     "circle": 4,
 }
 
@@ -899,6 +913,11 @@ def _goals(term: Term, unit: Callable[[], tuple[str, str]]) -> list[Goal]:
         return [Goal("bracket", (), eqratio_bracket(*a), loc)]
     if k == "rconst":
         return [Goal("bracket", (), rconst_bracket(*a[:4], _fraction(a[4], loc)), loc)]
+    if k == "r2const":  # (|ab| / |cd|)^2 = p / q
+        p, q = _fraction(a[4], loc)
+        text = f"{q} {_ij(a[0], a[1], 'I')} {_ij(a[0], a[1], 'J')} - "
+        text += f"{p} {_ij(a[2], a[3], 'I')} {_ij(a[2], a[3], 'J')}"
+        return [Goal("bracket", (), text, loc)]
     reflect = k.endswith("r")
     out = [Goal("bracket", (), simtri_bracket(*a, reflect=reflect), loc)]
     if k.startswith("contri"):
@@ -967,7 +986,7 @@ def translate(problem: Problem) -> Translation:
         if g.name not in _GOAL_ARITY:
             missing.append(f"goal {g.name}")
             continue
-        for x in g.args[: {"rconst": 4, "lconst": 2}.get(g.name)]:
+        for x in g.args[: {"rconst": 4, "r2const": 4, "lconst": 2}.get(g.name)]:
             if x not in b.points or x in b.aux:
                 raise InputError(f"goal names an unknown point {x!r}", g.location)
         try:
