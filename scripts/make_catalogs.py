@@ -57,7 +57,8 @@ def write_index(root: Path) -> None:
         "Each `*_eval.py` beside a catalog is its generated numpy evaluator "
         "(`python scripts/generate_evaluators.py`).",
         "",
-        "| file | form | group | through degree | dimensions (d: dim) | generators (d: count) | seconds |",
+        "| file | form | group | through degree | dimensions (d: dim) "
+        "| generators (d: count) | seconds |",
         "|---|---|---|---|---|---|---|",
     ]
     for path in sorted(root.glob("*.json")):

@@ -43,4 +43,4 @@ class InfeasibleError(BracketalgError):
 
 
 class TooExpensiveError(BracketalgError):
-    """A request whose estimated cost is beyond the configured limit; the message says how to force it."""
+    """A request whose cost is beyond the configured limit; the message says how to force it."""

@@ -99,6 +99,7 @@ NEWCLID_ONLY = (
     "between_bound",
     "test_r20",
     "test_r25",
+    "s_angle",  # its angle is a number, tested below
 )
 
 
@@ -126,7 +127,31 @@ def test_unsupported_constructions_are_reported_by_name():
     tr = translate(parse_problem("a b c = triangle a b c; x y = trisect x y a b c ? coll x a c"))
     assert tr.config is None and tr.unsupported == ("trisect",)
     res = prove_problem(parse_problem("a b = segment a b; x = s_angle a b x 30 ? perp a b a x"))
-    assert res.status == "unsupported" and res.unsupported == ("s_angle",)
+    assert res.status == "unsupported" and res.unsupported[0].startswith("s_angle (a fixed")
+    res = prove_problem(parse_problem("a b c = triangle a b c ? aconst a b b c 1pi/3"))
+    assert res.status == "unsupported" and res.unsupported == ("goal aconst",)
+
+
+@pytest.mark.parametrize(
+    "text, status",
+    [  # right angles (tan 0 or infinity): rational; 90o and 1pi/2 are the same angle
+        ("a b = segment a b; x = s_angle a b x 90o ? perp a b b x", "proved"),
+        ("a b = segment a b; x = s_angle a b x 180o ? coll a b x", "proved"),
+        (
+            "a b = segment a b; x = s_angle a b x 1pi/2; y = s_angle b a y 90 ? para a y b x",
+            "proved",
+        ),
+        ("a b c = triangle a b c; h = orthocenter h a b c ? aconst a h b c 1pi/2", "proved"),
+        (
+            "a b c = triangle a b c; m = midpoint m a b; n = midpoint n a c ? aconst m n b c 0o",
+            "proved",
+        ),
+        ("a b c = triangle a b c; m = midpoint m a b ? aconst c m a b 90o", "refuted"),
+    ],
+)
+def test_right_angle_constants(text, status):
+    res = prove_problem(parse_problem(text))
+    assert res.status == status, res
 
 
 # ----------------------------------------------------------------------------- bracket goals

@@ -206,7 +206,7 @@ def test_every_invariant_verifies(kind, n, group, top):
 
 
 def test_joint_invariants_of_two_binary_quadratics():
-    """Two binary quadratics: degree (1,1) has the resultant-like bilinear a0 b2 − a1 b1/2 + a2 b0."""
+    """Two binary quadratics: degree (1,1) has the bilinear a0 b2 − a1 b1/2 + a2 b0."""
     system = FormSystem.of("binary", [2, 2])
     space = invariant_space(system, "projective", 2)
     assert space.dimension == 3  # disc(f), disc(g), and the bilinear invariant
@@ -218,9 +218,10 @@ def test_seed_changes_nothing_but_the_basis():
     system = FormSystem.of("binary", [6])
     a = invariant_space(system, "projective", 6, seed=1)
     b = invariant_space(system, "projective", 6, seed=2)
-    rows = lambda s: [
-        [int(inv.polynomial.to_dict().get(e, 0)) for e in monos] for inv in s.invariants
-    ]  # noqa: E731
+
+    def rows(s):
+        return [[int(inv.polynomial.to_dict().get(e, 0)) for e in monos] for inv in s.invariants]
+
     monos = sorted({e for s in (a, b) for inv in s.invariants for e in inv.polynomial.to_dict()})
     assert rank_exact(rows(a)) == rank_exact(rows(a) + rows(b)) == 3
 

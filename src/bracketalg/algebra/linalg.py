@@ -131,7 +131,7 @@ def _gcd(a: int, b: int) -> int:
 
 
 def primitive_vector(vec: Sequence[int]) -> list[int]:
-    """Divide an integer vector by the gcd of its entries; make the first non-zero entry positive."""
+    """Divide an integer vector by the gcd of its entries; first non-zero entry positive."""
     import math
 
     g = 0
@@ -229,7 +229,8 @@ def _cofactor(m):
 
 @dataclass
 class IncrementalEchelon:
-    """Incremental row echelon basis over GF(p): add vectors one at a time, keep the independent ones.
+    """Incremental row echelon basis over GF(p): add vectors one at a time, keep the
+    independent ones.
 
     ``add(v)`` reduces ``v`` against the rows kept so far and returns ``True`` (and keeps the
     reduced row) when it is independent of them.  Used to select a basis from a stream of

@@ -167,7 +167,8 @@ _TOKEN = re.compile(r"\s*(?:(?P<num>\d+)|(?P<name>[A-Za-z_][A-Za-z_0-9]*)|(?P<op
 
 class _Parser:
     """Recursive descent: expr := term (('+'|'-') term)*; term := unary (('*'|'/') unary)*;
-    unary := ('+'|'-') unary | power; power := atom (('**'|'^') INT)?; atom := NUM | NAME | '(' expr ')'."""
+    unary := ('+'|'-') unary | power; power := atom (('**'|'^') INT)?;
+    atom := NUM | NAME | '(' expr ')'."""
 
     def __init__(self, text: str, names: Sequence[str], ctx, source: str):
         self.text, self.ctx, self.source = text, ctx, source

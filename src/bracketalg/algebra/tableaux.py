@@ -33,7 +33,7 @@ def tableau_shape_ok(content: Sequence[int], k: int) -> bool:
 def standard_tableaux(
     content: Sequence[int], k: int, limit: int | None = None, rng: random.Random | None = None
 ) -> Iterator[Tableau]:
-    """Yield the standard tableaux with ``content[i]`` copies of letter ``i`` and rows of length ``k``.
+    """Yield the standard tableaux with ``content[i]`` copies of letter ``i``, rows of length ``k``.
 
     Rows are strictly increasing ``k``-tuples; consecutive rows are componentwise
     non-decreasing.  Transposed, these are the semistandard Young tableaux of the rectangle
@@ -175,7 +175,7 @@ def count_standard_tableaux(content: Sequence[int], k: int) -> int:
 
 
 def bracket_sign_sort(row: Sequence[int]) -> tuple[int, tuple[int, ...]]:
-    """Sort a bracket's letters; return (sign of the permutation, sorted letters), sign 0 on repeats."""
+    """Sort a bracket's letters: (sign of the permutation, sorted letters); sign 0 on repeats."""
     items = list(row)
     if len(set(items)) != len(items):
         return 0, tuple(sorted(items))

@@ -27,7 +27,7 @@ GROUPS = ("projective", "affine", "euclidean")
 
 @dataclass(frozen=True)
 class CatalogInvariant:
-    """One invariant: ``polynomial`` is catalog text in the coefficient names (integer coefficients)."""
+    """One invariant: ``polynomial`` is catalog text in the coefficient names (integers)."""
 
     id: str
     degree: int
@@ -230,7 +230,8 @@ def render_catalog(catalog: Catalog, format: str = "json") -> str:
 
 def _form_title(catalog: Catalog) -> str:
     f = catalog.form
-    return f"{catalog.group} invariants of the {f.get('kind', '?')} form(s) of degree {f.get('degrees')}"
+    kind, degrees = f.get("kind", "?"), f.get("degrees")
+    return f"{catalog.group} invariants of the {kind} form(s) of degree {degrees}"
 
 
 def _render_markdown(catalog: Catalog) -> str:

@@ -671,6 +671,27 @@ def _lconst(b, p):  # x a l: |ax| = l units
     b.circle_point(x, a, b.scaled(a, *b.unit(), Fraction(*_fraction(length, b.location))))
 
 
+def _right_angles(text: str, loc) -> int | None:
+    """An angle ``m pi/n``, ``m pi`` or ``R o`` / ``R`` (degrees) as a number of right
+    angles mod 2, or None when it is not a multiple of a right angle."""
+    m = re.fullmatch(r"(\d*)pi(?:/(\d+))?|(\d+)o?", text)
+    if m is None:
+        raise InputError(f"expected an angle like 1pi/3 or 60o, found {text!r}", loc)
+    if m.group(3) is not None:
+        t = Fraction(int(m.group(3)), 90)
+    else:
+        t = Fraction(2 * int(m.group(1) or 1), int(m.group(2) or 1))
+    return int(t) % 2 if t.denominator == 1 else None
+
+
+def _s_angle(b, p):  # a b x y: the angle from line ab to line bx is y
+    a, bb, x, angle = p
+    k = _right_angles(angle, b.location)
+    if k is None:
+        raise Unsupported("a fixed angle that is not a multiple of 90 degrees")
+    b.add("perpendicular" if k else "collinear", *((x, bb, a, bb) if k else (x, a, bb)))
+
+
 def _l2const(b, p):  # x a l: |ax|^2 = l units^2
     x, a, square = p
     m, n = _fraction(square, b.location)
@@ -792,15 +813,15 @@ CONSTRUCTIONS: dict[str, tuple[int, int, Callable]] = {
     "rconst2": (4, 1, _rconst2),
     "lconst": (3, 1, _lconst),
     "l2const": (3, 1, _l2const),
+    "s_angle": (4, 1, _s_angle),
 }
 
 # constructions whose last argument is a number (a ratio m/n or a length), not a point
-NUMERIC_LAST = frozenset({"rconst", "rconst2", "lconst", "l2const"})
+NUMERIC_LAST = frozenset({"rconst", "rconst2", "lconst", "l2const", "s_angle"})
 
 # ag_defs.txt constructions not expressible yet, and why (reported, never skipped)
 UNSUPPORTED: dict[str, str] = {
     "eqangle2": "a conic locus (angle(ab, ax) = angle(cx, cb)), not a line or circle",
-    "s_angle": "a fixed numeric angle",
     "2l1c": "circle tangent to two lines and a circle",
     "e5128": "a compound of tangencies (square roots)",
     "3peq": "three-point equal-segment locus (square roots)",
@@ -826,6 +847,7 @@ _GOAL_ARITY = {
     "rconst": 5,
     "lconst": 3,
     "r2const": 5,
+    "aconst": 5,
     "circle": 4,
 }
 
@@ -913,6 +935,11 @@ def _goals(term: Term, unit: Callable[[], tuple[str, str]]) -> list[Goal]:
         return [Goal("bracket", (), eqratio_bracket(*a), loc)]
     if k == "rconst":
         return [Goal("bracket", (), rconst_bracket(*a[:4], _fraction(a[4], loc)), loc)]
+    if k == "aconst":  # the angle from line ab to line cd: 0 or 90 degrees mod 180
+        right = _right_angles(a[4], loc)
+        if right is None:
+            raise Unsupported("goal aconst")
+        return [Goal("perpendicular" if right else "parallel", a[:4], str(term), loc)]
     if k == "r2const":  # (|ab| / |cd|)^2 = p / q
         p, q = _fraction(a[4], loc)
         text = f"{q} {_ij(a[0], a[1], 'I')} {_ij(a[0], a[1], 'J')} - "
@@ -986,7 +1013,7 @@ def translate(problem: Problem) -> Translation:
         if g.name not in _GOAL_ARITY:
             missing.append(f"goal {g.name}")
             continue
-        for x in g.args[: {"rconst": 4, "r2const": 4, "lconst": 2}.get(g.name)]:
+        for x in g.args[: {"rconst": 4, "r2const": 4, "aconst": 4, "lconst": 2}.get(g.name)]:
             if x not in b.points or x in b.aux:
                 raise InputError(f"goal names an unknown point {x!r}", g.location)
         try:
