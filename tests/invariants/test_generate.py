@@ -248,3 +248,20 @@ def test_process_pool_gives_the_same_space():
         pooled = invariant_space(system, "projective", 6, seed=3, executor=pool, batch_size=4)
     assert pooled.dimension == serial.dimension == 1
     assert proportional(pooled.invariants[0].polynomial, serial.invariants[0].polynomial)
+
+
+@pytest.mark.parametrize("kind,n,group,degree", [("binary", 5, "projective", 8),
+                                                 ("ternary", 3, "projective", 6),
+                                                 ("ternary", 4, "affine", 4)])
+def test_kernel_coordinates_equal_the_expansion(monkeypatch, kind, n, group, degree):
+    """When expansion is refused (term budget), the kernel-coordinate route gives the same
+    invariants (same seed, so the same tableaux are kept)."""
+    from bracketalg.invariants import umbral
+
+    system = FormSystem.of(kind, [n])
+    expanded = invariant_space(system, group, degree, seed=4)
+    monkeypatch.setattr(umbral, "DEFAULT_MAX_TERMS", 3)
+    via_kernel = invariant_space(system, group, degree, seed=4)
+    assert [i.symbol for i in expanded.invariants] == [i.symbol for i in via_kernel.invariants]
+    for a, b in zip(expanded.invariants, via_kernel.invariants):
+        assert a.polynomial == b.polynomial

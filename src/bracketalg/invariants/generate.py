@@ -112,16 +112,16 @@ def _screen_batch(args):
     return out
 
 
-def exact_invariant(system: FormSystem, cand: Candidate, degree: int) -> Invariant:
-    """Expand a candidate exactly; returns its primitive integer polynomial."""
+def exact_invariant(system: FormSystem, cand: Candidate, degree: int, group: str,
+                    seed: int = 0) -> Invariant:
+    """A candidate's exact primitive integer polynomial: by streaming expansion, or -- when an
+    intermediate polynomial would pass :data:`~bracketalg.invariants.umbral.DEFAULT_MAX_TERMS`
+    terms -- by its coordinates in the exact kernel basis (:func:`kernel_coordinates`)."""
     layout = LetterLayout.for_degrees(system, cand.degrees)
     try:
         poly = UmbralEvaluator(layout).evaluate_exact(cand.monomial)
-    except TooExpensiveError as exc:
-        raise TooExpensiveError(
-            f"degree {degree}: {exc} for the tableau "
-            f"{symbol_string(cand.monomial, layout.letter_form)}; use --method kernel for these "
-            "degrees (exact invariants without bracket symbols)") from exc
+    except TooExpensiveError:
+        poly = kernel_coordinates(system, group, cand, degree, seed)
     return Invariant(
         degree=degree,
         weight=cand.weight,
@@ -131,6 +131,42 @@ def exact_invariant(system: FormSystem, cand: Candidate, degree: int) -> Invaria
         monomial=cand.monomial,
         letter_form=layout.letter_form,
     )
+
+
+def kernel_coordinates(system: FormSystem, group: str, cand: Candidate, degree: int,
+                       seed: int = 0, bound: int = 2**16):
+    """The candidate's invariant as Σ c_j K_j over the exact kernel basis K of its degree.
+
+    The invariant lies in span(K) (the kernel method's basis over QQ is exactly the space), so
+    its exact values at m = dim points with a non-singular matrix (K_j(x_i)) determine c:
+    solve over QQ.  Exact; the random points only have to avoid a singular matrix, which is
+    checked (and new points drawn) rather than assumed."""
+    import flint
+
+    from bracketalg.invariants.lie import kernel_invariant_space
+
+    space = kernel_invariant_space(system, group, degree, exact=True)
+    basis = [b for b, w in zip(space.basis, space.weights) if w == cand.weight] or list(space.basis)
+    m = len(basis)
+    layout = LetterLayout.for_degrees(system, cand.degrees)
+    evaluator = UmbralEvaluator(layout)
+    rng = random.Random(seed * 104729 + degree)
+    ncoef = len(system.coefficient_names)
+    for _ in range(10):
+        points = [[rng.randint(-bound, bound) for _ in range(ncoef)] for _ in range(m)]
+        matrix = flint.fmpq_mat([[flint.fmpq(int(b(*pt))) for b in basis] for pt in points])
+        if matrix.rank() < m:
+            continue
+        values = evaluator.evaluate_integer(cand.monomial, points)
+        coords = matrix.solve(flint.fmpq_mat([[v] for v in values]))
+        qq = system.ring.qq
+        out = qq.from_dict({})
+        for j, b in enumerate(basis):
+            c = coords[j, 0]
+            if c != 0:
+                out += qq.from_dict(b.to_dict()) * c
+        return out
+    raise RuntimeError("no non-singular evaluation matrix in 10 draws (probability < 10^-30)")
 
 
 def product_invariant(system: FormSystem, a: Invariant, b: Invariant) -> Invariant:
@@ -347,7 +383,7 @@ def invariant_space(
     invariants = tuple(
         product_invariant(system, *item)
         if isinstance(item, tuple)
-        else exact_invariant(system, item, degree)
+        else exact_invariant(system, item, degree, group, seed)
         for item in kept
     )
     return DegreeSpace(

@@ -27,8 +27,8 @@ from bracketalg.invariants.groups import XI, Bracket
 
 BracketMonomial = tuple[Bracket, ...]
 
-#: Exact expansions stop beyond this many terms in an intermediate polynomial (~ GBs).
-DEFAULT_MAX_TERMS = 4_000_000
+#: Exact expansions give way to kernel coordinates beyond this many intermediate terms.
+DEFAULT_MAX_TERMS = 1_000_000
 
 
 @dataclass(frozen=True)
@@ -160,12 +160,14 @@ class UmbralEvaluator:
         self,
         monomial: BracketMonomial,
         plan: ContractionPlan | None = None,
-        max_terms: int | None = DEFAULT_MAX_TERMS,
+        max_terms: int | None = None,
     ) -> flint.fmpz_mpoly:
         """``Π n_i!^{d_i}`` times the umbral image, as a polynomial in the coefficients.
 
         Raises :class:`TooExpensiveError` when an intermediate polynomial passes
-        ``max_terms`` terms (about 100 bytes a term), before memory runs out."""
+        ``max_terms`` terms (default :data:`DEFAULT_MAX_TERMS`; about 100 bytes a term),
+        before memory runs out."""
+        max_terms = DEFAULT_MAX_TERMS if max_terms is None else max_terms
         plan = plan or self.plan(monomial)
         ctx = self.exact_ctx(plan.slots)
         ncoef = len(self.layout.system.coefficient_names)
@@ -196,6 +198,24 @@ class UmbralEvaluator:
                 # caller treats all-zero vectors as zero, and a zero invariant vanishes anywhere
                 if len(out) >= 2:
                     return out + [0] * (len(points) - len(out))
+        return out
+
+    def evaluate_integer(
+        self,
+        monomial: BracketMonomial,
+        points: Sequence[Sequence[int]],
+        plan: ContractionPlan | None = None,
+    ) -> list[int]:
+        """The same quantity at integer coefficient points, exactly (intermediates are
+        polynomials in the symbol variables only, so this is cheap even where
+        :meth:`evaluate_exact` is not)."""
+        plan = plan or self.plan(monomial)
+        ctx = flint.fmpz_mpoly_ctx.get(self._symbol_names(plan.slots), "degrevlex")
+        brackets = self._bracket_polys(plan, ctx.gens(), ctx)
+        out = []
+        for values in points:
+            poly = self._run(plan, brackets, ctx, [int(v) for v in values], offset=0)
+            out.append(0 if poly.is_zero() else int(poly.leading_coefficient()))
         return out
 
     def _bracket_polys(self, plan: ContractionPlan, gens, ctx) -> list[list]:
