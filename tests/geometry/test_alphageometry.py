@@ -137,6 +137,7 @@ def test_unsupported_constructions_are_reported_by_name():
     [  # right angles (tan 0 or infinity): rational; 90o and 1pi/2 are the same angle
         ("a b = segment a b; x = s_angle a b x 90o ? perp a b b x", "proved"),
         ("a b = segment a b; x = s_angle a b x 180o ? coll a b x", "proved"),
+        ("a b = segment a b; x = s_angle a b 90o ? perp a b b x", "proved"),  # output omitted
         (
             "a b = segment a b; x = s_angle a b x 1pi/2; y = s_angle b a y 90 ? para a y b x",
             "proved",

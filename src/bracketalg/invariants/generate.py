@@ -25,6 +25,7 @@ certifies it).
 
 from __future__ import annotations
 
+import functools
 import random
 import time
 from collections.abc import Callable, Sequence
@@ -133,6 +134,14 @@ def exact_invariant(system: FormSystem, cand: Candidate, degree: int, group: str
     )
 
 
+@functools.lru_cache(maxsize=4)
+def _exact_kernel(system: FormSystem, group: str, degree: int):
+    """The exact kernel basis of a degree, computed once for all the tableaux that need it."""
+    from bracketalg.invariants.lie import kernel_invariant_space
+
+    return kernel_invariant_space(system, group, degree, exact=True)
+
+
 def kernel_coordinates(system: FormSystem, group: str, cand: Candidate, degree: int,
                        seed: int = 0, bound: int = 2**16):
     """The candidate's invariant as Σ c_j K_j over the exact kernel basis K of its degree.
@@ -143,9 +152,7 @@ def kernel_coordinates(system: FormSystem, group: str, cand: Candidate, degree: 
     checked (and new points drawn) rather than assumed."""
     import flint
 
-    from bracketalg.invariants.lie import kernel_invariant_space
-
-    space = kernel_invariant_space(system, group, degree, exact=True)
+    space = _exact_kernel(system, group, degree)
     basis = [b for b, w in zip(space.basis, space.weights) if w == cand.weight] or list(space.basis)
     m = len(basis)
     layout = LetterLayout.for_degrees(system, cand.degrees)

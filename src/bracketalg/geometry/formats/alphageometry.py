@@ -25,8 +25,11 @@ Goals become our goals; ``eqangle`` and ``eqratio`` are bracket relations throug
 circular points: with ``|X Y I| = i (Y - X)`` as a complex number and ``|X Y J|`` its
 conjugate (times ``-i``), ``angle(AB, CD) = angle(PQ, UV)`` (directed, mod pi) is Laguerre's
 ``|C D I| |A B J| |P Q I| |U V J| - |C D J| |A B I| |P Q J| |U V I| = 0`` and
-``|AB|^2 = |A B I| |A B J|``.  Constructions we cannot express (fixed numeric angles and
-lengths, trisections, ...) are reported by name in :attr:`Translation.unsupported`.
+``|AB|^2 = |A B I| |A B J|``.  Newclid's ratio and similarity constructions (``simtri``,
+``contri``, ``eqratio``, ``rconst``, ``rconst2``) and numeric lengths (``lconst``, in a free
+auxiliary unit) are rational as well (:meth:`_Builder.similar`, :meth:`_Builder.scaled`).
+Constructions we cannot express (angles other than multiples of 90 degrees, trisections,
+common tangents, ...) are reported by name in :attr:`Translation.unsupported`.
 """
 
 from __future__ import annotations
@@ -348,8 +351,9 @@ class _Builder:
         if pv == b:  # angle(ab, ax) = angle(u, ab): x is the mirror of P_u in line ab
             if pu == b:
                 raise Unsupported("a zero angle copy")
+            f = self.foot(pu, a, b)  # before x: the problem's order builds x from it
             x = self.new()
-            self.add("midpoint", self.foot(pu, a, b), pu, x)
+            self.add("midpoint", f, pu, x)
             return x
         x = self.new()  # P_u x // P_v b
         self.add("parallel", pu, x, pv, b)
@@ -485,8 +489,9 @@ def _angle_bisector(b, p):  # x a b c
 
 
 def _angle_mirror(b, p):  # x a b c: line bx is the mirror of ba in bc
+    f = b.foot(p[1], p[2], p[3])  # before a2: the problem's order builds a2 from it
     a2 = b.new()
-    b.add("midpoint", b.foot(p[1], p[2], p[3]), p[1], a2)
+    b.add("midpoint", f, p[1], a2)
     b.add("collinear", p[0], p[2], a2)
 
 
@@ -953,7 +958,7 @@ def _goals(term: Term, unit: Callable[[], tuple[str, str]]) -> list[Goal]:
 
 
 # where the new points sit in a signature, when not first (``parallelogram a b c x``)
-_OUTPUT_POSITIONS = {"parallelogram": (3,), "square": (2, 3), "rconst": (3,)}
+_OUTPUT_POSITIONS = {"parallelogram": (3,), "square": (2, 3), "rconst": (3,), "s_angle": (2,)}
 
 
 def output_positions(name: str) -> tuple[int, ...]:
