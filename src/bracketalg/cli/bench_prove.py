@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import json
 
+from bracketalg.cli.prove import result_line
 from bracketalg.geometry.formats.alphageometry import (
     bench_problems,
     find_problem,
@@ -88,13 +89,7 @@ def run_problem(args) -> int:
     if res.note:
         print(f"    {res.note}")
     for g in res.goals:
-        verdict = "holds" if g.holds else "FALSE"
-        extra = (
-            f" (failure probability <= {g.failure_probability:.3g})"
-            if g.failure_probability
-            else ""
-        )
-        print(f"  {g.goal}: {verdict} [{g.method}]{extra}")
+        print(f"  {result_line(g, seconds=False)}")
         for c in g.nondegeneracy:
             print(f"    provided {c}")
     return 0 if res.status == "proved" else 1

@@ -55,13 +55,7 @@ def run(args) -> int:
         print(json.dumps({"goals": [r.to_json() for r in results], "seed": args.seed}, indent=1))
     else:
         for r in results:
-            verdict = "holds" if r.holds else "FALSE"
-            extra = (
-                f" (failure probability <= {r.failure_probability:.3g})"
-                if r.failure_probability
-                else ""
-            )
-            print(f"{r.goal}: {verdict} [{r.method}, {r.seconds:.3f} s]{extra}")
+            print(result_line(r))
             if getattr(r, "note", None):
                 print(f"    note: {r.note}")
             for c in r.nondegeneracy:
@@ -73,3 +67,12 @@ def run(args) -> int:
                 )
                 print(f"    counterexample over {r.counterexample['field']}: {pts}")
     return 0 if all(r.holds for r in results) else 1
+
+
+def result_line(r, seconds: bool = True) -> str:
+    """One goal's verdict: ``GOAL: holds|FALSE [method, time] (failure probability <= …)``."""
+    verdict = "holds" if r.holds else "FALSE"
+    p = r.failure_probability
+    extra = f" (failure probability <= {p:.3g})" if p else ""
+    timing = f", {r.seconds:.3f} s" if seconds else ""
+    return f"{r.goal}: {verdict} [{r.method}{timing}]{extra}"

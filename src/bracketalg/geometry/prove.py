@@ -148,34 +148,19 @@ class Prover:
         )
         if implicit:
             note += " (an implicit rule is involved: the bound is heuristic)"
+
+        def probabilistic(why: str) -> ProofResult:
+            return ProofResult(text, True, "probabilistic", self._ancestors_conditions(goal),
+                               time.perf_counter() - t0, bound, self.seed, None, why)
+
         if exact is False:
-            return ProofResult(
-                text,
-                True,
-                "probabilistic",
-                self._ancestors_conditions(goal),
-                time.perf_counter() - t0,
-                bound,
-                self.seed,
-                None,
-                note,
-            )
+            return probabilistic(note)
         try:
             reductions = [self.reductor.reduce(q, max_terms) for q in polys]
         except TooExpensiveError as exc:
             if exact is True:
                 raise
-            return ProofResult(
-                text,
-                True,
-                "probabilistic",
-                self._ancestors_conditions(goal),
-                time.perf_counter() - t0,
-                bound,
-                self.seed,
-                None,
-                f"{note}; {exc}",
-            )
+            return probabilistic(f"{note}; {exc}")
         conditions = tuple(dict.fromkeys(c for r in reductions for c in r.conditions))
         method = "exact" if exact is True else "probabilistic+exact"
         if all(r.remainder == 0 for r in reductions):
