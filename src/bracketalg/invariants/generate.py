@@ -30,7 +30,7 @@ import random
 import time
 from collections.abc import Callable, Sequence
 from concurrent.futures import Executor
-from dataclasses import dataclass, field
+from dataclasses import dataclass
 
 import flint
 
@@ -85,7 +85,6 @@ class DegreeSpace:
     products: int = 0  # basis elements that are products of lower-degree ones
     dimension_source: str = ""  # "exhaustive", "kernel", "given"
     seconds: float = 0.0
-    stats: dict = field(default_factory=dict)
 
 
 def screening_points(system: FormSystem, count: int, seed: int, p: int) -> list[list[int]]:
