@@ -53,6 +53,17 @@ def map_unordered(
             yield futures[fut], fut.result()
 
 
+def worker_count(executor: Executor | None) -> int:
+    """How many jobs ``executor`` runs at once: 1 for ``None`` and :class:`SerialExecutor`,
+    the pool size of a ``concurrent.futures`` pool, the total threads of a Dask client."""
+    if executor is None or isinstance(executor, SerialExecutor):
+        return 1
+    nthreads = getattr(executor, "nthreads", None)  # distributed.Client
+    if callable(nthreads):
+        return max(1, sum(nthreads().values()))
+    return max(1, int(getattr(executor, "_max_workers", 1) or 1))
+
+
 @contextmanager
 def make_executor(kind: str = "serial", workers: int = 1, scheduler: str | None = None):
     """Context manager giving an executor: ``serial``, ``processes`` or ``dask``.

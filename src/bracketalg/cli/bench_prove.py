@@ -3,8 +3,10 @@
 from __future__ import annotations
 
 import json
+import sys
 
 from bracketalg.cli.prove import result_line
+from bracketalg.fileio import atomic_write_json
 from bracketalg.geometry.formats.alphageometry import (
     bench_problems,
     find_problem,
@@ -30,6 +32,14 @@ def register(subparsers) -> None:
     p.add_argument("--workers", type=int, default=1, help="worker processes")
     p.add_argument("--seed", type=int, default=0, help="seed of the random instances")
     p.add_argument("--json", action="store_true", help="print per-problem results as JSON")
+    p.add_argument(
+        "-o",
+        "--output",
+        metavar="FILE.json",
+        help="also write the JSON report here, atomically after each file (a run interrupted "
+        "later keeps the files already finished)",
+    )
+    p.add_argument("--quiet", action="store_true", help="no per-problem progress on stderr")
     p.set_defaults(func=run)
 
 
@@ -37,13 +47,30 @@ def run(args) -> int:
     report = {}
     with make_executor("processes", args.workers) as ex:
         for f in args.files:
+            problems = read_problems(f, strict=False)
+            done = 0
+
+            def progress(i, res, problems=problems, f=f):
+                nonlocal done
+                done += 1
+                if not args.quiet:
+                    print(
+                        f"[{f} {done}/{len(problems)}] {res.name}: {res.status} "
+                        f"({res.seconds:.2f} s)",
+                        file=sys.stderr,
+                        flush=True,
+                    )
+
             results = bench_problems(
-                read_problems(f, strict=False),
+                problems,
                 timeout=args.timeout or None,
                 seed=args.seed,
                 executor=ex,
+                progress=progress,
             )
             report[f] = {"summary": summarize(results), "problems": [r.to_json() for r in results]}
+            if args.output:
+                atomic_write_json(args.output, {"files": report, "seed": args.seed})
     if args.json:
         print(json.dumps({"files": report, "seed": args.seed}, indent=1))
         return 0

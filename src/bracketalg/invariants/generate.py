@@ -49,7 +49,7 @@ from bracketalg.invariants.tableaux import (
     symbol_string,
 )
 from bracketalg.invariants.umbral import LetterLayout, UmbralEvaluator
-from bracketalg.parallel import SerialExecutor
+from bracketalg.parallel import worker_count
 
 #: Screening stops with an error beyond this many candidates unless the caller raises it.
 DEFAULT_MAX_CANDIDATES = 200_000
@@ -407,10 +407,10 @@ def invariant_space(
 
 
 def _evaluate_batches(system, batch, points, p, executor) -> list[list[int]]:
-    """Screen a batch in the calling process, or split over the executor's workers."""
-    if executor is None or len(batch) < 2 or isinstance(executor, SerialExecutor):
+    """Screen a batch in the calling process, or split it into one part per worker."""
+    parts = min(worker_count(executor), len(batch))
+    if parts < 2:
         return _screen_batch((system, batch, points, p))
-    parts = 4
     chunks = [batch[i::parts] for i in range(parts)]
     futures = [executor.submit(_screen_batch, (system, ch, points, p)) for ch in chunks if ch]
     results = [f.result() for f in futures]
