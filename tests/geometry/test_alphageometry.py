@@ -100,6 +100,8 @@ NEWCLID_ONLY = (
     "test_r20",
     "test_r25",
     "s_angle",  # its angle is a number, tested below
+    "eqratio6",  # tested in test_alphageometry_constructions2.py
+    "cc_itangent",
 )
 
 
@@ -126,10 +128,6 @@ def test_construction_asserts_its_predicates(shared_dir, name):
 def test_unsupported_constructions_are_reported_by_name():
     tr = translate(parse_problem("a b c = triangle a b c; x y = trisect x y a b c ? coll x a c"))
     assert tr.config is None and tr.unsupported == ("trisect",)
-    res = prove_problem(parse_problem("a b = segment a b; x = s_angle a b x 30 ? perp a b a x"))
-    assert res.status == "unsupported" and res.unsupported[0].startswith("s_angle (a fixed")
-    res = prove_problem(parse_problem("a b c = triangle a b c ? aconst a b b c 1pi/3"))
-    assert res.status == "unsupported" and res.unsupported == ("goal aconst",)
 
 
 @pytest.mark.parametrize(
@@ -517,9 +515,9 @@ def test_ratio_and_similarity_constructions(text, check):
             "a b = segment a b; c = on_tline c a a b, on_circle c a b ? r2const b c a b 2/1",
             "proved",
         ),
-        (
+        (  # |bc|^2 = 2 |ab|^2 (Pythagoras) at both roots c: false on every branch
             "a b = segment a b; c = on_tline c a a b, on_circle c a b ? r2const b c a b 3/1",
-            "undecided",
+            "refuted",
         ),
         ("a = free a; b = l2const b a 2 ? lconst a b 1", "unsupported"),
         # 3-4-5: c is either intersection of two circles (an implicit rule); both are right
@@ -534,11 +532,12 @@ def test_circle_and_length_goals(text, status):
 def test_second_intersection_through_an_auxiliary_point_is_not_refuted():
     """d on line o b and on the circle of centre b through the point that the ratio gives
     (itself on line o b): the planner takes the other intersection, where ab // cd fails;
-    the written problem allows both, so the verdict is undecided, never refuted."""
+    the written problem allows both, and at the circle's own point the intercept theorem
+    holds: proved on that branch (bracketalg.geometry.components), never refuted."""
     res = prove_problem(
         parse_problem(
             "o = free o; a = free a; b = free b; c = on_line c a o; "
             "d = eqratio d o a a c o b b, on_line d o b ? para a b c d"
         )
     )
-    assert res.status == "undecided", res
+    assert res.status == "proved" and "d = _a" in res.note, res

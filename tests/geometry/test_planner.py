@@ -270,3 +270,79 @@ def test_equilateral_triangle_moves_to_a_prime_where_three_is_a_square():
     a, b, c = (tuple(int(x) for x in result.realization[n]) for n in "ABC")
     d2 = lambda u, v: ((u[0] - v[0]) ** 2 + (u[1] - v[1]) ** 2) % SPLIT_PRIME  # noqa: E731
     assert d2(a, b) == d2(a, c) == d2(b, c) != 0
+
+
+def _det3(p, q, r, modulus):
+    return ((q[0] - p[0]) * (r[1] - p[1]) - (q[1] - p[1]) * (r[0] - p[0])) % modulus
+
+
+def test_two_descriptions_of_one_sugar_line_are_one_line():
+    # the perpendiculars at A to AB: line AO and line AP are one line, which no order avoids
+    # (AP built first makes line AO inconsistent); as sugar lines they are identified
+    from bracketalg.geometry.prove import Prover
+
+    cfg = parse_configuration(
+        "dimension 2\npoint O A B P\nperpendicular B A A O\nperpendicular P A A B\n"
+        "prove collinear P A O\n"
+    )
+    result = plan(cfg)
+    assert len(result.identified) == 1
+    line, other = result.identified[0]
+    assert {line, other} <= {"line_P_A", "line_A_O"}
+    assert result.realization[line] == result.realization[other]
+    # hand count: O, A free (4), B on the perpendicular at A (1), P on it too (1)
+    assert result.free_parameters == 6
+    assert jacobian_nullity(cfg, result.realization) == 6
+    o, a, p_ = (tuple(int(x) for x in result.realization[n]) for n in "OAP")
+    assert _det3(o, a, p_, result.p) == 0
+    assert Prover(cfg, plan=result).check(cfg.goals[0]).holds
+
+
+def test_named_lines_are_never_identified():
+    # the same figure with named lines: two equal named lines stay a degenerate realization
+    cfg = parse_configuration(
+        "dimension 2\npoint O A B P\nline l m n\non A l\non O l\non A m\non B m\non A n\n"
+        "on P n\nperpendicular l m\nperpendicular n m\n"
+    )
+    with pytest.raises(InfeasibleError, match="coincides with|inconsistent"):
+        plan(cfg)
+
+
+def test_fixed_order_backtracks_to_the_other_root():
+    # B = O + r u and E = O2 + r u' (u' = u translated), each a root of its own quadratic;
+    # BE parallel to O O2 holds only when both roots have the same sign, so a wrong first
+    # root is undone (backtracks) and the only consistent instance is E - B = O2 - O
+    cfg = parse_configuration(
+        "dimension 2\npoint O A C O2 M A2 N C2 B E\nmidpoint M A O2\nmidpoint M O A2\n"
+        "midpoint N C O2\nmidpoint N O C2\nequal_distance O B O A\ncollinear O C B\n"
+        "equal_distance O2 E O2 A2\ncollinear O2 C2 E\nparallel B E O O2\n"
+    )
+    order = "O A C O2 M A2 N C2 line_O_C_B B line_O2_C2_E E line_O_O2 line_B_E".split()
+    backtracks = []
+    for seed in (0, 1, 2, 3):
+        result = plan(cfg, order=order, seed=seed)
+        v = {n: tuple(int(x) for x in result.realization[n]) for n in ("O", "O2", "B", "E")}
+        shift = [(v["E"][i] - v["B"][i] - v["O2"][i] + v["O"][i]) % result.p for i in range(2)]
+        assert shift == [0, 0]
+        backtracks.append(result.backtracks)
+    assert max(backtracks) >= 1  # seeds 1 and 3 draw the wrong root of E first
+
+
+def test_points_at_one_distance_from_a_centre_are_on_one_circle():
+    # |OB| = |OA| = |OC|: C on line BD is the second intersection through B (rational, so
+    # the plan exists over QQ, where a square root almost never does)
+    from bracketalg.geometry.reductor import ReductorSet
+
+    cfg = parse_configuration(
+        "dimension 2\npoint O A B D C\nequal_distance O B O A\nequal_distance O C O A\n"
+        "collinear C B D\n"
+    )
+    order = "O A D B line_C_B_D C".split()
+    result = plan(cfg, p=None, order=order)
+    v = result.realization
+    d2 = lambda u, w: (u[0] - w[0]) ** 2 + (u[1] - w[1]) ** 2  # noqa: E731
+    assert d2(v["O"], v["C"]) == d2(v["O"], v["A"]) and v["C"] != v["B"]
+    det = (v["B"][0] - v["C"][0]) * (v["D"][1] - v["C"][1])
+    det -= (v["B"][1] - v["C"][1]) * (v["D"][0] - v["C"][0])
+    assert det == 0
+    assert ReductorSet(cfg, plan(cfg, order=order)).rules["C"].kind == "second_intersection"

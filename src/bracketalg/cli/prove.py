@@ -72,6 +72,8 @@ def run(args) -> int:
 def result_line(r, seconds: bool = True) -> str:
     """One goal's verdict: ``GOAL: holds|FALSE [method, time] (failure probability <= …)``."""
     verdict = "holds" if r.holds else "FALSE"
+    if getattr(r, "status", "") in ("undecided", "proved (generic)"):  # inequality goals
+        verdict = r.status
     p = r.failure_probability
     extra = f" (failure probability <= {p:.3g})" if p else ""
     timing = f", {r.seconds:.3f} s" if seconds else ""

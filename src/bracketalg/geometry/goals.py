@@ -92,3 +92,68 @@ def goal_polynomials(
     ):
         return constraint_equations(k, kinds, pts, dim)
     raise InputError(f"goal {k} is not supported", goal.location)
+
+
+# ----------------------------------------------------------------------------- inequalities
+
+#: Sign goals ``P > 0`` (``P >= 0`` when not strict) on points: kind -> (points, strict).
+#: ``same_orientation a b c d e f``: ``[abc] [def] > 0`` (the turns a b c and d e f have one
+#: sense); ``same_arc b a c y x z``: ``(a - b).(c - b) (x - y).(z - y) > 0`` (b sees a c under
+#: an acute angle iff y sees x z so: the same kind of arc, or of position on a line);
+#: ``opposite_arc``: its negation, ``<= 0``; ``obtuse a b c``: ``(a - b).(c - b) < 0``;
+#: ``nonnegative``: the bracket expression ``text`` (without ``I``, ``J``) is ``>= 0``.
+SIGN_GOAL_KINDS: dict[str, tuple[int, bool]] = {
+    "same_orientation": (6, True),
+    "same_arc": (6, True),
+    "opposite_arc": (6, False),
+    "obtuse": (3, True),
+    "nonnegative": (0, False),
+}
+
+#: Non-degeneracy goals: kind -> the equality goal that must *not* hold identically.
+GENERIC_GOAL_KINDS: dict[str, str] = {"not_parallel": "parallel", "not_collinear": "collinear"}
+
+
+def _dot(u, v):
+    return u[0] * v[0] + u[1] * v[1]
+
+
+def sign_polynomial(goal: Goal, coords: Mapping[str, Sequence]) -> tuple[Any, bool]:
+    """``(P, strict)``: the sign goal holds at ``coords`` iff ``P > 0`` (``P >= 0`` when not
+    strict).  Planar points only."""
+    if goal.kind not in SIGN_GOAL_KINDS:
+        raise InputError(f"{goal.kind} is not a sign goal", goal.location)
+    n, strict = SIGN_GOAL_KINDS[goal.kind]
+    if len(goal.args) != n:
+        raise InputError(f"{goal.kind} expects {n} points, got {len(goal.args)}", goal.location)
+    if goal.kind == "nonnegative":
+        expr = parse_bracket_expression(goal.text, goal.location)
+        return expr.evaluate({n: _homogeneous(coords[n]) for n in expr.points}, 2), strict
+    pts = [list(coords[a]) for a in goal.args]
+    if any(len(p) != 2 for p in pts):
+        raise InputError(f"{goal.kind} is a planar goal on points", goal.location)
+    if goal.kind == "same_orientation":
+        tri = [determinant([_homogeneous(p) for p in pts[i : i + 3]]) for i in (0, 3)]
+        return tri[0] * tri[1], strict
+
+    def seen(b, a, c):  # (a - b).(c - b)
+        return _dot(_sub(a, b), _sub(c, b))
+
+    if goal.kind == "obtuse":
+        a, b, c = pts
+        return -seen(b, a, c), strict
+    prod = seen(*pts[:3]) * seen(*pts[3:])
+    return (prod if goal.kind == "same_arc" else -prod), strict
+
+
+def negated_goal(goal: Goal) -> Goal:
+    """The equality goal whose identical vanishing a non-degeneracy goal denies
+    (``not_parallel a b c d`` -> ``parallel a b c d``)."""
+    if goal.kind not in GENERIC_GOAL_KINDS:
+        raise InputError(f"{goal.kind} is not a non-degeneracy goal", goal.location)
+    return Goal(GENERIC_GOAL_KINDS[goal.kind], goal.args, "", goal.location)
+
+
+def is_inequality_goal(goal: Goal) -> bool:
+    """Sign and non-degeneracy goals (checked by :mod:`bracketalg.geometry.signs`)."""
+    return goal.kind in SIGN_GOAL_KINDS or goal.kind in GENERIC_GOAL_KINDS

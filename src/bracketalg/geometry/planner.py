@@ -6,8 +6,10 @@ then most active constraints -- those whose other objects are all built), placin
 objects to be built; only the objects it activates have their degree of freedom recomputed,
 so the work grows with the number of constraints (plus a heap: n log n).  When a choice leads
 to a degenerate component (an object equal to another of its kind, or whose constraints have
-become inconsistent) the planner undoes the steps back to the last choice with an untried
-alternative of the same degree of freedom and dimension, as the paper does.
+become inconsistent) the planner undoes the steps back to the last choice -- the other root
+of a quadratic, then an untried alternative of the same degree of freedom and dimension, as
+the paper does.  An auxiliary object that every order puts on another one (two
+descriptions of one line) is that object, when nothing else works (``Plan.identified``).
 """
 
 from __future__ import annotations
@@ -24,7 +26,16 @@ from bracketalg.algebra.linalg import DEFAULT_PRIME
 from bracketalg.errors import InfeasibleError, InputError
 from bracketalg.geometry.config import Configuration, Constraint
 from bracketalg.geometry.dof import SPLIT_PRIME, Analysis, Field, coordinate_names, ncoords
-from bracketalg.geometry.realize import NO_POINT, analysis_of, place
+from bracketalg.geometry.realize import NO_POINT, analysis_of, may_coincide, place
+
+
+class DegenerateOrderError(InfeasibleError):
+    """No non-degenerate order; ``coincided`` says whether some branch failed on two equal
+    objects (so that identifying auxiliary objects, ``plan(identify=True)``, may help)."""
+
+    def __init__(self, message: str, coincided: bool):
+        super().__init__(message)
+        self.coincided = coincided
 
 
 @dataclass(frozen=True)
@@ -53,6 +64,8 @@ class Plan:
     realization: dict[str, tuple]
     seed: int
     p: int | None
+    #: (object, earlier object it equals): auxiliary objects identified with another
+    identified: tuple[tuple[str, str], ...] = ()
 
     @property
     def free_parameters(self) -> int:
@@ -90,6 +103,7 @@ class Plan:
                 for n, v in self.realization.items()
             },
             "seed": self.seed,
+            "identified": dict(self.identified),
         }
 
     def graph(self) -> nx.DiGraph:
@@ -137,7 +151,12 @@ class _Search:
     """Mutable state of the planner: built objects, active-constraint counts, dof cache."""
 
     def __init__(
-        self, config: Configuration, fld: Field, rng: random.Random, prefer: Sequence[str]
+        self,
+        config: Configuration,
+        fld: Field,
+        rng: random.Random,
+        prefer: Sequence[str],
+        identify: bool = False,
     ):
         self.config, self.field, self.rng = config, fld, rng
         self.names = [o.name for o in config.objects]
@@ -149,7 +168,12 @@ class _Search:
                 self.cons_of[a].append(ci)
         self.remaining = [len(set(c.args)) for c in self.cons]
         self.values: dict[str, tuple] = {}
-        self.seen: dict[tuple, str] = {}
+        self.seen: dict[tuple, str] = {}  # value -> the object built there
+        self.identify = identify
+        self.coincided = False  # a build failed on an object equal to an earlier one
+        self.shared = may_coincide(config)
+        self.identified: dict[str, str] = {}  # object -> the earlier object it equals
+        self.alternatives: dict[str, list[tuple]] = {}
         self.order: list[str] = []
         self.steps: dict[str, tuple[Analysis, list[Constraint]]] = {}
         self.info: dict[str, tuple[int, int]] = {}  # name -> (dof, nactive)
@@ -196,51 +220,78 @@ class _Search:
 
     def build(self, n: str) -> str | None:
         """Place ``n``; None on success, else why the branch is degenerate (the build is
-        still logged, so that :meth:`undo` restores the state)."""
+        still logged, so that :meth:`undo` restores the state).  The other candidate values
+        (the second root of a quadratic) are kept for :meth:`next_value`."""
         cons = self.active(n)
         an, cands = place(self.config, n, cons, self.values, self.field, self.rng)
-        saved: dict[str, tuple[int, int]] = {}
-        kind = self.config.kind_of(n)
         if not an.consistent:
             return f"{n}: its constraints {'; '.join(map(str, cons))} are inconsistent"
+        kind = self.config.kind_of(n)
         good = [v for v in cands if (kind,) + v not in self.seen]
+        if not good and self.identify:
+            good = [v for v in cands if self._may_share(n, self.seen[(kind,) + v])]
         if not good:
             if not cands:
                 return f"{n}: {NO_POINT}"
+            self.coincided = True
             return (
                 f"{n} ({'; '.join(map(str, cons)) or 'free'}) coincides with "
                 f"{self.seen[(kind,) + cands[0]]} (degenerate component)"
             )
+        return self._commit(n, an, cons, good)
+
+    def _may_share(self, n: str, m: str) -> bool:
+        return n in self.shared or m in self.shared
+
+    def next_value(self) -> str | None:
+        """Rebuild the last object at its next candidate value (see :meth:`build`)."""
+        n = self.order[-1]
+        an, cons = self.steps[n]
+        rest = self.alternatives[n]
+        self.undo()
+        return self._commit(n, an, cons, rest)
+
+    def _commit(self, n: str, an: Analysis, cons: list[Constraint], good: list) -> str | None:
+        kind = self.config.kind_of(n)
         value = good[0]
         self.values[n] = value
-        self.seen[(kind,) + value] = n
+        key = (kind,) + value
+        if key in self.seen:
+            self.identified[n] = self.seen[key]
+        else:
+            self.seen[key] = n
+        self.alternatives[n] = good[1:]
         self.order.append(n)
         self.steps[n] = (an, cons)
+        saved: dict[str, tuple[int, int]] = {}
         self.log.append((n, saved))
         dirty = []
         for ci in self.cons_of[n]:
             self.remaining[ci] -= 1
             if self.remaining[ci] == 1:
                 dirty.extend(a for a in self.cons[ci].args if a not in self.values)
-        failure = None
         for m in dict.fromkeys(dirty):
             saved.setdefault(m, self.info[m])
             act = self.active(m)
             an_m, _ = analysis_of(self.config, m, act, self.values, self.field)
             if not an_m.consistent:
-                failure = (
+                return (
                     f"{m}: its constraints {'; '.join(map(str, act))} are inconsistent "
                     f"once {n} is built"
                 )
-                break
             self.info[m] = (an_m.dof, len(act))
             self._push(m)
-        return failure
+        return None
+
+    def has_next_value(self) -> bool:
+        return bool(self.order) and bool(self.alternatives[self.order[-1]])
 
     def undo(self) -> None:
         n, saved = self.log.pop()
         self.order.pop()
-        del self.seen[(self.config.kind_of(n),) + self.values.pop(n)]
+        key = (self.config.kind_of(n),) + self.values.pop(n)
+        if self.identified.pop(n, None) is None:
+            del self.seen[key]
         del self.steps[n]
         for ci in self.cons_of[n]:
             self.remaining[ci] += 1
@@ -258,6 +309,7 @@ def plan(
     prefer: Sequence[str] = (),
     order: Sequence[str] | None = None,
     max_backtracks: int = 1000,
+    identify: bool | None = None,
 ) -> Plan:
     """A constructive order of ``config`` with degrees of freedom and a random realization.
 
@@ -267,20 +319,39 @@ def plan(
     When a point has no coordinates in GF(p) (a square root that does not exist mod p, as
     sqrt(3) for an equilateral triangle mod some primes), the search is redone mod
     :data:`~bracketalg.geometry.dof.SPLIT_PRIME`; ``Plan.p`` says which prime was used.
-    Raises :class:`InfeasibleError` when no order with a non-degenerate realization is found.
+    ``identify`` False: every object is distinct from the others of its kind; True: an
+    auxiliary object (:func:`~bracketalg.geometry.realize.may_coincide`) that every
+    candidate value puts on an earlier object is that object (``Plan.identified``); None
+    (default): distinct objects if possible, else identified ones.
+    Raises :class:`InfeasibleError` (:class:`DegenerateOrderError` for degenerate branches)
+    when no order with a non-degenerate realization is found.
     """
     try:
-        return _plan(config, seed, p, prefer, order, max_backtracks)
+        return _plan_identifying(config, seed, p, prefer, order, max_backtracks, identify)
     except InfeasibleError as exc:
         if p is None or p == SPLIT_PRIME or NO_POINT not in str(exc):
             raise
-        return _plan(config, seed, SPLIT_PRIME, prefer, order, max_backtracks)
+        return _plan_identifying(config, seed, SPLIT_PRIME, prefer, order, max_backtracks, identify)
 
 
-def _plan(config, seed, p, prefer, order, max_backtracks) -> Plan:
+def _plan_identifying(config, seed, p, prefer, order, max_backtracks, identify) -> Plan:
+    if identify is not None:
+        return _plan(config, seed, p, prefer, order, max_backtracks, identify)
+    try:
+        return _plan(config, seed, p, prefer, order, max_backtracks, False)
+    except DegenerateOrderError as strict:
+        if not strict.coincided or not may_coincide(config.normalized):
+            raise  # identifying objects would change nothing
+        try:
+            return _plan(config, seed, p, prefer, order, max_backtracks, True)
+        except InfeasibleError:
+            raise strict from None
+
+
+def _plan(config, seed, p, prefer, order, max_backtracks, identify) -> Plan:
     norm = config.normalized
     rng = random.Random(seed)
-    search = _Search(norm, Field(p), rng, prefer)
+    search = _Search(norm, Field(p), rng, prefer, identify)
     backtracks = 0
     if order is not None:
         missing = set(search.names) - set(order) - {o.name for o in norm.objects if o.auxiliary}
@@ -291,11 +362,20 @@ def _plan(config, seed, p, prefer, order, max_backtracks) -> Plan:
                 f"unknown: {unknown})"
             )
         forced = list(order) + [o.name for o in norm.objects if o.auxiliary and o.name not in order]
-        for n in forced:
-            why = search.build(n)
-            if why:
-                raise InfeasibleError(f"the given order is degenerate: {why}")
-        return _finish(norm, search, 0, seed, p)
+        first_failure = None
+        while len(search.order) < len(forced):
+            why = search.build(forced[len(search.order)])
+            while why is not None:  # back to the last object with another root to try
+                first_failure = first_failure or why
+                backtracks += 1
+                while search.order and not search.has_next_value():
+                    search.undo()
+                if not search.order or backtracks > max_backtracks:
+                    raise DegenerateOrderError(
+                        f"the given order is degenerate: {first_failure}", search.coincided
+                    )
+                why = search.next_value()
+        return _finish(norm, search, backtracks, seed, p)
     frames: list[tuple[set[str], Any]] = []  # (tried, group) per step
     failures: dict[str, None] = {}  # distinct reasons, in the order met
     while len(search.order) < len(search.names):
@@ -309,12 +389,18 @@ def _plan(config, seed, p, prefer, order, max_backtracks) -> Plan:
             backtracks += 1
             failures[why] = None
             if backtracks > max_backtracks:
-                raise InfeasibleError(
+                raise DegenerateOrderError(
                     f"no non-degenerate constructive order found after "
-                    f"{max_backtracks} backtracks; {_summary(failures)}"
+                    f"{max_backtracks} backtracks; {_summary(failures)}",
+                    search.coincided,
                 )
             while frames:
                 tried, group = frames[-1]
+                while len(search.order) > len(frames):
+                    search.undo()
+                if len(search.order) == len(frames) and search.has_next_value():
+                    why = search.next_value()  # the same object at its other root
+                    break
                 while len(search.order) >= len(frames):
                     search.undo()
                 alt = search.select(tried, group)
@@ -324,7 +410,9 @@ def _plan(config, seed, p, prefer, order, max_backtracks) -> Plan:
                     break
                 frames.pop()
             else:
-                raise InfeasibleError(f"no non-degenerate realization: {_summary(failures)}")
+                raise DegenerateOrderError(
+                    f"no non-degenerate realization: {_summary(failures)}", search.coincided
+                )
     return _finish(norm, search, backtracks, seed, p)
 
 
@@ -351,7 +439,16 @@ def _finish(norm: Configuration, search: _Search, backtracks: int, seed: int, p)
             tuple(names[f] for f in an.free[: an.dof]),
             an,
         )
-    return Plan(norm, tuple(search.order), objects, backtracks, dict(search.values), seed, p)
+    return Plan(
+        norm,
+        tuple(search.order),
+        objects,
+        backtracks,
+        dict(search.values),
+        seed,
+        p,
+        tuple(search.identified.items()),
+    )
 
 
 def _num(x):

@@ -95,7 +95,13 @@ class Prover:
         p, the prover moves to :data:`~bracketalg.geometry.dof.SPLIT_PRIME`."""
         while len(self._instances) < count:
             try:
-                inst = realize_order(self.norm, self.plan.order, self.field, self._rng)
+                inst = realize_order(
+                    self.norm,
+                    self.plan.order,
+                    self.field,
+                    self._rng,
+                    identified=self.plan.identified,
+                )
             except InfeasibleError as exc:
                 if self.p == SPLIT_PRIME or NO_POINT not in str(exc):
                     raise
@@ -236,7 +242,14 @@ class Prover:
         the modular one when no rational instance is found."""
         for _ in range(3):
             try:
-                inst = realize_order(self.norm, self.plan.order, Field(None), rng, tries=2)
+                inst = realize_order(
+                    self.norm,
+                    self.plan.order,
+                    Field(None),
+                    rng,
+                    tries=2,
+                    identified=self.plan.identified,
+                )
             except InfeasibleError:
                 break
             if self._violated_over_q(goal, inst):
@@ -254,7 +267,9 @@ class Prover:
                     },
                 }
         if modular is None:
-            modular = realize_order(self.norm, self.plan.order, self.field, rng)
+            modular = realize_order(
+                self.norm, self.plan.order, self.field, rng, identified=self.plan.identified
+            )
         return {
             "field": f"GF({self.p})",
             "points": {

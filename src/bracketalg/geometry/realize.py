@@ -103,11 +103,33 @@ def active_constraints(config: Configuration, order: Sequence[str]) -> dict[str,
     return out
 
 
+def _equal_segments(config: Configuration) -> dict[frozenset, frozenset]:
+    """Segment (a pair of points) -> the class of segments of equal length that the
+    ``equal_distance`` constraints give, closed transitively."""
+    parent: dict[frozenset, frozenset] = {}
+
+    def root(s: frozenset) -> frozenset:
+        while parent.setdefault(s, s) != s:
+            parent[s] = parent[parent[s]]
+            s = parent[s]
+        return s
+
+    for c in config.normalized.constraints:
+        if c.kind == "equal_distance":
+            a, b = root(frozenset(c.args[:2])), root(frozenset(c.args[2:]))
+            parent[a] = b
+    classes: dict[frozenset, set] = {}
+    for s in parent:
+        classes.setdefault(root(s), set()).add(s)
+    return {s: frozenset(classes[root(s)]) for s in parent}
+
+
 def known_point_names(
     config: Configuration, name: str, cons: Sequence[Constraint], values
 ) -> list[str]:
-    """Placed points lying on a circle/sphere that ``name`` must lie on (named circles, and
-    ``equal_distance P Q P name``)."""
+    """Placed points lying on a circle/sphere that ``name`` must lie on: on named circles,
+    and, for ``|P name| = |P Q|``, every placed ``R`` with ``|PR| = |PQ|`` by a chain of
+    ``equal_distance`` constraints (the circle of centre P through Q)."""
     round_ = {
         c.args[1]
         for c in cons
@@ -119,16 +141,17 @@ def known_point_names(
     for c in config.normalized.constraints:
         if c.kind == "on" and c.args[1] in round_ and c.args[0] != name and c.args[0] in values:
             pts.append(c.args[0])
-    for c in cons:  # |PQ| = |PX|: Q is on the circle of centre P through X
+    segments = None
+    for c in cons:
         if c.kind == "equal_distance" and name in c.args:
-            pair, other = (
-                (c.args[2:], c.args[:2]) if name in c.args[2:] else (c.args[:2], c.args[2:])
-            )
-            centre = pair[0] if pair[1] == name else pair[1]
-            if centre in other:
-                q = other[0] if other[1] == centre else other[1]
-                if q in values:
-                    pts.append(q)
+            segments = segments if segments is not None else _equal_segments(config)
+            for centre in sorted(set(c.args) - {name}):
+                radius = frozenset((centre, name))
+                for seg in sorted(segments.get(radius, ()), key=sorted):
+                    if centre in seg and len(seg) == 2:
+                        (q,) = seg - {centre}
+                        if q != name and q in values:
+                            pts.append(q)
     return list(dict.fromkeys(pts))
 
 
@@ -169,13 +192,31 @@ def place(
     return an, candidates(an, field, rng, known)
 
 
+def may_coincide(config: Configuration) -> frozenset[str]:
+    """The objects that may equal another object of their kind without making a realization
+    degenerate: the auxiliary ones (sugar lines and circles, points a translation adds).  An
+    auxiliary line is *the* line through its points, and a second description of one line
+    is that line (the perpendicular at ``a`` to a perpendicular at ``a``); an auxiliary
+    point may be a named one (the midpoint of a diagonal is the centre of a square).  Named
+    objects must be distinct, as in the paper."""
+    return frozenset(o.name for o in config.objects if o.auxiliary)
+
+
 def realize_order(
-    config: Configuration, order: Sequence[str], field: Field, rng: random.Random, tries: int = 8
+    config: Configuration,
+    order: Sequence[str],
+    field: Field,
+    rng: random.Random,
+    tries: int = 8,
+    identified: Sequence[tuple[str, str]] = (),
 ) -> dict[str, tuple]:
     """A random non-degenerate realization along a fixed ``order`` (every object placed, no two
-    objects of a kind equal); retried ``tries`` times before :class:`InfeasibleError`."""
+    objects of a kind equal, except the pairs ``identified`` by the plan,
+    :attr:`~bracketalg.geometry.planner.Plan.identified`, when every candidate value of the
+    first is the second); retried ``tries`` times before :class:`InfeasibleError`."""
     config = config.normalized
     active = active_constraints(config, order)
+    same = dict(identified)
     last = "no attempt"
     for _ in range(tries):
         values: dict[str, tuple] = {}
@@ -187,6 +228,8 @@ def realize_order(
                 break
             kind = config.kind_of(name)
             good = [v for v in cands if (kind,) + v not in seen]
+            if not good and name in same:  # forced onto an earlier object: it is that one
+                good = [v for v in cands if seen[(kind,) + v] == same[name]]
             if not good:
                 last = (
                     f"{name}: {NO_POINT}"
@@ -195,7 +238,7 @@ def realize_order(
                 )
                 break
             values[name] = good[0]
-            seen[(kind,) + good[0]] = name
+            seen.setdefault((kind,) + good[0], name)
         else:
             return values
     raise InfeasibleError(f"no non-degenerate realization along the order: {last}")
@@ -229,6 +272,8 @@ def sample_instances(
     rng = random.Random(seed)
     field = Field(p)
     return [
-        homogeneous_points(config, realize_order(config, plan.order, field, rng), p)
+        homogeneous_points(
+            config, realize_order(config, plan.order, field, rng, identified=plan.identified), p
+        )
         for _ in range(count)
     ]

@@ -24,6 +24,7 @@ on python-flint ``fmpz_mpoly``; what remains is a polynomial in the free paramet
 
 from __future__ import annotations
 
+import copy
 from collections.abc import Sequence
 from dataclasses import dataclass, field
 from functools import cached_property
@@ -46,7 +47,8 @@ S_TMP = "s_tmp"  # the distance parameter along a secant, eliminated while build
 class Rule:
     """The rewriting rule of one object.
 
-    ``kind`` is ``"free"``, ``"rational"``, ``"second_intersection"`` or ``"implicit"``.
+    ``kind`` is ``"free"``, ``"rational"``, ``"second_intersection"`` or ``"implicit"`` (or
+    ``"split"`` on a branch: an implicit rule's root, rational there, as ``second``).
     ``dependent[j]`` is rewritten as ``numerators[j] / denominator`` (in terms of the parents
     and the object's remaining coordinates); then a second intersection rewrites those
     coordinates ``second[j]`` as ``second_numerators[j] / second_denominator`` in terms of the
@@ -413,6 +415,17 @@ class ReductorSet:
             ],
             "seed": self.plan.seed,
         }
+
+    def on_branch(self, rules: dict[str, Rule], point: Sequence[int]) -> ReductorSet:
+        """A copy that reduces with the rules of one branch (:mod:`~bracketalg.geometry.components`:
+        split roots as rational rules) and strips factors at ``point``, an instance mod p of
+        that branch (the plan's instance may lie on another)."""
+        other = copy.copy(self)
+        other.rules = dict(rules)
+        other.point = list(point)
+        other._factor_cache = {}
+        other.__dict__.pop("degree_bounds", None)
+        return other
 
     # -- reduction ------------------------------------------------------------------------
 

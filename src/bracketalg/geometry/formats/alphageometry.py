@@ -28,8 +28,11 @@ conjugate (times ``-i``), ``angle(AB, CD) = angle(PQ, UV)`` (directed, mod pi) i
 ``|AB|^2 = |A B I| |A B J|``.  Newclid's ratio and similarity constructions (``simtri``,
 ``contri``, ``eqratio``, ``rconst``, ``rconst2``) and numeric lengths (``lconst``, in a free
 auxiliary unit) are rational as well (:meth:`_Builder.similar`, :meth:`_Builder.scaled`).
-Constructions we cannot express (angles other than multiples of 90 degrees, trisections,
-common tangents, ...) are reported by name in :attr:`Translation.unsupported`.
+Fixed angles (``s_angle``, ``aconst``, ``acompute``, ``aequation``) are free angles (an
+identity in them holds at their real values) or, for multiples of 15 degrees, exact angles
+read off an auxiliary frame with the plane's orientation and ``sqrt 3`` (:class:`_Angles`).
+Constructions we cannot express (trisections, common tangents, ...) are reported by name in
+:attr:`Translation.unsupported`.
 """
 
 from __future__ import annotations
@@ -44,6 +47,7 @@ from pathlib import Path
 
 from bracketalg.errors import InputError, SourceLocation
 from bracketalg.geometry.config import Configuration, Constraint, GeoObject, Goal
+from bracketalg.geometry.goals import is_inequality_goal
 
 # ----------------------------------------------------------------------------- syntax
 
@@ -245,6 +249,7 @@ class _Builder:
         self._unit: tuple[str, str] | None = None
         self._made: dict[tuple, str] = {}
         self.through: set[str] = set()  # auxiliary points drawn circles pass through
+        self.angles = _Angles(self)  # fixed angles: free ones, or the exact frame
 
     def point(self, name: str) -> str:
         if name not in self.points:
@@ -299,6 +304,20 @@ class _Builder:
         s = set(pts)
         return len(s) <= 2 or any(c.kind == "collinear" and s <= set(c.args) for c in self.cons)
 
+    def equal_known(self, s: tuple[str, str], t: tuple[str, str]) -> bool:
+        """``|s| = |t|`` by a chain of stated ``equal_distance`` constraints."""
+        reached, todo = {frozenset(s)}, [frozenset(s)]
+        while todo:
+            u = todo.pop()
+            for c in self.cons:
+                pair = (frozenset(c.args[:2]), frozenset(c.args[2:]))
+                if c.kind == "equal_distance" and u in pair:
+                    v = pair[1] if pair[0] == u else pair[0]
+                    if v not in reached:
+                        reached.add(v)
+                        todo.append(v)
+        return frozenset(t) in reached
+
     def translate(self, a: str, b: str, c: str) -> str:
         """The point ``a + c - b`` (``a b c x`` a parallelogram)."""
         if b in (a, c):
@@ -325,6 +344,8 @@ class _Builder:
         """A point ``m`` with ``b m`` the internal bisector of angle ``a b c`` (cached, so that
         the incentre and the excentres share it)."""
         key = (b, frozenset((a, c)))
+        if key not in self._bisector and self.equal_known((b, a), (b, c)):
+            self._bisector[key] = self.midpoint(a, c)  # |ba| = |bc|: d is c itself
         if key not in self._bisector:
             d = self.new()  # on ray b c with |bd| = |ba|
             self.first.append(d)
@@ -623,11 +644,23 @@ def _eqangle3(b, p):  # x a b d e f: angle(x a, x b) = angle(d e, d f)
     b.add("concyclic", a, bb, b.angle_arc(a, bb, (d, e), (d, f)), x)
 
 
+def _on_diameter(b, x, a, c):
+    """Angle ``a x c`` is right: ``x`` on the circle with diameter ``a c`` (a circle, not two
+    perpendicular lines through the unknown ``x``, which the planner cannot build before
+    ``x``)."""
+    m = b.midpoint(a, c)
+    b.add("equal_distance", m, x, m, a)
+
+
+def _on_dia(b, p):  # x a b
+    _on_diameter(b, *p)
+
+
 def _tangent(b, p):  # x y a o b: tangents from a to the circle (o, |ob|)
     x, y, a, o, bb = p
     for t in (x, y):
         b.add("equal_distance", o, t, o, bb)
-        b.add("perpendicular", a, t, o, t)
+        _on_diameter(b, t, a, o)
 
 
 def _simtri(reflect: bool) -> Callable:
@@ -654,6 +687,87 @@ def _eqratio(b, p):  # x a b c d e f g: |ab| / |cd| = |ef| / |gx|
     b.circle_point(x, g, b.translate(g, e, y))
 
 
+def _eqratio6(b, p):  # x a c e f g h: |ax| / |cx| = |ef| / |gh|
+    """The Apollonius circle of ``a, c`` for the ratio ``k = |ef| / |gh|`` (a line when the
+    segments are one): with ``C = c - a``, ``E = f - e``, ``G = h - g`` as complex numbers,
+    ``z = a + C E / (E + G)`` and ``z' = a + C E / (E - G)`` are on it (``z - c = -C G /
+    (E + G)``, so ``|za| / |zc| = |E| / |G|``), and its centre is on line ``a c``: all
+    rational, although ``k`` is not.  When ``e f g h`` are on one stated line, ``E / (E + G)``
+    is real and ``z, z'`` divide ``a c`` (intercept theorem); when ``E - G`` is ``+-C`` by the
+    names, ``z' = a +- E``."""
+    x, a, c, e, f, g, h = p
+    if {e, f} == {g, h}:
+        b.add("equal_distance", x, a, x, c)
+        return
+    zs = []
+    for sign, top in ((1, b.translate(f, g, h)), (-1, b.translate(f, h, g))):  # e + E +- G
+        direct = _parallel_by_names((e, f), (g, h), sign, (a, c))
+        if direct is not None:  # E +- G = direct * C: z = a + direct * E
+            zs.append(b.translate(a, e, f) if direct > 0 else b.translate(a, f, e))
+        elif b.collinear_known(e, f, g, h):
+            zs.append(b._ratio_point(a, c, e, top, f))
+        else:
+            zs.append(b.similar(a, c, (e, top), (e, f)))
+    o = b.new()
+    b.add("collinear", o, a, c)
+    b.add("equal_distance", o, zs[0], o, zs[1])
+    b.circle_point(x, o, zs[0])
+
+
+def _parallel_by_names(u, v, sign, w) -> int | None:
+    """``s`` when ``(u1 - u0) + sign (v1 - v0) = s (w1 - w0)`` holds by the names alone
+    (a shared endpoint cancels), else None."""
+    (e, f), (g, h) = u, v
+    if sign < 0:
+        g, h = h, g
+    if f == g:
+        rest = (e, h)  # f - e + h - f = h - e
+    elif e == h:
+        rest = (g, f)  # f - e + e - g = f - g
+    else:
+        return None
+    return 1 if rest == tuple(w) else -1 if rest == tuple(reversed(w)) else None
+
+
+def _between(b, p):  # x a b: x inside segment a b
+    """``x`` is the foot on ``a b`` of a point ``q`` of the circle on the diameter ``a b``: a
+    rational parametrization (by the slope of ``a q``) whose real points are exactly the
+    points of the segment, so that sign goals see the inequality (``|ax| |xb| = |qx|^2``)."""
+    x, a, bb = p
+    q = b.new()
+    b.add("perpendicular", q, a, q, bb)
+    b.add("perpendicular", x, q, a, bb)
+    b.add("collinear", x, a, bb)
+
+
+def _cc_tangent(b, p):  # x y z i o a w b: common tangents x y and z i of two circles
+    """``x`` on the circle ``(o, |oa|)``, ``y`` the foot of ``w`` on the tangent at ``x``
+    and on the circle ``(w, |wb|)``; the second tangent ``z i`` is the mirror image of
+    ``x y`` in the line of centres.  External and internal tangents have the same predicates:
+    the sense (which of the two pairs) is not a polynomial condition."""
+    x, y, z, i, o, a, w, bb = p
+    b.add("equal_distance", o, x, o, a)
+    b.add("perpendicular", o, x, x, y)
+    b.add("perpendicular", w, y, x, y)
+    b.add("equal_distance", w, y, w, bb)
+    _reflect(b, (z, x, o, w))
+    _reflect(b, (i, y, o, w))
+
+
+def _2l1c(b, p):  # x y z i a b c o: circle (i) tangent to lines ca, cb and to circle (o, a)
+    """The definition's predicates as they are: ``x``, ``y`` the feet of ``i`` on ``c a``,
+    ``c b`` at equal distances, ``z`` on the circle ``(o, |oa|)`` and the line ``o i`` at the
+    same distance (8 solutions in general: the planner needs square roots)."""
+    x, y, z, i, a, bb, c, o = p
+    for f, u in ((x, a), (y, bb)):  # the feet on the two lines
+        b.add("collinear", f, u, c)
+        b.add("perpendicular", i, f, u, c)
+    b.add("equal_distance", i, x, i, y)
+    b.add("collinear", z, o, i)  # the tangency point: on the line of centres
+    b.add("equal_distance", o, z, o, a)
+    b.add("equal_distance", i, z, i, y)
+
+
 def _rconst(b, p):  # a b c x r: |ab| / |cx| = r, i.e. |cx| = |ab| / r
     a, bb, c, x, r = p
     b.circle_point(x, c, b.scaled(c, a, bb, 1 / Fraction(*_fraction(r, b.location))))
@@ -676,25 +790,393 @@ def _lconst(b, p):  # x a l: |ax| = l units
     b.circle_point(x, a, b.scaled(a, *b.unit(), Fraction(*_fraction(length, b.location))))
 
 
-def _right_angles(text: str, loc) -> int | None:
-    """An angle ``m pi/n``, ``m pi`` or ``R o`` / ``R`` (degrees) as a number of right
-    angles mod 2, or None when it is not a multiple of a right angle."""
-    m = re.fullmatch(r"(\d*)pi(?:/(\d+))?|(\d+)o?", text)
-    if m is None:
+def _angle_degrees(text: str, loc) -> Fraction:
+    """An angle ``m pi/n``, ``m pi`` or ``R o`` / ``R`` (degrees) in degrees, mod 180 (the
+    angles between lines are directed and taken mod pi)."""
+    m = re.fullmatch(r"(-?\d*)pi(?:/(\d+))?|(-?\d+)o?", text)
+    if m is None or m.group(2) == "0":
         raise InputError(f"expected an angle like 1pi/3 or 60o, found {text!r}", loc)
     if m.group(3) is not None:
-        t = Fraction(int(m.group(3)), 90)
-    else:
-        t = Fraction(2 * int(m.group(1) or 1), int(m.group(2) or 1))
-    return int(t) % 2 if t.denominator == 1 else None
+        return Fraction(int(m.group(3))) % 180
+    num = {"": 1, "-": -1}.get(m.group(1)) or int(m.group(1))
+    return Fraction(180 * num, int(m.group(2) or 1)) % 180
 
 
-def _s_angle(b, p):  # a b x y: the angle from line ab to line bx is y
+# tan of the multiples of 15 degrees that are not right angles: (q, a, b) with
+# tan = (a + b sqrt 3) / q (the direction q v + (a + b sqrt 3) J v)
+_TAN15 = {
+    15: (1, 2, -1),
+    30: (3, 0, 1),
+    45: (1, 1, 0),
+    60: (1, 0, 1),
+    75: (1, 2, 1),
+    105: (1, -2, -1),
+    120: (1, 0, -1),
+    135: (1, -1, 0),
+    150: (3, 0, -1),
+    165: (1, -2, 1),
+}
+
+# the multiples of 30 degrees in the Eisenstein integers: e^{i psi} is proportional to
+# mu = a + c omega (omega = e^{i pi / 3}, omega^2 = omega - 1): (a, c)
+_EISENSTEIN = {30: (1, 1), 60: (0, 1), 90: (-1, 2), 120: (-1, 1), 150: (-2, 1)}
+
+Line = tuple[str, str]
+
+
+@dataclass(frozen=True)
+class _Generator:
+    """A free angle ``angle(u, v)`` standing for a fixed angle of real value ``value``
+    (degrees): an identity in it holds at the real value too."""
+
+    value: Fraction
+    u: Line
+    v: Line
+
+
+class _Angles:
+    """The fixed angles of one problem (``s_angle``, ``aconst``, ...).
+
+    ``mode="free"``: every angle that is not a right angle is a *free* angle (one per value
+    mod 90 degrees; ``150 = 60 + 90`` shares one), so what is proved is an identity in those
+    angles, true at their real values; a goal angle is an integer combination of them plus 0
+    or 90 degrees (:func:`_angle_goal`).  ``mode="frame"``: multiples of 15 degrees are exact,
+    read off one auxiliary frame ``u0, u1, u2 = u0 + J (u1 - u0)`` (a right isosceles
+    triangle: the plane's orientation) and ``y = u0 + sqrt 3 (u2 - u0)`` (a quadratic, the
+    Galois conjugates ``+-sqrt 3``); other angles stay free, one per value mod 15.  The frame's
+    two square roots change nothing: a reflection of the plane swaps ``J`` and ``-J`` with
+    every angle negated, and ``sqrt 3 -> -sqrt 3`` is a field automorphism over the free
+    parameters, so a goal (written in the frame) holds on one choice of the roots iff on all.
+    When every exact angle is a multiple of 30 degrees (``fine`` false) the frame is the
+    equilateral triangle ``u0, u1, u2`` alone (Eisenstein integers, one square root).
+    """
+
+    def __init__(self, builder: _Builder, mode: str = "free", fine: bool = True) -> None:
+        if mode not in ("free", "frame"):
+            raise ValueError(f"unknown angle mode {mode!r}")
+        self.b, self.mode = builder, mode
+        # multiples of 30 degrees only: the Eisenstein frame (one square root)
+        self.eisenstein = mode == "frame" and not fine
+        self.step = Fraction(90 if mode == "free" else 30 if self.eisenstein else 15)
+        self.generators: list[_Generator] = []
+        self._memo: dict[tuple, object] = {}
+
+    @property
+    def used_frame(self) -> bool:
+        """Whether the frame or a rotation was drawn."""
+        return bool(self._memo)
+
+    def _once(self, key: tuple, make: Callable[[], object]):
+        if key not in self._memo:
+            self._memo[key] = make()
+        return self._memo[key]
+
+    def frame(self) -> tuple[str, str, str]:
+        """``u0, u1`` (the numeric unit) and ``u2 = u0 + J (u1 - u0)``, either orientation;
+        in the Eisenstein frame ``u2 = u0 + omega (u1 - u0)``, ``omega = e^{+-i pi / 3}``
+        (the apex of an equilateral triangle: one irreducible quadratic, its two roots
+        Galois conjugate)."""
+
+        def make():
+            u0, u1 = self.b.unit()
+            u2 = self.b.new()
+            if self.eisenstein:
+                self.b.add("equal_distance", u2, u0, u0, u1)
+                self.b.add("equal_distance", u2, u1, u0, u1)
+            else:
+                self.b.add("perpendicular", u2, u0, u0, u1)
+                self.b.add("equal_distance", u0, u2, u0, u1)
+            return u0, u1, u2
+
+        return self._once(("frame",), make)
+
+    def root3(self) -> str:
+        """``y = u0 + lambda (u2 - u0)`` with ``lambda^2 = 3``: on line ``u0 u2`` with
+        ``|u1 y| = 2 |u0 u1|`` (``far = u0 + 3 (u1 - u0)``, also a point of the 30 degrees
+        direction)."""
+
+        def make():
+            u0, u1, u2 = self.frame()
+            far = self.b.scaled(u0, u0, u1, Fraction(3))
+            y = self.b.new()
+            self.b.add("collinear", y, u0, u2)
+            self.b.add("equal_distance", u1, y, u1, far)
+            return y
+
+        return self._once(("root3",), make)
+
+    def root3_turned(self) -> str:
+        """``w = u0 + lambda (u1 - u0)``: on line ``u0 u1``, ``y w`` parallel to ``u2 u1``."""
+
+        def make():
+            u0, u1, u2 = self.frame()
+            w = self.b.new()
+            self.b.add("collinear", w, u0, u1)
+            self.b.add("parallel", w, self.root3(), u1, u2)
+            return w
+
+        return self._once(("root3_turned",), make)
+
+    def _combination(self, coefficients: Sequence[int]) -> str:
+        """``u0 + c1 s + c2 J s + c3 lambda s + c4 lambda J s`` (``s = u1 - u0``, ``J s =
+        u2 - u0``) by rational multiples (:meth:`_Builder.scaled`)."""
+        u0, u1, u2 = self.frame()
+        axes = [lambda: u1, lambda: u2, self.root3_turned, self.root3]
+        point = u0
+        for c, axis in zip(coefficients, axes[: len(coefficients)], strict=True):
+            if c:
+                point = self.b.scaled(point, u0, axis(), Fraction(c))
+        return point
+
+    def rotation(self, psi: Fraction) -> tuple[Line, list[tuple[int, Line]]]:
+        """``(s, [(c_i, w_i)])``: the vector ``sum c_i w_i = q s + (a + b lambda) J s`` (or
+        ``mu s``, :data:`_EISENSTEIN`) at the exact angle ``psi`` from ``s = u1 - u0`` (no new
+        point; see :func:`angle_bracket`)."""
+        u0, u1, u2 = self.frame()
+        if self.eisenstein:
+            a, c = _EISENSTEIN[int(psi) % 180]
+            return (u0, u1), [(a, (u0, u1)), (c, (u0, u2))]
+        q, a, c = _TAN15[int(psi) % 180]
+        parts = [(q, (u0, u1)), (a, (u0, u2))] + ([(c, (u0, self.root3()))] if c else [])
+        return (u0, u1), parts
+
+    def turned(self, psi: Fraction) -> tuple[str, str]:
+        """``(u0 + r, u0 + J r)``: the images of ``u1`` and ``u2`` under the rotation (and
+        dilation) by the exact angle ``psi`` (not a right angle), ``r = q s + (a + b lambda)
+        J s`` for ``tan psi = (a + b sqrt 3) / q``."""
+        k = int(psi) % 180
+
+        def make():
+            if self.eisenstein:  # mu = a + c omega: s -> a s + c t, t -> -c s + (a + c) t
+                a, c = _EISENSTEIN[k]
+                return self._combination((a, c)), self._combination((-c, a + c))
+            q, a, c = _TAN15[k]
+            return self._combination((q, a, 0, c)), self._combination((-a, q, -c, 0))
+
+        return self._once(("turned", k), make)
+
+    def turn(self, line: Line, psi: Fraction) -> Line:
+        """A line ``(u0, t)`` at the exact angle ``psi`` from ``line``: ``t - u0`` is the image
+        of ``line[1] - line[0]`` under the rotation by ``psi``, an affine map of the frame
+        (``u1 -> u0 + r``, ``u2 -> u0 + J r``) drawn with parallels only."""
+        u0, u1, u2 = self.frame()
+        o, p = line
+
+        def axes():  # p - o = alpha s + beta J s: the points u0 + alpha s, u0 + beta J s
+            moved = self.b.translate(u0, o, p)
+            f1, f2 = self.b.new(), self.b.new()
+            self.b.add("collinear", f1, u0, u1)
+            self.b.add("parallel", f1, moved, u0, u2)
+            self.b.add("collinear", f2, u0, u2)
+            self.b.add("parallel", f2, moved, u0, u1)
+            return f1, f2
+
+        def make():
+            f1, f2 = self._once(("axes", line), axes)
+            d, e = self.turned(psi)
+            g1, g2 = self.b.new(), self.b.new()  # u0 + alpha r, u0 + beta J r
+            self.b.add("collinear", g1, u0, d)
+            self.b.add("parallel", g1, f1, u1, d)
+            self.b.add("collinear", g2, u0, e)
+            self.b.add("parallel", g2, f2, u2, e)
+            return u0, self.b.translate(g1, u0, g2)
+
+        return self._once(("turn", line, int(psi) % 180), make)
+
+    def exact(self, theta: Fraction) -> bool:
+        return theta % self.step == 0
+
+    def split(self, theta: Fraction, avoid: str | None = None) -> tuple[int | None, Fraction]:
+        """``theta = generators[j] + psi`` with ``psi`` a multiple of ``step``: ``(j, psi)``;
+        ``(None, theta)`` when ``theta`` is exact or has no generator yet (a generator drawn
+        through the point ``avoid`` does not count: it cannot define that point)."""
+        if not self.exact(theta):
+            for j, g in enumerate(self.generators):
+                if avoid not in g.u + g.v and (theta - g.value) % self.step == 0:
+                    return j, (theta - g.value) % 180
+        return None, theta
+
+    def rotate(self, line: Line, psi: Fraction) -> Line:
+        """A line through ``line[0]`` at the exact angle ``psi`` from ``line``."""
+        k = int(psi) % 180
+        if k == 0:
+            return line
+
+        if k != 90:
+            return self.turn(line, psi)
+
+        def make():
+            o, p = line
+            q = self.b.new()
+            self.b.add("perpendicular", q, o, o, p)
+            return o, q
+
+        return self._once(("rotate", line, k), make)
+
+    def reference(self, theta: Fraction, avoid: str | None = None) -> tuple[Line, Line] | None:
+        """Two lines at the free angle ``theta`` (a generator, turned by an exact angle), or
+        None when ``theta`` needs a new generator."""
+        j, psi = self.split(theta, avoid)
+        if j is None:
+            return None
+        g = self.generators[j]
+        return g.u, self.rotate(g.v, psi)
+
+    def line_at(self, vertex: str, base: str, theta: Fraction, new: str) -> Line | None:
+        """A line parallel to the one through ``vertex`` at the angle ``theta`` from line
+        ``vertex base``, for the new point ``new`` (exact angles: by :meth:`turn`; free ones:
+        an angle copy); None when ``theta`` needs a new generator."""
+        if self.exact(theta) and theta % 90:
+            return self.turn((vertex, base), theta)
+        ref = self.reference(theta, new)
+        return None if ref is None else (vertex, self.b.angle_copy(vertex, base, *ref))
+
+    def describe(self) -> tuple[str, ...]:
+        return tuple(
+            f"{g.value}o as angle({' '.join(g.u)}, {' '.join(g.v)})" for g in self.generators
+        )
+
+
+def _s_angle(b, p):  # a b x y: the directed angle from line ab to line bx is y
     a, bb, x, angle = p
-    k = _right_angles(angle, b.location)
-    if k is None:
-        raise Unsupported("a fixed angle that is not a multiple of 90 degrees")
-    b.add("perpendicular" if k else "collinear", *((x, bb, a, bb) if k else (x, a, bb)))
+    theta = _angle_degrees(angle, b.location)
+    if theta % 90 == 0:
+        b.add("perpendicular" if theta else "collinear", *((x, bb, a, bb) if theta else (x, a, bb)))
+        return
+    line = b.angles.line_at(bb, a, theta, x)
+    if line is None:  # a new free angle: the line bx itself (no constraint)
+        b.angles.generators.append(_Generator(theta, (bb, a), (bb, x)))
+    elif line[0] == bb:
+        b.add("collinear", x, *line)
+    else:
+        b.add("parallel", x, bb, *line)
+
+
+def _eqangle2(b, p):  # x a b c: angle(ab, ax) = angle(cx, cb), a conic through a and c
+    x, a, bb, c = p
+    t = b.new()  # x on a line through a of free direction, and on its angle copy at c
+    b.add("collinear", x, a, t)
+    b.add("collinear", x, c, b.angle_copy(c, bb, (a, t), (a, bb)))
+
+
+def _angle_factors(lines: Sequence[tuple[Line, Line, int]]) -> tuple[list[Line], list[Line]]:
+    """``prod angle(u, v)^k`` as a complex number up to a real factor,
+    ``prod ((v1 - v0) conj(u1 - u0))^k``: the plain and the conjugated factors."""
+    plain: list[Line] = []
+    conj: list[Line] = []
+    for u, v, k in lines:
+        first, second = (plain, conj) if k > 0 else (conj, plain)
+        for _ in range(abs(k)):
+            first.append(v)
+            second.append(u)
+    return plain, conj
+
+
+def angle_bracket(
+    lines: Sequence[tuple[Line, Line, int]],
+    right: bool = False,
+    turn: tuple[Line, Sequence[tuple[int, Line]]] | None = None,
+) -> str:
+    """``sum k angle(u, v) = 0`` (or ``= 90`` degrees when ``right``), mod 180, as a bracket
+    relation: ``z = prod ((v1 - v0) conj(u1 - u0))^k`` is real (imaginary), ``z -+ conj z``;
+    ``|X Y I| = i (Y - X)`` and ``|X Y J| = -i conj(Y - X)``, so with as many conjugated as
+    plain factors ``z = P`` and ``conj z = P'``, ``P`` the product of the ``|. . I|`` of the
+    plain and the ``|. . J|`` of the conjugated factors, ``P'`` with ``I``, ``J`` swapped.
+    ``turn = (s, [(c_i, w_i)])`` multiplies ``z`` by ``s conj(sum c_i w_i)``: by ``e^{-i psi}``
+    up to a real factor when the vector ``sum c_i w_i`` is at the angle ``psi`` from ``s``."""
+    plain, conj = _angle_factors(lines)
+    if turn is not None:
+        plain.append(turn[0])
+    if not plain:
+        raise Unsupported("an angle relation without lines")
+
+    def product(k1: str, k2: str) -> str:
+        return " ".join([_ij(*ln, k1) for ln in plain] + [_ij(*ln, k2) for ln in conj])
+
+    sign = 1 if right else -1
+    if turn is None:
+        return f"{product('I', 'J')} {'+' if right else '-'} {product('J', 'I')}"
+    terms = [(c, f"{product('I', 'J')} {_ij(*w, 'J')}") for c, w in turn[1] if c]
+    terms += [(sign * c, f"{product('J', 'I')} {_ij(*w, 'I')}") for c, w in turn[1] if c]
+    text = " ".join(f"{'-' if c < 0 else '+'} {abs(c)} {m}" for c, m in terms)
+    return text[2:] if text.startswith("+ ") else text
+
+
+def _combinations(count: int, budget: int) -> list[tuple[int, ...]]:
+    """Integer vectors of length ``count`` with ``sum |n_j| <= budget``, smallest first."""
+    out = [()]
+    for _ in range(count):
+        out = [v + (k,) for v in out for k in range(-budget, budget + 1)]
+    out = [v for v in out if sum(map(abs, v)) <= budget]
+    return sorted(out, key=lambda v: (sum(map(abs, v)), v))
+
+
+def _angle_goal(
+    b: _Builder, lines: Sequence[tuple[Line, Line, int]], targets: Sequence[Fraction], loc,
+    budget: int = 6,
+) -> list[Goal]:
+    """Candidate goals ``sum k angle(u, v) = target`` for each target value: the target minus
+    an integer combination ``sum n_j g_j`` of the free angles must be exact (a multiple of
+    ``step``, then read off the frame, or 0 / 90 in free mode).  Each candidate equals the
+    target at the real values; the one that holds at a random instance is then checked
+    (:func:`choose_goals`)."""
+    ang = b.angles
+    gens = ang.generators
+    out = []
+    for n in _combinations(len(gens), budget if gens else 0):
+        for target in targets:
+            psi = (target - sum(k * g.value for k, g in zip(n, gens, strict=True))) % 180
+            if not ang.exact(psi):
+                continue
+            terms = list(lines) + [(g.u, g.v, -k) for k, g in zip(n, gens, strict=True) if k]
+            turn = ang.rotation(psi) if psi % 90 else None  # e^{-i psi}, read off the frame
+            out.append(Goal("bracket", (), angle_bracket(terms, psi == 90, turn), loc))
+    if not out:
+        raise Unsupported(
+            f"goal angle not a combination of the problem's angles ({ang.mode} angles)"
+        )
+    return out
+
+
+def _angle_goals(term: Term, b: _Builder) -> list[Goal]:
+    """``aconst a b c d r``, ``acompute a b c d`` and ``aequation k1 a1 b1 c1 d1 ... k``
+    (``sum k_i angle(a_i b_i, c_i d_i) = k``, integer ``k_i``) as candidate bracket goals."""
+    k, a, loc = term.name, term.args, term.location
+    name = lambda x: x if x in b.points or x.lower() not in b.points else x.lower()  # noqa: E731
+    if k == "aequation":
+        if (len(a) - 1) % 5 or len(a) < 6:
+            raise InputError("aequation: coefficients, each with 4 points, then the angle", loc)
+        lines = []
+        for i in range(0, len(a) - 1, 5):
+            coef = Fraction(*_signed_fraction(a[i], loc))
+            if coef.denominator != 1:
+                raise Unsupported("goal aequation with a fractional coefficient")
+            pts = [name(x) for x in a[i + 1 : i + 5]]
+            lines.append(((pts[0], pts[1]), (pts[2], pts[3]), int(coef)))
+        targets = [_angle_degrees(a[-1], loc)]
+    else:
+        if len(a) != _GOAL_ARITY[k]:
+            raise InputError(f"goal {k} expects {_GOAL_ARITY[k]} arguments, got {len(a)}", loc)
+        lines = [((a[0], a[1]), (a[2], a[3]), 1)]
+        if k == "aconst":
+            targets = [_angle_degrees(a[4], loc)]
+            if targets[0] % 90 == 0:  # a right angle: rational
+                kind = "perpendicular" if targets[0] else "parallel"
+                return [Goal(kind, a[:4], str(term), loc)]
+        else:  # acompute: the angle is one of the problem's constants
+            targets = [Fraction(t) for t in range(0, 180, int(b.angles.step))]
+    for (p, q), (r, s), _ in lines:
+        for x in (p, q, r, s):
+            if x not in b.points or x in b.aux:
+                raise InputError(f"goal names an unknown point {x!r}", loc)
+    return _angle_goal(b, lines, targets, loc)
+
+
+def _signed_fraction(text: str, loc) -> tuple[int, int]:
+    m = re.fullmatch(r"(-?\d+)(?:/(\d+))?", text)
+    if m is None or int(m.group(2) or 1) == 0:
+        raise InputError(f"expected a coefficient p/q, found {text!r}", loc)
+    return int(m.group(1)), int(m.group(2) or 1)
 
 
 def _l2const(b, p):  # x a l: |ax|^2 = l units^2
@@ -791,7 +1273,7 @@ CONSTRUCTIONS: dict[str, tuple[int, int, Callable]] = {
     "triangle": (3, 3, _none),
     "triangle12": (3, 3, _triangle12),
     "trisegment": (4, 2, _trisegment),
-    "on_dia": (3, 1, _c("perpendicular", 0, 1, 0, 2)),
+    "on_dia": (3, 1, _on_dia),
     "ieq_triangle": (
         3,
         3,
@@ -802,8 +1284,8 @@ CONSTRUCTIONS: dict[str, tuple[int, int, Callable]] = {
     "on_circum": (4, 1, _c("concyclic", 1, 2, 3, 0)),
     # Newclid's extra constructions and names for the same loci
     "on_aline0": (8, 1, _on_aline0),
-    "between": (3, 3, _c("collinear", 0, 1, 2)),  # c on segment ab: the inequality is moot
-    "between_bound": (3, 1, _c("collinear", 0, 1, 2)),  # x on segment ab: likewise
+    "between": (3, 3, _between),
+    "between_bound": (3, 1, _between),
     "test_r20": (4, 4, _seq(_c("midpoint", 0, 1, 3), _c("equal_distance", 0, 2, 0, 1))),
     "test_r25": (5, 5, _seq(_c("midpoint", 4, 0, 1), _c("midpoint", 4, 2, 3))),
     "on_pline0": (4, 1, _c("parallel", 0, 1, 2, 3)),
@@ -814,11 +1296,16 @@ CONSTRUCTIONS: dict[str, tuple[int, int, Callable]] = {
     "contri": (6, 2, _contri(False)),
     "contrir": (6, 2, _contri(True)),
     "eqratio": (8, 1, _eqratio),
+    "eqratio6": (7, 1, _eqratio6),
+    "cc_tangent": (8, 4, _cc_tangent),
+    "cc_itangent": (8, 4, _cc_tangent),
+    "2l1c": (8, 4, _2l1c),
     "rconst": (5, 1, _rconst),
     "rconst2": (4, 1, _rconst2),
     "lconst": (3, 1, _lconst),
     "l2const": (3, 1, _l2const),
     "s_angle": (4, 1, _s_angle),
+    "eqangle2": (4, 1, _eqangle2),
 }
 
 # constructions whose last argument is a number (a ratio m/n or a length), not a point
@@ -826,18 +1313,22 @@ NUMERIC_LAST = frozenset({"rconst", "rconst2", "lconst", "l2const", "s_angle"})
 
 # ag_defs.txt constructions not expressible yet, and why (reported, never skipped)
 UNSUPPORTED: dict[str, str] = {
-    "eqangle2": "a conic locus (angle(ab, ax) = angle(cx, cb)), not a line or circle",
-    "2l1c": "circle tangent to two lines and a circle",
     "e5128": "a compound of tangencies (square roots)",
     "3peq": "three-point equal-segment locus (square roots)",
     "trisect": "angle trisection (a cubic)",
     "cc_tangent0": "common tangents of two circles (square roots)",
-    "cc_tangent": "common tangents of two circles (square roots)",
 }
 
 # goal predicate -> number of points (None: any number >= 3)
 _GOAL_ARITY = {
     "coll": None,
+    "ncoll": None,
+    "npara": 4,
+    "sameclock": 6,
+    "sameside": 6,
+    "nsameside": 6,
+    "obtuse_angle": 3,
+    "lequation": 0,  # coefficients and segments: read by _lequation
     "cyclic": None,
     "para": 4,
     "perp": 4,
@@ -853,6 +1344,8 @@ _GOAL_ARITY = {
     "lconst": 3,
     "r2const": 5,
     "aconst": 5,
+    "acompute": 4,
+    "aequation": 0,  # coefficients and angles: read by _angle_goals
     "circle": 4,
 }
 
@@ -868,6 +1361,13 @@ class Translation:
     prefer: tuple[str, ...] = ()
     sequence: tuple[str, ...] = ()  # the problem's construction order, auxiliary points included
     through: frozenset[str] = frozenset()  # auxiliary points that circles are drawn through
+    # angle goals: (index in goals, candidate goals), one of which is chosen by choose_goals
+    choices: tuple[tuple[int, tuple[Goal, ...]], ...] = ()
+    free_angles: tuple[str, ...] = ()  # fixed angles read as free ones: a failure is no refutation
+    # the problem's order first (the angle frame's parallels: the planner's own order tends
+    # to build them from the wrong end, and fails after its backtracks)
+    problem_order_first: bool = False
+    rays: tuple[tuple[str, str, str, str], ...] = ()  # (d, b, a, c): bisector point d on ray b c
 
 
 def _ij(x: str, y: str, c: str) -> str:
@@ -908,11 +1408,123 @@ def simtri_bracket(a, b, c, p, q, r, reflect: bool = False) -> str:
     return f"{_ij(a, c, 'I')} {_ij(p, q, k1)} - {_ij(p, r, k2)} {_ij(a, b, 'I')}"
 
 
-def _goals(term: Term, unit: Callable[[], tuple[str, str]]) -> list[Goal]:
+# Newclid's inequality goals -> the kinds of bracketalg.geometry.goals / signs
+_INEQUALITY_GOALS = {
+    "sameclock": "same_orientation",
+    "sameside": "same_arc",
+    "nsameside": "opposite_arc",
+    "obtuse_angle": "obtuse",
+    "npara": "not_parallel",
+    "ncoll": "not_collinear",
+}
+
+_NUMBER = re.compile(r"-?\d+(?:/\d+)?")
+
+
+def _lequation(
+    term: Term, unit: Callable[[], tuple[str, str]], points: Sequence[str]
+) -> list[Goal]:
+    """``lequation k1 a1 b1 * a2 b2 ... k2 c1 d1 ... k``: ``sum k_i prod |seg| = k``, as a
+    polynomial when every segment of a product occurs an even number of times (squared
+    lengths ``|x y I| |x y J|``); the constant and unequal degrees are made homogeneous with
+    the numeric unit.  A relation between up to three plain lengths is squared exactly
+    (:func:`_plain_lengths`).  Point names are matched case-insensitively when not found."""
+    loc = term.location
+    args = list(term.args)
+    if not args or _NUMBER.fullmatch(args[-1]) is None:
+        raise InputError("lequation ends with its constant (a fraction like 0/1)", loc)
+    *body, constant = args
+    name = lambda x: x if x in points or x.lower() not in points else x.lower()  # noqa: E731
+    terms: list[tuple[Fraction, list[tuple[str, str]]]] = []
+    i = 0
+    while i < len(body):
+        if _NUMBER.fullmatch(body[i]) is None:
+            raise InputError(f"lequation: expected a coefficient, found {body[i]!r}", loc)
+        coef, segs = Fraction(body[i]), []
+        i += 1
+        while True:
+            pair = body[i : i + 2]
+            if len(pair) < 2 or any(_NUMBER.fullmatch(x) or x == "*" for x in pair):
+                raise InputError("lequation: expected a segment (two points)", loc)
+            segs.append((name(body[i]), name(body[i + 1])))
+            i += 2
+            if i < len(body) and body[i] == "*":
+                i += 1
+                continue
+            break
+        terms.append((coef, segs))
+    rhs = Fraction(constant)
+    squares = []
+    for coef, segs in terms:
+        count: dict[tuple[str, str], int] = {}
+        for s in segs:
+            key = tuple(sorted(s))
+            count[key] = count.get(key, 0) + 1  # type: ignore[index]
+        if any(c % 2 for c in count.values()):
+            if all(len(s) == 1 for _, s in terms):
+                plain = [(c, s[0]) for c, s in terms] + ([(-rhs, unit())] if rhs else [])
+                return _plain_lengths(plain, loc)
+            raise Unsupported("goal lequation of products of lengths that are not squared")
+        squares.append((coef, [s for s, c in count.items() for _ in range(c // 2)]))
+    if rhs:
+        squares.append((-rhs, []))
+    top = max(len(s) for _, s in squares)
+    return [_squared_lengths([(c, s + [unit()] * (top - len(s))) for c, s in squares], loc)]
+
+
+def _squared_lengths(terms: Sequence[tuple[Fraction, Sequence]], loc) -> Goal:
+    """The bracket goal ``sum c prod |seg|^2 = 0`` (rational ``c``, cleared)."""
+    scale = math.lcm(*(c.denominator for c, _ in terms))
+    parts = []
+    for coef, segs in terms:
+        c = coef * scale
+        if c == 0:
+            continue
+        factors = " ".join(f"{_ij(x, y, 'I')} {_ij(x, y, 'J')}" for x, y in segs)
+        parts.append(("- " if c < 0 else "+ ") + f"{abs(c.numerator)} {factors}".strip())
+    if not parts:
+        raise InputError("lequation has no non-zero term", loc)
+    return Goal("bracket", (), " ".join(parts).lstrip("+ "), loc)
+
+
+def _plain_lengths(terms: Sequence[tuple[Fraction, tuple[str, str]]], loc) -> list[Goal]:
+    """``sum k_i L_i = 0`` for lengths ``L_i = sqrt(S_i)``, up to three non-zero terms.  Two:
+    ``k1^2 S1 = k2^2 S2`` with ``k1 k2 < 0``.  Three: take ``i, j`` with ``k_i k_j > 0`` and
+    ``k_m`` of the other sign (else only zero lengths fit: reported); then the relation is
+    ``2 k_i k_j L_i L_j = R``, ``R = k_m^2 S_m - k_i^2 S_i - k_j^2 S_j``, i.e. ``R^2 = 4
+    k_i^2 k_j^2 S_i S_j`` (an equality) and ``R >= 0`` (a sign goal)."""
+    terms = [(c, s) for c, s in terms if c]
+    signs = [c > 0 for c, _ in terms]
+    if len(terms) == 2 and signs[0] != signs[1]:
+        (k1, s1), (k2, s2) = terms
+        return [_squared_lengths([(k1 * k1, [s1]), (-k2 * k2, [s2])], loc)]
+    if len(terms) != 3 or all(signs) or not any(signs):
+        raise Unsupported("goal lequation of plain lengths (other than 2 or 3 terms of mixed sign)")
+    m = next(t for t in range(3) if signs.count(signs[t]) == 1)
+    (ki, si), (kj, sj) = [terms[t] for t in range(3) if t != m]
+    km, sm = terms[m]
+    r = [(km * km, sm), (-ki * ki, si), (-kj * kj, sj)]
+    square = [(a * b, [s, t]) for a, s in r for b, t in r]
+    equality = _squared_lengths(square + [(-4 * ki * ki * kj * kj, [si, sj])], loc)
+    scale = math.lcm(*(c.denominator for c, _ in r))
+    parts = []
+    for c, (x, y) in r:  # |xy|^2 = Q(x, x) - 2 Q(x, y) + Q(y, y), with no circular points
+        c = c * scale
+        for k, form in ((c, f"Q({x}, {x})"), (-2 * c, f"Q({x}, {y})"), (c, f"Q({y}, {y})")):
+            parts.append(("- " if k < 0 else "+ ") + f"{abs(k.numerator)} {form}")
+    text = " ".join(parts).lstrip("+ ")
+    return [equality, Goal("nonnegative", (), text, loc)]
+
+
+def _goals(
+    term: Term, unit: Callable[[], tuple[str, str]], points: Sequence[str] = ()
+) -> list[Goal]:
     k, a = term.name, term.args
     loc = term.location
     if k not in _GOAL_ARITY:
         raise Unsupported(f"goal {k}")
+    if k == "lequation":
+        return _lequation(term, unit, points)
     n = _GOAL_ARITY[k]
     if k == "rconst" and len(a) == 6:  # ag_defs.txt writes the ratio as "1 2"
         a = a[:4] + (f"{a[4]}/{a[5]}",)
@@ -927,6 +1539,8 @@ def _goals(term: Term, unit: Callable[[], tuple[str, str]]) -> list[Goal]:
     }
     if k in simple:
         return [Goal(simple[k], a, str(term), loc)]
+    if k in _INEQUALITY_GOALS:
+        return [Goal(_INEQUALITY_GOALS[k], a, str(term), loc)]
     if k == "cyclic":
         return [Goal("concyclic", a, str(term), loc)]
     if k == "circle":  # o is the centre of the circle through a, b, c
@@ -940,11 +1554,6 @@ def _goals(term: Term, unit: Callable[[], tuple[str, str]]) -> list[Goal]:
         return [Goal("bracket", (), eqratio_bracket(*a), loc)]
     if k == "rconst":
         return [Goal("bracket", (), rconst_bracket(*a[:4], _fraction(a[4], loc)), loc)]
-    if k == "aconst":  # the angle from line ab to line cd: 0 or 90 degrees mod 180
-        right = _right_angles(a[4], loc)
-        if right is None:
-            raise Unsupported("goal aconst")
-        return [Goal("perpendicular" if right else "parallel", a[:4], str(term), loc)]
     if k == "r2const":  # (|ab| / |cd|)^2 = p / q
         p, q = _fraction(a[4], loc)
         text = f"{q} {_ij(a[0], a[1], 'I')} {_ij(a[0], a[1], 'J')} - "
@@ -982,10 +1591,14 @@ def construction_points(term: Term, outputs: Sequence[str]) -> tuple[str, ...]:
     )
 
 
-def translate(problem: Problem) -> Translation:
+def translate(problem: Problem, angles: str = "free") -> Translation:
     """Our configuration and goals for ``problem``; ``unsupported`` names what we cannot
-    express (then ``config`` is None)."""
+    express (then ``config`` is None).  ``angles``: how fixed angles are read (``"free"`` or
+    ``"frame"``, see :class:`_Angles`)."""
     b = _Builder()
+    values = _angle_values(problem)
+    fine = any(v % 30 for v in values if v % 15 == 0) or not values
+    b.angles = _Angles(b, angles, fine)
     missing: list[str] = []
     for clause in problem.clauses:
         for o in clause.outputs:
@@ -1014,28 +1627,43 @@ def translate(problem: Problem) -> Translation:
         order = _clause_order(clause, [a for a in b.points if a in b.aux and a not in b.sequence])
         b.sequence.extend(x for x in order if x not in b.sequence)
     goals: list[Goal] = []
+    choices: list[tuple[int, tuple[Goal, ...]]] = []
     for g in problem.goals:
+        if g.name in ("aconst", "acompute", "aequation"):
+            b.location = g.location
+            try:
+                alternatives = _angle_goals(g, b)
+            except Unsupported as exc:
+                missing.append(f"goal {g.name} ({exc})")
+                continue
+            if len(alternatives) > 1:
+                choices.append((len(goals), tuple(alternatives)))
+            goals.append(alternatives[0])
+            continue
         if g.name not in _GOAL_ARITY:
             missing.append(f"goal {g.name}")
             continue
-        for x in g.args[: {"rconst": 4, "r2const": 4, "aconst": 4, "lconst": 2}.get(g.name)]:
+        where = {"rconst": 4, "r2const": 4, "aconst": 4, "lconst": 2, "lequation": 0}
+        for x in g.args[: where.get(g.name)]:
             if x not in b.points or x in b.aux:
                 raise InputError(f"goal names an unknown point {x!r}", g.location)
         try:
-            goals.extend(_goals(g, b.unit))
+            goals.extend(_goals(g, b.unit, b.points))
         except Unsupported as exc:
             missing.append(str(exc))
     if missing:
         return Translation(problem, None, (), tuple(dict.fromkeys(missing)))
-    b.sequence[:0] = [q for q in b.points if q not in b.sequence]  # a unit made by a goal
+    # points made by goals (a unit, the angle frame: built from the unit only) come last
+    b.sequence.extend(q for q in b.points if q not in b.sequence)
     for d in b.first:  # build d before c when a and b come first: the bisector is rational
         vertex, a, c = b.ray[d]
         seq = b.sequence
         if c in b.free and max(seq.index(vertex), seq.index(a)) < seq.index(c):
             seq.remove(d)
             seq.insert(seq.index(c), d)
-    objects = [GeoObject(n, "point") for n in b.points]
-    config = Configuration(2, tuple(objects), tuple(b.cons), tuple(goals), problem.name)
+    objects = [GeoObject(n, "point", auxiliary=n in b.aux) for n in b.points]
+    equalities = tuple(g for g in goals if not is_inequality_goal(g))  # signs: checked apart
+    config = Configuration(2, tuple(objects), tuple(b.cons), equalities, problem.name)
     prefer = [p for p in b.free if p not in b.deferred] + b.first if b.first else []
     return Translation(
         problem,
@@ -1045,6 +1673,10 @@ def translate(problem: Problem) -> Translation:
         tuple(dict.fromkeys(prefer)),
         tuple(b.sequence),
         frozenset(b.through),
+        tuple(choices),
+        b.angles.describe(),
+        rays=tuple((d, *v) for d, v in b.ray.items()),
+        problem_order_first=b.angles.used_frame,
     )
 
 
@@ -1173,22 +1805,44 @@ def make_prover(tr: Translation, seed: int = 0, attempts: int = 3):
     """A :class:`~bracketalg.geometry.prove.Prover` for the translation: the planner's order
     (trying the preferred points first), else the problem's own construction order.  A
     square root (an implicit rule) exists mod p for about half of the instances: each is
-    retried with ``attempts`` seeds before giving up."""
+    retried with ``attempts`` seeds before giving up.  Only when every attempt fails are
+    auxiliary objects identified with others (``plan(identify=True)``), in the attempts
+    that met two equal objects."""
     from bracketalg.errors import InfeasibleError
     from bracketalg.geometry.planner import plan
     from bracketalg.geometry.prove import Prover
 
-    last: InfeasibleError | None = None
-    for given in (None, construction_order(tr.config, tr.sequence)):
+    failed: list[tuple] = []
+    orders = [None, construction_order(tr.config, tr.sequence)]
+    for given in orders[::-1] if tr.problem_order_first else orders:
         for k in range(attempts):
             try:
                 pl = plan(
-                    tr.config, seed=seed + k, prefer=tr.prefer, order=given, max_backtracks=200
+                    tr.config,
+                    seed=seed + k,
+                    prefer=tr.prefer,
+                    order=given,
+                    max_backtracks=200,
+                    identify=False,
                 )
                 return Prover(tr.config, seed=seed + k, plan=pl)
             except InfeasibleError as exc:
-                last = exc
-    raise last  # type: ignore[misc]
+                failed.append((given, k, exc))
+    for given, k, exc in failed:
+        if getattr(exc, "coincided", False):
+            try:
+                pl = plan(
+                    tr.config,
+                    seed=seed + k,
+                    prefer=tr.prefer,
+                    order=given,
+                    max_backtracks=200,
+                    identify=True,
+                )
+                return Prover(tr.config, seed=seed + k, plan=pl)
+            except InfeasibleError:
+                pass
+    raise failed[-1][2]
 
 
 def prove_problem(
@@ -1198,10 +1852,16 @@ def prove_problem(
     trials: int = 2,
     exact: bool | str = "auto",
     progress: Callable[[ProblemResult], None] | None = None,
+    angles: str | None = None,
+    skip_inequalities: bool = False,
+    _single: bool = False,
 ) -> ProblemResult:
     """Translate ``problem`` and check its goals with :class:`bracketalg.geometry.prove.Prover`.
 
     ``progress`` receives the provisional (probabilistic) result before the exact reductions.
+    ``angles``: how fixed angles are read (:class:`_Angles`); None tries the free angles
+    first, then the exact frame (:func:`_prove_fixed_angles`, which calls back with
+    ``_single``: one reading).
     """
     import time
 
@@ -1212,13 +1872,21 @@ def prove_problem(
         return ProblemResult(
             problem.name, "unsupported", 0.0, unsupported=(f"reading error: {problem.error}",)
         )
-    tr = translate(problem)
+    if not _single:
+        return _prove_fixed_angles(
+            problem, seed, trials, exact, progress, angles, skip_inequalities
+        )
+    tr = translate(problem, angles)
     if tr.unsupported:
         return ProblemResult(
             problem.name, "unsupported", time.perf_counter() - t0, unsupported=tr.unsupported
         )
+    if skip_inequalities:  # checked by _prove_with_inequalities
+        tr = replace(tr, goals=tuple(g for g in tr.goals if not is_inequality_goal(g)))
     if not tr.goals:
         raise InputError(f"problem {problem.name!r} has no goal ('? predicate ...')")
+    if any(is_inequality_goal(g) for g in tr.goals):
+        return _prove_with_inequalities(problem, tr, seed, trials, exact, t0, angles)
     try:
         prover = make_prover(tr, seed)
     except InfeasibleError as exc:
@@ -1228,6 +1896,7 @@ def prove_problem(
             time.perf_counter() - t0,
             note=f"no constructive order: {exc}",
         )
+    tr = choose_goals(tr, prover)
     implicit = [n for n, r in prover.reductor.rules.items() if r.kind == "implicit"]
     note = f"implicit (quadratic) rules for {', '.join(implicit)}" if implicit else ""
 
@@ -1241,19 +1910,218 @@ def prove_problem(
     method = max((r.method for r in results), key=_STRENGTH.__getitem__)
     seconds = time.perf_counter() - t0
     if all(r.holds for r in results):
+        if implicit and method == "probabilistic" and exact is not False:
+            if not any(_CUT in r.note for r in results):  # the reduction was inconclusive
+                found = _on_components(tr, prover, results, seed, t0, exact_only=True)
+                if found is not None and found.status == "proved":
+                    return found
         return ProblemResult(problem.name, "proved", seconds, method, (), results, note)
-    if implicit:
-        return ProblemResult(
-            problem.name,
-            "undecided",
-            seconds,
-            method,
-            (),
-            results,
-            f"a goal fails at a random root of the implicit rules of {', '.join(implicit)}: "
-            "that may be the other component",
-        )
+    if implicit or _has_branches(tr, prover):
+        found = _on_components(tr, prover, results, seed, t0, exact=exact is not False)
+        if found is not None and (found.status == "proved" or _CUT in found.note):
+            return found
     return _confirm_in_problem_order(tr, results, seed, trials, exact, t0)
+
+
+def _has_branches(tr: Translation, prover) -> bool:
+    """Whether a point fixed by two loci is a second intersection through a point of which
+    one of the two is auxiliary: ``x = Y`` is then a branch of its own."""
+    aux = {o.name for o in prover.norm.objects if o.auxiliary or o.name.startswith("_")}
+    red = prover.reductor
+    return any(not red.rules[n].free and {n, y} & aux for n, y in red.known.items() if y)
+
+
+def _on_components(tr, prover, results, seed, t0, *, exact=True, exact_only=False):
+    """The goals decided branch by branch (:func:`bracketalg.geometry.components.decide`):
+    ``proved`` on a non-degenerate branch with a real instance (the bisectors' points on
+    their rays), ``refuted`` when every non-degenerate branch fails at every point (only
+    coincidences of named points excluded), else ``undecided``; None when the branches
+    could not be enumerated.  ``exact_only``: None unless the proof is exact."""
+    import time
+
+    from bracketalg.errors import TooExpensiveError
+    from bracketalg.geometry.components import confirm, decide
+    from bracketalg.geometry.goals import goal_polynomials
+    from bracketalg.geometry.reductor import I_UNIT
+
+    red = prover.reductor
+    points = [o for o in prover.norm.objects if o.kind == "point"]
+    aux = frozenset(o.name for o in points if o.auxiliary or o.name.startswith("_"))
+    named = [o.name for o in points if o.name not in aux]
+    polys = [
+        [red.as_poly(q) for q in goal_polynomials(prover.norm, g, red.symbols, red.gens[I_UNIT])]
+        for g in tr.goals
+    ]
+    rays = {d: (b, a, c) for d, b, a, c in tr.rays}
+    kw = dict(named=named, auxiliary=aux, rays=rays, seed=seed)
+    name = tr.problem.name
+    try:
+        dec = decide(red, polys, exact=False, **kw)
+    except TooExpensiveError:
+        return None
+    except _Alarm:
+        if exact_only:
+            return None
+        return ProblemResult(name, "undecided", time.perf_counter() - t0, "", (), results,
+                             f"a goal fails at the plan's instance; {_CUT} while the "
+                             "components were enumerated")
+    cut = False
+    if exact and dec.status != "fails":
+        try:
+            dec = confirm(red, dec, polys)
+        except TooExpensiveError:  # the screening at instances mod p stands
+            pass
+        except _Alarm:
+            cut = True
+    if exact_only and not (dec.status == "holds" and dec.exact):
+        return None
+    seconds = time.perf_counter() - t0
+    if dec.status == "holds":
+        method = "probabilistic+exact" if dec.exact else "probabilistic"
+        how = "reduces to zero" if dec.exact else "vanishes at an instance mod p"
+        goals = tuple(
+            replace(r, holds=True, method=method, failure_probability=0.0 if dec.exact else
+                    r.failure_probability, counterexample=None,
+                    note=f"{how} on the branch {dec.branch.describe()}")
+            for r in results
+        )
+        return ProblemResult(name, "proved", seconds, method, (), goals, dec.note)
+    degenerate = [v for v in dec.verdicts if v.status == "degenerate"]
+    if dec.status == "fails" and all(" = " in v.detail for v in degenerate):
+        return ProblemResult(name, "refuted", seconds, "exact", (), results, dec.note)
+    why = f"; {_CUT} on the branches" if cut else ""
+    return ProblemResult(name, "undecided", seconds, "", (), results,
+                         f"no branch on which every goal holds{why}: {dec.note}")
+
+
+def _angle_values(problem: Problem) -> list[Fraction]:
+    """The fixed angles that the problem states (degrees mod 180)."""
+    out = []
+    for t in [t for c in problem.clauses for t in c.terms] + list(problem.goals):
+        if t.args and t.name in ("s_angle", "aconst", "aequation"):
+            out.append(_angle_degrees(t.args[-1], t.location))
+    return out
+
+
+def _prove_fixed_angles(
+    problem, seed, trials, exact, progress, angles=None, skip_inequalities=False
+) -> ProblemResult:
+    """:func:`prove_problem` with the fixed angles free (an identity in free angles holds at
+    their real values), then, unless proved and when some angle is a multiple of 15 degrees
+    (or is computed), with the exact frame (``angles`` given: that reading only).  A goal
+    that fails while some angle is free is undecided, not refuted: it may need the angle's
+    real value."""
+    import time
+
+    t0 = time.perf_counter()
+    values = _angle_values(problem) if not problem.error else []
+    exact15 = any(v % 15 == 0 and v % 90 for v in values)
+    modes = ["free"]
+    if exact15 or any(t.name == "acompute" for t in problem.goals):
+        modes.append("frame")
+    if angles is not None:
+        modes = [angles]
+    result = None
+    for mode in modes:
+        res = prove_problem(
+            problem, seed=seed, trials=trials, exact=exact, progress=progress, angles=mode,
+            skip_inequalities=skip_inequalities, _single=True,
+        )
+        if not values and len(modes) == 1:  # no fixed angle
+            return res
+        res = replace(res, seconds=time.perf_counter() - t0)
+        free = translate(problem, mode).free_angles
+        if res.status == "refuted" and free:
+            why = f"the goal fails with free angles {', '.join(free)}: it may need their values"
+            res = replace(res, status="undecided", note=why)
+        if res.status == "proved":
+            if free:
+                why = f"an identity in the free angles {', '.join(free)}"
+                res = replace(res, note="; ".join(filter(None, (res.note, why))))
+            return res
+        if result is None or res.status != "unsupported":
+            result = res
+    return result
+
+
+def choose_goals(tr: Translation, prover) -> Translation:
+    """Each angle goal with several candidates (:func:`_angle_goal`) replaced by the first one
+    that vanishes at the prover's first random instance (every candidate equals the stated
+    angle at the real values; a false one vanishes there with probability about d / p)."""
+    from bracketalg.geometry.goals import goal_polynomials
+
+    if not tr.choices:
+        return tr
+    inst = prover.instances(1)[0]
+    goals = list(tr.goals)
+    for i, alternatives in tr.choices:
+        for g in alternatives:
+            if all(v == 0 for v in goal_polynomials(prover.norm, g, inst, prover.i_unit)):
+                goals[i] = g
+                break
+    return replace(tr, goals=tuple(goals))
+
+
+def _prove_with_inequalities(problem, tr, seed, trials, exact, t0, angles) -> ProblemResult:
+    """The sign and non-degeneracy goals by :func:`bracketalg.geometry.signs.check_inequality`,
+    then the equality goals by :func:`prove_problem` (without the inequalities) unless an
+    inequality is refuted, or is undecided with implicit rules or second intersections through
+    auxiliary points (the verdict is undecided then anyway).  A sign refutation stands only
+    along rational rules, and not when a point is the second intersection through an
+    auxiliary point (that point may be the intended one, as for refutations of equalities)."""
+    import time
+
+    from bracketalg.errors import InfeasibleError
+    from bracketalg.geometry.signs import check_inequality
+
+    name = problem.name
+    try:
+        prover = make_prover(tr, seed)
+    except InfeasibleError as exc:
+        return ProblemResult(
+            name, "undecided", time.perf_counter() - t0, note=f"no constructive order: {exc}"
+        )
+    signs = tuple(check_inequality(prover, g, trials=trials) for g in tr.goals
+                  if is_inequality_goal(g))
+    verdicts = "; ".join(
+        f"{r.goal}: {r.status} ({r.note if r.status == 'undecided' else r.method})" for r in signs
+    )
+    rules = prover.reductor.rules
+    implicit = [n for n, r in rules.items() if r.kind == "implicit"]
+    through = [n for n, y in prover.reductor.known.items() if y in tr.through and not rules[n].free]
+    why = ""
+    if implicit or through:
+        why = f" (implicit rules: {', '.join(implicit) or 'none'}; second intersections"
+        why += f" through auxiliary points: {', '.join(through) or 'none'})"
+    if any(r.status == "refuted" for r in signs):
+        seconds = time.perf_counter() - t0
+        if implicit or through:  # the other root may be the intended point
+            return ProblemResult(name, "undecided", seconds, "", (), signs, verdicts + why)
+        return ProblemResult(name, "refuted", seconds, "exact", (), signs, verdicts)
+    base = None
+    if not all(r.holds for r in signs) and (implicit or through):
+        # the verdict stays undecided (the other root may be the intended one): no time on
+        # the equalities, which could not be refuted either
+        note = verdicts + why + "; the equality goals were not checked"
+        return ProblemResult(name, "undecided", time.perf_counter() - t0, "", (), signs, note)
+    if not all(is_inequality_goal(g) for g in tr.goals):
+        # no progress callback: a partial "proved" must not skip the inequalities
+        base = prove_problem(
+            problem, seed=seed, trials=trials, exact=exact, angles=angles, skip_inequalities=True
+        )
+        if base.status != "proved":
+            note = "; ".join(filter(None, (base.note, verdicts)))
+            return replace(base, seconds=time.perf_counter() - t0, note=note,
+                           goals=base.goals + signs)
+    goals = (base.goals if base else ()) + signs
+    note = "; ".join(filter(None, (base.note if base else "", verdicts)))
+    seconds = time.perf_counter() - t0
+    if not all(r.holds for r in signs):
+        return ProblemResult(name, "undecided", seconds, "", (), goals, note + why)
+    weakest = {"exact-sign": "exact", "exact": "exact", "witness": "probabilistic"}
+    methods = [weakest[r.method] for r in signs] + ([base.method] if base else [])
+    method = max(methods, key=_STRENGTH.__getitem__)
+    return ProblemResult(name, "proved", seconds, method, (), goals, note)
 
 
 def _confirm_in_problem_order(tr, results, seed, trials, exact, t0) -> ProblemResult:
@@ -1296,16 +2164,22 @@ def _confirm_in_problem_order(tr, results, seed, trials, exact, t0) -> ProblemRe
             "proved in the problem's construction order (the planner's "
             "order reached a degenerate component)",
         )
-    if implicit:
-        return ProblemResult(
-            name,
-            "undecided",
-            seconds,
-            method,
-            (),
-            again,
-            "a goal fails in both orders, at random roots of implicit rules",
-        )
+    if implicit or _has_branches(tr, prover):
+        found = _on_components(tr, prover, again, seed, t0, exact=exact is not False)
+        if found is not None and found.status == "proved":
+            return replace(found, note=f"in the problem's construction order: {found.note}")
+        if found is None or found.status == "undecided" or pl.identified:
+            return ProblemResult(
+                name,
+                "undecided",
+                seconds,
+                method,
+                (),
+                again,
+                "a goal fails in both orders, at random roots of implicit rules"
+                + (f"; {found.note}" if found is not None else ""),
+            )
+        return found
     through = sorted(
         f"{n} (through {y})"
         for n, y in prover.reductor.known.items()
@@ -1321,6 +2195,17 @@ def _confirm_in_problem_order(tr, results, seed, trials, exact, t0) -> ProblemRe
             again,
             "a goal fails at the second intersections of "
             f"{', '.join(through)}: the auxiliary point is also on both loci",
+        )
+    if pl.identified:  # an auxiliary object put on another may be a degenerate component
+        same = ", ".join(f"{n} = {m}" for n, m in pl.identified)
+        return ProblemResult(
+            name,
+            "undecided",
+            seconds,
+            method,
+            (),
+            again,
+            f"a goal fails where auxiliary objects coincide with others ({same})",
         )
     return ProblemResult(
         name,
@@ -1415,16 +2300,23 @@ def prove_with_timeout(job: tuple) -> ProblemResult:
 
 
 def bench_problems(
-    problems: Sequence[Problem], *, timeout: float | None = 10.0, seed: int = 0, executor=None
+    problems: Sequence[Problem],
+    *,
+    timeout: float | None = 10.0,
+    seed: int = 0,
+    executor=None,
+    progress: Callable[[int, ProblemResult], None] | None = None,
 ) -> list[ProblemResult]:
     """Every problem's result, in file order (``executor``: any ``concurrent.futures``
-    executor; serial by default)."""
+    executor; serial by default); ``progress(index, result)`` is called as each finishes."""
     from bracketalg.parallel import map_unordered
 
     out: list[ProblemResult | None] = [None] * len(problems)
     jobs = [(p, timeout, seed) for p in problems]
     for i, res in map_unordered(prove_with_timeout, jobs, executor):
         out[i] = res
+        if progress is not None:
+            progress(i, res)
     return out  # type: ignore[return-value]
 
 

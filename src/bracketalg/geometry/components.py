@@ -1,0 +1,728 @@
+"""Components of a reductor set with quadratic rules: exact goal checks branch by branch.
+
+A reductor set (:mod:`bracketalg.geometry.reductor`) is a triangular set over the field ``K``
+of rational functions of the free parameters.  Its quadratic rules are
+
+* **implicit** rules ``f_i = a u^2 + b u + c`` in ``u = x_i`` over the earlier objects, and
+* **second intersections** through a built point ``Y``, whose quadratic has the roots ``Y``
+  and the rule's rational root.
+
+If every ``f_i`` is irreducible over the field of the earlier ones, the quotient is a field:
+a goal whose normal form is non-zero is false at *every* choice of roots (Galois conjugation),
+one whose normal form is zero holds at all.  Components only separate where some ``f_i`` is
+reducible there, i.e. its discriminant ``D_i`` is a square in the earlier tower.  Each rule
+is tested in turn, on each branch built so far:
+
+* ``D_i`` a quadratic non-residue mod p at an instance of the earlier tower: no square there
+  (a square is one at every instance), ``f_i`` is irreducible;
+* ``D_i`` zero at every instance and reducing to zero: a double root ``-b / (2a)``;
+* else the rules are substituted into ``D_i`` and into the earlier unsplit ``D_j``, object by
+  object from ``x_i`` back (``P / Q`` fractions), until ``D_i prod_J D_j`` is a square
+  ``T^2 / (Q_i prod_J P_j)^2`` for a subset ``J``; then
+  ``sqrt(D_i) = T prod_J (2 a_j x_j + b_j) / (Q_i prod_J P_j)``, as ``(2 a x + b)^2 = D``
+  modulo ``f``, and each sign is a *rational* rule: one branch each.  Reaching the free
+  parameters with no such ``J`` (a multiquadratic tower over ``K``) proves irreducibility;
+* otherwise (too large, or an unsplit root met) the rule stays unsplit and the branch is
+  *open* (it may split further): there a non-zero normal form is decided only by its norm
+  ``Res_{x_1}(... Res_{x_k}(g, f_k) ...)`` -- non-zero: the goal fails at every root choice.
+
+A point ``x`` fixed as the second intersection through ``Y`` also has the branch ``x = Y`` when
+one of them is auxiliary (the point a circle was drawn through may be the intended one, and an
+internal bisector's auxiliary point may be a given point); two named points that coincide are a
+degenerate configuration and that branch is not considered.
+
+Each branch gets an instance mod ``p`` (for the reductor's factor stripping and for the
+non-degeneracy checks: no rule denominator or leading coefficient vanishes there, no two named
+points coincide) and is evaluated at seeded random *real* instances, where its unsplit roots
+are real and, for the points ``d`` of ``rays`` (``d -> (b, a, c)``: ``d`` on the ray from ``b``
+through ``c``, e.g. the internal bisector), the real condition holds.
+"""
+
+from __future__ import annotations
+
+import itertools
+import math
+import random
+from collections.abc import Mapping, Sequence
+from dataclasses import dataclass, field, replace
+
+import flint
+
+from bracketalg.errors import TooExpensiveError
+from bracketalg.geometry.reductor import (
+    I_UNIT,
+    ReductorSet,
+    Rule,
+    _coefficients,
+    pseudo_remainder,
+)
+
+MAX_BRANCHES = 64
+MAX_SUBSETS = 64
+MAX_TERMS = 20_000
+
+
+@dataclass(frozen=True)
+class Branch:
+    """One branch of a reductor set: its rules (split roots as rational rules), the choices
+    that define it (``"u = ..."`` in words), the rules left quadratic (``unsplit``) and whether
+    the branch is known to be irreducible (``closed``: every unsplit rule is proved irreducible
+    over the earlier tower, so the quotient is a field)."""
+
+    rules: Mapping[str, Rule] = field(repr=False)
+    choices: tuple[str, ...]
+    unsplit: tuple[str, ...]
+    closed: bool
+    point: tuple[int, ...] | None = field(default=None, repr=False)
+    degenerate: str = ""
+    real: bool | None = None  # a seeded real instance exists (rays and unsplit roots real)
+
+    def describe(self) -> str:
+        return "; ".join(self.choices) if self.choices else "the generic component"
+
+
+@dataclass(frozen=True)
+class BranchVerdict:
+    """The goals on one branch: ``status`` is ``"holds"`` (every goal reduces to zero),
+    ``"fails"`` (a goal is non-zero at every point of the branch) or ``"unknown"``."""
+
+    branch: Branch
+    status: str
+    detail: str = ""
+
+
+# -- exact substitution down to the free parameters -----------------------------------------
+
+
+def _homogenized(poly, index: int, num, den, degree: int):
+    """``den^degree * poly(v = num / den)`` for the variable ``index`` (of degree ``degree``
+    in ``poly``): ``(-1)^degree Res_v(poly, den v - num)``."""
+    if len(poly) * max(len(num), len(den)) ** min(degree, 2) > 50 * MAX_TERMS:
+        raise TooExpensiveError(f"a substitution exceeds {MAX_TERMS} terms")
+    var = poly.context().names()[index]
+    out = poly.resultant(den * poly.context().gens()[index] - num, var)
+    return -out if degree % 2 else out
+
+
+def _substitute(frac: tuple, index: int, num, den) -> tuple:
+    """The fraction ``P / Q`` with the variable ``index`` replaced by ``num / den``."""
+    p, q = frac
+    dp, dq = p.degrees()[index], q.degrees()[index]
+    if dp == 0 and dq == 0:
+        return frac
+    p2, q2 = _homogenized(p, index, num, den, dp), _homogenized(q, index, num, den, dq)
+    if len(p2) + len(q2) > MAX_TERMS:
+        raise TooExpensiveError(f"a substitution exceeds {MAX_TERMS} terms")
+    if dp > dq:
+        q2 = q2 * den ** (dp - dq)
+    elif dq > dp:
+        p2 = p2 * den ** (dq - dp)
+    return _lowest_terms(p2, q2)
+
+
+def _lowest_terms(p, q) -> tuple:
+    g = p.gcd(q)
+    if not g.is_one():
+        p, q = p / g, q / g
+    if q.leading_coefficient() < 0:
+        p, q = -p, -q
+    return p, q
+
+
+def _norm(frac: tuple, index: int, f) -> tuple:
+    """The norm of ``P / Q`` over the quadratic ``f`` in the variable ``index``: the product of
+    its values at both roots, ``Res(f, P) lc^dQ / (Res(f, Q) lc^dP)``."""
+    p, q = frac
+    ctx = p.context()
+    var = ctx.names()[index]
+    lc = _coefficients(f, index)[2]
+    dp, dq = p.degrees()[index], q.degrees()[index]
+    rp = f.resultant(p, var) if dp else p * p
+    rq = f.resultant(q, var) if dq else q * q
+    if dp > dq:
+        rq = rq * lc ** (dp - dq)
+    elif dq > dp:
+        rp = rp * lc ** (dq - dp)
+    return _lowest_terms(rp, rq)
+
+
+def to_parameters(
+    red: ReductorSet, rules: Mapping[str, Rule], poly, *, norm: bool = False, keep: bool = False
+):
+    """``poly`` as a fraction ``(P, Q)`` of polynomials in the free parameters, substituting
+    the (branch) ``rules`` from the last object to the first; an unsplit implicit variable is
+    replaced by the norm over its rule when ``norm``, kept when ``keep`` (else the answer is
+    None)."""
+    frac = (red.as_poly(poly), red.ctx.constant(1))
+    for n in reversed(red.plan.order):
+        r = rules[n]
+        if r.kind == "free":
+            continue
+        for v, num in zip(r.dependent, r.numerators, strict=False):
+            frac = _substitute(frac, red.index[v], num, r.denominator)
+        for v, num in zip(r.second, r.second_numerators, strict=True):
+            frac = _substitute(frac, red.index[v], num, r.second_denominator)
+        if r.kind == "implicit":
+            i = red.index[r.implicit_var]
+            if frac[0].degrees()[i] or frac[1].degrees()[i]:
+                if keep:
+                    continue
+                if not norm:
+                    return None
+                frac = _norm(frac, i, r.implicit)
+    return frac
+
+
+def _square_root(poly):
+    """The square root of ``poly`` in ZZ[params], or None."""
+    if poly == 0:
+        return poly
+    if poly.leading_coefficient() < 0:
+        return None
+    try:
+        return poly.sqrt()
+    except Exception:  # flint's DomainError: not a perfect square
+        return None
+
+
+# -- branches ------------------------------------------------------------------------------
+
+
+@dataclass
+class _Partial:
+    rules: dict
+    choices: list
+    unsplit: list  # (name, a, b, discriminant) of the unsplit implicit rules
+    closed: bool = True
+
+
+def branches(
+    red: ReductorSet, auxiliary: frozenset[str] = frozenset(), *, max_branches: int = MAX_BRANCHES
+) -> list[Branch]:
+    """Every branch of the reductor set (see the module docstring), without the instances."""
+    partial = [_Partial(dict(red.rules), [], [])]
+    for n in red.plan.order:
+        r = red.rules[n]
+        out = []
+        for br in partial:
+            if r.kind == "implicit":
+                out.extend(_split_implicit(red, br, n, r))
+            elif r.kind == "second_intersection" and not r.free and auxiliary & {n, red.known[n]}:
+                out.append(br)
+                y = red.symbols[red.known[n]]
+                free = [red.coords[n].index(v) for v in r.second]
+                same = replace(
+                    r,
+                    kind="rational",
+                    free=(),
+                    second_numerators=tuple(y[f] for f in free),
+                    second_denominator=red.ctx.constant(1),
+                    condition="",
+                )
+                out.append(
+                    _Partial(
+                        {**br.rules, n: same},
+                        [*br.choices, f"{n} = {red.known[n]}"],
+                        list(br.unsplit),
+                        br.closed,
+                    )
+                )
+            else:
+                out.append(br)
+        if len(out) > max_branches:
+            raise TooExpensiveError(f"more than {max_branches} branches")
+        partial = out
+    return [
+        Branch(br.rules, tuple(br.choices), tuple(u[0] for u in br.unsplit), br.closed)
+        for br in partial
+    ]
+
+
+def _split_implicit(red: ReductorSet, br: _Partial, n: str, r: Rule) -> list[_Partial]:
+    i = red.index[r.implicit_var]
+    cs = _coefficients(r.implicit, i)
+    zero = red.ctx.constant(0)
+    a, b, c = cs.get(2, zero), cs.get(1, zero), cs.get(0, zero)
+    u = r.implicit_var
+    if a == 0:  # linear: one rational root
+        return [_with_root(br, n, r, -c, b, f"{u} = -c/b (a linear rule)")]
+    delta = b * b - 4 * a * c
+    kind, point = _residues(red, br.rules, n, delta)
+    if kind == "non-residue":  # not a square anywhere in the tower
+        return [_Partial(br.rules, br.choices, [*br.unsplit, (n, a, b, delta)], br.closed)]
+    if kind == "zero":  # a double root (tangency) when the discriminant reduces to zero
+        try:
+            zero = red.on_branch(br.rules, point).reduce(delta, 20 * MAX_TERMS).remainder == 0
+        except TooExpensiveError:
+            zero = False
+        if zero:
+            return [_with_root(br, n, r, -b, 2 * a, f"{u} = -b/(2a) (a double root)")]
+    found = _staged_root(red, br, n, delta)
+    if found is None:
+        try:
+            roots = _factor_roots(red, br, n, r, (a, b, c))
+        except TooExpensiveError:
+            roots = None
+        if roots is not None:
+            return [
+                _with_root(br, n, r, num, den, f"{u} = a root in the field of {m} (factor {k})")
+                for k, (num, den, m) in enumerate(roots, 1)
+            ]
+    if found is None or found == "irreducible":
+        closed = br.closed and found == "irreducible"
+        return [_Partial(br.rules, br.choices, [*br.unsplit, (n, a, b, delta)], closed)]
+    t, den, subset = found
+    if t == 0:
+        return [_with_root(br, n, r, -b, 2 * a, f"{u} = -b/(2a) (a double root)")]
+    root = t
+    for m, aj, bj, _ in subset:
+        root = root * (2 * aj * red.gens[red.rules[m].implicit_var] + bj)
+    text = f"sqrt(D) = {_short(red, t)}"
+    if subset:
+        text += " times " + " ".join(f"sqrt(D_{m})" for m, *_ in subset)
+    return [
+        _with_root(
+            br, n, r, -b * den + s * root, 2 * a * den, f"{u} = (-b {'+-'[k]} sqrt(D))/(2a), {text}"
+        )
+        for k, s in enumerate((1, -1))
+    ]
+
+
+def _cleared(fracs: Sequence[tuple]) -> list:
+    """Numerators of the fractions over their common denominator."""
+    den = fracs[0][1]
+    for _, q in fracs[1:]:
+        den = den * q / den.gcd(q)
+    return [p * (den / q) for p, q in fracs]
+
+
+def _factor_roots(red: ReductorSet, br: _Partial, n: str, r: Rule, coeffs):
+    """The two roots of ``f = a u^2 + b u + c`` in ``K(x_m)``, ``x_m`` the one unsplit root
+    that its coefficients involve, from a quadratic factor ``g`` of the norm
+    ``Res_{x_m}(f, f_m)`` over ``K``: ``lc(g) f - a g`` is linear in ``u`` with the common root
+    (the other root is ``-b/a`` minus it); None when ``f`` does not split that way."""
+    fa, fb, fc = (to_parameters(red, br.rules, x, keep=True) for x in coeffs)
+    kept = {red.index[red.rules[m].implicit_var]: m for m, *_ in br.unsplit}
+    used = {i for f in (fa, fb, fc) for x in f for i in kept if x.degrees()[i]}
+    if len(used) != 1:
+        return None
+    (im,) = used
+    m = kept[im]
+    fm = _cleared([to_parameters(red, br.rules, x, keep=True) for x in _triple(red, m)])
+    ui = red.index[r.implicit_var]
+    x, y = red.gens[r.implicit_var], red.gens[red.rules[m].implicit_var]
+    A, B, C = _cleared([fa, fb, fc])
+    f = A * x * x + B * x + C
+    g_m = fm[0] * y * y + fm[1] * y + fm[2]
+    if len(f) * len(g_m) > 50 * MAX_TERMS:
+        raise TooExpensiveError("the norm is too large")
+    norm = g_m.resultant(f, red.ring.names[im])
+    for g, _ in norm.factor()[1]:
+        if g.degrees()[ui] != 2:
+            continue
+        lc = _coefficients(g, ui)[2]
+        lin = _coefficients(lc * f - A * g, ui)
+        l1, l0 = lin.get(1, 0), lin.get(0, 0)
+        if l1 == 0:
+            continue
+        # the two roots: -l0/l1 and -B/A + l0/l1 = (-B l1 + A l0) / (A l1)
+        return [(-l0, l1, m), (-B * l1 + A * l0, A * l1, m)]
+    return None
+
+
+def _triple(red: ReductorSet, m: str) -> tuple:
+    r = red.rules[m]
+    cs = _coefficients(r.implicit, red.index[r.implicit_var])
+    zero = red.ctx.constant(0)
+    return cs.get(2, zero), cs.get(1, zero), cs.get(0, zero)
+
+
+def _staged_root(red: ReductorSet, br: _Partial, n: str, delta):
+    """``(T, den, J)`` with ``sqrt(D) = T prod_J (2 a_j x_j + b_j) / den`` on the branch, the
+    discriminants ``D``, ``D_j`` (``j`` in ``J``, unsplit) written as fractions ``P / Q`` in
+    the coordinates left after substituting the rules of the objects from ``n`` back to some
+    earlier one: ``T^2 = P Q prod_J P_j Q_j`` and ``den = Q prod_J P_j``.  The substitution
+    goes on until such a square appears; ``"irreducible"`` when it reached the free parameters
+    with every ``D_j`` there (a multiquadratic tower) and no subset ``J`` gives a square; None
+    when it stopped (an unsplit root met, or too large)."""
+    order = red.plan.order[: red.plan.order.index(n)]
+    one = red.ctx.constant(1)
+    fracs = {n: (delta, one), **{m: (d, one) for m, _, _, d in br.unsplit}}
+    unsplit = [x for x in br.unsplit]
+    subsets = list(
+        itertools.chain.from_iterable(
+            itertools.combinations(unsplit, k) for k in range(len(unsplit) + 1)
+        )
+    )[:MAX_SUBSETS]
+    stages = [None, *reversed(order)]
+    skipped = False
+    for obj in stages:
+        if obj is not None:
+            r = br.rules[obj]
+            if r.kind == "implicit":
+                i = red.index[r.implicit_var]
+                if any(f[0].degrees()[i] or f[1].degrees()[i] for f in fracs.values()):
+                    return None
+            try:
+                for key, f in fracs.items():
+                    for v, num in zip(r.dependent, r.numerators, strict=False):
+                        f = _substitute(f, red.index[v], num, r.denominator)
+                    for v, num in zip(r.second, r.second_numerators, strict=True):
+                        f = _substitute(f, red.index[v], num, r.second_denominator)
+                    fracs[key] = f
+            except TooExpensiveError:
+                return None
+            if r.kind in ("free", "implicit") and obj != stages[-1]:
+                continue  # nothing substituted: the same fractions
+        p, q = fracs[n]
+        if p == 0:
+            return p, one, ()
+        for subset in subsets:
+            size = math.prod(len(x) for m in (n, *(j[0] for j in subset)) for x in fracs[m])
+            if size > 50 * MAX_TERMS:
+                skipped = True
+                continue
+            prod, den = p * q, q
+            for m, *_ in subset:
+                pj, qj = fracs[m]
+                prod, den = prod * pj * qj, den * pj
+            t = _square_root(prod)
+            if t is not None:
+                return t, den, subset
+    complete = len(subsets) == 2 ** len(unsplit) and not skipped
+    return "irreducible" if complete and br.closed else None
+
+
+def _short(red: ReductorSet, poly) -> str:
+    text = red.ring.to_string(poly)
+    return text if len(text) <= 60 else f"a polynomial of {len(poly)} terms"
+
+
+def _residues(red: ReductorSet, rules, n: str, delta, tries: int = 12):
+    """``("non-residue" | "zero" | "residue", point)``: ``delta`` at instances mod p of the
+    rules before ``n``.  A non-residue proves that it is no square in the field of the earlier
+    objects (a square there is one at every instance where its denominators do not vanish);
+    "zero": it vanished at every instance (``point``, the last one)."""
+    p = red.p
+    rng = random.Random(len(red.plan.order))
+    order = red.plan.order[: red.plan.order.index(n)]
+    zeros, last = True, None
+    for _ in range(tries):
+        point, _ = _modular(red, rules, rng, (), tries=1, order=order)
+        if point is None:
+            continue
+        last = point
+        v = int(delta(*point)) % p
+        if v and pow(v, (p - 1) // 2, p) != 1:
+            return "non-residue", point
+        zeros = zeros and v == 0
+    return ("zero" if zeros and last is not None else "residue"), last
+
+
+def _with_root(br: _Partial, n: str, r: Rule, num, den, text: str) -> _Partial:
+    rule = replace(
+        r,
+        kind="split",
+        implicit_var=None,
+        implicit=None,
+        second=(r.implicit_var,),
+        second_numerators=(num,),
+        second_denominator=den,
+    )
+    return _Partial({**br.rules, n: rule}, [*br.choices, text], list(br.unsplit), br.closed)
+
+
+# -- instances ----------------------------------------------------------------------------
+
+
+class _NoInstance(Exception):
+    """A denominator or leading coefficient vanishes, or a root does not exist, here."""
+
+
+def _forward(
+    red: ReductorSet,
+    rules: Mapping[str, Rule],
+    vec: list,
+    ev,
+    div,
+    sqrt,
+    signs,
+    order: Sequence[str] | None = None,
+):
+    """Fill ``vec`` (random values of every variable) with the branch's dependent values,
+    from the first object to the last (of ``order``, a prefix of the plan's); ``signs[n]``
+    picks the root of an unsplit rule."""
+    for n in red.plan.order if order is None else order:
+        r = rules[n]
+        if r.kind == "implicit":
+            i = red.index[r.implicit_var]
+            cs = _coefficients(r.implicit, i)
+            a, b, c = (ev(cs[k], vec) if k in cs else 0 for k in (2, 1, 0))
+            if a == 0:
+                raise _NoInstance(f"{n}: the leading coefficient of its rule vanishes")
+            vec[i] = div(-b + signs.get(n, 1) * sqrt(b * b - 4 * a * c), 2 * a)
+        if r.second:
+            d = ev(r.second_denominator, vec)
+            for v, num in zip(r.second, r.second_numerators, strict=True):
+                vec[red.index[v]] = div(ev(num, vec), d)
+        if r.dependent:
+            d = ev(r.denominator, vec)
+            for v, num in zip(r.dependent, r.numerators, strict=False):
+                vec[red.index[v]] = div(ev(num, vec), d)
+    return vec
+
+
+def _modular(
+    red: ReductorSet,
+    rules,
+    rng: random.Random,
+    named: Sequence[str],
+    tries: int = 8,
+    order: Sequence[str] | None = None,
+):
+    """An instance mod p of the branch, or the reason why none was found (a vanishing
+    denominator or two named points that coincide at every try)."""
+    p = red.p
+
+    def div(x, d):
+        if d % p == 0:
+            raise _NoInstance("a rule's denominator vanishes")
+        return x * pow(d, -1, p) % p
+
+    def sqrt(x):
+        return int(flint.nmod(x % p, p).sqrt())
+
+    why = ""
+    for _ in range(tries):
+        vec = [rng.randrange(1, p) for _ in red.ring.names]
+        vec[red.index[I_UNIT]] = 0
+        try:
+            vec = _forward(red, rules, vec, lambda f, v: int(f(*v)) % p, div, sqrt, {}, order)
+        except _NoInstance as exc:
+            why = str(exc)
+            continue
+        except Exception:  # flint's DomainError: no square root mod p at this instance
+            continue
+        pts = {n: tuple(vec[red.index[c]] for c in red.coords[n]) for n in named}
+        same = [(x, y) for x, y in itertools.combinations(named, 2) if pts[x] == pts[y]]
+        if same:
+            why = f"{same[0][0]} = {same[0][1]}"
+            continue
+        return tuple(vec), ""
+    return None, why or "no instance mod p"
+
+
+def _float_evaluator():
+    cache: dict[int, tuple] = {}
+
+    def ev(poly, vec):
+        key = id(poly)
+        if key not in cache:
+            terms = [
+                (float(c), [(i, int(e)) for i, e in enumerate(exps) if e])
+                for exps, c in poly.to_dict().items()
+            ]
+            cache[key] = (poly, terms)
+        total = 0.0
+        for c, mon in cache[key][1]:
+            t = c
+            for i, e in mon:
+                t *= vec[i] ** e
+            total += t
+        return total
+
+    return ev
+
+
+def _real_instance(red: ReductorSet, br: Branch, rays, rng: random.Random, draws: int = 12) -> bool:
+    """Whether a seeded random real instance of the branch has real roots and satisfies the
+    ray conditions (``d -> (b, a, c)``: ``(d - b).(c - b) > 0``)."""
+    ev = _float_evaluator()
+
+    def div(x, d):
+        if abs(d) < 1e-300:
+            raise _NoInstance("a denominator vanishes")
+        return x / d
+
+    def sqrt(x):
+        if x < 0:
+            raise _NoInstance("a complex root")
+        return math.sqrt(x)
+
+    rays = {d: v for d, v in rays.items() if all(x in red.coords for x in (d, *v))}
+    for _ in range(draws):
+        base = [rng.uniform(-2.0, 2.0) for _ in red.ring.names]
+        for signs in itertools.product((1, -1), repeat=len(br.unsplit)):
+            try:
+                vec = _forward(
+                    red,
+                    br.rules,
+                    list(base),
+                    ev,
+                    div,
+                    sqrt,
+                    dict(zip(br.unsplit, signs, strict=True)),
+                )
+            except (_NoInstance, OverflowError, ZeroDivisionError):
+                continue
+            pt = {n: [vec[red.index[c]] for c in red.coords[n]] for n in red.coords}
+            if all(
+                sum((pt[d][k] - pt[b][k]) * (pt[c][k] - pt[b][k]) for k in range(2)) > 0
+                for d, (b, _a, c) in rays.items()
+            ):
+                return True
+    return False
+
+
+def instantiate(
+    red: ReductorSet,
+    brs: Sequence[Branch],
+    *,
+    named: Sequence[str],
+    rays: Mapping[str, tuple[str, str, str]] | None = None,
+    seed: int = 0,
+) -> list[Branch]:
+    """The branches with an instance mod p (or why they are degenerate) and the result of the
+    real check (seeded by ``seed``)."""
+    out = []
+    for k, br in enumerate(brs):
+        rng = random.Random(seed * 1000 + k)
+        point, why = _modular(red, br.rules, rng, [n for n in named if n in red.coords])
+        real = _real_instance(red, br, rays or {}, rng) if point is not None else False
+        out.append(replace(br, point=point, degenerate=why if point is None else "", real=real))
+    return out
+
+
+# -- goals on a branch ---------------------------------------------------------------------
+
+
+def _split_i(red: ReductorSet, poly) -> list:
+    """``poly`` modulo ``i^2 + 1`` as its two parts (free of ``i``)."""
+    k = red.index[I_UNIT]
+    if poly.degrees()[k] == 0:
+        return [poly]
+    i = red.gens[I_UNIT]
+    g = pseudo_remainder(poly, i * i + 1, k)
+    cs = _coefficients(g, k)
+    zero = red.ctx.constant(0)
+    return [cs.get(0, zero), cs.get(1, zero)]
+
+
+def vanishes_at_point(red: ReductorSet, br: Branch, polys: Sequence) -> bool:
+    """Whether the goal polynomials vanish at the branch's instance mod p.  Where they do not,
+    the goal is false on the branch's component through that point (its denominators and
+    leading coefficients are non-zero there): on a ``closed`` branch, at every point."""
+    return not any(int(q(*br.point)) % red.p for poly in polys for q in _split_i(red, poly))
+
+
+def reduce_on_branch(red: ReductorSet, br: Branch, polys: Sequence, max_terms: int = 60_000):
+    """``("holds" | "fails" | "unknown", how)``: the exact normal form of the goal on the
+    branch; a non-zero one is decided by the branch being closed or by the norm."""
+    sub = red.on_branch(br.rules, br.point)
+    try:
+        rems = [sub.reduce(q, max_terms).remainder for q in polys]
+    except TooExpensiveError as exc:
+        return "unknown", str(exc)
+    if all(g == 0 for g in rems):
+        return "holds", "reduces to zero on the branch"
+    if br.closed:
+        return "fails", "non-zero normal form on a branch whose quotient is a field"
+    try:
+        for g in rems:
+            norm = to_parameters(sub, br.rules, g, norm=True)[0] if g != 0 else g
+            if any(q != 0 for q in _split_i(red, norm)):
+                return "fails", "the norm of the normal form is non-zero"
+    except TooExpensiveError as exc:
+        return "unknown", str(exc)
+    return "unknown", "zero norm on a branch that may split further"
+
+
+@dataclass(frozen=True)
+class Decision:
+    """The goals over all branches.  ``status``: ``"holds"`` (every goal vanishes on the
+    non-degenerate branch ``branch``, which has a real instance; ``exact`` when they reduce to
+    zero there), ``"fails"`` (on every non-degenerate branch a goal fails at every point;
+    ``exact``: always) or ``"unknown"``.  ``verdicts`` gives each branch's status."""
+
+    status: str
+    branch: Branch | None
+    verdicts: tuple[BranchVerdict, ...]
+    exact: bool
+    note: str
+
+
+def decide(
+    red: ReductorSet,
+    goal_polys: Sequence[Sequence],
+    *,
+    named: Sequence[str],
+    auxiliary: frozenset[str] = frozenset(),
+    rays: Mapping[str, tuple[str, str, str]] | None = None,
+    seed: int = 0,
+    exact: bool = True,
+) -> Decision:
+    """Check every goal (``goal_polys``: the polynomials of each goal in the reductor's ring)
+    on every branch of ``red``; the goals must hold together on one branch.  The branches are
+    screened at their instances mod p; with ``exact`` the candidate branch is confirmed by
+    exact reduction (and a non-closed one refuted by the norm)."""
+    brs = instantiate(red, branches(red, auxiliary), named=named, rays=rays, seed=seed)
+    verdicts = []
+    for br in brs:
+        if br.point is None:
+            verdicts.append(BranchVerdict(br, "degenerate", br.degenerate))
+        elif all(vanishes_at_point(red, br, polys) for polys in goal_polys):
+            # on an open branch the instance's component is not known: no verdict yet
+            status = "holds" if br.closed else "unknown"
+            verdicts.append(BranchVerdict(br, status, "vanishes at an instance mod p"))
+        elif br.closed:
+            verdicts.append(BranchVerdict(br, "fails", "non-zero at a point of a closed branch"))
+        else:
+            verdicts.append(BranchVerdict(br, "unknown", "non-zero at a point of an open branch"))
+    dec = _summarize(tuple(verdicts), False)
+    return confirm(red, dec, goal_polys) if exact else dec
+
+
+def confirm(red: ReductorSet, dec: Decision, goal_polys: Sequence[Sequence]) -> Decision:
+    """The screening ``dec`` of :func:`decide` confirmed by exact reduction on the branches
+    with a real instance where the goals vanish mod p, until one holds (a non-zero normal form
+    on an open branch is decided by the norm)."""
+    verdicts = list(dec.verdicts)
+    polys = [q for g in goal_polys for q in g]
+    done = False
+    for k, v in enumerate(verdicts):
+        if v.detail.startswith("vanishes") and v.branch.real:
+            status, how = reduce_on_branch(red, v.branch, polys)
+            if status != "unknown" or v.status == "unknown":
+                verdicts[k] = BranchVerdict(v.branch, status, how)
+                done = status == "holds"
+            if done:
+                break
+    return _summarize(tuple(verdicts), done)
+
+
+def _summarize(verdicts: tuple[BranchVerdict, ...], exact: bool) -> Decision:
+    live = [v for v in verdicts if v.status != "degenerate"]
+    good = [v for v in live if v.status == "holds" and v.branch.real]
+    if exact:
+        good = [v for v in good if v.detail.startswith("reduces")] or good
+
+    def line(v):
+        real = "" if v.branch.real or v.status == "degenerate" else ", no real instance found"
+        return f"{v.branch.describe()}: {v.status} ({v.detail}{real})"
+
+    if good:
+        b = good[0]
+        rest = [line(v) for v in verdicts if v is not b]
+        note = f"holds on the branch {b.branch.describe()}"
+        if rest:
+            note += f"; other branches: {'; '.join(rest)}"
+        return Decision("holds", b.branch, verdicts, exact, note)
+    if live and all(v.status == "fails" for v in live):
+        return Decision(
+            "fails",
+            None,
+            verdicts,
+            True,
+            "fails on every non-degenerate branch: " + "; ".join(map(line, verdicts)),
+        )
+    return Decision("unknown", None, verdicts, False, "; ".join(map(line, verdicts)) or "no branch")
