@@ -164,3 +164,23 @@ def test_undecided_sign_is_labelled_a_survey():
     assert goal.status == "undecided" and not goal.holds
     assert "survey, not a proof" in goal.note
     assert goal.survey["positive"] > 0 and goal.survey["negative"] > 0
+
+
+def test_sign_goals_on_the_branch_where_the_equalities_hold():
+    """r is one of the two intersections of the circles (q, |bc|) and (p, |ac|): on one root
+    pqr is directly congruent to abc (same orientation), on the other it is reflected.  The
+    orientation goal is proved on the branch of the congruence, and never with the reflected
+    orientation."""
+    from bracketalg.geometry.formats.alphageometry import parse_problem, prove_problem
+
+    head = (
+        "a b c = triangle a b c; p = free p; q = eqdistance q p a b; "
+        "r = eqdistance r q b c, eqdistance r p a c ? "
+    )
+    direct = prove_problem(parse_problem(head + "sameclock a b c p q r; contri a b c p q r"))
+    assert direct.status == "proved" and direct.method == "exact"
+    mirror = prove_problem(parse_problem(head + "sameclock a b c p r q; contrir a b c p q r"))
+    assert mirror.status == "proved"
+    for wrong in ("sameclock a b c p r q; contri a b c p q r",
+                  "sameclock a b c p q r; contrir a b c p q r"):
+        assert prove_problem(parse_problem(head + wrong)).status != "proved"

@@ -47,6 +47,7 @@ from collections.abc import Mapping, Sequence
 from dataclasses import dataclass, field, replace
 
 import flint
+from flint.utils.flint_exceptions import DomainError
 
 from bracketalg.errors import TooExpensiveError
 from bracketalg.geometry.reductor import (
@@ -181,7 +182,7 @@ def _square_root(poly):
         return None
     try:
         return poly.sqrt()
-    except Exception:  # flint's DomainError: not a perfect square
+    except DomainError:  # not a perfect square
         return None
 
 
@@ -501,7 +502,7 @@ def _modular(
         except _NoInstance as exc:
             why = str(exc)
             continue
-        except Exception:  # flint's DomainError: no square root mod p at this instance
+        except DomainError:  # no square root mod p at this instance
             continue
         pts = {n: tuple(vec[red.index[c]] for c in red.coords[n]) for n in named}
         same = [(x, y) for x, y in itertools.combinations(named, 2) if pts[x] == pts[y]]

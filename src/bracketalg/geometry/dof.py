@@ -29,6 +29,7 @@ from dataclasses import dataclass
 from typing import Any
 
 import flint
+from flint.utils.flint_exceptions import DomainError
 
 from bracketalg.geometry.config import Configuration, Constraint
 
@@ -218,7 +219,7 @@ class Field:
         """A square root of ``x`` in the field, or None."""
         try:
             r = x.sqrt()
-        except Exception:  # flint raises DomainError when there is none
+        except DomainError:  # no square root in the field
             return None
         return r if r * r == x else None
 

@@ -2100,6 +2100,12 @@ def _prove_with_inequalities(problem, tr, seed, trials, exact, t0, angles) -> Pr
         return ProblemResult(name, "refuted", seconds, "exact", (), signs, verdicts)
     base = None
     if not all(r.holds for r in signs) and (implicit or through):
+        try:
+            found = _signs_on_branches(tr, prover, seed, signs, t0)
+        except _Alarm:
+            found = None
+        if found is not None:
+            return found
         # the verdict stays undecided (the other root may be the intended one): no time on
         # the equalities, which could not be refuted either
         note = verdicts + why + "; the equality goals were not checked"
@@ -2122,6 +2128,65 @@ def _prove_with_inequalities(problem, tr, seed, trials, exact, t0, angles) -> Pr
     methods = [weakest[r.method] for r in signs] + ([base.method] if base else [])
     method = max(methods, key=_STRENGTH.__getitem__)
     return ProblemResult(name, "proved", seconds, method, (), goals, note)
+
+
+def _signs_on_branches(tr, prover, seed, signs, t0) -> ProblemResult | None:
+    """All goals on one branch of the quadratic rules (:mod:`bracketalg.geometry.components`):
+    the equalities reduce to zero there and each sign goal has a positive certificate along
+    the branch's (rational) rules, so every goal holds on the real points of that component
+    -- AlphaGeometry's reading, whose diagram is resampled until the goals hold.  None when no
+    branch qualifies (the undecided verdict stands)."""
+    import time
+
+    from bracketalg.errors import TooExpensiveError
+    from bracketalg.geometry.components import branches, instantiate, reduce_on_branch
+    from bracketalg.geometry.goals import goal_polynomials, sign_polynomial
+    from bracketalg.geometry.prove import ProofResult
+    from bracketalg.geometry.reductor import I_UNIT
+    from bracketalg.geometry.signs import SignResult, sign_certificate
+
+    red = prover.reductor
+    points = [o for o in prover.norm.objects if o.kind == "point"]
+    aux = frozenset(o.name for o in points if o.auxiliary or o.name.startswith("_"))
+    named = [o.name for o in points if o.name not in aux]
+    equalities = [g for g in tr.goals if not is_inequality_goal(g)]
+    undecided = [(k, g) for k, (g, r) in enumerate(
+        zip([g for g in tr.goals if is_inequality_goal(g)], signs, strict=True)) if not r.holds]
+    polys = [red.as_poly(q) for g in equalities
+             for q in goal_polynomials(prover.norm, g, red.symbols, red.gens[I_UNIT])]
+    rays = {d: (b, a, c) for d, b, a, c in tr.rays}
+    try:
+        brs = instantiate(red, branches(red, aux), named=named, rays=rays, seed=seed)
+    except TooExpensiveError:
+        return None
+    for br in brs:
+        if br.point is None or not br.real or br.unsplit:
+            continue  # degenerate, no real instance, or roots left quadratic
+        if polys and reduce_on_branch(red, br, polys)[0] != "holds":
+            continue
+        sub = red.on_branch(br.rules, br.point)
+        proved = list(signs)
+        for k, g in undecided:
+            poly, strict = sign_polynomial(g, sub.symbols)
+            try:
+                cert = sign_certificate(sub, poly, seconds=3.0)
+            except TooExpensiveError:
+                break
+            if cert.sign is None or cert.sign < 0 or (cert.sign == 0 and strict):
+                break
+            proved[k] = SignResult(
+                proved[k].goal, "proved", "exact-sign", proved[k].seconds, cert.conditions,
+                f"exact sign certificate on the branch {br.describe()}", seed=seed)
+        else:
+            seconds = time.perf_counter() - t0
+            note = (f"every goal holds on the branch {br.describe()}: the equalities reduce to "
+                    "zero there and the signs have exact certificates along its rules")
+            eq = tuple(ProofResult(str(g), True, "exact", (), seconds, 0.0, seed, None,
+                                   f"reduces to zero on the branch {br.describe()}")
+                       for g in equalities)
+            return ProblemResult(tr.problem.name, "proved", seconds, "exact", (),
+                                 eq + tuple(proved), note)
+    return None
 
 
 def _confirm_in_problem_order(tr, results, seed, trials, exact, t0) -> ProblemResult:
