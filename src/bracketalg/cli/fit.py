@@ -2,14 +2,12 @@
 
 from __future__ import annotations
 
-import io
 import json
-
-import numpy as np
 
 from bracketalg.datasets import read_points
 from bracketalg.evaluators.fitting import METHODS, ImplicitPolynomial, fit_implicit
-from bracketalg.fileio import atomic_write_bytes, atomic_write_json
+from bracketalg.evaluators.plots import plot_fit
+from bracketalg.fileio import atomic_write_json
 
 
 def register(subparsers) -> None:
@@ -46,28 +44,6 @@ def result_json(poly: ImplicitPolynomial, method: str, source: str) -> dict:
     }
 
 
-def plot_png(poly: ImplicitPolynomial, pts: np.ndarray, path: str) -> None:
-    import matplotlib
-
-    matplotlib.use("Agg")
-    import matplotlib.pyplot as plt
-
-    lo, hi = pts.min(axis=0), pts.max(axis=0)
-    margin = 0.25 * (hi - lo).max()
-    bounds = np.stack([lo - margin, hi + margin], axis=1)
-    fig, ax = plt.subplots(figsize=(5, 5))
-    ax.plot(pts[:, 0], pts[:, 1], ".", ms=2, color="0.3", label="data")
-    for k, curve in enumerate(poly.zero_set(bounds)):
-        ax.plot(curve[:, 0], curve[:, 1], "-", color="tab:red", lw=1,
-                label=f"degree-{poly.degree} zero set" if k == 0 else None)
-    ax.set_aspect("equal")
-    ax.legend(loc="best", fontsize=8)
-    buf = io.BytesIO()
-    fig.savefig(buf, format="png", dpi=120)
-    plt.close(fig)
-    atomic_write_bytes(path, buf.getvalue())
-
-
 def run(args) -> int:
     pts = read_points(args.points)
     poly = fit_implicit(pts, args.degree, method=args.method, c=args.c, ridge=args.ridge,
@@ -79,7 +55,7 @@ def run(args) -> int:
         if poly.nvars != 2:
             print("bracketalg fit: --png plots 2D curves only; skipped")
         else:
-            plot_png(poly, pts, args.png)
+            plot_fit(poly, pts, args.png)
     if args.json:
         print(json.dumps(result, indent=1))
     else:

@@ -5,9 +5,10 @@ from __future__ import annotations
 import json
 
 from bracketalg.algebra.linalg import DEFAULT_PRIME
-from bracketalg.fileio import atomic_write_bytes, atomic_write_text
+from bracketalg.fileio import atomic_write_text
 from bracketalg.geometry.config import read_configuration
 from bracketalg.geometry.planner import plan
+from bracketalg.geometry.plots import plot_dependence_graph
 
 
 def register(subparsers) -> None:
@@ -32,7 +33,7 @@ def run(args) -> int:
     if args.dot:
         atomic_write_text(args.dot, result.to_dot())
     if args.png:
-        atomic_write_bytes(args.png, _png(result))
+        plot_dependence_graph(result, args.png)
     if args.json:
         print(json.dumps(result.to_json(), indent=1))
         return 0
@@ -47,44 +48,3 @@ def run(args) -> int:
     print(f"backtracks: {result.backtracks}  seed: {result.seed}")
     return 0
 
-
-def _png(result) -> bytes:
-    """The dependence graph drawn with matplotlib in the paper's style."""
-    import io
-
-    import matplotlib
-
-    matplotlib.use("Agg")
-    import matplotlib.pyplot as plt
-    import networkx as nx
-
-    g = result.graph()
-    depth = {}
-    for n in nx.topological_sort(g):
-        depth[n] = 1 + max((depth[m] for m in g.predecessors(n)), default=-1)
-    for n in g.nodes:
-        g.nodes[n]["layer"] = depth[n]
-    pos = nx.multipartite_layout(g, subset_key="layer", align="horizontal")
-    pos = {n: (x, -y) for n, (x, y) in pos.items()}
-    fig, ax = plt.subplots(figsize=(max(6, len(g) * 0.35), 8))
-    markers = {"point": "o", "line": "D", "plane": "s", "circle": "h", "sphere": "8"}
-    greys = {0: "white", 1: "lightgrey", 2: "grey", 3: "darkgrey"}
-    for kind, marker in markers.items():
-        nodes = [n for n, d in g.nodes(data=True) if d["kind"] == kind]
-        if nodes:
-            nx.draw_networkx_nodes(
-                g,
-                pos,
-                nodelist=nodes,
-                node_shape=marker,
-                ax=ax,
-                edgecolors="black",
-                node_color=[greys.get(g.nodes[n]["dof"], "dimgrey") for n in nodes],
-            )
-    nx.draw_networkx_edges(g, pos, ax=ax, arrows=True)
-    nx.draw_networkx_labels(g, pos, ax=ax, font_size=7)
-    ax.set_axis_off()
-    buf = io.BytesIO()
-    fig.savefig(buf, format="png", dpi=100, bbox_inches="tight")
-    plt.close(fig)
-    return buf.getvalue()
