@@ -46,11 +46,15 @@ CLASSIFIERS = (("ellipsoid", "ellipsoid", 1), ("mahalanobis", "mahalanobis", 1),
                ("knn", "knn", 1), ("knn5", "knn", 5))
 
 
-def run_queries(index, database, labels, queries, classifiers=CLASSIFIERS):
-    """Top-1 accuracy of our classifiers (name, classifier, k) and of the peers (nearest
-    database shape)."""
-    hits = {name: 0 for name, _, _ in classifiers}
-    seconds = []
+def run_queries(index, database, labels, queries, classifiers=CLASSIFIERS, group="affine",
+                shortlist=40, refine=8, verify_with=("ellipsoid", 1)):
+    """Top-1 accuracy of the two-stage decision (``verified``: invariant shortlist of
+    ``shortlist`` shapes by ``verify_with``, of which the ``refine`` best aligned by the
+    rotation search are screened by ICP, then the registration distance over ``group``), of the
+    invariant-space classifiers alone (name, classifier, k), of the shortlist's recall, and of
+    the peers (nearest database shape); the time is that of the two-stage decision."""
+    hits = {"verified": 0, "recall": 0} | {name: 0 for name, _, _ in classifiers}
+    seconds, margins = [], []
     if cv2 is not None:
         hits.update(hu=0, matchShapes=0)
         hu_db = np.array([hu_vector(p) for p in database])
@@ -58,10 +62,14 @@ def run_queries(index, database, labels, queries, classifiers=CLASSIFIERS):
     for label, pts in queries:
         t0 = time.perf_counter()
         feats = index.featurize(pts, check_simple=False)
-        first, c0, k0 = classifiers[0]
-        scores = {first: index.scores(feats, c0, k0)[0]}
-        seconds.append(time.perf_counter() - t0)  # one query: fit, features, one classifier
-        scores.update({name: index.scores(feats, c, k)[0] for name, c, k in classifiers[1:]})
+        decision = index.verify(pts, feats, *verify_with, shortlist=shortlist, refine=refine,
+                                group=group)
+        seconds.append(time.perf_counter() - t0)  # one query: fits, features, both stages
+        hits["verified"] += decision.label == label
+        margins.append(decision.margin)
+        cand = index.shortlist(feats, *verify_with, shortlist)
+        hits["recall"] += label in {index.classes[int(index.shape_class[c])] for c in cand}
+        scores = {name: index.scores(feats, c, k)[0] for name, c, k in classifiers}
         for name in scores:
             hits[name] += index.classes[int(np.argmin(scores[name]))] == label
         if cv2 is not None:
@@ -71,6 +79,8 @@ def run_queries(index, database, labels, queries, classifiers=CLASSIFIERS):
             hits["matchShapes"] += labels[int(np.argmin(d))] == label
     out = {k: round(v / len(queries), 3) for k, v in hits.items()}
     out["ms_per_query"] = round(1e3 * float(np.median(seconds)), 2)
+    out["ms_per_query_p90"] = round(1e3 * float(np.quantile(seconds, 0.9)), 2)
+    out["median_margin"] = round(float(np.median(margins)), 4)
     return out
 
 
@@ -96,6 +106,14 @@ def main(argv=None) -> int:
     ap.add_argument("--fonts", type=int, default=None, help="use only the first N fonts")
     ap.add_argument("--animal-train", type=int, default=30)
     ap.add_argument("--animal-test", type=int, default=10)
+    ap.add_argument("--shortlist", type=int, default=40,
+                    help="glyphs: shapes passed to registration per query (default 40)")
+    ap.add_argument("--refine", type=int, default=8,
+                    help="glyphs: of which screened by ICP (default 8)")
+    ap.add_argument("--animal-shortlist", type=int, default=300,
+                    help="Animal-MNIST: training shapes passed to registration (default 300)")
+    ap.add_argument("--animal-refine", type=int, default=12,
+                    help="Animal-MNIST: of which screened by ICP (default 12)")
     ap.add_argument("--json", help="also write the results to this file")
     args = ap.parse_args(argv)
     rng = np.random.default_rng(args.seed)
@@ -113,12 +131,16 @@ def main(argv=None) -> int:
     database = [shapes[k] for k in labels]
     for missing in (0.0, 0.05, 0.10):
         q = glyph_queries(shapes, args.queries, rng, affine=False, missing=missing)
+        # the query group is the similarity group: registration over it
         results["glyphs"][f"similarity_missing_{missing:.2f}"] = run_queries(
-            index, database, labels, q)
+            index, database, labels, q, group="similarity", shortlist=args.shortlist,
+            refine=args.refine)
         print("glyphs, similarity, missing", missing, results["glyphs"]
               [f"similarity_missing_{missing:.2f}"], flush=True)
     q = glyph_queries(shapes, args.queries, rng, affine=True, missing=0.05)
-    results["glyphs"]["affine_missing_0.05"] = run_queries(index, database, labels, q)
+    results["glyphs"]["affine_missing_0.05"] = run_queries(
+        index, database, labels, q, group="affine", shortlist=args.shortlist,
+        refine=args.refine)
     print("glyphs, affine, missing 0.05", results["glyphs"]["affine_missing_0.05"], flush=True)
 
     try:
@@ -144,7 +166,9 @@ def main(argv=None) -> int:
             A, t = random_similarity(1, rng, scale=(1.0, 1.0))
             queries.append((c, p @ A[0].T + t[0]))
         # peers: nearest training silhouette
-        res = run_queries(aindex, [p for _, p in train], [c for c, _ in train], queries)
+        res = run_queries(aindex, [p for _, p in train], [c for c, _ in train], queries,
+                          group="similarity", shortlist=args.animal_shortlist,
+                          refine=args.animal_refine, verify_with=("knn", 1))
         res.update(train=len(train), test=len(test), build_s=round(build_s, 1))
         results["animal_mnist"] = res
         print("animal-mnist, rotated", res, flush=True)

@@ -12,12 +12,16 @@ from bracketalg.evaluators.recognize import (
     CLASSIFIERS,
     DEFAULT_CATALOGS,
     DEFAULT_DROP,
+    DEFAULT_REFINE,
+    DEFAULT_SHORTLIST,
+    GROUPS,
     ShapeIndex,
     affine_queries,
     confusion_matrix,
     dataset_shapes,
     directory_shapes,
 )
+from bracketalg.parallel import make_executor
 
 DATASETS = ("glyphs", "horse", "animal-mnist")
 
@@ -47,6 +51,16 @@ def register(subparsers) -> None:
     b.add_argument("--seed", type=int, default=0)
     b.add_argument("--no-close", action="store_true",
                    help="do not close open contours by their chord before fitting")
+    b.add_argument("--group", choices=GROUPS, default="affine",
+                   help="default group of the registration stage (default affine)")
+    b.add_argument("--shortlist", type=int, default=DEFAULT_SHORTLIST,
+                   help="default number of shapes verified by registration per query "
+                   f"(default {DEFAULT_SHORTLIST}; 0: invariants only)")
+    b.add_argument("--refine", type=int, default=DEFAULT_REFINE,
+                   help="default number of shortlisted shapes refined by ICP (default "
+                   f"{DEFAULT_REFINE})")
+    b.add_argument("--workers", type=int, default=1,
+                   help="worker processes fitting the shapes (default 1)")
     b.add_argument("--fonts", help="glyphs: comma-separated font names")
     b.add_argument("--per-class", type=int, default=10, help="animal-mnist: images per class")
     b.set_defaults(func=run)
@@ -55,15 +69,24 @@ def register(subparsers) -> None:
     q.add_argument("index")
     q.add_argument("points", help="CSV contour, one x,y per line")
     q.add_argument("--classifier", choices=CLASSIFIERS, default="ellipsoid")
-    q.add_argument("-k", type=int, default=1, help="neighbours for knn")
+    q.add_argument("-k", type=int, default=1,
+                   help="neighbours for knn; registration: distances averaged per class")
+    q.add_argument("--group", choices=GROUPS, help="registration group (default: the index's)")
+    q.add_argument("--shortlist", type=int,
+                   help="shapes passed to registration (default: the index's; 0: none)")
+    q.add_argument("--refine", type=int,
+                   help="shortlisted shapes refined by ICP (default: the index's)")
     q.add_argument("--top", type=int, default=5, help="classes listed (default 5)")
     q.add_argument("--json", action="store_true")
     q.set_defaults(func=run)
 
-    g = sub.add_parser("plot", help="draw the invariant space, the fits or a confusion matrix")
+    g = sub.add_parser("plot", help="draw the invariant space, the fits, a confusion matrix or "
+                       "a query's registration")
     g.add_argument("index")
     g.add_argument("-o", "--output", required=True, help="PNG file")
-    g.add_argument("--kind", choices=("scatter", "zero-sets", "confusion"), default="scatter")
+    g.add_argument("--kind", choices=("scatter", "zero-sets", "confusion", "registration"),
+                   default="scatter")
+    g.add_argument("--points", help="registration: the query contour (CSV)")
     g.add_argument("--features", default="0,1", help="scatter: two feature columns")
     g.add_argument("--classes", help="comma-separated classes to draw (default: the first 12)")
     g.add_argument("--classifier", choices=CLASSIFIERS, default="ellipsoid")
@@ -85,9 +108,14 @@ def _build(args) -> int:
         shapes = dataset_shapes(args.dataset, fonts=fonts, per_class=args.per_class)
     else:
         shapes = directory_shapes(args.directory)
-    index = ShapeIndex.build(shapes, args.catalog or DEFAULT_CATALOGS, method=args.method,
-                             augment=args.augment, drop=args.drop, seed=args.seed,
-                             close=not args.no_close)
+    if args.workers < 1:
+        raise InputError(f"--workers must be at least 1, got {args.workers}")
+    with make_executor("processes", args.workers) as executor:
+        index = ShapeIndex.build(shapes, args.catalog or DEFAULT_CATALOGS, method=args.method,
+                                 augment=args.augment, drop=args.drop, seed=args.seed,
+                                 close=not args.no_close, group=args.group,
+                                 shortlist=args.shortlist, refine=args.refine,
+                                 executor=executor)
     path = index.save(args.output)
     print(f"indexed {len(index.points)} shapes in {len(index.classes)} classes "
           f"({len(index.features)} samples, {index.features.shape[1]} features) -> {path}")
@@ -96,7 +124,8 @@ def _build(args) -> int:
 
 def _query(args) -> int:
     index = ShapeIndex.load(args.index)
-    decision = index.classify(read_points(args.points), args.classifier, args.k)
+    decision = index.classify(read_points(args.points), args.classifier, args.k,
+                              shortlist=args.shortlist, refine=args.refine, group=args.group)
     ranked = sorted(decision.scores.items(), key=lambda kv: kv[1])[: max(args.top, 1)]
     if args.json:
         out = decision.to_json_dict()
@@ -104,8 +133,10 @@ def _query(args) -> int:
                    scores=dict(ranked))
         print(json.dumps(out, indent=1))
     else:
+        stage = (args.classifier if decision.stage == "invariants"
+                 else f"registration after {args.classifier}")
         print(f"{decision.label}  (score {decision.score:.4g}, margin {decision.margin:.4g}, "
-              f"{args.classifier})")
+              f"{stage})")
         for name, score in ranked:
             print(f"  {score:12.4g}  {name}")
     return 0
@@ -130,6 +161,12 @@ def _plot(args) -> int:
             wanted = {index.classes.index(c) for c in classes if c in index.classes}
             shapes = [k for k, c in enumerate(index.shape_class) if c in wanted]
         path = plots.plot_zero_sets(index, args.output, shapes)
+    elif args.kind == "registration":
+        if not args.points:
+            raise InputError("--kind registration needs --points QUERY.csv")
+        pts = read_points(args.points)
+        decision = index.classify(pts, args.classifier)
+        path = plots.plot_registration(index, pts, decision, args.output)
     else:
         queries = affine_queries(index, args.queries, seed=args.seed, drop=args.missing)
         M = confusion_matrix(index, queries, args.classifier)

@@ -4,7 +4,6 @@ confusion matrix."""
 
 from __future__ import annotations
 
-import io
 import os
 from collections.abc import Sequence
 from pathlib import Path
@@ -13,23 +12,7 @@ import numpy as np
 
 from bracketalg.errors import InputError
 from bracketalg.evaluators.recognize import class_ellipsoid
-from bracketalg.fileio import atomic_write_bytes
-
-
-def _figure(*args, **kwargs):
-    import matplotlib
-
-    matplotlib.use("Agg")  # files only: never open a window
-    import matplotlib.pyplot as plt
-
-    return plt, plt.figure(*args, **kwargs)
-
-
-def _save(plt, fig, path: str | os.PathLike) -> Path:
-    buf = io.BytesIO()
-    fig.savefig(buf, format="png", dpi=110, bbox_inches="tight")
-    plt.close(fig)
-    return atomic_write_bytes(path, buf.getvalue())
+from bracketalg.pictures import new_figure, save_png
 
 
 def _pick(index, classes: Sequence[str] | None, limit: int) -> list[int]:
@@ -51,7 +34,7 @@ def plot_invariant_space(index, path: str | os.PathLike, features: tuple[int, in
     if not (0 <= i < D and 0 <= j < D and i != j):
         raise InputError(f"features must be two distinct columns in 0..{D - 1}")
     picked = _pick(index, classes, limit)
-    plt, fig = _figure(figsize=(6.5, 5.5))
+    plt, fig = new_figure(figsize=(6.5, 5.5))
     ax = fig.add_subplot()
     cmap = plt.get_cmap("tab20")
     names = index.feature_names
@@ -70,7 +53,7 @@ def plot_invariant_space(index, path: str | os.PathLike, features: tuple[int, in
     ax.set_ylabel(names[j])
     ax.set_title("absolute affine invariants under random affine maps")
     ax.legend(fontsize=7, markerscale=2, loc="best", ncol=2)
-    return _save(plt, fig, path)
+    return save_png(plt, fig, path)
 
 
 def plot_zero_sets(index, path: str | os.PathLike, shapes: Sequence[int] | None = None,
@@ -81,7 +64,7 @@ def plot_zero_sets(index, path: str | os.PathLike, shapes: Sequence[int] | None 
         raise InputError(f"shapes must be indices in 0..{len(index.points) - 1}")
     cols = min(4, len(picked))
     rows = -(-len(picked) // cols)
-    plt, fig = _figure(figsize=(3 * cols, 3 * rows))
+    plt, fig = new_figure(figsize=(3 * cols, 3 * rows))
     for n, k in enumerate(picked):
         ax = fig.add_subplot(rows, cols, n + 1)
         pts = index.points[k]
@@ -100,7 +83,7 @@ def plot_zero_sets(index, path: str | os.PathLike, shapes: Sequence[int] | None 
         ax.set_title(index.classes[int(index.shape_class[k])], fontsize=8)
     fig.suptitle(f"degree-{index.base_polynomial(picked[0]).degree} fits "
                  f"({index.settings.get('method', '')})")
-    return _save(plt, fig, path)
+    return save_png(plt, fig, path)
 
 
 def plot_confusion(matrix, classes: Sequence[str], path: str | os.PathLike,
@@ -111,7 +94,7 @@ def plot_confusion(matrix, classes: Sequence[str], path: str | os.PathLike,
         raise InputError(f"a confusion matrix of {len(classes)} classes is square, got {M.shape}")
     R = M / np.maximum(M.sum(axis=1, keepdims=True), 1)
     size = min(14, 2 + 0.3 * len(classes))
-    plt, fig = _figure(figsize=(size, size * 0.9))
+    plt, fig = new_figure(figsize=(size, size * 0.9))
     ax = fig.add_subplot()
     im = ax.imshow(R, cmap="Blues", vmin=0, vmax=1)
     if len(classes) <= 40:
@@ -122,4 +105,52 @@ def plot_confusion(matrix, classes: Sequence[str], path: str | os.PathLike,
     acc = np.trace(M) / max(M.sum(), 1)
     ax.set_title(f"{title} (accuracy {acc:.3f}, {int(M.sum())} queries)")
     fig.colorbar(im, ax=ax, fraction=0.046)
-    return _save(plt, fig, path)
+    return save_png(plt, fig, path)
+
+
+def plot_registration(index, points, decision, path: str | os.PathLike, limit: int = 4) -> Path:
+    """The query registered onto each of the (up to ``limit``) best-scored shortlisted shapes
+    of a registration-stage ``decision``: model contour (grey) and mapped query (red), with the
+    registration distance."""
+    from bracketalg.evaluators.recognize import register
+
+    if decision.stage != "registration":
+        raise InputError("a registration picture needs a decision of the registration stage")
+    best = sorted(decision.scores.items(), key=lambda kv: kv[1])[:limit]
+    names = [c for c, _ in best]
+    shapes = [k for k, c in enumerate(index.shape_class) if index.classes[int(c)] in names]
+    group = index.settings.get("group", "affine")
+    regs = sorted(register(points, index.models(group), shapes), key=lambda r: r.distance)
+    regs = regs[:limit]
+    plt, fig = new_figure(figsize=(3.2 * len(regs), 3.4))
+    for n, r in enumerate(regs):
+        ax = fig.add_subplot(1, len(regs), n + 1)
+        model = index.points[r.model]
+        ax.plot(*np.vstack([model, model[:1]]).T, color="0.6", lw=2.5)
+        ax.plot(*r.apply(points).T, ".", ms=2, color="C3")
+        ax.set_aspect("equal")
+        ax.set_xticks([])
+        ax.set_yticks([])
+        ax.set_title(f"{index.classes[int(index.shape_class[r.model])]}\n"
+                     f"distance {r.distance:.3g}", fontsize=8)
+    fig.suptitle(f"query registered onto the best shapes ({group})")
+    return save_png(plt, fig, path)
+
+
+def plot_fit(poly, points: np.ndarray, path: str | os.PathLike) -> Path:
+    """A fitted 2D implicit polynomial's zero set (red) over its data points (grey)."""
+    pts = np.asarray(points, dtype=float)
+    if poly.nvars != 2 or pts.ndim != 2 or pts.shape[1] != 2:
+        raise InputError("plot_fit draws 2D curves only")
+    lo, hi = pts.min(axis=0), pts.max(axis=0)
+    margin = 0.25 * (hi - lo).max()
+    bounds = np.stack([lo - margin, hi + margin], axis=1)
+    plt, fig = new_figure(figsize=(5, 5))
+    ax = fig.add_subplot()
+    ax.plot(pts[:, 0], pts[:, 1], ".", ms=2, color="0.3", label="data")
+    for k, curve in enumerate(poly.zero_set(bounds)):
+        ax.plot(curve[:, 0], curve[:, 1], "-", color="tab:red", lw=1,
+                label=f"degree-{poly.degree} zero set" if k == 0 else None)
+    ax.set_aspect("equal")
+    ax.legend(loc="best", fontsize=8)
+    return save_png(plt, fig, path, dpi=120)

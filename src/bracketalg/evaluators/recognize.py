@@ -1,4 +1,5 @@
-"""Shape recognition in invariant space (Civi's thesis, sections 3.3-3.4).
+"""Shape recognition in invariant space (Civi's thesis, sections 3.3-3.4), verified by
+registration.
 
 A shape (an ordered 2D contour; an open one is first closed by its chord, see
 :func:`close_gap`) is fitted by implicit polynomials of the degrees of the chosen catalogs;
@@ -6,7 +7,10 @@ the catalogs' relative affine invariants ``I_k`` are evaluated by the generated 
 turned into *absolute* features; each shape of the database becomes a cloud in
 feature space under random affine maps (the thesis' SVD parametrisation), and a query is
 classified by Mahalanobis distance to each cloud, by each cloud's minimum-volume enclosing
-ellipsoid (Khachiyan's algorithm, section 3.4), or by nearest neighbours.
+ellipsoid (Khachiyan's algorithm, section 3.4), or by nearest neighbours.  That lookup is the
+fast *shortlist* stage: the best shapes are then registered onto the query (:func:`register`:
+moment normalisation, a rotation search and robust two-sided point-to-line ICP over the
+similarity or affine group), and the registration distance decides.
 
 Features.  A relative invariant of degree ``d`` and weight ``w`` satisfies
 ``I(λ f∘g) = λ^d det(g)^(-w) I(f)``; with ``L = log|I|`` the vector of log-magnitudes, the
@@ -19,11 +23,12 @@ an odd weight the sign of ``I_k`` also records orientation, which random affine 
 ``det > 0`` keep).
 
 Index files (``.npz``, read with ``allow_pickle=False``): arrays ``features`` (N, D),
-``sample_class`` (N,), ``classes`` (K,) unicode, ``shape_class`` (S,), ``polynomials`` (S, M)
-(the top-degree fit of each contour, for pictures), ``points`` (P, 2) with ``point_offsets``
-(S+1,), and ``meta``, one JSON string with
-``schema`` (:data:`SCHEMA`), the fit settings, the augmentation settings and seed, the feature
-names and the embedded catalogs.
+``sample_class`` (N,), ``sample_shape`` (N,), ``classes`` (K,) unicode, ``shape_class`` (S,),
+``polynomials`` (S, M) (the top-degree fit of each contour, for pictures), ``points`` (P, 2)
+with ``point_offsets`` (S+1,) (the model contours of the registration stage), and ``meta``,
+one JSON string with ``schema`` (:data:`SCHEMA`), the fit settings, the augmentation settings
+and seed, the registration defaults (``group``, ``shortlist``), the feature names and the
+embedded catalogs.
 """
 
 from __future__ import annotations
@@ -33,7 +38,7 @@ import os
 import zipfile
 from collections.abc import Mapping, Sequence
 from dataclasses import dataclass, field
-from functools import cached_property, partial
+from functools import cached_property, lru_cache, partial
 from pathlib import Path
 from typing import Any
 
@@ -45,17 +50,21 @@ from bracketalg.evaluators.fitting import (
     ImplicitPolynomial,
     _segment_intersections,
     as_points,
+    contour_is_closed,
     fit_implicit,
 )
 from bracketalg.fileio import atomic_write_bytes
 from bracketalg.invariants.catalog import Catalog, catalog_from_json, read_catalog
 
-SCHEMA = "bracketalg.shape-index/1"
+SCHEMA = "bracketalg.shape-index/2"
 CLASSIFIERS = ("mahalanobis", "ellipsoid", "knn")
 CATALOG_DIR = Path(__file__).resolve().parents[3] / "catalogs"
-DEFAULT_CATALOGS = ("ternary4_affine.json", "ternary3_affine.json")
+DEFAULT_CATALOGS = ("ternary4_affine.json",)  # a cubic fit as well adds cost, not recall
+DEFAULT_SHORTLIST = 40  # shapes passed from the invariant stage to registration per query
+DEFAULT_REFINE = 8  # of which the best aligned by the rotation search are screened by ICP
 DEFAULT_DROP = 0.1  # augmented images lose up to this fraction of the boundary (occlusion)
 FEATURE_CLIP = 1e6  # |feature| cap: a vanishing normaliser must not produce inf
+FIT_POINTS = 200  # contour points fitted, evenly spread (a fit costs in proportion to them)
 
 
 # --- random affine maps -----------------------------------------------------------------------
@@ -256,24 +265,456 @@ def class_ellipsoid(points, floor: float, tol: float = 1e-4) -> tuple[np.ndarray
 @dataclass(frozen=True)
 class Decision:
     """A classification: the best class, its score (smaller is closer), the margin (second best
-    score minus best) and every class' score."""
+    score minus best) and the scores of the classes compared.
+
+    ``stage`` is ``"invariants"`` (every class, scored in invariant space) or
+    ``"registration"`` (the shortlisted classes, scored by the registration distance); then
+    ``registration`` is the best one (query -> that shape) and ``shape`` its index."""
 
     label: str
     score: float
     margin: float
     scores: dict[str, float] = field(repr=False)
+    stage: str = "invariants"
+    registration: Registration | None = field(default=None, repr=False)
 
     def to_json_dict(self) -> dict[str, Any]:
-        return {"label": self.label, "score": self.score, "margin": self.margin,
-                "scores": self.scores}
+        out = {"label": self.label, "score": self.score,  # no second class: margin None
+               "margin": self.margin if np.isfinite(self.margin) else None,
+               "stage": self.stage, "scores": self.scores}
+        if self.registration is not None:
+            r = self.registration
+            out["registration"] = {"shape": r.model, "linear": r.linear.tolist(),
+                                   "translation": r.translation.tolist(),
+                                   "distance": r.distance}
+        return out
 
 
-def _decision(classes: Sequence[str], scores: np.ndarray) -> Decision:
+def _decision(classes: Sequence[str], scores: np.ndarray, **extra) -> Decision:
     order = np.argsort(scores, kind="stable")
     best = float(scores[order[0]])
     second = float(scores[order[1]]) if len(order) > 1 else float("inf")
     return Decision(classes[order[0]], best, second - best,
-                    {c: float(s) for c, s in zip(classes, scores, strict=True)})
+                    {c: float(s) for c, s in zip(classes, scores, strict=True)}, **extra)
+
+
+# --- verification by registration -------------------------------------------------------------
+
+GROUPS = ("affine", "similarity")
+VERIFY_ANGLES = 36  # initial rotations tried in the normalised frames (10 degree steps)
+VERIFY_SEARCH_POINTS = 16  # query points scored by the rotation search
+VERIFY_STARTS = 2  # of which the best, and the best at least 40 degrees away, are refined
+VERIFY_POINTS = 64  # query points used by the ICP iterations (half of them while screening)
+VERIFY_MODEL_POINTS = 64  # model points matched back to the query (the two-sided fit)
+VERIFY_SCREEN = 2  # ICP steps on every refined candidate and start, on half the points
+VERIFY_FINAL = 3  # candidates, the best after screening, carried on to the full ICP
+VERIFY_ITERATIONS = 6  # two-sided ICP (Gauss-Newton) steps at most on those
+VERIFY_TOL = 1e-7  # an ICP step changing no map parameter by more than this is the last
+VERIFY_TRIM = 0.9  # fraction of query->model pairs kept (outliers, noise)
+VERIFY_COVERAGE = 0.8  # fraction of model->query pairs kept (a query may miss a boundary arc)
+GRID = 128  # nearest-vertex grid per model (cells per side)
+QUERY_GRID = 64  # the same for the query (model points matched back to it)
+QUERY_POINTS = 200  # query points registered, evenly spread (its polyline and distance)
+WINDOW = 2  # segments searched on each side of the grid's vertex
+
+
+def polygon_moments(points) -> tuple[np.ndarray, np.ndarray]:
+    """Centroid ``c`` and second central moments ``S = (1/A) ∫ (x - c)(x - c)^T dA`` of the
+    region bounded by the closed polygon through ``points`` (Green's theorem).
+
+    Region moments are affine covariant: the polygon of ``g(P) = A P + t`` has centroid
+    ``A c + t`` and moments ``A S A^T``.  Raises :class:`InputError` for a polygon of zero area.
+    """
+    P = np.asarray(points, dtype=float)
+    P = P - P.mean(axis=0)  # conditioning
+    x, y = P[:, 0], P[:, 1]
+    xn, yn = np.roll(x, -1), np.roll(y, -1)
+    cross = x * yn - xn * y
+    area = cross.sum() / 2
+    if not abs(area) > 1e-12 * max(float(np.sum(P**2)), 1e-300):
+        raise InputError("a contour of (numerically) zero area has no affine frame")
+    cx = np.sum((x + xn) * cross) / (6 * area)
+    cy = np.sum((y + yn) * cross) / (6 * area)
+    ixx = np.sum((x * x + x * xn + xn * xn) * cross) / (12 * area)
+    iyy = np.sum((y * y + y * yn + yn * yn) * cross) / (12 * area)
+    ixy = np.sum((x * yn + 2 * x * y + 2 * xn * yn + xn * y) * cross) / (24 * area)
+    S = np.array([[ixx - cx * cx, ixy - cx * cy], [ixy - cx * cy, iyy - cy * cy]])
+    return np.array([cx, cy]) + np.asarray(points, dtype=float).mean(axis=0), S
+
+
+def normalising_map(points, group: str = "affine") -> tuple[np.ndarray, np.ndarray]:
+    """``(L, c)`` with ``x -> L (x - c)`` taking the region of a contour (closed by its chord) to
+    centroid 0 and moments ``I`` (``affine``: ``L = S^(-1/2)``) or ``I/2`` on average
+    (``similarity``: ``L = (tr S / 2)^(-1/2) I``).
+
+    For ``g(x) = A x + t`` in the group (``det A > 0``), ``L_g A L^-1`` is a rotation: frames of
+    congruent contours differ by a rotation only, up to the effect of a missing arc."""
+    if group not in GROUPS:
+        raise InputError(f"unknown registration group {group!r}; expected one of {GROUPS}")
+    c, S = polygon_moments(close_gap(points))
+    w, V = np.linalg.eigh(S)
+    if not w.min() > 1e-12 * max(w.max(), 1e-300):
+        raise InputError("a contour with degenerate second moments has no affine frame")
+    if group == "affine":
+        return (V / np.sqrt(w)) @ V.T, c
+    return np.eye(2) / np.sqrt(w.mean()), c
+
+
+@dataclass(frozen=True, eq=False)
+class Registration:
+    """A registration of a query contour onto model ``model``: ``x -> linear x + translation``
+    maps the query into the model's coordinates, and ``distance`` is the registration distance
+    of :func:`register` (query -> model, with the model's coverage checked), measured in the
+    model's normalised frame (:func:`normalising_map`), so that it is invariant under the
+    group."""
+
+    model: int
+    linear: np.ndarray
+    translation: np.ndarray
+    distance: float
+
+    def apply(self, points) -> np.ndarray:
+        return np.asarray(points, dtype=float) @ self.linear.T + self.translation
+
+
+@dataclass(frozen=True, eq=False)
+class ModelSet:
+    """Contours prepared for registration in one group: each in its normalised frame, as a
+    polyline (closed unless ``open`` names it) with a grid of nearest vertices, for closest
+    points on many contours at once (:meth:`nearest`)."""
+
+    group: str
+    contours: tuple[np.ndarray, ...]
+    open: frozenset[int] = frozenset()
+    grid: int = GRID
+
+    @cached_property
+    def frames(self) -> tuple[np.ndarray, np.ndarray]:
+        pairs = [normalising_map(p, self.group) for p in self.contours]
+        return np.array([L for L, _ in pairs]), np.array([c for _, c in pairs])
+
+    @cached_property
+    def normalised(self) -> tuple[np.ndarray, ...]:
+        L, c = self.frames
+        return tuple((p - c[k]) @ L[k].T for k, p in enumerate(self.contours))
+
+    @cached_property
+    def _flat(self) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
+        """All normalised vertices ``V`` (P, 2) with their segments ``V[next] - V`` and squared
+        lengths, and per vertex the global indices of the segments ``-WINDOW .. WINDOW - 1``
+        steps along its (closed) contour (P, 2 WINDOW)."""
+        sizes = np.array([len(p) for p in self.normalised])
+        off = np.concatenate([[0], np.cumsum(sizes)])
+        owner = np.repeat(np.arange(len(sizes)), sizes)
+        local = np.arange(off[-1]) - off[owner]
+        steps = np.arange(-WINDOW, WINDOW + 1)
+        window = off[owner][:, None] + (local[:, None] + steps) % sizes[owner][:, None]
+        V = np.vstack(self.normalised)
+        seg = V[off[owner] + (local + 1) % sizes[owner]] - V
+        for k in self.open:  # no closing segment: the last one shrinks to its vertex
+            seg[off[k + 1] - 1] = 0.0
+        return V, seg, np.maximum((seg**2).sum(1), 1e-300), np.ascontiguousarray(window[:, :-1])
+
+    @cached_property
+    def grids(self) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        """Per model: origin (S, 2), cell size (S,) and the global index of a vertex nearest
+        each cell (S, grid, grid), by the Euclidean distance transform of the rasterised
+        vertices (exact up to the rasterisation, which the segment window of
+        :meth:`nearest` absorbs)."""
+        from scipy.ndimage import distance_transform_edt
+
+        off = np.concatenate([[0], np.cumsum([len(p) for p in self.normalised])])
+        origins, steps, cells = [], [], []
+        for k, p in enumerate(self.normalised):
+            r = 1.25 * float(np.abs(p).max())
+            step = 2 * r / self.grid
+            ij = np.clip(np.floor((p + r) / step).astype(int), 0, self.grid - 1)
+            owner = np.full((self.grid, self.grid), -1, dtype=np.int64)
+            owner[ij[:, 0], ij[:, 1]] = np.arange(len(p))
+            _, (ii, jj) = distance_transform_edt(owner < 0, return_indices=True)
+            cells.append((owner[ii, jj] + off[k]).astype(np.int32))
+            origins.append((-r, -r))
+            steps.append(step)
+        return np.array(origins, dtype=float), np.array(steps), np.array(cells)
+
+    @cached_property
+    def subsets(self) -> np.ndarray:
+        """``VERIFY_MODEL_POINTS`` vertices per model, evenly spread along it (S, m, 2)."""
+        return np.array([p[_spread(len(p), VERIFY_MODEL_POINTS)] for p in self.normalised])
+
+    def grid_vertex(self, X: np.ndarray, models: np.ndarray) -> np.ndarray:
+        """The grid's vertex (global index) for points ``X`` (B, n, 2) of ``models`` (B,)."""
+        origin, step, cells = self.grids
+        ij = np.floor((X - origin[models][:, None]) / step[models][:, None, None]).astype(int)
+        np.clip(ij, 0, self.grid - 1, out=ij)
+        return cells[models[:, None], ij[..., 0], ij[..., 1]]
+
+    def nearest(self, X: np.ndarray, models: np.ndarray, normals: bool = False) -> tuple:
+        """Closest points to ``X`` (B, n, 2) on the polylines of ``models`` (B,), searched on
+        the ``2 WINDOW`` segments around the grid's vertex.  Returns distances (B, n) and
+        points (B, n, 2), and with ``normals`` the unit normals of their segments (B, n, 2).
+        Runs the numba kernel where numba is installed, else the numpy one."""
+        return self._nearest(X, models, _numba_nearest())[: 3 if normals else 2]
+
+    def _nearest(self, X, models, kernel) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        V, seg, seg2, window = self._flat
+        origin, step, cells = self.grids
+        args = (np.ascontiguousarray(X, dtype=float),
+                np.ascontiguousarray(models, dtype=np.int64), origin, step, cells, V, seg, seg2,
+                window)
+        return (kernel or _nearest_numpy)(*args)
+
+
+def _nearest_numpy(X, models, origin, step, cells, V, seg, seg2, window):
+    """:meth:`ModelSet.nearest` in numpy: distances, closest points and segment normals."""
+    ij = np.floor((X - origin[models][:, None]) / step[models][:, None, None]).astype(np.int64)
+    np.clip(ij, 0, cells.shape[1] - 1, out=ij)
+    w = window[cells[models[:, None], ij[..., 0], ij[..., 1]]]  # (B, n, 2 WINDOW) segments
+    a, ab = V[w], seg[w]
+    Y = X[..., None, :] - a
+    s = np.clip((Y[..., 0] * ab[..., 0] + Y[..., 1] * ab[..., 1]) / seg2[w], 0.0, 1.0)
+    E = Y - s[..., None] * ab
+    d2 = E[..., 0] ** 2 + E[..., 1] ** 2
+    j = np.argmin(d2, axis=-1)[..., None]
+    C = np.take_along_axis(a + s[..., None] * ab, j[..., None], -2)[..., 0, :]
+    t = np.take_along_axis(ab, j[..., None], -2)[..., 0, :]
+    n = np.stack([-t[..., 1], t[..., 0]], -1)
+    n /= np.maximum(np.linalg.norm(n, axis=-1, keepdims=True), 1e-300)
+    return np.sqrt(np.take_along_axis(d2, j, -1)[..., 0]), C, n
+
+
+def _numba_kernels():
+    """The module of numba kernels, or None where numba is not installed."""
+    try:
+        from bracketalg.evaluators import _recognize_kernels
+    except ImportError:
+        return None
+    return _recognize_kernels
+
+
+@lru_cache(maxsize=1)
+def _numba_nearest():
+    """:func:`_nearest_numpy` compiled by numba (cached on disk), or None without numba."""
+    kernels = _numba_kernels()
+    return None if kernels is None else kernels.nearest
+
+
+def _trimmed_mean_square(d: np.ndarray, trim: float) -> np.ndarray:
+    """Mean of the ``trim`` fraction of smallest squares along the last axis."""
+    keep = max(1, int(np.ceil(trim * d.shape[-1])))
+    return np.partition(d**2, keep - 1, axis=-1)[..., :keep].mean(axis=-1)
+
+
+def fit_maps_to_lines(P: np.ndarray, C: np.ndarray, N: np.ndarray, weights: np.ndarray,
+                      group: str, M0: np.ndarray, t0: np.ndarray, damping: float = 1e-6
+                      ) -> tuple[np.ndarray, np.ndarray]:
+    """Weighted least-squares maps ``x -> M x + t`` putting ``P[b, i]`` on the lines through
+    ``C[b, i]`` with unit normals ``N[b, i]`` (point-to-line ICP, a Gauss-Newton step for the
+    distance to a curve): minimise ``Σ w (N·(M P + t - C))^2 + μ |β - β0|^2`` over the group's
+    parameters ``β`` (``affine``: M and t; ``similarity``: ``M = [[a, -b], [b, a]]`` and t),
+    ``β0`` those of the current map ``(M0, t0)`` and ``μ = damping · tr H`` (Levenberg)."""
+    nx, ny = N[..., 0], N[..., 1]
+    px, py = P[..., 0], P[..., 1]
+    if group == "similarity":
+        J = np.stack([nx * px + ny * py, ny * px - nx * py, nx, ny], -1)
+    else:
+        J = np.stack([nx * px, nx * py, ny * px, ny * py, nx, ny], -1)
+    y = nx * C[..., 0] + ny * C[..., 1]
+    if group == "similarity":
+        beta0 = np.stack([M0[:, 0, 0], M0[:, 1, 0], t0[:, 0], t0[:, 1]], -1)
+    else:
+        beta0 = np.concatenate([M0.reshape(-1, 4), t0], -1)
+    Jw = J * weights[..., None]
+    H = Jw.transpose(0, 2, 1) @ J
+    mu = damping * np.trace(H, axis1=1, axis2=2)[:, None]
+    H += mu[..., None] * np.eye(J.shape[-1])
+    rhs = (Jw.transpose(0, 2, 1) @ y[..., None])[..., 0] + mu * beta0
+    beta = np.linalg.solve(H, rhs[..., None])[..., 0]
+    if group == "similarity":
+        a, b = beta[:, 0], beta[:, 1]
+        M = np.stack([np.stack([a, -b], -1), np.stack([b, a], -1)], -2)
+        return M, beta[:, 2:]
+    return beta[:, :4].reshape(-1, 2, 2), beta[:, 4:]
+
+
+def _spread(n: int, m: int) -> np.ndarray:
+    return np.linspace(0, n, min(m, n), endpoint=False).astype(int)
+
+
+def register(query, models: ModelSet, candidates: Sequence[int], *,
+             trim: float = VERIFY_TRIM, coverage: float = VERIFY_COVERAGE,
+             iterations: int = VERIFY_ITERATIONS, starts: int = VERIFY_STARTS,
+             refine: int | None = None, final: int | None = None) -> list[Registration]:
+    """Register a query contour onto each candidate model (robust two-sided ICP), all
+    candidates at once.
+
+    Both are taken to their normalised frames (:func:`normalising_map`), where they differ by
+    a rotation up to the effect of a missing arc; ``VERIFY_ANGLES`` rotations of
+    ``VERIFY_SEARCH_POINTS`` query points are scored against every candidate, and the
+    ``refine`` candidates best aligned (default all) go on with their ``starts`` best angles
+    (at least 40 degrees apart).  ICP is Gauss-Newton over the group
+    (:func:`fit_maps_to_lines`) on two sets of pairs: the ``trim`` fraction of query points
+    closest to the model, each with the tangent line of its closest model point, and the
+    ``coverage`` fraction of ``VERIFY_MODEL_POINTS`` model points closest to the query
+    polyline, each with the (mapped) query tangent line at its closest query point.  The
+    model side keeps the query from shrinking onto part of the model; ``coverage < 1`` lets
+    the query miss an arc.  Point-to-line pairs converge to machine precision on exact data.
+
+    Coarse to fine: ``VERIFY_SCREEN`` steps on half the points screen every start; each
+    candidate keeps its best start, and the ``final`` candidates of smallest residual (default
+    all) get up to ``iterations`` more steps on all ``VERIFY_POINTS`` (stopping at
+    ``VERIFY_TOL``).  A registration's ``distance`` is the larger of the two trimmed RMS
+    distances (all query points to the model; model points to the query), in the model's
+    normalised frame: 0 for an exact image of a part of the model covering ``coverage`` of
+    it.  The ``final`` registrations are returned, in candidate order."""
+    cand = np.asarray(list(candidates), dtype=np.int64)
+    if len(cand) == 0:
+        return []
+    pts = as_points(query)
+    if len(pts) < 3:
+        raise InputError("registration needs a contour of at least 3 points")
+    pts = pts[_spread(len(pts), QUERY_POINTS)]
+    mine = ModelSet(models.group, (pts,),
+                    frozenset() if contour_is_closed(pts) else frozenset({0}), QUERY_GRID)
+    (Lq,), (cq,) = mine.frames
+    qn = mine.normalised[0]
+    qs = qn[_spread(len(qn), VERIFY_POINTS)]
+    # initial rotations, scored by the distance to the grid's vertex
+    K = VERIFY_ANGLES
+    R = _rotation(2 * np.pi * np.arange(K) / K)
+    score = _rotation_scores(qn[_spread(len(qn), VERIFY_SEARCH_POINTS)], R, cand, models,
+                             trim, _numba_rotation_scores())
+    cand, score = _best(cand, score.min(axis=1), refine, score)
+    picked = []
+    for _ in range(starts):  # the best angles, each at least 40 degrees from those before
+        best = np.argmin(score, axis=1)
+        picked.append(best)
+        gap = np.abs((np.arange(K)[None] - best[:, None] + K // 2) % K - K // 2)
+        score = np.where(gap < K // 8, np.inf, score)
+    S = len(picked)
+    mods = np.repeat(cand, S)
+    Ms = models.subsets[mods]
+    kernel = _numba_icp()
+    M, t, last = _icp(qs[::2], R[np.stack(picked, 1).ravel()], np.zeros((len(mods), 2)), mods,
+                      Ms[:, ::2], models, mine, trim, coverage, VERIFY_SCREEN, kernel)
+    # each candidate's best start by its screening residual; the best candidates go on
+    pick = np.arange(len(cand)) * S + np.argmin(last.reshape(len(cand), S), axis=1)
+    (keep,) = _best(np.arange(len(cand)), last[pick], final)
+    cand, pick = cand[keep], pick[keep]
+    M, t, _ = _icp(qs, M[pick], t[pick], cand, Ms[pick], models, mine, trim, coverage,
+                   iterations, kernel, VERIFY_TOL)
+    Ms = Ms[pick]
+    d, _ = models.nearest(qn @ M.transpose(0, 2, 1) + t[:, None], cand)
+    zero = np.zeros(len(cand), dtype=np.int64)
+    _, Cq = mine.nearest((Ms - t[:, None]) @ np.linalg.inv(M).transpose(0, 2, 1), zero)
+    r = np.linalg.norm(Cq @ M.transpose(0, 2, 1) + t[:, None] - Ms, axis=-1)
+    dist = np.maximum(np.sqrt(_trimmed_mean_square(d, trim)),
+                      np.sqrt(_trimmed_mean_square(r, coverage)))
+    Lm, cm = models.frames
+    Li = np.linalg.inv(Lm[cand])
+    linear_n = M @ Lq
+    linear = Li @ linear_n
+    shift = cm[cand] + (Li @ (t - linear_n @ cq)[..., None])[..., 0]
+    return [Registration(int(cand[b]), linear[b], shift[b], float(dist[b]))
+            for b in range(len(cand))]
+
+
+def _best(items: np.ndarray, cost: np.ndarray, size: int | None, *rows: np.ndarray) -> tuple:
+    """The ``size`` items of smallest cost (all when ``size`` is None), in their order, with
+    the matching entries of ``rows``."""
+    if size is not None and size < len(items):
+        keep = np.sort(np.argsort(cost, kind="stable")[:max(size, 1)])
+        return (items[keep], *(r[keep] for r in rows))
+    return (items, *rows)
+
+
+def _rotation_scores(qa, R, cand, models: ModelSet, trim: float, kernel=None) -> np.ndarray:
+    """Scores (C, K) of the rotations ``R`` (K, 2, 2) of the points ``qa`` onto each
+    candidate: the ``trim`` mean of the squared distances to the grid's vertex."""
+    V = models._flat[0]
+    origin, step, cells = models.grids
+    if kernel is not None:
+        return kernel(np.ascontiguousarray(qa), np.ascontiguousarray(R), cand, origin, step,
+                      cells, V, float(trim))
+    K = len(R)
+    X = np.broadcast_to((qa @ R.transpose(0, 2, 1))[None], (len(cand), K, len(qa), 2))
+    X = X.reshape(-1, len(qa), 2)
+    E = X - V[models.grid_vertex(X, np.repeat(cand, K))]
+    return _trimmed_mean_square(np.sqrt((E**2).sum(-1)), trim).reshape(len(cand), K)
+
+
+@lru_cache(maxsize=1)
+def _numba_rotation_scores():
+    """:func:`_rotation_scores` compiled by numba (cached on disk), or None without numba."""
+    kernels = _numba_kernels()
+    return None if kernels is None else kernels.rotation_scores
+
+
+def _icp_numpy(qs, M, t, mods, Ms, models: ModelSet, mine: ModelSet, trim: float,
+               coverage: float, iterations: int, tol: float = 0.0
+               ) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """The ICP steps of :func:`register` in numpy: the maps ``(M, t)`` after ``iterations``
+    steps (a map stops early after a step changing none of its parameters by more than
+    ``tol``) and the residual (the larger trimmed mean square) before each map's last step."""
+    M, t = M.copy(), t.copy()
+    last = np.full(len(mods), np.inf)
+    active = np.arange(len(mods))
+    for _ in range(iterations):
+        if len(active) == 0:
+            break
+        Ma, ta, Msa = M[active], t[active], Ms[active]
+        X = qs @ Ma.transpose(0, 2, 1) + ta[:, None]
+        d, C, N = models.nearest(X, mods[active], normals=True)
+        Minv = np.linalg.inv(Ma)
+        zero = np.zeros(len(active), dtype=np.int64)
+        _, Cq, Nq = mine.nearest((Msa - ta[:, None]) @ Minv.transpose(0, 2, 1), zero, True)
+        r = np.linalg.norm(Cq @ Ma.transpose(0, 2, 1) + ta[:, None] - Msa, axis=-1)
+        Nq = Nq @ Minv  # normals map by M^-T
+        Nq /= np.maximum(np.linalg.norm(Nq, axis=-1, keepdims=True), 1e-300)
+        last[active] = np.maximum(_trimmed_mean_square(d, trim),
+                                  _trimmed_mean_square(r, coverage))
+        # model -> query pairs: M c + t on the line through m along the mapped query tangent
+        P = np.concatenate([np.broadcast_to(qs, X.shape), Cq], 1)
+        Mn, tn = fit_maps_to_lines(P, np.concatenate([C, Msa], 1), np.concatenate([N, Nq], 1),
+                                   np.concatenate([_kept(d, trim), _kept(r, coverage)], 1),
+                                   models.group, Ma, ta)
+        change = np.maximum(np.abs(Mn - Ma).max(axis=(1, 2)), np.abs(tn - ta).max(axis=1))
+        M[active], t[active] = Mn, tn
+        active = active[change > tol]
+    return M, t, last
+
+
+def _icp(qs, M, t, mods, Ms, models: ModelSet, mine: ModelSet, trim: float, coverage: float,
+         iterations: int, kernel=None, tol: float = 0.0
+         ) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """:func:`_icp_numpy`, by the numba kernel when ``kernel`` is given."""
+    if kernel is None:
+        return _icp_numpy(qs, M, t, mods, Ms, models, mine, trim, coverage, iterations, tol)
+    V, seg, seg2, window = models._flat
+    origin, step, cells = models.grids
+    Vq, segq, seg2q, windowq = mine._flat
+    originq, stepq, cellsq = mine.grids
+    M, t = np.array(M, dtype=float), np.array(t, dtype=float)  # updated in place: copies
+    last = kernel(np.ascontiguousarray(qs), M, t, np.ascontiguousarray(mods, dtype=np.int64),
+                  np.ascontiguousarray(Ms), origin, step, cells, V, seg, seg2, window,
+                  originq[0], stepq[0], cellsq[0], Vq, segq, seg2q, windowq,
+                  float(trim), float(coverage), int(iterations), models.group == "affine",
+                  1e-6, float(tol))
+    return M, t, last
+
+
+@lru_cache(maxsize=1)
+def _numba_icp():
+    """The ICP steps of :func:`_icp_numpy` compiled by numba (cached on disk; ``M`` and ``t``
+    are updated in place), or None without numba."""
+    kernels = _numba_kernels()
+    return None if kernels is None else kernels.icp
+
+
+def _kept(d: np.ndarray, fraction: float) -> np.ndarray:
+    """Weights (0/1) keeping the ``fraction`` smallest entries of each row."""
+    keep = max(1, int(np.ceil(fraction * d.shape[1])))
+    return (d <= np.partition(d, keep - 1, axis=1)[:, keep - 1:keep]).astype(float)
 
 
 # --- the index --------------------------------------------------------------------------------
@@ -293,16 +734,19 @@ class ShapeIndex:
     """A database of shapes indexed by absolute affine invariants.
 
     ``features[i]`` is the feature vector of sample ``i`` of class ``classes[sample_class[i]]``
-    (each shape contributes its own features and those of its random affine images);
-    ``polynomials[k]`` is the fit of shape ``k`` at the highest catalog degree, ``points[k]``
-    the contour and ``shape_class[k]`` its class (for pictures).  ``settings`` records the fit
-    method, feature exponent, augmentation and seed.  Build with :meth:`build`.
+    and of shape ``sample_shape[i]`` (each shape contributes its own features and those of its
+    random affine images); ``polynomials[k]`` is the fit of shape ``k`` at the highest catalog
+    degree, ``points[k]`` the contour (the model that queries are registered onto) and
+    ``shape_class[k]`` its class.  ``settings`` records the fit method, feature exponent,
+    augmentation, seed and the verification defaults (``group``, ``shortlist``).  Build with
+    :meth:`build`.
     """
 
     catalogs: tuple[Catalog, ...]
     classes: tuple[str, ...]
     features: np.ndarray
     sample_class: np.ndarray
+    sample_shape: np.ndarray
     polynomials: np.ndarray
     points: tuple[np.ndarray, ...]
     shape_class: np.ndarray
@@ -324,8 +768,17 @@ class ShapeIndex:
         if shc.shape != (len(self.points),) or len(np.atleast_2d(self.polynomials)) != len(
                 self.points) or (len(shc) and (shc.min() < 0 or shc.max() >= len(self.classes))):
             raise SchemaError("shape index: one class and one polynomial per indexed contour")
+        ss = np.asarray(self.sample_shape, dtype=np.int64)
+        if ss.shape != sc.shape or ss.min() < 0 or ss.max() >= len(shc) or np.any(
+                shc[ss] != sc):
+            raise SchemaError("shape index: each sample must name an indexed contour of its "
+                              "class")
+        if self.settings.get("group", "affine") not in GROUPS:
+            raise SchemaError(f"shape index: unknown registration group "
+                              f"{self.settings.get('group')!r}")
         object.__setattr__(self, "features", f)
         object.__setattr__(self, "sample_class", sc)
+        object.__setattr__(self, "sample_shape", ss)
         object.__setattr__(self, "shape_class", shc)
 
     # -- features
@@ -363,6 +816,9 @@ class ShapeIndex:
         shrink: float = 1.0,
         close: bool = True,
         c: float | None = None,
+        group: str = "affine",
+        shortlist: int = DEFAULT_SHORTLIST,
+        refine: int = DEFAULT_REFINE,
         backend: str = "auto",
         executor=None,
     ) -> ShapeIndex:
@@ -376,7 +832,8 @@ class ShapeIndex:
         the feature exponent, ``ridge`` the fits' ridge and ``shrink`` the weight of the pooled
         covariance in each class' Mahalanobis metric; ``close`` closes open contours by their
         chord (:func:`close_gap`) before fitting, here and at query time; ``c`` is the 3L
-        offset (default that of :func:`fit_implicit`).  ``executor``
+        offset (default that of :func:`fit_implicit`).  ``group``, ``shortlist`` and ``refine`` are
+        the defaults of :meth:`classify`'s registration stage.  ``executor``
         (a ``concurrent.futures.Executor``) fits the shapes in parallel; ``backend`` picks
         the generated evaluator (``numpy``, ``numba``, ``c`` or ``auto``).
         """
@@ -387,6 +844,8 @@ class ShapeIndex:
             raise InputError("no shapes to index")
         if augment < 0 or not 0 <= drop < 1 or not 0 < stretch[0] <= stretch[1]:
             raise InputError("need augment >= 0, 0 <= drop < 1 and 0 < stretch[0] <= stretch[1]")
+        if group not in GROUPS or shortlist < 0 or refine < 1:
+            raise InputError(f"need a group in {GROUPS}, shortlist >= 0 and refine >= 1")
         classes = tuple(dict.fromkeys(str(name) for name, _ in items))
         cats = tuple(_as_catalog(c) for c in catalogs)
         for cat in cats:
@@ -398,18 +857,17 @@ class ShapeIndex:
                     "stretch": [float(s) for s in stretch], "drop": float(drop),
                     "max_angle": float(max_angle), "gamma": float(gamma), "ridge": float(ridge),
                     "shrink": float(shrink), "close": bool(close),
-                    "c": None if c is None else float(c)}
+                    "c": None if c is None else float(c), "group": group,
+                    "shortlist": int(shortlist), "refine": int(refine)}
         contours = [np.asarray(pts, dtype=float) for _, pts in items]
         work = partial(_augment_job, catalogs=tuple(cat.to_json_dict() for cat in cats),
                        settings=settings, backend=backend)
         jobs = [(pts, seed * 1_000_003 + k) for k, pts in enumerate(contours)]
         done = dict(map_unordered(work, jobs, executor or SerialExecutor()))
-        feats, labels = [], []
-        for k, (name, _) in enumerate(items):
-            feats.append(done[k][0])
-            labels.append(np.full(len(done[k][0]), classes.index(str(name))))
+        feats = [done[k][0] for k in range(len(items))]
         shape_class = np.array([classes.index(str(name)) for name, _ in items])
-        return cls(cats, classes, np.vstack(feats), np.concatenate(labels),
+        sample_shape = np.concatenate([np.full(len(f), k) for k, f in enumerate(feats)])
+        return cls(cats, classes, np.vstack(feats), shape_class[sample_shape], sample_shape,
                    np.array([done[k][1] for k in range(len(items))]),
                    tuple(contours), shape_class, settings, backend)
 
@@ -488,11 +946,82 @@ class ShapeIndex:
             return out
         raise InputError(f"unknown classifier {classifier!r}; expected one of {CLASSIFIERS}")
 
+    def shortlist(self, features, classifier: str = "ellipsoid", k: int = 1,
+                  size: int | None = None) -> np.ndarray:
+        """The ``size`` indexed shapes closest to one feature vector, closest first: by the
+        invariant-space score of their class (``classifier``), ties (shapes of one class)
+        broken by the distance to the shape's nearest sample; with ``knn``, by that distance
+        alone."""
+        size = int(self.settings.get("shortlist", DEFAULT_SHORTLIST) if size is None else size)
+        z = np.atleast_2d(np.asarray(features, dtype=float))[0] / self.scale
+        order, starts, Z = self._by_shape
+        near = np.full(len(self.points), np.inf)
+        near[self.sample_shape[order[starts]]] = np.minimum.reduceat(
+            ((Z - z) ** 2).sum(1), starts)
+        near = np.sqrt(near)
+        if classifier == "knn":
+            return np.argsort(near, kind="stable")[:size]
+        by_class = self.scores(z * self.scale, classifier, k)[0][self.shape_class]
+        return np.lexsort((near, by_class))[:size]
+
+    @cached_property
+    def _by_shape(self) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        """The samples grouped by shape: their order, the first of each group in it, and
+        their scaled features in that order."""
+        order = np.argsort(self.sample_shape, kind="stable")
+        starts = np.flatnonzero(np.diff(self.sample_shape[order], prepend=-1))
+        return order, starts, (self.features / self.scale)[order]
+
+    def models(self, group: str) -> ModelSet:
+        """The indexed contours prepared for registration in ``group`` (cached)."""
+        if group not in GROUPS:
+            raise InputError(f"unknown registration group {group!r}; expected one of {GROUPS}")
+        cache = self._model_sets
+        if group not in cache:
+            cache[group] = ModelSet(group, self.points)
+        return cache[group]
+
+    @cached_property
+    def _model_sets(self) -> dict[str, ModelSet]:
+        return {}
+
     def classify(self, points, classifier: str = "ellipsoid", k: int = 1,
-                 check_simple: bool = True) -> Decision:
-        """The class of one contour, with its margin."""
-        feats = self.featurize(points, check_simple)
-        return _decision(self.classes, self.scores(feats, classifier, k)[0])
+                 check_simple: bool = True, *, shortlist: int | None = None,
+                 refine: int | None = None, group: str | None = None,
+                 final: int = VERIFY_FINAL) -> Decision:
+        """The class of one contour, with its margin.
+
+        Two stages: the invariant-space ``classifier`` (:meth:`scores`) ranks the shapes, and
+        the ``shortlist`` best (default ``settings["shortlist"]``; 0 stops after the first
+        stage) are registered onto the query (:func:`register` over ``group``, default
+        ``settings["group"]``, screening the ``refine`` best aligned by its rotation search,
+        default ``settings["refine"]``, and refining the ``final`` best screened).  A class'
+        score is then the mean of its ``k`` smallest registration distances (0 for an exact
+        image of a part of the shape), and only the classes of the ``final`` shapes are
+        compared."""
+        return self.verify(points, self.featurize(points, check_simple), classifier, k,
+                           shortlist=shortlist, refine=refine, group=group, final=final)
+
+    def verify(self, points, features, classifier: str = "ellipsoid", k: int = 1, *,
+               shortlist: int | None = None, refine: int | None = None,
+               group: str | None = None, final: int = VERIFY_FINAL) -> Decision:
+        """:meth:`classify` given the contour's features (:meth:`featurize`)."""
+        size = int(self.settings.get("shortlist", DEFAULT_SHORTLIST) if shortlist is None
+                   else shortlist)
+        if size <= 0:
+            return _decision(self.classes, self.scores(features, classifier, k)[0])
+        refine = int(self.settings.get("refine", DEFAULT_REFINE) if refine is None else refine)
+        cand = self.shortlist(features, classifier, k, size)
+        regs = register(points, self.models(group or self.settings.get("group", "affine")),
+                        cand, refine=refine, final=final)
+        dist = np.array([r.distance for r in regs])
+        cand = np.array([r.model for r in regs])
+        owners = self.shape_class[cand]
+        kept = list(dict.fromkeys(int(c) for c in owners))
+        scores = np.array([np.mean(np.sort(dist[owners == c])[:max(k, 1)]) for c in kept])
+        best = regs[int(np.argmin(dist))]
+        return _decision([self.classes[c] for c in kept], scores, stage="registration",
+                         registration=best)
 
     # -- files
 
@@ -508,6 +1037,7 @@ class ShapeIndex:
         np.savez_compressed(
             buf, meta=np.array(json.dumps(meta)), classes=np.array(self.classes, dtype=str),
             features=self.features, sample_class=self.sample_class,
+            sample_shape=self.sample_shape,
             polynomials=np.asarray(self.polynomials, dtype=float),
             points=np.vstack(self.points) if self.points else np.zeros((0, 2)),
             point_offsets=offsets, shape_class=np.asarray(self.shape_class, dtype=np.int64))
@@ -524,8 +1054,8 @@ class ShapeIndex:
             raise InputError(f"no shape index at {path}") from None
         except (OSError, ValueError, zipfile.BadZipFile, EOFError) as exc:
             raise SchemaError(f"{path}: not a readable shape index ({exc})") from None
-        need = ("meta", "classes", "features", "sample_class", "polynomials", "points",
-                "point_offsets", "shape_class")
+        need = ("meta", "classes", "features", "sample_class", "sample_shape", "polynomials",
+                "points", "point_offsets", "shape_class")
         missing = [k for k in need if k not in arrays]
         if missing:
             raise SchemaError(f"{path}: not a shape index (missing arrays {missing})")
@@ -536,7 +1066,8 @@ class ShapeIndex:
         if not isinstance(meta, dict) or meta.get("schema") != SCHEMA:
             found = meta.get("schema") if isinstance(meta, dict) else None
             raise SchemaError(f"{path}: unknown shape-index schema {found!r}; this version "
-                              f"reads {SCHEMA!r}")
+                              f"reads {SCHEMA!r} (rebuild it with `bracketalg recognize "
+                              "build`)")
         cats = tuple(catalog_from_json(c, f"{path}: embedded catalog")
                      for c in meta.get("catalogs", []))
         if not cats:
@@ -546,7 +1077,7 @@ class ShapeIndex:
         if off.ndim != 1 or off[0] != 0 or off[-1] != len(pts) or np.any(np.diff(off) < 0):
             raise SchemaError(f"{path}: inconsistent point offsets")
         index = cls(cats, tuple(str(c) for c in arrays["classes"]), arrays["features"],
-                    arrays["sample_class"], arrays["polynomials"],
+                    arrays["sample_class"], arrays["sample_shape"], arrays["polynomials"],
                     tuple(pts[a:b] for a, b in zip(off[:-1], off[1:], strict=True)),
                     arrays["shape_class"], meta.get("settings", {}), backend)
         if list(index.feature_names) != meta.get("feature_names"):
@@ -561,6 +1092,8 @@ class ShapeIndex:
 def _fits(points, extractors: Sequence[InvariantFeatures], settings: Mapping[str, Any],
           check_simple: bool = True) -> dict[int, ImplicitPolynomial]:
     method, ridge = settings.get("method", "3l-whitened"), float(settings.get("ridge", 0.0))
+    points = as_points(points)
+    points = points[_spread(len(points), FIT_POINTS)]
     if settings.get("close", False):
         if check_simple:  # the data must be simple; the closing chord may cross a concavity
             crossings = _segment_intersections(as_points(points), closed=False)
@@ -674,19 +1207,24 @@ def affine_queries(index: ShapeIndex, per_shape: int = 5, seed: int = 1, drop: f
 
 
 def confusion_matrix(index: ShapeIndex, queries: Sequence[tuple[str, np.ndarray]],
-                     classifier: str = "ellipsoid") -> np.ndarray:
-    """Counts (K, K): row = true class, column = decided class, over labelled query contours."""
+                     classifier: str = "ellipsoid", *, shortlist: int | None = None,
+                     refine: int | None = None, group: str | None = None) -> np.ndarray:
+    """Counts (K, K): row = true class, column = decided class (:meth:`ShapeIndex.classify`),
+    over labelled query contours."""
     pos = {c: i for i, c in enumerate(index.classes)}
     M = np.zeros((len(index.classes),) * 2, dtype=np.int64)
     for label, pts in queries:
-        M[pos[label], pos[index.classify(pts, classifier, check_simple=False).label]] += 1
+        decision = index.classify(pts, classifier, check_simple=False, shortlist=shortlist,
+                                  refine=refine, group=group)
+        M[pos[label], pos[decision.label]] += 1
     return M
 
 
 __all__ = [
-    "CLASSIFIERS", "DEFAULT_CATALOGS", "DEFAULT_DROP", "GLYPH_FONTS", "SCHEMA", "Decision",
-    "InvariantFeatures", "ShapeIndex", "affine_queries", "class_ellipsoid", "close_gap",
-    "confusion_matrix", "dataset_shapes", "directory_shapes", "drop_arc", "fit_shape",
-    "glyph_shapes", "khachiyan_ellipsoid", "random_affine", "random_similarity",
-    "resolve_backend",
+    "CLASSIFIERS", "DEFAULT_CATALOGS", "DEFAULT_DROP", "DEFAULT_REFINE", "DEFAULT_SHORTLIST",
+    "GLYPH_FONTS", "GROUPS", "SCHEMA", "Decision", "InvariantFeatures", "ModelSet", "Registration",
+    "ShapeIndex", "affine_queries", "class_ellipsoid", "close_gap", "confusion_matrix",
+    "dataset_shapes", "directory_shapes", "drop_arc", "fit_maps_to_lines", "fit_shape",
+    "glyph_shapes", "khachiyan_ellipsoid", "normalising_map", "polygon_moments",
+    "random_affine", "random_similarity", "register", "resolve_backend",
 ]
