@@ -30,7 +30,8 @@ conjugate (times ``-i``), ``angle(AB, CD) = angle(PQ, UV)`` (directed, mod pi) i
 auxiliary unit) are rational as well (:meth:`_Builder.similar`, :meth:`_Builder.scaled`).
 Fixed angles (``s_angle``, ``aconst``, ``acompute``, ``aequation``) are free angles (an
 identity in them holds at their real values) or, for multiples of 15 degrees, exact angles
-read off an auxiliary frame with the plane's orientation and ``sqrt 3`` (:class:`_Angles`).
+read off an auxiliary frame with the plane's orientation and ``sqrt 3`` (for multiples of 36
+degrees: a regular-pentagon frame, ``sqrt 5`` and ``sin 36``; :class:`_Angles`).
 Constructions we cannot express (trisections, common tangents, ...) are reported by name in
 :attr:`Translation.unsupported`.
 """
@@ -45,7 +46,7 @@ from dataclasses import dataclass, replace
 from fractions import Fraction
 from pathlib import Path
 
-from bracketalg.errors import InputError, SourceLocation
+from bracketalg.errors import InfeasibleError, InputError, SourceLocation
 from bracketalg.geometry.config import Configuration, Constraint, GeoObject, Goal
 from bracketalg.geometry.goals import is_inequality_goal
 
@@ -740,25 +741,76 @@ def _between(b, p):  # x a b: x inside segment a b
     b.add("collinear", x, a, bb)
 
 
-def _cc_tangent(b, p):  # x y z i o a w b: common tangents x y and z i of two circles
-    """``x`` on the circle ``(o, |oa|)``, ``y`` the foot of ``w`` on the tangent at ``x``
-    and on the circle ``(w, |wb|)``; the second tangent ``z i`` is the mirror image of
-    ``x y`` in the line of centres.  External and internal tangents have the same predicates:
-    the sense (which of the two pairs) is not a polynomial condition."""
+def _cc_tangents(b, p, internal: bool) -> None:  # x y z i o a w b
+    """Common tangents ``x y`` and ``z i`` of the circles ``(o, |oa|)`` and ``(w, |wb|)``.
+
+    A free ``b`` is placed last: ``x`` on the first circle, ``y`` the foot of ``w`` on the
+    tangent at ``x``, ``b`` on the circle ``(w, |wy|)`` and ``z i`` the mirror image of
+    ``x y`` in ``o w`` -- all rational (either pair: the sense is not polynomial).  Else the
+    radii are fixed and the tangents go through the homothety centre ``h``:
+    ``q = w + (r_w / r_o)(a - o)`` (``-`` for the internal pair) is on the line through ``w``
+    parallel to ``o a`` and on the circle ``(w, |wb|)``, on the ray from ``w`` through
+    ``w +- (a - o)``; ``h = ow . aq``; ``x, z`` are the points of contact of the tangents from
+    ``h`` (the circle ``(o, |oa|)`` meets the circle on the diameter ``h o``) and ``y, i``
+    their images (``wy // ox`` on ``h x``): one square root each for ``q`` and ``x``, as the
+    tangent direction needs ``r_o r_w``."""
     x, y, z, i, o, a, w, bb = p
-    b.add("equal_distance", o, x, o, a)
-    b.add("perpendicular", o, x, x, y)
-    b.add("perpendicular", w, y, x, y)
-    b.add("equal_distance", w, y, w, bb)
-    _reflect(b, (z, x, o, w))
-    _reflect(b, (i, y, o, w))
+    if bb in b.free:
+        b.add("equal_distance", o, x, o, a)
+        b.add("perpendicular", o, x, x, y)
+        b.add("perpendicular", w, y, x, y)
+        b.add("equal_distance", w, y, w, bb)
+        _reflect(b, (z, x, o, w))
+        _reflect(b, (i, y, o, w))
+        return
+    t = b.translate(w, a, o) if internal else b.translate(w, o, a)
+    q = b.new()
+    b.add("parallel", w, q, o, a)
+    b.add("equal_distance", w, q, w, bb)
+    b.ray[q] = (w, bb, t)
+    h = b.new()
+    b.add("collinear", h, o, w)
+    b.add("collinear", h, a, q)
+    for u, v in ((x, y), (z, i)):
+        b.add("equal_distance", o, u, o, a)
+        _on_diameter(b, u, h, o)
+        b.add("parallel", w, v, o, u)
+        b.add("collinear", v, h, u)
+
+
+def _cc_tangent(b, p):  # x y z i o a w b: the external common tangents
+    _cc_tangents(b, p, internal=False)
+
+
+def _cc_itangent(b, p):  # x y z i o a w b: the internal common tangents
+    _cc_tangents(b, p, internal=True)
 
 
 def _2l1c(b, p):  # x y z i a b c o: circle (i) tangent to lines ca, cb and to circle (o, a)
-    """The definition's predicates as they are: ``x``, ``y`` the feet of ``i`` on ``c a``,
-    ``c b`` at equal distances, ``z`` on the circle ``(o, |oa|)`` and the line ``o i`` at the
-    same distance (8 solutions in general: the planner needs square roots)."""
+    """With ``c`` on the circle ``(o, |oa|)`` (so is ``b``: ``abc`` inscribed), the circle is
+    the mixtilinear incircle at ``c``: ``x y`` is the chord through the incentre ``n`` of
+    ``abc`` perpendicular to ``c n``, with ``n`` its midpoint; ``i`` on ``c n`` above ``x``;
+    ``z`` the second point of the circle on ``q x``, ``q`` the midpoint of the arc ``c a``
+    (the second point of the circle on ``b n``) -- rational once ``n`` is built (the bisector
+    rays choose the incentre; the other tangent circles are other components).  Else the
+    definition's predicates as they are: ``x``, ``y`` the feet of ``i`` on ``c a``, ``c b`` at
+    equal distances, ``z`` on the circle ``(o, |oa|)`` and the line ``o i`` at the same
+    distance (8 solutions in general, degree 8 over the given points)."""
     x, y, z, i, a, bb, c, o = p
+    if b.equal_known((o, a), (o, c)):
+        n = b.new()
+        _incenter_at(b, n, a, bb, c)
+        b.add("collinear", x, a, c)
+        b.add("perpendicular", x, n, c, n)
+        b.add("midpoint", n, x, y)
+        b.add("collinear", i, c, n)
+        b.add("perpendicular", i, x, a, c)
+        q = b.new()
+        b.add("collinear", q, bb, n)
+        b.add("equal_distance", o, q, o, a)
+        b.add("collinear", z, q, x)
+        b.add("equal_distance", o, z, o, a)
+        return
     for f, u in ((x, a), (y, bb)):  # the feet on the two lines
         b.add("collinear", f, u, c)
         b.add("perpendicular", i, f, u, c)
@@ -849,15 +901,25 @@ class _Angles:
     parameters, so a goal (written in the frame) holds on one choice of the roots iff on all.
     When every exact angle is a multiple of 30 degrees (``fine`` false) the frame is the
     equilateral triangle ``u0, u1, u2`` alone (Eisenstein integers, one square root).
+    With ``pentagon`` (the problem's exact angles are multiples of 36 degrees, none of 15)
+    multiples of 36 degrees are exact instead, read off ``w_k = u0 + rho^k s`` (``rho =
+    e^{i pi / 5}``, :meth:`pentagon`): the frame field is ``Q(cos 36, sin 36)`` over the free
+    parameters, of degree 4, whose conjugates ``rho -> rho^{+-1}, rho^{+-3}`` are all real,
+    so again a goal written in the frame holds on one choice of the roots iff on all.
     """
 
-    def __init__(self, builder: _Builder, mode: str = "free", fine: bool = True) -> None:
+    def __init__(
+        self, builder: _Builder, mode: str = "free", fine: bool = True, pentagon: bool = False
+    ) -> None:
         if mode not in ("free", "frame"):
             raise ValueError(f"unknown angle mode {mode!r}")
         self.b, self.mode = builder, mode
         # multiples of 30 degrees only: the Eisenstein frame (one square root)
-        self.eisenstein = mode == "frame" and not fine
-        self.step = Fraction(90 if mode == "free" else 30 if self.eisenstein else 15)
+        self.pentagon = mode == "frame" and pentagon
+        self.eisenstein = mode == "frame" and not fine and not self.pentagon
+        self.step = Fraction(
+            90 if mode == "free" else 36 if self.pentagon else 30 if self.eisenstein else 15
+        )
         self.generators: list[_Generator] = []
         self._memo: dict[tuple, object] = {}
 
@@ -905,6 +967,54 @@ class _Angles:
 
         return self._once(("root3",), make)
 
+    def golden(self) -> str:
+        """``g = u0 + c s`` on line ``u0 u1`` with ``|m g| = |m u2|`` (``m`` the midpoint of
+        ``u0 u1``): ``(c - 1/2)^2 = 5/4``, so ``c = 2 cos 36`` or ``2 cos 108`` degrees."""
+
+        def make():
+            u0, u1, u2 = self.frame()
+            m = self.b.midpoint(u0, u1)  # first: the problem's order
+            g = self.b.new()
+            self.b.add("collinear", g, u0, u1)
+            self.b.add("equal_distance", m, g, m, u2)
+            return g
+
+        return self._once(("golden",), make)
+
+    def power(self, k: int) -> str:
+        """``w_k = u0 + rho^k s`` (``k`` from 0 to 4): ``w1`` on the circle of centre ``u0``
+        through ``u1`` above the midpoint of ``u0 g`` (``rho + 1 / rho = c``), then
+        ``w_{k+1} = c w_k - w_{k-1}`` (``c w_k`` by a parallel, :meth:`golden`)."""
+        u0, u1 = self.b.unit()
+        if k == 0:
+            return u1
+
+        def times_c(j: int) -> str:  # u0 + c (w_j - u0)
+            if j == 0:
+                return self.golden()
+            w, g = self.power(j), self.golden()  # first: the problem's order
+            p = self.b.new()
+            self.b.add("collinear", p, u0, w)
+            self.b.add("parallel", p, g, w, u1)
+            return p
+
+        def make():
+            if k == 1:
+                h = self.b.midpoint(u0, self.golden())  # first: the problem's order
+                w = self.b.new()
+                self.b.add("perpendicular", w, h, u0, u1)
+                self.b.add("equal_distance", u0, w, u0, u1)
+                return w
+            return self.b.translate(times_c(k - 1), self.power(k - 2), u0)
+
+        return self._once(("power", k), make)
+
+    def basis(self) -> tuple[str, str, str]:
+        """``u0, u1`` and the second basis point of the plane's rotations: ``u2`` (``J s`` or
+        ``omega s``), or ``w1`` (``rho s``) in the pentagon frame."""
+        u0, u1, u2 = self.frame()
+        return (u0, u1, self.power(1)) if self.pentagon else (u0, u1, u2)
+
     def root3_turned(self) -> str:
         """``w = u0 + lambda (u1 - u0)``: on line ``u0 u1``, ``y w`` parallel to ``u2 u1``."""
 
@@ -933,6 +1043,8 @@ class _Angles:
         ``mu s``, :data:`_EISENSTEIN`) at the exact angle ``psi`` from ``s = u1 - u0`` (no new
         point; see :func:`angle_bracket`)."""
         u0, u1, u2 = self.frame()
+        if self.pentagon:
+            return (u0, u1), [(1, (u0, self.power(int(psi) % 180 // 36)))]
         if self.eisenstein:
             a, c = _EISENSTEIN[int(psi) % 180]
             return (u0, u1), [(a, (u0, u1)), (c, (u0, u2))]
@@ -947,6 +1059,8 @@ class _Angles:
         k = int(psi) % 180
 
         def make():
+            if self.pentagon:  # rho^2: s -> rho^2 s, rho s -> rho^3 s
+                return self.power(2), self.power(3)
             if self.eisenstein:  # mu = a + c omega: s -> a s + c t, t -> -c s + (a + c) t
                 a, c = _EISENSTEIN[k]
                 return self._combination((a, c)), self._combination((-c, a + c))
@@ -958,8 +1072,13 @@ class _Angles:
     def turn(self, line: Line, psi: Fraction) -> Line:
         """A line ``(u0, t)`` at the exact angle ``psi`` from ``line``: ``t - u0`` is the image
         of ``line[1] - line[0]`` under the rotation by ``psi``, an affine map of the frame
-        (``u1 -> u0 + r``, ``u2 -> u0 + J r``) drawn with parallels only."""
-        u0, u1, u2 = self.frame()
+        (``u1 -> u0 + r``, ``u2 -> u0 + J r``; in the basis :meth:`basis`) drawn with
+        parallels only."""
+        if self.pentagon and int(psi) % 180 != 72:
+            # by turns of 72 degrees (n 72 = psi mod 180 for n = 3, 1, 4, 2): for rho^3 the
+            # line u2 e below would be parallel to s, for rho the point d would be u2
+            return self.turn(self.turn(line, Fraction(72)), psi - 72)
+        u0, u1, u2 = self.basis()
         o, p = line
 
         def axes():  # p - o = alpha s + beta J s: the points u0 + alpha s, u0 + beta J s
@@ -984,7 +1103,7 @@ class _Angles:
         return self._once(("turn", line, int(psi) % 180), make)
 
     def exact(self, theta: Fraction) -> bool:
-        return theta % self.step == 0
+        return theta % self.step == 0 or theta % 90 == 0
 
     def split(self, theta: Fraction, avoid: str | None = None) -> tuple[int | None, Fraction]:
         """``theta = generators[j] + psi`` with ``psi`` a multiple of ``step``: ``(j, psi)``;
@@ -1298,7 +1417,7 @@ CONSTRUCTIONS: dict[str, tuple[int, int, Callable]] = {
     "eqratio": (8, 1, _eqratio),
     "eqratio6": (7, 1, _eqratio6),
     "cc_tangent": (8, 4, _cc_tangent),
-    "cc_itangent": (8, 4, _cc_tangent),
+    "cc_itangent": (8, 4, _cc_itangent),
     "2l1c": (8, 4, _2l1c),
     "rconst": (5, 1, _rconst),
     "rconst2": (4, 1, _rconst2),
@@ -1598,7 +1717,9 @@ def translate(problem: Problem, angles: str = "free") -> Translation:
     b = _Builder()
     values = _angle_values(problem)
     fine = any(v % 30 for v in values if v % 15 == 0) or not values
-    b.angles = _Angles(b, angles, fine)
+    exact = [v for v in values if v % 90]
+    pentagon = any(v % 36 == 0 for v in exact) and not any(v % 15 == 0 for v in exact)
+    b.angles = _Angles(b, angles, fine, pentagon)
     missing: list[str] = []
     for clause in problem.clauses:
         for o in clause.outputs:
@@ -1808,7 +1929,6 @@ def make_prover(tr: Translation, seed: int = 0, attempts: int = 3):
     retried with ``attempts`` seeds before giving up.  Only when every attempt fails are
     auxiliary objects identified with others (``plan(identify=True)``), in the attempts
     that met two equal objects."""
-    from bracketalg.errors import InfeasibleError
     from bracketalg.geometry.planner import plan
     from bracketalg.geometry.prove import Prover
 
@@ -1865,7 +1985,6 @@ def prove_problem(
     """
     import time
 
-    from bracketalg.errors import InfeasibleError
 
     t0 = time.perf_counter()
     if problem.error:
@@ -2007,15 +2126,15 @@ def _prove_fixed_angles(
     problem, seed, trials, exact, progress, angles=None, skip_inequalities=False
 ) -> ProblemResult:
     """:func:`prove_problem` with the fixed angles free (an identity in free angles holds at
-    their real values), then, unless proved and when some angle is a multiple of 15 degrees
-    (or is computed), with the exact frame (``angles`` given: that reading only).  A goal
+    their real values), then, unless proved and when some angle is a multiple of 15 or 36
+    degrees (or is computed), with the exact frame (``angles`` given: that reading only).  A goal
     that fails while some angle is free is undecided, not refuted: it may need the angle's
     real value."""
     import time
 
     t0 = time.perf_counter()
     values = _angle_values(problem) if not problem.error else []
-    exact15 = any(v % 15 == 0 and v % 90 for v in values)
+    exact15 = any(v % 90 and (v % 15 == 0 or v % 36 == 0) for v in values)
     modes = ["free"]
     if exact15 or any(t.name == "acompute" for t in problem.goals):
         modes.append("frame")
@@ -2071,7 +2190,6 @@ def _prove_with_inequalities(problem, tr, seed, trials, exact, t0, angles) -> Pr
     auxiliary point (that point may be the intended one, as for refutations of equalities)."""
     import time
 
-    from bracketalg.errors import InfeasibleError
     from bracketalg.geometry.signs import check_inequality
 
     name = problem.name
@@ -2195,7 +2313,6 @@ def _confirm_in_problem_order(tr, results, seed, trials, exact, t0) -> ProblemRe
     construction order, which follows its non-degeneracy conditions."""
     import time
 
-    from bracketalg.errors import InfeasibleError
     from bracketalg.geometry.planner import plan
     from bracketalg.geometry.prove import Prover
 
@@ -2306,6 +2423,8 @@ def _prove_soft(problem: Problem, seed: int, soft: float | None, progress=None) 
         return prove_problem(problem, seed=seed, progress=progress)
     except _Alarm:
         return ProblemResult(problem.name, "timeout", soft or 0.0, note=f"over {soft:.3g} s")
+    except InfeasibleError as exc:  # e.g. no instance off a degenerate case (touching circles)
+        return ProblemResult(problem.name, "undecided", 0.0, note=f"no generic instance: {exc}")
     except InputError as exc:
         return ProblemResult(
             problem.name, "unsupported", 0.0, unsupported=(f"reading error: {exc}",)
