@@ -54,7 +54,7 @@ from bracketalg.geometry.reductor import (
     I_UNIT,
     ReductorSet,
     Rule,
-    _coefficients,
+    coefficients_in,
     pseudo_remainder,
 )
 
@@ -136,7 +136,7 @@ def _norm(frac: tuple, index: int, f) -> tuple:
     p, q = frac
     ctx = p.context()
     var = ctx.names()[index]
-    lc = _coefficients(f, index)[2]
+    lc = coefficients_in(f, index)[2]
     dp, dq = p.degrees()[index], q.degrees()[index]
     rp = f.resultant(p, var) if dp else p * p
     rq = f.resultant(q, var) if dq else q * q
@@ -241,7 +241,7 @@ def branches(
 
 def _split_implicit(red: ReductorSet, br: _Partial, n: str, r: Rule) -> list[_Partial]:
     i = red.index[r.implicit_var]
-    cs = _coefficients(r.implicit, i)
+    cs = coefficients_in(r.implicit, i)
     zero = red.ctx.constant(0)
     a, b, c = cs.get(2, zero), cs.get(1, zero), cs.get(0, zero)
     u = r.implicit_var
@@ -321,8 +321,8 @@ def _factor_roots(red: ReductorSet, br: _Partial, n: str, r: Rule, coeffs):
     for g, _ in norm.factor()[1]:
         if g.degrees()[ui] != 2:
             continue
-        lc = _coefficients(g, ui)[2]
-        lin = _coefficients(lc * f - A * g, ui)
+        lc = coefficients_in(g, ui)[2]
+        lin = coefficients_in(lc * f - A * g, ui)
         l1, l0 = lin.get(1, 0), lin.get(0, 0)
         if l1 == 0:
             continue
@@ -333,7 +333,7 @@ def _factor_roots(red: ReductorSet, br: _Partial, n: str, r: Rule, coeffs):
 
 def _triple(red: ReductorSet, m: str) -> tuple:
     r = red.rules[m]
-    cs = _coefficients(r.implicit, red.index[r.implicit_var])
+    cs = coefficients_in(r.implicit, red.index[r.implicit_var])
     zero = red.ctx.constant(0)
     return cs.get(2, zero), cs.get(1, zero), cs.get(0, zero)
 
@@ -457,7 +457,7 @@ def _forward(
         r = rules[n]
         if r.kind == "implicit":
             i = red.index[r.implicit_var]
-            cs = _coefficients(r.implicit, i)
+            cs = coefficients_in(r.implicit, i)
             a, b, c = (ev(cs[k], vec) if k in cs else 0 for k in (2, 1, 0))
             if a == 0:
                 raise _NoInstance(f"{n}: the leading coefficient of its rule vanishes")
@@ -604,7 +604,7 @@ def _split_i(red: ReductorSet, poly) -> list:
         return [poly]
     i = red.gens[I_UNIT]
     g = pseudo_remainder(poly, i * i + 1, k)
-    cs = _coefficients(g, k)
+    cs = coefficients_in(g, k)
     zero = red.ctx.constant(0)
     return [cs.get(0, zero), cs.get(1, zero)]
 

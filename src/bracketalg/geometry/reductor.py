@@ -81,7 +81,7 @@ class Reduction:
     stripped: int = 0
 
 
-def _coefficients(poly, index: int) -> dict[int, object]:
+def coefficients_in(poly, index: int) -> dict[int, object]:
     """``poly`` as a polynomial in variable ``index``: degree -> coefficient."""
     ctx = poly.context()
     parts: dict[int, dict] = {}
@@ -95,12 +95,12 @@ def _coefficients(poly, index: int) -> dict[int, object]:
 def pseudo_remainder(poly, rule, index: int):
     """Pseudo-remainder of ``poly`` by ``rule`` with respect to variable ``index``."""
     ctx = poly.context()
-    rc = _coefficients(rule, index)
+    rc = coefficients_in(rule, index)
     dr = max(rc)
     lc = rc[dr]
     x = ctx.gens()[index]
     while True:
-        pc = _coefficients(poly, index)
+        pc = coefficients_in(poly, index)
         dp = max(pc) if pc else -1
         if dp < dr or poly == 0:
             return poly
@@ -306,7 +306,7 @@ class ReductorSet:
         images = list(self.ctx.gens())
         for f, d in zip(free, direction, strict=True):
             images[self.index[xs_names[f]]] = y[f] + s * d
-        qs = _coefficients(q.compose(*images), self.index[S_TMP])
+        qs = coefficients_in(q.compose(*images), self.index[S_TMP])
         a = qs.get(2, self.ctx.constant(0))
         b = qs.get(1, self.ctx.constant(0))
         snums = [a * y[f] - b * d for f, d in zip(free, direction, strict=True)]

@@ -39,6 +39,7 @@ from bracketalg.geometry.config import Goal
 from bracketalg.geometry.dof import Field
 from bracketalg.geometry.goals import negated_goal, sign_polynomial
 from bracketalg.geometry.realize import realize_order
+from bracketalg.geometry.reductor import coefficients_in
 
 GENERIC_MEANING = (
     "holds generically: the equality it denies is not identically zero on the "
@@ -96,14 +97,11 @@ class SignResult:
 
 
 def _split(poly, index: int) -> list:
-    """The coefficients of ``poly`` as a polynomial in variable ``index`` (degree 0 first)."""
-    ctx = poly.context()
-    parts: dict[int, dict] = {}
-    for exps, c in poly.to_dict().items():
-        e = list(exps)
-        d, e[index] = e[index], 0
-        parts.setdefault(d, {})[tuple(e)] = c
-    return [ctx.from_dict(parts.get(d, {})) for d in range(max(parts) + 1)]
+    """The coefficients of ``poly`` as a polynomial in variable ``index`` (degree 0 first,
+    zeros included)."""
+    cs = coefficients_in(poly, index)
+    zero = poly.context().constant(0)
+    return [cs.get(d, zero) for d in range(max(cs) + 1)]
 
 
 def substitute_keeping_sign(poly, index: int, num, den):

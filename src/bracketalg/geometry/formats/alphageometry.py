@@ -1932,34 +1932,23 @@ def make_prover(tr: Translation, seed: int = 0, attempts: int = 3):
     from bracketalg.geometry.planner import plan
     from bracketalg.geometry.prove import Prover
 
+    def prover(given, k: int, identify: bool):
+        pl = plan(tr.config, seed=seed + k, prefer=tr.prefer, order=given, max_backtracks=200,
+                  identify=identify)
+        return Prover(tr.config, seed=seed + k, plan=pl)
+
     failed: list[tuple] = []
     orders = [None, construction_order(tr.config, tr.sequence)]
     for given in orders[::-1] if tr.problem_order_first else orders:
         for k in range(attempts):
             try:
-                pl = plan(
-                    tr.config,
-                    seed=seed + k,
-                    prefer=tr.prefer,
-                    order=given,
-                    max_backtracks=200,
-                    identify=False,
-                )
-                return Prover(tr.config, seed=seed + k, plan=pl)
+                return prover(given, k, identify=False)
             except InfeasibleError as exc:
                 failed.append((given, k, exc))
     for given, k, exc in failed:
         if getattr(exc, "coincided", False):
             try:
-                pl = plan(
-                    tr.config,
-                    seed=seed + k,
-                    prefer=tr.prefer,
-                    order=given,
-                    max_backtracks=200,
-                    identify=True,
-                )
-                return Prover(tr.config, seed=seed + k, plan=pl)
+                return prover(given, k, identify=True)
             except InfeasibleError:
                 pass
     raise failed[-1][2]
@@ -2045,9 +2034,21 @@ def prove_problem(
 def _has_branches(tr: Translation, prover) -> bool:
     """Whether a point fixed by two loci is a second intersection through a point of which
     one of the two is auxiliary: ``x = Y`` is then a branch of its own."""
-    aux = {o.name for o in prover.norm.objects if o.auxiliary or o.name.startswith("_")}
+    aux = _branch_setting(tr, prover)["auxiliary"]
     red = prover.reductor
     return any(not red.rules[n].free and {n, y} & aux for n, y in red.known.items() if y)
+
+
+def _branch_setting(tr: Translation, prover) -> dict:
+    """The keywords of :func:`bracketalg.geometry.components.instantiate` / ``decide`` for
+    the problem: its named and auxiliary points, and the bisectors' rays."""
+    points = [o for o in prover.norm.objects if o.kind == "point"]
+    aux = frozenset(o.name for o in points if o.auxiliary or o.name.startswith("_"))
+    return {
+        "named": [o.name for o in points if o.name not in aux],
+        "auxiliary": aux,
+        "rays": {d: (b, a, c) for d, b, a, c in tr.rays},
+    }
 
 
 def _on_components(tr, prover, results, seed, t0, *, exact=True, exact_only=False):
@@ -2064,15 +2065,11 @@ def _on_components(tr, prover, results, seed, t0, *, exact=True, exact_only=Fals
     from bracketalg.geometry.reductor import I_UNIT
 
     red = prover.reductor
-    points = [o for o in prover.norm.objects if o.kind == "point"]
-    aux = frozenset(o.name for o in points if o.auxiliary or o.name.startswith("_"))
-    named = [o.name for o in points if o.name not in aux]
     polys = [
         [red.as_poly(q) for q in goal_polynomials(prover.norm, g, red.symbols, red.gens[I_UNIT])]
         for g in tr.goals
     ]
-    rays = {d: (b, a, c) for d, b, a, c in tr.rays}
-    kw = dict(named=named, auxiliary=aux, rays=rays, seed=seed)
+    kw = dict(_branch_setting(tr, prover), seed=seed)
     name = tr.problem.name
     try:
         dec = decide(red, polys, exact=False, **kw)
@@ -2264,17 +2261,15 @@ def _signs_on_branches(tr, prover, seed, signs, t0) -> ProblemResult | None:
     from bracketalg.geometry.signs import SignResult, sign_certificate
 
     red = prover.reductor
-    points = [o for o in prover.norm.objects if o.kind == "point"]
-    aux = frozenset(o.name for o in points if o.auxiliary or o.name.startswith("_"))
-    named = [o.name for o in points if o.name not in aux]
+    setting = _branch_setting(tr, prover)
     equalities = [g for g in tr.goals if not is_inequality_goal(g)]
     undecided = [(k, g) for k, (g, r) in enumerate(
         zip([g for g in tr.goals if is_inequality_goal(g)], signs, strict=True)) if not r.holds]
     polys = [red.as_poly(q) for g in equalities
              for q in goal_polynomials(prover.norm, g, red.symbols, red.gens[I_UNIT])]
-    rays = {d: (b, a, c) for d, b, a, c in tr.rays}
     try:
-        brs = instantiate(red, branches(red, aux), named=named, rays=rays, seed=seed)
+        brs = instantiate(red, branches(red, setting["auxiliary"]), named=setting["named"],
+                          rays=setting["rays"], seed=seed)
     except TooExpensiveError:
         return None
     for br in brs:
