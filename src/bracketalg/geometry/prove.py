@@ -95,13 +95,7 @@ class Prover:
         p, the prover moves to :data:`~bracketalg.geometry.dof.SPLIT_PRIME`."""
         while len(self._instances) < count:
             try:
-                inst = realize_order(
-                    self.norm,
-                    self.plan.order,
-                    self.field,
-                    self._rng,
-                    identified=self.plan.identified,
-                )
+                inst = self._realize(self.field, self._rng)
             except InfeasibleError as exc:
                 if self.p == SPLIT_PRIME or NO_POINT not in str(exc):
                     raise
@@ -109,6 +103,12 @@ class Prover:
                 continue
             self._instances.append(inst)
         return self._instances[:count]
+
+    def _realize(self, field: Field, rng: random.Random, **kwargs) -> dict:
+        """An instance along the plan's order (with the objects it identified)."""
+        return realize_order(
+            self.norm, self.plan.order, field, rng, identified=self.plan.identified, **kwargs
+        )
 
     def _set_prime(self, p: int) -> None:
         self.p, self.field = p, Field(p)
@@ -242,14 +242,7 @@ class Prover:
         the modular one when no rational instance is found."""
         for _ in range(3):
             try:
-                inst = realize_order(
-                    self.norm,
-                    self.plan.order,
-                    Field(None),
-                    rng,
-                    tries=2,
-                    identified=self.plan.identified,
-                )
+                inst = self._realize(Field(None), rng, tries=2)
             except InfeasibleError:
                 break
             if self._violated_over_q(goal, inst):
@@ -267,9 +260,7 @@ class Prover:
                     },
                 }
         if modular is None:
-            modular = realize_order(
-                self.norm, self.plan.order, self.field, rng, identified=self.plan.identified
-            )
+            modular = self._realize(self.field, rng)
         return {
             "field": f"GF({self.p})",
             "points": {
