@@ -45,7 +45,16 @@ def main(argv=None) -> int:
         print(f"skipped: {DSL} is absent (the problem files are not in the repository)")
         return 0
     t0 = time.time()
-    rows, details, missing_all = [], [], {}
+    rows, details, missing_all, everything = [], [], {}, []
+
+    def row(name: str, s: dict) -> str:
+        by = s["proved_by_method"]
+        how = " / ".join(str(by[m]) for m in ("exact", "probabilistic+exact", "probabilistic",
+                                               "diagram"))
+        return (f"| {name} | {s['problems']} | {s['proved']} | {how} | {s['refuted']} | "
+                f"{s['unsupported']} | {s['undecided']} | {s['timeout']} | "
+                f"{_fmt(s['median_seconds'])} | {_fmt(s['max_seconds'])} |")
+
     with make_executor("processes", args.workers) as ex:
         for name in FILES:
             results = bench_problems(
@@ -54,12 +63,9 @@ def main(argv=None) -> int:
                 seed=args.seed,
                 executor=ex,
             )
+            everything.extend(results)
             s = summarize(results)
-            rows.append(
-                f"| {name} | {s['problems']} | {s['proved']} | {s['refuted']} | "
-                f"{s['unsupported']} | {s['undecided']} | {s['timeout']} | "
-                f"{_fmt(s['median_seconds'])} | {_fmt(s['max_seconds'])} |"
-            )
+            rows.append(row(name, s))
             for k, v in s["unsupported_constructions"].items():
                 key = "reading error" if k.startswith("reading error") else k
                 missing_all[key] = missing_all.get(key, 0) + v
@@ -82,10 +88,18 @@ def main(argv=None) -> int:
         "alphageometry-dsl/` (third-party data, not in this repository); see "
         "`docs/alphageometry.md` for the translation and the meaning of each status.",
         "",
-        "| file | problems | proved | refuted | unsupported | undecided | timeout "
-        "| median s (proved) | max s (proved) |",
-        "|---|---|---|---|---|---|---|---|---|",
+        "| file | problems | proved | of which exact / probabilistic+exact / probabilistic "
+        "/ diagram | refuted | unsupported | undecided | timeout | median s (proved) "
+        "| max s (proved) |",
+        "|---|---|---|---|---|---|---|---|---|---|",
         *rows,
+        row("**all**", summarize(everything)),
+        "",
+        "Methods: `exact` and `probabilistic+exact` reduce every goal to zero (the latter after "
+        "the probabilistic screen); `probabilistic` rests on random instances mod p "
+        "(Schwartz-Zippel; heuristic bound with implicit rules); `diagram`: the equality goals "
+        "are proved (at least probabilistically) on a component and a sign goal without a "
+        "certificate holds on a real instance of it only (see `docs/alphageometry.md`).",
         "",
         "Unsupported constructions and goals (problems using each):",
         "",

@@ -26,10 +26,19 @@ is tested in turn, on each branch built so far:
   *open* (it may split further): there a non-zero normal form is decided only by its norm
   ``Res_{x_1}(... Res_{x_k}(g, f_k) ...)`` -- non-zero: the goal fails at every root choice.
 
+On an open branch the goals are also decided without splitting, by *enumerating the roots*
+(:func:`enumerate_roots`): at random instances mod p every choice of the unsplit roots is
+tried, and a choice where every goal vanishes at each instance means that the norm of the
+goals vanishes, i.e. that they hold on some component (probabilistic, Schwartz--Zippel on the
+norm); a seeded real instance with such a choice (the goals zero in floating point, the named
+points distinct) shows that the component is real.
+
 A point ``x`` fixed as the second intersection through ``Y`` also has the branch ``x = Y`` when
 one of them is auxiliary (the point a circle was drawn through may be the intended one, and an
 internal bisector's auxiliary point may be a given point); two named points that coincide are a
-degenerate configuration and that branch is not considered.
+degenerate configuration and that branch is not considered.  When these choices would make more
+than :data:`MAX_BRANCHES` branches they are left to the instances (``Branch.alternatives``):
+the enumeration tries both ``x`` and ``Y`` there.
 
 Each branch gets an instance mod ``p`` (for the reductor's factor stripping and for the
 non-degeneracy checks: no rule denominator or leading coefficient vanishes there, no two named
@@ -77,9 +86,15 @@ class Branch:
     point: tuple[int, ...] | None = field(default=None, repr=False)
     degenerate: str = ""
     real: bool | None = None  # a seeded real instance exists (rays and unsplit roots real)
+    # second intersections x whose choice x = Y is left to each instance: x -> rule "x = Y"
+    alternatives: Mapping[str, Rule] = field(default_factory=dict, repr=False)
 
     def describe(self) -> str:
-        return "; ".join(self.choices) if self.choices else "the generic component"
+        text = "; ".join(self.choices) if self.choices else "the generic component"
+        if self.alternatives:
+            text += (f" (each of {', '.join(self.alternatives)} either the second intersection "
+                     "or the point it was drawn through)")
+        return text
 
 
 @dataclass(frozen=True)
@@ -200,29 +215,47 @@ class _Partial:
 def branches(
     red: ReductorSet, auxiliary: frozenset[str] = frozenset(), *, max_branches: int = MAX_BRANCHES
 ) -> list[Branch]:
-    """Every branch of the reductor set (see the module docstring), without the instances."""
+    """Every branch of the reductor set (see the module docstring), without the instances.
+    Beyond ``max_branches``, the second intersections through auxiliary points are left as
+    ``alternatives`` (the choice ``x = Y`` made at each instance, :func:`enumerate_roots`)."""
+    try:
+        return _branches(red, auxiliary, max_branches, defer=False)
+    except TooExpensiveError:
+        return _branches(red, auxiliary, max_branches, defer=True)
+
+
+def _same_point(red: ReductorSet, n: str, r: Rule) -> Rule:
+    """The rule ``x = Y`` for the second intersection ``x`` through the built point ``Y``."""
+    y = red.symbols[red.known[n]]
+    free = [red.coords[n].index(v) for v in r.second]
+    return replace(
+        r,
+        kind="rational",
+        free=(),
+        second_numerators=tuple(y[f] for f in free),
+        second_denominator=red.ctx.constant(1),
+        condition="",
+    )
+
+
+def _branches(red: ReductorSet, auxiliary, max_branches: int, defer: bool) -> list[Branch]:
     partial = [_Partial(dict(red.rules), [], [])]
+    deferred: list[str] = []
     for n in red.plan.order:
         r = red.rules[n]
         out = []
-        for br in partial:
+        through = r.kind == "second_intersection" and not r.free and auxiliary & {n, red.known[n]}
+        if through and defer:
+            deferred.append(n)
+            out = partial
+        for br in [] if through and defer else partial:
             if r.kind == "implicit":
                 out.extend(_split_implicit(red, br, n, r))
-            elif r.kind == "second_intersection" and not r.free and auxiliary & {n, red.known[n]}:
+            elif through:
                 out.append(br)
-                y = red.symbols[red.known[n]]
-                free = [red.coords[n].index(v) for v in r.second]
-                same = replace(
-                    r,
-                    kind="rational",
-                    free=(),
-                    second_numerators=tuple(y[f] for f in free),
-                    second_denominator=red.ctx.constant(1),
-                    condition="",
-                )
                 out.append(
                     _Partial(
-                        {**br.rules, n: same},
+                        {**br.rules, n: _same_point(red, n, r)},
                         [*br.choices, f"{n} = {red.known[n]}"],
                         list(br.unsplit),
                         br.closed,
@@ -233,8 +266,10 @@ def branches(
         if len(out) > max_branches:
             raise TooExpensiveError(f"more than {max_branches} branches")
         partial = out
+    alternatives = {n: _same_point(red, n, red.rules[n]) for n in deferred}
     return [
-        Branch(br.rules, tuple(br.choices), tuple(u[0] for u in br.unsplit), br.closed)
+        Branch(br.rules, tuple(br.choices), tuple(u[0] for u in br.unsplit),
+               br.closed and not deferred, alternatives=alternatives)
         for br in partial
     ]
 
@@ -440,6 +475,30 @@ class _NoInstance(Exception):
     """A denominator or leading coefficient vanishes, or a root does not exist, here."""
 
 
+def _fill(red: ReductorSet, r: Rule, vec: list, ev, div, value=None) -> None:
+    """Set the coordinates of one object in ``vec``; ``value``: the chosen root of an
+    implicit rule."""
+    if r.kind == "implicit":
+        vec[red.index[r.implicit_var]] = value
+    if r.second:
+        d = ev(r.second_denominator, vec)
+        for v, num in zip(r.second, r.second_numerators, strict=True):
+            vec[red.index[v]] = div(ev(num, vec), d)
+    if r.dependent:
+        d = ev(r.denominator, vec)
+        for v, num in zip(r.dependent, r.numerators, strict=False):
+            vec[red.index[v]] = div(ev(num, vec), d)
+
+
+def _quadratic_at(red: ReductorSet, r: Rule, vec: list, ev) -> tuple:
+    """``(a, b, b^2 - 4ac)`` of an implicit rule at ``vec``."""
+    cs = coefficients_in(r.implicit, red.index[r.implicit_var])
+    a, b, c = (ev(cs[k], vec) if k in cs else 0 for k in (2, 1, 0))
+    if a == 0:
+        raise _NoInstance("the leading coefficient of an implicit rule vanishes")
+    return a, b, b * b - 4 * a * c
+
+
 def _forward(
     red: ReductorSet,
     rules: Mapping[str, Rule],
@@ -455,22 +514,56 @@ def _forward(
     picks the root of an unsplit rule."""
     for n in red.plan.order if order is None else order:
         r = rules[n]
+        value = None
         if r.kind == "implicit":
-            i = red.index[r.implicit_var]
-            cs = coefficients_in(r.implicit, i)
-            a, b, c = (ev(cs[k], vec) if k in cs else 0 for k in (2, 1, 0))
-            if a == 0:
-                raise _NoInstance(f"{n}: the leading coefficient of its rule vanishes")
-            vec[i] = div(-b + signs.get(n, 1) * sqrt(b * b - 4 * a * c), 2 * a)
-        if r.second:
-            d = ev(r.second_denominator, vec)
-            for v, num in zip(r.second, r.second_numerators, strict=True):
-                vec[red.index[v]] = div(ev(num, vec), d)
-        if r.dependent:
-            d = ev(r.denominator, vec)
-            for v, num in zip(r.dependent, r.numerators, strict=False):
-                vec[red.index[v]] = div(ev(num, vec), d)
+            a, b, disc = _quadratic_at(red, r, vec, ev)
+            value = div(-b + signs.get(n, 1) * sqrt(disc), 2 * a)
+        _fill(red, r, vec, ev, div, value)
     return vec
+
+
+def _every_root(
+    red: ReductorSet, rules, vec: list, ev, div, roots, leaf, start: int = 0, alternatives=None
+) -> bool:
+    """Depth-first over the choices of the roots of the implicit rules (``roots(D)``: the
+    square roots of ``D`` that exist in the field, none where it has none) and of the
+    ``alternatives`` (object -> its other rule), from the object ``start`` of the plan's order
+    on; True as soon as ``leaf(vec)`` is (``vec`` complete).  A path on which a denominator or
+    leading coefficient vanishes is dropped."""
+    alternatives = alternatives or {}
+    order = red.plan.order
+    for k in range(start, len(order)):
+        r = rules[order[k]]
+        if order[k] in alternatives:
+            for rule in (r, alternatives[order[k]]):
+                branch = list(vec)
+                try:
+                    _fill(red, rule, branch, ev, div)
+                except (_NoInstance, ZeroDivisionError, OverflowError):
+                    continue
+                if _every_root(red, rules, branch, ev, div, roots, leaf, k + 1, alternatives):
+                    return True
+            return False
+        if r.kind != "implicit":
+            try:
+                _fill(red, r, vec, ev, div)
+            except (_NoInstance, ZeroDivisionError, OverflowError):
+                return False
+            continue
+        try:
+            a, b, disc = _quadratic_at(red, r, vec, ev)
+        except _NoInstance:
+            return False
+        for root in roots(disc):
+            branch = list(vec)
+            try:
+                _fill(red, r, branch, ev, div, div(-b + root, 2 * a))
+            except (_NoInstance, ZeroDivisionError, OverflowError):
+                continue
+            if _every_root(red, rules, branch, ev, div, roots, leaf, k + 1, alternatives):
+                return True
+        return False
+    return leaf(vec)
 
 
 def _modular(
@@ -513,32 +606,41 @@ def _modular(
     return None, why or "no instance mod p"
 
 
-def _float_evaluator():
-    cache: dict[int, tuple] = {}
+class _FloatPolys:
+    """Floating-point evaluation of flint polynomials (terms cached per polynomial): the
+    value, and the scale ``sum |c m(vec)|`` against which a value counts as zero."""
 
-    def ev(poly, vec):
+    def __init__(self) -> None:
+        self._cache: dict[int, tuple] = {}
+
+    def _terms(self, poly) -> list:
         key = id(poly)
-        if key not in cache:
+        if key not in self._cache:
             terms = [
                 (float(c), [(i, int(e)) for i, e in enumerate(exps) if e])
                 for exps, c in poly.to_dict().items()
             ]
-            cache[key] = (poly, terms)
-        total = 0.0
-        for c, mon in cache[key][1]:
+            self._cache[key] = (poly, terms)  # the polynomial kept alive: ids stay unique
+        return self._cache[key][1]
+
+    def _monomials(self, poly, vec):
+        for c, mon in self._terms(poly):
             t = c
             for i, e in mon:
                 t *= vec[i] ** e
-            total += t
-        return total
+            yield t
 
-    return ev
+    def __call__(self, poly, vec) -> float:
+        return sum(self._monomials(poly, vec))
+
+    def scale(self, poly, vec) -> float:
+        return sum(abs(t) for t in self._monomials(poly, vec))
 
 
 def _real_instance(red: ReductorSet, br: Branch, rays, rng: random.Random, draws: int = 12) -> bool:
     """Whether a seeded random real instance of the branch has real roots and satisfies the
     ray conditions (``d -> (b, a, c)``: ``(d - b).(c - b) > 0``)."""
-    ev = _float_evaluator()
+    ev = _FloatPolys()
 
     def div(x, d):
         if abs(d) < 1e-300:
@@ -594,6 +696,169 @@ def instantiate(
     return out
 
 
+# -- goals on some component of an open branch, by choosing the roots at each instance -----
+
+#: how a verdict of :func:`enumerate_roots` begins (no exact normal form is tried for it)
+ENUMERATED = "on some component"
+
+#: values below this fraction of their terms' magnitudes count as zero in floating point
+FLOAT_ZERO = 1e-7
+
+
+@dataclass(frozen=True)
+class Enumeration:
+    """The goals on an open branch by trying every choice of the roots of its unsplit rules at
+    instances (:func:`enumerate_roots`).  ``status``: ``"holds"`` (at ``witnesses`` instances
+    mod p some choice makes every goal vanish with the named points distinct, and ``real``
+    says whether a seeded real instance with such a choice was found), ``"fails"`` (at
+    ``witnesses`` instances every choice was tried and none made them vanish: evidence mod p,
+    not a proof) or ``"unknown"``."""
+
+    status: str
+    witnesses: int
+    real: bool
+    failure_probability: float
+    detail: str
+
+
+def enumerate_roots(
+    red: ReductorSet,
+    br: Branch,
+    goal_polys: Sequence[Sequence],
+    *,
+    named: Sequence[str],
+    rays: Mapping[str, tuple[str, str, str]] | None = None,
+    positive: Sequence[tuple[object, bool]] = (),
+    seed: int = 0,
+    instances: int = 3,
+    tries: int = 64,
+) -> Enumeration:
+    """Whether the goals hold on *some* component of the branch ``br``, whose unsplit
+    quadratic rules could not be split explicitly.
+
+    Let ``g`` be a goal's normal form and ``N(g)`` its norm down the unsplit rules, the
+    product of ``g`` over the ``2^k`` choices of their roots (a rational function of the
+    free parameters).  The quotient by the rules is a product of fields, one per component,
+    and ``N(g) = 0`` iff ``g`` vanishes on one of them.  So if, at a random instance mod p, no
+    choice of the roots makes ``g`` vanish, ``N(g)`` is non-zero there; if some choice does at
+    each of ``instances`` random instances, ``N`` is zero unless each instance hit its zero
+    set (Schwartz--Zippel: probability ``(deg N / p)`` each, times the inverse density of the
+    instances where the roots exist mod p).  Several goals must vanish at one choice: on one
+    component.  The component must also have a *real* point: seeded real instances are
+    searched for a choice of real roots where every goal is zero to :data:`FLOAT_ZERO`, the
+    named points are distinct, the ``rays`` conditions hold and each ``(P, strict)`` of
+    ``positive`` has ``P > 0`` (``>= 0`` when not strict) -- the diagram.
+    """
+    p = red.p
+    parts = [q for polys in goal_polys for poly in polys for q in _split_i(red, poly)]
+    named = [n for n in named if n in red.coords]
+    rng = random.Random(seed * 7919 + 17)
+    unsplit = [n for n in red.plan.order if br.rules[n].kind == "implicit"]
+    paths = 2 ** (len(unsplit) + len(br.alternatives))
+
+    def div(x, d):
+        d %= p
+        if d == 0:
+            raise _NoInstance("a denominator vanishes")
+        return x * pow(d, -1, p) % p
+
+    pruned = [False]
+
+    def roots(x):
+        x %= p
+        if x == 0:
+            return [0]
+        if pow(x, (p - 1) // 2, p) != 1:
+            pruned[0] = True
+            return []
+        r = int(flint.nmod(x, p).sqrt())
+        return [r, p - r]
+
+    def leaf(vec):
+        if any(int(q(*vec)) % p for q in parts):
+            return False
+        pts = {n: tuple(vec[red.index[c]] for c in red.coords[n]) for n in named}
+        return len(set(pts.values())) == len(pts)
+
+    def ev(f, v):
+        return int(f(*v)) % p
+
+    witnesses = refuting = 0
+    for _ in range(tries):
+        vec = [rng.randrange(1, p) for _ in red.ring.names]
+        vec[red.index[I_UNIT]] = 0
+        pruned[0] = False
+        if _every_root(red, br.rules, vec, ev, div, roots, leaf, 0, br.alternatives):
+            witnesses += 1
+        elif not pruned[0]:
+            refuting += 1
+        if witnesses >= instances or refuting >= instances:
+            break
+    density = 2.0 ** (2 ** len(unsplit) - 1)  # where every root exists mod p, at worst
+    if witnesses < instances:
+        status = "fails" if refuting >= instances else "unknown"
+        how = (f"no choice of the roots of {', '.join(unsplit)} makes every goal vanish at "
+               f"{refuting} instances mod p" if status == "fails" else
+               f"a choice of roots making every goal vanish was found at {witnesses} of "
+               f"{tries} instances mod p")
+        return Enumeration(status, witnesses, False, 1.0, how)
+    degree = max((red.degree_bound(q) for q in parts), default=1) * paths
+    bound = min(1.0, (max(degree, 1) * density / p) ** instances)
+    real = _real_choice(red, br, parts, named, rays or {}, positive, rng)
+    chosen = ", ".join([*unsplit, *br.alternatives]) or "no rule"
+    how = (f"some choice of the roots of {chosen} makes every goal "
+           f"vanish at {witnesses} random instances mod p={p} (the norm of the goals vanishes; "
+           f"heuristic bound {bound:.1e})")
+    how += ("; a real instance with such a choice (the goals zero to 1e-7, named points "
+            "distinct)" if real else "; no real instance with such a choice found")
+    return Enumeration("holds", witnesses, real, bound, how)
+
+
+def _real_choice(red, br, parts, named, rays, positive, rng, draws: int = 24) -> bool:
+    """A seeded real instance of ``br`` and choice of its roots where the goal polynomials
+    ``parts`` vanish (to :data:`FLOAT_ZERO`), the named points are distinct, the rays hold
+    and every ``positive`` sign polynomial is positive (non-negative when not strict)."""
+    ev = _FloatPolys()
+
+    def div(x, d):
+        if abs(d) < 1e-300:
+            raise _NoInstance("a denominator vanishes")
+        return x / d
+
+    def roots(x):
+        if x < 0:
+            return []
+        r = math.sqrt(x)
+        return [r, -r] if r else [0.0]
+
+    rays = {d: v for d, v in rays.items() if all(x in red.coords for x in (d, *v))}
+
+    def leaf(vec):
+        if not all(math.isfinite(x) for x in vec):
+            return False
+        if any(abs(ev(q, vec)) > FLOAT_ZERO * ev.scale(q, vec) for q in parts):
+            return False
+        pt = {n: [vec[red.index[c]] for c in red.coords[n]] for n in red.coords}
+        size = max((abs(x) for n in named for x in pt[n]), default=1.0) or 1.0
+        if any(math.dist(pt[x], pt[y]) < 1e-6 * size for x, y in itertools.combinations(named, 2)):
+            return False
+        if not all(sum((pt[d][k] - pt[b][k]) * (pt[c][k] - pt[b][k]) for k in range(2)) > 0
+                   for d, (b, _a, c) in rays.items()):
+            return False
+        for poly, strict in positive:
+            v, tol = ev(poly, vec), FLOAT_ZERO * ev.scale(poly, vec)
+            if v <= tol if strict else v < -tol:
+                return False
+        return True
+
+    for _ in range(draws):
+        vec = [rng.uniform(-2.0, 2.0) for _ in red.ring.names]
+        vec[red.index[I_UNIT]] = 0.0
+        if _every_root(red, br.rules, vec, ev, div, roots, leaf, 0, br.alternatives):
+            return True
+    return False
+
+
 # -- goals on a branch ---------------------------------------------------------------------
 
 
@@ -616,9 +881,11 @@ def vanishes_at_point(red: ReductorSet, br: Branch, polys: Sequence) -> bool:
     return not any(int(q(*br.point)) % red.p for poly in polys for q in _split_i(red, poly))
 
 
-def reduce_on_branch(red: ReductorSet, br: Branch, polys: Sequence, max_terms: int = 60_000):
+def reduce_on_branch(
+    red: ReductorSet, br: Branch, polys: Sequence, max_terms: int = 60_000, norm: bool = True
+):
     """``("holds" | "fails" | "unknown", how)``: the exact normal form of the goal on the
-    branch; a non-zero one is decided by the branch being closed or by the norm."""
+    branch; a non-zero one is decided by the branch being closed or (``norm``) by the norm."""
     sub = red.on_branch(br.rules, br.point)
     try:
         rems = [sub.reduce(q, max_terms).remainder for q in polys]
@@ -628,6 +895,8 @@ def reduce_on_branch(red: ReductorSet, br: Branch, polys: Sequence, max_terms: i
         return "holds", "reduces to zero on the branch"
     if br.closed:
         return "fails", "non-zero normal form on a branch whose quotient is a field"
+    if not norm:
+        return "unknown", "a non-zero normal form on a branch that may split further"
     try:
         for g in rems:
             norm = to_parameters(sub, br.rules, g, norm=True)[0] if g != 0 else g
@@ -671,14 +940,17 @@ def decide(
     for br in brs:
         if br.point is None:
             verdicts.append(BranchVerdict(br, "degenerate", br.degenerate))
-        elif all(vanishes_at_point(red, br, polys) for polys in goal_polys):
-            # on an open branch the instance's component is not known: no verdict yet
-            status = "holds" if br.closed else "unknown"
-            verdicts.append(BranchVerdict(br, status, "vanishes at an instance mod p"))
         elif br.closed:
-            verdicts.append(BranchVerdict(br, "fails", "non-zero at a point of a closed branch"))
-        else:
-            verdicts.append(BranchVerdict(br, "unknown", "non-zero at a point of an open branch"))
+            if all(vanishes_at_point(red, br, polys) for polys in goal_polys):
+                verdicts.append(BranchVerdict(br, "holds", "vanishes at an instance mod p"))
+            else:
+                why = "non-zero at a point of a closed branch"
+                verdicts.append(BranchVerdict(br, "fails", why))
+        else:  # the instance's component is not known: every choice of the roots is tried
+            found = enumerate_roots(red, br, goal_polys, named=named, rays=rays, seed=seed)
+            status = "holds" if found.status == "holds" else "unknown"
+            verdicts.append(BranchVerdict(replace(br, real=found.real), status,
+                                          f"{ENUMERATED}: {found.detail}"))
     dec = _summarize(tuple(verdicts), False)
     return confirm(red, dec, goal_polys) if exact else dec
 
@@ -691,8 +963,10 @@ def confirm(red: ReductorSet, dec: Decision, goal_polys: Sequence[Sequence]) -> 
     polys = [q for g in goal_polys for q in g]
     done = False
     for k, v in enumerate(verdicts):
-        if v.detail.startswith("vanishes") and v.branch.real:
-            status, how = reduce_on_branch(red, v.branch, polys)
+        enumerated = v.detail.startswith(ENUMERATED) and v.status == "holds"
+        if (v.detail.startswith("vanishes") or enumerated) and v.branch.real:
+            # an enumerated verdict: the norm vanishes (w.h.p.), only a zero normal form helps
+            status, how = reduce_on_branch(red, v.branch, polys, norm=not enumerated)
             if status != "unknown" or v.status == "unknown":
                 verdicts[k] = BranchVerdict(v.branch, status, how)
                 done = status == "holds"

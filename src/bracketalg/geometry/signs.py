@@ -46,6 +46,18 @@ GENERIC_MEANING = (
     "configuration's component (it fails only on a proper subvariety)"
 )
 
+#: how the reason of a sign certificate given up for its size or time begins
+TOO_LARGE = "sign substitution"
+
+#: the status of a sign goal that holds at a real instance of the configuration's component
+#: but has no certificate (see :data:`DIAGRAM_MEANING`)
+DIAGRAM = "holds on the diagram"
+DIAGRAM_MEANING = (
+    "holds at a seeded real instance of the component on which the equality goals hold (the "
+    "diagram), not at every point of it: no sign certificate was found.  Newclid lists the "
+    "orientation and arc predicates as numerical-only, checked on the diagram"
+)
+
 
 @dataclass(frozen=True)
 class SignCertificate:
@@ -64,7 +76,8 @@ class SignResult:
     """The verdict on one inequality goal.
 
     ``status``: ``proved``, ``proved (generic)`` (non-degeneracy goals: see
-    :data:`GENERIC_MEANING`), ``refuted`` or ``undecided``.  ``survey`` (undecided sign
+    :data:`GENERIC_MEANING`), :data:`DIAGRAM` (sign goals: see :data:`DIAGRAM_MEANING`),
+    ``refuted`` or ``undecided``.  ``survey`` (undecided sign
     goals only) counts random rational instances by the sign of ``P``: evidence, not proof.
     """
 
@@ -80,7 +93,7 @@ class SignResult:
 
     @property
     def holds(self) -> bool:
-        return self.status in ("proved", "proved (generic)")
+        return self.status in ("proved", "proved (generic)", DIAGRAM)
 
     def to_json(self) -> dict:
         return {
@@ -163,9 +176,9 @@ def sign_certificate(
             if f.degrees()[i] > 0:
                 f = substitute_keeping_sign(f, i, ctx.constant(0) + num, ctx.constant(0) + den)
                 if len(f) > max_terms:
-                    raise TooExpensiveError(f"sign substitution exceeds {max_terms} terms at {n}")
+                    raise TooExpensiveError(f"{TOO_LARGE} exceeds {max_terms} terms at {n}")
                 if stop is not None and time.perf_counter() > stop:
-                    raise TooExpensiveError(f"sign substitution over {seconds:g} s at {n}")
+                    raise TooExpensiveError(f"{TOO_LARGE} over {seconds:g} s at {n}")
         if touched:
             f = odd_part(f, full_below=5000)
             if r.condition:
@@ -264,7 +277,8 @@ def rational_sign_survey(prover, goal: Goal, count: int = 20, seed: int = 0) -> 
     signs = {"positive": 0, "zero": 0, "negative": 0}
     for _ in range(count):
         try:
-            inst = realize_order(prover.norm, prover.plan.order, Field(None), rng, tries=2)
+            inst = realize_order(prover.norm, prover.plan.order, Field(None), rng, tries=2,
+                                 identified=prover.plan.identified)
         except InfeasibleError:
             continue
         value, _ = sign_polynomial(goal, inst)
@@ -273,7 +287,7 @@ def rational_sign_survey(prover, goal: Goal, count: int = 20, seed: int = 0) -> 
 
 
 def check_sign(
-    prover, goal: Goal, *, survey: int = 20, seed: int = 0, seconds: float = 3.0
+    prover, goal: Goal, *, survey: int = 20, seed: int = 0, seconds: float = 2.0
 ) -> SignResult:
     """Prove or refute the sign goal ``goal`` on ``prover``'s configuration (module doc);
     the certificate gives up after about ``seconds``."""
@@ -365,9 +379,12 @@ def check_inequality(prover, goal: Goal, *, survey: int = 20, trials: int = 2) -
 
 
 __all__ = [
+    "DIAGRAM",
+    "DIAGRAM_MEANING",
     "GENERIC_MEANING",
     "SignCertificate",
     "SignResult",
+    "TOO_LARGE",
     "check_generic",
     "check_inequality",
     "check_sign",

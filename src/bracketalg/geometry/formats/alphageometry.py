@@ -250,6 +250,8 @@ class _Builder:
         self._unit: tuple[str, str] | None = None
         self._made: dict[tuple, str] = {}
         self.through: set[str] = set()  # auxiliary points drawn circles pass through
+        # x -> (v, a, theta): x = v + e^{i theta} (a - v), drawn as a rotation (_rotated)
+        self.rotations: dict[str, tuple[str, str, Fraction]] = {}
         self.angles = _Angles(self)  # fixed angles: free ones, or the exact frame
 
     def point(self, name: str) -> str:
@@ -306,13 +308,16 @@ class _Builder:
         return len(s) <= 2 or any(c.kind == "collinear" and s <= set(c.args) for c in self.cons)
 
     def equal_known(self, s: tuple[str, str], t: tuple[str, str]) -> bool:
-        """``|s| = |t|`` by a chain of stated ``equal_distance`` constraints."""
+        """``|s| = |t|`` by a chain of stated ``equal_distance`` constraints (and of the
+        radii of :attr:`rotations`)."""
+        stated = [c.args for c in self.cons if c.kind == "equal_distance"]
+        stated += [(v, x, v, a) for x, (v, a, _) in self.rotations.items()]
         reached, todo = {frozenset(s)}, [frozenset(s)]
         while todo:
             u = todo.pop()
-            for c in self.cons:
-                pair = (frozenset(c.args[:2]), frozenset(c.args[2:]))
-                if c.kind == "equal_distance" and u in pair:
+            for args in stated:
+                pair = (frozenset(args[:2]), frozenset(args[2:]))
+                if u in pair:
                     v = pair[1] if pair[0] == u else pair[0]
                     if v not in reached:
                         reached.add(v)
@@ -842,16 +847,22 @@ def _lconst(b, p):  # x a l: |ax| = l units
     b.circle_point(x, a, b.scaled(a, *b.unit(), Fraction(*_fraction(length, b.location))))
 
 
-def _angle_degrees(text: str, loc) -> Fraction:
-    """An angle ``m pi/n``, ``m pi`` or ``R o`` / ``R`` (degrees) in degrees, mod 180 (the
-    angles between lines are directed and taken mod pi)."""
+def _ray_degrees(text: str, loc) -> Fraction:
+    """An angle ``m pi/n``, ``m pi`` or ``R o`` / ``R`` (degrees) in degrees, mod 360 (the
+    counterclockwise turn of a ray)."""
     m = re.fullmatch(r"(-?\d*)pi(?:/(\d+))?|(-?\d+)o?", text)
     if m is None or m.group(2) == "0":
         raise InputError(f"expected an angle like 1pi/3 or 60o, found {text!r}", loc)
     if m.group(3) is not None:
-        return Fraction(int(m.group(3))) % 180
+        return Fraction(int(m.group(3))) % 360
     num = {"": 1, "-": -1}.get(m.group(1)) or int(m.group(1))
-    return Fraction(180 * num, int(m.group(2) or 1)) % 180
+    return Fraction(180 * num, int(m.group(2) or 1)) % 360
+
+
+def _angle_degrees(text: str, loc) -> Fraction:
+    """:func:`_ray_degrees` mod 180 (the angles between lines are directed and taken mod
+    pi)."""
+    return _ray_degrees(text, loc) % 180
 
 
 # tan of the multiples of 15 degrees that are not right angles: (q, a, b) with
@@ -922,6 +933,9 @@ class _Angles:
         )
         self.generators: list[_Generator] = []
         self._memo: dict[tuple, object] = {}
+        # the frame's u0, u1 when not the unit: see adopt
+        self._base: Line | None = None
+        self._apex: str | None = None
 
     @property
     def used_frame(self) -> bool:
@@ -933,15 +947,27 @@ class _Angles:
             self._memo[key] = make()
         return self._memo[key]
 
+    def adopt(self, base: Line, apex: str | None = None) -> bool:
+        """Draw the Eisenstein frame on the problem's own points: ``u0, u1 = base`` and, when
+        given, ``u2 = apex`` (which the caller builds as ``u0 + omega (u1 - u0)``), if no frame
+        is drawn yet.  Any base serves (a rotation does not depend on the frame's position,
+        size or direction, only on its orientation, either one), and rotations of ``u1``
+        about ``u0`` are then of degree one in the frame (:func:`_rotated`)."""
+        if not self.eisenstein or ("frame",) in self._memo:
+            return False
+        self._base, self._apex = base, apex
+        self.frame()
+        return True
+
     def frame(self) -> tuple[str, str, str]:
-        """``u0, u1`` (the numeric unit) and ``u2 = u0 + J (u1 - u0)``, either orientation;
-        in the Eisenstein frame ``u2 = u0 + omega (u1 - u0)``, ``omega = e^{+-i pi / 3}``
-        (the apex of an equilateral triangle: one irreducible quadratic, its two roots
-        Galois conjugate)."""
+        """``u0, u1`` (the numeric unit, or the base of :meth:`adopt`) and ``u2 = u0 + J (u1
+        - u0)``, either orientation; in the Eisenstein frame ``u2 = u0 + omega (u1 - u0)``,
+        ``omega = e^{+-i pi / 3}`` (the apex of an equilateral triangle: one irreducible
+        quadratic, its two roots Galois conjugate)."""
 
         def make():
-            u0, u1 = self.b.unit()
-            u2 = self.b.new()
+            u0, u1 = self._base or self.b.unit()
+            u2 = self._apex or self.b.new()
             if self.eisenstein:
                 self.b.add("equal_distance", u2, u0, u0, u1)
                 self.b.add("equal_distance", u2, u1, u0, u1)
@@ -985,7 +1011,7 @@ class _Angles:
         """``w_k = u0 + rho^k s`` (``k`` from 0 to 4): ``w1`` on the circle of centre ``u0``
         through ``u1`` above the midpoint of ``u0 g`` (``rho + 1 / rho = c``), then
         ``w_{k+1} = c w_k - w_{k-1}`` (``c w_k`` by a parallel, :meth:`golden`)."""
-        u0, u1 = self.b.unit()
+        u0, u1 = self._base or self.b.unit()
         if k == 0:
             return u1
 
@@ -1080,6 +1106,8 @@ class _Angles:
             return self.turn(self.turn(line, Fraction(72)), psi - 72)
         u0, u1, u2 = self.basis()
         o, p = line
+        if line == (u0, u1):  # p - o = s: its image r (no axes: they would be u1 and u0)
+            return u0, self.turned(psi)[0]
 
         def axes():  # p - o = alpha s + beta J s: the points u0 + alpha s, u0 + beta J s
             moved = self.b.translate(u0, o, p)
@@ -1101,6 +1129,30 @@ class _Angles:
             return u0, self.b.translate(g1, u0, g2)
 
         return self._once(("turn", line, int(psi) % 180), make)
+
+    def turn_factor(self, theta: Fraction) -> int | None:
+        """The real ``kappa`` with :meth:`turn` by ``theta mod 180`` drawing ``kappa e^{i
+        theta} (p - o)``, ``theta`` the counterclockwise turn of a ray (degrees mod 360), when
+        ``kappa`` is rational; None otherwise (then a rotation by ``theta`` is no affine map
+        of the frame).  Eisenstein frame: ``mu = omega, omega^2`` at 60, 120 degrees (unit);
+        the 15-degree frame: ``1 +- lambda J = 2 e^{+-i 60}``; pentagon frame: ``rho^{2n}``
+        (:meth:`turn` by ``n`` turns of 72 degrees), ``rho^{2n - m} = +-1`` at ``theta = 36
+        m`` degrees.  (The roots ``lambda``, ``omega``, ``rho`` are read as their first
+        conjugates: a goal holds on one choice iff on all, see the class.)"""
+        if self.mode != "frame" or theta % 90 == 0:
+            return None
+        psi, m = int(theta) % 180, int(theta) % 360
+        if theta.denominator != 1 or psi % self.step:
+            return None
+        sign = 1 if m < 180 else -1
+        if self.pentagon:
+            n = 3 * (m // 36) % 5  # 2 n = m mod 5
+            return -1 if (2 * n - m // 36) // 5 % 2 else 1
+        if psi not in (60, 120):
+            return None
+        if self.eisenstein:
+            return sign
+        return 2 * sign if psi == 60 else -2 * sign
 
     def exact(self, theta: Fraction) -> bool:
         return theta % self.step == 0 or theta % 90 == 0
@@ -1169,6 +1221,89 @@ def _s_angle(b, p):  # a b x y: the directed angle from line ab to line bx is y
         b.add("collinear", x, *line)
     else:
         b.add("parallel", x, bb, *line)
+
+
+def _circle_of(term: Term, p: Sequence[str]) -> tuple[str, str, str] | None:
+    """``(x, centre, through)`` when ``term`` (signature ``p``) puts its output ``x`` on the
+    circle of ``centre`` through a named point."""
+    if term.name == "on_circle":
+        return p[0], p[1], p[2]
+    if term.name == "eqdistance" and p[1] in p[2:]:  # |xa| = |a c| or |c a|
+        return p[0], p[1], p[3] if p[2] == p[1] else p[2]
+    return None
+
+
+def _rotation_terms(b: _Builder, clause: Clause) -> tuple[int, int, tuple] | None:
+    """``(i, j, rotation)`` when term ``i`` is ``s_angle a v x theta`` and term ``j`` puts
+    ``x`` on the circle of centre ``v`` through a point at the distance ``|va|``, with the
+    rotation about ``v`` by ``theta`` drawn exactly (:func:`_rotation`): then ``x`` is the
+    image of ``a`` under it (the ray reading of ``s_angle``: its line meets the circle there
+    and at the mirror point ``2 v - x``, the other branch, which is dropped)."""
+    if len(clause.outputs) != 1 or len(clause.terms) != 2:
+        return None
+    sides = []
+    for term in clause.terms:
+        if term.name not in CONSTRUCTIONS or term.name in UNSUPPORTED:
+            return None
+        sides.append(construction_points(term, clause.outputs))
+    for i, j in ((0, 1), (1, 0)):
+        circle = _circle_of(clause.terms[j], sides[j])
+        if clause.terms[i].name != "s_angle" or circle is None:
+            continue
+        a, v, x, angle = sides[i]
+        if circle[:2] != (x, v) or not b.equal_known((v, circle[2]), (v, a)):
+            continue
+        rotation = _rotation(b, a, v, _ray_degrees(angle, clause.terms[i].location))
+        if rotation is not None:
+            return i, j, rotation
+    return None
+
+
+def _rotation(b: _Builder, a: str, v: str, theta: Fraction) -> tuple | None:
+    """``(base, total, kappa)``: the image of ``a`` under the rotation about ``v`` by
+    ``theta`` is that of ``base`` by ``total`` (composed with the rotation that drew ``a``,
+    so that a chain of rotations stays of low degree), drawn as the point reflection in
+    ``v`` (``total`` 180 degrees, ``kappa`` None) or by the frame's turn (``kappa``,
+    :meth:`_Angles.turn_factor`); None when it is not exact (or the identity)."""
+    base, total = a, theta % 360
+    if a in b.rotations and b.rotations[a][0] == v:
+        base, total = b.rotations[a][1], (total + b.rotations[a][2]) % 360
+    if total == 180:
+        return base, total, None
+    kappa = b.angles.turn_factor(total) if total else None
+    return None if kappa is None else (base, total, kappa)
+
+
+def _rotated(b: _Builder, v: str, x: str, rotation: tuple) -> None:
+    """``x = v + e^{i theta} (a - v)`` for ``rotation = (a, theta, kappa)``
+    (:func:`_rotation`): ``2 v - a``; the apex of the Eisenstein frame adopted on ``(v, a)``
+    (60 degrees, no frame yet); ``(1 - p - q) v + p a + q u2`` on that frame (``e^{i theta}
+    = p + q omega``); else ``v + (t - u0) / kappa`` for the frame's turn ``t - u0 = kappa
+    e^{i theta} (a - v)`` (:meth:`_Angles.turn`), a parallelogram after halving ``t - u0``
+    when ``|kappa| = 2``."""
+    a, theta, kappa = rotation
+    ang = b.angles
+    b.rotations[x] = (v, a, theta)
+    if kappa is None:
+        b.add("midpoint", v, a, x)
+        return
+    if theta == 60 and ang.adopt((v, a), x):
+        return
+    if ang.eisenstein and ang.frame()[:2] == (v, a):
+        u2 = ang.frame()[2]
+        p, q = (kappa * c for c in _EISENSTEIN[int(theta) % 180])
+        weights = {v: 1 - p - q, a: p, u2: q}  # two +1 and one -1 (|p|, |q| <= 1)
+        plus = [n for n, c in weights.items() for _ in range(max(c, 0))]
+        minus = [n for n, c in weights.items() if c < 0]
+        _translate_to(0, 1, 2, 3)(b, (x, plus[0], minus[0], plus[1]))
+        return
+    u0, t = ang.turn((v, a), theta % 180)
+    w0, w1 = (u0, t) if kappa > 0 else (t, u0)
+    if abs(kappa) == 2:  # (w1 - w0) / 2 = w1 - h, h the midpoint
+        w0 = b.midpoint(u0, t)
+    elif abs(kappa) != 1:
+        raise ValueError(f"no rotation with the factor {kappa}")
+    b.add("midpoint", b.midpoint(v, w1), w0, x)
 
 
 def _eqangle2(b, p):  # x a b c: angle(ab, ax) = angle(cx, cb), a conic through a and c
@@ -1725,7 +1860,8 @@ def translate(problem: Problem, angles: str = "free") -> Translation:
         for o in clause.outputs:
             if o in b.points and o not in b.aux:
                 raise InputError(f"point {o} is constructed twice", clause.location)
-        for term in clause.terms:
+        rotation = _rotation_terms(b, clause)
+        for i, term in enumerate(clause.terms):
             b.location = term.location
             if term.name in UNSUPPORTED or term.name not in CONSTRUCTIONS:
                 missing.append(term.name)
@@ -1736,6 +1872,10 @@ def translate(problem: Problem, angles: str = "free") -> Translation:
                     raise InputError(f"point {x} is used before it is constructed", term.location)
             for o in clause.outputs:
                 b.point(o)
+            if rotation is not None and i in rotation[:2]:  # both terms: one rotation
+                if i == rotation[0]:
+                    _rotated(b, pts[1], pts[2], rotation[2])
+                continue
             _, k, build = CONSTRUCTIONS[term.name]
             if build is _none:
                 b.free.extend(pts)
@@ -1865,7 +2005,7 @@ def construction_order(config: Configuration, sequence: Sequence[str]) -> list[s
 # ----------------------------------------------------------------------------- proving
 
 STATUSES = ("proved", "refuted", "unsupported", "undecided", "timeout")
-_STRENGTH = {"exact": 0, "probabilistic+exact": 1, "probabilistic": 2}
+_STRENGTH = {"exact": 0, "probabilistic+exact": 1, "probabilistic": 2, "diagram": 3}
 
 
 @dataclass(frozen=True)
@@ -1945,7 +2085,8 @@ def make_prover(tr: Translation, seed: int = 0, attempts: int = 3):
                 return prover(given, k, identify=False)
             except InfeasibleError as exc:
                 failed.append((given, k, exc))
-    for given, k, exc in failed:
+    # the attempts with identification interleaved over the orders, the first seeds first
+    for given, k, exc in sorted(failed, key=lambda f: f[1]):
         if getattr(exc, "coincided", False):
             try:
                 return prover(given, k, identify=True)
@@ -2238,11 +2379,24 @@ def _prove_with_inequalities(problem, tr, seed, trials, exact, t0, angles) -> Pr
     note = "; ".join(filter(None, (base.note if base else "", verdicts)))
     seconds = time.perf_counter() - t0
     if not all(r.holds for r in signs):
+        from bracketalg.geometry.components import Branch, instantiate
+
+        setting = _branch_setting(tr, prover)
+        generic = instantiate(prover.reductor, [Branch(prover.reductor.rules, (), (), True)],
+                              named=setting["named"], rays=setting["rays"], seed=seed)
+        found = _signs_on_diagram(tr, prover, seed, signs, t0, generic, base)
+        if found is not None:
+            return found
         return ProblemResult(name, "undecided", seconds, "", (), goals, note + why)
-    weakest = {"exact-sign": "exact", "exact": "exact", "witness": "probabilistic"}
+    weakest = {"exact-sign": "exact", "exact": "exact", "witness": "probabilistic",
+               "diagram": "diagram"}
     methods = [weakest[r.method] for r in signs] + ([base.method] if base else [])
     method = max(methods, key=_STRENGTH.__getitem__)
     return ProblemResult(name, "proved", seconds, method, (), goals, note)
+
+
+#: seconds for the sign certificates on all branches of one problem together
+SIGN_SECONDS = 3.0
 
 
 def _signs_on_branches(tr, prover, seed, signs, t0) -> ProblemResult | None:
@@ -2258,7 +2412,7 @@ def _signs_on_branches(tr, prover, seed, signs, t0) -> ProblemResult | None:
     from bracketalg.geometry.goals import goal_polynomials, sign_polynomial
     from bracketalg.geometry.prove import ProofResult
     from bracketalg.geometry.reductor import I_UNIT
-    from bracketalg.geometry.signs import SignResult, sign_certificate
+    from bracketalg.geometry.signs import TOO_LARGE, SignResult, sign_certificate
 
     red = prover.reductor
     setting = _branch_setting(tr, prover)
@@ -2272,9 +2426,14 @@ def _signs_on_branches(tr, prover, seed, signs, t0) -> ProblemResult | None:
                           rays=setting["rays"], seed=seed)
     except TooExpensiveError:
         return None
-    for br in brs:
+    budget = time.perf_counter() + SIGN_SECONDS  # for the certificates on all branches
+    # a certificate too large on the generic component is larger still along split roots
+    hopeless = all(f"({TOO_LARGE}" in signs[k].note for k, _ in undecided)
+    for br in [] if hopeless else brs:
         if br.point is None or not br.real or br.unsplit:
             continue  # degenerate, no real instance, or roots left quadratic
+        if time.perf_counter() > budget:
+            break
         if polys and reduce_on_branch(red, br, polys)[0] != "holds":
             continue
         sub = red.on_branch(br.rules, br.point)
@@ -2282,7 +2441,10 @@ def _signs_on_branches(tr, prover, seed, signs, t0) -> ProblemResult | None:
         for k, g in undecided:
             poly, strict = sign_polynomial(g, sub.symbols)
             try:
-                cert = sign_certificate(sub, poly, seconds=3.0)
+                left = budget - time.perf_counter()
+                if left <= 0:
+                    break
+                cert = sign_certificate(sub, poly, seconds=left)
             except TooExpensiveError:
                 break
             if cert.sign is None or cert.sign < 0 or (cert.sign == 0 and strict):
@@ -2299,6 +2461,62 @@ def _signs_on_branches(tr, prover, seed, signs, t0) -> ProblemResult | None:
                        for g in equalities)
             return ProblemResult(tr.problem.name, "proved", seconds, "exact", (),
                                  eq + tuple(proved), note)
+    return _signs_on_diagram(tr, prover, seed, signs, t0, brs)
+
+
+def _signs_on_diagram(tr, prover, seed, signs, t0, brs, base=None) -> ProblemResult | None:
+    """The sign goals without a certificate checked on the diagram
+    (:data:`bracketalg.geometry.signs.DIAGRAM`): a branch of ``brs`` with a component on which
+    the equality goals hold (every choice of the unsplit roots tried at instances mod p,
+    :func:`bracketalg.geometry.components.enumerate_roots`) and a real instance of it where
+    every sign goal holds too.  ``base``: the equality goals' results when already proved on
+    the generic component (rational rules).  None when no branch has such a diagram, and
+    for a problem whose goals are all inequalities: a diagram where the signs hold exists for
+    any sign that is not identically violated, so without an equality goal whose component
+    it selects it shows nothing."""
+    import time
+
+    from bracketalg.geometry.components import enumerate_roots
+    from bracketalg.geometry.goals import goal_polynomials, sign_polynomial
+    from bracketalg.geometry.prove import ProofResult
+    from bracketalg.geometry.reductor import I_UNIT
+    from bracketalg.geometry.signs import DIAGRAM, DIAGRAM_MEANING, SignResult
+
+    red = prover.reductor
+    setting = _branch_setting(tr, prover)
+    equalities = [g for g in tr.goals if not is_inequality_goal(g)]
+    if not equalities:
+        return None
+    inequalities = [g for g in tr.goals if is_inequality_goal(g)]
+    open_signs = [k for k, r in enumerate(signs) if not r.holds]
+    positive = [sign_polynomial(inequalities[k], red.symbols) for k in open_signs]
+    polys = [[red.as_poly(q) for q in goal_polynomials(prover.norm, g, red.symbols,
+                                                       red.gens[I_UNIT])] for g in equalities]
+    for br in brs:
+        if br.point is None:
+            continue
+        found = enumerate_roots(red, br, polys, named=setting["named"], rays=setting["rays"],
+                                positive=positive, seed=seed)
+        if found.status != "holds" or not found.real:
+            continue
+        seconds = time.perf_counter() - t0
+        where = f"the branch {br.describe()}" if br.choices else "the configuration"
+        proved = list(signs)
+        for k in open_signs:
+            proved[k] = SignResult(signs[k].goal, DIAGRAM, "diagram", signs[k].seconds,
+                                   signs[k].nondegeneracy,
+                                   f"{DIAGRAM_MEANING}; on {where}: {found.detail}", seed=seed)
+        if base is not None:
+            eq = base.goals
+        else:
+            eq = tuple(ProofResult(str(g), True, "probabilistic", (), seconds,
+                                   found.failure_probability, seed, None,
+                                   f"on {where}, {found.detail}") for g in equalities)
+        names = ", ".join(inequalities[k].text or str(inequalities[k]) for k in open_signs)
+        note = (f"the equality goals hold on a component of {where}; the sign goals without a "
+                f"certificate ({names}) hold on its diagram only")
+        return ProblemResult(tr.problem.name, "proved", seconds, "diagram", (),
+                             tuple(eq) + tuple(proved), note)
     return None
 
 
@@ -2445,6 +2663,12 @@ def prove_with_timeout(job: tuple) -> ProblemResult:
     import multiprocessing
     import time
 
+    # the prover's modules (networkx, flint, ...) imported before the fork, once per worker
+    # process: not on every problem's clock
+    import bracketalg.geometry.components  # noqa: F401
+    import bracketalg.geometry.prove  # noqa: F401
+    import bracketalg.geometry.signs  # noqa: F401
+
     problem, timeout, seed = job
     if not timeout:
         return _prove_soft(problem, seed, None)
@@ -2500,8 +2724,8 @@ def bench_problems(
 
 
 def summarize(results: Sequence[ProblemResult]) -> dict:
-    """Counts by status, the unsupported constructions (name -> problems), and the median
-    and maximum seconds of the proved problems."""
+    """Counts by status, the proved ones by method, the unsupported constructions
+    (name -> problems), and the median and maximum seconds of the proved problems."""
     import statistics
 
     counts = {s: sum(r.status == s for r in results) for s in STATUSES}
@@ -2510,9 +2734,11 @@ def summarize(results: Sequence[ProblemResult]) -> dict:
         for u in r.unsupported:
             missing[u] = missing.get(u, 0) + 1
     times = [r.seconds for r in results if r.status == "proved"]
+    methods = {m: sum(r.status == "proved" and r.method == m for r in results) for m in _STRENGTH}
     return {
         "problems": len(results),
         **counts,
+        "proved_by_method": methods,
         "unsupported_constructions": dict(sorted(missing.items(), key=lambda kv: -kv[1])),
         "median_seconds": statistics.median(times) if times else None,
         "max_seconds": max(times) if times else None,

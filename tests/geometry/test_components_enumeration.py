@@ -1,0 +1,155 @@
+"""Goals on *some* component of an open branch (every choice of the roots tried at each
+instance, :func:`bracketalg.geometry.components.enumerate_roots`) and sign goals checked on
+the diagram, against complex-number constructions done here directly."""
+
+import cmath
+import random
+
+from bracketalg.geometry.components import (
+    Branch,
+    branches,
+    decide,
+    enumerate_roots,
+    instantiate,
+)
+from bracketalg.geometry.formats.alphageometry import (
+    make_prover,
+    parse_problem,
+    prove_problem,
+    translate,
+)
+from bracketalg.geometry.goals import goal_polynomials
+from bracketalg.geometry.reductor import I_UNIT
+from bracketalg.geometry.signs import DIAGRAM
+
+# q on the circle (a p b) with |qp| = |ab|: two points, q = p b / a (the rotation about the
+# centre taking a to p) and the mirror of b in the perpendicular bisector of ap
+CHORD = "p b = segment p b; a = free a; q = on_circum q a p b, eqdistance q p a b ? {}"
+EQANGLE = "eqangle p a p b p b q b"
+PARA = "para a p b q"
+
+
+def _setting(text: str):
+    tr = translate(parse_problem(CHORD.format(text)))
+    prover = make_prover(tr, 0)
+    red = prover.reductor
+    polys = [
+        [red.as_poly(q) for q in goal_polynomials(prover.norm, g, red.symbols, red.gens[I_UNIT])]
+        for g in tr.goals
+    ]
+    pts = [o for o in prover.norm.objects if o.kind == "point"]
+    aux = frozenset(o.name for o in pts if o.auxiliary or o.name.startswith("_"))
+    named = [o.name for o in pts if o.name not in aux]
+    return red, polys, named, aux
+
+
+def _generic(red, named):
+    """The reductor set as one open branch: its implicit rules left unsplit."""
+    unsplit = tuple(n for n in red.plan.order if red.rules[n].kind == "implicit")
+    assert unsplit == ("q",)
+    return instantiate(red, [Branch(red.rules, (), unsplit, False)], named=named)[0]
+
+
+def _both_roots(rng):
+    """a, b, p on the unit circle and the two points q, numerically."""
+    a, b, p = (cmath.exp(1j * rng.uniform(0, 2 * cmath.pi)) for _ in range(3))
+    rotation = p * b / a
+    u = (p - a) / abs(p - a)  # the mirror of b in the perpendicular bisector of ap:
+    m = (a + p) / 2  # across the line through m with direction w = iu, z -> m + w^2 conj(z - m)
+    mirror = m - u * u * (b - m).conjugate()
+    return a, b, p, rotation, mirror
+
+
+def _line_angle(x: complex, y: complex) -> float:
+    return cmath.phase(y - x) % cmath.pi
+
+
+def _eqangle(a, b, c, d, p, q, u, v) -> bool:
+    x = (_line_angle(c, d) - _line_angle(a, b)) % cmath.pi
+    y = (_line_angle(u, v) - _line_angle(p, q)) % cmath.pi
+    return min(abs(x - y), cmath.pi - abs(x - y)) < 1e-9
+
+
+def _parallel(a, b, c, d) -> bool:
+    return abs(((b - a) * (d - c).conjugate()).imag) < 1e-9
+
+
+def test_the_two_roots_numerically():
+    # the oracle: the angle goal holds at the rotation only, the parallel goal at the mirror only
+    rng = random.Random(3)
+    for _ in range(5):
+        a, b, p, rot, mir = _both_roots(rng)
+        assert abs(abs(rot) - 1) < 1e-12 and abs(abs(mir) - 1) < 1e-12
+        assert abs(abs(rot - p) - abs(a - b)) < 1e-12 and abs(abs(mir - p) - abs(a - b)) < 1e-12
+        assert _eqangle(p, a, p, b, p, b, b, rot) and not _eqangle(p, a, p, b, p, b, b, mir)
+        assert _parallel(a, p, b, mir) and not _parallel(a, p, b, rot)
+
+
+def test_goal_on_one_component_of_an_unsplit_rule():
+    for goal in (EQANGLE, PARA):
+        red, polys, named, _ = _setting(goal)
+        br = _generic(red, named)
+        # at a random root the goal fails about half the time; some root always satisfies it
+        found = enumerate_roots(red, br, polys, named=named, seed=0)
+        assert found.status == "holds" and found.real, found.detail
+        assert found.witnesses == 3 and found.failure_probability < 1e-20
+
+
+def test_two_goals_on_different_components_do_not_hold_together():
+    red, polys, named, _ = _setting(f"{EQANGLE}; {PARA}")
+    found = enumerate_roots(red, _generic(red, named), polys, named=named, seed=0)
+    assert found.status == "fails", found.detail
+
+
+def test_a_false_goal_fails_at_every_choice():
+    red, polys, named, _ = _setting("perp a p b q")  # neither root: ap is parallel to bq' only
+    found = enumerate_roots(red, _generic(red, named), polys, named=named, seed=1)
+    assert found.status == "fails"
+
+
+def test_deferred_alternatives_agree_with_explicit_branches():
+    # the second intersections through auxiliary points, left to each instance when the
+    # branches are too many, reach the verdict of the explicit branches
+    text = ("a b c = triangle a b c; p q = segment p q; "
+            "r = eqratio r b a b c q p q, eqratio6 r p q c a c b ? simtri a b c p q r")
+    tr = translate(parse_problem(text))
+    prover = make_prover(tr, 0)
+    red = prover.reductor
+    polys = [[red.as_poly(q) for q in goal_polynomials(prover.norm, g, red.symbols,
+                                                       red.gens[I_UNIT])] for g in tr.goals]
+    pts = [o for o in prover.norm.objects if o.kind == "point"]
+    aux = frozenset(o.name for o in pts if o.auxiliary or o.name.startswith("_"))
+    named = [o.name for o in pts if o.name not in aux]
+    explicit = decide(red, polys, named=named, auxiliary=aux, seed=0)
+    deferred = branches(red, aux, max_branches=1)
+    assert len(deferred) == 1 and deferred[0].alternatives
+    assert not deferred[0].closed
+    br = instantiate(red, deferred, named=named)[0]
+    found = enumerate_roots(red, br, polys, named=named, seed=0)
+    assert explicit.status == "holds"
+    assert found.status == "holds" and found.real
+
+
+def test_sign_goal_on_the_diagram():
+    # on the rotation's component abp and bpq have the same orientation at every point (the
+    # arcs ab and pq are equal and equally oriented), so a diagram with that orientation exists
+    rng = random.Random(11)
+    for _ in range(5):
+        a, b, p, rot, _ = _both_roots(rng)
+
+        def orient(x, y, z):
+            return ((y - x) * (z - x).conjugate()).imag
+
+        assert orient(a, b, p) * orient(b, p, rot) > 0
+    res = prove_problem(parse_problem(CHORD.format(f"sameclock a b p b p q; {EQANGLE}")))
+    assert res.status == "proved", res.note
+    sign = [g for g in res.goals if g.goal.startswith("sameclock")][0]
+    assert sign.status in ("proved", DIAGRAM)
+    if sign.status == DIAGRAM:
+        assert res.method == "diagram"
+
+
+def test_sign_goal_false_on_the_component_is_not_proved():
+    # ... and the opposite orientation never occurs there: no diagram, not proved
+    res = prove_problem(parse_problem(CHORD.format(f"sameclock a b p b q p; {EQANGLE}")))
+    assert res.status != "proved", res.note
