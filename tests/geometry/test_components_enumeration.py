@@ -144,12 +144,59 @@ def test_sign_goal_on_the_diagram():
     res = prove_problem(parse_problem(CHORD.format(f"sameclock a b p b p q; {EQANGLE}")))
     assert res.status == "proved", res.note
     sign = [g for g in res.goals if g.goal.startswith("sameclock")][0]
-    assert sign.status in ("proved", DIAGRAM)
-    if sign.status == DIAGRAM:
-        assert res.method == "diagram"
+    # by the identity [bpq] = [abp] on that component, not only on a diagram
+    assert sign.status == "proved" and res.method != "diagram", sign.note
+
+
+def test_sign_that_changes_on_the_component_holds_on_the_diagram_only():
+    # the mirror's component: orient(b, q, p) = orient(a, b, q), whose sign against
+    # orient(a, b, p) depends on the side of ab where p and q lie -- a diagram condition
+    rng = random.Random(4)
+    seen = set()
+    for _ in range(40):
+        a, b, p, _, mir = _both_roots(rng)
+
+        def orient(x, y, z):
+            return ((y - x) * (z - x).conjugate()).imag
+
+        seen.add(orient(a, b, p) * orient(b, mir, p) > 0)
+    assert seen == {True, False}
+    res = prove_problem(parse_problem(CHORD.format(f"sameclock a b p b q p; {PARA}")))
+    assert res.status == "proved" and res.method == "diagram", res.note
+    sign = [g for g in res.goals if g.goal.startswith("sameclock")][0]
+    assert sign.status == DIAGRAM
 
 
 def test_sign_goal_false_on_the_component_is_not_proved():
     # ... and the opposite orientation never occurs there: no diagram, not proved
     res = prove_problem(parse_problem(CHORD.format(f"sameclock a b p b q p; {EQANGLE}")))
+    assert res.status != "proved", res.note
+
+
+SIMILAR = ("a b c = triangle a b c; p q = segment p q; "
+           "r = eqratio r b a b c q p q, eqratio6 r p q c a c b ? {}")
+
+
+def test_orientation_by_a_ratio_identity():
+    # numerically: the direct similarity a b c -> p q r keeps the orientation and gives
+    # [pqr] |ab|^2 = [abc] |pq|^2; the mirror image reverses it
+    rng = random.Random(2)
+
+    def area(x, y, z):
+        return ((y - x) * (z - x).conjugate()).imag / -2
+
+    for _ in range(5):
+        a, b, c, p, q = (complex(rng.uniform(-2, 2), rng.uniform(-2, 2)) for _ in range(5))
+        r = p + (q - p) * (c - a) / (b - a)
+        assert abs(area(p, q, r) * abs(a - b) ** 2 - area(a, b, c) * abs(p - q) ** 2) < 1e-9
+        m = p + (q - p) * ((c - a) / (b - a)).conjugate()
+        assert area(a, b, c) * area(p, q, m) < 0
+    res = prove_problem(parse_problem(SIMILAR.format("sameclock a b c p q r; simtri a b c p q r")))
+    assert res.status == "proved" and res.method != "diagram", res.note
+    sign = [g for g in res.goals if g.goal.startswith("sameclock")][0]
+    assert sign.status == "proved", sign.note
+
+
+def test_reversed_orientation_on_the_similarity_component_is_not_proved():
+    res = prove_problem(parse_problem(SIMILAR.format("sameclock a b c p r q; simtri a b c p q r")))
     assert res.status != "proved", res.note

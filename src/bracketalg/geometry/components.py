@@ -719,6 +719,7 @@ class Enumeration:
     real: bool
     failure_probability: float
     detail: str
+    point: tuple[int, ...] | None = field(default=None, repr=False)  # the first witness
 
 
 def enumerate_roots(
@@ -784,11 +785,19 @@ def enumerate_roots(
         return int(f(*v)) % p
 
     witnesses = refuting = 0
+    first = []
+
+    def found(vec):
+        if not leaf(vec):
+            return False
+        first.append(tuple(vec))
+        return True
+
     for _ in range(tries):
         vec = [rng.randrange(1, p) for _ in red.ring.names]
         vec[red.index[I_UNIT]] = 0
         pruned[0] = False
-        if _every_root(red, br.rules, vec, ev, div, roots, leaf, 0, br.alternatives):
+        if _every_root(red, br.rules, vec, ev, div, roots, found, 0, br.alternatives):
             witnesses += 1
         elif not pruned[0]:
             refuting += 1
@@ -811,7 +820,7 @@ def enumerate_roots(
            f"heuristic bound {bound:.1e})")
     how += ("; a real instance with such a choice (the goals zero to 1e-7, named points "
             "distinct)" if real else "; no real instance with such a choice found")
-    return Enumeration("holds", witnesses, real, bound, how)
+    return Enumeration("holds", witnesses, real, bound, how, first[0])
 
 
 def _real_choice(red, br, parts, named, rays, positive, rng, draws: int = 24) -> bool:
@@ -949,8 +958,9 @@ def decide(
         else:  # the instance's component is not known: every choice of the roots is tried
             found = enumerate_roots(red, br, goal_polys, named=named, rays=rays, seed=seed)
             status = "holds" if found.status == "holds" else "unknown"
-            verdicts.append(BranchVerdict(replace(br, real=found.real), status,
-                                          f"{ENUMERATED}: {found.detail}"))
+            # the witness lies on the goals' component: factors are stripped there
+            br = replace(br, real=found.real, point=found.point or br.point)
+            verdicts.append(BranchVerdict(br, status, f"{ENUMERATED}: {found.detail}"))
     dec = _summarize(tuple(verdicts), False)
     return confirm(red, dec, goal_polys) if exact else dec
 

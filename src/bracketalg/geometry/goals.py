@@ -146,6 +146,34 @@ def sign_polynomial(goal: Goal, coords: Mapping[str, Sequence]) -> tuple[Any, bo
     return (prod if goal.kind == "same_arc" else -prod), strict
 
 
+def orientation_ratios(goal: Goal, coords: Mapping[str, Sequence]) -> list[tuple[Any, str]]:
+    """For ``sameclock a b c x y z``: the candidate identities ``[xyz] s - [abc] t = 0``, ``s``
+    one or a squared side of ``abc``, ``t`` one or a squared side of ``xyz`` (e.g. a direct
+    similarity ``abc -> xyz`` gives ``[xyz] |ab|^2 = [abc] |xy|^2``), with their text.  Where
+    one holds, ``[abc][xyz] = [abc]^2 t / s``: positive wherever ``abc`` is not flat and the
+    two sides are not zero."""
+    if goal.kind != "same_orientation":
+        return []
+    pts = [list(coords[a]) for a in goal.args]
+    tri = [determinant([_homogeneous(p) for p in pts[i : i + 3]]) for i in (0, 3)]
+    names = [goal.args[:3], goal.args[3:]]
+
+    def sides(k):
+        p, n = pts[3 * k : 3 * k + 3], names[k]
+        out = [(1, "1")]
+        for i, j in ((0, 1), (1, 2), (2, 0)):
+            d = _sub(p[i], p[j])
+            out.append((_dot(d, d), f"|{n[i]}{n[j]}|^2"))
+        return out
+
+    one, two = (" ".join(n) for n in names)
+    return [
+        (tri[1] * s - tri[0] * t, f"[{two}] {st} = [{one}] {tt}")
+        for s, st in sides(0)
+        for t, tt in sides(1)
+    ]
+
+
 def negated_goal(goal: Goal) -> Goal:
     """The equality goal whose identical vanishing a non-degeneracy goal denies
     (``not_parallel a b c d`` -> ``parallel a b c d``)."""

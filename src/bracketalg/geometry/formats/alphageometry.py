@@ -844,6 +844,12 @@ def _rconst2(b, p):  # x a b r: |ax| / |bx| = r, the Apollonius circle
 
 def _lconst(b, p):  # x a l: |ax| = l units
     x, a, length = p
+    if b._unit is None and Fraction(*_fraction(length, b.location)) == 1:
+        # the unit is any segment of its length (an isometry of the unit alone: the frame
+        # drawn on it depends on its orientation only), so this one: then |ax| = 1 holds
+        # and x is free unless the clause constrains it further
+        b._unit = (a, x)
+        return
     b.circle_point(x, a, b.scaled(a, *b.unit(), Fraction(*_fraction(length, b.location))))
 
 
@@ -1211,6 +1217,8 @@ class _Angles:
 def _s_angle(b, p):  # a b x y: the directed angle from line ab to line bx is y
     a, bb, x, angle = p
     theta = _angle_degrees(angle, b.location)
+    if a in b.rotations and b.rotations[a][0] == bb:  # a = R_phi(base) about b: from line b base
+        a, theta = b.rotations[a][1], (theta + b.rotations[a][2]) % 180
     if theta % 90 == 0:
         b.add("perpendicular" if theta else "collinear", *((x, bb, a, bb) if theta else (x, a, bb)))
         return
@@ -1622,6 +1630,8 @@ class Translation:
     # to build them from the wrong end, and fails after its backtracks)
     problem_order_first: bool = False
     rays: tuple[tuple[str, str, str, str], ...] = ()  # (d, b, a, c): bisector point d on ray b c
+    # points drawn as rotations by the frame (not point reflections): rational, see _rotated
+    rotations: tuple[str, ...] = ()
 
 
 def _ij(x: str, y: str, c: str) -> str:
@@ -1938,6 +1948,7 @@ def translate(problem: Problem, angles: str = "free") -> Translation:
         b.angles.describe(),
         rays=tuple((d, *v) for d, v in b.ray.items()),
         problem_order_first=b.angles.used_frame,
+        rotations=tuple(x for x, (_, _, theta) in b.rotations.items() if theta % 180),
     )
 
 
@@ -2064,11 +2075,11 @@ def _check_goals(prover, goals, trials, exact, on_fast=None) -> tuple:
 
 def make_prover(tr: Translation, seed: int = 0, attempts: int = 3):
     """A :class:`~bracketalg.geometry.prove.Prover` for the translation: the planner's order
-    (trying the preferred points first), else the problem's own construction order.  A
-    square root (an implicit rule) exists mod p for about half of the instances: each is
-    retried with ``attempts`` seeds before giving up.  Only when every attempt fails are
-    auxiliary objects identified with others (``plan(identify=True)``), in the attempts
-    that met two equal objects."""
+    (trying the preferred points first), else the problem's own construction order, at each
+    seed in turn.  A square root (an implicit rule) exists mod p for about half of the
+    instances: each order is retried with ``attempts`` seeds before giving up.  Only when
+    every attempt fails are auxiliary objects identified with others
+    (``plan(identify=True)``), in the attempts that met two equal objects."""
     from bracketalg.geometry.planner import plan
     from bracketalg.geometry.prove import Prover
 
@@ -2079,14 +2090,15 @@ def make_prover(tr: Translation, seed: int = 0, attempts: int = 3):
 
     failed: list[tuple] = []
     orders = [None, construction_order(tr.config, tr.sequence)]
-    for given in orders[::-1] if tr.problem_order_first else orders:
-        for k in range(attempts):
+    # seed by seed, both orders: a planner's order that fails for want of a non-degenerate
+    # order fails at every seed, and its search is slow
+    for k in range(attempts):
+        for given in orders[::-1] if tr.problem_order_first else orders:
             try:
                 return prover(given, k, identify=False)
             except InfeasibleError as exc:
                 failed.append((given, k, exc))
-    # the attempts with identification interleaved over the orders, the first seeds first
-    for given, k, exc in sorted(failed, key=lambda f: f[1]):
+    for given, k, exc in failed:  # the attempts with identification, in the same order
         if getattr(exc, "coincided", False):
             try:
                 return prover(given, k, identify=True)
@@ -2265,9 +2277,11 @@ def _prove_fixed_angles(
 ) -> ProblemResult:
     """:func:`prove_problem` with the fixed angles free (an identity in free angles holds at
     their real values), then, unless proved and when some angle is a multiple of 15 or 36
-    degrees (or is computed), with the exact frame (``angles`` given: that reading only).  A goal
-    that fails while some angle is free is undecided, not refuted: it may need the angle's
-    real value."""
+    degrees (or is computed), with the exact frame (``angles`` given: that reading only); the
+    frame first where it draws rotations (:func:`_rotated`).  A goal that fails while some
+    angle is free is undecided, not refuted: it may need the angle's real value; one that
+    fails at the real angles is not tried again, and is undecided when the ray reading of
+    ``s_angle`` chose the branch."""
     import time
 
     t0 = time.perf_counter()
@@ -2275,7 +2289,11 @@ def _prove_fixed_angles(
     exact15 = any(v % 90 and (v % 15 == 0 or v % 36 == 0) for v in values)
     modes = ["free"]
     if exact15 or any(t.name == "acompute" for t in problem.goals):
-        modes.append("frame")
+        # the frame first where it draws points as rotations: then they are rational, while
+        # the free reading has them on circles (quadratic) and needs the values anyway
+        # when the rotations close up (a regular polygon)
+        rotations = exact15 and not problem.error and translate(problem, "frame").rotations
+        modes = ["frame", "free"] if rotations else ["free", "frame"]
     if angles is not None:
         modes = [angles]
     result = None
@@ -2287,17 +2305,25 @@ def _prove_fixed_angles(
         if not values and len(modes) == 1:  # no fixed angle
             return res
         res = replace(res, seconds=time.perf_counter() - t0)
-        free = translate(problem, mode).free_angles
+        reading = translate(problem, mode)
+        free = reading.free_angles
         if res.status == "refuted" and free:
             why = f"the goal fails with free angles {', '.join(free)}: it may need their values"
             res = replace(res, status="undecided", note=why)
+        if res.status == "refuted":  # at the real angles: the free reading cannot prove it
+            if reading.rotations:  # but the ray reading dropped a branch
+                why = (f"the goal fails with {', '.join(reading.rotations)} the rotations of "
+                       "their s_angle (ray reading): the line's other point may be meant")
+                res = replace(res, status="undecided", note=f"{res.note}; {why}")
+            return res
         if res.status == "proved":
             if free:
                 why = f"an identity in the free angles {', '.join(free)}"
                 res = replace(res, note="; ".join(filter(None, (res.note, why))))
             return res
-        if result is None or res.status != "unsupported":
-            result = res
+        usable = res.status != "unsupported"
+        if result is None or (usable and (mode != "free" or result.status == "unsupported")):
+            result = res  # the frame's verdict where both readings fail
     return result
 
 
@@ -2384,7 +2410,8 @@ def _prove_with_inequalities(problem, tr, seed, trials, exact, t0, angles) -> Pr
         setting = _branch_setting(tr, prover)
         generic = instantiate(prover.reductor, [Branch(prover.reductor.rules, (), (), True)],
                               named=setting["named"], rays=setting["rays"], seed=seed)
-        found = _signs_on_diagram(tr, prover, seed, signs, t0, generic, base)
+        found = (_signs_by_ratios(tr, prover, seed, signs, t0, base)
+                 or _signs_on_diagram(tr, prover, seed, signs, t0, generic, base))
         if found is not None:
             return found
         return ProblemResult(name, "undecided", seconds, "", (), goals, note + why)
@@ -2461,7 +2488,84 @@ def _signs_on_branches(tr, prover, seed, signs, t0) -> ProblemResult | None:
                        for g in equalities)
             return ProblemResult(tr.problem.name, "proved", seconds, "exact", (),
                                  eq + tuple(proved), note)
-    return _signs_on_diagram(tr, prover, seed, signs, t0, brs)
+    return (_signs_by_ratios(tr, prover, seed, signs, t0)
+            or _signs_on_diagram(tr, prover, seed, signs, t0, brs))
+
+
+def _signs_by_ratios(tr, prover, seed, signs, t0, base=None) -> ProblemResult | None:
+    """The orientation goals without a certificate proved on the component of the equality
+    goals by a ratio identity that holds there too
+    (:func:`bracketalg.geometry.goals.orientation_ratios`: ``[xyz] s = [abc] t``, so
+    ``[abc][xyz] = [abc]^2 t / s > 0``): one candidate per goal that vanishes at the
+    component's instance mod p is decided together with the equalities (``decide`` and the
+    exact ``confirm`` of :mod:`bracketalg.geometry.components`), so the signs are proved as
+    strongly as the identity.  ``base``: the equalities' results when already proved on the
+    generic component.  None when some open sign goal is not an orientation, or no identity
+    holds."""
+    import time
+
+    from bracketalg.errors import TooExpensiveError
+    from bracketalg.geometry.components import confirm, decide
+    from bracketalg.geometry.goals import goal_polynomials, orientation_ratios
+    from bracketalg.geometry.prove import ProofResult
+    from bracketalg.geometry.reductor import I_UNIT
+    from bracketalg.geometry.signs import SignResult
+
+    red = prover.reductor
+    equalities = [g for g in tr.goals if not is_inequality_goal(g)]
+    inequalities = [g for g in tr.goals if is_inequality_goal(g)]
+    open_signs = [k for k, r in enumerate(signs) if not r.holds]
+    if not equalities or any(inequalities[k].kind != "same_orientation" for k in open_signs):
+        return None
+    polys = [[red.as_poly(q) for q in goal_polynomials(prover.norm, g, red.symbols,
+                                                       red.gens[I_UNIT])] for g in equalities]
+    kw = dict(_branch_setting(tr, prover), seed=seed)
+    try:
+        dec = decide(red, polys, exact=False, **kw)
+        if dec.status != "holds" or dec.branch.point is None:
+            return None
+        point, chosen = dec.branch.point, []
+        for k in open_signs:
+            found = [(red.as_poly(q), text) for q, text in
+                     orientation_ratios(inequalities[k], red.symbols)]
+            found = [(q, text) for q, text in found if q != 0 and int(q(*point)) % red.p == 0]
+            if not found:
+                return None
+            chosen.append((k, *found[0]))
+        both = polys + [[q] for _, q, _ in chosen]
+        dec = decide(red, both, exact=False, **kw)
+        if dec.status != "holds":
+            return None
+        try:
+            dec = confirm(red, dec, both)
+        except (TooExpensiveError, _Alarm):  # the screening at instances mod p stands
+            pass
+    except TooExpensiveError:
+        return None
+    if dec.status != "holds":
+        return None
+    seconds = time.perf_counter() - t0
+    method = "exact" if dec.exact else "probabilistic"
+    where = f"the branch {dec.branch.describe()}"
+    proved = list(signs)
+    for k, _, text in chosen:
+        a = " ".join(inequalities[k].args[:3])
+        proved[k] = SignResult(
+            signs[k].goal, "proved", method, signs[k].seconds,
+            (f"{a} is not flat", "the sides in the identity are not zero"),
+            f"on {where}, where the equality goals hold, {text} holds too "
+            f"({'reduces to zero' if dec.exact else 'vanishes at instances mod p'}), so the "
+            "product of the two orientations is a square times a ratio of squared lengths",
+            seed=seed)
+    if base is not None:
+        eq, method = base.goals, max((method, base.method), key=_STRENGTH.__getitem__)
+    else:
+        eq = tuple(ProofResult(str(g), True, method, (), seconds, 0.0 if dec.exact else 1e-12,
+                               seed, None, f"on {where}: {dec.note}") for g in equalities)
+    note = (f"the equality goals and the orientation identities "
+            f"({'; '.join(text for _, _, text in chosen)}) hold on {where}")
+    return ProblemResult(tr.problem.name, "proved", seconds, method, (),
+                         tuple(eq) + tuple(proved), note)
 
 
 def _signs_on_diagram(tr, prover, seed, signs, t0, brs, base=None) -> ProblemResult | None:
