@@ -99,12 +99,15 @@ class Branch:
 
 @dataclass(frozen=True)
 class BranchVerdict:
-    """The goals on one branch: ``status`` is ``"holds"`` (every goal reduces to zero),
-    ``"fails"`` (a goal is non-zero at every point of the branch) or ``"unknown"``."""
+    """The goals on one branch: ``status`` is ``"holds"`` (every goal reduces to zero, or
+    vanishes at instances mod p: then ``failure_probability`` bounds the chance that it does
+    not hold), ``"fails"`` (a goal is non-zero at every point of the branch) or
+    ``"unknown"``."""
 
     branch: Branch
     status: str
     detail: str = ""
+    failure_probability: float = 0.0
 
 
 # -- exact substitution down to the free parameters -----------------------------------------
@@ -928,6 +931,7 @@ class Decision:
     verdicts: tuple[BranchVerdict, ...]
     exact: bool
     note: str
+    failure_probability: float = 0.0  # of a "holds" that is not exact
 
 
 def decide(
@@ -951,7 +955,11 @@ def decide(
             verdicts.append(BranchVerdict(br, "degenerate", br.degenerate))
         elif br.closed:
             if all(vanishes_at_point(red, br, polys) for polys in goal_polys):
-                verdicts.append(BranchVerdict(br, "holds", "vanishes at an instance mod p"))
+                # one instance: Schwartz-Zippel (heuristic degree bound with implicit rules)
+                degree = max((red.degree_bound(q) for polys in goal_polys for q in polys),
+                             default=1)
+                verdicts.append(BranchVerdict(br, "holds", "vanishes at an instance mod p",
+                                              min(1.0, max(degree, 1) / red.p)))
             else:
                 why = "non-zero at a point of a closed branch"
                 verdicts.append(BranchVerdict(br, "fails", why))
@@ -960,7 +968,8 @@ def decide(
             status = "holds" if found.status == "holds" else "unknown"
             # the witness lies on the goals' component: factors are stripped there
             br = replace(br, real=found.real, point=found.point or br.point)
-            verdicts.append(BranchVerdict(br, status, f"{ENUMERATED}: {found.detail}"))
+            verdicts.append(BranchVerdict(br, status, f"{ENUMERATED}: {found.detail}",
+                                          found.failure_probability))
     dec = _summarize(tuple(verdicts), False)
     return confirm(red, dec, goal_polys) if exact else dec
 
@@ -1001,7 +1010,8 @@ def _summarize(verdicts: tuple[BranchVerdict, ...], exact: bool) -> Decision:
         note = f"holds on the branch {b.branch.describe()}"
         if rest:
             note += f"; other branches: {'; '.join(rest)}"
-        return Decision("holds", b.branch, verdicts, exact, note)
+        return Decision("holds", b.branch, verdicts, exact, note,
+                        0.0 if exact else b.failure_probability)
     if live and all(v.status == "fails" for v in live):
         return Decision(
             "fails",
