@@ -36,8 +36,9 @@ def register(subparsers) -> None:
         "-o",
         "--output",
         metavar="FILE.json",
-        help="also write the JSON report here, atomically after each file (a run interrupted "
-        "later keeps the files already finished)",
+        help="also write the JSON report here, atomically after each problem (a run "
+        "interrupted later keeps the problems already finished; an unfinished file has "
+        '"complete": false)',
     )
     p.add_argument("--quiet", action="store_true", help="no per-problem progress on stderr")
     p.set_defaults(func=run)
@@ -48,18 +49,21 @@ def run(args) -> int:
     with make_executor("processes", args.workers) as ex:
         for f in args.files:
             problems = read_problems(f, strict=False)
-            done = 0
+            finished: dict[int, object] = {}
 
-            def progress(i, res, problems=problems, f=f):
-                nonlocal done
-                done += 1
+            def progress(i, res, problems=problems, f=f, finished=finished):
+                finished[i] = res
                 if not args.quiet:
                     print(
-                        f"[{f} {done}/{len(problems)}] {res.name}: {res.status} "
+                        f"[{f} {len(finished)}/{len(problems)}] {res.name}: {res.status} "
                         f"({res.seconds:.2f} s)",
                         file=sys.stderr,
                         flush=True,
                     )
+                if args.output:
+                    part = [finished[k] for k in sorted(finished)]
+                    now = {**report, f: _entry(part, complete=False)}
+                    atomic_write_json(args.output, {"files": now, "seed": args.seed})
 
             results = bench_problems(
                 problems,
@@ -68,7 +72,7 @@ def run(args) -> int:
                 executor=ex,
                 progress=progress,
             )
-            report[f] = {"summary": summarize(results), "problems": [r.to_json() for r in results]}
+            report[f] = _entry(results, complete=True)
             if args.output:
                 atomic_write_json(args.output, {"files": report, "seed": args.seed})
     if args.json:
@@ -96,6 +100,14 @@ def run(args) -> int:
             what = ", ".join(f"{k} ({v})" for k, v in s["unsupported_constructions"].items())
             print(f"    unsupported: {what}")
     return 0
+
+
+def _entry(results, complete: bool) -> dict:
+    return {
+        "summary": summarize(results),
+        "complete": complete,
+        "problems": [r.to_json() for r in results],
+    }
 
 
 def run_problem(args) -> int:
