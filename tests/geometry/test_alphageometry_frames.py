@@ -183,12 +183,38 @@ def test_rotation_in_the_15_degree_frame():
     is ``1 + sqrt 3 J = 2 e^{i pi / 3}``: the rotation halves it."""
     text = (
         "o = free o; a = free a; b = s_angle a o b 60o, on_circle b o a; "
-        "x = s_angle a o x 45o"
+        "c = s_angle b o c 60o, on_circle c o a; x = s_angle a o x 45o"
     )
     tr, _, values = _instance(text)
-    assert tr.rotations == ("b",)
+    assert tr.rotations == ("b", "c")  # c: 120 degrees from a, 1 - sqrt 3 J = -2 e^{i 120}
     omega = _ratio(values, "b", "o", "a")
     assert 2 * omega[0] == 1 and omega[0] ** 2 + omega[1] ** 2 == 1
+    assert _ratio(values, "c", "o", "a") == _mul(omega, omega)
+
+
+def test_rotations_about_a_second_centre():
+    """Rotations about a point off the adopted frame go through the frame's turn:
+    ``(q - p) / (a - p) = e^{i 120}`` (Eisenstein: ``Re = -1/2``) and, in the pentagon
+    frame, ``e^{i 36}`` (``cos 36`` a root of ``4 x^2 - 2 x - 1``, ``|.| = 1``)."""
+    text = (
+        "o = free o; a = free a; b = s_angle a o b 60o, on_circle b o a; p = free p; "
+        "q = s_angle a p q 120o, on_circle q p a"
+    )
+    tr, _, values = _instance(text)
+    assert set(tr.rotations) == {"b", "q"}
+    w = _ratio(values, "q", "p", "a")
+    assert 2 * w[0] == -1 and w[0] ** 2 + w[1] ** 2 == 1
+    omega = _ratio(values, "b", "o", "a")
+    assert _mul(omega, omega) == w  # one orientation for both
+    text = (
+        "a b = segment a b; c = s_angle a b c 108o, eqdistance c b a b; p = free p; "
+        "q = s_angle c p q 36o, on_circle q p c"
+    )
+    tr, _, values = _instance(text)
+    assert set(tr.rotations) == {"c", "q"}
+    rho = _ratio(values, "q", "p", "c")
+    assert rho[0] ** 2 + rho[1] ** 2 == 1 and 4 * rho[0] ** 2 - 2 * rho[0] - 1 == 0
+    assert _mul(rho, _mul(rho, rho)) == _ratio(values, "c", "b", "a")
 
 
 def test_rotation_in_the_pentagon_frame():
@@ -202,6 +228,26 @@ def test_rotation_in_the_pentagon_frame():
     rho3 = _ratio(values, "c", "b", "a")
     assert rho3[0] ** 2 + rho3[1] ** 2 == 1
     assert 4 * rho3[0] ** 2 - 2 * rho3[0] - 1 == 0
+
+
+def test_pentagon_by_rotations_about_its_centre():
+    """Five points turned by 72 degrees about o: ``(v_k - o) / (a - o) = rho^{2k}`` with
+    ``|rho^2| = 1``, ``cos 72 = (sqrt 5 - 1) / 4`` a root of ``4 x^2 + 2 x - 1`` (with its
+    conjugate cos 144) and ``rho^{10} = 1`` (the pentagon closes); a diagonal is parallel
+    to the opposite side."""
+    text = "o = free o; a = free a; " + "; ".join(
+        f"{q} = s_angle {p} o {q} 72o, on_circle {q} o a" for p, q in zip("abcd", "bcde")
+    )
+    _, _, values = _instance(text)
+    rho2 = _ratio(values, "b", "o", "a")
+    assert rho2[0] ** 2 + rho2[1] ** 2 == 1 and 4 * rho2[0] ** 2 + 2 * rho2[0] - 1 == 0
+    power = rho2
+    for q in "cde":
+        power = _mul(power, rho2)
+        assert _ratio(values, q, "o", "a") == power
+    assert _mul(power, rho2) == (1, 0)
+    r = prove_problem(parse_problems(f"p\n{text} ? para b e c d\n")[0], seed=0)
+    assert r.status == "proved" and "exact" in r.method, r.note
 
 
 def test_obm_hexagon_problem_proved_exactly(shared_dir):
@@ -222,8 +268,10 @@ def test_first_unit_length_is_the_unit():
     length serves: lengths are similarity invariant, the frame depends on the orientation
     only), so b is free; other lengths are multiples of |ab| (oracle: the stated lengths)."""
     text = "a = free a; b = lconst b a 1; c = free c; d = lconst d c 1; e = lconst e c 2"
-    tr = translate(parse_problems(f"u\n{text} ? cong a b c d\n")[0])
-    assert not any("b" in c.args for c in tr.config.constraints)
+    from bracketalg.geometry.formats.alphageometry import make_prover
+
+    prover = make_prover(translate(parse_problems(f"u\n{text} ? cong a b c d\n")[0]))
+    assert prover.reductor.rules["b"].kind == "free"
     for goal in ("cong a b c d", "lconst c e 2", "lconst a b 1"):
         r = prove_problem(parse_problems(f"u\n{text} ? {goal}\n")[0], seed=0)
         assert r.status == "proved" and "exact" in r.method, (goal, r.note)

@@ -67,3 +67,33 @@ def test_menelaus_with_apollonius_points():
         "? rconst c e a e 4/1"
     )
     assert _status(text) == "proved"
+
+
+KISS = ("o = free o; w = lconst w o 5; a = lconst a o 3; b = lconst b w 2; "
+        "x y z i = cc_tangent x y z i o a w b ? perp x y y o")
+
+
+def test_named_points_are_never_made_equal_through_an_auxiliary_one():
+    # circles (o, 3) and (w, 2) with |ow| = 5 touch; their external tangents touch them at
+    # distinct points x != y (numerically below), where xy is perpendicular to wy, not to yo
+    import math
+
+    r1, r2, d = 3.0, 2.0, 5.0
+    e = d * r1 / (r1 - r2)  # the external homothety centre on the axis ow, o = (0, 0)
+    ang = math.acos(r1 / e)  # the tangent point x = r1 (cos, sin) seen from the centre
+    x = (r1 * math.cos(ang), r1 * math.sin(ang))
+    y = (d + r2 * math.cos(ang), r2 * math.sin(ang))
+    assert math.dist(x, y) > 1
+    xy, yo = (y[0] - x[0], y[1] - x[1]), (-y[0], -y[1])
+    assert abs(xy[0] * yo[0] + xy[1] * yo[1]) > 1  # the goal is false
+    # the plan identified the four tangent points with the homothety centre (the kiss point):
+    # a degenerate configuration that made the false goal hold; now it is not proved
+    assert _status(KISS) != "proved"
+    tr = ag_translate(parse_problem(KISS))
+    try:
+        pl = make_prover(tr, 0).plan
+    except Exception:  # no non-degenerate order at all: fine
+        return
+    aux = {o.name for o in pl.config.objects if o.auxiliary}
+    targets = [m for n, m in pl.identified if n not in aux]
+    assert len(targets) == len(set(targets)) and not set(targets) - aux

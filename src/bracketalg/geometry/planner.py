@@ -169,6 +169,7 @@ class _Search:
         self.remaining = [len(set(c.args)) for c in self.cons]
         self.values: dict[str, tuple] = {}
         self.seen: dict[tuple, str] = {}  # value -> the object built there
+        self.named_at: dict[tuple, str] = {}  # value -> the named object there (one at most)
         self.identify = identify
         self.coincided = False  # a build failed on an object equal to an earlier one
         self.shared = may_coincide(config)
@@ -229,7 +230,8 @@ class _Search:
         kind = self.config.kind_of(n)
         good = [v for v in cands if (kind,) + v not in self.seen]
         if not good and self.identify:
-            good = [v for v in cands if self._may_share(n, self.seen[(kind,) + v])]
+            good = [v for v in cands if self._may_share(n, self.seen[(kind,) + v])
+                    and (n in self.shared or (kind,) + v not in self.named_at)]
         if not good:
             if not cands:
                 return f"{n}: {NO_POINT}"
@@ -241,6 +243,8 @@ class _Search:
         return self._commit(n, an, cons, good)
 
     def _may_share(self, n: str, m: str) -> bool:
+        """Whether ``n`` may be identified with ``m``: one of them is auxiliary (and two named
+        objects are never made equal through a third, :meth:`build`)."""
         return n in self.shared or m in self.shared
 
     def next_value(self) -> str | None:
@@ -260,6 +264,8 @@ class _Search:
             self.identified[n] = self.seen[key]
         else:
             self.seen[key] = n
+        if n not in self.shared:
+            self.named_at.setdefault(key, n)
         self.alternatives[n] = good[1:]
         self.order.append(n)
         self.steps[n] = (an, cons)
@@ -292,6 +298,8 @@ class _Search:
         key = (self.config.kind_of(n),) + self.values.pop(n)
         if self.identified.pop(n, None) is None:
             del self.seen[key]
+        if self.named_at.get(key) == n:
+            del self.named_at[key]
         del self.steps[n]
         for ci in self.cons_of[n]:
             self.remaining[ci] += 1

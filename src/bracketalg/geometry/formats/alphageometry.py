@@ -954,12 +954,13 @@ class _Angles:
         return self._memo[key]
 
     def adopt(self, base: Line, apex: str | None = None) -> bool:
-        """Draw the Eisenstein frame on the problem's own points: ``u0, u1 = base`` and, when
-        given, ``u2 = apex`` (which the caller builds as ``u0 + omega (u1 - u0)``), if no frame
-        is drawn yet.  Any base serves (a rotation does not depend on the frame's position,
-        size or direction, only on its orientation, either one), and rotations of ``u1``
-        about ``u0`` are then of degree one in the frame (:func:`_rotated`)."""
-        if not self.eisenstein or ("frame",) in self._memo:
+        """Draw the Eisenstein or pentagon frame on the problem's own points: ``u0, u1 =
+        base`` and, when given, ``u2 = apex`` (Eisenstein: which the caller builds as ``u0 +
+        omega (u1 - u0)``), if no frame is drawn yet.  Any base serves (a rotation does not
+        depend on the frame's position, size or direction, only on its orientation, either
+        one), and rotations of ``u1`` about ``u0`` are then of degree one in the frame
+        (:func:`_rotated`)."""
+        if not (self.eisenstein or self.pentagon and apex is None) or ("frame",) in self._memo:
             return False
         self._base, self._apex = base, apex
         self.frame()
@@ -1013,10 +1014,16 @@ class _Angles:
 
         return self._once(("golden",), make)
 
-    def power(self, k: int) -> str:
+    @property
+    def base(self) -> Line | None:
+        """The frame's ``u0, u1`` when :meth:`adopt` drew it on the problem's points."""
+        return self._base if ("frame",) in self._memo else None
+
+    def power(self, k: int, into: str | None = None) -> str:
         """``w_k = u0 + rho^k s`` (``k`` from 0 to 4): ``w1`` on the circle of centre ``u0``
         through ``u1`` above the midpoint of ``u0 g`` (``rho + 1 / rho = c``), then
-        ``w_{k+1} = c w_k - w_{k-1}`` (``c w_k`` by a parallel, :meth:`golden`)."""
+        ``w_{k+1} = c w_k - w_{k-1}`` (``c w_k`` by a parallel, :meth:`golden`); drawn as the
+        point ``into`` when given (and not drawn yet)."""
         u0, u1 = self._base or self.b.unit()
         if k == 0:
             return u1
@@ -1033,10 +1040,13 @@ class _Angles:
         def make():
             if k == 1:
                 h = self.b.midpoint(u0, self.golden())  # first: the problem's order
-                w = self.b.new()
+                w = into or self.b.new()
                 self.b.add("perpendicular", w, h, u0, u1)
                 self.b.add("equal_distance", u0, w, u0, u1)
                 return w
+            if into is not None:
+                _translate_to(0, 1, 2, 3)(self.b, (into, times_c(k - 1), self.power(k - 2), u0))
+                return into
             return self.b.translate(times_c(k - 1), self.power(k - 2), u0)
 
         return self._once(("power", k), make)
@@ -1145,11 +1155,9 @@ class _Angles:
         (:meth:`turn` by ``n`` turns of 72 degrees), ``rho^{2n - m} = +-1`` at ``theta = 36
         m`` degrees.  (The roots ``lambda``, ``omega``, ``rho`` are read as their first
         conjugates: a goal holds on one choice iff on all, see the class.)"""
-        if self.mode != "frame" or theta % 90 == 0:
+        if self.mode != "frame" or theta % 90 == 0 or theta % self.step:
             return None
         psi, m = int(theta) % 180, int(theta) % 360
-        if theta.denominator != 1 or psi % self.step:
-            return None
         sign = 1 if m < 180 else -1
         if self.pentagon:
             n = 3 * (m // 36) % 5  # 2 n = m mod 5
@@ -1286,18 +1294,27 @@ def _rotated(b: _Builder, v: str, x: str, rotation: tuple) -> None:
     """``x = v + e^{i theta} (a - v)`` for ``rotation = (a, theta, kappa)``
     (:func:`_rotation`): ``2 v - a``; the apex of the Eisenstein frame adopted on ``(v, a)``
     (60 degrees, no frame yet); ``(1 - p - q) v + p a + q u2`` on that frame (``e^{i theta}
-    = p + q omega``); else ``v + (t - u0) / kappa`` for the frame's turn ``t - u0 = kappa
-    e^{i theta} (a - v)`` (:meth:`_Angles.turn`), a parallelogram after halving ``t - u0``
-    when ``|kappa| = 2``."""
+    = p + q omega``); ``w_m`` (or ``2 v - w_{m - 5}``) on the adopted pentagon frame
+    (``e^{i theta} = rho^m``, :meth:`_Angles.power`); else ``v + (t - u0) / kappa`` for the
+    frame's turn ``t - u0 = kappa e^{i theta} (a - v)`` (:meth:`_Angles.turn`), a
+    parallelogram after halving ``t - u0`` when ``|kappa| = 2``."""
     a, theta, kappa = rotation
     ang = b.angles
     b.rotations[x] = (v, a, theta)
     if kappa is None:
         b.add("midpoint", v, a, x)
         return
-    if theta == 60 and ang.adopt((v, a), x):
+    apex = theta == 60 and ang.eisenstein
+    if ang.adopt((v, a), x if apex else None) and apex:
         return
-    if ang.eisenstein and ang.frame()[:2] == (v, a):
+    m = int(theta) // 36 % 10  # pentagon: e^{i theta} = rho^m, rho^5 = -1
+    if ang.pentagon and ang.base == (v, a) and (m > 5 or ("power", m) not in ang._memo):
+        if m < 5:
+            ang.power(m, x)
+        else:
+            b.add("midpoint", v, ang.power(m - 5), x)
+        return
+    if ang.eisenstein and ang.base == (v, a):
         u2 = ang.frame()[2]
         p, q = (kappa * c for c in _EISENSTEIN[int(theta) % 180])
         weights = {v: 1 - p - q, a: p, u2: q}  # two +1 and one -1 (|p|, |q| <= 1)
@@ -2082,6 +2099,7 @@ def make_prover(tr: Translation, seed: int = 0, attempts: int = 3):
     (``plan(identify=True)``), in the attempts that met two equal objects."""
     from bracketalg.geometry.planner import plan
     from bracketalg.geometry.prove import Prover
+    from bracketalg.geometry.realize import NO_POINT
 
     def prover(given, k: int, identify: bool):
         pl = plan(tr.config, seed=seed + k, prefer=tr.prefer, order=given, max_backtracks=200,
@@ -2090,14 +2108,19 @@ def make_prover(tr: Translation, seed: int = 0, attempts: int = 3):
 
     failed: list[tuple] = []
     orders = [None, construction_order(tr.config, tr.sequence)]
-    # seed by seed, both orders: a planner's order that fails for want of a non-degenerate
-    # order fails at every seed, and its search is slow
+    # seed by seed, both orders; an order whose objects coincide is not retried: only the
+    # random values change with the seed, and a coincidence is met at every candidate value
+    structural: set[int] = set()
     for k in range(attempts):
-        for given in orders[::-1] if tr.problem_order_first else orders:
+        for j, given in enumerate(orders[::-1] if tr.problem_order_first else orders):
+            if j in structural:
+                continue
             try:
                 return prover(given, k, identify=False)
             except InfeasibleError as exc:
                 failed.append((given, k, exc))
+                if getattr(exc, "coincided", False) and NO_POINT not in str(exc):
+                    structural.add(j)
     for given, k, exc in failed:  # the attempts with identification, in the same order
         if getattr(exc, "coincided", False):
             try:
@@ -2249,8 +2272,8 @@ def _on_components(tr, prover, results, seed, t0, *, exact=True, exact_only=Fals
         method = "probabilistic+exact" if dec.exact else "probabilistic"
         how = "reduces to zero" if dec.exact else "vanishes at an instance mod p"
         goals = tuple(
-            replace(r, holds=True, method=method, failure_probability=0.0 if dec.exact else
-                    r.failure_probability, counterexample=None,
+            replace(r, holds=True, method=method, failure_probability=dec.failure_probability,
+                    counterexample=None,
                     note=f"{how} on the branch {dec.branch.describe()}")
             for r in results
         )
@@ -2279,9 +2302,9 @@ def _prove_fixed_angles(
     their real values), then, unless proved and when some angle is a multiple of 15 or 36
     degrees (or is computed), with the exact frame (``angles`` given: that reading only); the
     frame first where it draws rotations (:func:`_rotated`).  A goal that fails while some
-    angle is free is undecided, not refuted: it may need the angle's real value; one that
-    fails at the real angles is not tried again, and is undecided when the ray reading of
-    ``s_angle`` chose the branch."""
+    angle is free is undecided, not refuted: it may need the angle's real value; one that the
+    frame refutes is not tried again, and is undecided when the ray reading of ``s_angle``
+    chose the branch."""
     import time
 
     t0 = time.perf_counter()
@@ -2310,7 +2333,7 @@ def _prove_fixed_angles(
         if res.status == "refuted" and free:
             why = f"the goal fails with free angles {', '.join(free)}: it may need their values"
             res = replace(res, status="undecided", note=why)
-        if res.status == "refuted":  # at the real angles: the free reading cannot prove it
+        if res.status == "refuted" and mode == "frame":  # the free reading cannot prove it
             if reading.rotations:  # but the ray reading dropped a branch
                 why = (f"the goal fails with {', '.join(reading.rotations)} the rotations of "
                        "their s_angle (ray reading): the line's other point may be meant")
@@ -2556,11 +2579,11 @@ def _signs_by_ratios(tr, prover, seed, signs, t0, base=None) -> ProblemResult | 
             f"on {where}, where the equality goals hold, {text} holds too "
             f"({'reduces to zero' if dec.exact else 'vanishes at instances mod p'}), so the "
             "product of the two orientations is a square times a ratio of squared lengths",
-            seed=seed)
+            seed=seed, failure_probability=dec.failure_probability)
     if base is not None:
         eq, method = base.goals, max((method, base.method), key=_STRENGTH.__getitem__)
     else:
-        eq = tuple(ProofResult(str(g), True, method, (), seconds, 0.0 if dec.exact else 1e-12,
+        eq = tuple(ProofResult(str(g), True, method, (), seconds, dec.failure_probability,
                                seed, None, f"on {where}: {dec.note}") for g in equalities)
     note = (f"the equality goals and the orientation identities "
             f"({'; '.join(text for _, _, text in chosen)}) hold on {where}")
