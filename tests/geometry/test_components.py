@@ -8,39 +8,21 @@ import pytest
 
 from bracketalg.geometry.components import branches, decide, instantiate, to_parameters
 from bracketalg.geometry.formats.alphageometry import (
+    branch_setting,
+    goal_polys,
     make_prover,
     parse_problem,
     prove_problem,
     translate,
 )
-from bracketalg.geometry.goals import goal_polynomials
-from bracketalg.geometry.reductor import I_UNIT
+from tests.geometry._oracles import eqangle
 
 
 def _decide(text: str):
     tr = translate(parse_problem(text))
     prover = make_prover(tr, 0)
     red = prover.reductor
-    polys = [
-        [red.as_poly(q) for q in goal_polynomials(prover.norm, g, red.symbols, red.gens[I_UNIT])]
-        for g in tr.goals
-    ]
-    pts = [o for o in prover.norm.objects if o.kind == "point"]
-    aux = frozenset(o.name for o in pts if o.auxiliary or o.name.startswith("_"))
-    named = [o.name for o in pts if o.name not in aux]
-    rays = {d: (b, a, c) for d, b, a, c in tr.rays}
-    return red, decide(red, polys, named=named, auxiliary=aux, rays=rays, seed=0)
-
-
-def _line_angle(p: complex, q: complex) -> float:
-    return cmath.phase(q - p) % cmath.pi
-
-
-def _eqangle(a, b, c, d, p, q, u, v) -> bool:
-    """angle(ab, cd) = angle(pq, uv) for directed lines, mod pi."""
-    x = (_line_angle(c, d) - _line_angle(a, b)) % cmath.pi
-    y = (_line_angle(u, v) - _line_angle(p, q)) % cmath.pi
-    return min(abs(x - y), cmath.pi - abs(x - y)) < 1e-9
+    return red, decide(red, goal_polys(prover, tr.goals), **branch_setting(tr, prover), seed=0)
 
 
 def _line_circle(a: complex, u: complex, c: complex, r: float) -> list[complex]:
@@ -63,7 +45,7 @@ def test_parallelogram_and_trapezoid_roots():
     rng = random.Random(5)
     a, b, c = (complex(rng.uniform(-2, 2), rng.uniform(-2, 2)) for _ in range(3))
     roots = _line_circle(a, (c - b) / abs(c - b), c, abs(a - b))
-    holds = {abs(d - (a + c - b)) < 1e-9: _eqangle(c, a, c, b, b, c, b, d) for d in roots}
+    holds = {abs(d - (a + c - b)) < 1e-9: eqangle(c, a, c, b, b, c, b, d) for d in roots}
     assert holds == {True: False, False: True}
     # exactly: the implicit rule of d splits, the goal holds on one branch and fails on the
     # other, and the branch where it holds is not the parallelogram

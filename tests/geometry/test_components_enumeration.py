@@ -13,14 +13,15 @@ from bracketalg.geometry.components import (
     instantiate,
 )
 from bracketalg.geometry.formats.alphageometry import (
+    branch_setting,
+    goal_polys,
     make_prover,
     parse_problem,
     prove_problem,
     translate,
 )
-from bracketalg.geometry.goals import goal_polynomials
-from bracketalg.geometry.reductor import I_UNIT
 from bracketalg.geometry.signs import DIAGRAM
+from tests.geometry._oracles import eqangle
 
 # q on the circle (a p b) with |qp| = |ab|: two points, q = p b / a (the rotation about the
 # centre taking a to p) and the mirror of b in the perpendicular bisector of ap
@@ -30,17 +31,10 @@ PARA = "para a p b q"
 
 
 def _setting(text: str):
-    tr = translate(parse_problem(CHORD.format(text)))
+    tr = translate(parse_problem(text))
     prover = make_prover(tr, 0)
-    red = prover.reductor
-    polys = [
-        [red.as_poly(q) for q in goal_polynomials(prover.norm, g, red.symbols, red.gens[I_UNIT])]
-        for g in tr.goals
-    ]
-    pts = [o for o in prover.norm.objects if o.kind == "point"]
-    aux = frozenset(o.name for o in pts if o.auxiliary or o.name.startswith("_"))
-    named = [o.name for o in pts if o.name not in aux]
-    return red, polys, named, aux
+    setting = branch_setting(tr, prover)
+    return prover.reductor, goal_polys(prover, tr.goals), setting["named"], setting["auxiliary"]
 
 
 def _generic(red, named):
@@ -60,16 +54,6 @@ def _both_roots(rng):
     return a, b, p, rotation, mirror
 
 
-def _line_angle(x: complex, y: complex) -> float:
-    return cmath.phase(y - x) % cmath.pi
-
-
-def _eqangle(a, b, c, d, p, q, u, v) -> bool:
-    x = (_line_angle(c, d) - _line_angle(a, b)) % cmath.pi
-    y = (_line_angle(u, v) - _line_angle(p, q)) % cmath.pi
-    return min(abs(x - y), cmath.pi - abs(x - y)) < 1e-9
-
-
 def _parallel(a, b, c, d) -> bool:
     return abs(((b - a) * (d - c).conjugate()).imag) < 1e-9
 
@@ -81,13 +65,13 @@ def test_the_two_roots_numerically():
         a, b, p, rot, mir = _both_roots(rng)
         assert abs(abs(rot) - 1) < 1e-12 and abs(abs(mir) - 1) < 1e-12
         assert abs(abs(rot - p) - abs(a - b)) < 1e-12 and abs(abs(mir - p) - abs(a - b)) < 1e-12
-        assert _eqangle(p, a, p, b, p, b, b, rot) and not _eqangle(p, a, p, b, p, b, b, mir)
+        assert eqangle(p, a, p, b, p, b, b, rot) and not eqangle(p, a, p, b, p, b, b, mir)
         assert _parallel(a, p, b, mir) and not _parallel(a, p, b, rot)
 
 
 def test_goal_on_one_component_of_an_unsplit_rule():
     for goal in (EQANGLE, PARA):
-        red, polys, named, _ = _setting(goal)
+        red, polys, named, _ = _setting(CHORD.format(goal))
         br = _generic(red, named)
         # at a random root the goal fails about half the time; some root always satisfies it
         found = enumerate_roots(red, br, polys, named=named, seed=0)
@@ -96,13 +80,13 @@ def test_goal_on_one_component_of_an_unsplit_rule():
 
 
 def test_two_goals_on_different_components_do_not_hold_together():
-    red, polys, named, _ = _setting(f"{EQANGLE}; {PARA}")
+    red, polys, named, _ = _setting(CHORD.format(f"{EQANGLE}; {PARA}"))
     found = enumerate_roots(red, _generic(red, named), polys, named=named, seed=0)
     assert found.status == "fails", found.detail
 
 
 def test_a_false_goal_fails_at_every_choice():
-    red, polys, named, _ = _setting("perp a p b q")  # neither root: ap is parallel to bq' only
+    red, polys, named, _ = _setting(CHORD.format("perp a p b q"))  # at neither root
     found = enumerate_roots(red, _generic(red, named), polys, named=named, seed=1)
     assert found.status == "fails"
 
@@ -112,14 +96,7 @@ def test_deferred_alternatives_agree_with_explicit_branches():
     # branches are too many, reach the verdict of the explicit branches
     text = ("a b c = triangle a b c; p q = segment p q; "
             "r = eqratio r b a b c q p q, eqratio6 r p q c a c b ? simtri a b c p q r")
-    tr = translate(parse_problem(text))
-    prover = make_prover(tr, 0)
-    red = prover.reductor
-    polys = [[red.as_poly(q) for q in goal_polynomials(prover.norm, g, red.symbols,
-                                                       red.gens[I_UNIT])] for g in tr.goals]
-    pts = [o for o in prover.norm.objects if o.kind == "point"]
-    aux = frozenset(o.name for o in pts if o.auxiliary or o.name.startswith("_"))
-    named = [o.name for o in pts if o.name not in aux]
+    red, polys, named, aux = _setting(text)
     explicit = decide(red, polys, named=named, auxiliary=aux, seed=0)
     deferred = branches(red, aux, max_branches=1)
     assert len(deferred) == 1 and deferred[0].alternatives

@@ -509,18 +509,17 @@ def _forward(
     ev,
     div,
     sqrt,
-    signs,
     order: Sequence[str] | None = None,
 ):
     """Fill ``vec`` (random values of every variable) with the branch's dependent values,
-    from the first object to the last (of ``order``, a prefix of the plan's); ``signs[n]``
-    picks the root of an unsplit rule."""
+    from the first object to the last (of ``order``, a prefix of the plan's); an unsplit
+    rule takes the root ``(-b + sqrt(D)) / 2a``."""
     for n in red.plan.order if order is None else order:
         r = rules[n]
         value = None
         if r.kind == "implicit":
             a, b, disc = _quadratic_at(red, r, vec, ev)
-            value = div(-b + signs.get(n, 1) * sqrt(disc), 2 * a)
+            value = div(-b + sqrt(disc), 2 * a)
         _fill(red, r, vec, ev, div, value)
     return vec
 
@@ -594,7 +593,7 @@ def _modular(
         vec = [rng.randrange(1, p) for _ in red.ring.names]
         vec[red.index[I_UNIT]] = 0
         try:
-            vec = _forward(red, rules, vec, lambda f, v: int(f(*v)) % p, div, sqrt, {}, order)
+            vec = _forward(red, rules, vec, lambda f, v: int(f(*v)) % p, div, sqrt, order)
         except _NoInstance as exc:
             why = str(exc)
             continue
@@ -643,41 +642,7 @@ class _FloatPolys:
 def _real_instance(red: ReductorSet, br: Branch, rays, rng: random.Random, draws: int = 12) -> bool:
     """Whether a seeded random real instance of the branch has real roots and satisfies the
     ray conditions (``d -> (b, a, c)``: ``(d - b).(c - b) > 0``)."""
-    ev = _FloatPolys()
-
-    def div(x, d):
-        if abs(d) < 1e-300:
-            raise _NoInstance("a denominator vanishes")
-        return x / d
-
-    def sqrt(x):
-        if x < 0:
-            raise _NoInstance("a complex root")
-        return math.sqrt(x)
-
-    rays = {d: v for d, v in rays.items() if all(x in red.coords for x in (d, *v))}
-    for _ in range(draws):
-        base = [rng.uniform(-2.0, 2.0) for _ in red.ring.names]
-        for signs in itertools.product((1, -1), repeat=len(br.unsplit)):
-            try:
-                vec = _forward(
-                    red,
-                    br.rules,
-                    list(base),
-                    ev,
-                    div,
-                    sqrt,
-                    dict(zip(br.unsplit, signs, strict=True)),
-                )
-            except (_NoInstance, OverflowError, ZeroDivisionError):
-                continue
-            pt = {n: [vec[red.index[c]] for c in red.coords[n]] for n in red.coords}
-            if all(
-                sum((pt[d][k] - pt[b][k]) * (pt[c][k] - pt[b][k]) for k in range(2)) > 0
-                for d, (b, _a, c) in rays.items()
-            ):
-                return True
-    return False
+    return _real_choice(red, br, [], [], rays, (), rng, draws)
 
 
 def instantiate(

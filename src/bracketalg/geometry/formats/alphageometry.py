@@ -2210,12 +2210,12 @@ def prove_problem(
 def _has_branches(tr: Translation, prover) -> bool:
     """Whether a point fixed by two loci is a second intersection through a point of which
     one of the two is auxiliary: ``x = Y`` is then a branch of its own."""
-    aux = _branch_setting(tr, prover)["auxiliary"]
+    aux = branch_setting(tr, prover)["auxiliary"]
     red = prover.reductor
     return any(not red.rules[n].free and {n, y} & aux for n, y in red.known.items() if y)
 
 
-def _branch_setting(tr: Translation, prover) -> dict:
+def branch_setting(tr: Translation, prover) -> dict:
     """The keywords of :func:`bracketalg.geometry.components.instantiate` / ``decide`` for
     the problem: its named and auxiliary points, and the bisectors' rays."""
     points = [o for o in prover.norm.objects if o.kind == "point"]
@@ -2225,6 +2225,16 @@ def _branch_setting(tr: Translation, prover) -> dict:
         "auxiliary": aux,
         "rays": {d: (b, a, c) for d, b, a, c in tr.rays},
     }
+
+
+def goal_polys(prover, goals) -> list[list]:
+    """Each goal's polynomials in the prover's reductor ring (coordinates and ``i``)."""
+    from bracketalg.geometry.goals import goal_polynomials
+    from bracketalg.geometry.reductor import I_UNIT
+
+    red = prover.reductor
+    return [[red.as_poly(q) for q in goal_polynomials(prover.norm, g, red.symbols,
+                                                      red.gens[I_UNIT])] for g in goals]
 
 
 def _on_components(tr, prover, results, seed, t0, *, exact=True, exact_only=False):
@@ -2237,15 +2247,10 @@ def _on_components(tr, prover, results, seed, t0, *, exact=True, exact_only=Fals
 
     from bracketalg.errors import TooExpensiveError
     from bracketalg.geometry.components import confirm, decide
-    from bracketalg.geometry.goals import goal_polynomials
-    from bracketalg.geometry.reductor import I_UNIT
 
     red = prover.reductor
-    polys = [
-        [red.as_poly(q) for q in goal_polynomials(prover.norm, g, red.symbols, red.gens[I_UNIT])]
-        for g in tr.goals
-    ]
-    kw = dict(_branch_setting(tr, prover), seed=seed)
+    polys = goal_polys(prover, tr.goals)
+    kw = dict(branch_setting(tr, prover), seed=seed)
     name = tr.problem.name
     try:
         dec = decide(red, polys, exact=False, **kw)
@@ -2430,7 +2435,7 @@ def _prove_with_inequalities(problem, tr, seed, trials, exact, t0, angles) -> Pr
     if not all(r.holds for r in signs):
         from bracketalg.geometry.components import Branch, instantiate
 
-        setting = _branch_setting(tr, prover)
+        setting = branch_setting(tr, prover)
         generic = instantiate(prover.reductor, [Branch(prover.reductor.rules, (), (), True)],
                               named=setting["named"], rays=setting["rays"], seed=seed)
         found = (_signs_by_ratios(tr, prover, seed, signs, t0, base)
@@ -2459,18 +2464,16 @@ def _signs_on_branches(tr, prover, seed, signs, t0) -> ProblemResult | None:
 
     from bracketalg.errors import TooExpensiveError
     from bracketalg.geometry.components import branches, instantiate, reduce_on_branch
-    from bracketalg.geometry.goals import goal_polynomials, sign_polynomial
+    from bracketalg.geometry.goals import sign_polynomial
     from bracketalg.geometry.prove import ProofResult
-    from bracketalg.geometry.reductor import I_UNIT
     from bracketalg.geometry.signs import TOO_LARGE, SignResult, sign_certificate
 
     red = prover.reductor
-    setting = _branch_setting(tr, prover)
+    setting = branch_setting(tr, prover)
     equalities = [g for g in tr.goals if not is_inequality_goal(g)]
     undecided = [(k, g) for k, (g, r) in enumerate(
         zip([g for g in tr.goals if is_inequality_goal(g)], signs, strict=True)) if not r.holds]
-    polys = [red.as_poly(q) for g in equalities
-             for q in goal_polynomials(prover.norm, g, red.symbols, red.gens[I_UNIT])]
+    polys = [q for qs in goal_polys(prover, equalities) for q in qs]
     try:
         brs = instantiate(red, branches(red, setting["auxiliary"]), named=setting["named"],
                           rays=setting["rays"], seed=seed)
@@ -2529,9 +2532,8 @@ def _signs_by_ratios(tr, prover, seed, signs, t0, base=None) -> ProblemResult | 
 
     from bracketalg.errors import TooExpensiveError
     from bracketalg.geometry.components import confirm, decide
-    from bracketalg.geometry.goals import goal_polynomials, orientation_ratios
+    from bracketalg.geometry.goals import orientation_ratios
     from bracketalg.geometry.prove import ProofResult
-    from bracketalg.geometry.reductor import I_UNIT
     from bracketalg.geometry.signs import SignResult
 
     red = prover.reductor
@@ -2540,9 +2542,8 @@ def _signs_by_ratios(tr, prover, seed, signs, t0, base=None) -> ProblemResult | 
     open_signs = [k for k, r in enumerate(signs) if not r.holds]
     if not equalities or any(inequalities[k].kind != "same_orientation" for k in open_signs):
         return None
-    polys = [[red.as_poly(q) for q in goal_polynomials(prover.norm, g, red.symbols,
-                                                       red.gens[I_UNIT])] for g in equalities]
-    kw = dict(_branch_setting(tr, prover), seed=seed)
+    polys = goal_polys(prover, equalities)
+    kw = dict(branch_setting(tr, prover), seed=seed)
     try:
         dec = decide(red, polys, exact=False, **kw)
         if dec.status != "holds" or dec.branch.point is None:
@@ -2604,21 +2605,19 @@ def _signs_on_diagram(tr, prover, seed, signs, t0, brs, base=None) -> ProblemRes
     import time
 
     from bracketalg.geometry.components import enumerate_roots
-    from bracketalg.geometry.goals import goal_polynomials, sign_polynomial
+    from bracketalg.geometry.goals import sign_polynomial
     from bracketalg.geometry.prove import ProofResult
-    from bracketalg.geometry.reductor import I_UNIT
     from bracketalg.geometry.signs import DIAGRAM, DIAGRAM_MEANING, SignResult
 
     red = prover.reductor
-    setting = _branch_setting(tr, prover)
+    setting = branch_setting(tr, prover)
     equalities = [g for g in tr.goals if not is_inequality_goal(g)]
     if not equalities:
         return None
     inequalities = [g for g in tr.goals if is_inequality_goal(g)]
     open_signs = [k for k, r in enumerate(signs) if not r.holds]
     positive = [sign_polynomial(inequalities[k], red.symbols) for k in open_signs]
-    polys = [[red.as_poly(q) for q in goal_polynomials(prover.norm, g, red.symbols,
-                                                       red.gens[I_UNIT])] for g in equalities]
+    polys = goal_polys(prover, equalities)
     for br in brs:
         if br.point is None:
             continue
