@@ -709,11 +709,13 @@ def enumerate_roots(
     product of ``g`` over the ``2^k`` choices of their roots (a rational function of the
     free parameters).  The quotient by the rules is a product of fields, one per component,
     and ``N(g) = 0`` iff ``g`` vanishes on one of them.  So if, at a random instance mod p, no
-    choice of the roots makes ``g`` vanish, ``N(g)`` is non-zero there; if some choice does at
-    each of ``instances`` random instances, ``N`` is zero unless each instance hit its zero
-    set (Schwartz--Zippel: probability ``(deg N / p)`` each, times the inverse density of the
-    instances where the roots exist mod p).  Several goals must vanish at one choice: on one
-    component.  The component must also have a *real* point: seeded real instances are
+    choice of the roots makes ``g`` vanish, ``N(g)`` is non-zero there (its other factors are
+    the values at the roots that lie in extensions of GF(p)); if some choice does at
+    ``instances`` of at most ``tries`` uniform random instances, ``N`` is zero unless they all
+    hit its zero set (Schwartz--Zippel: probability at most
+    ``C(tries, instances) (deg N / p)^instances``, ``deg N <= 2^k deg g``, heuristic as the
+    degree bound of an implicit coordinate is).  Several goals must vanish at one choice: on
+    one component.  The component must also have a *real* point: seeded real instances are
     searched for a choice of real roots where every goal is zero to :data:`FLOAT_ZERO`, the
     named points are distinct, the ``rays`` conditions hold and each ``(P, strict)`` of
     ``positive`` has ``P > 0`` (``>= 0`` when not strict) -- the diagram.
@@ -771,7 +773,6 @@ def enumerate_roots(
             refuting += 1
         if witnesses >= instances or refuting >= instances:
             break
-    density = 2.0 ** (2 ** len(unsplit) - 1)  # where every root exists mod p, at worst
     if witnesses < instances:
         status = "fails" if refuting >= instances else "unknown"
         how = (f"no choice of the roots of {', '.join(unsplit)} makes every goal vanish at "
@@ -780,7 +781,7 @@ def enumerate_roots(
                f"{tries} instances mod p")
         return Enumeration(status, witnesses, False, 1.0, how)
     degree = max((red.degree_bound(q) for q in parts), default=1) * paths
-    bound = min(1.0, (max(degree, 1) * density / p) ** instances)
+    bound = min(1.0, math.comb(tries, instances) * (max(degree, 1) / p) ** instances)
     real = _real_choice(red, br, parts, named, rays or {}, positive, rng)
     chosen = ", ".join([*unsplit, *br.alternatives]) or "no rule"
     how = (f"some choice of the roots of {chosen} makes every goal "
