@@ -11,6 +11,7 @@ from bracketalg.geometry.components import (
     decide,
     enumerate_roots,
     instantiate,
+    real_witness,
 )
 from bracketalg.geometry.formats.alphageometry import (
     branch_setting,
@@ -177,3 +178,11 @@ def test_orientation_by_a_ratio_identity():
 def test_reversed_orientation_on_the_similarity_component_is_not_proved():
     res = prove_problem(parse_problem(SIMILAR.format("sameclock a b c p r q; simtri a b c p q r")))
     assert res.status != "proved", res.note
+
+
+def test_real_witness_in_floating_point():
+    # the same facts numerically: a real configuration where the angle goal holds (at the
+    # rotation), none where the false perpendicularity does
+    for goal, expected in ((EQANGLE, True), (PARA, True), ("perp a p b q", False)):
+        red, polys, named, _ = _setting(CHORD.format(goal))
+        assert real_witness(red, _generic(red, named), polys, named=named) is expected

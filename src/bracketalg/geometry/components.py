@@ -792,6 +792,25 @@ def enumerate_roots(
     return Enumeration("holds", witnesses, real, bound, how, first[0])
 
 
+def real_witness(
+    red: ReductorSet,
+    br: Branch,
+    goal_polys: Sequence[Sequence],
+    *,
+    named: Sequence[str],
+    rays: Mapping[str, tuple[str, str, str]] | None = None,
+    seed: int = 0,
+    draws: int = 24,
+) -> bool:
+    """Whether a seeded real instance of ``br`` (some choice of its unsplit roots and
+    alternatives) makes every goal vanish in floating point (to :data:`FLOAT_ZERO`) with the
+    named points distinct and the ``rays`` conditions: numeric evidence, independent of the
+    exact and modular checks, that the goals hold on a real, non-degenerate configuration."""
+    parts = [q for polys in goal_polys for poly in polys for q in _split_i(red, poly)]
+    named = [n for n in named if n in red.coords]
+    return _real_choice(red, br, parts, named, rays or {}, (), random.Random(seed), draws)
+
+
 def _real_choice(red, br, parts, named, rays, positive, rng, draws: int = 24) -> bool:
     """A seeded real instance of ``br`` and choice of its roots where the goal polynomials
     ``parts`` vanish (to :data:`FLOAT_ZERO`), the named points are distinct, the rays hold
