@@ -83,6 +83,19 @@ def _cell(x, origin, inv_step, G):
 
 
 @numba.njit(cache=True)
+def _tangent_row(rows, q, nx, ny, x, y, affine):
+    """Row ``q`` of the linearised point-to-line system: the unknown map applied to
+    ``(x, y)``, projected on the unit normal ``(nx, ny)`` (parameters ``a00 a01 a10 a11 t0
+    t1``, or ``c s t0 t1`` of a similarity)."""
+    if affine:
+        rows[q, 0], rows[q, 1], rows[q, 2] = nx * x, nx * y, ny * x
+        rows[q, 3], rows[q, 4], rows[q, 5] = ny * y, nx, ny
+    else:
+        rows[q, 0], rows[q, 1] = nx * x + ny * y, ny * x - nx * y
+        rows[q, 2], rows[q, 3] = nx, ny
+
+
+@numba.njit(cache=True)
 def icp(qs, M, t, mods, Ms, origin, step, cells, V, seg, seg2, window, originq, stepq, cellsq,
         Vq, segq, seg2q, windowq, trim, coverage, iterations, affine, damping, tol):
     """ICP steps in place on ``M``, ``t``, each map stopping after ``iterations`` steps or
@@ -111,12 +124,7 @@ def icp(qs, M, t, mods, Ms, origin, step, cells, V, seg, seg2, window, originq, 
                                             a10 * px + a11 * py + t1, ok, step[k], ck, V,
                                             seg, seg2, window)
                 d2[i] = e
-                if affine:
-                    rows[i, 0], rows[i, 1], rows[i, 2] = nx * px, nx * py, ny * px
-                    rows[i, 3], rows[i, 4], rows[i, 5] = ny * py, nx, ny
-                else:
-                    rows[i, 0], rows[i, 1] = nx * px + ny * py, ny * px - nx * py
-                    rows[i, 2], rows[i, 3] = nx, ny
+                _tangent_row(rows, i, nx, ny, px, py, affine)
                 ys[i] = nx * cx + ny * cy
             det = a00 * a11 - a01 * a10
             i00, i01, i10, i11 = a11 / det, -a01 / det, -a10 / det, a00 / det
@@ -131,14 +139,8 @@ def icp(qs, M, t, mods, Ms, origin, step, cells, V, seg, seg2, window, originq, 
                 ux, uy = nx * i00 + ny * i10, nx * i01 + ny * i11  # M^-T n
                 norm = max(np.sqrt(ux * ux + uy * uy), 1e-300)
                 nx, ny = ux / norm, uy / norm
-                q = n + j
-                if affine:
-                    rows[q, 0], rows[q, 1], rows[q, 2] = nx * cx, nx * cy, ny * cx
-                    rows[q, 3], rows[q, 4], rows[q, 5] = ny * cy, nx, ny
-                else:
-                    rows[q, 0], rows[q, 1] = nx * cx + ny * cy, ny * cx - nx * cy
-                    rows[q, 2], rows[q, 3] = nx, ny
-                ys[q] = nx * Ms[b, j, 0] + ny * Ms[b, j, 1]
+                _tangent_row(rows, n + j, nx, ny, cx, cy, affine)
+                ys[n + j] = nx * Ms[b, j, 0] + ny * Ms[b, j, 1]
             sd[:] = d2
             sd.sort()
             sr[:] = r2
