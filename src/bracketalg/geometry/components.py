@@ -278,10 +278,7 @@ def _branches(red: ReductorSet, auxiliary, max_branches: int, defer: bool) -> li
 
 
 def _split_implicit(red: ReductorSet, br: _Partial, n: str, r: Rule) -> list[_Partial]:
-    i = red.index[r.implicit_var]
-    cs = coefficients_in(r.implicit, i)
-    zero = red.ctx.constant(0)
-    a, b, c = cs.get(2, zero), cs.get(1, zero), cs.get(0, zero)
+    a, b, c = _triple(red, r)
     u = r.implicit_var
     if a == 0:  # linear: one rational root
         return [_with_root(br, n, r, -c, b, f"{u} = -c/b (a linear rule)")]
@@ -347,7 +344,7 @@ def _factor_roots(red: ReductorSet, br: _Partial, n: str, r: Rule, coeffs):
         return None
     (im,) = used
     m = kept[im]
-    fm = _cleared([to_parameters(red, br.rules, x, keep=True) for x in _triple(red, m)])
+    fm = _cleared([to_parameters(red, br.rules, x, keep=True) for x in _triple(red, red.rules[m])])
     ui = red.index[r.implicit_var]
     x, y = red.gens[r.implicit_var], red.gens[red.rules[m].implicit_var]
     A, B, C = _cleared([fa, fb, fc])
@@ -369,8 +366,8 @@ def _factor_roots(red: ReductorSet, br: _Partial, n: str, r: Rule, coeffs):
     return None
 
 
-def _triple(red: ReductorSet, m: str) -> tuple:
-    r = red.rules[m]
+def _triple(red: ReductorSet, r: Rule) -> tuple:
+    """``(a, b, c)`` of the implicit rule ``a u^2 + b u + c`` (zeros included)."""
     cs = coefficients_in(r.implicit, red.index[r.implicit_var])
     zero = red.ctx.constant(0)
     return cs.get(2, zero), cs.get(1, zero), cs.get(0, zero)
@@ -495,8 +492,7 @@ def _fill(red: ReductorSet, r: Rule, vec: list, ev, div, value=None) -> None:
 
 def _quadratic_at(red: ReductorSet, r: Rule, vec: list, ev) -> tuple:
     """``(a, b, b^2 - 4ac)`` of an implicit rule at ``vec``."""
-    cs = coefficients_in(r.implicit, red.index[r.implicit_var])
-    a, b, c = (ev(cs[k], vec) if k in cs else 0 for k in (2, 1, 0))
+    a, b, c = (ev(k, vec) for k in _triple(red, r))
     if a == 0:
         raise _NoInstance("the leading coefficient of an implicit rule vanishes")
     return a, b, b * b - 4 * a * c

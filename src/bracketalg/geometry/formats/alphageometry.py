@@ -2674,32 +2674,21 @@ def _confirm_in_problem_order(tr, results, seed, trials, exact, t0) -> ProblemRe
     again = _check_goals(prover, tr.goals, trials, exact)
     method = max((r.method for r in again), key=_STRENGTH.__getitem__)
     seconds = time.perf_counter() - t0
+
+    def verdict(status: str, note: str) -> ProblemResult:
+        return ProblemResult(name, status, seconds, method, (), again, note)
+
     if all(r.holds for r in again):
-        return ProblemResult(
-            name,
-            "proved",
-            seconds,
-            method,
-            (),
-            again,
-            "proved in the problem's construction order (the planner's "
-            "order reached a degenerate component)",
-        )
+        return verdict("proved", "proved in the problem's construction order (the planner's "
+                                 "order reached a degenerate component)")
     if implicit or _has_branches(tr, prover):
         found = _on_components(tr, prover, again, seed, t0, exact=exact is not False)
         if found is not None and found.status == "proved":
             return replace(found, note=f"in the problem's construction order: {found.note}")
         if found is None or found.status == "undecided" or pl.identified:
-            return ProblemResult(
-                name,
-                "undecided",
-                seconds,
-                method,
-                (),
-                again,
-                "a goal fails in both orders, at random roots of implicit rules"
-                + (f"; {found.note}" if found is not None else ""),
-            )
+            return verdict("undecided",
+                           "a goal fails in both orders, at random roots of implicit rules"
+                           + (f"; {found.note}" if found is not None else ""))
         return found
     through = sorted(
         f"{n} (through {y})"
@@ -2707,36 +2696,14 @@ def _confirm_in_problem_order(tr, results, seed, trials, exact, t0) -> ProblemRe
         if y in tr.through and not prover.reductor.rules[n].free
     )
     if through:  # a point fixed by two loci: the auxiliary one may be the intended one
-        return ProblemResult(
-            name,
-            "undecided",
-            seconds,
-            method,
-            (),
-            again,
-            "a goal fails at the second intersections of "
-            f"{', '.join(through)}: the auxiliary point is also on both loci",
-        )
+        return verdict("undecided", "a goal fails at the second intersections of "
+                                    f"{', '.join(through)}: the auxiliary point is also on "
+                                    "both loci")
     if pl.identified:  # an auxiliary object put on another may be a degenerate component
         same = ", ".join(f"{n} = {m}" for n, m in pl.identified)
-        return ProblemResult(
-            name,
-            "undecided",
-            seconds,
-            method,
-            (),
-            again,
-            f"a goal fails where auxiliary objects coincide with others ({same})",
-        )
-    return ProblemResult(
-        name,
-        "refuted",
-        seconds,
-        method,
-        (),
-        again,
-        "a goal is false on the generic component of the problem's order",
-    )
+        return verdict("undecided",
+                       f"a goal fails where auxiliary objects coincide with others ({same})")
+    return verdict("refuted", "a goal is false on the generic component of the problem's order")
 
 
 # ----------------------------------------------------------------------------- benchmarks
