@@ -924,12 +924,15 @@ def decide(
     rays: Mapping[str, tuple[str, str, str]] | None = None,
     seed: int = 0,
     exact: bool = True,
+    brs: Sequence[Branch] | None = None,
 ) -> Decision:
     """Check every goal (``goal_polys``: the polynomials of each goal in the reductor's ring)
     on every branch of ``red``; the goals must hold together on one branch.  The branches are
     screened at their instances mod p; with ``exact`` the candidate branch is confirmed by
-    exact reduction (and a non-closed one refuted by the norm)."""
-    brs = instantiate(red, branches(red, auxiliary), named=named, rays=rays, seed=seed)
+    exact reduction (and a non-closed one refuted by the norm).  ``brs``: the branches
+    already instantiated with the same keywords, when the caller has them."""
+    if brs is None:
+        brs = instantiate(red, branches(red, auxiliary), named=named, rays=rays, seed=seed)
     verdicts = []
     for br in brs:
         if br.point is None:

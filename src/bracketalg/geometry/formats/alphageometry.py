@@ -2514,11 +2514,11 @@ def _signs_on_branches(tr, prover, seed, signs, t0) -> ProblemResult | None:
                        for g in equalities)
             return ProblemResult(tr.problem.name, "proved", seconds, "exact", (),
                                  eq + tuple(proved), note)
-    return (_signs_by_ratios(tr, prover, seed, signs, t0)
+    return (_signs_by_ratios(tr, prover, seed, signs, t0, brs=brs)
             or _signs_on_diagram(tr, prover, seed, signs, t0, brs))
 
 
-def _signs_by_ratios(tr, prover, seed, signs, t0, base=None) -> ProblemResult | None:
+def _signs_by_ratios(tr, prover, seed, signs, t0, base=None, brs=None) -> ProblemResult | None:
     """The orientation goals without a certificate proved on the component of the equality
     goals by a ratio identity that holds there too
     (:func:`bracketalg.geometry.goals.orientation_ratios`: ``[xyz] s = [abc] t``, so
@@ -2526,12 +2526,12 @@ def _signs_by_ratios(tr, prover, seed, signs, t0, base=None) -> ProblemResult | 
     component's instance mod p is decided together with the equalities (``decide`` and the
     exact ``confirm`` of :mod:`bracketalg.geometry.components`), so the signs are proved as
     strongly as the identity.  ``base``: the equalities' results when already proved on the
-    generic component.  None when some open sign goal is not an orientation, or no identity
-    holds."""
+    generic component; ``brs``: the instantiated branches, when the caller has them.  None
+    when some open sign goal is not an orientation, or no identity holds."""
     import time
 
     from bracketalg.errors import TooExpensiveError
-    from bracketalg.geometry.components import confirm, decide
+    from bracketalg.geometry.components import branches, confirm, decide, instantiate
     from bracketalg.geometry.goals import orientation_ratios
     from bracketalg.geometry.prove import ProofResult
     from bracketalg.geometry.signs import SignResult
@@ -2545,7 +2545,10 @@ def _signs_by_ratios(tr, prover, seed, signs, t0, base=None) -> ProblemResult | 
     polys = goal_polys(prover, equalities)
     kw = dict(branch_setting(tr, prover), seed=seed)
     try:
-        dec = decide(red, polys, exact=False, **kw)
+        if brs is None:  # computed once for both decisions
+            brs = instantiate(red, branches(red, kw["auxiliary"]), named=kw["named"],
+                              rays=kw["rays"], seed=seed)
+        dec = decide(red, polys, exact=False, brs=brs, **kw)
         if dec.status != "holds" or dec.branch.point is None:
             return None
         point, chosen = dec.branch.point, []
@@ -2557,7 +2560,7 @@ def _signs_by_ratios(tr, prover, seed, signs, t0, base=None) -> ProblemResult | 
                 return None
             chosen.append((k, *found[0]))
         both = polys + [[q] for _, q, _ in chosen]
-        dec = decide(red, both, exact=False, **kw)
+        dec = decide(red, both, exact=False, brs=brs, **kw)
         if dec.status != "holds":
             return None
         try:
