@@ -26,6 +26,25 @@ import numpy as np
 from bracketalg.errors import BracketalgError, InputError, SourceLocation
 from bracketalg.fileio import atomic_write_text
 
+__all__ = [
+    "EXAMPLES_SHAPES",
+    "ANIMAL_MNIST_CLASSES",
+    "CGAL_DATA",
+    "MissingDependencyError",
+    "resample_contour",
+    "mask_contour",
+    "horse_contour",
+    "glyph_contours",
+    "animal_mnist",
+    "read_off",
+    "parse_off",
+    "cgal_mesh",
+    "read_points",
+    "write_points",
+    "shipped_shape",
+]
+
+
 EXAMPLES_SHAPES = Path(__file__).resolve().parents[2] / "examples" / "shapes"
 ANIMAL_MNIST_CLASSES = (
     "bear", "bird", "cat", "cow", "dog", "elephant", "giraffe", "horse", "sheep", "zebra",

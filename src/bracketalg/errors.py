@@ -4,6 +4,15 @@ from __future__ import annotations
 
 from dataclasses import dataclass
 
+__all__ = [
+    "BracketalgError",
+    "SourceLocation",
+    "InputError",
+    "SchemaError",
+    "InfeasibleError",
+    "TooExpensiveError",
+]
+
 
 class BracketalgError(Exception):
     """Base class of every error the library raises on purpose."""

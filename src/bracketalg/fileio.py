@@ -8,6 +8,12 @@ import tempfile
 from pathlib import Path
 from typing import Any
 
+__all__ = [
+    "atomic_write_text",
+    "atomic_write_bytes",
+    "atomic_write_json",
+]
+
 
 def _umask_mode() -> int:
     """The mode an ordinary ``open(path, "w")`` would give (mkstemp's default is 0600)."""

@@ -11,6 +11,14 @@ from concurrent.futures import Executor, Future, ProcessPoolExecutor
 from contextlib import contextmanager
 from typing import Any, TypeVar
 
+__all__ = [
+    "SerialExecutor",
+    "map_unordered",
+    "worker_count",
+    "make_executor",
+]
+
+
 T = TypeVar("T")
 R = TypeVar("R")
 

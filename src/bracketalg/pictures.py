@@ -10,6 +10,11 @@ from pathlib import Path
 
 from bracketalg.fileio import atomic_write_bytes
 
+__all__ = [
+    "new_figure",
+    "save_png",
+]
+
 
 def new_figure(*args, **kwargs):
     """``(pyplot, figure)`` on the Agg backend (files only); needs the ``plot`` extra."""

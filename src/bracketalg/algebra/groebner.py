@@ -31,6 +31,20 @@ import numpy as np
 
 from bracketalg.errors import InputError
 
+__all__ = [
+    "GB_PRIME",
+    "ModP",
+    "Rationals",
+    "object_array",
+    "make_field",
+    "rref",
+    "first_independent_rows",
+    "Packing",
+    "TruncatedGroebner",
+    "groebner_basis",
+]
+
+
 #: 2^31 - 1: a prime whose residues multiply without overflow in int64.
 GB_PRIME = 2147483647
 

@@ -17,6 +17,26 @@ from dataclasses import dataclass, field
 
 import flint
 
+__all__ = [
+    "DEFAULT_PRIME",
+    "PRIME_1_MOD_4",
+    "Row",
+    "nmod_matrix",
+    "fmpz_matrix",
+    "fmpq_matrix",
+    "rank_mod_p",
+    "rank_exact",
+    "nullspace_mod_p",
+    "nullspace_exact",
+    "primitive_vector",
+    "rref_mod_p",
+    "lll_reduce",
+    "saturated_kernel_basis",
+    "determinant",
+    "IncrementalEchelon",
+]
+
+
 #: A 62-bit prime (2^62 - 57); fits flint's word-size ``nmod``.
 DEFAULT_PRIME = 4611686018427387847
 #: A prime p = 1 mod 4 (so that i = sqrt(-1) exists mod p): 2^62 - 143.

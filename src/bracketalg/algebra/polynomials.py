@@ -19,6 +19,15 @@ import flint
 
 from bracketalg.errors import InputError, SourceLocation
 
+__all__ = [
+    "is_identifier",
+    "PolynomialRing",
+    "primitive_integer_polynomial",
+    "polynomial_to_string",
+    "parse_polynomial",
+]
+
+
 _IDENT = re.compile(r"[A-Za-z_][A-Za-z_0-9]*\Z")
 
 

@@ -18,6 +18,16 @@ from __future__ import annotations
 import random
 from collections.abc import Iterator, Sequence
 
+__all__ = [
+    "Tableau",
+    "tableau_shape_ok",
+    "standard_tableaux",
+    "random_standard_tableau",
+    "count_standard_tableaux",
+    "bracket_sign_sort",
+]
+
+
 Tableau = tuple[tuple[int, ...], ...]
 
 

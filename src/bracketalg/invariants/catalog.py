@@ -21,6 +21,20 @@ from bracketalg.algebra.polynomials import PolynomialRing, is_identifier
 from bracketalg.errors import SchemaError
 from bracketalg.fileio import atomic_write_text
 
+__all__ = [
+    "SCHEMA",
+    "GROUPS",
+    "CatalogInvariant",
+    "AbsoluteInvariant",
+    "Catalog",
+    "catalog_from_json",
+    "read_catalog",
+    "write_catalog",
+    "render_catalog",
+    "invariant_ids",
+]
+
+
 SCHEMA = "bracketalg.catalog/1"
 GROUPS = ("projective", "affine", "euclidean")
 

@@ -23,6 +23,17 @@ from math import factorial, prod
 from bracketalg.algebra.polynomials import PolynomialRing, is_identifier
 from bracketalg.errors import InputError
 
+__all__ = [
+    "VARIABLE_NAMES",
+    "FORM_KINDS",
+    "exponent_vectors",
+    "multinomial",
+    "Form",
+    "FormSystem",
+    "homogenize",
+]
+
+
 VARIABLE_NAMES = {2: ("x", "y"), 3: ("x", "y", "z"), 4: ("x", "y", "z", "w")}
 FORM_KINDS = {"binary": 2, "ternary": 3, "quaternary": 4}
 

@@ -51,6 +51,19 @@ from bracketalg.invariants.tableaux import (
 from bracketalg.invariants.umbral import LetterLayout, UmbralEvaluator
 from bracketalg.parallel import worker_count
 
+__all__ = [
+    "DEFAULT_MAX_CANDIDATES",
+    "Invariant",
+    "DegreeSpace",
+    "screening_points",
+    "polynomial_values",
+    "exact_invariant",
+    "kernel_coordinates",
+    "product_invariant",
+    "invariant_space",
+]
+
+
 #: Screening stops with an error beyond this many candidates unless the caller raises it.
 DEFAULT_MAX_CANDIDATES = 200_000
 

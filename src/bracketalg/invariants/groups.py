@@ -16,6 +16,14 @@ from dataclasses import dataclass
 
 from bracketalg.errors import InputError
 
+__all__ = [
+    "GROUPS",
+    "XI",
+    "Bracket",
+    "check_group",
+]
+
+
 GROUPS = ("projective", "affine", "euclidean")
 
 #: The letter index standing for ξ, the symbol of the linear form at infinity.

@@ -58,6 +58,29 @@ from bracketalg.errors import InputError
 from bracketalg.invariants.forms import FormSystem
 from bracketalg.parallel import map_unordered
 
+__all__ = [
+    "GROUPS",
+    "Derivation",
+    "polarization",
+    "rotation",
+    "lie_operators",
+    "kernel_generators",
+    "VerificationResult",
+    "verify_invariant",
+    "random_group_element",
+    "transform_coefficients",
+    "verify_by_group_elements",
+    "constrained_monomials",
+    "weight_spaces",
+    "operator_matrix",
+    "common_kernel",
+    "swap_symmetry",
+    "KernelSpace",
+    "kernel_invariant_space",
+    "kernel_dimensions",
+]
+
+
 GROUPS = ("projective", "affine", "euclidean")
 
 

@@ -26,6 +26,20 @@ from bracketalg.invariants.forms import FormSystem
 from bracketalg.invariants.generate import DegreeSpace, Invariant, invariant_space
 from bracketalg.invariants.groups import check_group
 
+__all__ = [
+    "METHODS",
+    "PRUNERS",
+    "weight_is_integral",
+    "kernel_space",
+    "absolute_invariants",
+    "spaces_from_catalog",
+    "build_catalog",
+    "assemble_catalog",
+    "run_pruner",
+    "default_output_name",
+]
+
+
 METHODS = ("symbolic", "kernel")
 PRUNERS = ("none", "linear", "groebner")
 

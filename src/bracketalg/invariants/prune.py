@@ -54,6 +54,20 @@ from bracketalg.algebra.polynomials import primitive_integer_polynomial
 from bracketalg.errors import BracketalgError, InputError
 from bracketalg.parallel import map_unordered
 
+__all__ = [
+    "REDUCTIVE_GROUPS",
+    "METHODS",
+    "POINT_RANGE",
+    "Generator",
+    "PruneResult",
+    "evaluate_at_points",
+    "generator_monomials",
+    "prune",
+    "prune_by_ideal",
+    "algebraically_independent",
+]
+
+
 #: Groups whose invariants may be pruned by ideal membership (linearly reductive).
 REDUCTIVE_GROUPS = frozenset({"projective"})
 METHODS = ("linear", "groebner")

@@ -31,6 +31,20 @@ from bracketalg.algebra.tableaux import (
 from bracketalg.invariants.forms import FormSystem
 from bracketalg.invariants.groups import XI, Bracket
 
+__all__ = [
+    "LETTER_ALPHABETS",
+    "SINGLE_FORM_ALPHABET",
+    "Candidate",
+    "multidegrees",
+    "candidates",
+    "count_candidates",
+    "random_candidates",
+    "orbit_key",
+    "letter_names",
+    "symbol_string",
+]
+
+
 LETTER_ALPHABETS = ("abcdefghijklmno", "pqrstuvw", "ABCDEFGH", "IJKLMNOP")
 SINGLE_FORM_ALPHABET = "abcdefghijklmnopqrstuvw"
 

@@ -25,6 +25,17 @@ from bracketalg.errors import TooExpensiveError
 from bracketalg.invariants.forms import FormSystem
 from bracketalg.invariants.groups import XI, Bracket
 
+__all__ = [
+    "BracketMonomial",
+    "DEFAULT_MAX_TERMS",
+    "LetterLayout",
+    "contraction_order",
+    "ContractionPlan",
+    "contraction_plan",
+    "UmbralEvaluator",
+]
+
+
 BracketMonomial = tuple[Bracket, ...]
 
 #: Exact expansions give way to kernel coordinates beyond this many intermediate terms.
