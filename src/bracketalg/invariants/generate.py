@@ -39,6 +39,7 @@ from bracketalg.algebra.polynomials import primitive_integer_polynomial
 from bracketalg.errors import TooExpensiveError
 from bracketalg.invariants.forms import FormSystem
 from bracketalg.invariants.groups import XI, Bracket, check_group
+from bracketalg.invariants.lie import kernel_invariant_space
 from bracketalg.invariants.tableaux import (
     Candidate,
     candidates,
@@ -149,7 +150,6 @@ def exact_invariant(system: FormSystem, cand: Candidate, degree: int, group: str
 @functools.lru_cache(maxsize=4)
 def _exact_kernel(system: FormSystem, group: str, degree: int):
     """The exact kernel basis of a degree, computed once for all the tableaux that need it."""
-    from bracketalg.invariants.lie import kernel_invariant_space
 
     return kernel_invariant_space(system, group, degree, exact=True)
 
@@ -235,7 +235,6 @@ def _concatenate(a: Invariant, b: Invariant):
 
 
 def _kernel_dimension(system: FormSystem, group: str, degree: int, p: int) -> int:
-    from bracketalg.invariants.lie import kernel_invariant_space
 
     return int(kernel_invariant_space(system, group, degree, p=p, basis=False).dimension)
 

@@ -25,6 +25,9 @@ from bracketalg.invariants.catalog import (
 from bracketalg.invariants.forms import FormSystem
 from bracketalg.invariants.generate import DegreeSpace, Invariant, invariant_space
 from bracketalg.invariants.groups import check_group
+from bracketalg.invariants.lie import kernel_invariant_space
+from bracketalg.invariants.prune import prune
+from bracketalg.invariants.tableaux import multidegrees
 
 __all__ = [
     "METHODS",
@@ -51,7 +54,6 @@ def weight_is_integral(system: FormSystem, group: str, degree: int) -> bool:
     products absorb any remainder, so every degree is possible."""
     if group != "projective":
         return True
-    from bracketalg.invariants.tableaux import multidegrees
 
     k = system.nvars
     return any(
@@ -62,7 +64,6 @@ def weight_is_integral(system: FormSystem, group: str, degree: int) -> bool:
 
 def kernel_space(system: FormSystem, group: str, degree: int, seed: int = 0) -> DegreeSpace:
     """The degree's invariants by the weight-zero kernel method (exact; no bracket symbols)."""
-    from bracketalg.invariants.lie import kernel_invariant_space
 
     start = time.perf_counter()
     space = kernel_invariant_space(system, group, degree, exact=True)
@@ -308,7 +309,6 @@ def assemble_catalog(
 
 def run_pruner(spaces: Sequence[DegreeSpace], pruner: str, group: str, seed: int, previous=None):
     """Prune ``spaces`` (consecutive degrees, continuing ``previous`` when given)."""
-    from bracketalg.invariants.prune import prune
 
     return prune(spaces, method=pruner, group=group, seed=seed, previous=previous)
 
