@@ -46,7 +46,7 @@ __all__ = [
 ]
 
 SCHEMA = "bracketalg.polyhedra/1"
-_PLANE_TOL = 1e-9
+_PLANE_TOL = 1e-7
 
 
 @dataclass

@@ -1,0 +1,233 @@
+"""Segmentation of a scan into planar regions.
+
+``HIERARCHICAL`` (default, the report): the normals of the planar readings are clustered by
+agglomerative (average-linkage) hierarchical clustering on the unit sphere — recursively, on
+the readings no cluster took, as the report's recursive scheme — then the readings of one
+normal cluster are split into regions by grid connectivity (neighbours joined when their
+normals agree and neither is in front of the other's plane).  ``REGION`` is the same
+connectivity without the global clustering (region growing).  ``RANSAC`` is iterated RANSAC
+(the usual baseline).  Regions are then fitted (:mod:`bracketalg.scan.planes`) and grown into
+the band of non-planar readings along the creases by distance to their plane.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+from scipy.cluster.hierarchy import fcluster, linkage
+from scipy.sparse import coo_matrix
+from scipy.sparse.csgraph import connected_components
+from scipy.spatial import cKDTree
+
+from bracketalg.scan.model import RangeScan, SegmentMethod
+from bracketalg.scan.planes import fit_planes
+
+__all__ = ["SegmentParams", "Segmentation", "neighbour_pairs", "segment", "grow"]
+
+
+@dataclass(frozen=True)
+class SegmentParams:
+    """Thresholds of the segmentation (angles in degrees; ``*_k`` in noise standard deviations)."""
+
+    half: int = 3  # window half-width of the local planes
+    angle: float = 8.0  # normal clustering / agreement threshold
+    planar_k: float = 3.0  # a window is planar when its rms < planar_k × median rms
+    jump_k: float = 6.0  # neighbours join when their offset along the normal < jump_k σ
+    grow_k: float = 3.0  # growth accepts readings within grow_k × the plane's rms
+    min_region: int = 60  # smallest region kept (readings)
+    sample: int = 2000  # normals per hierarchical clustering round
+    rounds: int = 6  # recursive clustering rounds
+    ransac_iterations: int = 300
+    seed: int = 0
+
+
+@dataclass
+class Segmentation:
+    """Labels (H × W, -1: none), local normals, noise estimate σ (m, along the normal)."""
+
+    labels: np.ndarray
+    normals: np.ndarray
+    planar: np.ndarray
+    sigma: float
+
+
+def neighbour_pairs(scan: RangeScan, shift: int = 1, k: int = 8) -> tuple[np.ndarray, np.ndarray]:
+    """Flat index pairs of neighbouring valid readings: grid 4-neighbours at ``shift`` or, in a
+    cloud, the ``k`` nearest neighbours."""
+    h, w = scan.shape
+    valid = scan.valid.reshape(-1)
+    if scan.organised:
+        idx = np.arange(h * w).reshape(h, w)
+        a = np.concatenate([idx[:, :-shift].ravel(), idx[:-shift, :].ravel()])
+        b = np.concatenate([idx[:, shift:].ravel(), idx[shift:, :].ravel()])
+    else:
+        flat = scan.points[:, 0, :]
+        _, nb = cKDTree(flat).query(flat, k=min(k + 1, len(flat)))
+        a = np.repeat(np.arange(len(flat)), nb.shape[1] - 1)
+        b = nb[:, 1:].ravel()
+    keep = valid[a] & valid[b]
+    return a[keep], b[keep]
+
+
+def _components(n: int, a: np.ndarray, b: np.ndarray, nodes: np.ndarray, min_size: int) -> np.ndarray:
+    """Labels 0.. of the connected components (of ≥ ``min_size`` nodes) among ``nodes``."""
+    g = coo_matrix((np.ones(len(a), dtype=np.int8), (a, b)), shape=(n, n))
+    _, comp = connected_components(g, directed=False)
+    comp = np.where(nodes, comp, -1)
+    sizes = np.bincount(comp[comp >= 0], minlength=1)
+    big = np.flatnonzero(sizes >= min_size)
+    remap = np.full(len(sizes) + 1, -1)
+    remap[big] = np.arange(len(big))
+    return remap[comp]  # comp == -1 picks the last entry, -1
+
+
+def _cluster_normals(normals: np.ndarray, planar: np.ndarray, p: SegmentParams) -> np.ndarray:
+    """Cluster index of every reading (-1: none), recursive average-linkage clustering."""
+    rng = np.random.default_rng(p.seed)
+    cos_t = np.cos(np.radians(p.angle))
+    n = normals.reshape(-1, 3)
+    free = planar.reshape(-1).copy()
+    assign = np.full(len(n), -1)
+    centres: list[np.ndarray] = []
+    for _ in range(p.rounds):
+        pool = np.flatnonzero(free)
+        if len(pool) < p.min_region:
+            break
+        pick = rng.choice(pool, size=min(p.sample, len(pool)), replace=False)
+        if len(pick) < 2:
+            break
+        z = linkage(n[pick], method="average", metric="cosine")
+        cl = fcluster(z, t=1.0 - cos_t, criterion="distance")
+        new = []
+        for c in np.unique(cl):
+            members = n[pick[cl == c]]
+            if len(members) >= 2:
+                m = members.sum(axis=0)
+                new.append(m / np.linalg.norm(m))
+        if not new:
+            break
+        centres.extend(new)
+        cen = np.array(centres)
+        dots = n[pool] @ cen.T
+        best = dots.argmax(axis=1)
+        ok = dots[np.arange(len(pool)), best] >= cos_t
+        assign[pool[ok]] = best[ok]
+        free[pool[ok]] = False
+        if ok.sum() == 0:
+            break
+    return assign
+
+
+def grow(points: np.ndarray, valid: np.ndarray, labels: np.ndarray, normals: np.ndarray,
+         offsets: np.ndarray, tol: np.ndarray, steps: int) -> np.ndarray:
+    """Grow grid labels into unlabelled 4-neighbours within ``tol`` of the label's plane."""
+    lab = labels.copy()
+    for _ in range(steps):
+        best_d = np.full(lab.shape, np.inf)
+        best_l = np.full(lab.shape, -1)
+        for axis, step in ((0, 1), (0, -1), (1, 1), (1, -1)):
+            nb = np.roll(lab, step, axis=axis)
+            edge = [slice(None)] * 2
+            edge[axis] = slice(0, 1) if step == 1 else slice(-1, None)
+            nb[tuple(edge)] = -1
+            cand = (lab < 0) & valid & (nb >= 0)
+            if not cand.any():
+                continue
+            li = nb[cand]
+            d = np.abs(np.einsum("nk,nk->n", points[cand], normals[li]) + offsets[li])
+            ok = d < tol[li]
+            rows, cols = np.nonzero(cand)
+            rows, cols, li, d = rows[ok], cols[ok], li[ok], d[ok]
+            better = d < best_d[rows, cols]
+            best_d[rows[better], cols[better]] = d[better]
+            best_l[rows[better], cols[better]] = li[better]
+        if (best_l >= 0).sum() == 0:
+            break
+        lab = np.where(best_l >= 0, best_l, lab)
+    return lab
+
+
+def _ransac(scan: RangeScan, sigma: float, p: SegmentParams) -> np.ndarray:
+    """Iterated RANSAC: best plane by inlier count, remove its inliers, repeat."""
+    rng = np.random.default_rng(p.seed)
+    pts = scan.points.reshape(-1, 3)
+    labels = np.full(len(pts), -1)
+    free = np.flatnonzero(scan.valid.reshape(-1))
+    tol = 3.0 * sigma
+    k = 0
+    while len(free) >= p.min_region:
+        sub = free[rng.choice(len(free), size=min(4000, len(free)), replace=False)]
+        tri = pts[free[rng.integers(0, len(free), size=(p.ransac_iterations, 3))]]
+        nrm = np.cross(tri[:, 1] - tri[:, 0], tri[:, 2] - tri[:, 0])
+        ln = np.linalg.norm(nrm, axis=1)
+        good = ln > 0
+        nrm, tri = nrm[good] / ln[good, None], tri[good]
+        off = -np.einsum("hk,hk->h", nrm, tri[:, 0])
+        score = (np.abs(pts[sub] @ nrm.T + off) < tol).sum(axis=0)
+        b = int(score.argmax())
+        n, d = nrm[b], off[b]
+        inl = free[np.abs(pts[free] @ n + d) < tol]
+        if len(inl) < p.min_region:
+            break
+        f = fit_planes(pts[inl], np.zeros(len(inl), int), 1)  # refine once by TLS
+        inl = free[np.abs(pts[free] @ f.normals[0] + f.offsets[0]) < tol]
+        if len(inl) < p.min_region:
+            break
+        labels[inl] = k
+        k += 1
+        free = np.setdiff1d(free, inl, assume_unique=True)
+    return labels
+
+
+def segment(scan: RangeScan, normals: np.ndarray, rms: np.ndarray, full: np.ndarray,
+            method: SegmentMethod = SegmentMethod.HIERARCHICAL,
+            params: SegmentParams = SegmentParams()) -> Segmentation:
+    """Planar regions of ``scan`` from its local normals and residuals.
+
+    Parameters
+    ----------
+    scan : RangeScan
+    normals, rms : arrays (H × W × 3, H × W)
+        From :func:`bracketalg.scan.normals.local_normals`.
+    full : bool array (H × W)
+        Readings whose window is complete enough to trust.
+    method : SegmentMethod
+    params : SegmentParams
+
+    Returns
+    -------
+    Segmentation
+    """
+    h, w = scan.shape
+    valid = scan.valid
+    good = valid & full & np.isfinite(rms)
+    med = float(np.median(rms[good])) if good.any() else 0.0
+    win = (2 * params.half + 1) ** 2 if scan.organised else 24
+    sigma = med * np.sqrt(win / max(win - 3, 1)) if med > 0 else 1e-3
+    planar = good & (rms < params.planar_k * max(med, 1e-12))
+    pts = scan.points.reshape(-1, 3)
+    nrm = normals.reshape(-1, 3)
+    if method is SegmentMethod.RANSAC:
+        labels = _ransac(scan, sigma, params).reshape(h, w)
+    else:
+        a, b = neighbour_pairs(scan)
+        pl = planar.reshape(-1)
+        cos_t = np.cos(np.radians(params.angle))
+        ok = pl[a] & pl[b]
+        ok &= np.einsum("nk,nk->n", nrm[a], nrm[b]) >= cos_t
+        gap = np.abs(np.einsum("nk,nk->n", pts[b] - pts[a], nrm[a]))
+        ok &= gap < params.jump_k * sigma * np.sqrt(2.0)
+        nodes = pl.copy()
+        if method is SegmentMethod.HIERARCHICAL:
+            cl = _cluster_normals(normals, planar, params)
+            ok &= (cl[a] == cl[b]) & (cl[a] >= 0)
+            nodes &= cl >= 0
+        labels = _components(h * w, a[ok], b[ok], nodes, params.min_region).reshape(h, w)
+    k = int(labels.max()) + 1
+    if k and scan.organised:
+        f = fit_planes(scan.points, labels, k)
+        tol = params.grow_k * np.maximum(f.rms, sigma / 2)
+        labels = grow(np.nan_to_num(scan.points), valid, labels, f.normals, f.offsets, tol,
+                      2 * params.half + 2)
+    return Segmentation(labels, normals, planar, sigma)
