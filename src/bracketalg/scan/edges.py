@@ -76,6 +76,9 @@ def find_edges(scan: RangeScan, labels: np.ndarray, planes: list[Plane], sigma: 
         a, b = neighbour_pairs(scan, shift=s)
         keep = (lab[a] >= 0) & (lab[b] >= 0) & (lab[a] != lab[b])
         a, b = a[keep], b[keep]
+        # neighbours in space too: a jump (occlusion) is not a shared boundary
+        near = np.linalg.norm(pts[a] - pts[b], axis=1) <= 2 * s * np.maximum(gap[a], gap[b]) + 6 * sigma
+        a, b = a[near], b[near]
         pa.append(a)
         pb.append(b)
     if not pa or not sum(len(a) for a in pa):

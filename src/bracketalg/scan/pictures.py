@@ -27,16 +27,18 @@ def plot_scene(scan: RangeScan, scene: ScanScene, path: str | os.PathLike) -> Pa
         img[dark] = 0.6
         for k in range(len(scene.planes)):
             img[scene.labels == k] = cmap(k % 20)[:3]
-        ax.imshow(img[::-1], interpolation="nearest", aspect="auto")
-        h = scene.labels.shape[0]
+        # as the sensor sees it: elevation up, azimuth (counter-clockwise) to the left
+        ax.imshow(img[::-1, ::-1], interpolation="nearest", aspect="auto")
+        h, w = scene.labels.shape
         for e in scene.edges:
             ends = [pixel_of(scan, x) for x in e.endpoints]
             if None not in ends:
                 (r0, c0), (r1, c1) = ends
-                ax.plot([c0, c1], [h - 1 - r0, h - 1 - r1], "k-" if e.convex else "k--", lw=1.5)
+                ax.plot([w - 1 - c0, w - 1 - c1], [h - 1 - r0, h - 1 - r1],
+                        "k-" if e.convex else "k--", lw=1.5)
         for p in scene.planes:
             rr, cc = np.nonzero(scene.labels == p.label)
-            ax.text(cc.mean(), h - 1 - rr.mean(), p.name, fontsize=7, ha="center")
+            ax.text(w - 1 - cc.mean(), h - 1 - rr.mean(), p.name, fontsize=7, ha="center")
         ax.set_title("segmented range image (rows: elevation, columns: azimuth)")
     else:
         ax.text(0.5, 0.5, "unorganised cloud: no range image", ha="center")
@@ -53,6 +55,9 @@ def plot_scene(scan: RangeScan, scene: ScanScene, path: str | os.PathLike) -> Pa
         v = np.array([x.point for x in scene.vertices])
         ax3.scatter(v[:, 0], v[:, 1], v[:, 2], color="black", s=8)
     ax3.scatter([0], [0], [0], marker="^", color="red", s=30)
+    if scene.edges:
+        ends = np.array([x for e in scene.edges for x in e.endpoints] + [[0.0, 0.0, 0.0]])
+        ax3.set_box_aspect(np.maximum(np.ptp(ends, axis=0), 1e-3))
     ax3.set_xlabel("x (m)")
     ax3.set_ylabel("y (m)")
     ax3.set_zlabel("z (m)")
