@@ -61,8 +61,11 @@ def test_split_wall_is_linked_into_one_plane(run):
     wall = poly.objects.index("wall")
     wall_planes = [p for p in scene.planes if poly.planes[match[p.name]][2] == wall]
     assert len(wall_planes) == 1
-    assert [len(g) for _, g in scene.merged] == [2]
-    assert scene.merged[0][0] == wall_planes[0].name
+    groups = dict(scene.merged)
+    assert len(groups[wall_planes[0].name]) == 2  # the post splits the wall in two
+    for name in groups:  # every linked plane is one true face
+        lab = truth[scene.labels == scene.plane(name).label]
+        assert np.mean(lab == match[name]) > 0.95
 
 
 def _line(poly, a, b):
@@ -83,10 +86,12 @@ def _true_creases(poly, truth):
                                  (t0[:-1], t0[1:], pts[:-1], pts[1:])):
         m = (a_lab >= 0) & (b_lab >= 0) & (a_lab != b_lab)
         for a, b, xa, xb in zip(a_lab[m], b_lab[m], pa[m], pb[m]):
-            x, u = _line(poly, a, b)
             gap = np.linalg.norm(xb - xa)
+            if gap > 0.1 or np.linalg.norm(np.cross(poly.planes[a][0], poly.planes[b][0])) < EXACT:
+                continue  # a jump (occlusion), or parallel planes: no crease
+            x, u = _line(poly, a, b)
             d = [np.linalg.norm((y - x) - ((y - x) @ u) * u) for y in (xa, xb)]
-            if gap < 0.1 and max(d) <= gap:  # no jump, and the line passes between them
+            if max(d) <= gap:  # the line passes between the two readings
                 pairs.add(frozenset((int(a), int(b))))
     return pairs
 

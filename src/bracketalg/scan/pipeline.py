@@ -47,10 +47,13 @@ class Deadline:
                                     f"(during {stage})")
 
 
-def make_planes(points: np.ndarray, labels: np.ndarray, k: int, prefix: str = "P") -> list[Plane]:
-    """:class:`Plane` values of labels 0..k-1 (named by label)."""
-    f = fit_planes(points, labels, k)
-    return [Plane(f"{prefix}{i + 1}", f.normals[i], float(f.offsets[i]), int(f.counts[i]),
+def make_planes(points: np.ndarray, labels: np.ndarray, core: np.ndarray, k: int, rays: bool,
+                prefix: str = "P") -> list[Plane]:
+    """:class:`Plane` values of labels 0..k-1 (named by label), fitted to the ``core``
+    readings; ``rays``: the range model."""
+    f = fit_planes(points, np.where(core, labels, -1), k, rays)
+    counts = np.bincount(labels[labels >= 0], minlength=k)
+    return [Plane(f"{prefix}{i + 1}", f.normals[i], float(f.offsets[i]), int(counts[i]),
                   float(f.rms[i]), f.covariances[i], f.centroids[i], i) for i in range(k)]
 
 
@@ -111,7 +114,7 @@ def analyze(scan: RangeScan, params: ScanParams = ScanParams(),
     if deadline:
         deadline.check("segmentation")
     t = time.perf_counter()
-    planes = make_planes(scan.points, labels, k)
+    planes = make_planes(scan.points, labels, seg.core, k, scan.organised)
     labels, groups = split_faces(scan, labels, planes, seg.sigma, params.alpha)
     k = int(labels.max()) + 1
     # name planes by size, largest first
@@ -121,7 +124,7 @@ def analyze(scan: RangeScan, params: ScanParams = ScanParams(),
     rank[order] = np.arange(k)
     rank[k] = -1
     labels = rank[labels]
-    planes = make_planes(scan.points, labels, k)
+    planes = make_planes(scan.points, labels, seg.core, k, scan.organised)
     times["planes"] = time.perf_counter() - t
     merged = [(planes[int(rank[new])].name, old) for new, old in groups]
     say(f"{k} planes ({len(groups)} split by occlusions linked): {times['planes']:.2f} s")

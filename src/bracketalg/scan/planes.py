@@ -1,5 +1,16 @@
-"""Total-least-squares planes of labelled readings, with the covariance of (normal, offset).
+"""Planes of labelled readings with the covariance of (normal, offset): fitted in the range
+model for a scan seen from the origin, by total least squares for a bare cloud.
 
+**Range model** (default; organised scans from a sensor at the origin).  A reading is
+x = t D with a known unit beam direction D and a noisy range t.  A plane h · x = 1 (any
+plane not through the sensor) gives 1/t = h · D exactly, so h is a *linear* regression of
+y = 1/t on D with noise only in y: Var(y) = σ² / t⁴, weights t⁴, Cov(h) = σ̂² (Σ t⁴ D Dᵀ)⁻¹.
+This is the maximum-likelihood plane for Gaussian range noise; orthogonal regression is
+biased on faces seen at grazing incidence, where the noise along the beam lies almost in the
+plane.  Then n = −h / |h|, d = 1 / |h| and Cov(n, d) = J Cov(h) Jᵀ with
+J = [−d (I − n nᵀ); d² nᵀ].
+
+**Total least squares** (``rays=False``).
 For the n points of a region with centroid c and scatter S = Σ (x − c)(x − c)ᵀ (eigenvalues
 λ1 ≥ λ2 ≥ λ3, eigenvectors e1, e2, e3 = normal), the orthogonal regression plane is
 n · x + d = 0 with d = −n · c, the noise variance along the normal σ² = λ3 / (n − 3), and to
@@ -44,8 +55,11 @@ def plane_covariance(evals: np.ndarray, evecs: np.ndarray, centroid: np.ndarray,
     return cov
 
 
-def fit_planes(points: np.ndarray, labels: np.ndarray, k: int) -> PlaneFits:
+def fit_planes(points: np.ndarray, labels: np.ndarray, k: int, rays: bool = False) -> PlaneFits:
     """Fit a plane to every label 0..k-1 of ``labels`` (same leading shape as ``points``).
+
+    ``rays=True`` fits in the range model (readings are ranges along beams from the origin);
+    otherwise by total least squares.
 
     Examples
     --------
@@ -77,4 +91,36 @@ def fit_planes(points: np.ndarray, labels: np.ndarray, k: int) -> PlaneFits:
     covs = np.stack(
         [plane_covariance(evals[i], evecs[i], cent[i], int(counts[i])) for i in range(k)]
     ) if k else np.zeros((0, 4, 4))
+    if rays and k:
+        normals, offsets, covs = _range_model(pts, lab, k, normals, counts)
+        dist = np.einsum("nk,nk->n", pts, normals[lab]) + offsets[lab]
+        rms = np.sqrt(np.bincount(lab, dist * dist, k) / safe)
     return PlaneFits(normals, offsets, counts.astype(np.int64), rms, cent, covs)
+
+
+def _range_model(pts, lab, k, start_normals, counts):
+    """Weighted linear regression 1/t = h · D per label (see the module docstring)."""
+    t = np.linalg.norm(pts, axis=1)
+    dirs = pts / t[:, None]
+    w = t**4
+    y = 1.0 / t
+    a = np.empty((k, 3, 3))
+    for i in range(3):
+        for j in range(i, 3):
+            a[:, i, j] = a[:, j, i] = np.bincount(lab, w * dirs[:, i] * dirs[:, j], k)
+    b = np.stack([np.bincount(lab, w * dirs[:, i] * y, k) for i in range(3)], axis=1)
+    normals = start_normals.copy()
+    offsets = np.zeros(k)
+    covs = np.zeros((k, 4, 4))
+    ok = counts > 3
+    h = np.zeros((k, 3))
+    h[ok] = np.linalg.solve(a[ok], b[ok][..., None])[..., 0]
+    res = np.einsum("nk,nk->n", dirs, h[lab]) - y
+    s2 = np.bincount(lab, w * res * res, k) / np.maximum(counts - 3, 1)
+    for i in np.flatnonzero(ok):
+        hn = np.linalg.norm(h[i])
+        n, d = -h[i] / hn, 1.0 / hn
+        jac = np.vstack([-d * (np.eye(3) - np.outer(n, n)), d * d * n])
+        covs[i] = jac @ (s2[i] * np.linalg.inv(a[i])) @ jac.T
+        normals[i], offsets[i] = n, d
+    return normals, offsets, covs

@@ -35,7 +35,9 @@ class SegmentParams:
     planar_k: float = 3.0  # a window is planar when its rms < planar_k × median rms
     jump_k: float = 6.0  # neighbours join when their offset along the normal < jump_k σ
     grow_k: float = 3.0  # growth accepts readings within grow_k × the plane's rms
-    min_region: int = 60  # smallest region kept (readings)
+    min_region: int = 60  # smallest seed region (readings)
+    min_plane: int = 150  # smallest plane kept after growth (readings)
+    max_rms_k: float = 3.0  # a plane whose rms exceeds max_rms_k σ is not a face
     sample: int = 2000  # normals per hierarchical clustering round
     rounds: int = 6  # recursive clustering rounds
     ransac_iterations: int = 300
@@ -44,9 +46,12 @@ class SegmentParams:
 
 @dataclass
 class Segmentation:
-    """Labels (H × W, -1: none), local normals, noise estimate σ (m, along the normal)."""
+    """Labels (H × W, -1: none), the core readings (the regions before growth: windows
+    entirely on one face, which the plane fits use), local normals, noise estimate σ (m,
+    along the normal)."""
 
     labels: np.ndarray
+    core: np.ndarray
     normals: np.ndarray
     planar: np.ndarray
     sigma: float
@@ -225,9 +230,20 @@ def segment(scan: RangeScan, normals: np.ndarray, rms: np.ndarray, full: np.ndar
             nodes &= cl >= 0
         labels = _components(h * w, a[ok], b[ok], nodes, params.min_region).reshape(h, w)
     k = int(labels.max()) + 1
+    core = labels >= 0
     if k and scan.organised:
         f = fit_planes(scan.points, labels, k)
         tol = params.grow_k * np.maximum(f.rms, sigma / 2)
-        labels = grow(np.nan_to_num(scan.points), valid, labels, f.normals, f.offsets, tol,
-                      2 * params.half + 2)
-    return Segmentation(labels, normals, planar, sigma)
+        steps = 2 * params.half + 2
+        pts3 = np.nan_to_num(scan.points)
+        labels = grow(pts3, valid, labels, f.normals, f.offsets, tol, steps)
+        # drop fragments (small, or not planar at the noise level) and let the faces take them
+        counts = np.bincount(labels[labels >= 0], minlength=k)
+        bad = (counts < params.min_plane) | (f.rms > params.max_rms_k * sigma)
+        if bad.any():
+            remap = np.where(bad, -1, np.cumsum(~bad) - 1)
+            remap = np.r_[remap, -1]
+            labels, core = remap[labels], core & (remap[labels] >= 0)
+            keep = ~bad
+            labels = grow(pts3, valid, labels, f.normals[keep], f.offsets[keep], tol[keep], steps)
+    return Segmentation(labels, core, normals, planar, sigma)
