@@ -169,7 +169,7 @@ def _read_ply(p: Path) -> RangeScan:
     except PlyParseError as exc:
         line = getattr(exc, "line", None)
         where = SourceLocation(str(p), int(line), 1) if line else None
-        raise InputError(f"bad PLY file: {exc.message}", where) from None
+        raise InputError(f"{'' if where else f'{p}: '}bad PLY file: {exc.message}", where) from None
     except (OSError, ValueError, EOFError) as exc:
         raise SchemaError(f"{p}: not a readable PLY file ({exc})") from exc
     if "vertex" not in ply:
