@@ -44,13 +44,11 @@ class _Union:
         return True
 
 
-def _occluded_gap(scan: RangeScan, labels: np.ndarray, a: Plane, b: Plane, sigma: float) -> bool:
+def _occluded_gap(scan: RangeScan, labels: np.ndarray, a: Plane, b: Plane, sigma: float,
+                  centres: np.ndarray) -> bool:
     """Is the image segment between the two regions' centres made of them and of readings in
     front of their plane, with at least one such occluding reading?"""
-    ra, ca = np.nonzero(labels == a.label)
-    rb, cb = np.nonzero(labels == b.label)
-    p0 = np.array([ra.mean(), ca.mean()])
-    p1 = np.array([rb.mean(), cb.mean()])
+    p0, p1 = centres[a.label], centres[b.label]
     n = int(np.ceil(np.abs(p1 - p0).max())) + 1
     rc = np.rint(p0 + np.linspace(0, 1, n)[:, None] * (p1 - p0)).astype(int)
     lab = labels[rc[:, 0], rc[:, 1]]
@@ -79,13 +77,18 @@ def split_faces(scan: RangeScan, labels: np.ndarray, planes: list[Plane], sigma:
     if not scan.organised or len(planes) < 2:
         return labels, []
     uf = _Union(len(planes))
-    for i in range(len(planes)):
-        for j in range(i + 1, len(planes)):
-            rel = plane_relations([planes[i], planes[j]], alpha)
-            if any(r.kind is RelationKind.COPLANAR for r in rel) and _occluded_gap(
-                scan, labels, planes[i], planes[j], sigma
-            ):
-                uf.union(i, j)
+    rows, cols = np.indices(labels.shape)
+    sel = labels >= 0
+    cnt = np.maximum(np.bincount(labels[sel], minlength=len(planes)), 1)
+    centres = np.stack([np.bincount(labels[sel], rows[sel], len(planes)) / cnt,
+                        np.bincount(labels[sel], cols[sel], len(planes)) / cnt], axis=1)
+    index = {p.name: k for k, p in enumerate(planes)}
+    for r in plane_relations(planes, alpha):
+        if r.kind is not RelationKind.COPLANAR:
+            continue
+        i, j = index[r.objects[0]], index[r.objects[1]]
+        if _occluded_gap(scan, labels, planes[i], planes[j], sigma, centres):
+            uf.union(i, j)
     roots = [uf.find(i) for i in range(len(planes))]
     new_ids = {r: k for k, r in enumerate(dict.fromkeys(roots))}
     remap = np.array([new_ids[r] for r in roots] + [-1])

@@ -5,7 +5,7 @@ from __future__ import annotations
 
 import time
 from collections.abc import Callable
-from dataclasses import dataclass, field
+from dataclasses import dataclass, field, replace
 
 import numpy as np
 
@@ -17,7 +17,7 @@ from bracketalg.scan.objects import group_objects, split_faces
 from bracketalg.scan.planes import fit_planes
 from bracketalg.scan.relations import relations
 from bracketalg.scan.segment import SegmentParams, segment
-from bracketalg.scan.smooth import local_fit
+from bracketalg.scan.smooth import choose_half, local_fit
 from bracketalg.scan.vertices import find_vertices
 
 __all__ = ["ScanParams", "Deadline", "analyze", "make_planes"]
@@ -98,15 +98,17 @@ def analyze(scan: RangeScan, params: ScanParams = ScanParams(),
         raise InputError(f"{scan.source}: only {scan.count} returns; a scan needs at least "
                          f"{3 * params.segment.min_region}")
     t = time.perf_counter()
-    fit = local_fit(scan, params.segment.half)
+    half = params.segment.half or choose_half(scan)
+    sp = replace(params.segment, half=half)
+    fit = local_fit(scan, half)
     normals, rms = local_normals(scan.points, fit)
     times["normals"] = time.perf_counter() - t
-    say(f"normals of {scan.count} returns: {times['normals']:.2f} s")
+    say(f"normals of {scan.count} returns ({2 * half + 1}² windows): {times['normals']:.2f} s")
     if deadline:
         deadline.check("normals")
     t = time.perf_counter()
     full = fit.count >= params.full_fraction * fit.full
-    seg = segment(scan, normals, rms, full, params.method, params.segment)
+    seg = segment(scan, normals, rms, full, params.method, sp)
     times["segmentation"] = time.perf_counter() - t
     labels = seg.labels
     k = int(labels.max()) + 1

@@ -9,6 +9,11 @@ dim r degrees of freedom when the relation holds, and the relation is accepted w
 below the 1 − α quantile.  With m pairs tested, the expected number of true relations
 rejected is at most α·m.
 
+Pairs are first screened by a bound that cannot change a verdict: for the direction part r
+of a residual, rᵀ S⁻¹ r ≥ |r|² / tr S and tr S ≤ (√tr C_a + √tr C_b)² whatever the
+correlation, so a pair with |r|² above the threshold times that bound fails every test
+and is not evaluated.
+
 ==============  ========================================================  ====
 relation        residual                                                  dof
 ==============  ========================================================  ====
@@ -87,13 +92,42 @@ def line_point(p: np.ndarray, q: np.ndarray, ref: np.ndarray) -> tuple[np.ndarra
     return x, u
 
 
+def _screen(dirs: np.ndarray, traces: np.ndarray, alpha: float, perpendicular: bool) -> np.ndarray:
+    """Index pairs i < j that may pass a parallel (or, with ``perpendicular``, a
+    perpendicular) test; the others fail it for sure (see the module docstring)."""
+    thr = chi2.ppf(1 - alpha, 4)
+    bound = thr * (np.sqrt(traces)[:, None] + np.sqrt(traces)[None, :]) ** 2
+    dots = np.clip(np.abs(dirs @ dirs.T), 0.0, 1.0)
+    keep = 1.0 - dots**2 <= bound  # |n1 x n2|^2 small: may be parallel
+    if perpendicular:
+        keep |= dots**2 <= bound
+    i, j = np.nonzero(np.triu(keep, 1))
+    return np.stack([i, j], axis=1)
+
+
 def plane_relations(planes: Sequence[Plane], alpha: float) -> list[Relation]:
     """Parallel, perpendicular and coplanar pairs among ``planes``."""
+    if len(planes) < 2:
+        return []
+    dirs = np.array([p.normal for p in planes])
+    traces = np.array([np.trace(p.covariance[:3, :3]) for p in planes])
     out: list[Relation] = []
-    for i in range(len(planes)):
-        for j in range(i + 1, len(planes)):
-            out.extend(_plane_pair(planes[i], planes[j], alpha))
+    for i, j in _screen(dirs, traces, alpha, True):
+        out.extend(_plane_pair(planes[i], planes[j], alpha))
     return out
+
+
+def _cross_matrix(v: np.ndarray) -> np.ndarray:
+    return np.array([[0, -v[2], v[1]], [v[2], 0, -v[0]], [-v[1], v[0], 0]])
+
+
+def _direction_trace(e: Edge, by: dict[str, Plane]) -> float:
+    """Trace of the first-order covariance of an edge's unit direction."""
+    a, b = by[e.planes[0]], by[e.planes[1]]
+    c = np.cross(a.normal, b.normal)
+    proj = (np.eye(3) - np.outer(e.direction, e.direction)) / np.linalg.norm(c)
+    ja, jb = -proj @ _cross_matrix(b.normal), proj @ _cross_matrix(a.normal)
+    return float(np.trace(ja @ a.covariance[:3, :3] @ ja.T + jb @ b.covariance[:3, :3] @ jb.T))
 
 
 def _plane_pair(a: Plane, b: Plane, alpha: float) -> list[Relation]:
@@ -126,35 +160,38 @@ def edge_relations(edges: Sequence[Edge], planes: Sequence[Plane], alpha: float)
     """Parallel and collinear pairs among ``edges`` (covariances through their planes)."""
     by = {p.name: p for p in planes}
     out: list[Relation] = []
-    for i in range(len(edges)):
-        for j in range(i + 1, len(edges)):
-            e, f = edges[i], edges[j]
-            names = list(dict.fromkeys(e.planes + f.planes))
-            params = [by[n].params for n in names]
-            covs = [by[n].covariance for n in names]
-            ie = [names.index(n) for n in e.planes]
-            jf = [names.index(n) for n in f.planes]
-            s = 1.0 if e.direction @ f.direction >= 0 else -1.0
-            basis = _basis(e.direction)
-            ref_f = (f.endpoints[0] + f.endpoints[1]) / 2
+    if len(edges) < 2:
+        return out
+    dirs = np.array([e.direction for e in edges])
+    traces = np.array([_direction_trace(e, by) for e in edges])
+    for i, j in _screen(dirs, traces, alpha, False):
+        e, f = edges[i], edges[j]
+        names = list(dict.fromkeys(e.planes + f.planes))
+        params = [by[n].params for n in names]
+        covs = [by[n].covariance for n in names]
+        ie = [names.index(n) for n in e.planes]
+        jf = [names.index(n) for n in f.planes]
+        s = 1.0 if e.direction @ f.direction >= 0 else -1.0
+        basis = _basis(e.direction)
+        ref_f = (f.endpoints[0] + f.endpoints[1]) / 2
 
-            def par(t, ie=ie, jf=jf, s=s, basis=basis):
-                ue = _unit(np.cross(t[ie[0]][:3], t[ie[1]][:3]))
-                uf = _unit(np.cross(t[jf[0]][:3], t[jf[1]][:3]))
-                return basis @ (ue - s * uf)
+        def par(t, ie=ie, jf=jf, s=s, basis=basis):
+            ue = _unit(np.cross(t[ie[0]][:3], t[ie[1]][:3]))
+            uf = _unit(np.cross(t[jf[0]][:3], t[jf[1]][:3]))
+            return basis @ (ue - s * uf)
 
-            def col(t, ie=ie, jf=jf, basis=basis, ref_f=ref_f, par=par):
-                xf, _ = line_point(t[jf[0]], t[jf[1]], ref_f)
-                xe, _ = line_point(t[ie[0]], t[ie[1]], xf)
-                return np.concatenate([par(t), basis @ (xf - xe)])
+        def col(t, ie=ie, jf=jf, basis=basis, ref_f=ref_f, par=par):
+            xf, _ = line_point(t[jf[0]], t[jf[1]], ref_f)
+            xe, _ = line_point(t[ie[0]], t[ie[1]], xf)
+            return np.concatenate([par(t), basis @ (xf - xe)])
 
-            for kind, fn in ((RelationKind.PARALLEL, par), (RelationKind.COLLINEAR, col)):
-                stat, dof = chi2_test(fn, params, covs)
-                thr = float(chi2.ppf(1 - alpha, dof))
-                if stat <= thr:
-                    out.append(Relation(kind, (e.name, f.name), stat, dof, thr))
-                elif kind is RelationKind.PARALLEL:
-                    break  # not parallel: not collinear either
+        for kind, fn in ((RelationKind.PARALLEL, par), (RelationKind.COLLINEAR, col)):
+            stat, dof = chi2_test(fn, params, covs)
+            thr = float(chi2.ppf(1 - alpha, dof))
+            if stat <= thr:
+                out.append(Relation(kind, (e.name, f.name), stat, dof, thr))
+            elif kind is RelationKind.PARALLEL:
+                break  # not parallel: not collinear either
     return out
 
 

@@ -30,7 +30,7 @@ __all__ = ["SegmentParams", "Segmentation", "neighbour_pairs", "segment", "grow"
 class SegmentParams:
     """Thresholds of the segmentation (angles in degrees; ``*_k`` in noise standard deviations)."""
 
-    half: int = 3  # window half-width of the local planes
+    half: int = 0  # window half-width of the local planes (0: chosen from the noise)
     angle: float = 8.0  # normal clustering / agreement threshold
     planar_k: float = 3.0  # a window is planar when its rms < planar_k × median rms
     jump_k: float = 6.0  # neighbours join when their offset along the normal < jump_k σ
@@ -38,6 +38,7 @@ class SegmentParams:
     min_region: int = 60  # smallest seed region (readings)
     min_plane: int = 150  # smallest plane kept after growth (readings)
     max_rms_k: float = 3.0  # a plane whose rms exceeds max_rms_k σ is not a face
+    min_incidence: float = 0.05  # |normal · beam| of a face (about 3° from grazing)
     sample: int = 2000  # normals per hierarchical clustering round
     rounds: int = 6  # recursive clustering rounds
     ransac_iterations: int = 300
@@ -153,6 +154,32 @@ def grow(points: np.ndarray, valid: np.ndarray, labels: np.ndarray, normals: np.
     return lab
 
 
+def _erode(labels: np.ndarray, radius: int, min_size: int) -> np.ndarray:
+    """Keep the readings whose grid neighbours up to ``radius`` away (along rows and columns)
+    share their label: thin strips of windows straddling a crease vanish, faces keep a
+    core.  Labels left with fewer than ``min_size`` readings are dropped; 0.. contiguous."""
+    out = _eroded(labels, radius)
+    k = int(labels.max()) + 1
+    counts = np.bincount(out[out >= 0], minlength=k)
+    keep = counts >= min_size
+    remap = np.r_[np.where(keep, np.cumsum(keep) - 1, -1), -1]
+    return remap[out]
+
+
+def _eroded(labels: np.ndarray, radius: int) -> np.ndarray:
+    """``labels`` where every reading up to ``radius`` along rows and columns agrees."""
+    out = labels.copy()
+    for axis in (0, 1):
+        for step in range(1, radius + 1):
+            for sign in (1, -1):
+                nb = np.roll(labels, sign * step, axis=axis)
+                edge = [slice(None)] * 2
+                edge[axis] = slice(0, step) if sign == 1 else slice(-step, None)
+                nb[tuple(edge)] = -1
+                out[nb != labels] = -1
+    return out
+
+
 def _ransac(scan: RangeScan, sigma: float, p: SegmentParams) -> np.ndarray:
     """Iterated RANSAC: best plane by inlier count, remove its inliers, repeat."""
     rng = np.random.default_rng(p.seed)
@@ -211,6 +238,11 @@ def segment(scan: RangeScan, normals: np.ndarray, rms: np.ndarray, full: np.ndar
     win = (2 * params.half + 1) ** 2 if scan.organised else 24
     sigma = med * np.sqrt(win / max(win - 3, 1)) if med > 0 else 1e-3
     planar = good & (rms < params.planar_k * max(med, 1e-12))
+    # a window seen edge-on (its normal across the beam) is a plane through the sensor
+    # spanned by readings of different surfaces along a silhouette, not a face
+    with np.errstate(invalid="ignore"):
+        ray = scan.points / np.linalg.norm(scan.points, axis=2, keepdims=True)
+    planar &= np.abs(np.einsum("hwk,hwk->hw", normals, ray)) >= params.min_incidence
     pts = scan.points.reshape(-1, 3)
     nrm = normals.reshape(-1, 3)
     if method is SegmentMethod.RANSAC:
@@ -229,17 +261,21 @@ def segment(scan: RangeScan, normals: np.ndarray, rms: np.ndarray, full: np.ndar
             ok &= (cl[a] == cl[b]) & (cl[a] >= 0)
             nodes &= cl >= 0
         labels = _components(h * w, a[ok], b[ok], nodes, params.min_region).reshape(h, w)
+    if scan.organised:
+        labels = _erode(labels, max(1, params.half // 2), max(params.min_region // 4, 10))
     k = int(labels.max()) + 1
     core = labels >= 0
     if k and scan.organised:
         f = fit_planes(scan.points, labels, k)
         tol = params.grow_k * np.maximum(f.rms, sigma / 2)
-        steps = 2 * params.half + 2
+        steps = 3 * params.half + 3
         pts3 = np.nan_to_num(scan.points)
         labels = grow(pts3, valid, labels, f.normals, f.offsets, tol, steps)
         # drop fragments (small, or not planar at the noise level) and let the faces take them
         counts = np.bincount(labels[labels >= 0], minlength=k)
-        bad = (counts < params.min_plane) | (f.rms > params.max_rms_k * sigma)
+        # thin strips along silhouettes, 2 readings wide or less, are not faces either
+        thick = np.bincount(_eroded(labels, 2).reshape(-1) + 1, minlength=k + 1)[1:]
+        bad = (counts < params.min_plane) | (f.rms > params.max_rms_k * sigma) | (thick < 10)
         if bad.any():
             remap = np.where(bad, -1, np.cumsum(~bad) - 1)
             remap = np.r_[remap, -1]

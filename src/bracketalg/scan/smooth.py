@@ -21,7 +21,7 @@ from scipy.spatial import cKDTree
 
 from bracketalg.scan.model import RangeScan
 
-__all__ = ["LocalFit", "local_fit", "smoothed_points"]
+__all__ = ["LocalFit", "local_fit", "smoothed_points", "choose_half"]
 
 # index pairs of the 6 distinct entries of a symmetric 3 × 3 matrix
 _SYM = ((0, 0), (1, 1), (2, 2), (0, 1), (0, 2), (1, 2))
@@ -95,3 +95,43 @@ def smoothed_points(scan: RangeScan, fit: LocalFit, normals: np.ndarray) -> np.n
     """The readings projected onto their local planes (H × W × 3, NaN where no return)."""
     d = np.einsum("hwk,hwk->hw", scan.points - fit.mean, normals)
     return scan.points - d[..., None] * normals
+
+
+def choose_half(scan: RangeScan, target_deg: float = 1.0, largest: int = 12) -> int:
+    """Smallest window half-width whose normals have a standard deviation ≤ ``target_deg``.
+
+    The range noise σ is estimated from second differences of range along the scan lines
+    (robustly: their median absolute deviation / √6), the spacing s from neighbouring
+    readings; a (2h+1)² window of a plane has a normal error of about
+    σ / ((2h+1) s √(h(h+1)/3)).  Unorganised clouds get their neighbour count instead, so
+    this returns 3 for them.
+
+    Examples
+    --------
+    >>> el, az = np.radians(np.linspace(-5, 5, 101)), np.radians(np.linspace(-5, 5, 101))
+    >>> from bracketalg.scan.io import spherical_points
+    >>> rng = np.random.default_rng(0)
+    >>> r = 5.0 / (np.cos(el)[:, None] * np.cos(az)[None, :]) + rng.normal(0, 0.002, (101, 101))
+    >>> choose_half(RangeScan(spherical_points(r, el, az)))
+    3
+    """
+    if not scan.organised:
+        return 3
+    rng = np.linalg.norm(scan.points, axis=2)
+    d2 = rng[:, 2:] - 2 * rng[:, 1:-1] + rng[:, :-2]
+    d2 = d2[np.isfinite(d2)]
+    steps = []
+    for axis in (0, 1):
+        d = np.linalg.norm(np.diff(scan.points, axis=axis), axis=2)
+        d = d[np.isfinite(d)]
+        if len(d):
+            steps.append(np.median(d))
+    if len(d2) < 10 or len(steps) < 2:
+        return 3
+    sigma = 1.4826 * np.median(np.abs(d2 - np.median(d2))) / np.sqrt(6.0)
+    s = float(np.sqrt(steps[0] * steps[1]))
+    tan_t = np.tan(np.radians(target_deg))
+    for h in range(2, largest + 1):
+        if sigma / ((2 * h + 1) * s * np.sqrt(h * (h + 1) / 3.0)) <= tan_t:
+            return h
+    return largest
