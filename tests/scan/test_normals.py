@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import numpy as np
+import pytest
 
 from bracketalg.scan.model import RangeScan
 from bracketalg.scan.normals import local_normals, smallest_eigen
@@ -31,3 +32,18 @@ def test_window_normals_of_a_tilted_plane_face_the_sensor():
     normals, rms = local_normals(pts, fit)
     assert np.allclose(normals[5:-5, 5:-5], n, atol=1e-9)
     assert rms[5:-5, 5:-5].max() < 1e-6  # sqrt of a rounding-level eigenvalue
+
+
+def test_numba_kernel_agrees_with_numpy():
+    pytest.importorskip("numba")
+    from bracketalg.scan import _kernels
+    from bracketalg.scan.normals import smallest_eigen_numpy
+
+    rng = np.random.default_rng(3)
+    a = rng.normal(size=(300, 3, 3))
+    a = a @ a.transpose(0, 2, 1)
+    six = np.stack([a[:, i, j] for i, j in _SYM], axis=1)
+    l1, v1 = _kernels.smallest_eigen(six)
+    l2, v2 = smallest_eigen_numpy(six)
+    assert np.allclose(l1, l2, atol=1e-12)
+    assert np.allclose(np.abs(np.einsum("nk,nk->n", v1, v2)), 1.0, atol=1e-9)

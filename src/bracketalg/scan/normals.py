@@ -13,11 +13,17 @@ import numpy as np
 
 from bracketalg.scan.smooth import LocalFit
 
-__all__ = ["smallest_eigen", "local_normals"]
+try:
+    from bracketalg.scan import _kernels
+except ImportError:  # pragma: no cover - numba is optional
+    _kernels = None
+
+__all__ = ["smallest_eigen", "smallest_eigen_numpy", "local_normals"]
 
 
 def smallest_eigen(cov6: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
-    """Smallest eigenvalue and its unit eigenvector of symmetric 3 × 3 matrices.
+    """Smallest eigenvalue and its unit eigenvector of symmetric 3 × 3 matrices (the numba
+    kernel where numba is installed, else :func:`smallest_eigen_numpy`).
 
     Parameters
     ----------
@@ -34,6 +40,15 @@ def smallest_eigen(cov6: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
     >>> float(lam), np.abs(v).round(12).tolist()
     (0.5, [0.0, 0.0, 1.0])
     """
+    a = np.asarray(cov6, dtype=np.float64)
+    if _kernels is None:
+        return smallest_eigen_numpy(a)
+    lam, vec = _kernels.smallest_eigen(np.ascontiguousarray(a.reshape(-1, 6)))
+    return lam.reshape(a.shape[:-1]), vec.reshape(a.shape[:-1] + (3,))
+
+
+def smallest_eigen_numpy(cov6: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """The numpy form of :func:`smallest_eigen` (Smith's formula, whole arrays at once)."""
     a00, a11, a22, a01, a02, a12 = np.moveaxis(np.asarray(cov6, dtype=np.float64), -1, 0)
     q = (a00 + a11 + a22) / 3.0
     p1 = a01 * a01 + a02 * a02 + a12 * a12

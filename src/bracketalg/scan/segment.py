@@ -23,7 +23,12 @@ from scipy.spatial import cKDTree
 from bracketalg.scan.model import RangeScan, SegmentMethod
 from bracketalg.scan.planes import fit_planes
 
-__all__ = ["SegmentParams", "Segmentation", "neighbour_pairs", "segment", "grow"]
+try:
+    from bracketalg.scan import _kernels
+except ImportError:  # pragma: no cover - numba is optional
+    _kernels = None
+
+__all__ = ["SegmentParams", "Segmentation", "neighbour_pairs", "segment", "grow", "grow_numpy"]
 
 
 @dataclass(frozen=True)
@@ -39,7 +44,7 @@ class SegmentParams:
     min_plane: int = 150  # smallest plane kept after growth (readings)
     max_rms_k: float = 3.0  # a plane whose rms exceeds max_rms_k σ is not a face
     min_incidence: float = 0.05  # |normal · beam| of a face (about 3° from grazing)
-    sample: int = 2000  # normals per hierarchical clustering round
+    sample: int = 1200  # normals per hierarchical clustering round
     rounds: int = 6  # recursive clustering rounds
     ransac_iterations: int = 300
     seed: int = 0
@@ -127,7 +132,18 @@ def _cluster_normals(normals: np.ndarray, planar: np.ndarray, p: SegmentParams) 
 
 def grow(points: np.ndarray, valid: np.ndarray, labels: np.ndarray, normals: np.ndarray,
          offsets: np.ndarray, tol: np.ndarray, steps: int) -> np.ndarray:
-    """Grow grid labels into unlabelled 4-neighbours within ``tol`` of the label's plane."""
+    """Grow grid labels into unlabelled 4-neighbours within ``tol`` of the label's plane:
+    ``steps`` rounds, each reading taking the nearest plane among its labelled neighbours'
+    (the numba kernel where numba is installed, else :func:`grow_numpy`)."""
+    if _kernels is None:
+        return grow_numpy(points, valid, labels, normals, offsets, tol, steps)
+    return _kernels.grow(np.ascontiguousarray(points), valid, labels, normals, offsets, tol,
+                         steps)
+
+
+def grow_numpy(points: np.ndarray, valid: np.ndarray, labels: np.ndarray, normals: np.ndarray,
+               offsets: np.ndarray, tol: np.ndarray, steps: int) -> np.ndarray:
+    """The numpy form of :func:`grow`."""
     lab = labels.copy()
     for _ in range(steps):
         best_d = np.full(lab.shape, np.inf)
