@@ -153,6 +153,7 @@ class ScanScene:
     method: SegmentMethod
     seconds: dict[str, float] = field(default_factory=dict)
     merged: list[tuple[str, list[int]]] = field(default_factory=list)  # split faces linked
+    core: np.ndarray | None = None  # H × W: the readings the plane fits used
 
     def plane(self, name: str) -> Plane:
         for p in self.planes:

@@ -144,5 +144,5 @@ def analyze(scan: RangeScan, params: ScanParams = ScanParams(),
     times["relations"] = time.perf_counter() - t
     say(f"{len(rels)} relations: {times['relations']:.2f} s")
     return ScanScene(scan.source, scan.count, planes, edges, vertices, objects, rels, labels,
-                     seg.sigma, params.alpha, params.method, times, merged)
+                     seg.sigma, params.alpha, params.method, times, merged, seg.core)
 
