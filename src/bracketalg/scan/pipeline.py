@@ -109,14 +109,27 @@ def analyze(scan: RangeScan, params: ScanParams = ScanParams(),
     t = time.perf_counter()
     full = fit.count >= params.full_fraction * fit.full
     seg = segment(scan, normals, rms, full, params.method, sp)
-    times["segmentation"] = time.perf_counter() - t
-    labels = seg.labels
+    labels, core = seg.labels, seg.core
     k = int(labels.max()) + 1
+    left = scan.valid & (labels < 0)
+    if scan.organised and half > 2 and left.sum() >= sp.min_plane:
+        # faces too thin (in grid rows or columns) for the windows: a second pass with
+        # 5 × 5 windows over the readings no face took
+        sub = RangeScan(np.where(left[..., None], scan.points, np.nan), True, scan.elevation,
+                        scan.azimuth, scan.source)
+        fit2 = local_fit(sub, 2)
+        n2, rms2 = local_normals(sub.points, fit2)
+        seg2 = segment(sub, n2, rms2, fit2.count >= params.full_fraction * fit2.full,
+                       params.method, replace(sp, half=2))
+        labels = np.where(seg2.labels >= 0, seg2.labels + k, labels)
+        core = core | seg2.core
+        k = int(labels.max()) + 1
+    times["segmentation"] = time.perf_counter() - t
     say(f"{k} planar regions: {times['segmentation']:.2f} s")
     if deadline:
         deadline.check("segmentation")
     t = time.perf_counter()
-    planes = make_planes(scan.points, labels, seg.core, k, scan.organised)
+    planes = make_planes(scan.points, labels, core, k, scan.organised)
     labels, groups = split_faces(scan, labels, planes, seg.sigma, params.alpha)
     k = int(labels.max()) + 1
     # name planes by size, largest first
@@ -126,7 +139,7 @@ def analyze(scan: RangeScan, params: ScanParams = ScanParams(),
     rank[order] = np.arange(k)
     rank[k] = -1
     labels = rank[labels]
-    planes = make_planes(scan.points, labels, seg.core, k, scan.organised)
+    planes = make_planes(scan.points, labels, core, k, scan.organised)
     times["planes"] = time.perf_counter() - t
     merged = [(planes[int(rank[new])].name, old) for new, old in groups]
     say(f"{k} planes ({len(groups)} split by occlusions linked): {times['planes']:.2f} s")
@@ -144,5 +157,5 @@ def analyze(scan: RangeScan, params: ScanParams = ScanParams(),
     times["relations"] = time.perf_counter() - t
     say(f"{len(rels)} relations: {times['relations']:.2f} s")
     return ScanScene(scan.source, scan.count, planes, edges, vertices, objects, rels, labels,
-                     seg.sigma, params.alpha, params.method, times, merged, seg.core)
+                     seg.sigma, params.alpha, params.method, times, merged, core)
 

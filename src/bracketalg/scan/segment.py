@@ -266,7 +266,10 @@ def segment(scan: RangeScan, normals: np.ndarray, rms: np.ndarray, full: np.ndar
     else:
         a, b = neighbour_pairs(scan)
         pl = planar.reshape(-1)
-        cos_t = np.cos(np.radians(params.angle))
+        # without the global clustering, a chain of small normal changes can cross a crease:
+        # region growing compares neighbours at half the angle
+        angle = params.angle if method is SegmentMethod.HIERARCHICAL else params.angle / 2
+        cos_t = np.cos(np.radians(angle))
         ok = pl[a] & pl[b]
         ok &= np.einsum("nk,nk->n", nrm[a], nrm[b]) >= cos_t
         gap = np.abs(np.einsum("nk,nk->n", pts[b] - pts[a], nrm[a]))
