@@ -33,9 +33,9 @@ from pathlib import Path  # noqa: E402
 import numpy as np  # noqa: E402
 
 from bracketalg.scan.model import Plane, RelationKind, SegmentMethod  # noqa: E402
+from bracketalg.scan.pipeline import ScanParams, analyze  # noqa: E402
 from bracketalg.scan.planes import fit_planes  # noqa: E402
 from bracketalg.scan.relations import plane_relations  # noqa: E402
-from bracketalg.scan.pipeline import ScanParams, analyze  # noqa: E402
 from bracketalg.scan.simulate import parse_polyhedra, simulate  # noqa: E402
 
 ROOT = Path(__file__).resolve().parents[1]
@@ -212,11 +212,12 @@ def main() -> None:
         mpts = scan.count / 1e6
         print(f"seed {seed}: {scan.count} returns, sigma {args.sigma * 1000:g} mm, "
               f"{len(crease_pts)} true creases", flush=True)
-        runs = {f"bracketalg {m.value}": (lambda m=m: ours(scan, m)) for m in SegmentMethod}
+        runs = {f"bracketalg {m.value}": (lambda s=scan, m=m: ours(s, m)) for m in SegmentMethod}
         if have_o3d:
-            runs["open3d segment_plane (iterated)"] = lambda: open3d_ransac(scan, args.sigma)
+            runs["open3d segment_plane (iterated)"] = (
+                lambda s=scan: open3d_ransac(s, args.sigma))
             if not args.no_patches:
-                runs["open3d detect_planar_patches"] = lambda: open3d_patches(scan)
+                runs["open3d detect_planar_patches"] = lambda s=scan: open3d_patches(s)
         for name, fn in runs.items():
             groups, fit_groups, sec = fn()
             r = evaluate(poly, truth, scan, groups, fit_groups, crease_pts)

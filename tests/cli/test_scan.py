@@ -71,5 +71,6 @@ def test_json_png_and_errors(outputs, tmp_path, capsys):
     assert "bad.xyz:2:3" in err and "Traceback" not in err and len(err.strip().splitlines()) == 1
     assert main(["scan", "simulate", str(SCENE)]) == 2
     (tmp_path / "bad.json").write_text('{"schema": "bracketalg.polyhedra/1",\n "objects": [}')
-    assert main(["scan", "simulate", str(tmp_path / "bad.json"), "-o", str(tmp_path / "x.npz")]) == 2
+    bad = ["scan", "simulate", str(tmp_path / "bad.json"), "-o", str(tmp_path / "x.npz")]
+    assert main(bad) == 2
     assert "bad.json:2:" in capsys.readouterr().err

@@ -8,15 +8,17 @@ exact relations of the true planes.
 
 from __future__ import annotations
 
+from dataclasses import replace
 from pathlib import Path
 
 import numpy as np
 import pytest
 from scipy.spatial import Delaunay
 
+from bracketalg.scan.io import read_scan
 from bracketalg.scan.model import RelationKind, SegmentMethod
 from bracketalg.scan.pipeline import ScanParams, analyze
-from bracketalg.scan.simulate import read_polyhedra, simulate
+from bracketalg.scan.simulate import parse_polyhedra, read_polyhedra, simulate
 
 SCENE = Path(__file__).resolve().parents[2] / "examples" / "scans" / "blocks.json"
 EXACT = 1e-9
@@ -97,8 +99,6 @@ def _true_creases(poly, truth):
 
 
 def _noise_free(poly):
-    from dataclasses import replace
-
     return replace(poly, sigma=0.0, relative=0.0, dropout=0.0)
 
 
@@ -200,3 +200,34 @@ def test_other_segmentations_find_the_large_faces(method, run):
         if np.degrees(np.arccos(min(1.0, abs(float(n @ p.normal))))) < 1.0:
             hits.add(k)
     assert set(np.flatnonzero(counts >= 5000)) <= hits
+
+
+def test_unorganised_cloud_from_an_xyz_file(tmp_path):
+    poly = parse_polyhedra({
+        "schema": "bracketalg.polyhedra/1",
+        "grid": {"elevation": [-25, 5, 120], "azimuth": [-15, 15, 120]},
+        "noise": {"sigma": 0.002},
+        "objects": [
+            {"name": "floor", "parts": [{"box": {"center": [4, 0, -1.05], "size": [6, 6, 0.1]}}]},
+            {"name": "box",
+             "parts": [{"box": {"center": [4, 0, -0.7], "size": [0.8, 0.8, 0.6], "yaw": 35}}]}]})
+    _, truth, scan = simulate(poly)
+    pts = scan.points[scan.valid]
+    np.savetxt(tmp_path / "c.xyz", pts)
+    cloud = read_scan(tmp_path / "c.xyz")
+    scene = analyze(cloud)
+    t = truth[scan.valid]
+    floor = None
+    for p in scene.planes:
+        lab = t[scene.labels[:, 0] == p.label]
+        k = int(np.bincount(lab[lab >= 0]).argmax())
+        n, _ = _true_plane(poly, k)
+        assert np.degrees(np.arccos(min(1.0, abs(float(n @ p.normal))))) < 0.5
+        if poly.planes[k][2] == 0:
+            floor = p.name
+    assert len(scene.planes) == 3 and floor is not None
+    # a box standing on a floor: its own edge is convex, the two at the floor concave
+    for e in scene.edges:
+        assert e.convex == (floor not in e.planes)
+    assert len(scene.edges) == 3
+    assert sorted(len(o.planes) for o in scene.objects) == [1, 2]

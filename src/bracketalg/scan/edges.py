@@ -77,7 +77,8 @@ def find_edges(scan: RangeScan, labels: np.ndarray, planes: list[Plane], sigma: 
         keep = (lab[a] >= 0) & (lab[b] >= 0) & (lab[a] != lab[b])
         a, b = a[keep], b[keep]
         # neighbours in space too: a jump (occlusion) is not a shared boundary
-        near = np.linalg.norm(pts[a] - pts[b], axis=1) <= 2 * s * np.maximum(gap[a], gap[b]) + 6 * sigma
+        reach = 2 * s * np.maximum(gap[a], gap[b]) + 6 * sigma
+        near = np.linalg.norm(pts[a] - pts[b], axis=1) <= reach
         a, b = a[near], b[near]
         pa.append(a)
         pb.append(b)
@@ -111,7 +112,8 @@ def find_edges(scan: RangeScan, labels: np.ndarray, planes: list[Plane], sigma: 
         spacing = float(np.median(gap[bound]))
         tol_i = (params.reach + params.tol_steps) * gap[bound] + 4 * sigma
         on = off < tol_i
-        if on.sum() < params.min_support or min(on[: len(fa)].mean(), on[len(fa):].mean()) < params.min_fraction:
+        share = min(on[: len(fa)].mean(), on[len(fa):].mean())
+        if on.sum() < params.min_support or share < params.min_fraction:
             continue
         # each face lies on one side of the edge in its plane: keep the readings on the
         # majority side (a silhouette's neighbours behind the other face are not the edge)

@@ -17,8 +17,8 @@ from pathlib import Path
 
 import numpy as np
 
-from bracketalg.fileio import atomic_write_bytes
 from bracketalg.errors import InputError, SchemaError, SourceLocation
+from bracketalg.fileio import atomic_write_bytes
 from bracketalg.scan.model import RangeScan
 
 __all__ = ["read_scan", "spherical_points", "write_range_image"]
@@ -142,7 +142,8 @@ def _read_xyz(p: Path) -> RangeScan:
             if len(fields) < 3:
                 col = len(line) - len(line.lstrip()) + 1
                 raise InputError(
-                    f"expected x y z, got {len(fields)} number(s)", SourceLocation(str(p), lineno, col)
+                    f"expected x y z, got {len(fields)} number(s)",
+                    SourceLocation(str(p), lineno, col),
                 )
             values = []
             pos = 0
@@ -163,7 +164,8 @@ def _read_ply(p: Path) -> RangeScan:
     try:
         from plyfile import PlyData, PlyParseError
     except ImportError as exc:  # pragma: no cover - depends on the environment
-        raise InputError(f"{p}: reading .ply needs plyfile: pip install 'bracketalg[scan]'") from exc
+        raise InputError(f"{p}: reading .ply needs plyfile: pip install "
+                         "'bracketalg[scan]'") from exc
     try:
         ply = PlyData.read(str(p))
     except PlyParseError as exc:

@@ -42,12 +42,14 @@ class PlaneFits:
     covariances: np.ndarray
 
 
-def plane_covariance(evals: np.ndarray, evecs: np.ndarray, centroid: np.ndarray, n: int) -> np.ndarray:
+def plane_covariance(evals: np.ndarray, evecs: np.ndarray, centroid: np.ndarray,
+                     n: int) -> np.ndarray:
     """4 × 4 covariance of (normal, offset) from the scatter's eigen-decomposition (ascending)."""
     l3, l2, l1 = evals
-    e3, e2, e1 = evecs[:, 0], evecs[:, 1], evecs[:, 2]
+    e2, e1 = evecs[:, 1], evecs[:, 2]
     sigma2 = max(l3, 0.0) / max(n - 3, 1)
-    cn = sigma2 * (np.outer(e1, e1) / max(l1 - l3, 1e-300) + np.outer(e2, e2) / max(l2 - l3, 1e-300))
+    cn = sigma2 * (np.outer(e1, e1) / max(l1 - l3, 1e-300)
+                   + np.outer(e2, e2) / max(l2 - l3, 1e-300))
     cov = np.zeros((4, 4))
     cov[:3, :3] = cn
     cov[:3, 3] = cov[3, :3] = -cn @ centroid

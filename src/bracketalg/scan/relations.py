@@ -195,7 +195,8 @@ def edge_relations(edges: Sequence[Edge], planes: Sequence[Plane], alpha: float)
     return out
 
 
-def relations(planes: Sequence[Plane], edges: Sequence[Edge], alpha: float = 1e-4) -> list[Relation]:
+def relations(planes: Sequence[Plane], edges: Sequence[Edge],
+              alpha: float = 1e-4) -> list[Relation]:
     """Every accepted relation between ``planes`` and between ``edges``.
 
     Parameters

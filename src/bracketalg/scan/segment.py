@@ -28,7 +28,8 @@ try:
 except ImportError:  # pragma: no cover - numba is optional
     _kernels = None
 
-__all__ = ["SegmentParams", "Segmentation", "neighbour_pairs", "segment", "grow", "grow_numpy"]
+__all__ = ["SegmentParams", "Segmentation", "neighbour_pairs", "segment", "grow", "grow_numpy",
+           "grow_graph"]
 
 
 @dataclass(frozen=True)
@@ -81,7 +82,8 @@ def neighbour_pairs(scan: RangeScan, shift: int = 1, k: int = 8) -> tuple[np.nda
     return a[keep], b[keep]
 
 
-def _components(n: int, a: np.ndarray, b: np.ndarray, nodes: np.ndarray, min_size: int) -> np.ndarray:
+def _components(n: int, a: np.ndarray, b: np.ndarray, nodes: np.ndarray,
+                min_size: int) -> np.ndarray:
     """Labels 0.. of the connected components (of ≥ ``min_size`` nodes) among ``nodes``."""
     g = coo_matrix((np.ones(len(a), dtype=np.int8), (a, b)), shape=(n, n))
     _, comp = connected_components(g, directed=False)
@@ -167,6 +169,30 @@ def grow_numpy(points: np.ndarray, valid: np.ndarray, labels: np.ndarray, normal
         if (best_l >= 0).sum() == 0:
             break
         lab = np.where(best_l >= 0, best_l, lab)
+    return lab
+
+
+def grow_graph(points: np.ndarray, a: np.ndarray, b: np.ndarray, labels: np.ndarray,
+               normals: np.ndarray, offsets: np.ndarray, tol: np.ndarray, steps: int) -> np.ndarray:
+    """:func:`grow` on a neighbour graph (pairs ``a``–``b`` of flat indices): clouds."""
+    lab = labels.copy()
+    src = np.concatenate([a, b])
+    dst = np.concatenate([b, a])
+    for _ in range(steps):
+        m = (lab[src] >= 0) & (lab[dst] < 0)
+        if not m.any():
+            break
+        s, d = src[m], dst[m]
+        li = lab[s]
+        dist = np.abs(np.einsum("nk,nk->n", points[d], normals[li]) + offsets[li])
+        ok = dist < tol[li]
+        d, li, dist = d[ok], li[ok], dist[ok]
+        if not len(d):
+            break
+        order = np.lexsort((dist, d))  # per target, the nearest plane first
+        d, li = d[order], li[order]
+        first = np.r_[True, d[1:] != d[:-1]]
+        lab[d[first]] = li[first]
     return lab
 
 
@@ -284,6 +310,13 @@ def segment(scan: RangeScan, normals: np.ndarray, rms: np.ndarray, full: np.ndar
         labels = _erode(labels, max(1, params.half // 2), max(params.min_region // 4, 10))
     k = int(labels.max()) + 1
     core = labels >= 0
+    if k and not scan.organised:
+        f = fit_planes(scan.points, labels, k)
+        tol = params.grow_k * np.maximum(f.rms, sigma / 2)
+        ga, gb = neighbour_pairs(scan)
+        flat = grow_graph(scan.points.reshape(-1, 3), ga, gb, labels.reshape(-1), f.normals,
+                          f.offsets, tol, 8)
+        labels = flat.reshape(labels.shape)
     if k and scan.organised:
         f = fit_planes(scan.points, labels, k)
         tol = params.grow_k * np.maximum(f.rms, sigma / 2)

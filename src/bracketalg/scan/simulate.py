@@ -125,7 +125,8 @@ def _part_vertices(spec, where: str) -> np.ndarray:
         z = _vec(body.get("z"), 2, "z", where)
         if z[1] <= z[0]:
             raise SchemaError(f"{where}: prism z must be [bottom, top] with bottom < top")
-        return np.vstack([np.c_[base, np.full(len(base), z[0])], np.c_[base, np.full(len(base), z[1])]])
+        return np.vstack([np.c_[base, np.full(len(base), z[0])],
+                          np.c_[base, np.full(len(base), z[1])]])
     if kind == "vertices":
         if not isinstance(body, list):
             raise SchemaError(f"{where}: 'vertices' must be a list of [x, y, z]")
