@@ -15,9 +15,10 @@ import numpy as np
 import pytest
 from scipy.spatial import Delaunay
 
+from bracketalg.errors import InputError, TooExpensiveError
 from bracketalg.scan.io import read_scan
-from bracketalg.scan.model import RelationKind, SegmentMethod
-from bracketalg.scan.pipeline import ScanParams, analyze
+from bracketalg.scan.model import RangeScan, RelationKind, SegmentMethod
+from bracketalg.scan.pipeline import Deadline, ScanParams, analyze
 from bracketalg.scan.simulate import parse_polyhedra, read_polyhedra, simulate
 
 SCENE = Path(__file__).resolve().parents[2] / "examples" / "scans" / "blocks.json"
@@ -231,3 +232,10 @@ def test_unorganised_cloud_from_an_xyz_file(tmp_path):
         assert e.convex == (floor not in e.planes)
     assert len(scene.edges) == 3
     assert sorted(len(o.planes) for o in scene.objects) == [1, 2]
+
+
+def test_budget_and_too_few_returns(run):
+    with pytest.raises(TooExpensiveError, match="budget"):
+        analyze(run[2], deadline=Deadline(0.0))
+    with pytest.raises(InputError, match="returns"):
+        analyze(RangeScan(np.ones((5, 5, 3))))
