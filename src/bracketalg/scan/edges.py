@@ -46,16 +46,27 @@ class EdgeEvidence:
 def _spacing(scan: RangeScan, labels: np.ndarray) -> np.ndarray:
     """Per reading (flat): the largest step to a grid neighbour of the same region (a
     grazing face has long steps across and short ones along the scan lines)."""
-    pts = scan.points.reshape(-1, 3)
-    lab = labels.reshape(-1)
-    a, b = neighbour_pairs(scan)
-    same = lab[a] == lab[b]
-    a, b = a[same], b[same]
-    d = np.linalg.norm(pts[a] - pts[b], axis=1)
-    out = np.zeros(len(pts))
-    np.maximum.at(out, a, d)
-    np.maximum.at(out, b, d)
-    return out
+    pts = scan.points
+    if not scan.organised:
+        a, b = neighbour_pairs(scan)
+        flat, lab = pts.reshape(-1, 3), labels.reshape(-1)
+        same = lab[a] == lab[b]
+        d = np.linalg.norm(flat[a[same]] - flat[b[same]], axis=1)
+        out = np.zeros(len(flat))
+        np.maximum.at(out, a[same], d)
+        np.maximum.at(out, b[same], d)
+        return out
+    out = np.zeros(labels.shape)
+    for axis in (0, 1):
+        d = np.linalg.norm(np.diff(pts, axis=axis), axis=2)
+        lo = [slice(None)] * 2
+        hi = [slice(None)] * 2
+        lo[axis], hi[axis] = slice(0, -1), slice(1, None)
+        ok = (labels[tuple(lo)] == labels[tuple(hi)]) & np.isfinite(d)
+        d = np.where(ok, d, 0.0)
+        out[tuple(lo)] = np.maximum(out[tuple(lo)], d)
+        out[tuple(hi)] = np.maximum(out[tuple(hi)], d)
+    return out.reshape(-1)
 
 
 def find_edges(scan: RangeScan, labels: np.ndarray, planes: list[Plane], sigma: float,

@@ -90,13 +90,14 @@ def fit_planes(points: np.ndarray, labels: np.ndarray, k: int, rays: bool = Fals
     normals[flip] *= -1
     offsets = -np.einsum("kj,kj->k", normals, cent)
     rms = np.sqrt(np.maximum(evals[:, 0], 0.0) / safe)
-    covs = np.stack(
-        [plane_covariance(evals[i], evecs[i], cent[i], int(counts[i])) for i in range(k)]
-    ) if k else np.zeros((0, 4, 4))
     if rays and k:
         normals, offsets, covs = _range_model(pts, lab, k, normals, counts)
         dist = np.einsum("nk,nk->n", pts, normals[lab]) + offsets[lab]
         rms = np.sqrt(np.bincount(lab, dist * dist, k) / safe)
+    else:
+        covs = np.stack(
+            [plane_covariance(evals[i], evecs[i], cent[i], int(counts[i])) for i in range(k)]
+        ) if k else np.zeros((0, 4, 4))
     return PlaneFits(normals, offsets, counts.astype(np.int64), rms, cent, covs)
 
 
