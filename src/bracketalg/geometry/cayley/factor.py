@@ -343,34 +343,40 @@ class _Search:
             found = self.test(a.node)
             if found is not None:
                 return found
-        # products of two atoms (the relation is reducible)
-        partial = [a for a in atoms if a.letters != self.target]
-        partial += [_item(f, 0) for f in self._monomial_factors()]
-        by_key: dict[tuple, list[_Item]] = {}
-        for a in partial:
-            by_key.setdefault(tuple(sorted(a.letters.items())), []).append(a)
-        pairs = []
-        for a in partial:
-            rest = self.target - a.letters
-            for b in by_key.get(tuple(sorted(rest.items())), []):
-                if id(a) < id(b) or a is b:
-                    pairs.append((a.size + b.size, a, b))
-        pairs.sort(key=lambda t: t[0])
-        for _, a, b in pairs:
+        # products of two or three atoms (the relation is reducible)
+        for _, product in sorted(self._products(atoms), key=lambda t: t[0]):
             if self.tested >= self.bound.max_tests:
                 return self.give_up(NotFoundReason.BOUND_REACHED)
-            found = self.test(CayleyProduct((a.node, b.node)))
+            found = self.test(CayleyProduct(tuple(a.node for a in product)))
             if found is not None:
                 return found
         return self.give_up(NotFoundReason.NO_MATCH)
 
-    def _monomial_factors(self) -> list:
-        out: list = []
-        pts = [x for x in self.leaves if x not in CIRCULAR]
-        if self.has_h:
-            out += [Bracketed(Meet((Point(x), Infinity()))) for x in pts]
-        if self.has_q:
-            out += [Metric(Point(a), Point(b)) for a in pts for b in pts if a <= b]
+    def _products(self, atoms: Sequence[_Item]) -> list[tuple[int, tuple[_Item, ...]]]:
+        """Products of 2 or 3 atoms (index order, repeats allowed) with exactly the target
+        letters; the last factor is looked up by its letters."""
+        partial = [a for a in atoms if a.letters != self.target]
+        index = {id(a): k for k, a in enumerate(partial)}
+        by_key: dict[tuple, list[_Item]] = {}
+        for a in partial:
+            by_key.setdefault(tuple(sorted(a.letters.items())), []).append(a)
+        out = []
+        budget = self.bound.max_atoms * 10
+        for i, a in enumerate(partial):
+            rest = self.target - a.letters
+            for b in by_key.get(tuple(sorted(rest.items())), []):
+                if index[id(b)] >= i:
+                    out.append((a.size + b.size, (a, b)))
+            for b in partial[i:]:
+                budget -= 1
+                if budget < 0:
+                    return out
+                if not b.fits(rest):
+                    continue
+                rest2 = rest - b.letters
+                for c in by_key.get(tuple(sorted(rest2.items())), []):
+                    if index[id(c)] >= index[id(b)]:
+                        out.append((a.size + b.size + c.size, (a, b, c)))
         return out
 
     def give_up(self, reason: NotFoundReason) -> NoFactorization:

@@ -1,0 +1,237 @@
+"""Geometric readings of Cayley factorizations: words and a goal ``bracketalg prove`` accepts.
+
+A vanishing Grassmann–Cayley scalar is a statement of incidence:
+
+==========================================  ===================================================
+expression = 0                              reading
+==========================================  ===================================================
+``[a b c]`` / ``[a b c d]``                 collinear / coplanar points
+``[(a b ∧ c d) e f]``                       the lines a b, c d, e f are concurrent
+``[(a b ∧ H) c d]``, ``H(a b ∧ c d)``       a b is parallel to c d (they meet on ``H``)
+``[x y z]`` (constructed points)            the points x, y, z are collinear (coplanar, + w)
+``[a b c ∧ X]``                             the plane a b c contains the point X
+``H(x)``                                    the point x is at infinity
+``Q(a b ∧ H, c d ∧ H)``, ``Q*(a b, c d)``   a b is perpendicular to c d
+``Q(x, y)``                                 x and y are conjugate for the absolute (orthogonal
+                                            directions when both are at infinity)
+``[l ∧ m]`` (space lines)                   the lines l and m are coplanar
+``F G``                                     one factor vanishes: the one that holds on the
+                                            configuration, when a check is given
+==========================================  ===================================================
+
+Constructed points are written as in the expression: ``a b ∧ c d`` (the intersection of the
+lines), ``a b ∧ H`` (the point at infinity of a b, its direction), ``H ∧ Q(u) ∧ Q(v)`` (the
+direction orthogonal to the vectors O u and O v, O the origin of the coordinates: such
+readings are not invariant under translations, and say so).
+
+The goal is in ``.geo`` goal syntax: a named goal (``collinear``, ``coplanar``,
+``concurrent``, ``parallel``, ``perpendicular``) when the statement is one, else
+``bracket`` with the expansion of the factor that vanishes.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Callable
+from dataclasses import dataclass
+
+from bracketalg.geometry.brackets import CIRCULAR, BracketExpression
+from bracketalg.geometry.cayley.expressions import (
+    Bracketed,
+    CayleyProduct,
+    Infinity,
+    Join,
+    LineMetric,
+    Meet,
+    Metric,
+    Point,
+    Polar,
+    expand,
+)
+from bracketalg.geometry.cayley.factor import Factorization
+
+__all__ = ["CayleyReading", "read_factorization"]
+
+
+@dataclass(frozen=True)
+class CayleyReading:
+    """``words`` for a geometer, ``goal`` for ``bracketalg prove`` (``.geo`` goal syntax),
+    ``factor``: the scalar factor read (the whole expression unless it is a product)."""
+
+    words: str
+    goal: str
+    factor: str
+    translation_invariant: bool = True
+
+
+def _leaf_names(node) -> list[str] | None:
+    """The point names of a join of leaves, else None."""
+    if isinstance(node, Point):
+        return [node.name]
+    if isinstance(node, Join) and all(isinstance(p, Point) for p in node.parts):
+        return [p.name for p in node.parts]
+    return None
+
+
+def _is_infinity(node) -> bool:
+    return isinstance(node, Infinity) or _leaf_names(node) == list(CIRCULAR)
+
+
+def _direction_of(node) -> list[str] | None:
+    """``a b`` when node is ``a b ∧ H`` (the point at infinity of the line a b)."""
+    if isinstance(node, Meet) and len(node.parts) == 2 and _is_infinity(node.parts[1]):
+        names = _leaf_names(node.parts[0])
+        if names and len(names) == 2 and not set(names) & set(CIRCULAR):
+            return names
+    return None
+
+
+def _two_lines(node) -> tuple[list[str], list[str]] | None:
+    """(a b, c d) when node is the meet of two lines of leaves (plane)."""
+    if isinstance(node, Meet) and len(node.parts) == 2:
+        a, b = (_leaf_names(p) for p in node.parts)
+        if a and b and len(a) == len(b) == 2:
+            return a, b
+    return None
+
+
+def _origin_dependent(node) -> bool:
+    if isinstance(node, Polar):
+        return True
+    parts = getattr(node, "parts", None)
+    if parts is not None:
+        return any(_origin_dependent(p) for p in parts)
+    if isinstance(node, (Bracketed,)):
+        return _origin_dependent(node.node)
+    if isinstance(node, (Metric, LineMetric)):
+        return _origin_dependent(node.first) or _origin_dependent(node.second)
+    return False
+
+
+def describe(node) -> str:
+    """A noun phrase for an extensor."""
+    names = _leaf_names(node)
+    if names is not None:
+        if names == list(CIRCULAR):
+            return "the line at infinity"
+        if len(names) == 1:
+            return names[0] if names[0] not in CIRCULAR else f"the circular point {names[0]}"
+        return f"{'line' if len(names) == 2 else 'plane'} {' '.join(names)}"
+    if isinstance(node, Infinity):
+        return "the hyperplane at infinity"
+    direction = _direction_of(node)
+    if direction:
+        return f"the point at infinity of {' '.join(direction)}"
+    if isinstance(node, Meet) and all(isinstance(p, (Infinity, Polar)) for p in node.parts):
+        polars = [p.point for p in node.parts if isinstance(p, Polar)]
+        if len(polars) == 2 and any(isinstance(p, Infinity) for p in node.parts):
+            return (f"the direction orthogonal to O {polars[0]} and O {polars[1]} "
+                    "(O: the origin of the coordinates)")
+    if isinstance(node, Meet):
+        return "the intersection of " + " and ".join(describe(p) for p in node.parts)
+    return str(node)
+
+
+def _atom_reading(atom, dimension: int) -> tuple[str, str | None]:
+    """(words, named goal or None) for one scalar atom that vanishes."""
+    if isinstance(atom, Bracketed):
+        node = atom.node
+        names = _leaf_names(node)
+        if names is not None:
+            if set(names) & set(CIRCULAR):
+                real = [x for x in names if x not in CIRCULAR]
+                if len(real) == 1 and set(CIRCULAR) <= set(names):
+                    return f"{real[0]} is at infinity", None
+                return (f"the line {' '.join(real)} passes through the circular point "
+                        f"{''.join(x for x in names if x in CIRCULAR)} (an isotropic line)", None)
+            kind = "collinear" if dimension == 2 else "coplanar"
+            return f"{', '.join(names)} are {kind}", f"{kind} {' '.join(names)}"
+        if isinstance(node, Join):
+            parts = node.parts
+            leaves = [p.name for p in parts if isinstance(p, Point)]
+            built = [p for p in parts if not isinstance(p, Point)]
+            if dimension == 2 and len(built) == 1 and len(leaves) == 2:
+                lines = _two_lines(built[0])
+                direction = _direction_of(built[0])
+                if direction:
+                    return (f"{' '.join(leaves)} is parallel to {' '.join(direction)}",
+                            f"parallel {' '.join(leaves)} {' '.join(direction)}")
+                if lines and not any(set(ln) & set(CIRCULAR) for ln in lines):
+                    (a, b), (c, d) = lines
+                    e, f = leaves
+                    return (f"the lines {a} {b}, {c} {d}, {e} {f} are concurrent",
+                            f"concurrent {a} {b} {c} {d} {e} {f}")
+            kind = "collinear" if dimension == 2 else "coplanar"
+            return ("the points " + ", ".join(describe(p) for p in parts) + f" are {kind}",
+                    None)
+        if isinstance(node, Meet) and len(node.parts) == 2:
+            a, b = node.parts
+            if _is_infinity(b):
+                two = _two_lines(a)
+                if two and dimension == 2:
+                    (p, q), (r, s) = two
+                    return f"{p} {q} is parallel to {r} {s}", f"parallel {p} {q} {r} {s}"
+                return f"{describe(a)} is at infinity", None
+            if _leaf_names(a) and len(_leaf_names(a)) == dimension:
+                return f"the {describe(a)} contains {describe(b)}", None
+            return f"{describe(a)} and {describe(b)} meet", None
+        return f"{atom} vanishes", None
+    if isinstance(atom, Metric):
+        u, v = _direction_of(atom.first), _direction_of(atom.second)
+        if u and v:
+            return (f"{' '.join(u)} is perpendicular to {' '.join(v)}",
+                    f"perpendicular {' '.join(u)} {' '.join(v)}")
+        return (f"{describe(atom.first)} and {describe(atom.second)} are conjugate for the "
+                "absolute quadric", None)
+    if isinstance(atom, LineMetric):
+        a, b = _leaf_names(atom.first), _leaf_names(atom.second)
+        if a and b:
+            return (f"{' '.join(a)} is perpendicular to {' '.join(b)}",
+                    f"perpendicular {' '.join(a)} {' '.join(b)}")
+    return f"{atom} vanishes", None
+
+
+def read_factorization(fact: Factorization, dimension: int,
+                       holds: Callable[[BracketExpression], bool] | None = None
+                       ) -> CayleyReading:
+    """Words and a goal for a Cayley factorization.
+
+    Parameters
+    ----------
+    fact : Factorization
+        From :func:`~bracketalg.geometry.cayley.factor.cayley_factor`.
+    dimension : int
+        2 or 3.
+    holds : callable, optional
+        ``holds(bracket_expression) -> bool`` on the configuration; for a product it picks
+        the factor that vanishes (without it, the reading lists the alternatives).
+
+    Returns
+    -------
+    CayleyReading
+
+    Examples
+    --------
+    >>> from bracketalg.geometry.brackets import parse_bracket_expression as p
+    >>> from bracketalg.geometry.cayley.factor import cayley_factor
+    >>> r = read_factorization(cayley_factor(p("|A B D| |C E F| - |A B C| |D E F|"), 2), 2)
+    >>> r.words, r.goal
+    ('the lines C D, E F, A B are concurrent', 'concurrent C D E F A B')
+    """
+    expr = fact.expression
+    atoms = list(expr.factors) if isinstance(expr, CayleyProduct) else [expr]
+    chosen = atoms
+    if len(atoms) > 1 and holds is not None:
+        vanishing = [a for a in atoms if holds(expand(a, dimension))]
+        chosen = vanishing[:1] or atoms
+    readings = [(a, *_atom_reading(a, dimension)) for a in chosen]
+    invariant = not any(_origin_dependent(a) for a, _, _ in readings)
+    if len(readings) == 1:
+        atom, words, goal = readings[0]
+        if goal is None:
+            goal = f"bracket {expand(atom, dimension)}"
+        if len(atoms) > 1:
+            others = ", ".join(str(a) for a in atoms if a is not atom)
+            words += f" (the other factor, {others}, does not vanish)"
+        return CayleyReading(words, goal, str(atom), invariant)
+    words = " or ".join(w for _, w, _ in readings)
+    return CayleyReading(words, f"bracket {fact.expansion}", str(expr), invariant)
