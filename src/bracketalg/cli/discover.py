@@ -13,7 +13,9 @@ from bracketalg.geometry.discover import (
     VERIFICATIONS,
     ComponentResult,
     Discovery,
+    Relation,
     discover,
+    reserved_aliases,
 )
 from bracketalg.parallel import make_executor
 
@@ -30,6 +32,9 @@ def register(subparsers) -> None:
                    "or + H, Q (space)")
     p.add_argument("--points", help="comma-separated subset of the points (default: all)")
     p.add_argument("--json", action="store_true", help="print the result as JSON")
+    p.add_argument("--explain", action="store_true",
+                   help="text mode: show each relation with its Cayley factorization, its "
+                   "reading in words and the goal that proves it")
     p.add_argument("--output", help="also write the JSON here, rewritten as components finish")
     p.add_argument("--executor", choices=("serial", "processes", "dask"), default="serial")
     p.add_argument("--workers", type=int, default=2, help="processes (processes, dask)")
@@ -47,8 +52,8 @@ def register(subparsers) -> None:
 class _Stream:
     """Progress on stderr and the partial result rewritten (atomically) to ``--output``."""
 
-    def __init__(self, args, group: str):
-        self.args, self.group = args, group
+    def __init__(self, args, group: str, names: tuple[tuple[str, str], ...] = ()):
+        self.args, self.group, self.names = args, group, names
         self.done: list[ComponentResult] = []
         self.last_write = 0.0
         self.found = 0
@@ -68,14 +73,15 @@ class _Stream:
 
     def write(self, complete: bool, final: Discovery | None = None) -> None:
         disc = final or Discovery(tuple(self.done), self.args.seed,
-                                  time.perf_counter() - self.start, self.group)
+                                  time.perf_counter() - self.start, self.group, self.names)
         atomic_write_json(self.args.output, dict(disc.to_json(), complete=complete))
 
 
 def run(args) -> int:
     config = read_configuration(args.file)
     points = [x.strip() for x in args.points.split(",") if x.strip()] if args.points else None
-    stream = _Stream(args, args.group)
+    names = tuple((a, u) for u, a in reserved_aliases(o.name for o in config.objects).items())
+    stream = _Stream(args, args.group, names)
     with make_executor(args.executor, args.workers, args.scheduler) as executor:
         result = discover(config, args.degree, group=args.group, points=points,
                           executor=executor, seed=args.seed,
@@ -88,18 +94,46 @@ def run(args) -> int:
         return 0
     print(f"{len(result.components)} components of degree <= {args.degree} ({args.group}), "
           f"seed {result.seed}, {result.seconds:.2f} s")
+    show = result.show
     for c in result.components:
         for r in c.relations:
             if r.hypothesis:
                 continue
             note = ("" if r.verified is None else f"  [verified: {r.verification}]"
                     if r.verified else "  [VERIFICATION FAILED]")
-            print(f"{r.interpretation or '(no reading)'}: {r.relation} = 0{note}")
+            print(f"{show(_reading(r), False)}: {show(str(r.relation))} = 0{note}")
+            if args.explain:
+                _explain(r, show)
             for e in r.equivalent:
-                print(f"    = {e.interpretation or '(no reading)'}: {e.relation}")
+                print(f"    = {show(e.interpretation or '(no reading)', False)}: "
+                      f"{show(str(e.relation))}")
     hyps = result.hypotheses
     if hyps:
         print(f"implied by the hypotheses ({len(hyps)}):")
         for r in hyps:
-            print(f"    {r.interpretation or '(no reading)'}: {r.relation} = 0")
+            print(f"    {show(r.interpretation or '(no reading)', False)}: "
+                  f"{show(str(r.relation))} = 0")
     return 0
+
+
+def _reading(r: Relation) -> str:
+    if r.interpretation:
+        return r.interpretation
+    if r.cayley is not None and r.cayley.reading:
+        return r.cayley.reading
+    return "(no reading)"
+
+
+def _explain(r: Relation, show) -> None:
+    """The Cayley factorization of a relation, its reading and goal (``--explain``)."""
+    cay = r.cayley
+    if cay is None:
+        return
+    if cay.expression is None:
+        print(f"    Cayley: {show(cay.note, False)}")
+        return
+    of = "" if cay.of == str(r.relation) else f" (of the equivalent form {show(cay.of)})"
+    print(f"    Cayley: {show(cay.expression)} = 0{of}")
+    print(f"    reads: {show(cay.reading, False)}")
+    goal = cay.goal or ""
+    print(f"    prove: {show(goal, goal.startswith('bracket'))}")

@@ -40,6 +40,7 @@ from __future__ import annotations
 
 import math
 import random
+import re
 import time
 from collections import Counter
 from collections.abc import Callable, Iterable, Mapping, Sequence
@@ -58,6 +59,7 @@ from bracketalg.algebra.linalg import (
 )
 from bracketalg.errors import InputError, TooExpensiveError
 from bracketalg.geometry.brackets import (
+    RESERVED,
     Bracket,
     BracketExpression,
     Factor,
@@ -69,6 +71,7 @@ from bracketalg.geometry.brackets import (
     point_names_ok,
     sqrt_minus_one,
 )
+from bracketalg.geometry.cayley import Factorization, cayley_factor, read_factorization
 from bracketalg.geometry.interpret import (
     PRIORITY,
     Facts,
@@ -210,14 +213,39 @@ class Relation:
     hypothesis: bool = False
     verified: bool | None = None  # None: not checked
     verification: str | None = None  # "exact" (symbolic reduction) or "probabilistic"
+    cayley: Cayley | None = None  # the Cayley factorization of a relation the table left null
 
     def readings(self) -> list[str]:
         return [r for r in [self.interpretation, *(e.interpretation for e in self.equivalent)] if r]
 
     def to_json(self) -> dict:
-        return {"relation": str(self.relation), "interpretation": self.interpretation,
-                "equivalent": [e.to_json() for e in self.equivalent], "verified": self.verified,
-                "verification": self.verification}
+        out = {"relation": str(self.relation), "interpretation": self.interpretation,
+               "equivalent": [e.to_json() for e in self.equivalent], "verified": self.verified,
+               "verification": self.verification}
+        if self.cayley is not None:
+            out.update(self.cayley.to_json())
+        return out
+
+
+@dataclass(frozen=True)
+class Cayley:
+    """The Grassmann–Cayley reading of a relation (:mod:`bracketalg.geometry.cayley`):
+    ``expression`` (``None`` with ``note`` saying why when none was found), the form it
+    factors (``of``: the relation itself or one of its equivalent forms), words and a goal."""
+
+    expression: str | None
+    reading: str | None = None
+    goal: str | None = None
+    of: str | None = None
+    note: str | None = None
+
+    def to_json(self) -> dict:
+        out = {"cayley": self.expression, "reading": self.reading}
+        if self.expression is not None:
+            out.update(cayley_goal=self.goal, cayley_of=self.of)
+        else:
+            out["cayley_note"] = self.note
+        return out
 
 
 @dataclass(frozen=True)
@@ -250,6 +278,13 @@ class Discovery:
     seed: int
     seconds: float
     group: str = "projective"
+    #: internal aliases of the points with reserved names (alias -> user's name)
+    names: tuple[tuple[str, str], ...] = ()
+
+    def show(self, text: str, notation: bool = True) -> str:
+        """``text`` with the user's point names: quoted (``"H"``) in bracket and Cayley
+        notation, where ``H``, ``Q``, ``I``, ``J`` are letters; plain in words and goals."""
+        return show_names(text, dict(self.names), notation)
 
     @property
     def theorems(self) -> list[Relation]:
@@ -260,10 +295,90 @@ class Discovery:
         return [r for c in self.components for r in c.relations if r.hypothesis]
 
     def to_json(self) -> dict:
-        return {"components": [c.to_json() for c in self.components],
-                "hypotheses": [dict(r.to_json(), support=dict(c.support), degree=c.degree)
-                               for c in self.components for r in c.relations if r.hypothesis],
-                "group": self.group, "seed": self.seed, "seconds": round(self.seconds, 3)}
+        out = {"components": [c.to_json() for c in self.components],
+               "hypotheses": [dict(r.to_json(), support=dict(c.support), degree=c.degree)
+                              for c in self.components for r in c.relations if r.hypothesis],
+               "group": self.group, "seed": self.seed, "seconds": round(self.seconds, 3)}
+        return _json_names(out, dict(self.names)) if self.names else out
+
+
+#: JSON fields written in words or goal syntax (the other strings are bracket notation).
+_PLAIN_FIELDS = ("interpretation", "reading", "cayley_note")
+
+
+def show_names(text: str, names: Mapping[str, str], notation: bool = True) -> str:
+    """Replace internal aliases by the user's names (quoted in notation)."""
+    if not names or not text:
+        return text
+    pattern = re.compile(r"\b(" + "|".join(map(re.escape, names)) + r")\b")
+    return pattern.sub(lambda m: f'"{names[m.group(1)]}"' if notation else names[m.group(1)],
+                       text)
+
+
+def _json_names(obj: Any, names: Mapping[str, str], key: str = "") -> Any:
+    if isinstance(obj, dict):
+        return {(show_names(k, names) if key == "support" else k): _json_names(v, names, k)
+                for k, v in obj.items()}
+    if isinstance(obj, list):
+        return [_json_names(v, names, key) for v in obj]
+    if isinstance(obj, str):
+        notation = key not in _PLAIN_FIELDS and not (
+            key == "cayley_goal" and not obj.startswith("bracket"))
+        return show_names(obj, names, notation)
+    return obj
+
+
+def reserved_aliases(names: Iterable[str]) -> dict[str, str]:
+    """Internal names for the object names that are letters of the bracket notation
+    (``H``, ``Q``, ``I``, ``J``): user's name -> a fresh identifier (``H_1``, ...)."""
+    taken = set(names)
+    out = {}
+    for name in sorted(taken & RESERVED):
+        k = 1
+        while f"{name}_{k}" in taken:
+            k += 1
+        out[name] = f"{name}_{k}"
+        taken.add(out[name])
+    return out
+
+
+def _renamed(config, alias: Mapping[str, str]):
+    """The configuration with its objects renamed by ``alias`` (goals dropped)."""
+    def ren(x: str) -> str:
+        return alias.get(x, x)
+
+    return type(config)(config.dimension,
+                        tuple(replace(o, name=ren(o.name)) for o in config.objects),
+                        tuple(replace(c, args=tuple(map(ren, c.args)))
+                              for c in config.constraints), (), config.source)
+
+
+def read_unmatched(discovery: Discovery, dimension: int,
+                   holds: Callable[[BracketExpression], bool] | None = None,
+                   forms: int = 3) -> Discovery:
+    """Cayley-factor every relation the table left without a reading.
+
+    The relation is tried first, then up to ``forms - 1`` of its equivalent forms (they
+    differ by ring identities and multiples of lower relations); the first factorization
+    found is read (:func:`bracketalg.geometry.cayley.read_factorization`, ``holds`` picking
+    the vanishing factor of a product).  Otherwise ``Cayley.note`` says why.
+    """
+    def explain(rel: Relation) -> Relation:
+        if rel.interpretation is not None or rel.hypothesis:
+            return rel
+        last = None
+        for form in [rel.relation, *(e.relation for e in rel.equivalent)][:forms]:
+            fact = cayley_factor(form, dimension)
+            if isinstance(fact, Factorization):
+                rd = read_factorization(fact, dimension, holds)
+                return replace(rel, cayley=Cayley(str(fact.expression), rd.words, rd.goal,
+                                                  str(form)))
+            last = last or fact
+        return replace(rel, cayley=Cayley(None, note=str(last)))
+
+    return replace(discovery, components=tuple(
+        replace(c, relations=tuple(explain(r) for r in c.relations))
+        for c in discovery.components))
 
 
 # -- the per-component computation ---------------------------------------------------------
@@ -764,7 +879,8 @@ def discover_instances(instances: Sequence[Mapping[str, Sequence]], dimension: i
         generic=tuple(generic_points(names, dimension, need, p, seed)),
         exact=tuple({x: tuple(inst[x]) for x in names} for inst in exact),
         facts=facts or Facts(), is_hypothesis=is_hypothesis)
-    return run_components(layers, ctx, executor, on_result, seed, group)
+    return read_unmatched(run_components(layers, ctx, executor, on_result, seed, group),
+                          dimension)
 
 
 def discover(config, degree: int, *, group: str = "projective",
@@ -793,6 +909,10 @@ def discover(config, degree: int, *, group: str = "projective",
     unknown = [x for x in names if x not in all_points]
     if unknown:
         raise InputError(f"not points of the configuration: {', '.join(unknown)}")
+    alias = reserved_aliases(o.name for o in config.objects)
+    if alias:  # H, Q, I, J are letters of the notation: compute under internal names
+        config = _renamed(config, alias)
+        names = [alias.get(x, x) for x in names]
     layers = plan_components(names, config.dimension, degree, group, max_monomials)
     need = instances_needed(layers)
     p = PRIME_1_MOD_4
@@ -804,8 +924,12 @@ def discover(config, degree: int, *, group: str = "projective",
     if verification == "auto":
         verification = "exact" if len(plan.order) <= EXACT_OBJECT_LIMIT else "probabilistic"
     verify = None
+    prover = Prover(config, plan=plan, seed=seed, p=p)
+
+    def holds(expr: BracketExpression) -> bool:
+        return prover.check(Goal("bracket", (), str(expr)), trials=verify_instances,
+                            exact=False).holds
     if verification != "none":
-        prover = Prover(config, plan=plan, seed=seed, p=p)
         exact = verification == "exact"
 
         def verify(expr: BracketExpression) -> tuple[bool, str]:
@@ -818,4 +942,6 @@ def discover(config, degree: int, *, group: str = "projective",
                         for inst in instances),
         generic=tuple(generic_points(names, config.dimension, need, p, seed)),
         facts=facts_of(config), is_hypothesis=HypothesisTable.from_configuration(config))
-    return run_components(layers, ctx, executor, on_result, seed, group, verify=verify)
+    found = run_components(layers, ctx, executor, on_result, seed, group, verify=verify)
+    return replace(read_unmatched(found, config.dimension, holds),
+                   names=tuple((a, u) for u, a in alias.items()))

@@ -56,7 +56,7 @@ from bracketalg.geometry.brackets import (
 )
 
 __all__ = [
-    "Point", "Join", "Meet", "Infinity", "Polar", "Bracketed", "Metric", "LineMetric",
+    "Point", "Join", "Meet", "Infinity", "Polar", "Midpoint", "Bracketed", "Metric", "LineMetric",
     "CayleyProduct", "Node", "Scalar", "UnsupportedExpression", "line", "expand", "exact_ratio",
     "leaf_letters",
 ]
@@ -116,6 +116,19 @@ class Polar:
 
 
 @dataclass(frozen=True)
+class Midpoint:
+    """The midpoint of two points, ``H(b) a + H(a) b`` (affine Grassmann–Cayley algebra,
+    Li 2008, 2.6); with ``circular`` the line at infinity is ``I J``: ``|b I J| a + |a I J| b``."""
+
+    first: str
+    second: str
+    circular: bool = False
+
+    def __str__(self) -> str:
+        return f"mid({self.first}, {self.second})"
+
+
+@dataclass(frozen=True)
 class Bracketed:
     """A scalar: a join of total step n, or a meet of total step 0, written ``[...]``."""
 
@@ -147,7 +160,7 @@ class LineMetric:
         return f"Q*({self.first}, {self.second})"
 
 
-Node = Union[Point, Join, Meet, Infinity, Polar]
+Node = Union[Point, Join, Meet, Infinity, Polar, Midpoint]
 Scalar = Union[Bracketed, Metric, LineMetric]
 
 
@@ -186,6 +199,8 @@ def leaf_letters(expr) -> list[str]:
         return ["H"]
     if isinstance(expr, Polar):
         return ["Q", expr.point]
+    if isinstance(expr, Midpoint):
+        return [expr.first, expr.second, *(CIRCULAR if expr.circular else ("H",))]
     if isinstance(expr, (Join, Meet)):
         return [x for p in expr.parts for x in leaf_letters(p)]
     if isinstance(expr, Bracketed):
@@ -265,6 +280,17 @@ class _Expander:
             return {("D", (("H",),)): {_ONE: 1}}
         if isinstance(node, Polar):
             return {("D", (("Q", node.point),)): {_ONE: 1}}
+        if isinstance(node, Midpoint):
+            a, b = node.first, node.second
+            if a == b or {a, b} & set(CIRCULAR):
+                raise UnsupportedExpression(f"{node}: two distinct real points needed")
+            if node.circular:
+                def weight(x: str) -> Poly:
+                    return _factor_poly(Bracket((x, *CIRCULAR)))
+            else:
+                def weight(x: str) -> Poly:
+                    return _factor_poly(HForm(x))
+            return {("J", (a,)): weight(b), ("J", (b,)): weight(a)}
         if isinstance(node, Join):
             acc = self.node(node.parts[0])
             for part in node.parts[1:]:

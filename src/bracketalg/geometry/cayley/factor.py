@@ -59,6 +59,7 @@ from bracketalg.geometry.cayley.expressions import (
     LineMetric,
     Meet,
     Metric,
+    Midpoint,
     Point,
     Polar,
     UnsupportedExpression,
@@ -247,6 +248,9 @@ class _Search:
         if self.has_h:
             out += [_item(Meet((ln.node, Infinity())), 1) for ln in lines
                     if not set(ln.letters) & set(CIRCULAR)]
+        if self.has_h or (self.circular and self.target["I"] and self.target["J"]):
+            real = [x for x in self.leaves if x not in CIRCULAR]
+            out += [_item(Midpoint(a, b, self.circular), 1) for a, b in combinations(real, 2)]
         return [x for x in out if x.fits(self.target)]
 
     def space_lines(self) -> list[_Item]:

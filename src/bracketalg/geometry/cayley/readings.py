@@ -11,6 +11,7 @@ expression = 0                              reading
 ``[x y z]`` (constructed points)            the points x, y, z are collinear (coplanar, + w)
 ``[a b c ∧ X]``                             the plane a b c contains the point X
 ``H(x)``                                    the point x is at infinity
+``[mid(a, b) m J]``                         m is the midpoint of a b (``J``: a circular point)
 ``Q(a b ∧ H, c d ∧ H)``, ``Q*(a b, c d)``   a b is perpendicular to c d
 ``Q(x, y)``                                 x and y are conjugate for the absolute (orthogonal
                                             directions when both are at infinity)
@@ -43,6 +44,7 @@ from bracketalg.geometry.cayley.expressions import (
     LineMetric,
     Meet,
     Metric,
+    Midpoint,
     Point,
     Polar,
     expand,
@@ -118,6 +120,8 @@ def describe(node) -> str:
         return f"{'line' if len(names) == 2 else 'plane'} {' '.join(names)}"
     if isinstance(node, Infinity):
         return "the hyperplane at infinity"
+    if isinstance(node, Midpoint):
+        return f"the midpoint of {node.first} {node.second}"
     direction = _direction_of(node)
     if direction:
         return f"the point at infinity of {' '.join(direction)}"
@@ -149,6 +153,17 @@ def _atom_reading(atom, dimension: int) -> tuple[str, str | None]:
             parts = node.parts
             leaves = [p.name for p in parts if isinstance(p, Point)]
             built = [p for p in parts if not isinstance(p, Point)]
+            if (dimension == 2 and len(built) == 1 and isinstance(built[0], Midpoint)
+                    and len(leaves) == 2):
+                mid = built[0]
+                real = [x for x in leaves if x not in CIRCULAR]
+                if len(real) == 1:  # an isotropic line through a real point: the point itself
+                    return (f"{real[0]} is the midpoint of {mid.first} {mid.second} (the "
+                            f"isotropic line {' '.join(leaves)} holds no other real point)",
+                            f"midpoint {real[0]} {mid.first} {mid.second}")
+                if not set(leaves) & set(CIRCULAR):
+                    return (f"the line {' '.join(leaves)} passes through the midpoint of "
+                            f"{mid.first} {mid.second}", None)
             if dimension == 2 and len(built) == 1 and len(leaves) == 2:
                 lines = _two_lines(built[0])
                 direction = _direction_of(built[0])
