@@ -46,6 +46,7 @@ from collections import Counter
 from collections.abc import Callable, Iterable, Mapping, Sequence
 from concurrent.futures import Executor
 from dataclasses import dataclass, field, replace
+from fractions import Fraction
 from itertools import combinations, combinations_with_replacement
 from typing import Any
 
@@ -240,9 +241,9 @@ class Cayley:
     note: str | None = None
 
     def to_json(self) -> dict:
-        out = {"cayley": self.expression, "reading": self.reading}
+        out = {"cayley": self.expression, "reading": self.reading, "cayley_goal": self.goal}
         if self.expression is not None:
-            out.update(cayley_goal=self.goal, cayley_of=self.of)
+            out["cayley_of"] = self.of
         else:
             out["cayley_note"] = self.note
         return out
@@ -374,7 +375,13 @@ def read_unmatched(discovery: Discovery, dimension: int,
                 return replace(rel, cayley=Cayley(str(fact.expression), rd.words, rd.goal,
                                                   str(form)))
             last = last or fact
-        return replace(rel, cayley=Cayley(None, note=str(last)))
+        words = None
+        if len(rel.relation.terms) == 2:  # a binomial keeps its ratio reading
+            (c1, m1), (c2, m2) = rel.relation.terms
+            q = Fraction(-c2, c1)
+            words = f"ratio: {m1} / ({m2}) = {q}"
+        return replace(rel, cayley=Cayley(None, words, f"bracket {rel.relation}" if words
+                                          else None, note=str(last)))
 
     return replace(discovery, components=tuple(
         replace(c, relations=tuple(explain(r) for r in c.relations))

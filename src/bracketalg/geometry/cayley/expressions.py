@@ -56,7 +56,8 @@ from bracketalg.geometry.brackets import (
 )
 
 __all__ = [
-    "Point", "Join", "Meet", "Infinity", "Polar", "Midpoint", "Bracketed", "Metric", "LineMetric",
+    "Point", "Join", "Meet", "Infinity", "Polar", "Midpoint", "Harmonic",
+    "Bracketed", "Metric", "LineMetric",
     "CayleyProduct", "Node", "Scalar", "UnsupportedExpression", "line", "expand", "exact_ratio",
     "leaf_letters",
 ]
@@ -129,6 +130,19 @@ class Midpoint:
 
 
 @dataclass(frozen=True)
+class Harmonic:
+    """The harmonic conjugate of ``l ∩ p q`` with respect to p, q: ``|l q| p + |l p| q``
+    (``l`` a planar line, a join of two points)."""
+
+    first: str
+    second: str
+    line: object
+
+    def __str__(self) -> str:
+        return f"harm({self.first}, {self.second}; {self.line})"
+
+
+@dataclass(frozen=True)
 class Bracketed:
     """A scalar: a join of total step n, or a meet of total step 0, written ``[...]``."""
 
@@ -160,7 +174,7 @@ class LineMetric:
         return f"Q*({self.first}, {self.second})"
 
 
-Node = Union[Point, Join, Meet, Infinity, Polar, Midpoint]
+Node = Union[Point, Join, Meet, Infinity, Polar, Midpoint, Harmonic]
 Scalar = Union[Bracketed, Metric, LineMetric]
 
 
@@ -201,6 +215,8 @@ def leaf_letters(expr) -> list[str]:
         return ["Q", expr.point]
     if isinstance(expr, Midpoint):
         return [expr.first, expr.second, *(CIRCULAR if expr.circular else ("H",))]
+    if isinstance(expr, Harmonic):
+        return [expr.first, expr.second, *leaf_letters(expr.line)]
     if isinstance(expr, (Join, Meet)):
         return [x for p in expr.parts for x in leaf_letters(p)]
     if isinstance(expr, Bracketed):
@@ -291,6 +307,16 @@ class _Expander:
                 def weight(x: str) -> Poly:
                     return _factor_poly(HForm(x))
             return {("J", (a,)): weight(b), ("J", (b,)): weight(a)}
+        if isinstance(node, Harmonic):
+            ln = self.node(node.line)
+            out: dict = {}
+            for mine, other in ((node.first, node.second), (node.second, node.first)):
+                weight = self.join(ln, {("J", (other,)): {_ONE: 1}})
+                if any(k != ("J", ()) for k in weight):
+                    raise UnsupportedExpression(f"{node}: the line must be planar")
+                for poly in weight.values():
+                    _ext_add(out, ("J", (mine,)), poly)
+            return out
         if isinstance(node, Join):
             acc = self.node(node.parts[0])
             for part in node.parts[1:]:

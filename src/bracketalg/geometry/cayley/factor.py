@@ -58,6 +58,7 @@ from bracketalg.geometry.cayley.expressions import (
     Join,
     LineMetric,
     Meet,
+    Harmonic,
     Metric,
     Midpoint,
     Point,
@@ -183,6 +184,15 @@ def _item(node, size: int) -> _Item:
     return _Item(node, Counter(leaf_letters(node)), size)
 
 
+def _harmonic_cost(a: str, b: str, line: Counter) -> int:
+    """Simpler first: a real harmonic conjugate (1), the midpoint ``harm(a, b; I J)`` (1),
+    a circular a or b (2: a midpoint on an isotropic line), circular points elsewhere (4)."""
+    circ = set(CIRCULAR)
+    if set(line) == circ or not ({a, b} | set(line)) & circ:
+        return 1
+    return 2 if not set(line) & circ and len({a, b} & circ) == 1 else 4
+
+
 def _is_dual(node) -> bool:
     """A point given as a meet of hyperplanes only (``H ∧ Q(u) ∧ Q(v)``)."""
     return isinstance(node, Meet) and all(isinstance(p, (Infinity, Polar)) for p in node.parts)
@@ -248,6 +258,10 @@ class _Search:
         if self.has_h:
             out += [_item(Meet((ln.node, Infinity())), 1) for ln in lines
                     if not set(ln.letters) & set(CIRCULAR)]
+        if self.dimension == 2:  # harmonic conjugates of l ∩ p q with respect to p, q
+            out += [_item(Harmonic(a, b, ln.node), _harmonic_cost(a, b, ln.letters))
+                    for ln in lines for a, b in combinations(self.leaves, 2)
+                    if not {a, b} & set(ln.letters)]
         if self.has_h or (self.circular and self.target["I"] and self.target["J"]):
             real = [x for x in self.leaves if x not in CIRCULAR]
             out += [_item(Midpoint(a, b, self.circular), 1) for a, b in combinations(real, 2)]

@@ -12,6 +12,7 @@ expression = 0                              reading
 ``[a b c ∧ X]``                             the plane a b c contains the point X
 ``H(x)``                                    the point x is at infinity
 ``[mid(a, b) m J]``                         m is the midpoint of a b (``J``: a circular point)
+``[x y harm(p, q; l)]``                     l and x y meet p q harmonically w.r.t. p, q
 ``Q(a b ∧ H, c d ∧ H)``, ``Q*(a b, c d)``   a b is perpendicular to c d
 ``Q(x, y)``                                 x and y are conjugate for the absolute (orthogonal
                                             directions when both are at infinity)
@@ -43,11 +44,13 @@ from bracketalg.geometry.cayley.expressions import (
     Join,
     LineMetric,
     Meet,
+    Harmonic,
     Metric,
     Midpoint,
     Point,
     Polar,
     expand,
+    leaf_letters,
 )
 from bracketalg.geometry.cayley.factor import Factorization
 
@@ -122,6 +125,9 @@ def describe(node) -> str:
         return "the hyperplane at infinity"
     if isinstance(node, Midpoint):
         return f"the midpoint of {node.first} {node.second}"
+    if isinstance(node, Harmonic):
+        return (f"the harmonic conjugate of {node.line} ∩ {node.first} {node.second} with "
+                f"respect to {node.first}, {node.second}")
     direction = _direction_of(node)
     if direction:
         return f"the point at infinity of {' '.join(direction)}"
@@ -153,6 +159,10 @@ def _atom_reading(atom, dimension: int) -> tuple[str, str | None]:
             parts = node.parts
             leaves = [p.name for p in parts if isinstance(p, Point)]
             built = [p for p in parts if not isinstance(p, Point)]
+            if (dimension == 2 and len(built) == 1 and isinstance(built[0], Harmonic)
+                    and _leaf_names(built[0].line) == list(CIRCULAR)):
+                # the harmonic conjugate of the point at infinity of p q is its midpoint
+                built = [Midpoint(built[0].first, built[0].second, True)]
             if (dimension == 2 and len(built) == 1 and isinstance(built[0], Midpoint)
                     and len(leaves) == 2):
                 mid = built[0]
@@ -164,6 +174,21 @@ def _atom_reading(atom, dimension: int) -> tuple[str, str | None]:
                 if not set(leaves) & set(CIRCULAR):
                     return (f"the line {' '.join(leaves)} passes through the midpoint of "
                             f"{mid.first} {mid.second}", None)
+            if (dimension == 2 and len(built) == 1 and isinstance(built[0], Harmonic)
+                    and len(leaves) == 2 and not set(leaves) & set(CIRCULAR)):
+                h = built[0]
+                p, q, other = h.first, h.second, " ".join(leaves)
+                if {p, q} & set(CIRCULAR):  # a point at infinity: the harmonic pair is mid
+                    m = p if q in CIRCULAR else q
+                    return (f"{m} is the midpoint of the points where {h.line} and {other} "
+                            f"meet the isotropic line {p} {q}", None)
+                return (f"{h.line} and {other} meet {p} {q} in points harmonic with respect "
+                        f"to {p}, {q}", None)
+            real = [x for x in leaves if x not in CIRCULAR]
+            if (dimension == 2 and len(built) == 1 and len(leaves) == 2 and len(real) == 1
+                    and not set(leaf_letters(built[0])) & set(CIRCULAR)):
+                return (f"{real[0]} is {describe(built[0])} (the isotropic line "
+                        f"{' '.join(leaves)} holds no other real point)", None)
             if dimension == 2 and len(built) == 1 and len(leaves) == 2:
                 lines = _two_lines(built[0])
                 direction = _direction_of(built[0])
