@@ -198,6 +198,10 @@ def _is_dual(node) -> bool:
     return isinstance(node, Meet) and all(isinstance(p, (Infinity, Polar)) for p in node.parts)
 
 
+def _key(letters: Counter) -> tuple:
+    return tuple(sorted((x, m) for x, m in letters.items() if m > 0))
+
+
 def _add(a: Counter, b: Counter) -> Counter:
     out = Counter(a)
     out.update(b)
@@ -278,11 +282,17 @@ class _Search:
             out += [_item(Meet((pl.node, Infinity())), 1) for pl in planes]
         return [x for x in out if x.fits(self.target)]
 
-    def scalar_atoms(self) -> Iterator[_Item]:
-        pts = self.points()
+    def scalar_atoms(self, exact: bool) -> Iterator[_Item]:
+        """Atoms with exactly the target letters (``exact``), else with a strict part."""
+        for it in self._atoms(exact):
+            if (it.letters == self.target) == exact and it.fits(self.target):
+                yield it
+
+    def _atoms(self, exact: bool) -> Iterator[_Item]:
+        pts = self._points
         n = self.dimension + 1
         # brackets of n points (at most two constructed ones in space)
-        for combo in self._fitting_combinations(pts, n):
+        for combo in self._fitting_combinations(pts, n, exact):
             leaves = [p.node.name for p in combo if isinstance(p.node, Point)]
             if sum(1 for p in combo if p.size) > (3 if n == 3 else 2):
                 continue
@@ -320,10 +330,22 @@ class _Search:
                     if it.fits(self.target):
                         yield it
 
-    def _fitting_combinations(self, items: Sequence[_Item], k: int) -> Iterator[tuple]:
+    def _fitting_combinations(self, items: Sequence[_Item], k: int, exact: bool
+                              ) -> Iterator[tuple]:
+        """k-subsets of items whose letters fit the target (``exact``: add up to it; the
+        last item is then looked up by the letters left)."""
+        by_key: dict[tuple, list[int]] = {}
+        for j, it in enumerate(items):
+            by_key.setdefault(_key(it.letters), []).append(j)
+
         def rec(start: int, chosen: list, used: Counter) -> Iterator[tuple]:
             if len(chosen) == k:
                 yield tuple(chosen)
+                return
+            if exact and len(chosen) == k - 1:
+                for j in by_key.get(_key(self.target - used), []):
+                    if j >= start:
+                        yield (*chosen, items[j])
                 return
             for j in range(start, len(items)):
                 it = items[j]
@@ -348,41 +370,49 @@ class _Search:
         return Factorization(self.relation, expr, expansion, ratio, self.tested)
 
     def run(self) -> Factorization | NoFactorization:
-        atoms: list[_Item] = []
-        for it in self.scalar_atoms():
-            atoms.append(it)
-            if len(atoms) >= self.bound.max_atoms:
+        self._points = self.points()
+        singles: list[_Item] = []
+        for it in self.scalar_atoms(exact=True):
+            singles.append(it)
+            if len(singles) >= self.bound.max_atoms:
                 break
-        self.atoms = len(atoms)
-        full = sorted((a for a in atoms if a.letters == self.target), key=lambda a: a.size)
-        for a in full:
+        self.atoms = len(singles)
+        for a in sorted(singles, key=lambda a: a.size):
             if self.tested >= self.bound.max_tests:
                 return self.give_up(NotFoundReason.BOUND_REACHED)
             found = self.test(a.node)
             if found is not None:
                 return found
         # products of two or three atoms (the relation is reducible)
+        atoms: list[_Item] = []
+        for it in self.scalar_atoms(exact=False):
+            atoms.append(it)
+            if len(atoms) >= self.bound.max_atoms:
+                break
+        self.atoms += len(atoms)
         for _, product in sorted(self._products(atoms), key=lambda t: t[0]):
             if self.tested >= self.bound.max_tests:
                 return self.give_up(NotFoundReason.BOUND_REACHED)
             found = self.test(CayleyProduct(tuple(a.node for a in product)))
             if found is not None:
                 return found
+        if len(singles) >= self.bound.max_atoms or len(atoms) >= self.bound.max_atoms:
+            return self.give_up(NotFoundReason.BOUND_REACHED)
         return self.give_up(NotFoundReason.NO_MATCH)
 
     def _products(self, atoms: Sequence[_Item]) -> list[tuple[int, tuple[_Item, ...]]]:
         """Products of 2 or 3 atoms (index order, repeats allowed) with exactly the target
         letters; the last factor is looked up by its letters."""
-        partial = [a for a in atoms if a.letters != self.target]
+        partial = list(atoms)
         index = {id(a): k for k, a in enumerate(partial)}
         by_key: dict[tuple, list[_Item]] = {}
         for a in partial:
-            by_key.setdefault(tuple(sorted(a.letters.items())), []).append(a)
+            by_key.setdefault(_key(a.letters), []).append(a)
         out = []
         budget = self.bound.max_atoms * 10
         for i, a in enumerate(partial):
             rest = self.target - a.letters
-            for b in by_key.get(tuple(sorted(rest.items())), []):
+            for b in by_key.get(_key(rest), []):
                 if index[id(b)] >= i:
                     out.append((a.size + b.size, (a, b)))
             for b in partial[i:]:
@@ -392,7 +422,7 @@ class _Search:
                 if not b.fits(rest):
                     continue
                 rest2 = rest - b.letters
-                for c in by_key.get(tuple(sorted(rest2.items())), []):
+                for c in by_key.get(_key(rest2), []):
                     if index[id(c)] >= index[id(b)]:
                         out.append((a.size + b.size + c.size, (a, b, c)))
         return out
