@@ -3,6 +3,7 @@ rewriting rules), by independent exact realizations, and by generic points (no t
 
 from __future__ import annotations
 
+import json
 import math
 import random
 from pathlib import Path
@@ -17,13 +18,16 @@ from bracketalg.geometry.config import Configuration, read_configuration
 from bracketalg.geometry.discover import (
     Discovery,
     HypothesisTable,
+    _renamed,
     discover,
     discover_instances,
     enumerate_components,
     instances_needed,
     plan_components,
+    reserved_aliases,
 )
 from bracketalg.geometry.interpret import Facts
+from bracketalg.geometry.prove import Prover
 from bracketalg.parallel import SerialExecutor, make_executor
 
 EXAMPLES = Path(__file__).resolve().parents[2] / "examples"
@@ -252,3 +256,96 @@ def test_relation_dimensions_agree_with_groebner_elimination(median):
         assert len(polys) - rank == comp.relation_dimension, dict(comp.support)
         checked += 1
     assert checked > 20
+
+
+# -- Cayley readings of the relations the table leaves null (issue 23) ----------------------
+
+ISSUE_23 = ("H(p4) Q(p6, p8) Q(p8, p9) - H(p4) Q(p6, p9) Q(p8, p8) - H(p6) Q(p4, p8) Q(p8, p9) "
+            "+ H(p6) Q(p4, p9) Q(p8, p8) + H(p8) Q(p4, p8) Q(p6, p9) - H(p8) Q(p4, p9) Q(p6, p8)")
+
+
+def test_issue23_arcades_relation_gets_a_cayley_reading():
+    config = read_configuration(EXAMPLES / "place_des_arcades.mpl")
+    result = discover(config, 3, group="euclidean", points=["p4", "p6", "p8", "p9"],
+                      verification="none")
+    [rel] = [r for r in result.theorems if str(r.relation) == ISSUE_23]
+    assert rel.interpretation is None
+    assert rel.cayley.expression == "[p4 p6 p8 ∧ (H ∧ Q(p8) ∧ Q(p9))]"
+    assert "orthogonal to O p8 and O p9" in rel.cayley.reading
+    data = rel.to_json()
+    assert data["cayley"] == rel.cayley.expression and data["reading"] == rel.cayley.reading
+    # round trip: the goal of the reading holds on the configuration
+    assert Prover(config, seed=2).check(rel.cayley.goal, trials=2, exact=False).holds
+
+
+def _survey(path: Path, degree: int, group: str, points=None) -> int:
+    """Every relation has a table reading or a Cayley one, or the JSON says why; each
+    Cayley reading's goal holds on the configuration (round trip).  Returns the count of
+    Cayley readings."""
+
+    config = read_configuration(path)
+    result = discover(config, degree, group=group, points=points, verification="none")
+    data = result.to_json()
+    for comp in data["components"]:
+        for rel in comp["relations"]:
+            assert rel["interpretation"] or rel["reading"] or rel["cayley_note"], rel
+            assert "_1" not in rel["relation"]  # no internal alias reaches the user
+    alias = reserved_aliases(o.name for o in config.objects)
+    prover = Prover(_renamed(config, alias) if alias else config, seed=5)
+    readings = [r for r in result.theorems if r.cayley is not None and r.cayley.goal]
+    for r in readings:
+        assert prover.check(r.cayley.goal, trials=2, exact=False).holds, r.cayley
+    return sum(1 for r in readings if r.cayley.expression)
+
+
+def test_survey_small_examples():
+    assert _survey(EXAMPLES / "parallelogram.geo", 2, "euclidean") >= 4
+    assert _survey(EXAMPLES / "circle_diameter.geo", 2, "euclidean") == 2
+    _survey(EXAMPLES / "orthocentre.geo", 2, "euclidean")
+
+
+PLANE_EXAMPLES = sorted(p.name for p in EXAMPLES.glob("*.geo")
+                        if read_configuration(p).dimension == 2)
+
+
+@pytest.mark.slow
+@pytest.mark.parametrize("name", PLANE_EXAMPLES)
+@pytest.mark.parametrize("group", ["projective", "affine", "euclidean"])
+def test_survey_every_plane_example(name, group):
+    _survey(EXAMPLES / name, 2, group)
+
+
+@pytest.mark.slow
+def test_survey_space_examples():
+    _survey(EXAMPLES / "arcades_example1.mpl", 3, "euclidean")
+    _survey(EXAMPLES / "place_des_arcades.mpl", 3, "euclidean", ["p4", "p6", "p8", "p9"])
+    _survey(EXAMPLES / "place_des_arcades.mpl", 3, "affine", ["p6", "p8", "p9", "p10"])
+
+
+# -- reserved letters as point names (issue 16, item 5) -------------------------------------
+
+@pytest.mark.parametrize("name, degree, group", [("orthocentre.geo", 2, "euclidean"),
+                                                  ("euler_line.geo", 1, "euclidean"),
+                                                  ("desargues.geo", 1, "projective")])
+def test_reserved_point_names_are_kept(name, degree, group):
+    config = read_configuration(EXAMPLES / name)
+    reserved = {o.name for o in config.objects} & {"H", "Q", "I", "J"}
+    assert reserved
+    result = discover(config, degree, group=group, verification="probabilistic")
+    assert result.theorems or result.hypotheses
+    assert all(r.verified for r in result.theorems + result.hypotheses)
+    text = json.dumps(result.to_json())
+    assert "_1" not in text
+    assert any(f'\\"{x}\\"' in text for x in reserved)  # quoted in the notation
+
+
+def test_orthocentre_theorem_in_the_users_names():
+    config = read_configuration(EXAMPLES / "orthocentre.geo")
+    result = discover(config, 2, group="euclidean")
+    [rel] = result.theorems
+    assert rel.interpretation == "perpendicular(A B, C H_1)"  # internal
+    shown = result.to_json()["components"]
+    [rel_json] = [r for c in shown for r in c["relations"]]
+    assert rel_json["interpretation"] == "perpendicular(A B, C H)"
+    assert rel_json["relation"] == '|A B I| |C "H" J| + |A B J| |C "H" I|'
+    assert rel.verified and rel.verification == "exact"
