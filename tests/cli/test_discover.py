@@ -77,3 +77,42 @@ def test_verification_modes(capsys):
         modes[mode] = {(r["verified"], r["verification"]) for r in rels}
     assert modes == {"probabilistic": {(True, "probabilistic")}, "exact": {(True, "exact")},
                      "none": {(None, None)}}
+
+
+def test_explain_shows_the_cayley_factorization(capsys):
+    rc = main(["discover", str(EXAMPLES / "place_des_arcades.mpl"), "--degree", "3", "--group",
+               "euclidean", "--points", "p4,p6,p8,p9", "--fast", "--quiet", "--explain"])
+    assert rc == 0
+    text = capsys.readouterr().out
+    assert "    Cayley: [p4 p6 p8 ∧ (H ∧ Q(p8) ∧ Q(p9))] = 0" in text
+    assert "    reads: the plane p4 p6 p8 contains the direction orthogonal to O p8" in text
+    assert "    prove: bracket H(p4) Q(p6, p8) Q(p8, p9)" in text
+    assert "(no reading)" not in text
+
+
+def test_cayley_goals_prove_through_the_cli(capsys):
+    path = str(EXAMPLES / "rectangle.geo")
+    rc = main(["discover", path, "--degree", "2", "--group", "euclidean", "--fast", "--quiet",
+               "--json"])
+    assert rc == 0
+    data = json.loads(capsys.readouterr().out)
+    rels = [r for c in data["components"] for r in c["relations"] if r["interpretation"] is None]
+    assert rels and all("cayley" in r and "reading" in r for r in rels)
+    goals = sorted({r["cayley_goal"] for r in rels if r["cayley"]})
+    assert "midpoint O A C" in goals and "midpoint O B D" in goals
+    named = [g for g in goals if not g.startswith("bracket")]
+    assert main(["prove", path, *named, "--probabilistic"]) == 0
+    # the others say why they have no factorization
+    assert all(r["cayley_note"] for r in rels if r["cayley"] is None)
+
+
+def test_reserved_point_names_in_text_and_json(capsys, tmp_path):
+    out = tmp_path / "o.json"
+    path = str(EXAMPLES / "orthocentre.geo")
+    rc = main(["discover", path, "--degree", "2", "--group", "euclidean", "--quiet",
+               "--output", str(out)])
+    assert rc == 0
+    text = capsys.readouterr().out
+    assert 'perpendicular(A B, C H): |A B I| |C "H" J| + |A B J| |C "H" I| = 0' in text
+    assert "H_1" not in text and "H_1" not in out.read_text()
+    assert main(["prove", path, "perpendicular A B C H"]) == 0
