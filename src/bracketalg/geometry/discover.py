@@ -931,12 +931,18 @@ def discover(config, degree: int, *, group: str = "projective",
     if verification == "auto":
         verification = "exact" if len(plan.order) <= EXACT_OBJECT_LIMIT else "probabilistic"
     verify = None
-    prover = Prover(config, plan=plan, seed=seed, p=p)
+    provers: list[Prover] = []  # built on first use
+
+    def the_prover() -> Prover:
+        if not provers:
+            provers.append(Prover(config, plan=plan, seed=seed, p=p))
+        return provers[0]
 
     def holds(expr: BracketExpression) -> bool:
-        return prover.check(Goal("bracket", (), str(expr)), trials=verify_instances,
-                            exact=False).holds
+        return the_prover().check(Goal("bracket", (), str(expr)), trials=verify_instances,
+                                  exact=False).holds
     if verification != "none":
+        prover = the_prover()
         exact = verification == "exact"
 
         def verify(expr: BracketExpression) -> tuple[bool, str]:

@@ -185,10 +185,10 @@ def _item(node, size: int) -> _Item:
 
 
 def _harmonic_cost(a: str, b: str, line: Counter) -> int:
-    """Simpler first: a real harmonic conjugate (1), the midpoint ``harm(a, b; I J)`` (1),
-    a circular a or b (2: a midpoint on an isotropic line), circular points elsewhere (4)."""
+    """Simpler first: a real harmonic conjugate (1), a circular a or b (2: a midpoint on an
+    isotropic line), circular points elsewhere (4)."""
     circ = set(CIRCULAR)
-    if set(line) == circ or not ({a, b} | set(line)) & circ:
+    if not ({a, b} | set(line)) & circ:
         return 1
     return 2 if not set(line) & circ and len({a, b} & circ) == 1 else 4
 
@@ -265,7 +265,8 @@ class _Search:
         if self.dimension == 2:  # harmonic conjugates of l ∩ p q with respect to p, q
             out += [_item(Harmonic(a, b, ln.node), _harmonic_cost(a, b, ln.letters))
                     for ln in lines for a, b in combinations(self.leaves, 2)
-                    if not {a, b} & set(ln.letters)]
+                    if not {a, b} & set(ln.letters)
+                    and set(ln.letters) != set(CIRCULAR)]  # harm(a, b; I J) = mid(a, b)
         if self.has_h or (self.circular and self.target["I"] and self.target["J"]):
             real = [x for x in self.leaves if x not in CIRCULAR]
             out += [_item(Midpoint(a, b, self.circular), 1) for a, b in combinations(real, 2)]
