@@ -133,14 +133,13 @@ class Oracle:
         else:
             if {ka, kb} == {"line3", "plane"}:
                 (p, q), pi = (va, vb) if ka == "line3" else (vb, va)
-                return ("pt", [_dot(pi, p) * y - _dot(pi, q) * x for x, y in zip(p, q, strict=True)])
+                return ("pt", [_dot(pi, p) * y - _dot(pi, q) * x
+                               for x, y in zip(p, q, strict=True)])
             if {ka, kb} == {"pt", "plane"}:
                 p, pi = (va, vb) if ka == "pt" else (vb, va)
                 return ("scalar", _dot(p, pi))
             if ka == kb == "line3":
                 return ("scalar", _det(list(va) + list(vb)))
-            if {ka, kb} == {"plane", "pt"}:
-                pass
         raise AssertionError(f"no oracle meet for {ka}, {kb}")
 
     def value(self, expr):

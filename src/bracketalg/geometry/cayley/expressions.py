@@ -287,7 +287,6 @@ class _Expander:
         self.n, self.circular = n, circular
 
     def node(self, node) -> dict:
-        n = self.n
         if isinstance(node, Point):
             return {("J", (node.name,)): {_ONE: 1}}
         if isinstance(node, Infinity):

@@ -54,11 +54,11 @@ from bracketalg.geometry.brackets import (
 from bracketalg.geometry.cayley.expressions import (
     Bracketed,
     CayleyProduct,
+    Harmonic,
     Infinity,
     Join,
     LineMetric,
     Meet,
-    Harmonic,
     Metric,
     Midpoint,
     Point,

@@ -40,11 +40,11 @@ from bracketalg.geometry.brackets import CIRCULAR, BracketExpression
 from bracketalg.geometry.cayley.expressions import (
     Bracketed,
     CayleyProduct,
+    Harmonic,
     Infinity,
     Join,
     LineMetric,
     Meet,
-    Harmonic,
     Metric,
     Midpoint,
     Point,
