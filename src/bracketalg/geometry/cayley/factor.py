@@ -68,6 +68,7 @@ from bracketalg.geometry.cayley.expressions import (
     expand,
     leaf_letters,
 )
+from bracketalg.geometry.interpret import proportional_on_random_points
 
 __all__ = ["SearchBound", "Factorization", "NoFactorization", "NotFoundReason", "cayley_factor"]
 
@@ -154,18 +155,11 @@ class _Sampler:
         names = sorted(relation.points)
         self.points = [{n: tuple(rng.randrange(1, self.p) for _ in range(dimension + 1))
                         for n in names} for _ in range(bound.samples)]
-        self.base = self.values(relation)
+        self.proportional = proportional_on_random_points(relation, dimension, bound.seed,
+                                                          bound.samples)
 
     def values(self, expr: BracketExpression) -> list[int]:
         return [expr.evaluate(pt, self.dimension, self.i_unit) % self.p for pt in self.points]
-
-    def proportional(self, expr: BracketExpression) -> bool:
-        vals = self.values(expr)
-        ref = next((k for k, b in enumerate(self.base) if b), None)
-        if ref is None or not vals[ref]:
-            return False
-        return all((a * vals[ref] - self.base[ref] * c) % self.p == 0
-                   for a, c in zip(self.base, vals, strict=True))
 
 
 # -- the search -----------------------------------------------------------------------------
