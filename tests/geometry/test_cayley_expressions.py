@@ -66,6 +66,7 @@ SPACE = [
                     Point("K")))),
     Metric(_meet(line("A", "B"), Infinity()), _meet(line("C", "D"), Infinity())),
     Bracketed(_meet(_pts("p4", "p6", "p8"), _meet(Infinity(), Polar("p8"), Polar("p9")))),
+    Bracketed(_meet(_pts("p10", "p11", "p12"), _meet(Polar("p9"), Polar("p11"), Polar("p12")))),
     Bracketed(_meet(line("A", "B"), line("C", "D"))),
     Bracketed(_meet(_meet(line("A", "B"), _pts("C", "D", "E")), Infinity())),
 ]

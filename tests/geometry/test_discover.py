@@ -322,6 +322,17 @@ def test_survey_space_examples():
     _survey(EXAMPLES / "place_des_arcades.mpl", 3, "affine", ["p6", "p8", "p9", "p10"])
 
 
+def test_a_degenerate_plane_reads_as_the_collinearity():
+    # p10 p11 p12 lie on the line l15 of the arcades: every relation [p10 p11 p12 ∧ X] = 0
+    config = read_configuration(EXAMPLES / "place_des_arcades.mpl")
+    result = discover(config, 3, group="euclidean", points=["p9", "p10", "p11", "p12"],
+                      verification="none")
+    unread = [r for r in result.theorems if r.interpretation is None]
+    assert len(unread) >= 6
+    assert {r.cayley.goal for r in unread} == {"collinear p10 p11 p12"}
+    assert any("Q(p10) ∧ Q(p11) ∧ Q(p12)" in r.cayley.expression for r in unread)
+
+
 # -- reserved letters as point names (issue 16, item 5) -------------------------------------
 
 @pytest.mark.parametrize("name, degree, group", [("orthocentre.geo", 2, "euclidean"),

@@ -356,6 +356,7 @@ def _renamed(config, alias: Mapping[str, str]):
 
 def read_unmatched(discovery: Discovery, dimension: int,
                    holds: Callable[[BracketExpression], bool] | None = None,
+                   goal_holds: Callable[[str], bool] | None = None,
                    forms: int = 3) -> Discovery:
     """Cayley-factor every relation the table left without a reading.
 
@@ -371,7 +372,7 @@ def read_unmatched(discovery: Discovery, dimension: int,
         for form in [rel.relation, *(e.relation for e in rel.equivalent)][:forms]:
             fact = cayley_factor(form, dimension)
             if isinstance(fact, Factorization):
-                rd = read_factorization(fact, dimension, holds)
+                rd = read_factorization(fact, dimension, holds, goal_holds)
                 return replace(rel, cayley=Cayley(str(fact.expression), rd.words, rd.goal,
                                                   str(form)))
             last = last or fact
@@ -938,9 +939,9 @@ def discover(config, degree: int, *, group: str = "projective",
             provers.append(Prover(config, plan=plan, seed=seed, p=p))
         return provers[0]
 
-    def holds(expr: BracketExpression) -> bool:
-        return the_prover().check(Goal("bracket", (), str(expr)), trials=verify_instances,
-                                  exact=False).holds
+    def holds(expr: BracketExpression | str) -> bool:
+        goal = expr if isinstance(expr, str) else Goal("bracket", (), str(expr))
+        return the_prover().check(goal, trials=verify_instances, exact=False).holds
     if verification != "none":
         prover = the_prover()
         exact = verification == "exact"
@@ -956,5 +957,5 @@ def discover(config, degree: int, *, group: str = "projective",
         generic=tuple(generic_points(names, config.dimension, need, p, seed)),
         facts=facts_of(config), is_hypothesis=HypothesisTable.from_configuration(config))
     found = run_components(layers, ctx, executor, on_result, seed, group, verify=verify)
-    return replace(read_unmatched(found, config.dimension, holds),
+    return replace(read_unmatched(found, config.dimension, holds, holds),
                    names=tuple((a, u) for u, a in alias.items()))

@@ -250,9 +250,13 @@ class _Search:
                 for pl in self.planes():
                     if not set(ln.letters) & set(pl.letters):
                         out.append(_item(Meet((ln.node, pl.node)), 1))
+            real = [x for x in self.leaves if x not in CIRCULAR]
             if self.has_h and self.target["Q"] >= 2:
-                for u, v in combinations([x for x in self.leaves if x not in CIRCULAR], 2):
+                for u, v in combinations(real, 2):
                     out.append(_item(Meet((Infinity(), Polar(u), Polar(v))), 2))
+            if self.target["Q"] >= 3:  # the origin, weighted by det(O u, O v, O w)
+                for u, v, w in combinations(real, 3):
+                    out.append(_item(Meet((Polar(u), Polar(v), Polar(w))), 3))
         if self.has_h:
             out += [_item(Meet((ln.node, Infinity())), 1) for ln in lines
                     if not set(ln.letters) & set(CIRCULAR)]

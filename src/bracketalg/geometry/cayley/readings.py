@@ -136,6 +136,9 @@ def describe(node) -> str:
         if len(polars) == 2 and any(isinstance(p, Infinity) for p in node.parts):
             return (f"the direction orthogonal to O {polars[0]} and O {polars[1]} "
                     "(O: the origin of the coordinates)")
+        if len(polars) == 3:
+            return (f"the origin O of the coordinates (weighted by the volume of O {polars[0]}, "
+                    f"O {polars[1]}, O {polars[2]})")
     if isinstance(node, Meet):
         return "the intersection of " + " and ".join(describe(p) for p in node.parts)
     return str(node)
@@ -230,9 +233,30 @@ def _atom_reading(atom, dimension: int) -> tuple[str, str | None]:
     return f"{atom} vanishes", None
 
 
+def _degenerate_plane(atom, dimension: int, goal_holds: Callable[[str], bool] | None
+                      ) -> list[str] | None:
+    """The points of a plane (a join of three leaves, in space) of the atom that are
+    collinear on the configuration: the join vanishes, so does the atom."""
+    if dimension != 3 or goal_holds is None:
+        return None
+    nodes = [atom]
+    while nodes:
+        node = nodes.pop()
+        names = _leaf_names(node)
+        if names is not None and len(names) == 3 and goal_holds(f"collinear {' '.join(names)}"):
+            return names
+        for attr in ("parts", "node", "first", "second"):
+            sub = getattr(node, attr, None)
+            if isinstance(sub, tuple):
+                nodes.extend(sub)
+            elif sub is not None and not isinstance(sub, str):
+                nodes.append(sub)
+    return None
+
+
 def read_factorization(fact: Factorization, dimension: int,
-                       holds: Callable[[BracketExpression], bool] | None = None
-                       ) -> CayleyReading:
+                       holds: Callable[[BracketExpression], bool] | None = None,
+                       goal_holds: Callable[[str], bool] | None = None) -> CayleyReading:
     """Words and a goal for a Cayley factorization.
 
     Parameters
@@ -244,6 +268,10 @@ def read_factorization(fact: Factorization, dimension: int,
     holds : callable, optional
         ``holds(bracket_expression) -> bool`` on the configuration; for a product it picks
         the factor that vanishes (without it, the reading lists the alternatives).
+    goal_holds : callable, optional
+        ``goal_holds(goal) -> bool`` for a goal in ``.geo`` syntax; in space it finds a plane
+        ``a b c`` of the expression whose points are collinear (the reading is then that
+        collinearity: every expression on that plane vanishes).
 
     Returns
     -------
@@ -263,6 +291,12 @@ def read_factorization(fact: Factorization, dimension: int,
     if len(atoms) > 1 and holds is not None:
         vanishing = [a for a in atoms if holds(expand(a, dimension))]
         chosen = vanishing[:1] or atoms
+    for atom in chosen:
+        flat = _degenerate_plane(atom, dimension, goal_holds)
+        if flat is not None:
+            words = (f"{', '.join(flat)} are collinear (the plane {' '.join(flat)} degenerates, "
+                     f"so {atom} vanishes)")
+            return CayleyReading(words, f"collinear {' '.join(flat)}", str(atom))
     readings = [(a, *_atom_reading(a, dimension)) for a in chosen]
     invariant = not any(_origin_dependent(a) for a, _, _ in readings)
     if len(readings) == 1:
