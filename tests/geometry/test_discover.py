@@ -315,7 +315,6 @@ def test_survey_every_plane_example(name, group):
     _survey(EXAMPLES / name, 2, group)
 
 
-@pytest.mark.slow
 def test_survey_space_examples():
     _survey(EXAMPLES / "arcades_example1.mpl", 3, "euclidean")
     _survey(EXAMPLES / "place_des_arcades.mpl", 3, "euclidean", ["p4", "p6", "p8", "p9"])

@@ -23,7 +23,8 @@ are separated:
 * the new relations: the kernel modulo the two others.  Each is reported as a sparse integer
   form (single monomials, binomials from proportional columns, table properties, LLL-reduced
   kernel vectors; sparsest first), with the other sparse forms congruent to it (modulo the
-  two subspaces above) as ``equivalent``.
+  two subspaces above) as ``equivalent``.  A relation no table property reads is
+  Cayley-factored (:mod:`bracketalg.geometry.cayley`, :func:`read_unmatched`).
 
 Certificates: a reported relation is non-zero at a generic integer point (so it is not an
 identity: deterministic) and independent, mod p, of the multiples of lower relations (which

@@ -30,6 +30,9 @@ With the hypothesis ``midpoint(N; P, Q)`` and N on XM, ``bisects(XM, PQ)`` reads
 With the hypothesis ``midpoint(M; P, Q)`` (:class:`Facts`), a harmonic division
 ``harmonic(P Q, XY, ZW)`` with M on XY puts ZW∩PQ at infinity: it reads ``parallel(ZW, PQ)``
 (the paper's proof in Example 4).
+
+Relations the table leaves unread are Cayley-factored by :mod:`bracketalg.geometry.cayley`
+(called from :func:`bracketalg.geometry.discover.read_unmatched`).
 """
 
 from __future__ import annotations
