@@ -1,7 +1,7 @@
 """Benchmark of the Cayley readings of discovered relations (issue 23).
 
 For each case: the discovery (``--verify none``), then, on the relations the table leaves
-without a reading, the time of :func:`bracketalg.geometry.cayley.cayley_factor` (per
+without a reading (theorems and hypotheses), the time of :func:`bracketalg.geometry.cayley.cayley_factor` (per
 relation: mean and max; forms tried as ``discover`` does) and how many were factored, got a
 ratio reading only, or none.  Then the classical forms of the tests, one factorization each.
 
@@ -42,14 +42,15 @@ CLASSICAL = [
 
 
 def main() -> None:
-    print("case | degree | group | relations | unread by the table | factored | ratio only | "
+    print("case | degree | group | theorems | unread by the table | factored | ratio only | "
           "none | discover s | cayley s per relation (mean / max)")
     for name, degree, group, points in CASES:
         config = read_configuration(EXAMPLES / name)
         t0 = time.perf_counter()
         result = discover(config, degree, group=group, points=points, verification="none")
         total = time.perf_counter() - t0
-        unread = [r for r in result.theorems if r.interpretation is None]
+        unread = [r for r in result.theorems + result.hypotheses if r.interpretation is None]
+        restated = sum(1 for r in unread if r.hypothesis)
         times = []
         for r in unread:
             t1 = time.perf_counter()
@@ -63,7 +64,7 @@ def main() -> None:
         none = len(unread) - factored - ratio
         mean = sum(times) / len(times) if times else 0.0
         print(f"{name} | {degree} | {group} | {len(result.theorems)} | {len(unread)} | "
-              f"{factored} | {ratio} | {none} | {total:.2f} | "
+              f"{factored} ({restated} restate a constraint) | {ratio} | {none} | {total:.2f} | "
               f"{mean:.3f} / {max(times, default=0.0):.3f}")
     print()
     print("classical form | factorization | seconds")

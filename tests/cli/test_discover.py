@@ -96,10 +96,13 @@ def test_cayley_goals_prove_through_the_cli(capsys):
                "--json"])
     assert rc == 0
     data = json.loads(capsys.readouterr().out)
-    rels = [r for c in data["components"] for r in c["relations"] if r["interpretation"] is None]
+    rels = [r for r in [r for c in data["components"] for r in c["relations"]]
+            + data["hypotheses"] if r["interpretation"] is None]
     assert rels and all("cayley" in r and "reading" in r for r in rels)
     goals = sorted({r["cayley_goal"] for r in rels if r["cayley"]})
-    assert "midpoint O A C" in goals and "midpoint O B D" in goals
+    # restatements of the constraints are listed under the hypotheses
+    hyp_goals = {r["cayley_goal"] for r in data["hypotheses"] if r.get("cayley")}
+    assert {"midpoint O A C", "midpoint O B D"} <= hyp_goals
     named = [g for g in goals if not g.startswith("bracket")]
     assert main(["prove", path, *named, "--probabilistic"]) == 0
     # the others say why they have no factorization

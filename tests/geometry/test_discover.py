@@ -286,13 +286,13 @@ def _survey(path: Path, degree: int, group: str, points=None) -> int:
     config = read_configuration(path)
     result = discover(config, degree, group=group, points=points, verification="none")
     data = result.to_json()
-    for comp in data["components"]:
-        for rel in comp["relations"]:
-            assert rel["interpretation"] or rel["reading"] or rel["cayley_note"], rel
-            assert "_1" not in rel["relation"]  # no internal alias reaches the user
+    for rel in [r for c in data["components"] for r in c["relations"]] + data["hypotheses"]:
+        assert rel["interpretation"] or rel["reading"] or rel["cayley_note"], rel
+        assert "_1" not in rel["relation"]  # no internal alias reaches the user
     alias = reserved_aliases(o.name for o in config.objects)
     prover = Prover(_renamed(config, alias) if alias else config, seed=5)
-    readings = [r for r in result.theorems if r.cayley is not None and r.cayley.goal]
+    readings = [r for r in result.theorems + result.hypotheses
+                if r.cayley is not None and r.cayley.goal]
     for r in readings:
         assert prover.check(r.cayley.goal, trials=2, exact=False).holds, r.cayley
     return sum(1 for r in readings if r.cayley.expression)
@@ -326,8 +326,9 @@ def test_a_degenerate_plane_reads_as_the_collinearity():
     config = read_configuration(EXAMPLES / "place_des_arcades.mpl")
     result = discover(config, 3, group="euclidean", points=["p9", "p10", "p11", "p12"],
                       verification="none")
-    unread = [r for r in result.theorems if r.interpretation is None]
-    assert len(unread) >= 6
+    # p10 p11 p12 on l15 is a hypothesis: the relations are listed under the hypotheses
+    unread = [r for r in result.hypotheses if r.interpretation is None]
+    assert len(unread) >= 6 and not [r for r in result.theorems if r.interpretation is None]
     assert {r.cayley.goal for r in unread} == {"collinear p10 p11 p12"}
     assert any("Q(p10) ∧ Q(p11) ∧ Q(p12)" in r.cayley.expression for r in unread)
 

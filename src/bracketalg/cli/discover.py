@@ -111,8 +111,7 @@ def run(args) -> int:
     if hyps:
         print(f"implied by the hypotheses ({len(hyps)}):")
         for r in hyps:
-            print(f"    {show(r.interpretation or '(no reading)', False)}: "
-                  f"{show(str(r.relation))} = 0")
+            print(f"    {show(_reading(r), False)}: {show(str(r.relation))} = 0")
     return 0
 
 

@@ -355,16 +355,33 @@ def _renamed(config, alias: Mapping[str, str]):
                               for c in config.constraints), (), config.source)
 
 
+def _goal_property(goal: str) -> Property | None:
+    """The table property of a named goal (``midpoint M A B``, ``parallel A B C D``, ...)."""
+    kind, *args = goal.split()
+    groups = {"collinear": (len(args),), "coplanar": (len(args),), "midpoint": (1, 2),
+              "parallel": (2, 2), "perpendicular": (2, 2)}.get(kind)
+    if groups is None or sum(groups) != len(args):
+        return None
+    out, k = [], 0
+    for size in groups:
+        out.append(tuple(args[k:k + size]))
+        k += size
+    return Property(kind, tuple(out), BracketExpression())
+
+
 def read_unmatched(discovery: Discovery, dimension: int,
                    holds: Callable[[BracketExpression], bool] | None = None,
                    goal_holds: Callable[[str], bool] | None = None,
+                   is_hypothesis: Callable[[Property], bool] | None = None,
                    forms: int = 3) -> Discovery:
     """Cayley-factor every relation the table left without a reading.
 
     The relation is tried first, then up to ``forms - 1`` of its equivalent forms (they
     differ by ring identities and multiples of lower relations); the first factorization
     found is read (:func:`bracketalg.geometry.cayley.read_factorization`, ``holds`` picking
-    the vanishing factor of a product).  Otherwise ``Cayley.note`` says why.
+    the vanishing factor of a product, ``goal_holds`` finding degenerate planes).  A reading
+    that restates a constraint (``is_hypothesis``) moves the relation to the hypotheses, as
+    the table's readings do.  Otherwise ``Cayley.note`` says why.
     """
     def explain(rel: Relation) -> Relation:
         if rel.interpretation is not None or rel.hypothesis:
@@ -374,8 +391,10 @@ def read_unmatched(discovery: Discovery, dimension: int,
             fact = cayley_factor(form, dimension)
             if isinstance(fact, Factorization):
                 rd = read_factorization(fact, dimension, holds, goal_holds)
-                return replace(rel, cayley=Cayley(str(fact.expression), rd.words, rd.goal,
-                                                  str(form)))
+                prop = _goal_property(rd.goal)
+                hyp = is_hypothesis is not None and prop is not None and is_hypothesis(prop)
+                return replace(rel, hypothesis=hyp, cayley=Cayley(
+                    str(fact.expression), rd.words, rd.goal, str(form)))
             last = last or fact
         words = None
         if len(rel.relation.terms) == 2:  # a binomial keeps its ratio reading
@@ -889,7 +908,7 @@ def discover_instances(instances: Sequence[Mapping[str, Sequence]], dimension: i
         exact=tuple({x: tuple(inst[x]) for x in names} for inst in exact),
         facts=facts or Facts(), is_hypothesis=is_hypothesis)
     return read_unmatched(run_components(layers, ctx, executor, on_result, seed, group),
-                          dimension)
+                          dimension, is_hypothesis=is_hypothesis)
 
 
 def discover(config, degree: int, *, group: str = "projective",
@@ -958,5 +977,5 @@ def discover(config, degree: int, *, group: str = "projective",
         generic=tuple(generic_points(names, config.dimension, need, p, seed)),
         facts=facts_of(config), is_hypothesis=HypothesisTable.from_configuration(config))
     found = run_components(layers, ctx, executor, on_result, seed, group, verify=verify)
-    return replace(read_unmatched(found, config.dimension, holds, holds),
+    return replace(read_unmatched(found, config.dimension, holds, holds, ctx.is_hypothesis),
                    names=tuple((a, u) for u, a in alias.items()))
