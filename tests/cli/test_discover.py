@@ -119,3 +119,13 @@ def test_reserved_point_names_in_text_and_json(capsys, tmp_path):
     assert 'perpendicular(A B, C H): |A B I| |C "H" J| + |A B J| |C "H" I| = 0' in text
     assert "H_1" not in text and "H_1" not in out.read_text()
     assert main(["prove", path, "perpendicular A B C H"]) == 0
+
+
+def test_explain_factors_the_table_readings_too(capsys):
+    rc = main(["discover", str(EXAMPLES / "triangle_medians.geo"), "--degree", "2", "--fast",
+               "--quiet", "--explain"])
+    assert rc == 0
+    lines = capsys.readouterr().out.splitlines()
+    k = lines.index("concurrent(A A1, B B1, C C1): |A B A1| |C B1 C1| - |A A1 B1| |B C C1| = 0")
+    assert lines[k + 1] == "    Cayley: [A A1 (B B1 ∧ C C1)] = 0"
+    assert lines[k + 3] == "    prove: concurrent B B1 C C1 A A1"

@@ -11,6 +11,7 @@ from bracketalg.geometry.config import read_configuration
 from bracketalg.geometry.discover import (
     GROUPS,
     VERIFICATIONS,
+    CayleyScope,
     ComponentResult,
     Discovery,
     Relation,
@@ -86,7 +87,8 @@ def run(args) -> int:
         result = discover(config, args.degree, group=args.group, points=points,
                           executor=executor, seed=args.seed,
                           verification="none" if args.fast else args.verify,
-                          on_result=stream, max_monomials=args.max_monomials)
+                          on_result=stream, max_monomials=args.max_monomials,
+                          cayley=CayleyScope.ALL if args.explain else CayleyScope.UNREAD)
     if args.output:
         stream.write(complete=True, final=result)
     if args.json:

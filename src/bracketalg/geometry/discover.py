@@ -47,6 +47,7 @@ from collections import Counter
 from collections.abc import Callable, Iterable, Mapping, Sequence
 from concurrent.futures import Executor
 from dataclasses import dataclass, field, replace
+from enum import Enum
 from fractions import Fraction
 from itertools import combinations, combinations_with_replacement
 from typing import Any
@@ -369,11 +370,18 @@ def _goal_property(goal: str) -> Property | None:
     return Property(kind, tuple(out), BracketExpression())
 
 
+class CayleyScope(Enum):
+    """Which relations :func:`read_unmatched` factors."""
+
+    UNREAD = "unread"  # those the table leaves without a reading
+    ALL = "all"  # every theorem (``discover --explain``)
+
+
 def read_unmatched(discovery: Discovery, dimension: int,
                    holds: Callable[[BracketExpression], bool] | None = None,
                    goal_holds: Callable[[str], bool] | None = None,
                    is_hypothesis: Callable[[Property], bool] | None = None,
-                   forms: int = 3) -> Discovery:
+                   forms: int = 3, scope: CayleyScope = CayleyScope.UNREAD) -> Discovery:
     """Cayley-factor every relation the table left without a reading.
 
     The relation is tried first, then up to ``forms - 1`` of its equivalent forms (they
@@ -384,7 +392,7 @@ def read_unmatched(discovery: Discovery, dimension: int,
     the table's readings do.  Otherwise ``Cayley.note`` says why.
     """
     def explain(rel: Relation) -> Relation:
-        if rel.interpretation is not None or rel.hypothesis:
+        if rel.hypothesis or (rel.interpretation is not None and scope is CayleyScope.UNREAD):
             return rel
         last = None
         for form in [rel.relation, *(e.relation for e in rel.equivalent)][:forms]:
@@ -392,11 +400,14 @@ def read_unmatched(discovery: Discovery, dimension: int,
             if isinstance(fact, Factorization):
                 rd = read_factorization(fact, dimension, holds, goal_holds)
                 prop = _goal_property(rd.goal)
-                hyp = is_hypothesis is not None and prop is not None and is_hypothesis(prop)
+                hyp = (rel.interpretation is None and is_hypothesis is not None
+                       and prop is not None and is_hypothesis(prop))
                 return replace(rel, hypothesis=hyp, cayley=Cayley(
                     str(fact.expression), rd.words, rd.goal, str(form)))
             last = last or fact
         words = None
+        if rel.interpretation is not None:  # the table's reading stands
+            return replace(rel, cayley=Cayley(None, note=str(last)))
         if len(rel.relation.terms) == 2:  # a binomial keeps its ratio reading
             (c1, m1), (c2, m2) = rel.relation.terms
             q = Fraction(-c2, c1)
@@ -915,8 +926,11 @@ def discover(config, degree: int, *, group: str = "projective",
              points: Sequence[str] | None = None, executor: Executor | None = None,
              seed: int = 0, verification: str = "auto", verify_instances: int = 2,
              on_result: Callable[[ComponentResult, int, int], None] | None = None,
-             max_monomials: int = 500_000) -> Discovery:
+             max_monomials: int = 500_000, cayley: CayleyScope = CayleyScope.UNREAD
+             ) -> Discovery:
     """Discover the relations of degree <= ``degree`` of a configuration.
+
+    ``cayley`` says which relations get a Cayley factorization (:func:`read_unmatched`).
 
     Instances come from :func:`bracketalg.geometry.realize.sample_instances` (GF(p)).  Every
     relation is then checked by :class:`bracketalg.geometry.prove.Prover` according to
@@ -977,5 +991,6 @@ def discover(config, degree: int, *, group: str = "projective",
         generic=tuple(generic_points(names, config.dimension, need, p, seed)),
         facts=facts_of(config), is_hypothesis=HypothesisTable.from_configuration(config))
     found = run_components(layers, ctx, executor, on_result, seed, group, verify=verify)
-    return replace(read_unmatched(found, config.dimension, holds, holds, ctx.is_hypothesis),
+    return replace(read_unmatched(found, config.dimension, holds, holds, ctx.is_hypothesis,
+                                  scope=cayley),
                    names=tuple((a, u) for u, a in alias.items()))
