@@ -78,3 +78,15 @@ def test_round_trip_on_the_configurations():
     assert _round_trip(rect, "|A O J| |C I J| + |A I J| |C O J|", 2) == "midpoint O A C"
     para = read_configuration(EXAMPLES / "parallelogram.geo")
     _round_trip(para, "|A B M| |C D I| + |A B I| |C D M|", 2)  # a bracket goal
+
+
+def test_desargues_product_reads_as_perspective_from_a_point():
+    # [a b c][a1 b1 c1] are common to both terms (the triangles); the rest is the concurrence
+    text = "|a b c| |a1 b1 c1| |a b b1| |a1 c c1| - |a b c| |a1 b1 c1| |a1 b b1| |a c c1|"
+    fact = cayley_factor(parse(text), 2)
+    assert isinstance(fact, Factorization) and len(fact.expression.factors) == 3
+    r = read_factorization(fact, 2, holds=lambda e: len(e.terms) == 2)
+    kind, *args = r.goal.split()
+    assert kind == "concurrent"
+    assert {frozenset(args[k:k + 2]) for k in (0, 2, 4)} == {
+        frozenset(("a", "a1")), frozenset(("b", "b1")), frozenset(("c", "c1"))}

@@ -13,12 +13,14 @@ factorization", J. Symbolic Comput. 11, 1991) and of Sturmfels–Whiteley (1991)
    random points mod p; a false "vanishes" has probability ≤ deg/p per sample).  White's
    theorem is the converse for multilinear R: the classes of this relation are the atomic
    extensors.  Here the test prunes every join of leaves.
-2. **Bounded synthesis.**  From the admissible lines (planes) the search builds the
+2. **Content.**  The factors common to every term are taken out and the rest is factored
+   (Li 2008's first step in the non-multilinear case).
+3. **Bounded synthesis.**  From the admissible lines (planes) the search builds the
    constructed points of depth one -- meets of two lines (plane), of a line and a plane,
    of a line with ``H``, the point ``H ∧ Q(u) ∧ Q(v)`` (space) -- and the scalar atoms on
    them: brackets of three (four) points, ``H(x)``, ``Q(x, y)``, ``Q*(l, m)``; then
    products of two atoms.  Only expressions with exactly the letters of R are expanded.
-3. **Proof.**  A candidate is kept when it is proportional to R at random points mod p,
+4. **Proof.**  A candidate is kept when it is proportional to R at random points mod p,
    then confirmed exactly: :func:`~bracketalg.geometry.cayley.expressions.exact_ratio`
    compares both as polynomials in generic homogeneous coordinates (flint).  A returned
    :class:`Factorization` is therefore certain; a :class:`NoFactorization` only says that no
@@ -463,4 +465,41 @@ def cayley_factor(relation: BracketExpression, dimension: int,
     bound = bound or SearchBound()
     if not relation.terms or not relation.is_homogeneous:
         return NoFactorization(relation, NotFoundReason.NOT_HOMOGENEOUS, 0, 0)
+    content, rest = _content(relation.canonical())
+    if content and rest.terms and any(m.factors for _, m in rest.terms):
+        # Li's first step: take out the factors common to every term, factor the rest
+        inner = cayley_factor(rest, dimension, bound)
+        if isinstance(inner, NoFactorization):
+            return inner
+        factors = [_atom_of(f) for f in content]
+        inner_atoms = (inner.expression.factors if isinstance(inner.expression, CayleyProduct)
+                       else (inner.expression,))
+        expr = CayleyProduct(tuple(factors) + tuple(inner_atoms))
+        expansion = expand(expr, dimension)
+        ratio = exact_ratio(expansion, relation, dimension)
+        if ratio is not None:
+            return Factorization(relation, expr, expansion, ratio, inner.tested)
     return _Search(relation, dimension, bound).run()
+
+
+def _content(relation: BracketExpression) -> tuple[list, BracketExpression]:
+    """The factors common to every term (as multisets) and the quotient."""
+    common = Counter(relation.terms[0][1].factors)
+    for _, m in relation.terms[1:]:
+        common &= Counter(m.factors)
+    if not common:
+        return [], relation
+    terms = []
+    for c, m in relation.terms:
+        left = Counter(m.factors) - common
+        terms.append((c, Monomial(tuple(left.elements()))))
+    return list(common.elements()), BracketExpression(tuple(terms))
+
+
+def _atom_of(factor) -> object:
+    """A bracket-monomial factor as a Cayley atom."""
+    if isinstance(factor, Bracket):
+        return Bracketed(Join(tuple(Point(x) for x in factor.letters)))
+    if isinstance(factor, HForm):
+        return Bracketed(Meet((Point(factor.point), Infinity())))
+    return Metric(Point(factor.first), Point(factor.second))
