@@ -25,6 +25,7 @@ from bracketalg.geometry.discover import (
     instances_needed,
     plan_components,
     reserved_aliases,
+    show_names,
 )
 from bracketalg.geometry.interpret import Facts
 from bracketalg.geometry.prove import Prover
@@ -360,3 +361,12 @@ def test_orthocentre_theorem_in_the_users_names():
     assert rel_json["interpretation"] == "perpendicular(A B, C H)"
     assert rel_json["relation"] == '|A B I| |C "H" J| + |A B J| |C "H" I|'
     assert rel.verified and rel.verification == "exact"
+
+
+def test_aliases_avoid_the_users_names():
+    alias = reserved_aliases(["A", "H", "H_1", "Q", "l"])
+    assert alias == {"H": "H_2", "Q": "Q_1"}
+    back = {a: u for u, a in alias.items()}
+    assert show_names("|A H_2 Q_1| H(H_2) + H_1", back) == '|A "H" "Q"| H("H") + H_1'
+    assert show_names("perpendicular A H_2 B Q_1", back, notation=False) == \
+        "perpendicular A H B Q"

@@ -231,8 +231,7 @@ class _Search:
     # building blocks
     def lines(self) -> list[_Item]:
         return [_item(Join((Point(a), Point(b))), 0) for a, b in combinations(self.leaves, 2)
-                if self.pair_ok(a, b) and (self.dimension == 3 or not {a, b} == set(CIRCULAR)
-                                           or self.circular)]
+                if self.pair_ok(a, b)]
 
     def planes(self) -> list[_Item]:
         return [_item(Join(tuple(Point(x) for x in t)), 0)
