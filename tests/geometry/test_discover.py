@@ -13,7 +13,7 @@ import pytest
 
 from bracketalg.algebra.linalg import PRIME_1_MOD_4
 from bracketalg.algebra.tableaux import count_standard_tableaux
-from bracketalg.geometry.brackets import BracketExpression
+from bracketalg.geometry.brackets import BracketExpression, reserved_aliases, show_names
 from bracketalg.geometry.config import Configuration, read_configuration
 from bracketalg.geometry.discover import (
     Discovery,
@@ -24,8 +24,6 @@ from bracketalg.geometry.discover import (
     enumerate_components,
     instances_needed,
     plan_components,
-    reserved_aliases,
-    show_names,
 )
 from bracketalg.geometry.interpret import Facts
 from bracketalg.geometry.prove import Prover

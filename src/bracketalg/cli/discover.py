@@ -7,16 +7,16 @@ import sys
 import time
 
 from bracketalg.fileio import atomic_write_json
+from bracketalg.geometry.brackets import reserved_aliases
+from bracketalg.geometry.cayley.discovered import CayleyScope
 from bracketalg.geometry.config import read_configuration
 from bracketalg.geometry.discover import (
     GROUPS,
     VERIFICATIONS,
-    CayleyScope,
     ComponentResult,
     Discovery,
     Relation,
     discover,
-    reserved_aliases,
 )
 from bracketalg.parallel import make_executor
 

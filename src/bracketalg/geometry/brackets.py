@@ -9,7 +9,10 @@ plane and ``(x, y, z, 1)`` in space:
 * ``H(P)``: the line (plane) at infinity as a linear form -- the last coordinate of ``P``.
 * ``Q(P, R)``: the metric on directions -- the sum of products of the non-last coordinates.
 
-The names ``H``, ``Q``, ``I`` and ``J`` are reserved: they are never point names.
+The names ``H``, ``Q``, ``I`` and ``J`` are reserved: they are never point names in an
+expression.  A configuration that names its points so is computed under aliases
+(:func:`reserved_aliases`) and shown with the user's names, quoted in the notation
+(:func:`show_names`: ``|A B "H"|``).
 
 Evaluation is generic over the coordinate ring: coordinates may be any values closed under
 ``+ - *`` with Python integers (``int``, flint ``fmpz``/``fmpq``/``nmod``, ``fmpz_mpoly`` ...),
@@ -35,8 +38,9 @@ The text syntax is read by a real tokenizer and recursive-descent parser::
 
 from __future__ import annotations
 
+import re
 from collections import Counter
-from collections.abc import Mapping, Sequence
+from collections.abc import Iterable, Mapping, Sequence
 from dataclasses import dataclass
 from typing import Any, Union
 
@@ -489,3 +493,29 @@ def sqrt_minus_one(p: int) -> int:
         if r * r % p == p - 1:
             return r
     raise ValueError(f"no square root of -1 found mod {p}: is {p} prime?")
+
+
+# -- points named by reserved letters ------------------------------------------------------
+
+def reserved_aliases(names: Iterable[str]) -> dict[str, str]:
+    """Internal names for the object names that are letters of the bracket notation
+    (``H``, ``Q``, ``I``, ``J``): user's name -> a fresh identifier (``H_1``, ...)."""
+    taken = set(names)
+    out = {}
+    for name in sorted(taken & RESERVED):
+        k = 1
+        while f"{name}_{k}" in taken:
+            k += 1
+        out[name] = f"{name}_{k}"
+        taken.add(out[name])
+    return out
+
+
+
+def show_names(text: str, names: Mapping[str, str], notation: bool = True) -> str:
+    """Replace internal aliases by the user's names (quoted in notation)."""
+    if not names or not text:
+        return text
+    pattern = re.compile(r"\b(" + "|".join(map(re.escape, names)) + r")\b")
+    return pattern.sub(lambda m: f'"{names[m.group(1)]}"' if notation else names[m.group(1)],
+                       text)

@@ -24,7 +24,7 @@ are separated:
   form (single monomials, binomials from proportional columns, table properties, LLL-reduced
   kernel vectors; sparsest first), with the other sparse forms congruent to it (modulo the
   two subspaces above) as ``equivalent``.  A relation no table property reads is
-  Cayley-factored (:mod:`bracketalg.geometry.cayley`, :func:`read_unmatched`).
+  Cayley-factored (:func:`bracketalg.geometry.cayley.discovered.read_unmatched`).
 
 Certificates: a reported relation is non-zero at a generic integer point (so it is not an
 identity: deterministic) and independent, mod p, of the multiples of lower relations (which
@@ -41,14 +41,11 @@ from __future__ import annotations
 
 import math
 import random
-import re
 import time
 from collections import Counter
 from collections.abc import Callable, Iterable, Mapping, Sequence
 from concurrent.futures import Executor
 from dataclasses import dataclass, field, replace
-from enum import Enum
-from fractions import Fraction
 from itertools import combinations, combinations_with_replacement
 from typing import Any
 
@@ -62,7 +59,6 @@ from bracketalg.algebra.linalg import (
 )
 from bracketalg.errors import InputError, TooExpensiveError
 from bracketalg.geometry.brackets import (
-    RESERVED,
     Bracket,
     BracketExpression,
     Factor,
@@ -72,9 +68,11 @@ from bracketalg.geometry.brackets import (
     canonical_factors,
     evaluate_factor,
     point_names_ok,
+    reserved_aliases,
+    show_names,
     sqrt_minus_one,
 )
-from bracketalg.geometry.cayley import Factorization, cayley_factor, read_factorization
+from bracketalg.geometry.cayley.discovered import Cayley, CayleyScope, read_unmatched
 from bracketalg.geometry.interpret import (
     PRIORITY,
     Facts,
@@ -231,27 +229,6 @@ class Relation:
 
 
 @dataclass(frozen=True)
-class Cayley:
-    """The Grassmann–Cayley reading of a relation (:mod:`bracketalg.geometry.cayley`):
-    ``expression`` (``None`` with ``note`` saying why when none was found), the form it
-    factors (``of``: the relation itself or one of its equivalent forms), words and a goal."""
-
-    expression: str | None
-    reading: str | None = None
-    goal: str | None = None
-    of: str | None = None
-    note: str | None = None
-
-    def to_json(self) -> dict:
-        out = {"cayley": self.expression, "reading": self.reading, "cayley_goal": self.goal}
-        if self.expression is not None:
-            out["cayley_of"] = self.of
-        else:
-            out["cayley_note"] = self.note
-        return out
-
-
-@dataclass(frozen=True)
 class ComponentResult:
     """What one component gave: its standard basis, the dimensions, its relations."""
 
@@ -309,15 +286,6 @@ class Discovery:
 _PLAIN_FIELDS = ("interpretation", "reading", "cayley_note")
 
 
-def show_names(text: str, names: Mapping[str, str], notation: bool = True) -> str:
-    """Replace internal aliases by the user's names (quoted in notation)."""
-    if not names or not text:
-        return text
-    pattern = re.compile(r"\b(" + "|".join(map(re.escape, names)) + r")\b")
-    return pattern.sub(lambda m: f'"{names[m.group(1)]}"' if notation else names[m.group(1)],
-                       text)
-
-
 def _json_names(obj: Any, names: Mapping[str, str], key: str = "") -> Any:
     if isinstance(obj, dict):
         return {(show_names(k, names) if key == "support" else k): _json_names(v, names, k)
@@ -331,20 +299,6 @@ def _json_names(obj: Any, names: Mapping[str, str], key: str = "") -> Any:
     return obj
 
 
-def reserved_aliases(names: Iterable[str]) -> dict[str, str]:
-    """Internal names for the object names that are letters of the bracket notation
-    (``H``, ``Q``, ``I``, ``J``): user's name -> a fresh identifier (``H_1``, ...)."""
-    taken = set(names)
-    out = {}
-    for name in sorted(taken & RESERVED):
-        k = 1
-        while f"{name}_{k}" in taken:
-            k += 1
-        out[name] = f"{name}_{k}"
-        taken.add(out[name])
-    return out
-
-
 def _renamed(config, alias: Mapping[str, str]):
     """The configuration with its objects renamed by ``alias`` (goals dropped)."""
     def ren(x: str) -> str:
@@ -354,70 +308,6 @@ def _renamed(config, alias: Mapping[str, str]):
                         tuple(replace(o, name=ren(o.name)) for o in config.objects),
                         tuple(replace(c, args=tuple(map(ren, c.args)))
                               for c in config.constraints), (), config.source)
-
-
-def _goal_property(goal: str) -> Property | None:
-    """The table property of a named goal (``midpoint M A B``, ``parallel A B C D``, ...)."""
-    kind, *args = goal.split()
-    groups = {"collinear": (len(args),), "coplanar": (len(args),), "midpoint": (1, 2),
-              "parallel": (2, 2), "perpendicular": (2, 2)}.get(kind)
-    if groups is None or sum(groups) != len(args):
-        return None
-    out, k = [], 0
-    for size in groups:
-        out.append(tuple(args[k:k + size]))
-        k += size
-    return Property(kind, tuple(out), BracketExpression())
-
-
-class CayleyScope(Enum):
-    """Which relations :func:`read_unmatched` factors."""
-
-    UNREAD = "unread"  # those the table leaves without a reading
-    ALL = "all"  # every theorem (``discover --explain``)
-
-
-def read_unmatched(discovery: Discovery, dimension: int,
-                   holds: Callable[[BracketExpression], bool] | None = None,
-                   goal_holds: Callable[[str], bool] | None = None,
-                   is_hypothesis: Callable[[Property], bool] | None = None,
-                   forms: int = 3, scope: CayleyScope = CayleyScope.UNREAD) -> Discovery:
-    """Cayley-factor every relation the table left without a reading.
-
-    The relation is tried first, then up to ``forms - 1`` of its equivalent forms (they
-    differ by ring identities and multiples of lower relations); the first factorization
-    found is read (:func:`bracketalg.geometry.cayley.read_factorization`, ``holds`` picking
-    the vanishing factor of a product, ``goal_holds`` finding degenerate planes).  A reading
-    that restates a constraint (``is_hypothesis``) moves the relation to the hypotheses, as
-    the table's readings do.  Otherwise ``Cayley.note`` says why.
-    """
-    def explain(rel: Relation) -> Relation:
-        if rel.hypothesis or (rel.interpretation is not None and scope is CayleyScope.UNREAD):
-            return rel
-        last = None
-        for form in [rel.relation, *(e.relation for e in rel.equivalent)][:forms]:
-            fact = cayley_factor(form, dimension)
-            if isinstance(fact, Factorization):
-                rd = read_factorization(fact, dimension, holds, goal_holds)
-                prop = _goal_property(rd.goal)
-                hyp = (rel.interpretation is None and is_hypothesis is not None
-                       and prop is not None and is_hypothesis(prop))
-                return replace(rel, hypothesis=hyp, cayley=Cayley(
-                    str(fact.expression), rd.words, rd.goal, str(form)))
-            last = last or fact
-        words = None
-        if rel.interpretation is not None:  # the table's reading stands
-            return replace(rel, cayley=Cayley(None, note=str(last)))
-        if len(rel.relation.terms) == 2:  # a binomial keeps its ratio reading
-            (c1, m1), (c2, m2) = rel.relation.terms
-            q = Fraction(-c2, c1)
-            words = f"ratio: {m1} / ({m2}) = {q}"
-        return replace(rel, cayley=Cayley(None, words, f"bracket {rel.relation}" if words
-                                          else None, note=str(last)))
-
-    return replace(discovery, components=tuple(
-        replace(c, relations=tuple(explain(r) for r in c.relations))
-        for c in discovery.components))
 
 
 # -- the per-component computation ---------------------------------------------------------

@@ -32,7 +32,7 @@ With the hypothesis ``midpoint(M; P, Q)`` (:class:`Facts`), a harmonic division
 (the paper's proof in Example 4).
 
 Relations the table leaves unread are Cayley-factored by :mod:`bracketalg.geometry.cayley`
-(called from :func:`bracketalg.geometry.discover.read_unmatched`).
+(:func:`bracketalg.geometry.cayley.discovered.read_unmatched`, called by ``discover``).
 """
 
 from __future__ import annotations

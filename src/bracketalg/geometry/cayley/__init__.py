@@ -4,7 +4,8 @@
   meets, ``H``, ``Q``) and their exact expansion into brackets;
 * :mod:`~bracketalg.geometry.cayley.factor` -- the bounded factorization search
   (:func:`cayley_factor`), exact when it answers;
-* :mod:`~bracketalg.geometry.cayley.readings` -- words and a ``bracketalg prove`` goal.
+* :mod:`~bracketalg.geometry.cayley.readings` -- words and a ``bracketalg prove`` goal;
+* :mod:`~bracketalg.geometry.cayley.discovered` -- the readings of ``discover``'s relations.
 """
 
 from bracketalg.geometry.cayley.expressions import exact_ratio, expand
