@@ -90,3 +90,11 @@ def test_desargues_product_reads_as_perspective_from_a_point():
     assert kind == "concurrent"
     assert {frozenset(args[k:k + 2]) for k in (0, 2, 4)} == {
         frozenset(("a", "a1")), frozenset(("b", "b1")), frozenset(("c", "c1"))}
+
+
+@pytest.mark.parametrize("text", [
+    "|A B C D| H(E) - |A B C E| H(D)",  # the table's form of parallel(A B C, D E)
+])
+def test_plane_parallel_to_a_line_in_space(text):
+    r = _read(text, 3)
+    assert "parallel" in r.words and "D E" in r.words and "A B C" in r.words, r.words

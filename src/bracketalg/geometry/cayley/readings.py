@@ -10,6 +10,7 @@ expression = 0                              reading
 ``[(a b ∧ H) c d]``, ``H(a b ∧ c d)``       a b is parallel to c d (they meet on ``H``)
 ``[x y z]`` (constructed points)            the points x, y, z are collinear (coplanar, + w)
 ``[a b c ∧ X]``                             the plane a b c contains the point X
+``[a b c (d e ∧ H)]``, ``H(d e ∧ a b c)``   (space) the plane a b c is parallel to d e
 ``H(x)``                                    the point x is at infinity
 ``[mid(a, b) m J]``                         m is the midpoint of a b (``J``: a circular point)
 ``[x y harm(p, q; l)]``                     l and x y meet p q harmonically w.r.t. p, q
@@ -203,6 +204,9 @@ def _atom_reading(atom, dimension: int) -> tuple[str, str | None]:
                     e, f = leaves
                     return (f"the lines {a} {b}, {c} {d}, {e} {f} are concurrent",
                             f"concurrent {a} {b} {c} {d} {e} {f}")
+            if dimension == 3 and len(built) == 1 and len(leaves) == 3 and _direction_of(built[0]):
+                return (f"the plane {' '.join(leaves)} is parallel to "
+                        f"{' '.join(_direction_of(built[0]))}", None)
             kind = "collinear" if dimension == 2 else "coplanar"
             return ("the points " + ", ".join(describe(p) for p in parts) + f" are {kind}",
                     None)
@@ -213,6 +217,10 @@ def _atom_reading(atom, dimension: int) -> tuple[str, str | None]:
                 if two and dimension == 2:
                     (p, q), (r, s) = two
                     return f"{p} {q} is parallel to {r} {s}", f"parallel {p} {q} {r} {s}"
+                if (dimension == 3 and isinstance(a, Meet) and len(a.parts) == 2
+                        and [len(_leaf_names(x) or ()) for x in a.parts] in ([2, 3], [3, 2])):
+                    ln, pl = sorted((_leaf_names(x) for x in a.parts), key=len)
+                    return f"the line {' '.join(ln)} is parallel to the plane {' '.join(pl)}", None
                 return f"{describe(a)} is at infinity", None
             if _leaf_names(a) and len(_leaf_names(a)) == dimension:
                 return f"the {describe(a)} contains {describe(b)}", None
