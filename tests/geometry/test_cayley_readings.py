@@ -33,6 +33,13 @@ def test_named_goals(text, dim, goal):
     assert _read(text, dim).goal == goal
 
 
+def test_translation_invariance_is_reported():
+    perp = _read("H(A) H(C) Q(B, D) - H(A) H(D) Q(B, C) - H(B) H(C) Q(A, D) "
+                 "+ H(B) H(D) Q(A, C)", 3)
+    assert perp.translation_invariant
+    assert not _read("Q(A, B)", 3).translation_invariant
+
+
 def test_concurrency_reads_the_three_lines():
     r = _read("|A D E| |B C F| - |A D B| |E C F|", 2)
     kind, *args = r.goal.split()

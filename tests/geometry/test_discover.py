@@ -273,6 +273,7 @@ def test_issue23_arcades_relation_gets_a_cayley_reading():
     assert "orthogonal to O p8 and O p9" in rel.cayley.reading
     data = rel.to_json()
     assert data["cayley"] == rel.cayley.expression and data["reading"] == rel.cayley.reading
+    assert data["translation_invariant"] is False  # Q(., p8) depends on the origin
     # round trip: the goal of the reading holds on the configuration
     assert Prover(config, seed=2).check(rel.cayley.goal, trials=2, exact=False).holds
 

@@ -27,22 +27,23 @@ D = TypeVar("D")
 class Cayley:
     """The Grassmann–Cayley reading of a relation (:mod:`bracketalg.geometry.cayley`):
     ``expression`` (``None`` with ``note`` saying why when none was found), the form it
-    factors (``of``: the relation itself or one of its equivalent forms), words and a goal."""
+    factors (``of``: the relation itself or one of its equivalent forms), words and a goal;
+    ``invariant`` is False for readings that depend on the origin of the coordinates."""
 
     expression: str | None
     reading: str | None = None
     goal: str | None = None
     of: str | None = None
     note: str | None = None
+    invariant: bool = True
 
     def to_json(self) -> dict:
         out = {"cayley": self.expression, "reading": self.reading, "cayley_goal": self.goal}
         if self.expression is not None:
-            out["cayley_of"] = self.of
+            out.update(cayley_of=self.of, translation_invariant=self.invariant)
         else:
             out["cayley_note"] = self.note
         return out
-
 
 
 def goal_property(goal: str) -> Property | None:
@@ -96,7 +97,8 @@ def read_unmatched(discovery: D, dimension: int,
                 hyp = (rel.interpretation is None and is_hypothesis is not None
                        and prop is not None and is_hypothesis(prop))
                 return replace(rel, hypothesis=hyp, cayley=Cayley(
-                    str(fact.expression), rd.words, rd.goal, str(form)))
+                    str(fact.expression), rd.words, rd.goal, str(form),
+                    invariant=rd.translation_invariant))
             last = last or fact
         words = None
         if rel.interpretation is not None:  # the table's reading stands

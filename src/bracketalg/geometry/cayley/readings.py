@@ -108,7 +108,9 @@ def _origin_dependent(node) -> bool:
         return any(_origin_dependent(p) for p in parts)
     if isinstance(node, (Bracketed,)):
         return _origin_dependent(node.node)
-    if isinstance(node, (Metric, LineMetric)):
+    if isinstance(node, Metric):  # Q of finite points depends on the origin
+        return not (_direction_of(node.first) and _direction_of(node.second))
+    if isinstance(node, LineMetric):
         return _origin_dependent(node.first) or _origin_dependent(node.second)
     return False
 
