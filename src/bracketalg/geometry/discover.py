@@ -23,7 +23,8 @@ are separated:
 * the new relations: the kernel modulo the two others.  Each is reported as a sparse integer
   form (single monomials, binomials from proportional columns, table properties, LLL-reduced
   kernel vectors; sparsest first), with the other sparse forms congruent to it (modulo the
-  two subspaces above) as ``equivalent``.
+  two subspaces above) as ``equivalent``.  A relation no table property reads is
+  Cayley-factored (:func:`bracketalg.geometry.cayley.discovered.read_unmatched`).
 
 Certificates: a reported relation is non-zero at a generic integer point (so it is not an
 identity: deterministic) and independent, mod p, of the multiples of lower relations (which
@@ -67,8 +68,11 @@ from bracketalg.geometry.brackets import (
     canonical_factors,
     evaluate_factor,
     point_names_ok,
+    reserved_aliases,
+    show_names,
     sqrt_minus_one,
 )
+from bracketalg.geometry.cayley.discovered import Cayley, CayleyScope, read_unmatched
 from bracketalg.geometry.interpret import (
     PRIORITY,
     Facts,
@@ -210,14 +214,18 @@ class Relation:
     hypothesis: bool = False
     verified: bool | None = None  # None: not checked
     verification: str | None = None  # "exact" (symbolic reduction) or "probabilistic"
+    cayley: Cayley | None = None  # the Cayley factorization of a relation the table left null
 
     def readings(self) -> list[str]:
         return [r for r in [self.interpretation, *(e.interpretation for e in self.equivalent)] if r]
 
     def to_json(self) -> dict:
-        return {"relation": str(self.relation), "interpretation": self.interpretation,
-                "equivalent": [e.to_json() for e in self.equivalent], "verified": self.verified,
-                "verification": self.verification}
+        out = {"relation": str(self.relation), "interpretation": self.interpretation,
+               "equivalent": [e.to_json() for e in self.equivalent], "verified": self.verified,
+               "verification": self.verification}
+        if self.cayley is not None:
+            out.update(self.cayley.to_json())
+        return out
 
 
 @dataclass(frozen=True)
@@ -250,6 +258,13 @@ class Discovery:
     seed: int
     seconds: float
     group: str = "projective"
+    #: internal aliases of the points with reserved names (alias -> user's name)
+    names: tuple[tuple[str, str], ...] = ()
+
+    def show(self, text: str, notation: bool = True) -> str:
+        """``text`` with the user's point names: quoted (``"H"``) in bracket and Cayley
+        notation, where ``H``, ``Q``, ``I``, ``J`` are letters; plain in words and goals."""
+        return show_names(text, dict(self.names), notation)
 
     @property
     def theorems(self) -> list[Relation]:
@@ -260,10 +275,39 @@ class Discovery:
         return [r for c in self.components for r in c.relations if r.hypothesis]
 
     def to_json(self) -> dict:
-        return {"components": [c.to_json() for c in self.components],
-                "hypotheses": [dict(r.to_json(), support=dict(c.support), degree=c.degree)
-                               for c in self.components for r in c.relations if r.hypothesis],
-                "group": self.group, "seed": self.seed, "seconds": round(self.seconds, 3)}
+        out = {"components": [c.to_json() for c in self.components],
+               "hypotheses": [dict(r.to_json(), support=dict(c.support), degree=c.degree)
+                              for c in self.components for r in c.relations if r.hypothesis],
+               "group": self.group, "seed": self.seed, "seconds": round(self.seconds, 3)}
+        return _json_names(out, dict(self.names)) if self.names else out
+
+
+#: JSON fields written in words or goal syntax (the other strings are bracket notation).
+_PLAIN_FIELDS = ("interpretation", "reading", "cayley_note")
+
+
+def _json_names(obj: Any, names: Mapping[str, str], key: str = "") -> Any:
+    if isinstance(obj, dict):
+        return {(show_names(k, names) if key == "support" else k): _json_names(v, names, k)
+                for k, v in obj.items()}
+    if isinstance(obj, list):
+        return [_json_names(v, names, key) for v in obj]
+    if isinstance(obj, str):
+        notation = key not in _PLAIN_FIELDS and not (
+            key == "cayley_goal" and not obj.startswith("bracket"))
+        return show_names(obj, names, notation)
+    return obj
+
+
+def _renamed(config, alias: Mapping[str, str]):
+    """The configuration with its objects renamed by ``alias`` (goals dropped)."""
+    def ren(x: str) -> str:
+        return alias.get(x, x)
+
+    return type(config)(config.dimension,
+                        tuple(replace(o, name=ren(o.name)) for o in config.objects),
+                        tuple(replace(c, args=tuple(map(ren, c.args)))
+                              for c in config.constraints), (), config.source)
 
 
 # -- the per-component computation ---------------------------------------------------------
@@ -764,15 +808,19 @@ def discover_instances(instances: Sequence[Mapping[str, Sequence]], dimension: i
         generic=tuple(generic_points(names, dimension, need, p, seed)),
         exact=tuple({x: tuple(inst[x]) for x in names} for inst in exact),
         facts=facts or Facts(), is_hypothesis=is_hypothesis)
-    return run_components(layers, ctx, executor, on_result, seed, group)
+    return read_unmatched(run_components(layers, ctx, executor, on_result, seed, group),
+                          dimension, is_hypothesis=is_hypothesis)
 
 
 def discover(config, degree: int, *, group: str = "projective",
              points: Sequence[str] | None = None, executor: Executor | None = None,
              seed: int = 0, verification: str = "auto", verify_instances: int = 2,
              on_result: Callable[[ComponentResult, int, int], None] | None = None,
-             max_monomials: int = 500_000) -> Discovery:
+             max_monomials: int = 500_000, cayley: CayleyScope = CayleyScope.UNREAD
+             ) -> Discovery:
     """Discover the relations of degree <= ``degree`` of a configuration.
+
+    ``cayley`` says which relations get a Cayley factorization (:func:`read_unmatched`).
 
     Instances come from :func:`bracketalg.geometry.realize.sample_instances` (GF(p)).  Every
     relation is then checked by :class:`bracketalg.geometry.prove.Prover` according to
@@ -793,6 +841,10 @@ def discover(config, degree: int, *, group: str = "projective",
     unknown = [x for x in names if x not in all_points]
     if unknown:
         raise InputError(f"not points of the configuration: {', '.join(unknown)}")
+    alias = reserved_aliases(o.name for o in config.objects)
+    if alias:  # H, Q, I, J are letters of the notation: compute under internal names
+        config = _renamed(config, alias)
+        names = [alias.get(x, x) for x in names]
     layers = plan_components(names, config.dimension, degree, group, max_monomials)
     need = instances_needed(layers)
     p = PRIME_1_MOD_4
@@ -804,8 +856,18 @@ def discover(config, degree: int, *, group: str = "projective",
     if verification == "auto":
         verification = "exact" if len(plan.order) <= EXACT_OBJECT_LIMIT else "probabilistic"
     verify = None
+    provers: list[Prover] = []  # built on first use
+
+    def the_prover() -> Prover:
+        if not provers:
+            provers.append(Prover(config, plan=plan, seed=seed, p=p))
+        return provers[0]
+
+    def holds(expr: BracketExpression | str) -> bool:
+        goal = expr if isinstance(expr, str) else Goal("bracket", (), str(expr))
+        return the_prover().check(goal, trials=verify_instances, exact=False).holds
     if verification != "none":
-        prover = Prover(config, plan=plan, seed=seed, p=p)
+        prover = the_prover()
         exact = verification == "exact"
 
         def verify(expr: BracketExpression) -> tuple[bool, str]:
@@ -818,4 +880,7 @@ def discover(config, degree: int, *, group: str = "projective",
                         for inst in instances),
         generic=tuple(generic_points(names, config.dimension, need, p, seed)),
         facts=facts_of(config), is_hypothesis=HypothesisTable.from_configuration(config))
-    return run_components(layers, ctx, executor, on_result, seed, group, verify=verify)
+    found = run_components(layers, ctx, executor, on_result, seed, group, verify=verify)
+    return replace(read_unmatched(found, config.dimension, holds, holds, ctx.is_hypothesis,
+                                  scope=cayley),
+                   names=tuple((a, u) for u, a in alias.items()))
