@@ -22,6 +22,8 @@ from dataclasses import dataclass, field
 from functools import lru_cache
 
 import numpy as np
+from scipy.optimize import minimize_scalar
+from scipy.spatial import cKDTree
 
 from bracketalg.errors import InputError
 from bracketalg.evaluators.fitting import (
@@ -35,14 +37,22 @@ from bracketalg.evaluators.pose_derivation import (
     derive_nonuniform,
     derive_rotation,
 )
+from bracketalg.evaluators.pose3d import estimate_pose_3d
 
-GROUPS = ("euclidean", "similarity", "nonuniform")
+GROUPS = ("euclidean", "similarity", "nonuniform", "affine")
 ESTIMATORS = ("stationary", "elimination")
 DEFAULT_DEGREE = 4
 # Level-set offset for the fits made here: smoother than fit_implicit's default, and so more
 # stable under occlusion (Table 4.1 protocol: mean error 0.69 -> 0.50 deg at 5% missing).
 DEFAULT_FIT_C = 0.2
 DEFAULT_STABILITY_THRESHOLD = 5.0  # rad per unit relative change: 1% moves theta ~3 deg
+# ``reliable`` needs the runner-up candidate's data term this much worse than the chosen one's
+# (relative gap) and the chosen one's mean data-to-model distance below this fraction of the
+# data's RMS radius.
+DEFAULT_MIN_MARGIN = 0.2
+DEFAULT_MAX_RESIDUAL = 0.05
+EQUIVALENT_TOL = 0.02  # a model symmetry maps the model onto itself within this (of its radius)
+DISTINCT_ANGLE = np.radians(2.0)  # candidates closer than this are the same pose
 CANDIDATE_MATCH_RATIO = 0.5  # candidates tried against the points: match >= this * best
 SCREEN_POINTS = 100  # data points used to tell candidates apart
 REFINE_STEP_TOL = 1e-4  # refinement stops at steps of 0.006 deg / 0.01% of the radius
@@ -53,11 +63,23 @@ CONSTANT_TERM_WEIGHT = 0.01  # delta(0) of the thesis' weighted translation fit:
 class Pose:
     """``data = R(angle) diag(scale) model + translation``; angle in [0, 2 pi).
 
-    ``stability`` is ``|d theta / d(a, b)|`` for unit-norm leading forms (thesis section 4.3);
-    ``reliable`` is False when it exceeds the threshold or the rotation is undefined (then
-    ``angle`` is NaN and the translation is the one for angle 0).  ``half_turn_resolved`` is
-    False when nothing distinguishes ``angle`` from ``angle + pi`` (a centrally symmetric
-    model, e.g. a conic, given without points).
+    For ``group="affine"`` the linear part is the general ``matrix`` (``linear()``), ``angle``
+    is the rotation of its polar decomposition and ``scale`` its singular values.
+
+    Verification: every candidate of the closed form (the roots of the orientation equation,
+    both half turns) is scored by a data term -- with points, the mean distance of the
+    mapped-back data points to the model points; without, the weighted residual of the
+    lower-degree coefficients -- and the best is kept.  ``margin`` is the relative gap
+    ``(r2 - r1) / r2`` between the chosen candidate's score ``r1`` and the runner-up's
+    ``r2`` (candidates that are poses equivalent under a symmetry of the model are skipped and
+    listed in ``equivalent`` as angles); ``residual`` is the chosen pose's data term (with
+    points: mean distance of the data to the model, relative to the data's RMS radius).
+    ``reliable`` is True when the rotation is defined, the margin is at least ``min_margin``,
+    the residual at most ``max_residual`` (with points), and -- for an unrefined closed form of
+    the Euclidean or similarity group -- ``stability`` (``|d theta / d(a, b)|`` for unit-norm
+    leading forms, thesis section 4.3) is below its threshold.  A degenerate rotation (e.g. a
+    circle) gives ``angle`` NaN and the translation for angle 0.  ``half_turn_resolved`` is
+    False when nothing distinguishes ``angle`` from ``angle + pi``.
     """
 
     angle: float
@@ -71,12 +93,17 @@ class Pose:
     degree: int
     refined: bool = False
     candidates: tuple[float, ...] = field(default=())
+    margin: float = float("nan")
+    equivalent: tuple[float, ...] = field(default=())
+    matrix: np.ndarray | None = None
 
     @property
     def degrees(self) -> float:
         return float(np.degrees(self.angle))
 
     def linear(self) -> np.ndarray:
+        if self.matrix is not None:
+            return np.array(self.matrix, dtype=float)
         c, s = np.cos(self.angle), np.sin(self.angle)
         return np.array([[c, -s], [s, c]]) @ np.diag(self.scale)
 
@@ -85,7 +112,7 @@ class Pose:
         return as_points(points) @ self.linear().T + self.translation
 
     def to_json(self) -> dict:
-        return {
+        out = {
             "angle_rad": _finite_or_none(self.angle),
             "angle_deg": _finite_or_none(self.degrees),
             "translation": [_finite_or_none(v) for v in self.translation],
@@ -94,10 +121,15 @@ class Pose:
             "degree": self.degree,
             "stability": _finite_or_none(self.stability),
             "reliable": self.reliable,
+            "margin": _finite_or_none(self.margin),
             "half_turn_resolved": self.half_turn_resolved,
             "residual": _finite_or_none(self.residual),
             "refined": self.refined,
+            "equivalent_deg": [float(np.degrees(a)) for a in self.equivalent],
         }
+        if self.matrix is not None:
+            out["matrix"] = [[float(v) for v in row] for row in self.matrix]
+        return out
 
 
 def _finite_or_none(x: float):
@@ -391,33 +423,81 @@ def estimate_pose(
     refine_model: ImplicitPolynomial | None = None,
     refine_degree: int = 8,
     stability_threshold: float = DEFAULT_STABILITY_THRESHOLD,
+    min_margin: float = DEFAULT_MIN_MARGIN,
+    max_residual: float = DEFAULT_MAX_RESIDUAL,
     fit_options: dict | None = None,
-) -> Pose:
-    """Estimate the pose taking ``model`` to ``data`` (ImplicitPolynomials or 2D contours).
+):
+    """Estimate the pose taking ``model`` to ``data`` (ImplicitPolynomials or contours).
 
-    Contours are fitted with :func:`fit_implicit` at ``degree`` (default 4, level-set offset
-    ``c = DEFAULT_FIT_C`` unless ``fit_options`` say otherwise); ``model_points`` and
-    ``data_points`` give the contours behind polynomials passed already fitted.
-    ``estimator`` picks the rotation equation: ``"stationary"`` (least squares over all
-    leading coefficients) or ``"elimination"`` (the thesis' Gaussian elimination closed form).
-    ``group``: ``"euclidean"``; ``"similarity"`` (scale from the leading forms of 3L fits,
-    which approximate the distance: ``|b| = s^(1-n) |a|``);
-    ``"nonuniform"`` (scales along the model's axes, rotation from the degree-2n equation of
-    :func:`~bracketalg.evaluators.pose_derivation.derive_nonuniform`).
+    Parameters
+    ----------
+    model, data : ImplicitPolynomial or array_like (N, 2)
+        Fitted polynomials or ordered contours; contours are fitted with :func:`fit_implicit`
+        at ``degree`` (level-set offset ``c = DEFAULT_FIT_C`` unless ``fit_options`` say
+        otherwise).  3D point clouds or surfaces go to
+        :func:`bracketalg.evaluators.pose3d.estimate_pose_3d` (``group`` euclidean or
+        similarity) and return a :class:`~bracketalg.evaluators.pose3d.Pose3D`.
+    group : {"euclidean", "similarity", "nonuniform", "affine"}
+        ``"similarity"``: scale from the leading forms of 3L fits, which approximate the
+        distance (``|b| = s^(1-n) |a|``); ``"nonuniform"``: scales along the model's axes,
+        rotation from the degree-2n equation of
+        :func:`~bracketalg.evaluators.pose_derivation.derive_nonuniform`; ``"affine"``: the
+        full linear map, from the Euclidean closed form between the whitened contours (needs
+        points), polished by ``refine``.
+    estimator : {"stationary", "elimination"}
+        Rotation equation: least squares over all leading coefficients, or the thesis'
+        Gaussian-elimination closed form.
+    refine : bool
+        Polish the chosen candidate by Levenberg-Marquardt on the data points against
+        ``refine_model`` (default: a degree-``refine_degree`` 3L fit of the model points, or
+        the model itself).
+    model_points, data_points : array_like, optional
+        The contours behind polynomials passed already fitted.
+    stability_threshold, min_margin, max_residual : float
+        The thresholds of ``Pose.reliable`` (see :class:`Pose`).
+    fit_options : dict, optional
+        Passed to :func:`fit_implicit`.
 
-    With data points, the candidates (both half turns of every stationary point matching at
-    least half as well as the best) are told apart by the mean distance of the mapped-back
-    data points to the model points (or to the model's zero set, through ``|f_model|``, when
-    only the model polynomial is known), and the translation is registered on the model
-    polynomial.
-    Without points the translation comes from the degree n-1 coefficients (linear), polished by
-    the thesis' weighted least squares over all lower-degree coefficients.  ``refine=True``
-    polishes angle, translation and scales by Levenberg-Marquardt against ``refine_model``
-    (default: a degree-``refine_degree`` 3L fit of the model points, or the model itself).
+    Returns
+    -------
+    Pose
+        With ``margin``, ``residual``, ``equivalent`` and ``reliable`` from the verification
+        of all candidates.
+
+    Raises
+    ------
+    InputError
+        Unknown group or estimator, degrees that differ or are below 2, a zero leading form,
+        ``refine`` or ``group="affine"`` without data points.
+
+    Examples
+    --------
+    >>> import numpy as np
+    >>> t = np.linspace(0, 2 * np.pi, 200, endpoint=False)
+    >>> model = np.c_[2 * np.cos(t) + 0.3 * np.cos(2 * t), np.sin(t)]
+    >>> c, s = np.cos(0.5), np.sin(0.5)
+    >>> data = model @ np.array([[c, -s], [s, c]]).T + [1.0, 2.0]
+    >>> pose = estimate_pose(model, data)
+    >>> round(pose.degrees, 4), pose.reliable, pose.margin > 0.5
+    (28.6479, True, True)
     """
     if group not in GROUPS:
         raise InputError(f"unknown group {group!r}; expected one of {GROUPS}")
+    if estimator not in ESTIMATORS:
+        raise InputError(f"unknown estimator {estimator!r}; expected one of {ESTIMATORS}")
+    if _dimension(model) == 3 or _dimension(data) == 3:
+        if group not in ("euclidean", "similarity"):
+            raise InputError(f"3D pose supports the groups euclidean and similarity, not {group!r}")
+        return estimate_pose_3d(
+            model, data, group, degree=degree, refine=refine, model_points=model_points,
+            data_points=data_points, min_margin=min_margin, max_residual=max_residual,
+            fit_options=fit_options,
+        )
     fit_options = {"c": DEFAULT_FIT_C} | dict(fit_options or {})
+    thresholds = (stability_threshold, min_margin, max_residual)
+    if group == "affine":
+        return _affine_pose(model, data, degree, estimator, refine, model_points, data_points,
+                            refine_model, refine_degree, thresholds, fit_options)
     model_p, model_pts = _as_model(model, degree, "model", fit_options)
     data_p, data_pts = _as_model(data, degree, "data", fit_options)
     if model_points is not None:
@@ -425,7 +505,7 @@ def estimate_pose(
     if data_points is not None:
         data_pts = as_points(data_points, "data_points")
     if model_p.nvars != 2 or data_p.nvars != 2:
-        raise NotImplementedError("pose estimation is implemented for 2D curves only")
+        raise InputError("the model and the data must both be curves (2 variables)")
     if model_p.degree != data_p.degree:
         raise InputError(
             f"model has degree {model_p.degree} and data degree {data_p.degree}: fit both "
@@ -438,96 +518,61 @@ def estimate_pose(
     if _norm(a) == 0 or _norm(b) == 0:
         raise InputError("a leading form is zero: the polynomial's degree is lower than stated")
     a, b = a / _norm(a), b / _norm(b)
+    if refine and data_pts is None:
+        raise InputError("refine=True needs the data as points")
 
-    if group == "nonuniform":
-        thetas, rho, degenerate = _nonuniform_rotation(a, b)
-    else:
-        thetas, degenerate = rotation_candidates(a, b, estimator)
-        rho = 1.0
-    degenerate = degenerate or not thetas
-    if degenerate:
-        # the rotation is undefined (e.g. a circle): report NaN, but still place the shape
-        thetas, chosen = [0.0], [0.0]
-    elif group == "nonuniform":
-        chosen = [thetas[0]]
-    elif data_pts is None:
-        chosen = [max(thetas, key=lambda t: _match(a, b, t))]
-    else:
-        # near-symmetric leading forms have several good stationary points: keep those that
-        # match at least half as well as the best and let the data points decide
-        scores = {round(th % np.pi, 9): _match(a, b, th) for th in thetas}
-        best = max(scores.values())
-        chosen = [th for th, sc in scores.items() if sc >= CANDIDATE_MATCH_RATIO * best]
-
-    scale = _scale_from_leading(model_p.leading_form(), data_p.leading_form(), group, rho)
-
-    options = []
-    if data_pts is not None:  # screening needs no more than ~100 points
-        stride = max(1, len(data_pts) // SCREEN_POINTS)
-        sample = data_pts[::stride]
-        size = _rms_radius(sample)
-        # a 3L fit scales like the distance: data_p = sigma * model o T^-1
-        target = data_p(data_pts) / np.sqrt(scale[0] * scale[1])
-        if model_pts is not None:
-            from scipy.spatial import cKDTree
-
-            tree = cKDTree(model_pts)
-    angles = np.array([c + h for c in chosen for h in (0.0, np.pi)])
-    Ls = _rotations(angles) * np.asarray(scale)[None, None, :]  # R diag(scale)
-    if data_pts is None:
-        for th, L in zip(angles, Ls, strict=True):
-            t, mu, _ = _translation(model_p, data_p, L)
-            t, score = _weighted_translation(model_p, data_p, L, t, mu)
-            options.append((score, th % (2 * np.pi), t))
-    else:  # screening: a rough translation tells the candidates apart
-        ts = _register_translation(
-            model_p, sample, Ls, model_pts, iterations=3, tol=1e-3, target=target[::stride],
-            size=size,
-        )
-        Linvs = np.linalg.inv(Ls)
-        scores = (
-            # model-frame distances, back in data units (exact for similarities)
-            _chamfer(tree, sample, Linvs, ts) * np.sqrt(scale[0] * scale[1])
-            if model_pts is not None
-            else _point_residual(model_p, sample, Linvs, ts)
-        ) / size
-        options = [(float(sc), th % (2 * np.pi), t)
-                   for sc, th, t in zip(scores, angles, ts, strict=True)]
-    options.sort(key=lambda o: o[0])
-    (r0, th0, t0) = options[0]
-    twin = next(o[0] for o in options if abs((o[1] - th0) % (2 * np.pi) - np.pi) < 1e-9)
-    resolved = bool(twin - r0 > 1e-6 * twin + 1e-9)  # scores are relative: ties are noise
-    angle, translation, residual = th0, t0, r0
-    if data_pts is not None and not refine:  # the refinement re-estimates t itself
-        translation = _register_translation(
-            model_p, data_pts, _rotations(np.array([angle]))[0] * np.asarray(scale),
-            start=t0, target=target, tol=1e-6,  # far below the occlusion's 1% bias
-        )
+    thetas, rhos, degenerate = _closed_form_candidates(a, b, group, estimator,
+                                                       data_pts is not None)
+    scales = [_scale_from_leading(model_p.leading_form(), data_p.leading_form(), group, rho)
+              for rho in rhos]
+    angles = np.array([th + h for th in thetas for h in (0.0, np.pi)])
+    cand_scales = np.array([sc for sc in scales for _h in (0, 1)])
+    Ls = _rotations(angles) * cand_scales[:, None, :]  # R diag(scale)
+    screen = _Screen(model_p, data_p, model_pts, data_pts)
+    scores, ts = screen.score(Ls)
+    order = np.argsort(scores, kind="stable")
+    best = int(order[0])
+    twin = next(int(i) for i in order if abs((angles[i] - angles[best]) % (2 * np.pi) - np.pi)
+                < 1e-9 and np.allclose(cand_scales[i], cand_scales[best]))
+    resolved = bool(scores[twin] - scores[best] > 1e-6 * scores[twin] + 1e-9)
+    margin, equivalent = _verdict(screen, angles, Ls, ts, scores, order)
+    angle, scale, translation = float(angles[best]), tuple(cand_scales[best]), ts[best]
+    residual = float(scores[best])
 
     refined = False
-    if refine and not degenerate:
-        if data_pts is None:
-            raise InputError("refine=True needs the data as points")
-        field = refine_model
-        if field is None:
-            field = (
-                fit_implicit(model_pts, refine_degree, **(fit_options | {"c": None}))
-                if model_pts is not None
-                else model_p
+    if data_pts is not None and not degenerate:
+        L = _rotations(np.array([angle]))[0] * np.asarray(scale)
+        if refine:
+            refine_field = refine_model
+            if refine_field is None:
+                refine_field = (
+                    fit_implicit(model_pts, refine_degree, **(fit_options | {"c": None}))
+                    if model_pts is not None else model_p
+                )
+            angle, translation, scale = _refine(
+                refine_field, data_pts, angle, translation, scale, group, model_pts,
+                tree=screen.tree,
             )
-        angle, translation, scale, residual = _refine(
-            field, data_pts, angle, translation, scale, group, model_pts,
-            tree=tree if model_pts is not None else None,
-        )
-        refined = True
+            refined = True
+        else:
+            translation = _register_translation(
+                model_p, data_pts, L, start=translation, target=screen.target(L), tol=1e-6,
+            )  # tol: far below the occlusion's 1% bias
+        L = _rotations(np.array([angle]))[0] * np.asarray(scale)
+        residual = float(screen.score_one(L, translation))
+    elif data_pts is not None:
+        L = np.diag(scale)
+        translation = _register_translation(model_p, data_pts, L, start=translation,
+                                            target=screen.target(L), tol=1e-6)
 
     if degenerate:
         angle, stability, reliable, resolved = float("nan"), float("inf"), False, False
-    elif group == "nonuniform":
-        stability, reliable = float("nan"), True  # no stability analysis for this group
+        margin, equivalent = float("nan"), ()
     else:
-        stability = rotation_stability(a, b, angle)
-        reliable = bool(np.isfinite(stability) and stability <= stability_threshold)
+        stability = (rotation_stability(a, b, angle) if group in ("euclidean", "similarity")
+                     else float("nan"))
+        reliable = _is_reliable(stability, margin, residual, refined, data_pts is not None,
+                                thresholds)
     return Pose(
         angle=float(angle % (2 * np.pi)),
         translation=np.asarray(translation, dtype=float),
@@ -536,11 +581,220 @@ def estimate_pose(
         stability=stability,
         reliable=reliable,
         half_turn_resolved=bool(resolved),
-        residual=float(residual),
+        residual=residual,
         degree=n,
         refined=refined,
         candidates=tuple(float(t % (2 * np.pi)) for t in thetas),
+        margin=margin,
+        equivalent=tuple(float(a % (2 * np.pi)) for a in equivalent),
     )
+
+
+def _dimension(obj) -> int:
+    if isinstance(obj, ImplicitPolynomial):
+        return obj.nvars
+    return as_points(obj).shape[1]
+
+
+def _is_reliable(stability, margin, residual, refined, with_points, thresholds) -> bool:
+    stability_threshold, min_margin, max_residual = thresholds
+    if not (np.isfinite(margin) and margin >= min_margin):
+        return False
+    if with_points and not residual <= max_residual:
+        return False
+    if not refined and np.isfinite(stability) and stability > stability_threshold:
+        return False
+    return not (not refined and np.isinf(stability))
+
+
+def _closed_form_candidates(a, b, group, estimator, with_points):
+    """Candidate angles (mod pi) and axis-scale ratios of the closed form, and whether the
+    rotation is degenerate.  With points every candidate matching at least
+    ``CANDIDATE_MATCH_RATIO`` as well as the best is kept (the points decide); without, the
+    best match only."""
+    if group == "nonuniform":
+        found, degenerate = _nonuniform_rotation(a, b)
+        if degenerate:
+            return [0.0], [1.0], True
+        kept = found[: 4 if with_points else 1]
+        return [th for _e, th, _r in kept], [rho for _e, _th, rho in kept], False
+    thetas, degenerate = rotation_candidates(a, b, estimator)
+    if degenerate or not thetas:
+        return [0.0], [1.0], True
+    scores = {round(th % np.pi, 9): _match(a, b, th) for th in thetas}
+    if not with_points:
+        best = max(scores, key=scores.get)
+        return [best], [1.0], False
+    top = max(scores.values())
+    kept = [th for th, sc in scores.items() if sc >= CANDIDATE_MATCH_RATIO * top]
+    return kept, [1.0] * len(kept), False
+
+
+class _Screen:
+    """The data term that tells candidates apart, on about ``SCREEN_POINTS`` data points.
+
+    With data points: the mean distance, in the model frame and back in data units, of the
+    mapped-back data points to the model points (a KD-tree built once), or the RMS of the
+    model polynomial there when only the polynomial is known; relative to the data's RMS
+    radius.  The translation of each candidate is registered on the model polynomial first
+    (a few batched Gauss-Newton steps).  Without points: the thesis' weighted least squares
+    of the lower-degree coefficients.
+    """
+
+    def __init__(self, model_p, data_p, model_pts, data_pts):
+        self.model_p, self.data_p = model_p, data_p
+        self.model_pts, self.data_pts = model_pts, data_pts
+        self.tree = None
+        if model_pts is not None:
+            self.tree = cKDTree(model_pts)
+            stride = max(1, len(model_pts) // (4 * SCREEN_POINTS))
+            self.model_sample = model_pts[::stride]
+            self.model_size = _rms_radius(model_pts)
+        if data_pts is not None:
+            stride = max(1, len(data_pts) // SCREEN_POINTS)
+            self.sample = data_pts[::stride]
+            self.stride = stride
+            self.size = _rms_radius(self.sample)
+            self.data_values = data_p(data_pts)
+
+    def target(self, L: np.ndarray) -> np.ndarray:
+        """The data polynomial at its points over the scale (a 3L fit scales like the
+        distance: ``data_p = sigma * model o T^-1``)."""
+        return self.data_values / np.sqrt(abs(np.linalg.det(L)))
+
+    def score(self, Ls: np.ndarray):
+        if self.data_pts is None:
+            out = []
+            for L in Ls:
+                t, mu, _ = _translation(self.model_p, self.data_p, L)
+                out.append(_weighted_translation(self.model_p, self.data_p, L, t, mu))
+            return np.array([o[1] for o in out]), np.array([o[0] for o in out])
+        dets = np.sqrt(np.abs(np.linalg.det(Ls)))
+        target = self.data_values[None, :: self.stride] / dets[:, None]
+        ts = _register_translation(self.model_p, self.sample, Ls, self.model_pts, iterations=3,
+                                   tol=1e-3, target=target, size=self.size)
+        return self._data_term(Ls, ts), ts
+
+    def _data_term(self, Ls, ts):
+        Linvs = np.linalg.inv(Ls)
+        if self.tree is not None:  # model-frame distances, back in data units
+            d = _chamfer(self.tree, self.sample, Linvs, ts) * np.sqrt(np.abs(np.linalg.det(Ls)))
+        else:
+            d = _point_residual(self.model_p, self.sample, Linvs, ts)
+        return d / self.size
+
+    def score_one(self, L, t) -> float:
+        return float(self._data_term(L[None], np.asarray(t)[None])[0])
+
+    def is_symmetry(self, L1, t1, L2, t2) -> bool:
+        """Whether ``x -> L1^-1 (L2 x + t2 - t1)`` maps the model onto itself (the two poses
+        are equivalent under a symmetry of the model)."""
+        S = np.linalg.solve(L1, L2)
+        c = np.linalg.solve(L1, t2 - t1)
+        if self.tree is not None:
+            d, _ = self.tree.query(self.model_sample @ S.T + c)
+            return bool(np.mean(d) <= EQUIVALENT_TOL * self.model_size)
+        f = self.model_p
+        g = f.compose(S, c)  # f o S: equal to f (up to scale) for a symmetry
+        w = np.asarray([1.0 / _multinomial(e) for e in f.exponents])
+        fv, gv = f.values * np.sqrt(w), g.values * np.sqrt(w)
+        gap = min(np.linalg.norm(fv / np.linalg.norm(fv) - sgn * gv / np.linalg.norm(gv))
+                  for sgn in (1.0, -1.0))
+        return bool(gap <= EQUIVALENT_TOL)
+
+
+def _multinomial(e) -> float:
+    from math import factorial
+
+    out = factorial(sum(e))
+    for k in e:
+        out //= factorial(k)
+    return float(out)
+
+
+def _verdict(screen: _Screen, angles, Ls, ts, scores, order):
+    """Margin to the runner-up and the equivalent candidates (symmetries of the model)."""
+    best = int(order[0])
+    equivalent = [float(angles[best])]
+    for i in map(int, order[1:]):
+        gap = abs((angles[i] - angles[best] + np.pi) % (2 * np.pi) - np.pi)
+        if gap < DISTINCT_ANGLE and np.allclose(Ls[i], Ls[best], rtol=1e-3):
+            continue
+        if screen.is_symmetry(Ls[best], ts[best], Ls[i], ts[i]):
+            if all(abs((angles[i] - e + np.pi) % (2 * np.pi) - np.pi) >= DISTINCT_ANGLE
+                   for e in equivalent):
+                equivalent.append(float(angles[i]))
+            continue
+        r1, r2 = float(scores[best]), float(scores[i])
+        margin = (r2 - r1) / r2 if r2 > 0 else 0.0
+        return margin, tuple(equivalent[1:])
+    return 1.0, tuple(equivalent[1:])
+
+
+def _affine_pose(model, data, degree, estimator, refine, model_points, data_points,
+                 refine_model, refine_degree, thresholds, fit_options) -> Pose:
+    """Full 2D affine pose: whiten both contours (mean and scatter matrix), take the Euclidean
+    closed form and its verification between the whitened contours, compose, and -- with
+    ``refine`` -- polish the six parameters by Levenberg-Marquardt on the data points."""
+    model_pts = _points_of(model, model_points, "model")
+    data_pts = _points_of(data, data_points, "data")
+    (mm, Wm), (md, Wd) = _whitening(model_pts), _whitening(data_pts)
+    inner = estimate_pose((model_pts - mm) @ Wm.T, (data_pts - md) @ Wd.T, "euclidean",
+                          degree=degree, estimator=estimator, fit_options=fit_options,
+                          min_margin=thresholds[1], max_residual=thresholds[2])
+    Wd_inv = np.linalg.inv(Wd)
+    angle = 0.0 if np.isnan(inner.angle) else inner.angle
+    A = Wd_inv @ _rotations(np.array([angle]))[0] @ Wm
+    t = md - A @ mm + Wd_inv @ inner.translation
+    refined = False
+    tree = cKDTree(model_pts)
+    if refine:
+        field_ = refine_model if refine_model is not None else fit_implicit(
+            model_pts, refine_degree, **(fit_options | {"c": None}))
+        A, t = _refine_affine(field_, data_pts, A, t, model_pts, tree)
+        refined = True
+    sample = data_pts[:: max(1, len(data_pts) // SCREEN_POINTS)]
+    residual = float(_chamfer(tree, sample, np.linalg.inv(A)[None], t[None])[0]
+                     * np.sqrt(abs(np.linalg.det(A))) / _rms_radius(sample))
+    sv = np.linalg.svd(A, compute_uv=False)
+    polar = _polar_angle(A)
+    degenerate = np.isnan(inner.angle)
+    reliable = (not degenerate) and _is_reliable(float("nan"), inner.margin, residual, refined,
+                                                 True, thresholds)
+    equivalent = tuple(_polar_angle(Wd_inv @ _rotations(np.array([e]))[0] @ Wm)
+                       for e in inner.equivalent)
+    return Pose(
+        angle=float("nan") if degenerate else polar,
+        translation=np.asarray(t, dtype=float), scale=(float(sv[0]), float(sv[1])),
+        group="affine", stability=float("nan"), reliable=bool(reliable),
+        half_turn_resolved=inner.half_turn_resolved, residual=residual, degree=inner.degree,
+        refined=refined, candidates=inner.candidates, margin=inner.margin,
+        equivalent=equivalent, matrix=A,
+    )
+
+
+def _polar_angle(A: np.ndarray) -> float:
+    """Angle in [0, 2 pi) of the rotation ``U V^T`` of the polar decomposition of ``A``."""
+    U, _sv, Vt = np.linalg.svd(A)
+    Rp = U @ Vt
+    return float(np.arctan2(Rp[1, 0], Rp[0, 0]) % (2 * np.pi))
+
+
+def _points_of(obj, points, name: str) -> np.ndarray:
+    if points is not None:
+        return as_points(points, f"{name}_points")
+    if isinstance(obj, ImplicitPolynomial):
+        raise InputError(f"the affine pose needs the {name} contour: pass {name}_points")
+    return as_points(obj, name)
+
+
+def _whitening(pts: np.ndarray):
+    """Mean and ``W = Lambda^(-1/2) Q^T``: ``W (x - mean)`` has identity scatter matrix."""
+    mean = pts.mean(axis=0)
+    evals, Q = np.linalg.eigh(np.cov((pts - mean).T, bias=True))
+    if evals[0] <= 1e-12 * evals[-1]:
+        raise InputError("the contour is (nearly) a line: its affine frame is undefined")
+    return mean, (Q / np.sqrt(evals)).T
 
 
 def _scale_from_leading(a: np.ndarray, b: np.ndarray, group: str, rho: float):
@@ -562,15 +816,17 @@ def _scale_from_leading(a: np.ndarray, b: np.ndarray, group: str, rho: float):
 
 
 def _nonuniform_rotation(a: np.ndarray, b: np.ndarray):
-    """Rotation and axis-scale ratio rho = s1/s2 for data = R diag(s1, s2) model."""
+    """Candidates ``(mismatch, theta, rho)`` for data = R diag(s1, s2) model, rho = s1/s2,
+    best first (the scale-free mismatch of ``b(R x)`` and ``a_i rho^i``), and whether the
+    equations vanish identically."""
     n = len(a) - 1
     ev, split = _nonuniform_evaluator(n)
     coeffs = ev(_row(a, b, 0.0))[0]
     if np.max(np.abs(coeffs)) <= 1e-12:
-        return [], 1.0, True
+        return [], True
     thetas = [float(np.arctan(k)) for k in _real_roots(coeffs[:split])]
     thetas += [float(np.arctan(k)) for k in _real_roots(coeffs[split:])]
-    best = None
+    found = []
     w = bombieri_weights(n)
     idx = np.arange(n + 1)
     for th in thetas:
@@ -579,17 +835,15 @@ def _nonuniform_rotation(a: np.ndarray, b: np.ndarray):
             model = a * rho**idx
             mu = np.sum(w * q * model) / np.sum(w * model * model)
             err = np.sum(w * (q - mu * model) ** 2) / np.sum(w * q * q)
-            if best is None or err < best[0]:
-                best = (err, th, rho)
-    if best is None:
-        return [], 1.0, True
-    return [best[1]], best[2], False
+            if all(abs((th - t2 + np.pi / 2) % np.pi - np.pi / 2) > 1e-6 or abs(rho - r2) > 1e-6 * rho
+                   for _e, t2, r2 in found):
+                found.append((float(err), th, rho))
+    found.sort()
+    return found, not found
 
 
 def _rho_candidates(a: np.ndarray, q: np.ndarray) -> list[float]:
     """Positive rho minimizing the scale-free mismatch of ``q`` and ``a_i rho^i``."""
-    from scipy.optimize import minimize_scalar
-
     n = len(a) - 1
     w = bombieri_weights(n)
     idx = np.arange(n + 1)
@@ -613,17 +867,12 @@ def _refine(model, pts, theta, t, scale, group, model_pts=None, iterations: int 
             tree=None):
     """Levenberg-Marquardt on ``r_i = f(D^-1 R^T (d_i - t)) - f(m_i)`` over the group's
     parameters, ``m_i`` the model point nearest to the mapped-back data point (``tree``: a
-    KD-tree of ``model_pts``, built here when not given).
+    KD-tree of ``model_pts``, built here when not given).  Returns angle, t and scales.
 
     Subtracting the field's own (non-zero) value on the model contour makes the exact pose a
     zero of the residual; without model points it is ``f`` alone.
     """
-    if model_pts is not None:
-        if tree is None:
-            from scipy.spatial import cKDTree
-
-            tree = cKDTree(model_pts)
-        on_model = model(model_pts)
+    offset = _field_offset(model, model_pts, tree)
     nscale = {"euclidean": 0, "similarity": 1, "nonuniform": 2}[group]
     params = np.concatenate([[theta], t, np.log(scale[:nscale])])
 
@@ -642,8 +891,7 @@ def _refine(model, pts, theta, t, scale, group, model_pts=None, iterations: int 
         q = pts - tt
         u = (q @ Rt.T) / sc
         r, g = model.value_and_gradient(u)
-        if model_pts is not None:
-            r = r - on_model[tree.query(u)[1]]
+        r = r - offset(u)
         cols = [np.sum(g * ((q @ dRt.T) / sc), axis=1)]
         dudt = -(Rt / sc[:, None])  # du/dt (2x2)
         cols += [g @ dudt[:, 0], g @ dudt[:, 1]]
@@ -653,10 +901,52 @@ def _refine(model, pts, theta, t, scale, group, model_pts=None, iterations: int 
             cols += [-g[:, 0] * u[:, 0], -g[:, 1] * u[:, 1]]
         return r, np.stack(cols, axis=1)
 
-    # The nearest-point residual is piecewise smooth: once the correspondences settle, steps
-    # shrink to ~1e-4 and then wander at that level.  A step below REFINE_STEP_TOL (radians;
-    # of the RMS radius for t; relative for scales) is taken without evaluating it, and ends.
     step_unit = np.r_[1.0, np.full(2, _rms_radius(pts)), np.ones(nscale)]
+    params = _levenberg_marquardt(residual_and_jacobian, params, step_unit, iterations)
+    th, tt, sc = unpack(params)
+    return th, tt, tuple(sc)
+
+
+def _refine_affine(model, pts, A, t, model_pts=None, tree=None, iterations: int = 10):
+    """Levenberg-Marquardt over the six parameters of the inverse map ``u = B d + c``
+    (``B = A^-1``, ``c = -B t``; the residual ``f(u) - f(m_i)`` is linear in them through u).
+    Returns ``(A, t)``."""
+    offset = _field_offset(model, model_pts, tree)
+    B = np.linalg.inv(A)
+    params = np.r_[B.ravel(), -B @ t]
+
+    def residual_and_jacobian(p):
+        u = pts @ p[:4].reshape(2, 2).T + p[4:]
+        r, g = model.value_and_gradient(u)
+        r = r - offset(u)
+        J = np.stack([g[:, 0] * pts[:, 0], g[:, 0] * pts[:, 1], g[:, 1] * pts[:, 0],
+                      g[:, 1] * pts[:, 1], g[:, 0], g[:, 1]], axis=1)
+        return r, J
+
+    size = _rms_radius(pts)
+    # steps in B relative to |B|, in c relative to the model's size (|B| times the data's)
+    nb = np.linalg.norm(B)
+    step_unit = np.r_[np.full(4, nb), np.full(2, nb * size)]
+    params = _levenberg_marquardt(residual_and_jacobian, params, step_unit, iterations)
+    B = params[:4].reshape(2, 2)
+    A = np.linalg.inv(B)
+    return A, -A @ params[4:]
+
+
+def _field_offset(model, model_pts, tree):
+    """``u -> f(m(u))``, the field on the model point nearest to u (0 without points)."""
+    if model_pts is None:
+        return lambda u: 0.0
+    if tree is None:
+        tree = cKDTree(model_pts)
+    on_model = model(model_pts)
+    return lambda u: on_model[tree.query(u)[1]]
+
+
+def _levenberg_marquardt(residual_and_jacobian, params, step_unit, iterations: int):
+    """Minimize ``|r(p)|^2``.  The nearest-point residual is piecewise smooth: once the
+    correspondences settle, steps shrink to ~1e-4 and then wander at that level, so a step
+    below ``REFINE_STEP_TOL`` (in ``step_unit``) is taken without evaluating it, and ends."""
     lam = 1e-3
     r, J = residual_and_jacobian(params)
     cost = float(r @ r)
@@ -665,8 +955,7 @@ def _refine(model, pts, theta, t, scale, group, model_pts=None, iterations: int 
         step = np.linalg.solve(H + lam * np.diag(np.diag(H) + 1e-12), -J.T @ r)
         trial = params + step
         if np.max(np.abs(step) / step_unit) < REFINE_STEP_TOL:
-            params = trial
-            break
+            return trial
         r2, J2 = residual_and_jacobian(trial)
         cost2 = float(r2 @ r2)
         if cost2 < cost:
@@ -677,5 +966,4 @@ def _refine(model, pts, theta, t, scale, group, model_pts=None, iterations: int 
                 break
         else:
             lam *= 10
-    th, tt, sc = unpack(params)
-    return th, tt, tuple(sc), float(np.sqrt(cost / len(pts)))
+    return params

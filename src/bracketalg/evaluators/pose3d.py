@@ -1,0 +1,524 @@
+"""3D pose between fitted surfaces and point clouds (Civi's thesis, chapter 5).
+
+The pose maps the model to the data: ``data = s R model + t`` with ``R`` a rotation.
+
+Closed-form candidates.  The leading form ``F(x) = T . x^n`` of a surface's implicit
+polynomial is a symmetric tensor; contracting all but one index, ``M = T_(i...) T_(j...)``,
+gives a symmetric 3x3 matrix that rotates as ``M -> R M R^T`` (and does not see the
+translation).  A 3L fit approximates the distance, so the data's leading form is that of the
+rotated model up to a factor, and ``R = V_d D V_m^T`` for the eigenvector frames ``V`` of the
+two ``M``, ``D`` one of the four sign matrices of determinant ``det(V_d V_m)`` (the frames'
+sign ambiguity).  With points, the same is done with the scatter matrices (robust where the
+leading form is nearly isotropic, as for a torus).  An axis along which two eigenvalues
+coincide leaves the rotation about it open: it is sampled every 30 degrees.  The scale of a
+similarity comes from the leading forms' rotation-invariant norms (``|b| = s^(1-n) |a|``) and
+the translation from the degree n-1 coefficients (linear in t) or, with points, from the
+centroids.
+
+Verification.  Every candidate is polished by a few batched Gauss-Newton steps on
+``r_i = f(u_i) - f(m_i)``, ``u_i = R^T (d_i - t) / s`` the data mapped back, ``m_i`` the model
+point nearest to it (``f`` is the model's fit: the residual is zero at the exact pose), on a
+subsample, with the points farther than ``OVERLAP_FACTOR`` times the median distance left out
+(partial overlap).  The score is the trimmed mean distance of the mapped-back data to the
+model's sampled surface (to the tangent plane of the nearest model point).  The best candidate is refined on all the points; candidates whose pose differs from it
+by a symmetry of the model (the relative map takes the model onto itself) are reported as
+``equivalent``; the margin is the relative gap to the best non-equivalent candidate.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+from functools import lru_cache
+from itertools import product
+from math import factorial
+
+import numpy as np
+from scipy.spatial import cKDTree
+
+from bracketalg.errors import InputError
+from bracketalg.evaluators.fitting import (
+    ImplicitPolynomial,
+    as_points,
+    fit_implicit,
+    monomial_exponents,
+    monomial_matrix,
+    surface_normals,
+)
+
+__all__ = ["GROUPS_3D", "Pose3D", "estimate_pose_3d", "form_covariant", "rotation_angle"]
+
+GROUPS_3D = ("euclidean", "similarity")
+DEFAULT_DEGREE_3D = 4
+DEFAULT_FIT_C_3D = 0.1  # level-set offset of the 3L fits made here (of the RMS radius)
+FRAME_GAP = 0.03  # relative eigenvalue gap below which an eigenvector frame is ambiguous
+AXIS_STEPS = 12  # samples of the rotation about an ambiguous axis
+SCREEN_POINTS_3D = 300
+SCREEN_ITERATIONS = 4
+REFINE_ITERATIONS = 12
+OVERLAP_FACTOR = 3.0  # points farther than this times the median distance are not matched
+EQUIVALENT_TOL_3D = 0.02  # a model symmetry moves the model points by less (of the RMS radius)
+DISTINCT_ROTATION = np.radians(2.0)
+DEFAULT_MIN_MARGIN_3D = 0.2
+DEFAULT_MAX_RESIDUAL_3D = 0.05
+
+
+@dataclass(frozen=True, eq=False)
+class Pose3D:
+    """``data = scale * rotation @ model + translation``.
+
+    ``residual`` is the trimmed mean distance of the mapped-back data points to the model
+    points, relative to the data's RMS radius (without points: the relative mismatch of the
+    polynomials' coefficients); ``margin`` the relative gap ``(r2 - r1) / r2`` to the best
+    candidate that is not equivalent; ``equivalent`` the rotations of the other poses that
+    map the model to the data as well, by a symmetry of the model; ``symmetry_axis`` (data
+    frame) is set when the model is symmetric under every rotation about it (then the
+    rotation about it is arbitrary).  ``reliable``: margin >= the minimum and residual <= the
+    maximum (or a continuous symmetry that explains the missing margin).
+    """
+
+    rotation: np.ndarray
+    translation: np.ndarray
+    scale: float
+    group: str
+    residual: float
+    margin: float
+    reliable: bool
+    refined: bool
+    degree: int
+    equivalent: tuple[np.ndarray, ...] = field(default=())
+    symmetry_axis: np.ndarray | None = None
+    candidates: int = 0
+
+    @property
+    def angle_degrees(self) -> float:
+        """The rotation angle (about its axis), in degrees."""
+        return float(np.degrees(rotation_angle(self.rotation)))
+
+    def apply(self, points) -> np.ndarray:
+        """Map model points into the data frame."""
+        return self.scale * as_points(points) @ self.rotation.T + self.translation
+
+    def to_json(self) -> dict:
+        return {
+            "rotation": self.rotation.tolist(),
+            "angle_deg": self.angle_degrees,
+            "translation": self.translation.tolist(),
+            "scale": float(self.scale),
+            "group": self.group,
+            "degree": self.degree,
+            "residual": float(self.residual),
+            "margin": float(self.margin) if np.isfinite(self.margin) else None,
+            "reliable": self.reliable,
+            "refined": self.refined,
+            "equivalent": [r.tolist() for r in self.equivalent],
+            "symmetry_axis": None if self.symmetry_axis is None else self.symmetry_axis.tolist(),
+        }
+
+
+def rotation_angle(R: np.ndarray) -> float:
+    """The angle in [0, pi] of the rotation matrix ``R``."""
+    return float(np.arccos(np.clip((np.trace(R) - 1.0) / 2.0, -1.0, 1.0)))
+
+
+# --- covariants of the leading form -----------------------------------------------------------
+
+
+@lru_cache(maxsize=None)
+def _tensor_layout(n: int) -> tuple[np.ndarray, np.ndarray]:
+    """For the 3^n index tuples of an order-n tensor in 3 variables: the index of the
+    monomial of their exponent in the leading form, and ``1 / multinomial``."""
+    lead = [e for e in monomial_exponents(3, n) if sum(e) == n]
+    where = {e: i for i, e in enumerate(lead)}
+    idx, w = [], []
+    for tup in product(range(3), repeat=n):
+        e = tuple(tup.count(v) for v in range(3))
+        idx.append(where[e])
+        w.append(factorial(e[0]) * factorial(e[1]) * factorial(e[2]) / factorial(n))
+    return np.asarray(idx), np.asarray(w)
+
+
+def form_covariant(poly: ImplicitPolynomial) -> np.ndarray:
+    """``M_ij = sum T_(i k...) T_(j k...)`` of the leading form's symmetric tensor ``T``.
+
+    ``M`` is symmetric positive semidefinite and rotates with the surface: for
+    ``g(x) = f(R^T x)``, ``M_g = R M_f R^T``; its trace is the rotation-invariant norm
+    ``sum_e a_e^2 / multinomial(e)`` of the leading form.
+
+    Examples
+    --------
+    >>> import numpy as np
+    >>> from bracketalg.evaluators.fitting import ImplicitPolynomial
+    >>> ellipsoid = ImplicitPolynomial.from_coefficients(
+    ...     {(2, 0, 0): 1.0, (0, 2, 0): 4.0, (0, 0, 2): 9.0, (0, 0, 0): -1.0})
+    >>> np.diag(form_covariant(ellipsoid)).round(6).tolist()
+    [1.0, 16.0, 81.0]
+    """
+    n = poly.degree
+    idx, w = _tensor_layout(n)
+    T = (poly.leading_form()[idx] * w).reshape(3, -1)
+    return T @ T.T
+
+
+def _form_norm(poly: ImplicitPolynomial) -> float:
+    return float(np.sqrt(np.trace(form_covariant(poly))))
+
+
+# --- candidates --------------------------------------------------------------------------------
+
+
+_SIGNS = [np.diag(s) for s in product((1.0, -1.0), repeat=3)]
+
+
+def _frame_rotations(M_model: np.ndarray, M_data: np.ndarray) -> list[np.ndarray]:
+    """Rotations taking the model's eigenvector frame of ``M_model`` to the data's: the four
+    sign choices, and samples about an axis whose other two eigenvalues coincide.  Nothing
+    when all three coincide (an isotropic covariant)."""
+    lm, Vm = np.linalg.eigh(M_model)
+    ld, Vd = np.linalg.eigh(M_data)
+    scale = max(abs(lm[-1]), 1e-300)
+    gaps = np.diff(lm) / scale
+    if np.all(gaps < FRAME_GAP):
+        return []
+    out = []
+    for D in _SIGNS:
+        R = Vd @ D @ Vm.T
+        if np.linalg.det(R) > 0:
+            out.append(R)
+    if np.any(gaps < FRAME_GAP):  # one distinct axis: sample the rotation about it
+        axis = 2 if gaps[0] < FRAME_GAP else 0
+        spins = [_axis_rotation(Vm[:, axis], a)
+                 for a in np.linspace(0, 2 * np.pi, AXIS_STEPS, endpoint=False)[1:]]
+        out += [R @ S for R in out[:2] for S in spins]
+    return out
+
+
+def _axis_rotation(axis: np.ndarray, angle: float) -> np.ndarray:
+    """Rodrigues' formula."""
+    k = axis / np.linalg.norm(axis)
+    K = _skew(k)
+    return np.eye(3) + np.sin(angle) * K + (1 - np.cos(angle)) * (K @ K)
+
+
+def _skew(v: np.ndarray) -> np.ndarray:
+    return np.array([[0.0, -v[2], v[1]], [v[2], 0.0, -v[0]], [-v[1], v[0], 0.0]])
+
+
+def _exp_so3(w: np.ndarray) -> np.ndarray:
+    """Batched Rodrigues: ``exp([w]x)`` for w of shape (m, 3)."""
+    theta = np.linalg.norm(w, axis=1)
+    small = theta < 1e-12
+    k = w / np.where(small, 1.0, theta)[:, None]
+    K = np.zeros((len(w), 3, 3))
+    K[:, 0, 1], K[:, 0, 2], K[:, 1, 2] = -k[:, 2], k[:, 1], -k[:, 0]
+    K[:, 1, 0], K[:, 2, 0], K[:, 2, 1] = k[:, 2], -k[:, 1], k[:, 0]
+    s, c = np.sin(theta)[:, None, None], np.cos(theta)[:, None, None]
+    return np.eye(3)[None] + s * K + (1 - c) * (K @ K)
+
+
+def _dedupe(rotations: list[np.ndarray]) -> list[np.ndarray]:
+    out: list[np.ndarray] = []
+    for R in rotations:
+        if all(rotation_angle(R.T @ Q) > DISTINCT_ROTATION for Q in out):
+            out.append(R)
+    return out
+
+
+def _similarity_scale(model_p, data_p, group: str) -> float:
+    """A 3L fit scales like the distance: ``|b| = s^(1-n) |a|``."""
+    if group == "euclidean":
+        return 1.0
+    n = model_p.degree
+    return float((_form_norm(data_p) / _form_norm(model_p)) ** (1.0 / (1 - n)))
+
+
+def _translation_from_coefficients(model_p, data_p, R, s) -> np.ndarray:
+    """With ``g0 = model o (sR)^-1``, the data's degree n-1 part is
+    ``mu (g0_{n-1} - t . grad g0_n)``: linear in t once mu comes from the leading forms."""
+    n = model_p.degree
+    g0 = model_p.transformed(s * R, np.zeros(3))
+    lead0 = g0.leading_form()
+    mu = float(np.dot(data_p.leading_form(), lead0) / np.dot(lead0, lead0))
+    A = np.stack([g0.derivative(v).form(n - 1) for v in range(3)], axis=1)
+    rhs = g0.form(n - 1) - data_p.form(n - 1) / mu
+    t, *_ = np.linalg.lstsq(A, rhs, rcond=None)
+    return t
+
+
+# --- verification and refinement ---------------------------------------------------------------
+
+
+class _Matcher:
+    """The data term and its Gauss-Newton steps for a batch of candidate poses."""
+
+    def __init__(self, model_p, model_pts):
+        self.f = model_p
+        # value and gradient as one product: monomials of degree <= n times the coefficient
+        # columns of f, df/dx, df/dy, df/dz in that basis
+        self.exps = model_p.exponents
+        where = {e: i for i, e in enumerate(self.exps)}
+        C = np.zeros((len(self.exps), 4))
+        C[:, 0] = model_p.values
+        for v in range(3):
+            for e, c in zip(self.exps, model_p.values, strict=True):
+                if e[v]:
+                    f = list(e)
+                    f[v] -= 1
+                    C[where[tuple(f)], v + 1] += e[v] * c
+        self.columns = C
+        self.tree = cKDTree(model_pts)
+        self.model_pts = model_pts
+        self.normals = surface_normals(model_pts)
+        self.on_model = model_p(model_pts)
+        self.size = _rms_radius(model_pts)
+
+    def _value_and_gradient(self, u):
+        out = monomial_matrix(u, self.exps) @ self.columns
+        return out[:, 0], out[:, 1:]
+
+    def _surface_distance(self, u: np.ndarray) -> np.ndarray:
+        """Distance of each point u (model frame) to the tangent plane of the nearest model
+        point: the distance to the sampled surface, not to its samples."""
+        _, near = self.tree.query(u)
+        return np.abs(np.einsum("ni,ni->n", u - self.model_pts[near], self.normals[near]))
+
+    def distances(self, pts, R, t, s):
+        """Distances (model frame, times s: data units) of the mapped-back points, (m, N)."""
+        u = _map_back(pts, R, t, s)
+        return self._surface_distance(u.reshape(-1, 3)).reshape(len(R), -1) * s[:, None]
+
+    def score(self, pts, R, t, s):
+        """Trimmed mean distance (points beyond OVERLAP_FACTOR x median left out)."""
+        d = self.distances(pts, R, t, s)
+        keep = d <= OVERLAP_FACTOR * np.median(d, axis=1, keepdims=True)
+        return np.sum(d * keep, axis=1) / np.maximum(np.sum(keep, axis=1), 1)
+
+    def refine(self, pts, R, t, s, similarity: bool, iterations: int):
+        """Batched Gauss-Newton with step halving on ``f(u) - f(m(u))`` over the rotation
+        (multiplicative update), translation and log-scale; the points that look outside the
+        overlap (distance > OVERLAP_FACTOR x median) get weight 0."""
+        m, N = len(R), len(pts)
+        R, t, s = R.copy(), t.copy(), s.copy()
+        npar = 7 if similarity else 6
+        cost = None
+        for _ in range(iterations):
+            u = _map_back(pts, R, t, s)  # (m, N, 3)
+            flat = u.reshape(-1, 3)
+            _, near = self.tree.query(flat)
+            d = np.abs(np.einsum("ni,ni->n", flat - self.model_pts[near],
+                                 self.normals[near])).reshape(m, N)
+            w = (d <= OVERLAP_FACTOR * np.median(d, axis=1, keepdims=True)).astype(float)
+            val, g = self._value_and_gradient(flat)
+            r = (val - self.on_model[near]).reshape(m, N) * w
+            g = g.reshape(m, N, 3) * w[:, :, None]
+            v = u  # R^T q / s
+            cols = [np.cross(g, v)]  # d r / d omega (R <- R exp([omega]x))
+            cols.append(-np.einsum("mij,mnj->mni", R, g) / s[:, None, None])  # d r / d t
+            if similarity:
+                cols.append(-np.sum(g * v, axis=2)[:, :, None])
+            J = np.concatenate(cols, axis=2)  # (m, N, npar)
+            new_cost = np.sum(r * r, axis=1)
+            if cost is not None:
+                worse = new_cost > cost * (1 + 1e-9)
+                if np.all(worse):
+                    break
+            cost = new_cost
+            H = np.einsum("mni,mnj->mij", J, J) + 1e-9 * np.eye(npar)[None]
+            step = -np.linalg.solve(H, np.einsum("mni,mn->mi", J, r)[:, :, None])[:, :, 0]
+            R = R @ _exp_so3(step[:, :3])
+            t = t + step[:, 3:6]
+            if similarity:
+                s = s * np.exp(step[:, 6])
+            if np.max(np.abs(step[:, :3])) < 1e-6:
+                break
+        return R, t, s
+
+    def is_symmetry(self, model_sample, R1, t1, s1, R2, t2, s2) -> bool:
+        """Whether ``x -> (s1 R1)^-1 (s2 R2 x + t2 - t1)`` maps the model onto itself."""
+        S = (s2 / s1) * R1.T @ R2
+        c = R1.T @ (t2 - t1) / s1
+        d = self._surface_distance(model_sample @ S.T + c)
+        return bool(np.mean(d) <= EQUIVALENT_TOL_3D * self.size)
+
+
+def _map_back(pts, R, t, s):
+    """``R_m^T (d - t_m) / s_m`` for each candidate m: shape (m, N, 3)."""
+    q = pts[None, :, :] - t[:, None, :]
+    return np.einsum("mji,mnj->mni", R, q) / s[:, None, None]
+
+
+def _rms_radius(pts: np.ndarray) -> float:
+    return float(np.sqrt(np.mean(np.sum((pts - pts.mean(axis=0)) ** 2, axis=1))))
+
+
+def _as_surface(obj, degree: int, name: str, fit_options: dict):
+    if isinstance(obj, ImplicitPolynomial):
+        if obj.nvars != 3:
+            raise InputError(f"{name}: a 3D pose needs a surface (3 variables)")
+        return obj, None
+    pts = as_points(obj, name)
+    if pts.shape[1] != 3:
+        raise InputError(f"{name}: a 3D pose needs (N, 3) points, got shape {pts.shape}")
+    return fit_implicit(pts, degree, **fit_options), pts
+
+
+def estimate_pose_3d(
+    model,
+    data,
+    group: str = "euclidean",
+    *,
+    degree: int = DEFAULT_DEGREE_3D,
+    refine: bool = True,
+    model_points=None,
+    data_points=None,
+    min_margin: float = DEFAULT_MIN_MARGIN_3D,
+    max_residual: float = DEFAULT_MAX_RESIDUAL_3D,
+    fit_options: dict | None = None,
+) -> Pose3D:
+    """Rotation, translation (and scale) taking a model surface to the data.
+
+    Parameters
+    ----------
+    model, data : ImplicitPolynomial or array_like (N, 3)
+        Quaternary implicit polynomials (3L fits) or unordered point clouds, fitted at
+        ``degree`` (2 or 4 are the thesis' choices).  The data may cover part of the model.
+    group : {"euclidean", "similarity"}
+    refine : bool
+        Polish the verified candidate on all the data points (needs points).
+    model_points, data_points : array_like, optional
+        The points behind polynomials passed already fitted.  Without them the candidates are
+        verified on the polynomials' coefficients only.
+    min_margin, max_residual : float
+        Thresholds of ``Pose3D.reliable``.
+    fit_options : dict, optional
+        Passed to :func:`fit_implicit` (default level-set offset ``DEFAULT_FIT_C_3D``).
+
+    Returns
+    -------
+    Pose3D
+
+    Raises
+    ------
+    InputError
+        Unknown group, polynomials of different degrees or degree < 2, 2D input.
+
+    Examples
+    --------
+    >>> import numpy as np
+    >>> rng = np.random.default_rng(0)
+    >>> u = rng.normal(size=(800, 3))
+    >>> u /= np.linalg.norm(u, axis=1, keepdims=True)
+    >>> model = u * [3.0, 2.0, 1.0]
+    >>> R = np.array([[0.0, -1.0, 0.0], [1.0, 0.0, 0.0], [0.0, 0.0, 1.0]])
+    >>> pose = estimate_pose_3d(model, model @ R.T + [1.0, 2.0, 3.0], degree=2)
+    >>> len(pose.equivalent), pose.reliable  # an ellipsoid: four equivalent poses
+    (3, True)
+    >>> bool(np.allclose(pose.translation, [1.0, 2.0, 3.0], atol=1e-3))
+    True
+    """
+    if group not in GROUPS_3D:
+        raise InputError(f"unknown 3D group {group!r}; expected one of {GROUPS_3D}")
+    fit_options = {"c": DEFAULT_FIT_C_3D} | dict(fit_options or {})
+    model_p, model_pts = _as_surface(model, degree, "model", fit_options)
+    data_p, data_pts = _as_surface(data, degree, "data", fit_options)
+    if model_points is not None:
+        model_pts = as_points(model_points, "model_points")
+    if data_points is not None:
+        data_pts = as_points(data_points, "data_points")
+    if model_p.degree != data_p.degree:
+        raise InputError(f"model has degree {model_p.degree} and data degree {data_p.degree}: "
+                         "fit both with the same degree")
+    n = model_p.degree
+    if n < 2:
+        raise InputError("3D pose estimation needs implicit polynomials of degree >= 2")
+    if _form_norm(model_p) == 0 or _form_norm(data_p) == 0:
+        raise InputError("a leading form is zero: the polynomial's degree is lower than stated")
+
+    rotations = _frame_rotations(form_covariant(model_p), form_covariant(data_p))
+    if model_pts is not None and data_pts is not None:
+        rotations += _frame_rotations(np.cov(model_pts.T), np.cov(data_pts.T))
+    rotations = _dedupe(rotations) or [np.eye(3)]
+    s0 = _similarity_scale(model_p, data_p, group)
+    if model_pts is None or data_pts is None:
+        return _pose_from_coefficients(model_p, data_p, rotations, s0, group, min_margin)
+
+    similarity = group == "similarity"
+    matcher = _Matcher(model_p, model_pts)
+    R = np.stack(rotations)
+    s = np.full(len(R), s0)
+    t = data_pts.mean(axis=0)[None] - s[:, None] * (R @ model_pts.mean(axis=0))
+    sample = data_pts[:: max(1, len(data_pts) // SCREEN_POINTS_3D)]
+    R, t, s = matcher.refine(sample, R, t, s, similarity, SCREEN_ITERATIONS)
+    size = _rms_radius(data_pts)
+    scores = matcher.score(sample, R, t, s) / size
+    order = np.argsort(scores)
+    best = int(order[0])
+    Rb, tb, sb = R[best:best + 1], t[best:best + 1], s[best:best + 1]
+    refined = False
+    if refine:
+        Rb, tb, sb = matcher.refine(data_pts, Rb, tb, sb, similarity, REFINE_ITERATIONS)
+        refined = True
+    residual = float(matcher.score(data_pts, Rb, tb, sb)[0] / size)
+    model_sample = model_pts[:: max(1, len(model_pts) // (2 * SCREEN_POINTS_3D))]
+    equivalent, margin = [], 1.0
+    for i in map(int, order[1:]):
+        if rotation_angle(R[i].T @ Rb[0]) < DISTINCT_ROTATION:
+            continue
+        if matcher.is_symmetry(model_sample, Rb[0], tb[0], sb[0], R[i], t[i], s[i]):
+            if all(rotation_angle(R[i].T @ Q) > DISTINCT_ROTATION for Q in equivalent):
+                equivalent.append(R[i])
+            continue
+        margin = float((scores[i] - scores[best]) / scores[i]) if scores[i] > 0 else 0.0
+        break
+    axis = _continuous_axis(matcher, model_pts, model_sample)
+    reliable = bool(margin >= min_margin and residual <= max_residual)
+    return Pose3D(
+        rotation=Rb[0], translation=tb[0], scale=float(sb[0]), group=group, residual=residual,
+        margin=margin, reliable=reliable, refined=refined, degree=n,
+        equivalent=tuple(equivalent),
+        symmetry_axis=None if axis is None else Rb[0] @ axis, candidates=len(rotations),
+    )
+
+
+def _continuous_axis(matcher: _Matcher, model_pts, model_sample):
+    """The model-frame axis (through the centroid) about which every rotation maps the model
+    onto itself, tested at two angles for the scatter matrix's distinct axis; or None."""
+    lam, V = np.linalg.eigh(np.cov(model_pts.T))
+    gaps = np.diff(lam) / lam[-1]
+    if not np.any(gaps < FRAME_GAP):
+        return None
+    axis = V[:, 2] if gaps[0] < FRAME_GAP else V[:, 0]
+    c = model_pts.mean(axis=0)
+    for angle in (0.7, 2.1):
+        Q = _axis_rotation(axis, angle)
+        d = matcher._surface_distance((model_sample - c) @ Q.T + c)
+        if np.mean(d) > EQUIVALENT_TOL_3D * matcher.size:
+            return None
+    return axis
+
+
+def _pose_from_coefficients(model_p, data_p, rotations, s, group, min_margin) -> Pose3D:
+    """Without points: each candidate's translation from the degree n-1 coefficients, scored
+    by the relative mismatch of the coefficient vectors of ``model o T^-1`` and the data."""
+    results = []
+    b = data_p.values / np.linalg.norm(data_p.values)
+    for R in rotations:
+        t = _translation_from_coefficients(model_p, data_p, R, s)
+        g = model_p.transformed(s * R, t).values
+        g = g / np.linalg.norm(g)
+        results.append((float(min(np.linalg.norm(b - g), np.linalg.norm(b + g))), R, t))
+    results.sort(key=lambda r: r[0])
+    r1, Rb, tb = results[0]
+    equivalent, margin = [], 1.0
+    for r2, R, _t in results[1:]:
+        if rotation_angle(R.T @ Rb) < DISTINCT_ROTATION:
+            continue
+        if r2 <= max(2 * r1, EQUIVALENT_TOL_3D):
+            equivalent.append(R)
+            continue
+        margin = (r2 - r1) / r2
+        break
+    return Pose3D(
+        rotation=Rb, translation=tb, scale=float(s), group=group, residual=r1, margin=margin,
+        reliable=bool(margin >= min_margin and r1 <= DEFAULT_MAX_RESIDUAL_3D), refined=False,
+        degree=model_p.degree, equivalent=tuple(equivalent), candidates=len(rotations),
+    )
