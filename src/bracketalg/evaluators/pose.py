@@ -535,31 +535,36 @@ def estimate_pose(
     twin = next(int(i) for i in order if abs((angles[i] - angles[best]) % (2 * np.pi) - np.pi)
                 < 1e-9 and np.allclose(cand_scales[i], cand_scales[best]))
     resolved = bool(scores[twin] - scores[best] > 1e-6 * scores[twin] + 1e-9)
-    margin, equivalent = _verdict(screen, angles, Ls, ts, scores, order)
+    margin, equivalent, runner = _verdict(screen, angles, Ls, ts, scores, order)
     angle, scale, translation = float(angles[best]), tuple(cand_scales[best]), ts[best]
     residual = float(scores[best])
 
     refined = False
     if data_pts is not None and not degenerate:
-        L = _rotations(np.array([angle]))[0] * np.asarray(scale)
         if refine:
-            refine_field = refine_model
-            if refine_field is None:
-                refine_field = (
-                    fit_implicit(model_pts, refine_degree, **(fit_options | {"c": None}))
-                    if model_pts is not None else model_p
-                )
-            angle, translation, scale = _refine(
-                refine_field, data_pts, angle, translation, scale, group, model_pts,
-                tree=screen.tree,
-            )
+            field_ = refine_model
+            if field_ is None:
+                field_ = (fit_implicit(model_pts, refine_degree, **(fit_options | {"c": None}))
+                          if model_pts is not None else model_p)
+            contenders = [best] if runner is None or margin >= min_margin else [best, runner]
+            polished = []
+            for i in contenders:  # an ambiguous verdict is taken again after refinement
+                th, tt, sc = _refine(field_, data_pts, float(angles[i]), ts[i],
+                                     tuple(cand_scales[i]), group, model_pts, tree=screen.tree)
+                L = _rotations(np.array([th]))[0] * np.asarray(sc)
+                polished.append((screen.score_one(L, tt), th, tt, sc))
+            polished.sort(key=lambda o: o[0])
+            residual, angle, translation, scale = polished[0]
+            if len(polished) == 2:
+                r1, r2 = polished[0][0], polished[1][0]
+                margin = (r2 - r1) / r2 if r2 > 0 else 0.0
             refined = True
         else:
+            L = _rotations(np.array([angle]))[0] * np.asarray(scale)
             translation = _register_translation(
                 model_p, data_pts, L, start=translation, target=screen.target(L), tol=1e-6,
             )  # tol: far below the occlusion's 1% bias
-        L = _rotations(np.array([angle]))[0] * np.asarray(scale)
-        residual = float(screen.score_one(L, translation))
+            residual = screen.score_one(L, translation)
     elif data_pts is not None:
         L = np.diag(scale)
         translation = _register_translation(model_p, data_pts, L, start=translation,
@@ -713,7 +718,8 @@ def _multinomial(e) -> float:
 
 
 def _verdict(screen: _Screen, angles, Ls, ts, scores, order):
-    """Margin to the runner-up and the equivalent candidates (symmetries of the model)."""
+    """Margin to the runner-up, the equivalent candidates (symmetries of the model) and the
+    runner-up's index (None when every other candidate is equivalent)."""
     best = int(order[0])
     equivalent = [float(angles[best])]
     for i in map(int, order[1:]):
@@ -727,8 +733,8 @@ def _verdict(screen: _Screen, angles, Ls, ts, scores, order):
             continue
         r1, r2 = float(scores[best]), float(scores[i])
         margin = (r2 - r1) / r2 if r2 > 0 else 0.0
-        return margin, tuple(equivalent[1:])
-    return 1.0, tuple(equivalent[1:])
+        return margin, tuple(equivalent[1:]), i
+    return 1.0, tuple(equivalent[1:]), None
 
 
 def _affine_pose(model, data, degree, estimator, refine, model_points, data_points,
