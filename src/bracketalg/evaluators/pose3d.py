@@ -10,7 +10,7 @@ rotated model up to a factor, and ``R = V_d D V_m^T`` for the eigenvector frames
 two ``M``, ``D`` one of the four sign matrices of determinant ``det(V_d V_m)`` (the frames'
 sign ambiguity).  With points, the same is done with the scatter matrices (robust where the
 leading form is nearly isotropic, as for a torus).  An axis along which two eigenvalues
-coincide leaves the rotation about it open: it is sampled every 30 degrees.  The scale of a
+coincide leaves the rotation about it open: it is sampled every 45 degrees.  The scale of a
 similarity comes from the leading forms' rotation-invariant norms (``|b| = s^(1-n) |a|``) and
 the translation from the degree n-1 coefficients (linear in t) or, with points, from the
 centroids.
@@ -45,19 +45,30 @@ from bracketalg.evaluators.fitting import (
     surface_normals,
 )
 
-__all__ = ["GROUPS_3D", "Pose3D", "estimate_pose_3d", "form_covariant", "rotation_angle"]
+__all__ = [
+    "GROUPS_3D",
+    "Pose3D",
+    "SurfaceModel",
+    "estimate_pose_3d",
+    "form_covariant",
+    "prepare_surface_model",
+    "rotation_angle",
+]
 
 GROUPS_3D = ("euclidean", "similarity")
 DEFAULT_DEGREE_3D = 4
 DEFAULT_FIT_C_3D = 0.1  # level-set offset of the 3L fits made here (of the RMS radius)
-FRAME_GAP = 0.03  # relative eigenvalue gap below which an eigenvector frame is ambiguous
-AXIS_STEPS = 12  # samples of the rotation about an ambiguous axis
-SCREEN_POINTS_3D = 300
+FRAME_GAP = 0.08  # relative eigenvalue gap below which an eigenvector axis is ambiguous
+ISOTROPIC_GAP = 0.02  # all gaps below this: the covariant says nothing about the rotation
+AXIS_STEPS = 8  # samples of the rotation about an ambiguous axis
+SCREEN_POINTS_3D = 200
 SCREEN_ITERATIONS = 4
-REFINE_ITERATIONS = 12
+REFINE_ITERATIONS = 8
 OVERLAP_FACTOR = 3.0  # points farther than this times the median distance are not matched
 EQUIVALENT_TOL_3D = 0.02  # a model symmetry moves the model points by less (of the RMS radius)
+EQUIVALENT_SCORE_FACTOR = 2.0  # and its data term within this factor of the best one's
 DISTINCT_ROTATION = np.radians(2.0)
+EQUIVALENT_SEPARATION = np.radians(10.0)  # equivalent poses closer than this are one
 DEFAULT_MIN_MARGIN_3D = 0.2
 DEFAULT_MAX_RESIDUAL_3D = 0.05
 
@@ -177,7 +188,7 @@ def _frame_rotations(M_model: np.ndarray, M_data: np.ndarray) -> list[np.ndarray
     ld, Vd = np.linalg.eigh(M_data)
     scale = max(abs(lm[-1]), 1e-300)
     gaps = np.diff(lm) / scale
-    if np.all(gaps < FRAME_GAP):
+    if np.all(gaps < ISOTROPIC_GAP):
         return []
     out = []
     for D in _SIGNS:
@@ -185,7 +196,7 @@ def _frame_rotations(M_model: np.ndarray, M_data: np.ndarray) -> list[np.ndarray
         if np.linalg.det(R) > 0:
             out.append(R)
     if np.any(gaps < FRAME_GAP):  # one distinct axis: sample the rotation about it
-        axis = 2 if gaps[0] < FRAME_GAP else 0
+        axis = 2 if gaps[0] < gaps[1] else 0
         spins = [_axis_rotation(Vm[:, axis], a)
                  for a in np.linspace(0, 2 * np.pi, AXIS_STEPS, endpoint=False)[1:]]
         out += [R @ S for R in out[:2] for S in spins]
@@ -275,7 +286,7 @@ class _Matcher:
         out = monomial_matrix(u, self.exps) @ self.columns
         return out[:, 0], out[:, 1:]
 
-    def _surface_distance(self, u: np.ndarray) -> np.ndarray:
+    def surface_distance(self, u: np.ndarray) -> np.ndarray:
         """Distance of each point u (model frame) to the tangent plane of the nearest model
         point: the distance to the sampled surface, not to its samples."""
         _, near = self.tree.query(u)
@@ -284,7 +295,7 @@ class _Matcher:
     def distances(self, pts, R, t, s):
         """Distances (model frame, times s: data units) of the mapped-back points, (m, N)."""
         u = _map_back(pts, R, t, s)
-        return self._surface_distance(u.reshape(-1, 3)).reshape(len(R), -1) * s[:, None]
+        return self.surface_distance(u.reshape(-1, 3)).reshape(len(R), -1) * s[:, None]
 
     def score(self, pts, R, t, s):
         """Trimmed mean distance (points beyond OVERLAP_FACTOR x median left out)."""
@@ -312,7 +323,7 @@ class _Matcher:
             g = g.reshape(m, N, 3) * w[:, :, None]
             v = u  # R^T q / s
             cols = [np.cross(g, v)]  # d r / d omega (R <- R exp([omega]x))
-            cols.append(-np.einsum("mij,mnj->mni", R, g) / s[:, None, None])  # d r / d t
+            cols.append(-np.matmul(g, np.transpose(R, (0, 2, 1))) / s[:, None, None])  # dr/dt
             if similarity:
                 cols.append(-np.sum(g * v, axis=2)[:, :, None])
             J = np.concatenate(cols, axis=2)  # (m, N, npar)
@@ -322,13 +333,14 @@ class _Matcher:
                 if np.all(worse):
                     break
             cost = new_cost
-            H = np.einsum("mni,mnj->mij", J, J) + 1e-9 * np.eye(npar)[None]
-            step = -np.linalg.solve(H, np.einsum("mni,mn->mi", J, r)[:, :, None])[:, :, 0]
+            Jt = np.transpose(J, (0, 2, 1))
+            H = np.matmul(Jt, J) + 1e-9 * np.eye(npar)[None]
+            step = -np.linalg.solve(H, np.matmul(Jt, r[:, :, None]))[:, :, 0]
             R = R @ _exp_so3(step[:, :3])
             t = t + step[:, 3:6]
             if similarity:
                 s = s * np.exp(step[:, 6])
-            if np.max(np.abs(step[:, :3])) < 1e-6:
+            if np.max(np.abs(step[:, :3])) < 1e-5:  # 0.0006 deg
                 break
         return R, t, s
 
@@ -336,18 +348,61 @@ class _Matcher:
         """Whether ``x -> (s1 R1)^-1 (s2 R2 x + t2 - t1)`` maps the model onto itself."""
         S = (s2 / s1) * R1.T @ R2
         c = R1.T @ (t2 - t1) / s1
-        d = self._surface_distance(model_sample @ S.T + c)
+        d = self.surface_distance(model_sample @ S.T + c)
         return bool(np.mean(d) <= EQUIVALENT_TOL_3D * self.size)
 
 
 def _map_back(pts, R, t, s):
     """``R_m^T (d - t_m) / s_m`` for each candidate m: shape (m, N, 3)."""
     q = pts[None, :, :] - t[:, None, :]
-    return np.einsum("mji,mnj->mni", R, q) / s[:, None, None]
+    return np.matmul(q, R) / s[:, None, None]
 
 
 def _rms_radius(pts: np.ndarray) -> float:
     return float(np.sqrt(np.mean(np.sum((pts - pts.mean(axis=0)) ** 2, axis=1))))
+
+
+MAX_FIT_POINTS = 600  # the data's fit (candidates only) uses at most this many points
+MAX_REFINE_POINTS = 800
+
+
+@dataclass(frozen=True, eq=False)
+class SurfaceModel:
+    """A model prepared once for many pose estimates: its implicit polynomial, points, and
+    the matcher (KD-tree, normals, value-and-gradient columns) built from them."""
+
+    polynomial: ImplicitPolynomial
+    points: np.ndarray
+    matcher: _Matcher = field(repr=False)
+    scatter: np.ndarray = field(repr=False)
+    covariant: np.ndarray = field(repr=False)
+    axis: np.ndarray | None = field(repr=False)
+
+
+def prepare_surface_model(points, degree: int = DEFAULT_DEGREE_3D, *, polynomial=None,
+                          fit_options: dict | None = None) -> SurfaceModel:
+    """Fit (unless ``polynomial`` is given) and index a model point cloud for
+    :func:`estimate_pose_3d`.
+
+    Examples
+    --------
+    >>> import numpy as np
+    >>> u = np.random.default_rng(0).normal(size=(500, 3))
+    >>> model = prepare_surface_model(u / np.linalg.norm(u, axis=1, keepdims=True), 2)
+    >>> model.polynomial.degree, model.axis is not None  # a sphere: every axis is symmetric
+    (2, True)
+    """
+    pts = as_points(points, "model points")
+    if pts.shape[1] != 3:
+        raise InputError(f"model points: a 3D pose needs (N, 3) points, got shape {pts.shape}")
+    options = {"c": DEFAULT_FIT_C_3D} | dict(fit_options or {})
+    poly = fit_implicit(pts, degree, **options) if polynomial is None else polynomial
+    if not isinstance(poly, ImplicitPolynomial) or poly.nvars != 3:
+        raise InputError("model polynomial: a 3D pose needs a surface (3 variables)")
+    matcher = _Matcher(poly, pts)
+    sample = pts[:: max(1, len(pts) // (2 * SCREEN_POINTS_3D))]
+    return SurfaceModel(poly, pts, matcher, np.cov(pts.T), form_covariant(poly),
+                        _continuous_axis(matcher, pts, sample))
 
 
 def _as_surface(obj, degree: int, name: str, fit_options: dict):
@@ -358,7 +413,8 @@ def _as_surface(obj, degree: int, name: str, fit_options: dict):
     pts = as_points(obj, name)
     if pts.shape[1] != 3:
         raise InputError(f"{name}: a 3D pose needs (N, 3) points, got shape {pts.shape}")
-    return fit_implicit(pts, degree, **fit_options), pts
+    sub = pts[:: max(1, len(pts) // MAX_FIT_POINTS)]
+    return fit_implicit(sub, degree, **fit_options), pts
 
 
 def estimate_pose_3d(
@@ -378,12 +434,15 @@ def estimate_pose_3d(
 
     Parameters
     ----------
-    model, data : ImplicitPolynomial or array_like (N, 3)
-        Quaternary implicit polynomials (3L fits) or unordered point clouds, fitted at
-        ``degree`` (2 or 4 are the thesis' choices).  The data may cover part of the model.
+    model : SurfaceModel, ImplicitPolynomial or array_like (N, 3)
+        A prepared model (:func:`prepare_surface_model`: the fast path for many estimates),
+        a quaternary implicit polynomial (3L fit) or an unordered point cloud.
+    data : ImplicitPolynomial or array_like (N, 3)
+        Fitted at ``degree`` (2 or 4 are the thesis' choices; at most ``MAX_FIT_POINTS``
+        points are used for the fit).  The data may cover part of the model.
     group : {"euclidean", "similarity"}
     refine : bool
-        Polish the verified candidate on all the data points (needs points).
+        Polish the verified candidate on the data points (needs points).
     model_points, data_points : array_like, optional
         The points behind polynomials passed already fitted.  Without them the candidates are
         verified on the polynomials' coefficients only.
@@ -418,10 +477,15 @@ def estimate_pose_3d(
     if group not in GROUPS_3D:
         raise InputError(f"unknown 3D group {group!r}; expected one of {GROUPS_3D}")
     fit_options = {"c": DEFAULT_FIT_C_3D} | dict(fit_options or {})
-    model_p, model_pts = _as_surface(model, degree, "model", fit_options)
+    prepared = model if isinstance(model, SurfaceModel) else None
+    if prepared is not None:
+        model_p, model_pts = prepared.polynomial, prepared.points
+        degree = model_p.degree
+    else:
+        model_p, model_pts = _as_surface(model, degree, "model", fit_options)
+        if model_points is not None:
+            model_pts = as_points(model_points, "model_points")
     data_p, data_pts = _as_surface(data, degree, "data", fit_options)
-    if model_points is not None:
-        model_pts = as_points(model_points, "model_points")
     if data_points is not None:
         data_pts = as_points(data_points, "data_points")
     if model_p.degree != data_p.degree:
@@ -432,17 +496,20 @@ def estimate_pose_3d(
         raise InputError("3D pose estimation needs implicit polynomials of degree >= 2")
     if _form_norm(model_p) == 0 or _form_norm(data_p) == 0:
         raise InputError("a leading form is zero: the polynomial's degree is lower than stated")
+    if prepared is None and model_pts is not None:
+        prepared = prepare_surface_model(model_pts, polynomial=model_p)
 
-    rotations = _frame_rotations(form_covariant(model_p), form_covariant(data_p))
-    if model_pts is not None and data_pts is not None:
-        rotations += _frame_rotations(np.cov(model_pts.T), np.cov(data_pts.T))
+    covariant = prepared.covariant if prepared is not None else form_covariant(model_p)
+    rotations = _frame_rotations(covariant, form_covariant(data_p))
+    if prepared is not None and data_pts is not None:
+        rotations += _frame_rotations(prepared.scatter, np.cov(data_pts.T))
     rotations = _dedupe(rotations) or [np.eye(3)]
     s0 = _similarity_scale(model_p, data_p, group)
-    if model_pts is None or data_pts is None:
+    if prepared is None or data_pts is None:
         return _pose_from_coefficients(model_p, data_p, rotations, s0, group, min_margin)
 
     similarity = group == "similarity"
-    matcher = _Matcher(model_p, model_pts)
+    matcher = prepared.matcher
     R = np.stack(rotations)
     s = np.full(len(R), s0)
     t = data_pts.mean(axis=0)[None] - s[:, None] * (R @ model_pts.mean(axis=0))
@@ -454,22 +521,25 @@ def estimate_pose_3d(
     best = int(order[0])
     Rb, tb, sb = R[best:best + 1], t[best:best + 1], s[best:best + 1]
     refined = False
+    dense = data_pts[:: max(1, len(data_pts) // MAX_REFINE_POINTS)]
     if refine:
-        Rb, tb, sb = matcher.refine(data_pts, Rb, tb, sb, similarity, REFINE_ITERATIONS)
+        Rb, tb, sb = matcher.refine(dense, Rb, tb, sb, similarity, REFINE_ITERATIONS)
         refined = True
-    residual = float(matcher.score(data_pts, Rb, tb, sb)[0] / size)
+    residual = float(matcher.score(dense, Rb, tb, sb)[0] / size)
     model_sample = model_pts[:: max(1, len(model_pts) // (2 * SCREEN_POINTS_3D))]
+    axis = prepared.axis
     equivalent, margin = [], 1.0
     for i in map(int, order[1:]):
-        if rotation_angle(R[i].T @ Rb[0]) < DISTINCT_ROTATION:
+        if _same_rotation(R[i], Rb[0], axis):
             continue
-        if matcher.is_symmetry(model_sample, Rb[0], tb[0], sb[0], R[i], t[i], s[i]):
-            if all(rotation_angle(R[i].T @ Q) > DISTINCT_ROTATION for Q in equivalent):
+        if (scores[i] <= EQUIVALENT_SCORE_FACTOR * scores[best] + 1e-3
+                and matcher.is_symmetry(model_sample, Rb[0], tb[0], sb[0], R[i], t[i], s[i])):
+            if not any(_same_rotation(R[i], Q, axis, EQUIVALENT_SEPARATION)
+                       for Q in (Rb[0], *equivalent)):
                 equivalent.append(R[i])
             continue
         margin = float((scores[i] - scores[best]) / scores[i]) if scores[i] > 0 else 0.0
         break
-    axis = _continuous_axis(matcher, model_pts, model_sample)
     reliable = bool(margin >= min_margin and residual <= max_residual)
     return Pose3D(
         rotation=Rb[0], translation=tb[0], scale=float(sb[0]), group=group, residual=residual,
@@ -479,21 +549,27 @@ def estimate_pose_3d(
     )
 
 
+def _same_rotation(R1, R2, axis, tol: float = DISTINCT_ROTATION) -> bool:
+    """Whether two rotations agree within ``tol``, modulo the rotations about the model's
+    continuous symmetry ``axis`` (model frame) when there is one."""
+    D = R1.T @ R2
+    if axis is None:
+        return rotation_angle(D) < tol
+    return float(np.dot(D @ axis, axis)) > np.cos(tol)
+
+
 def _continuous_axis(matcher: _Matcher, model_pts, model_sample):
     """The model-frame axis (through the centroid) about which every rotation maps the model
-    onto itself, tested at two angles for the scatter matrix's distinct axis; or None."""
-    lam, V = np.linalg.eigh(np.cov(model_pts.T))
-    gaps = np.diff(lam) / lam[-1]
-    if not np.any(gaps < FRAME_GAP):
-        return None
-    axis = V[:, 2] if gaps[0] < FRAME_GAP else V[:, 0]
+    onto itself -- a symmetry axis must be an eigenvector of the scatter matrix; each is
+    tested at two angles -- or None."""
+    _lam, V = np.linalg.eigh(np.cov(model_pts.T))
     c = model_pts.mean(axis=0)
-    for angle in (0.7, 2.1):
-        Q = _axis_rotation(axis, angle)
-        d = matcher._surface_distance((model_sample - c) @ Q.T + c)
-        if np.mean(d) > EQUIVALENT_TOL_3D * matcher.size:
-            return None
-    return axis
+    for axis in V.T:
+        if all(np.mean(matcher.surface_distance((model_sample - c) @ _axis_rotation(axis, a).T
+                                                + c)) <= EQUIVALENT_TOL_3D * matcher.size
+               for a in (0.7, 2.1)):
+            return axis
+    return None
 
 
 def _pose_from_coefficients(model_p, data_p, rotations, s, group, min_margin) -> Pose3D:
