@@ -52,6 +52,7 @@ DEFAULT_STABILITY_THRESHOLD = 5.0  # rad per unit relative change: 1% moves thet
 DEFAULT_MIN_MARGIN = 0.2
 DEFAULT_MAX_RESIDUAL = 0.05
 EQUIVALENT_TOL = 0.02  # a model symmetry maps the model onto itself within this (of its radius)
+EQUIVALENT_SCORE_FACTOR = 2.0  # and an equivalent candidate's data term is this close to the best
 DISTINCT_ANGLE = np.radians(2.0)  # candidates closer than this are the same pose
 CANDIDATE_MATCH_RATIO = 0.5  # candidates tried against the points: match >= this * best
 SCREEN_POINTS = 100  # data points used to tell candidates apart
@@ -726,7 +727,8 @@ def _verdict(screen: _Screen, angles, Ls, ts, scores, order):
         gap = abs((angles[i] - angles[best] + np.pi) % (2 * np.pi) - np.pi)
         if gap < DISTINCT_ANGLE and np.allclose(Ls[i], Ls[best], rtol=1e-3):
             continue
-        if screen.is_symmetry(Ls[best], ts[best], Ls[i], ts[i]):
+        close = scores[i] <= EQUIVALENT_SCORE_FACTOR * scores[best] + EQUIVALENT_TOL / 2
+        if close and screen.is_symmetry(Ls[best], ts[best], Ls[i], ts[i]):
             if all(abs((angles[i] - e + np.pi) % (2 * np.pi) - np.pi) >= DISTINCT_ANGLE
                    for e in equivalent):
                 equivalent.append(float(angles[i]))

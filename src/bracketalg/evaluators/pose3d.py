@@ -532,7 +532,7 @@ def estimate_pose_3d(
     for i in map(int, order[1:]):
         if _same_rotation(R[i], Rb[0], axis):
             continue
-        if (scores[i] <= EQUIVALENT_SCORE_FACTOR * scores[best] + 1e-3
+        if (scores[i] <= EQUIVALENT_SCORE_FACTOR * scores[best] + EQUIVALENT_TOL_3D / 2
                 and matcher.is_symmetry(model_sample, Rb[0], tb[0], sb[0], R[i], t[i], s[i])):
             if not any(_same_rotation(R[i], Q, axis, EQUIVALENT_SEPARATION)
                        for Q in (Rb[0], *equivalent)):
