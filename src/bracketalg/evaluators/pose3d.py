@@ -15,13 +15,13 @@ similarity comes from the leading forms' rotation-invariant norms (``|b| = s^(1-
 the translation from the degree n-1 coefficients (linear in t) or, with points, from the
 centroids.
 
-Verification.  Every candidate is polished by a few batched Gauss-Newton steps on
-``r_i = f(u_i) - f(m_i)``, ``u_i = R^T (d_i - t) / s`` the data mapped back, ``m_i`` the model
-point nearest to it (``f`` is the model's fit: the residual is zero at the exact pose), on a
-subsample, with the points farther than ``OVERLAP_FACTOR`` times the median distance left out
-(partial overlap).  The score is the trimmed mean distance of the mapped-back data to the
-model's sampled surface (to the tangent plane of the nearest model point).  The best candidate is refined on all the points; candidates whose pose differs from it
-by a symmetry of the model (the relative map takes the model onto itself) are reported as
+Verification.  Every candidate is polished by a few batched Gauss-Newton steps on the signed
+distances ``n_i . (u_i - m_i)`` of the data mapped back, ``u_i = R^T (d_i - t) / s``, to the
+tangent plane at the nearest model point ``m_i`` (normal ``n_i``), on a subsample, the points
+farther than ``OVERLAP_FACTOR`` times the median distance left out (partial overlap).  The
+score is the trimmed mean of those distances.  The best candidate is refined on the data
+points; candidates whose pose differs from it by a symmetry of the model (the relative map
+takes the model onto itself) and whose score is close to the best are reported as
 ``equivalent``; the margin is the relative gap to the best non-equivalent candidate.
 """
 
@@ -41,7 +41,6 @@ from bracketalg.evaluators.fitting import (
     as_points,
     fit_implicit,
     monomial_exponents,
-    monomial_matrix,
     surface_normals,
 )
 
@@ -65,7 +64,11 @@ SCREEN_POINTS_3D = 200
 SCREEN_ITERATIONS = 4
 REFINE_ITERATIONS = 8
 OVERLAP_FACTOR = 3.0  # points farther than this times the median distance are not matched
-EQUIVALENT_TOL_3D = 0.02  # a model symmetry moves the model points by less (of the RMS radius)
+# a model symmetry moves the model points off the model's surface by at most this many times
+# the sampling floor (two samplings of one surface: 2-5 times; rotations that are not
+# symmetries of the test shapes: 13 times or more)
+EQUIVALENT_NOISE_FACTOR = 8.0
+AXIS_CORRECTION = np.radians(3.0)
 EQUIVALENT_SCORE_FACTOR = 2.0  # and its data term within this factor of the best one's
 DISTINCT_ROTATION = np.radians(2.0)
 EQUIVALENT_SEPARATION = np.radians(10.0)  # equivalent poses closer than this are one
@@ -259,32 +262,20 @@ def _translation_from_coefficients(model_p, data_p, R, s) -> np.ndarray:
 
 
 class _Matcher:
-    """The data term and its Gauss-Newton steps for a batch of candidate poses."""
+    """The data term -- the distance of mapped-back data points to the tangent plane of the
+    nearest model point -- and its batched Gauss-Newton steps for candidate poses."""
 
-    def __init__(self, model_p, model_pts):
-        self.f = model_p
-        # value and gradient as one product: monomials of degree <= n times the coefficient
-        # columns of f, df/dx, df/dy, df/dz in that basis
-        self.exps = model_p.exponents
-        where = {e: i for i, e in enumerate(self.exps)}
-        C = np.zeros((len(self.exps), 4))
-        C[:, 0] = model_p.values
-        for v in range(3):
-            for e, c in zip(self.exps, model_p.values, strict=True):
-                if e[v]:
-                    f = list(e)
-                    f[v] -= 1
-                    C[where[tuple(f)], v + 1] += e[v] * c
-        self.columns = C
+    def __init__(self, model_pts):
         self.tree = cKDTree(model_pts)
         self.model_pts = model_pts
         self.normals = surface_normals(model_pts)
-        self.on_model = model_p(model_pts)
         self.size = _rms_radius(model_pts)
-
-    def _value_and_gradient(self, u):
-        out = monomial_matrix(u, self.exps) @ self.columns
-        return out[:, 0], out[:, 1:]
+        # the sampling floor of the data term: each model point's distance to the tangent
+        # plane of its nearest other model point (what two samplings of one surface differ by)
+        _, idx = self.tree.query(model_pts, k=2)
+        j = idx[:, 1]
+        self.noise = float(np.mean(np.abs(np.einsum(
+            "ni,ni->n", model_pts - model_pts[j], self.normals[j]))))
 
     def surface_distance(self, u: np.ndarray) -> np.ndarray:
         """Distance of each point u (model frame) to the tangent plane of the nearest model
@@ -304,9 +295,12 @@ class _Matcher:
         return np.sum(d * keep, axis=1) / np.maximum(np.sum(keep, axis=1), 1)
 
     def refine(self, pts, R, t, s, similarity: bool, iterations: int):
-        """Batched Gauss-Newton with step halving on ``f(u) - f(m(u))`` over the rotation
-        (multiplicative update), translation and log-scale; the points that look outside the
-        overlap (distance > OVERLAP_FACTOR x median) get weight 0."""
+        """Batched Gauss-Newton on the signed point-to-plane distances ``n_i . (u_i - m_i)``
+        over the rotation (multiplicative update), translation and log-scale; the points
+        that look outside the overlap (distance > OVERLAP_FACTOR x median) get weight 0.
+        (The model's degree-2 or 4 fit as the field, ``f(u) - f(m)``, is biased where its
+        gradient is not the surface normal: 0.66 deg mean error against 0.06 for a quadric
+        on the test mesh.)"""
         m, N = len(R), len(pts)
         R, t, s = R.copy(), t.copy(), s.copy()
         npar = 7 if similarity else 6
@@ -315,12 +309,11 @@ class _Matcher:
             u = _map_back(pts, R, t, s)  # (m, N, 3)
             flat = u.reshape(-1, 3)
             _, near = self.tree.query(flat)
-            d = np.abs(np.einsum("ni,ni->n", flat - self.model_pts[near],
-                                 self.normals[near])).reshape(m, N)
+            nrm = self.normals[near]
+            signed = np.einsum("ni,ni->n", flat - self.model_pts[near], nrm).reshape(m, N)
+            d = np.abs(signed)
             w = (d <= OVERLAP_FACTOR * np.median(d, axis=1, keepdims=True)).astype(float)
-            val, g = self._value_and_gradient(flat)
-            r = (val - self.on_model[near]).reshape(m, N) * w
-            g = g.reshape(m, N, 3) * w[:, :, None]
+            r, g = signed * w, nrm.reshape(m, N, 3) * w[:, :, None]
             v = u  # R^T q / s
             cols = [np.cross(g, v)]  # d r / d omega (R <- R exp([omega]x))
             cols.append(-np.matmul(g, np.transpose(R, (0, 2, 1))) / s[:, None, None])  # dr/dt
@@ -349,7 +342,7 @@ class _Matcher:
         S = (s2 / s1) * R1.T @ R2
         c = R1.T @ (t2 - t1) / s1
         d = self.surface_distance(model_sample @ S.T + c)
-        return bool(np.mean(d) <= EQUIVALENT_TOL_3D * self.size)
+        return bool(np.mean(d) <= EQUIVALENT_NOISE_FACTOR * self.noise)
 
 
 def _map_back(pts, R, t, s):
@@ -362,14 +355,14 @@ def _rms_radius(pts: np.ndarray) -> float:
     return float(np.sqrt(np.mean(np.sum((pts - pts.mean(axis=0)) ** 2, axis=1))))
 
 
-MAX_FIT_POINTS = 600  # the data's fit (candidates only) uses at most this many points
+MAX_FIT_POINTS = 400  # the data's fit (candidates only) uses at most this many points
 MAX_REFINE_POINTS = 800
 
 
 @dataclass(frozen=True, eq=False)
 class SurfaceModel:
     """A model prepared once for many pose estimates: its implicit polynomial, points, and
-    the matcher (KD-tree, normals, value-and-gradient columns) built from them."""
+    the matcher (KD-tree and normals) built from them."""
 
     polynomial: ImplicitPolynomial
     points: np.ndarray
@@ -399,7 +392,7 @@ def prepare_surface_model(points, degree: int = DEFAULT_DEGREE_3D, *, polynomial
     poly = fit_implicit(pts, degree, **options) if polynomial is None else polynomial
     if not isinstance(poly, ImplicitPolynomial) or poly.nvars != 3:
         raise InputError("model polynomial: a 3D pose needs a surface (3 variables)")
-    matcher = _Matcher(poly, pts)
+    matcher = _Matcher(pts)
     sample = pts[:: max(1, len(pts) // (2 * SCREEN_POINTS_3D))]
     return SurfaceModel(poly, pts, matcher, np.cov(pts.T), form_covariant(poly),
                         _continuous_axis(matcher, pts, sample))
@@ -532,7 +525,8 @@ def estimate_pose_3d(
     for i in map(int, order[1:]):
         if _same_rotation(R[i], Rb[0], axis):
             continue
-        if (scores[i] <= EQUIVALENT_SCORE_FACTOR * scores[best] + EQUIVALENT_TOL_3D / 2
+        floor = 0.5 * EQUIVALENT_NOISE_FACTOR * matcher.noise * s[i] / size
+        if (scores[i] <= EQUIVALENT_SCORE_FACTOR * scores[best] + floor
                 and matcher.is_symmetry(model_sample, Rb[0], tb[0], sb[0], R[i], t[i], s[i])):
             if not any(_same_rotation(R[i], Q, axis, EQUIVALENT_SEPARATION)
                        for Q in (Rb[0], *equivalent)):
@@ -560,14 +554,22 @@ def _same_rotation(R1, R2, axis, tol: float = DISTINCT_ROTATION) -> bool:
 
 def _continuous_axis(matcher: _Matcher, model_pts, model_sample):
     """The model-frame axis (through the centroid) about which every rotation maps the model
-    onto itself -- a symmetry axis must be an eigenvector of the scatter matrix; each is
-    tested at two angles -- or None."""
+    onto itself, or None.  A symmetry axis is an eigenvector of the scatter matrix; each is
+    tested at two angles: the model sample rotated about it must come back onto the model
+    with a correction below ``AXIS_CORRECTION`` (a few Gauss-Newton steps absorb the
+    sampling error of the eigenvector) and a data term within the sampling floor."""
     _lam, V = np.linalg.eigh(np.cov(model_pts.T))
     c = model_pts.mean(axis=0)
+    one = np.ones(1)
     for axis in V.T:
-        if all(np.mean(matcher.surface_distance((model_sample - c) @ _axis_rotation(axis, a).T
-                                                + c)) <= EQUIVALENT_TOL_3D * matcher.size
-               for a in (0.7, 2.1)):
+        for angle in (0.7, 2.1):
+            moved = (model_sample - c) @ _axis_rotation(axis, angle).T + c
+            R, t, s = matcher.refine(moved, np.eye(3)[None], np.zeros((1, 3)), one, False,
+                                     SCREEN_ITERATIONS)
+            if (rotation_angle(R[0]) > AXIS_CORRECTION
+                    or matcher.score(moved, R, t, s)[0] > EQUIVALENT_NOISE_FACTOR * matcher.noise):
+                break
+        else:
             return axis
     return None
 
@@ -588,7 +590,7 @@ def _pose_from_coefficients(model_p, data_p, rotations, s, group, min_margin) ->
     for r2, R, _t in results[1:]:
         if rotation_angle(R.T @ Rb) < DISTINCT_ROTATION:
             continue
-        if r2 <= max(2 * r1, EQUIVALENT_TOL_3D):
+        if r2 <= max(EQUIVALENT_SCORE_FACTOR * r1, 1e-6):
             equivalent.append(R)
             continue
         margin = (r2 - r1) / r2
