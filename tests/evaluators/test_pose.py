@@ -237,12 +237,14 @@ def test_bad_pose_input():
     with pytest.raises(InputError, match="same degree"):
         estimate_pose(random_poly(2, rng), random_poly(4, rng))
     with pytest.raises(InputError, match="unknown group"):
+        estimate_pose(random_poly(4, rng), random_poly(4, rng), group="projective")
+    with pytest.raises(InputError, match="affine pose needs the model contour"):
         estimate_pose(random_poly(4, rng), random_poly(4, rng), group="affine")
     with pytest.raises(InputError, match="leading form is zero"):
         estimate_pose(random_poly(4, rng), ImplicitPolynomial(2, 4, np.r_[np.zeros(5), 1:11]))
     sphere = fit_implicit(np.random.default_rng(1).normal(size=(60, 3)), 2, check_simple=False)
-    with pytest.raises(NotImplementedError):
-        estimate_pose(sphere, sphere)
+    with pytest.raises(InputError, match="3D pose needs a surface"):
+        estimate_pose(random_poly(2, rng), sphere)
 
 
 def test_rotation_candidates_are_the_stationary_points_once():

@@ -1,0 +1,148 @@
+"""Candidates and verification of the 2D pose: margin, residual, equivalent poses of
+symmetric shapes, ``reliable``; the affine and non-uniform groups.  Oracles: the KNOWN random
+transformation applied to glyph outlines of two fonts, the horse and analytic curves, and the
+shapes' own symmetry groups."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+
+from bracketalg.datasets import glyph_contours, horse_contour, resample_contour
+from bracketalg.errors import InputError
+from bracketalg.evaluators import ImplicitPolynomial, estimate_pose, fit_implicit
+
+SEED = 20
+FONTS = ("DejaVu Sans", "DejaVu Serif")
+
+
+def rotation(theta: float) -> np.ndarray:
+    return np.array([[np.cos(theta), -np.sin(theta)], [np.sin(theta), np.cos(theta)]])
+
+
+def angle_gap(a: float, b: float) -> float:
+    return float(np.degrees(abs((a - b + np.pi) % (2 * np.pi) - np.pi)))
+
+
+def occlude(points, fraction, start):
+    n = len(points)
+    return np.roll(points, -start, axis=0)[: n - int(round(fraction * n))]
+
+
+@pytest.fixture(scope="module")
+def outlines():
+    """Model (even samples) and data (odd samples) contours: no point in common."""
+    shapes = glyph_contours("GKSR", fonts=FONTS, n_points=600)
+    shapes[("horse", "")] = resample_contour(horse_contour(), 600)
+    return {k: (c[0::2], c[1::2]) for k, c in shapes.items()}
+
+
+def test_a_wrong_candidate_is_never_reported_reliable(outlines):
+    """Closed form, 10% of the boundary missing, random rotations: every estimate that is
+    more than 10 degrees off (a wrong candidate, not the closed form's imprecision of a few
+    degrees) is flagged unreliable; with refinement all are within 1 degree."""
+    rng = np.random.default_rng(SEED)
+    flagged = 0
+    for key, (model, other) in outlines.items():
+        for _ in range(3):
+            theta = rng.uniform(0, 2 * np.pi)
+            data = occlude(other @ rotation(theta).T + rng.normal(size=2) * 10, 0.10,
+                           int(rng.integers(len(other))))
+            p = estimate_pose(model, data)
+            err = min(angle_gap(a, theta) for a in (p.angle, *p.equivalent))
+            assert err < 10.0 or not p.reliable, (key, err, p.margin, p.residual)
+            flagged += not p.reliable
+            r = estimate_pose(model, data, refine=True)
+            assert angle_gap(r.angle, theta) < 1.0, key
+            assert r.reliable and r.margin > 0.2 and r.residual < 0.03
+    assert flagged < 10  # the verdict is not "unreliable" across the board
+
+
+def test_margin_measures_the_asymmetry():
+    """``(2 cos t + eps cos 2t, sin t)``: centrally symmetric at eps = 0 (both half turns
+    are equivalent poses, no margin is claimed between them), clearly not at eps = 0.4."""
+    t = np.linspace(0, 2 * np.pi, 400, endpoint=False)
+    theta = 0.9
+    for eps in (0.0, 0.4):
+        model = np.c_[2 * np.cos(t) + eps * np.cos(2 * t), np.sin(t)]
+        data = model[1::2] @ rotation(theta).T + [3.0, 1.0]
+        p = estimate_pose(model[0::2], data)
+        if eps == 0.0:
+            assert len(p.equivalent) == 1 and not p.half_turn_resolved
+            assert angle_gap(p.equivalent[0], p.angle) == pytest.approx(180.0, abs=0.5)
+            assert min(angle_gap(a, theta) for a in (p.angle, *p.equivalent)) < 0.5
+        else:
+            assert p.equivalent == () and p.half_turn_resolved and p.margin > 0.5
+            assert angle_gap(p.angle, theta) < 0.5 and p.reliable
+
+
+def test_fourfold_symmetric_shape_reports_its_four_poses():
+    """A superellipse |x|^4 + |y|^4 = 1 is symmetric under quarter turns: the pose and its
+    equivalents are theta + k pi/2, k = 0..3, once each, with 5% of the data missing."""
+    t = np.linspace(0, 2 * np.pi, 600, endpoint=False)
+    c, s = np.cos(t), np.sin(t)
+    r = (c**4 + s**4) ** -0.25
+    shape = np.c_[r * c, r * s]
+    rng = np.random.default_rng(SEED)
+    for theta in rng.uniform(0, 2 * np.pi, size=3):
+        data = occlude(shape[1::2] @ rotation(theta).T, 0.05, int(rng.integers(300)))
+        p = estimate_pose(shape[0::2], data, refine=True)
+        found = sorted(round(((a - theta) % (2 * np.pi)) / (np.pi / 2)) % 4
+                       for a in (p.angle, *p.equivalent))
+        assert found == [0, 1, 2, 3]
+        assert min(angle_gap(a, theta + k * np.pi / 2) for a in (p.angle,) for k in range(4)) < 1
+
+
+def test_polynomials_only_symmetry():
+    """Without points, a polynomial symmetric under the half turn (only even-degree terms)
+    gives both half turns as equivalent poses, an asymmetric one does not."""
+    sym = ImplicitPolynomial.from_coefficients(
+        {(4, 0): 1.0, (3, 1): 0.4, (0, 4): 2.0, (2, 0): -1.0, (1, 1): 0.3, (0, 0): -1.0})
+    theta, t = 1.1, np.array([2.0, -1.0])
+    p = estimate_pose(sym, sym.transformed(rotation(theta), t))
+    assert len(p.equivalent) == 1 and angle_gap(p.equivalent[0], p.angle) > 179
+    asym = ImplicitPolynomial(2, 4, sym.values + np.r_[np.zeros(5), 0.5, -0.2, 0.1, 0.3,
+                                                       np.zeros(6)])
+    p = estimate_pose(asym, asym.transformed(rotation(theta), t))
+    assert p.equivalent == () and angle_gap(p.angle, theta) < 1e-6 and p.margin > 0.5
+
+
+@pytest.mark.parametrize("key", [("DejaVu Sans", "R"), ("DejaVu Serif", "G"), ("horse", "")])
+def test_affine_pose_with_missing_data(outlines, key):
+    """Random affine maps (shear and unequal scales, det > 0), 5% missing: the refined
+    affine estimate recovers the linear part within 1% and the translation."""
+    rng = np.random.default_rng(SEED)
+    model, other = outlines[key]
+    size = np.sqrt(np.mean(np.sum((model - model.mean(axis=0)) ** 2, axis=1)))
+    for _ in range(3):
+        A = rotation(rng.uniform(0, 2 * np.pi)) @ np.array(
+            [[rng.uniform(0.6, 1.6), rng.uniform(-0.4, 0.4)], [0.0, rng.uniform(0.6, 1.6)]])
+        t = rng.normal(size=2) * 20
+        data = occlude(other @ A.T + t, 0.05, int(rng.integers(len(other))))
+        p = estimate_pose(model, data, group="affine", refine=True)
+        assert np.linalg.norm(p.linear() - A) < 0.01 * np.linalg.norm(A), key
+        centre = model.mean(axis=0)
+        assert np.linalg.norm(p.apply(centre[None])[0] - (A @ centre + t)) < 0.01 * size
+        assert p.reliable and p.matrix is not None
+        assert np.allclose(sorted(p.scale), sorted(np.linalg.svd(A, compute_uv=False)),
+                           rtol=0.01)
+
+
+def test_affine_needs_points_and_reports_json(outlines):
+    model, other = outlines[("DejaVu Sans", "K")]
+    f = fit_implicit(model, 4)
+    with pytest.raises(InputError, match="affine pose needs the data contour"):
+        estimate_pose(model, f, group="affine")
+    p = estimate_pose(model, other @ np.diag([1.5, 0.7]).T, group="affine", refine=True)
+    out = p.to_json()
+    assert np.allclose(out["matrix"], [[1.5, 0], [0, 0.7]], atol=0.01)
+    assert out["margin"] == p.margin and "equivalent_deg" in out
+
+
+def test_nonuniform_group_with_points(outlines):
+    model, other = outlines[("DejaVu Serif", "K")]
+    theta, D, t = 2.5, np.diag([1.4, 0.75]), np.array([5.0, 3.0])
+    data = occlude(other @ (rotation(theta) @ D).T + t, 0.05, 40)
+    p = estimate_pose(model, data, group="nonuniform", refine=True)
+    assert angle_gap(p.angle, theta) < 0.5
+    assert np.allclose(p.scale, np.diag(D), rtol=0.01) and p.reliable
