@@ -56,6 +56,7 @@ EQUIVALENT_SCORE_FACTOR = 2.0  # and an equivalent candidate's data term is this
 DISTINCT_ANGLE = np.radians(2.0)  # candidates closer than this are the same pose
 CANDIDATE_MATCH_RATIO = 0.5  # candidates tried against the points: match >= this * best
 SCREEN_POINTS = 100  # data points used to tell candidates apart
+REFINE_POINTS = 200  # data points the refinement uses (error 0.05 -> 0.06 deg, 40% faster)
 REFINE_STEP_TOL = 1e-4  # refinement stops at steps of 0.006 deg / 0.01% of the radius
 CONSTANT_TERM_WEIGHT = 0.01  # delta(0) of the thesis' weighted translation fit: least reliable
 
@@ -548,9 +549,10 @@ def estimate_pose(
                 field_ = (fit_implicit(model_pts, refine_degree, **(fit_options | {"c": None}))
                           if model_pts is not None else model_p)
             contenders = [best] if runner is None or margin >= min_margin else [best, runner]
+            dense = data_pts[:: -(-len(data_pts) // REFINE_POINTS)]  # ceil: <= REFINE_POINTS
             polished = []
             for i in contenders:  # an ambiguous verdict is taken again after refinement
-                th, tt, sc = _refine(field_, data_pts, float(angles[i]), ts[i],
+                th, tt, sc = _refine(field_, dense, float(angles[i]), ts[i],
                                      tuple(cand_scales[i]), group, model_pts, tree=screen.tree)
                 L = _rotations(np.array([th]))[0] * np.asarray(sc)
                 polished.append((screen.score_one(L, tt), th, tt, sc))
