@@ -36,11 +36,11 @@ for _var in ("OPENBLAS_NUM_THREADS", "OMP_NUM_THREADS", "MKL_NUM_THREADS"):
     os.environ.setdefault(_var, "1")  # small dense solves: threads only add overhead
 
 import argparse  # noqa: E402
-import json  # noqa: E402
 import sys  # noqa: E402
 import time  # noqa: E402
 
 import numpy as np  # noqa: E402
+from _pose_protocol import angle_error, principal_axis, rotation  # noqa: E402
 from scipy.optimize import least_squares  # noqa: E402
 
 from bracketalg.datasets import glyph_contours, horse_contour, resample_contour  # noqa: E402
@@ -63,21 +63,6 @@ def shapes(n_points: int, glyphs: str) -> dict[str, np.ndarray]:
     for (font, ch), pts in glyph_contours(glyphs, fonts=FONTS, n_points=2 * n_points).items():
         out[f"{ch} {font.split()[-1]}"] = pts
     return out
-
-
-def rotation(theta: float) -> np.ndarray:
-    return np.array([[np.cos(theta), -np.sin(theta)], [np.sin(theta), np.cos(theta)]])
-
-
-def angle_error(est: float, true: float, period: float = 2 * np.pi) -> float:
-    d = (est - true) % period
-    return float(np.degrees(min(d, period - d)))
-
-
-def scatter_angle(pts: np.ndarray) -> float:
-    c = pts - pts.mean(axis=0)
-    _w, v = np.linalg.eigh(c.T @ c)
-    return float(np.arctan2(v[1, -1], v[0, -1]))
 
 
 def moment_angle(pts: np.ndarray) -> float:
@@ -110,7 +95,7 @@ def run_shape(contour, thetas, missing, starts, methods):
     model4 = fit_implicit(pts, 4, c=DEFAULT_FIT_C)
     model8 = fit_implicit(pts, 8)  # the refinement field: the default, sharper offset
     moment_model = moment_angle(pts) if cv2 is not None else 0.0
-    scatter_model = scatter_angle(pts)
+    scatter_model = principal_axis(pts)
     remove = int(round(missing * n))
     res = {m: {"err": [], "cerr": [], "time": [], "reliable": []} for m in methods}
     for theta in thetas:
@@ -136,7 +121,7 @@ def run_shape(contour, thetas, missing, starts, methods):
                 elif m == "cv2.moments":
                     err = angle_error(moment_angle(keep) - moment_model, theta, np.pi)
                 else:
-                    err = angle_error(scatter_angle(keep) - scatter_model, theta, np.pi)
+                    err = angle_error(principal_axis(keep) - scatter_model, theta, np.pi)
                 res[m]["time"].append(time.process_time() - t0)
                 res[m]["err"].append(err)
                 if reliable is not None:
@@ -166,6 +151,8 @@ def main(argv=None) -> int:
               "(pip install opencv-python-headless)", file=sys.stderr)
     thetas = np.radians(7.0 + 360.0 * np.arange(args.angles) / args.angles)
     shape_set = shapes(args.points, args.glyphs)
+    # warm-up: the estimators' generated code is compiled on first use, not per estimate
+    run_shape(next(iter(shape_set.values())), thetas[:1], 0.05, 1, methods)
     print(f"{len(shape_set)} outlines, rotations {np.degrees(thetas).round(1).tolist()} deg, "
           f"{args.starts} starts each")
     summary = {"outlines": list(shape_set), "angles_deg": np.degrees(thetas).tolist(),

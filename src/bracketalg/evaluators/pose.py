@@ -32,12 +32,12 @@ from bracketalg.evaluators.fitting import (
     bombieri_weights,
     fit_implicit,
 )
+from bracketalg.evaluators.pose3d import estimate_pose_3d
 from bracketalg.evaluators.pose_derivation import (
     compile_derived,
     derive_nonuniform,
     derive_rotation,
 )
-from bracketalg.evaluators.pose3d import estimate_pose_3d
 
 GROUPS = ("euclidean", "similarity", "nonuniform", "affine")
 ESTIMATORS = ("stationary", "elimination")
@@ -244,6 +244,25 @@ def rotation_candidates(a: np.ndarray, b: np.ndarray, estimator: str = "stationa
     else:
         raise InputError(f"unknown estimator {estimator!r}; expected one of {ESTIMATORS}")
     return thetas, False
+
+
+def closed_form_rotation(a, b, estimator: str = "stationary") -> float:
+    """The closed-form rotation (radians) taking leading form ``a`` to ``b``: the candidate
+    that matches best (``theta`` and ``theta + pi`` are not told apart for even degree);
+    NaN when the rotation is undefined.
+
+    Examples
+    --------
+    >>> import numpy as np
+    >>> a = np.array([1.0, 0.0, 4.0])  # x^2 + 4 y^2
+    >>> round(float(np.degrees(closed_form_rotation(a, rotate_form(a, 0.3)))), 6)
+    17.188734
+    """
+    a, b = np.asarray(a, dtype=float), np.asarray(b, dtype=float)
+    thetas, degenerate = rotation_candidates(a / _norm(a), b / _norm(b), estimator)
+    if degenerate or not thetas:
+        return float("nan")
+    return max(thetas, key=lambda t: _match(a, b, t))
 
 
 def rotation_stability(a: np.ndarray, b: np.ndarray, theta: float) -> float:
@@ -845,8 +864,8 @@ def _nonuniform_rotation(a: np.ndarray, b: np.ndarray):
             model = a * rho**idx
             mu = np.sum(w * q * model) / np.sum(w * model * model)
             err = np.sum(w * (q - mu * model) ** 2) / np.sum(w * q * q)
-            if all(abs((th - t2 + np.pi / 2) % np.pi - np.pi / 2) > 1e-6 or abs(rho - r2) > 1e-6 * rho
-                   for _e, t2, r2 in found):
+            if all(abs((th - t2 + np.pi / 2) % np.pi - np.pi / 2) > 1e-6
+                   or abs(rho - r2) > 1e-6 * rho for _e, t2, r2 in found):
                 found.append((float(err), th, rho))
     found.sort()
     return found, not found
