@@ -1,6 +1,6 @@
 """Thesis figure 4.10: pose estimation for 100 perturbed curves rotated by 17.67 degrees.
 
-(a) About ``--controls`` equally spaced control points of the shape's outline and the
+(a) ``--controls`` equally spaced control points of the shape's outline and the
 periodic cubic B-spline through them (scipy's ``splprep``); (b) a few perturbed B-splines:
 every control point moves along the outline's normal by one of ``-e, 0, +e`` at random, ``e``
 = ``--epsilon`` (default 3%) of the object size (its RMS radius); (c) the absolute rotation
@@ -8,7 +8,7 @@ error of each of ``--curves`` perturbed curves, rotated by 17.67 degrees and est
 the unperturbed model (quartic closed form, and refined).  Prints the mean and standard
 deviation (the thesis: 1.047 and 0.827 degrees for its guitar body) and writes the PNG.
 
-    python scripts/figure_pose_perturbation.py [--shape horse] [--curves 100] [--seed 0]
+    python scripts/figure_pose_perturbation.py [--shape "B DejaVu Sans"] [--curves 100] [--seed 0]
         [--output pose_perturbation.png]
 """
 
@@ -20,6 +20,7 @@ import numpy as np
 from _pose_protocol import angle_error, rotation, shape_contour
 from scipy.interpolate import splev, splprep
 
+from bracketalg.errors import InputError
 from bracketalg.evaluators import estimate_pose, fit_implicit
 from bracketalg.evaluators.fitting import contour_normals
 from bracketalg.evaluators.pose import DEFAULT_FIT_C
@@ -37,7 +38,7 @@ def spline(controls: np.ndarray, n: int) -> np.ndarray:
 
 def main(argv=None) -> int:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    parser.add_argument("--shape", default="horse")
+    parser.add_argument("--shape", default="B DejaVu Sans")
     parser.add_argument("--points", type=int, default=400)
     parser.add_argument("--controls", type=int, default=40)
     parser.add_argument("--epsilon", type=float, default=0.03)
@@ -57,17 +58,23 @@ def main(argv=None) -> int:
     R = rotation(np.radians(ANGLE_DEG))
     errors = {"quartic": [], "quartic+refine": []}
     examples = []
-    for _ in range(args.curves):
+    rejected = 0
+    while len(errors["quartic"]) < args.curves:
         moves = rng.integers(-1, 2, size=len(controls)) * args.epsilon * size
         curve = spline(controls + moves[:, None] * normals, args.points)
+        data = curve @ R.T
+        try:
+            fit = fit_implicit(data, 4, c=DEFAULT_FIT_C)
+        except InputError:  # the perturbation made the curve cross itself: draw again
+            rejected += 1
+            continue
         if len(examples) < 5:
             examples.append(curve)
-        data = curve @ R.T
         for name, refine in (("quartic", False), ("quartic+refine", True)):
-            p = estimate_pose(model, fit_implicit(data, 4, c=DEFAULT_FIT_C),
-                              model_points=model_pts, data_points=data, refine=refine,
-                              refine_model=field)
+            p = estimate_pose(model, fit, model_points=model_pts, data_points=data,
+                              refine=refine, refine_model=field)
             errors[name].append(angle_error(p.angle, np.radians(ANGLE_DEG)))
+    print(f"{rejected} perturbed curves crossed themselves and were drawn again")
     for name, e in errors.items():
         print(f"{name:15s} mean {np.mean(e):.4f} deg, std {np.std(e):.4f} deg, "
               f"worst {np.max(e):.3f} deg over {len(e)} curves")

@@ -45,3 +45,30 @@ def test_bad_files_give_located_errors(tmp_path, capsys):
     few = write_points(tmp_path / "few.csv", np.random.default_rng(0).normal(size=(5, 2)))
     assert main(["fit", str(few), "--degree", "4"]) == 2
     assert "at least 15 distinct points" in capsys.readouterr().err
+
+
+def test_pose_verdict_affine_and_3d(tmp_path, capsys):
+    """The verdict lines, the affine group, and 3D point clouds (an ellipsoid turned a
+    quarter about z: the known rotation or one of its three equivalents)."""
+    pts = shipped_shape("glyph_R")
+    A = np.array([[1.3, 0.4], [-0.2, 0.8]])
+    model = write_points(tmp_path / "model.csv", pts)
+    data = write_points(tmp_path / "data.csv", pts @ A.T + [3.0, 1.0])
+    assert main(["pose", str(model), str(data), "--group", "affine", "--refine"]) == 0
+    out = capsys.readouterr().out
+    assert "matrix" in out and "verdict     reliable" in out
+    assert main(["pose", str(model), str(data), "--group", "affine", "--refine",
+                 "--json"]) == 0
+    assert np.allclose(json.loads(capsys.readouterr().out)["matrix"], A, atol=1e-3)
+    u = np.random.default_rng(0).normal(size=(600, 3))
+    cloud = u / np.linalg.norm(u, axis=1, keepdims=True) * [3.0, 2.0, 1.0]
+    Rz = np.array([[0.0, -1.0, 0.0], [1.0, 0.0, 0.0], [0.0, 0.0, 1.0]])
+    m3 = write_points(tmp_path / "m3.csv", cloud)
+    d3 = write_points(tmp_path / "d3.csv", cloud @ Rz.T + [1.0, 2.0, 3.0])
+    assert main(["pose", str(m3), str(d3), "--degree", "2", "--json"]) == 0
+    pose = json.loads(capsys.readouterr().out)
+    found = [np.array(pose["rotation"])] + [np.array(r) for r in pose["equivalent"]]
+    assert len(found) == 4 and pose["reliable"]
+    assert min(np.linalg.norm(R - Rz) for R in found) < 1e-3
+    assert main(["pose", str(m3), str(data)]) == 2
+    assert "both must be 2D or both 3D" in capsys.readouterr().err
