@@ -56,6 +56,7 @@ EQUIVALENT_SCORE_FACTOR = 2.0  # and an equivalent candidate's data term is this
 DISTINCT_ANGLE = np.radians(2.0)  # candidates closer than this are the same pose
 CANDIDATE_MATCH_RATIO = 0.5  # candidates tried against the points: match >= this * best
 SCREEN_POINTS = 100  # data points used to tell candidates apart
+SWEEP_STEPS = 24  # fallback angles (every 15 deg) when no closed-form candidate fits
 REFINE_POINTS = 200  # data points the refinement uses (error 0.05 -> 0.06 deg, 40% faster)
 REFINE_STEP_TOL = 1e-4  # refinement stops at steps of 0.006 deg / 0.01% of the radius
 CONSTANT_TERM_WEIGHT = 0.01  # delta(0) of the thesis' weighted translation fit: least reliable
@@ -551,12 +552,25 @@ def estimate_pose(
     Ls = _rotations(angles) * cand_scales[:, None, :]  # R diag(scale)
     screen = _Screen(model_p, data_p, model_pts, data_pts)
     scores, ts = screen.score(Ls)
+    swept = False
+    if data_pts is not None and not degenerate and np.min(scores) > max_residual:
+        # no closed-form candidate fits the data (the leading form of a badly occluded fit can
+        # be far off): the points decide among SWEEP_STEPS angles as well
+        sweep = np.arange(SWEEP_STEPS) * (2 * np.pi / SWEEP_STEPS)
+        sweep_scale = np.broadcast_to(cand_scales[int(np.argmin(scores))], (SWEEP_STEPS, 2))
+        more, more_t = screen.score(_rotations(sweep) * sweep_scale[:, None, :])
+        angles, cand_scales = np.r_[angles, sweep], np.r_[cand_scales, sweep_scale]
+        Ls = _rotations(angles) * cand_scales[:, None, :]
+        scores, ts = np.r_[scores, more], np.r_[ts, more_t]
+        swept = True
     order = np.argsort(scores, kind="stable")
     best = int(order[0])
     twin = next(int(i) for i in order if abs((angles[i] - angles[best]) % (2 * np.pi) - np.pi)
                 < 1e-9 and np.allclose(cand_scales[i], cand_scales[best]))
     resolved = bool(scores[twin] - scores[best] > 1e-6 * scores[twin] + 1e-9)
-    margin, equivalent, runner = _verdict(screen, angles, Ls, ts, scores, order)
+    # a swept neighbour 15 deg away is the same basin, not a rival
+    separation = 1.5 * (2 * np.pi / SWEEP_STEPS) if swept else DISTINCT_ANGLE
+    margin, equivalent, runner = _verdict(screen, angles, Ls, ts, scores, order, separation)
     angle, scale, translation = float(angles[best]), tuple(cand_scales[best]), ts[best]
     residual = float(scores[best])
 
@@ -577,7 +591,7 @@ def estimate_pose(
                 polished.append((screen.score_one(L, tt), th, tt, sc))
             polished.sort(key=lambda o: o[0])
             residual, angle, translation, scale = polished[0]
-            if len(polished) == 2:
+            if len(polished) == 2 and _angle_gap(polished[0][1], polished[1][1]) >= separation:
                 r1, r2 = polished[0][0], polished[1][0]
                 margin = (r2 - r1) / r2 if r2 > 0 else 0.0
             refined = True
@@ -615,6 +629,11 @@ def estimate_pose(
         margin=margin,
         equivalent=tuple(float(a % (2 * np.pi)) for a in equivalent),
     )
+
+
+def _angle_gap(a: float, b: float) -> float:
+    """``|a - b|`` on the circle, in [0, pi]."""
+    return abs((a - b + np.pi) % (2 * np.pi) - np.pi)
 
 
 def _dimension(obj) -> int:
@@ -739,14 +758,14 @@ def _multinomial(e) -> float:
     return float(out)
 
 
-def _verdict(screen: _Screen, angles, Ls, ts, scores, order):
+def _verdict(screen: _Screen, angles, Ls, ts, scores, order, separation=DISTINCT_ANGLE):
     """Margin to the runner-up, the equivalent candidates (symmetries of the model) and the
     runner-up's index (None when every other candidate is equivalent)."""
     best = int(order[0])
     equivalent = [float(angles[best])]
     for i in map(int, order[1:]):
-        gap = abs((angles[i] - angles[best] + np.pi) % (2 * np.pi) - np.pi)
-        if gap < DISTINCT_ANGLE and np.allclose(Ls[i], Ls[best], rtol=1e-3):
+        gap = _angle_gap(angles[i], angles[best])
+        if gap < separation and np.allclose(Ls[i], Ls[best], rtol=1e-3):
             continue
         close = scores[i] <= EQUIVALENT_SCORE_FACTOR * scores[best] + EQUIVALENT_TOL / 2
         if close and screen.is_symmetry(Ls[best], ts[best], Ls[i], ts[i]):
