@@ -146,3 +146,15 @@ def test_nonuniform_group_with_points(outlines):
     p = estimate_pose(model, data, group="nonuniform", refine=True)
     assert angle_gap(p.angle, theta) < 0.5
     assert np.allclose(p.scale, np.diag(D), rtol=0.01) and p.reliable
+
+
+def test_sweep_when_no_closed_form_candidate_fits():
+    """DejaVu Serif's J with its first 10% missing: the quartic leading form's only
+    candidate is about 39 degrees off and fits badly, so swept angles join the screening."""
+    c = glyph_contours("J", fonts=("DejaVu Serif",), n_points=800)[("DejaVu Serif", "J")]
+    model, other = c[0::2], c[1::2]
+    theta = np.radians(7.0)
+    data = (other @ rotation(theta).T)[len(other) // 10:]
+    p = estimate_pose(model, data, refine=True)
+    assert angle_gap(p.angle, theta) < 1.0 and p.reliable
+    assert min(angle_gap(a, theta) for a in p.candidates) > 10  # the closed form alone fails

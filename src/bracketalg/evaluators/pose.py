@@ -765,7 +765,9 @@ def _verdict(screen: _Screen, angles, Ls, ts, scores, order, separation=DISTINCT
     equivalent = [float(angles[best])]
     for i in map(int, order[1:]):
         gap = _angle_gap(angles[i], angles[best])
-        if gap < separation and np.allclose(Ls[i], Ls[best], rtol=1e-3):
+        same_scale = np.allclose(np.linalg.norm(Ls[i], axis=0), np.linalg.norm(Ls[best], axis=0),
+                                 rtol=1e-3)  # the columns of R diag(s) have norms s
+        if gap < separation and same_scale:
             continue
         close = scores[i] <= EQUIVALENT_SCORE_FACTOR * scores[best] + EQUIVALENT_TOL / 2
         if close and screen.is_symmetry(Ls[best], ts[best], Ls[i], ts[i]):
