@@ -202,7 +202,8 @@ def test_contour_pose_with_missing_data():
 def test_polynomials_only_pose_under_occlusion():
     """Without points: rotation, half turn and the thesis' weighted translation, which does
     better than the degree n-1 part alone."""
-    from bracketalg.evaluators.pose import DEFAULT_FIT_C, _translation
+    from bracketalg.evaluators._pose_verify import _translation
+    from bracketalg.evaluators.pose import DEFAULT_FIT_C
 
     pts = glyph_contours("R", n_points=300)[("DejaVu Sans", "R")]
     theta, centre = np.radians(80.0), pts.mean(axis=0)
@@ -276,7 +277,7 @@ def test_batched_translation_registration():
     translation, and each result is a least-squares optimum (scipy's solver as the oracle)."""
     from scipy.optimize import least_squares
 
-    from bracketalg.evaluators.pose import _register_translation
+    from bracketalg.evaluators._pose_verify import _register_translation
 
     rng = np.random.default_rng(SEED)
     model = random_poly(4, rng)
