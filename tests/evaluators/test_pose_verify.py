@@ -11,6 +11,7 @@ import pytest
 from bracketalg.datasets import glyph_contours, horse_contour, resample_contour
 from bracketalg.errors import InputError
 from bracketalg.evaluators import ImplicitPolynomial, estimate_pose, fit_implicit
+from bracketalg.evaluators.pose import DEFAULT_FIT_C
 
 SEED = 20
 FONTS = ("DejaVu Sans", "DejaVu Serif")
@@ -44,15 +45,20 @@ def test_a_wrong_candidate_is_never_reported_reliable(outlines):
     rng = np.random.default_rng(SEED)
     flagged = 0
     for key, (model, other) in outlines.items():
+        # the fits estimate_pose makes of contours, made once per shape
+        model_p = fit_implicit(model, 4, c=DEFAULT_FIT_C)
+        field = fit_implicit(model, 8)
         for _ in range(3):
             theta = rng.uniform(0, 2 * np.pi)
             data = occlude(other @ rotation(theta).T + rng.normal(size=2) * 10, 0.10,
                            int(rng.integers(len(other))))
-            p = estimate_pose(model, data)
+            data_p = fit_implicit(data, 4, c=DEFAULT_FIT_C)
+            common = {"model_points": model, "data_points": data}
+            p = estimate_pose(model_p, data_p, **common)
             err = min(angle_gap(a, theta) for a in (p.angle, *p.equivalent))
             assert err < 10.0 or not p.reliable, (key, err, p.margin, p.residual)
             flagged += not p.reliable
-            r = estimate_pose(model, data, refine=True)
+            r = estimate_pose(model_p, data_p, refine=True, refine_model=field, **common)
             assert angle_gap(r.angle, theta) < 1.0, key
             assert r.reliable and r.margin > 0.2 and r.residual < 0.03
     assert flagged < 10  # the verdict is not "unreliable" across the board
