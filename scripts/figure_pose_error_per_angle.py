@@ -9,7 +9,7 @@ and the scatter matrix's principal axis (modulo 180 degrees), as in the thesis. 
 mean of every curve and writes the PNG.
 
     python scripts/figure_pose_error_per_angle.py [--shape horse|"G DejaVu Sans"]
-        [--step 5] [--starts 10] [--output pose_error_per_angle.png]
+        [--step 10] [--starts 10] [--output pose_error_per_angle.png]
 """
 
 from __future__ import annotations
@@ -58,7 +58,7 @@ def main(argv=None) -> int:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--shape", default="horse")
     parser.add_argument("--points", type=int, default=400)
-    parser.add_argument("--step", type=float, default=5.0)
+    parser.add_argument("--step", type=float, default=10.0)
     parser.add_argument("--starts", type=int, default=10)
     parser.add_argument("--output", default="pose_error_per_angle.png")
     args = parser.parse_args(argv)

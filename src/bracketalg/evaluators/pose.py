@@ -66,7 +66,8 @@ DEFAULT_MAX_RESIDUAL = 0.05
 EQUIVALENT_SCORE_FACTOR = 2.0  # and an equivalent candidate's data term is this close to the best
 DISTINCT_ANGLE = np.radians(2.0)  # candidates closer than this are the same pose
 CANDIDATE_MATCH_RATIO = 0.5  # candidates tried against the points: match >= this * best
-SWEEP_STEPS = 24  # fallback angles (every 15 deg) when no closed-form candidate fits
+SWEEP_STEPS = 72  # fallback angles (every 5 deg) when no closed-form candidate fits
+RETRY_CANDIDATES = 4  # refined too when the refined best still does not fit
 REFINE_POINTS = 200  # data points the refinement uses (error 0.05 -> 0.06 deg, 40% faster)
 
 
@@ -436,7 +437,7 @@ def estimate_pose(
     twin = next(int(i) for i in order if abs((angles[i] - angles[best]) % (2 * np.pi) - np.pi)
                 < 1e-9 and np.allclose(cand_scales[i], cand_scales[best]))
     resolved = bool(scores[twin] - scores[best] > 1e-6 * scores[twin] + 1e-9)
-    # a swept neighbour 15 deg away is the same basin, not a rival
+    # a swept neighbour one step away is the same basin, not a rival
     separation = 1.5 * (2 * np.pi / SWEEP_STEPS) if swept else DISTINCT_ANGLE
     margin, equivalent, runner = _verdict(screen, angles, Ls, ts, scores, order, separation)
     angle, scale, translation = float(angles[best]), tuple(cand_scales[best]), ts[best]
@@ -451,17 +452,24 @@ def estimate_pose(
                           if model_pts is not None else model_p)
             contenders = [best] if runner is None or margin >= min_margin else [best, runner]
             dense = data_pts[:: -(-len(data_pts) // REFINE_POINTS)]  # ceil: <= REFINE_POINTS
-            polished = []
-            for i in contenders:  # an ambiguous verdict is taken again after refinement
+
+            def polish(i):
                 th, tt, sc = _refine(field_, dense, float(angles[i]), ts[i],
                                      tuple(cand_scales[i]), group, model_pts, tree=screen.tree)
                 L = _rotations(np.array([th]))[0] * np.asarray(sc)
-                polished.append((screen.score_one(L, tt), th, tt, sc))
+                return screen.score_one(L, tt), th, tt, sc
+
+            polished = [polish(i) for i in contenders]  # an ambiguous verdict is taken again
+            if min(p[0] for p in polished) > max_residual:
+                # still no fit: a local minimum; polish the next best screened candidates too
+                extra = [i for i in map(int, order) if i not in contenders][:RETRY_CANDIDATES]
+                polished += [polish(i) for i in extra]
             polished.sort(key=lambda o: o[0])
             residual, angle, translation, scale = polished[0]
-            if len(polished) == 2 and _angle_gap(polished[0][1], polished[1][1]) >= separation:
-                r1, r2 = polished[0][0], polished[1][0]
-                margin = (r2 - r1) / r2 if r2 > 0 else 0.0
+            rivals = [p for p in polished[1:] if _angle_gap(p[1], angle) >= separation]
+            if len(polished) > 1 and rivals:
+                r2 = rivals[0][0]
+                margin = (r2 - residual) / r2 if r2 > 0 else 0.0
             refined = True
         else:
             L = _rotations(np.array([angle]))[0] * np.asarray(scale)
