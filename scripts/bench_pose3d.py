@@ -6,8 +6,9 @@ Shapes: an asymmetric marching-cubes mesh, a superquadric with three different a
 the shape, prepared once (:func:`prepare_surface_model`, degree 2 or 4); the data are
 ``--points`` other points with the 10% farthest along a random direction removed, then a
 random rotation and translation.  The error is the angle of ``R_est^T R_true``, the smallest
-over the reported equivalent poses (symmetric shapes), for the torus the angle between the
-estimated and the true axis.  Peer in the same run: the principal-axes frame (four sign
+over the reported equivalent poses (symmetric shapes); for the torus, modulo the rotations
+about its axis: the angle between ``R_est z`` and ``R_true z`` (and, separately, the error of
+the reported ``symmetry_axis``).  Peer in the same run: the principal-axes frame (four sign
 choices) polished by point-to-point ICP (scipy KD-tree, ``--icp-iterations``), best final
 mean distance kept.  CPU time (``time.process_time``) per estimate includes the data's 3L fit.
 
@@ -67,21 +68,25 @@ def icp_peer(model_pts, tree, data, iterations):
 
 
 def shapes(rng, n):
+    """``name -> (model points, draw data points, symmetry axis or None)``; the meshes'
+    vertices are split in two halves, so that model and data share no vertex."""
     out = {
-        "mesh (asymmetric)": lambda: _sample(blob_mesh_vertices(), n, rng),
-        "superquadric": lambda: superquadric(n, rng),
-        "torus": lambda: torus(n, rng),
+        "mesh (asymmetric)": _halves(blob_mesh_vertices(), n, rng) + (None,),
+        "superquadric": (superquadric(n, rng), lambda: superquadric(n, rng), None),
+        "torus": (torus(n, rng), lambda: torus(n, rng), np.array([0.0, 0.0, 1.0])),
     }
     try:
-        elephant = cgal_mesh("elephant")
-        out["CGAL elephant"] = lambda: _sample(elephant, n, rng)
+        out["CGAL elephant"] = _halves(cgal_mesh("elephant"), n, rng) + (None,)
     except MissingDependencyError as exc:
         print(f"CGAL elephant skipped: {exc}")
     return out
 
 
-def _sample(vertices, n, rng):
-    return vertices[rng.choice(len(vertices), size=min(n, len(vertices)), replace=False)]
+def _halves(vertices, n, rng):
+    pick = rng.permutation(len(vertices))
+    half = len(vertices) // 2
+    model, rest = vertices[pick[: min(n, half)]], vertices[pick[half:]]
+    return model, lambda: rest[rng.choice(len(rest), size=min(n, len(rest)), replace=False)]
 
 
 def main(argv=None) -> int:
@@ -97,21 +102,23 @@ def main(argv=None) -> int:
     summary = {}
     print(f"{'shape':18s} {'method':10s} {'mean deg':>9s} {'worst deg':>9s} {'reliable':>9s} "
           f"{'CPU ms':>7s}")
-    for name, draw in shapes(rng, args.points).items():
-        model_pts = draw()
+    for name, (model_pts, draw, true_axis) in shapes(rng, args.points).items():
         tree = cKDTree(model_pts)
         for degree in (2, 4):
             model = prepare_surface_model(model_pts, degree)
             rows = {"ours": ([], [], []), "PCA+ICP": ([], [], [])}
+            axis_errs = []
             for _ in range(args.trials):
                 R, t = random_rotation(rng), rng.normal(size=3) * 3
                 data = cut_cap(draw(), args.missing, rng) @ R.T + t
                 t0 = time.process_time()
                 pose = estimate_pose_3d(model, data, degree=degree)
                 rows["ours"][2].append(time.process_time() - t0)
-                if model.axis is not None:
-                    c = abs(float(pose.symmetry_axis @ (R @ model.axis)))
+                if true_axis is not None:  # modulo the rotations about the (known) axis
+                    c = abs(float((pose.rotation @ true_axis) @ (R @ true_axis)))
                     err = float(np.degrees(np.arccos(min(1.0, c))))
+                    reported = abs(float(pose.symmetry_axis @ (R @ true_axis)))
+                    axis_errs.append(float(np.degrees(np.arccos(min(1.0, reported)))))
                 else:
                     err = min(np.degrees(rotation_angle(Q.T @ R))
                               for Q in (pose.rotation, *pose.equivalent))
@@ -121,13 +128,16 @@ def main(argv=None) -> int:
                     t0 = time.process_time()
                     Rp = icp_peer(model_pts, tree, data, args.icp_iterations)
                     rows["PCA+ICP"][2].append(time.process_time() - t0)
-                    if model.axis is not None:
-                        c = abs(float((Rp @ model.axis) @ (R @ model.axis)))
+                    if true_axis is not None:
+                        c = abs(float((Rp @ true_axis) @ (R @ true_axis)))
                         err = float(np.degrees(np.arccos(min(1.0, c))))
                     else:  # modulo the model's symmetries S = R_est^T Q (identity included)
                         err = min(np.degrees(rotation_angle(Rp.T @ R @ pose.rotation.T @ Q))
                                   for Q in (pose.rotation, *pose.equivalent))
                     rows["PCA+ICP"][0].append(err)
+            if axis_errs:
+                print(f"{name:18s} reported symmetry axis: mean error {np.mean(axis_errs):.3f}, "
+                      f"worst {np.max(axis_errs):.3f} deg")
             for method, (errs, rel, times) in rows.items():
                 if not errs:
                     continue

@@ -557,20 +557,27 @@ def _continuous_axis(matcher: _Matcher, model_pts, model_sample):
     onto itself, or None.  A symmetry axis is an eigenvector of the scatter matrix; each is
     tested at two angles: the model sample rotated about it must come back onto the model
     with a correction below ``AXIS_CORRECTION`` (a few Gauss-Newton steps absorb the
-    sampling error of the eigenvector) and a data term within the sampling floor."""
+    sampling error of the eigenvector) and a data term within the sampling floor.  The axis
+    returned is that of the corrected self-map (the eigenvector's error removed)."""
     _lam, V = np.linalg.eigh(np.cov(model_pts.T))
     c = model_pts.mean(axis=0)
     one = np.ones(1)
     for axis in V.T:
+        maps = []
         for angle in (0.7, 2.1):
-            moved = (model_sample - c) @ _axis_rotation(axis, angle).T + c
+            Q = _axis_rotation(axis, angle)
+            moved = (model_sample - c) @ Q.T + c
             R, t, s = matcher.refine(moved, np.eye(3)[None], np.zeros((1, 3)), one, False,
                                      SCREEN_ITERATIONS)
             if (rotation_angle(R[0]) > AXIS_CORRECTION
                     or matcher.score(moved, R, t, s)[0] > EQUIVALENT_NOISE_FACTOR * matcher.noise):
                 break
+            maps.append(R[0].T @ Q)  # x -> R^T (Q x + ...) maps the model onto itself
         else:
-            return axis
+            M = maps[-1]  # the larger angle conditions the axis best
+            refined = np.array([M[2, 1] - M[1, 2], M[0, 2] - M[2, 0], M[1, 0] - M[0, 1]])
+            refined /= np.linalg.norm(refined)
+            return refined if refined @ axis > 0 else -refined
     return None
 
 
