@@ -3,13 +3,17 @@ the boundary missing.
 
 The model is the even samples of the shape's outline, the data the odd ones rotated by each
 angle of ``--step`` degrees over [0, 360); a contiguous 5% / 10% is removed at ``--starts``
-equally spaced positions and the absolute errors are averaged.  Curves: the conic and quartic
-closed forms (:func:`estimate_pose`, candidates verified on the points), the refined quartic,
-and the scatter matrix's principal axis (modulo 180 degrees), as in the thesis.  Prints the
+equally spaced positions and the absolute errors are averaged.  Model and data are digitized
+as the thesis' images were: rounded to a pixel grid on which the RMS radius is ``--pixels``
+(default 60; 0 keeps exact coordinates -- then every estimator here is exactly rotation
+equivariant and the curves are flat), repeated consecutive pixels dropped.  Curves: the
+conic and quartic closed forms (:func:`estimate_pose`, candidates verified on the points),
+the refined quartic, and the scatter matrix's principal axis (modulo 180 degrees), as in the
+thesis.  Prints the
 mean of every curve and writes the PNG.
 
     python scripts/figure_pose_error_per_angle.py [--shape horse|"G DejaVu Sans"]
-        [--step 10] [--starts 10] [--output pose_error_per_angle.png]
+        [--step 10] [--starts 10] [--pixels 60] [--output pose_error_per_angle.png]
 """
 
 from __future__ import annotations
@@ -26,9 +30,21 @@ from bracketalg.pictures import new_figure, save_png
 METHODS = ("conic", "quartic", "quartic+refine", "scatter matrix")
 
 
-def errors_per_angle(contour, angles_deg, missing, starts):
+def digitize(points: np.ndarray, unit: float) -> np.ndarray:
+    """Round to the pixel grid of size ``unit`` (0: unchanged) and drop repeated pixels."""
+    if unit == 0:
+        return points
+    q = np.round(points / unit) * unit
+    keep = np.r_[True, np.any(np.diff(q, axis=0) != 0, axis=1)]
+    return q[keep]
+
+
+def errors_per_angle(contour, angles_deg, missing, starts, pixels):
     """``{method: mean absolute error per angle}``."""
-    model, other = contour[0::2], contour[1::2]
+    centred = contour - contour.mean(axis=0)
+    rms = float(np.sqrt(np.mean(np.sum(centred**2, axis=1))))
+    unit = rms / pixels if pixels else 0.0
+    model, other = digitize(centred[0::2], unit), centred[1::2]
     n = len(other)
     fits = {2: fit_implicit(model, 2, c=DEFAULT_FIT_C), 4: fit_implicit(model, 4, c=DEFAULT_FIT_C)}
     field = fit_implicit(model, 8)
@@ -40,7 +56,7 @@ def errors_per_angle(contour, angles_deg, missing, starts):
         moved = other @ rotation(theta).T
         errs = {m: [] for m in METHODS}
         for s in np.linspace(0, n, starts, endpoint=False).astype(int):
-            keep = np.roll(moved, -(s + remove), axis=0)[: n - remove]
+            keep = digitize(np.roll(moved, -(s + remove), axis=0)[: n - remove], unit)
             data = {d: fit_implicit(keep, d, closed=False, c=DEFAULT_FIT_C) for d in (2, 4)}
             for m, d, refine in (("conic", 2, False), ("quartic", 4, False),
                                  ("quartic+refine", 4, True)):
@@ -60,13 +76,14 @@ def main(argv=None) -> int:
     parser.add_argument("--points", type=int, default=400)
     parser.add_argument("--step", type=float, default=10.0)
     parser.add_argument("--starts", type=int, default=10)
+    parser.add_argument("--pixels", type=float, default=60.0)
     parser.add_argument("--output", default="pose_error_per_angle.png")
     args = parser.parse_args(argv)
     contour = shape_contour(args.shape, 2 * args.points)
     angles = np.arange(0.0, 360.0, args.step)
     plt, fig = new_figure(figsize=(11, 4.2))
     for k, missing in enumerate((0.05, 0.10)):
-        curves = errors_per_angle(contour, angles, missing, args.starts)
+        curves = errors_per_angle(contour, angles, missing, args.starts, args.pixels)
         ax = fig.add_subplot(1, 2, k + 1)
         for m, ys in curves.items():
             ax.plot(angles, ys, label=m, lw=1.2)
