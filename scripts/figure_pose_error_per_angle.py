@@ -6,7 +6,7 @@ angle of ``--step`` degrees over [0, 360); a contiguous 5% / 10% is removed at `
 equally spaced positions and the absolute errors are averaged.  Model and data are digitized
 as the thesis' images were: rounded to a pixel grid on which the RMS radius is ``--pixels``
 (default 60; 0 keeps exact coordinates -- then every estimator here is exactly rotation
-equivariant and the curves are flat), repeated consecutive pixels dropped.  Curves: the
+equivariant and the curves are flat), pixels visited again dropped.  Curves: the
 conic and quartic closed forms (:func:`estimate_pose`, candidates verified on the points),
 the refined quartic, and the scatter matrix's principal axis (modulo 180 degrees), as in the
 thesis.  Prints the
@@ -31,12 +31,13 @@ METHODS = ("conic", "quartic", "quartic+refine", "scatter matrix")
 
 
 def digitize(points: np.ndarray, unit: float) -> np.ndarray:
-    """Round to the pixel grid of size ``unit`` (0: unchanged) and drop repeated pixels."""
+    """Round to the pixel grid of size ``unit`` (0: unchanged); a pixel the contour visits
+    again is dropped (in order: no repeated or doubling-back points)."""
     if unit == 0:
         return points
-    q = np.round(points / unit) * unit
-    keep = np.r_[True, np.any(np.diff(q, axis=0) != 0, axis=1)]
-    return q[keep]
+    q = np.round(points / unit)
+    _, first = np.unique(q, axis=0, return_index=True)
+    return q[np.sort(first)] * unit
 
 
 def errors_per_angle(contour, angles_deg, missing, starts, pixels):
@@ -46,8 +47,8 @@ def errors_per_angle(contour, angles_deg, missing, starts, pixels):
     unit = rms / pixels if pixels else 0.0
     model, other = digitize(centred[0::2], unit), centred[1::2]
     n = len(other)
-    fits = {2: fit_implicit(model, 2, c=DEFAULT_FIT_C), 4: fit_implicit(model, 4, c=DEFAULT_FIT_C)}
-    field = fit_implicit(model, 8)
+    fits = {d: fit_implicit(model, d, c=DEFAULT_FIT_C, check_simple=False) for d in (2, 4)}
+    field = fit_implicit(model, 8, check_simple=False)
     axis = principal_axis(model)
     remove = int(round(missing * n))
     out = {m: [] for m in METHODS}
@@ -57,7 +58,9 @@ def errors_per_angle(contour, angles_deg, missing, starts, pixels):
         errs = {m: [] for m in METHODS}
         for s in np.linspace(0, n, starts, endpoint=False).astype(int):
             keep = digitize(np.roll(moved, -(s + remove), axis=0)[: n - remove], unit)
-            data = {d: fit_implicit(keep, d, closed=False, c=DEFAULT_FIT_C) for d in (2, 4)}
+            # rounding can make thin parts touch: the crossing check would refuse those
+            data = {d: fit_implicit(keep, d, closed=False, c=DEFAULT_FIT_C, check_simple=False)
+                    for d in (2, 4)}
             for m, d, refine in (("conic", 2, False), ("quartic", 4, False),
                                  ("quartic+refine", 4, True)):
                 p = estimate_pose(fits[d], data[d], model_points=model, data_points=keep,
