@@ -68,7 +68,7 @@ def test_pose_verdict_affine_and_3d(tmp_path, capsys):
     assert main(["pose", str(m3), str(d3), "--degree", "2", "--json"]) == 0
     pose = json.loads(capsys.readouterr().out)
     found = [np.array(pose["rotation"])] + [np.array(r) for r in pose["equivalent"]]
-    assert len(found) == 4 and pose["reliable"]
+    assert len(found) == 4 and pose["reliable"] and pose["refined"]
     assert min(np.linalg.norm(R - Rz) for R in found) < 1e-3
     assert main(["pose", str(m3), str(data)]) == 2
     assert "both must be 2D or both 3D" in capsys.readouterr().err

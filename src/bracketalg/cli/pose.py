@@ -43,7 +43,7 @@ def run(args) -> int:
         raise InputError(f"{args.model} has {model.shape[1]} coordinates per point and "
                          f"{args.data} {data.shape[1]}: both must be 2D or both 3D")
     if model.shape[1] == 3:
-        pose = estimate_pose(model, data, group=args.group, degree=args.degree)
+        pose = estimate_pose(model, data, group=args.group, degree=args.degree, refine=True)
     else:
         pose = estimate_pose(model, data, group=args.group, degree=args.degree,
                              estimator=args.estimator, refine=args.refine)
