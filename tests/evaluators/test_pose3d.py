@@ -8,6 +8,7 @@ import numpy as np
 import pytest
 from skimage import measure
 
+from bracketalg.datasets import MissingDependencyError, cgal_mesh
 from bracketalg.errors import InputError
 from bracketalg.evaluators import estimate_pose, fit_implicit
 from bracketalg.evaluators.pose3d import (
@@ -165,3 +166,21 @@ def test_form_covariant_rotates_with_the_surface():
     R = random_rotation(rng)
     g = f.transformed(R, np.zeros(3))
     assert np.allclose(form_covariant(g), R @ form_covariant(f) @ R.T, atol=1e-9)
+
+
+def test_cgal_elephant_mesh():
+    """CGAL's elephant (``apt-get install libcgal-demo``): the two halves of its vertices as
+    model and data, 10% cut off, random rotations; not symmetric."""
+    try:
+        verts = cgal_mesh("elephant")
+    except MissingDependencyError as exc:
+        pytest.skip(str(exc))
+    rng = np.random.default_rng(SEED + 4)
+    pick = rng.permutation(len(verts))
+    half = len(verts) // 2
+    model = prepare_surface_model(verts[pick[:half]], 4)
+    for _ in range(3):
+        R, t = random_rotation(rng), rng.normal(size=3)
+        pose = estimate_pose_3d(model, cut_cap(verts[pick[half:]], 0.1, rng) @ R.T + t)
+        assert np.degrees(rotation_angle(pose.rotation.T @ R)) < 1.0
+        assert pose.reliable and pose.equivalent == () and pose.symmetry_axis is None

@@ -341,8 +341,20 @@ class _Matcher:
         """Whether ``x -> (s1 R1)^-1 (s2 R2 x + t2 - t1)`` maps the model onto itself."""
         S = (s2 / s1) * R1.T @ R2
         c = R1.T @ (t2 - t1) / s1
-        d = self.surface_distance(model_sample @ S.T + c)
-        return bool(np.mean(d) <= EQUIVALENT_NOISE_FACTOR * self.noise)
+        return self.self_map_correction(model_sample @ S.T + c) is not None
+
+    def self_map_correction(self, moved: np.ndarray):
+        """For model points moved by a rigid map: the correction rotation ``R`` after a few
+        Gauss-Newton steps (which absorb the estimation error of the map) when it is below
+        ``AXIS_CORRECTION`` and the data term is then within the sampling floor -- the map is
+        a symmetry of the model -- else None.  (A candidate that is merely an unconverged
+        copy of the best pose is pulled back by more.)"""
+        R, t, s = self.refine(moved, np.eye(3)[None], np.zeros((1, 3)), np.ones(1), False,
+                              SCREEN_ITERATIONS)
+        if (rotation_angle(R[0]) > AXIS_CORRECTION
+                or self.score(moved, R, t, s)[0] > EQUIVALENT_NOISE_FACTOR * self.noise):
+            return None
+        return R[0]
 
 
 def _map_back(pts, R, t, s):
@@ -561,18 +573,14 @@ def _continuous_axis(matcher: _Matcher, model_pts, model_sample):
     returned is that of the corrected self-map (the eigenvector's error removed)."""
     _lam, V = np.linalg.eigh(np.cov(model_pts.T))
     c = model_pts.mean(axis=0)
-    one = np.ones(1)
     for axis in V.T:
         maps = []
         for angle in (0.7, 2.1):
             Q = _axis_rotation(axis, angle)
-            moved = (model_sample - c) @ Q.T + c
-            R, t, s = matcher.refine(moved, np.eye(3)[None], np.zeros((1, 3)), one, False,
-                                     SCREEN_ITERATIONS)
-            if (rotation_angle(R[0]) > AXIS_CORRECTION
-                    or matcher.score(moved, R, t, s)[0] > EQUIVALENT_NOISE_FACTOR * matcher.noise):
+            correction = matcher.self_map_correction((model_sample - c) @ Q.T + c)
+            if correction is None:
                 break
-            maps.append(R[0].T @ Q)  # x -> R^T (Q x + ...) maps the model onto itself
+            maps.append(correction.T @ Q)  # x -> R^T (Q x + ...) maps the model onto itself
         else:
             M = maps[-1]  # the larger angle conditions the axis best
             refined = np.array([M[2, 1] - M[1, 2], M[0, 2] - M[2, 0], M[1, 0] - M[0, 1]])
