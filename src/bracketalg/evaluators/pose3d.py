@@ -531,18 +531,17 @@ def estimate_pose_3d(
         Rb, tb, sb = matcher.refine(dense, Rb, tb, sb, similarity, REFINE_ITERATIONS)
         refined = True
     residual = float(matcher.score(dense, Rb, tb, sb)[0] / size)
-    model_sample = model_pts[:: max(1, len(model_pts) // (2 * SCREEN_POINTS_3D))]
+    model_sample = model_pts[:: max(1, len(model_pts) // SCREEN_POINTS_3D)]
     axis = prepared.axis
     equivalent, margin = [], 1.0
     for i in map(int, order[1:]):
-        if _same_rotation(R[i], Rb[0], axis):
+        # a copy of the best pose or of a found equivalent (the same basin) is neither
+        if any(_same_rotation(R[i], Q, axis, EQUIVALENT_SEPARATION) for Q in (Rb[0], *equivalent)):
             continue
         floor = 0.5 * EQUIVALENT_NOISE_FACTOR * matcher.noise * s[i] / size
         if (scores[i] <= EQUIVALENT_SCORE_FACTOR * scores[best] + floor
                 and matcher.is_symmetry(model_sample, Rb[0], tb[0], sb[0], R[i], t[i], s[i])):
-            if not any(_same_rotation(R[i], Q, axis, EQUIVALENT_SEPARATION)
-                       for Q in (Rb[0], *equivalent)):
-                equivalent.append(R[i])
+            equivalent.append(R[i])
             continue
         margin = float((scores[i] - scores[best]) / scores[i]) if scores[i] > 0 else 0.0
         break
