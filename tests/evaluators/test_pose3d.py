@@ -184,3 +184,15 @@ def test_cgal_elephant_mesh():
         pose = estimate_pose_3d(model, cut_cap(verts[pick[half:]], 0.1, rng) @ R.T + t)
         assert np.degrees(rotation_angle(pose.rotation.T @ R)) < 1.0
         assert pose.reliable and pose.equivalent == () and pose.symmetry_axis is None
+
+
+def test_noisy_partial_mesh(blob):
+    """Gaussian noise of 0.5% of the radius on the data, 10% missing."""
+    rng = np.random.default_rng(SEED + 5)
+    model_pts, other = blob
+    size = np.sqrt(np.mean(np.sum((other - other.mean(axis=0)) ** 2, axis=1)))
+    R, t = random_rotation(rng), rng.normal(size=3)
+    part = cut_cap(other, 0.1, rng)
+    data = (part + rng.normal(size=part.shape) * 0.005 * size) @ R.T + t
+    pose = estimate_pose_3d(model_pts, data)
+    assert np.degrees(rotation_angle(pose.rotation.T @ R)) < 1.0 and pose.reliable

@@ -164,3 +164,17 @@ def test_sweep_when_no_closed_form_candidate_fits():
     p = estimate_pose(model, data, refine=True)
     assert angle_gap(p.angle, theta) < 1.0 and p.reliable
     assert min(angle_gap(a, theta) for a in p.candidates) > 10  # the closed form alone fails
+
+
+@pytest.mark.parametrize("key", [("DejaVu Serif", "K"), ("horse", "")])
+def test_noisy_similarity_with_missing_data(outlines, key):
+    """Scale, rotation and translation from a noisy (0.3% of the radius), 5%-occluded copy."""
+    rng = np.random.default_rng(SEED + 1)
+    model, other = outlines[key]
+    size = np.sqrt(np.mean(np.sum((model - model.mean(axis=0)) ** 2, axis=1)))
+    theta, s, t = rng.uniform(0, 2 * np.pi), 1.6, rng.normal(size=2) * 30
+    data = s * other @ rotation(theta).T + t
+    data = occlude(data + rng.normal(size=data.shape) * 0.003 * s * size, 0.05, 100)
+    p = estimate_pose(model, data, group="similarity", refine=True)
+    assert angle_gap(p.angle, theta) < 1.0 and p.reliable
+    assert abs(p.scale[0] - s) < 0.01 * s and p.scale[0] == p.scale[1]
