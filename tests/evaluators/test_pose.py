@@ -202,7 +202,8 @@ def test_contour_pose_with_missing_data():
 def test_polynomials_only_pose_under_occlusion():
     """Without points: rotation, half turn and the thesis' weighted translation, which does
     better than the degree n-1 part alone."""
-    from bracketalg.evaluators.pose import DEFAULT_FIT_C, _translation
+    from bracketalg.evaluators._pose_verify import _translation
+    from bracketalg.evaluators.pose import DEFAULT_FIT_C
 
     pts = glyph_contours("R", n_points=300)[("DejaVu Sans", "R")]
     theta, centre = np.radians(80.0), pts.mean(axis=0)
@@ -237,12 +238,14 @@ def test_bad_pose_input():
     with pytest.raises(InputError, match="same degree"):
         estimate_pose(random_poly(2, rng), random_poly(4, rng))
     with pytest.raises(InputError, match="unknown group"):
+        estimate_pose(random_poly(4, rng), random_poly(4, rng), group="projective")
+    with pytest.raises(InputError, match="affine pose needs the model contour"):
         estimate_pose(random_poly(4, rng), random_poly(4, rng), group="affine")
     with pytest.raises(InputError, match="leading form is zero"):
         estimate_pose(random_poly(4, rng), ImplicitPolynomial(2, 4, np.r_[np.zeros(5), 1:11]))
     sphere = fit_implicit(np.random.default_rng(1).normal(size=(60, 3)), 2, check_simple=False)
-    with pytest.raises(NotImplementedError):
-        estimate_pose(sphere, sphere)
+    with pytest.raises(InputError, match="3D pose needs a surface"):
+        estimate_pose(random_poly(2, rng), sphere)
 
 
 def test_rotation_candidates_are_the_stationary_points_once():
@@ -274,7 +277,7 @@ def test_batched_translation_registration():
     translation, and each result is a least-squares optimum (scipy's solver as the oracle)."""
     from scipy.optimize import least_squares
 
-    from bracketalg.evaluators.pose import _register_translation
+    from bracketalg.evaluators._pose_verify import _register_translation
 
     rng = np.random.default_rng(SEED)
     model = random_poly(4, rng)

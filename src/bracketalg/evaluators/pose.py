@@ -22,42 +22,76 @@ from dataclasses import dataclass, field
 from functools import lru_cache
 
 import numpy as np
+from scipy.optimize import minimize_scalar
+from scipy.spatial import cKDTree
 
 from bracketalg.errors import InputError
+from bracketalg.evaluators._pose_verify import (
+    EQUIVALENT_TOL,
+    SCREEN_POINTS,
+    _chamfer,
+    _norm,
+    _refine,
+    _refine_affine,
+    _register_translation,
+    _rms_radius,
+    _rotations,
+    _Screen,
+)
 from bracketalg.evaluators.fitting import (
     ImplicitPolynomial,
     as_points,
     bombieri_weights,
     fit_implicit,
 )
+from bracketalg.evaluators.pose3d import estimate_pose_3d
 from bracketalg.evaluators.pose_derivation import (
     compile_derived,
     derive_nonuniform,
     derive_rotation,
 )
 
-GROUPS = ("euclidean", "similarity", "nonuniform")
+GROUPS = ("euclidean", "similarity", "nonuniform", "affine")
 ESTIMATORS = ("stationary", "elimination")
 DEFAULT_DEGREE = 4
 # Level-set offset for the fits made here: smoother than fit_implicit's default, and so more
 # stable under occlusion (Table 4.1 protocol: mean error 0.69 -> 0.50 deg at 5% missing).
 DEFAULT_FIT_C = 0.2
 DEFAULT_STABILITY_THRESHOLD = 5.0  # rad per unit relative change: 1% moves theta ~3 deg
+# ``reliable`` needs the runner-up candidate's data term this much worse than the chosen one's
+# (relative gap) and the chosen one's mean data-to-model distance below this fraction of the
+# data's RMS radius.
+DEFAULT_MIN_MARGIN = 0.2
+DEFAULT_MAX_RESIDUAL = 0.05
+EQUIVALENT_SCORE_FACTOR = 2.0  # and an equivalent candidate's data term is this close to the best
+DISTINCT_ANGLE = np.radians(2.0)  # candidates closer than this are the same pose
 CANDIDATE_MATCH_RATIO = 0.5  # candidates tried against the points: match >= this * best
-SCREEN_POINTS = 100  # data points used to tell candidates apart
-REFINE_STEP_TOL = 1e-4  # refinement stops at steps of 0.006 deg / 0.01% of the radius
-CONSTANT_TERM_WEIGHT = 0.01  # delta(0) of the thesis' weighted translation fit: least reliable
+SWEEP_STEPS = 72  # fallback angles (every 5 deg) when no closed-form candidate fits
+RETRY_CANDIDATES = 4  # refined too when the refined best still does not fit
+REFINE_POINTS = 200  # data points the refinement uses (error 0.05 -> 0.06 deg, 40% faster)
 
 
 @dataclass(frozen=True, eq=False)
 class Pose:
     """``data = R(angle) diag(scale) model + translation``; angle in [0, 2 pi).
 
-    ``stability`` is ``|d theta / d(a, b)|`` for unit-norm leading forms (thesis section 4.3);
-    ``reliable`` is False when it exceeds the threshold or the rotation is undefined (then
-    ``angle`` is NaN and the translation is the one for angle 0).  ``half_turn_resolved`` is
-    False when nothing distinguishes ``angle`` from ``angle + pi`` (a centrally symmetric
-    model, e.g. a conic, given without points).
+    For ``group="affine"`` the linear part is the general ``matrix`` (``linear()``), ``angle``
+    is the rotation of its polar decomposition and ``scale`` its singular values.
+
+    Verification: every candidate of the closed form (the roots of the orientation equation,
+    both half turns) is scored by a data term -- with points, the mean distance of the
+    mapped-back data points to the model points; without, the weighted residual of the
+    lower-degree coefficients -- and the best is kept.  ``margin`` is the relative gap
+    ``(r2 - r1) / r2`` between the chosen candidate's score ``r1`` and the runner-up's
+    ``r2`` (candidates that are poses equivalent under a symmetry of the model are skipped and
+    listed in ``equivalent`` as angles); ``residual`` is the chosen pose's data term (with
+    points: mean distance of the data to the model, relative to the data's RMS radius).
+    ``reliable`` is True when the rotation is defined, the margin is at least ``min_margin``,
+    the residual at most ``max_residual`` (with points), and -- for an unrefined closed form of
+    the Euclidean or similarity group -- ``stability`` (``|d theta / d(a, b)|`` for unit-norm
+    leading forms, thesis section 4.3) is below its threshold.  A degenerate rotation (e.g. a
+    circle) gives ``angle`` NaN and the translation for angle 0.  ``half_turn_resolved`` is
+    False when nothing distinguishes ``angle`` from ``angle + pi``.
     """
 
     angle: float
@@ -71,12 +105,17 @@ class Pose:
     degree: int
     refined: bool = False
     candidates: tuple[float, ...] = field(default=())
+    margin: float = float("nan")
+    equivalent: tuple[float, ...] = field(default=())
+    matrix: np.ndarray | None = None
 
     @property
     def degrees(self) -> float:
         return float(np.degrees(self.angle))
 
     def linear(self) -> np.ndarray:
+        if self.matrix is not None:
+            return np.array(self.matrix, dtype=float)
         c, s = np.cos(self.angle), np.sin(self.angle)
         return np.array([[c, -s], [s, c]]) @ np.diag(self.scale)
 
@@ -85,7 +124,7 @@ class Pose:
         return as_points(points) @ self.linear().T + self.translation
 
     def to_json(self) -> dict:
-        return {
+        out = {
             "angle_rad": _finite_or_none(self.angle),
             "angle_deg": _finite_or_none(self.degrees),
             "translation": [_finite_or_none(v) for v in self.translation],
@@ -94,10 +133,15 @@ class Pose:
             "degree": self.degree,
             "stability": _finite_or_none(self.stability),
             "reliable": self.reliable,
+            "margin": _finite_or_none(self.margin),
             "half_turn_resolved": self.half_turn_resolved,
             "residual": _finite_or_none(self.residual),
             "refined": self.refined,
+            "equivalent_deg": [float(np.degrees(a)) for a in self.equivalent],
         }
+        if self.matrix is not None:
+            out["matrix"] = [[float(v) for v in row] for row in self.matrix]
+        return out
 
 
 def _finite_or_none(x: float):
@@ -150,8 +194,6 @@ def _row(a: np.ndarray, b: np.ndarray, k: float) -> np.ndarray:
     return np.concatenate([a, b, [k]])[None, :]
 
 
-def _norm(form: np.ndarray) -> float:
-    return float(np.sqrt(np.sum(bombieri_weights(len(form) - 1) * form**2)))
 
 
 def rotate_form(a: np.ndarray, theta: float) -> np.ndarray:
@@ -212,6 +254,25 @@ def rotation_candidates(a: np.ndarray, b: np.ndarray, estimator: str = "stationa
     return thetas, False
 
 
+def closed_form_rotation(a, b, estimator: str = "stationary") -> float:
+    """The closed-form rotation (radians) taking leading form ``a`` to ``b``: the candidate
+    that matches best (``theta`` and ``theta + pi`` are not told apart for even degree);
+    NaN when the rotation is undefined.
+
+    Examples
+    --------
+    >>> import numpy as np
+    >>> a = np.array([1.0, 0.0, 4.0])  # x^2 + 4 y^2
+    >>> round(float(np.degrees(closed_form_rotation(a, rotate_form(a, 0.3)))), 6)
+    17.188734
+    """
+    a, b = np.asarray(a, dtype=float), np.asarray(b, dtype=float)
+    thetas, degenerate = rotation_candidates(a / _norm(a), b / _norm(b), estimator)
+    if degenerate or not thetas:
+        return float("nan")
+    return max(thetas, key=lambda t: _match(a, b, t))
+
+
 def rotation_stability(a: np.ndarray, b: np.ndarray, theta: float) -> float:
     """``|d theta / d(a, b)|`` for unit-norm forms, by implicit differentiation of G = 0."""
     n = len(a) - 1
@@ -240,144 +301,6 @@ def _as_model(obj, degree: int, name: str, fit_options: dict):
     return fit_implicit(pts, degree, **fit_options), pts
 
 
-def _translation(model: ImplicitPolynomial, data: ImplicitPolynomial, L: np.ndarray):
-    """Translation from the degree n-1 coefficients, with the residual of that fit.
-
-    With ``g0 = model o L^-1``, the data polynomial is ``mu g0(x - t)``, whose degree n-1 part
-    is ``mu (g0_{n-1} - t . grad g0_n)``: linear in t once mu comes from the leading forms.
-    """
-    n = model.degree
-    g0 = model.transformed(L, np.zeros(2))
-    lead0 = g0.leading_form()
-    w = bombieri_weights(n)
-    mu = float(np.sum(w * data.leading_form() * lead0) / np.sum(w * lead0 * lead0))
-    gx = g0.derivative(0).form(n - 1)
-    gy = g0.derivative(1).form(n - 1)
-    rhs = g0.form(n - 1) - data.form(n - 1) / mu
-    A = np.stack([gx, gy], axis=1)
-    t, *_ = np.linalg.lstsq(A, rhs, rcond=None)
-    wl = bombieri_weights(n - 1)
-    resid = A @ t - rhs
-    rel = float(np.sqrt(np.sum(wl * resid**2) / max(np.sum(wl * rhs**2), 1e-300)))
-    return t, mu, rel
-
-
-def _weighted_translation(model, data, L, t0, mu, iterations: int = 6):
-    """The thesis' weighted least squares of the lower-degree coefficients (section 4.2.2).
-
-    Minimizes ``sum_d delta(d) |b_d - mu c_d(t)|^2 / |b_d|^2`` over degrees d < n, where
-    ``c(t)`` are the coefficients of ``model o T^-1``: each degree's residual is relative (the
-    blocks scale differently with units) and the constant term, which collects every
-    translation error, gets ``delta(0) = CONSTANT_TERM_WEIGHT``.  Gauss-Newton from ``t0``;
-    returns t and the norm of the weighted residual.
-    """
-    n = model.degree
-    g0 = model.transformed(L, np.zeros(2))
-    blocks = [d for d in range(n) if np.any(data.form(d))]
-    if not blocks:  # nothing below the leading form: no translation to see
-        return np.asarray(t0, dtype=float), 0.0
-    weights = {d: (CONSTANT_TERM_WEIGHT if d == 0 else 1.0) for d in blocks}
-
-    def residual(t):
-        c = g0.compose(np.eye(2), -np.asarray(t))
-        return np.concatenate([
-            np.sqrt(weights[d] * bombieri_weights(d)) * (data.form(d) - mu * c.form(d))
-            / _norm(data.form(d))
-            for d in blocks
-        ])
-
-    t = np.asarray(t0, dtype=float)
-    h = 1e-6 * (1.0 + np.max(np.abs(t)))
-    for _ in range(iterations):
-        r = residual(t)
-        J = np.stack([(residual(t + h * e) - residual(t - h * e)) / (2 * h) for e in np.eye(2)],
-                     axis=1)
-        step, *_ = np.linalg.lstsq(J, -r, rcond=None)
-        t = t + step
-        if np.max(np.abs(step)) < 1e-12 * (1.0 + np.max(np.abs(t))):
-            break
-    return t, float(np.linalg.norm(residual(t)))
-
-
-def _register_translation(
-    model, pts, L, model_pts=None, iterations: int = 8, start=None, tol: float = 1e-9,
-    target=None, size=None,
-) -> np.ndarray:
-    """Translation minimizing ``sum (f_model(L^-1 (d_i - t)) - target_i)^2`` (Gauss-Newton).
-
-    ``target`` is the data polynomial at its own points (over the scale): 3L fits are not
-    zero on their data, and matching the two fields there, rather than driving the model's
-    to zero, removes the bias this leaves in t.  Starts from the difference of the centroids.
-    ``L`` may be a stack ``(m, 2, 2)`` of candidate linear parts: the m problems are solved
-    together (one polynomial evaluation per iteration for all) and ``(m, 2)`` is returned.
-    ``size`` (default: the points' RMS radius) sets the convergence tolerance.
-    """
-    L = np.asarray(L, dtype=float)
-    single = L.ndim == 2
-    Linv = np.linalg.inv(L.reshape(-1, 2, 2))
-    size = _rms_radius(pts) if size is None else size
-    if start is None:
-        start = pts.mean(axis=0) - (
-            L.reshape(-1, 2, 2) @ model_pts.mean(axis=0) if model_pts is not None else 0
-        )
-    t = np.array(np.broadcast_to(start, (len(Linv), 2)), dtype=float)
-    for _ in range(iterations):
-        u = _map_back(pts, Linv, t)
-        r, g = model.value_and_gradient(u.reshape(-1, 2))
-        r = r.reshape(len(Linv), -1)
-        if target is not None:
-            r = r - target
-        J = -np.matmul(g.reshape(len(Linv), -1, 2), Linv)  # d r / d t
-        step = _gauss_newton_step_2(J, r)
-        t += step
-        if np.max(np.abs(step)) < tol * size:
-            break
-    return t[0] if single else t
-
-
-def _map_back(pts: np.ndarray, Linv: np.ndarray, t: np.ndarray) -> np.ndarray:
-    """``L_m^-1 (d_i - t_m)`` for each candidate m: shape (m, N, 2)."""
-    return np.matmul(pts[None, :, :] - t[:, None, :], np.transpose(Linv, (0, 2, 1)))
-
-
-def _gauss_newton_step_2(J: np.ndarray, r: np.ndarray) -> np.ndarray:
-    """The steps ``-(J_m^T J_m)^-1 J_m^T r_m`` for m problems in two unknowns, by Cramer's
-    rule (``np.linalg.solve`` on 2x2 systems costs more in set-up than in arithmetic); zero
-    where ``J^T J`` is numerically singular (a flat field: no gradient at the points)."""
-    H = np.einsum("mni,mnj->mij", J, J)
-    g = np.einsum("mni,mn->mi", J, r)
-    det = H[:, 0, 0] * H[:, 1, 1] - H[:, 0, 1] * H[:, 1, 0]
-    ok = np.isfinite(det) & (np.abs(det) > 1e-14 * np.abs(H[:, 0, 0] * H[:, 1, 1]))
-    det = np.where(ok, det, 1.0)
-    step = np.stack([H[:, 0, 1] * g[:, 1] - H[:, 1, 1] * g[:, 0],
-                     H[:, 1, 0] * g[:, 0] - H[:, 0, 0] * g[:, 1]], axis=1) / det[:, None]
-    return np.where(ok[:, None], step, 0.0)
-
-
-def _rotations(angles: np.ndarray) -> np.ndarray:
-    """The rotation matrices ``R(theta)``, shape (m, 2, 2)."""
-    c, s = np.cos(angles), np.sin(angles)
-    return np.stack([np.stack([c, -s], axis=-1), np.stack([s, c], axis=-1)], axis=-2)
-
-
-def _rms_radius(pts: np.ndarray) -> float:
-    return float(np.sqrt(np.mean(np.sum((pts - pts.mean(axis=0)) ** 2, axis=1))))
-
-
-def _chamfer(tree, pts: np.ndarray, Linv: np.ndarray, t: np.ndarray) -> np.ndarray:
-    """For each candidate m, the mean distance in the model frame from the data points mapped
-    back by ``L_m^-1 (d - t_m)`` to the nearest model point (``tree``: a KD-tree of the model
-    points, built once for all candidates)."""
-    dist, _ = tree.query(_map_back(pts, Linv, t).reshape(-1, 2))
-    return dist.reshape(len(t), -1).mean(axis=1)
-
-
-def _point_residual(model: ImplicitPolynomial, pts: np.ndarray, Linv, t) -> np.ndarray:
-    """For each candidate m, the RMS of the model polynomial at the mapped-back points."""
-    values = model(_map_back(pts, Linv, t).reshape(-1, 2)).reshape(len(t), -1)
-    return np.sqrt(np.mean(values**2, axis=1))
-
-
 def estimate_pose(
     model,
     data,
@@ -391,33 +314,81 @@ def estimate_pose(
     refine_model: ImplicitPolynomial | None = None,
     refine_degree: int = 8,
     stability_threshold: float = DEFAULT_STABILITY_THRESHOLD,
+    min_margin: float = DEFAULT_MIN_MARGIN,
+    max_residual: float = DEFAULT_MAX_RESIDUAL,
     fit_options: dict | None = None,
-) -> Pose:
-    """Estimate the pose taking ``model`` to ``data`` (ImplicitPolynomials or 2D contours).
+):
+    """Estimate the pose taking ``model`` to ``data`` (ImplicitPolynomials or contours).
 
-    Contours are fitted with :func:`fit_implicit` at ``degree`` (default 4, level-set offset
-    ``c = DEFAULT_FIT_C`` unless ``fit_options`` say otherwise); ``model_points`` and
-    ``data_points`` give the contours behind polynomials passed already fitted.
-    ``estimator`` picks the rotation equation: ``"stationary"`` (least squares over all
-    leading coefficients) or ``"elimination"`` (the thesis' Gaussian elimination closed form).
-    ``group``: ``"euclidean"``; ``"similarity"`` (scale from the leading forms of 3L fits,
-    which approximate the distance: ``|b| = s^(1-n) |a|``);
-    ``"nonuniform"`` (scales along the model's axes, rotation from the degree-2n equation of
-    :func:`~bracketalg.evaluators.pose_derivation.derive_nonuniform`).
+    Parameters
+    ----------
+    model, data : ImplicitPolynomial or array_like (N, 2)
+        Fitted polynomials or ordered contours; contours are fitted with :func:`fit_implicit`
+        at ``degree`` (level-set offset ``c = DEFAULT_FIT_C`` unless ``fit_options`` say
+        otherwise).  3D point clouds or surfaces go to
+        :func:`bracketalg.evaluators.pose3d.estimate_pose_3d` (``group`` euclidean or
+        similarity) and return a :class:`~bracketalg.evaluators.pose3d.Pose3D`.
+    group : {"euclidean", "similarity", "nonuniform", "affine"}
+        ``"similarity"``: scale from the leading forms of 3L fits, which approximate the
+        distance (``|b| = s^(1-n) |a|``); ``"nonuniform"``: scales along the model's axes,
+        rotation from the degree-2n equation of
+        :func:`~bracketalg.evaluators.pose_derivation.derive_nonuniform`; ``"affine"``: the
+        full linear map, from the Euclidean closed form between the whitened contours (needs
+        points), polished by ``refine``.
+    estimator : {"stationary", "elimination"}
+        Rotation equation: least squares over all leading coefficients, or the thesis'
+        Gaussian-elimination closed form.
+    refine : bool
+        Polish the chosen candidate by Levenberg-Marquardt on the data points against
+        ``refine_model`` (default: a degree-``refine_degree`` 3L fit of the model points, or
+        the model itself).
+    model_points, data_points : array_like, optional
+        The contours behind polynomials passed already fitted.
+    stability_threshold, min_margin, max_residual : float
+        The thresholds of ``Pose.reliable`` (see :class:`Pose`).
+    fit_options : dict, optional
+        Passed to :func:`fit_implicit`.
 
-    With data points, the candidates (both half turns of every stationary point matching at
-    least half as well as the best) are told apart by the mean distance of the mapped-back
-    data points to the model points (or to the model's zero set, through ``|f_model|``, when
-    only the model polynomial is known), and the translation is registered on the model
-    polynomial.
-    Without points the translation comes from the degree n-1 coefficients (linear), polished by
-    the thesis' weighted least squares over all lower-degree coefficients.  ``refine=True``
-    polishes angle, translation and scales by Levenberg-Marquardt against ``refine_model``
-    (default: a degree-``refine_degree`` 3L fit of the model points, or the model itself).
+    Returns
+    -------
+    Pose
+        With ``margin``, ``residual``, ``equivalent`` and ``reliable`` from the verification
+        of all candidates.
+
+    Raises
+    ------
+    InputError
+        Unknown group or estimator, degrees that differ or are below 2, a zero leading form,
+        ``refine`` or ``group="affine"`` without data points.
+
+    Examples
+    --------
+    >>> import numpy as np
+    >>> t = np.linspace(0, 2 * np.pi, 200, endpoint=False)
+    >>> model = np.c_[2 * np.cos(t) + 0.3 * np.cos(2 * t), np.sin(t)]
+    >>> c, s = np.cos(0.5), np.sin(0.5)
+    >>> data = model @ np.array([[c, -s], [s, c]]).T + [1.0, 2.0]
+    >>> pose = estimate_pose(model, data)
+    >>> round(pose.degrees, 4), pose.reliable, pose.margin > 0.5
+    (28.6479, True, True)
     """
     if group not in GROUPS:
         raise InputError(f"unknown group {group!r}; expected one of {GROUPS}")
+    if estimator not in ESTIMATORS:
+        raise InputError(f"unknown estimator {estimator!r}; expected one of {ESTIMATORS}")
+    if _dimension(model) == 3 or _dimension(data) == 3:
+        if group not in ("euclidean", "similarity"):
+            raise InputError(f"3D pose supports the groups euclidean and similarity, not {group!r}")
+        return estimate_pose_3d(
+            model, data, group, degree=degree, refine=refine, model_points=model_points,
+            data_points=data_points, min_margin=min_margin, max_residual=max_residual,
+            fit_options=fit_options,
+        )
     fit_options = {"c": DEFAULT_FIT_C} | dict(fit_options or {})
+    thresholds = (stability_threshold, min_margin, max_residual)
+    if group == "affine":
+        return _affine_pose(model, data, degree, estimator, refine, model_points, data_points,
+                            refine_model, refine_degree, thresholds, fit_options)
     model_p, model_pts = _as_model(model, degree, "model", fit_options)
     data_p, data_pts = _as_model(data, degree, "data", fit_options)
     if model_points is not None:
@@ -425,7 +396,7 @@ def estimate_pose(
     if data_points is not None:
         data_pts = as_points(data_points, "data_points")
     if model_p.nvars != 2 or data_p.nvars != 2:
-        raise NotImplementedError("pose estimation is implemented for 2D curves only")
+        raise InputError("the model and the data must both be curves (2 variables)")
     if model_p.degree != data_p.degree:
         raise InputError(
             f"model has degree {model_p.degree} and data degree {data_p.degree}: fit both "
@@ -438,96 +409,87 @@ def estimate_pose(
     if _norm(a) == 0 or _norm(b) == 0:
         raise InputError("a leading form is zero: the polynomial's degree is lower than stated")
     a, b = a / _norm(a), b / _norm(b)
+    if refine and data_pts is None:
+        raise InputError("refine=True needs the data as points")
 
-    if group == "nonuniform":
-        thetas, rho, degenerate = _nonuniform_rotation(a, b)
-    else:
-        thetas, degenerate = rotation_candidates(a, b, estimator)
-        rho = 1.0
-    degenerate = degenerate or not thetas
-    if degenerate:
-        # the rotation is undefined (e.g. a circle): report NaN, but still place the shape
-        thetas, chosen = [0.0], [0.0]
-    elif group == "nonuniform":
-        chosen = [thetas[0]]
-    elif data_pts is None:
-        chosen = [max(thetas, key=lambda t: _match(a, b, t))]
-    else:
-        # near-symmetric leading forms have several good stationary points: keep those that
-        # match at least half as well as the best and let the data points decide
-        scores = {round(th % np.pi, 9): _match(a, b, th) for th in thetas}
-        best = max(scores.values())
-        chosen = [th for th, sc in scores.items() if sc >= CANDIDATE_MATCH_RATIO * best]
-
-    scale = _scale_from_leading(model_p.leading_form(), data_p.leading_form(), group, rho)
-
-    options = []
-    if data_pts is not None:  # screening needs no more than ~100 points
-        stride = max(1, len(data_pts) // SCREEN_POINTS)
-        sample = data_pts[::stride]
-        size = _rms_radius(sample)
-        # a 3L fit scales like the distance: data_p = sigma * model o T^-1
-        target = data_p(data_pts) / np.sqrt(scale[0] * scale[1])
-        if model_pts is not None:
-            from scipy.spatial import cKDTree
-
-            tree = cKDTree(model_pts)
-    angles = np.array([c + h for c in chosen for h in (0.0, np.pi)])
-    Ls = _rotations(angles) * np.asarray(scale)[None, None, :]  # R diag(scale)
-    if data_pts is None:
-        for th, L in zip(angles, Ls, strict=True):
-            t, mu, _ = _translation(model_p, data_p, L)
-            t, score = _weighted_translation(model_p, data_p, L, t, mu)
-            options.append((score, th % (2 * np.pi), t))
-    else:  # screening: a rough translation tells the candidates apart
-        ts = _register_translation(
-            model_p, sample, Ls, model_pts, iterations=3, tol=1e-3, target=target[::stride],
-            size=size,
-        )
-        Linvs = np.linalg.inv(Ls)
-        scores = (
-            # model-frame distances, back in data units (exact for similarities)
-            _chamfer(tree, sample, Linvs, ts) * np.sqrt(scale[0] * scale[1])
-            if model_pts is not None
-            else _point_residual(model_p, sample, Linvs, ts)
-        ) / size
-        options = [(float(sc), th % (2 * np.pi), t)
-                   for sc, th, t in zip(scores, angles, ts, strict=True)]
-    options.sort(key=lambda o: o[0])
-    (r0, th0, t0) = options[0]
-    twin = next(o[0] for o in options if abs((o[1] - th0) % (2 * np.pi) - np.pi) < 1e-9)
-    resolved = bool(twin - r0 > 1e-6 * twin + 1e-9)  # scores are relative: ties are noise
-    angle, translation, residual = th0, t0, r0
-    if data_pts is not None and not refine:  # the refinement re-estimates t itself
-        translation = _register_translation(
-            model_p, data_pts, _rotations(np.array([angle]))[0] * np.asarray(scale),
-            start=t0, target=target, tol=1e-6,  # far below the occlusion's 1% bias
-        )
+    thetas, rhos, degenerate = _closed_form_candidates(a, b, group, estimator,
+                                                       data_pts is not None)
+    scales = [_scale_from_leading(model_p.leading_form(), data_p.leading_form(), group, rho)
+              for rho in rhos]
+    angles = np.array([th + h for th in thetas for h in (0.0, np.pi)])
+    cand_scales = np.array([sc for sc in scales for _h in (0, 1)])
+    Ls = _rotations(angles) * cand_scales[:, None, :]  # R diag(scale)
+    screen = _Screen(model_p, data_p, model_pts, data_pts)
+    scores, ts = screen.score(Ls)
+    swept = False
+    if data_pts is not None and not degenerate and np.min(scores) > max_residual:
+        # no closed-form candidate fits the data (the leading form of a badly occluded fit can
+        # be far off): the points decide among SWEEP_STEPS angles as well
+        sweep = np.arange(SWEEP_STEPS) * (2 * np.pi / SWEEP_STEPS)
+        sweep_scale = np.broadcast_to(cand_scales[int(np.argmin(scores))], (SWEEP_STEPS, 2))
+        more, more_t = screen.score(_rotations(sweep) * sweep_scale[:, None, :])
+        angles, cand_scales = np.r_[angles, sweep], np.r_[cand_scales, sweep_scale]
+        Ls = _rotations(angles) * cand_scales[:, None, :]
+        scores, ts = np.r_[scores, more], np.r_[ts, more_t]
+        swept = True
+    order = np.argsort(scores, kind="stable")
+    best = int(order[0])
+    twin = next(int(i) for i in order if abs((angles[i] - angles[best]) % (2 * np.pi) - np.pi)
+                < 1e-9 and np.allclose(cand_scales[i], cand_scales[best]))
+    resolved = bool(scores[twin] - scores[best] > 1e-6 * scores[twin] + 1e-9)
+    # a swept neighbour one step away is the same basin, not a rival
+    separation = 1.5 * (2 * np.pi / SWEEP_STEPS) if swept else DISTINCT_ANGLE
+    margin, equivalent, runner = _verdict(screen, angles, Ls, ts, scores, order, separation)
+    angle, scale, translation = float(angles[best]), tuple(cand_scales[best]), ts[best]
+    residual = float(scores[best])
 
     refined = False
-    if refine and not degenerate:
-        if data_pts is None:
-            raise InputError("refine=True needs the data as points")
-        field = refine_model
-        if field is None:
-            field = (
-                fit_implicit(model_pts, refine_degree, **(fit_options | {"c": None}))
-                if model_pts is not None
-                else model_p
-            )
-        angle, translation, scale, residual = _refine(
-            field, data_pts, angle, translation, scale, group, model_pts,
-            tree=tree if model_pts is not None else None,
-        )
-        refined = True
+    if data_pts is not None and not degenerate:
+        if refine:
+            field_ = refine_model
+            if field_ is None:
+                field_ = (fit_implicit(model_pts, refine_degree, **(fit_options | {"c": None}))
+                          if model_pts is not None else model_p)
+            contenders = [best] if runner is None or margin >= min_margin else [best, runner]
+            dense = data_pts[:: -(-len(data_pts) // REFINE_POINTS)]  # ceil: <= REFINE_POINTS
+
+            def polish(i):
+                th, tt, sc = _refine(field_, dense, float(angles[i]), ts[i],
+                                     tuple(cand_scales[i]), group, model_pts, tree=screen.tree)
+                L = _rotations(np.array([th]))[0] * np.asarray(sc)
+                return screen.score_one(L, tt), th, tt, sc
+
+            polished = [polish(i) for i in contenders]  # an ambiguous verdict is taken again
+            if min(p[0] for p in polished) > max_residual:
+                # still no fit: a local minimum; polish the next best screened candidates too
+                extra = [i for i in map(int, order) if i not in contenders][:RETRY_CANDIDATES]
+                polished += [polish(i) for i in extra]
+            polished.sort(key=lambda o: o[0])
+            residual, angle, translation, scale = polished[0]
+            rivals = [p for p in polished[1:] if _angle_gap(p[1], angle) >= separation]
+            if len(polished) > 1 and rivals:
+                r2 = rivals[0][0]
+                margin = (r2 - residual) / r2 if r2 > 0 else 0.0
+            refined = True
+        else:
+            L = _rotations(np.array([angle]))[0] * np.asarray(scale)
+            translation = _register_translation(
+                model_p, data_pts, L, start=translation, target=screen.target(L), tol=1e-6,
+            )  # tol: far below the occlusion's 1% bias
+            residual = screen.score_one(L, translation)
+    elif data_pts is not None:
+        L = np.diag(scale)
+        translation = _register_translation(model_p, data_pts, L, start=translation,
+                                            target=screen.target(L), tol=1e-6)
 
     if degenerate:
         angle, stability, reliable, resolved = float("nan"), float("inf"), False, False
-    elif group == "nonuniform":
-        stability, reliable = float("nan"), True  # no stability analysis for this group
+        margin, equivalent = float("nan"), ()
     else:
-        stability = rotation_stability(a, b, angle)
-        reliable = bool(np.isfinite(stability) and stability <= stability_threshold)
+        stability = (rotation_stability(a, b, angle) if group in ("euclidean", "similarity")
+                     else float("nan"))
+        reliable = _is_reliable(stability, margin, residual, refined, data_pts is not None,
+                                thresholds)
     return Pose(
         angle=float(angle % (2 * np.pi)),
         translation=np.asarray(translation, dtype=float),
@@ -536,11 +498,147 @@ def estimate_pose(
         stability=stability,
         reliable=reliable,
         half_turn_resolved=bool(resolved),
-        residual=float(residual),
+        residual=residual,
         degree=n,
         refined=refined,
         candidates=tuple(float(t % (2 * np.pi)) for t in thetas),
+        margin=margin,
+        equivalent=tuple(float(a % (2 * np.pi)) for a in equivalent),
     )
+
+
+def _angle_gap(a: float, b: float) -> float:
+    """``|a - b|`` on the circle, in [0, pi]."""
+    return abs((a - b + np.pi) % (2 * np.pi) - np.pi)
+
+
+def _dimension(obj) -> int:
+    if isinstance(obj, ImplicitPolynomial):
+        return obj.nvars
+    return as_points(obj).shape[1]
+
+
+def _is_reliable(stability, margin, residual, refined, with_points, thresholds) -> bool:
+    stability_threshold, min_margin, max_residual = thresholds
+    if not (np.isfinite(margin) and margin >= min_margin):
+        return False
+    if with_points and not residual <= max_residual:
+        return False
+    if not refined and np.isfinite(stability) and stability > stability_threshold:
+        return False
+    return not (not refined and np.isinf(stability))
+
+
+def _closed_form_candidates(a, b, group, estimator, with_points):
+    """Candidate angles (mod pi) and axis-scale ratios of the closed form, and whether the
+    rotation is degenerate.  With points every candidate matching at least
+    ``CANDIDATE_MATCH_RATIO`` as well as the best is kept (the points decide); without, the
+    best match only."""
+    if group == "nonuniform":
+        found, degenerate = _nonuniform_rotation(a, b)
+        if degenerate:
+            return [0.0], [1.0], True
+        kept = found[: 4 if with_points else 1]
+        return [th for _e, th, _r in kept], [rho for _e, _th, rho in kept], False
+    thetas, degenerate = rotation_candidates(a, b, estimator)
+    if degenerate or not thetas:
+        return [0.0], [1.0], True
+    scores = {round(th % np.pi, 9): _match(a, b, th) for th in thetas}
+    if not with_points:
+        best = max(scores, key=scores.get)
+        return [best], [1.0], False
+    top = max(scores.values())
+    kept = [th for th, sc in scores.items() if sc >= CANDIDATE_MATCH_RATIO * top]
+    return kept, [1.0] * len(kept), False
+
+
+def _verdict(screen: _Screen, angles, Ls, ts, scores, order, separation=DISTINCT_ANGLE):
+    """Margin to the runner-up, the equivalent candidates (symmetries of the model) and the
+    runner-up's index (None when every other candidate is equivalent)."""
+    best = int(order[0])
+    equivalent = [float(angles[best])]
+    for i in map(int, order[1:]):
+        gap = _angle_gap(angles[i], angles[best])
+        same_scale = np.allclose(np.linalg.norm(Ls[i], axis=0), np.linalg.norm(Ls[best], axis=0),
+                                 rtol=1e-3)  # the columns of R diag(s) have norms s
+        if gap < separation and same_scale:
+            continue
+        close = scores[i] <= EQUIVALENT_SCORE_FACTOR * scores[best] + EQUIVALENT_TOL / 2
+        if close and screen.is_symmetry(Ls[best], ts[best], Ls[i], ts[i]):
+            if all(abs((angles[i] - e + np.pi) % (2 * np.pi) - np.pi) >= DISTINCT_ANGLE
+                   for e in equivalent):
+                equivalent.append(float(angles[i]))
+            continue
+        r1, r2 = float(scores[best]), float(scores[i])
+        margin = (r2 - r1) / r2 if r2 > 0 else 0.0
+        return margin, tuple(equivalent[1:]), i
+    return 1.0, tuple(equivalent[1:]), None
+
+
+def _affine_pose(model, data, degree, estimator, refine, model_points, data_points,
+                 refine_model, refine_degree, thresholds, fit_options) -> Pose:
+    """Full 2D affine pose: whiten both contours (mean and scatter matrix), take the Euclidean
+    closed form and its verification between the whitened contours, compose, and -- with
+    ``refine`` -- polish the six parameters by Levenberg-Marquardt on the data points."""
+    model_pts = _points_of(model, model_points, "model")
+    data_pts = _points_of(data, data_points, "data")
+    (mm, Wm), (md, Wd) = _whitening(model_pts), _whitening(data_pts)
+    inner = estimate_pose((model_pts - mm) @ Wm.T, (data_pts - md) @ Wd.T, "euclidean",
+                          degree=degree, estimator=estimator, fit_options=fit_options,
+                          min_margin=thresholds[1], max_residual=thresholds[2])
+    Wd_inv = np.linalg.inv(Wd)
+    angle = 0.0 if np.isnan(inner.angle) else inner.angle
+    A = Wd_inv @ _rotations(np.array([angle]))[0] @ Wm
+    t = md - A @ mm + Wd_inv @ inner.translation
+    refined = False
+    tree = cKDTree(model_pts)
+    if refine:
+        field_ = refine_model if refine_model is not None else fit_implicit(
+            model_pts, refine_degree, **(fit_options | {"c": None}))
+        A, t = _refine_affine(field_, data_pts, A, t, model_pts, tree)
+        refined = True
+    sample = data_pts[:: max(1, len(data_pts) // SCREEN_POINTS)]
+    residual = float(_chamfer(tree, sample, np.linalg.inv(A)[None], t[None])[0]
+                     * np.sqrt(abs(np.linalg.det(A))) / _rms_radius(sample))
+    sv = np.linalg.svd(A, compute_uv=False)
+    polar = _polar_angle(A)
+    degenerate = np.isnan(inner.angle)
+    reliable = (not degenerate) and _is_reliable(float("nan"), inner.margin, residual, refined,
+                                                 True, thresholds)
+    equivalent = tuple(_polar_angle(Wd_inv @ _rotations(np.array([e]))[0] @ Wm)
+                       for e in inner.equivalent)
+    return Pose(
+        angle=float("nan") if degenerate else polar,
+        translation=np.asarray(t, dtype=float), scale=(float(sv[0]), float(sv[1])),
+        group="affine", stability=float("nan"), reliable=bool(reliable),
+        half_turn_resolved=inner.half_turn_resolved, residual=residual, degree=inner.degree,
+        refined=refined, candidates=inner.candidates, margin=inner.margin,
+        equivalent=equivalent, matrix=A,
+    )
+
+
+def _polar_angle(A: np.ndarray) -> float:
+    """Angle in [0, 2 pi) of the rotation ``U V^T`` of the polar decomposition of ``A``."""
+    U, _sv, Vt = np.linalg.svd(A)
+    Rp = U @ Vt
+    return float(np.arctan2(Rp[1, 0], Rp[0, 0]) % (2 * np.pi))
+
+
+def _points_of(obj, points, name: str) -> np.ndarray:
+    if points is not None:
+        return as_points(points, f"{name}_points")
+    if isinstance(obj, ImplicitPolynomial):
+        raise InputError(f"the affine pose needs the {name} contour: pass {name}_points")
+    return as_points(obj, name)
+
+
+def _whitening(pts: np.ndarray):
+    """Mean and ``W = Lambda^(-1/2) Q^T``: ``W (x - mean)`` has identity scatter matrix."""
+    mean = pts.mean(axis=0)
+    evals, Q = np.linalg.eigh(np.cov((pts - mean).T, bias=True))
+    if evals[0] <= 1e-12 * evals[-1]:
+        raise InputError("the contour is (nearly) a line: its affine frame is undefined")
+    return mean, (Q / np.sqrt(evals)).T
 
 
 def _scale_from_leading(a: np.ndarray, b: np.ndarray, group: str, rho: float):
@@ -562,15 +660,17 @@ def _scale_from_leading(a: np.ndarray, b: np.ndarray, group: str, rho: float):
 
 
 def _nonuniform_rotation(a: np.ndarray, b: np.ndarray):
-    """Rotation and axis-scale ratio rho = s1/s2 for data = R diag(s1, s2) model."""
+    """Candidates ``(mismatch, theta, rho)`` for data = R diag(s1, s2) model, rho = s1/s2,
+    best first (the scale-free mismatch of ``b(R x)`` and ``a_i rho^i``), and whether the
+    equations vanish identically."""
     n = len(a) - 1
     ev, split = _nonuniform_evaluator(n)
     coeffs = ev(_row(a, b, 0.0))[0]
     if np.max(np.abs(coeffs)) <= 1e-12:
-        return [], 1.0, True
+        return [], True
     thetas = [float(np.arctan(k)) for k in _real_roots(coeffs[:split])]
     thetas += [float(np.arctan(k)) for k in _real_roots(coeffs[split:])]
-    best = None
+    found = []
     w = bombieri_weights(n)
     idx = np.arange(n + 1)
     for th in thetas:
@@ -579,17 +679,15 @@ def _nonuniform_rotation(a: np.ndarray, b: np.ndarray):
             model = a * rho**idx
             mu = np.sum(w * q * model) / np.sum(w * model * model)
             err = np.sum(w * (q - mu * model) ** 2) / np.sum(w * q * q)
-            if best is None or err < best[0]:
-                best = (err, th, rho)
-    if best is None:
-        return [], 1.0, True
-    return [best[1]], best[2], False
+            if all(abs((th - t2 + np.pi / 2) % np.pi - np.pi / 2) > 1e-6
+                   or abs(rho - r2) > 1e-6 * rho for _e, t2, r2 in found):
+                found.append((float(err), th, rho))
+    found.sort()
+    return found, not found
 
 
 def _rho_candidates(a: np.ndarray, q: np.ndarray) -> list[float]:
     """Positive rho minimizing the scale-free mismatch of ``q`` and ``a_i rho^i``."""
-    from scipy.optimize import minimize_scalar
-
     n = len(a) - 1
     w = bombieri_weights(n)
     idx = np.arange(n + 1)
@@ -607,75 +705,3 @@ def _rho_candidates(a: np.ndarray, q: np.ndarray) -> list[float]:
             res = minimize_scalar(err, bracket=(grid[i - 1], grid[i], grid[i + 1]))
             out.append(float(np.exp(res.x)))
     return out or [1.0]
-
-
-def _refine(model, pts, theta, t, scale, group, model_pts=None, iterations: int = 8,
-            tree=None):
-    """Levenberg-Marquardt on ``r_i = f(D^-1 R^T (d_i - t)) - f(m_i)`` over the group's
-    parameters, ``m_i`` the model point nearest to the mapped-back data point (``tree``: a
-    KD-tree of ``model_pts``, built here when not given).
-
-    Subtracting the field's own (non-zero) value on the model contour makes the exact pose a
-    zero of the residual; without model points it is ``f`` alone.
-    """
-    if model_pts is not None:
-        if tree is None:
-            from scipy.spatial import cKDTree
-
-            tree = cKDTree(model_pts)
-        on_model = model(model_pts)
-    nscale = {"euclidean": 0, "similarity": 1, "nonuniform": 2}[group]
-    params = np.concatenate([[theta], t, np.log(scale[:nscale])])
-
-    def unpack(p):
-        if nscale == 0:
-            return p[0], p[1:3], np.ones(2)
-        if nscale == 1:
-            return p[0], p[1:3], np.full(2, np.exp(p[3]))
-        return p[0], p[1:3], np.exp(p[3:5])
-
-    def residual_and_jacobian(p):
-        th, tt, sc = unpack(p)
-        c, s = np.cos(th), np.sin(th)
-        Rt = np.array([[c, s], [-s, c]])
-        dRt = np.array([[-s, c], [-c, -s]])
-        q = pts - tt
-        u = (q @ Rt.T) / sc
-        r, g = model.value_and_gradient(u)
-        if model_pts is not None:
-            r = r - on_model[tree.query(u)[1]]
-        cols = [np.sum(g * ((q @ dRt.T) / sc), axis=1)]
-        dudt = -(Rt / sc[:, None])  # du/dt (2x2)
-        cols += [g @ dudt[:, 0], g @ dudt[:, 1]]
-        if nscale == 1:
-            cols.append(-np.sum(g * u, axis=1))
-        elif nscale == 2:
-            cols += [-g[:, 0] * u[:, 0], -g[:, 1] * u[:, 1]]
-        return r, np.stack(cols, axis=1)
-
-    # The nearest-point residual is piecewise smooth: once the correspondences settle, steps
-    # shrink to ~1e-4 and then wander at that level.  A step below REFINE_STEP_TOL (radians;
-    # of the RMS radius for t; relative for scales) is taken without evaluating it, and ends.
-    step_unit = np.r_[1.0, np.full(2, _rms_radius(pts)), np.ones(nscale)]
-    lam = 1e-3
-    r, J = residual_and_jacobian(params)
-    cost = float(r @ r)
-    for _ in range(iterations):
-        H = J.T @ J
-        step = np.linalg.solve(H + lam * np.diag(np.diag(H) + 1e-12), -J.T @ r)
-        trial = params + step
-        if np.max(np.abs(step) / step_unit) < REFINE_STEP_TOL:
-            params = trial
-            break
-        r2, J2 = residual_and_jacobian(trial)
-        cost2 = float(r2 @ r2)
-        if cost2 < cost:
-            done = cost - cost2 < 1e-8 * cost  # Gauss-Newton has converged
-            params, r, J, cost = trial, r2, J2, cost2
-            lam = max(lam / 10, 1e-9)
-            if done:
-                break
-        else:
-            lam *= 10
-    th, tt, sc = unpack(params)
-    return th, tt, tuple(sc), float(np.sqrt(cost / len(pts)))
