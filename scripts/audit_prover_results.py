@@ -20,9 +20,9 @@ import signal
 import sys
 from pathlib import Path
 
+import bracketalg.alphageometry as ag
 from bracketalg.errors import BracketalgError
 from bracketalg.geometry.components import Branch, branches, real_witness
-from bracketalg.geometry.formats import alphageometry as ag
 from bracketalg.geometry.goals import is_inequality_goal
 from bracketalg.geometry.planner import plan
 from bracketalg.geometry.prove import Prover

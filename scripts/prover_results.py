@@ -15,8 +15,8 @@ import sys
 import time
 from pathlib import Path
 
+from bracketalg.alphageometry import bench_problems, read_problems, summarize
 from bracketalg.fileio import atomic_write_text
-from bracketalg.geometry.formats.alphageometry import bench_problems, read_problems, summarize
 from bracketalg.parallel import make_executor
 
 ROOT = Path(__file__).resolve().parents[1]

@@ -42,5 +42,16 @@ class InfeasibleError(BracketalgError):
     """A request that is well formed but has no answer (no realization, no order...)."""
 
 
+class NoPointError(InfeasibleError):
+    """A point without coordinates in the field of the computation (a square root that does
+    not exist mod p, as ``sqrt 3`` for an equilateral triangle mod some primes): another prime
+    may have one."""
+
+
+class DeadlineExceeded(BracketalgError):
+    """The time granted by a :class:`bracketalg.deadline.Deadline` ran out (the library's
+    long computations check it between steps; the caller decides what stands)."""
+
+
 class TooExpensiveError(BracketalgError):
     """A request whose cost is beyond the configured limit; the message says how to force it."""

@@ -6,8 +6,7 @@ import random
 
 import pytest
 
-from bracketalg.geometry.components import branches, decide, instantiate, to_parameters
-from bracketalg.geometry.formats.alphageometry import (
+from bracketalg.alphageometry import (
     branch_setting,
     goal_polys,
     make_prover,
@@ -15,6 +14,7 @@ from bracketalg.geometry.formats.alphageometry import (
     prove_problem,
     translate,
 )
+from bracketalg.geometry.components import branches, decide, instantiate, to_parameters
 from tests.geometry._oracles import eqangle
 
 
@@ -122,7 +122,7 @@ def test_discriminant_in_the_parameters_matches_an_instance():
 
 @pytest.mark.parametrize("name", ["r91", "r27"])
 def test_shared_problems_flip(shared_dir, name):
-    from bracketalg.geometry.formats.alphageometry import find_problem, read_problems
+    from bracketalg.alphageometry import find_problem, read_problems
 
     path = shared_dir / "benchmarks" / "alphageometry-dsl" / "newclid_testing_minimal_rules.txt"
     res = prove_problem(find_problem(read_problems(path, strict=False), name))
@@ -153,7 +153,7 @@ def test_roots_in_the_field_of_an_earlier_root(shared_dir, monkeypatch):
     # ISL 2013 G2: y (circle ANT and the perpendicular bisector of AB) has both roots in
     # K(t), t the irrational arc midpoint: each branch's rule must satisfy y's own quadratic
     import bracketalg.geometry.components as comp
-    from bracketalg.geometry.formats.alphageometry import find_problem, read_problems
+    from bracketalg.alphageometry import find_problem, read_problems
 
     monkeypatch.setattr(comp, "MAX_TERMS", 200_000)
     path = shared_dir / "benchmarks" / "alphageometry-dsl" / "newclid_old_newclid_benchmark_50.txt"

@@ -5,6 +5,14 @@ the diagram, against complex-number constructions done here directly."""
 import cmath
 import random
 
+from bracketalg.alphageometry import (
+    branch_setting,
+    goal_polys,
+    make_prover,
+    parse_problem,
+    prove_problem,
+    translate,
+)
 from bracketalg.geometry.components import (
     Branch,
     branches,
@@ -12,14 +20,6 @@ from bracketalg.geometry.components import (
     enumerate_roots,
     instantiate,
     real_witness,
-)
-from bracketalg.geometry.formats.alphageometry import (
-    branch_setting,
-    goal_polys,
-    make_prover,
-    parse_problem,
-    prove_problem,
-    translate,
 )
 from bracketalg.geometry.signs import DIAGRAM
 from tests.geometry._oracles import eqangle

@@ -12,8 +12,8 @@ from __future__ import annotations
 
 import pytest
 
-from bracketalg.geometry.formats.alphageometry import make_prover, parse_problem, prove_problem
-from bracketalg.geometry.formats.alphageometry import translate as ag_translate
+from bracketalg.alphageometry import make_prover, parse_problem, prove_problem
+from bracketalg.alphageometry import translate as ag_translate
 
 
 def _status(text: str) -> str:

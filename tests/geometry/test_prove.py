@@ -12,6 +12,7 @@ from hypothesis import strategies as st
 from bracketalg.errors import InputError
 from bracketalg.geometry.config import read_configuration
 from bracketalg.geometry.prove import Prover, prove, prove_all
+from bracketalg.geometry.strategy import Task, make_prover
 
 EXAMPLES = Path(__file__).resolve().parents[2] / "examples"
 
@@ -130,7 +131,7 @@ def test_every_hypothesis_holds_as_a_goal(name):
     from bracketalg.geometry.config import Goal
 
     cfg = read_configuration(EXAMPLES / name)
-    prover = Prover(cfg)
+    prover = make_prover(Task.of(cfg))  # the planner's order, else the file's own
     for c in cfg.constraints:
         res = prover.check(Goal(c.kind, c.args), exact=True)
         assert res.holds, c

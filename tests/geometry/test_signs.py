@@ -15,7 +15,7 @@ from fractions import Fraction
 import flint
 import pytest
 
-from bracketalg.geometry.formats.alphageometry import (
+from bracketalg.alphageometry import (
     make_prover,
     parse_problem,
     prove_problem,
@@ -171,7 +171,7 @@ def test_sign_goals_on_the_branch_where_the_equalities_hold():
     pqr is directly congruent to abc (same orientation), on the other it is reflected.  The
     orientation goal is proved on the branch of the congruence, and never with the reflected
     orientation."""
-    from bracketalg.geometry.formats.alphageometry import parse_problem, prove_problem
+    from bracketalg.alphageometry import parse_problem, prove_problem
 
     head = (
         "a b c = triangle a b c; p = free p; q = eqdistance q p a b; "

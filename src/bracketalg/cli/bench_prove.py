@@ -5,16 +5,15 @@ from __future__ import annotations
 import json
 import sys
 
-from bracketalg.cli.prove import result_line
-from bracketalg.fileio import atomic_write_json
-from bracketalg.geometry.formats.alphageometry import (
+from bracketalg.alphageometry import (
     bench_problems,
-    find_problem,
-    prove_problem,
     read_problems,
     summarize,
 )
+from bracketalg.fileio import atomic_write_json
 from bracketalg.parallel import make_executor
+
+__all__ = ["register", "run"]
 
 
 def register(subparsers) -> None:
@@ -108,27 +107,3 @@ def _entry(results, complete: bool) -> dict:
         "complete": complete,
         "problems": [r.to_json() for r in results],
     }
-
-
-def run_problem(args) -> int:
-    """``bracketalg prove --format alphageometry FILE [--name NAME]``: exit 0 when proved."""
-    if args.goals:
-        from bracketalg.errors import InputError
-
-        raise InputError("with --format alphageometry the goals come from the problem line")
-    problem = find_problem(read_problems(args.file), args.name)
-    exact = True if args.exact else (False if args.probabilistic else "auto")
-    res = prove_problem(problem, seed=args.seed, trials=args.trials, exact=exact)
-    if args.json:
-        print(json.dumps({**res.to_json(), "seed": args.seed}, indent=1))
-        return 0 if res.status == "proved" else 1
-    print(f"{res.name}: {res.status} [{res.method or '-'}, {res.seconds:.3f} s]")
-    if res.unsupported:
-        print(f"    unsupported: {', '.join(res.unsupported)}")
-    if res.note:
-        print(f"    {res.note}")
-    for g in res.goals:
-        print(f"  {result_line(g, seconds=False)}")
-        for c in g.nondegeneracy:
-            print(f"    provided {c}")
-    return 0 if res.status == "proved" else 1

@@ -4,9 +4,14 @@ from __future__ import annotations
 
 import json
 
-from bracketalg.geometry.config import read_configuration
+from bracketalg.alphageometry import find_problem, prove_problem, read_problems
+from bracketalg.errors import InputError
+from bracketalg.geometry.formats.geo import read_configuration
 from bracketalg.geometry.goals import parse_goal
-from bracketalg.geometry.prove import Prover
+from bracketalg.geometry.strategy import Task, decide
+from bracketalg.geometry.verdicts import Status
+
+__all__ = ["register", "result_line", "run", "run_problem"]
 
 
 def register(subparsers) -> None:
@@ -36,37 +41,61 @@ def register(subparsers) -> None:
 
 
 def run(args) -> int:
+    """Decide the goals (:func:`bracketalg.geometry.strategy.decide`); exit 0 when proved."""
     if args.format == "alphageometry":
-        from bracketalg.cli.bench_prove import run_problem
-
         return run_problem(args)
     config = read_configuration(args.file)
     goals = list(config.goals) + [parse_goal(g, config) for g in args.goals]
     if not goals:
-        from bracketalg.errors import InputError
-
         raise InputError(
             f"{args.file}: no goals (add 'prove ...' lines or give goals on the command line)"
         )
-    prover = Prover(config, seed=args.seed)
     exact = True if args.exact else (False if args.probabilistic else "auto")
-    results = [prover.check(g, trials=args.trials, exact=exact) for g in goals]
+    res = decide(Task.of(config, goals), seed=args.seed, trials=args.trials, exact=exact)
     if args.json:
-        print(json.dumps({"goals": [r.to_json() for r in results], "seed": args.seed}, indent=1))
-    else:
-        for r in results:
-            print(result_line(r))
-            if getattr(r, "note", None):
-                print(f"    note: {r.note}")
-            for c in r.nondegeneracy:
-                print(f"    provided {c}")
-            if r.counterexample:
-                pts = ", ".join(
-                    f"{n}=({', '.join(f'{x:.6g}' if isinstance(x, float) else str(x) for x in v)})"
-                    for n, v in r.counterexample["points"].items()
-                )
-                print(f"    counterexample over {r.counterexample['field']}: {pts}")
-    return 0 if all(r.holds for r in results) else 1
+        print(json.dumps({"goals": [r.to_json() for r in res.goals], "seed": args.seed,
+                          "status": str(res.status), "method": str(res.method),
+                          "note": res.note}, indent=1))
+        return 0 if res.status == Status.PROVED else 1
+    if res.status != Status.PROVED or not res.goals:
+        print(f"{res.name}: {res.status} [{res.method or '-'}, {res.seconds:.3f} s]")
+        if res.note:
+            print(f"    {res.note}")
+    for r in res.goals:
+        print(result_line(r))
+        if getattr(r, "note", None):
+            print(f"    note: {r.note}")
+        for c in r.nondegeneracy:
+            print(f"    provided {c}")
+        if getattr(r, "counterexample", None):
+            pts = ", ".join(
+                f"{n}=({', '.join(f'{x:.6g}' if isinstance(x, float) else str(x) for x in v)})"
+                for n, v in r.counterexample["points"].items()
+            )
+            print(f"    counterexample over {r.counterexample['field']}: {pts}")
+    return 0 if res.status == Status.PROVED else 1
+
+
+def run_problem(args) -> int:
+    """``bracketalg prove --format alphageometry FILE [--name NAME]``: exit 0 when proved."""
+    if args.goals:
+        raise InputError("with --format alphageometry the goals come from the problem line")
+    problem = find_problem(read_problems(args.file), args.name)
+    exact = True if args.exact else (False if args.probabilistic else "auto")
+    res = prove_problem(problem, seed=args.seed, trials=args.trials, exact=exact)
+    if args.json:
+        print(json.dumps({**res.to_json(), "seed": args.seed}, indent=1))
+        return 0 if res.status == Status.PROVED else 1
+    print(f"{res.name}: {res.status} [{res.method or '-'}, {res.seconds:.3f} s]")
+    if res.unsupported:
+        print(f"    unsupported: {', '.join(res.unsupported)}")
+    if res.note:
+        print(f"    {res.note}")
+    for g in res.goals:
+        print(f"  {result_line(g, seconds=False)}")
+        for c in g.nondegeneracy:
+            print(f"    provided {c}")
+    return 0 if res.status == Status.PROVED else 1
 
 
 def result_line(r, seconds: bool = True) -> str:

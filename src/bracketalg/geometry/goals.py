@@ -14,8 +14,9 @@ from typing import Any
 
 from bracketalg.errors import InputError
 from bracketalg.geometry.brackets import determinant, parse_bracket_expression
-from bracketalg.geometry.config import Configuration, Goal, check_arguments, parse_goal_line
 from bracketalg.geometry.dof import constraint_equations
+from bracketalg.geometry.formats.geo import parse_goal_line
+from bracketalg.geometry.model import Configuration, Goal, check_arguments
 
 
 def parse_goal(text: str, config: Configuration, source: str = "<command line>") -> Goal:
@@ -104,6 +105,8 @@ def goal_polynomials(
 #: ``nonnegative``: the bracket expression ``text`` (without ``I``, ``J``) is ``>= 0``.
 SIGN_GOAL_KINDS: dict[str, tuple[int, bool]] = {
     "same_orientation": (6, True),
+    "opposite_orientation": (6, True),
+    "acute": (3, True),
     "same_arc": (6, True),
     "opposite_arc": (6, False),
     "obtuse": (3, True),
@@ -132,16 +135,17 @@ def sign_polynomial(goal: Goal, coords: Mapping[str, Sequence]) -> tuple[Any, bo
     pts = [list(coords[a]) for a in goal.args]
     if any(len(p) != 2 for p in pts):
         raise InputError(f"{goal.kind} is a planar goal on points", goal.location)
-    if goal.kind == "same_orientation":
+    if goal.kind in ("same_orientation", "opposite_orientation"):
         tri = [determinant([_homogeneous(p) for p in pts[i : i + 3]]) for i in (0, 3)]
-        return tri[0] * tri[1], strict
+        prod = tri[0] * tri[1]
+        return (prod if goal.kind == "same_orientation" else -prod), strict
 
     def seen(b, a, c):  # (a - b).(c - b)
         return _dot(_sub(a, b), _sub(c, b))
 
-    if goal.kind == "obtuse":
+    if goal.kind in ("obtuse", "acute"):
         a, b, c = pts
-        return -seen(b, a, c), strict
+        return (-seen(b, a, c) if goal.kind == "obtuse" else seen(b, a, c)), strict
     prod = seen(*pts[:3]) * seen(*pts[3:])
     return (prod if goal.kind == "same_arc" else -prod), strict
 
@@ -180,6 +184,35 @@ def negated_goal(goal: Goal) -> Goal:
     if goal.kind not in GENERIC_GOAL_KINDS:
         raise InputError(f"{goal.kind} is not a non-degeneracy goal", goal.location)
     return Goal(GENERIC_GOAL_KINDS[goal.kind], goal.args, "", goal.location)
+
+
+def sign_goals(goal: Goal) -> list[Goal]:
+    """The goals that the strategy decides for one goal of the ``.geo`` language: a sign goal
+    of :data:`~bracketalg.geometry.model.SIGN_GOAL_SHAPES` becomes the sign goals above (its
+    text kept), ``between X A B`` two goals (``collinear X A B`` and ``X A . X B < 0``);
+    any other goal is itself.
+
+    >>> [(g.kind, g.args) for g in sign_goals(Goal("sameside", ("P", "Q", "A", "B")))]
+    [('same_orientation', ('A', 'B', 'P', 'A', 'B', 'Q'))]
+    >>> [str(g) for g in sign_goals(Goal("between", ("X", "A", "B")))]
+    ['collinear X A B', 'between X A B']
+    """
+    k, a = goal.kind, goal.args
+    text = goal.text or " ".join((k,) + a)
+    loc = goal.location
+    if k in ("sameside", "oppositeside"):
+        p, q, u, v = a
+        kind = "same_orientation" if k == "sameside" else "opposite_orientation"
+        return [Goal(kind, (u, v, p, u, v, q), text, loc)]
+    if k == "sameclock":
+        return [Goal("same_orientation", a, text, loc)]
+    if k in ("obtuse", "acute"):
+        return [Goal(k, a, text, loc)]
+    if k == "between":
+        x, u, v = a
+        return [Goal("collinear", (x, u, v), f"collinear {x} {u} {v}", loc),
+                Goal("obtuse", (u, x, v), text, loc)]
+    return [goal]
 
 
 def is_inequality_goal(goal: Goal) -> bool:

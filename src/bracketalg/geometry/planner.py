@@ -26,16 +26,19 @@ from bracketalg.algebra.linalg import DEFAULT_PRIME
 from bracketalg.errors import InfeasibleError, InputError
 from bracketalg.geometry.config import Configuration, Constraint
 from bracketalg.geometry.dof import SPLIT_PRIME, Analysis, Field, coordinate_names, ncoords
-from bracketalg.geometry.realize import NO_POINT, analysis_of, may_coincide, place
+from bracketalg.geometry.placement import NO_POINT, analysis_of, may_coincide, place
 
 
 class DegenerateOrderError(InfeasibleError):
     """No non-degenerate order; ``coincided`` says whether some branch failed on two equal
-    objects (so that identifying auxiliary objects, ``plan(identify=True)``, may help)."""
+    objects (so that identifying auxiliary objects, ``plan(identify=True)``, may help),
+    ``no_point`` whether one failed on a point without coordinates in the field (another
+    prime may have them)."""
 
-    def __init__(self, message: str, coincided: bool):
+    def __init__(self, message: str, coincided: bool, no_point: bool = False):
         super().__init__(message)
         self.coincided = coincided
+        self.no_point = no_point
 
 
 @dataclass(frozen=True)
@@ -172,6 +175,7 @@ class _Search:
         self.named_at: dict[tuple, str] = {}  # value -> the named object there (one at most)
         self.identify = identify
         self.coincided = False  # a build failed on an object equal to an earlier one
+        self.no_point = False  # a build failed on a point without coordinates in the field
         self.shared = may_coincide(config)
         self.identified: dict[str, str] = {}  # object -> the earlier object it equals
         self.alternatives: dict[str, list[tuple]] = {}
@@ -234,6 +238,7 @@ class _Search:
                     and (n in self.shared or (kind,) + v not in self.named_at)]
         if not good:
             if not cands:
+                self.no_point = True
                 return f"{n}: {NO_POINT}"
             self.coincided = True
             return (
@@ -336,8 +341,8 @@ def plan(
     """
     try:
         return _plan_identifying(config, seed, p, prefer, order, max_backtracks, identify)
-    except InfeasibleError as exc:
-        if p is None or p == SPLIT_PRIME or NO_POINT not in str(exc):
+    except DegenerateOrderError as exc:
+        if p is None or p == SPLIT_PRIME or not exc.no_point:
             raise
         return _plan_identifying(config, seed, SPLIT_PRIME, prefer, order, max_backtracks, identify)
 
@@ -380,7 +385,8 @@ def _plan(config, seed, p, prefer, order, max_backtracks, identify) -> Plan:
                     search.undo()
                 if not search.order or backtracks > max_backtracks:
                     raise DegenerateOrderError(
-                        f"the given order is degenerate: {first_failure}", search.coincided
+                        f"the given order is degenerate: {first_failure}", search.coincided,
+                        search.no_point,
                     )
                 why = search.next_value()
         return _finish(norm, search, backtracks, seed, p)
@@ -401,6 +407,7 @@ def _plan(config, seed, p, prefer, order, max_backtracks, identify) -> Plan:
                     f"no non-degenerate constructive order found after "
                     f"{max_backtracks} backtracks; {_summary(failures)}",
                     search.coincided,
+                    search.no_point,
                 )
             while frames:
                 tried, group = frames[-1]
@@ -419,7 +426,8 @@ def _plan(config, seed, p, prefer, order, max_backtracks, identify) -> Plan:
                 frames.pop()
             else:
                 raise DegenerateOrderError(
-                    f"no non-degenerate realization: {_summary(failures)}", search.coincided
+                    f"no non-degenerate realization: {_summary(failures)}", search.coincided,
+                    search.no_point,
                 )
     return _finish(norm, search, backtracks, seed, p)
 

@@ -1,274 +1,72 @@
-"""Checking theorems on configurations: ``prove(config, goal) -> ProofResult``.
+"""Proving goals on configurations: ``prove(config, goal)`` and ``prove_all(config)``.
 
-Two checks, on the sparse reductor set of :mod:`bracketalg.geometry.reductor`:
+Both run the decision strategy of :mod:`bracketalg.geometry.strategy` (generic case,
+branches of quadratic rules, sign certificates, diagram, other orders) and return each
+goal's result: a :class:`~bracketalg.geometry.checker.ProofResult` for an equality goal, a
+:class:`~bracketalg.geometry.signs.SignResult` for a sign goal.  :class:`Prover` (one goal on
+one constructive order) is re-exported from :mod:`bracketalg.geometry.checker`.
 
-* **probabilistic**: the goal's polynomials evaluated exactly mod a 62-bit prime at ``trials``
-  random instances (fresh free parameters along the constructive order).  A non-zero value is
-  a counterexample (the goal is false on the generic component).  If all vanish, the goal
-  holds except with probability at most ``(d / p) ** trials`` (Schwartz-Zippel), ``d`` a bound
-  on the degree of the goal as a rational function of the free parameters; the bound is
-  rigorous along rational rules and heuristic when an implicit (quadratic) rule is involved.
-* **exact**: symbolic reduction by the reductor set on flint polynomials; zero means the goal
-  holds on the generic component, under the non-degeneracy conditions of the rules used.
-
-The default runs the probabilistic check and confirms a "holds" exactly when the reduction
-stays under a size limit; ``method`` says which was used.
+>>> from bracketalg.geometry.formats.geo import parse_geo
+>>> cfg = parse_geo("dimension 2\\npoint A B C M\\nmidpoint M B C")
+>>> r = prove(cfg, "collinear B C M")
+>>> r.holds, r.method
+(True, 'probabilistic+exact')
 """
 
 from __future__ import annotations
 
-import random
-import time
 from collections.abc import Iterable, Sequence
 from concurrent.futures import Executor
-from dataclasses import dataclass, replace
 
-import flint
-import networkx as nx
-
-from bracketalg.algebra.linalg import PRIME_1_MOD_4
-from bracketalg.errors import InfeasibleError, TooExpensiveError
+from bracketalg.deadline import NEVER, Deadline
+from bracketalg.geometry.checker import ProofResult, Prover, check_trials
 from bracketalg.geometry.config import Configuration, Goal
-from bracketalg.geometry.dof import SPLIT_PRIME, Field
-from bracketalg.geometry.goals import goal_polynomials, parse_goal
+from bracketalg.geometry.goals import parse_goal, sign_goals
 from bracketalg.geometry.planner import Plan
-from bracketalg.geometry.planner import plan as make_plan
-from bracketalg.geometry.realize import NO_POINT, realize_order
-from bracketalg.geometry.reductor import I_UNIT, ReductorSet, pseudo_remainder
+from bracketalg.geometry.strategy import ProblemResult, Task, decide
 from bracketalg.parallel import map_unordered
 
-
-@dataclass(frozen=True)
-class ProofResult:
-    """The verdict on one goal and how it was reached."""
-
-    goal: str
-    holds: bool
-    method: str  # "exact", "probabilistic", "probabilistic+exact"
-    nondegeneracy: tuple[str, ...]
-    seconds: float
-    failure_probability: float  # 0 for an exact verdict or a counterexample
-    seed: int
-    counterexample: dict | None = None
-    note: str = ""
-
-    def to_json(self) -> dict:
-        return {
-            "goal": self.goal,
-            "holds": self.holds,
-            "method": self.method,
-            "nondegeneracy": list(self.nondegeneracy),
-            "seconds": round(self.seconds, 6),
-            "failure_probability": self.failure_probability,
-            "seed": self.seed,
-            "counterexample": self.counterexample,
-            "note": self.note,
-        }
+__all__ = ["ProofResult", "Prover", "prove", "prove_all", "prove_configuration"]
 
 
-class Prover:
-    """A configuration with its constructive order and reductor set, ready to check goals."""
+def prove_configuration(
+    config: Configuration,
+    goals: Iterable[Goal | str] | None = None,
+    *,
+    seed: int = 0,
+    trials: int = 2,
+    exact: bool | str = "auto",
+    plan: Plan | None = None,
+    deadline: Deadline = NEVER,
+) -> ProblemResult:
+    """Decide the goals (default: the file's ``prove`` lines) together.
 
-    def __init__(
-        self,
-        config: Configuration,
-        *,
-        plan: Plan | None = None,
-        seed: int = 0,
-        p: int = PRIME_1_MOD_4,
-    ):
-        self.config = config
-        self.seed, self.p = seed, p
-        self.plan = plan if plan is not None else make_plan(config, seed=seed)
-        self.reductor = ReductorSet(config, self.plan)
-        self.norm = self.plan.config
-        self._set_prime(p)
-        self._rng = random.Random(seed)
-        self._graph = None
+    Parameters
+    ----------
+    config : Configuration
+        The configuration.
+    goals : iterable of Goal or str, optional
+        Goals or their ``.geo`` text (``"sameside P Q A B"``).
+    seed, trials, exact, deadline
+        As for :func:`bracketalg.geometry.strategy.decide`.
+    plan : Plan, optional
+        A constructive order to use as is.
 
-    def goal(self, goal: Goal | str) -> Goal:
-        return parse_goal(goal, self.config) if isinstance(goal, str) else goal
+    Returns
+    -------
+    ProblemResult
+        The status, the weakest method and each goal's result.
 
-    def instances(self, count: int) -> list[dict]:
-        """``count`` random instances mod p, drawn once (seeded) and shared by all goals: each
-        goal's failure bound holds for it individually.  When a point has no coordinates mod
-        p, the prover moves to :data:`~bracketalg.geometry.dof.SPLIT_PRIME`."""
-        while len(self._instances) < count:
-            try:
-                inst = self._realize(self.field, self._rng)
-            except InfeasibleError as exc:
-                if self.p == SPLIT_PRIME or NO_POINT not in str(exc):
-                    raise
-                self._set_prime(SPLIT_PRIME)
-                continue
-            self._instances.append(inst)
-        return self._instances[:count]
-
-    def _realize(self, field: Field, rng: random.Random, **kwargs) -> dict:
-        """An instance along the plan's order (with the objects it identified)."""
-        return realize_order(
-            self.norm, self.plan.order, field, rng, identified=self.plan.identified, **kwargs
-        )
-
-    def _set_prime(self, p: int) -> None:
-        self.p, self.field = p, Field(p)
-        self.i_unit = flint.nmod(p - 1, p).sqrt()
-        self._instances = []
-
-    def check(
-        self,
-        goal: Goal | str,
-        *,
-        trials: int = 2,
-        exact: bool | str = "auto",
-        max_terms: int = 400_000,
-    ) -> ProofResult:
-        """Check one goal; ``exact`` is True (always reduce), False (never) or "auto"."""
-        t0 = time.perf_counter()
-        goal = self.goal(goal)
-        rng = random.Random(self.seed + 1)
-        text = str(goal)
-        if exact is not True:
-            for inst in self.instances(trials):
-                values = goal_polynomials(self.norm, goal, inst, self.i_unit)
-                if any(v != 0 for v in values):
-                    return ProofResult(
-                        text,
-                        False,
-                        "probabilistic",
-                        (),
-                        time.perf_counter() - t0,
-                        0.0,
-                        self.seed,
-                        self._counterexample(goal, rng, inst),
-                        "a generic instance violates the goal",
-                    )
-        polys = goal_polynomials(self.norm, goal, self.reductor.symbols, self.reductor.gens[I_UNIT])
-        polys = [self.reductor.as_poly(q) for q in polys]
-        degree = max((self.reductor.degree_bound(q) for q in polys), default=0)
-        implicit = any(r.kind == "implicit" for r in self.reductor.rules.values())
-        bound = min(1.0, (max(degree, 1) / self.p) ** trials)
-        note = (
-            f"Schwartz-Zippel: degree <= {degree} in the free parameters, "
-            f"{trials} trials mod p={self.p}"
-        )
-        if implicit:
-            note += " (an implicit rule is involved: the bound is heuristic)"
-
-        def probabilistic(why: str) -> ProofResult:
-            return ProofResult(text, True, "probabilistic", self._ancestors_conditions(goal),
-                               time.perf_counter() - t0, bound, self.seed, None, why)
-
-        if exact is False:
-            return probabilistic(note)
-        try:
-            reductions = [self.reductor.reduce(q, max_terms) for q in polys]
-        except TooExpensiveError as exc:
-            if exact is True:
-                raise
-            return probabilistic(f"{note}; {exc}")
-        conditions = tuple(dict.fromkeys(c for r in reductions for c in r.conditions))
-        method = "exact" if exact is True else "probabilistic+exact"
-        if all(r.remainder == 0 for r in reductions):
-            return ProofResult(
-                text,
-                True,
-                method,
-                conditions,
-                time.perf_counter() - t0,
-                0.0,
-                self.seed,
-                None,
-                "the reductor set reduces the goal to zero",
-            )
-        if not any(r.implicit_used for r in reductions):
-            return ProofResult(
-                text,
-                False,
-                method,
-                conditions,
-                time.perf_counter() - t0,
-                0.0,
-                self.seed,
-                self._counterexample(goal, rng, None),
-                "non-zero remainder in the free parameters",
-            )
-        if exact is True:  # inconclusive symbolically: decide by evaluation, and say so
-            result = self.check(goal, trials=trials, exact=False)
-            return replace(result, note=(
-                "exact reduction was inconclusive (an implicit rule left a non-zero remainder): "
-                "the verdict is probabilistic. " + (result.note or "")).strip())
-        return ProofResult(
-            text,
-            True,
-            "probabilistic",
-            conditions,
-            time.perf_counter() - t0,
-            bound,
-            self.seed,
-            None,
-            note + "; exact pseudo-remainder by an implicit rule is non-zero (inconclusive)",
-        )
-
-    def _ancestors_conditions(self, goal: Goal) -> tuple[str, ...]:
-        if self._graph is None:
-            self._graph = self.plan.graph()
-        g = self._graph
-        names = set(goal.args) or {n for n in self.plan.order if self.norm.kind_of(n) == "point"}
-        if goal.kind == "bracket":
-            from bracketalg.geometry.brackets import parse_bracket_expression
-
-            names = set(parse_bracket_expression(goal.text, goal.location).points)
-        objs = set(names)
-        for n in names:
-            objs |= nx.ancestors(g, n)
-        out = []
-        for n in self.plan.order:
-            r = self.reductor.rules[n]
-            if n in objs and r.condition and r.kind != "free" and not r.denominator.is_constant():
-                out.append(r.condition)
-        return tuple(dict.fromkeys(out))
-
-    def _violated_over_q(self, goal: Goal, inst: dict) -> bool:
-        """Whether the goal fails at a rational instance; brackets with I, J are evaluated
-        in QQ[i] / (i^2 + 1)."""
-        qi = flint.fmpq_mpoly_ctx.get(("i",), "lex")
-        i = qi.gens()[0]
-        values = goal_polynomials(self.norm, goal, inst, i)
-        return any(pseudo_remainder(qi.constant(0) + v, i * i + 1, 0) != 0 for v in values)
-
-    def _counterexample(self, goal: Goal, rng: random.Random, modular) -> dict:
-        """A rational instance violating the goal (points as floats and exact fractions), or
-        the modular one when no rational instance is found."""
-        for _ in range(3):
-            try:
-                inst = self._realize(Field(None), rng, tries=2)
-            except InfeasibleError:
-                break
-            if self._violated_over_q(goal, inst):
-                return {
-                    "field": "QQ",
-                    "points": {
-                        n: [float(x.p) / float(x.q) for x in v]
-                        for n, v in inst.items()
-                        if self.norm.kind_of(n) == "point" and not n.startswith("_")
-                    },
-                    "exact": {
-                        n: [str(x) for x in v]
-                        for n, v in inst.items()
-                        if self.norm.kind_of(n) == "point"
-                    },
-                }
-        if modular is None:
-            modular = self._realize(self.field, rng)
-        return {
-            "field": f"GF({self.p})",
-            "points": {
-                n: [int(x) for x in v]
-                for n, v in modular.items()
-                if self.norm.kind_of(n) == "point"
-            },
-        }
+    Raises
+    ------
+    InputError
+        An unparsable goal, no goal at all, or ``trials`` below 1.
+    """
+    check_trials(trials)
+    todo = None if goals is None else [parse_goal(g, config) if isinstance(g, str) else g
+                                       for g in goals]
+    task = Task.of(config, todo, plan=plan)
+    return decide(task, deadline, seed=seed, trials=trials, exact=exact)
 
 
 def prove(
@@ -279,12 +77,51 @@ def prove(
     trials: int = 2,
     exact: bool | str = "auto",
     plan: Plan | None = None,
-) -> ProofResult:
-    """Check ``goal`` (a :class:`Goal` or its ``.geo`` text, e.g. ``"collinear A B C"``)."""
-    return Prover(config, plan=plan, seed=seed).check(goal, trials=trials, exact=exact)
+    deadline: Deadline = NEVER,
+):
+    """Check ``goal`` (a :class:`Goal` or its ``.geo`` text, e.g. ``"collinear A B C"``).
+
+    Parameters
+    ----------
+    config : Configuration
+        The configuration.
+    goal : Goal or str
+        The goal.
+    seed, trials, exact, plan, deadline
+        As for :func:`prove_configuration`.
+
+    Returns
+    -------
+    ProofResult or SignResult
+        The goal's result (``between X A B`` is two goals: the result of the first that
+        fails, else of the sign).
+
+    Raises
+    ------
+    InputError
+        An unparsable goal or ``trials`` below 1.
+
+    Examples
+    --------
+    >>> from bracketalg.geometry.formats.geo import parse_geo
+    >>> cfg = parse_geo("dimension 2\\npoint A B M\\nmidpoint M A B")
+    >>> prove(cfg, "between M A B").holds, prove(cfg, "between A M B").holds
+    (True, False)
+    """
+    res = prove_configuration(config, [goal], seed=seed, trials=trials, exact=exact,
+                              plan=plan, deadline=deadline)
+    if not res.goals:  # no order, or the time limit: no goal was checked
+        return _unchecked(config, goal, res)
+    return next((r for r in res.goals if not r.holds), res.goals[-1])
 
 
-def _check_one(job: tuple) -> ProofResult:
+def _unchecked(config: Configuration, goal, res: ProblemResult):
+    g = parse_goal(goal, config) if isinstance(goal, str) else goal
+    return ProofResult(str(g), False, str(res.method), (), res.seconds, 1.0, 0, None,
+                       f"{res.status}: {res.note}")
+
+
+def _check_one(job: tuple):
     config, goal, seed, trials, exact = job
     return prove(config, goal, seed=seed, trials=trials, exact=exact)
 
@@ -297,18 +134,34 @@ def prove_all(
     trials: int = 2,
     exact: bool | str = "auto",
     executor: Executor | None = None,
-) -> list[ProofResult]:
-    """Check several goals (default: the file's ``prove`` lines), in order.
+) -> list:
+    """Check several goals (default: the file's ``prove`` lines), in order, each on its own.
 
-    Serially they share one reductor set; with an ``executor`` each goal is a job of its own
-    (each worker builds the set again: worth it when exact reductions dominate).
+    Serially they share one reductor set when every goal is an equality; with an
+    ``executor`` each goal is a job of its own (each worker builds the set again: worth it
+    when exact reductions dominate).
+
+    Returns
+    -------
+    list
+        One result per goal (as :func:`prove`).
     """
+    check_trials(trials)
     todo: Sequence = list(config.goals if goals is None else goals)
     if executor is None:
-        prover = Prover(config, seed=seed)
-        return [prover.check(g, trials=trials, exact=exact) for g in todo]
+        parsed = [parse_goal(g, config) if isinstance(g, str) else g for g in todo]
+        if all(sign_goals(g) == [g] and g.kind in _EQUALITY_KINDS for g in parsed):
+            prover = Prover(config, seed=seed)
+            return [prover.check(g, trials=trials, exact=exact) for g in parsed]
+        return [prove(config, g, seed=seed, trials=trials, exact=exact) for g in parsed]
     jobs = [(config, g, seed, trials, exact) for g in todo]
-    out: list[ProofResult | None] = [None] * len(jobs)
+    out: list = [None] * len(jobs)
     for i, res in map_unordered(_check_one, jobs, executor):
         out[i] = res
-    return out  # type: ignore[return-value]
+    return out
+
+
+_EQUALITY_KINDS = frozenset(
+    ("on", "parallel", "perpendicular", "midpoint", "collinear", "coplanar", "center",
+     "equal_distance", "concyclic", "concurrent", "bracket")
+)

@@ -33,6 +33,7 @@ import flint
 
 from bracketalg.algebra.linalg import determinant
 from bracketalg.algebra.polynomials import PolynomialRing
+from bracketalg.deadline import NEVER, Deadline
 from bracketalg.errors import TooExpensiveError
 from bracketalg.geometry.config import Configuration, Constraint
 from bracketalg.geometry.dof import Form, constraint_equations, coordinate_names
@@ -161,7 +162,12 @@ def describe_condition(
 
 
 class ReductorSet:
-    """The sparse reductor set of a configuration along a constructive order."""
+    """The sparse reductor set of a configuration along a constructive order.
+
+    ``deadline``: checked by :meth:`reduce` between elimination steps (no limit unless the
+    caller sets one; :meth:`on_branch` copies keep it)."""
+
+    deadline: Deadline = NEVER
 
     def __init__(self, config: Configuration, plan: Plan):
         self.config = plan.config
@@ -430,7 +436,11 @@ class ReductorSet:
     # -- reduction ------------------------------------------------------------------------
 
     def reduce(self, poly, max_terms: int = 400_000) -> Reduction:
-        """Reduce ``poly`` (in the coordinates) to a polynomial in the free parameters."""
+        """Reduce ``poly`` (in the coordinates) to a polynomial in the free parameters.
+
+        :attr:`deadline` is checked after each elimination step
+        (:class:`~bracketalg.errors.DeadlineExceeded`)."""
+        deadline = self.deadline
         conditions: dict[str, None] = {}
         implicit_used = False
         stripped = 0
@@ -443,6 +453,7 @@ class ReductorSet:
             for v, num in zip(r.dependent, r.numerators, strict=False):
                 if self.index[v] in _support(g):
                     g = g.resultant(r.denominator * self.gens[v] - num, v)
+                    deadline.check()
                     if len(g) > max_terms:
                         raise TooExpensiveError(
                             f"exact reduction exceeds {max_terms} terms at {n}; "
@@ -459,6 +470,7 @@ class ReductorSet:
                     used = True
             if r.kind == "implicit" and self.index[r.implicit_var] in _support(g):
                 g = pseudo_remainder(g, r.implicit, self.index[r.implicit_var])
+                deadline.check()
                 used, implicit_used = True, True
             if used:
                 if r.condition and not (r.denominator.is_constant() and not r.second):

@@ -15,6 +15,7 @@ from dataclasses import dataclass
 
 from bracketalg.errors import InputError, SourceLocation
 from bracketalg.geometry.formats import Token, tokenize
+from bracketalg.geometry.model import Configuration, Constraint, GeoObject, check_arguments
 
 _LEX = re.compile(
     r"(?P<ws>[ \t\r\n]+|#[^\n]*)|(?P<name>[A-Za-z_][A-Za-z_0-9]*)|(?P<num>\d+)"
@@ -218,8 +219,6 @@ def _call(name: str, values: list, out: _Result, loc: SourceLocation, arg_locs) 
 
 def parse_maple(text: str, source: str = "<string>"):
     """Read a configuration written in the paper's Maple syntax."""
-    from bracketalg.geometry.config import Configuration, Constraint, GeoObject, check_arguments
-
     parser = _Parser(tokenize(text, source, _LEX), source)
     out = _Result(3, [], [])
     for stmt in parser.statements():

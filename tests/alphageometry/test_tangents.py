@@ -15,7 +15,7 @@ from __future__ import annotations
 
 import pytest
 
-from bracketalg.geometry.formats.alphageometry import (
+from bracketalg.alphageometry import (
     make_prover,
     parse_problem,
     prove_problem,

@@ -14,9 +14,7 @@ import random
 import flint
 import pytest
 
-from bracketalg.errors import InputError
-from bracketalg.geometry.brackets import parse_bracket_expression
-from bracketalg.geometry.formats.alphageometry import (
+from bracketalg.alphageometry import (
     CONSTRUCTIONS,
     UNSUPPORTED,
     Problem,
@@ -33,6 +31,8 @@ from bracketalg.geometry.formats.alphageometry import (
     summarize,
     translate,
 )
+from bracketalg.errors import InputError
+from bracketalg.geometry.brackets import parse_bracket_expression
 from bracketalg.geometry.goals import goal_polynomials
 
 DSL = "benchmarks/alphageometry-dsl"
@@ -392,8 +392,8 @@ def test_newclid_constructions_assert_their_predicates(text):
 
 def _numeric_instances(text: str, count: int = 4, seed: int = 2):
     """Rational instances of the translation as complex numbers (floats)."""
+    from bracketalg.alphageometry import construction_order
     from bracketalg.errors import InfeasibleError
-    from bracketalg.geometry.formats.alphageometry import construction_order
     from bracketalg.geometry.planner import plan
     from bracketalg.geometry.realize import sample_instances
 

@@ -14,13 +14,13 @@ import random
 
 import pytest
 
-from bracketalg.errors import InfeasibleError
-from bracketalg.geometry.dof import Field
-from bracketalg.geometry.formats.alphageometry import (
+from bracketalg.alphageometry import (
     make_prover,
     parse_problem,
     translate,
 )
+from bracketalg.errors import InfeasibleError
+from bracketalg.geometry.dof import Field
 from bracketalg.geometry.goals import goal_polynomials
 from bracketalg.geometry.realize import realize_order
 

@@ -7,7 +7,7 @@ from fractions import Fraction
 
 import pytest
 
-from bracketalg.geometry.formats.alphageometry import (
+from bracketalg.alphageometry import (
     parse_problems,
     prove_problem,
     prove_with_timeout,
@@ -35,8 +35,9 @@ def test_pentagon_frame_points_are_the_tenth_roots_of_unity():
     """``w_k - u0 = rho^k (u1 - u0)`` at a planner instance (over its field), with ``rho``
     a primitive 10th root of unity: ``|rho| = 1``, ``rho^5 = -1`` and ``c = 2 Re rho`` a root
     of ``c^2 - c - 1`` (``2 cos 36`` or ``2 cos 108``, not -2)."""
+    from bracketalg.alphageometry.angles import _Angles
+    from bracketalg.alphageometry.builder import _Builder
     from bracketalg.geometry.config import Configuration, GeoObject
-    from bracketalg.geometry.formats.alphageometry import _Angles, _Builder
     from bracketalg.geometry.planner import plan
 
     b = _Builder()
@@ -79,7 +80,8 @@ def test_false_pentagon_facts_not_proved(goal):
 
 
 def test_angle_frame_step():
-    from bracketalg.geometry.formats.alphageometry import _Angles, _Builder
+    from bracketalg.alphageometry.angles import _Angles
+    from bracketalg.alphageometry.builder import _Builder
 
     b = _Builder()
     ang = _Angles(b, "frame", pentagon=True)
@@ -111,7 +113,7 @@ def _ratio(values, x, v, a):
 
 
 def _instance(text: str, seed: int = 0):
-    from bracketalg.geometry.formats.alphageometry import make_prover
+    from bracketalg.alphageometry import make_prover
 
     tr = translate(parse_problems(f"rotations\n{text}\n")[0], "frame")
     prover = make_prover(tr, seed)
@@ -253,7 +255,7 @@ def test_pentagon_by_rotations_about_its_centre():
 def test_obm_hexagon_problem_proved_exactly(shared_dir):
     """obm_phase1_2016_p10 (regular hexagon of radius 1, lines through a at 45 degrees to
     ad): |rs| = 1, by exact reduction."""
-    from bracketalg.geometry.formats.alphageometry import find_problem, read_problems
+    from bracketalg.alphageometry import find_problem, read_problems
 
     path = shared_dir / "benchmarks" / "alphageometry-dsl" / "newclid_large_examples.txt"
     problem = find_problem(read_problems(path), "obm_phase1_2016_p10")
@@ -268,7 +270,7 @@ def test_first_unit_length_is_the_unit():
     length serves: lengths are similarity invariant, the frame depends on the orientation
     only), so b is free; other lengths are multiples of |ab| (oracle: the stated lengths)."""
     text = "a = free a; b = lconst b a 1; c = free c; d = lconst d c 1; e = lconst e c 2"
-    from bracketalg.geometry.formats.alphageometry import make_prover
+    from bracketalg.alphageometry import make_prover
 
     prover = make_prover(translate(parse_problems(f"u\n{text} ? cong a b c d\n")[0]))
     assert prover.reductor.rules["b"].kind == "free"

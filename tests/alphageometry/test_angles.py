@@ -19,10 +19,7 @@ from fractions import Fraction
 import flint
 import pytest
 
-from bracketalg.geometry.brackets import parse_bracket_expression
-from bracketalg.geometry.formats.alphageometry import (
-    _TAN15,
-    _angle_degrees,
+from bracketalg.alphageometry import (
     angle_bracket,
     construction_points,
     make_prover,
@@ -31,6 +28,8 @@ from bracketalg.geometry.formats.alphageometry import (
     read_problems,
     translate,
 )
+from bracketalg.alphageometry.angles import _TAN15, _angle_degrees
+from bracketalg.geometry.brackets import parse_bracket_expression
 
 DSL = "benchmarks/alphageometry-dsl"
 
@@ -145,7 +144,7 @@ def test_s_angle_in_the_eisenstein_frame_has_the_exact_tangent(degrees):
     """Multiples of 30 degrees only: ``u2 - u0 = omega s``, ``omega = 1/2 + h J`` with
     ``h^2 = 3/4`` (either root), and ``e^{i psi}`` is proportional to ``mu = a + c omega``, so
     the constructed angle's tangent is ``c h / (a + c / 2)``."""
-    from bracketalg.geometry.formats.alphageometry import _EISENSTEIN
+    from bracketalg.alphageometry.angles import _EISENSTEIN
 
     text = f"a b = segment a b; x = s_angle a b x {degrees}o ? coll a b x"
     tr = translate(parse_problem(text), "frame")

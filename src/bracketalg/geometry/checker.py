@@ -1,0 +1,287 @@
+"""Checking one goal on a configuration: :class:`Prover` and its :class:`ProofResult`.
+
+Two checks, on the sparse reductor set of :mod:`bracketalg.geometry.reductor`:
+
+* **probabilistic**: the goal's polynomials evaluated exactly mod a 62-bit prime at ``trials``
+  random instances (fresh free parameters along the constructive order).  A non-zero value is
+  a counterexample (the goal is false on the generic component).  If all vanish, the goal
+  holds except with probability at most ``(d / p) ** trials`` (Schwartz-Zippel), ``d`` a bound
+  on the degree of the goal as a rational function of the free parameters; the bound is
+  rigorous along rational rules and heuristic when an implicit (quadratic) rule is involved.
+* **exact**: symbolic reduction by the reductor set on flint polynomials; zero means the goal
+  holds on the generic component, under the non-degeneracy conditions of the rules used.
+
+The default runs the probabilistic check and confirms a "holds" exactly when the reduction
+stays under a size limit; ``method`` says which was used.  The decision strategy over a
+whole configuration (components, signs, other orders) is :mod:`bracketalg.geometry.strategy`.
+"""
+
+from __future__ import annotations
+
+import random
+import time
+from dataclasses import dataclass, replace
+
+import flint
+import networkx as nx
+
+from bracketalg.algebra.linalg import PRIME_1_MOD_4
+from bracketalg.deadline import NEVER, Deadline
+from bracketalg.errors import InfeasibleError, InputError, NoPointError, TooExpensiveError
+from bracketalg.geometry.brackets import parse_bracket_expression
+from bracketalg.geometry.config import Configuration, Goal
+from bracketalg.geometry.dof import SPLIT_PRIME, Field
+from bracketalg.geometry.goals import goal_polynomials, parse_goal
+from bracketalg.geometry.planner import Plan
+from bracketalg.geometry.planner import plan as make_plan
+from bracketalg.geometry.realize import realize_order
+from bracketalg.geometry.reductor import I_UNIT, ReductorSet, pseudo_remainder
+
+__all__ = ["ProofResult", "Prover", "check_trials"]
+
+
+@dataclass(frozen=True)
+class ProofResult:
+    """The verdict on one goal and how it was reached."""
+
+    goal: str
+    holds: bool
+    method: str  # "exact", "probabilistic", "probabilistic+exact"
+    nondegeneracy: tuple[str, ...]
+    seconds: float
+    failure_probability: float  # 0 for an exact verdict or a counterexample
+    seed: int
+    counterexample: dict | None = None
+    note: str = ""
+
+    def to_json(self) -> dict:
+        return {
+            "goal": self.goal,
+            "holds": self.holds,
+            "method": self.method,
+            "nondegeneracy": list(self.nondegeneracy),
+            "seconds": round(self.seconds, 6),
+            "failure_probability": self.failure_probability,
+            "seed": self.seed,
+            "counterexample": self.counterexample,
+            "note": self.note,
+        }
+
+
+def check_trials(trials: int) -> None:
+    """Refuse a number of random instances below one: a goal is reported to hold only with
+    an instance checked and a failure bound below 1."""
+    if isinstance(trials, bool) or not isinstance(trials, int) or trials < 1:
+        raise InputError(
+            f"the number of random instances (trials) must be an integer >= 1, got {trials!r}"
+        )
+
+
+class Prover:
+    """A configuration with its constructive order and reductor set, ready to check goals."""
+
+    def __init__(
+        self,
+        config: Configuration,
+        *,
+        plan: Plan | None = None,
+        seed: int = 0,
+        p: int = PRIME_1_MOD_4,
+        deadline: Deadline = NEVER,
+    ):
+        self.config = config
+        self.seed, self.p = seed, p
+        self.plan = plan if plan is not None else make_plan(config, seed=seed)
+        self.reductor = ReductorSet(config, self.plan)
+        self.reductor.deadline = deadline
+        self.norm = self.plan.config
+        self._set_prime(p)
+        self._rng = random.Random(seed)
+        self._graph = None
+
+    def goal(self, goal: Goal | str) -> Goal:
+        return parse_goal(goal, self.config) if isinstance(goal, str) else goal
+
+    def instances(self, count: int) -> list[dict]:
+        """``count`` random instances mod p, drawn once (seeded) and shared by all goals: each
+        goal's failure bound holds for it individually.  When a point has no coordinates mod
+        p, the prover moves to :data:`~bracketalg.geometry.dof.SPLIT_PRIME`."""
+        while len(self._instances) < count:
+            try:
+                inst = self._realize(self.field, self._rng)
+            except NoPointError:
+                if self.p == SPLIT_PRIME:
+                    raise
+                self._set_prime(SPLIT_PRIME)
+                continue
+            self._instances.append(inst)
+        return self._instances[:count]
+
+    def _realize(self, field: Field, rng: random.Random, **kwargs) -> dict:
+        """An instance along the plan's order (with the objects it identified)."""
+        return realize_order(
+            self.norm, self.plan.order, field, rng, identified=self.plan.identified, **kwargs
+        )
+
+    def _set_prime(self, p: int) -> None:
+        self.p, self.field = p, Field(p)
+        self.i_unit = flint.nmod(p - 1, p).sqrt()
+        self._instances = []
+
+    def check(
+        self,
+        goal: Goal | str,
+        *,
+        trials: int = 2,
+        exact: bool | str = "auto",
+        max_terms: int = 400_000,
+    ) -> ProofResult:
+        """Check one goal; ``exact`` is True (always reduce), False (never) or "auto".
+
+        Raises :class:`~bracketalg.errors.InputError` when ``trials`` is below 1 (a verdict
+        needs a checked instance), :class:`~bracketalg.errors.DeadlineExceeded` when the
+        reductor's deadline is over during an exact reduction."""
+        check_trials(trials)
+        t0 = time.perf_counter()
+        goal = self.goal(goal)
+        rng = random.Random(self.seed + 1)
+        text = str(goal)
+        if exact is not True:
+            for inst in self.instances(trials):
+                values = goal_polynomials(self.norm, goal, inst, self.i_unit)
+                if any(v != 0 for v in values):
+                    return ProofResult(
+                        text,
+                        False,
+                        "probabilistic",
+                        (),
+                        time.perf_counter() - t0,
+                        0.0,
+                        self.seed,
+                        self._counterexample(goal, rng, inst),
+                        "a generic instance violates the goal",
+                    )
+        polys = goal_polynomials(self.norm, goal, self.reductor.symbols, self.reductor.gens[I_UNIT])
+        polys = [self.reductor.as_poly(q) for q in polys]
+        degree = max((self.reductor.degree_bound(q) for q in polys), default=0)
+        implicit = any(r.kind == "implicit" for r in self.reductor.rules.values())
+        bound = min(1.0, (max(degree, 1) / self.p) ** trials)
+        note = (
+            f"Schwartz-Zippel: degree <= {degree} in the free parameters, "
+            f"{trials} trials mod p={self.p}"
+        )
+        if implicit:
+            note += " (an implicit rule is involved: the bound is heuristic)"
+
+        def probabilistic(why: str) -> ProofResult:
+            return ProofResult(text, True, "probabilistic", self._ancestors_conditions(goal),
+                               time.perf_counter() - t0, bound, self.seed, None, why)
+
+        if exact is False:
+            return probabilistic(note)
+        try:
+            reductions = [self.reductor.reduce(q, max_terms) for q in polys]
+        except TooExpensiveError as exc:
+            if exact is True:
+                raise
+            return probabilistic(f"{note}; {exc}")
+        conditions = tuple(dict.fromkeys(c for r in reductions for c in r.conditions))
+        method = "exact" if exact is True else "probabilistic+exact"
+        if all(r.remainder == 0 for r in reductions):
+            return ProofResult(
+                text,
+                True,
+                method,
+                conditions,
+                time.perf_counter() - t0,
+                0.0,
+                self.seed,
+                None,
+                "the reductor set reduces the goal to zero",
+            )
+        if not any(r.implicit_used for r in reductions):
+            return ProofResult(
+                text,
+                False,
+                method,
+                conditions,
+                time.perf_counter() - t0,
+                0.0,
+                self.seed,
+                self._counterexample(goal, rng, None),
+                "non-zero remainder in the free parameters",
+            )
+        if exact is True:  # inconclusive symbolically: decide by evaluation, and say so
+            result = self.check(goal, trials=trials, exact=False)
+            return replace(result, note=(
+                "exact reduction was inconclusive (an implicit rule left a non-zero remainder): "
+                "the verdict is probabilistic. " + (result.note or "")).strip())
+        return ProofResult(
+            text,
+            True,
+            "probabilistic",
+            conditions,
+            time.perf_counter() - t0,
+            bound,
+            self.seed,
+            None,
+            note + "; exact pseudo-remainder by an implicit rule is non-zero (inconclusive)",
+        )
+
+    def _ancestors_conditions(self, goal: Goal) -> tuple[str, ...]:
+        if self._graph is None:
+            self._graph = self.plan.graph()
+        g = self._graph
+        names = set(goal.args) or {n for n in self.plan.order if self.norm.kind_of(n) == "point"}
+        if goal.kind == "bracket":
+            names = set(parse_bracket_expression(goal.text, goal.location).points)
+        objs = set(names)
+        for n in names:
+            objs |= nx.ancestors(g, n)
+        out = []
+        for n in self.plan.order:
+            r = self.reductor.rules[n]
+            if n in objs and r.condition and r.kind != "free" and not r.denominator.is_constant():
+                out.append(r.condition)
+        return tuple(dict.fromkeys(out))
+
+    def _violated_over_q(self, goal: Goal, inst: dict) -> bool:
+        """Whether the goal fails at a rational instance; brackets with I, J are evaluated
+        in QQ[i] / (i^2 + 1)."""
+        qi = flint.fmpq_mpoly_ctx.get(("i",), "lex")
+        i = qi.gens()[0]
+        values = goal_polynomials(self.norm, goal, inst, i)
+        return any(pseudo_remainder(qi.constant(0) + v, i * i + 1, 0) != 0 for v in values)
+
+    def _counterexample(self, goal: Goal, rng: random.Random, modular) -> dict:
+        """A rational instance violating the goal (points as floats and exact fractions), or
+        the modular one when no rational instance is found."""
+        for _ in range(3):
+            try:
+                inst = self._realize(Field(None), rng, tries=2)
+            except InfeasibleError:
+                break
+            if self._violated_over_q(goal, inst):
+                return {
+                    "field": "QQ",
+                    "points": {
+                        n: [float(x.p) / float(x.q) for x in v]
+                        for n, v in inst.items()
+                        if self.norm.kind_of(n) == "point" and not n.startswith("_")
+                    },
+                    "exact": {
+                        n: [str(x) for x in v]
+                        for n, v in inst.items()
+                        if self.norm.kind_of(n) == "point"
+                    },
+                }
+        if modular is None:
+            modular = self._realize(self.field, rng)
+        return {
+            "field": f"GF({self.p})",
+            "points": {
+                n: [int(x) for x in v]
+                for n, v in modular.items()
+                if self.norm.kind_of(n) == "point"
+            },
+        }

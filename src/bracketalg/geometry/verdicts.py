@@ -1,0 +1,67 @@
+"""The vocabulary of verdicts: :class:`Status` of a problem and :class:`Method` of a proof.
+
+Both are string enums: their values are the words of the JSON output and of the tables, and
+they compare equal to those words (``Status.PROVED == "proved"``).
+
+>>> Status.PROVED == "proved", f"{Method.PROBABILISTIC_EXACT}"
+(True, 'probabilistic+exact')
+>>> weakest([Method.EXACT, Method.PROBABILISTIC])
+<Method.PROBABILISTIC: 'probabilistic'>
+"""
+
+from __future__ import annotations
+
+from collections.abc import Iterable
+from enum import StrEnum
+
+__all__ = ["Method", "Status", "weakest"]
+
+
+class Status(StrEnum):
+    """A problem's verdict.
+
+    ``proved``: every goal holds; ``refuted``: a goal is false on the component the problem
+    describes; ``unsupported``: something cannot be expressed (named in the result);
+    ``undecided``: neither could be shown (e.g. a goal fails at a random root of a quadratic
+    rule, which may be the other component, or no constructive order exists); ``timeout``:
+    the time limit was over first.
+    """
+
+    PROVED = "proved"
+    REFUTED = "refuted"
+    UNSUPPORTED = "unsupported"
+    UNDECIDED = "undecided"
+    TIMEOUT = "timeout"
+
+
+class Method(StrEnum):
+    """How a verdict was reached, strongest first.
+
+    ``exact``: symbolic reduction to zero; ``probabilistic+exact``: the random screen, then
+    the reduction; ``probabilistic``: random instances mod p (Schwartz-Zippel);
+    ``diagram``: a sign goal holds on a real instance of the component only; ``""``: none
+    (a verdict that is not a proof).
+    """
+
+    EXACT = "exact"
+    PROBABILISTIC_EXACT = "probabilistic+exact"
+    PROBABILISTIC = "probabilistic"
+    DIAGRAM = "diagram"
+    NONE = ""
+
+    @property
+    def strength(self) -> int:
+        """0 for the strongest (``exact``); the weakest method of several is their max."""
+        return _ORDER.index(self)
+
+
+_ORDER = (Method.EXACT, Method.PROBABILISTIC_EXACT, Method.PROBABILISTIC, Method.DIAGRAM,
+          Method.NONE)
+
+#: The methods that prove something, strongest first.
+PROOF_METHODS = _ORDER[:4]
+
+
+def weakest(methods: Iterable[str]) -> Method:
+    """The weakest of ``methods`` (their values or members): what a conjunction rests on."""
+    return max((Method(m) for m in methods), key=lambda m: m.strength)
