@@ -17,6 +17,8 @@ from bracketalg.alphageometry.builder import Line, _Builder, _translate_to
 from bracketalg.alphageometry.syntax import Problem
 from bracketalg.errors import InputError
 
+__all__: list[str] = []
+
 
 def _ray_degrees(text: str, loc) -> Fraction:
     """An angle ``m pi/n``, ``m pi`` or ``R o`` / ``R`` (degrees) in degrees, mod 360 (the

@@ -19,6 +19,11 @@ from bracketalg.geometry.config import Constraint
 if TYPE_CHECKING:  # the builder's angle reading (set by translate)
     from bracketalg.alphageometry.angles import _Angles
 
+__all__ = [
+    "Line",
+    "Unsupported",
+]
+
 # ----------------------------------------------------------------------------- translation
 
 

@@ -24,6 +24,14 @@ from bracketalg.alphageometry.builder import (
 from bracketalg.alphageometry.syntax import Term
 from bracketalg.errors import InputError
 
+__all__ = [
+    "CONSTRUCTIONS",
+    "NUMERIC_LAST",
+    "UNSUPPORTED",
+    "construction_points",
+    "output_positions",
+]
+
 
 def _angle_bisector(b, p):  # x a b c
     b.add("collinear", p[0], p[2], b.bisector_point(p[2], p[1], p[3]))

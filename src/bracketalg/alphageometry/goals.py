@@ -28,6 +28,14 @@ from bracketalg.alphageometry.syntax import Term
 from bracketalg.errors import InputError
 from bracketalg.geometry.config import Goal
 
+__all__ = [
+    "angle_bracket",
+    "eqangle_bracket",
+    "eqratio_bracket",
+    "rconst_bracket",
+    "simtri_bracket",
+]
+
 
 def _angle_factors(lines: Sequence[tuple[Line, Line, int]]) -> tuple[list[Line], list[Line]]:
     """``prod angle(u, v)^k`` as a complex number up to a real factor,

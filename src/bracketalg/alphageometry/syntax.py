@@ -20,6 +20,16 @@ from pathlib import Path
 
 from bracketalg.errors import InputError, SourceLocation
 
+__all__ = [
+    "Clause",
+    "Problem",
+    "Term",
+    "find_problem",
+    "parse_problem",
+    "parse_problems",
+    "read_problems",
+]
+
 # ----------------------------------------------------------------------------- syntax
 
 

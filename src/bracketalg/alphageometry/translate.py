@@ -63,6 +63,11 @@ from bracketalg.geometry.config import Configuration, GeoObject, Goal
 from bracketalg.geometry.goals import is_inequality_goal
 from bracketalg.geometry.strategy import Task
 
+__all__ = [
+    "Translation",
+    "translate",
+]
+
 
 @dataclass(frozen=True)
 class Translation(Task):

@@ -10,6 +10,11 @@ from bracketalg.geometry.config import read_configuration
 from bracketalg.geometry.planner import plan
 from bracketalg.geometry.plots import plot_dependence_graph
 
+__all__ = [
+    "register",
+    "run",
+]
+
 
 def register(subparsers) -> None:
     p = subparsers.add_parser(

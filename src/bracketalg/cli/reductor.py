@@ -7,6 +7,11 @@ import json
 from bracketalg.geometry.config import read_configuration
 from bracketalg.geometry.reductor import reductor_set
 
+__all__ = [
+    "register",
+    "run",
+]
+
 
 def register(subparsers) -> None:
     p = subparsers.add_parser(

@@ -29,8 +29,8 @@ The text syntax is read by a real tokenizer and recursive-descent parser::
 >>> str(e)
 '2 |A C A1| |B B1 C1| - |A A1 C1| |B C B1|'
 >>> e.evaluate({"A": (0, 0, 1), "B": (2, 0, 1), "C": (0, 2, 1), "A1": (1, 1, 1),
-...             "B1": (0, 1, 1), "C1": (1, 0, 1)}, 2)
-0
+...             "B1": (0, 1, 1), "C1": (1, 0, 1)}, 2)  # 2 (-2)(1) - (-1)(2)
+-2
 """
 
 from __future__ import annotations
@@ -44,6 +44,23 @@ from bracketalg.algebra.linalg import determinant
 from bracketalg.algebra.polynomials import is_identifier
 from bracketalg.algebra.tableaux import bracket_sign_sort
 from bracketalg.errors import InputError, SourceLocation
+
+__all__ = [
+    "CIRCULAR",
+    "RESERVED",
+    "Bracket",
+    "BracketExpression",
+    "Factor",
+    "HForm",
+    "Monomial",
+    "QForm",
+    "canonical_factors",
+    "evaluate_factor",
+    "factor_key",
+    "parse_bracket_expression",
+    "point_names_ok",
+    "sqrt_minus_one",
+]
 
 #: Letters with a fixed meaning; never point names.
 RESERVED = frozenset({"H", "Q", "I", "J"})

@@ -54,6 +54,7 @@ import math
 import random
 from collections.abc import Mapping, Sequence
 from dataclasses import dataclass, field, replace
+from enum import StrEnum
 
 import flint
 from flint.utils.flint_exceptions import DomainError
@@ -66,6 +67,29 @@ from bracketalg.geometry.reductor import (
     coefficients_in,
     pseudo_remainder,
 )
+
+__all__ = [
+    "ENUMERATED",
+    "FLOAT_ZERO",
+    "MAX_BRANCHES",
+    "MAX_SUBSETS",
+    "MAX_TERMS",
+    "Branch",
+    "BranchVerdict",
+    "Coincidence",
+    "Decision",
+    "Enumeration",
+    "Evidence",
+    "branches",
+    "confirm",
+    "decide",
+    "enumerate_roots",
+    "instantiate",
+    "real_witness",
+    "reduce_on_branch",
+    "to_parameters",
+    "vanishes_at_point",
+]
 
 MAX_BRANCHES = 64
 MAX_SUBSETS = 64
@@ -85,6 +109,8 @@ class Branch:
     closed: bool
     point: tuple[int, ...] | None = field(default=None, repr=False)
     degenerate: str = ""
+    # the degenerate reason is a coincidence of two named points (``degenerate`` names them)
+    coincident: bool = False
     real: bool | None = None  # a seeded real instance exists (rays and unsplit roots real)
     # second intersections x whose choice x = Y is left to each instance: x -> rule "x = Y"
     alternatives: Mapping[str, Rule] = field(default_factory=dict, repr=False)
@@ -95,6 +121,21 @@ class Branch:
             text += (f" (each of {', '.join(self.alternatives)} either the second intersection "
                      "or the point it was drawn through)")
         return text
+
+
+class Coincidence(str):
+    """A reason for a degenerate branch that is a coincidence of two named points."""
+
+
+class Evidence(StrEnum):
+    """How a branch's verdict was reached: ``screened`` (the goals vanish at the branch's
+    instance mod p), ``enumerated`` (at some choice of the unsplit roots), ``reduced`` (exact
+    normal form zero) or ``other`` (degenerate, fails, unknown)."""
+
+    SCREENED = "screened"
+    ENUMERATED = "enumerated"
+    REDUCED = "reduced"
+    OTHER = "other"
 
 
 @dataclass(frozen=True)
@@ -108,6 +149,7 @@ class BranchVerdict:
     status: str
     detail: str = ""
     failure_probability: float = 0.0
+    evidence: Evidence = Evidence.OTHER  # how the status was reached
 
 
 # -- exact substitution down to the free parameters -----------------------------------------
@@ -598,7 +640,7 @@ def _modular(
         pts = {n: tuple(vec[red.index[c]] for c in red.coords[n]) for n in named}
         same = [(x, y) for x, y in itertools.combinations(named, 2) if pts[x] == pts[y]]
         if same:
-            why = f"{same[0][0]} = {same[0][1]}"
+            why = Coincidence(f"{same[0][0]} = {same[0][1]}")
             continue
         return tuple(vec), ""
     return None, why or "no instance mod p"
@@ -656,7 +698,8 @@ def instantiate(
         rng = random.Random(seed * 1000 + k)
         point, why = _modular(red, br.rules, rng, [n for n in named if n in red.coords])
         real = _real_instance(red, br, rays or {}, rng) if point is not None else False
-        out.append(replace(br, point=point, degenerate=why if point is None else "", real=real))
+        out.append(replace(br, point=point, degenerate=str(why) if point is None else "",
+                           coincident=point is None and isinstance(why, Coincidence), real=real))
     return out
 
 
@@ -943,7 +986,8 @@ def decide(
                 degree = max((red.degree_bound(q) for polys in goal_polys for q in polys),
                              default=1)
                 verdicts.append(BranchVerdict(br, "holds", "vanishes at an instance mod p",
-                                              min(1.0, max(degree, 1) / red.p)))
+                                              min(1.0, max(degree, 1) / red.p),
+                                              Evidence.SCREENED))
             else:
                 why = "non-zero at a point of a closed branch"
                 verdicts.append(BranchVerdict(br, "fails", why))
@@ -953,7 +997,7 @@ def decide(
             # the witness lies on the goals' component: factors are stripped there
             br = replace(br, real=found.real, point=found.point or br.point)
             verdicts.append(BranchVerdict(br, status, f"{ENUMERATED}: {found.detail}",
-                                          found.failure_probability))
+                                          found.failure_probability, Evidence.ENUMERATED))
     dec = _summarize(tuple(verdicts), False)
     return confirm(red, dec, goal_polys) if exact else dec
 
@@ -966,12 +1010,13 @@ def confirm(red: ReductorSet, dec: Decision, goal_polys: Sequence[Sequence]) -> 
     polys = [q for g in goal_polys for q in g]
     done = False
     for k, v in enumerate(verdicts):
-        enumerated = v.detail.startswith(ENUMERATED) and v.status == "holds"
-        if (v.detail.startswith("vanishes") or enumerated) and v.branch.real:
+        enumerated = v.evidence == Evidence.ENUMERATED and v.status == "holds"
+        if (v.evidence == Evidence.SCREENED or enumerated) and v.branch.real:
             # an enumerated verdict: the norm vanishes (w.h.p.), only a zero normal form helps
             status, how = reduce_on_branch(red, v.branch, polys, norm=not enumerated)
             if status != "unknown" or v.status == "unknown":
-                verdicts[k] = BranchVerdict(v.branch, status, how)
+                proof = Evidence.REDUCED if status == "holds" else Evidence.OTHER
+                verdicts[k] = BranchVerdict(v.branch, status, how, evidence=proof)
                 done = status == "holds"
             if done:
                 break
@@ -982,7 +1027,7 @@ def _summarize(verdicts: tuple[BranchVerdict, ...], exact: bool) -> Decision:
     live = [v for v in verdicts if v.status != "degenerate"]
     good = [v for v in live if v.status == "holds" and v.branch.real]
     if exact:
-        good = [v for v in good if v.detail.startswith("reduces")] or good
+        good = [v for v in good if v.evidence == Evidence.REDUCED] or good
 
     def line(v):
         real = "" if v.branch.real or v.status == "degenerate" else ", no real instance found"

@@ -33,6 +33,19 @@ from flint.utils.flint_exceptions import DomainError
 
 from bracketalg.geometry.config import Configuration, Constraint
 
+__all__ = [
+    "SPLIT_PRIME",
+    "Analysis",
+    "Field",
+    "Form",
+    "analyze",
+    "constraint_equations",
+    "coordinate_names",
+    "line_direction",
+    "ncoords",
+    "object_equations",
+]
+
 #: A 62-bit prime p = 1 mod 120: -1, 2, 3 and 5 are squares mod p, so scenes whose points
 #: need sqrt(2), sqrt(3), sqrt(5) or i (equilateral triangles, regular polygons) have points
 #: mod p.  The planner and the prover fall back on it when a point has none in their field.

@@ -18,6 +18,18 @@ from bracketalg.geometry.dof import constraint_equations
 from bracketalg.geometry.formats.geo import parse_goal_line
 from bracketalg.geometry.model import Configuration, Goal, check_arguments
 
+__all__ = [
+    "GENERIC_GOAL_KINDS",
+    "SIGN_GOAL_KINDS",
+    "goal_polynomials",
+    "is_inequality_goal",
+    "negated_goal",
+    "orientation_ratios",
+    "parse_goal",
+    "sign_goals",
+    "sign_polynomial",
+]
+
 
 def parse_goal(text: str, config: Configuration, source: str = "<command line>") -> Goal:
     """Read one goal in ``.geo`` syntax (``collinear A B C``, ``bracket |A B C| ...``) against

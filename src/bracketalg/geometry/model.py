@@ -2,10 +2,12 @@
 
 A configuration is plain data: a dimension (2 or 3), named objects (point, line, plane,
 circle, sphere), constraints (incidence, parallelism, orthogonality, midpoints, equal
-distances, ...) and goals.  It is read from the native ``.geo`` format (:mod:`bracketalg.geometry.formats.geo`) or
-from the paper's Maple syntax (:mod:`bracketalg.geometry.formats.maple`), or built from
-Python with :meth:`Configuration.build`.  Names and argument types are validated in one place,
-:func:`validate`, whichever way the configuration was made.
+distances, ...) and goals.  It is read from the native ``.geo`` format
+(:mod:`bracketalg.geometry.formats.geo`) or from the paper's Maple syntax
+(:mod:`bracketalg.geometry.formats.maple`), or built from Python with
+:meth:`Configuration.build`.  Names and argument types are validated in one place,
+:func:`validate`, whichever way the configuration was made.  This module is the model only;
+:mod:`bracketalg.geometry.config` re-exports it with the readers under the historic name.
 
 >>> cfg = Configuration(2, (GeoObject("A", "point"), GeoObject("B", "point"),
 ...     GeoObject("M", "point")), (Constraint("midpoint", ("M", "A", "B")),))
@@ -22,6 +24,19 @@ from functools import cached_property
 from bracketalg.algebra.polynomials import is_identifier
 from bracketalg.errors import InputError, SourceLocation
 from bracketalg.geometry.brackets import parse_bracket_expression
+
+__all__ = [
+    "CONSTRAINT_KINDS",
+    "GOAL_KINDS",
+    "OBJECT_KINDS",
+    "SIGN_GOAL_SHAPES",
+    "Configuration",
+    "Constraint",
+    "GeoObject",
+    "Goal",
+    "check_arguments",
+    "validate",
+]
 
 OBJECT_KINDS = ("point", "line", "plane", "circle", "sphere")
 CONSTRAINT_KINDS = (

@@ -28,6 +28,15 @@ from bracketalg.geometry.config import Configuration, Constraint
 from bracketalg.geometry.dof import SPLIT_PRIME, Analysis, Field, coordinate_names, ncoords
 from bracketalg.geometry.placement import NO_POINT, analysis_of, may_coincide, place
 
+__all__ = [
+    "GEOMETRIC_DIMENSION",
+    "DegenerateOrderError",
+    "ObjectPlan",
+    "Plan",
+    "describe_object",
+    "plan",
+]
+
 
 class DegenerateOrderError(InfeasibleError):
     """No non-degenerate order; ``coincided`` says whether some branch failed on two equal

@@ -40,6 +40,19 @@ from bracketalg.geometry.dof import Form, constraint_equations, coordinate_names
 from bracketalg.geometry.planner import Plan
 from bracketalg.geometry.planner import plan as make_plan
 
+__all__ = [
+    "I_UNIT",
+    "S_TMP",
+    "Reduction",
+    "ReductorSet",
+    "Rule",
+    "coefficients_in",
+    "describe_condition",
+    "display_name",
+    "pseudo_remainder",
+    "reductor_set",
+]
+
 I_UNIT = "i_unit"  # the symbolic square root of -1 (rule i_unit^2 + 1 = 0) for brackets with I, J
 S_TMP = "s_tmp"  # the distance parameter along a secant, eliminated while building a rule
 

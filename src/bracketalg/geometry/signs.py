@@ -49,6 +49,11 @@ GENERIC_MEANING = (
 #: how the reason of a sign certificate given up for its size or time begins
 TOO_LARGE = "sign substitution"
 
+
+class SignTooLargeError(TooExpensiveError):
+    """The sign substitution outgrew its term or time limit (along split roots it would be
+    larger still)."""
+
 #: the status of a sign goal that holds at a real instance of the configuration's component
 #: but has no certificate (see :data:`DIAGRAM_MEANING`)
 DIAGRAM = "holds on the diagram"
@@ -69,6 +74,7 @@ class SignCertificate:
     residue: object
     conditions: tuple[str, ...]
     reason: str = ""
+    too_large: bool = False  # given up for its size or time (:class:`SignTooLargeError`)
 
 
 @dataclass(frozen=True)
@@ -90,6 +96,7 @@ class SignResult:
     survey: dict | None = None
     seed: int = 0
     failure_probability: float = 0.0  # as ProofResult: exact verdicts and surveys alike
+    too_large: bool = False  # undecided: the certificate outgrew its size or time limit
 
     @property
     def holds(self) -> bool:
@@ -176,9 +183,9 @@ def sign_certificate(
             if f.degrees()[i] > 0:
                 f = substitute_keeping_sign(f, i, ctx.constant(0) + num, ctx.constant(0) + den)
                 if len(f) > max_terms:
-                    raise TooExpensiveError(f"{TOO_LARGE} exceeds {max_terms} terms at {n}")
+                    raise SignTooLargeError(f"{TOO_LARGE} exceeds {max_terms} terms at {n}")
                 if stop is not None and time.perf_counter() > stop:
-                    raise TooExpensiveError(f"{TOO_LARGE} over {seconds:g} s at {n}")
+                    raise SignTooLargeError(f"{TOO_LARGE} over {seconds:g} s at {n}")
         if touched:
             f = odd_part(f, full_below=5000)
             if r.condition:
@@ -304,7 +311,8 @@ def check_sign(
         try:
             cert = sign_certificate(prover.reductor, poly, seconds=seconds)
         except TooExpensiveError as exc:
-            cert = SignCertificate(None, None, (), str(exc))
+            cert = SignCertificate(None, None, (), str(exc),
+                                   too_large=isinstance(exc, SignTooLargeError))
     nondeg = cert.conditions
     against = {1: ("negative",), -1: ("positive",), 0: ("positive", "negative")}
     if found is not None and any(found[k] for k in against.get(cert.sign, ())):  # cross-check
@@ -337,7 +345,8 @@ def check_sign(
         note += f"; survey: no rational instance in {found['tried']} tries"
     method = "survey" if found is not None else ""
     elapsed = time.perf_counter() - t0
-    return SignResult(text, "undecided", method, elapsed, nondeg, note, found, seed)
+    return SignResult(text, "undecided", method, elapsed, nondeg, note, found, seed,
+                      too_large=cert.too_large)
 
 
 def check_generic(prover, goal: Goal, *, trials: int = 2) -> SignResult:
@@ -384,6 +393,7 @@ __all__ = [
     "GENERIC_MEANING",
     "SignCertificate",
     "SignResult",
+    "SignTooLargeError",
     "TOO_LARGE",
     "check_generic",
     "check_inequality",

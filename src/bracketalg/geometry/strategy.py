@@ -71,7 +71,6 @@ from bracketalg.geometry.reductor import I_UNIT
 from bracketalg.geometry.signs import (
     DIAGRAM,
     DIAGRAM_MEANING,
-    TOO_LARGE,
     SignResult,
     check_inequality,
     sign_certificate,
@@ -309,7 +308,7 @@ def _on_components(tr, prover, results, seed, t0, *, exact=True, exact_only=Fals
         )
         return ProblemResult(name, Status.PROVED, seconds, method, (), goals, dec.note)
     degenerate = [v for v in dec.verdicts if v.status == "degenerate"]
-    if dec.status == "fails" and all(" = " in v.detail for v in degenerate):
+    if dec.status == "fails" and all(v.branch.coincident for v in degenerate):
         return ProblemResult(name, Status.REFUTED, seconds, Method.EXACT, (), results, dec.note)
     why = f"; {_CUT} on the branches" if cut else ""
     return ProblemResult(name, Status.UNDECIDED, seconds, "", (), results,
@@ -530,7 +529,7 @@ def _signs_on_branches(tr, prover, seed, signs, t0) -> ProblemResult | None:
         return None
     budget = perf_counter() + SIGN_SECONDS  # for the certificates on all branches
     # a certificate too large on the generic component is larger still along split roots
-    hopeless = all(f"({TOO_LARGE}" in signs[k].note for k, _ in undecided)
+    hopeless = all(signs[k].too_large for k, _ in undecided)
     for br in [] if hopeless else brs:
         if br.point is None or not br.real or br.unsplit:
             continue  # degenerate, no real instance, or roots left quadratic
@@ -728,7 +727,8 @@ def _confirm_in_problem_order(tr, results, seed, trials, exact, t0, deadline) ->
         same = ", ".join(f"{n} = {m}" for n, m in pl.identified)
         return verdict(Status.UNDECIDED,
                        f"a goal fails where auxiliary objects coincide with others ({same})")
-    return verdict(Status.REFUTED, "a goal is false on the generic component of the problem's order")
+    return verdict(Status.REFUTED,
+                   "a goal is false on the generic component of the problem's order")
 
 
 def construction_order(config: Configuration, sequence: Sequence[str]) -> list[str]:

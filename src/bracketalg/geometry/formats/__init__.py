@@ -12,6 +12,11 @@ from dataclasses import dataclass
 
 from bracketalg.errors import InputError, SourceLocation
 
+__all__ = [
+    "Token",
+    "tokenize",
+]
+
 
 @dataclass(frozen=True)
 class Token:

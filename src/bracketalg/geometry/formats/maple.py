@@ -17,6 +17,10 @@ from bracketalg.errors import InputError, SourceLocation
 from bracketalg.geometry.formats import Token, tokenize
 from bracketalg.geometry.model import Configuration, Constraint, GeoObject, check_arguments
 
+__all__ = [
+    "parse_maple",
+]
+
 _LEX = re.compile(
     r"(?P<ws>[ \t\r\n]+|#[^\n]*)|(?P<name>[A-Za-z_][A-Za-z_0-9]*)|(?P<num>\d+)"
     r"|(?P<sym>->|\.\.|[()\[\],:;.=])"
