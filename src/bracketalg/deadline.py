@@ -30,6 +30,11 @@ class Deadline:
     ----------
     seconds : float or None
         Seconds from now; None for no limit.
+    soft : bool
+        A soft deadline interrupts once: the first :meth:`check` past the limit raises, the
+        later ones pass, so that what the caller does with the interrupted step's partial
+        result runs on (a harness that kills the process at a later hard limit uses it to let
+        the probabilistic verdicts stand for exact reductions still running).
 
     Examples
     --------
@@ -41,15 +46,23 @@ class Deadline:
     Traceback (most recent call last):
     ...
     bracketalg.errors.DeadlineExceeded: the time limit of 0 s is over
+    >>> soft = Deadline(0, soft=True)
+    >>> try:
+    ...     soft.check()
+    ... except DeadlineExceeded:
+    ...     print("interrupted once")
+    interrupted once
+    >>> soft.check()  # then the caller's next steps run on
     """
 
-    __slots__ = ("_at", "seconds")
+    __slots__ = ("_at", "_fired", "seconds", "soft")
 
-    def __init__(self, seconds: float | None = None):
+    def __init__(self, seconds: float | None = None, *, soft: bool = False):
         if seconds is not None and not seconds >= 0:
             raise ValueError(f"a deadline needs a non-negative number of seconds, got {seconds}")
-        self.seconds = seconds
+        self.seconds, self.soft = seconds, soft
         self._at = math.inf if seconds is None else time.monotonic() + seconds
+        self._fired = False
 
     def remaining(self) -> float:
         """Seconds left (``inf`` without a limit, 0 once over)."""
@@ -60,12 +73,14 @@ class Deadline:
         return time.monotonic() >= self._at
 
     def check(self) -> None:
-        """Raise :class:`~bracketalg.errors.DeadlineExceeded` once the limit is over."""
-        if time.monotonic() >= self._at:
+        """Raise :class:`~bracketalg.errors.DeadlineExceeded` once the limit is over (a soft
+        deadline: at the first check past it only)."""
+        if time.monotonic() >= self._at and not (self.soft and self._fired):
+            self._fired = True
             raise DeadlineExceeded(f"the time limit of {self.seconds:g} s is over")
 
     def __repr__(self) -> str:
-        return f"Deadline({self.seconds!r})"
+        return f"Deadline({self.seconds!r}{', soft=True' if self.soft else ''})"
 
 
 #: No limit (the default of every library function that takes a deadline).

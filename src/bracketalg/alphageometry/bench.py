@@ -27,10 +27,12 @@ __all__ = ["bench_problems", "prove_with_timeout", "summarize"]
 
 
 def _prove_soft(problem: Problem, seed: int, soft: float | None, progress=None) -> ProblemResult:
-    """``prove_problem`` with a deadline ``soft`` seconds from now: exact reductions still
-    running then give way to the probabilistic verdicts."""
+    """``prove_problem`` with a soft deadline ``soft`` seconds from now: an exact reduction
+    still running then gives way to the probabilistic verdicts (the process is killed at the
+    hard limit by :func:`prove_with_timeout`)."""
     try:
-        return prove_problem(problem, seed=seed, progress=progress, deadline=Deadline(soft))
+        return prove_problem(problem, seed=seed, progress=progress,
+                             deadline=Deadline(soft, soft=True))
     except InfeasibleError as exc:  # e.g. no instance off a degenerate case (touching circles)
         return ProblemResult(problem.name, Status.UNDECIDED, 0.0,
                              note=f"no generic instance: {exc}")

@@ -216,6 +216,7 @@ def to_parameters(
     None)."""
     frac = (red.as_poly(poly), red.ctx.constant(1))
     for n in reversed(red.plan.order):
+        red.deadline.check()
         r = rules[n]
         if r.kind == "free":
             continue
@@ -287,6 +288,7 @@ def _branches(red: ReductorSet, auxiliary, max_branches: int, defer: bool) -> li
     partial = [_Partial(dict(red.rules), [], [])]
     deferred: list[str] = []
     for n in red.plan.order:
+        red.deadline.check()
         r = red.rules[n]
         out = []
         through = r.kind == "second_intersection" and not r.free and auxiliary & {n, red.known[n]}
@@ -435,6 +437,7 @@ def _staged_root(red: ReductorSet, br: _Partial, n: str, delta):
     stages = [None, *reversed(order)]
     skipped = False
     for obj in stages:
+        red.deadline.check()
         if obj is not None:
             r = br.rules[obj]
             if r.kind == "implicit":
@@ -456,6 +459,7 @@ def _staged_root(red: ReductorSet, br: _Partial, n: str, delta):
         if p == 0:
             return p, one, ()
         for subset in subsets:
+            red.deadline.check()
             size = math.prod(len(x) for m in (n, *(j[0] for j in subset)) for x in fracs[m])
             if size > 50 * MAX_TERMS:
                 skipped = True
@@ -628,6 +632,7 @@ def _modular(
 
     why = ""
     for _ in range(tries):
+        red.deadline.check()
         vec = [rng.randrange(1, p) for _ in red.ring.names]
         vec[red.index[I_UNIT]] = 0
         try:
@@ -695,6 +700,7 @@ def instantiate(
     real check (seeded by ``seed``)."""
     out = []
     for k, br in enumerate(brs):
+        red.deadline.check()
         rng = random.Random(seed * 1000 + k)
         point, why = _modular(red, br.rules, rng, [n for n in named if n in red.coords])
         real = _real_instance(red, br, rays or {}, rng) if point is not None else False
@@ -803,6 +809,7 @@ def enumerate_roots(
         return True
 
     for _ in range(tries):
+        red.deadline.check()
         vec = [rng.randrange(1, p) for _ in red.ring.names]
         vec[red.index[I_UNIT]] = 0
         pruned[0] = False
@@ -978,6 +985,7 @@ def decide(
         brs = instantiate(red, branches(red, auxiliary), named=named, rays=rays, seed=seed)
     verdicts = []
     for br in brs:
+        red.deadline.check()
         if br.point is None:
             verdicts.append(BranchVerdict(br, "degenerate", br.degenerate))
         elif br.closed:
@@ -1010,6 +1018,7 @@ def confirm(red: ReductorSet, dec: Decision, goal_polys: Sequence[Sequence]) -> 
     polys = [q for g in goal_polys for q in g]
     done = False
     for k, v in enumerate(verdicts):
+        red.deadline.check()
         enumerated = v.evidence == Evidence.ENUMERATED and v.status == "holds"
         if (v.evidence == Evidence.SCREENED or enumerated) and v.branch.real:
             # an enumerated verdict: the norm vanishes (w.h.p.), only a zero normal form helps

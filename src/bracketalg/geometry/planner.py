@@ -184,7 +184,8 @@ class _Search:
         self.named_at: dict[tuple, str] = {}  # value -> the named object there (one at most)
         self.identify = identify
         self.coincided = False  # a build failed on an object equal to an earlier one
-        self.no_point = False  # a build failed on a point without coordinates in the field
+        # failures on a point without coordinates in the field (another prime may have them)
+        self.no_point: set[str] = set()
         self.shared = may_coincide(config)
         self.identified: dict[str, str] = {}  # object -> the earlier object it equals
         self.alternatives: dict[str, list[tuple]] = {}
@@ -247,8 +248,9 @@ class _Search:
                     and (n in self.shared or (kind,) + v not in self.named_at)]
         if not good:
             if not cands:
-                self.no_point = True
-                return f"{n}: {NO_POINT}"
+                why = f"{n}: {NO_POINT}"
+                self.no_point.add(why)
+                return why
             self.coincided = True
             return (
                 f"{n} ({'; '.join(map(str, cons)) or 'free'}) coincides with "
@@ -395,7 +397,7 @@ def _plan(config, seed, p, prefer, order, max_backtracks, identify) -> Plan:
                 if not search.order or backtracks > max_backtracks:
                     raise DegenerateOrderError(
                         f"the given order is degenerate: {first_failure}", search.coincided,
-                        search.no_point,
+                        first_failure in search.no_point,
                     )
                 why = search.next_value()
         return _finish(norm, search, backtracks, seed, p)
@@ -416,7 +418,7 @@ def _plan(config, seed, p, prefer, order, max_backtracks, identify) -> Plan:
                     f"no non-degenerate constructive order found after "
                     f"{max_backtracks} backtracks; {_summary(failures)}",
                     search.coincided,
-                    search.no_point,
+                    _no_point_shown(failures, search.no_point),
                 )
             while frames:
                 tried, group = frames[-1]
@@ -436,9 +438,16 @@ def _plan(config, seed, p, prefer, order, max_backtracks, identify) -> Plan:
             else:
                 raise DegenerateOrderError(
                     f"no non-degenerate realization: {_summary(failures)}", search.coincided,
-                    search.no_point,
+                    _no_point_shown(failures, search.no_point),
                 )
     return _finish(norm, search, backtracks, seed, p)
+
+
+def _no_point_shown(failures: dict[str, None], no_point: set[str], most: int = 6) -> bool:
+    """Whether one of the failures that :func:`_summary` reports is a point without
+    coordinates in the field (then another prime is tried: the first failures are the ones
+    that the search met at the top of its tree)."""
+    return any(r in no_point for r in list(failures)[:most])
 
 
 def _summary(failures: dict[str, None], most: int = 6) -> str:

@@ -140,7 +140,8 @@ class ProblemResult:
     ``method`` is the weakest of the goals' (:class:`~bracketalg.geometry.verdicts.Method`);
     ``goals``: each goal's :class:`~bracketalg.geometry.checker.ProofResult` (equalities) or
     :class:`~bracketalg.geometry.signs.SignResult` (signs); ``cut``: the deadline stopped an
-    exact step, so a probabilistic screen stands where an exact verdict was sought.
+    exact step, so a probabilistic screen stands where an exact verdict was sought; ``seconds``:
+    the time to the verdict (for a cut one, to the screen that stands).
     """
 
     name: str
@@ -414,23 +415,27 @@ def _decide_equalities(tr: Task, seed, trials, exact, t0, deadline, progress) ->
     implicit = [n for n, r in prover.reductor.rules.items() if r.kind == "implicit"]
     note = f"implicit (quadratic) rules for {', '.join(implicit)}" if implicit else ""
 
+    screened: list[float] = []  # when the probabilistic verdicts were in
+
     def on_fast(fast: tuple) -> None:
+        screened.append(perf_counter() - t0)
         if progress is not None:
             why = "; ".join(filter(None, (note, _CUT)))
-            seconds = perf_counter() - t0
-            progress(ProblemResult(tr.name, Status.PROVED, seconds, Method.PROBABILISTIC, (),
-                                   fast, why, cut=True))
+            progress(ProblemResult(tr.name, Status.PROVED, screened[0], Method.PROBABILISTIC,
+                                   (), fast, why, cut=True))
 
     results, cut = _check_goals(prover, tr.goals, trials, exact, on_fast)
     method = weakest(r.method for r in results)
-    seconds = perf_counter() - t0
+    # a verdict whose exact confirmation the deadline cut is the screen's: its time too
+    seconds = screened[0] if cut else perf_counter() - t0
     if all(r.holds for r in results):
         if implicit and method == Method.PROBABILISTIC and exact is not False and not cut:
             # the reduction was inconclusive: an exact proof on a branch may exist
             found = _on_components(tr, prover, results, seed, t0, exact_only=True)
             if found is not None and found.status == Status.PROVED:
                 return found
-        return ProblemResult(tr.name, Status.PROVED, seconds, method, (), results, note, cut=cut)
+        why = "; ".join(filter(None, (note, _CUT if cut else "")))
+        return ProblemResult(tr.name, Status.PROVED, seconds, method, (), results, why, cut=cut)
     if implicit or _has_branches(tr, prover):
         found = _on_components(tr, prover, results, seed, t0, exact=exact is not False)
         if found is not None and (found.status == Status.PROVED or found.cut):
