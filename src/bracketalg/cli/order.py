@@ -3,11 +3,17 @@
 from __future__ import annotations
 
 import json
+import sys
 
 from bracketalg.algebra.linalg import DEFAULT_PRIME
 from bracketalg.fileio import atomic_write_text
 from bracketalg.geometry.config import read_configuration
-from bracketalg.geometry.planner import plan
+from bracketalg.geometry.planner import (
+    DegenerateOrderError,
+    NoOrderError,
+    explain_no_order,
+    plan,
+)
 from bracketalg.geometry.plots import plot_dependence_graph
 
 __all__ = [
@@ -29,12 +35,26 @@ def register(subparsers) -> None:
     p.add_argument("--png", metavar="FILE", help="draw the dependence graph (needs matplotlib)")
     p.add_argument("--seed", type=int, default=0, help="seed of the random instantiation")
     p.add_argument("--exact", action="store_true", help="compute over QQ instead of GF(p)")
+    p.add_argument("--verbose", action="store_true",
+                   help="when no order exists, print every failure of the search")
     p.set_defaults(func=run)
 
 
 def run(args) -> int:
+    """Plan the configuration and print the order (exit 1 with the cause when none exists)."""
     config = read_configuration(args.file)
-    result = plan(config, seed=args.seed, p=None if args.exact else DEFAULT_PRIME)
+    field = None if args.exact else DEFAULT_PRIME
+    try:
+        result = plan(config, seed=args.seed, p=field)
+    except DegenerateOrderError as exc:
+        cause = explain_no_order(config, seed=args.seed, p=field)
+        if args.verbose:
+            print(exc.trace, file=sys.stderr)
+        if not cause.order:
+            raise NoOrderError(cause, exc.trace) from None
+        print("the search gave up; the objects are built one at a time instead",
+              file=sys.stderr)
+        result = plan(config, seed=args.seed, p=field, order=cause.order)
     if args.dot:
         atomic_write_text(args.dot, result.to_dot())
     if args.png:

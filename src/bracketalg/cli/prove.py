@@ -3,9 +3,11 @@
 from __future__ import annotations
 
 import json
+import sys
+import textwrap
 
 from bracketalg.alphageometry import find_problem, prove_problem, read_problems
-from bracketalg.errors import InputError
+from bracketalg.errors import InfeasibleError, InputError
 from bracketalg.geometry.formats.geo import read_configuration
 from bracketalg.geometry.goals import parse_goal
 from bracketalg.geometry.strategy import Task, decide
@@ -32,6 +34,8 @@ def register(subparsers) -> None:
     p.add_argument("--name", help="the problem to prove in an alphageometry file")
     p.add_argument("goals", nargs="*", metavar="GOAL", help="a goal, e.g. 'parallel A B C D'")
     p.add_argument("--json", action="store_true", help="print the results as JSON")
+    p.add_argument("--verbose", action="store_true",
+                   help="when no constructive order exists, print every failure of the search")
     p.add_argument("--seed", type=int, default=0, help="seed of the random instances")
     p.add_argument("--trials", type=int, default=2, help="random instances per goal")
     mode = p.add_mutually_exclusive_group()
@@ -52,15 +56,19 @@ def run(args) -> int:
         )
     exact = True if args.exact else (False if args.probabilistic else "auto")
     res = decide(Task.of(config, goals), seed=args.seed, trials=args.trials, exact=exact)
+    if res.no_order:  # not a verdict on the goals: the configuration has no realization
+        if args.verbose:
+            print(res.trace, file=sys.stderr)
+        raise InfeasibleError(f"{args.file}: {res.note}")
     if args.json:
         print(json.dumps({"goals": [r.to_json() for r in res.goals], "seed": args.seed,
                           "status": str(res.status), "method": str(res.method),
                           "note": res.note}, indent=1))
         return 0 if res.status == Status.PROVED else 1
-    if res.status != Status.PROVED or not res.goals:
+    if res.status != Status.PROVED:
         print(f"{res.name}: {res.status} [{res.method or '-'}, {res.seconds:.3f} s]")
         if res.note:
-            print(f"    {res.note}")
+            print(textwrap.indent(res.note, "    "))
     for r in res.goals:
         print(result_line(r))
         if getattr(r, "note", None):

@@ -31,6 +31,10 @@ from bracketalg.geometry.placement import NO_POINT, analysis_of, may_coincide, p
 __all__ = [
     "GEOMETRIC_DIMENSION",
     "DegenerateOrderError",
+    "NoOrderCause",
+    "NoOrderError",
+    "construction_order",
+    "explain_no_order",
     "ObjectPlan",
     "Plan",
     "describe_object",
@@ -48,6 +52,7 @@ class DegenerateOrderError(InfeasibleError):
         super().__init__(message)
         self.coincided = coincided
         self.no_point = no_point
+        self.trace = message  # every failure the search met (the message may be shorter)
 
 
 @dataclass(frozen=True)
@@ -443,6 +448,114 @@ def _plan(config, seed, p, prefer, order, max_backtracks, identify) -> Plan:
     return _finish(norm, search, backtracks, seed, p)
 
 
+class NoOrderError(InfeasibleError):
+    """No constructive order, with its cause (:class:`NoOrderCause`): the message is the
+    cause's :meth:`~NoOrderCause.summary` (three lines); ``trace`` lists every failure the
+    searches met."""
+
+    def __init__(self, cause: NoOrderCause, trace: str = ""):
+        super().__init__(f"no constructive order: {cause.summary()}")
+        self.cause = cause
+        self.trace = trace
+
+
+@dataclass(frozen=True)
+class NoOrderCause:
+    """Why a configuration has no constructive order (:func:`explain_no_order`).
+
+    ``objects``: the smallest set of objects that cannot be built one at a time once
+    ``built`` are placed -- mutually dependent when there are several, or one object whose
+    constraints clash; ``constraints``: theirs; ``reason``: the first failure met on them;
+    ``order``: a complete order found one object at a time when there is one (then the
+    search, not the configuration, failed)."""
+
+    objects: tuple[str, ...]
+    constraints: tuple[Constraint, ...]
+    built: tuple[str, ...]
+    reason: str
+    order: tuple[str, ...] = ()
+    kind: str = "inconsistent"  # of the failure: "inconsistent", "coincides" or "no point"
+
+    def summary(self) -> str:
+        """At most three lines: the objects, the first failure, what to try."""
+        if self.order:
+            return ("the planner's search gave up, but the objects can be built one at a time "
+                    f"in the order {' '.join(self.order)}\n  try: impose that order")
+        many = len(self.objects) > 1
+        head = (f"{', '.join(self.objects)} cannot be built one at a time"
+                + (" (each needs another of them first)" if many else ""))
+        if self.kind == "coincides":
+            hint = "drop one of its constraints, or use the earlier object instead"
+        elif self.kind == "no point":
+            hint = "a square root does not exist in the field at the instances tried: retry "\
+                   "with another seed"
+        elif many:
+            hint = ("build one of them from objects that come before it (an intersection, a "
+                    "midpoint, ...) or drop a constraint between them")
+        else:
+            hint = "check these constraints: they contradict each other, or one is implied"
+        return f"{head}\n  {self.reason}\n  try: {hint}"
+
+
+def explain_no_order(config: Configuration, *, seed: int = 0, p: int | None = DEFAULT_PRIME,
+                     sequence: Sequence[str] = ()) -> NoOrderCause:
+    """The cause of a failed :func:`plan`: objects are built greedily, one at a time, the
+    author's order first (:func:`construction_order` of ``sequence``, by default the points
+    in declaration order), as long as one of the unbuilt ones can be; the rest are grouped by
+    shared constraints and the smallest group is the cause.
+
+    Examples
+    --------
+    >>> from bracketalg.geometry.formats.geo import parse_geo
+    >>> cfg = parse_geo("dimension 2\\npoint P\\nline l m\\non P l\\non P m\\n"
+    ...                 "parallel l m")
+    >>> cause = explain_no_order(cfg)
+    >>> cause.objects, cause.built
+    (('m',), ('P', 'l'))
+    >>> print(cause.summary())
+    m cannot be built one at a time
+      m (on P m; parallel l m) coincides with l (degenerate component)
+      try: drop one of its constraints, or use the earlier object instead
+    """
+    norm = config.normalized
+    search = _Search(norm, Field(p), random.Random(seed), ())
+    points = [o.name for o in config.objects if o.kind == "point"]
+    rank = {n: i for i, n in enumerate(construction_order(config, sequence or points))}
+    failures: dict[str, tuple[str, str]] = {}  # object -> (first failure, its kind)
+    progress = True
+    while progress and len(search.order) < len(search.names):
+        progress = False
+        unbuilt = (n for n in search.names if n not in search.values)
+        for n in sorted(unbuilt, key=lambda n: (rank.get(n, len(rank)), search._key(n))):
+            k, search.coincided = len(search.order), False
+            why = search.build(n)
+            if why is None:
+                progress = True
+                failures.pop(n, None)
+                break
+            while len(search.order) > k:
+                search.undo()
+            kind = ("no point" if why in search.no_point else
+                    "coincides" if search.coincided else "inconsistent")
+            failures.setdefault(n, (why, kind))
+    stuck = [n for n in search.names if n not in search.values]
+    if not stuck:
+        return NoOrderCause((), (), tuple(search.order), "", tuple(search.order))
+    g = nx.Graph()
+    g.add_nodes_from(stuck)
+    mine: dict[str, list[Constraint]] = {n: [] for n in stuck}
+    for c in norm.constraints:
+        inside = [a for a in dict.fromkeys(c.args) if a in mine]
+        for a in inside:
+            mine[a].append(c)
+        g.add_edges_from(zip(inside, inside[1:], strict=False))
+    group = min(nx.connected_components(g), key=lambda s: (len(s), min(map(search.index.get, s))))
+    objects = tuple(n for n in stuck if n in group)
+    cons = tuple(dict.fromkeys(c for n in objects for c in mine[n]))
+    why, kind = failures[objects[0]]
+    return NoOrderCause(objects, cons, tuple(search.order), why, kind=kind)
+
+
 def _no_point_shown(failures: dict[str, None], no_point: set[str], most: int = 6) -> bool:
     """Whether one of the failures that :func:`_summary` reports is a point without
     coordinates in the field (then another prime is tried: the first failures are the ones
@@ -508,3 +621,39 @@ def describe_object(kind: str, v: Sequence, dimension: int) -> Any:
     centre = [-x / 2 for x in v[:dimension]]
     r2 = sum((c * c for c in centre), v[0] * 0) - v[dimension]
     return {"center": [_num(x) for x in centre], "radius2": _num(r2)}
+
+
+def construction_order(config: Configuration, sequence: Sequence[str]) -> list[str]:
+    """A full order for :func:`bracketalg.geometry.planner.plan` following the problem's
+    construction ``sequence``: each auxiliary line/circle of the normalized configuration is
+    inserted once enough of its points (two, three for a circle, one for a line parallel or
+    perpendicular to another) and the lines it refers to are placed."""
+    norm = config.normalized
+    on: dict[str, list[str]] = {}
+    partners: dict[str, set[str]] = {}
+    for c in norm.constraints:
+        if c.kind == "on":
+            on.setdefault(c.args[1], []).append(c.args[0])
+        elif c.kind in ("parallel", "perpendicular") and len(c.args) == 2:
+            partners.setdefault(c.args[0], set()).add(c.args[1])
+            partners.setdefault(c.args[1], set()).add(c.args[0])
+    order = list(sequence)
+    pending = [o.name for o in norm.objects if o.kind != "point"]
+    while pending:  # place the object with the earliest spot first (lines before their users)
+        pos = {n: i for i, n in enumerate(order)}
+        best: tuple[int, str] | None = None
+        for name in pending:
+            pts = sorted(pos[q] for q in on.get(name, []) if q in pos)
+            need = 3 if norm.kind_of(name) == "circle" else 2
+            spots = [pts[need - 1] + 1] if len(pts) >= need else []
+            placed = [pos[r] for r in partners.get(name, ()) if r in pos]
+            if pts and placed:  # through a point, parallel/perpendicular to a placed line
+                spots.append(max(pts[0], min(placed)) + 1)
+            if spots and (best is None or min(spots) < best[0]):
+                best = (min(spots), name)
+        if best is None:  # nothing placeable is left: append the rest
+            order.extend(pending)
+            break
+        order.insert(best[0], best[1])
+        pending.remove(best[1])
+    return order

@@ -66,7 +66,14 @@ from bracketalg.geometry.goals import (
     sign_goals,
     sign_polynomial,
 )
-from bracketalg.geometry.planner import DegenerateOrderError, Plan, plan
+from bracketalg.geometry.planner import (
+    DegenerateOrderError,
+    NoOrderError,
+    Plan,
+    construction_order,
+    explain_no_order,
+    plan,
+)
 from bracketalg.geometry.reductor import I_UNIT
 from bracketalg.geometry.signs import (
     DIAGRAM,
@@ -152,6 +159,8 @@ class ProblemResult:
     goals: tuple = ()
     note: str = ""
     cut: bool = False
+    trace: str = field(default="", repr=False)  # the full trace behind ``note`` (no order)
+    no_order: bool = False  # undecided because no constructive order exists (``note``: why)
 
     def __post_init__(self):  # the words of older callers become the enums
         object.__setattr__(self, "status", Status(self.status))
@@ -200,10 +209,15 @@ def make_prover(tr: Task, seed: int = 0, attempts: int = 3, deadline: Deadline =
     giving up.  Only when every attempt fails are auxiliary objects identified with others
     (``plan(identify=True)``), in the attempts that met two equal objects.
 
+    When every attempt fails, the objects are built one at a time (:func:`~bracketalg.
+    geometry.planner.explain_no_order`): that order is tried last, and otherwise names the
+    cause.
+
     Raises
     ------
-    InfeasibleError
-        When no order has a non-degenerate realization (the last failure).
+    NoOrderError
+        When no order has a non-degenerate realization: its message names the smallest set
+        of objects that cannot be built one at a time (three lines), ``trace`` every failure.
     """
     if tr.plan is not None:
         return Prover(tr.config, seed=seed, plan=tr.plan, deadline=deadline)
@@ -237,7 +251,15 @@ def make_prover(tr: Task, seed: int = 0, attempts: int = 3, deadline: Deadline =
                 return prover(given, k, identify=True)
             except InfeasibleError:
                 pass
-    raise failed[-1][2]
+    cause = explain_no_order(tr.config, seed=seed, sequence=tr.sequence)
+    trace = "\n".join(f"{'planner' if given is None else 'given order'}, seed {seed + k}: {exc}"
+                      for given, k, exc in failed)
+    if cause.order:  # one object at a time works where the searches gave up
+        try:
+            return prover(list(cause.order), 0, identify=False)
+        except InfeasibleError as exc:
+            trace += f"\none at a time ({' '.join(cause.order)}): {exc}"
+    raise NoOrderError(cause, trace)
 
 
 def _has_branches(tr: Task, prover) -> bool:
@@ -401,8 +423,10 @@ def decide(
 
 
 def _no_order(task: Task, exc: InfeasibleError, t0: float) -> ProblemResult:
-    return ProblemResult(task.name, Status.UNDECIDED, perf_counter() - t0,
-                         note=f"no constructive order: {exc}")
+    note = str(exc) if isinstance(exc, NoOrderError) else f"no constructive order: {exc}"
+    return ProblemResult(task.name, Status.UNDECIDED, perf_counter() - t0, note=note,
+                         trace=exc.trace if isinstance(exc, NoOrderError) else str(exc),
+                         no_order=True)
 
 
 def _decide_equalities(tr: Task, seed, trials, exact, t0, deadline, progress) -> ProblemResult:
@@ -734,39 +758,3 @@ def _confirm_in_problem_order(tr, results, seed, trials, exact, t0, deadline) ->
                        f"a goal fails where auxiliary objects coincide with others ({same})")
     return verdict(Status.REFUTED,
                    "a goal is false on the generic component of the problem's order")
-
-
-def construction_order(config: Configuration, sequence: Sequence[str]) -> list[str]:
-    """A full order for :func:`bracketalg.geometry.planner.plan` following the problem's
-    construction ``sequence``: each auxiliary line/circle of the normalized configuration is
-    inserted once enough of its points (two, three for a circle, one for a line parallel or
-    perpendicular to another) and the lines it refers to are placed."""
-    norm = config.normalized
-    on: dict[str, list[str]] = {}
-    partners: dict[str, set[str]] = {}
-    for c in norm.constraints:
-        if c.kind == "on":
-            on.setdefault(c.args[1], []).append(c.args[0])
-        elif c.kind in ("parallel", "perpendicular") and len(c.args) == 2:
-            partners.setdefault(c.args[0], set()).add(c.args[1])
-            partners.setdefault(c.args[1], set()).add(c.args[0])
-    order = list(sequence)
-    pending = [o.name for o in norm.objects if o.kind != "point"]
-    while pending:  # place the object with the earliest spot first (lines before their users)
-        pos = {n: i for i, n in enumerate(order)}
-        best: tuple[int, str] | None = None
-        for name in pending:
-            pts = sorted(pos[q] for q in on.get(name, []) if q in pos)
-            need = 3 if norm.kind_of(name) == "circle" else 2
-            spots = [pts[need - 1] + 1] if len(pts) >= need else []
-            placed = [pos[r] for r in partners.get(name, ()) if r in pos]
-            if pts and placed:  # through a point, parallel/perpendicular to a placed line
-                spots.append(max(pts[0], min(placed)) + 1)
-            if spots and (best is None or min(spots) < best[0]):
-                best = (min(spots), name)
-        if best is None:  # nothing placeable is left: append the rest
-            order.extend(pending)
-            break
-        order.insert(best[0], best[1])
-        pending.remove(best[1])
-    return order
