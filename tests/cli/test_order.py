@@ -74,7 +74,13 @@ def test_order_infeasible_exit_status(tmp_path, capsys):
     f = tmp_path / "bad.geo"
     f.write_text("dimension 3\npoint P\nplane H K\nparallel H K\non P H\non P K\n")
     assert main(["order", str(f)]) == 1
-    assert "no non-degenerate" in capsys.readouterr().err
+    err = capsys.readouterr().err
+    # the cause in three lines: the plane forced onto the other one through P
+    assert len(err.strip().splitlines()) == 3
+    assert "no constructive order: K cannot be built one at a time" in err
+    assert "coincides with H" in err
+    assert main(["order", "--verbose", str(f)]) == 1
+    assert "no non-degenerate" in capsys.readouterr().err  # the searches' own trace
 
 
 def test_order_located_input_error(tmp_path, capsys):

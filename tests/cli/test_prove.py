@@ -56,3 +56,27 @@ def test_reductor_json_counts(capsys):
     assert data["count"] == 131 and len(data["free_variables"]) == 30
     assert data["max_variables_per_polynomial"] <= 12
     assert all(e["variables"] <= 12 for e in data["polynomials"])
+
+
+def test_prove_circumcentre_and_sign_goals(capsys, tmp_path):
+    assert main(["prove", str(EXAMPLES / "circumcentre.geo")]) == 0
+    out = capsys.readouterr().out
+    assert "equal_distance O B O C: holds" in out and "equal_distance O A O B: holds" in out
+    # M, the midpoint of AC, is on C's side of AB; D, the mirror of C in A, is not
+    f = tmp_path / "sides.geo"
+    f.write_text("dimension 2\npoint A B C M D\nmidpoint M A C\nmidpoint A C D\n")
+    assert main(["prove", str(f), "sameside M C A B", "oppositeside D C A B"]) == 0
+    capsys.readouterr()
+    assert main(["prove", "--json", str(f), "sameside D C A B"]) == 1
+    data = json.loads(capsys.readouterr().out)
+    assert data["status"] == "refuted" and data["goals"][0]["status"] == "refuted"
+
+
+def test_prove_without_an_order_names_the_cause(capsys, tmp_path):
+    f = tmp_path / "bad.geo"
+    f.write_text("dimension 2\npoint P Q\nline l m\non P l\non P m\nparallel l m\nprove on Q l\n")
+    assert main(["prove", str(f)]) == 1
+    err = capsys.readouterr().err
+    assert len(err.strip().splitlines()) == 3 and "m cannot be built one at a time" in err
+    assert main(["prove", "--verbose", str(f)]) == 1
+    assert len(capsys.readouterr().err.strip().splitlines()) > 3
