@@ -95,8 +95,34 @@ def bench_problems(
     executor=None,
     progress: Callable[[int, ProblemResult], None] | None = None,
 ) -> list[ProblemResult]:
-    """Every problem's result, in file order (``executor``: any ``concurrent.futures``
-    executor; serial by default); ``progress(index, result)`` is called as each finishes."""
+    """Every problem's result, in file order, each under :func:`prove_with_timeout`.
+
+    Parameters
+    ----------
+    problems : sequence of Problem
+        As read by :func:`~bracketalg.alphageometry.syntax.read_problems` (``strict=False``:
+        a line that cannot be read is an ``unsupported`` result).
+    timeout : float or None
+        Seconds per problem (a forked process killed at the limit); None: no limit.
+    seed : int
+        Seed of the random instances.
+    executor : concurrent.futures.Executor, optional
+        Runs the problems (serial by default).
+    progress : callable, optional
+        ``progress(index, result)`` as each problem finishes.
+
+    Returns
+    -------
+    list of ProblemResult
+        In the order of ``problems``.
+
+    Examples
+    --------
+    >>> from bracketalg.alphageometry.syntax import parse_problems
+    >>> ps = parse_problems("mid\\na b = segment a b; m = midpoint m a b ? coll a m b")
+    >>> [(r.name, str(r.status)) for r in bench_problems(ps, timeout=None)]
+    [('mid', 'proved')]
+    """
     out: list[ProblemResult | None] = [None] * len(problems)
     jobs = [(p, timeout, seed) for p in problems]
     for i, res in map_unordered(prove_with_timeout, jobs, executor):

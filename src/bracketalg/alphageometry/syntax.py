@@ -87,7 +87,37 @@ def _tokens(text: str, source: str, line: int) -> list[tuple[str, str, SourceLoc
 def parse_problem(
     text: str, name: str = "problem", source: str = "<string>", line: int = 1
 ) -> Problem:
-    """Parse one problem line (``clauses ? goal``); errors give file, line and column."""
+    """Parse one problem line (``clauses ? goal``).
+
+    Parameters
+    ----------
+    text : str
+        The problem line.
+    name : str
+        The problem's name.
+    source, line : str, int
+        Where the line comes from (for the errors' locations).
+
+    Returns
+    -------
+    Problem
+        Its clauses in construction order and its goals.
+
+    Raises
+    ------
+    InputError
+        With file, line and column.
+
+    Examples
+    --------
+    >>> parse_problem("a b = segment a b ? coll a b", source="p.txt", line=2).goals[0].name
+    'coll'
+    >>> parse_problem("a b = segment a b ? coll a b;;", source="p.txt", line=2)
+    ... # doctest: +ELLIPSIS
+    Traceback (most recent call last):
+    ...
+    bracketalg.errors.InputError: p.txt:2:30: expected a goal predicate ..., found ';'
+    """
     toks = _tokens(text, source, line)
     end = SourceLocation(source, line, len(text) + 1)
     i = 0

@@ -91,9 +91,33 @@ class Translation(Task):
 
 
 def translate(problem: Problem, angles: str = "free") -> Translation:
-    """Our configuration and goals for ``problem``; ``unsupported`` names what we cannot
-    express (then ``config`` is None).  ``angles``: how fixed angles are read (``"free"`` or
-    ``"frame"``, see :class:`_Angles`)."""
+    """The problem as a :class:`Translation` (a task of :mod:`bracketalg.geometry.strategy`).
+
+    Parameters
+    ----------
+    problem : Problem
+        A parsed problem.
+    angles : {"free", "frame"}
+        How fixed angles are read (:class:`~bracketalg.alphageometry.angles._Angles`).
+
+    Returns
+    -------
+    Translation
+        Our configuration, goals and hints; ``unsupported`` names what we cannot express
+        (then ``config`` is None).
+
+    Raises
+    ------
+    InputError
+        A point constructed twice or used before it is constructed, a goal on an unknown point.
+
+    Examples
+    --------
+    >>> from bracketalg.alphageometry.syntax import parse_problem
+    >>> tr = translate(parse_problem("a b = segment a b; m = midpoint m a b ? coll a m b"))
+    >>> [c.kind for c in tr.config.constraints], [g.kind for g in tr.goals]
+    (['midpoint'], ['collinear'])
+    """
     b = _Builder()
     values = _angle_values(problem)
     fine = any(v % 30 for v in values if v % 15 == 0) or not values

@@ -354,6 +354,42 @@ def plan(
     (default): distinct objects if possible, else identified ones.
     Raises :class:`InfeasibleError` (:class:`DegenerateOrderError` for degenerate branches)
     when no order with a non-degenerate realization is found.
+
+    Parameters
+    ----------
+    config : Configuration
+        The configuration (normalized here).
+    seed : int
+        Seed of the random realization.
+    p : int or None
+        The prime of the computations; None: over QQ.
+    prefer : sequence of str
+        Objects to try first.
+    order : sequence of str, optional
+        The whole order, imposed.
+    max_backtracks : int
+        The search's budget.
+    identify : bool or None
+        Whether auxiliary objects may be identified with earlier ones (see above).
+
+    Returns
+    -------
+    Plan
+        The order, per-object degrees of freedom, parents and constraints, the realization.
+
+    Raises
+    ------
+    DegenerateOrderError
+        No non-degenerate order was found (:func:`explain_no_order` names the cause).
+    InputError
+        An imposed order that does not list every object once.
+
+    Examples
+    --------
+    >>> from bracketalg.geometry.formats.geo import parse_geo
+    >>> pl = plan(parse_geo("dimension 2\\npoint A B M\\nmidpoint M A B"))
+    >>> pl.order, pl.free_parameters
+    (('A', 'B', 'M'), 4)
     """
     try:
         return _plan_identifying(config, seed, p, prefer, order, max_backtracks, identify)

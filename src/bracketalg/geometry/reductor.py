@@ -603,7 +603,34 @@ def _active(config: Configuration, order: Sequence[str]) -> dict[str, list[Const
 
 
 def reductor_set(config: Configuration, plan: Plan | None = None, *, seed: int = 0) -> ReductorSet:
-    """The sparse reductor set of ``config`` (computing its constructive order if needed)."""
+    """The sparse reductor set of ``config`` (computing its constructive order if needed).
+
+    Parameters
+    ----------
+    config : Configuration
+        The configuration.
+    plan : Plan, optional
+        Its constructive order (mod p); planned with ``seed`` when absent.
+    seed : int
+        Seed of the planner's random instance.
+
+    Returns
+    -------
+    ReductorSet
+        One rule per object (rational, second intersection or implicit), the triangular set.
+
+    Raises
+    ------
+    InfeasibleError
+        When no constructive order exists.
+
+    Examples
+    --------
+    >>> from bracketalg.geometry.formats.geo import parse_geo
+    >>> red = reductor_set(parse_geo("dimension 2\\npoint A B M\\nmidpoint M A B"))
+    >>> red.rules["M"].kind, red.reduce(red.as_poly(0)).remainder == 0
+    ('rational', True)
+    """
     if plan is None:
         plan = make_plan(config, seed=seed)
     return ReductorSet(config, plan)

@@ -167,7 +167,32 @@ def parse_configuration(text: str, source: str = "<string>", format: str = "geo"
 
 
 def read_configuration(path: str | os.PathLike[str]) -> Configuration:
-    """Read a ``.geo`` or ``.mpl`` file (chosen by suffix)."""
+    """Read a ``.geo`` or ``.mpl`` file (chosen by suffix).
+
+    Parameters
+    ----------
+    path : str or os.PathLike
+        The file; its suffix chooses the reader (``.geo`` native, ``.mpl`` the paper's Maple
+        syntax).
+
+    Returns
+    -------
+    Configuration
+        Validated; its ``source`` is the path.
+
+    Raises
+    ------
+    InputError
+        An unknown suffix, an unreadable file, or a located syntax or type error
+        (``file:line:column``).
+
+    Examples
+    --------
+    >>> from pathlib import Path
+    >>> cfg = read_configuration(Path(__file__).parents[4] / "examples" / "circumcentre.geo")
+    >>> [g.kind for g in cfg.goals]
+    ['equal_distance', 'equal_distance']
+    """
     path = Path(path)
     fmt = {".geo": "geo", ".mpl": "mpl"}.get(path.suffix.lower())
     if fmt is None:
