@@ -11,7 +11,7 @@ from bracketalg.errors import InfeasibleError, InputError
 from bracketalg.geometry.formats.geo import read_configuration
 from bracketalg.geometry.goals import parse_goal
 from bracketalg.geometry.strategy import Task, decide
-from bracketalg.geometry.verdicts import Status
+from bracketalg.geometry.verdicts import GoalStatus, Status
 
 __all__ = ["register", "result_line", "run", "run_problem"]
 
@@ -109,8 +109,8 @@ def run_problem(args) -> int:
 def result_line(r, seconds: bool = True) -> str:
     """One goal's verdict: ``GOAL: holds|FALSE [method, time] (failure probability <= …)``."""
     verdict = "holds" if r.holds else "FALSE"
-    if getattr(r, "status", "") in ("undecided", "proved (generic)"):  # inequality goals
-        verdict = r.status
+    if r.status in (GoalStatus.UNDECIDED, GoalStatus.PROVED_GENERIC):  # inequality goals
+        verdict = str(r.status)
     p = r.failure_probability
     extra = f" (failure probability <= {p:.3g})" if p else ""
     timing = f", {r.seconds:.3f} s" if seconds else ""

@@ -36,6 +36,7 @@ from bracketalg.geometry.planner import Plan
 from bracketalg.geometry.planner import plan as make_plan
 from bracketalg.geometry.realize import realize_order
 from bracketalg.geometry.reductor import I_UNIT, ReductorSet, pseudo_remainder
+from bracketalg.geometry.verdicts import GoalStatus
 
 __all__ = ["ProofResult", "Prover", "check_trials"]
 
@@ -53,6 +54,11 @@ class ProofResult:
     seed: int
     counterexample: dict | None = None
     note: str = ""
+
+    @property
+    def status(self) -> GoalStatus:
+        """``proved`` or ``refuted`` (the same vocabulary as the sign goals' results)."""
+        return GoalStatus.PROVED if self.holds else GoalStatus.REFUTED
 
     def to_json(self) -> dict:
         return {

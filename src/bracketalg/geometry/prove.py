@@ -19,11 +19,13 @@ from collections.abc import Iterable, Sequence
 from concurrent.futures import Executor
 
 from bracketalg.deadline import NEVER, Deadline
+from bracketalg.errors import DeadlineExceeded, InfeasibleError
 from bracketalg.geometry.checker import ProofResult, Prover, check_trials
 from bracketalg.geometry.config import Configuration, Goal
 from bracketalg.geometry.goals import parse_goal, sign_goals
 from bracketalg.geometry.planner import Plan
 from bracketalg.geometry.strategy import ProblemResult, Task, decide
+from bracketalg.geometry.verdicts import Status
 from bracketalg.parallel import map_unordered
 
 __all__ = ["ProofResult", "Prover", "prove", "prove_all", "prove_configuration"]
@@ -100,6 +102,10 @@ def prove(
     ------
     InputError
         An unparsable goal or ``trials`` below 1.
+    InfeasibleError
+        When the configuration has no constructive order (the message names the cause).
+    DeadlineExceeded
+        When ``deadline`` is over before a verdict.
 
     Examples
     --------
@@ -110,15 +116,11 @@ def prove(
     """
     res = prove_configuration(config, [goal], seed=seed, trials=trials, exact=exact,
                               plan=plan, deadline=deadline)
-    if not res.goals:  # no order, or the time limit: no goal was checked
-        return _unchecked(config, goal, res)
+    if res.no_order:
+        raise InfeasibleError(res.note)
+    if res.status == Status.TIMEOUT:
+        raise DeadlineExceeded(res.note)
     return next((r for r in res.goals if not r.holds), res.goals[-1])
-
-
-def _unchecked(config: Configuration, goal, res: ProblemResult):
-    g = parse_goal(goal, config) if isinstance(goal, str) else goal
-    return ProofResult(str(g), False, str(res.method), (), res.seconds, 1.0, 0, None,
-                       f"{res.status}: {res.note}")
 
 
 def _check_one(job: tuple):

@@ -40,6 +40,7 @@ from bracketalg.geometry.dof import Field
 from bracketalg.geometry.goals import negated_goal, sign_polynomial
 from bracketalg.geometry.realize import realize_order
 from bracketalg.geometry.reductor import coefficients_in
+from bracketalg.geometry.verdicts import GoalStatus
 
 GENERIC_MEANING = (
     "holds generically: the equality it denies is not identically zero on the "
@@ -56,7 +57,7 @@ class SignTooLargeError(TooExpensiveError):
 
 #: the status of a sign goal that holds at a real instance of the configuration's component
 #: but has no certificate (see :data:`DIAGRAM_MEANING`)
-DIAGRAM = "holds on the diagram"
+DIAGRAM = GoalStatus.DIAGRAM
 DIAGRAM_MEANING = (
     "holds at a seeded real instance of the component on which the equality goals hold (the "
     "diagram), not at every point of it: no sign certificate was found.  Newclid lists the "
@@ -88,7 +89,7 @@ class SignResult:
     """
 
     goal: str
-    status: str
+    status: GoalStatus
     method: str
     seconds: float
     nondegeneracy: tuple[str, ...] = ()
@@ -98,9 +99,12 @@ class SignResult:
     failure_probability: float = 0.0  # as ProofResult: exact verdicts and surveys alike
     too_large: bool = False  # undecided: the certificate outgrew its size or time limit
 
+    def __post_init__(self):  # the words of older callers become the enum
+        object.__setattr__(self, "status", GoalStatus(self.status))
+
     @property
     def holds(self) -> bool:
-        return self.status in ("proved", "proved (generic)", DIAGRAM)
+        return self.status.holds
 
     def to_json(self) -> dict:
         return {
@@ -318,14 +322,14 @@ def check_sign(
     if found is not None and any(found[k] for k in against.get(cert.sign, ())):  # cross-check
         cert = SignCertificate(None, None, nondeg, "certificate contradicted by the survey")
     if cert.sign == 0:
-        status = "refuted" if strict else "proved"
+        status = GoalStatus.REFUTED if strict else GoalStatus.PROVED
         note = "the sign polynomial vanishes identically on the component" + (
             ": the strict inequality never holds" if strict else ""
         )
         return SignResult(text, status, "exact-sign", time.perf_counter() - t0, nondeg, note,
                           seed=seed)
     if cert.sign is not None:
-        status = "proved" if cert.sign > 0 else "refuted"
+        status = GoalStatus.PROVED if cert.sign > 0 else GoalStatus.REFUTED
         note = (
             f"exact sign certificate: N*D is {'+' if cert.sign > 0 else '-'}c times squares "
             f"and factors shown semidefinite, c > 0, so the goal "
@@ -345,7 +349,7 @@ def check_sign(
         note += f"; survey: no rational instance in {found['tried']} tries"
     method = "survey" if found is not None else ""
     elapsed = time.perf_counter() - t0
-    return SignResult(text, "undecided", method, elapsed, nondeg, note, found, seed,
+    return SignResult(text, GoalStatus.UNDECIDED, method, elapsed, nondeg, note, found, seed,
                       too_large=cert.too_large)
 
 
@@ -360,18 +364,18 @@ def check_generic(prover, goal: Goal, *, trials: int = 2) -> SignResult:
     seconds = time.perf_counter() - t0
     if res.holds:
         return SignResult(
-            text, "refuted", res.method, seconds, res.nondegeneracy,
+            text, GoalStatus.REFUTED, res.method, seconds, res.nondegeneracy,
             f"the denied equality holds identically ({res.method}): {res.note}",
             seed=prover.seed,
         )
     if res.method == "exact":
         return SignResult(
-            text, "proved (generic)", "exact", seconds, res.nondegeneracy,
+            text, GoalStatus.PROVED_GENERIC, "exact", seconds, res.nondegeneracy,
             f"{GENERIC_MEANING}; the reduction by rational rules is a non-zero polynomial",
             seed=prover.seed,
         )
     return SignResult(  # an implicit rule: a modular instance where the equality fails
-        text, "proved (generic)", "witness", seconds, res.nondegeneracy,
+        text, GoalStatus.PROVED_GENERIC, "witness", seconds, res.nondegeneracy,
         f"{GENERIC_MEANING}; witnessed by an instance mod p of the configuration where it "
         "is non-zero (an implicit rule left the exact reduction inconclusive)",
         seed=prover.seed,

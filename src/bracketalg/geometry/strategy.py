@@ -82,7 +82,7 @@ from bracketalg.geometry.signs import (
     check_inequality,
     sign_certificate,
 )
-from bracketalg.geometry.verdicts import Method, Status, weakest
+from bracketalg.geometry.verdicts import GoalResult, GoalStatus, Method, Status, weakest
 
 __all__ = [
     "STATUSES",
@@ -156,7 +156,7 @@ class ProblemResult:
     seconds: float
     method: Method = Method.NONE
     unsupported: tuple[str, ...] = ()
-    goals: tuple = ()
+    goals: tuple[GoalResult, ...] = ()
     note: str = ""
     cut: bool = False
     trace: str = field(default="", repr=False)  # the full trace behind ``note`` (no order)
@@ -483,7 +483,8 @@ def _prove_with_inequalities(tr: Task, seed, trials, exact, t0, deadline) -> Pro
     signs = tuple(check_inequality(prover, g, trials=trials) for g in tr.goals
                   if is_inequality_goal(g))
     verdicts = "; ".join(
-        f"{r.goal}: {r.status} ({r.note if r.status == 'undecided' else r.method})" for r in signs
+        f"{r.goal}: {r.status} ({r.note if r.status == GoalStatus.UNDECIDED else r.method})"
+        for r in signs
     )
     rules = prover.reductor.rules
     implicit = [n for n, r in rules.items() if r.kind == "implicit"]
@@ -492,7 +493,7 @@ def _prove_with_inequalities(tr: Task, seed, trials, exact, t0, deadline) -> Pro
     if implicit or through:
         why = f" (implicit rules: {', '.join(implicit) or 'none'}; second intersections"
         why += f" through auxiliary points: {', '.join(through) or 'none'})"
-    if any(r.status == "refuted" for r in signs):
+    if any(r.status == GoalStatus.REFUTED for r in signs):
         seconds = perf_counter() - t0
         if implicit or through:  # the other root may be the intended point
             return ProblemResult(name, Status.UNDECIDED, seconds, "", (), signs, verdicts + why)
@@ -580,7 +581,7 @@ def _signs_on_branches(tr, prover, seed, signs, t0) -> ProblemResult | None:
             if cert.sign is None or cert.sign < 0 or (cert.sign == 0 and strict):
                 break
             proved[k] = SignResult(
-                proved[k].goal, "proved", "exact-sign", proved[k].seconds, cert.conditions,
+                proved[k].goal, GoalStatus.PROVED, "exact-sign", proved[k].seconds, cert.conditions,
                 f"exact sign certificate on the branch {br.describe()}", seed=seed)
         else:
             seconds = perf_counter() - t0
@@ -647,7 +648,7 @@ def _signs_by_ratios(tr, prover, seed, signs, t0, base=None, brs=None) -> Proble
     for k, _, text in chosen:
         a = " ".join(inequalities[k].args[:3])
         proved[k] = SignResult(
-            signs[k].goal, "proved", method, signs[k].seconds,
+            signs[k].goal, GoalStatus.PROVED, method, signs[k].seconds,
             (f"{a} is not flat", "the sides in the identity are not zero"),
             f"on {where}, where the equality goals hold, {text} holds too "
             f"({'reduces to zero' if dec.exact else 'vanishes at instances mod p'}), so the "
@@ -736,9 +737,9 @@ def _confirm_in_problem_order(tr, results, seed, trials, exact, t0, deadline) ->
                                  "order reached a degenerate component)")
     if implicit or _has_branches(tr, prover):
         found = _on_components(tr, prover, again, seed, t0, exact=exact is not False)
-        if found is not None and found.status == "proved":
+        if found is not None and found.status == Status.PROVED:
             return replace(found, note=f"in the problem's construction order: {found.note}")
-        if found is None or found.status == "undecided" or pl.identified:
+        if found is None or found.status == Status.UNDECIDED or pl.identified:
             return verdict(Status.UNDECIDED,
                            "a goal fails in both orders, at random roots of implicit rules"
                            + (f"; {found.note}" if found is not None else ""))

@@ -13,8 +13,9 @@ from __future__ import annotations
 
 from collections.abc import Iterable
 from enum import StrEnum
+from typing import Protocol
 
-__all__ = ["Method", "Status", "weakest"]
+__all__ = ["GoalResult", "GoalStatus", "Method", "PROOF_METHODS", "Status", "weakest"]
 
 
 class Status(StrEnum):
@@ -32,6 +33,27 @@ class Status(StrEnum):
     UNSUPPORTED = "unsupported"
     UNDECIDED = "undecided"
     TIMEOUT = "timeout"
+
+
+class GoalStatus(StrEnum):
+    """A goal's verdict: ``proved``; ``proved (generic)`` (a non-degeneracy goal: the
+    equality it denies is not identically zero); ``holds on the diagram`` (a sign goal that
+    holds at a real instance of the component only); ``refuted``; ``undecided``.
+
+    >>> GoalStatus("holds on the diagram").holds, GoalStatus.UNDECIDED.holds
+    (True, False)
+    """
+
+    PROVED = "proved"
+    PROVED_GENERIC = "proved (generic)"
+    DIAGRAM = "holds on the diagram"
+    REFUTED = "refuted"
+    UNDECIDED = "undecided"
+
+    @property
+    def holds(self) -> bool:
+        """Whether the goal is reported to hold."""
+        return self in (GoalStatus.PROVED, GoalStatus.PROVED_GENERIC, GoalStatus.DIAGRAM)
 
 
 class Method(StrEnum):
@@ -65,3 +87,26 @@ PROOF_METHODS = _ORDER[:4]
 def weakest(methods: Iterable[str]) -> Method:
     """The weakest of ``methods`` (their values or members): what a conjunction rests on."""
     return max((Method(m) for m in methods), key=lambda m: m.strength)
+
+
+class GoalResult(Protocol):
+    """What every goal's result offers (:class:`~bracketalg.geometry.checker.ProofResult` for
+    an equality goal, :class:`~bracketalg.geometry.signs.SignResult` for a sign or
+    non-degeneracy goal): the goal's text, its :class:`GoalStatus` and whether it holds, the
+    method, time, non-degeneracy conditions, note, seed and failure bound, and its JSON."""
+
+    goal: str
+    method: str
+    seconds: float
+    nondegeneracy: tuple[str, ...]
+    note: str
+    seed: int
+    failure_probability: float
+
+    @property
+    def holds(self) -> bool: ...
+
+    @property
+    def status(self) -> GoalStatus: ...
+
+    def to_json(self) -> dict: ...
