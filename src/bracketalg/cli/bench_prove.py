@@ -17,6 +17,7 @@ __all__ = ["register", "run"]
 
 
 def register(subparsers) -> None:
+    """Add the command's sub-parser to ``subparsers``."""
     p = subparsers.add_parser(
         "bench-prove",
         help="prove the problems of AlphaGeometry problem files and tabulate the results",
@@ -44,6 +45,8 @@ def register(subparsers) -> None:
 
 
 def run(args) -> int:
+    """Prove every problem of ``args.files`` (:func:`bracketalg.alphageometry.bench.bench_problems`)
+    and print the table (or the JSON report); progress on stderr."""
     report = {}
     with make_executor("processes", args.workers) as ex:
         for f in args.files:

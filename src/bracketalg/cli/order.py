@@ -23,6 +23,7 @@ __all__ = [
 
 
 def register(subparsers) -> None:
+    """Add the command's sub-parser to ``subparsers``."""
     p = subparsers.add_parser(
         "order",
         help="constructive order and degrees of freedom of a configuration",

@@ -17,6 +17,7 @@ __all__ = ["register", "result_line", "run", "run_problem"]
 
 
 def register(subparsers) -> None:
+    """Add the command's sub-parser to ``subparsers``."""
     p = subparsers.add_parser(
         "prove",
         help="check goals on a configuration",

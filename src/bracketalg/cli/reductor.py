@@ -14,6 +14,7 @@ __all__ = [
 
 
 def register(subparsers) -> None:
+    """Add the command's sub-parser to ``subparsers``."""
     p = subparsers.add_parser(
         "reductor",
         help="sparse reductor set of a configuration",
@@ -27,6 +28,7 @@ def register(subparsers) -> None:
 
 
 def run(args) -> int:
+    """Print the reductor set of ``args.file`` (``geometry.reductor.reductor_set``)."""
     rs = reductor_set(read_configuration(args.file), seed=args.seed)
     data = rs.to_json()
     if args.json:
