@@ -3,13 +3,21 @@
 from __future__ import annotations
 
 import json
+import sys
+import textwrap
 
-from bracketalg.geometry.config import read_configuration
+from bracketalg.alphageometry import find_problem, prove_problem, read_problems
+from bracketalg.errors import InfeasibleError, InputError
+from bracketalg.geometry.formats.geo import read_configuration
 from bracketalg.geometry.goals import parse_goal
-from bracketalg.geometry.prove import Prover
+from bracketalg.geometry.strategy import Task, decide
+from bracketalg.geometry.verdicts import GoalStatus, Status
+
+__all__ = ["register", "result_line", "run", "run_problem"]
 
 
 def register(subparsers) -> None:
+    """Add the command's sub-parser to ``subparsers``."""
     p = subparsers.add_parser(
         "prove",
         help="check goals on a configuration",
@@ -27,6 +35,8 @@ def register(subparsers) -> None:
     p.add_argument("--name", help="the problem to prove in an alphageometry file")
     p.add_argument("goals", nargs="*", metavar="GOAL", help="a goal, e.g. 'parallel A B C D'")
     p.add_argument("--json", action="store_true", help="print the results as JSON")
+    p.add_argument("--verbose", action="store_true",
+                   help="when no constructive order exists, print every failure of the search")
     p.add_argument("--seed", type=int, default=0, help="seed of the random instances")
     p.add_argument("--trials", type=int, default=2, help="random instances per goal")
     mode = p.add_mutually_exclusive_group()
@@ -36,44 +46,72 @@ def register(subparsers) -> None:
 
 
 def run(args) -> int:
+    """Decide the goals (:func:`bracketalg.geometry.strategy.decide`); exit 0 when proved."""
     if args.format == "alphageometry":
-        from bracketalg.cli.bench_prove import run_problem
-
         return run_problem(args)
     config = read_configuration(args.file)
     goals = list(config.goals) + [parse_goal(g, config) for g in args.goals]
     if not goals:
-        from bracketalg.errors import InputError
-
         raise InputError(
             f"{args.file}: no goals (add 'prove ...' lines or give goals on the command line)"
         )
-    prover = Prover(config, seed=args.seed)
     exact = True if args.exact else (False if args.probabilistic else "auto")
-    results = [prover.check(g, trials=args.trials, exact=exact) for g in goals]
+    res = decide(Task.of(config, goals), seed=args.seed, trials=args.trials, exact=exact)
+    if res.no_order:  # not a verdict on the goals: the configuration has no realization
+        if args.verbose:
+            print(res.trace, file=sys.stderr)
+        raise InfeasibleError(f"{args.file}: {res.note}")
     if args.json:
-        print(json.dumps({"goals": [r.to_json() for r in results], "seed": args.seed}, indent=1))
-    else:
-        for r in results:
-            print(result_line(r))
-            if getattr(r, "note", None):
-                print(f"    note: {r.note}")
-            for c in r.nondegeneracy:
-                print(f"    provided {c}")
-            if r.counterexample:
-                pts = ", ".join(
-                    f"{n}=({', '.join(f'{x:.6g}' if isinstance(x, float) else str(x) for x in v)})"
-                    for n, v in r.counterexample["points"].items()
-                )
-                print(f"    counterexample over {r.counterexample['field']}: {pts}")
-    return 0 if all(r.holds for r in results) else 1
+        print(json.dumps({"goals": [r.to_json() for r in res.goals], "seed": args.seed,
+                          "status": str(res.status), "method": str(res.method),
+                          "note": res.note}, indent=1))
+        return 0 if res.status == Status.PROVED else 1
+    if res.status != Status.PROVED:
+        print(f"{res.name}: {res.status} [{res.method or '-'}, {res.seconds:.3f} s]")
+        if res.note:
+            print(textwrap.indent(res.note, "    "))
+    for r in res.goals:
+        print(result_line(r))
+        if getattr(r, "note", None):
+            print(f"    note: {r.note}")
+        for c in r.nondegeneracy:
+            print(f"    provided {c}")
+        if getattr(r, "counterexample", None):
+            pts = ", ".join(
+                f"{n}=({', '.join(f'{x:.6g}' if isinstance(x, float) else str(x) for x in v)})"
+                for n, v in r.counterexample["points"].items()
+            )
+            print(f"    counterexample over {r.counterexample['field']}: {pts}")
+    return 0 if res.status == Status.PROVED else 1
+
+
+def run_problem(args) -> int:
+    """``bracketalg prove --format alphageometry FILE [--name NAME]``: exit 0 when proved."""
+    if args.goals:
+        raise InputError("with --format alphageometry the goals come from the problem line")
+    problem = find_problem(read_problems(args.file), args.name)
+    exact = True if args.exact else (False if args.probabilistic else "auto")
+    res = prove_problem(problem, seed=args.seed, trials=args.trials, exact=exact)
+    if args.json:
+        print(json.dumps({**res.to_json(), "seed": args.seed}, indent=1))
+        return 0 if res.status == Status.PROVED else 1
+    print(f"{res.name}: {res.status} [{res.method or '-'}, {res.seconds:.3f} s]")
+    if res.unsupported:
+        print(f"    unsupported: {', '.join(res.unsupported)}")
+    if res.note:
+        print(f"    {res.note}")
+    for g in res.goals:
+        print(f"  {result_line(g, seconds=False)}")
+        for c in g.nondegeneracy:
+            print(f"    provided {c}")
+    return 0 if res.status == Status.PROVED else 1
 
 
 def result_line(r, seconds: bool = True) -> str:
     """One goal's verdict: ``GOAL: holds|FALSE [method, time] (failure probability <= …)``."""
     verdict = "holds" if r.holds else "FALSE"
-    if getattr(r, "status", "") in ("undecided", "proved (generic)"):  # inequality goals
-        verdict = r.status
+    if r.status in (GoalStatus.UNDECIDED, GoalStatus.PROVED_GENERIC):  # inequality goals
+        verdict = str(r.status)
     p = r.failure_probability
     extra = f" (failure probability <= {p:.3g})" if p else ""
     timing = f", {r.seconds:.3f} s" if seconds else ""

@@ -33,11 +33,25 @@ import flint
 
 from bracketalg.algebra.linalg import determinant
 from bracketalg.algebra.polynomials import PolynomialRing
+from bracketalg.deadline import NEVER, Deadline
 from bracketalg.errors import TooExpensiveError
 from bracketalg.geometry.config import Configuration, Constraint
 from bracketalg.geometry.dof import Form, constraint_equations, coordinate_names
 from bracketalg.geometry.planner import Plan
 from bracketalg.geometry.planner import plan as make_plan
+
+__all__ = [
+    "I_UNIT",
+    "S_TMP",
+    "Reduction",
+    "ReductorSet",
+    "Rule",
+    "coefficients_in",
+    "describe_condition",
+    "display_name",
+    "pseudo_remainder",
+    "reductor_set",
+]
 
 I_UNIT = "i_unit"  # the symbolic square root of -1 (rule i_unit^2 + 1 = 0) for brackets with I, J
 S_TMP = "s_tmp"  # the distance parameter along a secant, eliminated while building a rule
@@ -161,7 +175,12 @@ def describe_condition(
 
 
 class ReductorSet:
-    """The sparse reductor set of a configuration along a constructive order."""
+    """The sparse reductor set of a configuration along a constructive order.
+
+    ``deadline``: checked by :meth:`reduce` between elimination steps (no limit unless the
+    caller sets one; :meth:`on_branch` copies keep it)."""
+
+    deadline: Deadline = NEVER
 
     def __init__(self, config: Configuration, plan: Plan):
         self.config = plan.config
@@ -430,7 +449,11 @@ class ReductorSet:
     # -- reduction ------------------------------------------------------------------------
 
     def reduce(self, poly, max_terms: int = 400_000) -> Reduction:
-        """Reduce ``poly`` (in the coordinates) to a polynomial in the free parameters."""
+        """Reduce ``poly`` (in the coordinates) to a polynomial in the free parameters.
+
+        :attr:`deadline` is checked after each elimination step
+        (:class:`~bracketalg.errors.DeadlineExceeded`)."""
+        deadline = self.deadline
         conditions: dict[str, None] = {}
         implicit_used = False
         stripped = 0
@@ -443,6 +466,7 @@ class ReductorSet:
             for v, num in zip(r.dependent, r.numerators, strict=False):
                 if self.index[v] in _support(g):
                     g = g.resultant(r.denominator * self.gens[v] - num, v)
+                    deadline.check()
                     if len(g) > max_terms:
                         raise TooExpensiveError(
                             f"exact reduction exceeds {max_terms} terms at {n}; "
@@ -459,6 +483,7 @@ class ReductorSet:
                     used = True
             if r.kind == "implicit" and self.index[r.implicit_var] in _support(g):
                 g = pseudo_remainder(g, r.implicit, self.index[r.implicit_var])
+                deadline.check()
                 used, implicit_used = True, True
             if used:
                 if r.condition and not (r.denominator.is_constant() and not r.second):
@@ -578,7 +603,34 @@ def _active(config: Configuration, order: Sequence[str]) -> dict[str, list[Const
 
 
 def reductor_set(config: Configuration, plan: Plan | None = None, *, seed: int = 0) -> ReductorSet:
-    """The sparse reductor set of ``config`` (computing its constructive order if needed)."""
+    """The sparse reductor set of ``config`` (computing its constructive order if needed).
+
+    Parameters
+    ----------
+    config : Configuration
+        The configuration.
+    plan : Plan, optional
+        Its constructive order (mod p); planned with ``seed`` when absent.
+    seed : int
+        Seed of the planner's random instance.
+
+    Returns
+    -------
+    ReductorSet
+        One rule per object (rational, second intersection or implicit), the triangular set.
+
+    Raises
+    ------
+    InfeasibleError
+        When no constructive order exists.
+
+    Examples
+    --------
+    >>> from bracketalg.geometry.formats.geo import parse_geo
+    >>> red = reductor_set(parse_geo("dimension 2\\npoint A B M\\nmidpoint M A B"))
+    >>> red.rules["M"].kind, red.reduce(red.as_poly(0)).remainder == 0
+    ('rational', True)
+    """
     if plan is None:
         plan = make_plan(config, seed=seed)
     return ReductorSet(config, plan)

@@ -40,6 +40,7 @@ from bracketalg.geometry.dof import Field
 from bracketalg.geometry.goals import negated_goal, sign_polynomial
 from bracketalg.geometry.realize import realize_order
 from bracketalg.geometry.reductor import coefficients_in
+from bracketalg.geometry.verdicts import GoalStatus
 
 GENERIC_MEANING = (
     "holds generically: the equality it denies is not identically zero on the "
@@ -49,9 +50,14 @@ GENERIC_MEANING = (
 #: how the reason of a sign certificate given up for its size or time begins
 TOO_LARGE = "sign substitution"
 
+
+class SignTooLargeError(TooExpensiveError):
+    """The sign substitution outgrew its term or time limit (along split roots it would be
+    larger still)."""
+
 #: the status of a sign goal that holds at a real instance of the configuration's component
 #: but has no certificate (see :data:`DIAGRAM_MEANING`)
-DIAGRAM = "holds on the diagram"
+DIAGRAM = GoalStatus.DIAGRAM
 DIAGRAM_MEANING = (
     "holds at a seeded real instance of the component on which the equality goals hold (the "
     "diagram), not at every point of it: no sign certificate was found.  Newclid lists the "
@@ -69,6 +75,7 @@ class SignCertificate:
     residue: object
     conditions: tuple[str, ...]
     reason: str = ""
+    too_large: bool = False  # given up for its size or time (:class:`SignTooLargeError`)
 
 
 @dataclass(frozen=True)
@@ -82,7 +89,7 @@ class SignResult:
     """
 
     goal: str
-    status: str
+    status: GoalStatus
     method: str
     seconds: float
     nondegeneracy: tuple[str, ...] = ()
@@ -90,10 +97,14 @@ class SignResult:
     survey: dict | None = None
     seed: int = 0
     failure_probability: float = 0.0  # as ProofResult: exact verdicts and surveys alike
+    too_large: bool = False  # undecided: the certificate outgrew its size or time limit
+
+    def __post_init__(self):  # the words of older callers become the enum
+        object.__setattr__(self, "status", GoalStatus(self.status))
 
     @property
     def holds(self) -> bool:
-        return self.status in ("proved", "proved (generic)", DIAGRAM)
+        return self.status.holds
 
     def to_json(self) -> dict:
         return {
@@ -176,9 +187,9 @@ def sign_certificate(
             if f.degrees()[i] > 0:
                 f = substitute_keeping_sign(f, i, ctx.constant(0) + num, ctx.constant(0) + den)
                 if len(f) > max_terms:
-                    raise TooExpensiveError(f"{TOO_LARGE} exceeds {max_terms} terms at {n}")
+                    raise SignTooLargeError(f"{TOO_LARGE} exceeds {max_terms} terms at {n}")
                 if stop is not None and time.perf_counter() > stop:
-                    raise TooExpensiveError(f"{TOO_LARGE} over {seconds:g} s at {n}")
+                    raise SignTooLargeError(f"{TOO_LARGE} over {seconds:g} s at {n}")
         if touched:
             f = odd_part(f, full_below=5000)
             if r.condition:
@@ -304,20 +315,21 @@ def check_sign(
         try:
             cert = sign_certificate(prover.reductor, poly, seconds=seconds)
         except TooExpensiveError as exc:
-            cert = SignCertificate(None, None, (), str(exc))
+            cert = SignCertificate(None, None, (), str(exc),
+                                   too_large=isinstance(exc, SignTooLargeError))
     nondeg = cert.conditions
     against = {1: ("negative",), -1: ("positive",), 0: ("positive", "negative")}
     if found is not None and any(found[k] for k in against.get(cert.sign, ())):  # cross-check
         cert = SignCertificate(None, None, nondeg, "certificate contradicted by the survey")
     if cert.sign == 0:
-        status = "refuted" if strict else "proved"
+        status = GoalStatus.REFUTED if strict else GoalStatus.PROVED
         note = "the sign polynomial vanishes identically on the component" + (
             ": the strict inequality never holds" if strict else ""
         )
         return SignResult(text, status, "exact-sign", time.perf_counter() - t0, nondeg, note,
                           seed=seed)
     if cert.sign is not None:
-        status = "proved" if cert.sign > 0 else "refuted"
+        status = GoalStatus.PROVED if cert.sign > 0 else GoalStatus.REFUTED
         note = (
             f"exact sign certificate: N*D is {'+' if cert.sign > 0 else '-'}c times squares "
             f"and factors shown semidefinite, c > 0, so the goal "
@@ -337,7 +349,8 @@ def check_sign(
         note += f"; survey: no rational instance in {found['tried']} tries"
     method = "survey" if found is not None else ""
     elapsed = time.perf_counter() - t0
-    return SignResult(text, "undecided", method, elapsed, nondeg, note, found, seed)
+    return SignResult(text, GoalStatus.UNDECIDED, method, elapsed, nondeg, note, found, seed,
+                      too_large=cert.too_large)
 
 
 def check_generic(prover, goal: Goal, *, trials: int = 2) -> SignResult:
@@ -351,18 +364,18 @@ def check_generic(prover, goal: Goal, *, trials: int = 2) -> SignResult:
     seconds = time.perf_counter() - t0
     if res.holds:
         return SignResult(
-            text, "refuted", res.method, seconds, res.nondegeneracy,
+            text, GoalStatus.REFUTED, res.method, seconds, res.nondegeneracy,
             f"the denied equality holds identically ({res.method}): {res.note}",
             seed=prover.seed,
         )
     if res.method == "exact":
         return SignResult(
-            text, "proved (generic)", "exact", seconds, res.nondegeneracy,
+            text, GoalStatus.PROVED_GENERIC, "exact", seconds, res.nondegeneracy,
             f"{GENERIC_MEANING}; the reduction by rational rules is a non-zero polynomial",
             seed=prover.seed,
         )
     return SignResult(  # an implicit rule: a modular instance where the equality fails
-        text, "proved (generic)", "witness", seconds, res.nondegeneracy,
+        text, GoalStatus.PROVED_GENERIC, "witness", seconds, res.nondegeneracy,
         f"{GENERIC_MEANING}; witnessed by an instance mod p of the configuration where it "
         "is non-zero (an implicit rule left the exact reduction inconclusive)",
         seed=prover.seed,
@@ -384,6 +397,7 @@ __all__ = [
     "GENERIC_MEANING",
     "SignCertificate",
     "SignResult",
+    "SignTooLargeError",
     "TOO_LARGE",
     "check_generic",
     "check_inequality",
