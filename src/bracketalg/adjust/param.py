@@ -1,0 +1,211 @@
+"""The constructive order as a numeric parameterization of the constrained scene (section 2.1).
+
+Along the planner's order (:func:`bracketalg.geometry.planner.plan`) every object is the
+solution of its used constraints given the objects before it.  For points, lines and planes
+these equations are affine in the new object (:mod:`bracketalg.geometry.dof`), so the
+object is ``A_S,D x_D = -(c_S + A_S,F t)``: ``t`` its free coordinates (the scene's
+parameters), ``D`` its dependent coordinates, ``S`` independent rows.  The planner fixes how
+many coordinates are free (its exact degree of freedom); *which* ones, and which rows, are
+chosen here numerically, by QR with column pivoting at the initial estimate, so that the
+solve is well conditioned in float64.
+
+The Jacobian of every coordinate in the parameters is exact (implicit function theorem along
+the order: ``dx_D = -A_SD^{-1} (A_SF dt + sum_parents dG/dy dy)``, the derivatives of the
+constraint polynomials by :class:`~bracketalg.adjust.relations.Jet`), not a finite
+difference.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Mapping
+from dataclasses import dataclass
+
+import numpy as np
+import scipy.linalg
+
+from bracketalg.adjust.relations import constraint_jacobian
+from bracketalg.errors import InfeasibleError, InputError
+from bracketalg.geometry.config import Configuration, Constraint
+from bracketalg.geometry.dof import coordinate_names, ncoords
+from bracketalg.geometry.planner import Plan
+
+__all__ = ["ObjectRule", "Parameterization"]
+
+
+@dataclass(frozen=True)
+class ObjectRule:
+    """How one object is computed: its used constraints, free and dependent coordinates
+    (indices into its chart), the equation rows solved, and its parameters' positions."""
+
+    name: str
+    kind: str
+    constraints: tuple[Constraint, ...]
+    parents: tuple[str, ...]
+    free: tuple[int, ...]
+    dependent: tuple[int, ...]
+    rows: tuple[int, ...]
+    params: tuple[int, ...]  # indices into the parameter vector, one per free coordinate
+
+
+class Parameterization:
+    """The scene's objects as functions of the free coordinates of the constructive order.
+
+    Parameters
+    ----------
+    plan
+        The planner's constructive order of the (normalized) configuration.
+    initial
+        Chart coordinates of (some) objects in the solver's frame: they fix which
+        coordinates are free and the initial parameters; objects missing here start at the
+        least-norm solution of their equations.
+
+    Raises
+    ------
+    InputError
+        For circles, spheres or distance constraints (their rules are not affine).
+    InfeasibleError
+        When an object's equations are singular at the initial estimate.
+    """
+
+    def __init__(self, plan: Plan, initial: Mapping[str, np.ndarray]):
+        self.plan = plan
+        self.config: Configuration = plan.config
+        cfg = self.config
+        for o in cfg.objects:
+            if o.kind not in ("point", "line", "plane"):
+                raise InputError(f"{o.name}: the parameterization handles points, lines and "
+                                 f"planes, not {o.kind}s (use the penalty method)")
+        for c in cfg.constraints:
+            if c.kind == "equal_distance":
+                raise InputError(f"{c}: distance constraints are not affine rules "
+                                 "(use the penalty method)")
+        self.order = plan.order
+        self.offset: dict[str, int] = {}
+        pos = 0
+        for name in self.order:
+            self.offset[name] = pos
+            pos += ncoords(cfg.kind_of(name), cfg.dimension)
+        self.ncoords = pos
+        rules, theta, values = [], [], {}
+        for name in self.order:
+            rule, x = self._choose(name, initial.get(name), values, len(theta))
+            theta.extend(x[list(rule.free)])
+            values[name] = x
+            rules.append(rule)
+        self.rules: tuple[ObjectRule, ...] = tuple(rules)
+        self.initial = np.array(theta)
+
+    @property
+    def nparams(self) -> int:
+        return len(self.initial)
+
+    @property
+    def free_parameters(self) -> list[str]:
+        """Names of the parameters (``p1_3`` is the third coordinate of ``p1``)."""
+        out = []
+        for r in self.rules:
+            names = coordinate_names(r.name, r.kind, self.config.dimension)
+            out.extend(names[i] for i in r.free)
+        return out
+
+    @property
+    def free_objects(self) -> dict[str, int]:
+        """Objects with a degree of freedom and how many parameters each has."""
+        return {r.name: len(r.free) for r in self.rules if r.free}
+
+    def _linear(self, name, cons, values, x):
+        """The equations ``g`` of ``name`` at chart value ``x`` and their Jacobian: in ``x``
+        (``A``) and, per constraint, (its number of equations, {parent: block})."""
+        gs, As, blocks = [], [], []
+        for c in cons:
+            vals = dict(values)
+            vals[name] = x
+            g, J = constraint_jacobian(self.config, c, vals)
+            args = list(dict.fromkeys(c.args))
+            start, parts = 0, {}
+            for a in args:
+                n = len(vals[a])
+                parts[a] = J[:, start:start + n]
+                start += n
+            gs.append(g)
+            As.append(parts[name])
+            blocks.append((len(g), {a: p for a, p in parts.items() if a != name}))
+        n = len(x)
+        if not gs:
+            return np.zeros(0), np.zeros((0, n)), []
+        return np.concatenate(gs), np.vstack(As), blocks
+
+    def _choose(self, name, guess, values, first_param):
+        cfg = self.config
+        op = self.plan.objects[name]
+        n = ncoords(cfg.kind_of(name), cfg.dimension)
+        dof = op.dof
+        x0 = np.zeros(n) if guess is None else np.asarray(guess, dtype=float)
+        g, A, _ = self._linear(name, op.constraints, values, x0)
+        r = n - dof
+        if r:
+            _, _, cols = scipy.linalg.qr(A, pivoting=True)
+            dep = tuple(sorted(cols[:r]))
+            _, _, rows = scipy.linalg.qr(A[:, list(dep)].T, pivoting=True)
+            rows = tuple(sorted(rows[:r]))
+        else:
+            dep, rows = (), ()
+        free = tuple(i for i in range(n) if i not in dep)
+        parents = tuple(dict.fromkeys(a for c in op.constraints for a in c.args if a != name))
+        rule = ObjectRule(name, cfg.kind_of(name), op.constraints, parents, free, dep, rows,
+                          tuple(range(first_param, first_param + len(free))))
+        if guess is None and r:  # least-norm solution for the free coordinates
+            x0 = x0 - np.linalg.lstsq(A, g, rcond=None)[0]
+        x = self._solve(rule, x0[list(free)], values)
+        return rule, x
+
+    def _solve(self, rule: ObjectRule, t: np.ndarray, values) -> np.ndarray:
+        n = ncoords(rule.kind, self.config.dimension)
+        x = np.zeros(n)
+        x[list(rule.free)] = t
+        if not rule.dependent:
+            return x
+        g, A, _ = self._linear(rule.name, rule.constraints, values, x)
+        S, D = list(rule.rows), list(rule.dependent)
+        M = A[np.ix_(S, D)]
+        if np.linalg.cond(M) > 1e13:
+            raise InfeasibleError(f"{rule.name}: its constraints are singular here "
+                                  f"({', '.join(map(str, rule.constraints))})")
+        x[D] = x[D] - np.linalg.solve(M, g[S])  # affine in x: one step is exact
+        return x
+
+    def evaluate(self, theta: np.ndarray) -> dict[str, np.ndarray]:
+        """Every object's chart coordinates at the parameters ``theta``."""
+        values: dict[str, np.ndarray] = {}
+        for rule in self.rules:
+            values[rule.name] = self._solve(rule, theta[list(rule.params)], values)
+        return values
+
+    def jacobian(self, theta: np.ndarray) -> tuple[dict[str, np.ndarray], np.ndarray]:
+        """The values and ``d coordinates / d theta``: a ``(ncoords, nparams)`` array, rows in
+        :attr:`offset` order."""
+        values = self.evaluate(theta)
+        P = self.nparams
+        dY = np.zeros((self.ncoords, P))
+        for rule in self.rules:
+            o = self.offset[rule.name]
+            n = ncoords(rule.kind, self.config.dimension)
+            block = np.zeros((n, P))
+            for i, p in zip(rule.free, rule.params, strict=True):
+                block[i, p] = 1.0
+            if rule.dependent:
+                _, A, parts = self._linear(rule.name, rule.constraints, values,
+                                           values[rule.name])
+                S, D, F = list(rule.rows), list(rule.dependent), list(rule.free)
+                rhs = A[np.ix_(S, F)] @ block[F]
+                full = np.zeros((A.shape[0], P))
+                start = 0
+                for k, parts_c in parts:
+                    for a, Ja in parts_c.items():
+                        oa = self.offset[a]
+                        full[start:start + k] += Ja @ dY[oa:oa + len(values[a])]
+                    start += k
+                rhs = rhs + full[S]
+                block[D] = -np.linalg.solve(A[np.ix_(S, D)], rhs)
+            dY[o:o + n] = block
+        return values, dY

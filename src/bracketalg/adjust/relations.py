@@ -1,0 +1,188 @@
+"""Constraint residuals with exact local Jacobians, and bracket relations evaluated in batch.
+
+The constraints' polynomials are the geometry's own (:func:`bracketalg.geometry.dof.
+constraint_equations`), evaluated at :class:`Jet` coordinates: forward-mode derivatives of
+polynomials in float64, exact up to rounding.  The discovered consequences
+(:func:`bracketalg.geometry.discover.discover`) are bracket polynomials in the points'
+homogeneous coordinates ``(x, y, z, 1)``; :class:`BracketRelations` evaluates all of them at
+once with numpy (determinants by cross products, the product rule over the factors).
+"""
+
+from __future__ import annotations
+
+from collections.abc import Mapping, Sequence
+
+import numpy as np
+
+from bracketalg.errors import InputError
+from bracketalg.geometry.brackets import Bracket, BracketExpression, HForm, QForm
+from bracketalg.geometry.config import Configuration, Constraint
+from bracketalg.geometry.dof import constraint_equations
+
+__all__ = ["BracketRelations", "Jet", "constraint_jacobian"]
+
+
+class Jet:
+    """A float with its gradient (a numpy vector): ``+ - *`` by the chain rule.
+
+    Examples
+    --------
+    >>> x, y = Jet(2.0, np.array([1.0, 0.0])), Jet(3.0, np.array([0.0, 1.0]))
+    >>> z = x * y + 2 * x - 1
+    >>> z.value, z.grad.tolist()
+    (9.0, [5.0, 2.0])
+    """
+
+    __slots__ = ("value", "grad")
+
+    def __init__(self, value: float, grad: np.ndarray):
+        self.value, self.grad = value, grad
+
+    def __add__(self, other):
+        if isinstance(other, Jet):
+            return Jet(self.value + other.value, self.grad + other.grad)
+        return Jet(self.value + other, self.grad)
+
+    __radd__ = __add__
+
+    def __sub__(self, other):
+        if isinstance(other, Jet):
+            return Jet(self.value - other.value, self.grad - other.grad)
+        return Jet(self.value - other, self.grad)
+
+    def __rsub__(self, other):
+        return Jet(other - self.value, -self.grad)
+
+    def __neg__(self):
+        return Jet(-self.value, -self.grad)
+
+    def __mul__(self, other):
+        if isinstance(other, Jet):
+            return Jet(self.value * other.value, self.grad * other.value + other.grad * self.value)
+        return Jet(self.value * other, self.grad * other)
+
+    __rmul__ = __mul__
+
+
+def constraint_jacobian(
+    config: Configuration, constraint: Constraint, values: Mapping[str, np.ndarray]
+) -> tuple[np.ndarray, np.ndarray]:
+    """The constraint's polynomials at the objects' chart coordinates ``values`` and their
+    Jacobian in the coordinates of ``constraint.args`` (concatenated, repeats merged on the
+    first occurrence).
+
+    Examples
+    --------
+    >>> from bracketalg.geometry.config import Configuration
+    >>> c = Configuration.build(3, [("P", "point"), ("H", "plane")], [("on", "P", "H")])
+    >>> g, J = constraint_jacobian(c, c.constraints[0],
+    ...                            {"P": np.array([1.0, 2, 3]), "H": np.array([0.5, 0, 0])})
+    >>> g.tolist(), J.tolist()
+    ([1.5], [[0.5, 0.0, 0.0, 1.0, 2.0, 3.0]])
+    """
+    args = list(dict.fromkeys(constraint.args))
+    sizes = [len(values[a]) for a in args]
+    total = sum(sizes)
+    jets, start = {}, 0
+    eye = np.eye(total)
+    for a, n in zip(args, sizes, strict=True):
+        jets[a] = [Jet(float(values[a][i]), eye[start + i]) for i in range(n)]
+        start += n
+    kinds = [config.kind_of(a) for a in constraint.args]
+    eqs = constraint_equations(constraint.kind, kinds, [jets[a] for a in constraint.args],
+                               config.dimension)
+    g = np.array([e.value if isinstance(e, Jet) else float(e) for e in eqs])
+    J = np.array([e.grad if isinstance(e, Jet) else np.zeros(total) for e in eqs])
+    return g, J.reshape(len(eqs), total)
+
+
+class BracketRelations:
+    """Bracket polynomials (3D, points only, ``H`` and ``Q`` allowed) compiled for batch
+    evaluation at the points' affine coordinates.
+
+    ``evaluate(X)`` with ``X`` the ``(n, 3)`` coordinates of ``points`` returns the values
+    (one per relation) and the Jacobian as COO triples ``(rows, cols, vals)`` over the
+    ``3 n`` coordinates.
+
+    Examples
+    --------
+    >>> from bracketalg.geometry.brackets import parse_bracket_expression
+    >>> rel = BracketRelations([parse_bracket_expression("|a b c d|")], ["a", "b", "c", "d"])
+    >>> X = np.array([[0.0, 0, 0], [1, 0, 0], [0, 1, 0], [0, 0, 1]])
+    >>> abs(float(rel.evaluate(X)[0][0]))
+    1.0
+    """
+
+    def __init__(self, relations: Sequence[BracketExpression], points: Sequence[str]):
+        self.points = list(points)
+        index = {p: i for i, p in enumerate(self.points)}
+        factors: dict[tuple, int] = {("one",): 0}
+        terms: list[tuple[int, float, list[int]]] = []
+        degree = 1
+        for r, expr in enumerate(relations):
+            for coef, mono in expr.terms:
+                ids = []
+                for f in mono.factors:
+                    if isinstance(f, Bracket):
+                        if len(f.letters) != 4:
+                            raise InputError(f"{f} is not a bracket of 4 points in space")
+                        key = ("b",) + tuple(index[x] for x in f.letters)
+                    elif isinstance(f, HForm):
+                        key = ("one",)  # H(P) = 1 at affine points
+                    elif isinstance(f, QForm):
+                        key = ("q", index[f.first], index[f.second])
+                    else:  # pragma: no cover - the geometry has no other factors
+                        raise InputError(f"unsupported factor {f}")
+                    ids.append(factors.setdefault(key, len(factors)))
+                degree = max(degree, len(ids))
+                terms.append((r, float(coef), ids))
+        self.count = len(relations)
+        keys = list(factors)
+        self._brackets = np.array([k[1:] for k in keys if k[0] == "b"], dtype=int).reshape(-1, 4)
+        self._bracket_ids = np.array([i for i, k in enumerate(keys) if k[0] == "b"], dtype=int)
+        self._q = np.array([k[1:] for k in keys if k[0] == "q"], dtype=int).reshape(-1, 2)
+        self._q_ids = np.array([i for i, k in enumerate(keys) if k[0] == "q"], dtype=int)
+        self._nfactors = len(keys)
+        self._rel = np.array([t[0] for t in terms], dtype=int)
+        self._coef = np.array([t[1] for t in terms])
+        ids = np.zeros((len(terms), degree), dtype=int)  # padded with the factor 1
+        for k, t in enumerate(terms):
+            ids[k, : len(t[2])] = t[2]
+        self._ids = ids
+
+    def evaluate(self, X: np.ndarray):
+        nf = self._nfactors
+        val = np.ones(nf)
+        # factor gradients: (nf, 4 slots) points and (nf, 4, 3) derivatives
+        gpts = np.zeros((nf, 4), dtype=int)
+        gder = np.zeros((nf, 4, 3))
+        if len(self._brackets):
+            a, b, c, d = (X[self._brackets[:, k]] for k in range(4))
+            u, v, w = b - a, c - a, d - a
+            # |a b c d| with rows (P, 1) equals -det[u; v; w]
+            vw, wu, uv = np.cross(v, w), np.cross(w, u), np.cross(u, v)
+            ids = self._bracket_ids
+            val[ids] = -np.einsum("ij,ij->i", u, vw)
+            gpts[ids] = self._brackets
+            gder[ids, 1], gder[ids, 2], gder[ids, 3] = -vw, -wu, -uv
+            gder[ids, 0] = vw + wu + uv
+        if len(self._q):
+            p, r = X[self._q[:, 0]], X[self._q[:, 1]]
+            ids = self._q_ids
+            val[ids] = np.einsum("ij,ij->i", p, r)
+            gpts[ids, 0], gpts[ids, 1] = self._q[:, 0], self._q[:, 1]
+            gder[ids, 0], gder[ids, 1] = r, p
+        fv = val[self._ids]  # (nterms, degree)
+        prod = self._coef * fv.prod(axis=1)
+        values = np.bincount(self._rel, weights=prod, minlength=self.count)
+        rows, cols, vals = [], [], []
+        nt, deg = self._ids.shape
+        for j in range(deg):  # product rule: the other factors times this one's gradient
+            others = self._coef * np.prod(np.delete(fv, j, axis=1), axis=1)
+            f = self._ids[:, j]
+            scale = others[:, None, None] * gder[f]  # (nt, 4, 3)
+            pts = gpts[f]
+            rows.append(np.repeat(self._rel, 12))
+            cols.append((3 * pts[:, :, None] + np.arange(3)).reshape(-1))
+            vals.append(scale.reshape(-1))
+        return values, (np.concatenate(rows), np.concatenate(cols), np.concatenate(vals))

@@ -1,0 +1,577 @@
+"""Constrained bundle adjustment: ``adjust(config, observations, method=..., loss=...)``.
+
+Three methods (Bondyfalat, Mourrain, Papadopoulo, section 2.1):
+
+* ``PARAMETERIZATION`` (default): the unknowns are the free coordinates of the constructive
+  order (:class:`~bracketalg.adjust.param.Parameterization`); every object follows from them,
+  so the constraints hold at every iterate;
+* ``PENALTY``: every object's chart coordinates are unknowns and the constraints' polynomials
+  are residuals of weight ``1 / penalty_sigma``; ``consequences`` adds the bracket relations
+  found by :func:`bracketalg.geometry.discover.discover` (the paper's suggestion, so that no
+  primitive plays a central role);
+* ``FREE``: points and cameras only (a plain bundle adjustment, the baseline).
+
+Residuals: reprojections ``(pixel - observed) / sigma``, 3D points ``(X - measured) /
+sigma3d``.  ``scipy.optimize.least_squares`` (trust region reflective) with the Jacobian
+assembled sparse and analytic; the robust loss (``HUBER``, ``CAUCHY``, threshold ``f_scale``
+in sigmas) applies to the measurements only, never to the constraints.  Gauge: without 3D
+measurements the first adjusted camera is held and the largest coordinate of the second
+camera's centre relative to it fixes the scale (a similarity, the cameras being calibrated).
+"""
+
+from __future__ import annotations
+
+import enum
+import time
+from collections.abc import Sequence
+from dataclasses import dataclass, field
+
+import numpy as np
+import scipy.optimize
+import scipy.sparse as sp
+
+from bracketalg.adjust.cameras import project, right_jacobian, rotation_exp, triangulate
+from bracketalg.adjust.frames import (
+    Frame,
+    choose_frame,
+    fit_line,
+    fit_plane,
+    line_from_chart,
+    line_to_chart,
+    plane_from_chart,
+    plane_to_chart,
+)
+from bracketalg.adjust.observations import Camera, Observations
+from bracketalg.adjust.param import Parameterization
+from bracketalg.adjust.relations import BracketRelations, constraint_jacobian
+from bracketalg.errors import InfeasibleError, InputError
+from bracketalg.geometry.brackets import BracketExpression
+from bracketalg.geometry.config import Configuration
+from bracketalg.geometry.dof import ncoords
+from bracketalg.geometry.planner import Plan, plan
+
+__all__ = ["Adjustment", "Loss", "Method", "adjust", "consequence_relations"]
+
+#: Above this many unknowns the trust-region steps use LSMR on the sparse Jacobian.
+DENSE_LIMIT = 3000
+
+
+class Method(enum.Enum):
+    PARAMETERIZATION = "parameterization"
+    PENALTY = "penalty"
+    FREE = "free"
+
+
+class Loss(enum.Enum):
+    LINEAR = "linear"
+    HUBER = "huber"
+    CAUCHY = "cauchy"
+
+
+@dataclass
+class Adjustment:
+    """The adjusted scene in the observations' frame, and how it was obtained.
+
+    ``planes``: name -> ``(n, d)`` with ``n . x + d = 0``, ``|n| = 1``; ``lines``: name ->
+    (point, unit direction).  ``residuals``: per image observation ``(camera, point, du, dv,
+    weight)`` in pixels (``weight`` is the robust loss's, 1 without one); ``residuals3d``:
+    ``(point, dx, dy, dz, weight)``.
+    """
+
+    method: Method
+    loss: Loss
+    points: dict[str, np.ndarray]
+    planes: dict[str, tuple[np.ndarray, float]]
+    lines: dict[str, tuple[np.ndarray, np.ndarray]]
+    cameras: list[Camera]
+    initial_points: dict[str, np.ndarray]
+    free_parameters: list[str]
+    free_objects: dict[str, int]
+    rms_reprojection_px: float | None
+    rms_3d: float | None
+    iterations: int
+    evaluations: int
+    seconds: float
+    status: str
+    residuals: list[tuple] = field(default_factory=list)
+    residuals3d: list[tuple] = field(default_factory=list)
+    consequences: int = 0
+    gauge: str = ""
+    order: tuple[str, ...] = ()
+
+
+# ----------------------------------------------------------------------------- set-up
+
+
+def consequence_relations(config: Configuration, degree: int = 1, seed: int = 0,
+                          group: str = "projective") -> list[BracketExpression]:
+    """The bracket relations of degree <= ``degree`` holding on the scene (stated ones and
+    discovered theorems), by :func:`bracketalg.geometry.discover.discover` (probabilistic
+    verification); ``adjust(..., consequences=...)`` accepts the list, so that one discovery
+    serves many adjustments."""
+    from bracketalg.geometry.discover import discover
+
+    found = discover(config, degree, group=group, seed=seed, verification="none")
+    return [r.relation for c in found.components for r in c.relations]
+
+
+def _initial_points(obs: Observations, names: Sequence[str]) -> dict[str, np.ndarray]:
+    Ks = [c.K for c in obs.cameras]
+    Rs = [c.R for c in obs.cameras]
+    Cs = [c.centre for c in obs.cameras]
+    out = {}
+    for name in names:
+        seen = [(im.camera, im.points[name]) for im in obs.images if name in im.points]
+        if len(seen) >= 2:
+            cams = [k for k, _ in seen]
+            out[name] = triangulate([Ks[k] for k in cams], [Rs[k] for k in cams],
+                                    [Cs[k] for k in cams], np.array([uv for _, uv in seen]))
+        elif name in obs.points3d:
+            out[name] = np.array(obs.points3d[name], dtype=float)
+    return out
+
+
+def _incidences(cfg: Configuration) -> dict[str, list[str]]:
+    """Object -> the points put on it by ``on`` constraints."""
+    out: dict[str, list[str]] = {o.name: [] for o in cfg.objects}
+    for c in cfg.constraints:
+        if c.kind == "on" and cfg.kind_of(c.args[0]) == "point":
+            out[c.args[1]].append(c.args[0])
+    return out
+
+
+class _Problem:
+    """The unknowns, residuals and Jacobian of one adjustment, in the solver's frame."""
+
+    def __init__(self, cfg: Configuration, obs: Observations, frame: Frame, method: Method,
+                 param: Parameterization | None, chart0: dict[str, np.ndarray],
+                 relations: BracketRelations | None, penalty_sigma: float, focal: bool):
+        self.cfg, self.obs, self.frame, self.method = cfg, obs, frame, method
+        self.param = param
+        self.penalty_sigma = penalty_sigma
+        self.relations = relations
+        self.points = [o.name for o in cfg.objects if o.kind == "point"]
+        if method is Method.FREE:
+            self.objects = [n for n in self.points if n in chart0]
+        else:
+            self.objects = [o.name for o in cfg.objects]
+        self.size = {n: ncoords(cfg.kind_of(n), 3) for n in self.objects}
+        self.offset, pos = {}, 0
+        for n in self.objects:
+            self.offset[n] = pos
+            pos += self.size[n]
+        self.nscene = param.nparams if method is Method.PARAMETERIZATION else pos
+        self.scene0 = (param.initial.copy() if method is Method.PARAMETERIZATION
+                       else np.concatenate([chart0[n] for n in self.objects]))
+        # cameras in the frame: x_cam = R0 (x_f - C0) / scale, projection scale-free
+        used = sorted({im.camera for im in obs.images})
+        self.cams = [(c.K, c.R @ frame.Q.T, frame.to_frame(c.centre)) for c in obs.cameras]
+        self.focal = focal
+        adjustable = [k for k in used if not obs.cameras[k].fixed]
+        fixed_cams = [k for k in used if obs.cameras[k].fixed]
+        self.cam_vars: dict[tuple[int, int], int] = {}  # (camera, 0..5 w,C; 6 focal) -> col
+        col = self.nscene
+        gauge_fixed: set[tuple[int, int]] = set()
+        self.gauge = "none: the 3D measurements fix the frame"
+        if len(obs.points3d) < 3 and adjustable:
+            if not fixed_cams:
+                c0 = adjustable[0]
+                gauge_fixed |= {(c0, j) for j in range(6)}
+                self.gauge = f"camera {obs.cameras[c0].name} held"
+                ref = self.cams[c0][2]
+            elif len(fixed_cams) == 1:
+                ref = self.cams[fixed_cams[0]][2]
+                self.gauge = f"camera {obs.cameras[fixed_cams[0]].name} fixed"
+            else:
+                ref = None
+                self.gauge = "none: two fixed cameras"
+            others = [k for k in adjustable if (k, 0) not in gauge_fixed]
+            if ref is not None and others:
+                c1 = others[0]
+                j = int(np.argmax(np.abs(self.cams[c1][2] - ref)))
+                gauge_fixed.add((c1, 3 + j))
+                self.gauge += f"; scale by coordinate {'xyz'[j]} of {obs.cameras[c1].name}'s centre"
+        for k in adjustable:
+            for j in range(7 if focal else 6):
+                if (k, j) not in gauge_fixed:
+                    self.cam_vars[(k, j)] = col
+                    col += 1
+        self.nvars = col
+        # observations
+        self.obs2d = [(im.camera, name, np.asarray(uv, dtype=float))
+                      for im in obs.images for name, uv in im.points.items()
+                      if method is not Method.FREE or name in self.offset]
+        self.obs3d = [(name, frame.to_frame(X)) for name, X in obs.points3d.items()
+                      if method is not Method.FREE or name in self.offset]
+        self.nrobust = 2 * len(self.obs2d) + 3 * len(self.obs3d)
+
+    @property
+    def x0(self) -> np.ndarray:
+        return np.concatenate([self.scene0, np.zeros(self.nvars - self.nscene)])
+
+    def camera(self, x: np.ndarray, k: int):
+        K, R0, C0 = self.cams[k]
+        v = np.zeros(7)
+        for j in range(7):
+            col = self.cam_vars.get((k, j))
+            if col is not None:
+                v[j] = x[col]
+        K = K.copy()
+        if self.focal:
+            K[0, 0] *= np.exp(v[6])
+            K[1, 1] *= np.exp(v[6])
+        return K, rotation_exp(v[:3]) @ R0, C0 + v[3:6], v[:3]
+
+    def charts(self, x: np.ndarray, jac: bool):
+        """Object chart values (and, with ``jac``, d chart / d scene unknowns as a function
+        object -> dense or identity block)."""
+        scene = x[: self.nscene]
+        if self.method is Method.PARAMETERIZATION:
+            if jac:
+                values, dY = self.param.jacobian(scene)
+                return values, dY
+            return self.param.evaluate(scene), None
+        values = {n: scene[self.offset[n]: self.offset[n] + self.size[n]] for n in self.objects}
+        return values, None
+
+    def _point_cols(self, name: str, dY):
+        """(columns, 3 x ncols block) of a point's coordinates in the unknowns."""
+        if self.method is Method.PARAMETERIZATION:
+            o = self.param.offset[name]
+            return np.arange(self.nscene), dY[o:o + 3]
+        o = self.offset[name]
+        return np.arange(o, o + 3), np.eye(3)
+
+    def residuals(self, x: np.ndarray, jac: bool = False):
+        values, dY = self.charts(x, jac)
+        res, rows, cols, vals = [], [], [], []
+        r = 0
+        sig = self.obs.sigma
+        by_cam: dict[int, list[int]] = {}
+        for i, (k, _, _) in enumerate(self.obs2d):
+            by_cam.setdefault(k, []).append(i)
+        res2d = np.zeros((len(self.obs2d), 2))
+        for k, idx in by_cam.items():
+            K, R, C, w = self.camera(x, k)
+            X = np.array([values[self.obs2d[i][1]] for i in idx])
+            if not jac:
+                pix = project(K, R, C, X)
+            else:
+                pix, dX, dR, dC = project(K, R, C, X, jacobians=True)
+                dW = dR @ right_jacobian(w).T
+                for m, i in enumerate(idx):
+                    rr = np.array([2 * i, 2 * i + 1])
+                    pc, block = self._point_cols(self.obs2d[i][1], dY)
+                    d = dX[m] @ block / sig
+                    rows.append(np.repeat(rr, len(pc)))
+                    cols.append(np.tile(pc, 2))
+                    vals.append(d.reshape(-1))
+                    for j in range(6):
+                        col = self.cam_vars.get((k, j))
+                        if col is not None:
+                            src = dW[m][:, j] if j < 3 else dC[m][:, j - 3]
+                            rows.append(rr)
+                            cols.append(np.array([col, col]))
+                            vals.append(src / sig)
+                    col = self.cam_vars.get((k, 6))
+                    if col is not None:
+                        rows.append(rr)
+                        cols.append(np.array([col, col]))
+                        vals.append((pix[m] - K[:2, 2]) / sig)
+            for m, i in enumerate(idx):
+                res2d[i] = (pix[m] - self.obs2d[i][2]) / sig
+        res.append(res2d.reshape(-1))
+        r = 2 * len(self.obs2d)
+        s3 = self.obs.sigma3d * self.frame.scale
+        for i, (name, m) in enumerate(self.obs3d):
+            res.append((values[name] - m) / s3)
+            if jac:
+                pc, block = self._point_cols(name, dY)
+                rows.append(np.repeat(np.arange(r + 3 * i, r + 3 * i + 3), len(pc)))
+                cols.append(np.tile(pc, 3))
+                vals.append((block / s3).reshape(-1))
+        r += 3 * len(self.obs3d)
+        if self.method is Method.PENALTY:
+            w = 1.0 / self.penalty_sigma
+            for c in self.cfg.constraints:
+                g, J = constraint_jacobian(self.cfg, c, values)
+                res.append(w * g)
+                if jac:
+                    args = list(dict.fromkeys(c.args))
+                    cc = np.concatenate([np.arange(self.offset[a], self.offset[a] + self.size[a])
+                                         for a in args])
+                    rows.append(np.repeat(np.arange(r, r + len(g)), len(cc)))
+                    cols.append(np.tile(cc, len(g)))
+                    vals.append(w * J.reshape(-1))
+                r += len(g)
+            if self.relations is not None:
+                X = np.array([values[p] for p in self.relations.points])
+                g, (rr, cc, vv) = self.relations.evaluate(X)
+                res.append(w * g)
+                if jac:
+                    pts = np.array([self.offset[p] for p in self.relations.points])
+                    rows.append(rr + r)
+                    cols.append(pts[cc // 3] + cc % 3)
+                    vals.append(w * vv)
+                r += len(g)
+        f = np.concatenate(res)
+        if not jac:
+            return f
+        J = sp.csr_matrix((np.concatenate(vals), (np.concatenate(rows), np.concatenate(cols))),
+                          shape=(len(f), self.nvars))
+        return f, J
+
+
+def _robust(kind: Loss, nrobust: int):
+    """A least_squares loss: ``kind`` on the first ``nrobust`` residuals, linear after."""
+    if kind is Loss.LINEAR:
+        return "linear"
+
+    def rho(z):
+        out = np.empty((3, len(z)))
+        out[0], out[1], out[2] = z, 1.0, 0.0
+        zr = z[:nrobust]
+        if kind is Loss.HUBER:
+            big = zr > 1
+            out[0, :nrobust] = np.where(big, 2 * np.sqrt(zr) - 1, zr)
+            out[1, :nrobust] = np.where(big, 1 / np.sqrt(np.maximum(zr, 1)), 1.0)
+            out[2, :nrobust] = np.where(big, -0.5 / np.maximum(zr, 1) ** 1.5, 0.0)
+        else:
+            out[0, :nrobust] = np.log1p(zr)
+            out[1, :nrobust] = 1 / (1 + zr)
+            out[2, :nrobust] = -1 / (1 + zr) ** 2
+        return out
+
+    return rho
+
+
+def _weights(kind: Loss, f: np.ndarray, f_scale: float) -> np.ndarray:
+    """The robust weight ``rho'(z / c^2)`` of each residual (1 without a loss)."""
+    if kind is Loss.LINEAR:
+        return np.ones_like(f)
+    return _robust(kind, len(f))((f / f_scale) ** 2)[1]
+
+
+def adjust(
+    config: Configuration,
+    observations: Observations,
+    method: Method | str = Method.PARAMETERIZATION,
+    loss: Loss | str = Loss.LINEAR,
+    *,
+    consequences: bool | Sequence[BracketExpression] = False,
+    consequence_degree: int = 1,
+    penalty_sigma: float = 1e-6,
+    f_scale: float = 2.0,
+    focal: bool = False,
+    seed: int = 0,
+    scene_plan: Plan | None = None,
+    max_evaluations: int = 200,
+) -> Adjustment:
+    """Fit a constrained 3D scene to images and/or 3D measurements.
+
+    Parameters
+    ----------
+    config
+        The scene (3D points, lines, planes and their constraints).
+    observations
+        Cameras with initial poses, image points, 3D points
+        (:class:`~bracketalg.adjust.observations.Observations`).
+    method
+        ``"parameterization"`` (constraints hold by construction), ``"penalty"`` or
+        ``"free"``.
+    loss
+        ``"linear"``, ``"huber"`` or ``"cauchy"``, on the measurements only; ``f_scale`` is
+        its threshold in sigmas.
+    consequences
+        Penalty method only: ``True`` adds the relations of degree <= ``consequence_degree``
+        found by discovery (:func:`consequence_relations`); a list gives them directly.
+    penalty_sigma
+        The constraints' residuals are divided by it (frame of unit scene size).
+    focal
+        Also adjust one focal length per camera (``K[0,0]``, ``K[1,1]`` scaled together).
+    seed
+        Seed of the planner and of the choice of frame.
+    scene_plan
+        A constructive order to use (default: ``plan(config, seed=seed)``).
+    max_evaluations
+        Budget of residual evaluations of the solver.
+
+    Returns
+    -------
+    Adjustment
+
+    Raises
+    ------
+    InputError
+        For a 2D scene, unsupported objects, names that are not points of the scene, or
+        points without enough measurements to be placed.
+    InfeasibleError
+        When the constructive order has no non-degenerate numeric realization here.
+
+    Examples
+    --------
+    >>> from bracketalg.adjust.simulate import simulate
+    >>> from bracketalg.geometry.config import Configuration
+    >>> cfg = Configuration.build(3, [(f"p{i}", "point") for i in range(4)] + [("H", "plane")],
+    ...                           [("on", f"p{i}", "H") for i in range(4)])
+    >>> obs, truth = simulate(cfg, cameras=4, noise=0.0, seed=1)
+    >>> result = adjust(cfg, obs)
+    >>> result.rms_reprojection_px < 1e-6
+    True
+    """
+    start = time.perf_counter()
+    method, loss = Method(method), Loss(loss)
+    cfg = config.normalized
+    if cfg.dimension != 3:
+        raise InputError("adjustment needs a 3D scene")
+    kinds = cfg.kinds
+    for o in cfg.objects:
+        if o.kind not in ("point", "line", "plane"):
+            raise InputError(f"{o.name}: adjustment handles points, lines and planes, "
+                             f"not {o.kind}s")
+    for name in observations.observed_points:
+        if kinds.get(name) != "point":
+            raise InputError(f"{name!r} is measured but is not a point of the scene")
+    points = [o.name for o in cfg.objects if o.kind == "point"]
+    init = _initial_points(observations, points)
+    if len(init) < 3:
+        raise InputError("fewer than 3 points are measured in 2 images or in 3D")
+    # fitted planes and lines, the frame
+    on = _incidences(cfg)
+    planes0, lines0 = {}, {}
+    for o in cfg.objects:
+        pts = np.array([init[p] for p in on[o.name] if p in init]).reshape(-1, 3)
+        if o.kind == "plane" and len(pts) >= 3:
+            planes0[o.name] = fit_plane(pts)
+        elif o.kind == "line" and len(pts) >= 2:
+            lines0[o.name] = fit_line(pts)
+    frame = choose_frame(np.array(list(init.values())), planes0, lines0, seed=seed)
+    chart0: dict[str, np.ndarray] = {n: frame.to_frame(X) for n, X in init.items()}
+    for n, (nv, d) in planes0.items():
+        chart0[n] = plane_to_chart(*frame.plane_to_frame(nv, d))
+    for n, (p, u) in lines0.items():
+        chart0[n] = line_to_chart(*frame.line_to_frame(p, u))
+    param = None
+    order: tuple[str, ...] = ()
+    if method is not Method.FREE:
+        the_plan = scene_plan if scene_plan is not None else plan(config, seed=seed)
+        order = the_plan.order
+        try:
+            param = Parameterization(the_plan, chart0)
+        except InputError:
+            if method is Method.PARAMETERIZATION:
+                raise
+        if param is not None:
+            param.initial = _fit_to_points(param, {n: chart0[n] for n in init})
+            fitted = param.evaluate(param.initial)
+            for o in cfg.objects:
+                chart0.setdefault(o.name, fitted[o.name])
+        missing = [o.name for o in cfg.objects if o.name not in chart0]
+        if missing:
+            raise InputError(f"cannot place {', '.join(missing)} from the measurements")
+    relations = None
+    if method is Method.PENALTY and consequences is not False:
+        rels = (consequence_relations(config, consequence_degree, seed)
+                if consequences is True else list(consequences))
+        if rels:
+            relations = BracketRelations(rels, points)
+    problem = _Problem(cfg, observations, frame, method, param, chart0, relations,
+                       penalty_sigma, focal)
+    x0 = problem.x0
+    rho = _robust(loss, problem.nrobust)
+    if problem.nvars <= DENSE_LIMIT:
+        jac = lambda x: problem.residuals(x, True)[1].toarray()  # noqa: E731
+        solver = "exact"
+    else:
+        jac = lambda x: problem.residuals(x, True)[1]  # noqa: E731
+        solver = "lsmr"
+    sol = scipy.optimize.least_squares(
+        problem.residuals, x0, jac=jac, method="trf", loss=rho, f_scale=f_scale,
+        tr_solver=solver, x_scale="jac", max_nfev=max_evaluations,
+        xtol=1e-12, ftol=1e-12, gtol=1e-10,
+    )
+    result = _result(problem, sol.x, loss, f_scale, init, frame)
+    result.method, result.iterations, result.evaluations = method, int(sol.njev or 0), int(sol.nfev)
+    result.status = "converged" if sol.status > 0 else "stopped: evaluation budget spent"
+    result.consequences = relations.count if relations is not None else 0
+    result.order = order
+    result.seconds = time.perf_counter() - start
+    return result
+
+
+def _fit_to_points(param: Parameterization, targets: dict[str, np.ndarray]) -> np.ndarray:
+    """Parameters whose points are nearest (least squares) to ``targets``: the constrained
+    scene closest to the initial reconstruction."""
+    names = [n for n in targets if n in param.offset]
+    goal = np.concatenate([targets[n] for n in names])
+    rows = np.concatenate([np.arange(param.offset[n], param.offset[n] + 3) for n in names])
+
+    def fun(t):
+        v = param.evaluate(t)
+        return np.concatenate([v[n] for n in names]) - goal
+
+    def jac(t):
+        return param.jacobian(t)[1][rows]
+
+    sol = scipy.optimize.least_squares(fun, param.initial, jac=jac, method="trf",
+                                       x_scale="jac", max_nfev=100)
+    if not np.all(np.isfinite(sol.x)):  # pragma: no cover - defensive
+        raise InfeasibleError("the constrained scene could not be fitted to the measurements")
+    return sol.x
+
+
+def _result(problem: _Problem, x, loss: Loss, f_scale: float, init, frame: Frame) -> Adjustment:
+    values, _ = problem.charts(x, False)
+    cfg, obs = problem.cfg, problem.obs
+    points = {n: frame.from_frame(values[n]) for n in problem.points if n in values}
+    planes, lines = {}, {}
+    on = _incidences(cfg)
+    for o in cfg.objects:
+        if o.auxiliary:
+            continue
+        if o.kind == "plane":
+            if o.name in values:
+                planes[o.name] = frame.plane_from_frame(*plane_from_chart(values[o.name]))
+            else:
+                pts = np.array([points[p] for p in on[o.name] if p in points]).reshape(-1, 3)
+                if len(pts) >= 3:
+                    planes[o.name] = fit_plane(pts)
+        elif o.kind == "line":
+            if o.name in values:
+                p, u = frame.line_from_frame(*line_from_chart(values[o.name]))
+                lines[o.name] = (p - (p @ u) * u, u)
+            else:
+                pts = np.array([points[p] for p in on[o.name] if p in points]).reshape(-1, 3)
+                if len(pts) >= 2:
+                    lines[o.name] = fit_line(pts)
+    cams = list(obs.cameras)
+    for k in {im.camera for im in obs.images}:
+        K, R, C, _ = problem.camera(x, k)
+        Rw = R @ frame.Q
+        Cw = frame.from_frame(C)
+        cams[k] = Camera(obs.cameras[k].name, K, Rw, -Rw @ Cw, obs.cameras[k].fixed)
+    f = problem.residuals(x)
+    weights = _weights(loss, f[: problem.nrobust], f_scale)
+    res2d, res3d = [], []
+    for i, (k, name, _) in enumerate(problem.obs2d):
+        du, dv = f[2 * i: 2 * i + 2] * obs.sigma
+        res2d.append((obs.cameras[k].name, name, float(du), float(dv),
+                      float(min(weights[2 * i], weights[2 * i + 1]))))
+    base = 2 * len(problem.obs2d)
+    for i, (name, _) in enumerate(problem.obs3d):
+        d = points[name] - obs.points3d[name]
+        w = weights[base + 3 * i: base + 3 * i + 3].min()
+        res3d.append((name, *map(float, d), float(w)))
+    rms2 = (float(np.sqrt(np.mean([r[2] ** 2 + r[3] ** 2 for r in res2d]))) if res2d else None)
+    rms3 = (float(np.sqrt(np.mean([r[1] ** 2 + r[2] ** 2 + r[3] ** 2 for r in res3d])))
+            if res3d else None)
+    param = problem.param
+    use_param = problem.method is Method.PARAMETERIZATION
+    return Adjustment(
+        method=problem.method, loss=loss, points=points, planes=planes, lines=lines,
+        cameras=cams, initial_points=dict(init),
+        free_parameters=param.free_parameters if use_param else [],
+        free_objects=param.free_objects if use_param else {},
+        rms_reprojection_px=rms2, rms_3d=rms3, iterations=0, evaluations=0, seconds=0.0,
+        status="", residuals=res2d, residuals3d=res3d, gauge=problem.gauge,
+    )
