@@ -10,9 +10,9 @@ chosen here numerically, by QR with column pivoting at the initial estimate, so 
 solve is well conditioned in float64.
 
 The Jacobian of every coordinate in the parameters is exact (implicit function theorem along
-the order: ``dx_D = -A_SD^{-1} (A_SF dt + sum_parents dG/dy dy)``, the derivatives of the
-constraint polynomials by :class:`~bracketalg.adjust.relations.Jet`), not a finite
-difference.
+the order: ``dx_D = -A_SD^{-1} (A_SF dt + sum_parents dG/dy dy)``, the partial derivatives
+of the constraint polynomials by :func:`~bracketalg.adjust.relations.constraint_jacobian`),
+not a finite difference.
 """
 
 from __future__ import annotations
@@ -26,7 +26,7 @@ import scipy.linalg
 from bracketalg.adjust.relations import constraint_jacobian
 from bracketalg.errors import InfeasibleError, InputError
 from bracketalg.geometry.config import Configuration, Constraint
-from bracketalg.geometry.dof import coordinate_names, ncoords
+from bracketalg.geometry.dof import constraint_equations, coordinate_names, ncoords
 from bracketalg.geometry.planner import Plan
 
 __all__ = ["ObjectRule", "Parameterization"]
@@ -86,6 +86,7 @@ class Parameterization:
             self.offset[name] = pos
             pos += ncoords(cfg.kind_of(name), cfg.dimension)
         self.ncoords = pos
+        self._cache: tuple[np.ndarray, dict] | None = None
         rules, theta, values = [], [], {}
         for name in self.order:
             rule, x = self._choose(name, initial.get(name), values, len(theta))
@@ -113,27 +114,38 @@ class Parameterization:
         """Objects with a degree of freedom and how many parameters each has."""
         return {r.name: len(r.free) for r in self.rules if r.free}
 
-    def _linear(self, name, cons, values, x):
-        """The equations ``g`` of ``name`` at chart value ``x`` and their Jacobian: in ``x``
-        (``A``) and, per constraint, (its number of equations, {parent: block})."""
-        gs, As, blocks = [], [], []
+    def _affine(self, name, cons, values):
+        """``A, c`` with ``g(x) = A x + c`` the equations of ``name`` (affine in its chart
+        ``x``): float evaluations at ``x = 0`` and at the unit vectors."""
+        cfg = self.config
+        n = ncoords(cfg.kind_of(name), cfg.dimension)
+        if not cons:
+            return np.zeros((0, n)), np.zeros(0)
+        vals = {a: [float(v) for v in values[a]] for c in cons for a in c.args if a != name}
+        rows = []
+        for j in range(-1, n):
+            vals[name] = [float(i == j) for i in range(n)]
+            row: list[float] = []
+            for c in cons:
+                row += constraint_equations(c.kind, [cfg.kind_of(a) for a in c.args],
+                                            [vals[a] for a in c.args], cfg.dimension)
+            rows.append(row)
+        M = np.array(rows, dtype=float)
+        return (M[1:] - M[0]).T, M[0]
+
+    def _parents_jacobian(self, name, cons, values):
+        """Per constraint (its number of equations, {parent: d g / d parent}) at ``values``."""
+        blocks = []
         for c in cons:
-            vals = dict(values)
-            vals[name] = x
-            g, J = constraint_jacobian(self.config, c, vals)
-            args = list(dict.fromkeys(c.args))
+            g, J = constraint_jacobian(self.config, c, values)
             start, parts = 0, {}
-            for a in args:
-                n = len(vals[a])
-                parts[a] = J[:, start:start + n]
+            for a in dict.fromkeys(c.args):
+                n = len(values[a])
+                if a != name:
+                    parts[a] = J[:, start:start + n]
                 start += n
-            gs.append(g)
-            As.append(parts[name])
-            blocks.append((len(g), {a: p for a, p in parts.items() if a != name}))
-        n = len(x)
-        if not gs:
-            return np.zeros(0), np.zeros((0, n)), []
-        return np.concatenate(gs), np.vstack(As), blocks
+            blocks.append((len(g), parts))
+        return blocks
 
     def _choose(self, name, guess, values, first_param):
         cfg = self.config
@@ -141,7 +153,8 @@ class Parameterization:
         n = ncoords(cfg.kind_of(name), cfg.dimension)
         dof = op.dof
         x0 = np.zeros(n) if guess is None else np.asarray(guess, dtype=float)
-        g, A, _ = self._linear(name, op.constraints, values, x0)
+        A, c0 = self._affine(name, op.constraints, values)
+        g = A @ x0 + c0
         r = n - dof
         if r:
             _, _, cols = scipy.linalg.qr(A, pivoting=True)
@@ -156,29 +169,35 @@ class Parameterization:
                           tuple(range(first_param, first_param + len(free))))
         if guess is None and r:  # least-norm solution for the free coordinates
             x0 = x0 - np.linalg.lstsq(A, g, rcond=None)[0]
-        x = self._solve(rule, x0[list(free)], values)
+        x = self._solve(rule, x0[list(free)], values, check=True)
         return rule, x
 
-    def _solve(self, rule: ObjectRule, t: np.ndarray, values) -> np.ndarray:
+    def _solve(self, rule: ObjectRule, t: np.ndarray, values, check: bool = False
+               ) -> np.ndarray:
         n = ncoords(rule.kind, self.config.dimension)
         x = np.zeros(n)
         x[list(rule.free)] = t
         if not rule.dependent:
             return x
-        g, A, _ = self._linear(rule.name, rule.constraints, values, x)
-        S, D = list(rule.rows), list(rule.dependent)
-        M = A[np.ix_(S, D)]
-        if np.linalg.cond(M) > 1e13:
+        A, c0 = self._affine(rule.name, rule.constraints, values)
+        S, D, F = list(rule.rows), list(rule.dependent), list(rule.free)
+        A = A[S]
+        M = A[:, D]
+        if check and np.linalg.cond(M) > 1e13:
             raise InfeasibleError(f"{rule.name}: its constraints are singular here "
                                   f"({', '.join(map(str, rule.constraints))})")
-        x[D] = x[D] - np.linalg.solve(M, g[S])  # affine in x: one step is exact
+        x[D] = -np.linalg.solve(M, c0[S] + A[:, F] @ t)
         return x
 
     def evaluate(self, theta: np.ndarray) -> dict[str, np.ndarray]:
         """Every object's chart coordinates at the parameters ``theta``."""
+        theta = np.asarray(theta, dtype=float)
+        if self._cache is not None and np.array_equal(self._cache[0], theta):
+            return dict(self._cache[1])
         values: dict[str, np.ndarray] = {}
         for rule in self.rules:
             values[rule.name] = self._solve(rule, theta[list(rule.params)], values)
+        self._cache = (theta.copy(), dict(values))
         return values
 
     def jacobian(self, theta: np.ndarray) -> tuple[dict[str, np.ndarray], np.ndarray]:
@@ -194,8 +213,8 @@ class Parameterization:
             for i, p in zip(rule.free, rule.params, strict=True):
                 block[i, p] = 1.0
             if rule.dependent:
-                _, A, parts = self._linear(rule.name, rule.constraints, values,
-                                           values[rule.name])
+                A, _ = self._affine(rule.name, rule.constraints, values)
+                parts = self._parents_jacobian(rule.name, rule.constraints, values)
                 S, D, F = list(rule.rows), list(rule.dependent), list(rule.free)
                 rhs = A[np.ix_(S, F)] @ block[F]
                 full = np.zeros((A.shape[0], P))

@@ -1,8 +1,8 @@
 """Constraint residuals with exact local Jacobians, and bracket relations evaluated in batch.
 
 The constraints' polynomials are the geometry's own (:func:`bracketalg.geometry.dof.
-constraint_equations`), evaluated at :class:`Jet` coordinates: forward-mode derivatives of
-polynomials in float64, exact up to rounding.  The discovered consequences
+constraint_equations`) in float64; for points, lines and planes each is affine in each
+argument, which gives exact partial derivatives.  The discovered consequences
 (:func:`bracketalg.geometry.discover.discover`) are bracket polynomials in the points'
 homogeneous coordinates ``(x, y, z, 1)``; :class:`BracketRelations` evaluates all of them at
 once with numpy (determinants by cross products, the product rule over the factors).
@@ -19,57 +19,39 @@ from bracketalg.geometry.brackets import Bracket, BracketExpression, HForm, QFor
 from bracketalg.geometry.config import Configuration, Constraint
 from bracketalg.geometry.dof import constraint_equations
 
-__all__ = ["BracketRelations", "Jet", "constraint_jacobian"]
+__all__ = ["AFFINE_KINDS", "BracketRelations", "constraint_jacobian", "constraint_values"]
 
 
-class Jet:
-    """A float with its gradient (a numpy vector): ``+ - *`` by the chain rule.
+#: Constraint kinds whose polynomials are affine in each argument's chart coordinates.
+AFFINE_KINDS = ("on", "parallel", "perpendicular", "midpoint")
 
-    Examples
-    --------
-    >>> x, y = Jet(2.0, np.array([1.0, 0.0])), Jet(3.0, np.array([0.0, 1.0]))
-    >>> z = x * y + 2 * x - 1
-    >>> z.value, z.grad.tolist()
-    (9.0, [5.0, 2.0])
-    """
 
-    __slots__ = ("value", "grad")
-
-    def __init__(self, value: float, grad: np.ndarray):
-        self.value, self.grad = value, grad
-
-    def __add__(self, other):
-        if isinstance(other, Jet):
-            return Jet(self.value + other.value, self.grad + other.grad)
-        return Jet(self.value + other, self.grad)
-
-    __radd__ = __add__
-
-    def __sub__(self, other):
-        if isinstance(other, Jet):
-            return Jet(self.value - other.value, self.grad - other.grad)
-        return Jet(self.value - other, self.grad)
-
-    def __rsub__(self, other):
-        return Jet(other - self.value, -self.grad)
-
-    def __neg__(self):
-        return Jet(-self.value, -self.grad)
-
-    def __mul__(self, other):
-        if isinstance(other, Jet):
-            return Jet(self.value * other.value, self.grad * other.value + other.grad * self.value)
-        return Jet(self.value * other, self.grad * other)
-
-    __rmul__ = __mul__
+def constraint_values(
+    config: Configuration, constraint: Constraint, values: Mapping[str, Sequence[float]]
+) -> np.ndarray:
+    """The constraint's polynomials at the objects' chart coordinates ``values``."""
+    kinds = [config.kind_of(a) for a in constraint.args]
+    coords = [[float(v) for v in values[a]] for a in constraint.args]
+    return np.array(constraint_equations(constraint.kind, kinds, coords, config.dimension),
+                    dtype=float)
 
 
 def constraint_jacobian(
-    config: Configuration, constraint: Constraint, values: Mapping[str, np.ndarray]
+    config: Configuration, constraint: Constraint, values: Mapping[str, Sequence[float]]
 ) -> tuple[np.ndarray, np.ndarray]:
     """The constraint's polynomials at the objects' chart coordinates ``values`` and their
-    Jacobian in the coordinates of ``constraint.args`` (concatenated, repeats merged on the
-    first occurrence).
+    Jacobian in the coordinates of ``constraint.args`` (distinct arguments, in order).
+
+    For points, lines and planes every polynomial is affine in each argument's coordinates
+    (the others fixed, :mod:`bracketalg.geometry.dof`), so its partial derivatives are the
+    differences of its values at the unit vectors and at 0 in that argument: exact, with no
+    step size.
+
+    Raises
+    ------
+    InputError
+        For a constraint whose polynomials are not affine in each argument (distances,
+        points on circles or spheres).
 
     Examples
     --------
@@ -80,20 +62,29 @@ def constraint_jacobian(
     >>> g.tolist(), J.tolist()
     ([1.5], [[0.5, 0.0, 0.0, 1.0, 2.0, 3.0]])
     """
-    args = list(dict.fromkeys(constraint.args))
-    sizes = [len(values[a]) for a in args]
-    total = sum(sizes)
-    jets, start = {}, 0
-    eye = np.eye(total)
-    for a, n in zip(args, sizes, strict=True):
-        jets[a] = [Jet(float(values[a][i]), eye[start + i]) for i in range(n)]
-        start += n
     kinds = [config.kind_of(a) for a in constraint.args]
-    eqs = constraint_equations(constraint.kind, kinds, [jets[a] for a in constraint.args],
-                               config.dimension)
-    g = np.array([e.value if isinstance(e, Jet) else float(e) for e in eqs])
-    J = np.array([e.grad if isinstance(e, Jet) else np.zeros(total) for e in eqs])
-    return g, J.reshape(len(eqs), total)
+    if constraint.kind not in AFFINE_KINDS or any(k in ("circle", "sphere") for k in kinds):
+        raise InputError(f"{constraint}: not affine in each argument (circles, spheres and "
+                         "distances are not modelled by the adjustment)")
+    args = list(dict.fromkeys(constraint.args))
+    vals = {a: [float(v) for v in values[a]] for a in args}
+
+    def g_at():
+        return constraint_equations(constraint.kind, kinds, [vals[a] for a in constraint.args],
+                                    config.dimension)
+
+    g = np.array(g_at(), dtype=float)
+    cols = []
+    for a in args:
+        saved = vals[a]
+        n = len(saved)
+        vals[a] = [0.0] * n
+        zero = np.array(g_at(), dtype=float)
+        for j in range(n):
+            vals[a] = [float(i == j) for i in range(n)]
+            cols.append(np.array(g_at(), dtype=float) - zero)
+        vals[a] = saved
+    return g, np.array(cols).T.reshape(len(g), len(cols))
 
 
 class BracketRelations:

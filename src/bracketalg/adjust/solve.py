@@ -43,7 +43,11 @@ from bracketalg.adjust.frames import (
 )
 from bracketalg.adjust.observations import Camera, Observations
 from bracketalg.adjust.param import Parameterization
-from bracketalg.adjust.relations import BracketRelations, constraint_jacobian
+from bracketalg.adjust.relations import (
+    BracketRelations,
+    constraint_jacobian,
+    constraint_values,
+)
 from bracketalg.errors import InfeasibleError, InputError
 from bracketalg.geometry.brackets import BracketExpression
 from bracketalg.geometry.config import Configuration
@@ -259,27 +263,29 @@ class _Problem:
             else:
                 pix, dX, dR, dC = project(K, R, C, X, jacobians=True)
                 dW = dR @ right_jacobian(w).T
-                for m, i in enumerate(idx):
-                    rr = np.array([2 * i, 2 * i + 1])
-                    pc, block = self._point_cols(self.obs2d[i][1], dY)
-                    d = dX[m] @ block / sig
-                    rows.append(np.repeat(rr, len(pc)))
-                    cols.append(np.tile(pc, 2))
-                    vals.append(d.reshape(-1))
-                    for j in range(6):
-                        col = self.cam_vars.get((k, j))
-                        if col is not None:
-                            src = dW[m][:, j] if j < 3 else dC[m][:, j - 3]
-                            rows.append(rr)
-                            cols.append(np.array([col, col]))
-                            vals.append(src / sig)
-                    col = self.cam_vars.get((k, 6))
+                idx_a = np.array(idx)
+                rr = np.stack([2 * idx_a, 2 * idx_a + 1], axis=1)  # (m, 2)
+                if self.method is Method.PARAMETERIZATION:
+                    o = np.array([self.param.offset[self.obs2d[i][1]] for i in idx])
+                    blocks = dY[o[:, None] + np.arange(3)]  # (m, 3, P)
+                    d = np.einsum("mij,mjp->mip", dX, blocks) / sig
+                    pc = np.broadcast_to(np.arange(self.nscene), d.shape)
+                else:
+                    o = np.array([self.offset[self.obs2d[i][1]] for i in idx])
+                    d = dX / sig
+                    pc = np.broadcast_to((o[:, None] + np.arange(3))[:, None, :], d.shape)
+                rows.append(np.broadcast_to(rr[:, :, None], d.shape).reshape(-1))
+                cols.append(pc.reshape(-1))
+                vals.append(d.reshape(-1))
+                srcs = [dW[:, :, j] for j in range(3)] + [dC[:, :, j] for j in range(3)]
+                srcs.append(pix - K[:2, 2])  # focal: d pixel / d log f
+                for j, src in enumerate(srcs[: 7 if self.focal else 6]):
+                    col = self.cam_vars.get((k, j))
                     if col is not None:
-                        rows.append(rr)
-                        cols.append(np.array([col, col]))
-                        vals.append((pix[m] - K[:2, 2]) / sig)
-            for m, i in enumerate(idx):
-                res2d[i] = (pix[m] - self.obs2d[i][2]) / sig
+                        rows.append(rr.reshape(-1))
+                        cols.append(np.full(rr.size, col))
+                        vals.append(src.reshape(-1) / sig)
+            res2d[idx] = (pix - np.array([self.obs2d[i][2] for i in idx])) / sig
         res.append(res2d.reshape(-1))
         r = 2 * len(self.obs2d)
         s3 = self.obs.sigma3d * self.frame.scale
@@ -294,6 +300,11 @@ class _Problem:
         if self.method is Method.PENALTY:
             w = 1.0 / self.penalty_sigma
             for c in self.cfg.constraints:
+                if not jac:
+                    g = constraint_values(self.cfg, c, values)
+                    res.append(w * g)
+                    r += len(g)
+                    continue
                 g, J = constraint_jacobian(self.cfg, c, values)
                 res.append(w * g)
                 if jac:
