@@ -105,7 +105,7 @@ def line_from_chart(l: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
     --------
     >>> p, u = line_from_chart(line_to_chart(np.array([1.0, 2, 3]), np.array([0.0, 0.6, 0.8])))
     >>> np.round(p, 12).tolist(), np.round(u, 12).tolist()
-    ([1.0, 0.0, 0.0], [0.0, 0.6, 0.8])
+    ([1.0, -0.16, 0.12], [0.0, 0.6, 0.8])
     """
     u = np.array([l[2], l[3], 1.0])
     u /= np.linalg.norm(u)

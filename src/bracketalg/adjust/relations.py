@@ -68,23 +68,24 @@ def constraint_jacobian(
                          "distances are not modelled by the adjustment)")
     args = list(dict.fromkeys(constraint.args))
     vals = {a: [float(v) for v in values[a]] for a in args}
-
-    def g_at():
-        return constraint_equations(constraint.kind, kinds, [vals[a] for a in constraint.args],
-                                    config.dimension)
-
-    g = np.array(g_at(), dtype=float)
-    cols = []
+    kind, dim = constraint.kind, config.dimension
+    rows = [constraint_equations(kind, kinds, [vals[a] for a in constraint.args], dim)]
+    ncols = []
     for a in args:
         saved = vals[a]
         n = len(saved)
-        vals[a] = [0.0] * n
-        zero = np.array(g_at(), dtype=float)
-        for j in range(n):
+        for j in range(-1, n):  # at 0, then at the unit vectors
             vals[a] = [float(i == j) for i in range(n)]
-            cols.append(np.array(g_at(), dtype=float) - zero)
+            rows.append(constraint_equations(kind, kinds, [vals[a] for a in constraint.args],
+                                             dim))
         vals[a] = saved
-    return g, np.array(cols).T.reshape(len(g), len(cols))
+        ncols.append(n)
+    M = np.array(rows, dtype=float)
+    g, blocks, k = M[0], [], 1
+    for n in ncols:
+        blocks.append(M[k + 1: k + 1 + n] - M[k])
+        k += n + 1
+    return g, np.vstack(blocks).T.reshape(len(g), sum(ncols))
 
 
 class BracketRelations:

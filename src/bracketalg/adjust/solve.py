@@ -58,6 +58,8 @@ __all__ = ["Adjustment", "Loss", "Method", "adjust", "consequence_relations"]
 
 #: Above this many unknowns the trust-region steps use LSMR on the sparse Jacobian.
 DENSE_LIMIT = 3000
+#: At most this many reweightings of the robust losses (IRLS).
+MAX_REWEIGHTINGS = 30
 
 
 class Method(enum.Enum):
@@ -119,18 +121,31 @@ def consequence_relations(config: Configuration, degree: int = 1, seed: int = 0,
     return [r.relation for c in found.components for r in c.relations]
 
 
-def _initial_points(obs: Observations, names: Sequence[str]) -> dict[str, np.ndarray]:
+def _initial_points(obs: Observations, names: Sequence[str], robust: bool
+                    ) -> dict[str, np.ndarray]:
+    """Triangulated points (2 views or more), else the 3D measurements.  With ``robust``,
+    the worst view of a point is left out while its reprojection error exceeds
+    ``max(20 sigma, 5 x`` the median of the point's views``)`` and 3 views remain."""
     Ks = [c.K for c in obs.cameras]
     Rs = [c.R for c in obs.cameras]
     Cs = [c.centre for c in obs.cameras]
     out = {}
     for name in names:
         seen = [(im.camera, im.points[name]) for im in obs.images if name in im.points]
-        if len(seen) >= 2:
+        while len(seen) >= 2:
             cams = [k for k, _ in seen]
-            out[name] = triangulate([Ks[k] for k in cams], [Rs[k] for k in cams],
-                                    [Cs[k] for k in cams], np.array([uv for _, uv in seen]))
-        elif name in obs.points3d:
+            X = triangulate([Ks[k] for k in cams], [Rs[k] for k in cams],
+                            [Cs[k] for k in cams], np.array([uv for _, uv in seen]))
+            out[name] = X
+            if not robust or len(seen) < 3:
+                break
+            err = [float(np.linalg.norm(project(Ks[k], Rs[k], Cs[k], X)[0] - uv))
+                   for k, uv in seen]
+            worst = int(np.argmax(err))
+            if err[worst] <= max(20 * obs.sigma, 5 * float(np.median(err))):
+                break
+            del seen[worst]
+        if name not in out and name in obs.points3d:
             out[name] = np.array(obs.points3d[name], dtype=float)
     return out
 
@@ -208,6 +223,7 @@ class _Problem:
         self.obs3d = [(name, frame.to_frame(X)) for name, X in obs.points3d.items()
                       if method is not Method.FREE or name in self.offset]
         self.nrobust = 2 * len(self.obs2d) + 3 * len(self.obs3d)
+        self.sqrt_w = np.ones(self.nrobust)  # robust weights of the measurements (IRLS)
 
     @property
     def x0(self) -> np.ndarray:
@@ -326,41 +342,33 @@ class _Problem:
                     vals.append(w * vv)
                 r += len(g)
         f = np.concatenate(res)
+        f[: self.nrobust] *= self.sqrt_w
         if not jac:
             return f
         J = sp.csr_matrix((np.concatenate(vals), (np.concatenate(rows), np.concatenate(cols))),
                           shape=(len(f), self.nvars))
-        return f, J
+        scale = np.ones(len(f))
+        scale[: self.nrobust] = self.sqrt_w
+        return f, sp.diags(scale) @ J
 
 
-def _robust(kind: Loss, nrobust: int):
-    """A least_squares loss: ``kind`` on the first ``nrobust`` residuals, linear after."""
+def _observation_weights(kind: Loss, f: np.ndarray, n2d: int, n3d: int,
+                         f_scale: float) -> np.ndarray:
+    """The robust weight of each measurement residual, one per observation (an image point's
+    two residuals, a 3D point's three, together): Huber ``min(1, c / |r|)``, Cauchy
+    ``1 / (1 + |r|^2 / c^2)`` with ``|r|`` in sigmas."""
     if kind is Loss.LINEAR:
-        return "linear"
-
-    def rho(z):
-        out = np.empty((3, len(z)))
-        out[0], out[1], out[2] = z, 1.0, 0.0
-        zr = z[:nrobust]
+        return np.ones(2 * n2d + 3 * n3d)
+    parts = []
+    for r, dim in ((f[: 2 * n2d].reshape(-1, 2), 2),
+                   (f[2 * n2d: 2 * n2d + 3 * n3d].reshape(-1, 3), 3)):
+        z = (r ** 2).sum(axis=1) / f_scale ** 2
         if kind is Loss.HUBER:
-            big = zr > 1
-            out[0, :nrobust] = np.where(big, 2 * np.sqrt(zr) - 1, zr)
-            out[1, :nrobust] = np.where(big, 1 / np.sqrt(np.maximum(zr, 1)), 1.0)
-            out[2, :nrobust] = np.where(big, -0.5 / np.maximum(zr, 1) ** 1.5, 0.0)
+            w = 1.0 / np.sqrt(np.maximum(z, 1.0))
         else:
-            out[0, :nrobust] = np.log1p(zr)
-            out[1, :nrobust] = 1 / (1 + zr)
-            out[2, :nrobust] = -1 / (1 + zr) ** 2
-        return out
-
-    return rho
-
-
-def _weights(kind: Loss, f: np.ndarray, f_scale: float) -> np.ndarray:
-    """The robust weight ``rho'(z / c^2)`` of each residual (1 without a loss)."""
-    if kind is Loss.LINEAR:
-        return np.ones_like(f)
-    return _robust(kind, len(f))((f / f_scale) ** 2)[1]
+            w = 1.0 / (1.0 + z)
+        parts.append(np.repeat(w, dim))
+    return np.concatenate(parts)
 
 
 def adjust(
@@ -371,7 +379,7 @@ def adjust(
     *,
     consequences: bool | Sequence[BracketExpression] = False,
     consequence_degree: int = 1,
-    penalty_sigma: float = 1e-6,
+    penalty_sigma: float = 1e-5,
     f_scale: float = 2.0,
     focal: bool = False,
     seed: int = 0,
@@ -444,7 +452,7 @@ def adjust(
         if kinds.get(name) != "point":
             raise InputError(f"{name!r} is measured but is not a point of the scene")
     points = [o.name for o in cfg.objects if o.kind == "point"]
-    init = _initial_points(observations, points)
+    init = _initial_points(observations, points, robust=loss is not Loss.LINEAR)
     if len(init) < 3:
         raise InputError("fewer than 3 points are measured in 2 images or in 3D")
     # fitted planes and lines, the frame
@@ -489,21 +497,37 @@ def adjust(
     problem = _Problem(cfg, observations, frame, method, param, chart0, relations,
                        penalty_sigma, focal)
     x0 = problem.x0
-    rho = _robust(loss, problem.nrobust)
     if problem.nvars <= DENSE_LIMIT:
         jac = lambda x: problem.residuals(x, True)[1].toarray()  # noqa: E731
         solver = "exact"
     else:
         jac = lambda x: problem.residuals(x, True)[1]  # noqa: E731
         solver = "lsmr"
-    sol = scipy.optimize.least_squares(
-        problem.residuals, x0, jac=jac, method="trf", loss=rho, f_scale=f_scale,
-        tr_solver=solver, x_scale="jac", max_nfev=max_evaluations,
-        xtol=1e-12, ftol=1e-12, gtol=1e-10,
-    )
-    result = _result(problem, sol.x, loss, f_scale, init, frame)
-    result.method, result.iterations, result.evaluations = method, int(sol.njev or 0), int(sol.nfev)
-    result.status = "converged" if sol.status > 0 else "stopped: evaluation budget spent"
+    n2d, n3d = len(problem.obs2d), len(problem.obs3d)
+    nfev = njev = 0
+    status = 0
+    weights = _observation_weights(loss, problem.residuals(x0), n2d, n3d, f_scale)
+    settled = loss is Loss.LINEAR
+    for _ in range(MAX_REWEIGHTINGS):  # iteratively reweighted least squares
+        problem.sqrt_w = np.sqrt(weights)
+        tol = 1e-12 if settled else 1e-5  # loose while the weights move
+        sol = scipy.optimize.least_squares(
+            problem.residuals, x0, jac=jac, method="trf", tr_solver=solver, x_scale="jac",
+            max_nfev=max(1, max_evaluations - nfev), xtol=tol, ftol=tol, gtol=1e-10,
+        )
+        x0, nfev, njev, status = sol.x, nfev + sol.nfev, njev + (sol.njev or 0), sol.status
+        if settled or nfev >= max_evaluations:
+            break
+        problem.sqrt_w = np.ones_like(weights)
+        new = _observation_weights(loss, problem.residuals(x0), n2d, n3d, f_scale)
+        settled = float(np.abs(new - weights).max()) < 1e-3
+        weights = new
+    else:
+        status = 0
+    problem.sqrt_w = np.ones_like(weights)
+    result = _result(problem, x0, loss, f_scale, init, frame)
+    result.method, result.iterations, result.evaluations = method, int(njev), int(nfev)
+    result.status = "converged" if status > 0 else "stopped: evaluation budget spent"
     result.consequences = relations.count if relations is not None else 0
     result.order = order
     result.seconds = time.perf_counter() - start
@@ -562,7 +586,7 @@ def _result(problem: _Problem, x, loss: Loss, f_scale: float, init, frame: Frame
         Cw = frame.from_frame(C)
         cams[k] = Camera(obs.cameras[k].name, K, Rw, -Rw @ Cw, obs.cameras[k].fixed)
     f = problem.residuals(x)
-    weights = _weights(loss, f[: problem.nrobust], f_scale)
+    weights = _observation_weights(loss, f, len(problem.obs2d), len(problem.obs3d), f_scale)
     res2d, res3d = [], []
     for i, (k, name, _) in enumerate(problem.obs2d):
         du, dv = f[2 * i: 2 * i + 2] * obs.sigma
@@ -571,7 +595,7 @@ def _result(problem: _Problem, x, loss: Loss, f_scale: float, init, frame: Frame
     base = 2 * len(problem.obs2d)
     for i, (name, _) in enumerate(problem.obs3d):
         d = points[name] - obs.points3d[name]
-        w = weights[base + 3 * i: base + 3 * i + 3].min()
+        w = weights[base + 3 * i]
         res3d.append((name, *map(float, d), float(w)))
     rms2 = (float(np.sqrt(np.mean([r[2] ** 2 + r[3] ** 2 for r in res2d]))) if res2d else None)
     rms3 = (float(np.sqrt(np.mean([r[1] ** 2 + r[2] ** 2 + r[3] ** 2 for r in res3d])))
