@@ -48,7 +48,8 @@ def test_the_arcades_have_30_parameters_and_every_constraint_holds(arcades):
     for _ in range(3):
         theta = param.initial + 0.05 * rng.normal(size=param.nparams)
         res = own_residuals(config, *_geometry(config, param.evaluate(theta)))
-        assert len(res) == len(config.normalized.constraints)  # redundant ones included
+        distinct = {(c.kind, c.args) for c in config.normalized.constraints}
+        assert len(res) == len(distinct)  # redundant ones included
         assert max(res.values()) < 1e-9
 
 

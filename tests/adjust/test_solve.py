@@ -39,7 +39,7 @@ def test_parameterization_satisfies_every_constraint_by_the_tests_residuals():
     obs, truth = simulate(CORNER, cameras=6, noise=1.0, seed=5)
     result = adjust(CORNER, obs, Method.PARAMETERIZATION)
     residuals = own_residuals(CORNER, *_geometry(result))
-    assert len(residuals) == len(CORNER.normalized.constraints)
+    assert len(residuals) == len({(c.kind, c.args) for c in CORNER.normalized.constraints})
     assert max(residuals.values()) < 1e-9
     # the free method does not: its planes are fits to noisy points
     free = adjust(CORNER, obs, Method.FREE)
