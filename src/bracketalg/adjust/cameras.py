@@ -97,10 +97,11 @@ def project(
 
 
 def triangulate(
-    Ks: list[np.ndarray], Rs: list[np.ndarray], Cs: list[np.ndarray], pixels: np.ndarray
+    Ks: list[np.ndarray], Rs: list[np.ndarray], Cs: list[np.ndarray], pixels: np.ndarray,
+    refine: bool = True,
 ) -> np.ndarray:
     """The point seen at ``pixels`` (``(m, 2)``) by m >= 2 cameras: linear (DLT) estimate,
-    then a few Gauss-Newton steps on the reprojection error.
+    then (``refine``) a few Gauss-Newton steps on the reprojection error.
 
     Examples
     --------
@@ -120,7 +121,7 @@ def triangulate(
     A /= np.linalg.norm(A, axis=1, keepdims=True)
     h = np.linalg.svd(A)[2][-1]
     X = h[:3] / h[3]
-    for _ in range(5):
+    for _ in range(5 if refine else 0):
         res, jac = [], []
         for K, R, C, uv in zip(Ks, Rs, Cs, pixels, strict=True):
             pix, dX, _, _ = project(K, R, C, X, jacobians=True)

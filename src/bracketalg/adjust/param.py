@@ -86,7 +86,7 @@ class Parameterization:
             self.offset[name] = pos
             pos += ncoords(cfg.kind_of(name), cfg.dimension)
         self.ncoords = pos
-        self._cache: tuple[np.ndarray, dict] | None = None
+        self._cache: tuple[np.ndarray, dict, dict] | None = None
         rules, theta, values = [], [], {}
         for name in self.order:
             rule, x = self._choose(name, initial.get(name), values, len(theta))
@@ -137,12 +137,12 @@ class Parameterization:
         """Per constraint (its number of equations, {parent: d g / d parent}) at ``values``."""
         blocks = []
         for c in cons:
-            g, J = constraint_jacobian(self.config, c, values)
+            parents = [a for a in dict.fromkeys(c.args) if a != name]
+            g, J = constraint_jacobian(self.config, c, values, wrt=parents)
             start, parts = 0, {}
-            for a in dict.fromkeys(c.args):
+            for a in parents:
                 n = len(values[a])
-                if a != name:
-                    parts[a] = J[:, start:start + n]
+                parts[a] = J[:, start:start + n]
                 start += n
             blocks.append((len(g), parts))
         return blocks
@@ -172,14 +172,16 @@ class Parameterization:
         x = self._solve(rule, x0[list(free)], values, check=True)
         return rule, x
 
-    def _solve(self, rule: ObjectRule, t: np.ndarray, values, check: bool = False
-               ) -> np.ndarray:
+    def _solve(self, rule: ObjectRule, t: np.ndarray, values, check: bool = False,
+               store: dict | None = None) -> np.ndarray:
         n = ncoords(rule.kind, self.config.dimension)
         x = np.zeros(n)
         x[list(rule.free)] = t
         if not rule.dependent:
             return x
         A, c0 = self._affine(rule.name, rule.constraints, values)
+        if store is not None:
+            store[rule.name] = A
         S, D, F = list(rule.rows), list(rule.dependent), list(rule.free)
         A = A[S]
         M = A[:, D]
@@ -195,15 +197,18 @@ class Parameterization:
         if self._cache is not None and np.array_equal(self._cache[0], theta):
             return dict(self._cache[1])
         values: dict[str, np.ndarray] = {}
+        matrices: dict[str, np.ndarray] = {}
         for rule in self.rules:
-            values[rule.name] = self._solve(rule, theta[list(rule.params)], values)
-        self._cache = (theta.copy(), dict(values))
+            values[rule.name] = self._solve(rule, theta[list(rule.params)], values,
+                                            store=matrices)
+        self._cache = (theta.copy(), dict(values), matrices)
         return values
 
     def jacobian(self, theta: np.ndarray) -> tuple[dict[str, np.ndarray], np.ndarray]:
         """The values and ``d coordinates / d theta``: a ``(ncoords, nparams)`` array, rows in
         :attr:`offset` order."""
         values = self.evaluate(theta)
+        matrices = self._cache[2]
         P = self.nparams
         dY = np.zeros((self.ncoords, P))
         for rule in self.rules:
@@ -213,7 +218,7 @@ class Parameterization:
             for i, p in zip(rule.free, rule.params, strict=True):
                 block[i, p] = 1.0
             if rule.dependent:
-                A, _ = self._affine(rule.name, rule.constraints, values)
+                A = matrices[rule.name]
                 parts = self._parents_jacobian(rule.name, rule.constraints, values)
                 S, D, F = list(rule.rows), list(rule.dependent), list(rule.free)
                 rhs = A[np.ix_(S, F)] @ block[F]

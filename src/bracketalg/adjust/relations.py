@@ -37,10 +37,11 @@ def constraint_values(
 
 
 def constraint_jacobian(
-    config: Configuration, constraint: Constraint, values: Mapping[str, Sequence[float]]
+    config: Configuration, constraint: Constraint, values: Mapping[str, Sequence[float]],
+    wrt: Sequence[str] | None = None,
 ) -> tuple[np.ndarray, np.ndarray]:
     """The constraint's polynomials at the objects' chart coordinates ``values`` and their
-    Jacobian in the coordinates of ``constraint.args`` (distinct arguments, in order).
+    Jacobian in the coordinates of ``wrt`` (default: the distinct arguments, in order).
 
     For points, lines and planes every polynomial is affine in each argument's coordinates
     (the others fixed, :mod:`bracketalg.geometry.dof`), so its partial derivatives are the
@@ -66,8 +67,8 @@ def constraint_jacobian(
     if constraint.kind not in AFFINE_KINDS or any(k in ("circle", "sphere") for k in kinds):
         raise InputError(f"{constraint}: not affine in each argument (circles, spheres and "
                          "distances are not modelled by the adjustment)")
-    args = list(dict.fromkeys(constraint.args))
-    vals = {a: [float(v) for v in values[a]] for a in args}
+    args = list(dict.fromkeys(constraint.args)) if wrt is None else list(wrt)
+    vals = {a: [float(v) for v in values[a]] for a in constraint.args}
     kind, dim = constraint.kind, config.dimension
     rows = [constraint_equations(kind, kinds, [vals[a] for a in constraint.args], dim)]
     ncols = []
@@ -81,7 +82,7 @@ def constraint_jacobian(
         vals[a] = saved
         ncols.append(n)
     M = np.array(rows, dtype=float)
-    g, blocks, k = M[0], [], 1
+    g, blocks, k = M[0], [np.zeros((0, len(M[0])))], 1
     for n in ncols:
         blocks.append(M[k + 1: k + 1 + n] - M[k])
         k += n + 1

@@ -24,6 +24,7 @@ from __future__ import annotations
 import enum
 import time
 from collections.abc import Sequence
+from itertools import combinations
 from dataclasses import dataclass, field
 
 import numpy as np
@@ -123,29 +124,39 @@ def consequence_relations(config: Configuration, degree: int = 1, seed: int = 0,
 
 def _initial_points(obs: Observations, names: Sequence[str], robust: bool
                     ) -> dict[str, np.ndarray]:
-    """Triangulated points (2 views or more), else the 3D measurements.  With ``robust``,
-    the worst view of a point is left out while its reprojection error exceeds
-    ``max(20 sigma, 5 x`` the median of the point's views``)`` and 3 views remain."""
+    """Triangulated points (2 views or more), else the 3D measurements.
+
+    With ``robust`` and 3 views or more, the pair of views whose triangulation has the least
+    median reprojection error over all the views is kept (least median of squares), and the
+    views within ``max(20 sigma, 3 x`` that median``)`` of it are triangulated together."""
     Ks = [c.K for c in obs.cameras]
     Rs = [c.R for c in obs.cameras]
     Cs = [c.centre for c in obs.cameras]
     out = {}
     for name in names:
         seen = [(im.camera, im.points[name]) for im in obs.images if name in im.points]
-        while len(seen) >= 2:
+        if robust and len(seen) >= 3:
+            P = np.array([Ks[k] @ np.hstack([Rs[k], -(Rs[k] @ Cs[k])[:, None]])
+                          for k, _ in seen])  # (m, 3, 4)
+            uv = np.array([u for _, u in seen])
+            rows = uv[:, :, None] * P[:, 2:3, :] - P[:, :2, :]  # (m, 2, 4): DLT rows
+            rows /= np.linalg.norm(rows, axis=2, keepdims=True)
+            best, best_med = None, np.inf
+            for i, j in combinations(range(len(seen)), 2):
+                h = np.linalg.svd(np.vstack([rows[i], rows[j]]))[2][-1]
+                q = P @ h
+                err = np.linalg.norm(q[:, :2] / q[:, 2:3] - uv, axis=1)
+                med = float(np.median(err))
+                if med < best_med:
+                    best, best_med = err, med
+            keep = best <= max(20 * obs.sigma, 3 * best_med)
+            if keep.sum() >= 2:
+                seen = [v for v, k in zip(seen, keep, strict=True) if k]
+        if len(seen) >= 2:
             cams = [k for k, _ in seen]
-            X = triangulate([Ks[k] for k in cams], [Rs[k] for k in cams],
-                            [Cs[k] for k in cams], np.array([uv for _, uv in seen]))
-            out[name] = X
-            if not robust or len(seen) < 3:
-                break
-            err = [float(np.linalg.norm(project(Ks[k], Rs[k], Cs[k], X)[0] - uv))
-                   for k, uv in seen]
-            worst = int(np.argmax(err))
-            if err[worst] <= max(20 * obs.sigma, 5 * float(np.median(err))):
-                break
-            del seen[worst]
-        if name not in out and name in obs.points3d:
+            out[name] = triangulate([Ks[k] for k in cams], [Rs[k] for k in cams],
+                                    [Cs[k] for k in cams], np.array([uv for _, uv in seen]))
+        elif name in obs.points3d:
             out[name] = np.array(obs.points3d[name], dtype=float)
     return out
 
@@ -503,28 +514,19 @@ def adjust(
     else:
         jac = lambda x: problem.residuals(x, True)[1]  # noqa: E731
         solver = "lsmr"
-    n2d, n3d = len(problem.obs2d), len(problem.obs3d)
-    nfev = njev = 0
-    status = 0
-    weights = _observation_weights(loss, problem.residuals(x0), n2d, n3d, f_scale)
-    settled = loss is Loss.LINEAR
-    for _ in range(MAX_REWEIGHTINGS):  # iteratively reweighted least squares
-        problem.sqrt_w = np.sqrt(weights)
-        tol = 1e-12 if settled else 1e-5  # loose while the weights move
-        sol = scipy.optimize.least_squares(
-            problem.residuals, x0, jac=jac, method="trf", tr_solver=solver, x_scale="jac",
-            max_nfev=max(1, max_evaluations - nfev), xtol=tol, ftol=tol, gtol=1e-10,
-        )
-        x0, nfev, njev, status = sol.x, nfev + sol.nfev, njev + (sol.njev or 0), sol.status
-        if settled or nfev >= max_evaluations:
-            break
-        problem.sqrt_w = np.ones_like(weights)
-        new = _observation_weights(loss, problem.residuals(x0), n2d, n3d, f_scale)
-        settled = float(np.abs(new - weights).max()) < 1e-3
-        weights = new
+    if method is Method.PENALTY:  # continuation: the weights of the constraints grow
+        schedule = [max(penalty_sigma, 10.0 ** -k) for k in range(2, 12)]
+        schedule = sorted(set(schedule), reverse=True)
     else:
-        status = 0
-    problem.sqrt_w = np.ones_like(weights)
+        schedule = [penalty_sigma]
+    nfev = njev = status = 0
+    scale = None
+    for sigma in schedule:
+        problem.penalty_sigma = sigma
+        x0, scale, used, jevs, status = _irls(problem, x0, jac, solver, loss, f_scale, scale,
+                                              max(1, max_evaluations - nfev))
+        nfev, njev = nfev + used, njev + jevs
+    problem.sqrt_w = np.ones(problem.nrobust)
     result = _result(problem, x0, loss, f_scale, init, frame)
     result.method, result.iterations, result.evaluations = method, int(njev), int(nfev)
     result.status = "converged" if status > 0 else "stopped: evaluation budget spent"
@@ -532,6 +534,43 @@ def adjust(
     result.order = order
     result.seconds = time.perf_counter() - start
     return result
+
+
+def _irls(problem: _Problem, x0, jac, solver, loss: Loss, f_scale: float, scale,
+          budget: int):
+    """Iteratively reweighted least squares from ``x0``: the robust scale starts at ``scale``
+    (None: 3 x the median residual, so that the initial pose errors are not taken for wrong
+    matches) and is halved at each reweighting down to ``f_scale``.  Returns ``(x, scale,
+    evaluations, jacobians, status)``."""
+    n2d, n3d = len(problem.obs2d), len(problem.obs3d)
+    problem.sqrt_w = np.ones(problem.nrobust)
+    f0 = problem.residuals(x0)
+    if scale is None:
+        norms = np.concatenate([
+            np.hypot(*f0[: 2 * n2d].reshape(-1, 2).T),
+            np.linalg.norm(f0[2 * n2d: problem.nrobust].reshape(-1, 3), axis=1)])
+        scale = max(f_scale, 3.0 * float(np.median(norms))) if len(norms) else f_scale
+    weights = _observation_weights(loss, f0, n2d, n3d, scale)
+    settled = loss is Loss.LINEAR
+    nfev = njev = status = 0
+    for _ in range(MAX_REWEIGHTINGS):
+        problem.sqrt_w = np.sqrt(weights)
+        tol = 1e-12 if settled else 1e-5  # loose while the weights move
+        sol = scipy.optimize.least_squares(
+            problem.residuals, x0, jac=jac, method="trf", tr_solver=solver, x_scale="jac",
+            max_nfev=max(1, budget - nfev), xtol=tol, ftol=tol, gtol=1e-10,
+        )
+        x0, nfev, njev, status = sol.x, nfev + sol.nfev, njev + (sol.njev or 0), sol.status
+        if settled or nfev >= budget:
+            break
+        problem.sqrt_w = np.ones(problem.nrobust)
+        scale = max(f_scale, scale / 2)
+        new = _observation_weights(loss, problem.residuals(x0), n2d, n3d, scale)
+        settled = scale == f_scale and float(np.abs(new - weights).max()) < 1e-3
+        weights = new
+    else:
+        status = 0
+    return x0, scale, nfev, njev, status
 
 
 def _fit_to_points(param: Parameterization, targets: dict[str, np.ndarray]) -> np.ndarray:
