@@ -30,8 +30,8 @@ from bracketalg.adjust.cameras import align_similarity  # noqa: E402
 from bracketalg.adjust.output import max_constraint_residual  # noqa: E402
 from bracketalg.adjust.simulate import simulate  # noqa: E402
 from bracketalg.adjust.solve import Loss, Method, adjust, consequence_relations  # noqa: E402
-from bracketalg.geometry.config import read_configuration  # noqa: E402
 from bracketalg.fileio import atomic_write_json  # noqa: E402
+from bracketalg.geometry.config import read_configuration  # noqa: E402
 from bracketalg.geometry.planner import plan  # noqa: E402
 
 SCENE = Path(__file__).resolve().parents[1] / "examples" / "place_des_arcades.mpl"

@@ -75,7 +75,10 @@ def test_free_coordinates_are_named_and_counted(arcades):
     assert param.free_objects[param.order[0]] == 3  # the first point is free
 
 
-def test_circles_are_refused():
-    cfg = Configuration.build(2, [("A", "point"), ("c", "circle")], [("on", "A", "c")])
-    with pytest.raises(InputError, match="circle"):
+def test_spheres_and_plane_scenes_are_refused():
+    cfg = Configuration.build(3, [("A", "point"), ("s", "sphere")], [("on", "A", "s")])
+    with pytest.raises(InputError, match="not spheres"):
         Parameterization(plan(cfg), {})
+    flat = Configuration.build(2, [("A", "point"), ("l", "line")], [("on", "A", "l")])
+    with pytest.raises(InputError, match="3D scene"):
+        Parameterization(plan(flat), {})

@@ -186,7 +186,8 @@ class _Reader:
         return value
 
     def number(self, value, path) -> float:
-        if isinstance(value, bool) or not isinstance(value, (int, float)) or not math.isfinite(value):
+        if (isinstance(value, bool) or not isinstance(value, (int, float))
+                or not math.isfinite(value)):
             raise self.error(path, "expected a finite number")
         return float(value)
 

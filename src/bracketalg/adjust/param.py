@@ -23,8 +23,8 @@ from dataclasses import dataclass
 import numpy as np
 import scipy.linalg
 
-from bracketalg.adjust.relations import constraint_jacobian
-from bracketalg.errors import InfeasibleError, InputError
+from bracketalg.adjust.relations import check_scene, constraint_jacobian
+from bracketalg.errors import InfeasibleError
 from bracketalg.geometry.config import Configuration, Constraint
 from bracketalg.geometry.dof import constraint_equations, coordinate_names, ncoords
 from bracketalg.geometry.planner import Plan
@@ -62,7 +62,8 @@ class Parameterization:
     Raises
     ------
     InputError
-        For circles, spheres or distance constraints (their rules are not affine).
+        For 2D scenes, circles, spheres or distance constraints (their rules are not
+        affine).
     InfeasibleError
         When an object's equations are singular at the initial estimate.
     """
@@ -71,14 +72,7 @@ class Parameterization:
         self.plan = plan
         self.config: Configuration = plan.config
         cfg = self.config
-        for o in cfg.objects:
-            if o.kind not in ("point", "line", "plane"):
-                raise InputError(f"{o.name}: the parameterization handles points, lines and "
-                                 f"planes, not {o.kind}s (use the penalty method)")
-        for c in cfg.constraints:
-            if c.kind == "equal_distance":
-                raise InputError(f"{c}: distance constraints are not affine rules "
-                                 "(use the penalty method)")
+        check_scene(cfg)
         self.order = plan.order
         self.offset: dict[str, int] = {}
         pos = 0

@@ -19,11 +19,37 @@ from bracketalg.geometry.brackets import Bracket, BracketExpression, HForm, QFor
 from bracketalg.geometry.config import Configuration, Constraint
 from bracketalg.geometry.dof import constraint_equations
 
-__all__ = ["AFFINE_KINDS", "BracketRelations", "constraint_jacobian", "constraint_values"]
+__all__ = [
+    "AFFINE_KINDS",
+    "BracketRelations",
+    "check_scene",
+    "constraint_jacobian",
+    "constraint_values",
+]
 
 
 #: Constraint kinds whose polynomials are affine in each argument's chart coordinates.
 AFFINE_KINDS = ("on", "parallel", "perpendicular", "midpoint")
+
+
+def check_scene(config: Configuration) -> None:
+    """Refuse what the adjustment does not model: 2D scenes, circles and spheres, distance
+    constraints (their polynomials are not affine in each argument).
+
+    Raises
+    ------
+    InputError
+        Naming the first object or constraint that is not modelled.
+    """
+    if config.dimension != 3:
+        raise InputError("adjustment needs a 3D scene")
+    for o in config.objects:
+        if o.kind not in ("point", "line", "plane"):
+            raise InputError(f"{o.name}: the adjustment handles points, lines and planes, "
+                             f"not {o.kind}s")
+    for c in config.constraints:
+        if c.kind not in AFFINE_KINDS:
+            raise InputError(f"{c}: {c.kind} constraints are not modelled by the adjustment")
 
 
 def constraint_values(

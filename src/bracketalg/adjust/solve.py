@@ -24,8 +24,8 @@ from __future__ import annotations
 import enum
 import time
 from collections.abc import Sequence
-from itertools import combinations
 from dataclasses import dataclass, field
+from itertools import combinations
 
 import numpy as np
 import scipy.optimize
@@ -46,6 +46,7 @@ from bracketalg.adjust.observations import Camera, Observations
 from bracketalg.adjust.param import Parameterization
 from bracketalg.adjust.relations import (
     BracketRelations,
+    check_scene,
     constraint_jacobian,
     constraint_values,
 )
@@ -452,13 +453,8 @@ def adjust(
     start = time.perf_counter()
     method, loss = Method(method), Loss(loss)
     cfg = config.normalized
-    if cfg.dimension != 3:
-        raise InputError("adjustment needs a 3D scene")
+    check_scene(cfg)
     kinds = cfg.kinds
-    for o in cfg.objects:
-        if o.kind not in ("point", "line", "plane"):
-            raise InputError(f"{o.name}: adjustment handles points, lines and planes, "
-                             f"not {o.kind}s")
     for name in observations.observed_points:
         if kinds.get(name) != "point":
             raise InputError(f"{name!r} is measured but is not a point of the scene")
@@ -486,19 +482,11 @@ def adjust(
     if method is not Method.FREE:
         the_plan = scene_plan if scene_plan is not None else plan(config, seed=seed)
         order = the_plan.order
-        try:
-            param = Parameterization(the_plan, chart0)
-        except InputError:
-            if method is Method.PARAMETERIZATION:
-                raise
-        if param is not None:
-            param.initial = _fit_to_points(param, {n: chart0[n] for n in init})
-            fitted = param.evaluate(param.initial)
-            for o in cfg.objects:
-                chart0.setdefault(o.name, fitted[o.name])
-        missing = [o.name for o in cfg.objects if o.name not in chart0]
-        if missing:
-            raise InputError(f"cannot place {', '.join(missing)} from the measurements")
+        param = Parameterization(the_plan, chart0)
+        param.initial = _fit_to_points(param, {n: chart0[n] for n in init})
+        fitted = param.evaluate(param.initial)
+        for o in cfg.objects:  # unmeasured objects start on the constrained fit
+            chart0.setdefault(o.name, fitted[o.name])
     relations = None
     if method is Method.PENALTY and consequences is not False:
         rels = (consequence_relations(config, consequence_degree, seed)
