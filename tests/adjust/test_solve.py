@@ -3,6 +3,8 @@ independent bundle adjustment, robust losses, 3D measurements, consequences, bad
 
 from __future__ import annotations
 
+from dataclasses import replace
+
 import numpy as np
 import pytest
 
@@ -118,3 +120,16 @@ def test_bad_input_is_refused():
     other = Configuration.build(3, [("q", "point"), ("H", "plane")], [("on", "q", "H")])
     with pytest.raises(InputError, match="not a point of the scene"):
         adjust(other, obs)
+
+
+def test_unknown_focal_lengths_are_recovered():
+    obs, truth = simulate(CORNER, cameras=6, noise=0.0, seed=11, visibility=1.0)
+    wrong = [replace(c, K=c.K * np.array([[1.03, 1, 1], [1, 1.03, 1], [1, 1, 1]]))
+             for c in obs.cameras]
+    bad = replace(obs, cameras=tuple(wrong))
+    fixed_k = adjust(CORNER, bad, Method.PARAMETERIZATION)
+    free_k = adjust(CORNER, bad, Method.PARAMETERIZATION, focal=True)
+    assert free_k.rms_reprojection_px < 1e-4 < fixed_k.rms_reprojection_px
+    for c, t in zip(free_k.cameras, truth.cameras, strict=True):
+        assert c.K[0, 0] == pytest.approx(t.K[0, 0], rel=1e-6)
+    assert aligned_error(free_k.points, truth.points) < 1e-5
