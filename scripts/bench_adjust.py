@@ -29,7 +29,13 @@ import numpy as np  # noqa: E402
 from bracketalg.adjust.cameras import align_similarity  # noqa: E402
 from bracketalg.adjust.output import max_constraint_residual  # noqa: E402
 from bracketalg.adjust.simulate import simulate  # noqa: E402
-from bracketalg.adjust.solve import Loss, Method, adjust, consequence_relations  # noqa: E402
+from bracketalg.adjust.solve import (  # noqa: E402
+    Loss,
+    Method,
+    Status,
+    adjust,
+    consequence_relations,
+)
 from bracketalg.fileio import atomic_write_json  # noqa: E402
 from bracketalg.geometry.config import read_configuration  # noqa: E402
 from bracketalg.geometry.planner import plan  # noqa: E402
@@ -59,7 +65,7 @@ def run_case(config, the_plan, rels, seeds, data: dict, loss: Loss) -> dict:
             dt = time.perf_counter() - t0
             rows[name].append({
                 "seed": seed, "error": error_3d(res, truth), "seconds": dt,
-                "iterations": res.iterations, "converged": res.status == "converged",
+                "iterations": res.iterations, "converged": res.status is Status.CONVERGED,
                 "constraint": max_constraint_residual(config, res),
             })
         print(f"  seed {seed}: " + "  ".join(f"{n} {rows[n][-1]['error']:.4f}"

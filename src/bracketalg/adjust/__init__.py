@@ -11,6 +11,6 @@ makes synthetic data.
 """
 
 from bracketalg.adjust.observations import Observations, read_observations
-from bracketalg.adjust.solve import Adjustment, Loss, Method, adjust
+from bracketalg.adjust.solve import Adjustment, Loss, Method, Status, adjust
 
-__all__ = ["Adjustment", "Loss", "Method", "Observations", "adjust", "read_observations"]
+__all__ = ["Adjustment", "Loss", "Method", "Observations", "Status", "adjust", "read_observations"]

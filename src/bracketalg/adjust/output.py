@@ -99,7 +99,7 @@ def adjusted_to_json(config: Configuration, result: Adjustment) -> dict:
         "consequences": result.consequences,
         "iterations": result.iterations,
         "evaluations": result.evaluations,
-        "status": result.status,
+        "status": result.status.value,
         "seconds": round(result.seconds, 4),
         "residuals": [{"camera": c, "point": p, "du": du, "dv": dv, "weight": w}
                       for c, p, du, dv, w in result.residuals],

@@ -56,7 +56,7 @@ from bracketalg.geometry.config import Configuration
 from bracketalg.geometry.dof import ncoords
 from bracketalg.geometry.planner import Plan, plan
 
-__all__ = ["Adjustment", "Loss", "Method", "adjust", "consequence_relations"]
+__all__ = ["Adjustment", "Loss", "Method", "Status", "adjust", "consequence_relations"]
 
 #: Above this many unknowns the trust-region steps use LSMR on the sparse Jacobian.
 DENSE_LIMIT = 3000
@@ -68,6 +68,11 @@ class Method(enum.Enum):
     PARAMETERIZATION = "parameterization"
     PENALTY = "penalty"
     FREE = "free"
+
+
+class Status(enum.Enum):
+    CONVERGED = "converged"
+    BUDGET_SPENT = "stopped: evaluation budget spent"
 
 
 class Loss(enum.Enum):
@@ -100,7 +105,7 @@ class Adjustment:
     iterations: int
     evaluations: int
     seconds: float
-    status: str
+    status: Status
     residuals: list[tuple] = field(default_factory=list)
     residuals3d: list[tuple] = field(default_factory=list)
     consequences: int = 0
@@ -517,7 +522,7 @@ def adjust(
     problem.sqrt_w = np.ones(problem.nrobust)
     result = _result(problem, x0, loss, f_scale, init, frame)
     result.method, result.iterations, result.evaluations = method, int(njev), int(nfev)
-    result.status = "converged" if status > 0 else "stopped: evaluation budget spent"
+    result.status = Status.CONVERGED if status > 0 else Status.BUDGET_SPENT
     result.consequences = relations.count if relations is not None else 0
     result.order = order
     result.seconds = time.perf_counter() - start
@@ -635,5 +640,5 @@ def _result(problem: _Problem, x, loss: Loss, f_scale: float, init, frame: Frame
         free_parameters=param.free_parameters if use_param else [],
         free_objects=param.free_objects if use_param else {},
         rms_reprojection_px=rms2, rms_3d=rms3, iterations=0, evaluations=0, seconds=0.0,
-        status="", residuals=res2d, residuals3d=res3d, gauge=problem.gauge,
+        status=Status.BUDGET_SPENT, residuals=res2d, residuals3d=res3d, gauge=problem.gauge,
     )
