@@ -54,13 +54,14 @@ def error_3d(result, truth) -> float:
     return float(np.sqrt(((s * A @ Q.T + b - B) ** 2).sum(axis=1).mean()))
 
 
-def run_case(config, the_plan, rels, seeds, data: dict, loss: Loss) -> dict:
-    rows = {name: [] for name, _, _ in METHODS}
+def run_case(config, the_plan, rels, seeds, data: dict, loss: Loss, extra=()) -> dict:
+    methods = [(name, method, cons, loss) for name, method, cons in METHODS] + list(extra)
+    rows = {name: [] for name, _, _, _ in methods}
     for seed in seeds:
         obs, truth = simulate(config, seed=seed, scene_plan=the_plan, **data)
-        for name, method, cons in METHODS:
+        for name, method, cons, how in methods:
             t0 = time.perf_counter()
-            res = adjust(config, obs, method, loss, consequences=rels if cons else False,
+            res = adjust(config, obs, method, how, consequences=rels if cons else False,
                          scene_plan=the_plan, seed=seed)
             dt = time.perf_counter() - t0
             rows[name].append({
@@ -69,7 +70,7 @@ def run_case(config, the_plan, rels, seeds, data: dict, loss: Loss) -> dict:
                 "constraint": max_constraint_residual(config, res),
             })
         print(f"  seed {seed}: " + "  ".join(f"{n} {rows[n][-1]['error']:.4f}"
-                                            for n, _, _ in METHODS), file=sys.stderr)
+                                            for n in rows), file=sys.stderr)
     return rows
 
 
@@ -104,16 +105,17 @@ def main() -> int:
     seeds = range(args.seeds)
     cases = {
         "images: 8 cameras, 1 px, poses 0.5 deg / 1 %":
-            (dict(cameras=8, noise=1.0), Loss.LINEAR),
+            (dict(cameras=8, noise=1.0), Loss.LINEAR, ()),
         "3D points only, noise 1 % of the radius":
-            (dict(images=False, points3d_noise=0.01), Loss.LINEAR),
+            (dict(images=False, points3d_noise=0.01), Loss.LINEAR, ()),
         "images with 10 % wrong matches, Huber loss":
-            (dict(cameras=8, noise=1.0, outliers=0.1), Loss.HUBER),
+            (dict(cameras=8, noise=1.0, outliers=0.1), Loss.HUBER,
+             [("parameterization, no loss", Method.PARAMETERIZATION, False, Loss.LINEAR)]),
     }
     results = {}
-    for title, (data, loss) in cases.items():
+    for title, (data, loss, extra) in cases.items():
         print(f"{title} ...", file=sys.stderr)
-        results[title] = run_case(config, the_plan, rels, seeds, data, loss)
+        results[title] = run_case(config, the_plan, rels, seeds, data, loss, extra)
         print(table(f"{title} ({args.seeds} seeds; errors in scene units, radius 10)",
                     results[title]), flush=True)
     if args.output:

@@ -114,7 +114,7 @@ def line_from_chart(l: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
 
 
 def choose_frame(points: np.ndarray, planes: Mapping[str, tuple], lines: Mapping[str, tuple],
-                 seed: int = 0, tries: int = 256) -> Frame:
+                 seed: int = 0, tries: int = 64) -> Frame:
     """A generic frame for the charts: unit scene size, the origin about two radii from the
     scene, every fitted plane as far from the origin and every fitted line as far from
     horizontal as the best of ``tries`` random frames allows (deterministic in ``seed``).

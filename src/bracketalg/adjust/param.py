@@ -182,7 +182,10 @@ class Parameterization:
         if check and np.linalg.cond(M) > 1e13:
             raise InfeasibleError(f"{rule.name}: its constraints are singular here "
                                   f"({', '.join(map(str, rule.constraints))})")
-        x[D] = -np.linalg.solve(M, c0[S] + A[:, F] @ t)
+        try:
+            x[D] = -np.linalg.solve(M, c0[S] + A[:, F] @ t)
+        except np.linalg.LinAlgError:  # a degenerate configuration: no value (the solver
+            x[D] = np.nan              # rejects the step)
         return x
 
     def evaluate(self, theta: np.ndarray) -> dict[str, np.ndarray]:

@@ -130,7 +130,7 @@ def consequence_relations(config: Configuration, degree: int = 1, seed: int = 0,
 
 def _initial_points(obs: Observations, names: Sequence[str], robust: bool
                     ) -> dict[str, np.ndarray]:
-    """Triangulated points (2 views or more), else the 3D measurements.
+    """Triangulated points (2 views or more; linear), else the 3D measurements.
 
     With ``robust`` and 3 views or more, the pair of views whose triangulation has the least
     median reprojection error over all the views is kept (least median of squares), and the
@@ -161,7 +161,8 @@ def _initial_points(obs: Observations, names: Sequence[str], robust: bool
         if len(seen) >= 2:
             cams = [k for k, _ in seen]
             out[name] = triangulate([Ks[k] for k in cams], [Rs[k] for k in cams],
-                                    [Cs[k] for k in cams], np.array([uv for _, uv in seen]))
+                                    [Cs[k] for k in cams], np.array([uv for _, uv in seen]),
+                                    refine=False)  # the adjustment refines
         elif name in obs.points3d:
             out[name] = np.array(obs.points3d[name], dtype=float)
     return out
