@@ -133,3 +133,11 @@ def test_unknown_focal_lengths_are_recovered():
     for c, t in zip(free_k.cameras, truth.cameras, strict=True):
         assert c.K[0, 0] == pytest.approx(t.K[0, 0], rel=1e-6)
     assert aligned_error(free_k.points, truth.points) < 1e-5
+
+
+def test_unknown_method_and_misplaced_consequences_are_input_errors():
+    obs, _ = simulate(CORNER, cameras=3, noise=0.0, seed=0)
+    with pytest.raises(InputError, match="methods are"):
+        adjust(CORNER, obs, "magic")
+    with pytest.raises(InputError, match="penalty method"):
+        adjust(CORNER, obs, Method.PARAMETERIZATION, consequences=True)

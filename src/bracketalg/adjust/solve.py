@@ -457,7 +457,13 @@ def adjust(
     True
     """
     start = time.perf_counter()
-    method, loss = Method(method), Loss(loss)
+    try:
+        method, loss = Method(method), Loss(loss)
+    except ValueError as exc:
+        raise InputError(f"{exc}: methods are {', '.join(m.value for m in Method)}; losses "
+                         f"{', '.join(x.value for x in Loss)}") from None
+    if consequences is not False and method is not Method.PENALTY:
+        raise InputError("consequences are penalties: they need the penalty method")
     cfg = config.normalized
     check_scene(cfg)
     kinds = cfg.kinds
