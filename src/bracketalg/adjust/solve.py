@@ -588,7 +588,7 @@ def _fit_to_points(param: Parameterization, targets: dict[str, np.ndarray]) -> n
         return param.jacobian(t)[1][rows]
 
     sol = scipy.optimize.least_squares(fun, param.initial, jac=jac, method="trf",
-                                       x_scale="jac", max_nfev=100)
+                                       x_scale="jac", max_nfev=100, xtol=1e-6, ftol=1e-6)
     if not np.all(np.isfinite(sol.x)):  # pragma: no cover - defensive
         raise InfeasibleError("the constrained scene could not be fitted to the measurements")
     return sol.x
