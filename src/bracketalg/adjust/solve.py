@@ -61,7 +61,9 @@ __all__ = ["Adjustment", "Loss", "Method", "Status", "adjust", "consequence_rela
 #: Above this many unknowns the trust-region steps use LSMR on the sparse Jacobian.
 DENSE_LIMIT = 3000
 #: At most this many reweightings of the robust losses (IRLS).
-MAX_REWEIGHTINGS = 30
+MAX_REWEIGHTINGS = 60
+#: The robust weights are settled when none moves by more than this.
+WEIGHT_TOLERANCE = 1e-3
 
 
 class Method(enum.Enum):
@@ -73,6 +75,7 @@ class Method(enum.Enum):
 class Status(enum.Enum):
     CONVERGED = "converged"
     BUDGET_SPENT = "stopped: evaluation budget spent"
+    REWEIGHTINGS = "stopped: robust weights still moving after the last reweighting"
 
 
 class Loss(enum.Enum):
@@ -402,7 +405,7 @@ def adjust(
     focal: bool = False,
     seed: int = 0,
     scene_plan: Plan | None = None,
-    max_evaluations: int = 200,
+    max_evaluations: int = 400,
 ) -> Adjustment:
     """Fit a constrained 3D scene to images and/or 3D measurements.
 
@@ -519,8 +522,9 @@ def adjust(
         schedule = sorted(set(schedule), reverse=True)
     else:
         schedule = [penalty_sigma]
-    nfev = njev = status = 0
+    nfev = njev = 0
     scale = None
+    status = Status.BUDGET_SPENT
     for sigma in schedule:
         problem.penalty_sigma = sigma
         x0, scale, used, jevs, status = _irls(problem, x0, jac, solver, loss, f_scale, scale,
@@ -529,7 +533,7 @@ def adjust(
     problem.sqrt_w = np.ones(problem.nrobust)
     result = _result(problem, x0, loss, f_scale, init, frame)
     result.method, result.iterations, result.evaluations = method, int(njev), int(nfev)
-    result.status = Status.CONVERGED if status > 0 else Status.BUDGET_SPENT
+    result.status = status
     result.consequences = relations.count if relations is not None else 0
     result.order = order
     result.seconds = time.perf_counter() - start
@@ -540,8 +544,9 @@ def _irls(problem: _Problem, x0, jac, solver, loss: Loss, f_scale: float, scale,
           budget: int):
     """Iteratively reweighted least squares from ``x0``: the robust scale starts at ``scale``
     (None: 3 x the median residual, so that the initial pose errors are not taken for wrong
-    matches) and is halved at each reweighting down to ``f_scale``.  Returns ``(x, scale,
-    evaluations, jacobians, status)``."""
+    matches) and is halved at each reweighting down to ``f_scale``; the weights are settled
+    when none moves by :data:`WEIGHT_TOLERANCE`.  Returns ``(x, scale, evaluations,
+    jacobians, Status)``."""
     n2d, n3d = len(problem.obs2d), len(problem.obs3d)
     problem.sqrt_w = np.ones(problem.nrobust)
     f0 = problem.residuals(x0)
@@ -566,11 +571,12 @@ def _irls(problem: _Problem, x0, jac, solver, loss: Loss, f_scale: float, scale,
         problem.sqrt_w = np.ones(problem.nrobust)
         scale = max(f_scale, scale / 2)
         new = _observation_weights(loss, problem.residuals(x0), n2d, n3d, scale)
-        settled = scale == f_scale and float(np.abs(new - weights).max()) < 1e-3
+        settled = scale == f_scale and float(np.abs(new - weights).max()) < WEIGHT_TOLERANCE
         weights = new
     else:
-        status = 0
-    return x0, scale, nfev, njev, status
+        return x0, scale, nfev, njev, Status.REWEIGHTINGS
+    done = settled and status > 0  # the last solve had settled weights and converged
+    return x0, scale, nfev, njev, Status.CONVERGED if done else Status.BUDGET_SPENT
 
 
 def _fit_to_points(param: Parameterization, targets: dict[str, np.ndarray]) -> np.ndarray:

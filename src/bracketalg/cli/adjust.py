@@ -46,7 +46,8 @@ def register(subparsers) -> None:
     p.add_argument("--penalty-sigma", type=float, default=1e-5,
                    help="penalty: the constraints' residuals are divided by it (default 1e-5)")
     p.add_argument("--focal", action="store_true", help="adjust one focal length per camera")
-    p.add_argument("--max-evaluations", type=int, default=200)
+    p.add_argument("--max-evaluations", type=int, default=400,
+                   help="budget of residual evaluations (default 400)")
     p.add_argument("--png", metavar="FILE", help="wireframe before/after (needs matplotlib)")
     p.add_argument("--ply", metavar="FILE", help="adjusted points as PLY")
     p.add_argument("--obj", metavar="FILE", help="planar faces as OBJ")
