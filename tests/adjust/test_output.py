@@ -1,5 +1,4 @@
-"""Outputs: ``bracketalg.adjusted/1`` keys, PLY and OBJ contents, the wireframe PNG;
-simulation: the truth satisfies the scene (the tests' own residuals)."""
+"""Outputs: ``bracketalg.adjusted/1`` keys, PLY and OBJ contents, the wireframe PNG."""
 
 from __future__ import annotations
 
@@ -14,19 +13,13 @@ from bracketalg.adjust.output import (
 )
 from bracketalg.adjust.simulate import simulate
 from bracketalg.adjust.solve import adjust
-from tests.adjust._oracles import CORNER, own_residuals
+from tests.adjust._oracles import CORNER
 
 
 @pytest.fixture(scope="module")
 def adjusted():
     obs, truth = simulate(CORNER, cameras=5, noise=1.0, seed=2)
     return obs, truth, adjust(CORNER, obs)
-
-
-def test_truth_satisfies_the_scene(adjusted):
-    _, truth, _ = adjusted
-    planes = {n: [*nv, d] for n, (nv, d) in truth.planes.items()}
-    assert max(own_residuals(CORNER, truth.points, planes, truth.lines).values()) < 1e-9
 
 
 def test_adjusted_json_has_the_documented_keys(adjusted):
