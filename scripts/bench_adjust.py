@@ -6,8 +6,10 @@ perturbed by 0.5 degrees / 1 %; (b) 3D points only, noise 1 % of the radius; (c)
 10 % wrong matches, adjusted with the Huber loss.  Methods: free, penalty, penalty with the
 discovered consequences (degree 1, discovered once), parameterization.  Figures: RMS 3D error
 of the points after the best similarity to the truth (per method: mean, median, the ratio
-free / method of the means), the largest constraint residual, time and iterations per run.
-BLAS runs on one thread (set before numpy is imported), so the times are one core's.
+free / method of the means), the largest constraint residual, wall time (mean, max), CPU
+time of the process (mean: less sensitive than the wall time to a loaded machine),
+iterations, and runs that did not converge.  BLAS runs on one thread (set before numpy is
+imported), so the times are one core's.
 
     python scripts/bench_adjust.py [--seeds 20] [-o results.json]
 """
@@ -60,12 +62,12 @@ def run_case(config, the_plan, rels, seeds, data: dict, loss: Loss, extra=()) ->
     for seed in seeds:
         obs, truth = simulate(config, seed=seed, scene_plan=the_plan, **data)
         for name, method, cons, how in methods:
-            t0 = time.perf_counter()
+            t0, c0 = time.perf_counter(), time.process_time()
             res = adjust(config, obs, method, how, consequences=rels if cons else False,
                          scene_plan=the_plan, seed=seed)
-            dt = time.perf_counter() - t0
+            dt, cpu = time.perf_counter() - t0, time.process_time() - c0
             rows[name].append({
-                "seed": seed, "error": error_3d(res, truth), "seconds": dt,
+                "seed": seed, "error": error_3d(res, truth), "seconds": dt, "cpu": cpu,
                 "iterations": res.iterations, "converged": res.status is Status.CONVERGED,
                 "constraint": max_constraint_residual(config, res),
             })
@@ -78,13 +80,15 @@ def table(title: str, rows: dict) -> str:
     free = np.mean([r["error"] for r in rows["free"]])
     out = [f"\n{title}",
            f"{'method':<22}{'mean err':>10}{'median':>10}{'free/x':>8}{'max constr':>12}"
-           f"{'mean s':>8}{'max s':>8}{'iters':>7}{'iters max':>10}{'unconv':>7}"]
+           f"{'mean s':>8}{'max s':>8}{'cpu s':>7}{'iters':>7}{'iters max':>10}{'unconv':>7}"]
     for name, rs in rows.items():
         e = np.array([r["error"] for r in rs])
         t = np.array([r["seconds"] for r in rs])
+        cpu = np.array([r["cpu"] for r in rs])
         it = np.array([r["iterations"] for r in rs])
         out.append(f"{name:<22}{e.mean():>10.4f}{np.median(e):>10.4f}{free / e.mean():>8.2f}"
                    f"{max(r['constraint'] for r in rs):>12.2e}{t.mean():>8.3f}{t.max():>8.3f}"
+                   f"{cpu.mean():>7.3f}"
                    f"{it.mean():>7.1f}{it.max():>10d}"
                    f"{sum(not r['converged'] for r in rs):>7d}")
     return "\n".join(out)
