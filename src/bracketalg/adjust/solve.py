@@ -286,7 +286,6 @@ class _Problem:
     def residuals(self, x: np.ndarray, jac: bool = False):
         values, dY = self.charts(x, jac)
         res, rows, cols, vals = [], [], [], []
-        r = 0
         sig = self.obs.sigma
         by_cam: dict[int, list[int]] = {}
         for i, (k, _, _) in enumerate(self.obs2d):
@@ -443,8 +442,8 @@ def adjust(
     Raises
     ------
     InputError
-        For a 2D scene, unsupported objects, names that are not points of the scene, or
-        points without enough measurements to be placed.
+        For a 2D scene, unsupported objects or constraints, names that are not points of
+        the scene, fewer than 3 measured points, consequences outside the penalty method.
     InfeasibleError
         When the constructive order has no non-degenerate numeric realization here.
 
@@ -511,12 +510,12 @@ def adjust(
     problem = _Problem(cfg, observations, frame, method, param, chart0, relations,
                        penalty_sigma, focal)
     x0 = problem.x0
-    if problem.nvars <= DENSE_LIMIT:
-        jac = lambda x: problem.residuals(x, True)[1].toarray()  # noqa: E731
-        solver = "exact"
-    else:
-        jac = lambda x: problem.residuals(x, True)[1]  # noqa: E731
-        solver = "lsmr"
+    solver = "exact" if problem.nvars <= DENSE_LIMIT else "lsmr"
+
+    def jac(x):  # assembled sparse; dense for the exact trust-region solver
+        J = problem.residuals(x, True)[1]
+        return J.toarray() if solver == "exact" else J
+
     if method is Method.PENALTY:  # continuation: the weights of the constraints grow
         schedule = [max(penalty_sigma, 10.0 ** -k) for k in range(2, 12)]
         schedule = sorted(set(schedule), reverse=True)
