@@ -31,6 +31,12 @@ def test_simulate_then_adjust(tmp_path, capsys):
     assert (tmp_path / "a.ply").exists() and (tmp_path / "a.obj").exists()
     assert main(["adjust", str(scene), str(obs), "--json", "--method", "free"]) == 0
     assert json.loads(capsys.readouterr().out)["method"] == "free"
+    assert main(["adjust", str(scene), str(obs), "--json", "--method", "penalty",
+                 "--consequences"]) == 0
+    text = capsys.readouterr()
+    assert json.loads(text.out)["consequences"] > 0 and "relations" in text.err
+    assert main(["adjust", str(scene), str(obs), "--consequences"]) == 2
+    assert "penalty method" in capsys.readouterr().err
 
 
 def test_bad_observations_give_a_located_one_line_error(tmp_path, capsys):

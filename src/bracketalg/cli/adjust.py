@@ -16,7 +16,7 @@ from bracketalg.adjust.output import (
     write_ply,
 )
 from bracketalg.adjust.simulate import simulate, write_truth
-from bracketalg.adjust.solve import Loss, Method, adjust
+from bracketalg.adjust.solve import Loss, Method, adjust, consequence_relations
 from bracketalg.errors import InputError
 from bracketalg.geometry.config import read_configuration
 
@@ -81,8 +81,16 @@ def run(args) -> int:
     nobs = sum(len(im.points) for im in obs.images)
     print(f"adjust: {len(obs.observed_points)} points, {nobs} image observations, "
           f"{len(obs.points3d)} 3D points; method {args.method}", file=sys.stderr)
+    consequences = False
+    if args.consequences and args.method == Method.PENALTY.value:
+        print(f"adjust: discovering the consequences of degree <= {args.consequence_degree}",
+              file=sys.stderr)
+        consequences = consequence_relations(config, args.consequence_degree, args.seed)
+        print(f"adjust: {len(consequences)} relations", file=sys.stderr)
+    elif args.consequences:
+        consequences = True  # refused by the library: they need the penalty method
     result = adjust(
-        config, obs, args.method, args.loss, consequences=args.consequences,
+        config, obs, args.method, args.loss, consequences=consequences,
         consequence_degree=args.consequence_degree, penalty_sigma=args.penalty_sigma,
         f_scale=args.f_scale, focal=args.focal, seed=args.seed,
         max_evaluations=args.max_evaluations,
