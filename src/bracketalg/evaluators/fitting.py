@@ -620,3 +620,10 @@ def quadric_center(poly: ImplicitPolynomial) -> np.ndarray:
     if np.linalg.cond(H) > 1e12:
         raise InputError("the conic has no centre (a parabola or degenerate leading form)")
     return np.linalg.solve(H, -g)
+
+
+__all__ = [
+    "DEFAULT_C", "ImplicitPolynomial", "METHODS", "as_points", "bombieri_weights",
+    "compose_affine", "contour_is_closed", "contour_normals", "fit_implicit",
+    "monomial_exponents", "monomial_matrix", "quadric_center", "surface_normals",
+]

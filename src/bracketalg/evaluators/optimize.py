@@ -311,3 +311,9 @@ def absolute_program(program: Program) -> Program:
         else:
             ops.append(op)
     return Program(program.nvars, tuple(ops), program.outputs, program.denominators, program.depths)
+
+
+__all__ = [
+    "OpCount", "Program", "UNIT_ROUNDOFF", "absolute_program", "build_program", "gamma",
+    "integer_terms", "naive_cost",
+]

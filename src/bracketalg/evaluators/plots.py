@@ -154,3 +154,9 @@ def plot_fit(poly, points: np.ndarray, path: str | os.PathLike) -> Path:
     ax.set_aspect("equal")
     ax.legend(loc="best", fontsize=8)
     return save_png(plt, fig, path, dpi=120)
+
+
+__all__ = [
+    "plot_confusion", "plot_fit", "plot_invariant_space", "plot_registration",
+    "plot_zero_sets",
+]

@@ -679,3 +679,11 @@ def _refine(model, pts, theta, t, scale, group, model_pts=None, iterations: int 
             lam *= 10
     th, tt, sc = unpack(params)
     return th, tt, tuple(sc), float(np.sqrt(cost / len(pts)))
+
+
+__all__ = [
+    "CANDIDATE_MATCH_RATIO", "CONSTANT_TERM_WEIGHT", "DEFAULT_DEGREE", "DEFAULT_FIT_C",
+    "DEFAULT_STABILITY_THRESHOLD", "ESTIMATORS", "GROUPS", "Pose", "REFINE_STEP_TOL",
+    "SCREEN_POINTS", "estimate_pose", "rotate_form", "rotation_candidates",
+    "rotation_stability",
+]

@@ -245,3 +245,9 @@ def compile_derived(polys, variables: tuple[str, ...], backend: str | None = Non
     from bracketalg.evaluators.codegen import compile_polynomials
 
     return compile_polynomials(list(polys), list(variables), backend=backend or default_backend())
+
+
+__all__ = [
+    "RotationDerivation", "bombieri_integer_weights", "coefficient_names", "compile_derived",
+    "default_backend", "derive_elimination", "derive_nonuniform", "derive_rotation",
+]

@@ -4,6 +4,7 @@ binary-quartic invariants under random linear substitutions."""
 
 from __future__ import annotations
 
+import importlib
 import json
 import math
 import shutil
@@ -294,9 +295,9 @@ def test_compiled_backends_agree_with_numpy(backend):
 @pytest.mark.skipif(not HAVE_CC, reason="no cc")
 def test_c_kernels_split_into_chunks(monkeypatch):
     """Values crossing the splits of a long C kernel (through the scratch array) stay exact."""
-    import bracketalg.evaluators.codegen as codegen
-
-    monkeypatch.setattr(codegen, "C_CHUNK", 7)
+    # the package re-exports the function render, which shadows the module of that name
+    monkeypatch.setattr(importlib.import_module("bracketalg.evaluators.codegen.render"),
+                        "C_CHUNK", 7)
     poly, names = discriminant(4)
     f = compile_polynomials([poly, 5 * poly + 1], names, backend="c")
     assert "void k_all_3(" in Path(f.module.__file__).with_suffix(".c").read_text()

@@ -1,7 +1,7 @@
-"""numba kernels of the registration stage of :mod:`bracketalg.evaluators.recognize`.
+"""numba kernels of the registration stage of :mod:`bracketalg.evaluators.recognize.register`.
 
 Imported only where numba is installed; each kernel is the loop form of a numpy function
-there (:func:`~bracketalg.evaluators.recognize._nearest_numpy`, ``_rotation_scores``,
+there (:func:`~bracketalg.evaluators.recognize.register._nearest_numpy`, ``_rotation_scores``,
 ``_icp_numpy``), tested to agree with it.  Module-level functions, so that ``cache=True``
 keeps the compiled code on disk across processes.
 """
@@ -179,3 +179,6 @@ def icp(qs, M, t, mods, Ms, origin, step, cells, V, seg, seg2, window, originq, 
             if change <= tol:
                 break
     return last
+
+
+__all__ = ["closest", "icp", "nearest", "rotation_scores"]
