@@ -6,17 +6,18 @@ edit, regenerate.  Provenance: SCHEMA, FORM, GROUP, CATALOG_SHA256 below.
 ``evaluate(C)`` takes float64 coefficient rows, shape (N, len(COEFFICIENTS)), and returns
 shape (N, len(INVARIANTS)); the invariant functions return shape (N,).
 
-Accuracy: for invariant k, |evaluate(C)[:, k] - exact| <= error_bound(C)[:, k] =
-GAMMA[k] * M_k(C), M_k being the same straight-line program run on |C| with absolute
-constants and no subtractions (GAMMA[k] = g(1+g), g = d u/(1 - d u), d the rounding
-depth, u = 2**-53; no overflow or underflow).  The relative error is at most GAMMA[k]
-times the condition number M_k/|I_k|; ``evaluate(C, check=True)`` also returns a mask of
-the entries whose bound exceeds rtol*|value| (results dominated by cancellation), and
-``evaluate(C, refine=True, rtol=1e-13)`` recomputes their rows exactly (integer
-arithmetic on the program _SLP, one final rounding): every entry then has relative
-error <= about rtol.
+Accuracy: every value of ``evaluate(C)`` is within RTOL (relative) of the exact
+value of the invariant at the float64 row.  The kernels compute each value with its
+running error bound error_bound(C)[:, k] = GAMMA[k] * M_k(C), M_k being the same
+straight-line program run on |C| with absolute constants and no subtractions
+(GAMMA[k] = g(1+g), g = d u/(1 - d u), d the rounding depth, u = 2**-53); an entry
+whose bound exceeds rtol*|value| (cancellation) is re-evaluated in double-double
+arithmetic, and exactly (integer arithmetic on the program _SLP, one final rounding)
+when that is not enough.  ``evaluate(C, refine=False)`` returns such entries as NaN
+with a reason mask (OK, CANCELLATION, NONFINITE) instead.
 """
 
+import os
 from fractions import Fraction
 
 import numpy as np
@@ -28,6 +29,10 @@ GROUP = 'projective'
 CATALOG_SHA256 = '7bdd83a7c559b890addc0924ba89a77afd5a2220203709d2e10ee723440100f1'
 BACKEND = 'numpy'
 GENERATOR = 'bracketalg 0.1.0'
+CHECKED = True
+RTOL = 1e-12
+OK, CANCELLATION, NONFINITE = 0, 1, 2  # reasons of evaluate(C, refine=False)
+PARALLEL_MIN_ROWS = 8192
 COEFFICIENTS = ('a0', 'a1', 'a2')
 INVARIANTS = ('I2_1', 'I4_1', 'I6_1', 'I8_1', 'I10_1', 'I12_1')
 ABSOLUTE = ()
@@ -55,8 +60,12 @@ def _decode(data):
 _SLP = _decode((0,2,0,1,4,0,4,2,1,0,0,0,4,2,1,0,1,0,4,1,1,3,1,3,4,8,8,1,16,0,4,2,1,4,8,1,4,12,6,1,8,0,4,2,1,3,1,4,4,13,1,4,11,11,3,1,2,4,19,11,1,64,0,4,2,1,4,19,1,4,17,15,1,48,0,4,2,1,3,1,4,4,24,1,4,28,11,1,12,0,4,2,1,3,1,4,4,29,1,4,28,27,4,1,1,3,1,3,4,28,28,1,256,0,4,2,1,4,36,1,4,34,21,4,4,1,3,1,3,4,40,1,4,36,27,1,96,0,4,2,1,3,1,4,4,45,1,4,49,15,4,41,1,3,1,3,4,49,1,4,36,36,3,1,2,4,47,36,1,1024,0,4,2,1,4,55,1,4,53,23,1,1280,0,4,2,1,3,1,4,4,60,1,4,47,45,1,640,0,4,2,1,3,1,4,4,65,1,4,61,35,1,160,0,4,2,1,3,1,4,4,70,1,4,74,21,1,20,0,4,2,1,3,1,4,4,75,1,4,73,46,4,1,1,3,1,3,4,63,63,1,4096,0,4,2,1,4,82,1,4,80,31,1,6144,0,4,2,1,3,1,4,4,87,1,4,74,55,1,3840,0,4,2,1,3,1,4,4,92,1,4,77,62,4,37,1,3,1,3,4,96,1,4,92,47,1,240,0,4,2,1,3,1,4,4,101,1,4,105,25,1,24,0,4,2,1,3,1,4,4,106,1,4,76,76,3,1,2,))
 _OUT = (7, 18, 35, 54, 81, 111)
 _DEN = (1, 1, 1, 1, 1, 1)
+_RATIO = (1.1842378929335008e-15, 1.0362081563168126e-15, 9.868649107779166e-16, 9.68921912400136e-16, 9.516197353929905e-16, 9.43689570931382e-16)
 _ABS_OUT = ()
 _ABS_DEN = ()
+_ABS_GAMMA = ()
+_ABS_RATIO = ()
+
 
 
 def _schedule(nodes):
@@ -107,7 +116,7 @@ def _schedule(nodes):
     return steps, nslots
 
 
-def _kernel(nodes, dens, bound=False):
+def _interp(nodes, dens, bound=False):
     """Evaluate rows C (N x len(COEFFICIENTS)) block by block; ``bound``: the program of M
     (absolute constants, sub -> add) -- the caller passes |C|."""
     def kernel(C):
@@ -143,10 +152,32 @@ def _kernel(nodes, dens, bound=False):
     return kernel
 
 
+def _kernel(nodes, dens, bound=False, gam=None):
+    """The kernel interface of every backend: ``kernel(X, threads)`` -> values (N, len(nodes));
+    with ``gam`` (a fused kernel) also the error bounds ``gam * M(|X|)``; ``bound``: the
+    magnitude program alone (the caller passes |X|).  ``threads`` is ignored here."""
+    value = _interp(nodes, dens, bound)
+    if gam is None:
+        return lambda X, threads=1: value(X)
+    magnitude = _interp(nodes, dens, True)
+    g = np.asarray(gam)
+    return lambda X, threads=1: (value(X), magnitude(np.abs(X)) * g)
+
+
 _SCHEDULES = {}
-_k_all = _kernel(_OUT, _DEN)
-_k_bound = _kernel(_OUT, _DEN, bound=True)
-_k_absin = _kernel(_ABS_OUT, _ABS_DEN)
+_k_all = _kernel(_OUT, _DEN, gam=GAMMA)
+_k_absin = _kernel(_ABS_OUT, _ABS_DEN, gam=_ABS_GAMMA)
+_k_0 = _kernel(_OUT[0:1], _DEN[0:1], gam=GAMMA[0:1])
+_k_1 = _kernel(_OUT[1:2], _DEN[1:2], gam=GAMMA[1:2])
+_k_2 = _kernel(_OUT[2:3], _DEN[2:3], gam=GAMMA[2:3])
+_k_3 = _kernel(_OUT[3:4], _DEN[3:4], gam=GAMMA[3:4])
+_k_4 = _kernel(_OUT[4:5], _DEN[4:5], gam=GAMMA[4:5])
+_k_5 = _kernel(_OUT[5:6], _DEN[5:6], gam=GAMMA[5:6])
+
+
+_U = 2.0 ** -53
+_SPLIT = 134217729.0  # 2**27 + 1: Dekker's splitting constant
+_NCPU = len(os.sched_getaffinity(0)) if hasattr(os, "sched_getaffinity") else os.cpu_count()
 
 
 def _rows(C):
@@ -156,30 +187,140 @@ def _rows(C):
     return C
 
 
-def evaluate(C, check=False, rtol=1e-8, refine=False):
-    """All invariants, shape (N, len(INVARIANTS)).
+def _threads(n, threads):
+    """Threads for ``n`` rows: one below PARALLEL_MIN_ROWS, else ``threads`` (default all
+    the cores this process may use)."""
+    if threads is None:
+        return 1 if n < PARALLEL_MIN_ROWS else max(1, _NCPU or 1)
+    if int(threads) < 1:
+        raise ValueError(f"threads must be at least 1, got {threads}")
+    return int(threads)
 
-    ``check=True`` also returns a boolean mask of the entries whose error bound exceeds
-    ``rtol * |value|`` (dominated by cancellation); ``refine=True`` recomputes the rows of those
-    entries exactly (pure-Python integers) and rounds them once, so that every returned entry
-    has relative error at most about ``rtol`` (e.g. ``refine=True, rtol=1e-13``)."""
-    X = _rows(C)
-    values = _k_all(X)
-    if not (check or refine):
-        return values
-    flags = _bound(X) > rtol * np.abs(values)
+
+def _finish(X, values, bounds, spec, rtol, refine, check, mark):
+    """Values meeting ``rtol``: entries whose bound exceeds ``rtol * |value|`` are refined
+    (``refine``), or set to NaN with their reason (``mark``); ``check`` adds the flags."""
+    if not rtol >= 4 * _U:
+        raise ValueError(f"rtol must be at least 4 * 2**-53 (about 4.4e-16), got {rtol}")
+    with np.errstate(invalid="ignore"):
+        flags = ~(bounds <= rtol * np.abs(values))  # NaN bounds or values are flagged too
     if refine:
-        for i in np.flatnonzero(flags.any(axis=1)):
-            values[i] = _exact_row(X[i])
+        if flags.any():
+            _refine(X, values, bounds, flags, spec, rtol)
+        return (values, flags) if check else values
+    if mark:
+        reason = np.zeros(values.shape, dtype=np.int8)
+        nonfinite = (~np.isfinite(values) | ~np.isfinite(bounds)
+                     | ~np.isfinite(X).all(axis=1)[:, None])
+        reason[flags] = CANCELLATION
+        reason[flags & nonfinite] = NONFINITE
+        values[flags] = np.nan
+        return values, reason
     return (values, flags) if check else values
 
 
-def _exact_row(row):
-    """The selected invariants at one row, exactly, correctly rounded to float64.
+def _refine(X, values, bounds, flags, spec, rtol):
+    """Re-evaluate the flagged entries of rows with finite inputs in double-double
+    arithmetic, then exactly those whose double-double bound still exceeds ``rtol``."""
+    nodes, dens, ratio = spec
+    rows = np.flatnonzero(flags.any(axis=1) & np.isfinite(X).all(axis=1))
+    if len(rows) == 0:
+        return
+    dd = _dd(X[rows], nodes, dens)
+    with np.errstate(invalid="ignore", over="ignore"):
+        ok = (bounds[rows] * np.asarray(ratio) + 4 * _U * np.abs(dd)
+              <= rtol * np.abs(dd)) & np.isfinite(dd)
+    sub, f = values[rows], flags[rows]
+    sub[f] = dd[f]
+    for r in np.flatnonzero((f & ~ok).any(axis=1)):
+        sub[r] = _exact_row(X[rows[r]], nodes, dens)
+    values[rows] = sub
+
+
+def _two_sum(a, b):
+    s = a + b
+    t = s - a
+    return s, (a - (s - t)) + (b - t)
+
+
+def _two_prod(a, b):
+    p = a * b
+    x = _SPLIT * a
+    ah = x - (x - a)
+    y = _SPLIT * b
+    bh = y - (y - b)
+    al, bl = a - ah, b - bh
+    return p, ((ah * bh - p) + ah * bl + al * bh) + al * bl
+
+
+def _dd_steps(nodes):
+    """The ops of _SLP that ``nodes`` need, with the values dead after each (cached)."""
+    key = tuple(nodes)
+    if key not in _DD_STEPS:
+        need = [False] * len(_SLP)
+        for node in nodes:
+            need[node] = True
+        for i in range(len(_SLP) - 1, -1, -1):
+            if need[i] and _SLP[i][0] >= 2:
+                need[_SLP[i][1]] = need[_SLP[i][2]] = True
+        last = {}
+        for i, (kind, a, b) in enumerate(_SLP):
+            if need[i] and kind >= 2:
+                last[a] = last[b] = i
+        for node in nodes:
+            last[node] = len(_SLP)
+        dead = {}
+        for x, i in last.items():
+            dead.setdefault(i, []).append(x)
+        _DD_STEPS[key] = [(i, kind, a, b, dead.get(i, ()))
+                          for i, (kind, a, b) in enumerate(_SLP) if need[i]]
+    return _DD_STEPS[key]
+
+
+def _dd_rows(X, nodes, dens):
+    """The program in double-double arithmetic on rows X (vectorised over rows): for each
+    op the result has error at most 8 u^2 times |a| + |b| (add, sub) or |a b| (mul), so
+    output k is within GDD[k] * M_k(X) of its exact value before the final rounding."""
+    steps = _dd_steps(nodes)
+    out = np.empty((len(X), len(nodes)))
+    for lo in range(0, len(X), 8192):
+        B = X[lo:lo + 8192]
+        H, L = {}, {}
+        with np.errstate(all="ignore"):
+            for i, kind, a, b, dead in steps:
+                if kind == 0:
+                    H[i], L[i] = B[:, a], 0.0
+                elif kind == 1:
+                    h = float(a)
+                    H[i], L[i] = h, float(a - int(h))
+                elif kind == 4:
+                    p, e = _two_prod(H[a], H[b])
+                    e = e + (H[a] * L[b] + L[a] * H[b])
+                    H[i] = p + e
+                    L[i] = e - (H[i] - p)
+                else:
+                    bh, bl = (H[b], L[b]) if kind == 2 else (-H[b], -L[b])
+                    s, e = _two_sum(H[a], bh)
+                    t, f = _two_sum(L[a], bl)
+                    e = e + t
+                    v = s + e
+                    e = e - (v - s)
+                    e = e + f
+                    H[i] = v + e
+                    L[i] = e - (H[i] - v)
+                for x in dead:
+                    del H[x], L[x]
+            for j, node in enumerate(nodes):
+                out[lo:lo + len(B), j] = (H[node] + L[node]) / dens[j]
+    return out
+
+
+def _exact_row(row, nodes, dens):
+    """The outputs ``nodes`` at one row, exactly, correctly rounded to float64.
 
     Runs the straight-line program _SLP on dyadic numbers (m, k) = m * 2**k."""
     val = []
-    for kind, a, b in _SLP:
+    for kind, a, b in _SLP[:max(nodes) + 1]:
         if kind == 0:
             p, q = float(row[a]).as_integer_ratio()
             val.append((p, 1 - q.bit_length()))
@@ -194,7 +335,7 @@ def _exact_row(row):
             m1, m2 = m1 << (k1 - k), m2 << (k2 - k)
             val.append((m1 + m2 if kind == 2 else m1 - m2, k))
     out = []
-    for node, den in zip(_OUT, _DEN):
+    for node, den in zip(nodes, dens):
         m, k = val[node]
         exact = Fraction(m * 2**k) if k >= 0 else Fraction(m, 2**-k)
         try:
@@ -204,65 +345,88 @@ def _exact_row(row):
     return out
 
 
-def _bound(X):
-    return _k_bound(np.abs(X)) * np.asarray(GAMMA)
-
-
-def error_bound(C):
-    """Absolute forward error bounds of ``evaluate(C)``, shape (N, len(INVARIANTS))."""
-    return _bound(_rows(C))
-
-
-def absolute(C):
-    """The absolute invariants ABSOLUTE (products of integer powers of invariants), shape
-    (N, len(ABSOLUTE)); the relative error is at most sum_j |e_j| (rel_j + 2u) for factor
-    relative errors rel_j (see ``error_bound``)."""
-    X = _rows(C)
-    n = X.shape[0]
+def _absolute(base):
+    n = base.shape[0]
     out = np.empty((n, len(ABSOLUTE)))
-    if not ABSOLUTE:
-        return out
-    base = _k_absin(X)
-    with np.errstate(divide="ignore", invalid="ignore"):
+    with np.errstate(divide="ignore", invalid="ignore", over="ignore"):
         for a, factors in enumerate(_ABS_FACTORS):
             value = np.ones(n)
             for col, e in factors:
                 value *= base[:, col] ** e
             out[:, a] = value
     return out
-_k_0 = _kernel(_OUT[0:1], _DEN[0:1])
+
+
+_DD_STEPS = {}
+_ALL = (_OUT, _DEN, _RATIO)
+_ABS = (_ABS_OUT, _ABS_DEN, _ABS_RATIO)
+
+
+def evaluate(C, rtol=RTOL, refine=True, threads=None, check=False):
+    """All invariants, shape (N, len(INVARIANTS)), each within ``rtol`` (relative) of its exact
+    value at the float64 row.
+
+    The kernel computes every value with its error bound (``error_bound``); an entry whose
+    bound exceeds ``rtol * |value|`` (cancellation, overflow) is re-evaluated in double-double
+    arithmetic, and exactly (integers, one final rounding) when the double-double bound still
+    exceeds it.  With ``refine=False`` such entries are NaN instead, and ``(values, reason)`` is
+    returned: ``reason`` is OK (0), CANCELLATION (1) or NONFINITE (2, an infinite or NaN
+    input, value or bound).  Rows with non-finite inputs are never refined.  ``threads``: row
+    parallelism (default: one thread below PARALLEL_MIN_ROWS rows, else all cores);
+    ``check=True`` (with ``refine``) also returns the mask of the entries re-evaluated."""
+    X = _rows(C)
+    values, bounds = _k_all(X, _threads(len(X), threads))
+    return _finish(X, values, bounds, _ALL, rtol, refine, check, True)
+
+
+def error_bound(C, threads=None):
+    """Absolute forward error bounds of the float64 kernel values (before refinement), shape
+    (N, len(INVARIANTS))."""
+    X = _rows(C)
+    return _k_all(X, _threads(len(X), threads))[1]
+
+
+def _safe(C, kernel, spec):
+    X = _rows(C)
+    values, bounds = kernel(X, _threads(len(X), None))
+    return _finish(X, values, bounds, spec, RTOL, True, False, True)
+
+
+def absolute(C):
+    """The absolute invariants ABSOLUTE (products of integer powers of invariants), shape
+    (N, len(ABSOLUTE)), from factors within RTOL: the relative error is at most
+    sum_j |e_j| (RTOL + 2u)."""
+    if not ABSOLUTE:
+        return np.empty((_rows(C).shape[0], 0))
+    return _absolute(_safe(C, _k_absin, _ABS))
+_dd = _dd_rows
 
 
 def I2_1(C):
     """Invariant I2_1: degree 2, weight 2, bracket symbol [ab]^2, 2 terms; shape (N,)."""
-    return _k_0(_rows(C))[:, 0]
-_k_1 = _kernel(_OUT[1:2], _DEN[1:2])
+    return _safe(C, _k_0, (_OUT[0:1], _DEN[0:1], _RATIO[0:1]))[:, 0]
 
 
 def I4_1(C):
     """Invariant I4_1: degree 4, weight 4, bracket symbol [ab]^2[cd]^2, 3 terms; shape (N,)."""
-    return _k_1(_rows(C))[:, 0]
-_k_2 = _kernel(_OUT[2:3], _DEN[2:3])
+    return _safe(C, _k_1, (_OUT[1:2], _DEN[1:2], _RATIO[1:2]))[:, 0]
 
 
 def I6_1(C):
     """Invariant I6_1: degree 6, weight 6, bracket symbol [ab]^2[cd]^2[ef]^2, 4 terms; shape (N,)."""
-    return _k_2(_rows(C))[:, 0]
-_k_3 = _kernel(_OUT[3:4], _DEN[3:4])
+    return _safe(C, _k_2, (_OUT[2:3], _DEN[2:3], _RATIO[2:3]))[:, 0]
 
 
 def I8_1(C):
     """Invariant I8_1: degree 8, weight 8, bracket symbol [ab]^2[cd]^2[ef]^2[gh]^2, 5 terms; shape (N,)."""
-    return _k_3(_rows(C))[:, 0]
-_k_4 = _kernel(_OUT[4:5], _DEN[4:5])
+    return _safe(C, _k_3, (_OUT[3:4], _DEN[3:4], _RATIO[3:4]))[:, 0]
 
 
 def I10_1(C):
     """Invariant I10_1: degree 10, weight 10, bracket symbol [ab]^2[cd]^2[ef]^2[gh]^2[ij]^2, 6 terms; shape (N,)."""
-    return _k_4(_rows(C))[:, 0]
-_k_5 = _kernel(_OUT[5:6], _DEN[5:6])
+    return _safe(C, _k_4, (_OUT[4:5], _DEN[4:5], _RATIO[4:5]))[:, 0]
 
 
 def I12_1(C):
     """Invariant I12_1: degree 12, weight 12, bracket symbol [ab]^2[cd]^2[ef]^2[gh]^2[ij]^2[kl]^2, 7 terms; shape (N,)."""
-    return _k_5(_rows(C))[:, 0]
+    return _safe(C, _k_5, (_OUT[5:6], _DEN[5:6], _RATIO[5:6]))[:, 0]

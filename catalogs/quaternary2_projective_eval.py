@@ -6,17 +6,18 @@ edit, regenerate.  Provenance: SCHEMA, FORM, GROUP, CATALOG_SHA256 below.
 ``evaluate(C)`` takes float64 coefficient rows, shape (N, len(COEFFICIENTS)), and returns
 shape (N, len(INVARIANTS)); the invariant functions return shape (N,).
 
-Accuracy: for invariant k, |evaluate(C)[:, k] - exact| <= error_bound(C)[:, k] =
-GAMMA[k] * M_k(C), M_k being the same straight-line program run on |C| with absolute
-constants and no subtractions (GAMMA[k] = g(1+g), g = d u/(1 - d u), d the rounding
-depth, u = 2**-53; no overflow or underflow).  The relative error is at most GAMMA[k]
-times the condition number M_k/|I_k|; ``evaluate(C, check=True)`` also returns a mask of
-the entries whose bound exceeds rtol*|value| (results dominated by cancellation), and
-``evaluate(C, refine=True, rtol=1e-13)`` recomputes their rows exactly (integer
-arithmetic on the program _SLP, one final rounding): every entry then has relative
-error <= about rtol.
+Accuracy: every value of ``evaluate(C)`` is within RTOL (relative) of the exact
+value of the invariant at the float64 row.  The kernels compute each value with its
+running error bound error_bound(C)[:, k] = GAMMA[k] * M_k(C), M_k being the same
+straight-line program run on |C| with absolute constants and no subtractions
+(GAMMA[k] = g(1+g), g = d u/(1 - d u), d the rounding depth, u = 2**-53); an entry
+whose bound exceeds rtol*|value| (cancellation) is re-evaluated in double-double
+arithmetic, and exactly (integer arithmetic on the program _SLP, one final rounding)
+when that is not enough.  ``evaluate(C, refine=False)`` returns such entries as NaN
+with a reason mask (OK, CANCELLATION, NONFINITE) instead.
 """
 
+import os
 from fractions import Fraction
 
 import numpy as np
@@ -28,6 +29,10 @@ GROUP = 'projective'
 CATALOG_SHA256 = '1e2326970fd2c050f108feb64f670e248c7cd7988ea6329ade794036cc5286e3'
 BACKEND = 'numpy'
 GENERATOR = 'bracketalg 0.1.0'
+CHECKED = True
+RTOL = 1e-12
+OK, CANCELLATION, NONFINITE = 0, 1, 2  # reasons of evaluate(C, refine=False)
+PARALLEL_MIN_ROWS = 8192
 COEFFICIENTS = ('a000', 'a001', 'a002', 'a010', 'a011', 'a020', 'a100', 'a101', 'a110', 'a200')
 INVARIANTS = ('I4_1', 'I8_1')
 ABSOLUTE = ()
@@ -55,8 +60,12 @@ def _decode(data):
 _SLP = _decode((0,0,0,1,4,0,4,2,1,0,2,0,4,2,1,0,1,0,4,1,1,3,1,3,0,5,0,4,2,1,0,4,0,4,11,1,0,3,0,4,8,1,3,1,3,4,5,1,4,4,4,4,14,1,3,1,3,2,10,1,4,19,1,0,9,0,4,2,1,0,8,0,4,17,1,1,2,0,4,26,1,4,17,1,3,15,1,0,7,0,4,2,1,4,26,21,4,29,20,4,8,1,3,1,3,0,6,0,4,2,1,3,1,7,4,13,1,2,15,1,4,17,1,4,39,33,3,26,1,4,14,1,4,39,19,4,37,1,4,36,34,3,1,2,4,13,1,4,24,1,3,1,7,4,22,1,4,51,49,4,45,1,4,44,44,3,1,2,4,21,21,4,2,1,3,1,7,2,19,1,3,1,38,4,61,61,1,16,0,4,2,1,4,61,1,4,65,59,1,8,0,4,2,1,3,1,4,4,66,1,4,64,64,3,1,2,4,64,1,4,72,12,4,71,1,3,10,1,4,66,1,4,77,72,4,77,1,4,76,1,4,75,74,3,1,2,4,70,1,3,1,7,4,74,1,4,82,78,4,70,1,3,1,3,4,63,1,2,17,1,4,82,1,4,81,30,4,80,15,4,68,1,3,1,3,4,85,1,4,93,70,2,91,1,4,82,1,3,1,4,4,90,1,4,89,85,4,99,97,4,2,1,4,79,1,3,1,5,4,96,1,4,91,91,4,105,105,4,2,1,3,1,4,2,21,1,4,50,1,4,92,1,2,42,27,4,92,1,4,91,41,4,107,1,3,36,1,4,111,1,4,95,59,4,111,1,1,3,0,4,31,1,3,1,3,4,115,1,3,28,1,4,117,1,3,25,1,2,10,1,4,101,1,4,121,50,4,120,47,4,108,1,3,1,3,4,127,1,4,126,59,4,125,40,3,1,2,4,129,1,4,124,38,4,19,1,3,1,3,4,133,1,4,43,36,4,120,1,3,1,3,2,12,1,4,113,1,3,1,19,4,125,1,2,36,1,4,129,1,4,152,78,4,146,1,4,145,82,4,155,64,3,1,2,4,148,1,4,159,93,4,157,1,3,155,1,4,146,1,2,5,1,3,1,10,4,157,1,4,166,150,4,157,1,4,163,67,3,1,2,4,160,1,4,168,64,3,1,2,2,8,1,4,145,1,4,150,94,4,168,1,4,152,100,4,168,1,4,173,57,3,1,176,4,169,1,3,1,4,4,173,1,4,159,44,3,1,2,2,10,1,4,179,1,4,188,176,4,179,1,4,185,174,3,1,2,4,182,1,4,190,92,3,1,2,4,185,1,3,1,9,4,162,1,4,173,1,3,1,25,4,171,1,4,200,116,4,194,1,4,193,42,4,192,102,4,204,1,2,3,1,4,197,1,4,192,100,4,208,1,3,1,3,2,9,1,4,204,1,4,195,159,3,1,2,4,159,1,3,1,16,2,65,1,4,152,1,3,1,106,4,199,1,4,198,150,4,193,104,4,188,89,3,1,2,4,224,1,2,5,1,4,204,1,4,167,162,4,219,1,4,164,138,3,1,2,4,222,1,4,217,53,3,1,2,3,1,81,4,207,1,4,227,159,1,12,0,4,239,1,4,237,1,2,235,1,4,230,1,3,1,6,4,234,1,4,244,105,3,1,2,3,1,71,4,213,1,4,224,1,3,1,14,4,222,1,4,242,72,4,187,49,3,1,2,4,245,1,4,190,48,3,1,2,3,1,56,4,203,1,3,1,9,4,236,1,2,35,1,4,240,1,3,172,143,4,264,1,4,258,1,4,242,101,4,258,1,3,101,1,3,1,4,4,242,1,4,195,150,4,263,1,3,137,1,4,274,1,4,268,1,4,276,89,4,268,1,3,89,1,4,270,1,4,256,88,2,2,1,3,1,7,4,249,1,3,1,14,4,257,1,4,277,190,4,166,84,3,1,2,4,289,1,4,283,1,2,279,265,4,283,1,4,293,277,3,1,2,4,286,1,3,1,6,4,242,1,3,1,13,4,271,1,4,291,199,4,290,194,4,278,1,3,1,3,4,304,1,4,298,1,4,273,253,3,1,2,4,274,253,4,2,1,3,1,11,4,311,1,2,50,1,4,291,1,4,307,252,4,250,150,3,1,2,4,310,1,3,212,1,4,291,1,4,255,244,4,314,1,4,298,135,4,314,1,2,135,1,4,301,1,3,1,5,4,320,1,4,319,228,3,1,2,4,296,1,4,331,1,3,1,13,4,305,1,4,269,238,4,328,1,4,324,312,2,327,1,4,329,1,2,323,1,4,340,1,3,1,6,4,335,1,4,328,290,4,223,1,3,1,3,4,291,1,4,323,1,3,1,15,4,321,1,4,285,249,4,344,1,2,322,320,4,344,1,4,330,1,3,1,4,4,349,1,4,348,304,4,347,1,3,1,3,4,52,1,4,361,1,3,1,13,4,335,1,4,303,257,4,358,1,4,364,313,4,302,1,3,1,3,4,362,1,4,317,317,3,1,2,4,317,317,4,2,1,3,1,11,2,62,1,3,1,157,))
 _OUT = (60, 377)
 _DEN = (1, 1)
+_RATIO = (9.769962616701372e-16, 9.3258734068513e-16)
 _ABS_OUT = ()
 _ABS_DEN = ()
+_ABS_GAMMA = ()
+_ABS_RATIO = ()
+
 
 
 def _schedule(nodes):
@@ -107,7 +116,7 @@ def _schedule(nodes):
     return steps, nslots
 
 
-def _kernel(nodes, dens, bound=False):
+def _interp(nodes, dens, bound=False):
     """Evaluate rows C (N x len(COEFFICIENTS)) block by block; ``bound``: the program of M
     (absolute constants, sub -> add) -- the caller passes |C|."""
     def kernel(C):
@@ -143,10 +152,28 @@ def _kernel(nodes, dens, bound=False):
     return kernel
 
 
+def _kernel(nodes, dens, bound=False, gam=None):
+    """The kernel interface of every backend: ``kernel(X, threads)`` -> values (N, len(nodes));
+    with ``gam`` (a fused kernel) also the error bounds ``gam * M(|X|)``; ``bound``: the
+    magnitude program alone (the caller passes |X|).  ``threads`` is ignored here."""
+    value = _interp(nodes, dens, bound)
+    if gam is None:
+        return lambda X, threads=1: value(X)
+    magnitude = _interp(nodes, dens, True)
+    g = np.asarray(gam)
+    return lambda X, threads=1: (value(X), magnitude(np.abs(X)) * g)
+
+
 _SCHEDULES = {}
-_k_all = _kernel(_OUT, _DEN)
-_k_bound = _kernel(_OUT, _DEN, bound=True)
-_k_absin = _kernel(_ABS_OUT, _ABS_DEN)
+_k_all = _kernel(_OUT, _DEN, gam=GAMMA)
+_k_absin = _kernel(_ABS_OUT, _ABS_DEN, gam=_ABS_GAMMA)
+_k_0 = _kernel(_OUT[0:1], _DEN[0:1], gam=GAMMA[0:1])
+_k_1 = _kernel(_OUT[1:2], _DEN[1:2], gam=GAMMA[1:2])
+
+
+_U = 2.0 ** -53
+_SPLIT = 134217729.0  # 2**27 + 1: Dekker's splitting constant
+_NCPU = len(os.sched_getaffinity(0)) if hasattr(os, "sched_getaffinity") else os.cpu_count()
 
 
 def _rows(C):
@@ -156,30 +183,140 @@ def _rows(C):
     return C
 
 
-def evaluate(C, check=False, rtol=1e-8, refine=False):
-    """All invariants, shape (N, len(INVARIANTS)).
+def _threads(n, threads):
+    """Threads for ``n`` rows: one below PARALLEL_MIN_ROWS, else ``threads`` (default all
+    the cores this process may use)."""
+    if threads is None:
+        return 1 if n < PARALLEL_MIN_ROWS else max(1, _NCPU or 1)
+    if int(threads) < 1:
+        raise ValueError(f"threads must be at least 1, got {threads}")
+    return int(threads)
 
-    ``check=True`` also returns a boolean mask of the entries whose error bound exceeds
-    ``rtol * |value|`` (dominated by cancellation); ``refine=True`` recomputes the rows of those
-    entries exactly (pure-Python integers) and rounds them once, so that every returned entry
-    has relative error at most about ``rtol`` (e.g. ``refine=True, rtol=1e-13``)."""
-    X = _rows(C)
-    values = _k_all(X)
-    if not (check or refine):
-        return values
-    flags = _bound(X) > rtol * np.abs(values)
+
+def _finish(X, values, bounds, spec, rtol, refine, check, mark):
+    """Values meeting ``rtol``: entries whose bound exceeds ``rtol * |value|`` are refined
+    (``refine``), or set to NaN with their reason (``mark``); ``check`` adds the flags."""
+    if not rtol >= 4 * _U:
+        raise ValueError(f"rtol must be at least 4 * 2**-53 (about 4.4e-16), got {rtol}")
+    with np.errstate(invalid="ignore"):
+        flags = ~(bounds <= rtol * np.abs(values))  # NaN bounds or values are flagged too
     if refine:
-        for i in np.flatnonzero(flags.any(axis=1)):
-            values[i] = _exact_row(X[i])
+        if flags.any():
+            _refine(X, values, bounds, flags, spec, rtol)
+        return (values, flags) if check else values
+    if mark:
+        reason = np.zeros(values.shape, dtype=np.int8)
+        nonfinite = (~np.isfinite(values) | ~np.isfinite(bounds)
+                     | ~np.isfinite(X).all(axis=1)[:, None])
+        reason[flags] = CANCELLATION
+        reason[flags & nonfinite] = NONFINITE
+        values[flags] = np.nan
+        return values, reason
     return (values, flags) if check else values
 
 
-def _exact_row(row):
-    """The selected invariants at one row, exactly, correctly rounded to float64.
+def _refine(X, values, bounds, flags, spec, rtol):
+    """Re-evaluate the flagged entries of rows with finite inputs in double-double
+    arithmetic, then exactly those whose double-double bound still exceeds ``rtol``."""
+    nodes, dens, ratio = spec
+    rows = np.flatnonzero(flags.any(axis=1) & np.isfinite(X).all(axis=1))
+    if len(rows) == 0:
+        return
+    dd = _dd(X[rows], nodes, dens)
+    with np.errstate(invalid="ignore", over="ignore"):
+        ok = (bounds[rows] * np.asarray(ratio) + 4 * _U * np.abs(dd)
+              <= rtol * np.abs(dd)) & np.isfinite(dd)
+    sub, f = values[rows], flags[rows]
+    sub[f] = dd[f]
+    for r in np.flatnonzero((f & ~ok).any(axis=1)):
+        sub[r] = _exact_row(X[rows[r]], nodes, dens)
+    values[rows] = sub
+
+
+def _two_sum(a, b):
+    s = a + b
+    t = s - a
+    return s, (a - (s - t)) + (b - t)
+
+
+def _two_prod(a, b):
+    p = a * b
+    x = _SPLIT * a
+    ah = x - (x - a)
+    y = _SPLIT * b
+    bh = y - (y - b)
+    al, bl = a - ah, b - bh
+    return p, ((ah * bh - p) + ah * bl + al * bh) + al * bl
+
+
+def _dd_steps(nodes):
+    """The ops of _SLP that ``nodes`` need, with the values dead after each (cached)."""
+    key = tuple(nodes)
+    if key not in _DD_STEPS:
+        need = [False] * len(_SLP)
+        for node in nodes:
+            need[node] = True
+        for i in range(len(_SLP) - 1, -1, -1):
+            if need[i] and _SLP[i][0] >= 2:
+                need[_SLP[i][1]] = need[_SLP[i][2]] = True
+        last = {}
+        for i, (kind, a, b) in enumerate(_SLP):
+            if need[i] and kind >= 2:
+                last[a] = last[b] = i
+        for node in nodes:
+            last[node] = len(_SLP)
+        dead = {}
+        for x, i in last.items():
+            dead.setdefault(i, []).append(x)
+        _DD_STEPS[key] = [(i, kind, a, b, dead.get(i, ()))
+                          for i, (kind, a, b) in enumerate(_SLP) if need[i]]
+    return _DD_STEPS[key]
+
+
+def _dd_rows(X, nodes, dens):
+    """The program in double-double arithmetic on rows X (vectorised over rows): for each
+    op the result has error at most 8 u^2 times |a| + |b| (add, sub) or |a b| (mul), so
+    output k is within GDD[k] * M_k(X) of its exact value before the final rounding."""
+    steps = _dd_steps(nodes)
+    out = np.empty((len(X), len(nodes)))
+    for lo in range(0, len(X), 8192):
+        B = X[lo:lo + 8192]
+        H, L = {}, {}
+        with np.errstate(all="ignore"):
+            for i, kind, a, b, dead in steps:
+                if kind == 0:
+                    H[i], L[i] = B[:, a], 0.0
+                elif kind == 1:
+                    h = float(a)
+                    H[i], L[i] = h, float(a - int(h))
+                elif kind == 4:
+                    p, e = _two_prod(H[a], H[b])
+                    e = e + (H[a] * L[b] + L[a] * H[b])
+                    H[i] = p + e
+                    L[i] = e - (H[i] - p)
+                else:
+                    bh, bl = (H[b], L[b]) if kind == 2 else (-H[b], -L[b])
+                    s, e = _two_sum(H[a], bh)
+                    t, f = _two_sum(L[a], bl)
+                    e = e + t
+                    v = s + e
+                    e = e - (v - s)
+                    e = e + f
+                    H[i] = v + e
+                    L[i] = e - (H[i] - v)
+                for x in dead:
+                    del H[x], L[x]
+            for j, node in enumerate(nodes):
+                out[lo:lo + len(B), j] = (H[node] + L[node]) / dens[j]
+    return out
+
+
+def _exact_row(row, nodes, dens):
+    """The outputs ``nodes`` at one row, exactly, correctly rounded to float64.
 
     Runs the straight-line program _SLP on dyadic numbers (m, k) = m * 2**k."""
     val = []
-    for kind, a, b in _SLP:
+    for kind, a, b in _SLP[:max(nodes) + 1]:
         if kind == 0:
             p, q = float(row[a]).as_integer_ratio()
             val.append((p, 1 - q.bit_length()))
@@ -194,7 +331,7 @@ def _exact_row(row):
             m1, m2 = m1 << (k1 - k), m2 << (k2 - k)
             val.append((m1 + m2 if kind == 2 else m1 - m2, k))
     out = []
-    for node, den in zip(_OUT, _DEN):
+    for node, den in zip(nodes, dens):
         m, k = val[node]
         exact = Fraction(m * 2**k) if k >= 0 else Fraction(m, 2**-k)
         try:
@@ -204,41 +341,68 @@ def _exact_row(row):
     return out
 
 
-def _bound(X):
-    return _k_bound(np.abs(X)) * np.asarray(GAMMA)
-
-
-def error_bound(C):
-    """Absolute forward error bounds of ``evaluate(C)``, shape (N, len(INVARIANTS))."""
-    return _bound(_rows(C))
-
-
-def absolute(C):
-    """The absolute invariants ABSOLUTE (products of integer powers of invariants), shape
-    (N, len(ABSOLUTE)); the relative error is at most sum_j |e_j| (rel_j + 2u) for factor
-    relative errors rel_j (see ``error_bound``)."""
-    X = _rows(C)
-    n = X.shape[0]
+def _absolute(base):
+    n = base.shape[0]
     out = np.empty((n, len(ABSOLUTE)))
-    if not ABSOLUTE:
-        return out
-    base = _k_absin(X)
-    with np.errstate(divide="ignore", invalid="ignore"):
+    with np.errstate(divide="ignore", invalid="ignore", over="ignore"):
         for a, factors in enumerate(_ABS_FACTORS):
             value = np.ones(n)
             for col, e in factors:
                 value *= base[:, col] ** e
             out[:, a] = value
     return out
-_k_0 = _kernel(_OUT[0:1], _DEN[0:1])
+
+
+_DD_STEPS = {}
+_ALL = (_OUT, _DEN, _RATIO)
+_ABS = (_ABS_OUT, _ABS_DEN, _ABS_RATIO)
+
+
+def evaluate(C, rtol=RTOL, refine=True, threads=None, check=False):
+    """All invariants, shape (N, len(INVARIANTS)), each within ``rtol`` (relative) of its exact
+    value at the float64 row.
+
+    The kernel computes every value with its error bound (``error_bound``); an entry whose
+    bound exceeds ``rtol * |value|`` (cancellation, overflow) is re-evaluated in double-double
+    arithmetic, and exactly (integers, one final rounding) when the double-double bound still
+    exceeds it.  With ``refine=False`` such entries are NaN instead, and ``(values, reason)`` is
+    returned: ``reason`` is OK (0), CANCELLATION (1) or NONFINITE (2, an infinite or NaN
+    input, value or bound).  Rows with non-finite inputs are never refined.  ``threads``: row
+    parallelism (default: one thread below PARALLEL_MIN_ROWS rows, else all cores);
+    ``check=True`` (with ``refine``) also returns the mask of the entries re-evaluated."""
+    X = _rows(C)
+    values, bounds = _k_all(X, _threads(len(X), threads))
+    return _finish(X, values, bounds, _ALL, rtol, refine, check, True)
+
+
+def error_bound(C, threads=None):
+    """Absolute forward error bounds of the float64 kernel values (before refinement), shape
+    (N, len(INVARIANTS))."""
+    X = _rows(C)
+    return _k_all(X, _threads(len(X), threads))[1]
+
+
+def _safe(C, kernel, spec):
+    X = _rows(C)
+    values, bounds = kernel(X, _threads(len(X), None))
+    return _finish(X, values, bounds, spec, RTOL, True, False, True)
+
+
+def absolute(C):
+    """The absolute invariants ABSOLUTE (products of integer powers of invariants), shape
+    (N, len(ABSOLUTE)), from factors within RTOL: the relative error is at most
+    sum_j |e_j| (RTOL + 2u)."""
+    if not ABSOLUTE:
+        return np.empty((_rows(C).shape[0], 0))
+    return _absolute(_safe(C, _k_absin, _ABS))
+_dd = _dd_rows
 
 
 def I4_1(C):
     """Invariant I4_1: degree 4, weight 2, bracket symbol [abcd]^2, 17 terms; shape (N,)."""
-    return _k_0(_rows(C))[:, 0]
-_k_1 = _kernel(_OUT[1:2], _DEN[1:2])
+    return _safe(C, _k_0, (_OUT[0:1], _DEN[0:1], _RATIO[0:1]))[:, 0]
 
 
 def I8_1(C):
     """Invariant I8_1: degree 8, weight 4, bracket symbol [abcd]^2[efgh]^2, 138 terms; shape (N,)."""
-    return _k_1(_rows(C))[:, 0]
+    return _safe(C, _k_1, (_OUT[1:2], _DEN[1:2], _RATIO[1:2]))[:, 0]

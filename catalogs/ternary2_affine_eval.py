@@ -6,17 +6,18 @@ edit, regenerate.  Provenance: SCHEMA, FORM, GROUP, CATALOG_SHA256 below.
 ``evaluate(C)`` takes float64 coefficient rows, shape (N, len(COEFFICIENTS)), and returns
 shape (N, len(INVARIANTS)); the invariant functions return shape (N,).
 
-Accuracy: for invariant k, |evaluate(C)[:, k] - exact| <= error_bound(C)[:, k] =
-GAMMA[k] * M_k(C), M_k being the same straight-line program run on |C| with absolute
-constants and no subtractions (GAMMA[k] = g(1+g), g = d u/(1 - d u), d the rounding
-depth, u = 2**-53; no overflow or underflow).  The relative error is at most GAMMA[k]
-times the condition number M_k/|I_k|; ``evaluate(C, check=True)`` also returns a mask of
-the entries whose bound exceeds rtol*|value| (results dominated by cancellation), and
-``evaluate(C, refine=True, rtol=1e-13)`` recomputes their rows exactly (integer
-arithmetic on the program _SLP, one final rounding): every entry then has relative
-error <= about rtol.
+Accuracy: every value of ``evaluate(C)`` is within RTOL (relative) of the exact
+value of the invariant at the float64 row.  The kernels compute each value with its
+running error bound error_bound(C)[:, k] = GAMMA[k] * M_k(C), M_k being the same
+straight-line program run on |C| with absolute constants and no subtractions
+(GAMMA[k] = g(1+g), g = d u/(1 - d u), d the rounding depth, u = 2**-53); an entry
+whose bound exceeds rtol*|value| (cancellation) is re-evaluated in double-double
+arithmetic, and exactly (integer arithmetic on the program _SLP, one final rounding)
+when that is not enough.  ``evaluate(C, refine=False)`` returns such entries as NaN
+with a reason mask (OK, CANCELLATION, NONFINITE) instead.
 """
 
+import os
 from fractions import Fraction
 
 import numpy as np
@@ -28,6 +29,10 @@ GROUP = 'affine'
 CATALOG_SHA256 = '7c7098cad57418cc08ae141d82b786324a2942466bd806946d372e61e7c3460a'
 BACKEND = 'numpy'
 GENERATOR = 'bracketalg 0.1.0'
+CHECKED = True
+RTOL = 1e-12
+OK, CANCELLATION, NONFINITE = 0, 1, 2  # reasons of evaluate(C, refine=False)
+PARALLEL_MIN_ROWS = 8192
 COEFFICIENTS = ('a00', 'a01', 'a02', 'a10', 'a11', 'a20')
 INVARIANTS = ('I2_1', 'I3_1', 'I4_1', 'I5_1', 'I6_1', 'I6_2', 'I7_1', 'I8_1', 'I8_2')
 ABSOLUTE = ()
@@ -55,8 +60,12 @@ def _decode(data):
 _SLP = _decode((0,5,0,1,4,0,4,2,1,0,2,0,4,2,1,0,4,0,4,1,1,3,1,3,0,0,0,4,2,1,0,1,0,4,11,1,0,3,0,4,8,1,3,1,3,4,5,1,4,4,4,4,14,1,3,1,3,2,10,1,4,20,20,1,16,0,4,2,1,4,20,1,4,24,18,1,8,0,4,2,1,3,1,4,4,25,1,4,23,23,3,1,2,4,23,1,4,31,12,4,30,1,3,10,1,4,25,1,4,36,23,4,36,1,4,35,1,4,34,33,4,28,1,3,1,3,3,1,7,4,33,1,4,44,28,4,44,1,4,43,1,4,41,31,3,1,2,4,46,1,3,1,7,2,20,1,4,52,32,1,64,0,4,2,1,4,52,1,4,50,36,1,48,0,4,2,1,3,1,4,4,57,1,4,61,32,1,12,0,4,2,1,3,1,4,4,62,1,4,27,27,3,1,2,1,2,0,4,19,1,2,39,1,4,63,1,4,62,52,4,37,5,3,1,2,4,65,1,4,32,8,4,74,1,2,31,1,3,1,4,4,70,1,4,69,65,4,79,1,4,78,1,4,16,1,3,1,5,4,76,1,4,71,71,4,85,85,4,2,1,3,1,4,2,20,1,4,84,25,4,72,41,4,91,1,4,70,39,3,1,2,4,94,1,3,37,1,4,89,1,4,87,80,4,80,1,4,99,1,4,103,63,4,79,1,3,1,3,4,103,1,4,101,68,4,96,1,3,1,3,3,1,11,4,101,1,4,96,92,4,92,1,4,111,1,4,115,68,4,91,1,3,1,3,4,115,1,4,103,90,3,1,2,4,118,1,3,1,11,2,31,1,4,104,104,1,256,0,4,2,1,4,124,1,4,122,76,4,4,1,3,1,3,4,128,1,4,112,103,1,96,0,4,2,1,3,1,4,4,133,1,4,137,71,4,117,1,3,1,3,4,137,1,4,112,112,3,1,2,4,75,21,2,52,1,4,137,1,4,145,94,4,144,1,3,92,1,4,139,1,4,149,50,4,148,1,3,49,1,4,85,1,3,1,5,4,145,1,4,131,44,4,154,1,4,90,43,2,2,1,4,157,1,3,42,1,3,1,7,4,153,1,4,159,83,4,165,1,4,165,1,4,164,1,4,129,87,3,1,2,4,167,1,4,103,1,3,1,9,4,163,1,4,174,87,4,174,1,4,173,1,4,171,90,3,1,2,4,91,1,3,1,7,2,36,1,))
 _OUT = (7, 19, 30, 51, 67, 91, 123, 142, 181)
 _DEN = (1, 1, 1, 1, 1, 1, 1, 1, 1)
+_RATIO = (1.1842378929335008e-15, 1.0658141036401502e-15, 1.0362081563168126e-15, 9.868649107779166e-16, 9.868649107779166e-16, 9.621932880084683e-16, 9.621932880084683e-16, 9.68921912400136e-16, 9.473903143467992e-16)
 _ABS_OUT = ()
 _ABS_DEN = ()
+_ABS_GAMMA = ()
+_ABS_RATIO = ()
+
 
 
 def _schedule(nodes):
@@ -107,7 +116,7 @@ def _schedule(nodes):
     return steps, nslots
 
 
-def _kernel(nodes, dens, bound=False):
+def _interp(nodes, dens, bound=False):
     """Evaluate rows C (N x len(COEFFICIENTS)) block by block; ``bound``: the program of M
     (absolute constants, sub -> add) -- the caller passes |C|."""
     def kernel(C):
@@ -143,10 +152,35 @@ def _kernel(nodes, dens, bound=False):
     return kernel
 
 
+def _kernel(nodes, dens, bound=False, gam=None):
+    """The kernel interface of every backend: ``kernel(X, threads)`` -> values (N, len(nodes));
+    with ``gam`` (a fused kernel) also the error bounds ``gam * M(|X|)``; ``bound``: the
+    magnitude program alone (the caller passes |X|).  ``threads`` is ignored here."""
+    value = _interp(nodes, dens, bound)
+    if gam is None:
+        return lambda X, threads=1: value(X)
+    magnitude = _interp(nodes, dens, True)
+    g = np.asarray(gam)
+    return lambda X, threads=1: (value(X), magnitude(np.abs(X)) * g)
+
+
 _SCHEDULES = {}
-_k_all = _kernel(_OUT, _DEN)
-_k_bound = _kernel(_OUT, _DEN, bound=True)
-_k_absin = _kernel(_ABS_OUT, _ABS_DEN)
+_k_all = _kernel(_OUT, _DEN, gam=GAMMA)
+_k_absin = _kernel(_ABS_OUT, _ABS_DEN, gam=_ABS_GAMMA)
+_k_0 = _kernel(_OUT[0:1], _DEN[0:1], gam=GAMMA[0:1])
+_k_1 = _kernel(_OUT[1:2], _DEN[1:2], gam=GAMMA[1:2])
+_k_2 = _kernel(_OUT[2:3], _DEN[2:3], gam=GAMMA[2:3])
+_k_3 = _kernel(_OUT[3:4], _DEN[3:4], gam=GAMMA[3:4])
+_k_4 = _kernel(_OUT[4:5], _DEN[4:5], gam=GAMMA[4:5])
+_k_5 = _kernel(_OUT[5:6], _DEN[5:6], gam=GAMMA[5:6])
+_k_6 = _kernel(_OUT[6:7], _DEN[6:7], gam=GAMMA[6:7])
+_k_7 = _kernel(_OUT[7:8], _DEN[7:8], gam=GAMMA[7:8])
+_k_8 = _kernel(_OUT[8:9], _DEN[8:9], gam=GAMMA[8:9])
+
+
+_U = 2.0 ** -53
+_SPLIT = 134217729.0  # 2**27 + 1: Dekker's splitting constant
+_NCPU = len(os.sched_getaffinity(0)) if hasattr(os, "sched_getaffinity") else os.cpu_count()
 
 
 def _rows(C):
@@ -156,30 +190,140 @@ def _rows(C):
     return C
 
 
-def evaluate(C, check=False, rtol=1e-8, refine=False):
-    """All invariants, shape (N, len(INVARIANTS)).
+def _threads(n, threads):
+    """Threads for ``n`` rows: one below PARALLEL_MIN_ROWS, else ``threads`` (default all
+    the cores this process may use)."""
+    if threads is None:
+        return 1 if n < PARALLEL_MIN_ROWS else max(1, _NCPU or 1)
+    if int(threads) < 1:
+        raise ValueError(f"threads must be at least 1, got {threads}")
+    return int(threads)
 
-    ``check=True`` also returns a boolean mask of the entries whose error bound exceeds
-    ``rtol * |value|`` (dominated by cancellation); ``refine=True`` recomputes the rows of those
-    entries exactly (pure-Python integers) and rounds them once, so that every returned entry
-    has relative error at most about ``rtol`` (e.g. ``refine=True, rtol=1e-13``)."""
-    X = _rows(C)
-    values = _k_all(X)
-    if not (check or refine):
-        return values
-    flags = _bound(X) > rtol * np.abs(values)
+
+def _finish(X, values, bounds, spec, rtol, refine, check, mark):
+    """Values meeting ``rtol``: entries whose bound exceeds ``rtol * |value|`` are refined
+    (``refine``), or set to NaN with their reason (``mark``); ``check`` adds the flags."""
+    if not rtol >= 4 * _U:
+        raise ValueError(f"rtol must be at least 4 * 2**-53 (about 4.4e-16), got {rtol}")
+    with np.errstate(invalid="ignore"):
+        flags = ~(bounds <= rtol * np.abs(values))  # NaN bounds or values are flagged too
     if refine:
-        for i in np.flatnonzero(flags.any(axis=1)):
-            values[i] = _exact_row(X[i])
+        if flags.any():
+            _refine(X, values, bounds, flags, spec, rtol)
+        return (values, flags) if check else values
+    if mark:
+        reason = np.zeros(values.shape, dtype=np.int8)
+        nonfinite = (~np.isfinite(values) | ~np.isfinite(bounds)
+                     | ~np.isfinite(X).all(axis=1)[:, None])
+        reason[flags] = CANCELLATION
+        reason[flags & nonfinite] = NONFINITE
+        values[flags] = np.nan
+        return values, reason
     return (values, flags) if check else values
 
 
-def _exact_row(row):
-    """The selected invariants at one row, exactly, correctly rounded to float64.
+def _refine(X, values, bounds, flags, spec, rtol):
+    """Re-evaluate the flagged entries of rows with finite inputs in double-double
+    arithmetic, then exactly those whose double-double bound still exceeds ``rtol``."""
+    nodes, dens, ratio = spec
+    rows = np.flatnonzero(flags.any(axis=1) & np.isfinite(X).all(axis=1))
+    if len(rows) == 0:
+        return
+    dd = _dd(X[rows], nodes, dens)
+    with np.errstate(invalid="ignore", over="ignore"):
+        ok = (bounds[rows] * np.asarray(ratio) + 4 * _U * np.abs(dd)
+              <= rtol * np.abs(dd)) & np.isfinite(dd)
+    sub, f = values[rows], flags[rows]
+    sub[f] = dd[f]
+    for r in np.flatnonzero((f & ~ok).any(axis=1)):
+        sub[r] = _exact_row(X[rows[r]], nodes, dens)
+    values[rows] = sub
+
+
+def _two_sum(a, b):
+    s = a + b
+    t = s - a
+    return s, (a - (s - t)) + (b - t)
+
+
+def _two_prod(a, b):
+    p = a * b
+    x = _SPLIT * a
+    ah = x - (x - a)
+    y = _SPLIT * b
+    bh = y - (y - b)
+    al, bl = a - ah, b - bh
+    return p, ((ah * bh - p) + ah * bl + al * bh) + al * bl
+
+
+def _dd_steps(nodes):
+    """The ops of _SLP that ``nodes`` need, with the values dead after each (cached)."""
+    key = tuple(nodes)
+    if key not in _DD_STEPS:
+        need = [False] * len(_SLP)
+        for node in nodes:
+            need[node] = True
+        for i in range(len(_SLP) - 1, -1, -1):
+            if need[i] and _SLP[i][0] >= 2:
+                need[_SLP[i][1]] = need[_SLP[i][2]] = True
+        last = {}
+        for i, (kind, a, b) in enumerate(_SLP):
+            if need[i] and kind >= 2:
+                last[a] = last[b] = i
+        for node in nodes:
+            last[node] = len(_SLP)
+        dead = {}
+        for x, i in last.items():
+            dead.setdefault(i, []).append(x)
+        _DD_STEPS[key] = [(i, kind, a, b, dead.get(i, ()))
+                          for i, (kind, a, b) in enumerate(_SLP) if need[i]]
+    return _DD_STEPS[key]
+
+
+def _dd_rows(X, nodes, dens):
+    """The program in double-double arithmetic on rows X (vectorised over rows): for each
+    op the result has error at most 8 u^2 times |a| + |b| (add, sub) or |a b| (mul), so
+    output k is within GDD[k] * M_k(X) of its exact value before the final rounding."""
+    steps = _dd_steps(nodes)
+    out = np.empty((len(X), len(nodes)))
+    for lo in range(0, len(X), 8192):
+        B = X[lo:lo + 8192]
+        H, L = {}, {}
+        with np.errstate(all="ignore"):
+            for i, kind, a, b, dead in steps:
+                if kind == 0:
+                    H[i], L[i] = B[:, a], 0.0
+                elif kind == 1:
+                    h = float(a)
+                    H[i], L[i] = h, float(a - int(h))
+                elif kind == 4:
+                    p, e = _two_prod(H[a], H[b])
+                    e = e + (H[a] * L[b] + L[a] * H[b])
+                    H[i] = p + e
+                    L[i] = e - (H[i] - p)
+                else:
+                    bh, bl = (H[b], L[b]) if kind == 2 else (-H[b], -L[b])
+                    s, e = _two_sum(H[a], bh)
+                    t, f = _two_sum(L[a], bl)
+                    e = e + t
+                    v = s + e
+                    e = e - (v - s)
+                    e = e + f
+                    H[i] = v + e
+                    L[i] = e - (H[i] - v)
+                for x in dead:
+                    del H[x], L[x]
+            for j, node in enumerate(nodes):
+                out[lo:lo + len(B), j] = (H[node] + L[node]) / dens[j]
+    return out
+
+
+def _exact_row(row, nodes, dens):
+    """The outputs ``nodes`` at one row, exactly, correctly rounded to float64.
 
     Runs the straight-line program _SLP on dyadic numbers (m, k) = m * 2**k."""
     val = []
-    for kind, a, b in _SLP:
+    for kind, a, b in _SLP[:max(nodes) + 1]:
         if kind == 0:
             p, q = float(row[a]).as_integer_ratio()
             val.append((p, 1 - q.bit_length()))
@@ -194,7 +338,7 @@ def _exact_row(row):
             m1, m2 = m1 << (k1 - k), m2 << (k2 - k)
             val.append((m1 + m2 if kind == 2 else m1 - m2, k))
     out = []
-    for node, den in zip(_OUT, _DEN):
+    for node, den in zip(nodes, dens):
         m, k = val[node]
         exact = Fraction(m * 2**k) if k >= 0 else Fraction(m, 2**-k)
         try:
@@ -204,83 +348,103 @@ def _exact_row(row):
     return out
 
 
-def _bound(X):
-    return _k_bound(np.abs(X)) * np.asarray(GAMMA)
-
-
-def error_bound(C):
-    """Absolute forward error bounds of ``evaluate(C)``, shape (N, len(INVARIANTS))."""
-    return _bound(_rows(C))
-
-
-def absolute(C):
-    """The absolute invariants ABSOLUTE (products of integer powers of invariants), shape
-    (N, len(ABSOLUTE)); the relative error is at most sum_j |e_j| (rel_j + 2u) for factor
-    relative errors rel_j (see ``error_bound``)."""
-    X = _rows(C)
-    n = X.shape[0]
+def _absolute(base):
+    n = base.shape[0]
     out = np.empty((n, len(ABSOLUTE)))
-    if not ABSOLUTE:
-        return out
-    base = _k_absin(X)
-    with np.errstate(divide="ignore", invalid="ignore"):
+    with np.errstate(divide="ignore", invalid="ignore", over="ignore"):
         for a, factors in enumerate(_ABS_FACTORS):
             value = np.ones(n)
             for col, e in factors:
                 value *= base[:, col] ** e
             out[:, a] = value
     return out
-_k_0 = _kernel(_OUT[0:1], _DEN[0:1])
+
+
+_DD_STEPS = {}
+_ALL = (_OUT, _DEN, _RATIO)
+_ABS = (_ABS_OUT, _ABS_DEN, _ABS_RATIO)
+
+
+def evaluate(C, rtol=RTOL, refine=True, threads=None, check=False):
+    """All invariants, shape (N, len(INVARIANTS)), each within ``rtol`` (relative) of its exact
+    value at the float64 row.
+
+    The kernel computes every value with its error bound (``error_bound``); an entry whose
+    bound exceeds ``rtol * |value|`` (cancellation, overflow) is re-evaluated in double-double
+    arithmetic, and exactly (integers, one final rounding) when the double-double bound still
+    exceeds it.  With ``refine=False`` such entries are NaN instead, and ``(values, reason)`` is
+    returned: ``reason`` is OK (0), CANCELLATION (1) or NONFINITE (2, an infinite or NaN
+    input, value or bound).  Rows with non-finite inputs are never refined.  ``threads``: row
+    parallelism (default: one thread below PARALLEL_MIN_ROWS rows, else all cores);
+    ``check=True`` (with ``refine``) also returns the mask of the entries re-evaluated."""
+    X = _rows(C)
+    values, bounds = _k_all(X, _threads(len(X), threads))
+    return _finish(X, values, bounds, _ALL, rtol, refine, check, True)
+
+
+def error_bound(C, threads=None):
+    """Absolute forward error bounds of the float64 kernel values (before refinement), shape
+    (N, len(INVARIANTS))."""
+    X = _rows(C)
+    return _k_all(X, _threads(len(X), threads))[1]
+
+
+def _safe(C, kernel, spec):
+    X = _rows(C)
+    values, bounds = kernel(X, _threads(len(X), None))
+    return _finish(X, values, bounds, spec, RTOL, True, False, True)
+
+
+def absolute(C):
+    """The absolute invariants ABSOLUTE (products of integer powers of invariants), shape
+    (N, len(ABSOLUTE)), from factors within RTOL: the relative error is at most
+    sum_j |e_j| (RTOL + 2u)."""
+    if not ABSOLUTE:
+        return np.empty((_rows(C).shape[0], 0))
+    return _absolute(_safe(C, _k_absin, _ABS))
+_dd = _dd_rows
 
 
 def I2_1(C):
     """Invariant I2_1: degree 2, weight 2, bracket symbol [abξ]^2, 2 terms; shape (N,)."""
-    return _k_0(_rows(C))[:, 0]
-_k_1 = _kernel(_OUT[1:2], _DEN[1:2])
+    return _safe(C, _k_0, (_OUT[0:1], _DEN[0:1], _RATIO[0:1]))[:, 0]
 
 
 def I3_1(C):
     """Invariant I3_1: degree 3, weight 2, bracket symbol [abc]^2, 5 terms; shape (N,)."""
-    return _k_1(_rows(C))[:, 0]
-_k_2 = _kernel(_OUT[2:3], _DEN[2:3])
+    return _safe(C, _k_1, (_OUT[1:2], _DEN[1:2], _RATIO[1:2]))[:, 0]
 
 
 def I4_1(C):
     """Invariant I4_1: degree 4, weight 4, bracket symbol [abξ]^2[cdξ]^2, 3 terms; shape (N,)."""
-    return _k_2(_rows(C))[:, 0]
-_k_3 = _kernel(_OUT[3:4], _DEN[3:4])
+    return _safe(C, _k_2, (_OUT[2:3], _DEN[2:3], _RATIO[2:3]))[:, 0]
 
 
 def I5_1(C):
     """Invariant I5_1: degree 5, weight 4, bracket symbol [cde]^2[abξ]^2, 9 terms; shape (N,)."""
-    return _k_3(_rows(C))[:, 0]
-_k_4 = _kernel(_OUT[4:5], _DEN[4:5])
+    return _safe(C, _k_3, (_OUT[3:4], _DEN[3:4], _RATIO[3:4]))[:, 0]
 
 
 def I6_1(C):
     """Invariant I6_1: degree 6, weight 6, bracket symbol [abξ]^2[cdξ]^2[efξ]^2, 4 terms; shape (N,)."""
-    return _k_4(_rows(C))[:, 0]
-_k_5 = _kernel(_OUT[5:6], _DEN[5:6])
+    return _safe(C, _k_4, (_OUT[4:5], _DEN[4:5], _RATIO[4:5]))[:, 0]
 
 
 def I6_2(C):
     """Invariant I6_2: degree 6, weight 4, bracket symbol [abc]^2[def]^2, 15 terms; shape (N,)."""
-    return _k_5(_rows(C))[:, 0]
-_k_6 = _kernel(_OUT[6:7], _DEN[6:7])
+    return _safe(C, _k_5, (_OUT[5:6], _DEN[5:6], _RATIO[5:6]))[:, 0]
 
 
 def I7_1(C):
     """Invariant I7_1: degree 7, weight 6, bracket symbol [efg]^2[abξ]^2[cdξ]^2, 13 terms; shape (N,)."""
-    return _k_6(_rows(C))[:, 0]
-_k_7 = _kernel(_OUT[7:8], _DEN[7:8])
+    return _safe(C, _k_6, (_OUT[6:7], _DEN[6:7], _RATIO[6:7]))[:, 0]
 
 
 def I8_1(C):
     """Invariant I8_1: degree 8, weight 8, bracket symbol [abξ]^2[cdξ]^2[efξ]^2[ghξ]^2, 5 terms; shape (N,)."""
-    return _k_7(_rows(C))[:, 0]
-_k_8 = _kernel(_OUT[8:9], _DEN[8:9])
+    return _safe(C, _k_7, (_OUT[7:8], _DEN[7:8], _RATIO[7:8]))[:, 0]
 
 
 def I8_2(C):
     """Invariant I8_2: degree 8, weight 6, bracket symbol [cde]^2[fgh]^2[abξ]^2, 24 terms; shape (N,)."""
-    return _k_8(_rows(C))[:, 0]
+    return _safe(C, _k_8, (_OUT[8:9], _DEN[8:9], _RATIO[8:9]))[:, 0]

@@ -6,17 +6,18 @@ edit, regenerate.  Provenance: SCHEMA, FORM, GROUP, CATALOG_SHA256 below.
 ``evaluate(C)`` takes float64 coefficient rows, shape (N, len(COEFFICIENTS)), and returns
 shape (N, len(INVARIANTS)); the invariant functions return shape (N,).
 
-Accuracy: for invariant k, |evaluate(C)[:, k] - exact| <= error_bound(C)[:, k] =
-GAMMA[k] * M_k(C), M_k being the same straight-line program run on |C| with absolute
-constants and no subtractions (GAMMA[k] = g(1+g), g = d u/(1 - d u), d the rounding
-depth, u = 2**-53; no overflow or underflow).  The relative error is at most GAMMA[k]
-times the condition number M_k/|I_k|; ``evaluate(C, check=True)`` also returns a mask of
-the entries whose bound exceeds rtol*|value| (results dominated by cancellation), and
-``evaluate(C, refine=True, rtol=1e-13)`` recomputes their rows exactly (integer
-arithmetic on the program _SLP, one final rounding): every entry then has relative
-error <= about rtol.
+Accuracy: every value of ``evaluate(C)`` is within RTOL (relative) of the exact
+value of the invariant at the float64 row.  The kernels compute each value with its
+running error bound error_bound(C)[:, k] = GAMMA[k] * M_k(C), M_k being the same
+straight-line program run on |C| with absolute constants and no subtractions
+(GAMMA[k] = g(1+g), g = d u/(1 - d u), d the rounding depth, u = 2**-53); an entry
+whose bound exceeds rtol*|value| (cancellation) is re-evaluated in double-double
+arithmetic, and exactly (integer arithmetic on the program _SLP, one final rounding)
+when that is not enough.  ``evaluate(C, refine=False)`` returns such entries as NaN
+with a reason mask (OK, CANCELLATION, NONFINITE) instead.
 """
 
+import os
 from fractions import Fraction
 
 import numpy as np
@@ -28,6 +29,10 @@ GROUP = 'euclidean'
 CATALOG_SHA256 = 'c74dbb416a35ab3fe131f948bd77f2c74e3af0e517ee8fcb9afa1c3871fc03f7'
 BACKEND = 'numpy'
 GENERATOR = 'bracketalg 0.1.0'
+CHECKED = True
+RTOL = 1e-12
+OK, CANCELLATION, NONFINITE = 0, 1, 2  # reasons of evaluate(C, refine=False)
+PARALLEL_MIN_ROWS = 8192
 COEFFICIENTS = ('a00', 'a01', 'a02', 'a10', 'a11', 'a20')
 INVARIANTS = ('I1_1', 'I2_1', 'I2_2', 'I3_1', 'I3_2', 'I3_3', 'I4_1', 'I4_2', 'I4_3', 'I4_4', 'I5_1', 'I5_2', 'I5_3', 'I5_4', 'I5_5', 'I6_1', 'I6_2', 'I6_3', 'I6_4', 'I6_5', 'I6_6', 'I6_7')
 ABSOLUTE = ('A1', 'A2')
@@ -55,8 +60,12 @@ def _decode(data):
 _SLP = _decode((1,1,0,0,2,0,0,5,0,2,2,1,1,2,0,4,3,1,2,5,1,4,6,1,4,6,6,2,2,1,4,9,9,4,7,1,4,8,4,0,4,0,4,1,1,2,3,1,2,5,1,1,3,0,4,16,1,2,18,1,4,19,1,4,13,4,2,2,1,4,22,1,4,22,16,2,2,1,4,25,22,2,22,1,4,27,1,2,14,1,4,29,1,4,29,16,2,2,1,0,0,0,1,4,0,4,2,1,4,34,1,0,3,0,4,1,1,3,1,3,4,39,1,0,1,0,4,1,1,4,41,1,4,31,11,4,8,4,3,1,2,4,34,1,3,1,5,3,1,9,1,0,0,3,1,2,4,50,18,2,52,1,4,53,1,1,6,0,4,48,1,2,3,1,4,57,1,4,35,25,2,2,1,4,60,1,4,54,54,2,2,1,2,38,12,4,64,1,4,58,32,2,53,1,2,3,1,4,68,1,4,66,39,2,2,1,4,71,1,4,65,58,2,2,1,2,37,33,3,1,40,4,75,1,3,31,1,3,1,39,4,79,1,4,79,33,2,2,1,3,33,1,4,74,50,4,70,51,2,2,1,4,77,1,4,74,54,2,23,1,4,82,1,4,77,77,2,2,1,2,6,1,1,5,0,4,93,1,2,95,1,4,96,1,1,10,0,4,91,1,2,3,1,4,100,1,4,78,4,2,2,1,4,103,1,4,43,11,2,2,1,4,106,1,4,100,84,2,2,1,4,108,55,2,85,1,4,111,1,1,8,0,4,106,1,2,101,1,2,4,1,4,116,1,4,104,101,2,5,1,4,118,1,2,4,1,4,121,1,4,106,50,2,2,1,4,124,1,4,111,102,2,2,1,4,95,15,4,127,1,4,126,92,2,89,1,3,1,3,4,131,1,3,87,1,3,1,95,4,135,1,4,133,95,2,100,1,3,1,103,4,138,1,4,137,94,3,1,2,4,141,1,2,8,1,4,144,1,4,138,98,2,2,1,3,98,1,4,148,115,2,98,1,4,150,1,2,67,1,4,152,1,4,123,120,2,2,1,4,155,1,2,65,1,4,157,1,4,157,67,2,2,1,4,157,122,4,161,1,4,159,115,3,1,2,4,164,1,3,36,37,4,165,1,4,154,135,4,135,1,3,1,3,4,169,1,4,158,134,3,1,2,3,1,9,4,174,1,4,174,39,3,36,1,4,176,1,4,165,137,3,1,2,4,179,1,4,169,168,4,137,1,3,1,3,3,1,10,3,136,1,2,186,77,4,187,1,1,15,0,4,182,1,2,3,1,4,191,1,1,20,0,4,170,1,2,3,1,4,195,1,4,135,8,2,2,1,4,198,1,4,145,92,2,2,1,4,201,1,4,179,179,2,2,1,4,203,92,2,180,1,4,206,1,1,14,0,4,201,1,2,196,1,2,4,1,4,211,1,4,211,146,4,180,1,2,3,1,4,215,1,1,7,0,4,210,1,2,101,1,4,212,1,4,217,1,2,6,1,4,222,1,4,190,98,2,2,1,4,225,1,4,212,165,2,2,1,1,12,0,4,197,1,4,229,1,4,215,194,2,191,1,3,1,3,4,233,1,3,189,1,3,1,197,4,237,1,4,237,161,4,223,1,2,3,1,4,241,1,4,226,201,2,206,1,3,1,209,4,244,1,4,230,200,3,1,2,4,241,1,2,8,1,4,250,1,4,228,204,2,2,1,3,204,1,2,106,50,4,255,1,2,243,236,4,224,1,2,3,1,4,259,1,4,230,148,2,2,1,4,262,1,4,256,35,4,251,152,2,2,1,4,259,1,2,177,1,2,6,1,4,269,1,4,267,112,2,2,1,4,272,1,4,266,182,2,2,1,4,272,198,3,1,115,4,277,1,4,275,204,3,1,151,4,279,1,2,238,237,4,270,1,4,280,1,3,1,4,4,284,1,3,115,1,3,1,10,4,288,1,4,276,215,3,1,5,4,290,1,3,110,1,3,1,5,4,294,1,4,294,112,2,2,1,3,248,1,4,289,186,4,285,71,2,2,1,4,292,1,4,248,211,2,2,1,4,295,1,4,292,77,2,193,1,4,300,1,4,254,218,2,2,1,4,303,1,4,130,130,2,2,1,2,9,1,4,282,282,1,16,0,4,2,1,4,316,1,4,286,281,4,207,1,3,1,3,4,320,1,4,285,285,3,1,2,4,324,1,4,293,284,4,293,1,4,326,1,4,295,14,4,317,1,4,298,290,4,295,1,4,299,1,3,1,4,4,322,1,4,298,294,2,2,1,3,1,10,4,337,1,4,327,21,4,304,303,4,301,1,3,1,3,4,331,1,3,1,6,4,342,1,3,1,22,4,347,1,4,307,307,4,348,1,4,338,25,4,311,310,4,316,1,3,1,3,4,342,1,4,352,1,3,1,7,4,356,1,4,346,44,4,356,28,3,1,2,4,349,1,3,27,1,4,350,1,3,1,7,3,1,18,))
 _OUT = (3, 9, 16, 25, 32, 51, 63, 74, 83, 93, 109, 127, 148, 160, 186, 204, 228, 254, 275, 298, 314, 366)
 _DEN = (1, 1, 1, 1, 1, 1, 1, 1, 1, 1, 1, 1, 1, 1, 1, 1, 1, 1, 1, 1, 1, 1)
+_RATIO = (1.7763568394002513e-15, 1.1102230246251567e-15, 1.1102230246251567e-15, 1.0362081563168126e-15, 1.0362081563168126e-15, 1.0362081563168126e-15, 9.992007221626407e-16, 9.992007221626407e-16, 9.868649107779166e-16, 1.0150610510858572e-15, 9.769962616701372e-16, 9.769962616701372e-16, 9.621932880084683e-16, 9.68921912400136e-16, 9.68921912400136e-16, 9.621932880084683e-16, 9.621932880084683e-16, 9.516197353929905e-16, 9.56499836600134e-16, 9.516197353929905e-16, 9.868649107779166e-16, 9.56499836600134e-16)
 _ABS_OUT = (3, 16, 51)
 _ABS_DEN = (1, 1, 1)
+_ABS_GAMMA = (1.1102230246251578e-16, 4.440892098500633e-16, 6.661338147750953e-16)
+_ABS_RATIO = (1.7763568394002513e-15, 1.1102230246251567e-15, 1.0362081563168126e-15)
+
 
 
 def _schedule(nodes):
@@ -107,7 +116,7 @@ def _schedule(nodes):
     return steps, nslots
 
 
-def _kernel(nodes, dens, bound=False):
+def _interp(nodes, dens, bound=False):
     """Evaluate rows C (N x len(COEFFICIENTS)) block by block; ``bound``: the program of M
     (absolute constants, sub -> add) -- the caller passes |C|."""
     def kernel(C):
@@ -143,10 +152,48 @@ def _kernel(nodes, dens, bound=False):
     return kernel
 
 
+def _kernel(nodes, dens, bound=False, gam=None):
+    """The kernel interface of every backend: ``kernel(X, threads)`` -> values (N, len(nodes));
+    with ``gam`` (a fused kernel) also the error bounds ``gam * M(|X|)``; ``bound``: the
+    magnitude program alone (the caller passes |X|).  ``threads`` is ignored here."""
+    value = _interp(nodes, dens, bound)
+    if gam is None:
+        return lambda X, threads=1: value(X)
+    magnitude = _interp(nodes, dens, True)
+    g = np.asarray(gam)
+    return lambda X, threads=1: (value(X), magnitude(np.abs(X)) * g)
+
+
 _SCHEDULES = {}
-_k_all = _kernel(_OUT, _DEN)
-_k_bound = _kernel(_OUT, _DEN, bound=True)
-_k_absin = _kernel(_ABS_OUT, _ABS_DEN)
+_k_all = _kernel(_OUT, _DEN, gam=GAMMA)
+_k_absin = _kernel(_ABS_OUT, _ABS_DEN, gam=_ABS_GAMMA)
+_k_0 = _kernel(_OUT[0:1], _DEN[0:1], gam=GAMMA[0:1])
+_k_1 = _kernel(_OUT[1:2], _DEN[1:2], gam=GAMMA[1:2])
+_k_2 = _kernel(_OUT[2:3], _DEN[2:3], gam=GAMMA[2:3])
+_k_3 = _kernel(_OUT[3:4], _DEN[3:4], gam=GAMMA[3:4])
+_k_4 = _kernel(_OUT[4:5], _DEN[4:5], gam=GAMMA[4:5])
+_k_5 = _kernel(_OUT[5:6], _DEN[5:6], gam=GAMMA[5:6])
+_k_6 = _kernel(_OUT[6:7], _DEN[6:7], gam=GAMMA[6:7])
+_k_7 = _kernel(_OUT[7:8], _DEN[7:8], gam=GAMMA[7:8])
+_k_8 = _kernel(_OUT[8:9], _DEN[8:9], gam=GAMMA[8:9])
+_k_9 = _kernel(_OUT[9:10], _DEN[9:10], gam=GAMMA[9:10])
+_k_10 = _kernel(_OUT[10:11], _DEN[10:11], gam=GAMMA[10:11])
+_k_11 = _kernel(_OUT[11:12], _DEN[11:12], gam=GAMMA[11:12])
+_k_12 = _kernel(_OUT[12:13], _DEN[12:13], gam=GAMMA[12:13])
+_k_13 = _kernel(_OUT[13:14], _DEN[13:14], gam=GAMMA[13:14])
+_k_14 = _kernel(_OUT[14:15], _DEN[14:15], gam=GAMMA[14:15])
+_k_15 = _kernel(_OUT[15:16], _DEN[15:16], gam=GAMMA[15:16])
+_k_16 = _kernel(_OUT[16:17], _DEN[16:17], gam=GAMMA[16:17])
+_k_17 = _kernel(_OUT[17:18], _DEN[17:18], gam=GAMMA[17:18])
+_k_18 = _kernel(_OUT[18:19], _DEN[18:19], gam=GAMMA[18:19])
+_k_19 = _kernel(_OUT[19:20], _DEN[19:20], gam=GAMMA[19:20])
+_k_20 = _kernel(_OUT[20:21], _DEN[20:21], gam=GAMMA[20:21])
+_k_21 = _kernel(_OUT[21:22], _DEN[21:22], gam=GAMMA[21:22])
+
+
+_U = 2.0 ** -53
+_SPLIT = 134217729.0  # 2**27 + 1: Dekker's splitting constant
+_NCPU = len(os.sched_getaffinity(0)) if hasattr(os, "sched_getaffinity") else os.cpu_count()
 
 
 def _rows(C):
@@ -156,30 +203,140 @@ def _rows(C):
     return C
 
 
-def evaluate(C, check=False, rtol=1e-8, refine=False):
-    """All invariants, shape (N, len(INVARIANTS)).
+def _threads(n, threads):
+    """Threads for ``n`` rows: one below PARALLEL_MIN_ROWS, else ``threads`` (default all
+    the cores this process may use)."""
+    if threads is None:
+        return 1 if n < PARALLEL_MIN_ROWS else max(1, _NCPU or 1)
+    if int(threads) < 1:
+        raise ValueError(f"threads must be at least 1, got {threads}")
+    return int(threads)
 
-    ``check=True`` also returns a boolean mask of the entries whose error bound exceeds
-    ``rtol * |value|`` (dominated by cancellation); ``refine=True`` recomputes the rows of those
-    entries exactly (pure-Python integers) and rounds them once, so that every returned entry
-    has relative error at most about ``rtol`` (e.g. ``refine=True, rtol=1e-13``)."""
-    X = _rows(C)
-    values = _k_all(X)
-    if not (check or refine):
-        return values
-    flags = _bound(X) > rtol * np.abs(values)
+
+def _finish(X, values, bounds, spec, rtol, refine, check, mark):
+    """Values meeting ``rtol``: entries whose bound exceeds ``rtol * |value|`` are refined
+    (``refine``), or set to NaN with their reason (``mark``); ``check`` adds the flags."""
+    if not rtol >= 4 * _U:
+        raise ValueError(f"rtol must be at least 4 * 2**-53 (about 4.4e-16), got {rtol}")
+    with np.errstate(invalid="ignore"):
+        flags = ~(bounds <= rtol * np.abs(values))  # NaN bounds or values are flagged too
     if refine:
-        for i in np.flatnonzero(flags.any(axis=1)):
-            values[i] = _exact_row(X[i])
+        if flags.any():
+            _refine(X, values, bounds, flags, spec, rtol)
+        return (values, flags) if check else values
+    if mark:
+        reason = np.zeros(values.shape, dtype=np.int8)
+        nonfinite = (~np.isfinite(values) | ~np.isfinite(bounds)
+                     | ~np.isfinite(X).all(axis=1)[:, None])
+        reason[flags] = CANCELLATION
+        reason[flags & nonfinite] = NONFINITE
+        values[flags] = np.nan
+        return values, reason
     return (values, flags) if check else values
 
 
-def _exact_row(row):
-    """The selected invariants at one row, exactly, correctly rounded to float64.
+def _refine(X, values, bounds, flags, spec, rtol):
+    """Re-evaluate the flagged entries of rows with finite inputs in double-double
+    arithmetic, then exactly those whose double-double bound still exceeds ``rtol``."""
+    nodes, dens, ratio = spec
+    rows = np.flatnonzero(flags.any(axis=1) & np.isfinite(X).all(axis=1))
+    if len(rows) == 0:
+        return
+    dd = _dd(X[rows], nodes, dens)
+    with np.errstate(invalid="ignore", over="ignore"):
+        ok = (bounds[rows] * np.asarray(ratio) + 4 * _U * np.abs(dd)
+              <= rtol * np.abs(dd)) & np.isfinite(dd)
+    sub, f = values[rows], flags[rows]
+    sub[f] = dd[f]
+    for r in np.flatnonzero((f & ~ok).any(axis=1)):
+        sub[r] = _exact_row(X[rows[r]], nodes, dens)
+    values[rows] = sub
+
+
+def _two_sum(a, b):
+    s = a + b
+    t = s - a
+    return s, (a - (s - t)) + (b - t)
+
+
+def _two_prod(a, b):
+    p = a * b
+    x = _SPLIT * a
+    ah = x - (x - a)
+    y = _SPLIT * b
+    bh = y - (y - b)
+    al, bl = a - ah, b - bh
+    return p, ((ah * bh - p) + ah * bl + al * bh) + al * bl
+
+
+def _dd_steps(nodes):
+    """The ops of _SLP that ``nodes`` need, with the values dead after each (cached)."""
+    key = tuple(nodes)
+    if key not in _DD_STEPS:
+        need = [False] * len(_SLP)
+        for node in nodes:
+            need[node] = True
+        for i in range(len(_SLP) - 1, -1, -1):
+            if need[i] and _SLP[i][0] >= 2:
+                need[_SLP[i][1]] = need[_SLP[i][2]] = True
+        last = {}
+        for i, (kind, a, b) in enumerate(_SLP):
+            if need[i] and kind >= 2:
+                last[a] = last[b] = i
+        for node in nodes:
+            last[node] = len(_SLP)
+        dead = {}
+        for x, i in last.items():
+            dead.setdefault(i, []).append(x)
+        _DD_STEPS[key] = [(i, kind, a, b, dead.get(i, ()))
+                          for i, (kind, a, b) in enumerate(_SLP) if need[i]]
+    return _DD_STEPS[key]
+
+
+def _dd_rows(X, nodes, dens):
+    """The program in double-double arithmetic on rows X (vectorised over rows): for each
+    op the result has error at most 8 u^2 times |a| + |b| (add, sub) or |a b| (mul), so
+    output k is within GDD[k] * M_k(X) of its exact value before the final rounding."""
+    steps = _dd_steps(nodes)
+    out = np.empty((len(X), len(nodes)))
+    for lo in range(0, len(X), 8192):
+        B = X[lo:lo + 8192]
+        H, L = {}, {}
+        with np.errstate(all="ignore"):
+            for i, kind, a, b, dead in steps:
+                if kind == 0:
+                    H[i], L[i] = B[:, a], 0.0
+                elif kind == 1:
+                    h = float(a)
+                    H[i], L[i] = h, float(a - int(h))
+                elif kind == 4:
+                    p, e = _two_prod(H[a], H[b])
+                    e = e + (H[a] * L[b] + L[a] * H[b])
+                    H[i] = p + e
+                    L[i] = e - (H[i] - p)
+                else:
+                    bh, bl = (H[b], L[b]) if kind == 2 else (-H[b], -L[b])
+                    s, e = _two_sum(H[a], bh)
+                    t, f = _two_sum(L[a], bl)
+                    e = e + t
+                    v = s + e
+                    e = e - (v - s)
+                    e = e + f
+                    H[i] = v + e
+                    L[i] = e - (H[i] - v)
+                for x in dead:
+                    del H[x], L[x]
+            for j, node in enumerate(nodes):
+                out[lo:lo + len(B), j] = (H[node] + L[node]) / dens[j]
+    return out
+
+
+def _exact_row(row, nodes, dens):
+    """The outputs ``nodes`` at one row, exactly, correctly rounded to float64.
 
     Runs the straight-line program _SLP on dyadic numbers (m, k) = m * 2**k."""
     val = []
-    for kind, a, b in _SLP:
+    for kind, a, b in _SLP[:max(nodes) + 1]:
         if kind == 0:
             p, q = float(row[a]).as_integer_ratio()
             val.append((p, 1 - q.bit_length()))
@@ -194,7 +351,7 @@ def _exact_row(row):
             m1, m2 = m1 << (k1 - k), m2 << (k2 - k)
             val.append((m1 + m2 if kind == 2 else m1 - m2, k))
     out = []
-    for node, den in zip(_OUT, _DEN):
+    for node, den in zip(nodes, dens):
         m, k = val[node]
         exact = Fraction(m * 2**k) if k >= 0 else Fraction(m, 2**-k)
         try:
@@ -204,161 +361,168 @@ def _exact_row(row):
     return out
 
 
-def _bound(X):
-    return _k_bound(np.abs(X)) * np.asarray(GAMMA)
-
-
-def error_bound(C):
-    """Absolute forward error bounds of ``evaluate(C)``, shape (N, len(INVARIANTS))."""
-    return _bound(_rows(C))
-
-
-def absolute(C):
-    """The absolute invariants ABSOLUTE (products of integer powers of invariants), shape
-    (N, len(ABSOLUTE)); the relative error is at most sum_j |e_j| (rel_j + 2u) for factor
-    relative errors rel_j (see ``error_bound``)."""
-    X = _rows(C)
-    n = X.shape[0]
+def _absolute(base):
+    n = base.shape[0]
     out = np.empty((n, len(ABSOLUTE)))
-    if not ABSOLUTE:
-        return out
-    base = _k_absin(X)
-    with np.errstate(divide="ignore", invalid="ignore"):
+    with np.errstate(divide="ignore", invalid="ignore", over="ignore"):
         for a, factors in enumerate(_ABS_FACTORS):
             value = np.ones(n)
             for col, e in factors:
                 value *= base[:, col] ** e
             out[:, a] = value
     return out
-_k_0 = _kernel(_OUT[0:1], _DEN[0:1])
+
+
+_DD_STEPS = {}
+_ALL = (_OUT, _DEN, _RATIO)
+_ABS = (_ABS_OUT, _ABS_DEN, _ABS_RATIO)
+
+
+def evaluate(C, rtol=RTOL, refine=True, threads=None, check=False):
+    """All invariants, shape (N, len(INVARIANTS)), each within ``rtol`` (relative) of its exact
+    value at the float64 row.
+
+    The kernel computes every value with its error bound (``error_bound``); an entry whose
+    bound exceeds ``rtol * |value|`` (cancellation, overflow) is re-evaluated in double-double
+    arithmetic, and exactly (integers, one final rounding) when the double-double bound still
+    exceeds it.  With ``refine=False`` such entries are NaN instead, and ``(values, reason)`` is
+    returned: ``reason`` is OK (0), CANCELLATION (1) or NONFINITE (2, an infinite or NaN
+    input, value or bound).  Rows with non-finite inputs are never refined.  ``threads``: row
+    parallelism (default: one thread below PARALLEL_MIN_ROWS rows, else all cores);
+    ``check=True`` (with ``refine``) also returns the mask of the entries re-evaluated."""
+    X = _rows(C)
+    values, bounds = _k_all(X, _threads(len(X), threads))
+    return _finish(X, values, bounds, _ALL, rtol, refine, check, True)
+
+
+def error_bound(C, threads=None):
+    """Absolute forward error bounds of the float64 kernel values (before refinement), shape
+    (N, len(INVARIANTS))."""
+    X = _rows(C)
+    return _k_all(X, _threads(len(X), threads))[1]
+
+
+def _safe(C, kernel, spec):
+    X = _rows(C)
+    values, bounds = kernel(X, _threads(len(X), None))
+    return _finish(X, values, bounds, spec, RTOL, True, False, True)
+
+
+def absolute(C):
+    """The absolute invariants ABSOLUTE (products of integer powers of invariants), shape
+    (N, len(ABSOLUTE)), from factors within RTOL: the relative error is at most
+    sum_j |e_j| (RTOL + 2u)."""
+    if not ABSOLUTE:
+        return np.empty((_rows(C).shape[0], 0))
+    return _absolute(_safe(C, _k_absin, _ABS))
+_dd = _dd_rows
 
 
 def I1_1(C):
     """Invariant I1_1: degree 1, weight 0, bracket symbol (aa), 2 terms; shape (N,)."""
-    return _k_0(_rows(C))[:, 0]
-_k_1 = _kernel(_OUT[1:2], _DEN[1:2])
+    return _safe(C, _k_0, (_OUT[0:1], _DEN[0:1], _RATIO[0:1]))[:, 0]
 
 
 def I2_1(C):
     """Invariant I2_1: degree 2, weight 0, bracket symbol (aa)(bb), 3 terms; shape (N,)."""
-    return _k_1(_rows(C))[:, 0]
-_k_2 = _kernel(_OUT[2:3], _DEN[2:3])
+    return _safe(C, _k_1, (_OUT[1:2], _DEN[1:2], _RATIO[1:2]))[:, 0]
 
 
 def I2_2(C):
     """Invariant I2_2: degree 2, weight 0, bracket symbol (ab)^2, 3 terms; shape (N,)."""
-    return _k_2(_rows(C))[:, 0]
-_k_3 = _kernel(_OUT[3:4], _DEN[3:4])
+    return _safe(C, _k_2, (_OUT[2:3], _DEN[2:3], _RATIO[2:3]))[:, 0]
 
 
 def I3_1(C):
     """Invariant I3_1: degree 3, weight 0, bracket symbol (aa)(bb)(cc), 4 terms; shape (N,)."""
-    return _k_3(_rows(C))[:, 0]
-_k_4 = _kernel(_OUT[4:5], _DEN[4:5])
+    return _safe(C, _k_3, (_OUT[3:4], _DEN[3:4], _RATIO[3:4]))[:, 0]
 
 
 def I3_2(C):
     """Invariant I3_2: degree 3, weight 0, bracket symbol (aa)(bc)^2, 6 terms; shape (N,)."""
-    return _k_4(_rows(C))[:, 0]
-_k_5 = _kernel(_OUT[5:6], _DEN[5:6])
+    return _safe(C, _k_4, (_OUT[4:5], _DEN[4:5], _RATIO[4:5]))[:, 0]
 
 
 def I3_3(C):
     """Invariant I3_3: degree 3, weight 0, bracket symbol [abc]^2, 5 terms; shape (N,)."""
-    return _k_5(_rows(C))[:, 0]
-_k_6 = _kernel(_OUT[6:7], _DEN[6:7])
+    return _safe(C, _k_5, (_OUT[5:6], _DEN[5:6], _RATIO[5:6]))[:, 0]
 
 
 def I4_1(C):
     """Invariant I4_1: degree 4, weight 0, bracket symbol (aa)(bb)(cc)(dd), 5 terms; shape (N,)."""
-    return _k_6(_rows(C))[:, 0]
-_k_7 = _kernel(_OUT[7:8], _DEN[7:8])
+    return _safe(C, _k_6, (_OUT[6:7], _DEN[6:7], _RATIO[6:7]))[:, 0]
 
 
 def I4_2(C):
     """Invariant I4_2: degree 4, weight 0, bracket symbol (aa)(bb)(cd)^2, 8 terms; shape (N,)."""
-    return _k_7(_rows(C))[:, 0]
-_k_8 = _kernel(_OUT[8:9], _DEN[8:9])
+    return _safe(C, _k_7, (_OUT[7:8], _DEN[7:8], _RATIO[7:8]))[:, 0]
 
 
 def I4_3(C):
     """Invariant I4_3: degree 4, weight 0, bracket symbol [bcd]^2(aa), 10 terms; shape (N,)."""
-    return _k_8(_rows(C))[:, 0]
-_k_9 = _kernel(_OUT[9:10], _DEN[9:10])
+    return _safe(C, _k_8, (_OUT[8:9], _DEN[8:9], _RATIO[8:9]))[:, 0]
 
 
 def I4_4(C):
     """Invariant I4_4: degree 4, weight 0, bracket symbol (ab)^2(cd)^2, 6 terms; shape (N,)."""
-    return _k_9(_rows(C))[:, 0]
-_k_10 = _kernel(_OUT[10:11], _DEN[10:11])
+    return _safe(C, _k_9, (_OUT[9:10], _DEN[9:10], _RATIO[9:10]))[:, 0]
 
 
 def I5_1(C):
     """Invariant I5_1: degree 5, weight 0, bracket symbol (aa)(bb)(cc)(dd)(ee), 6 terms; shape (N,)."""
-    return _k_10(_rows(C))[:, 0]
-_k_11 = _kernel(_OUT[11:12], _DEN[11:12])
+    return _safe(C, _k_10, (_OUT[10:11], _DEN[10:11], _RATIO[10:11]))[:, 0]
 
 
 def I5_2(C):
     """Invariant I5_2: degree 5, weight 0, bracket symbol (aa)(bb)(cc)(de)^2, 10 terms; shape (N,)."""
-    return _k_11(_rows(C))[:, 0]
-_k_12 = _kernel(_OUT[12:13], _DEN[12:13])
+    return _safe(C, _k_11, (_OUT[11:12], _DEN[11:12], _RATIO[11:12]))[:, 0]
 
 
 def I5_3(C):
     """Invariant I5_3: degree 5, weight 0, bracket symbol [cde]^2(aa)(bb), 15 terms; shape (N,)."""
-    return _k_12(_rows(C))[:, 0]
-_k_13 = _kernel(_OUT[13:14], _DEN[13:14])
+    return _safe(C, _k_12, (_OUT[12:13], _DEN[12:13], _RATIO[12:13]))[:, 0]
 
 
 def I5_4(C):
     """Invariant I5_4: degree 5, weight 0, bracket symbol (aa)(bc)^2(de)^2, 12 terms; shape (N,)."""
-    return _k_13(_rows(C))[:, 0]
-_k_14 = _kernel(_OUT[14:15], _DEN[14:15])
+    return _safe(C, _k_13, (_OUT[13:14], _DEN[13:14], _RATIO[13:14]))[:, 0]
 
 
 def I5_5(C):
     """Invariant I5_5: degree 5, weight 0, bracket symbol [cde]^2(ab)^2, 15 terms; shape (N,)."""
-    return _k_14(_rows(C))[:, 0]
-_k_15 = _kernel(_OUT[15:16], _DEN[15:16])
+    return _safe(C, _k_14, (_OUT[14:15], _DEN[14:15], _RATIO[14:15]))[:, 0]
 
 
 def I6_1(C):
     """Invariant I6_1: degree 6, weight 0, bracket symbol (aa)(bb)(cc)(dd)(ee)(ff), 7 terms; shape (N,)."""
-    return _k_15(_rows(C))[:, 0]
-_k_16 = _kernel(_OUT[16:17], _DEN[16:17])
+    return _safe(C, _k_15, (_OUT[15:16], _DEN[15:16], _RATIO[15:16]))[:, 0]
 
 
 def I6_2(C):
     """Invariant I6_2: degree 6, weight 0, bracket symbol (aa)(bb)(cc)(dd)(ef)^2, 12 terms; shape (N,)."""
-    return _k_16(_rows(C))[:, 0]
-_k_17 = _kernel(_OUT[17:18], _DEN[17:18])
+    return _safe(C, _k_16, (_OUT[16:17], _DEN[16:17], _RATIO[16:17]))[:, 0]
 
 
 def I6_3(C):
     """Invariant I6_3: degree 6, weight 0, bracket symbol [def]^2(aa)(bb)(cc), 20 terms; shape (N,)."""
-    return _k_17(_rows(C))[:, 0]
-_k_18 = _kernel(_OUT[18:19], _DEN[18:19])
+    return _safe(C, _k_17, (_OUT[17:18], _DEN[17:18], _RATIO[17:18]))[:, 0]
 
 
 def I6_4(C):
     """Invariant I6_4: degree 6, weight 0, bracket symbol (aa)(bb)(cd)^2(ef)^2, 15 terms; shape (N,)."""
-    return _k_18(_rows(C))[:, 0]
-_k_19 = _kernel(_OUT[19:20], _DEN[19:20])
+    return _safe(C, _k_18, (_OUT[18:19], _DEN[18:19], _RATIO[18:19]))[:, 0]
 
 
 def I6_5(C):
     """Invariant I6_5: degree 6, weight 0, bracket symbol [def]^2(aa)(bc)^2, 28 terms; shape (N,)."""
-    return _k_19(_rows(C))[:, 0]
-_k_20 = _kernel(_OUT[20:21], _DEN[20:21])
+    return _safe(C, _k_19, (_OUT[19:20], _DEN[19:20], _RATIO[19:20]))[:, 0]
 
 
 def I6_6(C):
     """Invariant I6_6: degree 6, weight 0, bracket symbol (ab)^2(cd)^2(ef)^2, 10 terms; shape (N,)."""
-    return _k_20(_rows(C))[:, 0]
-_k_21 = _kernel(_OUT[21:22], _DEN[21:22])
+    return _safe(C, _k_20, (_OUT[20:21], _DEN[20:21], _RATIO[20:21]))[:, 0]
 
 
 def I6_7(C):
     """Invariant I6_7: degree 6, weight 0, bracket symbol [abc]^2[def]^2, 15 terms; shape (N,)."""
-    return _k_21(_rows(C))[:, 0]
+    return _safe(C, _k_21, (_OUT[21:22], _DEN[21:22], _RATIO[21:22]))[:, 0]

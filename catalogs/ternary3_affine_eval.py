@@ -6,17 +6,18 @@ edit, regenerate.  Provenance: SCHEMA, FORM, GROUP, CATALOG_SHA256 below.
 ``evaluate(C)`` takes float64 coefficient rows, shape (N, len(COEFFICIENTS)), and returns
 shape (N, len(INVARIANTS)); the invariant functions return shape (N,).
 
-Accuracy: for invariant k, |evaluate(C)[:, k] - exact| <= error_bound(C)[:, k] =
-GAMMA[k] * M_k(C), M_k being the same straight-line program run on |C| with absolute
-constants and no subtractions (GAMMA[k] = g(1+g), g = d u/(1 - d u), d the rounding
-depth, u = 2**-53; no overflow or underflow).  The relative error is at most GAMMA[k]
-times the condition number M_k/|I_k|; ``evaluate(C, check=True)`` also returns a mask of
-the entries whose bound exceeds rtol*|value| (results dominated by cancellation), and
-``evaluate(C, refine=True, rtol=1e-13)`` recomputes their rows exactly (integer
-arithmetic on the program _SLP, one final rounding): every entry then has relative
-error <= about rtol.
+Accuracy: every value of ``evaluate(C)`` is within RTOL (relative) of the exact
+value of the invariant at the float64 row.  The kernels compute each value with its
+running error bound error_bound(C)[:, k] = GAMMA[k] * M_k(C), M_k being the same
+straight-line program run on |C| with absolute constants and no subtractions
+(GAMMA[k] = g(1+g), g = d u/(1 - d u), d the rounding depth, u = 2**-53); an entry
+whose bound exceeds rtol*|value| (cancellation) is re-evaluated in double-double
+arithmetic, and exactly (integer arithmetic on the program _SLP, one final rounding)
+when that is not enough.  ``evaluate(C, refine=False)`` returns such entries as NaN
+with a reason mask (OK, CANCELLATION, NONFINITE) instead.
 """
 
+import os
 from fractions import Fraction
 
 import numpy as np
@@ -28,6 +29,10 @@ GROUP = 'affine'
 CATALOG_SHA256 = '81e64d309e3a032d66a5a9bdddaf944c3f214254d7b735e424410067c3a4cc2e'
 BACKEND = 'numpy'
 GENERATOR = 'bracketalg 0.1.0'
+CHECKED = True
+RTOL = 1e-12
+OK, CANCELLATION, NONFINITE = 0, 1, 2  # reasons of evaluate(C, refine=False)
+PARALLEL_MIN_ROWS = 8192
 COEFFICIENTS = ('a00', 'a01', 'a02', 'a03', 'a10', 'a11', 'a12', 'a20', 'a21', 'a30')
 INVARIANTS = ('I3_1', 'I4_1', 'I4_2', 'I5_1', 'I6_1', 'I6_2', 'I7_1', 'I7_2')
 ABSOLUTE = ('A1', 'A2', 'A3')
@@ -55,8 +60,12 @@ def _decode(data):
 _SLP = _decode((0,9,0,1,3,0,4,2,1,0,6,0,4,2,1,0,8,0,4,1,1,3,1,3,1,2,0,4,2,1,0,2,0,4,2,1,0,5,0,4,11,1,0,7,0,4,10,1,4,8,1,3,1,4,4,17,1,0,3,0,4,2,1,4,18,16,4,10,1,4,20,20,4,10,1,4,17,1,3,1,4,3,1,7,2,17,1,1,24,0,4,2,1,0,0,0,4,2,1,1,16,0,4,27,1,0,1,0,4,2,1,4,27,20,0,4,0,4,37,1,4,26,26,3,1,2,1,6,0,4,2,1,4,25,1,4,37,24,4,8,1,4,42,35,4,45,34,4,48,1,3,1,3,4,39,1,3,1,6,3,1,9,3,1,17,1,8,0,4,2,1,2,21,1,4,23,1,4,26,18,4,50,1,4,60,56,4,50,1,4,55,15,3,1,2,4,27,1,4,54,54,4,53,1,2,3,1,4,14,1,3,1,10,4,61,1,4,67,64,4,35,1,4,62,60,3,1,2,4,38,1,4,48,1,4,59,1,4,56,46,4,42,1,4,78,15,4,27,1,3,1,3,4,46,1,4,19,19,3,1,2,2,9,1,3,1,17,2,31,1,3,1,58,4,91,91,1,27,0,4,2,1,4,75,1,4,95,90,1,9,0,4,2,1,4,95,1,4,94,93,4,92,1,3,1,3,4,94,1,2,9,1,4,85,1,1,4,0,4,106,1,4,104,1,3,102,1,4,86,1,3,1,6,1,12,0,4,2,1,4,82,1,2,20,13,4,105,1,4,115,21,4,105,1,4,118,104,4,118,1,4,117,1,4,115,107,4,114,1,3,1,3,3,1,7,4,124,1,4,107,1,4,127,85,4,125,1,3,123,1,4,127,1,4,119,1,4,127,108,2,2,1,3,1,8,3,1,20,4,31,1,4,102,1,4,109,47,4,129,1,4,85,16,2,2,1,4,132,1,4,105,27,4,132,25,4,140,105,4,138,1,3,1,3,3,1,5,4,107,1,4,131,1,4,143,21,4,114,1,4,153,57,4,151,1,2,149,1,4,144,1,4,152,109,1,10,0,4,2,1,3,1,4,4,149,1,4,139,122,4,108,1,3,1,3,2,13,1,3,1,16,4,159,1,2,26,1,4,159,1,4,74,52,4,133,1,4,158,132,4,165,1,3,1,3,4,64,1,4,157,1,4,171,169,3,1,174,4,167,1,4,179,23,3,1,2,4,77,1,4,145,1,1,5,0,4,185,1,4,174,1,4,172,145,3,1,2,4,177,1,4,187,150,4,136,1,3,1,3,4,181,1,3,1,11,4,194,1,3,1,20,4,178,1,4,193,175,4,187,1,4,197,177,4,187,1,4,194,1,3,1,4,4,99,1,4,167,1,4,180,140,3,1,2,3,1,11,2,40,1,2,73,1,3,1,98,4,121,116,4,210,1,4,214,208,4,173,1,3,1,3,4,214,1,4,212,212,3,1,2,4,115,1,4,211,1,4,221,131,4,220,1,3,10,1,4,224,1,4,214,1,4,227,212,4,227,1,4,226,1,4,216,131,3,1,2,4,224,1,3,1,7,4,233,1,4,216,1,4,233,120,3,138,1,4,235,1,4,227,1,3,119,120,4,218,1,4,234,1,3,1,4,3,1,9,4,140,1,2,25,1,4,237,1,4,236,36,4,138,22,3,1,2,4,239,1,4,246,212,4,148,1,3,1,3,4,159,1,4,237,1,4,257,236,4,257,1,4,247,1,2,140,139,4,258,1,4,254,1,3,1,4,4,252,1,4,260,103,4,161,1,3,1,3,4,226,1,3,1,13,4,251,1,4,265,248,4,260,1,4,268,72,4,169,1,3,1,3,4,264,1,4,254,254,4,238,1,4,174,1,3,1,4,3,1,11,2,35,1,1,216,0,4,174,1,4,254,1,1,36,0,4,77,1,3,1,3,4,258,1,1,32,0,4,177,1,4,257,1,4,283,81,4,286,170,2,2,1,4,286,1,4,186,149,4,279,1,4,194,169,4,262,1,4,259,144,3,1,123,4,291,1,4,208,142,3,1,2,2,6,1,3,1,9,2,12,1,4,280,1,3,1,18,4,276,1,4,207,164,4,303,1,4,311,129,3,309,1,4,315,1,4,305,1,3,161,1,4,214,1,4,282,1,2,308,305,4,310,1,4,212,133,3,1,2,4,313,1,3,1,6,3,1,151,3,1,15,4,319,1,4,225,152,4,293,1,4,320,179,4,318,175,3,1,2,4,323,1,4,328,146,3,1,2,2,7,1,4,301,1,4,300,274,2,2,1,4,300,1,4,324,1,4,289,146,4,307,1,4,322,304,3,1,325,4,336,1,4,341,1,3,1,5,4,313,1,4,340,286,4,303,1,3,1,3,3,1,12,3,1,27,4,246,1,2,47,1,4,324,1,4,186,70,4,351,1,4,362,307,4,360,1,4,363,358,3,1,2,4,365,1,4,329,1,2,355,181,4,357,1,4,265,180,3,1,2,2,5,1,4,335,1,4,366,34,2,2,1,4,347,1,3,1,16,4,368,1,4,367,252,3,365,1,4,343,1,4,370,342,2,2,1,4,346,1,4,274,1,4,367,1,4,386,366,4,376,1,3,364,1,4,285,1,4,353,1,2,330,329,4,327,1,2,3,1,4,357,1,4,382,311,3,1,2,2,12,1,4,288,1,3,1,22,4,391,1,4,364,296,3,363,1,4,366,366,4,2,1,4,123,1,4,388,1,4,387,353,4,371,1,2,363,347,4,399,1,4,404,1,3,1,4,4,376,1,4,401,63,3,1,2,4,379,1,4,132,1,2,12,1,4,401,1,1,64,0,4,222,1,4,385,1,4,401,358,1,48,0,4,2,1,3,1,4,4,390,1,4,426,344,4,319,1,3,1,3,4,394,1,4,81,81,3,1,2,2,15,1,3,1,35,2,78,1,3,1,149,4,410,157,4,409,1,4,433,222,4,432,1,2,199,1,4,411,1,4,410,1,4,438,213,4,437,1,4,343,224,4,411,1,4,438,228,4,346,224,3,1,2,4,441,1,4,454,264,4,350,1,3,1,3,2,8,1,4,362,1,4,440,1,4,355,222,4,423,1,3,362,226,4,451,1,4,461,341,4,360,1,3,1,3,4,455,1,3,202,1,2,8,1,3,1,11,2,24,1,4,462,1,4,465,246,3,1,24,4,474,1,4,438,1,4,477,437,4,477,1,4,467,1,4,475,308,4,473,1,3,1,3,3,1,7,1,18,0,4,2,1,4,467,1,3,226,228,4,383,1,4,451,1,4,487,320,2,369,1,3,1,375,4,481,1,4,489,304,4,390,1,3,1,3,4,485,1,4,475,326,4,394,1,2,3,1,3,1,12,4,501,1,3,1,17,4,485,1,4,497,232,3,1,234,4,499,1,4,470,1,4,506,503,4,498,1,4,379,327,3,1,2,4,501,1,4,474,314,4,473,1,3,1,3,4,505,1,3,1,10,3,1,15,3,1,48,4,466,1,2,77,1,4,488,1,4,486,299,4,522,47,3,274,1,3,1,3,4,238,1,4,519,1,4,529,47,4,512,1,4,524,437,4,530,1,3,435,1,4,534,1,4,524,1,4,531,489,4,530,1,3,1,3,4,502,1,4,529,301,2,48,1,4,531,1,4,536,46,3,1,2,3,1,6,3,1,16,4,515,1,2,20,1,4,540,1,4,446,314,4,514,1,4,541,456,4,449,294,3,1,2,4,544,1,3,62,1,3,1,6,4,521,1,4,494,413,2,2,1,4,451,1,4,544,1,4,557,541,4,532,1,4,528,1,4,561,383,3,1,440,4,566,1,4,558,1,4,516,439,3,1,2,4,561,1,4,469,60,3,1,2,4,471,1,3,1,11,4,540,1,4,572,567,4,475,423,2,2,1,4,570,1,3,420,1,4,518,1,2,7,1,3,1,23,4,579,1,3,1,38,4,579,1,3,468,473,4,583,1,4,554,1,4,581,446,3,1,2,4,557,1,1,72,0,4,2,1,4,579,1,2,595,593,4,597,1,4,589,1,4,497,470,3,1,2,4,571,1,4,567,1,4,606,603,4,606,1,4,596,1,3,452,1,4,598,1,4,603,449,2,2,1,4,601,1,4,559,1,3,1,10,4,578,1,4,600,532,3,1,2,4,618,1,2,22,1,4,602,1,4,617,422,4,611,1,4,610,347,4,617,1,3,1,3,4,594,1,4,590,1,4,563,426,4,575,1,3,1,3,4,594,1,4,607,548,3,1,2,3,1,14,3,1,47,2,114,1,3,1,198,4,639,548,4,639,1,4,638,1,4,636,551,3,1,2,4,552,1,4,626,1,4,641,555,4,555,1,4,645,1,4,649,550,1,15,0,4,2,1,3,1,4,4,650,1,4,648,555,4,647,1,3,1,3,4,649,1,2,13,1,4,640,1,4,569,549,4,658,1,1,7,0,4,449,1,3,1,3,4,662,1,3,448,1,4,644,1,3,1,9,4,661,1,4,660,1,4,659,31,4,657,581,4,665,1,3,1,3,1,81,0,4,2,1,4,658,1,1,21,0,4,33,1,4,677,1,4,576,32,3,1,2,4,682,1,4,672,1,4,671,594,4,590,1,4,684,1,4,688,567,4,205,1,2,3,1,4,688,1,4,678,474,4,588,1,3,1,3,4,687,1,3,1,12,4,696,1,2,21,1,4,680,1,4,609,414,4,698,1,4,606,488,2,2,1,4,701,1,4,600,487,3,1,2,4,704,1,4,696,1,1,30,0,4,483,1,4,708,1,4,482,50,3,1,2,4,691,1,4,707,1,3,1,8,3,1,18,4,699,1,4,624,614,4,717,1,3,622,1,4,522,1,4,711,1,4,619,606,4,722,1,3,605,1,4,450,1,4,720,1,3,1,6,3,1,12,2,61,1,))
 _OUT = (28, 90, 110, 211, 282, 438, 638, 731)
 _DEN = (1, 1, 1, 1, 1, 1, 1, 1)
+_RATIO = (1.0150610510858572e-15, 9.621932880084683e-16, 9.992007221626407e-16, 9.473903143467992e-16, 9.516197353929905e-16, 9.3752166523902e-16, 9.3258734068513e-16, 9.43689570931382e-16)
 _ABS_OUT = (28, 90, 110, 211, 438)
 _ABS_DEN = (1, 1, 1, 1, 1)
+_ABS_GAMMA = (7.771561172376114e-16, 1.3322676295501922e-15, 8.881784197001274e-16, 1.6653345369377415e-15, 1.998401444325291e-15)
+_ABS_RATIO = (1.0150610510858572e-15, 9.621932880084683e-16, 9.992007221626407e-16, 9.473903143467992e-16, 9.3752166523902e-16)
+
 
 
 def _schedule(nodes):
@@ -107,7 +116,7 @@ def _schedule(nodes):
     return steps, nslots
 
 
-def _kernel(nodes, dens, bound=False):
+def _interp(nodes, dens, bound=False):
     """Evaluate rows C (N x len(COEFFICIENTS)) block by block; ``bound``: the program of M
     (absolute constants, sub -> add) -- the caller passes |C|."""
     def kernel(C):
@@ -143,10 +152,34 @@ def _kernel(nodes, dens, bound=False):
     return kernel
 
 
+def _kernel(nodes, dens, bound=False, gam=None):
+    """The kernel interface of every backend: ``kernel(X, threads)`` -> values (N, len(nodes));
+    with ``gam`` (a fused kernel) also the error bounds ``gam * M(|X|)``; ``bound``: the
+    magnitude program alone (the caller passes |X|).  ``threads`` is ignored here."""
+    value = _interp(nodes, dens, bound)
+    if gam is None:
+        return lambda X, threads=1: value(X)
+    magnitude = _interp(nodes, dens, True)
+    g = np.asarray(gam)
+    return lambda X, threads=1: (value(X), magnitude(np.abs(X)) * g)
+
+
 _SCHEDULES = {}
-_k_all = _kernel(_OUT, _DEN)
-_k_bound = _kernel(_OUT, _DEN, bound=True)
-_k_absin = _kernel(_ABS_OUT, _ABS_DEN)
+_k_all = _kernel(_OUT, _DEN, gam=GAMMA)
+_k_absin = _kernel(_ABS_OUT, _ABS_DEN, gam=_ABS_GAMMA)
+_k_0 = _kernel(_OUT[0:1], _DEN[0:1], gam=GAMMA[0:1])
+_k_1 = _kernel(_OUT[1:2], _DEN[1:2], gam=GAMMA[1:2])
+_k_2 = _kernel(_OUT[2:3], _DEN[2:3], gam=GAMMA[2:3])
+_k_3 = _kernel(_OUT[3:4], _DEN[3:4], gam=GAMMA[3:4])
+_k_4 = _kernel(_OUT[4:5], _DEN[4:5], gam=GAMMA[4:5])
+_k_5 = _kernel(_OUT[5:6], _DEN[5:6], gam=GAMMA[5:6])
+_k_6 = _kernel(_OUT[6:7], _DEN[6:7], gam=GAMMA[6:7])
+_k_7 = _kernel(_OUT[7:8], _DEN[7:8], gam=GAMMA[7:8])
+
+
+_U = 2.0 ** -53
+_SPLIT = 134217729.0  # 2**27 + 1: Dekker's splitting constant
+_NCPU = len(os.sched_getaffinity(0)) if hasattr(os, "sched_getaffinity") else os.cpu_count()
 
 
 def _rows(C):
@@ -156,30 +189,140 @@ def _rows(C):
     return C
 
 
-def evaluate(C, check=False, rtol=1e-8, refine=False):
-    """All invariants, shape (N, len(INVARIANTS)).
+def _threads(n, threads):
+    """Threads for ``n`` rows: one below PARALLEL_MIN_ROWS, else ``threads`` (default all
+    the cores this process may use)."""
+    if threads is None:
+        return 1 if n < PARALLEL_MIN_ROWS else max(1, _NCPU or 1)
+    if int(threads) < 1:
+        raise ValueError(f"threads must be at least 1, got {threads}")
+    return int(threads)
 
-    ``check=True`` also returns a boolean mask of the entries whose error bound exceeds
-    ``rtol * |value|`` (dominated by cancellation); ``refine=True`` recomputes the rows of those
-    entries exactly (pure-Python integers) and rounds them once, so that every returned entry
-    has relative error at most about ``rtol`` (e.g. ``refine=True, rtol=1e-13``)."""
-    X = _rows(C)
-    values = _k_all(X)
-    if not (check or refine):
-        return values
-    flags = _bound(X) > rtol * np.abs(values)
+
+def _finish(X, values, bounds, spec, rtol, refine, check, mark):
+    """Values meeting ``rtol``: entries whose bound exceeds ``rtol * |value|`` are refined
+    (``refine``), or set to NaN with their reason (``mark``); ``check`` adds the flags."""
+    if not rtol >= 4 * _U:
+        raise ValueError(f"rtol must be at least 4 * 2**-53 (about 4.4e-16), got {rtol}")
+    with np.errstate(invalid="ignore"):
+        flags = ~(bounds <= rtol * np.abs(values))  # NaN bounds or values are flagged too
     if refine:
-        for i in np.flatnonzero(flags.any(axis=1)):
-            values[i] = _exact_row(X[i])
+        if flags.any():
+            _refine(X, values, bounds, flags, spec, rtol)
+        return (values, flags) if check else values
+    if mark:
+        reason = np.zeros(values.shape, dtype=np.int8)
+        nonfinite = (~np.isfinite(values) | ~np.isfinite(bounds)
+                     | ~np.isfinite(X).all(axis=1)[:, None])
+        reason[flags] = CANCELLATION
+        reason[flags & nonfinite] = NONFINITE
+        values[flags] = np.nan
+        return values, reason
     return (values, flags) if check else values
 
 
-def _exact_row(row):
-    """The selected invariants at one row, exactly, correctly rounded to float64.
+def _refine(X, values, bounds, flags, spec, rtol):
+    """Re-evaluate the flagged entries of rows with finite inputs in double-double
+    arithmetic, then exactly those whose double-double bound still exceeds ``rtol``."""
+    nodes, dens, ratio = spec
+    rows = np.flatnonzero(flags.any(axis=1) & np.isfinite(X).all(axis=1))
+    if len(rows) == 0:
+        return
+    dd = _dd(X[rows], nodes, dens)
+    with np.errstate(invalid="ignore", over="ignore"):
+        ok = (bounds[rows] * np.asarray(ratio) + 4 * _U * np.abs(dd)
+              <= rtol * np.abs(dd)) & np.isfinite(dd)
+    sub, f = values[rows], flags[rows]
+    sub[f] = dd[f]
+    for r in np.flatnonzero((f & ~ok).any(axis=1)):
+        sub[r] = _exact_row(X[rows[r]], nodes, dens)
+    values[rows] = sub
+
+
+def _two_sum(a, b):
+    s = a + b
+    t = s - a
+    return s, (a - (s - t)) + (b - t)
+
+
+def _two_prod(a, b):
+    p = a * b
+    x = _SPLIT * a
+    ah = x - (x - a)
+    y = _SPLIT * b
+    bh = y - (y - b)
+    al, bl = a - ah, b - bh
+    return p, ((ah * bh - p) + ah * bl + al * bh) + al * bl
+
+
+def _dd_steps(nodes):
+    """The ops of _SLP that ``nodes`` need, with the values dead after each (cached)."""
+    key = tuple(nodes)
+    if key not in _DD_STEPS:
+        need = [False] * len(_SLP)
+        for node in nodes:
+            need[node] = True
+        for i in range(len(_SLP) - 1, -1, -1):
+            if need[i] and _SLP[i][0] >= 2:
+                need[_SLP[i][1]] = need[_SLP[i][2]] = True
+        last = {}
+        for i, (kind, a, b) in enumerate(_SLP):
+            if need[i] and kind >= 2:
+                last[a] = last[b] = i
+        for node in nodes:
+            last[node] = len(_SLP)
+        dead = {}
+        for x, i in last.items():
+            dead.setdefault(i, []).append(x)
+        _DD_STEPS[key] = [(i, kind, a, b, dead.get(i, ()))
+                          for i, (kind, a, b) in enumerate(_SLP) if need[i]]
+    return _DD_STEPS[key]
+
+
+def _dd_rows(X, nodes, dens):
+    """The program in double-double arithmetic on rows X (vectorised over rows): for each
+    op the result has error at most 8 u^2 times |a| + |b| (add, sub) or |a b| (mul), so
+    output k is within GDD[k] * M_k(X) of its exact value before the final rounding."""
+    steps = _dd_steps(nodes)
+    out = np.empty((len(X), len(nodes)))
+    for lo in range(0, len(X), 8192):
+        B = X[lo:lo + 8192]
+        H, L = {}, {}
+        with np.errstate(all="ignore"):
+            for i, kind, a, b, dead in steps:
+                if kind == 0:
+                    H[i], L[i] = B[:, a], 0.0
+                elif kind == 1:
+                    h = float(a)
+                    H[i], L[i] = h, float(a - int(h))
+                elif kind == 4:
+                    p, e = _two_prod(H[a], H[b])
+                    e = e + (H[a] * L[b] + L[a] * H[b])
+                    H[i] = p + e
+                    L[i] = e - (H[i] - p)
+                else:
+                    bh, bl = (H[b], L[b]) if kind == 2 else (-H[b], -L[b])
+                    s, e = _two_sum(H[a], bh)
+                    t, f = _two_sum(L[a], bl)
+                    e = e + t
+                    v = s + e
+                    e = e - (v - s)
+                    e = e + f
+                    H[i] = v + e
+                    L[i] = e - (H[i] - v)
+                for x in dead:
+                    del H[x], L[x]
+            for j, node in enumerate(nodes):
+                out[lo:lo + len(B), j] = (H[node] + L[node]) / dens[j]
+    return out
+
+
+def _exact_row(row, nodes, dens):
+    """The outputs ``nodes`` at one row, exactly, correctly rounded to float64.
 
     Runs the straight-line program _SLP on dyadic numbers (m, k) = m * 2**k."""
     val = []
-    for kind, a, b in _SLP:
+    for kind, a, b in _SLP[:max(nodes) + 1]:
         if kind == 0:
             p, q = float(row[a]).as_integer_ratio()
             val.append((p, 1 - q.bit_length()))
@@ -194,7 +337,7 @@ def _exact_row(row):
             m1, m2 = m1 << (k1 - k), m2 << (k2 - k)
             val.append((m1 + m2 if kind == 2 else m1 - m2, k))
     out = []
-    for node, den in zip(_OUT, _DEN):
+    for node, den in zip(nodes, dens):
         m, k = val[node]
         exact = Fraction(m * 2**k) if k >= 0 else Fraction(m, 2**-k)
         try:
@@ -204,77 +347,98 @@ def _exact_row(row):
     return out
 
 
-def _bound(X):
-    return _k_bound(np.abs(X)) * np.asarray(GAMMA)
-
-
-def error_bound(C):
-    """Absolute forward error bounds of ``evaluate(C)``, shape (N, len(INVARIANTS))."""
-    return _bound(_rows(C))
-
-
-def absolute(C):
-    """The absolute invariants ABSOLUTE (products of integer powers of invariants), shape
-    (N, len(ABSOLUTE)); the relative error is at most sum_j |e_j| (rel_j + 2u) for factor
-    relative errors rel_j (see ``error_bound``)."""
-    X = _rows(C)
-    n = X.shape[0]
+def _absolute(base):
+    n = base.shape[0]
     out = np.empty((n, len(ABSOLUTE)))
-    if not ABSOLUTE:
-        return out
-    base = _k_absin(X)
-    with np.errstate(divide="ignore", invalid="ignore"):
+    with np.errstate(divide="ignore", invalid="ignore", over="ignore"):
         for a, factors in enumerate(_ABS_FACTORS):
             value = np.ones(n)
             for col, e in factors:
                 value *= base[:, col] ** e
             out[:, a] = value
     return out
-_k_0 = _kernel(_OUT[0:1], _DEN[0:1])
+
+
+_DD_STEPS = {}
+_ALL = (_OUT, _DEN, _RATIO)
+_ABS = (_ABS_OUT, _ABS_DEN, _ABS_RATIO)
+
+
+def evaluate(C, rtol=RTOL, refine=True, threads=None, check=False):
+    """All invariants, shape (N, len(INVARIANTS)), each within ``rtol`` (relative) of its exact
+    value at the float64 row.
+
+    The kernel computes every value with its error bound (``error_bound``); an entry whose
+    bound exceeds ``rtol * |value|`` (cancellation, overflow) is re-evaluated in double-double
+    arithmetic, and exactly (integers, one final rounding) when the double-double bound still
+    exceeds it.  With ``refine=False`` such entries are NaN instead, and ``(values, reason)`` is
+    returned: ``reason`` is OK (0), CANCELLATION (1) or NONFINITE (2, an infinite or NaN
+    input, value or bound).  Rows with non-finite inputs are never refined.  ``threads``: row
+    parallelism (default: one thread below PARALLEL_MIN_ROWS rows, else all cores);
+    ``check=True`` (with ``refine``) also returns the mask of the entries re-evaluated."""
+    X = _rows(C)
+    values, bounds = _k_all(X, _threads(len(X), threads))
+    return _finish(X, values, bounds, _ALL, rtol, refine, check, True)
+
+
+def error_bound(C, threads=None):
+    """Absolute forward error bounds of the float64 kernel values (before refinement), shape
+    (N, len(INVARIANTS))."""
+    X = _rows(C)
+    return _k_all(X, _threads(len(X), threads))[1]
+
+
+def _safe(C, kernel, spec):
+    X = _rows(C)
+    values, bounds = kernel(X, _threads(len(X), None))
+    return _finish(X, values, bounds, spec, RTOL, True, False, True)
+
+
+def absolute(C):
+    """The absolute invariants ABSOLUTE (products of integer powers of invariants), shape
+    (N, len(ABSOLUTE)), from factors within RTOL: the relative error is at most
+    sum_j |e_j| (RTOL + 2u)."""
+    if not ABSOLUTE:
+        return np.empty((_rows(C).shape[0], 0))
+    return _absolute(_safe(C, _k_absin, _ABS))
+_dd = _dd_rows
 
 
 def I3_1(C):
     """Invariant I3_1: degree 3, weight 4, bracket symbol [abc][abξ][acξ][bcξ], 6 terms; shape (N,)."""
-    return _k_0(_rows(C))[:, 0]
-_k_1 = _kernel(_OUT[1:2], _DEN[1:2])
+    return _safe(C, _k_0, (_OUT[0:1], _DEN[0:1], _RATIO[0:1]))[:, 0]
 
 
 def I4_1(C):
     """Invariant I4_1: degree 4, weight 4, bracket symbol [abc][abd][acd][bcd], 25 terms; shape (N,)."""
-    return _k_1(_rows(C))[:, 0]
-_k_2 = _kernel(_OUT[2:3], _DEN[2:3])
+    return _safe(C, _k_1, (_OUT[1:2], _DEN[1:2], _RATIO[1:2]))[:, 0]
 
 
 def I4_2(C):
     """Invariant I4_2: degree 4, weight 6, bracket symbol [abξ][acξ]^2[bdξ]^2[cdξ], 5 terms; shape (N,)."""
-    return _k_2(_rows(C))[:, 0]
-_k_3 = _kernel(_OUT[3:4], _DEN[3:4])
+    return _safe(C, _k_2, (_OUT[2:3], _DEN[2:3], _RATIO[2:3]))[:, 0]
 
 
 def I5_1(C):
     """Invariant I5_1: degree 5, weight 6, bracket symbol [abc]^2[ade][bdξ][ceξ][deξ], 39 terms; shape (N,)."""
-    return _k_3(_rows(C))[:, 0]
-_k_4 = _kernel(_OUT[4:5], _DEN[4:5])
+    return _safe(C, _k_3, (_OUT[3:4], _DEN[3:4], _RATIO[3:4]))[:, 0]
 
 
 def I6_1(C):
     """Invariant I6_1: degree 6, weight 8, bracket symbol [abc][def][abξ][acξ][bcξ][deξ][dfξ][efξ], 21 terms; shape (N,)."""
-    return _k_4(_rows(C))[:, 0]
-_k_5 = _kernel(_OUT[5:6], _DEN[5:6])
+    return _safe(C, _k_4, (_OUT[4:5], _DEN[4:5], _RATIO[4:5]))[:, 0]
 
 
 def I6_2(C):
     """Invariant I6_2: degree 6, weight 6, bracket symbol [abd]^2[ace][bcf][cef][def], 103 terms; shape (N,)."""
-    return _k_5(_rows(C))[:, 0]
-_k_6 = _kernel(_OUT[6:7], _DEN[6:7])
+    return _safe(C, _k_5, (_OUT[5:6], _DEN[5:6], _RATIO[5:6]))[:, 0]
 
 
 def I7_1(C):
     """Invariant I7_1: degree 7, weight 8, bracket symbol [abc][def][deg][dfg][efg][abξ][acξ][bcξ], 116 terms; shape (N,)."""
-    return _k_6(_rows(C))[:, 0]
-_k_7 = _kernel(_OUT[7:8], _DEN[7:8])
+    return _safe(C, _k_6, (_OUT[6:7], _DEN[6:7], _RATIO[6:7]))[:, 0]
 
 
 def I7_2(C):
     """Invariant I7_2: degree 7, weight 10, bracket symbol [abc][abξ][acξ][bcξ][deξ][dfξ]^2[egξ]^2[fgξ], 24 terms; shape (N,)."""
-    return _k_7(_rows(C))[:, 0]
+    return _safe(C, _k_7, (_OUT[7:8], _DEN[7:8], _RATIO[7:8]))[:, 0]

@@ -6,17 +6,18 @@ edit, regenerate.  Provenance: SCHEMA, FORM, GROUP, CATALOG_SHA256 below.
 ``evaluate(C)`` takes float64 coefficient rows, shape (N, len(COEFFICIENTS)), and returns
 shape (N, len(INVARIANTS)); the invariant functions return shape (N,).
 
-Accuracy: for invariant k, |evaluate(C)[:, k] - exact| <= error_bound(C)[:, k] =
-GAMMA[k] * M_k(C), M_k being the same straight-line program run on |C| with absolute
-constants and no subtractions (GAMMA[k] = g(1+g), g = d u/(1 - d u), d the rounding
-depth, u = 2**-53; no overflow or underflow).  The relative error is at most GAMMA[k]
-times the condition number M_k/|I_k|; ``evaluate(C, check=True)`` also returns a mask of
-the entries whose bound exceeds rtol*|value| (results dominated by cancellation), and
-``evaluate(C, refine=True, rtol=1e-13)`` recomputes their rows exactly (integer
-arithmetic on the program _SLP, one final rounding): every entry then has relative
-error <= about rtol.
+Accuracy: every value of ``evaluate(C)`` is within RTOL (relative) of the exact
+value of the invariant at the float64 row.  The kernels compute each value with its
+running error bound error_bound(C)[:, k] = GAMMA[k] * M_k(C), M_k being the same
+straight-line program run on |C| with absolute constants and no subtractions
+(GAMMA[k] = g(1+g), g = d u/(1 - d u), d the rounding depth, u = 2**-53); an entry
+whose bound exceeds rtol*|value| (cancellation) is re-evaluated in double-double
+arithmetic, and exactly (integer arithmetic on the program _SLP, one final rounding)
+when that is not enough.  ``evaluate(C, refine=False)`` returns such entries as NaN
+with a reason mask (OK, CANCELLATION, NONFINITE) instead.
 """
 
+import os
 from fractions import Fraction
 
 import numpy as np
@@ -28,6 +29,10 @@ GROUP = 'euclidean'
 CATALOG_SHA256 = '6e123125adfa218b1a96190bdcfb81ed098d58fcce42a62fc969e0f27898b8dc'
 BACKEND = 'numpy'
 GENERATOR = 'bracketalg 0.1.0'
+CHECKED = True
+RTOL = 1e-12
+OK, CANCELLATION, NONFINITE = 0, 1, 2  # reasons of evaluate(C, refine=False)
+PARALLEL_MIN_ROWS = 8192
 COEFFICIENTS = ('a00', 'a01', 'a02', 'a03', 'a10', 'a11', 'a12', 'a20', 'a21', 'a30')
 INVARIANTS = ('I2_1', 'I2_2', 'I3_1', 'I4_1', 'I4_2', 'I4_3', 'I4_4', 'I4_5', 'I4_6', 'I4_7', 'I4_8', 'I4_9')
 ABSOLUTE = ('A1', 'A2', 'A3', 'A4', 'A5', 'A6')
@@ -55,8 +60,12 @@ def _decode(data):
 _SLP = _decode((1,1,0,1,9,0,0,3,0,4,2,1,0,8,0,1,6,0,4,2,1,2,4,1,4,6,1,0,6,0,0,9,0,4,6,1,2,3,1,4,4,1,4,10,10,4,5,5,4,15,1,2,3,1,2,5,1,2,11,1,1,3,0,4,19,19,4,2,1,4,14,14,4,9,4,2,11,1,2,3,1,2,5,1,4,18,8,4,20,1,3,16,1,1,2,0,4,2,1,0,2,0,4,2,1,0,5,0,4,8,1,0,7,0,4,34,1,4,8,1,3,1,4,4,21,1,4,40,1,4,39,34,4,9,1,4,22,8,4,15,1,3,1,3,3,1,6,2,15,1,1,81,0,4,49,1,1,108,0,4,49,1,2,3,1,4,53,1,4,36,31,2,44,1,1,18,0,4,2,1,2,5,1,4,59,1,4,58,52,4,58,1,2,21,1,4,56,1,4,62,49,2,2,1,1,12,0,4,2,1,2,9,1,4,69,1,4,62,4,2,64,1,4,65,1,1,27,0,4,61,1,2,63,1,4,47,1,2,5,1,4,71,1,4,71,67,4,72,67,4,82,1,2,3,1,4,17,1,2,6,1,4,78,1,4,73,30,2,75,1,4,76,1,4,76,76,4,42,1,2,3,1,2,7,1,2,24,1,4,94,21,4,93,39,2,2,1,4,97,1,4,91,69,2,73,1,4,93,1,4,89,72,2,88,1,2,3,1,4,101,1,2,8,1,4,106,1,4,105,86,4,106,85,2,2,1,4,107,1,2,5,1,4,112,1,4,110,100,2,102,1,4,86,1,2,105,1,4,110,1,4,100,38,2,40,1,4,117,1,2,4,1,4,115,1,4,110,57,2,112,1,4,113,1,4,53,37,2,2,1,2,6,1,2,17,1,4,131,111,4,128,107,2,2,1,4,114,1,4,111,105,2,114,1,4,115,1,4,125,23,4,139,49,2,2,1,2,4,1,2,8,1,1,54,0,4,141,1,2,95,1,4,145,1,2,134,46,4,91,1,2,3,1,4,149,1,1,5,0,4,149,1,4,145,1,4,93,87,2,2,1,4,148,1,2,92,1,4,154,1,2,9,1,4,159,1,1,4,0,4,149,1,2,148,1,4,134,1,2,153,1,4,158,1,4,158,16,4,155,1,2,87,1,4,166,1,2,5,1,4,164,1,1,36,0,4,160,1,2,162,1,4,163,1,2,86,1,2,6,1,2,19,1,4,177,106,4,180,1,4,174,163,3,173,1,4,176,1,2,82,1,4,167,1,2,6,1,4,187,1,4,186,28,4,168,1,4,188,178,2,2,1,3,1,5,4,33,1,0,1,0,4,2,1,4,194,178,4,197,1,4,191,190,2,176,1,2,3,1,4,135,1,4,171,1,3,195,196,4,186,1,4,172,1,3,169,1,4,189,1,4,208,1,3,149,168,4,192,1,4,178,1,4,205,177,4,205,178,4,196,1,2,3,1,4,209,1,4,205,182,2,2,1,4,190,1,3,1,9,2,13,1,4,62,1,3,1,21,4,193,1,0,4,0,4,156,1,4,194,194,4,210,1,4,194,194,4,70,1,2,3,1,3,1,6,4,234,1,4,234,1,4,82,10,4,234,203,4,208,22,2,2,1,4,206,1,4,238,11,4,212,1,2,3,1,3,1,8,4,241,1,2,11,1,4,246,1,3,238,240,4,241,1,3,175,88,2,2,1,4,244,1,4,253,173,3,1,2,4,94,1,4,30,1,3,182,244,2,9,1,4,225,1,4,252,223,4,252,224,4,243,1,2,3,1,4,197,1,3,1,6,4,232,1,4,259,37,4,259,38,4,250,1,2,3,1,4,263,1,4,205,1,3,1,7,2,18,1,2,28,1,3,1,51,2,81,1,4,278,275,4,278,1,3,253,272,4,273,1,4,263,1,2,4,1,4,283,1,4,266,224,3,1,244,4,279,1,3,97,1,3,1,5,4,129,1,4,96,1,4,291,289,2,94,1,4,227,1,4,263,1,4,288,262,4,278,1,4,297,1,4,265,14,2,256,82,4,271,1,3,1,3,2,5,1,4,143,1,3,1,10,4,274,1,4,307,79,4,307,1,2,267,24,4,84,1,4,277,98,2,71,1,3,1,3,4,247,1,2,7,1,4,315,1,3,302,304,3,1,296,4,311,1,4,301,240,3,1,2,4,161,1,4,97,1,4,290,6,4,258,64,3,1,2,4,293,1,4,319,61,4,262,1,3,1,3,2,8,1,2,16,1,3,1,27,2,43,1,1,24,0,4,288,1,0,0,0,4,2,1,1,16,0,4,311,1,4,146,1,4,310,303,4,316,117,3,114,1,4,341,1,4,345,1,4,317,305,4,122,1,4,330,136,3,1,113,4,317,1,3,1,4,3,1,7,3,1,12,1,8,0,4,2,1,2,16,1,4,163,1,4,20,15,4,328,1,4,327,164,4,332,149,3,1,2,4,138,1,4,329,137,2,2,1,4,12,1,3,1,8,4,337,1,4,367,340,4,145,1,4,338,336,3,1,2,4,148,1,4,40,1,4,375,1,4,355,38,4,152,1,4,371,151,4,25,1,3,1,3,4,156,1,4,155,155,3,1,2,2,9,1,3,1,17,2,29,1,3,1,50,4,380,315,4,389,1,4,391,349,3,1,2,4,392,1,4,394,385,2,296,1,4,388,1,4,393,384,3,1,2,4,391,1,4,400,280,2,2,1,2,9,1,4,402,1,4,401,87,2,341,1,4,398,1,4,398,216,4,378,1,3,1,3,2,7,1,1,0,0,3,1,2,4,412,19,4,406,44,2,130,1,4,386,1,3,1,4,4,417,1,4,410,389,2,412,1,4,413,1,3,399,1,4,415,1,3,344,1,3,1,7,4,231,1,4,426,400,4,398,367,2,387,1,3,1,3,4,399,1,4,431,70,4,399,11,4,404,173,3,1,2,3,1,4,3,1,6,4,406,1,4,436,213,3,68,1,4,422,1,4,441,1,3,340,194,4,218,1,2,407,149,4,412,1,4,417,217,4,440,1,3,180,1,2,4,1,3,1,7,3,1,10,4,452,1,4,393,293,4,447,1,3,265,1,4,231,1,4,424,397,3,241,1,4,426,1,4,458,194,3,1,2,2,6,1,3,1,11,2,27,1,3,1,40,3,56,1,))
 _OUT = (19, 27, 49, 95, 131, 143, 180, 278, 335, 389, 413, 468)
 _DEN = (1, 1, 1, 1, 1, 1, 1, 1, 1, 1, 1, 1)
+_RATIO = (1.0658141036401502e-15, 1.0658141036401502e-15, 1.0150610510858572e-15, 9.68921912400136e-16, 9.769962616701372e-16, 9.992007221626407e-16, 9.769962616701372e-16, 9.516197353929905e-16, 9.621932880084683e-16, 9.621932880084683e-16, 9.769962616701372e-16, 9.621932880084683e-16)
 _ABS_OUT = (19, 27, 49, 180, 278, 335, 389)
 _ABS_DEN = (1, 1, 1, 1, 1, 1, 1)
+_ABS_GAMMA = (5.551115123125794e-16, 5.551115123125794e-16, 7.771561172376114e-16, 1.1102230246251597e-15, 1.5543122344752249e-15, 1.3322676295501922e-15, 1.3322676295501922e-15)
+_ABS_RATIO = (1.0658141036401502e-15, 1.0658141036401502e-15, 1.0150610510858572e-15, 9.769962616701372e-16, 9.516197353929905e-16, 9.621932880084683e-16, 9.621932880084683e-16)
+
 
 
 def _schedule(nodes):
@@ -107,7 +116,7 @@ def _schedule(nodes):
     return steps, nslots
 
 
-def _kernel(nodes, dens, bound=False):
+def _interp(nodes, dens, bound=False):
     """Evaluate rows C (N x len(COEFFICIENTS)) block by block; ``bound``: the program of M
     (absolute constants, sub -> add) -- the caller passes |C|."""
     def kernel(C):
@@ -143,10 +152,38 @@ def _kernel(nodes, dens, bound=False):
     return kernel
 
 
+def _kernel(nodes, dens, bound=False, gam=None):
+    """The kernel interface of every backend: ``kernel(X, threads)`` -> values (N, len(nodes));
+    with ``gam`` (a fused kernel) also the error bounds ``gam * M(|X|)``; ``bound``: the
+    magnitude program alone (the caller passes |X|).  ``threads`` is ignored here."""
+    value = _interp(nodes, dens, bound)
+    if gam is None:
+        return lambda X, threads=1: value(X)
+    magnitude = _interp(nodes, dens, True)
+    g = np.asarray(gam)
+    return lambda X, threads=1: (value(X), magnitude(np.abs(X)) * g)
+
+
 _SCHEDULES = {}
-_k_all = _kernel(_OUT, _DEN)
-_k_bound = _kernel(_OUT, _DEN, bound=True)
-_k_absin = _kernel(_ABS_OUT, _ABS_DEN)
+_k_all = _kernel(_OUT, _DEN, gam=GAMMA)
+_k_absin = _kernel(_ABS_OUT, _ABS_DEN, gam=_ABS_GAMMA)
+_k_0 = _kernel(_OUT[0:1], _DEN[0:1], gam=GAMMA[0:1])
+_k_1 = _kernel(_OUT[1:2], _DEN[1:2], gam=GAMMA[1:2])
+_k_2 = _kernel(_OUT[2:3], _DEN[2:3], gam=GAMMA[2:3])
+_k_3 = _kernel(_OUT[3:4], _DEN[3:4], gam=GAMMA[3:4])
+_k_4 = _kernel(_OUT[4:5], _DEN[4:5], gam=GAMMA[4:5])
+_k_5 = _kernel(_OUT[5:6], _DEN[5:6], gam=GAMMA[5:6])
+_k_6 = _kernel(_OUT[6:7], _DEN[6:7], gam=GAMMA[6:7])
+_k_7 = _kernel(_OUT[7:8], _DEN[7:8], gam=GAMMA[7:8])
+_k_8 = _kernel(_OUT[8:9], _DEN[8:9], gam=GAMMA[8:9])
+_k_9 = _kernel(_OUT[9:10], _DEN[9:10], gam=GAMMA[9:10])
+_k_10 = _kernel(_OUT[10:11], _DEN[10:11], gam=GAMMA[10:11])
+_k_11 = _kernel(_OUT[11:12], _DEN[11:12], gam=GAMMA[11:12])
+
+
+_U = 2.0 ** -53
+_SPLIT = 134217729.0  # 2**27 + 1: Dekker's splitting constant
+_NCPU = len(os.sched_getaffinity(0)) if hasattr(os, "sched_getaffinity") else os.cpu_count()
 
 
 def _rows(C):
@@ -156,30 +193,140 @@ def _rows(C):
     return C
 
 
-def evaluate(C, check=False, rtol=1e-8, refine=False):
-    """All invariants, shape (N, len(INVARIANTS)).
+def _threads(n, threads):
+    """Threads for ``n`` rows: one below PARALLEL_MIN_ROWS, else ``threads`` (default all
+    the cores this process may use)."""
+    if threads is None:
+        return 1 if n < PARALLEL_MIN_ROWS else max(1, _NCPU or 1)
+    if int(threads) < 1:
+        raise ValueError(f"threads must be at least 1, got {threads}")
+    return int(threads)
 
-    ``check=True`` also returns a boolean mask of the entries whose error bound exceeds
-    ``rtol * |value|`` (dominated by cancellation); ``refine=True`` recomputes the rows of those
-    entries exactly (pure-Python integers) and rounds them once, so that every returned entry
-    has relative error at most about ``rtol`` (e.g. ``refine=True, rtol=1e-13``)."""
-    X = _rows(C)
-    values = _k_all(X)
-    if not (check or refine):
-        return values
-    flags = _bound(X) > rtol * np.abs(values)
+
+def _finish(X, values, bounds, spec, rtol, refine, check, mark):
+    """Values meeting ``rtol``: entries whose bound exceeds ``rtol * |value|`` are refined
+    (``refine``), or set to NaN with their reason (``mark``); ``check`` adds the flags."""
+    if not rtol >= 4 * _U:
+        raise ValueError(f"rtol must be at least 4 * 2**-53 (about 4.4e-16), got {rtol}")
+    with np.errstate(invalid="ignore"):
+        flags = ~(bounds <= rtol * np.abs(values))  # NaN bounds or values are flagged too
     if refine:
-        for i in np.flatnonzero(flags.any(axis=1)):
-            values[i] = _exact_row(X[i])
+        if flags.any():
+            _refine(X, values, bounds, flags, spec, rtol)
+        return (values, flags) if check else values
+    if mark:
+        reason = np.zeros(values.shape, dtype=np.int8)
+        nonfinite = (~np.isfinite(values) | ~np.isfinite(bounds)
+                     | ~np.isfinite(X).all(axis=1)[:, None])
+        reason[flags] = CANCELLATION
+        reason[flags & nonfinite] = NONFINITE
+        values[flags] = np.nan
+        return values, reason
     return (values, flags) if check else values
 
 
-def _exact_row(row):
-    """The selected invariants at one row, exactly, correctly rounded to float64.
+def _refine(X, values, bounds, flags, spec, rtol):
+    """Re-evaluate the flagged entries of rows with finite inputs in double-double
+    arithmetic, then exactly those whose double-double bound still exceeds ``rtol``."""
+    nodes, dens, ratio = spec
+    rows = np.flatnonzero(flags.any(axis=1) & np.isfinite(X).all(axis=1))
+    if len(rows) == 0:
+        return
+    dd = _dd(X[rows], nodes, dens)
+    with np.errstate(invalid="ignore", over="ignore"):
+        ok = (bounds[rows] * np.asarray(ratio) + 4 * _U * np.abs(dd)
+              <= rtol * np.abs(dd)) & np.isfinite(dd)
+    sub, f = values[rows], flags[rows]
+    sub[f] = dd[f]
+    for r in np.flatnonzero((f & ~ok).any(axis=1)):
+        sub[r] = _exact_row(X[rows[r]], nodes, dens)
+    values[rows] = sub
+
+
+def _two_sum(a, b):
+    s = a + b
+    t = s - a
+    return s, (a - (s - t)) + (b - t)
+
+
+def _two_prod(a, b):
+    p = a * b
+    x = _SPLIT * a
+    ah = x - (x - a)
+    y = _SPLIT * b
+    bh = y - (y - b)
+    al, bl = a - ah, b - bh
+    return p, ((ah * bh - p) + ah * bl + al * bh) + al * bl
+
+
+def _dd_steps(nodes):
+    """The ops of _SLP that ``nodes`` need, with the values dead after each (cached)."""
+    key = tuple(nodes)
+    if key not in _DD_STEPS:
+        need = [False] * len(_SLP)
+        for node in nodes:
+            need[node] = True
+        for i in range(len(_SLP) - 1, -1, -1):
+            if need[i] and _SLP[i][0] >= 2:
+                need[_SLP[i][1]] = need[_SLP[i][2]] = True
+        last = {}
+        for i, (kind, a, b) in enumerate(_SLP):
+            if need[i] and kind >= 2:
+                last[a] = last[b] = i
+        for node in nodes:
+            last[node] = len(_SLP)
+        dead = {}
+        for x, i in last.items():
+            dead.setdefault(i, []).append(x)
+        _DD_STEPS[key] = [(i, kind, a, b, dead.get(i, ()))
+                          for i, (kind, a, b) in enumerate(_SLP) if need[i]]
+    return _DD_STEPS[key]
+
+
+def _dd_rows(X, nodes, dens):
+    """The program in double-double arithmetic on rows X (vectorised over rows): for each
+    op the result has error at most 8 u^2 times |a| + |b| (add, sub) or |a b| (mul), so
+    output k is within GDD[k] * M_k(X) of its exact value before the final rounding."""
+    steps = _dd_steps(nodes)
+    out = np.empty((len(X), len(nodes)))
+    for lo in range(0, len(X), 8192):
+        B = X[lo:lo + 8192]
+        H, L = {}, {}
+        with np.errstate(all="ignore"):
+            for i, kind, a, b, dead in steps:
+                if kind == 0:
+                    H[i], L[i] = B[:, a], 0.0
+                elif kind == 1:
+                    h = float(a)
+                    H[i], L[i] = h, float(a - int(h))
+                elif kind == 4:
+                    p, e = _two_prod(H[a], H[b])
+                    e = e + (H[a] * L[b] + L[a] * H[b])
+                    H[i] = p + e
+                    L[i] = e - (H[i] - p)
+                else:
+                    bh, bl = (H[b], L[b]) if kind == 2 else (-H[b], -L[b])
+                    s, e = _two_sum(H[a], bh)
+                    t, f = _two_sum(L[a], bl)
+                    e = e + t
+                    v = s + e
+                    e = e - (v - s)
+                    e = e + f
+                    H[i] = v + e
+                    L[i] = e - (H[i] - v)
+                for x in dead:
+                    del H[x], L[x]
+            for j, node in enumerate(nodes):
+                out[lo:lo + len(B), j] = (H[node] + L[node]) / dens[j]
+    return out
+
+
+def _exact_row(row, nodes, dens):
+    """The outputs ``nodes`` at one row, exactly, correctly rounded to float64.
 
     Runs the straight-line program _SLP on dyadic numbers (m, k) = m * 2**k."""
     val = []
-    for kind, a, b in _SLP:
+    for kind, a, b in _SLP[:max(nodes) + 1]:
         if kind == 0:
             p, q = float(row[a]).as_integer_ratio()
             val.append((p, 1 - q.bit_length()))
@@ -194,7 +341,7 @@ def _exact_row(row):
             m1, m2 = m1 << (k1 - k), m2 << (k2 - k)
             val.append((m1 + m2 if kind == 2 else m1 - m2, k))
     out = []
-    for node, den in zip(_OUT, _DEN):
+    for node, den in zip(nodes, dens):
         m, k = val[node]
         exact = Fraction(m * 2**k) if k >= 0 else Fraction(m, 2**-k)
         try:
@@ -204,101 +351,118 @@ def _exact_row(row):
     return out
 
 
-def _bound(X):
-    return _k_bound(np.abs(X)) * np.asarray(GAMMA)
-
-
-def error_bound(C):
-    """Absolute forward error bounds of ``evaluate(C)``, shape (N, len(INVARIANTS))."""
-    return _bound(_rows(C))
-
-
-def absolute(C):
-    """The absolute invariants ABSOLUTE (products of integer powers of invariants), shape
-    (N, len(ABSOLUTE)); the relative error is at most sum_j |e_j| (rel_j + 2u) for factor
-    relative errors rel_j (see ``error_bound``)."""
-    X = _rows(C)
-    n = X.shape[0]
+def _absolute(base):
+    n = base.shape[0]
     out = np.empty((n, len(ABSOLUTE)))
-    if not ABSOLUTE:
-        return out
-    base = _k_absin(X)
-    with np.errstate(divide="ignore", invalid="ignore"):
+    with np.errstate(divide="ignore", invalid="ignore", over="ignore"):
         for a, factors in enumerate(_ABS_FACTORS):
             value = np.ones(n)
             for col, e in factors:
                 value *= base[:, col] ** e
             out[:, a] = value
     return out
-_k_0 = _kernel(_OUT[0:1], _DEN[0:1])
+
+
+_DD_STEPS = {}
+_ALL = (_OUT, _DEN, _RATIO)
+_ABS = (_ABS_OUT, _ABS_DEN, _ABS_RATIO)
+
+
+def evaluate(C, rtol=RTOL, refine=True, threads=None, check=False):
+    """All invariants, shape (N, len(INVARIANTS)), each within ``rtol`` (relative) of its exact
+    value at the float64 row.
+
+    The kernel computes every value with its error bound (``error_bound``); an entry whose
+    bound exceeds ``rtol * |value|`` (cancellation, overflow) is re-evaluated in double-double
+    arithmetic, and exactly (integers, one final rounding) when the double-double bound still
+    exceeds it.  With ``refine=False`` such entries are NaN instead, and ``(values, reason)`` is
+    returned: ``reason`` is OK (0), CANCELLATION (1) or NONFINITE (2, an infinite or NaN
+    input, value or bound).  Rows with non-finite inputs are never refined.  ``threads``: row
+    parallelism (default: one thread below PARALLEL_MIN_ROWS rows, else all cores);
+    ``check=True`` (with ``refine``) also returns the mask of the entries re-evaluated."""
+    X = _rows(C)
+    values, bounds = _k_all(X, _threads(len(X), threads))
+    return _finish(X, values, bounds, _ALL, rtol, refine, check, True)
+
+
+def error_bound(C, threads=None):
+    """Absolute forward error bounds of the float64 kernel values (before refinement), shape
+    (N, len(INVARIANTS))."""
+    X = _rows(C)
+    return _k_all(X, _threads(len(X), threads))[1]
+
+
+def _safe(C, kernel, spec):
+    X = _rows(C)
+    values, bounds = kernel(X, _threads(len(X), None))
+    return _finish(X, values, bounds, spec, RTOL, True, False, True)
+
+
+def absolute(C):
+    """The absolute invariants ABSOLUTE (products of integer powers of invariants), shape
+    (N, len(ABSOLUTE)), from factors within RTOL: the relative error is at most
+    sum_j |e_j| (RTOL + 2u)."""
+    if not ABSOLUTE:
+        return np.empty((_rows(C).shape[0], 0))
+    return _absolute(_safe(C, _k_absin, _ABS))
+_dd = _dd_rows
 
 
 def I2_1(C):
     """Invariant I2_1: degree 2, weight 0, bracket symbol (aa)(ab)(bb), 6 terms; shape (N,)."""
-    return _k_0(_rows(C))[:, 0]
-_k_1 = _kernel(_OUT[1:2], _DEN[1:2])
+    return _safe(C, _k_0, (_OUT[0:1], _DEN[0:1], _RATIO[0:1]))[:, 0]
 
 
 def I2_2(C):
     """Invariant I2_2: degree 2, weight 0, bracket symbol (ab)^3, 4 terms; shape (N,)."""
-    return _k_1(_rows(C))[:, 0]
-_k_2 = _kernel(_OUT[2:3], _DEN[2:3])
+    return _safe(C, _k_1, (_OUT[1:2], _DEN[1:2], _RATIO[1:2]))[:, 0]
 
 
 def I3_1(C):
     """Invariant I3_1: degree 3, weight 0, bracket symbol [abc][abξ](ab)(cc), 6 terms; shape (N,)."""
-    return _k_2(_rows(C))[:, 0]
-_k_3 = _kernel(_OUT[3:4], _DEN[3:4])
+    return _safe(C, _k_2, (_OUT[2:3], _DEN[2:3], _RATIO[2:3]))[:, 0]
 
 
 def I4_1(C):
     """Invariant I4_1: degree 4, weight 0, bracket symbol (aa)(ab)(bb)(cc)(cd)(dd), 19 terms; shape (N,)."""
-    return _k_3(_rows(C))[:, 0]
-_k_4 = _kernel(_OUT[4:5], _DEN[4:5])
+    return _safe(C, _k_3, (_OUT[3:4], _DEN[3:4], _RATIO[3:4]))[:, 0]
 
 
 def I4_2(C):
     """Invariant I4_2: degree 4, weight 0, bracket symbol (aa)(ab)(bb)(cd)^3, 18 terms; shape (N,)."""
-    return _k_4(_rows(C))[:, 0]
-_k_5 = _kernel(_OUT[5:6], _DEN[5:6])
+    return _safe(C, _k_4, (_OUT[4:5], _DEN[4:5], _RATIO[4:5]))[:, 0]
 
 
 def I4_3(C):
     """Invariant I4_3: degree 4, weight 0, bracket symbol (ab)^3(cd)^3, 10 terms; shape (N,)."""
-    return _k_5(_rows(C))[:, 0]
-_k_6 = _kernel(_OUT[6:7], _DEN[6:7])
+    return _safe(C, _k_5, (_OUT[5:6], _DEN[5:6], _RATIO[5:6]))[:, 0]
 
 
 def I4_4(C):
     """Invariant I4_4: degree 4, weight 0, bracket symbol (aa)(ab)(bc)^2(cd)(dd), 18 terms; shape (N,)."""
-    return _k_6(_rows(C))[:, 0]
-_k_7 = _kernel(_OUT[7:8], _DEN[7:8])
+    return _safe(C, _k_6, (_OUT[6:7], _DEN[6:7], _RATIO[6:7]))[:, 0]
 
 
 def I4_5(C):
     """Invariant I4_5: degree 4, weight 0, bracket symbol [abc]^2(ab)(cd)(dd), 40 terms; shape (N,)."""
-    return _k_7(_rows(C))[:, 0]
-_k_8 = _kernel(_OUT[8:9], _DEN[8:9])
+    return _safe(C, _k_7, (_OUT[7:8], _DEN[7:8], _RATIO[7:8]))[:, 0]
 
 
 def I4_6(C):
     """Invariant I4_6: degree 4, weight 0, bracket symbol [abc]^2(ad)(bd)(cd), 26 terms; shape (N,)."""
-    return _k_8(_rows(C))[:, 0]
-_k_9 = _kernel(_OUT[9:10], _DEN[9:10])
+    return _safe(C, _k_8, (_OUT[8:9], _DEN[8:9], _RATIO[8:9]))[:, 0]
 
 
 def I4_7(C):
     """Invariant I4_7: degree 4, weight 0, bracket symbol [abc][abd][acd][bcd], 25 terms; shape (N,)."""
-    return _k_9(_rows(C))[:, 0]
-_k_10 = _kernel(_OUT[10:11], _DEN[10:11])
+    return _safe(C, _k_9, (_OUT[9:10], _DEN[9:10], _RATIO[9:10]))[:, 0]
 
 
 def I4_8(C):
     """Invariant I4_8: degree 4, weight 0, bracket symbol [abξ](aa)(bc)^2(cd)(dd), 12 terms; shape (N,)."""
-    return _k_10(_rows(C))[:, 0]
-_k_11 = _kernel(_OUT[11:12], _DEN[11:12])
+    return _safe(C, _k_10, (_OUT[10:11], _DEN[10:11], _RATIO[10:11]))[:, 0]
 
 
 def I4_9(C):
     """Invariant I4_9: degree 4, weight 0, bracket symbol [abc][acd][abξ](bc)(dd), 30 terms; shape (N,)."""
-    return _k_11(_rows(C))[:, 0]
+    return _safe(C, _k_11, (_OUT[11:12], _DEN[11:12], _RATIO[11:12]))[:, 0]

@@ -6,17 +6,18 @@ edit, regenerate.  Provenance: SCHEMA, FORM, GROUP, CATALOG_SHA256 below.
 ``evaluate(C)`` takes float64 coefficient rows, shape (N, len(COEFFICIENTS)), and returns
 shape (N, len(INVARIANTS)); the invariant functions return shape (N,).
 
-Accuracy: for invariant k, |evaluate(C)[:, k] - exact| <= error_bound(C)[:, k] =
-GAMMA[k] * M_k(C), M_k being the same straight-line program run on |C| with absolute
-constants and no subtractions (GAMMA[k] = g(1+g), g = d u/(1 - d u), d the rounding
-depth, u = 2**-53; no overflow or underflow).  The relative error is at most GAMMA[k]
-times the condition number M_k/|I_k|; ``evaluate(C, check=True)`` also returns a mask of
-the entries whose bound exceeds rtol*|value| (results dominated by cancellation), and
-``evaluate(C, refine=True, rtol=1e-13)`` recomputes their rows exactly (integer
-arithmetic on the program _SLP, one final rounding): every entry then has relative
-error <= about rtol.
+Accuracy: every value of ``evaluate(C)`` is within RTOL (relative) of the exact
+value of the invariant at the float64 row.  The kernels compute each value with its
+running error bound error_bound(C)[:, k] = GAMMA[k] * M_k(C), M_k being the same
+straight-line program run on |C| with absolute constants and no subtractions
+(GAMMA[k] = g(1+g), g = d u/(1 - d u), d the rounding depth, u = 2**-53); an entry
+whose bound exceeds rtol*|value| (cancellation) is re-evaluated in double-double
+arithmetic, and exactly (integer arithmetic on the program _SLP, one final rounding)
+when that is not enough.  ``evaluate(C, refine=False)`` returns such entries as NaN
+with a reason mask (OK, CANCELLATION, NONFINITE) instead.
 """
 
+import os
 from fractions import Fraction
 
 import numpy as np
@@ -28,6 +29,10 @@ GROUP = 'affine'
 CATALOG_SHA256 = '0dd5fa390bdf8a475f78c09f76f755dfc4494b3c22a5a766a6a4033b4405c12e'
 BACKEND = 'numpy'
 GENERATOR = 'bracketalg 0.1.0'
+CHECKED = True
+RTOL = 1e-12
+OK, CANCELLATION, NONFINITE = 0, 1, 2  # reasons of evaluate(C, refine=False)
+PARALLEL_MIN_ROWS = 8192
 COEFFICIENTS = ('a00', 'a01', 'a02', 'a03', 'a04', 'a10', 'a11', 'a12', 'a13', 'a20', 'a21', 'a22', 'a30', 'a31', 'a40')
 INVARIANTS = ('I2_1', 'I3_1', 'I3_2', 'I4_1', 'I4_2', 'I5_1', 'I5_2', 'I5_3')
 ABSOLUTE = ('A1', 'A2', 'A3')
@@ -55,8 +60,12 @@ def _decode(data):
 _SLP = _decode((1,1,0,0,11,0,4,1,1,0,13,0,0,8,0,4,2,1,0,14,0,0,4,0,4,2,1,1,4,0,4,2,1,3,1,6,1,3,0,4,2,1,2,12,1,1,2,0,4,14,1,1,8,0,4,10,1,2,14,1,1,9,0,4,2,1,3,1,6,4,22,1,4,20,20,4,19,1,4,23,23,4,20,1,2,3,1,1,27,0,4,2,1,3,1,8,0,0,0,1,12,0,4,2,1,4,34,1,0,5,0,4,25,1,0,7,0,4,2,1,0,1,0,4,29,1,0,10,0,4,2,1,0,6,0,4,1,1,0,9,0,0,2,0,4,2,1,4,34,1,2,5,1,3,1,8,3,1,13,4,38,1,2,19,1,4,54,1,4,53,22,4,20,15,4,43,12,4,15,1,0,12,0,4,21,1,4,50,1,3,1,4,2,7,1,3,1,9,4,54,1,4,63,1,4,30,27,4,54,22,4,26,1,0,3,0,4,36,1,4,61,1,3,1,4,2,7,1,4,64,1,4,74,1,4,72,44,4,42,19,4,34,34,3,1,2,2,4,1,4,50,1,4,77,1,4,44,14,4,39,39,3,1,2,4,55,1,4,83,1,4,52,32,4,49,47,4,45,32,1,6,0,4,2,1,2,4,1,3,1,6,4,59,1,4,56,29,4,53,28,4,7,1,3,1,3,4,60,1,4,59,32,4,44,1,4,85,1,3,1,4,3,1,10,2,19,1,2,25,1,2,33,1,2,44,1,2,57,1,4,102,20,2,112,1,4,113,1,4,112,90,4,114,110,4,112,1,4,102,1,3,1,4,4,117,1,4,116,116,4,116,116,4,2,1,1,16,0,4,2,1,3,1,6,4,108,1,2,14,1,1,72,0,4,99,1,4,131,1,1,36,0,4,98,1,4,97,1,4,96,3,4,95,1,1,17,0,4,94,1,4,123,92,3,1,2,2,5,1,2,8,1,3,1,12,4,144,1,1,54,0,4,115,1,4,145,1,4,129,113,4,108,1,1,5,0,4,106,1,4,109,1,4,134,93,3,1,2,2,6,1,3,1,9,4,146,1,4,155,1,4,140,120,4,123,1,4,115,11,4,119,1,4,144,92,3,1,2,2,5,1,4,155,1,4,165,1,1,108,0,4,138,1,4,165,1,1,18,0,4,137,1,4,114,1,4,95,24,3,1,2,2,6,1,4,85,1,4,172,1,4,140,8,4,110,1,4,96,31,3,1,2,4,91,1,4,179,1,4,148,34,4,178,143,4,146,1,4,177,97,3,1,2,2,5,1,4,154,1,4,151,31,4,182,95,2,2,1,4,154,1,4,93,25,3,1,2,3,1,7,2,15,1,2,22,1,4,187,1,3,1,35,3,1,45,4,190,1,2,61,1,4,206,1,4,196,31,4,205,1,4,195,165,4,199,163,3,1,2,2,170,1,2,175,1,4,203,1,4,213,1,4,124,51,4,212,1,4,177,67,4,176,160,4,201,1,3,1,3,4,185,1,4,191,132,3,1,134,4,184,1,4,167,128,4,208,1,3,1,3,2,7,1,3,1,13,2,16,1,4,218,1,2,25,1,4,231,1,4,229,66,2,54,1,4,226,1,4,236,1,4,147,84,4,234,1,4,204,198,4,210,144,2,51,1,3,1,3,4,208,1,4,205,144,4,201,177,4,189,1,2,3,1,4,231,1,3,1,6,3,1,12,4,239,1,2,16,1,4,253,1,4,224,221,4,220,1,4,226,219,4,218,1,4,213,136,2,217,1,3,1,3,3,1,6,4,253,1,4,260,1,4,221,207,4,256,1,4,231,1,4,228,212,4,259,51,3,1,2,4,231,1,4,214,214,4,228,1,4,256,1,3,1,4,3,1,9,4,264,1,3,1,14,4,272,1,4,275,1,4,245,214,4,272,181,3,1,2,4,248,1,4,245,39,4,217,217,4,243,1,4,278,1,3,1,4,4,280,1,3,1,7,4,277,1,4,289,1,4,287,236,4,259,1,4,256,256,3,1,2,4,262,1,4,259,230,4,242,1,4,131,1,2,4,1,4,267,1,4,297,235,4,265,9,4,2,1,4,35,21,4,281,1,2,3,1,3,1,7,3,1,18,3,1,32,3,1,59,3,1,81,4,305,1,2,111,1,1,0,0,3,1,2,4,318,170,4,318,1,4,315,198,2,2,1,4,313,1,3,1,310,4,326,1,3,298,1,4,328,1,4,321,212,2,215,1,4,328,1,1,32,0,4,210,1,3,1,3,4,307,1,3,1,8,4,337,1,4,336,333,4,336,1,4,334,219,4,333,1,3,1,3,4,340,1,4,342,319,4,339,1,3,1,3,4,344,1,4,323,226,4,344,1,4,342,1,3,1,4,1,81,0,4,2,1,3,1,17,1,24,0,4,325,1,4,355,1,3,295,1,4,348,1,4,357,1,4,356,5,2,282,1,4,331,1,4,358,1,2,258,1,2,290,1,2,7,1,2,314,1,4,369,1,4,368,319,4,368,1,4,367,321,4,367,1,4,366,1,3,1,4,4,284,1,2,8,1,4,378,1,4,377,315,4,369,1,4,378,1,4,380,16,4,378,320,4,378,1,4,353,1,3,1,4,3,1,6,4,385,1,4,384,315,4,384,1,4,380,1,4,390,1,4,388,312,4,362,1,4,389,1,4,391,289,2,2,1,4,392,1,2,7,1,4,392,1,2,13,1,4,391,1,2,25,1,4,396,357,3,1,361,4,398,1,4,407,1,4,371,363,3,221,319,4,396,1,2,3,1,4,375,1,4,372,367,2,315,1,4,374,1,3,312,1,3,1,5,4,410,1,2,12,1,4,420,1,4,410,16,4,420,1,4,386,152,3,331,334,4,384,1,3,1,3,3,1,5,4,414,1,4,426,1,2,237,17,4,417,1,3,1,191,4,396,1,4,423,188,3,1,2,4,422,1,4,435,1,4,346,33,4,434,1,4,399,395,3,171,1,4,401,1,3,168,1,3,1,5,4,429,1,4,440,1,4,410,401,3,165,1,4,412,1,4,431,162,3,1,2,4,436,1,4,448,1,4,440,395,4,418,1,3,159,1,4,420,420,4,2,1,4,445,389,4,154,1,3,152,1,2,4,1,3,1,10,3,1,18,2,28,1,3,1,37,4,456,1,3,1,48,4,469,1,4,459,26,4,468,1,4,435,48,4,459,375,4,433,1,4,464,372,3,1,2,4,466,1,3,1,6,4,468,1,4,478,1,4,449,46,4,477,1,4,442,424,4,473,1,4,448,1,4,416,213,4,459,1,2,182,1,3,1,4,4,453,1,4,421,194,4,433,1,4,474,1,3,1,4,3,1,13,2,16,1,2,26,1,4,495,1,4,493,61,3,49,1,4,490,1,4,500,1,4,471,77,4,498,1,4,468,464,4,447,436,4,488,1,3,1,3,4,472,1,4,499,19,2,2,1,4,475,1,4,472,226,4,455,1,4,487,1,3,1,4,3,1,13,3,1,16,4,517,1,3,430,112,4,484,1,4,476,225,3,1,2,4,169,1,4,520,1,4,507,253,4,490,1,4,469,231,4,437,1,3,1,3,4,494,1,4,235,235,3,1,2,3,1,9,4,529,1,4,444,236,3,1,80,4,81,1,4,252,242,4,521,1,3,1,3,4,537,1,2,8,1,4,530,1,3,1,26,2,48,1,4,536,1,2,79,1,))
 _OUT = (14, 31, 112, 129, 320, 355, 404, 549)
 _DEN = (1, 1, 1, 1, 1, 1, 1, 1)
+_RATIO = (1.0658141036401502e-15, 1.0150610510858572e-15, 9.68921912400136e-16, 9.992007221626407e-16, 9.43689570931382e-16, 9.68921912400136e-16, 9.43689570931382e-16, 9.43689570931382e-16)
 _ABS_OUT = (14, 31, 112, 320, 549)
 _ABS_DEN = (1, 1, 1, 1, 1)
+_ABS_GAMMA = (5.551115123125794e-16, 7.771561172376114e-16, 1.2212453270876761e-15, 1.776356839400258e-15, 1.776356839400258e-15)
+_ABS_RATIO = (1.0658141036401502e-15, 1.0150610510858572e-15, 9.68921912400136e-16, 9.43689570931382e-16, 9.43689570931382e-16)
+
 
 
 def _schedule(nodes):
@@ -107,7 +116,7 @@ def _schedule(nodes):
     return steps, nslots
 
 
-def _kernel(nodes, dens, bound=False):
+def _interp(nodes, dens, bound=False):
     """Evaluate rows C (N x len(COEFFICIENTS)) block by block; ``bound``: the program of M
     (absolute constants, sub -> add) -- the caller passes |C|."""
     def kernel(C):
@@ -143,10 +152,34 @@ def _kernel(nodes, dens, bound=False):
     return kernel
 
 
+def _kernel(nodes, dens, bound=False, gam=None):
+    """The kernel interface of every backend: ``kernel(X, threads)`` -> values (N, len(nodes));
+    with ``gam`` (a fused kernel) also the error bounds ``gam * M(|X|)``; ``bound``: the
+    magnitude program alone (the caller passes |X|).  ``threads`` is ignored here."""
+    value = _interp(nodes, dens, bound)
+    if gam is None:
+        return lambda X, threads=1: value(X)
+    magnitude = _interp(nodes, dens, True)
+    g = np.asarray(gam)
+    return lambda X, threads=1: (value(X), magnitude(np.abs(X)) * g)
+
+
 _SCHEDULES = {}
-_k_all = _kernel(_OUT, _DEN)
-_k_bound = _kernel(_OUT, _DEN, bound=True)
-_k_absin = _kernel(_ABS_OUT, _ABS_DEN)
+_k_all = _kernel(_OUT, _DEN, gam=GAMMA)
+_k_absin = _kernel(_ABS_OUT, _ABS_DEN, gam=_ABS_GAMMA)
+_k_0 = _kernel(_OUT[0:1], _DEN[0:1], gam=GAMMA[0:1])
+_k_1 = _kernel(_OUT[1:2], _DEN[1:2], gam=GAMMA[1:2])
+_k_2 = _kernel(_OUT[2:3], _DEN[2:3], gam=GAMMA[2:3])
+_k_3 = _kernel(_OUT[3:4], _DEN[3:4], gam=GAMMA[3:4])
+_k_4 = _kernel(_OUT[4:5], _DEN[4:5], gam=GAMMA[4:5])
+_k_5 = _kernel(_OUT[5:6], _DEN[5:6], gam=GAMMA[5:6])
+_k_6 = _kernel(_OUT[6:7], _DEN[6:7], gam=GAMMA[6:7])
+_k_7 = _kernel(_OUT[7:8], _DEN[7:8], gam=GAMMA[7:8])
+
+
+_U = 2.0 ** -53
+_SPLIT = 134217729.0  # 2**27 + 1: Dekker's splitting constant
+_NCPU = len(os.sched_getaffinity(0)) if hasattr(os, "sched_getaffinity") else os.cpu_count()
 
 
 def _rows(C):
@@ -156,30 +189,140 @@ def _rows(C):
     return C
 
 
-def evaluate(C, check=False, rtol=1e-8, refine=False):
-    """All invariants, shape (N, len(INVARIANTS)).
+def _threads(n, threads):
+    """Threads for ``n`` rows: one below PARALLEL_MIN_ROWS, else ``threads`` (default all
+    the cores this process may use)."""
+    if threads is None:
+        return 1 if n < PARALLEL_MIN_ROWS else max(1, _NCPU or 1)
+    if int(threads) < 1:
+        raise ValueError(f"threads must be at least 1, got {threads}")
+    return int(threads)
 
-    ``check=True`` also returns a boolean mask of the entries whose error bound exceeds
-    ``rtol * |value|`` (dominated by cancellation); ``refine=True`` recomputes the rows of those
-    entries exactly (pure-Python integers) and rounds them once, so that every returned entry
-    has relative error at most about ``rtol`` (e.g. ``refine=True, rtol=1e-13``)."""
-    X = _rows(C)
-    values = _k_all(X)
-    if not (check or refine):
-        return values
-    flags = _bound(X) > rtol * np.abs(values)
+
+def _finish(X, values, bounds, spec, rtol, refine, check, mark):
+    """Values meeting ``rtol``: entries whose bound exceeds ``rtol * |value|`` are refined
+    (``refine``), or set to NaN with their reason (``mark``); ``check`` adds the flags."""
+    if not rtol >= 4 * _U:
+        raise ValueError(f"rtol must be at least 4 * 2**-53 (about 4.4e-16), got {rtol}")
+    with np.errstate(invalid="ignore"):
+        flags = ~(bounds <= rtol * np.abs(values))  # NaN bounds or values are flagged too
     if refine:
-        for i in np.flatnonzero(flags.any(axis=1)):
-            values[i] = _exact_row(X[i])
+        if flags.any():
+            _refine(X, values, bounds, flags, spec, rtol)
+        return (values, flags) if check else values
+    if mark:
+        reason = np.zeros(values.shape, dtype=np.int8)
+        nonfinite = (~np.isfinite(values) | ~np.isfinite(bounds)
+                     | ~np.isfinite(X).all(axis=1)[:, None])
+        reason[flags] = CANCELLATION
+        reason[flags & nonfinite] = NONFINITE
+        values[flags] = np.nan
+        return values, reason
     return (values, flags) if check else values
 
 
-def _exact_row(row):
-    """The selected invariants at one row, exactly, correctly rounded to float64.
+def _refine(X, values, bounds, flags, spec, rtol):
+    """Re-evaluate the flagged entries of rows with finite inputs in double-double
+    arithmetic, then exactly those whose double-double bound still exceeds ``rtol``."""
+    nodes, dens, ratio = spec
+    rows = np.flatnonzero(flags.any(axis=1) & np.isfinite(X).all(axis=1))
+    if len(rows) == 0:
+        return
+    dd = _dd(X[rows], nodes, dens)
+    with np.errstate(invalid="ignore", over="ignore"):
+        ok = (bounds[rows] * np.asarray(ratio) + 4 * _U * np.abs(dd)
+              <= rtol * np.abs(dd)) & np.isfinite(dd)
+    sub, f = values[rows], flags[rows]
+    sub[f] = dd[f]
+    for r in np.flatnonzero((f & ~ok).any(axis=1)):
+        sub[r] = _exact_row(X[rows[r]], nodes, dens)
+    values[rows] = sub
+
+
+def _two_sum(a, b):
+    s = a + b
+    t = s - a
+    return s, (a - (s - t)) + (b - t)
+
+
+def _two_prod(a, b):
+    p = a * b
+    x = _SPLIT * a
+    ah = x - (x - a)
+    y = _SPLIT * b
+    bh = y - (y - b)
+    al, bl = a - ah, b - bh
+    return p, ((ah * bh - p) + ah * bl + al * bh) + al * bl
+
+
+def _dd_steps(nodes):
+    """The ops of _SLP that ``nodes`` need, with the values dead after each (cached)."""
+    key = tuple(nodes)
+    if key not in _DD_STEPS:
+        need = [False] * len(_SLP)
+        for node in nodes:
+            need[node] = True
+        for i in range(len(_SLP) - 1, -1, -1):
+            if need[i] and _SLP[i][0] >= 2:
+                need[_SLP[i][1]] = need[_SLP[i][2]] = True
+        last = {}
+        for i, (kind, a, b) in enumerate(_SLP):
+            if need[i] and kind >= 2:
+                last[a] = last[b] = i
+        for node in nodes:
+            last[node] = len(_SLP)
+        dead = {}
+        for x, i in last.items():
+            dead.setdefault(i, []).append(x)
+        _DD_STEPS[key] = [(i, kind, a, b, dead.get(i, ()))
+                          for i, (kind, a, b) in enumerate(_SLP) if need[i]]
+    return _DD_STEPS[key]
+
+
+def _dd_rows(X, nodes, dens):
+    """The program in double-double arithmetic on rows X (vectorised over rows): for each
+    op the result has error at most 8 u^2 times |a| + |b| (add, sub) or |a b| (mul), so
+    output k is within GDD[k] * M_k(X) of its exact value before the final rounding."""
+    steps = _dd_steps(nodes)
+    out = np.empty((len(X), len(nodes)))
+    for lo in range(0, len(X), 8192):
+        B = X[lo:lo + 8192]
+        H, L = {}, {}
+        with np.errstate(all="ignore"):
+            for i, kind, a, b, dead in steps:
+                if kind == 0:
+                    H[i], L[i] = B[:, a], 0.0
+                elif kind == 1:
+                    h = float(a)
+                    H[i], L[i] = h, float(a - int(h))
+                elif kind == 4:
+                    p, e = _two_prod(H[a], H[b])
+                    e = e + (H[a] * L[b] + L[a] * H[b])
+                    H[i] = p + e
+                    L[i] = e - (H[i] - p)
+                else:
+                    bh, bl = (H[b], L[b]) if kind == 2 else (-H[b], -L[b])
+                    s, e = _two_sum(H[a], bh)
+                    t, f = _two_sum(L[a], bl)
+                    e = e + t
+                    v = s + e
+                    e = e - (v - s)
+                    e = e + f
+                    H[i] = v + e
+                    L[i] = e - (H[i] - v)
+                for x in dead:
+                    del H[x], L[x]
+            for j, node in enumerate(nodes):
+                out[lo:lo + len(B), j] = (H[node] + L[node]) / dens[j]
+    return out
+
+
+def _exact_row(row, nodes, dens):
+    """The outputs ``nodes`` at one row, exactly, correctly rounded to float64.
 
     Runs the straight-line program _SLP on dyadic numbers (m, k) = m * 2**k."""
     val = []
-    for kind, a, b in _SLP:
+    for kind, a, b in _SLP[:max(nodes) + 1]:
         if kind == 0:
             p, q = float(row[a]).as_integer_ratio()
             val.append((p, 1 - q.bit_length()))
@@ -194,7 +337,7 @@ def _exact_row(row):
             m1, m2 = m1 << (k1 - k), m2 << (k2 - k)
             val.append((m1 + m2 if kind == 2 else m1 - m2, k))
     out = []
-    for node, den in zip(_OUT, _DEN):
+    for node, den in zip(nodes, dens):
         m, k = val[node]
         exact = Fraction(m * 2**k) if k >= 0 else Fraction(m, 2**-k)
         try:
@@ -204,77 +347,98 @@ def _exact_row(row):
     return out
 
 
-def _bound(X):
-    return _k_bound(np.abs(X)) * np.asarray(GAMMA)
-
-
-def error_bound(C):
-    """Absolute forward error bounds of ``evaluate(C)``, shape (N, len(INVARIANTS))."""
-    return _bound(_rows(C))
-
-
-def absolute(C):
-    """The absolute invariants ABSOLUTE (products of integer powers of invariants), shape
-    (N, len(ABSOLUTE)); the relative error is at most sum_j |e_j| (rel_j + 2u) for factor
-    relative errors rel_j (see ``error_bound``)."""
-    X = _rows(C)
-    n = X.shape[0]
+def _absolute(base):
+    n = base.shape[0]
     out = np.empty((n, len(ABSOLUTE)))
-    if not ABSOLUTE:
-        return out
-    base = _k_absin(X)
-    with np.errstate(divide="ignore", invalid="ignore"):
+    with np.errstate(divide="ignore", invalid="ignore", over="ignore"):
         for a, factors in enumerate(_ABS_FACTORS):
             value = np.ones(n)
             for col, e in factors:
                 value *= base[:, col] ** e
             out[:, a] = value
     return out
-_k_0 = _kernel(_OUT[0:1], _DEN[0:1])
+
+
+_DD_STEPS = {}
+_ALL = (_OUT, _DEN, _RATIO)
+_ABS = (_ABS_OUT, _ABS_DEN, _ABS_RATIO)
+
+
+def evaluate(C, rtol=RTOL, refine=True, threads=None, check=False):
+    """All invariants, shape (N, len(INVARIANTS)), each within ``rtol`` (relative) of its exact
+    value at the float64 row.
+
+    The kernel computes every value with its error bound (``error_bound``); an entry whose
+    bound exceeds ``rtol * |value|`` (cancellation, overflow) is re-evaluated in double-double
+    arithmetic, and exactly (integers, one final rounding) when the double-double bound still
+    exceeds it.  With ``refine=False`` such entries are NaN instead, and ``(values, reason)`` is
+    returned: ``reason`` is OK (0), CANCELLATION (1) or NONFINITE (2, an infinite or NaN
+    input, value or bound).  Rows with non-finite inputs are never refined.  ``threads``: row
+    parallelism (default: one thread below PARALLEL_MIN_ROWS rows, else all cores);
+    ``check=True`` (with ``refine``) also returns the mask of the entries re-evaluated."""
+    X = _rows(C)
+    values, bounds = _k_all(X, _threads(len(X), threads))
+    return _finish(X, values, bounds, _ALL, rtol, refine, check, True)
+
+
+def error_bound(C, threads=None):
+    """Absolute forward error bounds of the float64 kernel values (before refinement), shape
+    (N, len(INVARIANTS))."""
+    X = _rows(C)
+    return _k_all(X, _threads(len(X), threads))[1]
+
+
+def _safe(C, kernel, spec):
+    X = _rows(C)
+    values, bounds = kernel(X, _threads(len(X), None))
+    return _finish(X, values, bounds, spec, RTOL, True, False, True)
+
+
+def absolute(C):
+    """The absolute invariants ABSOLUTE (products of integer powers of invariants), shape
+    (N, len(ABSOLUTE)), from factors within RTOL: the relative error is at most
+    sum_j |e_j| (RTOL + 2u)."""
+    if not ABSOLUTE:
+        return np.empty((_rows(C).shape[0], 0))
+    return _absolute(_safe(C, _k_absin, _ABS))
+_dd = _dd_rows
 
 
 def I2_1(C):
     """Invariant I2_1: degree 2, weight 4, bracket symbol [abξ]^4, 3 terms; shape (N,)."""
-    return _k_0(_rows(C))[:, 0]
-_k_1 = _kernel(_OUT[1:2], _DEN[1:2])
+    return _safe(C, _k_0, (_OUT[0:1], _DEN[0:1], _RATIO[0:1]))[:, 0]
 
 
 def I3_1(C):
     """Invariant I3_1: degree 3, weight 6, bracket symbol [abξ]^2[acξ]^2[bcξ]^2, 5 terms; shape (N,)."""
-    return _k_1(_rows(C))[:, 0]
-_k_2 = _kernel(_OUT[2:3], _DEN[2:3])
+    return _safe(C, _k_1, (_OUT[1:2], _DEN[1:2], _RATIO[1:2]))[:, 0]
 
 
 def I3_2(C):
     """Invariant I3_2: degree 3, weight 4, bracket symbol [abc]^4, 23 terms; shape (N,)."""
-    return _k_2(_rows(C))[:, 0]
-_k_3 = _kernel(_OUT[3:4], _DEN[3:4])
+    return _safe(C, _k_2, (_OUT[2:3], _DEN[2:3], _RATIO[2:3]))[:, 0]
 
 
 def I4_1(C):
     """Invariant I4_1: degree 4, weight 8, bracket symbol [abξ]^4[cdξ]^4, 6 terms; shape (N,)."""
-    return _k_3(_rows(C))[:, 0]
-_k_4 = _kernel(_OUT[4:5], _DEN[4:5])
+    return _safe(C, _k_3, (_OUT[3:4], _DEN[3:4], _RATIO[3:4]))[:, 0]
 
 
 def I4_2(C):
     """Invariant I4_2: degree 4, weight 6, bracket symbol [abc]^2[acd]^2[bdξ]^2, 66 terms; shape (N,)."""
-    return _k_4(_rows(C))[:, 0]
-_k_5 = _kernel(_OUT[5:6], _DEN[5:6])
+    return _safe(C, _k_4, (_OUT[4:5], _DEN[4:5], _RATIO[4:5]))[:, 0]
 
 
 def I5_1(C):
     """Invariant I5_1: degree 5, weight 10, bracket symbol [abξ]^4[cdξ]^2[ceξ]^2[deξ]^2, 12 terms; shape (N,)."""
-    return _k_5(_rows(C))[:, 0]
-_k_6 = _kernel(_OUT[6:7], _DEN[6:7])
+    return _safe(C, _k_5, (_OUT[5:6], _DEN[5:6], _RATIO[5:6]))[:, 0]
 
 
 def I5_2(C):
     """Invariant I5_2: degree 5, weight 8, bracket symbol [cde]^4[abξ]^4, 66 terms; shape (N,)."""
-    return _k_6(_rows(C))[:, 0]
-_k_7 = _kernel(_OUT[7:8], _DEN[7:8])
+    return _safe(C, _k_6, (_OUT[6:7], _DEN[6:7], _RATIO[6:7]))[:, 0]
 
 
 def I5_3(C):
     """Invariant I5_3: degree 5, weight 8, bracket symbol [abc]^2[abd][abe][cdξ][ceξ][deξ]^2, 69 terms; shape (N,)."""
-    return _k_7(_rows(C))[:, 0]
+    return _safe(C, _k_7, (_OUT[7:8], _DEN[7:8], _RATIO[7:8]))[:, 0]

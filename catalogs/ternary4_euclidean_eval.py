@@ -6,17 +6,18 @@ edit, regenerate.  Provenance: SCHEMA, FORM, GROUP, CATALOG_SHA256 below.
 ``evaluate(C)`` takes float64 coefficient rows, shape (N, len(COEFFICIENTS)), and returns
 shape (N, len(INVARIANTS)); the invariant functions return shape (N,).
 
-Accuracy: for invariant k, |evaluate(C)[:, k] - exact| <= error_bound(C)[:, k] =
-GAMMA[k] * M_k(C), M_k being the same straight-line program run on |C| with absolute
-constants and no subtractions (GAMMA[k] = g(1+g), g = d u/(1 - d u), d the rounding
-depth, u = 2**-53; no overflow or underflow).  The relative error is at most GAMMA[k]
-times the condition number M_k/|I_k|; ``evaluate(C, check=True)`` also returns a mask of
-the entries whose bound exceeds rtol*|value| (results dominated by cancellation), and
-``evaluate(C, refine=True, rtol=1e-13)`` recomputes their rows exactly (integer
-arithmetic on the program _SLP, one final rounding): every entry then has relative
-error <= about rtol.
+Accuracy: every value of ``evaluate(C)`` is within RTOL (relative) of the exact
+value of the invariant at the float64 row.  The kernels compute each value with its
+running error bound error_bound(C)[:, k] = GAMMA[k] * M_k(C), M_k being the same
+straight-line program run on |C| with absolute constants and no subtractions
+(GAMMA[k] = g(1+g), g = d u/(1 - d u), d the rounding depth, u = 2**-53); an entry
+whose bound exceeds rtol*|value| (cancellation) is re-evaluated in double-double
+arithmetic, and exactly (integer arithmetic on the program _SLP, one final rounding)
+when that is not enough.  ``evaluate(C, refine=False)`` returns such entries as NaN
+with a reason mask (OK, CANCELLATION, NONFINITE) instead.
 """
 
+import os
 from fractions import Fraction
 
 import numpy as np
@@ -28,6 +29,10 @@ GROUP = 'euclidean'
 CATALOG_SHA256 = '3990673df0c81c061bdbe6ca25a9eeb76e1ac8852cd28a9d4d3bdaaa220ead21'
 BACKEND = 'numpy'
 GENERATOR = 'bracketalg 0.1.0'
+CHECKED = True
+RTOL = 1e-12
+OK, CANCELLATION, NONFINITE = 0, 1, 2  # reasons of evaluate(C, refine=False)
+PARALLEL_MIN_ROWS = 8192
 COEFFICIENTS = ('a00', 'a01', 'a02', 'a03', 'a04', 'a10', 'a11', 'a12', 'a13', 'a20', 'a21', 'a22', 'a30', 'a31', 'a40')
 INVARIANTS = ('I1_1', 'I2_1', 'I2_2', 'I2_3', 'I3_1', 'I3_2', 'I3_3', 'I3_4', 'I3_5', 'I3_6', 'I3_7', 'I3_8', 'I4_1', 'I4_2', 'I4_3', 'I4_4', 'I4_5', 'I4_6', 'I4_7', 'I4_8', 'I4_9', 'I4_10', 'I4_11', 'I4_12', 'I4_13', 'I4_14', 'I4_15', 'I4_16', 'I4_17', 'I4_18')
 ABSOLUTE = ('A1', 'A2', 'A3', 'A4', 'A5', 'A6', 'A7', 'A8')
@@ -55,8 +60,12 @@ def _decode(data):
 _SLP = _decode((1,1,0,0,11,0,0,4,0,0,14,0,2,2,1,1,3,0,4,2,1,2,6,1,1,6,0,4,5,1,2,9,1,4,10,1,1,2,0,4,10,1,2,12,1,4,13,1,4,13,13,2,2,1,1,9,0,4,2,1,2,9,1,1,4,0,4,21,1,1,24,0,4,20,1,2,3,1,4,25,1,1,8,0,4,26,26,4,2,1,4,14,3,0,8,0,0,13,0,4,21,1,2,3,1,4,4,1,4,4,4,2,2,1,2,8,1,2,10,1,4,22,1,2,15,1,4,41,41,4,31,1,4,23,16,4,29,24,4,15,15,2,11,1,2,3,1,2,5,1,4,45,1,2,8,1,4,48,34,2,52,1,4,53,1,1,27,0,4,39,1,2,3,1,4,57,1,4,56,54,2,58,1,4,59,1,4,57,46,2,2,1,4,62,1,4,62,49,2,2,1,4,12,1,2,10,1,1,36,0,4,66,1,2,49,1,4,71,1,1,16,0,4,72,1,4,72,2,2,2,1,4,75,1,4,62,5,2,42,1,2,3,1,4,63,1,2,10,1,4,82,1,4,82,57,4,82,58,2,2,1,4,85,1,2,50,1,4,87,1,4,87,52,2,2,1,4,37,1,2,10,1,4,93,82,2,86,1,4,95,1,2,47,1,4,97,1,4,97,78,4,97,79,2,2,1,4,100,1,2,55,1,4,102,1,4,102,57,2,2,1,4,89,1,2,10,1,2,72,64,2,8,1,4,93,1,2,58,1,4,112,1,2,83,82,4,84,1,2,72,1,4,115,1,4,87,86,2,83,1,2,75,1,4,118,1,2,5,1,4,68,1,2,11,1,0,2,0,0,9,0,2,2,1,4,107,1,4,128,1,4,107,3,4,129,1,4,129,2,0,7,0,0,12,0,4,127,1,2,3,1,4,4,1,0,10,0,0,3,0,4,132,1,2,3,1,4,4,1,4,4,4,4,10,10,2,2,1,4,128,1,2,5,1,2,11,1,3,1,17,3,1,19,3,1,22,4,151,1,4,135,9,2,17,1,3,1,23,4,144,1,4,155,1,4,140,15,2,17,1,4,148,1,4,158,1,4,157,35,4,132,1,4,156,37,4,133,1,4,161,27,2,29,1,4,35,1,4,35,31,4,36,31,4,166,1,2,3,1,4,168,1,2,6,1,3,1,10,3,1,13,4,146,1,4,146,16,3,5,1,4,148,1,2,4,1,3,1,21,3,1,26,4,179,1,3,1,33,1,0,0,3,1,2,4,183,63,2,63,1,4,167,1,4,189,1,4,187,66,2,68,1,4,171,1,4,192,1,0,6,0,4,189,1,4,167,1,4,167,2,4,145,55,3,1,59,3,1,65,2,4,1,2,6,1,3,1,10,3,1,15,2,78,1,4,207,1,4,204,76,2,75,1,4,78,1,4,74,74,4,201,1,2,61,1,2,4,1,3,1,17,3,1,85,4,206,1,4,217,1,4,87,87,4,209,1,4,210,83,2,85,1,4,86,1,4,220,82,2,2,1,4,222,1,2,7,1,3,1,31,4,218,1,4,228,1,4,227,43,4,202,1,4,216,95,2,97,1,4,103,1,3,66,68,4,233,1,2,3,1,3,1,7,4,210,1,4,237,49,4,211,1,3,78,106,4,112,1,2,77,76,4,229,1,3,1,3,3,1,6,4,218,1,2,10,1,3,1,21,3,1,34,4,249,1,3,1,47,3,70,1,0,0,0,1,12,0,4,2,1,4,259,1,0,5,0,4,257,1,4,130,1,0,1,0,4,260,1,4,128,1,4,255,141,4,143,1,4,73,73,2,2,1,3,1,5,3,1,9,4,261,1,2,14,1,4,274,1,4,273,17,4,143,15,4,152,152,3,1,2,2,4,1,4,23,1,4,280,1,4,144,18,4,159,159,3,1,2,4,28,1,4,284,1,4,256,29,4,151,27,4,156,25,4,165,95,4,280,1,3,1,3,3,1,5,2,7,1,4,291,1,4,266,1,4,165,33,4,160,37,4,175,104,4,289,1,3,1,3,3,1,5,4,299,1,4,273,1,4,173,39,4,169,111,4,183,174,4,301,1,2,3,1,3,1,5,4,179,1,4,301,188,4,176,1,4,189,176,4,308,1,3,1,3,4,180,1,4,180,123,4,186,1,4,303,1,3,1,4,3,1,11,3,1,19,3,1,28,2,39,1,2,45,1,2,53,1,4,327,215,4,327,216,3,1,2,4,311,1,4,332,1,4,307,302,4,333,1,3,304,305,4,334,1,4,311,1,3,1,4,4,338,1,4,314,310,4,326,1,3,307,228,4,313,1,4,313,309,2,2,1,2,5,1,2,8,1,3,1,16,3,164,1,4,347,93,2,351,1,4,352,1,1,54,0,4,338,1,2,3,1,4,356,1,1,108,0,4,293,1,2,3,1,4,360,1,2,360,262,4,361,1,4,356,348,2,2,1,4,364,1,4,346,302,2,2,1,4,367,1,4,354,354,2,2,1,1,81,0,4,2,1,2,13,1,1,48,0,4,372,1,2,355,1,4,377,1,1,28,0,4,378,1,1,40,0,4,379,1,2,3,1,4,382,1,4,369,6,2,349,1,2,3,1,4,370,1,2,11,1,4,389,1,4,389,133,1,20,0,4,390,1,2,3,1,4,393,1,4,380,4,2,360,1,2,3,1,4,397,1,4,384,142,2,364,1,4,399,1,2,4,1,4,50,1,2,15,1,4,405,1,2,332,323,4,406,1,2,330,1,4,408,1,4,399,321,2,2,1,4,411,1,4,398,376,2,2,1,4,44,1,2,11,1,2,324,67,4,418,1,1,10,0,4,419,1,4,419,164,2,2,1,4,422,1,4,409,5,2,379,1,2,3,1,4,423,1,2,10,1,4,429,1,1,18,0,4,326,1,2,3,1,4,433,1,2,350,336,4,434,1,2,407,390,2,2,1,4,437,1,4,428,335,2,2,1,4,440,1,4,427,395,2,2,1,4,390,1,2,12,1,1,7,0,4,446,1,4,446,29,2,2,1,4,449,1,4,436,5,2,416,1,2,3,1,4,437,1,2,103,1,4,456,1,4,446,427,4,454,427,2,2,1,4,430,1,2,426,1,2,433,1,2,377,1,4,463,1,2,435,7,4,436,1,4,456,432,2,2,1,2,440,1,4,468,1,2,7,1,4,418,1,2,17,1,4,474,1,2,374,361,4,475,1,4,475,369,2,2,1,4,478,1,4,465,361,2,2,1,4,111,1,2,9,1,4,416,358,4,484,1,4,484,2,3,340,1,3,1,3,3,1,361,4,490,1,1,96,0,4,366,1,4,491,1,4,361,64,2,287,1,4,364,1,4,493,354,2,356,1,4,482,1,2,359,1,2,5,1,3,1,9,3,1,373,4,503,1,2,362,281,4,502,1,2,366,1,4,504,1,2,373,1,3,1,379,4,509,1,3,332,1,3,1,9,4,510,1,3,1,25,4,516,1,4,391,143,4,516,1,4,508,372,3,1,2,4,519,1,3,342,1,3,1,367,4,523,1,4,523,344,2,2,1,4,510,1,2,12,1,3,344,1,1,5,0,4,407,1,2,407,1,4,276,1,4,533,1,4,410,5,2,412,1,4,280,1,4,536,1,3,336,1,3,1,6,2,413,1,4,542,1,1,144,0,4,418,1,4,543,1,4,414,16,2,413,1,4,416,1,3,328,412,4,413,1,4,408,21,2,328,1,4,549,1,3,1,4,4,551,1,2,8,1,3,1,359,2,361,1,3,1,14,3,1,370,4,560,1,3,428,354,4,431,1,4,427,34,2,426,1,4,429,1,4,425,37,2,71,1,4,552,1,2,4,1,3,1,8,2,374,1,3,1,376,3,1,380,4,573,1,3,326,1,3,1,16,4,574,1,3,1,37,4,580,1,2,436,15,2,34,1,3,1,385,3,1,387,4,574,1,3,1,68,4,585,1,3,338,1,3,1,371,4,589,1,4,589,340,2,2,1,4,576,1,2,14,1,3,410,1,4,340,166,4,596,1,4,596,2,2,328,1,2,3,1,4,590,1,2,343,1,4,603,1,4,582,348,4,603,1,4,599,346,4,474,1,4,597,331,2,341,1,2,343,1,3,1,4,3,1,347,3,1,351,2,9,1,4,608,1,4,615,1,4,610,354,4,480,1,2,353,307,4,496,1,2,353,1,3,1,4,3,1,358,3,1,362,4,618,1,4,624,1,2,303,1,2,12,1,2,26,1,4,630,1,4,375,88,4,630,1,2,356,350,3,1,358,3,1,353,4,379,1,2,5,1,4,636,1,2,315,1,2,359,1,4,640,1,4,640,317,2,2,1,4,640,1,2,15,1,4,642,616,2,616,1,4,628,1,4,648,1,2,313,1,4,650,1,4,632,187,4,638,1,3,309,1,2,4,1,3,1,324,4,657,1,4,656,628,4,633,1,2,326,1,4,660,1,4,647,329,2,318,1,3,1,3,4,664,1,4,664,320,2,2,1,4,664,1,2,12,1,3,485,1,4,671,599,1,192,0,4,670,1,2,3,1,4,675,1,1,72,0,4,598,1,2,3,1,4,679,1,1,432,0,4,591,1,2,3,1,4,683,1,1,64,0,4,658,1,4,649,614,2,2,1,4,661,1,4,674,5,4,654,618,2,2,1,4,677,1,4,673,662,2,664,1,4,665,1,4,689,661,2,2,1,4,668,1,4,679,355,2,2,1,4,671,1,4,667,667,2,2,1,2,12,1,2,17,1,4,335,1,2,24,1,4,708,682,2,334,1,4,710,1,1,32,0,4,685,1,4,698,2,4,684,184,4,708,684,2,2,1,4,687,1,4,683,188,2,2,1,2,7,1,2,9,1,4,715,1,2,13,1,4,724,1,4,620,49,2,2,1,4,727,1,2,696,82,4,699,1,4,726,695,2,2,1,2,655,1,4,713,1,2,22,1,4,708,1,4,716,5,2,24,1,4,723,1,2,705,272,4,710,1,4,730,397,2,2,1,4,713,1,2,42,1,2,7,1,2,11,1,4,693,1,2,21,1,4,729,708,4,702,493,2,2,1,4,711,1,4,726,681,4,728,707,2,2,1,4,729,1,4,731,711,2,681,1,4,744,1,2,715,293,4,716,1,2,60,1,2,4,1,2,8,1,4,748,1,2,14,1,4,741,641,4,768,1,4,749,644,2,239,1,4,745,1,4,771,1,4,753,649,2,239,1,4,749,1,4,774,1,4,766,582,4,748,1,4,748,2,3,633,1,3,1,3,3,1,6,3,1,11,4,773,1,3,1,17,4,786,1,2,600,521,4,414,1,4,788,1,4,768,657,2,245,1,4,660,1,4,655,536,2,657,1,4,658,1,2,597,1,2,5,1,3,1,600,3,1,602,3,1,307,4,790,1,3,1,13,4,802,1,2,613,492,4,431,1,4,804,1,4,674,550,2,676,1,4,677,1,4,788,672,2,247,1,4,675,1,2,614,1,2,5,1,3,1,617,3,1,619,4,806,1,3,1,12,4,817,1,1,15,0,4,695,1,4,792,1,1,30,0,4,698,1,4,794,1,4,657,296,2,659,1,4,811,1,2,594,1,3,1,5,3,1,9,4,802,1,4,802,12,3,5,1,4,804,1,2,4,1,3,1,18,3,1,35,4,828,1,3,1,54,4,841,1,2,717,530,4,817,1,4,842,1,4,825,712,2,714,1,4,715,1,2,351,1,3,1,5,4,828,1,4,850,1,2,728,586,4,479,1,4,852,1,4,825,660,4,825,661,4,725,724,4,721,720,4,855,715,2,2,1,2,4,1,3,1,6,3,1,8,4,607,1,3,1,11,4,864,1,4,863,80,4,838,1,4,838,557,4,738,705,4,864,702,3,1,704,2,3,1,3,1,5,4,871,1,3,1,8,4,847,1,4,874,26,4,848,1,3,741,743,4,749,1,4,871,749,4,746,1,3,714,1,4,881,1,2,5,1,2,8,1,4,857,1,2,12,1,3,1,24,4,871,1,3,1,41,4,892,1,4,874,756,2,758,1,4,759,1,2,673,1,4,876,1,4,897,1,4,896,58,4,871,1,4,895,777,4,872,1,4,772,764,2,735,22,4,902,1,3,1,3,3,1,5,2,8,1,4,880,1,4,880,107,4,780,774,4,902,744,2,746,1,4,911,1,3,1,4,3,1,6,4,887,1,4,915,1,2,10,1,4,901,1,3,1,23,4,921,1,4,920,729,4,895,1,4,909,731,4,896,1,4,917,791,2,790,1,4,793,1,3,779,1,3,1,713,2,6,1,2,9,1,4,905,1,4,905,12,2,805,55,4,806,1,3,80,716,3,1,2,2,5,1,4,911,1,4,939,1,2,9,1,4,915,1,4,935,814,2,813,1,4,816,1,3,792,738,3,1,2,2,15,1,4,917,1,2,8,1,3,1,31,3,1,62,4,952,1,3,1,116,4,701,106,4,958,1,4,703,118,4,959,1,2,826,821,3,1,27,3,1,39,2,4,1,2,7,1,4,956,1,3,1,200,4,969,1,4,775,713,4,941,1,4,941,2,4,953,836,2,835,1,4,838,1,4,965,833,2,753,1,4,961,1,2,4,1,2,171,1,3,1,9,3,1,11,3,1,465,3,1,794,4,984,1,4,966,854,2,853,1,4,856,1,4,978,847,2,493,1,4,974,1,2,197,1,2,5,1,3,1,22,3,1,24,3,1,802,4,995,1,4,987,872,4,969,1,4,969,874,3,129,1,3,1,3,4,973,1,4,973,6,3,134,93,3,1,2,4,976,1,2,5,1,4,1005,1,3,1,13,3,1,26,4,1005,1,2,44,1,4,1014,1,4,989,891,4,1014,1,3,79,1,4,761,1,4,1018,1,4,948,895,4,1019,1,3,163,243,3,1,245,4,1013,1,3,1,4,4,1024,1,4,997,839,2,784,144,2,25,1,3,1,3,4,1001,1,4,1001,766,4,1022,865,3,1,122,3,1,3,4,1005,1,3,1,6,2,12,1,4,1032,1,2,21,1,4,1040,1,4,819,785,4,1041,1,4,1014,732,4,913,824,3,878,1,2,43,1,2,4,1,4,1019,1,4,1019,858,4,919,829,4,1048,807,3,1,2,3,1,4,4,1024,1,2,7,1,4,1050,1,3,1,15,4,1057,1,2,919,841,3,1,125,3,1,137,4,1033,1,3,919,853,3,1,846,2,130,1,4,1036,1,3,1,5,4,1039,1,2,934,859,3,1,135,4,1037,1,3,1,4,2,15,1,3,1,34,4,1059,1,2,63,1,3,893,1,4,1057,227,4,1079,1,4,1059,239,4,1080,1,1,42,0,4,889,1,4,1055,1,4,1055,2,2,886,1,2,3,1,3,1,7,3,1,10,4,1080,1,2,324,1,4,1093,1,4,970,551,4,1094,1,3,202,959,4,960,1,3,592,1,4,1095,1,2,291,1,3,1,129,3,1,584,4,1092,1,3,1,9,4,1104,1,4,981,563,4,1105,1,3,301,900,4,977,1,2,611,315,3,1,2,3,1,141,4,1102,1,3,1,7,4,1113,1,4,1112,584,4,1087,1,1,13,0,4,982,1,2,887,1,4,989,1,2,885,1,3,1,959,3,1,7,4,1095,1,4,1122,590,4,1096,1,3,963,9,4,997,1,3,884,1,3,1,4,4,1101,1,2,8,1,3,1,19,3,1,30,4,1129,1,3,1,44,4,1138,1,4,1117,1014,4,1138,1,4,1137,922,2,929,1,3,1,945,3,1,4,4,1119,1,4,1145,1,4,1023,773,4,1146,1,2,292,291,4,893,1,3,1,3,4,1150,1,4,1136,1029,4,1124,1,3,1030,843,4,1149,1,4,1126,1,3,925,230,4,1027,1,4,1156,992,2,2,1,3,1,5,3,1,9,4,1134,1,4,1134,978,4,1149,997,3,1,263,2,3,1,4,1138,1,2,6,1,3,1,19,4,1152,1,3,1,27,4,1173,1,2,964,951,4,1172,1,2,957,1,3,1,981,4,1153,1,4,1178,1,4,1151,990,3,916,1058,4,1176,1,4,1153,1,4,1053,1048,3,301,1,2,3,1,2,7,1,4,1159,1,4,1173,1065,4,1160,1,3,1027,264,4,1061,1,4,1177,1026,2,2,1,3,1,5,4,1166,1,2,9,1,4,1179,1,3,1,20,4,1199,1,4,1007,382,4,1172,1,3,983,276,4,1068,1,3,709,1,4,1203,1,3,1,989,3,1,6,2,285,1,4,1181,1,3,1078,666,4,1081,1,3,1075,650,4,1078,1,3,1071,1,3,1,4,3,1,15,4,1188,1,2,9,1,4,1191,1,4,1215,1090,3,1089,1,4,1092,1,3,276,1,2,290,1,4,1192,1,2,7,1,3,1,28,3,1,56,4,1214,1,3,1,94,4,1233,629,4,978,877,4,1234,1,4,1234,2,4,1105,631,4,1101,621,4,976,809,4,1102,1,4,981,811,4,1109,1,4,1118,986,2,229,1,4,1121,1,4,1220,969,2,979,1,2,3,1,3,1,7,3,1,10,3,1,13,3,1,15,2,17,1,2,19,1,4,1244,1,2,23,1,4,1257,1,1,216,0,4,1003,1,4,1258,1,4,1244,1001,4,1130,1,4,1195,1003,4,1131,1,4,1141,363,4,989,847,2,999,1,2,3,1,3,1,5,3,1,1005,3,1,9,2,12,1,4,1266,1,4,1273,1,4,1258,1012,4,1139,1,4,1209,1014,4,1140,1,4,1155,860,2,378,1,4,1157,1,2,1014,1,3,1,5,3,1,8,3,1,1023,4,1279,1,4,1285,1,2,998,989,4,1278,1,3,1,1002,3,1,994,4,1288,1,4,1263,1,4,1263,2,4,1163,522,4,1158,372,4,1164,1109,4,1287,1,3,1,3,4,1296,1,3,1,995,2,7,1,4,1171,1,4,1167,535,4,1294,1113,4,1168,1,4,1174,1112,4,1304,1,3,1,3,4,1306,1,3,1,7,4,1175,1,1,45,0,4,995,1,2,3,1,3,1,13,3,1,23,3,1,25,2,32,1,2,46,1,4,1310,1,2,65,1,4,1323,1,4,1045,66,4,1324,1,4,1070,646,4,1325,1,4,1190,53,4,1196,68,4,1304,1205,2,1144,1,4,1208,1,4,1329,1056,2,1066,1,2,3,1,3,1,7,3,1,9,3,1,100,3,1,102,4,1083,1,2,14,1,4,1340,1,4,1326,1049,4,1314,1,4,1314,111,4,1089,1086,4,1210,1,4,1210,87,4,1216,74,4,1330,1060,2,1052,1,3,1,3,4,1342,1,3,1,6,3,1,8,3,1,1059,4,1353,1,2,13,1,4,1328,1,4,1228,458,3,1095,1174,4,1229,1,4,1356,1,3,1,1058,2,5,1,4,1234,1,4,1356,185,4,1231,1,4,1231,1178,3,63,1,4,1364,1,3,1,4,4,1236,1,4,1236,66,4,1251,1232,4,1356,1,3,1,3,4,1361,1,3,1,6,3,1,14,2,22,1,2,38,1,3,1,41,4,1377,1,3,1,60,4,1385,1,4,1103,129,4,1386,1,4,1359,155,4,1322,1134,4,1360,1,4,1135,1129,4,1261,1,4,1256,153,4,1375,1200,4,1272,1,2,1107,1,4,1387,1,3,1,50,3,1,6,3,1,1113,3,1,9,2,12,1,4,1400,1,2,16,1,4,1376,1,4,1390,1105,4,1377,1,4,1398,254,4,1278,1,4,1407,1104,3,1,1094,4,1406,1,2,1108,1,3,1,5,4,1284,1,3,1226,1105,4,1280,1,4,1408,1,3,1,1107,4,1284,1,4,1284,653,3,115,1,4,1286,1,4,1421,1,3,1,5,4,1423,1,3,1,12,3,1,21,3,1,24,4,1424,1,2,44,1,4,1431,1,3,1166,826,2,106,1,3,1,1171,4,1420,1,4,1408,1,3,5,819,4,1429,1,2,112,1,2,114,1,3,1,1178,3,1,1182,4,1441,1,4,1415,1,4,1315,670,4,1437,661,4,1312,1,4,1433,143,3,1,2,2,5,1,4,1321,1,3,156,1136,4,1451,1,3,1,1150,4,1320,1,4,1333,1325,4,1448,1,4,1322,1,4,1318,1266,2,2,1,4,1446,1,3,1,7,2,12,1,3,1,20,4,1463,1,3,1,30,4,1439,1,4,1459,1187,3,1203,1,2,144,1,3,1,1211,4,1457,1,4,1444,1,4,1344,1281,4,1466,673,4,1341,1,3,172,173,4,1476,1,3,1,3,2,6,1,4,1351,1,4,1347,707,4,1468,1167,2,2,1,4,1350,1,4,1477,1181,2,1171,1,4,1352,1,4,1474,1,2,5,1,2,10,1,4,1490,1,3,1,20,4,1465,1,3,1345,1356,2,1362,1,4,1367,1,2,1332,629,4,1364,1,4,1495,1,3,1,4,4,1372,1,4,1347,1294,4,1364,1363,4,1136,1,2,3,1,3,1,5,3,1,14,3,1,42,2,79,1,3,1,127,2,191,1,4,1259,1024,4,1516,1,4,1516,258,4,1258,1144,4,1387,1,4,1257,1146,4,1384,1,4,1450,1398,2,503,1,4,1400,1,4,1453,1248,1,19,0,4,1259,1,2,3,1,2,5,1,3,1,266,3,1,253,3,1,11,3,1,14,2,274,1,2,18,1,2,20,1,4,1537,1,2,1270,273,3,1,1274,3,1,278,4,1534,1,4,1541,1,3,5,267,3,1,1282,4,1538,1,4,1544,1,4,1291,1194,4,1517,1,4,1425,772,4,1260,1104,2,2,1,3,1,203,3,1,206,3,1,1257,2,7,1,4,1552,1,4,1527,1,4,1363,1112,4,1435,1,2,1269,1,3,1,213,3,1,1274,3,1,170,4,1560,1,4,1534,1,3,1031,1254,4,1556,1,4,1436,1,4,1432,11,4,1437,728,4,1560,1,3,1,276,4,1569,1,2,5,1,3,1,7,4,1444,1,3,1311,1046,4,1567,1,4,1442,1,4,1569,728,4,1443,1,3,274,1,4,1579,1,3,1,5,4,1448,1,2,1266,1,3,1,11,3,1,23,3,1,32,2,44,1,2,49,1,4,1581,1,2,56,1,4,1594,1,4,1588,1312,4,1589,1319,2,1329,1,2,3,1,3,1,357,3,1,360,4,1594,1,2,275,1,4,1601,1,4,1467,998,3,1315,1306,4,1595,1,2,259,1,3,1,4,2,1312,1,4,1606,1,2,63,1,4,1581,1,4,1306,1183,2,1308,1,3,1,255,4,1484,1,4,1480,37,2,311,249,4,1612,1,3,1,3,4,1484,1,4,1568,1303,3,1,2,3,1,8,2,13,1,3,1,282,2,24,1,4,1621,1,2,304,1,4,1629,1,4,1601,84,4,1500,1015,3,27,284,3,1,1346,2,3,1,2,245,1,4,1633,1,3,1,7,4,1609,1,4,1629,798,4,1509,1,2,1324,231,4,1636,1,2,1338,1,3,1,4,4,1514,1,4,1643,1326,3,1,2,3,1,241,3,1,11,4,1644,1,2,264,1,4,1651,1,3,320,325,3,1,1390,4,1639,1,4,1627,1,4,1534,503,3,1050,1,4,1649,1,3,1,332,3,1,334,3,1,1398,3,1,1402,4,1661,1,4,1635,1,3,1542,1543,4,1657,1,4,1532,1,3,362,1,4,1667,1,3,1,225,4,1541,1,4,1541,7,4,1664,1,3,1,1358,4,1673,1,2,1372,1,4,1542,1,4,1663,219,3,1,2,3,1,9,2,17,1,4,1680,1,3,1,28,4,1656,1,4,1683,1404,2,1420,1,3,1,361,3,1,1428,4,1674,1,4,1661,1,4,1555,25,2,387,1,3,1,26,4,1692,1,3,1,221,4,1566,1,3,214,215,4,1563,1,4,1559,1506,4,1685,1,3,1,3,2,6,1,4,1701,1,3,1,14,4,1676,1,3,1574,1576,4,1577,1,3,1571,782,4,1574,1,3,1560,1,3,1,4,4,1582,1,4,1578,1479,4,1709,1,2,3,1,4,1586,1,4,1582,839,3,1563,1,4,1510,1,2,4,1,3,1,16,3,1,38,2,72,1,2,96,1,2,133,1,4,1727,170,4,1727,171,4,1700,63,4,1700,64,2,2,1,4,1722,1,3,1,5,2,7,1,4,1716,1,4,1737,1,4,1708,548,4,1602,1293,4,1608,1,3,575,1,3,1,863,3,1,5,4,1724,1,4,1744,1,4,1715,593,3,6,1,3,1,847,4,1729,1,4,1748,1,3,32,42,4,1741,1,3,1,828,4,1724,1,2,819,3,4,1725,1,2,3,1,3,1,8,2,14,1,2,23,1,4,1761,1,4,1760,985,4,1732,1638,3,1596,1,3,1,3,4,1744,1,4,1766,1,4,1746,1573,4,1767,1,4,1740,588,4,1740,616,3,1604,860,2,2,1,2,4,1,4,1518,1,3,1,7,4,1775,1,4,1646,896,3,1282,1568,3,1,2,2,845,1,4,1778,1,4,1753,1,2,1632,1573,3,1,797,3,1,850,4,1756,1,2,5,1,3,1,12,4,1779,1,2,24,1,4,1791,1,4,1763,1669,3,882,1,4,1773,1,4,1794,1,3,1640,822,2,1579,1,2,872,1,3,1,875,4,1771,1,4,1665,1581,3,1579,1,3,1,1585,4,1774,1,4,1802,1,2,6,1,4,1797,1,2,13,1,4,1808,1,4,1807,450,4,1781,1,2,928,628,2,2,1,3,1,634,4,1786,1,4,1786,400,4,1807,46,3,1,2,4,1789,1,4,1817,1,3,1,6,4,1793,1,3,658,943,3,1,660,4,1791,1,2,4,1,2,18,1,3,1,37,4,1826,1,2,70,1,4,1831,437,4,1831,438,3,102,1,2,3,1,4,1816,1,4,1837,1,4,1766,1643,4,1838,1,3,1715,1067,4,1811,1,4,1831,657,3,1,678,2,3,1,4,1819,1,2,7,1,4,1846,1,4,1846,10,3,1080,1725,4,1819,1,3,9,1,3,1,671,4,1827,1,2,6,1,4,1853,1,3,1713,1714,4,1840,1,2,139,1,3,1,150,3,1,1082,4,1831,1,2,1083,3,4,1832,1,2,3,1,2,10,1,3,1,19,2,30,1,4,1868,1,3,684,704,4,1798,1,4,1870,1,3,109,79,4,1851,1,4,1872,1,4,1871,1742,3,1,930,4,1745,1,4,1741,686,3,1,2,2,1682,1,4,1870,1,3,1,957,4,1853,1,4,1880,28,2,1674,1,3,1,1667,3,1,951,4,1857,1,4,1885,1,2,7,1,3,1,17,4,1881,1,3,1,22,4,1893,1,3,710,714,4,1824,1,4,1895,1,4,1868,972,4,1868,504,3,14,1,4,1897,1,2,4,1,4,1873,1,4,1893,25,2,969,1,4,1875,1,2,4,1,4,1897,1,2,12,1,4,1908,1,3,1786,1724,4,1908,1,4,1883,1,3,1723,1790,4,1911,1,4,1885,1,3,1684,1780,4,1786,1,3,1750,1751,4,1903,1,3,1,3,2,6,1,3,1,10,4,1894,1,4,1890,14,4,1922,1,2,3,1,4,1898,1,4,1894,7,3,1,2,3,1,21,3,1,38,2,65,1,3,1749,1,))
 _OUT = (7, 20, 41, 51, 68, 93, 108, 124, 187, 256, 328, 350, 374, 417, 446, 484, 530, 596, 646, 671, 708, 749, 767, 958, 1079, 1233, 1515, 1728, 1832, 1935)
 _DEN = (1, 1, 1, 1, 1, 1, 1, 1, 1, 1, 1, 1, 1, 1, 1, 1, 1, 1, 1, 1, 1, 1, 1, 1, 1, 1, 1, 1, 1, 1)
+_RATIO = (1.1842378929335008e-15, 1.0362081563168126e-15, 9.992007221626407e-16, 1.0362081563168126e-15, 9.992007221626407e-16, 9.769962616701372e-16, 9.992007221626407e-16, 9.769962616701372e-16, 9.516197353929905e-16, 9.516197353929905e-16, 9.68921912400136e-16, 9.868649107779166e-16, 9.769962616701372e-16, 9.621932880084683e-16, 9.769962616701372e-16, 9.621932880084683e-16, 9.43689570931382e-16, 9.3752166523902e-16, 9.516197353929905e-16, 9.621932880084683e-16, 9.621932880084683e-16, 9.621932880084683e-16, 9.868649107779166e-16, 9.40424209094249e-16, 9.40424209094249e-16, 9.40424209094249e-16, 9.3492465231592e-16, 9.3492465231592e-16, 9.43689570931382e-16, 9.40424209094249e-16)
 _ABS_OUT = (7, 41, 51, 124, 187, 256, 328, 958, 1079, 1233, 1515)
 _ABS_DEN = (1, 1, 1, 1, 1, 1, 1, 1, 1, 1, 1)
+_ABS_GAMMA = (3.330669073875474e-16, 8.881784197001274e-16, 6.661338147750953e-16, 1.1102230246251597e-15, 1.5543122344752249e-15, 1.5543122344752249e-15, 1.2212453270876761e-15, 1.8873791418627748e-15, 1.8873791418627748e-15, 1.8873791418627748e-15, 2.1094237467878077e-15)
+_ABS_RATIO = (1.1842378929335008e-15, 9.992007221626407e-16, 1.0362081563168126e-15, 9.769962616701372e-16, 9.516197353929905e-16, 9.516197353929905e-16, 9.68921912400136e-16, 9.40424209094249e-16, 9.40424209094249e-16, 9.40424209094249e-16, 9.3492465231592e-16)
+
 
 
 def _schedule(nodes):
@@ -107,7 +116,7 @@ def _schedule(nodes):
     return steps, nslots
 
 
-def _kernel(nodes, dens, bound=False):
+def _interp(nodes, dens, bound=False):
     """Evaluate rows C (N x len(COEFFICIENTS)) block by block; ``bound``: the program of M
     (absolute constants, sub -> add) -- the caller passes |C|."""
     def kernel(C):
@@ -143,10 +152,56 @@ def _kernel(nodes, dens, bound=False):
     return kernel
 
 
+def _kernel(nodes, dens, bound=False, gam=None):
+    """The kernel interface of every backend: ``kernel(X, threads)`` -> values (N, len(nodes));
+    with ``gam`` (a fused kernel) also the error bounds ``gam * M(|X|)``; ``bound``: the
+    magnitude program alone (the caller passes |X|).  ``threads`` is ignored here."""
+    value = _interp(nodes, dens, bound)
+    if gam is None:
+        return lambda X, threads=1: value(X)
+    magnitude = _interp(nodes, dens, True)
+    g = np.asarray(gam)
+    return lambda X, threads=1: (value(X), magnitude(np.abs(X)) * g)
+
+
 _SCHEDULES = {}
-_k_all = _kernel(_OUT, _DEN)
-_k_bound = _kernel(_OUT, _DEN, bound=True)
-_k_absin = _kernel(_ABS_OUT, _ABS_DEN)
+_k_all = _kernel(_OUT, _DEN, gam=GAMMA)
+_k_absin = _kernel(_ABS_OUT, _ABS_DEN, gam=_ABS_GAMMA)
+_k_0 = _kernel(_OUT[0:1], _DEN[0:1], gam=GAMMA[0:1])
+_k_1 = _kernel(_OUT[1:2], _DEN[1:2], gam=GAMMA[1:2])
+_k_2 = _kernel(_OUT[2:3], _DEN[2:3], gam=GAMMA[2:3])
+_k_3 = _kernel(_OUT[3:4], _DEN[3:4], gam=GAMMA[3:4])
+_k_4 = _kernel(_OUT[4:5], _DEN[4:5], gam=GAMMA[4:5])
+_k_5 = _kernel(_OUT[5:6], _DEN[5:6], gam=GAMMA[5:6])
+_k_6 = _kernel(_OUT[6:7], _DEN[6:7], gam=GAMMA[6:7])
+_k_7 = _kernel(_OUT[7:8], _DEN[7:8], gam=GAMMA[7:8])
+_k_8 = _kernel(_OUT[8:9], _DEN[8:9], gam=GAMMA[8:9])
+_k_9 = _kernel(_OUT[9:10], _DEN[9:10], gam=GAMMA[9:10])
+_k_10 = _kernel(_OUT[10:11], _DEN[10:11], gam=GAMMA[10:11])
+_k_11 = _kernel(_OUT[11:12], _DEN[11:12], gam=GAMMA[11:12])
+_k_12 = _kernel(_OUT[12:13], _DEN[12:13], gam=GAMMA[12:13])
+_k_13 = _kernel(_OUT[13:14], _DEN[13:14], gam=GAMMA[13:14])
+_k_14 = _kernel(_OUT[14:15], _DEN[14:15], gam=GAMMA[14:15])
+_k_15 = _kernel(_OUT[15:16], _DEN[15:16], gam=GAMMA[15:16])
+_k_16 = _kernel(_OUT[16:17], _DEN[16:17], gam=GAMMA[16:17])
+_k_17 = _kernel(_OUT[17:18], _DEN[17:18], gam=GAMMA[17:18])
+_k_18 = _kernel(_OUT[18:19], _DEN[18:19], gam=GAMMA[18:19])
+_k_19 = _kernel(_OUT[19:20], _DEN[19:20], gam=GAMMA[19:20])
+_k_20 = _kernel(_OUT[20:21], _DEN[20:21], gam=GAMMA[20:21])
+_k_21 = _kernel(_OUT[21:22], _DEN[21:22], gam=GAMMA[21:22])
+_k_22 = _kernel(_OUT[22:23], _DEN[22:23], gam=GAMMA[22:23])
+_k_23 = _kernel(_OUT[23:24], _DEN[23:24], gam=GAMMA[23:24])
+_k_24 = _kernel(_OUT[24:25], _DEN[24:25], gam=GAMMA[24:25])
+_k_25 = _kernel(_OUT[25:26], _DEN[25:26], gam=GAMMA[25:26])
+_k_26 = _kernel(_OUT[26:27], _DEN[26:27], gam=GAMMA[26:27])
+_k_27 = _kernel(_OUT[27:28], _DEN[27:28], gam=GAMMA[27:28])
+_k_28 = _kernel(_OUT[28:29], _DEN[28:29], gam=GAMMA[28:29])
+_k_29 = _kernel(_OUT[29:30], _DEN[29:30], gam=GAMMA[29:30])
+
+
+_U = 2.0 ** -53
+_SPLIT = 134217729.0  # 2**27 + 1: Dekker's splitting constant
+_NCPU = len(os.sched_getaffinity(0)) if hasattr(os, "sched_getaffinity") else os.cpu_count()
 
 
 def _rows(C):
@@ -156,30 +211,140 @@ def _rows(C):
     return C
 
 
-def evaluate(C, check=False, rtol=1e-8, refine=False):
-    """All invariants, shape (N, len(INVARIANTS)).
+def _threads(n, threads):
+    """Threads for ``n`` rows: one below PARALLEL_MIN_ROWS, else ``threads`` (default all
+    the cores this process may use)."""
+    if threads is None:
+        return 1 if n < PARALLEL_MIN_ROWS else max(1, _NCPU or 1)
+    if int(threads) < 1:
+        raise ValueError(f"threads must be at least 1, got {threads}")
+    return int(threads)
 
-    ``check=True`` also returns a boolean mask of the entries whose error bound exceeds
-    ``rtol * |value|`` (dominated by cancellation); ``refine=True`` recomputes the rows of those
-    entries exactly (pure-Python integers) and rounds them once, so that every returned entry
-    has relative error at most about ``rtol`` (e.g. ``refine=True, rtol=1e-13``)."""
-    X = _rows(C)
-    values = _k_all(X)
-    if not (check or refine):
-        return values
-    flags = _bound(X) > rtol * np.abs(values)
+
+def _finish(X, values, bounds, spec, rtol, refine, check, mark):
+    """Values meeting ``rtol``: entries whose bound exceeds ``rtol * |value|`` are refined
+    (``refine``), or set to NaN with their reason (``mark``); ``check`` adds the flags."""
+    if not rtol >= 4 * _U:
+        raise ValueError(f"rtol must be at least 4 * 2**-53 (about 4.4e-16), got {rtol}")
+    with np.errstate(invalid="ignore"):
+        flags = ~(bounds <= rtol * np.abs(values))  # NaN bounds or values are flagged too
     if refine:
-        for i in np.flatnonzero(flags.any(axis=1)):
-            values[i] = _exact_row(X[i])
+        if flags.any():
+            _refine(X, values, bounds, flags, spec, rtol)
+        return (values, flags) if check else values
+    if mark:
+        reason = np.zeros(values.shape, dtype=np.int8)
+        nonfinite = (~np.isfinite(values) | ~np.isfinite(bounds)
+                     | ~np.isfinite(X).all(axis=1)[:, None])
+        reason[flags] = CANCELLATION
+        reason[flags & nonfinite] = NONFINITE
+        values[flags] = np.nan
+        return values, reason
     return (values, flags) if check else values
 
 
-def _exact_row(row):
-    """The selected invariants at one row, exactly, correctly rounded to float64.
+def _refine(X, values, bounds, flags, spec, rtol):
+    """Re-evaluate the flagged entries of rows with finite inputs in double-double
+    arithmetic, then exactly those whose double-double bound still exceeds ``rtol``."""
+    nodes, dens, ratio = spec
+    rows = np.flatnonzero(flags.any(axis=1) & np.isfinite(X).all(axis=1))
+    if len(rows) == 0:
+        return
+    dd = _dd(X[rows], nodes, dens)
+    with np.errstate(invalid="ignore", over="ignore"):
+        ok = (bounds[rows] * np.asarray(ratio) + 4 * _U * np.abs(dd)
+              <= rtol * np.abs(dd)) & np.isfinite(dd)
+    sub, f = values[rows], flags[rows]
+    sub[f] = dd[f]
+    for r in np.flatnonzero((f & ~ok).any(axis=1)):
+        sub[r] = _exact_row(X[rows[r]], nodes, dens)
+    values[rows] = sub
+
+
+def _two_sum(a, b):
+    s = a + b
+    t = s - a
+    return s, (a - (s - t)) + (b - t)
+
+
+def _two_prod(a, b):
+    p = a * b
+    x = _SPLIT * a
+    ah = x - (x - a)
+    y = _SPLIT * b
+    bh = y - (y - b)
+    al, bl = a - ah, b - bh
+    return p, ((ah * bh - p) + ah * bl + al * bh) + al * bl
+
+
+def _dd_steps(nodes):
+    """The ops of _SLP that ``nodes`` need, with the values dead after each (cached)."""
+    key = tuple(nodes)
+    if key not in _DD_STEPS:
+        need = [False] * len(_SLP)
+        for node in nodes:
+            need[node] = True
+        for i in range(len(_SLP) - 1, -1, -1):
+            if need[i] and _SLP[i][0] >= 2:
+                need[_SLP[i][1]] = need[_SLP[i][2]] = True
+        last = {}
+        for i, (kind, a, b) in enumerate(_SLP):
+            if need[i] and kind >= 2:
+                last[a] = last[b] = i
+        for node in nodes:
+            last[node] = len(_SLP)
+        dead = {}
+        for x, i in last.items():
+            dead.setdefault(i, []).append(x)
+        _DD_STEPS[key] = [(i, kind, a, b, dead.get(i, ()))
+                          for i, (kind, a, b) in enumerate(_SLP) if need[i]]
+    return _DD_STEPS[key]
+
+
+def _dd_rows(X, nodes, dens):
+    """The program in double-double arithmetic on rows X (vectorised over rows): for each
+    op the result has error at most 8 u^2 times |a| + |b| (add, sub) or |a b| (mul), so
+    output k is within GDD[k] * M_k(X) of its exact value before the final rounding."""
+    steps = _dd_steps(nodes)
+    out = np.empty((len(X), len(nodes)))
+    for lo in range(0, len(X), 8192):
+        B = X[lo:lo + 8192]
+        H, L = {}, {}
+        with np.errstate(all="ignore"):
+            for i, kind, a, b, dead in steps:
+                if kind == 0:
+                    H[i], L[i] = B[:, a], 0.0
+                elif kind == 1:
+                    h = float(a)
+                    H[i], L[i] = h, float(a - int(h))
+                elif kind == 4:
+                    p, e = _two_prod(H[a], H[b])
+                    e = e + (H[a] * L[b] + L[a] * H[b])
+                    H[i] = p + e
+                    L[i] = e - (H[i] - p)
+                else:
+                    bh, bl = (H[b], L[b]) if kind == 2 else (-H[b], -L[b])
+                    s, e = _two_sum(H[a], bh)
+                    t, f = _two_sum(L[a], bl)
+                    e = e + t
+                    v = s + e
+                    e = e - (v - s)
+                    e = e + f
+                    H[i] = v + e
+                    L[i] = e - (H[i] - v)
+                for x in dead:
+                    del H[x], L[x]
+            for j, node in enumerate(nodes):
+                out[lo:lo + len(B), j] = (H[node] + L[node]) / dens[j]
+    return out
+
+
+def _exact_row(row, nodes, dens):
+    """The outputs ``nodes`` at one row, exactly, correctly rounded to float64.
 
     Runs the straight-line program _SLP on dyadic numbers (m, k) = m * 2**k."""
     val = []
-    for kind, a, b in _SLP:
+    for kind, a, b in _SLP[:max(nodes) + 1]:
         if kind == 0:
             p, q = float(row[a]).as_integer_ratio()
             val.append((p, 1 - q.bit_length()))
@@ -194,7 +359,7 @@ def _exact_row(row):
             m1, m2 = m1 << (k1 - k), m2 << (k2 - k)
             val.append((m1 + m2 if kind == 2 else m1 - m2, k))
     out = []
-    for node, den in zip(_OUT, _DEN):
+    for node, den in zip(nodes, dens):
         m, k = val[node]
         exact = Fraction(m * 2**k) if k >= 0 else Fraction(m, 2**-k)
         try:
@@ -204,209 +369,208 @@ def _exact_row(row):
     return out
 
 
-def _bound(X):
-    return _k_bound(np.abs(X)) * np.asarray(GAMMA)
-
-
-def error_bound(C):
-    """Absolute forward error bounds of ``evaluate(C)``, shape (N, len(INVARIANTS))."""
-    return _bound(_rows(C))
-
-
-def absolute(C):
-    """The absolute invariants ABSOLUTE (products of integer powers of invariants), shape
-    (N, len(ABSOLUTE)); the relative error is at most sum_j |e_j| (rel_j + 2u) for factor
-    relative errors rel_j (see ``error_bound``)."""
-    X = _rows(C)
-    n = X.shape[0]
+def _absolute(base):
+    n = base.shape[0]
     out = np.empty((n, len(ABSOLUTE)))
-    if not ABSOLUTE:
-        return out
-    base = _k_absin(X)
-    with np.errstate(divide="ignore", invalid="ignore"):
+    with np.errstate(divide="ignore", invalid="ignore", over="ignore"):
         for a, factors in enumerate(_ABS_FACTORS):
             value = np.ones(n)
             for col, e in factors:
                 value *= base[:, col] ** e
             out[:, a] = value
     return out
-_k_0 = _kernel(_OUT[0:1], _DEN[0:1])
+
+
+_DD_STEPS = {}
+_ALL = (_OUT, _DEN, _RATIO)
+_ABS = (_ABS_OUT, _ABS_DEN, _ABS_RATIO)
+
+
+def evaluate(C, rtol=RTOL, refine=True, threads=None, check=False):
+    """All invariants, shape (N, len(INVARIANTS)), each within ``rtol`` (relative) of its exact
+    value at the float64 row.
+
+    The kernel computes every value with its error bound (``error_bound``); an entry whose
+    bound exceeds ``rtol * |value|`` (cancellation, overflow) is re-evaluated in double-double
+    arithmetic, and exactly (integers, one final rounding) when the double-double bound still
+    exceeds it.  With ``refine=False`` such entries are NaN instead, and ``(values, reason)`` is
+    returned: ``reason`` is OK (0), CANCELLATION (1) or NONFINITE (2, an infinite or NaN
+    input, value or bound).  Rows with non-finite inputs are never refined.  ``threads``: row
+    parallelism (default: one thread below PARALLEL_MIN_ROWS rows, else all cores);
+    ``check=True`` (with ``refine``) also returns the mask of the entries re-evaluated."""
+    X = _rows(C)
+    values, bounds = _k_all(X, _threads(len(X), threads))
+    return _finish(X, values, bounds, _ALL, rtol, refine, check, True)
+
+
+def error_bound(C, threads=None):
+    """Absolute forward error bounds of the float64 kernel values (before refinement), shape
+    (N, len(INVARIANTS))."""
+    X = _rows(C)
+    return _k_all(X, _threads(len(X), threads))[1]
+
+
+def _safe(C, kernel, spec):
+    X = _rows(C)
+    values, bounds = kernel(X, _threads(len(X), None))
+    return _finish(X, values, bounds, spec, RTOL, True, False, True)
+
+
+def absolute(C):
+    """The absolute invariants ABSOLUTE (products of integer powers of invariants), shape
+    (N, len(ABSOLUTE)), from factors within RTOL: the relative error is at most
+    sum_j |e_j| (RTOL + 2u)."""
+    if not ABSOLUTE:
+        return np.empty((_rows(C).shape[0], 0))
+    return _absolute(_safe(C, _k_absin, _ABS))
+_dd = _dd_rows
 
 
 def I1_1(C):
     """Invariant I1_1: degree 1, weight 0, bracket symbol (aa)^2, 3 terms; shape (N,)."""
-    return _k_0(_rows(C))[:, 0]
-_k_1 = _kernel(_OUT[1:2], _DEN[1:2])
+    return _safe(C, _k_0, (_OUT[0:1], _DEN[0:1], _RATIO[0:1]))[:, 0]
 
 
 def I2_1(C):
     """Invariant I2_1: degree 2, weight 0, bracket symbol (aa)^2(bb)^2, 6 terms; shape (N,)."""
-    return _k_1(_rows(C))[:, 0]
-_k_2 = _kernel(_OUT[2:3], _DEN[2:3])
+    return _safe(C, _k_1, (_OUT[1:2], _DEN[1:2], _RATIO[1:2]))[:, 0]
 
 
 def I2_2(C):
     """Invariant I2_2: degree 2, weight 0, bracket symbol (aa)(ab)^2(bb), 8 terms; shape (N,)."""
-    return _k_2(_rows(C))[:, 0]
-_k_3 = _kernel(_OUT[3:4], _DEN[3:4])
+    return _safe(C, _k_2, (_OUT[2:3], _DEN[2:3], _RATIO[2:3]))[:, 0]
 
 
 def I2_3(C):
     """Invariant I2_3: degree 2, weight 0, bracket symbol (ab)^4, 5 terms; shape (N,)."""
-    return _k_3(_rows(C))[:, 0]
-_k_4 = _kernel(_OUT[4:5], _DEN[4:5])
+    return _safe(C, _k_3, (_OUT[3:4], _DEN[3:4], _RATIO[3:4]))[:, 0]
 
 
 def I3_1(C):
     """Invariant I3_1: degree 3, weight 0, bracket symbol (aa)^2(bb)^2(cc)^2, 10 terms; shape (N,)."""
-    return _k_4(_rows(C))[:, 0]
-_k_5 = _kernel(_OUT[5:6], _DEN[5:6])
+    return _safe(C, _k_4, (_OUT[4:5], _DEN[4:5], _RATIO[4:5]))[:, 0]
 
 
 def I3_2(C):
     """Invariant I3_2: degree 3, weight 0, bracket symbol (aa)^2(bb)(bc)^2(cc), 19 terms; shape (N,)."""
-    return _k_5(_rows(C))[:, 0]
-_k_6 = _kernel(_OUT[6:7], _DEN[6:7])
+    return _safe(C, _k_5, (_OUT[5:6], _DEN[5:6], _RATIO[5:6]))[:, 0]
 
 
 def I3_3(C):
     """Invariant I3_3: degree 3, weight 0, bracket symbol (aa)^2(bc)^4, 15 terms; shape (N,)."""
-    return _k_6(_rows(C))[:, 0]
-_k_7 = _kernel(_OUT[7:8], _DEN[7:8])
+    return _safe(C, _k_6, (_OUT[6:7], _DEN[6:7], _RATIO[6:7]))[:, 0]
 
 
 def I3_4(C):
     """Invariant I3_4: degree 3, weight 0, bracket symbol (aa)(ab)^2(bc)^2(cc), 15 terms; shape (N,)."""
-    return _k_7(_rows(C))[:, 0]
-_k_8 = _kernel(_OUT[8:9], _DEN[8:9])
+    return _safe(C, _k_7, (_OUT[7:8], _DEN[7:8], _RATIO[7:8]))[:, 0]
 
 
 def I3_5(C):
     """Invariant I3_5: degree 3, weight 0, bracket symbol [abc]^2(aa)(bb)(cc), 34 terms; shape (N,)."""
-    return _k_8(_rows(C))[:, 0]
-_k_9 = _kernel(_OUT[9:10], _DEN[9:10])
+    return _safe(C, _k_8, (_OUT[8:9], _DEN[8:9], _RATIO[8:9]))[:, 0]
 
 
 def I3_6(C):
     """Invariant I3_6: degree 3, weight 0, bracket symbol [abc]^2(aa)(bc)^2, 38 terms; shape (N,)."""
-    return _k_9(_rows(C))[:, 0]
-_k_10 = _kernel(_OUT[10:11], _DEN[10:11])
+    return _safe(C, _k_9, (_OUT[9:10], _DEN[9:10], _RATIO[9:10]))[:, 0]
 
 
 def I3_7(C):
     """Invariant I3_7: degree 3, weight 0, bracket symbol [abc]^4, 23 terms; shape (N,)."""
-    return _k_10(_rows(C))[:, 0]
-_k_11 = _kernel(_OUT[11:12], _DEN[11:12])
+    return _safe(C, _k_10, (_OUT[10:11], _DEN[10:11], _RATIO[10:11]))[:, 0]
 
 
 def I3_8(C):
     """Invariant I3_8: degree 3, weight 0, bracket symbol [abξ](aa)(ab)(bc)^2(cc), 12 terms; shape (N,)."""
-    return _k_11(_rows(C))[:, 0]
-_k_12 = _kernel(_OUT[12:13], _DEN[12:13])
+    return _safe(C, _k_11, (_OUT[11:12], _DEN[11:12], _RATIO[11:12]))[:, 0]
 
 
 def I4_1(C):
     """Invariant I4_1: degree 4, weight 0, bracket symbol (aa)^2(bb)^2(cc)^2(dd)^2, 15 terms; shape (N,)."""
-    return _k_12(_rows(C))[:, 0]
-_k_13 = _kernel(_OUT[13:14], _DEN[13:14])
+    return _safe(C, _k_12, (_OUT[12:13], _DEN[12:13], _RATIO[12:13]))[:, 0]
 
 
 def I4_2(C):
     """Invariant I4_2: degree 4, weight 0, bracket symbol (aa)^2(bb)^2(cc)(cd)^2(dd), 33 terms; shape (N,)."""
-    return _k_13(_rows(C))[:, 0]
-_k_14 = _kernel(_OUT[14:15], _DEN[14:15])
+    return _safe(C, _k_13, (_OUT[13:14], _DEN[13:14], _RATIO[13:14]))[:, 0]
 
 
 def I4_3(C):
     """Invariant I4_3: degree 4, weight 0, bracket symbol (aa)^2(bb)^2(cd)^4, 27 terms; shape (N,)."""
-    return _k_14(_rows(C))[:, 0]
-_k_15 = _kernel(_OUT[15:16], _DEN[15:16])
+    return _safe(C, _k_14, (_OUT[14:15], _DEN[14:15], _RATIO[14:15]))[:, 0]
 
 
 def I4_4(C):
     """Invariant I4_4: degree 4, weight 0, bracket symbol (aa)^2(bb)(bc)^2(cd)^2(dd), 30 terms; shape (N,)."""
-    return _k_15(_rows(C))[:, 0]
-_k_16 = _kernel(_OUT[16:17], _DEN[16:17])
+    return _safe(C, _k_15, (_OUT[15:16], _DEN[15:16], _RATIO[15:16]))[:, 0]
 
 
 def I4_5(C):
     """Invariant I4_5: degree 4, weight 0, bracket symbol [bcd]^2(aa)^2(bb)(cc)(dd), 88 terms; shape (N,)."""
-    return _k_16(_rows(C))[:, 0]
-_k_17 = _kernel(_OUT[17:18], _DEN[17:18])
+    return _safe(C, _k_16, (_OUT[16:17], _DEN[16:17], _RATIO[16:17]))[:, 0]
 
 
 def I4_6(C):
     """Invariant I4_6: degree 4, weight 0, bracket symbol [bcd]^2(aa)^2(bb)(cd)^2, 94 terms; shape (N,)."""
-    return _k_17(_rows(C))[:, 0]
-_k_18 = _kernel(_OUT[18:19], _DEN[18:19])
+    return _safe(C, _k_17, (_OUT[17:18], _DEN[17:18], _RATIO[17:18]))[:, 0]
 
 
 def I4_7(C):
     """Invariant I4_7: degree 4, weight 0, bracket symbol [bcd]^4(aa)^2, 69 terms; shape (N,)."""
-    return _k_18(_rows(C))[:, 0]
-_k_19 = _kernel(_OUT[19:20], _DEN[19:20])
+    return _safe(C, _k_18, (_OUT[18:19], _DEN[18:19], _RATIO[18:19]))[:, 0]
 
 
 def I4_8(C):
     """Invariant I4_8: degree 4, weight 0, bracket symbol [bcξ](aa)^2(bb)(bc)(cd)^2(dd), 26 terms; shape (N,)."""
-    return _k_19(_rows(C))[:, 0]
-_k_20 = _kernel(_OUT[20:21], _DEN[20:21])
+    return _safe(C, _k_19, (_OUT[19:20], _DEN[19:20], _RATIO[19:20]))[:, 0]
 
 
 def I4_9(C):
     """Invariant I4_9: degree 4, weight 0, bracket symbol (aa)(ab)^2(bb)(cc)(cd)^2(dd), 33 terms; shape (N,)."""
-    return _k_20(_rows(C))[:, 0]
-_k_21 = _kernel(_OUT[21:22], _DEN[21:22])
+    return _safe(C, _k_20, (_OUT[20:21], _DEN[20:21], _RATIO[20:21]))[:, 0]
 
 
 def I4_10(C):
     """Invariant I4_10: degree 4, weight 0, bracket symbol (aa)(ab)^2(bb)(cd)^4, 30 terms; shape (N,)."""
-    return _k_21(_rows(C))[:, 0]
-_k_22 = _kernel(_OUT[22:23], _DEN[22:23])
+    return _safe(C, _k_21, (_OUT[21:22], _DEN[21:22], _RATIO[21:22]))[:, 0]
 
 
 def I4_11(C):
     """Invariant I4_11: degree 4, weight 0, bracket symbol (ab)^4(cd)^4, 15 terms; shape (N,)."""
-    return _k_22(_rows(C))[:, 0]
-_k_23 = _kernel(_OUT[23:24], _DEN[23:24])
+    return _safe(C, _k_22, (_OUT[22:23], _DEN[22:23], _RATIO[22:23]))[:, 0]
 
 
 def I4_12(C):
     """Invariant I4_12: degree 4, weight 0, bracket symbol [abc]^2(aa)(bb)(cd)^2(dd), 108 terms; shape (N,)."""
-    return _k_23(_rows(C))[:, 0]
-_k_24 = _kernel(_OUT[24:25], _DEN[24:25])
+    return _safe(C, _k_23, (_OUT[23:24], _DEN[23:24], _RATIO[23:24]))[:, 0]
 
 
 def I4_13(C):
     """Invariant I4_13: degree 4, weight 0, bracket symbol [abc]^2(aa)(bd)^2(cd)^2, 90 terms; shape (N,)."""
-    return _k_24(_rows(C))[:, 0]
-_k_25 = _kernel(_OUT[25:26], _DEN[25:26])
+    return _safe(C, _k_24, (_OUT[24:25], _DEN[24:25], _RATIO[24:25]))[:, 0]
 
 
 def I4_14(C):
     """Invariant I4_14: degree 4, weight 0, bracket symbol [abc]^2(ab)^2(cd)^2(dd), 96 terms; shape (N,)."""
-    return _k_25(_rows(C))[:, 0]
-_k_26 = _kernel(_OUT[26:27], _DEN[26:27])
+    return _safe(C, _k_25, (_OUT[25:26], _DEN[25:26], _RATIO[25:26]))[:, 0]
 
 
 def I4_15(C):
     """Invariant I4_15: degree 4, weight 0, bracket symbol [abc]^2[abd]^2(cc)(dd), 145 terms; shape (N,)."""
-    return _k_26(_rows(C))[:, 0]
-_k_27 = _kernel(_OUT[27:28], _DEN[27:28])
+    return _safe(C, _k_26, (_OUT[26:27], _DEN[26:27], _RATIO[26:27]))[:, 0]
 
 
 def I4_16(C):
     """Invariant I4_16: degree 4, weight 0, bracket symbol [abc]^2[abd]^2(cd)^2, 133 terms; shape (N,)."""
-    return _k_27(_rows(C))[:, 0]
-_k_28 = _kernel(_OUT[28:29], _DEN[28:29])
+    return _safe(C, _k_27, (_OUT[27:28], _DEN[27:28], _RATIO[27:28]))[:, 0]
 
 
 def I4_17(C):
     """Invariant I4_17: degree 4, weight 0, bracket symbol [abc]^2[abξ](ac)(bd)(cd)(dd), 70 terms; shape (N,)."""
-    return _k_28(_rows(C))[:, 0]
-_k_29 = _kernel(_OUT[29:30], _DEN[29:30])
+    return _safe(C, _k_28, (_OUT[28:29], _DEN[28:29], _RATIO[28:29]))[:, 0]
 
 
 def I4_18(C):
     """Invariant I4_18: degree 4, weight 0, bracket symbol [abc][acd][abξ](ab)(bc)(cd)(dd), 74 terms; shape (N,)."""
-    return _k_29(_rows(C))[:, 0]
+    return _safe(C, _k_29, (_OUT[29:30], _DEN[29:30], _RATIO[29:30]))[:, 0]

@@ -380,7 +380,7 @@ def test_gamma_is_the_stated_constant():
 
 # --- committed catalogs ------------------------------------------------------------------------
 
-CATALOGS = Path(__file__).resolve().parents[2] / "catalogs"
+CATALOGS = Path(__file__).resolve().parents[3] / "catalogs"
 COMMITTED = [pytest.param(p, id=p.stem, marks=[pytest.mark.slow] if p.stat().st_size > 1e5 else [])
              for p in sorted(CATALOGS.glob("*.json"))]  # large catalogs: --runslow
 

@@ -1,29 +1,53 @@
-"""Rendering a plan as source text: numba and C kernels of the program, module constants and
-docstring, the embedded program data, and the files of each backend."""
+"""Rendering a plan as source text: numba and C kernels of the program (values, or values and
+their running error bound in one pass), module constants and docstring, the embedded program
+data, and the files of each backend.
+
+C kernels are split into functions of C_CHUNK statements, grouped into translation units of
+C_PART statements (``#ifdef BRACKETALG_<GROUP>_<PART>``) that the loader compiles in parallel
+and links into one shared library per group, cached by the source's content hash."""
 
 from __future__ import annotations
 
 import hashlib
+import math
 from collections.abc import Sequence
 
 from bracketalg import __version__
-from bracketalg.errors import InputError
+from bracketalg.errors import InputError, TooExpensiveError
 from bracketalg.evaluators.codegen.plan import BACKENDS, EvaluatorPlan
 from bracketalg.evaluators.codegen.templates import (
-    _API,
+    _API_CHECKED,
+    _API_COMMON,
+    _API_UNCHECKED,
+    _C_DD,
     _C_LOADER,
     _C_PRELUDE,
+    _NUMBA_BINDER,
     _NUMPY_RUNTIME,
-    C_CHUNK,
     C_FLAGS,
+    C_LARGE,
+    C_OPT_LARGE,
+    C_OPT_SMALL,
+    C_PART,
     NUMBA_BLOCK,
+    NUMBA_MAX_STATEMENTS,
     NUMPY_BLOCK,
+    PARALLEL_MIN_ROWS,
+    RTOL,
 )
 from bracketalg.evaluators.optimize import (
+    UNIT_ROUNDOFF,
     Program,
     absolute_program,
     gamma,
 )
+
+C_CHUNK = 2000  # statements per C function (compile time grows faster than linearly in it)
+DD_UNIT = 8 * UNIT_ROUNDOFF**2  # error of one double-double operation (see _dd_rows)
+
+# A kernel: (name, program, output positions, per-output bound factors or None).  A fused
+# kernel (factors given) returns values and error bounds from one pass over the rows.
+Kernel = tuple[str, Program, tuple[int, ...], "tuple[float, ...] | None"]
 
 # --- rendering --------------------------------------------------------------------------------
 
@@ -49,43 +73,100 @@ def _expression(prog: Program, i: int, load: str) -> str:
     return f"{_operand(prog, op[1])} {sym} {_operand(prog, op[2])}"
 
 
-def _kernel_numba(fname: str, prog: Program, outs: Sequence[int]) -> list[str]:
-    """Blocks of NUMBA_BLOCK rows: transposed in cache, then a scalar loop over contiguous
-    columns that LLVM vectorises across rows (FMA contraction allowed, no reassociation)."""
+
+def _magnitude(prog: Program, i: int) -> str:
+    """Operand ``i`` in the magnitude program: ``|c|`` for constants, else ``m{i}``."""
+    op = prog.ops[i]
+    return _literal(abs(op[1])) if op[0] == "const" else f"m{i}"
+
+
+def _magnitude_expression(prog: Program, i: int) -> str:
+    """Right-hand side of the running bound of op ``i`` (``|x|``; ``+`` for add and sub)."""
+    op = prog.ops[i]
+    if op[0] == "var":
+        return "abs(t{i})".format(i=i)
+    sym = "*" if op[0] == "mul" else "+"
+    return f"{_magnitude(prog, op[1])} {sym} {_magnitude(prog, op[2])}"
+
+
+def _bound_factors(prog: Program, outs: Sequence[int]) -> tuple[float, ...]:
+    """Per output: ``GAMMA[k] / den_k`` rounded up (the fused kernels' bound is ``m * c``)."""
+    return tuple(math.nextafter(gamma(prog.depths[k]) / prog.denominators[k], math.inf)
+                 for k in outs)
+
+
+def _dd_ratio(prog: Program, k: int) -> float:
+    """Factor turning the float64 bound of output ``k`` into its double-double bound: the
+    double-double depth counts one more rounding (an integer constant beyond 106 bits)."""
+    d = prog.depths[k]
+    if d == 0:  # an exact output: its bound is 0
+        return 1.0
+    g = d * UNIT_ROUNDOFF / (1 - d * UNIT_ROUNDOFF)
+    gdd = (d + 1) * DD_UNIT / (1 - (d + 1) * DD_UNIT)
+    return math.nextafter(gdd / g * (1 + 4 * UNIT_ROUNDOFF), math.inf)
+
+
+def _kernel_numba(kernel: Kernel) -> list[str]:
+    """Blocks of NUMBA_BLOCK rows, in parallel (``prange``): transposed in cache, then a scalar
+    loop over contiguous columns that LLVM vectorises across rows (FMA contraction allowed, no
+    reassociation); a fused kernel also returns the bounds."""
+    fname, prog, outs, factors = kernel
     nout = len(outs)
-    lines = ["@numba.njit(fastmath={'contract'}, error_model='numpy', cache=_CACHE)",
-             f"def {fname}(C):",
+    fused = factors is not None
+    lines = ["@numba.njit(fastmath={'contract'}, error_model='numpy', cache=_CACHE, "
+             "parallel=True)",
+             f"def _n{fname.lstrip('_')}(C):",
              "    n, nc = C.shape",
-             f"    O = np.empty((n, {nout}))",
-             f"    X = np.empty((nc, {NUMBA_BLOCK}))",
-             f"    Y = np.empty(({nout}, {NUMBA_BLOCK}))",
-             f"    for lo in range(0, n, {NUMBA_BLOCK}):",
-             f"        m = min({NUMBA_BLOCK}, n - lo)",
-             "        for i in range(m):",
-             "            for v in range(nc):",
-             "                X[v, i] = C[lo + i, v]",
-             "        for i in range(m):"]
+             f"    O = np.empty((n, {nout}))"]
+    if fused:
+        lines.append(f"    B = np.empty((n, {nout}))")
+    lines += [f"    for blk in numba.prange((n + {NUMBA_BLOCK - 1}) // {NUMBA_BLOCK}):",
+              f"        lo = blk * {NUMBA_BLOCK}",
+              f"        cnt = min({NUMBA_BLOCK}, n - lo)",
+              f"        X = np.empty((nc, {NUMBA_BLOCK}))",
+              f"        Y = np.empty(({nout}, {NUMBA_BLOCK}))"]
+    if fused:
+        lines.append(f"        Z = np.empty(({nout}, {NUMBA_BLOCK}))")
+    lines += ["        for i in range(cnt):",
+              "            for v in range(nc):",
+              "                X[v, i] = C[lo + i, v]",
+              "        for i in range(cnt):"]
     for i in prog.live_ops(outs):
         if prog.ops[i][0] != "const":
             lines.append(f"            t{i} = {_expression(prog, i, 'X[{v}, i]')}")
+            if fused:
+                lines.append(f"            m{i} = {_magnitude_expression(prog, i)}")
     for j, k in enumerate(outs):
-        den = prog.denominators[k]
-        val = _operand(prog, prog.outputs[k]) + (f" / {_literal(den)}" if den != 1 else "")
+        node, den = prog.outputs[k], prog.denominators[k]
+        val = _operand(prog, node) + (f" / {_literal(den)}" if den != 1 else "")
         lines.append(f"            Y[{j}, i] = {val}")
-    tail = ["        for i in range(m):", f"            for j in range({nout}):",
-            "                O[lo + i, j] = Y[j, i]", "    return O", ""]
-    return lines + tail
+        if fused:
+            lines.append(f"            Z[{j}, i] = {_magnitude(prog, node)} * {factors[j]!r}")
+    lines += ["        for i in range(cnt):", f"            for j in range({nout}):",
+              "                O[lo + i, j] = Y[j, i]"]
+    if fused:
+        lines.append("                B[lo + i, j] = Z[j, i]")
+    lines += ["    return O, B" if fused else "    return O", ""]
+    return lines
 
 
-def _kernel_c(fname: str, prog: Program, outs: Sequence[int], group: str, nc: int) -> list[str]:
-    """One kernel, compiled only when ``BRACKETALG_<GROUP>`` is defined (built on first use).
+_C_SIG = "(const double *restrict X, double *restrict O, double *restrict B, vd *restrict S)"
 
-    Row-major X (n x NC) and O (n x NO); a last partial block goes through a padded copy.  The
-    statements are split into functions of C_CHUNK statements (compile time grows faster than
-    linearly with function size); values crossing a split go through the scratch array S."""
+
+def _kernel_c(kernel: Kernel, nc: int) -> tuple[list[tuple[int, list[str]]], list[str]]:
+    """One kernel as ``(functions, driver)``: functions of C_CHUNK statements (with their
+    statement counts), whose values crossing a split go through the scratch array S, and the
+    driver, which runs them on blocks of LANES rows in parallel (OpenMP; ``nthreads``).
+
+    Row-major X (n x NC), O and B (n x NO); a last partial block goes through a padded copy.
+    A fused kernel also writes the running error bounds to B."""
+    fname, prog, outs, factors = kernel
+    fname = fname.lstrip("_")
+    fused = factors is not None
+    per = 2 if fused else 1  # statements per op
     no = len(outs)
     live = [i for i in prog.live_ops(outs) if prog.ops[i][0] != "const"]
-    chunk_of = {i: pos // C_CHUNK for pos, i in enumerate(live)}
+    chunk_of = {i: pos * per // C_CHUNK for pos, i in enumerate(live)}
     nchunks = max(chunk_of.values(), default=0) + 1
     spill: dict[int, int] = {}
     uses: list[list[int]] = [[] for _ in range(nchunks)]
@@ -104,38 +185,66 @@ def _kernel_c(fname: str, prog: Program, outs: Sequence[int], group: str, nc: in
     for c, used in enumerate(uses):
         for x in dict.fromkeys(used):
             if chunk_of[x] < c:
-                bodies[c].append(f"const vd t{x} = S[{spill[x]}];")
+                bodies[c].append(f"const vd t{x} = S[{per * spill[x]}];")
+                if fused:
+                    bodies[c].append(f"const vd m{x} = S[{per * spill[x] + 1}];")
     for i in live:
         body = bodies[chunk_of[i]]
         body.append(f"const vd t{i} = {_expression(prog, i, 'ld(X + {v})')};")
+        if fused:
+            mag = _magnitude_expression(prog, i).replace("abs(", "vabs(")
+            body.append(f"const vd m{i} = {mag};")
         if i in spill:
-            body.append(f"S[{spill[i]}] = t{i};")
+            body.append(f"S[{per * spill[i]}] = t{i};")
+            if fused:
+                body.append(f"S[{per * spill[i] + 1}] = m{i};")
     for j, k in enumerate(outs):
         node, den = prog.outputs[k], prog.denominators[k]
-        val = _operand(prog, node)
-        if prog.ops[node][0] == "const":
-            val = f"((vd){{}} + {val})"
+        const = prog.ops[node][0] == "const"
+        val = f"((vd){{}} + {_operand(prog, node)})" if const else _operand(prog, node)
         if den != 1:
             val = f"{val} / {_literal(den)}"
         bodies[-1].append(f"st(O + {j}, {val});")
-    sig = "(const double *restrict X, double *restrict O, vd *restrict S)"
-    lines = [f"#ifdef BRACKETALG_{group.upper()}", f"#define NC {nc}", f"#define NO {no}"]
+        if fused:
+            mag = f"((vd){{}} + {_magnitude(prog, node)})" if const else _magnitude(prog, node)
+            bodies[-1].append(f"st(B + {j}, {mag} * {factors[j]!r});")
+    functions = []
     for c, body in enumerate(bodies):
-        lines += [f"static __attribute__((noinline)) void {fname}_{c}{sig}", "{"]
-        lines += ["    " + t for t in body] + ["}", ""]
-    lines += [f"static void {fname}_block{sig}", "{"]
-    lines += [f"    {fname}_{c}(X, O, S);" for c in range(nchunks)] + ["}", ""]
-    lines += [f"void {fname}(const double *restrict X, long n, double *restrict O)", "{",
-              f"    vd *S = aligned_alloc(sizeof(vd), sizeof(vd) * {max(len(spill), 1)});",
-              "    long i = 0;",
-              f"    for (; i + LANES <= n; i += LANES) {fname}_block(X + i * NC, O + i * NO, S);",
-              "    if (i < n) {",
-              "        double xb[LANES * NC] = {0}, ob[LANES * NO];",
-              "        memcpy(xb, X + i * NC, (size_t)(n - i) * NC * sizeof(double));",
-              f"        {fname}_block(xb, ob, S);",
-              "        memcpy(O + i * NO, ob, (size_t)(n - i) * NO * sizeof(double));",
-              "    }", "    free(S);", "}", "#undef NC", "#undef NO", "#endif", ""]
-    return lines
+        functions.append((len(body), [f"#define NC {nc}", f"#define NO {no}",
+                                      f"HIDDEN void {fname}_{c}{_C_SIG}", "{"]
+                          + ["    " + t for t in body] + ["}", "#undef NC", "#undef NO", ""]))
+    nspill = max(per * len(spill), 1)
+    driver = [f"HIDDEN void {fname}_{c}{_C_SIG};" for c in range(nchunks)]
+    driver += [f"#define NC {nc}", f"#define NO {no}",
+               f"static void {fname}_block{_C_SIG}", "{"]
+    driver += [f"    {fname}_{c}(X, O, B, S);" for c in range(nchunks)] + ["}", ""]
+    pad_b = ", bb[LANES * NO]" if fused else ""
+    b_row = "B + i * NO" if fused else "B"
+    driver += [
+        f"void {fname}(const double *restrict X, long n, double *restrict O, "
+        "double *restrict B, int nthreads)",
+        "{",
+        "    long nblocks = (n + LANES - 1) / LANES;",
+        "#pragma omp parallel num_threads(nthreads > 1 ? nthreads : 1) if (nthreads > 1)",
+        "    {",
+        f"        vd *S = aligned_alloc(sizeof(vd), sizeof(vd) * {nspill});",
+        "#pragma omp for schedule(static)",
+        "        for (long k = 0; k < nblocks; ++k) {",
+        "            long i = k * LANES;",
+        "            if (i + LANES <= n) {",
+        f"                {fname}_block(X + i * NC, O + i * NO, {b_row}, S);",
+        "            } else {",
+        f"                double xb[LANES * NC] = {{0}}, ob[LANES * NO]{pad_b};",
+        "                memcpy(xb, X + i * NC, (size_t)(n - i) * NC * sizeof(double));",
+        f"                {fname}_block(xb, ob, {'bb' if fused else 'B'}, S);",
+        "                memcpy(O + i * NO, ob, (size_t)(n - i) * NO * sizeof(double));",
+    ]
+    if fused:
+        driver.append("                memcpy(B + i * NO, bb, (size_t)(n - i) * NO * "
+                      "sizeof(double));")
+    driver += ["            }", "        }", "        free(S);", "    }", "}", "#undef NC",
+               "#undef NO", ""]
+    return functions, driver
 
 
 def _group(kernel: str) -> str:
@@ -143,20 +252,82 @@ def _group(kernel: str) -> str:
     return "main" if kernel in ("_k_all", "_k_absin") else kernel.lstrip("_").replace("k_", "k")
 
 
-def _kernels(plan: EvaluatorPlan) -> list[tuple[str, Program, tuple[int, ...]]]:
-    """(kernel name, program, output positions): all, bounds, absolute inputs, one per output."""
-    prog, mprog = plan.program, absolute_program(plan.program)
+def _kernels(plan: EvaluatorPlan, checked: bool = True) -> list[Kernel]:
+    """The kernels of a module: all outputs, the absolute invariants' inputs and one per output,
+    fused with their bounds when ``checked``; unchecked modules add the magnitude program."""
+    prog = plan.program
     sel = tuple(range(len(plan.outputs)))
-    out = [("_k_all", prog, sel), ("_k_bound", mprog, sel)]
     need = tuple(sorted({p for _, fs in plan.absolute for p, _ in fs}))
+
+    def kernel(name: str, outs: tuple[int, ...]) -> Kernel:
+        return name, prog, outs, _bound_factors(prog, outs) if checked else None
+
+    out = [kernel("_k_all", sel)]
+    if not checked:
+        out.append(("_k_bound", absolute_program(prog), sel, None))
     if plan.absolute:
-        out.append(("_k_absin", prog, need))
+        out.append(kernel("_k_absin", need))
     if len(sel) > 1:
-        out += [(f"_k_{k}", prog, (k,)) for k in sel]
+        out += [kernel(f"_k_{k}", (k,)) for k in sel]
     return out
 
 
-def _module_doc(plan: EvaluatorPlan, backend: str) -> list[str]:
+def _c_source(plan: EvaluatorPlan, kernels: Sequence[Kernel]) -> tuple[str, dict]:
+    """The C file and its groups ``{group: (translation units, large)}``."""
+    src = [f"/* Kernels of the {plan.title}; generated by bracketalg {__version__}. */",
+           "/* X: input rows (n x NC); O: values, B: error bounds (n x NO). */", _C_PRELUDE]
+    dd_done = False
+    by_group: dict[str, list[Kernel]] = {}
+    for k in kernels:
+        by_group.setdefault(_group(k[0]), []).append(k)
+    groups = {}
+    for group, members in by_group.items():
+        parts: list[list[str]] = [[]]
+        size, drivers, total = 0, [], 0
+        for k in members:
+            functions, driver = _kernel_c(k, len(plan.coefficients))
+            drivers += driver
+            for count, text in functions:
+                if size and size + count > C_PART:
+                    parts.append([])
+                    size = 0
+                parts[-1] += text
+                size += count
+                total += count
+        parts[-1] += drivers
+        if group == "main" and not dd_done:
+            parts[-1] += _C_DD.splitlines()
+            dd_done = True
+        for p, text in enumerate(parts):
+            src += [f"#ifdef BRACKETALG_{group.upper()}_{p}"] + text + ["#endif", ""]
+        groups[group] = (len(parts), total > C_LARGE)
+    return "\n".join(src), groups
+
+
+def _module_doc(plan: EvaluatorPlan, backend: str, checked: bool) -> list[str]:
+    if checked:
+        accuracy = [
+            "Accuracy: every value of ``evaluate(C)`` is within RTOL (relative) of the exact",
+            "value of the invariant at the float64 row.  The kernels compute each value with its",
+            "running error bound error_bound(C)[:, k] = GAMMA[k] * M_k(C), M_k being the same",
+            "straight-line program run on |C| with absolute constants and no subtractions",
+            "(GAMMA[k] = g(1+g), g = d u/(1 - d u), d the rounding depth, u = 2**-53); an entry",
+            "whose bound exceeds rtol*|value| (cancellation) is re-evaluated in double-double",
+            "arithmetic, and exactly (integer arithmetic on the program _SLP, one final rounding)",
+            "when that is not enough.  ``evaluate(C, refine=False)`` returns such entries as NaN",
+            "with a reason mask (OK, CANCELLATION, NONFINITE) instead.",
+        ]
+    else:
+        accuracy = [
+            "Accuracy (generated unchecked: raw kernels): for invariant k, |evaluate(C)[:, k] -",
+            "exact| <= error_bound(C)[:, k] = GAMMA[k] * M_k(C), M_k being the same straight-line",
+            "program run on |C| with absolute constants and no subtractions (GAMMA[k] = g(1+g),",
+            "g = d u/(1 - d u), d the rounding depth, u = 2**-53; no overflow or underflow).  The",
+            "relative error is at most GAMMA[k] times the condition number M_k/|I_k|;",
+            "``evaluate(C, check=True)`` also returns a mask of the entries whose bound exceeds",
+            "rtol*|value|, and ``evaluate(C, refine=True)`` re-evaluates them (double-double,",
+            "then exact) so that every entry is within rtol.",
+        ]
     return [
         '"""Numeric evaluator of the ' + plan.title + '.',
         "",
@@ -166,21 +337,13 @@ def _module_doc(plan: EvaluatorPlan, backend: str) -> list[str]:
         "``evaluate(C)`` takes float64 coefficient rows, shape (N, len(COEFFICIENTS)), and returns",
         "shape (N, len(INVARIANTS)); the invariant functions return shape (N,).",
         "",
-        "Accuracy: for invariant k, |evaluate(C)[:, k] - exact| <= error_bound(C)[:, k] =",
-        "GAMMA[k] * M_k(C), M_k being the same straight-line program run on |C| with absolute",
-        "constants and no subtractions (GAMMA[k] = g(1+g), g = d u/(1 - d u), d the rounding",
-        "depth, u = 2**-53; no overflow or underflow).  The relative error is at most GAMMA[k]",
-        "times the condition number M_k/|I_k|; ``evaluate(C, check=True)`` also returns a mask of",
-        "the entries whose bound exceeds rtol*|value| (results dominated by cancellation), and",
-        "``evaluate(C, refine=True, rtol=1e-13)`` recomputes their rows exactly (integer",
-        "arithmetic on the program _SLP, one final rounding): every entry then has relative",
-        "error <= about rtol.",
+        *accuracy,
         '"""',
         "",
     ]
 
 
-def _constants(plan: EvaluatorPlan, backend: str) -> list[str]:
+def _constants(plan: EvaluatorPlan, backend: str, checked: bool) -> list[str]:
     lines = [f"{key} = {value!r}" for key, value in plan.provenance]
     outs = plan.outputs
     prog = plan.program
@@ -188,6 +351,10 @@ def _constants(plan: EvaluatorPlan, backend: str) -> list[str]:
     lines += [
         f"BACKEND = {backend!r}",
         f"GENERATOR = {'bracketalg ' + __version__!r}",
+        f"CHECKED = {checked!r}",
+        f"RTOL = {RTOL!r}",
+        "OK, CANCELLATION, NONFINITE = 0, 1, 2  # reasons of evaluate(C, refine=False)",
+        f"PARALLEL_MIN_ROWS = {PARALLEL_MIN_ROWS}",
         f"COEFFICIENTS = {plan.coefficients!r}",
         f"INVARIANTS = {tuple(o.name for o in outs)!r}",
         f"ABSOLUTE = {tuple(a for a, _ in plan.absolute)!r}",
@@ -202,7 +369,8 @@ def _constants(plan: EvaluatorPlan, backend: str) -> list[str]:
     return lines
 
 
-def _api(plan: EvaluatorPlan, numpy: bool = False) -> list[str]:
+def _program_data(plan: EvaluatorPlan) -> list[str]:
+    """The program _SLP and the output specifications, as data."""
     need = sorted({p for _, fs in plan.absolute for p, _ in fs})
     col = {p: c for c, p in enumerate(need)}
     factors = tuple(tuple((col[p], e) for p, e in fs) for _, fs in plan.absolute)
@@ -215,28 +383,46 @@ def _api(plan: EvaluatorPlan, numpy: bool = False) -> list[str]:
         else:  # operands as backward distances: short numbers
             flat += [code[op[0]], i - op[1], i - op[2]]
     sel = range(len(plan.outputs))
-    lines = [f"_ABS_NEED = {tuple(need)!r}", f"_ABS_FACTORS = {factors!r}", "", "",
-             "def _decode(data):",
-             '    """The program: (kind, a, b) with kind 0 input column a, 1 integer a, 2 add,',
-             '    3 sub, 4 mul of the earlier entries a, b (stored as backward distances)."""',
-             "    ops = []",
-             "    for i in range(0, len(data), 3):",
-             "        kind, a, b = data[i:i + 3]",
-             "        ops.append((kind, a, b) if kind < 2 else (kind, len(ops) - a, len(ops) - b))",
-             "    return tuple(ops)", "", "",
-             f"_SLP = _decode(({','.join(map(str, flat))},))",
-             f"_OUT = {tuple(prog.outputs[k] for k in sel)!r}",
-             f"_DEN = {tuple(prog.denominators[k] for k in sel)!r}",
-             f"_ABS_OUT = {tuple(prog.outputs[k] for k in need)!r}",
-             f"_ABS_DEN = {tuple(prog.denominators[k] for k in need)!r}"]
-    if numpy:
-        lines += _NUMPY_RUNTIME.splitlines()
-    lines += _API.splitlines()
+    return [f"_ABS_NEED = {tuple(need)!r}", f"_ABS_FACTORS = {factors!r}", "", "",
+            "def _decode(data):",
+            '    """The program: (kind, a, b) with kind 0 input column a, 1 integer a, 2 add,',
+            '    3 sub, 4 mul of the earlier entries a, b (stored as backward distances)."""',
+            "    ops = []",
+            "    for i in range(0, len(data), 3):",
+            "        kind, a, b = data[i:i + 3]",
+            "        ops.append((kind, a, b) if kind < 2 else (kind, len(ops) - a, len(ops) - b))",
+            "    return tuple(ops)", "", "",
+            f"_SLP = _decode(({','.join(map(str, flat))},))",
+            f"_OUT = {tuple(prog.outputs[k] for k in sel)!r}",
+            f"_DEN = {tuple(prog.denominators[k] for k in sel)!r}",
+            f"_RATIO = {tuple(_dd_ratio(prog, k) for k in sel)!r}",
+            f"_ABS_OUT = {tuple(prog.outputs[k] for k in need)!r}",
+            f"_ABS_DEN = {tuple(prog.denominators[k] for k in need)!r}",
+            f"_ABS_GAMMA = {tuple(gamma(prog.depths[k]) for k in need)!r}",
+            f"_ABS_RATIO = {tuple(_dd_ratio(prog, k) for k in need)!r}", ""]
+
+
+def _numpy_kernels(plan: EvaluatorPlan, checked: bool) -> list[str]:
+    gam = "GAMMA" if checked else "None"
+    lines = _NUMPY_RUNTIME.splitlines()
+    lines.append(f"_k_all = _kernel(_OUT, _DEN, gam={gam})")
+    if not checked:
+        lines.append("_k_bound = _kernel(_OUT, _DEN, bound=True)")
+    abs_gam = "_ABS_GAMMA" if checked else "None"
+    lines.append(f"_k_absin = _kernel(_ABS_OUT, _ABS_DEN, gam={abs_gam})")
+    if len(plan.outputs) > 1:
+        for k in range(len(plan.outputs)):
+            g = f"GAMMA[{k}:{k + 1}]" if checked else "None"
+            lines.append(f"_k_{k} = _kernel(_OUT[{k}:{k + 1}], _DEN[{k}:{k + 1}], gam={g})")
+    return lines
+
+
+def _functions(plan: EvaluatorPlan, checked: bool) -> list[str]:
+    """One function per invariant."""
     multi = len(plan.outputs) > 1
+    lines = []
     for k, o in enumerate(plan.outputs):
         kernel = f"_k_{k}" if multi else "_k_all"
-        if numpy and multi:
-            lines.append(f"{kernel} = _kernel(_OUT[{k}:{k + 1}], _DEN[{k}:{k + 1}])")
         facts = []
         if o.degree is not None:
             facts.append(f"degree {o.degree}")
@@ -245,49 +431,100 @@ def _api(plan: EvaluatorPlan, numpy: bool = False) -> list[str]:
         if o.symbol:
             facts.append(f"bracket symbol {o.symbol}")
         facts.append(f"{o.terms} terms")
+        if checked:
+            part = f"[{k}:{k + 1}]"
+            call = f"_safe(C, {kernel}, (_OUT{part}, _DEN{part}, _RATIO{part}))"
+        else:
+            call = f"{kernel}(_rows(C), 1)"
         lines += ["", "",
                   f"def {o.name}(C):",
                   f'    """Invariant {o.name}: {", ".join(facts)}; shape (N,)."""',
-                  f"    return {kernel}(_rows(C))[:, 0]"]
+                  f"    return {call}[:, 0]"]
     return lines + [""]
 
 
-def render(plan: EvaluatorPlan, backend: str = "numpy") -> dict[str, str]:
-    """The generated files: ``{"py": module text}`` plus ``"c"`` for the C backend."""
+def _statements(kernel: Kernel) -> int:
+    _, prog, outs, factors = kernel
+    live = sum(1 for i in prog.live_ops(outs) if prog.ops[i][0] != "const")
+    return live * (2 if factors is not None else 1)
+
+
+def render(plan: EvaluatorPlan, backend: str = "numpy", checked: bool = True) -> dict[str, str]:
+    """The generated files of ``plan``.
+
+    Parameters
+    ----------
+    plan : EvaluatorPlan
+        From :func:`~bracketalg.evaluators.codegen.plan_catalog` or
+        :func:`~bracketalg.evaluators.codegen.plan_polynomials`.
+    backend : {"numpy", "numba", "c"}
+        ``numba`` modules import numba; ``c`` modules come with a C file that they compile
+        (in parallel translation units) on import.
+    checked : bool
+        ``True`` (default): ``evaluate`` returns values within ``RTOL`` (running error bounds,
+        double-double and exact re-evaluation); ``False``: the raw kernels.
+
+    Returns
+    -------
+    dict
+        ``{"py": module text}``, plus ``"c"`` for the C backend.
+
+    Raises
+    ------
+    InputError
+        For an unknown backend or a coefficient beyond the float64 range.
+    TooExpensiveError
+        For the numba backend above NUMBA_MAX_STATEMENTS statements (use the C backend).
+
+    Examples
+    --------
+    >>> import flint
+    >>> from bracketalg.evaluators.codegen import plan_polynomials
+    >>> x, y = flint.fmpz_mpoly_ctx.get(("x", "y"), "lex").gens()
+    >>> files = render(plan_polynomials([x**2 - y**2], ("x", "y")))
+    >>> sorted(files), "def evaluate(" in files["py"]
+    (['py'], True)
+    """
     if backend not in BACKENDS:
         raise InputError(f"unknown backend {backend!r}: expected one of {', '.join(BACKENDS)}")
-    kernels = _kernels(plan)
-    lines = _module_doc(plan, backend)
+    kernels = _kernels(plan, checked)
+    lines = _module_doc(plan, backend, checked)
     files: dict[str, str] = {}
+    api = _API_COMMON.splitlines() + (_API_CHECKED if checked else _API_UNCHECKED).splitlines()
     if backend == "numpy":
-        lines += ["from fractions import Fraction", "", "import numpy as np", "", ""]
-        lines += _constants(plan, backend) + _api(plan, numpy=True)
+        lines += ["import os", "from fractions import Fraction", "", "import numpy as np", "", ""]
+        lines += _constants(plan, backend, checked) + _program_data(plan)
+        lines += _numpy_kernels(plan, checked) + api + ["_dd = _dd_rows"]
     elif backend == "numba":
-        lines += ["from fractions import Fraction", "", "import numba", "import numpy as np", "",
-                  ""] + _constants(plan, backend)
+        size = _statements(kernels[0])
+        if size > NUMBA_MAX_STATEMENTS:
+            raise TooExpensiveError(
+                f"the numba backend would compile {size} statements (numba's front end takes "
+                f"about 2.5 ms each; the limit is {NUMBA_MAX_STATEMENTS}): use the C backend, "
+                "which compiles large programs in parallel translation units")
+        lines += ["import os", "from fractions import Fraction", "", "import numba",
+                  "import numpy as np", "", ""] + _constants(plan, backend, checked)
         lines += ["_CACHE = __file__.endswith('.py') and not __file__.startswith('<')", ""]
-        for name, prog, outs in kernels:
-            lines += [""] + _kernel_numba(name, prog, outs)
-        lines += _api(plan)
+        lines += _program_data(plan) + _NUMBA_BINDER.splitlines()
+        for k in kernels:
+            lines += [""] + _kernel_numba(k)
+            lines += [f"{k[0]} = _bind_numba(_n{k[0].lstrip('_')})", ""]
+        lines += api + ["_dd = _dd_rows"]
     else:
-        csrc = [f"/* Kernels of the {plan.title}; generated by bracketalg {__version__}. */",
-                "/* X: input rows (n x NC); O: output rows (n x NO). */",
-                _C_PRELUDE]
-        for name, prog, outs in kernels:
-            csrc += _kernel_c(name.lstrip("_"), prog, outs, _group(name), len(plan.coefficients))
-        files["c"] = "\n".join(csrc)
+        files["c"], groups = _c_source(plan, kernels)
         sha = hashlib.sha256(files["c"].encode()).hexdigest()
-        lines += ["import ctypes", "import hashlib", "import os", "import subprocess",
-                  "import tempfile", "from fractions import Fraction", "from pathlib import Path",
-                  "", "import numpy as np", "", ""]
-        lines += _constants(plan, backend)
-        lines += _C_LOADER.format(sha=sha, flags=C_FLAGS).splitlines()
-        for name, _, outs in kernels:
-            lines.append(f"{name} = _bind({name.lstrip('_')!r}, {_group(name)!r}, {len(outs)})")
-        lines += [""] + _api(plan)
-    files["py"] = "\n".join(lines)
+        lines += ["import ctypes", "import hashlib", "import os", "import shutil",
+                  "import subprocess", "import tempfile", "from fractions import Fraction",
+                  "from pathlib import Path", "", "import numpy as np", "", ""]
+        lines += _constants(plan, backend, checked) + _program_data(plan)
+        lines += _C_LOADER.format(sha=sha, flags=C_FLAGS, opt=(C_OPT_SMALL, C_OPT_LARGE),
+                                  groups=groups).splitlines()
+        for name, _, outs, factors in kernels:
+            lines.append(f"{name} = _bind({name.lstrip('_')!r}, {_group(name)!r}, {len(outs)}, "
+                         f"{factors is not None})")
+        lines += api + ["_dd = _dd_c", "", "", '_library("main")']
+    files["py"] = "\n".join(lines + _functions(plan, checked))
     return files
-
 
 
 __all__ = ["render"]

@@ -1,21 +1,30 @@
 """Fixed text of the generated modules: the C prelude and loader, the numpy interpreter of
-the program, and the Python API every module exposes.  Only validated values are formatted
-into them (see :mod:`bracketalg.evaluators.codegen.render`)."""
+the program, the double-double and exact refinement, and the Python API every module exposes.
+Only validated values are formatted into them (see :mod:`bracketalg.evaluators.codegen.render`).
+"""
 
 from __future__ import annotations
 
+RTOL = 1e-12  # default relative accuracy of a checked evaluator's values
 NUMPY_BLOCK = 4096  # rows per block: amortises numpy call overhead, temporaries stay in L2
 NUMBA_BLOCK = 512  # rows per block of the numba kernels
-C_CHUNK = 2000  # statements per C function
-C_LANES = 8  # rows per C vector statement (AVX-512 width; narrower targets split it)
+NUMBA_MAX_STATEMENTS = 12000  # numba's front end takes ~2.5 ms a statement: C above this
+C_PART = 8000  # statements per C translation unit (compiled in parallel)
+C_LARGE = 20000  # statements of a kernel group above which it is compiled at C_OPT_LARGE
+C_LANES = 4  # rows per C vector statement (AVX2 width; compile time grows with it)
+PARALLEL_MIN_ROWS = 8192  # fewer rows run on one thread (a thread team costs ~10 us)
 # Never -ffast-math: reassociation would void the error bound; contraction into FMA is fine.
-C_FLAGS = ("-O2", "-march=native", "-ffp-contract=fast", "-fno-math-errno", "-shared", "-fPIC")
+C_FLAGS = ("-march=native", "-ffp-contract=fast", "-fno-math-errno", "-fPIC")
+C_OPT_SMALL = ("-O2",)
+C_OPT_LARGE = ("-O1", "-fno-dse", "-fno-tree-dse")  # dead-store elimination: 30% of -O1
 
 _C_PRELUDE = f"""#include <stdlib.h>
 #include <string.h>
+#include <stdint.h>
 /* GCC/Clang vector extension: every statement works on LANES consecutive rows at once. */
 #define LANES {C_LANES}
 typedef double vd __attribute__((vector_size(LANES * sizeof(double))));
+typedef int64_t vl __attribute__((vector_size(LANES * sizeof(double))));
 /* ld/st move one column of a block of LANES rows (row stride NC inputs, NO outputs). */
 #define ld(p) ld_((p), NC)
 #define st(p, v) st_((p), NO, (v))
@@ -29,6 +38,77 @@ static inline void st_(double *p, long stride, vd v)
 {{
     for (int l = 0; l < LANES; ++l) p[l * stride] = v[l];
 }}
+static inline vd vabs(vd v)
+{{
+    return (vd)((vl)v & ((vl){{}} + INT64_MAX));
+}}
+#define HIDDEN __attribute__((noinline, visibility("hidden")))
+"""
+
+_C_DD = """
+#include <math.h>
+/* The program in double-double arithmetic on blocks of LANES rows (the refinement of flagged
+   entries): steps lists the ops needed, in order; kind/a/b as in _SLP, constants as hi + lo.
+   TwoProduct by fma (exact), TwoSum and FastTwoSum: each op has error <= 8u^2 (|a|+|b|) or
+   8u^2 |ab|.  Compiled with the main kernels; OpenMP over blocks. */
+void dd_eval(const int *kind, const long *arg_a, const long *arg_b, const double *chi,
+             const double *clo, const long *steps, long nsteps, long nops, const double *X,
+             long n, long nc, const long *outs, const double *dens, long nout, double *O,
+             int nthreads)
+{
+    long nblocks = (n + LANES - 1) / LANES;
+#pragma omp parallel num_threads(nthreads > 1 ? nthreads : 1) if (nthreads > 1)
+    {
+        vd *H = aligned_alloc(sizeof(vd), sizeof(vd) * (size_t)(nops > 0 ? nops : 1));
+        vd *L = aligned_alloc(sizeof(vd), sizeof(vd) * (size_t)(nops > 0 ? nops : 1));
+#pragma omp for schedule(static)
+        for (long k = 0; k < nblocks; ++k) {
+            long i0 = k * LANES;
+            int m = n - i0 < LANES ? (int)(n - i0) : LANES;
+            for (long s = 0; s < nsteps; ++s) {
+                long i = steps[s], a = arg_a[i], b = arg_b[i];
+                if (kind[i] == 0) {
+                    vd x = {0};
+                    for (int l = 0; l < m; ++l) x[l] = X[(i0 + l) * nc + a];
+                    H[i] = x;
+                    L[i] = (vd){0};
+                } else if (kind[i] == 1) {
+                    H[i] = (vd){0} + chi[i];
+                    L[i] = (vd){0} + clo[i];
+                } else if (kind[i] == 4) {
+                    vd p = H[a] * H[b], e;
+                    for (int l = 0; l < LANES; ++l) e[l] = fma(H[a][l], H[b][l], -p[l]);
+                    e += H[a] * L[b] + L[a] * H[b];
+                    vd h = p + e;
+                    L[i] = e - (h - p);
+                    H[i] = h;
+                } else {
+                    vd bh = H[b], bl = L[b];
+                    if (kind[i] == 3) {
+                        bh = -bh;
+                        bl = -bl;
+                    }
+                    vd s1 = H[a] + bh, t1 = s1 - H[a];
+                    vd e = (H[a] - (s1 - t1)) + (bh - t1);
+                    vd s2 = L[a] + bl, t2 = s2 - L[a];
+                    vd f = (L[a] - (s2 - t2)) + (bl - t2);
+                    e += s2;
+                    vd v = s1 + e;
+                    e = e - (v - s1);
+                    e += f;
+                    vd h = v + e;
+                    L[i] = e - (h - v);
+                    H[i] = h;
+                }
+            }
+            for (long j = 0; j < nout; ++j)
+                for (int l = 0; l < m; ++l)
+                    O[(i0 + l) * nout + j] = (H[outs[j]][l] + L[outs[j]][l]) / dens[j];
+        }
+        free(H);
+        free(L);
+    }
+}
 """
 
 
@@ -82,7 +162,7 @@ def _schedule(nodes):
     return steps, nslots
 
 
-def _kernel(nodes, dens, bound=False):
+def _interp(nodes, dens, bound=False):
     """Evaluate rows C (N x len(COEFFICIENTS)) block by block; ``bound``: the program of M
     (absolute constants, sub -> add) -- the caller passes |C|."""
     def kernel(C):
@@ -118,13 +198,28 @@ def _kernel(nodes, dens, bound=False):
     return kernel
 
 
+def _kernel(nodes, dens, bound=False, gam=None):
+    """The kernel interface of every backend: ``kernel(X, threads)`` -> values (N, len(nodes));
+    with ``gam`` (a fused kernel) also the error bounds ``gam * M(|X|)``; ``bound``: the
+    magnitude program alone (the caller passes |X|).  ``threads`` is ignored here."""
+    value = _interp(nodes, dens, bound)
+    if gam is None:
+        return lambda X, threads=1: value(X)
+    magnitude = _interp(nodes, dens, True)
+    g = np.asarray(gam)
+    return lambda X, threads=1: (value(X), magnitude(np.abs(X)) * g)
+
+
 _SCHEDULES = {}
-_k_all = _kernel(_OUT, _DEN)
-_k_bound = _kernel(_OUT, _DEN, bound=True)
-_k_absin = _kernel(_ABS_OUT, _ABS_DEN)
 '''
 
-_API = '''
+
+_API_COMMON = '''
+
+_U = 2.0 ** -53
+_SPLIT = 134217729.0  # 2**27 + 1: Dekker's splitting constant
+_NCPU = len(os.sched_getaffinity(0)) if hasattr(os, "sched_getaffinity") else os.cpu_count()
+
 
 def _rows(C):
     C = np.ascontiguousarray(C, dtype=np.float64)
@@ -133,30 +228,140 @@ def _rows(C):
     return C
 
 
-def evaluate(C, check=False, rtol=1e-8, refine=False):
-    """All invariants, shape (N, len(INVARIANTS)).
+def _threads(n, threads):
+    """Threads for ``n`` rows: one below PARALLEL_MIN_ROWS, else ``threads`` (default all
+    the cores this process may use)."""
+    if threads is None:
+        return 1 if n < PARALLEL_MIN_ROWS else max(1, _NCPU or 1)
+    if int(threads) < 1:
+        raise ValueError(f"threads must be at least 1, got {threads}")
+    return int(threads)
 
-    ``check=True`` also returns a boolean mask of the entries whose error bound exceeds
-    ``rtol * |value|`` (dominated by cancellation); ``refine=True`` recomputes the rows of those
-    entries exactly (pure-Python integers) and rounds them once, so that every returned entry
-    has relative error at most about ``rtol`` (e.g. ``refine=True, rtol=1e-13``)."""
-    X = _rows(C)
-    values = _k_all(X)
-    if not (check or refine):
-        return values
-    flags = _bound(X) > rtol * np.abs(values)
+
+def _finish(X, values, bounds, spec, rtol, refine, check, mark):
+    """Values meeting ``rtol``: entries whose bound exceeds ``rtol * |value|`` are refined
+    (``refine``), or set to NaN with their reason (``mark``); ``check`` adds the flags."""
+    if not rtol >= 4 * _U:
+        raise ValueError(f"rtol must be at least 4 * 2**-53 (about 4.4e-16), got {rtol}")
+    with np.errstate(invalid="ignore"):
+        flags = ~(bounds <= rtol * np.abs(values))  # NaN bounds or values are flagged too
     if refine:
-        for i in np.flatnonzero(flags.any(axis=1)):
-            values[i] = _exact_row(X[i])
+        if flags.any():
+            _refine(X, values, bounds, flags, spec, rtol)
+        return (values, flags) if check else values
+    if mark:
+        reason = np.zeros(values.shape, dtype=np.int8)
+        nonfinite = (~np.isfinite(values) | ~np.isfinite(bounds)
+                     | ~np.isfinite(X).all(axis=1)[:, None])
+        reason[flags] = CANCELLATION
+        reason[flags & nonfinite] = NONFINITE
+        values[flags] = np.nan
+        return values, reason
     return (values, flags) if check else values
 
 
-def _exact_row(row):
-    """The selected invariants at one row, exactly, correctly rounded to float64.
+def _refine(X, values, bounds, flags, spec, rtol):
+    """Re-evaluate the flagged entries of rows with finite inputs in double-double
+    arithmetic, then exactly those whose double-double bound still exceeds ``rtol``."""
+    nodes, dens, ratio = spec
+    rows = np.flatnonzero(flags.any(axis=1) & np.isfinite(X).all(axis=1))
+    if len(rows) == 0:
+        return
+    dd = _dd(X[rows], nodes, dens)
+    with np.errstate(invalid="ignore", over="ignore"):
+        ok = (bounds[rows] * np.asarray(ratio) + 4 * _U * np.abs(dd)
+              <= rtol * np.abs(dd)) & np.isfinite(dd)
+    sub, f = values[rows], flags[rows]
+    sub[f] = dd[f]
+    for r in np.flatnonzero((f & ~ok).any(axis=1)):
+        sub[r] = _exact_row(X[rows[r]], nodes, dens)
+    values[rows] = sub
+
+
+def _two_sum(a, b):
+    s = a + b
+    t = s - a
+    return s, (a - (s - t)) + (b - t)
+
+
+def _two_prod(a, b):
+    p = a * b
+    x = _SPLIT * a
+    ah = x - (x - a)
+    y = _SPLIT * b
+    bh = y - (y - b)
+    al, bl = a - ah, b - bh
+    return p, ((ah * bh - p) + ah * bl + al * bh) + al * bl
+
+
+def _dd_steps(nodes):
+    """The ops of _SLP that ``nodes`` need, with the values dead after each (cached)."""
+    key = tuple(nodes)
+    if key not in _DD_STEPS:
+        need = [False] * len(_SLP)
+        for node in nodes:
+            need[node] = True
+        for i in range(len(_SLP) - 1, -1, -1):
+            if need[i] and _SLP[i][0] >= 2:
+                need[_SLP[i][1]] = need[_SLP[i][2]] = True
+        last = {}
+        for i, (kind, a, b) in enumerate(_SLP):
+            if need[i] and kind >= 2:
+                last[a] = last[b] = i
+        for node in nodes:
+            last[node] = len(_SLP)
+        dead = {}
+        for x, i in last.items():
+            dead.setdefault(i, []).append(x)
+        _DD_STEPS[key] = [(i, kind, a, b, dead.get(i, ()))
+                          for i, (kind, a, b) in enumerate(_SLP) if need[i]]
+    return _DD_STEPS[key]
+
+
+def _dd_rows(X, nodes, dens):
+    """The program in double-double arithmetic on rows X (vectorised over rows): for each
+    op the result has error at most 8 u^2 times |a| + |b| (add, sub) or |a b| (mul), so
+    output k is within GDD[k] * M_k(X) of its exact value before the final rounding."""
+    steps = _dd_steps(nodes)
+    out = np.empty((len(X), len(nodes)))
+    for lo in range(0, len(X), 8192):
+        B = X[lo:lo + 8192]
+        H, L = {}, {}
+        with np.errstate(all="ignore"):
+            for i, kind, a, b, dead in steps:
+                if kind == 0:
+                    H[i], L[i] = B[:, a], 0.0
+                elif kind == 1:
+                    h = float(a)
+                    H[i], L[i] = h, float(a - int(h))
+                elif kind == 4:
+                    p, e = _two_prod(H[a], H[b])
+                    e = e + (H[a] * L[b] + L[a] * H[b])
+                    H[i] = p + e
+                    L[i] = e - (H[i] - p)
+                else:
+                    bh, bl = (H[b], L[b]) if kind == 2 else (-H[b], -L[b])
+                    s, e = _two_sum(H[a], bh)
+                    t, f = _two_sum(L[a], bl)
+                    e = e + t
+                    v = s + e
+                    e = e - (v - s)
+                    e = e + f
+                    H[i] = v + e
+                    L[i] = e - (H[i] - v)
+                for x in dead:
+                    del H[x], L[x]
+            for j, node in enumerate(nodes):
+                out[lo:lo + len(B), j] = (H[node] + L[node]) / dens[j]
+    return out
+
+
+def _exact_row(row, nodes, dens):
+    """The outputs ``nodes`` at one row, exactly, correctly rounded to float64.
 
     Runs the straight-line program _SLP on dyadic numbers (m, k) = m * 2**k."""
     val = []
-    for kind, a, b in _SLP:
+    for kind, a, b in _SLP[:max(nodes) + 1]:
         if kind == 0:
             p, q = float(row[a]).as_integer_ratio()
             val.append((p, 1 - q.bit_length()))
@@ -171,7 +376,7 @@ def _exact_row(row):
             m1, m2 = m1 << (k1 - k), m2 << (k2 - k)
             val.append((m1 + m2 if kind == 2 else m1 - m2, k))
     out = []
-    for node, den in zip(_OUT, _DEN):
+    for node, den in zip(nodes, dens):
         m, k = val[node]
         exact = Fraction(m * 2**k) if k >= 0 else Fraction(m, 2**-k)
         try:
@@ -181,13 +386,88 @@ def _exact_row(row):
     return out
 
 
-def _bound(X):
-    return _k_bound(np.abs(X)) * np.asarray(GAMMA)
+def _absolute(base):
+    n = base.shape[0]
+    out = np.empty((n, len(ABSOLUTE)))
+    with np.errstate(divide="ignore", invalid="ignore", over="ignore"):
+        for a, factors in enumerate(_ABS_FACTORS):
+            value = np.ones(n)
+            for col, e in factors:
+                value *= base[:, col] ** e
+            out[:, a] = value
+    return out
 
 
-def error_bound(C):
+_DD_STEPS = {}
+_ALL = (_OUT, _DEN, _RATIO)
+_ABS = (_ABS_OUT, _ABS_DEN, _ABS_RATIO)
+'''
+
+_API_CHECKED = '''
+
+def evaluate(C, rtol=RTOL, refine=True, threads=None, check=False):
+    """All invariants, shape (N, len(INVARIANTS)), each within ``rtol`` (relative) of its exact
+    value at the float64 row.
+
+    The kernel computes every value with its error bound (``error_bound``); an entry whose
+    bound exceeds ``rtol * |value|`` (cancellation, overflow) is re-evaluated in double-double
+    arithmetic, and exactly (integers, one final rounding) when the double-double bound still
+    exceeds it.  With ``refine=False`` such entries are NaN instead, and ``(values, reason)`` is
+    returned: ``reason`` is OK (0), CANCELLATION (1) or NONFINITE (2, an infinite or NaN
+    input, value or bound).  Rows with non-finite inputs are never refined.  ``threads``: row
+    parallelism (default: one thread below PARALLEL_MIN_ROWS rows, else all cores);
+    ``check=True`` (with ``refine``) also returns the mask of the entries re-evaluated."""
+    X = _rows(C)
+    values, bounds = _k_all(X, _threads(len(X), threads))
+    return _finish(X, values, bounds, _ALL, rtol, refine, check, True)
+
+
+def error_bound(C, threads=None):
+    """Absolute forward error bounds of the float64 kernel values (before refinement), shape
+    (N, len(INVARIANTS))."""
+    X = _rows(C)
+    return _k_all(X, _threads(len(X), threads))[1]
+
+
+def _safe(C, kernel, spec):
+    X = _rows(C)
+    values, bounds = kernel(X, _threads(len(X), None))
+    return _finish(X, values, bounds, spec, RTOL, True, False, True)
+
+
+def absolute(C):
+    """The absolute invariants ABSOLUTE (products of integer powers of invariants), shape
+    (N, len(ABSOLUTE)), from factors within RTOL: the relative error is at most
+    sum_j |e_j| (RTOL + 2u)."""
+    if not ABSOLUTE:
+        return np.empty((_rows(C).shape[0], 0))
+    return _absolute(_safe(C, _k_absin, _ABS))
+'''
+
+_API_UNCHECKED = '''
+
+def evaluate(C, check=False, rtol=RTOL, refine=False, threads=None):
+    """All invariants, shape (N, len(INVARIANTS)): the raw float64 kernel (generated
+    unchecked; see ``error_bound`` for the accuracy).
+
+    ``check=True`` also returns a boolean mask of the entries whose error bound exceeds
+    ``rtol * |value|`` (dominated by cancellation); ``refine=True`` re-evaluates those entries
+    in double-double arithmetic, then exactly where that is not enough, so that every returned
+    entry is within ``rtol``.  ``threads``: row parallelism (default: one thread below
+    PARALLEL_MIN_ROWS rows, else all cores)."""
+    X = _rows(C)
+    n = _threads(len(X), threads)
+    values = _k_all(X, n)
+    if not (check or refine):
+        return values
+    return _finish(X, values, _k_bound(np.abs(X), n) * np.asarray(GAMMA), _ALL, rtol, refine,
+                   check, False)
+
+
+def error_bound(C, threads=None):
     """Absolute forward error bounds of ``evaluate(C)``, shape (N, len(INVARIANTS))."""
-    return _bound(_rows(C))
+    X = _rows(C)
+    return _k_bound(np.abs(X), _threads(len(X), threads)) * np.asarray(GAMMA)
 
 
 def absolute(C):
@@ -195,24 +475,17 @@ def absolute(C):
     (N, len(ABSOLUTE)); the relative error is at most sum_j |e_j| (rel_j + 2u) for factor
     relative errors rel_j (see ``error_bound``)."""
     X = _rows(C)
-    n = X.shape[0]
-    out = np.empty((n, len(ABSOLUTE)))
     if not ABSOLUTE:
-        return out
-    base = _k_absin(X)
-    with np.errstate(divide="ignore", invalid="ignore"):
-        for a, factors in enumerate(_ABS_FACTORS):
-            value = np.ones(n)
-            for col, e in factors:
-                value *= base[:, col] ** e
-            out[:, a] = value
-    return out
+        return np.empty((X.shape[0], 0))
+    return _absolute(_k_absin(X, _threads(len(X), None)))
 '''
 
 
 _C_LOADER = '''
 _C_SHA256 = {sha!r}
 _CFLAGS = {flags!r}
+_COPT = {opt!r}
+_C_GROUPS = {groups!r}
 _FUNCTIONS = {{}}
 
 
@@ -227,9 +500,40 @@ def _private_dir():
     return d
 
 
+def _compile(cc, src, group, lib, openmp):
+    """Compile the translation units of ``group`` in parallel (one process per core), then
+    link them into ``lib`` (atomically)."""
+    nparts, large = _C_GROUPS[group]
+    omp = ["-fopenmp"] if openmp else []
+    work = Path(tempfile.mkdtemp(prefix=".build-", dir=lib.parent))
+    try:
+        objs = [str(work / f"{{p}}.o") for p in range(nparts)]
+        pending, running, errors = list(range(nparts)), [], []
+        while pending or running:
+            while pending and len(running) < max(1, _NCPU or 1):
+                p = pending.pop(0)
+                cmd = [cc, *_COPT[large], *_CFLAGS, *omp, f"-DBRACKETALG_{{group.upper()}}_{{p}}",
+                       "-c", str(src), "-o", objs[p]]
+                running.append(subprocess.Popen(cmd, stdout=subprocess.DEVNULL,
+                                                stderr=subprocess.PIPE, text=True))
+            proc = running.pop(0)
+            _, err = proc.communicate()
+            if proc.returncode:
+                errors.append(err[-2000:])
+        if errors:
+            raise subprocess.CalledProcessError(1, cc, stderr="; ".join(errors))
+        tmp = work / "lib.so"
+        subprocess.run([cc, "-shared", *omp, *objs, "-lm", "-o", str(tmp)], check=True,
+                       capture_output=True, text=True)
+        os.replace(tmp, lib)
+    finally:
+        shutil.rmtree(work, ignore_errors=True)
+
+
 def _library(group):
-    """Load (building with ``$CC``, default cc, when needed) one group of kernels of
-    ``<module>.c``; the shared library goes beside the module, else to the temporary folder."""
+    """Load (building with ``$CC``, default cc, when needed; OpenMP where the compiler has
+    it) one group of kernels of ``<module>.c``; the shared library goes beside the module,
+    else to the private temporary folder, named by the source's content hash."""
     src = Path(__file__).with_suffix(".c")
     try:
         text = src.read_bytes()
@@ -245,35 +549,76 @@ def _library(group):
     cc = os.environ.get("CC", "cc")
     errors = []
     for lib in places:
-        tmp = lib.with_name(f".{{lib.name}}.{{os.getpid()}}.tmp")
-        try:
-            lib.parent.mkdir(parents=True, exist_ok=True)
-            subprocess.run([cc, *_CFLAGS, f"-DBRACKETALG_{{group.upper()}}", str(src), "-o",
-                            str(tmp)], check=True, capture_output=True, text=True)
-            os.replace(tmp, lib)
-            return ctypes.CDLL(str(lib))
-        except (OSError, subprocess.CalledProcessError) as exc:
-            errors.append(str(getattr(exc, "stderr", "") or exc)[-2000:])
+        for openmp in (True, False):
+            try:
+                lib.parent.mkdir(parents=True, exist_ok=True)
+                _compile(cc, src, group, lib, openmp)
+                return ctypes.CDLL(str(lib))
+            except (OSError, subprocess.CalledProcessError) as exc:
+                errors.append(str(getattr(exc, "stderr", "") or exc)[-2000:])
     raise ImportError(f"cannot build {{src}} with {{cc!r}}: " + "; ".join(errors))
 
 
-def _bind(name, group, nout):
-    def kernel(X):
+_DD_ARRAYS = []
+
+
+def _dd_c(X, nodes, dens):
+    """:func:`_dd_rows` by the C interpreter dd_eval of the main library (threads over
+    blocks of rows)."""
+    if not _DD_ARRAYS:
+        kind = np.array([op[0] for op in _SLP], dtype=np.intc)
+        a = np.array([op[1] if op[0] != 1 else 0 for op in _SLP], dtype=np.int64)
+        b = np.array([op[2] for op in _SLP], dtype=np.int64)
+        consts = [op[1] if op[0] == 1 else 0 for op in _SLP]
+        chi = np.array([float(c) for c in consts])
+        clo = np.array([float(c - int(h)) for c, h in zip(consts, chi)])
+        fn = _library("main").dd_eval
+        fn.restype = None
+        fn.argtypes = [ctypes.c_void_p] * 6 + [ctypes.c_long] * 2 + [ctypes.c_void_p] + \
+            [ctypes.c_long] * 2 + [ctypes.c_void_p] * 2 + [ctypes.c_long, ctypes.c_void_p,
+                                                            ctypes.c_int]
+        _DD_ARRAYS.extend([fn, kind, a, b, chi, clo])
+    fn, kind, a, b, chi, clo = _DD_ARRAYS
+    steps = np.array([i for i, *_ in _dd_steps(nodes)], dtype=np.int64)
+    X = np.ascontiguousarray(X)
+    outs = np.array(nodes, dtype=np.int64)
+    dd = np.array([float(d) for d in dens])
+    O = np.empty((X.shape[0], len(nodes)))
+    fn(kind.ctypes.data, a.ctypes.data, b.ctypes.data, chi.ctypes.data, clo.ctypes.data,
+       steps.ctypes.data, len(steps), len(_SLP), X.ctypes.data, X.shape[0], X.shape[1],
+       outs.ctypes.data, dd.ctypes.data, len(nodes), O.ctypes.data,
+       _threads(X.shape[0], None))
+    return O
+
+
+def _bind(name, group, nout, fused):
+    def kernel(X, threads=1):
         fn = _FUNCTIONS.get(name)
         if fn is None:
             fn = getattr(_library(group), name)
             fn.restype = None
-            fn.argtypes = [ctypes.c_void_p, ctypes.c_long, ctypes.c_void_p]
+            fn.argtypes = [ctypes.c_void_p, ctypes.c_long, ctypes.c_void_p, ctypes.c_void_p,
+                           ctypes.c_int]
             _FUNCTIONS[name] = fn
         O = np.empty((X.shape[0], nout))
-        fn(X.ctypes.data, X.shape[0], O.ctypes.data)
-        return O
+        B = np.empty((X.shape[0], nout)) if fused else None
+        fn(X.ctypes.data, X.shape[0], O.ctypes.data, None if B is None else B.ctypes.data,
+           int(threads))
+        return (O, B) if fused else O
     return kernel
+'''
 
+_NUMBA_BINDER = '''
 
-_library("main")
+def _bind_numba(fn):
+    def kernel(X, threads=1):
+        numba.set_num_threads(max(1, min(int(threads), numba.config.NUMBA_NUM_THREADS)))
+        return fn(X)
+    return kernel
 '''
 
 
-
-__all__ = ["C_CHUNK", "C_FLAGS", "C_LANES", "NUMBA_BLOCK", "NUMPY_BLOCK"]
+__all__ = [
+    "C_FLAGS", "C_LANES", "C_LARGE", "C_OPT_LARGE", "C_OPT_SMALL", "C_PART",
+    "NUMBA_BLOCK", "NUMBA_MAX_STATEMENTS", "NUMPY_BLOCK", "PARALLEL_MIN_ROWS", "RTOL",
+]
