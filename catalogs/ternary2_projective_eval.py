@@ -65,55 +65,8 @@ _ABS_OUT = ()
 _ABS_DEN = ()
 _ABS_GAMMA = ()
 _ABS_RATIO = ()
+_ABS_COLS = []  # the inputs of ABSOLUTE among the outputs (else _k_absin)
 
-
-
-def _schedule(nodes):
-    """The ops of _SLP that ``nodes`` need, in order, as (kind, a, b, slot) with operand
-    references (0, column) / (1, integer) / (2, slot); temporaries share BLOCK-row buffers
-    (a slot is reused once its value is dead).  Output j is copied out when computed."""
-    key = tuple(nodes)
-    if key in _SCHEDULES:
-        return _SCHEDULES[key]
-    need = [False] * len(_SLP)
-    for node in nodes:
-        need[node] = True
-    for i in range(len(_SLP) - 1, -1, -1):
-        if need[i] and _SLP[i][0] >= 2:
-            need[_SLP[i][1]] = need[_SLP[i][2]] = True
-    last = {}
-    for i, (kind, a, b) in enumerate(_SLP):
-        if need[i] and kind >= 2:
-            last[a] = last[b] = i
-    outputs = {}
-    for j, node in enumerate(nodes):
-        outputs.setdefault(node, []).append(j)
-    slot, free, steps, nslots = {}, [], [], 0
-
-    def ref(i):
-        kind, a, _ = _SLP[i]
-        return (kind, a) if kind < 2 else (2, slot[i])
-
-    for node, js in outputs.items():
-        if _SLP[node][0] < 2:
-            steps += [(-1, ref(node), j, None) for j in js]
-    for i, (kind, a, b) in enumerate(_SLP):
-        if not need[i] or kind < 2:
-            continue
-        ra, rb = ref(a), ref(b)
-        for x in {a, b}:
-            if last.get(x) == i and x in slot:
-                free.append(slot[x])
-        if free:
-            slot[i] = free.pop()
-        else:
-            slot[i], nslots = nslots, nslots + 1
-        steps.append((kind, ra, rb, slot[i]))
-        steps += [(-1, (2, slot[i]), j, None) for j in outputs.get(i, ())]
-        if i not in last:
-            free.append(slot[i])
-    _SCHEDULES[key] = steps, nslots
-    return steps, nslots
 
 
 def _interp(nodes, dens, bound=False):
@@ -163,10 +116,7 @@ def _kernel(nodes, dens, bound=False, gam=None):
     g = np.asarray(gam)
     return lambda X, threads=1: (value(X), magnitude(np.abs(X)) * g)
 
-
-_SCHEDULES = {}
 _k_all = _kernel(_OUT, _DEN, gam=GAMMA)
-_k_absin = _kernel(_ABS_OUT, _ABS_DEN, gam=_ABS_GAMMA)
 _k_0 = _kernel(_OUT[0:1], _DEN[0:1], gam=GAMMA[0:1])
 _k_1 = _kernel(_OUT[1:2], _DEN[1:2], gam=GAMMA[1:2])
 _k_2 = _kernel(_OUT[2:3], _DEN[2:3], gam=GAMMA[2:3])
@@ -232,6 +182,54 @@ def _refine(X, values, bounds, flags, spec, rtol):
     for r in np.flatnonzero((f & ~ok).any(axis=1)):
         sub[r] = _exact_row(X[rows[r]], nodes, dens)
     values[rows] = sub
+
+
+def _schedule(nodes):
+    """The ops of _SLP that ``nodes`` need, in order, as (kind, a, b, slot) with operand
+    references (0, column) / (1, integer) / (2, slot); temporaries share BLOCK-row buffers
+    (a slot is reused once its value is dead).  Output j is copied out when computed."""
+    key = tuple(nodes)
+    if key in _SCHEDULES:
+        return _SCHEDULES[key]
+    need = [False] * len(_SLP)
+    for node in nodes:
+        need[node] = True
+    for i in range(len(_SLP) - 1, -1, -1):
+        if need[i] and _SLP[i][0] >= 2:
+            need[_SLP[i][1]] = need[_SLP[i][2]] = True
+    last = {}
+    for i, (kind, a, b) in enumerate(_SLP):
+        if need[i] and kind >= 2:
+            last[a] = last[b] = i
+    outputs = {}
+    for j, node in enumerate(nodes):
+        outputs.setdefault(node, []).append(j)
+    slot, free, steps, nslots = {}, [], [], 0
+
+    def ref(i):
+        kind, a, _ = _SLP[i]
+        return (kind, a) if kind < 2 else (2, slot[i])
+
+    for node, js in outputs.items():
+        if _SLP[node][0] < 2:
+            steps += [(-1, ref(node), j, None) for j in js]
+    for i, (kind, a, b) in enumerate(_SLP):
+        if not need[i] or kind < 2:
+            continue
+        ra, rb = ref(a), ref(b)
+        for x in {a, b}:
+            if last.get(x) == i and x in slot:
+                free.append(slot[x])
+        if free:
+            slot[i] = free.pop()
+        else:
+            slot[i], nslots = nslots, nslots + 1
+        steps.append((kind, ra, rb, slot[i]))
+        steps += [(-1, (2, slot[i]), j, None) for j in outputs.get(i, ())]
+        if i not in last:
+            free.append(slot[i])
+    _SCHEDULES[key] = steps, nslots
+    return steps, nslots
 
 
 def _two_sum(a, b):
@@ -355,6 +353,7 @@ def _absolute(base):
 
 
 _DD_STEPS = {}
+_SCHEDULES = {}
 _ALL = (_OUT, _DEN, _RATIO)
 _ABS = (_ABS_OUT, _ABS_DEN, _ABS_RATIO)
 
@@ -395,6 +394,8 @@ def absolute(C):
     sum_j |e_j| (RTOL + 2u)."""
     if not ABSOLUTE:
         return np.empty((_rows(C).shape[0], 0))
+    if _ABS_COLS is not None:
+        return _absolute(evaluate(C)[:, _ABS_COLS])
     return _absolute(_safe(C, _k_absin, _ABS))
 _dd = _dd_rows
 

@@ -12,6 +12,7 @@ NUMBA_MAX_STATEMENTS = 12000  # numba's front end takes ~2.5 ms a statement: C a
 C_PART = 8000  # statements per C translation unit (compiled in parallel)
 C_LARGE = 20000  # statements of a kernel group above which it is compiled at C_OPT_LARGE
 C_LANES = 4  # rows per C vector statement (AVX2 width; compile time grows with it)
+C_INTERPRET = 60000  # statements of a C kernel above which it is interpreted, not compiled
 PARALLEL_MIN_ROWS = 8192  # fewer rows run on one thread (a thread team costs ~10 us)
 # Never -ffast-math: reassociation would void the error bound; contraction into FMA is fine.
 C_FLAGS = ("-march=native", "-ffp-contract=fast", "-fno-math-errno", "-fPIC")
@@ -43,6 +44,72 @@ static inline vd vabs(vd v)
     return (vd)((vl)v & ((vl){{}} + INT64_MAX));
 }}
 #define HIDDEN __attribute__((noinline, visibility("hidden")))
+"""
+
+_C_INTERP = """
+/* The program interpreted (kernels too large to compile in seconds): steps of 4 longs
+   (kind, operand a, operand b, result) over blocks of W vectors of LANES rows.  Operands
+   index one array per thread: nslots temporaries, then the nc input columns, then the
+   constants; kinds 2 add, 3 sub, 4 mul, -1 output (b: the column; value / den, bound
+   |value| * factor).  With B, the running bound M (|x|, |c|, + for add and sub) is carried
+   along in a second array. */
+#define W 8
+void slp_eval(const long *code, long nsteps, const double *consts, long nconsts,
+              const double *X, long n, long nc, long nslots, long nout, const double *dens,
+              const double *factors, double *O, double *B, int nthreads)
+{
+    long rows = LANES * W, nblocks = (n + rows - 1) / rows, size = nslots + nc + nconsts;
+#pragma omp parallel num_threads(nthreads > 1 ? nthreads : 1) if (nthreads > 1)
+    {
+        vd *V = aligned_alloc(sizeof(vd), sizeof(vd) * W * (size_t)(size + 1));
+        vd *VM = aligned_alloc(sizeof(vd), sizeof(vd) * W * (size_t)(size + 1));
+        for (long c = 0; c < nconsts; ++c)
+            for (int w = 0; w < W; ++w) {
+                V[W * (nslots + nc + c) + w] = (vd){0} + consts[c];
+                VM[W * (nslots + nc + c) + w] = (vd){0} + fabs(consts[c]);
+            }
+#pragma omp for schedule(static)
+        for (long k = 0; k < nblocks; ++k) {
+            long i0 = k * rows, m = n - i0 < rows ? n - i0 : rows;
+            for (long v = 0; v < nc; ++v)
+                for (int w = 0; w < W; ++w)
+                    for (int l = 0; l < LANES; ++l) {
+                        long r = w * LANES + l;
+                        double x = r < m ? X[(i0 + r) * nc + v] : 0.0;
+                        V[W * (nslots + v) + w][l] = x;
+                        VM[W * (nslots + v) + w][l] = fabs(x);
+                    }
+            for (long s = 0; s < nsteps; ++s) {
+                const long *c = code + 4 * s;
+                const vd *a = V + W * c[1], *b = V + W * c[2];
+                vd *t = V + W * c[3];
+                if (c[0] == 4) {
+                    for (int w = 0; w < W; ++w) t[w] = a[w] * b[w];
+                } else if (c[0] == 2) {
+                    for (int w = 0; w < W; ++w) t[w] = a[w] + b[w];
+                } else if (c[0] == 3) {
+                    for (int w = 0; w < W; ++w) t[w] = a[w] - b[w];
+                } else {
+                    long j = c[2];
+                    const vd *am = VM + W * c[1];
+                    for (long r = 0; r < m; ++r) {
+                        O[(i0 + r) * nout + j] = a[r / LANES][r % LANES] / dens[j];
+                        if (B) B[(i0 + r) * nout + j] = am[r / LANES][r % LANES] * factors[j];
+                    }
+                    continue;
+                }
+                if (B) {
+                    const vd *am = VM + W * c[1], *bm = VM + W * c[2];
+                    vd *tm = VM + W * c[3];
+                    if (c[0] == 4) for (int w = 0; w < W; ++w) tm[w] = am[w] * bm[w];
+                    else for (int w = 0; w < W; ++w) tm[w] = am[w] + bm[w];
+                }
+            }
+        }
+        free(V);
+        free(VM);
+    }
+}
 """
 
 _C_DD = """
@@ -114,54 +181,6 @@ void dd_eval(const int *kind, const long *arg_a, const long *arg_b, const double
 
 _NUMPY_RUNTIME = '''
 
-def _schedule(nodes):
-    """The ops of _SLP that ``nodes`` need, in order, as (kind, a, b, slot) with operand
-    references (0, column) / (1, integer) / (2, slot); temporaries share BLOCK-row buffers
-    (a slot is reused once its value is dead).  Output j is copied out when computed."""
-    key = tuple(nodes)
-    if key in _SCHEDULES:
-        return _SCHEDULES[key]
-    need = [False] * len(_SLP)
-    for node in nodes:
-        need[node] = True
-    for i in range(len(_SLP) - 1, -1, -1):
-        if need[i] and _SLP[i][0] >= 2:
-            need[_SLP[i][1]] = need[_SLP[i][2]] = True
-    last = {}
-    for i, (kind, a, b) in enumerate(_SLP):
-        if need[i] and kind >= 2:
-            last[a] = last[b] = i
-    outputs = {}
-    for j, node in enumerate(nodes):
-        outputs.setdefault(node, []).append(j)
-    slot, free, steps, nslots = {}, [], [], 0
-
-    def ref(i):
-        kind, a, _ = _SLP[i]
-        return (kind, a) if kind < 2 else (2, slot[i])
-
-    for node, js in outputs.items():
-        if _SLP[node][0] < 2:
-            steps += [(-1, ref(node), j, None) for j in js]
-    for i, (kind, a, b) in enumerate(_SLP):
-        if not need[i] or kind < 2:
-            continue
-        ra, rb = ref(a), ref(b)
-        for x in {a, b}:
-            if last.get(x) == i and x in slot:
-                free.append(slot[x])
-        if free:
-            slot[i] = free.pop()
-        else:
-            slot[i], nslots = nslots, nslots + 1
-        steps.append((kind, ra, rb, slot[i]))
-        steps += [(-1, (2, slot[i]), j, None) for j in outputs.get(i, ())]
-        if i not in last:
-            free.append(slot[i])
-    _SCHEDULES[key] = steps, nslots
-    return steps, nslots
-
-
 def _interp(nodes, dens, bound=False):
     """Evaluate rows C (N x len(COEFFICIENTS)) block by block; ``bound``: the program of M
     (absolute constants, sub -> add) -- the caller passes |C|."""
@@ -209,8 +228,6 @@ def _kernel(nodes, dens, bound=False, gam=None):
     g = np.asarray(gam)
     return lambda X, threads=1: (value(X), magnitude(np.abs(X)) * g)
 
-
-_SCHEDULES = {}
 '''
 
 
@@ -276,6 +293,54 @@ def _refine(X, values, bounds, flags, spec, rtol):
     for r in np.flatnonzero((f & ~ok).any(axis=1)):
         sub[r] = _exact_row(X[rows[r]], nodes, dens)
     values[rows] = sub
+
+
+def _schedule(nodes):
+    """The ops of _SLP that ``nodes`` need, in order, as (kind, a, b, slot) with operand
+    references (0, column) / (1, integer) / (2, slot); temporaries share BLOCK-row buffers
+    (a slot is reused once its value is dead).  Output j is copied out when computed."""
+    key = tuple(nodes)
+    if key in _SCHEDULES:
+        return _SCHEDULES[key]
+    need = [False] * len(_SLP)
+    for node in nodes:
+        need[node] = True
+    for i in range(len(_SLP) - 1, -1, -1):
+        if need[i] and _SLP[i][0] >= 2:
+            need[_SLP[i][1]] = need[_SLP[i][2]] = True
+    last = {}
+    for i, (kind, a, b) in enumerate(_SLP):
+        if need[i] and kind >= 2:
+            last[a] = last[b] = i
+    outputs = {}
+    for j, node in enumerate(nodes):
+        outputs.setdefault(node, []).append(j)
+    slot, free, steps, nslots = {}, [], [], 0
+
+    def ref(i):
+        kind, a, _ = _SLP[i]
+        return (kind, a) if kind < 2 else (2, slot[i])
+
+    for node, js in outputs.items():
+        if _SLP[node][0] < 2:
+            steps += [(-1, ref(node), j, None) for j in js]
+    for i, (kind, a, b) in enumerate(_SLP):
+        if not need[i] or kind < 2:
+            continue
+        ra, rb = ref(a), ref(b)
+        for x in {a, b}:
+            if last.get(x) == i and x in slot:
+                free.append(slot[x])
+        if free:
+            slot[i] = free.pop()
+        else:
+            slot[i], nslots = nslots, nslots + 1
+        steps.append((kind, ra, rb, slot[i]))
+        steps += [(-1, (2, slot[i]), j, None) for j in outputs.get(i, ())]
+        if i not in last:
+            free.append(slot[i])
+    _SCHEDULES[key] = steps, nslots
+    return steps, nslots
 
 
 def _two_sum(a, b):
@@ -399,6 +464,7 @@ def _absolute(base):
 
 
 _DD_STEPS = {}
+_SCHEDULES = {}
 _ALL = (_OUT, _DEN, _RATIO)
 _ABS = (_ABS_OUT, _ABS_DEN, _ABS_RATIO)
 '''
@@ -441,6 +507,8 @@ def absolute(C):
     sum_j |e_j| (RTOL + 2u)."""
     if not ABSOLUTE:
         return np.empty((_rows(C).shape[0], 0))
+    if _ABS_COLS is not None:
+        return _absolute(evaluate(C)[:, _ABS_COLS])
     return _absolute(_safe(C, _k_absin, _ABS))
 '''
 
@@ -477,6 +545,8 @@ def absolute(C):
     X = _rows(C)
     if not ABSOLUTE:
         return np.empty((X.shape[0], 0))
+    if _ABS_COLS is not None:
+        return _absolute(_k_all(X, _threads(len(X), None))[:, _ABS_COLS])
     return _absolute(_k_absin(X, _threads(len(X), None)))
 '''
 
@@ -487,16 +557,18 @@ _CFLAGS = {flags!r}
 _COPT = {opt!r}
 _C_GROUPS = {groups!r}
 _FUNCTIONS = {{}}
+'''
 
+_C_RUNTIME = '''
 
 def _private_dir():
     """A per-user cache folder that nobody else can write (a shared one could hold a planted
     library)."""
-    d = Path(tempfile.gettempdir()) / f"bracketalg-codegen-{{os.getuid()}}"
+    d = Path(tempfile.gettempdir()) / f"bracketalg-codegen-{os.getuid()}"
     d.mkdir(mode=0o700, exist_ok=True)
     st = d.stat()
     if st.st_uid != os.getuid() or st.st_mode & 0o077:
-        raise ImportError(f"{{d}} is not private to this user: remove it")
+        raise ImportError(f"{d} is not private to this user: remove it")
     return d
 
 
@@ -507,12 +579,12 @@ def _compile(cc, src, group, lib, openmp):
     omp = ["-fopenmp"] if openmp else []
     work = Path(tempfile.mkdtemp(prefix=".build-", dir=lib.parent))
     try:
-        objs = [str(work / f"{{p}}.o") for p in range(nparts)]
+        objs = [str(work / f"{p}.o") for p in range(nparts)]
         pending, running, errors = list(range(nparts)), [], []
         while pending or running:
             while pending and len(running) < max(1, _NCPU or 1):
                 p = pending.pop(0)
-                cmd = [cc, *_COPT[large], *_CFLAGS, *omp, f"-DBRACKETALG_{{group.upper()}}_{{p}}",
+                cmd = [cc, *_COPT[large], *_CFLAGS, *omp, f"-DBRACKETALG_{group.upper()}_{p}",
                        "-c", str(src), "-o", objs[p]]
                 running.append(subprocess.Popen(cmd, stdout=subprocess.DEVNULL,
                                                 stderr=subprocess.PIPE, text=True))
@@ -530,6 +602,18 @@ def _compile(cc, src, group, lib, openmp):
         shutil.rmtree(work, ignore_errors=True)
 
 
+def _places(src, group):
+    name = f"bracketalg_{_C_SHA256[:20]}_{group}.so"
+    return [src.parent / name, _private_dir() / name]
+
+
+def _cached_library(group):
+    for lib in _places(Path(__file__).with_suffix(".c"), group):
+        if lib.exists():
+            return lib
+    return None
+
+
 def _library(group):
     """Load (building with ``$CC``, default cc, when needed; OpenMP where the compiler has
     it) one group of kernels of ``<module>.c``; the shared library goes beside the module,
@@ -538,14 +622,13 @@ def _library(group):
     try:
         text = src.read_bytes()
     except OSError as exc:
-        raise ImportError(f"C evaluator source {{src}} is missing") from exc
+        raise ImportError(f"C evaluator source {src} is missing") from exc
     if hashlib.sha256(text).hexdigest() != _C_SHA256:
-        raise ImportError(f"{{src}} does not match this loader (regenerate both)")
-    name = f"bracketalg_{{_C_SHA256[:20]}}_{{group}}.so"
-    places = [src.parent / name, _private_dir() / name]
-    for lib in places:
-        if lib.exists():
-            return ctypes.CDLL(str(lib))
+        raise ImportError(f"{src} does not match this loader (regenerate both)")
+    places = _places(src, group)
+    found = _cached_library(group)
+    if found is not None:
+        return ctypes.CDLL(str(found))
     cc = os.environ.get("CC", "cc")
     errors = []
     for lib in places:
@@ -556,7 +639,7 @@ def _library(group):
                 return ctypes.CDLL(str(lib))
             except (OSError, subprocess.CalledProcessError) as exc:
                 errors.append(str(getattr(exc, "stderr", "") or exc)[-2000:])
-    raise ImportError(f"cannot build {{src}} with {{cc!r}}: " + "; ".join(errors))
+    raise ImportError(f"cannot build {src} with {cc!r}: " + "; ".join(errors))
 
 
 _DD_ARRAYS = []
@@ -591,6 +674,84 @@ def _dd_c(X, nodes, dens):
     return O
 
 
+def _interp_c(nodes, dens, factors=None):
+    """A kernel interpreting the program in C (slp_eval of the main library): the steps of
+    :func:`_schedule`, with constants in a table."""
+    state = []
+
+    def kernel(X, threads=1):
+        if not state:
+            steps, nslots = _schedule(nodes)
+            consts, code = [], []
+            nc = len(COEFFICIENTS)
+
+            def ref(r):
+                kind, v = r
+                if kind == 1:
+                    consts.append(float(v))
+                    return nslots + nc + len(consts) - 1
+                return nslots + v if kind == 0 else v
+
+            for kind, ra, rb, out in steps:
+                code += [-1, ref(ra), rb, 0] if kind < 0 else [kind, ref(ra), ref(rb), out]
+            fn = _library("main").slp_eval
+            fn.restype = None
+            fn.argtypes = [ctypes.c_void_p, ctypes.c_long, ctypes.c_void_p, ctypes.c_long,
+                           ctypes.c_void_p, ctypes.c_long, ctypes.c_long, ctypes.c_long,
+                           ctypes.c_long, ctypes.c_void_p, ctypes.c_void_p, ctypes.c_void_p,
+                           ctypes.c_void_p, ctypes.c_int]
+            state.extend([fn, np.array(code, dtype=np.int64), len(steps),
+                          np.array(consts or [0.0]), len(consts), nslots,
+                          np.array([float(d) for d in dens]),
+                          np.array(factors if factors is not None else [0.0] * len(nodes))])
+        fn, code, nsteps, consts, nconsts, nslots, den, fac = state
+        O = np.empty((X.shape[0], len(nodes)))
+        B = np.empty((X.shape[0], len(nodes))) if factors is not None else None
+        fn(code.ctypes.data, nsteps, consts.ctypes.data, nconsts, X.ctypes.data, X.shape[0],
+           X.shape[1], nslots, len(nodes), den.ctypes.data, fac.ctypes.data, O.ctypes.data,
+           None if B is None else B.ctypes.data, int(threads))
+        return O if B is None else (O, B)
+    return kernel
+
+
+def _tiered(interpreted, compiled, group, eager):
+    """A kernel too large to compile in seconds: interpreted until its compiled library is
+    built (a background thread, at import when ``eager``, else at the first call; at once
+    when the library is in the cache), then compiled."""
+    state = {"ready": False, "started": False}
+    lock = threading.Lock()
+
+    def build():
+        try:
+            _library(group)
+            state["ready"] = True
+        except ImportError:  # no compiler: stay interpreted
+            pass
+
+    def start():
+        with lock:
+            if state["started"]:
+                return
+            state["started"] = True
+        if _cached_library(group) is not None:
+            build()
+        else:
+            threading.Thread(target=build, name=f"bracketalg-cc-{group}", daemon=True).start()
+
+    def kernel(X, threads=1):
+        start()
+        return (compiled if state["ready"] else interpreted)(X, threads)
+
+    kernel.ready = lambda: state["ready"]
+    if eager:
+        start()
+    return kernel
+
+
+def _magnitudes(kernel):
+    return lambda X, threads=1: kernel(X, threads)[1]
+
+
 def _bind(name, group, nout, fused):
     def kernel(X, threads=1):
         fn = _FUNCTIONS.get(name)
@@ -619,6 +780,6 @@ def _bind_numba(fn):
 
 
 __all__ = [
-    "C_FLAGS", "C_LANES", "C_LARGE", "C_OPT_LARGE", "C_OPT_SMALL", "C_PART",
+    "C_FLAGS", "C_INTERPRET", "C_LANES", "C_LARGE", "C_OPT_LARGE", "C_OPT_SMALL", "C_PART",
     "NUMBA_BLOCK", "NUMBA_MAX_STATEMENTS", "NUMPY_BLOCK", "PARALLEL_MIN_ROWS", "RTOL",
 ]
