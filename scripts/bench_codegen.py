@@ -1,21 +1,40 @@
-"""Benchmark generated invariant evaluators against sympy / symengine / numba peers.
+"""Benchmark generated invariant evaluators: speed, set-up, GFLOP/s against the measured FMA
+peak and accuracy of the default (checked) call, beside sympy / symengine / numba peers.
 
 Workloads: the discriminants of the binary quintic and septic (59 and 1,103 terms; flint
-resultants) and every catalog given with ``--catalog`` (default: the committed affine
-quartic-curve and binary sextic catalogs under ``catalogs/`` when present).  For each
-backend: set-up seconds (generation + compilation + first call), evaluations per second on
-``--rows`` random rows (best of 3), flops per evaluation, GFLOP/s, and the maximum relative
-error against exact rational evaluation (flint) on 200 of the rows (overall, and over rows
-whose condition number M/|p| is at most 1e3).  Peers (``--peers``) are timed on
-``--peer-rows`` rows and skipped above ``--peer-max-terms`` terms (sympy's horner alone takes
-minutes there).
+resultants) and every committed catalog under ``catalogs/`` (or those given with
+``--catalog``).  For each backend (``--backends``):
 
-    python scripts/bench_codegen.py --rows 1000000 --peers
+* ``setup``: generation + compilation + first call in a fresh cache (C: until the main library
+  is loaded; ``compiled`` is when a large kernel's background build was ready, see
+  ``docs/codegen.md``);
+* ``raw``: seconds per 10^6 random rows of the unchecked kernel on 1 thread and on all
+  ``--threads``, and its GFLOP/s as a fraction of the FMA peak measured here first (a C loop of
+  independent vector FMAs, 1 thread and all threads);
+* ``default``: the checked call ``evaluate(C)`` on the same random rows (error bounds, then
+  double-double / exact re-evaluation of the entries whose bound exceeds 1e-12), on all
+  threads, with the fraction of entries refined; ``overhead`` is checked / raw on the
+  well-conditioned rows (no entry refined), 1 thread;
+* ``max rel err``: of the default call against exact rational evaluation (python-flint, with
+  integer arithmetic on homogeneous polynomials) over ``--check-rows`` random rows, or as many
+  as ``--exact-seconds`` allow (the count is printed).
+
+Timings on large catalogs use fewer rows (about ``--work`` flops per timing) and are scaled to
+10^6 rows.  Peers (``--peers``): sympy lambdify (plain, cse, Horner + cse), symengine's LLVM
+Lambdify (``pip install symengine``; the ``bench`` extra) and a numba loop over sympy's Horner
++ cse, timed on ``--peer-rows`` rows and skipped above ``--peer-max-terms`` terms.  The load
+of the machine (``os.getloadavg``) is printed: compare ratios within one run.
+
+    python scripts/bench_codegen.py --peers
 """
 
 from __future__ import annotations
 
 import argparse
+import ctypes
+import os
+import shutil
+import subprocess
 import tempfile
 import time
 from pathlib import Path
@@ -23,10 +42,46 @@ from pathlib import Path
 import flint
 import numpy as np
 
+from bracketalg.errors import TooExpensiveError
 from bracketalg.evaluators.codegen import compile_polynomials, load_evaluator
 from bracketalg.invariants.catalog import read_catalog
 
 REPO = Path(__file__).resolve().parent.parent
+
+PEAK_C = r"""
+#include <omp.h>
+typedef double vd __attribute__((vector_size(32)));
+/* 12 independent chains of vector FMAs (4 doubles): 2 flops per lane per FMA. */
+double peak(long iters, int threads)
+{
+    double total = 0.0;
+#pragma omp parallel num_threads(threads) reduction(+:total)
+    {
+        vd a[12], x = (vd){0} + 1.0000001, y = (vd){0} + 1e-9;
+        for (int k = 0; k < 12; ++k) a[k] = (vd){0} + (double)k;
+        for (long i = 0; i < iters; ++i)
+            for (int k = 0; k < 12; ++k) a[k] = a[k] * x + y;
+        for (int k = 0; k < 12; ++k) total += a[k][0] + a[k][1] + a[k][2] + a[k][3];
+    }
+    return total;
+}
+"""
+
+
+def fma_peak(threads: int) -> float:
+    """GFLOP/s of independent 4-wide FMAs on ``threads`` threads (0 when no compiler)."""
+    cc = os.environ.get("CC", "cc")
+    if not shutil.which(cc):
+        return 0.0
+    d = Path(tempfile.mkdtemp(prefix="bench-peak-"))
+    (d / "peak.c").write_text(PEAK_C)
+    subprocess.run([cc, "-O2", "-march=native", "-ffp-contract=fast", "-fopenmp", "-shared",
+                    "-fPIC", str(d / "peak.c"), "-o", str(d / "peak.so")], check=True)
+    fn = ctypes.CDLL(str(d / "peak.so")).peak
+    fn.restype, fn.argtypes = ctypes.c_double, [ctypes.c_long, ctypes.c_int]
+    iters = 20_000_000
+    best = min(timed(fn, iters, threads)[1] for _ in range(3))
+    return iters * 12 * 4 * 2 * threads / best / 1e9
 
 
 def discriminant(n):
@@ -38,91 +93,123 @@ def discriminant(n):
     return {f"disc{n}": qq.from_dict({e[:-1]: c for e, c in d.to_dict().items()})}, names
 
 
-def default_catalogs():
-    found = []
-    for path in sorted((REPO / "catalogs").glob("*.json")):
-        cat = read_catalog(path)
-        f = cat.form
-        if (cat.group == "affine" and f.get("kind") == "ternary" and f.get("degrees") == [4]) or (
-                f.get("kind") == "binary" and f.get("degrees") == [6]):
-            found.append(path)
-    return found
-
-
 def workloads(args):
     for n in () if args.catalogs_only else (5, 7):
         polys, names = discriminant(n)
         yield f"disc{n}", polys, names, None
-    for path in args.catalog or default_catalogs():
+    paths = args.catalog or sorted((REPO / "catalogs").glob("*.json"))
+    for path in paths:
         cat = read_catalog(path)
         yield Path(path).stem, cat.polynomials(), cat.coefficient_names, cat
 
 
-def build(backend, polys, names, catalog):
-    if catalog is not None:
-        m = load_evaluator(catalog, backend=backend)
-        return m.evaluate, m.error_bound, sum(m.OPS_AFTER.values())
-    f = compile_polynomials(polys, names, backend=backend)
-    return f, f.error_bound, f.plan.after.flops
-
-
-def timed(fn, *a):
+def timed(fn, *a, **k):
     t = time.perf_counter()
-    out = fn(*a)
+    out = fn(*a, **k)
     return out, time.perf_counter() - t
 
 
-def max_rel_error(values, bounds, gammas, polys, X):
-    ctx_vals = [[flint.fmpq(*float(v).as_integer_ratio()) for v in row] for row in X]
-    worst = worst_ok = 0.0
-    for k, p in enumerate(polys.values()):
-        for i, row in enumerate(ctx_vals):
-            ex = float(p(*row))
-            if ex == 0:
-                continue
-            rel = abs(values[i, k] - ex) / abs(ex)
-            worst = max(worst, rel)
-            if bounds[i, k] / gammas[k] / abs(ex) <= 1e3:
-                worst_ok = max(worst_ok, rel)
-    return worst, worst_ok
+def best(fn, *a, repeat=3, **k):
+    return min(timed(fn, *a, **k)[1] for _ in range(repeat))
 
 
-def bench_ours(name, polys, names, catalog, X, backends, max_numba):
-    sample = X[:200]
-    for backend in backends:
-        if backend == "numba" and sum(len(p.to_dict()) for p in polys.values()) > max_numba:
-            print(f"  {name:>16} {backend:>8}: skipped (over --numba-max-terms {max_numba}: "
-                  "numba's front end takes about 2.5 ms per statement)")
-            continue
-        try:
-            (f, bound, flops), t_build = timed(build, backend, polys, names, catalog)
-        except ImportError as exc:
-            print(f"  {name:>16} {backend:>8}: skipped ({exc})")
-            continue
-        _, t_first = timed(f, X[:8])
-        bound(X[:8])
-        t_eval = min(timed(f, X)[1] for _ in range(3))
-        values, bounds = f(sample), bound(sample)
-        rel, rel_ok = max_rel_error(values, bounds, _gammas(polys, names, catalog), polys, sample)
-        rate = len(X) / t_eval
-        print(f"  {name:>16} {backend:>8}: setup {t_build + t_first:6.2f} s  "
-              f"{rate / 1e6:8.2f} M eval/s  {flops:6d} flops/eval  "
-              f"{flops * rate / 1e9:6.2f} GFLOP/s  max rel err {rel:.1e} "
-              f"(cond<=1e3: {rel_ok:.1e})")
+def exact_values(polys, X, seconds):
+    """Exact values (as floats of the exact rationals) of every polynomial at the rows of X
+    until ``seconds`` are spent: (rows done, values)."""
+    plist = list(polys.values())
+    homogeneous = []
+    for p in plist:
+        degs = {sum(m) for m in p.monoms()}
+        homogeneous.append(len(degs) == 1 and (degs.pop(), p))
+    out = np.empty((len(X), len(plist)))
+    start = time.perf_counter()
+    for i, row in enumerate(X):
+        if i and time.perf_counter() - start > seconds:
+            return i, out[:i]
+        ratios = [float(v).as_integer_ratio() for v in row]
+        shift = max(q.bit_length() - 1 for _, q in ratios)  # row = M / 2^shift, M integers
+        ints = [flint.fmpz(p * (1 << (shift - q.bit_length() + 1))) for p, q in ratios]
+        fracs = None
+        for k, p in enumerate(plist):
+            if homogeneous[k]:
+                d, _ = homogeneous[k]
+                out[i, k] = float(flint.fmpq(p(*ints)) / flint.fmpq(2) ** (shift * d))
+            else:
+                fracs = fracs or [flint.fmpq(a, b) for a, b in ratios]
+                out[i, k] = float(p(*fracs))
+    return len(X), out
 
 
-def _gammas(polys, names, catalog):
+def max_rel_error(values, exact):
+    with np.errstate(divide="ignore", invalid="ignore"):
+        rel = np.abs(values - exact) / np.abs(exact)
+    rel = rel[np.isfinite(rel)]
+    return float(rel.max()) if rel.size else 0.0
+
+
+def build(backend, polys, names, catalog, checked):
     if catalog is not None:
-        return load_evaluator(catalog, backend="numpy").GAMMA
-    return compile_polynomials(polys, names).module.GAMMA
+        m = load_evaluator(catalog, backend=backend, checked=checked)
+        return m, sum(m.OPS_AFTER.values())
+    f = compile_polynomials(polys, names, backend=backend, checked=checked)
+    return f.module, f.plan.after.flops
 
 
-def bench_peers(name, polys, names, X, max_terms):
+def wait_compiled(module, limit=600.0):
+    """Seconds until every background-compiled kernel of a C module is ready (0 if none)."""
+    kernels = [k for k in vars(module).values() if callable(getattr(k, "ready", None))]
+    start = time.perf_counter()
+    while not all(k.ready() for k in kernels) and time.perf_counter() - start < limit:
+        time.sleep(0.1)
+    return time.perf_counter() - start if kernels else 0.0
+
+
+def bench_ours(name, polys, names, catalog, X, args, peaks, exact):
+    rows_done, ex = exact
+    out = {}
+    for backend in args.backends.split(","):
+        try:
+            (raw, flops), t_raw_build = timed(build, backend, polys, names, catalog, False)
+            raw.evaluate(X[:8])
+            (mod, _), t_build = timed(build, backend, polys, names, catalog, True)
+            _, t_first = timed(mod.evaluate, X[:8])
+        except (ImportError, TooExpensiveError) as exc:
+            print(f"  {name:>20} {backend:>6}: skipped ({type(exc).__name__}: {exc})")
+            continue
+        t_ready = wait_compiled(mod) if backend == "c" else 0.0
+        wait_compiled(raw) if backend == "c" else None
+        n = int(min(len(X), max(2000, args.work / max(flops, 1))))
+        Xn = X[:n]
+        scale = 1e6 / n
+        t1 = best(raw.evaluate, Xn, threads=1) * scale
+        tt = best(raw.evaluate, Xn, threads=args.threads) * scale
+        values, flags = mod.evaluate(Xn[: min(n, 20000)], check=True)
+        nd = max(1000, min(n, int(args.work / 20 / max(flops, 1))))  # refinement is slower
+        td = best(mod.evaluate, Xn[:nd], threads=args.threads, repeat=1) * 1e6 / nd
+        good = Xn[: min(n, 20000)][~flags.any(axis=1)]
+        if len(good) >= 200:
+            overhead = best(mod.evaluate, good, threads=1) / best(raw.evaluate, good, threads=1)
+        else:
+            overhead = float("nan")
+        err = max_rel_error(mod.evaluate(X[:rows_done]), ex)
+        g1 = flops / t1 * 1e6 / 1e9
+        gt = flops / tt * 1e6 / 1e9
+        print(f"  {name:>20} {backend:>6}: setup {t_build + t_first:6.2f} s"
+              + (f" (compiled +{t_ready:.1f} s)" if t_ready > 0.05 else "")
+              + f"  raw {t1:8.4f} s/1e6 (1 thr, {g1:5.1f} GFLOP/s = {g1 / peaks[0]:4.0%} of "
+              f"peak) {tt:8.4f} s/1e6 ({args.threads} thr, {gt / peaks[1]:4.0%})  default "
+              f"{td:8.4f} s/1e6 ({flags.mean():.1%} refined), overhead {overhead:4.2f}x  "
+              f"max rel err {err:.1e} ({rows_done} rows)  [{flops} flops/eval, timed on {n}]")
+        out[backend] = t1
+    return out
+
+
+def bench_peers(name, polys, names, X, max_terms, ours):
     import sympy
 
     terms = max(len(p.to_dict()) for p in polys.values())
     if terms > max_terms:
-        print(f"  {name:>16} peers skipped: {terms} terms > --peer-max-terms {max_terms}")
+        print(f"  {name:>20} peers skipped: {terms} terms > --peer-max-terms {max_terms}")
         return
     syms = sympy.symbols(names)
     ring_names = list(polys.values())[0].context().names()
@@ -135,21 +222,23 @@ def bench_peers(name, polys, names, X, max_terms):
     exprs = [e.subs(dict(zip(rsyms, [sympy.Symbol(n) for n in ring_names], strict=True)))
              for e in exprs]
     cols = list(X.T)
+    ref = ours.get("c") or min(ours.values(), default=None)
 
     def report(label, make, run):
         try:
             f, t_setup = timed(make)
-            _, t = timed(run, f)
+            run(f)
+            t = best(run, f) * 1e6 / len(X)
         except Exception as exc:  # a peer failing is a result, not an error of the bench
-            print(f"  {name:>16} {label:>22}: failed ({type(exc).__name__}: {str(exc)[:60]})")
+            print(f"  {name:>20} {label:>22}: failed ({type(exc).__name__}: {str(exc)[:60]})")
             return
-        print(f"  {name:>16} {label:>22}: setup {t_setup:6.2f} s  {len(X) / t / 1e6:8.3f} M eval/s")
+        ratio = f"  ({t / ref:.1f}x our C raw, 1 thread)" if ref else ""
+        print(f"  {name:>20} {label:>22}: setup {t_setup:6.2f} s  {t:8.4f} s/1e6{ratio}")
 
     report("sympy.lambdify", lambda: sympy.lambdify(syms, exprs, "numpy"), lambda f: f(*cols))
     report("lambdify cse", lambda: sympy.lambdify(syms, exprs, "numpy", cse=True),
            lambda f: f(*cols))
     horner, t_h = timed(lambda: [sympy.horner(e) for e in exprs])
-    print(f"  {name:>16} {'sympy.horner':>22}: {t_h:6.2f} s")
     report("lambdify horner+cse", lambda: sympy.lambdify(syms, horner, "numpy", cse=True),
            lambda f: f(*cols))
     try:
@@ -159,13 +248,13 @@ def bench_peers(name, polys, names, X, max_terms):
             [symengine.Symbol(n) for n in names], [symengine.sympify(e) for e in exprs],
             backend="llvm", cse=True), lambda f: f(X))
     except ImportError:
-        print(f"  {name:>16} {'symengine LLVM':>22}: skipped (symengine not installed)")
+        print(f"  {name:>20} {'symengine LLVM':>22}: skipped (pip install symengine)")
     try:
         import numba  # noqa: F401
 
         report("numba horner+cse", lambda: _numba_peer(horner, syms), lambda f: f(X.T.copy()))
     except ImportError:
-        print(f"  {name:>16} {'numba horner+cse':>22}: skipped (numba not installed)")
+        print(f"  {name:>20} {'numba horner+cse':>22}: skipped (numba not installed)")
 
 
 def _numba_peer(exprs, syms):
@@ -189,26 +278,36 @@ def _numba_peer(exprs, syms):
 
 def main():
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    ap.add_argument("--rows", type=int, default=10**6)
+    ap.add_argument("--rows", type=int, default=10**6, help="random rows drawn per workload")
+    ap.add_argument("--work", type=float, default=2e9,
+                    help="flops per timing: large programs are timed on fewer rows")
     ap.add_argument("--catalog", action="append", help="catalog JSON (repeatable)")
-    ap.add_argument("--backends", default="numpy,c,numba")
+    ap.add_argument("--backends", default="c,numba,numpy")
+    ap.add_argument("--threads", type=int, default=len(os.sched_getaffinity(0)))
+    ap.add_argument("--check-rows", type=int, default=10**4)
+    ap.add_argument("--exact-seconds", type=float, default=20.0,
+                    help="time allowed for the exact values of one workload")
     ap.add_argument("--peers", action="store_true", help="also time the peers")
     ap.add_argument("--peer-rows", type=int, default=10**5)
     ap.add_argument("--peer-max-terms", type=int, default=1200)
-    ap.add_argument("--numba-max-terms", type=int, default=5000)
     ap.add_argument("--catalogs-only", action="store_true", help="skip the discriminants")
     ap.add_argument("--seed", type=int, default=0)
     args = ap.parse_args()
-    tempfile.tempdir = tempfile.mkdtemp(prefix="bench-codegen-")  # C set-up includes compiling
+    tempfile.tempdir = tempfile.mkdtemp(prefix="bench-codegen-")  # set-up includes compiling
     rng = np.random.default_rng(args.seed)
-    print(f"rows {args.rows}, seed {args.seed}; backends {args.backends}")
+    peaks = (fma_peak(1), fma_peak(args.threads))
+    print(f"rows {args.rows}, seed {args.seed}; backends {args.backends}; load average "
+          f"{os.getloadavg()[0]:.1f} on {os.cpu_count()} cores; FMA peak {peaks[0]:.1f} GFLOP/s "
+          f"(1 thread), {peaks[1]:.1f} ({args.threads} threads)")
     for name, polys, names, catalog in workloads(args):
         X = rng.standard_normal((args.rows, len(names)))
         terms = sum(len(p.to_dict()) for p in polys.values())
-        print(f"{name}: {len(polys)} polynomials, {terms} terms, {len(names)} coefficients")
-        bench_ours(name, polys, names, catalog, X, args.backends.split(","), args.numba_max_terms)
+        exact = exact_values(polys, X[: args.check_rows], args.exact_seconds)
+        print(f"{name}: {len(polys)} polynomials, {terms} terms, {len(names)} coefficients; "
+              f"load {os.getloadavg()[0]:.1f}")
+        ours = bench_ours(name, polys, names, catalog, X, args, peaks, exact)
         if args.peers:
-            bench_peers(name, polys, names, X[: args.peer_rows], args.peer_max_terms)
+            bench_peers(name, polys, names, X[: args.peer_rows], args.peer_max_terms, ours)
 
 
 if __name__ == "__main__":

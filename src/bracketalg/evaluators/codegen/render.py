@@ -10,7 +10,7 @@ from __future__ import annotations
 
 import hashlib
 import math
-from collections.abc import Sequence
+from collections.abc import Callable, Sequence
 
 from bracketalg import __version__
 from bracketalg.errors import InputError, TooExpensiveError
@@ -110,66 +110,67 @@ def _dd_ratio(prog: Program, k: int) -> float:
 
 
 def _kernel_numba(kernel: Kernel) -> list[str]:
-    """Blocks of NUMBA_BLOCK rows, in parallel (``prange``): transposed in cache, then a scalar
-    loop over contiguous columns that LLVM vectorises across rows (FMA contraction allowed, no
-    reassociation); a fused kernel also returns the bounds."""
+    """A serial block function over NUMBA_BLOCK rows (transposed in cache, then a scalar loop
+    over contiguous columns that LLVM vectorises across rows; FMA contraction allowed, no
+    reassociation; a fused kernel also computes the bounds) and a small ``prange`` driver over
+    the blocks (only the driver goes through numba's parallel passes)."""
     fname, prog, outs, factors = kernel
+    name = fname.lstrip("_")
     nout = len(outs)
     fused = factors is not None
-    lines = ["@numba.njit(fastmath={'contract'}, error_model='numpy', cache=_CACHE, "
-             "parallel=True)",
-             f"def _n{fname.lstrip('_')}(C):",
-             "    n, nc = C.shape",
-             f"    O = np.empty((n, {nout}))"]
-    if fused:
-        lines.append(f"    B = np.empty((n, {nout}))")
-    lines += [f"    for blk in numba.prange((n + {NUMBA_BLOCK - 1}) // {NUMBA_BLOCK}):",
-              f"        lo = blk * {NUMBA_BLOCK}",
-              f"        cnt = min({NUMBA_BLOCK}, n - lo)",
-              f"        X = np.empty((nc, {NUMBA_BLOCK}))",
-              f"        Y = np.empty(({nout}, {NUMBA_BLOCK}))"]
-    if fused:
-        lines.append(f"        Z = np.empty(({nout}, {NUMBA_BLOCK}))")
-    lines += ["        for i in range(cnt):",
-              "            for v in range(nc):",
-              "                X[v, i] = C[lo + i, v]",
-              "        for i in range(cnt):"]
+    extra = ", B, Z" if fused else ""
+    lines = ["@numba.njit(fastmath={'contract'}, error_model='numpy', cache=_CACHE)",
+             f"def _b{name}(C, lo, cnt, O, X, Y{extra}):",
+             "    nc = C.shape[1]",
+             "    for i in range(cnt):",
+             "        for v in range(nc):",
+             "            X[v, i] = C[lo + i, v]",
+             "    for i in range(cnt):"]
     for i in prog.live_ops(outs):
         if prog.ops[i][0] != "const":
-            lines.append(f"            t{i} = {_expression(prog, i, 'X[{v}, i]')}")
+            lines.append(f"        t{i} = {_expression(prog, i, 'X[{v}, i]')}")
             if fused:
-                lines.append(f"            m{i} = {_magnitude_expression(prog, i)}")
+                lines.append(f"        m{i} = {_magnitude_expression(prog, i)}")
     for j, k in enumerate(outs):
         node, den = prog.outputs[k], prog.denominators[k]
         val = _operand(prog, node) + (f" / {_literal(den)}" if den != 1 else "")
-        lines.append(f"            Y[{j}, i] = {val}")
+        lines.append(f"        Y[{j}, i] = {val}")
         if fused:
-            lines.append(f"            Z[{j}, i] = {_magnitude(prog, node)} * {factors[j]!r}")
-    lines += ["        for i in range(cnt):", f"            for j in range({nout}):",
-              "                O[lo + i, j] = Y[j, i]"]
+            lines.append(f"        Z[{j}, i] = {_magnitude(prog, node)} * {factors[j]!r}")
+    lines += ["    for i in range(cnt):", f"        for j in range({nout}):",
+              "            O[lo + i, j] = Y[j, i]"]
     if fused:
-        lines.append("                B[lo + i, j] = Z[j, i]")
-    lines += ["    return O, B" if fused else "    return O", ""]
+        lines.append("            B[lo + i, j] = Z[j, i]")
+    lines += ["", "", "@numba.njit(cache=_CACHE, parallel=True)",
+              f"def _n{name}(C):",
+              "    n, nc = C.shape",
+              f"    O = np.empty((n, {nout}))",
+              f"    B = np.empty((n, {nout if fused else 0}))",
+              f"    for blk in numba.prange((n + {NUMBA_BLOCK - 1}) // {NUMBA_BLOCK}):",
+              f"        lo = blk * {NUMBA_BLOCK}",
+              f"        X = np.empty((nc, {NUMBA_BLOCK}))",
+              f"        Y = np.empty(({nout}, {NUMBA_BLOCK}))"]
+    if fused:
+        lines += [f"        Z = np.empty(({nout}, {NUMBA_BLOCK}))",
+                  f"        _b{name}(C, lo, min({NUMBA_BLOCK}, n - lo), O, X, Y, B, Z)",
+                  "    return O, B", ""]
+    else:
+        lines += [f"        _b{name}(C, lo, min({NUMBA_BLOCK}, n - lo), O, X, Y)",
+                  "    return O", ""]
     return lines
 
 
 _C_SIG = "(const double *restrict X, double *restrict O, double *restrict B, vd *restrict S)"
 
 
-def _kernel_c(kernel: Kernel, nc: int) -> tuple[list[tuple[int, list[str]]], list[str]]:
-    """One kernel as ``(functions, driver)``: functions of C_CHUNK statements (with their
-    statement counts), whose values crossing a split go through the scratch array S, and the
-    driver, which runs them on blocks of LANES rows in parallel (OpenMP; ``nthreads``).
-
-    Row-major X (n x NC), O and B (n x NO); a last partial block goes through a padded copy.
-    A fused kernel also writes the running error bounds to B."""
-    fname, prog, outs, factors = kernel
-    fname = fname.lstrip("_")
-    fused = factors is not None
-    per = 2 if fused else 1  # statements per op
-    no = len(outs)
+def _chunks(fname: str, prog: Program, outs: Sequence[int], load: str, store: Callable,
+            nc: int, no: int) -> tuple[list[tuple[int, list[str]]], int]:
+    """The statements of ``prog`` for the outputs ``outs`` as C functions ``fname_<c>`` of
+    C_CHUNK statements (with their counts); values crossing a split go through the scratch
+    array S.  ``load`` formats an input column ``{v}``; ``store(j, node)`` gives the lines
+    writing output ``j``.  Returns the functions and the scratch size."""
     live = [i for i in prog.live_ops(outs) if prog.ops[i][0] != "const"]
-    chunk_of = {i: pos * per // C_CHUNK for pos, i in enumerate(live)}
+    chunk_of = {i: pos // C_CHUNK for pos, i in enumerate(live)}
     nchunks = max(chunk_of.values(), default=0) + 1
     spill: dict[int, int] = {}
     uses: list[list[int]] = [[] for _ in range(nchunks)]
@@ -183,70 +184,101 @@ def _kernel_c(kernel: Kernel, nc: int) -> tuple[list[tuple[int, list[str]]], lis
         for x in used:
             if chunk_of[x] < c and x not in spill:
                 spill[x] = len(spill)
-
     bodies: list[list[str]] = [[] for _ in range(nchunks)]
     for c, used in enumerate(uses):
         for x in dict.fromkeys(used):
             if chunk_of[x] < c:
-                bodies[c].append(f"const vd t{x} = S[{per * spill[x]}];")
-                if fused:
-                    bodies[c].append(f"const vd m{x} = S[{per * spill[x] + 1}];")
+                bodies[c].append(f"const vd t{x} = S[{spill[x]}];")
     for i in live:
         body = bodies[chunk_of[i]]
-        body.append(f"const vd t{i} = {_expression(prog, i, 'ld(X + {v})')};")
-        if fused:
-            mag = _magnitude_expression(prog, i).replace("abs(", "vabs(")
-            body.append(f"const vd m{i} = {mag};")
+        body.append(f"const vd t{i} = {_expression(prog, i, load)};")
         if i in spill:
-            body.append(f"S[{per * spill[i]}] = t{i};")
-            if fused:
-                body.append(f"S[{per * spill[i] + 1}] = m{i};")
+            body.append(f"S[{spill[i]}] = t{i};")
     for j, k in enumerate(outs):
-        node, den = prog.outputs[k], prog.denominators[k]
-        const = prog.ops[node][0] == "const"
-        val = f"((vd){{}} + {_operand(prog, node)})" if const else _operand(prog, node)
-        if den != 1:
-            val = f"{val} / {_literal(den)}"
-        bodies[-1].append(f"st(O + {j}, {val});")
-        if fused:
-            mag = f"((vd){{}} + {_magnitude(prog, node)})" if const else _magnitude(prog, node)
-            bodies[-1].append(f"st(B + {j}, {mag} * {factors[j]!r});")
+        bodies[-1] += store(j, prog.outputs[k], prog.denominators[k])
     functions = []
     for c, body in enumerate(bodies):
         functions.append((len(body), [f"#define NC {nc}", f"#define NO {no}",
                                       f"HIDDEN void {fname}_{c}{_C_SIG}", "{"]
                           + ["    " + t for t in body] + ["}", "#undef NC", "#undef NO", ""]))
-    nspill = max(per * len(spill), 1)
-    driver = [f"HIDDEN void {fname}_{c}{_C_SIG};" for c in range(nchunks)]
+    return functions, len(spill)
+
+
+def _kernel_c(kernel: Kernel, nc: int) -> tuple[list[tuple[int, list[str]]], list[str]]:
+    """One kernel as ``(functions, driver)``: the functions of its program (and, fused, of its
+    magnitude program on |X|, run after it on the same block: interleaving them would double
+    the live values), and the driver, which runs them on blocks of LANES rows in parallel
+    (OpenMP; ``nthreads``).
+
+    Row-major X (n x NC), O and B (n x NO); a last partial block goes through a padded copy.
+    A fused kernel also writes the running error bounds to B."""
+    fname, prog, outs, factors = kernel
+    fname = fname.lstrip("_")
+    fused = factors is not None
+    no = len(outs)
+
+    def value(j: int, node: int, den: int) -> list[str]:
+        const = prog.ops[node][0] == "const"
+        val = f"((vd){{}} + {_operand(prog, node)})" if const else _operand(prog, node)
+        return [f"st(O + {j}, {val}{f' / {_literal(den)}' if den != 1 else ''});"]
+
+    functions, nspill = _chunks(fname, prog, outs, "ld(X + {v})", value, nc, no)
+    names = [f"{fname}_{c}" for c in range(len(functions))]
+    if fused:
+        mprog = absolute_program(prog)
+
+        def bound(j: int, node: int, den: int) -> list[str]:
+            const = mprog.ops[node][0] == "const"
+            mag = f"((vd){{}} + {_operand(mprog, node)})" if const else _operand(mprog, node)
+            return [f"st(B + {j}, {mag} * {factors[j]!r});"]
+
+        more, mspill = _chunks(f"{fname}_m", mprog, outs, "vabs(ld(X + {v}))", bound, nc, no)
+        functions += more
+        names += [f"{fname}_m_{c}" for c in range(len(more))]
+        nspill = max(nspill, mspill)
+    driver = [f"HIDDEN void {n}{_C_SIG};" for n in names]
     driver += [f"#define NC {nc}", f"#define NO {no}",
                f"static void {fname}_block{_C_SIG}", "{"]
-    driver += [f"    {fname}_{c}(X, O, B, S);" for c in range(nchunks)] + ["}", ""]
+    driver += [f"    {n}(X, O, B, S);" for n in names] + ["}", ""]
     pad_b = ", bb[LANES * NO]" if fused else ""
     b_row = "B + i * NO" if fused else "B"
     driver += [
+        f"static __attribute__((noinline)) void {fname}_range(const double *restrict X, "
+        "long lo, long hi, long n, double *restrict O, double *restrict B, vd *restrict S)",
+        "{",
+        "    for (long k = lo; k < hi; ++k) {",
+        "        long i = k * LANES;",
+        "        if (i + LANES <= n) {",
+        f"            {fname}_block(X + i * NC, O + i * NO, {b_row}, S);",
+        "        } else {",
+        f"            double xb[LANES * NC] = {{0}}, ob[LANES * NO]{pad_b};",
+        "            memcpy(xb, X + i * NC, (size_t)(n - i) * NC * sizeof(double));",
+        f"            {fname}_block(xb, ob, {'bb' if fused else 'B'}, S);",
+        "            memcpy(O + i * NO, ob, (size_t)(n - i) * NO * sizeof(double));",
+    ]
+    if fused:
+        driver.append("            memcpy(B + i * NO, bb, (size_t)(n - i) * NO * "
+                      "sizeof(double));")
+    driver += [
+        "        }", "    }", "}", "",
         f"void {fname}(const double *restrict X, long n, double *restrict O, "
         "double *restrict B, int nthreads)",
         "{",
         "    long nblocks = (n + LANES - 1) / LANES;",
-        "#pragma omp parallel num_threads(nthreads > 1 ? nthreads : 1) if (nthreads > 1)",
+        "    int team = nthreads > 1 ? nthreads : 1;",
+        "    /* each thread runs a contiguous range of blocks through the serial loop */",
+        "#pragma omp parallel num_threads(team) if (team > 1)",
         "    {",
-        f"        vd *S = aligned_alloc(sizeof(vd), sizeof(vd) * {nspill});",
-        "#pragma omp for schedule(static)",
-        "        for (long k = 0; k < nblocks; ++k) {",
-        "            long i = k * LANES;",
-        "            if (i + LANES <= n) {",
-        f"                {fname}_block(X + i * NC, O + i * NO, {b_row}, S);",
-        "            } else {",
-        f"                double xb[LANES * NC] = {{0}}, ob[LANES * NO]{pad_b};",
-        "                memcpy(xb, X + i * NC, (size_t)(n - i) * NC * sizeof(double));",
-        f"                {fname}_block(xb, ob, {'bb' if fused else 'B'}, S);",
-        "                memcpy(O + i * NO, ob, (size_t)(n - i) * NO * sizeof(double));",
-    ]
-    if fused:
-        driver.append("                memcpy(B + i * NO, bb, (size_t)(n - i) * NO * "
-                      "sizeof(double));")
-    driver += ["            }", "        }", "        free(S);", "    }", "}", "#undef NC",
-               "#undef NO", ""]
+        "        int t = 0, T = 1;",
+        "#ifdef _OPENMP",
+        "        t = omp_get_thread_num();",
+        "        T = omp_get_num_threads();",
+        "#endif",
+        f"        vd *S = aligned_alloc(sizeof(vd), sizeof(vd) * {max(nspill, 1)});",
+        f"        {fname}_range(X, nblocks * t / T, nblocks * (t + 1) / T, n, O, B, S);",
+        "        free(S);",
+        "    }",
+        "}", "#undef NC", "#undef NO", ""]
     return functions, driver
 
 

@@ -19,7 +19,11 @@ C_FLAGS = ("-march=native", "-ffp-contract=fast", "-fno-math-errno", "-fPIC")
 C_OPT_SMALL = ("-O2",)
 C_OPT_LARGE = ("-O1", "-fno-dse", "-fno-tree-dse")  # dead-store elimination: 30% of -O1
 
-_C_PRELUDE = f"""#include <stdlib.h>
+_C_PRELUDE = f"""#include <math.h>
+#include <stdlib.h>
+#ifdef _OPENMP
+#include <omp.h>
+#endif
 #include <string.h>
 #include <stdint.h>
 /* GCC/Clang vector extension: every statement works on LANES consecutive rows at once. */
@@ -113,7 +117,6 @@ void slp_eval(const long *code, long nsteps, const double *consts, long nconsts,
 """
 
 _C_DD = """
-#include <math.h>
 /* The program in double-double arithmetic on blocks of LANES rows (the refinement of flagged
    entries): steps lists the ops needed, in order; kind/a/b as in _SLP, constants as hi + lo.
    TwoProduct by fma (exact), TwoSum and FastTwoSum: each op has error <= 8u^2 (|a|+|b|) or
