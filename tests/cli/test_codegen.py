@@ -89,3 +89,29 @@ def test_codegen_bad_input_writes_nothing(tmp_path, capsys, changes, argv, messa
     assert main(["codegen", str(cat), "-o", str(tmp_path / "x.py"), *argv]) == 2
     assert message in capsys.readouterr().err
     assert [p.name for p in tmp_path.iterdir()] == ["bad.json"]
+
+
+def test_codegen_checked_by_default_and_unchecked_on_request(tmp_path):
+    """A row near a double root of the cubic: the discriminant cancels ~10 digits.  The default
+    module returns it within 1e-12 of the exact value (Fraction arithmetic on the textbook
+    formula); ``--unchecked`` writes the raw kernel, whose error the exact value exposes."""
+    from fractions import Fraction
+
+    cat = tmp_path / "cubic.json"
+    cat.write_text(json.dumps(catalog_json()))
+    assert main(["codegen", str(cat), "-o", str(tmp_path / "safe.py")]) == 0
+    assert main(["codegen", str(cat), "-o", str(tmp_path / "raw.py"), "--unchecked"]) == 0
+    safe, raw = load(tmp_path / "safe.py"), load(tmp_path / "raw.py")
+    assert safe.CHECKED and not raw.CHECKED
+    e = 1e-5  # (t - 1)(t - 1 - e)(t + 2), coefficients a0 (constant) ... a3 (leading)
+    r = [1.0, 1.0 + e, -2.0]
+    row = [-r[0] * r[1] * r[2], r[0] * r[1] + r[0] * r[2] + r[1] * r[2], -sum(r), 1.0]
+    row = [float(v) for v in row]
+    d, c, b, a = (Fraction(v) for v in row)
+    exact = float(b**2 * c**2 - 4 * a * c**3 - 4 * b**3 * d - 27 * a**2 * d**2 + 18 * a * b * c * d)
+    X = np.array([row])
+    assert abs(safe.evaluate(X)[0, 0] - exact) <= 1e-12 * abs(exact)
+    assert abs(raw.evaluate(X)[0, 0] - exact) <= raw.error_bound(X)[0, 0]
+    values, reason = safe.evaluate(X, refine=False)
+    assert (np.isnan(values[0, 0]) and reason[0, 0] == safe.CANCELLATION) or (
+        reason[0, 0] == safe.OK and abs(values[0, 0] - exact) <= 1e-12 * abs(exact))

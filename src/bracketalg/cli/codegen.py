@@ -14,7 +14,9 @@ def register(subparsers) -> None:
         "codegen", help="generate a numeric evaluator module from a catalog",
         description="Write a standalone Python module (numpy only; numba, or C via ctypes) that "
         "evaluates the catalog's invariants on rows of float64 coefficients, with optimised "
-        "code (shared subexpressions, multivariate Horner) and a stated error bound.")
+        "code (shared subexpressions, multivariate Horner); by default every value is within "
+        "1e-12 (relative) of the exact one (running error bounds, double-double and exact "
+        "re-evaluation of cancelled entries).")
     p.add_argument("catalog", help="catalog JSON (schema bracketalg.catalog/1)")
     p.add_argument("-o", "--output", metavar="FILE",
                    help="module to write (.py; default: CATALOG's name + _eval.py beside it)")
@@ -23,6 +25,9 @@ def register(subparsers) -> None:
     p.add_argument("--ids", metavar="I1,I2,...", help="evaluate only these invariants")
     p.add_argument("--absolute", action="store_true",
                    help="include every absolute invariant of the catalog (and what it needs)")
+    p.add_argument("--unchecked", action="store_true",
+                   help="raw kernels: no error bounds and no re-evaluation of cancelled entries "
+                   "(by default every value is within 1e-12 of the exact one)")
     p.set_defaults(func=run)
 
 
@@ -41,7 +46,7 @@ def run(args) -> int:
     source = Path(args.catalog)
     output = Path(args.output) if args.output else source.with_name(source.stem + "_eval.py")
     plan = plan_catalog(catalog, ids, args.absolute)
-    for path in write_plan(plan, output, backend=args.backend):
+    for path in write_plan(plan, output, backend=args.backend, checked=not args.unchecked):
         print(f"wrote {path}")
     print(plan.report())
     return 0
