@@ -1,0 +1,127 @@
+"""Rendering of the backends: C kernels split into translation units compiled in parallel,
+OpenMP threads, the C interpreter of large kernels and its switch to the compiled library,
+numba's ``prange`` kernels and its refusal of large programs, and the on-disk cache of
+rendered catalogs.  Values are checked against exact rational evaluation (python-flint)."""
+
+from __future__ import annotations
+
+import importlib
+import shutil
+import time
+
+import flint
+import numpy as np
+import pytest
+
+from bracketalg.errors import TooExpensiveError
+from bracketalg.evaluators.codegen import (
+    compile_polynomials,
+    load_evaluator,
+    plan_polynomials,
+    render,
+)
+from bracketalg.invariants.catalog import read_catalog
+
+SEED = 20261219
+HAVE_CC = shutil.which("cc") is not None
+needs_cc = pytest.mark.skipif(not HAVE_CC, reason="no cc")
+RENDER = importlib.import_module("bracketalg.evaluators.codegen.render")  # the package's
+LOAD = importlib.import_module("bracketalg.evaluators.codegen.load")  # names shadow these
+
+
+def polys():
+    """Two quintic-ish polynomials in 4 variables with rational coefficients."""
+    ctx = flint.fmpq_mpoly_ctx.get(("w", "x", "y", "z"), "lex")
+    w, x, y, z = ctx.gens()
+    p = (x - y) ** 5 + flint.fmpq(1, 3) * w * z**4 - 7 * x * y * z * w + 2
+    q = (w + x + y + z) ** 4 - (w * x - y * z) ** 2
+    return [p, q], ("w", "x", "y", "z")
+
+
+def exact(ps, X):
+    out = np.empty((len(X), len(ps)))
+    for i, row in enumerate(X):
+        vals = [flint.fmpq(*float(v).as_integer_ratio()) for v in row]
+        out[i] = [float(p(*vals)) for p in ps]
+    return out
+
+
+def assert_accurate(values, ex, rtol=1e-12):
+    nz = ex != 0
+    assert np.all(np.abs(values[nz] - ex[nz]) <= rtol * np.abs(ex[nz]))
+
+
+@needs_cc
+def test_c_translation_units_and_threads(monkeypatch):
+    """Tiny functions and translation units (many parts, compiled in parallel and linked):
+    values within RTOL of exact ones, and the same bits on 1 and 3 threads."""
+    monkeypatch.setattr(RENDER, "C_CHUNK", 9)
+    monkeypatch.setattr(RENDER, "C_PART", 30)
+    ps, names = polys()
+    f = compile_polynomials(ps, names, backend="c")
+    assert f.module._C_GROUPS["main"][0] >= 4
+    X = np.random.default_rng(SEED).standard_normal((3001, 4))
+    X[:50, 1] = X[:50, 2] * (1 + 1e-9)  # x ~ y: (x - y)^5 cancels
+    one, three = f(X, threads=1), f(X, threads=3)
+    assert np.array_equal(one, three)
+    assert_accurate(one, exact(ps, X))
+    raw = compile_polynomials(ps, names, backend="c", checked=False)
+    np.testing.assert_array_equal(raw(X, threads=1), raw(X, threads=2))
+
+
+@needs_cc
+def test_large_c_kernels_start_interpreted_then_compiled(monkeypatch):
+    """Above C_INTERPRET statements the kernel runs on the C interpreter at once, and on the
+    compiled library once the background build is done: both within RTOL of exact values,
+    bounds equal up to rounding."""
+    monkeypatch.setattr(RENDER, "C_INTERPRET", 10)
+    ps, names = polys()
+    X = np.random.default_rng(SEED + 1).standard_normal((500, 4))
+    ex = exact(ps, X)
+    for checked in (True, False):
+        f = compile_polynomials(ps, names, backend="c", checked=checked)
+        kernel = f.module._k_all
+        first, bound = f(X, refine=checked), f.error_bound(X)
+        start = time.monotonic()
+        while not kernel.ready() and time.monotonic() - start < 120:
+            time.sleep(0.05)
+        assert kernel.ready()
+        assert_accurate(first, ex, 1e-12 if checked else 1e-6)
+        np.testing.assert_allclose(f.error_bound(X), bound, rtol=1e-14)
+        np.testing.assert_allclose(f(X, refine=checked), first, rtol=1e-12 if checked else 1e-9)
+
+
+def test_numba_refuses_large_programs(monkeypatch):
+    monkeypatch.setattr(RENDER, "NUMBA_MAX_STATEMENTS", 20)
+    ps, names = polys()
+    with pytest.raises(TooExpensiveError, match="C backend"):
+        render(plan_polynomials(ps, names), "numba")
+    assert "py" in render(plan_polynomials(ps, names), "numpy")  # the others still render
+
+
+def test_numba_prange_kernels_agree_with_exact():
+    pytest.importorskip("numba")
+    ctx = flint.fmpq_mpoly_ctx.get(("x", "y"), "lex")
+    x, y = ctx.gens()
+    ps = [(x - y) ** 3, x * y + 1]
+    f = compile_polynomials(ps, ("x", "y"), backend="numba")
+    X = np.random.default_rng(SEED + 2).standard_normal((1500, 2))
+    X[:20, 0] = X[:20, 1] + 1e-7
+    got = f(X, threads=2)
+    np.testing.assert_array_equal(got, f(X, threads=1))
+    assert_accurate(got, exact(ps, X))
+
+
+def test_rendered_catalogs_are_cached_on_disk(monkeypatch, tmp_path):
+    """A second load of a catalog (a later process) reads the rendered module from the
+    per-user cache instead of planning and rendering it again."""
+    monkeypatch.setattr(LOAD.tempfile, "gettempdir", lambda: str(tmp_path))
+    cat = read_catalog("catalogs/binary3_projective.json")
+    first = LOAD._cached_files(cat, "numpy", None, False, True)
+    monkeypatch.setattr(LOAD, "generate_files", lambda *a, **k: pytest.fail("re-rendered"))
+    assert LOAD._cached_files(cat, "numpy", None, False, True) == first
+    LOAD._CACHE.clear()
+    m = load_evaluator(cat)
+    X = np.random.default_rng(SEED + 3).standard_normal((7, len(cat.coefficient_names)))
+    polys_ = cat.polynomials()
+    assert_accurate(m.evaluate(X), exact([polys_[i] for i in m.INVARIANTS], X))
