@@ -95,12 +95,13 @@ def _interp(nodes, dens, bound=False):
                 ops.append((np.divide, operand(ra), float(dens[rb]), YB[rb]))
             else:
                 ops.append((ufunc[kind], operand(ra), operand(rb), T[out]))
-        for lo in range(0, n, BLOCK):
-            hi = min(lo + BLOCK, n)
-            XB[:, :hi - lo] = C[lo:hi].T  # a block transposes in cache
-            for f, a, b, out in ops:
-                f(a, b, out)
-            O[lo:hi] = YB[:, :hi - lo].T
+        with np.errstate(over="ignore", invalid="ignore"):  # inf, NaN: see evaluate
+            for lo in range(0, n, BLOCK):
+                hi = min(lo + BLOCK, n)
+                XB[:, :hi - lo] = C[lo:hi].T  # a block transposes in cache
+                for f, a, b, out in ops:
+                    f(a, b, out)
+                O[lo:hi] = YB[:, :hi - lo].T
         return O
     return kernel
 

@@ -517,6 +517,37 @@ def fit_implicit(
     ``closed`` (2D) defaults to whether the ends are about one spacing apart.  ``center`` is
     the covariant point of ``3l-ratio``: ``"mean"`` (default), ``"conic"`` (centre of a
     preliminary whitened conic fit) or coordinates.
+
+    Parameters
+    ----------
+    points : array (N, 2) or (N, 3)
+        An ordered 2D contour or unordered 3D points.
+    degree : int
+        Degree of the implicit polynomial.
+    method : str
+        One of :data:`METHODS` (``3l`` default; ``3l-whitened`` is affine covariant).
+    c, normals, ridge, closed, center, check_simple
+        See above; ``check_simple=False`` skips the self-intersection test.
+
+    Returns
+    -------
+    ImplicitPolynomial
+        Coefficients normalised to unit norm, outside positive.
+
+    Raises
+    ------
+    InputError
+        For an unknown method, a bad degree or offset, too few or repeated points, or a
+        self-intersecting contour.
+
+    Examples
+    --------
+    >>> import numpy as np
+    >>> u = np.linspace(0, 2 * np.pi, 100, endpoint=False)
+    >>> pts = np.stack([2 * np.cos(u), np.sin(u)], 1)  # an ellipse
+    >>> f = fit_implicit(pts, 2)
+    >>> f.degree, bool(np.abs(f(pts)).max() < 1e-2)  # small on the contour (3L: not zero)
+    (2, True)
     """
     if method not in METHODS:
         raise InputError(f"unknown fitting method {method!r}; expected one of {METHODS}")

@@ -414,6 +414,43 @@ def estimate_pose(
     the thesis' weighted least squares over all lower-degree coefficients.  ``refine=True``
     polishes angle, translation and scales by Levenberg-Marquardt against ``refine_model``
     (default: a degree-``refine_degree`` 3L fit of the model points, or the model itself).
+
+    Parameters
+    ----------
+    model, data : ImplicitPolynomial or array (N, 2)
+        The model and the observed shape (fitted polynomials or ordered contours).
+    group : {"euclidean", "similarity", "nonuniform"}
+        The transformation group searched.
+    degree : int
+        Degree of the fits of contours (default 4).
+    estimator : {"stationary", "elimination"}
+        The rotation equation.
+    refine : bool
+        Polish the pose against the data points (needs points).
+    model_points, data_points : array (N, 2), optional
+        The contours behind polynomials passed already fitted.
+    refine_model, refine_degree, stability_threshold, fit_options
+        See above.
+
+    Returns
+    -------
+    Pose
+        Angle, translation, scales, stability and the candidates considered.
+
+    Raises
+    ------
+    InputError
+        For an unknown group or estimator, or data that cannot be fitted.
+
+    Examples
+    --------
+    >>> import numpy as np
+    >>> u = np.linspace(0, 2 * np.pi, 200, endpoint=False)
+    >>> model = np.stack([2 * np.cos(u) + 0.3 * np.cos(2 * u), np.sin(u) + 0.2 * np.sin(3 * u)], 1)
+    >>> R = np.array([[np.cos(0.5), -np.sin(0.5)], [np.sin(0.5), np.cos(0.5)]])
+    >>> pose = estimate_pose(model, model @ R.T + [1.0, -2.0], degree=2)
+    >>> round(pose.angle, 6), np.round(pose.translation, 6).tolist()
+    (0.5, [1.0, -2.0])
     """
     if group not in GROUPS:
         raise InputError(f"unknown group {group!r}; expected one of {GROUPS}")

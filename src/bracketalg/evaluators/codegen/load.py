@@ -97,10 +97,11 @@ def write_evaluator(catalog: Catalog | str | os.PathLike, output: str | os.PathL
 
     Examples
     --------
-    >>> import tempfile, numpy as np
+    >>> import tempfile
     >>> from pathlib import Path
+    >>> from bracketalg.evaluators.recognize import CATALOG_DIR
     >>> out = Path(tempfile.mkdtemp()) / "b2_eval.py"
-    >>> [p.name for p in write_evaluator("catalogs/binary2_projective.json", out)]
+    >>> [p.name for p in write_evaluator(CATALOG_DIR / "binary2_projective.json", out)]
     ['b2_eval.py']
     """
     _check_backend(backend)
@@ -204,9 +205,10 @@ def load_evaluator(catalog_or_path: Catalog | str | os.PathLike, backend: str = 
     Examples
     --------
     >>> import numpy as np
-    >>> m = load_evaluator("catalogs/binary2_projective.json")
-    >>> m.INVARIANTS[0], m.evaluate(np.array([[1.0, 0.0, -1.0]]))[0, 0]  # a0 a2 - a1^2 / 4
-    ('I2_1', -1.0)
+    >>> from bracketalg.evaluators.recognize import CATALOG_DIR
+    >>> m = load_evaluator(CATALOG_DIR / "binary2_projective.json")
+    >>> m.INVARIANTS[0], float(m.evaluate(np.array([[1.0, 0.0, -1.0]]))[0, 0])  # a1^2 - 4 a0 a2
+    ('I2_1', 4.0)
     """
     _check_backend(backend)
     catalog = _as_catalog(catalog_or_path)

@@ -650,7 +650,7 @@ _DD_ARRAYS = []
 
 
 def _dd_c(X, nodes, dens):
-    """:func:`_dd_rows` by the C interpreter dd_eval of the main library (threads over
+    """:func:`_dd_rows` by the C interpreter dd_eval (library ``rt``) (threads over
     blocks of rows)."""
     if not _DD_ARRAYS:
         kind = np.array([op[0] for op in _SLP], dtype=np.intc)
@@ -659,7 +659,7 @@ def _dd_c(X, nodes, dens):
         consts = [op[1] if op[0] == 1 else 0 for op in _SLP]
         chi = np.array([float(c) for c in consts])
         clo = np.array([float(c - int(h)) for c, h in zip(consts, chi)])
-        fn = _library("main").dd_eval
+        fn = _library("rt").dd_eval
         fn.restype = None
         fn.argtypes = [ctypes.c_void_p] * 6 + [ctypes.c_long] * 2 + [ctypes.c_void_p] + \
             [ctypes.c_long] * 2 + [ctypes.c_void_p] * 2 + [ctypes.c_long, ctypes.c_void_p,
@@ -679,7 +679,7 @@ def _dd_c(X, nodes, dens):
 
 
 def _interp_c(nodes, dens, factors=None):
-    """A kernel interpreting the program in C (slp_eval of the main library): the steps of
+    """A kernel interpreting the program in C (slp_eval, library ``rt``): the steps of
     :func:`_schedule`, with constants in a table."""
     state = []
 
@@ -698,7 +698,7 @@ def _interp_c(nodes, dens, factors=None):
 
             for kind, ra, rb, out in steps:
                 code += [-1, ref(ra), rb, 0] if kind < 0 else [kind, ref(ra), ref(rb), out]
-            fn = _library("main").slp_eval
+            fn = _library("rt").slp_eval
             fn.restype = None
             fn.argtypes = [ctypes.c_void_p, ctypes.c_long, ctypes.c_void_p, ctypes.c_long,
                            ctypes.c_void_p, ctypes.c_long, ctypes.c_long, ctypes.c_long,

@@ -170,6 +170,38 @@ class ShapeIndex:
         the defaults of :meth:`classify`'s registration stage.  ``executor``
         (a ``concurrent.futures.Executor``) fits the shapes in parallel; ``backend`` picks
         the generated evaluator (``numpy``, ``numba``, ``c`` or ``auto``).
+
+        Parameters
+        ----------
+        shapes : mapping or sequence of (name, contour)
+            Labelled ordered contours (N, 2).
+        catalogs : sequence of Catalog or path
+            Affine catalogs of one ternary form (default ``ternary4_affine.json``).
+        method, augment, seed, stretch, drop, max_angle, gamma, ridge, shrink, close, c
+            Fitting, augmentation and feature settings (see above).
+        group, shortlist, refine
+            Defaults of the registration stage of :meth:`classify`.
+        backend, executor
+            Evaluator backend and parallel executor.
+
+        Returns
+        -------
+        ShapeIndex
+
+        Raises
+        ------
+        InputError
+            For no shapes, bad settings or catalogs that are not affine ternary ones.
+
+        Examples
+        --------
+        >>> import numpy as np
+        >>> u = np.linspace(0, 2 * np.pi, 120, endpoint=False)
+        >>> shapes = {"ellipse": np.stack([2 * np.cos(u), np.sin(u)], 1),
+        ...           "bean": np.stack([np.cos(u) + 0.4 * np.cos(2 * u), np.sin(u)], 1)}
+        >>> index = ShapeIndex.build(shapes, augment=3, seed=1)
+        >>> index.classes, index.features.shape[1]
+        (('ellipse', 'bean'), 8)
         """
         items = list(shapes.items()) if isinstance(shapes, Mapping) else list(shapes)
         if not items:
@@ -330,7 +362,42 @@ class ShapeIndex:
         default ``settings["refine"]``, and refining the ``final`` best screened).  A class'
         score is then the mean of its ``k`` smallest registration distances (0 for an exact
         image of a part of the shape), and only the classes of the ``final`` shapes are
-        compared."""
+        compared.
+
+        Parameters
+        ----------
+        points : array (N, 2)
+            The query contour (ordered; open contours are closed by their chord when the index
+            was built with ``close``).
+        classifier : {"mahalanobis", "ellipsoid", "knn"}
+            The invariant-space score (``k``: neighbours of ``knn``, and registrations averaged
+            per class).
+        check_simple : bool
+            Reject self-intersecting contours.
+        shortlist, refine, group, final
+            The registration stage (see above).
+
+        Returns
+        -------
+        Decision
+            Label, score, margin, scores and the best registration.
+
+        Raises
+        ------
+        InputError
+            For an unknown classifier or group, or a contour that cannot be fitted.
+
+        Examples
+        --------
+        >>> import numpy as np
+        >>> u = np.linspace(0, 2 * np.pi, 120, endpoint=False)
+        >>> shapes = {"ellipse": np.stack([2 * np.cos(u), np.sin(u)], 1),
+        ...           "bean": np.stack([np.cos(u) + 0.4 * np.cos(2 * u), np.sin(u)], 1)}
+        >>> index = ShapeIndex.build(shapes, augment=3, seed=1)
+        >>> A = np.array([[1.2, 0.3], [-0.2, 0.8]])
+        >>> index.classify(shapes["bean"] @ A.T + [5.0, 1.0], shortlist=2).label
+        'bean'
+        """
         return self.verify(points, self.featurize(points, check_simple), classifier, k,
                            shortlist=shortlist, refine=refine, group=group, final=final)
 

@@ -277,7 +277,39 @@ def register(query, models: ModelSet, candidates: Sequence[int], *,
     ``VERIFY_TOL``).  A registration's ``distance`` is the larger of the two trimmed RMS
     distances (all query points to the model; model points to the query), in the model's
     normalised frame: 0 for an exact image of a part of the model covering ``coverage`` of
-    it.  The ``final`` registrations are returned, in candidate order."""
+    it.  The ``final`` registrations are returned, in candidate order.
+
+    Parameters
+    ----------
+    query : array (N, 2)
+        The query contour.
+    models : ModelSet
+        The model contours, prepared for one group.
+    candidates : sequence of int
+        Indices of the models to register onto.
+    trim, coverage, iterations, starts, refine, final
+        See above.
+
+    Returns
+    -------
+    list of Registration
+        Query -> model maps with their registration distances.
+
+    Raises
+    ------
+    InputError
+        For a query of fewer than 3 points or with degenerate moments.
+
+    Examples
+    --------
+    >>> import numpy as np
+    >>> u = np.linspace(0, 2 * np.pi, 150, endpoint=False)
+    >>> bean = np.stack([np.cos(u) + 0.4 * np.cos(2 * u), np.sin(u)], 1)
+    >>> A, t = np.array([[1.1, 0.4], [-0.3, 0.9]]), np.array([2.0, -1.0])
+    >>> (reg,) = register(bean @ A.T + t, ModelSet("affine", (bean,)), [0])
+    >>> bool(reg.distance < 1e-6), np.allclose(reg.linear @ A, np.eye(2), atol=1e-5)
+    (True, True)
+    """
     cand = np.asarray(list(candidates), dtype=np.int64)
     if len(cand) == 0:
         return []
