@@ -89,6 +89,8 @@ def test_large_c_kernels_start_interpreted_then_compiled(monkeypatch):
         assert_accurate(first, ex, 1e-12 if checked else 1e-6)
         np.testing.assert_allclose(f.error_bound(X), bound, rtol=1e-14)
         np.testing.assert_allclose(f(X, refine=checked), first, rtol=1e-12 if checked else 1e-9)
+        assert not hasattr(f.module, "_k_1")  # invariants take their column of the main kernel
+        np.testing.assert_array_equal(f.module.p1(X), f(X, refine=checked)[:, 1])
 
 
 def test_numba_refuses_large_programs(monkeypatch):

@@ -287,9 +287,12 @@ def _group(kernel: str) -> str:
     return "main" if kernel == "_k_all" else kernel.lstrip("_").replace("k_", "k")
 
 
-def _kernels(plan: EvaluatorPlan, checked: bool = True) -> list[Kernel]:
+def _kernels(plan: EvaluatorPlan, checked: bool = True, backend: str = "numpy") -> list[Kernel]:
     """The kernels of a module: all outputs, the absolute invariants' inputs and one per output,
-    fused with their bounds when ``checked``; unchecked modules add the magnitude program."""
+    fused with their bounds when ``checked``; unchecked modules add the magnitude program.
+    A C module whose main kernel is interpreted (large) has no per-output kernels: their C
+    text took longer to render than the rest, and an invariant's function takes its column
+    of the main kernel."""
     prog = plan.program
     sel = tuple(range(len(plan.outputs)))
     need = tuple(sorted({p for _, fs in plan.absolute for p, _ in fs}))
@@ -302,7 +305,7 @@ def _kernels(plan: EvaluatorPlan, checked: bool = True) -> list[Kernel]:
         out.append(("_k_bound", absolute_program(prog), sel, None))
     if plan.absolute and not set(need) <= set(sel):
         out.append(kernel("_k_absin", need))
-    if len(sel) > 1:
+    if len(sel) > 1 and not (backend == "c" and _interpreted(out[0])):
         out += [kernel(f"_k_{k}", (k,)) for k in sel]
     return out
 
@@ -486,12 +489,13 @@ def _numpy_kernels(plan: EvaluatorPlan, checked: bool) -> list[str]:
     return lines
 
 
-def _functions(plan: EvaluatorPlan, checked: bool) -> list[str]:
-    """One function per invariant."""
-    multi = len(plan.outputs) > 1
+def _functions(plan: EvaluatorPlan, checked: bool, kernels: Sequence[Kernel]) -> list[str]:
+    """One function per invariant (by its own kernel, else by its column of the main one)."""
+    own = {name for name, *_ in kernels}
     lines = []
     for k, o in enumerate(plan.outputs):
-        kernel = f"_k_{k}" if multi else "_k_all"
+        kernel = f"_k_{k}" if f"_k_{k}" in own else "_k_all"
+        col = k if kernel == "_k_all" else 0
         facts = []
         if o.degree is not None:
             facts.append(f"degree {o.degree}")
@@ -502,13 +506,15 @@ def _functions(plan: EvaluatorPlan, checked: bool) -> list[str]:
         facts.append(f"{o.terms} terms")
         if checked:
             part = f"[{k}:{k + 1}]"
-            call = f"_safe(C, {kernel}, (_OUT{part}, _DEN{part}, _RATIO{part}))"
+            spec = f"(_OUT{part}, _DEN{part}, _RATIO{part})" if col == 0 and kernel != "_k_all" \
+                else "_ALL"
+            call = f"_safe(C, {kernel}, {spec})"
         else:
             call = f"{kernel}(_rows(C), 1)"
         lines += ["", "",
                   f"def {o.name}(C):",
                   f'    """Invariant {o.name}: {", ".join(facts)}; shape (N,)."""',
-                  f"    return {call}[:, 0]"]
+                  f"    return {call}[:, {col}]"]
     return lines + [""]
 
 
@@ -556,7 +562,7 @@ def render(plan: EvaluatorPlan, backend: str = "numpy", checked: bool = True) ->
     """
     if backend not in BACKENDS:
         raise InputError(f"unknown backend {backend!r}: expected one of {', '.join(BACKENDS)}")
-    kernels = _kernels(plan, checked)
+    kernels = _kernels(plan, checked, backend)
     lines = _module_doc(plan, backend, checked)
     files: dict[str, str] = {}
     api = _API_COMMON.splitlines() + (_API_CHECKED if checked else _API_UNCHECKED).splitlines()
@@ -592,7 +598,7 @@ def render(plan: EvaluatorPlan, backend: str = "numpy", checked: bool = True) ->
         lines += _C_RUNTIME.splitlines()
         lines += api + ["_dd = _dd_c", "", ""] + [_c_binding(plan, k) for k in kernels]
         lines += ["", "", '_library("main")']
-    files["py"] = "\n".join(lines + _functions(plan, checked))
+    files["py"] = "\n".join(lines + _functions(plan, checked, kernels))
     return files
 
 
