@@ -51,6 +51,18 @@ from bracketalg.evaluators.pose_derivation import (
     derive_rotation,
 )
 
+__all__ = [
+    "GROUPS",
+    "ESTIMATORS",
+    "DEFAULT_DEGREE",
+    "Pose",
+    "rotate_form",
+    "rotation_candidates",
+    "closed_form_rotation",
+    "rotation_stability",
+    "estimate_pose",
+]
+
 GROUPS = ("euclidean", "similarity", "nonuniform", "affine")
 ESTIMATORS = ("stationary", "elimination")
 DEFAULT_DEGREE = 4

@@ -1,0 +1,605 @@
+"""Rendering a plan as source text: numba and C kernels of the program (values, or values and
+their running error bound in one pass), module constants and docstring, the embedded program
+data, and the files of each backend.
+
+C kernels are split into functions of C_CHUNK statements, grouped into translation units of
+C_PART statements (``#ifdef BRACKETALG_<GROUP>_<PART>``) that the loader compiles in parallel
+and links into one shared library per group, cached by the source's content hash."""
+
+from __future__ import annotations
+
+import hashlib
+import math
+from collections.abc import Callable, Sequence
+
+from bracketalg import __version__
+from bracketalg.errors import InputError, TooExpensiveError
+from bracketalg.evaluators.codegen.plan import BACKENDS, EvaluatorPlan
+from bracketalg.evaluators.codegen.templates import (
+    _API_CHECKED,
+    _API_COMMON,
+    _API_UNCHECKED,
+    _C_DD,
+    _C_INTERP,
+    _C_LOADER,
+    _C_PRELUDE,
+    _C_RUNTIME,
+    _NUMBA_BINDER,
+    _NUMPY_RUNTIME,
+    C_FLAGS,
+    C_INTERPRET,
+    C_LARGE,
+    C_OPT_LARGE,
+    C_OPT_SMALL,
+    C_PART,
+    NUMBA_BLOCK,
+    NUMBA_MAX_STATEMENTS,
+    NUMPY_BLOCK,
+    PARALLEL_MIN_ROWS,
+    RTOL,
+)
+from bracketalg.evaluators.optimize import (
+    UNIT_ROUNDOFF,
+    Program,
+    absolute_program,
+    gamma,
+)
+
+C_CHUNK = 2000  # statements per C function (compile time grows faster than linearly in it)
+DD_UNIT = 8 * UNIT_ROUNDOFF**2  # error of one double-double operation (see _dd_rows)
+
+# A kernel: (name, program, output positions, per-output bound factors or None).  A fused
+# kernel (factors given) returns values and error bounds from one pass over the rows.
+Kernel = tuple[str, Program, tuple[int, ...], "tuple[float, ...] | None"]
+
+# --- rendering --------------------------------------------------------------------------------
+
+def _literal(c: int) -> str:
+    try:
+        return repr(float(c))
+    except OverflowError as exc:
+        raise InputError(f"integer coefficient {c} exceeds the float64 range") from exc
+
+
+def _operand(prog: Program, i: int) -> str:
+    """An op's value in scalar/vector code: a literal for constants, else its temporary."""
+    op = prog.ops[i]
+    return _literal(op[1]) if op[0] == "const" else f"t{i}"
+
+
+def _expression(prog: Program, i: int, load: str) -> str:
+    """Right-hand side of op ``i`` (``load`` formats an input column ``{v}``)."""
+    op = prog.ops[i]
+    if op[0] == "var":
+        return load.format(v=op[1])
+    sym = {"add": "+", "sub": "-", "mul": "*"}[op[0]]
+    return f"{_operand(prog, op[1])} {sym} {_operand(prog, op[2])}"
+
+
+
+def _magnitude(prog: Program, i: int) -> str:
+    """Operand ``i`` in the magnitude program: ``|c|`` for constants, else ``m{i}``."""
+    op = prog.ops[i]
+    return _literal(abs(op[1])) if op[0] == "const" else f"m{i}"
+
+
+def _magnitude_expression(prog: Program, i: int) -> str:
+    """Right-hand side of the running bound of op ``i`` (``|x|``; ``+`` for add and sub)."""
+    op = prog.ops[i]
+    if op[0] == "var":
+        return "abs(t{i})".format(i=i)
+    sym = "*" if op[0] == "mul" else "+"
+    return f"{_magnitude(prog, op[1])} {sym} {_magnitude(prog, op[2])}"
+
+
+def _bound_factors(prog: Program, outs: Sequence[int]) -> tuple[float, ...]:
+    """Per output: ``GAMMA[k] / den_k`` rounded up (the fused kernels' bound is ``m * c``)."""
+    return tuple(math.nextafter(gamma(prog.depths[k]) / prog.denominators[k], math.inf)
+                 for k in outs)
+
+
+def _dd_ratio(prog: Program, k: int) -> float:
+    """Factor turning the float64 bound of output ``k`` into its double-double bound: the
+    double-double depth counts one more rounding (an integer constant beyond 106 bits)."""
+    d = prog.depths[k]
+    if d == 0:  # an exact output: its bound is 0
+        return 1.0
+    g = d * UNIT_ROUNDOFF / (1 - d * UNIT_ROUNDOFF)
+    gdd = (d + 1) * DD_UNIT / (1 - (d + 1) * DD_UNIT)
+    return math.nextafter(gdd / g * (1 + 4 * UNIT_ROUNDOFF), math.inf)
+
+
+def _kernel_numba(kernel: Kernel) -> list[str]:
+    """A serial block function over NUMBA_BLOCK rows (transposed in cache, then a scalar loop
+    over contiguous columns that LLVM vectorises across rows; FMA contraction allowed, no
+    reassociation; a fused kernel also computes the bounds) and a small ``prange`` driver over
+    the blocks (only the driver goes through numba's parallel passes)."""
+    fname, prog, outs, factors = kernel
+    name = fname.lstrip("_")
+    nout = len(outs)
+    fused = factors is not None
+    extra = ", B, Z" if fused else ""
+    lines = ["@numba.njit(fastmath={'contract'}, error_model='numpy', cache=_CACHE)",
+             f"def _b{name}(C, lo, cnt, O, X, Y{extra}):",
+             "    nc = C.shape[1]",
+             "    for i in range(cnt):",
+             "        for v in range(nc):",
+             "            X[v, i] = C[lo + i, v]",
+             "    for i in range(cnt):"]
+    for i in prog.live_ops(outs):
+        if prog.ops[i][0] != "const":
+            lines.append(f"        t{i} = {_expression(prog, i, 'X[{v}, i]')}")
+            if fused:
+                lines.append(f"        m{i} = {_magnitude_expression(prog, i)}")
+    for j, k in enumerate(outs):
+        node, den = prog.outputs[k], prog.denominators[k]
+        val = _operand(prog, node) + (f" / {_literal(den)}" if den != 1 else "")
+        lines.append(f"        Y[{j}, i] = {val}")
+        if fused:
+            lines.append(f"        Z[{j}, i] = {_magnitude(prog, node)} * {factors[j]!r}")
+    lines += ["    for i in range(cnt):", f"        for j in range({nout}):",
+              "            O[lo + i, j] = Y[j, i]"]
+    if fused:
+        lines.append("            B[lo + i, j] = Z[j, i]")
+    lines += ["", "", "@numba.njit(cache=_CACHE, parallel=True)",
+              f"def _n{name}(C):",
+              "    n, nc = C.shape",
+              f"    O = np.empty((n, {nout}))",
+              f"    B = np.empty((n, {nout if fused else 0}))",
+              f"    for blk in numba.prange((n + {NUMBA_BLOCK - 1}) // {NUMBA_BLOCK}):",
+              f"        lo = blk * {NUMBA_BLOCK}",
+              f"        X = np.empty((nc, {NUMBA_BLOCK}))",
+              f"        Y = np.empty(({nout}, {NUMBA_BLOCK}))"]
+    if fused:
+        lines += [f"        Z = np.empty(({nout}, {NUMBA_BLOCK}))",
+                  f"        _b{name}(C, lo, min({NUMBA_BLOCK}, n - lo), O, X, Y, B, Z)",
+                  "    return O, B", ""]
+    else:
+        lines += [f"        _b{name}(C, lo, min({NUMBA_BLOCK}, n - lo), O, X, Y)",
+                  "    return O", ""]
+    return lines
+
+
+_C_SIG = "(const double *restrict X, double *restrict O, double *restrict B, vd *restrict S)"
+
+
+def _chunks(fname: str, prog: Program, outs: Sequence[int], load: str, store: Callable,
+            nc: int, no: int) -> tuple[list[tuple[int, list[str]]], int]:
+    """The statements of ``prog`` for the outputs ``outs`` as C functions ``fname_<c>`` of
+    C_CHUNK statements (with their counts); values crossing a split go through the scratch
+    array S.  ``load`` formats an input column ``{v}``; ``store(j, node)`` gives the lines
+    writing output ``j``.  Returns the functions and the scratch size."""
+    live = [i for i in prog.live_ops(outs) if prog.ops[i][0] != "const"]
+    chunk_of = {i: pos // C_CHUNK for pos, i in enumerate(live)}
+    nchunks = max(chunk_of.values(), default=0) + 1
+    spill: dict[int, int] = {}
+    uses: list[list[int]] = [[] for _ in range(nchunks)]
+    for i in live:
+        op = prog.ops[i]
+        if op[0] in ("add", "sub", "mul"):
+            uses[chunk_of[i]] += [x for x in op[1:] if prog.ops[x][0] != "const"]
+    out_nodes = [prog.outputs[k] for k in outs if prog.ops[prog.outputs[k]][0] != "const"]
+    uses[nchunks - 1] += out_nodes
+    for c, used in enumerate(uses):
+        for x in used:
+            if chunk_of[x] < c and x not in spill:
+                spill[x] = len(spill)
+    bodies: list[list[str]] = [[] for _ in range(nchunks)]
+    for c, used in enumerate(uses):
+        for x in dict.fromkeys(used):
+            if chunk_of[x] < c:
+                bodies[c].append(f"const vd t{x} = S[{spill[x]}];")
+    for i in live:
+        body = bodies[chunk_of[i]]
+        body.append(f"const vd t{i} = {_expression(prog, i, load)};")
+        if i in spill:
+            body.append(f"S[{spill[i]}] = t{i};")
+    for j, k in enumerate(outs):
+        bodies[-1] += store(j, prog.outputs[k], prog.denominators[k])
+    functions = []
+    for c, body in enumerate(bodies):
+        functions.append((len(body), [f"#define NC {nc}", f"#define NO {no}",
+                                      f"HIDDEN void {fname}_{c}{_C_SIG}", "{"]
+                          + ["    " + t for t in body] + ["}", "#undef NC", "#undef NO", ""]))
+    return functions, len(spill)
+
+
+def _kernel_c(kernel: Kernel, nc: int) -> tuple[list[tuple[int, list[str]]], list[str]]:
+    """One kernel as ``(functions, driver)``: the functions of its program (and, fused, of its
+    magnitude program on |X|, run after it on the same block: interleaving them would double
+    the live values), and the driver, which runs them on blocks of LANES rows in parallel
+    (OpenMP; ``nthreads``).
+
+    Row-major X (n x NC), O and B (n x NO); a last partial block goes through a padded copy.
+    A fused kernel also writes the running error bounds to B."""
+    fname, prog, outs, factors = kernel
+    fname = fname.lstrip("_")
+    fused = factors is not None
+    no = len(outs)
+
+    def value(j: int, node: int, den: int) -> list[str]:
+        const = prog.ops[node][0] == "const"
+        val = f"((vd){{}} + {_operand(prog, node)})" if const else _operand(prog, node)
+        return [f"st(O + {j}, {val}{f' / {_literal(den)}' if den != 1 else ''});"]
+
+    functions, nspill = _chunks(fname, prog, outs, "ld(X + {v})", value, nc, no)
+    names = [f"{fname}_{c}" for c in range(len(functions))]
+    if fused:
+        mprog = absolute_program(prog)
+
+        def bound(j: int, node: int, den: int) -> list[str]:
+            const = mprog.ops[node][0] == "const"
+            mag = f"((vd){{}} + {_operand(mprog, node)})" if const else _operand(mprog, node)
+            return [f"st(B + {j}, {mag} * {factors[j]!r});"]
+
+        more, mspill = _chunks(f"{fname}_m", mprog, outs, "vabs(ld(X + {v}))", bound, nc, no)
+        functions += more
+        names += [f"{fname}_m_{c}" for c in range(len(more))]
+        nspill = max(nspill, mspill)
+    driver = [f"HIDDEN void {n}{_C_SIG};" for n in names]
+    driver += [f"#define NC {nc}", f"#define NO {no}",
+               f"static void {fname}_block{_C_SIG}", "{"]
+    driver += [f"    {n}(X, O, B, S);" for n in names] + ["}", ""]
+    pad_b = ", bb[LANES * NO]" if fused else ""
+    b_row = "B + i * NO" if fused else "B"
+    driver += [
+        f"static __attribute__((noinline)) void {fname}_range(const double *restrict X, "
+        "long lo, long hi, long n, double *restrict O, double *restrict B, vd *restrict S)",
+        "{",
+        "    for (long k = lo; k < hi; ++k) {",
+        "        long i = k * LANES;",
+        "        if (i + LANES <= n) {",
+        f"            {fname}_block(X + i * NC, O + i * NO, {b_row}, S);",
+        "        } else {",
+        f"            double xb[LANES * NC] = {{0}}, ob[LANES * NO]{pad_b};",
+        "            memcpy(xb, X + i * NC, (size_t)(n - i) * NC * sizeof(double));",
+        f"            {fname}_block(xb, ob, {'bb' if fused else 'B'}, S);",
+        "            memcpy(O + i * NO, ob, (size_t)(n - i) * NO * sizeof(double));",
+    ]
+    if fused:
+        driver.append("            memcpy(B + i * NO, bb, (size_t)(n - i) * NO * "
+                      "sizeof(double));")
+    driver += [
+        "        }", "    }", "}", "",
+        f"void {fname}(const double *restrict X, long n, double *restrict O, "
+        "double *restrict B, int nthreads)",
+        "{",
+        "    long nblocks = (n + LANES - 1) / LANES;",
+        "    int team = nthreads > 1 ? nthreads : 1;",
+        "    /* each thread runs a contiguous range of blocks through the serial loop */",
+        "#pragma omp parallel num_threads(team) if (team > 1)",
+        "    {",
+        "        int t = 0, T = 1;",
+        "#ifdef _OPENMP",
+        "        t = omp_get_thread_num();",
+        "        T = omp_get_num_threads();",
+        "#endif",
+        f"        vd *S = aligned_alloc(sizeof(vd), sizeof(vd) * {max(nspill, 1)});",
+        f"        {fname}_range(X, nblocks * t / T, nblocks * (t + 1) / T, n, O, B, S);",
+        "        free(S);",
+        "    }",
+        "}", "#undef NC", "#undef NO", ""]
+    return functions, driver
+
+
+def _group(kernel: str) -> str:
+    """The C library a kernel belongs to: the main one is built at import, others on demand."""
+    return "main" if kernel == "_k_all" else kernel.lstrip("_").replace("k_", "k")
+
+
+def _kernels(plan: EvaluatorPlan, checked: bool = True, backend: str = "numpy") -> list[Kernel]:
+    """The kernels of a module: all outputs, the absolute invariants' inputs and one per output,
+    fused with their bounds when ``checked``; unchecked modules add the magnitude program.
+    A C module whose main kernel is interpreted (large) has no per-output kernels: their C
+    text took longer to render than the rest, and an invariant's function takes its column
+    of the main kernel."""
+    prog = plan.program
+    sel = tuple(range(len(plan.outputs)))
+    need = tuple(sorted({p for _, fs in plan.absolute for p, _ in fs}))
+
+    def kernel(name: str, outs: tuple[int, ...]) -> Kernel:
+        return name, prog, outs, _bound_factors(prog, outs) if checked else None
+
+    out = [kernel("_k_all", sel)]
+    if not checked:
+        out.append(("_k_bound", absolute_program(prog), sel, None))
+    if plan.absolute and not set(need) <= set(sel):
+        out.append(kernel("_k_absin", need))
+    if len(sel) > 1 and not (backend == "c" and _interpreted(out[0])):
+        out += [kernel(f"_k_{k}", (k,)) for k in sel]
+    return out
+
+
+def _interpreted(kernel: Kernel) -> bool:
+    """A C kernel too large to compile in seconds runs on the C interpreter of the program."""
+    return _statements(kernel) > C_INTERPRET
+
+
+def _c_source(plan: EvaluatorPlan, kernels: Sequence[Kernel]) -> tuple[str, dict]:
+    """The C file and its groups ``{group: (translation units, large)}``; the group ``rt``
+    holds the program interpreter and the double-double interpreter (built on first use)."""
+    src = [f"/* Kernels of the {plan.title}; generated by bracketalg {__version__}. */",
+           "/* X: input rows (n x NC); O: values, B: error bounds (n x NO). */", _C_PRELUDE]
+    by_group: dict[str, list[Kernel]] = {"main": []}
+    for k in kernels:
+        by_group.setdefault(_big_group(k[0]) if _interpreted(k) else _group(k[0]), []).append(k)
+    by_group["rt"] = []  # the interpreters: built when first needed
+    groups = {}
+    for group, members in by_group.items():
+        parts: list[list[str]] = [[]]
+        size, drivers, total = 0, [], 0
+        for k in members:
+            functions, driver = _kernel_c(k, len(plan.coefficients))
+            drivers += driver
+            for count, text in functions:
+                if size and size + count > C_PART:
+                    parts.append([])
+                    size = 0
+                parts[-1] += text
+                size += count
+                total += count
+        parts[-1] += drivers
+        if group == "rt":
+            parts[-1] += _C_INTERP.splitlines() + _C_DD.splitlines()
+        for p, text in enumerate(parts):
+            src += [f"#ifdef BRACKETALG_{group.upper()}_{p}"] + text + ["#endif", ""]
+        groups[group] = (len(parts), total > C_LARGE)
+    return "\n".join(src), groups
+
+
+def _big_group(kernel: str) -> str:
+    """The library of a kernel compiled in the background (see ``_tiered``)."""
+    return kernel.lstrip("_").replace("_", "")
+
+
+def _c_binding(plan: EvaluatorPlan, kernel: Kernel) -> str:
+    """The Python name of a C kernel: bound to its compiled function, or (a large one)
+    interpreted until its library is compiled in the background."""
+    name, prog, outs, factors = kernel
+    if not _interpreted(kernel):
+        return (f"{name} = _bind({name.lstrip('_')!r}, {_group(name)!r}, {len(outs)}, "
+                f"{factors is not None})")
+    group = _big_group(name)
+    compiled = f"_bind({name.lstrip('_')!r}, {group!r}, {len(outs)}, {factors is not None})"
+    if name == "_k_bound":  # the magnitude program: the bounds of the interpreter, times 1/den
+        inv = tuple(math.nextafter(1 / plan.program.denominators[k], math.inf) for k in outs)
+        interp = f"_magnitudes(_interp_c(_OUT, _DEN, {inv!r}))"
+    else:
+        nodes = tuple(prog.outputs[k] for k in outs)
+        dens = tuple(prog.denominators[k] for k in outs)
+        interp = f"_interp_c({nodes!r}, {dens!r}, {factors!r})"
+    eager = name in ("_k_all", "_k_bound")
+    return f"{name} = _tiered({interp}, {compiled}, {group!r}, {eager})"
+
+
+def _module_doc(plan: EvaluatorPlan, backend: str, checked: bool) -> list[str]:
+    if checked:
+        accuracy = [
+            "Accuracy: every value of ``evaluate(C)`` is within RTOL (relative) of the exact",
+            "value of the invariant at the float64 row.  The kernels compute each value with its",
+            "running error bound error_bound(C)[:, k] = GAMMA[k] * M_k(C), M_k being the same",
+            "straight-line program run on |C| with absolute constants and no subtractions",
+            "(GAMMA[k] = g(1+g), g = d u/(1 - d u), d the rounding depth, u = 2**-53); an entry",
+            "whose bound exceeds rtol*|value| (cancellation) is re-evaluated in double-double",
+            "arithmetic, and exactly (integer arithmetic on the program _SLP, one final rounding)",
+            "when that is not enough.  ``evaluate(C, refine=False)`` returns such entries as NaN",
+            "with a reason mask (OK, CANCELLATION, NONFINITE) instead.",
+        ]
+    else:
+        accuracy = [
+            "Accuracy (generated unchecked: raw kernels): for invariant k, |evaluate(C)[:, k] -",
+            "exact| <= error_bound(C)[:, k] = GAMMA[k] * M_k(C), M_k being the same straight-line",
+            "program run on |C| with absolute constants and no subtractions (GAMMA[k] = g(1+g),",
+            "g = d u/(1 - d u), d the rounding depth, u = 2**-53; no overflow or underflow).  The",
+            "relative error is at most GAMMA[k] times the condition number M_k/|I_k|;",
+            "``evaluate(C, check=True)`` also returns a mask of the entries whose bound exceeds",
+            "rtol*|value|, and ``evaluate(C, refine=True)`` re-evaluates them (double-double,",
+            "then exact) so that every entry is within rtol.",
+        ]
+    return [
+        '"""Numeric evaluator of the ' + plan.title + '.',
+        "",
+        f"Generated by bracketalg {__version__} (`bracketalg codegen`, backend {backend}); do not",
+        "edit, regenerate.  Provenance: SCHEMA, FORM, GROUP, CATALOG_SHA256 below.",
+        "",
+        "``evaluate(C)`` takes float64 coefficient rows, shape (N, len(COEFFICIENTS)), and returns",
+        "shape (N, len(INVARIANTS)); the invariant functions return shape (N,).",
+        "",
+        *accuracy,
+        '"""',
+        "",
+    ]
+
+
+def _constants(plan: EvaluatorPlan, backend: str, checked: bool) -> list[str]:
+    lines = [f"{key} = {value!r}" for key, value in plan.provenance]
+    outs = plan.outputs
+    prog = plan.program
+    gam = tuple(gamma(prog.depths[k]) for k in range(len(outs)))
+    lines += [
+        f"BACKEND = {backend!r}",
+        f"GENERATOR = {'bracketalg ' + __version__!r}",
+        f"CHECKED = {checked!r}",
+        f"RTOL = {RTOL!r}",
+        "OK, CANCELLATION, NONFINITE = 0, 1, 2  # reasons of evaluate(C, refine=False)",
+        f"PARALLEL_MIN_ROWS = {PARALLEL_MIN_ROWS}",
+        f"COEFFICIENTS = {plan.coefficients!r}",
+        f"INVARIANTS = {tuple(o.name for o in outs)!r}",
+        f"ABSOLUTE = {tuple(a for a, _ in plan.absolute)!r}",
+        f"DEGREES = {dict((o.name, o.degree) for o in outs if o.degree is not None)!r}",
+        f"WEIGHTS = {dict((o.name, o.weight) for o in outs if o.weight is not None)!r}",
+        f"GAMMA = {gam!r}",
+        f"OPS_BEFORE = {{'mul': {plan.before.mul}, 'add': {plan.before.add}}}",
+        f"OPS_AFTER = {{'mul': {plan.after.mul}, 'add': {plan.after.add}}}",
+        f"BLOCK = {NUMPY_BLOCK}",
+        "",
+    ]
+    return lines
+
+
+def _program_data(plan: EvaluatorPlan) -> list[str]:
+    """The program _SLP and the output specifications, as data."""
+    need = sorted({p for _, fs in plan.absolute for p, _ in fs})
+    col = {p: c for c, p in enumerate(need)}
+    factors = tuple(tuple((col[p], e) for p, e in fs) for _, fs in plan.absolute)
+    prog = plan.program
+    code = {"var": 0, "const": 1, "add": 2, "sub": 3, "mul": 4}
+    flat: list[int] = []
+    for i, op in enumerate(prog.ops):
+        if op[0] in ("var", "const"):
+            flat += [code[op[0]], int(op[1]), 0]
+        else:  # operands as backward distances: short numbers
+            flat += [code[op[0]], i - op[1], i - op[2]]
+    sel = range(len(plan.outputs))
+    cols = list(need) if set(need) <= set(sel) else None
+    return [f"_ABS_NEED = {tuple(need)!r}", f"_ABS_FACTORS = {factors!r}", "", "",
+            "def _decode(data):",
+            '    """The program: (kind, a, b) with kind 0 input column a, 1 integer a, 2 add,',
+            '    3 sub, 4 mul of the earlier entries a, b (stored as backward distances)."""',
+            "    ops = []",
+            "    for i in range(0, len(data), 3):",
+            "        kind, a, b = data[i:i + 3]",
+            "        ops.append((kind, a, b) if kind < 2 else (kind, len(ops) - a, len(ops) - b))",
+            "    return tuple(ops)", "", "",
+            f"_SLP = _decode(({','.join(map(str, flat))},))",
+            f"_OUT = {tuple(prog.outputs[k] for k in sel)!r}",
+            f"_DEN = {tuple(prog.denominators[k] for k in sel)!r}",
+            f"_RATIO = {tuple(_dd_ratio(prog, k) for k in sel)!r}",
+            f"_ABS_OUT = {tuple(prog.outputs[k] for k in need)!r}",
+            f"_ABS_DEN = {tuple(prog.denominators[k] for k in need)!r}",
+            f"_ABS_GAMMA = {tuple(gamma(prog.depths[k]) for k in need)!r}",
+            f"_ABS_RATIO = {tuple(_dd_ratio(prog, k) for k in need)!r}",
+            f"_ABS_COLS = {cols!r}  # the inputs of ABSOLUTE among the outputs (else _k_absin)",
+            ""]
+
+
+def _numpy_kernels(plan: EvaluatorPlan, checked: bool) -> list[str]:
+    gam = "GAMMA" if checked else "None"
+    lines = _NUMPY_RUNTIME.splitlines()
+    lines.append(f"_k_all = _kernel(_OUT, _DEN, gam={gam})")
+    if not checked:
+        lines.append("_k_bound = _kernel(_OUT, _DEN, bound=True)")
+    if any(name == "_k_absin" for name, *_ in _kernels(plan, checked)):
+        abs_gam = "_ABS_GAMMA" if checked else "None"
+        lines.append(f"_k_absin = _kernel(_ABS_OUT, _ABS_DEN, gam={abs_gam})")
+    if len(plan.outputs) > 1:
+        for k in range(len(plan.outputs)):
+            g = f"GAMMA[{k}:{k + 1}]" if checked else "None"
+            lines.append(f"_k_{k} = _kernel(_OUT[{k}:{k + 1}], _DEN[{k}:{k + 1}], gam={g})")
+    return lines
+
+
+def _functions(plan: EvaluatorPlan, checked: bool, kernels: Sequence[Kernel]) -> list[str]:
+    """One function per invariant (by its own kernel, else by its column of the main one)."""
+    own = {name for name, *_ in kernels}
+    lines = []
+    for k, o in enumerate(plan.outputs):
+        kernel = f"_k_{k}" if f"_k_{k}" in own else "_k_all"
+        col = k if kernel == "_k_all" else 0
+        facts = []
+        if o.degree is not None:
+            facts.append(f"degree {o.degree}")
+        if o.weight is not None:
+            facts.append(f"weight {o.weight}")
+        if o.symbol:
+            facts.append(f"bracket symbol {o.symbol}")
+        facts.append(f"{o.terms} terms")
+        if checked:
+            part = f"[{k}:{k + 1}]"
+            spec = f"(_OUT{part}, _DEN{part}, _RATIO{part})" if col == 0 and kernel != "_k_all" \
+                else "_ALL"
+            call = f"_safe(C, {kernel}, {spec})"
+        else:
+            call = f"{kernel}(_rows(C), 1)"
+        lines += ["", "",
+                  f"def {o.name}(C):",
+                  f'    """Invariant {o.name}: {", ".join(facts)}; shape (N,)."""',
+                  f"    return {call}[:, {col}]"]
+    return lines + [""]
+
+
+def _statements(kernel: Kernel) -> int:
+    _, prog, outs, factors = kernel
+    live = sum(1 for i in prog.live_ops(outs) if prog.ops[i][0] != "const")
+    return live * (2 if factors is not None else 1)
+
+
+def render(plan: EvaluatorPlan, backend: str = "numpy", checked: bool = True) -> dict[str, str]:
+    """The generated files of ``plan``.
+
+    Parameters
+    ----------
+    plan : EvaluatorPlan
+        From :func:`~bracketalg.evaluators.codegen.plan_catalog` or
+        :func:`~bracketalg.evaluators.codegen.plan_polynomials`.
+    backend : {"numpy", "numba", "c"}
+        ``numba`` modules import numba; ``c`` modules come with a C file that they compile
+        (in parallel translation units) on import.
+    checked : bool
+        ``True`` (default): ``evaluate`` returns values within ``RTOL`` (running error bounds,
+        double-double and exact re-evaluation); ``False``: the raw kernels.
+
+    Returns
+    -------
+    dict
+        ``{"py": module text}``, plus ``"c"`` for the C backend.
+
+    Raises
+    ------
+    InputError
+        For an unknown backend or a coefficient beyond the float64 range.
+    TooExpensiveError
+        For the numba backend above NUMBA_MAX_STATEMENTS statements (use the C backend).
+
+    Examples
+    --------
+    >>> import flint
+    >>> from bracketalg.evaluators.codegen import plan_polynomials
+    >>> x, y = flint.fmpz_mpoly_ctx.get(("x", "y"), "lex").gens()
+    >>> files = render(plan_polynomials([x**2 - y**2], ("x", "y")))
+    >>> sorted(files), "def evaluate(" in files["py"]
+    (['py'], True)
+    """
+    if backend not in BACKENDS:
+        raise InputError(f"unknown backend {backend!r}: expected one of {', '.join(BACKENDS)}")
+    kernels = _kernels(plan, checked, backend)
+    lines = _module_doc(plan, backend, checked)
+    files: dict[str, str] = {}
+    api = _API_COMMON.splitlines() + (_API_CHECKED if checked else _API_UNCHECKED).splitlines()
+    if backend == "numpy":
+        lines += ["import os", "from fractions import Fraction", "", "import numpy as np", "", ""]
+        lines += _constants(plan, backend, checked) + _program_data(plan)
+        lines += _numpy_kernels(plan, checked) + api + ["_dd = _dd_rows"]
+    elif backend == "numba":
+        size = _statements(kernels[0])
+        if size > NUMBA_MAX_STATEMENTS:
+            raise TooExpensiveError(
+                f"the numba backend would compile {size} statements (numba's front end takes "
+                f"about 2.5 ms each; the limit is {NUMBA_MAX_STATEMENTS}): use the C backend, "
+                "which compiles large programs in parallel translation units")
+        lines += ["import os", "from fractions import Fraction", "", "import numba",
+                  "import numpy as np", "", ""] + _constants(plan, backend, checked)
+        lines += ["_CACHE = __file__.endswith('.py') and not __file__.startswith('<')", ""]
+        lines += _program_data(plan) + _NUMBA_BINDER.splitlines()
+        for k in kernels:
+            lines += [""] + _kernel_numba(k)
+            lines += [f"{k[0]} = _bind_numba(_n{k[0].lstrip('_')})", ""]
+        lines += api + ["_dd = _dd_rows"]
+    else:
+        files["c"], groups = _c_source(plan, kernels)
+        sha = hashlib.sha256(files["c"].encode()).hexdigest()
+        lines += ["import ctypes", "import hashlib", "import os", "import shutil",
+                  "import subprocess", "import tempfile", "import threading",
+                  "from fractions import Fraction",
+                  "from pathlib import Path", "", "import numpy as np", "", ""]
+        lines += _constants(plan, backend, checked) + _program_data(plan)
+        lines += _C_LOADER.format(sha=sha, flags=C_FLAGS, opt=(C_OPT_SMALL, C_OPT_LARGE),
+                                  groups=groups).splitlines()
+        lines += _C_RUNTIME.splitlines()
+        lines += api + ["_dd = _dd_c", "", ""] + [_c_binding(plan, k) for k in kernels]
+        lines += ["", "", '_library("main")']
+    files["py"] = "\n".join(lines + _functions(plan, checked, kernels))
+    return files
+
+
+__all__ = ["render"]
