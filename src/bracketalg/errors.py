@@ -4,6 +4,15 @@ from __future__ import annotations
 
 from dataclasses import dataclass
 
+__all__ = [
+    "BracketalgError",
+    "InfeasibleError",
+    "InputError",
+    "SchemaError",
+    "SourceLocation",
+    "TooExpensiveError",
+]
+
 
 class BracketalgError(Exception):
     """Base class of every error the library raises on purpose."""
@@ -39,8 +48,33 @@ class SchemaError(InputError):
 
 
 class InfeasibleError(BracketalgError):
-    """A request that is well formed but has no answer (no realization, no order...)."""
+    """A request that is well formed but has no answer (no realization, no order...).
+
+    The CLI exits with status 3 for it: the request is not refuted, it has no instance.
+    """
 
 
 class TooExpensiveError(BracketalgError):
-    """A request whose cost is beyond the configured limit; the message says how to force it."""
+    """A request whose cost is beyond the configured limit.
+
+    ``estimate`` is the size the request would reach, ``limit`` the bound it passed and
+    ``parameter`` the keyword argument of the refusing function that raises the bound
+    (the CLI names its own option for it; library messages name no CLI flag).
+
+    >>> e = TooExpensiveError("10 monomials", estimate=10, limit=5, parameter="max_monomials")
+    >>> (str(e), e.estimate, e.parameter)
+    ('10 monomials', 10, 'max_monomials')
+    """
+
+    def __init__(
+        self,
+        message: str,
+        *,
+        estimate: int | None = None,
+        limit: int | None = None,
+        parameter: str | None = None,
+    ):
+        self.estimate = estimate
+        self.limit = limit
+        self.parameter = parameter
+        super().__init__(message)

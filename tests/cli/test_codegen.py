@@ -67,6 +67,7 @@ def test_codegen_c_backend_with_selection(tmp_path):
     cat = tmp_path / "cubic.json"
     cat.write_text(json.dumps(catalog_json()))
     out = tmp_path / "gen" / "cubic_c.py"
+    out.parent.mkdir()  # an output's folder must exist (it is not created silently)
     assert main(["codegen", str(cat), "-o", str(out), "--backend", "c", "--ids", "D"]) == 0
     assert out.with_suffix(".c").exists()
     module = load(out)

@@ -73,7 +73,7 @@ def test_order_png(tmp_path):
 def test_order_infeasible_exit_status(tmp_path, capsys):
     f = tmp_path / "bad.geo"
     f.write_text("dimension 3\npoint P\nplane H K\nparallel H K\non P H\non P K\n")
-    assert main(["order", str(f)]) == 1
+    assert main(["order", str(f)]) == 3  # no realization: exit 3, not a refutation
     assert "no non-degenerate" in capsys.readouterr().err
 
 

@@ -6,7 +6,17 @@ Each module of this package defines one command with two functions::
     def run(args) -> int               # calls the library, prints, returns the exit status
 
 Commands are discovered from the package, so adding a command is adding a module.  Library
-errors (:mod:`bracketalg.errors`) become one-line messages on stderr with exit status 2.
+errors (:mod:`bracketalg.errors`) become one-line messages on stderr.  Exit statuses:
+
+====  =====================================================================================
+0     success (``prove``: every goal holds)
+1     ``prove``/``bench-prove``: a goal does not hold (a counterexample was found)
+2     bad input, an option out of range, a request refused as too expensive, a service
+      (Dask scheduler) that cannot be reached
+3     no answer exists: the configuration cannot be realized (no non-degenerate instance
+      along the constructive order); nothing is refuted
+130   interrupted (Ctrl-C)
+====  =====================================================================================
 """
 
 from __future__ import annotations
@@ -21,8 +31,39 @@ from bracketalg import __version__
 from bracketalg.errors import BracketalgError, InfeasibleError, InputError, TooExpensiveError
 
 
+EXIT_OK, EXIT_FALSE, EXIT_ERROR, EXIT_INFEASIBLE, EXIT_INTERRUPTED = 0, 1, 2, 3, 130
+
+__all__ = [
+    "EXIT_ERROR",
+    "EXIT_FALSE",
+    "EXIT_INFEASIBLE",
+    "EXIT_INTERRUPTED",
+    "EXIT_OK",
+    "build_parser",
+    "main",
+]
+
+
+class _Parser(argparse.ArgumentParser):
+    """An argument parser whose errors are one line first (``PROG: error: ...``), then a
+    pointer to ``--help`` instead of the whole usage."""
+
+    def error(self, message: str):  # type: ignore[override]
+        self.exit(EXIT_ERROR, f"{self.prog}: error: {message}\n(see {self.prog} --help)\n")
+
+
+def _force_hint(args: argparse.Namespace, exc: TooExpensiveError) -> str:
+    """The option that raises the bound ``exc`` passed, from the command's ``force_options``
+    (library parameter name -> CLI option)."""
+    option = getattr(args, "force_options", {}).get(exc.parameter)
+    if option is None:
+        return ""
+    value = f" {exc.estimate}" if exc.estimate is not None else ""
+    return f"; to force it: {option}{value}"
+
+
 def build_parser() -> argparse.ArgumentParser:
-    parser = argparse.ArgumentParser(
+    parser = _Parser(
         prog="bracketalg",
         description="Invariants of implicit curves and surfaces, and theorem discovery in "
         "geometric configurations, by the bracket algebra.",
@@ -39,7 +80,10 @@ def build_parser() -> argparse.ArgumentParser:
 
 def main(argv: Sequence[str] | None = None) -> int:
     parser = build_parser()
-    args = parser.parse_args(argv)
+    try:
+        args = parser.parse_args(argv)
+    except SystemExit as exc:  # --help, --version, or a refused option (message printed)
+        return exc.code if isinstance(exc.code, int) else EXIT_ERROR
     if not getattr(args, "func", None):
         parser.print_help(sys.stderr)
         return 2
@@ -47,13 +91,16 @@ def main(argv: Sequence[str] | None = None) -> int:
         return int(args.func(args) or 0)
     except KeyboardInterrupt:
         print("bracketalg: interrupted", file=sys.stderr)
-        return 130
-    except (InputError, TooExpensiveError) as exc:
+        return EXIT_INTERRUPTED
+    except TooExpensiveError as exc:
+        print(f"bracketalg {args.command}: error: {exc}{_force_hint(args, exc)}", file=sys.stderr)
+        return EXIT_ERROR
+    except InputError as exc:
         print(f"bracketalg {args.command}: error: {exc}", file=sys.stderr)
-        return 2
+        return EXIT_ERROR
     except InfeasibleError as exc:
-        print(f"bracketalg {args.command}: {exc}", file=sys.stderr)
-        return 1
+        print(f"bracketalg {args.command}: no answer: {exc}", file=sys.stderr)
+        return EXIT_INFEASIBLE
     except BracketalgError as exc:
         print(f"bracketalg {args.command}: error: {exc}", file=sys.stderr)
-        return 2
+        return EXIT_ERROR

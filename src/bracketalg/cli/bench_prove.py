@@ -5,6 +5,7 @@ from __future__ import annotations
 import json
 import sys
 
+from bracketalg.cli._options import NONNEGATIVE_FLOAT, SEED, int_range, output_path
 from bracketalg.cli.prove import result_line
 from bracketalg.fileio import atomic_write_json
 from bracketalg.geometry.formats.alphageometry import (
@@ -28,13 +29,16 @@ def register(subparsers) -> None:
     p.add_argument(
         "files", nargs="+", metavar="FILE", help="problem file (name line, problem line)"
     )
-    p.add_argument("--timeout", type=float, default=10.0, help="seconds per problem (0: none)")
-    p.add_argument("--workers", type=int, default=1, help="worker processes")
-    p.add_argument("--seed", type=int, default=0, help="seed of the random instances")
+    p.add_argument("--timeout", type=NONNEGATIVE_FLOAT, default=10.0,
+                   help="seconds per problem (0: none; default 10)")
+    p.add_argument("--workers", type=int_range(1, 256), default=1,
+                   help="worker processes (1 to 256)")
+    p.add_argument("--seed", type=SEED, default=0, help="seed of the random instances")
     p.add_argument("--json", action="store_true", help="print per-problem results as JSON")
     p.add_argument(
         "-o",
         "--output",
+        type=output_path,
         metavar="FILE.json",
         help="also write the JSON report here, atomically after each problem (a run "
         "interrupted later keeps the problems already finished; an unfinished file has "

@@ -5,6 +5,7 @@ from __future__ import annotations
 import argparse
 import sys
 
+from bracketalg.cli._options import SEED, int_range, output_path
 from bracketalg.errors import SchemaError
 from bracketalg.invariants.catalog import read_catalog, render_catalog
 from bracketalg.invariants.forms import FORM_KINDS, FormSystem
@@ -23,16 +24,16 @@ def register(subparsers) -> None:
     p.add_argument(
         "--degree",
         required=True,
-        type=int,
+        type=int_range(1, 1000),
         action="append",
-        help="degree of the form; repeat for joint invariants of several forms",
+        help="degree of the form (1 to 1000); repeat for joint invariants of several forms",
     )
     p.add_argument("--group", default="projective", choices=GROUPS)
     p.add_argument(
         "--max-degree",
         required=True,
-        type=int,
-        help="largest degree of the invariants in the coefficients",
+        type=int_range(1, 1000),
+        help="largest degree of the invariants in the coefficients (1 to 1000)",
     )
     p.add_argument(
         "--pruner",
@@ -47,13 +48,15 @@ def register(subparsers) -> None:
         choices=METHODS,
         help="symbolic (bracket symbols recorded) or kernel (Lie-operator kernel)",
     )
-    p.add_argument("-o", "--output", help="output file (default: standard output)")
+    p.add_argument("-o", "--output", type=output_path,
+                   help="output file (default: standard output)")
     p.add_argument("--format", default="json", choices=("json", "markdown", "latex"))
-    p.add_argument("--seed", type=int, default=0, help="seed of the random screening points")
-    p.add_argument("--workers", type=int, default=1, help="processes for tableau screening")
+    p.add_argument("--seed", type=SEED, default=0, help="seed of the random screening points")
+    p.add_argument("--workers", type=int_range(1, 256), default=1,
+                   help="processes for tableau screening (1 to 256)")
     p.add_argument(
         "--max-tableaux",
-        type=int,
+        type=int_range(1),
         default=None,
         help="stop with an error beyond this many candidate tableaux per degree",
     )
@@ -70,9 +73,6 @@ def run(args: argparse.Namespace) -> int:
     from bracketalg.errors import InputError
     from bracketalg.parallel import make_executor
 
-    bad = [d for d in args.degree if d < 1]
-    if bad:
-        raise InputError(f"form degrees must be at least 1, got {bad[0]}")
     system = FormSystem.of(args.form, args.degree)
     resume = None
     if args.resume:

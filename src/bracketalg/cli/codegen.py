@@ -4,6 +4,7 @@ from __future__ import annotations
 
 from pathlib import Path
 
+from bracketalg.cli._options import output_path
 from bracketalg.errors import InputError
 from bracketalg.evaluators.codegen import BACKENDS, plan_catalog, write_plan
 from bracketalg.invariants.catalog import read_catalog
@@ -16,7 +17,7 @@ def register(subparsers) -> None:
         "evaluates the catalog's invariants on rows of float64 coefficients, with optimised "
         "code (shared subexpressions, multivariate Horner) and a stated error bound.")
     p.add_argument("catalog", help="catalog JSON (schema bracketalg.catalog/1)")
-    p.add_argument("-o", "--output", metavar="FILE",
+    p.add_argument("-o", "--output", metavar="FILE", type=output_path,
                    help="module to write (.py; default: CATALOG's name + _eval.py beside it)")
     p.add_argument("--backend", choices=BACKENDS, default="numpy",
                    help="numpy (default), numba, or c (writes FILE.c and builds it with cc)")

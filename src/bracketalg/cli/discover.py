@@ -6,6 +6,7 @@ import json
 import sys
 import time
 
+from bracketalg.cli._options import SEED, int_range, output_path, scheduler_address
 from bracketalg.fileio import atomic_write_json
 from bracketalg.geometry.config import read_configuration
 from bracketalg.geometry.discover import (
@@ -24,22 +25,25 @@ def register(subparsers) -> None:
         description="Search every homogeneous component of degree <= D of the bracket algebra "
         "for relations that hold on the configuration (Bondyfalat-Mourrain-Papadopoulo, 4.2).")
     p.add_argument("file", help="configuration (.geo or .mpl)")
-    p.add_argument("--degree", type=int, required=True, help="largest number of factors")
+    p.add_argument("--degree", type=int_range(1, 100), required=True,
+                   help="largest number of factors (1 to 100)")
     p.add_argument("--group", choices=GROUPS, default="projective",
                    help="projective: points only; affine: + H; euclidean: + I, J (plane) "
                    "or + H, Q (space)")
     p.add_argument("--points", help="comma-separated subset of the points (default: all)")
     p.add_argument("--json", action="store_true", help="print the result as JSON")
-    p.add_argument("--output", help="also write the JSON here, rewritten as components finish")
+    p.add_argument("--output", type=output_path, help="also write the JSON here, rewritten as components finish")
     p.add_argument("--executor", choices=("serial", "processes", "dask"), default="serial")
-    p.add_argument("--workers", type=int, default=2, help="processes (processes, dask)")
-    p.add_argument("--scheduler", help="address of a running Dask scheduler")
-    p.add_argument("--seed", type=int, default=0)
+    p.add_argument("--workers", type=int_range(1, 256), default=2,
+                   help="processes (processes, dask; 1 to 256)")
+    p.add_argument("--scheduler", type=scheduler_address, help="address of a running Dask scheduler")
+    p.add_argument("--seed", type=SEED, default=0)
     p.add_argument("--verify", choices=VERIFICATIONS, default="auto",
                    help="check every relation: exact (symbolic reduction by the reductor set), "
                    "probabilistic (fresh instances), auto (exact for small configurations), none")
     p.add_argument("--fast", action="store_true", help="the same as --verify none")
-    p.add_argument("--max-monomials", type=int, default=500_000)
+    p.add_argument("--max-monomials", type=int_range(1), default=500_000,
+                   help="refuse a degree with more monomials than this (default 500000)")
     p.add_argument("--quiet", action="store_true", help="no progress on stderr")
     p.set_defaults(func=run)
 

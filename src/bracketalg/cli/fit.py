@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import json
 
+from bracketalg.cli._options import NONNEGATIVE_FLOAT, POSITIVE_FLOAT, int_range, output_path
 from bracketalg.datasets import read_points
 from bracketalg.evaluators.fitting import METHODS, ImplicitPolynomial, fit_implicit
 from bracketalg.evaluators.plots import plot_fit
@@ -18,15 +19,16 @@ def register(subparsers) -> None:
         "(CSV, one point per line) by the 3L method; prints the coefficients a_ij of x^i y^j.",
     )
     p.add_argument("points", help="CSV file of points (x,y or x,y,z per line)")
-    p.add_argument("--degree", type=int, default=4, help="polynomial degree (default 4)")
+    p.add_argument("--degree", type=int_range(1, 1000), default=4,
+                   help="polynomial degree (1 to 1000; default 4)")
     p.add_argument("--method", choices=METHODS, default="3l")
-    p.add_argument("--c", type=float, default=None,
+    p.add_argument("--c", type=POSITIVE_FLOAT, default=None,
                    help="level-set offset as a fraction of the RMS radius (default 0.05)")
-    p.add_argument("--ridge", type=float, default=0.0, help="ridge regularization (default 0)")
+    p.add_argument("--ridge", type=NONNEGATIVE_FLOAT, default=0.0, help="ridge regularization (default 0)")
     p.add_argument("--open", action="store_true", help="the 2D contour is open (not closed)")
     p.add_argument("--json", action="store_true", help="print JSON")
-    p.add_argument("--output", help="also write the JSON result to this file")
-    p.add_argument("--png", help="plot the data and the zero set to this PNG file (2D)")
+    p.add_argument("--output", type=output_path, help="also write the JSON result to this file")
+    p.add_argument("--png", type=output_path, help="plot the data and the zero set to this PNG file (2D)")
     p.set_defaults(func=run)
 
 

@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import json
 
+from bracketalg.cli._options import int_range
 from bracketalg.datasets import read_points
 from bracketalg.errors import InputError
 from bracketalg.evaluators.pose import DEFAULT_DEGREE, ESTIMATORS, GROUPS, estimate_pose
@@ -19,7 +20,7 @@ def register(subparsers) -> None:
     )
     p.add_argument("model", help="CSV contour of the model")
     p.add_argument("data", help="CSV contour of the data")
-    p.add_argument("--degree", type=int, default=DEFAULT_DEGREE,
+    p.add_argument("--degree", type=int_range(1, 1000), default=DEFAULT_DEGREE,
                    help=f"degree of the fitted polynomials (default {DEFAULT_DEGREE})")
     p.add_argument("--group", choices=GROUPS, default="euclidean")
     p.add_argument("--estimator", choices=ESTIMATORS, default="stationary")

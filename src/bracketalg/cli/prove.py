@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import json
 
+from bracketalg.cli._options import SEED, int_range
 from bracketalg.geometry.config import read_configuration
 from bracketalg.geometry.goals import parse_goal
 from bracketalg.geometry.prove import Prover
@@ -27,8 +28,9 @@ def register(subparsers) -> None:
     p.add_argument("--name", help="the problem to prove in an alphageometry file")
     p.add_argument("goals", nargs="*", metavar="GOAL", help="a goal, e.g. 'parallel A B C D'")
     p.add_argument("--json", action="store_true", help="print the results as JSON")
-    p.add_argument("--seed", type=int, default=0, help="seed of the random instances")
-    p.add_argument("--trials", type=int, default=2, help="random instances per goal")
+    p.add_argument("--seed", type=SEED, default=0, help="seed of the random instances")
+    p.add_argument("--trials", type=int_range(1, 10_000), default=2,
+                   help="random instances per goal (1 to 10000; default 2)")
     mode = p.add_mutually_exclusive_group()
     mode.add_argument("--exact", action="store_true", help="always reduce symbolically")
     mode.add_argument("--probabilistic", action="store_true", help="never reduce symbolically")

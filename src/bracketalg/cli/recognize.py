@@ -5,6 +5,7 @@ from __future__ import annotations
 import json
 from pathlib import Path
 
+from bracketalg.cli._options import FRACTION, SEED, int_range, output_path
 from bracketalg.datasets import read_points
 from bracketalg.errors import InputError
 from bracketalg.evaluators.fitting import METHODS
@@ -39,62 +40,62 @@ def register(subparsers) -> None:
     src.add_argument("directory", nargs="?", help="DIR/*.csv (class = file name) or "
                      "DIR/CLASS/*.csv (class = sub-directory)")
     src.add_argument("--dataset", choices=DATASETS)
-    b.add_argument("-o", "--output", required=True, help="index file to write (.npz)")
+    b.add_argument("-o", "--output", required=True, type=output_path, help="index file to write (.npz)")
     b.add_argument("--catalog", action="append", default=None,
                    help=f"affine catalog(s) to use (repeatable; default {DEFAULT_CATALOGS})")
     b.add_argument("--method", choices=METHODS, default="3l-whitened")
-    b.add_argument("--augment", type=int, default=30,
+    b.add_argument("--augment", type=int_range(0, 10_000), default=30,
                    help="random affine images per shape (default 30)")
-    b.add_argument("--drop", type=float, default=DEFAULT_DROP,
+    b.add_argument("--drop", type=FRACTION, default=DEFAULT_DROP,
                    help="augmented images lose a random arc of up to this fraction "
                    f"(default {DEFAULT_DROP})")
-    b.add_argument("--seed", type=int, default=0)
+    b.add_argument("--seed", type=SEED, default=0)
     b.add_argument("--no-close", action="store_true",
                    help="do not close open contours by their chord before fitting")
     b.add_argument("--group", choices=GROUPS, default="affine",
                    help="default group of the registration stage (default affine)")
-    b.add_argument("--shortlist", type=int, default=DEFAULT_SHORTLIST,
+    b.add_argument("--shortlist", type=int_range(0), default=DEFAULT_SHORTLIST,
                    help="default number of shapes verified by registration per query "
                    f"(default {DEFAULT_SHORTLIST}; 0: invariants only)")
-    b.add_argument("--refine", type=int, default=DEFAULT_REFINE,
+    b.add_argument("--refine", type=int_range(0), default=DEFAULT_REFINE,
                    help="default number of shortlisted shapes refined by ICP (default "
                    f"{DEFAULT_REFINE})")
-    b.add_argument("--workers", type=int, default=1,
+    b.add_argument("--workers", type=int_range(1, 256), default=1,
                    help="worker processes fitting the shapes (default 1)")
     b.add_argument("--fonts", help="glyphs: comma-separated font names")
-    b.add_argument("--per-class", type=int, default=10, help="animal-mnist: images per class")
+    b.add_argument("--per-class", type=int_range(1), default=10, help="animal-mnist: images per class")
     b.set_defaults(func=run)
 
     q = sub.add_parser("query", help="classify a contour (CSV)")
     q.add_argument("index")
     q.add_argument("points", help="CSV contour, one x,y per line")
     q.add_argument("--classifier", choices=CLASSIFIERS, default="ellipsoid")
-    q.add_argument("-k", type=int, default=1,
+    q.add_argument("-k", type=int_range(1), default=1,
                    help="neighbours for knn; registration: distances averaged per class")
     q.add_argument("--group", choices=GROUPS, help="registration group (default: the index's)")
-    q.add_argument("--shortlist", type=int,
+    q.add_argument("--shortlist", type=int_range(0),
                    help="shapes passed to registration (default: the index's; 0: none)")
-    q.add_argument("--refine", type=int,
+    q.add_argument("--refine", type=int_range(0),
                    help="shortlisted shapes refined by ICP (default: the index's)")
-    q.add_argument("--top", type=int, default=5, help="classes listed (default 5)")
+    q.add_argument("--top", type=int_range(1), default=5, help="classes listed (default 5)")
     q.add_argument("--json", action="store_true")
     q.set_defaults(func=run)
 
     g = sub.add_parser("plot", help="draw the invariant space, the fits, a confusion matrix or "
                        "a query's registration")
     g.add_argument("index")
-    g.add_argument("-o", "--output", required=True, help="PNG file")
+    g.add_argument("-o", "--output", required=True, type=output_path, help="PNG file")
     g.add_argument("--kind", choices=("scatter", "zero-sets", "confusion", "registration"),
                    default="scatter")
     g.add_argument("--points", help="registration: the query contour (CSV)")
     g.add_argument("--features", default="0,1", help="scatter: two feature columns")
     g.add_argument("--classes", help="comma-separated classes to draw (default: the first 12)")
     g.add_argument("--classifier", choices=CLASSIFIERS, default="ellipsoid")
-    g.add_argument("--queries", type=int, default=5,
+    g.add_argument("--queries", type=int_range(1, 10_000), default=5,
                    help="confusion: random affine queries per shape (default 5)")
-    g.add_argument("--missing", type=float, default=0.0,
+    g.add_argument("--missing", type=FRACTION, default=0.0,
                    help="confusion: fraction of each query's boundary removed (default 0)")
-    g.add_argument("--seed", type=int, default=1)
+    g.add_argument("--seed", type=SEED, default=1)
     g.set_defaults(func=run)
 
 
@@ -108,8 +109,6 @@ def _build(args) -> int:
         shapes = dataset_shapes(args.dataset, fonts=fonts, per_class=args.per_class)
     else:
         shapes = directory_shapes(args.directory)
-    if args.workers < 1:
-        raise InputError(f"--workers must be at least 1, got {args.workers}")
     with make_executor("processes", args.workers) as executor:
         index = ShapeIndex.build(shapes, args.catalog or DEFAULT_CATALOGS, method=args.method,
                                  augment=args.augment, drop=args.drop, seed=args.seed,

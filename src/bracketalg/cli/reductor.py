@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import json
 
+from bracketalg.cli._options import SEED
 from bracketalg.geometry.config import read_configuration
 from bracketalg.geometry.reductor import reductor_set
 
@@ -17,7 +18,7 @@ def register(subparsers) -> None:
     )
     p.add_argument("file", help="configuration (.geo or .mpl)")
     p.add_argument("--json", action="store_true", help="print the result as JSON")
-    p.add_argument("--seed", type=int, default=0, help="seed of the random instantiation")
+    p.add_argument("--seed", type=SEED, default=0, help="seed of the random instantiation")
     p.set_defaults(func=run)
 
 
