@@ -10,7 +10,12 @@ from bracketalg.errors import SchemaError
 from bracketalg.invariants.catalog import read_catalog, render_catalog
 from bracketalg.invariants.forms import FORM_KINDS, FormSystem
 from bracketalg.invariants.groups import GROUPS
-from bracketalg.invariants.pipeline import METHODS, PRUNERS, build_catalog
+from bracketalg.invariants.pipeline import (
+    DEFAULT_MAX_MONOMIALS,
+    METHODS,
+    PRUNERS,
+    build_catalog,
+)
 
 
 def register(subparsers) -> None:
@@ -61,12 +66,19 @@ def register(subparsers) -> None:
         help="stop with an error beyond this many candidate tableaux per degree",
     )
     p.add_argument(
+        "--max-monomials",
+        type=int_range(1),
+        default=DEFAULT_MAX_MONOMIALS,
+        help="refuse, before any work, a top degree whose invariants could have more "
+        f"monomials than this (default {DEFAULT_MAX_MONOMIALS:,})",
+    )
+    p.add_argument(
         "--resume",
         action="store_true",
         help="extend the catalog already in --output instead of starting over",
     )
     p.add_argument("-q", "--quiet", action="store_true", help="no progress on standard error")
-    p.set_defaults(func=run)
+    p.set_defaults(func=run, force_options={"max_monomials": "--max-monomials"})
 
 
 def run(args: argparse.Namespace) -> int:
@@ -80,8 +92,15 @@ def run(args: argparse.Namespace) -> int:
             raise InputError("--resume needs --output (the catalog to extend)")
         try:
             resume = read_catalog(args.output)
-        except (OSError, SchemaError) as exc:
+        except SchemaError as exc:
             raise InputError(f"--resume: cannot read {args.output}: {exc}") from exc
+        if resume.max_degree >= args.max_degree:
+            print(
+                f"{args.output} already holds degrees 1 to {resume.max_degree} "
+                f"(>= --max-degree {args.max_degree}): left unchanged",
+                file=sys.stderr,
+            )
+            return 0
 
     def progress(message: str) -> None:
         if not args.quiet:
@@ -101,6 +120,7 @@ def run(args: argparse.Namespace) -> int:
             resume=resume,
             executor=executor,
             max_candidates=args.max_tableaux,
+            max_monomials=args.max_monomials,
             progress=progress,
         )
     if not args.output:

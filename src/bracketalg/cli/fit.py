@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import json
+import sys
 
 from bracketalg.cli._options import NONNEGATIVE_FLOAT, POSITIVE_FLOAT, int_range, output_path
 from bracketalg.datasets import read_points
@@ -49,13 +50,14 @@ def result_json(poly: ImplicitPolynomial, method: str, source: str) -> dict:
 def run(args) -> int:
     pts = read_points(args.points)
     poly = fit_implicit(pts, args.degree, method=args.method, c=args.c, ridge=args.ridge,
-                        closed=False if args.open else None)
+                        closed=False if args.open else None, name=args.points)
     result = result_json(poly, args.method, args.points)
     if args.output:
         atomic_write_json(args.output, result)
     if args.png:
         if poly.nvars != 2:
-            print("bracketalg fit: --png plots 2D curves only; skipped")
+            print("bracketalg fit: note: --png plots 2D curves only; no picture written",
+                  file=sys.stderr)
         else:
             plot_fit(poly, pts, args.png)
     if args.json:

@@ -343,7 +343,7 @@ def as_points(points, name: str = "points") -> np.ndarray:
 
 
 def _check_enough(pts: np.ndarray, degree: int, name: str) -> None:
-    ncoef = len(monomial_exponents(pts.shape[1], degree))
+    ncoef = comb(degree + pts.shape[1], pts.shape[1])  # = len(monomial_exponents(...)), counted
     distinct = len(np.unique(pts, axis=0))
     if distinct < ncoef:
         raise InputError(
@@ -414,12 +414,13 @@ def contour_is_closed(pts: np.ndarray) -> bool:
     return bool(np.linalg.norm(pts[-1] - pts[0]) <= 2.5 * np.median(steps))
 
 
-def _check_repeats(pts: np.ndarray) -> None:
+def _check_repeats(pts: np.ndarray, name: str = "contour") -> None:
     steps = np.linalg.norm(np.diff(pts, axis=0), axis=1)
     if np.any(steps == 0):
         i = int(np.argmax(steps == 0))
         raise InputError(
-            f"contour: points {i} and {i + 1} coincide; remove repeated consecutive points"
+            f"{name}: points {i + 1} and {i + 2} (counting from 1, in file order) coincide; "
+            "remove repeated consecutive points"
         )
 
 
@@ -508,6 +509,7 @@ def fit_implicit(
     closed: bool | None = None,
     center=None,
     check_simple: bool = True,
+    name: str = "points",
 ) -> ImplicitPolynomial:
     """Fit an implicit polynomial of ``degree`` to a 2D ordered contour or unordered 3D points.
 
@@ -516,27 +518,29 @@ def fit_implicit(
     replace the estimated ones.  ``ridge`` adds ``ridge * |a|^2`` in normalized coordinates.
     ``closed`` (2D) defaults to whether the ends are about one spacing apart.  ``center`` is
     the covariant point of ``3l-ratio``: ``"mean"`` (default), ``"conic"`` (centre of a
-    preliminary whitened conic fit) or coordinates.
+    preliminary whitened conic fit) or coordinates.  ``name`` says which points the error
+    messages are about (``"model"``, a file name).
     """
     if method not in METHODS:
         raise InputError(f"unknown fitting method {method!r}; expected one of {METHODS}")
     if not isinstance(degree, (int, np.integer)) or degree < 1:
         raise InputError(f"degree must be a positive integer, got {degree!r}")
-    pts = as_points(points)
+    pts = as_points(points, name)
     nvars = pts.shape[1]
-    _check_enough(pts, int(degree), "points")
+    _check_enough(pts, int(degree), name)
     c = DEFAULT_C if c is None else float(c)
     if not c > 0:
         raise InputError(f"level-set offset c must be positive, got {c}")
 
     if nvars == 2:
-        _check_repeats(pts)
+        _check_repeats(pts, name)
         closed = contour_is_closed(pts) if closed is None else bool(closed)
         if check_simple:
             crossings = _segment_intersections(pts, closed)
             if crossings:
                 raise InputError(
-                    f"contour crosses itself ({crossings} segment crossings): pass an ordered, "
+                    f"{name}: the contour crosses itself ({crossings} segment crossings): pass "
+                    "an ordered, "
                     "simple contour (one boundary traced once)"
                 )
 

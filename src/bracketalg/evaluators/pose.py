@@ -237,7 +237,7 @@ def _as_model(obj, degree: int, name: str, fit_options: dict):
     pts = as_points(obj, name)
     if pts.shape[1] != 2:
         raise NotImplementedError("pose estimation is implemented for 2D curves only")
-    return fit_implicit(pts, degree, **fit_options), pts
+    return fit_implicit(pts, degree, name=name, **fit_options), pts
 
 
 def _translation(model: ImplicitPolynomial, data: ImplicitPolynomial, L: np.ndarray):

@@ -18,7 +18,7 @@ from collections.abc import Mapping, Sequence
 from dataclasses import dataclass
 from functools import cached_property
 from itertools import product
-from math import factorial, prod
+from math import comb, factorial, prod
 
 from bracketalg.algebra.polynomials import PolynomialRing, is_identifier
 from bracketalg.errors import InputError
@@ -140,6 +140,24 @@ class FormSystem:
     @cached_property
     def coefficient_names(self) -> tuple[str, ...]:
         return tuple(n for f in self.forms for n in f.coefficient_names)
+
+    @property
+    def coefficient_count(self) -> int:
+        """Number of coefficients, by binomials (nothing is enumerated).
+
+        >>> FormSystem.of("ternary", [4, 2]).coefficient_count
+        21
+        """
+        return sum(comb(f.degree + f.nvars - 1, f.nvars - 1) for f in self.forms)
+
+    def monomial_count(self, degree: int) -> int:
+        """Number of monomials of ``degree`` in the coefficients: a bound on the terms of an
+        invariant of that degree, by a binomial (nothing is enumerated).
+
+        >>> FormSystem.of("binary", [1_000_000_000]).monomial_count(4) > 10**34
+        True
+        """
+        return comb(self.coefficient_count + degree - 1, degree)
 
     @cached_property
     def coefficients(self) -> dict[str, tuple[int, ...]]:

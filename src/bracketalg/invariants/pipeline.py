@@ -15,7 +15,7 @@ from pathlib import Path
 
 from bracketalg import __version__
 from bracketalg.algebra.linalg import DEFAULT_PRIME, saturated_kernel_basis
-from bracketalg.errors import InputError
+from bracketalg.errors import InputError, TooExpensiveError
 from bracketalg.invariants.catalog import (
     AbsoluteInvariant,
     Catalog,
@@ -28,6 +28,39 @@ from bracketalg.invariants.groups import check_group
 
 METHODS = ("symbolic", "kernel")
 PRUNERS = ("none", "linear", "groebner")
+DEFAULT_MAX_MONOMIALS = 10_000_000
+"""Largest number of monomials of the top degree in the coefficients (a bound on the terms of
+one invariant) that :func:`build_catalog` accepts without being told; the committed catalogs
+need at most 817,190 (ternary quartic, projective, degree 9)."""
+
+
+def check_catalog_size(system: FormSystem, max_degree: int, max_monomials: int | None) -> int:
+    """Refuse a catalog whose top-degree invariants could have more than ``max_monomials``
+    terms, before anything is allocated; returns the estimate.
+
+    Raises
+    ------
+    TooExpensiveError
+        With the estimate, the limit and ``parameter="max_monomials"``.
+
+    Examples
+    --------
+    >>> check_catalog_size(FormSystem.of("ternary", [4]), 9, DEFAULT_MAX_MONOMIALS)
+    817190
+    >>> check_catalog_size(FormSystem.of("binary", [10**9]), 4, DEFAULT_MAX_MONOMIALS)
+    Traceback (most recent call last):
+    ...
+    bracketalg.errors.TooExpensiveError: degree 4 in 1,000,000,001 coefficients: up to 4.2e+34 monomials per invariant, beyond the limit of 10,000,000
+    """
+    count = system.monomial_count(max_degree)
+    if max_monomials is not None and count > max_monomials:
+        shown = f"{count:.2g}" if count >= 10**15 else f"{count:,}"
+        raise TooExpensiveError(
+            f"degree {max_degree} in {system.coefficient_count:,} coefficients: up to "
+            f"{shown} monomials per invariant, beyond the limit of {max_monomials:,}",
+            estimate=count, limit=max_monomials, parameter="max_monomials",
+        )
+    return count
 
 
 def weight_is_integral(system: FormSystem, group: str, degree: int) -> bool:
@@ -152,12 +185,15 @@ def build_catalog(
     resume: Catalog | None = None,
     executor: Executor | None = None,
     max_candidates: int | None = None,
+    max_monomials: int | None = DEFAULT_MAX_MONOMIALS,
     progress: Callable[[str], None] | None = None,
 ) -> Catalog:
     """Compute the catalog of ``system`` under ``group`` through ``max_degree``.
 
     With ``output``, every completed degree is written there atomically (JSON checkpoints,
     so ``resume`` works even when ``format`` is not JSON; the final file has ``format``).
+    A request whose top degree has more than ``max_monomials`` monomials (``None``: no
+    limit) is refused by :func:`check_catalog_size` before any work.
     """
     check_group(group, system.nvars)
     if method not in METHODS:
@@ -165,7 +201,8 @@ def build_catalog(
     if pruner not in PRUNERS:
         raise InputError(f"unknown pruner {pruner!r}: expected one of {', '.join(PRUNERS)}")
     if max_degree < 1:
-        raise InputError(f"--max-degree must be at least 1, got {max_degree}")
+        raise InputError(f"the largest degree must be at least 1, got {max_degree}")
+    check_catalog_size(system, max_degree, max_monomials)
     start = time.perf_counter()
     spaces: list[DegreeSpace] = []
     if resume is not None:
