@@ -17,6 +17,7 @@ from __future__ import annotations
 import gzip
 import importlib.util
 import io
+import math
 import pickle
 from collections.abc import Iterable, Sequence
 from pathlib import Path
@@ -24,7 +25,7 @@ from pathlib import Path
 import numpy as np
 
 from bracketalg.errors import BracketalgError, InputError, SourceLocation
-from bracketalg.fileio import atomic_write_text
+from bracketalg.fileio import atomic_write_text, read_text
 
 EXAMPLES_SHAPES = Path(__file__).resolve().parents[2] / "examples" / "shapes"
 ANIMAL_MNIST_CLASSES = (
@@ -185,11 +186,7 @@ def animal_mnist(
 def read_off(path: str | Path) -> tuple[np.ndarray, list[list[int]]]:
     """Vertices and faces of an OFF mesh file."""
     path = Path(path)
-    try:
-        text = path.read_text()
-    except OSError as exc:
-        raise InputError(f"cannot read {path}: {exc.strerror}") from None
-    return parse_off(text, str(path))
+    return parse_off(read_text(path), str(path))
 
 
 def parse_off(text: str, source: str = "<string>") -> tuple[np.ndarray, list[list[int]]]:
@@ -265,13 +262,12 @@ def cgal_mesh(name: str = "elephant", archive: str | Path | None = None) -> np.n
 def read_points(path: str | Path) -> np.ndarray:
     """Points of a CSV file: one point per line, 2 or 3 comma-separated numbers.
 
-    Blank lines, ``#`` comments and one header line of names (``x,y``) are allowed.
+    Blank lines, ``#`` comments and one header line of names (``x,y``) are allowed.  Any
+    other content (a value that is not a finite number, a file that is not UTF-8 text) raises
+    :class:`InputError` at its 1-based line and column (the header counts as a line).
     """
     path = Path(path)
-    try:
-        text = path.read_text()
-    except OSError as exc:
-        raise InputError(f"cannot read {path}: {exc.strerror}") from None
+    text = read_text(path)
     rows: list[list[float]] = []
     width = None
     for lineno, line in enumerate(text.splitlines(), 1):
@@ -288,12 +284,16 @@ def read_points(path: str | Path) -> np.ndarray:
         values = []
         for f, col in fields:
             try:
-                values.append(float(f))
+                value = float(f)
             except ValueError:
+                value = None
+            if value is None or not math.isfinite(value):
+                what = "a number" if value is None else "a finite number"
                 raise InputError(
-                    f"expected a number, found {f!r}" if f else "expected a number",
+                    f"expected {what}, found {f!r}" if f else "expected a number",
                     SourceLocation(str(path), lineno, col + len(line) - len(line.lstrip())),
-                ) from None
+                )
+            values.append(value)
         if width is None:
             width = len(values)
             if width not in (2, 3):

@@ -83,7 +83,7 @@ def test_bad_index_and_bad_points_are_reported(built, tmp_path, capsys):
     bad = tmp_path / "bad.npz"
     bad.write_bytes(b"not an index")
     assert main(["recognize", "query", str(bad), str(root / "B.csv")]) == 2
-    assert "not a readable shape index" in capsys.readouterr().err
+    assert "not a shape index" in capsys.readouterr().err
     pts = tmp_path / "p.csv"
     pts.write_text("x,y\n1,2\n3,oops\n")
     assert main(["recognize", "query", str(index), str(pts)]) == 2

@@ -162,6 +162,10 @@ def polynomial_to_string(poly, names: Sequence[str]) -> str:
 
 # --- parser -----------------------------------------------------------------------------------
 
+MAX_PARSED_TERMS = 10_000_000
+"""Largest product or power the parser expands (a file cannot make it allocate without bound)."""
+MAX_PARSED_EXPONENT = 100_000
+
 _TOKEN = re.compile(r"\s*(?:(?P<num>\d+)|(?P<name>[A-Za-z_][A-Za-z_0-9]*)|(?P<op>\*\*|[-+*/^()]))")
 
 
@@ -223,6 +227,8 @@ class _Parser:
             op, pos = self.take()[1], self.peek()[2]
             rhs = self.unary()
             if op == "*":
+                if len(value) * len(rhs) > MAX_PARSED_TERMS:
+                    self.fail(pos, f"a product of more than {MAX_PARSED_TERMS:,} terms")
                 value = value * rhs
             else:
                 if not rhs.is_constant() or rhs.is_zero():
@@ -246,13 +252,18 @@ class _Parser:
             k2, v2, p2 = self.take()
             if k2 != "num":
                 self.fail(p2, "expected a non-negative integer exponent")
-            return base ** int(v2)
+            k = int(v2) if len(v2) <= 6 else MAX_PARSED_EXPONENT + 1
+            if k > MAX_PARSED_EXPONENT:
+                self.fail(p2, f"exponent above {MAX_PARSED_EXPONENT}")
+            if len(base) > 1 and math.comb(len(base) + k - 1, k) > MAX_PARSED_TERMS:
+                self.fail(p2, f"a power of more than {MAX_PARSED_TERMS:,} terms")
+            return base**k
         return base
 
     def atom(self):
         kind, val, pos = self.take()
         if kind == "num":
-            return self.ctx.constant(int(val))
+            return self.ctx.constant(flint.fmpz(val))
         if kind == "name":
             if val not in self.index:
                 self.fail(pos, f"unknown name {val!r}")
@@ -277,4 +288,7 @@ def parse_polynomial(text: str, names: Sequence[str], ctx=None, source: str = "<
     """
     if ctx is None:
         ctx = flint.fmpq_mpoly_ctx.get(tuple(names) or ("_",), "degrevlex")
-    return _Parser(text, names, ctx, source).parse()
+    try:
+        return _Parser(text, names, ctx, source).parse()
+    except RecursionError:
+        raise InputError("parentheses nested too deeply", SourceLocation(source, 1, 1)) from None

@@ -36,6 +36,7 @@ from __future__ import annotations
 import json
 import os
 import zipfile
+import zlib
 from collections.abc import Mapping, Sequence
 from dataclasses import dataclass, field
 from functools import cached_property, lru_cache, partial
@@ -1048,26 +1049,41 @@ class ShapeIndex:
         """Read an index written by :meth:`save`; :class:`SchemaError` if it is not one."""
         path = Path(path)
         try:
-            with np.load(path, allow_pickle=False) as data:
-                arrays = {k: data[k] for k in data.files}
+            with path.open("rb") as handle:
+                magic = handle.read(4)
         except FileNotFoundError:
             raise InputError(f"no shape index at {path}") from None
-        except (OSError, ValueError, zipfile.BadZipFile, EOFError) as exc:
+        except OSError as exc:
+            raise InputError(f"cannot read {path}: {exc.strerror or exc}") from None
+        if magic != b"PK\x03\x04":  # every .npz is a zip archive
+            raise SchemaError(f"{path}: not a shape index (an .npz archive written by "
+                              "`recognize build`)")
+        try:
+            with np.load(path, allow_pickle=False) as data:
+                arrays = {k: data[k] for k in data.files}
+        except ValueError:  # numpy's message advises allow_pickle=True: never for a user file
+            raise SchemaError(f"{path}: not a shape index (it holds Python objects, which "
+                              "are not loaded)") from None
+        except (OSError, zipfile.BadZipFile, EOFError, zlib.error) as exc:
             raise SchemaError(f"{path}: not a readable shape index ({exc})") from None
         need = ("meta", "classes", "features", "sample_class", "sample_shape", "polynomials",
                 "points", "point_offsets", "shape_class")
         missing = [k for k in need if k not in arrays]
         if missing:
             raise SchemaError(f"{path}: not a shape index (missing arrays {missing})")
+        _check_index_arrays(arrays, path)
         try:
             meta = json.loads(str(arrays["meta"]))
-        except json.JSONDecodeError as exc:
+        except (ValueError, RecursionError) as exc:
             raise SchemaError(f"{path}: corrupt index metadata ({exc})") from None
         if not isinstance(meta, dict) or meta.get("schema") != SCHEMA:
             found = meta.get("schema") if isinstance(meta, dict) else None
             raise SchemaError(f"{path}: unknown shape-index schema {found!r}; this version "
                               f"reads {SCHEMA!r} (rebuild it with `bracketalg recognize "
                               "build`)")
+        if not isinstance(meta.get("catalogs", []), list) or not isinstance(
+                meta.get("settings", {}), dict):
+            raise SchemaError(f"{path}: corrupt index metadata")
         cats = tuple(catalog_from_json(c, f"{path}: embedded catalog")
                      for c in meta.get("catalogs", []))
         if not cats:
@@ -1087,6 +1103,35 @@ class ShapeIndex:
     def base_polynomial(self, k: int) -> ImplicitPolynomial:
         """The fit of shape ``k`` at the highest catalog degree."""
         return ImplicitPolynomial(2, max(e.degree for e in self.extractors), self.polynomials[k])
+
+
+def _check_index_arrays(arrays: Mapping[str, np.ndarray], path: Path) -> None:
+    """Shapes, kinds and ranges of an index's arrays (so that a damaged file is a
+    :class:`SchemaError` here, not an IndexError in a query)."""
+    def bad(what: str):
+        raise SchemaError(f"{path}: not a consistent shape index ({what})")
+
+    feats, polys, pts = arrays["features"], arrays["polynomials"], arrays["points"]
+    ints = {k: arrays[k] for k in ("sample_class", "sample_shape", "shape_class",
+                                   "point_offsets")}
+    if any(a.ndim != 1 or a.dtype.kind not in "iu" for a in ints.values()):
+        bad("integer arrays expected")
+    if feats.ndim != 2 or feats.dtype.kind != "f" or polys.ndim != 2 or polys.dtype.kind != "f":
+        bad("features and polynomials are float tables")
+    if pts.ndim != 2 or pts.shape[1:] != (2,) or pts.dtype.kind != "f":
+        bad("points are rows of x, y")
+    if arrays["classes"].ndim != 1 or arrays["meta"].ndim != 0:
+        bad("classes and metadata")
+    nclass, nshape = len(arrays["classes"]), len(ints["shape_class"])
+    if len(ints["sample_class"]) != len(feats) or len(ints["sample_shape"]) != len(feats):
+        bad("one class and one shape per sample")
+    if len(polys) != nshape or len(ints["point_offsets"]) != nshape + 1:
+        bad("one polynomial and one contour per shape")
+    for key, n in (("sample_class", nclass), ("shape_class", nclass), ("sample_shape", nshape)):
+        if len(ints[key]) and (ints[key].min() < 0 or ints[key].max() >= n):
+            bad(f"{key} out of range")
+    if not (np.all(np.isfinite(feats)) and np.all(np.isfinite(polys))):
+        bad("values that are not finite")
 
 
 def _fits(points, extractors: Sequence[InvariantFeatures], settings: Mapping[str, Any],

@@ -18,8 +18,8 @@ from pathlib import Path
 from typing import Any
 
 from bracketalg.algebra.polynomials import PolynomialRing, is_identifier
-from bracketalg.errors import SchemaError
-from bracketalg.fileio import atomic_write_text
+from bracketalg.errors import InputError, SchemaError, SourceLocation
+from bracketalg.fileio import atomic_write_text, read_text
 
 SCHEMA = "bracketalg.catalog/1"
 GROUPS = ("projective", "affine", "euclidean")
@@ -107,9 +107,38 @@ def _require(obj: Mapping, key: str, kind, source: str):
     if key not in obj:
         raise SchemaError(f"{source}: missing field {key!r}")
     value = obj[key]
-    if not isinstance(value, kind):
+    # JSON true/false decode to bool, a subclass of int: never accept them as numbers
+    if not isinstance(value, kind) or (kind is int and isinstance(value, bool)):
         raise SchemaError(f"{source}: field {key!r} should be {getattr(kind, '__name__', kind)}")
     return value
+
+
+def _require_int(obj: Mapping, key: str, source: str, lo: int) -> int:
+    value = _require(obj, key, int, source)
+    if value < lo:
+        raise SchemaError(f"{source}: field {key!r} must be at least {lo}, got {value}")
+    return value
+
+
+def _optional(obj: Mapping, key: str, kind, source: str, default=None):
+    """``obj[key]`` when present and not null (of type ``kind``), else ``default``."""
+    if obj.get(key) is None:
+        return default
+    return _require(obj, key, kind, source)
+
+
+def _check_form(form: Mapping, source: str) -> None:
+    where = f"{source}: form"
+    nvars = _require_int(form, "nvars", where, 2)
+    degrees = _require(form, "degrees", list, where)
+    if not degrees or not all(
+        isinstance(d, int) and not isinstance(d, bool) and d >= 1 for d in degrees
+    ):
+        raise SchemaError(f"{where}: 'degrees' must be a non-empty list of positive integers")
+    variables = _optional(form, "variables", list, where, [])
+    if not all(isinstance(v, str) for v in variables) or len(variables) not in (0, nvars):
+        raise SchemaError(f"{where}: 'variables' must be {nvars} names")
+    _optional(form, "kind", str, where)
 
 
 def catalog_from_json(data: Mapping[str, Any], source: str = "<catalog>") -> Catalog:
@@ -122,23 +151,33 @@ def catalog_from_json(data: Mapping[str, Any], source: str = "<catalog>") -> Cat
             f"{source}: unknown catalog schema {schema!r}; this version reads {SCHEMA!r}"
         )
     form = _require(data, "form", dict, source)
+    _check_form(form, source)
     group = _require(data, "group", str, source)
     if group not in GROUPS:
         raise SchemaError(f"{source}: unknown group {group!r}")
-    max_degree = _require(data, "max_degree", int, source)
+    max_degree = _require_int(data, "max_degree", source, 0)
     coeffs_raw = _require(data, "coefficients", dict, source)
     coefficients: dict[str, tuple[int, ...]] = {}
     for name, exps in coeffs_raw.items():
         if not is_identifier(name):
             raise SchemaError(f"{source}: coefficient name {name!r} is not an identifier")
-        if not (isinstance(exps, list) and all(isinstance(e, int) and e >= 0 for e in exps)):
+        if not (isinstance(exps, list) and all(
+            isinstance(e, int) and not isinstance(e, bool) and e >= 0 for e in exps
+        )):
             raise SchemaError(f"{source}: exponents of {name!r} must be non-negative integers")
         coefficients[name] = tuple(exps)
     dims_raw = _require(data, "dimensions", dict, source)
     try:
-        dimensions = {int(k): int(v) for k, v in dims_raw.items()}
-    except (TypeError, ValueError) as exc:
-        raise SchemaError(f"{source}: dimensions must map degrees to integers") from exc
+        dimensions = {int(k): v for k, v in dims_raw.items()}
+    except ValueError:
+        dimensions = None
+    if dimensions is None or not all(
+        isinstance(v, int) and not isinstance(v, bool) and v >= 0 and 0 < d <= max_degree
+        for d, v in dimensions.items()
+    ):
+        raise SchemaError(
+            f"{source}: dimensions must map degrees 1..max_degree to non-negative integers"
+        )
     ring = PolynomialRing(tuple(coefficients))
     invariants = []
     seen: set[str] = set()
@@ -151,31 +190,44 @@ def catalog_from_json(data: Mapping[str, Any], source: str = "<catalog>") -> Cat
             raise SchemaError(f"{where}: id {inv_id!r} is not a fresh identifier")
         seen.add(inv_id)
         text = _require(raw, "polynomial", str, where)
-        ring.parse(text, source=f"{where}.polynomial")  # validates syntax and names
+        poly = ring.parse(text, source=f"{where}.polynomial")  # validates syntax and names
+        degree = _require_int(raw, "degree", where, 1)
+        if degree > max_degree:
+            raise SchemaError(f"{where}: degree {degree} is above max_degree {max_degree}")
+        terms = _require_int(raw, "terms", where, 0)
+        if terms != len(poly):
+            raise SchemaError(
+                f"{where}: 'terms' says {terms} but the polynomial has {len(poly)} terms"
+            )
         invariants.append(
             CatalogInvariant(
                 id=inv_id,
-                degree=_require(raw, "degree", int, where),
-                weight=_require(raw, "weight", int, where),
-                symbol=raw.get("symbol"),
+                degree=degree,
+                weight=_require_int(raw, "weight", where, 0),
+                symbol=_optional(raw, "symbol", str, where),
                 polynomial=text,
-                terms=_require(raw, "terms", int, where),
-                generator=raw.get("generator"),
+                terms=terms,
+                generator=_optional(raw, "generator", bool, where),
             )
         )
     absolute = []
-    for i, raw in enumerate(data.get("absolute", [])):
+    for i, raw in enumerate(_optional(data, "absolute", list, source, [])):
         where = f"{source}: absolute[{i}]"
+        if not isinstance(raw, dict):
+            raise SchemaError(f"{where} is not an object")
         factors = _require(raw, "factors", dict, where)
-        if not all(k in seen and isinstance(v, int) for k, v in factors.items()):
+        if not all(
+            k in seen and isinstance(v, int) and not isinstance(v, bool)
+            for k, v in factors.items()
+        ):
             raise SchemaError(f"{where}: factors must map invariant ids to integer exponents")
-        absolute.append(
-            AbsoluteInvariant(
-                _require(raw, "id", str, where),
-                dict(factors),
-                _require(raw, "expression", str, where),
-            )
-        )
+        abs_id = _require(raw, "id", str, where)
+        if not is_identifier(abs_id) or abs_id in seen:
+            raise SchemaError(f"{where}: id {abs_id!r} is not a fresh identifier")
+        seen.add(abs_id)
+        absolute.append(AbsoluteInvariant(abs_id, dict(factors),
+                                          _require(raw, "expression", str, where)))
+    provenance = _optional(data, "provenance", dict, source, {})
     known = {
         "schema",
         "form",
@@ -196,7 +248,7 @@ def catalog_from_json(data: Mapping[str, Any], source: str = "<catalog>") -> Cat
         dimensions=dimensions,
         invariants=tuple(invariants),
         absolute=tuple(absolute),
-        provenance=dict(data.get("provenance", {})),
+        provenance=dict(provenance),
         extra=extra,
     )
 
@@ -205,11 +257,17 @@ def read_catalog(path: str | Path) -> Catalog:
     """Read and validate a catalog JSON file."""
     path = Path(path)
     try:
-        data = json.loads(path.read_text(encoding="utf-8"))
+        text = read_text(path)
+    except InputError as exc:
+        raise SchemaError(exc.message, exc.location) from None
+    try:
+        data = json.loads(text)
     except json.JSONDecodeError as exc:
-        raise SchemaError(f"{path}:{exc.lineno}:{exc.colno}: not valid JSON: {exc.msg}") from exc
-    except OSError as exc:
-        raise SchemaError(f"{path}: cannot read: {exc.strerror}") from exc
+        raise SchemaError(
+            f"not valid JSON: {exc.msg}", SourceLocation(str(path), exc.lineno, exc.colno)
+        ) from None
+    except (ValueError, RecursionError) as exc:  # an integer too long, nesting too deep
+        raise SchemaError(f"{path}: not a catalog: {exc}") from None
     return catalog_from_json(data, source=str(path))
 
 
