@@ -308,6 +308,23 @@ def read_points(path: str | Path) -> np.ndarray:
     return np.asarray(rows)
 
 
+def read_contour(path: str | Path, role: str = "") -> np.ndarray:
+    """The points of a CSV file that must be a 2D contour (x,y per line); ``role`` (e.g.
+    ``"model"``) is named in the error.
+
+    Raises
+    ------
+    InputError
+        As :func:`read_points`, or when the file has 3 coordinates per line.
+    """
+    pts = read_points(path)
+    if pts.shape[1] != 2:
+        who = f"{role} {path}" if role else str(path)
+        raise InputError(f"{who}: 2D contours only (x,y per line); this file has "
+                         f"{pts.shape[1]} coordinates per line")
+    return pts
+
+
 def write_points(path: str | Path, points, header: str = "") -> Path:
     """Write points as CSV (atomically), with an optional ``#`` comment header."""
     pts = np.asarray(points, dtype=float)

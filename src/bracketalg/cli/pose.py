@@ -5,8 +5,7 @@ from __future__ import annotations
 import json
 
 from bracketalg.cli._options import int_range
-from bracketalg.datasets import read_points
-from bracketalg.errors import InputError
+from bracketalg.datasets import read_contour
 from bracketalg.evaluators.pose import DEFAULT_DEGREE, ESTIMATORS, GROUPS, estimate_pose
 
 
@@ -31,10 +30,7 @@ def register(subparsers) -> None:
 
 
 def run(args) -> int:
-    model, data = read_points(args.model), read_points(args.data)
-    for path, pts in ((args.model, model), (args.data, data)):
-        if pts.shape[1] != 2:
-            raise InputError(f"{path}: pose estimation takes 2D contours (x,y per line)")
+    model, data = read_contour(args.model, "model"), read_contour(args.data, "data")
     pose = estimate_pose(model, data, group=args.group, degree=args.degree,
                          estimator=args.estimator, refine=args.refine)
     if args.json:

@@ -6,7 +6,7 @@ import json
 from pathlib import Path
 
 from bracketalg.cli._options import FRACTION, SEED, int_range, output_path
-from bracketalg.datasets import read_points
+from bracketalg.datasets import read_contour
 from bracketalg.errors import InputError
 from bracketalg.evaluators.fitting import METHODS
 from bracketalg.evaluators.recognize import (
@@ -20,7 +20,7 @@ from bracketalg.evaluators.recognize import (
     affine_queries,
     confusion_matrix,
     dataset_shapes,
-    directory_shapes,
+    directory_files,
 )
 from bracketalg.parallel import make_executor
 
@@ -57,7 +57,7 @@ def register(subparsers) -> None:
     b.add_argument("--shortlist", type=int_range(0), default=DEFAULT_SHORTLIST,
                    help="default number of shapes verified by registration per query "
                    f"(default {DEFAULT_SHORTLIST}; 0: invariants only)")
-    b.add_argument("--refine", type=int_range(0), default=DEFAULT_REFINE,
+    b.add_argument("--refine", type=int_range(1), default=DEFAULT_REFINE,
                    help="default number of shortlisted shapes refined by ICP (default "
                    f"{DEFAULT_REFINE})")
     b.add_argument("--workers", type=int_range(1, 256), default=1,
@@ -106,15 +106,17 @@ def run(args) -> int:
 def _build(args) -> int:
     if args.dataset:
         fonts = None if not args.fonts else [f.strip() for f in args.fonts.split(",")]
-        shapes = dataset_shapes(args.dataset, fonts=fonts, per_class=args.per_class)
+        shapes, names = dataset_shapes(args.dataset, fonts=fonts, per_class=args.per_class), None
     else:
-        shapes = directory_shapes(args.directory)
+        files = directory_files(args.directory)
+        shapes = [(label, read_contour(f)) for label, f in files]
+        names = [str(f) for _, f in files]
     with make_executor("processes", args.workers) as executor:
         index = ShapeIndex.build(shapes, args.catalog or DEFAULT_CATALOGS, method=args.method,
                                  augment=args.augment, drop=args.drop, seed=args.seed,
                                  close=not args.no_close, group=args.group,
                                  shortlist=args.shortlist, refine=args.refine,
-                                 executor=executor)
+                                 executor=executor, names=names)
     path = index.save(args.output)
     print(f"indexed {len(index.points)} shapes in {len(index.classes)} classes "
           f"({len(index.features)} samples, {index.features.shape[1]} features) -> {path}")
@@ -123,7 +125,7 @@ def _build(args) -> int:
 
 def _query(args) -> int:
     index = ShapeIndex.load(args.index)
-    decision = index.classify(read_points(args.points), args.classifier, args.k,
+    decision = index.classify(read_contour(args.points), args.classifier, args.k,
                               shortlist=args.shortlist, refine=args.refine, group=args.group)
     ranked = sorted(decision.scores.items(), key=lambda kv: kv[1])[: max(args.top, 1)]
     if args.json:
@@ -163,7 +165,7 @@ def _plot(args) -> int:
     elif args.kind == "registration":
         if not args.points:
             raise InputError("--kind registration needs --points QUERY.csv")
-        pts = read_points(args.points)
+        pts = read_contour(args.points)
         decision = index.classify(pts, args.classifier)
         path = plots.plot_registration(index, pts, decision, args.output)
     else:

@@ -45,6 +45,7 @@ from typing import Any
 
 import numpy as np
 
+from bracketalg.datasets import read_contour
 from bracketalg.errors import InputError, SchemaError
 from bracketalg.evaluators.codegen import load_evaluator
 from bracketalg.evaluators.fitting import (
@@ -822,6 +823,7 @@ class ShapeIndex:
         refine: int = DEFAULT_REFINE,
         backend: str = "auto",
         executor=None,
+        names: Sequence[str] | None = None,
     ) -> ShapeIndex:
         """Index labelled contours: ``shapes`` maps a class name to a contour (N, 2) (or is a
         sequence of (name, contour) pairs; repeated names pool their samples).
@@ -835,7 +837,8 @@ class ShapeIndex:
         chord (:func:`close_gap`) before fitting, here and at query time; ``c`` is the 3L
         offset (default that of :func:`fit_implicit`).  ``group``, ``shortlist`` and ``refine`` are
         the defaults of :meth:`classify`'s registration stage.  ``executor``
-        (a ``concurrent.futures.Executor``) fits the shapes in parallel; ``backend`` picks
+        (a ``concurrent.futures.Executor``) fits the shapes in parallel; ``names`` (one per
+        shape, e.g. its file) say which shape an error is about; ``backend`` picks
         the generated evaluator (``numpy``, ``numba``, ``c`` or ``auto``).
         """
         from bracketalg.parallel import SerialExecutor, map_unordered
@@ -863,7 +866,9 @@ class ShapeIndex:
         contours = [np.asarray(pts, dtype=float) for _, pts in items]
         work = partial(_augment_job, catalogs=tuple(cat.to_json_dict() for cat in cats),
                        settings=settings, backend=backend)
-        jobs = [(pts, seed * 1_000_003 + k) for k, pts in enumerate(contours)]
+        if names is None or len(names) != len(items):
+            names = [f"shape {k + 1} (class {name!r})" for k, (name, _) in enumerate(items)]
+        jobs = [(pts, seed * 1_000_003 + k, names[k]) for k, pts in enumerate(contours)]
         done = dict(map_unordered(work, jobs, executor or SerialExecutor()))
         feats = [done[k][0] for k in range(len(items))]
         shape_class = np.array([classes.index(str(name)) for name, _ in items])
@@ -1156,12 +1161,16 @@ def _features(fits: Mapping[int, ImplicitPolynomial],
     return np.concatenate([e(e.coefficients([fits[e.degree]]))[0] for e in extractors])
 
 
-def _augment_job(job: tuple[np.ndarray, int], catalogs: Sequence[Mapping[str, Any]],
+def _augment_job(job: tuple[np.ndarray, int, str], catalogs: Sequence[Mapping[str, Any]],
                  settings: Mapping[str, Any], backend: str) -> tuple[np.ndarray, np.ndarray]:
-    """:func:`_augmented_features` on plain data (picklable, for process executors)."""
+    """:func:`_augmented_features` on plain data (picklable, for process executors); an
+    error names the shape (``job[2]``: its file, or its number and class)."""
     extractors = tuple(InvariantFeatures(catalog_from_json(c), settings["gamma"], backend)
                        for c in catalogs)
-    return _augmented_features(job[0], extractors, settings, job[1])
+    try:
+        return _augmented_features(job[0], extractors, settings, job[1])
+    except InputError as exc:
+        raise InputError(f"{job[2]}: {exc}") from None
 
 
 def _augmented_features(pts: np.ndarray, extractors: Sequence[InvariantFeatures],
@@ -1221,19 +1230,22 @@ def dataset_shapes(name: str, fonts: Sequence[str] | None = None, per_class: int
     raise InputError(f"unknown dataset {name!r}; expected glyphs, horse or animal-mnist")
 
 
-def directory_shapes(directory: str | os.PathLike) -> list[tuple[str, np.ndarray]]:
-    """Labelled contours of ``DIR/*.csv`` (class = file name) and ``DIR/CLASS/*.csv``
+def directory_files(directory: str | os.PathLike) -> list[tuple[str, Path]]:
+    """Labelled contour files: ``DIR/*.csv`` (class = file name) and ``DIR/CLASS/*.csv``
     (class = sub-directory name)."""
-    from bracketalg.datasets import read_points
-
     root = Path(directory)
     if not root.is_dir():
         raise InputError(f"{root} is not a directory")
-    out = [(f.stem, read_points(f)) for f in sorted(root.glob("*.csv"))]
-    out += [(f.parent.name, read_points(f)) for f in sorted(root.glob("*/*.csv"))]
+    out = [(f.stem, f) for f in sorted(root.glob("*.csv"))]
+    out += [(f.parent.name, f) for f in sorted(root.glob("*/*.csv"))]
     if not out:
         raise InputError(f"{root} holds no CSV contours (DIR/*.csv or DIR/CLASS/*.csv)")
     return out
+
+
+def directory_shapes(directory: str | os.PathLike) -> list[tuple[str, np.ndarray]]:
+    """Labelled 2D contours of :func:`directory_files`."""
+    return [(label, read_contour(f)) for label, f in directory_files(directory)]
 
 
 def affine_queries(index: ShapeIndex, per_shape: int = 5, seed: int = 1, drop: float = 0.0
