@@ -12,6 +12,7 @@ from pathlib import Path
 
 from bracketalg.evaluators.codegen import plan_catalog, render, write_plan
 from bracketalg.invariants.catalog import read_catalog
+from bracketalg.progress import Progress
 
 REPO = Path(__file__).resolve().parent.parent
 
@@ -24,18 +25,24 @@ def main(argv=None) -> int:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--catalogs", type=Path, default=REPO / "catalogs")
     ap.add_argument("--check", action="store_true", help="only check that they are up to date")
+    ap.add_argument("-q", "--quiet", action="store_true", help="no progress on standard error")
     args = ap.parse_args(argv)
     stale = []
-    for path in sorted(args.catalogs.glob("*.json")):
-        plan = plan_catalog(read_catalog(path), absolute=False)
-        target = evaluator_path(path)
-        if args.check:
-            if not target.exists() or target.read_text() != render(plan)["py"]:
-                stale.append(target)
-            continue
-        write_plan(plan, target)
-        print(f"{target.relative_to(REPO) if target.is_relative_to(REPO) else target}: "
-              f"{plan.report()}")
+    paths = sorted(args.catalogs.glob("*.json"))
+    with Progress("evaluators", total=len(paths), unit="catalog", quiet=args.quiet) as bar:
+        for path in paths:
+            bar.set_status(path.name)
+            plan = plan_catalog(read_catalog(path), absolute=False)
+            target = evaluator_path(path)
+            if args.check:
+                if not target.exists() or target.read_text() != render(plan)["py"]:
+                    stale.append(target)
+                bar.update(1)
+                continue
+            write_plan(plan, target)
+            bar.update(1)
+            print(f"{target.relative_to(REPO) if target.is_relative_to(REPO) else target}: "
+                  f"{plan.report()}")
     for target in stale:
         print(f"stale or missing: {target}", file=sys.stderr)
     return 1 if stale else 0

@@ -3,11 +3,13 @@
 from __future__ import annotations
 
 import json
+import os
 import sys
 
 from bracketalg.cli._options import NONNEGATIVE_FLOAT, SEED, int_range, output_path
 from bracketalg.cli.prove import result_line
-from bracketalg.fileio import atomic_write_json
+from bracketalg.errors import InputError
+from bracketalg.fileio import atomic_write_json, read_text
 from bracketalg.geometry.formats.alphageometry import (
     bench_problems,
     find_problem,
@@ -44,19 +46,63 @@ def register(subparsers) -> None:
         "interrupted later keeps the problems already finished; an unfinished file has "
         '"complete": false)',
     )
+    p.add_argument(
+        "--resume",
+        action="store_true",
+        help="with --output: keep the problems already finished there (same seed), prove the rest",
+    )
     p.add_argument("--quiet", action="store_true", help="no per-problem progress on stderr")
     p.set_defaults(func=run)
 
 
+class _Finished:
+    """A problem's result read back from an earlier report (what the summary needs)."""
+
+    def __init__(self, data: dict):
+        self.data = data
+        self.name, self.status = str(data["name"]), str(data["status"])
+        self.seconds, self.method = float(data["seconds"]), str(data.get("method", ""))
+        self.unsupported = tuple(data.get("unsupported", ()))
+
+    def to_json(self) -> dict:
+        return self.data
+
+
+def _previous(args) -> dict[str, dict[str, _Finished]]:
+    """The finished problems of ``--output`` by file and name (``--resume``)."""
+    if not args.resume:
+        return {}
+    if not args.output:
+        raise InputError("--resume needs --output (the report to continue)")
+    if not os.path.exists(args.output):
+        return {}
+    try:
+        old = json.loads(read_text(args.output))
+        if old["seed"] != args.seed:
+            raise InputError(f"--resume: {args.output} was made with seed {old['seed']}, "
+                             f"not {args.seed}")
+        return {f: {str(d["name"]): _Finished(d) for d in entry["problems"]}
+                for f, entry in old["files"].items()}
+    except (ValueError, KeyError, TypeError, AttributeError):
+        raise InputError(f"--resume: {args.output} is not a bench-prove report") from None
+
+
 def run(args) -> int:
     report = {}
+    previous = _previous(args)
     with make_executor("processes", args.workers) as ex:
         for f in args.files:
             problems = read_problems(f, strict=False)
-            finished: dict[int, object] = {}
+            old = previous.get(f, {})
+            finished: dict[int, object] = {
+                i: old[pr.name] for i, pr in enumerate(problems) if pr.name in old
+            }
+            todo = [i for i in range(len(problems)) if i not in finished]
+            if finished and not args.quiet:
+                print(f"[{f}] {len(finished)} problems kept from {args.output}", file=sys.stderr)
 
-            def progress(i, res, problems=problems, f=f, finished=finished):
-                finished[i] = res
+            def progress(j, res, problems=problems, f=f, finished=finished, todo=todo):
+                finished[todo[j]] = res
                 if not args.quiet:
                     print(
                         f"[{f} {len(finished)}/{len(problems)}] {res.name}: {res.status} "
@@ -69,14 +115,14 @@ def run(args) -> int:
                     now = {**report, f: _entry(part, complete=False)}
                     atomic_write_json(args.output, {"files": now, "seed": args.seed})
 
-            results = bench_problems(
-                problems,
+            bench_problems(
+                [problems[i] for i in todo],
                 timeout=args.timeout or None,
                 seed=args.seed,
                 executor=ex,
                 progress=progress,
             )
-            report[f] = _entry(results, complete=True)
+            report[f] = _entry([finished[i] for i in range(len(problems))], complete=True)
             if args.output:
                 atomic_write_json(args.output, {"files": report, "seed": args.seed})
     if args.json:
@@ -117,8 +163,6 @@ def _entry(results, complete: bool) -> dict:
 def run_problem(args) -> int:
     """``bracketalg prove --format alphageometry FILE [--name NAME]``: exit 0 when proved."""
     if args.goals:
-        from bracketalg.errors import InputError
-
         raise InputError("with --format alphageometry the goals come from the problem line")
     problem = find_problem(read_problems(args.file), args.name)
     exact = True if args.exact else (False if args.probabilistic else "auto")

@@ -6,7 +6,7 @@ import argparse
 import sys
 
 from bracketalg.cli._options import SEED, int_range, output_path
-from bracketalg.errors import SchemaError
+from bracketalg.errors import InputError, SchemaError
 from bracketalg.invariants.catalog import read_catalog, render_catalog
 from bracketalg.invariants.forms import FORM_KINDS, FormSystem
 from bracketalg.invariants.groups import GROUPS
@@ -16,6 +16,8 @@ from bracketalg.invariants.pipeline import (
     PRUNERS,
     build_catalog,
 )
+from bracketalg.parallel import make_executor
+from bracketalg.progress import Progress
 
 
 def register(subparsers) -> None:
@@ -82,9 +84,6 @@ def register(subparsers) -> None:
 
 
 def run(args: argparse.Namespace) -> int:
-    from bracketalg.errors import InputError
-    from bracketalg.parallel import make_executor
-
     system = FormSystem.of(args.form, args.degree)
     resume = None
     if args.resume:
@@ -102,12 +101,18 @@ def run(args: argparse.Namespace) -> int:
             )
             return 0
 
+    done = resume.max_degree if resume is not None else 0
+    bar = Progress("catalog", total=args.max_degree - done, unit="degree", quiet=args.quiet)
+
     def progress(message: str) -> None:
-        if not args.quiet:
-            print(message, end="" if message.endswith("\n") else "\r", file=sys.stderr, flush=True)
+        if message.endswith("\n"):  # a degree is complete
+            bar.write(message.rstrip())
+            bar.update(1, status="")
+        else:
+            bar.set_status(message)
 
     kind = "processes" if args.workers > 1 else "serial"
-    with make_executor(kind, args.workers) as executor:
+    with bar, make_executor(kind, args.workers) as executor:
         catalog = build_catalog(
             system,
             args.group,

@@ -3,11 +3,13 @@
 from __future__ import annotations
 
 import json
+import os
 import sys
 import time
 
 from bracketalg.cli._options import SEED, int_range, output_path, scheduler_address
-from bracketalg.fileio import atomic_write_json
+from bracketalg.errors import InputError
+from bracketalg.fileio import atomic_write_json, read_text
 from bracketalg.geometry.config import read_configuration
 from bracketalg.geometry.discover import (
     GROUPS,
@@ -17,6 +19,7 @@ from bracketalg.geometry.discover import (
     discover,
 )
 from bracketalg.parallel import make_executor
+from bracketalg.progress import Progress
 
 
 def register(subparsers) -> None:
@@ -44,8 +47,10 @@ def register(subparsers) -> None:
     p.add_argument("--fast", action="store_true", help="the same as --verify none")
     p.add_argument("--max-monomials", type=int_range(1), default=500_000,
                    help="refuse a degree with more monomials than this (default 500000)")
+    p.add_argument("--resume", action="store_true",
+                   help="with --output: reuse a finished result of the same request found there")
     p.add_argument("--quiet", action="store_true", help="no progress on stderr")
-    p.set_defaults(func=run)
+    p.set_defaults(func=run, force_options={"max_monomials": "--max-monomials"})
 
 
 class _Stream:
@@ -57,14 +62,13 @@ class _Stream:
         self.last_write = 0.0
         self.found = 0
         self.start = time.perf_counter()
+        self.bar = Progress("discover", unit="component", quiet=args.quiet)
 
     def __call__(self, result: ComponentResult, done: int, total: int) -> None:
         self.done.append(result)
         self.found += sum(1 for r in result.relations if not r.hypothesis)
-        if not self.args.quiet and (sys.stderr.isatty() or done == total):
-            # one self-overwriting line on a terminal, a summary line otherwise
-            print(f"\r[{done}/{total}] components, degree {result.degree}, "
-                  f"{self.found} relations", end="" if done < total else "\n", file=sys.stderr)
+        self.bar.total = total
+        self.bar.update(status=f"degree {result.degree}, {self.found} relations")
         now = time.perf_counter()
         if self.args.output and (now - self.last_write > 0.5 or done == total):
             self.write(complete=False)
@@ -73,14 +77,55 @@ class _Stream:
     def write(self, complete: bool, final: Discovery | None = None) -> None:
         disc = final or Discovery(tuple(self.done), self.args.seed,
                                   time.perf_counter() - self.start, self.group)
-        atomic_write_json(self.args.output, dict(disc.to_json(), complete=complete))
+        atomic_write_json(self.args.output, dict(disc.to_json(), complete=complete,
+                                                 request=_request(self.args)))
+
+
+def _request(args) -> dict:
+    """What a result answers (a resumed output must answer the same)."""
+    return {"file": str(args.file), "degree": args.degree, "group": args.group,
+            "points": args.points, "seed": args.seed,
+            "verify": "none" if args.fast else args.verify}
+
+
+def _finished(args) -> dict | None:
+    """The finished result of this request in ``--output``, if there is one."""
+    if not args.resume:
+        return None
+    if not args.output:
+        raise InputError("--resume needs --output (the result to reuse)")
+    if not os.path.exists(args.output):
+        return None
+    try:
+        old = json.loads(read_text(args.output))
+    except ValueError:
+        raise InputError(f"--resume: {args.output} is not a discover result (not JSON)") from None
+    if not isinstance(old, dict) or old.get("request") != _request(args):
+        raise InputError(f"--resume: {args.output} holds the result of another request")
+    if old.get("complete") is True:
+        return old
+    print(f"bracketalg discover: note: {args.output} is unfinished "
+          f"({len(old.get('components', []))} components); components cannot be resumed one "
+          "by one yet, so the search starts over", file=sys.stderr)
+    return None
 
 
 def run(args) -> int:
     config = read_configuration(args.file)
     points = [x.strip() for x in args.points.split(",") if x.strip()] if args.points else None
+    old = _finished(args)
+    if old is not None:
+        print(f"bracketalg discover: {args.output} already holds this result: not recomputed",
+              file=sys.stderr)
+        if args.json:
+            print(json.dumps(old, indent=1))
+        else:
+            for c in old["components"]:
+                for r in c["relations"]:
+                    print(f"{r['interpretation'] or '(no reading)'}: {r['relation']} = 0")
+        return 0
     stream = _Stream(args, args.group)
-    with make_executor(args.executor, args.workers, args.scheduler) as executor:
+    with stream.bar, make_executor(args.executor, args.workers, args.scheduler) as executor:
         result = discover(config, args.degree, group=args.group, points=points,
                           executor=executor, seed=args.seed,
                           verification="none" if args.fast else args.verify,

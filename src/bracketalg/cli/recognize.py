@@ -23,6 +23,7 @@ from bracketalg.evaluators.recognize import (
     directory_files,
 )
 from bracketalg.parallel import make_executor
+from bracketalg.progress import Progress
 
 DATASETS = ("glyphs", "horse", "animal-mnist")
 
@@ -63,6 +64,7 @@ def register(subparsers) -> None:
     b.add_argument("--workers", type=int_range(1, 256), default=1,
                    help="worker processes fitting the shapes (default 1)")
     b.add_argument("--fonts", help="glyphs: comma-separated font names")
+    b.add_argument("-q", "--quiet", action="store_true", help="no progress on standard error")
     b.add_argument("--per-class", type=int_range(1), default=10, help="animal-mnist: images per class")
     b.set_defaults(func=run)
 
@@ -111,12 +113,14 @@ def _build(args) -> int:
         files = directory_files(args.directory)
         shapes = [(label, read_contour(f)) for label, f in files]
         names = [str(f) for _, f in files]
-    with make_executor("processes", args.workers) as executor:
+    bar = Progress("fitting shapes", total=len(shapes), unit="shape", quiet=args.quiet)
+    with bar, make_executor("processes", args.workers) as executor:
         index = ShapeIndex.build(shapes, args.catalog or DEFAULT_CATALOGS, method=args.method,
                                  augment=args.augment, drop=args.drop, seed=args.seed,
                                  close=not args.no_close, group=args.group,
                                  shortlist=args.shortlist, refine=args.refine,
-                                 executor=executor, names=names)
+                                 executor=executor, names=names,
+                                 progress=lambda done, total: bar.update(1))
     path = index.save(args.output)
     print(f"indexed {len(index.points)} shapes in {len(index.classes)} classes "
           f"({len(index.features)} samples, {index.features.shape[1]} features) -> {path}")

@@ -37,7 +37,7 @@ import json
 import os
 import zipfile
 import zlib
-from collections.abc import Mapping, Sequence
+from collections.abc import Callable, Mapping, Sequence
 from dataclasses import dataclass, field
 from functools import cached_property, lru_cache, partial
 from pathlib import Path
@@ -824,6 +824,7 @@ class ShapeIndex:
         backend: str = "auto",
         executor=None,
         names: Sequence[str] | None = None,
+        progress: Callable[[int, int], None] | None = None,
     ) -> ShapeIndex:
         """Index labelled contours: ``shapes`` maps a class name to a contour (N, 2) (or is a
         sequence of (name, contour) pairs; repeated names pool their samples).
@@ -838,7 +839,8 @@ class ShapeIndex:
         offset (default that of :func:`fit_implicit`).  ``group``, ``shortlist`` and ``refine`` are
         the defaults of :meth:`classify`'s registration stage.  ``executor``
         (a ``concurrent.futures.Executor``) fits the shapes in parallel; ``names`` (one per
-        shape, e.g. its file) say which shape an error is about; ``backend`` picks
+        shape, e.g. its file) say which shape an error is about; ``progress(done, total)`` is
+        called as each shape is fitted; ``backend`` picks
         the generated evaluator (``numpy``, ``numba``, ``c`` or ``auto``).
         """
         from bracketalg.parallel import SerialExecutor, map_unordered
@@ -869,7 +871,11 @@ class ShapeIndex:
         if names is None or len(names) != len(items):
             names = [f"shape {k + 1} (class {name!r})" for k, (name, _) in enumerate(items)]
         jobs = [(pts, seed * 1_000_003 + k, names[k]) for k, pts in enumerate(contours)]
-        done = dict(map_unordered(work, jobs, executor or SerialExecutor()))
+        done = {}
+        for k, result in map_unordered(work, jobs, executor or SerialExecutor()):
+            done[k] = result
+            if progress is not None:
+                progress(len(done), len(jobs))
         feats = [done[k][0] for k in range(len(items))]
         shape_class = np.array([classes.index(str(name)) for name, _ in items])
         sample_shape = np.concatenate([np.full(len(f), k) for k, f in enumerate(feats)])
