@@ -9,6 +9,7 @@ __all__ = [
     "InfeasibleError",
     "InputError",
     "SchemaError",
+    "ServiceError",
     "SourceLocation",
     "TooExpensiveError",
 ]
@@ -78,3 +79,8 @@ class TooExpensiveError(BracketalgError):
         self.limit = limit
         self.parameter = parameter
         super().__init__(message)
+
+
+class ServiceError(BracketalgError):
+    """A service the request needs (a Dask scheduler) cannot be reached; the message names
+    its address."""

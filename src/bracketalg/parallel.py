@@ -11,6 +11,19 @@ from concurrent.futures import Executor, Future, ProcessPoolExecutor
 from contextlib import contextmanager
 from typing import Any, TypeVar
 
+from bracketalg.errors import ServiceError
+
+__all__ = [
+    "DEFAULT_CONNECT_TIMEOUT",
+    "SerialExecutor",
+    "make_executor",
+    "map_unordered",
+    "worker_count",
+]
+
+DEFAULT_CONNECT_TIMEOUT = 10.0
+"""Seconds :func:`make_executor` waits for a Dask scheduler before giving up."""
+
 T = TypeVar("T")
 R = TypeVar("R")
 
@@ -65,11 +78,17 @@ def worker_count(executor: Executor | None) -> int:
 
 
 @contextmanager
-def make_executor(kind: str = "serial", workers: int = 1, scheduler: str | None = None):
+def make_executor(kind: str = "serial", workers: int = 1, scheduler: str | None = None,
+                  connect_timeout: float = DEFAULT_CONNECT_TIMEOUT):
     """Context manager giving an executor: ``serial``, ``processes`` or ``dask``.
 
     ``dask`` starts a local cluster with ``workers`` processes unless ``scheduler`` names
     an existing one.  Requires the ``dask`` extra (``pip install 'bracketalg[dask]'``).
+
+    Raises
+    ------
+    ServiceError
+        When the ``scheduler`` cannot be reached within ``connect_timeout`` seconds.
     """
     if kind == "serial" or (kind == "processes" and workers <= 1):
         yield SerialExecutor()
@@ -82,7 +101,13 @@ def make_executor(kind: str = "serial", workers: int = 1, scheduler: str | None 
         except ImportError as exc:  # pragma: no cover - depends on the environment
             raise ImportError("the dask executor needs: pip install 'bracketalg[dask]'") from exc
         if scheduler:
-            client = Client(scheduler)
+            try:
+                client = Client(scheduler, timeout=connect_timeout)
+            except (OSError, TimeoutError, ValueError) as exc:  # refused, timed out, bad URL
+                raise ServiceError(
+                    f"cannot reach the Dask scheduler at {scheduler} within "
+                    f"{connect_timeout:g} s ({type(exc).__name__})"
+                ) from None
             try:
                 yield client
             finally:

@@ -39,7 +39,8 @@ def register(subparsers) -> None:
     p.add_argument("--executor", choices=("serial", "processes", "dask"), default="serial")
     p.add_argument("--workers", type=int_range(1, 256), default=2,
                    help="processes (processes, dask; 1 to 256)")
-    p.add_argument("--scheduler", type=scheduler_address, help="address of a running Dask scheduler")
+    p.add_argument("--scheduler", type=scheduler_address,
+                   help="address of a running Dask scheduler, HOST:PORT (implies --executor dask)")
     p.add_argument("--seed", type=SEED, default=0)
     p.add_argument("--verify", choices=VERIFICATIONS, default="auto",
                    help="check every relation: exact (symbolic reduction by the reductor set), "
@@ -124,8 +125,11 @@ def run(args) -> int:
                 for r in c["relations"]:
                     print(f"{r['interpretation'] or '(no reading)'}: {r['relation']} = 0")
         return 0
+    kind = "dask" if args.scheduler and args.executor == "serial" else args.executor
+    if args.scheduler and kind != "dask":
+        raise InputError("--scheduler names a Dask scheduler: use it with --executor dask")
     stream = _Stream(args, args.group)
-    with stream.bar, make_executor(args.executor, args.workers, args.scheduler) as executor:
+    with stream.bar, make_executor(kind, args.workers, args.scheduler) as executor:
         result = discover(config, args.degree, group=args.group, points=points,
                           executor=executor, seed=args.seed,
                           verification="none" if args.fast else args.verify,
