@@ -7,7 +7,7 @@ import sys
 
 from bracketalg.cli._options import SEED, int_range, output_path
 from bracketalg.errors import InputError, SchemaError
-from bracketalg.invariants.catalog import read_catalog, render_catalog
+from bracketalg.invariants.catalog import omitted_invariants, read_catalog, render_catalog
 from bracketalg.invariants.forms import FORM_KINDS, FormSystem
 from bracketalg.invariants.groups import GROUPS
 from bracketalg.invariants.pipeline import (
@@ -136,6 +136,11 @@ def run(args: argparse.Namespace) -> int:
             f"wrote {args.output}: {n} invariants through degree {catalog.max_degree}",
             file=sys.stderr,
         )
+    omitted = omitted_invariants(catalog, args.format)
+    if omitted:  # said even with --quiet: the output is incomplete
+        print(f"bracketalg catalog: note: the {args.format} output leaves out the polynomials "
+              f"of {', '.join(inv.id for inv in omitted)} (too long); --format json has them",
+              file=sys.stderr)
     if all(v == 0 for v in catalog.dimensions.values()) and not args.quiet:
         print(
             "no invariants exist in these degrees (the weight is not integral, or the "

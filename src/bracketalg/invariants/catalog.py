@@ -22,6 +22,8 @@ from bracketalg.errors import InputError, SchemaError, SourceLocation
 from bracketalg.fileio import atomic_write_text, read_text
 
 SCHEMA = "bracketalg.catalog/1"
+MARKDOWN_MAX_TERMS = 40  # longer polynomials are listed by name only (the JSON has them)
+LATEX_MAX_TERMS = 60
 GROUPS = ("projective", "affine", "euclidean")
 
 
@@ -309,8 +311,11 @@ def _render_markdown(catalog: Catalog) -> str:
         )
     lines.append("")
     for inv in catalog.invariants:
-        if inv.terms <= 40:
+        if inv.terms <= MARKDOWN_MAX_TERMS:
             lines += [f"**{inv.id}** = `{inv.polynomial}`", ""]
+    left_out = _left_out(catalog, "markdown")
+    if left_out:
+        lines += [f"*{left_out}*", ""]
     for a in catalog.absolute:
         lines += [f"Absolute invariant **{a.id}** = {a.expression}", ""]
     return "\n".join(lines) + "\n"
@@ -329,11 +334,36 @@ def _render_latex(catalog: Catalog) -> str:
     rows = [
         f"{inv.id} &= {_latex_poly(inv.polynomial)}"
         for inv in catalog.invariants
-        if inv.terms <= 60
+        if inv.terms <= LATEX_MAX_TERMS
     ]
     out.append(" \\\\\n".join(rows))
     out.append(r"\end{align*}")
+    left_out = _left_out(catalog, "latex")
+    if left_out:
+        out.append(f"% {left_out}")
     return "\n".join(out) + "\n"
+
+
+def omitted_invariants(catalog: Catalog, format: str) -> list[CatalogInvariant]:
+    """The invariants whose polynomial the ``format`` rendering leaves out (too long).
+
+    >>> c = read_catalog(Path(__file__).parents[3] / "catalogs" / "ternary4_affine.json")
+    >>> [inv.id for inv in omitted_invariants(c, "markdown")], omitted_invariants(c, "json")
+    (['I4_2', 'I5_2', 'I5_3'], [])
+    """
+    limit = {"markdown": MARKDOWN_MAX_TERMS, "latex": LATEX_MAX_TERMS}.get(format)
+    return [inv for inv in catalog.invariants if limit is not None and inv.terms > limit]
+
+
+def _left_out(catalog: Catalog, format: str) -> str:
+    """The sentence saying which polynomials a rendering leaves out ("" when none)."""
+    big = omitted_invariants(catalog, format)
+    if not big:
+        return ""
+    limit = MARKDOWN_MAX_TERMS if format == "markdown" else LATEX_MAX_TERMS
+    names = ", ".join(f"{inv.id} ({inv.terms} terms)" for inv in big)
+    return (f"Polynomials over {limit} terms are not printed here: {names}; the JSON "
+            "rendering of this catalog holds every one.")
 
 
 def invariant_ids(catalog: Catalog, ids: Sequence[str] | None = None) -> list[str]:

@@ -264,10 +264,16 @@ def orbit_key(monomial: Sequence[Bracket], letter_form: Sequence[int], rounds: i
 
 def letter_names(letter_form: Sequence[int]) -> list[str]:
     """Names of the umbral letters: a, b, c, ... (a..w for one form; joint forms: a..o for form
-    0, p..w for form 1, ...), numbered beyond the alphabet."""
+    0, p..w for form 1, ...), numbered beyond the alphabet.  The letters of a form keep its
+    alphabet when the other forms have no letters in this degree (a joint invariant of the
+    second form alone reads ``[pq]^2``, not ``[ab]^2``).
+
+    >>> letter_names([0, 0]), letter_names([1, 1]), letter_names([0, 1])
+    (['a', 'b'], ['p', 'q'], ['a', 'p'])
+    """
     counters: Counter = Counter()
     names = []
-    single = len(set(letter_form)) <= 1
+    single = all(f == 0 for f in letter_form)
     for f in letter_form:
         alphabet = SINGLE_FORM_ALPHABET if single else LETTER_ALPHABETS[f % len(LETTER_ALPHABETS)]
         i = counters[f]
