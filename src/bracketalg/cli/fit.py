@@ -59,7 +59,8 @@ def run(args) -> int:
             print("bracketalg fit: note: --png plots 2D curves only; no picture written",
                   file=sys.stderr)
         else:
-            plot_fit(poly, pts, args.png)
+            plot_fit(poly, pts, args.png,
+                     f"{args.points}: degree-{poly.degree} {args.method} fit of {len(pts)} points")
     if args.json:
         print(json.dumps(result, indent=1))
     else:

@@ -133,12 +133,15 @@ def plot_registration(index, points, decision, path: str | os.PathLike, limit: i
         ax.set_yticks([])
         ax.set_title(f"{index.classes[int(index.shape_class[r.model])]}\n"
                      f"distance {r.distance:.3g}", fontsize=8)
-    fig.suptitle(f"query registered onto the best shapes ({group})")
+    fig.suptitle(f"query registered onto the best shapes ({group})", fontsize=10)
+    fig.tight_layout(rect=(0, 0, 1, 0.88))  # keep the panel titles clear of the suptitle
     return save_png(plt, fig, path)
 
 
-def plot_fit(poly, points: np.ndarray, path: str | os.PathLike) -> Path:
-    """A fitted 2D implicit polynomial's zero set (red) over its data points (grey)."""
+def plot_fit(poly, points: np.ndarray, path: str | os.PathLike, title: str | None = None
+             ) -> Path:
+    """A fitted 2D implicit polynomial's zero set (red) over its data points (grey), with a
+    ``title`` (default: the degree and the number of points) and labelled axes."""
     pts = np.asarray(points, dtype=float)
     if poly.nvars != 2 or pts.ndim != 2 or pts.shape[1] != 2:
         raise InputError("plot_fit draws 2D curves only")
@@ -152,5 +155,8 @@ def plot_fit(poly, points: np.ndarray, path: str | os.PathLike) -> Path:
         ax.plot(curve[:, 0], curve[:, 1], "-", color="tab:red", lw=1,
                 label=f"degree-{poly.degree} zero set" if k == 0 else None)
     ax.set_aspect("equal")
+    ax.set_xlabel("x")
+    ax.set_ylabel("y")
+    ax.set_title(title or f"degree-{poly.degree} implicit fit of {len(pts)} points", fontsize=10)
     ax.legend(loc="best", fontsize=8)
     return save_png(plt, fig, path, dpi=120)

@@ -1,6 +1,6 @@
 """Pictures of the geometry wing (matplotlib, PNG): the dependence graph of a constructive
-order, drawn in the paper's style (layers by depth; shape by kind, grey by degrees of
-freedom)."""
+order, drawn in the paper's style (columns by construction rank; shape by kind, grey by
+degrees of freedom)."""
 
 from __future__ import annotations
 
@@ -12,35 +12,72 @@ import networkx as nx
 from bracketalg.geometry.planner import Plan
 from bracketalg.pictures import new_figure, save_png
 
+__all__ = ["construction_ranks", "plot_dependence_graph"]
+
 _MARKERS = {"point": "o", "line": "D", "plane": "s", "circle": "h", "sphere": "8"}
-_GREYS = {0: "white", 1: "lightgrey", 2: "grey", 3: "darkgrey"}
+_GREYS = {0: "white", 1: "0.85", 2: "0.65", 3: "0.45"}  # darker: more degrees of freedom
+
+
+def construction_ranks(plan: Plan) -> dict[str, int]:
+    """Each object's construction rank: 0 for an object with no parent, else one more than
+    its highest-ranked parent (the columns of the paper's figure 5)."""
+    g = plan.graph()
+    rank: dict[str, int] = {}
+    for n in nx.topological_sort(g):
+        rank[n] = 1 + max((rank[m] for m in g.predecessors(n)), default=-1)
+    return rank
 
 
 def plot_dependence_graph(plan: Plan, path: str | os.PathLike) -> Path:
-    """The DAG of ``plan.graph()``, each object one layer below its deepest parent."""
+    """The DAG of ``plan.graph()`` laid out by construction rank: one column per rank (left to
+    right), the objects of a column in constructive order; shape by kind and grey by degrees
+    of freedom, both explained in a legend.  The figure grows with the graph so that nodes
+    never overlap."""
+    from matplotlib.lines import Line2D
+
     g = plan.graph()
-    depth: dict[str, int] = {}
-    for n in nx.topological_sort(g):
-        depth[n] = 1 + max((depth[m] for m in g.predecessors(n)), default=-1)
-    for n in g.nodes:
-        g.nodes[n]["layer"] = depth[n]
-    pos = nx.multipartite_layout(g, subset_key="layer", align="horizontal")
-    pos = {n: (x, -y) for n, (x, y) in pos.items()}
-    plt, fig = new_figure(figsize=(max(6, len(g) * 0.35), 8))
+    rank = construction_ranks(plan)
+    position = {n: k for k, n in enumerate(plan.order)}
+    columns: dict[int, list[str]] = {}
+    for n in sorted(g.nodes, key=lambda n: (rank[n], position.get(n, len(position)), n)):
+        columns.setdefault(rank[n], []).append(n)
+    tallest = max(len(c) for c in columns.values())
+    pos = {}
+    for r, names in columns.items():
+        offset = (tallest - len(names)) / 2  # centre each column
+        for i, n in enumerate(names):
+            pos[n] = (float(r), -(offset + i))
+    width, height = max(6.0, 0.9 * len(columns) + 2.5), max(3.5, 0.9 * tallest + 1.5)
+    plt, fig = new_figure(figsize=(width, height))
     ax = fig.add_subplot()
-    for kind, marker in _MARKERS.items():
+    kinds = [k for k in _MARKERS if any(d["kind"] == k for _, d in g.nodes(data=True))]
+    for kind in kinds:
         nodes = [n for n, d in g.nodes(data=True) if d["kind"] == kind]
-        if nodes:
-            nx.draw_networkx_nodes(
-                g,
-                pos,
-                nodelist=nodes,
-                node_shape=marker,
-                ax=ax,
-                edgecolors="black",
-                node_color=[_GREYS.get(g.nodes[n]["dof"], "dimgrey") for n in nodes],
-            )
-    nx.draw_networkx_edges(g, pos, ax=ax, arrows=True)
-    nx.draw_networkx_labels(g, pos, ax=ax, font_size=7)
-    ax.set_axis_off()
+        nx.draw_networkx_nodes(
+            g, pos, nodelist=nodes, node_shape=_MARKERS[kind], ax=ax, node_size=520,
+            edgecolors="black", node_color=[_grey(g.nodes[n]["dof"]) for n in nodes],
+        )
+    nx.draw_networkx_edges(g, pos, ax=ax, arrows=True, node_size=520, arrowsize=9,
+                           edge_color="0.35", width=0.8, connectionstyle="arc3,rad=0.12")
+    nx.draw_networkx_labels(g, pos, ax=ax, font_size=6)
+    dofs = sorted({int(d["dof"]) for _, d in g.nodes(data=True)})
+    handles = [Line2D([], [], marker=_MARKERS[k], ls="", color="white", markeredgecolor="black",
+                      markersize=8, label=k) for k in kinds]
+    handles += [Line2D([], [], marker="o", ls="", color=_grey(d), markeredgecolor="black",
+                       markersize=8, label=f"{d} degree{'s' if d != 1 else ''} of freedom")
+                for d in dofs]
+    ax.legend(handles=handles, loc="upper left", bbox_to_anchor=(1.0, 1.0), fontsize=7,
+              frameon=False)
+    ax.set_xticks(sorted(columns))
+    ax.tick_params(axis="x", bottom=True, labelbottom=True, labelsize=7)  # networkx hid them
+    ax.set_xlabel("construction rank")
+    ax.set_yticks([])
+    for side in ("left", "right", "top"):
+        ax.spines[side].set_visible(False)
+    ax.set_title(f"dependence graph: {len(g)} objects, {plan.free_parameters} free parameters",
+                 fontsize=9)
     return save_png(plt, fig, path, dpi=100)
+
+
+def _grey(dof: int) -> str:
+    return _GREYS.get(int(dof), "0.3")
