@@ -160,3 +160,32 @@ def test_progress_lines_are_whole_lines_off_a_terminal(capsys):
     assert err.splitlines()[-1].startswith("discover: 161/161 components")
     assert main(["discover", MEDIANS, "--degree", "2", "--quiet"]) == 0
     assert capsys.readouterr().err == ""
+
+
+def test_order_png_lays_the_arcades_out_by_rank_with_a_legend(monkeypatch):
+    import numpy as np
+    from matplotlib.collections import PathCollection
+
+    from bracketalg.geometry import plots
+    from bracketalg.geometry.config import read_configuration
+    from bracketalg.geometry.planner import plan
+
+    figures = []
+    monkeypatch.setattr(plots, "save_png", lambda plt, fig, path, **kw: figures.append(fig))
+    result = plan(read_configuration(EXAMPLES / "place_des_arcades.mpl"))
+    plots.plot_dependence_graph(result, "unused.png")
+    fig = figures[0]
+    ax = fig.axes[0]
+    legend = [t.get_text() for t in ax.get_legend().get_texts()]
+    kinds = {o.kind for o in result.objects.values()}
+    assert kinds <= set(legend) and any("degrees of freedom" in t for t in legend)
+    assert ax.get_xlabel() == "construction rank"
+    fig.canvas.draw()
+    centres = np.vstack([ax.transData.transform(c.get_offsets()) for c in ax.collections
+                         if isinstance(c, PathCollection)])
+    assert len(centres) == len(result.objects)
+    gaps = np.linalg.norm(centres[:, None] - centres[None], axis=2) + np.eye(len(centres)) * 1e9
+    diameter = np.sqrt(520) * fig.dpi / 72  # node_size is an area in points^2
+    assert gaps.min() >= diameter  # no two nodes overlap
+    ranks = plots.construction_ranks(result)
+    assert all(ranks[a] < ranks[b] for a, b in result.graph().edges)  # edges go rightwards
