@@ -24,7 +24,8 @@ def test_no_verdict_without_evidence_subprocess(capsys):
     rc, out, err = run_cli("prove", MEDIANS, "collinear A B A1", "--trials", "0",
                            "--probabilistic")
     assert rc == 2 and out == ""
-    assert first_line(err) == "bracketalg prove: error: argument --trials: must be at least 1, got 0"
+    assert first_line(err) == ("bracketalg prove: error: argument --trials: must be at least 1, "
+                               "got 0")
     assert main(["prove", MEDIANS, "collinear A B A1", "--trials", "-1", "--probabilistic"]) == 2
     assert "must be at least 1, got -1" in capsys.readouterr().err
 

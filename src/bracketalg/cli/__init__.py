@@ -30,7 +30,6 @@ from collections.abc import Sequence
 from bracketalg import __version__
 from bracketalg.errors import BracketalgError, InfeasibleError, InputError, TooExpensiveError
 
-
 EXIT_OK, EXIT_FALSE, EXIT_ERROR, EXIT_INFEASIBLE, EXIT_INTERRUPTED = 0, 1, 2, 3, 130
 
 __all__ = [

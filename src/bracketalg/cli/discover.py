@@ -35,7 +35,8 @@ def register(subparsers) -> None:
                    "or + H, Q (space)")
     p.add_argument("--points", help="comma-separated subset of the points (default: all)")
     p.add_argument("--json", action="store_true", help="print the result as JSON")
-    p.add_argument("--output", type=output_path, help="also write the JSON here, rewritten as components finish")
+    p.add_argument("--output", type=output_path,
+                   help="also write the JSON here, rewritten as components finish")
     p.add_argument("--executor", choices=("serial", "processes", "dask"), default="serial")
     p.add_argument("--workers", type=int_range(1, 256), default=2,
                    help="processes (processes, dask; 1 to 256)")

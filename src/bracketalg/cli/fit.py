@@ -25,11 +25,13 @@ def register(subparsers) -> None:
     p.add_argument("--method", choices=METHODS, default="3l")
     p.add_argument("--c", type=POSITIVE_FLOAT, default=None,
                    help="level-set offset as a fraction of the RMS radius (default 0.05)")
-    p.add_argument("--ridge", type=NONNEGATIVE_FLOAT, default=0.0, help="ridge regularization (default 0)")
+    p.add_argument("--ridge", type=NONNEGATIVE_FLOAT, default=0.0,
+                   help="ridge regularization (default 0)")
     p.add_argument("--open", action="store_true", help="the 2D contour is open (not closed)")
     p.add_argument("--json", action="store_true", help="print JSON")
     p.add_argument("--output", type=output_path, help="also write the JSON result to this file")
-    p.add_argument("--png", type=output_path, help="plot the data and the zero set to this PNG file (2D)")
+    p.add_argument("--png", type=output_path,
+                   help="plot the data and the zero set to this PNG file (2D)")
     p.set_defaults(func=run)
 
 

@@ -21,8 +21,10 @@ def register(subparsers) -> None:
     )
     p.add_argument("file", help="configuration (.geo or .mpl)")
     p.add_argument("--json", action="store_true", help="print the result as JSON")
-    p.add_argument("--dot", metavar="FILE", type=output_path, help="write the dependence graph (graphviz DOT)")
-    p.add_argument("--png", metavar="FILE", type=output_path, help="draw the dependence graph (needs matplotlib)")
+    p.add_argument("--dot", metavar="FILE", type=output_path,
+                   help="write the dependence graph (graphviz DOT)")
+    p.add_argument("--png", metavar="FILE", type=output_path,
+                   help="draw the dependence graph (needs matplotlib)")
     p.add_argument("--seed", type=SEED, default=0, help="seed of the random instantiation")
     p.add_argument("--exact", action="store_true", help="compute over QQ instead of GF(p)")
     p.set_defaults(func=run)

@@ -41,7 +41,8 @@ def register(subparsers) -> None:
     src.add_argument("directory", nargs="?", help="DIR/*.csv (class = file name) or "
                      "DIR/CLASS/*.csv (class = sub-directory)")
     src.add_argument("--dataset", choices=DATASETS)
-    b.add_argument("-o", "--output", required=True, type=output_path, help="index file to write (.npz)")
+    b.add_argument("-o", "--output", required=True, type=output_path,
+                   help="index file to write (.npz)")
     b.add_argument("--catalog", action="append", default=None,
                    help=f"affine catalog(s) to use (repeatable; default {DEFAULT_CATALOGS})")
     b.add_argument("--method", choices=METHODS, default="3l-whitened")
@@ -65,7 +66,8 @@ def register(subparsers) -> None:
                    help="worker processes fitting the shapes (default 1)")
     b.add_argument("--fonts", help="glyphs: comma-separated font names")
     b.add_argument("-q", "--quiet", action="store_true", help="no progress on standard error")
-    b.add_argument("--per-class", type=int_range(1), default=10, help="animal-mnist: images per class")
+    b.add_argument("--per-class", type=int_range(1), default=10,
+                   help="animal-mnist: images per class")
     b.set_defaults(func=run)
 
     q = sub.add_parser("query", help="classify a contour (CSV)")

@@ -47,10 +47,10 @@ def check_catalog_size(system: FormSystem, max_degree: int, max_monomials: int |
     --------
     >>> check_catalog_size(FormSystem.of("ternary", [4]), 9, DEFAULT_MAX_MONOMIALS)
     817190
-    >>> check_catalog_size(FormSystem.of("binary", [10**9]), 4, DEFAULT_MAX_MONOMIALS)
+    >>> check_catalog_size(FormSystem.of("binary", [10**9]), 4, 10**7)  # doctest: +ELLIPSIS
     Traceback (most recent call last):
     ...
-    bracketalg.errors.TooExpensiveError: degree 4 in 1,000,000,001 coefficients: up to 4.2e+34 monomials per invariant, beyond the limit of 10,000,000
+    bracketalg.errors.TooExpensiveError: degree 4 in 1,000,000,001 coefficients: up to 4.2e+34 ...
     """
     count = system.monomial_count(max_degree)
     if max_monomials is not None and count > max_monomials:
