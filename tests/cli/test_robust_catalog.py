@@ -104,3 +104,16 @@ def test_catalog_progress_has_no_carriage_returns(capsys):
     err = capsys.readouterr().err
     assert "\r" not in err and "degree 3: dimension 1" in err
     assert err.splitlines()[-1].startswith("catalog: 4/4 degrees")
+
+
+def test_a_refused_write_is_a_one_line_error(tmp_path, capsys, monkeypatch):
+    import bracketalg.cli.codegen as codegen
+
+    def refuse(plan, output, backend):
+        raise PermissionError(13, "Permission denied", str(output))
+
+    monkeypatch.setattr(codegen, "write_plan", refuse)
+    out = tmp_path / "x.py"
+    assert main(["codegen", str(CATALOGS / "binary2_projective.json"), "-o", str(out)]) == 2
+    assert first_line(capsys.readouterr().err) == (
+        f"bracketalg codegen: error: {out}: Permission denied")

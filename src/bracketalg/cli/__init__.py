@@ -103,3 +103,7 @@ def main(argv: Sequence[str] | None = None) -> int:
     except BracketalgError as exc:
         print(f"bracketalg {args.command}: error: {exc}", file=sys.stderr)
         return EXIT_ERROR
+    except OSError as exc:  # the file system refused a read or a write (full, read-only, ...)
+        where = f"{exc.filename}: " if exc.filename else ""
+        print(f"bracketalg {args.command}: error: {where}{exc.strerror or exc}", file=sys.stderr)
+        return EXIT_ERROR

@@ -16,7 +16,8 @@ def register(subparsers) -> None:
         help="check goals on a configuration",
         description="Check the file's 'prove' goals and/or goals given on the command line "
         "(in .geo syntax, e.g. 'collinear A B C').  Exit status 0 when every goal holds, 1 when "
-        "one does not, 2 on bad input.",
+        "one does not, 2 on bad input, 3 when the configuration cannot be realized at all "
+        "(nothing is refuted then).",
     )
     p.add_argument("file", help="configuration (.geo or .mpl), or a problem file (--format)")
     p.add_argument(

@@ -110,6 +110,7 @@ def run(args) -> int:
 def _build(args) -> int:
     if args.dataset:
         fonts = None if not args.fonts else [f.strip() for f in args.fonts.split(",")]
+        Progress("recognize", quiet=args.quiet).write(f"reading the {args.dataset} dataset")
         shapes, names = dataset_shapes(args.dataset, fonts=fonts, per_class=args.per_class), None
     else:
         files = directory_files(args.directory)
