@@ -147,3 +147,13 @@ def test_registration_title_does_not_overlap_the_panel_titles(monkeypatch, index
     for ax in fig.axes:
         panel = ax.title.get_window_extent(renderer)
         assert panel.y1 <= top.y0, "a panel title runs into the figure title"
+
+
+def test_a_fit_system_beyond_the_entry_limit_is_refused_with_its_size(capsys):
+    assert main(["fit", HORSE, "--degree", "20", "--max-entries", "100000"]) == 2
+    n = 3 * 400 * 231  # oracle: 3 level sets x 400 points x C(22, 2) coefficients
+    assert first_line(capsys.readouterr().err) == (
+        f"bracketalg fit: error: a degree-20 fit of 400 points solves a system of {n:,} entries "
+        f"(2 MB), beyond the limit of 100,000; to force it: --max-entries {n}")
+    assert main(["fit", HORSE, "--degree", "20", "--max-entries", str(n), "--json"]) == 0
+    assert json.loads(capsys.readouterr().out)["degree"] == 20

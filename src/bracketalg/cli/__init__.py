@@ -16,6 +16,7 @@ errors (:mod:`bracketalg.errors`) become one-line messages on stderr.  Exit stat
 3     no answer exists: the configuration cannot be realized (no non-degenerate instance
       along the constructive order); nothing is refuted
 130   interrupted (Ctrl-C)
+141   the reader of standard output went away (``bracketalg ... | head``)
 ====  =====================================================================================
 """
 
@@ -23,6 +24,7 @@ from __future__ import annotations
 
 import argparse
 import importlib
+import os
 import pkgutil
 import sys
 from collections.abc import Sequence
@@ -30,7 +32,7 @@ from collections.abc import Sequence
 from bracketalg import __version__
 from bracketalg.errors import BracketalgError, InfeasibleError, InputError, TooExpensiveError
 
-EXIT_OK, EXIT_FALSE, EXIT_ERROR, EXIT_INFEASIBLE, EXIT_INTERRUPTED = 0, 1, 2, 3, 130
+EXIT_OK, EXIT_FALSE, EXIT_ERROR, EXIT_INFEASIBLE, EXIT_INTERRUPTED, EXIT_PIPE = 0, 1, 2, 3, 130, 141
 
 __all__ = [
     "EXIT_ERROR",
@@ -38,6 +40,7 @@ __all__ = [
     "EXIT_INFEASIBLE",
     "EXIT_INTERRUPTED",
     "EXIT_OK",
+    "EXIT_PIPE",
     "build_parser",
     "main",
 ]
@@ -103,6 +106,9 @@ def main(argv: Sequence[str] | None = None) -> int:
     except BracketalgError as exc:
         print(f"bracketalg {args.command}: error: {exc}", file=sys.stderr)
         return EXIT_ERROR
+    except BrokenPipeError:  # the reader of standard output went away (``| head``)
+        os.dup2(os.open(os.devnull, os.O_WRONLY), sys.stdout.fileno())
+        return EXIT_PIPE
     except OSError as exc:  # the file system refused a read or a write (full, read-only, ...)
         where = f"{exc.filename}: " if exc.filename else ""
         print(f"bracketalg {args.command}: error: {where}{exc.strerror or exc}", file=sys.stderr)

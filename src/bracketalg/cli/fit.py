@@ -7,7 +7,12 @@ import sys
 
 from bracketalg.cli._options import NONNEGATIVE_FLOAT, POSITIVE_FLOAT, int_range, output_path
 from bracketalg.datasets import read_points
-from bracketalg.evaluators.fitting import METHODS, ImplicitPolynomial, fit_implicit
+from bracketalg.evaluators.fitting import (
+    DEFAULT_MAX_ENTRIES,
+    METHODS,
+    ImplicitPolynomial,
+    fit_implicit,
+)
 from bracketalg.evaluators.plots import plot_fit
 from bracketalg.fileio import atomic_write_json
 
@@ -28,11 +33,14 @@ def register(subparsers) -> None:
     p.add_argument("--ridge", type=NONNEGATIVE_FLOAT, default=0.0,
                    help="ridge regularization (default 0)")
     p.add_argument("--open", action="store_true", help="the 2D contour is open (not closed)")
+    p.add_argument("--max-entries", type=int_range(1), default=DEFAULT_MAX_ENTRIES,
+                   help="refuse, before building it, a least-squares system of more entries "
+                   f"(3 x points x coefficients; default {DEFAULT_MAX_ENTRIES:,})")
     p.add_argument("--json", action="store_true", help="print JSON")
     p.add_argument("--output", type=output_path, help="also write the JSON result to this file")
     p.add_argument("--png", type=output_path,
                    help="plot the data and the zero set to this PNG file (2D)")
-    p.set_defaults(func=run)
+    p.set_defaults(func=run, force_options={"max_entries": "--max-entries"})
 
 
 def coefficient_name(e: tuple[int, ...]) -> str:
@@ -52,7 +60,8 @@ def result_json(poly: ImplicitPolynomial, method: str, source: str) -> dict:
 def run(args) -> int:
     pts = read_points(args.points)
     poly = fit_implicit(pts, args.degree, method=args.method, c=args.c, ridge=args.ridge,
-                        closed=False if args.open else None, name=args.points)
+                        closed=False if args.open else None, name=args.points,
+                        max_entries=args.max_entries)
     result = result_json(poly, args.method, args.points)
     if args.output:
         atomic_write_json(args.output, result)

@@ -28,10 +28,11 @@ from math import comb
 
 import numpy as np
 
-from bracketalg.errors import InputError
+from bracketalg.errors import InputError, TooExpensiveError
 
 METHODS = ("3l", "3l-whitened", "3l-ratio")
 DEFAULT_C = 0.05  # level-set offset, as a fraction of the RMS radius (or the segment ratio)
+DEFAULT_MAX_ENTRIES = 50_000_000  # float64 entries of the least-squares system (400 MB)
 
 
 # --- monomials ------------------------------------------------------------------------------
@@ -361,6 +362,16 @@ def _check_enough(pts: np.ndarray, degree: int, name: str) -> None:
             )
 
 
+def _check_size(npoints: int, nvars: int, degree: int, max_entries: int | None) -> None:
+    """Refuse a least-squares system of more than ``max_entries`` float64 entries."""
+    entries = 3 * npoints * comb(degree + nvars, nvars)
+    if max_entries is not None and entries > max_entries:
+        raise TooExpensiveError(
+            f"a degree-{degree} fit of {npoints:,} points solves a system of {entries:,} "
+            f"entries ({entries * 8 / 1e6:,.0f} MB), beyond the limit of {max_entries:,}",
+            estimate=entries, limit=max_entries, parameter="max_entries")
+
+
 def _segment_intersections(pts: np.ndarray, closed: bool) -> int:
     """Number of crossings between non-adjacent segments of a 2D polyline.
 
@@ -510,6 +521,7 @@ def fit_implicit(
     center=None,
     check_simple: bool = True,
     name: str = "points",
+    max_entries: int | None = DEFAULT_MAX_ENTRIES,
 ) -> ImplicitPolynomial:
     """Fit an implicit polynomial of ``degree`` to a 2D ordered contour or unordered 3D points.
 
@@ -519,7 +531,9 @@ def fit_implicit(
     ``closed`` (2D) defaults to whether the ends are about one spacing apart.  ``center`` is
     the covariant point of ``3l-ratio``: ``"mean"`` (default), ``"conic"`` (centre of a
     preliminary whitened conic fit) or coordinates.  ``name`` says which points the error
-    messages are about (``"model"``, a file name).
+    messages are about (``"model"``, a file name).  The least-squares system has
+    ``3 N x C(degree + k, k)`` entries; beyond ``max_entries`` (``None``: no limit) the fit is
+    refused before it is built (:class:`TooExpensiveError`, ``parameter="max_entries"``).
     """
     if method not in METHODS:
         raise InputError(f"unknown fitting method {method!r}; expected one of {METHODS}")
@@ -528,6 +542,7 @@ def fit_implicit(
     pts = as_points(points, name)
     nvars = pts.shape[1]
     _check_enough(pts, int(degree), name)
+    _check_size(len(pts), nvars, int(degree), max_entries)
     c = DEFAULT_C if c is None else float(c)
     if not c > 0:
         raise InputError(f"level-set offset c must be positive, got {c}")
