@@ -190,3 +190,13 @@ def test_order_png_lays_the_arcades_out_by_rank_with_a_legend(monkeypatch):
     assert gaps.min() >= diameter  # no two nodes overlap
     ranks = plots.construction_ranks(result)
     assert all(ranks[a] < ranks[b] for a, b in result.graph().edges)  # edges go rightwards
+
+
+def test_alphageometry_exit_1_only_for_a_refutation(tmp_path, capsys):
+    unsupported = tmp_path / "u.txt"
+    unsupported.write_text("u\na b c = triangle a b c; d = frobnicate d a b ? para a b c d\n")
+    refuted = tmp_path / "w.txt"
+    refuted.write_text(AG.split("\n", 2)[2])  # the second problem: the median is no altitude
+    assert main(["prove", "--format", "alphageometry", str(unsupported)]) == 3
+    assert "unsupported: frobnicate" in capsys.readouterr().out
+    assert main(["prove", "--format", "alphageometry", str(refuted)]) == 1

@@ -13,8 +13,9 @@ errors (:mod:`bracketalg.errors`) become one-line messages on stderr.  Exit stat
 1     ``prove``/``bench-prove``: a goal does not hold (a counterexample was found)
 2     bad input, an option out of range, a request refused as too expensive, a service
       (Dask scheduler) that cannot be reached
-3     no answer exists: the configuration cannot be realized (no non-degenerate instance
-      along the constructive order); nothing is refuted
+3     no verdict: the configuration cannot be realized (no non-degenerate instance along
+      the constructive order), or an AlphaGeometry problem is unsupported, undecided or
+      timed out; nothing is refuted
 130   interrupted (Ctrl-C)
 141   the reader of standard output went away (``bracketalg ... | head``)
 ====  =====================================================================================

@@ -6,6 +6,7 @@ import json
 import os
 import sys
 
+from bracketalg.cli import EXIT_FALSE, EXIT_INFEASIBLE, EXIT_OK
 from bracketalg.cli._options import NONNEGATIVE_FLOAT, SEED, int_range, output_path
 from bracketalg.cli.prove import result_line
 from bracketalg.errors import InputError
@@ -169,7 +170,7 @@ def run_problem(args) -> int:
     res = prove_problem(problem, seed=args.seed, trials=args.trials, exact=exact)
     if args.json:
         print(json.dumps({**res.to_json(), "seed": args.seed}, indent=1))
-        return 0 if res.status == "proved" else 1
+        return _exit_status(res.status)
     print(f"{res.name}: {res.status} [{res.method or '-'}, {res.seconds:.3f} s]")
     if res.unsupported:
         print(f"    unsupported: {', '.join(res.unsupported)}")
@@ -179,4 +180,10 @@ def run_problem(args) -> int:
         print(f"  {result_line(g, seconds=False)}")
         for c in g.nondegeneracy:
             print(f"    provided {c}")
-    return 0 if res.status == "proved" else 1
+    return _exit_status(res.status)
+
+
+def _exit_status(status: str) -> int:
+    """0 proved, 1 refuted (a goal does not hold), 3 no verdict (unsupported, undecided,
+    timed out: nothing is refuted)."""
+    return {"proved": EXIT_OK, "refuted": EXIT_FALSE}.get(status, EXIT_INFEASIBLE)
