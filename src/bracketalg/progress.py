@@ -15,6 +15,19 @@ from typing import TextIO
 __all__ = ["Progress"]
 
 
+def _plural(unit: str) -> str:
+    """``shape`` -> ``shapes``, ``query`` -> ``queries``, ``degrees`` unchanged.
+
+    >>> [_plural(u) for u in ("shape", "query", "day", "degrees")]
+    ['shapes', 'queries', 'days', 'degrees']
+    """
+    if unit.endswith("s"):
+        return unit
+    if unit.endswith("y") and unit[-2:-1] not in tuple("aeiou"):
+        return unit[:-1] + "ies"
+    return unit + "s"
+
+
 class Progress:
     """Progress of one job of ``total`` steps (``None``: unknown) on standard error.
 
@@ -120,7 +133,7 @@ class Progress:
             self._line()
 
     def _line(self) -> None:
-        units = self.unit + ("" if self.unit.endswith("s") else "s")
+        units = _plural(self.unit)
         count = f"{self.count}/{self.total}" if self.total is not None else f"{self.count}"
         note = f", {self.status}" if self.status else ""
         seconds = time.perf_counter() - self.start

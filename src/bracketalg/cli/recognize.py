@@ -100,6 +100,7 @@ def register(subparsers) -> None:
     g.add_argument("--missing", type=FRACTION, default=0.0,
                    help="confusion: fraction of each query's boundary removed (default 0)")
     g.add_argument("--seed", type=SEED, default=1)
+    g.add_argument("-q", "--quiet", action="store_true", help="no progress on standard error")
     g.set_defaults(func=run)
 
 
@@ -177,7 +178,10 @@ def _plot(args) -> int:
         path = plots.plot_registration(index, pts, decision, args.output)
     else:
         queries = affine_queries(index, args.queries, seed=args.seed, drop=args.missing)
-        M = confusion_matrix(index, queries, args.classifier)
+        with Progress("classifying", total=len(queries), unit="query",
+                      quiet=args.quiet) as bar:
+            M = confusion_matrix(index, queries, args.classifier,
+                                 progress=lambda done, total: bar.update(1))
         path = plots.plot_confusion(
             M, index.classes, args.output,
             f"random affine images, {args.missing:.0%} missing, {args.classifier}")

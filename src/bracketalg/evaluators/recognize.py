@@ -1271,15 +1271,18 @@ def affine_queries(index: ShapeIndex, per_shape: int = 5, seed: int = 1, drop: f
 
 def confusion_matrix(index: ShapeIndex, queries: Sequence[tuple[str, np.ndarray]],
                      classifier: str = "ellipsoid", *, shortlist: int | None = None,
-                     refine: int | None = None, group: str | None = None) -> np.ndarray:
+                     refine: int | None = None, group: str | None = None,
+                     progress: Callable[[int, int], None] | None = None) -> np.ndarray:
     """Counts (K, K): row = true class, column = decided class (:meth:`ShapeIndex.classify`),
-    over labelled query contours."""
+    over labelled query contours; ``progress(done, total)`` after each query."""
     pos = {c: i for i, c in enumerate(index.classes)}
     M = np.zeros((len(index.classes),) * 2, dtype=np.int64)
-    for label, pts in queries:
+    for k, (label, pts) in enumerate(queries):
         decision = index.classify(pts, classifier, check_simple=False, shortlist=shortlist,
                                   refine=refine, group=group)
         M[pos[label], pos[decision.label]] += 1
+        if progress is not None:
+            progress(k + 1, len(queries))
     return M
 
 
