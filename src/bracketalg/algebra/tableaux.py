@@ -137,41 +137,45 @@ def _strips_to_rows(strips: list[tuple[int, ...]], k: int, w: int) -> Tableau:
 
 def count_standard_tableaux(content: Sequence[int], k: int) -> int:
     """Number of standard tableaux of the content (the dimension of the bracket-ring
-    component; a Kostka number), by dynamic programming over the strips -- no enumeration.
+    component; a Kostka number), by dynamic programming over the strips -- no enumeration,
+    and no recursion over the letters (any number of letters).
 
     >>> count_standard_tableaux([1] * 6, 3), count_standard_tableaux([4] * 9, 3)
     (5, 67530)
     """
-    from functools import lru_cache
-
     content = [int(m) for m in content]
     if not tableau_shape_ok(content, k):
         return 0
     w = sum(content) // k
-    n = len(content)
+    states: dict[tuple[int, ...], int] = {(0,) * k: 1}  # row lengths -> ways so far
+    for m in content:  # letter by letter: add a horizontal strip of m boxes
+        following: dict[tuple[int, ...], int] = {}
+        for lam, ways in states.items():
+            for new in _strips(lam, m, w):
+                following[new] = following.get(new, 0) + ways
+        states = following
+    return states.get((w,) * k, 0)
 
-    @lru_cache(maxsize=None)
-    def count(i: int, lam: tuple[int, ...]) -> int:
-        if i == n:
-            return int(all(x == w for x in lam))
-        total = 0
 
-        def rec(j: int, left: int, new: list[int]) -> None:
-            nonlocal total
-            if j == k:
-                if left == 0:
-                    total += count(i + 1, tuple(new))
-                return
-            cap = (w if j == 0 else lam[j - 1]) - lam[j]
-            for a in range(min(cap, left) + 1):
-                new.append(lam[j] + a)
-                rec(j + 1, left - a, new)
-                new.pop()
+def _strips(lam: tuple[int, ...], m: int, w: int) -> list[tuple[int, ...]]:
+    """The shapes ``lam + a`` with ``|a| = m``, row j growing by at most the gap to row j-1
+    (row 0: to ``w``): a horizontal strip (recursion depth ``k``, the rows)."""
+    out: list[tuple[int, ...]] = []
+    k = len(lam)
 
-        rec(0, content[i], [])
-        return total
+    def rec(j: int, left: int, new: list[int]) -> None:
+        if j == k:
+            if left == 0:
+                out.append(tuple(new))
+            return
+        cap = (w if j == 0 else lam[j - 1]) - lam[j]
+        for a in range(min(cap, left) + 1):
+            new.append(lam[j] + a)
+            rec(j + 1, left - a, new)
+            new.pop()
 
-    return count(0, (0,) * k)
+    rec(0, m, [])
+    return out
 
 
 def bracket_sign_sort(row: Sequence[int]) -> tuple[int, tuple[int, ...]]:
