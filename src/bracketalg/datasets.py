@@ -316,6 +316,11 @@ def read_contour(path: str | Path, role: str = "") -> np.ndarray:
     ------
     InputError
         As :func:`read_points`, or when the file has 3 coordinates per line.
+
+    Examples
+    --------
+    >>> read_contour(EXAMPLES_SHAPES / "glyph_A.csv").shape
+    (300, 2)
     """
     pts = read_points(path)
     if pts.shape[1] != 2:

@@ -20,7 +20,16 @@ _GREYS = {0: "white", 1: "0.85", 2: "0.65", 3: "0.45"}  # darker: more degrees o
 
 def construction_ranks(plan: Plan) -> dict[str, int]:
     """Each object's construction rank: 0 for an object with no parent, else one more than
-    its highest-ranked parent (the columns of the paper's figure 5)."""
+    its highest-ranked parent (the columns of the paper's figure 5).
+
+    Examples
+    --------
+    >>> from bracketalg.geometry.config import parse_configuration
+    >>> from bracketalg.geometry.planner import plan
+    >>> text = "dimension 2\npoint A B M N\nmidpoint M A B\nmidpoint N A M\n"
+    >>> construction_ranks(plan(parse_configuration(text, "<s>", "geo")))
+    {'A': 0, 'B': 0, 'M': 1, 'N': 2}
+    """
     g = plan.graph()
     rank: dict[str, int] = {}
     for n in nx.topological_sort(g):
