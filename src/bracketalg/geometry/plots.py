@@ -19,7 +19,7 @@ _GREYS = {0: "white", 1: "0.85", 2: "0.65", 3: "0.45"}  # darker: more degrees o
 
 
 def construction_ranks(plan: Plan) -> dict[str, int]:
-    """Each object's construction rank: 0 for an object with no parent, else one more than
+    r"""Each object's construction rank: 0 for an object with no parent, else one more than
     its highest-ranked parent (the columns of the paper's figure 5).
 
     Examples
