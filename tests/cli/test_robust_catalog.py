@@ -117,3 +117,20 @@ def test_a_refused_write_is_a_one_line_error(tmp_path, capsys, monkeypatch):
     assert main(["codegen", str(CATALOGS / "binary2_projective.json"), "-o", str(out)]) == 2
     assert first_line(capsys.readouterr().err) == (
         f"bracketalg codegen: error: {out}: Permission denied")
+
+
+def test_resume_refuses_a_catalog_of_another_form_before_anything(tmp_path, capsys):
+    out = tmp_path / "c.json"
+    data = json.loads((CATALOGS / "ternary2_affine.json").read_text())
+    out.write_text(json.dumps(data))
+    argv = ["catalog", "--form", "ternary", "--degree", "3", "--group", "affine",
+            "--max-degree", "2", "-o", str(out), "--resume"]
+    assert main(argv) == 2  # not "left unchanged": the file is another form's catalog
+    assert "another form or group" in capsys.readouterr().err
+    data["coefficients"] = {"q" + k[1:]: v for k, v in data["coefficients"].items()}
+    for inv in data["invariants"]:
+        inv["polynomial"] = inv["polynomial"].replace("a", "q")
+    out.write_text(json.dumps(data))
+    assert main(["catalog", "--form", "ternary", "--degree", "2", "--group", "affine",
+                 "--max-degree", "9", "-o", str(out), "--resume"]) == 2
+    assert "names its coefficients differently" in capsys.readouterr().err

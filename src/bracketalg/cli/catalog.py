@@ -15,6 +15,7 @@ from bracketalg.invariants.pipeline import (
     METHODS,
     PRUNERS,
     build_catalog,
+    check_resume,
 )
 from bracketalg.parallel import make_executor
 from bracketalg.progress import Progress
@@ -93,6 +94,7 @@ def run(args: argparse.Namespace) -> int:
             resume = read_catalog(args.output)
         except SchemaError as exc:
             raise InputError(f"--resume: cannot read {args.output}: {exc}") from exc
+        check_resume(resume, system, args.group)
         if resume.max_degree >= args.max_degree:
             print(
                 f"{args.output} already holds degrees 1 to {resume.max_degree} "

@@ -206,7 +206,7 @@ def build_catalog(
     start = time.perf_counter()
     spaces: list[DegreeSpace] = []
     if resume is not None:
-        _check_resume(resume, system, group)
+        check_resume(resume, system, group)
         spaces = spaces_from_catalog(resume, system)[:max_degree]
     extra_kwargs = {} if max_candidates is None else {"max_candidates": max_candidates}
     catalog: Catalog | None = None
@@ -251,13 +251,16 @@ def build_catalog(
     return catalog
 
 
-def _check_resume(resume: Catalog, system: FormSystem, group: str) -> None:
+def check_resume(resume: Catalog, system: FormSystem, group: str) -> None:
+    """Refuse to extend a catalog of another form system or group (:class:`InputError`)."""
     if (
         resume.group != group
         or list(resume.form.get("degrees", [])) != list(system.degrees)
         or resume.form.get("nvars") != system.nvars
     ):
-        raise InputError("--resume: the catalog being extended is for another form or group")
+        raise InputError("the catalog being extended is for another form or group")
+    if dict(resume.coefficients) != dict(system.coefficients):
+        raise InputError("the catalog being extended names its coefficients differently")
 
 
 def assemble_catalog(
