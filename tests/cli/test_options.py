@@ -98,6 +98,7 @@ OUT_OF_RANGE = [
     ["discover", "examples/triangle_medians.geo", "--degree", "2", "--scheduler", "nowhere"],
     ["fit", "p.csv", "--degree", "0"],
     ["fit", "p.csv", "--c", "0"],
+    ["fit", "p.csv", "--c", "1.5"],
     ["fit", "p.csv", "--ridge", "-1"],
     ["pose", "a.csv", "b.csv", "--degree", "-2"],
     ["recognize", "build", "d", "-o", "i.npz", "--workers", "0"],

@@ -157,3 +157,20 @@ def test_a_fit_system_beyond_the_entry_limit_is_refused_with_its_size(capsys):
         f"(2 MB), beyond the limit of 100,000; to force it: --max-entries {n}")
     assert main(["fit", HORSE, "--degree", "20", "--max-entries", str(n), "--json"]) == 0
     assert json.loads(capsys.readouterr().out)["degree"] == 20
+
+
+def test_extreme_coordinates_are_refused_or_fitted_never_misreported(tmp_path, capsys):
+    pts = shipped_shape("glyph_A")
+    huge = tmp_path / "huge.csv"
+    write_points(huge, pts * 1e299)
+    assert main(["fit", str(huge)]) == 2
+    assert "is too large to fit" in first_line(capsys.readouterr().err)
+    # a contour scaled down by s = 1e-100 has no coinciding points, and its fit is the
+    # original's up to scaling (oracle: the coefficient of x^e scales as s^-|e|)
+    s = 1e-100
+    small = fit_implicit(pts * s, 2, method="3l-whitened")
+    plain = fit_implicit(pts, 2, method="3l-whitened")
+    back = np.array([c * s ** sum(e) for e, c in zip(small.exponents, small.values)])
+    back *= np.linalg.norm(plain.values) / np.linalg.norm(back) * np.sign(back[0] * plain.values[0])
+    np.testing.assert_allclose(back, plain.values, rtol=1e-6, atol=1e-9)
+    assert main(["fit", GLYPH, "--c", "1e300"]) == 2  # out of (0, 1): refused by its range

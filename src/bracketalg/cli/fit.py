@@ -5,7 +5,7 @@ from __future__ import annotations
 import json
 import sys
 
-from bracketalg.cli._options import NONNEGATIVE_FLOAT, POSITIVE_FLOAT, int_range, output_path
+from bracketalg.cli._options import NONNEGATIVE_FLOAT, float_range, int_range, output_path
 from bracketalg.datasets import read_points
 from bracketalg.evaluators.fitting import (
     DEFAULT_MAX_ENTRIES,
@@ -28,7 +28,7 @@ def register(subparsers) -> None:
     p.add_argument("--degree", type=int_range(1, 1000), default=4,
                    help="polynomial degree (1 to 1000; default 4)")
     p.add_argument("--method", choices=METHODS, default="3l")
-    p.add_argument("--c", type=POSITIVE_FLOAT, default=None,
+    p.add_argument("--c", type=float_range(0.0, 1.0, lo_open=True, hi_open=True), default=None,
                    help="level-set offset as a fraction of the RMS radius (default 0.05)")
     p.add_argument("--ridge", type=NONNEGATIVE_FLOAT, default=0.0,
                    help="ridge regularization (default 0)")

@@ -167,7 +167,10 @@ def _plot(args) -> int:
     elif args.kind == "zero-sets":
         shapes = None
         if classes is not None:
-            wanted = {index.classes.index(c) for c in classes if c in index.classes}
+            unknown = [c for c in classes if c not in index.classes]
+            if unknown:
+                raise InputError(f"classes not in the index: {unknown}")
+            wanted = {index.classes.index(c) for c in classes}
             shapes = [k for k, c in enumerate(index.shape_class) if c in wanted]
         path = plots.plot_zero_sets(index, args.output, shapes)
     elif args.kind == "registration":

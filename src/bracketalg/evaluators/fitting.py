@@ -32,6 +32,7 @@ from bracketalg.errors import InputError, TooExpensiveError
 
 METHODS = ("3l", "3l-whitened", "3l-ratio")
 DEFAULT_C = 0.05  # level-set offset, as a fraction of the RMS radius (or the segment ratio)
+MAX_COORDINATE = 1e100  # beyond, squares and products of coordinates overflow float64
 DEFAULT_MAX_ENTRIES = 50_000_000  # float64 entries of the least-squares system (400 MB)
 
 
@@ -426,9 +427,9 @@ def contour_is_closed(pts: np.ndarray) -> bool:
 
 
 def _check_repeats(pts: np.ndarray, name: str = "contour") -> None:
-    steps = np.linalg.norm(np.diff(pts, axis=0), axis=1)
-    if np.any(steps == 0):
-        i = int(np.argmax(steps == 0))
+    same = np.all(pts[1:] == pts[:-1], axis=1)  # equal, not a norm that may underflow to 0
+    if np.any(same):
+        i = int(np.argmax(same))
         raise InputError(
             f"{name}: points {i + 1} and {i + 2} (counting from 1, in file order) coincide; "
             "remove repeated consecutive points"
@@ -489,6 +490,9 @@ def surface_normals(pts: np.ndarray, neighbours: int = 12, reference=None) -> np
 def _solve(M: np.ndarray, d: np.ndarray, ridge: float) -> np.ndarray:
     if ridge < 0:
         raise InputError(f"ridge must be >= 0, got {ridge}")
+    if not (np.all(np.isfinite(M)) and np.all(np.isfinite(d))):
+        raise InputError("the fit overflows: the coordinates are too large or too spread to "
+                         "normalize, or the level-set offset c is too large")
     if ridge > 0:
         M = np.vstack([M, np.sqrt(ridge) * np.eye(M.shape[1])])
         d = np.concatenate([d, np.zeros(M.shape[1])])
@@ -541,6 +545,10 @@ def fit_implicit(
         raise InputError(f"degree must be a positive integer, got {degree!r}")
     pts = as_points(points, name)
     nvars = pts.shape[1]
+    biggest = float(np.max(np.abs(pts)))
+    if biggest > MAX_COORDINATE:
+        raise InputError(f"{name}: a coordinate of {biggest:.3g} is too large to fit (its "
+                         "powers overflow); rescale the points")
     _check_enough(pts, int(degree), name)
     _check_size(len(pts), nvars, int(degree), max_entries)
     c = DEFAULT_C if c is None else float(c)
