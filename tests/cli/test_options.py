@@ -87,6 +87,7 @@ OUT_OF_RANGE = [
     ["bench-prove", "x.txt", "--workers", "0"],
     ["bench-prove", "x.txt", "--timeout", "-1"],
     ["bench-prove", "x.txt", "--timeout", "nan"],
+    ["bench-prove", "x.txt", "--timeout", "1e308"],
     ["catalog", "--form", "binary", "--max-degree", "2", "--degree", "0"],
     ["catalog", "--form", "binary", "--degree", "2", "--max-degree", "-4"],
     ["catalog", "--form", "binary", "--degree", "2", "--max-degree", "2", "--workers", "0"],

@@ -7,7 +7,7 @@ import os
 import sys
 
 from bracketalg.cli import EXIT_FALSE, EXIT_INFEASIBLE, EXIT_OK
-from bracketalg.cli._options import NONNEGATIVE_FLOAT, SEED, int_range, output_path
+from bracketalg.cli._options import SEED, float_range, int_range, output_path
 from bracketalg.cli.prove import result_line
 from bracketalg.errors import InputError
 from bracketalg.fileio import atomic_write_json, read_text
@@ -32,8 +32,8 @@ def register(subparsers) -> None:
     p.add_argument(
         "files", nargs="+", metavar="FILE", help="problem file (name line, problem line)"
     )
-    p.add_argument("--timeout", type=NONNEGATIVE_FLOAT, default=10.0,
-                   help="seconds per problem (0: none; default 10)")
+    p.add_argument("--timeout", type=float_range(0.0, 86400.0), default=10.0,
+                   help="seconds per problem, at most 86400 (0: none; default 10)")
     p.add_argument("--workers", type=int_range(1, 256), default=1,
                    help="worker processes (1 to 256)")
     p.add_argument("--seed", type=SEED, default=0, help="seed of the random instances")
