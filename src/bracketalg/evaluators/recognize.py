@@ -45,7 +45,6 @@ from typing import Any
 
 import numpy as np
 
-from bracketalg.datasets import read_contour
 from bracketalg.errors import InputError, SchemaError
 from bracketalg.evaluators.codegen import load_evaluator
 from bracketalg.evaluators.fitting import (
@@ -1249,11 +1248,6 @@ def directory_files(directory: str | os.PathLike) -> list[tuple[str, Path]]:
     return out
 
 
-def directory_shapes(directory: str | os.PathLike) -> list[tuple[str, np.ndarray]]:
-    """Labelled 2D contours of :func:`directory_files`."""
-    return [(label, read_contour(f)) for label, f in directory_files(directory)]
-
-
 def affine_queries(index: ShapeIndex, per_shape: int = 5, seed: int = 1, drop: float = 0.0
                    ) -> list[tuple[str, np.ndarray]]:
     """Labelled test contours: fresh random affine images (thesis ranges) of every indexed
@@ -1290,7 +1284,7 @@ __all__ = [
     "CLASSIFIERS", "DEFAULT_CATALOGS", "DEFAULT_DROP", "DEFAULT_REFINE", "DEFAULT_SHORTLIST",
     "GLYPH_FONTS", "GROUPS", "SCHEMA", "Decision", "InvariantFeatures", "ModelSet", "Registration",
     "ShapeIndex", "affine_queries", "class_ellipsoid", "close_gap", "confusion_matrix",
-    "dataset_shapes", "directory_shapes", "drop_arc", "fit_maps_to_lines", "fit_shape",
+    "dataset_shapes", "directory_files", "drop_arc", "fit_maps_to_lines", "fit_shape",
     "glyph_shapes", "khachiyan_ellipsoid", "normalising_map", "polygon_moments",
     "random_affine", "random_similarity", "register", "resolve_backend",
 ]
