@@ -11,7 +11,6 @@ Before the fix, ``catalog --form binary --degree 1000000000 --max-degree 4`` rea
 from __future__ import annotations
 
 import os
-import resource
 import subprocess
 import sys
 import time
