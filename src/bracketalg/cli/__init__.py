@@ -10,7 +10,8 @@ errors (:mod:`bracketalg.errors`) become one-line messages on stderr.  Exit stat
 
 ====  =====================================================================================
 0     success (``prove``: every goal holds)
-1     ``prove``/``bench-prove``: a goal does not hold (a counterexample was found)
+1     ``prove``: a goal does not hold (a counterexample was found; an AlphaGeometry problem
+      is refuted)
 2     bad input, an option out of range, a request refused as too expensive, a service
       (Dask scheduler) that cannot be reached
 3     no verdict: the configuration cannot be realized (no non-degenerate instance along
@@ -89,7 +90,7 @@ def main(argv: Sequence[str] | None = None) -> int:
         return exc.code if isinstance(exc.code, int) else EXIT_ERROR
     if not getattr(args, "func", None):
         parser.print_help(sys.stderr)
-        return 2
+        return EXIT_ERROR
     try:
         return int(args.func(args) or 0)
     except KeyboardInterrupt:
