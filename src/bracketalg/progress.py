@@ -12,6 +12,8 @@ import sys
 import time
 from typing import TextIO
 
+from tqdm import tqdm
+
 __all__ = ["Progress"]
 
 
@@ -78,8 +80,6 @@ class Progress:
         self._pending = False  # a state not written yet (line mode)
         isatty = getattr(self.stream, "isatty", None)
         if not quiet and callable(isatty) and isatty():
-            from tqdm import tqdm
-
             self._bar = tqdm(total=total, desc=desc, unit=unit, file=self.stream, leave=True,
                              dynamic_ncols=True)
 
