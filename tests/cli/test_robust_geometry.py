@@ -100,10 +100,9 @@ def test_discover_resume_reuses_a_finished_result(tmp_path, capsys):
     assert main(argv + ["--resume"]) == 0
     again = capsys.readouterr()
     assert "not recomputed" in again.err
-    # the reused relations are the computed ones (the first run printed them too)
-    for c in data["components"]:
-        for r in c["relations"]:
-            assert r["relation"] in first and r["relation"] in again.out
+    # the reused report is the computed one, line for line (the header holds the seconds)
+    assert again.out.splitlines()[1:] == first.splitlines()[1:]
+    assert sum(len(c["relations"]) for c in data["components"]) > 0
     assert main(argv + ["--resume", "--seed", "5"]) == 2
     assert "another request" in capsys.readouterr().err
     assert main(["discover", MEDIANS, "--degree", "1", "--resume"]) == 2

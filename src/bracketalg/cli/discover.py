@@ -122,9 +122,7 @@ def run(args) -> int:
         if args.json:
             print(json.dumps(old, indent=1))
         else:
-            for c in old["components"]:
-                for r in c["relations"]:
-                    print(f"{r['interpretation'] or '(no reading)'}: {r['relation']} = 0")
+            _print(old, args.degree)
         return 0
     kind = "dask" if args.scheduler and args.executor == "serial" else args.executor
     if args.scheduler and kind != "dask":
@@ -140,20 +138,23 @@ def run(args) -> int:
     if args.json:
         print(json.dumps(dict(result.to_json(), complete=True), indent=1))
         return 0
-    print(f"{len(result.components)} components of degree <= {args.degree} ({args.group}), "
-          f"seed {result.seed}, {result.seconds:.2f} s")
-    for c in result.components:
-        for r in c.relations:
-            if r.hypothesis:
-                continue
-            note = ("" if r.verified is None else f"  [verified: {r.verification}]"
-                    if r.verified else "  [VERIFICATION FAILED]")
-            print(f"{r.interpretation or '(no reading)'}: {r.relation} = 0{note}")
-            for e in r.equivalent:
-                print(f"    = {e.interpretation or '(no reading)'}: {e.relation}")
-    hyps = result.hypotheses
+    _print(result.to_json(), args.degree)
+    return 0
+
+
+def _print(data: dict, degree: int) -> None:
+    """The text report of a discovery, from its JSON (a fresh result or a reused one)."""
+    print(f"{len(data['components'])} components of degree <= {degree} ({data['group']}), "
+          f"seed {data['seed']}, {data['seconds']:.2f} s")
+    for c in data["components"]:
+        for r in c["relations"]:  # the components' JSON leaves the hypotheses out
+            note = ("" if r["verified"] is None else f"  [verified: {r['verification']}]"
+                    if r["verified"] else "  [VERIFICATION FAILED]")
+            print(f"{r['interpretation'] or '(no reading)'}: {r['relation']} = 0{note}")
+            for e in r["equivalent"]:
+                print(f"    = {e['interpretation'] or '(no reading)'}: {e['relation']}")
+    hyps = data["hypotheses"]
     if hyps:
         print(f"implied by the hypotheses ({len(hyps)}):")
         for r in hyps:
-            print(f"    {r.interpretation or '(no reading)'}: {r.relation} = 0")
-    return 0
+            print(f"    {r['interpretation'] or '(no reading)'}: {r['relation']} = 0")
