@@ -92,11 +92,11 @@ def test_non_utf8_and_empty_problem_files(tmp_path):
 
 def test_discover_resume_reuses_a_finished_result(tmp_path, capsys):
     out = tmp_path / "d.json"
-    argv = ["discover", MEDIANS, "--degree", "1", "--output", str(out), "--quiet"]
+    argv = ["discover", MEDIANS, "--degree", "2", "--output", str(out), "--quiet"]
     assert main(argv + ["--resume"]) == 0
     first = capsys.readouterr().out
     data = json.loads(out.read_text())
-    assert data["complete"] is True and data["request"]["degree"] == 1
+    assert data["complete"] is True and data["request"]["degree"] == 2
     assert main(argv + ["--resume"]) == 0
     again = capsys.readouterr()
     assert "not recomputed" in again.err
