@@ -81,7 +81,8 @@ def register(subparsers) -> None:
         help="extend the catalog already in --output instead of starting over",
     )
     p.add_argument("-q", "--quiet", action="store_true", help="no progress on standard error")
-    p.set_defaults(func=run, force_options={"max_monomials": "--max-monomials"})
+    p.set_defaults(func=run, force_options={"max_monomials": "--max-monomials",
+                                            "max_candidates": "--max-tableaux"})
 
 
 def run(args: argparse.Namespace) -> int:

@@ -349,7 +349,8 @@ def invariant_space(
                         f"completing the basis ({echelon.rank} of "
                         f"{dimension if dimension is not None else '?'} invariants found; "
                         f"{'an unknown number' if estimate is None else f'{estimate:,}'} "
-                        "candidates in all); raise the limit with --max-tableaux N to force it"
+                        "candidates in all)",
+                        estimate=estimate, limit=max_candidates, parameter="max_candidates",
                     )
                 letter_form = LetterLayout.for_degrees(system, cand.degrees).letter_form
                 key = (cand.degrees, cand.weight, orbit_key(cand.monomial, letter_form))
