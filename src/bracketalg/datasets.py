@@ -17,6 +17,7 @@ from __future__ import annotations
 import gzip
 import importlib.util
 import io
+import math
 import pickle
 from collections.abc import Iterable, Sequence
 from pathlib import Path
@@ -24,7 +25,7 @@ from pathlib import Path
 import numpy as np
 
 from bracketalg.errors import BracketalgError, InputError, SourceLocation
-from bracketalg.fileio import atomic_write_text
+from bracketalg.fileio import atomic_write_text, read_text
 
 __all__ = [
     "EXAMPLES_SHAPES",
@@ -204,11 +205,7 @@ def animal_mnist(
 def read_off(path: str | Path) -> tuple[np.ndarray, list[list[int]]]:
     """Vertices and faces of an OFF mesh file."""
     path = Path(path)
-    try:
-        text = path.read_text()
-    except OSError as exc:
-        raise InputError(f"cannot read {path}: {exc.strerror}") from None
-    return parse_off(text, str(path))
+    return parse_off(read_text(path), str(path))
 
 
 def parse_off(text: str, source: str = "<string>") -> tuple[np.ndarray, list[list[int]]]:
@@ -284,13 +281,12 @@ def cgal_mesh(name: str = "elephant", archive: str | Path | None = None) -> np.n
 def read_points(path: str | Path) -> np.ndarray:
     """Points of a CSV file: one point per line, 2 or 3 comma-separated numbers.
 
-    Blank lines, ``#`` comments and one header line of names (``x,y``) are allowed.
+    Blank lines, ``#`` comments and one header line of names (``x,y``) are allowed.  Any
+    other content (a value that is not a finite number, a file that is not UTF-8 text) raises
+    :class:`InputError` at its 1-based line and column (the header counts as a line).
     """
     path = Path(path)
-    try:
-        text = path.read_text()
-    except OSError as exc:
-        raise InputError(f"cannot read {path}: {exc.strerror}") from None
+    text = read_text(path)
     rows: list[list[float]] = []
     width = None
     for lineno, line in enumerate(text.splitlines(), 1):
@@ -307,12 +303,16 @@ def read_points(path: str | Path) -> np.ndarray:
         values = []
         for f, col in fields:
             try:
-                values.append(float(f))
+                value = float(f)
             except ValueError:
+                value = None
+            if value is None or not math.isfinite(value):
+                what = "a number" if value is None else "a finite number"
                 raise InputError(
-                    f"expected a number, found {f!r}" if f else "expected a number",
+                    f"expected {what}, found {f!r}" if f else "expected a number",
                     SourceLocation(str(path), lineno, col + len(line) - len(line.lstrip())),
-                ) from None
+                )
+            values.append(value)
         if width is None:
             width = len(values)
             if width not in (2, 3):
@@ -325,6 +325,28 @@ def read_points(path: str | Path) -> np.ndarray:
     if not rows:
         raise InputError(f"{path}: no points")
     return np.asarray(rows)
+
+
+def read_contour(path: str | Path, role: str = "") -> np.ndarray:
+    """The points of a CSV file that must be a 2D contour (x,y per line); ``role`` (e.g.
+    ``"model"``) is named in the error.
+
+    Raises
+    ------
+    InputError
+        As :func:`read_points`, or when the file has 3 coordinates per line.
+
+    Examples
+    --------
+    >>> read_contour(EXAMPLES_SHAPES / "glyph_A.csv").shape
+    (300, 2)
+    """
+    pts = read_points(path)
+    if pts.shape[1] != 2:
+        who = f"{role} {path}" if role else str(path)
+        raise InputError(f"{who}: 2D contours only (x,y per line); this file has "
+                         f"{pts.shape[1]} coordinates per line")
+    return pts
 
 
 def write_points(path: str | Path, points, header: str = "") -> Path:

@@ -6,10 +6,13 @@ from dataclasses import dataclass
 
 __all__ = [
     "BracketalgError",
-    "SourceLocation",
-    "InputError",
-    "SchemaError",
+    "DeadlineExceeded",
     "InfeasibleError",
+    "InputError",
+    "NoPointError",
+    "SchemaError",
+    "ServiceError",
+    "SourceLocation",
     "TooExpensiveError",
 ]
 
@@ -48,7 +51,10 @@ class SchemaError(InputError):
 
 
 class InfeasibleError(BracketalgError):
-    """A request that is well formed but has no answer (no realization, no order...)."""
+    """A request that is well formed but has no answer (no realization, no order...).
+
+    The CLI exits with status 3 for it: the request is not refuted, it has no instance.
+    """
 
 
 class NoPointError(InfeasibleError):
@@ -63,4 +69,31 @@ class DeadlineExceeded(BracketalgError):
 
 
 class TooExpensiveError(BracketalgError):
-    """A request whose cost is beyond the configured limit; the message says how to force it."""
+    """A request whose cost is beyond the configured limit.
+
+    ``estimate`` is the size the request would reach, ``limit`` the bound it passed and
+    ``parameter`` the keyword argument of the refusing function that raises the bound
+    (the CLI names its own option for it; library messages name no CLI flag).
+
+    >>> e = TooExpensiveError("10 monomials", estimate=10, limit=5, parameter="max_monomials")
+    >>> (str(e), e.estimate, e.parameter)
+    ('10 monomials', 10, 'max_monomials')
+    """
+
+    def __init__(
+        self,
+        message: str,
+        *,
+        estimate: int | None = None,
+        limit: int | None = None,
+        parameter: str | None = None,
+    ):
+        self.estimate = estimate
+        self.limit = limit
+        self.parameter = parameter
+        super().__init__(message)
+
+
+class ServiceError(BracketalgError):
+    """A service the request needs (a Dask scheduler) cannot be reached; the message names
+    its address."""

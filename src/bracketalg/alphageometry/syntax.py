@@ -19,6 +19,7 @@ from dataclasses import dataclass
 from pathlib import Path
 
 from bracketalg.errors import InputError, SourceLocation
+from bracketalg.fileio import read_text
 
 __all__ = [
     "Clause",
@@ -193,6 +194,9 @@ def parse_problems(text: str, source: str = "<string>", strict: bool = True) -> 
         for k, ln in enumerate(text.splitlines())
         if ln.strip() and not ln.lstrip().startswith("#")
     ]
+    if not lines:
+        raise InputError("no problems (a name line, then a problem line)",
+                         SourceLocation(source, 1, 1))
     if len(lines) % 2:
         k, ln = lines[-1]
         raise InputError(
@@ -212,11 +216,7 @@ def parse_problems(text: str, source: str = "<string>", strict: bool = True) -> 
 def read_problems(path: str | os.PathLike[str], strict: bool = True) -> list[Problem]:
     """Read a problem file (see :func:`parse_problems`)."""
     path = Path(path)
-    try:
-        text = path.read_text(encoding="utf-8")
-    except OSError as exc:
-        raise InputError(f"{path}: cannot read: {exc.strerror}") from exc
-    return parse_problems(text, str(path), strict)
+    return parse_problems(read_text(path), str(path), strict)
 
 
 def find_problem(problems: Sequence[Problem], name: str | None) -> Problem:

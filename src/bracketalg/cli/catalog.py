@@ -5,11 +5,20 @@ from __future__ import annotations
 import argparse
 import sys
 
-from bracketalg.errors import SchemaError
-from bracketalg.invariants.catalog import read_catalog, render_catalog
+from bracketalg.cli._options import SEED, int_range, output_path
+from bracketalg.errors import InputError, SchemaError
+from bracketalg.invariants.catalog import omitted_invariants, read_catalog, render_catalog
 from bracketalg.invariants.forms import FORM_KINDS, FormSystem
 from bracketalg.invariants.groups import GROUPS
-from bracketalg.invariants.pipeline import METHODS, PRUNERS, build_catalog
+from bracketalg.invariants.pipeline import (
+    DEFAULT_MAX_MONOMIALS,
+    METHODS,
+    PRUNERS,
+    build_catalog,
+    check_resume,
+)
+from bracketalg.parallel import make_executor
+from bracketalg.progress import Progress
 
 
 def register(subparsers) -> None:
@@ -23,16 +32,16 @@ def register(subparsers) -> None:
     p.add_argument(
         "--degree",
         required=True,
-        type=int,
+        type=int_range(1, 1000),
         action="append",
-        help="degree of the form; repeat for joint invariants of several forms",
+        help="degree of the form (1 to 1000); repeat for joint invariants of several forms",
     )
     p.add_argument("--group", default="projective", choices=GROUPS)
     p.add_argument(
         "--max-degree",
         required=True,
-        type=int,
-        help="largest degree of the invariants in the coefficients",
+        type=int_range(1, 1000),
+        help="largest degree of the invariants in the coefficients (1 to 1000)",
     )
     p.add_argument(
         "--pruner",
@@ -47,15 +56,24 @@ def register(subparsers) -> None:
         choices=METHODS,
         help="symbolic (bracket symbols recorded) or kernel (Lie-operator kernel)",
     )
-    p.add_argument("-o", "--output", help="output file (default: standard output)")
+    p.add_argument("-o", "--output", type=output_path,
+                   help="output file (default: standard output)")
     p.add_argument("--format", default="json", choices=("json", "markdown", "latex"))
-    p.add_argument("--seed", type=int, default=0, help="seed of the random screening points")
-    p.add_argument("--workers", type=int, default=1, help="processes for tableau screening")
+    p.add_argument("--seed", type=SEED, default=0, help="seed of the random screening points")
+    p.add_argument("--workers", type=int_range(1, 256), default=1,
+                   help="processes for tableau screening (1 to 256)")
     p.add_argument(
         "--max-tableaux",
-        type=int,
+        type=int_range(1),
         default=None,
         help="stop with an error beyond this many candidate tableaux per degree",
+    )
+    p.add_argument(
+        "--max-monomials",
+        type=int_range(1),
+        default=DEFAULT_MAX_MONOMIALS,
+        help="refuse, before any work, a top degree whose invariants could have more "
+        f"monomials than this (default {DEFAULT_MAX_MONOMIALS:,})",
     )
     p.add_argument(
         "--resume",
@@ -63,16 +81,11 @@ def register(subparsers) -> None:
         help="extend the catalog already in --output instead of starting over",
     )
     p.add_argument("-q", "--quiet", action="store_true", help="no progress on standard error")
-    p.set_defaults(func=run)
+    p.set_defaults(func=run, force_options={"max_monomials": "--max-monomials",
+                                            "max_candidates": "--max-tableaux"})
 
 
 def run(args: argparse.Namespace) -> int:
-    from bracketalg.errors import InputError
-    from bracketalg.parallel import make_executor
-
-    bad = [d for d in args.degree if d < 1]
-    if bad:
-        raise InputError(f"form degrees must be at least 1, got {bad[0]}")
     system = FormSystem.of(args.form, args.degree)
     resume = None
     if args.resume:
@@ -80,15 +93,29 @@ def run(args: argparse.Namespace) -> int:
             raise InputError("--resume needs --output (the catalog to extend)")
         try:
             resume = read_catalog(args.output)
-        except (OSError, SchemaError) as exc:
+        except SchemaError as exc:
             raise InputError(f"--resume: cannot read {args.output}: {exc}") from exc
+        check_resume(resume, system, args.group)
+        if resume.max_degree >= args.max_degree:
+            print(
+                f"{args.output} already holds degrees 1 to {resume.max_degree} "
+                f"(>= --max-degree {args.max_degree}): left unchanged",
+                file=sys.stderr,
+            )
+            return 0
+
+    done = resume.max_degree if resume is not None else 0
+    bar = Progress("catalog", total=args.max_degree - done, unit="degree", quiet=args.quiet)
 
     def progress(message: str) -> None:
-        if not args.quiet:
-            print(message, end="" if message.endswith("\n") else "\r", file=sys.stderr, flush=True)
+        if message.endswith("\n"):  # a degree is complete
+            bar.write(message.rstrip())
+            bar.update(1, status="")
+        else:
+            bar.set_status(message)
 
     kind = "processes" if args.workers > 1 else "serial"
-    with make_executor(kind, args.workers) as executor:
+    with bar, make_executor(kind, args.workers) as executor:
         catalog = build_catalog(
             system,
             args.group,
@@ -101,6 +128,7 @@ def run(args: argparse.Namespace) -> int:
             resume=resume,
             executor=executor,
             max_candidates=args.max_tableaux,
+            max_monomials=args.max_monomials,
             progress=progress,
         )
     if not args.output:
@@ -111,6 +139,11 @@ def run(args: argparse.Namespace) -> int:
             f"wrote {args.output}: {n} invariants through degree {catalog.max_degree}",
             file=sys.stderr,
         )
+    omitted = omitted_invariants(catalog, args.format)
+    if omitted:  # said even with --quiet: the output is incomplete
+        print(f"bracketalg catalog: note: the {args.format} output leaves out the polynomials "
+              f"of {', '.join(inv.id for inv in omitted)} (too long); --format json has them",
+              file=sys.stderr)
     if all(v == 0 for v in catalog.dimensions.values()) and not args.quiet:
         print(
             "no invariants exist in these degrees (the weight is not integral, or the "

@@ -3,10 +3,13 @@
 from __future__ import annotations
 
 import json
+import os
 import sys
 import time
 
-from bracketalg.fileio import atomic_write_json
+from bracketalg.cli._options import SEED, int_range, output_path, scheduler_address
+from bracketalg.errors import InputError
+from bracketalg.fileio import atomic_write_json, read_text
 from bracketalg.geometry.brackets import reserved_aliases
 from bracketalg.geometry.cayley.discovered import CayleyScope
 from bracketalg.geometry.config import read_configuration
@@ -19,15 +22,20 @@ from bracketalg.geometry.discover import (
     discover,
 )
 from bracketalg.parallel import make_executor
+from bracketalg.progress import Progress
+
+__all__ = ["register", "run"]
 
 
 def register(subparsers) -> None:
+    """Add the command's sub-parser to ``subparsers``."""
     p = subparsers.add_parser(
         "discover", help="discover the bracket relations (theorems) of a configuration",
         description="Search every homogeneous component of degree <= D of the bracket algebra "
         "for relations that hold on the configuration (Bondyfalat-Mourrain-Papadopoulo, 4.2).")
     p.add_argument("file", help="configuration (.geo or .mpl)")
-    p.add_argument("--degree", type=int, required=True, help="largest number of factors")
+    p.add_argument("--degree", type=int_range(1, 100), required=True,
+                   help="largest number of factors (1 to 100)")
     p.add_argument("--group", choices=GROUPS, default="projective",
                    help="projective: points only; affine: + H; euclidean: + I, J (plane) "
                    "or + H, Q (space)")
@@ -36,18 +44,24 @@ def register(subparsers) -> None:
     p.add_argument("--explain", action="store_true",
                    help="text mode: show each relation with its Cayley factorization, its "
                    "reading in words and the goal that proves it")
-    p.add_argument("--output", help="also write the JSON here, rewritten as components finish")
+    p.add_argument("--output", type=output_path,
+                   help="also write the JSON here, rewritten as components finish")
     p.add_argument("--executor", choices=("serial", "processes", "dask"), default="serial")
-    p.add_argument("--workers", type=int, default=2, help="processes (processes, dask)")
-    p.add_argument("--scheduler", help="address of a running Dask scheduler")
-    p.add_argument("--seed", type=int, default=0)
+    p.add_argument("--workers", type=int_range(1, 256), default=2,
+                   help="processes (processes, dask; 1 to 256)")
+    p.add_argument("--scheduler", type=scheduler_address,
+                   help="address of a running Dask scheduler, HOST:PORT (implies --executor dask)")
+    p.add_argument("--seed", type=SEED, default=0)
     p.add_argument("--verify", choices=VERIFICATIONS, default="auto",
                    help="check every relation: exact (symbolic reduction by the reductor set), "
                    "probabilistic (fresh instances), auto (exact for small configurations), none")
     p.add_argument("--fast", action="store_true", help="the same as --verify none")
-    p.add_argument("--max-monomials", type=int, default=500_000)
+    p.add_argument("--max-monomials", type=int_range(1), default=500_000,
+                   help="refuse a degree with more monomials than this (default 500000)")
+    p.add_argument("--resume", action="store_true",
+                   help="with --output: reuse a finished result of the same request found there")
     p.add_argument("--quiet", action="store_true", help="no progress on stderr")
-    p.set_defaults(func=run)
+    p.set_defaults(func=run, force_options={"max_monomials": "--max-monomials"})
 
 
 class _Stream:
@@ -59,14 +73,13 @@ class _Stream:
         self.last_write = 0.0
         self.found = 0
         self.start = time.perf_counter()
+        self.bar = Progress("discover", unit="component", quiet=args.quiet)
 
     def __call__(self, result: ComponentResult, done: int, total: int) -> None:
         self.done.append(result)
         self.found += sum(1 for r in result.relations if not r.hypothesis)
-        if not self.args.quiet and (sys.stderr.isatty() or done == total):
-            # one self-overwriting line on a terminal, a summary line otherwise
-            print(f"\r[{done}/{total}] components, degree {result.degree}, "
-                  f"{self.found} relations", end="" if done < total else "\n", file=sys.stderr)
+        self.bar.total = total
+        self.bar.update(status=f"degree {result.degree}, {self.found} relations")
         now = time.perf_counter()
         if self.args.output and (now - self.last_write > 0.5 or done == total):
             self.write(complete=False)
@@ -75,15 +88,58 @@ class _Stream:
     def write(self, complete: bool, final: Discovery | None = None) -> None:
         disc = final or Discovery(tuple(self.done), self.args.seed,
                                   time.perf_counter() - self.start, self.group, self.names)
-        atomic_write_json(self.args.output, dict(disc.to_json(), complete=complete))
+        atomic_write_json(self.args.output, dict(disc.to_json(), complete=complete,
+                                                 request=_request(self.args)))
+
+
+def _request(args) -> dict:
+    """What a result answers (a resumed output must answer the same)."""
+    return {"file": str(args.file), "degree": args.degree, "group": args.group,
+            "points": args.points, "seed": args.seed,
+            "verify": "none" if args.fast else args.verify}
+
+
+def _finished(args) -> dict | None:
+    """The finished result of this request in ``--output``, if there is one."""
+    if not args.resume:
+        return None
+    if not args.output:
+        raise InputError("--resume needs --output (the result to reuse)")
+    if not os.path.exists(args.output):
+        return None
+    try:
+        old = json.loads(read_text(args.output))
+    except ValueError:
+        raise InputError(f"--resume: {args.output} is not a discover result (not JSON)") from None
+    if not isinstance(old, dict) or old.get("request") != _request(args):
+        raise InputError(f"--resume: {args.output} holds the result of another request")
+    if old.get("complete") is True:
+        return old
+    print(f"bracketalg discover: note: {args.output} is unfinished "
+          f"({len(old.get('components', []))} components); components cannot be resumed one "
+          "by one yet, so the search starts over", file=sys.stderr)
+    return None
 
 
 def run(args) -> int:
+    """Discover the relations (:func:`bracketalg.geometry.discover.discover`) and print them."""
     config = read_configuration(args.file)
     points = [x.strip() for x in args.points.split(",") if x.strip()] if args.points else None
+    old = _finished(args)
+    if old is not None:
+        print(f"bracketalg discover: {args.output} already holds this result: not recomputed",
+              file=sys.stderr)
+        if args.json:
+            print(json.dumps(old, indent=1))
+        else:
+            _print_saved(old, args.degree)
+        return 0
+    kind = "dask" if args.scheduler and args.executor == "serial" else args.executor
+    if args.scheduler and kind != "dask":
+        raise InputError("--scheduler names a Dask scheduler: use it with --executor dask")
     names = tuple((a, u) for u, a in reserved_aliases(o.name for o in config.objects).items())
     stream = _Stream(args, args.group, names)
-    with make_executor(args.executor, args.workers, args.scheduler) as executor:
+    with stream.bar, make_executor(kind, args.workers, args.scheduler) as executor:
         result = discover(config, args.degree, group=args.group, points=points,
                           executor=executor, seed=args.seed,
                           verification="none" if args.fast else args.verify,
@@ -138,3 +194,23 @@ def _explain(r: Relation, show) -> None:
     print(f"    reads: {show(cay.reading, False)}")
     goal = cay.goal or ""
     print(f"    prove: {show(goal, goal.startswith('bracket'))}")
+
+
+def _print_saved(data: dict, degree: int) -> None:
+    """The text report of a finished discovery read back from its JSON (``--resume``)."""
+    print(f"{len(data['components'])} components of degree <= {degree} ({data['group']}), "
+          f"seed {data['seed']}, {data['seconds']:.2f} s")
+    for c in data["components"]:
+        for r in c["relations"]:  # the components' JSON leaves the hypotheses out
+            note = ("" if r["verified"] is None else f"  [verified: {r['verification']}]"
+                    if r["verified"] else "  [VERIFICATION FAILED]")
+            reading = r["interpretation"] or r.get("reading") or "(no reading)"
+            print(f"{reading}: {r['relation']} = 0{note}")
+            for e in r["equivalent"]:
+                print(f"    = {e['interpretation'] or '(no reading)'}: {e['relation']}")
+    hyps = data["hypotheses"]
+    if hyps:
+        print(f"implied by the hypotheses ({len(hyps)}):")
+        for r in hyps:
+            print(f"    {r['interpretation'] or r.get('reading') or '(no reading)'}: "
+                  f"{r['relation']} = 0")

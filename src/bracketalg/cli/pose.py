@@ -6,6 +6,7 @@ import json
 
 import numpy as np
 
+from bracketalg.cli._options import int_range
 from bracketalg.datasets import read_points
 from bracketalg.errors import InputError
 from bracketalg.evaluators.pose import DEFAULT_DEGREE, ESTIMATORS, GROUPS, estimate_pose
@@ -24,7 +25,7 @@ def register(subparsers) -> None:
     )
     p.add_argument("model", help="CSV of the model: x,y (ordered contour) or x,y,z per line")
     p.add_argument("data", help="CSV of the data, same dimension as the model")
-    p.add_argument("--degree", type=int, default=DEFAULT_DEGREE,
+    p.add_argument("--degree", type=int_range(1, 1000), default=DEFAULT_DEGREE,
                    help=f"degree of the fitted polynomials (default {DEFAULT_DEGREE})")
     p.add_argument("--group", choices=GROUPS, default="euclidean",
                    help="transformation group (3D: euclidean or similarity)")
@@ -40,8 +41,8 @@ def register(subparsers) -> None:
 def run(args) -> int:
     model, data = read_points(args.model), read_points(args.data)
     if model.shape[1] != data.shape[1]:
-        raise InputError(f"{args.model} has {model.shape[1]} coordinates per point and "
-                         f"{args.data} {data.shape[1]}: both must be 2D or both 3D")
+        raise InputError(f"model {args.model} has {model.shape[1]} coordinates per point and "
+                         f"data {args.data} {data.shape[1]}: both must be 2D or both 3D")
     if model.shape[1] == 3:
         pose = estimate_pose(model, data, group=args.group, degree=args.degree, refine=True)
     else:

@@ -1,4 +1,4 @@
-"""``bracketalg prove FILE [GOAL ...]``: check goals on a configuration (exit 0/1/2)."""
+"""``bracketalg prove FILE [GOAL ...]``: check goals on a configuration (exit 0/1/2/3)."""
 
 from __future__ import annotations
 
@@ -7,13 +7,15 @@ import sys
 import textwrap
 
 from bracketalg.alphageometry import find_problem, prove_problem, read_problems
+from bracketalg.cli import EXIT_FALSE, EXIT_INFEASIBLE, EXIT_OK
+from bracketalg.cli._options import SEED, int_range
 from bracketalg.errors import InfeasibleError, InputError
 from bracketalg.geometry.formats.geo import read_configuration
 from bracketalg.geometry.goals import parse_goal
 from bracketalg.geometry.strategy import Task, decide
 from bracketalg.geometry.verdicts import GoalStatus, Status
 
-__all__ = ["register", "result_line", "run", "run_problem"]
+__all__ = ["exit_status", "register", "result_line", "run", "run_problem"]
 
 
 def register(subparsers) -> None:
@@ -23,7 +25,8 @@ def register(subparsers) -> None:
         help="check goals on a configuration",
         description="Check the file's 'prove' goals and/or goals given on the command line "
         "(in .geo syntax, e.g. 'collinear A B C').  Exit status 0 when every goal holds, 1 when "
-        "one does not, 2 on bad input.",
+        "one does not, 2 on bad input, 3 when there is no verdict: a goal undecided, or the "
+        "configuration cannot be realized at all (nothing is refuted then).",
     )
     p.add_argument("file", help="configuration (.geo or .mpl), or a problem file (--format)")
     p.add_argument(
@@ -37,8 +40,9 @@ def register(subparsers) -> None:
     p.add_argument("--json", action="store_true", help="print the results as JSON")
     p.add_argument("--verbose", action="store_true",
                    help="when no constructive order exists, print every failure of the search")
-    p.add_argument("--seed", type=int, default=0, help="seed of the random instances")
-    p.add_argument("--trials", type=int, default=2, help="random instances per goal")
+    p.add_argument("--seed", type=SEED, default=0, help="seed of the random instances")
+    p.add_argument("--trials", type=int_range(1, 10_000), default=2,
+                   help="random instances per goal (1 to 10000; default 2)")
     mode = p.add_mutually_exclusive_group()
     mode.add_argument("--exact", action="store_true", help="always reduce symbolically")
     mode.add_argument("--probabilistic", action="store_true", help="never reduce symbolically")
@@ -65,7 +69,7 @@ def run(args) -> int:
         print(json.dumps({"goals": [r.to_json() for r in res.goals], "seed": args.seed,
                           "status": str(res.status), "method": str(res.method),
                           "note": res.note}, indent=1))
-        return 0 if res.status == Status.PROVED else 1
+        return exit_status(res.status)
     if res.status != Status.PROVED:
         print(f"{res.name}: {res.status} [{res.method or '-'}, {res.seconds:.3f} s]")
         if res.note:
@@ -82,7 +86,7 @@ def run(args) -> int:
                 for n, v in r.counterexample["points"].items()
             )
             print(f"    counterexample over {r.counterexample['field']}: {pts}")
-    return 0 if res.status == Status.PROVED else 1
+    return exit_status(res.status)
 
 
 def run_problem(args) -> int:
@@ -94,7 +98,7 @@ def run_problem(args) -> int:
     res = prove_problem(problem, seed=args.seed, trials=args.trials, exact=exact)
     if args.json:
         print(json.dumps({**res.to_json(), "seed": args.seed}, indent=1))
-        return 0 if res.status == Status.PROVED else 1
+        return exit_status(res.status)
     print(f"{res.name}: {res.status} [{res.method or '-'}, {res.seconds:.3f} s]")
     if res.unsupported:
         print(f"    unsupported: {', '.join(res.unsupported)}")
@@ -104,7 +108,13 @@ def run_problem(args) -> int:
         print(f"  {result_line(g, seconds=False)}")
         for c in g.nondegeneracy:
             print(f"    provided {c}")
-    return 0 if res.status == Status.PROVED else 1
+    return exit_status(res.status)
+
+
+def exit_status(status: Status) -> int:
+    """0 proved, 1 refuted (a goal does not hold), 3 no verdict (unsupported, undecided,
+    timed out: nothing is refuted)."""
+    return {Status.PROVED: EXIT_OK, Status.REFUTED: EXIT_FALSE}.get(status, EXIT_INFEASIBLE)
 
 
 def result_line(r, seconds: bool = True) -> str:

@@ -28,10 +28,12 @@ from math import comb
 
 import numpy as np
 
-from bracketalg.errors import InputError
+from bracketalg.errors import InputError, TooExpensiveError
 
 METHODS = ("3l", "3l-whitened", "3l-ratio")
 DEFAULT_C = 0.05  # level-set offset, as a fraction of the RMS radius (or the segment ratio)
+MAX_COORDINATE = 1e100  # beyond, squares and products of coordinates overflow float64
+DEFAULT_MAX_ENTRIES = 50_000_000  # float64 entries of the least-squares system (400 MB)
 
 
 # --- monomials ------------------------------------------------------------------------------
@@ -343,7 +345,7 @@ def as_points(points, name: str = "points") -> np.ndarray:
 
 
 def _check_enough(pts: np.ndarray, degree: int, name: str) -> None:
-    ncoef = len(monomial_exponents(pts.shape[1], degree))
+    ncoef = comb(degree + pts.shape[1], pts.shape[1])  # = len(monomial_exponents(...)), counted
     distinct = len(np.unique(pts, axis=0))
     if distinct < ncoef:
         raise InputError(
@@ -359,6 +361,16 @@ def _check_enough(pts: np.ndarray, degree: int, name: str) -> None:
                 f"{name}: all points are {what}, which does not determine a degree-{degree} "
                 f"{'curve' if pts.shape[1] == 2 else 'surface'}; fit degree 1 instead"
             )
+
+
+def _check_size(npoints: int, nvars: int, degree: int, max_entries: int | None) -> None:
+    """Refuse a least-squares system of more than ``max_entries`` float64 entries."""
+    entries = 3 * npoints * comb(degree + nvars, nvars)
+    if max_entries is not None and entries > max_entries:
+        raise TooExpensiveError(
+            f"a degree-{degree} fit of {npoints:,} points solves a system of {entries:,} "
+            f"entries ({entries * 8 / 1e6:,.0f} MB), beyond the limit of {max_entries:,}",
+            estimate=entries, limit=max_entries, parameter="max_entries")
 
 
 def _segment_intersections(pts: np.ndarray, closed: bool) -> int:
@@ -414,12 +426,13 @@ def contour_is_closed(pts: np.ndarray) -> bool:
     return bool(np.linalg.norm(pts[-1] - pts[0]) <= 2.5 * np.median(steps))
 
 
-def _check_repeats(pts: np.ndarray) -> None:
-    steps = np.linalg.norm(np.diff(pts, axis=0), axis=1)
-    if np.any(steps == 0):
-        i = int(np.argmax(steps == 0))
+def _check_repeats(pts: np.ndarray, name: str = "contour") -> None:
+    same = np.all(pts[1:] == pts[:-1], axis=1)  # equal, not a norm that may underflow to 0
+    if np.any(same):
+        i = int(np.argmax(same))
         raise InputError(
-            f"contour: points {i} and {i + 1} coincide; remove repeated consecutive points"
+            f"{name}: points {i + 1} and {i + 2} (counting from 1, in file order) coincide; "
+            "remove repeated consecutive points"
         )
 
 
@@ -477,6 +490,9 @@ def surface_normals(pts: np.ndarray, neighbours: int = 12, reference=None) -> np
 def _solve(M: np.ndarray, d: np.ndarray, ridge: float) -> np.ndarray:
     if ridge < 0:
         raise InputError(f"ridge must be >= 0, got {ridge}")
+    if not (np.all(np.isfinite(M)) and np.all(np.isfinite(d))):
+        raise InputError("the fit overflows: the coordinates are too large or too spread to "
+                         "normalize, or the level-set offset c is too large")
     if ridge > 0:
         M = np.vstack([M, np.sqrt(ridge) * np.eye(M.shape[1])])
         d = np.concatenate([d, np.zeros(M.shape[1])])
@@ -508,6 +524,8 @@ def fit_implicit(
     closed: bool | None = None,
     center=None,
     check_simple: bool = True,
+    name: str = "points",
+    max_entries: int | None = DEFAULT_MAX_ENTRIES,
 ) -> ImplicitPolynomial:
     """Fit an implicit polynomial of ``degree`` to a 2D ordered contour or unordered 3D points.
 
@@ -516,7 +534,10 @@ def fit_implicit(
     replace the estimated ones.  ``ridge`` adds ``ridge * |a|^2`` in normalized coordinates.
     ``closed`` (2D) defaults to whether the ends are about one spacing apart.  ``center`` is
     the covariant point of ``3l-ratio``: ``"mean"`` (default), ``"conic"`` (centre of a
-    preliminary whitened conic fit) or coordinates.
+    preliminary whitened conic fit) or coordinates.  ``name`` says which points the error
+    messages are about (``"model"``, a file name).  The least-squares system has
+    ``3 N x C(degree + k, k)`` entries; beyond ``max_entries`` (``None``: no limit) the fit is
+    refused before it is built (:class:`TooExpensiveError`, ``parameter="max_entries"``).
 
     Parameters
     ----------
@@ -528,6 +549,10 @@ def fit_implicit(
         One of :data:`METHODS` (``3l`` default; ``3l-whitened`` is affine covariant).
     c, normals, ridge, closed, center, check_simple
         See above; ``check_simple=False`` skips the self-intersection test.
+    name : str
+        Which points the error messages are about (``"model"``, a file name).
+    max_entries : int or None
+        Largest least-squares system (entries) built; ``None``: no limit.
 
     Returns
     -------
@@ -539,6 +564,8 @@ def fit_implicit(
     InputError
         For an unknown method, a bad degree or offset, too few or repeated points, or a
         self-intersecting contour.
+    TooExpensiveError
+        When the system would pass ``max_entries``.
 
     Examples
     --------
@@ -553,21 +580,27 @@ def fit_implicit(
         raise InputError(f"unknown fitting method {method!r}; expected one of {METHODS}")
     if not isinstance(degree, (int, np.integer)) or degree < 1:
         raise InputError(f"degree must be a positive integer, got {degree!r}")
-    pts = as_points(points)
+    pts = as_points(points, name)
     nvars = pts.shape[1]
-    _check_enough(pts, int(degree), "points")
+    biggest = float(np.max(np.abs(pts)))
+    if biggest > MAX_COORDINATE:
+        raise InputError(f"{name}: a coordinate of {biggest:.3g} is too large to fit (its "
+                         "powers overflow); rescale the points")
+    _check_enough(pts, int(degree), name)
+    _check_size(len(pts), nvars, int(degree), max_entries)
     c = DEFAULT_C if c is None else float(c)
     if not c > 0:
         raise InputError(f"level-set offset c must be positive, got {c}")
 
     if nvars == 2:
-        _check_repeats(pts)
+        _check_repeats(pts, name)
         closed = contour_is_closed(pts) if closed is None else bool(closed)
         if check_simple:
             crossings = _segment_intersections(pts, closed)
             if crossings:
                 raise InputError(
-                    f"contour crosses itself ({crossings} segment crossings): pass an ordered, "
+                    f"{name}: the contour crosses itself ({crossings} segment crossings): pass "
+                    "an ordered, "
                     "simple contour (one boundary traced once)"
                 )
 

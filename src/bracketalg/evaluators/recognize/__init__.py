@@ -53,7 +53,7 @@ from bracketalg.evaluators.recognize.index import (
     affine_queries,
     confusion_matrix,
     dataset_shapes,
-    directory_shapes,
+    directory_files,
     glyph_shapes,
 )
 from bracketalg.evaluators.recognize.register import (
@@ -70,7 +70,7 @@ __all__ = [
     "CATALOG_DIR", "CLASSIFIERS", "DEFAULT_CATALOGS", "DEFAULT_DROP", "DEFAULT_REFINE",
     "DEFAULT_SHORTLIST", "FEATURE_CLIP", "FIT_POINTS", "GLYPH_FONTS", "GROUPS", "SCHEMA",
     "Decision", "InvariantFeatures", "ModelSet", "Registration", "ShapeIndex", "affine_queries",
-    "class_ellipsoid", "close_gap", "confusion_matrix", "dataset_shapes", "directory_shapes",
+    "class_ellipsoid", "close_gap", "confusion_matrix", "dataset_shapes", "directory_files",
     "drop_arc", "fit_maps_to_lines", "fit_shape", "glyph_shapes", "khachiyan_ellipsoid",
     "normalising_map", "polygon_moments", "random_affine", "random_similarity", "register",
     "resolve_backend",

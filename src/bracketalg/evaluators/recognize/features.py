@@ -119,12 +119,16 @@ def _features(fits: Mapping[int, ImplicitPolynomial],
     return np.concatenate([e(e.coefficients([fits[e.degree]]))[0] for e in extractors])
 
 
-def _augment_job(job: tuple[np.ndarray, int], catalogs: Sequence[Mapping[str, Any]],
+def _augment_job(job: tuple[np.ndarray, int, str], catalogs: Sequence[Mapping[str, Any]],
                  settings: Mapping[str, Any], backend: str) -> tuple[np.ndarray, np.ndarray]:
-    """:func:`_augmented_features` on plain data (picklable, for process executors)."""
+    """:func:`_augmented_features` on plain data (picklable, for process executors); an
+    error names the shape (``job[2]``: its file, or its number and class)."""
     extractors = tuple(InvariantFeatures(catalog_from_json(c), settings["gamma"], backend)
                        for c in catalogs)
-    return _augmented_features(job[0], extractors, settings, job[1])
+    try:
+        return _augmented_features(job[0], extractors, settings, job[1])
+    except InputError as exc:
+        raise InputError(f"{job[2]}: {exc}") from None
 
 
 def _augmented_features(pts: np.ndarray, extractors: Sequence[InvariantFeatures],

@@ -16,7 +16,8 @@ import io
 import json
 import os
 import zipfile
-from collections.abc import Mapping, Sequence
+import zlib
+from collections.abc import Callable, Mapping, Sequence
 from dataclasses import dataclass
 from functools import cached_property, partial
 from pathlib import Path
@@ -155,6 +156,8 @@ class ShapeIndex:
         refine: int = DEFAULT_REFINE,
         backend: str = "auto",
         executor=None,
+        names: Sequence[str] | None = None,
+        progress: Callable[[int, int], None] | None = None,
     ) -> ShapeIndex:
         """Index labelled contours: ``shapes`` maps a class name to a contour (N, 2) (or is a
         sequence of (name, contour) pairs; repeated names pool their samples).
@@ -168,7 +171,9 @@ class ShapeIndex:
         chord (:func:`close_gap`) before fitting, here and at query time; ``c`` is the 3L
         offset (default that of :func:`fit_implicit`).  ``group``, ``shortlist`` and ``refine`` are
         the defaults of :meth:`classify`'s registration stage.  ``executor``
-        (a ``concurrent.futures.Executor``) fits the shapes in parallel; ``backend`` picks
+        (a ``concurrent.futures.Executor``) fits the shapes in parallel; ``names`` (one per
+        shape, e.g. its file) say which shape an error is about; ``progress(done, total)`` is
+        called as each shape is fitted; ``backend`` picks
         the generated evaluator (``numpy``, ``numba``, ``c`` or ``auto``).
 
         Parameters
@@ -183,6 +188,8 @@ class ShapeIndex:
             Defaults of the registration stage of :meth:`classify`.
         backend, executor
             Evaluator backend and parallel executor.
+        names, progress
+            What error messages call each shape, and a ``progress(done, total)`` callback.
 
         Returns
         -------
@@ -226,8 +233,14 @@ class ShapeIndex:
         contours = [np.asarray(pts, dtype=float) for _, pts in items]
         work = partial(_augment_job, catalogs=tuple(cat.to_json_dict() for cat in cats),
                        settings=settings, backend=backend)
-        jobs = [(pts, seed * 1_000_003 + k) for k, pts in enumerate(contours)]
-        done = dict(map_unordered(work, jobs, executor or SerialExecutor()))
+        if names is None or len(names) != len(items):
+            names = [f"shape {k + 1} (class {name!r})" for k, (name, _) in enumerate(items)]
+        jobs = [(pts, seed * 1_000_003 + k, names[k]) for k, pts in enumerate(contours)]
+        done = {}
+        for k, result in map_unordered(work, jobs, executor or SerialExecutor()):
+            done[k] = result
+            if progress is not None:
+                progress(len(done), len(jobs))
         feats = [done[k][0] for k in range(len(items))]
         shape_class = np.array([classes.index(str(name)) for name, _ in items])
         sample_shape = np.concatenate([np.full(len(f), k) for k, f in enumerate(feats)])
@@ -445,26 +458,41 @@ class ShapeIndex:
         """Read an index written by :meth:`save`; :class:`SchemaError` if it is not one."""
         path = Path(path)
         try:
-            with np.load(path, allow_pickle=False) as data:
-                arrays = {k: data[k] for k in data.files}
+            with path.open("rb") as handle:
+                magic = handle.read(4)
         except FileNotFoundError:
             raise InputError(f"no shape index at {path}") from None
-        except (OSError, ValueError, zipfile.BadZipFile, EOFError) as exc:
+        except OSError as exc:
+            raise InputError(f"cannot read {path}: {exc.strerror or exc}") from None
+        if magic != b"PK\x03\x04":  # every .npz is a zip archive
+            raise SchemaError(f"{path}: not a shape index (an .npz archive written by "
+                              "`recognize build`)")
+        try:
+            with np.load(path, allow_pickle=False) as data:
+                arrays = {k: data[k] for k in data.files}
+        except ValueError:  # numpy's message advises allow_pickle=True: never for a user file
+            raise SchemaError(f"{path}: not a shape index (it holds Python objects, which "
+                              "are not loaded)") from None
+        except (OSError, zipfile.BadZipFile, EOFError, zlib.error) as exc:
             raise SchemaError(f"{path}: not a readable shape index ({exc})") from None
         need = ("meta", "classes", "features", "sample_class", "sample_shape", "polynomials",
                 "points", "point_offsets", "shape_class")
         missing = [k for k in need if k not in arrays]
         if missing:
             raise SchemaError(f"{path}: not a shape index (missing arrays {missing})")
+        _check_index_arrays(arrays, path)
         try:
             meta = json.loads(str(arrays["meta"]))
-        except json.JSONDecodeError as exc:
+        except (ValueError, RecursionError) as exc:
             raise SchemaError(f"{path}: corrupt index metadata ({exc})") from None
         if not isinstance(meta, dict) or meta.get("schema") != SCHEMA:
             found = meta.get("schema") if isinstance(meta, dict) else None
             raise SchemaError(f"{path}: unknown shape-index schema {found!r}; this version "
                               f"reads {SCHEMA!r} (rebuild it with `bracketalg recognize "
                               "build`)")
+        if not isinstance(meta.get("catalogs", []), list) or not isinstance(
+                meta.get("settings", {}), dict):
+            raise SchemaError(f"{path}: corrupt index metadata")
         cats = tuple(catalog_from_json(c, f"{path}: embedded catalog")
                      for c in meta.get("catalogs", []))
         if not cats:
@@ -484,6 +512,35 @@ class ShapeIndex:
     def base_polynomial(self, k: int) -> ImplicitPolynomial:
         """The fit of shape ``k`` at the highest catalog degree."""
         return ImplicitPolynomial(2, max(e.degree for e in self.extractors), self.polynomials[k])
+
+
+def _check_index_arrays(arrays: Mapping[str, np.ndarray], path: Path) -> None:
+    """Shapes, kinds and ranges of an index's arrays (so that a damaged file is a
+    :class:`SchemaError` here, not an IndexError in a query)."""
+    def bad(what: str):
+        raise SchemaError(f"{path}: not a consistent shape index ({what})")
+
+    feats, polys, pts = arrays["features"], arrays["polynomials"], arrays["points"]
+    ints = {k: arrays[k] for k in ("sample_class", "sample_shape", "shape_class",
+                                   "point_offsets")}
+    if any(a.ndim != 1 or a.dtype.kind not in "iu" for a in ints.values()):
+        bad("integer arrays expected")
+    if feats.ndim != 2 or feats.dtype.kind != "f" or polys.ndim != 2 or polys.dtype.kind != "f":
+        bad("features and polynomials are float tables")
+    if pts.ndim != 2 or pts.shape[1:] != (2,) or pts.dtype.kind != "f":
+        bad("points are rows of x, y")
+    if arrays["classes"].ndim != 1 or arrays["meta"].ndim != 0:
+        bad("classes and metadata")
+    nclass, nshape = len(arrays["classes"]), len(ints["shape_class"])
+    if len(ints["sample_class"]) != len(feats) or len(ints["sample_shape"]) != len(feats):
+        bad("one class and one shape per sample")
+    if len(polys) != nshape or len(ints["point_offsets"]) != nshape + 1:
+        bad("one polynomial and one contour per shape")
+    for key, n in (("sample_class", nclass), ("shape_class", nclass), ("sample_shape", nshape)):
+        if len(ints[key]) and (ints[key].min() < 0 or ints[key].max() >= n):
+            bad(f"{key} out of range")
+    if not (np.all(np.isfinite(feats)) and np.all(np.isfinite(polys))):
+        bad("values that are not finite")
 
 
 # matplotlib's bundled text fonts with a full set of distinct capitals
@@ -512,14 +569,14 @@ def dataset_shapes(name: str, fonts: Sequence[str] | None = None, per_class: int
     raise InputError(f"unknown dataset {name!r}; expected glyphs, horse or animal-mnist")
 
 
-def directory_shapes(directory: str | os.PathLike) -> list[tuple[str, np.ndarray]]:
-    """Labelled contours of ``DIR/*.csv`` (class = file name) and ``DIR/CLASS/*.csv``
+def directory_files(directory: str | os.PathLike) -> list[tuple[str, Path]]:
+    """Labelled contour files: ``DIR/*.csv`` (class = file name) and ``DIR/CLASS/*.csv``
     (class = sub-directory name)."""
     root = Path(directory)
     if not root.is_dir():
         raise InputError(f"{root} is not a directory")
-    out = [(f.stem, datasets.read_points(f)) for f in sorted(root.glob("*.csv"))]
-    out += [(f.parent.name, datasets.read_points(f)) for f in sorted(root.glob("*/*.csv"))]
+    out = [(f.stem, f) for f in sorted(root.glob("*.csv"))]
+    out += [(f.parent.name, f) for f in sorted(root.glob("*/*.csv"))]
     if not out:
         raise InputError(f"{root} holds no CSV contours (DIR/*.csv or DIR/CLASS/*.csv)")
     return out
@@ -542,20 +599,23 @@ def affine_queries(index: ShapeIndex, per_shape: int = 5, seed: int = 1, drop: f
 
 def confusion_matrix(index: ShapeIndex, queries: Sequence[tuple[str, np.ndarray]],
                      classifier: str = "ellipsoid", *, shortlist: int | None = None,
-                     refine: int | None = None, group: str | None = None) -> np.ndarray:
+                     refine: int | None = None, group: str | None = None,
+                     progress: Callable[[int, int], None] | None = None) -> np.ndarray:
     """Counts (K, K): row = true class, column = decided class (:meth:`ShapeIndex.classify`),
-    over labelled query contours."""
+    over labelled query contours; ``progress(done, total)`` after each query."""
     pos = {c: i for i, c in enumerate(index.classes)}
     M = np.zeros((len(index.classes),) * 2, dtype=np.int64)
-    for label, pts in queries:
+    for k, (label, pts) in enumerate(queries):
         decision = index.classify(pts, classifier, check_simple=False, shortlist=shortlist,
                                   refine=refine, group=group)
         M[pos[label], pos[decision.label]] += 1
+        if progress is not None:
+            progress(k + 1, len(queries))
     return M
 
 
 __all__ = [
     "CATALOG_DIR", "CLASSIFIERS", "DEFAULT_CATALOGS", "DEFAULT_DROP", "DEFAULT_REFINE",
     "DEFAULT_SHORTLIST", "GLYPH_FONTS", "SCHEMA", "ShapeIndex", "affine_queries",
-    "confusion_matrix", "dataset_shapes", "directory_shapes", "glyph_shapes",
+    "confusion_matrix", "dataset_shapes", "directory_files", "glyph_shapes",
 ]

@@ -14,6 +14,7 @@ from collections.abc import Sequence
 from pathlib import Path
 
 from bracketalg.errors import InputError, SourceLocation
+from bracketalg.fileio import read_text
 from bracketalg.geometry.formats import Token, tokenize
 from bracketalg.geometry.formats.maple import parse_maple
 from bracketalg.geometry.model import (
@@ -199,8 +200,4 @@ def read_configuration(path: str | os.PathLike[str]) -> Configuration:
         raise InputError(
             f"{path}: unknown configuration suffix {path.suffix!r} (expected .geo or .mpl)"
         )
-    try:
-        text = path.read_text(encoding="utf-8")
-    except OSError as exc:
-        raise InputError(f"{path}: cannot read: {exc.strerror}") from exc
-    return parse_configuration(text, str(path), fmt)
+    return parse_configuration(read_text(path), str(path), fmt)

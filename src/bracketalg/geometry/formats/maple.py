@@ -227,6 +227,8 @@ def parse_maple(text: str, source: str = "<string>"):
     out = _Result(3, [], [])
     for stmt in parser.statements():
         _evaluate(stmt, {}, out)
+    if not out.objects:
+        raise InputError("no objects (an empty configuration)", SourceLocation(source, 1, 1))
     declared: dict[str, SourceLocation] = {}
     objects = []
     for name, kind, loc in out.objects:
