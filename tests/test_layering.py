@@ -1,19 +1,20 @@
 """The layering rules of the project, checked on the source: no decision on message text,
 no import cycle (nor a function-level import that closes one), geometry never imports the
-AlphaGeometry package, no oversized module."""
+AlphaGeometry package, no oversized module, and every public module declares ``__all__``
+(with every public definition in it)."""
 
 from __future__ import annotations
 
 import ast
+import importlib
 from pathlib import Path
 
 import networkx as nx
+import pytest
 
 SRC = Path(__file__).resolve().parents[1] / "src"
 PACKAGE = SRC / "bracketalg"
 MAX_LINES = 1200
-# modules being split on another branch of the same issue (evaluators/: issue 15, item 7)
-BEING_SPLIT = {"bracketalg/evaluators/recognize.py"}
 
 
 def _modules() -> dict[str, Path]:
@@ -139,4 +140,33 @@ def test_the_message_check_catches_the_old_patterns(tmp_path):
 def test_no_module_is_oversized():
     big = {str(p.relative_to(SRC)): n for p in MODULES.values()
            if (n := len(p.read_text(encoding="utf-8").splitlines())) > MAX_LINES}
-    assert set(big) <= BEING_SPLIT, big
+    assert not big, f"modules over {MAX_LINES} lines (split them by job): {big}"
+
+
+PUBLIC = sorted(m for m in MODULES if not any(p.startswith("_") for p in m.split(".")[1:]))
+
+
+@pytest.mark.parametrize("module", PUBLIC)
+def test_public_module_declares_all(module: str) -> None:
+    tree = ast.parse(MODULES[module].read_text(encoding="utf-8"))
+    public_defs = {
+        node.name
+        for node in tree.body
+        if isinstance(node, (ast.FunctionDef, ast.ClassDef)) and not node.name.startswith("_")
+    }
+    declared = any(
+        isinstance(node, ast.Assign)
+        and any(isinstance(t, ast.Name) and t.id == "__all__" for t in node.targets)
+        for node in tree.body
+    )
+    if not public_defs and not declared:
+        pytest.skip(f"{module} defines no public function or class")
+    assert declared, f"{MODULES[module]}: public module without __all__"
+    mod = importlib.import_module(module)
+    missing = [name for name in mod.__all__ if not hasattr(mod, name)]
+    assert not missing, f"{module}.__all__ names what the module lacks: {missing}"
+    undeclared = sorted(public_defs - set(mod.__all__))
+    assert not undeclared, (
+        f"{module}: public definitions missing from __all__ (add them, or make them private "
+        f"with a leading underscore): {undeclared}"
+    )

@@ -43,6 +43,7 @@ __all__ = [
     "read_points",
     "write_points",
     "shipped_shape",
+    "read_contour",
 ]
 
 

@@ -75,8 +75,8 @@ def test_prove_circumcentre_and_sign_goals(capsys, tmp_path):
 def test_prove_without_an_order_names_the_cause(capsys, tmp_path):
     f = tmp_path / "bad.geo"
     f.write_text("dimension 2\npoint P Q\nline l m\non P l\non P m\nparallel l m\nprove on Q l\n")
-    assert main(["prove", str(f)]) == 1
+    assert main(["prove", str(f)]) == 3  # no verdict: the configuration has no order
     err = capsys.readouterr().err
     assert len(err.strip().splitlines()) == 3 and "m cannot be built one at a time" in err
-    assert main(["prove", "--verbose", str(f)]) == 1
+    assert main(["prove", "--verbose", str(f)]) == 3
     assert len(capsys.readouterr().err.strip().splitlines()) > 3

@@ -109,7 +109,7 @@ def test_catalog_progress_has_no_carriage_returns(capsys):
 def test_a_refused_write_is_a_one_line_error(tmp_path, capsys, monkeypatch):
     import bracketalg.cli.codegen as codegen
 
-    def refuse(plan, output, backend):
+    def refuse(plan, output, backend, **options):
         raise PermissionError(13, "Permission denied", str(output))
 
     monkeypatch.setattr(codegen, "write_plan", refuse)

@@ -35,8 +35,8 @@ def test_an_unrealizable_configuration_is_exit_3_not_a_refutation(tmp_path):
     f.write_text(UNREALIZABLE + "prove collinear P Q R\n")
     rc, out, err = run_cli("prove", str(f))
     assert rc == 3 and out == ""
-    assert first_line(err).startswith("bracketalg prove: no answer: no non-degenerate "
-                                      "realization")
+    assert first_line(err).startswith(f"bracketalg prove: no answer: {f}: no constructive "
+                                      "order: K cannot be built one at a time")
     assert "Traceback" not in err
 
 

@@ -65,12 +65,13 @@ def test_absurd_degrees_are_refused_by_a_count_not_an_enumeration(capsys):
 
 
 def test_pose_says_model_or_data(tmp_path, cube, capsys):
+    # pose takes 2D contours or 3D point sets, but both of one dimension
     assert main(["pose", str(cube), GLYPH]) == 2
     assert first_line(capsys.readouterr().err).startswith(
-        f"bracketalg pose: error: model {cube}: 2D contours only")
+        f"bracketalg pose: error: model {cube} has 3 coordinates per point and data {GLYPH} 2")
     assert main(["pose", GLYPH, str(cube)]) == 2
     assert first_line(capsys.readouterr().err).startswith(
-        f"bracketalg pose: error: data {cube}: 2D contours only")
+        f"bracketalg pose: error: model {GLYPH} has 2 coordinates per point and data {cube} 3")
     repeated = tmp_path / "rep.csv"
     pts = shipped_shape("glyph_A")
     write_points(repeated, np.vstack([pts[:5], pts[4:5], pts[5:]]))

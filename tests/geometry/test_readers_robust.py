@@ -8,9 +8,9 @@ that need the reader changes listed in docs/robustness.md are marked xfail until
 from __future__ import annotations
 
 import pytest
-from bracketalg.geometry.formats.alphageometry import read_problems
 from hypothesis import given
 
+from bracketalg.alphageometry import read_problems
 from bracketalg.errors import InputError
 from bracketalg.geometry.config import read_configuration
 from tests._robust import EXAMPLES, PNG, READER_SETTINGS, any_bytes, check_reader

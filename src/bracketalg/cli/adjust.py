@@ -20,6 +20,11 @@ from bracketalg.adjust.solve import Loss, Method, adjust, consequence_relations
 from bracketalg.errors import InputError
 from bracketalg.geometry.config import read_configuration
 
+__all__ = [
+    "register",
+    "run",
+]
+
 
 def register(subparsers) -> None:
     p = subparsers.add_parser(

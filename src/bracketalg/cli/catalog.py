@@ -20,6 +20,11 @@ from bracketalg.invariants.pipeline import (
 from bracketalg.parallel import make_executor
 from bracketalg.progress import Progress
 
+__all__ = [
+    "register",
+    "run",
+]
+
 
 def register(subparsers) -> None:
     p = subparsers.add_parser(

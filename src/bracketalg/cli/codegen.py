@@ -9,6 +9,11 @@ from bracketalg.errors import InputError
 from bracketalg.evaluators.codegen import BACKENDS, plan_catalog, write_plan
 from bracketalg.invariants.catalog import read_catalog
 
+__all__ = [
+    "register",
+    "run",
+]
+
 
 def register(subparsers) -> None:
     p = subparsers.add_parser(

@@ -16,6 +16,13 @@ from bracketalg.evaluators.fitting import (
 from bracketalg.evaluators.plots import plot_fit
 from bracketalg.fileio import atomic_write_json
 
+__all__ = [
+    "register",
+    "coefficient_name",
+    "result_json",
+    "run",
+]
+
 
 def register(subparsers) -> None:
     p = subparsers.add_parser(

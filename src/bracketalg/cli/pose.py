@@ -12,6 +12,11 @@ from bracketalg.errors import InputError
 from bracketalg.evaluators.pose import DEFAULT_DEGREE, ESTIMATORS, GROUPS, estimate_pose
 from bracketalg.evaluators.pose3d import Pose3D
 
+__all__ = [
+    "register",
+    "run",
+]
+
 
 def register(subparsers) -> None:
     p = subparsers.add_parser(

@@ -69,7 +69,7 @@ def run(args) -> int:
         print(json.dumps({"goals": [r.to_json() for r in res.goals], "seed": args.seed,
                           "status": str(res.status), "method": str(res.method),
                           "note": res.note}, indent=1))
-        return exit_status(res.status)
+        return exit_status(res)
     if res.status != Status.PROVED:
         print(f"{res.name}: {res.status} [{res.method or '-'}, {res.seconds:.3f} s]")
         if res.note:
@@ -86,7 +86,7 @@ def run(args) -> int:
                 for n, v in r.counterexample["points"].items()
             )
             print(f"    counterexample over {r.counterexample['field']}: {pts}")
-    return exit_status(res.status)
+    return exit_status(res)
 
 
 def run_problem(args) -> int:
@@ -98,7 +98,7 @@ def run_problem(args) -> int:
     res = prove_problem(problem, seed=args.seed, trials=args.trials, exact=exact)
     if args.json:
         print(json.dumps({**res.to_json(), "seed": args.seed}, indent=1))
-        return exit_status(res.status)
+        return exit_status(res)
     print(f"{res.name}: {res.status} [{res.method or '-'}, {res.seconds:.3f} s]")
     if res.unsupported:
         print(f"    unsupported: {', '.join(res.unsupported)}")
@@ -108,13 +108,20 @@ def run_problem(args) -> int:
         print(f"  {result_line(g, seconds=False)}")
         for c in g.nondegeneracy:
             print(f"    provided {c}")
-    return exit_status(res.status)
+    return exit_status(res)
 
 
-def exit_status(status: Status) -> int:
-    """0 proved, 1 refuted (a goal does not hold), 3 no verdict (unsupported, undecided,
-    timed out: nothing is refuted)."""
-    return {Status.PROVED: EXIT_OK, Status.REFUTED: EXIT_FALSE}.get(status, EXIT_INFEASIBLE)
+def exit_status(res) -> int:
+    """0 proved, 1 refuted (a goal does not hold: the problem is refuted, or a goal has a
+    counterexample, a realization of the configuration where it fails), 3 no verdict
+    (unsupported, undecided, timed out: nothing is refuted)."""
+    if res.status == Status.PROVED:
+        return EXIT_OK
+    if res.status == Status.REFUTED or any(
+        getattr(g, "counterexample", None) and not g.holds for g in res.goals
+    ):
+        return EXIT_FALSE
+    return EXIT_INFEASIBLE
 
 
 def result_line(r, seconds: bool = True) -> str:

@@ -25,6 +25,13 @@ from bracketalg.evaluators.recognize import (
 from bracketalg.parallel import make_executor
 from bracketalg.progress import Progress
 
+__all__ = [
+    "DATASETS",
+    "register",
+    "run",
+]
+
+
 DATASETS = ("glyphs", "horse", "animal-mnist")
 
 

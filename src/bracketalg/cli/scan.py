@@ -13,6 +13,12 @@ from bracketalg.scan.output import scene_json, write_geo, write_observations, wr
 from bracketalg.scan.pipeline import Deadline, ScanParams, analyze
 from bracketalg.scan.simulate import read_polyhedra, write_simulation
 
+__all__ = [
+    "register",
+    "run",
+]
+
+
 _PROGRESS = 100_000  # returns above which stages report on stderr
 
 

@@ -64,6 +64,8 @@ __all__ = [
     "parse_bracket_expression",
     "point_names_ok",
     "sqrt_minus_one",
+    "reserved_aliases",
+    "show_names",
 ]
 
 #: Letters with a fixed meaning; never point names.

@@ -83,6 +83,36 @@ from bracketalg.geometry.interpret import (
 )
 from bracketalg.parallel import map_unordered
 
+__all__ = [
+    "GROUPS",
+    "VERIFICATIONS",
+    "EXACT_OBJECT_LIMIT",
+    "EXACT_MAX_TERMS",
+    "BATCH_COST",
+    "MAX_EQUIVALENT",
+    "Support",
+    "extra_letters",
+    "Component",
+    "all_factors",
+    "enumerate_components",
+    "Reading",
+    "Relation",
+    "ComponentResult",
+    "Discovery",
+    "Context",
+    "Job",
+    "analyze_component",
+    "HypothesisTable",
+    "facts_of",
+    "plan_components",
+    "instances_needed",
+    "generic_points",
+    "run_components",
+    "discover_instances",
+    "discover",
+]
+
+
 GROUPS = ("projective", "affine", "euclidean")
 VERIFICATIONS = ("auto", "exact", "probabilistic", "none")
 #: ``verification="auto"`` reduces symbolically up to this many objects (plan order, auxiliary

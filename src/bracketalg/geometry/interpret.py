@@ -54,6 +54,19 @@ from bracketalg.geometry.brackets import (
     sqrt_minus_one,
 )
 
+__all__ = [
+    "PRIORITY",
+    "Property",
+    "Facts",
+    "candidate_properties",
+    "with_facts",
+    "read",
+    "interpret",
+    "ratio_reading",
+    "proportional_on_random_points",
+]
+
+
 #: Order in which readings are preferred when several properties match.
 PRIORITY = ("collinear", "coplanar", "concurrent", "parallel", "perpendicular", "midpoint",
             "concyclic", "bisects", "harmonic", "ratio")

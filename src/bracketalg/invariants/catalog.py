@@ -32,6 +32,7 @@ __all__ = [
     "write_catalog",
     "render_catalog",
     "invariant_ids",
+    "omitted_invariants",
 ]
 
 

@@ -40,6 +40,8 @@ __all__ = [
     "assemble_catalog",
     "run_pruner",
     "default_output_name",
+    "check_catalog_size",
+    "check_resume",
 ]
 
 

@@ -5,6 +5,7 @@ is installed, numpy otherwise)."""
 
 from __future__ import annotations
 
+import importlib
 from collections.abc import Sequence
 from dataclasses import dataclass
 from functools import cached_property, lru_cache
@@ -200,11 +201,11 @@ def _nearest_numpy(X, models, origin, step, cells, V, seg, seg2, window):
 
 def _numba_kernels():
     """The module of numba kernels, or None where numba is not installed."""
-    try:
-        from bracketalg.evaluators.recognize import kernels  # optional: needs numba
+    try:  # loaded on first use: numba is optional and slow to import (kernels imports no
+        # project module, so this is no cycle)
+        return importlib.import_module("bracketalg.evaluators.recognize.kernels")
     except ImportError:
         return None
-    return kernels
 
 
 @lru_cache(maxsize=1)

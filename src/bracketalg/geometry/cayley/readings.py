@@ -55,7 +55,9 @@ from bracketalg.geometry.cayley.expressions import (
 )
 from bracketalg.geometry.cayley.factor import Factorization
 
-__all__ = ["CayleyReading", "read_factorization"]
+__all__ = ["CayleyReading", "read_factorization",
+    "describe",
+]
 
 
 @dataclass(frozen=True)
