@@ -41,6 +41,7 @@ from __future__ import annotations
 
 import math
 import random
+import re
 import time
 from collections import Counter
 from collections.abc import Callable, Iterable, Mapping, Sequence
@@ -57,7 +58,7 @@ from bracketalg.algebra.linalg import (
     nullspace_exact,
     saturated_kernel_basis,
 )
-from bracketalg.errors import InputError, TooExpensiveError
+from bracketalg.errors import InputError, SchemaError, TooExpensiveError
 from bracketalg.geometry.brackets import (
     Bracket,
     BracketExpression,
@@ -67,6 +68,7 @@ from bracketalg.geometry.brackets import (
     QForm,
     canonical_factors,
     evaluate_factor,
+    parse_bracket_expression,
     point_names_ok,
     reserved_aliases,
     show_names,
@@ -105,6 +107,7 @@ __all__ = [
     "HypothesisTable",
     "facts_of",
     "plan_components",
+    "components_from_json",
     "instances_needed",
     "generic_points",
     "run_components",
@@ -281,6 +284,73 @@ class ComponentResult:
             out["unresolved"] = self.unresolved
         return out
 
+    @classmethod
+    def from_json(cls, data: Mapping, component: Component,
+                  hypotheses: Sequence[Mapping] = ()) -> ComponentResult:
+        """The result of ``component`` read back from its :meth:`to_json` block (internal
+        names) and its ``hypotheses`` (the entries of :meth:`Discovery.to_json`'s list for
+        this component); the inverse of :meth:`to_json` for a result before the Cayley
+        readings (:func:`read_unmatched` adds them at the end, and is run again on resume).
+
+        Monomials must be the component's (``seconds`` is not recorded: 0).
+
+        Raises
+        ------
+        SchemaError
+            When a field is missing, of the wrong type, or names a monomial that is not the
+            component's.
+        """
+        where = f"component {dict(component.support)}"
+        by_text = {str(m): m for m in component.monomials}
+
+        def monomial(text: Any) -> Monomial:
+            if not isinstance(text, str) or text not in by_text:
+                raise SchemaError(f"{where}: {text!r} is not a monomial of the component")
+            return by_text[text]
+
+        def expression(text: Any) -> BracketExpression:
+            if not isinstance(text, str):
+                raise SchemaError(f"{where}: a relation must be a string, not {text!r}")
+            expr = parse_bracket_expression(text)
+            return BracketExpression(tuple((c, monomial(str(m))) for c, m in expr.terms))
+
+        def relation(r: Any, hypothesis: bool) -> Relation:
+            if not isinstance(r, Mapping):
+                raise SchemaError(f"{where}: a relation must be an object, not {r!r}")
+            eq = _field(r, "equivalent", list, where)
+            return Relation(
+                expression(_field(r, "relation", str, where)),
+                _field(r, "interpretation", (str, type(None)), where),
+                tuple(Reading(expression(_field(e, "relation", str, where)),
+                              _field(e, "interpretation", (str, type(None)), where))
+                      for e in eq),
+                hypothesis, _field(r, "verified", (bool, type(None)), where),
+                _field(r, "verification", (str, type(None)), where))
+
+        if not isinstance(data, Mapping):
+            raise SchemaError(f"{where}: expected an object, not {data!r}")
+        counts = [_field(data, key, int, where) for key in
+                  ("degree", "relation_dimension", "lower_dimension")]
+        unresolved = data.get("unresolved", 0)
+        if counts[0] != component.degree or not isinstance(unresolved, int):
+            raise SchemaError(f"{where}: degree or unresolved count does not match")
+        rels = [relation(r, False) for r in _field(data, "relations", list, where)]
+        rels += [relation(r, True) for r in hypotheses]
+        return cls(component.support, component.degree,
+                   tuple(monomial(m) for m in _field(data, "monomials", list, where)),
+                   counts[1], counts[2], tuple(rels), 0.0, unresolved)
+
+
+def _field(data: Mapping, key: str, kind: type | tuple[type, ...], where: str) -> Any:
+    """``data[key]``, checked to be of ``kind`` (``bool`` is no ``int`` here)."""
+    if not isinstance(data, Mapping) or key not in data:
+        raise SchemaError(f"{where}: missing field {key!r}")
+    value = data[key]
+    kinds = kind if isinstance(kind, tuple) else (kind,)
+    if not isinstance(value, kinds) or (isinstance(value, bool) and bool not in kinds):
+        raise SchemaError(f"{where}: field {key!r} has the wrong type ({value!r})")
+    return value
+
 
 @dataclass(frozen=True)
 class Discovery:
@@ -327,6 +397,73 @@ def _json_names(obj: Any, names: Mapping[str, str], key: str = "") -> Any:
             key == "cayley_goal" and not obj.startswith("bracket"))
         return show_names(obj, names, notation)
     return obj
+
+
+def _internal_names(obj: Any, names: Mapping[str, str], key: str = "") -> Any:
+    """The inverse of :func:`_json_names` on the fields a component's JSON is rebuilt from:
+    quoted user names in notation, bare ones in words (table readings name points only)."""
+    if not names:
+        return obj
+    back = {user: alias for alias, user in names.items()}
+    quoted = re.compile("|".join(re.escape(f'"{u}"') for u in back))
+    bare = re.compile(r"\b(" + "|".join(map(re.escape, back)) + r")\b")
+
+    def walk(x: Any, key: str) -> Any:
+        if isinstance(x, dict):
+            return {(quoted.sub(lambda m: back[m.group(0)[1:-1]], k) if key == "support"
+                     else k): walk(v, k) for k, v in x.items()}
+        if isinstance(x, list):
+            return [walk(v, key) for v in x]
+        if isinstance(x, str):
+            if key == "interpretation":
+                return bare.sub(lambda m: back[m.group(1)], x)
+            return quoted.sub(lambda m: back[m.group(0)[1:-1]], x)
+        return x
+
+    return walk(obj, key)
+
+
+def components_from_json(data: Any, layers: Sequence[Sequence[Component]],
+                         names: Mapping[str, str] = ()) -> dict[Support, ComponentResult]:
+    """The finished components of an unfinished :meth:`Discovery.to_json` (e.g. a partial
+    ``discover --output`` file), by support, for ``run_components(done=...)``.
+
+    ``layers`` is the plan of the same request; ``names`` the aliases of reserved point names
+    (alias -> user's name) the JSON was written with.  Cayley readings are not read back:
+    :func:`read_unmatched` computes them again for every component.
+
+    Raises
+    ------
+    SchemaError
+        When ``data`` is not such a result, or names a component the plan does not have.
+    """
+    if not isinstance(data, Mapping):
+        raise SchemaError("not a discover result (expected a JSON object)")
+    data = _internal_names(dict(data), dict(names))
+    by_support = {tuple(sorted(c.support)): c for layer in layers for c in layer}
+
+    def component(block: Any) -> Component:
+        sup = block.get("support") if isinstance(block, Mapping) else None
+        if not isinstance(sup, Mapping) or not all(
+                isinstance(k, str) and isinstance(v, int) for k, v in sup.items()):
+            raise SchemaError(f"a component without a valid support: {block!r:.80}")
+        comp = by_support.get(tuple(sorted(sup.items())))
+        if comp is None:
+            raise SchemaError(f"component {dict(sup)} is not one of this request's")
+        return comp
+
+    hyps: dict[Support, list[Mapping]] = {}
+    for h in _field(data, "hypotheses", list, "the result"):
+        hyps.setdefault(component(h).support, []).append(h)
+    out: dict[Support, ComponentResult] = {}
+    for block in _field(data, "components", list, "the result"):
+        comp = component(block)
+        if comp.support in out:
+            raise SchemaError(f"component {dict(comp.support)} appears twice")
+        out[comp.support] = ComponentResult.from_json(block, comp, hyps.pop(comp.support, ()))
+    if hyps:
+        raise SchemaError(f"hypotheses of an unfinished component {dict(next(iter(hyps)))}")
+    return out
 
 
 def _renamed(config, alias: Mapping[str, str]):
@@ -540,7 +677,7 @@ def analyze_component(job: Job, ctx: Context) -> ComponentResult:
             chosen.append((vec, x, rd, with_s))
         else:
             others.append((vec, x, rd))
-    relations = []
+    relations: list[Relation] = []
     for vec, _x, rd, with_s in chosen:
         expr = _expression(vec, monos)
         eq: dict[str, tuple[Reading, Property | None]] = {}
@@ -560,6 +697,8 @@ def analyze_component(job: Job, ctx: Context) -> ComponentResult:
         relations.append(Relation(expr, str(rd) if rd is not None else None,
                                   tuple(e for e, _ in equivalent[:MAX_EQUIVALENT]), hyp,
                                   verified, how))
+    # the hypotheses last (stably), as ComponentResult.from_json rebuilds them
+    relations.sort(key=lambda rel: rel.hypothesis)
     return ComponentResult(comp.support, comp.degree, basis, k, l_dim, tuple(relations),
                            time.perf_counter() - start, new - len(relations))
 
@@ -754,24 +893,29 @@ def run_components(layers: Sequence[Sequence[Component]], ctx: Context,
                    executor: Executor | None = None,
                    on_result: Callable[[ComponentResult, int, int], None] | None = None,
                    seed: int = 0, group: str = "projective", batch_cost: int = BATCH_COST,
-                   verify: Callable[[BracketExpression], tuple[bool, str]] | None = None
-                   ) -> Discovery:
+                   verify: Callable[[BracketExpression], tuple[bool, str]] | None = None,
+                   done: Mapping[Support, ComponentResult] | None = None) -> Discovery:
     """Analyse the components degree by degree (a degree needs the relations below it).
 
     Within a degree the components are independent jobs on ``executor`` (``None``: serial);
     jobs cheaper than ``batch_cost`` are batched.  ``on_result(result, done, total)`` is
     called as each component finishes.  ``verify(relation) -> (holds, method)``, when given,
     checks every relation in this process (e.g. by the reductor set).  The result does not
-    depend on the executor.
+    depend on the executor.  ``done`` are components already analysed (and verified), by
+    support (:func:`components_from_json`): they are kept, and the others computed as in a
+    run that never stopped.
     """
     start = time.perf_counter()
     rank = {x: k for k, x in enumerate(list(ctx.order) + ["I", "J"])}
     by_support = {c.support: c for layer in layers for c in layer}
     found: list[tuple[Support, int, BracketExpression]] = []
-    results: list[ComponentResult] = []
+    done = done or {}
+    results: list[ComponentResult] = [done[c.support] for layer in layers for c in layer
+                                      if c.support in done]
     total = sum(len(layer) for layer in layers)
     for layer in layers:
-        jobs = [Job(c, _multiples(c, found, by_support, rank)) for c in layer]
+        jobs = [Job(c, _multiples(c, found, by_support, rank)) for c in layer
+                if c.support not in done]
         batch_results: dict[int, list[ComponentResult]] = {}
         for i, res in map_unordered(_run_batch, [(b, ctx) for b in _batches(jobs, batch_cost)],
                                     executor):
@@ -784,9 +928,10 @@ def run_components(layers: Sequence[Sequence[Component]], ctx: Context,
                 results.append(cr)
                 if on_result is not None:
                     on_result(cr, len(results), total)
-        for i in sorted(batch_results):
-            for cr in batch_results[i]:
-                found += [(cr.support, cr.degree, r.relation) for r in cr.relations]
+        finished = {cr.support: cr for i in sorted(batch_results) for cr in batch_results[i]}
+        for c in layer:  # in plan order, as the batches are
+            cr = done.get(c.support) or finished[c.support]
+            found += [(cr.support, cr.degree, r.relation) for r in cr.relations]
     order = {c.support: k for k, c in enumerate(c for layer in layers for c in layer)}
     results.sort(key=lambda cr: order[cr.support])
     return Discovery(tuple(results), seed, time.perf_counter() - start, group)
@@ -846,9 +991,14 @@ def discover(config, degree: int, *, group: str = "projective",
              points: Sequence[str] | None = None, executor: Executor | None = None,
              seed: int = 0, verification: str = "auto", verify_instances: int = 2,
              on_result: Callable[[ComponentResult, int, int], None] | None = None,
-             max_monomials: int = 500_000, cayley: CayleyScope = CayleyScope.UNREAD
-             ) -> Discovery:
+             max_monomials: int = 500_000, cayley: CayleyScope = CayleyScope.UNREAD,
+             resume: Mapping | None = None) -> Discovery:
     """Discover the relations of degree <= ``degree`` of a configuration.
+
+    ``resume`` is the JSON (:meth:`Discovery.to_json`) of an unfinished run of the same
+    request (configuration, degree, group, points, seed, verification): its components are
+    kept (:func:`components_from_json`) and only the others computed; the result is the one
+    of a run that never stopped.
 
     ``cayley`` says which relations get a Cayley factorization (:func:`read_unmatched`).
 
@@ -910,7 +1060,10 @@ def discover(config, degree: int, *, group: str = "projective",
                         for inst in instances),
         generic=tuple(generic_points(names, config.dimension, need, p, seed)),
         facts=facts_of(config), is_hypothesis=HypothesisTable.from_configuration(config))
-    found = run_components(layers, ctx, executor, on_result, seed, group, verify=verify)
+    done = (components_from_json(resume, layers, {a: u for u, a in alias.items()})
+            if resume is not None else None)
+    found = run_components(layers, ctx, executor, on_result, seed, group, verify=verify,
+                           done=done)
     return replace(read_unmatched(found, config.dimension, holds, holds, ctx.is_hypothesis,
                                   scope=cayley),
                    names=tuple((a, u) for u, a in alias.items()))
