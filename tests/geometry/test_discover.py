@@ -6,6 +6,7 @@ from __future__ import annotations
 import json
 import math
 import random
+from dataclasses import replace
 from pathlib import Path
 
 import flint
@@ -15,10 +16,15 @@ from bracketalg.algebra.linalg import PRIME_1_MOD_4
 from bracketalg.algebra.tableaux import count_standard_tableaux
 from bracketalg.geometry.brackets import BracketExpression, reserved_aliases, show_names
 from bracketalg.geometry.config import Configuration, read_configuration
+from bracketalg.errors import SchemaError
+from bracketalg.geometry import discover as discover_module
+from bracketalg.geometry.cayley.discovered import CayleyScope
 from bracketalg.geometry.discover import (
+    ComponentResult,
     Discovery,
     HypothesisTable,
     _renamed,
+    components_from_json,
     discover,
     discover_instances,
     enumerate_components,
@@ -369,3 +375,84 @@ def test_aliases_avoid_the_users_names():
     assert show_names("|A H_2 Q_1| H(H_2) + H_1", back) == '|A "H" "Q"| H("H") + H_1'
     assert show_names("perpendicular A H_2 B Q_1", back, notation=False) == \
         "perpendicular A H B Q"
+
+
+# -- resuming an unfinished result component by component (issue 16, item 8) -----------------
+
+class _Stop(Exception):
+    pass
+
+
+def _timeless(d: Discovery) -> tuple:
+    return tuple(replace(c, seconds=0.0) for c in d.components)
+
+
+@pytest.mark.parametrize("name, group, scope, k", [
+    ("parallelogram.geo", "euclidean", CayleyScope.UNREAD, 150),  # Cayley readings, hypotheses
+    ("orthocentre.geo", "euclidean", CayleyScope.ALL, 40),  # H: a reserved name; every reading
+])
+def test_resume_computes_only_the_missing_components(monkeypatch, name, group, scope, k):
+    config = read_configuration(EXAMPLES / name)
+    full = discover(config, 2, group=group, seed=3, cayley=scope)
+    assert any(r.cayley is not None and r.cayley.expression for r in full.theorems)
+    got = []
+
+    def interrupt(cr, done, total):
+        got.append(cr)
+        if len(got) == k:
+            raise _Stop
+
+    with pytest.raises(_Stop):
+        discover(config, 2, group=group, seed=3, cayley=scope, on_result=interrupt)
+    # what an interrupted `discover --output` leaves: the finished components, user's names
+    names = tuple((a, u) for u, a in reserved_aliases(o.name for o in config.objects).items())
+    partial = json.loads(json.dumps(Discovery(tuple(got), 3, 0.0, group, names).to_json()))
+    calls = []
+    real = discover_module.analyze_component
+    monkeypatch.setattr(discover_module, "analyze_component",
+                        lambda job, ctx: calls.append(job.component.support) or real(job, ctx))
+    resumed = discover(config, 2, group=group, seed=3, cayley=scope, resume=partial)
+    kept = {cr.support for cr in got}
+    assert len(calls) == len(full.components) - k and not kept & set(calls)
+    assert _timeless(resumed) == _timeless(full)  # readings, hypotheses, verification
+    a, b = full.to_json(), resumed.to_json()
+    a.pop("seconds"), b.pop("seconds")
+    assert a == b
+
+
+def test_component_json_round_trips():
+    names = ["A", "B", "C", "A1", "B1", "C1"]
+    layers = plan_components(names, 2, 2)
+    by_support = {c.support: c for layer in layers for c in layer}
+    raw = []  # the results as they finish (before the Cayley readings)
+    discover_instances(_median_instances(instances_needed(layers), seed=11), 2, 2,
+                       points=names, exact=_median_instances(2, seed=12), facts=MEDIAN_FACTS,
+                       is_hypothesis=MEDIAN_LINES, seed=3,
+                       on_result=lambda cr, done, total: raw.append(cr))
+    found = [cr for cr in raw if cr.relations]
+    assert any(r.hypothesis for cr in found for r in cr.relations)
+    for cr in found:
+        hyps = [r.to_json() for r in cr.relations if r.hypothesis]
+        back = ComponentResult.from_json(json.loads(json.dumps(cr.to_json())),
+                                         by_support[cr.support], hyps)
+        assert back == replace(cr, seconds=0.0)
+
+
+def test_a_corrupt_partial_result_is_a_schema_error():
+    config = read_configuration(EXAMPLES / "triangle_medians.geo")
+    layers = plan_components([o.name for o in config.objects if o.kind == "point"], 2, 1)
+    block = {"support": {"A": 1, "B": 1, "C": 1}, "degree": 1, "monomials": ["|A B C|"],
+             "relation_dimension": 0, "lower_dimension": 0, "relations": []}
+    assert components_from_json({"components": [block], "hypotheses": []}, layers)
+    bad = [dict(block, support={"A": 1, "B": 1, "Z": 1}),  # not a component of the plan
+           dict(block, monomials=["|A C B|"]),  # not one of its monomials
+           dict(block, relation_dimension="1"),
+           dict(block, relations=[{"relation": "|A B", "interpretation": None,
+                                   "equivalent": [], "verified": None, "verification": None}])]
+    for b in bad:
+        with pytest.raises(SchemaError):
+            components_from_json({"components": [b], "hypotheses": []}, layers)
+    with pytest.raises(SchemaError):
+        components_from_json({"components": [block, block], "hypotheses": []}, layers)
+    with pytest.raises(SchemaError):
+        components_from_json([], layers)

@@ -8,7 +8,7 @@ import sys
 import time
 
 from bracketalg.cli._options import SEED, int_range, output_path, scheduler_address
-from bracketalg.errors import InputError
+from bracketalg.errors import InputError, SchemaError, SourceLocation
 from bracketalg.fileio import atomic_write_json, read_text
 from bracketalg.geometry.brackets import reserved_aliases
 from bracketalg.geometry.cayley.discovered import CayleyScope
@@ -59,7 +59,9 @@ def register(subparsers) -> None:
     p.add_argument("--max-monomials", type=int_range(1), default=500_000,
                    help="refuse a degree with more monomials than this (default 500000)")
     p.add_argument("--resume", action="store_true",
-                   help="with --output: reuse a finished result of the same request found there")
+                   help="with --output: continue the result of the same request found there "
+                   "(file, degree, group, points, seed, verification): the components it "
+                   "holds are kept, the others computed; a finished one is reused")
     p.add_argument("--quiet", action="store_true", help="no progress on stderr")
     p.set_defaults(func=run, force_options={"max_monomials": "--max-monomials"})
 
@@ -99,34 +101,32 @@ def _request(args) -> dict:
             "verify": "none" if args.fast else args.verify}
 
 
-def _finished(args) -> dict | None:
-    """The finished result of this request in ``--output``, if there is one."""
+def _saved(args) -> dict | None:
+    """The result of this request in ``--output`` (finished or not), if there is one."""
     if not args.resume:
         return None
     if not args.output:
-        raise InputError("--resume needs --output (the result to reuse)")
+        raise InputError("--resume needs --output (the result to continue)")
     if not os.path.exists(args.output):
         return None
     try:
         old = json.loads(read_text(args.output))
-    except ValueError:
-        raise InputError(f"--resume: {args.output} is not a discover result (not JSON)") from None
+    except json.JSONDecodeError as exc:
+        raise InputError(f"--resume: not a discover result (not JSON: {exc.msg})",
+                         SourceLocation(str(args.output), exc.lineno, exc.colno)) from None
+    except (ValueError, RecursionError) as exc:  # an integer too long, nesting too deep
+        raise InputError(f"--resume: {args.output} is not a discover result ({exc})") from None
     if not isinstance(old, dict) or old.get("request") != _request(args):
         raise InputError(f"--resume: {args.output} holds the result of another request")
-    if old.get("complete") is True:
-        return old
-    print(f"bracketalg discover: note: {args.output} is unfinished "
-          f"({len(old.get('components', []))} components); components cannot be resumed one "
-          "by one yet, so the search starts over", file=sys.stderr)
-    return None
+    return old
 
 
 def run(args) -> int:
     """Discover the relations (:func:`bracketalg.geometry.discover.discover`) and print them."""
     config = read_configuration(args.file)
     points = [x.strip() for x in args.points.split(",") if x.strip()] if args.points else None
-    old = _finished(args)
-    if old is not None:
+    old = _saved(args)
+    if old is not None and old.get("complete") is True:
         print(f"bracketalg discover: {args.output} already holds this result: not recomputed",
               file=sys.stderr)
         if args.json:
@@ -139,12 +139,23 @@ def run(args) -> int:
         raise InputError("--scheduler names a Dask scheduler: use it with --executor dask")
     names = tuple((a, u) for u, a in reserved_aliases(o.name for o in config.objects).items())
     stream = _Stream(args, args.group, names)
+    if old is not None:
+        print(f"bracketalg discover: resuming {args.output} "
+              f"({len(old.get('components') or ())} components kept)", file=sys.stderr)
     with stream.bar, make_executor(kind, args.workers, args.scheduler) as executor:
-        result = discover(config, args.degree, group=args.group, points=points,
-                          executor=executor, seed=args.seed,
-                          verification="none" if args.fast else args.verify,
-                          on_result=stream, max_monomials=args.max_monomials,
-                          cayley=CayleyScope.ALL if args.explain else CayleyScope.UNREAD)
+        try:
+            result = discover(config, args.degree, group=args.group, points=points,
+                              executor=executor, seed=args.seed,
+                              verification="none" if args.fast else args.verify,
+                              on_result=stream, max_monomials=args.max_monomials,
+                              cayley=CayleyScope.ALL if args.explain else CayleyScope.UNREAD,
+                              resume=old)
+        except SchemaError as exc:  # only the resumed file is read as a schema here
+            raise SchemaError(f"--resume: {args.output}: {exc.message}") from None
+        except KeyboardInterrupt:  # keep every finished component for --resume
+            if args.output and stream.done:
+                stream.write(complete=False)
+            raise
     if args.output:
         stream.write(complete=True, final=result)
     if args.json:

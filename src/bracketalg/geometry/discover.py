@@ -311,7 +311,10 @@ class ComponentResult:
         def expression(text: Any) -> BracketExpression:
             if not isinstance(text, str):
                 raise SchemaError(f"{where}: a relation must be a string, not {text!r}")
-            expr = parse_bracket_expression(text)
+            try:
+                expr = parse_bracket_expression(text)
+            except InputError as exc:
+                raise SchemaError(f"{where}: relation {text!r}: {exc.message}") from None
             return BracketExpression(tuple((c, monomial(str(m))) for c, m in expr.terms))
 
         def relation(r: Any, hypothesis: bool) -> Relation:
@@ -902,8 +905,8 @@ def run_components(layers: Sequence[Sequence[Component]], ctx: Context,
     called as each component finishes.  ``verify(relation) -> (holds, method)``, when given,
     checks every relation in this process (e.g. by the reductor set).  The result does not
     depend on the executor.  ``done`` are components already analysed (and verified), by
-    support (:func:`components_from_json`): they are kept, and the others computed as in a
-    run that never stopped.
+    support (:func:`components_from_json`): they are kept (and given to ``on_result``
+    first), and the others computed as in a run that never stopped.
     """
     start = time.perf_counter()
     rank = {x: k for k, x in enumerate(list(ctx.order) + ["I", "J"])}
@@ -913,6 +916,9 @@ def run_components(layers: Sequence[Sequence[Component]], ctx: Context,
     results: list[ComponentResult] = [done[c.support] for layer in layers for c in layer
                                       if c.support in done]
     total = sum(len(layer) for layer in layers)
+    if on_result is not None:
+        for k, cr in enumerate(results):
+            on_result(cr, k + 1, total)
     for layer in layers:
         jobs = [Job(c, _multiples(c, found, by_support, rank)) for c in layer
                 if c.support not in done]
