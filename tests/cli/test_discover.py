@@ -7,6 +7,7 @@ from pathlib import Path
 
 import flint
 
+from bracketalg.cli import discover as cli_discover
 from bracketalg.cli import main
 from bracketalg.geometry.brackets import parse_bracket_expression
 
@@ -129,3 +130,82 @@ def test_explain_factors_the_table_readings_too(capsys):
     k = lines.index("concurrent(A A1, B B1, C C1): |A B A1| |C B1 C1| - |A A1 B1| |B C C1| = 0")
     assert lines[k + 1] == "    Cayley: [A A1 (B B1 ∧ C C1)] = 0"
     assert lines[k + 3] == "    prove: concurrent B B1 C C1 A A1"
+
+
+# -- --resume of an interrupted --output (issue 16, item 8) ----------------------------------
+
+def _interrupting(monkeypatch, after: int) -> None:
+    """Make the next ``discover`` stop (as on Ctrl-C) once ``after`` components finished."""
+    real = cli_discover.discover
+
+    def stopping(*args, on_result, **kw):
+        def report(result, done, total):
+            on_result(result, done, total)
+            if done == after:
+                raise KeyboardInterrupt
+        return real(*args, on_result=report, **kw)
+
+    monkeypatch.setattr(cli_discover, "discover", stopping)
+
+
+def _timeless(path: Path) -> dict:
+    data = json.loads(path.read_text())
+    data.pop("seconds")
+    return data
+
+
+def test_resume_after_ctrl_c_gives_the_uninterrupted_result(capsys, tmp_path, monkeypatch):
+    argv = ["discover", str(EXAMPLES / "orthocentre.geo"), "--degree", "2", "--group",
+            "euclidean", "--explain", "--quiet", "--seed", "4"]
+    full, part = tmp_path / "full.json", tmp_path / "part.json"
+    assert main(argv + ["--output", str(full)]) == 0
+    expected = capsys.readouterr().out
+    with monkeypatch.context() as m:
+        _interrupting(m, 60)
+        assert main(argv + ["--output", str(part)]) == 130
+    partial = json.loads(part.read_text())
+    assert partial["complete"] is False and len(partial["components"]) == 60
+    capsys.readouterr()
+    assert main(argv + ["--output", str(part), "--resume"]) == 0
+    out = capsys.readouterr()
+    assert f"resumed {part}: 60 components kept, 101 computed" in out.err
+    # the same report, line for line (the header holds the seconds), names and readings kept
+    assert out.out.splitlines()[1:] == expected.splitlines()[1:]
+    assert 'C "H"' in out.out and "Cayley:" in out.out
+    assert _timeless(part) == _timeless(full)
+
+
+def test_resume_refuses_a_partial_result_of_another_request(capsys, tmp_path, monkeypatch):
+    out = tmp_path / "part.json"
+    argv = ["discover", str(EXAMPLES / "triangle_medians.geo"), "--quiet", "--output", str(out)]
+    with monkeypatch.context() as m:
+        _interrupting(m, 5)
+        assert main(argv + ["--degree", "2"]) == 130
+    capsys.readouterr()
+    for other in (["--degree", "3"], ["--degree", "2", "--group", "affine"],
+                  ["--degree", "2", "--fast"]):
+        assert main(argv + other + ["--resume"]) == 2
+        assert "holds the result of another request" in capsys.readouterr().err
+    assert json.loads(out.read_text())["complete"] is False  # left as it was
+
+
+def test_resume_of_a_corrupt_file_is_a_located_error(capsys, tmp_path, monkeypatch):
+    out = tmp_path / "part.json"
+    argv = ["discover", str(EXAMPLES / "triangle_medians.geo"), "--degree", "2", "--quiet",
+            "--output", str(out)]
+    with monkeypatch.context() as m:
+        _interrupting(m, 5)
+        assert main(argv) == 130
+    text = out.read_text()
+    out.write_text(text[:40])  # cut short
+    capsys.readouterr()
+    assert main(argv + ["--resume"]) == 2
+    err = capsys.readouterr().err.splitlines()
+    assert len(err) == 1 and f"{out}:" in err[0] and "not JSON" in err[0]
+    data = json.loads(text)
+    data["components"][0]["monomials"] = ["|A A1 Z|"]
+    out.write_text(json.dumps(data))
+    assert main(argv + ["--resume"]) == 2
+    err = capsys.readouterr().err.splitlines()
+    assert len(err) == 1 and f"--resume: {out}: component" in err[0]
+    assert "is not a monomial of the component" in err[0]

@@ -139,9 +139,6 @@ def run(args) -> int:
         raise InputError("--scheduler names a Dask scheduler: use it with --executor dask")
     names = tuple((a, u) for u, a in reserved_aliases(o.name for o in config.objects).items())
     stream = _Stream(args, args.group, names)
-    if old is not None:
-        print(f"bracketalg discover: resuming {args.output} "
-              f"({len(old.get('components') or ())} components kept)", file=sys.stderr)
     with stream.bar, make_executor(kind, args.workers, args.scheduler) as executor:
         try:
             result = discover(config, args.degree, group=args.group, points=points,
@@ -156,6 +153,10 @@ def run(args) -> int:
             if args.output and stream.done:
                 stream.write(complete=False)
             raise
+    if old is not None:
+        kept = len(old.get("components") or ())
+        print(f"bracketalg discover: resumed {args.output}: {kept} components kept, "
+              f"{len(result.components) - kept} computed", file=sys.stderr)
     if args.output:
         stream.write(complete=True, final=result)
     if args.json:
