@@ -14,11 +14,11 @@ import pytest
 
 from bracketalg.algebra.linalg import PRIME_1_MOD_4
 from bracketalg.algebra.tableaux import count_standard_tableaux
-from bracketalg.geometry.brackets import BracketExpression, reserved_aliases, show_names
-from bracketalg.geometry.config import Configuration, read_configuration
 from bracketalg.errors import SchemaError
 from bracketalg.geometry import discover as discover_module
+from bracketalg.geometry.brackets import BracketExpression, reserved_aliases, show_names
 from bracketalg.geometry.cayley.discovered import CayleyScope
+from bracketalg.geometry.config import Configuration, read_configuration
 from bracketalg.geometry.discover import (
     ComponentResult,
     Discovery,
