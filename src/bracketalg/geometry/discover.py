@@ -777,6 +777,8 @@ def discover(config, degree: int, *, group: str = "projective",
         config = _renamed(config, alias)
         names = [alias.get(x, x) for x in names]
     layers = plan_components(names, config.dimension, degree, group, max_monomials)
+    done = (components_from_json(resume, layers, {a: u for u, a in alias.items()})
+            if resume is not None else None)  # read before any work
     need = instances_needed(layers)
     p = PRIME_1_MOD_4
     plan = make_plan(config, seed=seed, p=p)
@@ -811,8 +813,6 @@ def discover(config, degree: int, *, group: str = "projective",
                         for inst in instances),
         generic=tuple(generic_points(names, config.dimension, need, p, seed)),
         facts=facts_of(config), is_hypothesis=HypothesisTable.from_configuration(config))
-    done = (components_from_json(resume, layers, {a: u for u, a in alias.items()})
-            if resume is not None else None)
     found = run_components(layers, ctx, executor, on_result, seed, group, verify=verify,
                            done=done)
     return replace(read_unmatched(found, config.dimension, holds, holds, ctx.is_hypothesis,
