@@ -112,9 +112,24 @@ class ComponentResult:
         """The result of ``component`` read back from its :meth:`to_json` block (internal
         names) and its ``hypotheses`` (the entries of :meth:`Discovery.to_json`'s list for
         this component); the inverse of :meth:`to_json` for a result before the Cayley
-        readings (:func:`read_unmatched` adds them at the end, and is run again on resume).
+        readings (:func:`~bracketalg.geometry.cayley.discovered.read_unmatched` adds them
+        at the end, and is run again on resume).
 
         Monomials must be the component's (``seconds`` is not recorded: 0).
+
+        Parameters
+        ----------
+        data : Mapping
+            The component's block, as :meth:`to_json` wrote it (internal point names).
+        component : Component
+            The planned component of the same support (its monomials are matched by text).
+        hypotheses : sequence of Mapping
+            The component's hypotheses (:meth:`Relation.to_json` entries).
+
+        Returns
+        -------
+        ComponentResult
+            Equal to the written result but for ``seconds``; the hypotheses come last.
 
         Raises
         ------
@@ -250,12 +265,38 @@ def _internal_names(obj: Any, names: Mapping[str, str], key: str = "") -> Any:
 
 def components_from_json(data: Any, layers: Sequence[Sequence[Component]],
                          names: Mapping[str, str] = ()) -> dict[Support, ComponentResult]:
-    """The finished components of an unfinished :meth:`Discovery.to_json` (e.g. a partial
-    ``discover --output`` file), by support, for ``run_components(done=...)``.
+    """The finished components of an unfinished :meth:`Discovery.to_json` (e.g. the file a
+    stopped run left), by support, for ``done`` of
+    :func:`bracketalg.geometry.discover.run_components`.
 
     ``layers`` is the plan of the same request; ``names`` the aliases of reserved point names
     (alias -> user's name) the JSON was written with.  Cayley readings are not read back:
-    :func:`read_unmatched` computes them again for every component.
+    :func:`~bracketalg.geometry.cayley.discovered.read_unmatched` computes them again for
+    every component.
+
+    Parameters
+    ----------
+    data : Any
+        The parsed JSON (``components`` and ``hypotheses`` are read; other keys ignored).
+    layers : sequence of sequences of Component
+        :func:`bracketalg.geometry.discover.plan_components` of the request.
+    names : Mapping
+        Alias -> user's name, for results with reserved point names (``H``, ``Q``, ...).
+
+    Returns
+    -------
+    dict
+        Support -> :class:`ComponentResult`, one per component in ``data``.
+
+    Examples
+    --------
+    >>> from bracketalg.geometry.discover import plan_components
+    >>> layers = plan_components(["A", "B", "C"], 2, 1)
+    >>> block = {"support": {"A": 1, "B": 1, "C": 1}, "degree": 1, "monomials": ["|A B C|"],
+    ...          "relation_dimension": 0, "lower_dimension": 0, "relations": []}
+    >>> [cr.monomials[0] for cr in components_from_json(
+    ...     {"components": [block], "hypotheses": []}, layers).values()]
+    [Monomial(factors=(Bracket(letters=('A', 'B', 'C')),))]
 
     Raises
     ------
