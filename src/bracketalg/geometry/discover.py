@@ -69,10 +69,18 @@ from bracketalg.geometry.brackets import (
     evaluate_factor,
     point_names_ok,
     reserved_aliases,
-    show_names,
     sqrt_minus_one,
 )
-from bracketalg.geometry.cayley.discovered import Cayley, CayleyScope, read_unmatched
+from bracketalg.geometry.cayley.discovered import CayleyScope, read_unmatched
+from bracketalg.geometry.discovery import (
+    Component,
+    ComponentResult,
+    Discovery,
+    Reading,
+    Relation,
+    Support,
+    components_from_json,
+)
 from bracketalg.geometry.interpret import (
     PRIORITY,
     Facts,
@@ -105,6 +113,7 @@ __all__ = [
     "HypothesisTable",
     "facts_of",
     "plan_components",
+    "components_from_json",
     "instances_needed",
     "generic_points",
     "run_components",
@@ -127,7 +136,6 @@ EXACT_MAX_TERMS = 50_000
 BATCH_COST = 50_000
 #: At most this many equivalent forms are listed with a relation.
 MAX_EQUIVALENT = 8
-Support = tuple[tuple[str, int], ...]
 
 
 def extra_letters(group: str, dimension: int) -> tuple[str, ...]:
@@ -144,20 +152,6 @@ def extra_letters(group: str, dimension: int) -> tuple[str, ...]:
 
 
 # -- components ---------------------------------------------------------------------------
-
-@dataclass(frozen=True)
-class Component:
-    """The monomials of one support; the first ``candidates`` are the standard ones."""
-
-    support: Support
-    degree: int
-    monomials: tuple[Monomial, ...]
-    candidates: int
-
-    @property
-    def pure_brackets(self) -> bool:
-        return not any(x in ("H", "Q") for x, _ in self.support)
-
 
 def all_factors(points: Sequence[str], dimension: int, letters: Sequence[str]) -> list[Factor]:
     """Every bracket, ``H(P)`` and ``Q(P, R)`` over the points and letters, in canonical order."""
@@ -218,115 +212,6 @@ def _sub_multiset(small: Support, big: Mapping[str, int]) -> dict[str, int] | No
             return None
         rest[x] -= m
     return {x: m for x, m in rest.items() if m}
-
-
-# -- results ------------------------------------------------------------------------------
-
-@dataclass(frozen=True)
-class Reading:
-    """A relation in one sparse form with its geometric reading (``None`` when unmatched)."""
-
-    relation: BracketExpression
-    interpretation: str | None
-
-    def to_json(self) -> dict:
-        return {"relation": str(self.relation), "interpretation": self.interpretation}
-
-
-@dataclass(frozen=True)
-class Relation:
-    """A relation of a component, its reading, and the other sparse forms congruent to it
-    modulo ring identities and multiples of lower-degree relations."""
-
-    relation: BracketExpression
-    interpretation: str | None
-    equivalent: tuple[Reading, ...] = ()
-    hypothesis: bool = False
-    verified: bool | None = None  # None: not checked
-    verification: str | None = None  # "exact" (symbolic reduction) or "probabilistic"
-    cayley: Cayley | None = None  # the Cayley factorization of a relation the table left null
-
-    def readings(self) -> list[str]:
-        return [r for r in [self.interpretation, *(e.interpretation for e in self.equivalent)] if r]
-
-    def to_json(self) -> dict:
-        out = {"relation": str(self.relation), "interpretation": self.interpretation,
-               "equivalent": [e.to_json() for e in self.equivalent], "verified": self.verified,
-               "verification": self.verification}
-        if self.cayley is not None:
-            out.update(self.cayley.to_json())
-        return out
-
-
-@dataclass(frozen=True)
-class ComponentResult:
-    """What one component gave: its standard basis, the dimensions, its relations."""
-
-    support: Support
-    degree: int
-    monomials: tuple[Monomial, ...]  # the basis free of ring identities
-    relation_dimension: int  # dim of the relations of the configuration in this component
-    lower_dimension: int  # ... of which multiples of lower-degree relations
-    relations: tuple[Relation, ...]  # new relations (hypotheses included, flagged)
-    seconds: float = 0.0
-    unresolved: int = 0  # new relations for which no integer form was recovered
-
-    def to_json(self) -> dict:
-        out = {"support": dict(self.support), "degree": self.degree,
-               "monomials": [str(m) for m in self.monomials],
-               "relation_dimension": self.relation_dimension,
-               "lower_dimension": self.lower_dimension,
-               "relations": [r.to_json() for r in self.relations if not r.hypothesis]}
-        if self.unresolved:
-            out["unresolved"] = self.unresolved
-        return out
-
-
-@dataclass(frozen=True)
-class Discovery:
-    components: tuple[ComponentResult, ...]
-    seed: int
-    seconds: float
-    group: str = "projective"
-    #: internal aliases of the points with reserved names (alias -> user's name)
-    names: tuple[tuple[str, str], ...] = ()
-
-    def show(self, text: str, notation: bool = True) -> str:
-        """``text`` with the user's point names: quoted (``"H"``) in bracket and Cayley
-        notation, where ``H``, ``Q``, ``I``, ``J`` are letters; plain in words and goals."""
-        return show_names(text, dict(self.names), notation)
-
-    @property
-    def theorems(self) -> list[Relation]:
-        return [r for c in self.components for r in c.relations if not r.hypothesis]
-
-    @property
-    def hypotheses(self) -> list[Relation]:
-        return [r for c in self.components for r in c.relations if r.hypothesis]
-
-    def to_json(self) -> dict:
-        out = {"components": [c.to_json() for c in self.components],
-               "hypotheses": [dict(r.to_json(), support=dict(c.support), degree=c.degree)
-                              for c in self.components for r in c.relations if r.hypothesis],
-               "group": self.group, "seed": self.seed, "seconds": round(self.seconds, 3)}
-        return _json_names(out, dict(self.names)) if self.names else out
-
-
-#: JSON fields written in words or goal syntax (the other strings are bracket notation).
-_PLAIN_FIELDS = ("interpretation", "reading", "cayley_note")
-
-
-def _json_names(obj: Any, names: Mapping[str, str], key: str = "") -> Any:
-    if isinstance(obj, dict):
-        return {(show_names(k, names) if key == "support" else k): _json_names(v, names, k)
-                for k, v in obj.items()}
-    if isinstance(obj, list):
-        return [_json_names(v, names, key) for v in obj]
-    if isinstance(obj, str):
-        notation = key not in _PLAIN_FIELDS and not (
-            key == "cayley_goal" and not obj.startswith("bracket"))
-        return show_names(obj, names, notation)
-    return obj
 
 
 def _renamed(config, alias: Mapping[str, str]):
@@ -540,7 +425,7 @@ def analyze_component(job: Job, ctx: Context) -> ComponentResult:
             chosen.append((vec, x, rd, with_s))
         else:
             others.append((vec, x, rd))
-    relations = []
+    relations: list[Relation] = []
     for vec, _x, rd, with_s in chosen:
         expr = _expression(vec, monos)
         eq: dict[str, tuple[Reading, Property | None]] = {}
@@ -560,6 +445,8 @@ def analyze_component(job: Job, ctx: Context) -> ComponentResult:
         relations.append(Relation(expr, str(rd) if rd is not None else None,
                                   tuple(e for e, _ in equivalent[:MAX_EQUIVALENT]), hyp,
                                   verified, how))
+    # the hypotheses last (stably), as ComponentResult.from_json rebuilds them
+    relations.sort(key=lambda rel: rel.hypothesis)
     return ComponentResult(comp.support, comp.degree, basis, k, l_dim, tuple(relations),
                            time.perf_counter() - start, new - len(relations))
 
@@ -754,24 +641,32 @@ def run_components(layers: Sequence[Sequence[Component]], ctx: Context,
                    executor: Executor | None = None,
                    on_result: Callable[[ComponentResult, int, int], None] | None = None,
                    seed: int = 0, group: str = "projective", batch_cost: int = BATCH_COST,
-                   verify: Callable[[BracketExpression], tuple[bool, str]] | None = None
-                   ) -> Discovery:
+                   verify: Callable[[BracketExpression], tuple[bool, str]] | None = None,
+                   done: Mapping[Support, ComponentResult] | None = None) -> Discovery:
     """Analyse the components degree by degree (a degree needs the relations below it).
 
     Within a degree the components are independent jobs on ``executor`` (``None``: serial);
     jobs cheaper than ``batch_cost`` are batched.  ``on_result(result, done, total)`` is
     called as each component finishes.  ``verify(relation) -> (holds, method)``, when given,
     checks every relation in this process (e.g. by the reductor set).  The result does not
-    depend on the executor.
+    depend on the executor.  ``done`` are components already analysed (and verified), by
+    support (:func:`components_from_json`): they are kept (and given to ``on_result``
+    first), and the others computed as in a run that never stopped.
     """
     start = time.perf_counter()
     rank = {x: k for k, x in enumerate(list(ctx.order) + ["I", "J"])}
     by_support = {c.support: c for layer in layers for c in layer}
     found: list[tuple[Support, int, BracketExpression]] = []
-    results: list[ComponentResult] = []
+    done = done or {}
+    results: list[ComponentResult] = [done[c.support] for layer in layers for c in layer
+                                      if c.support in done]
     total = sum(len(layer) for layer in layers)
+    if on_result is not None:
+        for k, cr in enumerate(results):
+            on_result(cr, k + 1, total)
     for layer in layers:
-        jobs = [Job(c, _multiples(c, found, by_support, rank)) for c in layer]
+        jobs = [Job(c, _multiples(c, found, by_support, rank)) for c in layer
+                if c.support not in done]
         batch_results: dict[int, list[ComponentResult]] = {}
         for i, res in map_unordered(_run_batch, [(b, ctx) for b in _batches(jobs, batch_cost)],
                                     executor):
@@ -784,9 +679,10 @@ def run_components(layers: Sequence[Sequence[Component]], ctx: Context,
                 results.append(cr)
                 if on_result is not None:
                     on_result(cr, len(results), total)
-        for i in sorted(batch_results):
-            for cr in batch_results[i]:
-                found += [(cr.support, cr.degree, r.relation) for r in cr.relations]
+        finished = {cr.support: cr for i in sorted(batch_results) for cr in batch_results[i]}
+        for c in layer:  # in plan order, as the batches are
+            cr = done.get(c.support) or finished[c.support]
+            found += [(cr.support, cr.degree, r.relation) for r in cr.relations]
     order = {c.support: k for k, c in enumerate(c for layer in layers for c in layer)}
     results.sort(key=lambda cr: order[cr.support])
     return Discovery(tuple(results), seed, time.perf_counter() - start, group)
@@ -846,9 +742,14 @@ def discover(config, degree: int, *, group: str = "projective",
              points: Sequence[str] | None = None, executor: Executor | None = None,
              seed: int = 0, verification: str = "auto", verify_instances: int = 2,
              on_result: Callable[[ComponentResult, int, int], None] | None = None,
-             max_monomials: int = 500_000, cayley: CayleyScope = CayleyScope.UNREAD
-             ) -> Discovery:
+             max_monomials: int = 500_000, cayley: CayleyScope = CayleyScope.UNREAD,
+             resume: Mapping | None = None) -> Discovery:
     """Discover the relations of degree <= ``degree`` of a configuration.
+
+    ``resume`` is the JSON (:meth:`Discovery.to_json`) of an unfinished run of the same
+    request (configuration, degree, group, points, seed, verification): its components are
+    kept (:func:`components_from_json`) and only the others computed; the result is the one
+    of a run that never stopped.
 
     ``cayley`` says which relations get a Cayley factorization (:func:`read_unmatched`).
 
@@ -876,6 +777,8 @@ def discover(config, degree: int, *, group: str = "projective",
         config = _renamed(config, alias)
         names = [alias.get(x, x) for x in names]
     layers = plan_components(names, config.dimension, degree, group, max_monomials)
+    done = (components_from_json(resume, layers, {a: u for u, a in alias.items()})
+            if resume is not None else None)  # read before any work
     need = instances_needed(layers)
     p = PRIME_1_MOD_4
     plan = make_plan(config, seed=seed, p=p)
@@ -910,7 +813,8 @@ def discover(config, degree: int, *, group: str = "projective",
                         for inst in instances),
         generic=tuple(generic_points(names, config.dimension, need, p, seed)),
         facts=facts_of(config), is_hypothesis=HypothesisTable.from_configuration(config))
-    found = run_components(layers, ctx, executor, on_result, seed, group, verify=verify)
+    found = run_components(layers, ctx, executor, on_result, seed, group, verify=verify,
+                           done=done)
     return replace(read_unmatched(found, config.dimension, holds, holds, ctx.is_hypothesis,
                                   scope=cayley),
                    names=tuple((a, u) for u, a in alias.items()))
