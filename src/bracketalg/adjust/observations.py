@@ -6,10 +6,13 @@
      "cameras": [{"name": "c0", "K": [[f, 0, cx], [0, f, cy], [0, 0, 1]],
                   "R": [[...], [...], [...]], "t": [tx, ty, tz], "fixed": false}],
      "images":  [{"camera": "c0", "points": {"p1": [u, v], "p2": [u, v]}}],
-     "points3d": {"p1": [x, y, z]}, "sigma": 1.0, "sigma3d": 0.01}
+     "points3d": {"p1": [x, y, z]}, "sigma": 1.0, "sigma3d": 0.01,
+     "planes3d": {"H": [a, b, c, d]}, "sigma_plane": 0.001}
 
 ``x_cam = R X + t``, pixel = ``K x_cam`` dehomogenised.  Either ``images`` (with the cameras'
-initial poses) or ``points3d`` or both; points may be missing from any image.  Every error
+initial poses) or ``points3d`` or both; points may be missing from any image.  ``planes3d``
+(optional) are measured planes ``a x + b y + c z + d = 0`` (stored with a unit normal), of
+standard deviation ``sigma_plane`` (normal components, and offset in scene units).  Every error
 names the file, line and column of the offending value (:class:`InputError`).
 """
 
@@ -80,6 +83,8 @@ class Observations:
     sigma: float = 1.0
     sigma3d: float = 0.01
     source: str = "<observations>"
+    planes3d: dict[str, np.ndarray] = field(default_factory=dict)
+    sigma_plane: float = 1e-3
 
     @property
     def observed_points(self) -> list[str]:
@@ -257,20 +262,34 @@ def observations_from_json(data, source: str = "<observations>", text: str | Non
         raise rd.error(("sigma3d",), "sigma3d must be positive")
     if not images and not points3d:
         raise rd.error((), "no measurements: give 'images' or 'points3d'")
+    planes3d = {}
+    for name, v in rd.get(data, "planes3d", (), dict, {}, required=False).items():
+        h = rd.array(v, (4,), ("planes3d", name))
+        norm = float(np.linalg.norm(h[:3]))
+        if norm < 1e-12:
+            raise rd.error(("planes3d", name), "the plane's normal (a, b, c) is zero")
+        planes3d[name] = h / norm
+    sigma_plane = rd.number(data.get("sigma_plane", 1e-3), ("sigma_plane",))
+    if sigma_plane <= 0:
+        raise rd.error(("sigma_plane",), "sigma_plane must be positive")
     if points is not None:
         for k, im in enumerate(images):
             for name in im.points:
                 _check_point(rd, points, name, ("images", k, "points", name))
         for name in points3d:
             _check_point(rd, points, name, ("points3d", name))
-    return Observations(tuple(cams), tuple(images), points3d, sigma, sigma3d, source)
+        for name in planes3d:
+            _check_point(rd, points, name, ("planes3d", name), "plane")
+    return Observations(tuple(cams), tuple(images), points3d, sigma, sigma3d, source,
+                        planes3d, sigma_plane)
 
 
-def _check_point(rd: _Reader, points: Mapping[str, str], name: str, path) -> None:
+def _check_point(rd: _Reader, points: Mapping[str, str], name: str, path,
+                 kind: str = "point") -> None:
     if name not in points:
         raise rd.error(path, f"{name!r} is not an object of the scene")
-    if points[name] != "point":
-        raise rd.error(path, f"{name!r} is a {points[name]}, not a point")
+    if points[name] != kind:
+        raise rd.error(path, f"{name!r} is a {points[name]}, not a {kind}")
 
 
 def read_observations(path: str | os.PathLike[str],
@@ -320,6 +339,9 @@ def observations_to_json(obs: Observations) -> dict:
     if obs.points3d:
         out["points3d"] = {n: [float(x) for x in v] for n, v in obs.points3d.items()}
     out["sigma"], out["sigma3d"] = obs.sigma, obs.sigma3d
+    if obs.planes3d:
+        out["planes3d"] = {n: [float(x) for x in h] for n, h in obs.planes3d.items()}
+        out["sigma_plane"] = obs.sigma_plane
     return out
 
 

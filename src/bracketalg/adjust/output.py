@@ -71,9 +71,13 @@ def constraint_residual(config: Configuration, c: Constraint, result: Adjustment
 
 
 def max_constraint_residual(config: Configuration, result: Adjustment) -> float:
-    """The largest :func:`constraint_residual` over the (normalized) constraints."""
+    """The largest :func:`constraint_residual` over the (normalized) constraints whose
+    objects the adjustment gives (the ``free`` method leaves out planes and lines that
+    neither points nor measurements determine)."""
     cfg = config.normalized
-    return max((constraint_residual(cfg, c, result) for c in cfg.constraints), default=0.0)
+    known = result.points.keys() | result.planes.keys() | result.lines.keys()
+    return max((constraint_residual(cfg, c, result) for c in cfg.constraints
+                if known.issuperset(c.args)), default=0.0)
 
 
 def adjusted_to_json(config: Configuration, result: Adjustment) -> dict:

@@ -171,6 +171,27 @@ def _initial_points(obs: Observations, names: Sequence[str], robust: bool
     return out
 
 
+def _meet(cfg: Configuration, line: str, planes: dict[str, tuple]
+          ) -> tuple[np.ndarray, np.ndarray] | None:
+    """The line (point, unit direction) where the two least parallel of the known planes
+    ``line`` lies on meet, or None when it lies on fewer than two of them or they are
+    parallel."""
+    hs = [c.args[1] for c in cfg.constraints
+          if c.kind == "on" and c.args[0] == line and c.args[1] in planes]
+    best, best_sine = None, 1e-6
+    for a, b in combinations(dict.fromkeys(hs), 2):
+        (n1, d1), (n2, d2) = planes[a], planes[b]
+        u = np.cross(n1, n2)
+        sine = float(np.linalg.norm(u))
+        if sine > best_sine:
+            best, best_sine = (n1, d1, n2, d2, u / sine), sine
+    if best is None:
+        return None
+    n1, d1, n2, d2, u = best
+    p = np.linalg.lstsq(np.array([n1, n2]), -np.array([d1, d2]), rcond=None)[0]
+    return p - (p @ u) * u, u
+
+
 def _incidences(cfg: Configuration) -> dict[str, list[str]]:
     """Object -> the points put on it by ``on`` constraints."""
     out: dict[str, list[str]] = {o.name: [] for o in cfg.objects}
@@ -244,6 +265,16 @@ class _Problem:
         self.obs3d = [(name, frame.to_frame(X)) for name, X in obs.points3d.items()
                       if method is not Method.FREE or name in self.offset]
         self.nrobust = 2 * len(self.obs2d) + 3 * len(self.obs3d)
+        # measured planes (not in FREE): unit normal, and the offset at the centre
+        self.centre = frame.to_frame(np.array(list(obs.points3d.values())).mean(axis=0)
+                                     if obs.points3d else frame.origin)
+        self.obs_planes = []
+        if method is not Method.FREE:
+            for name, h in obs.planes3d.items():
+                n, d = frame.plane_to_frame(h[:3], float(h[3]))
+                if d < 0:  # the chart's orientation: d = 1 / |h| > 0
+                    n, d = -n, -d
+                self.obs_planes.append((name, n, (n @ self.centre + d) / frame.scale))
         self.sqrt_w = np.ones(self.nrobust)  # robust weights of the measurements (IRLS)
 
     @property
@@ -333,6 +364,27 @@ class _Problem:
                 cols.append(np.tile(pc, 3))
                 vals.append((block / s3).reshape(-1))
         r += 3 * len(self.obs3d)
+        sp_ = self.obs.sigma_plane
+        for name, n_m, v_m in self.obs_planes:
+            h = values[name]
+            s = float(np.linalg.norm(h))
+            n = h / s
+            v = (h @ self.centre + 1.0) / s
+            res.append(np.append(n - n_m, (v - v_m) / self.frame.scale) / sp_)
+            if jac:
+                dn = (np.eye(3) - np.outer(n, n)) / s
+                dv = self.centre / s - v * h / s ** 2
+                block = np.vstack([dn, dv / self.frame.scale]) / sp_
+                if self.method is Method.PARAMETERIZATION:
+                    o = self.param.offset[name]
+                    block, pc = block @ dY[o:o + 3], np.arange(self.nscene)
+                else:
+                    o = self.offset[name]
+                    pc = np.arange(o, o + 3)
+                rows.append(np.repeat(np.arange(r, r + 4), len(pc)))
+                cols.append(np.tile(pc, 4))
+                vals.append(block.reshape(-1))
+            r += 4
         if self.method is Method.PENALTY:
             w = 1.0 / self.penalty_sigma
             for c in self.cfg.constraints:
@@ -479,12 +531,21 @@ def adjust(
     # fitted planes and lines, the frame
     on = _incidences(cfg)
     planes0, lines0 = {}, {}
+    for name, h in observations.planes3d.items():
+        if kinds.get(name) != "plane":
+            raise InputError(f"{name!r} is measured as a plane but is not a plane of the scene")
+        planes0[name] = (h[:3], float(h[3]))
     for o in cfg.objects:
         pts = np.array([init[p] for p in on[o.name] if p in init]).reshape(-1, 3)
-        if o.kind == "plane" and len(pts) >= 3:
+        if o.kind == "plane" and len(pts) >= 3 and o.name not in planes0:
             planes0[o.name] = fit_plane(pts)
         elif o.kind == "line" and len(pts) >= 2:
             lines0[o.name] = fit_line(pts)
+    for o in cfg.objects:  # lines with fewer than 2 points: the meet of their planes
+        if o.kind == "line" and o.name not in lines0:
+            meet = _meet(cfg, o.name, planes0)
+            if meet is not None:
+                lines0[o.name] = meet
     frame = choose_frame(np.array(list(init.values())), planes0, lines0, seed=seed)
     chart0: dict[str, np.ndarray] = {n: frame.to_frame(X) for n, X in init.items()}
     for n, (nv, d) in planes0.items():
@@ -615,6 +676,8 @@ def _result(problem: _Problem, x, loss: Loss, f_scale: float, init, frame: Frame
                 pts = np.array([points[p] for p in on[o.name] if p in points]).reshape(-1, 3)
                 if len(pts) >= 3:
                     planes[o.name] = fit_plane(pts)
+                elif o.name in obs.planes3d:
+                    planes[o.name] = (obs.planes3d[o.name][:3], float(obs.planes3d[o.name][3]))
         elif o.kind == "line":
             if o.name in values:
                 p, u = frame.line_from_frame(*line_from_chart(values[o.name]))
@@ -623,6 +686,11 @@ def _result(problem: _Problem, x, loss: Loss, f_scale: float, init, frame: Frame
                 pts = np.array([points[p] for p in on[o.name] if p in points]).reshape(-1, 3)
                 if len(pts) >= 2:
                     lines[o.name] = fit_line(pts)
+    for o in cfg.objects:
+        if o.kind == "line" and not o.auxiliary and o.name not in lines:
+            meet = _meet(cfg, o.name, planes)
+            if meet is not None:
+                lines[o.name] = meet
     cams = list(obs.cameras)
     for k in {im.camera for im in obs.images}:
         K, R, C, _ = problem.camera(x, k)

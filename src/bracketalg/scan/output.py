@@ -87,13 +87,17 @@ def scene_geo(scene: ScanScene) -> str:
 
 
 def scene_observations(scene: ScanScene) -> dict:
-    """``bracketalg.observations/1`` with the vertices as ``points3d`` (names as in the .geo)."""
+    """``bracketalg.observations/1`` with the vertices as ``points3d`` and the fitted planes as
+    ``planes3d`` (names as in the .geo)."""
     sig = [float(np.sqrt(np.trace(v.covariance) / 3)) for v in scene.vertices]
     return {
         "schema": "bracketalg.observations/1",
         "points3d": {v.name: _f(v.point) for v in scene.vertices},
         "sigma3d": float(np.median(sig)) if sig else scene.sigma,
         "sigma3d_per_point": {v.name: s for v, s in zip(scene.vertices, sig)},
+        "planes3d": {p.name: _f(p.params, 12) for p in scene.planes},
+        "sigma_plane": float(np.median([np.sqrt(np.trace(p.covariance) / 4)
+                                        for p in scene.planes])) if scene.planes else 1e-3,
     }
 
 
