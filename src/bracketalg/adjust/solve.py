@@ -274,7 +274,7 @@ class _Problem:
                 n, d = frame.plane_to_frame(h[:3], float(h[3]))
                 if d < 0:  # the chart's orientation: d = 1 / |h| > 0
                     n, d = -n, -d
-                self.obs_planes.append((name, n, (n @ self.centre + d) / frame.scale))
+                self.obs_planes.append((name, n, n @ self.centre + d))
         self.sqrt_w = np.ones(self.nrobust)  # robust weights of the measurements (IRLS)
 
     @property
@@ -558,7 +558,8 @@ def adjust(
         the_plan = scene_plan if scene_plan is not None else plan(config, seed=seed)
         order = the_plan.order
         param = Parameterization(the_plan, chart0)
-        param.initial = _fit_to_points(param, {n: chart0[n] for n in init})
+        targets = {n: chart0[n] for n in [*init, *observations.planes3d]}
+        param.initial = _fit_to_points(param, targets)
         fitted = param.evaluate(param.initial)
         for o in cfg.objects:  # unmeasured objects start on the constrained fit
             chart0.setdefault(o.name, fitted[o.name])
@@ -640,11 +641,13 @@ def _irls(problem: _Problem, x0, jac, solver, loss: Loss, f_scale: float, scale,
 
 
 def _fit_to_points(param: Parameterization, targets: dict[str, np.ndarray]) -> np.ndarray:
-    """Parameters whose points are nearest (least squares) to ``targets``: the constrained
-    scene closest to the initial reconstruction."""
+    """Parameters whose objects are nearest (least squares on the chart coordinates) to
+    ``targets`` (the initial points and the measured planes): the constrained scene closest
+    to the initial reconstruction."""
     names = [n for n in targets if n in param.offset]
     goal = np.concatenate([targets[n] for n in names])
-    rows = np.concatenate([np.arange(param.offset[n], param.offset[n] + 3) for n in names])
+    rows = np.concatenate([np.arange(param.offset[n], param.offset[n] + len(targets[n]))
+                           for n in names])
 
     def fun(t):
         v = param.evaluate(t)
