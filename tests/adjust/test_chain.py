@@ -1,0 +1,100 @@
+"""The whole chain a user lives in: simulate a range scan of the shipped blocks scene, scan
+it (``.geo`` + observations), adjust the scene to the observations.
+
+Oracles independent of the adjustment: the constraints are checked by this file's own
+residuals (plane equations and unit vectors, not the adjustment's charts), and the true
+vertices are the meets of the simulator's true planes (``scan.truth.json``).
+"""
+
+import json
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+from bracketalg.cli import main
+
+ROOT = Path(__file__).resolve().parents[2]
+
+
+@pytest.fixture(scope="module")
+def chain(tmp_path_factory):
+    d = tmp_path_factory.mktemp("chain")
+    assert main(["scan", "simulate", str(ROOT / "examples/scans/blocks.json"),
+                 "-o", str(d / "scan.npz")]) == 0
+    assert main(["scan", str(d / "scan.npz"), "-o", str(d / "scene.json"),
+                 "--geo", str(d / "scene.geo"), "--observations", str(d / "obs.json")]) == 0
+    return d
+
+
+def _true_vertices(d: Path) -> dict[str, np.ndarray]:
+    truth = json.loads((d / "scan.truth.json").read_text())
+    scene = json.loads((d / "scene.json").read_text())
+    true = [(np.array(p["normal"]), p["offset"]) for p in truth["planes"] if p["returns"] > 0]
+
+    def match(p):  # the true plane nearest the scanned one
+        n, off = np.array(p["normal"]), p["offset"]
+        return min(true, key=lambda q: np.linalg.norm(q[0] - n) + abs(q[1] - off))
+
+    planes = {p["name"]: match(p) for p in scene["planes"]}
+    out = {}
+    for v in scene["vertices"]:
+        N = np.array([planes[h][0] for h in v["planes"]])
+        out[v["name"]] = np.linalg.solve(N, -np.array([planes[h][1] for h in v["planes"]]))
+    return out
+
+
+def _residuals(geo: Path, adj: dict) -> list[float]:
+    """Every constraint of the .geo, evaluated on the adjusted objects."""
+    pts = {k: np.array(v) for k, v in adj["points"].items()}
+    planes = {k: (np.array(v[:3]), v[3]) for k, v in adj["planes"].items()}
+    lines = {k: (np.array(v["point"]), np.array(v["direction"])) for k, v in adj["lines"].items()}
+
+    def direction(x):
+        return planes[x][0] if x in planes else lines[x][1]
+
+    out = []
+    for raw in geo.read_text().splitlines():
+        words = raw.split("#")[0].split()
+        if len(words) != 3 or words[0] not in ("on", "parallel", "perpendicular"):
+            continue
+        kind, a, b = words
+        if kind == "on" and a in pts:
+            n, d = planes[b]
+            out.append(abs(n @ pts[a] + d))
+        elif kind == "on":  # a line on a plane: its direction and point
+            p, u = lines[a]
+            n, d = planes[b]
+            out += [abs(n @ u), abs(n @ p + d)]
+        elif kind == "parallel":
+            out.append(np.linalg.norm(np.cross(direction(a), direction(b))))
+        else:
+            out.append(abs(direction(a) @ direction(b)))
+    return out
+
+
+@pytest.mark.parametrize("method", ["parameterization", "penalty", "free"])
+def test_scan_then_adjust(chain, method):
+    d = chain
+    out = d / f"adj_{method}.json"
+    assert main(["adjust", str(d / "scene.geo"), str(d / "obs.json"), "-o", str(out),
+                 "--method", method]) == 0
+    adj = json.loads(out.read_text())
+    geo = d / "scene.geo"
+    declared = [w for raw in geo.read_text().splitlines() for w in raw.split("#")[0].split()
+                if w[:1] in "PEV" and raw.startswith(("plane", "line", "point"))]
+    assert set(adj["planes"]) | set(adj["lines"]) | set(adj["points"]) == set(declared)
+    truth = _true_vertices(d)
+    raw = json.loads((d / "obs.json").read_text())["points3d"]
+
+    def err(P):
+        return float(np.sqrt(np.mean([np.sum((np.array(P[k]) - truth[k]) ** 2)
+                                      for k in truth])))
+
+    res = _residuals(geo, adj)
+    if method == "parameterization":
+        assert max(res) < 1e-9
+    elif method == "penalty":
+        assert max(res) < 1e-4  # penalty sigma 1e-5 in a frame of unit scene size
+    if method != "free":
+        assert err(adj["points"]) <= err(raw) * 1.001, (err(adj["points"]), err(raw))
