@@ -192,6 +192,57 @@ def _meet(cfg: Configuration, line: str, planes: dict[str, tuple]
     return p - (p @ u) * u, u
 
 
+def _generic_guesses(cfg: Configuration, chart0: dict[str, np.ndarray],
+                     on: dict[str, list[str]], seed: int) -> list[str]:
+    """Initial charts (in the solver's frame) of the planes and lines that neither
+    measurements nor enough points determine: through the centre of their initial points
+    (else of the scene) with a random direction (seeded), so that the constructive order
+    starts from a generic realization -- a zero chart is the plane at infinity, on which
+    the meet of two planes is singular.  Returns the names guessed."""
+    rng = np.random.default_rng(seed)
+    points = [v for n, v in chart0.items() if cfg.kind_of(n) == "point"]
+    scene_centre = np.mean(points, axis=0)
+    guessed = []
+    for o in cfg.objects:
+        if o.kind not in ("plane", "line") or o.name in chart0:
+            continue
+        near = [chart0[p] for p in on[o.name] if p in chart0]
+        c = np.mean(near, axis=0) if near else scene_centre
+        u = rng.normal(size=3)
+        u /= np.linalg.norm(u)
+        if o.kind == "plane":
+            chart0[o.name] = plane_to_chart(u, -float(u @ c))
+        else:
+            chart0[o.name] = line_to_chart(c, u)
+        guessed.append(o.name)
+    return guessed
+
+
+def _initial_scene(cfg: Configuration, obs: Observations, init: dict[str, np.ndarray],
+                   planes0: dict[str, tuple], lines0: dict[str, tuple], the_plan: Plan | None,
+                   seed: int) -> tuple[Frame, dict[str, np.ndarray], Parameterization | None]:
+    """The solver's frame for the initial points, planes and lines, every object's initial
+    chart in it and (with a constructive order) the parameterization fitted to them."""
+    on = _incidences(cfg)
+    frame = choose_frame(np.array(list(init.values())), planes0, lines0, seed=seed)
+    chart0: dict[str, np.ndarray] = {n: frame.to_frame(X) for n, X in init.items()}
+    for n, (nv, d) in planes0.items():
+        chart0[n] = plane_to_chart(*frame.plane_to_frame(nv, d))
+    for n, (p, u) in lines0.items():
+        chart0[n] = line_to_chart(*frame.line_to_frame(p, u))
+    guessed = _generic_guesses(cfg, chart0, on, seed)
+    if the_plan is None:
+        return frame, chart0, None
+    param = Parameterization(the_plan, chart0)
+    targets = {n: chart0[n] for n in [*init, *obs.planes3d]}
+    param.initial = _fit_to_points(param, targets)
+    fitted = param.evaluate(param.initial)
+    for o in cfg.objects:  # unmeasured objects start on the constrained fit
+        if o.name not in chart0 or o.name in guessed:
+            chart0[o.name] = fitted[o.name]
+    return frame, chart0, param
+
+
 def _incidences(cfg: Configuration) -> dict[str, list[str]]:
     """Object -> the points put on it by ``on`` constraints."""
     out: dict[str, list[str]] = {o.name: [] for o in cfg.objects}
@@ -546,23 +597,12 @@ def adjust(
             meet = _meet(cfg, o.name, planes0)
             if meet is not None:
                 lines0[o.name] = meet
-    frame = choose_frame(np.array(list(init.values())), planes0, lines0, seed=seed)
-    chart0: dict[str, np.ndarray] = {n: frame.to_frame(X) for n, X in init.items()}
-    for n, (nv, d) in planes0.items():
-        chart0[n] = plane_to_chart(*frame.plane_to_frame(nv, d))
-    for n, (p, u) in lines0.items():
-        chart0[n] = line_to_chart(*frame.line_to_frame(p, u))
-    param = None
-    order: tuple[str, ...] = ()
+    the_plan = None
     if method is not Method.FREE:
         the_plan = scene_plan if scene_plan is not None else plan(config, seed=seed)
-        order = the_plan.order
-        param = Parameterization(the_plan, chart0)
-        targets = {n: chart0[n] for n in [*init, *observations.planes3d]}
-        param.initial = _fit_to_points(param, targets)
-        fitted = param.evaluate(param.initial)
-        for o in cfg.objects:  # unmeasured objects start on the constrained fit
-            chart0.setdefault(o.name, fitted[o.name])
+    frame, chart0, param = _initial_scene(cfg, observations, init, planes0, lines0, the_plan,
+                                          seed)
+    order = the_plan.order if the_plan is not None else ()
     relations = None
     if method is Method.PENALTY and consequences is not False:
         rels = (consequence_relations(config, consequence_degree, seed)
