@@ -98,3 +98,48 @@ def test_scan_then_adjust(chain, method):
         assert max(res) < 1e-4  # penalty sigma 1e-5 in a frame of unit scene size
     if method != "free":
         assert err(adj["points"]) <= err(raw) * 1.001, (err(adj["points"]), err(raw))
+
+
+@pytest.mark.parametrize("method", ["parameterization", "penalty"])
+def test_jacobian_with_measured_planes_matches_central_differences(chain, method,
+                                                                   monkeypatch):
+    from bracketalg.adjust import solve
+    from bracketalg.adjust.observations import read_observations
+    from bracketalg.geometry.config import read_configuration
+
+    seen = {}
+    real = solve._result
+
+    def spy(problem, x, *args):
+        seen["problem"], seen["x"] = problem, x
+        return real(problem, x, *args)
+
+    monkeypatch.setattr(solve, "_result", spy)
+    obs = read_observations(chain / "obs.json")
+    assert len(obs.planes3d) == 12
+    solve.adjust(read_configuration(chain / "scene.geo"), obs, method=method)
+    problem, x = seen["problem"], seen["x"]
+    assert len(problem.obs_planes) == 12
+    J = problem.residuals(x, True)[1].toarray()
+    step = 1e-7
+    rows = slice(problem.nrobust, problem.nrobust + 4 * len(problem.obs_planes))
+    columns = np.random.default_rng(0).permutation(len(x))[:24]  # 24 columns, seed 0
+    for j in columns:
+        e = np.zeros(len(x))
+        e[j] = step
+        fd = (problem.residuals(x + e) - problem.residuals(x - e)) / (2 * step)
+        assert np.allclose(J[rows, j], fd[rows], rtol=1e-5, atol=1e-4 * np.abs(J).max())
+
+
+def test_vertices_alone_still_adjust_by_the_parameterization(chain, tmp_path):
+    """Observations without ``planes3d`` (older scan files): the planes and lines that no
+    vertex determines start from a generic chart; every constraint still holds."""
+    data = json.loads((chain / "obs.json").read_text())
+    del data["planes3d"], data["sigma_plane"]
+    obs = tmp_path / "vertices.json"
+    obs.write_text(json.dumps(data))
+    out = tmp_path / "adj.json"
+    assert main(["adjust", str(chain / "scene.geo"), str(obs), "-o", str(out)]) == 0
+    adj = json.loads(out.read_text())
+    assert max(_residuals(chain / "scene.geo", adj)) < 1e-9
+    assert len(adj["planes"]) == 12 and len(adj["lines"]) == 17

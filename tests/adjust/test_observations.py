@@ -84,3 +84,22 @@ def test_syntax_errors_and_wrong_schema(tmp_path):
         read_observations(_write(tmp_path, dict(GOOD, schema="other/1")))
     empty = {"schema": "bracketalg.observations/1"}
     assert "no measurements" in _error(tmp_path, empty)
+
+
+def test_measured_planes_read_with_a_unit_normal_and_round_trip(tmp_path):
+    data = dict(GOOD, planes3d={"H": [0, 0, 2, -4]}, sigma_plane=0.002)
+    obs = read_observations(_write(tmp_path, data))
+    assert np.allclose(obs.planes3d["H"], [0, 0, 1, -2]) and obs.sigma_plane == 0.002
+    back = observations_to_json(obs)
+    assert back["planes3d"] == {"H": [0.0, 0.0, 1.0, -2.0]} and back["sigma_plane"] == 0.002
+
+
+def test_measured_plane_errors_are_located(tmp_path):
+    msg = _error(tmp_path, dict(GOOD, planes3d={"H": [0, 0, 0, 1]}))
+    assert "planes3d.H" in msg and "normal" in msg
+    msg = _error(tmp_path, dict(GOOD, planes3d={"H": [0, 0, 1]}))
+    assert "planes3d.H" in msg
+    assert "sigma_plane" in _error(tmp_path, dict(GOOD, sigma_plane=0))
+    kinds = {"p0": "point", "p1": "point", "H": "plane"}
+    assert "not a plane" in _error(tmp_path, dict(GOOD, planes3d={"p1": [0, 0, 1, 0]}),
+                                   points=kinds)
