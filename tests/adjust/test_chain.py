@@ -73,7 +73,10 @@ def _residuals(geo: Path, adj: dict) -> list[float]:
     return out
 
 
-@pytest.mark.parametrize("method", ["parameterization", "penalty", "free"])
+PENALTY = pytest.param("penalty", marks=pytest.mark.slow)  # 1-8 s each on a loaded machine
+
+
+@pytest.mark.parametrize("method", ["parameterization", PENALTY, "free"])
 def test_scan_then_adjust(chain, method):
     d = chain
     out = d / f"adj_{method}.json"
@@ -100,7 +103,7 @@ def test_scan_then_adjust(chain, method):
         assert err(adj["points"]) <= err(raw) * 1.001, (err(adj["points"]), err(raw))
 
 
-@pytest.mark.parametrize("method", ["parameterization", "penalty"])
+@pytest.mark.parametrize("method", ["parameterization", PENALTY])
 def test_jacobian_with_measured_planes_matches_central_differences(chain, method,
                                                                    monkeypatch):
     from bracketalg.adjust import solve
