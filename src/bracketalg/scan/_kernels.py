@@ -81,3 +81,141 @@ def grow(points, valid, labels, normals, offsets, tol, steps):
             break
         lab[:, :] = new
     return lab
+
+
+@numba.njit(cache=True)
+def window_moments(points, valid, origin, half):
+    """Box sums of a (2h+1)² window: see :func:`bracketalg.scan.smooth.local_fit` (the
+    numpy form, ``uniform_filter``).  Returns count (H × W), mean (H × W × 3, about
+    ``origin``) and covariance (H × W × 6, NaN where no return)."""
+    h, w = valid.shape
+    # per reading: 1, x, y, z, xx, yy, zz, xy, xz, yz (about the origin)
+    rows = np.zeros((h, w, 10))
+    line = np.zeros((w + 1, 10))
+    v = np.zeros(10)
+    for r in range(h):
+        for k in range(10):
+            line[0, k] = 0.0
+        for c in range(w):
+            for k in range(10):
+                v[k] = 0.0
+            if valid[r, c]:
+                x = points[r, c, 0] - origin[0]
+                y = points[r, c, 1] - origin[1]
+                z = points[r, c, 2] - origin[2]
+                v[0], v[1], v[2], v[3] = 1.0, x, y, z
+                v[4], v[5], v[6] = x * x, y * y, z * z
+                v[7], v[8], v[9] = x * y, x * z, y * z
+            for k in range(10):
+                line[c + 1, k] = line[c, k] + v[k]
+        for c in range(w):
+            lo = max(c - half, 0)
+            hi = min(c + half + 1, w)
+            for k in range(10):
+                rows[r, c, k] = line[hi, k] - line[lo, k]
+    count = np.zeros((h, w))
+    mean = np.empty((h, w, 3))
+    cov = np.empty((h, w, 6))
+    col = np.zeros((h + 1, 10))
+    s = np.zeros(10)
+    for c in range(w):
+        for r in range(h):
+            for k in range(10):
+                col[r + 1, k] = col[r, k] + rows[r, c, k]
+        for r in range(h):
+            lo = max(r - half, 0)
+            hi = min(r + half + 1, h)
+            for k in range(10):
+                s[k] = col[hi, k] - col[lo, k]
+            n = np.rint(s[0])
+            count[r, c] = n
+            m = max(n, 1.0)
+            mx, my, mz = s[1] / m, s[2] / m, s[3] / m
+            mean[r, c, 0], mean[r, c, 1], mean[r, c, 2] = mx, my, mz
+            if valid[r, c]:
+                cov[r, c, 0] = s[4] / m - mx * mx
+                cov[r, c, 1] = s[5] / m - my * my
+                cov[r, c, 2] = s[6] / m - mz * mz
+                cov[r, c, 3] = s[7] / m - mx * my
+                cov[r, c, 4] = s[8] / m - mx * mz
+                cov[r, c, 5] = s[9] / m - my * mz
+            else:
+                for k in range(6):
+                    cov[r, c, k] = np.nan
+    return count, mean, cov
+
+
+@numba.njit(cache=True)
+def _root(parent, i):
+    while parent[i] != i:
+        parent[i] = parent[parent[i]]
+        i = parent[i]
+    return i
+
+
+@numba.njit(cache=True)
+def grid_components(points, normals, nodes, cluster, cos_t, jump, min_size):
+    """Grid connectivity of :func:`bracketalg.scan.segment.segment` by union–find: 4-neighbours
+    both in ``nodes`` join when their clusters are equal, their normals agree (dot ≥ ``cos_t``)
+    and the step between them along the first one's normal is below ``jump``.  Components of
+    ≥ ``min_size`` readings are labelled 0.. in the order of their first reading (row-major),
+    the rest −1 — the labels of the numpy form (``connected_components``)."""
+    h, w = nodes.shape
+    parent = np.arange(h * w)
+    for r in range(h):
+        for c in range(w):
+            if not nodes[r, c]:
+                continue
+            for rr, cc in ((r, c + 1), (r + 1, c)):
+                if rr >= h or cc >= w or not nodes[rr, cc]:
+                    continue
+                if cluster[r, c] != cluster[rr, cc]:
+                    continue
+                dot = (normals[r, c, 0] * normals[rr, cc, 0] + normals[r, c, 1] * normals[rr, cc, 1]
+                       + normals[r, c, 2] * normals[rr, cc, 2])
+                if not dot >= cos_t:
+                    continue
+                gap = abs((points[rr, cc, 0] - points[r, c, 0]) * normals[r, c, 0]
+                          + (points[rr, cc, 1] - points[r, c, 1]) * normals[r, c, 1]
+                          + (points[rr, cc, 2] - points[r, c, 2]) * normals[r, c, 2])
+                if not gap < jump:
+                    continue
+                a = _root(parent, r * w + c)
+                b = _root(parent, rr * w + cc)
+                if a != b:
+                    if a < b:
+                        parent[b] = a
+                    else:
+                        parent[a] = b
+    size = np.zeros(h * w, dtype=np.int64)
+    for i in range(h * w):
+        if nodes[i // w, i % w]:
+            size[_root(parent, i)] += 1
+    label = np.full(h * w, -1, dtype=np.int64)
+    out = np.full((h, w), -1, dtype=np.int64)
+    k = 0
+    for i in range(h * w):
+        if not nodes[i // w, i % w]:
+            continue
+        root = _root(parent, i)
+        if size[root] < min_size:
+            continue
+        if label[root] < 0:
+            label[root] = k
+            k += 1
+        out[i // w, i % w] = label[root]
+    return out
+
+
+@numba.njit(cache=True)
+def incidence(points, normals):
+    """|normal · beam| of every reading (NaN where no return)."""
+    h, w = normals.shape[:2]
+    out = np.empty((h, w))
+    for r in range(h):
+        for c in range(w):
+            x, y, z = points[r, c, 0], points[r, c, 1], points[r, c, 2]
+            t = np.sqrt(x * x + y * y + z * z)
+            out[r, c] = abs(x * normals[r, c, 0] + y * normals[r, c, 1]
+                            + z * normals[r, c, 2]) / t
+    return out

@@ -95,6 +95,20 @@ def _components(n: int, a: np.ndarray, b: np.ndarray, nodes: np.ndarray,
     return remap[comp]  # comp == -1 picks the last entry, -1
 
 
+def _pair_components(scan: RangeScan, pts: np.ndarray, nrm: np.ndarray, planar: np.ndarray,
+                     cl: np.ndarray, cos_t: float, jump: float, min_size: int) -> np.ndarray:
+    """Regions of the planar readings: neighbours of one normal cluster join when their
+    normals agree (dot ≥ ``cos_t``) and the step along the first one's normal is below
+    ``jump`` (the numpy form of ``_kernels.grid_components``; clouds)."""
+    h, w = scan.shape
+    a, b = neighbour_pairs(scan)
+    pl = planar.reshape(-1)
+    ok = pl[a] & pl[b] & (cl[a] == cl[b]) & (cl[a] >= 0)
+    ok &= np.einsum("nk,nk->n", nrm[a], nrm[b]) >= cos_t
+    ok &= np.abs(np.einsum("nk,nk->n", pts[b] - pts[a], nrm[a])) < jump
+    return _components(h * w, a[ok], b[ok], pl & (cl >= 0), min_size).reshape(h, w)
+
+
 def _cluster_normals(normals: np.ndarray, planar: np.ndarray, p: SegmentParams) -> np.ndarray:
     """Cluster index of every reading (-1: none), recursive average-linkage clustering."""
     rng = np.random.default_rng(p.seed)
@@ -282,30 +296,32 @@ def segment(scan: RangeScan, normals: np.ndarray, rms: np.ndarray, full: np.ndar
     planar = good & (rms < params.planar_k * max(med, 1e-12))
     # a window seen edge-on (its normal across the beam) is a plane through the sensor
     # spanned by readings of different surfaces along a silhouette, not a face
-    with np.errstate(invalid="ignore"):
-        ray = scan.points / np.linalg.norm(scan.points, axis=2, keepdims=True)
-    planar &= np.abs(np.einsum("hwk,hwk->hw", normals, ray)) >= params.min_incidence
+    if _kernels is not None:
+        inc = _kernels.incidence(scan.points, normals)
+    else:
+        with np.errstate(invalid="ignore"):
+            ray = scan.points / np.linalg.norm(scan.points, axis=2, keepdims=True)
+        inc = np.abs(np.einsum("hwk,hwk->hw", normals, ray))
+    planar &= inc >= params.min_incidence
     pts = scan.points.reshape(-1, 3)
     nrm = normals.reshape(-1, 3)
     if method is SegmentMethod.RANSAC:
         labels = _ransac(scan, sigma, params).reshape(h, w)
     else:
-        a, b = neighbour_pairs(scan)
-        pl = planar.reshape(-1)
         # without the global clustering, a chain of small normal changes can cross a crease:
         # region growing compares neighbours at half the angle
         angle = params.angle if method is SegmentMethod.HIERARCHICAL else params.angle / 2
         cos_t = np.cos(np.radians(angle))
-        ok = pl[a] & pl[b]
-        ok &= np.einsum("nk,nk->n", nrm[a], nrm[b]) >= cos_t
-        gap = np.abs(np.einsum("nk,nk->n", pts[b] - pts[a], nrm[a]))
-        ok &= gap < params.jump_k * sigma * np.sqrt(2.0)
-        nodes = pl.copy()
+        jump = params.jump_k * sigma * np.sqrt(2.0)
         if method is SegmentMethod.HIERARCHICAL:
             cl = _cluster_normals(normals, planar, params)
-            ok &= (cl[a] == cl[b]) & (cl[a] >= 0)
-            nodes &= cl >= 0
-        labels = _components(h * w, a[ok], b[ok], nodes, params.min_region).reshape(h, w)
+        else:
+            cl = np.zeros(h * w, dtype=np.int64)
+        if scan.organised and _kernels is not None:
+            labels = _kernels.grid_components(scan.points, normals, planar & (cl >= 0).reshape(h, w),
+                                              cl.reshape(h, w), cos_t, jump, params.min_region)
+        else:
+            labels = _pair_components(scan, pts, nrm, planar, cl, cos_t, jump, params.min_region)
     if scan.organised:
         labels = _erode(labels, max(1, params.half // 2), max(params.min_region // 4, 10))
     k = int(labels.max()) + 1

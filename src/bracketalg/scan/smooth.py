@@ -21,6 +21,11 @@ from scipy.spatial import cKDTree
 
 from bracketalg.scan.model import RangeScan
 
+try:
+    from bracketalg.scan import _kernels
+except ImportError:  # pragma: no cover - numba is optional
+    _kernels = None
+
 __all__ = ["LocalFit", "local_fit", "smoothed_points", "choose_half"]
 
 # index pairs of the 6 distinct entries of a symmetric 3 × 3 matrix
@@ -57,8 +62,12 @@ def local_fit(scan: RangeScan, half: int = 3, neighbours: int = 24) -> LocalFit:
     ([2.0, 2.0, 2.0], 0.0)
     """
     valid = scan.valid
+    if scan.organised and _kernels is not None:
+        origin = scan.points[valid].mean(axis=0) if valid.any() else np.zeros(3)
+        count, mean, cov = _kernels.window_moments(scan.points, valid, origin, half)
+        return LocalFit(mean + origin, cov, count.astype(np.int64), (2 * half + 1) ** 2)
     pts = np.where(valid[..., None], scan.points, 0.0)
-    if scan.organised:
+    if scan.organised:  # the numpy form of the kernel
         size = 2 * half + 1
         full = size * size
         # centre on the scan's mean first: the moments then lose no digits to the offset
