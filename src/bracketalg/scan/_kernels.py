@@ -84,65 +84,89 @@ def grow(points, valid, labels, normals, offsets, tol, steps):
 
 
 @numba.njit(cache=True)
-def window_moments(points, valid, origin, half):
+def _row_sums(points, valid, origin, half, r, line, v, out):
+    """Window sums along row ``r`` of the 10 moments (1, x, y, z, xx, yy, zz, xy, xz, yz)."""
+    w = valid.shape[1]
+    for k in range(10):
+        line[0, k] = 0.0
+    for c in range(w):
+        for k in range(10):
+            v[k] = 0.0
+        if valid[r, c]:
+            x = points[r, c, 0] - origin[0]
+            y = points[r, c, 1] - origin[1]
+            z = points[r, c, 2] - origin[2]
+            v[0], v[1], v[2], v[3] = 1.0, x, y, z
+            v[4], v[5], v[6] = x * x, y * y, z * z
+            v[7], v[8], v[9] = x * y, x * z, y * z
+        for k in range(10):
+            line[c + 1, k] = line[c, k] + v[k]
+    for c in range(w):
+        lo = max(c - half, 0)
+        hi = min(c + half + 1, w)
+        for k in range(10):
+            out[c, k] = line[hi, k] - line[lo, k]
+
+
+@numba.njit(cache=True)
+def window_moments(points, valid, half):
     """Box sums of a (2h+1)² window: see :func:`bracketalg.scan.smooth.local_fit` (the
-    numpy form, ``uniform_filter``).  Returns count (H × W), mean (H × W × 3, about
-    ``origin``) and covariance (H × W × 6, NaN where no return)."""
+    numpy form, ``uniform_filter``).  Returns the origin (the mean return, about which the
+    moments are taken), count (H × W), mean (H × W × 3) and covariance (H × W × 6, NaN where
+    no return)."""
     h, w = valid.shape
-    # per reading: 1, x, y, z, xx, yy, zz, xy, xz, yz (about the origin)
-    rows = np.zeros((h, w, 10))
+    origin = np.zeros(3)
+    total = 0
+    for r in range(h):
+        for c in range(w):
+            if valid[r, c]:
+                total += 1
+                for k in range(3):
+                    origin[k] += points[r, c, k]
+    for k in range(3):
+        origin[k] /= max(total, 1)
+    ring = 2 * half + 2  # row sums of rows r - half - 1 .. r + half
+    rows = np.zeros((ring, w, 10))
     line = np.zeros((w + 1, 10))
     v = np.zeros(10)
-    for r in range(h):
-        for k in range(10):
-            line[0, k] = 0.0
-        for c in range(w):
-            for k in range(10):
-                v[k] = 0.0
-            if valid[r, c]:
-                x = points[r, c, 0] - origin[0]
-                y = points[r, c, 1] - origin[1]
-                z = points[r, c, 2] - origin[2]
-                v[0], v[1], v[2], v[3] = 1.0, x, y, z
-                v[4], v[5], v[6] = x * x, y * y, z * z
-                v[7], v[8], v[9] = x * y, x * z, y * z
-            for k in range(10):
-                line[c + 1, k] = line[c, k] + v[k]
-        for c in range(w):
-            lo = max(c - half, 0)
-            hi = min(c + half + 1, w)
-            for k in range(10):
-                rows[r, c, k] = line[hi, k] - line[lo, k]
     count = np.zeros((h, w))
     mean = np.empty((h, w, 3))
     cov = np.empty((h, w, 6))
-    col = np.zeros((h + 1, 10))
-    s = np.zeros(10)
-    for c in range(w):
-        for r in range(h):
+    acc = np.zeros((w, 10))  # sums over rows r - half .. r + half
+    for r in range(min(half, h)):
+        _row_sums(points, valid, origin, half, r, line, v, rows[r % ring])
+        for c in range(w):
             for k in range(10):
-                col[r + 1, k] = col[r, k] + rows[r, c, k]
-        for r in range(h):
-            lo = max(r - half, 0)
-            hi = min(r + half + 1, h)
-            for k in range(10):
-                s[k] = col[hi, k] - col[lo, k]
-            n = np.rint(s[0])
+                acc[c, k] += rows[r % ring, c, k]
+    for r in range(h):
+        if r + half < h:
+            slot = (r + half) % ring
+            _row_sums(points, valid, origin, half, r + half, line, v, rows[slot])
+            for c in range(w):
+                for k in range(10):
+                    acc[c, k] += rows[slot, c, k]
+        if r - half - 1 >= 0:
+            slot = (r - half - 1) % ring
+            for c in range(w):
+                for k in range(10):
+                    acc[c, k] -= rows[slot, c, k]
+        for c in range(w):
+            n = np.rint(acc[c, 0])
             count[r, c] = n
             m = max(n, 1.0)
-            mx, my, mz = s[1] / m, s[2] / m, s[3] / m
+            mx, my, mz = acc[c, 1] / m, acc[c, 2] / m, acc[c, 3] / m
             mean[r, c, 0], mean[r, c, 1], mean[r, c, 2] = mx, my, mz
             if valid[r, c]:
-                cov[r, c, 0] = s[4] / m - mx * mx
-                cov[r, c, 1] = s[5] / m - my * my
-                cov[r, c, 2] = s[6] / m - mz * mz
-                cov[r, c, 3] = s[7] / m - mx * my
-                cov[r, c, 4] = s[8] / m - mx * mz
-                cov[r, c, 5] = s[9] / m - my * mz
+                cov[r, c, 0] = acc[c, 4] / m - mx * mx
+                cov[r, c, 1] = acc[c, 5] / m - my * my
+                cov[r, c, 2] = acc[c, 6] / m - mz * mz
+                cov[r, c, 3] = acc[c, 7] / m - mx * my
+                cov[r, c, 4] = acc[c, 8] / m - mx * mz
+                cov[r, c, 5] = acc[c, 9] / m - my * mz
             else:
                 for k in range(6):
                     cov[r, c, k] = np.nan
-    return count, mean, cov
+    return origin, count, mean, cov
 
 
 @numba.njit(cache=True)
@@ -219,3 +243,99 @@ def incidence(points, normals):
             out[r, c] = abs(x * normals[r, c, 0] + y * normals[r, c, 1]
                             + z * normals[r, c, 2]) / t
     return out
+
+
+@numba.njit(cache=True)
+def face_sensor(normals, means, lam):
+    """Flip the unit normals (N × 3, in place) to face the sensor at the origin (n · mean ≤ 0)
+    and return the rms residuals √max(λ, 0): see :func:`bracketalg.scan.normals.local_normals`."""
+    n = normals.shape[0]
+    rms = np.empty(n)
+    for i in range(n):
+        d = normals[i, 0] * means[i, 0] + normals[i, 1] * means[i, 1] + normals[i, 2] * means[i, 2]
+        if d > 0:
+            normals[i, 0], normals[i, 1], normals[i, 2] = -normals[i, 0], -normals[i, 1], -normals[i, 2]
+        rms[i] = np.sqrt(max(lam[i], 0.0)) if lam[i] == lam[i] else np.nan
+    return rms
+
+
+@numba.njit(cache=True)
+def nearest_centre(normals, pool, centres):
+    """For each reading ``pool[i]`` (a flat index into the N × 3 ``normals``): the centre of
+    largest dot product and that dot product (the first on ties, as ``argmax``)."""
+    m = len(pool)
+    best = np.zeros(m, dtype=np.int64)
+    dot = np.empty(m)
+    for i in range(m):
+        j = pool[i]
+        top = -np.inf
+        for k in range(centres.shape[0]):
+            d = (normals[j, 0] * centres[k, 0] + normals[j, 1] * centres[k, 1]
+                 + normals[j, 2] * centres[k, 2])
+            if d > top:
+                top, best[i] = d, k
+        dot[i] = top
+    return best, dot
+
+
+@numba.njit(cache=True)
+def eroded(labels, radius):
+    """``labels`` where every reading up to ``radius`` along rows and columns has the same
+    label, else −1: see :func:`bracketalg.scan.segment._eroded`."""
+    h, w = labels.shape
+    out = labels.copy()
+    for r in range(h):
+        for c in range(w):
+            lab = labels[r, c]
+            keep = True
+            for s in range(1, radius + 1):
+                if (r - s < 0 or labels[r - s, c] != lab or r + s >= h
+                        or labels[r + s, c] != lab or c - s < 0 or labels[r, c - s] != lab
+                        or c + s >= w or labels[r, c + s] != lab):
+                    keep = False
+                    break
+            if not keep:
+                out[r, c] = -1
+    return out
+
+
+@numba.njit(cache=True)
+def scan_steps(points):
+    """Second differences of range along the scan lines and the distances between row and
+    column neighbours, each over the readings where they are finite (flat arrays): the
+    inputs of :func:`bracketalg.scan.smooth.choose_half`."""
+    h, w = points.shape[:2]
+    rng = np.empty((h, w))
+    for r in range(h):
+        for c in range(w):
+            rng[r, c] = np.sqrt(points[r, c, 0] ** 2 + points[r, c, 1] ** 2
+                                + points[r, c, 2] ** 2)
+    d2 = np.empty(h * max(w - 2, 0))
+    n2 = 0
+    for r in range(h):
+        for c in range(1, w - 1):
+            v = rng[r, c + 1] - 2 * rng[r, c] + rng[r, c - 1]
+            if np.isfinite(v):
+                d2[n2] = v
+                n2 += 1
+    down = np.empty(max(h - 1, 0) * w)
+    nd = 0
+    for r in range(h - 1):
+        for c in range(w):
+            v = np.sqrt((points[r + 1, c, 0] - points[r, c, 0]) ** 2
+                        + (points[r + 1, c, 1] - points[r, c, 1]) ** 2
+                        + (points[r + 1, c, 2] - points[r, c, 2]) ** 2)
+            if np.isfinite(v):
+                down[nd] = v
+                nd += 1
+    across = np.empty(h * max(w - 1, 0))
+    na = 0
+    for r in range(h):
+        for c in range(w - 1):
+            v = np.sqrt((points[r, c + 1, 0] - points[r, c, 0]) ** 2
+                        + (points[r, c + 1, 1] - points[r, c, 1]) ** 2
+                        + (points[r, c + 1, 2] - points[r, c, 2]) ** 2)
+            if np.isfinite(v):
+                across[na] = v
+                na += 1
+    return d2[:n2], down[:nd], across[:na]

@@ -82,6 +82,12 @@ def smallest_eigen_numpy(cov6: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
 def local_normals(points: np.ndarray, fit: LocalFit) -> tuple[np.ndarray, np.ndarray]:
     """Unit normals facing the sensor and the rms residual of every local plane (H × W)."""
     lam, n = smallest_eigen(fit.cov)
+    if _kernels is not None:
+        shape = lam.shape
+        n = n.reshape(-1, 3)
+        rms = _kernels.face_sensor(n, np.ascontiguousarray(fit.mean.reshape(-1, 3)),
+                                   lam.reshape(-1))
+        return n.reshape(shape + (3,)), rms.reshape(shape)
     flip = np.einsum("hwk,hwk->hw", n, fit.mean) > 0
     n = np.where(flip[..., None], -n, n)
     rms = np.sqrt(np.maximum(lam, 0.0))

@@ -134,12 +134,17 @@ def _cluster_normals(normals: np.ndarray, planar: np.ndarray, p: SegmentParams) 
                 new.append(m / np.linalg.norm(m))
         if not new:
             break
+        # the free readings are below cos_t from every earlier centre: only the new ones
+        # can take them
+        if _kernels is not None:
+            best, top = _kernels.nearest_centre(n, pool, np.array(new))
+        else:
+            dots = n[pool] @ np.array(new).T
+            best = dots.argmax(axis=1)
+            top = dots[np.arange(len(pool)), best]
+        ok = top >= cos_t
+        assign[pool[ok]] = best[ok] + len(centres)
         centres.extend(new)
-        cen = np.array(centres)
-        dots = n[pool] @ cen.T
-        best = dots.argmax(axis=1)
-        ok = dots[np.arange(len(pool)), best] >= cos_t
-        assign[pool[ok]] = best[ok]
         free[pool[ok]] = False
         if ok.sum() == 0:
             break
@@ -224,6 +229,8 @@ def _erode(labels: np.ndarray, radius: int, min_size: int) -> np.ndarray:
 
 def _eroded(labels: np.ndarray, radius: int) -> np.ndarray:
     """``labels`` where every reading up to ``radius`` along rows and columns agrees."""
+    if _kernels is not None:
+        return _kernels.eroded(labels, radius)
     out = labels.copy()
     for axis in (0, 1):
         for step in range(1, radius + 1):
@@ -337,7 +344,7 @@ def segment(scan: RangeScan, normals: np.ndarray, rms: np.ndarray, full: np.ndar
         f = fit_planes(scan.points, labels, k)
         tol = params.grow_k * np.maximum(f.rms, sigma / 2)
         steps = 3 * params.half + 3
-        pts3 = np.nan_to_num(scan.points)
+        pts3 = scan.points  # growth reads only valid readings
         labels = grow(pts3, valid, labels, f.normals, f.offsets, tol, steps)
         # drop fragments (small, or not planar at the noise level) and let the faces take them
         counts = np.bincount(labels[labels >= 0], minlength=k)

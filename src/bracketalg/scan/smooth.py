@@ -63,8 +63,8 @@ def local_fit(scan: RangeScan, half: int = 3, neighbours: int = 24) -> LocalFit:
     """
     valid = scan.valid
     if scan.organised and _kernels is not None:
-        origin = scan.points[valid].mean(axis=0) if valid.any() else np.zeros(3)
-        count, mean, cov = _kernels.window_moments(scan.points, valid, origin, half)
+        origin, count, mean, cov = _kernels.window_moments(np.ascontiguousarray(scan.points),
+                                                           valid, half)
         return LocalFit(mean + origin, cov, count.astype(np.int64), (2 * half + 1) ** 2)
     pts = np.where(valid[..., None], scan.points, 0.0)
     if scan.organised:  # the numpy form of the kernel
@@ -126,15 +126,15 @@ def choose_half(scan: RangeScan, target_deg: float = 1.0, largest: int = 12) -> 
     """
     if not scan.organised:
         return 3
-    rng = np.linalg.norm(scan.points, axis=2)
-    d2 = rng[:, 2:] - 2 * rng[:, 1:-1] + rng[:, :-2]
-    d2 = d2[np.isfinite(d2)]
-    steps = []
-    for axis in (0, 1):
-        d = np.linalg.norm(np.diff(scan.points, axis=axis), axis=2)
-        d = d[np.isfinite(d)]
-        if len(d):
-            steps.append(np.median(d))
+    if _kernels is not None:
+        d2, *dists = _kernels.scan_steps(np.ascontiguousarray(scan.points))
+    else:
+        rng = np.linalg.norm(scan.points, axis=2)
+        d2 = rng[:, 2:] - 2 * rng[:, 1:-1] + rng[:, :-2]
+        d2 = d2[np.isfinite(d2)]
+        dists = [np.linalg.norm(np.diff(scan.points, axis=axis), axis=2) for axis in (0, 1)]
+        dists = [d[np.isfinite(d)] for d in dists]
+    steps = [np.median(d) for d in dists if len(d)]
     if len(d2) < 10 or len(steps) < 2:
         return 3
     sigma = 1.4826 * np.median(np.abs(d2 - np.median(d2))) / np.sqrt(6.0)
