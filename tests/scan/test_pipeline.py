@@ -239,3 +239,21 @@ def test_budget_and_too_few_returns(run):
         analyze(run[2], deadline=Deadline(0.0))
     with pytest.raises(InputError, match="returns"):
         analyze(RangeScan(np.ones((5, 5, 3))))
+
+
+@pytest.mark.parametrize("method", [SegmentMethod.HIERARCHICAL, SegmentMethod.REGION])
+def test_numba_kernels_give_the_numpy_segmentation(method, run, monkeypatch):
+    """The whole segmentation with every numba kernel against its numpy form (uniform_filter
+    moments, connected_components on pair lists, np.roll erosion, ...): same labels."""
+    pytest.importorskip("numba")
+    from bracketalg.scan import normals, segment, smooth
+
+    scan = run[2]
+    fast = run[3] if method is SegmentMethod.HIERARCHICAL else analyze(scan, ScanParams(method))
+    for mod in (smooth, normals, segment):
+        monkeypatch.setattr(mod, "_kernels", None)
+    slow = analyze(scan, ScanParams(method))
+    assert np.array_equal(fast.labels, slow.labels)
+    assert np.array_equal(fast.core, slow.core)
+    for a, b in zip(fast.planes, slow.planes):
+        assert np.allclose(a.normal, b.normal, atol=1e-12)

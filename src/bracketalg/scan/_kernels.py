@@ -254,7 +254,8 @@ def face_sensor(normals, means, lam):
     for i in range(n):
         d = normals[i, 0] * means[i, 0] + normals[i, 1] * means[i, 1] + normals[i, 2] * means[i, 2]
         if d > 0:
-            normals[i, 0], normals[i, 1], normals[i, 2] = -normals[i, 0], -normals[i, 1], -normals[i, 2]
+            for k in range(3):
+                normals[i, k] = -normals[i, k]
         rms[i] = np.sqrt(max(lam[i], 0.0)) if lam[i] == lam[i] else np.nan
     return rms
 

@@ -325,8 +325,9 @@ def segment(scan: RangeScan, normals: np.ndarray, rms: np.ndarray, full: np.ndar
         else:
             cl = np.zeros(h * w, dtype=np.int64)
         if scan.organised and _kernels is not None:
-            labels = _kernels.grid_components(scan.points, normals, planar & (cl >= 0).reshape(h, w),
-                                              cl.reshape(h, w), cos_t, jump, params.min_region)
+            nodes = planar & (cl >= 0).reshape(h, w)
+            labels = _kernels.grid_components(scan.points, normals, nodes, cl.reshape(h, w),
+                                              cos_t, jump, params.min_region)
         else:
             labels = _pair_components(scan, pts, nrm, planar, cl, cos_t, jump, params.min_region)
     if scan.organised:
