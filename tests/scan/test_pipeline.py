@@ -246,11 +246,11 @@ def test_numba_kernels_give_the_numpy_segmentation(method, run, monkeypatch):
     """The whole segmentation with every numba kernel against its numpy form (uniform_filter
     moments, connected_components on pair lists, np.roll erosion, ...): same labels."""
     pytest.importorskip("numba")
-    from bracketalg.scan import normals, segment, smooth
+    from bracketalg.scan import normals, planes, segment, smooth
 
     scan = run[2]
     fast = run[3] if method is SegmentMethod.HIERARCHICAL else analyze(scan, ScanParams(method))
-    for mod in (smooth, normals, segment):
+    for mod in (smooth, normals, segment, planes):
         monkeypatch.setattr(mod, "_kernels", None)
     slow = analyze(scan, ScanParams(method))
     assert np.array_equal(fast.labels, slow.labels)

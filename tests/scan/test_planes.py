@@ -4,6 +4,7 @@ against Monte Carlo scatter."""
 from __future__ import annotations
 
 import numpy as np
+import pytest
 
 from bracketalg.scan.planes import fit_planes
 
@@ -50,3 +51,20 @@ def test_covariances_match_monte_carlo_scatter():
             assert np.all(np.abs(err) < 4 * np.sqrt(np.diag(emp) / len(est)) + 1e-12)
             ratio = np.trace(emp[:3, :3]) / np.trace(pred[:3, :3])
             assert abs(ratio - 1) < 0.25
+
+
+def test_label_scatter_kernel_agrees_with_bincount_form():
+    pytest.importorskip("numba")
+    from bracketalg.scan import _kernels
+    from bracketalg.scan.planes import _label_scatter
+
+    rng = np.random.default_rng(4)
+    pts = rng.normal(size=(5000, 3)) * [1.0, 2.0, 0.01] + [4.0, 0.0, 1.0]
+    lab = rng.integers(-1, 6, 5000)  # label 5 is beyond k: ignored, as -1
+    a = _kernels.label_scatter(pts, lab, 5)
+    b = _label_scatter(pts, lab, 5)
+    for x, y in zip(a, b):
+        assert np.allclose(x, y, rtol=1e-12, atol=1e-12)
+    m = lab == 2  # and against a direct scatter
+    d = pts[m] - pts[m].mean(axis=0)
+    assert a[0][2] == m.sum() and np.allclose(a[2][2], d.T @ d, rtol=1e-12)

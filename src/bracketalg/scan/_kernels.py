@@ -340,3 +340,39 @@ def scan_steps(points):
                 across[na] = v
                 na += 1
     return d2[:n2], down[:nd], across[:na]
+
+
+@numba.njit(cache=True)
+def label_scatter(points, labels, k):
+    """Per label 0..k-1 of the N × 3 ``points``: count, centroid and scatter about it (two
+    passes, summed in the order of the points as ``np.bincount``): see
+    :func:`bracketalg.scan.planes.fit_planes`."""
+    counts = np.zeros(k)
+    cent = np.zeros((k, 3))
+    for i in range(points.shape[0]):
+        lab = labels[i]
+        if lab < 0 or lab >= k:
+            continue
+        counts[lab] += 1.0
+        for a in range(3):
+            cent[lab, a] += points[i, a]
+    for j in range(k):
+        for a in range(3):
+            cent[j, a] /= max(counts[j], 1.0)
+    scat = np.zeros((k, 3, 3))
+    for i in range(points.shape[0]):
+        lab = labels[i]
+        if lab < 0 or lab >= k:
+            continue
+        d0 = points[i, 0] - cent[lab, 0]
+        d1 = points[i, 1] - cent[lab, 1]
+        d2 = points[i, 2] - cent[lab, 2]
+        scat[lab, 0, 0] += d0 * d0
+        scat[lab, 0, 1] += d0 * d1
+        scat[lab, 0, 2] += d0 * d2
+        scat[lab, 1, 1] += d1 * d1
+        scat[lab, 1, 2] += d1 * d2
+        scat[lab, 2, 2] += d2 * d2
+    for j in range(k):
+        scat[j, 1, 0], scat[j, 2, 0], scat[j, 2, 1] = scat[j, 0, 1], scat[j, 0, 2], scat[j, 1, 2]
+    return counts, cent, scat

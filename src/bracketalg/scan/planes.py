@@ -26,6 +26,11 @@ from dataclasses import dataclass
 
 import numpy as np
 
+try:
+    from bracketalg.scan import _kernels
+except ImportError:  # pragma: no cover - numba is optional
+    _kernels = None
+
 __all__ = ["PlaneFits", "fit_planes", "plane_covariance"]
 
 
@@ -74,16 +79,15 @@ def fit_planes(points: np.ndarray, labels: np.ndarray, k: int, rays: bool = Fals
     """
     pts = points.reshape(-1, 3)
     lab = labels.reshape(-1)
-    sel = (lab >= 0) & (lab < k)
-    pts, lab = pts[sel], lab[sel]
-    counts = np.bincount(lab, minlength=k).astype(np.float64)
+    if rays:  # the range model reads the labelled readings again
+        sel = (lab >= 0) & (lab < k)
+        pts, lab = pts[sel], lab[sel]
+    if _kernels is not None:
+        counts, cent, scat = _kernels.label_scatter(np.ascontiguousarray(pts),
+                                                    np.ascontiguousarray(lab, dtype=np.int64), k)
+    else:
+        counts, cent, scat = _label_scatter(pts, lab, k)
     safe = np.maximum(counts, 1.0)
-    cent = np.stack([np.bincount(lab, pts[:, i], k) for i in range(3)], axis=1) / safe[:, None]
-    d = pts - cent[lab]
-    scat = np.empty((k, 3, 3))
-    for i in range(3):
-        for j in range(i, 3):
-            scat[:, i, j] = scat[:, j, i] = np.bincount(lab, d[:, i] * d[:, j], k)
     evals, evecs = np.linalg.eigh(scat)  # k small: one batched call
     normals = evecs[:, :, 0].copy()
     flip = np.einsum("kj,kj->k", normals, cent) > 0
@@ -99,6 +103,22 @@ def fit_planes(points: np.ndarray, labels: np.ndarray, k: int, rays: bool = Fals
             [plane_covariance(evals[i], evecs[i], cent[i], int(counts[i])) for i in range(k)]
         ) if k else np.zeros((0, 4, 4))
     return PlaneFits(normals, offsets, counts.astype(np.int64), rms, cent, covs)
+
+
+def _label_scatter(pts, lab, k):
+    """Counts, centroids and scatters of labels 0..k-1 (others ignored) by ``np.bincount``
+    (the numpy form of ``_kernels.label_scatter``)."""
+    sel = (lab >= 0) & (lab < k)
+    pts, lab = pts[sel], lab[sel]
+    counts = np.bincount(lab, minlength=k).astype(np.float64)
+    safe = np.maximum(counts, 1.0)
+    cent = np.stack([np.bincount(lab, pts[:, i], k) for i in range(3)], axis=1) / safe[:, None]
+    d = pts - cent[lab]
+    scat = np.empty((k, 3, 3))
+    for i in range(3):
+        for j in range(i, 3):
+            scat[:, i, j] = scat[:, j, i] = np.bincount(lab, d[:, i] * d[:, j], k)
+    return counts, cent, scat
 
 
 def _range_model(pts, lab, k, start_normals, counts):
