@@ -55,8 +55,7 @@ def test_grid_components_kernel_agrees_with_connected_components():
     cl = rng.integers(-1, 2, h * w) * (rng.random(h * w) < 0.5)
     cos_t, jump = np.cos(np.radians(8.0)), 0.006
     scan = RangeScan(pts)
-    a = _pair_components(scan, pts.reshape(-1, 3), nrm.reshape(-1, 3), planar, cl, cos_t, jump,
-                         5)
+    a = _pair_components(scan, nrm, planar, cl, cos_t, jump, 5)
     b = _kernels.grid_components(pts, nrm, planar & (cl >= 0).reshape(h, w), cl.reshape(h, w),
                                  cos_t, jump, 5)
     assert a.max() >= 3 and np.array_equal(a, b)

@@ -1,9 +1,11 @@
 """numba kernels of :mod:`bracketalg.scan`.
 
 Imported only where numba is installed; each kernel is the loop form of a numpy function
-(:func:`bracketalg.scan.normals.smallest_eigen` and :func:`bracketalg.scan.segment.grow`),
-tested to agree with it.  Module-level functions, so that ``cache=True`` keeps the compiled
-code on disk across processes.
+that runs without numba (eigenpairs and orientation in :mod:`~bracketalg.scan.normals`,
+window moments and scan steps in :mod:`~bracketalg.scan.smooth`, incidence, connectivity,
+nearest centres, erosion and growth in :mod:`~bracketalg.scan.segment`, per-label scatter in
+:mod:`~bracketalg.scan.planes`), tested to agree with it.  Module-level functions, so that
+``cache=True`` keeps the compiled code on disk across processes.
 """
 
 import numba

@@ -95,12 +95,13 @@ def _components(n: int, a: np.ndarray, b: np.ndarray, nodes: np.ndarray,
     return remap[comp]  # comp == -1 picks the last entry, -1
 
 
-def _pair_components(scan: RangeScan, pts: np.ndarray, nrm: np.ndarray, planar: np.ndarray,
-                     cl: np.ndarray, cos_t: float, jump: float, min_size: int) -> np.ndarray:
+def _pair_components(scan: RangeScan, normals: np.ndarray, planar: np.ndarray, cl: np.ndarray,
+                     cos_t: float, jump: float, min_size: int) -> np.ndarray:
     """Regions of the planar readings: neighbours of one normal cluster join when their
     normals agree (dot ≥ ``cos_t``) and the step along the first one's normal is below
     ``jump`` (the numpy form of ``_kernels.grid_components``; clouds)."""
     h, w = scan.shape
+    pts, nrm = scan.points.reshape(-1, 3), normals.reshape(-1, 3)
     a, b = neighbour_pairs(scan)
     pl = planar.reshape(-1)
     ok = pl[a] & pl[b] & (cl[a] == cl[b]) & (cl[a] >= 0)
@@ -310,8 +311,6 @@ def segment(scan: RangeScan, normals: np.ndarray, rms: np.ndarray, full: np.ndar
             ray = scan.points / np.linalg.norm(scan.points, axis=2, keepdims=True)
         inc = np.abs(np.einsum("hwk,hwk->hw", normals, ray))
     planar &= inc >= params.min_incidence
-    pts = scan.points.reshape(-1, 3)
-    nrm = normals.reshape(-1, 3)
     if method is SegmentMethod.RANSAC:
         labels = _ransac(scan, sigma, params).reshape(h, w)
     else:
@@ -329,7 +328,7 @@ def segment(scan: RangeScan, normals: np.ndarray, rms: np.ndarray, full: np.ndar
             labels = _kernels.grid_components(scan.points, normals, nodes, cl.reshape(h, w),
                                               cos_t, jump, params.min_region)
         else:
-            labels = _pair_components(scan, pts, nrm, planar, cl, cos_t, jump, params.min_region)
+            labels = _pair_components(scan, normals, planar, cl, cos_t, jump, params.min_region)
     if scan.organised:
         labels = _erode(labels, max(1, params.half // 2), max(params.min_region // 4, 10))
     k = int(labels.max()) + 1
@@ -345,8 +344,7 @@ def segment(scan: RangeScan, normals: np.ndarray, rms: np.ndarray, full: np.ndar
         f = fit_planes(scan.points, labels, k)
         tol = params.grow_k * np.maximum(f.rms, sigma / 2)
         steps = 3 * params.half + 3
-        pts3 = scan.points  # growth reads only valid readings
-        labels = grow(pts3, valid, labels, f.normals, f.offsets, tol, steps)
+        labels = grow(scan.points, valid, labels, f.normals, f.offsets, tol, steps)
         # drop fragments (small, or not planar at the noise level) and let the faces take them
         counts = np.bincount(labels[labels >= 0], minlength=k)
         # thin strips along silhouettes, 2 readings wide or less, are not faces either
@@ -357,5 +355,6 @@ def segment(scan: RangeScan, normals: np.ndarray, rms: np.ndarray, full: np.ndar
             remap = np.r_[remap, -1]
             labels, core = remap[labels], core & (remap[labels] >= 0)
             keep = ~bad
-            labels = grow(pts3, valid, labels, f.normals[keep], f.offsets[keep], tol[keep], steps)
+            labels = grow(scan.points, valid, labels, f.normals[keep], f.offsets[keep], tol[keep],
+                          steps)
     return Segmentation(labels, core, normals, planar, sigma)
