@@ -10,6 +10,7 @@
 
 from __future__ import annotations
 
+from functools import lru_cache
 from math import factorial
 
 import numpy as np
@@ -21,6 +22,36 @@ SCREEN_POINTS = 100  # data points used to tell candidates apart
 EQUIVALENT_TOL = 0.02  # a model symmetry maps the model onto itself within this (of its radius)
 REFINE_STEP_TOL = 1e-4  # refinement stops at steps of 0.006 deg / 0.01% of the radius
 CONSTANT_TERM_WEIGHT = 0.01  # delta(0) of the thesis' weighted translation fit: least reliable
+
+MODEL_CACHE_SIZE = 32  # prepared models kept (the model side is the same across estimates)
+
+
+def _model_tree(model_pts: np.ndarray) -> cKDTree:
+    """A KD-tree of the model points, built once per distinct model (keyed by their bytes:
+    a table of estimates against one model builds it once)."""
+    pts = np.ascontiguousarray(model_pts, dtype=float)
+    return _tree_of(pts.tobytes(), pts.shape)
+
+
+@lru_cache(maxsize=MODEL_CACHE_SIZE)
+def _tree_of(raw: bytes, shape: tuple[int, ...]) -> cKDTree:
+    return cKDTree(np.frombuffer(raw).reshape(shape))
+
+
+def _values_on(model: ImplicitPolynomial, model_pts: np.ndarray) -> np.ndarray:
+    """``model`` at the model points, computed once per (polynomial, points) pair."""
+    pts = np.ascontiguousarray(model_pts, dtype=float)
+    coef = np.ascontiguousarray(model.values, dtype=float)
+    return _values_of(model.nvars, model.degree, coef.tobytes(), pts.tobytes(), pts.shape)
+
+
+@lru_cache(maxsize=MODEL_CACHE_SIZE)
+def _values_of(nvars: int, degree: int, coef: bytes, raw: bytes, shape) -> np.ndarray:
+    f = ImplicitPolynomial(nvars, degree, np.frombuffer(coef).copy())
+    out = f(np.frombuffer(raw).reshape(shape))
+    out.flags.writeable = False
+    return out
+
 
 def _norm(form: np.ndarray) -> float:
     return float(np.sqrt(np.sum(bombieri_weights(len(form) - 1) * form**2)))
@@ -180,7 +211,7 @@ class _Screen:
         self.model_pts, self.data_pts = model_pts, data_pts
         self.tree = None
         if model_pts is not None:
-            self.tree = cKDTree(model_pts)
+            self.tree = _model_tree(model_pts)
             stride = max(1, len(model_pts) // (4 * SCREEN_POINTS))
             self.model_sample = model_pts[::stride]
             self.model_size = _rms_radius(model_pts)
@@ -319,8 +350,8 @@ def _field_offset(model, model_pts, tree):
     if model_pts is None:
         return lambda u: 0.0
     if tree is None:
-        tree = cKDTree(model_pts)
-    on_model = model(model_pts)
+        tree = _model_tree(model_pts)
+    on_model = _values_on(model, model_pts)
     return lambda u: on_model[tree.query(u)[1]]
 
 

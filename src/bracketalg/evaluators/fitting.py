@@ -344,9 +344,18 @@ def as_points(points, name: str = "points") -> np.ndarray:
     return pts
 
 
+def _count_distinct(pts: np.ndarray) -> int:
+    """Number of distinct rows: sorted lexicographically, a row is new where it differs from
+    the previous one (``np.unique(axis=0)`` sorts a structured view, ten times slower)."""
+    if len(pts) < 2:
+        return len(pts)
+    ordered = pts[np.lexsort(pts.T[::-1])]
+    return 1 + int(np.count_nonzero(np.any(ordered[1:] != ordered[:-1], axis=1)))
+
+
 def _check_enough(pts: np.ndarray, degree: int, name: str) -> None:
     ncoef = comb(degree + pts.shape[1], pts.shape[1])  # = len(monomial_exponents(...)), counted
-    distinct = len(np.unique(pts, axis=0))
+    distinct = _count_distinct(pts)
     if distinct < ncoef:
         raise InputError(
             f"{name}: a degree-{degree} {'curve' if pts.shape[1] == 2 else 'surface'} has "

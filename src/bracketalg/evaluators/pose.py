@@ -23,13 +23,13 @@ from functools import lru_cache
 
 import numpy as np
 from scipy.optimize import minimize_scalar
-from scipy.spatial import cKDTree
 
 from bracketalg.errors import InputError
 from bracketalg.evaluators._pose_verify import (
     EQUIVALENT_TOL,
     SCREEN_POINTS,
     _chamfer,
+    _model_tree,
     _norm,
     _refine,
     _refine_affine,
@@ -211,12 +211,22 @@ def _row(a: np.ndarray, b: np.ndarray, k: float) -> np.ndarray:
 def rotate_form(a: np.ndarray, theta: float) -> np.ndarray:
     """Coefficients of ``a(R(theta)^T x)`` through the generated ``P_i`` (tan) or ``P~_i``
     (cot) -- whichever is well conditioned at theta."""
+    return _rotate_forms(a, np.array([theta]))[0]
+
+
+def _rotate_forms(a: np.ndarray, thetas: np.ndarray) -> np.ndarray:
+    """:func:`rotate_form` for several angles in one evaluation: shape (m, n + 1)."""
     n = len(a) - 1
-    ev = _rotated_ev(n)
-    c, s = np.cos(theta), np.sin(theta)
-    if abs(c) >= abs(s):
-        return c**n * ev(_row(a, a, s / c))[0, : n + 1]
-    return s**n * ev(_row(a, a, c / s))[0, n + 1 :]
+    c, s = np.cos(thetas), np.sin(thetas)
+    use_tan = np.abs(c) >= np.abs(s)
+    k = np.where(use_tan, s / np.where(use_tan, c, 1.0), c / np.where(use_tan, 1.0, s))
+    rows = np.empty((len(thetas), 2 * n + 3))
+    rows[:, : n + 1] = a
+    rows[:, n + 1 : 2 * n + 2] = a
+    rows[:, -1] = k
+    out = _rotated_ev(n)(rows)
+    return np.where(use_tan[:, None], (c**n)[:, None] * out[:, : n + 1],
+                    (s**n)[:, None] * out[:, n + 1 :])
 
 
 def _real_roots(coeffs: np.ndarray) -> list[float]:
@@ -231,11 +241,11 @@ def _real_roots(coeffs: np.ndarray) -> list[float]:
     return [float(r.real) for r in roots if abs(r.imag) <= 1e-7 * max(1.0, abs(r))]
 
 
-def _match(a: np.ndarray, b: np.ndarray, theta: float) -> float:
-    """``|<b, R a>| / (|a| |b|)``: 1 for a perfect match up to scale."""
+def _matches(a: np.ndarray, b: np.ndarray, thetas) -> np.ndarray:
+    """``|<b, R a>| / (|a| |b|)`` for each angle: 1 for a perfect match up to scale."""
     w = bombieri_weights(len(a) - 1)
-    ra = rotate_form(a, theta)
-    return abs(float(np.sum(w * ra * b))) / (_norm(a) * _norm(b))
+    ra = _rotate_forms(a, np.asarray(thetas, dtype=float))
+    return np.abs(ra @ (w * b)) / (_norm(a) * _norm(b))
 
 
 def rotation_candidates(a: np.ndarray, b: np.ndarray, estimator: str = "stationary"):
@@ -282,7 +292,7 @@ def closed_form_rotation(a, b, estimator: str = "stationary") -> float:
     thetas, degenerate = rotation_candidates(a / _norm(a), b / _norm(b), estimator)
     if degenerate or not thetas:
         return float("nan")
-    return max(thetas, key=lambda t: _match(a, b, t))
+    return thetas[int(np.argmax(_matches(a, b, thetas)))]
 
 
 def rotation_stability(a: np.ndarray, b: np.ndarray, theta: float) -> float:
@@ -555,7 +565,8 @@ def _closed_form_candidates(a, b, group, estimator, with_points):
     thetas, degenerate = rotation_candidates(a, b, estimator)
     if degenerate or not thetas:
         return [0.0], [1.0], True
-    scores = {round(th % np.pi, 9): _match(a, b, th) for th in thetas}
+    scores = dict(zip((round(th % np.pi, 9) for th in thetas), _matches(a, b, thetas).tolist(),
+                      strict=True))
     if not with_points:
         best = max(scores, key=scores.get)
         return [best], [1.0], False
@@ -603,7 +614,7 @@ def _affine_pose(model, data, degree, estimator, refine, model_points, data_poin
     A = Wd_inv @ _rotations(np.array([angle]))[0] @ Wm
     t = md - A @ mm + Wd_inv @ inner.translation
     refined = False
-    tree = cKDTree(model_pts)
+    tree = _model_tree(model_pts)
     if refine:
         field_ = refine_model if refine_model is not None else fit_implicit(
             model_pts, refine_degree, **(fit_options | {"c": None}))
