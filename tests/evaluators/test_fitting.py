@@ -9,7 +9,7 @@ import numpy as np
 import pytest
 
 from bracketalg.errors import InputError
-from bracketalg.evaluators import ImplicitPolynomial, fit_implicit
+from bracketalg.evaluators import ImplicitPolynomial, fit_implicit, fitting
 from bracketalg.evaluators.fitting import (
     compose_affine,
     contour_normals,
@@ -199,10 +199,16 @@ def test_self_overlapping_and_repeated_points():
         fit_implicit(pts, 0)
 
 
+@pytest.mark.parametrize("path", ["numba", "numpy"])
 @pytest.mark.parametrize("degree", [1, 4, 8])
-def test_value_and_gradient_match_the_monomial_matrix(degree):
-    """The curve fast path (one power table, matrix products) against the generic monomial
-    matrix applied to the polynomial and its derivative polynomials."""
+def test_value_and_gradient_match_the_monomial_matrix(degree, path, monkeypatch):
+    """The curve fast paths (numba's Horner loops; numpy's power table and matrix products)
+    against the generic monomial matrix applied to the polynomial and its derivatives."""
+    if path == "numba":
+        pytest.importorskip("numba", reason="numba not installed: the numpy path is used")
+        assert fitting._grid_kernel() is not None
+    else:
+        monkeypatch.setattr(fitting, "_grid_kernel", lambda: None)
     rng = np.random.default_rng(degree)
     exps = monomial_exponents(2, degree)
     f = ImplicitPolynomial(2, degree, rng.normal(size=len(exps)))
@@ -214,3 +220,13 @@ def test_value_and_gradient_match_the_monomial_matrix(degree):
         d = f.derivative(v)
         expected = monomial_matrix(p, d.exponents) @ d.values
         assert np.allclose(grad[:, v], expected, rtol=1e-12, atol=1e-12)
+
+
+def test_distinct_count_matches_unique():
+    """The lexsort count of distinct rows against ``np.unique(axis=0)`` on points with many
+    repeats (small integer coordinates), in 2D and 3D, with signed zeros."""
+    rng = np.random.default_rng(SEED)
+    for _ in range(100):
+        pts = rng.integers(-1, 2, size=(int(rng.integers(1, 40)), int(rng.integers(2, 4))))
+        pts = pts.astype(float) * np.where(rng.random(pts.shape) < 0.5, 1.0, -1.0)
+        assert fitting._count_distinct(pts) == len(np.unique(pts, axis=0))

@@ -21,6 +21,7 @@ to the data in the caller's units.
 
 from __future__ import annotations
 
+import importlib
 from collections.abc import Iterable, Mapping, Sequence
 from dataclasses import dataclass
 from functools import cached_property, lru_cache
@@ -37,6 +38,17 @@ DEFAULT_MAX_ENTRIES = 50_000_000  # float64 entries of the least-squares system 
 
 
 # --- monomials ------------------------------------------------------------------------------
+
+
+@lru_cache(maxsize=1)
+def _grid_kernel():
+    """The numba form of the plane-curve ``value_and_gradient`` (compiled once, cached on
+    disk), or None where numba is not installed (the numpy form is used)."""
+    try:  # optional and slow to import: loaded on first use (the module imports no project
+        # module, so this is no cycle)
+        return importlib.import_module("bracketalg.evaluators._poly_kernels").grid_value_gradient
+    except ImportError:
+        return None
 
 
 @lru_cache(maxsize=None)
@@ -244,6 +256,9 @@ class ImplicitPolynomial:
         if self._grid is None:
             return self(pts), np.stack([d(pts) for d in self._derivatives], axis=1)
         n, C = self.degree, self._grid
+        kernel = _grid_kernel()
+        if kernel is not None:
+            return kernel(C, pts)
         X, Y = _coordinate_powers(pts, n)
         k = np.arange(1.0, n + 1)
         XC = X @ C
