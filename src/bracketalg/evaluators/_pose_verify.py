@@ -161,8 +161,9 @@ def _gauss_newton_step_2(J: np.ndarray, r: np.ndarray) -> np.ndarray:
     """The steps ``-(J_m^T J_m)^-1 J_m^T r_m`` for m problems in two unknowns, by Cramer's
     rule (``np.linalg.solve`` on 2x2 systems costs more in set-up than in arithmetic); zero
     where ``J^T J`` is numerically singular (a flat field: no gradient at the points)."""
-    H = np.einsum("mni,mnj->mij", J, J)
-    g = np.einsum("mni,mn->mi", J, r)
+    Jt = np.transpose(J, (0, 2, 1))
+    H = Jt @ J  # batched matmul: einsum's set-up costs more on these small stacks
+    g = (Jt @ r[:, :, None])[:, :, 0]
     det = H[:, 0, 0] * H[:, 1, 1] - H[:, 0, 1] * H[:, 1, 0]
     ok = np.isfinite(det) & (np.abs(det) > 1e-14 * np.abs(H[:, 0, 0] * H[:, 1, 1]))
     det = np.where(ok, det, 1.0)
