@@ -526,7 +526,8 @@ def _solve(M: np.ndarray, d: np.ndarray, ridge: float) -> np.ndarray:
     if np.all(scale > 0):
         Ms = M / scale
         G = Ms.T @ Ms
-        if np.linalg.cond(G) < 1e10:
+        ev = np.linalg.eigvalsh(G)  # G is symmetric: its condition number is ev[-1] / ev[0]
+        if ev[0] > 0 and ev[-1] < 1e10 * ev[0]:
             return np.linalg.solve(G, Ms.T @ d) / scale
     sol, _res, rank, _sv = np.linalg.lstsq(M, d, rcond=None)
     if rank < M.shape[1]:
