@@ -11,6 +11,7 @@ import pytest
 from bracketalg.datasets import glyph_contours, horse_contour, resample_contour
 from bracketalg.errors import InputError
 from bracketalg.evaluators import ImplicitPolynomial, estimate_pose, fit_implicit
+from bracketalg.evaluators._pose_verify import _model_tree, _values_on
 from bracketalg.evaluators.pose import DEFAULT_FIT_C
 
 SEED = 20
@@ -178,3 +179,21 @@ def test_noisy_similarity_with_missing_data(outlines, key):
     p = estimate_pose(model, data, group="similarity", refine=True)
     assert angle_gap(p.angle, theta) < 1.0 and p.reliable
     assert abs(p.scale[0] - s) < 0.01 * s and p.scale[0] == p.scale[1]
+
+
+def test_prepared_model_cache_follows_the_data():
+    """The cached KD-tree and field values are keyed by content: equal points share them, a
+    point moved in place (same array object) or another polynomial gets fresh ones, checked
+    against brute-force nearest distances and a direct evaluation."""
+    rng = np.random.default_rng(7)
+    pts = rng.normal(size=(60, 2))
+    q = rng.normal(size=(20, 2))
+    tree = _model_tree(pts)
+    assert _model_tree(pts.copy()) is tree
+    pts[3] += 5.0  # mutated in place: the cache must not serve the old tree
+    brute = np.min(np.linalg.norm(q[:, None] - pts[None], axis=2), axis=1)
+    assert np.allclose(_model_tree(pts).query(q)[0], brute)
+    f = fit_implicit(resample_contour(horse_contour(), 200), 4)
+    g = f * 2.0
+    assert np.allclose(_values_on(f, pts), f(pts))
+    assert np.allclose(_values_on(g, pts), 2.0 * f(pts))
