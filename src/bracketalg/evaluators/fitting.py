@@ -21,6 +21,7 @@ to the data in the caller's units.
 
 from __future__ import annotations
 
+import importlib
 from collections.abc import Iterable, Mapping, Sequence
 from dataclasses import dataclass
 from functools import cached_property, lru_cache
@@ -37,6 +38,17 @@ DEFAULT_MAX_ENTRIES = 50_000_000  # float64 entries of the least-squares system 
 
 
 # --- monomials ------------------------------------------------------------------------------
+
+
+@lru_cache(maxsize=1)
+def _grid_kernel():
+    """The numba form of the plane-curve ``value_and_gradient`` (compiled once, cached on
+    disk), or None where numba is not installed (the numpy form is used)."""
+    try:  # optional and slow to import: loaded on first use (the module imports no project
+        # module, so this is no cycle)
+        return importlib.import_module("bracketalg.evaluators._poly_kernels").grid_value_gradient
+    except ImportError:
+        return None
 
 
 @lru_cache(maxsize=None)
@@ -244,6 +256,9 @@ class ImplicitPolynomial:
         if self._grid is None:
             return self(pts), np.stack([d(pts) for d in self._derivatives], axis=1)
         n, C = self.degree, self._grid
+        kernel = _grid_kernel()
+        if kernel is not None:
+            return kernel(C, pts)
         X, Y = _coordinate_powers(pts, n)
         k = np.arange(1.0, n + 1)
         XC = X @ C
@@ -344,9 +359,18 @@ def as_points(points, name: str = "points") -> np.ndarray:
     return pts
 
 
+def _count_distinct(pts: np.ndarray) -> int:
+    """Number of distinct rows: sorted lexicographically, a row is new where it differs from
+    the previous one (``np.unique(axis=0)`` sorts a structured view, ten times slower)."""
+    if len(pts) < 2:
+        return len(pts)
+    ordered = pts[np.lexsort(pts.T[::-1])]
+    return 1 + int(np.count_nonzero(np.any(ordered[1:] != ordered[:-1], axis=1)))
+
+
 def _check_enough(pts: np.ndarray, degree: int, name: str) -> None:
     ncoef = comb(degree + pts.shape[1], pts.shape[1])  # = len(monomial_exponents(...)), counted
-    distinct = len(np.unique(pts, axis=0))
+    distinct = _count_distinct(pts)
     if distinct < ncoef:
         raise InputError(
             f"{name}: a degree-{degree} {'curve' if pts.shape[1] == 2 else 'surface'} has "
@@ -502,7 +526,8 @@ def _solve(M: np.ndarray, d: np.ndarray, ridge: float) -> np.ndarray:
     if np.all(scale > 0):
         Ms = M / scale
         G = Ms.T @ Ms
-        if np.linalg.cond(G) < 1e10:
+        ev = np.linalg.eigvalsh(G)  # G is symmetric: its condition number is ev[-1] / ev[0]
+        if ev[0] > 0 and ev[-1] < 1e10 * ev[0]:
             return np.linalg.solve(G, Ms.T @ d) / scale
     sol, _res, rank, _sv = np.linalg.lstsq(M, d, rcond=None)
     if rank < M.shape[1]:
