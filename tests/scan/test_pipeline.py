@@ -15,10 +15,11 @@ import numpy as np
 import pytest
 from scipy.spatial import Delaunay
 
+from bracketalg.deadline import Deadline
 from bracketalg.errors import InputError, TooExpensiveError
 from bracketalg.scan.io import read_scan
 from bracketalg.scan.model import RangeScan, RelationKind, SegmentMethod
-from bracketalg.scan.pipeline import Deadline, ScanParams, analyze
+from bracketalg.scan.pipeline import ScanParams, analyze
 from bracketalg.scan.simulate import parse_polyhedra, read_polyhedra, simulate
 
 SCENE = Path(__file__).resolve().parents[2] / "examples" / "scans" / "blocks.json"

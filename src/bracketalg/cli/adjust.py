@@ -17,6 +17,14 @@ from bracketalg.adjust.output import (
 )
 from bracketalg.adjust.simulate import simulate, write_truth
 from bracketalg.adjust.solve import Loss, Method, adjust, consequence_relations
+from bracketalg.cli._options import (
+    FRACTION,
+    NONNEGATIVE_FLOAT,
+    POSITIVE_FLOAT,
+    SEED,
+    int_range,
+    output_path,
+)
 from bracketalg.errors import InputError
 from bracketalg.geometry.config import read_configuration
 
@@ -36,40 +44,41 @@ def register(subparsers) -> None:
     )
     p.add_argument("scene", help="configuration (.geo or .mpl)")
     p.add_argument("observations", nargs="?", help="bracketalg.observations/1 JSON file")
-    p.add_argument("-o", "--output", metavar="FILE",
+    p.add_argument("-o", "--output", metavar="FILE", type=output_path,
                    help="write bracketalg.adjusted/1 (with --simulate: the observations)")
     p.add_argument("--json", action="store_true", help="print the adjusted scene as JSON")
     p.add_argument("--method", choices=[m.value for m in Method],
                    default=Method.PARAMETERIZATION.value)
     p.add_argument("--consequences", action="store_true",
                    help="penalty: add the relations found by discovery")
-    p.add_argument("--consequence-degree", type=int, default=1, metavar="D",
+    p.add_argument("--consequence-degree", type=int_range(1, 100), default=1, metavar="D",
                    help="degree of the discovered relations (default 1)")
     p.add_argument("--loss", choices=[x.value for x in Loss], default=Loss.LINEAR.value)
-    p.add_argument("--f-scale", type=float, default=2.0,
+    p.add_argument("--f-scale", type=POSITIVE_FLOAT, default=2.0,
                    help="robust loss threshold, in sigmas (default 2)")
-    p.add_argument("--penalty-sigma", type=float, default=1e-5,
+    p.add_argument("--penalty-sigma", type=POSITIVE_FLOAT, default=1e-5,
                    help="penalty: the constraints' residuals are divided by it (default 1e-5)")
     p.add_argument("--focal", action="store_true", help="adjust one focal length per camera")
-    p.add_argument("--max-evaluations", type=int, default=400,
+    p.add_argument("--max-evaluations", type=int_range(1), default=400,
                    help="budget of residual evaluations (default 400)")
-    p.add_argument("--png", metavar="FILE", help="wireframe before/after (needs matplotlib)")
-    p.add_argument("--ply", metavar="FILE", help="adjusted points as PLY")
-    p.add_argument("--obj", metavar="FILE", help="planar faces as OBJ")
-    p.add_argument("--seed", type=int, default=0)
+    p.add_argument("--png", metavar="FILE", type=output_path,
+                   help="wireframe before/after (needs matplotlib)")
+    p.add_argument("--ply", metavar="FILE", type=output_path, help="adjusted points as PLY")
+    p.add_argument("--obj", metavar="FILE", type=output_path, help="planar faces as OBJ")
+    p.add_argument("--seed", type=SEED, default=0)
     sim = p.add_argument_group("simulation (--simulate)")
     sim.add_argument("--simulate", action="store_true",
                      help="write synthetic observations of SCENE to -o (and the truth)")
-    sim.add_argument("--truth", metavar="FILE",
+    sim.add_argument("--truth", metavar="FILE", type=output_path,
                      help="where the truth goes (default: OUTPUT with .truth.json)")
-    sim.add_argument("--cameras", type=int, default=8)
-    sim.add_argument("--noise", type=float, default=1.0, help="pixel noise (px)")
-    sim.add_argument("--outliers", type=float, default=0.0, help="fraction of wrong matches")
-    sim.add_argument("--rotation-deg", type=float, default=0.5,
+    sim.add_argument("--cameras", type=int_range(1, 1000), default=8)
+    sim.add_argument("--noise", type=NONNEGATIVE_FLOAT, default=1.0, help="pixel noise (px)")
+    sim.add_argument("--outliers", type=FRACTION, default=0.0, help="fraction of wrong matches")
+    sim.add_argument("--rotation-deg", type=NONNEGATIVE_FLOAT, default=0.5,
                      help="perturbation of the initial rotations (degrees)")
-    sim.add_argument("--translation", type=float, default=0.01,
+    sim.add_argument("--translation", type=NONNEGATIVE_FLOAT, default=0.01,
                      help="perturbation of the initial centres (fraction of the distance)")
-    sim.add_argument("--points3d-noise", type=float, default=None, metavar="F",
+    sim.add_argument("--points3d-noise", type=NONNEGATIVE_FLOAT, default=None, metavar="F",
                      help="also write 3D points with noise F times the scene radius")
     sim.add_argument("--no-images", action="store_true", help="write no images")
     p.set_defaults(func=run)

@@ -6,11 +6,13 @@ from __future__ import annotations
 import json
 import sys
 
+from bracketalg.cli._options import float_range, output_path
+from bracketalg.deadline import NEVER, Deadline
 from bracketalg.errors import InputError
 from bracketalg.scan.io import read_scan
 from bracketalg.scan.model import SegmentMethod
 from bracketalg.scan.output import scene_json, write_geo, write_observations, write_scene
-from bracketalg.scan.pipeline import Deadline, ScanParams, analyze
+from bracketalg.scan.pipeline import ScanParams, analyze
 from bracketalg.scan.simulate import read_polyhedra, write_simulation
 
 __all__ = [
@@ -32,18 +34,22 @@ def register(subparsers) -> None:
     )
     p.add_argument("file", help="scan file, or 'simulate' followed by a polyhedra scene")
     p.add_argument("scene", nargs="?", help="(simulate) the bracketalg.polyhedra/1 scene")
-    p.add_argument("-o", "--output", metavar="FILE",
+    p.add_argument("-o", "--output", metavar="FILE", type=output_path,
                    help="scene JSON (bracketalg.scene/1); with simulate: the scan .npz")
-    p.add_argument("--geo", metavar="FILE", help="write the 3D configuration (.geo)")
-    p.add_argument("--observations", metavar="FILE",
+    p.add_argument("--geo", metavar="FILE", type=output_path,
+                   help="write the 3D configuration (.geo)")
+    p.add_argument("--observations", metavar="FILE", type=output_path,
                    help="write the vertices as bracketalg.observations/1 (for adjust)")
-    p.add_argument("--png", metavar="FILE", help="segmented range image and 3D wireframe")
+    p.add_argument("--png", metavar="FILE", type=output_path,
+                   help="segmented range image and 3D wireframe")
     p.add_argument("--json", action="store_true", help="print the scene JSON")
     p.add_argument("--method", choices=[m.value for m in SegmentMethod], default="hierarchical",
                    help="segmentation (default: the report's hierarchical clustering)")
-    p.add_argument("--alpha", type=float, default=1e-4,
+    p.add_argument("--alpha", type=float_range(0.0, 1.0, lo_open=True, hi_open=True),
+                   default=1e-4,
                    help="significance level of the relation tests (default 1e-4)")
-    p.add_argument("--timeout", type=float, metavar="S", help="give up after S seconds")
+    p.add_argument("--timeout", type=float_range(0.0, 86400.0), metavar="S",
+                   help="give up after S seconds (at most 86400)")
     p.set_defaults(func=run)
 
 
@@ -60,8 +66,6 @@ def run(args) -> int:
         return _simulate(args)
     if args.scene:
         raise InputError(f"unexpected argument {args.scene!r} (only 'simulate' takes a scene)")
-    if not 0 < args.alpha < 1:
-        raise InputError(f"--alpha must be in (0, 1), got {args.alpha}")
     scan = read_scan(args.file)
     loud = scan.count > _PROGRESS
 
@@ -70,7 +74,7 @@ def run(args) -> int:
             print(f"scan: {msg}", file=sys.stderr)
 
     params = ScanParams(method=SegmentMethod(args.method), alpha=args.alpha)
-    deadline = Deadline(args.timeout) if args.timeout else None
+    deadline = Deadline(args.timeout) if args.timeout else NEVER
     scene = analyze(scan, params, progress, deadline)
     if args.output:
         write_scene(scene, args.output)

@@ -9,6 +9,7 @@ from dataclasses import dataclass, field, replace
 
 import numpy as np
 
+from bracketalg.deadline import NEVER, Deadline
 from bracketalg.errors import InputError, TooExpensiveError
 from bracketalg.scan.edges import EdgeParams, find_edges
 from bracketalg.scan.model import Plane, RangeScan, ScanScene, SegmentMethod
@@ -20,7 +21,7 @@ from bracketalg.scan.segment import SegmentParams, segment
 from bracketalg.scan.smooth import choose_half, local_fit
 from bracketalg.scan.vertices import find_vertices
 
-__all__ = ["ScanParams", "Deadline", "analyze", "make_planes"]
+__all__ = ["ScanParams", "analyze", "make_planes"]
 
 
 @dataclass(frozen=True)
@@ -34,19 +35,6 @@ class ScanParams:
     full_fraction: float = 0.8  # a window is trusted when this share of it has returns
 
 
-class Deadline:
-    """A wall-clock budget; :meth:`check` raises :class:`TooExpensiveError` once spent."""
-
-    def __init__(self, seconds: float):
-        self.seconds = seconds
-        self.until = time.monotonic() + seconds
-
-    def check(self, stage: str) -> None:
-        if time.monotonic() > self.until:
-            raise TooExpensiveError(f"scan analysis ran past its {self.seconds:g} s budget "
-                                    f"(during {stage})")
-
-
 def make_planes(points: np.ndarray, labels: np.ndarray, core: np.ndarray, k: int, rays: bool,
                 prefix: str = "P") -> list[Plane]:
     """:class:`Plane` values of labels 0..k-1 (named by label), fitted to the ``core``
@@ -57,9 +45,16 @@ def make_planes(points: np.ndarray, labels: np.ndarray, core: np.ndarray, k: int
                   float(f.rms[i]), f.covariances[i], f.centroids[i], i) for i in range(k)]
 
 
+def _check(deadline: Deadline, stage: str) -> None:
+    """Raise :class:`TooExpensiveError` (naming the stage) once ``deadline`` is over."""
+    if deadline.expired():
+        raise TooExpensiveError(f"scan analysis ran past its {deadline.seconds:g} s budget "
+                                f"(during {stage})")
+
+
 def analyze(scan: RangeScan, params: ScanParams = ScanParams(),
             progress: Callable[[str], None] | None = None,
-            deadline: Deadline | None = None) -> ScanScene:
+            deadline: Deadline = NEVER) -> ScanScene:
     """Planes, edges, vertices, objects and relations of a range scan.
 
     Parameters
@@ -104,8 +99,7 @@ def analyze(scan: RangeScan, params: ScanParams = ScanParams(),
     normals, rms = local_normals(scan.points, fit)
     times["normals"] = time.perf_counter() - t
     say(f"normals of {scan.count} returns ({2 * half + 1}² windows): {times['normals']:.2f} s")
-    if deadline:
-        deadline.check("normals")
+    _check(deadline, "normals")
     t = time.perf_counter()
     full = fit.count >= params.full_fraction * fit.full
     seg = segment(scan, normals, rms, full, params.method, sp)
@@ -126,8 +120,7 @@ def analyze(scan: RangeScan, params: ScanParams = ScanParams(),
         k = int(labels.max()) + 1
     times["segmentation"] = time.perf_counter() - t
     say(f"{k} planar regions: {times['segmentation']:.2f} s")
-    if deadline:
-        deadline.check("segmentation")
+    _check(deadline, "segmentation")
     t = time.perf_counter()
     planes = make_planes(scan.points, labels, core, k, scan.organised)
     labels, groups = split_faces(scan, labels, planes, seg.sigma, params.alpha)
@@ -150,8 +143,7 @@ def analyze(scan: RangeScan, params: ScanParams = ScanParams(),
     times["edges"] = time.perf_counter() - t
     say(f"{len(edges)} edges, {len(vertices)} vertices, {len(objects)} objects: "
         f"{times['edges']:.2f} s")
-    if deadline:
-        deadline.check("edges")
+    _check(deadline, "edges")
     t = time.perf_counter()
     rels = relations(planes, edges, params.alpha)
     times["relations"] = time.perf_counter() - t
