@@ -6,13 +6,8 @@ from __future__ import annotations
 import numpy as np
 from scipy.spatial.transform import Rotation
 
-from bracketalg.adjust.cameras import (
-    align_similarity,
-    project,
-    right_jacobian,
-    rotation_exp,
-    triangulate,
-)
+from bracketalg.adjust.cameras import align_similarity, project, triangulate
+from bracketalg.rotations import right_jacobian, rotation_exp
 
 K = np.array([[900.0, 0, 640], [0, 900.0, 480], [0, 0, 1]])
 

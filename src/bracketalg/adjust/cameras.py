@@ -1,4 +1,5 @@
-"""Pinhole cameras: rotations, projection with analytic Jacobians, triangulation, alignment.
+"""Pinhole cameras: projection with analytic Jacobians, triangulation, alignment (rotations
+in :mod:`bracketalg.rotations`).
 
 A camera maps a world point ``X`` to ``x_cam = R (X - C)`` (so ``t = -R C`` in the
 observations' ``x_cam = R X + t``) and to the pixel ``K x_cam`` dehomogenised.  During an
@@ -11,56 +12,13 @@ from __future__ import annotations
 
 import numpy as np
 
+from bracketalg.rotations import hat
+
 __all__ = [
     "align_similarity",
-    "hat",
     "project",
-    "right_jacobian",
-    "rotation_exp",
     "triangulate",
 ]
-
-
-def hat(v: np.ndarray) -> np.ndarray:
-    """The cross-product matrices ``[v]x`` of vectors ``v`` (shape ``(..., 3)``).
-
-    Examples
-    --------
-    >>> hat(np.array([1.0, 2.0, 3.0])) @ np.array([0.0, 0.0, 1.0])
-    array([ 2., -1.,  0.])
-    """
-    v = np.asarray(v, dtype=float)
-    out = np.zeros(v.shape[:-1] + (3, 3))
-    out[..., 0, 1], out[..., 0, 2] = -v[..., 2], v[..., 1]
-    out[..., 1, 0], out[..., 1, 2] = v[..., 2], -v[..., 0]
-    out[..., 2, 0], out[..., 2, 1] = -v[..., 1], v[..., 0]
-    return out
-
-
-def rotation_exp(w: np.ndarray) -> np.ndarray:
-    """Rodrigues' formula: the rotation by ``|w|`` about ``w``.
-
-    Examples
-    --------
-    >>> np.round(rotation_exp(np.array([0.0, 0.0, np.pi / 2])) @ [1.0, 0.0, 0.0], 12)
-    array([0., 1., 0.])
-    """
-    w = np.asarray(w, dtype=float)
-    th = float(np.linalg.norm(w))
-    k = hat(w)
-    if th < 1e-8:
-        return np.eye(3) + k + 0.5 * k @ k
-    return np.eye(3) + np.sin(th) / th * k + (1 - np.cos(th)) / th**2 * k @ k
-
-
-def right_jacobian(w: np.ndarray) -> np.ndarray:
-    """``J_r(w)``: ``Exp(w + d) = Exp(w) Exp(J_r(w) d) + O(d^2)``."""
-    w = np.asarray(w, dtype=float)
-    th = float(np.linalg.norm(w))
-    k = hat(w)
-    if th < 1e-6:
-        return np.eye(3) - 0.5 * k + k @ k / 6.0
-    return np.eye(3) - (1 - np.cos(th)) / th**2 * k + (th - np.sin(th)) / th**3 * k @ k
 
 
 def project(
@@ -142,6 +100,7 @@ def align_similarity(source: np.ndarray, target: np.ndarray):
     --------
     >>> rng = np.random.default_rng(0)
     >>> A = rng.normal(size=(6, 3))
+    >>> from bracketalg.rotations import rotation_exp
     >>> Q = rotation_exp(np.array([0.1, -0.4, 0.3]))
     >>> s, Q2, b = align_similarity(A, 2.0 * A @ Q.T + 1.0)
     >>> bool(np.isclose(s, 2.0) and np.allclose(Q2, Q) and np.allclose(b, 1.0))

@@ -17,7 +17,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from bracketalg.adjust.cameras import rotation_exp
+from bracketalg.rotations import rotation_exp
 
 __all__ = [
     "Frame",

@@ -16,7 +16,7 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-from bracketalg.adjust.cameras import project, rotation_exp
+from bracketalg.adjust.cameras import project
 from bracketalg.adjust.frames import line_from_chart, plane_from_chart
 from bracketalg.adjust.observations import Camera, Image, Observations
 from bracketalg.adjust.param import Parameterization
@@ -25,6 +25,7 @@ from bracketalg.fileio import atomic_write_json
 from bracketalg.geometry.config import Configuration
 from bracketalg.geometry.dof import ncoords
 from bracketalg.geometry.planner import Plan, plan
+from bracketalg.rotations import rotation_exp
 
 __all__ = ["TRUTH_SCHEMA", "Truth", "realize_scene", "simulate", "write_truth"]
 

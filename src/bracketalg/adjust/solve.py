@@ -31,7 +31,7 @@ import numpy as np
 import scipy.optimize
 import scipy.sparse as sp
 
-from bracketalg.adjust.cameras import project, right_jacobian, rotation_exp, triangulate
+from bracketalg.adjust.cameras import project, triangulate
 from bracketalg.adjust.frames import (
     Frame,
     choose_frame,
@@ -55,6 +55,7 @@ from bracketalg.geometry.brackets import BracketExpression
 from bracketalg.geometry.config import Configuration
 from bracketalg.geometry.dof import ncoords
 from bracketalg.geometry.planner import Plan, plan
+from bracketalg.rotations import right_jacobian, rotation_exp
 
 __all__ = ["Adjustment", "Loss", "Method", "Status", "adjust", "consequence_relations"]
 

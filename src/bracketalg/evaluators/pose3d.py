@@ -43,6 +43,7 @@ from bracketalg.evaluators.fitting import (
     monomial_exponents,
     surface_normals,
 )
+from bracketalg.rotations import rotation_exp
 
 __all__ = [
     "GROUPS_3D",
@@ -207,26 +208,8 @@ def _frame_rotations(M_model: np.ndarray, M_data: np.ndarray) -> list[np.ndarray
 
 
 def _axis_rotation(axis: np.ndarray, angle: float) -> np.ndarray:
-    """Rodrigues' formula."""
-    k = axis / np.linalg.norm(axis)
-    K = _skew(k)
-    return np.eye(3) + np.sin(angle) * K + (1 - np.cos(angle)) * (K @ K)
-
-
-def _skew(v: np.ndarray) -> np.ndarray:
-    return np.array([[0.0, -v[2], v[1]], [v[2], 0.0, -v[0]], [-v[1], v[0], 0.0]])
-
-
-def _exp_so3(w: np.ndarray) -> np.ndarray:
-    """Batched Rodrigues: ``exp([w]x)`` for w of shape (m, 3)."""
-    theta = np.linalg.norm(w, axis=1)
-    small = theta < 1e-12
-    k = w / np.where(small, 1.0, theta)[:, None]
-    K = np.zeros((len(w), 3, 3))
-    K[:, 0, 1], K[:, 0, 2], K[:, 1, 2] = -k[:, 2], k[:, 1], -k[:, 0]
-    K[:, 1, 0], K[:, 2, 0], K[:, 2, 1] = k[:, 2], -k[:, 1], k[:, 0]
-    s, c = np.sin(theta)[:, None, None], np.cos(theta)[:, None, None]
-    return np.eye(3)[None] + s * K + (1 - c) * (K @ K)
+    """The rotation by ``angle`` about ``axis`` (any length)."""
+    return rotation_exp(axis / np.linalg.norm(axis) * angle)
 
 
 def _dedupe(rotations: list[np.ndarray]) -> list[np.ndarray]:
@@ -329,7 +312,7 @@ class _Matcher:
             Jt = np.transpose(J, (0, 2, 1))
             H = np.matmul(Jt, J) + 1e-9 * np.eye(npar)[None]
             step = -np.linalg.solve(H, np.matmul(Jt, r[:, :, None]))[:, :, 0]
-            R = R @ _exp_so3(step[:, :3])
+            R = R @ rotation_exp(step[:, :3])
             t = t + step[:, 3:6]
             if similarity:
                 s = s * np.exp(step[:, 6])
