@@ -3,7 +3,8 @@
 For each case: the discovery (``--verify none``), then, on the relations the table leaves
 without a reading (theorems and hypotheses), the time of
 :func:`bracketalg.geometry.cayley.cayley_factor` (per relation: mean and max; forms tried
-as ``discover`` does) and how many were factored, got a ratio reading only, or none.  Then the classical forms of the tests, one factorization each.
+as ``discover`` does) and how many were factored, got a ratio reading only, or
+none.  Then the classical forms of the tests, one factorization each.
 
     python scripts/bench_cayley.py
 """
