@@ -12,6 +12,7 @@ from pathlib import Path
 import numpy as np
 import pytest
 
+from bracketalg.adjust.solve import Status
 from bracketalg.cli import main
 
 ROOT = Path(__file__).resolve().parents[2]
@@ -146,3 +147,26 @@ def test_vertices_alone_still_adjust_by_the_parameterization(chain, tmp_path):
     adj = json.loads(out.read_text())
     assert max(_residuals(chain / "scene.geo", adj)) < 1e-9
     assert len(adj["planes"]) == 12 and len(adj["lines"]) == 17
+
+
+@pytest.mark.slow  # a penalty run of 2-15 s
+def test_penalty_status_agrees_with_the_constraints_it_left(chain, tmp_path):
+    """Vertices alone (no ``planes3d``): the penalty method may stop in a local minimum with
+    constraints unmet.  Whatever it reaches, its status must say so: "converged" (exit 0) only
+    when this file's own residuals of every constraint are small, otherwise
+    :attr:`Status.CONSTRAINTS_UNMET` and exit 3 (no adjusted model)."""
+    data = json.loads((chain / "obs.json").read_text())
+    del data["planes3d"], data["sigma_plane"]
+    obs = tmp_path / "vertices.json"
+    obs.write_text(json.dumps(data))
+    out = tmp_path / "adj.json"
+    code = main(["adjust", str(chain / "scene.geo"), str(obs), "-o", str(out),
+                 "--method", "penalty"])
+    adj = json.loads(out.read_text())
+    worst = max(_residuals(chain / "scene.geo", adj))
+    if adj["status"] == "converged":
+        assert code == 0 and worst < 1e-3, worst
+    else:
+        assert code == 3
+        if adj["status"] == Status.CONSTRAINTS_UNMET.value:
+            assert worst > 1e-3, worst

@@ -65,6 +65,9 @@ DENSE_LIMIT = 3000
 MAX_REWEIGHTINGS = 60
 #: The robust weights are settled when none moves by more than this.
 WEIGHT_TOLERANCE = 1e-3
+#: ``penalty``: the constraints hold when none of their polynomials (in the solver's frame of
+#: unit scene size) exceeds this many penalty sigmas at the solution.
+CONSTRAINT_SIGMAS = 100.0
 
 
 class Method(enum.Enum):
@@ -76,6 +79,7 @@ class Method(enum.Enum):
 class Status(enum.Enum):
     CONVERGED = "converged"
     BUDGET_SPENT = "stopped: evaluation budget spent"
+    CONSTRAINTS_UNMET = "stopped: the penalties left constraints unmet (a local minimum)"
     REWEIGHTINGS = "stopped: robust weights still moving after the last reweighting"
 
 
@@ -633,6 +637,12 @@ def adjust(
                                               max(1, max_evaluations - nfev))
         nfev, njev = nfev + used, njev + jevs
     problem.sqrt_w = np.ones(problem.nrobust)
+    if method is Method.PENALTY and status is Status.CONVERGED:
+        values, _ = problem.charts(x0, False)
+        worst = max((float(np.abs(constraint_values(cfg, c, values)).max(initial=0.0))
+                     for c in cfg.constraints), default=0.0)
+        if worst > CONSTRAINT_SIGMAS * penalty_sigma:
+            status = Status.CONSTRAINTS_UNMET
     result = _result(problem, x0, loss, f_scale, init, frame)
     result.method, result.iterations, result.evaluations = method, int(njev), int(nfev)
     result.status = status

@@ -16,7 +16,7 @@ from bracketalg.adjust.output import (
     write_ply,
 )
 from bracketalg.adjust.simulate import simulate, write_truth
-from bracketalg.adjust.solve import Loss, Method, adjust, consequence_relations
+from bracketalg.adjust.solve import Loss, Method, Status, adjust, consequence_relations
 from bracketalg.cli._options import (
     FRACTION,
     NONNEGATIVE_FLOAT,
@@ -120,7 +120,7 @@ def run(args) -> int:
         plot_wireframes(args.png, config, result)
     if args.json:
         print(json.dumps(data, indent=1))
-        return 0
+        return _exit_status(result)
     print(f"method: {data['method']} (loss {data['loss']}), {data['status']}, "
           f"{data['iterations']} iterations, {data['seconds']:.3f} s")
     if data["rms_reprojection_px"] is not None:
@@ -139,7 +139,16 @@ def run(args) -> int:
         print(f"down-weighted observations: {len(down)} "
               f"({', '.join(r['camera'] + ':' + r['point'] for r in down[:8])}"
               f"{', ...' if len(down) > 8 else ''})")
-    return 0
+    return _exit_status(result)
+
+
+def _exit_status(result) -> int:
+    """0 for a converged adjustment; 3 (no result to rely on) otherwise, with the reason."""
+    if result.status is Status.CONVERGED:
+        return 0
+    print(f"adjust: {result.status.value}; the scene written is not an adjusted model",
+          file=sys.stderr)
+    return 3
 
 
 def _simulate(args, config) -> int:
