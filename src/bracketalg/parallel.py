@@ -1,21 +1,50 @@
-"""Run independent jobs on any ``concurrent.futures.Executor``.
+"""Run independent jobs on a serial loop, a local process pool or a Dask cluster.
 
 The library never creates hidden pools: callers pass an executor (or ``None`` for serial
-execution in the calling process).  :func:`make_executor` builds the usual ones for the CLI.
+execution in the calling process), and :func:`map_unordered` ships the work to it:
+
+* **batched**: items are grouped into batches whose compute time approaches
+  ``batch_seconds`` (measured on the workers as the run goes), so that the fixed cost of a
+  task (a few milliseconds on Dask, a fraction of one in a local pool) stays a small share;
+* **shared input sent once**: ``shared=`` is scattered to every Dask worker once
+  (``Client.scatter(broadcast=True)``), or written once to a file that each pool process
+  reads once and keeps (a per-worker cache keyed by the content's SHA-256);
+* **streamed**: results come back as batches finish, with a bounded number of batches in
+  flight, so that progress, checkpoints and Ctrl-C keep working (a closed or interrupted map
+  cancels what has not started);
+* **retried**: a batch whose worker died (a process pool broken by a killed process; a Dask
+  worker lost) runs again, up to ``retries`` times, instead of being dropped.  Errors raised
+  by the job itself are not retried: they are deterministic and reach the caller once.
+
+:func:`make_executor` builds the executors of the CLI's ``--executor serial|processes|dask``.
 """
 
 from __future__ import annotations
 
+import hashlib
+import os
+import pickle
+import signal
+import tempfile
+import time
 from collections.abc import Callable, Iterable, Iterator
-from concurrent.futures import Executor, Future, ProcessPoolExecutor
+from concurrent.futures import FIRST_COMPLETED, Executor, Future, ProcessPoolExecutor, wait
+from concurrent.futures.process import BrokenProcessPool
 from contextlib import contextmanager
+from dataclasses import dataclass
 from typing import Any, TypeVar
 
 from bracketalg.errors import ServiceError
 
 __all__ = [
+    "DEFAULT_BATCH_SECONDS",
     "DEFAULT_CONNECT_TIMEOUT",
+    "DEFAULT_RETRIES",
+    "EXECUTOR_KINDS",
+    "MapStats",
+    "ProcessPool",
     "SerialExecutor",
+    "WorkersLostError",
     "make_executor",
     "map_unordered",
     "worker_count",
@@ -24,8 +53,22 @@ __all__ = [
 DEFAULT_CONNECT_TIMEOUT = 10.0
 """Seconds :func:`make_executor` waits for a Dask scheduler before giving up."""
 
+DEFAULT_BATCH_SECONDS = 0.25
+"""Compute time :func:`map_unordered` aims at per batch: 2-4 ms of Dask overhead is ~1 %."""
+
+DEFAULT_RETRIES = 2
+"""How many times a batch whose worker was lost runs again before the map gives up."""
+
+EXECUTOR_KINDS = ("serial", "processes", "dask")
+"""The kinds :func:`make_executor` builds."""
+
 T = TypeVar("T")
 R = TypeVar("R")
+
+
+class WorkersLostError(ServiceError):
+    """A batch lost its worker more often than the retries allow (a job that kills its
+    process, a machine that keeps failing)."""
 
 
 class SerialExecutor(Executor):
@@ -40,37 +83,362 @@ class SerialExecutor(Executor):
         return future
 
 
+def _ignore_interrupts() -> None:
+    """Pool processes leave Ctrl-C to the parent, which stops them (no traceback each)."""
+    signal.signal(signal.SIGINT, signal.SIG_IGN)
+
+
+class ProcessPool(Executor):
+    """A local process pool that can be started again after one of its processes died
+    (``concurrent.futures`` marks the whole pool broken then).
+
+    Its processes ignore Ctrl-C: the parent handles it and terminates them.
+    """
+
+    def __init__(self, workers: int):
+        self.workers = max(1, int(workers))
+        self._pool = self._start()
+        self.restarts = 0
+
+    def _start(self) -> ProcessPoolExecutor:
+        return ProcessPoolExecutor(max_workers=self.workers, initializer=_ignore_interrupts)
+
+    def submit(self, fn: Callable[..., R], /, *args: Any, **kwargs: Any) -> Future[R]:
+        return self._pool.submit(fn, *args, **kwargs)
+
+    def restart(self) -> None:
+        """Replace a broken pool by a fresh one (its pending jobs are lost: resubmit them)."""
+        self._stop(wait=False)
+        self._pool = self._start()
+        self.restarts += 1
+
+    def _stop(self, wait: bool) -> None:
+        processes = list((getattr(self._pool, "_processes", None) or {}).values())
+        self._pool.shutdown(wait=False, cancel_futures=True)
+        if not wait:
+            for proc in processes:  # running jobs too: nobody waits for them any more
+                if proc.is_alive():
+                    proc.terminate()
+        self._pool.shutdown(wait=True)
+
+    def shutdown(self, wait: bool = True, *, cancel_futures: bool = False) -> None:
+        if cancel_futures or not wait:
+            self._stop(wait=False)
+        else:
+            self._pool.shutdown(wait=True)
+
+
+@dataclass
+class MapStats:
+    """What a :func:`map_unordered` run cost: filled in as it goes.
+
+    ``compute`` is the seconds the workers spent in the job function (measured there);
+    ``wall`` the seconds from the first submission to the last result; ``retried`` the
+    batches submitted again after their worker was lost.
+    """
+
+    items: int = 0
+    batches: int = 0
+    compute: float = 0.0
+    wall: float = 0.0
+    retried: int = 0
+    workers: int = 1
+
+    def overhead_per_batch(self) -> float:
+        """Seconds per batch not spent computing (``workers x wall - compute``, over the
+        batches): shipping, scheduling and idle workers together, so an upper bound."""
+        return max(0.0, self.workers * self.wall - self.compute) / max(1, self.batches)
+
+    def overhead_fraction(self) -> float:
+        """The share of the workers' time not spent computing, in [0, 1]."""
+        total = self.workers * self.wall
+        return max(0.0, total - self.compute) / total if total > 0 else 0.0
+
+
+class _Nothing:
+    """No shared value (one object in every process: pickled by name)."""
+
+    def __reduce__(self) -> str:
+        return "_NOTHING"
+
+
+_NOTHING: Any = _Nothing()
+
+
+@dataclass(frozen=True)
+class _SharedFile:
+    """A shared value a pool process reads from ``path`` once (then from its cache)."""
+
+    path: str
+    digest: str
+
+
+_CACHE: dict[str, Any] = {}  # digest -> value, in each pool process
+_CACHE_SIZE = 4
+
+
+def _resolve(shared: Any) -> Any:
+    if not isinstance(shared, _SharedFile):
+        return shared
+    value = _CACHE.get(shared.digest, _NOTHING)
+    if value is _NOTHING:
+        with open(shared.path, "rb") as fh:
+            value = pickle.load(fh)
+        while len(_CACHE) >= _CACHE_SIZE:
+            _CACHE.pop(next(iter(_CACHE)))
+        _CACHE[shared.digest] = value
+    return value
+
+
+@dataclass
+class _Outcome:
+    """A batch's results, its compute seconds and the job's own error, if one was raised
+    (carried as a value, so that only a lost worker counts as a failed task)."""
+
+    results: list
+    seconds: float
+    error: BaseException | None = None
+
+
+def _run_batch(fn: Callable, shared: Any, batch: tuple[tuple[int, Any], ...]) -> _Outcome:
+    value = _resolve(shared)
+    start = time.perf_counter()
+    out: list = []
+    try:
+        for i, item in batch:
+            out.append((i, fn(item) if value is _NOTHING else fn(value, item)))
+    except Exception as exc:  # noqa: BLE001 - raised again by the caller, once
+        return _Outcome(out, time.perf_counter() - start, exc)
+    return _Outcome(out, time.perf_counter() - start)
+
+
+def _is_dask(executor: Any) -> bool:
+    return not isinstance(executor, Executor) and hasattr(executor, "scatter")
+
+
 def map_unordered(
-    fn: Callable[[T], R], items: Iterable[T], executor: Executor | None = None
+    fn: Callable[..., R],
+    items: Iterable[T],
+    executor: Any = None,
+    *,
+    shared: Any = _NOTHING,
+    batch_size: int | None = None,
+    batch_seconds: float = DEFAULT_BATCH_SECONDS,
+    retries: int = DEFAULT_RETRIES,
+    stats: MapStats | None = None,
 ) -> Iterator[tuple[int, R]]:
     """Yield ``(index, fn(item))`` as jobs finish (in order for the serial executor).
 
-    Works with ``concurrent.futures`` executors and with a Dask ``distributed.Client``
-    (whose ``submit`` returns futures with a ``result()`` method).
+    Parameters
+    ----------
+    fn : callable
+        ``fn(item)``, or ``fn(shared, item)`` when ``shared`` is given.  For a process pool
+        or a Dask cluster it must be picklable (a module-level function).
+    items : iterable
+        The inputs; each is one job.
+    executor : None, SerialExecutor, concurrent.futures.Executor or distributed.Client
+        Where the jobs run (``None``: here, in order).
+    shared : optional
+        A value every job needs (a catalog, a context): sent to each worker once.
+    batch_size : int, optional
+        Items per task; by default chosen as the run goes so that a batch computes for about
+        ``batch_seconds``.
+    retries : int
+        How many times a batch runs again after losing its worker.
+    stats : MapStats, optional
+        Filled in with the run's counts and seconds.
+
+    Returns
+    -------
+    iterator of (int, object)
+        Every index of ``items`` exactly once, as its job finishes.
+
+    Raises
+    ------
+    WorkersLostError
+        A batch lost its worker more than ``retries`` times.
+    Exception
+        The first error raised by ``fn`` (the other jobs are cancelled).
+
+    Examples
+    --------
+    >>> sorted(map_unordered(pow, [3, 4], shared=2))  # pow(2, item)
+    [(0, 8), (1, 16)]
     """
     items = list(items)
+    stats = stats if stats is not None else MapStats()
+    stats.items, stats.workers = len(items), worker_count(executor)
+    start = time.perf_counter()
     if executor is None or isinstance(executor, SerialExecutor):
         for i, item in enumerate(items):
-            yield i, fn(item)
+            t = time.perf_counter()
+            result = fn(item) if shared is _NOTHING else fn(shared, item)
+            stats.compute += time.perf_counter() - t
+            stats.batches += 1
+            stats.wall = time.perf_counter() - start
+            yield i, result
         return
-    futures = {executor.submit(fn, item): i for i, item in enumerate(items)}
-    if all(isinstance(f, Future) for f in futures):
-        from concurrent.futures import as_completed
-
-        for fut in as_completed(list(futures)):
-            yield futures[fut], fut.result()
-    else:  # a Dask client's futures are not concurrent.futures.Future
-        from distributed import as_completed as dask_as_completed  # type: ignore[import-not-found]
-
-        for fut in dask_as_completed(list(futures)):
-            yield futures[fut], fut.result()
+    if _is_dask(executor):
+        yield from _map_dask(fn, items, executor, shared, batch_size, batch_seconds, retries,
+                             stats, start)
+    else:
+        yield from _map_pool(fn, items, executor, shared, batch_size, batch_seconds, retries,
+                             stats, start)
 
 
-def worker_count(executor: Executor | None) -> int:
+class _Batcher:
+    """Cuts the items into batches: one item each at first, then as many as take about
+    ``target`` seconds at the per-item compute time measured so far (never more than a
+    share of what is left, so that every worker has some of the tail)."""
+
+    def __init__(self, n: int, workers: int, size: int | None, target: float):
+        self.next, self.n, self.workers, self.size, self.target = 0, n, workers, size, target
+        self.items_done, self.seconds = 0, 0.0
+
+    def learn(self, outcome: _Outcome) -> None:
+        self.items_done += len(outcome.results)
+        self.seconds += outcome.seconds
+
+    def take(self) -> tuple[int, int] | None:
+        if self.next >= self.n:
+            return None
+        if self.size is not None:
+            size = self.size
+        elif self.items_done == 0:
+            size = 1
+        else:
+            per_item = self.seconds / self.items_done
+            size = int(self.target / per_item) if per_item > 0 else self.n
+            size = min(size, -(-(self.n - self.next) // (2 * self.workers)))
+        size = max(1, size)
+        lo, self.next = self.next, min(self.n, self.next + size)
+        return lo, self.next
+
+
+def _map_pool(fn, items, executor, shared, batch_size, batch_seconds, retries, stats, start):
+    workers = stats.workers
+    cleanup = None
+    if shared is not _NOTHING and isinstance(executor, (ProcessPool, ProcessPoolExecutor)):
+        payload = pickle.dumps(shared, protocol=pickle.HIGHEST_PROTOCOL)
+        fd, path = tempfile.mkstemp(prefix="bracketalg-shared-", suffix=".pkl")
+        with os.fdopen(fd, "wb") as fh:
+            fh.write(payload)
+        cleanup = path
+        shared = _SharedFile(path, hashlib.sha256(payload).hexdigest())
+    batcher = _Batcher(len(items), workers, batch_size, batch_seconds)
+    pending: dict[Future, tuple[int, int]] = {}
+    attempts: dict[tuple[int, int], int] = {}
+
+    def submit(span: tuple[int, int]) -> None:
+        lo, hi = span
+        batch = tuple((i, items[i]) for i in range(lo, hi))
+        pending[executor.submit(_run_batch, fn, shared, batch)] = span
+
+    try:
+        while True:
+            while len(pending) < 2 * workers:
+                span = batcher.take()
+                if span is None:
+                    break
+                submit(span)
+            if not pending:
+                break
+            done, _ = wait(list(pending), return_when=FIRST_COMPLETED)
+            lost = []
+            for fut in done:
+                span = pending.pop(fut)
+                try:
+                    outcome = fut.result()
+                except BrokenProcessPool:
+                    lost.append(span)
+                    continue
+                yield from _deliver(outcome, batcher, stats, start)
+            if lost:
+                lost += list(pending.values())  # a broken pool fails every pending job
+                pending.clear()
+                if not isinstance(executor, ProcessPool):
+                    raise WorkersLostError("a worker process died and this pool cannot be "
+                                           "restarted") from None
+                _count_attempts(lost, attempts, retries, stats)
+                executor.restart()
+                for span in sorted(lost):
+                    submit(span)
+    finally:
+        for fut in pending:
+            fut.cancel()
+        if cleanup is not None:
+            os.unlink(cleanup)
+
+
+def _count_attempts(lost, attempts, retries, stats) -> None:
+    for span in lost:
+        attempts[span] = attempts.get(span, 0) + 1
+        if attempts[span] > retries:
+            raise WorkersLostError(
+                f"the jobs {span[0]} to {span[1] - 1} lost their worker {attempts[span]} "
+                f"times (retries: {retries})")
+    stats.retried += len(lost)
+
+
+def _deliver(outcome: _Outcome, batcher: _Batcher, stats: MapStats, start: float):
+    batcher.learn(outcome)
+    stats.batches += 1
+    stats.compute += outcome.seconds
+    stats.wall = time.perf_counter() - start
+    yield from outcome.results
+    if outcome.error is not None:
+        raise outcome.error
+
+
+def _map_dask(fn, items, client, shared, batch_size, batch_seconds, retries, stats, start):
+    from distributed import wait as dask_wait  # type: ignore[import-not-found]
+
+    if shared is not _NOTHING:
+        shared = client.scatter(shared, broadcast=True, hash=True)
+    batcher = _Batcher(len(items), stats.workers, batch_size, batch_seconds)
+    pending: dict[Any, tuple[int, int]] = {}
+    attempts: dict[tuple[int, int], int] = {}
+
+    def submit(span: tuple[int, int]) -> None:
+        batch = tuple((i, items[i]) for i in range(span[0], span[1]))
+        # retries: a task that erred without an outcome (its worker lost, the scheduler's
+        # own rescheduling spent) runs again; pure=False: no hashing of the arguments
+        fut = client.submit(_run_batch, fn, shared, batch, pure=False, retries=retries)
+        pending[fut] = span
+
+    try:
+        while True:
+            while len(pending) < 2 * stats.workers:
+                span = batcher.take()
+                if span is None:
+                    break
+                submit(span)
+            if not pending:
+                break
+            done = dask_wait(list(pending), return_when="FIRST_COMPLETED").done
+            for fut in done:
+                span = pending.pop(fut)
+                if fut.status != "finished":  # lost: KilledWorker, cancelled by a restart
+                    _count_attempts([span], attempts, retries, stats)
+                    submit(span)
+                    continue
+                yield from _deliver(fut.result(), batcher, stats, start)
+    finally:
+        if pending:
+            client.cancel(list(pending))
+
+
+def worker_count(executor: Any) -> int:
     """How many jobs ``executor`` runs at once: 1 for ``None`` and :class:`SerialExecutor`,
-    the pool size of a ``concurrent.futures`` pool, the total threads of a Dask client."""
+    the pool size of a ``concurrent.futures`` pool, the total threads of a Dask client.
+
+    >>> worker_count(None), worker_count(SerialExecutor())
+    (1, 1)
+    """
     if executor is None or isinstance(executor, SerialExecutor):
         return 1
+    if isinstance(executor, ProcessPool):
+        return executor.workers
     nthreads = getattr(executor, "nthreads", None)  # distributed.Client
     if callable(nthreads):
         return max(1, sum(nthreads().values()))
@@ -78,47 +446,89 @@ def worker_count(executor: Executor | None) -> int:
 
 
 @contextmanager
-def make_executor(kind: str = "serial", workers: int = 1, scheduler: str | None = None,
-                  connect_timeout: float = DEFAULT_CONNECT_TIMEOUT):
+def make_executor(kind: str = "serial", workers: int | None = None,
+                  scheduler: str | None = None,
+                  connect_timeout: float = DEFAULT_CONNECT_TIMEOUT,
+                  processes: bool = True):
     """Context manager giving an executor: ``serial``, ``processes`` or ``dask``.
 
-    ``dask`` starts a local cluster with ``workers`` processes unless ``scheduler`` names
-    an existing one.  Requires the ``dask`` extra (``pip install 'bracketalg[dask]'``).
+    Parameters
+    ----------
+    kind : {"serial", "processes", "dask"}
+        ``processes``: a :class:`ProcessPool` of ``workers`` processes.  ``dask``: a client of
+        the scheduler at ``scheduler``, or (without one) of a local cluster of ``workers``
+        single-threaded worker processes (threads of this process with
+        ``processes=False``).  Needs the ``dask`` extra (``pip install 'bracketalg[dask]'``).
+    workers : int, optional
+        Size of a local pool or cluster (default: the CPU count); not used with a scheduler.
+    scheduler : str, optional
+        Address of a running Dask scheduler (``tcp://HOST:PORT``).
+    connect_timeout : float
+        Seconds to wait for ``scheduler``.
+
+    Returns
+    -------
+    context manager of an executor
+        For :func:`map_unordered`; shut down (workers stopped) on exit.
 
     Raises
     ------
     ServiceError
         When the ``scheduler`` cannot be reached within ``connect_timeout`` seconds.
+    ValueError
+        For an unknown ``kind``.
+
+    Examples
+    --------
+    >>> with make_executor("serial") as ex:
+    ...     sorted(map_unordered(abs, [-2, 3], ex))
+    [(0, 2), (1, 3)]
     """
+    if kind not in EXECUTOR_KINDS:
+        raise ValueError(f"unknown executor kind {kind!r}: expected serial, processes or dask")
+    workers = workers or os.cpu_count() or 1
     if kind == "serial" or (kind == "processes" and workers <= 1):
         yield SerialExecutor()
     elif kind == "processes":
-        with ProcessPoolExecutor(max_workers=workers) as pool:
-            yield pool
-    elif kind == "dask":
+        pool = ProcessPool(workers)
         try:
-            from distributed import Client, LocalCluster  # type: ignore[import-not-found]
-        except ImportError as exc:  # pragma: no cover - depends on the environment
-            raise ImportError("the dask executor needs: pip install 'bracketalg[dask]'") from exc
-        if scheduler:
-            try:
-                client = Client(scheduler, timeout=connect_timeout)
-            except (OSError, TimeoutError, ValueError) as exc:  # refused, timed out, bad URL
-                raise ServiceError(
-                    f"cannot reach the Dask scheduler at {scheduler} within "
-                    f"{connect_timeout:g} s ({type(exc).__name__})"
-                ) from None
-            try:
-                yield client
-            finally:
-                client.close()
-        else:
-            with (
-                LocalCluster(
-                    n_workers=workers, threads_per_worker=1, processes=True, dashboard_address=None
-                ) as cluster,
-                Client(cluster) as client,
-            ):
-                yield client
+            yield pool
+        except BaseException:
+            pool.shutdown(wait=False, cancel_futures=True)
+            raise
+        pool.shutdown(wait=True)
     else:
-        raise ValueError(f"unknown executor kind {kind!r}: expected serial, processes or dask")
+        with _dask_client(workers, scheduler, connect_timeout, processes) as client:
+            yield client
+
+
+@contextmanager
+def _dask_client(workers: int, scheduler: str | None, connect_timeout: float,
+                 processes: bool):
+    try:
+        import dask  # type: ignore[import-not-found]
+        from distributed import Client, LocalCluster  # type: ignore[import-not-found]
+    except ImportError as exc:  # pragma: no cover - depends on the environment
+        raise ImportError("the dask executor needs: pip install 'bracketalg[dask]'") from exc
+    if scheduler:
+        try:
+            client = Client(scheduler, timeout=connect_timeout)
+        except (OSError, TimeoutError, ValueError) as exc:  # refused, timed out, bad URL
+            raise ServiceError(
+                f"cannot reach the Dask scheduler at {scheduler} within "
+                f"{connect_timeout:g} s ({type(exc).__name__})"
+            ) from None
+        try:
+            yield client
+        finally:
+            client.close()
+        return
+    # non-daemonic workers may start processes of their own (bench-prove's timeouts)
+    with (
+        dask.config.set({"distributed.worker.daemon": False,
+                         "distributed.scheduler.allowed-failures": DEFAULT_RETRIES}),
+        LocalCluster(n_workers=workers, threads_per_worker=1, processes=processes,
+                     dashboard_address=None) as cluster,
+        Client(cluster) as client,
+    ):
+        yield client

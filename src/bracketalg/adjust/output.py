@@ -103,6 +103,7 @@ def adjusted_to_json(config: Configuration, result: Adjustment) -> dict:
         "consequences": result.consequences,
         "iterations": result.iterations,
         "evaluations": result.evaluations,
+        "cost": result.cost,
         "status": result.status.value,
         "seconds": round(result.seconds, 4),
         "residuals": [{"camera": c, "point": p, "du": du, "dv": dv, "weight": w}

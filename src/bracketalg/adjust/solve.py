@@ -92,7 +92,9 @@ class Adjustment:
     ``planes``: name -> ``(n, d)`` with ``n . x + d = 0``, ``|n| = 1``; ``lines``: name ->
     (point, unit direction).  ``residuals``: per image observation ``(camera, point, du, dv,
     weight)`` in pixels (``weight`` is the robust loss's, 1 without one); ``residuals3d``:
-    ``(point, dx, dy, dz, weight)``.
+    ``(point, dx, dy, dz, weight)``.  ``cost``: half the sum of the squared residuals in
+    sigmas, the measurements' weighted by the robust loss, the penalties' included (what the
+    solver minimized; comparable between runs of one method and loss).
     """
 
     method: Method
@@ -115,6 +117,7 @@ class Adjustment:
     consequences: int = 0
     gauge: str = ""
     order: tuple[str, ...] = ()
+    cost: float = 0.0
 
 
 # ----------------------------------------------------------------------------- set-up
@@ -753,6 +756,8 @@ def _result(problem: _Problem, x, loss: Loss, f_scale: float, init, frame: Frame
         d = points[name] - obs.points3d[name]
         w = weights[base + 3 * i]
         res3d.append((name, *map(float, d), float(w)))
+    n = problem.nrobust
+    cost = 0.5 * float(weights @ f[:n] ** 2 + f[n:] @ f[n:])
     rms2 = (float(np.sqrt(np.mean([r[2] ** 2 + r[3] ** 2 for r in res2d]))) if res2d else None)
     rms3 = (float(np.sqrt(np.mean([r[1] ** 2 + r[2] ** 2 + r[3] ** 2 for r in res3d])))
             if res3d else None)
@@ -765,4 +770,5 @@ def _result(problem: _Problem, x, loss: Loss, f_scale: float, init, frame: Frame
         free_objects=param.free_objects if use_param else {},
         rms_reprojection_px=rms2, rms_3d=rms3, iterations=0, evaluations=0, seconds=0.0,
         status=Status.BUDGET_SPENT, residuals=res2d, residuals3d=res3d, gauge=problem.gauge,
+        cost=cost,
     )

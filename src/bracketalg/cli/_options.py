@@ -16,13 +16,24 @@ import math
 import os
 import re
 from collections.abc import Callable
+from contextlib import AbstractContextManager
+from dataclasses import dataclass
 from pathlib import Path
+
+from bracketalg.errors import InputError
+from bracketalg.parallel import EXECUTOR_KINDS, make_executor
 
 __all__ = [
     "FRACTION",
     "NONNEGATIVE_FLOAT",
     "POSITIVE_FLOAT",
+    "MAX_WORKERS",
+    "SCHEDULER_ENV",
     "SEED",
+    "ExecutorChoice",
+    "executor_choice",
+    "executor_from_args",
+    "executor_parent",
     "float_range",
     "int_range",
     "output_path",
@@ -153,3 +164,98 @@ def scheduler_address(text: str) -> str:
         raise argparse.ArgumentTypeError(
             f"expected HOST:PORT or tcp://HOST:PORT, got {text!r}")
     return text.strip()
+
+
+MAX_WORKERS = 256
+"""The largest ``--workers``."""
+
+SCHEDULER_ENV = "DASK_SCHEDULER_ADDRESS"
+"""The environment variable naming the Dask scheduler of ``--executor dask``."""
+
+
+def executor_parent() -> argparse.ArgumentParser:
+    """The options of every command with parallel work, as an argparse parent parser
+    (``add_parser(..., parents=[executor_parent()])``): ``--executor``, ``--workers``,
+    ``--scheduler``; :func:`executor_from_args` turns them into an executor.
+
+    >>> p = argparse.ArgumentParser(parents=[executor_parent()])
+    >>> p.parse_args(["--workers", "3"]).workers
+    3
+    """
+    parent = argparse.ArgumentParser(add_help=False)
+    g = parent.add_argument_group(
+        "parallel execution", "where the independent jobs run (docs/parallel.md); every "
+        "executor gives the same output")
+    g.add_argument("--executor", choices=EXECUTOR_KINDS, default=None,
+                   help="serial (here), processes (a local pool) or dask (a local cluster, or "
+                   "the scheduler of --scheduler / $" + SCHEDULER_ENV + "); default: "
+                   "processes with --workers above 1, dask with --scheduler, else serial")
+    g.add_argument("--workers", type=int_range(1, MAX_WORKERS), default=None,
+                   help=f"processes of a local pool or cluster (1 to {MAX_WORKERS}; default: "
+                   "the CPU count)")
+    g.add_argument("--scheduler", type=scheduler_address, default=None, metavar="ADDRESS",
+                   help="a running Dask scheduler, [tcp://]HOST:PORT (implies --executor "
+                   f"dask; default ${SCHEDULER_ENV} with --executor dask)")
+    return parent
+
+
+@dataclass(frozen=True)
+class ExecutorChoice:
+    """The executor the options ask for: a kind of :data:`~bracketalg.parallel.EXECUTOR_KINDS`,
+    the local workers (``None``: the CPU count) and the scheduler address (Dask)."""
+
+    kind: str
+    workers: int | None
+    scheduler: str | None
+
+
+def executor_choice(args: argparse.Namespace,
+                    environ: dict[str, str] | None = None) -> ExecutorChoice:
+    """Resolve ``--executor``, ``--workers``, ``--scheduler`` and ``$DASK_SCHEDULER_ADDRESS``.
+
+    ``--scheduler`` implies ``--executor dask``; the environment variable only names the
+    scheduler of an ``--executor dask`` without ``--scheduler`` (it never turns a serial run
+    into a cluster run); ``--workers`` above 1 without ``--executor`` means ``processes``.
+
+    Raises
+    ------
+    InputError
+        For contradictory options (``--executor serial --workers 4``, a scheduler with
+        ``--executor processes``, ``--workers`` with a scheduler) or a malformed variable.
+
+    Examples
+    --------
+    >>> ns = argparse.Namespace(executor=None, workers=2, scheduler=None)
+    >>> executor_choice(ns, {})
+    ExecutorChoice(kind='processes', workers=2, scheduler=None)
+    >>> ns = argparse.Namespace(executor="dask", workers=None, scheduler=None)
+    >>> executor_choice(ns, {"DASK_SCHEDULER_ADDRESS": "tcp://h:8786"}).scheduler
+    'tcp://h:8786'
+    """
+    environ = os.environ if environ is None else environ
+    kind, workers, scheduler = args.executor, args.workers, args.scheduler
+    if scheduler and kind not in (None, "dask"):
+        raise InputError(f"--scheduler names a Dask scheduler: it needs --executor dask, "
+                         f"not {kind}")
+    if kind is None:
+        kind = "dask" if scheduler else "processes" if (workers or 1) > 1 else "serial"
+    if kind == "serial" and (workers or 1) > 1:
+        raise InputError(f"--workers {workers} runs several processes: use it with "
+                         "--executor processes or dask")
+    if kind == "dask" and not scheduler and environ.get(SCHEDULER_ENV):
+        text = environ[SCHEDULER_ENV]
+        try:
+            scheduler = scheduler_address(text)
+        except argparse.ArgumentTypeError as exc:
+            raise InputError(f"${SCHEDULER_ENV}: {exc}") from None
+    if scheduler and workers is not None:
+        raise InputError(f"--workers sizes a local pool or cluster; the scheduler at "
+                         f"{scheduler} has its own workers (leave --workers out)")
+    return ExecutorChoice(kind, workers, scheduler)
+
+
+def executor_from_args(args: argparse.Namespace) -> AbstractContextManager:
+    """The executor of :func:`executor_choice`, from :func:`bracketalg.parallel.make_executor`
+    (a context manager: the pool or cluster stops on exit)."""
+    choice = executor_choice(args)
+    return make_executor(choice.kind, choice.workers, choice.scheduler)

@@ -7,6 +7,7 @@ import json
 import sys
 from pathlib import Path
 
+from bracketalg.adjust.multistart import adjust_multistart
 from bracketalg.adjust.observations import read_observations, write_observations
 from bracketalg.adjust.output import (
     adjusted_to_json,
@@ -16,12 +17,14 @@ from bracketalg.adjust.output import (
     write_ply,
 )
 from bracketalg.adjust.simulate import simulate, write_truth
-from bracketalg.adjust.solve import Loss, Method, adjust, consequence_relations
+from bracketalg.adjust.solve import Loss, Method, consequence_relations
 from bracketalg.cli._options import (
     FRACTION,
     NONNEGATIVE_FLOAT,
     POSITIVE_FLOAT,
     SEED,
+    executor_from_args,
+    executor_parent,
     int_range,
     output_path,
 )
@@ -37,6 +40,7 @@ __all__ = [
 def register(subparsers) -> None:
     p = subparsers.add_parser(
         "adjust",
+        parents=[executor_parent()],
         help="fit a constrained 3D scene to images or 3D measurements (bundle adjustment)",
         description="Constrained model adjustment (Bondyfalat-Mourrain-Papadopoulo 2.1): "
         "the scene's constraints hold by construction (parameterization), as penalties, or "
@@ -65,7 +69,11 @@ def register(subparsers) -> None:
                    help="wireframe before/after (needs matplotlib)")
     p.add_argument("--ply", metavar="FILE", type=output_path, help="adjusted points as PLY")
     p.add_argument("--obj", metavar="FILE", type=output_path, help="planar faces as OBJ")
-    p.add_argument("--seed", type=SEED, default=0)
+    p.add_argument("--seed", type=SEED, default=0,
+                   help="seed of the constructive order, the frame and the generic guesses")
+    p.add_argument("--starts", type=int_range(1, 1000), default=1, metavar="N",
+                   help="multi-start: adjust from seeds SEED..SEED+N-1 (in parallel with "
+                   "--executor) and keep the least cost (default 1)")
     sim = p.add_argument_group("simulation (--simulate)")
     sim.add_argument("--simulate", action="store_true",
                      help="write synthetic observations of SCENE to -o (and the truth)")
@@ -103,12 +111,23 @@ def run(args) -> int:
         print(f"adjust: {len(consequences)} relations", file=sys.stderr)
     elif args.consequences:
         consequences = True  # refused by the library: they need the penalty method
-    result = adjust(
-        config, obs, args.method, args.loss, consequences=consequences,
-        consequence_degree=args.consequence_degree, penalty_sigma=args.penalty_sigma,
-        f_scale=args.f_scale, focal=args.focal, seed=args.seed,
-        max_evaluations=args.max_evaluations,
-    )
+    def said(k: int, start) -> None:
+        if args.starts > 1:
+            cost = "no realization" if start.cost is None else f"cost {start.cost:.6g}"
+            print(f"adjust: start {k + 1}/{args.starts} (seed {start.seed}): {cost}",
+                  file=sys.stderr)
+
+    with executor_from_args(args) as executor:
+        run_ = adjust_multistart(
+            config, obs, args.starts, seed=args.seed, executor=executor, on_start=said,
+            method=args.method, loss=args.loss, consequences=consequences,
+            consequence_degree=args.consequence_degree, penalty_sigma=args.penalty_sigma,
+            f_scale=args.f_scale, focal=args.focal, max_evaluations=args.max_evaluations,
+        )
+    result = run_.best
+    if args.starts > 1:
+        print(f"adjust: best of {args.starts} starts: seed {run_.seed} (cost "
+              f"{result.cost:.6g})", file=sys.stderr)
     data = adjusted_to_json(config, result)
     if args.output:
         write_adjusted(args.output, config, result)

@@ -11,10 +11,15 @@ from bracketalg.alphageometry import (
     read_problems,
     summarize,
 )
-from bracketalg.cli._options import SEED, float_range, int_range, output_path
+from bracketalg.cli._options import (
+    SEED,
+    executor_from_args,
+    executor_parent,
+    float_range,
+    output_path,
+)
 from bracketalg.errors import InputError
 from bracketalg.fileio import atomic_write_json, read_text
-from bracketalg.parallel import make_executor
 
 __all__ = ["register", "run"]
 
@@ -23,6 +28,7 @@ def register(subparsers) -> None:
     """Add the command's sub-parser to ``subparsers``."""
     p = subparsers.add_parser(
         "bench-prove",
+        parents=[executor_parent()],
         help="prove the problems of AlphaGeometry problem files and tabulate the results",
         description="For each file: problems, proved, refuted (a goal false: a reading error "
         "on our side), unsupported (with the constructions), undecided, timed out, and the "
@@ -33,8 +39,6 @@ def register(subparsers) -> None:
     )
     p.add_argument("--timeout", type=float_range(0.0, 86400.0), default=10.0,
                    help="seconds per problem, at most 86400 (0: none; default 10)")
-    p.add_argument("--workers", type=int_range(1, 256), default=1,
-                   help="worker processes (1 to 256)")
     p.add_argument("--seed", type=SEED, default=0, help="seed of the random instances")
     p.add_argument("--json", action="store_true", help="print per-problem results as JSON")
     p.add_argument(
@@ -92,7 +96,7 @@ def run(args) -> int:
     and print the table (or the JSON report); progress on stderr."""
     report = {}
     previous = _previous(args)
-    with make_executor("processes", args.workers) as ex:
+    with executor_from_args(args) as ex:
         for f in args.files:
             problems = read_problems(f, strict=False)
             old = previous.get(f, {})

@@ -5,7 +5,7 @@ from __future__ import annotations
 import argparse
 import sys
 
-from bracketalg.cli._options import SEED, int_range, output_path
+from bracketalg.cli._options import SEED, executor_from_args, executor_parent, int_range, output_path
 from bracketalg.errors import InputError, SchemaError
 from bracketalg.invariants.catalog import omitted_invariants, read_catalog, render_catalog
 from bracketalg.invariants.forms import FORM_KINDS, FormSystem
@@ -17,7 +17,6 @@ from bracketalg.invariants.pipeline import (
     build_catalog,
     check_resume,
 )
-from bracketalg.parallel import make_executor
 from bracketalg.progress import Progress
 
 __all__ = [
@@ -29,6 +28,7 @@ __all__ = [
 def register(subparsers) -> None:
     p = subparsers.add_parser(
         "catalog",
+        parents=[executor_parent()],
         help="generate the invariants of a form (or joint forms) under a group",
         description="Invariants by the symbolic method (standard tableaux, umbral evaluation), "
         "degree by degree, written as a bracketalg.catalog/1 file.",
@@ -65,8 +65,6 @@ def register(subparsers) -> None:
                    help="output file (default: standard output)")
     p.add_argument("--format", default="json", choices=("json", "markdown", "latex"))
     p.add_argument("--seed", type=SEED, default=0, help="seed of the random screening points")
-    p.add_argument("--workers", type=int_range(1, 256), default=1,
-                   help="processes for tableau screening (1 to 256)")
     p.add_argument(
         "--max-tableaux",
         type=int_range(1),
@@ -119,8 +117,7 @@ def run(args: argparse.Namespace) -> int:
         else:
             bar.set_status(message)
 
-    kind = "processes" if args.workers > 1 else "serial"
-    with bar, make_executor(kind, args.workers) as executor:
+    with bar, executor_from_args(args) as executor:
         catalog = build_catalog(
             system,
             args.group,

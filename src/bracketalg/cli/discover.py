@@ -7,7 +7,13 @@ import os
 import sys
 import time
 
-from bracketalg.cli._options import SEED, int_range, output_path, scheduler_address
+from bracketalg.cli._options import (
+    SEED,
+    executor_choice,
+    executor_parent,
+    int_range,
+    output_path,
+)
 from bracketalg.errors import InputError, SchemaError, SourceLocation
 from bracketalg.fileio import atomic_write_json, read_text
 from bracketalg.geometry.brackets import reserved_aliases
@@ -30,7 +36,7 @@ __all__ = ["register", "run"]
 def register(subparsers) -> None:
     """Add the command's sub-parser to ``subparsers``."""
     p = subparsers.add_parser(
-        "discover", help="discover the bracket relations (theorems) of a configuration",
+        "discover", parents=[executor_parent()], help="discover the bracket relations (theorems) of a configuration",
         description="Search every homogeneous component of degree <= D of the bracket algebra "
         "for relations that hold on the configuration (Bondyfalat-Mourrain-Papadopoulo, 4.2).")
     p.add_argument("file", help="configuration (.geo or .mpl)")
@@ -46,11 +52,6 @@ def register(subparsers) -> None:
                    "reading in words and the goal that proves it")
     p.add_argument("--output", type=output_path,
                    help="also write the JSON here, rewritten as components finish")
-    p.add_argument("--executor", choices=("serial", "processes", "dask"), default="serial")
-    p.add_argument("--workers", type=int_range(1, 256), default=2,
-                   help="processes (processes, dask; 1 to 256)")
-    p.add_argument("--scheduler", type=scheduler_address,
-                   help="address of a running Dask scheduler, HOST:PORT (implies --executor dask)")
     p.add_argument("--seed", type=SEED, default=0)
     p.add_argument("--verify", choices=VERIFICATIONS, default="auto",
                    help="check every relation: exact (symbolic reduction by the reductor set), "
@@ -134,12 +135,11 @@ def run(args) -> int:
         else:
             _print_saved(old, args.degree)
         return 0
-    kind = "dask" if args.scheduler and args.executor == "serial" else args.executor
-    if args.scheduler and kind != "dask":
-        raise InputError("--scheduler names a Dask scheduler: use it with --executor dask")
+    choice = executor_choice(args)  # before the work: contradictory options are refused
     names = tuple((a, u) for u, a in reserved_aliases(o.name for o in config.objects).items())
     stream = _Stream(args, args.group, names)
-    with stream.bar, make_executor(kind, args.workers, args.scheduler) as executor:
+    with stream.bar, make_executor(choice.kind, choice.workers,
+                                                  choice.scheduler) as executor:
         try:
             result = discover(config, args.degree, group=args.group, points=points,
                               executor=executor, seed=args.seed,

@@ -5,7 +5,14 @@ from __future__ import annotations
 import json
 from pathlib import Path
 
-from bracketalg.cli._options import FRACTION, SEED, int_range, output_path
+from bracketalg.cli._options import (
+    FRACTION,
+    SEED,
+    executor_from_args,
+    executor_parent,
+    int_range,
+    output_path,
+)
 from bracketalg.datasets import read_contour
 from bracketalg.errors import InputError
 from bracketalg.evaluators.fitting import METHODS
@@ -22,7 +29,6 @@ from bracketalg.evaluators.recognize import (
     dataset_shapes,
     directory_files,
 )
-from bracketalg.parallel import make_executor
 from bracketalg.progress import Progress
 
 __all__ = [
@@ -42,7 +48,7 @@ def register(subparsers) -> None:
         "polynomials (Civi's thesis, section 3.3) and classify new contours.")
     sub = p.add_subparsers(dest="action", metavar="ACTION", required=True)
 
-    b = sub.add_parser("build", help="build an index from a directory of CSV contours or a "
+    b = sub.add_parser("build", parents=[executor_parent()], help="build an index from a directory of CSV contours or a "
                        "bundled dataset")
     src = b.add_mutually_exclusive_group(required=True)
     src.add_argument("directory", nargs="?", help="DIR/*.csv (class = file name) or "
@@ -69,8 +75,6 @@ def register(subparsers) -> None:
     b.add_argument("--refine", type=int_range(1), default=DEFAULT_REFINE,
                    help="default number of shortlisted shapes refined by ICP (default "
                    f"{DEFAULT_REFINE})")
-    b.add_argument("--workers", type=int_range(1, 256), default=1,
-                   help="worker processes fitting the shapes (default 1)")
     b.add_argument("--fonts", help="glyphs: comma-separated font names")
     b.add_argument("-q", "--quiet", action="store_true", help="no progress on standard error")
     b.add_argument("--per-class", type=int_range(1), default=10,
@@ -125,7 +129,7 @@ def _build(args) -> int:
         shapes = [(label, read_contour(f)) for label, f in files]
         names = [str(f) for _, f in files]
     bar = Progress("fitting shapes", total=len(shapes), unit="shape", quiet=args.quiet)
-    with bar, make_executor("processes", args.workers) as executor:
+    with bar, executor_from_args(args) as executor:
         index = ShapeIndex.build(shapes, args.catalog or DEFAULT_CATALOGS, method=args.method,
                                  augment=args.augment, drop=args.drop, seed=args.seed,
                                  close=not args.no_close, group=args.group,

@@ -615,8 +615,7 @@ def _mod_p(value: Any, p: int) -> int:
     return int(value) % p
 
 
-def _run_batch(task: tuple[tuple[Job, ...], Context]) -> list[ComponentResult]:
-    jobs, ctx = task
+def _run_batch(ctx: Context, jobs: tuple[Job, ...]) -> list[ComponentResult]:
     return [analyze_component(job, ctx) for job in jobs]
 
 
@@ -668,8 +667,9 @@ def run_components(layers: Sequence[Sequence[Component]], ctx: Context,
         jobs = [Job(c, _multiples(c, found, by_support, rank)) for c in layer
                 if c.support not in done]
         batch_results: dict[int, list[ComponentResult]] = {}
-        for i, res in map_unordered(_run_batch, [(b, ctx) for b in _batches(jobs, batch_cost)],
-                                    executor):
+        # the context (instances, facts) is shared: sent to each worker once
+        for i, res in map_unordered(_run_batch, _batches(jobs, batch_cost), executor,
+                                    shared=ctx):
             if verify is not None:
                 res = [replace(cr, relations=tuple(
                     replace(r, verified=ok, verification=how) for r in cr.relations

@@ -50,7 +50,7 @@ from bracketalg.invariants.tableaux import (
     symbol_string,
 )
 from bracketalg.invariants.umbral import LetterLayout, UmbralEvaluator
-from bracketalg.parallel import worker_count
+from bracketalg.parallel import map_unordered, worker_count
 
 __all__ = [
     "DEFAULT_MAX_CANDIDATES",
@@ -425,10 +425,9 @@ def _evaluate_batches(system, batch, points, p, executor) -> list[list[int]]:
     if parts < 2:
         return _screen_batch((system, batch, points, p))
     chunks = [batch[i::parts] for i in range(parts)]
-    futures = [executor.submit(_screen_batch, (system, ch, points, p)) for ch in chunks if ch]
-    results = [f.result() for f in futures]
+    jobs = [(system, ch, points, p) for ch in chunks]
     out: list[list[int]] = [[] for _ in batch]
-    for i, res in enumerate(results):
+    for i, res in map_unordered(_screen_batch, jobs, executor, batch_size=1):  # retried
         for j, vals in enumerate(res):
             out[i + parts * j] = vals
     return out

@@ -19,7 +19,7 @@ import zipfile
 import zlib
 from collections.abc import Callable, Mapping, Sequence
 from dataclasses import dataclass
-from functools import cached_property, partial
+from functools import cached_property
 from pathlib import Path
 from typing import Any
 
@@ -53,6 +53,11 @@ DEFAULT_CATALOGS = ("ternary4_affine.json",)  # a cubic fit as well adds cost, n
 DEFAULT_SHORTLIST = 40  # shapes passed from the invariant stage to registration per query
 DEFAULT_REFINE = 8  # of which the best aligned by the rotation search are screened by ICP
 DEFAULT_DROP = 0.1  # augmented images lose up to this fraction of the boundary (occlusion)
+
+
+def _shape_job(shared: Mapping[str, Any], job: tuple[np.ndarray, int, str]):
+    """One shape's features (:func:`_augment_job`) with the shared catalogs and settings."""
+    return _augment_job(job, **shared)
 
 
 def _as_catalog(catalog: Catalog | str | os.PathLike) -> Catalog:
@@ -231,13 +236,15 @@ class ShapeIndex:
                     "c": None if c is None else float(c), "group": group,
                     "shortlist": int(shortlist), "refine": int(refine)}
         contours = [np.asarray(pts, dtype=float) for _, pts in items]
-        work = partial(_augment_job, catalogs=tuple(cat.to_json_dict() for cat in cats),
-                       settings=settings, backend=backend)
+        # the catalogs and settings are sent to each worker once, not with every shape
+        shared = {"catalogs": tuple(cat.to_json_dict() for cat in cats), "settings": settings,
+                  "backend": backend}
         if names is None or len(names) != len(items):
             names = [f"shape {k + 1} (class {name!r})" for k, (name, _) in enumerate(items)]
         jobs = [(pts, seed * 1_000_003 + k, names[k]) for k, pts in enumerate(contours)]
         done = {}
-        for k, result in map_unordered(work, jobs, executor or SerialExecutor()):
+        for k, result in map_unordered(_shape_job, jobs, executor or SerialExecutor(),
+                                       shared=shared):
             done[k] = result
             if progress is not None:
                 progress(len(done), len(jobs))
