@@ -5,7 +5,13 @@ from __future__ import annotations
 import argparse
 import sys
 
-from bracketalg.cli._options import SEED, executor_from_args, executor_parent, int_range, output_path
+from bracketalg.cli._options import (
+    SEED,
+    executor_from_args,
+    executor_parent,
+    int_range,
+    output_path,
+)
 from bracketalg.errors import InputError, SchemaError
 from bracketalg.invariants.catalog import omitted_invariants, read_catalog, render_catalog
 from bracketalg.invariants.forms import FORM_KINDS, FormSystem

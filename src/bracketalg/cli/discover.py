@@ -36,7 +36,8 @@ __all__ = ["register", "run"]
 def register(subparsers) -> None:
     """Add the command's sub-parser to ``subparsers``."""
     p = subparsers.add_parser(
-        "discover", parents=[executor_parent()], help="discover the bracket relations (theorems) of a configuration",
+        "discover", parents=[executor_parent()],
+        help="discover the bracket relations (theorems) of a configuration",
         description="Search every homogeneous component of degree <= D of the bracket algebra "
         "for relations that hold on the configuration (Bondyfalat-Mourrain-Papadopoulo, 4.2).")
     p.add_argument("file", help="configuration (.geo or .mpl)")

@@ -48,8 +48,9 @@ def register(subparsers) -> None:
         "polynomials (Civi's thesis, section 3.3) and classify new contours.")
     sub = p.add_subparsers(dest="action", metavar="ACTION", required=True)
 
-    b = sub.add_parser("build", parents=[executor_parent()], help="build an index from a directory of CSV contours or a "
-                       "bundled dataset")
+    b = sub.add_parser("build", parents=[executor_parent()],
+                       help="build an index from a directory of CSV contours or a bundled "
+                       "dataset")
     src = b.add_mutually_exclusive_group(required=True)
     src.add_argument("directory", nargs="?", help="DIR/*.csv (class = file name) or "
                      "DIR/CLASS/*.csv (class = sub-directory)")
