@@ -1,22 +1,193 @@
-from concurrent.futures import ProcessPoolExecutor, ThreadPoolExecutor
+"""``bracketalg.parallel``: the same results on every executor, shared input sent once per
+worker, batching, lost workers retried, job errors raised once, early close cancels."""
 
-from bracketalg.parallel import SerialExecutor, map_unordered, worker_count
+from __future__ import annotations
+
+import os
+import time
+from concurrent.futures import ProcessPoolExecutor, ThreadPoolExecutor
+from pathlib import Path
+
+import pytest
+
+from bracketalg.errors import ServiceError
+from bracketalg.parallel import (
+    MapStats,
+    ProcessPool,
+    SerialExecutor,
+    WorkersLostError,
+    make_executor,
+    map_unordered,
+    worker_count,
+)
+
+distributed = pytest.importorskip("distributed", reason="the dask extra is not installed")
 
 
 def _square(x: int) -> int:
     return x * x
 
 
-def test_worker_count_follows_the_pool_size():
+def _affine(shared: tuple[int, int], x: int) -> int:
+    a, b = shared
+    return a * x + b
+
+
+class _Counted:
+    """A shared value that appends a line to ``path`` each time it is unpickled (once per
+    process that receives it)."""
+
+    def __init__(self, path: str, payload: bytes):
+        self.path, self.payload = path, payload
+
+    def __getstate__(self):
+        return {"path": self.path, "payload": self.payload}
+
+    def __setstate__(self, state):
+        self.__dict__.update(state)
+        with open(self.path, "a") as fh:
+            fh.write(f"{os.getpid()}\n")
+
+
+def _payload_size(shared: _Counted, x: int) -> int:
+    time.sleep(0.002)
+    return len(shared.payload) + x
+
+
+def _kill_once(marker: str, x: int) -> int:
+    """Kill the worker process the first time item 5 runs (the marker file says it did)."""
+    if x == 5 and not os.path.exists(marker):
+        Path(marker).touch()
+        os._exit(3)
+    return 10 * x
+
+
+def _always_kill(_shared: None, x: int) -> int:
+    if x == 1:
+        os._exit(3)
+    return x
+
+
+def _count_and_fail(path: str, x: int) -> int:
+    with open(path, "a") as fh:
+        fh.write("call\n")
+    if x == 2:
+        raise KeyError(x)
+    return x
+
+
+def _slow_mark(folder: str, x: int) -> int:
+    Path(folder, str(x)).touch()
+    time.sleep(0.05)
+    return x
+
+
+@pytest.fixture(scope="module")
+def cluster():
+    """A 2-worker Dask cluster of threads of this process (no external service)."""
+    with (distributed.LocalCluster(n_workers=2, threads_per_worker=1, processes=False,
+                                   dashboard_address=None) as c,
+          distributed.Client(c) as client):
+        yield client
+
+
+def test_worker_count_follows_the_pool_size(cluster):
     assert worker_count(None) == 1
     assert worker_count(SerialExecutor()) == 1
     with ThreadPoolExecutor(max_workers=3) as pool:
         assert worker_count(pool) == 3
     with ProcessPoolExecutor(max_workers=2) as pool:
         assert worker_count(pool) == 2
+    assert worker_count(ProcessPool(2)) == 2
+    assert worker_count(cluster) == 2
 
 
-def test_map_unordered_returns_every_index_once():
-    with ThreadPoolExecutor(max_workers=3) as pool:
-        got = dict(map_unordered(_square, range(20), pool))
-    assert got == {i: i * i for i in range(20)}
+def test_every_executor_gives_every_index_once_with_the_same_values(cluster):
+    expected = {i: 3 * i + 1 for i in range(300)}  # the formula, not a run
+    with ThreadPoolExecutor(max_workers=3) as threads, make_executor("processes", 2) as pool:
+        for ex in (None, SerialExecutor(), threads, pool, cluster):
+            got = list(map_unordered(_affine, range(300), ex, shared=(3, 1)))
+            assert len(got) == 300 and dict(got) == expected, ex
+    with make_executor("processes", 2) as pool:
+        assert dict(map_unordered(_square, range(50), pool, batch_size=7)) == {
+            i: i * i for i in range(50)}
+
+
+def test_cheap_items_are_batched(cluster):
+    stats = MapStats()
+    with make_executor("processes", 2) as pool:
+        dict(map_unordered(_square, range(2000), pool, stats=stats))
+    assert stats.items == 2000 and stats.batches < 2000 / 20
+    stats = MapStats()
+    dict(map_unordered(_square, range(2000), cluster, stats=stats))
+    assert stats.batches < 2000 / 20
+
+
+def test_shared_input_reaches_each_worker_once(tmp_path, cluster):
+    log = tmp_path / "loads"
+    shared = _Counted(str(log), b"x" * 200_000)
+    n = len(shared.payload)
+    with make_executor("processes", 2) as pool:
+        got = dict(map_unordered(_payload_size, range(60), pool, shared=shared, batch_size=1))
+    assert got == {i: n + i for i in range(60)}
+    pids = log.read_text().split()
+    assert 1 <= len(pids) <= 2 and len(set(pids)) == len(pids)  # 60 tasks, <= 2 loads
+    log.unlink()
+    got = dict(map_unordered(_payload_size, range(60), cluster, shared=shared, batch_size=1))
+    assert got == {i: n + i for i in range(60)}
+    assert len(log.read_text().split()) <= 2 if log.exists() else True
+
+
+def test_a_killed_pool_process_is_retried_not_dropped(tmp_path):
+    marker = str(tmp_path / "killed")
+    stats = MapStats()
+    with make_executor("processes", 2) as pool:
+        got = dict(map_unordered(_kill_once, range(12), pool, shared=marker, batch_size=1,
+                                 stats=stats))
+    assert os.path.exists(marker)  # the worker did die
+    assert got == {i: 10 * i for i in range(12)} and stats.retried >= 1
+
+
+def test_a_job_that_always_kills_its_worker_is_an_error(tmp_path):
+    with make_executor("processes", 2) as pool, pytest.raises(WorkersLostError) as err:
+        dict(map_unordered(_always_kill, range(4), pool, shared=None, batch_size=1, retries=1))
+    assert isinstance(err.value, ServiceError)  # the CLI reports it in one line
+
+
+def test_a_plain_process_pool_cannot_be_restarted(tmp_path):
+    with ProcessPoolExecutor(2) as pool, pytest.raises(WorkersLostError):
+        dict(map_unordered(_always_kill, range(4), pool, shared=None, batch_size=1))
+
+
+def test_a_job_error_is_raised_once_not_retried(tmp_path, cluster):
+    with make_executor("processes", 2) as pool:
+        for ex in (SerialExecutor(), pool, cluster):
+            log = tmp_path / f"calls-{type(ex).__name__}"
+            with pytest.raises(KeyError):
+                dict(map_unordered(_count_and_fail, [2], ex, shared=str(log)))
+            assert log.read_text().count("call") == 1
+
+
+def test_closing_the_stream_early_cancels_what_has_not_started(tmp_path):
+    with make_executor("processes", 2) as pool:
+        stream = map_unordered(_slow_mark, range(200), pool, shared=str(tmp_path),
+                               batch_size=1)
+        next(stream)
+        stream.close()
+        time.sleep(0.3)
+    assert len(list(tmp_path.iterdir())) <= 10  # a window of 2 x workers, not 200
+
+
+def test_make_executor_refuses_an_unknown_kind():
+    with pytest.raises(ValueError), make_executor("threads"):
+        pass
+
+
+@pytest.mark.slow
+def test_a_lost_dask_worker_process_is_retried(tmp_path):
+    """A worker process killed mid-run (a LocalCluster of 2 subprocess workers): the
+    scheduler runs its task again elsewhere; nothing is dropped."""
+    marker = str(tmp_path / "killed")
+    with make_executor("dask", 2) as client:
+        got = dict(map_unordered(_kill_once, range(12), client, shared=marker, batch_size=1))
+    assert os.path.exists(marker) and got == {i: 10 * i for i in range(12)}
