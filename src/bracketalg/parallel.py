@@ -47,6 +47,7 @@ __all__ = [
     "WorkersLostError",
     "make_executor",
     "map_unordered",
+    "recording",
     "worker_count",
 ]
 
@@ -164,6 +165,26 @@ class _Nothing:
 
 _NOTHING: Any = _Nothing()
 
+_RECORDERS: list[list[MapStats]] = []
+
+
+@contextmanager
+def recording() -> Iterator[list[MapStats]]:
+    """Collect the :class:`MapStats` of every :func:`map_unordered` run inside the block
+    (for benchmarks: how many tasks a command made, how long they computed).
+
+    >>> with recording() as runs:
+    ...     _ = list(map_unordered(abs, [-1, 2]))
+    >>> [(r.items, r.batches) for r in runs]
+    [(2, 2)]
+    """
+    runs: list[MapStats] = []
+    _RECORDERS.append(runs)
+    try:
+        yield runs
+    finally:
+        _RECORDERS.remove(runs)
+
 
 @dataclass(frozen=True)
 class _SharedFile:
@@ -268,6 +289,8 @@ def map_unordered(
     items = list(items)
     stats = stats if stats is not None else MapStats()
     stats.items, stats.workers = len(items), worker_count(executor)
+    for runs in _RECORDERS:
+        runs.append(stats)
     start = time.perf_counter()
     if executor is None or isinstance(executor, SerialExecutor):
         for i, item in enumerate(items):
