@@ -152,7 +152,7 @@ def jobs(tmp: Path, quick: bool) -> list[Job]:
             ["bench-prove", str(tmp / "warm.txt"), "--timeout", "0", "--quiet"],
             _json_without_timings),
         Job("recognize build", ["recognize", "build", str(EXAMPLES / "shapes"), "-o",
-                                "{out}.npz", "--augment", "10" if quick else "60", "-q"],
+                                "{out}.npz", "--augment", "60" if quick else "300", "-q"],
             ["recognize", "build", str(EXAMPLES / "shapes"), "-o", str(tmp / "warm.npz"),
              "--augment", "0", "-q"],
             lambda p: _index_arrays(Path(f"{p}.npz"))),

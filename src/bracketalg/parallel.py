@@ -414,7 +414,8 @@ def _deliver(outcome: _Outcome, batcher: _Batcher, stats: MapStats, start: float
 
 
 def _map_dask(fn, items, client, shared, batch_size, batch_seconds, retries, stats, start):
-    from distributed import wait as dask_wait  # type: ignore[import-not-found]
+    from distributed import KilledWorker  # type: ignore[import-not-found]
+    from distributed import wait as dask_wait
 
     if shared is not _NOTHING:
         shared = client.scatter(shared, broadcast=True, hash=True)
@@ -441,6 +442,8 @@ def _map_dask(fn, items, client, shared, batch_size, batch_seconds, retries, sta
             done = dask_wait(list(pending), return_when="FIRST_COMPLETED").done
             for fut in done:
                 span = pending.pop(fut)
+                if fut.status == "error" and not isinstance(fut.exception(), KilledWorker):
+                    raise fut.exception()  # not a lost worker: shipping or unpickling failed
                 if fut.status != "finished":  # lost: KilledWorker, cancelled by a restart
                     _count_attempts([span], attempts, retries, stats)
                     submit(span)
