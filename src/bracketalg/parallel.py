@@ -26,6 +26,7 @@ import os
 import pickle
 import signal
 import tempfile
+import threading
 import time
 from collections.abc import Callable, Iterable, Iterator
 from concurrent.futures import FIRST_COMPLETED, Executor, Future, ProcessPoolExecutor, wait
@@ -553,8 +554,23 @@ def _dask_client(workers: int, scheduler: str | None, connect_timeout: float,
     with (
         dask.config.set({"distributed.worker.daemon": False,
                          "distributed.scheduler.allowed-failures": DEFAULT_RETRIES}),
-        LocalCluster(n_workers=workers, threads_per_worker=1, processes=processes,
-                     dashboard_address=None) as cluster,
-        Client(cluster) as client,
+        _children_ignore_interrupts(),
     ):
+        cluster = LocalCluster(n_workers=workers, threads_per_worker=1, processes=processes,
+                               dashboard_address=None)
+    with cluster, Client(cluster) as client:
         yield client
+
+
+@contextmanager
+def _children_ignore_interrupts():
+    """Processes started inside the block ignore Ctrl-C (inherited through exec): the parent
+    handles it and closes them, rather than every worker printing a traceback."""
+    if threading.current_thread() is not threading.main_thread():
+        yield
+        return
+    previous = signal.signal(signal.SIGINT, signal.SIG_IGN)
+    try:
+        yield
+    finally:
+        signal.signal(signal.SIGINT, previous)
