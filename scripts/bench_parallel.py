@@ -11,8 +11,8 @@ other executors); the cluster's start-up is reported apart.
     python scripts/bench_parallel.py --quick      # ~4 minutes on a quiet 2-core machine
     python scripts/bench_parallel.py              # full: catalog septic through 18,
                                                   # bench-prove on the public problem files,
-                                                  # discover arcades degree 2 (~1 hour)
-    python scripts/bench_parallel.py --quick --only catalog,scan
+                                                  # discover arcades degree 2 (hours)
+    python scripts/bench_parallel.py --quick --only catalog,scan [--workers 2]
 
 Target (issue 25): >= 1.7x on 2 workers for the jobs over 30 s.
 """
@@ -76,16 +76,40 @@ class Job:
     argv: list[str]
     warm: list[str]
     read: Callable[[Path], object]
+    same: Callable[[list], tuple[bool, str]] | None = None
+
+
+def _all_equal(outputs: list) -> tuple[bool, str]:
+    return all(o == outputs[0] for o in outputs), ""
+
+
+def _same_reports(outputs: list) -> tuple[bool, str]:
+    """bench-prove reports: equal on every problem that no run stopped at its time limit
+    (a problem near the limit may finish in one run and not in another: that is the clock,
+    not the executor)."""
+    def problems(report):
+        return {(f, p["name"]): p for f, e in report["files"].items() for p in e["problems"]}
+
+    runs = [problems(o) for o in outputs]
+    limited = {k for run in runs for k, p in run.items()
+               if p["status"] == "timeout" or "stopped at" in str(p.get("note", ""))}
+    same = all(set(r) == set(runs[0]) for r in runs) and all(
+        drop(r[k]) == drop(runs[0][k]) for r in runs for k in r if k not in limited)
+    return same, f" ({len(limited)} of {len(runs[0])} problems at the time limit left out)"
+
+
+
+
+def drop(data):
+    """``data`` without its timings (and the notes that quote them)."""
+    if isinstance(data, dict):
+        return {k: drop(v) for k, v in data.items() if k not in TIMINGS}
+    if isinstance(data, list):
+        return [drop(v) for v in data]
+    return data
 
 
 def _json_without_timings(path: Path):
-    def drop(data):
-        if isinstance(data, dict):
-            return {k: drop(v) for k, v in data.items() if k not in TIMINGS}
-        if isinstance(data, list):
-            return [drop(v) for v in data]
-        return data
-
     if path.is_dir():
         return {p.name: drop(json.loads(p.read_text())) for p in sorted(path.glob("*.json"))}
     return drop(json.loads(path.read_text()))
@@ -147,10 +171,11 @@ def jobs(tmp: Path, quick: bool) -> list[Job]:
                          "--output", "{out}"],
             ["discover", str(EXAMPLES / "triangle_medians.geo"), "--degree", "1", "--quiet"],
             _json_without_timings),
-        Job("bench-prove", ["bench-prove", *_problems(tmp, quick), "--timeout", "60",
+        Job("bench-prove", ["bench-prove", *_problems(tmp, quick), "--timeout",
+                            "60" if quick else "20",
                             "--quiet", "-o", "{out}"],
             ["bench-prove", str(tmp / "warm.txt"), "--timeout", "0", "--quiet"],
-            _json_without_timings),
+            lambda p: json.loads(p.read_text()), _same_reports),
         Job("recognize build", ["recognize", "build", str(EXAMPLES / "shapes"), "-o",
                                 "{out}.npz", "--augment", "60" if quick else "300", "-q"],
             ["recognize", "build", str(EXAMPLES / "shapes"), "-o", str(tmp / "warm.npz"),
@@ -195,6 +220,7 @@ def main_(argv: list[str] | None = None) -> int:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--quick", action="store_true", help="small jobs (a loaded machine)")
     ap.add_argument("--only", help="comma-separated commands (e.g. catalog,scan)")
+    ap.add_argument("--workers", type=int, default=2, help="processes / Dask workers (2)")
     args = ap.parse_args(argv)
     only = None if not args.only else {s.strip() for s in args.only.split(",")}
     print(f"load average at the start: {' '.join(f'{x:.2f}' for x in os.getloadavg())} "
@@ -204,15 +230,16 @@ def main_(argv: list[str] | None = None) -> int:
         tmp = Path(tmpdir)
         todo = [j for j in jobs(tmp, args.quick) if only is None or j.name in only]
         t = time.perf_counter()
-        with make_executor("dask", 2) as client, make_executor("processes", 2) as pool:
+        n = args.workers
+        with make_executor("dask", n) as client, make_executor("processes", n) as pool:
             start = time.perf_counter() - t
             address = client.scheduler.address
             overhead = {"processes": task_overhead(pool), "dask": task_overhead(client)}
-            print(f"Dask LocalCluster of 2 worker processes at {address}: started in "
+            print(f"Dask LocalCluster of {n} worker processes at {address}: started in "
                   f"{start:.1f} s; per-task overhead (no-op tasks): processes "
                   f"{overhead['processes'] * 1e3:.2f} ms, dask {overhead['dask'] * 1e3:.2f} ms")
             kinds = {"serial": ["--executor", "serial"],
-                     "processes": ["--executor", "processes", "--workers", "2"],
+                     "processes": ["--executor", "processes", "--workers", str(n)],
                      "dask": ["--scheduler", address]}
             head = (f"{'command':16} {'serial s':>9} {'proc s':>8} {'x':>5} {'dask s':>8} "
                     f"{'x':>5} {'tasks':>6} {'ovh proc':>8} {'ovh dask':>8}  identical")
@@ -229,15 +256,15 @@ def main_(argv: list[str] | None = None) -> int:
                         main(job.warm + kinds[kind])
                 res = {kind: run(job, extra, tmp / job.name.replace(" ", "-") / kind)
                        for kind, extra in kinds.items()}
-                same = res["serial"][2] == res["processes"][2] == res["dask"][2]
+                same, note = (job.same or _all_equal)([r[2] for r in res.values()])
                 failed |= not same
                 base = res["serial"][0]
                 tasks = sum(s.batches for s in res["dask"][1])
-                share = {k: tasks * overhead[k] / (2 * res[k][0]) for k in overhead}
+                share = {k: tasks * overhead[k] / (n * res[k][0]) for k in overhead}
                 print(f"{job.name:16} {base:9.2f} {res['processes'][0]:8.2f} "
                       f"{base / res['processes'][0]:5.2f} {res['dask'][0]:8.2f} "
                       f"{base / res['dask'][0]:5.2f} {tasks:6d} {share['processes']:8.2%} "
-                      f"{share['dask']:8.2%}  {'yes' if same else 'NO'}", flush=True)
+                      f"{share['dask']:8.2%}  {'yes' if same else 'NO'}{note}", flush=True)
     print(f"load average at the end: {' '.join(f'{x:.2f}' for x in os.getloadavg())}")
     return 1 if failed else 0
 
