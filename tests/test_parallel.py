@@ -134,8 +134,7 @@ def test_shared_input_reaches_each_worker_once(tmp_path, cluster):
     assert 1 <= len(pids) <= 2 and len(set(pids)) == len(pids)  # 60 tasks, <= 2 loads
     log.unlink()
     got = dict(map_unordered(_payload_size, range(60), cluster, shared=shared, batch_size=1))
-    assert got == {i: n + i for i in range(60)}
-    assert len(log.read_text().split()) <= 2 if log.exists() else True
+    assert got == {i: n + i for i in range(60)}  # threads: nothing to load (slow test: processes)
 
 
 def test_a_killed_pool_process_is_retried_not_dropped(tmp_path):
@@ -184,10 +183,17 @@ def test_make_executor_refuses_an_unknown_kind():
 
 
 @pytest.mark.slow
-def test_a_lost_dask_worker_process_is_retried(tmp_path):
-    """A worker process killed mid-run (a LocalCluster of 2 subprocess workers): the
-    scheduler runs its task again elsewhere; nothing is dropped."""
+def test_dask_worker_processes_load_shared_input_once_and_lost_ones_are_retried(tmp_path):
+    """A LocalCluster of 2 subprocess workers: the shared value is loaded once per worker,
+    and a worker process killed mid-run has its task run again; nothing is dropped."""
     marker = str(tmp_path / "killed")
+    log = tmp_path / "loads"
+    shared = _Counted(str(log), b"x" * 200_000)
     with make_executor("dask", 2) as client:
+        got = dict(map_unordered(_payload_size, range(40), client, shared=shared,
+                                 batch_size=1))
+        assert got == {i: 200_000 + i for i in range(40)}
+        workers = [pid for pid in log.read_text().split() if pid != str(os.getpid())]
+        assert len(workers) == len(set(workers)) == 2  # 40 tasks, one load per worker
         got = dict(map_unordered(_kill_once, range(12), client, shared=marker, batch_size=1))
     assert os.path.exists(marker) and got == {i: 10 * i for i in range(12)}

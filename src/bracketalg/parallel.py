@@ -419,7 +419,8 @@ def _map_dask(fn, items, client, shared, batch_size, batch_seconds, retries, sta
     from distributed import wait as dask_wait
 
     if shared is not _NOTHING:
-        shared = client.scatter(shared, broadcast=True, hash=True)
+        # in a list: a tuple or dict would be scattered element by element
+        shared = client.scatter([shared], broadcast=True, hash=True)[0]
     batcher = _Batcher(len(items), stats.workers, batch_size, batch_seconds)
     pending: dict[Any, tuple[int, int]] = {}
     attempts: dict[tuple[int, int], int] = {}
