@@ -8,7 +8,13 @@ import json
 import sys
 from pathlib import Path
 
-from bracketalg.cli._options import executor_from_args, executor_parent, float_range, output_path
+from bracketalg.cli._options import (
+    executor_choice,
+    executor_from_args,
+    executor_parent,
+    float_range,
+    output_path,
+)
 from bracketalg.deadline import NEVER, Deadline
 from bracketalg.errors import InputError
 from bracketalg.scan.batch import analyze_files
@@ -116,6 +122,7 @@ def run(args) -> int:
         print(f"scan: {args.files[i]}: {len(scene.planes)} planes, {len(scene.edges)} "
                   f"edges, {len(scene.objects)} objects", file=sys.stderr)
 
+    executor_choice(args)  # contradictory options are refused, even for one scan
     if len(args.files) == 1:  # one scan is one job: here, its stages reporting as they go
         scan = read_scan(args.files[0])
         deadline = Deadline(args.timeout) if args.timeout else NEVER
