@@ -197,3 +197,15 @@ def test_dask_worker_processes_load_shared_input_once_and_lost_ones_are_retried(
         assert len(workers) == len(set(workers)) == 2  # 40 tasks, one load per worker
         got = dict(map_unordered(_kill_once, range(12), client, shared=marker, batch_size=1))
     assert os.path.exists(marker) and got == {i: 10 * i for i in range(12)}
+
+
+def _blas_threads(_x: int) -> int:
+    threadpoolctl = pytest.importorskip("threadpoolctl")
+    return max((i["num_threads"] for i in threadpoolctl.threadpool_info()
+                if i["user_api"] == "blas"), default=1)
+
+
+def test_pool_processes_run_their_blas_on_one_thread():
+    pytest.importorskip("threadpoolctl", reason="threadpoolctl (the dask extra) is missing")
+    with make_executor("processes", 2) as pool:
+        assert set(dict(map_unordered(_blas_threads, range(4), pool)).values()) == {1}

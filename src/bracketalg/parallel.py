@@ -85,16 +85,28 @@ class SerialExecutor(Executor):
         return future
 
 
-def _ignore_interrupts() -> None:
-    """Pool processes leave Ctrl-C to the parent, which stops them (no traceback each)."""
+_LIMITS: list = []  # the BLAS thread limit of a pool process, kept alive
+
+
+def _pool_process_start() -> None:
+    """A pool process leaves Ctrl-C to the parent, which stops it (no traceback each), and
+    runs its BLAS on one thread, as Dask's workers do (``OPENBLAS_NUM_THREADS=1``): N
+    processes of N-threaded BLAS oversubscribe the cores (the optional ``threadpoolctl``
+    sets it in a forked process, where the variable comes too late)."""
     signal.signal(signal.SIGINT, signal.SIG_IGN)
+    try:
+        from threadpoolctl import threadpool_limits  # type: ignore[import-not-found]
+    except ImportError:  # pragma: no cover - optional
+        return
+    _LIMITS.append(threadpool_limits(limits=1, user_api="blas"))
 
 
 class ProcessPool(Executor):
     """A local process pool that can be started again after one of its processes died
     (``concurrent.futures`` marks the whole pool broken then).
 
-    Its processes ignore Ctrl-C: the parent handles it and terminates them.
+    Its processes ignore Ctrl-C (the parent handles it and terminates them) and run their
+    BLAS on one thread each.
     """
 
     def __init__(self, workers: int):
@@ -103,7 +115,7 @@ class ProcessPool(Executor):
         self.restarts = 0
 
     def _start(self) -> ProcessPoolExecutor:
-        return ProcessPoolExecutor(max_workers=self.workers, initializer=_ignore_interrupts)
+        return ProcessPoolExecutor(max_workers=self.workers, initializer=_pool_process_start)
 
     def submit(self, fn: Callable[..., R], /, *args: Any, **kwargs: Any) -> Future[R]:
         return self._pool.submit(fn, *args, **kwargs)
