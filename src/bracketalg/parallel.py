@@ -22,6 +22,7 @@ execution in the calling process), and :func:`map_unordered` ships the work to i
 from __future__ import annotations
 
 import hashlib
+import multiprocessing
 import os
 import pickle
 import signal
@@ -50,6 +51,7 @@ __all__ = [
     "map_unordered",
     "recording",
     "worker_count",
+    "workers_may_fork",
 ]
 
 DEFAULT_CONNECT_TIMEOUT = 10.0
@@ -466,6 +468,23 @@ def _map_dask(fn, items, client, shared, batch_size, batch_seconds, retries, sta
     finally:
         if pending:
             client.cancel(list(pending))
+
+
+def _daemonic() -> bool:
+    return multiprocessing.current_process().daemon
+
+
+def workers_may_fork(executor: Any) -> bool:
+    """Whether jobs on ``executor`` may start processes of their own: not on Dask workers
+    that are daemonic processes (the default of ``dask worker``; a local cluster of
+    :func:`make_executor` is not).
+
+    >>> workers_may_fork(SerialExecutor())
+    True
+    """
+    if not _is_dask(executor):
+        return True
+    return not any(executor.run(_daemonic).values())
 
 
 def worker_count(executor: Any) -> int:

@@ -214,3 +214,20 @@ def test_scan_of_several_files_is_the_same_on_every_executor(tmp_path, scheduler
     assert len(serial) == 2 and serial[0]["planes"] and all(o == serial for o in others)
     # the scans are the same simulation: the same scene, but for its source
     assert _drop(serial[0], ("source",)) == _drop(serial[1], ("source",))
+
+
+@pytest.mark.slow
+def test_bench_prove_refuses_daemonic_dask_workers_in_one_line(tmp_path, capsys):
+    """``dask worker``'s default workers are daemonic: they cannot fork the process each
+    problem runs in under --timeout; said before the work, in one line."""
+    f = tmp_path / "p.txt"
+    f.write_text("mid\na b = segment a b; m = midpoint m a b ? coll a m b\n")
+    with distributed.LocalCluster(n_workers=1, threads_per_worker=1, processes=True,
+                                  dashboard_address=None) as cluster:
+        address = cluster.scheduler_address
+        assert main(["bench-prove", str(f), "--scheduler", address, "--timeout", "0",
+                     "--quiet"]) == 0
+        capsys.readouterr()
+        assert main(["bench-prove", str(f), "--scheduler", address, "--timeout", "5"]) == 2
+    err = capsys.readouterr().err.strip().splitlines()
+    assert len(err) == 1 and "DASK_DISTRIBUTED__WORKER__DAEMON=False" in err[0]

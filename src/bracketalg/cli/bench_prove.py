@@ -18,8 +18,9 @@ from bracketalg.cli._options import (
     float_range,
     output_path,
 )
-from bracketalg.errors import InputError
+from bracketalg.errors import InputError, ServiceError
 from bracketalg.fileio import atomic_write_json, read_text
+from bracketalg.parallel import workers_may_fork
 
 __all__ = ["register", "run"]
 
@@ -97,6 +98,11 @@ def run(args) -> int:
     report = {}
     previous = _previous(args)
     with executor_from_args(args) as ex:
+        if args.timeout and not workers_may_fork(ex):
+            raise ServiceError(
+                "the Dask workers are daemonic processes, which cannot start the process "
+                "each problem runs in under --timeout: start them with "
+                "DASK_DISTRIBUTED__WORKER__DAEMON=False (docs/parallel.md), or use --timeout 0")
         for f in args.files:
             problems = read_problems(f, strict=False)
             old = previous.get(f, {})
