@@ -61,6 +61,48 @@ def test_compose_affine_matches_evaluation(nvars, degree):
     assert np.allclose(h(x @ A.T + t), f(x), rtol=1e-9, atol=1e-9)
 
 
+@pytest.mark.parametrize("path", ["numba", "numpy"])
+@pytest.mark.parametrize("degree", [1, 4, 8])
+def test_curve_compose_paths_match_evaluation(degree, path, monkeypatch):
+    """``compose`` of a curve (numba's loops over the grid, or the Kronecker convolutions)
+    against evaluating ``f(A x + t)`` directly."""
+    if path == "numba":
+        pytest.importorskip("numba", reason="numba not installed: the numpy path is used")
+    else:
+        monkeypatch.setattr(fitting, "numba_kernels", lambda: None)
+    rng = np.random.default_rng(degree + 100)
+    exps = monomial_exponents(2, degree)
+    f = ImplicitPolynomial(2, degree, rng.normal(size=len(exps)))
+    A, t = rng.normal(size=(2, 2)), rng.normal(size=2)
+    x = rng.normal(size=(30, 2))
+    assert np.allclose(f.compose(A, t)(x), f(x @ A.T + t), rtol=1e-10, atol=1e-10)
+
+
+@pytest.mark.parametrize("path", ["numba", "numpy"])
+def test_crossing_count_paths_agree_with_brute_force(path, monkeypatch):
+    """The segment sweep (numba loop or numpy pairs) counts the crossings of random
+    polylines as the test of every pair of non-adjacent segments does."""
+    if path == "numba":
+        pytest.importorskip("numba", reason="numba not installed: the numpy path is used")
+    else:
+        monkeypatch.setattr(fitting, "numba_kernels", lambda: None)
+    rng = np.random.default_rng(SEED)
+
+    def crosses(p1, p2, q1, q2):  # proper crossings only: random points are in general position
+        def o(p, q, r):
+            return (q[0] - p[0]) * (r[1] - p[1]) - (q[1] - p[1]) * (r[0] - p[0])
+        return o(p1, p2, q1) * o(p1, p2, q2) < 0 and o(q1, q2, p1) * o(q1, q2, p2) < 0
+
+    for m in (5, 12, 40):
+        pts = rng.normal(size=(m, 2))
+        for closed in (False, True):
+            segs = [(pts[i], pts[(i + 1) % m]) for i in range(m if closed else m - 1)]
+            k = len(segs)
+            brute = sum(crosses(*segs[i], *segs[j]) for i in range(k) for j in range(i + 2, k)
+                        if not (closed and i == 0 and j == k - 1))
+            assert fitting._segment_intersections(pts, closed) == brute
+
+
 def test_gradient_and_coefficient_vector():
     # f = 3 x^2 y - y + 2
     f = ImplicitPolynomial.from_coefficients({(2, 1): 3.0, (0, 1): -1.0, (0, 0): 2.0})
@@ -206,9 +248,9 @@ def test_value_and_gradient_match_the_monomial_matrix(degree, path, monkeypatch)
     against the generic monomial matrix applied to the polynomial and its derivatives."""
     if path == "numba":
         pytest.importorskip("numba", reason="numba not installed: the numpy path is used")
-        assert fitting._grid_kernel() is not None
+        assert fitting.numba_kernels() is not None
     else:
-        monkeypatch.setattr(fitting, "_grid_kernel", lambda: None)
+        monkeypatch.setattr(fitting, "numba_kernels", lambda: None)
     rng = np.random.default_rng(degree)
     exps = monomial_exponents(2, degree)
     f = ImplicitPolynomial(2, degree, rng.normal(size=len(exps)))

@@ -1,38 +1,270 @@
-"""numba kernel of :meth:`bracketalg.evaluators.fitting.ImplicitPolynomial.value_and_gradient`
-for plane curves (private; imported only where numba is installed).
+"""numba kernels of the plane-curve fitting and pose hot loops (private; imported only where
+numba is installed, through :func:`bracketalg.evaluators.fitting.numba_kernels`).
 
-The loop form of the numpy evaluation there, tested to agree with it: nested Horner
-schemes, with no power tables, so that the many small evaluations of a pose refinement (a
-few hundred points each) cost microseconds instead of numpy's per-call set-up.  A
-module-level function, so that ``cache=True`` keeps the compiled code on disk.
+Each kernel is the loop form of a numpy (or scipy) computation that runs without numba, and is
+tested to agree with it:
+
+* :func:`grid_value_gradient` -- :meth:`~bracketalg.evaluators.fitting.ImplicitPolynomial.
+  value_and_gradient` for curves: nested Horner schemes, with no power tables, so that the
+  many small evaluations of a pose refinement (a few hundred points each) cost microseconds
+  instead of numpy's per-call set-up;
+* :func:`pose_residuals` and :func:`register_translations` -- the pose refinement's
+  residual and Jacobian, and the candidates' batched translation registration, in one pass
+  over the points each (no (m, N, 2) temporaries, no per-call numpy set-up);
+* :func:`grid_nearest` (cells from :func:`grid_members`) -- the exact nearest model point of each query point through a uniform
+  grid whose cells list the model points that can be nearest anywhere in the cell (the
+  KD-tree's answer, without its per-call overhead of tens of microseconds);
+* :func:`grid_compose` -- the coefficients of ``f(A x + t)`` for a curve (the Kronecker
+  convolutions of :func:`~bracketalg.evaluators.fitting.compose_affine` as loops);
+* :func:`count_crossings` -- the sweep of ``fitting._segment_intersections`` over the pairs
+  of segments whose x-ranges overlap.
+
+Module-level functions, so that ``cache=True`` keeps the compiled code on disk.
 """
 
 import numba
 import numpy as np
 
-__all__ = ["grid_value_gradient"]
+__all__ = [
+    "count_crossings", "grid_compose", "grid_members", "grid_nearest", "grid_value_gradient",
+    "pose_residuals", "register_translations",
+]
+
+
+@numba.njit(cache=True, inline="always")
+def _horner(C, x, y):
+    """``f(x, y)`` and its gradient for the coefficient grid ``C``: nested Horner schemes."""
+    n = C.shape[0] - 1
+    v, gx, gy = 0.0, 0.0, 0.0
+    for j in range(n, -1, -1):  # Horner in y over q_j(x) = sum_i C[i, j] x^i
+        q, dq = 0.0, 0.0
+        for i in range(n - j, -1, -1):  # Horner in x, with the derivative
+            dq = dq * x + q
+            q = q * x + C[i, j]
+        gy = gy * y + v
+        v = v * y + q
+        gx = gx * y + dq
+    return v, gx, gy
 
 
 @numba.njit(cache=True)
 def grid_value_gradient(C, pts):
     """``f = sum_ij C[i, j] x^i y^j`` (zero for ``i + j > n``) and its gradient at each
     point: values (N,) and gradients (N, 2)."""
-    n = C.shape[0] - 1
     N = pts.shape[0]
     value = np.empty(N)
     grad = np.empty((N, 2))
     for p in range(N):
-        x, y = pts[p, 0], pts[p, 1]
-        v, gx, gy = 0.0, 0.0, 0.0
-        for j in range(n, -1, -1):  # Horner in y over q_j(x) = sum_i C[i, j] x^i
-            q, dq = 0.0, 0.0
-            for i in range(n - j, -1, -1):  # Horner in x, with the derivative
-                dq = dq * x + q
-                q = q * x + C[i, j]
-            gy = gy * y + v
-            v = v * y + q
-            gx = gx * y + dq
-        value[p] = v
-        grad[p, 0] = gx
-        grad[p, 1] = gy
+        value[p], grad[p, 0], grad[p, 1] = _horner(C, pts[p, 0], pts[p, 1])
     return value, grad
+
+
+@numba.njit(cache=True)
+def pose_residuals(C, pts, theta, t, scale, nscale):
+    """The refinement's model-frame points ``u = D^-1 R^T (d - t)``, the field ``f(u)`` and
+    the Jacobian of ``f(u)`` in ``(theta, t, log-scales)`` (``nscale`` of them: 0, 1 shared
+    or 2 per axis); the loop form of ``_pose_verify._refine``'s numpy residual."""
+    N = pts.shape[0]
+    c, s = np.cos(theta), np.sin(theta)
+    s1, s2 = scale[0], scale[1]
+    u = np.empty((N, 2))
+    r = np.empty(N)
+    J = np.empty((N, 3 + nscale))
+    for p in range(N):
+        q0, q1 = pts[p, 0] - t[0], pts[p, 1] - t[1]
+        u0 = (c * q0 + s * q1) / s1
+        u1 = (-s * q0 + c * q1) / s2
+        v, g0, g1 = _horner(C, u0, u1)
+        u[p, 0], u[p, 1], r[p] = u0, u1, v
+        J[p, 0] = g0 * (-s * q0 + c * q1) / s1 + g1 * (-c * q0 - s * q1) / s2
+        J[p, 1] = -(g0 * c / s1 - g1 * s / s2)
+        J[p, 2] = -(g0 * s / s1 + g1 * c / s2)
+        if nscale == 1:
+            J[p, 3] = -(g0 * u0 + g1 * u1)
+        elif nscale == 2:
+            J[p, 3] = -g0 * u0
+            J[p, 4] = -g1 * u1
+    return u, r, J
+
+
+@numba.njit(cache=True)
+def register_translations(C, pts, Linv, t, target, iterations, tol):
+    """Gauss-Newton on ``sum_i (f(L_m^-1 (d_i - t_m)) - target[m, i])^2`` for each candidate
+    m at once, from ``t`` (updated in place), until every step is below ``tol`` (the loop form
+    of ``_pose_verify._register_translation``); a numerically singular ``J^T J`` gives no
+    step."""
+    m, N = Linv.shape[0], pts.shape[0]
+    for _it in range(iterations):
+        biggest = 0.0
+        for k in range(m):
+            a, b, cc, d = Linv[k, 0, 0], Linv[k, 0, 1], Linv[k, 1, 0], Linv[k, 1, 1]
+            h00, h01, h11, r0, r1 = 0.0, 0.0, 0.0, 0.0, 0.0
+            for p in range(N):
+                q0, q1 = pts[p, 0] - t[k, 0], pts[p, 1] - t[k, 1]
+                v, g0, g1 = _horner(C, a * q0 + b * q1, cc * q0 + d * q1)
+                res = v - target[k, p]
+                j0 = -(g0 * a + g1 * cc)  # d res / d t = -g^T Linv
+                j1 = -(g0 * b + g1 * d)
+                h00 += j0 * j0
+                h01 += j0 * j1
+                h11 += j1 * j1
+                r0 += j0 * res
+                r1 += j1 * res
+            det = h00 * h11 - h01 * h01
+            if np.isfinite(det) and abs(det) > 1e-14 * abs(h00 * h11):
+                s0 = (h01 * r1 - h11 * r0) / det
+                s1 = (h01 * r0 - h00 * r1) / det
+                t[k, 0] += s0
+                t[k, 1] += s1
+                biggest = max(biggest, abs(s0), abs(s1))
+        if biggest < tol:
+            break
+    return t
+
+
+@numba.njit(cache=True)
+def grid_nearest(model, origin, h, nx, ny, start, members, q):
+    """Distance to, and index of, the nearest row of ``model`` for each row of ``q``.
+
+    Cell ``(i, j)`` (``origin + h * (i, j)``, row-major ``i * ny + j``) lists
+    ``members[start[c]:start[c + 1]]``: every model point that can be nearest to a point of
+    the cell.  Points outside the grid are compared with all model points; a non-finite
+    query gets distance inf and index 0.
+    """
+    N = q.shape[0]
+    M = model.shape[0]
+    dist = np.empty(N)
+    idx = np.zeros(N, dtype=np.int64)
+    for p in range(N):
+        x, y = q[p, 0], q[p, 1]
+        if not (np.isfinite(x) and np.isfinite(y)):
+            dist[p] = np.inf
+            continue
+        fx = (x - origin[0]) / h
+        fy = (y - origin[1]) / h
+        best = np.inf
+        bi = 0
+        if 0.0 <= fx < nx and 0.0 <= fy < ny:
+            c = int(fx) * ny + int(fy)
+            for k in range(start[c], start[c + 1]):
+                m = members[k]
+                dx = model[m, 0] - x
+                dy = model[m, 1] - y
+                d = dx * dx + dy * dy
+                if d < best:
+                    best = d
+                    bi = m
+        else:
+            for m in range(M):
+                dx = model[m, 0] - x
+                dy = model[m, 1] - y
+                d = dx * dx + dy * dy
+                if d < best:
+                    best = d
+                    bi = m
+        dist[p] = np.sqrt(best)
+        idx[p] = bi
+    return dist, idx
+
+
+@numba.njit(cache=True)
+def grid_members(model, centres, reach):
+    """The cell lists of :func:`grid_nearest`: the model points within ``reach[c]`` of
+    ``centres[c]``, as ``(start, members)`` (two passes: count, then fill)."""
+    K = centres.shape[0]
+    M = model.shape[0]
+    start = np.zeros(K + 1, dtype=np.int64)
+    for c in range(K):
+        r2 = reach[c] * reach[c]
+        n = 0
+        for m in range(M):
+            dx = model[m, 0] - centres[c, 0]
+            dy = model[m, 1] - centres[c, 1]
+            if dx * dx + dy * dy <= r2:
+                n += 1
+        start[c + 1] = start[c] + n
+    members = np.empty(start[K], dtype=np.int64)
+    for c in range(K):
+        r2 = reach[c] * reach[c]
+        k = start[c]
+        for m in range(M):
+            dx = model[m, 0] - centres[c, 0]
+            dy = model[m, 1] - centres[c, 1]
+            if dx * dx + dy * dy <= r2:
+                members[k] = m
+                k += 1
+    return start, members
+
+
+@numba.njit(cache=True)
+def grid_compose(C, A, t):
+    """``D[i, j]``, the coefficients of ``x^i y^j`` in ``f(A x + t)``, for
+    ``f = sum_ij C[i, j] x^i y^j`` of total degree ``n = C.shape[0] - 1``."""
+    n = C.shape[0] - 1
+    # powers of the two linear forms l_v = A[v, 0] x + A[v, 1] y + t[v], as grids
+    P = np.zeros((2, n + 1, n + 1, n + 1))  # P[v, k] = l_v ** k
+    for v in range(2):
+        P[v, 0, 0, 0] = 1.0
+        for k in range(1, n + 1):
+            for i in range(k):
+                for j in range(k - i):
+                    c = P[v, k - 1, i, j]
+                    if c != 0.0:
+                        P[v, k, i, j] += c * t[v]
+                        P[v, k, i + 1, j] += c * A[v, 0]
+                        P[v, k, i, j + 1] += c * A[v, 1]
+    D = np.zeros((n + 1, n + 1))
+    for a in range(n + 1):
+        for b in range(n + 1 - a):
+            c = C[a, b]
+            if c == 0.0:
+                continue
+            # l_0^a l_1^b: total degree a + b, so only i1 + j1 <= a, i2 + j2 <= b contribute
+            for i1 in range(a + 1):
+                for j1 in range(a + 1 - i1):
+                    p1 = P[0, a, i1, j1]
+                    if p1 == 0.0:
+                        continue
+                    for i2 in range(b + 1):
+                        for j2 in range(b + 1 - i2):
+                            D[i1 + i2, j1 + j2] += c * p1 * P[1, b, i2, j2]
+    return D
+
+
+@numba.njit(cache=True)
+def count_crossings(a, b, order, ends, closed):
+    """Crossing or touching pairs of non-adjacent segments ``a[k] -> b[k]``; ``order`` sorts
+    the segments by their left end and ``ends[r]`` is one past the last sorted segment whose
+    left end is at most the right end of sorted segment ``r``."""
+    m = a.shape[0]
+    count = 0
+    for r in range(m):
+        I = order[r]
+        for s in range(r + 1, ends[r]):
+            J = order[s]
+            gap = abs(I - J)
+            if gap <= 1 or (closed and gap == m - 1):
+                continue
+            d1 = _orient(a[I], b[I], a[J])
+            d2 = _orient(a[I], b[I], b[J])
+            d3 = _orient(a[J], b[J], a[I])
+            d4 = _orient(a[J], b[J], b[I])
+            if (d1 * d2 < 0 and d3 * d4 < 0) or (
+                (d1 == 0 and _on_segment(a[I], b[I], a[J]))
+                or (d2 == 0 and _on_segment(a[I], b[I], b[J]))
+                or (d3 == 0 and _on_segment(a[J], b[J], a[I]))
+                or (d4 == 0 and _on_segment(a[J], b[J], b[I]))
+            ):
+                count += 1
+    return count
+
+
+@numba.njit(cache=True, inline="always")
+def _orient(p, q, r):
+    return (q[0] - p[0]) * (r[1] - p[1]) - (q[1] - p[1]) * (r[0] - p[0])
+
+
+@numba.njit(cache=True, inline="always")
+def _on_segment(p, q, r):
+    return (min(p[0], q[0]) <= r[0] <= max(p[0], q[0])
+            and min(p[1], q[1]) <= r[1] <= max(p[1], q[1]))

@@ -16,7 +16,7 @@ from math import factorial
 import numpy as np
 from scipy.spatial import cKDTree
 
-from bracketalg.evaluators.fitting import ImplicitPolynomial, bombieri_weights
+from bracketalg.evaluators.fitting import ImplicitPolynomial, bombieri_weights, numba_kernels
 
 SCREEN_POINTS = 100  # data points used to tell candidates apart
 EQUIVALENT_TOL = 0.02  # a model symmetry maps the model onto itself within this (of its radius)
@@ -24,18 +24,59 @@ REFINE_STEP_TOL = 1e-4  # refinement stops at steps of 0.006 deg / 0.01% of the 
 CONSTANT_TERM_WEIGHT = 0.01  # delta(0) of the thesis' weighted translation fit: least reliable
 
 MODEL_CACHE_SIZE = 32  # prepared models kept (the model side is the same across estimates)
+GRID_CELLS_PER_POINT = 8  # nearest-point grid: cells per model point (~15 listed per cell)
+GRID_PAD = 0.5  # the grid covers the model's bounding box widened by this of its extent
+GRID_MAX_POINTS = 20_000  # beyond, the grid's build costs more than the KD-tree saves
 
 
-def _model_tree(model_pts: np.ndarray) -> cKDTree:
-    """A KD-tree of the model points, built once per distinct model (keyed by their bytes:
-    a table of estimates against one model builds it once)."""
+def _model_tree(model_pts: np.ndarray):
+    """Nearest model points: ``query(q) -> (distances, indices)`` as a KD-tree's, built once
+    per distinct model (keyed by their bytes: a table of estimates against one model builds
+    it once).  A :class:`_NearestGrid` for plane curves where numba is installed, else a
+    ``cKDTree``."""
     pts = np.ascontiguousarray(model_pts, dtype=float)
     return _tree_of(pts.tobytes(), pts.shape)
 
 
 @lru_cache(maxsize=MODEL_CACHE_SIZE)
-def _tree_of(raw: bytes, shape: tuple[int, ...]) -> cKDTree:
-    return cKDTree(np.frombuffer(raw).reshape(shape))
+def _tree_of(raw: bytes, shape: tuple[int, ...]):
+    pts = np.frombuffer(raw).reshape(shape)
+    kernels = numba_kernels()
+    if kernels is not None and shape[1] == 2 and 2 <= shape[0] <= GRID_MAX_POINTS:
+        return _NearestGrid(pts, kernels)
+    return cKDTree(pts)
+
+
+class _NearestGrid:
+    """Exact nearest model point in the plane through a uniform grid (the KD-tree's answer,
+    without its per-call overhead, which dominates the pose's many queries of 100-200 points).
+
+    Each cell lists the model points within ``d_c + 2 r`` of its centre ``c``, ``d_c`` the
+    distance from ``c`` to the nearest model point and ``r`` the half diagonal: for a query
+    ``q`` in the cell, ``|q - p*| <= |q - p_c| <= d_c + r`` for its nearest point ``p*``, so
+    ``|c - p*| <= d_c + 2 r`` and ``p*`` is listed.  Queries outside the grid are compared
+    with every model point.
+    """
+
+    def __init__(self, pts: np.ndarray, kernels):
+        self.pts, self._kernel = pts, kernels.grid_nearest
+        lo, hi = pts.min(axis=0), pts.max(axis=0)
+        pad = GRID_PAD * float(np.max(hi - lo))
+        box = hi - lo + 2 * pad
+        h = float(np.sqrt(box[0] * box[1] / (GRID_CELLS_PER_POINT * len(pts))))
+        self.origin = lo - pad
+        self.h = h if h > 0 else 1.0
+        self.nx, self.ny = (int(v) for v in np.maximum(np.ceil(box / self.h), 1))
+        ii, jj = np.meshgrid(np.arange(self.nx), np.arange(self.ny), indexing="ij")
+        centres = self.origin + self.h * (np.c_[ii.ravel(), jj.ravel()] + 0.5)
+        d_c, _ = cKDTree(pts).query(centres)
+        reach = (d_c + np.sqrt(2.0) * self.h) * (1 + 1e-9) + 1e-12 * self.h  # d_c + 2 r
+        self.start, self.members = kernels.grid_members(pts, centres, reach)
+
+    def query(self, q):
+        q = np.ascontiguousarray(q, dtype=float).reshape(-1, 2)
+        return self._kernel(self.pts, self.origin, self.h, self.nx, self.ny, self.start,
+                            self.members, q)
 
 
 def _values_on(model: ImplicitPolynomial, model_pts: np.ndarray) -> np.ndarray:
@@ -138,6 +179,14 @@ def _register_translation(
             L.reshape(-1, 2, 2) @ model_pts.mean(axis=0) if model_pts is not None else 0
         )
     t = np.array(np.broadcast_to(start, (len(Linv), 2)), dtype=float)
+    kernels = numba_kernels()
+    if kernels is not None and model.nvars == 2:
+        tgt = np.zeros((len(Linv), len(pts))) if target is None else np.ascontiguousarray(
+            np.broadcast_to(target, (len(Linv), len(pts))), dtype=float)
+        t = kernels.register_translations(model.coefficient_grid, np.ascontiguousarray(pts, dtype=float),
+                                          np.ascontiguousarray(Linv), t, tgt, iterations,
+                                          tol * size)
+        return t[0] if single else t
     for _ in range(iterations):
         u = _map_back(pts, Linv, t)
         r, g = model.value_and_gradient(u.reshape(-1, 2))
@@ -296,6 +345,14 @@ def _refine(model, pts, theta, t, scale, group, model_pts=None, iterations: int 
             return p[0], p[1:3], np.full(2, np.exp(p[3]))
         return p[0], p[1:3], np.exp(p[3:5])
 
+    kernels = numba_kernels() if model.nvars == 2 else None
+    pts_c = np.ascontiguousarray(pts, dtype=float)
+
+    def fast_residual_and_jacobian(p):
+        th, tt, sc = unpack(p)
+        u, r, J = kernels.pose_residuals(model.coefficient_grid, pts_c, float(th), tt, sc, nscale)
+        return r - offset(u), J
+
     def residual_and_jacobian(p):
         th, tt, sc = unpack(p)
         c, s = np.cos(th), np.sin(th)
@@ -315,7 +372,9 @@ def _refine(model, pts, theta, t, scale, group, model_pts=None, iterations: int 
         return r, np.stack(cols, axis=1)
 
     step_unit = np.r_[1.0, np.full(2, _rms_radius(pts)), np.ones(nscale)]
-    params = _levenberg_marquardt(residual_and_jacobian, params, step_unit, iterations)
+    params = _levenberg_marquardt(
+        residual_and_jacobian if kernels is None else fast_residual_and_jacobian, params,
+        step_unit, iterations)
     th, tt, sc = unpack(params)
     return th, tt, tuple(sc)
 

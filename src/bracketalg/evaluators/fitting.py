@@ -41,14 +41,24 @@ DEFAULT_MAX_ENTRIES = 50_000_000  # float64 entries of the least-squares system 
 
 
 @lru_cache(maxsize=1)
-def _grid_kernel():
-    """The numba form of the plane-curve ``value_and_gradient`` (compiled once, cached on
-    disk), or None where numba is not installed (the numpy form is used)."""
+def numba_kernels():
+    """The module of numba kernels (:mod:`bracketalg.evaluators._poly_kernels`: plane-curve
+    evaluation and composition, the contour's crossing sweep, the pose's nearest-point grid;
+    compiled once, cached on disk), or None where numba is not installed (the numpy and scipy
+    forms are used)."""
     try:  # optional and slow to import: loaded on first use (the module imports no project
         # module, so this is no cycle)
-        return importlib.import_module("bracketalg.evaluators._poly_kernels").grid_value_gradient
+        return importlib.import_module("bracketalg.evaluators._poly_kernels")
     except ImportError:
         return None
+
+
+@lru_cache(maxsize=None)
+def _grid_index(degree: int) -> tuple[np.ndarray, np.ndarray]:
+    """Row and column of each curve monomial (:func:`monomial_exponents` order) in the
+    ``(degree + 1)^2`` coefficient grid."""
+    exps = np.asarray(monomial_exponents(2, degree), dtype=np.int64).reshape(-1, 2)
+    return exps[:, 0].copy(), exps[:, 1].copy()
 
 
 @lru_cache(maxsize=None)
@@ -230,20 +240,21 @@ class ImplicitPolynomial:
         return self.form(self.degree)
 
     @cached_property
-    def _grid(self) -> np.ndarray | None:
-        """Curves: the coefficients as a (degree+1)^2 matrix, ``C[i, j]`` for ``x^i y^j``."""
+    def coefficient_grid(self) -> np.ndarray | None:
+        """Curves: the coefficients as a read-only (degree+1)^2 matrix, ``C[i, j]`` for
+        ``x^i y^j`` (zero for ``i + j > degree``); None for surfaces."""
         if self.nvars != 2:
             return None
         C = np.zeros((self.degree + 1, self.degree + 1))
-        for (i, j), c in zip(self.exponents, self.values, strict=True):
-            C[i, j] = c
+        C[_grid_index(self.degree)] = self.values
+        C.setflags(write=False)
         return C
 
     def __call__(self, points) -> np.ndarray:
         pts = np.atleast_2d(np.asarray(points, dtype=float))
-        if self._grid is not None:  # f = sum_ij C_ij x^i y^j as one matrix product
+        if self.coefficient_grid is not None:  # f = sum_ij C_ij x^i y^j as one matrix product
             X, Y = _coordinate_powers(pts, self.degree)
-            return np.einsum("ij,ij->i", X @ self._grid, Y)
+            return np.einsum("ij,ij->i", X @ self.coefficient_grid, Y)
         return monomial_matrix(pts, self.exponents) @ self.values
 
     def gradient(self, points) -> np.ndarray:
@@ -253,12 +264,12 @@ class ImplicitPolynomial:
     def value_and_gradient(self, points) -> tuple[np.ndarray, np.ndarray]:
         """``f`` and ``grad f`` at each point, sharing the powers of the coordinates."""
         pts = np.atleast_2d(np.asarray(points, dtype=float))
-        if self._grid is None:
+        if self.coefficient_grid is None:
             return self(pts), np.stack([d(pts) for d in self._derivatives], axis=1)
-        n, C = self.degree, self._grid
-        kernel = _grid_kernel()
-        if kernel is not None:
-            return kernel(C, pts)
+        n, C = self.degree, self.coefficient_grid
+        kernels = numba_kernels()
+        if kernels is not None:
+            return kernels.grid_value_gradient(C, pts)
         X, Y = _coordinate_powers(pts, n)
         k = np.arange(1.0, n + 1)
         XC = X @ C
@@ -285,6 +296,11 @@ class ImplicitPolynomial:
 
     def compose(self, A, t) -> ImplicitPolynomial:
         """``x -> f(A x + t)``."""
+        kernels = numba_kernels()
+        if self.coefficient_grid is not None and kernels is not None:
+            D = kernels.grid_compose(self.coefficient_grid, np.asarray(A, dtype=float),
+                                     np.asarray(t, dtype=float))
+            return ImplicitPolynomial(2, self.degree, D[_grid_index(self.degree)])
         return ImplicitPolynomial.from_coefficients(
             compose_affine(self.coefficients, self.degree, A, t) or {(0,) * self.nvars: 0.0},
             self.degree,
@@ -413,6 +429,10 @@ def _segment_intersections(pts: np.ndarray, closed: bool) -> int:
     order = np.argsort(lo)
     lo_s = lo[order]
     ends = np.searchsorted(lo_s, hi[order], side="right")
+    kernels = numba_kernels()
+    if kernels is not None:
+        return int(kernels.count_crossings(np.ascontiguousarray(a), np.ascontiguousarray(b),
+                                           order, ends, bool(closed)))
     counts = ends - np.arange(m) - 1
     counts = np.maximum(counts, 0)
     i_idx = np.repeat(np.arange(m), counts)
@@ -714,5 +734,6 @@ def quadric_center(poly: ImplicitPolynomial) -> np.ndarray:
 __all__ = [
     "DEFAULT_C", "ImplicitPolynomial", "METHODS", "as_points", "bombieri_weights",
     "compose_affine", "contour_is_closed", "contour_normals", "fit_implicit",
-    "monomial_exponents", "monomial_matrix", "quadric_center", "surface_normals",
+    "monomial_exponents", "monomial_matrix", "numba_kernels", "quadric_center",
+    "surface_normals",
 ]
