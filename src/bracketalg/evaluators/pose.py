@@ -186,14 +186,17 @@ def _rotated_ev(n: int):
 
 @lru_cache(maxsize=None)
 def _gradient_ev(n: int):
-    """(a, b, k) -> dG/da_i, dG/db_i, dG/dk for the tan equation, then for the cot one."""
+    """(a, b, k) -> dG/da_i, dG/db_i, dG/dk for the tan equation, then for the cot one.
+
+    Unchecked: at a root of G the checked evaluator re-evaluates exactly (0.2 ms), and the
+    stability it feeds is a sensitivity needed to a few digits."""
     d = derive_rotation(n)
     kv = d.ring.zz.gens()[2 * n + 2]
     grads = []
     for coeffs in (d.stationary, d.stationary_cot):
         G = sum((c * kv**j for j, c in enumerate(coeffs)), d.ring.zz.from_dict({}))
         grads += [G.derivative(i) for i in range(2 * n + 3)]
-    return compile_derived(tuple(grads), d.ring.names)
+    return compile_derived(tuple(grads), d.ring.names, checked=False)
 
 
 @lru_cache(maxsize=None)
@@ -229,16 +232,33 @@ def _rotate_forms(a: np.ndarray, thetas: np.ndarray) -> np.ndarray:
                     (s**n)[:, None] * out[:, n + 1 :])
 
 
-def _real_roots(coeffs: np.ndarray) -> list[float]:
-    """Real roots of ``sum_j coeffs[j] k^j`` (trailing zero leading coefficients dropped)."""
-    c = np.trim_zeros(np.asarray(coeffs, dtype=float)[::-1], "f")
-    scale = np.max(np.abs(coeffs)) if len(coeffs) else 0.0
-    while len(c) > 1 and abs(c[0]) <= 1e-13 * scale:
-        c = c[1:]
-    if len(c) <= 1:
-        return []
-    roots = np.roots(c)
-    return [float(r.real) for r in roots if abs(r.imag) <= 1e-7 * max(1.0, abs(r))]
+def _trimmed(coeffs: np.ndarray) -> np.ndarray:
+    """Highest degree first, without the (numerically) zero leading coefficients."""
+    c = np.asarray(coeffs, dtype=float)[::-1]
+    scale = float(np.max(np.abs(c))) if len(c) else 0.0
+    top = np.flatnonzero(np.abs(c) > 1e-13 * scale)
+    return c[top[0]:] if len(top) and scale > 0 else c[:1] * 0.0
+
+
+def _real_roots_of(polys) -> list[list[float]]:
+    """Real roots of each ``sum_j p[j] k^j`` (numerically zero leading coefficients dropped):
+    the eigenvalues of the companion matrices (as ``np.roots``), in one batched call when the
+    polynomials have the same degree and no root at zero (the estimating equations' tan and
+    cot forms, usually)."""
+    trimmed = [_trimmed(p) for p in polys]
+    d = len(trimmed[0]) - 1
+    if d >= 1 and all(len(c) == d + 1 and c[-1] != 0 for c in trimmed):
+        comp = np.zeros((len(trimmed), d, d))
+        comp[:, 0, :] = -np.stack(trimmed)[:, 1:] / np.stack([c[:1] for c in trimmed])
+        comp[:, np.arange(1, d), np.arange(d - 1)] = 1.0
+        roots = np.linalg.eigvals(comp)
+    else:
+        roots = [np.roots(c) if len(c) > 1 else np.zeros(0) for c in trimmed]
+    out = []
+    for r in roots:
+        real = np.abs(r.imag) <= 1e-7 * np.maximum(1.0, np.abs(r))
+        out.append(r.real[real].tolist())
+    return out
 
 
 def _matches(a: np.ndarray, b: np.ndarray, thetas) -> np.ndarray:
@@ -263,8 +283,9 @@ def rotation_candidates(a: np.ndarray, b: np.ndarray, estimator: str = "stationa
     if estimator == "stationary":
         # both equations have every stationary point as a root; each angle is taken from the
         # one that is well conditioned there (|k| <= 1 or |m| < 1), so each appears once
-        thetas += [float(np.arctan(k)) for k in _real_roots(g[: n + 1]) if abs(k) <= 1 + 1e-6]
-        thetas += [float(np.arctan2(1.0, m)) for m in _real_roots(g[n + 1 :]) if abs(m) < 1]
+        tan_roots, cot_roots = _real_roots_of([g[: n + 1], g[n + 1 :]])
+        thetas += [float(np.arctan(k)) for k in tan_roots if abs(k) <= 1 + 1e-6]
+        thetas += [float(np.arctan2(1.0, m)) for m in cot_roots if abs(m) < 1]
     elif estimator == "elimination":
         d0, d1, e0, e1 = _elimination_ev(n)(row)[0]
         if d1 != 0:
@@ -691,8 +712,8 @@ def _nonuniform_rotation(a: np.ndarray, b: np.ndarray):
     coeffs = ev(_row(a, b, 0.0))[0]
     if np.max(np.abs(coeffs)) <= 1e-12:
         return [], True
-    thetas = [float(np.arctan(k)) for k in _real_roots(coeffs[:split])]
-    thetas += [float(np.arctan(k)) for k in _real_roots(coeffs[split:])]
+    thetas = [float(np.arctan(k)) for roots in _real_roots_of([coeffs[:split], coeffs[split:]])
+              for k in roots]
     found = []
     w = bombieri_weights(n)
     idx = np.arange(n + 1)
