@@ -47,6 +47,11 @@ def _tree_of(raw: bytes, shape: tuple[int, ...]):
     return cKDTree(pts)
 
 
+# the kernels' grid arguments where there is no model to look up (no offset)
+_NO_GRID = (np.zeros((1, 2)), np.zeros(2), 1.0, 1, 1, np.zeros(2, dtype=np.int64),
+            np.zeros(0, dtype=np.int64))
+
+
 class _NearestGrid:
     """Exact nearest model point in the plane through a uniform grid (the KD-tree's answer,
     without its per-call overhead, which dominates the pose's many queries of 100-200 points).
@@ -59,7 +64,7 @@ class _NearestGrid:
     """
 
     def __init__(self, pts: np.ndarray, kernels):
-        self.pts, self._kernel = pts, kernels.grid_nearest
+        self.pts, self._kernels = pts, kernels
         lo, hi = pts.min(axis=0), pts.max(axis=0)
         pad = GRID_PAD * float(np.max(hi - lo))
         box = hi - lo + 2 * pad
@@ -73,10 +78,20 @@ class _NearestGrid:
         reach = (d_c + np.sqrt(2.0) * self.h) * (1 + 1e-9) + 1e-12 * self.h  # d_c + 2 r
         self.start, self.members = kernels.grid_members(pts, centres, reach)
 
+    @property
+    def arrays(self) -> tuple:
+        """The grid as the kernels take it: model, origin, h, nx, ny, start, members."""
+        return (self.pts, self.origin, self.h, self.nx, self.ny, self.start, self.members)
+
+    def chamfer(self, pts: np.ndarray, Linv: np.ndarray, t: np.ndarray) -> np.ndarray:
+        """:func:`_chamfer` in one kernel pass."""
+        return self._kernels.grid_chamfer(*self.arrays, np.ascontiguousarray(pts, float),
+                                          np.ascontiguousarray(Linv, float),
+                                          np.ascontiguousarray(t, float))
+
     def query(self, q):
         q = np.ascontiguousarray(q, dtype=float).reshape(-1, 2)
-        return self._kernel(self.pts, self.origin, self.h, self.nx, self.ny, self.start,
-                            self.members, q)
+        return self._kernels.grid_nearest(*self.arrays, q)
 
 
 def _values_on(model: ImplicitPolynomial, model_pts: np.ndarray) -> np.ndarray:
@@ -235,6 +250,8 @@ def _chamfer(tree, pts: np.ndarray, Linv: np.ndarray, t: np.ndarray) -> np.ndarr
     """For each candidate m, the mean distance in the model frame from the data points mapped
     back by ``L_m^-1 (d - t_m)`` to the nearest model point (``tree``: a KD-tree of the model
     points, built once for all candidates)."""
+    if isinstance(tree, _NearestGrid):
+        return tree.chamfer(pts, Linv, t)
     dist, _ = tree.query(_map_back(pts, Linv, t).reshape(-1, 2))
     return dist.reshape(len(t), -1).mean(axis=1)
 
@@ -334,7 +351,6 @@ def _refine(model, pts, theta, t, scale, group, model_pts=None, iterations: int 
     Subtracting the field's own (non-zero) value on the model contour makes the exact pose a
     zero of the residual; without model points it is ``f`` alone.
     """
-    offset = _field_offset(model, model_pts, tree)
     nscale = {"euclidean": 0, "similarity": 1, "nonuniform": 2}[group]
     params = np.concatenate([[theta], t, np.log(scale[:nscale])])
 
@@ -345,13 +361,20 @@ def _refine(model, pts, theta, t, scale, group, model_pts=None, iterations: int 
             return p[0], p[1:3], np.full(2, np.exp(p[3]))
         return p[0], p[1:3], np.exp(p[3:5])
 
+    step_unit = np.r_[1.0, np.full(2, _rms_radius(pts)), np.ones(nscale)]
+    if model_pts is not None and tree is None:
+        tree = _model_tree(model_pts)
     kernels = numba_kernels() if model.nvars == 2 else None
-    pts_c = np.ascontiguousarray(pts, dtype=float)
-
-    def fast_residual_and_jacobian(p):
-        th, tt, sc = unpack(p)
-        u, r, J = kernels.pose_residuals(model.coefficient_grid, pts_c, float(th), tt, sc, nscale)
-        return r - offset(u), J
+    if kernels is not None and (model_pts is None or isinstance(tree, _NearestGrid)):
+        on_model = (np.zeros(0) if model_pts is None
+                    else np.ascontiguousarray(_values_on(model, model_pts)))
+        grid = _NO_GRID if model_pts is None else tree.arrays
+        params = kernels.refine_pose(model.coefficient_grid, np.ascontiguousarray(pts, float),
+                                     params, nscale, step_unit, iterations, REFINE_STEP_TOL,
+                                     on_model, *grid)
+        th, tt, sc = unpack(params)
+        return float(th), tt, tuple(float(v) for v in sc)
+    offset = _field_offset(model, model_pts, tree)
 
     def residual_and_jacobian(p):
         th, tt, sc = unpack(p)
@@ -371,10 +394,7 @@ def _refine(model, pts, theta, t, scale, group, model_pts=None, iterations: int 
             cols += [-g[:, 0] * u[:, 0], -g[:, 1] * u[:, 1]]
         return r, np.stack(cols, axis=1)
 
-    step_unit = np.r_[1.0, np.full(2, _rms_radius(pts)), np.ones(nscale)]
-    params = _levenberg_marquardt(
-        residual_and_jacobian if kernels is None else fast_residual_and_jacobian, params,
-        step_unit, iterations)
+    params = _levenberg_marquardt(residual_and_jacobian, params, step_unit, iterations)
     th, tt, sc = unpack(params)
     return th, tt, tuple(sc)
 

@@ -89,7 +89,11 @@ def _coordinate_powers(points: np.ndarray, degree: int) -> np.ndarray:
 def monomial_matrix(points: np.ndarray, exponents: Sequence[tuple[int, ...]]) -> np.ndarray:
     """The matrix ``M[i, j] = points[i] ** exponents[j]`` (one row per point)."""
     pts = np.asarray(points, dtype=float)
-    exps = np.asarray(exponents, dtype=int).reshape(len(exponents), pts.shape[1])
+    exps = np.asarray(exponents, dtype=np.int64).reshape(len(exponents), pts.shape[1])
+    kernels = numba_kernels()
+    if kernels is not None and pts.ndim == 2 and pts.shape[1] == 2 and exps.size:
+        return kernels.curve_monomials(np.ascontiguousarray(pts), exps[:, 0].copy(),
+                                       exps[:, 1].copy())
     degree = int(exps.max()) if exps.size else 0
     powers = _coordinate_powers(pts, degree)
     out = np.ones((pts.shape[0], len(exps)))
@@ -380,6 +384,9 @@ def _count_distinct(pts: np.ndarray) -> int:
     the previous one (``np.unique(axis=0)`` sorts a structured view, ten times slower)."""
     if len(pts) < 2:
         return len(pts)
+    first = np.sort(pts[:, 0])
+    if np.all(first[1:] != first[:-1]):  # distinct first coordinates: all rows distinct
+        return len(pts)
     ordered = pts[np.lexsort(pts.T[::-1])]
     return 1 + int(np.count_nonzero(np.any(ordered[1:] != ordered[:-1], axis=1)))
 
@@ -466,8 +473,18 @@ def _segment_intersections(pts: np.ndarray, closed: bool) -> int:
 
 def contour_is_closed(pts: np.ndarray) -> bool:
     """Whether the last point is about one spacing away from the first."""
-    steps = np.linalg.norm(np.diff(pts, axis=0), axis=1)
-    return bool(np.linalg.norm(pts[-1] - pts[0]) <= 2.5 * np.median(steps))
+    if len(pts) < 3:
+        return False
+    diff = np.diff(pts, axis=0)
+    steps = np.sqrt(np.einsum("ij,ij->i", diff, diff))
+    gap = pts[-1] - pts[0]
+    k = len(steps) // 2  # the median step, by partition (np.median costs five times more)
+    if len(steps) % 2:
+        median = np.partition(steps, k)[k]
+    else:
+        part = np.partition(steps, (k - 1, k))
+        median = 0.5 * (part[k - 1] + part[k])
+    return bool(np.sqrt(gap @ gap) <= 2.5 * median)
 
 
 def _check_repeats(pts: np.ndarray, name: str = "contour") -> None:
@@ -488,22 +505,26 @@ def contour_normals(pts: np.ndarray, closed: bool) -> np.ndarray:
     tangent turned clockwise, which then points outside.
     """
     _check_repeats(pts)
+    tangent = np.empty_like(pts)
+    tangent[1:-1] = pts[2:] - pts[:-2]
     if closed:
-        tangent = np.roll(pts, -1, axis=0) - np.roll(pts, 1, axis=0)
+        tangent[0] = pts[1] - pts[-1]
+        tangent[-1] = pts[0] - pts[-2]
     else:
-        tangent = np.empty_like(pts)
-        tangent[1:-1] = pts[2:] - pts[:-2]
         tangent[0] = pts[1] - pts[0]
         tangent[-1] = pts[-1] - pts[-2]
-    norm = np.linalg.norm(tangent, axis=1)
+    norm = np.sqrt(np.einsum("ij,ij->i", tangent, tangent))
     if np.any(norm == 0):
         i = int(np.argmax(norm == 0))
         raise InputError(f"contour: the contour doubles back on itself at point {i}")
-    tangent /= norm[:, None]
     x, y = pts[:, 0], pts[:, 1]
-    area = 0.5 * np.sum(x * np.roll(y, -1) - np.roll(x, -1) * y)
+    # signed area (shoelace, closing chord included)
+    area = 0.5 * (x[:-1] @ y[1:] - x[1:] @ y[:-1] + x[-1] * y[0] - x[0] * y[-1])
     sign = 1.0 if area >= 0 else -1.0
-    return sign * np.stack([tangent[:, 1], -tangent[:, 0]], axis=1)
+    normals = np.empty_like(pts)
+    normals[:, 0] = (sign * tangent[:, 1]) / norm
+    normals[:, 1] = (-sign * tangent[:, 0]) / norm
+    return normals
 
 
 def surface_normals(pts: np.ndarray, neighbours: int = 12, reference=None) -> np.ndarray:
@@ -542,13 +563,13 @@ def _solve(M: np.ndarray, d: np.ndarray, ridge: float) -> np.ndarray:
         d = np.concatenate([d, np.zeros(M.shape[1])])
     # Normal equations after column equilibration are fast and, in the normalized basis,
     # accurate; a badly conditioned system goes to the orthogonal (SVD) solver instead.
-    scale = np.linalg.norm(M, axis=0)
+    G = M.T @ M
+    scale = np.sqrt(np.diag(G))  # the column norms: D^-1 G D^-1 is the equilibrated system
     if np.all(scale > 0):
-        Ms = M / scale
-        G = Ms.T @ Ms
+        G = G / np.outer(scale, scale)
         ev = np.linalg.eigvalsh(G)  # G is symmetric: its condition number is ev[-1] / ev[0]
         if ev[0] > 0 and ev[-1] < 1e10 * ev[0]:
-            return np.linalg.solve(G, Ms.T @ d) / scale
+            return np.linalg.solve(G, (M.T @ d) / scale) / scale
     sol, _res, rank, _sv = np.linalg.lstsq(M, d, rcond=None)
     if rank < M.shape[1]:
         raise InputError(
