@@ -285,14 +285,13 @@ class _Screen:
         if data_pts is not None:
             stride = max(1, len(data_pts) // SCREEN_POINTS)
             self.sample = data_pts[::stride]
-            self.stride = stride
             self.size = _rms_radius(self.sample)
-            self.data_values = data_p(data_pts)
+            self.sample_values = data_p(self.sample)
 
     def target(self, L: np.ndarray) -> np.ndarray:
-        """The data polynomial at its points over the scale (a 3L fit scales like the
+        """The data polynomial at all its points over the scale (a 3L fit scales like the
         distance: ``data_p = sigma * model o T^-1``)."""
-        return self.data_values / np.sqrt(abs(np.linalg.det(L)))
+        return self.data_p(self.data_pts) / np.sqrt(abs(np.linalg.det(L)))
 
     def score(self, Ls: np.ndarray):
         if self.data_pts is None:
@@ -302,7 +301,7 @@ class _Screen:
                 out.append(_weighted_translation(self.model_p, self.data_p, L, t, mu))
             return np.array([o[1] for o in out]), np.array([o[0] for o in out])
         dets = np.sqrt(np.abs(np.linalg.det(Ls)))
-        target = self.data_values[None, :: self.stride] / dets[:, None]
+        target = self.sample_values[None, :] / dets[:, None]
         ts = _register_translation(self.model_p, self.sample, Ls, self.model_pts, iterations=3,
                                    tol=1e-3, target=target, size=self.size)
         return self._data_term(Ls, ts), ts

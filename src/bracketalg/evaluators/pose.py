@@ -478,7 +478,7 @@ def estimate_pose(
     order = np.argsort(scores, kind="stable")
     best = int(order[0])
     twin = next(int(i) for i in order if abs((angles[i] - angles[best]) % (2 * np.pi) - np.pi)
-                < 1e-9 and np.allclose(cand_scales[i], cand_scales[best]))
+                < 1e-9 and _same_scale(cand_scales[i], cand_scales[best], 1e-5))
     resolved = bool(scores[twin] - scores[best] > 1e-6 * scores[twin] + 1e-9)
     # a swept neighbour one step away is the same basin, not a rival
     separation = 1.5 * (2 * np.pi / SWEEP_STEPS) if swept else DISTINCT_ANGLE
@@ -550,6 +550,12 @@ def estimate_pose(
     )
 
 
+def _same_scale(s1, s2, rtol: float) -> bool:
+    """Whether two pairs of axis scales agree within ``rtol`` (and 1e-8 absolute)."""
+    return abs(s1[0] - s2[0]) <= 1e-8 + rtol * abs(s2[0]) and (
+        abs(s1[1] - s2[1]) <= 1e-8 + rtol * abs(s2[1]))
+
+
 def _angle_gap(a: float, b: float) -> float:
     """``|a - b|`` on the circle, in [0, pi]."""
     return abs((a - b + np.pi) % (2 * np.pi) - np.pi)
@@ -601,11 +607,10 @@ def _verdict(screen: _Screen, angles, Ls, ts, scores, order, separation=DISTINCT
     runner-up's index (None when every other candidate is equivalent)."""
     best = int(order[0])
     equivalent = [float(angles[best])]
+    col_norms = np.sqrt(np.sum(Ls**2, axis=1))  # the columns of R diag(s) have norms s
     for i in map(int, order[1:]):
         gap = _angle_gap(angles[i], angles[best])
-        same_scale = np.allclose(np.linalg.norm(Ls[i], axis=0), np.linalg.norm(Ls[best], axis=0),
-                                 rtol=1e-3)  # the columns of R diag(s) have norms s
-        if gap < separation and same_scale:
+        if gap < separation and _same_scale(col_norms[i], col_norms[best], 1e-3):
             continue
         close = scores[i] <= EQUIVALENT_SCORE_FACTOR * scores[best] + EQUIVALENT_TOL / 2
         if close and screen.is_symmetry(Ls[best], ts[best], Ls[i], ts[i]):
