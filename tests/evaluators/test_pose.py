@@ -272,12 +272,20 @@ def test_rotation_candidates_are_the_stationary_points_once():
             assert np.all(np.min(np.minimum(gap, np.pi - gap), axis=1) < 2e-3)
 
 
-def test_batched_translation_registration():
-    """Several candidate linear parts registered together: the true one recovers the exact
-    translation, and each result is a least-squares optimum (scipy's solver as the oracle)."""
+@pytest.mark.parametrize("path", ["numba", "numpy"])
+def test_batched_translation_registration(path, monkeypatch):
+    """Several candidate linear parts registered together (the numba loop, or the numpy
+    batched Gauss-Newton): the true one recovers the exact translation, and each result is a
+    least-squares optimum (scipy's solver as the oracle)."""
     from scipy.optimize import least_squares
 
+    from bracketalg.evaluators import _pose_verify
     from bracketalg.evaluators._pose_verify import _register_translation
+
+    if path == "numba":
+        pytest.importorskip("numba", reason="numba not installed: the numpy path is used")
+    else:
+        monkeypatch.setattr(_pose_verify, "numba_kernels", lambda: None)
 
     rng = np.random.default_rng(SEED)
     model = random_poly(4, rng)

@@ -197,3 +197,84 @@ def test_prepared_model_cache_follows_the_data():
     g = f * 2.0
     assert np.allclose(_values_on(f, pts), f(pts))
     assert np.allclose(_values_on(g, pts), 2.0 * f(pts))
+
+
+def test_nearest_grid_is_exact():
+    """The nearest-point grid against brute force: queries on, near, far from and outside the
+    model's bounding box, a NaN; the chamfer score of stacked candidate maps likewise."""
+    pytest.importorskip("numba", reason="numba not installed: the KD-tree is used")
+    from bracketalg.evaluators._pose_verify import _chamfer, _NearestGrid, _rotations
+
+    rng = np.random.default_rng(SEED)
+    curve = resample_contour(horse_contour(), 300)
+    for model in (curve, rng.normal(size=(50, 2)) * [3.0, 0.2]):
+        grid = _model_tree(model + 1e-3)  # fresh points: not a cached structure
+        assert isinstance(grid, _NearestGrid)
+        ext = np.ptp(model, axis=0).max()
+        q = np.vstack([model[rng.integers(len(model), size=100)]
+                       + rng.normal(size=(100, 2)) * sc * ext for sc in (0.0, 0.01, 0.3, 3.0)])
+        dist, idx = grid.query(q)
+        brute = np.linalg.norm(q[:, None] - (model + 1e-3)[None], axis=2)
+        assert np.allclose(dist, brute.min(axis=1), rtol=1e-12, atol=1e-12)
+        assert np.allclose(brute[np.arange(len(q)), idx], brute.min(axis=1), rtol=1e-12)
+        d_nan, _ = grid.query(np.array([[np.nan, 0.0]]))
+        assert np.isinf(d_nan[0])
+        Linv = _rotations(rng.uniform(0, 6, size=5)) * rng.uniform(0.5, 2, size=(5, 1, 1))
+        t = rng.normal(size=(5, 2))
+        pts = q[:80]
+        mapped = np.einsum("mij,mnj->mni", Linv, pts[None] - t[:, None])
+        ref = np.linalg.norm(mapped[:, :, None] - (model + 1e-3)[None, None], axis=3)
+        assert np.allclose(_chamfer(grid, pts, Linv, t), ref.min(axis=2).mean(axis=1))
+
+
+@pytest.mark.parametrize("group", ["euclidean", "similarity", "nonuniform"])
+def test_refinement_kernel_and_numpy_forms_agree(group, outlines, monkeypatch):
+    """The numba Levenberg-Marquardt loop and the numpy one, from the same start 3 degrees
+    and 2% off: the same optimum, within 1e-6 of the radius and 1e-4 degrees, and near the
+    known pose."""
+    pytest.importorskip("numba", reason="numba not installed: only the numpy form exists")
+    from scipy.spatial import cKDTree
+
+    from bracketalg.evaluators import _pose_verify
+    from bracketalg.evaluators._pose_verify import _refine
+
+    model, other = outlines[("DejaVu Sans", "G")]
+    field = fit_implicit(model, 8)
+    theta, scale, t = 1.3, (1.2, 0.9) if group == "nonuniform" else (1.1, 1.1), [4.0, -2.0]
+    if group == "euclidean":
+        scale = (1.0, 1.0)
+    data = occlude(other @ np.diag(scale) @ rotation(theta).T + t, 0.05, 50)[::2]
+    size = np.sqrt(np.mean(np.sum((data - data.mean(axis=0)) ** 2, axis=1)))
+    start = (theta + np.radians(3.0), np.asarray(t) + 0.02 * size, tuple(1.02 * s for s in scale))
+    fast = _refine(field, data, *start, group, model, tree=_model_tree(model))
+    monkeypatch.setattr(_pose_verify, "numba_kernels", lambda: None)
+    slow = _refine(field, data, *start, group, model, tree=cKDTree(model))
+    assert angle_gap(fast[0], slow[0]) < 1e-4
+    assert np.allclose(fast[1], slow[1], atol=1e-6 * size)
+    assert np.allclose(fast[2], slow[2], rtol=1e-6)
+    assert angle_gap(fast[0], theta) < 0.3 and np.allclose(fast[2], scale, rtol=0.01)
+
+
+def test_pose_without_numba_matches(outlines, monkeypatch):
+    """The whole estimate on the numpy/scipy forms (fit, screening, refinement: as where
+    numba is not installed) gives the kernels' answer, closed form and refined."""
+    pytest.importorskip("numba", reason="numba not installed: only the numpy forms exist")
+    from bracketalg.evaluators import _pose_verify, fitting
+
+    model, other = outlines[("DejaVu Serif", "R")]
+    theta = 2.2
+    data = occlude(other @ rotation(theta).T + [1.0, 2.0], 0.10, 120)
+    fast = [estimate_pose(model, data, refine=r) for r in (False, True)]
+    monkeypatch.setattr(fitting, "numba_kernels", lambda: None)
+    monkeypatch.setattr(_pose_verify, "numba_kernels", lambda: None)
+    _pose_verify._tree_of.cache_clear()  # no grid built with numba is served
+    try:
+        slow = [estimate_pose(model, data, refine=r) for r in (False, True)]
+    finally:
+        _pose_verify._tree_of.cache_clear()
+    for f, s in zip(fast, slow, strict=True):
+        assert angle_gap(f.angle, s.angle) < 1e-5
+        assert np.allclose(f.translation, s.translation, atol=1e-6)
+        assert f.reliable == s.reliable and f.candidates == pytest.approx(s.candidates)
+        assert f.residual == pytest.approx(s.residual, rel=1e-6)
+    assert angle_gap(fast[1].angle, theta) < 0.5
