@@ -196,3 +196,30 @@ def test_noisy_partial_mesh(blob):
     data = (part + rng.normal(size=part.shape) * 0.005 * size) @ R.T + t
     pose = estimate_pose_3d(model_pts, data)
     assert np.degrees(rotation_angle(pose.rotation.T @ R)) < 1.0 and pose.reliable
+
+
+def test_fitted_surfaces_only_degree_2_and_4(blob):
+    """Pose between two fitted surfaces, no points (similarity).  A quadric is symmetric under
+    the half turns about its axes: the four poses are reported and the true rotation is one of
+    them, every one mapping the model's centre onto the data's (thesis (4.2)); a quartic of
+    the asymmetric mesh gives the rotation itself.  Exactly transformed fits (a 3L fit scales
+    like the distance) are recovered to 1e-4 degrees; fits of another sampling within 1 degree
+    (quadric) and 5 degrees (quartic: the closed form without any refinement)."""
+    from bracketalg.evaluators.fitting import quadric_center
+
+    rng = np.random.default_rng(SEED + 6)
+    model_pts, other = blob
+    for degree, bound in ((2, 1.0), (4, 5.0)):
+        f = fit_implicit(model_pts, degree, c=0.1)
+        R, t, s = random_rotation(rng), rng.normal(size=3), 1.3
+        for g, tol in ((f.transformed(s * R, t) * s, 1e-4),
+                       (fit_implicit(s * other @ R.T + t, degree, c=0.1), bound)):
+            pose = estimate_pose_3d(f, g, "similarity")
+            found = (pose.rotation, *pose.equivalent)
+            assert len(found) == (4 if degree == 2 else 1)
+            assert min(np.degrees(rotation_angle(Q.T @ R)) for Q in found) < tol
+            assert abs(pose.scale - s) < (1e-9 if tol < 1 else 0.02) * s
+            if degree == 2:
+                centre = quadric_center(f)
+                assert np.linalg.norm(pose.apply(centre[None])[0] - (s * R @ centre + t)) < (
+                    1e-6 if tol < 1 else 0.05)
