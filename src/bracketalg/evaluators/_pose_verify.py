@@ -5,7 +5,13 @@
 * with points: the batched Gauss-Newton registration of the translation on the model IP, the
   mean distance of the mapped-back data to the model points (:class:`_Screen`, which scores
   the candidates and tests whether two poses differ by a symmetry of the model);
-* the Levenberg-Marquardt refinements (the group's parameters; the six of the affine map).
+* the Levenberg-Marquardt refinements (the group's parameters; the six of the affine map);
+* the model side, prepared once per model: the nearest model point (:class:`_NearestGrid`,
+  exact, where numba is installed; else a KD-tree) and the refinement field on the model.
+
+Where numba is installed the hot loops (registration, chamfer scores, the whole rigid
+refinement) run as the kernels of :mod:`bracketalg.evaluators._poly_kernels`; the numpy forms
+here are the fallback and the kernels' tested reference.
 """
 
 from __future__ import annotations
@@ -198,9 +204,9 @@ def _register_translation(
     if kernels is not None and model.nvars == 2:
         tgt = np.zeros((len(Linv), len(pts))) if target is None else np.ascontiguousarray(
             np.broadcast_to(target, (len(Linv), len(pts))), dtype=float)
-        t = kernels.register_translations(model.coefficient_grid, np.ascontiguousarray(pts, dtype=float),
-                                          np.ascontiguousarray(Linv), t, tgt, iterations,
-                                          tol * size)
+        t = kernels.register_translations(
+            model.coefficient_grid, np.ascontiguousarray(pts, dtype=float),
+            np.ascontiguousarray(Linv), t, tgt, iterations, tol * size)
         return t[0] if single else t
     for _ in range(iterations):
         u = _map_back(pts, Linv, t)
