@@ -68,8 +68,9 @@ def test_curve_compose_paths_match_evaluation(degree, path, monkeypatch):
     against evaluating ``f(A x + t)`` directly."""
     if path == "numba":
         pytest.importorskip("numba", reason="numba not installed: the numpy path is used")
+        assert fitting.numba_kernels() is not None  # loaded: the fit's loops use them
     else:
-        monkeypatch.setattr(fitting, "numba_kernels", lambda: None)
+        monkeypatch.setattr(fitting, "numba_kernels", lambda load=True: None)
     rng = np.random.default_rng(degree + 100)
     exps = monomial_exponents(2, degree)
     f = ImplicitPolynomial(2, degree, rng.normal(size=len(exps)))
@@ -84,8 +85,9 @@ def test_crossing_count_paths_agree_with_brute_force(path, monkeypatch):
     polylines as the test of every pair of non-adjacent segments does."""
     if path == "numba":
         pytest.importorskip("numba", reason="numba not installed: the numpy path is used")
+        assert fitting.numba_kernels() is not None
     else:
-        monkeypatch.setattr(fitting, "numba_kernels", lambda: None)
+        monkeypatch.setattr(fitting, "numba_kernels", lambda load=True: None)
     rng = np.random.default_rng(SEED)
 
     def crosses(p1, p2, q1, q2):  # proper crossings only: random points are in general position
@@ -101,6 +103,20 @@ def test_crossing_count_paths_agree_with_brute_force(path, monkeypatch):
             brute = sum(crosses(*segs[i], *segs[j]) for i in range(k) for j in range(i + 2, k)
                         if not (closed and i == 0 and j == k - 1))
             assert fitting._segment_intersections(pts, closed) == brute
+
+
+def test_a_single_fit_does_not_load_numba():
+    """numba's start-up (about a second) is paid by the pose, not by a fit: a fresh process
+    fits without importing it, and the kernels are used once they are loaded."""
+    import subprocess
+    import sys
+
+    code = ("import sys, numpy as np; from bracketalg.evaluators import fit_implicit; "
+            "t = np.linspace(0, 6.283, 50, endpoint=False); "
+            "fit_implicit(np.c_[2 * np.cos(t), np.sin(t)], 4); print('numba' in sys.modules)")
+    out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True,
+                         check=True)
+    assert out.stdout.strip() == "False"
 
 
 def test_gradient_and_coefficient_vector():
@@ -250,7 +266,7 @@ def test_value_and_gradient_match_the_monomial_matrix(degree, path, monkeypatch)
         pytest.importorskip("numba", reason="numba not installed: the numpy path is used")
         assert fitting.numba_kernels() is not None
     else:
-        monkeypatch.setattr(fitting, "numba_kernels", lambda: None)
+        monkeypatch.setattr(fitting, "numba_kernels", lambda load=True: None)
     rng = np.random.default_rng(degree)
     exps = monomial_exponents(2, degree)
     f = ImplicitPolynomial(2, degree, rng.normal(size=len(exps)))

@@ -285,7 +285,7 @@ def test_batched_translation_registration(path, monkeypatch):
     if path == "numba":
         pytest.importorskip("numba", reason="numba not installed: the numpy path is used")
     else:
-        monkeypatch.setattr(_pose_verify, "numba_kernels", lambda: None)
+        monkeypatch.setattr(_pose_verify, "numba_kernels", lambda load=True: None)
 
     rng = np.random.default_rng(SEED)
     model = random_poly(4, rng)

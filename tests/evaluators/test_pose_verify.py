@@ -247,7 +247,7 @@ def test_refinement_kernel_and_numpy_forms_agree(group, outlines, monkeypatch):
     size = np.sqrt(np.mean(np.sum((data - data.mean(axis=0)) ** 2, axis=1)))
     start = (theta + np.radians(3.0), np.asarray(t) + 0.02 * size, tuple(1.02 * s for s in scale))
     fast = _refine(field, data, *start, group, model, tree=_model_tree(model))
-    monkeypatch.setattr(_pose_verify, "numba_kernels", lambda: None)
+    monkeypatch.setattr(_pose_verify, "numba_kernels", lambda load=True: None)
     slow = _refine(field, data, *start, group, model, tree=cKDTree(model))
     assert angle_gap(fast[0], slow[0]) < 1e-4
     assert np.allclose(fast[1], slow[1], atol=1e-6 * size)
@@ -265,8 +265,8 @@ def test_pose_without_numba_matches(outlines, monkeypatch):
     theta = 2.2
     data = occlude(other @ rotation(theta).T + [1.0, 2.0], 0.10, 120)
     fast = [estimate_pose(model, data, refine=r) for r in (False, True)]
-    monkeypatch.setattr(fitting, "numba_kernels", lambda: None)
-    monkeypatch.setattr(_pose_verify, "numba_kernels", lambda: None)
+    monkeypatch.setattr(fitting, "numba_kernels", lambda load=True: None)
+    monkeypatch.setattr(_pose_verify, "numba_kernels", lambda load=True: None)
     _pose_verify._tree_of.cache_clear()  # no grid built with numba is served
     try:
         slow = [estimate_pose(model, data, refine=r) for r in (False, True)]

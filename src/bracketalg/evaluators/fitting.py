@@ -22,6 +22,7 @@ to the data in the caller's units.
 from __future__ import annotations
 
 import importlib
+import sys
 from collections.abc import Iterable, Mapping, Sequence
 from dataclasses import dataclass
 from functools import cached_property, lru_cache
@@ -40,15 +41,29 @@ DEFAULT_MAX_ENTRIES = 50_000_000  # float64 entries of the least-squares system 
 # --- monomials ------------------------------------------------------------------------------
 
 
-@lru_cache(maxsize=1)
-def numba_kernels():
+_KERNELS_MODULE = "bracketalg.evaluators._poly_kernels"
+
+
+def numba_kernels(load: bool = True):
     """The module of numba kernels (:mod:`bracketalg.evaluators._poly_kernels`: plane-curve
-    evaluation and composition, the contour's crossing sweep, the pose's nearest-point grid;
-    compiled once, cached on disk), or None where numba is not installed (the numpy and scipy
-    forms are used)."""
+    evaluation and composition, the contour's crossing sweep, the pose's nearest-point grid
+    and refinement; compiled once, cached on disk), or None where numba is not installed
+    (the numpy and scipy forms are used).
+
+    ``load=False`` returns it only when it is loaded already: numba's start-up (about a
+    second per process) pays off over many small evaluations -- a pose table -- not for one
+    fit, so the fit's own loops use the kernels only once the pose (or an evaluation of
+    ``value_and_gradient``) has loaded them."""
+    if not load:
+        return sys.modules.get(_KERNELS_MODULE)
+    return _load_kernels()
+
+
+@lru_cache(maxsize=1)
+def _load_kernels():
     try:  # optional and slow to import: loaded on first use (the module imports no project
         # module, so this is no cycle)
-        return importlib.import_module("bracketalg.evaluators._poly_kernels")
+        return importlib.import_module(_KERNELS_MODULE)
     except ImportError:
         return None
 
@@ -90,7 +105,7 @@ def monomial_matrix(points: np.ndarray, exponents: Sequence[tuple[int, ...]]) ->
     """The matrix ``M[i, j] = points[i] ** exponents[j]`` (one row per point)."""
     pts = np.asarray(points, dtype=float)
     exps = np.asarray(exponents, dtype=np.int64).reshape(len(exponents), pts.shape[1])
-    kernels = numba_kernels()
+    kernels = numba_kernels(load=False)
     if kernels is not None and pts.ndim == 2 and pts.shape[1] == 2 and exps.size:
         return kernels.curve_monomials(np.ascontiguousarray(pts), exps[:, 0].copy(),
                                        exps[:, 1].copy())
@@ -300,7 +315,7 @@ class ImplicitPolynomial:
 
     def compose(self, A, t) -> ImplicitPolynomial:
         """``x -> f(A x + t)``."""
-        kernels = numba_kernels()
+        kernels = numba_kernels(load=False)
         if self.coefficient_grid is not None and kernels is not None:
             D = kernels.grid_compose(self.coefficient_grid, np.asarray(A, dtype=float),
                                      np.asarray(t, dtype=float))
@@ -436,7 +451,7 @@ def _segment_intersections(pts: np.ndarray, closed: bool) -> int:
     order = np.argsort(lo)
     lo_s = lo[order]
     ends = np.searchsorted(lo_s, hi[order], side="right")
-    kernels = numba_kernels()
+    kernels = numba_kernels(load=False)
     if kernels is not None:
         return int(kernels.count_crossings(np.ascontiguousarray(a), np.ascontiguousarray(b),
                                            order, ends, bool(closed)))
