@@ -5,7 +5,13 @@
 * with points: the batched Gauss-Newton registration of the translation on the model IP, the
   mean distance of the mapped-back data to the model points (:class:`_Screen`, which scores
   the candidates and tests whether two poses differ by a symmetry of the model);
-* the Levenberg-Marquardt refinements (the group's parameters; the six of the affine map).
+* the Levenberg-Marquardt refinements (the group's parameters; the six of the affine map);
+* the model side, prepared once per model: the nearest model point (:class:`_NearestGrid`,
+  exact, where numba is installed; else a KD-tree) and the refinement field on the model.
+
+Where numba is installed the hot loops (registration, chamfer scores, the whole rigid
+refinement) run as the kernels of :mod:`bracketalg.evaluators._poly_kernels`; the numpy forms
+here are the fallback and the kernels' tested reference.
 """
 
 from __future__ import annotations
@@ -16,7 +22,7 @@ from math import factorial
 import numpy as np
 from scipy.spatial import cKDTree
 
-from bracketalg.evaluators.fitting import ImplicitPolynomial, bombieri_weights
+from bracketalg.evaluators.fitting import ImplicitPolynomial, bombieri_weights, numba_kernels
 
 SCREEN_POINTS = 100  # data points used to tell candidates apart
 EQUIVALENT_TOL = 0.02  # a model symmetry maps the model onto itself within this (of its radius)
@@ -24,18 +30,74 @@ REFINE_STEP_TOL = 1e-4  # refinement stops at steps of 0.006 deg / 0.01% of the 
 CONSTANT_TERM_WEIGHT = 0.01  # delta(0) of the thesis' weighted translation fit: least reliable
 
 MODEL_CACHE_SIZE = 32  # prepared models kept (the model side is the same across estimates)
+GRID_CELLS_PER_POINT = 8  # nearest-point grid: cells per model point (~15 listed per cell)
+GRID_PAD = 0.5  # the grid covers the model's bounding box widened by this of its extent
+GRID_MAX_POINTS = 20_000  # beyond, the grid's build costs more than the KD-tree saves
 
 
-def _model_tree(model_pts: np.ndarray) -> cKDTree:
-    """A KD-tree of the model points, built once per distinct model (keyed by their bytes:
-    a table of estimates against one model builds it once)."""
+def _model_tree(model_pts: np.ndarray):
+    """Nearest model points: ``query(q) -> (distances, indices)`` as a KD-tree's, built once
+    per distinct model (keyed by their bytes: a table of estimates against one model builds
+    it once).  A :class:`_NearestGrid` for plane curves where numba is installed, else a
+    ``cKDTree``."""
     pts = np.ascontiguousarray(model_pts, dtype=float)
     return _tree_of(pts.tobytes(), pts.shape)
 
 
 @lru_cache(maxsize=MODEL_CACHE_SIZE)
-def _tree_of(raw: bytes, shape: tuple[int, ...]) -> cKDTree:
-    return cKDTree(np.frombuffer(raw).reshape(shape))
+def _tree_of(raw: bytes, shape: tuple[int, ...]):
+    pts = np.frombuffer(raw).reshape(shape)
+    kernels = numba_kernels()
+    if kernels is not None and shape[1] == 2 and 2 <= shape[0] <= GRID_MAX_POINTS:
+        return _NearestGrid(pts, kernels)
+    return cKDTree(pts)
+
+
+# the kernels' grid arguments where there is no model to look up (no offset)
+_NO_GRID = (np.zeros((1, 2)), np.zeros(2), 1.0, 1, 1, np.zeros(2, dtype=np.int64),
+            np.zeros(0, dtype=np.int64))
+
+
+class _NearestGrid:
+    """Exact nearest model point in the plane through a uniform grid (the KD-tree's answer,
+    without its per-call overhead, which dominates the pose's many queries of 100-200 points).
+
+    Each cell lists the model points within ``d_c + 2 r`` of its centre ``c``, ``d_c`` the
+    distance from ``c`` to the nearest model point and ``r`` the half diagonal: for a query
+    ``q`` in the cell, ``|q - p*| <= |q - p_c| <= d_c + r`` for its nearest point ``p*``, so
+    ``|c - p*| <= d_c + 2 r`` and ``p*`` is listed.  Queries outside the grid are compared
+    with every model point.
+    """
+
+    def __init__(self, pts: np.ndarray, kernels):
+        self.pts, self._kernels = pts, kernels
+        lo, hi = pts.min(axis=0), pts.max(axis=0)
+        pad = GRID_PAD * float(np.max(hi - lo))
+        box = hi - lo + 2 * pad
+        h = float(np.sqrt(box[0] * box[1] / (GRID_CELLS_PER_POINT * len(pts))))
+        self.origin = lo - pad
+        self.h = h if h > 0 else 1.0
+        self.nx, self.ny = (int(v) for v in np.maximum(np.ceil(box / self.h), 1))
+        ii, jj = np.meshgrid(np.arange(self.nx), np.arange(self.ny), indexing="ij")
+        centres = self.origin + self.h * (np.c_[ii.ravel(), jj.ravel()] + 0.5)
+        d_c, _ = cKDTree(pts).query(centres)
+        reach = (d_c + np.sqrt(2.0) * self.h) * (1 + 1e-9) + 1e-12 * self.h  # d_c + 2 r
+        self.start, self.members = kernels.grid_members(pts, centres, reach)
+
+    @property
+    def arrays(self) -> tuple:
+        """The grid as the kernels take it: model, origin, h, nx, ny, start, members."""
+        return (self.pts, self.origin, self.h, self.nx, self.ny, self.start, self.members)
+
+    def chamfer(self, pts: np.ndarray, Linv: np.ndarray, t: np.ndarray) -> np.ndarray:
+        """:func:`_chamfer` in one kernel pass."""
+        return self._kernels.grid_chamfer(*self.arrays, np.ascontiguousarray(pts, float),
+                                          np.ascontiguousarray(Linv, float),
+                                          np.ascontiguousarray(t, float))
+
+    def query(self, q):
+        q = np.ascontiguousarray(q, dtype=float).reshape(-1, 2)
+        return self._kernels.grid_nearest(*self.arrays, q)
 
 
 def _values_on(model: ImplicitPolynomial, model_pts: np.ndarray) -> np.ndarray:
@@ -138,6 +200,14 @@ def _register_translation(
             L.reshape(-1, 2, 2) @ model_pts.mean(axis=0) if model_pts is not None else 0
         )
     t = np.array(np.broadcast_to(start, (len(Linv), 2)), dtype=float)
+    kernels = numba_kernels()
+    if kernels is not None and model.nvars == 2:
+        tgt = np.zeros((len(Linv), len(pts))) if target is None else np.ascontiguousarray(
+            np.broadcast_to(target, (len(Linv), len(pts))), dtype=float)
+        t = kernels.register_translations(
+            model.coefficient_grid, np.ascontiguousarray(pts, dtype=float),
+            np.ascontiguousarray(Linv), t, tgt, iterations, tol * size)
+        return t[0] if single else t
     for _ in range(iterations):
         u = _map_back(pts, Linv, t)
         r, g = model.value_and_gradient(u.reshape(-1, 2))
@@ -186,6 +256,8 @@ def _chamfer(tree, pts: np.ndarray, Linv: np.ndarray, t: np.ndarray) -> np.ndarr
     """For each candidate m, the mean distance in the model frame from the data points mapped
     back by ``L_m^-1 (d - t_m)`` to the nearest model point (``tree``: a KD-tree of the model
     points, built once for all candidates)."""
+    if isinstance(tree, _NearestGrid):
+        return tree.chamfer(pts, Linv, t)
     dist, _ = tree.query(_map_back(pts, Linv, t).reshape(-1, 2))
     return dist.reshape(len(t), -1).mean(axis=1)
 
@@ -219,14 +291,13 @@ class _Screen:
         if data_pts is not None:
             stride = max(1, len(data_pts) // SCREEN_POINTS)
             self.sample = data_pts[::stride]
-            self.stride = stride
             self.size = _rms_radius(self.sample)
-            self.data_values = data_p(data_pts)
+            self.sample_values = data_p(self.sample)
 
     def target(self, L: np.ndarray) -> np.ndarray:
-        """The data polynomial at its points over the scale (a 3L fit scales like the
+        """The data polynomial at all its points over the scale (a 3L fit scales like the
         distance: ``data_p = sigma * model o T^-1``)."""
-        return self.data_values / np.sqrt(abs(np.linalg.det(L)))
+        return self.data_p(self.data_pts) / np.sqrt(abs(np.linalg.det(L)))
 
     def score(self, Ls: np.ndarray):
         if self.data_pts is None:
@@ -236,7 +307,7 @@ class _Screen:
                 out.append(_weighted_translation(self.model_p, self.data_p, L, t, mu))
             return np.array([o[1] for o in out]), np.array([o[0] for o in out])
         dets = np.sqrt(np.abs(np.linalg.det(Ls)))
-        target = self.data_values[None, :: self.stride] / dets[:, None]
+        target = self.sample_values[None, :] / dets[:, None]
         ts = _register_translation(self.model_p, self.sample, Ls, self.model_pts, iterations=3,
                                    tol=1e-3, target=target, size=self.size)
         return self._data_term(Ls, ts), ts
@@ -285,7 +356,6 @@ def _refine(model, pts, theta, t, scale, group, model_pts=None, iterations: int 
     Subtracting the field's own (non-zero) value on the model contour makes the exact pose a
     zero of the residual; without model points it is ``f`` alone.
     """
-    offset = _field_offset(model, model_pts, tree)
     nscale = {"euclidean": 0, "similarity": 1, "nonuniform": 2}[group]
     params = np.concatenate([[theta], t, np.log(scale[:nscale])])
 
@@ -295,6 +365,21 @@ def _refine(model, pts, theta, t, scale, group, model_pts=None, iterations: int 
         if nscale == 1:
             return p[0], p[1:3], np.full(2, np.exp(p[3]))
         return p[0], p[1:3], np.exp(p[3:5])
+
+    step_unit = np.r_[1.0, np.full(2, _rms_radius(pts)), np.ones(nscale)]
+    if model_pts is not None and tree is None:
+        tree = _model_tree(model_pts)
+    kernels = numba_kernels() if model.nvars == 2 else None
+    if kernels is not None and (model_pts is None or isinstance(tree, _NearestGrid)):
+        on_model = (np.zeros(0) if model_pts is None
+                    else np.ascontiguousarray(_values_on(model, model_pts)))
+        grid = _NO_GRID if model_pts is None else tree.arrays
+        params = kernels.refine_pose(model.coefficient_grid, np.ascontiguousarray(pts, float),
+                                     params, nscale, step_unit, iterations, REFINE_STEP_TOL,
+                                     on_model, *grid)
+        th, tt, sc = unpack(params)
+        return float(th), tt, tuple(float(v) for v in sc)
+    offset = _field_offset(model, model_pts, tree)
 
     def residual_and_jacobian(p):
         th, tt, sc = unpack(p)
@@ -314,7 +399,6 @@ def _refine(model, pts, theta, t, scale, group, model_pts=None, iterations: int 
             cols += [-g[:, 0] * u[:, 0], -g[:, 1] * u[:, 1]]
         return r, np.stack(cols, axis=1)
 
-    step_unit = np.r_[1.0, np.full(2, _rms_radius(pts)), np.ones(nscale)]
     params = _levenberg_marquardt(residual_and_jacobian, params, step_unit, iterations)
     th, tt, sc = unpack(params)
     return th, tt, tuple(sc)

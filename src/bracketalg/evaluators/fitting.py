@@ -22,6 +22,7 @@ to the data in the caller's units.
 from __future__ import annotations
 
 import importlib
+import sys
 from collections.abc import Iterable, Mapping, Sequence
 from dataclasses import dataclass
 from functools import cached_property, lru_cache
@@ -40,15 +41,39 @@ DEFAULT_MAX_ENTRIES = 50_000_000  # float64 entries of the least-squares system 
 # --- monomials ------------------------------------------------------------------------------
 
 
+_KERNELS_MODULE = "bracketalg.evaluators._poly_kernels"
+
+
+def numba_kernels(load: bool = True):
+    """The module of numba kernels (:mod:`bracketalg.evaluators._poly_kernels`: plane-curve
+    evaluation and composition, the contour's crossing sweep, the pose's nearest-point grid
+    and refinement; compiled once, cached on disk), or None where numba is not installed
+    (the numpy and scipy forms are used).
+
+    ``load=False`` returns it only when it is loaded already: numba's start-up (about a
+    second per process) pays off over many small evaluations -- a pose table -- not for one
+    fit, so the fit's own loops use the kernels only once the pose (or an evaluation of
+    ``value_and_gradient``) has loaded them."""
+    if not load:
+        return sys.modules.get(_KERNELS_MODULE)
+    return _load_kernels()
+
+
 @lru_cache(maxsize=1)
-def _grid_kernel():
-    """The numba form of the plane-curve ``value_and_gradient`` (compiled once, cached on
-    disk), or None where numba is not installed (the numpy form is used)."""
+def _load_kernels():
     try:  # optional and slow to import: loaded on first use (the module imports no project
         # module, so this is no cycle)
-        return importlib.import_module("bracketalg.evaluators._poly_kernels").grid_value_gradient
+        return importlib.import_module(_KERNELS_MODULE)
     except ImportError:
         return None
+
+
+@lru_cache(maxsize=None)
+def _grid_index(degree: int) -> tuple[np.ndarray, np.ndarray]:
+    """Row and column of each curve monomial (:func:`monomial_exponents` order) in the
+    ``(degree + 1)^2`` coefficient grid."""
+    exps = np.asarray(monomial_exponents(2, degree), dtype=np.int64).reshape(-1, 2)
+    return exps[:, 0].copy(), exps[:, 1].copy()
 
 
 @lru_cache(maxsize=None)
@@ -79,7 +104,11 @@ def _coordinate_powers(points: np.ndarray, degree: int) -> np.ndarray:
 def monomial_matrix(points: np.ndarray, exponents: Sequence[tuple[int, ...]]) -> np.ndarray:
     """The matrix ``M[i, j] = points[i] ** exponents[j]`` (one row per point)."""
     pts = np.asarray(points, dtype=float)
-    exps = np.asarray(exponents, dtype=int).reshape(len(exponents), pts.shape[1])
+    exps = np.asarray(exponents, dtype=np.int64).reshape(len(exponents), pts.shape[1])
+    kernels = numba_kernels(load=False)
+    if kernels is not None and pts.ndim == 2 and pts.shape[1] == 2 and exps.size:
+        return kernels.curve_monomials(np.ascontiguousarray(pts), exps[:, 0].copy(),
+                                       exps[:, 1].copy())
     degree = int(exps.max()) if exps.size else 0
     powers = _coordinate_powers(pts, degree)
     out = np.ones((pts.shape[0], len(exps)))
@@ -230,20 +259,21 @@ class ImplicitPolynomial:
         return self.form(self.degree)
 
     @cached_property
-    def _grid(self) -> np.ndarray | None:
-        """Curves: the coefficients as a (degree+1)^2 matrix, ``C[i, j]`` for ``x^i y^j``."""
+    def coefficient_grid(self) -> np.ndarray | None:
+        """Curves: the coefficients as a read-only (degree+1)^2 matrix, ``C[i, j]`` for
+        ``x^i y^j`` (zero for ``i + j > degree``); None for surfaces."""
         if self.nvars != 2:
             return None
         C = np.zeros((self.degree + 1, self.degree + 1))
-        for (i, j), c in zip(self.exponents, self.values, strict=True):
-            C[i, j] = c
+        C[_grid_index(self.degree)] = self.values
+        C.setflags(write=False)
         return C
 
     def __call__(self, points) -> np.ndarray:
         pts = np.atleast_2d(np.asarray(points, dtype=float))
-        if self._grid is not None:  # f = sum_ij C_ij x^i y^j as one matrix product
+        if self.coefficient_grid is not None:  # f = sum_ij C_ij x^i y^j as one matrix product
             X, Y = _coordinate_powers(pts, self.degree)
-            return np.einsum("ij,ij->i", X @ self._grid, Y)
+            return np.einsum("ij,ij->i", X @ self.coefficient_grid, Y)
         return monomial_matrix(pts, self.exponents) @ self.values
 
     def gradient(self, points) -> np.ndarray:
@@ -253,12 +283,12 @@ class ImplicitPolynomial:
     def value_and_gradient(self, points) -> tuple[np.ndarray, np.ndarray]:
         """``f`` and ``grad f`` at each point, sharing the powers of the coordinates."""
         pts = np.atleast_2d(np.asarray(points, dtype=float))
-        if self._grid is None:
+        if self.coefficient_grid is None:
             return self(pts), np.stack([d(pts) for d in self._derivatives], axis=1)
-        n, C = self.degree, self._grid
-        kernel = _grid_kernel()
-        if kernel is not None:
-            return kernel(C, pts)
+        n, C = self.degree, self.coefficient_grid
+        kernels = numba_kernels()
+        if kernels is not None:
+            return kernels.grid_value_gradient(C, pts)
         X, Y = _coordinate_powers(pts, n)
         k = np.arange(1.0, n + 1)
         XC = X @ C
@@ -285,6 +315,11 @@ class ImplicitPolynomial:
 
     def compose(self, A, t) -> ImplicitPolynomial:
         """``x -> f(A x + t)``."""
+        kernels = numba_kernels(load=False)
+        if self.coefficient_grid is not None and kernels is not None:
+            D = kernels.grid_compose(self.coefficient_grid, np.asarray(A, dtype=float),
+                                     np.asarray(t, dtype=float))
+            return ImplicitPolynomial(2, self.degree, D[_grid_index(self.degree)])
         return ImplicitPolynomial.from_coefficients(
             compose_affine(self.coefficients, self.degree, A, t) or {(0,) * self.nvars: 0.0},
             self.degree,
@@ -364,6 +399,9 @@ def _count_distinct(pts: np.ndarray) -> int:
     the previous one (``np.unique(axis=0)`` sorts a structured view, ten times slower)."""
     if len(pts) < 2:
         return len(pts)
+    first = np.sort(pts[:, 0])
+    if np.all(first[1:] != first[:-1]):  # distinct first coordinates: all rows distinct
+        return len(pts)
     ordered = pts[np.lexsort(pts.T[::-1])]
     return 1 + int(np.count_nonzero(np.any(ordered[1:] != ordered[:-1], axis=1)))
 
@@ -413,6 +451,10 @@ def _segment_intersections(pts: np.ndarray, closed: bool) -> int:
     order = np.argsort(lo)
     lo_s = lo[order]
     ends = np.searchsorted(lo_s, hi[order], side="right")
+    kernels = numba_kernels(load=False)
+    if kernels is not None:
+        return int(kernels.count_crossings(np.ascontiguousarray(a), np.ascontiguousarray(b),
+                                           order, ends, bool(closed)))
     counts = ends - np.arange(m) - 1
     counts = np.maximum(counts, 0)
     i_idx = np.repeat(np.arange(m), counts)
@@ -446,8 +488,18 @@ def _segment_intersections(pts: np.ndarray, closed: bool) -> int:
 
 def contour_is_closed(pts: np.ndarray) -> bool:
     """Whether the last point is about one spacing away from the first."""
-    steps = np.linalg.norm(np.diff(pts, axis=0), axis=1)
-    return bool(np.linalg.norm(pts[-1] - pts[0]) <= 2.5 * np.median(steps))
+    if len(pts) < 3:
+        return False
+    diff = np.diff(pts, axis=0)
+    steps = np.sqrt(np.einsum("ij,ij->i", diff, diff))
+    gap = pts[-1] - pts[0]
+    k = len(steps) // 2  # the median step, by partition (np.median costs five times more)
+    if len(steps) % 2:
+        median = np.partition(steps, k)[k]
+    else:
+        part = np.partition(steps, (k - 1, k))
+        median = 0.5 * (part[k - 1] + part[k])
+    return bool(np.sqrt(gap @ gap) <= 2.5 * median)
 
 
 def _check_repeats(pts: np.ndarray, name: str = "contour") -> None:
@@ -468,22 +520,26 @@ def contour_normals(pts: np.ndarray, closed: bool) -> np.ndarray:
     tangent turned clockwise, which then points outside.
     """
     _check_repeats(pts)
+    tangent = np.empty_like(pts)
+    tangent[1:-1] = pts[2:] - pts[:-2]
     if closed:
-        tangent = np.roll(pts, -1, axis=0) - np.roll(pts, 1, axis=0)
+        tangent[0] = pts[1] - pts[-1]
+        tangent[-1] = pts[0] - pts[-2]
     else:
-        tangent = np.empty_like(pts)
-        tangent[1:-1] = pts[2:] - pts[:-2]
         tangent[0] = pts[1] - pts[0]
         tangent[-1] = pts[-1] - pts[-2]
-    norm = np.linalg.norm(tangent, axis=1)
+    norm = np.sqrt(np.einsum("ij,ij->i", tangent, tangent))
     if np.any(norm == 0):
         i = int(np.argmax(norm == 0))
         raise InputError(f"contour: the contour doubles back on itself at point {i}")
-    tangent /= norm[:, None]
     x, y = pts[:, 0], pts[:, 1]
-    area = 0.5 * np.sum(x * np.roll(y, -1) - np.roll(x, -1) * y)
+    # signed area (shoelace, closing chord included)
+    area = 0.5 * (x[:-1] @ y[1:] - x[1:] @ y[:-1] + x[-1] * y[0] - x[0] * y[-1])
     sign = 1.0 if area >= 0 else -1.0
-    return sign * np.stack([tangent[:, 1], -tangent[:, 0]], axis=1)
+    normals = np.empty_like(pts)
+    normals[:, 0] = (sign * tangent[:, 1]) / norm
+    normals[:, 1] = (-sign * tangent[:, 0]) / norm
+    return normals
 
 
 def surface_normals(pts: np.ndarray, neighbours: int = 12, reference=None) -> np.ndarray:
@@ -522,13 +578,13 @@ def _solve(M: np.ndarray, d: np.ndarray, ridge: float) -> np.ndarray:
         d = np.concatenate([d, np.zeros(M.shape[1])])
     # Normal equations after column equilibration are fast and, in the normalized basis,
     # accurate; a badly conditioned system goes to the orthogonal (SVD) solver instead.
-    scale = np.linalg.norm(M, axis=0)
+    G = M.T @ M
+    scale = np.sqrt(np.diag(G))  # the column norms: D^-1 G D^-1 is the equilibrated system
     if np.all(scale > 0):
-        Ms = M / scale
-        G = Ms.T @ Ms
+        G = G / np.outer(scale, scale)
         ev = np.linalg.eigvalsh(G)  # G is symmetric: its condition number is ev[-1] / ev[0]
         if ev[0] > 0 and ev[-1] < 1e10 * ev[0]:
-            return np.linalg.solve(G, Ms.T @ d) / scale
+            return np.linalg.solve(G, (M.T @ d) / scale) / scale
     sol, _res, rank, _sv = np.linalg.lstsq(M, d, rcond=None)
     if rank < M.shape[1]:
         raise InputError(
@@ -714,5 +770,6 @@ def quadric_center(poly: ImplicitPolynomial) -> np.ndarray:
 __all__ = [
     "DEFAULT_C", "ImplicitPolynomial", "METHODS", "as_points", "bombieri_weights",
     "compose_affine", "contour_is_closed", "contour_normals", "fit_implicit",
-    "monomial_exponents", "monomial_matrix", "quadric_center", "surface_normals",
+    "monomial_exponents", "monomial_matrix", "numba_kernels", "quadric_center",
+    "surface_normals",
 ]

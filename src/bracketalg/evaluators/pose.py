@@ -186,14 +186,17 @@ def _rotated_ev(n: int):
 
 @lru_cache(maxsize=None)
 def _gradient_ev(n: int):
-    """(a, b, k) -> dG/da_i, dG/db_i, dG/dk for the tan equation, then for the cot one."""
+    """(a, b, k) -> dG/da_i, dG/db_i, dG/dk for the tan equation, then for the cot one.
+
+    Unchecked: at a root of G the checked evaluator re-evaluates exactly (0.2 ms), and the
+    stability it feeds is a sensitivity needed to a few digits."""
     d = derive_rotation(n)
     kv = d.ring.zz.gens()[2 * n + 2]
     grads = []
     for coeffs in (d.stationary, d.stationary_cot):
         G = sum((c * kv**j for j, c in enumerate(coeffs)), d.ring.zz.from_dict({}))
         grads += [G.derivative(i) for i in range(2 * n + 3)]
-    return compile_derived(tuple(grads), d.ring.names)
+    return compile_derived(tuple(grads), d.ring.names, checked=False)
 
 
 @lru_cache(maxsize=None)
@@ -229,16 +232,33 @@ def _rotate_forms(a: np.ndarray, thetas: np.ndarray) -> np.ndarray:
                     (s**n)[:, None] * out[:, n + 1 :])
 
 
-def _real_roots(coeffs: np.ndarray) -> list[float]:
-    """Real roots of ``sum_j coeffs[j] k^j`` (trailing zero leading coefficients dropped)."""
-    c = np.trim_zeros(np.asarray(coeffs, dtype=float)[::-1], "f")
-    scale = np.max(np.abs(coeffs)) if len(coeffs) else 0.0
-    while len(c) > 1 and abs(c[0]) <= 1e-13 * scale:
-        c = c[1:]
-    if len(c) <= 1:
-        return []
-    roots = np.roots(c)
-    return [float(r.real) for r in roots if abs(r.imag) <= 1e-7 * max(1.0, abs(r))]
+def _trimmed(coeffs: np.ndarray) -> np.ndarray:
+    """Highest degree first, without the (numerically) zero leading coefficients."""
+    c = np.asarray(coeffs, dtype=float)[::-1]
+    scale = float(np.max(np.abs(c))) if len(c) else 0.0
+    top = np.flatnonzero(np.abs(c) > 1e-13 * scale)
+    return c[top[0]:] if len(top) and scale > 0 else c[:1] * 0.0
+
+
+def _real_roots_of(polys) -> list[list[float]]:
+    """Real roots of each ``sum_j p[j] k^j`` (numerically zero leading coefficients dropped):
+    the eigenvalues of the companion matrices (as ``np.roots``), in one batched call when the
+    polynomials have the same degree and no root at zero (the estimating equations' tan and
+    cot forms, usually)."""
+    trimmed = [_trimmed(p) for p in polys]
+    d = len(trimmed[0]) - 1
+    if d >= 1 and all(len(c) == d + 1 and c[-1] != 0 for c in trimmed):
+        comp = np.zeros((len(trimmed), d, d))
+        comp[:, 0, :] = -np.stack(trimmed)[:, 1:] / np.stack([c[:1] for c in trimmed])
+        comp[:, np.arange(1, d), np.arange(d - 1)] = 1.0
+        roots = np.linalg.eigvals(comp)
+    else:
+        roots = [np.roots(c) if len(c) > 1 else np.zeros(0) for c in trimmed]
+    out = []
+    for r in roots:
+        real = np.abs(r.imag) <= 1e-7 * np.maximum(1.0, np.abs(r))
+        out.append(r.real[real].tolist())
+    return out
 
 
 def _matches(a: np.ndarray, b: np.ndarray, thetas) -> np.ndarray:
@@ -263,8 +283,9 @@ def rotation_candidates(a: np.ndarray, b: np.ndarray, estimator: str = "stationa
     if estimator == "stationary":
         # both equations have every stationary point as a root; each angle is taken from the
         # one that is well conditioned there (|k| <= 1 or |m| < 1), so each appears once
-        thetas += [float(np.arctan(k)) for k in _real_roots(g[: n + 1]) if abs(k) <= 1 + 1e-6]
-        thetas += [float(np.arctan2(1.0, m)) for m in _real_roots(g[n + 1 :]) if abs(m) < 1]
+        tan_roots, cot_roots = _real_roots_of([g[: n + 1], g[n + 1 :]])
+        thetas += [float(np.arctan(k)) for k in tan_roots if abs(k) <= 1 + 1e-6]
+        thetas += [float(np.arctan2(1.0, m)) for m in cot_roots if abs(m) < 1]
     elif estimator == "elimination":
         d0, d1, e0, e1 = _elimination_ev(n)(row)[0]
         if d1 != 0:
@@ -457,7 +478,7 @@ def estimate_pose(
     order = np.argsort(scores, kind="stable")
     best = int(order[0])
     twin = next(int(i) for i in order if abs((angles[i] - angles[best]) % (2 * np.pi) - np.pi)
-                < 1e-9 and np.allclose(cand_scales[i], cand_scales[best]))
+                < 1e-9 and _same_scale(cand_scales[i], cand_scales[best], 1e-5))
     resolved = bool(scores[twin] - scores[best] > 1e-6 * scores[twin] + 1e-9)
     # a swept neighbour one step away is the same basin, not a rival
     separation = 1.5 * (2 * np.pi / SWEEP_STEPS) if swept else DISTINCT_ANGLE
@@ -529,6 +550,12 @@ def estimate_pose(
     )
 
 
+def _same_scale(s1, s2, rtol: float) -> bool:
+    """Whether two pairs of axis scales agree within ``rtol`` (and 1e-8 absolute)."""
+    return abs(s1[0] - s2[0]) <= 1e-8 + rtol * abs(s2[0]) and (
+        abs(s1[1] - s2[1]) <= 1e-8 + rtol * abs(s2[1]))
+
+
 def _angle_gap(a: float, b: float) -> float:
     """``|a - b|`` on the circle, in [0, pi]."""
     return abs((a - b + np.pi) % (2 * np.pi) - np.pi)
@@ -580,11 +607,10 @@ def _verdict(screen: _Screen, angles, Ls, ts, scores, order, separation=DISTINCT
     runner-up's index (None when every other candidate is equivalent)."""
     best = int(order[0])
     equivalent = [float(angles[best])]
+    col_norms = np.sqrt(np.sum(Ls**2, axis=1))  # the columns of R diag(s) have norms s
     for i in map(int, order[1:]):
         gap = _angle_gap(angles[i], angles[best])
-        same_scale = np.allclose(np.linalg.norm(Ls[i], axis=0), np.linalg.norm(Ls[best], axis=0),
-                                 rtol=1e-3)  # the columns of R diag(s) have norms s
-        if gap < separation and same_scale:
+        if gap < separation and _same_scale(col_norms[i], col_norms[best], 1e-3):
             continue
         close = scores[i] <= EQUIVALENT_SCORE_FACTOR * scores[best] + EQUIVALENT_TOL / 2
         if close and screen.is_symmetry(Ls[best], ts[best], Ls[i], ts[i]):
@@ -691,8 +717,8 @@ def _nonuniform_rotation(a: np.ndarray, b: np.ndarray):
     coeffs = ev(_row(a, b, 0.0))[0]
     if np.max(np.abs(coeffs)) <= 1e-12:
         return [], True
-    thetas = [float(np.arctan(k)) for k in _real_roots(coeffs[:split])]
-    thetas += [float(np.arctan(k)) for k in _real_roots(coeffs[split:])]
+    thetas = [float(np.arctan(k)) for roots in _real_roots_of([coeffs[:split], coeffs[split:]])
+              for k in roots]
     found = []
     w = bombieri_weights(n)
     idx = np.arange(n + 1)
