@@ -30,6 +30,7 @@ from bracketalg.geometry.placement import NO_POINT, analysis_of, may_coincide, p
 
 __all__ = [
     "GEOMETRIC_DIMENSION",
+    "Block",
     "DegenerateOrderError",
     "NoOrderCause",
     "NoOrderError",
@@ -67,7 +68,46 @@ class ObjectPlan:
     constraints: tuple[Constraint, ...]
     redundant: tuple[Constraint, ...]
     free: tuple[str, ...]
-    analysis: Analysis = field(repr=False, compare=False)
+    #: None for the members of a block (:class:`Block`: placed together, not one at a time)
+    analysis: Analysis | None = field(repr=False, compare=False)
+    #: index in :attr:`Plan.blocks` of the block the object belongs to, or None
+    block: int | None = None
+
+
+@dataclass(frozen=True)
+class Block:
+    """Objects placed together (:mod:`bracketalg.geometry.blocks`): no one of them can be built
+    from the earlier objects alone without over-constraining the others.
+
+    ``dof`` is the dimension of the block's solution set at the earlier objects' values (the
+    rank of its Jacobian at a solution, exactly); ``free`` the coordinates chosen at random,
+    the others solved from the zero-dimensional rest (``roots`` solutions at the plan's
+    instance: several roots are several branches); ``redundant`` the constraints that do not
+    lower the dimension there (consistent but implied)."""
+
+    objects: tuple[str, ...]
+    dof: int
+    depends_on: tuple[str, ...]
+    constraints: tuple[Constraint, ...]
+    redundant: tuple[Constraint, ...]
+    free: tuple[str, ...]
+    roots: int
+
+    @property
+    def name(self) -> str:
+        """The block as a word: ``{C D line_A_D}``."""
+        return "{" + " ".join(self.objects) + "}"
+
+    def to_json(self) -> dict:
+        return {
+            "objects": list(self.objects),
+            "dof": self.dof,
+            "depends_on": list(self.depends_on),
+            "constraints": [str(c) for c in self.constraints],
+            "redundant": [str(c) for c in self.redundant],
+            "free": list(self.free),
+            "roots": self.roots,
+        }
 
 
 @dataclass(frozen=True)
@@ -83,10 +123,13 @@ class Plan:
     p: int | None
     #: (object, earlier object it equals): auxiliary objects identified with another
     identified: tuple[tuple[str, str], ...] = ()
+    #: coupled objects placed together (empty when the order is constructive)
+    blocks: tuple[Block, ...] = ()
 
     @property
     def free_parameters(self) -> int:
-        return sum(o.dof for o in self.objects.values())
+        singles = sum(o.dof for o in self.objects.values() if o.block is None)
+        return singles + sum(b.dof for b in self.blocks)
 
     @property
     def free_variables(self) -> list[str]:
@@ -94,10 +137,32 @@ class Plan:
 
     @property
     def redundant_constraints(self) -> list[Constraint]:
-        return [c for name in self.order for c in self.objects[name].redundant]
+        out = [c for name in self.order for c in self.objects[name].redundant]
+        return out + [c for b in self.blocks for c in b.redundant]
+
+    @property
+    def steps(self) -> list[tuple[str, ...]]:
+        """The order in steps: one object, or the objects of a block together."""
+        out: list[tuple[str, ...]] = []
+        for name in self.order:
+            k = self.objects[name].block
+            if k is None:
+                out.append((name,))
+            elif name == self.blocks[k].objects[0]:
+                out.append(self.blocks[k].objects)
+        return out
 
     def to_json(self) -> dict:
-        """The plan as JSON data (keys of ``bracketalg order --json``)."""
+        """The plan as JSON data (keys of ``bracketalg order --json``; ``blocks`` and each
+        object's ``block`` only when the plan has blocks)."""
+        data = self._json()
+        if self.blocks:
+            data["blocks"] = [b.to_json() for b in self.blocks]
+            for n, o in self.objects.items():
+                data["objects"][n]["block"] = o.block
+        return data
+
+    def _json(self) -> dict:
         return {
             "order": list(self.order),
             "objects": {
@@ -128,11 +193,12 @@ class Plan:
         g = nx.DiGraph()
         for name in self.order:
             o = self.objects[name]
-            g.add_node(name, kind=o.kind, dof=o.dof)
+            g.add_node(name, kind=o.kind, dof=o.dof, block=o.block)
         for name in self.order:
             for c in self.objects[name].constraints:
                 for a in c.args:
-                    if a != name:
+                    if a != name and not (self.objects[name].block is not None
+                                          and self.objects[a].block == self.objects[name].block):
                         prev = g.get_edge_data(a, name, {}).get("label")
                         label = c.kind if prev is None else f"{prev}, {c.kind}"
                         g.add_edge(a, name, label=label)
@@ -152,8 +218,17 @@ class Plan:
         g = self.graph()
         lines = ["digraph constructive_order {", "  node [style=filled];"]
         for n, d in g.nodes(data=True):
+            if d["block"] is not None:
+                continue
             colour = greys.get(d["dof"], "dimgrey")
             lines.append(f'  "{n}" [shape={shapes[d["kind"]]}, fillcolor={colour}];')
+        for k, b in enumerate(self.blocks):  # a block is a cluster, grey by its dof
+            lines.append(f'  subgraph "cluster_block_{k}" {{')
+            lines.append(f'    label="block {k}: dof {b.dof}"; style=filled; '
+                         f'fillcolor={greys.get(b.dof, "dimgrey")};')
+            for n in b.objects:
+                lines.append(f'    "{n}" [shape={shapes[g.nodes[n]["kind"]]}, fillcolor=white];')
+            lines.append("  }")
         for a, b, d in g.edges(data=True):
             lines.append(f'  "{a}" -> "{b}" [label="{d["label"]}"];')
         lines.append("}")

@@ -1,0 +1,503 @@
+"""Configurations without a constructive order: coupled blocks, placed together.
+
+The paper's planner (:mod:`bracketalg.geometry.planner`) builds one object at a time.  A
+scene given by its properties rather than by its construction -- "ABCD a parallelogram such
+that AC = BD" (the paper's Example 5) -- has no such order: whichever of C and D comes first,
+its own constraints leave it too free, and the last one is over-constrained.  Following the
+decomposition plans of Hoffmann, Lomonosov and Sitharam (J. Symbolic Computation 2001) on top
+of the paper's order, :func:`plan_with_blocks` places such objects together:
+
+* a **single** object is built as in the paper (minimal degree of freedom first), but only
+  when it is *safe*: the rank of the Jacobian of the constraints around it (a ball of unbuilt
+  objects in the constraint graph, at random values) equals the rank of its own constraints
+  at its placed value plus the rank of the others' once it is placed -- placing it does not
+  over-constrain the rest;
+* otherwise the **smallest block**: a connected set of unbuilt objects, with the constraints
+  among them and the built ones, that passes the same test; it is solved
+  (:func:`bracketalg.geometry.solve.solve_system`: free coordinates at random, the
+  zero-dimensional rest exactly mod p or over QQ; several roots are several branches) and its
+  degree of freedom is the corank of its Jacobian at the solution, exactly.
+
+A configuration with a constructive order gets the planner's own plan: blocks are used only
+when it fails.  The search backtracks over the roots and the alternatives; when nothing
+works, :class:`InconsistentBlockError` names the smallest block found without any solution
+(over the algebraic closure, at generic values of the objects before it), and a consistent
+block with more constraints than it needs lists them (``Block.redundant``).
+
+Examples
+--------
+>>> from bracketalg.geometry.formats.geo import parse_geo
+>>> cfg = parse_geo("dimension 2\\npoint A B C D\\nparallel A B C D\\nparallel A D B C\\n"
+...                 "equal_distance A C B D")
+>>> pl = plan_with_blocks(cfg)
+>>> [(b.objects, b.dof) for b in pl.blocks], pl.free_parameters
+([(('C', 'D', 'line_A_D', 'line_B_C'), 0)], 5)
+"""
+
+from __future__ import annotations
+
+import random
+from collections.abc import Iterator, Sequence
+from dataclasses import dataclass
+
+from bracketalg.algebra.linalg import DEFAULT_PRIME
+from bracketalg.deadline import NEVER, Deadline
+from bracketalg.errors import InfeasibleError
+from bracketalg.geometry.config import Configuration, Constraint
+from bracketalg.geometry.dof import (
+    SPLIT_PRIME,
+    Analysis,
+    Field,
+    constraint_equations,
+    coordinate_names,
+    ncoords,
+)
+from bracketalg.geometry.placement import place
+from bracketalg.geometry.planner import (
+    GEOMETRIC_DIMENSION,
+    Block,
+    DegenerateOrderError,
+    ObjectPlan,
+    Plan,
+    plan,
+)
+from bracketalg.geometry.solve import Jet, SolveStatus, jacobian_rank, mpoly_context, solve_system
+
+__all__ = [
+    "BALL",
+    "MAX_BLOCK",
+    "InconsistentBlockError",
+    "block_constraints",
+    "plan_with_blocks",
+    "realize_plan",
+    "solve_block",
+]
+
+#: most objects in one block
+MAX_BLOCK = 8
+#: most unbuilt objects around a step in its safety test
+BALL = 24
+#: candidate blocks examined per size at one state of the search
+MAX_CANDIDATES = 300
+
+
+class InconsistentBlockError(InfeasibleError):
+    """No realization with blocks: ``objects`` is the smallest set found whose constraints
+    (``constraints``, with the objects built before it, ``built``) have no solution at all --
+    a non-zero constant follows from them -- or, when no such set was met, empty (then the
+    message says which failures the search met)."""
+
+    def __init__(self, message: str, objects: tuple[str, ...] = (),
+                 constraints: tuple[Constraint, ...] = (), built: tuple[str, ...] = ()):
+        super().__init__(message)
+        self.objects, self.constraints, self.built = objects, constraints, built
+        self.trace = message
+
+
+def block_constraints(config: Configuration, objects: Sequence[str], built) -> list[Constraint]:
+    """The constraints of ``config`` (normalized) that involve one of ``objects`` and whose
+    other objects are among ``objects`` or ``built``."""
+    inside = set(objects)
+    allowed = inside | set(built)
+    return [c for c in config.constraints
+            if inside & set(c.args) and set(c.args) <= allowed]
+
+
+def _equations(config: Configuration, cons: Sequence[Constraint], coords: dict) -> list:
+    kinds = config.kind_of
+    out = []
+    for c in cons:
+        out.append(constraint_equations(c.kind, [kinds(a) for a in c.args],
+                                        [coords[a] for a in c.args], config.dimension))
+    return out
+
+
+def _jets(config: Configuration, objects: Sequence[str], point: dict):
+    """First-order jets of the objects' coordinates at ``point`` (one column each)."""
+    out, col = {}, 0
+    for n in objects:
+        k = ncoords(config.kind_of(n), config.dimension)
+        out[n] = tuple(Jet(point[n][i], {col + i: 1}) for i in range(k))
+        col += k
+    return out, col
+
+
+def _rank(config, objects, point, known, fld) -> int:
+    """Rank of the Jacobian, in the objects' coordinates at ``point``, of the constraints on
+    them whose other objects are in ``known`` (values)."""
+    if not objects:
+        return 0
+    jets, ncols = _jets(config, objects, point)
+    cons = block_constraints(config, objects, known)
+    rows = [f for eqs in _equations(config, cons, {**known, **jets}) for f in eqs]
+    return jacobian_rank(rows, ncols, fld)
+
+
+def solve_block(config: Configuration, objects: Sequence[str], values: dict, fld: Field,
+                rng: random.Random):
+    """The points of a block: ``(solutions, status, free, constraints)``, each solution a dict
+    object -> coordinate tuple; ``free`` the coordinates that got random values
+    (:func:`~bracketalg.geometry.solve.solve_system`)."""
+    names = [v for n in objects for v in coordinate_names(n, config.kind_of(n), config.dimension)]
+    ctx = mpoly_context(names, fld.p)
+    gens = dict(zip(names, ctx.gens(), strict=True))
+    coords = dict(values)
+    for n in objects:
+        coords[n] = tuple(gens[v] for v in coordinate_names(n, config.kind_of(n),
+                                                            config.dimension))
+    cons = block_constraints(config, objects, values)
+    zero = ctx.from_dict({})
+    polys = [zero + (int(f) if fld.p and not hasattr(f, "context") else f)
+             for eqs in _equations(config, cons, coords) for f in eqs]
+    sols, status, free = solve_system(polys, names, fld, rng)
+    out = []
+    for s in sols:
+        out.append({n: tuple(fld(0) + s[v] for v in coordinate_names(
+            n, config.kind_of(n), config.dimension)) for n in objects})
+    return out, status, free, cons
+
+
+@dataclass
+class _Step:
+    objects: tuple[str, ...]
+    values: dict
+    block: Block | None = None
+    analysis: Analysis | None = None
+    constraints: tuple[Constraint, ...] = ()
+
+
+class _BlockSearch:
+    """The search state: built objects, their values, the steps."""
+
+    def __init__(self, config: Configuration, fld: Field, rng: random.Random,
+                 prefer: Sequence[str], max_backtracks: int, deadline: Deadline):
+        self.config, self.field, self.rng = config, fld, rng
+        self.names = [o.name for o in config.objects]
+        self.index = {n: i for i, n in enumerate(self.names)}
+        self.prefer = [n for n in prefer if n in self.index]
+        self.nbrs: dict[str, set[str]] = {n: set() for n in self.names}
+        for c in config.constraints:
+            for a in c.args:
+                self.nbrs[a].update(b for b in c.args if b != a)
+        self.values: dict[str, tuple] = {}
+        self.seen: dict[tuple, str] = {}
+        self.steps: list[_Step] = []
+        self.backtracks, self.max_backtracks = 0, max_backtracks
+        self.deadline = deadline
+        self.inconsistent: tuple | None = None  # smallest (objects, constraints, built)
+        self.failures: dict[str, None] = {}
+
+    # -- helpers ----------------------------------------------------------------------------
+
+    def kind(self, n: str) -> str:
+        return self.config.kind_of(n)
+
+    def unbuilt(self) -> list[str]:
+        return [n for n in self.names if n not in self.values]
+
+    def random_point(self, objects) -> dict:
+        return {n: tuple(self.field.random(self.rng)
+                         for _ in range(ncoords(self.kind(n), self.config.dimension)))
+                for n in objects}
+
+    def ball(self, objects: Sequence[str]) -> list[str]:
+        """The unbuilt objects around ``objects`` (breadth first, at most :data:`BALL`)."""
+        out = list(objects)
+        seen = set(out)
+        k = 0
+        while k < len(out) and len(out) < BALL:
+            for m in sorted(self.nbrs[out[k]], key=self.index.__getitem__):
+                if m not in seen and m not in self.values:
+                    seen.add(m)
+                    out.append(m)
+                    if len(out) >= BALL:
+                        break
+            k += 1
+        return out
+
+    def structural(self, objects: Sequence[str], point: dict | None = None) -> bool:
+        """Whether placing ``objects`` (at ``point``, a solution; random values when None)
+        keeps the rank around them additive (see the module docstring)."""
+        ball = self.ball(objects)
+        rest = [b for b in ball if b not in objects]
+        fld = self.field
+        before = _rank(self.config, ball, self.random_point(ball), self.values, fld)
+        at = point if point is not None else self.random_point(objects)
+        own = _rank(self.config, objects, at, self.values, fld)
+        after = _rank(self.config, rest, self.random_point(rest), {**self.values, **at}, fld)
+        return before == own + after
+
+    def distinct(self, values: dict) -> bool:
+        keys = [(self.kind(n),) + v for n, v in values.items()]
+        return len(set(keys)) == len(keys) and not any(k in self.seen for k in keys)
+
+    def key(self, n: str):
+        act = block_constraints(self.config, [n], self.values)
+        first = 0 if n in self.prefer else 1
+        return (first, ncoords(self.kind(n), self.config.dimension) - len(act),
+                GEOMETRIC_DIMENSION[self.kind(n)], -len(act), self.index[n])
+
+    # -- steps ------------------------------------------------------------------------------
+
+    def push(self, step: _Step) -> None:
+        for n, v in step.values.items():
+            self.values[n] = v
+            self.seen[(self.kind(n),) + v] = n
+        self.steps.append(step)
+
+    def pop(self) -> None:
+        step = self.steps.pop()
+        for n, v in step.values.items():
+            del self.values[n]
+            del self.seen[(self.kind(n),) + v]
+
+    def singles(self, safe: bool) -> Iterator[_Step]:
+        """One object at a time, safe ones (or, with ``safe`` False, the others)."""
+        for n in sorted(self.unbuilt(), key=self.key):
+            cons = block_constraints(self.config, [n], self.values)
+            an, cands = place(self.config, n, cons, self.values, self.field, self.rng)
+            if not an.consistent:
+                self.failures[f"{n}: its constraints {'; '.join(map(str, cons))} are "
+                              "inconsistent"] = None
+                continue
+            good = [v for v in cands if self.distinct({n: v})]
+            if not good:
+                continue
+            if self.structural([n], {n: good[0]}) != safe:
+                continue
+            for v in good:
+                yield _Step((n,), {n: v}, analysis=an, constraints=tuple(cons))
+
+    def candidates(self, k: int) -> list[tuple[str, ...]]:
+        """Connected sets of ``k`` unbuilt objects around the first unbuilt ones (in the
+        planner's order), that pass the structural test at random values."""
+        unbuilt = set(self.unbuilt())
+        seeds = sorted(unbuilt, key=self.key)[:4]
+        found: dict[frozenset, None] = {}
+        for seed in seeds:
+            layer = {frozenset([seed])}
+            for _ in range(k - 1):
+                nxt = set()
+                for s in layer:
+                    for a in s:
+                        nxt.update(s | {b} for b in self.nbrs[a] if b in unbuilt and b not in s)
+                layer = set(sorted(nxt, key=lambda s: sorted(map(self.index.get, s)))
+                            [:MAX_CANDIDATES])
+            for s in sorted(layer, key=lambda s: sorted(map(self.index.get, s))):
+                found.setdefault(s, None)
+        out = []
+        for s in found:
+            objs = tuple(sorted(s, key=self.index.__getitem__))
+            cons = block_constraints(self.config, objs, self.values)
+            if not any(len(set(c.args) & s) > 1 for c in cons):
+                continue  # nothing couples them
+            if self.structural(objs):
+                out.append(objs)
+        return out
+
+    def blocks(self) -> Iterator[_Step]:
+        for k in range(2, min(MAX_BLOCK, len(self.unbuilt())) + 1):
+            for objs in self.candidates(k):
+                self.deadline.check()
+                yield from self.solved(objs)
+
+    def solved(self, objs: tuple[str, ...]) -> Iterator[_Step]:
+        sols, status, free, cons = solve_block(self.config, objs, self.values, self.field,
+                                               self.rng)
+        if status == SolveStatus.INCONSISTENT:
+            if self.inconsistent is None or len(objs) < len(self.inconsistent[0]):
+                self.inconsistent = (objs, tuple(cons), tuple(self.values))
+            return
+        if status == SolveStatus.NO_POINT:
+            self.failures[f"{' '.join(objs)}: no point of the block in the field"] = None
+            return
+        good = [s for s in sols if self.distinct(s)]
+        if not good:
+            self.failures[f"{' '.join(objs)}: every solution of the block makes two objects "
+                          "equal (degenerate)"] = None
+            return
+        if not self.structural(objs, good[0]):
+            return
+        for s in good:
+            yield _Step(objs, s, block=self.describe(objs, s, cons, free, len(good)),
+                        constraints=tuple(cons))
+
+    def describe(self, objs, sol, cons, free, roots) -> Block:
+        """The block with its exact degree of freedom and redundant constraints at ``sol``."""
+        jets, ncols = _jets(self.config, objs, sol)
+        coords = {**self.values, **jets}
+        rows, owner = [], []
+        for ci, eqs in enumerate(_equations(self.config, cons, coords)):
+            rows += eqs
+            owner += [ci] * len(eqs)
+        rank, chosen = jacobian_rank(rows, ncols, self.field, select=True)
+        used = {owner[i] for i in chosen}
+        parents = tuple(dict.fromkeys(a for c in cons for a in c.args if a not in objs))
+        return Block(objs, ncols - rank, parents, tuple(cons),
+                     tuple(c for i, c in enumerate(cons) if i not in used), tuple(free), roots)
+
+    def options(self) -> Iterator[_Step]:
+        yield from self.singles(True)
+        yield from self.blocks()
+        yield from self.singles(False)
+
+    def search(self) -> bool:
+        if len(self.values) == len(self.names):
+            return True
+        for step in self.options():
+            self.push(step)
+            if self.search():
+                return True
+            self.pop()
+            self.backtracks += 1
+            if self.backtracks > self.max_backtracks:
+                return False
+        return False
+
+
+def _finish(norm: Configuration, search: _BlockSearch, seed: int, p) -> Plan:
+    objects: dict[str, ObjectPlan] = {}
+    blocks: list[Block] = []
+    order: list[str] = []
+    for step in search.steps:
+        if step.block is None:
+            (n,) = step.objects
+            an, cons = step.analysis, step.constraints
+            names = coordinate_names(n, norm.kind_of(n), norm.dimension)
+            objects[n] = ObjectPlan(
+                n, norm.kind_of(n), an.dof,
+                tuple(dict.fromkeys(a for c in cons for a in c.args if a != n)),
+                tuple(cons[i] for i in an.used), tuple(cons[i] for i in an.redundant),
+                tuple(names[f] for f in an.free[: an.dof]), an)
+            order.append(n)
+            continue
+        b, k = step.block, len(blocks)
+        blocks.append(b)
+        for n in b.objects:
+            mine = tuple(c for c in b.constraints if n in c.args)
+            names = coordinate_names(n, norm.kind_of(n), norm.dimension)
+            free = tuple(v for v in names if v in b.free)
+            objects[n] = ObjectPlan(
+                n, norm.kind_of(n), len(free),
+                tuple(dict.fromkeys(a for c in mine for a in c.args if a != n)),
+                mine, (), free, None, k)
+            order.append(n)
+    return Plan(norm, tuple(order), objects, search.backtracks, dict(search.values), seed, p,
+                (), tuple(blocks))
+
+
+def _block_plan(norm, seed, p, prefer, max_backtracks, deadline) -> Plan:
+    search = _BlockSearch(norm, Field(p), random.Random(seed), prefer, max_backtracks, deadline)
+    if search.search():
+        return _finish(norm, search, seed, p)
+    if search.inconsistent is not None:
+        objs, cons, built = search.inconsistent
+        raise InconsistentBlockError(
+            f"the constraints of {', '.join(objs)} have no solution once "
+            f"{', '.join(built) or 'nothing'} {'is' if len(built) == 1 else 'are'} placed: "
+            f"{'; '.join(map(str, cons))}", objs, cons, built)
+    failures = list(search.failures)
+    raise InconsistentBlockError(
+        "no realization with blocks of at most "
+        f"{MAX_BLOCK} objects: " + ("; ".join(failures[:6]) or "every step over-constrains "
+                                    "the objects after it"))
+
+
+def plan_with_blocks(config: Configuration, *, seed: int = 0, p: int | None = DEFAULT_PRIME,
+                     prefer: Sequence[str] = (), order: Sequence[str] | None = None,
+                     max_backtracks: int = 60, deadline: Deadline = NEVER) -> Plan:
+    """The planner's constructive order when there is one, else an order of single objects
+    and coupled blocks (the module docstring).
+
+    Parameters
+    ----------
+    config : Configuration
+        The configuration (normalized here).
+    seed : int
+        Seed of the random realization.
+    p : int or None
+        The prime of the computations; None: over QQ.
+    prefer : sequence of str
+        Objects to try first.
+    order : sequence of str, optional
+        An imposed order: :func:`~bracketalg.geometry.planner.plan`, without blocks.
+    max_backtracks : int
+        The budget of the search with blocks.
+    deadline : Deadline
+        Checked between candidate blocks.
+
+    Returns
+    -------
+    Plan
+        ``Plan.blocks`` lists the blocks (empty for a constructive order).
+
+    Raises
+    ------
+    InconsistentBlockError
+        No realization with blocks; its ``objects`` name the smallest block without any
+        solution when one was found.
+    DegenerateOrderError
+        An imposed order that is degenerate.
+    """
+    try:
+        return plan(config, seed=seed, p=p, prefer=prefer, order=order)
+    except DegenerateOrderError:
+        if order is not None:
+            raise
+    norm = config.normalized
+    try:
+        return _block_plan(norm, seed, p, prefer, max_backtracks, deadline)
+    except InconsistentBlockError as exc:
+        if p is None or p == SPLIT_PRIME or exc.objects:
+            raise
+        return _block_plan(norm, seed, SPLIT_PRIME, prefer, max_backtracks, deadline)
+
+
+def realize_plan(plan: Plan, fld: Field, rng: random.Random, tries: int = 8,
+                 branches: int = 1) -> list[dict[str, tuple]]:
+    """Random realizations along a plan with blocks: each single object placed from its
+    constraints, each block solved at fresh random free coordinates.  ``branches`` > 1:
+    up to that many realizations that share the random choices and differ by the roots
+    chosen (the branches of the blocks and of the quadratics).
+
+    Raises
+    ------
+    InfeasibleError
+        No non-degenerate realization in ``tries`` attempts.
+    """
+    config = plan.config
+    steps = plan.steps
+    for _ in range(tries):
+        out: list[dict] = []
+        _realize(config, steps, 0, {}, set(), fld, rng, out, branches)
+        if out:
+            return out
+    raise InfeasibleError("no non-degenerate realization along the plan with blocks")
+
+
+def _realize(config, steps, k, values, seen, fld, rng, out, limit) -> None:
+    if len(out) >= limit:
+        return
+    if k == len(steps):
+        out.append(dict(values))
+        return
+    objs = steps[k]
+    if len(objs) == 1:
+        n = objs[0]
+        cons = block_constraints(config, objs, values)
+        an, cands = place(config, n, cons, values, fld, rng)
+        options = [{n: v} for v in cands] if an.consistent else []
+    else:
+        options, _, _, _ = solve_block(config, objs, values, fld, rng)
+    for opt in options:
+        keys = [(config.kind_of(n),) + v for n, v in opt.items()]
+        if len(set(keys)) < len(keys) or any(key in seen for key in keys):
+            continue
+        values.update(opt)
+        seen.update(keys)
+        _realize(config, steps, k + 1, values, seen, fld, rng, out, limit)
+        for n in opt:
+            del values[n]
+        seen.difference_update(keys)
+        if len(out) >= limit:
+            return

@@ -1,0 +1,324 @@
+"""Small polynomial systems solved exactly mod p or over QQ, and Jacobian ranks at a point.
+
+A block of coupled objects (:mod:`bracketalg.geometry.blocks`) is a system of a few
+polynomials in a few coordinates.  :func:`solve_system` finds its points with coordinates in
+the field: a variable that occurs linearly is eliminated by substitution (a resultant with
+``c1 v + c0``), otherwise by resultants with the polynomial of lowest degree in it; a
+univariate polynomial gives its roots (``nmod_poly.roots`` mod p, the linear factors over
+QQ).  A variable that no equation constrains any more is a free coordinate of the solution
+set and gets a random value, so the points returned are random points of a positive-
+dimensional set too.  Every point is checked against the original polynomials.
+
+:func:`jacobian_rank` evaluates the equations of the constraints on first-order jets
+(:class:`Jet`): the exact rank of the Jacobian at a point, without symbolic derivatives.
+
+Examples
+--------
+>>> import random, flint
+>>> from bracketalg.geometry.dof import Field
+>>> ctx = flint.fmpq_mpoly_ctx.get(("x", "y"), "lex")
+>>> x, y = ctx.gens()
+>>> sols, status, free = solve_system([x + y - 3, x * y - 2], ["x", "y"], Field(None),
+...                             random.Random(0))
+>>> sorted((int(s["x"]), int(s["y"])) for s in sols), status
+([(1, 2), (2, 1)], <SolveStatus.SOLVED: 'solved'>)
+"""
+
+from __future__ import annotations
+
+import random
+from collections.abc import Sequence
+from enum import StrEnum
+from typing import Any
+
+import flint
+
+from bracketalg.geometry.dof import Field
+
+__all__ = [
+    "Jet",
+    "SolveStatus",
+    "jacobian_rank",
+    "mpoly_context",
+    "solve_system",
+    "variables_of",
+]
+
+#: solutions kept per system (a block with more roots is cut to this many)
+MAX_ROOTS = 64
+
+
+class SolveStatus(StrEnum):
+    """How :func:`solve_system` ended: ``solved`` (points found), ``inconsistent`` (a non-zero
+    constant follows from the equations before any root was chosen: no solution over the
+    algebraic closure at these values), ``no point`` (solutions exist, none in the field)."""
+
+    SOLVED = "solved"
+    INCONSISTENT = "inconsistent"
+    NO_POINT = "no point"
+
+
+def mpoly_context(names: Sequence[str], p: int | None):
+    """The polynomial ring over GF(p) (``nmod_mpoly``) or QQ (``fmpq_mpoly``) in ``names``."""
+    if p:
+        return flint.nmod_mpoly_ctx.get(tuple(names), ordering="lex", modulus=p)
+    return flint.fmpq_mpoly_ctx.get(tuple(names), ordering="lex")
+
+
+def variables_of(f) -> set[str]:
+    """The names of the variables that occur in ``f``."""
+    names = f.context().names()
+    return {names[i] for i, d in enumerate(f.degrees()) if d > 0}
+
+
+def _degree(f, name: str) -> int:
+    return f.degrees()[f.context().names().index(name)]
+
+
+def _split_linear(f, name: str):
+    """``(c1, c0)`` with ``f = c1 name + c0`` (``f`` of degree one in ``name``)."""
+    ctx = f.context()
+    i = ctx.names().index(name)
+    c1, c0 = {}, {}
+    for exps, c in zip(f.monoms(), f.coeffs(), strict=True):
+        e = list(exps)
+        target = c1 if e[i] else c0
+        e[i] = 0
+        target[tuple(e)] = c
+    return ctx.from_dict(c1), ctx.from_dict(c0)
+
+
+def _value(f, point: dict[str, Any], fld: Field):
+    """``f`` at a point that gives every variable of ``f``."""
+    names = f.context().names()
+    if fld.p:
+        return fld(f(*[int(point.get(n, 0)) for n in names]))
+    return fld(0) + f(*[point.get(n, fld(0)) for n in names])
+
+
+def _univariate_roots(f, name: str, fld: Field) -> list:
+    """The roots in the field of ``f``, a polynomial in ``name`` only."""
+    i = f.context().names().index(name)
+    deg = f.degrees()[i]
+    coeffs = [0] * (deg + 1)
+    for exps, c in zip(f.monoms(), f.coeffs(), strict=True):
+        coeffs[exps[i]] = c
+    if fld.p:
+        return [fld(int(r)) for r, _ in flint.nmod_poly([int(c) for c in coeffs], fld.p).roots()]
+    poly = flint.fmpq_poly([flint.fmpq(c) for c in coeffs])
+    out = []
+    for fac, _ in poly.factor()[1]:
+        if fac.degree() == 1:
+            out.append(-flint.fmpq(fac[0]) / flint.fmpq(fac[1]))
+    return out
+
+
+def _clean(polys: list) -> list | None:
+    """The non-zero polynomials without repeats; None when one is a non-zero constant."""
+    out, seen = [], set()
+    for f in polys:
+        if f == 0:
+            continue
+        if f.is_constant():
+            return None
+        key = str(f)
+        if key not in seen:
+            seen.add(key)
+            out.append(f)
+    return out
+
+
+class _Run:
+    """One solve: the field, the random source and what happened."""
+
+    def __init__(self, fld: Field, rng: random.Random):
+        self.fld, self.rng = fld, rng
+        self.inconsistent = False
+        self.randomized: set[str] = set()
+
+
+def _solve(run: _Run, polys: list, left: list[str], rooted: bool) -> list[dict]:
+    polys = _clean(polys)
+    if polys is None:
+        if not rooted:
+            run.inconsistent = True
+        return []
+    if not left:
+        return [{}]
+    occurs = set().union(*map(variables_of, polys)) if polys else set()
+    unconstrained = [v for v in left if v not in occurs]
+    if unconstrained:  # free coordinates of the solution set: random values
+        point = {v: run.fld.random(run.rng) for v in unconstrained}
+        run.randomized.update(unconstrained)
+        rest = [v for v in left if v in occurs]
+        return [{**point, **s} for s in _solve(run, polys, rest, rooted)]
+    # a univariate polynomial: its roots
+    single = [(f, next(iter(variables_of(f)))) for f in polys if len(variables_of(f)) == 1]
+    if single:
+        name = min((v for _, v in single), key=lambda v: (left.index(v),))
+        g = None
+        for f, v in single:
+            if v == name:
+                g = f if g is None else g.gcd(f)
+        out = []
+        for r in _univariate_roots(g, name, run.fld):
+            sub = [f.subs({name: r}) for f in polys]
+            out += [{name: r, **s} for s in _solve(run, sub, [v for v in left if v != name], True)]
+            if len(out) >= MAX_ROOTS:
+                break
+        return out
+    # a variable of degree one: substitution
+    linear = [(f, v) for f in polys for v in variables_of(f) if _degree(f, v) == 1]
+    if linear:
+        def cost(item):
+            f, v = item
+            c1, _ = _split_linear(f, v)
+            return (not c1.is_constant(), len(variables_of(c1)), len(f), -left.index(v))
+
+        f, name = min(linear, key=cost)
+        c1, c0 = _split_linear(f, name)
+        sub = [g if name not in variables_of(g) else f.resultant(g, name)
+               for g in polys if g is not f]
+        out = []
+        for s in _solve(run, sub, [v for v in left if v != name], rooted):
+            d = _value(c1, s, run.fld)
+            if d != 0:
+                out.append({name: -_value(c0, s, run.fld) / d, **s})
+        return out
+    # otherwise: eliminate by resultants with the polynomial of lowest degree in a variable
+    name = min(occurs, key=lambda v: (min(_degree(f, v) for f in polys if v in variables_of(f)),
+                                      -left.index(v)))
+    having = [f for f in polys if name in variables_of(f)]
+    f = min(having, key=lambda g: (_degree(g, name), len(g)))
+    sub = [g for g in polys if name not in variables_of(g)]
+    for g in having:
+        if g is not f:
+            r = f.resultant(g, name)
+            sub.append(r if r != 0 else f.gcd(g))  # a common factor: keep it
+    out = []
+    for s in _solve(run, sub, [v for v in left if v != name], rooted):
+        uni = [g.subs(s) if s else g for g in having]
+        uni = [u for u in uni if u != 0]
+        if any(u.is_constant() for u in uni):
+            continue
+        if not uni:
+            out.append({name: run.fld.random(run.rng), **s})
+            run.randomized.add(name)
+            continue
+        g = uni[0]
+        for u in uni[1:]:
+            g = g.gcd(u)
+        out += [{name: r, **s} for r in _univariate_roots(g, name, run.fld)]
+        if len(out) >= MAX_ROOTS:
+            break
+    return out
+
+
+def solve_system(polys: Sequence, names: Sequence[str], fld: Field, rng: random.Random
+                 ) -> tuple[list[dict[str, Any]], SolveStatus, tuple[str, ...]]:
+    """Points with coordinates in ``fld`` of the system ``polys`` in the variables ``names``
+    (polynomials of :func:`mpoly_context`), a random point of each positive-dimensional
+    part along the variables that stay free.
+
+    Parameters
+    ----------
+    polys : sequence of nmod_mpoly or fmpq_mpoly
+        The equations.
+    names : sequence of str
+        The unknowns (variables of the ring not listed must not occur).
+    fld : Field
+        GF(p) or QQ, the field of the ring.
+    rng : random.Random
+        The random values of free coordinates.
+
+    Returns
+    -------
+    (list of dict, SolveStatus, tuple of str)
+        The points (name -> value), each checked against ``polys``, at most
+        :data:`MAX_ROOTS`; how the search ended; the variables that were free (random).
+    """
+    run = _Run(fld, rng)
+    found = _solve(run, list(polys), list(names), False)
+    good, seen = [], set()
+    for s in found:
+        key = tuple(s.get(v) for v in names)
+        if key in seen or any(_value(f, s, fld) != 0 for f in polys):
+            continue
+        seen.add(key)
+        good.append(s)
+    free = tuple(v for v in names if v in run.randomized)
+    if good:
+        return good, SolveStatus.SOLVED, free
+    return [], SolveStatus.INCONSISTENT if run.inconsistent else SolveStatus.NO_POINT, free
+
+
+# ----------------------------------------------------------------------------- jets
+
+
+class Jet:
+    """A value with its gradient (a sparse dict column -> coefficient): first-order
+    automatic differentiation through :func:`bracketalg.geometry.dof.constraint_equations`."""
+
+    __slots__ = ("grad", "val")
+
+    def __init__(self, val, grad: dict[int, Any]):
+        self.val, self.grad = val, grad
+
+    def _lift(self, other) -> Jet:
+        return other if isinstance(other, Jet) else Jet(other, {})
+
+    def __add__(self, other):
+        o = self._lift(other)
+        g = dict(self.grad)
+        for k, v in o.grad.items():
+            g[k] = g[k] + v if k in g else v
+        return Jet(self.val + o.val, g)
+
+    __radd__ = __add__
+
+    def __neg__(self):
+        return Jet(-self.val, {k: -v for k, v in self.grad.items()})
+
+    def __sub__(self, other):
+        return self + (-self._lift(other))
+
+    def __rsub__(self, other):
+        return self._lift(other) + (-self)
+
+    def __mul__(self, other):
+        o = self._lift(other)
+        g = {k: v * o.val for k, v in self.grad.items()}
+        for k, v in o.grad.items():
+            g[k] = g[k] + v * self.val if k in g else v * self.val
+        return Jet(self.val * o.val, g)
+
+    __rmul__ = __mul__
+
+
+def jacobian_rank(rows: Sequence, ncols: int, fld: Field, select: bool = False):
+    """The rank of the Jacobian whose rows are the gradients of ``rows`` (:class:`Jet` or
+    constants) in ``ncols`` columns; with ``select`` also the indices of a maximal set of
+    independent rows, greedily in order (a constraint's rows that raise no rank are
+    redundant there)."""
+    dense = []
+    for r in rows:
+        line = [fld(0)] * ncols
+        if isinstance(r, Jet):
+            for k, v in r.grad.items():
+                line[k] = fld(0) + v
+        dense.append(line)
+    if not dense or ncols == 0:
+        return (0, []) if select else 0
+    rank = fld.matrix(dense, ncols).rank()
+    if not select:
+        return rank
+    chosen: list[int] = []
+    current = 0
+    for i in range(len(dense)):
+        if current == rank:
+            break
+        trial = fld.matrix([dense[j] for j in chosen + [i]], ncols).rank()
+        if trial > current:
+            chosen.append(i)
+            current = trial
+    return rank, chosen
