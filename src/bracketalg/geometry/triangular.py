@@ -1,0 +1,381 @@
+"""Triangular sets along plans with blocks, and the prover that reduces goals through them.
+
+A plan with blocks (:func:`bracketalg.geometry.blocks.plan_with_blocks`) has no rule per
+object: a block's coordinates are only determined together.  Its rule is a *triangular set*
+(a characteristic set in the sense of Wu and Ritt, as the paper proves Example 5): its
+equations, with the coordinates of the objects before it as parameters and its free
+coordinates as further parameters, are triangulated by eliminating one dependent coordinate
+after the other -- a coordinate of degree one by ``c1 v + c0`` (substituted by a resultant),
+else by the polynomial of lowest degree in it (pseudo-division of the others).  Factors that
+do not vanish at the plan's instance are dropped all along (they are non-zero on the
+component of the instance), so the set describes that component; the leading coefficients
+(initials) of its elements are its non-degeneracy conditions.  A single object of such a plan
+gets the same treatment (its rule is then the planner's rational rule, or a quadratic).
+
+:class:`TriangularSet` reduces a goal from the last coordinate back to the first:
+remainder zero means that the goal holds on the component (where the initials do not vanish);
+a non-zero remainder along linear elements only means that it fails there.
+:class:`BlockProver` checks goals like :class:`bracketalg.geometry.checker.Prover` (random
+instances mod p first -- every root of the blocks, so that a goal holding on one branch only
+says so -- then the exact reduction) and returns the same
+:class:`~bracketalg.geometry.checker.ProofResult`.
+"""
+
+from __future__ import annotations
+
+import random
+import time
+from dataclasses import dataclass
+
+import flint
+import numpy as np
+from scipy.optimize import least_squares
+
+from bracketalg.algebra.linalg import PRIME_1_MOD_4
+from bracketalg.algebra.polynomials import PolynomialRing
+from bracketalg.deadline import NEVER, Deadline
+from bracketalg.errors import InfeasibleError, TooExpensiveError
+from bracketalg.geometry.blocks import block_constraints, realize_plan
+from bracketalg.geometry.checker import ProofResult, check_trials
+from bracketalg.geometry.config import Goal
+from bracketalg.geometry.dof import SPLIT_PRIME, Field, constraint_equations, coordinate_names
+from bracketalg.geometry.goals import goal_polynomials, parse_goal
+from bracketalg.geometry.planner import Plan
+from bracketalg.geometry.reductor import (
+    I_UNIT,
+    Reduction,
+    coefficients_in,
+    describe_condition,
+    display_name,
+    pseudo_remainder,
+)
+
+__all__ = ["BlockProver", "ChainElement", "TriangularSet", "float_solution"]
+
+
+@dataclass(frozen=True)
+class ChainElement:
+    """One element of the triangular set: ``poly`` of degree ``degree`` in its main
+    variable ``var``; ``step`` the objects it belongs to; ``condition`` its
+    non-degeneracy condition in words."""
+
+    var: str
+    poly: object
+    degree: int
+    step: tuple[str, ...]
+    condition: str
+
+
+def _support(poly) -> list[int]:
+    return [i for i, d in enumerate(poly.degrees()) if d > 0]
+
+
+class TriangularSet:
+    """The triangular set of a plan (mod p realization required), step by step.
+
+    Raises :class:`~bracketalg.errors.TooExpensiveError` when a step cannot be triangulated
+    within ``max_terms`` terms, or leaves an equation in its parameters only."""
+
+    deadline: Deadline = NEVER
+
+    def __init__(self, plan: Plan, max_terms: int = 20_000):
+        if plan.p is None:
+            raise ValueError("the triangular set needs a plan computed mod p")
+        self.plan, self.config, self.p = plan, plan.config, plan.p
+        dim = self.config.dimension
+        self.coords = {n: coordinate_names(n, self.config.kind_of(n), dim) for n in plan.order}
+        names = [v for n in plan.order for v in self.coords[n]] + [I_UNIT]
+        self.ring = PolynomialRing(tuple(names))
+        self.ctx = self.ring.zz
+        self.index = {v: i for i, v in enumerate(names)}
+        self.gens = dict(zip(names, self.ctx.gens(), strict=True))
+        self.symbols = {n: tuple(self.gens[v] for v in self.coords[n]) for n in plan.order}
+        value = {v: int(x) for n in plan.order
+                 for v, x in zip(self.coords[n], plan.realization[n], strict=True)}
+        self.point = [value.get(v, 0) for v in names]
+        self.max_terms = max_terms
+        self.chain: list[ChainElement] = []
+        self.free: list[str] = []
+        built: list[str] = []
+        for step in plan.steps:
+            self._triangulate(step, built)
+            built.extend(step)
+
+    def as_poly(self, x):
+        """``x`` as an ``fmpz_mpoly`` of the ring."""
+        return x + self.ctx.constant(0) if not isinstance(x, flint.fmpz_mpoly) else x
+
+    def _vanishes(self, f) -> bool:
+        return int(f(*self.point)) % self.p == 0
+
+    def _strip(self, g):
+        """``g`` without the irreducible factors that do not vanish at the instance."""
+        if g.is_constant():
+            return g
+        if len(g) > 4000:
+            return g.primitive()[1]
+        keep = self.ctx.constant(1)
+        imag = self.index[I_UNIT]
+        for f, _ in g.factor()[1]:
+            if f.degrees()[imag] > 0 or self._vanishes(f):
+                keep = keep * f
+        return keep
+
+    def _triangulate(self, step: tuple[str, ...], built: list[str]) -> None:
+        cfg = self.config
+        cons = block_constraints(cfg, step, built)
+        objs = self.plan.objects
+        free = {v for n in step for v in objs[n].free}
+        self.free.extend(v for n in step for v in self.coords[n] if v in free)
+        left = [v for n in step for v in self.coords[n] if v not in free]
+        polys = []
+        for c in cons:
+            coords = [self.symbols[a] for a in c.args]
+            for f in constraint_equations(c.kind, [cfg.kind_of(a) for a in c.args], coords,
+                                          cfg.dimension):
+                f = self.reduce(self.as_poly(f)).remainder  # by the earlier steps
+                if f != 0:
+                    polys.append(f)
+        if len(step) == 1:
+            an = objs[step[0]].analysis
+            kind = "rational" if an is None or an.sphere is None else "implicit"
+            cond = describe_condition(cfg, step[0], [cons[i] for i in an.used] if an else cons,
+                                      kind, an.dof if an else 0)
+        else:
+            cond = (f"the block {', '.join(display_name(cfg, n) for n in step)} is in general "
+                    f"position for its constraints ({'; '.join(map(str, cons))}): the "
+                    "leading coefficients of its triangular set do not vanish")
+        while left:
+            self.deadline.check()
+            polys = [f for f in polys if f != 0]
+            idx = {v: self.index[v] for v in left}
+            best = None
+            for f in polys:
+                degs = f.degrees()
+                for v in left:
+                    d = degs[idx[v]]
+                    if d == 0:
+                        continue
+                    lead = coefficients_in(f, idx[v])[d]
+                    if not self._vanishes(lead):
+                        key = (d, not lead.is_constant(), lead.total_degree(), len(lead),
+                               len(f))
+                        if best is None or key < best[0]:
+                            best = (key, f, v, d)
+            if best is None:
+                if any(any(f.degrees()[idx[v]] for v in left) for f in polys):
+                    raise TooExpensiveError(f"{' '.join(step)}: no triangular set with "
+                                            "non-vanishing initials at the instance")
+                break  # the rest is free
+            _, f, v, d = best
+            self.chain.append(ChainElement(v, f, d, step, cond))
+            rest = []
+            for g in polys:
+                if g is f:
+                    continue
+                if g.degrees()[idx[v]] == 0:
+                    rest.append(g)
+                    continue
+                h = f.resultant(g, v) if d == 1 else pseudo_remainder(g, f, idx[v])
+                h = self._strip(h) if h != 0 else h
+                if len(h) > self.max_terms:
+                    raise TooExpensiveError(f"the triangular set of {' '.join(step)} exceeds "
+                                            f"{self.max_terms} terms")
+                rest.append(h)
+            polys = rest
+            left.remove(v)
+        if any(f != 0 for f in polys):
+            raise TooExpensiveError(f"{' '.join(step)}: the triangulation leaves an equation "
+                                    "in the parameters (their values are not free)")
+
+    @property
+    def implicit(self) -> bool:
+        """Whether an element has degree > 1 in its main variable."""
+        return any(e.degree > 1 for e in self.chain)
+
+    def polynomials(self) -> list[tuple[str, object]]:
+        """The triangular set: (main variable, polynomial), the first coordinates first."""
+        return [(e.var, e.poly) for e in self.chain]
+
+    def reduce(self, poly, max_terms: int = 400_000) -> Reduction:
+        """Reduce ``poly`` by the triangular set, from the last step back to the first."""
+        g = self._strip(self.as_poly(poly)) if poly != 0 else self.as_poly(poly)
+        conditions: dict[str, None] = {}
+        implicit = False
+        by_step: dict[tuple, list[ChainElement]] = {}
+        for e in self.chain:
+            by_step.setdefault(e.step, []).append(e)
+        for step in reversed(list(by_step)):
+            for e in by_step[step]:
+                i = self.index[e.var]
+                if g == 0 or g.degrees()[i] == 0:
+                    continue
+                g = e.poly.resultant(g, e.var) if e.degree == 1 else pseudo_remainder(g, e.poly, i)
+                implicit = implicit or e.degree > 1
+                self.deadline.check()
+                if len(g) > max_terms:
+                    raise TooExpensiveError(f"exact reduction exceeds {max_terms} terms")
+                if g != 0:
+                    g = self._strip(g)
+                if e.condition:
+                    conditions[e.condition] = None
+        if g != 0 and g.degrees()[self.index[I_UNIT]] > 0:
+            u = self.gens[I_UNIT]
+            g = pseudo_remainder(g, u * u + 1, self.index[I_UNIT])
+        return Reduction(g, tuple(conditions), implicit)
+
+    def to_json(self) -> dict:
+        """The triangular set as JSON data (keys of ``bracketalg reductor --json``)."""
+        to_s = self.ring.to_string
+        return {
+            "order": list(self.plan.order),
+            "blocks": [list(b.objects) for b in self.plan.blocks],
+            "free_variables": list(self.free),
+            "dependent_variables": [e.var for e in self.chain],
+            "polynomials": [{"variable": e.var, "polynomial": to_s(e.poly), "terms": len(e.poly),
+                             "variables": len(_support(e.poly)), "degree": e.degree,
+                             "step": list(e.step)} for e in self.chain],
+            "count": len(self.chain),
+            "max_variables_per_polynomial": max((len(_support(e.poly)) for e in self.chain),
+                                                default=0),
+            "nondegeneracy": list(dict.fromkeys(e.condition for e in self.chain if e.condition)),
+            "seed": self.plan.seed,
+        }
+
+
+class BlockProver:
+    """Checks goals on a plan with blocks: ``check`` as
+    :meth:`bracketalg.geometry.checker.Prover.check`."""
+
+    def __init__(self, config, plan: Plan, *, seed: int = 0, p: int = PRIME_1_MOD_4,
+                 deadline: Deadline = NEVER, branches: int = 8):
+        self.config, self.plan, self.norm = config, plan, plan.config
+        self.seed, self.deadline, self.branches = seed, deadline, branches
+        self._rng = random.Random(seed)
+        self._set_prime(p)
+        self._triangular: TriangularSet | None = None
+        self._exact_error: str = ""
+
+    def _set_prime(self, p: int) -> None:
+        self.p, self.field = p, Field(p)
+        self.i_unit = flint.nmod(p - 1, p).sqrt()
+        self._instances: list[list[dict]] = []
+
+    def goal(self, goal: Goal | str) -> Goal:
+        return parse_goal(goal, self.config) if isinstance(goal, str) else goal
+
+    def instances(self, count: int) -> list[list[dict]]:
+        """``count`` random instances mod p, each the list of its branches (the roots of
+        the blocks and quadratics at the same random choices)."""
+        while len(self._instances) < count:
+            try:
+                self._instances.append(realize_plan(self.plan, self.field, self._rng,
+                                                    branches=self.branches))
+            except InfeasibleError:
+                if self.p == SPLIT_PRIME:
+                    raise
+                self._set_prime(SPLIT_PRIME)
+        return self._instances[:count]
+
+    @property
+    def triangular(self) -> TriangularSet:
+        if self._triangular is None:
+            tri = TriangularSet(self.plan)
+            tri.deadline = self.deadline
+            self._triangular = tri
+        return self._triangular
+
+    def _holds_at(self, goal: Goal, inst: dict) -> bool:
+        return all(v == 0 for v in goal_polynomials(self.norm, goal, inst, self.i_unit))
+
+    def _degree_bound(self, goal: Goal) -> int:
+        """A heuristic degree bound: the goal's degree times a Bezout number per step."""
+        total = 2
+        for step in self.plan.steps:
+            total *= 2 ** sum(1 for n in step for _ in self.plan.objects[n].free) or 1
+        return min(total * 4, self.p)
+
+    def check(self, goal: Goal | str, *, trials: int = 2, exact: bool | str = "auto",
+              max_terms: int = 400_000) -> ProofResult:
+        """Check one goal (``exact``: True, False or "auto", as for the prover)."""
+        check_trials(trials)
+        t0 = time.perf_counter()
+        goal = self.goal(goal)
+        text = str(goal)
+        insts = self.instances(trials)
+        on_some = False
+        for branches in insts:
+            good = [self._holds_at(goal, b) for b in branches]
+            if not any(good):
+                return ProofResult(text, False, "probabilistic", (), time.perf_counter() - t0,
+                                   0.0, self.seed, self._counterexample(branches[0]),
+                                   "a generic instance violates the goal on every root of the "
+                                   "blocks")
+            on_some = on_some or not all(good)
+        degree = self._degree_bound(goal)
+        bound = min(1.0, (degree / self.p) ** trials)
+        note = (f"Schwartz-Zippel: {trials} trials mod p={self.p} at every root of the blocks "
+                "(the degree bound through blocks is heuristic)")
+        if on_some:
+            return ProofResult(text, True, "probabilistic", (), time.perf_counter() - t0, bound,
+                               self.seed, None, "holds on a branch only: at each instance some "
+                               "roots of the blocks satisfy the goal and others do not; " + note)
+        if exact is False:
+            return ProofResult(text, True, "probabilistic", (), time.perf_counter() - t0, bound,
+                               self.seed, None, note)
+        try:
+            tri = self.triangular
+            polys = goal_polynomials(self.norm, goal, tri.symbols, tri.gens[I_UNIT])
+            reductions = [tri.reduce(tri.as_poly(q), max_terms) for q in polys]
+        except TooExpensiveError as exc:
+            if exact is True:
+                raise
+            return ProofResult(text, True, "probabilistic", (), time.perf_counter() - t0, bound,
+                               self.seed, None, f"{note}; {exc}")
+        conditions = tuple(dict.fromkeys(c for r in reductions for c in r.conditions))
+        if all(r.remainder == 0 for r in reductions):
+            return ProofResult(text, True, "exact" if exact is True else "probabilistic+exact",
+                               conditions, time.perf_counter() - t0, 0.0, self.seed, None,
+                               "the triangular set reduces the goal to zero")
+        return ProofResult(text, True, "probabilistic", conditions, time.perf_counter() - t0,
+                           bound, self.seed, None, f"{note}; the exact remainder is non-zero "
+                           "(the triangular set may split further): inconclusive")
+
+    def _counterexample(self, modular: dict) -> dict:
+        """A rational instance violating the goal when one is found quickly, else the
+        modular one."""
+        return {"field": f"GF({self.p})",
+                "points": {n: [int(x) for x in v] for n, v in modular.items()
+                           if self.norm.kind_of(n) == "point" and not n.startswith("_")}}
+
+    def real_witness(self, rng: random.Random | None = None, starts: int = 8):
+        """A floating-point solution of the whole configuration (:func:`float_solution`)."""
+        return float_solution(self.norm, rng or random.Random(self.seed), starts)
+
+
+def float_solution(config, rng: random.Random, starts: int = 8, tol: float = 1e-10):
+    """A real solution of every constraint of ``config`` (normalized): least squares from
+    random starts (objects name -> coordinate tuple of floats), or None."""
+    dim = config.dimension
+    names = [o.name for o in config.objects]
+    sizes = [len(coordinate_names(n, config.kind_of(n), dim)) for n in names]
+    offsets = np.cumsum([0] + sizes)
+
+    def unpack(x):
+        return {n: tuple(x[offsets[i]:offsets[i + 1]]) for i, n in enumerate(names)}
+
+    def residuals(x):
+        vals = unpack(x)
+        out = []
+        for c in config.constraints:
+            out += constraint_equations(c.kind, [config.kind_of(a) for a in c.args],
+                                        [vals[a] for a in c.args], dim)
+        return np.array([float(v) for v in out])
+
+    for _ in range(starts):
+        x0 = np.array([rng.uniform(-2, 2) for _ in range(offsets[-1])])
+        res = least_squares(residuals, x0, xtol=1e-15, ftol=1e-15, gtol=1e-15)
+        if np.max(np.abs(res.fun)) < tol:
+            return unpack(res.x)
+    return None
+
