@@ -68,6 +68,7 @@ __all__ = [
     "MAX_BLOCK",
     "InconsistentBlockError",
     "block_constraints",
+    "block_plan",
     "plan_with_blocks",
     "realize_plan",
     "solve_block",
@@ -444,6 +445,17 @@ def plan_with_blocks(config: Configuration, *, seed: int = 0, p: int | None = DE
     except DegenerateOrderError:
         if order is not None:
             raise
+    return block_plan(config, seed=seed, p=p, prefer=prefer, max_backtracks=max_backtracks,
+                      deadline=deadline)
+
+
+def block_plan(config: Configuration, *, seed: int = 0, p: int | None = DEFAULT_PRIME,
+               prefer: Sequence[str] = (), max_backtracks: int = 60,
+               deadline: Deadline = NEVER) -> Plan:
+    """The search with blocks of :func:`plan_with_blocks`, without trying the planner's
+    constructive order first (for callers that know it fails); the same parameters.  A
+    failure for want of points in GF(p) is retried mod
+    :data:`~bracketalg.geometry.dof.SPLIT_PRIME`."""
     norm = config.normalized
     try:
         return _block_plan(norm, seed, p, prefer, max_backtracks, deadline)

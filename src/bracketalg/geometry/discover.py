@@ -762,10 +762,11 @@ def discover(config, degree: int, *, group: str = "projective",
     :data:`EXACT_OBJECT_LIMIT` objects, else probabilistic) or ``"none"``.  Relations stated
     by the constraints are flagged as hypotheses.
     """
+    from bracketalg.geometry.blocks import plan_with_blocks as make_plan
     from bracketalg.geometry.config import Goal
-    from bracketalg.geometry.planner import plan as make_plan
     from bracketalg.geometry.prove import Prover
     from bracketalg.geometry.realize import sample_instances
+    from bracketalg.geometry.triangular import BlockProver
 
     all_points = [o.name for o in config.objects if o.kind == "point" and not o.auxiliary]
     names = list(points) if points else all_points
@@ -789,11 +790,12 @@ def discover(config, degree: int, *, group: str = "projective",
     if verification == "auto":
         verification = "exact" if len(plan.order) <= EXACT_OBJECT_LIMIT else "probabilistic"
     verify = None
-    provers: list[Prover] = []  # built on first use
+    provers: list[Prover | BlockProver] = []  # built on first use
 
-    def the_prover() -> Prover:
-        if not provers:
-            provers.append(Prover(config, plan=plan, seed=seed, p=p))
+    def the_prover() -> Prover | BlockProver:
+        if not provers:  # a plan with coupled blocks has triangular sets, no rule per object
+            provers.append(BlockProver(config, plan, seed=seed, p=p) if plan.blocks
+                           else Prover(config, plan=plan, seed=seed, p=p))
         return provers[0]
 
     def holds(expr: BracketExpression | str) -> bool:

@@ -31,7 +31,8 @@ from bracketalg.geometry.placement import (  # re-exported: the public names of 
     may_coincide,
     place,
 )
-from bracketalg.geometry.planner import plan as make_plan
+from bracketalg.geometry.blocks import plan_with_blocks as make_plan
+from bracketalg.geometry.blocks import realize_plan
 
 __all__ = [
     "NO_POINT",
@@ -112,12 +113,18 @@ def sample_instances(
 
     Over GF(p) (Python ints in [0, p)) when ``p`` is given, else exact ``flint.fmpq``.  The
     constructive order comes from ``plan`` (a :class:`bracketalg.geometry.planner.Plan`) or
-    is computed.  Raises :class:`InfeasibleError` when no non-degenerate instance exists.
+    is computed (with coupled blocks when there is no constructive order,
+    :func:`bracketalg.geometry.blocks.plan_with_blocks`; each block is then solved at fresh
+    random values, at one of its roots).  Raises :class:`InfeasibleError` when no
+    non-degenerate instance exists.
     """
     if plan is None:
         plan = make_plan(config, seed=seed, p=p)
     rng = random.Random(seed)
     field = Field(p)
+    if plan.blocks:
+        return [homogeneous_points(config, realize_plan(plan, field, rng)[0], p)
+                for _ in range(count)]
     return [
         homogeneous_points(
             config, realize_order(config, plan.order, field, rng, identified=plan.identified), p

@@ -75,6 +75,7 @@ from bracketalg.geometry.planner import (
     plan,
 )
 from bracketalg.geometry.reductor import I_UNIT
+from bracketalg.geometry.triangular import block_prover
 from bracketalg.geometry.signs import (
     DIAGRAM,
     DIAGRAM_MEANING,
@@ -434,7 +435,7 @@ def _decide_equalities(tr: Task, seed, trials, exact, t0, deadline, progress) ->
     try:
         prover = make_prover(tr, seed, deadline=deadline)
     except InfeasibleError as exc:
-        return _no_order(tr, exc, t0)
+        return _by_blocks(tr, exc, seed, trials, exact, t0, deadline)
     tr = choose_goals(tr, prover)
     implicit = [n for n, r in prover.reductor.rules.items() if r.kind == "implicit"]
     note = f"implicit (quadratic) rules for {', '.join(implicit)}" if implicit else ""
@@ -465,6 +466,23 @@ def _decide_equalities(tr: Task, seed, trials, exact, t0, deadline, progress) ->
         if found is not None and (found.status == Status.PROVED or found.cut):
             return found
     return _confirm_in_problem_order(tr, results, seed, trials, exact, t0, deadline)
+
+
+def _by_blocks(tr: Task, exc, seed, trials, exact, t0, deadline) -> ProblemResult:
+    """No constructive order: the goals checked along a plan with coupled blocks
+    (:func:`bracketalg.geometry.triangular.block_prover`); its failure names the smallest
+    inconsistent block when there is one."""
+    try:
+        prover = block_prover(tr.config, seed=seed, prefer=tr.prefer, deadline=deadline)
+    except InfeasibleError as failure:
+        return _no_order(tr, failure if getattr(failure, "objects", ()) else exc, t0)
+    results, cut = _check_goals(prover, tr.goals, trials, exact)
+    blocks = ", ".join(b.name for b in prover.plan.blocks)
+    note = "; ".join(filter(None, (f"placed with the coupled blocks {blocks}", _CUT if cut
+                                   else "")))
+    status = Status.PROVED if all(r.holds for r in results) else Status.REFUTED
+    return ProblemResult(tr.name, status, perf_counter() - t0,
+                         weakest(r.method for r in results), (), results, note, cut=cut)
 
 
 def _prove_with_inequalities(tr: Task, seed, trials, exact, t0, deadline) -> ProblemResult:

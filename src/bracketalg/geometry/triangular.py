@@ -35,7 +35,7 @@ from bracketalg.algebra.linalg import PRIME_1_MOD_4
 from bracketalg.algebra.polynomials import PolynomialRing
 from bracketalg.deadline import NEVER, Deadline
 from bracketalg.errors import InfeasibleError, TooExpensiveError
-from bracketalg.geometry.blocks import block_constraints, realize_plan
+from bracketalg.geometry.blocks import block_constraints, block_plan, realize_plan
 from bracketalg.geometry.checker import ProofResult, check_trials
 from bracketalg.geometry.config import Goal
 from bracketalg.geometry.dof import SPLIT_PRIME, Field, constraint_equations, coordinate_names
@@ -50,7 +50,7 @@ from bracketalg.geometry.reductor import (
     pseudo_remainder,
 )
 
-__all__ = ["BlockProver", "ChainElement", "TriangularSet", "float_solution"]
+__all__ = ["BlockProver", "ChainElement", "TriangularSet", "block_prover", "float_solution"]
 
 
 @dataclass(frozen=True)
@@ -308,7 +308,7 @@ class BlockProver:
             good = [self._holds_at(goal, b) for b in branches]
             if not any(good):
                 return ProofResult(text, False, "probabilistic", (), time.perf_counter() - t0,
-                                   0.0, self.seed, self._counterexample(branches[0]),
+                                   0.0, self.seed, self._counterexample(goal, branches[0]),
                                    "a generic instance violates the goal on every root of the "
                                    "blocks")
             on_some = on_some or not all(good)
@@ -341,9 +341,25 @@ class BlockProver:
                            bound, self.seed, None, f"{note}; the exact remainder is non-zero "
                            "(the triangular set may split further): inconclusive")
 
-    def _counterexample(self, modular: dict) -> dict:
-        """A rational instance violating the goal when one is found quickly, else the
-        modular one."""
+    def _counterexample(self, goal: Goal, modular: dict) -> dict:
+        """A rational instance violating the goal (at every root of the blocks: points as
+        floats and exact fractions) when one is found quickly, else the modular one."""
+        qi = flint.fmpq_mpoly_ctx.get(("i",), "lex")
+        i = qi.gens()[0]
+        rng = random.Random(self.seed + 1)
+        for _ in range(3):
+            try:
+                found = realize_plan(self.plan, Field(None), rng, tries=2, branches=self.branches)
+            except InfeasibleError:
+                break
+            if all(any(pseudo_remainder(qi.constant(0) + v, i * i + 1, 0) != 0
+                       for v in goal_polynomials(self.norm, goal, inst, i)) for inst in found):
+                inst = found[0]
+                points = {n: v for n, v in inst.items() if self.norm.kind_of(n) == "point"}
+                return {"field": "QQ",
+                        "points": {n: [float(x.p) / float(x.q) for x in v]
+                                   for n, v in points.items() if not n.startswith("_")},
+                        "exact": {n: [str(x) for x in v] for n, v in points.items()}}
         return {"field": f"GF({self.p})",
                 "points": {n: [int(x) for x in v] for n, v in modular.items()
                            if self.norm.kind_of(n) == "point" and not n.startswith("_")}}
@@ -379,3 +395,26 @@ def float_solution(config, rng: random.Random, starts: int = 8, tol: float = 1e-
             return unpack(res.x)
     return None
 
+
+
+def block_prover(config, *, seed: int = 0, prefer=(), deadline: Deadline = NEVER
+                 ) -> BlockProver:
+    """A :class:`BlockProver` on the plan with blocks of ``config`` (for a configuration
+    whose constructive order the planner did not find).
+
+    Raises
+    ------
+    InconsistentBlockError
+        No plan with blocks (:func:`bracketalg.geometry.blocks.block_plan`).
+
+    Examples
+    --------
+    >>> from bracketalg.geometry.formats.geo import parse_geo
+    >>> cfg = parse_geo("dimension 2\\npoint A B C D\\nparallel A B C D\\n"
+    ...                 "parallel A D B C\\nequal_distance A C B D")
+    >>> r = block_prover(cfg).check("perpendicular A B A D")
+    >>> r.holds, r.method
+    (True, 'probabilistic+exact')
+    """
+    pl = block_plan(config, seed=seed, prefer=prefer, deadline=deadline)
+    return BlockProver(config, pl, seed=seed, deadline=deadline)
