@@ -7,7 +7,9 @@ import sys
 
 from bracketalg.algebra.linalg import DEFAULT_PRIME
 from bracketalg.cli._options import SEED, output_path
+from bracketalg.errors import InputError
 from bracketalg.fileio import atomic_write_text
+from bracketalg.geometry.blocks import block_plan
 from bracketalg.geometry.config import read_configuration
 from bracketalg.geometry.planner import (
     DegenerateOrderError,
@@ -23,13 +25,22 @@ __all__ = [
 ]
 
 
+def _names(text: str) -> list[str]:
+    """A comma-separated list of object names (``A,B,line_A_B``)."""
+    names = [x.strip() for x in text.split(",")]
+    if not all(names):
+        raise InputError(f"expected object names separated by commas, got {text!r}")
+    return names
+
+
 def register(subparsers) -> None:
     """Add the command's sub-parser to ``subparsers``."""
     p = subparsers.add_parser(
         "order",
         help="constructive order and degrees of freedom of a configuration",
         description="Sort the objects of a .geo/.mpl configuration into a "
-        "constructive order (with backtracking) and report degrees of freedom.",
+        "constructive order (with backtracking) and report degrees of freedom; objects "
+        "that cannot be built one at a time are placed together as coupled blocks.",
     )
     p.add_argument("file", help="configuration (.geo or .mpl)")
     p.add_argument("--json", action="store_true", help="print the result as JSON")
@@ -39,6 +50,12 @@ def register(subparsers) -> None:
                    help="draw the dependence graph (needs matplotlib)")
     p.add_argument("--seed", type=SEED, default=0, help="seed of the random instantiation")
     p.add_argument("--exact", action="store_true", help="compute over QQ instead of GF(p)")
+    p.add_argument("--order", metavar="A,B,...", type=_names,
+                   help="impose the whole order (comma-separated names; auxiliary objects "
+                        "left out are inserted by the planner)")
+    p.add_argument("--prefer", metavar="A,B,...", type=_names, default=[],
+                   help="objects to try first whenever they are unbuilt (a hint the search "
+                        "backs out of when it leads to a degenerate component)")
     p.add_argument("--verbose", action="store_true",
                    help="when no order exists, print every failure of the search")
     p.set_defaults(func=run)
@@ -48,17 +65,27 @@ def run(args) -> int:
     """Plan the configuration and print the order (exit 1 with the cause when none exists)."""
     config = read_configuration(args.file)
     field = None if args.exact else DEFAULT_PRIME
+    order = getattr(args, "order", None)
+    prefer = getattr(args, "prefer", [])
     try:
-        result = plan(config, seed=args.seed, p=field)
+        result = plan(config, seed=args.seed, p=field, order=order, prefer=prefer)
     except DegenerateOrderError as exc:
-        cause = explain_no_order(config, seed=args.seed, p=field)
         if args.verbose:
             print(exc.trace, file=sys.stderr)
-        if not cause.order:
-            raise NoOrderError(cause, exc.trace) from None
-        print("the search gave up; the objects are built one at a time instead",
-              file=sys.stderr)
-        result = plan(config, seed=args.seed, p=field, order=cause.order)
+        if order is not None:
+            raise
+        cause = explain_no_order(config, seed=args.seed, p=field)
+        if cause.order:
+            print("the search gave up; the objects are built one at a time instead",
+                  file=sys.stderr)
+            result = plan(config, seed=args.seed, p=field, order=cause.order)
+        else:
+            print("no constructive order: placing coupled objects together as blocks",
+                  file=sys.stderr)
+            try:
+                result = block_plan(config, seed=args.seed, p=field, prefer=prefer)
+            except DegenerateOrderError:
+                raise NoOrderError(cause, exc.trace) from None
     if args.dot:
         atomic_write_text(args.dot, result.to_dot())
     if args.png:
@@ -67,8 +94,20 @@ def run(args) -> int:
         print(json.dumps(result.to_json(), indent=1))
         return 0
     print(f"order: {' '.join(result.order)}")
+    shown: set[int] = set()
     for name in result.order:
         o = result.objects[name]
+        if o.block is not None:
+            if o.block in shown:
+                continue
+            shown.add(o.block)
+            b = result.blocks[o.block]
+            parents = ", ".join(b.depends_on) or "-"
+            roots = f", {b.roots} roots (branches)" if b.roots > 1 else ""
+            print(f"  {'block ' + str(o.block):>12} {len(b.objects)} objects dof {b.dof}  "
+                  f"from {parents}{roots}")
+            print(f"  {'':>12} {' '.join(b.objects)}; free: {' '.join(b.free) or 'none'}")
+            continue
         parents = ", ".join(o.depends_on) or "-"
         print(f"  {name:>12} {o.kind:<7} dof {o.dof}  from {parents}")
     print(f"free parameters: {result.free_parameters} ({' '.join(result.free_variables)})")
@@ -76,4 +115,3 @@ def run(args) -> int:
     print(f"redundant constraints: {', '.join(map(str, red)) if red else 'none'}")
     print(f"backtracks: {result.backtracks}  seed: {result.seed}")
     return 0
-

@@ -5,8 +5,11 @@ from __future__ import annotations
 import json
 
 from bracketalg.cli._options import SEED
+from bracketalg.geometry.blocks import block_plan
 from bracketalg.geometry.config import read_configuration
+from bracketalg.geometry.planner import DegenerateOrderError
 from bracketalg.geometry.reductor import reductor_set
+from bracketalg.geometry.triangular import TriangularSet
 
 __all__ = [
     "register",
@@ -20,7 +23,8 @@ def register(subparsers) -> None:
         "reductor",
         help="sparse reductor set of a configuration",
         description="Print the sparse triangular set of a configuration along "
-        "its constructive order, with the rewriting rules and their sparsity.",
+        "its constructive order, with the rewriting rules and their sparsity (without a "
+        "constructive order: along a plan with coupled blocks, each block's triangular set).",
     )
     p.add_argument("file", help="configuration (.geo or .mpl)")
     p.add_argument("--json", action="store_true", help="print the result as JSON")
@@ -29,8 +33,13 @@ def register(subparsers) -> None:
 
 
 def run(args) -> int:
-    """Print the reductor set of ``args.file`` (``geometry.reductor.reductor_set``)."""
-    rs = reductor_set(read_configuration(args.file), seed=args.seed)
+    """Print the reductor set of ``args.file`` (``geometry.reductor.reductor_set``; the
+    triangular sets of ``geometry.triangular`` when the configuration needs blocks)."""
+    config = read_configuration(args.file)
+    try:
+        rs = reductor_set(config, seed=args.seed)
+    except DegenerateOrderError:
+        rs = TriangularSet(block_plan(config, seed=args.seed))
     data = rs.to_json()
     if args.json:
         print(json.dumps(data, indent=1))
@@ -46,6 +55,12 @@ def run(args) -> int:
     )
     for entry in data["polynomials"]:
         print(f"  [{entry['variables']:>2} vars] {entry['polynomial']}")
+    if "blocks" in data:  # a plan with blocks: one triangular set per step
+        print(f"blocks: {'; '.join(' '.join(b) for b in data['blocks'])}")
+        print("non-degeneracy conditions:")
+        for text in data["nondegeneracy"]:
+            print(f"  {text}")
+        return 0
     print("rules:")
     for rule in data["rules"]:
         print(

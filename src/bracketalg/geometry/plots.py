@@ -40,7 +40,8 @@ def construction_ranks(plan: Plan) -> dict[str, int]:
 def plot_dependence_graph(plan: Plan, path: str | os.PathLike) -> Path:
     """The DAG of ``plan.graph()`` laid out by construction rank: one column per rank (left to
     right), the objects of a column in constructive order; shape by kind and grey by degrees
-    of freedom, both explained in a legend.  The figure grows with the graph so that nodes
+    of freedom, both explained in a legend; the members of each coupled block of a plan
+    (``plan.blocks``) ringed in the block's colour, its degree of freedom in the legend.  The figure grows with the graph so that nodes
     never overlap."""
     from matplotlib.lines import Line2D
 
@@ -69,12 +70,24 @@ def plot_dependence_graph(plan: Plan, path: str | os.PathLike) -> Path:
     nx.draw_networkx_edges(g, pos, ax=ax, arrows=True, node_size=520, arrowsize=9,
                            edge_color="0.35", width=0.8, connectionstyle="arc3,rad=0.12")
     nx.draw_networkx_labels(g, pos, ax=ax, font_size=6)
+    colours = ["tab:red", "tab:blue", "tab:green", "tab:purple", "tab:orange", "tab:brown"]
+    for k, block in enumerate(plan.blocks):  # a coupled block: its members ringed in colour
+        for kind in kinds:
+            nodes = [n for n in block.objects if g.nodes[n]["kind"] == kind]
+            if nodes:
+                nx.draw_networkx_nodes(g, pos, nodelist=nodes, node_shape=_MARKERS[kind], ax=ax,
+                                       node_size=700, node_color="none", linewidths=2.2,
+                                       edgecolors=colours[k % len(colours)])
     dofs = sorted({int(d["dof"]) for _, d in g.nodes(data=True)})
     handles = [Line2D([], [], marker=_MARKERS[k], ls="", color="white", markeredgecolor="black",
                       markersize=8, label=k) for k in kinds]
     handles += [Line2D([], [], marker="o", ls="", color=_grey(d), markeredgecolor="black",
                        markersize=8, label=f"{d} degree{'s' if d != 1 else ''} of freedom")
                 for d in dofs]
+    handles += [Line2D([], [], marker="o", ls="", color="white", markeredgewidth=2.2,
+                       markeredgecolor=colours[k % len(colours)], markersize=8,
+                       label=f"block {k}: {len(b.objects)} objects, dof {b.dof}")
+                for k, b in enumerate(plan.blocks)]
     ax.legend(handles=handles, loc="upper left", bbox_to_anchor=(1.0, 1.0), fontsize=7,
               frameon=False)
     ax.set_xticks(sorted(columns))
