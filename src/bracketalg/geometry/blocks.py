@@ -123,14 +123,21 @@ def _jets(config: Configuration, objects: Sequence[str], point: dict):
     return out, col
 
 
-def _rank(config, objects, point, known, fld) -> int:
+def _rank(config, objects, point, known, fld, rng) -> int:
     """Rank of the Jacobian, in the objects' coordinates at ``point``, of the constraints on
-    them whose other objects are in ``known`` (values)."""
+    them whose other objects are in ``known`` (values).  A cross product (parallel lines or
+    planes in space, a line perpendicular to a plane) has codimension 2: two random
+    combinations of its three equations stand for it, so that the rank at a point off the
+    constraint's solution set is not larger than on it."""
     if not objects:
         return 0
     jets, ncols = _jets(config, objects, point)
     cons = block_constraints(config, objects, known)
-    rows = [f for eqs in _equations(config, cons, {**known, **jets}) for f in eqs]
+    rows = []
+    for eqs in _equations(config, cons, {**known, **jets}):
+        if len(eqs) == 3 and config.dimension == 3:
+            eqs = [sum((fld.random(rng) * f for f in eqs), fld(0)) for _ in range(2)]
+        rows += eqs
     return jacobian_rank(rows, ncols, fld)
 
 
@@ -187,6 +194,7 @@ class _BlockSearch:
         self.deadline = deadline
         self.inconsistent: tuple | None = None  # smallest (objects, constraints, built)
         self.failures: dict[str, None] = {}
+        self.no_point = False  # a block had solutions, none in the field
 
     # -- helpers ----------------------------------------------------------------------------
 
@@ -217,15 +225,19 @@ class _BlockSearch:
         return out
 
     def structural(self, objects: Sequence[str], point: dict | None = None) -> bool:
-        """Whether placing ``objects`` (at ``point``, a solution; random values when None)
-        keeps the rank around them additive (see the module docstring)."""
+        """Whether placing ``objects`` at ``point`` (a solution; random values when None)
+        leaves the constraints around them to the others: the Jacobian of the ball around
+        them, in all their coordinates, has the rank of their own constraints plus the rank
+        of the others' in the others' coordinates (at random values of the others)."""
         ball = self.ball(objects)
         rest = [b for b in ball if b not in objects]
         fld = self.field
-        before = _rank(self.config, ball, self.random_point(ball), self.values, fld)
+        rng = self.rng
         at = point if point is not None else self.random_point(objects)
-        own = _rank(self.config, objects, at, self.values, fld)
-        after = _rank(self.config, rest, self.random_point(rest), {**self.values, **at}, fld)
+        around = self.random_point(rest)
+        before = _rank(self.config, ball, {**around, **at}, self.values, fld, rng)
+        own = _rank(self.config, objects, at, self.values, fld, rng)
+        after = _rank(self.config, rest, around, {**self.values, **at}, fld, rng)
         return before == own + after
 
     def distinct(self, values: dict) -> bool:
@@ -262,6 +274,8 @@ class _BlockSearch:
                               "inconsistent"] = None
                 continue
             good = [v for v in cands if self.distinct({n: v})]
+            if not cands:
+                self.no_point = True
             if not good:
                 continue
             if self.structural([n], {n: good[0]}) != safe:
@@ -310,6 +324,7 @@ class _BlockSearch:
                 self.inconsistent = (objs, tuple(cons), tuple(self.values))
             return
         if status == SolveStatus.NO_POINT:
+            self.no_point = True
             self.failures[f"{' '.join(objs)}: no point of the block in the field"] = None
             return
         good = [s for s in sols if self.distinct(s)]
@@ -387,10 +402,18 @@ def _finish(norm: Configuration, search: _BlockSearch, seed: int, p) -> Plan:
                 (), tuple(blocks))
 
 
+#: searches with blocks at other random values when a block had no point in the field
+ATTEMPTS = 8
+
+
 def _block_plan(norm, seed, p, prefer, max_backtracks, deadline) -> Plan:
-    search = _BlockSearch(norm, Field(p), random.Random(seed), prefer, max_backtracks, deadline)
-    if search.search():
-        return _finish(norm, search, seed, p)
+    for attempt in range(ATTEMPTS):  # a square root exists mod p at about half the values
+        search = _BlockSearch(norm, Field(p), random.Random(seed + attempt), prefer,
+                              max_backtracks, deadline)
+        if search.search():
+            return _finish(norm, search, seed + attempt, p)
+        if search.inconsistent is not None or not search.no_point:
+            break
     if search.inconsistent is not None:
         objs, cons, built = search.inconsistent
         raise InconsistentBlockError(

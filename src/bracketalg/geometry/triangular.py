@@ -28,8 +28,6 @@ import time
 from dataclasses import dataclass
 
 import flint
-import numpy as np
-from scipy.optimize import least_squares
 
 from bracketalg.algebra.linalg import PRIME_1_MOD_4
 from bracketalg.algebra.polynomials import PolynomialRing
@@ -50,7 +48,7 @@ from bracketalg.geometry.reductor import (
     pseudo_remainder,
 )
 
-__all__ = ["BlockProver", "ChainElement", "TriangularSet", "block_prover", "float_solution"]
+__all__ = ["BlockProver", "ChainElement", "TriangularSet", "block_prover"]
 
 
 @dataclass(frozen=True)
@@ -363,38 +361,6 @@ class BlockProver:
         return {"field": f"GF({self.p})",
                 "points": {n: [int(x) for x in v] for n, v in modular.items()
                            if self.norm.kind_of(n) == "point" and not n.startswith("_")}}
-
-    def real_witness(self, rng: random.Random | None = None, starts: int = 8):
-        """A floating-point solution of the whole configuration (:func:`float_solution`)."""
-        return float_solution(self.norm, rng or random.Random(self.seed), starts)
-
-
-def float_solution(config, rng: random.Random, starts: int = 8, tol: float = 1e-10):
-    """A real solution of every constraint of ``config`` (normalized): least squares from
-    random starts (objects name -> coordinate tuple of floats), or None."""
-    dim = config.dimension
-    names = [o.name for o in config.objects]
-    sizes = [len(coordinate_names(n, config.kind_of(n), dim)) for n in names]
-    offsets = np.cumsum([0] + sizes)
-
-    def unpack(x):
-        return {n: tuple(x[offsets[i]:offsets[i + 1]]) for i, n in enumerate(names)}
-
-    def residuals(x):
-        vals = unpack(x)
-        out = []
-        for c in config.constraints:
-            out += constraint_equations(c.kind, [config.kind_of(a) for a in c.args],
-                                        [vals[a] for a in c.args], dim)
-        return np.array([float(v) for v in out])
-
-    for _ in range(starts):
-        x0 = np.array([rng.uniform(-2, 2) for _ in range(offsets[-1])])
-        res = least_squares(residuals, x0, xtol=1e-15, ftol=1e-15, gtol=1e-15)
-        if np.max(np.abs(res.fun)) < tol:
-            return unpack(res.x)
-    return None
-
 
 
 def block_prover(config, *, seed: int = 0, prefer=(), deadline: Deadline = NEVER
