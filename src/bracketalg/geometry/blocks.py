@@ -172,6 +172,7 @@ class _Step:
     block: Block | None = None
     analysis: Analysis | None = None
     constraints: tuple[Constraint, ...] = ()
+    safe: bool = True  # passed the structural test
 
 
 class _BlockSearch:
@@ -281,7 +282,7 @@ class _BlockSearch:
             if self.structural([n], {n: good[0]}) != safe:
                 continue
             for v in good:
-                yield _Step((n,), {n: v}, analysis=an, constraints=tuple(cons))
+                yield _Step((n,), {n: v}, analysis=an, constraints=tuple(cons), safe=safe)
 
     def candidates(self, k: int) -> list[tuple[str, ...]]:
         """Connected sets of ``k`` unbuilt objects around the first unbuilt ones (in the
@@ -320,8 +321,7 @@ class _BlockSearch:
         sols, status, free, cons = solve_block(self.config, objs, self.values, self.field,
                                                self.rng)
         if status == SolveStatus.INCONSISTENT:
-            if self.inconsistent is None or len(objs) < len(self.inconsistent[0]):
-                self.inconsistent = (objs, tuple(cons), tuple(self.values))
+            self._no_solution(objs, cons, degenerate=False)
             return
         if status == SolveStatus.NO_POINT:
             self.no_point = True
@@ -329,6 +329,7 @@ class _BlockSearch:
             return
         good = [s for s in sols if self.distinct(s)]
         if not good:
+            self._no_solution(objs, cons, degenerate=True)
             self.failures[f"{' '.join(objs)}: every solution of the block makes two objects "
                           "equal (degenerate)"] = None
             return
@@ -337,6 +338,14 @@ class _BlockSearch:
         for s in good:
             yield _Step(objs, s, block=self.describe(objs, s, cons, free, len(good)),
                         constraints=tuple(cons))
+
+    def _no_solution(self, objs, cons, degenerate: bool) -> None:
+        """Keep the smallest block without a solution (``degenerate``: only solutions where
+        two objects are equal), met where every step before it was safe."""
+        if not all(step.safe for step in self.steps):
+            return
+        if self.inconsistent is None or len(objs) < len(self.inconsistent[0]):
+            self.inconsistent = (objs, tuple(cons), tuple(self.values), degenerate)
 
     def describe(self, objs, sol, cons, free, roots) -> Block:
         """The block with its exact degree of freedom and redundant constraints at ``sol``."""
@@ -403,7 +412,7 @@ def _finish(norm: Configuration, search: _BlockSearch, seed: int, p) -> Plan:
 
 
 #: searches with blocks at other random values when a block had no point in the field
-ATTEMPTS = 8
+ATTEMPTS = 6
 
 
 def _block_plan(norm, seed, p, prefer, max_backtracks, deadline) -> Plan:
@@ -415,9 +424,10 @@ def _block_plan(norm, seed, p, prefer, max_backtracks, deadline) -> Plan:
         if search.inconsistent is not None or not search.no_point:
             break
     if search.inconsistent is not None:
-        objs, cons, built = search.inconsistent
+        objs, cons, built, degenerate = search.inconsistent
         raise InconsistentBlockError(
-            f"the constraints of {', '.join(objs)} have no solution once "
+            f"the constraints of {', '.join(objs)} have no solution"
+            f"{' with distinct objects' if degenerate else ''} once "
             f"{', '.join(built) or 'nothing'} {'is' if len(built) == 1 else 'are'} placed: "
             f"{'; '.join(map(str, cons))}", objs, cons, built)
     failures = list(search.failures)

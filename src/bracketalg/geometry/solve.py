@@ -50,8 +50,9 @@ MAX_ROOTS = 64
 
 class SolveStatus(StrEnum):
     """How :func:`solve_system` ended: ``solved`` (points found), ``inconsistent`` (a non-zero
-    constant follows from the equations before any root was chosen: no solution over the
-    algebraic closure at these values), ``no point`` (solutions exist, none in the field)."""
+    constant follows from the equations before any root was chosen, or their solutions all
+    make the coefficient of an eliminated variable vanish: no solution in general position
+    over the algebraic closure at these values), ``no point`` (none found in the field)."""
 
     SOLVED = "solved"
     INCONSISTENT = "inconsistent"
@@ -180,10 +181,13 @@ def _solve(run: _Run, polys: list, left: list[str], rooted: bool) -> list[dict]:
         sub = [g if name not in variables_of(g) else f.resultant(g, name)
                for g in polys if g is not f]
         out = []
-        for s in _solve(run, sub, [v for v in left if v != name], rooted):
+        found = _solve(run, sub, [v for v in left if v != name], rooted)
+        for s in found:
             d = _value(c1, s, run.fld)
             if d != 0:
                 out.append({name: -_value(c0, s, run.fld) / d, **s})
+        if found and not out and not rooted:
+            run.inconsistent = True  # solutions only where the coefficient c1 vanishes
         return out
     # otherwise: eliminate by resultants with the polynomial of lowest degree in a variable
     name = min(occurs, key=lambda v: (min(_degree(f, v) for f in polys if v in variables_of(f)),
@@ -194,7 +198,8 @@ def _solve(run: _Run, polys: list, left: list[str], rooted: bool) -> list[dict]:
     for g in having:
         if g is not f:
             r = f.resultant(g, name)
-            sub.append(r if r != 0 else f.gcd(g))  # a common factor: keep it
+            if r != 0:  # else a common factor: g is used again when ``name`` is solved
+                sub.append(r)
     out = []
     for s in _solve(run, sub, [v for v in left if v != name], rooted):
         uni = [g.subs(s) if s else g for g in having]
