@@ -2,14 +2,15 @@
 
 from __future__ import annotations
 
+import argparse
 import json
 import sys
 
 from bracketalg.algebra.linalg import DEFAULT_PRIME
 from bracketalg.cli._options import SEED, output_path
-from bracketalg.errors import InputError
+from bracketalg.errors import InfeasibleError
 from bracketalg.fileio import atomic_write_text
-from bracketalg.geometry.blocks import block_plan
+from bracketalg.geometry.blocks import block_plan, the_cause
 from bracketalg.geometry.config import read_configuration
 from bracketalg.geometry.planner import (
     DegenerateOrderError,
@@ -29,7 +30,8 @@ def _names(text: str) -> list[str]:
     """A comma-separated list of object names (``A,B,line_A_B``)."""
     names = [x.strip() for x in text.split(",")]
     if not all(names):
-        raise InputError(f"expected object names separated by commas, got {text!r}")
+        raise argparse.ArgumentTypeError(f"expected object names separated by commas, got "
+                                         f"{text!r}")
     return names
 
 
@@ -80,12 +82,13 @@ def run(args) -> int:
                   file=sys.stderr)
             result = plan(config, seed=args.seed, p=field, order=cause.order)
         else:
-            print("no constructive order: placing coupled objects together as blocks",
-                  file=sys.stderr)
+            no_order = NoOrderError(cause, exc.trace)
             try:
                 result = block_plan(config, seed=args.seed, p=field, prefer=prefer)
-            except DegenerateOrderError:
-                raise NoOrderError(cause, exc.trace) from None
+            except InfeasibleError as failure:
+                raise the_cause(no_order, failure) from None
+            print("no constructive order: coupled objects placed together as blocks",
+                  file=sys.stderr)
     if args.dot:
         atomic_write_text(args.dot, result.to_dot())
     if args.png:

@@ -57,6 +57,7 @@ from bracketalg.geometry.planner import (
     GEOMETRIC_DIMENSION,
     Block,
     DegenerateOrderError,
+    NoOrderError,
     ObjectPlan,
     Plan,
     plan,
@@ -70,6 +71,7 @@ __all__ = [
     "block_constraints",
     "block_plan",
     "plan_with_blocks",
+    "the_cause",
     "realize_plan",
     "solve_block",
 ]
@@ -435,6 +437,16 @@ def _block_plan(norm, seed, p, prefer, max_backtracks, deadline) -> Plan:
         "no realization with blocks of at most "
         f"{MAX_BLOCK} objects: " + ("; ".join(failures[:6]) or "every step over-constrains "
                                     "the objects after it"))
+
+
+def the_cause(no_order: InfeasibleError, failure: InfeasibleError) -> InfeasibleError:
+    """Which of two failures to report: ``no_order`` (the planner's, a
+    :class:`~bracketalg.geometry.planner.NoOrderError` naming what cannot be built one at a
+    time) when it names one object whose constraints clash, else ``failure`` (of the search
+    with blocks) when it names the smallest block without a solution."""
+    one = isinstance(no_order, NoOrderError) and len(no_order.cause.objects) == 1
+    named = isinstance(failure, InconsistentBlockError) and bool(failure.objects)
+    return failure if named and not one else no_order
 
 
 def plan_with_blocks(config: Configuration, *, seed: int = 0, p: int | None = DEFAULT_PRIME,

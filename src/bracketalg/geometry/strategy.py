@@ -48,6 +48,7 @@ from bracketalg.errors import (
     InputError,
     TooExpensiveError,
 )
+from bracketalg.geometry.blocks import the_cause
 from bracketalg.geometry.checker import ProofResult, Prover, check_trials
 from bracketalg.geometry.components import (
     Branch,
@@ -75,7 +76,6 @@ from bracketalg.geometry.planner import (
     plan,
 )
 from bracketalg.geometry.reductor import I_UNIT
-from bracketalg.geometry.triangular import block_prover
 from bracketalg.geometry.signs import (
     DIAGRAM,
     DIAGRAM_MEANING,
@@ -83,6 +83,7 @@ from bracketalg.geometry.signs import (
     check_inequality,
     sign_certificate,
 )
+from bracketalg.geometry.triangular import block_prover
 from bracketalg.geometry.verdicts import GoalResult, GoalStatus, Method, Status, weakest
 
 __all__ = [
@@ -475,7 +476,7 @@ def _by_blocks(tr: Task, exc, seed, trials, exact, t0, deadline) -> ProblemResul
     try:
         prover = block_prover(tr.config, seed=seed, prefer=tr.prefer, deadline=deadline)
     except InfeasibleError as failure:
-        return _no_order(tr, failure if getattr(failure, "objects", ()) else exc, t0)
+        return _no_order(tr, the_cause(exc, failure), t0)
     results, cut = _check_goals(prover, tr.goals, trials, exact)
     blocks = ", ".join(b.name for b in prover.plan.blocks)
     note = "; ".join(filter(None, (f"placed with the coupled blocks {blocks}", _CUT if cut
