@@ -1,4 +1,4 @@
-"""Benchmark of the constructive-order planner (issue 4).
+"""Benchmark of the constructive-order planner (issue 4) and of coupled blocks (issue 17).
 
 The arcades scene, then synthetic "city blocks": copies of the arcades scene, each copy's
 facade H2 parallel to the previous one's and its point p5 on the previous copy's H1, so the
@@ -6,7 +6,12 @@ copies are linked (three free parameters less per link); sizes of about 100, 1,0
 5,000 objects.  Each size runs in a fresh process so that the peak memory (ru_maxrss) is
 its own.
 
-    python scripts/bench_planner.py [--sizes 100 1000 5000] [--seed 0]
+Then the coupled scenes of ``examples/coupled`` (no constructive order: planning with blocks,
+then proving their goals; each should take under 2 s) and a chain of 20 rectangles given by
+their diagonals (bisecting each other, equal), each sharing two vertices with the previous
+one, with midpoints hung on each: 200 objects and 20 blocks of 3 (under 10 s).
+
+    python scripts/bench_planner.py [--sizes 100 1000 5000] [--seed 0] [--coupled-only]
 """
 
 from __future__ import annotations
@@ -38,6 +43,55 @@ def city(blocks: int):
     return Configuration(3, tuple(objects), tuple(cons), (), f"city({blocks})")
 
 
+def rectangle_chain(rectangles: int = 20):
+    """``rectangles`` rectangles P Q R S by their diagonals (midpoint M of PR and of QS,
+    |PR| = |QS|), each one's R, S the next one's P, Q, with a chain of midpoints on each: 10
+    objects per rectangle, one block of three (R, S, M) per rectangle."""
+    from bracketalg.geometry.config import Configuration, Constraint, GeoObject
+
+    objects = [GeoObject("P0", "point"), GeoObject("Q0", "point")]
+    cons = []
+    extras = 5
+    for k in range(rectangles):
+        p, q, r, s, m = f"P{k}", f"Q{k}", f"P{k + 1}", f"Q{k + 1}", f"M{k}"
+        objects += [GeoObject(r, "point"), GeoObject(s, "point"), GeoObject(m, "point")]
+        cons += [Constraint("midpoint", (m, p, r)), Constraint("midpoint", (m, q, s)),
+                 Constraint("equal_distance", (p, r, q, s))]
+        chain = [p, s]
+        for j in range(extras + (2 if k else 0)):  # 7 (5 in the first) hung midpoints
+            e = f"E{k}_{j}"
+            objects.append(GeoObject(e, "point"))
+            cons.append(Constraint("midpoint", (e, chain[-1], chain[-2])))
+            chain.append(e)
+    return Configuration(2, tuple(objects), tuple(cons), (), f"rectangle chain({rectangles})")
+
+
+def run_coupled(seed: int) -> list[dict]:
+    """Each coupled example planned with blocks and proved; the rectangle chain planned."""
+    from bracketalg.geometry.blocks import plan_with_blocks
+    from bracketalg.geometry.config import read_configuration
+    from bracketalg.geometry.strategy import Task, decide
+
+    rows = []
+    for path in sorted((ROOT / "examples" / "coupled").glob("*.geo")):
+        cfg = read_configuration(path)
+        t0 = time.perf_counter()
+        pl = plan_with_blocks(cfg, seed=seed)
+        t1 = time.perf_counter()
+        verdict = decide(Task.of(cfg), seed=seed)
+        t2 = time.perf_counter()
+        rows.append({"scene": path.stem, "objects": len(pl.order), "blocks": len(pl.blocks),
+                     "plan_seconds": round(t1 - t0, 3), "prove_seconds": round(t2 - t1, 3),
+                     "status": str(verdict.status), "method": str(verdict.method)})
+    cfg = rectangle_chain(20)
+    t0 = time.perf_counter()
+    pl = plan_with_blocks(cfg, seed=seed)
+    rows.append({"scene": cfg.source, "objects": len(pl.order), "blocks": len(pl.blocks),
+                 "plan_seconds": round(time.perf_counter() - t0, 3), "prove_seconds": None,
+                 "status": f"{pl.free_parameters} free parameters", "method": ""})
+    return rows
+
+
 def run_one(blocks: int, seed: int) -> dict:
     from bracketalg.geometry.config import read_configuration
     from bracketalg.geometry.planner import plan
@@ -66,7 +120,12 @@ def main() -> None:
     ap.add_argument("--sizes", type=int, nargs="*", default=[100, 1000, 5000])
     ap.add_argument("--seed", type=int, default=0)
     ap.add_argument("--one", type=int, help=argparse.SUPPRESS)
+    ap.add_argument("--coupled-only", action="store_true",
+                    help="only the coupled scenes and the rectangle chain")
     args = ap.parse_args()
+    if args.coupled_only:
+        coupled(args.seed)
+        return
     if args.one is not None:
         print(json.dumps(run_one(args.one, args.seed)))
         return
@@ -97,6 +156,16 @@ def main() -> None:
             f"growth exponent between {a['objects']} and {b['objects']} objects: {slope:.2f} "
             "(1 = linear; n log n reads about 1.1)"
         )
+    coupled(args.seed)
+
+
+def coupled(seed: int) -> None:
+    """Print the coupled scenes' figures (planning with blocks, proving)."""
+    for r in run_coupled(seed):
+        prove = f"{r['prove_seconds']:>6.3f} s" if r["prove_seconds"] is not None else "   -    "
+        print(f"{r['scene']:>24}: {r['objects']:>4} objects {r['blocks']:>3} blocks  plan "
+              f"{r['plan_seconds']:>6.3f} s  prove {prove}  {r['status']} {r['method']}",
+              flush=True)
 
 
 if __name__ == "__main__":

@@ -79,9 +79,11 @@ __all__ = [
 #: most objects in one block
 MAX_BLOCK = 8
 #: most unbuilt objects around a step in its safety test
-BALL = 24
+BALL = 14
 #: candidate blocks examined per size at one state of the search
 MAX_CANDIDATES = 300
+#: the blocks tried contain one of the first objects (in the planner's order) found unsafe
+SEEDS = 2
 
 
 class InconsistentBlockError(InfeasibleError):
@@ -267,30 +269,28 @@ class _BlockSearch:
             del self.values[n]
             del self.seen[(self.kind(n),) + v]
 
-    def singles(self, safe: bool) -> Iterator[_Step]:
-        """One object at a time, safe ones (or, with ``safe`` False, the others)."""
-        for n in sorted(self.unbuilt(), key=self.key):
-            cons = block_constraints(self.config, [n], self.values)
-            an, cands = place(self.config, n, cons, self.values, self.field, self.rng)
-            if not an.consistent:
-                self.failures[f"{n}: its constraints {'; '.join(map(str, cons))} are "
-                              "inconsistent"] = None
-                continue
-            good = [v for v in cands if self.distinct({n: v})]
-            if not cands:
-                self.no_point = True
-            if not good:
-                continue
-            if self.structural([n], {n: good[0]}) != safe:
-                continue
-            for v in good:
-                yield _Step((n,), {n: v}, analysis=an, constraints=tuple(cons), safe=safe)
+    def single(self, n: str) -> list[_Step]:
+        """``n`` alone at each of its candidate values (none when its constraints clash or
+        every value equals another object); ``safe`` from the structural test."""
+        cons = block_constraints(self.config, [n], self.values)
+        an, cands = place(self.config, n, cons, self.values, self.field, self.rng)
+        if not an.consistent:
+            self.failures[f"{n}: its constraints {'; '.join(map(str, cons))} are "
+                          "inconsistent"] = None
+            return []
+        good = [v for v in cands if self.distinct({n: v})]
+        if not cands:
+            self.no_point = True
+        if not good:
+            return []
+        safe = self.structural([n], {n: good[0]})
+        return [_Step((n,), {n: v}, analysis=an, constraints=tuple(cons), safe=safe)
+                for v in good]
 
-    def candidates(self, k: int) -> list[tuple[str, ...]]:
-        """Connected sets of ``k`` unbuilt objects around the first unbuilt ones (in the
-        planner's order), that pass the structural test at random values."""
+    def candidates(self, k: int, seeds: Sequence[str]) -> list[tuple[str, ...]]:
+        """Connected sets of ``k`` unbuilt objects containing one of ``seeds``, that pass the
+        structural test at random values."""
         unbuilt = set(self.unbuilt())
-        seeds = sorted(unbuilt, key=self.key)[:4]
         found: dict[frozenset, None] = {}
         for seed in seeds:
             layer = {frozenset([seed])}
@@ -313,9 +313,9 @@ class _BlockSearch:
                 out.append(objs)
         return out
 
-    def blocks(self) -> Iterator[_Step]:
+    def blocks(self, seeds: Sequence[str]) -> Iterator[_Step]:
         for k in range(2, min(MAX_BLOCK, len(self.unbuilt())) + 1):
-            for objs in self.candidates(k):
+            for objs in self.candidates(k, seeds):
                 self.deadline.check()
                 yield from self.solved(objs)
 
@@ -364,9 +364,28 @@ class _BlockSearch:
                      tuple(c for i, c in enumerate(cons) if i not in used), tuple(free), roots)
 
     def options(self) -> Iterator[_Step]:
-        yield from self.singles(True)
-        yield from self.blocks()
-        yield from self.singles(False)
+        """The steps to try, best first: the planner's choice (minimal degree of freedom...)
+        when it is safe; when the first objects in that order are not, the smallest blocks
+        around them first, then the safe objects further down; last the unsafe ones."""
+        unsafe: list[_Step] = []
+        seeds: list[str] = []
+        tried_blocks = False
+        for n in sorted(self.unbuilt(), key=self.key):
+            steps = self.single(n)
+            if not steps:
+                continue
+            if not steps[0].safe:
+                unsafe += steps
+                if len(seeds) < SEEDS:
+                    seeds.append(n)
+                continue
+            if seeds and not tried_blocks:
+                tried_blocks = True
+                yield from self.blocks(seeds)
+            yield from steps
+        if not tried_blocks:
+            yield from self.blocks(seeds or sorted(self.unbuilt(), key=self.key)[:SEEDS])
+        yield from unsafe
 
     def search(self) -> bool:
         if len(self.values) == len(self.names):

@@ -269,15 +269,15 @@ class Jet:
     def __init__(self, val, grad: dict[int, Any]):
         self.val, self.grad = val, grad
 
-    def _lift(self, other) -> Jet:
-        return other if isinstance(other, Jet) else Jet(other, {})
-
     def __add__(self, other):
-        o = self._lift(other)
+        if not isinstance(other, Jet):  # a constant: the gradient is shared, never mutated
+            return Jet(self.val + other, self.grad)
+        if not other.grad:
+            return Jet(self.val + other.val, self.grad)
         g = dict(self.grad)
-        for k, v in o.grad.items():
+        for k, v in other.grad.items():
             g[k] = g[k] + v if k in g else v
-        return Jet(self.val + o.val, g)
+        return Jet(self.val + other.val, g)
 
     __radd__ = __add__
 
@@ -285,17 +285,20 @@ class Jet:
         return Jet(-self.val, {k: -v for k, v in self.grad.items()})
 
     def __sub__(self, other):
-        return self + (-self._lift(other))
+        if not isinstance(other, Jet):
+            return Jet(self.val - other, self.grad)
+        return self + (-other)
 
     def __rsub__(self, other):
-        return self._lift(other) + (-self)
+        return (-self) + other
 
     def __mul__(self, other):
-        o = self._lift(other)
-        g = {k: v * o.val for k, v in self.grad.items()}
-        for k, v in o.grad.items():
+        if not isinstance(other, Jet):
+            return Jet(self.val * other, {k: v * other for k, v in self.grad.items()})
+        g = {k: v * other.val for k, v in self.grad.items()}
+        for k, v in other.grad.items():
             g[k] = g[k] + v * self.val if k in g else v * self.val
-        return Jet(self.val * o.val, g)
+        return Jet(self.val * other.val, g)
 
     __rmul__ = __mul__
 
@@ -305,18 +308,32 @@ def jacobian_rank(rows: Sequence, ncols: int, fld: Field, select: bool = False):
     constants) in ``ncols`` columns; with ``select`` also the indices of a maximal set of
     independent rows, greedily in order (a constraint's rows that raise no rank are
     redundant there)."""
-    dense = []
-    for r in rows:
-        line = [fld(0)] * ncols
-        if isinstance(r, Jet):
-            for k, v in r.grad.items():
-                line[k] = fld(0) + v
-        dense.append(line)
-    if not dense or ncols == 0:
+    nrows = len(rows)
+    if not nrows or ncols == 0:
         return (0, []) if select else 0
-    rank = fld.matrix(dense, ncols).rank()
+    if fld.p:  # flat residues straight into nmod_mat
+        flat = [0] * (nrows * ncols)
+        for i, r in enumerate(rows):
+            if isinstance(r, Jet):
+                base = i * ncols
+                for k, v in r.grad.items():
+                    flat[base + k] = int(v)
+        mat = flint.nmod_mat(nrows, ncols, flat, fld.p)
+        dense = None
+    else:
+        dense = []
+        for r in rows:
+            line = [fld(0)] * ncols
+            if isinstance(r, Jet):
+                for k, v in r.grad.items():
+                    line[k] = fld(0) + v
+            dense.append(line)
+        mat = fld.matrix(dense, ncols)
+    rank = mat.rank()
     if not select:
         return rank
+    if dense is None:
+        dense = [[mat[i, j] for j in range(ncols)] for i in range(nrows)]
     chosen: list[int] = []
     current = 0
     for i in range(len(dense)):
