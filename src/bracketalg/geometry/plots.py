@@ -41,8 +41,8 @@ def plot_dependence_graph(plan: Plan, path: str | os.PathLike) -> Path:
     """The DAG of ``plan.graph()`` laid out by construction rank: one column per rank (left to
     right), the objects of a column in constructive order; shape by kind and grey by degrees
     of freedom, both explained in a legend; the members of each coupled block of a plan
-    (``plan.blocks``) ringed in the block's colour, its degree of freedom in the legend.  The figure grows with the graph so that nodes
-    never overlap."""
+    (``plan.blocks``) ringed in the block's colour, its degree of freedom in the legend.  The
+    figure grows with the graph so that nodes never overlap."""
     from matplotlib.lines import Line2D
 
     g = plan.graph()

@@ -16,6 +16,8 @@ from collections.abc import Sequence
 import flint
 
 from bracketalg.errors import InfeasibleError, NoPointError
+from bracketalg.geometry.blocks import plan_with_blocks as make_plan
+from bracketalg.geometry.blocks import realize_plan
 from bracketalg.geometry.config import Configuration
 from bracketalg.geometry.dof import Field
 
@@ -31,8 +33,6 @@ from bracketalg.geometry.placement import (  # re-exported: the public names of 
     may_coincide,
     place,
 )
-from bracketalg.geometry.blocks import plan_with_blocks as make_plan
-from bracketalg.geometry.blocks import realize_plan
 
 __all__ = [
     "NO_POINT",
