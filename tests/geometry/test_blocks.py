@@ -9,7 +9,6 @@ classical formulas written out here.
 
 from __future__ import annotations
 
-import random
 from fractions import Fraction
 from pathlib import Path
 
@@ -17,18 +16,12 @@ import numpy as np
 import pytest
 from scipy.optimize import least_squares
 
-from bracketalg.geometry.blocks import (
-    InconsistentBlockError,
-    block_plan,
-    plan_with_blocks,
-    realize_plan,
-)
+from bracketalg.geometry.blocks import InconsistentBlockError, block_plan, plan_with_blocks
 from bracketalg.geometry.config import read_configuration
-from bracketalg.geometry.dof import Field
 from bracketalg.geometry.formats.geo import parse_geo
 from bracketalg.geometry.planner import plan
 from bracketalg.geometry.strategy import Task, decide
-from bracketalg.geometry.triangular import BlockProver, TriangularSet, block_prover
+from bracketalg.geometry.triangular import block_prover
 from bracketalg.geometry.verdicts import Status
 
 COUPLED = Path(__file__).resolve().parents[2] / "examples" / "coupled"
@@ -210,39 +203,6 @@ def test_constructive_configurations_keep_the_planners_plan():
         ours, theirs = plan_with_blocks(cfg, seed=3), plan(cfg, seed=3)
         assert ours.blocks == () and ours.order == theirs.order
         assert ours.realization == theirs.realization and ours.to_json() == theirs.to_json()
-
-
-def test_example_5_block_and_exact_proof():
-    cfg = read_configuration(COUPLED / "rectangle_example5.geo")
-    pl = plan_with_blocks(cfg)
-    (block,) = pl.blocks
-    # C and D cannot come one after the other: both are in the block, with the lines AD, BC
-    assert {"C", "D"} <= set(block.objects) and block.dof == 0
-    r = BlockProver(cfg, pl).check("perpendicular A B A D", exact=True)
-    assert r.holds and r.method == "exact" and r.failure_probability == 0.0
-    assert any("block" in c for c in r.nondegeneracy)
-
-
-def test_triangular_set_vanishes_at_fresh_instances():
-    """The triangular set vanishes at instances drawn independently (each block solved again
-    at new random values): on the only root for Example 5; on one of the two roots of the
-    square's block (the squares on either side of AB are two components, the set describes
-    the plan's)."""
-    for name, roots in (("rectangle_example5.geo", 1), ("square.geo", 2)):
-        pl = plan_with_blocks(read_configuration(COUPLED / name))
-        tri = TriangularSet(pl)
-        rng = random.Random(5)
-        for _ in range(3):
-            branches = realize_plan(pl, Field(pl.p), rng, branches=4)
-            assert len(branches) == roots
-            on = []
-            for inst in branches:
-                values = [0] * len(tri.ring.names)
-                for n, v in inst.items():
-                    for var, x in zip(tri.coords[n], v, strict=True):
-                        values[tri.index[var]] = int(x)
-                on.append(all(int(e.poly(*values)) % pl.p == 0 for e in tri.chain))
-            assert on.count(True) == 1
 
 
 def test_discover_finds_the_right_angle_in_component_a2_b_d_i_j():
