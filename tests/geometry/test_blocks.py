@@ -9,6 +9,7 @@ classical formulas written out here.
 
 from __future__ import annotations
 
+import functools
 from fractions import Fraction
 from pathlib import Path
 
@@ -21,11 +22,14 @@ from bracketalg.geometry.config import read_configuration
 from bracketalg.geometry.formats.geo import parse_geo
 from bracketalg.geometry.planner import plan
 from bracketalg.geometry.strategy import Task, decide
-from bracketalg.geometry.triangular import block_prover
+from bracketalg.geometry.triangular import BlockProver
 from bracketalg.geometry.verdicts import Status
 
 COUPLED = Path(__file__).resolve().parents[2] / "examples" / "coupled"
-SCENES = sorted(p.name for p in COUPLED.glob("*.geo"))
+#: the space scenes with the largest blocks (7 objects, 2 roots) take several seconds each
+HEAVY = {"rhombus_space.geo", "square_space.geo"}
+SCENES = [pytest.param(p.name, marks=pytest.mark.slow) if p.name in HEAVY else p.name
+          for p in sorted(COUPLED.glob("*.geo"))]
 
 #: a false goal per scene (each holds on some special instances only)
 FALSE_GOALS = {
@@ -143,13 +147,19 @@ def _nullity(fun, x) -> int:
     return len(x) - rank
 
 
+@functools.cache
+def _planned(name: str):
+    """The scene and its plan with blocks (computed once per scene for all the tests)."""
+    config = read_configuration(COUPLED / name)
+    return config, plan_with_blocks(config)
+
+
 # -- tests -----------------------------------------------------------------------------------
 
 
 @pytest.mark.parametrize("name", SCENES)
 def test_scene_needs_a_block_and_its_dof_is_the_nullity_of_the_whole_system(name):
-    config = read_configuration(COUPLED / name)
-    pl = plan_with_blocks(config)
+    config, pl = _planned(name)
     assert pl.blocks, "a coupled scene has no constructive order"
     (x, fun), = _float_solutions(COUPLED / name)[0]
     # the points alone: the auxiliary lines of the plan are determined by their points
@@ -167,16 +177,24 @@ def test_goals_hold_at_a_float_solution_and_are_proved(name):
         v = {p: list(x[dim * i:dim * (i + 1)]) for i, p in enumerate(points)}
         for kind, args in goals:
             assert np.max(np.abs(_residuals(kind, [v[a] for a in args]))) < 1e-8
-    result = decide(Task.of(read_configuration(path)))
-    assert result.status == Status.PROVED
-    assert all(r.holds for r in result.goals)
+    config, pl = _planned(name)
+    prover = BlockProver(config, pl)
+    for goal in config.goals:
+        r = prover.check(goal)
+        assert r.holds and r.method == "probabilistic+exact", (goal, r.note)
+
+
+def test_the_strategy_proves_example_5_through_its_block():
+    result = decide(Task.of(read_configuration(COUPLED / "rectangle_example5.geo")))
+    assert result.status == Status.PROVED and "coupled blocks" in result.note
+    assert all(r.holds and r.failure_probability == 0.0 for r in result.goals)
 
 
 @pytest.mark.parametrize("name", SCENES)
 def test_a_false_goal_is_refuted_with_a_counterexample(name):
     path = COUPLED / name
-    config = read_configuration(path)
-    prover = block_prover(config)
+    config, pl = _planned(name)
+    prover = BlockProver(config, pl)
     goal = FALSE_GOALS[name]
     result = prover.check(goal)
     assert not result.holds

@@ -69,14 +69,14 @@ def _support(poly) -> list[int]:
 
 
 class TriangularSet:
-    """The triangular set of a plan (mod p realization required), step by step.
+    """The triangular set of a plan (mod p realization required), step by step; ``deadline``
+    is checked between eliminations (here and in :meth:`reduce`).
 
     Raises :class:`~bracketalg.errors.TooExpensiveError` when a step cannot be triangulated
     within ``max_terms`` terms, or leaves an equation in its parameters only."""
 
-    deadline: Deadline = NEVER
-
-    def __init__(self, plan: Plan, max_terms: int = 20_000):
+    def __init__(self, plan: Plan, max_terms: int = 20_000, deadline: Deadline = NEVER):
+        self.deadline = deadline
         if plan.p is None:
             raise ValueError("the triangular set needs a plan computed mod p")
         self.plan, self.config, self.p = plan, plan.config, plan.p
@@ -278,9 +278,7 @@ class BlockProver:
     @property
     def triangular(self) -> TriangularSet:
         if self._triangular is None:
-            tri = TriangularSet(self.plan)
-            tri.deadline = self.deadline
-            self._triangular = tri
+            self._triangular = TriangularSet(self.plan, deadline=self.deadline)
         return self._triangular
 
     def _holds_at(self, goal: Goal, inst: dict) -> bool:
