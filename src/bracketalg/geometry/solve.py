@@ -173,8 +173,9 @@ def _solve(run: _Run, polys: list, left: list[str], rooted: bool) -> list[dict]:
     if linear:
         def cost(item):
             f, v = item
-            c1, _ = _split_linear(f, v)
-            return (not c1.is_constant(), len(variables_of(c1)), len(f), -left.index(v))
+            c1 = f.derivative(v)  # the coefficient of v (f has degree one in v)
+            return (not c1.is_constant(), sum(1 for d in c1.degrees() if d), len(f),
+                    -left.index(v))
 
         f, name = min(linear, key=cost)
         c1, c0 = _split_linear(f, name)
