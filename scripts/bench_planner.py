@@ -68,9 +68,10 @@ def rectangle_chain(rectangles: int = 20):
 
 def run_coupled(seed: int) -> list[dict]:
     """Each coupled example planned with blocks and proved; the rectangle chain planned."""
-    from bracketalg.geometry.blocks import plan_with_blocks
+    from bracketalg.geometry.blocks import block_plan, plan_with_blocks
     from bracketalg.geometry.config import read_configuration
     from bracketalg.geometry.strategy import Task, decide
+    from bracketalg.geometry.triangular import BlockProver
 
     rows = []
     for path in sorted((ROOT / "examples" / "coupled").glob("*.geo")):
@@ -80,14 +81,23 @@ def run_coupled(seed: int) -> list[dict]:
         t1 = time.perf_counter()
         verdict = decide(Task.of(cfg), seed=seed)
         t2 = time.perf_counter()
+        block_plan(cfg, seed=seed)  # the search with blocks alone, without the planner's
+        t3 = time.perf_counter()
+        prover = BlockProver(cfg, pl, seed=seed)
+        assert all(prover.check(g).holds for g in cfg.goals)
+        t4 = time.perf_counter()
         rows.append({"scene": path.stem, "objects": len(pl.order), "blocks": len(pl.blocks),
                      "plan_seconds": round(t1 - t0, 3), "prove_seconds": round(t2 - t1, 3),
+                     "blocks_seconds": round(t3 - t2, 3), "check_seconds": round(t4 - t3, 3),
                      "status": str(verdict.status), "method": str(verdict.method)})
     cfg = rectangle_chain(20)
     t0 = time.perf_counter()
     pl = plan_with_blocks(cfg, seed=seed)
+    t1 = time.perf_counter()
+    block_plan(cfg, seed=seed)
     rows.append({"scene": cfg.source, "objects": len(pl.order), "blocks": len(pl.blocks),
-                 "plan_seconds": round(time.perf_counter() - t0, 3), "prove_seconds": None,
+                 "plan_seconds": round(t1 - t0, 3), "prove_seconds": None,
+                 "blocks_seconds": round(time.perf_counter() - t1, 3), "check_seconds": None,
                  "status": f"{pl.free_parameters} free parameters", "method": ""})
     return rows
 
@@ -161,11 +171,18 @@ def main() -> None:
 
 def coupled(seed: int) -> None:
     """Print the coupled scenes' figures (planning with blocks, proving)."""
+    print("plan: plan_with_blocks (the planner's failing search, then blocks); prove: "
+          "decide (its planner attempts, then the block prover); blocks: the search with "
+          "blocks alone; check: the goals through the block prover on the plan")
+
+    def sec(x):
+        return f"{x:>6.3f} s" if x is not None else "   -    "
+
     for r in run_coupled(seed):
-        prove = f"{r['prove_seconds']:>6.3f} s" if r["prove_seconds"] is not None else "   -    "
-        print(f"{r['scene']:>24}: {r['objects']:>4} objects {r['blocks']:>3} blocks  plan "
-              f"{r['plan_seconds']:>6.3f} s  prove {prove}  {r['status']} {r['method']}",
-              flush=True)
+        print(f"{r['scene']:>22}: {r['objects']:>3} objects {r['blocks']:>2} blocks  plan "
+              f"{sec(r['plan_seconds'])}  prove {sec(r['prove_seconds'])}  blocks "
+              f"{sec(r['blocks_seconds'])}  check {sec(r['check_seconds'])}  {r['status']} "
+              f"{r['method']}", flush=True)
 
 
 if __name__ == "__main__":
