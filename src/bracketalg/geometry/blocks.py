@@ -250,6 +250,9 @@ class _BlockSearch:
         return len(set(keys)) == len(keys) and not any(k in self.seen for k in keys)
 
     def key(self, n: str):
+        """The planner's order of preference: preferred objects, then the fewest coordinates
+        left free by the active constraints (a first guess of the dof, cheaper than the
+        analysis), the smallest dimension, the most active constraints."""
         act = block_constraints(self.config, [n], self.values)
         first = 0 if n in self.prefer else 1
         return (first, ncoords(self.kind(n), self.config.dimension) - len(act),
