@@ -258,3 +258,10 @@ def test_inconsistent_configuration_names_its_smallest_block():
     assert {"C", "D"} <= set(exc.objects) and "A" not in exc.objects
     assert "have no solution" in str(exc) and "parallel line_A_C line_B_D" in str(exc)
     assert set(exc.built) <= {"A", "B", "line_A_B"}
+
+
+def test_search_budget_gives_up_without_a_deadline_error():
+    text = ("dimension 2\npoint A B C D\nparallel A B C D\nparallel A D B C\n"
+            "equal_distance A C B D\nparallel A C B D")
+    with pytest.raises(InconsistentBlockError, match="within 0.01 s"):
+        block_plan(parse_geo(text), seconds=0.01)

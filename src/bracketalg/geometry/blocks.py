@@ -183,7 +183,8 @@ class _BlockSearch:
     """The search state: built objects, their values, the steps."""
 
     def __init__(self, config: Configuration, fld: Field, rng: random.Random,
-                 prefer: Sequence[str], max_backtracks: int, deadline: Deadline):
+                 prefer: Sequence[str], max_backtracks: int, deadline: Deadline,
+                 budget: Deadline = NEVER):
         self.config, self.field, self.rng = config, fld, rng
         self.names = [o.name for o in config.objects]
         self.index = {n: i for i, n in enumerate(self.names)}
@@ -196,7 +197,7 @@ class _BlockSearch:
         self.seen: dict[tuple, str] = {}
         self.steps: list[_Step] = []
         self.backtracks, self.max_backtracks = 0, max_backtracks
-        self.deadline = deadline
+        self.deadline, self.budget = deadline, budget
         self.inconsistent: tuple | None = None  # smallest (objects, constraints, built)
         self.failures: dict[str, None] = {}
         self.no_point = False  # a block had solutions, none in the field
@@ -320,6 +321,8 @@ class _BlockSearch:
         for k in range(2, min(MAX_BLOCK, len(self.unbuilt())) + 1):
             for objs in self.candidates(k, seeds):
                 self.deadline.check()
+                if self.budget.expired():
+                    return
                 yield from self.solved(objs)
 
     def solved(self, objs: tuple[str, ...]) -> Iterator[_Step]:
@@ -399,7 +402,7 @@ class _BlockSearch:
                 return True
             self.pop()
             self.backtracks += 1
-            if self.backtracks > self.max_backtracks:
+            if self.backtracks > self.max_backtracks or self.budget.expired():
                 return False
         return False
 
@@ -439,13 +442,13 @@ def _finish(norm: Configuration, search: _BlockSearch, seed: int, p) -> Plan:
 ATTEMPTS = 6
 
 
-def _block_plan(norm, seed, p, prefer, max_backtracks, deadline) -> Plan:
+def _block_plan(norm, seed, p, prefer, max_backtracks, deadline, budget) -> Plan:
     for attempt in range(ATTEMPTS):  # a square root exists mod p at about half the values
         search = _BlockSearch(norm, Field(p), random.Random(seed + attempt), prefer,
-                              max_backtracks, deadline)
+                              max_backtracks, deadline, budget)
         if search.search():
             return _finish(norm, search, seed + attempt, p)
-        if search.inconsistent is not None or not search.no_point:
+        if search.inconsistent is not None or not search.no_point or budget.expired():
             break
     if search.inconsistent is not None:
         objs, cons, built, degenerate = search.inconsistent
@@ -455,6 +458,9 @@ def _block_plan(norm, seed, p, prefer, max_backtracks, deadline) -> Plan:
             f"{', '.join(built) or 'nothing'} {'is' if len(built) == 1 else 'are'} placed: "
             f"{'; '.join(map(str, cons))}", objs, cons, built)
     failures = list(search.failures)
+    if budget.expired():
+        raise InconsistentBlockError(f"no realization with blocks found within "
+                                     f"{budget.seconds:g} s")
     raise InconsistentBlockError(
         "no realization with blocks of at most "
         f"{MAX_BLOCK} objects: " + ("; ".join(failures[:6]) or "every step over-constrains "
@@ -518,18 +524,21 @@ def plan_with_blocks(config: Configuration, *, seed: int = 0, p: int | None = DE
 
 def block_plan(config: Configuration, *, seed: int = 0, p: int | None = DEFAULT_PRIME,
                prefer: Sequence[str] = (), max_backtracks: int = 60,
-               deadline: Deadline = NEVER) -> Plan:
+               deadline: Deadline = NEVER, seconds: float | None = None) -> Plan:
     """The search with blocks of :func:`plan_with_blocks`, without trying the planner's
-    constructive order first (for callers that know it fails); the same parameters.  A
-    failure for want of points in GF(p) is retried mod
-    :data:`~bracketalg.geometry.dof.SPLIT_PRIME`."""
+    constructive order first (for callers that know it fails); the same parameters, and
+    ``seconds``, a budget of the search itself (then it gives up with
+    :class:`InconsistentBlockError`, unlike ``deadline``, which raises
+    :class:`~bracketalg.errors.DeadlineExceeded`).  A failure for want of points in GF(p) is
+    retried mod :data:`~bracketalg.geometry.dof.SPLIT_PRIME`."""
     norm = config.normalized
+    budget = Deadline(seconds)
     try:
-        return _block_plan(norm, seed, p, prefer, max_backtracks, deadline)
+        return _block_plan(norm, seed, p, prefer, max_backtracks, deadline, budget)
     except InconsistentBlockError as exc:
-        if p is None or p == SPLIT_PRIME or exc.objects:
+        if p is None or p == SPLIT_PRIME or exc.objects or budget.expired():
             raise
-        return _block_plan(norm, seed, SPLIT_PRIME, prefer, max_backtracks, deadline)
+        return _block_plan(norm, seed, SPLIT_PRIME, prefer, max_backtracks, deadline, budget)
 
 
 def realize_plan(plan: Plan, fld: Field, rng: random.Random, tries: int = 8,

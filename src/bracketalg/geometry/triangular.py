@@ -48,7 +48,7 @@ from bracketalg.geometry.reductor import (
     pseudo_remainder,
 )
 
-__all__ = ["BlockProver", "ChainElement", "TriangularSet", "block_prover"]
+__all__ = ["BLOCK_SECONDS", "BlockProver", "ChainElement", "TriangularSet", "block_prover"]
 
 
 @dataclass(frozen=True)
@@ -361,10 +361,16 @@ class BlockProver:
                            if self.norm.kind_of(n) == "point" and not n.startswith("_")}}
 
 
-def block_prover(config, *, seed: int = 0, prefer=(), deadline: Deadline = NEVER
-                 ) -> BlockProver:
+#: seconds the strategy gives the search with blocks (a configuration without a
+#: constructive order that no small block realizes keeps its no-order verdict quickly)
+BLOCK_SECONDS = 10.0
+
+
+def block_prover(config, *, seed: int = 0, prefer=(), deadline: Deadline = NEVER,
+                 seconds: float | None = BLOCK_SECONDS) -> BlockProver:
     """A :class:`BlockProver` on the plan with blocks of ``config`` (for a configuration
-    whose constructive order the planner did not find).
+    whose constructive order the planner did not find); ``seconds`` bounds the search with
+    blocks (:func:`bracketalg.geometry.blocks.block_plan`).
 
     Raises
     ------
@@ -380,5 +386,5 @@ def block_prover(config, *, seed: int = 0, prefer=(), deadline: Deadline = NEVER
     >>> r.holds, r.method
     (True, 'probabilistic+exact')
     """
-    pl = block_plan(config, seed=seed, prefer=prefer, deadline=deadline)
+    pl = block_plan(config, seed=seed, prefer=prefer, deadline=deadline, seconds=seconds)
     return BlockProver(config, pl, seed=seed, deadline=deadline)
