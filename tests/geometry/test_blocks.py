@@ -10,6 +10,7 @@ classical formulas written out here.
 from __future__ import annotations
 
 import functools
+import random
 from fractions import Fraction
 from pathlib import Path
 
@@ -265,3 +266,14 @@ def test_search_budget_gives_up_without_a_deadline_error():
             "equal_distance A C B D\nparallel A C B D")
     with pytest.raises(InconsistentBlockError, match="within 0.01 s"):
         block_plan(parse_geo(text), seconds=0.01)
+
+
+@pytest.mark.parametrize("name", ["rectangle_example5.geo", "square.geo", "diagonals_space.geo"])
+def test_real_witness_satisfies_the_scene_and_its_goals(name):
+    from bracketalg.geometry.witness import real_witness
+
+    _, pl = _planned(name)
+    w = real_witness(pl, random.Random(3))
+    _, _, cons, goals = _statements(COUPLED / name)
+    for kind, args in cons + goals:  # the classical formulas, at the real coordinates
+        assert np.max(np.abs(_residuals(kind, [w[a] for a in args]))) < 1e-7, (kind, args)
