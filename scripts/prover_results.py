@@ -17,6 +17,7 @@ from pathlib import Path
 
 from bracketalg.alphageometry import bench_problems, read_problems, summarize
 from bracketalg.fileio import atomic_write_text
+from bracketalg.geometry.verdicts import Method, Status
 from bracketalg.parallel import make_executor
 
 ROOT = Path(__file__).resolve().parents[1]
@@ -49,8 +50,8 @@ def main(argv=None) -> int:
 
     def row(name: str, s: dict) -> str:
         by = s["proved_by_method"]
-        how = " / ".join(str(by[m]) for m in ("exact", "probabilistic+exact", "probabilistic",
-                                               "diagram"))
+        how = " / ".join(str(by[m]) for m in ("exact", "probabilistic+exact", "deterministic",
+                                               "probabilistic", "diagram"))
         return (f"| {name} | {s['problems']} | {s['proved']} | {how} | {s['refuted']} | "
                 f"{s['unsupported']} | {s['undecided']} | {s['timeout']} | "
                 f"{_fmt(s['median_seconds'])} | {_fmt(s['max_seconds'])} |")
@@ -78,6 +79,9 @@ def main(argv=None) -> int:
                 note = note.replace("|", "/").replace("\n", " ")[:160]
                 details.append(f"| {r.name} | {r.status} | {r.method} | {r.seconds:.3f} | {note} |")
             print(rows[-1], flush=True)
+    proved = sum(r.status == Status.PROVED for r in everything)
+    certified = sum(r.status == Status.PROVED and Method(r.method).certified for r in everything)
+    per_problem = (time.time() - t0) / max(len(everything), 1)
     lines = [
         "# Prover results on public AlphaGeometry-language problem files",
         "",
@@ -88,15 +92,22 @@ def main(argv=None) -> int:
         "alphageometry-dsl/` (third-party data, not in this repository); see "
         "`docs/alphageometry.md` for the translation and the meaning of each status.",
         "",
-        "| file | problems | proved | of which exact / probabilistic+exact / probabilistic "
-        "/ diagram | refuted | unsupported | undecided | timeout | median s (proved) "
+        "| file | problems | proved | of which exact / probabilistic+exact / deterministic / "
+        "probabilistic / diagram | refuted | unsupported | undecided | timeout | median s (proved) "
         "| max s (proved) |",
         "|---|---|---|---|---|---|---|---|---|---|",
         *rows,
         row("**all**", summarize(everything)),
         "",
+        f"Certified (exact, probabilistic+exact or deterministic): {certified} of {proved} "
+        f"proved problems ({100 * certified / max(proved, 1):.1f} %); "
+        f"{per_problem:.2f} s wall per problem over the {len(everything)} problems.",
+        "",
         "Methods: `exact` and `probabilistic+exact` reduce every goal to zero (the latter after "
-        "the probabilistic screen); `probabilistic` rests on random instances mod p "
+        "the probabilistic screen; in the tower of the quadratic rules when there are some, "
+        "see `docs/geometry.md`); `deterministic`: the goal vanishes at a grid of instances "
+        "that decides it from a proved degree bound; `probabilistic` rests on random "
+        "instances mod p "
         "(Schwartz-Zippel; heuristic bound with implicit rules); `diagram`: the equality goals "
         "are proved (at least probabilistically) on a component and a sign goal without a "
         "certificate holds on a real instance of it only (see `docs/alphageometry.md`).",

@@ -11,9 +11,11 @@ from bracketalg.alphageometry import (
     read_problems,
     summarize,
 )
+from bracketalg.cli import EXIT_INFEASIBLE
 from bracketalg.cli._options import SEED, float_range, int_range, output_path
 from bracketalg.errors import InputError
 from bracketalg.fileio import atomic_write_json, read_text
+from bracketalg.geometry.verdicts import Method, Status
 from bracketalg.parallel import make_executor
 
 __all__ = ["register", "run"]
@@ -52,6 +54,9 @@ def register(subparsers) -> None:
         help="with --output: keep the problems already finished there (same seed), prove the rest",
     )
     p.add_argument("--quiet", action="store_true", help="no per-problem progress on stderr")
+    p.add_argument("--exact", action="store_true",
+                   help="exit 3 when a proved problem's verdict is not certified (it rests on "
+                        "random instances or the diagram); those problems are named on stderr")
     p.set_defaults(func=run)
 
 
@@ -91,6 +96,7 @@ def run(args) -> int:
     """Prove every problem of ``args.files`` (:func:`bracketalg.alphageometry.bench.bench_problems`)
     and print the table (or the JSON report); progress on stderr."""
     report = {}
+    everything: list = []
     previous = _previous(args)
     with make_executor("processes", args.workers) as ex:
         for f in args.files:
@@ -124,12 +130,18 @@ def run(args) -> int:
                 executor=ex,
                 progress=progress,
             )
+            everything.extend(finished[i] for i in range(len(problems)))
             report[f] = _entry([finished[i] for i in range(len(problems))], complete=True)
             if args.output:
                 atomic_write_json(args.output, {"files": report, "seed": args.seed})
+    weak = [r.name for r in everything
+            if str(r.status) == Status.PROVED and not Method(str(r.method)).certified]
+    code = EXIT_INFEASIBLE if args.exact and weak else 0
+    if code:
+        print(f"not certified ({len(weak)}): {', '.join(weak)}", file=sys.stderr)
     if args.json:
         print(json.dumps({"files": report, "seed": args.seed}, indent=1))
-        return 0
+        return code
     head = (
         "file",
         "problems",
@@ -151,7 +163,7 @@ def run(args) -> int:
         if s["unsupported_constructions"]:
             what = ", ".join(f"{k} ({v})" for k, v in s["unsupported_constructions"].items())
             print(f"    unsupported: {what}")
-    return 0
+    return code
 
 
 def _entry(results, complete: bool) -> dict:

@@ -13,7 +13,7 @@ from bracketalg.errors import InfeasibleError, InputError
 from bracketalg.geometry.formats.geo import read_configuration
 from bracketalg.geometry.goals import parse_goal
 from bracketalg.geometry.strategy import Task, decide
-from bracketalg.geometry.verdicts import GoalStatus, Status
+from bracketalg.geometry.verdicts import GoalStatus, Method, Status
 
 __all__ = ["exit_status", "register", "result_line", "run", "run_problem"]
 
@@ -44,7 +44,9 @@ def register(subparsers) -> None:
     p.add_argument("--trials", type=int_range(1, 10_000), default=2,
                    help="random instances per goal (1 to 10000; default 2)")
     mode = p.add_mutually_exclusive_group()
-    mode.add_argument("--exact", action="store_true", help="always reduce symbolically")
+    mode.add_argument("--exact", action="store_true",
+                      help="accept certified verdicts only (exact reduction or deterministic "
+                      "check): a proof that rests on random instances or the diagram exits 3")
     mode.add_argument("--probabilistic", action="store_true", help="never reduce symbolically")
     p.set_defaults(func=run)
 
@@ -59,7 +61,7 @@ def run(args) -> int:
         raise InputError(
             f"{args.file}: no goals (add 'prove ...' lines or give goals on the command line)"
         )
-    exact = True if args.exact else (False if args.probabilistic else "auto")
+    exact = False if args.probabilistic else "auto"
     res = decide(Task.of(config, goals), seed=args.seed, trials=args.trials, exact=exact)
     if res.no_order:  # not a verdict on the goals: the configuration has no realization
         if args.verbose:
@@ -69,7 +71,7 @@ def run(args) -> int:
         print(json.dumps({"goals": [r.to_json() for r in res.goals], "seed": args.seed,
                           "status": str(res.status), "method": str(res.method),
                           "note": res.note}, indent=1))
-        return exit_status(res)
+        return exit_status(res, args.exact)
     if res.status != Status.PROVED:
         print(f"{res.name}: {res.status} [{res.method or '-'}, {res.seconds:.3f} s]")
         if res.note:
@@ -86,7 +88,7 @@ def run(args) -> int:
                 for n, v in r.counterexample["points"].items()
             )
             print(f"    counterexample over {r.counterexample['field']}: {pts}")
-    return exit_status(res)
+    return exit_status(res, args.exact)
 
 
 def run_problem(args) -> int:
@@ -94,11 +96,11 @@ def run_problem(args) -> int:
     if args.goals:
         raise InputError("with --format alphageometry the goals come from the problem line")
     problem = find_problem(read_problems(args.file), args.name)
-    exact = True if args.exact else (False if args.probabilistic else "auto")
+    exact = False if args.probabilistic else "auto"
     res = prove_problem(problem, seed=args.seed, trials=args.trials, exact=exact)
     if args.json:
         print(json.dumps({**res.to_json(), "seed": args.seed}, indent=1))
-        return exit_status(res)
+        return exit_status(res, args.exact)
     print(f"{res.name}: {res.status} [{res.method or '-'}, {res.seconds:.3f} s]")
     if res.unsupported:
         print(f"    unsupported: {', '.join(res.unsupported)}")
@@ -108,14 +110,20 @@ def run_problem(args) -> int:
         print(f"  {result_line(g, seconds=False)}")
         for c in g.nondegeneracy:
             print(f"    provided {c}")
-    return exit_status(res)
+    return exit_status(res, args.exact)
 
 
-def exit_status(res) -> int:
+def exit_status(res, certified: bool = False) -> int:
     """0 proved, 1 refuted (a goal does not hold: the problem is refuted, or a goal has a
     counterexample, a realization of the configuration where it fails), 3 no verdict
-    (unsupported, undecided, timed out: nothing is refuted)."""
+    (unsupported, undecided, timed out: nothing is refuted; with ``certified``, also a proof
+    whose method is not :attr:`~bracketalg.geometry.verdicts.Method.certified`, said on
+    stderr)."""
     if res.status == Status.PROVED:
+        if certified and not Method(res.method).certified:
+            print(f"{res.name}: proved by the {res.method} method only, not certified",
+                  file=sys.stderr)
+            return EXIT_INFEASIBLE
         return EXIT_OK
     if res.status == Status.REFUTED or any(
         getattr(g, "counterexample", None) and not g.holds for g in res.goals

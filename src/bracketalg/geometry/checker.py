@@ -26,6 +26,7 @@ import flint
 import networkx as nx
 
 from bracketalg.algebra.linalg import PRIME_1_MOD_4
+from bracketalg.algebra.towers import Fraction, Tower, divide, substitute
 from bracketalg.deadline import NEVER, Deadline
 from bracketalg.errors import InfeasibleError, InputError, NoPointError, TooExpensiveError
 from bracketalg.geometry.brackets import parse_bracket_expression
@@ -35,10 +36,16 @@ from bracketalg.geometry.goals import goal_polynomials, parse_goal
 from bracketalg.geometry.planner import Plan
 from bracketalg.geometry.planner import plan as make_plan
 from bracketalg.geometry.realize import realize_order
-from bracketalg.geometry.reductor import I_UNIT, ReductorSet, pseudo_remainder
+from bracketalg.geometry.reductor import (
+    I_UNIT,
+    Reduction,
+    ReductorSet,
+    coefficients_in,
+    pseudo_remainder,
+)
 from bracketalg.geometry.verdicts import GoalStatus
 
-__all__ = ["ProofResult", "Prover", "check_trials"]
+__all__ = ["ProofResult", "Prover", "TowerReductorSet", "check_trials"]
 
 
 @dataclass(frozen=True)
@@ -83,6 +90,137 @@ def check_trials(trials: int) -> None:
         )
 
 
+class _Degenerate(Exception):
+    """A denominator or leading coefficient vanishes at the instance: the forward evaluation
+    does not apply (the elimination of :class:`~bracketalg.geometry.reductor.ReductorSet`
+    decides)."""
+
+
+class TowerReductorSet(ReductorSet):
+    """A reductor set whose :meth:`reduce` evaluates *forward*: each coordinate as a reduced
+    fraction of polynomials in the free parameters and the algebraic variables of the
+    implicit (quadratic) rules, in the tower of :mod:`bracketalg.algebra.towers` that their
+    triangular set defines; a goal is the numerator of its value there.
+
+    The values are computed once per reductor (on demand) and shared by every goal: the
+    sub-expressions common to several goals are reduced once.  No factorisation is needed:
+    gcds cancel what the elimination's resultants would multiply in.  Each rule's substituted
+    denominator and each leading coefficient is checked non-zero at the instance mod p (so
+    non-zero on the component through it); where one vanishes, the elimination of the parent
+    class decides.  A zero remainder proves the goal on every component of the rules, under
+    the rules' non-degeneracy conditions (the same as the elimination's)."""
+
+    def on_branch(self, rules, point):
+        other = super().on_branch(rules, point)
+        other._forward = None
+        return other
+
+    def reduce(self, poly, max_terms: int = 400_000) -> Reduction:
+        """The goal's remainder (see the class); :attr:`deadline` is checked between steps."""
+        state = getattr(self, "_forward", None)
+        if state is None or state.max_terms != max_terms:
+            state = self._forward = _Forward(self, max_terms)
+        try:
+            return state.reduce(poly)
+        except _Degenerate:
+            return super().reduce(poly, max_terms)
+
+
+class _Forward:
+    """The forward values of one reductor set's coordinates (see :class:`TowerReductorSet`)."""
+
+    def __init__(self, red: TowerReductorSet, max_terms: int):
+        self.red, self.max_terms = red, max_terms
+        self.tower = Tower(red.ctx, max_terms=max_terms)
+        i = red.gens[I_UNIT]
+        self.tower.add(red.index[I_UNIT], i * i + 1)
+        self.values: dict[int, Fraction] = {}
+        self.frame: dict[int, int] = getattr(red, "frame", {})
+        self.rules_of: dict[int, set[str]] = {}  # the rules each value rests on
+        self.defs: dict[int, tuple[str, str]] = {}
+        for n in red.plan.order:
+            r = red.rules[n]
+            if r.kind not in ("free", "rational", "second_intersection", "implicit", "split"):
+                raise _Degenerate(f"unknown rule kind {r.kind}")
+            for v in r.free:
+                self.defs[red.index[v]] = (n, "free")
+            if r.implicit_var is not None:
+                self.defs[red.index[r.implicit_var]] = (n, "implicit")
+            for v in r.second:
+                self.defs[red.index[v]] = (n, "second")
+            for v in r.dependent:
+                self.defs[red.index[v]] = (n, "dependent")
+
+    def _evaluate(self, poly) -> tuple[Fraction, set[str]]:
+        support = [i for i, d in enumerate(poly.degrees()) if d > 0]
+        values = {}
+        used: set[str] = set()
+        for i in support:
+            if i in self.defs:
+                values[i] = self._value(i)
+                used |= self.rules_of[i]
+        self.red.deadline.check()
+        return substitute(poly, values, self.tower), used
+
+    def _nonzero(self, poly, what: str) -> None:
+        if poly.is_constant():
+            if poly == 0:
+                raise _Degenerate(what)
+            return
+        if int(poly(*self.red.point)) % self.red.p == 0:
+            raise _Degenerate(what)
+
+    def _value(self, i: int) -> Fraction:
+        if i in self.values:
+            return self.values[i]
+        red = self.red
+        n, role = self.defs[i]
+        r = red.rules[n]
+        gen = red.ctx.gens()[i]
+        used = {n}
+        if role == "free":
+            value = Fraction.of(gen)
+            if i in self.frame:
+                value = Fraction.of(red.ctx.constant(self.frame[i]))
+        elif role == "implicit":
+            self.values[i], self.rules_of[i] = Fraction.of(gen), used  # the symbol itself
+            q, deps = self._evaluate(r.implicit)
+            rel = q.num
+            if rel.degrees()[i] < 1:
+                raise _Degenerate(f"the rule of {n} does not involve its variable")
+            parts = coefficients_in(rel, i)
+            lc = parts[max(parts)]
+            self._nonzero(lc, f"the leading coefficient of {n}'s rule")
+            self.tower.add(i, rel)
+            value, used = Fraction.of(gen), used | deps
+        else:
+            nums, den = ((r.second_numerators, r.second_denominator) if role == "second"
+                         else (r.numerators, r.denominator))
+            names = r.second if role == "second" else r.dependent
+            d, deps_d = self._evaluate(den)
+            self._nonzero(d.num, f"the denominator of {n}'s rule")
+            num, deps_n = self._evaluate(nums[names.index(red.ring.names[i])])
+            value = divide(num, d, self.tower)
+            used = used | deps_d | deps_n
+        self.values[i], self.rules_of[i] = value, used
+        return value
+
+    def reduce(self, poly) -> Reduction:
+        red = self.red
+        value, used = self._evaluate(poly)
+        g = value.num
+        if g != 0:
+            g = g.primitive()[1]
+        conditions: dict[str, None] = {}
+        for n in red.plan.order:
+            r = red.rules[n]
+            if n in used and r.kind != "free" and r.condition and not (
+                    r.denominator.is_constant() and not r.second):
+                conditions[r.condition] = None
+        implicit = any(red.rules[n].kind == "implicit" for n in used)
+        return Reduction(g, tuple(conditions), implicit)
+
+
 class Prover:
     """A configuration with its constructive order and reductor set, ready to check goals."""
 
@@ -98,7 +236,7 @@ class Prover:
         self.config = config
         self.seed, self.p = seed, p
         self.plan = plan if plan is not None else make_plan(config, seed=seed)
-        self.reductor = ReductorSet(config, self.plan)
+        self.reductor = TowerReductorSet(config, self.plan)
         self.reductor.deadline = deadline
         self.norm = self.plan.config
         self._set_prime(p)

@@ -7,6 +7,8 @@ they compare equal to those words (``Status.PROVED == "proved"``).
 (True, 'probabilistic+exact')
 >>> weakest([Method.EXACT, Method.PROBABILISTIC])
 <Method.PROBABILISTIC: 'probabilistic'>
+>>> Method.PROBABILISTIC_EXACT.certified, Method.DETERMINISTIC.certified, Method.DIAGRAM.certified
+(True, True, False)
 """
 
 from __future__ import annotations
@@ -60,13 +62,18 @@ class Method(StrEnum):
     """How a verdict was reached, strongest first.
 
     ``exact``: symbolic reduction to zero; ``probabilistic+exact``: the random screen, then
-    the reduction; ``probabilistic``: random instances mod p (Schwartz-Zippel);
-    ``diagram``: a sign goal holds on a real instance of the component only; ``""``: none
-    (a verdict that is not a proof).
+    the same exact reduction to zero (an exact certificate: the screen only came first);
+    ``deterministic``: evaluation at enough instances to decide the identity from a proved
+    degree bound (Hong's proving by example); ``probabilistic``: random instances mod p
+    (Schwartz-Zippel); ``diagram``: a sign goal holds on a real instance of the component
+    only; ``""``: none (a verdict that is not a proof).  The first three are
+    :attr:`certified`: the verdict is a theorem under the non-degeneracy conditions it
+    lists.
     """
 
     EXACT = "exact"
     PROBABILISTIC_EXACT = "probabilistic+exact"
+    DETERMINISTIC = "deterministic"
     PROBABILISTIC = "probabilistic"
     DIAGRAM = "diagram"
     NONE = ""
@@ -76,12 +83,17 @@ class Method(StrEnum):
         """0 for the strongest (``exact``); the weakest method of several is their max."""
         return _ORDER.index(self)
 
+    @property
+    def certified(self) -> bool:
+        """Whether a verdict reached this way is a proof without a failure probability."""
+        return self in (Method.EXACT, Method.PROBABILISTIC_EXACT, Method.DETERMINISTIC)
 
-_ORDER = (Method.EXACT, Method.PROBABILISTIC_EXACT, Method.PROBABILISTIC, Method.DIAGRAM,
-          Method.NONE)
+
+_ORDER = (Method.EXACT, Method.PROBABILISTIC_EXACT, Method.DETERMINISTIC, Method.PROBABILISTIC,
+          Method.DIAGRAM, Method.NONE)
 
 #: The methods that prove something, strongest first.
-PROOF_METHODS = _ORDER[:4]
+PROOF_METHODS = _ORDER[:5]
 
 
 def weakest(methods: Iterable[str]) -> Method:
