@@ -38,7 +38,7 @@ import flint
 
 from bracketalg.errors import TooExpensiveError
 
-__all__ = ["Fraction", "Tower", "divide", "substitute"]
+__all__ = ["Element", "Fraction", "Tower", "divide", "substitute"]
 
 
 @dataclass(frozen=True)
@@ -112,9 +112,15 @@ class Tower:
         """``f`` with numerator and denominator reduced modulo the relations (both multiplied
         by the same leading-coefficient powers) and cancelled (``cancelled``: ``f`` is, and
         the relations do not change it: no gcd then)."""
+        if len(f.num) > self.max_terms or len(f.den) > self.max_terms:
+            raise TooExpensiveError(
+                f"a value in the tower exceeds {self.max_terms} terms",
+                estimate=max(len(f.num), len(f.den)), limit=self.max_terms, parameter="max_terms")
         num, a = self.reduce_poly(f.num)
         den, b = self.reduce_poly(f.den)
         if cancelled and a.is_one() and b.is_one():
+            if num == 0:
+                return Fraction(num, self.ctx.constant(1))
             out = Fraction(num, den)
             return out if den.leading_coefficient() > 0 else Fraction(-num, -den)
         if not a.is_constant() or a != 1:
@@ -252,3 +258,87 @@ def divide(a: Fraction, b: Fraction, tower: Tower | None = None) -> Fraction:
     if tower is None:
         return out.cancel() if out.den.leading_coefficient() < 0 else out
     return tower.normal(out, cancelled=True)
+
+
+class Element:
+    """An element of a :class:`Tower`'s fraction field (a reduced, cancelled
+    :class:`Fraction`) with ring operations, so that formulas written for numbers (brackets,
+    determinants) evaluate structurally: each bracket is cancelled before the products, much
+    smaller than the expanded polynomial substituted at once.  ``rules``: the names of what
+    the value rests on (merged by every operation).  Division is by a non-zero element
+    (``ZeroDivisionError`` otherwise).
+
+    >>> import flint
+    >>> ctx = flint.fmpz_mpoly_ctx.get(("t", "u"), "lex")
+    >>> t, u = ctx.gens()
+    >>> tower = Tower(ctx, [(1, u * u - t)])
+    >>> x = Element(tower, Fraction.of(u))
+    >>> (x * x - Element(tower, Fraction.of(t))) == 0, (x + 1) * (x - 1) == t - 1
+    (True, True)
+    """
+
+    __slots__ = ("rules", "tower", "value")
+
+    def __init__(self, tower: Tower, value: Fraction, rules: frozenset = frozenset()):
+        self.tower, self.value, self.rules = tower, value, rules
+
+    def _lift(self, other) -> Element:
+        if isinstance(other, Element):
+            return other
+        return Element(self.tower, Fraction.of(self.tower.ctx.constant(0) + other))
+
+    def __add__(self, other) -> Element:
+        o = self._lift(other)
+        a, b = self.value, o.value
+        if a.num == 0:
+            return Element(self.tower, b, self.rules | o.rules)
+        if b.num == 0:
+            return Element(self.tower, a, self.rules | o.rules)
+        g = a.den.gcd(b.den)
+        num = a.num * (b.den / g) + b.num * (a.den / g)
+        den = a.den * (b.den / g)
+        if num != 0 and not g.is_one():
+            h = num.gcd(g)
+            if not h.is_one():
+                num, den = num / h, den / h
+        return Element(self.tower, self.tower.normal(Fraction(num, den), cancelled=True),
+                       self.rules | o.rules)
+
+    __radd__ = __add__
+
+    def __neg__(self) -> Element:
+        return Element(self.tower, Fraction(-self.value.num, self.value.den), self.rules)
+
+    def __sub__(self, other) -> Element:
+        return self + (-self._lift(other))
+
+    def __rsub__(self, other) -> Element:
+        return self._lift(other) - self
+
+    def __mul__(self, other) -> Element:
+        o = self._lift(other)
+        a, b = self.value, o.value
+        g1, g2 = a.num.gcd(b.den), b.num.gcd(a.den)
+        out = Fraction((a.num / g1) * (b.num / g2), (a.den / g2) * (b.den / g1))
+        return Element(self.tower, self.tower.normal(out, cancelled=True), self.rules | o.rules)
+
+    __rmul__ = __mul__
+
+    def __truediv__(self, other) -> Element:
+        o = self._lift(other)
+        return Element(self.tower, divide(self.value, o.value, self.tower), self.rules | o.rules)
+
+    def __pow__(self, e: int) -> Element:
+        v = self.value  # a cancelled fraction's powers are cancelled
+        return Element(self.tower, self.tower.normal(Fraction(v.num**e, v.den**e), cancelled=True),
+                       self.rules)
+
+    def __eq__(self, other) -> bool:
+        d = self - other
+        return d.value.num == 0
+
+    def __ne__(self, other) -> bool:
+        return not self == other
+
+    __hash__ = None  # type: ignore[assignment]
+

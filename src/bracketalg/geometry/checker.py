@@ -20,15 +20,22 @@ from __future__ import annotations
 
 import random
 import time
+from collections.abc import Mapping
 from dataclasses import dataclass, replace
 
 import flint
 import networkx as nx
 
 from bracketalg.algebra.linalg import PRIME_1_MOD_4
-from bracketalg.algebra.towers import Fraction, Tower, divide, substitute
+from bracketalg.algebra.towers import Element, Fraction, Tower, divide, substitute
 from bracketalg.deadline import NEVER, Deadline
-from bracketalg.errors import InfeasibleError, InputError, NoPointError, TooExpensiveError
+from bracketalg.errors import (
+    DeadlineExceeded,
+    InfeasibleError,
+    InputError,
+    NoPointError,
+    TooExpensiveError,
+)
 from bracketalg.geometry.brackets import parse_bracket_expression
 from bracketalg.geometry.config import Configuration, Goal
 from bracketalg.geometry.dof import SPLIT_PRIME, Field
@@ -117,13 +124,77 @@ class TowerReductorSet(ReductorSet):
 
     def reduce(self, poly, max_terms: int = 400_000) -> Reduction:
         """The goal's remainder (see the class); :attr:`deadline` is checked between steps."""
+        return self._either(lambda: super(TowerReductorSet, self).reduce(poly, max_terms),
+                            lambda state: state.reduce(poly), max_terms)
+
+    def reduce_goal(self, config: Configuration, goal: Goal, max_terms: int = 400_000
+                    ) -> list[Reduction]:
+        """The remainders of ``goal``'s polynomials.  Forward, the goal is evaluated
+        *structurally*: its brackets and determinants on the coordinates' values in the tower
+        (:class:`~bracketalg.algebra.towers.Element`), each cancelled before the products,
+        instead of the expanded polynomial substituted at once."""
+        polys = [self.as_poly(q) for q in
+                 goal_polynomials(config, goal, self.symbols, self.gens[I_UNIT])]
+
+        def forward(state: _Forward) -> list[Reduction]:
+            values = goal_polynomials(config, goal, _Coordinates(state),
+                                      Element(state.tower, Fraction.of(self.gens[I_UNIT])))
+            return [state.reduction(v.value.num, v.rules) if isinstance(v, Element)
+                    else state.reduction(self.as_poly(v), frozenset()) for v in values]
+
+        return self._either(
+            lambda: [super(TowerReductorSet, self).reduce(q, max_terms) for q in polys],
+            forward, max_terms)
+
+    def _either(self, backward, forward, max_terms: int):
+        """The elimination first, for at most :data:`ELIMINATION_SECONDS` (it is the faster
+        one on small configurations), then the forward evaluation under the reductor's own
+        deadline; the elimination again where a denominator vanishes at the instance."""
+        outer = self.deadline
+        self.deadline = Deadline(min(ELIMINATION_SECONDS, outer.remaining()))
+        try:
+            return backward()
+        except (DeadlineExceeded, TooExpensiveError):
+            pass
+        finally:
+            self.deadline = outer
+        outer.check()
         state = getattr(self, "_forward", None)
         if state is None or state.max_terms != max_terms:
-            state = self._forward = _Forward(self, max_terms)
+            state = self._forward = _Forward(self, min(max_terms, FORWARD_TERMS))
+            state.max_terms = max_terms
         try:
-            return state.reduce(poly)
+            return forward(state)
         except _Degenerate:
-            return super().reduce(poly, max_terms)
+            return backward()
+
+
+#: seconds the elimination gets before the forward evaluation takes over
+ELIMINATION_SECONDS = 1.0
+#: the largest polynomial (terms) the forward evaluation builds (a gcd of larger ones may
+#: outlast any deadline: flint's C code is not interrupted)
+FORWARD_TERMS = 60_000
+
+
+class _Coordinates(Mapping):
+    """Object name -> its coordinates as tower elements (computed on demand)."""
+
+    def __init__(self, state: _Forward):
+        self.state = state
+
+    def __getitem__(self, name: str) -> tuple[Element, ...]:
+        st = self.state
+        out = []
+        for v in st.red.coords[name]:
+            i = st.red.index[v]
+            out.append(Element(st.tower, st._value(i), frozenset(st.rules_of[i])))
+        return tuple(out)
+
+    def __iter__(self):
+        return iter(self.state.red.coords)
+
+    def __len__(self) -> int:
+        return len(self.state.red.coords)
 
 
 class _Forward:
@@ -206,9 +277,12 @@ class _Forward:
         return value
 
     def reduce(self, poly) -> Reduction:
-        red = self.red
         value, used = self._evaluate(poly)
-        g = value.num
+        return self.reduction(value.num, used)
+
+    def reduction(self, g, used) -> Reduction:
+        """The :class:`Reduction` of a value's numerator ``g`` resting on the rules ``used``."""
+        red = self.red
         if g != 0:
             g = g.primitive()[1]
         conditions: dict[str, None] = {}
@@ -324,7 +398,7 @@ class Prover:
         if exact is False:
             return probabilistic(note)
         try:
-            reductions = [self.reductor.reduce(q, max_terms) for q in polys]
+            reductions = self.reductor.reduce_goal(self.norm, goal, max_terms)
         except TooExpensiveError as exc:
             if exact is True:
                 raise
@@ -343,6 +417,11 @@ class Prover:
                 None,
                 "the reductor set reduces the goal to zero",
             )
+        if not any(r.implicit_used for r in reductions) and exact is not True:
+            # the screen found the goal true at random instances, the reduction not: the
+            # instances lie on another component than the rules' (no verdict is exact then)
+            return probabilistic(f"{note}; the exact remainder is non-zero (the random "
+                                 "instances and the rules' component differ)")
         if not any(r.implicit_used for r in reductions):
             return ProofResult(
                 text,
