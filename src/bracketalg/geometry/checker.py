@@ -152,10 +152,13 @@ class TowerReductorSet(ReductorSet):
         deadline; the elimination again where a denominator vanishes at the instance."""
         outer = self.deadline
         self.deadline = Deadline(min(ELIMINATION_SECONDS, outer.remaining()))
+        too_large = False
         try:
             return backward()
-        except (DeadlineExceeded, TooExpensiveError):
+        except DeadlineExceeded:
             pass
+        except TooExpensiveError:
+            too_large = True
         finally:
             self.deadline = outer
         outer.check()
@@ -167,6 +170,10 @@ class TowerReductorSet(ReductorSet):
             return forward(state)
         except _Degenerate:
             return backward()
+        except TooExpensiveError:
+            if too_large:
+                raise
+            return backward()  # the elimination again, under the reductor's own deadline
 
 
 #: seconds the elimination gets before the forward evaluation takes over
