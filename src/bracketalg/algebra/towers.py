@@ -34,8 +34,6 @@ from __future__ import annotations
 from collections.abc import Mapping, Sequence
 from dataclasses import dataclass
 
-import flint
-
 from bracketalg.errors import TooExpensiveError
 
 __all__ = ["Element", "Fraction", "Tower", "divide", "substitute"]

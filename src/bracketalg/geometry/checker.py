@@ -10,6 +10,12 @@ Two checks, on the sparse reductor set of :mod:`bracketalg.geometry.reductor`:
   rigorous along rational rules and heuristic when an implicit (quadratic) rule is involved.
 * **exact**: symbolic reduction by the reductor set on flint polynomials; zero means the goal
   holds on the generic component, under the non-degeneracy conditions of the rules used.
+  :class:`TowerReductorSet` tries the elimination by resultants of
+  :class:`~bracketalg.geometry.reductor.ReductorSet` for :data:`ELIMINATION_SECONDS`, then
+  evaluates *forward*: every coordinate as a gcd-cancelled fraction in the free parameters
+  and the algebraic variables of the implicit rules (the tower of
+  :mod:`bracketalg.algebra.towers`, Wu's triangular set), computed once and shared by every
+  goal, and the goal's brackets on those values.  No factorisation is needed.
 
 The default runs the probabilistic check and confirms a "holds" exactly when the reduction
 stays under a size limit; ``method`` says which was used.  The decision strategy over a
@@ -52,7 +58,14 @@ from bracketalg.geometry.reductor import (
 )
 from bracketalg.geometry.verdicts import GoalStatus
 
-__all__ = ["ProofResult", "Prover", "TowerReductorSet", "check_trials"]
+__all__ = [
+    "ELIMINATION_SECONDS",
+    "FORWARD_TERMS",
+    "ProofResult",
+    "Prover",
+    "TowerReductorSet",
+    "check_trials",
+]
 
 
 @dataclass(frozen=True)
@@ -117,6 +130,9 @@ class TowerReductorSet(ReductorSet):
     class decides.  A zero remainder proves the goal on every component of the rules, under
     the rules' non-degeneracy conditions (the same as the elimination's)."""
 
+    #: how the last :meth:`reduce` / :meth:`reduce_goal` was computed, in words
+    route: str = "by elimination (resultants and pseudo-division)"
+
     def on_branch(self, rules, point):
         other = super().on_branch(rules, point)
         other._forward = None
@@ -153,6 +169,7 @@ class TowerReductorSet(ReductorSet):
         outer = self.deadline
         self.deadline = Deadline(min(ELIMINATION_SECONDS, outer.remaining()))
         too_large = False
+        self.route = "by elimination (resultants and pseudo-division)"
         try:
             return backward()
         except DeadlineExceeded:
@@ -166,13 +183,17 @@ class TowerReductorSet(ReductorSet):
         if state is None or state.max_terms != max_terms:
             state = self._forward = _Forward(self, min(max_terms, FORWARD_TERMS))
             state.max_terms = max_terms
+        self.route = ("forward, the coordinates as fractions in the free parameters and the "
+                      "roots of the quadratic rules (their triangular set)")
         try:
             return forward(state)
         except _Degenerate:
+            self.route = "by elimination (resultants and pseudo-division)"
             return backward()
         except TooExpensiveError:
             if too_large:
                 raise
+            self.route = "by elimination (resultants and pseudo-division)"
             return backward()  # the elimination again, under the reductor's own deadline
 
 
@@ -213,7 +234,6 @@ class _Forward:
         i = red.gens[I_UNIT]
         self.tower.add(red.index[I_UNIT], i * i + 1)
         self.values: dict[int, Fraction] = {}
-        self.frame: dict[int, int] = getattr(red, "frame", {})
         self.rules_of: dict[int, set[str]] = {}  # the rules each value rests on
         self.defs: dict[int, tuple[str, str]] = {}
         for n in red.plan.order:
@@ -258,8 +278,6 @@ class _Forward:
         used = {n}
         if role == "free":
             value = Fraction.of(gen)
-            if i in self.frame:
-                value = Fraction.of(red.ctx.constant(self.frame[i]))
         elif role == "implicit":
             self.values[i], self.rules_of[i] = Fraction.of(gen), used  # the symbol itself
             q, deps = self._evaluate(r.implicit)
@@ -422,7 +440,8 @@ class Prover:
                 0.0,
                 self.seed,
                 None,
-                "the reductor set reduces the goal to zero",
+                f"the reductor set reduces the goal to zero, "
+                f"{getattr(self.reductor, 'route', 'by elimination')}",
             )
         if not any(r.implicit_used for r in reductions) and exact is not True:
             # the screen found the goal true at random instances, the reduction not: the
