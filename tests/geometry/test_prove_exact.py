@@ -143,3 +143,16 @@ def test_certified_methods_and_the_exit_status_of_exact():
     strong = ProblemResult("p", Status.PROVED, 0.1, Method.PROBABILISTIC_EXACT)
     assert exit_status(weak) == 0 and exit_status(weak, True) == 3
     assert exit_status(strong, True) == 0
+
+
+def test_prove_exact_on_the_command_line(tmp_path, capsys):
+    """``prove --exact``: a theorem reduced to zero exits 0 with a certified method; a false
+    goal of the same shape is still refuted (exit 1)."""
+    from bracketalg.cli import main
+
+    path = tmp_path / "simson.geo"
+    path.write_text(SIMSON + "prove collinear D E F\n")
+    assert main(["prove", str(path), "--exact", "--json"]) == 0
+    out = capsys.readouterr().out
+    assert '"method": "probabilistic+exact"' in out
+    assert main(["prove", str(path), "collinear D E A", "--exact"]) == 1
