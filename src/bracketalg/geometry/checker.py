@@ -59,6 +59,7 @@ from bracketalg.geometry.reductor import (
 from bracketalg.geometry.verdicts import GoalStatus
 
 __all__ = [
+    "BRANCH_TERMS",
     "ELIMINATION_SECONDS",
     "FORWARD_TERMS",
     "ProofResult",
@@ -139,9 +140,26 @@ class TowerReductorSet(ReductorSet):
         return other
 
     def reduce(self, poly, max_terms: int = 400_000) -> Reduction:
-        """The goal's remainder (see the class); :attr:`deadline` is checked between steps."""
-        return self._either(lambda: super(TowerReductorSet, self).reduce(poly, max_terms),
-                            lambda state: state.reduce(poly), max_terms)
+        """The remainder of ``poly``, forward (see the class); the elimination where a
+        denominator vanishes at the instance.  :attr:`deadline` is checked between steps.
+        The branch decisions of :mod:`~bracketalg.geometry.components` call this many times:
+        no time for the elimination first here (:meth:`reduce_goal` gives it some)."""
+        try:
+            return self._state(max_terms, BRANCH_TERMS).reduce(poly)
+        except _Degenerate:
+            self.route = ELIMINATION
+            return super().reduce(poly, max_terms)
+
+    def _state(self, max_terms: int, cap: int | None = None) -> _Forward:
+        """The forward values for ``max_terms``, built at most ``cap`` terms large (default
+        :data:`FORWARD_TERMS`); shared by the calls with the same limits."""
+        cap = min(max_terms, FORWARD_TERMS if cap is None else cap)
+        state = getattr(self, "_forward", None)
+        if state is None or state.max_terms != max_terms or state.tower.max_terms != cap:
+            state = self._forward = _Forward(self, cap)
+            state.max_terms = max_terms
+        self.route = FORWARD
+        return state
 
     def reduce_goal(self, config: Configuration, goal: Goal, max_terms: int = 400_000
                     ) -> list[Reduction]:
@@ -169,7 +187,7 @@ class TowerReductorSet(ReductorSet):
         outer = self.deadline
         self.deadline = Deadline(min(ELIMINATION_SECONDS, outer.remaining()))
         too_large = False
-        self.route = "by elimination (resultants and pseudo-division)"
+        self.route = ELIMINATION
         try:
             return backward()
         except DeadlineExceeded:
@@ -179,29 +197,29 @@ class TowerReductorSet(ReductorSet):
         finally:
             self.deadline = outer
         outer.check()
-        state = getattr(self, "_forward", None)
-        if state is None or state.max_terms != max_terms:
-            state = self._forward = _Forward(self, min(max_terms, FORWARD_TERMS))
-            state.max_terms = max_terms
-        self.route = ("forward, the coordinates as fractions in the free parameters and the "
-                      "roots of the quadratic rules (their triangular set)")
+        state = self._state(max_terms)
         try:
             return forward(state)
         except _Degenerate:
-            self.route = "by elimination (resultants and pseudo-division)"
+            self.route = ELIMINATION
             return backward()
         except TooExpensiveError:
             if too_large:
                 raise
-            self.route = "by elimination (resultants and pseudo-division)"
+            self.route = ELIMINATION
             return backward()  # the elimination again, under the reductor's own deadline
 
 
-#: seconds the elimination gets before the forward evaluation takes over
+ELIMINATION = TowerReductorSet.route
+FORWARD = ("forward, the coordinates as fractions in the free parameters and the roots of the "
+           "quadratic rules (their triangular set)")
+#: seconds the elimination gets before the forward evaluation takes over (for a goal)
 ELIMINATION_SECONDS = 1.0
 #: the largest polynomial (terms) the forward evaluation builds (a gcd of larger ones may
 #: outlast any deadline: flint's C code is not interrupted)
 FORWARD_TERMS = 60_000
+#: the same for the many reductions of the branch decisions (which give up on a large one)
+BRANCH_TERMS = 20_000
 
 
 class _Coordinates(Mapping):
