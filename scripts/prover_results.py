@@ -105,8 +105,9 @@ def main(argv=None) -> int:
         "",
         "Methods: `exact` and `probabilistic+exact` reduce every goal to zero (the latter after "
         "the probabilistic screen; in the tower of the quadratic rules when there are some, "
-        "see `docs/geometry.md`); `deterministic`: the goal vanishes at a grid of instances "
-        "that decides it from a proved degree bound; `probabilistic` rests on random "
+        "see `docs/geometry.md`); `deterministic` (a grid of instances that decides the "
+        "goal from a proved degree bound) is in the vocabulary but no verdict uses it yet; "
+        "`probabilistic` rests on random "
         "instances mod p "
         "(Schwartz-Zippel; heuristic bound with implicit rules); `diagram`: the equality goals "
         "are proved (at least probabilistically) on a component and a sign goal without a "
