@@ -6,6 +6,7 @@ independent oracles); the ``certified`` methods; ``--exact`` exiting 3."""
 
 from __future__ import annotations
 
+import flint
 import pytest
 
 from bracketalg.alphageometry.syntax import parse_problem
@@ -156,3 +157,77 @@ def test_prove_exact_on_the_command_line(tmp_path, capsys):
     out = capsys.readouterr().out
     assert '"method": "probabilistic+exact"' in out
     assert main(["prove", str(path), "collinear D E A", "--exact"]) == 1
+
+
+def _numeric(red, params: dict[int, int]) -> list[int]:
+    """The coordinates mod p at the free parameters ``params``, rule after rule (an evaluator
+    of the rules independent of the forward fractions and of the degree bounds)."""
+    p, vec = red.p, [0] * len(red.ring.names)
+    inv = lambda x: pow(int(x) % p, -1, p)  # noqa: E731
+    ev = lambda poly: int(red.as_poly(poly)(*vec)) % p  # noqa: E731
+    for n in red.plan.order:
+        r = red.rules[n]
+        for v in r.free:
+            vec[red.index[v]] = params[red.index[v]]
+        if r.second:
+            d = inv(ev(r.second_denominator))
+            vals = [ev(q) * d % p for q in r.second_numerators]
+            for v, x in zip(r.second, vals, strict=True):
+                vec[red.index[v]] = x
+        if r.dependent:
+            d = inv(ev(r.denominator))
+            vals = [ev(q) * d % p for q in r.numerators]
+            for v, x in zip(r.dependent, vals, strict=True):
+                vec[red.index[v]] = x
+    return vec
+
+
+def _fits(values: list[int], ts: list[int], n: int, d: int, p: int) -> bool:
+    """Whether a rational function N/D of degrees (n, d), D not zero, takes ``values`` at
+    ``ts``: a non-zero kernel vector of N(t) - x D(t) = 0 with D's part non-zero."""
+    rows = [[pow(t, k, p) for k in range(n + 1)] + [(-x * pow(t, k, p)) % p for k in range(d + 1)]
+            for t, x in zip(ts, values, strict=True)]
+    kernel, nullity = flint.nmod_mat(len(rows), n + d + 2, [e for r in rows for e in r],
+                                     p).nullspace()
+    return any(int(kernel[n + 1 + k, j]) for j in range(nullity) for k in range(d + 1))
+
+
+def test_degree_bounds_hold_against_interpolation_along_a_random_line():
+    """For every coordinate (rational and second-intersection rules), its values along a
+    random line of the free parameters, computed rule after rule mod p, fit a rational
+    function of the bounded degrees (where those are small enough to interpolate); the
+    forward fraction's degrees are within the bounds and are the true ones: that type fits
+    the values and no smaller one does."""
+    import random
+
+    red = _prover(SIMSON).reductor
+    state = _Forward(red, 400_000)
+    p, rng = red.p, random.Random(5)
+    free = [red.index[v] for v in red.free_variables]
+    a = {i: rng.randrange(p) for i in free}
+    b = {i: rng.randrange(p) for i in free}
+    bounds = red.degree_bounds
+    small = 120  # bounds beyond this (thousands, further down the order) are not interpolated
+    top = max(n + d for n, d in bounds.values() if n + d <= small) + 8
+    ts = list(range(1, top + 1))
+    lines = [_numeric(red, {i: (a[i] + t * b[i]) % p for i in free}) for t in ts]
+    checked = 0
+    for name in red.dependent_variables:
+        i = red.index[name]
+        n, d = bounds[name]
+        values = [vec[i] for vec in lines]
+        if n + d <= small:
+            k = n + d + 8
+            assert _fits(values[:k], ts[:k], n, d, p), name
+        f = state._value(i)
+        tn, td = f.num.total_degree(), f.den.total_degree()
+        assert tn <= n and td <= d, name
+        # the degrees read off the interpolation: the type (tn, td) fits, no smaller one
+        k = tn + td + 8
+        assert _fits(values[:k], ts[:k], tn, td, p), name
+        if tn:
+            assert not _fits(values[:k], ts[:k], tn - 1, td, p), name
+        if td:
+            assert not _fits(values[:k], ts[:k], tn, td - 1, p), name
+        checked += tn + td > 0
+    assert checked >= 5
