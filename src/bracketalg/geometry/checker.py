@@ -10,6 +10,12 @@ Two checks, on the sparse reductor set of :mod:`bracketalg.geometry.reductor`:
   rigorous along rational rules and heuristic when an implicit (quadratic) rule is involved.
 * **exact**: symbolic reduction by the reductor set on flint polynomials; zero means the goal
   holds on the generic component, under the non-degeneracy conditions of the rules used.
+  :class:`TowerReductorSet` tries the elimination by resultants of
+  :class:`~bracketalg.geometry.reductor.ReductorSet` for :data:`ELIMINATION_SECONDS`, then
+  evaluates *forward*: every coordinate as a gcd-cancelled fraction in the free parameters
+  and the algebraic variables of the implicit rules (the tower of
+  :mod:`bracketalg.algebra.towers`, Wu's triangular set), computed once and shared by every
+  goal, and the goal's brackets on those values.  No factorisation is needed.
 
 The default runs the probabilistic check and confirms a "holds" exactly when the reduction
 stays under a size limit; ``method`` says which was used.  The decision strategy over a
@@ -20,14 +26,22 @@ from __future__ import annotations
 
 import random
 import time
+from collections.abc import Mapping
 from dataclasses import dataclass, replace
 
 import flint
 import networkx as nx
 
 from bracketalg.algebra.linalg import PRIME_1_MOD_4
+from bracketalg.algebra.towers import Element, Fraction, Tower, divide, substitute
 from bracketalg.deadline import NEVER, Deadline
-from bracketalg.errors import InfeasibleError, InputError, NoPointError, TooExpensiveError
+from bracketalg.errors import (
+    DeadlineExceeded,
+    InfeasibleError,
+    InputError,
+    NoPointError,
+    TooExpensiveError,
+)
 from bracketalg.geometry.brackets import parse_bracket_expression
 from bracketalg.geometry.config import Configuration, Goal
 from bracketalg.geometry.dof import SPLIT_PRIME, Field
@@ -35,10 +49,24 @@ from bracketalg.geometry.goals import goal_polynomials, parse_goal
 from bracketalg.geometry.planner import Plan
 from bracketalg.geometry.planner import plan as make_plan
 from bracketalg.geometry.realize import realize_order
-from bracketalg.geometry.reductor import I_UNIT, ReductorSet, pseudo_remainder
+from bracketalg.geometry.reductor import (
+    I_UNIT,
+    Reduction,
+    ReductorSet,
+    coefficients_in,
+    pseudo_remainder,
+)
 from bracketalg.geometry.verdicts import GoalStatus
 
-__all__ = ["ProofResult", "Prover", "check_trials"]
+__all__ = [
+    "BRANCH_TERMS",
+    "ELIMINATION_SECONDS",
+    "FORWARD_TERMS",
+    "ProofResult",
+    "Prover",
+    "TowerReductorSet",
+    "check_trials",
+]
 
 
 @dataclass(frozen=True)
@@ -83,6 +111,233 @@ def check_trials(trials: int) -> None:
         )
 
 
+class _Degenerate(Exception):
+    """A denominator or leading coefficient vanishes at the instance: the forward evaluation
+    does not apply (the elimination of :class:`~bracketalg.geometry.reductor.ReductorSet`
+    decides)."""
+
+
+class TowerReductorSet(ReductorSet):
+    """A reductor set whose :meth:`reduce` evaluates *forward*: each coordinate as a reduced
+    fraction of polynomials in the free parameters and the algebraic variables of the
+    implicit (quadratic) rules, in the tower of :mod:`bracketalg.algebra.towers` that their
+    triangular set defines; a goal is the numerator of its value there.
+
+    The values are computed once per reductor (on demand) and shared by every goal: the
+    sub-expressions common to several goals are reduced once.  No factorisation is needed:
+    gcds cancel what the elimination's resultants would multiply in.  Each rule's substituted
+    denominator and each leading coefficient is checked non-zero at the instance mod p (so
+    non-zero on the component through it); where one vanishes, the elimination of the parent
+    class decides.  A zero remainder proves the goal on every component of the rules, under
+    the rules' non-degeneracy conditions (the same as the elimination's)."""
+
+    #: how the last :meth:`reduce` / :meth:`reduce_goal` was computed, in words
+    route: str = "by elimination (resultants and pseudo-division)"
+
+    def on_branch(self, rules, point):
+        other = super().on_branch(rules, point)
+        other._forward = None
+        return other
+
+    def reduce(self, poly, max_terms: int = 400_000) -> Reduction:
+        """The remainder of ``poly``, forward (see the class); the elimination where a
+        denominator vanishes at the instance.  :attr:`deadline` is checked between steps.
+        The branch decisions of :mod:`~bracketalg.geometry.components` call this many times:
+        no time for the elimination first here (:meth:`reduce_goal` gives it some)."""
+        try:
+            return self._state(max_terms, BRANCH_TERMS).reduce(poly)
+        except _Degenerate:
+            self.route = ELIMINATION
+            return super().reduce(poly, max_terms)
+
+    def _state(self, max_terms: int, cap: int | None = None) -> _Forward:
+        """The forward values for ``max_terms``, built at most ``cap`` terms large (default
+        :data:`FORWARD_TERMS`); shared by the calls with the same limits."""
+        cap = min(max_terms, FORWARD_TERMS if cap is None else cap)
+        state = getattr(self, "_forward", None)
+        if state is None or state.max_terms != max_terms or state.tower.max_terms != cap:
+            state = self._forward = _Forward(self, cap)
+            state.max_terms = max_terms
+        self.route = FORWARD
+        return state
+
+    def reduce_goal(self, config: Configuration, goal: Goal, max_terms: int = 400_000
+                    ) -> list[Reduction]:
+        """The remainders of ``goal``'s polynomials.  Forward, the goal is evaluated
+        *structurally*: its brackets and determinants on the coordinates' values in the tower
+        (:class:`~bracketalg.algebra.towers.Element`), each cancelled before the products,
+        instead of the expanded polynomial substituted at once."""
+        polys = [self.as_poly(q) for q in
+                 goal_polynomials(config, goal, self.symbols, self.gens[I_UNIT])]
+
+        def forward(state: _Forward) -> list[Reduction]:
+            values = goal_polynomials(config, goal, _Coordinates(state),
+                                      Element(state.tower, Fraction.of(self.gens[I_UNIT])))
+            return [state.reduction(v.value.num, v.rules) if isinstance(v, Element)
+                    else state.reduction(self.as_poly(v), frozenset()) for v in values]
+
+        return self._either(
+            lambda: [super(TowerReductorSet, self).reduce(q, max_terms) for q in polys],
+            forward, max_terms)
+
+    def _either(self, backward, forward, max_terms: int):
+        """The elimination first, for at most :data:`ELIMINATION_SECONDS` (it is the faster
+        one on small configurations), then the forward evaluation under the reductor's own
+        deadline; the elimination again where a denominator vanishes at the instance."""
+        outer = self.deadline
+        self.deadline = Deadline(min(ELIMINATION_SECONDS, outer.remaining()))
+        too_large = False
+        self.route = ELIMINATION
+        try:
+            return backward()
+        except DeadlineExceeded:
+            pass
+        except TooExpensiveError:
+            too_large = True
+        finally:
+            self.deadline = outer
+        outer.check()
+        state = self._state(max_terms)
+        try:
+            return forward(state)
+        except _Degenerate:
+            self.route = ELIMINATION
+            return backward()
+        except TooExpensiveError:
+            if too_large:
+                raise
+            self.route = ELIMINATION
+            return backward()  # the elimination again, under the reductor's own deadline
+
+
+ELIMINATION = TowerReductorSet.route
+FORWARD = ("forward, the coordinates as fractions in the free parameters and the roots of the "
+           "quadratic rules (their triangular set)")
+#: seconds the elimination gets before the forward evaluation takes over (for a goal)
+ELIMINATION_SECONDS = 1.0
+#: the largest polynomial (terms) the forward evaluation builds (a gcd of larger ones may
+#: outlast any deadline: flint's C code is not interrupted)
+FORWARD_TERMS = 60_000
+#: the same for the many reductions of the branch decisions (which give up on a large one)
+BRANCH_TERMS = 20_000
+
+
+class _Coordinates(Mapping):
+    """Object name -> its coordinates as tower elements (computed on demand)."""
+
+    def __init__(self, state: _Forward):
+        self.state = state
+
+    def __getitem__(self, name: str) -> tuple[Element, ...]:
+        st = self.state
+        out = []
+        for v in st.red.coords[name]:
+            i = st.red.index[v]
+            out.append(Element(st.tower, st._value(i), frozenset(st.rules_of[i])))
+        return tuple(out)
+
+    def __iter__(self):
+        return iter(self.state.red.coords)
+
+    def __len__(self) -> int:
+        return len(self.state.red.coords)
+
+
+class _Forward:
+    """The forward values of one reductor set's coordinates (see :class:`TowerReductorSet`)."""
+
+    def __init__(self, red: TowerReductorSet, max_terms: int):
+        self.red, self.max_terms = red, max_terms
+        self.tower = Tower(red.ctx, max_terms=max_terms)
+        i = red.gens[I_UNIT]
+        self.tower.add(red.index[I_UNIT], i * i + 1)
+        self.values: dict[int, Fraction] = {}
+        self.rules_of: dict[int, set[str]] = {}  # the rules each value rests on
+        self.defs: dict[int, tuple[str, str]] = {}
+        for n in red.plan.order:
+            r = red.rules[n]
+            if r.kind not in ("free", "rational", "second_intersection", "implicit", "split"):
+                raise _Degenerate(f"unknown rule kind {r.kind}")
+            for v in r.free:
+                self.defs[red.index[v]] = (n, "free")
+            if r.implicit_var is not None:
+                self.defs[red.index[r.implicit_var]] = (n, "implicit")
+            for v in r.second:
+                self.defs[red.index[v]] = (n, "second")
+            for v in r.dependent:
+                self.defs[red.index[v]] = (n, "dependent")
+
+    def _evaluate(self, poly) -> tuple[Fraction, set[str]]:
+        support = [i for i, d in enumerate(poly.degrees()) if d > 0]
+        values = {}
+        used: set[str] = set()
+        for i in support:
+            if i in self.defs:
+                values[i] = self._value(i)
+                used |= self.rules_of[i]
+        self.red.deadline.check()
+        return substitute(poly, values, self.tower), used
+
+    def _nonzero(self, poly, what: str) -> None:
+        if poly.is_constant():
+            if poly == 0:
+                raise _Degenerate(what)
+            return
+        if int(poly(*self.red.point)) % self.red.p == 0:
+            raise _Degenerate(what)
+
+    def _value(self, i: int) -> Fraction:
+        if i in self.values:
+            return self.values[i]
+        red = self.red
+        n, role = self.defs[i]
+        r = red.rules[n]
+        gen = red.ctx.gens()[i]
+        used = {n}
+        if role == "free":
+            value = Fraction.of(gen)
+        elif role == "implicit":
+            self.values[i], self.rules_of[i] = Fraction.of(gen), used  # the symbol itself
+            q, deps = self._evaluate(r.implicit)
+            rel = q.num
+            if rel.degrees()[i] < 1:
+                raise _Degenerate(f"the rule of {n} does not involve its variable")
+            parts = coefficients_in(rel, i)
+            lc = parts[max(parts)]
+            self._nonzero(lc, f"the leading coefficient of {n}'s rule")
+            self.tower.add(i, rel)
+            value, used = Fraction.of(gen), used | deps
+        else:
+            nums, den = ((r.second_numerators, r.second_denominator) if role == "second"
+                         else (r.numerators, r.denominator))
+            names = r.second if role == "second" else r.dependent
+            d, deps_d = self._evaluate(den)
+            self._nonzero(d.num, f"the denominator of {n}'s rule")
+            num, deps_n = self._evaluate(nums[names.index(red.ring.names[i])])
+            value = divide(num, d, self.tower)
+            used = used | deps_d | deps_n
+        self.values[i], self.rules_of[i] = value, used
+        return value
+
+    def reduce(self, poly) -> Reduction:
+        value, used = self._evaluate(poly)
+        return self.reduction(value.num, used)
+
+    def reduction(self, g, used) -> Reduction:
+        """The :class:`Reduction` of a value's numerator ``g`` resting on the rules ``used``."""
+        red = self.red
+        if g != 0:
+            g = g.primitive()[1]
+        conditions: dict[str, None] = {}
+        for n in red.plan.order:
+            r = red.rules[n]
+            if n in used and r.kind != "free" and r.condition and not (
+                    r.denominator.is_constant() and not r.second):
+                conditions[r.condition] = None
+        implicit = any(red.rules[n].kind == "implicit" for n in used)
+        return Reduction(g, tuple(conditions), implicit)
+
+
 class Prover:
     """A configuration with its constructive order and reductor set, ready to check goals."""
 
@@ -98,7 +353,7 @@ class Prover:
         self.config = config
         self.seed, self.p = seed, p
         self.plan = plan if plan is not None else make_plan(config, seed=seed)
-        self.reductor = ReductorSet(config, self.plan)
+        self.reductor = TowerReductorSet(config, self.plan)
         self.reductor.deadline = deadline
         self.norm = self.plan.config
         self._set_prime(p)
@@ -186,7 +441,7 @@ class Prover:
         if exact is False:
             return probabilistic(note)
         try:
-            reductions = [self.reductor.reduce(q, max_terms) for q in polys]
+            reductions = self.reductor.reduce_goal(self.norm, goal, max_terms)
         except TooExpensiveError as exc:
             if exact is True:
                 raise
@@ -203,8 +458,14 @@ class Prover:
                 0.0,
                 self.seed,
                 None,
-                "the reductor set reduces the goal to zero",
+                f"the reductor set reduces the goal to zero, "
+                f"{getattr(self.reductor, 'route', 'by elimination')}",
             )
+        if not any(r.implicit_used for r in reductions) and exact is not True:
+            # the screen found the goal true at random instances, the reduction not: the
+            # instances lie on another component than the rules' (no verdict is exact then)
+            return probabilistic(f"{note}; the exact remainder is non-zero (the random "
+                                 "instances and the rules' component differ)")
         if not any(r.implicit_used for r in reductions):
             return ProofResult(
                 text,
