@@ -16,11 +16,13 @@ straight-line program (SLP) of ``add``, ``sub`` and ``mul`` on float64 values:
 The SLP is a flat list, so code generated from it has no deep expression nesting (a flat
 3,000-term sum made Python's compiler raise ``RecursionError``).
 
-**Error bound.** Each output records its *depth* ``d``: the largest number of rounded
-operations (including the rounding of an inexact integer constant and the final division by
-the common denominator) on a path from an input to the output.  By the standard induction
-(Higham, *Accuracy and Stability of Numerical Algorithms*, §3.1) every term of the expanded
-computation carries at most ``d`` factors ``(1 + δ)``, ``|δ| ≤ u = 2^-53``, hence
+**Error bound.** Each output records its *rounding depth* ``d``: the largest number of
+factors ``(1 + δ)``, ``|δ| ≤ u = 2^-53``, that a term of the expanded computation carries
+(Higham, *Accuracy and Stability of Numerical Algorithms*, §3.1): ``d = 0`` for an input or
+an exact constant, 1 for an inexact integer constant, ``1 + max(d_a, d_b)`` for a sum or a
+difference (each term comes from one side), ``1 + d_a + d_b`` for a product (a term is a
+product of a term of each factor: ``x^4 = (x^2)^2`` carries three roundings, not two), plus
+one for the final division by the common denominator.  Hence
 
     |fl(p(x)) - p(x)| ≤ γ_d · M(x),   γ_d = d u / (1 - d u),
 
@@ -36,7 +38,7 @@ from __future__ import annotations
 
 import math
 from collections.abc import Mapping, Sequence
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 from fractions import Fraction
 
 import flint
@@ -74,6 +76,7 @@ class Program:
     outputs: tuple[int, ...]
     denominators: tuple[int, ...]
     depths: tuple[int, ...]
+    _live: dict = field(default_factory=dict, compare=False, repr=False)
 
     def cost(self, outputs: Sequence[int] | None = None) -> OpCount:
         """Operations needed for the given output positions (all by default)."""
@@ -85,14 +88,18 @@ class Program:
         return OpCount(mul + div, add)
 
     def live_ops(self, outputs: Sequence[int]) -> list[int]:
-        """Indices of the ops that the given output positions depend on, in program order."""
-        need = [False] * len(self.ops)
-        for k in outputs:
-            need[self.outputs[k]] = True
-        for i in range(len(self.ops) - 1, -1, -1):
-            if need[i] and self.ops[i][0] in ("add", "sub", "mul"):
-                need[self.ops[i][1]] = need[self.ops[i][2]] = True
-        return [i for i, flag in enumerate(need) if flag]
+        """Indices of the ops that the given output positions depend on, in program order
+        (cached per selection: the renderers ask often)."""
+        key = tuple(outputs)
+        if key not in self._live:
+            need = [False] * len(self.ops)
+            for k in key:
+                need[self.outputs[k]] = True
+            for i in range(len(self.ops) - 1, -1, -1):
+                if need[i] and self.ops[i][0] in ("add", "sub", "mul"):
+                    need[self.ops[i][1]] = need[self.ops[i][2]] = True
+            self._live[key] = [i for i, flag in enumerate(need) if flag]
+        return list(self._live[key])
 
 
 def gamma(depth: int) -> float:
@@ -167,7 +174,9 @@ class _Builder:
             d = 0
         elif op[0] == "const":
             d = 0 if abs(op[1]) <= _EXACT_INT else 1
-        else:
+        elif op[0] == "mul":  # a product's terms carry the roundings of both factors
+            d = 1 + self.depth[op[1]] + self.depth[op[2]]
+        else:  # a term of a sum comes from one side
             d = 1 + max(self.depth[op[1]], self.depth[op[2]])
         self.ops.append(op)
         self.depth.append(d)
@@ -256,13 +265,18 @@ class _Builder:
         return s, n
 
 
+PLAN_SAMPLE_TERMS = 6000  # above this many terms the variable order is chosen on a sample
+
+
 def build_program(term_sets: Sequence[Mapping[Exps, int]], denominators: Sequence[int],
                   nvars: int) -> Program:
     """One SLP evaluating ``terms_k / denominators_k`` for every ``k`` (see the module doc).
 
     The Horner variable order decides the cost; a few orders are tried (the most frequent
     variable at each step, the column order and its reverse, the global frequency order) and
-    the program with the fewest operations is kept."""
+    the program with the fewest operations is kept.  Above PLAN_SAMPLE_TERMS terms the orders
+    are compared on a sample of the outputs (every eighth by size) and only the winner is
+    built in full: planning a large catalog then costs about 1.5 builds instead of 4."""
     sets = [{tuple(e): int(c) for e, c in terms.items() if c} for terms in term_sets]
     freq = [0] * nvars
     for terms in sets:
@@ -273,6 +287,12 @@ def build_program(term_sets: Sequence[Mapping[Exps, int]], denominators: Sequenc
     by_freq = sorted(range(nvars), key=lambda v: (-freq[v], v))
     ranks: list[Sequence[int] | None] = [None, list(range(nvars)), list(range(nvars))[::-1],
                                          [by_freq.index(v) for v in range(nvars)]]
+    total = sum(len(t) for t in sets)
+    if total > PLAN_SAMPLE_TERMS and len(sets) > 1:
+        by_size = sorted(range(len(sets)), key=lambda k: -len(sets[k]))
+        sample = [sets[k] for k in by_size[::8]]
+        costs = [_build(sample, [1] * len(sample), nvars, r).cost().flops for r in ranks]
+        ranks = [ranks[costs.index(min(costs))]]
     best = None
     for rank in ranks:
         prog = _build(sets, denominators, nvars, rank)
@@ -314,6 +334,6 @@ def absolute_program(program: Program) -> Program:
 
 
 __all__ = [
-    "OpCount", "Program", "UNIT_ROUNDOFF", "absolute_program", "build_program", "gamma",
-    "integer_terms", "naive_cost",
+    "OpCount", "PLAN_SAMPLE_TERMS", "Program", "UNIT_ROUNDOFF", "absolute_program",
+    "build_program", "gamma", "integer_terms", "naive_cost",
 ]

@@ -83,13 +83,35 @@ def _magnitude(prog: Program, i: int) -> str:
     return _literal(abs(op[1])) if op[0] == "const" else f"m{i}"
 
 
-def _magnitude_expression(prog: Program, i: int) -> str:
-    """Right-hand side of the running bound of op ``i`` (``|x|``; ``+`` for add and sub)."""
-    op = prog.ops[i]
-    if op[0] == "var":
-        return "abs(t{i})".format(i=i)
-    sym = "*" if op[0] == "mul" else "+"
-    return f"{_magnitude(prog, op[1])} {sym} {_magnitude(prog, op[2])}"
+def _magnitudes(prog: Program, outs: Sequence[int]) -> dict[int, str]:
+    """The running bound statements of a fused kernel: ``{op: right-hand side}`` for the ops
+    whose magnitude ``M`` the outputs ``outs`` need, in program order.
+
+    A *pure product* (an input, a constant, or a product of pure products) has no
+    subtraction below it, so its magnitude computed in floating point is exactly ``|value|``
+    (rounding is symmetric: ``fl(|a||b|) = |fl(ab)|``): it costs an ``abs`` (a bit mask, on
+    any floating-point pipe) instead of a multiplication.  Sums and the other products
+    follow the magnitude program (``M_a + M_b`` for add and sub, ``M_a M_b`` for mul)."""
+    pure = [False] * len(prog.ops)
+    for i in prog.live_ops(outs):
+        op = prog.ops[i]
+        pure[i] = op[0] in ("var", "const") or (op[0] == "mul" and pure[op[1]] and pure[op[2]])
+    need = [False] * len(prog.ops)
+    for k in outs:
+        need[prog.outputs[k]] = True
+    for i in range(len(prog.ops) - 1, -1, -1):
+        if need[i] and not pure[i]:
+            need[prog.ops[i][1]] = need[prog.ops[i][2]] = True
+    out = {}
+    for i, op in enumerate(prog.ops):
+        if not need[i] or op[0] == "const":
+            continue
+        if pure[i]:
+            out[i] = f"abs(t{i})"
+        else:
+            sym = "*" if op[0] == "mul" else "+"
+            out[i] = f"{_magnitude(prog, op[1])} {sym} {_magnitude(prog, op[2])}"
+    return out
 
 
 def _bound_factors(prog: Program, outs: Sequence[int]) -> tuple[float, ...]:
@@ -126,11 +148,12 @@ def _kernel_numba(kernel: Kernel) -> list[str]:
              "        for v in range(nc):",
              "            X[v, i] = C[lo + i, v]",
              "    for i in range(cnt):"]
+    mags = _magnitudes(prog, outs) if fused else {}
     for i in prog.live_ops(outs):
         if prog.ops[i][0] != "const":
             lines.append(f"        t{i} = {_expression(prog, i, 'X[{v}, i]')}")
-            if fused:
-                lines.append(f"        m{i} = {_magnitude_expression(prog, i)}")
+            if i in mags:
+                lines.append(f"        m{i} = {mags[i]}")
     for j, k in enumerate(outs):
         node, den = prog.outputs[k], prog.denominators[k]
         val = _operand(prog, node) + (f" / {_literal(den)}" if den != 1 else "")
@@ -160,26 +183,25 @@ def _kernel_numba(kernel: Kernel) -> list[str]:
     return lines
 
 
-_C_SIG = "(const double *restrict X, double *restrict O, double *restrict B, vd *restrict S)"
+_C_SIG = ("(const double *restrict X, double *restrict O, double *restrict B, "
+          "vd *restrict S, vl *restrict F, double rt)")
 
 
-def _chunks(fname: str, prog: Program, outs: Sequence[int], load: str, store: Callable,
-            nc: int, no: int) -> tuple[list[tuple[int, list[str]]], int]:
-    """The statements of ``prog`` for the outputs ``outs`` as C functions ``fname_<c>`` of
+def _chunks(fname: str, statements: Sequence[tuple[str, str, Sequence[str]]],
+            stores: Sequence[tuple[str, Sequence[str]]], nc: int,
+            no: int) -> tuple[list[tuple[int, list[str]]], int]:
+    """Statements ``(name, right-hand side, names used)`` as C functions ``fname_<c>`` of
     C_CHUNK statements (with their counts); values crossing a split go through the scratch
-    array S.  ``load`` formats an input column ``{v}``; ``store(j, node)`` gives the lines
-    writing output ``j``.  Returns the functions and the scratch size."""
-    live = [i for i in prog.live_ops(outs) if prog.ops[i][0] != "const"]
-    chunk_of = {i: pos // C_CHUNK for pos, i in enumerate(live)}
+    array S.  ``stores`` (lines writing the outputs, with the names they use) end the last
+    function.  Returns the functions and the scratch size."""
+    chunk_of = {name: pos // C_CHUNK for pos, (name, _, _) in enumerate(statements)}
     nchunks = max(chunk_of.values(), default=0) + 1
-    spill: dict[int, int] = {}
-    uses: list[list[int]] = [[] for _ in range(nchunks)]
-    for i in live:
-        op = prog.ops[i]
-        if op[0] in ("add", "sub", "mul"):
-            uses[chunk_of[i]] += [x for x in op[1:] if prog.ops[x][0] != "const"]
-    out_nodes = [prog.outputs[k] for k in outs if prog.ops[prog.outputs[k]][0] != "const"]
-    uses[nchunks - 1] += out_nodes
+    uses: list[list[str]] = [[] for _ in range(nchunks)]
+    for name, _, used in statements:
+        uses[chunk_of[name]] += used
+    for _, used in stores:
+        uses[nchunks - 1] += used
+    spill: dict[str, int] = {}
     for c, used in enumerate(uses):
         for x in used:
             if chunk_of[x] < c and x not in spill:
@@ -188,14 +210,13 @@ def _chunks(fname: str, prog: Program, outs: Sequence[int], load: str, store: Ca
     for c, used in enumerate(uses):
         for x in dict.fromkeys(used):
             if chunk_of[x] < c:
-                bodies[c].append(f"const vd t{x} = S[{spill[x]}];")
-    for i in live:
-        body = bodies[chunk_of[i]]
-        body.append(f"const vd t{i} = {_expression(prog, i, load)};")
-        if i in spill:
-            body.append(f"S[{spill[i]}] = t{i};")
-    for j, k in enumerate(outs):
-        bodies[-1] += store(j, prog.outputs[k], prog.denominators[k])
+                bodies[c].append(f"const vd {x} = S[{spill[x]}];")
+    for name, rhs, _ in statements:
+        body = bodies[chunk_of[name]]
+        body.append(f"const vd {name} = {rhs};")
+        if name in spill:
+            body.append(f"S[{spill[name]}] = {name};")
+    bodies[-1] += [line for line, _ in stores]
     functions = []
     for c, body in enumerate(bodies):
         functions.append((len(body), [f"#define NC {nc}", f"#define NO {no}",
@@ -204,56 +225,90 @@ def _chunks(fname: str, prog: Program, outs: Sequence[int], load: str, store: Ca
     return functions, len(spill)
 
 
-def _kernel_c(kernel: Kernel, nc: int) -> tuple[list[tuple[int, list[str]]], list[str]]:
-    """One kernel as ``(functions, driver)``: the functions of its program (and, fused, of its
-    magnitude program on |X|, run after it on the same block: interleaving them would double
-    the live values), and the driver, which runs them on blocks of LANES rows in parallel
-    (OpenMP; ``nthreads``).
+def _c_statements(prog: Program, outs: Sequence[int], fused: bool, load: str
+                  ) -> list[tuple[str, str, list[str]]]:
+    """The value statements of ``prog`` for ``outs`` (``load`` formats an input column
+    ``{v}``), each followed, in a fused kernel, by its running bound (:func:`_magnitudes`):
+    one pass, so the independent bound statements fill the pipeline beside the values."""
+    mags = _magnitudes(prog, outs) if fused else {}
+    ops = prog.ops
+    sym = {"add": "+", "sub": "-", "mul": "*"}
+    out = []
+    for i in prog.live_ops(outs):
+        op = ops[i]
+        kind = op[0]
+        if kind == "const":
+            continue
+        if kind == "var":
+            out.append((f"t{i}", load.format(v=op[1]), []))
+        else:
+            a, b = op[1], op[2]
+            ca, cb = ops[a][0] == "const", ops[b][0] == "const"
+            ta = _literal(ops[a][1]) if ca else f"t{a}"
+            tb = _literal(ops[b][1]) if cb else f"t{b}"
+            used = ([] if ca else [f"t{a}"]) + ([] if cb else [f"t{b}"])
+            out.append((f"t{i}", f"{ta} {sym[kind]} {tb}", used))
+        m = mags.get(i)
+        if m is None:
+            continue
+        if m.startswith("abs("):
+            out.append((f"m{i}", f"vabs(t{i})", [f"t{i}"]))
+        else:
+            a, b = op[1], op[2]
+            used = [f"m{x}" for x in (a, b) if ops[x][0] != "const"]
+            out.append((f"m{i}", m, used))
+    return out
 
-    Row-major X (n x NC), O and B (n x NO); a last partial block goes through a padded copy.
-    A fused kernel also writes the running error bounds to B."""
+
+def _kernel_c(kernel: Kernel, nc: int) -> tuple[list[tuple[int, list[str]]], list[str]]:
+    """One kernel as ``(functions, driver)``: the functions of its program (fused: values and
+    running bounds in one pass, see :func:`_c_statements`), and the driver, which runs them on
+    blocks of LANES rows in parallel (OpenMP; ``nthreads``) and returns the number of entries
+    whose bound exceeds ``rtol`` times their value (a fused kernel; else 0), so that a call
+    with none skips the acceptance test.
+
+    Row-major X (n x NC), O and B (n x NO); a last partial block goes through a padded copy
+    (its zero rows are never counted).  A fused kernel also writes the error bounds to B."""
     fname, prog, outs, factors = kernel
     fname = fname.lstrip("_")
     fused = factors is not None
     no = len(outs)
-
-    def value(j: int, node: int, den: int) -> list[str]:
+    stores: list[tuple[str, list[str]]] = []
+    for j, k in enumerate(outs):
+        node, den = prog.outputs[k], prog.denominators[k]
         const = prog.ops[node][0] == "const"
         val = f"((vd){{}} + {_operand(prog, node)})" if const else _operand(prog, node)
-        return [f"st(O + {j}, {val}{f' / {_literal(den)}' if den != 1 else ''});"]
-
-    functions, nspill = _chunks(fname, prog, outs, "ld(X + {v})", value, nc, no)
+        val += f" / {_literal(den)}" if den != 1 else ""
+        used = [] if const else [f"t{node}"]
+        if not fused:
+            stores.append((f"st(O + {j}, {val});", used))
+            continue
+        mag = f"((vd){{}} + {_magnitude(prog, node)})" if const else _magnitude(prog, node)
+        stores.append((f"{{ const vd v = {val}, b = {mag} * {factors[j]!r}; st(O + {j}, v); "
+                       f"st(B + {j}, b); *F += (vl)(b <= rt * vabs(v)) + 1; }}",
+                       used + ([] if const else [f"m{node}"])))
+    statements = _c_statements(prog, outs, fused, "ld(X + {v})")
+    functions, nspill = _chunks(fname, statements, stores, nc, no)
     names = [f"{fname}_{c}" for c in range(len(functions))]
-    if fused:
-        mprog = absolute_program(prog)
-
-        def bound(j: int, node: int, den: int) -> list[str]:
-            const = mprog.ops[node][0] == "const"
-            mag = f"((vd){{}} + {_operand(mprog, node)})" if const else _operand(mprog, node)
-            return [f"st(B + {j}, {mag} * {factors[j]!r});"]
-
-        more, mspill = _chunks(f"{fname}_m", mprog, outs, "vabs(ld(X + {v}))", bound, nc, no)
-        functions += more
-        names += [f"{fname}_m_{c}" for c in range(len(more))]
-        nspill = max(nspill, mspill)
     driver = [f"HIDDEN void {n}{_C_SIG};" for n in names]
     driver += [f"#define NC {nc}", f"#define NO {no}",
                f"static void {fname}_block{_C_SIG}", "{"]
-    driver += [f"    {n}(X, O, B, S);" for n in names] + ["}", ""]
+    driver += [f"    {n}(X, O, B, S, F, rt);" for n in names] + ["}", ""]
     pad_b = ", bb[LANES * NO]" if fused else ""
     b_row = "B + i * NO" if fused else "B"
     driver += [
         f"static __attribute__((noinline)) void {fname}_range(const double *restrict X, "
-        "long lo, long hi, long n, double *restrict O, double *restrict B, vd *restrict S)",
+        "long lo, long hi, long n, double *restrict O, double *restrict B, vd *restrict S, "
+        "vl *restrict F, double rt)",
         "{",
         "    for (long k = lo; k < hi; ++k) {",
         "        long i = k * LANES;",
         "        if (i + LANES <= n) {",
-        f"            {fname}_block(X + i * NC, O + i * NO, {b_row}, S);",
+        f"            {fname}_block(X + i * NC, O + i * NO, {b_row}, S, F, rt);",
         "        } else {",
         f"            double xb[LANES * NC] = {{0}}, ob[LANES * NO]{pad_b};",
         "            memcpy(xb, X + i * NC, (size_t)(n - i) * NC * sizeof(double));",
-        f"            {fname}_block(xb, ob, {'bb' if fused else 'B'}, S);",
+        f"            {fname}_block(xb, ob, {'bb' if fused else 'B'}, S, F, rt);",
         "            memcpy(O + i * NO, ob, (size_t)(n - i) * NO * sizeof(double));",
     ]
     if fused:
@@ -261,23 +316,28 @@ def _kernel_c(kernel: Kernel, nc: int) -> tuple[list[tuple[int, list[str]]], lis
                       "sizeof(double));")
     driver += [
         "        }", "    }", "}", "",
-        f"void {fname}(const double *restrict X, long n, double *restrict O, "
-        "double *restrict B, int nthreads)",
+        f"long {fname}(const double *restrict X, long n, double *restrict O, "
+        "double *restrict B, int nthreads, double rtol)",
         "{",
-        "    long nblocks = (n + LANES - 1) / LANES;",
+        "    long nblocks = (n + LANES - 1) / LANES, flagged = 0;",
         "    int team = nthreads > 1 ? nthreads : 1;",
         "    /* each thread runs a contiguous range of blocks through the serial loop */",
-        "#pragma omp parallel num_threads(team) if (team > 1)",
+        "#pragma omp parallel num_threads(team) if (team > 1) reduction(+ : flagged)",
         "    {",
         "        int t = 0, T = 1;",
         "#ifdef _OPENMP",
         "        t = omp_get_thread_num();",
         "        T = omp_get_num_threads();",
         "#endif",
+        "        vl F = {0};",
         f"        vd *S = aligned_alloc(sizeof(vd), sizeof(vd) * {max(nspill, 1)});",
-        f"        {fname}_range(X, nblocks * t / T, nblocks * (t + 1) / T, n, O, B, S);",
+        f"        {fname}_range(X, nblocks * t / T, nblocks * (t + 1) / T, n, O, B, S, &F, "
+        "rtol);",
         "        free(S);",
+        "        for (int l = 0; l < LANES; ++l) flagged += F[l];",
         "    }",
+        "    (void)rtol;",
+        "    return flagged;",
         "}", "#undef NC", "#undef NO", ""]
     return functions, driver
 

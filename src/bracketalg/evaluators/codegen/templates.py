@@ -224,13 +224,15 @@ def _interp(nodes, dens, bound=False):
 def _kernel(nodes, dens, bound=False, gam=None):
     """The kernel interface of every backend: ``kernel(X, threads)`` -> values (N, len(nodes));
     with ``gam`` (a fused kernel) also the error bounds ``gam * M(|X|)``; ``bound``: the
-    magnitude program alone (the caller passes |X|).  ``threads`` is ignored here."""
+    magnitude program alone (the caller passes |X|).  ``threads`` and ``rtol`` are ignored
+    here (a compiled fused kernel also returns the number of entries whose bound exceeds
+    ``rtol`` times their value)."""
     value = _interp(nodes, dens, bound)
     if gam is None:
-        return lambda X, threads=1: value(X)
+        return lambda X, threads=1, rtol=None: value(X)
     magnitude = _interp(nodes, dens, True)
     g = np.asarray(gam)
-    return lambda X, threads=1: (value(X), magnitude(np.abs(X)) * g)
+    return lambda X, threads=1, rtol=None: (value(X), magnitude(np.abs(X)) * g)
 
 '''
 
@@ -259,11 +261,21 @@ def _threads(n, threads):
     return int(threads)
 
 
-def _finish(X, values, bounds, spec, rtol, refine, check, mark):
-    """Values meeting ``rtol``: entries whose bound exceeds ``rtol * |value|`` are refined
-    (``refine``), or set to NaN with their reason (``mark``); ``check`` adds the flags."""
+def _check_rtol(rtol):
     if not rtol >= 4 * _U:
         raise ValueError(f"rtol must be at least 4 * 2**-53 (about 4.4e-16), got {rtol}")
+    return float(rtol)
+
+
+def _finish(X, values, bounds, spec, rtol, refine, check, mark, flagged=None):
+    """Values meeting ``rtol``: entries whose bound exceeds ``rtol * |value|`` are refined
+    (``refine``), or set to NaN with their reason (``mark``); ``check`` adds the flags.
+    ``flagged``: the number of such entries when the kernel counted them (0: nothing to do)."""
+    if flagged == 0:
+        if refine:
+            return (values, np.zeros(values.shape, dtype=bool)) if check else values
+        if mark:
+            return values, np.zeros(values.shape, dtype=np.int8)
     with np.errstate(invalid="ignore"):
         flags = ~(bounds <= rtol * np.abs(values))  # NaN bounds or values are flagged too
     if refine:
@@ -488,8 +500,9 @@ def evaluate(C, rtol=RTOL, refine=True, threads=None, check=False):
     parallelism (default: one thread below PARALLEL_MIN_ROWS rows, else all cores);
     ``check=True`` (with ``refine``) also returns the mask of the entries re-evaluated."""
     X = _rows(C)
-    values, bounds = _k_all(X, _threads(len(X), threads))
-    return _finish(X, values, bounds, _ALL, rtol, refine, check, True)
+    rtol = _check_rtol(rtol)
+    values, bounds, *flagged = _k_all(X, _threads(len(X), threads), rtol)
+    return _finish(X, values, bounds, _ALL, rtol, refine, check, True, *flagged)
 
 
 def error_bound(C, threads=None):
@@ -501,8 +514,8 @@ def error_bound(C, threads=None):
 
 def _safe(C, kernel, spec):
     X = _rows(C)
-    values, bounds = kernel(X, _threads(len(X), None))
-    return _finish(X, values, bounds, spec, RTOL, True, False, True)
+    values, bounds, *flagged = kernel(X, _threads(len(X), None), RTOL)
+    return _finish(X, values, bounds, spec, RTOL, True, False, True, *flagged)
 
 
 def absolute(C):
@@ -532,6 +545,7 @@ def evaluate(C, check=False, rtol=RTOL, refine=False, threads=None):
     values = _k_all(X, n)
     if not (check or refine):
         return values
+    rtol = _check_rtol(rtol)
     return _finish(X, values, _k_bound(np.abs(X), n) * np.asarray(GAMMA), _ALL, rtol, refine,
                    check, False)
 
@@ -683,7 +697,7 @@ def _interp_c(nodes, dens, factors=None):
     :func:`_schedule`, with constants in a table."""
     state = []
 
-    def kernel(X, threads=1):
+    def kernel(X, threads=1, rtol=None):
         if not state:
             steps, nslots = _schedule(nodes)
             consts, code = [], []
@@ -742,9 +756,9 @@ def _tiered(interpreted, compiled, group, eager):
         else:
             threading.Thread(target=build, name=f"bracketalg-cc-{group}", daemon=True).start()
 
-    def kernel(X, threads=1):
+    def kernel(X, threads=1, rtol=RTOL):
         start()
-        return (compiled if state["ready"] else interpreted)(X, threads)
+        return (compiled if state["ready"] else interpreted)(X, threads, rtol)
 
     kernel.ready = lambda: state["ready"]
     if eager:
@@ -753,30 +767,32 @@ def _tiered(interpreted, compiled, group, eager):
 
 
 def _magnitudes(kernel):
-    return lambda X, threads=1: kernel(X, threads)[1]
+    return lambda X, threads=1, rtol=None: kernel(X, threads)[1]
 
 
 def _bind(name, group, nout, fused):
-    def kernel(X, threads=1):
+    """A compiled kernel: values; fused, also the error bounds and the number of entries
+    whose bound exceeds ``rtol`` times their value."""
+    def kernel(X, threads=1, rtol=RTOL):
         fn = _FUNCTIONS.get(name)
         if fn is None:
             fn = getattr(_library(group), name)
-            fn.restype = None
+            fn.restype = ctypes.c_long
             fn.argtypes = [ctypes.c_void_p, ctypes.c_long, ctypes.c_void_p, ctypes.c_void_p,
-                           ctypes.c_int]
+                           ctypes.c_int, ctypes.c_double]
             _FUNCTIONS[name] = fn
         O = np.empty((X.shape[0], nout))
         B = np.empty((X.shape[0], nout)) if fused else None
-        fn(X.ctypes.data, X.shape[0], O.ctypes.data, None if B is None else B.ctypes.data,
-           int(threads))
-        return (O, B) if fused else O
+        flagged = fn(X.ctypes.data, X.shape[0], O.ctypes.data,
+                     None if B is None else B.ctypes.data, int(threads), float(rtol))
+        return (O, B, flagged) if fused else O
     return kernel
 '''
 
 _NUMBA_BINDER = '''
 
 def _bind_numba(fn):
-    def kernel(X, threads=1):
+    def kernel(X, threads=1, rtol=None):
         numba.set_num_threads(max(1, min(int(threads), numba.config.NUMBA_NUM_THREADS)))
         return fn(X)
     return kernel
