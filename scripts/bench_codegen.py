@@ -31,10 +31,12 @@ of the machine (``os.getloadavg``) is printed: compare ratios within one run.
 from __future__ import annotations
 
 import argparse
+import atexit
 import ctypes
 import os
 import shutil
 import subprocess
+import sys
 import tempfile
 import time
 from pathlib import Path
@@ -51,17 +53,25 @@ REPO = Path(__file__).resolve().parent.parent
 PEAK_C = r"""
 #include <omp.h>
 typedef double vd __attribute__((vector_size(32)));
-/* 12 independent chains of vector FMAs (4 doubles): 2 flops per lane per FMA. */
+/* 12 independent chains of 4-wide vector FMAs in registers (2 flops per lane per FMA); the
+   empty asm keeps them in registers and stops the compiler from folding the loop. */
+#define CHAINS(F) F(0) F(1) F(2) F(3) F(4) F(5) F(6) F(7) F(8) F(9) F(10) F(11)
 double peak(long iters, int threads)
 {
     double total = 0.0;
 #pragma omp parallel num_threads(threads) reduction(+:total)
     {
-        vd a[12], x = (vd){0} + 1.0000001, y = (vd){0} + 1e-9;
-        for (int k = 0; k < 12; ++k) a[k] = (vd){0} + (double)k;
-        for (long i = 0; i < iters; ++i)
-            for (int k = 0; k < 12; ++k) a[k] = a[k] * x + y;
-        for (int k = 0; k < 12; ++k) total += a[k][0] + a[k][1] + a[k][2] + a[k][3];
+        vd x = (vd){0} + 1.0000001, y = (vd){0} + 1e-9;
+#define DECL(k) vd a##k = (vd){0} + (double)k;
+        CHAINS(DECL)
+        for (long i = 0; i < iters; ++i) {
+#define STEP(k) a##k = a##k * x + y;
+            CHAINS(STEP)
+#define KEEP(k) __asm__ volatile("" : "+x"(a##k));
+            CHAINS(KEEP)
+        }
+#define SUM(k) total += a##k[0] + a##k[1] + a##k[2] + a##k[3];
+        CHAINS(SUM)
     }
     return total;
 }
@@ -75,12 +85,13 @@ def fma_peak(threads: int) -> float:
         return 0.0
     d = Path(tempfile.mkdtemp(prefix="bench-peak-"))
     (d / "peak.c").write_text(PEAK_C)
-    subprocess.run([cc, "-O2", "-march=native", "-ffp-contract=fast", "-fopenmp", "-shared",
-                    "-fPIC", str(d / "peak.c"), "-o", str(d / "peak.so")], check=True)
+    subprocess.run([cc, "-O2", "-mavx2", "-mfma", "-ffp-contract=fast", "-fopenmp",
+                    "-shared", "-fPIC", str(d / "peak.c"), "-o", str(d / "peak.so")], check=True)
     fn = ctypes.CDLL(str(d / "peak.so")).peak
+    shutil.rmtree(d)
     fn.restype, fn.argtypes = ctypes.c_double, [ctypes.c_long, ctypes.c_int]
     iters = 20_000_000
-    best = min(timed(fn, iters, threads)[1] for _ in range(3))
+    best = min(timed(fn, iters, threads)[1] for _ in range(5))
     return iters * 12 * 4 * 2 * threads / best / 1e9
 
 
@@ -109,7 +120,19 @@ def timed(fn, *a, **k):
     return out, time.perf_counter() - t
 
 
+CLOCK = {"name": "wall"}
+
+
 def best(fn, *a, repeat=3, **k):
+    """Fastest of ``repeat`` calls.  With ``--clock thread`` a one-thread call (``threads=1``,
+    or a peer: all single-threaded) is timed by the CPU time of the calling thread, which a
+    loaded machine inflates far less than the wall clock."""
+    if CLOCK["name"] == "thread" and k.get("threads", 1) == 1:
+        def one():
+            t = time.thread_time()
+            fn(*a, **k)
+            return time.thread_time() - t
+        return min(one() for _ in range(repeat + 2))
     return min(timed(fn, *a, **k)[1] for _ in range(repeat))
 
 
@@ -197,11 +220,85 @@ def bench_ours(name, polys, names, catalog, X, args, peaks, exact):
         print(f"  {name:>20} {backend:>6}: setup {t_build + t_first:6.2f} s"
               + (f" (compiled +{t_ready:.1f} s)" if t_ready > 0.05 else "")
               + f"  raw {t1:8.4f} s/1e6 (1 thr, {g1:5.1f} GFLOP/s = {g1 / peaks[0]:4.0%} of "
-              f"peak) {tt:8.4f} s/1e6 ({args.threads} thr, {gt / peaks[1]:4.0%})  default "
-              f"{td:8.4f} s/1e6 ({flags.mean():.1%} refined), overhead {overhead:4.2f}x  "
+              f"peak) {tt:8.4f} s/1e6 ({args.threads} thr, {gt / peaks[1]:4.0%}; "
+              f"{args.threads}thr/1thr {tt / t1:4.2f})  default {td:8.4f} s/1e6 "
+              f"({flags.mean():.1%} refined), overhead {overhead:4.2f}x  "
               f"max rel err {err:.1e} ({rows_done} rows)  [{flops} flops/eval, timed on {n}]")
         out[backend] = t1
+        SUMMARY.append((name, backend, t_build + t_first, t_ready, t1, tt, g1, td,
+                        flags.mean(), overhead, err, rows_done))
     return out
+
+
+SUMMARY: list[tuple] = []
+
+WORKER = r"""
+import sys, time
+import numpy as np
+sys.path.insert(0, {scripts!r})
+import bench_codegen as b
+from bracketalg.evaluators.codegen import compile_polynomials, load_evaluator
+from bracketalg.invariants.catalog import read_catalog
+name, rows, threads, work = {name!r}, {rows!r}, {threads!r}, {work!r}
+b.CLOCK["name"] = {clock!r}
+if name.startswith("disc"):
+    polys, names = b.discriminant(int(name[4:]))
+    mods = [compile_polynomials(polys, names, backend="c", checked=c).module for c in (0, 1)]
+else:
+    cat = read_catalog(name)
+    names = cat.coefficient_names
+    mods = [load_evaluator(cat, backend="c", checked=c) for c in (0, 1)]
+raw, mod = mods
+flops = sum(raw.OPS_AFTER.values())
+X = np.random.default_rng(0).standard_normal((int(min(rows, max(2000, work / flops))), len(names)))
+raw.evaluate(X[:8]), mod.evaluate(X[:8]), b.wait_compiled(raw), b.wait_compiled(mod)
+t1 = b.best(raw.evaluate, X, threads=1) * 1e6 / len(X)
+tt = b.best(raw.evaluate, X, threads=threads) * 1e6 / len(X)
+_, flags = mod.evaluate(X[:20000], check=True)
+good = X[:20000][~flags.any(axis=1)]
+ov = b.best(mod.evaluate, good, threads=1) / b.best(raw.evaluate, good, threads=1)
+print("BASELINE", t1, tt, ov)
+"""
+
+
+def bench_baseline(name, src, args):
+    """The C backend of another source tree (``--baseline``, e.g. the main checkout) on the
+    same workload in a subprocess: raw s/1e6 on 1 and all threads, checked/raw overhead."""
+    env = dict(os.environ, PYTHONPATH=str(src))
+    code = WORKER.format(scripts=str(REPO / "scripts"), name=name, rows=args.rows,
+                         threads=args.threads, work=args.work, clock=args.clock)
+    try:
+        done = subprocess.run([sys.executable, "-c", code], env=env, capture_output=True,
+                              text=True, timeout=1200)
+        t1, tt, ov = map(float, done.stdout.split("BASELINE", 1)[1].split())
+    except (subprocess.TimeoutExpired, IndexError, ValueError):
+        print(f"  {Path(name).stem:>20} {'baseline':>6}: failed")
+        return
+    print(f"  {Path(name).stem:>20} {'base':>6}: {src}: raw {t1:8.4f} s/1e6 (1 thr) {tt:8.4f} "
+          f"s/1e6 ({args.threads} thr), overhead {ov:4.2f}x")
+    BASE[Path(name).stem] = (t1, tt, ov)
+
+
+BASE: dict[str, tuple] = {}
+
+
+def print_summary(args, peaks):
+    """One line per workload and backend: what the acceptance of issue 24 asks."""
+    print(f"\nSummary (load average now {os.getloadavg()[0]:.1f}; FMA peak {peaks[0]:.1f} GFLOP/s "
+          f"1 thread, {peaks[1]:.1f} {args.threads} threads)")
+    head = (f"{'workload':>20} {'backend':>7} {'setup s':>8} {'+bg s':>6} {'raw 1thr':>9} "
+            f"{'raw Nthr':>9} {'N/1':>5} {'GFLOP/s':>7} {'%peak':>5} {'default':>9} "
+            f"{'refined':>7} {'overhd':>6} {'max rel err':>11} {'rows':>6}")
+    if BASE:
+        head += f" {'base 1thr':>9} {'base Nthr':>9} {'base ovh':>8}"
+    print(head)
+    for (name, backend, setup, ready, t1, tt, g1, td, refined, ov, err, rows) in SUMMARY:
+        line = (f"{name:>20} {backend:>7} {setup:8.2f} {ready:6.1f} {t1:9.4f} {tt:9.4f} "
+                f"{tt / t1:5.2f} {g1:7.1f} {g1 / peaks[0]:5.0%} {td:9.4f} {refined:7.1%} "
+                f"{ov:6.2f} {err:11.1e} {rows:6d}")
+        if name in BASE and backend == "c":
+            line += " {:9.4f} {:9.4f} {:8.2f}".format(*BASE[name])
+        print(line)
 
 
 def bench_peers(name, polys, names, X, max_terms, ours):
@@ -292,13 +389,23 @@ def main():
     ap.add_argument("--peer-max-terms", type=int, default=1200)
     ap.add_argument("--catalogs-only", action="store_true", help="skip the discriminants")
     ap.add_argument("--seed", type=int, default=0)
+    ap.add_argument("--clock", choices=("wall", "thread"), default="wall",
+                    help="thread: one-thread timings by thread CPU time (for a loaded machine)")
+    ap.add_argument("--baseline", type=Path,
+                    help="another source tree (e.g. /work/main/src): its C backend timed on the "
+                    "same workloads in a subprocess, beside ours")
     args = ap.parse_args()
+    CLOCK["name"] = args.clock
     tempfile.tempdir = tempfile.mkdtemp(prefix="bench-codegen-")  # set-up includes compiling
+    atexit.register(shutil.rmtree, tempfile.tempdir, True)
     rng = np.random.default_rng(args.seed)
     peaks = (fma_peak(1), fma_peak(args.threads))
-    print(f"rows {args.rows}, seed {args.seed}; backends {args.backends}; load average "
+    print(f"rows {args.rows}, seed {args.seed}; backends {args.backends}; clock {args.clock}; "
+          f"load average "
           f"{os.getloadavg()[0]:.1f} on {os.cpu_count()} cores; FMA peak {peaks[0]:.1f} GFLOP/s "
           f"(1 thread), {peaks[1]:.1f} ({args.threads} threads)")
+    path_of = {Path(p).stem: str(p) for p in args.catalog
+               or sorted((REPO / "catalogs").glob("*.json"))}
     for name, polys, names, catalog in workloads(args):
         X = rng.standard_normal((args.rows, len(names)))
         terms = sum(len(p.to_dict()) for p in polys.values())
@@ -306,8 +413,11 @@ def main():
         print(f"{name}: {len(polys)} polynomials, {terms} terms, {len(names)} coefficients; "
               f"load {os.getloadavg()[0]:.1f}")
         ours = bench_ours(name, polys, names, catalog, X, args, peaks, exact)
+        if args.baseline:
+            bench_baseline(name if catalog is None else path_of[name], args.baseline, args)
         if args.peers:
             bench_peers(name, polys, names, X[: args.peer_rows], args.peer_max_terms, ours)
+    print_summary(args, peaks)
 
 
 if __name__ == "__main__":

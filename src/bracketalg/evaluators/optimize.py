@@ -39,7 +39,6 @@ from __future__ import annotations
 import math
 from collections.abc import Mapping, Sequence
 from dataclasses import dataclass, field
-from fractions import Fraction
 
 import flint
 
@@ -115,21 +114,27 @@ def integer_terms(poly, ctx_names: Sequence[str],
     over ``variables`` and ``poly = terms / D``."""
     index = {name: i for i, name in enumerate(variables)}
     perm = [index.get(name, -1) for name in ctx_names]
-    coeffs = [Fraction(int(flint.fmpq(c).p), int(flint.fmpq(c).q)) for c in poly.coeffs()]
+    pairs = [(int(q.p), int(q.q)) for q in map(flint.fmpq, poly.coeffs())]
     den = 1
-    for c in coeffs:
-        den = den * c.denominator // math.gcd(den, c.denominator)
-    out: dict[Exps, int] = {}
+    for _, q in pairs:
+        if q != 1:
+            den = den * q // math.gcd(den, q)
+    monoms = poly.monoms()
     n = len(variables)
-    for mono, c in zip(poly.monoms(), coeffs, strict=True):
-        e = [0] * n
-        for j, k in enumerate(mono):
-            if k:
-                if perm[j] < 0:
-                    raise ValueError(f"polynomial uses {ctx_names[j]!r}, not among the variables")
-                e[perm[j]] = int(k)
-        out[tuple(e)] = int(c * den)
-    return out, den
+    if perm == list(range(n)):  # the ring's own variables in order: exponents as they are
+        exps = [tuple(map(int, m)) for m in monoms]
+    else:
+        exps = []
+        for mono in monoms:
+            e = [0] * n
+            for j, k in enumerate(mono):
+                if k:
+                    if perm[j] < 0:
+                        raise ValueError(f"polynomial uses {ctx_names[j]!r}, not among the "
+                                         "variables")
+                    e[perm[j]] = int(k)
+            exps.append(tuple(e))
+    return {e: p * (den // q) for e, (p, q) in zip(exps, pairs, strict=True)}, den
 
 
 def naive_cost(term_sets: Sequence[Mapping[Exps, int]]) -> OpCount:

@@ -571,6 +571,7 @@ def absolute(C):
 
 _C_LOADER = '''
 _C_SHA256 = {sha!r}
+_RT_SHA256 = {rt_sha!r}  # the runtime group (interpreters): the same text in every module
 _CFLAGS = {flags!r}
 _COPT = {opt!r}
 _C_GROUPS = {groups!r}
@@ -590,10 +591,12 @@ def _private_dir():
     return d
 
 
-def _compile(cc, src, group, lib, openmp):
+def _compile(cc, src, group, lib, openmp, background=False):
     """Compile the translation units of ``group`` in parallel (one process per core), then
-    link them into ``lib`` (atomically)."""
-    nparts, large = _C_GROUPS[group]
+    link them into ``lib`` (atomically); ``background``: at a lower priority (``nice``), so
+    that the interpreted kernel and the caller keep the cores."""
+    nparts, large, _ = _C_GROUPS[group]
+    nice = ["nice", "-n", "10"] if background and shutil.which("nice") else []
     omp = ["-fopenmp"] if openmp else []
     work = Path(tempfile.mkdtemp(prefix=".build-", dir=lib.parent))
     try:
@@ -602,7 +605,7 @@ def _compile(cc, src, group, lib, openmp):
         while pending or running:
             while pending and len(running) < max(1, _NCPU or 1):
                 p = pending.pop(0)
-                cmd = [cc, *_COPT[large], *_CFLAGS, *omp, f"-DBRACKETALG_{group.upper()}_{p}",
+                cmd = [*nice, cc, *_COPT[large], *_CFLAGS, *omp, f"-DBRACKETALG_{group.upper()}_{p}",
                        "-c", str(src), "-o", objs[p]]
                 running.append(subprocess.Popen(cmd, stdout=subprocess.DEVNULL,
                                                 stderr=subprocess.PIPE, text=True))
@@ -621,7 +624,9 @@ def _compile(cc, src, group, lib, openmp):
 
 
 def _places(src, group):
-    name = f"bracketalg_{_C_SHA256[:20]}_{group}.so"
+    """Where the library of ``group`` may be: named by the content hash of what it is built
+    from (the runtime ``rt``, the same in every module, by its own: built once per user)."""
+    name = f"bracketalg_{(_RT_SHA256 if group == 'rt' else _C_SHA256)[:20]}_{group}.so"
     return [src.parent / name, _private_dir() / name]
 
 
@@ -632,7 +637,7 @@ def _cached_library(group):
     return None
 
 
-def _library(group):
+def _library(group, background=False):
     """Load (building with ``$CC``, default cc, when needed; OpenMP where the compiler has
     it) one group of kernels of ``<module>.c``; the shared library goes beside the module,
     else to the private temporary folder, named by the source's content hash."""
@@ -653,7 +658,7 @@ def _library(group):
         for openmp in (True, False):
             try:
                 lib.parent.mkdir(parents=True, exist_ok=True)
-                _compile(cc, src, group, lib, openmp)
+                _compile(cc, src, group, lib, openmp, background)
                 return ctypes.CDLL(str(lib))
             except (OSError, subprocess.CalledProcessError) as exc:
                 errors.append(str(getattr(exc, "stderr", "") or exc)[-2000:])
@@ -741,7 +746,7 @@ def _tiered(interpreted, compiled, group, eager):
 
     def build():
         try:
-            _library(group)
+            _library(group, background=True)
             state["ready"] = True
         except ImportError:  # no compiler: stay interpreted
             pass
