@@ -187,35 +187,38 @@ _C_SIG = ("(const double *restrict X, double *restrict O, double *restrict B, "
           "vd *restrict S, vl *restrict F, double rt)")
 
 
-def _chunks(fname: str, statements: Sequence[tuple[str, str, Sequence[str]]],
-            stores: Sequence[tuple[str, Sequence[str]]], nc: int,
-            no: int) -> tuple[list[tuple[int, list[str]]], int]:
-    """Statements ``(name, right-hand side, names used)`` as C functions ``fname_<c>`` of
-    C_CHUNK statements (with their counts); values crossing a split go through the scratch
-    array S.  ``stores`` (lines writing the outputs, with the names they use) end the last
-    function.  Returns the functions and the scratch size."""
-    chunk_of = {name: pos // C_CHUNK for pos, (name, _, _) in enumerate(statements)}
-    nchunks = max(chunk_of.values(), default=0) + 1
-    uses: list[list[str]] = [[] for _ in range(nchunks)]
-    for name, _, used in statements:
-        uses[chunk_of[name]] += used
-    for _, used in stores:
-        uses[nchunks - 1] += used
-    spill: dict[str, int] = {}
-    for c, used in enumerate(uses):
-        for x in used:
-            if chunk_of[x] < c and x not in spill:
-                spill[x] = len(spill)
-    bodies: list[list[str]] = [[] for _ in range(nchunks)]
-    for c, used in enumerate(uses):
-        for x in dict.fromkeys(used):
-            if chunk_of[x] < c:
-                bodies[c].append(f"const vd {x} = S[{spill[x]}];")
-    for name, rhs, _ in statements:
-        body = bodies[chunk_of[name]]
-        body.append(f"const vd {name} = {rhs};")
-        if name in spill:
-            body.append(f"S[{spill[name]}] = {name};")
+def _chunks(fname: str, statements: Sequence[tuple[int, str, tuple[int, ...]]],
+            stores: Sequence[tuple[str, Sequence[int]]], nc: int, no: int,
+            names: Callable[[int], str]) -> tuple[list[tuple[int, list[str]]], int]:
+    """Statements ``(key, right-hand side, keys used)`` as C functions ``fname_<c>`` of
+    C_CHUNK statements (with their counts); ``names(key)`` is a statement's variable.  Values
+    crossing a split go through the scratch array S.  ``stores`` (lines writing the outputs,
+    with the keys they use) end the last function.  Returns the functions and the scratch
+    size."""
+    chunk_of = {key: pos // C_CHUNK for pos, (key, _, _) in enumerate(statements)}
+    nchunks = (len(statements) - 1) // C_CHUNK + 1 if statements else 1
+    spill: dict[int, int] = {}
+    loads: list[dict[int, None]] = [{} for _ in range(nchunks)]
+    if nchunks > 1:  # the keys each chunk takes from an earlier one
+        for pos, (_, _, used) in enumerate(statements):
+            c = pos // C_CHUNK
+            for x in used:
+                if chunk_of[x] < c:
+                    loads[c][x] = None
+        for _, used in stores:
+            for x in used:
+                if chunk_of[x] < nchunks - 1:
+                    loads[-1][x] = None
+        for c in range(nchunks):
+            for x in loads[c]:
+                spill.setdefault(x, len(spill))
+    bodies: list[list[str]] = [[f"const vd {names(x)} = S[{spill[x]}];" for x in loads[c]]
+                               for c in range(nchunks)]
+    for pos, (key, rhs, _) in enumerate(statements):
+        body = bodies[pos // C_CHUNK]
+        body.append(f"const vd {names(key)} = {rhs};")
+        if key in spill:
+            body.append(f"S[{spill[key]}] = {names(key)};")
     bodies[-1] += [line for line, _ in stores]
     functions = []
     for c, body in enumerate(bodies):
@@ -226,13 +229,17 @@ def _chunks(fname: str, statements: Sequence[tuple[str, str, Sequence[str]]],
 
 
 def _c_statements(prog: Program, outs: Sequence[int], fused: bool, load: str
-                  ) -> list[tuple[str, str, list[str]]]:
+                  ) -> list[tuple[int, str, tuple[int, ...]]]:
     """The value statements of ``prog`` for ``outs`` (``load`` formats an input column
     ``{v}``), each followed, in a fused kernel, by its running bound (:func:`_magnitudes`):
-    one pass, so the independent bound statements fill the pipeline beside the values."""
+    one pass, so the independent bound statements fill the pipeline beside the values.
+    Keys: ``i`` for the value of op ``i`` (``t<i>``), ``len(ops) + i`` for its bound
+    (``m<i>``)."""
     mags = _magnitudes(prog, outs) if fused else {}
     ops = prog.ops
-    sym = {"add": "+", "sub": "-", "mul": "*"}
+    n = len(ops)
+    sym = {"add": " + ", "sub": " - ", "mul": " * "}
+    isconst = [op[0] == "const" for op in ops]
     out = []
     for i in prog.live_ops(outs):
         op = ops[i]
@@ -240,23 +247,22 @@ def _c_statements(prog: Program, outs: Sequence[int], fused: bool, load: str
         if kind == "const":
             continue
         if kind == "var":
-            out.append((f"t{i}", load.format(v=op[1]), []))
+            out.append((i, load.format(v=op[1]), ()))
         else:
             a, b = op[1], op[2]
-            ca, cb = ops[a][0] == "const", ops[b][0] == "const"
-            ta = _literal(ops[a][1]) if ca else f"t{a}"
-            tb = _literal(ops[b][1]) if cb else f"t{b}"
-            used = ([] if ca else [f"t{a}"]) + ([] if cb else [f"t{b}"])
-            out.append((f"t{i}", f"{ta} {sym[kind]} {tb}", used))
+            ta = _literal(ops[a][1]) if isconst[a] else f"t{a}"
+            tb = _literal(ops[b][1]) if isconst[b] else f"t{b}"
+            used = (a,) if isconst[b] else (b,) if isconst[a] else (a, b)
+            out.append((i, ta + sym[kind] + tb, () if isconst[a] and isconst[b] else used))
         m = mags.get(i)
         if m is None:
             continue
-        if m.startswith("abs("):
-            out.append((f"m{i}", f"vabs(t{i})", [f"t{i}"]))
+        if m[0] == "a":  # abs(t<i>): a pure product
+            out.append((n + i, f"vabs(t{i})", (i,)))
         else:
             a, b = op[1], op[2]
-            used = [f"m{x}" for x in (a, b) if ops[x][0] != "const"]
-            out.append((f"m{i}", m, used))
+            used = (n + a,) if isconst[b] else (n + b,) if isconst[a] else (n + a, n + b)
+            out.append((n + i, m, used))
     return out
 
 
@@ -279,16 +285,18 @@ def _kernel_c(kernel: Kernel, nc: int) -> tuple[list[tuple[int, list[str]]], lis
         const = prog.ops[node][0] == "const"
         val = f"((vd){{}} + {_operand(prog, node)})" if const else _operand(prog, node)
         val += f" / {_literal(den)}" if den != 1 else ""
-        used = [] if const else [f"t{node}"]
+        used = [] if const else [node]
         if not fused:
             stores.append((f"st(O + {j}, {val});", used))
             continue
         mag = f"((vd){{}} + {_magnitude(prog, node)})" if const else _magnitude(prog, node)
         stores.append((f"{{ const vd v = {val}, b = {mag} * {factors[j]!r}; st(O + {j}, v); "
                        f"st(B + {j}, b); *F += (vl)(b <= rt * vabs(v)) + 1; }}",
-                       used + ([] if const else [f"m{node}"])))
+                       used + ([] if const else [len(prog.ops) + node])))
     statements = _c_statements(prog, outs, fused, "ld(X + {v})")
-    functions, nspill = _chunks(fname, statements, stores, nc, no)
+    nops = len(prog.ops)
+    functions, nspill = _chunks(fname, statements, stores, nc, no,
+                                lambda key: f"t{key}" if key < nops else f"m{key - nops}")
     names = [f"{fname}_{c}" for c in range(len(functions))]
     driver = [f"HIDDEN void {n}{_C_SIG};" for n in names]
     driver += [f"#define NC {nc}", f"#define NO {no}",

@@ -318,12 +318,7 @@ def _schedule(nodes):
     key = tuple(nodes)
     if key in _SCHEDULES:
         return _SCHEDULES[key]
-    need = [False] * len(_SLP)
-    for node in nodes:
-        need[node] = True
-    for i in range(len(_SLP) - 1, -1, -1):
-        if need[i] and _SLP[i][0] >= 2:
-            need[_SLP[i][1]] = need[_SLP[i][2]] = True
+    need = _need(nodes)
     last = {}
     for i, (kind, a, b) in enumerate(_SLP):
         if need[i] and kind >= 2:
@@ -375,16 +370,25 @@ def _two_prod(a, b):
     return p, ((ah * bh - p) + ah * bl + al * bh) + al * bl
 
 
-def _dd_steps(nodes):
-    """The ops of _SLP that ``nodes`` need, with the values dead after each (cached)."""
+def _need(nodes):
+    """Mask of the ops of _SLP that ``nodes`` need (cached)."""
     key = tuple(nodes)
-    if key not in _DD_STEPS:
+    if key not in _NEED:
         need = [False] * len(_SLP)
         for node in nodes:
             need[node] = True
         for i in range(len(_SLP) - 1, -1, -1):
             if need[i] and _SLP[i][0] >= 2:
                 need[_SLP[i][1]] = need[_SLP[i][2]] = True
+        _NEED[key] = need
+    return _NEED[key]
+
+
+def _dd_steps(nodes):
+    """The ops of _SLP that ``nodes`` need, with the values dead after each (cached)."""
+    key = tuple(nodes)
+    if key not in _DD_STEPS:
+        need = _need(nodes)
         last = {}
         for i, (kind, a, b) in enumerate(_SLP):
             if need[i] and kind >= 2:
@@ -480,6 +484,7 @@ def _absolute(base):
 
 
 _DD_STEPS = {}
+_NEED = {}
 _SCHEDULES = {}
 _ALL = (_OUT, _DEN, _RATIO)
 _ABS = (_ABS_OUT, _ABS_DEN, _ABS_RATIO)
@@ -675,9 +680,11 @@ def _dd_c(X, nodes, dens):
         kind = np.array([op[0] for op in _SLP], dtype=np.intc)
         a = np.array([op[1] if op[0] != 1 else 0 for op in _SLP], dtype=np.int64)
         b = np.array([op[2] for op in _SLP], dtype=np.int64)
-        consts = [op[1] if op[0] == 1 else 0 for op in _SLP]
-        chi = np.array([float(c) for c in consts])
-        clo = np.array([float(c - int(h)) for c, h in zip(consts, chi)])
+        chi, clo = np.zeros(len(_SLP)), np.zeros(len(_SLP))
+        for i in np.flatnonzero(kind == 1):
+            c = _SLP[i][1]
+            chi[i] = float(c)
+            clo[i] = float(c - int(chi[i]))
         fn = _library("rt").dd_eval
         fn.restype = None
         fn.argtypes = [ctypes.c_void_p] * 6 + [ctypes.c_long] * 2 + [ctypes.c_void_p] + \
@@ -685,7 +692,7 @@ def _dd_c(X, nodes, dens):
                                                             ctypes.c_int]
         _DD_ARRAYS.extend([fn, kind, a, b, chi, clo])
     fn, kind, a, b, chi, clo = _DD_ARRAYS
-    steps = np.array([i for i, *_ in _dd_steps(nodes)], dtype=np.int64)
+    steps = np.flatnonzero(_need(nodes)).astype(np.int64)
     X = np.ascontiguousarray(X)
     outs = np.array(nodes, dtype=np.int64)
     dd = np.array([float(d) for d in dens])
