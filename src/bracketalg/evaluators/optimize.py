@@ -227,9 +227,7 @@ class _Builder:
 
     def poly(self, terms: dict[Exps, int]) -> tuple[int, int]:
         """``(s, n)`` with ``terms = s * value(n)``; ``terms`` non-empty."""
-        content = 0
-        for c in terms.values():
-            content = math.gcd(content, c)
+        content = math.gcd(*terms.values())
         if terms[max(terms)] < 0:
             content = -content
         prim = terms if content == 1 else {e: c // content for e, c in terms.items()}
@@ -247,11 +245,8 @@ class _Builder:
             if not any(e):
                 return (-1 if c < 0 else 1), self.const(abs(c))
             return self.scaled(c, self.monomial(e))
-        counts = [0] * self.nvars
-        for e in terms:
-            for v, k in enumerate(e):
-                if k:
-                    counts[v] += 1
+        n = len(terms)
+        counts = [n - col.count(0) for col in zip(*terms)]  # terms with each variable
         if self.rank is None:
             v = max(range(self.nvars), key=lambda j: (counts[j], -j))
         else:

@@ -8,6 +8,7 @@ from __future__ import annotations
 import importlib
 import shutil
 import time
+from pathlib import Path
 
 import flint
 import numpy as np
@@ -127,3 +128,46 @@ def test_rendered_catalogs_are_cached_on_disk(monkeypatch, tmp_path):
     X = np.random.default_rng(SEED + 3).standard_normal((7, len(cat.coefficient_names)))
     polys_ = cat.polynomials()
     assert_accurate(m.evaluate(X), exact([polys_[i] for i in m.INVARIANTS], X))
+
+
+@needs_cc
+def test_fused_c_kernel_counts_the_entries_beyond_rtol():
+    """The compiled kernel returns, with values and bounds, the number of entries whose bound
+    exceeds rtol times the value; it is the count numpy finds from those arrays (random rows,
+    rows built to cancel, a partial last block, two threads), and the default call that skips
+    the acceptance test when it is 0 returns the values the full test returns."""
+    ps, names = polys()
+    f = compile_polynomials(ps, names, backend="c")
+    rng = np.random.default_rng(SEED + 4)
+    X = rng.standard_normal((1003, 4))
+    X[:40, 1] = X[:40, 2] * (1 + 1e-11)  # (x - y)^5 cancels
+    for rtol in (1e-12, 1e-8, 1e-15):
+        for threads in (1, 2):
+            values, bounds, flagged = f.module._k_all(X, threads, rtol)
+            assert flagged == int((~(bounds <= rtol * np.abs(values))).sum())
+    assert f.module._k_all(X, 1, 1e-12)[2] >= 40
+    good = X[40:][~f(X[40:], check=True)[1].any(axis=1)]
+    assert f.module._k_all(good, 1, 1e-12)[2] == 0
+    values, flags = f(good, check=True)
+    assert not flags.any()
+    assert_accurate(values, exact(ps, good))
+    values, reason = f(good, refine=False)
+    assert not reason.any() and np.array_equal(values, f(good))
+
+
+@needs_cc
+def test_runtime_library_is_shared_by_modules():
+    """The interpreters' library is named by its own content hash: two different programs
+    load the same file (built once per user), their kernels by the hash of their own C."""
+    ctx = flint.fmpq_mpoly_ctx.get(("x", "y"), "lex")
+    x, y = ctx.gens()
+    f = compile_polynomials([(x - y) ** 3], ("x", "y"), backend="c")
+    g = compile_polynomials([x * y + 1, x**2], ("x", "y"), backend="c")
+    src_f = Path(f.module.__file__).with_suffix(".c")
+    src_g = Path(g.module.__file__).with_suffix(".c")
+    assert f.module._places(src_f, "rt")[1] == g.module._places(src_g, "rt")[1]
+    assert f.module._places(src_f, "main")[1] != g.module._places(src_g, "main")[1]
+    X = np.array([[1.0 + 2**-40, 1.0]])
+    # double-double by the shared library: (2^-40)^3 exactly
+    assert f.module._dd(X, f.module._OUT, f.module._DEN)[0, 0] == 2.0**-120
+    assert g.module._dd(X, g.module._OUT, g.module._DEN)[0, 1] == (1.0 + 2**-40) ** 2

@@ -315,13 +315,15 @@ def _kernel_c(kernel: Kernel, nc: int) -> tuple[list[tuple[int, list[str]]], lis
         f"            {fname}_block(X + i * NC, O + i * NO, {b_row}, S, F, rt);",
         "        } else {",
         f"            double xb[LANES * NC] = {{0}}, ob[LANES * NO]{pad_b};",
+        "            vl pad = {0};  /* the zero rows of the padding are not counted */",
         "            memcpy(xb, X + i * NC, (size_t)(n - i) * NC * sizeof(double));",
-        f"            {fname}_block(xb, ob, {'bb' if fused else 'B'}, S, F, rt);",
+        f"            {fname}_block(xb, ob, {'bb' if fused else 'B'}, S, &pad, rt);",
         "            memcpy(O + i * NO, ob, (size_t)(n - i) * NO * sizeof(double));",
     ]
     if fused:
-        driver.append("            memcpy(B + i * NO, bb, (size_t)(n - i) * NO * "
-                      "sizeof(double));")
+        driver += ["            memcpy(B + i * NO, bb, (size_t)(n - i) * NO * sizeof(double));",
+                   "            for (long r = 0; r < (n - i) * NO; ++r)",
+                   "                (*F)[0] += !(bb[r] <= rt * fabs(ob[r]));"]
     driver += [
         "        }", "    }", "}", "",
         f"long {fname}(const double *restrict X, long n, double *restrict O, "
