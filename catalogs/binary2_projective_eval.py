@@ -38,7 +38,7 @@ INVARIANTS = ('I2_1', 'I4_1', 'I6_1', 'I8_1', 'I10_1', 'I12_1')
 ABSOLUTE = ()
 DEGREES = {'I2_1': 2, 'I4_1': 4, 'I6_1': 6, 'I8_1': 8, 'I10_1': 10, 'I12_1': 12}
 WEIGHTS = {'I2_1': 2, 'I4_1': 4, 'I6_1': 6, 'I8_1': 8, 'I10_1': 10, 'I12_1': 12}
-GAMMA = (3.330669073875474e-16, 6.661338147750953e-16, 9.992007221626436e-16, 1.2212453270876761e-15, 1.5543122344752249e-15, 1.776356839400258e-15)
+GAMMA = (3.330669073875474e-16, 6.661338147750953e-16, 9.992007221626436e-16, 1.3322676295501922e-15, 1.6653345369377415e-15, 1.998401444325291e-15)
 OPS_BEFORE = {'mul': 218, 'add': 21}
 OPS_AFTER = {'mul': 70, 'add': 21}
 BLOCK = 4096
@@ -47,9 +47,11 @@ _ABS_NEED = ()
 _ABS_FACTORS = ()
 
 
-def _decode(data):
+def _decode(text):
     """The program: (kind, a, b) with kind 0 input column a, 1 integer a, 2 add,
-    3 sub, 4 mul of the earlier entries a, b (stored as backward distances)."""
+    3 sub, 4 mul of the earlier entries a, b (stored as backward distances, in a
+    string: a long tuple literal is slow to compile)."""
+    data = [int(x) for x in text.split(',')]
     ops = []
     for i in range(0, len(data), 3):
         kind, a, b = data[i:i + 3]
@@ -57,10 +59,10 @@ def _decode(data):
     return tuple(ops)
 
 
-_SLP = _decode((0,2,0,1,4,0,4,2,1,0,0,0,4,2,1,0,1,0,4,1,1,3,1,3,4,8,8,1,16,0,4,2,1,4,8,1,4,12,6,1,8,0,4,2,1,3,1,4,4,13,1,4,11,11,3,1,2,4,19,11,1,64,0,4,2,1,4,19,1,4,17,15,1,48,0,4,2,1,3,1,4,4,24,1,4,28,11,1,12,0,4,2,1,3,1,4,4,29,1,4,28,27,4,1,1,3,1,3,4,28,28,1,256,0,4,2,1,4,36,1,4,34,21,4,4,1,3,1,3,4,40,1,4,36,27,1,96,0,4,2,1,3,1,4,4,45,1,4,49,15,4,41,1,3,1,3,4,49,1,4,36,36,3,1,2,4,47,36,1,1024,0,4,2,1,4,55,1,4,53,23,1,1280,0,4,2,1,3,1,4,4,60,1,4,47,45,1,640,0,4,2,1,3,1,4,4,65,1,4,61,35,1,160,0,4,2,1,3,1,4,4,70,1,4,74,21,1,20,0,4,2,1,3,1,4,4,75,1,4,73,46,4,1,1,3,1,3,4,63,63,1,4096,0,4,2,1,4,82,1,4,80,31,1,6144,0,4,2,1,3,1,4,4,87,1,4,74,55,1,3840,0,4,2,1,3,1,4,4,92,1,4,77,62,4,37,1,3,1,3,4,96,1,4,92,47,1,240,0,4,2,1,3,1,4,4,101,1,4,105,25,1,24,0,4,2,1,3,1,4,4,106,1,4,76,76,3,1,2,))
+_SLP = _decode('0,2,0,1,4,0,4,2,1,0,0,0,4,2,1,0,1,0,4,1,1,3,1,3,4,8,8,1,16,0,4,2,1,4,8,1,4,12,6,1,8,0,4,2,1,3,1,4,4,13,1,4,11,11,3,1,2,4,19,11,1,64,0,4,2,1,4,19,1,4,17,15,1,48,0,4,2,1,3,1,4,4,24,1,4,28,11,1,12,0,4,2,1,3,1,4,4,29,1,4,28,27,4,1,1,3,1,3,4,28,28,1,256,0,4,2,1,4,36,1,4,34,21,4,4,1,3,1,3,4,40,1,4,36,27,1,96,0,4,2,1,3,1,4,4,45,1,4,49,15,4,41,1,3,1,3,4,49,1,4,36,36,3,1,2,4,47,36,1,1024,0,4,2,1,4,55,1,4,53,23,1,1280,0,4,2,1,3,1,4,4,60,1,4,47,45,1,640,0,4,2,1,3,1,4,4,65,1,4,61,35,1,160,0,4,2,1,3,1,4,4,70,1,4,74,21,1,20,0,4,2,1,3,1,4,4,75,1,4,73,46,4,1,1,3,1,3,4,63,63,1,4096,0,4,2,1,4,82,1,4,80,31,1,6144,0,4,2,1,3,1,4,4,87,1,4,74,55,1,3840,0,4,2,1,3,1,4,4,92,1,4,77,62,4,37,1,3,1,3,4,96,1,4,92,47,1,240,0,4,2,1,3,1,4,4,101,1,4,105,25,1,24,0,4,2,1,3,1,4,4,106,1,4,76,76,3,1,2')
 _OUT = (7, 18, 35, 54, 81, 111)
 _DEN = (1, 1, 1, 1, 1, 1)
-_RATIO = (1.1842378929335008e-15, 1.0362081563168126e-15, 9.868649107779166e-16, 9.68921912400136e-16, 9.516197353929905e-16, 9.43689570931382e-16)
+_RATIO = (1.1842378929335008e-15, 1.0362081563168126e-15, 9.868649107779166e-16, 9.621932880084683e-16, 9.473903143467992e-16, 9.3752166523902e-16)
 _ABS_OUT = ()
 _ABS_DEN = ()
 _ABS_GAMMA = ()
@@ -109,13 +111,15 @@ def _interp(nodes, dens, bound=False):
 def _kernel(nodes, dens, bound=False, gam=None):
     """The kernel interface of every backend: ``kernel(X, threads)`` -> values (N, len(nodes));
     with ``gam`` (a fused kernel) also the error bounds ``gam * M(|X|)``; ``bound``: the
-    magnitude program alone (the caller passes |X|).  ``threads`` is ignored here."""
+    magnitude program alone (the caller passes |X|).  ``threads`` and ``rtol`` are ignored
+    here (a compiled fused kernel also returns the number of entries whose bound exceeds
+    ``rtol`` times their value)."""
     value = _interp(nodes, dens, bound)
     if gam is None:
-        return lambda X, threads=1: value(X)
+        return lambda X, threads=1, rtol=None: value(X)
     magnitude = _interp(nodes, dens, True)
     g = np.asarray(gam)
-    return lambda X, threads=1: (value(X), magnitude(np.abs(X)) * g)
+    return lambda X, threads=1, rtol=None: (value(X), magnitude(np.abs(X)) * g)
 
 _k_all = _kernel(_OUT, _DEN, gam=GAMMA)
 _k_0 = _kernel(_OUT[0:1], _DEN[0:1], gam=GAMMA[0:1])
@@ -148,11 +152,21 @@ def _threads(n, threads):
     return int(threads)
 
 
-def _finish(X, values, bounds, spec, rtol, refine, check, mark):
-    """Values meeting ``rtol``: entries whose bound exceeds ``rtol * |value|`` are refined
-    (``refine``), or set to NaN with their reason (``mark``); ``check`` adds the flags."""
+def _check_rtol(rtol):
     if not rtol >= 4 * _U:
         raise ValueError(f"rtol must be at least 4 * 2**-53 (about 4.4e-16), got {rtol}")
+    return float(rtol)
+
+
+def _finish(X, values, bounds, spec, rtol, refine, check, mark, flagged=None):
+    """Values meeting ``rtol``: entries whose bound exceeds ``rtol * |value|`` are refined
+    (``refine``), or set to NaN with their reason (``mark``); ``check`` adds the flags.
+    ``flagged``: the number of such entries when the kernel counted them (0: nothing to do)."""
+    if flagged == 0:
+        if refine:
+            return (values, np.zeros(values.shape, dtype=bool)) if check else values
+        if mark:
+            return values, np.zeros(values.shape, dtype=np.int8)
     with np.errstate(invalid="ignore"):
         flags = ~(bounds <= rtol * np.abs(values))  # NaN bounds or values are flagged too
     if refine:
@@ -195,12 +209,7 @@ def _schedule(nodes):
     key = tuple(nodes)
     if key in _SCHEDULES:
         return _SCHEDULES[key]
-    need = [False] * len(_SLP)
-    for node in nodes:
-        need[node] = True
-    for i in range(len(_SLP) - 1, -1, -1):
-        if need[i] and _SLP[i][0] >= 2:
-            need[_SLP[i][1]] = need[_SLP[i][2]] = True
+    need = _need(nodes)
     last = {}
     for i, (kind, a, b) in enumerate(_SLP):
         if need[i] and kind >= 2:
@@ -252,16 +261,25 @@ def _two_prod(a, b):
     return p, ((ah * bh - p) + ah * bl + al * bh) + al * bl
 
 
-def _dd_steps(nodes):
-    """The ops of _SLP that ``nodes`` need, with the values dead after each (cached)."""
+def _need(nodes):
+    """Mask of the ops of _SLP that ``nodes`` need (cached)."""
     key = tuple(nodes)
-    if key not in _DD_STEPS:
+    if key not in _NEED:
         need = [False] * len(_SLP)
         for node in nodes:
             need[node] = True
         for i in range(len(_SLP) - 1, -1, -1):
             if need[i] and _SLP[i][0] >= 2:
                 need[_SLP[i][1]] = need[_SLP[i][2]] = True
+        _NEED[key] = need
+    return _NEED[key]
+
+
+def _dd_steps(nodes):
+    """The ops of _SLP that ``nodes`` need, with the values dead after each (cached)."""
+    key = tuple(nodes)
+    if key not in _DD_STEPS:
+        need = _need(nodes)
         last = {}
         for i, (kind, a, b) in enumerate(_SLP):
             if need[i] and kind >= 2:
@@ -357,6 +375,7 @@ def _absolute(base):
 
 
 _DD_STEPS = {}
+_NEED = {}
 _SCHEDULES = {}
 _ALL = (_OUT, _DEN, _RATIO)
 _ABS = (_ABS_OUT, _ABS_DEN, _ABS_RATIO)
@@ -375,8 +394,9 @@ def evaluate(C, rtol=RTOL, refine=True, threads=None, check=False):
     parallelism (default: one thread below PARALLEL_MIN_ROWS rows, else all cores);
     ``check=True`` (with ``refine``) also returns the mask of the entries re-evaluated."""
     X = _rows(C)
-    values, bounds = _k_all(X, _threads(len(X), threads))
-    return _finish(X, values, bounds, _ALL, rtol, refine, check, True)
+    rtol = _check_rtol(rtol)
+    values, bounds, *flagged = _k_all(X, _threads(len(X), threads), rtol)
+    return _finish(X, values, bounds, _ALL, rtol, refine, check, True, *flagged)
 
 
 def error_bound(C, threads=None):
@@ -388,8 +408,8 @@ def error_bound(C, threads=None):
 
 def _safe(C, kernel, spec):
     X = _rows(C)
-    values, bounds = kernel(X, _threads(len(X), None))
-    return _finish(X, values, bounds, spec, RTOL, True, False, True)
+    values, bounds, *flagged = kernel(X, _threads(len(X), None), RTOL)
+    return _finish(X, values, bounds, spec, RTOL, True, False, True, *flagged)
 
 
 def absolute(C):

@@ -38,7 +38,7 @@ INVARIANTS = ('I4_1', 'I8_1', 'I12_1', 'I16_1')
 ABSOLUTE = ()
 DEGREES = {'I4_1': 4, 'I8_1': 8, 'I12_1': 12, 'I16_1': 16}
 WEIGHTS = {'I4_1': 6, 'I8_1': 12, 'I12_1': 18, 'I16_1': 24}
-GAMMA = (8.881784197001274e-16, 1.6653345369377415e-15, 2.220446049250325e-15, 2.886579864025425e-15)
+GAMMA = (8.881784197001274e-16, 1.6653345369377415e-15, 2.3314683517128414e-15, 3.10862446895046e-15)
 OPS_BEFORE = {'mul': 1076, 'add': 80}
 OPS_AFTER = {'mul': 249, 'add': 80}
 BLOCK = 4096
@@ -47,9 +47,11 @@ _ABS_NEED = ()
 _ABS_FACTORS = ()
 
 
-def _decode(data):
+def _decode(text):
     """The program: (kind, a, b) with kind 0 input column a, 1 integer a, 2 add,
-    3 sub, 4 mul of the earlier entries a, b (stored as backward distances)."""
+    3 sub, 4 mul of the earlier entries a, b (stored as backward distances, in a
+    string: a long tuple literal is slow to compile)."""
+    data = [int(x) for x in text.split(',')]
     ops = []
     for i in range(0, len(data), 3):
         kind, a, b = data[i:i + 3]
@@ -57,10 +59,10 @@ def _decode(data):
     return tuple(ops)
 
 
-_SLP = _decode((0,3,0,4,1,1,1,27,0,4,2,1,0,0,0,4,2,1,0,2,0,4,7,1,1,9,0,4,2,1,0,1,0,4,2,1,4,6,6,4,7,1,1,2,0,4,2,1,3,1,5,4,3,1,2,13,1,4,15,1,1,4,0,4,21,1,4,12,1,3,11,1,4,14,14,4,2,1,3,1,7,4,26,26,1,729,0,4,2,1,4,26,1,4,31,30,4,26,1,4,25,1,4,24,1,4,34,22,4,22,1,3,1,3,1,108,0,4,2,1,2,10,1,4,37,1,4,11,4,4,33,1,4,43,32,1,135,0,4,2,1,2,4,1,4,38,1,4,37,37,4,50,1,1,72,0,4,2,1,3,1,5,4,44,1,4,42,42,1,8,0,4,2,1,3,1,4,4,45,1,2,19,1,4,57,1,4,61,56,1,36,0,4,2,1,4,55,1,4,66,53,1,17,0,4,2,1,3,1,4,4,60,1,4,59,58,4,58,1,3,1,3,4,50,1,4,55,1,3,1,15,4,73,1,1,16,0,4,78,1,4,70,1,4,81,69,4,26,1,3,1,3,4,74,1,3,36,1,4,62,62,4,2,1,3,1,11,4,58,58,1,19683,0,4,2,1,4,88,1,4,92,62,4,88,1,4,87,1,4,86,1,4,84,70,4,84,1,3,1,3,1,4374,0,4,2,1,2,10,1,4,99,1,4,66,11,4,95,1,4,94,79,1,297,0,4,2,1,2,4,1,4,100,1,4,80,62,1,144,0,4,2,1,3,1,4,4,105,1,4,115,61,4,39,1,3,1,3,1,81,0,4,2,1,2,18,1,4,118,1,4,117,96,1,2916,0,4,2,1,4,116,1,4,114,96,4,9,1,2,3,1,4,120,1,4,130,60,1,810,0,4,2,1,3,1,4,4,125,1,4,123,87,4,137,1,1,216,0,4,2,1,3,1,5,4,131,1,4,93,71,4,65,1,3,1,3,4,125,1,2,24,1,4,143,1,1,432,0,4,122,1,4,140,1,4,139,120,1,1080,0,4,2,1,2,4,1,4,145,1,4,155,107,1,873,0,4,2,1,3,1,4,4,150,1,4,161,106,1,208,0,4,2,1,3,1,4,4,155,1,4,117,117,4,89,1,3,1,3,4,145,1,1,3,0,4,2,1,3,1,25,4,169,1,4,142,62,4,165,1,1,104,0,4,142,1,3,1,3,4,169,1,4,180,109,1,25,0,4,2,1,3,1,4,4,174,1,4,171,49,3,1,2,4,101,1,1,6,0,4,2,1,3,1,17,4,187,1,1,64,0,4,162,1,4,184,1,1,48,0,4,152,1,3,1,3,4,188,1,1,12,0,4,150,1,3,1,3,4,192,1,3,148,1,4,194,180,4,1,1,4,3,1,3,1,16,4,181,181,1,531441,0,4,2,1,4,207,1,4,185,181,4,207,1,4,206,1,4,205,1,4,203,127,4,203,1,3,1,3,1,157464,0,4,2,1,2,10,1,4,218,1,4,160,11,4,214,1,4,213,136,1,153,0,4,2,1,2,4,1,4,219,1,4,181,137,4,180,1,3,1,3,4,223,1,4,207,179,4,179,1,3,1,3,1,8748,0,4,2,1,2,17,1,4,236,1,4,235,152,4,118,1,4,233,1,4,231,151,1,1539,0,4,2,1,2,4,1,4,238,1,4,222,178,1,1782,0,4,2,1,3,1,4,4,243,1,4,223,118,4,107,1,3,1,3,4,247,1,4,257,116,1,32,0,4,2,1,3,1,4,4,124,1,2,23,1,4,260,1,1,34992,0,4,177,1,4,257,1,4,256,175,1,192456,0,4,2,1,2,4,1,4,262,1,4,246,224,1,91125,0,4,2,1,3,1,4,4,267,1,4,247,223,1,12960,0,4,2,1,2,4,1,4,272,1,4,282,117,4,5,1,3,1,3,4,276,1,4,216,216,4,288,1,1,2304,0,4,2,1,3,1,5,4,282,1,4,238,238,1,128,0,4,2,1,3,1,4,4,283,1,2,34,1,4,295,1,1,11664,0,4,207,1,4,292,1,1,3240,0,4,207,1,2,3,1,4,296,1,4,276,236,1,8667,0,4,2,1,3,1,4,4,301,1,4,311,176,1,3510,0,4,2,1,3,1,4,4,306,1,4,317,175,1,560,0,4,2,1,3,1,4,4,311,1,4,267,251,4,64,1,3,1,3,4,301,1,4,270,1,3,1,28,4,324,1,1,576,0,4,237,1,4,321,1,1,2160,0,4,227,1,2,3,1,4,325,1,1,2340,0,4,226,1,3,1,3,4,329,1,1,857,0,4,225,1,3,1,3,4,333,1,4,344,178,1,136,0,4,2,1,3,1,4,4,338,1,4,293,62,3,1,2,4,265,1,4,153,1,3,1,25,4,350,1,4,232,26,4,346,1,4,230,39,3,1,2,4,349,1,1,204,0,4,230,1,3,1,3,4,353,1,1,33,0,4,228,1,3,1,3,4,357,1,4,354,226,3,1,2,4,165,1,4,315,1,3,1,18,4,369,1,1,256,0,4,348,1,4,366,1,4,226,3,3,1,2,4,369,1,1,96,0,4,225,1,3,1,3,4,373,1,4,306,223,3,1,2,4,376,1,3,221,1,4,302,302,4,2,1,3,1,17,))
+_SLP = _decode('0,3,0,4,1,1,1,27,0,4,2,1,0,0,0,4,2,1,0,2,0,4,7,1,1,9,0,4,2,1,0,1,0,4,2,1,4,6,6,4,7,1,1,2,0,4,2,1,3,1,5,4,3,1,2,13,1,4,15,1,1,4,0,4,21,1,4,12,1,3,11,1,4,14,14,4,2,1,3,1,7,4,26,26,1,729,0,4,2,1,4,26,1,4,31,30,4,26,1,4,25,1,4,24,1,4,34,22,4,22,1,3,1,3,1,108,0,4,2,1,2,10,1,4,37,1,4,11,4,4,33,1,4,43,32,1,135,0,4,2,1,2,4,1,4,38,1,4,37,37,4,50,1,1,72,0,4,2,1,3,1,5,4,44,1,4,42,42,1,8,0,4,2,1,3,1,4,4,45,1,2,19,1,4,57,1,4,61,56,1,36,0,4,2,1,4,55,1,4,66,53,1,17,0,4,2,1,3,1,4,4,60,1,4,59,58,4,58,1,3,1,3,4,50,1,4,55,1,3,1,15,4,73,1,1,16,0,4,78,1,4,70,1,4,81,69,4,26,1,3,1,3,4,74,1,3,36,1,4,62,62,4,2,1,3,1,11,4,58,58,1,19683,0,4,2,1,4,88,1,4,92,62,4,88,1,4,87,1,4,86,1,4,84,70,4,84,1,3,1,3,1,4374,0,4,2,1,2,10,1,4,99,1,4,66,11,4,95,1,4,94,79,1,297,0,4,2,1,2,4,1,4,100,1,4,80,62,1,144,0,4,2,1,3,1,4,4,105,1,4,115,61,4,39,1,3,1,3,1,81,0,4,2,1,2,18,1,4,118,1,4,117,96,1,2916,0,4,2,1,4,116,1,4,114,96,4,9,1,2,3,1,4,120,1,4,130,60,1,810,0,4,2,1,3,1,4,4,125,1,4,123,87,4,137,1,1,216,0,4,2,1,3,1,5,4,131,1,4,93,71,4,65,1,3,1,3,4,125,1,2,24,1,4,143,1,1,432,0,4,122,1,4,140,1,4,139,120,1,1080,0,4,2,1,2,4,1,4,145,1,4,155,107,1,873,0,4,2,1,3,1,4,4,150,1,4,161,106,1,208,0,4,2,1,3,1,4,4,155,1,4,117,117,4,89,1,3,1,3,4,145,1,1,3,0,4,2,1,3,1,25,4,169,1,4,142,62,4,165,1,1,104,0,4,142,1,3,1,3,4,169,1,4,180,109,1,25,0,4,2,1,3,1,4,4,174,1,4,171,49,3,1,2,4,101,1,1,6,0,4,2,1,3,1,17,4,187,1,1,64,0,4,162,1,4,184,1,1,48,0,4,152,1,3,1,3,4,188,1,1,12,0,4,150,1,3,1,3,4,192,1,3,148,1,4,194,180,4,1,1,4,3,1,3,1,16,4,181,181,1,531441,0,4,2,1,4,207,1,4,185,181,4,207,1,4,206,1,4,205,1,4,203,127,4,203,1,3,1,3,1,157464,0,4,2,1,2,10,1,4,218,1,4,160,11,4,214,1,4,213,136,1,153,0,4,2,1,2,4,1,4,219,1,4,181,137,4,180,1,3,1,3,4,223,1,4,207,179,4,179,1,3,1,3,1,8748,0,4,2,1,2,17,1,4,236,1,4,235,152,4,118,1,4,233,1,4,231,151,1,1539,0,4,2,1,2,4,1,4,238,1,4,222,178,1,1782,0,4,2,1,3,1,4,4,243,1,4,223,118,4,107,1,3,1,3,4,247,1,4,257,116,1,32,0,4,2,1,3,1,4,4,124,1,2,23,1,4,260,1,1,34992,0,4,177,1,4,257,1,4,256,175,1,192456,0,4,2,1,2,4,1,4,262,1,4,246,224,1,91125,0,4,2,1,3,1,4,4,267,1,4,247,223,1,12960,0,4,2,1,2,4,1,4,272,1,4,282,117,4,5,1,3,1,3,4,276,1,4,216,216,4,288,1,1,2304,0,4,2,1,3,1,5,4,282,1,4,238,238,1,128,0,4,2,1,3,1,4,4,283,1,2,34,1,4,295,1,1,11664,0,4,207,1,4,292,1,1,3240,0,4,207,1,2,3,1,4,296,1,4,276,236,1,8667,0,4,2,1,3,1,4,4,301,1,4,311,176,1,3510,0,4,2,1,3,1,4,4,306,1,4,317,175,1,560,0,4,2,1,3,1,4,4,311,1,4,267,251,4,64,1,3,1,3,4,301,1,4,270,1,3,1,28,4,324,1,1,576,0,4,237,1,4,321,1,1,2160,0,4,227,1,2,3,1,4,325,1,1,2340,0,4,226,1,3,1,3,4,329,1,1,857,0,4,225,1,3,1,3,4,333,1,4,344,178,1,136,0,4,2,1,3,1,4,4,338,1,4,293,62,3,1,2,4,265,1,4,153,1,3,1,25,4,350,1,4,232,26,4,346,1,4,230,39,3,1,2,4,349,1,1,204,0,4,230,1,3,1,3,4,353,1,1,33,0,4,228,1,3,1,3,4,357,1,4,354,226,3,1,2,4,165,1,4,315,1,3,1,18,4,369,1,1,256,0,4,348,1,4,366,1,4,226,3,3,1,2,4,369,1,1,96,0,4,225,1,3,1,3,4,373,1,4,306,223,3,1,2,4,376,1,3,221,1,4,302,302,4,2,1,3,1,17')
 _OUT = (26, 88, 207, 390)
 _DEN = (1, 1, 1, 1)
-_RATIO = (9.992007221626407e-16, 9.473903143467992e-16, 9.3258734068513e-16, 9.22339128150128e-16)
+_RATIO = (9.992007221626407e-16, 9.473903143467992e-16, 9.304726301620344e-16, 9.19899077546556e-16)
 _ABS_OUT = ()
 _ABS_DEN = ()
 _ABS_GAMMA = ()
@@ -109,13 +111,15 @@ def _interp(nodes, dens, bound=False):
 def _kernel(nodes, dens, bound=False, gam=None):
     """The kernel interface of every backend: ``kernel(X, threads)`` -> values (N, len(nodes));
     with ``gam`` (a fused kernel) also the error bounds ``gam * M(|X|)``; ``bound``: the
-    magnitude program alone (the caller passes |X|).  ``threads`` is ignored here."""
+    magnitude program alone (the caller passes |X|).  ``threads`` and ``rtol`` are ignored
+    here (a compiled fused kernel also returns the number of entries whose bound exceeds
+    ``rtol`` times their value)."""
     value = _interp(nodes, dens, bound)
     if gam is None:
-        return lambda X, threads=1: value(X)
+        return lambda X, threads=1, rtol=None: value(X)
     magnitude = _interp(nodes, dens, True)
     g = np.asarray(gam)
-    return lambda X, threads=1: (value(X), magnitude(np.abs(X)) * g)
+    return lambda X, threads=1, rtol=None: (value(X), magnitude(np.abs(X)) * g)
 
 _k_all = _kernel(_OUT, _DEN, gam=GAMMA)
 _k_0 = _kernel(_OUT[0:1], _DEN[0:1], gam=GAMMA[0:1])
@@ -146,11 +150,21 @@ def _threads(n, threads):
     return int(threads)
 
 
-def _finish(X, values, bounds, spec, rtol, refine, check, mark):
-    """Values meeting ``rtol``: entries whose bound exceeds ``rtol * |value|`` are refined
-    (``refine``), or set to NaN with their reason (``mark``); ``check`` adds the flags."""
+def _check_rtol(rtol):
     if not rtol >= 4 * _U:
         raise ValueError(f"rtol must be at least 4 * 2**-53 (about 4.4e-16), got {rtol}")
+    return float(rtol)
+
+
+def _finish(X, values, bounds, spec, rtol, refine, check, mark, flagged=None):
+    """Values meeting ``rtol``: entries whose bound exceeds ``rtol * |value|`` are refined
+    (``refine``), or set to NaN with their reason (``mark``); ``check`` adds the flags.
+    ``flagged``: the number of such entries when the kernel counted them (0: nothing to do)."""
+    if flagged == 0:
+        if refine:
+            return (values, np.zeros(values.shape, dtype=bool)) if check else values
+        if mark:
+            return values, np.zeros(values.shape, dtype=np.int8)
     with np.errstate(invalid="ignore"):
         flags = ~(bounds <= rtol * np.abs(values))  # NaN bounds or values are flagged too
     if refine:
@@ -193,12 +207,7 @@ def _schedule(nodes):
     key = tuple(nodes)
     if key in _SCHEDULES:
         return _SCHEDULES[key]
-    need = [False] * len(_SLP)
-    for node in nodes:
-        need[node] = True
-    for i in range(len(_SLP) - 1, -1, -1):
-        if need[i] and _SLP[i][0] >= 2:
-            need[_SLP[i][1]] = need[_SLP[i][2]] = True
+    need = _need(nodes)
     last = {}
     for i, (kind, a, b) in enumerate(_SLP):
         if need[i] and kind >= 2:
@@ -250,16 +259,25 @@ def _two_prod(a, b):
     return p, ((ah * bh - p) + ah * bl + al * bh) + al * bl
 
 
-def _dd_steps(nodes):
-    """The ops of _SLP that ``nodes`` need, with the values dead after each (cached)."""
+def _need(nodes):
+    """Mask of the ops of _SLP that ``nodes`` need (cached)."""
     key = tuple(nodes)
-    if key not in _DD_STEPS:
+    if key not in _NEED:
         need = [False] * len(_SLP)
         for node in nodes:
             need[node] = True
         for i in range(len(_SLP) - 1, -1, -1):
             if need[i] and _SLP[i][0] >= 2:
                 need[_SLP[i][1]] = need[_SLP[i][2]] = True
+        _NEED[key] = need
+    return _NEED[key]
+
+
+def _dd_steps(nodes):
+    """The ops of _SLP that ``nodes`` need, with the values dead after each (cached)."""
+    key = tuple(nodes)
+    if key not in _DD_STEPS:
+        need = _need(nodes)
         last = {}
         for i, (kind, a, b) in enumerate(_SLP):
             if need[i] and kind >= 2:
@@ -355,6 +373,7 @@ def _absolute(base):
 
 
 _DD_STEPS = {}
+_NEED = {}
 _SCHEDULES = {}
 _ALL = (_OUT, _DEN, _RATIO)
 _ABS = (_ABS_OUT, _ABS_DEN, _ABS_RATIO)
@@ -373,8 +392,9 @@ def evaluate(C, rtol=RTOL, refine=True, threads=None, check=False):
     parallelism (default: one thread below PARALLEL_MIN_ROWS rows, else all cores);
     ``check=True`` (with ``refine``) also returns the mask of the entries re-evaluated."""
     X = _rows(C)
-    values, bounds = _k_all(X, _threads(len(X), threads))
-    return _finish(X, values, bounds, _ALL, rtol, refine, check, True)
+    rtol = _check_rtol(rtol)
+    values, bounds, *flagged = _k_all(X, _threads(len(X), threads), rtol)
+    return _finish(X, values, bounds, _ALL, rtol, refine, check, True, *flagged)
 
 
 def error_bound(C, threads=None):
@@ -386,8 +406,8 @@ def error_bound(C, threads=None):
 
 def _safe(C, kernel, spec):
     X = _rows(C)
-    values, bounds = kernel(X, _threads(len(X), None))
-    return _finish(X, values, bounds, spec, RTOL, True, False, True)
+    values, bounds, *flagged = kernel(X, _threads(len(X), None), RTOL)
+    return _finish(X, values, bounds, spec, RTOL, True, False, True, *flagged)
 
 
 def absolute(C):

@@ -47,9 +47,11 @@ _ABS_NEED = ()
 _ABS_FACTORS = ()
 
 
-def _decode(data):
+def _decode(text):
     """The program: (kind, a, b) with kind 0 input column a, 1 integer a, 2 add,
-    3 sub, 4 mul of the earlier entries a, b (stored as backward distances)."""
+    3 sub, 4 mul of the earlier entries a, b (stored as backward distances, in a
+    string: a long tuple literal is slow to compile)."""
+    data = [int(x) for x in text.split(',')]
     ops = []
     for i in range(0, len(data), 3):
         kind, a, b = data[i:i + 3]
@@ -57,7 +59,7 @@ def _decode(data):
     return tuple(ops)
 
 
-_SLP = _decode((0,9,0,1,4,0,4,2,1,0,5,0,4,2,1,0,8,0,4,1,1,3,1,3,0,2,0,4,2,1,0,4,0,4,11,1,0,7,0,4,8,1,3,1,3,4,5,1,4,4,4,4,14,1,3,1,3,2,10,1,0,1,0,4,14,1,1,2,0,4,23,1,4,14,1,3,12,1,0,3,0,4,2,1,4,23,18,4,26,17,4,8,1,3,1,3,0,6,0,4,2,1,3,1,7,4,13,1,2,15,1,4,17,1,4,37,19,0,0,0,4,2,1,4,39,33,3,26,1,4,17,1,4,39,22,4,37,1,4,36,34,3,1,2,4,16,1,4,27,1,3,1,7,4,25,1,4,51,49,4,45,1,4,44,44,3,1,2,4,24,24,4,2,1,3,1,7,3,1,19,2,23,1,4,61,61,1,16,0,4,2,1,4,61,1,4,65,59,1,8,0,4,2,1,3,1,4,4,66,1,4,64,64,3,1,2,4,64,1,4,73,21,3,68,1,4,75,1,4,66,1,1,1,0,4,78,75,4,78,1,3,1,74,4,76,1,4,70,1,2,7,1,4,74,1,4,85,69,4,85,1,4,84,1,4,82,72,3,1,2,4,87,1,2,7,1,4,70,1,2,21,1,4,86,1,4,85,34,4,96,83,4,75,1,3,1,3,4,89,1,4,97,77,2,95,1,4,86,1,3,1,4,4,94,1,4,93,89,4,103,1,4,102,1,4,86,1,3,1,5,4,100,1,4,95,95,4,109,109,4,2,1,3,1,4,2,21,1,))
+_SLP = _decode('0,9,0,1,4,0,4,2,1,0,5,0,4,2,1,0,8,0,4,1,1,3,1,3,0,2,0,4,2,1,0,4,0,4,11,1,0,7,0,4,8,1,3,1,3,4,5,1,4,4,4,4,14,1,3,1,3,2,10,1,0,1,0,4,14,1,1,2,0,4,23,1,4,14,1,3,12,1,0,3,0,4,2,1,4,23,18,4,26,17,4,8,1,3,1,3,0,6,0,4,2,1,3,1,7,4,13,1,2,15,1,4,17,1,4,37,19,0,0,0,4,2,1,4,39,33,3,26,1,4,17,1,4,39,22,4,37,1,4,36,34,3,1,2,4,16,1,4,27,1,3,1,7,4,25,1,4,51,49,4,45,1,4,44,44,3,1,2,4,24,24,4,2,1,3,1,7,3,1,19,2,23,1,4,61,61,1,16,0,4,2,1,4,61,1,4,65,59,1,8,0,4,2,1,3,1,4,4,66,1,4,64,64,3,1,2,4,64,1,4,73,21,3,68,1,4,75,1,4,66,1,1,1,0,4,78,75,4,78,1,3,1,74,4,76,1,4,70,1,2,7,1,4,74,1,4,85,69,4,85,1,4,84,1,4,82,72,3,1,2,4,87,1,2,7,1,4,70,1,2,21,1,4,86,1,4,85,34,4,96,83,4,75,1,3,1,3,4,89,1,4,97,77,2,95,1,4,86,1,3,1,4,4,94,1,4,93,89,4,103,1,4,102,1,4,86,1,3,1,5,4,100,1,4,95,95,4,109,109,4,2,1,3,1,4,2,21,1')
 _OUT = (19, 60, 115)
 _DEN = (1, 1, 1)
 _RATIO = (1.0658141036401502e-15, 9.769962616701372e-16, 9.621932880084683e-16)
@@ -109,13 +111,15 @@ def _interp(nodes, dens, bound=False):
 def _kernel(nodes, dens, bound=False, gam=None):
     """The kernel interface of every backend: ``kernel(X, threads)`` -> values (N, len(nodes));
     with ``gam`` (a fused kernel) also the error bounds ``gam * M(|X|)``; ``bound``: the
-    magnitude program alone (the caller passes |X|).  ``threads`` is ignored here."""
+    magnitude program alone (the caller passes |X|).  ``threads`` and ``rtol`` are ignored
+    here (a compiled fused kernel also returns the number of entries whose bound exceeds
+    ``rtol`` times their value)."""
     value = _interp(nodes, dens, bound)
     if gam is None:
-        return lambda X, threads=1: value(X)
+        return lambda X, threads=1, rtol=None: value(X)
     magnitude = _interp(nodes, dens, True)
     g = np.asarray(gam)
-    return lambda X, threads=1: (value(X), magnitude(np.abs(X)) * g)
+    return lambda X, threads=1, rtol=None: (value(X), magnitude(np.abs(X)) * g)
 
 _k_all = _kernel(_OUT, _DEN, gam=GAMMA)
 _k_0 = _kernel(_OUT[0:1], _DEN[0:1], gam=GAMMA[0:1])
@@ -145,11 +149,21 @@ def _threads(n, threads):
     return int(threads)
 
 
-def _finish(X, values, bounds, spec, rtol, refine, check, mark):
-    """Values meeting ``rtol``: entries whose bound exceeds ``rtol * |value|`` are refined
-    (``refine``), or set to NaN with their reason (``mark``); ``check`` adds the flags."""
+def _check_rtol(rtol):
     if not rtol >= 4 * _U:
         raise ValueError(f"rtol must be at least 4 * 2**-53 (about 4.4e-16), got {rtol}")
+    return float(rtol)
+
+
+def _finish(X, values, bounds, spec, rtol, refine, check, mark, flagged=None):
+    """Values meeting ``rtol``: entries whose bound exceeds ``rtol * |value|`` are refined
+    (``refine``), or set to NaN with their reason (``mark``); ``check`` adds the flags.
+    ``flagged``: the number of such entries when the kernel counted them (0: nothing to do)."""
+    if flagged == 0:
+        if refine:
+            return (values, np.zeros(values.shape, dtype=bool)) if check else values
+        if mark:
+            return values, np.zeros(values.shape, dtype=np.int8)
     with np.errstate(invalid="ignore"):
         flags = ~(bounds <= rtol * np.abs(values))  # NaN bounds or values are flagged too
     if refine:
@@ -192,12 +206,7 @@ def _schedule(nodes):
     key = tuple(nodes)
     if key in _SCHEDULES:
         return _SCHEDULES[key]
-    need = [False] * len(_SLP)
-    for node in nodes:
-        need[node] = True
-    for i in range(len(_SLP) - 1, -1, -1):
-        if need[i] and _SLP[i][0] >= 2:
-            need[_SLP[i][1]] = need[_SLP[i][2]] = True
+    need = _need(nodes)
     last = {}
     for i, (kind, a, b) in enumerate(_SLP):
         if need[i] and kind >= 2:
@@ -249,16 +258,25 @@ def _two_prod(a, b):
     return p, ((ah * bh - p) + ah * bl + al * bh) + al * bl
 
 
-def _dd_steps(nodes):
-    """The ops of _SLP that ``nodes`` need, with the values dead after each (cached)."""
+def _need(nodes):
+    """Mask of the ops of _SLP that ``nodes`` need (cached)."""
     key = tuple(nodes)
-    if key not in _DD_STEPS:
+    if key not in _NEED:
         need = [False] * len(_SLP)
         for node in nodes:
             need[node] = True
         for i in range(len(_SLP) - 1, -1, -1):
             if need[i] and _SLP[i][0] >= 2:
                 need[_SLP[i][1]] = need[_SLP[i][2]] = True
+        _NEED[key] = need
+    return _NEED[key]
+
+
+def _dd_steps(nodes):
+    """The ops of _SLP that ``nodes`` need, with the values dead after each (cached)."""
+    key = tuple(nodes)
+    if key not in _DD_STEPS:
+        need = _need(nodes)
         last = {}
         for i, (kind, a, b) in enumerate(_SLP):
             if need[i] and kind >= 2:
@@ -354,6 +372,7 @@ def _absolute(base):
 
 
 _DD_STEPS = {}
+_NEED = {}
 _SCHEDULES = {}
 _ALL = (_OUT, _DEN, _RATIO)
 _ABS = (_ABS_OUT, _ABS_DEN, _ABS_RATIO)
@@ -372,8 +391,9 @@ def evaluate(C, rtol=RTOL, refine=True, threads=None, check=False):
     parallelism (default: one thread below PARALLEL_MIN_ROWS rows, else all cores);
     ``check=True`` (with ``refine``) also returns the mask of the entries re-evaluated."""
     X = _rows(C)
-    values, bounds = _k_all(X, _threads(len(X), threads))
-    return _finish(X, values, bounds, _ALL, rtol, refine, check, True)
+    rtol = _check_rtol(rtol)
+    values, bounds, *flagged = _k_all(X, _threads(len(X), threads), rtol)
+    return _finish(X, values, bounds, _ALL, rtol, refine, check, True, *flagged)
 
 
 def error_bound(C, threads=None):
@@ -385,8 +405,8 @@ def error_bound(C, threads=None):
 
 def _safe(C, kernel, spec):
     X = _rows(C)
-    values, bounds = kernel(X, _threads(len(X), None))
-    return _finish(X, values, bounds, spec, RTOL, True, False, True)
+    values, bounds, *flagged = kernel(X, _threads(len(X), None), RTOL)
+    return _finish(X, values, bounds, spec, RTOL, True, False, True, *flagged)
 
 
 def absolute(C):

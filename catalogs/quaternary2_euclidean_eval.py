@@ -38,7 +38,7 @@ INVARIANTS = ('I1_1', 'I2_1', 'I2_2', 'I3_1', 'I3_2', 'I3_3', 'I4_1', 'I4_2', 'I
 ABSOLUTE = ('A1', 'A2', 'A3')
 DEGREES = {'I1_1': 1, 'I2_1': 2, 'I2_2': 2, 'I3_1': 3, 'I3_2': 3, 'I3_3': 3, 'I4_1': 4, 'I4_2': 4, 'I4_3': 4, 'I4_4': 4, 'I4_5': 4}
 WEIGHTS = {'I1_1': 0, 'I2_1': 0, 'I2_2': 0, 'I3_1': 0, 'I3_2': 0, 'I3_3': 0, 'I4_1': 0, 'I4_2': 0, 'I4_3': 0, 'I4_4': 0, 'I4_5': 0}
-GAMMA = (2.2204460492503155e-16, 5.551115123125794e-16, 7.771561172376114e-16, 8.881784197001274e-16, 9.992007221626436e-16, 8.881784197001274e-16, 1.1102230246251597e-15, 1.3322676295501922e-15, 1.3322676295501922e-15, 1.1102230246251597e-15, 1.1102230246251597e-15)
+GAMMA = (2.2204460492503155e-16, 5.551115123125794e-16, 7.771561172376114e-16, 8.881784197001274e-16, 9.992007221626436e-16, 8.881784197001274e-16, 1.1102230246251597e-15, 1.3322676295501922e-15, 1.3322676295501922e-15, 1.2212453270876761e-15, 1.1102230246251597e-15)
 OPS_BEFORE = {'mul': 554, 'add': 155}
 OPS_AFTER = {'mul': 118, 'add': 98}
 BLOCK = 4096
@@ -47,9 +47,11 @@ _ABS_NEED = (0, 2, 5, 10)
 _ABS_FACTORS = (((0, 1), (2, 1), (3, -1)), ((0, 1), (1, 1), (2, -1)), ((0, 1), (1, -1), (2, -1), (3, 1)))
 
 
-def _decode(data):
+def _decode(text):
     """The program: (kind, a, b) with kind 0 input column a, 1 integer a, 2 add,
-    3 sub, 4 mul of the earlier entries a, b (stored as backward distances)."""
+    3 sub, 4 mul of the earlier entries a, b (stored as backward distances, in a
+    string: a long tuple literal is slow to compile)."""
+    data = [int(x) for x in text.split(',')]
     ops = []
     for i in range(0, len(data), 3):
         kind, a, b = data[i:i + 3]
@@ -57,10 +59,10 @@ def _decode(data):
     return tuple(ops)
 
 
-_SLP = _decode((1,1,0,0,2,0,0,5,0,0,9,0,2,2,1,2,4,1,1,2,0,4,3,1,2,7,1,4,8,1,4,7,4,2,9,1,4,10,1,4,10,10,2,2,1,2,6,1,4,15,15,4,11,1,0,4,0,4,1,1,4,18,18,4,15,1,0,7,0,4,1,1,0,8,0,4,1,1,4,20,13,2,2,1,2,5,1,2,8,1,2,11,1,2,14,1,1,3,0,4,29,1,2,33,1,4,34,1,4,22,4,2,2,1,4,37,1,4,36,7,2,38,1,4,39,1,4,29,10,2,2,1,4,42,1,4,42,32,2,2,1,2,9,1,4,47,42,2,42,1,4,49,1,2,21,1,4,51,1,4,51,47,2,44,1,4,53,1,2,37,28,2,2,1,4,56,1,2,36,34,2,41,1,2,35,1,4,59,1,2,5,1,2,12,1,1,4,0,4,50,1,2,48,44,4,36,1,2,3,1,4,69,1,4,51,6,2,53,47,4,41,1,2,3,1,4,73,1,4,63,11,4,45,18,2,2,1,4,76,1,4,62,58,4,57,1,4,50,1,2,4,1,2,9,1,2,15,1,4,82,21,2,86,1,4,87,1,1,6,0,4,76,1,2,3,1,4,91,1,4,47,28,2,2,1,4,94,1,4,93,31,2,95,1,4,96,1,4,86,10,2,2,1,4,99,1,4,57,37,2,2,1,4,102,1,4,92,92,2,2,1,2,12,1,2,60,22,4,108,1,4,108,45,2,15,1,4,110,1,2,88,37,2,91,1,2,96,1,2,4,1,2,8,1,4,117,1,4,113,56,2,2,1,4,120,1,2,69,26,4,121,1,2,9,1,4,123,1,4,120,64,2,2,1,4,126,1,4,116,68,2,2,1,2,10,1,4,131,67,2,47,1,4,133,1,2,67,1,4,135,1,4,131,118,2,79,1,4,107,1,2,69,1,4,139,1,4,136,119,2,118,1,2,125,1,4,113,1,2,70,1,4,144,1,2,66,1,2,8,1,2,14,1,4,150,1,2,79,40,4,151,1,4,148,129,2,132,1,2,137,1,4,125,1,2,82,1,4,156,1,2,78,1,2,8,1,4,160,1,4,160,80,2,2,1,2,14,1,4,136,101,2,101,1,4,152,1,4,163,140,2,151,1,4,152,1,4,144,107,2,102,1,4,154,1,4,169,148,2,153,1,4,154,1,4,153,65,4,114,74,2,2,1,2,4,1,2,8,1,2,12,1,2,16,1,4,183,89,3,161,1,0,1,0,4,2,1,4,179,171,4,168,166,3,1,2,0,3,0,4,2,1,4,176,170,4,193,173,4,190,1,3,1,3,0,6,0,4,2,1,3,1,7,4,195,1,2,14,1,4,16,1,4,203,18,4,202,187,3,16,1,4,189,1,4,206,185,3,1,2,2,6,1,4,146,1,0,0,0,4,2,1,4,213,118,3,192,1,4,24,1,4,211,193,4,217,1,3,139,1,4,22,1,4,215,1,3,1,6,4,31,1,4,223,114,3,206,1,4,28,28,4,2,1,3,1,5,3,1,16,2,27,1,))
+_SLP = _decode('1,1,0,0,2,0,0,5,0,0,9,0,2,2,1,2,4,1,1,2,0,4,3,1,2,7,1,4,8,1,4,7,4,2,9,1,4,10,1,4,10,10,2,2,1,2,6,1,4,15,15,4,11,1,0,4,0,4,1,1,4,18,18,4,15,1,0,7,0,4,1,1,0,8,0,4,1,1,4,20,13,2,2,1,2,5,1,2,8,1,2,11,1,2,14,1,1,3,0,4,29,1,2,33,1,4,34,1,4,22,4,2,2,1,4,37,1,4,36,7,2,38,1,4,39,1,4,29,10,2,2,1,4,42,1,4,42,32,2,2,1,2,9,1,4,47,42,2,42,1,4,49,1,2,21,1,4,51,1,4,51,47,2,44,1,4,53,1,2,37,28,2,2,1,4,56,1,2,36,34,2,41,1,2,35,1,4,59,1,2,5,1,2,12,1,1,4,0,4,50,1,2,48,44,4,36,1,2,3,1,4,69,1,4,51,6,2,53,47,4,41,1,2,3,1,4,73,1,4,63,11,4,45,18,2,2,1,4,76,1,4,62,58,4,57,1,4,50,1,2,4,1,2,9,1,2,15,1,4,82,21,2,86,1,4,87,1,1,6,0,4,76,1,2,3,1,4,91,1,4,47,28,2,2,1,4,94,1,4,93,31,2,95,1,4,96,1,4,86,10,2,2,1,4,99,1,4,57,37,2,2,1,4,102,1,4,92,92,2,2,1,2,12,1,2,60,22,4,108,1,4,108,45,2,15,1,4,110,1,2,88,37,2,91,1,2,96,1,2,4,1,2,8,1,4,117,1,4,113,56,2,2,1,4,120,1,2,69,26,4,121,1,2,9,1,4,123,1,4,120,64,2,2,1,4,126,1,4,116,68,2,2,1,2,10,1,4,131,67,2,47,1,4,133,1,2,67,1,4,135,1,4,131,118,2,79,1,4,107,1,2,69,1,4,139,1,4,136,119,2,118,1,2,125,1,4,113,1,2,70,1,4,144,1,2,66,1,2,8,1,2,14,1,4,150,1,2,79,40,4,151,1,4,148,129,2,132,1,2,137,1,4,125,1,2,82,1,4,156,1,2,78,1,2,8,1,4,160,1,4,160,80,2,2,1,2,14,1,4,136,101,2,101,1,4,152,1,4,163,140,2,151,1,4,152,1,4,144,107,2,102,1,4,154,1,4,169,148,2,153,1,4,154,1,4,153,65,4,114,74,2,2,1,2,4,1,2,8,1,2,12,1,2,16,1,4,183,89,3,161,1,0,1,0,4,2,1,4,179,171,4,168,166,3,1,2,0,3,0,4,2,1,4,176,170,4,193,173,4,190,1,3,1,3,0,6,0,4,2,1,3,1,7,4,195,1,2,14,1,4,16,1,4,203,18,4,202,187,3,16,1,4,189,1,4,206,185,3,1,2,2,6,1,4,146,1,0,0,0,4,2,1,4,213,118,3,192,1,4,24,1,4,211,193,4,217,1,3,139,1,4,22,1,4,215,1,3,1,6,4,31,1,4,223,114,3,206,1,4,28,28,4,2,1,3,1,5,3,1,16,2,27,1')
 _OUT = (5, 15, 31, 47, 64, 85, 107, 131, 165, 184, 230)
 _DEN = (1, 1, 1, 1, 1, 1, 1, 1, 1, 1, 1)
-_RATIO = (1.3322676295501884e-15, 1.0658141036401502e-15, 1.0150610510858572e-15, 9.992007221626407e-16, 9.868649107779166e-16, 9.992007221626407e-16, 9.769962616701372e-16, 9.621932880084683e-16, 9.621932880084683e-16, 9.769962616701372e-16, 9.769962616701372e-16)
+_RATIO = (1.3322676295501884e-15, 1.0658141036401502e-15, 1.0150610510858572e-15, 9.992007221626407e-16, 9.868649107779166e-16, 9.992007221626407e-16, 9.769962616701372e-16, 9.621932880084683e-16, 9.621932880084683e-16, 9.68921912400136e-16, 9.769962616701372e-16)
 _ABS_OUT = (5, 31, 85, 230)
 _ABS_DEN = (1, 1, 1, 1)
 _ABS_GAMMA = (2.2204460492503155e-16, 7.771561172376114e-16, 8.881784197001274e-16, 1.1102230246251597e-15)
@@ -109,13 +111,15 @@ def _interp(nodes, dens, bound=False):
 def _kernel(nodes, dens, bound=False, gam=None):
     """The kernel interface of every backend: ``kernel(X, threads)`` -> values (N, len(nodes));
     with ``gam`` (a fused kernel) also the error bounds ``gam * M(|X|)``; ``bound``: the
-    magnitude program alone (the caller passes |X|).  ``threads`` is ignored here."""
+    magnitude program alone (the caller passes |X|).  ``threads`` and ``rtol`` are ignored
+    here (a compiled fused kernel also returns the number of entries whose bound exceeds
+    ``rtol`` times their value)."""
     value = _interp(nodes, dens, bound)
     if gam is None:
-        return lambda X, threads=1: value(X)
+        return lambda X, threads=1, rtol=None: value(X)
     magnitude = _interp(nodes, dens, True)
     g = np.asarray(gam)
-    return lambda X, threads=1: (value(X), magnitude(np.abs(X)) * g)
+    return lambda X, threads=1, rtol=None: (value(X), magnitude(np.abs(X)) * g)
 
 _k_all = _kernel(_OUT, _DEN, gam=GAMMA)
 _k_0 = _kernel(_OUT[0:1], _DEN[0:1], gam=GAMMA[0:1])
@@ -153,11 +157,21 @@ def _threads(n, threads):
     return int(threads)
 
 
-def _finish(X, values, bounds, spec, rtol, refine, check, mark):
-    """Values meeting ``rtol``: entries whose bound exceeds ``rtol * |value|`` are refined
-    (``refine``), or set to NaN with their reason (``mark``); ``check`` adds the flags."""
+def _check_rtol(rtol):
     if not rtol >= 4 * _U:
         raise ValueError(f"rtol must be at least 4 * 2**-53 (about 4.4e-16), got {rtol}")
+    return float(rtol)
+
+
+def _finish(X, values, bounds, spec, rtol, refine, check, mark, flagged=None):
+    """Values meeting ``rtol``: entries whose bound exceeds ``rtol * |value|`` are refined
+    (``refine``), or set to NaN with their reason (``mark``); ``check`` adds the flags.
+    ``flagged``: the number of such entries when the kernel counted them (0: nothing to do)."""
+    if flagged == 0:
+        if refine:
+            return (values, np.zeros(values.shape, dtype=bool)) if check else values
+        if mark:
+            return values, np.zeros(values.shape, dtype=np.int8)
     with np.errstate(invalid="ignore"):
         flags = ~(bounds <= rtol * np.abs(values))  # NaN bounds or values are flagged too
     if refine:
@@ -200,12 +214,7 @@ def _schedule(nodes):
     key = tuple(nodes)
     if key in _SCHEDULES:
         return _SCHEDULES[key]
-    need = [False] * len(_SLP)
-    for node in nodes:
-        need[node] = True
-    for i in range(len(_SLP) - 1, -1, -1):
-        if need[i] and _SLP[i][0] >= 2:
-            need[_SLP[i][1]] = need[_SLP[i][2]] = True
+    need = _need(nodes)
     last = {}
     for i, (kind, a, b) in enumerate(_SLP):
         if need[i] and kind >= 2:
@@ -257,16 +266,25 @@ def _two_prod(a, b):
     return p, ((ah * bh - p) + ah * bl + al * bh) + al * bl
 
 
-def _dd_steps(nodes):
-    """The ops of _SLP that ``nodes`` need, with the values dead after each (cached)."""
+def _need(nodes):
+    """Mask of the ops of _SLP that ``nodes`` need (cached)."""
     key = tuple(nodes)
-    if key not in _DD_STEPS:
+    if key not in _NEED:
         need = [False] * len(_SLP)
         for node in nodes:
             need[node] = True
         for i in range(len(_SLP) - 1, -1, -1):
             if need[i] and _SLP[i][0] >= 2:
                 need[_SLP[i][1]] = need[_SLP[i][2]] = True
+        _NEED[key] = need
+    return _NEED[key]
+
+
+def _dd_steps(nodes):
+    """The ops of _SLP that ``nodes`` need, with the values dead after each (cached)."""
+    key = tuple(nodes)
+    if key not in _DD_STEPS:
+        need = _need(nodes)
         last = {}
         for i, (kind, a, b) in enumerate(_SLP):
             if need[i] and kind >= 2:
@@ -362,6 +380,7 @@ def _absolute(base):
 
 
 _DD_STEPS = {}
+_NEED = {}
 _SCHEDULES = {}
 _ALL = (_OUT, _DEN, _RATIO)
 _ABS = (_ABS_OUT, _ABS_DEN, _ABS_RATIO)
@@ -380,8 +399,9 @@ def evaluate(C, rtol=RTOL, refine=True, threads=None, check=False):
     parallelism (default: one thread below PARALLEL_MIN_ROWS rows, else all cores);
     ``check=True`` (with ``refine``) also returns the mask of the entries re-evaluated."""
     X = _rows(C)
-    values, bounds = _k_all(X, _threads(len(X), threads))
-    return _finish(X, values, bounds, _ALL, rtol, refine, check, True)
+    rtol = _check_rtol(rtol)
+    values, bounds, *flagged = _k_all(X, _threads(len(X), threads), rtol)
+    return _finish(X, values, bounds, _ALL, rtol, refine, check, True, *flagged)
 
 
 def error_bound(C, threads=None):
@@ -393,8 +413,8 @@ def error_bound(C, threads=None):
 
 def _safe(C, kernel, spec):
     X = _rows(C)
-    values, bounds = kernel(X, _threads(len(X), None))
-    return _finish(X, values, bounds, spec, RTOL, True, False, True)
+    values, bounds, *flagged = kernel(X, _threads(len(X), None), RTOL)
+    return _finish(X, values, bounds, spec, RTOL, True, False, True, *flagged)
 
 
 def absolute(C):

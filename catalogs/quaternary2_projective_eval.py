@@ -47,9 +47,11 @@ _ABS_NEED = ()
 _ABS_FACTORS = ()
 
 
-def _decode(data):
+def _decode(text):
     """The program: (kind, a, b) with kind 0 input column a, 1 integer a, 2 add,
-    3 sub, 4 mul of the earlier entries a, b (stored as backward distances)."""
+    3 sub, 4 mul of the earlier entries a, b (stored as backward distances, in a
+    string: a long tuple literal is slow to compile)."""
+    data = [int(x) for x in text.split(',')]
     ops = []
     for i in range(0, len(data), 3):
         kind, a, b = data[i:i + 3]
@@ -57,7 +59,7 @@ def _decode(data):
     return tuple(ops)
 
 
-_SLP = _decode((0,0,0,1,4,0,4,2,1,0,2,0,4,2,1,0,1,0,4,1,1,3,1,3,0,5,0,4,2,1,0,4,0,4,11,1,0,3,0,4,8,1,3,1,3,4,5,1,4,4,4,4,14,1,3,1,3,2,10,1,4,19,1,0,9,0,4,2,1,0,8,0,4,17,1,1,2,0,4,26,1,4,17,1,3,15,1,0,7,0,4,2,1,4,26,21,4,29,20,4,8,1,3,1,3,0,6,0,4,2,1,3,1,7,4,13,1,2,15,1,4,17,1,4,39,33,3,26,1,4,14,1,4,39,19,4,37,1,4,36,34,3,1,2,4,13,1,4,24,1,3,1,7,4,22,1,4,51,49,4,45,1,4,44,44,3,1,2,4,21,21,4,2,1,3,1,7,2,19,1,3,1,38,4,61,61,1,16,0,4,2,1,4,61,1,4,65,59,1,8,0,4,2,1,3,1,4,4,66,1,4,64,64,3,1,2,4,64,1,4,72,12,4,71,1,3,10,1,4,66,1,4,77,72,4,77,1,4,76,1,4,75,74,3,1,2,4,70,1,3,1,7,4,74,1,4,82,78,4,70,1,3,1,3,4,63,1,2,17,1,4,82,1,4,81,30,4,80,15,4,68,1,3,1,3,4,85,1,4,93,70,2,91,1,4,82,1,3,1,4,4,90,1,4,89,85,4,99,97,4,2,1,4,79,1,3,1,5,4,96,1,4,91,91,4,105,105,4,2,1,3,1,4,2,21,1,4,50,1,4,92,1,2,42,27,4,92,1,4,91,41,4,107,1,3,36,1,4,111,1,4,95,59,4,111,1,1,3,0,4,31,1,3,1,3,4,115,1,3,28,1,4,117,1,3,25,1,2,10,1,4,101,1,4,121,50,4,120,47,4,108,1,3,1,3,4,127,1,4,126,59,4,125,40,3,1,2,4,129,1,4,124,38,4,19,1,3,1,3,4,133,1,4,43,36,4,120,1,3,1,3,2,12,1,4,113,1,3,1,19,4,125,1,2,36,1,4,129,1,4,152,78,4,146,1,4,145,82,4,155,64,3,1,2,4,148,1,4,159,93,4,157,1,3,155,1,4,146,1,2,5,1,3,1,10,4,157,1,4,166,150,4,157,1,4,163,67,3,1,2,4,160,1,4,168,64,3,1,2,2,8,1,4,145,1,4,150,94,4,168,1,4,152,100,4,168,1,4,173,57,3,1,176,4,169,1,3,1,4,4,173,1,4,159,44,3,1,2,2,10,1,4,179,1,4,188,176,4,179,1,4,185,174,3,1,2,4,182,1,4,190,92,3,1,2,4,185,1,3,1,9,4,162,1,4,173,1,3,1,25,4,171,1,4,200,116,4,194,1,4,193,42,4,192,102,4,204,1,2,3,1,4,197,1,4,192,100,4,208,1,3,1,3,2,9,1,4,204,1,4,195,159,3,1,2,4,159,1,3,1,16,2,65,1,4,152,1,3,1,106,4,199,1,4,198,150,4,193,104,4,188,89,3,1,2,4,224,1,2,5,1,4,204,1,4,167,162,4,219,1,4,164,138,3,1,2,4,222,1,4,217,53,3,1,2,3,1,81,4,207,1,4,227,159,1,12,0,4,239,1,4,237,1,2,235,1,4,230,1,3,1,6,4,234,1,4,244,105,3,1,2,3,1,71,4,213,1,4,224,1,3,1,14,4,222,1,4,242,72,4,187,49,3,1,2,4,245,1,4,190,48,3,1,2,3,1,56,4,203,1,3,1,9,4,236,1,2,35,1,4,240,1,3,172,143,4,264,1,4,258,1,4,242,101,4,258,1,3,101,1,3,1,4,4,242,1,4,195,150,4,263,1,3,137,1,4,274,1,4,268,1,4,276,89,4,268,1,3,89,1,4,270,1,4,256,88,2,2,1,3,1,7,4,249,1,3,1,14,4,257,1,4,277,190,4,166,84,3,1,2,4,289,1,4,283,1,2,279,265,4,283,1,4,293,277,3,1,2,4,286,1,3,1,6,4,242,1,3,1,13,4,271,1,4,291,199,4,290,194,4,278,1,3,1,3,4,304,1,4,298,1,4,273,253,3,1,2,4,274,253,4,2,1,3,1,11,4,311,1,2,50,1,4,291,1,4,307,252,4,250,150,3,1,2,4,310,1,3,212,1,4,291,1,4,255,244,4,314,1,4,298,135,4,314,1,2,135,1,4,301,1,3,1,5,4,320,1,4,319,228,3,1,2,4,296,1,4,331,1,3,1,13,4,305,1,4,269,238,4,328,1,4,324,312,2,327,1,4,329,1,2,323,1,4,340,1,3,1,6,4,335,1,4,328,290,4,223,1,3,1,3,4,291,1,4,323,1,3,1,15,4,321,1,4,285,249,4,344,1,2,322,320,4,344,1,4,330,1,3,1,4,4,349,1,4,348,304,4,347,1,3,1,3,4,52,1,4,361,1,3,1,13,4,335,1,4,303,257,4,358,1,4,364,313,4,302,1,3,1,3,4,362,1,4,317,317,3,1,2,4,317,317,4,2,1,3,1,11,2,62,1,3,1,157,))
+_SLP = _decode('0,0,0,1,4,0,4,2,1,0,2,0,4,2,1,0,1,0,4,1,1,3,1,3,0,5,0,4,2,1,0,4,0,4,11,1,0,3,0,4,8,1,3,1,3,4,5,1,4,4,4,4,14,1,3,1,3,2,10,1,4,19,1,0,9,0,4,2,1,0,8,0,4,17,1,1,2,0,4,26,1,4,17,1,3,15,1,0,7,0,4,2,1,4,26,21,4,29,20,4,8,1,3,1,3,0,6,0,4,2,1,3,1,7,4,13,1,2,15,1,4,17,1,4,39,33,3,26,1,4,14,1,4,39,19,4,37,1,4,36,34,3,1,2,4,13,1,4,24,1,3,1,7,4,22,1,4,51,49,4,45,1,4,44,44,3,1,2,4,21,21,4,2,1,3,1,7,2,19,1,3,1,38,4,61,61,1,16,0,4,2,1,4,61,1,4,65,59,1,8,0,4,2,1,3,1,4,4,66,1,4,64,64,3,1,2,4,64,1,4,72,12,4,71,1,3,10,1,4,66,1,4,77,72,4,77,1,4,76,1,4,75,74,3,1,2,4,70,1,3,1,7,4,74,1,4,82,78,4,70,1,3,1,3,4,63,1,2,17,1,4,82,1,4,81,30,4,80,15,4,68,1,3,1,3,4,85,1,4,93,70,2,91,1,4,82,1,3,1,4,4,90,1,4,89,85,4,99,97,4,2,1,4,79,1,3,1,5,4,96,1,4,91,91,4,105,105,4,2,1,3,1,4,2,21,1,4,50,1,4,92,1,2,42,27,4,92,1,4,91,41,4,107,1,3,36,1,4,111,1,4,95,59,4,111,1,1,3,0,4,31,1,3,1,3,4,115,1,3,28,1,4,117,1,3,25,1,2,10,1,4,101,1,4,121,50,4,120,47,4,108,1,3,1,3,4,127,1,4,126,59,4,125,40,3,1,2,4,129,1,4,124,38,4,19,1,3,1,3,4,133,1,4,43,36,4,120,1,3,1,3,2,12,1,4,113,1,3,1,19,4,125,1,2,36,1,4,129,1,4,152,78,4,146,1,4,145,82,4,155,64,3,1,2,4,148,1,4,159,93,4,157,1,3,155,1,4,146,1,2,5,1,3,1,10,4,157,1,4,166,150,4,157,1,4,163,67,3,1,2,4,160,1,4,168,64,3,1,2,2,8,1,4,145,1,4,150,94,4,168,1,4,152,100,4,168,1,4,173,57,3,1,176,4,169,1,3,1,4,4,173,1,4,159,44,3,1,2,2,10,1,4,179,1,4,188,176,4,179,1,4,185,174,3,1,2,4,182,1,4,190,92,3,1,2,4,185,1,3,1,9,4,162,1,4,173,1,3,1,25,4,171,1,4,200,116,4,194,1,4,193,42,4,192,102,4,204,1,2,3,1,4,197,1,4,192,100,4,208,1,3,1,3,2,9,1,4,204,1,4,195,159,3,1,2,4,159,1,3,1,16,2,65,1,4,152,1,3,1,106,4,199,1,4,198,150,4,193,104,4,188,89,3,1,2,4,224,1,2,5,1,4,204,1,4,167,162,4,219,1,4,164,138,3,1,2,4,222,1,4,217,53,3,1,2,3,1,81,4,207,1,4,227,159,1,12,0,4,239,1,4,237,1,2,235,1,4,230,1,3,1,6,4,234,1,4,244,105,3,1,2,3,1,71,4,213,1,4,224,1,3,1,14,4,222,1,4,242,72,4,187,49,3,1,2,4,245,1,4,190,48,3,1,2,3,1,56,4,203,1,3,1,9,4,236,1,2,35,1,4,240,1,3,172,143,4,264,1,4,258,1,4,242,101,4,258,1,3,101,1,3,1,4,4,242,1,4,195,150,4,263,1,3,137,1,4,274,1,4,268,1,4,276,89,4,268,1,3,89,1,4,270,1,4,256,88,2,2,1,3,1,7,4,249,1,3,1,14,4,257,1,4,277,190,4,166,84,3,1,2,4,289,1,4,283,1,2,279,265,4,283,1,4,293,277,3,1,2,4,286,1,3,1,6,4,242,1,3,1,13,4,271,1,4,291,199,4,290,194,4,278,1,3,1,3,4,304,1,4,298,1,4,273,253,3,1,2,4,274,253,4,2,1,3,1,11,4,311,1,2,50,1,4,291,1,4,307,252,4,250,150,3,1,2,4,310,1,3,212,1,4,291,1,4,255,244,4,314,1,4,298,135,4,314,1,2,135,1,4,301,1,3,1,5,4,320,1,4,319,228,3,1,2,4,296,1,4,331,1,3,1,13,4,305,1,4,269,238,4,328,1,4,324,312,2,327,1,4,329,1,2,323,1,4,340,1,3,1,6,4,335,1,4,328,290,4,223,1,3,1,3,4,291,1,4,323,1,3,1,15,4,321,1,4,285,249,4,344,1,2,322,320,4,344,1,4,330,1,3,1,4,4,349,1,4,348,304,4,347,1,3,1,3,4,52,1,4,361,1,3,1,13,4,335,1,4,303,257,4,358,1,4,364,313,4,302,1,3,1,3,4,362,1,4,317,317,3,1,2,4,317,317,4,2,1,3,1,11,2,62,1,3,1,157')
 _OUT = (60, 377)
 _DEN = (1, 1)
 _RATIO = (9.769962616701372e-16, 9.3258734068513e-16)
@@ -109,13 +111,15 @@ def _interp(nodes, dens, bound=False):
 def _kernel(nodes, dens, bound=False, gam=None):
     """The kernel interface of every backend: ``kernel(X, threads)`` -> values (N, len(nodes));
     with ``gam`` (a fused kernel) also the error bounds ``gam * M(|X|)``; ``bound``: the
-    magnitude program alone (the caller passes |X|).  ``threads`` is ignored here."""
+    magnitude program alone (the caller passes |X|).  ``threads`` and ``rtol`` are ignored
+    here (a compiled fused kernel also returns the number of entries whose bound exceeds
+    ``rtol`` times their value)."""
     value = _interp(nodes, dens, bound)
     if gam is None:
-        return lambda X, threads=1: value(X)
+        return lambda X, threads=1, rtol=None: value(X)
     magnitude = _interp(nodes, dens, True)
     g = np.asarray(gam)
-    return lambda X, threads=1: (value(X), magnitude(np.abs(X)) * g)
+    return lambda X, threads=1, rtol=None: (value(X), magnitude(np.abs(X)) * g)
 
 _k_all = _kernel(_OUT, _DEN, gam=GAMMA)
 _k_0 = _kernel(_OUT[0:1], _DEN[0:1], gam=GAMMA[0:1])
@@ -144,11 +148,21 @@ def _threads(n, threads):
     return int(threads)
 
 
-def _finish(X, values, bounds, spec, rtol, refine, check, mark):
-    """Values meeting ``rtol``: entries whose bound exceeds ``rtol * |value|`` are refined
-    (``refine``), or set to NaN with their reason (``mark``); ``check`` adds the flags."""
+def _check_rtol(rtol):
     if not rtol >= 4 * _U:
         raise ValueError(f"rtol must be at least 4 * 2**-53 (about 4.4e-16), got {rtol}")
+    return float(rtol)
+
+
+def _finish(X, values, bounds, spec, rtol, refine, check, mark, flagged=None):
+    """Values meeting ``rtol``: entries whose bound exceeds ``rtol * |value|`` are refined
+    (``refine``), or set to NaN with their reason (``mark``); ``check`` adds the flags.
+    ``flagged``: the number of such entries when the kernel counted them (0: nothing to do)."""
+    if flagged == 0:
+        if refine:
+            return (values, np.zeros(values.shape, dtype=bool)) if check else values
+        if mark:
+            return values, np.zeros(values.shape, dtype=np.int8)
     with np.errstate(invalid="ignore"):
         flags = ~(bounds <= rtol * np.abs(values))  # NaN bounds or values are flagged too
     if refine:
@@ -191,12 +205,7 @@ def _schedule(nodes):
     key = tuple(nodes)
     if key in _SCHEDULES:
         return _SCHEDULES[key]
-    need = [False] * len(_SLP)
-    for node in nodes:
-        need[node] = True
-    for i in range(len(_SLP) - 1, -1, -1):
-        if need[i] and _SLP[i][0] >= 2:
-            need[_SLP[i][1]] = need[_SLP[i][2]] = True
+    need = _need(nodes)
     last = {}
     for i, (kind, a, b) in enumerate(_SLP):
         if need[i] and kind >= 2:
@@ -248,16 +257,25 @@ def _two_prod(a, b):
     return p, ((ah * bh - p) + ah * bl + al * bh) + al * bl
 
 
-def _dd_steps(nodes):
-    """The ops of _SLP that ``nodes`` need, with the values dead after each (cached)."""
+def _need(nodes):
+    """Mask of the ops of _SLP that ``nodes`` need (cached)."""
     key = tuple(nodes)
-    if key not in _DD_STEPS:
+    if key not in _NEED:
         need = [False] * len(_SLP)
         for node in nodes:
             need[node] = True
         for i in range(len(_SLP) - 1, -1, -1):
             if need[i] and _SLP[i][0] >= 2:
                 need[_SLP[i][1]] = need[_SLP[i][2]] = True
+        _NEED[key] = need
+    return _NEED[key]
+
+
+def _dd_steps(nodes):
+    """The ops of _SLP that ``nodes`` need, with the values dead after each (cached)."""
+    key = tuple(nodes)
+    if key not in _DD_STEPS:
+        need = _need(nodes)
         last = {}
         for i, (kind, a, b) in enumerate(_SLP):
             if need[i] and kind >= 2:
@@ -353,6 +371,7 @@ def _absolute(base):
 
 
 _DD_STEPS = {}
+_NEED = {}
 _SCHEDULES = {}
 _ALL = (_OUT, _DEN, _RATIO)
 _ABS = (_ABS_OUT, _ABS_DEN, _ABS_RATIO)
@@ -371,8 +390,9 @@ def evaluate(C, rtol=RTOL, refine=True, threads=None, check=False):
     parallelism (default: one thread below PARALLEL_MIN_ROWS rows, else all cores);
     ``check=True`` (with ``refine``) also returns the mask of the entries re-evaluated."""
     X = _rows(C)
-    values, bounds = _k_all(X, _threads(len(X), threads))
-    return _finish(X, values, bounds, _ALL, rtol, refine, check, True)
+    rtol = _check_rtol(rtol)
+    values, bounds, *flagged = _k_all(X, _threads(len(X), threads), rtol)
+    return _finish(X, values, bounds, _ALL, rtol, refine, check, True, *flagged)
 
 
 def error_bound(C, threads=None):
@@ -384,8 +404,8 @@ def error_bound(C, threads=None):
 
 def _safe(C, kernel, spec):
     X = _rows(C)
-    values, bounds = kernel(X, _threads(len(X), None))
-    return _finish(X, values, bounds, spec, RTOL, True, False, True)
+    values, bounds, *flagged = kernel(X, _threads(len(X), None), RTOL)
+    return _finish(X, values, bounds, spec, RTOL, True, False, True, *flagged)
 
 
 def absolute(C):

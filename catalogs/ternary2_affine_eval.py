@@ -38,7 +38,7 @@ INVARIANTS = ('I2_1', 'I3_1', 'I4_1', 'I5_1', 'I6_1', 'I6_2', 'I7_1', 'I8_1', 'I
 ABSOLUTE = ()
 DEGREES = {'I2_1': 2, 'I3_1': 3, 'I4_1': 4, 'I5_1': 5, 'I6_1': 6, 'I6_2': 6, 'I7_1': 7, 'I8_1': 8, 'I8_2': 8}
 WEIGHTS = {'I2_1': 2, 'I3_1': 2, 'I4_1': 4, 'I5_1': 4, 'I6_1': 6, 'I6_2': 4, 'I7_1': 6, 'I8_1': 8, 'I8_2': 6}
-GAMMA = (3.330669073875474e-16, 5.551115123125794e-16, 6.661338147750953e-16, 9.992007221626436e-16, 9.992007221626436e-16, 1.3322676295501922e-15, 1.3322676295501922e-15, 1.2212453270876761e-15, 1.6653345369377415e-15)
+GAMMA = (3.330669073875474e-16, 5.551115123125794e-16, 6.661338147750953e-16, 9.992007221626436e-16, 9.992007221626436e-16, 1.3322676295501922e-15, 1.3322676295501922e-15, 1.3322676295501922e-15, 1.6653345369377415e-15)
 OPS_BEFORE = {'mul': 489, 'add': 71}
 OPS_AFTER = {'mul': 120, 'add': 47}
 BLOCK = 4096
@@ -47,9 +47,11 @@ _ABS_NEED = ()
 _ABS_FACTORS = ()
 
 
-def _decode(data):
+def _decode(text):
     """The program: (kind, a, b) with kind 0 input column a, 1 integer a, 2 add,
-    3 sub, 4 mul of the earlier entries a, b (stored as backward distances)."""
+    3 sub, 4 mul of the earlier entries a, b (stored as backward distances, in a
+    string: a long tuple literal is slow to compile)."""
+    data = [int(x) for x in text.split(',')]
     ops = []
     for i in range(0, len(data), 3):
         kind, a, b = data[i:i + 3]
@@ -57,10 +59,10 @@ def _decode(data):
     return tuple(ops)
 
 
-_SLP = _decode((0,5,0,1,4,0,4,2,1,0,2,0,4,2,1,0,4,0,4,1,1,3,1,3,0,0,0,4,2,1,0,1,0,4,11,1,0,3,0,4,8,1,3,1,3,4,5,1,4,4,4,4,14,1,3,1,3,2,10,1,4,20,20,1,16,0,4,2,1,4,20,1,4,24,18,1,8,0,4,2,1,3,1,4,4,25,1,4,23,23,3,1,2,4,23,1,4,31,12,4,30,1,3,10,1,4,25,1,4,36,23,4,36,1,4,35,1,4,34,33,4,28,1,3,1,3,3,1,7,4,33,1,4,44,28,4,44,1,4,43,1,4,41,31,3,1,2,4,46,1,3,1,7,2,20,1,4,52,32,1,64,0,4,2,1,4,52,1,4,50,36,1,48,0,4,2,1,3,1,4,4,57,1,4,61,32,1,12,0,4,2,1,3,1,4,4,62,1,4,27,27,3,1,2,1,2,0,4,19,1,2,39,1,4,63,1,4,62,52,4,37,5,3,1,2,4,65,1,4,32,8,4,74,1,2,31,1,3,1,4,4,70,1,4,69,65,4,79,1,4,78,1,4,16,1,3,1,5,4,76,1,4,71,71,4,85,85,4,2,1,3,1,4,2,20,1,4,84,25,4,72,41,4,91,1,4,70,39,3,1,2,4,94,1,3,37,1,4,89,1,4,87,80,4,80,1,4,99,1,4,103,63,4,79,1,3,1,3,4,103,1,4,101,68,4,96,1,3,1,3,3,1,11,4,101,1,4,96,92,4,92,1,4,111,1,4,115,68,4,91,1,3,1,3,4,115,1,4,103,90,3,1,2,4,118,1,3,1,11,2,31,1,4,104,104,1,256,0,4,2,1,4,124,1,4,122,76,4,4,1,3,1,3,4,128,1,4,112,103,1,96,0,4,2,1,3,1,4,4,133,1,4,137,71,4,117,1,3,1,3,4,137,1,4,112,112,3,1,2,4,75,21,2,52,1,4,137,1,4,145,94,4,144,1,3,92,1,4,139,1,4,149,50,4,148,1,3,49,1,4,85,1,3,1,5,4,145,1,4,131,44,4,154,1,4,90,43,2,2,1,4,157,1,3,42,1,3,1,7,4,153,1,4,159,83,4,165,1,4,165,1,4,164,1,4,129,87,3,1,2,4,167,1,4,103,1,3,1,9,4,163,1,4,174,87,4,174,1,4,173,1,4,171,90,3,1,2,4,91,1,3,1,7,2,36,1,))
+_SLP = _decode('0,5,0,1,4,0,4,2,1,0,2,0,4,2,1,0,4,0,4,1,1,3,1,3,0,0,0,4,2,1,0,1,0,4,11,1,0,3,0,4,8,1,3,1,3,4,5,1,4,4,4,4,14,1,3,1,3,2,10,1,4,20,20,1,16,0,4,2,1,4,20,1,4,24,18,1,8,0,4,2,1,3,1,4,4,25,1,4,23,23,3,1,2,4,23,1,4,31,12,4,30,1,3,10,1,4,25,1,4,36,23,4,36,1,4,35,1,4,34,33,4,28,1,3,1,3,3,1,7,4,33,1,4,44,28,4,44,1,4,43,1,4,41,31,3,1,2,4,46,1,3,1,7,2,20,1,4,52,32,1,64,0,4,2,1,4,52,1,4,50,36,1,48,0,4,2,1,3,1,4,4,57,1,4,61,32,1,12,0,4,2,1,3,1,4,4,62,1,4,27,27,3,1,2,1,2,0,4,19,1,2,39,1,4,63,1,4,62,52,4,37,5,3,1,2,4,65,1,4,32,8,4,74,1,2,31,1,3,1,4,4,70,1,4,69,65,4,79,1,4,78,1,4,16,1,3,1,5,4,76,1,4,71,71,4,85,85,4,2,1,3,1,4,2,20,1,4,84,25,4,72,41,4,91,1,4,70,39,3,1,2,4,94,1,3,37,1,4,89,1,4,87,80,4,80,1,4,99,1,4,103,63,4,79,1,3,1,3,4,103,1,4,101,68,4,96,1,3,1,3,3,1,11,4,101,1,4,96,92,4,92,1,4,111,1,4,115,68,4,91,1,3,1,3,4,115,1,4,103,90,3,1,2,4,118,1,3,1,11,2,31,1,4,104,104,1,256,0,4,2,1,4,124,1,4,122,76,4,4,1,3,1,3,4,128,1,4,112,103,1,96,0,4,2,1,3,1,4,4,133,1,4,137,71,4,117,1,3,1,3,4,137,1,4,112,112,3,1,2,4,75,21,2,52,1,4,137,1,4,145,94,4,144,1,3,92,1,4,139,1,4,149,50,4,148,1,3,49,1,4,85,1,3,1,5,4,145,1,4,131,44,4,154,1,4,90,43,2,2,1,4,157,1,3,42,1,3,1,7,4,153,1,4,159,83,4,165,1,4,165,1,4,164,1,4,129,87,3,1,2,4,167,1,4,103,1,3,1,9,4,163,1,4,174,87,4,174,1,4,173,1,4,171,90,3,1,2,4,91,1,3,1,7,2,36,1')
 _OUT = (7, 19, 30, 51, 67, 91, 123, 142, 181)
 _DEN = (1, 1, 1, 1, 1, 1, 1, 1, 1)
-_RATIO = (1.1842378929335008e-15, 1.0658141036401502e-15, 1.0362081563168126e-15, 9.868649107779166e-16, 9.868649107779166e-16, 9.621932880084683e-16, 9.621932880084683e-16, 9.68921912400136e-16, 9.473903143467992e-16)
+_RATIO = (1.1842378929335008e-15, 1.0658141036401502e-15, 1.0362081563168126e-15, 9.868649107779166e-16, 9.868649107779166e-16, 9.621932880084683e-16, 9.621932880084683e-16, 9.621932880084683e-16, 9.473903143467992e-16)
 _ABS_OUT = ()
 _ABS_DEN = ()
 _ABS_GAMMA = ()
@@ -109,13 +111,15 @@ def _interp(nodes, dens, bound=False):
 def _kernel(nodes, dens, bound=False, gam=None):
     """The kernel interface of every backend: ``kernel(X, threads)`` -> values (N, len(nodes));
     with ``gam`` (a fused kernel) also the error bounds ``gam * M(|X|)``; ``bound``: the
-    magnitude program alone (the caller passes |X|).  ``threads`` is ignored here."""
+    magnitude program alone (the caller passes |X|).  ``threads`` and ``rtol`` are ignored
+    here (a compiled fused kernel also returns the number of entries whose bound exceeds
+    ``rtol`` times their value)."""
     value = _interp(nodes, dens, bound)
     if gam is None:
-        return lambda X, threads=1: value(X)
+        return lambda X, threads=1, rtol=None: value(X)
     magnitude = _interp(nodes, dens, True)
     g = np.asarray(gam)
-    return lambda X, threads=1: (value(X), magnitude(np.abs(X)) * g)
+    return lambda X, threads=1, rtol=None: (value(X), magnitude(np.abs(X)) * g)
 
 _k_all = _kernel(_OUT, _DEN, gam=GAMMA)
 _k_0 = _kernel(_OUT[0:1], _DEN[0:1], gam=GAMMA[0:1])
@@ -151,11 +155,21 @@ def _threads(n, threads):
     return int(threads)
 
 
-def _finish(X, values, bounds, spec, rtol, refine, check, mark):
-    """Values meeting ``rtol``: entries whose bound exceeds ``rtol * |value|`` are refined
-    (``refine``), or set to NaN with their reason (``mark``); ``check`` adds the flags."""
+def _check_rtol(rtol):
     if not rtol >= 4 * _U:
         raise ValueError(f"rtol must be at least 4 * 2**-53 (about 4.4e-16), got {rtol}")
+    return float(rtol)
+
+
+def _finish(X, values, bounds, spec, rtol, refine, check, mark, flagged=None):
+    """Values meeting ``rtol``: entries whose bound exceeds ``rtol * |value|`` are refined
+    (``refine``), or set to NaN with their reason (``mark``); ``check`` adds the flags.
+    ``flagged``: the number of such entries when the kernel counted them (0: nothing to do)."""
+    if flagged == 0:
+        if refine:
+            return (values, np.zeros(values.shape, dtype=bool)) if check else values
+        if mark:
+            return values, np.zeros(values.shape, dtype=np.int8)
     with np.errstate(invalid="ignore"):
         flags = ~(bounds <= rtol * np.abs(values))  # NaN bounds or values are flagged too
     if refine:
@@ -198,12 +212,7 @@ def _schedule(nodes):
     key = tuple(nodes)
     if key in _SCHEDULES:
         return _SCHEDULES[key]
-    need = [False] * len(_SLP)
-    for node in nodes:
-        need[node] = True
-    for i in range(len(_SLP) - 1, -1, -1):
-        if need[i] and _SLP[i][0] >= 2:
-            need[_SLP[i][1]] = need[_SLP[i][2]] = True
+    need = _need(nodes)
     last = {}
     for i, (kind, a, b) in enumerate(_SLP):
         if need[i] and kind >= 2:
@@ -255,16 +264,25 @@ def _two_prod(a, b):
     return p, ((ah * bh - p) + ah * bl + al * bh) + al * bl
 
 
-def _dd_steps(nodes):
-    """The ops of _SLP that ``nodes`` need, with the values dead after each (cached)."""
+def _need(nodes):
+    """Mask of the ops of _SLP that ``nodes`` need (cached)."""
     key = tuple(nodes)
-    if key not in _DD_STEPS:
+    if key not in _NEED:
         need = [False] * len(_SLP)
         for node in nodes:
             need[node] = True
         for i in range(len(_SLP) - 1, -1, -1):
             if need[i] and _SLP[i][0] >= 2:
                 need[_SLP[i][1]] = need[_SLP[i][2]] = True
+        _NEED[key] = need
+    return _NEED[key]
+
+
+def _dd_steps(nodes):
+    """The ops of _SLP that ``nodes`` need, with the values dead after each (cached)."""
+    key = tuple(nodes)
+    if key not in _DD_STEPS:
+        need = _need(nodes)
         last = {}
         for i, (kind, a, b) in enumerate(_SLP):
             if need[i] and kind >= 2:
@@ -360,6 +378,7 @@ def _absolute(base):
 
 
 _DD_STEPS = {}
+_NEED = {}
 _SCHEDULES = {}
 _ALL = (_OUT, _DEN, _RATIO)
 _ABS = (_ABS_OUT, _ABS_DEN, _ABS_RATIO)
@@ -378,8 +397,9 @@ def evaluate(C, rtol=RTOL, refine=True, threads=None, check=False):
     parallelism (default: one thread below PARALLEL_MIN_ROWS rows, else all cores);
     ``check=True`` (with ``refine``) also returns the mask of the entries re-evaluated."""
     X = _rows(C)
-    values, bounds = _k_all(X, _threads(len(X), threads))
-    return _finish(X, values, bounds, _ALL, rtol, refine, check, True)
+    rtol = _check_rtol(rtol)
+    values, bounds, *flagged = _k_all(X, _threads(len(X), threads), rtol)
+    return _finish(X, values, bounds, _ALL, rtol, refine, check, True, *flagged)
 
 
 def error_bound(C, threads=None):
@@ -391,8 +411,8 @@ def error_bound(C, threads=None):
 
 def _safe(C, kernel, spec):
     X = _rows(C)
-    values, bounds = kernel(X, _threads(len(X), None))
-    return _finish(X, values, bounds, spec, RTOL, True, False, True)
+    values, bounds, *flagged = kernel(X, _threads(len(X), None), RTOL)
+    return _finish(X, values, bounds, spec, RTOL, True, False, True, *flagged)
 
 
 def absolute(C):

@@ -47,9 +47,11 @@ _ABS_NEED = ()
 _ABS_FACTORS = ()
 
 
-def _decode(data):
+def _decode(text):
     """The program: (kind, a, b) with kind 0 input column a, 1 integer a, 2 add,
-    3 sub, 4 mul of the earlier entries a, b (stored as backward distances)."""
+    3 sub, 4 mul of the earlier entries a, b (stored as backward distances, in a
+    string: a long tuple literal is slow to compile)."""
+    data = [int(x) for x in text.split(',')]
     ops = []
     for i in range(0, len(data), 3):
         kind, a, b = data[i:i + 3]
@@ -57,7 +59,7 @@ def _decode(data):
     return tuple(ops)
 
 
-_SLP = _decode((0,0,0,1,4,0,4,2,1,0,2,0,4,2,1,0,1,0,4,1,1,3,1,3,0,5,0,4,2,1,0,4,0,4,11,1,0,3,0,4,8,1,3,1,3,4,5,1,4,4,4,4,14,1,3,1,3,2,10,1,4,20,20,1,16,0,4,2,1,4,20,1,4,24,18,1,8,0,4,2,1,3,1,4,4,25,1,4,23,23,3,1,2,4,23,1,4,31,12,4,30,1,3,10,1,4,25,1,4,36,31,4,36,1,4,35,1,4,34,33,3,1,2,4,29,1,3,1,7,4,33,1,4,41,37,4,29,1,3,1,3,1,2,0,4,2,1,2,18,1,4,42,1,4,41,31,4,40,16,4,6,1,3,1,3,4,45,1,4,56,9,4,54,1,2,52,1,4,43,1,3,1,5,4,51,1,4,50,46,4,60,58,4,2,1,4,18,1,3,1,5,4,57,1,4,52,52,4,66,66,4,2,1,3,1,4,2,22,1,4,73,53,1,64,0,4,2,1,4,73,1,4,71,57,1,48,0,4,2,1,3,1,4,4,78,1,4,82,53,1,12,0,4,2,1,3,1,4,4,83,1,4,48,48,3,1,2,4,81,1,4,69,17,4,88,1,4,67,15,3,1,2,4,91,1,3,13,1,4,86,1,4,92,77,4,77,1,4,96,1,4,100,61,4,76,1,3,1,3,4,100,1,4,98,65,3,1,2,4,94,1,3,1,11,4,98,1,4,106,79,4,94,1,3,1,3,1,3,0,4,2,1,2,25,1,4,107,1,4,115,43,4,114,1,3,41,1,4,109,1,4,119,23,4,118,1,3,22,1,4,111,1,4,77,1,3,1,6,4,116,1,4,107,102,4,125,1,4,105,82,2,2,1,4,128,1,3,103,1,4,117,1,3,1,8,4,125,1,4,133,96,4,75,1,4,91,1,3,1,4,4,130,1,4,134,72,4,74,1,3,1,3,4,32,1,2,30,1,4,138,1,4,137,74,4,136,51,4,37,1,3,1,3,4,141,1,4,149,132,2,129,1,4,138,1,4,43,1,3,1,5,4,147,1,1,6,0,4,123,1,4,157,1,2,122,1,4,100,1,3,1,6,4,154,1,4,165,162,2,160,1,4,164,1,4,100,1,4,57,1,3,1,6,4,161,1,4,156,110,4,168,104,4,2,1,4,63,1,3,1,5,4,167,1,4,116,116,4,176,110,4,2,1,3,1,4,2,36,1,))
+_SLP = _decode('0,0,0,1,4,0,4,2,1,0,2,0,4,2,1,0,1,0,4,1,1,3,1,3,0,5,0,4,2,1,0,4,0,4,11,1,0,3,0,4,8,1,3,1,3,4,5,1,4,4,4,4,14,1,3,1,3,2,10,1,4,20,20,1,16,0,4,2,1,4,20,1,4,24,18,1,8,0,4,2,1,3,1,4,4,25,1,4,23,23,3,1,2,4,23,1,4,31,12,4,30,1,3,10,1,4,25,1,4,36,31,4,36,1,4,35,1,4,34,33,3,1,2,4,29,1,3,1,7,4,33,1,4,41,37,4,29,1,3,1,3,1,2,0,4,2,1,2,18,1,4,42,1,4,41,31,4,40,16,4,6,1,3,1,3,4,45,1,4,56,9,4,54,1,2,52,1,4,43,1,3,1,5,4,51,1,4,50,46,4,60,58,4,2,1,4,18,1,3,1,5,4,57,1,4,52,52,4,66,66,4,2,1,3,1,4,2,22,1,4,73,53,1,64,0,4,2,1,4,73,1,4,71,57,1,48,0,4,2,1,3,1,4,4,78,1,4,82,53,1,12,0,4,2,1,3,1,4,4,83,1,4,48,48,3,1,2,4,81,1,4,69,17,4,88,1,4,67,15,3,1,2,4,91,1,3,13,1,4,86,1,4,92,77,4,77,1,4,96,1,4,100,61,4,76,1,3,1,3,4,100,1,4,98,65,3,1,2,4,94,1,3,1,11,4,98,1,4,106,79,4,94,1,3,1,3,1,3,0,4,2,1,2,25,1,4,107,1,4,115,43,4,114,1,3,41,1,4,109,1,4,119,23,4,118,1,3,22,1,4,111,1,4,77,1,3,1,6,4,116,1,4,107,102,4,125,1,4,105,82,2,2,1,4,128,1,3,103,1,4,117,1,3,1,8,4,125,1,4,133,96,4,75,1,4,91,1,3,1,4,4,130,1,4,134,72,4,74,1,3,1,3,4,32,1,2,30,1,4,138,1,4,137,74,4,136,51,4,37,1,3,1,3,4,141,1,4,149,132,2,129,1,4,138,1,4,43,1,3,1,5,4,147,1,1,6,0,4,123,1,4,157,1,2,122,1,4,100,1,3,1,6,4,154,1,4,165,162,2,160,1,4,164,1,4,100,1,4,57,1,3,1,6,4,161,1,4,156,110,4,168,104,4,2,1,4,63,1,3,1,5,4,167,1,4,116,116,4,176,110,4,2,1,3,1,4,2,36,1')
 _OUT = (19, 72, 182)
 _DEN = (1, 1, 1)
 _RATIO = (1.0658141036401502e-15, 9.621932880084683e-16, 9.3752166523902e-16)
@@ -109,13 +111,15 @@ def _interp(nodes, dens, bound=False):
 def _kernel(nodes, dens, bound=False, gam=None):
     """The kernel interface of every backend: ``kernel(X, threads)`` -> values (N, len(nodes));
     with ``gam`` (a fused kernel) also the error bounds ``gam * M(|X|)``; ``bound``: the
-    magnitude program alone (the caller passes |X|).  ``threads`` is ignored here."""
+    magnitude program alone (the caller passes |X|).  ``threads`` and ``rtol`` are ignored
+    here (a compiled fused kernel also returns the number of entries whose bound exceeds
+    ``rtol`` times their value)."""
     value = _interp(nodes, dens, bound)
     if gam is None:
-        return lambda X, threads=1: value(X)
+        return lambda X, threads=1, rtol=None: value(X)
     magnitude = _interp(nodes, dens, True)
     g = np.asarray(gam)
-    return lambda X, threads=1: (value(X), magnitude(np.abs(X)) * g)
+    return lambda X, threads=1, rtol=None: (value(X), magnitude(np.abs(X)) * g)
 
 _k_all = _kernel(_OUT, _DEN, gam=GAMMA)
 _k_0 = _kernel(_OUT[0:1], _DEN[0:1], gam=GAMMA[0:1])
@@ -145,11 +149,21 @@ def _threads(n, threads):
     return int(threads)
 
 
-def _finish(X, values, bounds, spec, rtol, refine, check, mark):
-    """Values meeting ``rtol``: entries whose bound exceeds ``rtol * |value|`` are refined
-    (``refine``), or set to NaN with their reason (``mark``); ``check`` adds the flags."""
+def _check_rtol(rtol):
     if not rtol >= 4 * _U:
         raise ValueError(f"rtol must be at least 4 * 2**-53 (about 4.4e-16), got {rtol}")
+    return float(rtol)
+
+
+def _finish(X, values, bounds, spec, rtol, refine, check, mark, flagged=None):
+    """Values meeting ``rtol``: entries whose bound exceeds ``rtol * |value|`` are refined
+    (``refine``), or set to NaN with their reason (``mark``); ``check`` adds the flags.
+    ``flagged``: the number of such entries when the kernel counted them (0: nothing to do)."""
+    if flagged == 0:
+        if refine:
+            return (values, np.zeros(values.shape, dtype=bool)) if check else values
+        if mark:
+            return values, np.zeros(values.shape, dtype=np.int8)
     with np.errstate(invalid="ignore"):
         flags = ~(bounds <= rtol * np.abs(values))  # NaN bounds or values are flagged too
     if refine:
@@ -192,12 +206,7 @@ def _schedule(nodes):
     key = tuple(nodes)
     if key in _SCHEDULES:
         return _SCHEDULES[key]
-    need = [False] * len(_SLP)
-    for node in nodes:
-        need[node] = True
-    for i in range(len(_SLP) - 1, -1, -1):
-        if need[i] and _SLP[i][0] >= 2:
-            need[_SLP[i][1]] = need[_SLP[i][2]] = True
+    need = _need(nodes)
     last = {}
     for i, (kind, a, b) in enumerate(_SLP):
         if need[i] and kind >= 2:
@@ -249,16 +258,25 @@ def _two_prod(a, b):
     return p, ((ah * bh - p) + ah * bl + al * bh) + al * bl
 
 
-def _dd_steps(nodes):
-    """The ops of _SLP that ``nodes`` need, with the values dead after each (cached)."""
+def _need(nodes):
+    """Mask of the ops of _SLP that ``nodes`` need (cached)."""
     key = tuple(nodes)
-    if key not in _DD_STEPS:
+    if key not in _NEED:
         need = [False] * len(_SLP)
         for node in nodes:
             need[node] = True
         for i in range(len(_SLP) - 1, -1, -1):
             if need[i] and _SLP[i][0] >= 2:
                 need[_SLP[i][1]] = need[_SLP[i][2]] = True
+        _NEED[key] = need
+    return _NEED[key]
+
+
+def _dd_steps(nodes):
+    """The ops of _SLP that ``nodes`` need, with the values dead after each (cached)."""
+    key = tuple(nodes)
+    if key not in _DD_STEPS:
+        need = _need(nodes)
         last = {}
         for i, (kind, a, b) in enumerate(_SLP):
             if need[i] and kind >= 2:
@@ -354,6 +372,7 @@ def _absolute(base):
 
 
 _DD_STEPS = {}
+_NEED = {}
 _SCHEDULES = {}
 _ALL = (_OUT, _DEN, _RATIO)
 _ABS = (_ABS_OUT, _ABS_DEN, _ABS_RATIO)
@@ -372,8 +391,9 @@ def evaluate(C, rtol=RTOL, refine=True, threads=None, check=False):
     parallelism (default: one thread below PARALLEL_MIN_ROWS rows, else all cores);
     ``check=True`` (with ``refine``) also returns the mask of the entries re-evaluated."""
     X = _rows(C)
-    values, bounds = _k_all(X, _threads(len(X), threads))
-    return _finish(X, values, bounds, _ALL, rtol, refine, check, True)
+    rtol = _check_rtol(rtol)
+    values, bounds, *flagged = _k_all(X, _threads(len(X), threads), rtol)
+    return _finish(X, values, bounds, _ALL, rtol, refine, check, True, *flagged)
 
 
 def error_bound(C, threads=None):
@@ -385,8 +405,8 @@ def error_bound(C, threads=None):
 
 def _safe(C, kernel, spec):
     X = _rows(C)
-    values, bounds = kernel(X, _threads(len(X), None))
-    return _finish(X, values, bounds, spec, RTOL, True, False, True)
+    values, bounds, *flagged = kernel(X, _threads(len(X), None), RTOL)
+    return _finish(X, values, bounds, spec, RTOL, True, False, True, *flagged)
 
 
 def absolute(C):

@@ -20,12 +20,18 @@ resultants) and every committed catalog under ``catalogs/`` (or those given with
   as ``--exact-seconds`` allow (the count is printed).
 
 Timings on large catalogs use fewer rows (about ``--work`` flops per timing) and are scaled to
-10^6 rows.  Peers (``--peers``): sympy lambdify (plain, cse, Horner + cse), symengine's LLVM
+10^6 rows.  ``--clock thread`` times one-thread calls by the CPU time of the calling thread
+(for a loaded machine; threaded calls stay on the wall clock).  ``--baseline SRC`` times the C
+backend of another source tree (e.g. ``/work/main/src``) on the same workloads in a
+subprocess: raw 1 thread, raw all threads and its checked/raw overhead.  A summary table (one
+line per workload and backend) ends the run.  Peers (``--peers``): sympy lambdify (plain, cse, Horner + cse), symengine's LLVM
 Lambdify (``pip install symengine``; the ``bench`` extra) and a numba loop over sympy's Horner
 + cse, timed on ``--peer-rows`` rows and skipped above ``--peer-max-terms`` terms.  The load
 of the machine (``os.getloadavg``) is printed: compare ratios within one run.
 
-    python scripts/bench_codegen.py --peers
+    python scripts/bench_codegen.py --peers --baseline /work/main/src
+    python scripts/bench_codegen.py --backends c --catalog catalogs/binary2_projective.json \
+        --rows 100000 --work 3e8 --exact-seconds 3 --check-rows 2000     # a short run
 """
 
 from __future__ import annotations
@@ -91,8 +97,11 @@ def fma_peak(threads: int) -> float:
     shutil.rmtree(d)
     fn.restype, fn.argtypes = ctypes.c_double, [ctypes.c_long, ctypes.c_int]
     iters = 20_000_000
-    best = min(timed(fn, iters, threads)[1] for _ in range(5))
-    return iters * 12 * 4 * 2 * threads / best / 1e9
+    if threads == 1:  # the calling thread: the --clock applies
+        seconds = best(lambda: fn(iters, 1), repeat=5)
+    else:
+        seconds = min(timed(fn, iters, threads)[1] for _ in range(5))
+    return iters * 12 * 4 * 2 * threads / seconds / 1e9
 
 
 def discriminant(n):
@@ -264,7 +273,7 @@ print("BASELINE", t1, tt, ov)
 def bench_baseline(name, src, args):
     """The C backend of another source tree (``--baseline``, e.g. the main checkout) on the
     same workload in a subprocess: raw s/1e6 on 1 and all threads, checked/raw overhead."""
-    env = dict(os.environ, PYTHONPATH=str(src))
+    env = dict(os.environ, PYTHONPATH=str(src), TMPDIR=tempfile.gettempdir())
     code = WORKER.format(scripts=str(REPO / "scripts"), name=name, rows=args.rows,
                          threads=args.threads, work=args.work, clock=args.clock)
     try:
