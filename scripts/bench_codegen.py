@@ -24,14 +24,15 @@ Timings on large catalogs use fewer rows (about ``--work`` flops per timing) and
 (for a loaded machine; threaded calls stay on the wall clock).  ``--baseline SRC`` times the C
 backend of another source tree (e.g. ``/work/main/src``) on the same workloads in a
 subprocess: raw 1 thread, raw all threads and its checked/raw overhead.  A summary table (one
-line per workload and backend) ends the run.  Peers (``--peers``): sympy lambdify (plain, cse, Horner + cse), symengine's LLVM
-Lambdify (``pip install symengine``; the ``bench`` extra) and a numba loop over sympy's Horner
+line per workload and backend) ends the run.
+
+Peers (``--peers``): sympy lambdify (plain, cse, Horner + cse), symengine's LLVM Lambdify (``pip install symengine``; the ``bench`` extra) and a numba loop over sympy's Horner
 + cse, timed on ``--peer-rows`` rows and skipped above ``--peer-max-terms`` terms.  The load
 of the machine (``os.getloadavg``) is printed: compare ratios within one run.
 
     python scripts/bench_codegen.py --peers --baseline /work/main/src
     python scripts/bench_codegen.py --backends c --catalog catalogs/binary2_projective.json \
-        --rows 100000 --work 3e8 --exact-seconds 3 --check-rows 2000     # a short run
+        --rows 100000 --work 3e8 --exact-seconds 3 --check-rows 2000  # a short run
 """
 
 from __future__ import annotations
@@ -189,7 +190,8 @@ def build(backend, polys, names, catalog, checked):
 
 def wait_compiled(module, limit=600.0):
     """Seconds until every background-compiled kernel of a C module is ready (0 if none)."""
-    kernels = [k for k in vars(module).values() if callable(getattr(k, "ready", None))]
+    kernels = [k for k in vars(module).values() if callable(getattr(k, "ready", None))
+               and getattr(k, "started", lambda: True)()]  # a dd kernel starts when needed
     start = time.perf_counter()
     while not all(k.ready() for k in kernels) and time.perf_counter() - start < limit:
         time.sleep(0.1)
@@ -216,6 +218,7 @@ def bench_ours(name, polys, names, catalog, X, args, peaks, exact):
         t1 = best(raw.evaluate, Xn, threads=1) * scale
         tt = best(raw.evaluate, Xn, threads=args.threads) * scale
         values, flags = mod.evaluate(Xn[: min(n, 20000)], check=True)
+        t_ready += wait_compiled(mod) if backend == "c" else 0.0  # a dd kernel, if started
         nd = max(1000, min(n, int(args.work / 20 / max(flops, 1))))  # refinement is slower
         td = best(mod.evaluate, Xn[:nd], threads=args.threads, repeat=1) * 1e6 / nd
         good = Xn[: min(n, 20000)][~flags.any(axis=1)]

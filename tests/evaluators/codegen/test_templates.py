@@ -139,3 +139,32 @@ def test_double_double_values_within_their_bound(disc, backend):
     bound = m.error_bound(X)[:, 0] * m._RATIO[0] + 4 * 2.0**-53 * np.abs(ex)
     assert np.all(np.abs(dd - ex) <= bound)
     assert np.all(np.abs(dd - ex) <= 1e-14 * m.error_bound(X)[:, 0] + 4 * 2.0**-53 * np.abs(ex))
+
+
+@pytest.mark.skipif(not HAVE_CC, reason="no cc")
+def test_compiled_double_double_kernel_equals_the_interpreter(disc):
+    """A small C module refines through a straight-line double-double kernel (built in the
+    background at the first refinement; the interpreter dd_eval until then): the same
+    operation sequences (up to where the compiler contracts a cross product into an FMA),
+    within the stated bound of exact values, and agreeing with the interpreter far beyond
+    float64."""
+    poly, _ = disc
+    m = compile_polynomials({"D": poly}, NAMES, backend="c").module
+    assert m._DD_ALL is not None and "dd" in m._C_GROUPS
+    rng = np.random.default_rng(SEED + 4)
+    X = np.vstack([rng.standard_normal((41, 5)), cancelling_rows(rng, 40)])
+    interpreted = m._dd_c(X, m._OUT, m._DEN, 1, False)
+    m._dd(X, m._OUT, m._DEN)
+    assert not m._DD_ALL.started()  # a few rows to refine: the interpreter, no compiler
+    m._library("dd")  # build it now
+    compiled = m._bind_dd(1)(X, 2)
+    ex = exact(poly, X)
+    bound = m.error_bound(X)[:, 0] * m._RATIO[0] + 4 * 2.0**-53 * np.abs(ex)
+    assert np.all(np.abs(compiled[:, 0] - ex) <= bound)
+    assert np.all(np.abs(compiled - interpreted)[:, 0] <= 2 * bound)
+    assert np.mean(compiled == interpreted) > 0.5
+    m._DD_ALL(X[:2], 1)  # the tiered kernel finds the built library and switches
+    assert m._DD_ALL.ready()
+    values = m.evaluate(X)[:, 0]
+    nz = ex != 0
+    assert np.all(np.abs(values[nz] - ex[nz]) <= m.RTOL * np.abs(ex[nz]))

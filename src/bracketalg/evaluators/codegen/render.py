@@ -32,6 +32,7 @@ from bracketalg.evaluators.codegen.templates import (
     C_OPT_LARGE,
     C_OPT_SMALL,
     C_PART,
+    DD_COMPILE_ROWS,
     NUMBA_BLOCK,
     NUMBA_MAX_STATEMENTS,
     NUMPY_BLOCK,
@@ -46,6 +47,7 @@ from bracketalg.evaluators.optimize import (
 )
 
 C_CHUNK = 2000  # statements per C function (compile time grows faster than linearly in it)
+DD_COMPILE_MAX = 5000  # operations of a program whose refinement gets a compiled dd kernel
 DD_UNIT = 8 * UNIT_ROUNDOFF**2  # error of one double-double operation (see _dd_rows)
 
 # A kernel: (name, program, output positions, per-output bound factors or None).  A fused
@@ -352,6 +354,129 @@ def _kernel_c(kernel: Kernel, nc: int) -> tuple[list[tuple[int, list[str]]], lis
     return functions, driver
 
 
+def _dd_kernel_c(prog: Program, outs: Sequence[int], nc: int) -> tuple[list, list[str]]:
+    """The program in double-double arithmetic as straight-line C (``dd_all``: the outputs
+    ``outs`` on blocks of LANES rows, OpenMP over blocks): the operation sequences of the
+    interpreter ``dd_eval`` (TwoProduct by an exact fused multiply-subtract, TwoSum,
+    FastTwoSum), so the same error bound holds; a low part known to be zero (an input, a
+    constant that fits a double) is left out, which only drops exact additions of zero."""
+    ops = prog.ops
+    n = len(ops)
+    # keys: kind * n + i; kinds 0 high part, 1 low part, 2.. temporaries of op i
+    letters = "hlpeqstuvwxyz"
+
+    def name(key: int) -> str:
+        return f"{letters[key // n]}{key % n}"
+
+    zero: dict[int, bool] = {}
+    hi: dict[int, str] = {}
+    lo: dict[int, str] = {}
+    stmts: list[tuple[int, str, tuple[int, ...]]] = []
+
+    def emit(kind: int, i: int, rhs: str, used: Sequence[int]) -> str:
+        stmts.append((kind * n + i, rhs, tuple(used)))
+        return name(kind * n + i)
+
+    def parts(x: int) -> tuple[str, str, list[int], list[int]]:
+        h = hi[x]
+        lw = lo.get(x, "0.0")
+        var = ops[x][0] != "const"
+        return h, lw, [x] if var else [], [n + x] if var and x in lo else []
+
+    for i in prog.live_ops(outs):
+        op = ops[i]
+        if op[0] == "var":
+            hi[i] = emit(0, i, f"ld(X + {op[1]})", [])
+            zero[i] = True
+            continue
+        if op[0] == "const":
+            c = op[1]
+            h = float(c)
+            hi[i] = f"((vd){{}} + {h!r})"
+            low = float(c - int(h))
+            if low:
+                lo[i] = f"((vd){{}} + {low!r})"
+            zero[i] = not low
+            continue
+        a, b = op[1], op[2]
+        ha, la, uha, ula = parts(a)
+        hb, lb, uhb, ulb = parts(b)
+        za, zb = zero[a], zero[b]
+        if op[0] == "mul":
+            pp = emit(2, i, f"{ha} * {hb}", uha + uhb)
+            e = emit(3, i, f"FMS({ha}, {hb}, {pp})", uha + uhb + [2 * n + i])
+            if not (za and zb):
+                cross = " + ".join(([] if zb else [f"{ha} * {lb}"])
+                                   + ([] if za else [f"{la} * {hb}"]))
+                e = emit(4, i, f"{e} + ({cross})", [3 * n + i] + uha + uhb
+                         + ([] if zb else ulb) + ([] if za else ula))
+            ke = (4 if not (za and zb) else 3) * n + i
+            hi[i] = emit(0, i, f"{pp} + {e}", [2 * n + i, ke])
+            lo[i] = emit(1, i, f"{e} - ({hi[i]} - {pp})", [ke, i, 2 * n + i])
+            zero[i] = False
+            continue
+        sign = "+" if op[0] == "add" else "-"
+        bh = hb if sign == "+" else f"(-{hb})"
+        s1 = emit(2, i, f"{ha} {sign} {hb}", uha + uhb)
+        t1 = emit(3, i, f"{s1} - {ha}", [2 * n + i] + uha)
+        e = emit(4, i, f"({ha} - ({s1} - {t1})) + ({bh} - {t1})",
+                 uha + uhb + [2 * n + i, 3 * n + i])
+        ke = 4 * n + i
+        if za and zb:  # both low parts zero: s2 = f = 0
+            v, kv = s1, 2 * n + i
+        else:
+            bl = lb if sign == "+" else f"(-{lb})"
+            if za:
+                s2, ks2 = bl, None
+            elif zb:
+                s2, ks2 = la, None
+            else:
+                s2 = emit(5, i, f"{la} {sign} {lb}", ula + ulb)
+                t2 = emit(6, i, f"{s2} - {la}", [5 * n + i] + ula)
+                f = emit(7, i, f"({la} - ({s2} - {t2})) + ({bl} - {t2})",
+                         ula + ulb + [5 * n + i, 6 * n + i])
+                ks2 = 5 * n + i
+            e = emit(8, i, f"{e} + {s2}", [ke] + ([ks2] if ks2 is not None else ula + ulb))
+            ke = 8 * n + i
+            v = emit(9, i, f"{s1} + {e}", [2 * n + i, ke])
+            e = emit(10, i, f"{e} - ({v} - {s1})", [ke, 9 * n + i, 2 * n + i])
+            ke = 10 * n + i
+            if not (za or zb):
+                e = emit(11, i, f"{e} + {f}", [ke, 7 * n + i])
+                ke = 11 * n + i
+            kv = 9 * n + i
+        hi[i] = emit(0, i, f"{v} + {e}", [kv, ke])
+        lo[i] = emit(1, i, f"{e} - ({hi[i]} - {v})", [ke, i, kv])
+        zero[i] = False
+    stores = []
+    for j, k in enumerate(outs):
+        node, den = prog.outputs[k], prog.denominators[k]
+        h, lw, uh, ul = parts(node)
+        val = f"({h} + {lw})" + (f" / {_literal(den)}" if den != 1 else "")
+        stores.append((f"st(O + {j}, {val});", uh + ul))
+    functions, nspill = _chunks("dd_all", stmts, stores, nc, len(outs), name)
+    names = [f"dd_all_{c}" for c in range(len(functions))]
+    no = len(outs)
+    driver = [f"HIDDEN void {x}{_C_SIG};" for x in names]
+    driver += [f"#define NC {nc}", f"#define NO {no}",
+               "void dd_all(const double *restrict X, long n, double *restrict O, int nthreads)",
+               "{",
+               "    long nblocks = (n + LANES - 1) / LANES;",
+               "#pragma omp parallel num_threads(nthreads > 1 ? nthreads : 1) if (nthreads > 1)",
+               "    {",
+               f"        vd *S = aligned_alloc(sizeof(vd), sizeof(vd) * {max(nspill, 1)});",
+               "        vl F = {0};",
+               "#pragma omp for schedule(static)",
+               "        for (long k = 0; k < nblocks; ++k) {",
+               "            long i = k * LANES, m = n - i < LANES ? n - i : LANES;",
+               "            double xb[LANES * NC] = {0}, ob[LANES * NO];",
+               "            memcpy(xb, X + i * NC, (size_t)m * NC * sizeof(double));"]
+    driver += [f"            {x}(xb, ob, 0, S, &F, 0.0);" for x in names]
+    driver += ["            memcpy(O + i * NO, ob, (size_t)m * NO * sizeof(double));",
+               "        }", "        free(S);", "    }", "}", "#undef NC", "#undef NO", ""]
+    return functions, driver
+
+
 def _group(kernel: str) -> str:
     """The C library a kernel belongs to: the main one is built at import, others on demand."""
     return "main" if kernel == "_k_all" else kernel.lstrip("_").replace("k_", "k")
@@ -395,6 +520,9 @@ def _c_source(plan: EvaluatorPlan, kernels: Sequence[Kernel]) -> tuple[str, dict
     for k in kernels:
         by_group.setdefault(_big_group(k[0]) if _interpreted(k) else _group(k[0]), []).append(k)
     by_group["rt"] = []  # the interpreters: built when first needed
+    dd = _dd_compiled(kernels)
+    if dd is not None:
+        by_group["dd"] = []  # the double-double kernel: built at the first refinement
     groups = {}
     for group, members in by_group.items():
         parts: list[list[str]] = [[]]
@@ -409,6 +537,15 @@ def _c_source(plan: EvaluatorPlan, kernels: Sequence[Kernel]) -> tuple[str, dict
                 parts[-1] += text
                 size += count
                 total += count
+        if group == "dd":
+            functions, drivers = _dd_kernel_c(dd[1], dd[2], len(plan.coefficients))
+            for count, text in functions:
+                if size and size + count > C_PART:
+                    parts.append([])
+                    size = 0
+                parts[-1] += text
+                size += count
+                total += count
         parts[-1] += drivers
         if group == "rt":
             parts[-1] += _C_INTERP.splitlines() + _C_DD.splitlines()
@@ -416,6 +553,16 @@ def _c_source(plan: EvaluatorPlan, kernels: Sequence[Kernel]) -> tuple[str, dict
             src += [f"#ifdef BRACKETALG_{group.upper()}_{p}"] + text + ["#endif", ""]
         groups[group] = (len(parts), total > C_LARGE, total)
     return "\n".join(src), groups
+
+
+def _dd_compiled(kernels: Sequence[Kernel]) -> Kernel | None:
+    """The main kernel when its refinement gets a compiled double-double kernel: fused,
+    compiled (not interpreted) and at most DD_COMPILE_MAX operations."""
+    k = kernels[0]
+    if k[0] != "_k_all" or k[3] is None or _interpreted(k):
+        return None
+    live = sum(1 for i in k[1].live_ops(k[2]) if k[1].ops[i][0] != "const")
+    return k if live <= DD_COMPILE_MAX else None
 
 
 def _big_group(kernel: str) -> str:
@@ -670,9 +817,13 @@ def render(plan: EvaluatorPlan, backend: str = "numpy", checked: bool = True) ->
         rt_sha = hashlib.sha256(repr((_C_PRELUDE, _C_INTERP, _C_DD, C_FLAGS, C_OPT_SMALL)
                                      ).encode()).hexdigest()
         lines += _C_LOADER.format(sha=sha, rt_sha=rt_sha, flags=C_FLAGS,
-                                  opt=(C_OPT_SMALL, C_OPT_LARGE), groups=groups).splitlines()
+                                  dd_rows=DD_COMPILE_ROWS, opt=(C_OPT_SMALL, C_OPT_LARGE),
+                                  groups=groups).splitlines()
         lines += _C_RUNTIME.splitlines()
         lines += api + ["_dd = _dd_c", "", ""] + [_c_binding(plan, k) for k in kernels]
+        if "dd" in groups:  # interpreted until built (in the background, at the first need)
+            lines += [f"_DD_ALL = _tiered(_dd_interpreted, _bind_dd({len(plan.outputs)}), "
+                      "'dd', False)"]
         if groups["main"][2]:  # else every kernel is interpreted first (a large catalog)
             lines += ["", "", '_library("main")']
     files["py"] = "\n".join(lines + _functions(plan, checked, kernels))

@@ -14,6 +14,7 @@ C_LARGE = 20000  # statements of a kernel group above which it is compiled at C_
 C_LANES = 4  # rows per C vector statement (AVX2 width; compile time grows with it)
 C_INTERPRET = 60000  # statements of a C kernel above which it is interpreted, not compiled
 PARALLEL_MIN_ROWS = 8192  # fewer rows run on one thread (a thread team costs ~10 us)
+DD_COMPILE_ROWS = 1024  # rows to refine at once that start building the compiled dd kernel
 # Never -ffast-math: reassociation would void the error bound; contraction into FMA is fine.
 C_FLAGS = ("-march=native", "-ffp-contract=fast", "-fno-math-errno", "-fPIC")
 C_OPT_SMALL = ("-O2",)
@@ -48,6 +49,18 @@ static inline vd vabs(vd v)
     return (vd)((vl)v & ((vl){{}} + INT64_MAX));
 }}
 #define HIDDEN __attribute__((noinline, visibility("hidden")))
+/* FMS(a, b, c) = a b - c with one rounding: the exact error of a product (TwoProduct). */
+#if defined(__FMA__) && LANES == 4
+#include <immintrin.h>
+#define FMS(a, b, c) ((vd)_mm256_fmsub_pd((__m256d)(a), (__m256d)(b), (__m256d)(c)))
+#else
+static inline vd FMS(vd a, vd b, vd c)
+{{
+    vd r;
+    for (int l = 0; l < LANES; ++l) r[l] = fma(a[l], b[l], -c[l]);
+    return r;
+}}
+#endif
 """
 
 _C_INTERP = """
@@ -581,6 +594,8 @@ _CFLAGS = {flags!r}
 _COPT = {opt!r}
 _C_GROUPS = {groups!r}
 _FUNCTIONS = {{}}
+_DD_ALL = None  # the compiled double-double kernel, where there is one (set below)
+DD_COMPILE_ROWS = {dd_rows!r}
 '''
 
 _C_RUNTIME = '''
@@ -610,8 +625,8 @@ def _compile(cc, src, group, lib, openmp, background=False):
         while pending or running:
             while pending and len(running) < max(1, _NCPU or 1):
                 p = pending.pop(0)
-                cmd = [*nice, cc, *_COPT[large], *_CFLAGS, *omp, f"-DBRACKETALG_{group.upper()}_{p}",
-                       "-c", str(src), "-o", objs[p]]
+                cmd = [*nice, cc, *_COPT[large], *_CFLAGS, *omp,
+                       f"-DBRACKETALG_{group.upper()}_{p}", "-c", str(src), "-o", objs[p]]
                 running.append(subprocess.Popen(cmd, stdout=subprocess.DEVNULL,
                                                 stderr=subprocess.PIPE, text=True))
             proc = running.pop(0)
@@ -673,9 +688,34 @@ def _library(group, background=False):
 _DD_ARRAYS = []
 
 
-def _dd_c(X, nodes, dens):
-    """:func:`_dd_rows` by the C interpreter dd_eval (library ``rt``) (threads over
-    blocks of rows)."""
+def _dd_interpreted(X, threads=1, rtol=None):
+    return _dd_c(X, _OUT, _DEN, threads, False)
+
+
+def _bind_dd(nout):
+    """The compiled double-double kernel of all outputs (library ``dd``)."""
+    def kernel(X, threads=1, rtol=None):
+        fn = _FUNCTIONS.get("dd_all")
+        if fn is None:
+            fn = _library("dd").dd_all
+            fn.restype = None
+            fn.argtypes = [ctypes.c_void_p, ctypes.c_long, ctypes.c_void_p, ctypes.c_int]
+            _FUNCTIONS["dd_all"] = fn
+        O = np.empty((X.shape[0], nout))
+        fn(X.ctypes.data, X.shape[0], O.ctypes.data, int(threads))
+        return O
+    return kernel
+
+
+def _dd_c(X, nodes, dens, threads=None, compiled=True):
+    """:func:`_dd_rows` in C: by the compiled kernel of all outputs where the module has one
+    (``_DD_ALL``: straight-line code, once built in the background), else by the interpreter
+    dd_eval (library ``rt``); threads over blocks of rows."""
+    X = np.ascontiguousarray(X)
+    n = _threads(X.shape[0], threads)
+    if (compiled and _DD_ALL is not None and tuple(nodes) == _OUT
+            and (len(X) >= DD_COMPILE_ROWS or _DD_ALL.started())):
+        return _DD_ALL(X, n)  # a few rows do not start the compiler
     if not _DD_ARRAYS:
         kind = np.array([op[0] for op in _SLP], dtype=np.intc)
         a = np.array([op[1] if op[0] != 1 else 0 for op in _SLP], dtype=np.int64)
@@ -693,14 +733,12 @@ def _dd_c(X, nodes, dens):
         _DD_ARRAYS.extend([fn, kind, a, b, chi, clo])
     fn, kind, a, b, chi, clo = _DD_ARRAYS
     steps = np.flatnonzero(_need(nodes)).astype(np.int64)
-    X = np.ascontiguousarray(X)
     outs = np.array(nodes, dtype=np.int64)
     dd = np.array([float(d) for d in dens])
     O = np.empty((X.shape[0], len(nodes)))
     fn(kind.ctypes.data, a.ctypes.data, b.ctypes.data, chi.ctypes.data, clo.ctypes.data,
        steps.ctypes.data, len(steps), len(_SLP), X.ctypes.data, X.shape[0], X.shape[1],
-       outs.ctypes.data, dd.ctypes.data, len(nodes), O.ctypes.data,
-       _threads(X.shape[0], None))
+       outs.ctypes.data, dd.ctypes.data, len(nodes), O.ctypes.data, n)
     return O
 
 
@@ -773,6 +811,7 @@ def _tiered(interpreted, compiled, group, eager):
         return (compiled if state["ready"] else interpreted)(X, threads, rtol)
 
     kernel.ready = lambda: state["ready"]
+    kernel.started = lambda: state["started"]
     if eager:
         start()
     return kernel
@@ -813,5 +852,6 @@ def _bind_numba(fn):
 
 __all__ = [
     "C_FLAGS", "C_INTERPRET", "C_LANES", "C_LARGE", "C_OPT_LARGE", "C_OPT_SMALL", "C_PART",
-    "NUMBA_BLOCK", "NUMBA_MAX_STATEMENTS", "NUMPY_BLOCK", "PARALLEL_MIN_ROWS", "RTOL",
+    "DD_COMPILE_ROWS", "NUMBA_BLOCK", "NUMBA_MAX_STATEMENTS", "NUMPY_BLOCK",
+    "PARALLEL_MIN_ROWS", "RTOL",
 ]
