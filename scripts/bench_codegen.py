@@ -26,9 +26,10 @@ backend of another source tree (e.g. ``/work/main/src``) on the same workloads i
 subprocess: raw 1 thread, raw all threads and its checked/raw overhead.  A summary table (one
 line per workload and backend) ends the run.
 
-Peers (``--peers``): sympy lambdify (plain, cse, Horner + cse), symengine's LLVM Lambdify (``pip install symengine``; the ``bench`` extra) and a numba loop over sympy's Horner
-+ cse, timed on ``--peer-rows`` rows and skipped above ``--peer-max-terms`` terms.  The load
-of the machine (``os.getloadavg``) is printed: compare ratios within one run.
+Peers (``--peers``): sympy lambdify (plain, cse, Horner + cse), symengine's LLVM Lambdify
+(``pip install symengine``; the ``bench`` extra) and a numba loop over sympy's Horner + cse,
+timed on ``--peer-rows`` rows and skipped above ``--peer-max-terms`` terms.  The load of the
+machine (``os.getloadavg``) is printed: compare ratios within one run.
 
     python scripts/bench_codegen.py --peers --baseline /work/main/src
     python scripts/bench_codegen.py --backends c --catalog catalogs/binary2_projective.json \
