@@ -193,8 +193,11 @@ def _refine(X, values, bounds, flags, spec, rtol):
               <= rtol * np.abs(dd)) & np.isfinite(dd)
     sub, f = values[rows], flags[rows]
     sub[f] = dd[f]
-    for r in np.flatnonzero((f & ~ok).any(axis=1)):
-        sub[r] = _exact_row(X[rows[r]], nodes, dens)
+    exact = f & ~ok
+    for r in np.flatnonzero(exact.any(axis=1)):  # only the entries double-double missed
+        cols = np.flatnonzero(exact[r])
+        sub[r, cols] = _exact_row(X[rows[r]], [nodes[c] for c in cols],
+                                  [dens[c] for c in cols])
     values[rows] = sub
 
 
@@ -331,22 +334,27 @@ def _dd_rows(X, nodes, dens):
 def _exact_row(row, nodes, dens):
     """The outputs ``nodes`` at one row, exactly, correctly rounded to float64.
 
-    Runs the straight-line program _SLP on dyadic numbers (m, k) = m * 2**k."""
-    val = []
-    for kind, a, b in _SLP[:max(nodes) + 1]:
+    Runs the ops of the straight-line program _SLP that ``nodes`` need on dyadic numbers
+    (m, k) = m * 2**k."""
+    need = _need(nodes)
+    val = [None] * (max(nodes) + 1)
+    for i in range(len(val)):
+        if not need[i]:
+            continue
+        kind, a, b = _SLP[i]
         if kind == 0:
             p, q = float(row[a]).as_integer_ratio()
-            val.append((p, 1 - q.bit_length()))
+            val[i] = (p, 1 - q.bit_length())
         elif kind == 1:
-            val.append((a, 0))
+            val[i] = (a, 0)
         elif kind == 4:
             (m1, k1), (m2, k2) = val[a], val[b]
-            val.append((m1 * m2, k1 + k2))
+            val[i] = (m1 * m2, k1 + k2)
         else:
             (m1, k1), (m2, k2) = val[a], val[b]
             k = min(k1, k2)
             m1, m2 = m1 << (k1 - k), m2 << (k2 - k)
-            val.append((m1 + m2 if kind == 2 else m1 - m2, k))
+            val[i] = (m1 + m2 if kind == 2 else m1 - m2, k)
     out = []
     for node, den in zip(nodes, dens):
         m, k = val[node]
