@@ -619,12 +619,10 @@ def _private_dir():
     return d
 
 
-def _compile(cc, src, group, lib, openmp, background=False):
+def _compile(cc, src, group, lib, openmp):
     """Compile the translation units of ``group`` in parallel (one process per core), then
-    link them into ``lib`` (atomically); ``background``: at a lower priority (``nice``), so
-    that the interpreted kernel and the caller keep the cores."""
+    link them into ``lib`` (atomically)."""
     nparts, large, _ = _C_GROUPS[group]
-    nice = ["nice", "-n", "10"] if background and shutil.which("nice") else []
     omp = ["-fopenmp"] if openmp else []
     work = Path(tempfile.mkdtemp(prefix=".build-", dir=lib.parent))
     try:
@@ -633,7 +631,7 @@ def _compile(cc, src, group, lib, openmp, background=False):
         while pending or running:
             while pending and len(running) < max(1, _NCPU or 1):
                 p = pending.pop(0)
-                cmd = [*nice, cc, *_COPT[large], *_CFLAGS, *omp,
+                cmd = [cc, *_COPT[large], *_CFLAGS, *omp,
                        f"-DBRACKETALG_{group.upper()}_{p}", "-c", str(src), "-o", objs[p]]
                 running.append(subprocess.Popen(cmd, stdout=subprocess.DEVNULL,
                                                 stderr=subprocess.PIPE, text=True))
@@ -665,7 +663,7 @@ def _cached_library(group):
     return None
 
 
-def _library(group, background=False):
+def _library(group):
     """Load (building with ``$CC``, default cc, when needed; OpenMP where the compiler has
     it) one group of kernels of ``<module>.c``; the shared library goes beside the module,
     else to the private temporary folder, named by the source's content hash."""
@@ -686,7 +684,7 @@ def _library(group, background=False):
         for openmp in (True, False):
             try:
                 lib.parent.mkdir(parents=True, exist_ok=True)
-                _compile(cc, src, group, lib, openmp, background)
+                _compile(cc, src, group, lib, openmp)
                 return ctypes.CDLL(str(lib))
             except (OSError, subprocess.CalledProcessError) as exc:
                 errors.append(str(getattr(exc, "stderr", "") or exc)[-2000:])
@@ -799,7 +797,7 @@ def _tiered(interpreted, compiled, group, eager):
 
     def build():
         try:
-            _library(group, background=True)
+            _library(group)
             state["ready"] = True
         except ImportError:  # no compiler: stay interpreted
             pass
