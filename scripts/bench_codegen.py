@@ -5,9 +5,10 @@ Workloads: the discriminants of the binary quintic and septic (59 and 1,103 term
 resultants) and every committed catalog under ``catalogs/`` (or those given with
 ``--catalog``).  For each backend (``--backends``):
 
-* ``setup``: generation + compilation + first call in a fresh cache (C: until the main library
-  is loaded; ``compiled`` is when a large kernel's background build was ready, see
-  ``docs/codegen.md``);
+* ``setup``: the cold set-up of the default (checked) module: parsing the catalog's
+  polynomials, planning, rendering, compiling and the first call, in a fresh cache (C: until
+  the main library is loaded; ``compiled`` is when a large kernel's background build, or the
+  double-double kernel started by the first refinements, was ready, see ``docs/codegen.md``);
 * ``raw``: seconds per 10^6 random rows of the unchecked kernel on 1 thread and on all
   ``--threads``, and its GFLOP/s as a fraction of the FMA peak measured here first (a C loop of
   independent vector FMAs, 1 thread and all threads);
@@ -54,6 +55,7 @@ import numpy as np
 
 from bracketalg.errors import TooExpensiveError
 from bracketalg.evaluators.codegen import compile_polynomials, load_evaluator
+from bracketalg.evaluators.codegen import plan as PLAN
 from bracketalg.invariants.catalog import read_catalog
 
 REPO = Path(__file__).resolve().parent.parent
@@ -204,10 +206,11 @@ def bench_ours(name, polys, names, catalog, X, args, peaks, exact):
     out = {}
     for backend in args.backends.split(","):
         try:
-            (raw, flops), t_raw_build = timed(build, backend, polys, names, catalog, False)
-            raw.evaluate(X[:8])
-            (mod, _), t_build = timed(build, backend, polys, names, catalog, True)
+            PLAN._PLANS.clear()  # a cold set-up: parsing and planning included
+            (mod, flops), t_build = timed(build, backend, polys, names, catalog, True)
             _, t_first = timed(mod.evaluate, X[:8])
+            raw, _ = build(backend, polys, names, catalog, False)
+            raw.evaluate(X[:8])
         except (ImportError, TooExpensiveError) as exc:
             print(f"  {name:>20} {backend:>6}: skipped ({type(exc).__name__}: {exc})")
             continue
@@ -251,6 +254,7 @@ import numpy as np
 sys.path.insert(0, {scripts!r})
 import bench_codegen as b
 from bracketalg.evaluators.codegen import compile_polynomials, load_evaluator
+from bracketalg.evaluators.codegen import plan as PLAN
 from bracketalg.invariants.catalog import read_catalog
 name, rows, threads, work = {name!r}, {rows!r}, {threads!r}, {work!r}
 b.CLOCK["name"] = {clock!r}
@@ -419,6 +423,13 @@ def main():
           f"(1 thread), {peaks[1]:.1f} ({args.threads} threads)")
     path_of = {Path(p).stem: str(p) for p in args.catalog
                or sorted((REPO / "catalogs").glob("*.json"))}
+    if "c" in args.backends.split(",") and shutil.which(os.environ.get("CC", "cc")):
+        # the interpreters' library is the same for every module, built once per user: not
+        # part of any workload's set-up
+        x = flint.fmpq_mpoly_ctx.get(("x",), "lex").gens()[0]
+        m = compile_polynomials([x - 1], ("x",), backend="c").module
+        print(f"C runtime library (interpreters, once per user): "
+              f"{timed(m._library, 'rt')[1]:.2f} s")
     for name, polys, names, catalog in workloads(args):
         X = rng.standard_normal((args.rows, len(names)))
         terms = sum(len(p.to_dict()) for p in polys.values())
