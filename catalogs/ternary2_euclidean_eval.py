@@ -38,7 +38,7 @@ INVARIANTS = ('I1_1', 'I2_1', 'I2_2', 'I3_1', 'I3_2', 'I3_3', 'I4_1', 'I4_2', 'I
 ABSOLUTE = ('A1', 'A2')
 DEGREES = {'I1_1': 1, 'I2_1': 2, 'I2_2': 2, 'I3_1': 3, 'I3_2': 3, 'I3_3': 3, 'I4_1': 4, 'I4_2': 4, 'I4_3': 4, 'I4_4': 4, 'I5_1': 5, 'I5_2': 5, 'I5_3': 5, 'I5_4': 5, 'I5_5': 5, 'I6_1': 6, 'I6_2': 6, 'I6_3': 6, 'I6_4': 6, 'I6_5': 6, 'I6_6': 6, 'I6_7': 6}
 WEIGHTS = {'I1_1': 0, 'I2_1': 0, 'I2_2': 0, 'I3_1': 0, 'I3_2': 0, 'I3_3': 0, 'I4_1': 0, 'I4_2': 0, 'I4_3': 0, 'I4_4': 0, 'I5_1': 0, 'I5_2': 0, 'I5_3': 0, 'I5_4': 0, 'I5_5': 0, 'I6_1': 0, 'I6_2': 0, 'I6_3': 0, 'I6_4': 0, 'I6_5': 0, 'I6_6': 0, 'I6_7': 0}
-GAMMA = (1.1102230246251578e-16, 4.440892098500633e-16, 4.440892098500633e-16, 6.661338147750953e-16, 6.661338147750953e-16, 6.661338147750953e-16, 8.881784197001274e-16, 8.881784197001274e-16, 9.992007221626436e-16, 7.771561172376114e-16, 1.1102230246251597e-15, 1.1102230246251597e-15, 1.3322676295501922e-15, 1.2212453270876761e-15, 1.2212453270876761e-15, 1.3322676295501922e-15, 1.3322676295501922e-15, 1.5543122344752249e-15, 1.4432899320127086e-15, 1.5543122344752249e-15, 9.992007221626436e-16, 1.4432899320127086e-15)
+GAMMA = (1.1102230246251578e-16, 4.440892098500633e-16, 4.440892098500633e-16, 6.661338147750953e-16, 6.661338147750953e-16, 6.661338147750953e-16, 8.881784197001274e-16, 8.881784197001274e-16, 9.992007221626436e-16, 8.881784197001274e-16, 1.1102230246251597e-15, 1.1102230246251597e-15, 1.3322676295501922e-15, 1.2212453270876761e-15, 1.2212453270876761e-15, 1.3322676295501922e-15, 1.3322676295501922e-15, 1.5543122344752249e-15, 1.4432899320127086e-15, 1.5543122344752249e-15, 1.2212453270876761e-15, 1.4432899320127086e-15)
 OPS_BEFORE = {'mul': 1036, 'add': 195}
 OPS_AFTER = {'mul': 209, 'add': 137}
 BLOCK = 4096
@@ -47,9 +47,11 @@ _ABS_NEED = (0, 2, 5)
 _ABS_FACTORS = (((0, 1), (1, 1), (2, -1)), ((0, 2), (1, -1)))
 
 
-def _decode(data):
+def _decode(text):
     """The program: (kind, a, b) with kind 0 input column a, 1 integer a, 2 add,
-    3 sub, 4 mul of the earlier entries a, b (stored as backward distances)."""
+    3 sub, 4 mul of the earlier entries a, b (stored as backward distances, in a
+    string: a long tuple literal is slow to compile)."""
+    data = [int(x) for x in text.split(',')]
     ops = []
     for i in range(0, len(data), 3):
         kind, a, b = data[i:i + 3]
@@ -57,10 +59,10 @@ def _decode(data):
     return tuple(ops)
 
 
-_SLP = _decode((1,1,0,0,2,0,0,5,0,2,2,1,1,2,0,4,3,1,2,5,1,4,6,1,4,6,6,2,2,1,4,9,9,4,7,1,4,8,4,0,4,0,4,1,1,2,3,1,2,5,1,1,3,0,4,16,1,2,18,1,4,19,1,4,13,4,2,2,1,4,22,1,4,22,16,2,2,1,4,25,22,2,22,1,4,27,1,2,14,1,4,29,1,4,29,16,2,2,1,0,0,0,1,4,0,4,2,1,4,34,1,0,3,0,4,1,1,3,1,3,4,39,1,0,1,0,4,1,1,4,41,1,4,31,11,4,8,4,3,1,2,4,34,1,3,1,5,3,1,9,1,0,0,3,1,2,4,50,18,2,52,1,4,53,1,1,6,0,4,48,1,2,3,1,4,57,1,4,35,25,2,2,1,4,60,1,4,54,54,2,2,1,2,38,12,4,64,1,4,58,32,2,53,1,2,3,1,4,68,1,4,66,39,2,2,1,4,71,1,4,65,58,2,2,1,2,37,33,3,1,40,4,75,1,3,31,1,3,1,39,4,79,1,4,79,33,2,2,1,3,33,1,4,74,50,4,70,51,2,2,1,4,77,1,4,74,54,2,23,1,4,82,1,4,77,77,2,2,1,2,6,1,1,5,0,4,93,1,2,95,1,4,96,1,1,10,0,4,91,1,2,3,1,4,100,1,4,78,4,2,2,1,4,103,1,4,43,11,2,2,1,4,106,1,4,100,84,2,2,1,4,108,55,2,85,1,4,111,1,1,8,0,4,106,1,2,101,1,2,4,1,4,116,1,4,104,101,2,5,1,4,118,1,2,4,1,4,121,1,4,106,50,2,2,1,4,124,1,4,111,102,2,2,1,4,95,15,4,127,1,4,126,92,2,89,1,3,1,3,4,131,1,3,87,1,3,1,95,4,135,1,4,133,95,2,100,1,3,1,103,4,138,1,4,137,94,3,1,2,4,141,1,2,8,1,4,144,1,4,138,98,2,2,1,3,98,1,4,148,115,2,98,1,4,150,1,2,67,1,4,152,1,4,123,120,2,2,1,4,155,1,2,65,1,4,157,1,4,157,67,2,2,1,4,157,122,4,161,1,4,159,115,3,1,2,4,164,1,3,36,37,4,165,1,4,154,135,4,135,1,3,1,3,4,169,1,4,158,134,3,1,2,3,1,9,4,174,1,4,174,39,3,36,1,4,176,1,4,165,137,3,1,2,4,179,1,4,169,168,4,137,1,3,1,3,3,1,10,3,136,1,2,186,77,4,187,1,1,15,0,4,182,1,2,3,1,4,191,1,1,20,0,4,170,1,2,3,1,4,195,1,4,135,8,2,2,1,4,198,1,4,145,92,2,2,1,4,201,1,4,179,179,2,2,1,4,203,92,2,180,1,4,206,1,1,14,0,4,201,1,2,196,1,2,4,1,4,211,1,4,211,146,4,180,1,2,3,1,4,215,1,1,7,0,4,210,1,2,101,1,4,212,1,4,217,1,2,6,1,4,222,1,4,190,98,2,2,1,4,225,1,4,212,165,2,2,1,1,12,0,4,197,1,4,229,1,4,215,194,2,191,1,3,1,3,4,233,1,3,189,1,3,1,197,4,237,1,4,237,161,4,223,1,2,3,1,4,241,1,4,226,201,2,206,1,3,1,209,4,244,1,4,230,200,3,1,2,4,241,1,2,8,1,4,250,1,4,228,204,2,2,1,3,204,1,2,106,50,4,255,1,2,243,236,4,224,1,2,3,1,4,259,1,4,230,148,2,2,1,4,262,1,4,256,35,4,251,152,2,2,1,4,259,1,2,177,1,2,6,1,4,269,1,4,267,112,2,2,1,4,272,1,4,266,182,2,2,1,4,272,198,3,1,115,4,277,1,4,275,204,3,1,151,4,279,1,2,238,237,4,270,1,4,280,1,3,1,4,4,284,1,3,115,1,3,1,10,4,288,1,4,276,215,3,1,5,4,290,1,3,110,1,3,1,5,4,294,1,4,294,112,2,2,1,3,248,1,4,289,186,4,285,71,2,2,1,4,292,1,4,248,211,2,2,1,4,295,1,4,292,77,2,193,1,4,300,1,4,254,218,2,2,1,4,303,1,4,130,130,2,2,1,2,9,1,4,282,282,1,16,0,4,2,1,4,316,1,4,286,281,4,207,1,3,1,3,4,320,1,4,285,285,3,1,2,4,324,1,4,293,284,4,293,1,4,326,1,4,295,14,4,317,1,4,298,290,4,295,1,4,299,1,3,1,4,4,322,1,4,298,294,2,2,1,3,1,10,4,337,1,4,327,21,4,304,303,4,301,1,3,1,3,4,331,1,3,1,6,4,342,1,3,1,22,4,347,1,4,307,307,4,348,1,4,338,25,4,311,310,4,316,1,3,1,3,4,342,1,4,352,1,3,1,7,4,356,1,4,346,44,4,356,28,3,1,2,4,349,1,3,27,1,4,350,1,3,1,7,3,1,18,))
+_SLP = _decode('1,1,0,0,2,0,0,5,0,2,2,1,1,2,0,4,3,1,2,5,1,4,6,1,4,6,6,2,2,1,4,9,9,4,7,1,4,8,4,0,4,0,4,1,1,2,3,1,2,5,1,1,3,0,4,16,1,2,18,1,4,19,1,4,13,4,2,2,1,4,22,1,4,22,16,2,2,1,4,25,22,2,22,1,4,27,1,2,14,1,4,29,1,4,29,16,2,2,1,0,0,0,1,4,0,4,2,1,4,34,1,0,3,0,4,1,1,3,1,3,4,39,1,0,1,0,4,1,1,4,41,1,4,31,11,4,8,4,3,1,2,4,34,1,3,1,5,3,1,9,1,0,0,3,1,2,4,50,18,2,52,1,4,53,1,1,6,0,4,48,1,2,3,1,4,57,1,4,35,25,2,2,1,4,60,1,4,54,54,2,2,1,2,38,12,4,64,1,4,58,32,2,53,1,2,3,1,4,68,1,4,66,39,2,2,1,4,71,1,4,65,58,2,2,1,2,37,33,3,1,40,4,75,1,3,31,1,3,1,39,4,79,1,4,79,33,2,2,1,3,33,1,4,74,50,4,70,51,2,2,1,4,77,1,4,74,54,2,23,1,4,82,1,4,77,77,2,2,1,2,6,1,1,5,0,4,93,1,2,95,1,4,96,1,1,10,0,4,91,1,2,3,1,4,100,1,4,78,4,2,2,1,4,103,1,4,43,11,2,2,1,4,106,1,4,100,84,2,2,1,4,108,55,2,85,1,4,111,1,1,8,0,4,106,1,2,101,1,2,4,1,4,116,1,4,104,101,2,5,1,4,118,1,2,4,1,4,121,1,4,106,50,2,2,1,4,124,1,4,111,102,2,2,1,4,95,15,4,127,1,4,126,92,2,89,1,3,1,3,4,131,1,3,87,1,3,1,95,4,135,1,4,133,95,2,100,1,3,1,103,4,138,1,4,137,94,3,1,2,4,141,1,2,8,1,4,144,1,4,138,98,2,2,1,3,98,1,4,148,115,2,98,1,4,150,1,2,67,1,4,152,1,4,123,120,2,2,1,4,155,1,2,65,1,4,157,1,4,157,67,2,2,1,4,157,122,4,161,1,4,159,115,3,1,2,4,164,1,3,36,37,4,165,1,4,154,135,4,135,1,3,1,3,4,169,1,4,158,134,3,1,2,3,1,9,4,174,1,4,174,39,3,36,1,4,176,1,4,165,137,3,1,2,4,179,1,4,169,168,4,137,1,3,1,3,3,1,10,3,136,1,2,186,77,4,187,1,1,15,0,4,182,1,2,3,1,4,191,1,1,20,0,4,170,1,2,3,1,4,195,1,4,135,8,2,2,1,4,198,1,4,145,92,2,2,1,4,201,1,4,179,179,2,2,1,4,203,92,2,180,1,4,206,1,1,14,0,4,201,1,2,196,1,2,4,1,4,211,1,4,211,146,4,180,1,2,3,1,4,215,1,1,7,0,4,210,1,2,101,1,4,212,1,4,217,1,2,6,1,4,222,1,4,190,98,2,2,1,4,225,1,4,212,165,2,2,1,1,12,0,4,197,1,4,229,1,4,215,194,2,191,1,3,1,3,4,233,1,3,189,1,3,1,197,4,237,1,4,237,161,4,223,1,2,3,1,4,241,1,4,226,201,2,206,1,3,1,209,4,244,1,4,230,200,3,1,2,4,241,1,2,8,1,4,250,1,4,228,204,2,2,1,3,204,1,2,106,50,4,255,1,2,243,236,4,224,1,2,3,1,4,259,1,4,230,148,2,2,1,4,262,1,4,256,35,4,251,152,2,2,1,4,259,1,2,177,1,2,6,1,4,269,1,4,267,112,2,2,1,4,272,1,4,266,182,2,2,1,4,272,198,3,1,115,4,277,1,4,275,204,3,1,151,4,279,1,2,238,237,4,270,1,4,280,1,3,1,4,4,284,1,3,115,1,3,1,10,4,288,1,4,276,215,3,1,5,4,290,1,3,110,1,3,1,5,4,294,1,4,294,112,2,2,1,3,248,1,4,289,186,4,285,71,2,2,1,4,292,1,4,248,211,2,2,1,4,295,1,4,292,77,2,193,1,4,300,1,4,254,218,2,2,1,4,303,1,4,130,130,2,2,1,2,9,1,4,282,282,1,16,0,4,2,1,4,316,1,4,286,281,4,207,1,3,1,3,4,320,1,4,285,285,3,1,2,4,324,1,4,293,284,4,293,1,4,326,1,4,295,14,4,317,1,4,298,290,4,295,1,4,299,1,3,1,4,4,322,1,4,298,294,2,2,1,3,1,10,4,337,1,4,327,21,4,304,303,4,301,1,3,1,3,4,331,1,3,1,6,4,342,1,3,1,22,4,347,1,4,307,307,4,348,1,4,338,25,4,311,310,4,316,1,3,1,3,4,342,1,4,352,1,3,1,7,4,356,1,4,346,44,4,356,28,3,1,2,4,349,1,3,27,1,4,350,1,3,1,7,3,1,18')
 _OUT = (3, 9, 16, 25, 32, 51, 63, 74, 83, 93, 109, 127, 148, 160, 186, 204, 228, 254, 275, 298, 314, 366)
 _DEN = (1, 1, 1, 1, 1, 1, 1, 1, 1, 1, 1, 1, 1, 1, 1, 1, 1, 1, 1, 1, 1, 1)
-_RATIO = (1.7763568394002513e-15, 1.1102230246251567e-15, 1.1102230246251567e-15, 1.0362081563168126e-15, 1.0362081563168126e-15, 1.0362081563168126e-15, 9.992007221626407e-16, 9.992007221626407e-16, 9.868649107779166e-16, 1.0150610510858572e-15, 9.769962616701372e-16, 9.769962616701372e-16, 9.621932880084683e-16, 9.68921912400136e-16, 9.68921912400136e-16, 9.621932880084683e-16, 9.621932880084683e-16, 9.516197353929905e-16, 9.56499836600134e-16, 9.516197353929905e-16, 9.868649107779166e-16, 9.56499836600134e-16)
+_RATIO = (1.7763568394002513e-15, 1.1102230246251567e-15, 1.1102230246251567e-15, 1.0362081563168126e-15, 1.0362081563168126e-15, 1.0362081563168126e-15, 9.992007221626407e-16, 9.992007221626407e-16, 9.868649107779166e-16, 9.992007221626407e-16, 9.769962616701372e-16, 9.769962616701372e-16, 9.621932880084683e-16, 9.68921912400136e-16, 9.68921912400136e-16, 9.621932880084683e-16, 9.621932880084683e-16, 9.516197353929905e-16, 9.56499836600134e-16, 9.516197353929905e-16, 9.68921912400136e-16, 9.56499836600134e-16)
 _ABS_OUT = (3, 16, 51)
 _ABS_DEN = (1, 1, 1)
 _ABS_GAMMA = (1.1102230246251578e-16, 4.440892098500633e-16, 6.661338147750953e-16)
@@ -109,13 +111,15 @@ def _interp(nodes, dens, bound=False):
 def _kernel(nodes, dens, bound=False, gam=None):
     """The kernel interface of every backend: ``kernel(X, threads)`` -> values (N, len(nodes));
     with ``gam`` (a fused kernel) also the error bounds ``gam * M(|X|)``; ``bound``: the
-    magnitude program alone (the caller passes |X|).  ``threads`` is ignored here."""
+    magnitude program alone (the caller passes |X|).  ``threads`` and ``rtol`` are ignored
+    here (a compiled fused kernel also returns the number of entries whose bound exceeds
+    ``rtol`` times their value)."""
     value = _interp(nodes, dens, bound)
     if gam is None:
-        return lambda X, threads=1: value(X)
+        return lambda X, threads=1, rtol=None: value(X)
     magnitude = _interp(nodes, dens, True)
     g = np.asarray(gam)
-    return lambda X, threads=1: (value(X), magnitude(np.abs(X)) * g)
+    return lambda X, threads=1, rtol=None: (value(X), magnitude(np.abs(X)) * g)
 
 _k_all = _kernel(_OUT, _DEN, gam=GAMMA)
 _k_0 = _kernel(_OUT[0:1], _DEN[0:1], gam=GAMMA[0:1])
@@ -164,11 +168,21 @@ def _threads(n, threads):
     return int(threads)
 
 
-def _finish(X, values, bounds, spec, rtol, refine, check, mark):
-    """Values meeting ``rtol``: entries whose bound exceeds ``rtol * |value|`` are refined
-    (``refine``), or set to NaN with their reason (``mark``); ``check`` adds the flags."""
+def _check_rtol(rtol):
     if not rtol >= 4 * _U:
         raise ValueError(f"rtol must be at least 4 * 2**-53 (about 4.4e-16), got {rtol}")
+    return float(rtol)
+
+
+def _finish(X, values, bounds, spec, rtol, refine, check, mark, flagged=None):
+    """Values meeting ``rtol``: entries whose bound exceeds ``rtol * |value|`` are refined
+    (``refine``), or set to NaN with their reason (``mark``); ``check`` adds the flags.
+    ``flagged``: the number of such entries when the kernel counted them (0: nothing to do)."""
+    if flagged == 0:
+        if refine:
+            return (values, np.zeros(values.shape, dtype=bool)) if check else values
+        if mark:
+            return values, np.zeros(values.shape, dtype=np.int8)
     with np.errstate(invalid="ignore"):
         flags = ~(bounds <= rtol * np.abs(values))  # NaN bounds or values are flagged too
     if refine:
@@ -199,8 +213,11 @@ def _refine(X, values, bounds, flags, spec, rtol):
               <= rtol * np.abs(dd)) & np.isfinite(dd)
     sub, f = values[rows], flags[rows]
     sub[f] = dd[f]
-    for r in np.flatnonzero((f & ~ok).any(axis=1)):
-        sub[r] = _exact_row(X[rows[r]], nodes, dens)
+    exact = f & ~ok
+    for r in np.flatnonzero(exact.any(axis=1)):  # only the entries double-double missed
+        cols = np.flatnonzero(exact[r])
+        sub[r, cols] = _exact_row(X[rows[r]], [nodes[c] for c in cols],
+                                  [dens[c] for c in cols])
     values[rows] = sub
 
 
@@ -211,12 +228,7 @@ def _schedule(nodes):
     key = tuple(nodes)
     if key in _SCHEDULES:
         return _SCHEDULES[key]
-    need = [False] * len(_SLP)
-    for node in nodes:
-        need[node] = True
-    for i in range(len(_SLP) - 1, -1, -1):
-        if need[i] and _SLP[i][0] >= 2:
-            need[_SLP[i][1]] = need[_SLP[i][2]] = True
+    need = _need(nodes)
     last = {}
     for i, (kind, a, b) in enumerate(_SLP):
         if need[i] and kind >= 2:
@@ -268,16 +280,25 @@ def _two_prod(a, b):
     return p, ((ah * bh - p) + ah * bl + al * bh) + al * bl
 
 
-def _dd_steps(nodes):
-    """The ops of _SLP that ``nodes`` need, with the values dead after each (cached)."""
+def _need(nodes):
+    """Mask of the ops of _SLP that ``nodes`` need (cached)."""
     key = tuple(nodes)
-    if key not in _DD_STEPS:
+    if key not in _NEED:
         need = [False] * len(_SLP)
         for node in nodes:
             need[node] = True
         for i in range(len(_SLP) - 1, -1, -1):
             if need[i] and _SLP[i][0] >= 2:
                 need[_SLP[i][1]] = need[_SLP[i][2]] = True
+        _NEED[key] = need
+    return _NEED[key]
+
+
+def _dd_steps(nodes):
+    """The ops of _SLP that ``nodes`` need, with the values dead after each (cached)."""
+    key = tuple(nodes)
+    if key not in _DD_STEPS:
+        need = _need(nodes)
         last = {}
         for i, (kind, a, b) in enumerate(_SLP):
             if need[i] and kind >= 2:
@@ -333,22 +354,27 @@ def _dd_rows(X, nodes, dens):
 def _exact_row(row, nodes, dens):
     """The outputs ``nodes`` at one row, exactly, correctly rounded to float64.
 
-    Runs the straight-line program _SLP on dyadic numbers (m, k) = m * 2**k."""
-    val = []
-    for kind, a, b in _SLP[:max(nodes) + 1]:
+    Runs the ops of the straight-line program _SLP that ``nodes`` need on dyadic numbers
+    (m, k) = m * 2**k."""
+    need = _need(nodes)
+    val = [None] * (max(nodes) + 1)
+    for i in range(len(val)):
+        if not need[i]:
+            continue
+        kind, a, b = _SLP[i]
         if kind == 0:
             p, q = float(row[a]).as_integer_ratio()
-            val.append((p, 1 - q.bit_length()))
+            val[i] = (p, 1 - q.bit_length())
         elif kind == 1:
-            val.append((a, 0))
+            val[i] = (a, 0)
         elif kind == 4:
             (m1, k1), (m2, k2) = val[a], val[b]
-            val.append((m1 * m2, k1 + k2))
+            val[i] = (m1 * m2, k1 + k2)
         else:
             (m1, k1), (m2, k2) = val[a], val[b]
             k = min(k1, k2)
             m1, m2 = m1 << (k1 - k), m2 << (k2 - k)
-            val.append((m1 + m2 if kind == 2 else m1 - m2, k))
+            val[i] = (m1 + m2 if kind == 2 else m1 - m2, k)
     out = []
     for node, den in zip(nodes, dens):
         m, k = val[node]
@@ -373,6 +399,7 @@ def _absolute(base):
 
 
 _DD_STEPS = {}
+_NEED = {}
 _SCHEDULES = {}
 _ALL = (_OUT, _DEN, _RATIO)
 _ABS = (_ABS_OUT, _ABS_DEN, _ABS_RATIO)
@@ -391,8 +418,9 @@ def evaluate(C, rtol=RTOL, refine=True, threads=None, check=False):
     parallelism (default: one thread below PARALLEL_MIN_ROWS rows, else all cores);
     ``check=True`` (with ``refine``) also returns the mask of the entries re-evaluated."""
     X = _rows(C)
-    values, bounds = _k_all(X, _threads(len(X), threads))
-    return _finish(X, values, bounds, _ALL, rtol, refine, check, True)
+    rtol = _check_rtol(rtol)
+    values, bounds, *flagged = _k_all(X, _threads(len(X), threads), rtol)
+    return _finish(X, values, bounds, _ALL, rtol, refine, check, True, *flagged)
 
 
 def error_bound(C, threads=None):
@@ -404,8 +432,8 @@ def error_bound(C, threads=None):
 
 def _safe(C, kernel, spec):
     X = _rows(C)
-    values, bounds = kernel(X, _threads(len(X), None))
-    return _finish(X, values, bounds, spec, RTOL, True, False, True)
+    values, bounds, *flagged = kernel(X, _threads(len(X), None), RTOL)
+    return _finish(X, values, bounds, spec, RTOL, True, False, True, *flagged)
 
 
 def absolute(C):

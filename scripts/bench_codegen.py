@@ -5,9 +5,10 @@ Workloads: the discriminants of the binary quintic and septic (59 and 1,103 term
 resultants) and every committed catalog under ``catalogs/`` (or those given with
 ``--catalog``).  For each backend (``--backends``):
 
-* ``setup``: generation + compilation + first call in a fresh cache (C: until the main library
-  is loaded; ``compiled`` is when a large kernel's background build was ready, see
-  ``docs/codegen.md``);
+* ``setup``: the cold set-up of the default (checked) module: parsing the catalog's
+  polynomials, planning, rendering, compiling and the first call, in a fresh cache (C: until
+  the main library is loaded; ``compiled`` is when a large kernel's background build, or the
+  double-double kernel started by the first refinements, was ready, see ``docs/codegen.md``);
 * ``raw``: seconds per 10^6 random rows of the unchecked kernel on 1 thread and on all
   ``--threads``, and its GFLOP/s as a fraction of the FMA peak measured here first (a C loop of
   independent vector FMAs, 1 thread and all threads);
@@ -20,21 +21,31 @@ resultants) and every committed catalog under ``catalogs/`` (or those given with
   as ``--exact-seconds`` allow (the count is printed).
 
 Timings on large catalogs use fewer rows (about ``--work`` flops per timing) and are scaled to
-10^6 rows.  Peers (``--peers``): sympy lambdify (plain, cse, Horner + cse), symengine's LLVM
-Lambdify (``pip install symengine``; the ``bench`` extra) and a numba loop over sympy's Horner
-+ cse, timed on ``--peer-rows`` rows and skipped above ``--peer-max-terms`` terms.  The load
-of the machine (``os.getloadavg``) is printed: compare ratios within one run.
+10^6 rows.  ``--clock thread`` times one-thread calls by the CPU time of the calling thread
+(for a loaded machine; threaded calls stay on the wall clock).  ``--baseline SRC`` times the C
+backend of another source tree (e.g. ``/work/main/src``) on the same workloads in a
+subprocess: raw 1 thread, raw all threads and its checked/raw overhead.  A summary table (one
+line per workload and backend) ends the run.
 
-    python scripts/bench_codegen.py --peers
+Peers (``--peers``): sympy lambdify (plain, cse, Horner + cse), symengine's LLVM Lambdify
+(``pip install symengine``; the ``bench`` extra) and a numba loop over sympy's Horner + cse,
+timed on ``--peer-rows`` rows and skipped above ``--peer-max-terms`` terms.  The load of the
+machine (``os.getloadavg``) is printed: compare ratios within one run.
+
+    python scripts/bench_codegen.py --peers --baseline /work/main/src
+    python scripts/bench_codegen.py --backends c --catalog catalogs/binary2_projective.json \
+        --rows 100000 --work 3e8 --exact-seconds 3 --check-rows 2000  # a short run
 """
 
 from __future__ import annotations
 
 import argparse
+import atexit
 import ctypes
 import os
 import shutil
 import subprocess
+import sys
 import tempfile
 import time
 from pathlib import Path
@@ -44,6 +55,7 @@ import numpy as np
 
 from bracketalg.errors import TooExpensiveError
 from bracketalg.evaluators.codegen import compile_polynomials, load_evaluator
+from bracketalg.evaluators.codegen import plan as PLAN
 from bracketalg.invariants.catalog import read_catalog
 
 REPO = Path(__file__).resolve().parent.parent
@@ -51,17 +63,25 @@ REPO = Path(__file__).resolve().parent.parent
 PEAK_C = r"""
 #include <omp.h>
 typedef double vd __attribute__((vector_size(32)));
-/* 12 independent chains of vector FMAs (4 doubles): 2 flops per lane per FMA. */
+/* 12 independent chains of 4-wide vector FMAs in registers (2 flops per lane per FMA); the
+   empty asm keeps them in registers and stops the compiler from folding the loop. */
+#define CHAINS(F) F(0) F(1) F(2) F(3) F(4) F(5) F(6) F(7) F(8) F(9) F(10) F(11)
 double peak(long iters, int threads)
 {
     double total = 0.0;
 #pragma omp parallel num_threads(threads) reduction(+:total)
     {
-        vd a[12], x = (vd){0} + 1.0000001, y = (vd){0} + 1e-9;
-        for (int k = 0; k < 12; ++k) a[k] = (vd){0} + (double)k;
-        for (long i = 0; i < iters; ++i)
-            for (int k = 0; k < 12; ++k) a[k] = a[k] * x + y;
-        for (int k = 0; k < 12; ++k) total += a[k][0] + a[k][1] + a[k][2] + a[k][3];
+        vd x = (vd){0} + 1.0000001, y = (vd){0} + 1e-9;
+#define DECL(k) vd a##k = (vd){0} + (double)k;
+        CHAINS(DECL)
+        for (long i = 0; i < iters; ++i) {
+#define STEP(k) a##k = a##k * x + y;
+            CHAINS(STEP)
+#define KEEP(k) __asm__ volatile("" : "+x"(a##k));
+            CHAINS(KEEP)
+        }
+#define SUM(k) total += a##k[0] + a##k[1] + a##k[2] + a##k[3];
+        CHAINS(SUM)
     }
     return total;
 }
@@ -75,13 +95,17 @@ def fma_peak(threads: int) -> float:
         return 0.0
     d = Path(tempfile.mkdtemp(prefix="bench-peak-"))
     (d / "peak.c").write_text(PEAK_C)
-    subprocess.run([cc, "-O2", "-march=native", "-ffp-contract=fast", "-fopenmp", "-shared",
-                    "-fPIC", str(d / "peak.c"), "-o", str(d / "peak.so")], check=True)
+    subprocess.run([cc, "-O2", "-mavx2", "-mfma", "-ffp-contract=fast", "-fopenmp",
+                    "-shared", "-fPIC", str(d / "peak.c"), "-o", str(d / "peak.so")], check=True)
     fn = ctypes.CDLL(str(d / "peak.so")).peak
+    shutil.rmtree(d)
     fn.restype, fn.argtypes = ctypes.c_double, [ctypes.c_long, ctypes.c_int]
     iters = 20_000_000
-    best = min(timed(fn, iters, threads)[1] for _ in range(3))
-    return iters * 12 * 4 * 2 * threads / best / 1e9
+    if threads == 1:  # the calling thread: the --clock applies
+        seconds = best(lambda: fn(iters, 1), repeat=5)
+    else:
+        seconds = min(timed(fn, iters, threads)[1] for _ in range(5))
+    return iters * 12 * 4 * 2 * threads / seconds / 1e9
 
 
 def discriminant(n):
@@ -109,7 +133,19 @@ def timed(fn, *a, **k):
     return out, time.perf_counter() - t
 
 
+CLOCK = {"name": "wall"}
+
+
 def best(fn, *a, repeat=3, **k):
+    """Fastest of ``repeat`` calls.  With ``--clock thread`` a one-thread call (``threads=1``,
+    or a peer: all single-threaded) is timed by the CPU time of the calling thread, which a
+    loaded machine inflates far less than the wall clock."""
+    if CLOCK["name"] == "thread" and k.get("threads", 1) == 1:
+        def one():
+            t = time.thread_time()
+            fn(*a, **k)
+            return time.thread_time() - t
+        return min(one() for _ in range(repeat + 2))
     return min(timed(fn, *a, **k)[1] for _ in range(repeat))
 
 
@@ -157,7 +193,8 @@ def build(backend, polys, names, catalog, checked):
 
 def wait_compiled(module, limit=600.0):
     """Seconds until every background-compiled kernel of a C module is ready (0 if none)."""
-    kernels = [k for k in vars(module).values() if callable(getattr(k, "ready", None))]
+    kernels = [k for k in vars(module).values() if callable(getattr(k, "ready", None))
+               and getattr(k, "started", lambda: True)()]  # a dd kernel starts when needed
     start = time.perf_counter()
     while not all(k.ready() for k in kernels) and time.perf_counter() - start < limit:
         time.sleep(0.1)
@@ -169,10 +206,11 @@ def bench_ours(name, polys, names, catalog, X, args, peaks, exact):
     out = {}
     for backend in args.backends.split(","):
         try:
-            (raw, flops), t_raw_build = timed(build, backend, polys, names, catalog, False)
-            raw.evaluate(X[:8])
-            (mod, _), t_build = timed(build, backend, polys, names, catalog, True)
+            PLAN._PLANS.clear()  # a cold set-up: parsing and planning included
+            (mod, flops), t_build = timed(build, backend, polys, names, catalog, True)
             _, t_first = timed(mod.evaluate, X[:8])
+            raw, _ = build(backend, polys, names, catalog, False)
+            raw.evaluate(X[:8])
         except (ImportError, TooExpensiveError) as exc:
             print(f"  {name:>20} {backend:>6}: skipped ({type(exc).__name__}: {exc})")
             continue
@@ -184,6 +222,7 @@ def bench_ours(name, polys, names, catalog, X, args, peaks, exact):
         t1 = best(raw.evaluate, Xn, threads=1) * scale
         tt = best(raw.evaluate, Xn, threads=args.threads) * scale
         values, flags = mod.evaluate(Xn[: min(n, 20000)], check=True)
+        t_ready += wait_compiled(mod) if backend == "c" else 0.0  # a dd kernel, if started
         nd = max(1000, min(n, int(args.work / 20 / max(flops, 1))))  # refinement is slower
         td = best(mod.evaluate, Xn[:nd], threads=args.threads, repeat=1) * 1e6 / nd
         good = Xn[: min(n, 20000)][~flags.any(axis=1)]
@@ -197,11 +236,86 @@ def bench_ours(name, polys, names, catalog, X, args, peaks, exact):
         print(f"  {name:>20} {backend:>6}: setup {t_build + t_first:6.2f} s"
               + (f" (compiled +{t_ready:.1f} s)" if t_ready > 0.05 else "")
               + f"  raw {t1:8.4f} s/1e6 (1 thr, {g1:5.1f} GFLOP/s = {g1 / peaks[0]:4.0%} of "
-              f"peak) {tt:8.4f} s/1e6 ({args.threads} thr, {gt / peaks[1]:4.0%})  default "
-              f"{td:8.4f} s/1e6 ({flags.mean():.1%} refined), overhead {overhead:4.2f}x  "
+              f"peak) {tt:8.4f} s/1e6 ({args.threads} thr, {gt / peaks[1]:4.0%}; "
+              f"{args.threads}thr/1thr {tt / t1:4.2f})  default {td:8.4f} s/1e6 "
+              f"({flags.mean():.1%} refined), overhead {overhead:4.2f}x  "
               f"max rel err {err:.1e} ({rows_done} rows)  [{flops} flops/eval, timed on {n}]")
         out[backend] = t1
+        SUMMARY.append((name, backend, t_build + t_first, t_ready, t1, tt, g1, td,
+                        flags.mean(), overhead, err, rows_done))
     return out
+
+
+SUMMARY: list[tuple] = []
+
+WORKER = r"""
+import sys, time
+import numpy as np
+sys.path.insert(0, {scripts!r})
+import bench_codegen as b
+from bracketalg.evaluators.codegen import compile_polynomials, load_evaluator
+from bracketalg.evaluators.codegen import plan as PLAN
+from bracketalg.invariants.catalog import read_catalog
+name, rows, threads, work = {name!r}, {rows!r}, {threads!r}, {work!r}
+b.CLOCK["name"] = {clock!r}
+if name.startswith("disc"):
+    polys, names = b.discriminant(int(name[4:]))
+    mods = [compile_polynomials(polys, names, backend="c", checked=c).module for c in (0, 1)]
+else:
+    cat = read_catalog(name)
+    names = cat.coefficient_names
+    mods = [load_evaluator(cat, backend="c", checked=c) for c in (0, 1)]
+raw, mod = mods
+flops = sum(raw.OPS_AFTER.values())
+X = np.random.default_rng(0).standard_normal((int(min(rows, max(2000, work / flops))), len(names)))
+raw.evaluate(X[:8]), mod.evaluate(X[:8]), b.wait_compiled(raw), b.wait_compiled(mod)
+t1 = b.best(raw.evaluate, X, threads=1) * 1e6 / len(X)
+tt = b.best(raw.evaluate, X, threads=threads) * 1e6 / len(X)
+_, flags = mod.evaluate(X[:20000], check=True)
+good = X[:20000][~flags.any(axis=1)]
+ov = b.best(mod.evaluate, good, threads=1) / b.best(raw.evaluate, good, threads=1)
+print("BASELINE", t1, tt, ov)
+"""
+
+
+def bench_baseline(name, src, args):
+    """The C backend of another source tree (``--baseline``, e.g. the main checkout) on the
+    same workload in a subprocess: raw s/1e6 on 1 and all threads, checked/raw overhead."""
+    env = dict(os.environ, PYTHONPATH=str(src), TMPDIR=tempfile.gettempdir())
+    code = WORKER.format(scripts=str(REPO / "scripts"), name=name, rows=args.rows,
+                         threads=args.threads, work=args.work, clock=args.clock)
+    try:
+        done = subprocess.run([sys.executable, "-c", code], env=env, capture_output=True,
+                              text=True, timeout=1200)
+        t1, tt, ov = map(float, done.stdout.split("BASELINE", 1)[1].split())
+    except (subprocess.TimeoutExpired, IndexError, ValueError):
+        print(f"  {Path(name).stem:>20} {'baseline':>6}: failed")
+        return
+    print(f"  {Path(name).stem:>20} {'base':>6}: {src}: raw {t1:8.4f} s/1e6 (1 thr) {tt:8.4f} "
+          f"s/1e6 ({args.threads} thr), overhead {ov:4.2f}x")
+    BASE[Path(name).stem] = (t1, tt, ov)
+
+
+BASE: dict[str, tuple] = {}
+
+
+def print_summary(args, peaks):
+    """One line per workload and backend: what the acceptance of issue 24 asks."""
+    print(f"\nSummary (load average now {os.getloadavg()[0]:.1f}; FMA peak {peaks[0]:.1f} GFLOP/s "
+          f"1 thread, {peaks[1]:.1f} {args.threads} threads)")
+    head = (f"{'workload':>20} {'backend':>7} {'setup s':>8} {'+bg s':>6} {'raw 1thr':>9} "
+            f"{'raw Nthr':>9} {'N/1':>5} {'GFLOP/s':>7} {'%peak':>5} {'default':>9} "
+            f"{'refined':>7} {'overhd':>6} {'max rel err':>11} {'rows':>6}")
+    if BASE:
+        head += f" {'base 1thr':>9} {'base Nthr':>9} {'base ovh':>8}"
+    print(head)
+    for (name, backend, setup, ready, t1, tt, g1, td, refined, ov, err, rows) in SUMMARY:
+        line = (f"{name:>20} {backend:>7} {setup:8.2f} {ready:6.1f} {t1:9.4f} {tt:9.4f} "
+                f"{tt / t1:5.2f} {g1:7.1f} {g1 / peaks[0]:5.0%} {td:9.4f} {refined:7.1%} "
+                f"{ov:6.2f} {err:11.1e} {rows:6d}")
+        if name in BASE and backend == "c":
+            line += " {:9.4f} {:9.4f} {:8.2f}".format(*BASE[name])
+        print(line)
 
 
 def bench_peers(name, polys, names, X, max_terms, ours):
@@ -292,13 +406,30 @@ def main():
     ap.add_argument("--peer-max-terms", type=int, default=1200)
     ap.add_argument("--catalogs-only", action="store_true", help="skip the discriminants")
     ap.add_argument("--seed", type=int, default=0)
+    ap.add_argument("--clock", choices=("wall", "thread"), default="wall",
+                    help="thread: one-thread timings by thread CPU time (for a loaded machine)")
+    ap.add_argument("--baseline", type=Path,
+                    help="another source tree (e.g. /work/main/src): its C backend timed on the "
+                    "same workloads in a subprocess, beside ours")
     args = ap.parse_args()
+    CLOCK["name"] = args.clock
     tempfile.tempdir = tempfile.mkdtemp(prefix="bench-codegen-")  # set-up includes compiling
+    atexit.register(shutil.rmtree, tempfile.tempdir, True)
     rng = np.random.default_rng(args.seed)
     peaks = (fma_peak(1), fma_peak(args.threads))
-    print(f"rows {args.rows}, seed {args.seed}; backends {args.backends}; load average "
+    print(f"rows {args.rows}, seed {args.seed}; backends {args.backends}; clock {args.clock}; "
+          f"load average "
           f"{os.getloadavg()[0]:.1f} on {os.cpu_count()} cores; FMA peak {peaks[0]:.1f} GFLOP/s "
           f"(1 thread), {peaks[1]:.1f} ({args.threads} threads)")
+    path_of = {Path(p).stem: str(p) for p in args.catalog
+               or sorted((REPO / "catalogs").glob("*.json"))}
+    if "c" in args.backends.split(",") and shutil.which(os.environ.get("CC", "cc")):
+        # the interpreters' library is the same for every module, built once per user: not
+        # part of any workload's set-up
+        x = flint.fmpq_mpoly_ctx.get(("x",), "lex").gens()[0]
+        m = compile_polynomials([x - 1], ("x",), backend="c").module
+        print(f"C runtime library (interpreters, once per user): "
+              f"{timed(m._library, 'rt')[1]:.2f} s")
     for name, polys, names, catalog in workloads(args):
         X = rng.standard_normal((args.rows, len(names)))
         terms = sum(len(p.to_dict()) for p in polys.values())
@@ -306,8 +437,11 @@ def main():
         print(f"{name}: {len(polys)} polynomials, {terms} terms, {len(names)} coefficients; "
               f"load {os.getloadavg()[0]:.1f}")
         ours = bench_ours(name, polys, names, catalog, X, args, peaks, exact)
+        if args.baseline:
+            bench_baseline(name if catalog is None else path_of[name], args.baseline, args)
         if args.peers:
             bench_peers(name, polys, names, X[: args.peer_rows], args.peer_max_terms, ours)
+    print_summary(args, peaks)
 
 
 if __name__ == "__main__":

@@ -32,6 +32,7 @@ from bracketalg.evaluators.codegen.templates import (
     C_OPT_LARGE,
     C_OPT_SMALL,
     C_PART,
+    DD_COMPILE_ROWS,
     NUMBA_BLOCK,
     NUMBA_MAX_STATEMENTS,
     NUMPY_BLOCK,
@@ -46,6 +47,7 @@ from bracketalg.evaluators.optimize import (
 )
 
 C_CHUNK = 2000  # statements per C function (compile time grows faster than linearly in it)
+DD_COMPILE_MAX = 5000  # operations of a program whose refinement gets a compiled dd kernel
 DD_UNIT = 8 * UNIT_ROUNDOFF**2  # error of one double-double operation (see _dd_rows)
 
 # A kernel: (name, program, output positions, per-output bound factors or None).  A fused
@@ -83,13 +85,35 @@ def _magnitude(prog: Program, i: int) -> str:
     return _literal(abs(op[1])) if op[0] == "const" else f"m{i}"
 
 
-def _magnitude_expression(prog: Program, i: int) -> str:
-    """Right-hand side of the running bound of op ``i`` (``|x|``; ``+`` for add and sub)."""
-    op = prog.ops[i]
-    if op[0] == "var":
-        return "abs(t{i})".format(i=i)
-    sym = "*" if op[0] == "mul" else "+"
-    return f"{_magnitude(prog, op[1])} {sym} {_magnitude(prog, op[2])}"
+def _magnitudes(prog: Program, outs: Sequence[int]) -> dict[int, str]:
+    """The running bound statements of a fused kernel: ``{op: right-hand side}`` for the ops
+    whose magnitude ``M`` the outputs ``outs`` need, in program order.
+
+    A *pure product* (an input, a constant, or a product of pure products) has no
+    subtraction below it, so its magnitude computed in floating point is exactly ``|value|``
+    (rounding is symmetric: ``fl(|a||b|) = |fl(ab)|``): it costs an ``abs`` (a bit mask, on
+    any floating-point pipe) instead of a multiplication.  Sums and the other products
+    follow the magnitude program (``M_a + M_b`` for add and sub, ``M_a M_b`` for mul)."""
+    pure = [False] * len(prog.ops)
+    for i in prog.live_ops(outs):
+        op = prog.ops[i]
+        pure[i] = op[0] in ("var", "const") or (op[0] == "mul" and pure[op[1]] and pure[op[2]])
+    need = [False] * len(prog.ops)
+    for k in outs:
+        need[prog.outputs[k]] = True
+    for i in range(len(prog.ops) - 1, -1, -1):
+        if need[i] and not pure[i]:
+            need[prog.ops[i][1]] = need[prog.ops[i][2]] = True
+    out = {}
+    for i, op in enumerate(prog.ops):
+        if not need[i] or op[0] == "const":
+            continue
+        if pure[i]:
+            out[i] = f"abs(t{i})"
+        else:
+            sym = "*" if op[0] == "mul" else "+"
+            out[i] = f"{_magnitude(prog, op[1])} {sym} {_magnitude(prog, op[2])}"
+    return out
 
 
 def _bound_factors(prog: Program, outs: Sequence[int]) -> tuple[float, ...]:
@@ -126,11 +150,12 @@ def _kernel_numba(kernel: Kernel) -> list[str]:
              "        for v in range(nc):",
              "            X[v, i] = C[lo + i, v]",
              "    for i in range(cnt):"]
+    mags = _magnitudes(prog, outs) if fused else {}
     for i in prog.live_ops(outs):
         if prog.ops[i][0] != "const":
             lines.append(f"        t{i} = {_expression(prog, i, 'X[{v}, i]')}")
-            if fused:
-                lines.append(f"        m{i} = {_magnitude_expression(prog, i)}")
+            if i in mags:
+                lines.append(f"        m{i} = {mags[i]}")
     for j, k in enumerate(outs):
         node, den = prog.outputs[k], prog.denominators[k]
         val = _operand(prog, node) + (f" / {_literal(den)}" if den != 1 else "")
@@ -160,42 +185,43 @@ def _kernel_numba(kernel: Kernel) -> list[str]:
     return lines
 
 
-_C_SIG = "(const double *restrict X, double *restrict O, double *restrict B, vd *restrict S)"
+_C_SIG = ("(const double *restrict X, double *restrict O, double *restrict B, "
+          "vd *restrict S, vl *restrict F, double rt)")
 
 
-def _chunks(fname: str, prog: Program, outs: Sequence[int], load: str, store: Callable,
-            nc: int, no: int) -> tuple[list[tuple[int, list[str]]], int]:
-    """The statements of ``prog`` for the outputs ``outs`` as C functions ``fname_<c>`` of
-    C_CHUNK statements (with their counts); values crossing a split go through the scratch
-    array S.  ``load`` formats an input column ``{v}``; ``store(j, node)`` gives the lines
-    writing output ``j``.  Returns the functions and the scratch size."""
-    live = [i for i in prog.live_ops(outs) if prog.ops[i][0] != "const"]
-    chunk_of = {i: pos // C_CHUNK for pos, i in enumerate(live)}
-    nchunks = max(chunk_of.values(), default=0) + 1
+def _chunks(fname: str, statements: Sequence[tuple[int, str, tuple[int, ...]]],
+            stores: Sequence[tuple[str, Sequence[int]]], nc: int, no: int,
+            names: Callable[[int], str]) -> tuple[list[tuple[int, list[str]]], int]:
+    """Statements ``(key, right-hand side, keys used)`` as C functions ``fname_<c>`` of
+    C_CHUNK statements (with their counts); ``names(key)`` is a statement's variable.  Values
+    crossing a split go through the scratch array S.  ``stores`` (lines writing the outputs,
+    with the keys they use) end the last function.  Returns the functions and the scratch
+    size."""
+    chunk_of = {key: pos // C_CHUNK for pos, (key, _, _) in enumerate(statements)}
+    nchunks = (len(statements) - 1) // C_CHUNK + 1 if statements else 1
     spill: dict[int, int] = {}
-    uses: list[list[int]] = [[] for _ in range(nchunks)]
-    for i in live:
-        op = prog.ops[i]
-        if op[0] in ("add", "sub", "mul"):
-            uses[chunk_of[i]] += [x for x in op[1:] if prog.ops[x][0] != "const"]
-    out_nodes = [prog.outputs[k] for k in outs if prog.ops[prog.outputs[k]][0] != "const"]
-    uses[nchunks - 1] += out_nodes
-    for c, used in enumerate(uses):
-        for x in used:
-            if chunk_of[x] < c and x not in spill:
-                spill[x] = len(spill)
-    bodies: list[list[str]] = [[] for _ in range(nchunks)]
-    for c, used in enumerate(uses):
-        for x in dict.fromkeys(used):
-            if chunk_of[x] < c:
-                bodies[c].append(f"const vd t{x} = S[{spill[x]}];")
-    for i in live:
-        body = bodies[chunk_of[i]]
-        body.append(f"const vd t{i} = {_expression(prog, i, load)};")
-        if i in spill:
-            body.append(f"S[{spill[i]}] = t{i};")
-    for j, k in enumerate(outs):
-        bodies[-1] += store(j, prog.outputs[k], prog.denominators[k])
+    loads: list[dict[int, None]] = [{} for _ in range(nchunks)]
+    if nchunks > 1:  # the keys each chunk takes from an earlier one
+        for pos, (_, _, used) in enumerate(statements):
+            c = pos // C_CHUNK
+            for x in used:
+                if chunk_of[x] < c:
+                    loads[c][x] = None
+        for _, used in stores:
+            for x in used:
+                if chunk_of[x] < nchunks - 1:
+                    loads[-1][x] = None
+        for c in range(nchunks):
+            for x in loads[c]:
+                spill.setdefault(x, len(spill))
+    bodies: list[list[str]] = [[f"const vd {names(x)} = S[{spill[x]}];" for x in loads[c]]
+                               for c in range(nchunks)]
+    for pos, (key, rhs, _) in enumerate(statements):
+        body = bodies[pos // C_CHUNK]
+        body.append(f"const vd {names(key)} = {rhs};")
+        if key in spill:
+            body.append(f"S[{spill[key]}] = {names(key)};")
+    bodies[-1] += [line for line, _ in stores]
     functions = []
     for c, body in enumerate(bodies):
         functions.append((len(body), [f"#define NC {nc}", f"#define NO {no}",
@@ -204,81 +230,250 @@ def _chunks(fname: str, prog: Program, outs: Sequence[int], load: str, store: Ca
     return functions, len(spill)
 
 
-def _kernel_c(kernel: Kernel, nc: int) -> tuple[list[tuple[int, list[str]]], list[str]]:
-    """One kernel as ``(functions, driver)``: the functions of its program (and, fused, of its
-    magnitude program on |X|, run after it on the same block: interleaving them would double
-    the live values), and the driver, which runs them on blocks of LANES rows in parallel
-    (OpenMP; ``nthreads``).
+def _c_statements(prog: Program, outs: Sequence[int], fused: bool, load: str
+                  ) -> list[tuple[int, str, tuple[int, ...]]]:
+    """The value statements of ``prog`` for ``outs`` (``load`` formats an input column
+    ``{v}``), each followed, in a fused kernel, by its running bound (:func:`_magnitudes`):
+    one pass, so the independent bound statements fill the pipeline beside the values.
+    Keys: ``i`` for the value of op ``i`` (``t<i>``), ``len(ops) + i`` for its bound
+    (``m<i>``)."""
+    mags = _magnitudes(prog, outs) if fused else {}
+    ops = prog.ops
+    n = len(ops)
+    sym = {"add": " + ", "sub": " - ", "mul": " * "}
+    isconst = [op[0] == "const" for op in ops]
+    out = []
+    for i in prog.live_ops(outs):
+        op = ops[i]
+        kind = op[0]
+        if kind == "const":
+            continue
+        if kind == "var":
+            out.append((i, load.format(v=op[1]), ()))
+        else:
+            a, b = op[1], op[2]
+            ta = _literal(ops[a][1]) if isconst[a] else f"t{a}"
+            tb = _literal(ops[b][1]) if isconst[b] else f"t{b}"
+            used = (a,) if isconst[b] else (b,) if isconst[a] else (a, b)
+            out.append((i, ta + sym[kind] + tb, () if isconst[a] and isconst[b] else used))
+        m = mags.get(i)
+        if m is None:
+            continue
+        if m[0] == "a":  # abs(t<i>): a pure product
+            out.append((n + i, f"vabs(t{i})", (i,)))
+        else:
+            a, b = op[1], op[2]
+            used = (n + a,) if isconst[b] else (n + b,) if isconst[a] else (n + a, n + b)
+            out.append((n + i, m, used))
+    return out
 
-    Row-major X (n x NC), O and B (n x NO); a last partial block goes through a padded copy.
-    A fused kernel also writes the running error bounds to B."""
+
+def _kernel_c(kernel: Kernel, nc: int) -> tuple[list[tuple[int, list[str]]], list[str]]:
+    """One kernel as ``(functions, driver)``: the functions of its program (fused: values and
+    running bounds in one pass, see :func:`_c_statements`), and the driver, which runs them on
+    blocks of LANES rows in parallel (OpenMP; ``nthreads``) and returns the number of entries
+    whose bound exceeds ``rtol`` times their value (a fused kernel; else 0), so that a call
+    with none skips the acceptance test.
+
+    Row-major X (n x NC), O and B (n x NO); a last partial block goes through a padded copy
+    (its zero rows are never counted).  A fused kernel also writes the error bounds to B."""
     fname, prog, outs, factors = kernel
     fname = fname.lstrip("_")
     fused = factors is not None
     no = len(outs)
-
-    def value(j: int, node: int, den: int) -> list[str]:
+    stores: list[tuple[str, list[str]]] = []
+    for j, k in enumerate(outs):
+        node, den = prog.outputs[k], prog.denominators[k]
         const = prog.ops[node][0] == "const"
         val = f"((vd){{}} + {_operand(prog, node)})" if const else _operand(prog, node)
-        return [f"st(O + {j}, {val}{f' / {_literal(den)}' if den != 1 else ''});"]
-
-    functions, nspill = _chunks(fname, prog, outs, "ld(X + {v})", value, nc, no)
+        val += f" / {_literal(den)}" if den != 1 else ""
+        used = [] if const else [node]
+        if not fused:
+            stores.append((f"st(O + {j}, {val});", used))
+            continue
+        mag = f"((vd){{}} + {_magnitude(prog, node)})" if const else _magnitude(prog, node)
+        stores.append((f"{{ const vd v = {val}, b = {mag} * {factors[j]!r}; st(O + {j}, v); "
+                       f"st(B + {j}, b); *F += (vl)(b <= rt * vabs(v)) + 1; }}",
+                       used + ([] if const else [len(prog.ops) + node])))
+    statements = _c_statements(prog, outs, fused, "ld(X + {v})")
+    nops = len(prog.ops)
+    functions, nspill = _chunks(fname, statements, stores, nc, no,
+                                lambda key: f"t{key}" if key < nops else f"m{key - nops}")
     names = [f"{fname}_{c}" for c in range(len(functions))]
-    if fused:
-        mprog = absolute_program(prog)
-
-        def bound(j: int, node: int, den: int) -> list[str]:
-            const = mprog.ops[node][0] == "const"
-            mag = f"((vd){{}} + {_operand(mprog, node)})" if const else _operand(mprog, node)
-            return [f"st(B + {j}, {mag} * {factors[j]!r});"]
-
-        more, mspill = _chunks(f"{fname}_m", mprog, outs, "vabs(ld(X + {v}))", bound, nc, no)
-        functions += more
-        names += [f"{fname}_m_{c}" for c in range(len(more))]
-        nspill = max(nspill, mspill)
     driver = [f"HIDDEN void {n}{_C_SIG};" for n in names]
     driver += [f"#define NC {nc}", f"#define NO {no}",
                f"static void {fname}_block{_C_SIG}", "{"]
-    driver += [f"    {n}(X, O, B, S);" for n in names] + ["}", ""]
+    driver += [f"    {n}(X, O, B, S, F, rt);" for n in names] + ["}", ""]
     pad_b = ", bb[LANES * NO]" if fused else ""
     b_row = "B + i * NO" if fused else "B"
     driver += [
         f"static __attribute__((noinline)) void {fname}_range(const double *restrict X, "
-        "long lo, long hi, long n, double *restrict O, double *restrict B, vd *restrict S)",
+        "long lo, long hi, long n, double *restrict O, double *restrict B, vd *restrict S, "
+        "vl *restrict F, double rt)",
         "{",
         "    for (long k = lo; k < hi; ++k) {",
         "        long i = k * LANES;",
         "        if (i + LANES <= n) {",
-        f"            {fname}_block(X + i * NC, O + i * NO, {b_row}, S);",
+        f"            {fname}_block(X + i * NC, O + i * NO, {b_row}, S, F, rt);",
         "        } else {",
         f"            double xb[LANES * NC] = {{0}}, ob[LANES * NO]{pad_b};",
+        "            vl pad = {0};  /* the zero rows of the padding are not counted */",
         "            memcpy(xb, X + i * NC, (size_t)(n - i) * NC * sizeof(double));",
-        f"            {fname}_block(xb, ob, {'bb' if fused else 'B'}, S);",
+        f"            {fname}_block(xb, ob, {'bb' if fused else 'B'}, S, &pad, rt);",
         "            memcpy(O + i * NO, ob, (size_t)(n - i) * NO * sizeof(double));",
     ]
     if fused:
-        driver.append("            memcpy(B + i * NO, bb, (size_t)(n - i) * NO * "
-                      "sizeof(double));")
+        driver += ["            memcpy(B + i * NO, bb, (size_t)(n - i) * NO * sizeof(double));",
+                   "            for (long r = 0; r < (n - i) * NO; ++r)",
+                   "                (*F)[0] += !(bb[r] <= rt * fabs(ob[r]));"]
     driver += [
         "        }", "    }", "}", "",
-        f"void {fname}(const double *restrict X, long n, double *restrict O, "
-        "double *restrict B, int nthreads)",
+        f"long {fname}(const double *restrict X, long n, double *restrict O, "
+        "double *restrict B, int nthreads, double rtol)",
         "{",
-        "    long nblocks = (n + LANES - 1) / LANES;",
+        "    long nblocks = (n + LANES - 1) / LANES, flagged = 0;",
         "    int team = nthreads > 1 ? nthreads : 1;",
         "    /* each thread runs a contiguous range of blocks through the serial loop */",
-        "#pragma omp parallel num_threads(team) if (team > 1)",
+        "#pragma omp parallel num_threads(team) if (team > 1) reduction(+ : flagged)",
         "    {",
         "        int t = 0, T = 1;",
         "#ifdef _OPENMP",
         "        t = omp_get_thread_num();",
         "        T = omp_get_num_threads();",
         "#endif",
+        "        vl F = {0};",
         f"        vd *S = aligned_alloc(sizeof(vd), sizeof(vd) * {max(nspill, 1)});",
-        f"        {fname}_range(X, nblocks * t / T, nblocks * (t + 1) / T, n, O, B, S);",
+        f"        {fname}_range(X, nblocks * t / T, nblocks * (t + 1) / T, n, O, B, S, &F, "
+        "rtol);",
         "        free(S);",
+        "        for (int l = 0; l < LANES; ++l) flagged += F[l];",
         "    }",
+        "    (void)rtol;",
+        "    return flagged;",
         "}", "#undef NC", "#undef NO", ""]
+    return functions, driver
+
+
+def _dd_kernel_c(prog: Program, outs: Sequence[int], nc: int) -> tuple[list, list[str]]:
+    """The program in double-double arithmetic as straight-line C (``dd_all``: the outputs
+    ``outs`` on blocks of LANES rows, OpenMP over blocks): the operation sequences of the
+    interpreter ``dd_eval`` (TwoProduct by an exact fused multiply-subtract, TwoSum,
+    FastTwoSum), so the same error bound holds; a low part known to be zero (an input, a
+    constant that fits a double) is left out, which only drops exact additions of zero."""
+    ops = prog.ops
+    n = len(ops)
+    # keys: kind * n + i; kinds 0 high part, 1 low part, 2.. temporaries of op i
+    letters = "hlpeqstuvwxyz"
+
+    def name(key: int) -> str:
+        return f"{letters[key // n]}{key % n}"
+
+    zero: dict[int, bool] = {}
+    hi: dict[int, str] = {}
+    lo: dict[int, str] = {}
+    stmts: list[tuple[int, str, tuple[int, ...]]] = []
+
+    def emit(kind: int, i: int, rhs: str, used: Sequence[int]) -> str:
+        stmts.append((kind * n + i, rhs, tuple(used)))
+        return name(kind * n + i)
+
+    def parts(x: int) -> tuple[str, str, list[int], list[int]]:
+        h = hi[x]
+        lw = lo.get(x, "0.0")
+        var = ops[x][0] != "const"
+        return h, lw, [x] if var else [], [n + x] if var and x in lo else []
+
+    for i in prog.live_ops(outs):
+        op = ops[i]
+        if op[0] == "var":
+            hi[i] = emit(0, i, f"ld(X + {op[1]})", [])
+            zero[i] = True
+            continue
+        if op[0] == "const":
+            c = op[1]
+            h = float(c)
+            hi[i] = f"((vd){{}} + {h!r})"
+            low = float(c - int(h))
+            if low:
+                lo[i] = f"((vd){{}} + {low!r})"
+            zero[i] = not low
+            continue
+        a, b = op[1], op[2]
+        ha, la, uha, ula = parts(a)
+        hb, lb, uhb, ulb = parts(b)
+        za, zb = zero[a], zero[b]
+        if op[0] == "mul":
+            pp = emit(2, i, f"{ha} * {hb}", uha + uhb)
+            e = emit(3, i, f"FMS({ha}, {hb}, {pp})", uha + uhb + [2 * n + i])
+            if not (za and zb):
+                cross = " + ".join(([] if zb else [f"{ha} * {lb}"])
+                                   + ([] if za else [f"{la} * {hb}"]))
+                e = emit(4, i, f"{e} + ({cross})", [3 * n + i] + uha + uhb
+                         + ([] if zb else ulb) + ([] if za else ula))
+            ke = (4 if not (za and zb) else 3) * n + i
+            hi[i] = emit(0, i, f"{pp} + {e}", [2 * n + i, ke])
+            lo[i] = emit(1, i, f"{e} - ({hi[i]} - {pp})", [ke, i, 2 * n + i])
+            zero[i] = False
+            continue
+        sign = "+" if op[0] == "add" else "-"
+        bh = hb if sign == "+" else f"(-{hb})"
+        s1 = emit(2, i, f"{ha} {sign} {hb}", uha + uhb)
+        t1 = emit(3, i, f"{s1} - {ha}", [2 * n + i] + uha)
+        e = emit(4, i, f"({ha} - ({s1} - {t1})) + ({bh} - {t1})",
+                 uha + uhb + [2 * n + i, 3 * n + i])
+        ke = 4 * n + i
+        if za and zb:  # both low parts zero: s2 = f = 0
+            v, kv = s1, 2 * n + i
+        else:
+            bl = lb if sign == "+" else f"(-{lb})"
+            if za:
+                s2, ks2 = bl, None
+            elif zb:
+                s2, ks2 = la, None
+            else:
+                s2 = emit(5, i, f"{la} {sign} {lb}", ula + ulb)
+                t2 = emit(6, i, f"{s2} - {la}", [5 * n + i] + ula)
+                f = emit(7, i, f"({la} - ({s2} - {t2})) + ({bl} - {t2})",
+                         ula + ulb + [5 * n + i, 6 * n + i])
+                ks2 = 5 * n + i
+            e = emit(8, i, f"{e} + {s2}", [ke] + ([ks2] if ks2 is not None else ula + ulb))
+            ke = 8 * n + i
+            v = emit(9, i, f"{s1} + {e}", [2 * n + i, ke])
+            e = emit(10, i, f"{e} - ({v} - {s1})", [ke, 9 * n + i, 2 * n + i])
+            ke = 10 * n + i
+            if not (za or zb):
+                e = emit(11, i, f"{e} + {f}", [ke, 7 * n + i])
+                ke = 11 * n + i
+            kv = 9 * n + i
+        hi[i] = emit(0, i, f"{v} + {e}", [kv, ke])
+        lo[i] = emit(1, i, f"{e} - ({hi[i]} - {v})", [ke, i, kv])
+        zero[i] = False
+    stores = []
+    for j, k in enumerate(outs):
+        node, den = prog.outputs[k], prog.denominators[k]
+        h, lw, uh, ul = parts(node)
+        val = f"({h} + {lw})" + (f" / {_literal(den)}" if den != 1 else "")
+        stores.append((f"st(O + {j}, {val});", uh + ul))
+    functions, nspill = _chunks("dd_all", stmts, stores, nc, len(outs), name)
+    names = [f"dd_all_{c}" for c in range(len(functions))]
+    no = len(outs)
+    driver = [f"HIDDEN void {x}{_C_SIG};" for x in names]
+    driver += [f"#define NC {nc}", f"#define NO {no}",
+               "void dd_all(const double *restrict X, long n, double *restrict O, int nthreads)",
+               "{",
+               "    long nblocks = (n + LANES - 1) / LANES;",
+               "#pragma omp parallel num_threads(nthreads > 1 ? nthreads : 1) if (nthreads > 1)",
+               "    {",
+               f"        vd *S = aligned_alloc(sizeof(vd), sizeof(vd) * {max(nspill, 1)});",
+               "        vl F = {0};",
+               "#pragma omp for schedule(static)",
+               "        for (long k = 0; k < nblocks; ++k) {",
+               "            long i = k * LANES, m = n - i < LANES ? n - i : LANES;",
+               "            double xb[LANES * NC] = {0}, ob[LANES * NO];",
+               "            memcpy(xb, X + i * NC, (size_t)m * NC * sizeof(double));"]
+    driver += [f"            {x}(xb, ob, 0, S, &F, 0.0);" for x in names]
+    driver += ["            memcpy(O + i * NO, ob, (size_t)m * NO * sizeof(double));",
+               "        }", "        free(S);", "    }", "}", "#undef NC", "#undef NO", ""]
     return functions, driver
 
 
@@ -316,7 +511,8 @@ def _interpreted(kernel: Kernel) -> bool:
 
 
 def _c_source(plan: EvaluatorPlan, kernels: Sequence[Kernel]) -> tuple[str, dict]:
-    """The C file and its groups ``{group: (translation units, large)}``; the group ``rt``
+    """The C file and its groups ``{group: (translation units, large, statements)}``; the
+    group ``rt``
     holds the program interpreter and the double-double interpreter (built on first use)."""
     src = [f"/* Kernels of the {plan.title}; generated by bracketalg {__version__}. */",
            "/* X: input rows (n x NC); O: values, B: error bounds (n x NO). */", _C_PRELUDE]
@@ -324,6 +520,9 @@ def _c_source(plan: EvaluatorPlan, kernels: Sequence[Kernel]) -> tuple[str, dict
     for k in kernels:
         by_group.setdefault(_big_group(k[0]) if _interpreted(k) else _group(k[0]), []).append(k)
     by_group["rt"] = []  # the interpreters: built when first needed
+    dd = _dd_compiled(kernels)
+    if dd is not None:
+        by_group["dd"] = []  # the double-double kernel: built at the first refinement
     groups = {}
     for group, members in by_group.items():
         parts: list[list[str]] = [[]]
@@ -338,13 +537,32 @@ def _c_source(plan: EvaluatorPlan, kernels: Sequence[Kernel]) -> tuple[str, dict
                 parts[-1] += text
                 size += count
                 total += count
+        if group == "dd":
+            functions, drivers = _dd_kernel_c(dd[1], dd[2], len(plan.coefficients))
+            for count, text in functions:
+                if size and size + count > C_PART:
+                    parts.append([])
+                    size = 0
+                parts[-1] += text
+                size += count
+                total += count
         parts[-1] += drivers
         if group == "rt":
             parts[-1] += _C_INTERP.splitlines() + _C_DD.splitlines()
         for p, text in enumerate(parts):
             src += [f"#ifdef BRACKETALG_{group.upper()}_{p}"] + text + ["#endif", ""]
-        groups[group] = (len(parts), total > C_LARGE)
+        groups[group] = (len(parts), total > C_LARGE, total)
     return "\n".join(src), groups
+
+
+def _dd_compiled(kernels: Sequence[Kernel]) -> Kernel | None:
+    """The main kernel when its refinement gets a compiled double-double kernel: fused,
+    compiled (not interpreted) and at most DD_COMPILE_MAX operations."""
+    k = kernels[0]
+    if k[0] != "_k_all" or k[3] is None or _interpreted(k):
+        return None
+    live = sum(1 for i in k[1].live_ops(k[2]) if k[1].ops[i][0] != "const")
+    return k if live <= DD_COMPILE_MAX else None
 
 
 def _big_group(kernel: str) -> str:
@@ -453,15 +671,17 @@ def _program_data(plan: EvaluatorPlan) -> list[str]:
     sel = range(len(plan.outputs))
     cols = list(need) if set(need) <= set(sel) else None
     return [f"_ABS_NEED = {tuple(need)!r}", f"_ABS_FACTORS = {factors!r}", "", "",
-            "def _decode(data):",
+            "def _decode(text):",
             '    """The program: (kind, a, b) with kind 0 input column a, 1 integer a, 2 add,',
-            '    3 sub, 4 mul of the earlier entries a, b (stored as backward distances)."""',
+            '    3 sub, 4 mul of the earlier entries a, b (stored as backward distances, in a',
+            '    string: a long tuple literal is slow to compile)."""',
+            "    data = [int(x) for x in text.split(',')]",
             "    ops = []",
             "    for i in range(0, len(data), 3):",
             "        kind, a, b = data[i:i + 3]",
             "        ops.append((kind, a, b) if kind < 2 else (kind, len(ops) - a, len(ops) - b))",
             "    return tuple(ops)", "", "",
-            f"_SLP = _decode(({','.join(map(str, flat))},))",
+            f"_SLP = _decode({','.join(map(str, flat))!r})",
             f"_OUT = {tuple(prog.outputs[k] for k in sel)!r}",
             f"_DEN = {tuple(prog.denominators[k] for k in sel)!r}",
             f"_RATIO = {tuple(_dd_ratio(prog, k) for k in sel)!r}",
@@ -593,11 +813,19 @@ def render(plan: EvaluatorPlan, backend: str = "numpy", checked: bool = True) ->
                   "from fractions import Fraction",
                   "from pathlib import Path", "", "import numpy as np", "", ""]
         lines += _constants(plan, backend, checked) + _program_data(plan)
-        lines += _C_LOADER.format(sha=sha, flags=C_FLAGS, opt=(C_OPT_SMALL, C_OPT_LARGE),
+        # the rt group is the prelude and the interpreters: fixed text, with the flags
+        rt_sha = hashlib.sha256(repr((_C_PRELUDE, _C_INTERP, _C_DD, C_FLAGS, C_OPT_SMALL)
+                                     ).encode()).hexdigest()
+        lines += _C_LOADER.format(sha=sha, rt_sha=rt_sha, flags=C_FLAGS,
+                                  dd_rows=DD_COMPILE_ROWS, opt=(C_OPT_SMALL, C_OPT_LARGE),
                                   groups=groups).splitlines()
         lines += _C_RUNTIME.splitlines()
         lines += api + ["_dd = _dd_c", "", ""] + [_c_binding(plan, k) for k in kernels]
-        lines += ["", "", '_library("main")']
+        if "dd" in groups:  # interpreted until built (in the background, at the first need)
+            lines += [f"_DD_ALL = _tiered(_dd_interpreted, _bind_dd({len(plan.outputs)}), "
+                      "'dd', False)"]
+        if groups["main"][2]:  # else every kernel is interpreted first (a large catalog)
+            lines += ["", "", '_library("main")']
     files["py"] = "\n".join(lines + _functions(plan, checked, kernels))
     return files
 

@@ -14,6 +14,7 @@ C_LARGE = 20000  # statements of a kernel group above which it is compiled at C_
 C_LANES = 4  # rows per C vector statement (AVX2 width; compile time grows with it)
 C_INTERPRET = 60000  # statements of a C kernel above which it is interpreted, not compiled
 PARALLEL_MIN_ROWS = 8192  # fewer rows run on one thread (a thread team costs ~10 us)
+DD_COMPILE_ROWS = 1024  # rows to refine at once that start building the compiled dd kernel
 # Never -ffast-math: reassociation would void the error bound; contraction into FMA is fine.
 C_FLAGS = ("-march=native", "-ffp-contract=fast", "-fno-math-errno", "-fPIC")
 C_OPT_SMALL = ("-O2",)
@@ -48,6 +49,18 @@ static inline vd vabs(vd v)
     return (vd)((vl)v & ((vl){{}} + INT64_MAX));
 }}
 #define HIDDEN __attribute__((noinline, visibility("hidden")))
+/* FMS(a, b, c) = a b - c with one rounding: the exact error of a product (TwoProduct). */
+#if defined(__FMA__) && LANES == 4
+#include <immintrin.h>
+#define FMS(a, b, c) ((vd)_mm256_fmsub_pd((__m256d)(a), (__m256d)(b), (__m256d)(c)))
+#else
+static inline vd FMS(vd a, vd b, vd c)
+{{
+    vd r;
+    for (int l = 0; l < LANES; ++l) r[l] = fma(a[l], b[l], -c[l]);
+    return r;
+}}
+#endif
 """
 
 _C_INTERP = """
@@ -224,13 +237,15 @@ def _interp(nodes, dens, bound=False):
 def _kernel(nodes, dens, bound=False, gam=None):
     """The kernel interface of every backend: ``kernel(X, threads)`` -> values (N, len(nodes));
     with ``gam`` (a fused kernel) also the error bounds ``gam * M(|X|)``; ``bound``: the
-    magnitude program alone (the caller passes |X|).  ``threads`` is ignored here."""
+    magnitude program alone (the caller passes |X|).  ``threads`` and ``rtol`` are ignored
+    here (a compiled fused kernel also returns the number of entries whose bound exceeds
+    ``rtol`` times their value)."""
     value = _interp(nodes, dens, bound)
     if gam is None:
-        return lambda X, threads=1: value(X)
+        return lambda X, threads=1, rtol=None: value(X)
     magnitude = _interp(nodes, dens, True)
     g = np.asarray(gam)
-    return lambda X, threads=1: (value(X), magnitude(np.abs(X)) * g)
+    return lambda X, threads=1, rtol=None: (value(X), magnitude(np.abs(X)) * g)
 
 '''
 
@@ -259,11 +274,21 @@ def _threads(n, threads):
     return int(threads)
 
 
-def _finish(X, values, bounds, spec, rtol, refine, check, mark):
-    """Values meeting ``rtol``: entries whose bound exceeds ``rtol * |value|`` are refined
-    (``refine``), or set to NaN with their reason (``mark``); ``check`` adds the flags."""
+def _check_rtol(rtol):
     if not rtol >= 4 * _U:
         raise ValueError(f"rtol must be at least 4 * 2**-53 (about 4.4e-16), got {rtol}")
+    return float(rtol)
+
+
+def _finish(X, values, bounds, spec, rtol, refine, check, mark, flagged=None):
+    """Values meeting ``rtol``: entries whose bound exceeds ``rtol * |value|`` are refined
+    (``refine``), or set to NaN with their reason (``mark``); ``check`` adds the flags.
+    ``flagged``: the number of such entries when the kernel counted them (0: nothing to do)."""
+    if flagged == 0:
+        if refine:
+            return (values, np.zeros(values.shape, dtype=bool)) if check else values
+        if mark:
+            return values, np.zeros(values.shape, dtype=np.int8)
     with np.errstate(invalid="ignore"):
         flags = ~(bounds <= rtol * np.abs(values))  # NaN bounds or values are flagged too
     if refine:
@@ -294,8 +319,11 @@ def _refine(X, values, bounds, flags, spec, rtol):
               <= rtol * np.abs(dd)) & np.isfinite(dd)
     sub, f = values[rows], flags[rows]
     sub[f] = dd[f]
-    for r in np.flatnonzero((f & ~ok).any(axis=1)):
-        sub[r] = _exact_row(X[rows[r]], nodes, dens)
+    exact = f & ~ok
+    for r in np.flatnonzero(exact.any(axis=1)):  # only the entries double-double missed
+        cols = np.flatnonzero(exact[r])
+        sub[r, cols] = _exact_row(X[rows[r]], [nodes[c] for c in cols],
+                                  [dens[c] for c in cols])
     values[rows] = sub
 
 
@@ -306,12 +334,7 @@ def _schedule(nodes):
     key = tuple(nodes)
     if key in _SCHEDULES:
         return _SCHEDULES[key]
-    need = [False] * len(_SLP)
-    for node in nodes:
-        need[node] = True
-    for i in range(len(_SLP) - 1, -1, -1):
-        if need[i] and _SLP[i][0] >= 2:
-            need[_SLP[i][1]] = need[_SLP[i][2]] = True
+    need = _need(nodes)
     last = {}
     for i, (kind, a, b) in enumerate(_SLP):
         if need[i] and kind >= 2:
@@ -363,16 +386,25 @@ def _two_prod(a, b):
     return p, ((ah * bh - p) + ah * bl + al * bh) + al * bl
 
 
-def _dd_steps(nodes):
-    """The ops of _SLP that ``nodes`` need, with the values dead after each (cached)."""
+def _need(nodes):
+    """Mask of the ops of _SLP that ``nodes`` need (cached)."""
     key = tuple(nodes)
-    if key not in _DD_STEPS:
+    if key not in _NEED:
         need = [False] * len(_SLP)
         for node in nodes:
             need[node] = True
         for i in range(len(_SLP) - 1, -1, -1):
             if need[i] and _SLP[i][0] >= 2:
                 need[_SLP[i][1]] = need[_SLP[i][2]] = True
+        _NEED[key] = need
+    return _NEED[key]
+
+
+def _dd_steps(nodes):
+    """The ops of _SLP that ``nodes`` need, with the values dead after each (cached)."""
+    key = tuple(nodes)
+    if key not in _DD_STEPS:
+        need = _need(nodes)
         last = {}
         for i, (kind, a, b) in enumerate(_SLP):
             if need[i] and kind >= 2:
@@ -428,22 +460,27 @@ def _dd_rows(X, nodes, dens):
 def _exact_row(row, nodes, dens):
     """The outputs ``nodes`` at one row, exactly, correctly rounded to float64.
 
-    Runs the straight-line program _SLP on dyadic numbers (m, k) = m * 2**k."""
-    val = []
-    for kind, a, b in _SLP[:max(nodes) + 1]:
+    Runs the ops of the straight-line program _SLP that ``nodes`` need on dyadic numbers
+    (m, k) = m * 2**k."""
+    need = _need(nodes)
+    val = [None] * (max(nodes) + 1)
+    for i in range(len(val)):
+        if not need[i]:
+            continue
+        kind, a, b = _SLP[i]
         if kind == 0:
             p, q = float(row[a]).as_integer_ratio()
-            val.append((p, 1 - q.bit_length()))
+            val[i] = (p, 1 - q.bit_length())
         elif kind == 1:
-            val.append((a, 0))
+            val[i] = (a, 0)
         elif kind == 4:
             (m1, k1), (m2, k2) = val[a], val[b]
-            val.append((m1 * m2, k1 + k2))
+            val[i] = (m1 * m2, k1 + k2)
         else:
             (m1, k1), (m2, k2) = val[a], val[b]
             k = min(k1, k2)
             m1, m2 = m1 << (k1 - k), m2 << (k2 - k)
-            val.append((m1 + m2 if kind == 2 else m1 - m2, k))
+            val[i] = (m1 + m2 if kind == 2 else m1 - m2, k)
     out = []
     for node, den in zip(nodes, dens):
         m, k = val[node]
@@ -468,6 +505,7 @@ def _absolute(base):
 
 
 _DD_STEPS = {}
+_NEED = {}
 _SCHEDULES = {}
 _ALL = (_OUT, _DEN, _RATIO)
 _ABS = (_ABS_OUT, _ABS_DEN, _ABS_RATIO)
@@ -488,8 +526,9 @@ def evaluate(C, rtol=RTOL, refine=True, threads=None, check=False):
     parallelism (default: one thread below PARALLEL_MIN_ROWS rows, else all cores);
     ``check=True`` (with ``refine``) also returns the mask of the entries re-evaluated."""
     X = _rows(C)
-    values, bounds = _k_all(X, _threads(len(X), threads))
-    return _finish(X, values, bounds, _ALL, rtol, refine, check, True)
+    rtol = _check_rtol(rtol)
+    values, bounds, *flagged = _k_all(X, _threads(len(X), threads), rtol)
+    return _finish(X, values, bounds, _ALL, rtol, refine, check, True, *flagged)
 
 
 def error_bound(C, threads=None):
@@ -501,8 +540,8 @@ def error_bound(C, threads=None):
 
 def _safe(C, kernel, spec):
     X = _rows(C)
-    values, bounds = kernel(X, _threads(len(X), None))
-    return _finish(X, values, bounds, spec, RTOL, True, False, True)
+    values, bounds, *flagged = kernel(X, _threads(len(X), None), RTOL)
+    return _finish(X, values, bounds, spec, RTOL, True, False, True, *flagged)
 
 
 def absolute(C):
@@ -532,6 +571,7 @@ def evaluate(C, check=False, rtol=RTOL, refine=False, threads=None):
     values = _k_all(X, n)
     if not (check or refine):
         return values
+    rtol = _check_rtol(rtol)
     return _finish(X, values, _k_bound(np.abs(X), n) * np.asarray(GAMMA), _ALL, rtol, refine,
                    check, False)
 
@@ -557,10 +597,13 @@ def absolute(C):
 
 _C_LOADER = '''
 _C_SHA256 = {sha!r}
+_RT_SHA256 = {rt_sha!r}  # the runtime group (interpreters): the same text in every module
 _CFLAGS = {flags!r}
 _COPT = {opt!r}
 _C_GROUPS = {groups!r}
 _FUNCTIONS = {{}}
+_DD_ALL = None  # the compiled double-double kernel, where there is one (set below)
+DD_COMPILE_ROWS = {dd_rows!r}
 '''
 
 _C_RUNTIME = '''
@@ -579,7 +622,7 @@ def _private_dir():
 def _compile(cc, src, group, lib, openmp):
     """Compile the translation units of ``group`` in parallel (one process per core), then
     link them into ``lib`` (atomically)."""
-    nparts, large = _C_GROUPS[group]
+    nparts, large, _ = _C_GROUPS[group]
     omp = ["-fopenmp"] if openmp else []
     work = Path(tempfile.mkdtemp(prefix=".build-", dir=lib.parent))
     try:
@@ -588,8 +631,8 @@ def _compile(cc, src, group, lib, openmp):
         while pending or running:
             while pending and len(running) < max(1, _NCPU or 1):
                 p = pending.pop(0)
-                cmd = [cc, *_COPT[large], *_CFLAGS, *omp, f"-DBRACKETALG_{group.upper()}_{p}",
-                       "-c", str(src), "-o", objs[p]]
+                cmd = [cc, *_COPT[large], *_CFLAGS, *omp,
+                       f"-DBRACKETALG_{group.upper()}_{p}", "-c", str(src), "-o", objs[p]]
                 running.append(subprocess.Popen(cmd, stdout=subprocess.DEVNULL,
                                                 stderr=subprocess.PIPE, text=True))
             proc = running.pop(0)
@@ -607,7 +650,9 @@ def _compile(cc, src, group, lib, openmp):
 
 
 def _places(src, group):
-    name = f"bracketalg_{_C_SHA256[:20]}_{group}.so"
+    """Where the library of ``group`` may be: named by the content hash of what it is built
+    from (the runtime ``rt``, the same in every module, by its own: built once per user)."""
+    name = f"bracketalg_{(_RT_SHA256 if group == 'rt' else _C_SHA256)[:20]}_{group}.so"
     return [src.parent / name, _private_dir() / name]
 
 
@@ -649,16 +694,43 @@ def _library(group):
 _DD_ARRAYS = []
 
 
-def _dd_c(X, nodes, dens):
-    """:func:`_dd_rows` by the C interpreter dd_eval (library ``rt``) (threads over
-    blocks of rows)."""
+def _dd_interpreted(X, threads=1, rtol=None):
+    return _dd_c(X, _OUT, _DEN, threads, False)
+
+
+def _bind_dd(nout):
+    """The compiled double-double kernel of all outputs (library ``dd``)."""
+    def kernel(X, threads=1, rtol=None):
+        fn = _FUNCTIONS.get("dd_all")
+        if fn is None:
+            fn = _library("dd").dd_all
+            fn.restype = None
+            fn.argtypes = [ctypes.c_void_p, ctypes.c_long, ctypes.c_void_p, ctypes.c_int]
+            _FUNCTIONS["dd_all"] = fn
+        O = np.empty((X.shape[0], nout))
+        fn(X.ctypes.data, X.shape[0], O.ctypes.data, int(threads))
+        return O
+    return kernel
+
+
+def _dd_c(X, nodes, dens, threads=None, compiled=True):
+    """:func:`_dd_rows` in C: by the compiled kernel of all outputs where the module has one
+    (``_DD_ALL``: straight-line code, once built in the background), else by the interpreter
+    dd_eval (library ``rt``); threads over blocks of rows."""
+    X = np.ascontiguousarray(X)
+    n = _threads(X.shape[0], threads)
+    if (compiled and _DD_ALL is not None and tuple(nodes) == _OUT
+            and (len(X) >= DD_COMPILE_ROWS or _DD_ALL.started())):
+        return _DD_ALL(X, n)  # a few rows do not start the compiler
     if not _DD_ARRAYS:
         kind = np.array([op[0] for op in _SLP], dtype=np.intc)
         a = np.array([op[1] if op[0] != 1 else 0 for op in _SLP], dtype=np.int64)
         b = np.array([op[2] for op in _SLP], dtype=np.int64)
-        consts = [op[1] if op[0] == 1 else 0 for op in _SLP]
-        chi = np.array([float(c) for c in consts])
-        clo = np.array([float(c - int(h)) for c, h in zip(consts, chi)])
+        chi, clo = np.zeros(len(_SLP)), np.zeros(len(_SLP))
+        for i in np.flatnonzero(kind == 1):
+            c = _SLP[i][1]
+            chi[i] = float(c)
+            clo[i] = float(c - int(chi[i]))
         fn = _library("rt").dd_eval
         fn.restype = None
         fn.argtypes = [ctypes.c_void_p] * 6 + [ctypes.c_long] * 2 + [ctypes.c_void_p] + \
@@ -666,15 +738,13 @@ def _dd_c(X, nodes, dens):
                                                             ctypes.c_int]
         _DD_ARRAYS.extend([fn, kind, a, b, chi, clo])
     fn, kind, a, b, chi, clo = _DD_ARRAYS
-    steps = np.array([i for i, *_ in _dd_steps(nodes)], dtype=np.int64)
-    X = np.ascontiguousarray(X)
+    steps = np.flatnonzero(_need(nodes)).astype(np.int64)
     outs = np.array(nodes, dtype=np.int64)
     dd = np.array([float(d) for d in dens])
     O = np.empty((X.shape[0], len(nodes)))
     fn(kind.ctypes.data, a.ctypes.data, b.ctypes.data, chi.ctypes.data, clo.ctypes.data,
        steps.ctypes.data, len(steps), len(_SLP), X.ctypes.data, X.shape[0], X.shape[1],
-       outs.ctypes.data, dd.ctypes.data, len(nodes), O.ctypes.data,
-       _threads(X.shape[0], None))
+       outs.ctypes.data, dd.ctypes.data, len(nodes), O.ctypes.data, n)
     return O
 
 
@@ -683,7 +753,7 @@ def _interp_c(nodes, dens, factors=None):
     :func:`_schedule`, with constants in a table."""
     state = []
 
-    def kernel(X, threads=1):
+    def kernel(X, threads=1, rtol=None):
         if not state:
             steps, nslots = _schedule(nodes)
             consts, code = [], []
@@ -742,41 +812,44 @@ def _tiered(interpreted, compiled, group, eager):
         else:
             threading.Thread(target=build, name=f"bracketalg-cc-{group}", daemon=True).start()
 
-    def kernel(X, threads=1):
+    def kernel(X, threads=1, rtol=RTOL):
         start()
-        return (compiled if state["ready"] else interpreted)(X, threads)
+        return (compiled if state["ready"] else interpreted)(X, threads, rtol)
 
     kernel.ready = lambda: state["ready"]
+    kernel.started = lambda: state["started"]
     if eager:
         start()
     return kernel
 
 
 def _magnitudes(kernel):
-    return lambda X, threads=1: kernel(X, threads)[1]
+    return lambda X, threads=1, rtol=None: kernel(X, threads)[1]
 
 
 def _bind(name, group, nout, fused):
-    def kernel(X, threads=1):
+    """A compiled kernel: values; fused, also the error bounds and the number of entries
+    whose bound exceeds ``rtol`` times their value."""
+    def kernel(X, threads=1, rtol=RTOL):
         fn = _FUNCTIONS.get(name)
         if fn is None:
             fn = getattr(_library(group), name)
-            fn.restype = None
+            fn.restype = ctypes.c_long
             fn.argtypes = [ctypes.c_void_p, ctypes.c_long, ctypes.c_void_p, ctypes.c_void_p,
-                           ctypes.c_int]
+                           ctypes.c_int, ctypes.c_double]
             _FUNCTIONS[name] = fn
         O = np.empty((X.shape[0], nout))
         B = np.empty((X.shape[0], nout)) if fused else None
-        fn(X.ctypes.data, X.shape[0], O.ctypes.data, None if B is None else B.ctypes.data,
-           int(threads))
-        return (O, B) if fused else O
+        flagged = fn(X.ctypes.data, X.shape[0], O.ctypes.data,
+                     None if B is None else B.ctypes.data, int(threads), float(rtol))
+        return (O, B, flagged) if fused else O
     return kernel
 '''
 
 _NUMBA_BINDER = '''
 
 def _bind_numba(fn):
-    def kernel(X, threads=1):
+    def kernel(X, threads=1, rtol=None):
         numba.set_num_threads(max(1, min(int(threads), numba.config.NUMBA_NUM_THREADS)))
         return fn(X)
     return kernel
@@ -785,5 +858,6 @@ def _bind_numba(fn):
 
 __all__ = [
     "C_FLAGS", "C_INTERPRET", "C_LANES", "C_LARGE", "C_OPT_LARGE", "C_OPT_SMALL", "C_PART",
-    "NUMBA_BLOCK", "NUMBA_MAX_STATEMENTS", "NUMPY_BLOCK", "PARALLEL_MIN_ROWS", "RTOL",
+    "DD_COMPILE_ROWS", "NUMBA_BLOCK", "NUMBA_MAX_STATEMENTS", "NUMPY_BLOCK",
+    "PARALLEL_MIN_ROWS", "RTOL",
 ]
