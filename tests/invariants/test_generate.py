@@ -69,9 +69,9 @@ def test_dimensions_match_cayley_sylvester(n):
 
 @pytest.mark.parametrize("n,d", [(3, 4), (4, 6), (5, 4), (6, 4)])
 def test_exhaustive_screening_agrees(n, d):
-    """Without the kernel dimension, screening every tableau finds the same dimension."""
+    """Without a known dimension, screening every tableau finds the same dimension."""
     system = FormSystem.of("binary", [n])
-    space = invariant_space(system, "projective", d, use_kernel=False)
+    space = invariant_space(system, "projective", d, use_kernel=False, use_formula=False)
     assert space.dimension_source == "exhaustive"
     assert space.dimension == cayley_sylvester(n, d)
 

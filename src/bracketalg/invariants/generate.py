@@ -37,6 +37,7 @@ import flint
 from bracketalg.algebra.linalg import DEFAULT_PRIME, IncrementalEchelon
 from bracketalg.algebra.polynomials import primitive_integer_polynomial
 from bracketalg.errors import TooExpensiveError
+from bracketalg.invariants.dimensions import invariant_dimension
 from bracketalg.invariants.forms import FormSystem
 from bracketalg.invariants.groups import XI, Bracket, check_group
 from bracketalg.invariants.lie import kernel_invariant_space
@@ -97,7 +98,7 @@ class DegreeSpace:
     zero: int = 0  # evaluated to zero
     dependent: int = 0  # evaluated to a combination of earlier ones
     products: int = 0  # basis elements that are products of lower-degree ones
-    dimension_source: str = ""  # "exhaustive", "kernel", "given"
+    dimension_source: str = ""  # "exhaustive", "kernel", "character formula", "given"
     seconds: float = 0.0
 
 
@@ -247,6 +248,7 @@ def invariant_space(
     lower: Sequence[DegreeSpace] = (),
     dimension: int | None = None,
     use_kernel: bool = True,
+    use_formula: bool = True,
     seed: int = 0,
     p: int = DEFAULT_PRIME,
     max_candidates: int = DEFAULT_MAX_CANDIDATES,
@@ -258,14 +260,19 @@ def invariant_space(
     """A basis of the invariants of total degree ``degree`` by the symbolic method.
 
     ``lower``: bases of lower degrees (their products are tried first).  ``dimension``: the
-    known dimension (else, with ``use_kernel``, the kernel method's mod-p dimension; else
-    every candidate is screened).  ``seed`` fixes the screening points and the order of the
+    known dimension (else, for the projective group, the exact one of the Weyl character
+    formula, :mod:`bracketalg.invariants.dimensions`, with ``use_formula``; else, with
+    ``use_kernel``, the kernel
+    method's mod-p dimension; else every candidate is screened).  ``seed`` fixes the screening points and the order of the
     tableaux (``random_draws`` random tableaux are tried before the exhaustive enumeration); it
     changes only which of the equivalent bases is found.
     """
     check_group(group, system.nvars)
     start = time.perf_counter()
     source = "given" if dimension is not None else ""
+    if dimension is None and use_formula and group == "projective":
+        dimension = invariant_dimension(system, degree)
+        source = "character formula"
     if dimension is None and use_kernel:
         dimension = _kernel_dimension(system, group, degree, p)
         source = "kernel"

@@ -149,19 +149,26 @@ def _catalog_invariants(
     spaces: Sequence[DegreeSpace],
     system: FormSystem,
     generator_flags: dict[tuple[int, int], bool] | None,
+    texts: dict[tuple[int, int], tuple[str, int]] | None = None,
 ) -> list[CatalogInvariant]:
+    """The catalog records of the spaces' invariants; ``texts`` caches (text, terms) per
+    (degree, index) across the checkpoints of one run (a polynomial is printed once)."""
+    texts = {} if texts is None else texts
     out = []
     for space in spaces:
         for j, inv in enumerate(space.invariants):
-            poly = inv.polynomial
+            key = (space.degree, j)
+            if key not in texts:
+                texts[key] = (system.ring.to_string(inv.polynomial), len(inv.polynomial))
+            text, terms = texts[key]
             out.append(
                 CatalogInvariant(
                     id=f"I{space.degree}_{j + 1}",
                     degree=space.degree,
                     weight=inv.weight,
                     symbol=inv.symbol,
-                    polynomial=system.ring.to_string(poly),
-                    terms=len(poly.to_dict()),
+                    polynomial=text,
+                    terms=terms,
                     generator=None
                     if generator_flags is None
                     else generator_flags[(space.degree, j)],
@@ -231,9 +238,11 @@ def build_catalog(
     if pruner != "none" and spaces:
         pruned = run_pruner(spaces, pruner, group, seed)
 
+    texts: dict[tuple[int, int], tuple[str, int]] = {}
+
     def current() -> Catalog:
         return assemble_catalog(system, group, spaces, method=method, pruner=pruner, seed=seed,
-                                seconds=time.perf_counter() - start, pruned=pruned)
+                                seconds=time.perf_counter() - start, pruned=pruned, texts=texts)
 
     for degree in range(len(spaces) + 1, max_degree + 1):
         if not weight_is_integral(system, group, degree):
@@ -258,10 +267,12 @@ def build_catalog(
             progress(f"degree {degree}: dimension {s.dimension} ({s.seconds:.2f} s)\n")
         if pruner != "none":
             pruned = run_pruner(spaces[-1:], pruner, group, seed, previous=pruned)
-        catalog = current()
         if output is not None:  # checkpoint: every completed degree is on disk
+            catalog = current()
             write_catalog(catalog, output, "json")
-    if catalog is None:  # nothing to compute (a resumed catalog already that far)
+        else:
+            catalog = None
+    if catalog is None:  # the last degree, or nothing to compute (a resumed catalog)
         catalog = current()
     if output is not None and format != "json":
         write_catalog(catalog, output, format)
@@ -290,6 +301,7 @@ def assemble_catalog(
     seed: int,
     seconds: float,
     pruned=None,
+    texts: dict[tuple[int, int], tuple[str, int]] | None = None,
 ) -> Catalog:
     """Turn per-degree bases (and the pruner's result for them, if any) into a :class:`Catalog`
     with generator flags and absolute invariants."""
@@ -301,7 +313,7 @@ def assemble_catalog(
             (d, j): bool(f) for d, row in prune_result.flags.items() for j, f in enumerate(row)
         }
         extra.update(prune_result.catalog_fields())
-    invariants = _catalog_invariants(spaces, system, flags)
+    invariants = _catalog_invariants(spaces, system, flags, texts)
     absolute: list[AbsoluteInvariant] = []
     if prune_result is not None:
         by_position = {(inv.degree, int(inv.id.rsplit("_", 1)[1]) - 1): inv for inv in invariants}
