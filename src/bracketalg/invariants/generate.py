@@ -62,6 +62,8 @@ __all__ = [
     "exact_invariant",
     "kernel_coordinates",
     "product_invariant",
+    "BasisScreen",
+    "screen_tableaux",
     "invariant_space",
 ]
 
@@ -240,6 +242,134 @@ def _kernel_dimension(system: FormSystem, group: str, degree: int, p: int) -> in
     return int(kernel_invariant_space(system, group, degree, p=p, basis=False).dimension)
 
 
+class BasisScreen:
+    """The screening state of one degree: value vectors at ``npts`` points mod p, reduced by
+    an :class:`~bracketalg.algebra.linalg.IncrementalEchelon`; ``kept`` holds the items whose
+    values were independent, ``counts`` what happened to the others.  ``dimension`` (None:
+    unknown) is where screening stops."""
+
+    def __init__(self, npts: int, dimension: int | None, p: int):
+        self.npts, self.dimension, self.p = npts, dimension, p
+        self.echelon = IncrementalEchelon(ncols=npts, p=p)
+        self.kept: list = []
+        self.skipped: list[Candidate] = []
+        self.counts = {"generated": 0, "zero": 0, "dependent": 0, "products": 0}
+
+    def full(self) -> bool:
+        return self.dimension is not None and self.echelon.rank == self.dimension
+
+    def offer(self, item, values: Sequence[int]) -> bool:
+        """Keep ``item`` when ``values`` are independent of those kept; returns whether kept."""
+        if not any(values):
+            self.counts["zero"] += 1
+            return False
+        if self.echelon.add(values):
+            self.kept.append(item)
+            if self.dimension is None and self.echelon.rank >= self.npts - 2:
+                raise RuntimeError("too few screening points for exhaustive mode")
+            return True
+        self.counts["dependent"] += 1
+        return False
+
+
+def screen_tableaux(
+    screen: BasisScreen,
+    system: FormSystem,
+    group: str,
+    degree: int,
+    points: Sequence[Sequence[int]],
+    *,
+    seed: int = 0,
+    max_candidates: int = DEFAULT_MAX_CANDIDATES,
+    executor: Executor | None = None,
+    batch_size: int = 32,
+    random_draws: int = 2000,
+    progress: Callable[[str], None] | None = None,
+) -> None:
+    """Offer candidate tableaux of ``degree`` to ``screen`` until it is full: ``random_draws``
+    random draws (when the enumeration is large), then the exhaustive enumeration, one per
+    orbit key first, then the skipped ones.  Values are computed at ``points`` mod
+    ``screen.p``, in batches split over ``executor``.
+
+    Raises
+    ------
+    TooExpensiveError
+        When ``max_candidates`` candidates were screened without filling the screen.
+    """
+    p, counts, echelon, dimension = screen.p, screen.counts, screen.echelon, screen.dimension
+    seen_keys: set = set()
+    rng = random.Random(seed * 7919 + degree)
+    splits = multidegrees(system, degree)
+
+    def stream():
+        tried: set = set()
+        # random draws pay off only when the enumeration is large (the count is exact and cheap)
+        total = count_candidates(system, group, degree)
+        draws = random_draws if total is not None and total > 4 * random_draws else 0
+        misses = 0
+        for _ in range(draws):
+            degs = splits[rng.randrange(len(splits))]
+            for cand in random_candidates(system, group, degs, rng, 1):
+                if (cand.degrees, cand.monomial) in tried:
+                    misses += 1
+                    continue
+                misses = 0
+                tried.add((cand.degrees, cand.monomial))
+                yield cand
+            if misses > 100:  # the draws keep repeating themselves: enumerate instead
+                break
+        for degs in splits:
+            for cand in candidates(system, group, degs):
+                if (cand.degrees, cand.monomial) not in tried:
+                    yield cand
+
+    def flush(batch: list[Candidate]) -> None:
+        for cand, vals in zip(batch, _evaluate_batches(system, batch, points, p, executor)):
+            if screen.full():
+                break
+            screen.offer(cand, vals)
+        if progress:
+            progress(
+                f"degree {degree}: {counts['generated']} tableaux, {echelon.rank}"
+                f"/{dimension if dimension is not None else '?'} invariants"
+            )
+
+    def run(source_iter, first_pass: bool) -> None:
+        batch: list[Candidate] = []
+        for cand in source_iter:
+            if screen.full():
+                return
+            if first_pass:
+                counts["generated"] += 1
+                if counts["generated"] > max_candidates:
+                    estimate = count_candidates(system, group, degree)
+                    raise TooExpensiveError(
+                        f"degree {degree}: {max_candidates} candidate tableaux screened without "
+                        f"completing the basis ({echelon.rank} of "
+                        f"{dimension if dimension is not None else '?'} invariants found; "
+                        f"{'an unknown number' if estimate is None else f'{estimate:,}'} "
+                        "candidates in all)",
+                        estimate=estimate, limit=max_candidates, parameter="max_candidates",
+                    )
+                letter_form = LetterLayout.for_degrees(system, cand.degrees).letter_form
+                key = (cand.degrees, cand.weight, orbit_key(cand.monomial, letter_form))
+                if key in seen_keys:
+                    screen.skipped.append(cand)
+                    continue
+                seen_keys.add(key)
+            batch.append(cand)
+            if len(batch) >= batch_size:
+                flush(batch)
+                batch = []
+        if batch and not screen.full():
+            flush(batch)
+
+    if not screen.full():
+        run(stream(), first_pass=True)
+    if not screen.full():
+        run(iter(list(screen.skipped)), first_pass=False)
+
+
 def invariant_space(
     system: FormSystem,
     group: str,
@@ -283,22 +413,7 @@ def invariant_space(
         )
     npts = (dimension + 4) if dimension is not None else 24
     points = screening_points(system, npts, seed, p)
-    echelon = IncrementalEchelon(ncols=npts, p=p)
-    kept: list[Invariant | Candidate] = []
-    counts = {"generated": 0, "zero": 0, "dependent": 0, "products": 0}
-
-    def full() -> bool:
-        return dimension is not None and echelon.rank == dimension
-
-    def offer(item, values) -> None:
-        if not any(values):
-            counts["zero"] += 1
-        elif echelon.add(values):
-            kept.append(item)
-            if dimension is None and echelon.rank >= npts - 2:
-                raise RuntimeError("too few screening points for exhaustive mode")
-        else:
-            counts["dependent"] += 1
+    screen = BasisScreen(npts, dimension, p)
 
     # 1. products of lower-degree basis invariants
     by_degree = {s.degree: s for s in lower}
@@ -311,100 +426,31 @@ def invariant_space(
         return values_cache[key]
 
     for e in range(1, degree // 2 + 1):
-        if full() or e not in by_degree or degree - e not in by_degree:
+        if screen.full() or e not in by_degree or degree - e not in by_degree:
             continue
         left, right = by_degree[e].invariants, by_degree[degree - e].invariants
         for i, a in enumerate(left):
             for j, b in enumerate(right):
                 if e == degree - e and j < i:
                     continue
-                if full():
+                if screen.full():
                     break
                 vals = [x * y % p for x, y in zip(values_of(a), values_of(b))]
-                before = len(kept)
-                offer((a, b), vals)
-                counts["products"] += len(kept) - before
+                before = len(screen.kept)
+                screen.offer((a, b), vals)
+                screen.counts["products"] += len(screen.kept) - before
 
-    # 2. tableaux: random draws, then the exhaustive enumeration, one per orbit key first,
-    #    then the skipped ones
-    seen_keys: set = set()
-    skipped: list[Candidate] = []
-    rng = random.Random(seed * 7919 + degree)
-    splits = multidegrees(system, degree)
-
-    def stream():
-        tried: set = set()
-        # random draws pay off only when the enumeration is large (the count is exact and cheap)
-        total = count_candidates(system, group, degree)
-        draws = random_draws if total is not None and total > 4 * random_draws else 0
-        misses = 0
-        for _ in range(draws):
-            degs = splits[rng.randrange(len(splits))]
-            for cand in random_candidates(system, group, degs, rng, 1):
-                if (cand.degrees, cand.monomial) in tried:
-                    misses += 1
-                    continue
-                misses = 0
-                tried.add((cand.degrees, cand.monomial))
-                yield cand
-            if misses > 100:  # the draws keep repeating themselves: enumerate instead
-                break
-        for degs in splits:
-            for cand in candidates(system, group, degs):
-                if (cand.degrees, cand.monomial) not in tried:
-                    yield cand
-
-    def run(source_iter, first_pass: bool) -> None:
-        batch: list[Candidate] = []
-        for cand in source_iter:
-            if full():
-                return
-            if first_pass:
-                counts["generated"] += 1
-                if counts["generated"] > max_candidates:
-                    estimate = count_candidates(system, group, degree)
-                    raise TooExpensiveError(
-                        f"degree {degree}: {max_candidates} candidate tableaux screened without "
-                        f"completing the basis ({echelon.rank} of "
-                        f"{dimension if dimension is not None else '?'} invariants found; "
-                        f"{'an unknown number' if estimate is None else f'{estimate:,}'} "
-                        "candidates in all)",
-                        estimate=estimate, limit=max_candidates, parameter="max_candidates",
-                    )
-                letter_form = LetterLayout.for_degrees(system, cand.degrees).letter_form
-                key = (cand.degrees, cand.weight, orbit_key(cand.monomial, letter_form))
-                if key in seen_keys:
-                    skipped.append(cand)
-                    continue
-                seen_keys.add(key)
-            batch.append(cand)
-            if len(batch) >= batch_size:
-                flush(batch)
-                batch = []
-        if batch and not full():
-            flush(batch)
-
-    def flush(batch: list[Candidate]) -> None:
-        for cand, vals in zip(batch, _evaluate_batches(system, batch, points, p, executor)):
-            if full():
-                break
-            offer(cand, vals)
-        if progress:
-            progress(
-                f"degree {degree}: {counts['generated']} tableaux, {echelon.rank}"
-                f"/{dimension if dimension is not None else '?'} invariants"
-            )
-
-    if not full():
-        run(stream(), first_pass=True)
-    if not full():
-        run(iter(skipped), first_pass=False)
+    # 2. tableaux
+    screen_tableaux(screen, system, group, degree, points, seed=seed,
+                    max_candidates=max_candidates, executor=executor, batch_size=batch_size,
+                    random_draws=random_draws, progress=progress)
+    echelon, kept, counts, skipped = screen.echelon, screen.kept, screen.counts, screen.skipped
     if dimension is None:
         dimension = echelon.rank
     elif echelon.rank < dimension:
         raise RuntimeError(
             f"degree {degree}: the tableaux gave {echelon.rank} independent invariants but the "
-            f"kernel method says {dimension}; this is a bug, please report it"
+            f"known dimension is {dimension} ({source}); this is a bug, please report it"
         )
     invariants = tuple(
         product_invariant(system, *item)
