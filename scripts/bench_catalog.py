@@ -1,38 +1,137 @@
-"""Benchmark the invariant generator (``--method symbolic``) against two peers, in one run:
+"""Benchmark the invariant generator (``--method symbolic``) against its peers, in one run.
 
-* the weight-zero kernel method (Lie raising operators on weight-0 monomials, mod p;
-  ``bracketalg.invariants.lie``) computing the same invariant spaces' dimensions;
-* a plain sympy expansion of the same bracket monomials that the symbolic method expanded
-  (expand the determinants, then apply the umbral rule term by term), for one degree each.
+Modes (each case in a fresh subprocess, so that its peak memory is its own):
 
-Prints, per catalog: candidate tableaux generated, products used, CPU and wall seconds of
-generation + linear pruning (``build_catalog``), peak memory (ru_maxrss), the kernel peer's
-CPU seconds and the ratio.
+* default (short) and ``--full`` (the issue's four targets): ``build_catalog`` with the
+  symbolic method (generation + linear pruning + exact bases) against the same catalog by the
+  weight-zero kernel method (``method="kernel"``) and against the kernel method's mod-p
+  dimensions alone (``kernel_dimensions``); CPU seconds, ratios, peak memory.
+* ``--tables``: the published generator tables, each by :func:`build_generator_table` (the
+  symbolic method on values, exact confirmation), against the kernel method's catalog through
+  the same degree (given the same time limit).
 
-    python scripts/bench_catalog.py            # short run
-    python scripts/bench_catalog.py --full     # the issue's targets
+Every row prints the generator degrees found against the published ones, READ from
+``../shared/reference/invariant_generators.md`` (the row says so when that file is absent).
+The short mode also times a plain sympy expansion of the same bracket monomials.
+
+    python scripts/bench_catalog.py                 # short run
+    python scripts/bench_catalog.py --full          # the four speed targets
+    python scripts/bench_catalog.py --tables        # the published tables (long)
+    python scripts/bench_catalog.py --tables --only septic --timeout 900
 """
 
 from __future__ import annotations
 
 import argparse
+import json
+import os
 import resource
+import subprocess
+import sys
 import time
+from collections import Counter
+from pathlib import Path
 
 from bracketalg.invariants.forms import FormSystem, multinomial
 from bracketalg.invariants.generate import invariant_space
 from bracketalg.invariants.lie import kernel_dimensions
 from bracketalg.invariants.pipeline import build_catalog
+from bracketalg.invariants.published import DEGREE_NAMES, read_published_generators
 from bracketalg.invariants.tableaux import letter_names
+from bracketalg.invariants.tables import build_generator_table
 
+ROOT = Path(__file__).resolve().parents[1]
+REFERENCE = ROOT / ".." / "shared" / "reference" / "invariant_generators.md"
 SHORT = [("binary", 5, 12), ("binary", 6, 10), ("ternary", 3, 8), ("ternary", 4, 6)]
 FULL = [("binary", 5, 18), ("binary", 6, 15), ("ternary", 3, 12), ("ternary", 4, 9)]
+TABLES = [("binary", 5, 18), ("binary", 6, 15), ("binary", 8, 10), ("ternary", 4, 18),
+          ("binary", 7, 30)]
+NAMES = {v: k for k, v in DEGREE_NAMES.items()}
 
 
-def timed(fn):
+def worker(job: str, kind: str, n: int, top: int) -> dict:
+    """One measurement, in this process: CPU/wall seconds, peak RSS, generator degrees."""
+    system = FormSystem.of(kind, [n])
     c0, w0 = time.process_time(), time.perf_counter()
-    out = fn()
-    return out, time.process_time() - c0, time.perf_counter() - w0
+    if job == "table":
+        table = build_generator_table(system, top)
+        degrees = table.generator_degrees
+    elif job == "dims":
+        kernel_dimensions(system, "projective", top)
+        degrees = None
+    else:
+        cat = build_catalog(system, "projective", top, method=job)
+        degrees = sorted(int(d) for d, c in cat.extra["generators_by_degree"].items()
+                         for _ in range(c))
+    return {"cpu": time.process_time() - c0, "wall": time.perf_counter() - w0,
+            "peak_mib": resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 1024,
+            "degrees": degrees}
+
+
+def measure(job: str, kind: str, n: int, top: int, timeout: float) -> dict | None:
+    """:func:`worker` in a subprocess; None when it passes ``timeout`` seconds."""
+    cmd = [sys.executable, __file__, "--worker", job, kind, str(n), str(top)]
+    try:
+        out = subprocess.run(cmd, capture_output=True, text=True, timeout=timeout, check=True,
+                             env=os.environ)
+    except subprocess.TimeoutExpired:
+        return None
+    except subprocess.CalledProcessError as exc:
+        return {"error": (exc.stderr.strip().splitlines() or ["failed"])[-1]}
+    return json.loads(out.stdout.strip().splitlines()[-1])
+
+
+def compact(degrees) -> str:
+    """``[4, 8, 8, 8]`` -> ``4, 8×3``."""
+    if degrees is None:
+        return "?"
+    c = Counter(degrees)
+    return ", ".join(f"{d}×{c[d]}" if c[d] > 1 else f"{d}" for d in sorted(c)) or "none"
+
+
+def published_through(published, kind: str, n: int, top: int):
+    if published is None:
+        return None
+    degs = published.get((kind, n))
+    return None if degs is None else [d for d in degs if d <= top]
+
+
+def fmt_s(res) -> str:
+    if res is None:
+        return "timeout"
+    if "error" in res:
+        return "error"
+    return f"{res['cpu']:.2f}"
+
+
+def run_rows(cases, jobs, timeout, published) -> None:
+    label = {"symbolic": "symbolic", "table": "table", "kernel": "kernel", "dims": "kdims"}
+    head = (f"{'case':<24}{'generators (found)':<42}{'published?':<12}"
+            + "".join(f"{label[j] + ' cpu s':>15}" for j in jobs)
+            + f"{'ratio':>7}{'peak MiB':>10}")
+    print(head)
+    for kind, n, top in cases:
+        res = {j: measure(j, kind, n, top, timeout) for j in jobs}
+        main = res[jobs[0]]
+        found = None if not main or "error" in main else main["degrees"]
+        want = published_through(published, kind, n, top)
+        if want is None:
+            verdict = "no reference" if published is None else "not listed"
+        else:
+            verdict = "yes" if found == want else "NO"
+        peer = res[jobs[1]]
+        ratio = (f"{main['cpu'] / peer['cpu']:.2f}" if main and peer and "error" not in main
+                 and "error" not in peer else "-")
+        peak = f"{main['peak_mib']:.0f}" if main and "error" not in main else "-"
+        name = f"{kind} {NAMES.get(n, n)} ≤ {top}"
+        print(f"{name:<24}{compact(found):<42}{verdict:<12}"
+              + "".join(f"{fmt_s(res[j]):>15}" for j in jobs) + f"{ratio:>7}{peak:>10}",
+              flush=True)
+        if want is not None and found != want:
+            print(f"{'':<24}published: {compact(want)}")
+        for j in jobs:
+            if res[j] and "error" in res[j]:
+                print(f"{'':<24}{j}: {res[j]['error']}")
 
 
 def sympy_expand(system: FormSystem, monomial, letter_form) -> float:
@@ -63,33 +162,52 @@ def sympy_expand(system: FormSystem, monomial, letter_form) -> float:
     return time.perf_counter() - start
 
 
-def main() -> None:
-    parser = argparse.ArgumentParser(description=__doc__)
-    parser.add_argument("--full", action="store_true")
-    args = parser.parse_args()
-    cases = FULL if args.full else SHORT
-    print(f"{'catalog':<22}{'tableaux':>9}{'products':>9}{'cpu s':>8}{'wall s':>8}"
-          f"{'kernel cpu s':>13}{'ratio':>7}{'peak MiB':>9}")
-    for kind, n, top in cases:
-        system = FormSystem.of(kind, [n])
-        cat, cpu, wall = timed(lambda s=system, t=top: build_catalog(s, "projective", t))
-        _, kcpu, _ = timed(lambda s=system, t=top: kernel_dimensions(s, "projective", t))
-        peak = resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 1024
-        tab = cat.provenance.get("tableaux", {})
-        generated = sum(v["generated"] for v in tab.values())
-        products = sum(1 for i in cat.invariants if i.symbol and i.symbol.count("[") > 0) - len(
-            [i for i in cat.invariants if i.generator])
-        name = f"{kind} {n}, d <= {top}"
-        print(f"{name:<22}{generated:>9}{max(products, 0):>9}{cpu:>8.2f}{wall:>8.2f}{kcpu:>13.2f}"
-              f"{cpu / max(kcpu, 1e-9):>7.1f}{peak:>9.0f}", flush=True)
+def sympy_rows() -> None:
     print("\nsympy expansion of the same kept tableaux (one degree each):")
     for kind, n, d in [("binary", 4, 6), ("binary", 5, 8), ("ternary", 3, 6), ("ternary", 4, 3)]:
         system = FormSystem.of(kind, [n])
-        space, _, wall = timed(lambda s=system, dd=d: invariant_space(s, "projective", dd))
+        start = time.perf_counter()
+        space = invariant_space(system, "projective", d)
+        wall = time.perf_counter() - start
         peer = sum(sympy_expand(system, inv.monomial, inv.letter_form)
                    for inv in space.invariants if inv.monomial is not None)
         print(f"  {kind} {n} degree {d}: bracketalg {wall:.3f} s (screening + expansion), "
               f"sympy {peer:.3f} s for the expansions alone ({peer / wall:.0f}x)", flush=True)
+
+
+def main() -> None:
+    parser = argparse.ArgumentParser(description=__doc__,
+                                     formatter_class=argparse.RawDescriptionHelpFormatter)
+    mode = parser.add_mutually_exclusive_group()
+    mode.add_argument("--full", action="store_true", help="the four speed targets")
+    mode.add_argument("--tables", action="store_true", help="the published generator tables")
+    mode.add_argument("--worker", nargs=4, metavar=("JOB", "KIND", "N", "TOP"),
+                      help=argparse.SUPPRESS)
+    parser.add_argument("--only", nargs="*", help="form names to run, e.g. septic quartic")
+    parser.add_argument("--timeout", type=float, default=600.0,
+                        help="seconds per measurement (default 600)")
+    args = parser.parse_args()
+    if args.worker:
+        job, kind, n, top = args.worker
+        print(json.dumps(worker(job, kind, int(n), int(top))))
+        return
+    if REFERENCE.exists():
+        published = read_published_generators(REFERENCE)
+        print(f"published generators read from {REFERENCE.resolve()}")
+    else:
+        published = None
+        print(f"{REFERENCE} is absent: the published degrees are not compared")
+    out = subprocess.run(["uptime"], capture_output=True, text=True).stdout.strip()
+    print(f"load: {out}  (CPU seconds; ratio = first column / second)")
+    cases = TABLES if args.tables else FULL if args.full else SHORT
+    if args.only:
+        cases = [c for c in cases if NAMES.get(c[1]) in args.only or c[0] in args.only]
+    if args.tables:
+        run_rows(cases, ["table", "kernel"], args.timeout, published)
+    else:
+        run_rows(cases, ["symbolic", "kernel", "dims"], args.timeout, published)
+    if not args.full and not args.tables:
+        sympy_rows()
 
 
 if __name__ == "__main__":

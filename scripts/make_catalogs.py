@@ -1,19 +1,36 @@
 """Regenerate the committed catalogs under ``catalogs/`` and their index ``catalogs/README.md``.
 
-Each catalog goes as far in degree as runs in a few minutes here (2 cores).  Run from the
-repository root:  ``python scripts/make_catalogs.py [--only NAME ...]``.
+Each catalog goes as far in degree as runs in a few minutes here (2 cores).  Two kinds:
+
+* catalogs (``NAME.json``, :mod:`bracketalg.invariants.catalog`): an exact basis of every
+  degree, pruned to the minimal generators;
+* generator tables (``NAME_generators.json.gz``, :mod:`bracketalg.invariants.tables`): the
+  published tables of minimal generators, by symbol (and polynomial where small), with the
+  dimensions and the exactly confirmed counts -- the bases are too big to store.
+
+Run from the repository root:  ``python scripts/make_catalogs.py [--only NAME ...]`` (a file
+stem, e.g. ``binary8_projective`` or ``binary7_projective_generators``); ``--index`` only
+rewrites the README.
 """
 
 from __future__ import annotations
 
 import argparse
+import resource
+import sys
 import time
+from dataclasses import replace
 from pathlib import Path
 
 from bracketalg.fileio import atomic_write_text
 from bracketalg.invariants.catalog import read_catalog
 from bracketalg.invariants.forms import FormSystem
 from bracketalg.invariants.pipeline import build_catalog, default_output_name
+from bracketalg.invariants.tables import (
+    build_generator_table,
+    read_generator_table,
+    write_generator_table,
+)
 
 #: (form kind, form degree, group, max degree)
 CATALOGS = [
@@ -22,6 +39,7 @@ CATALOGS = [
     ("binary", 4, "projective", 16),
     ("binary", 5, "projective", 20),
     ("binary", 6, "projective", 16),
+    ("binary", 8, "projective", 10),
     ("ternary", 2, "projective", 9),
     ("ternary", 2, "affine", 8),
     ("ternary", 2, "euclidean", 6),
@@ -36,12 +54,23 @@ CATALOGS = [
     ("quaternary", 2, "euclidean", 4),
 ]
 
+#: The published generator tables: (form kind, form degree, max degree).
+TABLES = [
+    ("binary", 5, 18),
+    ("binary", 6, 15),
+    ("binary", 8, 10),
+    ("binary", 7, 30),
+    ("ternary", 4, 18),
+]
+
 FORM_NAMES = {
     ("binary", 2): "binary quadratic",
     ("binary", 3): "binary cubic",
     ("binary", 4): "binary quartic",
     ("binary", 5): "binary quintic",
     ("binary", 6): "binary sextic",
+    ("binary", 7): "binary septic",
+    ("binary", 8): "binary octic",
     ("ternary", 2): "conic",
     ("ternary", 3): "plane cubic",
     ("ternary", 4): "plane quartic",
@@ -70,7 +99,47 @@ def write_index(root: Path) -> None:
             f"| `{path.name}` | {FORM_NAMES.get(key, key)} | {cat.group} | {cat.max_degree} "
             f"| {dims} | {gens} | {cat.provenance.get('seconds', '')} |"
         )
+    rows += [
+        "",
+        "## Generator tables",
+        "",
+        "Files `*_generators.json.gz` (gzip-compressed JSON, schema `bracketalg.generators/1`; "
+        "read them with `bracketalg.invariants.tables.read_generator_table`): the minimal "
+        "generators of the SL_k invariants by degree, each by its bracket symbol (an exact "
+        "definition: `GeneratorTable.evaluate` computes its exact values) and, where its weight "
+        "space has at most 5,000 monomials, its primitive integer polynomial; with the "
+        "dimensions of the invariant spaces (Weyl character formula), of the subalgebras "
+        "generated in lower degrees, and the generators' exact values at 8 integer points. "
+        "Counts confirmed exactly (integer points, exact ranks). Built by "
+        "`python scripts/make_catalogs.py --only NAME`.",
+        "",
+        "| file | form | through degree | generators (d: count) | expanded | seconds "
+        "| peak MiB |",
+        "|---|---|---|---|---|---|---|",
+    ]
+    for path in sorted(root.glob("*_generators.json.gz")):
+        table = read_generator_table(path)
+        key = (table.form["kind"], table.form["degrees"][0])
+        gens = ", ".join(f"{d}: {n}" for d, n in table.to_json_dict()["generators_by_degree"]
+                         .items())
+        expanded = sum(g.polynomial is not None for g in table.generators)
+        stopped = table.provenance.get("stopped")
+        rows.append(
+            f"| `{path.name}` | {FORM_NAMES.get(key, key)} | {table.max_degree}"
+            f"{' (' + stopped + ')' if stopped else ''} | {gens} "
+            f"| {expanded} of {len(table.generators)} | {table.provenance.get('seconds', '')} "
+            f"| {table.provenance.get('peak_mib', '')} |"
+        )
     atomic_write_text(root / "README.md", "\n".join(rows) + "\n")
+
+
+def _progress(start: float):
+    def show(message: str) -> None:
+        if message.endswith("\n"):
+            print(f"{time.perf_counter() - start:8.1f} s  {message.strip()}", file=sys.stderr,
+                  flush=True)
+
+    return show
 
 
 def main() -> None:
@@ -78,8 +147,24 @@ def main() -> None:
     parser.add_argument(
         "--only", nargs="*", help="file stems to regenerate, e.g. binary5_projective"
     )
+    parser.add_argument("--index", action="store_true", help="only rewrite the README")
     args = parser.parse_args()
     root = Path("catalogs")
+    if args.index:
+        write_index(root)
+        return
+    for kind, n, top in TABLES:
+        system = FormSystem.of(kind, [n])
+        out = root / f"{kind}{n}_projective_generators.json.gz"
+        if args.only and out.name.removesuffix(".json.gz") not in args.only:
+            continue
+        start = time.perf_counter()
+        table = build_generator_table(system, top, output=out, progress=_progress(start))
+        # peak memory of this process so far (run one table per process for its own figure)
+        peak = resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 1024
+        write_generator_table(
+            replace(table, provenance={**table.provenance, "peak_mib": round(peak)}), out)
+        print(f"{out}: through degree {top} in {time.perf_counter() - start:.1f} s", flush=True)
     for kind, n, group, top in CATALOGS:
         system = FormSystem.of(kind, [n])
         out = default_output_name(system, group)

@@ -12,14 +12,19 @@ from bracketalg.invariants.catalog import read_catalog
 from bracketalg.invariants.forms import FormSystem
 from bracketalg.invariants.lie import verify_by_group_elements, verify_invariant
 
-CATALOGS = sorted((Path(__file__).resolve().parents[2] / "catalogs").glob("*.json"))
+#: Catalogs whose exact checks take more than ~5 s each (run with the slow tests).
+SLOW = {"binary8_projective"}
+CATALOGS = [
+    pytest.param(p, id=p.stem, marks=[pytest.mark.slow] if p.stem in SLOW else [])
+    for p in sorted((Path(__file__).resolve().parents[2] / "catalogs").glob("*.json"))
+]
 
 
 def system_of(catalog) -> FormSystem:
     return FormSystem.of(catalog.form["kind"], catalog.form["degrees"])
 
 
-@pytest.mark.parametrize("path", CATALOGS, ids=[p.stem for p in CATALOGS])
+@pytest.mark.parametrize("path", CATALOGS)
 def test_catalog_invariants_verify(path):
     catalog = read_catalog(path)
     system = system_of(catalog)
@@ -34,7 +39,7 @@ def test_catalog_invariants_verify(path):
             ).ok, inv_id
 
 
-@pytest.mark.parametrize("path", CATALOGS, ids=[p.stem for p in CATALOGS])
+@pytest.mark.parametrize("path", CATALOGS)
 def test_catalog_bases_are_independent(path):
     """The invariants of each degree are linearly independent and as many as the dimension."""
     from bracketalg.algebra.linalg import rank_exact
@@ -51,8 +56,7 @@ def test_catalog_bases_are_independent(path):
         assert rank_exact(rows) == dim
 
 
-@pytest.mark.parametrize("path", [p for p in CATALOGS if p.stem.startswith("binary")],
-                         ids=lambda p: p.stem)
+@pytest.mark.parametrize("path", [p for p in CATALOGS if p.values[0].stem.startswith("binary")])
 def test_binary_catalog_dimensions_are_cayley_sylvester(path):
     from tests.invariants.test_generate import cayley_sylvester
 

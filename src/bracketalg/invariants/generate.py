@@ -252,6 +252,7 @@ class BasisScreen:
         self.npts, self.dimension, self.p = npts, dimension, p
         self.echelon = IncrementalEchelon(ncols=npts, p=p)
         self.kept: list = []
+        self.values: list[list[int]] = []  # the kept items' values (before reduction)
         self.skipped: list[Candidate] = []
         self.counts = {"generated": 0, "zero": 0, "dependent": 0, "products": 0}
 
@@ -265,6 +266,7 @@ class BasisScreen:
             return False
         if self.echelon.add(values):
             self.kept.append(item)
+            self.values.append([int(v) % self.p for v in values])
             if self.dimension is None and self.echelon.rank >= self.npts - 2:
                 raise RuntimeError("too few screening points for exhaustive mode")
             return True
@@ -334,6 +336,14 @@ def screen_tableaux(
                 f"/{dimension if dimension is not None else '?'} invariants"
             )
 
+    def size() -> int:
+        # a batch need not be much larger than what is missing (late degrees lack only a few
+        # generators, and every candidate costs an evaluation at every point)
+        if dimension is None:
+            return batch_size
+        workers = worker_count(executor)
+        return max(workers, min(batch_size, 2 * (dimension - echelon.rank)))
+
     def run(source_iter, first_pass: bool) -> None:
         batch: list[Candidate] = []
         for cand in source_iter:
@@ -358,7 +368,7 @@ def screen_tableaux(
                     continue
                 seen_keys.add(key)
             batch.append(cand)
-            if len(batch) >= batch_size:
+            if len(batch) >= size():
                 flush(batch)
                 batch = []
         if batch and not screen.full():

@@ -1,0 +1,518 @@
+"""Generator tables: the minimal generators of SL_k invariants of a form, degree by degree,
+without expanding every basis invariant.
+
+The catalogs (:mod:`bracketalg.invariants.catalog`) hold an exact basis of every degree; past
+the quintic and the sextic those bases are far too big (a degree-18 invariant of the ternary
+quartic has ~10⁶ terms, the septic's degree-30 space has dimension 92).  A minimal generating
+set needs much less, because everything is decided on *values*:
+
+1. The dimension of V_d (the degree-d invariants) is exact, from the Weyl character formula
+   (:mod:`bracketalg.invariants.dimensions`).
+2. A basis of V_d is assembled as in :mod:`bracketalg.invariants.generate`, but every element
+   is known by its structure only -- a product of two lower basis elements, or a bracket
+   tableau -- and by its values at seeded random points mod p (a product's values are products
+   of values; a tableau is evaluated by the umbral evaluator, never expanded).  Products are
+   offered first, in one batch (their independent subset is one ``nmod_mat`` echelon form),
+   then tableaux (:func:`~bracketalg.invariants.generate.screen_tableaux`) until the dimension
+   is reached.
+3. The products of lower basis elements span S_d, the degree-d part of the subalgebra generated
+   in lower degrees, so the tableaux that complete the basis are exactly the new generators of
+   degree d: their number is dim V_d − dim S_d.  (This is the degree-truncated linear pruner:
+   no Gröbner basis, no products of generators are ever multiplied out.)
+
+Exactness.  Values independent mod p are independent over QQ, so the basis and dim S_d ≥ the
+mod-p rank r_p are certified.  With ``confirm=True`` (the default) the count is confirmed
+exactly: the basis is evaluated at seeded integer points (exact integers; tableaux by the
+umbral evaluator, products as products), where its value matrix has full rank over QQ
+(``fmpz_mat.rank``), so evaluation there is injective on V_d; the exact rank of *all* the
+products' values is then dim S_d, and it must equal r_p (else the table raises instead of
+reporting a wrong count).  What remains randomised is only which basis is found.
+
+Generators' polynomials are expanded exactly when their torus weight space has at most
+``expand_terms`` monomials (a bound on their number of terms); the others are stored by their
+bracket symbol -- an exact definition, evaluated by :meth:`GeneratorTable.evaluate` -- and by
+their exact values at the table's integer points (``evaluation``).  Files: JSON, gzip-compressed
+when the name ends in ``.gz`` (:func:`read_generator_table` reads both).
+"""
+
+from __future__ import annotations
+
+import gzip
+import json
+import random
+import time
+from collections.abc import Callable, Sequence
+from concurrent.futures import Executor
+from dataclasses import asdict, dataclass, field
+from pathlib import Path
+from typing import Any
+
+import flint
+
+from bracketalg import __version__
+from bracketalg.algebra.linalg import DEFAULT_PRIME
+from bracketalg.algebra.polynomials import primitive_integer_polynomial
+from bracketalg.deadline import NEVER, Deadline
+from bracketalg.errors import BracketalgError, DeadlineExceeded, InputError, SchemaError
+from bracketalg.fileio import atomic_write_bytes
+from bracketalg.invariants.dimensions import invariant_dimension, weight_multiplicities
+from bracketalg.invariants.forms import FormSystem
+from bracketalg.invariants.generate import BasisScreen, screen_tableaux, screening_points
+from bracketalg.invariants.groups import Bracket
+from bracketalg.invariants.lie import random_group_element, transform_coefficients
+from bracketalg.invariants.tableaux import Candidate, symbol_string
+from bracketalg.invariants.umbral import LetterLayout, UmbralEvaluator
+
+__all__ = [
+    "TABLE_SCHEMA",
+    "INTEGER_POINT_RANGE",
+    "TableGenerator",
+    "GeneratorTable",
+    "build_generator_table",
+    "write_generator_table",
+    "read_generator_table",
+    "verify_generator_by_group_elements",
+    "form_weight",
+]
+
+TABLE_SCHEMA = "bracketalg.generators/1"
+#: Integer points of the exact confirmation have coordinates in [-R, R].
+INTEGER_POINT_RANGE = 2**8
+
+
+@dataclass(frozen=True)
+class TableGenerator:
+    """One minimal generator: its bracket symbol (``monomial``: the brackets' letters, letter
+    i of the form; its umbral evaluation is Π n!^d times the invariant the symbol denotes) and,
+    when expanded, its primitive integer polynomial (``polynomial`` text, ``terms``) with
+    ``scale``: the symbol's evaluation is ``scale`` times the polynomial."""
+
+    id: str
+    degree: int
+    weight: int
+    symbol: str
+    monomial: tuple[tuple[int, ...], ...]
+    polynomial: str | None = None
+    terms: int | None = None
+    scale: int | None = None
+
+
+@dataclass(frozen=True)
+class GeneratorTable:
+    """Minimal generators of the SL_k invariants of one form through ``max_degree``.
+
+    ``dimensions[d]`` = dim V_d, ``subalgebra_dimensions[d]`` = dim S_d (certified exactly when
+    ``confirmed``); ``evaluation`` = {"points": integer points, "values": {id: exact symbol
+    values there}}."""
+
+    form: dict[str, Any]
+    max_degree: int
+    coefficients: dict[str, tuple[int, ...]]
+    dimensions: dict[int, int]
+    subalgebra_dimensions: dict[int, int]
+    generators: tuple[TableGenerator, ...]
+    confirmed: bool
+    evaluation: dict[str, Any] = field(default_factory=dict)
+    provenance: dict[str, Any] = field(default_factory=dict)
+
+    @property
+    def system(self) -> FormSystem:
+        return FormSystem.of(self.form["kind"], self.form["degrees"])
+
+    @property
+    def generator_degrees(self) -> list[int]:
+        return sorted(g.degree for g in self.generators)
+
+    def evaluate(self, gen: TableGenerator, points: Sequence[Sequence[int]]) -> list[int]:
+        """Exact values of the generator's symbol at integer coefficient points."""
+        layout = LetterLayout(self.system, (0,) * gen.degree)
+        return UmbralEvaluator(layout).evaluate_integer(_brackets(gen.monomial), points)
+
+    def to_json_dict(self) -> dict[str, Any]:
+        return {
+            "schema": TABLE_SCHEMA,
+            "form": self.form,
+            "group": "projective",
+            "max_degree": self.max_degree,
+            "coefficients": {k: list(v) for k, v in self.coefficients.items()},
+            "dimensions": {str(d): n for d, n in sorted(self.dimensions.items())},
+            "subalgebra_dimensions": {
+                str(d): n for d, n in sorted(self.subalgebra_dimensions.items())
+            },
+            "generators_by_degree": _by_degree(self.generators),
+            "confirmed": self.confirmed,
+            "generators": [
+                {**asdict(g), "monomial": [list(b) for b in g.monomial]} for g in self.generators
+            ],
+            "evaluation": self.evaluation,
+            "provenance": self.provenance,
+        }
+
+
+def _by_degree(gens: Sequence[TableGenerator]) -> dict[str, int]:
+    out: dict[str, int] = {}
+    for g in sorted(gens, key=lambda g: g.degree):
+        out[str(g.degree)] = out.get(str(g.degree), 0) + 1
+    return out
+
+
+def _brackets(monomial: Sequence[Sequence[int]]) -> tuple[Bracket, ...]:
+    return tuple(Bracket("det", tuple(int(x) for x in b)) for b in monomial)
+
+
+@dataclass
+class _Element:
+    """A basis element known by structure: a tableau, or the product of two elements."""
+
+    degree: int
+    weight: int
+    candidate: Candidate | None = None
+    factors: tuple[int, int] = (-1, -1)
+    mod: list[int] = field(default_factory=list)  # values at the screening points mod p
+    exact: list[int] = field(default_factory=list)  # values at the integer points
+
+
+class _Store:
+    """The elements of all degrees and their values, extended to more points on demand."""
+
+    def __init__(self, system: FormSystem, seed: int, p: int, executor: Executor | None):
+        self.system, self.seed, self.p, self.executor = system, seed, p, executor
+        self.elements: list[_Element] = []
+        self.mod_points: list[list[int]] = []
+        self.int_points: list[list[int]] = []
+        self._rng = random.Random(seed * 31337 + 1)
+
+    def points_mod(self, n: int) -> list[list[int]]:
+        if len(self.mod_points) < n:
+            self.mod_points = screening_points(self.system, n, self.seed, self.p)
+        return self.mod_points[:n]
+
+    def points_int(self, n: int) -> list[list[int]]:
+        ncoef = len(self.system.coefficient_names)
+        while len(self.int_points) < n:
+            self.int_points.append([self._rng.randint(-INTEGER_POINT_RANGE, INTEGER_POINT_RANGE)
+                                    for _ in range(ncoef)])
+        return self.int_points[:n]
+
+    def _evaluator(self, el: _Element) -> UmbralEvaluator:
+        return UmbralEvaluator(LetterLayout.for_degrees(self.system, el.candidate.degrees))
+
+    def mod_values(self, i: int, n: int) -> list[int]:
+        el = self.elements[i]
+        if len(el.mod) < n:
+            if el.candidate is not None:
+                pts = self.points_mod(n)[len(el.mod):n]
+                el.mod += [self._evaluator(el).evaluate_modular(el.candidate.monomial, [pt],
+                                                                 self.p)[0] for pt in pts]
+            else:
+                a, b = (self.mod_values(f, n) for f in el.factors)
+                el.mod = [x * y % self.p for x, y in zip(a, b, strict=True)]
+        return el.mod[:n]
+
+    def exact_values(self, i: int, n: int) -> list[int]:
+        el = self.elements[i]
+        if len(el.exact) < n:
+            if el.candidate is not None:
+                pts = self.points_int(n)[len(el.exact):n]
+                el.exact += self._evaluator(el).evaluate_integer(el.candidate.monomial, pts)
+            else:
+                a, b = (self.exact_values(f, n) for f in el.factors)
+                el.exact = [x * y for x, y in zip(a, b, strict=True)]
+        return el.exact[:n]
+
+
+def _independent_rows(rows: Sequence[Sequence[int]], p: int) -> list[int]:
+    """Indices of the first maximal independent subset of ``rows`` mod p (one echelon form
+    of the transposed matrix: its pivot columns)."""
+    if not rows:
+        return []
+    ncols = len(rows[0])
+    mat = flint.nmod_mat(ncols, len(rows), [int(r[j]) for j in range(ncols) for r in rows], p)
+    reduced, rank = mat.rref()
+    return [next(j for j, x in enumerate(row) if int(x)) for row in reduced.tolist()[:rank]]
+
+
+def build_generator_table(
+    system: FormSystem,
+    max_degree: int,
+    *,
+    seed: int = 0,
+    p: int = DEFAULT_PRIME,
+    confirm: bool = True,
+    expand_terms: int = 5000,
+    executor: Executor | None = None,
+    deadline: Deadline = NEVER,
+    output: str | Path | None = None,
+    progress: Callable[[str], None] | None = None,
+) -> GeneratorTable:
+    """Minimal generators of the SL_k invariants of ``system`` (one form) through
+    ``max_degree``, by the symbolic method on values (see the module docstring).
+
+    Parameters
+    ----------
+    system
+        One form (joint forms are not supported here).
+    max_degree
+        The largest degree in the coefficients.
+    seed, p
+        Seed of the points and of the tableau order; the prime of the screening.
+    confirm
+        Confirm every degree's generator count exactly (integer points, ``fmpz_mat`` ranks).
+    expand_terms
+        Expand a generator's polynomial when its weight space has at most this many monomials.
+    executor
+        Screening batches are split over it.
+    deadline
+        Checked between and within degrees; when it passes, the table through the last
+        completed degree is returned, with ``provenance["stopped"]`` saying where.
+    output
+        Written (atomically) after every completed degree.
+    progress
+        Receives progress lines.
+
+    Returns
+    -------
+    GeneratorTable
+
+    Raises
+    ------
+    InputError
+        For joint forms or a degree below 1.
+    BracketalgError
+        When the exact confirmation disagrees with the mod-p count (an unlucky prime).
+
+    Examples
+    --------
+    >>> t = build_generator_table(FormSystem.of("binary", [4]), 6)
+    >>> t.generator_degrees, t.dimensions[6], t.confirmed
+    ([2, 3], 2, True)
+    """
+    if len(system.forms) != 1:
+        raise InputError("generator tables are for one form (joint forms: use a catalog)")
+    if max_degree < 1:
+        raise InputError(f"the largest degree must be at least 1, got {max_degree}")
+    start = time.perf_counter()
+    store = _Store(system, seed, p, executor)
+    form = system.forms[0]
+    basis: dict[int, list[int]] = {}
+    dims: dict[int, int] = {}
+    sub: dict[int, int] = {}
+    gens: list[TableGenerator] = []
+    gen_elements: list[int] = []
+    seconds: dict[int, float] = {}
+    stopped = ""
+    table = None
+    for d in range(1, max_degree + 1):
+        t0 = time.perf_counter()
+        try:
+            deadline.check()
+            dim = invariant_dimension(system, d)
+            new = _degree(store, d, dim, basis, seed=seed, confirm=confirm, deadline=deadline,
+                          progress=progress) if dim else ([], 0)
+        except DeadlineExceeded:
+            stopped = f"time limit reached during degree {d}"
+            break
+        kept, s_dim = new
+        basis[d], dims[d], sub[d] = kept, dim, s_dim
+        for i in kept:
+            el = store.elements[i]
+            if el.candidate is None:
+                continue
+            gens.append(_generator(system, store, el, f"G{d}_{sum(g.degree == d for g in gens) + 1}",
+                                   expand_terms))
+            gen_elements.append(i)
+        seconds[d] = round(time.perf_counter() - t0, 3)
+        if progress:
+            progress(f"degree {d}: dimension {dim}, {dim - s_dim} generators "
+                     f"({seconds[d]:.2f} s)\n")
+        table = _table(system, form, d, dims, sub, gens, gen_elements, store, confirm, seed, p,
+                       seconds, time.perf_counter() - start, stopped)
+        if output is not None:
+            write_generator_table(table, output)
+    table = _table(system, form, len(dims), dims, sub, gens, gen_elements, store, confirm, seed,
+                   p, seconds, time.perf_counter() - start, stopped)
+    if output is not None and stopped:
+        write_generator_table(table, output)
+    return table
+
+
+def _degree(store: _Store, d: int, dim: int, basis: dict[int, list[int]], *, seed: int,
+            confirm: bool, deadline: Deadline, progress) -> tuple[list[int], int]:
+    """The basis of V_d (element indices) and dim S_d."""
+    p, system = store.p, store.system
+    npts = dim + 4
+    points = store.points_mod(npts)
+    pairs = [(a, b) for e in range(1, d // 2 + 1) if e in basis and d - e in basis
+             for ia, a in enumerate(basis[e]) for ib, b in enumerate(basis[d - e])
+             if e != d - e or ib >= ia]
+    rows = [[x * y % p for x, y in zip(store.mod_values(a, npts), store.mod_values(b, npts),
+                                        strict=True)] for a, b in pairs]
+    picked = _independent_rows(rows, p)
+    screen = BasisScreen(npts, dim, p)
+    for j in picked:
+        if not screen.offer(pairs[j], rows[j]):
+            raise BracketalgError(f"degree {d}: an echelon pivot reduced to zero (a bug)")
+    s_dim = screen.echelon.rank
+    deadline.check()
+    screen_tableaux(screen, system, "projective", d, points, seed=seed, executor=store.executor,
+                    progress=progress)
+    if screen.echelon.rank < dim:
+        raise BracketalgError(f"degree {d}: {screen.echelon.rank} of {dim} invariants found")
+    kept = []
+    weight = form_weight(system, d)
+    for item, values in zip(screen.kept, screen.values, strict=True):
+        if isinstance(item, tuple):
+            el = _Element(d, weight, factors=item)
+        else:
+            el = _Element(d, weight, candidate=item, mod=list(values))
+        store.elements.append(el)
+        kept.append(len(store.elements) - 1)
+    if confirm:
+        deadline.check()
+        _confirm(store, d, dim, kept, pairs, s_dim)
+    return kept, s_dim
+
+
+def form_weight(system: FormSystem, d: int) -> int:
+    """The weight of the degree-d invariants of one form (n·d / k)."""
+    return system.forms[0].degree * d // system.nvars
+
+
+def _confirm(store: _Store, d: int, dim: int, kept: list[int], pairs, s_dim: int) -> None:
+    """Exact check at integer points: the basis is injective there, and the products' exact
+    rank is the mod-p one."""
+    m = dim + 2
+    for _ in range(4):
+        vals = [store.exact_values(i, m) for i in kept]
+        if flint.fmpz_mat(vals).rank() == dim:
+            break
+        m *= 2
+    else:
+        raise BracketalgError(f"degree {d}: no injective integer points found (a bug)")
+    if pairs:
+        rows = []
+        for a, b in pairs:
+            x, y = store.exact_values(a, m), store.exact_values(b, m)
+            rows.append([u * v for u, v in zip(x, y, strict=True)])
+        exact = flint.fmpz_mat(rows).rank()
+        if exact != s_dim:
+            raise BracketalgError(
+                f"degree {d}: the products have rank {exact} over QQ but {s_dim} mod {store.p}"
+            )
+
+
+def _generator(system: FormSystem, store: _Store, el: _Element, gid: str,
+               expand_terms: int) -> TableGenerator:
+    cand = el.candidate
+    layout = LetterLayout.for_degrees(system, cand.degrees)
+    symbol = symbol_string(cand.monomial, layout.letter_form)
+    mono = tuple(tuple(b.letters) for b in cand.monomial)
+    w = el.weight
+    counts = weight_multiplicities(system.forms[0], el.degree)
+    index = (w,) * (system.nvars - 1)
+    bound = int(counts[index]) if all(i < s for i, s in zip(index, counts.shape)) else 0
+    if bound > expand_terms:
+        return TableGenerator(gid, el.degree, w, symbol, mono)
+    raw = UmbralEvaluator(layout).evaluate_exact(cand.monomial)
+    poly = primitive_integer_polynomial(raw, system.ring.zz)
+    scale = int(next(iter(raw.to_dict().values()))) // int(next(iter(poly.to_dict().values())))
+    return TableGenerator(gid, el.degree, w, symbol, mono, system.ring.to_string(poly), len(poly),
+                          scale)
+
+
+def _table(system, form, top, dims, sub, gens, gen_elements, store, confirm, seed, p, seconds,
+           total, stopped) -> GeneratorTable:
+    npts = max(4, min(8, len(store.int_points) or 4))
+    points = store.points_int(npts)
+    values = {g.id: [str(v) for v in store.exact_values(i, npts)]
+              for g, i in zip(gens, gen_elements, strict=True)}
+    provenance = {"version": __version__, "method": "symbolic (values)", "seed": seed,
+                  "prime": p, "integer_point_range": INTEGER_POINT_RANGE,
+                  "seconds": round(total, 3), "seconds_by_degree": {str(d): s for d, s in
+                                                                     seconds.items()}}
+    if stopped:
+        provenance["stopped"] = stopped
+    return GeneratorTable(
+        form={"kind": form.kind, "nvars": system.nvars, "degrees": list(system.degrees),
+              "variables": list(system.variables)},
+        max_degree=top, coefficients=dict(system.coefficients), dimensions=dict(dims),
+        subalgebra_dimensions=dict(sub), generators=tuple(gens), confirmed=confirm,
+        evaluation={"points": points, "values": values,
+                    "meaning": "exact values of each generator's symbol (n!^d times the "
+                               "umbral image) at the integer coefficient points"},
+        provenance=provenance,
+    )
+
+
+def write_generator_table(table: GeneratorTable, path: str | Path) -> Path:
+    """Write atomically; gzip-compressed when ``path`` ends in ``.gz``."""
+    data = (json.dumps(table.to_json_dict(), indent=1) + "\n").encode()
+    if str(path).endswith(".gz"):
+        data = gzip.compress(data, mtime=0)
+    return atomic_write_bytes(path, data)
+
+
+def read_generator_table(path: str | Path) -> GeneratorTable:
+    """Read a table written by :func:`write_generator_table` (``.json`` or ``.json.gz``).
+
+    Raises
+    ------
+    SchemaError
+        When the file is not a generator table of this schema.
+    """
+    path = Path(path)
+    try:
+        raw = path.read_bytes()
+        if path.name.endswith(".gz"):
+            raw = gzip.decompress(raw)
+        data = json.loads(raw.decode())
+    except OSError as exc:
+        raise SchemaError(f"{path}: cannot read: {exc.strerror}") from None
+    except (ValueError, EOFError, gzip.BadGzipFile) as exc:
+        raise SchemaError(f"{path}: not a generator table: {exc}") from None
+    if not isinstance(data, dict) or data.get("schema") != TABLE_SCHEMA:
+        raise SchemaError(f"{path}: not a {TABLE_SCHEMA} file")
+    try:
+        gens = tuple(
+            TableGenerator(
+                id=str(g["id"]), degree=int(g["degree"]), weight=int(g["weight"]),
+                symbol=str(g["symbol"]), monomial=tuple(tuple(int(x) for x in b)
+                                                        for b in g["monomial"]),
+                polynomial=g.get("polynomial"), terms=g.get("terms"), scale=g.get("scale"))
+            for g in data["generators"]
+        )
+        return GeneratorTable(
+            form=dict(data["form"]), max_degree=int(data["max_degree"]),
+            coefficients={k: tuple(v) for k, v in data["coefficients"].items()},
+            dimensions={int(k): int(v) for k, v in data["dimensions"].items()},
+            subalgebra_dimensions={int(k): int(v)
+                                   for k, v in data["subalgebra_dimensions"].items()},
+            generators=gens, confirmed=bool(data["confirmed"]),
+            evaluation=dict(data.get("evaluation", {})),
+            provenance=dict(data.get("provenance", {})),
+        )
+    except (KeyError, TypeError, ValueError) as exc:
+        raise SchemaError(f"{path}: malformed generator table: {exc!r}") from None
+
+
+def verify_generator_by_group_elements(table: GeneratorTable, gen: TableGenerator,
+                                       samples: int = 2, seed: int = 0,
+                                       bound: int = 2**10) -> bool:
+    """Check ``I(f∘g) = det(g)^w I(f)`` exactly on the generator's symbol, for ``samples``
+    random integer group elements g and integer forms f (coefficients in [−bound, bound]).
+
+    A non-invariant passes one sample with probability ≤ deg / (2·bound + 1) for a fixed g
+    (Schwartz–Zippel on the difference, a polynomial of degree ``gen.degree`` in f).
+    """
+    system = table.system
+    rng = random.Random(seed)
+    for _ in range(samples):
+        g, factor = random_group_element("projective", system.nvars, rng, bound=3)
+        f = [rng.randint(-bound, bound) for _ in system.coefficient_names]
+        fg = transform_coefficients(system, f, g)
+        if any(x.q != 1 for x in fg):
+            raise BracketalgError("an integer group element gave rational coefficients")
+        before, after = table.evaluate(gen, [f, [int(x.p) for x in fg]])
+        if after != int(factor.p) ** gen.weight * before:
+            return False
+    return True
