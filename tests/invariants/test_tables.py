@@ -127,3 +127,15 @@ def test_committed_tables_symbols_are_invariants(path):
         assert verify_generator_by_group_elements(table, g, samples=1, seed=g.degree), g.id
         stored = [int(v) for v in table.evaluation["values"][g.id][:2]]
         assert table.evaluate(g, points) == stored, g.id
+
+
+def test_catalog_command_writes_a_table(tmp_path, capsys):
+    from bracketalg.cli import main
+
+    out = tmp_path / "quintic.json.gz"
+    assert main(["catalog", "--form", "binary", "--degree", "5", "--max-degree", "8",
+                 "--generators-only", "-q", "-o", str(out)]) == 0
+    assert read_generator_table(out).generator_degrees == [4, 8]
+    assert main(["catalog", "--form", "ternary", "--degree", "3", "--group", "affine",
+                 "--max-degree", "4", "--generators-only"]) == 2
+    assert "projective" in capsys.readouterr().err

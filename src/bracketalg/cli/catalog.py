@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import argparse
+import json
 import sys
 
 from bracketalg.cli._options import SEED, int_range, output_path
@@ -17,6 +18,7 @@ from bracketalg.invariants.pipeline import (
     build_catalog,
     check_resume,
 )
+from bracketalg.invariants.tables import build_generator_table
 from bracketalg.parallel import make_executor
 from bracketalg.progress import Progress
 
@@ -85,6 +87,20 @@ def register(subparsers) -> None:
         action="store_true",
         help="extend the catalog already in --output instead of starting over",
     )
+    p.add_argument(
+        "--generators-only",
+        action="store_true",
+        help="write a generator table (bracketalg.generators/1: the minimal generators by "
+        "symbol, counts confirmed exactly; projective, one form) instead of a catalog of "
+        "full bases; an --output ending in .gz is compressed",
+    )
+    p.add_argument(
+        "--expand-terms",
+        type=int_range(0),
+        default=5000,
+        help="with --generators-only: expand a generator's polynomial when its weight space "
+        "has at most this many monomials (default 5,000)",
+    )
     p.add_argument("-q", "--quiet", action="store_true", help="no progress on standard error")
     p.set_defaults(func=run, force_options={"max_monomials": "--max-monomials",
                                             "max_candidates": "--max-tableaux"})
@@ -92,6 +108,8 @@ def register(subparsers) -> None:
 
 def run(args: argparse.Namespace) -> int:
     system = FormSystem.of(args.form, args.degree)
+    if args.generators_only:
+        return _run_table(args, system)
     resume = None
     if args.resume:
         if not args.output:
@@ -155,4 +173,34 @@ def run(args: argparse.Namespace) -> int:
             "spaces are zero)",
             file=sys.stderr,
         )
+    return 0
+
+
+def _run_table(args: argparse.Namespace, system: FormSystem) -> int:
+    """``--generators-only``: a generator table instead of a catalog."""
+    if args.group != "projective" or len(system.forms) != 1:
+        raise InputError("--generators-only is for the projective invariants of one form")
+    if args.resume or args.format != "json" or args.method != "symbolic":
+        raise InputError("--generators-only takes neither --resume, --format nor --method "
+                         "(a table is JSON, by the symbolic method)")
+    bar = Progress("table", total=args.max_degree, unit="degree", quiet=args.quiet)
+
+    def progress(message: str) -> None:
+        if message.endswith("\n"):
+            bar.write(message.rstrip())
+            bar.update(1, status="")
+        else:
+            bar.set_status(message)
+
+    kind = "processes" if args.workers > 1 else "serial"
+    with bar, make_executor(kind, args.workers) as executor:
+        table = build_generator_table(system, args.max_degree, seed=args.seed,
+                                      expand_terms=args.expand_terms, executor=executor,
+                                      output=args.output, progress=progress)
+    if not args.output:
+        sys.stdout.write(json.dumps(table.to_json_dict(), indent=1) + "\n")
+    elif not args.quiet:
+        print(f"wrote {args.output}: {len(table.generators)} generators through degree "
+              f"{table.max_degree} (degrees {', '.join(map(str, table.generator_degrees))})",
+              file=sys.stderr)
     return 0

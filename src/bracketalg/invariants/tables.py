@@ -300,6 +300,7 @@ def build_generator_table(
     gens: list[TableGenerator] = []
     gen_elements: list[int] = []
     seconds: dict[int, float] = {}
+    stats: dict[int, dict[str, int]] = {}
     stopped = ""
     table = None
     for d in range(1, max_degree + 1):
@@ -308,7 +309,7 @@ def build_generator_table(
             deadline.check()
             dim = invariant_dimension(system, d)
             new = _degree(store, d, dim, basis, seed=seed, confirm=confirm, deadline=deadline,
-                          progress=progress) if dim else ([], 0)
+                          progress=progress, stats=stats) if dim else ([], 0)
         except DeadlineExceeded:
             stopped = f"time limit reached during degree {d}"
             break
@@ -326,19 +327,21 @@ def build_generator_table(
             progress(f"degree {d}: dimension {dim}, {dim - s_dim} generators "
                      f"({seconds[d]:.2f} s)\n")
         table = _table(system, form, d, dims, sub, gens, gen_elements, store, confirm, seed, p,
-                       seconds, time.perf_counter() - start, stopped)
+                       seconds, time.perf_counter() - start, stopped, stats)
         if output is not None:
             write_generator_table(table, output)
     table = _table(system, form, len(dims), dims, sub, gens, gen_elements, store, confirm, seed,
-                   p, seconds, time.perf_counter() - start, stopped)
+                   p, seconds, time.perf_counter() - start, stopped, stats)
     if output is not None and stopped:
         write_generator_table(table, output)
     return table
 
 
 def _degree(store: _Store, d: int, dim: int, basis: dict[int, list[int]], *, seed: int,
-            confirm: bool, deadline: Deadline, progress) -> tuple[list[int], int]:
-    """The basis of V_d (element indices) and dim S_d."""
+            confirm: bool, deadline: Deadline, progress,
+            stats: dict[int, dict[str, int]]) -> tuple[list[int], int]:
+    """The basis of V_d (element indices) and dim S_d; what the screening did goes to
+    ``stats[d]``."""
     p, system = store.p, store.system
     npts = dim + 4
     points = store.points_mod(npts)
@@ -358,6 +361,9 @@ def _degree(store: _Store, d: int, dim: int, basis: dict[int, list[int]], *, see
                     progress=progress)
     if screen.echelon.rank < dim:
         raise BracketalgError(f"degree {d}: {screen.echelon.rank} of {dim} invariants found")
+    stats[d] = {"products": len(pairs), "tableaux": screen.counts["generated"],
+                "zero": screen.counts["zero"],
+                "dependent": screen.counts["dependent"]}
     kept = []
     weight = form_weight(system, d)
     for item, values in zip(screen.kept, screen.values, strict=True):
@@ -421,7 +427,7 @@ def _generator(system: FormSystem, store: _Store, el: _Element, gid: str,
 
 
 def _table(system, form, top, dims, sub, gens, gen_elements, store, confirm, seed, p, seconds,
-           total, stopped) -> GeneratorTable:
+           total, stopped, stats) -> GeneratorTable:
     npts = max(4, min(8, len(store.int_points) or 4))
     points = store.points_int(npts)
     values = {g.id: [str(v) for v in store.exact_values(i, npts)]
@@ -429,7 +435,8 @@ def _table(system, form, top, dims, sub, gens, gen_elements, store, confirm, see
     provenance = {"version": __version__, "method": "symbolic (values)", "seed": seed,
                   "prime": p, "integer_point_range": INTEGER_POINT_RANGE,
                   "seconds": round(total, 3), "seconds_by_degree": {str(d): s for d, s in
-                                                                     seconds.items()}}
+                                                                     seconds.items()},
+                  "screening": {str(d): v for d, v in stats.items()}}
     if stopped:
         provenance["stopped"] = stopped
     return GeneratorTable(
@@ -448,7 +455,7 @@ def write_generator_table(table: GeneratorTable, path: str | Path) -> Path:
     """Write atomically; gzip-compressed when ``path`` ends in ``.gz``."""
     data = (json.dumps(table.to_json_dict(), indent=1) + "\n").encode()
     if str(path).endswith(".gz"):
-        data = gzip.compress(data, mtime=0)
+        data = gzip.compress(data, compresslevel=6, mtime=0)
     return atomic_write_bytes(path, data)
 
 

@@ -17,6 +17,7 @@ from __future__ import annotations
 
 from collections.abc import Sequence
 from dataclasses import dataclass
+from math import factorial
 
 import flint
 
@@ -272,7 +273,8 @@ class UmbralEvaluator:
         return poly
 
     def _contract(self, poly, slot, form, coeff_values, offset):
-        """Σ_e a_e · (∂^e poly)|_{slot vars = 0}, over the form's exponents e."""
+        """Σ_e a_e · (∂^e poly)|_{slot vars = 0}, over the form's exponents e (``poly`` is
+        homogeneous of the form's degree in the slot's variables)."""
         k = self.k
         var = [offset + slot * k + i for i in range(k)]
         terms = []
@@ -280,12 +282,12 @@ class UmbralEvaluator:
 
         def recurse(p, i, remaining, exps):
             if i == k - 1:
-                q = p
-                for _ in range(remaining):
-                    q = q.derivative(var[i])
-                    if q.is_zero():
-                        return
-                terms.append(q.subs({var[i]: 0}) * coeff_values[index[(*exps, remaining)]])
+                # p is homogeneous of degree ``remaining`` in the last variable (the slot's
+                # polynomial is homogeneous of degree n): ∂^r then u = 0 is r! times u = 1
+                if p.is_zero():
+                    return
+                terms.append(p.subs({var[i]: 1})
+                             * (factorial(remaining) * coeff_values[index[(*exps, remaining)]]))
                 return
             q = p
             for j in range(remaining + 1):
