@@ -38,7 +38,7 @@ def check_polynomials(table: GeneratorTable) -> None:
     """Expanded generators: exact Lie-algebra invariance, and the stored scale relates the
     polynomial's values to the symbol's at the table's integer points."""
     system = table.system
-    points = table.evaluation["points"]
+    points = [[int(x) for x in pt] for pt in table.evaluation["points"]]
     for g in table.generators:
         if g.polynomial is None:
             continue
@@ -122,7 +122,7 @@ def test_committed_tables_symbols_are_invariants(path):
     """Every generator's symbol transforms by det^w under a random group element, and its
     stored evaluation data are its exact values."""
     table = read_generator_table(path)
-    points = table.evaluation["points"][:2]
+    points = table.waring_points()[:2]
     for g in table.generators:
         assert verify_generator_by_group_elements(table, g, samples=1, seed=g.degree), g.id
         stored = [int(v) for v in table.evaluation["values"][g.id][:2]]

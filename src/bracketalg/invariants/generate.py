@@ -287,11 +287,13 @@ def screen_tableaux(
     batch_size: int = 32,
     random_draws: int = 2000,
     progress: Callable[[str], None] | None = None,
+    evaluate: Callable[[list[Candidate]], list[list[int]]] | None = None,
 ) -> None:
     """Offer candidate tableaux of ``degree`` to ``screen`` until it is full: ``random_draws``
     random draws (when the enumeration is large), then the exhaustive enumeration, one per
     orbit key first, then the skipped ones.  Values are computed at ``points`` mod
-    ``screen.p``, in batches split over ``executor``.
+    ``screen.p``, in batches split over ``executor`` -- or by ``evaluate`` (a batch of
+    candidates to their value vectors) when given.
 
     Raises
     ------
@@ -326,7 +328,9 @@ def screen_tableaux(
                     yield cand
 
     def flush(batch: list[Candidate]) -> None:
-        for cand, vals in zip(batch, _evaluate_batches(system, batch, points, p, executor)):
+        values = (evaluate(batch) if evaluate is not None
+                  else _evaluate_batches(system, batch, points, p, executor))
+        for cand, vals in zip(batch, values):
             if screen.full():
                 break
             screen.offer(cand, vals)

@@ -50,18 +50,25 @@ from typing import Any
 import flint
 
 from bracketalg import __version__
-from bracketalg.algebra.linalg import DEFAULT_PRIME
 from bracketalg.algebra.polynomials import primitive_integer_polynomial
 from bracketalg.deadline import NEVER, Deadline
 from bracketalg.errors import BracketalgError, DeadlineExceeded, InputError, SchemaError
 from bracketalg.fileio import atomic_write_bytes
 from bracketalg.invariants.dimensions import invariant_dimension, weight_multiplicities
 from bracketalg.invariants.forms import FormSystem
-from bracketalg.invariants.generate import BasisScreen, screen_tableaux, screening_points
+from bracketalg.invariants.generate import BasisScreen, screen_tableaux
 from bracketalg.invariants.groups import Bracket
-from bracketalg.invariants.lie import random_group_element, transform_coefficients
+from bracketalg.invariants.lie import random_group_element
 from bracketalg.invariants.tableaux import Candidate, symbol_string
 from bracketalg.invariants.umbral import LetterLayout, UmbralEvaluator
+from bracketalg.invariants.waring import (
+    WaringPoint,
+    random_waring_points,
+    waring_primes,
+    waring_value,
+    waring_value_mod,
+)
+from bracketalg.parallel import worker_count
 
 __all__ = [
     "TABLE_SCHEMA",
@@ -123,10 +130,15 @@ class GeneratorTable:
     def generator_degrees(self) -> list[int]:
         return sorted(g.degree for g in self.generators)
 
-    def evaluate(self, gen: TableGenerator, points: Sequence[Sequence[int]]) -> list[int]:
-        """Exact values of the generator's symbol at integer coefficient points."""
-        layout = LetterLayout(self.system, (0,) * gen.degree)
-        return UmbralEvaluator(layout).evaluate_integer(_brackets(gen.monomial), points)
+    def evaluate(self, gen: TableGenerator, points: Sequence[WaringPoint]) -> list[int]:
+        """Exact values of the generator's symbol at integer Waring points."""
+        form = self.system.forms[0]
+        return [waring_value(_brackets(gen.monomial), gen.degree, form, pt) for pt in points]
+
+    def waring_points(self) -> list[WaringPoint]:
+        """The evaluation data's points."""
+        return [WaringPoint(tuple(pt["weights"]), tuple(tuple(v) for v in pt["vectors"]))
+                for pt in self.evaluation.get("waring_points", [])]
 
     def to_json_dict(self) -> dict[str, Any]:
         return {
@@ -173,37 +185,46 @@ class _Element:
 
 
 class _Store:
-    """The elements of all degrees and their values, extended to more points on demand."""
+    """The elements of all degrees and their values, extended to more points on demand.
+
+    Points are Waring points (:mod:`bracketalg.invariants.waring`): random mod the screening
+    prime ``p`` for the screening, small integers for the exact confirmation."""
 
     def __init__(self, system: FormSystem, seed: int, p: int, executor: Executor | None):
         self.system, self.seed, self.p, self.executor = system, seed, p, executor
+        self.form = system.forms[0]
         self.elements: list[_Element] = []
-        self.mod_points: list[list[int]] = []
-        self.int_points: list[list[int]] = []
-        self._rng = random.Random(seed * 31337 + 1)
+        self.mod_points: list[WaringPoint] = []
+        self.int_points: list[WaringPoint] = []
+        self._rng_mod = random.Random(seed * 7919 + 3)
+        self._rng_int = random.Random(seed * 31337 + 1)
 
-    def points_mod(self, n: int) -> list[list[int]]:
+    def points_mod(self, n: int) -> list[WaringPoint]:
         if len(self.mod_points) < n:
-            self.mod_points = screening_points(self.system, n, self.seed, self.p)
+            self.mod_points += random_waring_points(self.form, n - len(self.mod_points),
+                                                    self._rng_mod, self.p // 2)
         return self.mod_points[:n]
 
-    def points_int(self, n: int) -> list[list[int]]:
-        ncoef = len(self.system.coefficient_names)
-        while len(self.int_points) < n:
-            self.int_points.append([self._rng.randint(-INTEGER_POINT_RANGE, INTEGER_POINT_RANGE)
-                                    for _ in range(ncoef)])
+    def points_int(self, n: int) -> list[WaringPoint]:
+        if len(self.int_points) < n:
+            self.int_points += random_waring_points(self.form, n - len(self.int_points),
+                                                    self._rng_int, INTEGER_POINT_RANGE)
         return self.int_points[:n]
 
-    def _evaluator(self, el: _Element) -> UmbralEvaluator:
-        return UmbralEvaluator(LetterLayout.for_degrees(self.system, el.candidate.degrees))
+    def evaluate_mod(self, cands: Sequence[Candidate], points: Sequence[WaringPoint]
+                     ) -> list[list[int]]:
+        """Screening values of candidates (split over the executor when it has workers)."""
+        jobs = [(c.monomial, sum(c.degrees), self.form, list(points), self.p) for c in cands]
+        if worker_count(self.executor) < 2 or len(jobs) < 2:
+            return [_waring_job(j) for j in jobs]
+        return list(self.executor.map(_waring_job, jobs))
 
     def mod_values(self, i: int, n: int) -> list[int]:
         el = self.elements[i]
         if len(el.mod) < n:
             if el.candidate is not None:
                 pts = self.points_mod(n)[len(el.mod):n]
-                el.mod += [self._evaluator(el).evaluate_modular(el.candidate.monomial, [pt],
-                                                                 self.p)[0] for pt in pts]
+                el.mod += self.evaluate_mod([el.candidate], pts)[0]
             else:
                 a, b = (self.mod_values(f, n) for f in el.factors)
                 el.mod = [x * y % self.p for x, y in zip(a, b, strict=True)]
@@ -214,11 +235,17 @@ class _Store:
         if len(el.exact) < n:
             if el.candidate is not None:
                 pts = self.points_int(n)[len(el.exact):n]
-                el.exact += self._evaluator(el).evaluate_integer(el.candidate.monomial, pts)
+                el.exact += [waring_value(el.candidate.monomial, el.degree, self.form, pt)
+                             for pt in pts]
             else:
                 a, b = (self.exact_values(f, n) for f in el.factors)
                 el.exact = [x * y for x, y in zip(a, b, strict=True)]
         return el.exact[:n]
+
+
+def _waring_job(job) -> list[int]:
+    monomial, nletters, form, points, p = job
+    return waring_value_mod(monomial, nletters, form, points, p)
 
 
 def _independent_rows(rows: Sequence[Sequence[int]], p: int) -> list[int]:
@@ -237,7 +264,7 @@ def build_generator_table(
     max_degree: int,
     *,
     seed: int = 0,
-    p: int = DEFAULT_PRIME,
+    p: int | None = None,
     confirm: bool = True,
     expand_terms: int = 5000,
     executor: Executor | None = None,
@@ -255,7 +282,8 @@ def build_generator_table(
     max_degree
         The largest degree in the coefficients.
     seed, p
-        Seed of the points and of the tableau order; the prime of the screening.
+        Seed of the points and of the tableau order; the prime of the screening (below
+        2^25, default the largest, :func:`~bracketalg.invariants.waring.waring_primes`).
     confirm
         Confirm every degree's generator count exactly (integer points, ``fmpz_mat`` ranks).
     expand_terms
@@ -292,6 +320,7 @@ def build_generator_table(
     if max_degree < 1:
         raise InputError(f"the largest degree must be at least 1, got {max_degree}")
     start = time.perf_counter()
+    p = waring_primes(1)[0] if p is None else p
     store = _Store(system, seed, p, executor)
     form = system.forms[0]
     basis: dict[int, list[int]] = {}
@@ -357,8 +386,8 @@ def _degree(store: _Store, d: int, dim: int, basis: dict[int, list[int]], *, see
             raise BracketalgError(f"degree {d}: an echelon pivot reduced to zero (a bug)")
     s_dim = screen.echelon.rank
     deadline.check()
-    screen_tableaux(screen, system, "projective", d, points, seed=seed, executor=store.executor,
-                    progress=progress)
+    screen_tableaux(screen, system, "projective", d, [], seed=seed, progress=progress,
+                    evaluate=lambda batch: store.evaluate_mod(batch, points))
     if screen.echelon.rank < dim:
         raise BracketalgError(f"degree {d}: {screen.echelon.rank} of {dim} invariants found")
     stats[d] = {"products": len(pairs), "tableaux": screen.counts["generated"],
@@ -428,12 +457,12 @@ def _generator(system: FormSystem, store: _Store, el: _Element, gid: str,
 
 def _table(system, form, top, dims, sub, gens, gen_elements, store, confirm, seed, p, seconds,
            total, stopped, stats) -> GeneratorTable:
-    npts = max(4, min(8, len(store.int_points) or 4))
+    npts = 4
     points = store.points_int(npts)
     values = {g.id: [str(v) for v in store.exact_values(i, npts)]
               for g, i in zip(gens, gen_elements, strict=True)}
-    provenance = {"version": __version__, "method": "symbolic (values)", "seed": seed,
-                  "prime": p, "integer_point_range": INTEGER_POINT_RANGE,
+    provenance = {"version": __version__, "method": "symbolic (values at Waring points)",
+                  "seed": seed, "prime": p, "integer_point_range": INTEGER_POINT_RANGE,
                   "seconds": round(total, 3), "seconds_by_degree": {str(d): s for d, s in
                                                                      seconds.items()},
                   "screening": {str(d): v for d, v in stats.items()}}
@@ -444,9 +473,14 @@ def _table(system, form, top, dims, sub, gens, gen_elements, store, confirm, see
               "variables": list(system.variables)},
         max_degree=top, coefficients=dict(system.coefficients), dimensions=dict(dims),
         subalgebra_dimensions=dict(sub), generators=tuple(gens), confirmed=confirm,
-        evaluation={"points": points, "values": values,
-                    "meaning": "exact values of each generator's symbol (n!^d times the "
-                               "umbral image) at the integer coefficient points"},
+        evaluation={
+            "waring_points": [{"weights": list(pt.weights),
+                               "vectors": [list(v) for v in pt.vectors]} for pt in points],
+            "points": [[str(x) for x in pt.coefficients(form)] for pt in points],
+            "values": values,
+            "meaning": "exact values of each generator's symbol (n!^d times the umbral "
+                       "image) at the forms sum_j weights[j] (vectors[j] . x)^n, whose raw "
+                       "coefficients are 'points'"},
         provenance=provenance,
     )
 
@@ -504,22 +538,25 @@ def read_generator_table(path: str | Path) -> GeneratorTable:
 
 def verify_generator_by_group_elements(table: GeneratorTable, gen: TableGenerator,
                                        samples: int = 2, seed: int = 0,
-                                       bound: int = 2**10) -> bool:
+                                       bound: int = 2**6) -> bool:
     """Check ``I(f∘g) = det(g)^w I(f)`` exactly on the generator's symbol, for ``samples``
-    random integer group elements g and integer forms f (coefficients in [−bound, bound]).
+    random integer group elements g and random integer Waring forms f (entries in
+    [−bound, bound]); f∘g is the Waring form of the vectors gᵀℓ_j.
 
     A non-invariant passes one sample with probability ≤ deg / (2·bound + 1) for a fixed g
-    (Schwartz–Zippel on the difference, a polynomial of degree ``gen.degree`` in f).
+    (Schwartz–Zippel on the difference, a non-zero polynomial in the weights and vectors).
     """
     system = table.system
+    form = system.forms[0]
     rng = random.Random(seed)
     for _ in range(samples):
         g, factor = random_group_element("projective", system.nvars, rng, bound=3)
-        f = [rng.randint(-bound, bound) for _ in system.coefficient_names]
-        fg = transform_coefficients(system, f, g)
-        if any(x.q != 1 for x in fg):
-            raise BracketalgError("an integer group element gave rational coefficients")
-        before, after = table.evaluate(gen, [f, [int(x.p) for x in fg]])
+        (f,) = random_waring_points(form, 1, rng, bound)
+        k = system.nvars
+        moved = tuple(tuple(int(sum(g[i, j] * v[i] for i in range(k)).p) for j in range(k))
+                      for v in f.vectors)
+        fg = WaringPoint(f.weights, moved)
+        before, after = table.evaluate(gen, [f, fg])
         if after != int(factor.p) ** gen.weight * before:
             return False
     return True

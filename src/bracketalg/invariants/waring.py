@@ -1,0 +1,275 @@
+"""Bracket monomials evaluated at forms that are sums of powers of linear forms.
+
+At a *Waring point* ``f = Σ_{j=1}^{r} c_j (ℓ_j · x)^n`` the raw coefficients are
+``a_e = Σ_j c_j · multinomial(n; e) · ℓ_j^e``, so the umbral rule ``α^e ↦ a_e / multinomial``
+sends every letter to ``Σ_j c_j [α ↦ ℓ_j]``: the umbral image of a bracket monomial is the
+tensor network
+
+    Σ_{σ: letters → {1..r}} Π_α c_{σ(α)} · Π_{brackets [α β …]} det(ℓ_{σ(α)}, ℓ_{σ(β)}, …),
+
+one index of dimension r per letter and one r×…×r tensor ``det`` per bracket.  It is contracted
+letter by letter in the order of :func:`~bracketalg.invariants.umbral.contraction_order`, with
+numpy int64 arithmetic modulo a prime below 2^25 (products and r-term sums fit in 63 bits); the
+open frontier has ``r^f`` entries instead of the ``C(n+k−1, k−1)^f`` monomials of the symbolic
+evaluator, so for plane quartics (r = 6 against 15) a degree-18 tableau costs a fraction of a
+second.  Exact integer values come from several primes by the Chinese remainder theorem, with
+an a-priori bound on the value.
+
+Genericity: with r at least the generic Waring rank of the forms (Alexander–Hirschowitz:
+⌈N/k⌉ for N coefficients, except quadrics (k) and the quartics in 3, 4, 5 variables and cubics
+in 5), the map (c, ℓ) ↦ f is dominant, so a non-zero invariant composed with it is a non-zero
+polynomial in (c, ℓ): random Waring points are as good as random coefficient points for
+independence tests (Schwartz–Zippel in the c_j and the entries of ℓ_j).
+
+The values are ``Π n!^d`` times the umbral image, as
+:meth:`~bracketalg.invariants.umbral.UmbralEvaluator.evaluate_modular` computes at the
+coefficient point :meth:`WaringPoint.coefficients` -- the two are interchangeable.
+"""
+
+from __future__ import annotations
+
+import random
+import string
+from collections.abc import Sequence
+from dataclasses import dataclass
+from functools import lru_cache
+from itertools import product
+from math import ceil, comb, factorial
+
+import flint
+import numpy as np
+
+from bracketalg.errors import InputError
+from bracketalg.invariants.forms import Form, multinomial
+from bracketalg.invariants.groups import XI, Bracket
+from bracketalg.invariants.umbral import contraction_order
+
+__all__ = [
+    "WARING_PRIME_BITS",
+    "waring_primes",
+    "generic_rank",
+    "WaringPoint",
+    "random_waring_points",
+    "waring_value_mod",
+    "waring_value",
+]
+
+#: The primes of the numpy contraction are below 2^WARING_PRIME_BITS.
+WARING_PRIME_BITS = 25
+_EXCEPTIONS = {(3, 4): 6, (4, 4): 10, (5, 4): 15, (5, 3): 8}
+
+
+@lru_cache(maxsize=None)
+def waring_primes(count: int) -> tuple[int, ...]:
+    """The ``count`` largest primes below 2^WARING_PRIME_BITS, descending.
+
+    >>> waring_primes(2)
+    (33554393, 33554383)
+    """
+    out, q = [], 2**WARING_PRIME_BITS - 1
+    while len(out) < count:
+        if flint.fmpz(q).is_prime():
+            out.append(q)
+        q -= 2
+    return tuple(out)
+
+
+def generic_rank(form: Form) -> int:
+    """The generic Waring rank of forms of this degree and number of variables.
+
+    >>> generic_rank(Form(2, 7)), generic_rank(Form(3, 4)), generic_rank(Form(3, 2))
+    (4, 6, 3)
+    """
+    k, n = form.nvars, form.degree
+    if n == 1:
+        return 1
+    if n == 2:
+        return k
+    return _EXCEPTIONS.get((k, n), ceil(comb(n + k - 1, k - 1) / k))
+
+
+@dataclass(frozen=True)
+class WaringPoint:
+    """``f = Σ_j weights[j] · (vectors[j] · x)^n`` with integer weights and vectors."""
+
+    weights: tuple[int, ...]
+    vectors: tuple[tuple[int, ...], ...]
+
+    def coefficients(self, form: Form, p: int | None = None) -> list[int]:
+        """The raw coefficients of f (in the order of ``form.exponents``), mod p if given."""
+        out = []
+        for e in form.exponents:
+            total = 0
+            for c, v in zip(self.weights, self.vectors, strict=True):
+                term = c
+                for x, m in zip(v, e, strict=True):
+                    term *= x**m
+                total += term
+            total *= multinomial(e)
+            out.append(total % p if p else total)
+        return out
+
+
+def random_waring_points(form: Form, count: int, rng: random.Random, bound: int,
+                         rank: int | None = None) -> list[WaringPoint]:
+    """``count`` Waring points of ``rank`` (default :func:`generic_rank`) terms with integer
+    weights and vector entries uniform in [−bound, bound] (weights non-zero)."""
+    r = generic_rank(form) if rank is None else rank
+    out = []
+    for _ in range(count):
+        weights = tuple(rng.choice([-1, 1]) * rng.randint(1, bound) for _ in range(r))
+        vectors = tuple(tuple(rng.randint(-bound, bound) for _ in range(form.nvars))
+                        for _ in range(r))
+        out.append(WaringPoint(weights, vectors))
+    return out
+
+
+def _det(rows: Sequence[Sequence[int]]) -> int:
+    return int(flint.fmpz_mat([list(r) for r in rows]).det())
+
+
+def _bracket_tensor(point: WaringPoint, k: int) -> np.ndarray:
+    """det(ℓ_{j1}, …, ℓ_{jk}) over all index tuples (exact Python ints, object array)."""
+    r = len(point.vectors)
+    out = np.empty((r,) * k, dtype=object)
+    for idx in product(range(r), repeat=k):
+        out[idx] = 0 if len(set(idx)) < k else _det([point.vectors[j] for j in idx])
+    return out
+
+
+def _check(monomial: Sequence[Bracket], k: int) -> None:
+    for b in monomial:
+        if b.kind != "det" or XI in b.letters or len(b.letters) != k:
+            raise InputError("Waring evaluation handles projective brackets only")
+
+
+def waring_value_mod(monomial: Sequence[Bracket], nletters: int, form: Form,
+                     points: Sequence[WaringPoint], q: int) -> list[int]:
+    """``Π n!^d`` times the umbral image of ``monomial`` at each Waring point, mod the prime
+    ``q`` (below 2^WARING_PRIME_BITS); the points are contracted together (a batch axis).
+
+    >>> from bracketalg.invariants.umbral import LetterLayout, UmbralEvaluator
+    >>> from bracketalg.invariants.forms import FormSystem
+    >>> mono = (Bracket("det", (0, 1)),) * 4   # [ab]^4, the binary quartic's I
+    >>> pt = random_waring_points(Form(2, 4), 1, random.Random(1), 9)[0]
+    >>> q = waring_primes(1)[0]
+    >>> ev = UmbralEvaluator(LetterLayout(FormSystem.of("binary", [4]), (0, 0)))
+    >>> waring_value_mod(mono, 2, Form(2, 4), [pt], q) == ev.evaluate_modular(
+    ...     mono, [pt.coefficients(Form(2, 4), q)], q)
+    True
+    """
+    if q >= 2**WARING_PRIME_BITS:
+        raise InputError(f"the prime must be below 2^{WARING_PRIME_BITS}")
+    _check(monomial, form.nvars)
+    if not points:
+        return []
+    tensors = [_bracket_tensor(pt, form.nvars) for pt in points]
+    values = _contract_batch(monomial, nletters, form, tensors,
+                             [pt.weights for pt in points], [q] * len(points))
+    return [int(v) for v in values]
+
+
+def _contract_batch(monomial, nletters: int, form: Form, tensors, weights, moduli) -> np.ndarray:
+    """``Π n!^d`` times the tensor network's value for each batch entry b (its own bracket
+    tensor, weights and modulus), in chunks that keep the frontier array under ~2^24 entries."""
+    order = contraction_order(monomial, nletters)
+    r = len(weights[0])
+    widest = _widest_frontier(monomial, order)
+    chunk = max(1, 2**24 // max(1, r**widest))
+    out = np.zeros(len(moduli), dtype=np.int64)
+    for lo in range(0, len(moduli), chunk):
+        sl = slice(lo, lo + chunk)
+        q = np.array(moduli[sl], dtype=np.int64)
+        t = np.stack([np.array([int(x) for x in tb.ravel()], dtype=object).reshape(tb.shape)
+                      % qq for tb, qq in zip(tensors[sl], moduli[sl], strict=True)]
+                     ).astype(np.int64)
+        w = np.array([[int(c) % qq for c in ws] for ws, qq in zip(weights[sl], moduli[sl],
+                                                                     strict=True)],
+                     dtype=np.int64)
+        value = _contract(monomial, order, t, w, q)
+        scale = np.array([pow(factorial(form.degree), nletters, int(qq)) for qq in q],
+                         dtype=np.int64)
+        out[sl] = value * scale % q
+    return out
+
+
+def _widest_frontier(monomial, order) -> int:
+    used = [False] * len(monomial)
+    labels: set[int] = set()
+    widest = 0
+    for a in order:
+        for bi, b in enumerate(monomial):
+            if not used[bi] and a in b.letters:
+                used[bi] = True
+                labels |= set(b.letters)
+        widest = max(widest, len(labels))
+        labels.discard(a)
+    return widest
+
+
+def _contract(monomial, order, tensor, weights, q) -> np.ndarray:
+    """The network for a batch: ``tensor[b, j1..jk]``, ``weights[b, j]``, moduli ``q[b]``."""
+    letters = string.ascii_letters
+    if max(order, default=0) >= len(letters):
+        raise InputError(f"at most {len(letters)} letters")
+    nb = len(q)
+    used = [False] * len(monomial)
+    value = np.ones((nb,), dtype=np.int64)
+    labels: list[int] = []
+
+    def reduce(arr):
+        return arr % q.reshape((nb,) + (1,) * (arr.ndim - 1))
+
+    for a in order:
+        for bi, b in enumerate(monomial):
+            if used[bi] or a not in b.letters:
+                continue
+            used[bi] = True
+            out = labels + [x for x in b.letters if x not in labels]
+            spec = ("..." + "".join(letters[x] for x in labels) + ",..."
+                    + "".join(letters[x] for x in b.letters) + "->..."
+                    + "".join(letters[x] for x in out))
+            value = reduce(np.einsum(spec, value, tensor))
+            labels = out
+        if a not in labels:  # a letter in no bracket: only for degree-0 monomials
+            return np.zeros(nb, dtype=np.int64)
+        spec = ("..." + "".join(letters[x] for x in labels) + ",..." + letters[a] + "->..."
+                + "".join(letters[x] for x in labels if x != a))
+        value = reduce(np.einsum(spec, value, weights))
+        labels.remove(a)
+    return value
+
+
+def waring_value(monomial: Sequence[Bracket], nletters: int, form: Form,
+                 point: WaringPoint) -> int:
+    """The exact integer ``Π n!^d`` times the umbral image at an integer Waring point, by the
+    Chinese remainder theorem over :func:`waring_primes` (as many as the a-priori bound
+    ``n!^d · (Σ|c_j|)^d · max|det|^w`` needs; the primes are one batch of the contraction)."""
+    k = form.nvars
+    _check(monomial, k)
+    tensor = _bracket_tensor(point, k)
+    big = max(abs(int(x)) for x in tensor.ravel())
+    bound = (factorial(form.degree) ** nletters * sum(abs(c) for c in point.weights) ** nletters
+             * big ** len(monomial))
+    count = 1
+    while True:
+        primes = waring_primes(count)
+        modulus = 1
+        for q in primes:
+            modulus *= q
+        if modulus > 2 * bound:
+            break
+        count += 1
+    residues = _contract_batch(monomial, nletters, form, [tensor] * len(primes),
+                               [point.weights] * len(primes), list(primes))
+    value = _crt([int(x) for x in residues], primes)
+    return value - modulus if value > modulus // 2 else value
+
+
+def _crt(residues: Sequence[int], primes: Sequence[int]) -> int:
+    value, modulus = 0, 1
+    for r, q in zip(residues, primes, strict=True):
+        t = (r - value) * pow(modulus, -1, q) % q
+        value += modulus * t
+        modulus *= q
+    return value % modulus
