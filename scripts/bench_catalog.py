@@ -3,9 +3,10 @@
 Modes (each case in a fresh subprocess, so that its peak memory is its own):
 
 * default (short) and ``--full`` (the issue's four targets): ``build_catalog`` with the
-  symbolic method (generation + linear pruning + exact bases) against the same catalog by the
-  weight-zero kernel method (``method="kernel"``) and against the kernel method's mod-p
-  dimensions alone (``kernel_dimensions``); CPU seconds, ratios, peak memory.
+  symbolic method (generation + linear pruning + exact bases), and the generator table of
+  the same degrees (:func:`build_generator_table`), against the same catalog by the
+  weight-zero kernel method (``method="kernel"``) and the kernel method's mod-p dimensions
+  alone (``kernel_dimensions``); CPU seconds, ratios to the kernel catalog, peak memory.
 * ``--tables``: the published generator tables, each by :func:`build_generator_table` (the
   symbolic method on values, exact confirmation), against the kernel method's catalog through
   the same degree (given the same time limit).
@@ -104,11 +105,15 @@ def fmt_s(res) -> str:
     return f"{res['cpu']:.2f}"
 
 
-def run_rows(cases, jobs, timeout, published) -> None:
+def run_rows(cases, jobs, timeout, published, peer="kernel") -> None:
+    """One row per case: the first job's generator degrees against the published ones, every
+    job's CPU seconds, each job's ratio to ``peer``, the first job's peak memory."""
     label = {"symbolic": "symbolic", "table": "table", "kernel": "kernel", "dims": "kdims"}
-    head = (f"{'case':<24}{'generators (found)':<42}{'published?':<12}"
-            + "".join(f"{label[j] + ' cpu s':>15}" for j in jobs)
-            + f"{'ratio':>7}{'peak MiB':>10}")
+    others = [j for j in jobs if j != peer]
+    head = (f"{'case':<22}{'generators (found)':<40}{'published?':<12}"
+            + "".join(f"{label[j] + ' s':>12}" for j in jobs)
+            + "".join(f"{label[j] + '/' + label[peer]:>16}" for j in others)
+            + f"{'peak MiB':>10}")
     print(head)
     for kind, n, top in cases:
         res = {j: measure(j, kind, n, top, timeout) for j in jobs}
@@ -119,19 +124,23 @@ def run_rows(cases, jobs, timeout, published) -> None:
             verdict = "no reference" if published is None else "not listed"
         else:
             verdict = "yes" if found == want else "NO"
-        peer = res[jobs[1]]
-        ratio = (f"{main['cpu'] / peer['cpu']:.2f}" if main and peer and "error" not in main
-                 and "error" not in peer else "-")
+
+        def ratio(j):
+            a, b = res[j], res[peer]
+            if not a or not b or "error" in a or "error" in b:
+                return "-"
+            return f"{a['cpu'] / b['cpu']:.2f}"
+
         peak = f"{main['peak_mib']:.0f}" if main and "error" not in main else "-"
         name = f"{kind} {NAMES.get(n, n)} ≤ {top}"
-        print(f"{name:<24}{compact(found):<42}{verdict:<12}"
-              + "".join(f"{fmt_s(res[j]):>15}" for j in jobs) + f"{ratio:>7}{peak:>10}",
-              flush=True)
+        print(f"{name:<22}{compact(found):<40}{verdict:<12}"
+              + "".join(f"{fmt_s(res[j]):>12}" for j in jobs)
+              + "".join(f"{ratio(j):>16}" for j in others) + f"{peak:>10}", flush=True)
         if want is not None and found != want:
-            print(f"{'':<24}published: {compact(want)}")
+            print(f"{'':<22}published: {compact(want)}")
         for j in jobs:
             if res[j] and "error" in res[j]:
-                print(f"{'':<24}{j}: {res[j]['error']}")
+                print(f"{'':<22}{j}: {res[j]['error']}")
 
 
 def sympy_expand(system: FormSystem, monomial, letter_form) -> float:
@@ -198,14 +207,14 @@ def main() -> None:
         published = None
         print(f"{REFERENCE} is absent: the published degrees are not compared")
     out = subprocess.run(["uptime"], capture_output=True, text=True).stdout.strip()
-    print(f"load: {out}  (CPU seconds; ratio = first column / second)")
+    print(f"load: {out}  (CPU seconds of each measurement, in its own subprocess)")
     cases = TABLES if args.tables else FULL if args.full else SHORT
     if args.only:
         cases = [c for c in cases if NAMES.get(c[1]) in args.only or c[0] in args.only]
     if args.tables:
         run_rows(cases, ["table", "kernel"], args.timeout, published)
     else:
-        run_rows(cases, ["symbolic", "kernel", "dims"], args.timeout, published)
+        run_rows(cases, ["symbolic", "table", "kernel", "dims"], args.timeout, published)
     if not args.full and not args.tables:
         sympy_rows()
 

@@ -488,7 +488,7 @@ def _table(system, form, top, dims, sub, gens, gen_elements, store, confirm, see
 def write_generator_table(table: GeneratorTable, path: str | Path) -> Path:
     """Write atomically; gzip-compressed when ``path`` ends in ``.gz``."""
     data = (json.dumps(table.to_json_dict(), indent=1) + "\n").encode()
-    if str(path).endswith(".gz"):
+    if Path(path).suffix == ".gz":
         data = gzip.compress(data, compresslevel=6, mtime=0)
     return atomic_write_bytes(path, data)
 
@@ -504,7 +504,7 @@ def read_generator_table(path: str | Path) -> GeneratorTable:
     path = Path(path)
     try:
         raw = path.read_bytes()
-        if path.name.endswith(".gz"):
+        if path.suffix == ".gz":
             raw = gzip.decompress(raw)
         data = json.loads(raw.decode())
     except OSError as exc:
