@@ -105,7 +105,7 @@ def fmt_s(res) -> str:
     return f"{res['cpu']:.2f}"
 
 
-def run_rows(cases, jobs, timeout, published, peer="kernel") -> None:
+def run_rows(cases, jobs, timeout, published, peer="kernel", peer_timeout=None) -> None:
     """One row per case: the first job's generator degrees against the published ones, every
     job's CPU seconds, each job's ratio to ``peer``, the first job's peak memory."""
     label = {"symbolic": "symbolic", "table": "table", "kernel": "kernel", "dims": "kdims"}
@@ -116,7 +116,8 @@ def run_rows(cases, jobs, timeout, published, peer="kernel") -> None:
             + f"{'peak MiB':>10}")
     print(head)
     for kind, n, top in cases:
-        res = {j: measure(j, kind, n, top, timeout) for j in jobs}
+        res = {j: measure(j, kind, n, top, peer_timeout if j == peer and peer_timeout else
+                          timeout) for j in jobs}
         main = res[jobs[0]]
         found = None if not main or "error" in main else main["degrees"]
         want = published_through(published, kind, n, top)
@@ -195,6 +196,8 @@ def main() -> None:
     parser.add_argument("--only", nargs="*", help="form names to run, e.g. septic quartic")
     parser.add_argument("--timeout", type=float, default=600.0,
                         help="seconds per measurement (default 600)")
+    parser.add_argument("--kernel-timeout", type=float, default=None,
+                        help="seconds for the kernel peer (default: --timeout)")
     args = parser.parse_args()
     if args.worker:
         job, kind, n, top = args.worker
@@ -212,9 +215,11 @@ def main() -> None:
     if args.only:
         cases = [c for c in cases if NAMES.get(c[1]) in args.only or c[0] in args.only]
     if args.tables:
-        run_rows(cases, ["table", "kernel"], args.timeout, published)
+        run_rows(cases, ["table", "kernel"], args.timeout, published,
+                 peer_timeout=args.kernel_timeout)
     else:
-        run_rows(cases, ["symbolic", "table", "kernel", "dims"], args.timeout, published)
+        run_rows(cases, ["symbolic", "table", "kernel", "dims"], args.timeout, published,
+                 peer_timeout=args.kernel_timeout)
     if not args.full and not args.tables:
         sympy_rows()
 

@@ -83,8 +83,9 @@ __all__ = [
 ]
 
 TABLE_SCHEMA = "bracketalg.generators/1"
-#: Integer points of the exact confirmation have coordinates in [-R, R].
-INTEGER_POINT_RANGE = 2**8
+#: The integer Waring points of the exact confirmation have weights and entries in [-R, R]
+#: (small, so that exact values need few CRT primes; injectivity is checked, not assumed).
+INTEGER_POINT_RANGE = 3
 
 
 @dataclass(frozen=True)
@@ -283,7 +284,7 @@ def build_generator_table(
         The largest degree in the coefficients.
     seed, p
         Seed of the points and of the tableau order; the prime of the screening (below
-        2^25, default the largest, :func:`~bracketalg.invariants.waring.waring_primes`).
+        2^28, default the largest, :func:`~bracketalg.invariants.waring.waring_primes`).
     confirm
         Confirm every degree's generator count exactly (integer points, ``fmpz_mat`` ranks).
     expand_terms

@@ -9,7 +9,7 @@ tensor network
 
 one index of dimension r per letter and one r×…×r tensor ``det`` per bracket.  It is contracted
 letter by letter in the order of :func:`~bracketalg.invariants.umbral.contraction_order`, with
-numpy int64 arithmetic modulo a prime below 2^25 (products and r-term sums fit in 63 bits); the
+numpy int64 arithmetic modulo a prime below 2^28 (products and r-term sums fit in 63 bits); the
 open frontier has ``r^f`` entries instead of the ``C(n+k−1, k−1)^f`` monomials of the symbolic
 evaluator, so for plane quartics (r = 6 against 15) a degree-18 tableau costs a fraction of a
 second.  Exact integer values come from several primes by the Chinese remainder theorem, with
@@ -46,6 +46,7 @@ from bracketalg.invariants.umbral import contraction_order
 
 __all__ = [
     "WARING_PRIME_BITS",
+    "MAX_TERMS",
     "waring_primes",
     "generic_rank",
     "WaringPoint",
@@ -55,7 +56,9 @@ __all__ = [
 ]
 
 #: The primes of the numpy contraction are below 2^WARING_PRIME_BITS.
-WARING_PRIME_BITS = 25
+WARING_PRIME_BITS = 28
+#: Waring points of more terms than this would overflow the int64 sums of the contraction.
+MAX_TERMS = 2 ** (63 - 2 * 28)
 _EXCEPTIONS = {(3, 4): 6, (4, 4): 10, (5, 4): 15, (5, 3): 8}
 
 
@@ -64,7 +67,7 @@ def waring_primes(count: int) -> tuple[int, ...]:
     """The ``count`` largest primes below 2^WARING_PRIME_BITS, descending.
 
     >>> waring_primes(2)
-    (33554393, 33554383)
+    (268435399, 268435367)
     """
     out, q = [], 2**WARING_PRIME_BITS - 1
     while len(out) < count:
@@ -161,6 +164,8 @@ def waring_value_mod(monomial: Sequence[Bracket], nletters: int, form: Form,
     if q >= 2**WARING_PRIME_BITS:
         raise InputError(f"the prime must be below 2^{WARING_PRIME_BITS}")
     _check(monomial, form.nvars)
+    if any(len(pt.weights) > MAX_TERMS for pt in points):
+        raise InputError(f"Waring points of at most {MAX_TERMS} terms")
     if not points:
         return []
     tensors = [_bracket_tensor(pt, form.nvars) for pt in points]
