@@ -109,9 +109,12 @@ def write_index(root: Path) -> None:
         "definition: `GeneratorTable.evaluate` computes its exact values) and, where its weight "
         "space has at most 5,000 monomials, its primitive integer polynomial; with the "
         "dimensions of the invariant spaces (Weyl character formula), of the subalgebras "
-        "generated in lower degrees, and the generators' exact values at 8 integer points. "
-        "Counts confirmed exactly (integer points, exact ranks). Built by "
-        "`python scripts/make_catalogs.py --only NAME`.",
+        "generated in lower degrees, and the generators' exact values at 4 integer Waring "
+        "points (forms Σ c_j (ℓ_j·x)^n, with their raw coefficients). Counts confirmed "
+        "exactly (integer points, exact ranks). Built by "
+        "`python scripts/make_catalogs.py --only NAME`; seconds are wall-clock seconds on the "
+        "shared 2-core machine (often loaded by other jobs), peak MiB the builder's maximum "
+        "resident set. Details: `docs/invariants.md`.",
         "",
         "| file | form | through degree | generators (d: count) | expanded | seconds "
         "| peak MiB |",
