@@ -110,7 +110,7 @@ def run_rows(cases, jobs, timeout, published, peer="kernel", peer_timeout=None) 
     job's CPU seconds, each job's ratio to ``peer``, the first job's peak memory."""
     label = {"symbolic": "symbolic", "table": "table", "kernel": "kernel", "dims": "kdims"}
     others = [j for j in jobs if j != peer]
-    head = (f"{'case':<22}{'generators (found)':<40}{'published?':<12}"
+    head = (f"{'case':<22}{'generators (found)':<52}{'published?':<12}"
             + "".join(f"{label[j] + ' s':>12}" for j in jobs)
             + "".join(f"{label[j] + '/' + label[peer]:>16}" for j in others)
             + f"{'peak MiB':>10}")
@@ -134,7 +134,7 @@ def run_rows(cases, jobs, timeout, published, peer="kernel", peer_timeout=None) 
 
         peak = f"{main['peak_mib']:.0f}" if main and "error" not in main else "-"
         name = f"{kind} {NAMES.get(n, n)} ≤ {top}"
-        print(f"{name:<22}{compact(found):<40}{verdict:<12}"
+        print(f"{name:<22}{compact(found):<52}{verdict:<12}"
               + "".join(f"{fmt_s(res[j]):>12}" for j in jobs)
               + "".join(f"{ratio(j):>16}" for j in others) + f"{peak:>10}", flush=True)
         if want is not None and found != want:
