@@ -22,6 +22,7 @@ import time
 from dataclasses import replace
 from pathlib import Path
 
+from bracketalg.deadline import Deadline
 from bracketalg.fileio import atomic_write_text
 from bracketalg.invariants.catalog import read_catalog
 from bracketalg.invariants.forms import FormSystem
@@ -151,6 +152,10 @@ def main() -> None:
         "--only", nargs="*", help="file stems to regenerate, e.g. binary5_projective"
     )
     parser.add_argument("--index", action="store_true", help="only rewrite the README")
+    parser.add_argument("--max-degree", type=int, default=None,
+                        help="tables: go this far instead of the listed degree")
+    parser.add_argument("--time-limit", type=float, default=None,
+                        help="tables: stop after this many seconds, keeping the degrees done")
     args = parser.parse_args()
     root = Path("catalogs")
     if args.index:
@@ -162,12 +167,15 @@ def main() -> None:
         if args.only and out.name.removesuffix(".json.gz") not in args.only:
             continue
         start = time.perf_counter()
-        table = build_generator_table(system, top, output=out, progress=_progress(start))
+        top = args.max_degree or top
+        table = build_generator_table(system, top, output=out, progress=_progress(start),
+                                      deadline=Deadline(args.time_limit))
         # peak memory of this process so far (run one table per process for its own figure)
         peak = resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 1024
         write_generator_table(
             replace(table, provenance={**table.provenance, "peak_mib": round(peak)}), out)
-        print(f"{out}: through degree {top} in {time.perf_counter() - start:.1f} s", flush=True)
+        print(f"{out}: through degree {table.max_degree} in "
+              f"{time.perf_counter() - start:.1f} s", flush=True)
     for kind, n, group, top in CATALOGS:
         system = FormSystem.of(kind, [n])
         out = default_output_name(system, group)
