@@ -37,6 +37,7 @@ import flint
 from bracketalg.algebra.linalg import DEFAULT_PRIME, IncrementalEchelon
 from bracketalg.algebra.polynomials import primitive_integer_polynomial
 from bracketalg.errors import TooExpensiveError
+from bracketalg.invariants.dimensions import invariant_dimension
 from bracketalg.invariants.forms import FormSystem
 from bracketalg.invariants.groups import XI, Bracket, check_group
 from bracketalg.invariants.lie import kernel_invariant_space
@@ -61,6 +62,8 @@ __all__ = [
     "exact_invariant",
     "kernel_coordinates",
     "product_invariant",
+    "BasisScreen",
+    "screen_tableaux",
     "invariant_space",
 ]
 
@@ -97,7 +100,7 @@ class DegreeSpace:
     zero: int = 0  # evaluated to zero
     dependent: int = 0  # evaluated to a combination of earlier ones
     products: int = 0  # basis elements that are products of lower-degree ones
-    dimension_source: str = ""  # "exhaustive", "kernel", "given"
+    dimension_source: str = ""  # "exhaustive", "kernel", "character formula", "given"
     seconds: float = 0.0
 
 
@@ -239,89 +242,66 @@ def _kernel_dimension(system: FormSystem, group: str, degree: int, p: int) -> in
     return int(kernel_invariant_space(system, group, degree, p=p, basis=False).dimension)
 
 
-def invariant_space(
+class BasisScreen:
+    """The screening state of one degree: value vectors at ``npts`` points mod p, reduced by
+    an :class:`~bracketalg.algebra.linalg.IncrementalEchelon`; ``kept`` holds the items whose
+    values were independent, ``counts`` what happened to the others.  ``dimension`` (None:
+    unknown) is where screening stops."""
+
+    def __init__(self, npts: int, dimension: int | None, p: int):
+        self.npts, self.dimension, self.p = npts, dimension, p
+        self.echelon = IncrementalEchelon(ncols=npts, p=p)
+        self.kept: list = []
+        self.values: list[list[int]] = []  # the kept items' values (before reduction)
+        self.skipped: list[Candidate] = []
+        self.counts = {"generated": 0, "zero": 0, "dependent": 0, "products": 0}
+
+    def full(self) -> bool:
+        return self.dimension is not None and self.echelon.rank == self.dimension
+
+    def offer(self, item, values: Sequence[int]) -> bool:
+        """Keep ``item`` when ``values`` are independent of those kept; returns whether kept."""
+        if not any(values):
+            self.counts["zero"] += 1
+            return False
+        if self.echelon.add(values):
+            self.kept.append(item)
+            self.values.append([int(v) % self.p for v in values])
+            if self.dimension is None and self.echelon.rank >= self.npts - 2:
+                raise RuntimeError("too few screening points for exhaustive mode")
+            return True
+        self.counts["dependent"] += 1
+        return False
+
+
+def screen_tableaux(
+    screen: BasisScreen,
     system: FormSystem,
     group: str,
     degree: int,
+    points: Sequence[Sequence[int]],
     *,
-    lower: Sequence[DegreeSpace] = (),
-    dimension: int | None = None,
-    use_kernel: bool = True,
     seed: int = 0,
-    p: int = DEFAULT_PRIME,
     max_candidates: int = DEFAULT_MAX_CANDIDATES,
     executor: Executor | None = None,
     batch_size: int = 32,
     random_draws: int = 2000,
     progress: Callable[[str], None] | None = None,
-) -> DegreeSpace:
-    """A basis of the invariants of total degree ``degree`` by the symbolic method.
+    evaluate: Callable[[list[Candidate]], list[list[int]]] | None = None,
+) -> None:
+    """Offer candidate tableaux of ``degree`` to ``screen`` until it is full: ``random_draws``
+    random draws (when the enumeration is large), then the exhaustive enumeration, one per
+    orbit key first, then the skipped ones.  Values are computed at ``points`` mod
+    ``screen.p``, in batches split over ``executor`` -- or by ``evaluate`` (a batch of
+    candidates to their value vectors) when given.
 
-    ``lower``: bases of lower degrees (their products are tried first).  ``dimension``: the
-    known dimension (else, with ``use_kernel``, the kernel method's mod-p dimension; else
-    every candidate is screened).  ``seed`` fixes the screening points and the order of the
-    tableaux (``random_draws`` random tableaux are tried before the exhaustive enumeration); it
-    changes only which of the equivalent bases is found.
+    Raises
+    ------
+    TooExpensiveError
+        When ``max_candidates`` candidates were screened without filling the screen.
     """
-    check_group(group, system.nvars)
-    start = time.perf_counter()
-    source = "given" if dimension is not None else ""
-    if dimension is None and use_kernel:
-        dimension = _kernel_dimension(system, group, degree, p)
-        source = "kernel"
-    source = source or "exhaustive"
-    if dimension == 0:
-        return DegreeSpace(
-            degree, 0, (), dimension_source=source, seconds=time.perf_counter() - start
-        )
-    npts = (dimension + 4) if dimension is not None else 24
-    points = screening_points(system, npts, seed, p)
-    echelon = IncrementalEchelon(ncols=npts, p=p)
-    kept: list[Invariant | Candidate] = []
-    counts = {"generated": 0, "zero": 0, "dependent": 0, "products": 0}
-
-    def full() -> bool:
-        return dimension is not None and echelon.rank == dimension
-
-    def offer(item, values) -> None:
-        if not any(values):
-            counts["zero"] += 1
-        elif echelon.add(values):
-            kept.append(item)
-            if dimension is None and echelon.rank >= npts - 2:
-                raise RuntimeError("too few screening points for exhaustive mode")
-        else:
-            counts["dependent"] += 1
-
-    # 1. products of lower-degree basis invariants
-    by_degree = {s.degree: s for s in lower}
-    values_cache: dict[int, list[int]] = {}
-
-    def values_of(inv: Invariant) -> list[int]:
-        key = id(inv)
-        if key not in values_cache:
-            values_cache[key] = polynomial_values(inv.polynomial, points, p)
-        return values_cache[key]
-
-    for e in range(1, degree // 2 + 1):
-        if full() or e not in by_degree or degree - e not in by_degree:
-            continue
-        left, right = by_degree[e].invariants, by_degree[degree - e].invariants
-        for i, a in enumerate(left):
-            for j, b in enumerate(right):
-                if e == degree - e and j < i:
-                    continue
-                if full():
-                    break
-                vals = [x * y % p for x, y in zip(values_of(a), values_of(b))]
-                before = len(kept)
-                offer((a, b), vals)
-                counts["products"] += len(kept) - before
-
-    # 2. tableaux: random draws, then the exhaustive enumeration, one per orbit key first,
-    #    then the skipped ones
+    p, counts, echelon, dimension = screen.p, screen.counts, screen.echelon, screen.dimension
     seen_keys: set = set()
-    skipped: list[Candidate] = []
     rng = random.Random(seed * 7919 + degree)
     splits = multidegrees(system, degree)
 
@@ -347,10 +327,31 @@ def invariant_space(
                 if (cand.degrees, cand.monomial) not in tried:
                     yield cand
 
+    def flush(batch: list[Candidate]) -> None:
+        values = (evaluate(batch) if evaluate is not None
+                  else _evaluate_batches(system, batch, points, p, executor))
+        for cand, vals in zip(batch, values):
+            if screen.full():
+                break
+            screen.offer(cand, vals)
+        if progress:
+            progress(
+                f"degree {degree}: {counts['generated']} tableaux, {echelon.rank}"
+                f"/{dimension if dimension is not None else '?'} invariants"
+            )
+
+    def size() -> int:
+        # a batch need not be much larger than what is missing (late degrees lack only a few
+        # generators, and every candidate costs an evaluation at every point)
+        if dimension is None:
+            return batch_size
+        workers = worker_count(executor)
+        return max(workers, min(batch_size, 2 * (dimension - echelon.rank)))
+
     def run(source_iter, first_pass: bool) -> None:
         batch: list[Candidate] = []
         for cand in source_iter:
-            if full():
+            if screen.full():
                 return
             if first_pass:
                 counts["generated"] += 1
@@ -367,37 +368,103 @@ def invariant_space(
                 letter_form = LetterLayout.for_degrees(system, cand.degrees).letter_form
                 key = (cand.degrees, cand.weight, orbit_key(cand.monomial, letter_form))
                 if key in seen_keys:
-                    skipped.append(cand)
+                    screen.skipped.append(cand)
                     continue
                 seen_keys.add(key)
             batch.append(cand)
-            if len(batch) >= batch_size:
+            if len(batch) >= size():
                 flush(batch)
                 batch = []
-        if batch and not full():
+        if batch and not screen.full():
             flush(batch)
 
-    def flush(batch: list[Candidate]) -> None:
-        for cand, vals in zip(batch, _evaluate_batches(system, batch, points, p, executor)):
-            if full():
-                break
-            offer(cand, vals)
-        if progress:
-            progress(
-                f"degree {degree}: {counts['generated']} tableaux, {echelon.rank}"
-                f"/{dimension if dimension is not None else '?'} invariants"
-            )
-
-    if not full():
+    if not screen.full():
         run(stream(), first_pass=True)
-    if not full():
-        run(iter(skipped), first_pass=False)
+    if not screen.full():
+        run(iter(list(screen.skipped)), first_pass=False)
+
+
+def invariant_space(
+    system: FormSystem,
+    group: str,
+    degree: int,
+    *,
+    lower: Sequence[DegreeSpace] = (),
+    dimension: int | None = None,
+    use_kernel: bool = True,
+    use_formula: bool = True,
+    seed: int = 0,
+    p: int = DEFAULT_PRIME,
+    max_candidates: int = DEFAULT_MAX_CANDIDATES,
+    executor: Executor | None = None,
+    batch_size: int = 32,
+    random_draws: int = 2000,
+    progress: Callable[[str], None] | None = None,
+) -> DegreeSpace:
+    """A basis of the invariants of total degree ``degree`` by the symbolic method.
+
+    ``lower``: bases of lower degrees (their products are tried first).  ``dimension``: the
+    known dimension (else, for the projective group, the exact one of the Weyl character
+    formula, :mod:`bracketalg.invariants.dimensions`, with ``use_formula``; else, with
+    ``use_kernel``, the kernel
+    method's mod-p dimension; else every candidate is screened).  ``seed`` fixes the screening points and the order of the
+    tableaux (``random_draws`` random tableaux are tried before the exhaustive enumeration); it
+    changes only which of the equivalent bases is found.
+    """
+    check_group(group, system.nvars)
+    start = time.perf_counter()
+    source = "given" if dimension is not None else ""
+    if dimension is None and use_formula and group == "projective":
+        dimension = invariant_dimension(system, degree)
+        source = "character formula"
+    if dimension is None and use_kernel:
+        dimension = _kernel_dimension(system, group, degree, p)
+        source = "kernel"
+    source = source or "exhaustive"
+    if dimension == 0:
+        return DegreeSpace(
+            degree, 0, (), dimension_source=source, seconds=time.perf_counter() - start
+        )
+    npts = (dimension + 4) if dimension is not None else 24
+    points = screening_points(system, npts, seed, p)
+    screen = BasisScreen(npts, dimension, p)
+
+    # 1. products of lower-degree basis invariants
+    by_degree = {s.degree: s for s in lower}
+    values_cache: dict[int, list[int]] = {}
+
+    def values_of(inv: Invariant) -> list[int]:
+        key = id(inv)
+        if key not in values_cache:
+            values_cache[key] = polynomial_values(inv.polynomial, points, p)
+        return values_cache[key]
+
+    for e in range(1, degree // 2 + 1):
+        if screen.full() or e not in by_degree or degree - e not in by_degree:
+            continue
+        left, right = by_degree[e].invariants, by_degree[degree - e].invariants
+        for i, a in enumerate(left):
+            for j, b in enumerate(right):
+                if e == degree - e and j < i:
+                    continue
+                if screen.full():
+                    break
+                vals = [x * y % p for x, y in zip(values_of(a), values_of(b))]
+                before = len(screen.kept)
+                screen.offer((a, b), vals)
+                screen.counts["products"] += len(screen.kept) - before
+
+    # 2. tableaux
+    screen_tableaux(screen, system, group, degree, points, seed=seed,
+                    max_candidates=max_candidates, executor=executor, batch_size=batch_size,
+                    random_draws=random_draws, progress=progress)
+    echelon, kept, counts, skipped = screen.echelon, screen.kept, screen.counts, screen.skipped
     if dimension is None:
         dimension = echelon.rank
     elif echelon.rank < dimension:
         raise RuntimeError(
             f"degree {degree}: the tableaux gave {echelon.rank} independent invariants but the "
-            f"kernel method says {dimension}; this is a bug, please report it"
+            f"known dimension is {dimension} ({source}); this is a bug, please report it"
         )
     invariants = tuple(
         product_invariant(system, *item)
