@@ -20,7 +20,9 @@ import flint
 from bracketalg.errors import InputError, SourceLocation
 
 __all__ = [
+    "coefficients_in",
     "is_identifier",
+    "pseudo_division",
     "PolynomialRing",
     "primitive_integer_polynomial",
     "polynomial_to_string",
@@ -34,6 +36,47 @@ _IDENT = re.compile(r"[A-Za-z_][A-Za-z_0-9]*\Z")
 def is_identifier(name: str) -> bool:
     """True for names usable as polynomial variables (and as Python identifiers)."""
     return bool(_IDENT.match(name))
+
+
+def coefficients_in(poly, index: int) -> dict[int, object]:
+    """A flint ``fmpz_mpoly`` / ``fmpq_mpoly`` as a polynomial in variable ``index``:
+    degree -> coefficient (a polynomial of the same context, free of that variable)."""
+    ctx = poly.context()
+    parts: dict[int, dict] = {}
+    for exps, c in poly.to_dict().items():
+        e = list(exps)
+        d, e[index] = e[index], 0
+        parts.setdefault(d, {})[tuple(e)] = c
+    return {d: ctx.from_dict(t) for d, t in parts.items()}
+
+
+def pseudo_division(poly, q, index: int):
+    """Pseudo-remainder of ``poly`` by ``q`` in variable ``index``, and the power of ``q``'s
+    leading coefficient ``lc`` that ``poly`` was multiplied by: ``(r, lc**k)`` with
+    ``lc**k * poly = s * q + r`` and ``deg_index r < deg_index q``.
+
+    Examples
+    --------
+    >>> import flint
+    >>> ctx = flint.fmpz_mpoly_ctx.get(("x", "y"), "degrevlex")
+    >>> x, y = ctx.gens()
+    >>> r, m = pseudo_division(x**2 + y, y * x - 1, 0)
+    >>> r, m
+    (y^3 + 1, y^2)
+    """
+    parts_q = coefficients_in(q, index)
+    dq = max(parts_q)
+    lc = parts_q[dq]
+    x = poly.context().gens()[index]
+    k = 0
+    while poly != 0:
+        dp = poly.degrees()[index]
+        if dp < dq:
+            break
+        top = coefficients_in(poly, index)[dp]
+        poly = lc * poly - top * x ** (dp - dq) * q
+        k += 1
+    return poly, lc ** k
 
 
 @dataclass(frozen=True)

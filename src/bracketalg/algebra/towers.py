@@ -34,6 +34,7 @@ from __future__ import annotations
 from collections.abc import Mapping, Sequence
 from dataclasses import dataclass
 
+from bracketalg.algebra.polynomials import pseudo_division
 from bracketalg.errors import TooExpensiveError
 
 __all__ = ["Element", "Fraction", "Tower", "divide", "substitute"]
@@ -97,7 +98,7 @@ class Tower:
         for index, q in reversed(self.relations):
             if index == skip or poly == 0 or poly.degrees()[index] < q.degrees()[index]:
                 continue
-            poly, lc_power = _prem(poly, q, index)
+            poly, lc_power = pseudo_division(poly, q, index)
             self.used.add(index)
             factor = factor * lc_power
             if len(poly) > self.max_terms:
@@ -130,35 +131,6 @@ class Tower:
             num, _ = self.reduce_poly(num)
             den, _ = self.reduce_poly(den)
         return Fraction(num, den).cancel()
-
-
-def _prem(poly, q, index: int):
-    """Pseudo-remainder of ``poly`` by ``q`` in variable ``index`` and the power of ``q``'s
-    leading coefficient it multiplied ``poly`` by."""
-    ctx = poly.context()
-    parts_q = _coefficients(q, index)
-    dq = max(parts_q)
-    lc = parts_q[dq]
-    x = ctx.gens()[index]
-    k = 0
-    while poly != 0:
-        dp = poly.degrees()[index]
-        if dp < dq:
-            break
-        top = _coefficients(poly, index)[dp]
-        poly = lc * poly - top * x ** (dp - dq) * q
-        k += 1
-    return poly, lc ** k
-
-
-def _coefficients(poly, index: int) -> dict[int, object]:
-    ctx = poly.context()
-    parts: dict[int, dict] = {}
-    for exps, c in poly.to_dict().items():
-        e = list(exps)
-        d, e[index] = e[index], 0
-        parts.setdefault(d, {})[tuple(e)] = c
-    return {d: ctx.from_dict(t) for d, t in parts.items()}
 
 
 def substitute(poly, values: Mapping[int, Fraction], tower: Tower | None = None) -> Fraction:

@@ -32,7 +32,7 @@ from functools import cached_property
 import flint
 
 from bracketalg.algebra.linalg import determinant
-from bracketalg.algebra.polynomials import PolynomialRing
+from bracketalg.algebra.polynomials import PolynomialRing, coefficients_in, pseudo_division
 from bracketalg.deadline import NEVER, Deadline
 from bracketalg.errors import TooExpensiveError
 from bracketalg.geometry.config import Configuration, Constraint
@@ -95,30 +95,10 @@ class Reduction:
     stripped: int = 0
 
 
-def coefficients_in(poly, index: int) -> dict[int, object]:
-    """``poly`` as a polynomial in variable ``index``: degree -> coefficient."""
-    ctx = poly.context()
-    parts: dict[int, dict] = {}
-    for exps, c in poly.to_dict().items():
-        e = list(exps)
-        d, e[index] = e[index], 0
-        parts.setdefault(d, {})[tuple(e)] = c
-    return {d: ctx.from_dict(t) for d, t in parts.items()}
-
-
 def pseudo_remainder(poly, rule, index: int):
-    """Pseudo-remainder of ``poly`` by ``rule`` with respect to variable ``index``."""
-    ctx = poly.context()
-    rc = coefficients_in(rule, index)
-    dr = max(rc)
-    lc = rc[dr]
-    x = ctx.gens()[index]
-    while True:
-        pc = coefficients_in(poly, index)
-        dp = max(pc) if pc else -1
-        if dp < dr or poly == 0:
-            return poly
-        poly = lc * poly - pc[dp] * x ** (dp - dr) * rule
+    """Pseudo-remainder of ``poly`` by ``rule`` with respect to variable ``index``
+    (:func:`~bracketalg.algebra.polynomials.pseudo_division` without the multiplier)."""
+    return pseudo_division(poly, rule, index)[0]
 
 
 def display_name(config: Configuration, name: str) -> str:
