@@ -525,27 +525,24 @@ def _c_source(plan: EvaluatorPlan, kernels: Sequence[Kernel]) -> tuple[str, dict
         by_group["dd"] = []  # the double-double kernel: built at the first refinement
     groups = {}
     for group, members in by_group.items():
-        parts: list[list[str]] = [[]]
-        size, drivers, total = 0, [], 0
+        functions, drivers = [], []
         for k in members:
-            functions, driver = _kernel_c(k, len(plan.coefficients))
+            fns, driver = _kernel_c(k, len(plan.coefficients))
+            functions += fns
             drivers += driver
-            for count, text in functions:
-                if size and size + count > C_PART:
-                    parts.append([])
-                    size = 0
-                parts[-1] += text
-                size += count
-                total += count
         if group == "dd":
-            functions, drivers = _dd_kernel_c(dd[1], dd[2], len(plan.coefficients))
-            for count, text in functions:
-                if size and size + count > C_PART:
-                    parts.append([])
-                    size = 0
-                parts[-1] += text
-                size += count
-                total += count
+            fns, driver = _dd_kernel_c(dd[1], dd[2], len(plan.coefficients))
+            functions += fns
+            drivers += driver
+        parts: list[list[str]] = [[]]
+        size = 0
+        for count, text in functions:  # translation units of at most C_PART statements
+            if size and size + count > C_PART:
+                parts.append([])
+                size = 0
+            parts[-1] += text
+            size += count
+        total = sum(count for count, _ in functions)
         parts[-1] += drivers
         if group == "rt":
             parts[-1] += _C_INTERP.splitlines() + _C_DD.splitlines()
