@@ -59,3 +59,14 @@ def test_order_names_the_smallest_inconsistent_block(tmp_path, capsys):
     assert main(["order", str(f)]) == 3
     err = capsys.readouterr().err
     assert "the constraints of C, D" in err and "have no solution" in err
+
+
+def test_order_exact_realizes_the_rhombus_in_qq_sqrt_d(capsys):
+    """The rhombus has no rational realization at rational free values: its exact order
+    adjoins a square root (it failed as "inconsistent" before)."""
+    assert main(["order", "--exact", str(EXAMPLES / "coupled" / "rhombus.geo"), "--json"]) == 0
+    data = json.loads(capsys.readouterr().out)
+    assert data["field"].startswith("QQ[z]/(z^2 - ")
+    (block,) = data["blocks"]
+    assert block["dof"] == 0 and block["roots"] == 2
+    assert any("z" in str(x) for x in data["realization"]["C"])

@@ -34,6 +34,8 @@ from __future__ import annotations
 from collections.abc import Mapping, Sequence
 from dataclasses import dataclass
 
+import flint
+
 from bracketalg.algebra.polynomials import pseudo_division
 from bracketalg.errors import TooExpensiveError
 
@@ -255,6 +257,9 @@ class Element:
     def _lift(self, other) -> Element:
         if isinstance(other, Element):
             return other
+        if isinstance(other, flint.fmpq):  # a rational: num / den
+            ctx = self.tower.ctx
+            return Element(self.tower, Fraction(ctx.constant(other.p), ctx.constant(other.q)))
         return Element(self.tower, Fraction.of(self.tower.ctx.constant(0) + other))
 
     def __add__(self, other) -> Element:

@@ -113,6 +113,9 @@ def run(args) -> int:
             continue
         parents = ", ".join(o.depends_on) or "-"
         print(f"  {name:>12} {o.kind:<7} dof {o.dof}  from {parents}")
+    if result.extension is not None:
+        print(f"field: {result.extension.name} (a block has no point in "
+              f"{'GF(%d)' % result.p if result.p else 'QQ'}; z is a root it adjoins)")
     print(f"free parameters: {result.free_parameters} ({' '.join(result.free_variables)})")
     red = result.redundant_constraints
     print(f"redundant constraints: {', '.join(map(str, red)) if red else 'none'}")

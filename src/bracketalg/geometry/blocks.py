@@ -40,6 +40,8 @@ import random
 from collections.abc import Iterator, Sequence
 from dataclasses import dataclass
 
+import flint
+
 from bracketalg.algebra.linalg import DEFAULT_PRIME
 from bracketalg.deadline import NEVER, Deadline
 from bracketalg.errors import InfeasibleError
@@ -52,6 +54,7 @@ from bracketalg.geometry.dof import (
     coordinate_names,
     ncoords,
 )
+from bracketalg.geometry.extension import Extension, hashable, solve_in_extension
 from bracketalg.geometry.placement import place
 from bracketalg.geometry.planner import (
     GEOMETRIC_DIMENSION,
@@ -127,6 +130,14 @@ def _jets(config: Configuration, objects: Sequence[str], point: dict):
     return out, col
 
 
+def _constants(values: dict, fld) -> dict:
+    """``values`` as jets without gradient when they lie in an extension field (whose
+    elements do not combine with jets themselves)."""
+    if not isinstance(fld, Extension):
+        return values
+    return {n: tuple(Jet(x, {}) for x in v) for n, v in values.items()}
+
+
 def _rank(config, objects, point, known, fld, rng) -> int:
     """Rank of the Jacobian, in the objects' coordinates at ``point``, of the constraints on
     them whose other objects are in ``known`` (values).  A cross product (parallel lines or
@@ -138,18 +149,57 @@ def _rank(config, objects, point, known, fld, rng) -> int:
     jets, ncols = _jets(config, objects, point)
     cons = block_constraints(config, objects, known)
     rows = []
-    for eqs in _equations(config, cons, {**known, **jets}):
+    for eqs in _equations(config, cons, {**_constants(known, fld), **jets}):
         if len(eqs) == 3 and config.dimension == 3:
-            eqs = [sum((fld.random(rng) * f for f in eqs), fld(0)) for _ in range(2)]
+            eqs = [sum((f * fld.random(rng) for f in eqs[1:]), eqs[0] * fld.random(rng))
+                   for _ in range(2)]
         rows += eqs
     return jacobian_rank(rows, ncols, fld)
 
 
-def solve_block(config: Configuration, objects: Sequence[str], values: dict, fld: Field,
-                rng: random.Random):
-    """The points of a block: ``(solutions, status, free, constraints)``, each solution a dict
-    object -> coordinate tuple; ``free`` the coordinates that got random values
-    (:func:`~bracketalg.geometry.solve.solve_system`)."""
+def solve_block(config: Configuration, objects: Sequence[str], values: dict, fld,
+                rng: random.Random, extend: bool = False):
+    """The points of a block: ``(solutions, status, free, constraints, field)``, each solution
+    a dict object -> coordinate tuple; ``free`` the coordinates that got random values
+    (:func:`~bracketalg.geometry.solve.solve_system`); ``field`` the field of the solutions:
+    ``fld``, or the :class:`~bracketalg.geometry.extension.Extension` adjoined when the block
+    has no point in ``fld`` and ``extend`` is set, or when ``fld`` is one."""
+    cons = block_constraints(config, objects, values)
+    if isinstance(fld, Extension):
+        return _solve_extended(config, objects, values, fld, rng, cons)
+    out, status, free = _solve_base(config, objects, values, fld, rng, cons)
+    if status == SolveStatus.NO_POINT and extend:
+        return _solve_extended(config, objects, values, fld, rng, cons, free)
+    return out, status, free, cons, fld
+
+
+def _solve_extended(config, objects, values, fld, rng, cons, fix=()):
+    """:func:`solve_block` in an extension of the field (the one of ``fld`` when it is one)."""
+    dim = config.dimension
+    names = [v for n in objects for v in coordinate_names(n, config.kind_of(n), dim)]
+    earlier = list(dict.fromkeys(a for c in cons for a in c.args if a not in objects))
+    known_names = {n: coordinate_names(n, config.kind_of(n), dim) for n in earlier}
+    ring = mpoly_context(names + [v for n in earlier for v in known_names[n]], None)
+    gens = dict(zip(ring.names(), ring.gens(), strict=True))
+    coords = {n: tuple(gens[v] for v in coordinate_names(n, config.kind_of(n), dim))
+              for n in list(objects) + earlier}
+    zero = ring.from_dict({})
+    polys = [zero + f for eqs in _equations(config, cons, coords) for f in eqs]
+    known = {v: x for n in earlier for v, x in zip(known_names[n], values[n], strict=True)}
+    ext = fld if isinstance(fld, Extension) else None
+    base = fld.base if ext is not None else fld.p
+    if base:  # the equations mod p
+        ring = mpoly_context(ring.names(), base)
+        polys = [ring.from_dict({e: int(flint.nmod(int(c.p), base) / int(c.q))
+                                 for e, c in f.to_dict().items()}) for f in polys]
+    sols, field, free = solve_in_extension(polys, names, base, rng, known, ext, fix)
+    field = field if field is not None else fld
+    out = [{n: tuple(s[v] for v in coordinate_names(n, config.kind_of(n), dim))
+            for n in objects} for s in sols]
+    return out, SolveStatus.SOLVED if out else SolveStatus.NO_POINT, free, cons, field
+
+
+def _solve_base(config, objects, values, fld, rng, cons):
     names = [v for n in objects for v in coordinate_names(n, config.kind_of(n), config.dimension)]
     ctx = mpoly_context(names, fld.p)
     gens = dict(zip(names, ctx.gens(), strict=True))
@@ -157,7 +207,6 @@ def solve_block(config: Configuration, objects: Sequence[str], values: dict, fld
     for n in objects:
         coords[n] = tuple(gens[v] for v in coordinate_names(n, config.kind_of(n),
                                                             config.dimension))
-    cons = block_constraints(config, objects, values)
     zero = ctx.from_dict({})
     polys = [zero + (int(f) if fld.p and not hasattr(f, "context") else f)
              for eqs in _equations(config, cons, coords) for f in eqs]
@@ -166,7 +215,7 @@ def solve_block(config: Configuration, objects: Sequence[str], values: dict, fld
     for s in sols:
         out.append({n: tuple(fld(0) + s[v] for v in coordinate_names(
             n, config.kind_of(n), config.dimension)) for n in objects})
-    return out, status, free, cons
+    return out, status, free
 
 
 @dataclass
@@ -177,6 +226,7 @@ class _Step:
     analysis: Analysis | None = None
     constraints: tuple[Constraint, ...] = ()
     safe: bool = True  # passed the structural test
+    field: object = None  # the field of the values (an extension), None: the search's
 
 
 class _BlockSearch:
@@ -201,6 +251,7 @@ class _BlockSearch:
         self.inconsistent: tuple | None = None  # smallest (objects, constraints, built)
         self.failures: dict[str, None] = {}
         self.no_point = False  # a block had solutions, none in the field
+        self.fields: list = []  # the fields before each extension adjoined on the way
 
     # -- helpers ----------------------------------------------------------------------------
 
@@ -246,8 +297,11 @@ class _BlockSearch:
         after = _rank(self.config, rest, around, {**self.values, **at}, fld, rng)
         return before == own + after
 
+    def key_of(self, n: str, v: tuple) -> tuple:
+        return (self.kind(n),) + tuple(map(hashable, v))
+
     def distinct(self, values: dict) -> bool:
-        keys = [(self.kind(n),) + v for n, v in values.items()]
+        keys = [self.key_of(n, v) for n, v in values.items()]
         return len(set(keys)) == len(keys) and not any(k in self.seen for k in keys)
 
     def key(self, n: str):
@@ -264,18 +318,28 @@ class _BlockSearch:
     def push(self, step: _Step) -> None:
         for n, v in step.values.items():
             self.values[n] = v
-            self.seen[(self.kind(n),) + v] = n
+            self.seen[self.key_of(n, v)] = n
         self.steps.append(step)
+        if step.field is not None and step.field is not self.field:
+            self.fields.append(self.field)  # the values lie in an extension from here on
+            self.field = step.field
+            step.field = self.fields[-1]
 
     def pop(self) -> None:
         step = self.steps.pop()
         for n, v in step.values.items():
             del self.values[n]
-            del self.seen[(self.kind(n),) + v]
+            del self.seen[self.key_of(n, v)]
+        if step.field is not None and self.fields and step.field is self.fields[-1]:
+            self.field = self.fields.pop()
+            step.field = None
 
     def single(self, n: str) -> list[_Step]:
         """``n`` alone at each of its candidate values (none when its constraints clash or
-        every value equals another object); ``safe`` from the structural test."""
+        every value equals another object); ``safe`` from the structural test.  Once the
+        values lie in an extension field, ``n`` is solved as a block of one object."""
+        if isinstance(self.field, Extension):
+            return list(self.solved((n,)))
         cons = block_constraints(self.config, [n], self.values)
         an, cands = place(self.config, n, cons, self.values, self.field, self.rng)
         if not an.consistent:
@@ -326,8 +390,9 @@ class _BlockSearch:
                 yield from self.solved(objs)
 
     def solved(self, objs: tuple[str, ...]) -> Iterator[_Step]:
-        sols, status, free, cons = solve_block(self.config, objs, self.values, self.field,
-                                               self.rng)
+        sols, status, free, cons, fld = solve_block(self.config, objs, self.values,
+                                                    self.field, self.rng,
+                                                    extend=self.field.p is None)
         if status == SolveStatus.INCONSISTENT:
             self._no_solution(objs, cons, degenerate=False)
             return
@@ -341,11 +406,17 @@ class _BlockSearch:
             self.failures[f"{' '.join(objs)}: every solution of the block makes two objects "
                           "equal (degenerate)"] = None
             return
-        if not self.structural(objs, good[0]):
-            return
-        for s in good:
-            yield _Step(objs, s, block=self.describe(objs, s, cons, free, len(good)),
-                        constraints=tuple(cons))
+        before = self.field
+        self.field = fld  # the ranks at the solution are taken in its field
+        try:
+            if not self.structural(objs, good[0]):
+                return
+            steps = [_Step(objs, s, block=self.describe(objs, s, cons, free, len(good)),
+                           constraints=tuple(cons), field=fld if fld is not before else None)
+                     for s in good]
+        finally:
+            self.field = before
+        yield from steps
 
     def _no_solution(self, objs, cons, degenerate: bool) -> None:
         """Keep the smallest block without a solution (``degenerate``: only solutions where
@@ -358,7 +429,7 @@ class _BlockSearch:
     def describe(self, objs, sol, cons, free, roots) -> Block:
         """The block with its exact degree of freedom and redundant constraints at ``sol``."""
         jets, ncols = _jets(self.config, objs, sol)
-        coords = {**self.values, **jets}
+        coords = {**_constants(self.values, self.field), **jets}
         rows, owner = [], []
         for ci, eqs in enumerate(_equations(self.config, cons, coords)):
             rows += eqs
@@ -434,8 +505,9 @@ def _finish(norm: Configuration, search: _BlockSearch, seed: int, p) -> Plan:
                 tuple(dict.fromkeys(a for c in mine for a in c.args if a != n)),
                 mine, (), free, None, k)
             order.append(n)
+    ext = search.field if isinstance(search.field, Extension) else None
     return Plan(norm, tuple(order), objects, search.backtracks, dict(search.values), seed, p,
-                (), tuple(blocks))
+                (), tuple(blocks), ext)
 
 
 #: searches with blocks at other random values when a block had no point in the field
@@ -542,11 +614,14 @@ def block_plan(config: Configuration, *, seed: int = 0, p: int | None = DEFAULT_
 
 
 def realize_plan(plan: Plan, fld: Field, rng: random.Random, tries: int = 8,
-                 branches: int = 1) -> list[dict[str, tuple]]:
+                 branches: int = 1, extend: bool = True) -> list[dict[str, tuple]]:
     """Random realizations along a plan with blocks: each single object placed from its
     constraints, each block solved at fresh random free coordinates.  ``branches`` > 1:
     up to that many realizations that share the random choices and differ by the roots
-    chosen (the branches of the blocks and of the quadratics).
+    chosen (the branches of the blocks and of the quadratics).  ``extend``: a block without
+    a point in ``fld`` is solved in an extension field
+    (:mod:`bracketalg.geometry.extension`; its conjugate roots are branches), and the steps
+    after it in that field.
 
     Raises
     ------
@@ -557,33 +632,36 @@ def realize_plan(plan: Plan, fld: Field, rng: random.Random, tries: int = 8,
     steps = plan.steps
     for _ in range(tries):
         out: list[dict] = []
-        _realize(config, steps, 0, {}, set(), fld, rng, out, branches)
+        _realize(config, steps, 0, {}, set(), fld, rng, out, branches, extend)
         if out:
             return out
     raise InfeasibleError("no non-degenerate realization along the plan with blocks")
 
 
-def _realize(config, steps, k, values, seen, fld, rng, out, limit) -> None:
+def _realize(config, steps, k, values, seen, fld, rng, out, limit, extend) -> None:
     if len(out) >= limit:
         return
     if k == len(steps):
         out.append(dict(values))
         return
     objs = steps[k]
-    if len(objs) == 1:
+    if len(objs) == 1 and not isinstance(fld, Extension):
         n = objs[0]
         cons = block_constraints(config, objs, values)
         an, cands = place(config, n, cons, values, fld, rng)
         options = [{n: v} for v in cands] if an.consistent else []
+        nxt = fld
+        if not cands and an.consistent and extend:
+            options, _, _, _, nxt = solve_block(config, objs, values, fld, rng, extend=True)
     else:
-        options, _, _, _ = solve_block(config, objs, values, fld, rng)
+        options, _, _, _, nxt = solve_block(config, objs, values, fld, rng, extend=extend)
     for opt in options:
-        keys = [(config.kind_of(n),) + v for n, v in opt.items()]
+        keys = [(config.kind_of(n),) + tuple(map(hashable, v)) for n, v in opt.items()]
         if len(set(keys)) < len(keys) or any(key in seen for key in keys):
             continue
         values.update(opt)
         seen.update(keys)
-        _realize(config, steps, k + 1, values, seen, fld, rng, out, limit)
+        _realize(config, steps, k + 1, values, seen, nxt, rng, out, limit, extend)
         for n in opt:
             del values[n]
         seen.difference_update(keys)

@@ -26,6 +26,7 @@ from bracketalg.algebra.linalg import DEFAULT_PRIME
 from bracketalg.errors import InfeasibleError, InputError
 from bracketalg.geometry.config import Configuration, Constraint
 from bracketalg.geometry.dof import SPLIT_PRIME, Analysis, Field, coordinate_names, ncoords
+from bracketalg.geometry.extension import is_extension_value, render
 from bracketalg.geometry.placement import NO_POINT, analysis_of, may_coincide, place
 
 __all__ = [
@@ -125,6 +126,9 @@ class Plan:
     identified: tuple[tuple[str, str], ...] = ()
     #: coupled objects placed together (empty when the order is constructive)
     blocks: tuple[Block, ...] = ()
+    #: the extension field of the realization when a block has no point in GF(p) / QQ
+    #: (:class:`bracketalg.geometry.extension.Extension`), else None
+    extension: Any = None
 
     @property
     def free_parameters(self) -> int:
@@ -179,7 +183,8 @@ class Plan:
             "free_variables": self.free_variables,
             "redundant_constraints": [str(c) for c in self.redundant_constraints],
             "backtracks": self.backtracks,
-            "field": f"GF({self.p})" if self.p else "QQ",
+            "field": (self.extension.name if self.extension is not None
+                      else f"GF({self.p})" if self.p else "QQ"),
             "realization": {
                 n: describe_object(self.objects[n].kind, v, self.config.dimension)
                 for n, v in self.realization.items()
@@ -711,6 +716,8 @@ def _finish(norm: Configuration, search: _Search, backtracks: int, seed: int, p)
 
 def _num(x):
     """A JSON number for a field element: an int mod p, an int or "p/q" string over QQ."""
+    if is_extension_value(x):  # in GF(p^k) or QQ(alpha): a polynomial in its root z
+        return render(x)
     if hasattr(x, "q"):
         return int(x.p) if x.q == 1 else f"{x.p}/{x.q}"
     return int(x)
@@ -725,7 +732,7 @@ def describe_object(kind: str, v: Sequence, dimension: int) -> Any:
         if dimension == 3:
             return {"point": [_num(v[0]), _num(v[1]), 0], "direction": [_num(v[2]), _num(v[3]), 1]}
         a, b = v
-        pt = [0, -1 / b] if b != 0 else [-1 / a, 0]
+        pt = [0, (b * 0 - 1) / b] if b != 0 else [(a * 0 - 1) / a, 0]
         return {"point": [_num(x) for x in pt], "direction": [_num(b), _num(-a)]}
     if kind == "plane":
         return {"normal": [_num(x) for x in v], "offset": -1}

@@ -37,6 +37,7 @@ from bracketalg.geometry.blocks import block_constraints, block_plan, realize_pl
 from bracketalg.geometry.checker import ProofResult, check_trials
 from bracketalg.geometry.config import Goal
 from bracketalg.geometry.dof import SPLIT_PRIME, Field, constraint_equations, coordinate_names
+from bracketalg.geometry.extension import is_extension_value, render
 from bracketalg.geometry.goals import goal_polynomials, parse_goal
 from bracketalg.geometry.planner import Plan
 from bracketalg.geometry.reductor import (
@@ -282,7 +283,11 @@ class BlockProver:
         return self._triangular
 
     def _holds_at(self, goal: Goal, inst: dict) -> bool:
-        return all(v == 0 for v in goal_polynomials(self.norm, goal, inst, self.i_unit))
+        i_unit = self.i_unit
+        lifted = next((x for v in inst.values() for x in v if is_extension_value(x)), None)
+        if lifted is not None:  # an instance in GF(p^k): i there
+            i_unit = lifted * 0 + int(i_unit)
+        return all(v == 0 for v in goal_polynomials(self.norm, goal, inst, i_unit))
 
     def _degree_bound(self, goal: Goal) -> int:
         """A heuristic degree bound: the goal's degree times a Bezout number per step."""
@@ -345,7 +350,8 @@ class BlockProver:
         rng = random.Random(self.seed + 1)
         for _ in range(3):
             try:
-                found = realize_plan(self.plan, Field(None), rng, tries=2, branches=self.branches)
+                found = realize_plan(self.plan, Field(None), rng, tries=2, branches=self.branches,
+                                     extend=False)
             except InfeasibleError:
                 break
             if all(any(pseudo_remainder(qi.constant(0) + v, i * i + 1, 0) != 0
@@ -356,8 +362,19 @@ class BlockProver:
                         "points": {n: [float(x.p) / float(x.q) for x in v]
                                    for n, v in points.items() if not n.startswith("_")},
                         "exact": {n: [str(x) for x in v] for n, v in points.items()}}
-        return {"field": f"GF({self.p})",
-                "points": {n: [int(x) for x in v] for n, v in modular.items()
+        lifted = any(is_extension_value(x) for v in modular.values() for x in v)
+        if lifted:  # an instance in GF(p) itself, when one violates the goal too
+            try:
+                found = realize_plan(self.plan, self.field, rng, branches=self.branches,
+                                     extend=False)
+            except InfeasibleError:
+                found = []
+            if found and not any(self._holds_at(goal, b) for b in found):
+                modular, lifted = found[0], False
+        return {"field": f"GF({self.p}^k), z a root the blocks adjoin" if lifted
+                else f"GF({self.p})",
+                "points": {n: [render(x) if lifted else int(x) for x in v]
+                           for n, v in modular.items()
                            if self.norm.kind_of(n) == "point" and not n.startswith("_")}}
 
 
