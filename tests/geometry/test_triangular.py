@@ -49,3 +49,118 @@ def test_triangular_set_vanishes_at_fresh_instances():
                         values[tri.index[var]] = int(x)
                 on.append(all(int(e.poly(*values)) % pl.p == 0 for e in tri.chain))
             assert on.count(True) == 1
+
+
+# -- the readings of the non-degeneracy factors -----------------------------------------------
+
+
+def _degenerate_instance(tri, reading, rng):
+    """Integer values of every coordinate of ``tri``'s ring that make ``reading`` true,
+    built from the classical constructions (not from the reading's polynomial)."""
+    vals = {v: rng.randrange(-50, 51) for v in tri.index}
+    coords = tri.coords
+    dim = tri.config.dimension
+
+    def pt(n):
+        return [vals[v] for v in coords[n]]
+
+    def put(n, xs):
+        vals.update(zip(coords[n], xs, strict=True))
+
+    kind, args = reading.kind, reading.args
+    t = rng.randrange(2, 9)
+    if kind == "coordinate":
+        vals[coords[args[0]][reading.axis]] = 0
+    elif kind == "same_coordinate":
+        a, b = args
+        vals[coords[b][reading.axis]] = vals[coords[a][reading.axis]]
+    elif kind == "collinear":
+        p, q, r = args
+        put(r, [x + t * (y - x) for x, y in zip(pt(p), pt(q), strict=True)])
+    elif kind == "midpoint":
+        m, a, b = args
+        w = [rng.randrange(-9, 10) for _ in range(dim)]
+        put(a, [x + 2 * y for x, y in zip(pt(b), w, strict=True)])
+        put(m, [x + y for x, y in zip(pt(b), w, strict=True)])
+    elif kind in ("parallel", "perpendicular", "equal_distance") and len(args) == 4:
+        p, q, r, s = args
+        u = [y - x for x, y in zip(pt(p), pt(q), strict=True)]
+        if kind == "parallel":
+            w = [t * x for x in u]
+        elif kind == "equal_distance":  # a quarter turn about the z axis keeps the length
+            w = [-u[1], u[0], *u[2:]]
+        elif dim == 2:
+            w = [-t * u[1], t * u[0]]
+        else:
+            z = [rng.randrange(-9, 10) for _ in range(3)]
+            w = [u[1] * z[2] - u[2] * z[1], u[2] * z[0] - u[0] * z[2], u[0] * z[1] - u[1] * z[0]]
+        put(s, [x + y for x, y in zip(pt(r), w, strict=True)])
+    elif kind in ("parallel", "perpendicular") and dim == 2:  # two lines (a, b): ax + by + 1
+        a, b = args
+        la = pt(a)
+        put(b, [t * la[0], t * la[1]] if kind == "parallel" else [-t * la[1], t * la[0]])
+    elif kind == "on" and dim == 2:  # P = (1, k) on a x + b y + 1 = 0 with a = -1 - b k
+        p, line = args
+        k, bb = rng.randrange(-9, 10), rng.randrange(-9, 10)
+        put(p, [1, k])
+        put(line, [-1 - bb * k, bb])
+    else:
+        raise AssertionError(f"no construction for {kind}")
+    return [vals[v] for v in tri.ring.names]
+
+
+def _symbolic_relations(tri):
+    """Polynomials written here from the classical formulas, with the reading expected."""
+    g = tri.gens
+    a, b, c, d = ([g[f"{n}_1"], g[f"{n}_2"]] for n in "ABCD")
+
+    def sub(p, q):
+        return [x - y for x, y in zip(p, q, strict=True)]
+
+    def cross(u, v):
+        return u[0] * v[1] - u[1] * v[0]
+
+    def dot(u, v):
+        return u[0] * v[0] + u[1] * v[1]
+
+    la, lb = [g["line_A_B_1"], g["line_A_B_2"]], [g["line_C_D_1"], g["line_C_D_2"]]
+    return [
+        (cross(sub(b, a), sub(c, a)), "collinear", ("A", "B", "C")),
+        (3 * cross(sub(b, a), sub(d, c)), "parallel", ("A", "B", "C", "D")),
+        (-dot(sub(b, a), sub(d, c)), "perpendicular", ("A", "B", "C", "D")),
+        (dot(sub(b, a), sub(b, a)) - dot(sub(d, c), sub(d, c)), "equal_distance",
+         ("A", "B", "C", "D")),
+        (cross(la, lb), "parallel", ("line_A_B", "line_C_D")),
+        (dot(la, lb), "perpendicular", ("line_A_B", "line_C_D")),
+        (la[0] * c[0] + la[1] * c[1] + 1, "on", ("C", "line_A_B")),
+        (2 * d[0] - a[0] - b[0], "midpoint", ("D", "A", "B")),
+        (a[1] - c[1], "same_coordinate", ("A", "C")),
+    ]
+
+
+def test_each_reading_of_a_factor_vanishes_on_an_instance_where_it_is_made_true():
+    cfg = read_configuration(COUPLED / "rhombus.geo")
+    tri = TriangularSet(plan_with_blocks(cfg))
+    rng = random.Random(5)
+    found = [(f, r) for e in tri.chain for f, r in e.factors]
+    assert found and {r.kind for _, r in found} >= {"coordinate", "same_coordinate"}
+    # each factor met in the triangular set, and classical relations written out here
+    cases = found + [(f, tri.reading(tri.as_poly(f))) for f, _, _ in _symbolic_relations(tri)]
+    for (_, kind, args), (_, r) in zip(_symbolic_relations(tri), cases[len(found):],
+                                       strict=True):
+        assert (r.kind, set(r.args)) == (kind, set(args)), (r, kind, args)
+    for f, r in cases:
+        if r.kind == "polynomial":
+            continue
+        for _ in range(3):
+            assert f(*_degenerate_instance(tri, r, rng)) == 0, (r, f)
+        # and the factor does not vanish identically: a random instance keeps it non-zero
+        other = [rng.randrange(-50, 51) for _ in tri.ring.names]
+        assert f(*other) != 0 or f(*[x + 1 for x in other]) != 0
+
+
+def test_block_conditions_are_read_per_factor_in_the_proof():
+    cfg = read_configuration(COUPLED / "diagonals.geo")
+    r = BlockProver(cfg, plan_with_blocks(cfg)).check("perpendicular A B A D", exact=True)
+    assert r.holds
+    assert any("A and B have different" in c and "block C, D, M" in c for c in r.nondegeneracy)

@@ -49,20 +49,38 @@ from bracketalg.geometry.reductor import (
     pseudo_remainder,
 )
 
-__all__ = ["BLOCK_SECONDS", "BlockProver", "ChainElement", "TriangularSet", "block_prover"]
+__all__ = ["BLOCK_SECONDS", "BlockProver", "ChainElement", "Reading", "TriangularSet",
+           "block_prover"]
+
+
+@dataclass(frozen=True)
+class Reading:
+    """The geometric reading of a factor of a non-degeneracy condition: the factor is (up
+    to a constant) the polynomial of ``kind`` on ``args`` -- ``collinear``, ``parallel``,
+    ``perpendicular``, ``equal_distance``, ``coplanar`` (points), ``parallel`` /
+    ``perpendicular`` (two lines), ``on`` (a point, a line), ``same_coordinate`` (two
+    points, ``axis``), ``coordinate`` (one coordinate, ``axis``: a condition of the frame),
+    or ``polynomial`` when none applies; ``text`` says that it does not hold."""
+
+    kind: str
+    args: tuple[str, ...]
+    text: str
+    axis: int = -1
 
 
 @dataclass(frozen=True)
 class ChainElement:
     """One element of the triangular set: ``poly`` of degree ``degree`` in its main
-    variable ``var``; ``step`` the objects it belongs to; ``condition`` its
-    non-degeneracy condition in words."""
+    variable ``var``; ``step`` the objects it belongs to; ``conditions`` its
+    non-degeneracy conditions in words (for an element of a block: one per irreducible
+    factor of its initial, ``factors`` those factors with their :class:`Reading`)."""
 
     var: str
     poly: object
     degree: int
     step: tuple[str, ...]
-    condition: str
+    conditions: tuple[str, ...]
+    factors: tuple[tuple[object, Reading], ...] = ()
 
 
 def _support(poly) -> list[int]:
@@ -135,15 +153,11 @@ class TriangularSet:
                 f = self.reduce(self.as_poly(f)).remainder  # by the earlier steps
                 if f != 0:
                     polys.append(f)
-        if len(step) == 1:
+        single = len(step) == 1 and objs[step[0]].analysis is not None
+        if single:
             an = objs[step[0]].analysis
-            kind = "rational" if an is None or an.sphere is None else "implicit"
-            cond = describe_condition(cfg, step[0], [cons[i] for i in an.used] if an else cons,
-                                      kind, an.dof if an else 0)
-        else:
-            cond = (f"the block {', '.join(display_name(cfg, n) for n in step)} is in general "
-                    f"position for its constraints ({'; '.join(map(str, cons))}): the "
-                    "leading coefficients of its triangular set do not vanish")
+            kind = "rational" if an.sphere is None else "implicit"
+            cond = describe_condition(cfg, step[0], [cons[i] for i in an.used], kind, an.dof)
         while left:
             self.deadline.check()
             polys = [f for f in polys if f != 0]
@@ -167,7 +181,15 @@ class TriangularSet:
                                             "non-vanishing initials at the instance")
                 break  # the rest is free
             _, f, v, d = best
-            self.chain.append(ChainElement(v, f, d, step, cond))
+            if single:
+                self.chain.append(ChainElement(v, f, d, step, (cond,) if cond else ()))
+            else:  # a block: each factor of the initial, read in the geometry
+                lead = coefficients_in(f, idx[v])[d]
+                factors = [] if lead.is_constant() else [g for g, _ in lead.factor()[1]]
+                read = tuple((g, self.reading(g)) for g in factors)
+                where = ", ".join(display_name(cfg, n) for n in step)
+                self.chain.append(ChainElement(v, f, d, step, tuple(
+                    f"{r.text} (an initial of the block {where})" for _, r in read), read))
             rest = []
             for g in polys:
                 if g is f:
@@ -186,6 +208,88 @@ class TriangularSet:
         if any(f != 0 for f in polys):
             raise TooExpensiveError(f"{' '.join(step)}: the triangulation leaves an equation "
                                     "in the parameters (their values are not free)")
+
+    def reading(self, f) -> Reading:
+        """The geometric reading of ``f`` (an irreducible factor of an initial): the first
+        relation among the objects whose coordinates occur in ``f`` whose polynomial is
+        ``f`` up to a constant (:class:`Reading`), else ``f`` itself."""
+        cfg, dim = self.config, self.config.dimension
+        target = f.primitive()[1]
+        occurs = {i for i, d in enumerate(f.degrees()) if d > 0}
+        names = self.ring.names
+        owners = [n for n in self.plan.order
+                  if any(self.index[v] in occurs for v in self.coords[n])]
+        dn = lambda x: display_name(cfg, x)  # noqa: E731
+
+        def same(g) -> bool:
+            g = self.as_poly(g)
+            if g.is_constant():
+                return False
+            g = g.primitive()[1]
+            return g == target or g == -target
+
+        axes = "xyz"
+        if len(occurs) == 1 and len(owners) == 1:
+            (i,) = occurs
+            n = owners[0]
+            k = self.coords[n].index(names[i])
+            return Reading("coordinate", (n,), f"coordinate {names[i]} of {dn(n)} is not 0 "
+                           "(a condition of the coordinate frame)", k)
+        kinds = {n: cfg.kind_of(n) for n in owners}
+        pts = [n for n in owners if kinds[n] == "point"]
+        lines = [n for n in owners if kinds[n] == "line"]
+        sym = self.symbols
+        cands: list[tuple[str, tuple[str, ...], list, str, int]] = []
+        if len(owners) == 2 and (len(pts) == 2 or len(lines) == 2):
+            a, b = owners
+            for k in range(len(sym[a])):
+                what = (f"{axes[k]} coordinates (so {a} != {b}" if len(pts) == 2 else
+                        f"coordinate {k + 1} (so {dn(a)} != {dn(b)}")
+                cands.append(("same_coordinate", (a, b), [sym[a][k] - sym[b][k]],
+                              f"{dn(a)} and {dn(b)} have different {what}; a condition of "
+                              "the coordinate frame)", k))
+        if len(owners) == 3 and len(pts) == 3:
+            g = Goal("collinear", tuple(pts))
+            cands.append(("collinear", tuple(pts), goal_polynomials(cfg, g, sym),
+                          f"{', '.join(pts)} are not collinear", -1))
+            for m in pts:
+                a, b = (x for x in pts if x != m)
+                cands.append(("midpoint", (m, a, b), constraint_equations(
+                    "midpoint", ["point"] * 3, [sym[m], sym[a], sym[b]], dim),
+                    f"{m} is not the midpoint of {a}{b}", -1))
+        if len(owners) == 4 and len(pts) == 4:
+            a, b, c, d = pts
+            for p, q, r, t in ((a, b, c, d), (a, c, b, d), (a, d, b, c)):
+                for kind, words in (("parallel", "is not parallel to"),
+                                    ("perpendicular", "is not perpendicular to")):
+                    g = Goal(kind, (p, q, r, t))
+                    cands.append((kind, (p, q, r, t), goal_polynomials(cfg, g, sym),
+                                  f"{p}{q} {words} {r}{t}", -1))
+                g = Goal("equal_distance", (p, q, r, t))
+                cands.append(("equal_distance", (p, q, r, t), goal_polynomials(cfg, g, sym),
+                              f"|{p}{q}| != |{r}{t}|", -1))
+            if dim == 3:
+                g = Goal("coplanar", tuple(pts))
+                cands.append(("coplanar", tuple(pts), goal_polynomials(cfg, g, sym),
+                              f"{', '.join(pts)} are not coplanar", -1))
+        if len(owners) == 2 and len(lines) == 2:
+            a, b = lines
+            for kind in ("parallel", "perpendicular"):
+                cands.append((kind, (a, b), constraint_equations(
+                    kind, ["line", "line"], [sym[a], sym[b]], dim),
+                    f"lines {dn(a)} and {dn(b)} are not {kind}", -1))
+        if len(owners) == 2 and len(lines) == 1 and len(pts) == 1:
+            (a,), (b,) = pts, lines
+            cands.append(("on", (a, b), constraint_equations(
+                "on", ["point", "line"], [sym[a], sym[b]], dim),
+                f"{a} is not on line {dn(b)}", -1))
+        for kind, args, polys, text, axis in cands:
+            if any(same(g) for g in polys):
+                if len(polys) > 1:
+                    text += " (one coordinate of the condition: it depends on the frame)"
+                return Reading(kind, args, text, axis)
+        return Reading("polynomial", tuple(owners),
+                       f"{self.ring.to_string(target)} != 0 (no geometric reading found)")
 
     @property
     def implicit(self) -> bool:
@@ -216,8 +320,8 @@ class TriangularSet:
                     raise TooExpensiveError(f"exact reduction exceeds {max_terms} terms")
                 if g != 0:
                     g = self._strip(g)
-                if e.condition:
-                    conditions[e.condition] = None
+                for c in e.conditions:
+                    conditions[c] = None
         if g != 0 and g.degrees()[self.index[I_UNIT]] > 0:
             u = self.gens[I_UNIT]
             g = pseudo_remainder(g, u * u + 1, self.index[I_UNIT])
@@ -237,7 +341,7 @@ class TriangularSet:
             "count": len(self.chain),
             "max_variables_per_polynomial": max((len(_support(e.poly)) for e in self.chain),
                                                 default=0),
-            "nondegeneracy": list(dict.fromkeys(e.condition for e in self.chain if e.condition)),
+            "nondegeneracy": list(dict.fromkeys(c for e in self.chain for c in e.conditions)),
             "seed": self.plan.seed,
         }
 
