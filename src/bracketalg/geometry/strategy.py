@@ -85,6 +85,7 @@ from bracketalg.geometry.signs import (
 )
 from bracketalg.geometry.triangular import block_prover
 from bracketalg.geometry.verdicts import GoalResult, GoalStatus, Method, Status, weakest
+from bracketalg.geometry.witness import block_signs
 
 __all__ = [
     "STATUSES",
@@ -477,13 +478,21 @@ def _by_blocks(tr: Task, exc, seed, trials, exact, t0, deadline) -> ProblemResul
         prover = block_prover(tr.config, seed=seed, prefer=tr.prefer, deadline=deadline)
     except InfeasibleError as failure:
         return _no_order(tr, the_cause(exc, failure), t0)
-    results, cut = _check_goals(prover, tr.goals, trials, exact)
+    eqs = [g for g in tr.goals if not is_inequality_goal(g)]
+    results, cut = _check_goals(prover, eqs, trials, exact)
+    held = [g for g, r in zip(eqs, results, strict=True) if r.holds]  # their component
+    results += block_signs(prover.plan, [g for g in tr.goals if is_inequality_goal(g)], held,
+                           seed)
     blocks = ", ".join(b.name for b in prover.plan.blocks)
     note = "; ".join(filter(None, (f"placed with the coupled blocks {blocks}", _CUT if cut
                                    else "")))
-    status = Status.PROVED if all(r.holds for r in results) else Status.REFUTED
-    return ProblemResult(tr.name, status, perf_counter() - t0,
-                         weakest(r.method for r in results), (), results, note, cut=cut)
+    status = (Status.PROVED if all(r.holds for r in results) else Status.REFUTED
+              if any(not r.holds and r.status != GoalStatus.UNDECIDED for r in results)
+              else Status.UNDECIDED)
+    method = weakest({"diagram": Method.DIAGRAM, "witness": Method.PROBABILISTIC}.get(
+        r.method, r.method) for r in results)
+    return ProblemResult(tr.name, status, perf_counter() - t0, method, (), results, note,
+                         cut=cut)
 
 
 def _prove_with_inequalities(tr: Task, seed, trials, exact, t0, deadline) -> ProblemResult:
@@ -498,7 +507,7 @@ def _prove_with_inequalities(tr: Task, seed, trials, exact, t0, deadline) -> Pro
     try:
         prover = make_prover(tr, seed, deadline=deadline)
     except InfeasibleError as exc:
-        return _no_order(tr, exc, t0)
+        return _by_blocks(tr, exc, seed, trials, exact, t0, deadline)
     signs = tuple(check_inequality(prover, g, trials=trials) for g in tr.goals
                   if is_inequality_goal(g))
     verdicts = "; ".join(
