@@ -70,3 +70,24 @@ def test_order_exact_realizes_the_rhombus_in_qq_sqrt_d(capsys):
     (block,) = data["blocks"]
     assert block["dof"] == 0 and block["roots"] == 2
     assert any("z" in str(x) for x in data["realization"]["C"])
+
+
+def test_an_imposed_order_that_leaves_a_coupled_set_places_it_as_a_block(capsys):
+    """Example 5 along A, B, C, D: C cannot follow A and B alone, so C and D (with the lines
+    through them) form a block after A and B, with the free parameters of the free plan."""
+    assert main(["order", str(EXAMPLE5), "--order", "A,B,C,D", "--json"]) == 0
+    captured = capsys.readouterr()
+    assert "placed together as blocks" in captured.err
+    data = json.loads(captured.out)
+    (block,) = data["blocks"]
+    assert {"C", "D"} <= set(block["objects"]) and not {"A", "B"} & set(block["objects"])
+    order = data["order"]
+    assert order.index("A") < order.index("B") < min(order.index("C"), order.index("D"))
+    assert main(["order", str(EXAMPLE5), "--json"]) == 0
+    free = json.loads(capsys.readouterr().out)["free_parameters"]
+    assert data["free_parameters"] == free == 5
+    # the order D, C, B, A: the block is A, B and the lines, after D and C
+    assert main(["order", str(EXAMPLE5), "--order", "D,C,B,A", "--json"]) == 0
+    data = json.loads(capsys.readouterr().out)
+    (block,) = data["blocks"]
+    assert {"A", "B"} <= set(block["objects"]) and data["order"][:2] == ["D", "C"]

@@ -10,7 +10,7 @@ from bracketalg.algebra.linalg import DEFAULT_PRIME
 from bracketalg.cli._options import SEED, output_path
 from bracketalg.errors import InfeasibleError
 from bracketalg.fileio import atomic_write_text
-from bracketalg.geometry.blocks import block_plan, the_cause
+from bracketalg.geometry.blocks import InconsistentBlockError, block_plan, the_cause
 from bracketalg.geometry.config import read_configuration
 from bracketalg.geometry.planner import (
     DegenerateOrderError,
@@ -74,8 +74,14 @@ def run(args) -> int:
     except DegenerateOrderError as exc:
         if args.verbose:
             print(exc.trace, file=sys.stderr)
-        if order is not None:
-            raise
+        if order is not None:  # the order leaves coupled objects: blocks along it
+            try:
+                result = block_plan(config, seed=args.seed, p=field, prefer=prefer, order=order)
+            except InconsistentBlockError:
+                raise exc from None
+            print("the given order leaves coupled objects: placed together as blocks",
+                  file=sys.stderr)
+            return _report(args, result)
         cause = explain_no_order(config, seed=args.seed, p=field)
         if cause.order:
             print("the search gave up; the objects are built one at a time instead",
@@ -89,6 +95,11 @@ def run(args) -> int:
                 raise the_cause(no_order, failure) from None
             print("no constructive order: coupled objects placed together as blocks",
                   file=sys.stderr)
+    return _report(args, result)
+
+
+def _report(args, result) -> int:
+    """Print (and draw) the plan."""
     if args.dot:
         atomic_write_text(args.dot, result.to_dot())
     if args.png:

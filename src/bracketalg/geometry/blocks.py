@@ -44,7 +44,7 @@ import flint
 
 from bracketalg.algebra.linalg import DEFAULT_PRIME
 from bracketalg.deadline import NEVER, Deadline
-from bracketalg.errors import InfeasibleError
+from bracketalg.errors import InfeasibleError, InputError
 from bracketalg.geometry.config import Configuration, Constraint
 from bracketalg.geometry.dof import (
     SPLIT_PRIME,
@@ -234,9 +234,13 @@ class _BlockSearch:
 
     def __init__(self, config: Configuration, fld: Field, rng: random.Random,
                  prefer: Sequence[str], max_backtracks: int, deadline: Deadline,
-                 budget: Deadline = NEVER):
+                 budget: Deadline = NEVER, order: Sequence[str] | None = None):
         self.config, self.field, self.rng = config, fld, rng
         self.names = [o.name for o in config.objects]
+        #: an imposed order (auxiliary objects it leaves out after it), else None
+        self.listed = list(order) if order is not None else None
+        self.forced = None if order is None else self.listed + [
+            o.name for o in config.objects if o.auxiliary and o.name not in self.listed]
         self.index = {n: i for i, n in enumerate(self.names)}
         self.prefer = [n for n in prefer if n in self.index]
         self.nbrs: dict[str, set[str]] = {n: set() for n in self.names}
@@ -355,9 +359,18 @@ class _BlockSearch:
         return [_Step((n,), {n: v}, analysis=an, constraints=tuple(cons), safe=safe)
                 for v in good]
 
+    def follows_order(self, s: frozenset) -> bool:
+        """With an imposed order: whether the listed objects of ``s`` are the next ones of
+        the order (the auxiliary objects it leaves out may join any block)."""
+        if self.forced is None:
+            return True
+        rest = [m for m in self.listed if m not in self.values]
+        mine = [m for m in rest if m in s]
+        return mine == rest[:len(mine)]
+
     def candidates(self, k: int, seeds: Sequence[str]) -> list[tuple[str, ...]]:
         """Connected sets of ``k`` unbuilt objects containing one of ``seeds``, that pass the
-        structural test at random values."""
+        structural test at random values (and follow the imposed order, if any)."""
         unbuilt = set(self.unbuilt())
         found: dict[frozenset, None] = {}
         for seed in seeds:
@@ -373,6 +386,8 @@ class _BlockSearch:
                 found.setdefault(s, None)
         out = []
         for s in found:
+            if not self.follows_order(s):
+                continue
             objs = tuple(sorted(s, key=self.index.__getitem__))
             cons = block_constraints(self.config, objs, self.values)
             if not any(len(set(c.args) & s) > 1 for c in cons):
@@ -444,6 +459,9 @@ class _BlockSearch:
         """The steps to try, best first: the planner's choice (minimal degree of freedom...)
         when it is safe; when the first objects in that order are not, the smallest blocks
         around them first, then the safe objects further down; last the unsafe ones."""
+        if self.forced is not None:
+            yield from self.ordered()
+            return
         unsafe: list[_Step] = []
         seeds: list[str] = []
         tried_blocks = False
@@ -463,6 +481,29 @@ class _BlockSearch:
         if not tried_blocks:
             yield from self.blocks(seeds or sorted(self.unbuilt(), key=self.key)[:SEEDS])
         yield from unsafe
+
+    def ordered(self) -> Iterator[_Step]:
+        """The steps along an imposed order: an auxiliary object it leaves out as soon as the
+        built objects determine it (dof 0, safe); else the next object of the order alone
+        when that is safe, else the smallest blocks that contain it and follow the order,
+        else it alone (unsafe)."""
+        rest = [m for m in self.forced if m not in self.values]
+        listed = set(self.listed)
+        for m in rest:
+            if m in listed:
+                continue
+            steps = self.single(m)
+            if steps and steps[0].safe and steps[0].analysis is not None and \
+                    steps[0].analysis.dof == 0:
+                yield from steps
+                return
+        n = rest[0]
+        steps = self.single(n)
+        if steps and steps[0].safe:
+            yield from steps
+        yield from self.blocks([n])
+        if steps and not steps[0].safe:
+            yield from steps
 
     def search(self) -> bool:
         if len(self.values) == len(self.names):
@@ -514,10 +555,10 @@ def _finish(norm: Configuration, search: _BlockSearch, seed: int, p) -> Plan:
 ATTEMPTS = 6
 
 
-def _block_plan(norm, seed, p, prefer, max_backtracks, deadline, budget) -> Plan:
+def _block_plan(norm, seed, p, prefer, max_backtracks, deadline, budget, order=None) -> Plan:
     for attempt in range(ATTEMPTS):  # a square root exists mod p at about half the values
         search = _BlockSearch(norm, Field(p), random.Random(seed + attempt), prefer,
-                              max_backtracks, deadline, budget)
+                              max_backtracks, deadline, budget, order)
         if search.search():
             return _finish(norm, search, seed + attempt, p)
         if search.inconsistent is not None or not search.no_point or budget.expired():
@@ -566,7 +607,8 @@ def plan_with_blocks(config: Configuration, *, seed: int = 0, p: int | None = DE
     prefer : sequence of str
         Objects to try first.
     order : sequence of str, optional
-        An imposed order: :func:`~bracketalg.geometry.planner.plan`, without blocks.
+        An imposed order: :func:`~bracketalg.geometry.planner.plan`; when it leaves a set
+        of coupled objects, the search with blocks along it (``block_plan(order=...)``).
     max_backtracks : int
         The budget of the search with blocks.
     deadline : Deadline
@@ -583,34 +625,60 @@ def plan_with_blocks(config: Configuration, *, seed: int = 0, p: int | None = DE
         No realization with blocks; its ``objects`` name the smallest block without any
         solution when one was found.
     DegenerateOrderError
-        An imposed order that is degenerate.
+        An imposed order that is degenerate even with blocks.
     """
     try:
         return plan(config, seed=seed, p=p, prefer=prefer, order=order)
-    except DegenerateOrderError:
-        if order is not None:
-            raise
-    return block_plan(config, seed=seed, p=p, prefer=prefer, max_backtracks=max_backtracks,
-                      deadline=deadline)
+    except DegenerateOrderError as exc:
+        if order is None:
+            return block_plan(config, seed=seed, p=p, prefer=prefer,
+                              max_backtracks=max_backtracks, deadline=deadline)
+        try:
+            return block_plan(config, seed=seed, p=p, prefer=prefer,
+                              max_backtracks=max_backtracks, deadline=deadline, order=order)
+        except InconsistentBlockError:
+            raise exc from None
 
 
 def block_plan(config: Configuration, *, seed: int = 0, p: int | None = DEFAULT_PRIME,
                prefer: Sequence[str] = (), max_backtracks: int = 60,
-               deadline: Deadline = NEVER, seconds: float | None = None) -> Plan:
+               deadline: Deadline = NEVER, seconds: float | None = None,
+               order: Sequence[str] | None = None) -> Plan:
     """The search with blocks of :func:`plan_with_blocks`, without trying the planner's
     constructive order first (for callers that know it fails); the same parameters, and
     ``seconds``, a budget of the search itself (then it gives up with
     :class:`InconsistentBlockError`, unlike ``deadline``, which raises
     :class:`~bracketalg.errors.DeadlineExceeded`).  A failure for want of points in GF(p) is
-    retried mod :data:`~bracketalg.geometry.dof.SPLIT_PRIME`."""
+    retried mod :data:`~bracketalg.geometry.dof.SPLIT_PRIME`.  ``order``: an imposed order
+    (every object listed once, auxiliary ones optional), placed one object at a time where
+    it can be and as the smallest blocks that follow it where it cannot.
+
+    Raises
+    ------
+    InconsistentBlockError
+        No realization with blocks (along ``order``, when given).
+    InputError
+        ``order`` does not list every non-auxiliary object exactly once.
+    """
     norm = config.normalized
+    if order is not None:
+        _check_order(norm, order)
     budget = Deadline(seconds)
     try:
-        return _block_plan(norm, seed, p, prefer, max_backtracks, deadline, budget)
+        return _block_plan(norm, seed, p, prefer, max_backtracks, deadline, budget, order)
     except InconsistentBlockError as exc:
         if p is None or p == SPLIT_PRIME or exc.objects or budget.expired():
             raise
-        return _block_plan(norm, seed, SPLIT_PRIME, prefer, max_backtracks, deadline, budget)
+        return _block_plan(norm, seed, SPLIT_PRIME, prefer, max_backtracks, deadline, budget,
+                           order)
+
+
+def _check_order(norm: Configuration, order: Sequence[str]) -> None:
+    names = {o.name for o in norm.objects}
+    missing = names - set(order) - {o.name for o in norm.objects if o.auxiliary}
+    if missing or len(set(order)) != len(order) or not set(order) <= names:
+        raise InputError(f"the order must list every object once (missing: {sorted(missing)}, "
+                         f"unknown: {sorted(set(order) - names)})")
 
 
 def realize_plan(plan: Plan, fld: Field, rng: random.Random, tries: int = 8,
