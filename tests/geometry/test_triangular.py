@@ -13,6 +13,11 @@ from pathlib import Path
 from bracketalg.geometry.blocks import plan_with_blocks, realize_plan
 from bracketalg.geometry.config import read_configuration
 from bracketalg.geometry.dof import Field
+import flint
+
+from bracketalg.algebra.linalg import PRIME_1_MOD_4 as PRIME
+from bracketalg.errors import InfeasibleError
+from bracketalg.geometry.goals import goal_polynomials
 from bracketalg.geometry.triangular import BlockProver, TriangularSet
 
 COUPLED = Path(__file__).resolve().parents[2] / "examples" / "coupled"
@@ -164,3 +169,71 @@ def test_block_conditions_are_read_per_factor_in_the_proof():
     r = BlockProver(cfg, plan_with_blocks(cfg)).check("perpendicular A B A D", exact=True)
     assert r.holds
     assert any("A and B have different" in c and "block C, D, M" in c for c in r.nondegeneracy)
+
+
+# -- the proved Schwartz-Zippel degree bound through blocks -----------------------------------
+
+
+class _LineDraws:
+    """A random source whose k-th draw is ``a_k + s b_k`` mod p: the instances along a line
+    of the parameter space (every random choice of a realization is one draw)."""
+
+    def __init__(self, a, b, s, p):
+        self.a, self.b, self.s, self.p, self.k = a, b, s, p, 0
+
+    def randrange(self, *_):
+        v = (self.a[self.k] + self.s * self.b[self.k]) % self.p
+        self.k += 1
+        return v
+
+
+def _rational_reconstruction(xs, ys, p):
+    """``(P, Q)`` with ``P / Q`` = the values ``ys`` at ``xs`` and ``deg P + deg Q`` below
+    ``len(xs)`` (extended Euclid on the interpolant, halfway)."""
+    x = flint.nmod_poly([0, 1], p)
+    m = flint.nmod_poly([1], p)
+    for t in xs:
+        m = m * (x - t)
+    u = flint.nmod_poly([0], p)
+    for i, (t, y) in enumerate(zip(xs, ys, strict=True)):  # Lagrange
+        li = flint.nmod_poly([1], p)
+        for j, t2 in enumerate(xs):
+            if j != i:
+                li = li * (x - t2) * pow(t - t2, -1, p)
+        u = u + li * y
+    r0, r1, t0, t1 = m, u, flint.nmod_poly([0], p), flint.nmod_poly([1], p)
+    while r1.degree() >= len(xs) // 2:
+        q = r0 // r1
+        r0, r1, t0, t1 = r1, r0 - q * r1, t1, t0 - q * t1
+    return r1, t1
+
+
+def test_degree_bound_through_a_block_bounds_the_true_degree_along_a_line():
+    cfg = read_configuration(COUPLED / "diagonals.geo")
+    pl = plan_with_blocks(cfg)
+    p = 1_000_003
+    prover = BlockProver(cfg, pl, p=PRIME)
+    goal = prover.goal("equal_distance A B A D")  # false: its obstruction has a degree
+    bezout, gdeg, count = prover.degree_bound(goal)
+    assert (bezout, gdeg, count) == (2, 2, 5)  # 4 linear midpoint equations, one quadric
+    rng = random.Random(11)
+    a = [rng.randrange(p) for _ in range(40)]
+    b = [rng.randrange(p) for _ in range(40)]
+    xs, ys, draws = [], [], set()
+    for s in range(1, 60):
+        src = _LineDraws(a, b, s, p)
+        try:
+            (inst,) = realize_plan(pl, Field(p), src, tries=1, extend=False)
+        except InfeasibleError:
+            continue
+        draws.add(src.k)
+        (g,) = goal_polynomials(pl.config, goal, inst)
+        xs.append(s)
+        ys.append(int(g))
+    assert len(draws) == 1 and len(xs) >= 30  # the same draws at every point of the line
+    num, den = _rational_reconstruction(xs[:-6], ys[:-6], p)
+    for t, y in zip(xs[-6:], ys[-6:], strict=True):  # the reconstruction predicts the rest
+        assert int(num(t)) == int(den(t)) * y % p
+    # the goal's value along the line is num / den: num vanishes where the goal holds by
+    # accident; its degree is the true degree, at most the proved bound
+    assert 0 < num.degree() <= bezout * gdeg

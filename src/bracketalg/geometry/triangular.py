@@ -83,6 +83,11 @@ class ChainElement:
     factors: tuple[tuple[object, Reading], ...] = ()
 
 
+def _total_degree(f, nvars: int) -> int:
+    """The total degree of ``f`` in its first ``nvars`` variables (not in ``i_unit``)."""
+    return int(max((sum(int(x) for x in e[:nvars]) for e in f.monoms()), default=0))
+
+
 def _support(poly) -> list[int]:
     return [i for i, d in enumerate(poly.degrees()) if d > 0]
 
@@ -357,6 +362,7 @@ class BlockProver:
         self._rng = random.Random(seed)
         self._set_prime(p)
         self._triangular: TriangularSet | None = None
+        self._degree_ring: tuple | None = None
         self._exact_error: str = ""
 
     def _set_prime(self, p: int) -> None:
@@ -393,12 +399,39 @@ class BlockProver:
             i_unit = lifted * 0 + int(i_unit)
         return all(v == 0 for v in goal_polynomials(self.norm, goal, inst, i_unit))
 
-    def _degree_bound(self, goal: Goal) -> int:
-        """A heuristic degree bound: the goal's degree times a Bezout number per step."""
-        total = 2
-        for step in self.plan.steps:
-            total *= 2 ** sum(1 for n in step for _ in self.plan.objects[n].free) or 1
-        return min(total * 4, self.p)
+    def degree_bound(self, goal: Goal) -> tuple[int, int, int]:
+        """``(bezout, goal_degree, equations)``: a proved bound on the degree of the
+        polynomial (in the random parameters: the free coordinates of the steps) that
+        vanishes where the goal holds by accident.  The realizations lie on a component W
+        of the variety of all the plan's equations, so ``deg W <= bezout``, the product of
+        their total degrees (Bezout's inequality, in Heintz's form); if the goal G does not
+        vanish on W, the parameters where it vanishes at a point of W over them lie in the
+        projection of ``W & V(G)``, a hypersurface of degree at most ``bezout * deg G``
+        (Schwartz-Zippel then bounds the chance of drawing them by that over p).
+        ``equations``: how many equations the product runs over."""
+        cfg = self.norm
+        names = [v for n in self.plan.order
+                 for v in coordinate_names(n, cfg.kind_of(n), cfg.dimension)]
+        if self._degree_ring is None:
+            ctx = flint.fmpz_mpoly_ctx.get(tuple(names) + (I_UNIT,), "lex")
+            gens = dict(zip(names, ctx.gens()[:-1], strict=True))
+            syms = {n: tuple(gens[v] for v in coordinate_names(n, cfg.kind_of(n),
+                                                               cfg.dimension))
+                    for n in self.plan.order}
+            bezout, count, built = 1, 0, []
+            for step in self.plan.steps:
+                for c in block_constraints(cfg, step, built):
+                    for f in constraint_equations(c.kind, [cfg.kind_of(a) for a in c.args],
+                                                  [syms[a] for a in c.args], cfg.dimension):
+                        d = _total_degree(ctx.constant(0) + f, len(names))
+                        if d > 0:
+                            bezout, count = bezout * d, count + 1
+                built.extend(step)
+            self._degree_ring = (ctx, syms, bezout, count)
+        ctx, syms, bezout, count = self._degree_ring
+        polys = goal_polynomials(cfg, goal, syms, ctx.gens()[-1])
+        deg = max((_total_degree(ctx.constant(0) + q, len(names)) for q in polys), default=1)
+        return bezout, max(deg, 1), count
 
     def check(self, goal: Goal | str, *, trials: int = 2, exact: bool | str = "auto",
               max_terms: int = 400_000) -> ProofResult:
@@ -417,10 +450,13 @@ class BlockProver:
                                    "a generic instance violates the goal on every root of the "
                                    "blocks")
             on_some = on_some or not all(good)
-        degree = self._degree_bound(goal)
+        bezout, gdeg, count = self.degree_bound(goal)
+        degree = bezout * gdeg
         bound = min(1.0, (degree / self.p) ** trials)
-        note = (f"Schwartz-Zippel: {trials} trials mod p={self.p} at every root of the blocks "
-                "(the degree bound through blocks is heuristic)")
+        note = (f"Schwartz-Zippel: {trials} trials mod p={self.p} at every root of the blocks, "
+                f"degree bound {degree} = {bezout} (Bezout: the product of the degrees of the "
+                f"{count} equations of the plan) x {gdeg} (the goal's degree), proved; "
+                f"failure probability <= ({degree}/p)^{trials}")
         if on_some:
             return ProofResult(text, True, "probabilistic", (), time.perf_counter() - t0, bound,
                                self.seed, None, "holds on a branch only: at each instance some "
