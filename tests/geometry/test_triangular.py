@@ -10,13 +10,13 @@ from __future__ import annotations
 import random
 from pathlib import Path
 
-from bracketalg.geometry.blocks import plan_with_blocks, realize_plan
-from bracketalg.geometry.config import read_configuration
-from bracketalg.geometry.dof import Field
 import flint
 
 from bracketalg.algebra.linalg import PRIME_1_MOD_4 as PRIME
 from bracketalg.errors import InfeasibleError
+from bracketalg.geometry.blocks import plan_with_blocks, realize_plan
+from bracketalg.geometry.config import read_configuration
+from bracketalg.geometry.dof import Field
 from bracketalg.geometry.goals import goal_polynomials
 from bracketalg.geometry.triangular import BlockProver, TriangularSet
 
