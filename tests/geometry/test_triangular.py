@@ -13,6 +13,7 @@ from pathlib import Path
 import flint
 
 from bracketalg.algebra.linalg import PRIME_1_MOD_4 as PRIME
+from bracketalg.algebra.polynomials import coefficients_in
 from bracketalg.errors import InfeasibleError
 from bracketalg.geometry.blocks import plan_with_blocks, realize_plan
 from bracketalg.geometry.config import read_configuration
@@ -104,6 +105,13 @@ def _degenerate_instance(tri, reading, rng):
         a, b = args
         la = pt(a)
         put(b, [t * la[0], t * la[1]] if kind == "parallel" else [-t * la[1], t * la[0]])
+    elif kind == "isotropic":  # direction (1, i) mod the prime: a^2 + b^2 = 0 there
+        if len(args) == 1:
+            put(args[0], [t, t * I_MOD % PRIME])
+        else:
+            p, q = args
+            put(q, [x + y for x, y in zip(pt(p), [t, t * I_MOD % PRIME, 0][:dim],
+                                           strict=True)])
     elif kind == "on" and dim == 2:  # P = (1, k) on a x + b y + 1 = 0 with a = -1 - b k
         p, line = args
         k, bb = rng.randrange(-9, 10), rng.randrange(-9, 10)
@@ -140,6 +148,8 @@ def _symbolic_relations(tri):
         (la[0] * c[0] + la[1] * c[1] + 1, "on", ("C", "line_A_B")),
         (2 * d[0] - a[0] - b[0], "midpoint", ("D", "A", "B")),
         (a[1] - c[1], "same_coordinate", ("A", "C")),
+        (la[0] ** 2 + la[1] ** 2, "isotropic", ("line_A_B",)),
+        (dot(sub(b, d), sub(b, d)), "isotropic", ("B", "D")),
     ]
 
 
@@ -155,10 +165,10 @@ def test_each_reading_of_a_factor_vanishes_on_an_instance_where_it_is_made_true(
                                        strict=True):
         assert (r.kind, set(r.args)) == (kind, set(args)), (r, kind, args)
     for f, r in cases:
-        if r.kind == "polynomial":
+        if r.kind == "polynomial" or r.reduced:  # reduced readings: the next test
             continue
         for _ in range(3):
-            assert f(*_degenerate_instance(tri, r, rng)) == 0, (r, f)
+            assert int(f(*_degenerate_instance(tri, r, rng))) % PRIME == 0, (r, f)
         # and the factor does not vanish identically: a random instance keeps it non-zero
         other = [rng.randrange(-50, 51) for _ in tri.ring.names]
         assert f(*other) != 0 or f(*[x + 1 for x in other]) != 0
@@ -172,6 +182,59 @@ def test_block_conditions_are_read_per_factor_in_the_proof():
 
 
 # -- the proved Schwartz-Zippel degree bound through blocks -----------------------------------
+
+
+#: a square root of -1 mod PRIME (isotropic directions)
+I_MOD = int(flint.nmod(PRIME - 1, PRIME).sqrt())
+
+
+def _relation_at(reading, inst) -> int:
+    """The relation of a reduced reading at an instance, from the classical formulas."""
+    v = {n: [int(x) for x in c] for n, c in inst.items()}
+    if reading.kind == "coordinate":
+        return v[reading.args[0]][reading.axis]
+    if reading.kind == "same_coordinate":
+        a, b = reading.args
+        return v[a][reading.axis] - v[b][reading.axis]
+    if reading.kind == "isotropic" and len(reading.args) == 1:
+        a, b = v[reading.args[0]]
+        return a * a + b * b
+    raise AssertionError(reading.kind)
+
+
+def test_reduced_readings_hold_exactly_where_their_factor_vanishes_on_the_configuration():
+    """A reading of a factor reduced by the steps before the block: at instances of the
+    configuration drawn by the block solver (not the triangular set) at a small prime, the
+    relation vanishes exactly where the factor does."""
+    cfg = read_configuration(COUPLED / "rectangle_example5.geo")
+    pl = plan_with_blocks(cfg)
+    tri = TriangularSet(pl)
+    reduced = [(f, r) for e in tri.chain for f, r in e.factors if r.reduced]
+    assert {r.kind for _, r in reduced} >= {"coordinate", "isotropic"}
+    p, rng = 29, random.Random(2)  # p = 1 mod 4: isotropic directions exist mod p
+    block = set(pl.blocks[0].objects)
+    earlier = [e for e in tri.chain if not set(e.step) & block]
+    hits = {id(f): 0 for f, _ in reduced}
+    for _ in range(300):
+        try:
+            (inst,) = realize_plan(pl, Field(p), rng, tries=1, extend=False)
+        except InfeasibleError:
+            continue
+        point = [0] * len(tri.ring.names)
+        for n, c in inst.items():
+            for v, x in zip(tri.coords[n], c, strict=True):
+                point[tri.index[v]] = int(x)
+        if any(int(coefficients_in(e.poly, tri.index[e.var])[e.degree](*point)) % p == 0
+               for e in earlier):
+            continue  # an instance off the earlier steps' non-degeneracy conditions
+        for f, r in reduced:
+            zero = _relation_at(r, inst) % p == 0
+            assert zero == (int(f(*point)) % p == 0), r
+            hits[id(f)] += zero
+    # not vacuous: a relation met at instances (the others are where the placement itself
+    # degenerates -- a division by line_A_B_2, an isotropic line AB -- so no instance is drawn
+    # there: they are checked on their polynomials by the previous test)
+    assert any(hits.values()), hits
 
 
 class _LineDraws:

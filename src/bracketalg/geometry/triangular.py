@@ -23,6 +23,7 @@ says so -- then the exact reduction) and returns the same
 
 from __future__ import annotations
 
+import itertools
 import random
 import time
 from dataclasses import dataclass
@@ -58,14 +59,18 @@ class Reading:
     """The geometric reading of a factor of a non-degeneracy condition: the factor is (up
     to a constant) the polynomial of ``kind`` on ``args`` -- ``collinear``, ``parallel``,
     ``perpendicular``, ``equal_distance``, ``coplanar`` (points), ``parallel`` /
-    ``perpendicular`` (two lines), ``on`` (a point, a line), ``same_coordinate`` (two
-    points, ``axis``), ``coordinate`` (one coordinate, ``axis``: a condition of the frame),
-    or ``polynomial`` when none applies; ``text`` says that it does not hold."""
+    ``perpendicular`` (two lines), ``on`` (a point, a line), ``midpoint``, ``isotropic`` (a
+    line's normal, or two points: a squared length), ``same_coordinate`` (two points or
+    lines, ``axis``), ``coordinate`` (one coordinate, ``axis``: a condition of the frame),
+    or ``polynomial`` when none applies; ``text`` says that it does not hold.  ``reduced``:
+    the factor is the relation's polynomial reduced by the steps before the block (so the
+    reading holds on the configuration as constructed, not at arbitrary coordinates)."""
 
     kind: str
     args: tuple[str, ...]
     text: str
     axis: int = -1
+    reduced: bool = False
 
 
 @dataclass(frozen=True)
@@ -159,6 +164,7 @@ class TriangularSet:
                 if f != 0:
                     polys.append(f)
         single = len(step) == 1 and objs[step[0]].analysis is not None
+        reduced = None if single else self._reduced_relations(step)
         if single:
             an = objs[step[0]].analysis
             kind = "rational" if an.sphere is None else "implicit"
@@ -191,7 +197,7 @@ class TriangularSet:
             else:  # a block: each factor of the initial, read in the geometry
                 lead = coefficients_in(f, idx[v])[d]
                 factors = [] if lead.is_constant() else [g for g, _ in lead.factor()[1]]
-                read = tuple((g, self.reading(g)) for g in factors)
+                read = tuple((g, self.reading(g, reduced)) for g in factors)
                 where = ", ".join(display_name(cfg, n) for n in step)
                 self.chain.append(ChainElement(v, f, d, step, tuple(
                     f"{r.text} (an initial of the block {where})" for _, r in read), read))
@@ -214,17 +220,120 @@ class TriangularSet:
             raise TooExpensiveError(f"{' '.join(step)}: the triangulation leaves an equation "
                                     "in the parameters (their values are not free)")
 
-    def reading(self, f) -> Reading:
+    def _relations(self, owners: list[str], exact_set: bool):
+        """Candidate relations ``(kind, args, polys, text, axis)`` among ``owners``: on
+        exactly that set (``exact_set``) or on any of its subsets."""
+        cfg, dim, sym = self.config, self.config.dimension, self.symbols
+        dn = lambda x: display_name(cfg, x)  # noqa: E731
+        axes = "xyz"
+        kinds = {n: cfg.kind_of(n) for n in owners}
+        pts = [n for n in owners if kinds[n] == "point"]
+        lines = [n for n in owners if kinds[n] == "line"]
+
+        def sets(items, k):
+            if exact_set:
+                return [tuple(items)] if len(items) == k == len(owners) else []
+            return list(itertools.combinations(items, k))
+
+        for n in ([] if exact_set else owners):
+            for k, v in enumerate(self.coords[n]):
+                yield ("coordinate", (n,), [self.gens[v]], f"coordinate {v} of {dn(n)} is not 0 "
+                       "(a condition of the coordinate frame)", k)
+        for a, b in sets(pts, 2) + sets(lines, 2):
+            for k in range(len(sym[a])):
+                what = (f"{axes[k]} coordinates (so {a} != {b}" if kinds[a] == "point" else
+                        f"coordinate {k + 1} (so {dn(a)} != {dn(b)}")
+                yield ("same_coordinate", (a, b), [sym[a][k] - sym[b][k]],
+                       f"{dn(a)} and {dn(b)} have different {what}; a condition of the "
+                       "coordinate frame)", k)
+        for trio in sets(pts, 3):
+            yield ("collinear", trio, goal_polynomials(cfg, Goal("collinear", trio), sym),
+                   f"{', '.join(trio)} are not collinear", -1)
+            for m in trio:
+                a, b = (x for x in trio if x != m)
+                yield ("midpoint", (m, a, b), constraint_equations(
+                    "midpoint", ["point"] * 3, [sym[m], sym[a], sym[b]], dim),
+                    f"{m} is not the midpoint of {a}{b}", -1)
+        for quad in sets(pts, 4):
+            a, b, c, d = quad
+            for p, q, r, t in ((a, b, c, d), (a, c, b, d), (a, d, b, c)):
+                for kind, words in (("parallel", "is not parallel to"),
+                                    ("perpendicular", "is not perpendicular to")):
+                    yield (kind, (p, q, r, t), goal_polynomials(cfg, Goal(kind, (p, q, r, t)),
+                                                               sym),
+                           f"{p}{q} {words} {r}{t}", -1)
+                yield ("equal_distance", (p, q, r, t), goal_polynomials(
+                    cfg, Goal("equal_distance", (p, q, r, t)), sym), f"|{p}{q}| != |{r}{t}|",
+                    -1)
+            if dim == 3:
+                yield ("coplanar", quad, goal_polynomials(cfg, Goal("coplanar", quad), sym),
+                       f"{', '.join(quad)} are not coplanar", -1)
+        for (a,) in sets(lines, 1) if dim == 2 else []:  # normal (a, b): a^2 + b^2
+            yield ("isotropic", (a,), [sym[a][0] ** 2 + sym[a][1] ** 2],
+                   f"line {dn(a)} is not isotropic (its normal (a, b) has a^2 + b^2 != 0)", -1)
+        for a, b in sets(pts, 2):
+            d = [x - y for x, y in zip(sym[a], sym[b], strict=True)]
+            yield ("isotropic", (a, b), [sum((x * x for x in d[1:]), d[0] * d[0])],
+                   f"|{a}{b}|^2 != 0 ({a} != {b}, and {a}{b} is not an isotropic line)", -1)
+        for a, b in sets(lines, 2):
+            for kind in ("parallel", "perpendicular"):
+                yield (kind, (a, b), constraint_equations(kind, ["line", "line"],
+                                                          [sym[a], sym[b]], dim),
+                       f"lines {dn(a)} and {dn(b)} are not {kind}", -1)
+        for a in pts:
+            for b in lines:
+                if exact_set and len(owners) != 2:
+                    continue
+                yield ("on", (a, b), constraint_equations("on", ["point", "line"],
+                                                          [sym[a], sym[b]], dim),
+                       f"{a} is not on line {dn(b)}", -1)
+
+    @staticmethod
+    def _key(g) -> str:
+        g = g.primitive()[1]
+        lead = g.leading_coefficient()
+        return str(g if lead > 0 else -g)
+
+    def _reduced_relations(self, step: tuple[str, ...]) -> dict[str, Reading]:
+        """The relations among the step's objects and its parents, each reduced by the
+        earlier steps' elements (pseudo-remainders, nothing dropped), by the key of the
+        reduced polynomial (:meth:`_key`)."""
+        cfg = self.config
+        around = list(step) + list(dict.fromkeys(
+            a for c in block_constraints(cfg, step, self.plan.order) for a in c.args
+            if a not in step and a in self.symbols))
+        for n in list(around):  # and the parents of the parents (their coordinates remain)
+            if n not in step:
+                around += [m for m in self.plan.objects[n].depends_on if m not in around]
+        out: dict[str, Reading] = {}
+        for kind, args, polys, text, axis in self._relations(around, False):
+            if len(polys) != 1:
+                continue  # a relation of codimension > 1 has no single polynomial
+            g = self.as_poly(polys[0])
+            for e in reversed(self.chain):
+                i = self.index[e.var]
+                if g == 0 or g.degrees()[i] == 0:
+                    continue
+                g = e.poly.resultant(g, e.var) if e.degree == 1 else pseudo_remainder(
+                    g, e.poly, i)
+                if len(g) > 2000:
+                    break
+            if g == 0 or g.is_constant() or len(g) > 2000:
+                continue
+            out.setdefault(self._key(g), Reading(
+                kind, args, f"{text} (the objects before the block as constructed)", axis,
+                True))
+        return out
+
+    def reading(self, f, reduced: dict[str, Reading] | None = None) -> Reading:
         """The geometric reading of ``f`` (an irreducible factor of an initial): the first
         relation among the objects whose coordinates occur in ``f`` whose polynomial is
-        ``f`` up to a constant (:class:`Reading`), else ``f`` itself."""
-        cfg, dim = self.config, self.config.dimension
+        ``f`` up to a constant, else one (in ``reduced``, :meth:`_reduced_relations`) whose
+        polynomial reduced by the earlier steps is (:class:`Reading`), else ``f`` itself."""
         target = f.primitive()[1]
         occurs = {i for i, d in enumerate(f.degrees()) if d > 0}
-        names = self.ring.names
         owners = [n for n in self.plan.order
                   if any(self.index[v] in occurs for v in self.coords[n])]
-        dn = lambda x: display_name(cfg, x)  # noqa: E731
 
         def same(g) -> bool:
             g = self.as_poly(g)
@@ -233,66 +342,20 @@ class TriangularSet:
             g = g.primitive()[1]
             return g == target or g == -target
 
-        axes = "xyz"
+        names = self.ring.names
         if len(occurs) == 1 and len(owners) == 1:
             (i,) = occurs
             n = owners[0]
-            k = self.coords[n].index(names[i])
-            return Reading("coordinate", (n,), f"coordinate {names[i]} of {dn(n)} is not 0 "
-                           "(a condition of the coordinate frame)", k)
-        kinds = {n: cfg.kind_of(n) for n in owners}
-        pts = [n for n in owners if kinds[n] == "point"]
-        lines = [n for n in owners if kinds[n] == "line"]
-        sym = self.symbols
-        cands: list[tuple[str, tuple[str, ...], list, str, int]] = []
-        if len(owners) == 2 and (len(pts) == 2 or len(lines) == 2):
-            a, b = owners
-            for k in range(len(sym[a])):
-                what = (f"{axes[k]} coordinates (so {a} != {b}" if len(pts) == 2 else
-                        f"coordinate {k + 1} (so {dn(a)} != {dn(b)}")
-                cands.append(("same_coordinate", (a, b), [sym[a][k] - sym[b][k]],
-                              f"{dn(a)} and {dn(b)} have different {what}; a condition of "
-                              "the coordinate frame)", k))
-        if len(owners) == 3 and len(pts) == 3:
-            g = Goal("collinear", tuple(pts))
-            cands.append(("collinear", tuple(pts), goal_polynomials(cfg, g, sym),
-                          f"{', '.join(pts)} are not collinear", -1))
-            for m in pts:
-                a, b = (x for x in pts if x != m)
-                cands.append(("midpoint", (m, a, b), constraint_equations(
-                    "midpoint", ["point"] * 3, [sym[m], sym[a], sym[b]], dim),
-                    f"{m} is not the midpoint of {a}{b}", -1))
-        if len(owners) == 4 and len(pts) == 4:
-            a, b, c, d = pts
-            for p, q, r, t in ((a, b, c, d), (a, c, b, d), (a, d, b, c)):
-                for kind, words in (("parallel", "is not parallel to"),
-                                    ("perpendicular", "is not perpendicular to")):
-                    g = Goal(kind, (p, q, r, t))
-                    cands.append((kind, (p, q, r, t), goal_polynomials(cfg, g, sym),
-                                  f"{p}{q} {words} {r}{t}", -1))
-                g = Goal("equal_distance", (p, q, r, t))
-                cands.append(("equal_distance", (p, q, r, t), goal_polynomials(cfg, g, sym),
-                              f"|{p}{q}| != |{r}{t}|", -1))
-            if dim == 3:
-                g = Goal("coplanar", tuple(pts))
-                cands.append(("coplanar", tuple(pts), goal_polynomials(cfg, g, sym),
-                              f"{', '.join(pts)} are not coplanar", -1))
-        if len(owners) == 2 and len(lines) == 2:
-            a, b = lines
-            for kind in ("parallel", "perpendicular"):
-                cands.append((kind, (a, b), constraint_equations(
-                    kind, ["line", "line"], [sym[a], sym[b]], dim),
-                    f"lines {dn(a)} and {dn(b)} are not {kind}", -1))
-        if len(owners) == 2 and len(lines) == 1 and len(pts) == 1:
-            (a,), (b,) = pts, lines
-            cands.append(("on", (a, b), constraint_equations(
-                "on", ["point", "line"], [sym[a], sym[b]], dim),
-                f"{a} is not on line {dn(b)}", -1))
-        for kind, args, polys, text, axis in cands:
+            return Reading("coordinate", (n,), f"coordinate {names[i]} of "
+                           f"{display_name(self.config, n)} is not 0 (a condition of the "
+                           "coordinate frame)", self.coords[n].index(names[i]))
+        for kind, args, polys, text, axis in self._relations(owners, True):
             if any(same(g) for g in polys):
                 if len(polys) > 1:
                     text += " (one coordinate of the condition: it depends on the frame)"
                 return Reading(kind, args, text, axis)
+        if reduced and self._key(target) in reduced:
+            return reduced[self._key(target)]
         return Reading("polynomial", tuple(owners),
                        f"{self.ring.to_string(target)} != 0 (no geometric reading found)")
 
