@@ -123,7 +123,9 @@ def sample_instances(
     rng = random.Random(seed)
     field = Field(p)
     if plan.blocks:
-        return [homogeneous_points(config, realize_plan(plan, field, rng)[0], p)
+        # instances in GF(p) itself (discover's linear algebra is mod p): a block without a
+        # point there is drawn again at other values, not solved in an extension
+        return [homogeneous_points(config, realize_plan(plan, field, rng, extend=False)[0], p)
                 for _ in range(count)]
     return [
         homogeneous_points(
