@@ -332,14 +332,71 @@ class _Parser:
         )
 
 
+_POWER = r"[A-Za-z_][A-Za-z_0-9]*(?:\s*(?:\*\*|\^)\s*\d+)?"
+_MONOMIAL = rf"{_POWER}(?:\s*\*\s*{_POWER})*"
+# One term of the expanded form (what polynomial_to_string writes): sign, integer, monomial,
+# denominator.
+_TERM = re.compile(rf"\s*(?P<sign>[-+])?\s*(?:(?P<coef>\d+)(?:\s*\*\s*(?P<m1>{_MONOMIAL}))?"
+                   rf"|(?P<m2>{_MONOMIAL}))(?:\s*/\s*(?P<den>\d+))?\s*")
+_FACTOR = re.compile(r"([A-Za-z_][A-Za-z_0-9]*)(?:\s*(?:\*\*|\^)\s*(\d+))?")
+
+
+def _expanded(text: str, names: Sequence[str], ctx):
+    """Fast path of :func:`parse_polynomial` for a sum of monomial terms (the canonical
+    expanded text): one regex match per term, the terms collected in a dict and built by one
+    ``from_dict``.  ``None`` when the text is not of that shape, or names an unknown variable,
+    divides by zero or exceeds the exponent limit: the recursive-descent parser then decides
+    (and locates the error); on every text it accepts, the value is the parser's."""
+    index = {n: i for i, n in enumerate(names)}
+    zero = [0] * ctx.nvars()
+    rational = isinstance(ctx, flint.fmpq_mpoly_ctx)
+    terms: dict[tuple[int, ...], object] = {}
+    pos, end, match, factors = 0, len(text), _TERM.match, _FACTOR.findall
+    try:
+        while pos < end:
+            m = match(text, pos)
+            if m is None or m.end() == pos:
+                return None
+            sign, coef, m1, m2, den = m.groups()
+            if pos and sign is None:
+                return None
+            pos = m.end()
+            exps = zero[:]
+            for name, k in factors(m1 or m2 or ""):
+                exps[index[name]] += int(k) if k else 1
+            c = int(coef) if coef else 1
+            if sign == "-":
+                c = -c
+            if den is not None:
+                if not rational:
+                    return None
+                c = flint.fmpq(c, int(den))  # ZeroDivisionError for /0
+            key = tuple(exps)
+            terms[key] = terms[key] + c if key in terms else c
+    except (KeyError, ZeroDivisionError):  # an unknown name, a division by zero
+        return None
+    if not terms or max(map(max, terms)) > MAX_PARSED_EXPONENT:
+        return None
+    return ctx.from_dict({e: c for e, c in terms.items() if c})
+
+
 def parse_polynomial(text: str, names: Sequence[str], ctx=None, source: str = "<string>"):
     """Parse catalog polynomial text into an ``fmpq_mpoly`` over ``names``.
 
+    A sum of monomial terms (the expanded form of :func:`polynomial_to_string`) is read by one
+    regex match per term; anything else by the recursive-descent parser, which also reports
+    errors with their line and column.
+
     >>> str(parse_polynomial("2*a**2 - a*b/3", ("a", "b")))
     '2*a^2 - 1/3*a*b'
+    >>> str(parse_polynomial("(a + b)**2", ("a", "b")))
+    'a^2 + 2*a*b + b^2'
     """
     if ctx is None:
         ctx = flint.fmpq_mpoly_ctx.get(tuple(names) or ("_",), "degrevlex")
+    fast = _expanded(text, names, ctx)
+    if fast is not None:
+        return fast
     try:
         return _Parser(text, names, ctx, source).parse()
     except RecursionError:
