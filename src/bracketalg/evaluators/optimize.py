@@ -46,6 +46,8 @@ UNIT_ROUNDOFF = 2.0**-53
 _EXACT_INT = 2**53  # integers of smaller magnitude are exact doubles
 
 Exps = tuple[int, ...]
+_BINARY = frozenset(("add", "sub", "mul"))
+_ONE = ("const", 1)
 
 
 @dataclass(frozen=True)
@@ -163,30 +165,33 @@ class _Builder:
         self.pow_memo: dict[tuple[int, int], int] = {}
 
     def emit(self, op: tuple) -> int:
-        if op[0] in ("add", "sub", "mul"):
-            a, b = self.ops[op[1]], self.ops[op[2]]
+        kind = op[0]
+        if kind in _BINARY:
+            ops = self.ops
+            a, b = ops[op[1]], ops[op[2]]
             if a[0] == "const" and b[0] == "const":  # fold: no op between two constants
-                value = {"add": a[1] + b[1], "sub": a[1] - b[1], "mul": a[1] * b[1]}[op[0]]
-                return self.const(value)
-            if op[0] == "mul" and ("const", 1) in (a, b):
-                return op[2] if a == ("const", 1) else op[1]
-        if op[0] in ("add", "mul") and op[1] > op[2]:
-            op = (op[0], op[2], op[1])
+                x, y = a[1], b[1]
+                return self.const(x + y if kind == "add" else x - y if kind == "sub" else x * y)
+            if kind == "mul" and (a == _ONE or b == _ONE):
+                return op[2] if a == _ONE else op[1]
+            if kind != "sub" and op[1] > op[2]:
+                op = (kind, op[2], op[1])
         found = self.index.get(op)
         if found is not None:
             return found
-        if op[0] == "var":
+        depth = self.depth
+        if kind == "var":
             d = 0
-        elif op[0] == "const":
+        elif kind == "const":
             d = 0 if abs(op[1]) <= _EXACT_INT else 1
-        elif op[0] == "mul":  # a product's terms carry the roundings of both factors
-            d = 1 + self.depth[op[1]] + self.depth[op[2]]
+        elif kind == "mul":  # a product's terms carry the roundings of both factors
+            d = 1 + depth[op[1]] + depth[op[2]]
         else:  # a term of a sum comes from one side
-            d = 1 + max(self.depth[op[1]], self.depth[op[2]])
+            d = 1 + max(depth[op[1]], depth[op[2]])
         self.ops.append(op)
-        self.depth.append(d)
-        self.index[op] = len(self.ops) - 1
-        return len(self.ops) - 1
+        depth.append(d)
+        n = self.index[op] = len(self.ops) - 1
+        return n
 
     def const(self, c: int) -> int:
         return self.emit(("const", c))
