@@ -32,6 +32,7 @@ Peers (``--peers``): sympy lambdify (plain, cse, Horner + cse), symengine's LLVM
 timed on ``--peer-rows`` rows and skipped above ``--peer-max-terms`` terms.  The load of the
 machine (``os.getloadavg``) is printed: compare ratios within one run.
 
+    python scripts/bench_codegen.py --acceptance            # every figure, ~8 min on 2 cores
     python scripts/bench_codegen.py --peers --baseline /work/main/src
     python scripts/bench_codegen.py --backends c --catalog catalogs/binary2_projective.json \
         --rows 100000 --work 3e8 --exact-seconds 3 --check-rows 2000  # a short run
@@ -55,7 +56,9 @@ import numpy as np
 
 from bracketalg.errors import TooExpensiveError
 from bracketalg.evaluators.codegen import compile_polynomials, load_evaluator
+from bracketalg.evaluators.codegen import load as LOAD
 from bracketalg.evaluators.codegen import plan as PLAN
+from bracketalg.evaluators.optimize import a_priori_bounds
 from bracketalg.invariants.catalog import read_catalog
 
 REPO = Path(__file__).resolve().parent.parent
@@ -191,8 +194,30 @@ def build(backend, polys, names, catalog, checked):
     return f.module, f.plan.after.flops
 
 
+def program_of(polys, names, catalog):
+    """The optimised program (planned again if need be: the timings are done)."""
+    if catalog is not None:
+        return PLAN.plan_catalog(catalog).program
+    return PLAN.plan_polynomials(polys, names).program
+
+
+def a_priori_accepts(program, X, raw_values, rtol=1e-12):
+    """Fraction of the rows, and of the blocks of 4 rows (the C kernels' unit), whose every
+    entry the a-priori bound (``optimize.a_priori_bounds``: by max |x_i| alone) certifies."""
+    bounds = a_priori_bounds(program)[: raw_values.shape[1]]
+    m = np.abs(X).max(axis=1)
+    with np.errstate(over="ignore", invalid="ignore"):
+        apri = np.stack([b.factor * (m if b.homogeneous else np.maximum(m, 1.0)) ** b.degree
+                         for b in bounds], axis=1)
+        ok = (apri <= rtol * np.abs(raw_values)).all(axis=1)
+    blocks = ok[: len(ok) // 4 * 4].reshape(-1, 4).all(axis=1)
+    return (float(ok.mean()) if len(ok) else float("nan"),
+            float(blocks.mean()) if len(blocks) else float("nan"))
+
+
 def wait_compiled(module, limit=600.0):
-    """Seconds until every background-compiled kernel of a C module is ready (0 if none)."""
+    """Seconds until every background-compiled kernel of a C module is ready (0 if none),
+    at most ``limit`` (``--compile-wait``; then the module still interprets them)."""
     kernels = [k for k in vars(module).values() if callable(getattr(k, "ready", None))
                and getattr(k, "started", lambda: True)()]  # a dd kernel starts when needed
     start = time.perf_counter()
@@ -201,48 +226,114 @@ def wait_compiled(module, limit=600.0):
     return time.perf_counter() - start if kernels else 0.0
 
 
+def cpu_now():
+    """CPU seconds of this thread plus those of finished child processes (the compilers run
+    in the foreground; a background compile still running is not counted)."""
+    t = os.times()
+    return time.thread_time() + t.children_user + t.children_system
+
+
+def _clear_caches():
+    """Forget the in-process plans and modules: the next build reads the per-user cache."""
+    PLAN._PLANS.clear()
+    LOAD._CACHE.clear()
+
+
+def _count_exact(module):
+    """Wrap the module's exact refinement to count the rows it evaluates (tier 3)."""
+    count = [0]
+    exact = module._exact_row
+
+    def counted(*a):
+        count[0] += 1
+        return exact(*a)
+
+    module._exact_row = counted
+    return count
+
+
+def _ready(module):
+    kernels = [k for k in vars(module).values() if callable(getattr(k, "ready", None))
+               and getattr(k, "started", lambda: True)()]
+    return all(k.ready() for k in kernels)
+
+
 def bench_ours(name, polys, names, catalog, X, args, peaks, exact):
     rows_done, ex = exact
     out = {}
     for backend in args.backends.split(","):
         try:
-            PLAN._PLANS.clear()  # a cold set-up: parsing and planning included
+            _clear_caches()  # a cold set-up: parsing and planning included
+            c0 = cpu_now()
             (mod, flops), t_build = timed(build, backend, polys, names, catalog, True)
             _, t_first = timed(mod.evaluate, X[:8])
+            cpu_cold = cpu_now() - c0
+            _clear_caches()  # cached: rendered files (and libraries) from the per-user cache
+            c0 = cpu_now()
+            (mod, flops), t_build2 = timed(build, backend, polys, names, catalog, True)
+            _, t_first2 = timed(mod.evaluate, X[:8])
+            cpu_cached = cpu_now() - c0
             raw, _ = build(backend, polys, names, catalog, False)
             raw.evaluate(X[:8])
         except (ImportError, TooExpensiveError) as exc:
             print(f"  {name:>20} {backend:>6}: skipped ({type(exc).__name__}: {exc})")
             continue
-        t_ready = wait_compiled(mod) if backend == "c" else 0.0
-        wait_compiled(raw) if backend == "c" else None
+        t_ready = wait_compiled(mod, args.compile_wait) if backend == "c" else 0.0
+        wait_compiled(raw, args.compile_wait) if backend == "c" else None
         n = int(min(len(X), max(2000, args.work / max(flops, 1))))
         Xn = X[:n]
         scale = 1e6 / n
         t1 = best(raw.evaluate, Xn, threads=1) * scale
         tt = best(raw.evaluate, Xn, threads=args.threads) * scale
         values, flags = mod.evaluate(Xn[: min(n, 20000)], check=True)
-        t_ready += wait_compiled(mod) if backend == "c" else 0.0  # a dd kernel, if started
+        if backend == "c":  # a dd kernel, if started
+            t_ready += wait_compiled(mod, max(args.compile_wait - t_ready, 0.0))
+        interpreted = backend == "c" and not (_ready(mod) and _ready(raw))
         nd = max(1000, min(n, int(args.work / 20 / max(flops, 1))))  # refinement is slower
+        exact_rows = _count_exact(mod) if backend != "numba" else [0]
+        d1 = best(mod.evaluate, Xn[:nd], threads=1, repeat=1) * 1e6 / nd
+        exact_rows[0] = 0
         td = best(mod.evaluate, Xn[:nd], threads=args.threads, repeat=1) * 1e6 / nd
-        good = Xn[: min(n, 20000)][~flags.any(axis=1)]
+        exact_frac = exact_rows[0] / nd
+        Xs = Xn[: min(n, 20000)]
+        good = Xs[~flags.any(axis=1)]
+        program = program_of(polys, names, catalog)
+        apri_rows, apri_blocks = a_priori_accepts(program, Xs, raw.evaluate(Xs))
+        apri_good, apri_good_blocks = a_priori_accepts(program, good, raw.evaluate(good))
+        dd_rows = float(flags.any(axis=1).mean())
+        print(f"  {name:>20} {backend:>6}: tiers on {len(Xs)} random rows: a priori bound "
+              f"(max |x|) would accept {apri_rows:.1%} of the rows ({apri_blocks:.1%} of "
+              f"4-row blocks), the running bound accepts {1 - dd_rows:.1%}, double-double "
+              f"{dd_rows:.1%} of the rows ({flags.mean():.2%} of the entries); on the "
+              f"well-conditioned rows the a priori bound accepts {apri_good:.1%} "
+              f"({apri_good_blocks:.1%} of blocks)", flush=True)
+        TIERS.append((name, apri_rows, apri_blocks, 1 - dd_rows, dd_rows, apri_good,
+                      apri_good_blocks))
         if len(good) >= 200:
-            overhead = best(mod.evaluate, good, threads=1) / best(raw.evaluate, good, threads=1)
+            g1 = best(mod.evaluate, good, threads=1)
+            overhead = g1 / best(raw.evaluate, good, threads=1)
+            tg = best(mod.evaluate, good, threads=args.threads) * 1e6 / len(good)
         else:
-            overhead = float("nan")
+            overhead = tg = float("nan")
         err = max_rel_error(mod.evaluate(X[:rows_done]), ex)
         g1 = flops / t1 * 1e6 / 1e9
         gt = flops / tt * 1e6 / 1e9
-        print(f"  {name:>20} {backend:>6}: setup {t_build + t_first:6.2f} s"
+        note = " [kernels still interpreted: timings of the bridge]" if interpreted else ""
+        print(f"  {name:>20} {backend:>6}: setup cold {t_build + t_first:6.2f} s wall "
+              f"({cpu_cold:.2f} s CPU), cached {t_build2 + t_first2:5.2f} s ({cpu_cached:.2f} CPU)"
               + (f" (compiled +{t_ready:.1f} s)" if t_ready > 0.05 else "")
               + f"  raw {t1:8.4f} s/1e6 (1 thr, {g1:5.1f} GFLOP/s = {g1 / peaks[0]:4.0%} of "
               f"peak) {tt:8.4f} s/1e6 ({args.threads} thr, {gt / peaks[1]:4.0%}; "
-              f"{args.threads}thr/1thr {tt / t1:4.2f})  default {td:8.4f} s/1e6 "
-              f"({flags.mean():.1%} refined), overhead {overhead:4.2f}x  "
-              f"max rel err {err:.1e} ({rows_done} rows)  [{flops} flops/eval, timed on {n}]")
+              f"{args.threads}thr/1thr {tt / t1:4.2f})  default random rows {d1:8.4f} (1 thr) "
+              f"{td:8.4f} ({args.threads} thr) s/1e6 ({flags.mean():.1%} entries refined, "
+              f"{exact_frac:.2%} rows exact), well-conditioned rows {tg:8.4f} s/1e6 "
+              f"({args.threads} thr), overhead {overhead:4.2f}x (1 thr)  "
+              f"max rel err {err:.1e} ({rows_done} rows)  [{flops} flops/eval, timed on {n}]"
+              + note, flush=True)
         out[backend] = t1
-        SUMMARY.append((name, backend, t_build + t_first, t_ready, t1, tt, g1, td,
-                        flags.mean(), overhead, err, rows_done))
+        SUMMARY.append((name, backend, t_build + t_first, cpu_cold, t_build2 + t_first2,
+                        cpu_cached, t_ready, t1, tt, g1, d1, td, tg, flags.mean(), exact_frac,
+                        overhead, err, rows_done, interpreted))
     return out
 
 
@@ -302,23 +393,41 @@ BASE: dict[str, tuple] = {}
 def print_summary(args, peaks):
     """One line per workload and backend: what the acceptance of issue 24 asks."""
     print(f"\nSummary (load average now {os.getloadavg()[0]:.1f}; FMA peak {peaks[0]:.1f} GFLOP/s "
-          f"1 thread, {peaks[1]:.1f} {args.threads} threads)")
-    head = (f"{'workload':>20} {'backend':>7} {'setup s':>8} {'+bg s':>6} {'raw 1thr':>9} "
-            f"{'raw Nthr':>9} {'N/1':>5} {'GFLOP/s':>7} {'%peak':>5} {'default':>9} "
-            f"{'refined':>7} {'overhd':>6} {'max rel err':>11} {'rows':>6}")
+          f"1 thread, {peaks[1]:.1f} {args.threads} threads; s/1e6 rows; set-up: wall, CPU of "
+          "this thread and of the finished compilers in brackets; default = the checked call on random normal rows, good = on "
+          "the rows none of whose entries is refined; * = big kernels still interpreted)")
+    head = (f"{'workload':>22} {'backend':>7} {'cold s':>13} {'cached s':>12} {'+bg s':>6} "
+            f"{'raw 1thr':>9} {'raw Nthr':>9} {'GFLOP/s':>7} {'%peak':>5} {'dflt 1thr':>9} "
+            f"{'dflt Nthr':>9} {'good Nthr':>9} {'refined':>7} {'exact':>6} {'ovh':>5} "
+            f"{'max rel err':>11} {'rows':>6}")
     if BASE:
         head += f" {'base 1thr':>9} {'base Nthr':>9} {'base ovh':>8}"
     print(head)
-    for (name, backend, setup, ready, t1, tt, g1, td, refined, ov, err, rows) in SUMMARY:
-        line = (f"{name:>20} {backend:>7} {setup:8.2f} {ready:6.1f} {t1:9.4f} {tt:9.4f} "
-                f"{tt / t1:5.2f} {g1:7.1f} {g1 / peaks[0]:5.0%} {td:9.4f} {refined:7.1%} "
-                f"{ov:6.2f} {err:11.1e} {rows:6d}")
+    for (name, backend, cold, cpu_cold, cached, cpu_cached, ready, t1, tt, g1, d1, td, tg,
+         refined, exact, ov, err, rows, interp) in SUMMARY:
+        line = (f"{name + ('*' if interp else ''):>22} {backend:>7} "
+                f"{cold:6.2f} ({cpu_cold:4.2f}) {cached:5.2f} ({cpu_cached:4.2f}) {ready:6.1f} "
+                f"{t1:9.4f} {tt:9.4f} {g1:7.1f} {g1 / peaks[0]:5.0%} {d1:9.4f} {td:9.4f} "
+                f"{tg:9.4f} {refined:7.1%} {exact:6.2%} {ov:5.2f} {err:11.1e} {rows:6d}")
         if name in BASE and backend == "c":
             line += " {:9.4f} {:9.4f} {:8.2f}".format(*BASE[name])
         print(line)
+    print("\nTiers (fractions of random normal rows; a priori: by max |x_i| alone, not used by "
+          "the kernels, see docs/codegen.md)")
+    print(f"{'workload':>22} {'a priori rows':>13} {'blocks':>7} {'running':>8} {'dd rows':>8} "
+          f"{'a priori on good rows':>21} {'blocks':>7}")
+    for name, ar, ab, run, dd, ag, agb in TIERS:
+        print(f"{name:>22} {ar:13.1%} {ab:7.1%} {run:8.1%} {dd:8.1%} {ag:21.1%} {agb:7.1%}")
+    print("\nPeers (1 thread)")
+    for name, label, t, ratio in PEERS:
+        print(f"{name:>22} {label:>22} {t:9.4f} s/1e6 ({ratio})")
 
 
-def bench_peers(name, polys, names, X, max_terms, ours):
+PEERS: list[tuple] = []
+TIERS: list[tuple] = []
+
+
+def bench_peers(name, polys, names, X, max_terms, ours, few=False):
     import sympy
 
     terms = max(len(p.to_dict()) for p in polys.values())
@@ -346,15 +455,19 @@ def bench_peers(name, polys, names, X, max_terms, ours):
         except Exception as exc:  # a peer failing is a result, not an error of the bench
             print(f"  {name:>20} {label:>22}: failed ({type(exc).__name__}: {str(exc)[:60]})")
             return
-        ratio = f"  ({t / ref:.1f}x our C raw, 1 thread)" if ref else ""
-        print(f"  {name:>20} {label:>22}: setup {t_setup:6.2f} s  {t:8.4f} s/1e6{ratio}")
+        ratio = f"{t / ref:.1f}x our C raw, 1 thread" if ref else ""
+        print(f"  {name:>20} {label:>22}: setup {t_setup:6.2f} s  {t:8.4f} s/1e6  ({ratio})",
+              flush=True)
+        PEERS.append((name, label, t, ratio))
 
     report("sympy.lambdify", lambda: sympy.lambdify(syms, exprs, "numpy"), lambda f: f(*cols))
-    report("lambdify cse", lambda: sympy.lambdify(syms, exprs, "numpy", cse=True),
-           lambda f: f(*cols))
+    if not few:
+        report("lambdify cse", lambda: sympy.lambdify(syms, exprs, "numpy", cse=True),
+               lambda f: f(*cols))
     horner, t_h = timed(lambda: [sympy.horner(e) for e in exprs])
-    report("lambdify horner+cse", lambda: sympy.lambdify(syms, horner, "numpy", cse=True),
-           lambda f: f(*cols))
+    if not few:
+        report("lambdify horner+cse", lambda: sympy.lambdify(syms, horner, "numpy", cse=True),
+               lambda f: f(*cols))
     try:
         import symengine
 
@@ -408,10 +521,26 @@ def main():
     ap.add_argument("--seed", type=int, default=0)
     ap.add_argument("--clock", choices=("wall", "thread"), default="wall",
                     help="thread: one-thread timings by thread CPU time (for a loaded machine)")
+    ap.add_argument("--compile-wait", type=float, default=600.0,
+                    help="seconds to wait for a large kernel's background compile before timing "
+                    "(past it, the interpreter that bridges the compile is timed, marked *)")
+    ap.add_argument("--acceptance", action="store_true",
+                    help="every acceptance figure of issue 24 in about 8 minutes on 2 cores: C "
+                    "backend, peers (lambdify, symengine LLVM, numba Horner), --rows 200000 --work "
+                    "3e8 --check-rows 10000 --exact-seconds 4 --peer-rows 20000 --clock thread "
+                    "--compile-wait 20 (explicit options still win)")
     ap.add_argument("--baseline", type=Path,
                     help="another source tree (e.g. /work/main/src): its C backend timed on the "
                     "same workloads in a subprocess, beside ours")
     args = ap.parse_args()
+    start = time.perf_counter()
+    if args.acceptance:
+        preset = {"backends": "c", "peers": True, "rows": 200_000, "work": 3e8,
+                  "check_rows": 10_000, "exact_seconds": 4.0, "peer_rows": 20_000,
+                  "clock": "thread", "compile_wait": 20.0}
+        for key, value in preset.items():  # the defaults only: explicit options win
+            if getattr(args, key) == ap.get_default(key):
+                setattr(args, key, value)
     CLOCK["name"] = args.clock
     tempfile.tempdir = tempfile.mkdtemp(prefix="bench-codegen-")  # set-up includes compiling
     atexit.register(shutil.rmtree, tempfile.tempdir, True)
@@ -440,8 +569,10 @@ def main():
         if args.baseline:
             bench_baseline(name if catalog is None else path_of[name], args.baseline, args)
         if args.peers:
-            bench_peers(name, polys, names, X[: args.peer_rows], args.peer_max_terms, ours)
+            bench_peers(name, polys, names, X[: args.peer_rows], args.peer_max_terms, ours,
+                        few=args.acceptance)
     print_summary(args, peaks)
+    print(f"total {time.perf_counter() - start:.0f} s wall")
 
 
 if __name__ == "__main__":

@@ -338,7 +338,81 @@ def absolute_program(program: Program) -> Program:
     return Program(program.nvars, tuple(ops), program.outputs, program.denominators, program.depths)
 
 
+@dataclass(frozen=True)
+class APrioriBound:
+    """``|fl(p_k)(x) - p_k(x)| <= factor * m**degree`` for every row ``x`` (no overflow or
+    underflow), with ``m = max_i |x_i|`` when ``homogeneous``, else ``max(1, max_i |x_i|)``;
+    ``m**degree`` and the product by ``factor`` evaluated in float64 by at most ``degree``
+    multiplications (see :func:`a_priori_bounds`)."""
+
+    factor: float
+    degree: int
+    homogeneous: bool
+
+
+def a_priori_bounds(program: Program) -> tuple[APrioriBound, ...]:
+    """Per output, a bound of its rounding error by the largest input magnitude alone.
+
+    ``A_k``, the magnitude program of output ``k`` (:func:`absolute_program`), is a polynomial
+    with non-negative coefficients and ``|fl(p_k) - p_k| <= γ_d A_k(|x|) / den_k``.  Its
+    lowest and highest degree ``lo <= hi`` follow the program (an input has degree 1, a
+    constant 0, a sum the range of both sides, a product their sums), and ``K = A_k(1,...,1)``
+    (the program run exactly on ones) is the sum of its coefficients.  Each monomial of
+    degree ``e`` is at most ``m^e`` at ``|x|``; so ``A_k(|x|) <= K m^hi`` when
+    ``lo == hi`` (homogeneous), and ``<= K max(1, m)^hi`` always.  ``factor`` is
+    ``γ_d K / den_k`` (``K`` rounded up) times ``1 + 2(hi + 4) u``, rounded up: that covers
+    the three roundings of computing it and the ``hi`` of evaluating ``factor * m**hi`` by
+    multiplications (``(1 + u)^n <= 1 + 2 n u``).
+
+    Examples
+    --------
+    >>> import flint
+    >>> x, y = flint.fmpz_mpoly_ctx.get(("x", "y"), "lex").gens()
+    >>> prog = build_program([{(2, 0): 1, (0, 2): -3}], [1], 2)  # x^2 - 3 y^2
+    >>> b = a_priori_bounds(prog)[0]
+    >>> b.degree, b.homogeneous, b.factor > 4 * gamma(prog.depths[0]) * (1 - 1e-9)
+    (2, True, True)
+    """
+    ones: list[int] = []
+    lo: list[int] = []
+    hi: list[int] = []
+    for op in program.ops:
+        kind = op[0]
+        if kind == "var":
+            ones.append(1)
+            lo.append(1)
+            hi.append(1)
+        elif kind == "const":
+            ones.append(abs(op[1]))
+            lo.append(0)
+            hi.append(0)
+        elif kind == "mul":
+            a, b = op[1], op[2]
+            ones.append(ones[a] * ones[b])
+            lo.append(lo[a] + lo[b])
+            hi.append(hi[a] + hi[b])
+        else:
+            a, b = op[1], op[2]
+            ones.append(ones[a] + ones[b])
+            lo.append(min(lo[a], lo[b]))
+            hi.append(max(hi[a], hi[b]))
+    out = []
+    for k, node in enumerate(program.outputs):
+        d = hi[node]
+        try:
+            scale = float(ones[node])
+            if scale < ones[node]:
+                scale = math.nextafter(scale, math.inf)
+        except OverflowError:
+            scale = math.inf
+        f = gamma(program.depths[k]) * scale / program.denominators[k]
+        f = math.nextafter(f * (1 + 2 * (d + 4) * UNIT_ROUNDOFF), math.inf)
+        out.append(APrioriBound(f, d, lo[node] == d))
+    return tuple(out)
+
+
 __all__ = [
-    "OpCount", "PLAN_SAMPLE_TERMS", "Program", "UNIT_ROUNDOFF", "absolute_program",
-    "build_program", "gamma", "integer_terms", "naive_cost",
+    "APrioriBound", "OpCount", "PLAN_SAMPLE_TERMS", "Program", "UNIT_ROUNDOFF",
+    "a_priori_bounds", "absolute_program", "build_program", "gamma", "integer_terms",
+    "naive_cost",
 ]
