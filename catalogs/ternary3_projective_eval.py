@@ -212,38 +212,37 @@ def _schedule(nodes):
     key = tuple(nodes)
     if key in _SCHEDULES:
         return _SCHEDULES[key]
-    need = _need(nodes)
-    last = {}
-    for i, (kind, a, b) in enumerate(_SLP):
-        if need[i] and kind >= 2:
-            last[a] = last[b] = i
+    need, slp = _need(nodes), _SLP
+    live = [i for i, flag in enumerate(need) if flag and slp[i][0] >= 2]
+    last = [-1] * len(slp)  # the last op using each value (lists: 100,000s of ops)
+    for i in live:
+        _, a, b = slp[i]
+        last[a] = last[b] = i
     outputs = {}
     for j, node in enumerate(nodes):
         outputs.setdefault(node, []).append(j)
-    slot, free, steps, nslots = {}, [], [], 0
-
-    def ref(i):
-        kind, a, _ = _SLP[i]
-        return (kind, a) if kind < 2 else (2, slot[i])
-
+    leaf = [(kind, a) if kind < 2 else None for kind, a, _ in slp]
+    slot, free, steps, nslots = [0] * len(slp), [], [], 0
     for node, js in outputs.items():
-        if _SLP[node][0] < 2:
-            steps += [(-1, ref(node), j, None) for j in js]
-    for i, (kind, a, b) in enumerate(_SLP):
-        if not need[i] or kind < 2:
-            continue
-        ra, rb = ref(a), ref(b)
-        for x in {a, b}:
-            if last.get(x) == i and x in slot:
-                free.append(slot[x])
+        if leaf[node] is not None:
+            steps += [(-1, leaf[node], j, None) for j in js]
+    for i in live:
+        kind, a, b = slp[i]
+        ra, rb = leaf[a] or (2, slot[a]), leaf[b] or (2, slot[b])
+        if last[a] == i and ra[0] == 2:
+            free.append(ra[1])
+        if b != a and last[b] == i and rb[0] == 2:
+            free.append(rb[1])
         if free:
-            slot[i] = free.pop()
+            s = free.pop()
         else:
-            slot[i], nslots = nslots, nslots + 1
-        steps.append((kind, ra, rb, slot[i]))
-        steps += [(-1, (2, slot[i]), j, None) for j in outputs.get(i, ())]
-        if i not in last:
-            free.append(slot[i])
+            s, nslots = nslots, nslots + 1
+        slot[i] = s
+        steps.append((kind, ra, rb, s))
+        if i in outputs:
+            steps += [(-1, (2, s), j, None) for j in outputs[i]]
+        if last[i] < 0:
+            free.append(s)
     _SCHEDULES[key] = steps, nslots
     return steps, nslots
 

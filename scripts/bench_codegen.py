@@ -221,7 +221,8 @@ def wait_compiled(module, limit=600.0):
     kernels = [k for k in vars(module).values() if callable(getattr(k, "ready", None))
                and getattr(k, "started", lambda: True)()]  # a dd kernel starts when needed
     start = time.perf_counter()
-    while not all(k.ready() for k in kernels) and time.perf_counter() - start < limit:
+    while (any(k.building() for k in kernels if hasattr(k, "building"))
+           and time.perf_counter() - start < limit):
         time.sleep(0.1)
     return time.perf_counter() - start if kernels else 0.0
 
@@ -253,6 +254,7 @@ def _count_exact(module):
 
 
 def _ready(module):
+    """Whether none of the module's kernels is interpreted any more."""
     kernels = [k for k in vars(module).values() if callable(getattr(k, "ready", None))
                and getattr(k, "started", lambda: True)()]
     return all(k.ready() for k in kernels)
@@ -528,7 +530,8 @@ def main():
                     help="every acceptance figure of issue 24 in about 8 minutes on 2 cores: C "
                     "backend, peers (lambdify, symengine LLVM, numba Horner), --rows 200000 --work "
                     "3e8 --check-rows 10000 --exact-seconds 4 --peer-rows 20000 --clock thread "
-                    "--compile-wait 20 (explicit options still win)")
+                    "--compile-wait 20, and BRACKETALG_CODEGEN_BACKGROUND=0: kernels too large to "
+                    "compile in seconds are timed interpreted, marked * (explicit options win)")
     ap.add_argument("--baseline", type=Path,
                     help="another source tree (e.g. /work/main/src): its C backend timed on the "
                     "same workloads in a subprocess, beside ours")
@@ -541,6 +544,9 @@ def main():
         for key, value in preset.items():  # the defaults only: explicit options win
             if getattr(args, key) == ap.get_default(key):
                 setattr(args, key, value)
+        # the kernels too large to compile in seconds stay interpreted (their -O1 builds take
+        # minutes of both cores each, and would run on under the next workloads)
+        os.environ.setdefault("BRACKETALG_CODEGEN_BACKGROUND", "0")
     CLOCK["name"] = args.clock
     tempfile.tempdir = tempfile.mkdtemp(prefix="bench-codegen-")  # set-up includes compiling
     atexit.register(shutil.rmtree, tempfile.tempdir, True)

@@ -88,3 +88,54 @@ def test_order_chosen_on_a_sample_gives_an_exact_program(monkeypatch):
             want = sum(c * x[0]**e[0] * x[1]**e[1] * x[2]**e[2] * x[3]**e[3]
                        for e, c in terms.items())
             assert vals[prog.outputs[k]] == want
+
+
+def _float_value(prog, row):
+    """The program run in float64 (no FMA: Python floats), one value per op."""
+    vals = []
+    for op in prog.ops:
+        if op[0] == "var":
+            vals.append(row[op[1]])
+        elif op[0] == "const":
+            vals.append(float(op[1]))
+        else:
+            a, b = vals[op[1]], vals[op[2]]
+            vals.append(a + b if op[0] == "add" else a - b if op[0] == "sub" else a * b)
+    return vals
+
+
+@pytest.mark.parametrize("homogeneous", [True, False])
+def test_a_priori_bound_covers_the_rounding_error_and_the_magnitude_bound(homogeneous):
+    """``factor * m^degree`` is at least the exact rounding error of the float program
+    (exact rational evaluation of the same rows) and at least ``γ_d A(|x|)`` (the magnitude
+    program run exactly): it is the magnitude bound with every |x_i| raised to the max."""
+    from fractions import Fraction
+
+    rng = random.Random(SEED + homogeneous)
+    if homogeneous:
+        sets = [{e: rng.choice([-5, -1, 1, 3, 2**55 + 1]) for e in
+                 [tuple(rng.choice([(4, 0, 0), (0, 4, 0), (1, 2, 1), (2, 1, 1), (0, 0, 4)]))
+                  for _ in range(5)]}]
+    else:
+        sets = [{tuple(rng.randrange(4) for _ in range(3)): rng.choice([-7, 1, 2])
+                 for _ in range(12)}]
+    sets.append({(1, 1, 0): 1, (0, 0, 2): -1})
+    prog = build_program(sets, [1, 3], 3)
+    bounds = optimize.a_priori_bounds(prog)
+    assert [b.homogeneous for b in bounds] == [homogeneous, True]
+    absprog = optimize.absolute_program(prog)
+    for _ in range(200):
+        row = [rng.uniform(-2, 2) * 10 ** rng.randint(-3, 3) for _ in range(3)]
+        m = max(abs(v) for v in row)
+        vals = _float_value(prog, row)
+        exact = evaluate_exactly(prog, [Fraction(v) for v in row])
+        mags = evaluate_exactly(absprog, [Fraction(abs(v)) for v in row])
+        for k, b in enumerate(bounds):
+            node, den = prog.outputs[k], prog.denominators[k]
+            base = m if b.homogeneous else max(1.0, m)
+            apriori = Fraction(b.factor) * Fraction(base) ** b.degree
+            err = abs(Fraction(vals[node] / den) - exact[node] / den) if den == 1 else \
+                abs(Fraction(vals[node]) - exact[node]) / den
+            assert err <= apriori
+            g = Fraction(optimize.gamma(prog.depths[k]))
+            assert g * mags[node] / den <= apriori

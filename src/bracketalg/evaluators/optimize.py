@@ -356,7 +356,8 @@ def a_priori_bounds(program: Program) -> tuple[APrioriBound, ...]:
     ``A_k``, the magnitude program of output ``k`` (:func:`absolute_program`), is a polynomial
     with non-negative coefficients and ``|fl(p_k) - p_k| <= γ_d A_k(|x|) / den_k``.  Its
     lowest and highest degree ``lo <= hi`` follow the program (an input has degree 1, a
-    constant 0, a sum the range of both sides, a product their sums), and ``K = A_k(1,...,1)``
+    non-zero constant 0, the constant 0 none, a sum the range of both sides, a product their
+    sums), and ``K = A_k(1,...,1)``
     (the program run exactly on ones) is the sum of its coefficients.  Each monomial of
     degree ``e`` is at most ``m^e`` at ``|x|``; so ``A_k(|x|) <= K m^hi`` when
     ``lo == hi`` (homogeneous), and ``<= K max(1, m)^hi`` always.  ``factor`` is
@@ -374,31 +375,29 @@ def a_priori_bounds(program: Program) -> tuple[APrioriBound, ...]:
     (2, True, True)
     """
     ones: list[int] = []
-    lo: list[int] = []
-    hi: list[int] = []
+    degs: list[tuple[int, int] | None] = []  # (lo, hi); None: the zero polynomial
     for op in program.ops:
         kind = op[0]
         if kind == "var":
             ones.append(1)
-            lo.append(1)
-            hi.append(1)
+            degs.append((1, 1))
         elif kind == "const":
             ones.append(abs(op[1]))
-            lo.append(0)
-            hi.append(0)
-        elif kind == "mul":
-            a, b = op[1], op[2]
-            ones.append(ones[a] * ones[b])
-            lo.append(lo[a] + lo[b])
-            hi.append(hi[a] + hi[b])
+            degs.append((0, 0) if op[1] else None)
         else:
             a, b = op[1], op[2]
-            ones.append(ones[a] + ones[b])
-            lo.append(min(lo[a], lo[b]))
-            hi.append(max(hi[a], hi[b]))
+            da, db = degs[a], degs[b]
+            if kind == "mul":
+                ones.append(ones[a] * ones[b])
+                degs.append(None if da is None or db is None
+                            else (da[0] + db[0], da[1] + db[1]))
+            else:
+                ones.append(ones[a] + ones[b])
+                degs.append(db if da is None else da if db is None
+                            else (min(da[0], db[0]), max(da[1], db[1])))
     out = []
     for k, node in enumerate(program.outputs):
-        d = hi[node]
+        lo, d = degs[node] or (0, 0)
         try:
             scale = float(ones[node])
             if scale < ones[node]:
@@ -407,7 +406,7 @@ def a_priori_bounds(program: Program) -> tuple[APrioriBound, ...]:
             scale = math.inf
         f = gamma(program.depths[k]) * scale / program.denominators[k]
         f = math.nextafter(f * (1 + 2 * (d + 4) * UNIT_ROUNDOFF), math.inf)
-        out.append(APrioriBound(f, d, lo[node] == d))
+        out.append(APrioriBound(f, d, lo == d))
     return tuple(out)
 
 

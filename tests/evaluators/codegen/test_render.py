@@ -7,6 +7,7 @@ from __future__ import annotations
 
 import importlib
 import shutil
+import tempfile
 import time
 from pathlib import Path
 
@@ -92,6 +93,23 @@ def test_large_c_kernels_start_interpreted_then_compiled(monkeypatch):
         np.testing.assert_allclose(f(X, refine=checked), first, rtol=1e-12 if checked else 1e-9)
         assert not hasattr(f.module, "_k_1")  # invariants take their column of the main kernel
         np.testing.assert_array_equal(f.module.p1(X), f(X, refine=checked)[:, 1])
+
+
+@needs_cc
+def test_background_compile_can_be_switched_off(monkeypatch, tmp_path):
+    """BRACKETALG_CODEGEN_BACKGROUND=0: a kernel above C_INTERPRET statements stays on the
+    interpreter (no build started, nothing built in a fresh cache) and is still accurate."""
+    monkeypatch.setattr(RENDER, "C_INTERPRET", 10)
+    monkeypatch.setattr(tempfile, "tempdir", str(tmp_path))
+    monkeypatch.setenv("BRACKETALG_CODEGEN_BACKGROUND", "0")
+    ps, names = polys()
+    X = np.random.default_rng(SEED + 2).standard_normal((300, 4))
+    f = compile_polynomials(ps, names, backend="c")
+    kernel = f.module._k_all
+    values = f(X)
+    assert kernel.started() and not kernel.building() and not kernel.ready()
+    assert not list(tmp_path.rglob("*_kall.so"))
+    assert_accurate(values, exact(ps, X))
 
 
 def test_numba_refuses_large_programs(monkeypatch):

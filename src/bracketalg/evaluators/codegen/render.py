@@ -820,7 +820,7 @@ def render(plan: EvaluatorPlan, backend: str = "numpy", checked: bool = True) ->
         lines += api + ["_dd = _dd_c", "", ""] + [_c_binding(plan, k) for k in kernels]
         if "dd" in groups:  # interpreted until built (in the background, at the first need)
             lines += [f"_DD_ALL = _tiered(_dd_interpreted, _bind_dd({len(plan.outputs)}), "
-                      "'dd', False)"]
+                      "'dd', False, False)"]
         if groups["main"][2]:  # else every kernel is interpreted first (a large catalog)
             lines += ["", "", '_library("main")']
     files["py"] = "\n".join(lines + _functions(plan, checked, kernels))

@@ -791,11 +791,14 @@ def _interp_c(nodes, dens, factors=None):
     return kernel
 
 
-def _tiered(interpreted, compiled, group, eager):
-    """A kernel too large to compile in seconds: interpreted until its compiled library is
-    built (a background thread, at import when ``eager``, else at the first call; at once
-    when the library is in the cache), then compiled."""
-    state = {"ready": False, "started": False}
+def _tiered(interpreted, compiled, group, eager, large=True):
+    """A kernel too large to compile in seconds (``large``; else the double-double kernel):
+    interpreted until its compiled library is built (a background thread, at import when
+    ``eager``, else at the first call; at once when the library is in the cache), then
+    compiled.  With the environment variable BRACKETALG_CODEGEN_BACKGROUND=0 a large kernel
+    is never compiled in the background (it stays interpreted unless its library is
+    cached)."""
+    state = {"ready": False, "started": False, "building": False}
     lock = threading.Lock()
 
     def build():
@@ -804,6 +807,8 @@ def _tiered(interpreted, compiled, group, eager):
             state["ready"] = True
         except ImportError:  # no compiler: stay interpreted
             pass
+        finally:
+            state["building"] = False
 
     def start():
         with lock:
@@ -812,7 +817,8 @@ def _tiered(interpreted, compiled, group, eager):
             state["started"] = True
         if _cached_library(group) is not None:
             build()
-        else:
+        elif not large or os.environ.get("BRACKETALG_CODEGEN_BACKGROUND", "1") != "0":
+            state["building"] = True
             threading.Thread(target=build, name=f"bracketalg-cc-{group}", daemon=True).start()
 
     def kernel(X, threads=1, rtol=RTOL):
@@ -821,6 +827,7 @@ def _tiered(interpreted, compiled, group, eager):
 
     kernel.ready = lambda: state["ready"]
     kernel.started = lambda: state["started"]
+    kernel.building = lambda: state["building"]
     if eager:
         start()
     return kernel
