@@ -13,9 +13,15 @@ resultants) and every committed catalog under ``catalogs/`` (or those given with
   ``--threads``, and its GFLOP/s as a fraction of the FMA peak measured here first (a C loop of
   independent vector FMAs, 1 thread and all threads);
 * ``default``: the checked call ``evaluate(C)`` on the same random rows (error bounds, then
-  double-double / exact re-evaluation of the entries whose bound exceeds 1e-12), on all
-  threads, with the fraction of entries refined; ``overhead`` is checked / raw on the
-  well-conditioned rows (no entry refined), 1 thread;
+  double-double / exact re-evaluation of the entries whose bound exceeds 1e-12), on 1 and
+  on all threads, with the fraction of entries refined and of rows evaluated exactly; the
+  same call on the well-conditioned rows (no entry refined), and ``overhead``, checked /
+  raw on those rows, 1 thread;
+* ``tiers``: the fractions of the rows that the a-priori bound by max |x_i| would certify
+  (``optimize.a_priori_bounds``; per row and per block of 4 rows), that the running bound
+  certifies, and that need double-double;
+* ``cached``: the set-up again from the per-user cache (rendered module and libraries) in
+  the same process; set-up CPU counts this thread and the finished compilers;
 * ``max rel err``: of the default call against exact rational evaluation (python-flint, with
   integer arithmetic on homogeneous polynomials) over ``--check-rows`` random rows, or as many
   as ``--exact-seconds`` allow (the count is printed).
