@@ -46,6 +46,8 @@ UNIT_ROUNDOFF = 2.0**-53
 _EXACT_INT = 2**53  # integers of smaller magnitude are exact doubles
 
 Exps = tuple[int, ...]
+_BINARY = frozenset(("add", "sub", "mul"))
+_ONE = ("const", 1)
 
 
 @dataclass(frozen=True)
@@ -163,30 +165,33 @@ class _Builder:
         self.pow_memo: dict[tuple[int, int], int] = {}
 
     def emit(self, op: tuple) -> int:
-        if op[0] in ("add", "sub", "mul"):
-            a, b = self.ops[op[1]], self.ops[op[2]]
+        kind = op[0]
+        if kind in _BINARY:
+            ops = self.ops
+            a, b = ops[op[1]], ops[op[2]]
             if a[0] == "const" and b[0] == "const":  # fold: no op between two constants
-                value = {"add": a[1] + b[1], "sub": a[1] - b[1], "mul": a[1] * b[1]}[op[0]]
-                return self.const(value)
-            if op[0] == "mul" and ("const", 1) in (a, b):
-                return op[2] if a == ("const", 1) else op[1]
-        if op[0] in ("add", "mul") and op[1] > op[2]:
-            op = (op[0], op[2], op[1])
+                x, y = a[1], b[1]
+                return self.const(x + y if kind == "add" else x - y if kind == "sub" else x * y)
+            if kind == "mul" and (a == _ONE or b == _ONE):
+                return op[2] if a == _ONE else op[1]
+            if kind != "sub" and op[1] > op[2]:
+                op = (kind, op[2], op[1])
         found = self.index.get(op)
         if found is not None:
             return found
-        if op[0] == "var":
+        depth = self.depth
+        if kind == "var":
             d = 0
-        elif op[0] == "const":
+        elif kind == "const":
             d = 0 if abs(op[1]) <= _EXACT_INT else 1
-        elif op[0] == "mul":  # a product's terms carry the roundings of both factors
-            d = 1 + self.depth[op[1]] + self.depth[op[2]]
+        elif kind == "mul":  # a product's terms carry the roundings of both factors
+            d = 1 + depth[op[1]] + depth[op[2]]
         else:  # a term of a sum comes from one side
-            d = 1 + max(self.depth[op[1]], self.depth[op[2]])
+            d = 1 + max(depth[op[1]], depth[op[2]])
         self.ops.append(op)
-        self.depth.append(d)
-        self.index[op] = len(self.ops) - 1
-        return len(self.ops) - 1
+        depth.append(d)
+        n = self.index[op] = len(self.ops) - 1
+        return n
 
     def const(self, c: int) -> int:
         return self.emit(("const", c))
@@ -333,7 +338,80 @@ def absolute_program(program: Program) -> Program:
     return Program(program.nvars, tuple(ops), program.outputs, program.denominators, program.depths)
 
 
+@dataclass(frozen=True)
+class APrioriBound:
+    """``|fl(p_k)(x) - p_k(x)| <= factor * m**degree`` for every row ``x`` (no overflow or
+    underflow), with ``m = max_i |x_i|`` when ``homogeneous``, else ``max(1, max_i |x_i|)``;
+    ``m**degree`` and the product by ``factor`` evaluated in float64 by at most ``degree``
+    multiplications (see :func:`a_priori_bounds`)."""
+
+    factor: float
+    degree: int
+    homogeneous: bool
+
+
+def a_priori_bounds(program: Program) -> tuple[APrioriBound, ...]:
+    """Per output, a bound of its rounding error by the largest input magnitude alone.
+
+    ``A_k``, the magnitude program of output ``k`` (:func:`absolute_program`), is a polynomial
+    with non-negative coefficients and ``|fl(p_k) - p_k| <= γ_d A_k(|x|) / den_k``.  Its
+    lowest and highest degree ``lo <= hi`` follow the program (an input has degree 1, a
+    non-zero constant 0, the constant 0 none, a sum the range of both sides, a product their
+    sums), and ``K = A_k(1,...,1)``
+    (the program run exactly on ones) is the sum of its coefficients.  Each monomial of
+    degree ``e`` is at most ``m^e`` at ``|x|``; so ``A_k(|x|) <= K m^hi`` when
+    ``lo == hi`` (homogeneous), and ``<= K max(1, m)^hi`` always.  ``factor`` is
+    ``γ_d K / den_k`` (``K`` rounded up) times ``1 + 2(hi + 4) u``, rounded up: that covers
+    the three roundings of computing it and the ``hi`` of evaluating ``factor * m**hi`` by
+    multiplications (``(1 + u)^n <= 1 + 2 n u``).
+
+    Examples
+    --------
+    >>> import flint
+    >>> x, y = flint.fmpz_mpoly_ctx.get(("x", "y"), "lex").gens()
+    >>> prog = build_program([{(2, 0): 1, (0, 2): -3}], [1], 2)  # x^2 - 3 y^2
+    >>> b = a_priori_bounds(prog)[0]
+    >>> b.degree, b.homogeneous, b.factor > 4 * gamma(prog.depths[0]) * (1 - 1e-9)
+    (2, True, True)
+    """
+    ones: list[int] = []
+    degs: list[tuple[int, int] | None] = []  # (lo, hi); None: the zero polynomial
+    for op in program.ops:
+        kind = op[0]
+        if kind == "var":
+            ones.append(1)
+            degs.append((1, 1))
+        elif kind == "const":
+            ones.append(abs(op[1]))
+            degs.append((0, 0) if op[1] else None)
+        else:
+            a, b = op[1], op[2]
+            da, db = degs[a], degs[b]
+            if kind == "mul":
+                ones.append(ones[a] * ones[b])
+                degs.append(None if da is None or db is None
+                            else (da[0] + db[0], da[1] + db[1]))
+            else:
+                ones.append(ones[a] + ones[b])
+                degs.append(db if da is None else da if db is None
+                            else (min(da[0], db[0]), max(da[1], db[1])))
+    out = []
+    for k, node in enumerate(program.outputs):
+        lo, d = degs[node] or (0, 0)
+        try:
+            scale = float(ones[node])
+            if scale < ones[node]:
+                scale = math.nextafter(scale, math.inf)
+        except OverflowError:
+            scale = math.inf
+        f = gamma(program.depths[k]) * scale / program.denominators[k]
+        f = math.nextafter(f * (1 + 2 * (d + 4) * UNIT_ROUNDOFF), math.inf)
+        out.append(APrioriBound(f, d, lo == d))
+    return tuple(out)
+
+
 __all__ = [
-    "OpCount", "PLAN_SAMPLE_TERMS", "Program", "UNIT_ROUNDOFF", "absolute_program",
-    "build_program", "gamma", "integer_terms", "naive_cost",
+    "APrioriBound", "OpCount", "PLAN_SAMPLE_TERMS", "Program", "UNIT_ROUNDOFF",
+    "a_priori_bounds", "absolute_program", "build_program", "gamma", "integer_terms",
+    "naive_cost",
 ]

@@ -334,38 +334,37 @@ def _schedule(nodes):
     key = tuple(nodes)
     if key in _SCHEDULES:
         return _SCHEDULES[key]
-    need = _need(nodes)
-    last = {}
-    for i, (kind, a, b) in enumerate(_SLP):
-        if need[i] and kind >= 2:
-            last[a] = last[b] = i
+    need, slp = _need(nodes), _SLP
+    live = [i for i, flag in enumerate(need) if flag and slp[i][0] >= 2]
+    last = [-1] * len(slp)  # the last op using each value (lists: 100,000s of ops)
+    for i in live:
+        _, a, b = slp[i]
+        last[a] = last[b] = i
     outputs = {}
     for j, node in enumerate(nodes):
         outputs.setdefault(node, []).append(j)
-    slot, free, steps, nslots = {}, [], [], 0
-
-    def ref(i):
-        kind, a, _ = _SLP[i]
-        return (kind, a) if kind < 2 else (2, slot[i])
-
+    leaf = [(kind, a) if kind < 2 else None for kind, a, _ in slp]
+    slot, free, steps, nslots = [0] * len(slp), [], [], 0
     for node, js in outputs.items():
-        if _SLP[node][0] < 2:
-            steps += [(-1, ref(node), j, None) for j in js]
-    for i, (kind, a, b) in enumerate(_SLP):
-        if not need[i] or kind < 2:
-            continue
-        ra, rb = ref(a), ref(b)
-        for x in {a, b}:
-            if last.get(x) == i and x in slot:
-                free.append(slot[x])
+        if leaf[node] is not None:
+            steps += [(-1, leaf[node], j, None) for j in js]
+    for i in live:
+        kind, a, b = slp[i]
+        ra, rb = leaf[a] or (2, slot[a]), leaf[b] or (2, slot[b])
+        if last[a] == i and ra[0] == 2:
+            free.append(ra[1])
+        if b != a and last[b] == i and rb[0] == 2:
+            free.append(rb[1])
         if free:
-            slot[i] = free.pop()
+            s = free.pop()
         else:
-            slot[i], nslots = nslots, nslots + 1
-        steps.append((kind, ra, rb, slot[i]))
-        steps += [(-1, (2, slot[i]), j, None) for j in outputs.get(i, ())]
-        if i not in last:
-            free.append(slot[i])
+            s, nslots = nslots, nslots + 1
+        slot[i] = s
+        steps.append((kind, ra, rb, s))
+        if i in outputs:
+            steps += [(-1, (2, s), j, None) for j in outputs[i]]
+        if last[i] < 0:
+            free.append(s)
     _SCHEDULES[key] = steps, nslots
     return steps, nslots
 
@@ -756,18 +755,22 @@ def _interp_c(nodes, dens, factors=None):
     def kernel(X, threads=1, rtol=None):
         if not state:
             steps, nslots = _schedule(nodes)
-            consts, code = [], []
             nc = len(COEFFICIENTS)
-
-            def ref(r):
-                kind, v = r
-                if kind == 1:
-                    consts.append(float(v))
-                    return nslots + nc + len(consts) - 1
-                return nslots + v if kind == 0 else v
-
-            for kind, ra, rb, out in steps:
-                code += [-1, ref(ra), rb, 0] if kind < 0 else [kind, ref(ra), ref(rb), out]
+            consts = {}  # constant -> its entry after the slots and the input columns
+            base = (nslots, None, 0)  # input columns after the slots; slots as they are
+            code = []
+            put = code.extend
+            for kind, (ka, va), rb, out in steps:
+                xa = va + base[ka] if ka != 1 else \
+                    consts.setdefault(float(va), nslots + nc + len(consts))
+                if kind < 0:
+                    put((-1, xa, rb, 0))
+                    continue
+                kb, vb = rb
+                xb = vb + base[kb] if kb != 1 else \
+                    consts.setdefault(float(vb), nslots + nc + len(consts))
+                put((kind, xa, xb, out))
+            consts = sorted(consts, key=consts.get)
             fn = _library("rt").slp_eval
             fn.restype = None
             fn.argtypes = [ctypes.c_void_p, ctypes.c_long, ctypes.c_void_p, ctypes.c_long,
@@ -788,11 +791,14 @@ def _interp_c(nodes, dens, factors=None):
     return kernel
 
 
-def _tiered(interpreted, compiled, group, eager):
-    """A kernel too large to compile in seconds: interpreted until its compiled library is
-    built (a background thread, at import when ``eager``, else at the first call; at once
-    when the library is in the cache), then compiled."""
-    state = {"ready": False, "started": False}
+def _tiered(interpreted, compiled, group, eager, large=True):
+    """A kernel too large to compile in seconds (``large``; else the double-double kernel):
+    interpreted until its compiled library is built (a background thread, at import when
+    ``eager``, else at the first call; at once when the library is in the cache), then
+    compiled.  With the environment variable BRACKETALG_CODEGEN_BACKGROUND=0 a large kernel
+    is never compiled in the background (it stays interpreted unless its library is
+    cached)."""
+    state = {"ready": False, "started": False, "building": False}
     lock = threading.Lock()
 
     def build():
@@ -801,6 +807,8 @@ def _tiered(interpreted, compiled, group, eager):
             state["ready"] = True
         except ImportError:  # no compiler: stay interpreted
             pass
+        finally:
+            state["building"] = False
 
     def start():
         with lock:
@@ -809,7 +817,8 @@ def _tiered(interpreted, compiled, group, eager):
             state["started"] = True
         if _cached_library(group) is not None:
             build()
-        else:
+        elif not large or os.environ.get("BRACKETALG_CODEGEN_BACKGROUND", "1") != "0":
+            state["building"] = True
             threading.Thread(target=build, name=f"bracketalg-cc-{group}", daemon=True).start()
 
     def kernel(X, threads=1, rtol=RTOL):
@@ -818,6 +827,7 @@ def _tiered(interpreted, compiled, group, eager):
 
     kernel.ready = lambda: state["ready"]
     kernel.started = lambda: state["started"]
+    kernel.building = lambda: state["building"]
     if eager:
         start()
     return kernel
