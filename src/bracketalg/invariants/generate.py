@@ -26,6 +26,7 @@ certifies it).
 from __future__ import annotations
 
 import functools
+import math
 import random
 import time
 from collections.abc import Callable, Sequence
@@ -35,9 +36,9 @@ from dataclasses import dataclass
 import flint
 
 from bracketalg.algebra.linalg import DEFAULT_PRIME, IncrementalEchelon
-from bracketalg.algebra.polynomials import primitive_integer_polynomial
 from bracketalg.errors import TooExpensiveError
-from bracketalg.invariants.dimensions import invariant_dimension
+from bracketalg.invariants import umbral
+from bracketalg.invariants.dimensions import invariant_dimension, weight_multiplicities
 from bracketalg.invariants.forms import FormSystem
 from bracketalg.invariants.groups import XI, Bracket, check_group
 from bracketalg.invariants.lie import kernel_invariant_space
@@ -51,10 +52,19 @@ from bracketalg.invariants.tableaux import (
     symbol_string,
 )
 from bracketalg.invariants.umbral import LetterLayout, UmbralEvaluator
+from bracketalg.invariants.waring import (
+    random_waring_points,
+    WARING_PRIME_BITS,
+    waring_primes,
+    waring_value,
+    waring_value_mod,
+)
 from bracketalg.parallel import map_unordered, worker_count
 
 __all__ = [
     "DEFAULT_MAX_CANDIDATES",
+    "EXPANSION_TERMS_PER_MONOMIAL",
+    "expansion_budget",
     "Invariant",
     "DegreeSpace",
     "screening_points",
@@ -64,12 +74,15 @@ __all__ = [
     "product_invariant",
     "BasisScreen",
     "screen_tableaux",
+    "evaluate_at_waring_points",
     "invariant_space",
 ]
 
 
 #: Screening stops with an error beyond this many candidates unless the caller raises it.
 DEFAULT_MAX_CANDIDATES = 200_000
+#: See :func:`expansion_budget`.
+EXPANSION_TERMS_PER_MONOMIAL = 64
 
 
 @dataclass(frozen=True)
@@ -129,25 +142,67 @@ def _screen_batch(args):
     return out
 
 
+def expansion_budget(system: FormSystem, group: str, degree: int, weight: int) -> int | None:
+    """The largest intermediate polynomial (terms) an exact expansion may build before the
+    kernel-coordinate route is cheaper: :data:`EXPANSION_TERMS_PER_MONOMIAL` times the number
+    of monomials of the invariant's torus weight space (one form, projective group), else
+    None (the evaluator's default budget).
+
+    Measured (2026-12-18): an expansion costs ~3 µs per term of its largest intermediate, the
+    exact kernel ~0.25-0.5 ms per weight-space monomial, so past ~100 terms per monomial the
+    kernel wins (binary quintic degree 18: 184, 0.50 s against 0.23 s; plane quartic degree
+    9: 113 and 526, 0.97 s and 3.2 s against 1.9 s for both).
+
+    >>> expansion_budget(FormSystem.of("binary", [5]), "projective", 18, 45)
+    61888
+    """
+    if group != "projective" or len(system.forms) != 1:
+        return None
+    form = system.forms[0]
+    counts = weight_multiplicities(form, degree)
+    index = (weight,) * (system.nvars - 1)
+    if any(i >= n for i, n in zip(index, counts.shape)):
+        return None
+    return EXPANSION_TERMS_PER_MONOMIAL * max(1, int(counts[index]))
+
+
 def exact_invariant(system: FormSystem, cand: Candidate, degree: int, group: str,
                     seed: int = 0) -> Invariant:
     """A candidate's exact primitive integer polynomial: by streaming expansion, or -- when an
-    intermediate polynomial would pass :data:`~bracketalg.invariants.umbral.DEFAULT_MAX_TERMS`
-    terms -- by its coordinates in the exact kernel basis (:func:`kernel_coordinates`)."""
+    intermediate polynomial would pass :func:`expansion_budget` (or
+    :data:`~bracketalg.invariants.umbral.DEFAULT_MAX_TERMS`) terms -- by its coordinates in
+    the exact kernel basis (:func:`kernel_coordinates`)."""
     layout = LetterLayout.for_degrees(system, cand.degrees)
+    budget = expansion_budget(system, group, degree, cand.weight)
+    if budget is not None:
+        budget = min(budget, umbral.DEFAULT_MAX_TERMS)
     try:
-        poly = UmbralEvaluator(layout).evaluate_exact(cand.monomial)
+        poly = _primitive(UmbralEvaluator(layout).evaluate_exact(cand.monomial,
+                                                                 max_terms=budget))
     except TooExpensiveError:
         poly = kernel_coordinates(system, group, cand, degree, seed)
     return Invariant(
         degree=degree,
         weight=cand.weight,
         symbol=symbol_string(cand.monomial, layout.letter_form),
-        polynomial=primitive_integer_polynomial(poly, system.ring.zz),
+        polynomial=poly,
         degrees=cand.degrees,
         monomial=cand.monomial,
         letter_form=layout.letter_form,
     )
+
+
+def _primitive(poly):
+    """The primitive part of an integer polynomial, leading coefficient positive."""
+    if poly.is_zero():
+        return poly
+    _content, out = poly.primitive()
+    return -out if int(out.leading_coefficient()) < 0 else out
+
+
+def _waring_applies(system: FormSystem, group: str) -> bool:
+    """Whether tableaux can be evaluated at Waring points (one form, projective brackets)."""
+    return group == "projective" and len(system.forms) == 1 and system.forms[0].degree > 1
 
 
 @functools.lru_cache(maxsize=4)
@@ -159,14 +214,16 @@ def _exact_kernel(system: FormSystem, group: str, degree: int):
 
 def kernel_coordinates(system: FormSystem, group: str, cand: Candidate, degree: int,
                        seed: int = 0, bound: int = 2**16):
-    """The candidate's invariant as Σ c_j K_j over the exact kernel basis K of its degree.
+    """The candidate's invariant as Σ c_j K_j over the exact kernel basis K of its degree, as
+    a primitive integer polynomial (leading coefficient positive).
 
     The invariant lies in span(K) (the kernel method's basis over QQ is exactly the space), so
     its exact values at m = dim points with a non-singular matrix (K_j(x_i)) determine c:
     solve over QQ.  Exact; the random points only have to avoid a singular matrix, which is
-    checked (and new points drawn) rather than assumed."""
-    import flint
-
+    checked (and new points drawn) rather than assumed.  One form under the projective group:
+    the points are integer Waring points and the candidate's values are computed by
+    :func:`~bracketalg.invariants.waring.waring_value` (exact, by CRT); otherwise coefficient
+    points in [−bound, bound] and the umbral evaluator."""
     space = _exact_kernel(system, group, degree)
     basis = [b for b, w in zip(space.basis, space.weights) if w == cand.weight] or list(space.basis)
     m = len(basis)
@@ -174,26 +231,39 @@ def kernel_coordinates(system: FormSystem, group: str, cand: Candidate, degree: 
     evaluator = UmbralEvaluator(layout)
     rng = random.Random(seed * 104729 + degree)
     ncoef = len(system.coefficient_names)
+    waring = _waring_applies(system, group)
+    form = system.forms[0]
     for _ in range(10):
-        points = [[rng.randint(-bound, bound) for _ in range(ncoef)] for _ in range(m)]
-        matrix = flint.fmpq_mat([[flint.fmpq(int(b(*pt))) for b in basis] for pt in points])
+        if waring:
+            wpts = random_waring_points(form, m, rng, 3)
+            points = [pt.coefficients(form) for pt in wpts]
+        else:
+            points = [[rng.randint(-bound, bound) for _ in range(ncoef)] for _ in range(m)]
+        matrix = flint.fmpz_mat([[int(b(*pt)) for b in basis] for pt in points])
         if matrix.rank() < m:
             continue
-        values = evaluator.evaluate_integer(cand.monomial, points)
-        coords = matrix.solve(flint.fmpq_mat([[v] for v in values]))
-        qq = system.ring.qq
-        out = qq.from_dict({})
+        if waring:
+            values = [waring_value(cand.monomial, layout.nletters, form, pt) for pt in wpts]
+        else:
+            values = evaluator.evaluate_integer(cand.monomial, points)
+        coords = flint.fmpq_mat(matrix).solve(flint.fmpq_mat([[v] for v in values]))
+        den = 1
+        for j in range(m):
+            q = int(coords[j, 0].q)
+            den = den * q // math.gcd(den, q)
+        out = system.ring.zz.from_dict({})
         for j, b in enumerate(basis):
-            c = coords[j, 0]
+            c = coords[j, 0] * den
             if c != 0:
-                out += qq.from_dict(b.to_dict()) * c
-        return out
+                out += b * int(c.p)
+        return _primitive(out)
     raise RuntimeError("no non-singular evaluation matrix in 10 draws (probability < 10^-30)")
 
 
 def product_invariant(system: FormSystem, a: Invariant, b: Invariant) -> Invariant:
     """The product of two invariants, with the concatenated symbol (letters renamed apart)."""
-    poly = primitive_integer_polynomial(a.polynomial * b.polynomial, system.ring.zz)
+    # (Gauss's lemma: a no-op on primitive factors with positive leading coefficients)
+    poly = _primitive(a.polynomial * b.polynomial)
     degrees = tuple(x + y for x, y in zip(a.degrees, b.degrees)) if a.degrees and b.degrees else ()
     monomial = letter_form = None
     symbol = None
@@ -426,7 +496,19 @@ def invariant_space(
             degree, 0, (), dimension_source=source, seconds=time.perf_counter() - start
         )
     npts = (dimension + 4) if dimension is not None else 24
-    points = screening_points(system, npts, seed, p)
+    evaluate = None
+    if _waring_applies(system, group):
+        # tableaux by their values at Waring points (a tensor network of r-dimensional
+        # indices, :mod:`bracketalg.invariants.waring`), polynomials at the same forms
+        p = waring_primes(1)[0] if p >= 2**WARING_PRIME_BITS else p
+        form = system.forms[0]
+        wpoints = random_waring_points(form, npts, random.Random(seed * 7919 + 3), p // 2)
+        points = [pt.coefficients(form, p) for pt in wpoints]
+
+        def evaluate(batch: list[Candidate]) -> list[list[int]]:
+            return evaluate_at_waring_points(batch, form, wpoints, p, executor)
+    else:
+        points = screening_points(system, npts, seed, p)
     screen = BasisScreen(npts, dimension, p)
 
     # 1. products of lower-degree basis invariants
@@ -457,7 +539,7 @@ def invariant_space(
     # 2. tableaux
     screen_tableaux(screen, system, group, degree, points, seed=seed,
                     max_candidates=max_candidates, executor=executor, batch_size=batch_size,
-                    random_draws=random_draws, progress=progress)
+                    random_draws=random_draws, progress=progress, evaluate=evaluate)
     echelon, kept, counts, skipped = screen.echelon, screen.kept, screen.counts, screen.skipped
     if dimension is None:
         dimension = echelon.rank
@@ -495,6 +577,39 @@ def _evaluate_batches(system, batch, points, p, executor) -> list[list[int]]:
     jobs = [(system, ch, points, p) for ch in chunks]
     out: list[list[int]] = [[] for _ in batch]
     for i, res in map_unordered(_screen_batch, jobs, executor, batch_size=1):  # retried
+        for j, vals in enumerate(res):
+            out[i + parts * j] = vals
+    return out
+
+
+def _waring_batch(shared, batch: list[Candidate]) -> list[list[int]]:
+    form, points, p = shared
+    return [waring_value_mod(c.monomial, sum(c.degrees), form, points, p) for c in batch]
+
+
+def evaluate_at_waring_points(cands: Sequence[Candidate], form, points, p: int,
+                              executor: Executor | None = None) -> list[list[int]]:
+    """Each candidate's values at the Waring ``points`` mod ``p``
+    (:func:`~bracketalg.invariants.waring.waring_value_mod`), the candidates split into one
+    part per worker of ``executor`` (the form and points sent once).
+
+    >>> from bracketalg.invariants.forms import Form
+    >>> from bracketalg.invariants.tableaux import candidates
+    >>> cand = next(candidates(FormSystem.of("binary", [4]), "projective", (2,)))
+    >>> pts = random_waring_points(Form(2, 4), 3, random.Random(0), 100)
+    >>> q = waring_primes(1)[0]
+    >>> evaluate_at_waring_points([cand], Form(2, 4), pts, q) == [
+    ...     waring_value_mod(cand.monomial, 2, Form(2, 4), pts, q)]
+    True
+    """
+    cands = list(cands)
+    parts = min(worker_count(executor), len(cands))
+    if parts < 2:
+        return _waring_batch((form, list(points), p), cands)
+    chunks = [cands[i::parts] for i in range(parts)]
+    out: list[list[int]] = [[] for _ in cands]
+    for i, res in map_unordered(_waring_batch, chunks, executor, shared=(form, list(points), p),
+                                batch_size=1):
         for j, vals in enumerate(res):
             out[i + parts * j] = vals
     return out

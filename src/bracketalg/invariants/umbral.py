@@ -261,11 +261,12 @@ class UmbralEvaluator:
         poly = ctx.constant(1)
         for (_, slot, form_index), factors in zip(plan.steps, brackets):
             for factor in factors:
+                poly = poly * factor
                 if max_terms is not None and len(poly) > max_terms:
                     raise TooExpensiveError(
                         f"the exact expansion passed {max_terms:,} terms in an intermediate "
-                        "polynomial")
-                poly = poly * factor
+                        "polynomial", estimate=len(poly), limit=max_terms,
+                        parameter="max_terms")
             form = system.forms[form_index]
             poly = self._contract(poly, slot, form, coeff_values[slices[form_index]], offset)
             if poly.is_zero():

@@ -33,7 +33,7 @@ import string
 from collections.abc import Sequence
 from dataclasses import dataclass
 from functools import lru_cache
-from itertools import product
+from itertools import permutations
 from math import ceil, comb, factorial
 
 import flint
@@ -127,16 +127,28 @@ def random_waring_points(form: Form, count: int, rng: random.Random, bound: int,
     return out
 
 
-def _det(rows: Sequence[Sequence[int]]) -> int:
-    return int(flint.fmpz_mat([list(r) for r in rows]).det())
+def _permutations(k: int) -> list[tuple[tuple[int, ...], int]]:
+    """The permutations of range(k) with their signs."""
+    out = []
+    for perm in permutations(range(k)):
+        inversions = sum(perm[i] > perm[j] for i in range(k) for j in range(i + 1, k))
+        out.append((perm, -1 if inversions % 2 else 1))
+    return out
 
 
 def _bracket_tensor(point: WaringPoint, k: int) -> np.ndarray:
-    """det(ℓ_{j1}, …, ℓ_{jk}) over all index tuples (exact Python ints, object array)."""
+    """det(ℓ_{j1}, …, ℓ_{jk}) over all index tuples (exact Python ints, object array), by
+    the Leibniz formula broadcast over the tuples."""
     r = len(point.vectors)
-    out = np.empty((r,) * k, dtype=object)
-    for idx in product(range(r), repeat=k):
-        out[idx] = 0 if len(set(idx)) < k else _det([point.vectors[j] for j in idx])
+    vec = np.array([[int(x) for x in v] for v in point.vectors], dtype=object).reshape(r, k)
+    out = np.zeros((r,) * k, dtype=object)
+    for perm, sign in _permutations(k):
+        term = np.ones((r,) * k, dtype=object)
+        for i, col in enumerate(perm):
+            shape = [1] * k
+            shape[i] = r
+            term = term * vec[:, col].reshape(shape)
+        out = out + term if sign > 0 else out - term
     return out
 
 
