@@ -7,6 +7,9 @@ Modes (each case in a fresh subprocess, so that its peak memory is its own):
   the same degrees (:func:`build_generator_table`), against the same catalog by the
   weight-zero kernel method (``method="kernel"``) and the kernel method's mod-p dimensions
   alone (``kernel_dimensions``); CPU seconds, ratios to the kernel catalog, peak memory.
+* ``--parallel``: wall seconds of the septic table through 18 and two catalogs in the
+  calling process against a pool of ``--workers`` processes, and whether the results are
+  identical (a digest of the table without its timings, of the catalog's records).
 * ``--tables``: the published generator tables, each by :func:`build_generator_table` (the
   symbolic method on values, exact confirmation), against the kernel method's catalog through
   the same degree (given the same time limit).
@@ -19,11 +22,13 @@ The short mode also times a plain sympy expansion of the same bracket monomials.
     python scripts/bench_catalog.py --full          # the four speed targets
     python scripts/bench_catalog.py --tables        # the published tables (long)
     python scripts/bench_catalog.py --tables --only septic --timeout 900
+    python scripts/bench_catalog.py --parallel --workers 2   # serial against a pool
 """
 
 from __future__ import annotations
 
 import argparse
+import hashlib
 import json
 import os
 import resource
@@ -40,6 +45,7 @@ from bracketalg.invariants.pipeline import build_catalog
 from bracketalg.invariants.published import DEGREE_NAMES, read_published_generators
 from bracketalg.invariants.tableaux import letter_names
 from bracketalg.invariants.tables import build_generator_table
+from bracketalg.parallel import make_executor
 
 ROOT = Path(__file__).resolve().parents[1]
 REFERENCE = ROOT / ".." / "shared" / "reference" / "invariant_generators.md"
@@ -48,30 +54,40 @@ FULL = [("binary", 5, 18), ("binary", 6, 15), ("ternary", 3, 12), ("ternary", 4,
 TABLES = [("binary", 5, 18), ("binary", 6, 15), ("binary", 8, 10), ("ternary", 4, 18),
           ("binary", 7, 30)]
 NAMES = {v: k for k, v in DEGREE_NAMES.items()}
+PARALLEL = [("table", "binary", 7, 18), ("symbolic", "ternary", 4, 9),
+            ("symbolic", "binary", 5, 18)]
 
 
-def worker(job: str, kind: str, n: int, top: int) -> dict:
-    """One measurement, in this process: CPU/wall seconds, peak RSS, generator degrees."""
+def worker(job: str, kind: str, n: int, top: int, workers: int = 0) -> dict:
+    """One measurement, in this process: CPU/wall seconds, peak RSS, generator degrees, and a
+    digest of the result (without its timings); ``workers`` > 0: on a process pool."""
     system = FormSystem.of(kind, [n])
-    c0, w0 = time.process_time(), time.perf_counter()
-    if job == "table":
-        table = build_generator_table(system, top)
-        degrees = table.generator_degrees
-    elif job == "dims":
-        kernel_dimensions(system, "projective", top)
-        degrees = None
-    else:
-        cat = build_catalog(system, "projective", top, method=job)
-        degrees = sorted(int(d) for d, c in cat.extra["generators_by_degree"].items()
-                         for _ in range(c))
-    return {"cpu": time.process_time() - c0, "wall": time.perf_counter() - w0,
+    with make_executor("processes" if workers else "serial", workers or None) as executor:
+        c0, w0 = time.process_time(), time.perf_counter()
+        if job == "table":
+            table = build_generator_table(system, top, executor=executor)
+            degrees = table.generator_degrees
+            data = table.to_json_dict()
+            data.pop("provenance")
+        elif job == "dims":
+            kernel_dimensions(system, "projective", top)
+            degrees, data = None, None
+        else:
+            cat = build_catalog(system, "projective", top, method=job, executor=executor)
+            degrees = sorted(int(d) for d, c in cat.extra["generators_by_degree"].items()
+                             for _ in range(c))
+            data = [(i.symbol, i.polynomial, i.generator) for i in cat.invariants]
+        cpu, wall = time.process_time() - c0, time.perf_counter() - w0
+    digest = hashlib.sha256(json.dumps(data, sort_keys=True).encode()).hexdigest()[:16]
+    return {"cpu": cpu, "wall": wall,
             "peak_mib": resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 1024,
-            "degrees": degrees}
+            "degrees": degrees, "digest": digest}
 
 
-def measure(job: str, kind: str, n: int, top: int, timeout: float) -> dict | None:
+def measure(job: str, kind: str, n: int, top: int, timeout: float,
+            workers: int = 0) -> dict | None:
     """:func:`worker` in a subprocess; None when it passes ``timeout`` seconds."""
-    cmd = [sys.executable, __file__, "--worker", job, kind, str(n), str(top)]
+    cmd = [sys.executable, __file__, "--worker", job, kind, str(n), str(top), str(workers)]
     try:
         out = subprocess.run(cmd, capture_output=True, text=True, timeout=timeout, check=True,
                              env=os.environ)
@@ -126,7 +142,7 @@ def run_rows(cases, jobs, timeout, published, peer="kernel", peer_timeout=None) 
         else:
             verdict = "yes" if found == want else "NO"
 
-        def ratio(j):
+        def ratio(j, res=res):
             a, b = res[j], res[peer]
             if not a or not b or "error" in a or "error" in b:
                 return "-"
@@ -142,6 +158,22 @@ def run_rows(cases, jobs, timeout, published, peer="kernel", peer_timeout=None) 
         for j in jobs:
             if res[j] and "error" in res[j]:
                 print(f"{'':<22}{j}: {res[j]['error']}")
+
+
+def parallel_rows(workers: int, timeout: float) -> None:
+    """Wall seconds of each :data:`PARALLEL` job in the calling process and on a pool of
+    ``workers`` processes, the speed-up, and whether both results are identical."""
+    print(f"{'job':<34}{'serial wall s':>15}{f'{workers} workers s':>14}{'speed-up':>10}"
+          f"{'identical':>11}")
+    for job, kind, n, top in PARALLEL:
+        a = measure(job, kind, n, top, timeout)
+        b = measure(job, kind, n, top, timeout, workers=workers)
+        ok = a and b and "error" not in a and "error" not in b
+        name = f"{'table' if job == 'table' else 'catalog'} {kind} {NAMES.get(n, n)} ≤ {top}"
+        print(f"{name:<34}{a['wall'] if ok else float('nan'):>15.2f}"
+              f"{b['wall'] if ok else float('nan'):>14.2f}"
+              f"{a['wall'] / b['wall'] if ok else float('nan'):>10.2f}"
+              f"{str(ok and a['digest'] == b['digest']):>11}", flush=True)
 
 
 def sympy_expand(system: FormSystem, monomial, letter_form) -> float:
@@ -191,8 +223,12 @@ def main() -> None:
     mode = parser.add_mutually_exclusive_group()
     mode.add_argument("--full", action="store_true", help="the four speed targets")
     mode.add_argument("--tables", action="store_true", help="the published generator tables")
-    mode.add_argument("--worker", nargs=4, metavar=("JOB", "KIND", "N", "TOP"),
+    mode.add_argument("--parallel", action="store_true",
+                      help="serial against a pool of --workers processes (wall seconds)")
+    mode.add_argument("--worker", nargs=5, metavar=("JOB", "KIND", "N", "TOP", "WORKERS"),
                       help=argparse.SUPPRESS)
+    parser.add_argument("--workers", type=int, default=2,
+                        help="pool size of --parallel (default 2)")
     parser.add_argument("--only", nargs="*", help="form names to run, e.g. septic quartic")
     parser.add_argument("--timeout", type=float, default=600.0,
                         help="seconds per measurement (default 600)")
@@ -200,8 +236,8 @@ def main() -> None:
                         help="seconds for the kernel peer (default: --timeout)")
     args = parser.parse_args()
     if args.worker:
-        job, kind, n, top = args.worker
-        print(json.dumps(worker(job, kind, int(n), int(top))))
+        job, kind, n, top, workers = args.worker
+        print(json.dumps(worker(job, kind, int(n), int(top), int(workers))))
         return
     if REFERENCE.exists():
         published = read_published_generators(REFERENCE)
@@ -211,6 +247,9 @@ def main() -> None:
         print(f"{REFERENCE} is absent: the published degrees are not compared")
     out = subprocess.run(["uptime"], capture_output=True, text=True).stdout.strip()
     print(f"load: {out}  (CPU seconds of each measurement, in its own subprocess)")
+    if args.parallel:
+        parallel_rows(args.workers, args.timeout)
+        return
     cases = TABLES if args.tables else FULL if args.full else SHORT
     if args.only:
         cases = [c for c in cases if NAMES.get(c[1]) in args.only or c[0] in args.only]

@@ -139,3 +139,23 @@ def test_catalog_command_writes_a_table(tmp_path, capsys):
     assert main(["catalog", "--form", "ternary", "--degree", "3", "--group", "affine",
                  "--max-degree", "4", "--generators-only"]) == 2
     assert "projective" in capsys.readouterr().err
+
+
+def test_a_process_pool_gives_the_same_table_and_catalog():
+    """Screening batches, exact values and expansions on two worker processes: the table and
+    the catalog are the same as in the calling process (every part is a pure function of the
+    seed; results are put back in order)."""
+    from bracketalg.invariants.pipeline import build_catalog
+    from bracketalg.parallel import make_executor
+
+    system = FormSystem.of("binary", [5])
+    serial = build_generator_table(system, 12).to_json_dict()
+    serial_cat = build_catalog(system, "projective", 12)
+    with make_executor("processes", 2) as pool:
+        pooled = build_generator_table(system, 12, executor=pool).to_json_dict()
+        pooled_cat = build_catalog(system, "projective", 12, executor=pool)
+    serial.pop("provenance")
+    pooled.pop("provenance")
+    assert pooled == serial
+    assert [(i.symbol, i.polynomial, i.generator) for i in pooled_cat.invariants] == [
+        (i.symbol, i.polynomial, i.generator) for i in serial_cat.invariants]

@@ -36,6 +36,7 @@ from dataclasses import dataclass
 import flint
 
 from bracketalg.algebra.linalg import DEFAULT_PRIME, IncrementalEchelon
+from bracketalg.deadline import NEVER, Deadline
 from bracketalg.errors import TooExpensiveError
 from bracketalg.invariants import umbral
 from bracketalg.invariants.dimensions import invariant_dimension, weight_multiplicities
@@ -53,8 +54,8 @@ from bracketalg.invariants.tableaux import (
 )
 from bracketalg.invariants.umbral import LetterLayout, UmbralEvaluator
 from bracketalg.invariants.waring import (
-    random_waring_points,
     WARING_PRIME_BITS,
+    random_waring_points,
     waring_primes,
     waring_value,
     waring_value_mod,
@@ -133,8 +134,8 @@ def polynomial_values(poly, points: Sequence[Sequence[int]], p: int) -> list[int
     return [int(pp(*[flint.nmod(v, p) for v in pt])) for pt in points]
 
 
-def _screen_batch(args):
-    system, batch, points, p = args
+def _screen_batch(shared, batch):
+    system, points, p = shared
     out = []
     for cand in batch:
         layout = LetterLayout.for_degrees(system, cand.degrees)
@@ -167,29 +168,45 @@ def expansion_budget(system: FormSystem, group: str, degree: int, weight: int) -
 
 
 def exact_invariant(system: FormSystem, cand: Candidate, degree: int, group: str,
-                    seed: int = 0) -> Invariant:
+                    seed: int = 0, *, expand: bool = True, kernel: bool = True
+                    ) -> Invariant | None:
     """A candidate's exact primitive integer polynomial: by streaming expansion, or -- when an
     intermediate polynomial would pass :func:`expansion_budget` (or
-    :data:`~bracketalg.invariants.umbral.DEFAULT_MAX_TERMS`) terms -- by its coordinates in
-    the exact kernel basis (:func:`kernel_coordinates`)."""
+    :data:`~bracketalg.invariants.umbral.DEFAULT_MAX_TERMS`) terms, or without ``expand`` --
+    by its coordinates in the exact kernel basis (:func:`kernel_coordinates`).  Without
+    ``kernel``, None instead of the kernel route."""
     layout = LetterLayout.for_degrees(system, cand.degrees)
     budget = expansion_budget(system, group, degree, cand.weight)
     if budget is not None:
         budget = min(budget, umbral.DEFAULT_MAX_TERMS)
-    try:
-        poly = _primitive(UmbralEvaluator(layout).evaluate_exact(cand.monomial,
-                                                                 max_terms=budget))
-    except TooExpensiveError:
+    poly = None
+    if expand:
+        try:
+            poly = _primitive(UmbralEvaluator(layout).evaluate_exact(cand.monomial,
+                                                                     max_terms=budget))
+        except TooExpensiveError:
+            poly = None
+    if poly is None:
+        if not kernel:
+            return None
         poly = kernel_coordinates(system, group, cand, degree, seed)
-    return Invariant(
-        degree=degree,
-        weight=cand.weight,
-        symbol=symbol_string(cand.monomial, layout.letter_form),
-        polynomial=poly,
-        degrees=cand.degrees,
-        monomial=cand.monomial,
-        letter_form=layout.letter_form,
-    )
+    return _tableau_invariant(system, cand, degree, poly)
+
+
+def _tableau_invariant(system: FormSystem, cand: Candidate, degree: int, poly) -> Invariant:
+    layout = LetterLayout.for_degrees(system, cand.degrees)
+    return Invariant(degree=degree, weight=cand.weight,
+                     symbol=symbol_string(cand.monomial, layout.letter_form), polynomial=poly,
+                     degrees=cand.degrees, monomial=cand.monomial,
+                     letter_form=layout.letter_form)
+
+
+def _expand_job(shared, cand: Candidate):
+    """A kept tableau's exact polynomial by expansion as (monomials, coefficients) -- flint
+    polynomials do not pickle -- or None past the expansion budget."""
+    system, group, degree = shared
+    inv = exact_invariant(system, cand, degree, group, kernel=False)
+    return None if inv is None else (inv.polynomial.monoms(), inv.polynomial.coeffs())
 
 
 def _primitive(poly):
@@ -358,17 +375,21 @@ def screen_tableaux(
     random_draws: int = 2000,
     progress: Callable[[str], None] | None = None,
     evaluate: Callable[[list[Candidate]], list[list[int]]] | None = None,
+    deadline: Deadline = NEVER,
 ) -> None:
     """Offer candidate tableaux of ``degree`` to ``screen`` until it is full: ``random_draws``
     random draws (when the enumeration is large), then the exhaustive enumeration, one per
     orbit key first, then the skipped ones.  Values are computed at ``points`` mod
     ``screen.p``, in batches split over ``executor`` -- or by ``evaluate`` (a batch of
-    candidates to their value vectors) when given.
+    candidates to their value vectors) when given.  ``deadline`` is checked before every
+    batch.
 
     Raises
     ------
     TooExpensiveError
         When ``max_candidates`` candidates were screened without filling the screen.
+    DeadlineExceeded
+        When ``deadline`` passes.
     """
     p, counts, echelon, dimension = screen.p, screen.counts, screen.echelon, screen.dimension
     seen_keys: set = set()
@@ -398,6 +419,7 @@ def screen_tableaux(
                     yield cand
 
     def flush(batch: list[Candidate]) -> None:
+        deadline.check()
         values = (evaluate(batch) if evaluate is not None
                   else _evaluate_batches(system, batch, points, p, executor))
         for cand, vals in zip(batch, values):
@@ -476,10 +498,13 @@ def invariant_space(
     ``lower``: bases of lower degrees (their products are tried first).  ``dimension``: the
     known dimension (else, for the projective group, the exact one of the Weyl character
     formula, :mod:`bracketalg.invariants.dimensions`, with ``use_formula``; else, with
-    ``use_kernel``, the kernel
-    method's mod-p dimension; else every candidate is screened).  ``seed`` fixes the screening points and the order of the
-    tableaux (``random_draws`` random tableaux are tried before the exhaustive enumeration); it
-    changes only which of the equivalent bases is found.
+    ``use_kernel``, the kernel method's mod-p dimension; else every candidate is screened).
+    ``seed`` fixes the screening points and the order of the tableaux (``random_draws``
+    random tableaux are tried before the exhaustive enumeration); it changes only which of
+    the equivalent bases is found.  With ``executor``, the screening batches and the
+    expansions of the kept tableaux (one job each) run there; the result does not depend on
+    it.  One form under the projective group: tableaux are screened at Waring points
+    (:mod:`bracketalg.invariants.waring`), the lower invariants' products at the same forms.
     """
     check_group(group, system.nvars)
     start = time.perf_counter()
@@ -548,11 +573,21 @@ def invariant_space(
             f"degree {degree}: the tableaux gave {echelon.rank} independent invariants but the "
             f"known dimension is {dimension} ({source}); this is a bug, please report it"
         )
+    tableaux = [j for j, item in enumerate(kept) if not isinstance(item, tuple)]
+    expanded: dict[int, Invariant] = {}
+    for j, terms in map_unordered(_expand_job, [kept[j] for j in tableaux], executor,
+                                shared=(system, group, degree), batch_size=1):
+        # None: past the expansion budget -- by kernel coordinates here, one kernel for all
+        cand = kept[tableaux[j]]
+        if terms is None:
+            expanded[tableaux[j]] = exact_invariant(system, cand, degree, group, seed,
+                                                    expand=False)
+        else:
+            expanded[tableaux[j]] = _tableau_invariant(
+                system, cand, degree, system.ring.zz.from_dict(dict(zip(*terms))))
     invariants = tuple(
-        product_invariant(system, *item)
-        if isinstance(item, tuple)
-        else exact_invariant(system, item, degree, group, seed)
-        for item in kept
+        product_invariant(system, *item) if isinstance(item, tuple) else expanded[j]
+        for j, item in enumerate(kept)
     )
     return DegreeSpace(
         degree=degree,
@@ -572,11 +607,11 @@ def _evaluate_batches(system, batch, points, p, executor) -> list[list[int]]:
     """Screen a batch in the calling process, or split it into one part per worker."""
     parts = min(worker_count(executor), len(batch))
     if parts < 2:
-        return _screen_batch((system, batch, points, p))
+        return _screen_batch((system, points, p), batch)
     chunks = [batch[i::parts] for i in range(parts)]
-    jobs = [(system, ch, points, p) for ch in chunks]
     out: list[list[int]] = [[] for _ in batch]
-    for i, res in map_unordered(_screen_batch, jobs, executor, batch_size=1):  # retried
+    for i, res in map_unordered(_screen_batch, chunks, executor, shared=(system, points, p),
+                                batch_size=1):  # retried
         for j, vals in enumerate(res):
             out[i + parts * j] = vals
     return out

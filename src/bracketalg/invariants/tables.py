@@ -20,6 +20,11 @@ set needs much less, because everything is decided on *values*:
    degree d: their number is dim V_d − dim S_d.  (This is the degree-truncated linear pruner:
    no Gröbner basis, no products of generators are ever multiplied out.)
 
+Parallel work.  Given an executor, the screening batches, the exact values of each degree's
+tableaux and the final expansions go through :func:`bracketalg.parallel.map_unordered` (the
+form and points sent once); everything else -- products' values, echelon forms, ranks -- is
+cheap and stays in the calling process.
+
 Exactness.  Values independent mod p are independent over QQ, so the basis and dim S_d ≥ the
 mod-p rank r_p are certified.  With ``confirm=True`` (the default) the count is confirmed
 exactly: the basis is evaluated at seeded integer points (exact integers; tableaux by the
@@ -29,7 +34,8 @@ products' values is then dim S_d, and it must equal r_p (else the table raises i
 reporting a wrong count).  What remains randomised is only which basis is found.
 
 Generators' polynomials are expanded exactly when their torus weight space has at most
-``expand_terms`` monomials (a bound on their number of terms); the others are stored by their
+``expand_terms`` monomials (a bound on their number of terms), all at the end (no later degree
+needs them; the per-degree checkpoints hold the symbols only); the others are stored by their
 bracket symbol -- an exact definition, evaluated by :meth:`GeneratorTable.evaluate` -- and by
 their exact values at the table's integer points (``evaluation``).  Files: JSON, gzip-compressed
 when the name ends in ``.gz`` (:func:`read_generator_table` reads both).
@@ -43,20 +49,23 @@ import random
 import time
 from collections.abc import Callable, Sequence
 from concurrent.futures import Executor
-from dataclasses import asdict, dataclass, field
+from dataclasses import asdict, dataclass, field, replace
 from pathlib import Path
 from typing import Any
 
 import flint
 
 from bracketalg import __version__
-from bracketalg.algebra.polynomials import primitive_integer_polynomial
 from bracketalg.deadline import NEVER, Deadline
 from bracketalg.errors import BracketalgError, DeadlineExceeded, InputError, SchemaError
 from bracketalg.fileio import atomic_write_bytes
 from bracketalg.invariants.dimensions import invariant_dimension, weight_multiplicities
 from bracketalg.invariants.forms import FormSystem
-from bracketalg.invariants.generate import BasisScreen, screen_tableaux
+from bracketalg.invariants.generate import (
+    BasisScreen,
+    evaluate_at_waring_points,
+    screen_tableaux,
+)
 from bracketalg.invariants.groups import Bracket
 from bracketalg.invariants.lie import random_group_element
 from bracketalg.invariants.tableaux import Candidate, symbol_string
@@ -65,10 +74,9 @@ from bracketalg.invariants.waring import (
     WaringPoint,
     random_waring_points,
     waring_primes,
-    waring_value,
-    waring_value_mod,
+    waring_values,
 )
-from bracketalg.parallel import worker_count
+from bracketalg.parallel import map_unordered
 
 __all__ = [
     "TABLE_SCHEMA",
@@ -134,7 +142,7 @@ class GeneratorTable:
     def evaluate(self, gen: TableGenerator, points: Sequence[WaringPoint]) -> list[int]:
         """Exact values of the generator's symbol at integer Waring points."""
         form = self.system.forms[0]
-        return [waring_value(_brackets(gen.monomial), gen.degree, form, pt) for pt in points]
+        return waring_values(_brackets(gen.monomial), gen.degree, form, list(points))
 
     def waring_points(self) -> list[WaringPoint]:
         """The evaluation data's points."""
@@ -215,10 +223,7 @@ class _Store:
     def evaluate_mod(self, cands: Sequence[Candidate], points: Sequence[WaringPoint]
                      ) -> list[list[int]]:
         """Screening values of candidates (split over the executor when it has workers)."""
-        jobs = [(c.monomial, sum(c.degrees), self.form, list(points), self.p) for c in cands]
-        if worker_count(self.executor) < 2 or len(jobs) < 2:
-            return [_waring_job(j) for j in jobs]
-        return list(self.executor.map(_waring_job, jobs))
+        return evaluate_at_waring_points(cands, self.form, points, self.p, self.executor)
 
     def mod_values(self, i: int, n: int) -> list[int]:
         el = self.elements[i]
@@ -231,22 +236,52 @@ class _Store:
                 el.mod = [x * y % self.p for x, y in zip(a, b, strict=True)]
         return el.mod[:n]
 
+    def prefetch_exact(self, indices: Sequence[int], n: int) -> None:
+        """Compute the exact values at the first ``n`` integer points of every tableau that
+        the elements ``indices`` need (themselves, or their factors'), one job per tableau
+        over the executor (the form and the points sent once)."""
+        points = self.points_int(n)
+        need: dict[int, None] = {}
+        stack = list(indices)
+        seen: set[int] = set()
+        while stack:
+            i = stack.pop()
+            if i in seen:
+                continue
+            seen.add(i)
+            el = self.elements[i]
+            if len(el.exact) >= n:
+                continue
+            if el.candidate is not None:
+                need[i] = None
+            else:
+                stack += list(el.factors)
+        jobs = [(self.elements[i].candidate.monomial, self.elements[i].degree,
+                 len(self.elements[i].exact)) for i in need]
+        if not jobs:
+            return
+        order = list(need)
+        for j, values in map_unordered(_exact_job, jobs, self.executor,
+                                       shared=(self.form, points), batch_size=1):
+            self.elements[order[j]].exact += values
+
     def exact_values(self, i: int, n: int) -> list[int]:
         el = self.elements[i]
         if len(el.exact) < n:
             if el.candidate is not None:
                 pts = self.points_int(n)[len(el.exact):n]
-                el.exact += [waring_value(el.candidate.monomial, el.degree, self.form, pt)
-                             for pt in pts]
+                el.exact += waring_values(el.candidate.monomial, el.degree, self.form, pts)
             else:
                 a, b = (self.exact_values(f, n) for f in el.factors)
                 el.exact = [x * y for x, y in zip(a, b, strict=True)]
         return el.exact[:n]
 
 
-def _waring_job(job) -> list[int]:
-    monomial, nletters, form, points, p = job
-    return waring_value_mod(monomial, nletters, form, points, p)
+def _exact_job(shared, job) -> list[int]:
+    """A tableau's exact values at the integer points from index ``done`` on."""
+    form, points = shared
+    monomial, nletters, done = job
+    return waring_values(monomial, nletters, form, points[done:])
 
 
 def _independent_rows(rows: Sequence[Sequence[int]], p: int) -> list[int]:
@@ -290,7 +325,10 @@ def build_generator_table(
     expand_terms
         Expand a generator's polynomial when its weight space has at most this many monomials.
     executor
-        Screening batches are split over it.
+        Where the independent parts run (:func:`bracketalg.parallel.map_unordered`): each
+        screening batch split into one part per worker, the exact values of the degree's
+        tableaux (one job per tableau), the expansions (one job per generator).  The table
+        does not depend on it.
     deadline
         Checked between and within degrees; when it passes, the table through the last
         completed degree is returned, with ``provenance["stopped"]`` saying where.
@@ -345,13 +383,11 @@ def build_generator_table(
             break
         kept, s_dim = new
         basis[d], dims[d], sub[d] = kept, dim, s_dim
-        for i in kept:
-            el = store.elements[i]
-            if el.candidate is None:
-                continue
-            gens.append(_generator(system, store, el, f"G{d}_{sum(g.degree == d for g in gens) + 1}",
-                                   expand_terms))
-            gen_elements.append(i)
+        new_elements = [i for i in kept if store.elements[i].candidate is not None]
+        for j, i in enumerate(new_elements):
+            gens.append(_generator(system, store.elements[i].candidate, d,
+                                   store.elements[i].weight, f"G{d}_{j + 1}"))
+        gen_elements += new_elements
         seconds[d] = round(time.perf_counter() - t0, 3)
         if progress:
             progress(f"degree {d}: dimension {dim}, {dim - s_dim} generators "
@@ -360,9 +396,12 @@ def build_generator_table(
                        seconds, time.perf_counter() - start, stopped, stats)
         if output is not None:
             write_generator_table(table, output)
+    t0 = time.perf_counter()
+    gens = _expand_generators(system, gens, gen_elements, store, expand_terms, executor)
     table = _table(system, form, len(dims), dims, sub, gens, gen_elements, store, confirm, seed,
                    p, seconds, time.perf_counter() - start, stopped, stats)
-    if output is not None and stopped:
+    table.provenance["expansion_seconds"] = round(time.perf_counter() - t0, 3)
+    if output is not None:
         write_generator_table(table, output)
     return table
 
@@ -388,7 +427,7 @@ def _degree(store: _Store, d: int, dim: int, basis: dict[int, list[int]], *, see
     s_dim = screen.echelon.rank
     deadline.check()
     screen_tableaux(screen, system, "projective", d, [], seed=seed, progress=progress,
-                    evaluate=lambda batch: store.evaluate_mod(batch, points))
+                    evaluate=lambda batch: store.evaluate_mod(batch, points), deadline=deadline)
     if screen.echelon.rank < dim:
         raise BracketalgError(f"degree {d}: {screen.echelon.rank} of {dim} invariants found")
     stats[d] = {"products": len(pairs), "tableaux": screen.counts["generated"],
@@ -419,6 +458,7 @@ def _confirm(store: _Store, d: int, dim: int, kept: list[int], pairs, s_dim: int
     rank is the mod-p one."""
     m = dim + 2
     for _ in range(4):
+        store.prefetch_exact(kept + [i for pair in pairs for i in pair], m)
         vals = [store.exact_values(i, m) for i in kept]
         if flint.fmpz_mat(vals).rank() == dim:
             break
@@ -437,23 +477,46 @@ def _confirm(store: _Store, d: int, dim: int, kept: list[int], pairs, s_dim: int
             )
 
 
-def _generator(system: FormSystem, store: _Store, el: _Element, gid: str,
-               expand_terms: int) -> TableGenerator:
-    cand = el.candidate
+def _generator(system: FormSystem, cand: Candidate, degree: int, weight: int,
+               gid: str) -> TableGenerator:
+    """A generator's record by its symbol (expanded later, :func:`_expand_generators`)."""
     layout = LetterLayout.for_degrees(system, cand.degrees)
-    symbol = symbol_string(cand.monomial, layout.letter_form)
-    mono = tuple(tuple(b.letters) for b in cand.monomial)
-    w = el.weight
-    counts = weight_multiplicities(system.forms[0], el.degree)
-    index = (w,) * (system.nvars - 1)
-    bound = int(counts[index]) if all(i < s for i, s in zip(index, counts.shape)) else 0
-    if bound > expand_terms:
-        return TableGenerator(gid, el.degree, w, symbol, mono)
+    return TableGenerator(gid, degree, weight, symbol_string(cand.monomial, layout.letter_form),
+                          tuple(tuple(b.letters) for b in cand.monomial))
+
+
+def _weight_space_size(system: FormSystem, degree: int, weight: int) -> int:
+    counts = weight_multiplicities(system.forms[0], degree)
+    index = (weight,) * (system.nvars - 1)
+    return int(counts[index]) if all(i < s for i, s in zip(index, counts.shape)) else 0
+
+
+def _expand_generators(system: FormSystem, gens: list[TableGenerator], elements: list[int],
+                       store: _Store, expand_terms: int, executor) -> list[TableGenerator]:
+    """The generators with their polynomials, for those whose weight space has at most
+    ``expand_terms`` monomials: one job per generator over the executor, largest first (no
+    later degree needs them, so they all run at the end, balanced across the workers)."""
+    sizes = [_weight_space_size(system, g.degree, g.weight) for g in gens]
+    todo = sorted((j for j, n in enumerate(sizes)
+                   if n <= expand_terms and gens[j].polynomial is None),
+                  key=lambda j: (-sizes[j], j))
+    jobs = [store.elements[elements[j]].candidate for j in todo]
+    out = list(gens)
+    for i, (text, terms, scale) in map_unordered(_expand_job, jobs, executor, shared=system,
+                                                 batch_size=1):
+        out[todo[i]] = replace(out[todo[i]], polynomial=text, terms=terms, scale=scale)
+    return out
+
+
+def _expand_job(system: FormSystem, cand: Candidate) -> tuple[str, int, int]:
+    """A tableau's primitive polynomial (text), its number of terms, and the scale s with
+    symbol value = s × polynomial."""
+    layout = LetterLayout.for_degrees(system, cand.degrees)
     raw = UmbralEvaluator(layout).evaluate_exact(cand.monomial)
-    poly = primitive_integer_polynomial(raw, system.ring.zz)
-    scale = int(next(iter(raw.to_dict().values()))) // int(next(iter(poly.to_dict().values())))
-    return TableGenerator(gid, el.degree, w, symbol, mono, system.ring.to_string(poly), len(poly),
-                          scale)
+    scale, poly = raw.primitive()
+    if int(poly.leading_coefficient()) < 0:
+        scale, poly = -scale, -poly
+    return system.ring.to_string(poly), len(poly), int(scale)
 
 
 def _table(system, form, top, dims, sub, gens, gen_elements, store, confirm, seed, p, seconds,

@@ -53,6 +53,7 @@ __all__ = [
     "random_waring_points",
     "waring_value_mod",
     "waring_value",
+    "waring_values",
 ]
 
 #: The primes of the numpy contraction are below 2^WARING_PRIME_BITS.
@@ -262,25 +263,44 @@ def waring_value(monomial: Sequence[Bracket], nletters: int, form: Form,
     """The exact integer ``Π n!^d`` times the umbral image at an integer Waring point, by the
     Chinese remainder theorem over :func:`waring_primes` (as many as the a-priori bound
     ``n!^d · (Σ|c_j|)^d · max|det|^w`` needs; the primes are one batch of the contraction)."""
+    return waring_values(monomial, nletters, form, [point])[0]
+
+
+def waring_values(monomial: Sequence[Bracket], nletters: int, form: Form,
+                  points: Sequence[WaringPoint]) -> list[int]:
+    """:func:`waring_value` at several points of one rank, all (point, prime) pairs in one
+    batch of the contraction.
+
+    >>> mono = (Bracket("det", (0, 1)),) * 2   # [ab]^2, the binary quadric's discriminant
+    >>> pt = WaringPoint((1, 1), ((1, 0), (0, 1)))   # x^2 + y^2
+    >>> waring_values(mono, 2, Form(2, 2), [pt, WaringPoint((1, 1), ((1, 1), (2, 2)))])
+    [8, 0]
+    """
     k = form.nvars
     _check(monomial, k)
-    tensor = _bracket_tensor(point, k)
-    big = max(abs(int(x)) for x in tensor.ravel())
-    bound = (factorial(form.degree) ** nletters * sum(abs(c) for c in point.weights) ** nletters
-             * big ** len(monomial))
-    count = 1
-    while True:
+    if not points:
+        return []
+    tensors, weights, moduli, spans = [], [], [], []
+    for point in points:
+        tensor = _bracket_tensor(point, k)
+        big = max(abs(int(x)) for x in tensor.ravel())
+        bound = (factorial(form.degree) ** nletters
+                 * sum(abs(c) for c in point.weights) ** nletters * big ** len(monomial))
+        count, modulus = 0, 1
+        while count == 0 or modulus <= 2 * bound:
+            count += 1
+            modulus *= waring_primes(count)[-1]
         primes = waring_primes(count)
-        modulus = 1
-        for q in primes:
-            modulus *= q
-        if modulus > 2 * bound:
-            break
-        count += 1
-    residues = _contract_batch(monomial, nletters, form, [tensor] * len(primes),
-                               [point.weights] * len(primes), list(primes))
-    value = _crt([int(x) for x in residues], primes)
-    return value - modulus if value > modulus // 2 else value
+        spans.append((len(moduli), primes, modulus))
+        tensors += [tensor] * count
+        weights += [point.weights] * count
+        moduli += list(primes)
+    residues = _contract_batch(monomial, nletters, form, tensors, weights, moduli)
+    out = []
+    for lo, primes, modulus in spans:
+        value = _crt([int(x) for x in residues[lo:lo + len(primes)]], primes)
+        out.append(value - modulus if value > modulus // 2 else value)
+    return out
 
 
 def _crt(residues: Sequence[int], primes: Sequence[int]) -> int:
