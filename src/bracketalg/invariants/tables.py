@@ -68,6 +68,7 @@ from bracketalg.invariants.generate import (
 )
 from bracketalg.invariants.groups import Bracket
 from bracketalg.invariants.lie import random_group_element
+from bracketalg.invariants.numeric import evaluate_symbol
 from bracketalg.invariants.tableaux import Candidate, symbol_string
 from bracketalg.invariants.umbral import LetterLayout, UmbralEvaluator
 from bracketalg.invariants.waring import (
@@ -143,6 +144,15 @@ class GeneratorTable:
         """Exact values of the generator's symbol at integer Waring points."""
         form = self.system.forms[0]
         return waring_values(_brackets(gen.monomial), gen.degree, form, list(points))
+
+    def evaluate_numeric(self, gen: TableGenerator, coefficients: Sequence[complex],
+                         seed: int = 0) -> complex:
+        """The generator's symbol at any form (raw ``coefficients`` in the order of
+        :attr:`coefficients`), in complex floating point, by
+        :func:`~bracketalg.invariants.numeric.evaluate_symbol` (the normalisation of
+        :meth:`evaluate`: ``scale`` times the polynomial, where expanded)."""
+        return evaluate_symbol(_brackets(gen.monomial), gen.degree, self.system.forms[0],
+                               coefficients, seed=seed)
 
     def waring_points(self) -> list[WaringPoint]:
         """The evaluation data's points."""

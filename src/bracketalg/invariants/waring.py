@@ -225,17 +225,21 @@ def _widest_frontier(monomial, order) -> int:
     return widest
 
 
-def _contract(monomial, order, tensor, weights, q) -> np.ndarray:
-    """The network for a batch: ``tensor[b, j1..jk]``, ``weights[b, j]``, moduli ``q[b]``."""
+def _contract(monomial, order, tensor, weights, q=None) -> np.ndarray:
+    """The network for a batch: ``tensor[b, j1..jk]``, ``weights[b, j]``, moduli ``q[b]``
+    (int64 arithmetic mod q), or -- ``q`` None -- in the tensors' own (floating, complex)
+    arithmetic."""
     letters = string.ascii_letters
     if max(order, default=0) >= len(letters):
         raise InputError(f"at most {len(letters)} letters")
-    nb = len(q)
+    nb = tensor.shape[0]
     used = [False] * len(monomial)
-    value = np.ones((nb,), dtype=np.int64)
+    value = np.ones((nb,), dtype=tensor.dtype)
     labels: list[int] = []
 
     def reduce(arr):
+        if q is None:
+            return arr
         return arr % q.reshape((nb,) + (1,) * (arr.ndim - 1))
 
     for a in order:
@@ -250,7 +254,7 @@ def _contract(monomial, order, tensor, weights, q) -> np.ndarray:
             value = reduce(np.einsum(spec, value, tensor))
             labels = out
         if a not in labels:  # a letter in no bracket: only for degree-0 monomials
-            return np.zeros(nb, dtype=np.int64)
+            return np.zeros(nb, dtype=tensor.dtype)
         spec = ("..." + "".join(letters[x] for x in labels) + ",..." + letters[a] + "->..."
                 + "".join(letters[x] for x in labels if x != a))
         value = reduce(np.einsum(spec, value, weights))
