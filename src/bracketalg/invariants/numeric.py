@@ -30,8 +30,13 @@ import numpy as np
 from bracketalg.errors import BracketalgError, InputError
 from bracketalg.invariants.forms import Form, multinomial
 from bracketalg.invariants.groups import Bracket
-from bracketalg.invariants.umbral import contraction_order
-from bracketalg.invariants.waring import _check, _contract, _permutations, generic_rank
+from bracketalg.invariants.waring import (
+    _check,
+    _contract,
+    _permutations,
+    generic_rank,
+    network_order,
+)
 
 __all__ = ["DecompositionError", "waring_decomposition", "evaluate_symbol"]
 
@@ -162,5 +167,6 @@ def evaluate_symbol(monomial: Sequence[Bracket], nletters: int, form: Form,
     v = waring_decomposition(form, coefficients, seed=seed)
     tensor = _det_tensor(v)[None]
     weights = np.ones((1, v.shape[0]), dtype=complex)
-    value = _contract(tuple(monomial), contraction_order(monomial, nletters), tensor, weights)
+    value = _contract(tuple(monomial), network_order(tuple(monomial), nletters, v.shape[0]),
+                      tensor, weights)
     return complex(value[0]) * float(factorial(form.degree)) ** nletters

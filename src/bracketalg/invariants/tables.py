@@ -246,10 +246,12 @@ class _Store:
                 el.mod = [x * y % self.p for x, y in zip(a, b, strict=True)]
         return el.mod[:n]
 
-    def prefetch_exact(self, indices: Sequence[int], n: int) -> None:
+    def prefetch_exact(self, indices: Sequence[int], n: int, deadline: Deadline = NEVER
+                       ) -> None:
         """Compute the exact values at the first ``n`` integer points of every tableau that
         the elements ``indices`` need (themselves, or their factors'), one job per tableau
-        over the executor (the form and the points sent once)."""
+        over the executor (the form and the points sent once); ``deadline`` is checked as
+        each tableau's values arrive."""
         points = self.points_int(n)
         need: dict[int, None] = {}
         stack = list(indices)
@@ -274,6 +276,7 @@ class _Store:
         for j, values in map_unordered(_exact_job, jobs, self.executor,
                                        shared=(self.form, points), batch_size=1):
             self.elements[order[j]].exact += values
+            deadline.check()
 
     def exact_values(self, i: int, n: int) -> list[int]:
         el = self.elements[i]
@@ -454,7 +457,7 @@ def _degree(store: _Store, d: int, dim: int, basis: dict[int, list[int]], *, see
         kept.append(len(store.elements) - 1)
     if confirm:
         deadline.check()
-        _confirm(store, d, dim, kept, pairs, s_dim)
+        _confirm(store, d, dim, kept, pairs, s_dim, deadline)
     return kept, s_dim
 
 
@@ -463,12 +466,13 @@ def form_weight(system: FormSystem, d: int) -> int:
     return system.forms[0].degree * d // system.nvars
 
 
-def _confirm(store: _Store, d: int, dim: int, kept: list[int], pairs, s_dim: int) -> None:
+def _confirm(store: _Store, d: int, dim: int, kept: list[int], pairs, s_dim: int,
+             deadline: Deadline = NEVER) -> None:
     """Exact check at integer points: the basis is injective there, and the products' exact
     rank is the mod-p one."""
     m = dim + 2
     for _ in range(4):
-        store.prefetch_exact(kept + [i for pair in pairs for i in pair], m)
+        store.prefetch_exact(kept + [i for pair in pairs for i in pair], m, deadline)
         vals = [store.exact_values(i, m) for i in kept]
         if flint.fmpz_mat(vals).rank() == dim:
             break

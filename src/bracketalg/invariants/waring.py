@@ -54,10 +54,14 @@ __all__ = [
     "waring_value_mod",
     "waring_value",
     "waring_values",
+    "network_order",
+    "SEARCH_ABOVE",
 ]
 
 #: The primes of the numpy contraction are below 2^WARING_PRIME_BITS.
 WARING_PRIME_BITS = 28
+#: :func:`network_order` searches past the greedy order beyond this cost (entries).
+SEARCH_ABOVE = 200_000
 #: Waring points of more terms than this would overflow the int64 sums of the contraction.
 MAX_TERMS = 2 ** (63 - 2 * 28)
 _EXCEPTIONS = {(3, 4): 6, (4, 4): 10, (5, 4): 15, (5, 3): 8}
@@ -187,11 +191,13 @@ def waring_value_mod(monomial: Sequence[Bracket], nletters: int, form: Form,
     return [int(v) for v in values]
 
 
-def _contract_batch(monomial, nletters: int, form: Form, tensors, weights, moduli) -> np.ndarray:
-    """``Π n!^d`` times the tensor network's value for each batch entry b (its own bracket
-    tensor, weights and modulus), in chunks that keep the frontier array under ~2^24 entries."""
-    order = contraction_order(monomial, nletters)
+def _contract_batch(monomial, nletters: int, form: Form, tensors, weights, moduli,
+                    scaled: bool = True) -> np.ndarray:
+    """``Π n!^d`` (without ``scaled``: 1) times the tensor network's value for each batch
+    entry b (its own bracket tensor, weights and modulus), in chunks that keep the frontier
+    array under ~2^24 entries."""
     r = len(weights[0])
+    order = network_order(tuple(monomial), nletters, r)
     widest = _widest_frontier(monomial, order)
     chunk = max(1, 2**24 // max(1, r**widest))
     out = np.zeros(len(moduli), dtype=np.int64)
@@ -205,10 +211,81 @@ def _contract_batch(monomial, nletters: int, form: Form, tensors, weights, modul
                                                                      strict=True)],
                      dtype=np.int64)
         value = _contract(monomial, order, t, w, q)
-        scale = np.array([pow(factorial(form.degree), nletters, int(qq)) for qq in q],
-                         dtype=np.int64)
+        scale = np.array([pow(factorial(form.degree), nletters if scaled else 0, int(qq))
+                          for qq in q], dtype=np.int64)
         out[sl] = value * scale % q
     return out
+
+
+def _order_cost(monomial, order, r: int) -> tuple[int, int]:
+    """(Σ of the einsum outputs' sizes r^|frontier|, the widest frontier) of an order."""
+    used = [False] * len(monomial)
+    labels: set[int] = set()
+    cost = widest = 0
+    for a in order:
+        for bi, b in enumerate(monomial):
+            if not used[bi] and a in b.letters:
+                used[bi] = True
+                labels |= set(b.letters)
+                cost += r ** len(labels)
+        widest = max(widest, len(labels))
+        labels.discard(a)
+        cost += r ** len(labels)
+    return cost, widest
+
+
+@lru_cache(maxsize=4096)
+def network_order(monomial: tuple[Bracket, ...], nletters: int, r: int,
+                  tries: int = 48) -> tuple[int, ...]:
+    """A letter order for the Waring network of rank ``r``: the best, by the summed size of
+    the einsum outputs (:func:`_order_cost`), of the greedy
+    :func:`~bracketalg.invariants.umbral.contraction_order` and ``tries`` randomised greedy
+    orders (seeded by the monomial: deterministic), each step closing a letter whose
+    frontier after closing is within one of the smallest, at random -- searched only when
+    the greedy order's cost passes :data:`SEARCH_ABOVE` entries (a try costs ~2-5 ms).
+
+    >>> mono = (Bracket("det", (0, 1)),) * 4
+    >>> network_order(mono, 2, 3)
+    (0, 1)
+    """
+    best = tuple(contraction_order(monomial, nletters))
+    best_cost = _order_cost(monomial, best, r)
+    if best_cost[0] < SEARCH_ABOVE:  # cheap already: the search would cost more
+        return best
+    members = [frozenset(b.letters) for b in monomial]
+    incident: list[list[int]] = [[] for _ in range(nletters)]
+    for bi, m in enumerate(members):
+        for x in m:
+            incident[x].append(bi)
+    # seeded by the letters (ints hash alike in every process)
+    rng = random.Random(hash(tuple(b.letters for b in monomial)) & 0xFFFFFFFF)
+    for _ in range(tries):
+        used = [False] * len(monomial)
+        opened: set[int] = set()
+        remaining = set(range(nletters))
+        order: list[int] = []
+        while remaining:
+            scored = []
+            for a in remaining:
+                new = set()
+                for bi in incident[a]:
+                    if not used[bi]:
+                        new |= members[bi]
+                scored.append((len((opened | new) - {a}), len(opened | new), a))
+            low = min(x[0] for x in scored)
+            pick = rng.choice([x for x in scored if x[0] <= low + (rng.random() < 0.3)])
+            a = pick[2]
+            for bi in incident[a]:
+                if not used[bi]:
+                    used[bi] = True
+                    opened |= members[bi]
+            opened.discard(a)
+            remaining.discard(a)
+            order.append(a)
+        cost = _order_cost(monomial, order, r)
+        if cost < best_cost:
+            best, best_cost = tuple(order), cost
+    return best
 
 
 def _widest_frontier(monomial, order) -> int:
@@ -275,6 +352,11 @@ def waring_values(monomial: Sequence[Bracket], nletters: int, form: Form,
     """:func:`waring_value` at several points of one rank, all (point, prime) pairs in one
     batch of the contraction.
 
+    The umbral image itself is an integer at an integer point (a sum of products of weights
+    and determinants), so it is what the primes recover, with the bound of the same network
+    on ``|c_j|`` and ``|det|`` (every term counted positively: a float upper bound, widened
+    by 10⁻⁶ for rounding); the factor ``Π n!^d`` is applied afterwards.
+
     >>> mono = (Bracket("det", (0, 1)),) * 2   # [ab]^2, the binary quadric's discriminant
     >>> pt = WaringPoint((1, 1), ((1, 0), (0, 1)))   # x^2 + y^2
     >>> waring_values(mono, 2, Form(2, 2), [pt, WaringPoint((1, 1), ((1, 1), (2, 2)))])
@@ -284,12 +366,17 @@ def waring_values(monomial: Sequence[Bracket], nletters: int, form: Form,
     _check(monomial, k)
     if not points:
         return []
+    order = network_order(tuple(monomial), nletters, len(points[0].weights))
     tensors, weights, moduli, spans = [], [], [], []
     for point in points:
         tensor = _bracket_tensor(point, k)
-        big = max(abs(int(x)) for x in tensor.ravel())
-        bound = (factorial(form.degree) ** nletters
-                 * sum(abs(c) for c in point.weights) ** nletters * big ** len(monomial))
+        magnitude = _contract(monomial, order, np.abs(tensor.astype(float))[None],
+                              np.abs(np.array(point.weights, dtype=float))[None])[0]
+        if np.isfinite(magnitude):
+            bound = int(magnitude * (1 + 1e-6)) + 1
+        else:  # beyond floats: the cruder bound (Σ|c_j|)^d · max|det|^w
+            bound = (sum(abs(c) for c in point.weights) ** nletters
+                     * max(abs(int(x)) for x in tensor.ravel()) ** len(monomial))
         count, modulus = 0, 1
         while count == 0 or modulus <= 2 * bound:
             count += 1
@@ -299,11 +386,13 @@ def waring_values(monomial: Sequence[Bracket], nletters: int, form: Form,
         tensors += [tensor] * count
         weights += [point.weights] * count
         moduli += list(primes)
-    residues = _contract_batch(monomial, nletters, form, tensors, weights, moduli)
+    residues = _contract_batch(monomial, nletters, form, tensors, weights, moduli,
+                               scaled=False)
+    scale = factorial(form.degree) ** nletters
     out = []
     for lo, primes, modulus in spans:
         value = _crt([int(x) for x in residues[lo:lo + len(primes)]], primes)
-        out.append(value - modulus if value > modulus // 2 else value)
+        out.append(scale * (value - modulus if value > modulus // 2 else value))
     return out
 
 
