@@ -32,6 +32,7 @@ from bracketalg.invariants.tables import (
     read_generator_table,
     write_generator_table,
 )
+from bracketalg.parallel import make_executor
 
 #: (form kind, form degree, group, max degree)
 CATALOGS = [
@@ -156,6 +157,8 @@ def main() -> None:
                         help="tables: go this far instead of the listed degree")
     parser.add_argument("--time-limit", type=float, default=None,
                         help="tables: stop after this many seconds, keeping the degrees done")
+    parser.add_argument("--workers", type=int, default=0,
+                        help="tables: run the independent parts on this many processes")
     args = parser.parse_args()
     root = Path("catalogs")
     if args.index:
@@ -168,8 +171,11 @@ def main() -> None:
             continue
         start = time.perf_counter()
         top = args.max_degree or top
-        table = build_generator_table(system, top, output=out, progress=_progress(start),
-                                      deadline=Deadline(args.time_limit))
+        with make_executor("processes" if args.workers else "serial",
+                           args.workers or None) as executor:
+            table = build_generator_table(system, top, output=out, progress=_progress(start),
+                                          deadline=Deadline(args.time_limit),
+                                          executor=executor)
         # peak memory of this process so far (run one table per process for its own figure)
         peak = resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 1024
         write_generator_table(
