@@ -33,7 +33,7 @@ from bracketalg.invariants.groups import Bracket
 from bracketalg.invariants.waring import (
     _check,
     _contract,
-    _permutations,
+    det_tensor,
     generic_rank,
     network_order,
 )
@@ -130,20 +130,6 @@ def waring_decomposition(form: Form, coefficients: Sequence[complex], *, rank: i
                              f"(relative residual {err:.1e}); the form may be special")
 
 
-def _det_tensor(v: np.ndarray) -> np.ndarray:
-    """``det(v_{j1}, …, v_{jk})`` over all index tuples (Leibniz, broadcast)."""
-    r, k = v.shape
-    out = np.zeros((r,) * k, dtype=complex)
-    for perm, sign in _permutations(k):
-        term = np.ones((r,) * k, dtype=complex)
-        for i, col in enumerate(perm):
-            shape = [1] * k
-            shape[i] = r
-            term = term * v[:, col].reshape(shape)
-        out += sign * term
-    return out
-
-
 def evaluate_symbol(monomial: Sequence[Bracket], nletters: int, form: Form,
                     coefficients: Sequence[complex], *, seed: int = 0) -> complex:
     """``Π n!^d`` times the umbral image of a bracket monomial of one form (projective
@@ -165,7 +151,7 @@ def evaluate_symbol(monomial: Sequence[Bracket], nletters: int, form: Form,
     """
     _check(monomial, form.nvars)
     v = waring_decomposition(form, coefficients, seed=seed)
-    tensor = _det_tensor(v)[None]
+    tensor = det_tensor(v)[None]
     weights = np.ones((1, v.shape[0]), dtype=complex)
     value = _contract(tuple(monomial), network_order(tuple(monomial), nletters, v.shape[0]),
                       tensor, weights)

@@ -15,6 +15,7 @@ intermediate polynomial involves few symbol variables.  The same code evaluates 
 
 from __future__ import annotations
 
+import random
 from collections.abc import Sequence
 from dataclasses import dataclass
 from math import factorial
@@ -62,9 +63,12 @@ class LetterLayout:
         return len(self.letter_form)
 
 
-def contraction_order(monomial: BracketMonomial, nletters: int) -> list[int]:
+def contraction_order(monomial: BracketMonomial, nletters: int,
+                      rng: random.Random | None = None) -> list[int]:
     """A greedy elimination order of the letters: next, the letter whose closing keeps the
-    open frontier smallest (ties: already open, fewest new letters, lowest index)."""
+    open frontier smallest (ties: already open, fewest new letters, lowest index).  With
+    ``rng``, a randomised greedy order: next, a random letter whose frontier is within one
+    (with probability 0.3; else equal to) the smallest."""
     incident: list[list[int]] = [[] for _ in range(nletters)]
     members = [frozenset(x for x in b.letters if x != XI) for b in monomial]
     for b_index, letters in enumerate(members):
@@ -75,22 +79,25 @@ def contraction_order(monomial: BracketMonomial, nletters: int) -> list[int]:
     remaining = set(range(nletters))
     order: list[int] = []
     while remaining:
-        best, best_cost = -1, None
-        for letter in remaining:
+        costs = []
+        for letter in sorted(remaining):
             new: set[int] = set()
             for bi in incident[letter]:
                 if not used[bi]:
                     new |= members[bi]
             new -= opened
             new.discard(letter)
-            cost = (
+            costs.append((
                 len(opened) + len(new) + (letter not in opened),
                 letter not in opened,
                 len(new),
                 letter,
-            )
-            if best_cost is None or cost < best_cost:
-                best, best_cost = letter, cost
+            ))
+        if rng is None:
+            best = min(costs)[3]
+        else:
+            low = min(costs)[0] + (rng.random() < 0.3)
+            best = rng.choice([c for c in costs if c[0] <= low])[3]
         for bi in incident[best]:
             if not used[bi]:
                 used[bi] = True

@@ -8,7 +8,8 @@ tensor network
     Σ_{σ: letters → {1..r}} Π_α c_{σ(α)} · Π_{brackets [α β …]} det(ℓ_{σ(α)}, ℓ_{σ(β)}, …),
 
 one index of dimension r per letter and one r×…×r tensor ``det`` per bracket.  It is contracted
-letter by letter in the order of :func:`~bracketalg.invariants.umbral.contraction_order`, with
+letter by letter in the order of :func:`network_order` (the greedy
+:func:`~bracketalg.invariants.umbral.contraction_order`, improved by a search when costly), with
 numpy int64 arithmetic modulo a prime below 2^28 (products and r-term sums fit in 63 bits); the
 open frontier has ``r^f`` entries instead of the ``C(n+k−1, k−1)^f`` monomials of the symbolic
 evaluator, so for plane quartics (r = 6 against 15) a degree-18 tableau costs a fraction of a
@@ -56,6 +57,7 @@ __all__ = [
     "waring_values",
     "network_order",
     "SEARCH_ABOVE",
+    "det_tensor",
 ]
 
 #: The primes of the numpy contraction are below 2^WARING_PRIME_BITS.
@@ -141,20 +143,31 @@ def _permutations(k: int) -> list[tuple[tuple[int, ...], int]]:
     return out
 
 
-def _bracket_tensor(point: WaringPoint, k: int) -> np.ndarray:
-    """det(ℓ_{j1}, …, ℓ_{jk}) over all index tuples (exact Python ints, object array), by
-    the Leibniz formula broadcast over the tuples."""
-    r = len(point.vectors)
-    vec = np.array([[int(x) for x in v] for v in point.vectors], dtype=object).reshape(r, k)
-    out = np.zeros((r,) * k, dtype=object)
+def det_tensor(vectors: np.ndarray) -> np.ndarray:
+    """``det(v_{j1}, …, v_{jk})`` over all index tuples of the rows of ``vectors`` (r × k),
+    by the Leibniz formula broadcast over the tuples, in the array's dtype (``object`` for
+    exact integers, ``complex`` for :mod:`bracketalg.invariants.numeric`).
+
+    >>> det_tensor(np.array([[1, 0], [0, 1]], dtype=object)).tolist()
+    [[0, 1], [-1, 0]]
+    """
+    r, k = vectors.shape
+    out = np.zeros((r,) * k, dtype=vectors.dtype)
     for perm, sign in _permutations(k):
-        term = np.ones((r,) * k, dtype=object)
+        term = np.ones((r,) * k, dtype=vectors.dtype)
         for i, col in enumerate(perm):
             shape = [1] * k
             shape[i] = r
-            term = term * vec[:, col].reshape(shape)
+            term = term * vectors[:, col].reshape(shape)
         out = out + term if sign > 0 else out - term
     return out
+
+
+def _bracket_tensor(point: WaringPoint, k: int) -> np.ndarray:
+    """det(ℓ_{j1}, …, ℓ_{jk}) over all index tuples (exact Python ints, object array)."""
+    r = len(point.vectors)
+    return det_tensor(np.array([[int(x) for x in v] for v in point.vectors],
+                               dtype=object).reshape(r, k))
 
 
 def _check(monomial: Sequence[Bracket], k: int) -> None:
@@ -241,7 +254,7 @@ def network_order(monomial: tuple[Bracket, ...], nletters: int, r: int,
     the einsum outputs (:func:`_order_cost`), of the greedy
     :func:`~bracketalg.invariants.umbral.contraction_order` and ``tries`` randomised greedy
     orders (seeded by the monomial: deterministic), each step closing a letter whose
-    frontier after closing is within one of the smallest, at random -- searched only when
+    frontier is within one of the smallest, at random -- searched only when
     the greedy order's cost passes :data:`SEARCH_ABOVE` entries (a try costs ~2-5 ms).
 
     >>> mono = (Bracket("det", (0, 1)),) * 4
@@ -252,36 +265,10 @@ def network_order(monomial: tuple[Bracket, ...], nletters: int, r: int,
     best_cost = _order_cost(monomial, best, r)
     if best_cost[0] < SEARCH_ABOVE:  # cheap already: the search would cost more
         return best
-    members = [frozenset(b.letters) for b in monomial]
-    incident: list[list[int]] = [[] for _ in range(nletters)]
-    for bi, m in enumerate(members):
-        for x in m:
-            incident[x].append(bi)
     # seeded by the letters (ints hash alike in every process)
     rng = random.Random(hash(tuple(b.letters for b in monomial)) & 0xFFFFFFFF)
     for _ in range(tries):
-        used = [False] * len(monomial)
-        opened: set[int] = set()
-        remaining = set(range(nletters))
-        order: list[int] = []
-        while remaining:
-            scored = []
-            for a in remaining:
-                new = set()
-                for bi in incident[a]:
-                    if not used[bi]:
-                        new |= members[bi]
-                scored.append((len((opened | new) - {a}), len(opened | new), a))
-            low = min(x[0] for x in scored)
-            pick = rng.choice([x for x in scored if x[0] <= low + (rng.random() < 0.3)])
-            a = pick[2]
-            for bi in incident[a]:
-                if not used[bi]:
-                    used[bi] = True
-                    opened |= members[bi]
-            opened.discard(a)
-            remaining.discard(a)
-            order.append(a)
+        order = contraction_order(monomial, nletters, rng)
         cost = _order_cost(monomial, order, r)
         if cost < best_cost:
             best, best_cost = tuple(order), cost
