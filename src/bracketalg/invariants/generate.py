@@ -26,6 +26,7 @@ certifies it).
 from __future__ import annotations
 
 import functools
+import math
 import random
 import time
 from collections.abc import Callable, Sequence
@@ -35,9 +36,10 @@ from dataclasses import dataclass
 import flint
 
 from bracketalg.algebra.linalg import DEFAULT_PRIME, IncrementalEchelon
-from bracketalg.algebra.polynomials import primitive_integer_polynomial
+from bracketalg.deadline import NEVER, Deadline
 from bracketalg.errors import TooExpensiveError
-from bracketalg.invariants.dimensions import invariant_dimension
+from bracketalg.invariants import umbral
+from bracketalg.invariants.dimensions import invariant_dimension, weight_multiplicities
 from bracketalg.invariants.forms import FormSystem
 from bracketalg.invariants.groups import XI, Bracket, check_group
 from bracketalg.invariants.lie import kernel_invariant_space
@@ -51,10 +53,19 @@ from bracketalg.invariants.tableaux import (
     symbol_string,
 )
 from bracketalg.invariants.umbral import LetterLayout, UmbralEvaluator
+from bracketalg.invariants.waring import (
+    WARING_PRIME_BITS,
+    random_waring_points,
+    waring_primes,
+    waring_value,
+    waring_value_mod,
+)
 from bracketalg.parallel import map_unordered, worker_count
 
 __all__ = [
     "DEFAULT_MAX_CANDIDATES",
+    "EXPANSION_TERMS_PER_MONOMIAL",
+    "expansion_budget",
     "Invariant",
     "DegreeSpace",
     "screening_points",
@@ -64,12 +75,15 @@ __all__ = [
     "product_invariant",
     "BasisScreen",
     "screen_tableaux",
+    "evaluate_at_waring_points",
     "invariant_space",
 ]
 
 
 #: Screening stops with an error beyond this many candidates unless the caller raises it.
 DEFAULT_MAX_CANDIDATES = 200_000
+#: See :func:`expansion_budget`.
+EXPANSION_TERMS_PER_MONOMIAL = 64
 
 
 @dataclass(frozen=True)
@@ -120,8 +134,8 @@ def polynomial_values(poly, points: Sequence[Sequence[int]], p: int) -> list[int
     return [int(pp(*[flint.nmod(v, p) for v in pt])) for pt in points]
 
 
-def _screen_batch(args):
-    system, batch, points, p = args
+def _screen_batch(shared, batch):
+    system, points, p = shared
     out = []
     for cand in batch:
         layout = LetterLayout.for_degrees(system, cand.degrees)
@@ -129,25 +143,83 @@ def _screen_batch(args):
     return out
 
 
+def expansion_budget(system: FormSystem, group: str, degree: int, weight: int) -> int | None:
+    """The largest intermediate polynomial (terms) an exact expansion may build before the
+    kernel-coordinate route is cheaper: :data:`EXPANSION_TERMS_PER_MONOMIAL` times the number
+    of monomials of the invariant's torus weight space (one form, projective group), else
+    None (the evaluator's default budget).
+
+    Measured (2026-12-18): an expansion costs ~3 µs per term of its largest intermediate, the
+    exact kernel ~0.25-0.5 ms per weight-space monomial, so past ~100 terms per monomial the
+    kernel wins (binary quintic degree 18: 184, 0.50 s against 0.23 s; plane quartic degree
+    9: 113 and 526, 0.97 s and 3.2 s against 1.9 s for both).
+
+    >>> expansion_budget(FormSystem.of("binary", [5]), "projective", 18, 45)
+    61888
+    """
+    if group != "projective" or len(system.forms) != 1:
+        return None
+    form = system.forms[0]
+    counts = weight_multiplicities(form, degree)
+    index = (weight,) * (system.nvars - 1)
+    if any(i >= n for i, n in zip(index, counts.shape)):
+        return None
+    return EXPANSION_TERMS_PER_MONOMIAL * max(1, int(counts[index]))
+
+
 def exact_invariant(system: FormSystem, cand: Candidate, degree: int, group: str,
-                    seed: int = 0) -> Invariant:
+                    seed: int = 0, *, expand: bool = True, kernel: bool = True
+                    ) -> Invariant | None:
     """A candidate's exact primitive integer polynomial: by streaming expansion, or -- when an
-    intermediate polynomial would pass :data:`~bracketalg.invariants.umbral.DEFAULT_MAX_TERMS`
-    terms -- by its coordinates in the exact kernel basis (:func:`kernel_coordinates`)."""
+    intermediate polynomial would pass :func:`expansion_budget` (or
+    :data:`~bracketalg.invariants.umbral.DEFAULT_MAX_TERMS`) terms, or without ``expand`` --
+    by its coordinates in the exact kernel basis (:func:`kernel_coordinates`).  Without
+    ``kernel``, None instead of the kernel route."""
     layout = LetterLayout.for_degrees(system, cand.degrees)
-    try:
-        poly = UmbralEvaluator(layout).evaluate_exact(cand.monomial)
-    except TooExpensiveError:
+    budget = expansion_budget(system, group, degree, cand.weight)
+    if budget is not None:
+        budget = min(budget, umbral.DEFAULT_MAX_TERMS)
+    poly = None
+    if expand:
+        try:
+            poly = _primitive(UmbralEvaluator(layout).evaluate_exact(cand.monomial,
+                                                                     max_terms=budget))
+        except TooExpensiveError:
+            poly = None
+    if poly is None:
+        if not kernel:
+            return None
         poly = kernel_coordinates(system, group, cand, degree, seed)
-    return Invariant(
-        degree=degree,
-        weight=cand.weight,
-        symbol=symbol_string(cand.monomial, layout.letter_form),
-        polynomial=primitive_integer_polynomial(poly, system.ring.zz),
-        degrees=cand.degrees,
-        monomial=cand.monomial,
-        letter_form=layout.letter_form,
-    )
+    return _tableau_invariant(system, cand, degree, poly)
+
+
+def _tableau_invariant(system: FormSystem, cand: Candidate, degree: int, poly) -> Invariant:
+    layout = LetterLayout.for_degrees(system, cand.degrees)
+    return Invariant(degree=degree, weight=cand.weight,
+                     symbol=symbol_string(cand.monomial, layout.letter_form), polynomial=poly,
+                     degrees=cand.degrees, monomial=cand.monomial,
+                     letter_form=layout.letter_form)
+
+
+def _expand_job(shared, cand: Candidate):
+    """A kept tableau's exact polynomial by expansion as (monomials, coefficients) -- flint
+    polynomials do not pickle -- or None past the expansion budget."""
+    system, group, degree = shared
+    inv = exact_invariant(system, cand, degree, group, kernel=False)
+    return None if inv is None else (inv.polynomial.monoms(), inv.polynomial.coeffs())
+
+
+def _primitive(poly):
+    """The primitive part of an integer polynomial, leading coefficient positive."""
+    if poly.is_zero():
+        return poly
+    _content, out = poly.primitive()
+    return -out if int(out.leading_coefficient()) < 0 else out
+
+
+def _waring_applies(system: FormSystem, group: str) -> bool:
+    """Whether tableaux can be evaluated at Waring points (one form, projective brackets)."""
+    return group == "projective" and len(system.forms) == 1 and system.forms[0].degree > 1
 
 
 @functools.lru_cache(maxsize=4)
@@ -159,14 +231,16 @@ def _exact_kernel(system: FormSystem, group: str, degree: int):
 
 def kernel_coordinates(system: FormSystem, group: str, cand: Candidate, degree: int,
                        seed: int = 0, bound: int = 2**16):
-    """The candidate's invariant as Σ c_j K_j over the exact kernel basis K of its degree.
+    """The candidate's invariant as Σ c_j K_j over the exact kernel basis K of its degree, as
+    a primitive integer polynomial (leading coefficient positive).
 
     The invariant lies in span(K) (the kernel method's basis over QQ is exactly the space), so
     its exact values at m = dim points with a non-singular matrix (K_j(x_i)) determine c:
     solve over QQ.  Exact; the random points only have to avoid a singular matrix, which is
-    checked (and new points drawn) rather than assumed."""
-    import flint
-
+    checked (and new points drawn) rather than assumed.  One form under the projective group:
+    the points are integer Waring points and the candidate's values are computed by
+    :func:`~bracketalg.invariants.waring.waring_value` (exact, by CRT); otherwise coefficient
+    points in [−bound, bound] and the umbral evaluator."""
     space = _exact_kernel(system, group, degree)
     basis = [b for b, w in zip(space.basis, space.weights) if w == cand.weight] or list(space.basis)
     m = len(basis)
@@ -174,26 +248,39 @@ def kernel_coordinates(system: FormSystem, group: str, cand: Candidate, degree: 
     evaluator = UmbralEvaluator(layout)
     rng = random.Random(seed * 104729 + degree)
     ncoef = len(system.coefficient_names)
+    waring = _waring_applies(system, group)
+    form = system.forms[0]
     for _ in range(10):
-        points = [[rng.randint(-bound, bound) for _ in range(ncoef)] for _ in range(m)]
-        matrix = flint.fmpq_mat([[flint.fmpq(int(b(*pt))) for b in basis] for pt in points])
+        if waring:
+            wpts = random_waring_points(form, m, rng, 3)
+            points = [pt.coefficients(form) for pt in wpts]
+        else:
+            points = [[rng.randint(-bound, bound) for _ in range(ncoef)] for _ in range(m)]
+        matrix = flint.fmpz_mat([[int(b(*pt)) for b in basis] for pt in points])
         if matrix.rank() < m:
             continue
-        values = evaluator.evaluate_integer(cand.monomial, points)
-        coords = matrix.solve(flint.fmpq_mat([[v] for v in values]))
-        qq = system.ring.qq
-        out = qq.from_dict({})
+        if waring:
+            values = [waring_value(cand.monomial, layout.nletters, form, pt) for pt in wpts]
+        else:
+            values = evaluator.evaluate_integer(cand.monomial, points)
+        coords = flint.fmpq_mat(matrix).solve(flint.fmpq_mat([[v] for v in values]))
+        den = 1
+        for j in range(m):
+            q = int(coords[j, 0].q)
+            den = den * q // math.gcd(den, q)
+        out = system.ring.zz.from_dict({})
         for j, b in enumerate(basis):
-            c = coords[j, 0]
+            c = coords[j, 0] * den
             if c != 0:
-                out += qq.from_dict(b.to_dict()) * c
-        return out
+                out += b * int(c.p)
+        return _primitive(out)
     raise RuntimeError("no non-singular evaluation matrix in 10 draws (probability < 10^-30)")
 
 
 def product_invariant(system: FormSystem, a: Invariant, b: Invariant) -> Invariant:
     """The product of two invariants, with the concatenated symbol (letters renamed apart)."""
-    poly = primitive_integer_polynomial(a.polynomial * b.polynomial, system.ring.zz)
+    # (Gauss's lemma: a no-op on primitive factors with positive leading coefficients)
+    poly = _primitive(a.polynomial * b.polynomial)
     degrees = tuple(x + y for x, y in zip(a.degrees, b.degrees)) if a.degrees and b.degrees else ()
     monomial = letter_form = None
     symbol = None
@@ -288,17 +375,21 @@ def screen_tableaux(
     random_draws: int = 2000,
     progress: Callable[[str], None] | None = None,
     evaluate: Callable[[list[Candidate]], list[list[int]]] | None = None,
+    deadline: Deadline = NEVER,
 ) -> None:
     """Offer candidate tableaux of ``degree`` to ``screen`` until it is full: ``random_draws``
     random draws (when the enumeration is large), then the exhaustive enumeration, one per
     orbit key first, then the skipped ones.  Values are computed at ``points`` mod
     ``screen.p``, in batches split over ``executor`` -- or by ``evaluate`` (a batch of
-    candidates to their value vectors) when given.
+    candidates to their value vectors) when given.  ``deadline`` is checked before every
+    batch.
 
     Raises
     ------
     TooExpensiveError
         When ``max_candidates`` candidates were screened without filling the screen.
+    DeadlineExceeded
+        When ``deadline`` passes.
     """
     p, counts, echelon, dimension = screen.p, screen.counts, screen.echelon, screen.dimension
     seen_keys: set = set()
@@ -328,6 +419,7 @@ def screen_tableaux(
                     yield cand
 
     def flush(batch: list[Candidate]) -> None:
+        deadline.check()
         values = (evaluate(batch) if evaluate is not None
                   else _evaluate_batches(system, batch, points, p, executor))
         for cand, vals in zip(batch, values):
@@ -406,10 +498,13 @@ def invariant_space(
     ``lower``: bases of lower degrees (their products are tried first).  ``dimension``: the
     known dimension (else, for the projective group, the exact one of the Weyl character
     formula, :mod:`bracketalg.invariants.dimensions`, with ``use_formula``; else, with
-    ``use_kernel``, the kernel
-    method's mod-p dimension; else every candidate is screened).  ``seed`` fixes the screening points and the order of the
-    tableaux (``random_draws`` random tableaux are tried before the exhaustive enumeration); it
-    changes only which of the equivalent bases is found.
+    ``use_kernel``, the kernel method's mod-p dimension; else every candidate is screened).
+    ``seed`` fixes the screening points and the order of the tableaux (``random_draws``
+    random tableaux are tried before the exhaustive enumeration); it changes only which of
+    the equivalent bases is found.  With ``executor``, the screening batches and the
+    expansions of the kept tableaux (one job each) run there; the result does not depend on
+    it.  One form under the projective group: tableaux are screened at Waring points
+    (:mod:`bracketalg.invariants.waring`), the lower invariants' products at the same forms.
     """
     check_group(group, system.nvars)
     start = time.perf_counter()
@@ -426,7 +521,19 @@ def invariant_space(
             degree, 0, (), dimension_source=source, seconds=time.perf_counter() - start
         )
     npts = (dimension + 4) if dimension is not None else 24
-    points = screening_points(system, npts, seed, p)
+    evaluate = None
+    if _waring_applies(system, group):
+        # tableaux by their values at Waring points (a tensor network of r-dimensional
+        # indices, :mod:`bracketalg.invariants.waring`), polynomials at the same forms
+        p = waring_primes(1)[0] if p >= 2**WARING_PRIME_BITS else p
+        form = system.forms[0]
+        wpoints = random_waring_points(form, npts, random.Random(seed * 7919 + 3), p // 2)
+        points = [pt.coefficients(form, p) for pt in wpoints]
+
+        def evaluate(batch: list[Candidate]) -> list[list[int]]:
+            return evaluate_at_waring_points(batch, form, wpoints, p, executor)
+    else:
+        points = screening_points(system, npts, seed, p)
     screen = BasisScreen(npts, dimension, p)
 
     # 1. products of lower-degree basis invariants
@@ -457,7 +564,7 @@ def invariant_space(
     # 2. tableaux
     screen_tableaux(screen, system, group, degree, points, seed=seed,
                     max_candidates=max_candidates, executor=executor, batch_size=batch_size,
-                    random_draws=random_draws, progress=progress)
+                    random_draws=random_draws, progress=progress, evaluate=evaluate)
     echelon, kept, counts, skipped = screen.echelon, screen.kept, screen.counts, screen.skipped
     if dimension is None:
         dimension = echelon.rank
@@ -466,11 +573,21 @@ def invariant_space(
             f"degree {degree}: the tableaux gave {echelon.rank} independent invariants but the "
             f"known dimension is {dimension} ({source}); this is a bug, please report it"
         )
+    tableaux = [j for j, item in enumerate(kept) if not isinstance(item, tuple)]
+    expanded: dict[int, Invariant] = {}
+    for j, terms in map_unordered(_expand_job, [kept[j] for j in tableaux], executor,
+                                shared=(system, group, degree), batch_size=1):
+        # None: past the expansion budget -- by kernel coordinates here, one kernel for all
+        cand = kept[tableaux[j]]
+        if terms is None:
+            expanded[tableaux[j]] = exact_invariant(system, cand, degree, group, seed,
+                                                    expand=False)
+        else:
+            expanded[tableaux[j]] = _tableau_invariant(
+                system, cand, degree, system.ring.zz.from_dict(dict(zip(*terms))))
     invariants = tuple(
-        product_invariant(system, *item)
-        if isinstance(item, tuple)
-        else exact_invariant(system, item, degree, group, seed)
-        for item in kept
+        product_invariant(system, *item) if isinstance(item, tuple) else expanded[j]
+        for j, item in enumerate(kept)
     )
     return DegreeSpace(
         degree=degree,
@@ -490,11 +607,44 @@ def _evaluate_batches(system, batch, points, p, executor) -> list[list[int]]:
     """Screen a batch in the calling process, or split it into one part per worker."""
     parts = min(worker_count(executor), len(batch))
     if parts < 2:
-        return _screen_batch((system, batch, points, p))
+        return _screen_batch((system, points, p), batch)
     chunks = [batch[i::parts] for i in range(parts)]
-    jobs = [(system, ch, points, p) for ch in chunks]
     out: list[list[int]] = [[] for _ in batch]
-    for i, res in map_unordered(_screen_batch, jobs, executor, batch_size=1):  # retried
+    for i, res in map_unordered(_screen_batch, chunks, executor, shared=(system, points, p),
+                                batch_size=1):  # retried
+        for j, vals in enumerate(res):
+            out[i + parts * j] = vals
+    return out
+
+
+def _waring_batch(shared, batch: list[Candidate]) -> list[list[int]]:
+    form, points, p = shared
+    return [waring_value_mod(c.monomial, sum(c.degrees), form, points, p) for c in batch]
+
+
+def evaluate_at_waring_points(cands: Sequence[Candidate], form, points, p: int,
+                              executor: Executor | None = None) -> list[list[int]]:
+    """Each candidate's values at the Waring ``points`` mod ``p``
+    (:func:`~bracketalg.invariants.waring.waring_value_mod`), the candidates split into one
+    part per worker of ``executor`` (the form and points sent once).
+
+    >>> from bracketalg.invariants.forms import Form
+    >>> from bracketalg.invariants.tableaux import candidates
+    >>> cand = next(candidates(FormSystem.of("binary", [4]), "projective", (2,)))
+    >>> pts = random_waring_points(Form(2, 4), 3, random.Random(0), 100)
+    >>> q = waring_primes(1)[0]
+    >>> evaluate_at_waring_points([cand], Form(2, 4), pts, q) == [
+    ...     waring_value_mod(cand.monomial, 2, Form(2, 4), pts, q)]
+    True
+    """
+    cands = list(cands)
+    parts = min(worker_count(executor), len(cands))
+    if parts < 2:
+        return _waring_batch((form, list(points), p), cands)
+    chunks = [cands[i::parts] for i in range(parts)]
+    out: list[list[int]] = [[] for _ in cands]
+    for i, res in map_unordered(_waring_batch, chunks, executor, shared=(form, list(points), p),
+                                batch_size=1):
         for j, vals in enumerate(res):
             out[i + parts * j] = vals
     return out
