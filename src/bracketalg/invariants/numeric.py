@@ -31,8 +31,8 @@ from bracketalg.errors import BracketalgError, InputError
 from bracketalg.invariants.forms import Form, multinomial
 from bracketalg.invariants.groups import Bracket
 from bracketalg.invariants.waring import (
-    _check,
-    _contract,
+    check_projective,
+    contract_network,
     det_tensor,
     generic_rank,
     network_order,
@@ -149,10 +149,10 @@ def evaluate_symbol(monomial: Sequence[Bracket], nletters: int, form: Form,
     >>> round(evaluate_symbol(disc, 2, Form(2, 2), [1, 0, -1]).real, 9)   # x^2 - y^2
     -8.0
     """
-    _check(monomial, form.nvars)
+    check_projective(monomial, form.nvars)
     v = waring_decomposition(form, coefficients, seed=seed)
     tensor = det_tensor(v)[None]
     weights = np.ones((1, v.shape[0]), dtype=complex)
-    value = _contract(tuple(monomial), network_order(tuple(monomial), nletters, v.shape[0]),
+    value = contract_network(tuple(monomial), network_order(tuple(monomial), nletters, v.shape[0]),
                       tensor, weights)
     return complex(value[0]) * float(factorial(form.degree)) ** nletters

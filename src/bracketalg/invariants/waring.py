@@ -46,6 +46,8 @@ from bracketalg.invariants.groups import XI, Bracket
 from bracketalg.invariants.umbral import contraction_order
 
 __all__ = [
+    "check_projective",
+    "contract_network",
     "WARING_PRIME_BITS",
     "MAX_TERMS",
     "waring_primes",
@@ -170,7 +172,9 @@ def _bracket_tensor(point: WaringPoint, k: int) -> np.ndarray:
                                dtype=object).reshape(r, k))
 
 
-def _check(monomial: Sequence[Bracket], k: int) -> None:
+def check_projective(monomial: Sequence[Bracket], k: int) -> None:
+    """Raise :class:`InputError` unless every bracket of ``monomial`` is a k-letter
+    determinant bracket (the only kind a Waring network evaluates)."""
     for b in monomial:
         if b.kind != "det" or XI in b.letters or len(b.letters) != k:
             raise InputError("Waring evaluation handles projective brackets only")
@@ -193,7 +197,7 @@ def waring_value_mod(monomial: Sequence[Bracket], nletters: int, form: Form,
     """
     if q >= 2**WARING_PRIME_BITS:
         raise InputError(f"the prime must be below 2^{WARING_PRIME_BITS}")
-    _check(monomial, form.nvars)
+    check_projective(monomial, form.nvars)
     if any(len(pt.weights) > MAX_TERMS for pt in points):
         raise InputError(f"Waring points of at most {MAX_TERMS} terms")
     if not points:
@@ -223,7 +227,7 @@ def _contract_batch(monomial, nletters: int, form: Form, tensors, weights, modul
         w = np.array([[int(c) % qq for c in ws] for ws, qq in zip(weights[sl], moduli[sl],
                                                                      strict=True)],
                      dtype=np.int64)
-        value = _contract(monomial, order, t, w, q)
+        value = contract_network(monomial, order, t, w, q)
         scale = np.array([pow(factorial(form.degree), nletters if scaled else 0, int(qq))
                           for qq in q], dtype=np.int64)
         out[sl] = value * scale % q
@@ -289,7 +293,7 @@ def _widest_frontier(monomial, order) -> int:
     return widest
 
 
-def _contract(monomial, order, tensor, weights, q=None) -> np.ndarray:
+def contract_network(monomial, order, tensor, weights, q=None) -> np.ndarray:
     """The network for a batch: ``tensor[b, j1..jk]``, ``weights[b, j]``, moduli ``q[b]``
     (int64 arithmetic mod q), or -- ``q`` None -- in the tensors' own (floating, complex)
     arithmetic."""
@@ -350,14 +354,14 @@ def waring_values(monomial: Sequence[Bracket], nletters: int, form: Form,
     [8, 0]
     """
     k = form.nvars
-    _check(monomial, k)
+    check_projective(monomial, k)
     if not points:
         return []
     order = network_order(tuple(monomial), nletters, len(points[0].weights))
     tensors, weights, moduli, spans = [], [], [], []
     for point in points:
         tensor = _bracket_tensor(point, k)
-        magnitude = _contract(monomial, order, np.abs(tensor.astype(float))[None],
+        magnitude = contract_network(monomial, order, np.abs(tensor.astype(float))[None],
                               np.abs(np.array(point.weights, dtype=float))[None])[0]
         if np.isfinite(magnitude):
             bound = int(magnitude * (1 + 1e-6)) + 1
