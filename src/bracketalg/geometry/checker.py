@@ -33,6 +33,7 @@ import flint
 import networkx as nx
 
 from bracketalg.algebra.linalg import PRIME_1_MOD_4
+from bracketalg.algebra.multimodular import ModValue, UnluckyPrime, zero_test
 from bracketalg.algebra.towers import Element, Fraction, Tower, divide, substitute
 from bracketalg.deadline import NEVER, Deadline
 from bracketalg.errors import (
@@ -176,14 +177,66 @@ class TowerReductorSet(ReductorSet):
             return [state.reduction(v.value.num, v.rules) if isinstance(v, Element)
                     else state.reduction(self.as_poly(v), frozenset()) for v in values]
 
-        return self._either(
-            lambda: [super(TowerReductorSet, self).reduce(q, max_terms) for q in polys],
-            forward, max_terms)
+        backward = lambda: [super(TowerReductorSet, self).reduce(q, max_terms)  # noqa: E731
+                            for q in polys]
+        def modular() -> list[Reduction] | None:
+            if not self.rational:
+                return None
+            try:
+                return self._multimodular(config, goal, max_terms)
+            except (_Degenerate, UnluckyPrime, TooExpensiveError):
+                return None
 
-    def _either(self, backward, forward, max_terms: int):
+        self.certificate = None
+        return self._either(backward, forward, max_terms, modular)
+
+    @property
+    def rational(self) -> bool:
+        """Whether every rule is rational (no implicit quadratic rule): the coordinates are
+        fractions in the free parameters, the setting of :meth:`_multimodular`."""
+        return not any(r.kind == "implicit" for r in self.rules.values())
+
+    def _multimodular(self, config: Configuration, goal: Goal, max_terms: int
+                      ) -> list[Reduction] | None:
+        """The goal's values by the multi-modular zero test of
+        :mod:`bracketalg.algebra.multimodular`: the coordinates as cancelled fractions over
+        ``Z`` (forward), the goal's brackets on their images mod primes ``3 mod 4`` with a proved
+        bound on the uncancelled numerator's coefficients.  Zero reductions (and
+        :attr:`certificate` set) when every value is zero; None when one is not (the exact
+        remainder is then computed over ``Z``)."""
+        state = self._state(max_terms)
+        used: set[str] = set()
+        count = [0]
+
+        def program(ring):
+            fwd = _ModForward(state, ring)
+            coords = _LazyCoordinates(fwd)
+            out = []
+            for v in goal_polynomials(config, goal, coords, ring.imaginary_unit()):
+                if not isinstance(v, ModValue):
+                    v = ring.constant(v)
+                out.append(v)
+            count[0] = len(out)
+            used.update(fwd.used)
+            return out
+
+        test = zero_test(program, self.ctx, imaginary=self.index[I_UNIT], deadline=self.deadline,
+                         budget=True)
+        if len(state.tower.relations) > 1:  # an algebraic variable came in: not this setting
+            return None
+        if not test.zero:
+            return None
+        self.certificate = test
+        self.route = f"{MULTIMODULAR}: {test.describe()}"
+        zero = self.ctx.constant(0)
+        return [state.reduction(zero, used) for _ in range(count[0])]
+
+    def _either(self, backward, forward, max_terms: int, modular=None):
         """The elimination first, for at most :data:`ELIMINATION_SECONDS` (it is the faster
         one on small configurations), then the forward evaluation under the reductor's own
-        deadline; the elimination again where a denominator vanishes at the instance."""
+        deadline; the elimination again where a denominator vanishes at the instance.  When
+        the forward values grow past their size limit, ``modular()`` (the multi-modular zero
+        test, None when it does not prove the goal) before the elimination again."""
         outer = self.deadline
         self.deadline = Deadline(min(ELIMINATION_SECONDS, outer.remaining()))
         too_large = False
@@ -204,6 +257,9 @@ class TowerReductorSet(ReductorSet):
             self.route = ELIMINATION
             return backward()
         except TooExpensiveError:
+            found = modular() if modular is not None else None
+            if found is not None:
+                return found
             if too_large:
                 raise
             self.route = ELIMINATION
@@ -215,6 +271,8 @@ FORWARD = ("forward, the coordinates as fractions in the free parameters and the
            "quadratic rules (their triangular set)")
 #: seconds the elimination gets before the forward evaluation takes over (for a goal)
 ELIMINATION_SECONDS = 1.0
+MULTIMODULAR = ("multi-modular: the coordinates as fractions in the free parameters, the goal's "
+                "images modulo primes with a proved coefficient bound")
 #: the largest polynomial (terms) the forward evaluation builds (a gcd of larger ones may
 #: outlast any deadline: flint's C code is not interrupted)
 FORWARD_TERMS = 60_000
@@ -241,6 +299,80 @@ class _Coordinates(Mapping):
 
     def __len__(self) -> int:
         return len(self.state.red.coords)
+
+
+class _LazyCoordinates(Mapping):
+    """Object name -> its coordinates' images (:class:`_ModForward`, on demand)."""
+
+    def __init__(self, fwd: _ModForward):
+        self.fwd = fwd
+
+    def __getitem__(self, name: str) -> tuple:
+        return self.fwd.coordinates(name)
+
+    def __iter__(self):
+        return iter(self.fwd.state.red.coords)
+
+    def __len__(self) -> int:
+        return len(self.fwd.state.red.coords)
+
+
+class _ModForward:
+    """The images modulo one prime of a reductor's coordinates along rational rules, with the
+    bounds of their uncancelled integer fractions (:mod:`bracketalg.algebra.multimodular`):
+    a rule's dependent values ``x_j = P_j / Q`` share one uncancelled denominator
+    ``Q_num D^(M - E_Q)`` (``D`` the denominators shared by the arguments' groups, ``M`` the
+    largest power over ``P_j`` and ``Q``), so their bounds grow by the rule's degree only."""
+
+    def __init__(self, state: _Forward, ring):
+        self.state, self.ring = state, ring
+        self.values: dict[int, ModValue] = {}
+        self.used: set[str] = set()
+
+    def coordinates(self, name: str) -> tuple[ModValue, ...]:
+        st = self.state
+        out = []
+        for v in st.red.coords[name]:
+            i = st.red.index[v]
+            out.append(self.value(i))
+        return tuple(out)
+
+    def _args(self, poly) -> dict[int, ModValue]:
+        return {i: self.value(i) for i, d in enumerate(poly.degrees())
+                if d > 0 and i in self.state.defs}
+
+    def value(self, i: int) -> ModValue:
+        if i in self.values:
+            return self.values[i]
+        st, ring = self.state, self.ring
+        red = st.red
+        n, role = st.defs[i]
+        r = red.rules[n]
+        self.used.add(n)
+        if role == "free":
+            self.values[i] = ModValue(ring, ring.ctx.gens()[i], ring.one, 0, 0)
+            return self.values[i]
+        if role == "implicit":
+            raise _Degenerate(f"{n} is an implicit rule")
+        nums, den = ((r.second_numerators, r.second_denominator) if role == "second"
+                     else (r.numerators, r.denominator))
+        names = r.second if role == "second" else r.dependent
+        q, q_pow = ring.substitute(den, self._args(den))
+        if q.num == 0:
+            raise UnluckyPrime(f"the denominator of {n}'s rule vanishes modulo {ring.p}")
+        parts = [ring.substitute(num, self._args(num)) for num in nums[: len(names)]]
+        keys = set(q_pow).union(*(pw for _, pw in parts))
+        width = {k: (q_pow.get(k) or next(pw[k] for _, pw in parts if k in pw))[1] for k in keys}
+        top = {k: max([q_pow.get(k, (0, 0))[0]] + [pw.get(k, (0, 0))[0] for _, pw in parts])
+               for k in keys}
+        bd = q.bn + sum((top[k] - q_pow.get(k, (0, 0))[0]) * width[k] for k in keys)
+        for name, (a, pw) in zip(names, parts, strict=True):
+            j = red.index[name]
+            bn = a.bn + sum((top[k] - pw.get(k, (0, 0))[0]) * width[k] for k in keys)
+            x = a / q  # the image; its bounds are the shared denominator's
+            self.values[j] = ModValue(ring, x.num, x.den, bn, bd, tag=(n, role))
+        red.deadline.check()
+        return self.values[i]
 
 
 class _Forward:

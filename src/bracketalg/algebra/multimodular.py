@@ -1,0 +1,450 @@
+"""Exact zero tests of rational functions by images modulo several primes, with a proved bound.
+
+A value built by ring operations and divisions (a *straight-line program*) from inputs that
+are fractions ``num / den`` of integer polynomials is a fraction ``N / D`` of integer
+polynomials when no cancellation is made: ``(a/b) + (c/d) = (ad + cb) / (bd)``,
+``(a/b)(c/d) = (ac) / (bd)``, ``(a/b) / (c/d) = (ad) / (bc)``.  :class:`ModValue` carries, for
+that uncancelled fraction, integers ``bn``, ``bd`` with ``||N||_1 <= 2**bn`` and
+``||D||_1 <= 2**bd`` (``||f g||_1 <= ||f||_1 ||g||_1``, ``||f + g||_1 <= ||f||_1 + ||g||_1``;
+integers, so no rounding), and the *image* of the value in the field
+``K_p = GF(p)(t)[i] / (i^2 + 1)`` (``p = 3 mod 4``, so ``i^2 + 1`` is irreducible and ``K_p``
+is a field), as a fraction of ``nmod_mpoly`` that *is* cancelled (gcds mod p keep it small).
+
+**Why a zero image modulo enough primes is a proof.**  Reduction mod p is a ring map
+``Z[t][i]/(i^2+1) -> GF(p)[t][i]/(i^2+1)`` (a domain for ``p = 3 mod 4``).  By induction over
+the program, as long as every input denominator and every divisor has a non-zero image
+(checked: :class:`UnluckyPrime` otherwise), the uncancelled denominator ``D`` has a non-zero
+image and the computed image ``n_p / d_p`` equals ``N mod p / D mod p`` in ``K_p``: so
+``n_p = 0`` iff ``p`` divides every coefficient of ``N``.  If that holds for primes whose
+product exceeds ``2**bn >= ||N||_inf``, every coefficient of ``N`` is a multiple of that
+product and smaller than it in absolute value: ``N = 0``, the value is zero in ``Q(t)(i)``.
+Conversely a non-zero image at one prime shows ``N != 0``: the value is not zero.
+
+The denominators are fractions whose ``den`` is non-zero as a polynomial over ``Z``; so is
+``D``: the zero verdict is about the rational function, under the non-vanishing of the
+inputs' denominators (the caller's non-degeneracy conditions).
+
+>>> import flint
+>>> ctx = flint.fmpz_mpoly_ctx.get(("x", "y", "i"), "lex")
+>>> x, y, i = ctx.gens()
+>>> ring = ModRing(ctx, prime(0), imaginary=2)
+>>> a, b = ring.lift(x, ctx.constant(1)), ring.lift(y, x + 1)   # x and y / (x + 1)
+>>> e = (a + b) * (a - b) - (a * a - b * b)
+>>> e.is_zero(), ((a + ring.imaginary_unit()) ** 2 - (a * a - 1)).is_zero()
+(True, False)
+>>> zero_test(lambda r: [(r.lift(x, ctx.constant(1)) + r.lift(y, x + 1)) ** 2
+...                      - r.lift(x * x, ctx.constant(1))
+...                      - 2 * r.lift(x * y, x + 1) - r.lift(y * y, (x + 1) ** 2)], ctx).zero
+True
+"""
+
+from __future__ import annotations
+
+import time
+from collections.abc import Callable, Mapping, Sequence
+from dataclasses import dataclass
+from fractions import Fraction
+
+import flint
+import numpy as np
+
+from bracketalg.deadline import NEVER, Deadline
+from bracketalg.errors import TooExpensiveError
+
+__all__ = [
+    "ModRing",
+    "ModValue",
+    "UnluckyPrime",
+    "ZeroTest",
+    "norm_bits",
+    "prime",
+    "zero_test",
+]
+
+_PRIMES: list[int] = []
+
+
+def prime(k: int) -> int:
+    """The ``k``-th prime below ``2**62`` that is ``3 mod 4`` (descending; primality proved
+    by flint's ``fmpz.is_prime``)."""
+    c = _PRIMES[-1] - 4 if _PRIMES else (1 << 62) - 1  # 2**62 - 1 = 3 mod 4
+    while len(_PRIMES) <= k:
+        if flint.fmpz(c).is_prime():
+            _PRIMES.append(c)
+        c -= 4
+    return _PRIMES[k]
+
+
+def norm_bits(poly) -> int:
+    """The least ``b`` with ``||poly||_1 <= 2**b`` (0 for the zero polynomial)."""
+    total = sum(abs(int(c)) for c in poly.coeffs())
+    return max(total - 1, 0).bit_length() if total else 0
+
+
+class UnluckyPrime(Exception):
+    """An input denominator or a divisor vanishes modulo the prime: try another one."""
+
+
+class ModRing:
+    """Images modulo ``p`` of fractions of ``ctx`` (an ``fmpz_mpoly_ctx``); ``imaginary``: the
+    index of the variable ``i`` with ``i^2 + 1 = 0`` (None: no such variable)."""
+
+    def __init__(self, ctx, p: int, imaginary: int | None = None):
+        if p % 4 != 3:
+            raise ValueError("the prime must be 3 mod 4 (i^2 + 1 irreducible)")
+        self.p, self.zctx = p, ctx
+        self.ctx = flint.nmod_mpoly_ctx.get(ctx.names(), modulus=p, ordering="lex")
+        self.one = self.ctx.constant(1)
+        self.imag = imaginary
+        if imaginary is not None:
+            g = self.ctx.gens()[imaginary]
+            self._rel = g * g + 1
+
+    def image(self, poly):
+        """``poly`` (an ``fmpz_mpoly``) modulo ``p`` (and ``i^2 + 1``)."""
+        p = self.p  # coefficients reduced here: from_dict keeps the zero ones (a false non-zero)
+        terms = {k: r for k, c in poly.to_dict().items() if (r := int(c) % p)}
+        return self.reduce(self.ctx.from_dict(terms))
+
+    def reduce(self, f):
+        """``f`` modulo ``i^2 + 1`` (the remainder of the division by it: degree < 2 in ``i``,
+        whatever the monomial order, since ``i^2`` is the leading monomial)."""
+        if self.imag is None or f.degrees()[self.imag] < 2:
+            return f
+        return divmod(f, self._rel)[1]
+
+    def lift(self, num, den, bits: tuple[int, int] | None = None) -> ModValue:
+        """The value ``num / den`` (``fmpz_mpoly``; ``den`` non-zero), with its bounds
+        (``bits``: precomputed ``(norm_bits(num), norm_bits(den))``)."""
+        n, d = self.image(num), self.image(den)
+        if d == 0:
+            raise UnluckyPrime(f"a denominator vanishes modulo {self.p}")
+        bn, bd = bits if bits is not None else (norm_bits(num), norm_bits(den))
+        return ModValue(self, n, d, bn, bd)._cancelled()
+
+    def substitute(self, poly, values: Mapping[int, ModValue]) -> tuple[ModValue, dict]:
+        """``poly`` (an ``fmpz_mpoly`` of the integer context) at ``values`` (variable index ->
+        value; the other variables stay), and, per tag, the power ``E`` of the shared
+        denominator in the uncancelled fraction ``b^E poly(a / b)`` whose bounds it carries
+        (with that denominator's bit bound: ``tag -> (E, bd)``):
+        ``||num||_1 <= sum_terms |c| prod 2^(bn_i e_i) prod 2^(bd_k (E_k - size_k))``, with
+        ``E_k`` the largest degree of a term in the variables of tag ``k`` (values without a tag
+        each a group of their own); the image mod p is computed with a common denominator per
+        group of equal image denominators and cancelled."""
+        terms = poly.to_dict()
+        support = [i for i, d in enumerate(poly.degrees()) if d > 0 and i in values]
+        if not support:
+            return ModValue(self, self.image(poly), self.one, norm_bits(poly), 0), {}
+        exps = np.array(list(terms), dtype=np.int64)[:, support]
+        cbits = np.array([abs(int(c)).bit_length() for c in terms.values()], dtype=np.int64)
+        vals = [values[i] for i in support]
+        groups: dict = {}
+        for k, v in enumerate(vals):
+            groups.setdefault(v.tag if v.tag is not None else ("own", support[k]), []).append(k)
+        bits = cbits + exps @ np.array([v.bn for v in vals], dtype=np.int64)
+        powers, bd = {}, 0
+        for key, cols in groups.items():
+            size = exps[:, cols].sum(axis=1)
+            top = int(size.max())
+            w = vals[cols[0]].bd
+            bits = bits + w * (top - size)
+            bd += w * top
+            powers[key] = (top, w)
+        bn = int(bits.max()) + max(len(terms) - 1, 0).bit_length()
+        num, den = self._evaluate(terms, support, vals)
+        return ModValue(self, num, den, bn, bd), powers
+
+    def _evaluate(self, terms: dict, support: list[int], vals: list[ModValue]):
+        """The image ``(num, den)`` of ``sum c prod x^e`` at the values: a common power of
+        each distinct image denominator, then the gcd cancelled."""
+        one, ctx, p = self.one, self.ctx, self.p
+        dens: list = []
+        group = []
+        for v in vals:
+            for k, d in enumerate(dens):
+                if d == v.den:
+                    group.append(k)
+                    break
+            else:
+                group.append(len(dens))
+                dens.append(v.den)
+        keys = list(terms)
+        top = [0] * len(dens)
+        for exps in keys:
+            size = [0] * len(dens)
+            for k, i in enumerate(support):
+                size[group[k]] += exps[i]
+            top = [max(a, b) for a, b in zip(top, size, strict=True)]
+        cache: dict = {}
+
+        def power(key, base, e):
+            if e == 0:
+                return one
+            if (key, e) not in cache:
+                cache[(key, e)] = self.reduce(base ** e)
+            return cache[(key, e)]
+
+        gens = ctx.gens()
+        rest = [i for i in range(ctx.nvars()) if i not in support]
+        num = ctx.constant(0)
+        for exps in keys:
+            term = ctx.constant(int(terms[exps]) % p)
+            size = [0] * len(dens)
+            for k, i in enumerate(support):
+                e = exps[i]
+                if e:
+                    size[group[k]] += e
+                    term = term * power(("n", k), vals[k].num, e)
+            for k, d in enumerate(dens):
+                if top[k] - size[k]:
+                    term = term * power(("d", k), d, top[k] - size[k])
+            for i in rest:
+                if exps[i]:
+                    term = term * gens[i] ** exps[i]
+            num = num + self.reduce(term)
+        den = one
+        for k, d in enumerate(dens):
+            if top[k]:
+                den = den * power(("d", k), d, top[k])
+        num, den = self.reduce(num), self.reduce(den)
+        if num == 0:
+            return num, one
+        g = num.gcd(den)
+        if not g.is_one():
+            num, den = num / g, den / g
+        return num, den
+
+    def constant(self, c) -> ModValue:
+        """A rational constant (an integer, ``fmpz``, ``fmpq`` or ``fractions.Fraction``)."""
+        if isinstance(c, (int, flint.fmpz)):
+            a, b = int(c), 1
+        elif isinstance(c, (flint.fmpq, Fraction)):
+            a, b = int(c.numerator), int(c.denominator)
+        else:
+            raise TypeError(f"not a rational constant: {c!r}")
+        if b % self.p == 0:
+            raise UnluckyPrime(f"a constant's denominator vanishes modulo {self.p}")
+        return ModValue(self, self.ctx.constant(a % self.p), self.ctx.constant(b % self.p),
+                        abs(a).bit_length(), b.bit_length())
+
+    def imaginary_unit(self) -> ModValue:
+        if self.imag is None:
+            raise ValueError("the ring has no imaginary unit")
+        return ModValue(self, self.ctx.gens()[self.imag], self.one, 0, 0)
+
+
+class ModValue:
+    """The image mod p of a value, with the bit bounds of its uncancelled integer fraction
+    (see the module).  Ring operations with other values of the same :class:`ModRing` and
+    with integers; division by a value whose image is non-zero (:class:`UnluckyPrime`
+    otherwise)."""
+
+    __slots__ = ("bd", "bn", "den", "num", "ring", "tag")
+
+    def __init__(self, ring: ModRing, num, den, bn: int, bd: int, tag=None):
+        self.ring, self.num, self.den, self.bn, self.bd = ring, num, den, bn, bd
+        #: values with one ``tag`` share their uncancelled integer denominator (None: their
+        #: own); :meth:`ModRing.substitute` takes a common power of it
+        self.tag = tag
+
+    def _cancelled(self) -> ModValue:
+        num, den = self.num, self.den
+        if num == 0:
+            return ModValue(self.ring, num, self.ring.one, self.bn, self.bd)
+        if not den.is_constant():
+            g = num.gcd(den)
+            if not g.is_one():
+                num, den = num / g, den / g
+        return ModValue(self.ring, num, den, self.bn, self.bd)
+
+    def _lift(self, other) -> ModValue:
+        if isinstance(other, ModValue):
+            return other
+        return self.ring.constant(other)
+
+    def __add__(self, other) -> ModValue:
+        o = self._lift(other)
+        bn = max(self.bn + o.bd, o.bn + self.bd) + 1
+        bd = self.bd + o.bd
+        a, b = self, o
+        if a.num == 0 or b.num == 0:  # the image is the other one's; the bounds are the sum's
+            v = b if a.num == 0 else a
+            return ModValue(self.ring, v.num, v.den, bn, bd)
+        if a.den == b.den:
+            num, den = a.num + b.num, a.den
+        else:
+            g = a.den.gcd(b.den)
+            num = a.num * (b.den / g) + b.num * (a.den / g)
+            den = a.den * (b.den / g)
+            if num != 0 and not g.is_one():
+                h = num.gcd(g)
+                if not h.is_one():
+                    num, den = num / h, den / h
+        return ModValue(self.ring, num, den, bn, bd)
+
+    __radd__ = __add__
+
+    def __neg__(self) -> ModValue:
+        return ModValue(self.ring, -self.num, self.den, self.bn, self.bd)
+
+    def __sub__(self, other) -> ModValue:
+        return self + (-self._lift(other))
+
+    def __rsub__(self, other) -> ModValue:
+        return self._lift(other) - self
+
+    def __mul__(self, other) -> ModValue:
+        o = self._lift(other)
+        r = self.ring
+        bn, bd = self.bn + o.bn, self.bd + o.bd
+        if self.num == 0 or o.num == 0:
+            return ModValue(r, r.ctx.constant(0), r.one, bn, bd)
+        num, den = _cross(self.num, o.num, self.den, o.den)
+        return ModValue(r, r.reduce(num), r.reduce(den), bn, bd)
+
+    __rmul__ = __mul__
+
+    def __truediv__(self, other) -> ModValue:
+        o = self._lift(other)
+        if o.num == 0:
+            raise UnluckyPrime(f"a divisor vanishes modulo {self.ring.p}")
+        r = self.ring
+        num, den = _cross(self.num, o.den, self.den, o.num)
+        return ModValue(r, r.reduce(num), r.reduce(den), self.bn + o.bd, self.bd + o.bn)
+
+    def __pow__(self, e: int) -> ModValue:
+        if e < 0:
+            raise ValueError("negative power")
+        out = self.ring.constant(1)
+        base = self
+        while e:
+            if e & 1:
+                out = out * base
+            e >>= 1
+            if e:
+                base = base * base
+        return out
+
+    def is_zero(self) -> bool:
+        """Whether the image is zero (mod this prime only)."""
+        return self.num == 0
+
+    __hash__ = None  # type: ignore[assignment]
+
+
+def _cross(a, b, c, d):
+    """``(a b, c d)`` for the product of ``a / c`` and ``b / d`` (each cancelled), with the
+    cross gcds ``gcd(a, d)``, ``gcd(b, c)`` divided out first (smaller than one gcd of the
+    products)."""
+    if not d.is_constant():
+        g = a.gcd(d)
+        if not g.is_one():
+            a, d = a / g, d / g
+    if not c.is_constant():
+        g = b.gcd(c)
+        if not g.is_one():
+            b, c = b / g, c / g
+    return a * b, c * d
+
+
+@dataclass(frozen=True)
+class ZeroTest:
+    """The verdict of :func:`zero_test` on each value: ``zero`` (all proved zero) or not (a
+    value has a non-zero image: it is not zero); ``primes`` used, ``bits``: the largest
+    bound ``bn`` (``||N||_1 <= 2**bits``), ``unlucky``: primes skipped."""
+
+    zero: bool
+    primes: tuple[int, ...]
+    bits: int
+    unlucky: tuple[int, ...] = ()
+
+    def describe(self) -> str:
+        if not self.zero:
+            return f"a non-zero image modulo {self.primes[-1]}"
+        return (f"zero modulo {len(self.primes)} primes of 62 bits whose product exceeds "
+                f"2^{self.bits} >= the uncancelled numerator's coefficients")
+
+
+def zero_test(program: Callable[[ModRing], Sequence[ModValue]], ctx, imaginary: int | None = None,
+              deadline: Deadline = NEVER, max_primes: int = 400, max_unlucky: int = 3,
+              budget: bool = False) -> ZeroTest:
+    """Decide whether every value that ``program`` computes is zero, by its images modulo
+    primes (:func:`prime`) until their product exceeds every value's bound (see the module).
+
+    Parameters
+    ----------
+    program : callable
+        ``program(ring)``: the values, built from ``ring.lift`` / ``ring.constant`` /
+        ``ring.imaginary_unit`` by ring operations; run once per prime (the same program).
+    ctx : fmpz_mpoly_ctx
+        The context of the inputs.
+    imaginary : int, optional
+        The index of ``i`` (``i^2 + 1 = 0``) in ``ctx``.
+    deadline : Deadline
+        Checked between primes (:class:`~bracketalg.errors.DeadlineExceeded`).
+    max_primes : int
+        At most this many primes (``ValueError`` past it).
+    max_unlucky : int
+        :class:`UnluckyPrime` is raised after this many unlucky primes (a denominator that
+        vanishes at every prime is zero over ``Z``).
+    budget : bool
+        After the first prime, estimate the time of the primes still needed (the first one's
+        time each) and raise :class:`~bracketalg.errors.TooExpensiveError` when it exceeds
+        what ``deadline`` leaves.
+
+    Returns
+    -------
+    ZeroTest
+
+    Raises
+    ------
+    UnluckyPrime
+        After ``max_unlucky`` primes at which a denominator or divisor vanished.
+    TooExpensiveError
+        ``budget``: the primes still needed do not fit in the deadline.
+
+    Examples
+    --------
+    >>> import flint
+    >>> ctx = flint.fmpz_mpoly_ctx.get(("x",), "lex")
+    >>> x, = ctx.gens()
+    >>> big = 3 ** 200 * x
+    >>> t = zero_test(lambda r: [r.lift(big, ctx.constant(1)) * 2 - r.lift(2 * big,
+    ...                           ctx.constant(1))], ctx)
+    >>> t.zero, len(t.primes) >= 6
+    (True, True)
+    >>> zero_test(lambda r: [r.lift(big + 1, ctx.constant(1)) - r.lift(big, ctx.constant(1))
+    ...                      - 1 + r.lift(x ** 0 * 0 + 1, ctx.constant(1)) - 1], ctx).zero
+    True
+    """
+    used: list[int] = []
+    unlucky: list[int] = []
+    k = 0
+    need = None
+    while need is None or sum(p.bit_length() - 1 for p in used) <= need:
+        if len(used) + len(unlucky) >= max_primes:
+            raise ValueError(f"more than {max_primes} primes needed")
+        p = prime(k)
+        k += 1
+        t0 = time.perf_counter()
+        try:
+            values = program(ModRing(ctx, p, imaginary))
+        except UnluckyPrime:
+            unlucky.append(p)
+            if len(unlucky) >= max_unlucky:
+                raise
+            continue
+        used.append(p)
+        bits = max((v.bn for v in values), default=0)
+        need = bits if need is None else max(need, bits)
+        if any(not v.is_zero() for v in values):
+            return ZeroTest(False, tuple(used), need, tuple(unlucky))
+        deadline.check()
+        if budget and len(used) == 1:
+            left = -(-(need + 1 - (p.bit_length() - 1)) // (p.bit_length() - 1))
+            estimate = left * (time.perf_counter() - t0)
+            if estimate > deadline.remaining():
+                raise TooExpensiveError(
+                    f"the multi-modular test needs {left} more primes (about {estimate:.1f} s)",
+                    estimate=estimate, limit=deadline.remaining(), parameter="seconds")
+    return ZeroTest(True, tuple(used), need or 0, tuple(unlucky))
