@@ -1,45 +1,43 @@
-"""Where the exact path spends its time on the problems that stay ``probabilistic``.
+"""Where the exact path spends its time on the problems that stay uncertified.
 
-    python scripts/exact_profile.py [--timeout 10] [--only NAME ...] [--from-results]
+    python scripts/exact_profile.py [--seconds 10] [--only NAME ...]
 
 For every proved problem of ``benchmarks/prover_results.md`` whose method is not certified
-(or the ``--only`` ones), the problem is proved again in this process under a deadline of
-0.8 x ``--timeout`` (a SIGALRM at ``--timeout`` stops flint's C code) with :mod:`cProfile`
-on; printed per problem: the verdict, the seconds, the flint operations' own times (gcd,
-multiplication, division, pseudo-division, factorisation, evaluation) and the largest
-polynomial the forward evaluation built (terms), then the categories over all problems.
+(or the ``--only`` ones), in this process (a SIGALRM stops flint's C code after
+``--seconds`` per stage): the translation (free reading of the angles), the reductor's rules
+(rational, or with implicit quadratic rules), the number of free parameters, then
+
+* the forward evaluation over ``Z`` of every coordinate (towers: gcd-cancelled fractions):
+  seconds and the largest fraction (terms), or where it stopped (the size limit, the alarm);
+* for rational rules, the multi-modular zero test of the first goal at one prime
+  (:mod:`bracketalg.algebra.multimodular`): seconds per prime, the proved bound (bits) and
+  the primes it needs, so the estimated seconds of the certificate.
+
+The last lines count the problems by category (the reason the certificate is missing).
 """
 
 from __future__ import annotations
 
 import argparse
-import cProfile
-import pstats
 import signal
 import sys
 import time
 from collections import Counter
 from pathlib import Path
 
+from bracketalg.algebra.multimodular import ModRing, UnluckyPrime, prime
 from bracketalg.alphageometry import read_problems
-from bracketalg.alphageometry.prove import prove_problem
-from bracketalg.deadline import Deadline
+from bracketalg.alphageometry.translate import translate
+from bracketalg.errors import InfeasibleError, TooExpensiveError
+from bracketalg.geometry.checker import _Degenerate, _LazyCoordinates, _ModForward
+from bracketalg.geometry.goals import goal_polynomials
+from bracketalg.geometry.reductor import I_UNIT
+from bracketalg.geometry.strategy import choose_goals, make_prover
 from bracketalg.geometry.verdicts import Method
 
 ROOT = Path(__file__).resolve().parents[1]
 DSL = ROOT.parent / "shared" / "benchmarks" / "alphageometry-dsl"
 RESULTS = ROOT / "benchmarks" / "prover_results.md"
-
-OPS = {  # profile entry (substring) -> category
-    "'gcd' of": "gcd",
-    "'factor": "factor",
-    "'__mul__' of": "mul", "'__rmul__' of": "mul", "'__pow__' of": "mul",
-    "'__truediv__' of": "div", "'__divmod__' of": "div", "'__floordiv__' of": "div",
-    "pseudo_division": "prem",
-    "'__call__' of": "eval",
-    "'__add__' of": "add", "'__sub__' of": "add", "'__radd__' of": "add",
-    "resultant": "resultant",
-}
 
 
 class _Alarm(Exception):
@@ -50,75 +48,117 @@ def _alarm(signum, frame):
     raise _Alarm
 
 
-def uncertified() -> list[tuple[str, str]]:
-    """``(file, problem)`` for every proved, uncertified row of the results table."""
+def uncertified() -> list[tuple[str, str, str]]:
+    """``(file, problem, note)`` for every proved, uncertified row of the results table."""
     out, current = [], None
     for line in RESULTS.read_text().splitlines():
         if line.startswith("### "):
             current = line[4:].strip()
         cells = [c.strip() for c in line.split("|")]
-        if current and len(cells) > 4 and cells[2] == "proved":
+        if current and len(cells) > 5 and cells[2] == "proved":
             try:
                 if not Method(cells[3]).certified:
-                    out.append((current, cells[1]))
+                    out.append((current, cells[1], cells[5]))
             except ValueError:
                 continue
     return out
 
 
-def profile_one(problem, timeout: float) -> dict:
-    prof = cProfile.Profile()
-    signal.signal(signal.SIGALRM, _alarm)
-    signal.setitimer(signal.ITIMER_REAL, timeout)
+def _timed(seconds: float, fn):
+    signal.setitimer(signal.ITIMER_REAL, seconds)
     t0 = time.perf_counter()
-    status, method, note = "killed", "-", ""
-    prof.enable()
     try:
-        r = prove_problem(problem, seed=0, deadline=Deadline(0.8 * timeout, soft=True))
-        status, method, note = str(r.status), str(r.method), r.note
-    except _Alarm:
-        pass
+        return fn(), time.perf_counter() - t0
     finally:
-        prof.disable()
         signal.setitimer(signal.ITIMER_REAL, 0)
-    seconds = time.perf_counter() - t0
-    stats = pstats.Stats(prof)
-    cats: Counter = Counter()
-    for (file, _line, name), (_cc, _nc, tt, ct, _callers) in stats.stats.items():
-        key = f"{file}:{name}"
-        for pat, cat in OPS.items():
-            if pat in key or pat in name:
-                cats[cat] += ct if cat in ("prem", "resultant") else tt
-                break
-    return {"status": status, "method": method, "seconds": seconds, "ops": cats,
-            "note": note}
+
+
+def profile(problem, seconds: float) -> tuple[str, str]:
+    """``(category, details)`` of one problem."""
+    tr = translate(problem, "free")
+    if tr.unsupported or not tr.goals:
+        return "unsupported reading", ""
+    try:
+        pr = make_prover(tr)
+    except InfeasibleError as exc:
+        return "no order", str(exc)[:60]
+    tr = choose_goals(tr, pr)
+    red = pr.reductor
+    implicit = [n for n, r in red.rules.items() if r.kind == "implicit"]
+    head = f"free={len(red.free_variables)} goals={len(tr.goals)} implicit={len(implicit)}"
+    st = red._state(400_000)
+
+    def coordinates():
+        big = 0
+        for n in red.coords:
+            for v in red.coords[n]:
+                x = st._value(red.index[v])
+                big = max(big, len(x.num), len(x.den))
+        return big
+
+    try:
+        big, t = _timed(seconds, coordinates)
+        forward = f"Z forward {t:.2f}s, largest {big} terms"
+        z_ok = True
+    except TooExpensiveError:
+        forward, z_ok = "Z forward over its size limit", False
+    except _Alarm:
+        forward, z_ok = f"Z forward over {seconds:g}s", False
+    except _Degenerate:
+        forward, z_ok = "Z forward degenerate (a denominator vanishes)", False
+    if implicit:
+        cat = "implicit rules, forward fine" if z_ok else "implicit rules, forward too large"
+        return cat, f"{head}; {forward}"
+    ring = ModRing(red.ctx, prime(0), red.index[I_UNIT])
+    fwd = _ModForward(st, ring)
+    try:
+        vals, t = _timed(seconds, lambda: goal_polynomials(
+            pr.norm, tr.goals[0], _LazyCoordinates(fwd), ring.imaginary_unit()))
+    except _Alarm:
+        return ("rational, one prime over the time", f"{head}; {forward}; mod p over {seconds:g}s")
+    except (UnluckyPrime, _Degenerate) as exc:
+        return "rational, unlucky/degenerate", f"{head}; {forward}; {exc}"
+    bits = max(v.bn for v in vals if hasattr(v, "bn"))
+    need = bits // 61 + 1
+    modular = f"one prime {t:.2f}s, bound 2^{bits}: {need} primes, about {need * t:.0f}s"
+    if z_ok:
+        cat = "rational, Z forward fine (goal or elimination costs)"
+    elif need * t <= 8:
+        cat = "rational, multi-modular fits 8 s"
+    else:
+        cat = "rational, multi-modular over 8 s"
+    return cat, f"{head}; {forward}; {modular}"
 
 
 def main(argv=None) -> int:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    ap.add_argument("--timeout", type=float, default=10.0)
+    ap.add_argument("--seconds", type=float, default=10.0)
     ap.add_argument("--only", nargs="*", default=None)
     args = ap.parse_args(argv)
     if not DSL.is_dir():
         print(f"skipped: {DSL} is absent")
         return 0
+    signal.signal(signal.SIGALRM, _alarm)
     todo = uncertified()
     if args.only:
         todo = [t for t in todo if t[1] in args.only]
     problems = {}
-    for file in {f for f, _ in todo}:
+    for file in {f for f, _, _ in todo}:
         for p in read_problems(DSL / file, strict=False):
             problems[(file, p.name)] = p
-    summary: Counter = Counter()
-    for file, name in todo:
-        res = profile_one(problems[(file, name)], args.timeout)
-        ops = res["ops"]
-        top = max(ops, key=ops.get) if ops else "-"
-        summary[top] += 1
-        opstr = " ".join(f"{k}={v:.2f}" for k, v in ops.most_common(4))
-        print(f"{file[:22]:22} {name[:40]:40} {res['status']:9} {res['method']:20} "
-              f"{res['seconds']:6.2f}s  top={top:9} {opstr} | {res['note'][:90]}", flush=True)
-    print("dominant operation over the problems:", dict(summary))
+    counts: Counter = Counter()
+    for file, name, note in todo:
+        try:
+            cat, details = profile(problems[(file, name)], args.seconds)
+        except _Alarm:
+            cat, details = "setup over the time", ""
+        if "branch" in note or "orientation" in note:
+            cat = f"{cat} [verdict on a branch]"
+        counts[cat] += 1
+        print(f"{name[:36]:36} {cat:48} {details}", flush=True)
+    print()
+    for cat, k in counts.most_common():
+        print(f"{k:3d}  {cat}")
     return 0
 
 

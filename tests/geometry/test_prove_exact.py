@@ -231,3 +231,50 @@ def test_degree_bounds_hold_against_interpolation_along_a_random_line():
             assert not _fits(values[:k], ts[:k], tn, td - 1, p), name
         checked += tn + td > 0
     assert checked >= 5
+
+
+ORTHOCENTRE = """dimension 2
+point A B C H O
+perpendicular A H B C
+perpendicular B H A C
+equal_distance O A O B
+equal_distance O B O C
+"""
+
+
+def _multimodular_agrees(text: str, goal: str, holds: bool) -> None:
+    prover = _prover(text)
+    red = prover.reductor
+    assert red.rational
+    g = parse_goal(goal, prover.config)
+    found = red._multimodular(prover.norm, g, 400_000)
+    # the elimination by resultants: an independent oracle
+    assert all(r.remainder == 0 for r in _eliminated(prover, goal)) is holds
+    if not holds:
+        assert found is None
+        return
+    assert found and all(r.remainder == 0 for r in found)
+    cert = red.certificate
+    assert cert.zero and sum(p.bit_length() - 1 for p in cert.primes) > cert.bits
+    assert found[0].conditions
+
+
+@pytest.mark.parametrize("goal, holds", [
+    ("perpendicular C H A B", True),   # the third altitude
+    ("perpendicular C H A C", False),  # the same shape, false
+    ("equal_distance O A O C", True),  # the circumcentre
+    ("equal_distance O A H C", False),
+])
+def test_multimodular_certificate(goal, holds):
+    """The multi-modular zero test certifies the theorem with primes whose product exceeds
+    its proved bound, and gives no certificate for the false goal of the same shape."""
+    _multimodular_agrees(ORTHOCENTRE, goal, holds)
+
+
+@pytest.mark.slow
+@pytest.mark.parametrize("goal, holds", [
+    ("collinear D E F", True),     # Simson's theorem (10 primes, about 1 s each)
+    ("collinear D E A", False),
+])
+def test_multimodular_certificate_on_simson(goal, holds):
+    _multimodular_agrees(SIMSON, goal, holds)

@@ -93,7 +93,7 @@ class ModRing:
         if p % 4 != 3:
             raise ValueError("the prime must be 3 mod 4 (i^2 + 1 irreducible)")
         self.p, self.zctx = p, ctx
-        self.ctx = flint.nmod_mpoly_ctx.get(ctx.names(), modulus=p, ordering="lex")
+        self.ctx = flint.nmod_mpoly_ctx.get(ctx.names(), modulus=p, ordering=ctx.ordering())
         self.one = self.ctx.constant(1)
         self.imag = imaginary
         if imaginary is not None:
@@ -202,17 +202,28 @@ class ModRing:
                 if exps[i]:
                     term = term * gens[i] ** exps[i]
             num = num + self.reduce(term)
-        den = one
-        for k, d in enumerate(dens):
-            if top[k]:
-                den = den * power(("d", k), d, top[k])
-        num, den = self.reduce(num), self.reduce(den)
+        num = self.reduce(num)
         if num == 0:
             return num, one
-        g = num.gcd(den)
-        if not g.is_one():
-            num, den = num / g, den / g
-        return num, den
+        # cancel against each group's denominator separately (much cheaper than one gcd with
+        # their product): the values' numerators are prime to their own denominators
+        den = one
+        for k, d in enumerate(dens):
+            e = top[k]
+            while e and not d.is_constant():
+                g = num.gcd(d)
+                if g.is_constant():
+                    break
+                num, d_left = num / g, d / g
+                den, e = den * d_left, e - 1
+                while e:  # the rest of this power: divide while g divides
+                    q, r = divmod(num, g)
+                    if r != 0:
+                        break
+                    num, den, e = q, den * d_left, e - 1
+            if e:
+                den = den * power(("d", k), d, e)
+        return num, self.reduce(den)
 
     def constant(self, c) -> ModValue:
         """A rational constant (an integer, ``fmpz``, ``fmpq`` or ``fractions.Fraction``)."""

@@ -15,7 +15,10 @@ Two checks, on the sparse reductor set of :mod:`bracketalg.geometry.reductor`:
   evaluates *forward*: every coordinate as a gcd-cancelled fraction in the free parameters
   and the algebraic variables of the implicit rules (the tower of
   :mod:`bracketalg.algebra.towers`, Wu's triangular set), computed once and shared by every
-  goal, and the goal's brackets on those values.  No factorisation is needed.
+  goal, and the goal's brackets on those values.  No factorisation is needed.  With rational
+  rules only, when those values outgrow their size limit, the multi-modular zero test of
+  :mod:`bracketalg.algebra.multimodular` (images modulo primes with a proved coefficient
+  bound) decides instead.
 
 The default runs the probabilistic check and confirms a "holds" exactly when the reduction
 stays under a size limit; ``method`` says which was used.  The decision strategy over a
@@ -24,6 +27,7 @@ whole configuration (components, signs, other orders) is :mod:`bracketalg.geomet
 
 from __future__ import annotations
 
+import math
 import random
 import time
 from collections.abc import Mapping
@@ -33,7 +37,7 @@ import flint
 import networkx as nx
 
 from bracketalg.algebra.linalg import PRIME_1_MOD_4
-from bracketalg.algebra.multimodular import ModValue, UnluckyPrime, zero_test
+from bracketalg.algebra.multimodular import ModValue, UnluckyPrime, ZeroTest, zero_test
 from bracketalg.algebra.towers import Element, Fraction, Tower, divide, substitute
 from bracketalg.deadline import NEVER, Deadline
 from bracketalg.errors import (
@@ -134,6 +138,8 @@ class TowerReductorSet(ReductorSet):
 
     #: how the last :meth:`reduce` / :meth:`reduce_goal` was computed, in words
     route: str = "by elimination (resultants and pseudo-division)"
+    #: the multi-modular certificate of the last :meth:`reduce_goal` (None: another route)
+    certificate: ZeroTest | None = None
 
     def on_branch(self, rules, point):
         other = super().on_branch(rules, point)
@@ -180,12 +186,19 @@ class TowerReductorSet(ReductorSet):
         backward = lambda: [super(TowerReductorSet, self).reduce(q, max_terms)  # noqa: E731
                             for q in polys]
         def modular() -> list[Reduction] | None:
+            """The multi-modular test with half the time left (the elimination keeps the
+            rest), None when it does not prove the goal."""
             if not self.rational:
                 return None
+            outer = self.deadline
+            left = outer.remaining()
+            self.deadline = Deadline(None if left == math.inf else MODULAR_SHARE * left)
             try:
                 return self._multimodular(config, goal, max_terms)
-            except (_Degenerate, UnluckyPrime, TooExpensiveError):
+            except (_Degenerate, UnluckyPrime, TooExpensiveError, DeadlineExceeded):
                 return None
+            finally:
+                self.deadline = outer
 
         self.certificate = None
         return self._either(backward, forward, max_terms, modular)
@@ -199,11 +212,11 @@ class TowerReductorSet(ReductorSet):
     def _multimodular(self, config: Configuration, goal: Goal, max_terms: int
                       ) -> list[Reduction] | None:
         """The goal's values by the multi-modular zero test of
-        :mod:`bracketalg.algebra.multimodular`: the coordinates as cancelled fractions over
-        ``Z`` (forward), the goal's brackets on their images mod primes ``3 mod 4`` with a proved
-        bound on the uncancelled numerator's coefficients.  Zero reductions (and
+        :mod:`bracketalg.algebra.multimodular`: the coordinates rule by rule (:class:`_ModForward`)
+        and the goal's brackets on them, modulo primes ``3 mod 4``, with a proved bound on the
+        uncancelled integer numerator's coefficients.  Zero reductions (and
         :attr:`certificate` set) when every value is zero; None when one is not (the exact
-        remainder is then computed over ``Z``)."""
+        remainder is then computed over ``Z``).  Rational rules only (:attr:`rational`)."""
         state = self._state(max_terms)
         used: set[str] = set()
         count = [0]
@@ -222,8 +235,6 @@ class TowerReductorSet(ReductorSet):
 
         test = zero_test(program, self.ctx, imaginary=self.index[I_UNIT], deadline=self.deadline,
                          budget=True)
-        if len(state.tower.relations) > 1:  # an algebraic variable came in: not this setting
-            return None
         if not test.zero:
             return None
         self.certificate = test
@@ -271,6 +282,8 @@ FORWARD = ("forward, the coordinates as fractions in the free parameters and the
            "quadratic rules (their triangular set)")
 #: seconds the elimination gets before the forward evaluation takes over (for a goal)
 ELIMINATION_SECONDS = 1.0
+#: the share of the time left that the multi-modular test gets before the elimination
+MODULAR_SHARE = 0.5
 MULTIMODULAR = ("multi-modular: the coordinates as fractions in the free parameters, the goal's "
                 "images modulo primes with a proved coefficient bound")
 #: the largest polynomial (terms) the forward evaluation builds (a gcd of larger ones may
@@ -564,7 +577,8 @@ class Prover:
             f"{trials} trials mod p={self.p}"
         )
         if implicit:
-            note += " (an implicit rule is involved: the bound is heuristic)"
+            note += (" (an implicit rule is involved: this bound is heuristic, not a theorem: the "
+                     "degree of the algebraic coordinates is not propagated)")
 
         def probabilistic(why: str) -> ProofResult:
             return ProofResult(text, True, "probabilistic", self._ancestors_conditions(goal),
