@@ -120,7 +120,7 @@ class ModRing:
         if d == 0:
             raise UnluckyPrime(f"a denominator vanishes modulo {self.p}")
         bn, bd = bits if bits is not None else (norm_bits(num), norm_bits(den))
-        return ModValue(self, n, d, bn, bd)._cancelled()
+        return ModValue(self, n, d, bn, bd)._cancelled().monic()
 
     def substitute(self, poly, values: Mapping[int, ModValue]) -> tuple[ModValue, dict]:
         """``poly`` (an ``fmpz_mpoly`` of the integer context) at ``values`` (variable index ->
@@ -335,6 +335,15 @@ class ModValue:
             if e:
                 base = base * base
         return out
+
+    def monic(self) -> ModValue:
+        """The same value with a monic denominator (equal denominators then compare equal:
+        :meth:`ModRing.substitute` groups the values by them)."""
+        lc = int(self.den.leading_coefficient())
+        if lc == 1:
+            return self
+        inv = pow(lc, -1, self.ring.p)
+        return ModValue(self.ring, self.num * inv, self.den * inv, self.bn, self.bd, self.tag)
 
     def is_zero(self) -> bool:
         """Whether the image is zero (mod this prime only)."""

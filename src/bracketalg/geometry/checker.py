@@ -383,7 +383,7 @@ class _ModForward:
             j = red.index[name]
             bn = a.bn + sum((top[k] - pw.get(k, (0, 0))[0]) * width[k] for k in keys)
             x = a / q  # the image; its bounds are the shared denominator's
-            self.values[j] = ModValue(ring, x.num, x.den, bn, bd, tag=(n, role))
+            self.values[j] = ModValue(ring, x.num, x.den, bn, bd, tag=(n, role)).monic()
         red.deadline.check()
         return self.values[i]
 
