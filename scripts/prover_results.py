@@ -105,11 +105,13 @@ def main(argv=None) -> int:
         "",
         "Methods: `exact` and `probabilistic+exact` reduce every goal to zero (the latter after "
         "the probabilistic screen; in the tower of the quadratic rules when there are some, "
-        "see `docs/geometry.md`); `deterministic` (a grid of instances that decides the "
+        "or, with rational rules, by the multi-modular zero test with a proved coefficient "
+        "bound; see `docs/geometry.md`); `deterministic` (a grid of instances that decides the "
         "goal from a proved degree bound) is in the vocabulary but no verdict uses it yet; "
         "`probabilistic` rests on random "
         "instances mod p "
-        "(Schwartz-Zippel; heuristic bound with implicit rules); `diagram`: the equality goals "
+        "(Schwartz-Zippel; with implicit rules the bound is heuristic, not a theorem); "
+        "`diagram`: the equality goals "
         "are proved (at least probabilistically) on a component and a sign goal without a "
         "certificate holds on a real instance of it only (see `docs/alphageometry.md`).",
         "",
