@@ -30,7 +30,7 @@ from bracketalg.alphageometry import read_problems
 from bracketalg.alphageometry.translate import translate
 from bracketalg.errors import InfeasibleError, TooExpensiveError
 from bracketalg.geometry.checker import _Degenerate, _LazyCoordinates, _ModForward
-from bracketalg.geometry.goals import goal_polynomials
+from bracketalg.geometry.goals import goal_polynomials, is_inequality_goal
 from bracketalg.geometry.reductor import I_UNIT
 from bracketalg.geometry.strategy import choose_goals, make_prover
 from bracketalg.geometry.verdicts import Method
@@ -111,9 +111,12 @@ def profile(problem, seconds: float) -> tuple[str, str]:
         return cat, f"{head}; {forward}"
     ring = ModRing(red.ctx, prime(0), red.index[I_UNIT])
     fwd = _ModForward(st, ring)
+    equalities = [g for g in tr.goals if not is_inequality_goal(g)]
+    if not equalities:
+        return "rational, sign goals only", f"{head}; {forward}"
     try:
         vals, t = _timed(seconds, lambda: goal_polynomials(
-            pr.norm, tr.goals[0], _LazyCoordinates(fwd), ring.imaginary_unit()))
+            pr.norm, equalities[0], _LazyCoordinates(fwd), ring.imaginary_unit()))
     except _Alarm:
         return ("rational, one prime over the time", f"{head}; {forward}; mod p over {seconds:g}s")
     except (UnluckyPrime, _Degenerate) as exc:
