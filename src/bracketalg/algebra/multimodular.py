@@ -403,7 +403,8 @@ def zero_test(program: Callable[[ModRing], Sequence[ModValue]], ctx, imaginary: 
     deadline : Deadline
         Checked between primes (:class:`~bracketalg.errors.DeadlineExceeded`).
     max_primes : int
-        At most this many primes (``ValueError`` past it).
+        At most this many primes: :class:`~bracketalg.errors.TooExpensiveError` as soon as
+        the bound asks for more.
     max_unlucky : int
         :class:`UnluckyPrime` is raised after this many unlucky primes (a denominator that
         vanishes at every prime is zero over ``Z``).
@@ -421,7 +422,8 @@ def zero_test(program: Callable[[ModRing], Sequence[ModValue]], ctx, imaginary: 
     UnluckyPrime
         After ``max_unlucky`` primes at which a denominator or divisor vanished.
     TooExpensiveError
-        ``budget``: the primes still needed do not fit in the deadline.
+        The bound asks for more than ``max_primes`` primes, or (``budget``) the primes still
+        needed do not fit in the deadline.
 
     Examples
     --------
@@ -442,8 +444,10 @@ def zero_test(program: Callable[[ModRing], Sequence[ModValue]], ctx, imaginary: 
     k = 0
     need = None
     while need is None or sum(p.bit_length() - 1 for p in used) <= need:
-        if len(used) + len(unlucky) >= max_primes:
-            raise ValueError(f"more than {max_primes} primes needed")
+        if need is not None and need // (prime(0).bit_length() - 1) + 1 > max_primes:
+            raise TooExpensiveError(
+                f"the multi-modular test needs more than {max_primes} primes (a bound of "
+                f"2^{need})", estimate=need, limit=max_primes, parameter="max_primes")
         p = prime(k)
         k += 1
         t0 = time.perf_counter()

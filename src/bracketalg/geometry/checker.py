@@ -187,12 +187,13 @@ class TowerReductorSet(ReductorSet):
                             for q in polys]
         def modular() -> list[Reduction] | None:
             """The multi-modular test with half the time left (the elimination keeps the
-            rest), None when it does not prove the goal."""
-            if not self.rational:
-                return None
+            rest), None when it does not prove the goal; only under a deadline (without one
+            the elimination, unbounded, decides as before: the test rarely fits anyway)."""
             outer = self.deadline
             left = outer.remaining()
-            self.deadline = Deadline(None if left == math.inf else MODULAR_SHARE * left)
+            if not self.rational or left == math.inf:  # no deadline: the elimination runs on
+                return None
+            self.deadline = Deadline(MODULAR_SHARE * left)
             try:
                 return self._multimodular(config, goal, max_terms)
             except (_Degenerate, UnluckyPrime, TooExpensiveError, DeadlineExceeded):
@@ -234,7 +235,7 @@ class TowerReductorSet(ReductorSet):
             return out
 
         test = zero_test(program, self.ctx, imaginary=self.index[I_UNIT], deadline=self.deadline,
-                         budget=True)
+                         budget=True, max_primes=MODULAR_PRIMES)
         if not test.zero:
             return None
         self.certificate = test
@@ -284,6 +285,8 @@ FORWARD = ("forward, the coordinates as fractions in the free parameters and the
 ELIMINATION_SECONDS = 1.0
 #: the share of the time left that the multi-modular test gets before the elimination
 MODULAR_SHARE = 0.5
+#: the most primes it uses
+MODULAR_PRIMES = 40
 MULTIMODULAR = ("multi-modular: the coordinates as fractions in the free parameters, the goal's "
                 "images modulo primes with a proved coefficient bound")
 #: the largest polynomial (terms) the forward evaluation builds (a gcd of larger ones may
