@@ -22,7 +22,6 @@ execution in the calling process), and :func:`map_unordered` ships the work to i
 from __future__ import annotations
 
 import hashlib
-import multiprocessing
 import os
 import pickle
 import signal
@@ -40,6 +39,7 @@ from bracketalg.errors import ServiceError
 
 __all__ = [
     "DEFAULT_BATCH_SECONDS",
+    "DEFAULT_DASK_BATCH_SECONDS",
     "DEFAULT_CONNECT_TIMEOUT",
     "DEFAULT_RETRIES",
     "EXECUTOR_KINDS",
@@ -51,14 +51,16 @@ __all__ = [
     "map_unordered",
     "recording",
     "worker_count",
-    "workers_may_fork",
 ]
 
 DEFAULT_CONNECT_TIMEOUT = 10.0
 """Seconds :func:`make_executor` waits for a Dask scheduler before giving up."""
 
 DEFAULT_BATCH_SECONDS = 0.25
-"""Compute time :func:`map_unordered` aims at per batch: 2-4 ms of Dask overhead is ~1 %."""
+"""Compute time :func:`map_unordered` aims at per task on a process pool (~1 ms per task)."""
+
+DEFAULT_DASK_BATCH_SECONDS = 0.5
+"""Compute time aimed at per task on Dask, whose tasks cost 2-10 ms each: ~1 %."""
 
 DEFAULT_RETRIES = 2
 """How many times a batch whose worker was lost runs again before the map gives up."""
@@ -258,8 +260,9 @@ def map_unordered(
     executor: Any = None,
     *,
     shared: Any = _NOTHING,
+    cost: Callable[[T], float] | None = None,
     batch_size: int | None = None,
-    batch_seconds: float = DEFAULT_BATCH_SECONDS,
+    batch_seconds: float | None = None,
     retries: int = DEFAULT_RETRIES,
     stats: MapStats | None = None,
 ) -> Iterator[tuple[int, R]]:
@@ -276,9 +279,16 @@ def map_unordered(
         Where the jobs run (``None``: here, in order).
     shared : optional
         A value every job needs (a catalog, a context): sent to each worker once.
+    cost : callable, optional
+        ``cost(item)``: an estimate of the item's compute time (any unit, non-negative).
+        The items are then submitted longest first (so that no long job starts last,
+        alone on one worker) and batched by estimated cost rather than by count.
     batch_size : int, optional
         Items per task; by default chosen as the run goes so that a batch computes for about
         ``batch_seconds``.
+    batch_seconds : float, optional
+        The compute time aimed at per task: :data:`DEFAULT_BATCH_SECONDS` on a process
+        pool, :data:`DEFAULT_DASK_BATCH_SECONDS` on Dask (whose tasks cost more).
     retries : int
         How many times a batch runs again after losing its worker.
     stats : MapStats, optional
@@ -300,6 +310,8 @@ def map_unordered(
     --------
     >>> sorted(map_unordered(pow, [3, 4], shared=2))  # pow(2, item)
     [(0, 8), (1, 16)]
+    >>> [i for i, _ in map_unordered(abs, [1, 5, 3], cost=float)]  # serial: in order
+    [0, 1, 2]
     """
     items = list(items)
     stats = stats if stats is not None else MapStats()
@@ -316,175 +328,209 @@ def map_unordered(
             stats.wall = time.perf_counter() - start
             yield i, result
         return
-    if _is_dask(executor):
-        yield from _map_dask(fn, items, executor, shared, batch_size, batch_seconds, retries,
-                             stats, start)
-    else:
-        yield from _map_pool(fn, items, executor, shared, batch_size, batch_seconds, retries,
-                             stats, start)
+    backend = _DaskBackend(executor, retries) if _is_dask(executor) else _PoolBackend(executor)
+    if batch_seconds is None:
+        batch_seconds = backend.batch_seconds
+    weights = [1.0] * len(items) if cost is None else [max(0.0, float(cost(x))) for x in items]
+    batcher = _Batcher(weights, stats.workers, batch_size, batch_seconds,
+                       longest_first=cost is not None)
+    yield from _stream(fn, items, backend, backend.share(shared), batcher, retries, stats,
+                       start)
 
 
 class _Batcher:
     """Cuts the items into batches: one item each at first, then as many as take about
-    ``target`` seconds at the per-item compute time measured so far (never more than a
-    share of what is left, so that every worker has some of the tail)."""
+    ``target`` seconds at the compute time per unit of weight measured so far, never more
+    than a share of the weight left (so that every worker has some of the tail, and the
+    batches shrink towards the end).  ``longest_first``: in decreasing weight."""
 
-    def __init__(self, n: int, workers: int, size: int | None, target: float):
-        self.next, self.n, self.workers, self.size, self.target = 0, n, workers, size, target
-        self.items_done, self.seconds = 0, 0.0
+    def __init__(self, weights: list[float], workers: int, size: int | None, target: float,
+                 longest_first: bool = False):
+        n = len(weights)
+        self.order = sorted(range(n), key=lambda i: -weights[i]) if longest_first else range(n)
+        self.weights, self.workers, self.size, self.target = weights, workers, size, target
+        self.next, self.left = 0, sum(weights)
+        self.weight_done, self.seconds = 0.0, 0.0
 
-    def learn(self, outcome: _Outcome) -> None:
-        self.items_done += len(outcome.results)
+    def learn(self, batch: tuple[int, ...], outcome: _Outcome) -> None:
+        self.weight_done += sum(self.weights[i] for i in batch)
         self.seconds += outcome.seconds
 
-    def take(self) -> tuple[int, int] | None:
-        if self.next >= self.n:
+    def take(self) -> tuple[int, ...] | None:
+        n = len(self.order)
+        if self.next >= n:
             return None
         if self.size is not None:
-            size = self.size
-        elif self.items_done == 0:
-            size = 1
+            count = self.size
+        elif self.seconds <= 0 or self.weight_done <= 0:
+            count = 1  # nothing measured yet: one item per task
         else:
-            per_item = self.seconds / self.items_done
-            size = int(self.target / per_item) if per_item > 0 else self.n
-            size = min(size, -(-(self.n - self.next) // (2 * self.workers)))
-        size = max(1, size)
-        lo, self.next = self.next, min(self.n, self.next + size)
-        return lo, self.next
+            budget = min(self.target * self.weight_done / self.seconds,
+                         self.left / (2 * self.workers))
+            count, total = 0, 0.0
+            while self.next + count < n:
+                w = self.weights[self.order[self.next + count]]
+                if count and total + w > budget:
+                    break
+                total += w
+                count += 1
+        batch = tuple(self.order[self.next:self.next + max(1, count)])
+        self.next += len(batch)
+        self.left -= sum(self.weights[i] for i in batch)
+        return batch
 
 
-def _map_pool(fn, items, executor, shared, batch_size, batch_seconds, retries, stats, start):
-    workers = stats.workers
-    cleanup = None
-    if shared is not _NOTHING and isinstance(executor, (ProcessPool, ProcessPoolExecutor)):
+class _Lost(Exception):
+    """A task's worker was lost before it returned (the backend's signal to the stream)."""
+
+
+class _PoolBackend:
+    """A ``concurrent.futures`` executor: the shared value in a file read once per process;
+    a broken pool (a process killed) loses every pending task and is restarted."""
+
+    batch_seconds = DEFAULT_BATCH_SECONDS
+
+    def __init__(self, executor: Executor):
+        self.executor, self.cleanup = executor, None
+
+    def share(self, shared: Any) -> Any:
+        if shared is _NOTHING or not isinstance(self.executor,
+                                                (ProcessPool, ProcessPoolExecutor)):
+            return shared
         payload = pickle.dumps(shared, protocol=pickle.HIGHEST_PROTOCOL)
         fd, path = tempfile.mkstemp(prefix="bracketalg-shared-", suffix=".pkl")
         with os.fdopen(fd, "wb") as fh:
             fh.write(payload)
-        cleanup = path
-        shared = _SharedFile(path, hashlib.sha256(payload).hexdigest())
-    batcher = _Batcher(len(items), workers, batch_size, batch_seconds)
-    pending: dict[Future, tuple[int, int]] = {}
-    attempts: dict[tuple[int, int], int] = {}
+        self.cleanup = path
+        return _SharedFile(path, hashlib.sha256(payload).hexdigest())
 
-    def submit(span: tuple[int, int]) -> None:
-        lo, hi = span
-        batch = tuple((i, items[i]) for i in range(lo, hi))
-        pending[executor.submit(_run_batch, fn, shared, batch)] = span
+    def submit(self, *args: Any) -> Future:
+        return self.executor.submit(_run_batch, *args)
 
-    try:
-        while True:
-            while len(pending) < 2 * workers:
-                span = batcher.take()
-                if span is None:
-                    break
-                submit(span)
-            if not pending:
-                break
-            done, _ = wait(list(pending), return_when=FIRST_COMPLETED)
-            lost = []
-            for fut in done:
-                span = pending.pop(fut)
-                try:
-                    outcome = fut.result()
-                except BrokenProcessPool:
-                    lost.append(span)
-                    continue
-                yield from _deliver(outcome, batcher, stats, start)
-            if lost:
-                lost += list(pending.values())  # a broken pool fails every pending job
-                pending.clear()
-                if not isinstance(executor, ProcessPool):
-                    raise WorkersLostError("a worker process died and this pool cannot be "
-                                           "restarted") from None
-                _count_attempts(lost, attempts, retries, stats)
-                executor.restart()
-                for span in sorted(lost):
-                    submit(span)
-    finally:
+    def wait(self, futures: list) -> list:
+        return list(wait(futures, return_when=FIRST_COMPLETED).done)
+
+    def outcome(self, future: Future) -> _Outcome:
+        try:
+            return future.result()
+        except BrokenProcessPool:
+            raise _Lost from None
+
+    def recover(self, pending: dict) -> list:
+        """The tasks lost with a worker besides the finished ones: a broken pool fails every
+        pending task; it is restarted (or the map stops, for a pool that cannot be)."""
+        if not isinstance(self.executor, ProcessPool):
+            raise WorkersLostError("a worker process died and this pool cannot be restarted")
+        lost = list(pending.values())
+        pending.clear()
+        self.executor.restart()
+        return lost
+
+    def close(self, pending: list) -> None:
         for fut in pending:
             fut.cancel()
-        if cleanup is not None:
-            os.unlink(cleanup)
+        if self.cleanup is not None:
+            os.unlink(self.cleanup)
 
 
-def _count_attempts(lost, attempts, retries, stats) -> None:
-    for span in lost:
-        attempts[span] = attempts.get(span, 0) + 1
-        if attempts[span] > retries:
-            raise WorkersLostError(
-                f"the jobs {span[0]} to {span[1] - 1} lost their worker {attempts[span]} "
-                f"times (retries: {retries})")
-    stats.retried += len(lost)
+class _DaskBackend:
+    """A ``distributed.Client``: the shared value scattered to every worker once; results
+    collected with the completions (no round trip per result); a lost worker loses only its
+    own tasks (the scheduler has rescheduled the others)."""
 
+    batch_seconds = DEFAULT_DASK_BATCH_SECONDS
 
-def _deliver(outcome: _Outcome, batcher: _Batcher, stats: MapStats, start: float):
-    batcher.learn(outcome)
-    stats.batches += 1
-    stats.compute += outcome.seconds
-    stats.wall = time.perf_counter() - start
-    yield from outcome.results
-    if outcome.error is not None:
-        raise outcome.error
+    def __init__(self, client: Any, retries: int):
+        from distributed import KilledWorker, as_completed  # type: ignore[import-not-found]
 
+        self.client, self.retries, self.killed = client, retries, KilledWorker
+        self.done = as_completed(with_results=True, raise_errors=False)
+        self.results: dict = {}
 
-def _map_dask(fn, items, client, shared, batch_size, batch_seconds, retries, stats, start):
-    from distributed import KilledWorker  # type: ignore[import-not-found]
-    from distributed import wait as dask_wait
-
-    if shared is not _NOTHING:
+    def share(self, shared: Any) -> Any:
+        if shared is _NOTHING:
+            return shared
         # in a list: a tuple or dict would be scattered element by element
-        shared = client.scatter([shared], broadcast=True, hash=True)[0]
-    batcher = _Batcher(len(items), stats.workers, batch_size, batch_seconds)
-    pending: dict[Any, tuple[int, int]] = {}
-    attempts: dict[tuple[int, int], int] = {}
+        return self.client.scatter([shared], broadcast=True, hash=True)[0]
 
-    def submit(span: tuple[int, int]) -> None:
-        batch = tuple((i, items[i]) for i in range(span[0], span[1]))
-        # retries: a task that erred without an outcome (its worker lost, the scheduler's
-        # own rescheduling spent) runs again; pure=False: no hashing of the arguments
-        fut = client.submit(_run_batch, fn, shared, batch, pure=False, retries=retries)
-        pending[fut] = span
+    def submit(self, *args: Any) -> Any:
+        # pure=False: no hashing of the arguments; retries: a task that erred without an
+        # outcome (its worker lost, the scheduler's own rescheduling spent) runs again
+        fut = self.client.submit(_run_batch, *args, pure=False, retries=self.retries)
+        self.done.add(fut)
+        return fut
+
+    def wait(self, futures: list) -> list:
+        out = []
+        for fut, result in self.done.next_batch(block=True):
+            self.results[fut] = result
+            out.append(fut)
+        return out
+
+    def outcome(self, future: Any) -> _Outcome:
+        result = self.results.pop(future)
+        if future.status == "finished":
+            return result
+        if future.status == "error" and not isinstance(result[1], self.killed):
+            raise result[1]  # not a lost worker: shipping or unpickling failed
+        raise _Lost  # KilledWorker, or cancelled by a restart of the cluster
+
+    def recover(self, pending: dict) -> list:
+        return []
+
+    def close(self, pending: list) -> None:
+        self.done.clear()
+        if pending:
+            self.client.cancel(pending)
+
+
+def _stream(fn, items, backend, shared, batcher, retries, stats, start):
+    """The loop of every executor but the serial one: at most 2 tasks per worker in
+    flight, results delivered as tasks finish, lost tasks submitted again."""
+    pending: dict[Any, tuple[int, ...]] = {}
+    attempts: dict[tuple[int, ...], int] = {}
+
+    def submit(batch: tuple[int, ...]) -> None:
+        pending[backend.submit(fn, shared, tuple((i, items[i]) for i in batch))] = batch
 
     try:
         while True:
             while len(pending) < 2 * stats.workers:
-                span = batcher.take()
-                if span is None:
+                batch = batcher.take()
+                if batch is None:
                     break
-                submit(span)
+                submit(batch)
             if not pending:
                 break
-            done = dask_wait(list(pending), return_when="FIRST_COMPLETED").done
-            for fut in done:
-                span = pending.pop(fut)
-                if fut.status == "error" and not isinstance(fut.exception(), KilledWorker):
-                    raise fut.exception()  # not a lost worker: shipping or unpickling failed
-                if fut.status != "finished":  # lost: KilledWorker, cancelled by a restart
-                    _count_attempts([span], attempts, retries, stats)
-                    submit(span)
+            lost = []
+            for fut in backend.wait(list(pending)):
+                batch = pending.pop(fut)
+                try:
+                    outcome = backend.outcome(fut)
+                except _Lost:
+                    lost.append(batch)
                     continue
-                yield from _deliver(fut.result(), batcher, stats, start)
+                batcher.learn(batch, outcome)
+                stats.batches += 1
+                stats.compute += outcome.seconds
+                stats.wall = time.perf_counter() - start
+                yield from outcome.results
+                if outcome.error is not None:
+                    raise outcome.error
+            if lost:
+                lost += backend.recover(pending)
+                for batch in lost:
+                    attempts[batch] = attempts.get(batch, 0) + 1
+                    if attempts[batch] > retries:
+                        raise WorkersLostError(
+                            f"the jobs {', '.join(map(str, batch[:5]))}"
+                            f"{', ...' if len(batch) > 5 else ''} lost their worker "
+                            f"{attempts[batch]} times (retries: {retries})")
+                stats.retried += len(lost)
+                for batch in sorted(lost):
+                    submit(batch)
     finally:
-        if pending:
-            client.cancel(list(pending))
-
-
-def _daemonic() -> bool:
-    return multiprocessing.current_process().daemon
-
-
-def workers_may_fork(executor: Any) -> bool:
-    """Whether jobs on ``executor`` may start processes of their own: not on Dask workers
-    that are daemonic processes (the default of ``dask worker``; a local cluster of
-    :func:`make_executor` is not).
-
-    >>> workers_may_fork(SerialExecutor())
-    True
-    """
-    if not _is_dask(executor):
-        return True
-    return not any(executor.run(_daemonic).values())
+        backend.close(list(pending))
 
 
 def worker_count(executor: Any) -> int:
@@ -582,10 +628,8 @@ def _dask_client(workers: int, scheduler: str | None, connect_timeout: float,
         finally:
             client.close()
         return
-    # non-daemonic workers may start processes of their own (bench-prove's timeouts)
     with (
-        dask.config.set({"distributed.worker.daemon": False,
-                         "distributed.scheduler.allowed-failures": DEFAULT_RETRIES}),
+        dask.config.set({"distributed.scheduler.allowed-failures": DEFAULT_RETRIES}),
         _children_ignore_interrupts(),
     ):
         cluster = LocalCluster(n_workers=workers, threads_per_worker=1, processes=processes,

@@ -8,6 +8,7 @@ from __future__ import annotations
 import argparse
 import json
 import shutil
+import time
 from pathlib import Path
 
 import numpy as np
@@ -216,18 +217,29 @@ def test_scan_of_several_files_is_the_same_on_every_executor(tmp_path, scheduler
     assert _drop(serial[0], ("source",)) == _drop(serial[1], ("source",))
 
 
+# 1995_p1 of Newclid's large examples: several seconds, the first verdict after a second
+SLOW_PROBLEM = ("slow\na b = segment a b; c = s_angle b a c 30o; h = orthocenter h a b c; "
+                "m = midpoint m b c; t = eqdistance t m m h, on_line t h m "
+                "? rconst a t b c 2/1; perp h a b c\n")
+
+
 @pytest.mark.slow
-def test_bench_prove_refuses_daemonic_dask_workers_in_one_line(tmp_path, capsys):
-    """``dask worker``'s default workers are daemonic: they cannot fork the process each
-    problem runs in under --timeout; said before the work, in one line."""
+def test_bench_prove_keeps_its_time_limit_on_daemonic_dask_workers(tmp_path):
+    """``dask worker``'s default workers are daemonic (``multiprocessing`` forbids them
+    children): the problem's process is forked all the same and stopped at the limit."""
     f = tmp_path / "p.txt"
-    f.write_text("mid\na b = segment a b; m = midpoint m a b ? coll a m b\n")
+    f.write_text(SLOW_PROBLEM + "mid\na b = segment a b; m = midpoint m a b ? coll a m b\n")
+    out = tmp_path / "r.json"
     with distributed.LocalCluster(n_workers=1, threads_per_worker=1, processes=True,
                                   dashboard_address=None) as cluster:
-        address = cluster.scheduler_address
-        assert main(["bench-prove", str(f), "--scheduler", address, "--timeout", "0",
-                     "--quiet"]) == 0
-        capsys.readouterr()
-        assert main(["bench-prove", str(f), "--scheduler", address, "--timeout", "5"]) == 2
-    err = capsys.readouterr().err.strip().splitlines()
-    assert len(err) == 1 and "DASK_DISTRIBUTED__WORKER__DAEMON=False" in err[0]
+        with distributed.Client(cluster) as client:
+            assert all(client.run(lambda: __import__("multiprocessing").current_process()
+                                  .daemon).values())
+        t = time.perf_counter()
+        assert main(["bench-prove", str(f), "--scheduler", cluster.scheduler_address,
+                     "--timeout", "0.5", "--quiet", "-o", str(out)]) == 0
+        wall = time.perf_counter() - t
+    slow, mid = json.loads(out.read_text())["files"][str(f)]["problems"]
+    assert mid["status"] == "proved"
+    assert slow["status"] == "timeout" or "stopped at 0.5 s" in slow["note"]
+    assert wall < 10  # the slow problem alone takes longer unlimited

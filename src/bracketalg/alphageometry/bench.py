@@ -2,12 +2,16 @@
 
 Each problem runs in a forked child process that is killed at the limit (the process timeout
 belongs here, not in the library); inside it, the library's deadline at 80% of the limit lets
-the probabilistic verdicts stand for exact reductions still running.
+the probabilistic verdicts stand for exact reductions still running.  The child is a plain
+``os.fork`` (not a ``multiprocessing`` process), so that the limit holds in daemonic processes
+too: the workers of ``dask worker``, which ``multiprocessing`` forbids to have children.
 """
 
 from __future__ import annotations
 
 import multiprocessing
+import os
+import signal
 import statistics
 from collections.abc import Callable, Sequence
 from dataclasses import replace
@@ -43,8 +47,14 @@ def _prove_soft(problem: Problem, seed: int, soft: float | None, progress=None) 
 
 
 def _child(conn, problem: Problem, seed: int, soft: float | None) -> None:
-    conn.send(_prove_soft(problem, seed, soft, lambda r: conn.send(("partial", r))))
-    conn.close()
+    """The forked child: its verdicts down the pipe, then out (no clean-up of the parent's
+    state: ``os._exit``, whatever happened)."""
+    try:
+        signal.signal(signal.SIGINT, signal.SIG_IGN)  # Ctrl-C is the parent's to handle
+        conn.send(_prove_soft(problem, seed, soft, lambda r: conn.send(("partial", r))))
+        conn.close()
+    finally:
+        os._exit(0)
 
 
 def prove_with_timeout(job: tuple) -> ProblemResult:
@@ -58,10 +68,11 @@ def prove_with_timeout(job: tuple) -> ProblemResult:
     if not timeout:
         return _prove_soft(problem, seed, None)
     t0 = perf_counter()
-    ctx = multiprocessing.get_context("fork")
-    recv, send = ctx.Pipe(duplex=False)
-    child = ctx.Process(target=_child, args=(send, problem, seed, 0.8 * timeout))
-    child.start()
+    recv, send = multiprocessing.Pipe(duplex=False)
+    pid = os.fork()
+    if pid == 0:
+        recv.close()
+        _child(send, problem, seed, 0.8 * timeout)
     send.close()
     partial = None
     try:
@@ -76,9 +87,8 @@ def prove_with_timeout(job: tuple) -> ProblemResult:
     except EOFError:  # the child died without a final answer (e.g. out of memory)
         pass
     finally:
-        if child.is_alive():
-            child.kill()
-        child.join()
+        os.kill(pid, signal.SIGKILL)  # gone already, or stopped at the limit: no zombie
+        os.waitpid(pid, 0)
         recv.close()
     if partial is not None:  # the probabilistic verdicts (their time); the exact one unfinished
         return replace(partial, note=f"{partial.note} (stopped at {timeout:g} s)")

@@ -19,10 +19,9 @@ from bracketalg.cli._options import (
     float_range,
     output_path,
 )
-from bracketalg.errors import InputError, ServiceError
+from bracketalg.errors import InputError
 from bracketalg.fileio import atomic_write_json, read_text
 from bracketalg.geometry.verdicts import Method, Status
-from bracketalg.parallel import workers_may_fork
 
 __all__ = ["register", "run"]
 
@@ -99,58 +98,56 @@ def _previous(args) -> dict[str, dict[str, _Finished]]:
 
 def run(args) -> int:
     """Prove every problem of ``args.files`` (:func:`bracketalg.alphageometry.bench.bench_problems`)
-    and print the table (or the JSON report); progress on stderr."""
-    report = {}
-    everything: list = []
+    and print the table (or the JSON report); progress on stderr.
+
+    The problems of every file are one stream of jobs (no file waits for the last problem of
+    the one before); the report is rewritten as each problem finishes."""
     previous = _previous(args)
+    files: list[tuple[str, list, dict[int, object]]] = []
+    todo: list[tuple[int, int]] = []  # (file, problem) of the problems to prove
+    for f in args.files:
+        problems = read_problems(f, strict=False)
+        old = previous.get(f, {})
+        finished: dict[int, object] = {
+            i: old[pr.name] for i, pr in enumerate(problems) if pr.name in old
+        }
+        if finished and not args.quiet:
+            print(f"[{f}] {len(finished)} problems kept from {args.output}", file=sys.stderr)
+        todo += [(len(files), i) for i in range(len(problems)) if i not in finished]
+        files.append((f, problems, finished))
+
+    def report(complete: bool) -> dict:
+        return {f: _entry([finished[k] for k in sorted(finished)], complete=complete)
+                for f, _, finished in files if finished or complete}
+
+    def progress(j, res):
+        f, problems, finished = files[todo[j][0]]
+        finished[todo[j][1]] = res
+        if not args.quiet:
+            print(f"[{f} {len(finished)}/{len(problems)}] {res.name}: {res.status} "
+                  f"({res.seconds:.2f} s)", file=sys.stderr, flush=True)
+        if args.output:
+            atomic_write_json(args.output, {"files": report(False), "seed": args.seed})
+
     with executor_from_args(args) as ex:
-        if args.timeout and not workers_may_fork(ex):
-            raise ServiceError(
-                "the Dask workers are daemonic processes, which cannot start the process "
-                "each problem runs in under --timeout: start them with "
-                "DASK_DISTRIBUTED__WORKER__DAEMON=False (docs/parallel.md), or use --timeout 0")
-        for f in args.files:
-            problems = read_problems(f, strict=False)
-            old = previous.get(f, {})
-            finished: dict[int, object] = {
-                i: old[pr.name] for i, pr in enumerate(problems) if pr.name in old
-            }
-            todo = [i for i in range(len(problems)) if i not in finished]
-            if finished and not args.quiet:
-                print(f"[{f}] {len(finished)} problems kept from {args.output}", file=sys.stderr)
-
-            def progress(j, res, problems=problems, f=f, finished=finished, todo=todo):
-                finished[todo[j]] = res
-                if not args.quiet:
-                    print(
-                        f"[{f} {len(finished)}/{len(problems)}] {res.name}: {res.status} "
-                        f"({res.seconds:.2f} s)",
-                        file=sys.stderr,
-                        flush=True,
-                    )
-                if args.output:
-                    part = [finished[k] for k in sorted(finished)]
-                    now = {**report, f: _entry(part, complete=False)}
-                    atomic_write_json(args.output, {"files": now, "seed": args.seed})
-
-            bench_problems(
-                [problems[i] for i in todo],
-                timeout=args.timeout or None,
-                seed=args.seed,
-                executor=ex,
-                progress=progress,
-            )
-            everything.extend(finished[i] for i in range(len(problems)))
-            report[f] = _entry([finished[i] for i in range(len(problems))], complete=True)
-            if args.output:
-                atomic_write_json(args.output, {"files": report, "seed": args.seed})
+        bench_problems(
+            [files[k][1][i] for k, i in todo],
+            timeout=args.timeout or None,
+            seed=args.seed,
+            executor=ex,
+            progress=progress,
+        )
+    everything = [finished[i] for _, problems, finished in files for i in range(len(problems))]
+    final = report(True)
+    if args.output:
+        atomic_write_json(args.output, {"files": final, "seed": args.seed})
     weak = [r.name for r in everything
             if str(r.status) == Status.PROVED and not Method(str(r.method)).certified]
     code = EXIT_INFEASIBLE if args.exact and weak else 0
     if code:
         print(f"not certified ({len(weak)}): {', '.join(weak)}", file=sys.stderr)
     if args.json:
-        print(json.dumps({"files": report, "seed": args.seed}, indent=1))
+        print(json.dumps({"files": final, "seed": args.seed}, indent=1))
         return code
     head = (
         "file",
@@ -164,7 +161,7 @@ def run(args) -> int:
         "max s",
     )
     print(" | ".join(head))
-    for f, r in report.items():
+    for f, r in final.items():
         s = r["summary"]
         med, mx = s["median_seconds"], s["max_seconds"]
         row = [f] + [str(s[k]) for k in head[1:7]]
