@@ -3,16 +3,21 @@ processes and a Dask LocalCluster of 2 worker processes.
 
 For each command: seconds, speed-up over serial, the tasks it made, the share of the workers'
 time that was overhead (the tasks times the per-task overhead measured on no-op tasks of the
-same executor, over workers x seconds) and whether the three outputs are identical (timings
-left out; the script exits 1 when one is not).  The Dask workers are separate processes
-reached over TCP, as on a real cluster (started once, warmed on a small job first, as are the
-other executors); the cluster's start-up is reported apart.
+same executor, over workers x seconds), the parallel share of the serial run (the seconds
+spent in its parallel maps over its wall seconds, and the speed-up on the workers that it
+allows, Amdahl's bound) and whether the three outputs are identical (timings left out; the
+script exits 1 when one is not).  The Dask workers are separate processes reached over TCP,
+as on a real cluster (started once, warmed on a small job first, as are the other executors);
+the cluster's start-up is reported apart.  An ideally parallel peer (equal CPU-bound jobs) is
+measured at the start and at the end: the speed-up the machine allowed during the run.
 
-    python scripts/bench_parallel.py --quick      # ~4 minutes on a quiet 2-core machine
-    python scripts/bench_parallel.py              # full: catalog septic through 18,
-                                                  # bench-prove on the public problem files,
-                                                  # discover arcades degree 2 (hours)
-    python scripts/bench_parallel.py --quick --only catalog,scan [--workers 2]
+    python scripts/bench_parallel.py              # full: catalog septic through 16, discover
+                                                  # arcades degree 2 on 10 of its points,
+                                                  # bench-prove on two public problem files
+                                                  # (each 30-60 s serial), ~7 minutes on a
+                                                  # quiet 2-core machine
+    python scripts/bench_parallel.py --quick      # short jobs, ~3 minutes
+    python scripts/bench_parallel.py --only catalog,scan [--workers 2]
 
 Target (issue 25): >= 1.7x on 2 workers for the jobs over 30 s.
 """
@@ -121,8 +126,8 @@ def _index_arrays(path: Path):
 
 
 def _problems(tmp: Path, quick: bool) -> list[str]:
-    files = sorted(p for p in PROBLEMS.glob("*.txt") if p.name != "ag_defs.txt")
-    if not files:
+    files = [PROBLEMS / "ag_examples.txt", PROBLEMS / "newclid_examples.txt"]  # 78 problems
+    if not all(p.exists() for p in files):
         sys.exit(f"the public problem files are not in {PROBLEMS}")
     if not quick:
         return [str(p) for p in files]
@@ -137,7 +142,7 @@ def _scans(tmp: Path, quick: bool) -> list[str]:
     with contextlib.redirect_stdout(io.StringIO()):
         main(["scan", "simulate", str(EXAMPLES / "scans" / "blocks.json"), "-o", str(first)])
     paths = [str(first)]
-    for k in range(1, 4 if quick else 8):  # a survey of identical scans: equal jobs
+    for k in range(1, 4 if quick else 6):  # a survey of identical scans: equal jobs
         shutil.copy(first, tmp / f"scan{k}.npz")
         paths.append(str(tmp / f"scan{k}.npz"))
     return paths
@@ -162,27 +167,29 @@ def _warm_inputs(tmp: Path) -> None:
 def jobs(tmp: Path, quick: bool) -> list[Job]:
     _warm_inputs(tmp)
     arcades = str(EXAMPLES / "place_des_arcades.mpl")
-    septic = ["--form", "binary", "--degree", "7", "--max-degree", "12" if quick else "18"]
+    septic = ["--form", "binary", "--degree", "7", "--max-degree", "12" if quick else "16"]
+    # degree 2 on the points p1..p10 (planes H1, H2, parts of H3, H4, H5): 6,975 components
+    points = ",".join(f"p{k}" for k in range(1, 11))
     return [
         Job("catalog", ["catalog", *septic, "-q", "-o", "{out}"],
             ["catalog", "--form", "binary", "--degree", "4", "--max-degree", "6", "-q"],
             _json_without_timings),
-        Job("discover", ["discover", arcades, "--degree", "1" if quick else "2", "--quiet",
-                         "--output", "{out}"],
+        Job("discover", ["discover", arcades, "--quiet", "--output", "{out}",
+                         *(["--degree", "1"] if quick else ["--degree", "2", "--points",
+                                                             points])],
             ["discover", str(EXAMPLES / "triangle_medians.geo"), "--degree", "1", "--quiet"],
             _json_without_timings),
         Job("bench-prove", ["bench-prove", *_problems(tmp, quick), "--timeout",
-                            "60" if quick else "20",
-                            "--quiet", "-o", "{out}"],
+                            "60" if quick else "4", "--quiet", "-o", "{out}"],
             ["bench-prove", str(tmp / "warm.txt"), "--timeout", "0", "--quiet"],
             lambda p: json.loads(p.read_text()), _same_reports),
         Job("recognize build", ["recognize", "build", str(EXAMPLES / "shapes"), "-o",
-                                "{out}.npz", "--augment", "60" if quick else "300", "-q"],
+                                "{out}.npz", "--augment", "60" if quick else "120", "-q"],
             ["recognize", "build", str(EXAMPLES / "shapes"), "-o", str(tmp / "warm.npz"),
              "--augment", "0", "-q"],
             lambda p: _index_arrays(Path(f"{p}.npz"))),
         Job("adjust", ["adjust", arcades, str(EXAMPLES / "place_des_arcades.obs.json"),
-                       "--starts", "2" if quick else "8", "-o", "{out}"],
+                       "--starts", "2" if quick else "4", "-o", "{out}"],
             ["adjust", str(tmp / "corner.geo"), str(tmp / "corner.json"), "--starts", "2"],
             _json_without_timings),
         Job("scan", ["scan", *_scans(tmp, quick), "-o", "{out}/{stem}.json"],
@@ -207,6 +214,12 @@ def run(job: Job, extra: list[str], folder: Path) -> tuple[float, list[MapStats]
     return seconds, runs, job.read(out)
 
 
+def _peer_row(name: str, peer: dict[str, float]) -> None:
+    print(f"{name:16} {peer['serial']:9.2f} {peer['processes']:8.2f} "
+          f"{peer['serial'] / peer['processes']:5.2f} {peer['dask']:8.2f} "
+          f"{peer['serial'] / peer['dask']:5.2f}", flush=True)
+
+
 def task_overhead(executor) -> float:
     """Seconds per task of no-op tasks, one item each (round trip, scheduling, pickling)."""
     n = 400
@@ -218,7 +231,7 @@ def task_overhead(executor) -> float:
 
 def main_(argv: list[str] | None = None) -> int:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    ap.add_argument("--quick", action="store_true", help="small jobs (a loaded machine)")
+    ap.add_argument("--quick", action="store_true", help="short jobs (a loaded machine)")
     ap.add_argument("--only", help="comma-separated commands (e.g. catalog,scan)")
     ap.add_argument("--workers", type=int, default=2, help="processes / Dask workers (2)")
     args = ap.parse_args(argv)
@@ -242,13 +255,12 @@ def main_(argv: list[str] | None = None) -> int:
                      "processes": ["--executor", "processes", "--workers", str(n)],
                      "dask": ["--scheduler", address]}
             head = (f"{'command':16} {'serial s':>9} {'proc s':>8} {'x':>5} {'dask s':>8} "
-                    f"{'x':>5} {'tasks':>6} {'ovh proc':>8} {'ovh dask':>8}  identical")
+                    f"{'x':>5} {'tasks':>6} {'ovh proc':>8} {'ovh dask':>8} {'par.':>5} "
+                    f"{'bound':>5}  identical")
             print(head)
             print("-" * len(head))
-            peer = ceiling({"serial": None, "processes": pool, "dask": client})
-            print(f"{'(ideal peer)':16} {peer['serial']:9.2f} {peer['processes']:8.2f} "
-                  f"{peer['serial'] / peer['processes']:5.2f} {peer['dask']:8.2f} "
-                  f"{peer['serial'] / peer['dask']:5.2f}", flush=True)
+            executors = {"serial": None, "processes": pool, "dask": client}
+            _peer_row("(ideal peer)", ceiling(executors))
             for job in todo:
                 with contextlib.redirect_stdout(io.StringIO()), \
                         contextlib.redirect_stderr(io.StringIO()):
@@ -261,10 +273,14 @@ def main_(argv: list[str] | None = None) -> int:
                 base = res["serial"][0]
                 tasks = sum(s.batches for s in res["dask"][1])
                 share = {k: tasks * overhead[k] / (n * res[k][0]) for k in overhead}
+                par = min(1.0, sum(s.compute for s in res["serial"][1]) / base)
+                bound = 1 / (1 - par + par / n)  # Amdahl: the serial rest stays serial
                 print(f"{job.name:16} {base:9.2f} {res['processes'][0]:8.2f} "
                       f"{base / res['processes'][0]:5.2f} {res['dask'][0]:8.2f} "
                       f"{base / res['dask'][0]:5.2f} {tasks:6d} {share['processes']:8.2%} "
-                      f"{share['dask']:8.2%}  {'yes' if same else 'NO'}{note}", flush=True)
+                      f"{share['dask']:8.2%} {par:5.0%} {bound:5.2f}  "
+                      f"{'yes' if same else 'NO'}{note}", flush=True)
+            _peer_row("(ideal, at end)", ceiling(executors))
     print(f"load average at the end: {' '.join(f'{x:.2f}' for x in os.getloadavg())}")
     return 1 if failed else 0
 

@@ -211,3 +211,12 @@ def test_pool_processes_run_their_blas_on_one_thread():
     pytest.importorskip("threadpoolctl", reason="threadpoolctl (the dask extra) is missing")
     with make_executor("processes", 2) as pool:
         assert set(dict(map_unordered(_blas_threads, range(4), pool)).values()) == {1}
+
+
+def test_maps_in_a_row_with_the_same_shared_value_lose_nothing(cluster):
+    """A second map scattering the value the first one has just released (discover: one map
+    per degree, the same context) must not see its tasks cancelled with the old key."""
+    for rep in range(8):
+        for _ in range(2):
+            got = dict(map_unordered(_affine, range(8), cluster, shared=(rep, 1), batch_size=2))
+            assert got == {i: rep * i + 1 for i in range(8)}

@@ -7,8 +7,10 @@ execution in the calling process), and :func:`map_unordered` ships the work to i
   ``batch_seconds`` (measured on the workers as the run goes), so that the fixed cost of a
   task (a few milliseconds on Dask, a fraction of one in a local pool) stays a small share;
 * **shared input sent once**: ``shared=`` is scattered to every Dask worker once
-  (``Client.scatter(broadcast=True)``), or written once to a file that each pool process
-  reads once and keeps (a per-worker cache keyed by the content's SHA-256);
+  (``Client.scatter(broadcast=True)``, under a key of its own: a key named by the content
+  could still be in release by the map before, which cancels the tasks of this one), or
+  written once to a file that each pool process reads once and keeps (a per-worker cache
+  keyed by the content's SHA-256);
 * **streamed**: results come back as batches finish, with a bounded number of batches in
   flight, so that progress, checkpoints and Ctrl-C keep working (a closed or interrupted map
   cancels what has not started);
@@ -450,8 +452,9 @@ class _DaskBackend:
     def share(self, shared: Any) -> Any:
         if shared is _NOTHING:
             return shared
-        # in a list: a tuple or dict would be scattered element by element
-        return self.client.scatter([shared], broadcast=True, hash=True)[0]
+        # in a list: a tuple or dict would be scattered element by element; hash=False: a
+        # key of its own (the same key as the map before's, being released, cancels tasks)
+        return self.client.scatter([shared], broadcast=True, hash=False)[0]
 
     def submit(self, *args: Any) -> Any:
         # pure=False: no hashing of the arguments; retries: a task that erred without an

@@ -96,7 +96,6 @@ __all__ = [
     "VERIFICATIONS",
     "EXACT_OBJECT_LIMIT",
     "EXACT_MAX_TERMS",
-    "BATCH_COST",
     "MAX_EQUIVALENT",
     "Support",
     "extra_letters",
@@ -131,9 +130,6 @@ VERIFICATIONS = ("auto", "exact", "probabilistic", "none")
 EXACT_OBJECT_LIMIT = 40
 #: Exact reductions give up (and stay probabilistic) beyond this many terms.
 EXACT_MAX_TERMS = 50_000
-#: Components are batched into tasks of about this estimated cost (microseconds): Dask
-#: spends 2-4 ms per task, so tasks of ~50 ms keep its overhead under 10%.
-BATCH_COST = 50_000
 #: At most this many equivalent forms are listed with a relation.
 MAX_EQUIVALENT = 8
 
@@ -615,37 +611,27 @@ def _mod_p(value: Any, p: int) -> int:
     return int(value) % p
 
 
-def _run_batch(ctx: Context, jobs: tuple[Job, ...]) -> list[ComponentResult]:
-    return [analyze_component(job, ctx) for job in jobs]
+def _analyze(ctx: Context, job: Job) -> ComponentResult:
+    return analyze_component(job, ctx)
 
 
-def _batches(jobs: Sequence[Job], limit: int) -> list[tuple[Job, ...]]:
-    out: list[tuple[Job, ...]] = []
-    current: list[Job] = []
-    cost = 0
-    for job in jobs:
-        c = job.component
-        current.append(job)
-        # measured: ~0.15 ms fixed, then ~25 us per monomial evaluation and factor
-        cost += 150 + 25 * len(c.monomials) * (c.candidates + 3) * c.degree
-        if cost >= limit:
-            out.append(tuple(current))
-            current, cost = [], 0
-    if current:
-        out.append(tuple(current))
-    return out
+def _cost(job: Job) -> int:
+    """A component's estimated compute time (microseconds): measured, ~0.15 ms fixed, then
+    ~25 us per monomial evaluation and factor."""
+    c = job.component
+    return 150 + 25 * len(c.monomials) * (c.candidates + 3) * c.degree
 
 
 def run_components(layers: Sequence[Sequence[Component]], ctx: Context,
                    executor: Executor | None = None,
                    on_result: Callable[[ComponentResult, int, int], None] | None = None,
-                   seed: int = 0, group: str = "projective", batch_cost: int = BATCH_COST,
+                   seed: int = 0, group: str = "projective",
                    verify: Callable[[BracketExpression], tuple[bool, str]] | None = None,
                    done: Mapping[Support, ComponentResult] | None = None) -> Discovery:
     """Analyse the components degree by degree (a degree needs the relations below it).
 
-    Within a degree the components are independent jobs on ``executor`` (``None``: serial);
-    jobs cheaper than ``batch_cost`` are batched.  ``on_result(result, done, total)`` is
+    Within a degree the components are independent jobs on ``executor`` (``None``: serial),
+    batched and submitted longest first by their estimated cost.  ``on_result(result, done, total)`` is
     called as each component finishes.  ``verify(relation) -> (holds, method)``, when given,
     checks every relation in this process (e.g. by the reductor set).  The result does not
     depend on the executor.  ``done`` are components already analysed (and verified), by
@@ -666,21 +652,18 @@ def run_components(layers: Sequence[Sequence[Component]], ctx: Context,
     for layer in layers:
         jobs = [Job(c, _multiples(c, found, by_support, rank)) for c in layer
                 if c.support not in done]
-        batch_results: dict[int, list[ComponentResult]] = {}
+        finished: dict[Support, ComponentResult] = {}
         # the context (instances, facts) is shared: sent to each worker once
-        for i, res in map_unordered(_run_batch, _batches(jobs, batch_cost), executor,
-                                    shared=ctx):
+        for _, cr in map_unordered(_analyze, jobs, executor, shared=ctx, cost=_cost):
             if verify is not None:
-                res = [replace(cr, relations=tuple(
+                cr = replace(cr, relations=tuple(
                     replace(r, verified=ok, verification=how) for r in cr.relations
-                    for ok, how in [verify(r.relation)])) for cr in res]
-            batch_results[i] = res
-            for cr in res:
-                results.append(cr)
-                if on_result is not None:
-                    on_result(cr, len(results), total)
-        finished = {cr.support: cr for i in sorted(batch_results) for cr in batch_results[i]}
-        for c in layer:  # in plan order, as the batches are
+                    for ok, how in [verify(r.relation)]))
+            finished[cr.support] = cr
+            results.append(cr)
+            if on_result is not None:
+                on_result(cr, len(results), total)
+        for c in layer:  # in plan order
             cr = done.get(c.support) or finished[c.support]
             found += [(cr.support, cr.degree, r.relation) for r in cr.relations]
     order = {c.support: k for k, c in enumerate(c for layer in layers for c in layer)}
