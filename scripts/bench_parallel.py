@@ -4,8 +4,8 @@ processes and a Dask LocalCluster of 2 worker processes.
 For each command: seconds, speed-up over serial, the tasks it made, the share of the workers'
 time that was overhead (the tasks times the per-task overhead measured on no-op tasks of the
 same executor, over workers x seconds), the parallel share of the serial run (the seconds
-spent in its parallel maps over its wall seconds, and the speed-up on the workers that it
-allows, Amdahl's bound) and whether the three outputs are identical (timings left out; the
+computed in the process pool's tasks over the serial run's wall seconds, and the speed-up on
+the workers that it allows, Amdahl's bound) and whether the three outputs are identical (timings left out; the
 script exits 1 when one is not).  The Dask workers are separate processes reached over TCP,
 as on a real cluster (started once, warmed on a small job first, as are the other executors);
 the cluster's start-up is reported apart.  An ideally parallel peer (equal CPU-bound jobs) is
@@ -46,6 +46,8 @@ ROOT = Path(__file__).resolve().parents[1]
 EXAMPLES = ROOT / "examples"
 PROBLEMS = ROOT.parent / "shared" / "benchmarks" / "alphageometry-dsl"
 TIMINGS = ("seconds", "median_seconds", "max_seconds", "times", "note")
+# the notes of bench-prove's results that say the clock decided (the hard and the soft limit)
+LIMITED = ("stopped at", "cut off by the time limit")
 
 
 def _noop(x: int) -> int:
@@ -90,19 +92,19 @@ def _all_equal(outputs: list) -> tuple[bool, str]:
 
 def _same_reports(outputs: list) -> tuple[bool, str]:
     """bench-prove reports: equal on every problem that no run stopped at its time limit
-    (a problem near the limit may finish in one run and not in another: that is the clock,
-    not the executor)."""
+    (a problem near the limit may finish in one run and not in another, or have its exact
+    reduction cut off by the soft limit at 80 %: that is the clock, not the executor)."""
     def problems(report):
         return {(f, p["name"]): p for f, e in report["files"].items() for p in e["problems"]}
 
     runs = [problems(o) for o in outputs]
     limited = {k for run in runs for k, p in run.items()
-               if p["status"] == "timeout" or "stopped at" in str(p.get("note", ""))}
-    same = all(set(r) == set(runs[0]) for r in runs) and all(
-        drop(r[k]) == drop(runs[0][k]) for r in runs for k in r if k not in limited)
-    return same, f" ({len(limited)} of {len(runs[0])} problems at the time limit left out)"
-
-
+               if p["status"] == "timeout" or any(m in json.dumps(p) for m in LIMITED)}
+    differ = sorted(k[1] for k in runs[0] if k not in limited and any(
+        k not in r or drop(r[k]) != drop(runs[0][k]) for r in runs))
+    same = all(set(r) == set(runs[0]) for r in runs) and not differ
+    note = f" ({len(limited)} of {len(runs[0])} problems at the time limit left out)"
+    return same, note + (f"; differ: {', '.join(differ)}" if differ else "")
 
 
 def drop(data):
@@ -273,7 +275,8 @@ def main_(argv: list[str] | None = None) -> int:
                 base = res["serial"][0]
                 tasks = sum(s.batches for s in res["dask"][1])
                 share = {k: tasks * overhead[k] / (n * res[k][0]) for k in overhead}
-                par = min(1.0, sum(s.compute for s in res["serial"][1]) / base)
+                # the compute of the pool's tasks (a serial run may bypass the maps)
+                par = min(1.0, sum(s.compute for s in res["processes"][1]) / base)
                 bound = 1 / (1 - par + par / n)  # Amdahl: the serial rest stays serial
                 print(f"{job.name:16} {base:9.2f} {res['processes'][0]:8.2f} "
                       f"{base / res['processes'][0]:5.2f} {res['dask'][0]:8.2f} "
