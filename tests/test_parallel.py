@@ -220,3 +220,18 @@ def test_maps_in_a_row_with_the_same_shared_value_lose_nothing(cluster):
         for _ in range(2):
             got = dict(map_unordered(_affine, range(8), cluster, shared=(rep, 1), batch_size=2))
             assert got == {i: rep * i + 1 for i in range(8)}
+
+
+def test_ctrl_c_in_the_consumer_cancels_the_rest_on_every_executor(tmp_path, cluster):
+    """A KeyboardInterrupt in the loop that reads the results (Ctrl-C in the parent) leaves
+    the stream at once and cancels what has not started: a window of 2 tasks per worker."""
+    with make_executor("processes", 2) as pool:
+        for k, ex in enumerate((pool, cluster)):
+            folder = tmp_path / str(k)
+            folder.mkdir()
+            with pytest.raises(KeyboardInterrupt):
+                for _ in map_unordered(_slow_mark, range(200), ex, shared=str(folder),
+                                       batch_size=1):
+                    raise KeyboardInterrupt
+            time.sleep(0.3)
+            assert len(list(folder.iterdir())) <= 10, ex
