@@ -231,6 +231,18 @@ def task_overhead(executor) -> float:
     return stats.wall * stats.workers / n
 
 
+def dask_submit_all(client) -> float:
+    """Seconds per task of the same no-op tasks submitted all at once (no window, no
+    client round trip between them): the scheduler's and the workers' own cost per task."""
+    from distributed import as_completed
+
+    n = 400
+    t = time.perf_counter()
+    for _ in as_completed([client.submit(_noop, i, pure=False) for i in range(n)]):
+        pass
+    return (time.perf_counter() - t) * len(client.nthreads()) / n
+
+
 def main_(argv: list[str] | None = None) -> int:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--quick", action="store_true", help="short jobs (a loaded machine)")
@@ -252,7 +264,8 @@ def main_(argv: list[str] | None = None) -> int:
             overhead = {"processes": task_overhead(pool), "dask": task_overhead(client)}
             print(f"Dask LocalCluster of {n} worker processes at {address}: started in "
                   f"{start:.1f} s; per-task overhead (no-op tasks): processes "
-                  f"{overhead['processes'] * 1e3:.2f} ms, dask {overhead['dask'] * 1e3:.2f} ms")
+                  f"{overhead['processes'] * 1e3:.2f} ms, dask {overhead['dask'] * 1e3:.2f} ms "
+                  f"({dask_submit_all(client) * 1e3:.2f} ms with all submitted at once)")
             kinds = {"serial": ["--executor", "serial"],
                      "processes": ["--executor", "processes", "--workers", str(n)],
                      "dask": ["--scheduler", address]}
