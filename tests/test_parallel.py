@@ -235,3 +235,13 @@ def test_ctrl_c_in_the_consumer_cancels_the_rest_on_every_executor(tmp_path, clu
                     raise KeyboardInterrupt
             time.sleep(0.3)
             assert len(list(folder.iterdir())) <= 10, ex
+
+
+def test_items_with_a_cost_run_longest_first():
+    """One worker runs the tasks in the order they were submitted: by decreasing cost
+    (ties in input order), every index once with its own value."""
+    items = [3, 1, 4, 1, 5, 9, 2, 6]
+    with ThreadPoolExecutor(max_workers=1) as one:
+        got = list(map_unordered(_square, items, one, cost=float, batch_size=1))
+    assert [i for i, _ in got] == sorted(range(len(items)), key=lambda i: (-items[i], i))
+    assert dict(got) == {i: x * x for i, x in enumerate(items)}

@@ -334,6 +334,8 @@ def map_unordered(
     if batch_seconds is None:
         batch_seconds = backend.batch_seconds
     weights = [1.0] * len(items) if cost is None else [max(0.0, float(cost(x))) for x in items]
+    if not any(weights):  # nothing to tell the items apart: count them
+        weights = [1.0] * len(items)
     batcher = _Batcher(weights, stats.workers, batch_size, batch_seconds,
                        longest_first=cost is not None)
     yield from _stream(fn, items, backend, backend.share(shared), batcher, retries, stats,
@@ -506,7 +508,8 @@ def _stream(fn, items, backend, shared, batcher, retries, stats, start):
             if not pending:
                 break
             lost = []
-            for fut in backend.wait(list(pending)):
+            done = set(backend.wait(list(pending)))
+            for fut in [f for f in pending if f in done]:  # in the order of submission
                 batch = pending.pop(fut)
                 try:
                     outcome = backend.outcome(fut)
