@@ -8,7 +8,7 @@ import time
 
 from bracketalg.alphageometry.bench import prove_with_timeout
 from bracketalg.alphageometry.syntax import parse_problems
-from bracketalg.geometry.verdicts import Status
+from bracketalg.geometry.verdicts import Method, Status
 
 # 1995_p1 of Newclid's large examples: several seconds, the first verdict after a second
 SLOW = ("slow\na b = segment a b; c = s_angle b a c 30o; h = orthocenter h a b c; "
@@ -20,7 +20,7 @@ def _limited(conn, timeout: float) -> None:
     (problem,) = parse_problems(SLOW)
     t = time.perf_counter()
     res = prove_with_timeout((problem, timeout, 0))
-    conn.send((multiprocessing.current_process().daemon, res.status, res.note,
+    conn.send((multiprocessing.current_process().daemon, res.status, res.method,
                time.perf_counter() - t))
 
 
@@ -30,8 +30,10 @@ def test_the_time_limit_holds_in_a_daemonic_process():
     proc = ctx.Process(target=_limited, args=(send, 0.5), daemon=True)
     proc.start()
     assert recv.poll(30)
-    daemon, status, note, wall = recv.recv()
+    daemon, status, method, wall = recv.recv()
     proc.join()
     assert daemon  # where multiprocessing.Process.start would refuse
-    assert status == Status.TIMEOUT or "stopped at 0.5 s" in note
-    assert 0.5 <= wall < 2.5  # stopped at the limit: unlimited, the problem takes seconds
+    # no certified proof within the limit (it takes seconds): a timeout, or the
+    # probabilistic verdict with the exact reduction cut off (at 80 % or at the limit)
+    assert status == Status.TIMEOUT or not Method(str(method)).certified
+    assert wall < 2.5

@@ -17,6 +17,7 @@ import pytest
 from bracketalg.cli import build_parser, main
 from bracketalg.cli._options import ExecutorChoice, executor_choice
 from bracketalg.errors import InputError
+from bracketalg.geometry.verdicts import Method
 
 distributed = pytest.importorskip("distributed", reason="the dask extra is not installed")
 
@@ -241,5 +242,7 @@ def test_bench_prove_keeps_its_time_limit_on_daemonic_dask_workers(tmp_path):
         wall = time.perf_counter() - t
     slow, mid = json.loads(out.read_text())["files"][str(f)]["problems"]
     assert mid["status"] == "proved"
-    assert slow["status"] == "timeout" or "stopped at 0.5 s" in slow["note"]
+    # no certified proof within the limit (it takes seconds): a timeout, or the
+    # probabilistic verdict with the exact reduction cut off
+    assert slow["status"] == "timeout" or not Method(slow["method"]).certified
     assert wall < 10  # the slow problem alone takes longer unlimited
