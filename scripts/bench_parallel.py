@@ -14,7 +14,7 @@ measured at the start and at the end: the speed-up the machine allowed during th
     python scripts/bench_parallel.py              # full: catalog septic through 16, discover
                                                   # arcades degree 2 on 10 of its points,
                                                   # bench-prove on two public problem files
-                                                  # (each 30-60 s serial), ~7 minutes on a
+                                                  # (each 30-60 s serial), sized for ~7 minutes on a
                                                   # quiet 2-core machine
     python scripts/bench_parallel.py --quick      # short jobs, ~3 minutes
     python scripts/bench_parallel.py --only catalog,scan [--workers 2]
