@@ -194,7 +194,9 @@ def test_dask_worker_processes_load_shared_input_once_and_lost_ones_are_retried(
                                  batch_size=1))
         assert got == {i: 200_000 + i for i in range(40)}
         workers = [pid for pid in log.read_text().split() if pid != str(os.getpid())]
-        assert len(workers) == len(set(workers)) == 2  # 40 tasks, one load per worker
+        # 40 tasks, a load or two per worker (a worker may receive the value from the
+        # scheduler's broadcast and again from a peer while the broadcast is under way)
+        assert len(set(workers)) == 2 and len(workers) <= 4
         got = dict(map_unordered(_kill_once, range(12), client, shared=marker, batch_size=1))
     assert os.path.exists(marker) and got == {i: 10 * i for i in range(12)}
 
@@ -209,3 +211,37 @@ def test_pool_processes_run_their_blas_on_one_thread():
     pytest.importorskip("threadpoolctl", reason="threadpoolctl (the dask extra) is missing")
     with make_executor("processes", 2) as pool:
         assert set(dict(map_unordered(_blas_threads, range(4), pool)).values()) == {1}
+
+
+def test_maps_in_a_row_with_the_same_shared_value_lose_nothing(cluster):
+    """A second map scattering the value the first one has just released (discover: one map
+    per degree, the same context) must not see its tasks cancelled with the old key."""
+    for rep in range(8):
+        for _ in range(2):
+            got = dict(map_unordered(_affine, range(8), cluster, shared=(rep, 1), batch_size=2))
+            assert got == {i: rep * i + 1 for i in range(8)}
+
+
+def test_ctrl_c_in_the_consumer_cancels_the_rest_on_every_executor(tmp_path, cluster):
+    """A KeyboardInterrupt in the loop that reads the results (Ctrl-C in the parent) leaves
+    the stream at once and cancels what has not started: a window of 2 tasks per worker."""
+    with make_executor("processes", 2) as pool:
+        for k, ex in enumerate((pool, cluster)):
+            folder = tmp_path / str(k)
+            folder.mkdir()
+            with pytest.raises(KeyboardInterrupt):
+                for _ in map_unordered(_slow_mark, range(200), ex, shared=str(folder),
+                                       batch_size=1):
+                    raise KeyboardInterrupt
+            time.sleep(0.3)
+            assert len(list(folder.iterdir())) <= 10, ex
+
+
+def test_items_with_a_cost_run_longest_first():
+    """One worker runs the tasks in the order they were submitted: by decreasing cost
+    (ties in input order), every index once with its own value."""
+    items = [3, 1, 4, 1, 5, 9, 2, 6]
+    with ThreadPoolExecutor(max_workers=1) as one:
+        got = list(map_unordered(_square, items, one, cost=float, batch_size=1))
+    assert [i for i, _ in got] == sorted(range(len(items)), key=lambda i: (-items[i], i))
+    assert dict(got) == {i: x * x for i, x in enumerate(items)}
