@@ -265,3 +265,27 @@ def test_kernel_coordinates_equal_the_expansion(monkeypatch, kind, n, group, deg
     assert [i.symbol for i in expanded.invariants] == [i.symbol for i in via_kernel.invariants]
     for a, b in zip(expanded.invariants, via_kernel.invariants):
         assert a.polynomial == b.polynomial
+
+
+def test_kernel_coordinates_survive_singular_draws(monkeypatch):
+    """A draw of Waring points with a singular evaluation matrix is redrawn on a wider range
+    (entries in [-3, 3] were singular at every draw on the septic's degree 16): here the
+    first draws repeat one point, and the invariants still equal the expansion."""
+    from bracketalg.invariants import generate, umbral
+
+    system = FormSystem.of("binary", [5])
+    expanded = invariant_space(system, "projective", 8, seed=4)
+    drawn = generate.random_waring_points
+    ranges = []
+
+    def degenerate_first(form, count, rng, bound, rank=None):
+        ranges.append(bound)
+        pts = drawn(form, count, rng, bound, rank)
+        return pts if bound > 12 else [pts[0]] * count
+
+    monkeypatch.setattr(generate, "random_waring_points", degenerate_first)
+    monkeypatch.setattr(umbral, "DEFAULT_MAX_TERMS", 3)
+    via_kernel = invariant_space(system, "projective", 8, seed=4)
+    assert [b for b in ranges if b < 2**20][:3] == [3, 12, 48]  # (screening: mod-p points)
+    for a, b in zip(expanded.invariants, via_kernel.invariants, strict=True):
+        assert a.polynomial == b.polynomial

@@ -64,6 +64,7 @@ from bracketalg.parallel import map_unordered, worker_count
 
 __all__ = [
     "DEFAULT_MAX_CANDIDATES",
+    "KERNEL_DRAWS",
     "EXPANSION_TERMS_PER_MONOMIAL",
     "expansion_budget",
     "Invariant",
@@ -229,6 +230,10 @@ def _exact_kernel(system: FormSystem, group: str, degree: int):
     return kernel_invariant_space(system, group, degree, exact=True)
 
 
+#: draws of evaluation points before :func:`kernel_coordinates` gives up
+KERNEL_DRAWS = 10
+
+
 def kernel_coordinates(system: FormSystem, group: str, cand: Candidate, degree: int,
                        seed: int = 0, bound: int = 2**16):
     """The candidate's invariant as Σ c_j K_j over the exact kernel basis K of its degree, as
@@ -250,9 +255,12 @@ def kernel_coordinates(system: FormSystem, group: str, cand: Candidate, degree: 
     ncoef = len(system.coefficient_names)
     waring = _waring_applies(system, group)
     form = system.forms[0]
-    for _ in range(10):
+    for attempt in range(KERNEL_DRAWS):
         if waring:
-            wpts = random_waring_points(form, m, rng, 3)
+            # small entries first (cheap exact values); the range grows with each singular
+            # draw, since entries in [-3, 3] can be singular every time (septic, degree 16)
+            wbound = 3 << (2 * attempt)
+            wpts = random_waring_points(form, m, rng, wbound)
             points = [pt.coefficients(form) for pt in wpts]
         else:
             points = [[rng.randint(-bound, bound) for _ in range(ncoef)] for _ in range(m)]
@@ -274,7 +282,15 @@ def kernel_coordinates(system: FormSystem, group: str, cand: Candidate, degree: 
             if c != 0:
                 out += b * int(c.p)
         return _primitive(out)
-    raise RuntimeError("no non-singular evaluation matrix in 10 draws (probability < 10^-30)")
+    # det(K_j(x_i)) is a non-zero polynomial in the draw's integers (Waring points are
+    # Zariski-dense: generic rank) of degree <= m * degree (coefficient points) or
+    # m * degree * (form degree + 1) (Waring points: a weight times a power of a vector);
+    # Schwartz-Zippel bounds the chance that the last draw was singular
+    last = (m * degree * (form.degree + 1), 2 * wbound + 1) if waring else (m * degree, 2 * bound + 1)
+    raise RuntimeError(
+        f"degree {degree}: no non-singular evaluation matrix in {KERNEL_DRAWS} draws (the "
+        f"last one singular with probability <= {last[0]}/{last[1]} by Schwartz-Zippel); "
+        "this is a bug, please report it")
 
 
 def product_invariant(system: FormSystem, a: Invariant, b: Invariant) -> Invariant:
