@@ -91,6 +91,18 @@ def cluster():
         yield client
 
 
+def test_a_scheduler_this_process_already_has_a_client_of_is_used_through_it(cluster):
+    """``make_executor("dask", scheduler=...)`` inside a process that already has a client
+    of that scheduler (a notebook, the benchmark) uses that client and leaves it open: a
+    second Client on the same IO loop broke tornado's write buffer (AssertionError) during a
+    septic catalog through degree 16."""
+    address = cluster.scheduler.address
+    with make_executor("dask", scheduler=address) as client:
+        assert client is cluster
+        assert sorted(x for _, x in map_unordered(abs, [-1, -2, 3], client)) == [1, 2, 3]
+    assert cluster.status == "running"
+
+
 def test_worker_count_follows_the_pool_size(cluster):
     assert worker_count(None) == 1
     assert worker_count(SerialExecutor()) == 1

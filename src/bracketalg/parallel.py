@@ -622,6 +622,13 @@ def _dask_client(workers: int, scheduler: str | None, connect_timeout: float,
     except ImportError as exc:  # pragma: no cover - depends on the environment
         raise ImportError("the dask executor needs: pip install 'bracketalg[dask]'") from exc
     if scheduler:
+        existing = _running_client(scheduler)
+        if existing is not None:
+            # a second Client of one scheduler in one process (beside the caller's, on the
+            # same IO loop) broke tornado's write buffer under load: use the caller's, and
+            # leave closing it to the caller
+            yield existing
+            return
         try:
             client = Client(scheduler, timeout=connect_timeout)
         except (OSError, TimeoutError, ValueError) as exc:  # refused, timed out, bad URL
@@ -642,6 +649,20 @@ def _dask_client(workers: int, scheduler: str | None, connect_timeout: float,
                                dashboard_address=None)
     with cluster, Client(cluster) as client:
         yield client
+
+
+def _running_client(scheduler: str) -> Any:
+    """This process's default Dask client when it is running and connected to
+    ``scheduler``, else None."""
+    from distributed import default_client  # type: ignore[import-not-found]
+
+    try:
+        client = default_client()
+    except ValueError:  # no client in this process
+        return None
+    if client.status != "running" or client.scheduler.address != scheduler:
+        return None
+    return client
 
 
 @contextmanager
