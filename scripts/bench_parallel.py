@@ -40,6 +40,7 @@ from pathlib import Path
 import numpy as np
 
 from bracketalg.cli import main
+from bracketalg.invariants.generate import clear_kernel_cache
 from bracketalg.parallel import MapStats, make_executor, map_unordered, recording
 
 ROOT = Path(__file__).resolve().parents[1]
@@ -206,6 +207,7 @@ def run(job: Job, extra: list[str], folder: Path) -> tuple[float, list[MapStats]
     if job.name == "scan":
         out.mkdir(exist_ok=True)
     argv = [a.replace("{out}", str(out)) for a in job.argv] + extra
+    clear_kernel_cache()  # each run computes its own exact kernels (no cache across runs)
     with recording() as runs, contextlib.redirect_stdout(io.StringIO()), \
             contextlib.redirect_stderr(io.StringIO()):
         t = time.perf_counter()

@@ -65,6 +65,7 @@ from bracketalg.parallel import map_unordered, worker_count
 __all__ = [
     "DEFAULT_MAX_CANDIDATES",
     "KERNEL_DRAWS",
+    "clear_kernel_cache",
     "EXPANSION_TERMS_PER_MONOMIAL",
     "expansion_budget",
     "Invariant",
@@ -232,6 +233,12 @@ def _exact_kernel(system: FormSystem, group: str, degree: int):
 
 #: draws of evaluation points before :func:`kernel_coordinates` gives up
 KERNEL_DRAWS = 10
+
+
+def clear_kernel_cache() -> None:
+    """Forget the exact kernel bases kept for :func:`kernel_coordinates` (a benchmark that
+    times one catalog several times in one process must not time the cache)."""
+    _exact_kernel.cache_clear()
 
 
 def kernel_coordinates(system: FormSystem, group: str, cand: Candidate, degree: int,
