@@ -444,7 +444,7 @@ def screen_tableaux(
     def flush(batch: list[Candidate]) -> None:
         deadline.check()
         values = (evaluate(batch) if evaluate is not None
-                  else _evaluate_batches(system, batch, points, p, executor))
+                  else _per_worker(_screen_batch, batch, (system, points, p), executor))
         for cand, vals in zip(batch, values):
             if screen.full():
                 break
@@ -455,12 +455,13 @@ def screen_tableaux(
                 f"/{dimension if dimension is not None else '?'} invariants"
             )
 
+    workers = worker_count(executor)  # once: a Dask client answers by a scheduler round trip
+
     def size() -> int:
         # a batch need not be much larger than what is missing (late degrees lack only a few
         # generators, and every candidate costs an evaluation at every point)
         if dimension is None:
             return batch_size
-        workers = worker_count(executor)
         return max(workers, min(batch_size, 2 * (dimension - echelon.rank)))
 
     def run(source_iter, first_pass: bool) -> None:
@@ -626,15 +627,16 @@ def invariant_space(
     )
 
 
-def _evaluate_batches(system, batch, points, p, executor) -> list[list[int]]:
-    """Screen a batch in the calling process, or split it into one part per worker."""
-    parts = min(worker_count(executor), len(batch))
+def _per_worker(job, items: list, shared, executor) -> list:
+    """``job(shared, items)`` (one result per item), in the calling process or with the
+    items split into one part per worker of ``executor`` (``shared`` sent once), the results
+    put back in the items' order."""
+    parts = min(worker_count(executor), len(items))
     if parts < 2:
-        return _screen_batch((system, points, p), batch)
-    chunks = [batch[i::parts] for i in range(parts)]
-    out: list[list[int]] = [[] for _ in batch]
-    for i, res in map_unordered(_screen_batch, chunks, executor, shared=(system, points, p),
-                                batch_size=1):  # retried
+        return job(shared, items)
+    chunks = [items[i::parts] for i in range(parts)]
+    out: list = [None] * len(items)
+    for i, res in map_unordered(job, chunks, executor, shared=shared, batch_size=1):  # retried
         for j, vals in enumerate(res):
             out[i + parts * j] = vals
     return out
@@ -660,14 +662,4 @@ def evaluate_at_waring_points(cands: Sequence[Candidate], form, points, p: int,
     ...     waring_value_mod(cand.monomial, 2, Form(2, 4), pts, q)]
     True
     """
-    cands = list(cands)
-    parts = min(worker_count(executor), len(cands))
-    if parts < 2:
-        return _waring_batch((form, list(points), p), cands)
-    chunks = [cands[i::parts] for i in range(parts)]
-    out: list[list[int]] = [[] for _ in cands]
-    for i, res in map_unordered(_waring_batch, chunks, executor, shared=(form, list(points), p),
-                                batch_size=1):
-        for j, vals in enumerate(res):
-            out[i + parts * j] = vals
-    return out
+    return _per_worker(_waring_batch, list(cands), (form, list(points), p), executor)
