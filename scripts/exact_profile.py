@@ -29,7 +29,7 @@ from bracketalg.algebra.multimodular import ModRing, UnluckyPrime, prime
 from bracketalg.alphageometry import read_problems
 from bracketalg.alphageometry.translate import translate
 from bracketalg.errors import InfeasibleError, TooExpensiveError
-from bracketalg.geometry.checker import _Degenerate, _LazyCoordinates, _ModForward
+from bracketalg.geometry.checker import _Coordinates, _Degenerate, _ModForward
 from bracketalg.geometry.goals import goal_polynomials, is_inequality_goal
 from bracketalg.geometry.reductor import I_UNIT
 from bracketalg.geometry.strategy import choose_goals, make_prover
@@ -116,7 +116,7 @@ def profile(problem, seconds: float) -> tuple[str, str]:
         return "rational, sign goals only", f"{head}; {forward}"
     try:
         vals, t = _timed(seconds, lambda: goal_polynomials(
-            pr.norm, equalities[0], _LazyCoordinates(fwd), ring.imaginary_unit()))
+            pr.norm, equalities[0], _Coordinates(st.red, fwd.value), ring.imaginary_unit()))
     except _Alarm:
         return ("rational, one prime over the time", f"{head}; {forward}; mod p over {seconds:g}s")
     except (UnluckyPrime, _Degenerate) as exc:

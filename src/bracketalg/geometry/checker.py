@@ -178,7 +178,7 @@ class TowerReductorSet(ReductorSet):
                  goal_polynomials(config, goal, self.symbols, self.gens[I_UNIT])]
 
         def forward(state: _Forward) -> list[Reduction]:
-            values = goal_polynomials(config, goal, _Coordinates(state),
+            values = goal_polynomials(config, goal, _Coordinates(state.red, state.element),
                                       Element(state.tower, Fraction.of(self.gens[I_UNIT])))
             return [state.reduction(v.value.num, v.rules) if isinstance(v, Element)
                     else state.reduction(self.as_poly(v), frozenset()) for v in values]
@@ -224,7 +224,7 @@ class TowerReductorSet(ReductorSet):
 
         def program(ring):
             fwd = _ModForward(state, ring)
-            coords = _LazyCoordinates(fwd)
+            coords = _Coordinates(state.red, fwd.value)
             out = []
             for v in goal_polynomials(config, goal, coords, ring.imaginary_unit()):
                 if not isinstance(v, ModValue):
@@ -297,40 +297,21 @@ BRANCH_TERMS = 20_000
 
 
 class _Coordinates(Mapping):
-    """Object name -> its coordinates as tower elements (computed on demand)."""
+    """Object name -> its coordinates, each computed on demand by ``value(index)`` of the
+    reductor's variable (tower elements of :class:`_Forward`, or the images modulo one prime
+    of :class:`_ModForward`)."""
 
-    def __init__(self, state: _Forward):
-        self.state = state
-
-    def __getitem__(self, name: str) -> tuple[Element, ...]:
-        st = self.state
-        out = []
-        for v in st.red.coords[name]:
-            i = st.red.index[v]
-            out.append(Element(st.tower, st._value(i), frozenset(st.rules_of[i])))
-        return tuple(out)
-
-    def __iter__(self):
-        return iter(self.state.red.coords)
-
-    def __len__(self) -> int:
-        return len(self.state.red.coords)
-
-
-class _LazyCoordinates(Mapping):
-    """Object name -> its coordinates' images (:class:`_ModForward`, on demand)."""
-
-    def __init__(self, fwd: _ModForward):
-        self.fwd = fwd
+    def __init__(self, red, value):
+        self.red, self.value = red, value
 
     def __getitem__(self, name: str) -> tuple:
-        return self.fwd.coordinates(name)
+        return tuple(self.value(self.red.index[v]) for v in self.red.coords[name])
 
     def __iter__(self):
-        return iter(self.fwd.state.red.coords)
+        return iter(self.red.coords)
 
     def __len__(self) -> int:
-        return len(self.fwd.state.red.coords)
+        return len(self.red.coords)
 
 
 class _ModForward:
@@ -344,14 +325,6 @@ class _ModForward:
         self.state, self.ring = state, ring
         self.values: dict[int, ModValue] = {}
         self.used: set[str] = set()
-
-    def coordinates(self, name: str) -> tuple[ModValue, ...]:
-        st = self.state
-        out = []
-        for v in st.red.coords[name]:
-            i = st.red.index[v]
-            out.append(self.value(i))
-        return tuple(out)
 
     def _args(self, poly) -> dict[int, ModValue]:
         return {i: self.value(i) for i, d in enumerate(poly.degrees())
@@ -433,6 +406,10 @@ class _Forward:
             return
         if int(poly(*self.red.point)) % self.red.p == 0:
             raise _Degenerate(what)
+
+    def element(self, i: int) -> Element:
+        """Variable ``i``'s value as a tower element, with the rules it rests on."""
+        return Element(self.tower, self._value(i), frozenset(self.rules_of[i]))
 
     def _value(self, i: int) -> Fraction:
         if i in self.values:
