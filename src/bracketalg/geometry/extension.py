@@ -36,6 +36,7 @@ import flint
 
 from bracketalg.algebra.polynomials import coefficients_in
 from bracketalg.algebra.towers import Element, Fraction, Tower, divide, substitute
+from bracketalg.geometry.solve import Elimination
 
 __all__ = [
     "MAX_DEGREE",
@@ -49,8 +50,6 @@ __all__ = [
 
 #: the largest degree of an adjoined root (an irreducible factor of larger degree is skipped)
 MAX_DEGREE = 8
-#: points kept per system
-MAX_ROOTS = 64
 
 
 class Extension:
@@ -229,16 +228,17 @@ def to_complex(x, ext: Extension, root: complex) -> complex:
 # ----------------------------------------------------------------------------- the solver
 
 
-class _Arith:
-    """Polynomials of the solver's ring (its variables and ``z`` last) modulo ``m(z)``;
-    values are polynomials in ``z`` (GF(p)) or tower fractions (QQ)."""
+class _Arith(Elimination):
+    """The elimination of :class:`~bracketalg.geometry.solve.Elimination` on polynomials of
+    the solver's ring (its variables and ``z`` last) modulo ``m(z)``; unknowns are variable
+    indices, values are polynomials in ``z`` (GF(p)) or tower fractions (QQ)."""
 
-    def __init__(self, ring, base: int | None, ext: Extension | None):
+    def __init__(self, ring, base: int | None, ext: Extension | None, rng: random.Random):
+        super().__init__(rng)
         self.ring, self.base = ring, base
         self.iz = ring.nvars() - 1
         self.z = ring.gens()[self.iz]
         self.locked = ext is not None  # no further extension once the values lie in one
-        self.randomized: set[int] = set()
         self.set_modulus(ext.modulus if ext is not None else (0, 1))
 
     def set_modulus(self, coeffs: Sequence) -> None:
@@ -344,6 +344,28 @@ class _Arith:
 
     def z_only(self, f) -> bool:
         return not any(d for i, d in enumerate(f.degrees()) if i != self.iz)
+
+    constant = z_only
+
+    def variables(self, f) -> set[int]:
+        return {i for i, d in enumerate(f.degrees()) if d and i != self.iz}
+
+    def degree(self, f, v: int) -> int:
+        return f.degrees()[v]
+
+    def linear_parts(self, f, v: int) -> tuple:
+        parts = coefficients_in(f, v)
+        return parts[1], parts.get(0, self.ring.constant(0))
+
+    def resultant(self, f, g, v: int):
+        return f.resultant(g, self.ring.names()[v])
+
+    def solve_linear(self, c1, c0):
+        return self.divide(self.neg(c0), c1)
+
+    def random(self):
+        return self.const(self.rng.randrange(self.base) if self.base else
+                          flint.fmpq(self.rng.randrange(-97, 98), self.rng.randrange(1, 17)))
 
     # -- univariate roots -------------------------------------------------------------------
 
@@ -480,85 +502,6 @@ def _gcd(a: list, b: list) -> list:
     return a
 
 
-def _variables(ar: _Arith, f) -> set[int]:
-    return {i for i, d in enumerate(f.degrees()) if d and i != ar.iz}
-
-
-def _solve(ar: _Arith, rng, polys: list, left: list[int], rooted: bool) -> list[dict]:
-    clean, seen = [], set()
-    for f in polys:
-        f = ar.normal(f)
-        if f == 0:
-            continue
-        if ar.z_only(f):
-            return []
-        key = str(f)
-        if key not in seen:
-            seen.add(key)
-            clean.append(f)
-    polys = clean
-    if not left:
-        return [{}]
-    occurs = set().union(*(_variables(ar, f) for f in polys)) if polys else set()
-    free = [v for v in left if v not in occurs]
-    if free:
-        point = {v: ar.const(rng.randrange(ar.base) if ar.base else
-                             flint.fmpq(rng.randrange(-97, 98), rng.randrange(1, 17)))
-                 for v in free}
-        ar.randomized.update(free)
-        sub = [ar.subs(f, point) for f in polys]
-        rest = [v for v in left if v in occurs]
-        return [{**point, **s} for s in _solve(ar, rng, sub, rest, rooted)]
-    single = [f for f in polys if len(_variables(ar, f)) == 1]
-    if single:
-        v = min((next(iter(_variables(ar, f))) for f in single), key=left.index)
-        out = []
-        for r in ar.roots([f for f in single if _variables(ar, f) == {v}], v):
-            sub = [ar.subs(f, {v: r}) for f in polys]
-            out += [{v: r, **s} for s in _solve(ar, rng, sub, [u for u in left if u != v], True)]
-            if len(out) >= MAX_ROOTS:
-                break
-        return out
-    linear = [(f, v) for f in polys for v in _variables(ar, f) if f.degrees()[v] == 1]
-    if linear:
-        def cost(item):  # the choice of :func:`bracketalg.geometry.solve.solve_system`
-            f, v = item
-            c1 = coefficients_in(f, v)[1]
-            return (not ar.z_only(c1), len(_variables(ar, c1)), len(f), -left.index(v))
-
-        f, v = min(linear, key=cost)
-        parts = coefficients_in(f, v)
-        c1, c0 = parts[1], parts.get(0, ar.ring.constant(0))
-        sub = [g if not g.degrees()[v] else f.resultant(g, ar.ring.names()[v])
-               for g in polys if g is not f]
-        out = []
-        for s in _solve(ar, rng, sub, [u for u in left if u != v], rooted):
-            d = ar.value(c1, s)
-            if not ar.is_zero(d):
-                out.append({v: ar.divide(ar.neg(ar.value(c0, s)), d), **s})
-        return out
-    name = min(occurs, key=lambda v: (min(f.degrees()[v] for f in polys if f.degrees()[v]),
-                                      -left.index(v)))
-    having = [f for f in polys if f.degrees()[name]]
-    f = min(having, key=lambda g: (g.degrees()[name], len(g)))
-    sub = [g for g in polys if not g.degrees()[name]]
-    for g in having:
-        if g is not f:
-            r = f.resultant(g, ar.ring.names()[name])
-            if r != 0:
-                sub.append(r)
-    out = []
-    for s in _solve(ar, rng, sub, [u for u in left if u != name], rooted):
-        uni = [ar.subs(g, s) for g in having]
-        uni = [u for u in uni if u != 0]
-        if any(ar.z_only(u) for u in uni) or not uni:
-            continue
-        out += [{name: r, **s} for r in ar.roots(uni, name)]
-        if len(out) >= MAX_ROOTS:
-            break
-    return out
-
-
 def solve_in_extension(polys: Sequence, names: Sequence[str], base: int | None,
                        rng: random.Random, known: dict[str, Any] | None = None,
                        ext: Extension | None = None, fix: Sequence[str] = ()
@@ -611,17 +554,14 @@ def solve_in_extension(polys: Sequence, names: Sequence[str], base: int | None,
             den = den * c.q // flint.fmpz(den).gcd(c.q)
         return ring.from_dict({e: int(c * den) for e, c in out.items()})
 
-    ar = _Arith(ring, base, ext)
+    ar = _Arith(ring, base, ext, rng)
     idx = {n: i for i, n in enumerate(order)}
     point = {idx[n]: ar.from_element(v) for n, v in known.items()}
-    chosen = {idx[n]: ar.const(rng.randrange(base) if base else
-                               flint.fmpq(rng.randrange(-97, 98), rng.randrange(1, 17)))
-              for n in fix}
+    chosen = {idx[n]: ar.random() for n in fix}
     ar.randomized.update(chosen)
     point.update(chosen)
     eqs = [ar.subs(lift(f), point) for f in polys]
-    found = [{**chosen, **s} for s in
-             _solve(ar, rng, eqs, [idx[n] for n in names if n not in fix], False)]
+    found = [{**chosen, **s} for s in ar.solve(eqs, [idx[n] for n in names if n not in fix])]
     field = ar.extension() if ext is None else ext
     out, seen = [], set()
     for s in found:

@@ -36,6 +36,8 @@ import flint
 from bracketalg.geometry.dof import Field
 
 __all__ = [
+    "Elimination",
+    "FieldElimination",
     "Jet",
     "SolveStatus",
     "jacobian_rank",
@@ -114,110 +116,206 @@ def _univariate_roots(f, name: str, fld: Field) -> list:
     return out
 
 
-def _clean(polys: list) -> list | None:
-    """The non-zero polynomials without repeats; None when one is a non-zero constant."""
-    out, seen = [], set()
-    for f in polys:
-        if f == 0:
-            continue
-        if f.is_constant():
-            return None
-        key = str(f)
-        if key not in seen:
-            seen.add(key)
-            out.append(f)
-    return out
+class Elimination:
+    """The elimination of :func:`solve_system`, written once over an arithmetic.
 
+    The search: drop zero and repeated equations (a non-zero constant one: no point); give
+    the unknowns that no equation constrains random values; take the roots of a univariate
+    equation; substitute a variable of degree one (a resultant with ``c1 v + c0``); otherwise
+    eliminate the variable of lowest degree by resultants with its equation of lowest degree,
+    and lift each point of the rest by the common roots of the equations in that variable.
 
-class _Run:
-    """One solve: the field, the random source and what happened."""
+    A subclass gives the arithmetic (the hooks below): here the points' coordinates lie in
+    GF(p) or QQ (:class:`FieldElimination`); in :mod:`bracketalg.geometry.extension`, in
+    an extension of it adjoined on the way.  ``randomized`` collects the unknowns that got random values, ``inconsistent``
+    whether the system has no point at all (rather than none in the field).
+    """
 
-    def __init__(self, fld: Field, rng: random.Random):
-        self.fld, self.rng = fld, rng
+    def __init__(self, rng: random.Random):
+        self.rng = rng
         self.inconsistent = False
-        self.randomized: set[str] = set()
+        self.randomized: set = set()
 
+    # -- the hooks ---------------------------------------------------------------------------
 
-def _solve(run: _Run, polys: list, left: list[str], rooted: bool) -> list[dict]:
-    polys = _clean(polys)
-    if polys is None:
-        if not rooted:
-            run.inconsistent = True
-        return []
-    if not left:
-        return [{}]
-    occurs = set().union(*map(variables_of, polys)) if polys else set()
-    unconstrained = [v for v in left if v not in occurs]
-    if unconstrained:  # free coordinates of the solution set: random values
-        point = {v: run.fld.random(run.rng) for v in unconstrained}
-        run.randomized.update(unconstrained)
-        rest = [v for v in left if v in occurs]
-        return [{**point, **s} for s in _solve(run, polys, rest, rooted)]
-    # a univariate polynomial: its roots
-    single = [(f, next(iter(variables_of(f)))) for f in polys if len(variables_of(f)) == 1]
-    if single:
-        name = min((v for _, v in single), key=lambda v: (left.index(v),))
-        g = None
-        for f, v in single:
-            if v == name:
-                g = f if g is None else g.gcd(f)
+    def normal(self, f):
+        """The equation ``f`` in normal form (e.g. reduced modulo a defining polynomial)."""
+        return f
+
+    def constant(self, f) -> bool:
+        """Whether ``f`` (in normal form, non-zero) involves no unknown."""
+        raise NotImplementedError
+
+    def variables(self, f) -> set:
+        """The unknowns of ``f`` (the keys of :meth:`solve`'s ``left``)."""
+        raise NotImplementedError
+
+    def degree(self, f, v) -> int:
+        raise NotImplementedError
+
+    def linear_parts(self, f, v) -> tuple:
+        """``(c1, c0)`` with ``f = c1 v + c0`` (``f`` of degree one in ``v``)."""
+        raise NotImplementedError
+
+    def resultant(self, f, g, v):
+        raise NotImplementedError
+
+    def subs(self, f, point: dict):
+        """The equation ``f`` with the unknowns of ``point`` replaced by their values, in
+        normal form."""
+        raise NotImplementedError
+
+    def value(self, f, point: dict):
+        """``f``, whose unknowns ``point`` all gives, at ``point``."""
+        raise NotImplementedError
+
+    def is_zero(self, x) -> bool:
+        return x == 0
+
+    def solve_linear(self, c1, c0):
+        """``-c0 / c1`` for values ``c1 != 0`` and ``c0``."""
+        return -c0 / c1
+
+    def random(self):
+        """A random value of an unconstrained unknown."""
+        raise NotImplementedError
+
+    def roots(self, polys: list, v) -> list:
+        """The common roots of ``polys`` (non-zero equations in ``v`` alone)."""
+        raise NotImplementedError
+
+    # -- the search ----------------------------------------------------------------------------
+
+    def _clean(self, polys: list) -> list | None:
+        """The non-zero equations in normal form without repeats; None when one is a
+        non-zero constant."""
+        out, seen = [], set()
+        for f in polys:
+            f = self.normal(f)
+            if f == 0:
+                continue
+            if self.constant(f):
+                return None
+            key = str(f)
+            if key not in seen:
+                seen.add(key)
+                out.append(f)
+        return out
+
+    def solve(self, polys: list, left: list, rooted: bool = False) -> list[dict]:
+        """Points (unknown -> value) of ``polys`` in the unknowns ``left``, at most
+        :data:`MAX_ROOTS`; ``rooted``: the caller has fixed a root already (a system without
+        a point then says nothing of the whole)."""
+        polys = self._clean(polys)
+        if polys is None:
+            if not rooted:
+                self.inconsistent = True
+            return []
+        if not left:
+            return [{}]
+        occurs = set().union(*map(self.variables, polys)) if polys else set()
+        unconstrained = [v for v in left if v not in occurs]
+        if unconstrained:  # free coordinates of the solution set: random values
+            point = {v: self.random() for v in unconstrained}
+            self.randomized.update(unconstrained)
+            rest = [v for v in left if v in occurs]
+            return [{**point, **s} for s in self.solve(polys, rest, rooted)]
+        single = [(f, next(iter(self.variables(f)))) for f in polys
+                  if len(self.variables(f)) == 1]
+        if single:  # a univariate equation: its roots
+            name = min((v for _, v in single), key=left.index)
+            out = []
+            for r in self.roots([f for f, v in single if v == name], name):
+                sub = [self.subs(f, {name: r}) for f in polys]
+                out += [{name: r, **s}
+                        for s in self.solve(sub, [v for v in left if v != name], True)]
+                if len(out) >= MAX_ROOTS:
+                    break
+            return out
+        linear = [(f, v) for f in polys for v in self.variables(f) if self.degree(f, v) == 1]
+        if linear:  # a variable of degree one: substitution
+            def cost(item):
+                f, v = item
+                c1 = self.linear_parts(f, v)[0]
+                return (not self.constant(c1), len(self.variables(c1)), len(f), -left.index(v))
+
+            f, name = min(linear, key=cost)
+            c1, c0 = self.linear_parts(f, name)
+            sub = [g if name not in self.variables(g) else self.resultant(f, g, name)
+                   for g in polys if g is not f]
+            out = []
+            found = self.solve(sub, [v for v in left if v != name], rooted)
+            for s in found:
+                d = self.value(c1, s)
+                if not self.is_zero(d):
+                    out.append({name: self.solve_linear(d, self.value(c0, s)), **s})
+            if found and not out and not rooted:
+                self.inconsistent = True  # solutions only where the coefficient c1 vanishes
+            return out
+        # otherwise: eliminate by resultants with the equation of lowest degree in a variable
+        name = min(occurs, key=lambda v: (min(self.degree(f, v) for f in polys
+                                              if v in self.variables(f)), -left.index(v)))
+        having = [f for f in polys if name in self.variables(f)]
+        f = min(having, key=lambda g: (self.degree(g, name), len(g)))
+        sub = [g for g in polys if name not in self.variables(g)]
+        for g in having:
+            if g is not f:
+                r = self.resultant(f, g, name)
+                if r != 0:  # else a common factor: g is used again when ``name`` is solved
+                    sub.append(r)
         out = []
-        for r in _univariate_roots(g, name, run.fld):
-            sub = [f.subs({name: r}) for f in polys]
-            out += [{name: r, **s} for s in _solve(run, sub, [v for v in left if v != name], True)]
+        for s in self.solve(sub, [v for v in left if v != name], rooted):
+            uni = [self.subs(g, s) for g in having]
+            uni = [u for u in uni if u != 0]
+            if any(self.constant(u) for u in uni):
+                continue
+            if not uni:
+                out.append({name: self.random(), **s})
+                self.randomized.add(name)
+                continue
+            out += [{name: r, **s} for r in self.roots(uni, name)]
             if len(out) >= MAX_ROOTS:
                 break
         return out
-    # a variable of degree one: substitution
-    linear = [(f, v) for f in polys for v in variables_of(f) if _degree(f, v) == 1]
-    if linear:
-        def cost(item):
-            f, v = item
-            c1 = f.derivative(v)  # the coefficient of v (f has degree one in v)
-            return (not c1.is_constant(), sum(1 for d in c1.degrees() if d), len(f),
-                    -left.index(v))
 
-        f, name = min(linear, key=cost)
-        c1, c0 = _split_linear(f, name)
-        sub = [g if name not in variables_of(g) else f.resultant(g, name)
-               for g in polys if g is not f]
-        out = []
-        found = _solve(run, sub, [v for v in left if v != name], rooted)
-        for s in found:
-            d = _value(c1, s, run.fld)
-            if d != 0:
-                out.append({name: -_value(c0, s, run.fld) / d, **s})
-        if found and not out and not rooted:
-            run.inconsistent = True  # solutions only where the coefficient c1 vanishes
-        return out
-    # otherwise: eliminate by resultants with the polynomial of lowest degree in a variable
-    name = min(occurs, key=lambda v: (min(_degree(f, v) for f in polys if v in variables_of(f)),
-                                      -left.index(v)))
-    having = [f for f in polys if name in variables_of(f)]
-    f = min(having, key=lambda g: (_degree(g, name), len(g)))
-    sub = [g for g in polys if name not in variables_of(g)]
-    for g in having:
-        if g is not f:
-            r = f.resultant(g, name)
-            if r != 0:  # else a common factor: g is used again when ``name`` is solved
-                sub.append(r)
-    out = []
-    for s in _solve(run, sub, [v for v in left if v != name], rooted):
-        uni = [g.subs(s) if s else g for g in having]
-        uni = [u for u in uni if u != 0]
-        if any(u.is_constant() for u in uni):
-            continue
-        if not uni:
-            out.append({name: run.fld.random(run.rng), **s})
-            run.randomized.add(name)
-            continue
-        g = uni[0]
-        for u in uni[1:]:
-            g = g.gcd(u)
-        out += [{name: r, **s} for r in _univariate_roots(g, name, run.fld)]
-        if len(out) >= MAX_ROOTS:
-            break
-    return out
+
+class FieldElimination(Elimination):
+    """:class:`Elimination` with coordinates in GF(p) or QQ: equations are polynomials of
+    :func:`mpoly_context`, unknowns their variables' names, values elements of ``fld``."""
+
+    def __init__(self, fld: Field, rng: random.Random):
+        super().__init__(rng)
+        self.fld = fld
+
+    def constant(self, f) -> bool:
+        return f.is_constant()
+
+    def variables(self, f) -> set:
+        return variables_of(f)
+
+    def degree(self, f, v) -> int:
+        return _degree(f, v)
+
+    def linear_parts(self, f, v) -> tuple:
+        return _split_linear(f, v)
+
+    def resultant(self, f, g, v):
+        return f.resultant(g, v)
+
+    def subs(self, f, point: dict):
+        return f.subs(point) if point else f
+
+    def value(self, f, point: dict):
+        return _value(f, point, self.fld)
+
+    def random(self):
+        return self.fld.random(self.rng)
+
+    def roots(self, polys: list, v) -> list:
+        g = polys[0]
+        for f in polys[1:]:
+            g = g.gcd(f)
+        return _univariate_roots(g, v, self.fld)
 
 
 def solve_system(polys: Sequence, names: Sequence[str], fld: Field, rng: random.Random
@@ -243,8 +341,8 @@ def solve_system(polys: Sequence, names: Sequence[str], fld: Field, rng: random.
         The points (name -> value), each checked against ``polys``, at most
         :data:`MAX_ROOTS`; how the search ended; the variables that were free (random).
     """
-    run = _Run(fld, rng)
-    found = _solve(run, list(polys), list(names), False)
+    run = FieldElimination(fld, rng)
+    found = run.solve(list(polys), list(names))
     good, seen = [], set()
     for s in found:
         key = tuple(s.get(v) for v in names)
