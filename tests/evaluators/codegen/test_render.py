@@ -189,3 +189,28 @@ def test_runtime_library_is_shared_by_modules():
     # double-double by the shared library: (2^-40)^3 exactly
     assert f.module._dd(X, f.module._OUT, f.module._DEN)[0, 0] == 2.0**-120
     assert g.module._dd(X, g.module._OUT, g.module._DEN)[0, 1] == (1.0 + 2**-40) ** 2
+
+
+@needs_cc
+def test_fused_c_bound_of_squares_and_constants_is_the_magnitude_program():
+    """Squares (whose bound is their own value, no ``abs``) and constant operands (vector
+    tables beside each function): on rows with negative entries the fused C kernel's bounds
+    are those of the numpy backend (the magnitude program run on ``|C|``, an independent
+    path) and bound the actual error against exact rational evaluation."""
+    ctx = flint.fmpq_mpoly_ctx.get(("x", "y", "z"), "lex")
+    x, y, z = ctx.gens()
+    ps = [(x**2 - 3 * y**2) ** 2 * z + 5 * x**2 * y**2 * z - 7 * z**5 + 11 * x**4 * y,
+          (x * y) ** 2 * (z**2 - 2 * x * z) ** 2 - 13 * y**6]
+    names = ("x", "y", "z")
+    f = compile_polynomials(ps, names, backend="c")
+    text = render(plan_polynomials(ps, names), "c")["c"].split("#ifdef BRACKETALG_RT_0")[0]
+    assert "HIDDEN_DATA vd k_all_0_K[" in text and " * 7.0;" not in text
+    ref = compile_polynomials(ps, names, backend="numpy")
+    X = -np.abs(np.random.default_rng(SEED + 9).standard_normal((2003, 3)))
+    X[::3, 1] *= -1
+    values, bounds, _ = f.module._k_all(X, 1, 1e-12)
+    np.testing.assert_allclose(bounds, ref.error_bound(X), rtol=1e-13)
+    ex = exact(ps, X)
+    assert np.all(np.abs(values - ex) <= bounds)
+    raw = compile_polynomials(ps, names, backend="c", checked=False)
+    np.testing.assert_allclose(raw(X), ex, rtol=1e-9)

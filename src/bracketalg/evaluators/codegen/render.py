@@ -10,6 +10,7 @@ from __future__ import annotations
 
 import hashlib
 import math
+import re
 from collections.abc import Callable, Sequence
 
 from bracketalg import __version__
@@ -28,6 +29,7 @@ from bracketalg.evaluators.codegen.templates import (
     _NUMPY_RUNTIME,
     C_FLAGS,
     C_INTERPRET,
+    C_LANES,
     C_LARGE,
     C_OPT_LARGE,
     C_OPT_SMALL,
@@ -92,12 +94,19 @@ def _magnitudes(prog: Program, outs: Sequence[int]) -> dict[int, str]:
     A *pure product* (an input, a constant, or a product of pure products) has no
     subtraction below it, so its magnitude computed in floating point is exactly ``|value|``
     (rounding is symmetric: ``fl(|a||b|) = |fl(ab)|``): it costs an ``abs`` (a bit mask, on
-    any floating-point pipe) instead of a multiplication.  Sums and the other products
+    any floating-point pipe) instead of a multiplication, and nothing when it is a square or
+    a product of squares and non-negative constants (its computed value is then ``+0`` or
+    positive: rounding keeps the sign, ``fl(a·a) ≥ 0``, also for ``a = -0``).  Sums and the other products
     follow the magnitude program (``M_a + M_b`` for add and sub, ``M_a M_b`` for mul)."""
     pure = [False] * len(prog.ops)
+    nonneg = [False] * len(prog.ops)  # a pure product whose computed value is never negative
     for i in prog.live_ops(outs):
         op = prog.ops[i]
         pure[i] = op[0] in ("var", "const") or (op[0] == "mul" and pure[op[1]] and pure[op[2]])
+        if op[0] == "const":
+            nonneg[i] = op[1] >= 0
+        elif op[0] == "mul" and pure[i]:
+            nonneg[i] = op[1] == op[2] or (nonneg[op[1]] and nonneg[op[2]])
     need = [False] * len(prog.ops)
     for k in outs:
         need[prog.outputs[k]] = True
@@ -108,7 +117,9 @@ def _magnitudes(prog: Program, outs: Sequence[int]) -> dict[int, str]:
     for i, op in enumerate(prog.ops):
         if not need[i] or op[0] == "const":
             continue
-        if pure[i]:
+        if nonneg[i]:  # a square or a product of squares and positive constants
+            out[i] = f"t{i}"
+        elif pure[i]:
             out[i] = f"abs(t{i})"
         else:
             sym = "*" if op[0] == "mul" else "+"
@@ -185,6 +196,12 @@ def _kernel_numba(kernel: Kernel) -> list[str]:
     return lines
 
 
+# A constant operand of a kernel statement, ``K(<literal>)``: :func:`_chunks` moves it to a
+# table of full vectors beside its function, a writable (hidden) array so that the compiler
+# takes it as a memory operand instead of broadcasting the scalar before every use (disc7:
+# 648 broadcasts, 20 % of the instructions of the raw kernel; about 9 % of its time).
+_KONST = re.compile(r"K\(([^()]*)\)")
+
 _C_SIG = ("(const double *restrict X, double *restrict O, double *restrict B, "
           "vd *restrict S, vl *restrict F, double rt)")
 
@@ -216,16 +233,27 @@ def _chunks(fname: str, statements: Sequence[tuple[int, str, tuple[int, ...]]],
                 spill.setdefault(x, len(spill))
     bodies: list[list[str]] = [[f"const vd {names(x)} = S[{spill[x]}];" for x in loads[c]]
                                for c in range(nchunks)]
+    tables: list[dict[str, int]] = [{} for _ in range(nchunks)]
+
+    def table(c: int) -> Callable[[re.Match], str]:
+        def ref(m: re.Match) -> str:
+            return f"{fname}_{c}_K[{tables[c].setdefault(m.group(1), len(tables[c]))}]"
+        return ref
+
     for pos, (key, rhs, _) in enumerate(statements):
-        body = bodies[pos // C_CHUNK]
-        body.append(f"const vd {names(key)} = {rhs};")
+        c = pos // C_CHUNK
+        body = bodies[c]
+        body.append(f"const vd {names(key)} = {_KONST.sub(table(c), rhs)};")
         if key in spill:
             body.append(f"S[{spill[key]}] = {names(key)};")
     bodies[-1] += [line for line, _ in stores]
     functions = []
     for c, body in enumerate(bodies):
-        functions.append((len(body), [f"#define NC {nc}", f"#define NO {no}",
-                                      f"HIDDEN void {fname}_{c}{_C_SIG}", "{"]
+        head = [f"#define NC {nc}", f"#define NO {no}"]
+        if tables[c]:
+            splat = ", ".join("{" + ", ".join([x] * C_LANES) + "}" for x in tables[c])
+            head.append(f"HIDDEN_DATA vd {fname}_{c}_K[{len(tables[c])}] = {{{splat}}};")
+        functions.append((len(body), head + [f"HIDDEN void {fname}_{c}{_C_SIG}", "{"]
                           + ["    " + t for t in body] + ["}", "#undef NC", "#undef NO", ""]))
     return functions, len(spill)
 
@@ -252,8 +280,8 @@ def _c_statements(prog: Program, outs: Sequence[int], fused: bool, load: str
             out.append((i, load.format(v=op[1]), ()))
         else:
             a, b = op[1], op[2]
-            ta = _literal(ops[a][1]) if isconst[a] else f"t{a}"
-            tb = _literal(ops[b][1]) if isconst[b] else f"t{b}"
+            ta = f"K({_literal(ops[a][1])})" if isconst[a] else f"t{a}"
+            tb = f"K({_literal(ops[b][1])})" if isconst[b] else f"t{b}"
             used = (a,) if isconst[b] else (b,) if isconst[a] else (a, b)
             out.append((i, ta + sym[kind] + tb, () if isconst[a] and isconst[b] else used))
         m = mags.get(i)
@@ -261,10 +289,14 @@ def _c_statements(prog: Program, outs: Sequence[int], fused: bool, load: str
             continue
         if m[0] == "a":  # abs(t<i>): a pure product
             out.append((n + i, f"vabs(t{i})", (i,)))
+        elif m[0] == "t":  # a non-negative pure product: its own value (a register copy)
+            out.append((n + i, m, (i,)))
         else:
             a, b = op[1], op[2]
+            ma = f"K({_literal(abs(ops[a][1]))})" if isconst[a] else f"m{a}"
+            mb = f"K({_literal(abs(ops[b][1]))})" if isconst[b] else f"m{b}"
             used = (n + a,) if isconst[b] else (n + b,) if isconst[a] else (n + a, n + b)
-            out.append((n + i, m, used))
+            out.append((n + i, ma + (" * " if kind == "mul" else " + ") + mb, used))
     return out
 
 

@@ -49,6 +49,8 @@ static inline vd vabs(vd v)
     return (vd)((vl)v & ((vl){{}} + INT64_MAX));
 }}
 #define HIDDEN __attribute__((noinline, visibility("hidden")))
+/* a kernel function's constant operands, as full vectors (see render._KONST) */
+#define HIDDEN_DATA __attribute__((visibility("hidden"), aligned(sizeof(vd))))
 /* FMS(a, b, c) = a b - c with one rounding: the exact error of a product (TwoProduct). */
 #if defined(__FMA__) && LANES == 4
 #include <immintrin.h>
