@@ -18,7 +18,7 @@ DD_COMPILE_ROWS = 1024  # rows to refine at once that start building the compile
 # Never -ffast-math: reassociation would void the error bound; contraction into FMA is fine.
 C_FLAGS = ("-march=native", "-ffp-contract=fast", "-fno-math-errno", "-fPIC")
 C_OPT_SMALL = ("-O2",)
-C_OPT_LARGE = ("-O1", "-fno-dse", "-fno-tree-dse")  # dead-store elimination: 30% of -O1
+C_OPT_LARGE = ("-Og",)  # binary6 unit of 8,000 statements: 1.1 s CPU, -O1 1.5 s, -O2 2.2 s
 
 _C_PRELUDE = f"""#include <math.h>
 #include <stdlib.h>
@@ -623,8 +623,11 @@ def _private_dir():
 def _compile(cc, src, group, lib, openmp):
     """Compile the translation units of ``group`` in parallel (one process per core), then
     link them into ``lib`` (atomically)."""
-    nparts, large, _ = _C_GROUPS[group]
+    nparts, large, _, spans = _C_GROUPS[group]
     omp = ["-fopenmp"] if openmp else []
+    text = src.read_text()
+    prelude = text[:min(start for group_spans in (g[3] for g in _C_GROUPS.values())
+                        for start, _ in group_spans)]
     work = Path(tempfile.mkdtemp(prefix=".build-", dir=lib.parent))
     try:
         objs = [str(work / f"{p}.o") for p in range(nparts)]
@@ -632,8 +635,10 @@ def _compile(cc, src, group, lib, openmp):
         while pending or running:
             while pending and len(running) < max(1, _NCPU or 1):
                 p = pending.pop(0)
+                unit = work / f"{p}.c"  # the prelude and this unit only
+                unit.write_text(prelude + text[spans[p][0]:spans[p][1]])
                 cmd = [cc, *_COPT[large], *_CFLAGS, *omp,
-                       f"-DBRACKETALG_{group.upper()}_{p}", "-c", str(src), "-o", objs[p]]
+                       f"-DBRACKETALG_{group.upper()}_{p}", "-c", str(unit), "-o", objs[p]]
                 running.append(subprocess.Popen(cmd, stdout=subprocess.DEVNULL,
                                                 stderr=subprocess.PIPE, text=True))
             proc = running.pop(0)
