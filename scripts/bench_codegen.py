@@ -321,8 +321,9 @@ def bench_ours(name, polys, names, catalog, X, args, peaks, exact):
             g1 = best(mod.evaluate, good, threads=1)
             overhead = g1 / best(raw.evaluate, good, threads=1)
             tg = best(mod.evaluate, good, threads=args.threads) * 1e6 / len(good)
+            overhead_n = tg / (best(raw.evaluate, good, threads=args.threads) * 1e6 / len(good))
         else:
-            overhead = tg = float("nan")
+            overhead = overhead_n = tg = float("nan")
         err = max_rel_error(mod.evaluate(X[:rows_done]), ex)
         g1 = flops / t1 * 1e6 / 1e9
         gt = flops / tt * 1e6 / 1e9
@@ -335,13 +336,14 @@ def bench_ours(name, polys, names, catalog, X, args, peaks, exact):
               f"{args.threads}thr/1thr {tt / t1:4.2f})  default random rows {d1:8.4f} (1 thr) "
               f"{td:8.4f} ({args.threads} thr) s/1e6 ({flags.mean():.1%} entries refined, "
               f"{exact_frac:.2%} rows exact), well-conditioned rows {tg:8.4f} s/1e6 "
-              f"({args.threads} thr), overhead {overhead:4.2f}x (1 thr)  "
+              f"({args.threads} thr), overhead {overhead:4.2f}x (1 thr) {overhead_n:4.2f}x "
+              f"({args.threads} thr)  "
               f"max rel err {err:.1e} ({rows_done} rows)  [{flops} flops/eval, timed on {n}]"
               + note, flush=True)
         out[backend] = t1
         SUMMARY.append((name, backend, t_build + t_first, cpu_cold, t_build2 + t_first2,
                         cpu_cached, t_ready, t1, tt, g1, d1, td, tg, flags.mean(), exact_frac,
-                        overhead, err, rows_done, interpreted))
+                        overhead, overhead_n, err, rows_done, interpreted))
     return out
 
 
@@ -406,17 +408,17 @@ def print_summary(args, peaks):
           "the rows none of whose entries is refined; * = big kernels still interpreted)")
     head = (f"{'workload':>22} {'backend':>7} {'cold s':>13} {'cached s':>12} {'+bg s':>6} "
             f"{'raw 1thr':>9} {'raw Nthr':>9} {'GFLOP/s':>7} {'%peak':>5} {'dflt 1thr':>9} "
-            f"{'dflt Nthr':>9} {'good Nthr':>9} {'refined':>7} {'exact':>6} {'ovh':>5} "
+            f"{'dflt Nthr':>9} {'good Nthr':>9} {'refined':>7} {'exact':>6} {'ovh':>5} {'ovhN':>5} "
             f"{'max rel err':>11} {'rows':>6}")
     if BASE:
         head += f" {'base 1thr':>9} {'base Nthr':>9} {'base ovh':>8}"
     print(head)
     for (name, backend, cold, cpu_cold, cached, cpu_cached, ready, t1, tt, g1, d1, td, tg,
-         refined, exact, ov, err, rows, interp) in SUMMARY:
+         refined, exact, ov, ovn, err, rows, interp) in SUMMARY:
         line = (f"{name + ('*' if interp else ''):>22} {backend:>7} "
                 f"{cold:6.2f} ({cpu_cold:4.2f}) {cached:5.2f} ({cpu_cached:4.2f}) {ready:6.1f} "
                 f"{t1:9.4f} {tt:9.4f} {g1:7.1f} {g1 / peaks[0]:5.0%} {d1:9.4f} {td:9.4f} "
-                f"{tg:9.4f} {refined:7.1%} {exact:6.2%} {ov:5.2f} {err:11.1e} {rows:6d}")
+                f"{tg:9.4f} {refined:7.1%} {exact:6.2%} {ov:5.2f} {ovn:5.2f} {err:11.1e} {rows:6d}")
         if name in BASE and backend == "c":
             line += " {:9.4f} {:9.4f} {:8.2f}".format(*BASE[name])
         print(line)
