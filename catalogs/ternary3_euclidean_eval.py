@@ -164,10 +164,11 @@ def _check_rtol(rtol):
     return float(rtol)
 
 
-def _finish(X, values, bounds, spec, rtol, refine, check, mark, flagged=None):
+def _finish(X, values, bounds, spec, rtol, refine, check, mark, flagged=None, threads=None):
     """Values meeting ``rtol``: entries whose bound exceeds ``rtol * |value|`` are refined
-    (``refine``), or set to NaN with their reason (``mark``); ``check`` adds the flags.
-    ``flagged``: the number of such entries when the kernel counted them (0: nothing to do)."""
+    (``refine``, on ``threads`` as the kernel), or set to NaN with their reason (``mark``);
+    ``check`` adds the flags.  ``flagged``: the number of such entries when the kernel
+    counted them (0: nothing to do)."""
     if flagged == 0:
         if refine:
             return (values, np.zeros(values.shape, dtype=bool)) if check else values
@@ -177,7 +178,7 @@ def _finish(X, values, bounds, spec, rtol, refine, check, mark, flagged=None):
         flags = ~(bounds <= rtol * np.abs(values))  # NaN bounds or values are flagged too
     if refine:
         if flags.any():
-            _refine(X, values, bounds, flags, spec, rtol)
+            _refine(X, values, bounds, flags, spec, rtol, threads)
         return (values, flags) if check else values
     if mark:
         reason = np.zeros(values.shape, dtype=np.int8)
@@ -190,14 +191,15 @@ def _finish(X, values, bounds, spec, rtol, refine, check, mark, flagged=None):
     return (values, flags) if check else values
 
 
-def _refine(X, values, bounds, flags, spec, rtol):
+def _refine(X, values, bounds, flags, spec, rtol, threads=None):
     """Re-evaluate the flagged entries of rows with finite inputs in double-double
-    arithmetic, then exactly those whose double-double bound still exceeds ``rtol``."""
+    arithmetic (``threads`` as for the kernel, counted on the refined rows), then exactly
+    those whose double-double bound still exceeds ``rtol``."""
     nodes, dens, ratio = spec
     rows = np.flatnonzero(flags.any(axis=1) & np.isfinite(X).all(axis=1))
     if len(rows) == 0:
         return
-    dd = _dd(X[rows], nodes, dens)
+    dd = _dd(X[rows], nodes, dens, threads)
     with np.errstate(invalid="ignore", over="ignore"):
         ok = (bounds[rows] * np.asarray(ratio) + 4 * _U * np.abs(dd)
               <= rtol * np.abs(dd)) & np.isfinite(dd)
@@ -302,10 +304,11 @@ def _dd_steps(nodes):
     return _DD_STEPS[key]
 
 
-def _dd_rows(X, nodes, dens):
+def _dd_rows(X, nodes, dens, threads=None):
     """The program in double-double arithmetic on rows X (vectorised over rows): for each
     op the result has error at most 8 u^2 times |a| + |b| (add, sub) or |a b| (mul), so
-    output k is within GDD[k] * M_k(X) of its exact value before the final rounding."""
+    output k is within GDD[k] * M_k(X) of its exact value before the final rounding.
+    ``threads`` is ignored (numpy's ufuncs run on one)."""
     steps = _dd_steps(nodes)
     out = np.empty((len(X), len(nodes)))
     for lo in range(0, len(X), 8192):
@@ -409,7 +412,8 @@ def evaluate(C, rtol=RTOL, refine=True, threads=None, check=False):
     X = _rows(C)
     rtol = _check_rtol(rtol)
     values, bounds, *flagged = _k_all(X, _threads(len(X), threads), rtol)
-    return _finish(X, values, bounds, _ALL, rtol, refine, check, True, *flagged)
+    return _finish(X, values, bounds, _ALL, rtol, refine, check, True, *flagged,
+                   threads=threads)
 
 
 def error_bound(C, threads=None):

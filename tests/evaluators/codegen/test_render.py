@@ -62,6 +62,11 @@ def test_c_translation_units_and_threads(monkeypatch):
     ps, names = polys()
     f = compile_polynomials(ps, names, backend="c")
     assert f.module._C_GROUPS["main"][0] >= 4
+    src = Path(f.module.__file__).with_suffix(".c").read_text()
+    for group, (nparts, _, _, spans) in f.module._C_GROUPS.items():  # units compiled alone
+        assert [src[a:b].split("\n")[0] for a, b in spans] == [
+            f"#ifdef BRACKETALG_{group.upper()}_{p}" for p in range(nparts)]
+        assert all(src[a:b].rstrip().endswith("#endif") for a, b in spans)
     X = np.random.default_rng(SEED).standard_normal((3001, 4))
     X[:50, 1] = X[:50, 2] * (1 + 1e-9)  # x ~ y: (x - y)^5 cancels
     one, three = f(X, threads=1), f(X, threads=3)
@@ -214,3 +219,22 @@ def test_fused_c_bound_of_squares_and_constants_is_the_magnitude_program():
     assert np.all(np.abs(values - ex) <= bounds)
     raw = compile_polynomials(ps, names, backend="c", checked=False)
     np.testing.assert_allclose(raw(X), ex, rtol=1e-9)
+
+
+@needs_cc
+def test_refinement_runs_on_the_threads_asked_for(monkeypatch):
+    """The double-double refinement of the flagged rows gets the caller's ``threads`` (it
+    used all cores whatever was asked); the refined values are the same bits on 1 and 2
+    threads and within RTOL of the exact ones."""
+    ps, names = polys()
+    f = compile_polynomials(ps, names, backend="c")
+    X = np.random.default_rng(SEED + 11).standard_normal((9000, 4))
+    X[:, 1] = X[:, 2] * (1 + 1e-10)  # (x - y)^5 cancels on every row
+    seen = []
+    dd = f.module._dd
+    monkeypatch.setattr(f.module, "_dd", lambda *a: seen.append(a[3]) or dd(*a))
+    one, flags = f(X, threads=1, check=True)
+    two = f(X, threads=2)
+    assert flags.sum() > 100 and seen == [1, 2]
+    assert np.array_equal(one, two)
+    assert_accurate(one[:300], exact(ps, X[:300]))
