@@ -51,6 +51,8 @@ from bracketalg.evaluators.optimize import (
 C_CHUNK = 2000  # statements per C function (compile time grows faster than linearly in it)
 DD_COMPILE_MAX = 5000  # operations of a program whose refinement gets a compiled dd kernel
 DD_UNIT = 8 * UNIT_ROUNDOFF**2  # error of one double-double operation (see _dd_rows)
+DD_COPIES = 2  # row blocks interleaved statement by statement in the compiled dd kernel
+_DD_NAME = re.compile(r"\b[hlpeqstuvwxyz]\d+\b")  # a statement of the dd kernel (its names)
 
 # A kernel: (name, program, output positions, per-output bound factors or None).  A fused
 # kernel (factors given) returns values and error bounds from one pass over the rows.
@@ -486,22 +488,41 @@ def _dd_kernel_c(prog: Program, outs: Sequence[int], nc: int) -> tuple[list, lis
         h, lw, uh, ul = parts(node)
         val = f"({h} + {lw})" + (f" / {_literal(den)}" if den != 1 else "")
         stores.append((f"st(O + {j}, {val});", uh + ul))
-    functions, nspill = _chunks("dd_all", stmts, stores, nc, len(outs), name)
+    # DD_COPIES independent copies of the program, on consecutive LANES-row blocks,
+    # statement by statement: a double-double operation is a chain of 6-10 dependent
+    # additions, so one copy leaves the pipelines idle (about one instruction per cycle)
+    nkeys = len(letters) * n
+
+    def copy(text: str, c: int) -> str:
+        text = _DD_NAME.sub(lambda m: f"{m.group(0)}_{c}", text)
+        return text.replace("ld(X + ", f"ld(X + {c} * LANES * NC + ").replace(
+            "st(O + ", f"st(O + {c} * LANES * NO + ")
+
+    if DD_COPIES > 1:
+        stmts = [(key + c * nkeys, copy(rhs, c) if c else rhs,
+                  tuple(u + c * nkeys for u in used))
+                 for key, rhs, used in stmts for c in range(DD_COPIES)]
+        stores = [(copy(line, c) if c else line, [u + c * nkeys for u in used])
+                  for line, used in stores for c in range(DD_COPIES)]
+    functions, nspill = _chunks(
+        "dd_all", stmts, stores, nc, len(outs),
+        lambda key: name(key % nkeys) + (f"_{key // nkeys}" if key >= nkeys else ""))
     names = [f"dd_all_{c}" for c in range(len(functions))]
     no = len(outs)
+    rows = f"({DD_COPIES} * LANES)"
     driver = [f"HIDDEN void {x}{_C_SIG};" for x in names]
     driver += [f"#define NC {nc}", f"#define NO {no}",
                "void dd_all(const double *restrict X, long n, double *restrict O, int nthreads)",
                "{",
-               "    long nblocks = (n + LANES - 1) / LANES;",
+               f"    long nblocks = (n + {rows} - 1) / {rows};",
                "#pragma omp parallel num_threads(nthreads > 1 ? nthreads : 1) if (nthreads > 1)",
                "    {",
                f"        vd *S = aligned_alloc(sizeof(vd), sizeof(vd) * {max(nspill, 1)});",
                "        vl F = {0};",
                "#pragma omp for schedule(static)",
                "        for (long k = 0; k < nblocks; ++k) {",
-               "            long i = k * LANES, m = n - i < LANES ? n - i : LANES;",
-               "            double xb[LANES * NC] = {0}, ob[LANES * NO];",
+               f"            long i = k * {rows}, m = n - i < {rows} ? n - i : {rows};",
+               f"            double xb[{rows} * NC] = {{0}}, ob[{rows} * NO];",
                "            memcpy(xb, X + i * NC, (size_t)m * NC * sizeof(double));"]
     driver += [f"            {x}(xb, ob, 0, S, &F, 0.0);" for x in names]
     driver += ["            memcpy(O + i * NO, ob, (size_t)m * NO * sizeof(double));",
