@@ -629,7 +629,7 @@ def _compile(cc, src, group, lib, openmp):
     link them into ``lib`` (atomically)."""
     nparts, large, _, spans = _C_GROUPS[group]
     omp = ["-fopenmp"] if openmp else []
-    text = src.read_text()
+    text = src.read_text(encoding="utf-8")  # the spans count characters of this text
     prelude = text[:min(start for group_spans in (g[3] for g in _C_GROUPS.values())
                         for start, _ in group_spans)]
     work = Path(tempfile.mkdtemp(prefix=".build-", dir=lib.parent))
@@ -640,7 +640,7 @@ def _compile(cc, src, group, lib, openmp):
             while pending and len(running) < max(1, _NCPU or 1):
                 p = pending.pop(0)
                 unit = work / f"{p}.c"  # the prelude and this unit only
-                unit.write_text(prelude + text[spans[p][0]:spans[p][1]])
+                unit.write_text(prelude + text[spans[p][0]:spans[p][1]], encoding="utf-8")
                 cmd = [cc, *_COPT[large], *_CFLAGS, *omp,
                        f"-DBRACKETALG_{group.upper()}_{p}", "-c", str(unit), "-o", objs[p]]
                 running.append(subprocess.Popen(cmd, stdout=subprocess.DEVNULL,
