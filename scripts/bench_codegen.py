@@ -404,8 +404,9 @@ def print_summary(args, peaks):
     """One line per workload and backend: what the acceptance of issue 24 asks."""
     print(f"\nSummary (load average now {os.getloadavg()[0]:.1f}; FMA peak {peaks[0]:.1f} GFLOP/s "
           f"1 thread, {peaks[1]:.1f} {args.threads} threads; s/1e6 rows; set-up: wall, CPU of "
-          "this thread and of the finished compilers in brackets; default = the checked call on random normal rows, good = on "
-          "the rows none of whose entries is refined; * = big kernels still interpreted)")
+          "this thread and of the finished compilers in brackets; default = the checked call "
+          "on random normal rows, good = on the rows none of whose entries is refined; ovh, "
+          "ovhN = good / raw on 1 and N threads; * = big kernels still interpreted)")
     head = (f"{'workload':>22} {'backend':>7} {'cold s':>13} {'cached s':>12} {'+bg s':>6} "
             f"{'raw 1thr':>9} {'raw Nthr':>9} {'GFLOP/s':>7} {'%peak':>5} {'dflt 1thr':>9} "
             f"{'dflt Nthr':>9} {'good Nthr':>9} {'refined':>7} {'exact':>6} {'ovh':>5} {'ovhN':>5} "

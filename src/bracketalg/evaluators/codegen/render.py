@@ -97,16 +97,17 @@ def _magnitudes(prog: Program, outs: Sequence[int]) -> dict[int, str]:
     subtraction below it, so its magnitude computed in floating point is exactly ``|value|``
     (rounding is symmetric: ``fl(|a||b|) = |fl(ab)|``): it costs an ``abs`` (a bit mask, on
     any floating-point pipe) instead of a multiplication, and nothing when it is a square or
-    a product of squares and non-negative constants (its computed value is then ``+0`` or
-    positive: rounding keeps the sign, ``fl(a·a) ≥ 0``, also for ``a = -0``).  Sums and the other products
-    follow the magnitude program (``M_a + M_b`` for add and sub, ``M_a M_b`` for mul)."""
+    a product of squares and positive constants (its computed value is then ``+0`` or
+    positive: rounding keeps the sign, ``fl(a·a) ≥ 0``, also for ``a = -0``).  Sums and the
+    other products follow the magnitude program (``M_a + M_b`` for add and sub, ``M_a M_b``
+    for mul)."""
     pure = [False] * len(prog.ops)
     nonneg = [False] * len(prog.ops)  # a pure product whose computed value is never negative
     for i in prog.live_ops(outs):
         op = prog.ops[i]
         pure[i] = op[0] in ("var", "const") or (op[0] == "mul" and pure[op[1]] and pure[op[2]])
         if op[0] == "const":
-            nonneg[i] = op[1] >= 0
+            nonneg[i] = op[1] > 0  # (0 times a negative value is -0)
         elif op[0] == "mul" and pure[i]:
             nonneg[i] = op[1] == op[2] or (nonneg[op[1]] and nonneg[op[2]])
     need = [False] * len(prog.ops)
