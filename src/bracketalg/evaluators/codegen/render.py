@@ -10,6 +10,7 @@ from __future__ import annotations
 
 import hashlib
 import math
+import re
 from collections.abc import Callable, Sequence
 
 from bracketalg import __version__
@@ -28,6 +29,7 @@ from bracketalg.evaluators.codegen.templates import (
     _NUMPY_RUNTIME,
     C_FLAGS,
     C_INTERPRET,
+    C_LANES,
     C_LARGE,
     C_OPT_LARGE,
     C_OPT_SMALL,
@@ -49,6 +51,8 @@ from bracketalg.evaluators.optimize import (
 C_CHUNK = 2000  # statements per C function (compile time grows faster than linearly in it)
 DD_COMPILE_MAX = 5000  # operations of a program whose refinement gets a compiled dd kernel
 DD_UNIT = 8 * UNIT_ROUNDOFF**2  # error of one double-double operation (see _dd_rows)
+DD_COPIES = 2  # row blocks interleaved statement by statement in the compiled dd kernel
+_DD_NAME = re.compile(r"\b[hlpeqstuvwxyz]\d+\b")  # a statement of the dd kernel (its names)
 
 # A kernel: (name, program, output positions, per-output bound factors or None).  A fused
 # kernel (factors given) returns values and error bounds from one pass over the rows.
@@ -92,12 +96,20 @@ def _magnitudes(prog: Program, outs: Sequence[int]) -> dict[int, str]:
     A *pure product* (an input, a constant, or a product of pure products) has no
     subtraction below it, so its magnitude computed in floating point is exactly ``|value|``
     (rounding is symmetric: ``fl(|a||b|) = |fl(ab)|``): it costs an ``abs`` (a bit mask, on
-    any floating-point pipe) instead of a multiplication.  Sums and the other products
-    follow the magnitude program (``M_a + M_b`` for add and sub, ``M_a M_b`` for mul)."""
+    any floating-point pipe) instead of a multiplication, and nothing when it is a square or
+    a product of squares and positive constants (its computed value is then ``+0`` or
+    positive: rounding keeps the sign, ``fl(a·a) ≥ 0``, also for ``a = -0``).  Sums and the
+    other products follow the magnitude program (``M_a + M_b`` for add and sub, ``M_a M_b``
+    for mul)."""
     pure = [False] * len(prog.ops)
+    nonneg = [False] * len(prog.ops)  # a pure product whose computed value is never negative
     for i in prog.live_ops(outs):
         op = prog.ops[i]
         pure[i] = op[0] in ("var", "const") or (op[0] == "mul" and pure[op[1]] and pure[op[2]])
+        if op[0] == "const":
+            nonneg[i] = op[1] > 0  # (0 times a negative value is -0)
+        elif op[0] == "mul" and pure[i]:
+            nonneg[i] = op[1] == op[2] or (nonneg[op[1]] and nonneg[op[2]])
     need = [False] * len(prog.ops)
     for k in outs:
         need[prog.outputs[k]] = True
@@ -108,7 +120,9 @@ def _magnitudes(prog: Program, outs: Sequence[int]) -> dict[int, str]:
     for i, op in enumerate(prog.ops):
         if not need[i] or op[0] == "const":
             continue
-        if pure[i]:
+        if nonneg[i]:  # a square or a product of squares and positive constants
+            out[i] = f"t{i}"
+        elif pure[i]:
             out[i] = f"abs(t{i})"
         else:
             sym = "*" if op[0] == "mul" else "+"
@@ -185,6 +199,12 @@ def _kernel_numba(kernel: Kernel) -> list[str]:
     return lines
 
 
+# A constant operand of a kernel statement, ``K(<literal>)``: :func:`_chunks` moves it to a
+# table of full vectors beside its function, a writable (hidden) array so that the compiler
+# takes it as a memory operand instead of broadcasting the scalar before every use (disc7:
+# 648 broadcasts, 20 % of the instructions of the raw kernel; about 9 % of its time).
+_KONST = re.compile(r"K\(([^()]*)\)")
+
 _C_SIG = ("(const double *restrict X, double *restrict O, double *restrict B, "
           "vd *restrict S, vl *restrict F, double rt)")
 
@@ -216,16 +236,27 @@ def _chunks(fname: str, statements: Sequence[tuple[int, str, tuple[int, ...]]],
                 spill.setdefault(x, len(spill))
     bodies: list[list[str]] = [[f"const vd {names(x)} = S[{spill[x]}];" for x in loads[c]]
                                for c in range(nchunks)]
+    tables: list[dict[str, int]] = [{} for _ in range(nchunks)]
+
+    def table(c: int) -> Callable[[re.Match], str]:
+        def ref(m: re.Match) -> str:
+            return f"{fname}_{c}_K[{tables[c].setdefault(m.group(1), len(tables[c]))}]"
+        return ref
+
     for pos, (key, rhs, _) in enumerate(statements):
-        body = bodies[pos // C_CHUNK]
-        body.append(f"const vd {names(key)} = {rhs};")
+        c = pos // C_CHUNK
+        body = bodies[c]
+        body.append(f"const vd {names(key)} = {_KONST.sub(table(c), rhs)};")
         if key in spill:
             body.append(f"S[{spill[key]}] = {names(key)};")
     bodies[-1] += [line for line, _ in stores]
     functions = []
     for c, body in enumerate(bodies):
-        functions.append((len(body), [f"#define NC {nc}", f"#define NO {no}",
-                                      f"HIDDEN void {fname}_{c}{_C_SIG}", "{"]
+        head = [f"#define NC {nc}", f"#define NO {no}"]
+        if tables[c]:
+            splat = ", ".join("{" + ", ".join([x] * C_LANES) + "}" for x in tables[c])
+            head.append(f"HIDDEN_DATA vd {fname}_{c}_K[{len(tables[c])}] = {{{splat}}};")
+        functions.append((len(body), head + [f"HIDDEN void {fname}_{c}{_C_SIG}", "{"]
                           + ["    " + t for t in body] + ["}", "#undef NC", "#undef NO", ""]))
     return functions, len(spill)
 
@@ -252,8 +283,8 @@ def _c_statements(prog: Program, outs: Sequence[int], fused: bool, load: str
             out.append((i, load.format(v=op[1]), ()))
         else:
             a, b = op[1], op[2]
-            ta = _literal(ops[a][1]) if isconst[a] else f"t{a}"
-            tb = _literal(ops[b][1]) if isconst[b] else f"t{b}"
+            ta = f"K({_literal(ops[a][1])})" if isconst[a] else f"t{a}"
+            tb = f"K({_literal(ops[b][1])})" if isconst[b] else f"t{b}"
             used = (a,) if isconst[b] else (b,) if isconst[a] else (a, b)
             out.append((i, ta + sym[kind] + tb, () if isconst[a] and isconst[b] else used))
         m = mags.get(i)
@@ -261,10 +292,14 @@ def _c_statements(prog: Program, outs: Sequence[int], fused: bool, load: str
             continue
         if m[0] == "a":  # abs(t<i>): a pure product
             out.append((n + i, f"vabs(t{i})", (i,)))
+        elif m[0] == "t":  # a non-negative pure product: its own value (a register copy)
+            out.append((n + i, m, (i,)))
         else:
             a, b = op[1], op[2]
+            ma = f"K({_literal(abs(ops[a][1]))})" if isconst[a] else f"m{a}"
+            mb = f"K({_literal(abs(ops[b][1]))})" if isconst[b] else f"m{b}"
             used = (n + a,) if isconst[b] else (n + b,) if isconst[a] else (n + a, n + b)
-            out.append((n + i, m, used))
+            out.append((n + i, ma + (" * " if kind == "mul" else " + ") + mb, used))
     return out
 
 
@@ -454,22 +489,41 @@ def _dd_kernel_c(prog: Program, outs: Sequence[int], nc: int) -> tuple[list, lis
         h, lw, uh, ul = parts(node)
         val = f"({h} + {lw})" + (f" / {_literal(den)}" if den != 1 else "")
         stores.append((f"st(O + {j}, {val});", uh + ul))
-    functions, nspill = _chunks("dd_all", stmts, stores, nc, len(outs), name)
+    # DD_COPIES independent copies of the program, on consecutive LANES-row blocks,
+    # statement by statement: a double-double operation is a chain of 6-10 dependent
+    # additions, so one copy leaves the pipelines idle (about one instruction per cycle)
+    nkeys = len(letters) * n
+
+    def copy(text: str, c: int) -> str:
+        text = _DD_NAME.sub(lambda m: f"{m.group(0)}_{c}", text)
+        return text.replace("ld(X + ", f"ld(X + {c} * LANES * NC + ").replace(
+            "st(O + ", f"st(O + {c} * LANES * NO + ")
+
+    if DD_COPIES > 1:
+        stmts = [(key + c * nkeys, copy(rhs, c) if c else rhs,
+                  tuple(u + c * nkeys for u in used))
+                 for key, rhs, used in stmts for c in range(DD_COPIES)]
+        stores = [(copy(line, c) if c else line, [u + c * nkeys for u in used])
+                  for line, used in stores for c in range(DD_COPIES)]
+    functions, nspill = _chunks(
+        "dd_all", stmts, stores, nc, len(outs),
+        lambda key: name(key % nkeys) + (f"_{key // nkeys}" if key >= nkeys else ""))
     names = [f"dd_all_{c}" for c in range(len(functions))]
     no = len(outs)
+    rows = f"({DD_COPIES} * LANES)"
     driver = [f"HIDDEN void {x}{_C_SIG};" for x in names]
     driver += [f"#define NC {nc}", f"#define NO {no}",
                "void dd_all(const double *restrict X, long n, double *restrict O, int nthreads)",
                "{",
-               "    long nblocks = (n + LANES - 1) / LANES;",
+               f"    long nblocks = (n + {rows} - 1) / {rows};",
                "#pragma omp parallel num_threads(nthreads > 1 ? nthreads : 1) if (nthreads > 1)",
                "    {",
                f"        vd *S = aligned_alloc(sizeof(vd), sizeof(vd) * {max(nspill, 1)});",
                "        vl F = {0};",
                "#pragma omp for schedule(static)",
                "        for (long k = 0; k < nblocks; ++k) {",
-               "            long i = k * LANES, m = n - i < LANES ? n - i : LANES;",
-               "            double xb[LANES * NC] = {0}, ob[LANES * NO];",
+               f"            long i = k * {rows}, m = n - i < {rows} ? n - i : {rows};",
+               f"            double xb[{rows} * NC] = {{0}}, ob[{rows} * NO];",
                "            memcpy(xb, X + i * NC, (size_t)m * NC * sizeof(double));"]
     driver += [f"            {x}(xb, ob, 0, S, &F, 0.0);" for x in names]
     driver += ["            memcpy(O + i * NO, ob, (size_t)m * NO * sizeof(double));",
@@ -511,8 +565,9 @@ def _interpreted(kernel: Kernel) -> bool:
 
 
 def _c_source(plan: EvaluatorPlan, kernels: Sequence[Kernel]) -> tuple[str, dict]:
-    """The C file and its groups ``{group: (translation units, large, statements)}``; the
-    group ``rt``
+    """The C file and its groups ``{group: (translation units, large, statements, spans)}``
+    (``spans``: the ``(start, end)`` characters of each unit; the prelude ends where the first
+    starts); the group ``rt``
     holds the program interpreter and the double-double interpreter (built on first use)."""
     src = [f"/* Kernels of the {plan.title}; generated by bracketalg {__version__}. */",
            "/* X: input rows (n x NC); O: values, B: error bounds (n x NO). */", _C_PRELUDE]
@@ -524,6 +579,10 @@ def _c_source(plan: EvaluatorPlan, kernels: Sequence[Kernel]) -> tuple[str, dict
     if dd is not None:
         by_group["dd"] = []  # the double-double kernel: built at the first refinement
     groups = {}
+    # character offsets of each translation unit in the file, so that the loader compiles
+    # the prelude and that unit alone (each unit preprocessing the whole file cost binary6
+    # 0.5 s of CPU per unit, 34 units)
+    offset = sum(len(line) + 1 for line in src)
     for group, members in by_group.items():
         functions, drivers = [], []
         for k in members:
@@ -546,9 +605,13 @@ def _c_source(plan: EvaluatorPlan, kernels: Sequence[Kernel]) -> tuple[str, dict
         parts[-1] += drivers
         if group == "rt":
             parts[-1] += _C_INTERP.splitlines() + _C_DD.splitlines()
+        spans = []
         for p, text in enumerate(parts):
+            start = offset
             src += [f"#ifdef BRACKETALG_{group.upper()}_{p}"] + text + ["#endif", ""]
-        groups[group] = (len(parts), total > C_LARGE, total)
+            offset += sum(len(line) + 1 for line in src[-len(text) - 3:])
+            spans.append((start, offset))
+        groups[group] = (len(parts), total > C_LARGE, total, tuple(spans))
     return "\n".join(src), groups
 
 

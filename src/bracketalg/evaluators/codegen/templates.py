@@ -18,7 +18,7 @@ DD_COMPILE_ROWS = 1024  # rows to refine at once that start building the compile
 # Never -ffast-math: reassociation would void the error bound; contraction into FMA is fine.
 C_FLAGS = ("-march=native", "-ffp-contract=fast", "-fno-math-errno", "-fPIC")
 C_OPT_SMALL = ("-O2",)
-C_OPT_LARGE = ("-O1", "-fno-dse", "-fno-tree-dse")  # dead-store elimination: 30% of -O1
+C_OPT_LARGE = ("-Og",)  # binary6 unit of 8,000 statements: 1.1 s CPU, -O1 1.5 s, -O2 2.2 s
 
 _C_PRELUDE = f"""#include <math.h>
 #include <stdlib.h>
@@ -49,6 +49,8 @@ static inline vd vabs(vd v)
     return (vd)((vl)v & ((vl){{}} + INT64_MAX));
 }}
 #define HIDDEN __attribute__((noinline, visibility("hidden")))
+/* a kernel function's constant operands, as full vectors (see render._KONST) */
+#define HIDDEN_DATA __attribute__((visibility("hidden"), aligned(sizeof(vd))))
 /* FMS(a, b, c) = a b - c with one rounding: the exact error of a product (TwoProduct). */
 #if defined(__FMA__) && LANES == 4
 #include <immintrin.h>
@@ -280,10 +282,11 @@ def _check_rtol(rtol):
     return float(rtol)
 
 
-def _finish(X, values, bounds, spec, rtol, refine, check, mark, flagged=None):
+def _finish(X, values, bounds, spec, rtol, refine, check, mark, flagged=None, threads=None):
     """Values meeting ``rtol``: entries whose bound exceeds ``rtol * |value|`` are refined
-    (``refine``), or set to NaN with their reason (``mark``); ``check`` adds the flags.
-    ``flagged``: the number of such entries when the kernel counted them (0: nothing to do)."""
+    (``refine``, on ``threads`` as the kernel), or set to NaN with their reason (``mark``);
+    ``check`` adds the flags.  ``flagged``: the number of such entries when the kernel
+    counted them (0: nothing to do)."""
     if flagged == 0:
         if refine:
             return (values, np.zeros(values.shape, dtype=bool)) if check else values
@@ -293,7 +296,7 @@ def _finish(X, values, bounds, spec, rtol, refine, check, mark, flagged=None):
         flags = ~(bounds <= rtol * np.abs(values))  # NaN bounds or values are flagged too
     if refine:
         if flags.any():
-            _refine(X, values, bounds, flags, spec, rtol)
+            _refine(X, values, bounds, flags, spec, rtol, threads)
         return (values, flags) if check else values
     if mark:
         reason = np.zeros(values.shape, dtype=np.int8)
@@ -306,14 +309,15 @@ def _finish(X, values, bounds, spec, rtol, refine, check, mark, flagged=None):
     return (values, flags) if check else values
 
 
-def _refine(X, values, bounds, flags, spec, rtol):
+def _refine(X, values, bounds, flags, spec, rtol, threads=None):
     """Re-evaluate the flagged entries of rows with finite inputs in double-double
-    arithmetic, then exactly those whose double-double bound still exceeds ``rtol``."""
+    arithmetic (``threads`` as for the kernel, counted on the refined rows), then exactly
+    those whose double-double bound still exceeds ``rtol``."""
     nodes, dens, ratio = spec
     rows = np.flatnonzero(flags.any(axis=1) & np.isfinite(X).all(axis=1))
     if len(rows) == 0:
         return
-    dd = _dd(X[rows], nodes, dens)
+    dd = _dd(X[rows], nodes, dens, threads)
     with np.errstate(invalid="ignore", over="ignore"):
         ok = (bounds[rows] * np.asarray(ratio) + 4 * _U * np.abs(dd)
               <= rtol * np.abs(dd)) & np.isfinite(dd)
@@ -418,10 +422,11 @@ def _dd_steps(nodes):
     return _DD_STEPS[key]
 
 
-def _dd_rows(X, nodes, dens):
+def _dd_rows(X, nodes, dens, threads=None):
     """The program in double-double arithmetic on rows X (vectorised over rows): for each
     op the result has error at most 8 u^2 times |a| + |b| (add, sub) or |a b| (mul), so
-    output k is within GDD[k] * M_k(X) of its exact value before the final rounding."""
+    output k is within GDD[k] * M_k(X) of its exact value before the final rounding.
+    ``threads`` is ignored (numpy's ufuncs run on one)."""
     steps = _dd_steps(nodes)
     out = np.empty((len(X), len(nodes)))
     for lo in range(0, len(X), 8192):
@@ -527,7 +532,8 @@ def evaluate(C, rtol=RTOL, refine=True, threads=None, check=False):
     X = _rows(C)
     rtol = _check_rtol(rtol)
     values, bounds, *flagged = _k_all(X, _threads(len(X), threads), rtol)
-    return _finish(X, values, bounds, _ALL, rtol, refine, check, True, *flagged)
+    return _finish(X, values, bounds, _ALL, rtol, refine, check, True, *flagged,
+                   threads=threads)
 
 
 def error_bound(C, threads=None):
@@ -572,7 +578,7 @@ def evaluate(C, check=False, rtol=RTOL, refine=False, threads=None):
         return values
     rtol = _check_rtol(rtol)
     return _finish(X, values, _k_bound(np.abs(X), n) * np.asarray(GAMMA), _ALL, rtol, refine,
-                   check, False)
+                   check, False, threads=threads)
 
 
 def error_bound(C, threads=None):
@@ -621,8 +627,11 @@ def _private_dir():
 def _compile(cc, src, group, lib, openmp):
     """Compile the translation units of ``group`` in parallel (one process per core), then
     link them into ``lib`` (atomically)."""
-    nparts, large, _ = _C_GROUPS[group]
+    nparts, large, _, spans = _C_GROUPS[group]
     omp = ["-fopenmp"] if openmp else []
+    text = src.read_text(encoding="utf-8")  # the spans count characters of this text
+    prelude = text[:min(start for group_spans in (g[3] for g in _C_GROUPS.values())
+                        for start, _ in group_spans)]
     work = Path(tempfile.mkdtemp(prefix=".build-", dir=lib.parent))
     try:
         objs = [str(work / f"{p}.o") for p in range(nparts)]
@@ -630,8 +639,10 @@ def _compile(cc, src, group, lib, openmp):
         while pending or running:
             while pending and len(running) < max(1, _NCPU or 1):
                 p = pending.pop(0)
+                unit = work / f"{p}.c"  # the prelude and this unit only
+                unit.write_text(prelude + text[spans[p][0]:spans[p][1]], encoding="utf-8")
                 cmd = [cc, *_COPT[large], *_CFLAGS, *omp,
-                       f"-DBRACKETALG_{group.upper()}_{p}", "-c", str(src), "-o", objs[p]]
+                       f"-DBRACKETALG_{group.upper()}_{p}", "-c", str(unit), "-o", objs[p]]
                 running.append(subprocess.Popen(cmd, stdout=subprocess.DEVNULL,
                                                 stderr=subprocess.PIPE, text=True))
             proc = running.pop(0)
