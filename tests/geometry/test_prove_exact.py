@@ -103,7 +103,9 @@ def test_forward_values_are_the_coordinates_of_the_planners_instance():
                 i = red.index[v]
                 f = state._value(i)
                 assert int(f.num(*point)) % p == point[i] * int(f.den(*point)) % p, v
-        assert "free" in kinds and ("second_intersection" in kinds or "implicit" in kinds)
+        # the free points are gauged ones (constants) here: rational rules
+        assert ("free" in kinds or red.gauge.fixes) and (
+            "second_intersection" in kinds or "implicit" in kinds)
 
 
 def _equilateral() -> Prover:
@@ -225,7 +227,7 @@ def test_degree_bounds_hold_against_interpolation_along_a_random_line():
         # the degrees read off the interpolation: the type (tn, td) fits, no smaller one
         k = tn + td + 8
         assert _fits(values[:k], ts[:k], tn, td, p), name
-        if tn:
+        if tn > 0:  # (a gauged coordinate is a constant; the zero polynomial has degree -1)
             assert not _fits(values[:k], ts[:k], tn - 1, td, p), name
         if td:
             assert not _fits(values[:k], ts[:k], tn, td - 1, p), name

@@ -5,6 +5,8 @@ from __future__ import annotations
 import random
 from pathlib import Path
 
+import pytest
+
 import flint
 import sympy
 
@@ -17,13 +19,17 @@ from bracketalg.geometry.reductor import pseudo_remainder, reductor_set
 EXAMPLES = Path(__file__).resolve().parents[2] / "examples"
 
 
-def test_arcades_triangular_set_has_the_papers_131_polynomials():
+@pytest.mark.parametrize("gauge", [False, True])
+def test_arcades_triangular_set_has_the_papers_131_polynomials(gauge):
     cfg = read_configuration(EXAMPLES / "place_des_arcades.mpl")
-    rs = reductor_set(cfg, seed=2)
+    rs = reductor_set(cfg, seed=2, gauge=gauge)
     polys = rs.polynomials()
-    # the paper: "This triangular set has 131 polynomials" (161 coordinates - 30 parameters)
-    assert len(polys) == 131 == len(rs.dependent_variables)
-    assert len(rs.free_variables) == 30
+    # the paper: "This triangular set has 131 polynomials" (161 coordinates - 30 parameters);
+    # the gauge (a translation in space) fixes the 3 coordinates of one free point more
+    fixed = 3 if gauge else 0
+    assert len(rs.gauge.points) == (1 if gauge else 0)
+    assert len(polys) == 131 + fixed == len(rs.dependent_variables)
+    assert len(rs.free_variables) == 30 - fixed
     order = rs.free_variables + rs.dependent_variables
     rank = {v: i for i, v in enumerate(order)}
     names = rs.ring.names
@@ -35,11 +41,15 @@ def test_arcades_triangular_set_has_the_papers_131_polynomials():
         assert int(p(*rs.point)) % rs.p == 0
 
 
-def test_rules_reproduce_an_independent_rational_instance():
+@pytest.mark.parametrize("gauge", [False, True])
+def test_rules_reproduce_an_independent_rational_instance(gauge):
     # rules by Cramer's formulas vs coordinates solved by row reduction at a fresh instance
+    # (moved onto the gauge's slice by the group element when gauged)
     cfg = read_configuration(EXAMPLES / "place_des_arcades.mpl")
-    rs = reductor_set(cfg, seed=1)
+    rs = reductor_set(cfg, seed=1, gauge=gauge)
     inst = realize_order(rs.config, rs.plan.order, Field(None), random.Random(7))
+    if gauge:
+        inst = rs.gauge.normalize(inst, rs.config.kinds, Field(None))
     value = {c: x for n in rs.plan.order for c, x in zip(rs.coords[n], inst[n], strict=True)}
     flat = [value.get(v, flint.fmpq(0)) for v in rs.ring.names]
     qctx = rs.ring.qq
@@ -51,7 +61,7 @@ def test_rules_reproduce_an_independent_rational_instance():
             assert den != 0
             assert qctx.from_dict(num.to_dict())(*flat) / den == value[v]
             checked += 1
-    assert checked == 131
+    assert checked == 131 + 3 * len(rs.gauge.points)
 
 
 def test_pseudo_remainder_agrees_with_sympy():

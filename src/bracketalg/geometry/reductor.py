@@ -36,7 +36,9 @@ from bracketalg.algebra.polynomials import PolynomialRing, coefficients_in, pseu
 from bracketalg.deadline import NEVER, Deadline
 from bracketalg.errors import TooExpensiveError
 from bracketalg.geometry.config import Configuration, Constraint
-from bracketalg.geometry.dof import Form, constraint_equations, coordinate_names
+from bracketalg.geometry.dof import Field, Form, constraint_equations, coordinate_names
+from bracketalg.geometry.gauge import Gauge, choose_gauge, no_gauge
+from bracketalg.geometry.placement import active_constraints, analysis_of
 from bracketalg.geometry.planner import Plan
 from bracketalg.geometry.planner import plan as make_plan
 
@@ -158,11 +160,19 @@ class ReductorSet:
     """The sparse reductor set of a configuration along a constructive order.
 
     ``deadline``: checked by :meth:`reduce` between elimination steps (no limit unless the
-    caller sets one; :meth:`on_branch` copies keep it)."""
+    caller sets one; :meth:`on_branch` copies keep it).
+
+    ``gauge`` (default True): fix the coordinates of the first free points as the
+    configuration's symmetry group allows (:mod:`bracketalg.geometry.gauge`; ``goals``: the
+    goals it must respect, the configuration's own when None); the fixed coordinates are
+    constants in :attr:`symbols` and in the rules, :attr:`gauge` records them, and
+    :attr:`point` is the plan's instance moved onto the gauge's slice.  False: every free
+    coordinate is a parameter."""
 
     deadline: Deadline = NEVER
 
-    def __init__(self, config: Configuration, plan: Plan):
+    def __init__(self, config: Configuration, plan: Plan, *, gauge: bool = True,
+                 goals: Sequence | None = None):
         self.config = plan.config
         self.plan = plan
         dim = self.config.dimension
@@ -171,15 +181,16 @@ class ReductorSet:
         if self.p is None:
             raise ValueError("the reductor set needs a plan computed mod p")
         active = _active(self.config, plan.order)
+        self.gauge, self.realization, self.analyses = self._gauge(active, gauge, goals)
         # a point on a circle/sphere through a built point Y is Y + s (1, m_2, ..., m_k): the
         # slopes m_j are its parameters (the paper's "second intersection" rule)
         self.known = {
             n: self._known_point(n, active[n])
             for n in plan.order
-            if plan.objects[n].analysis.sphere is not None
+            if self.analyses[n].sphere is not None
         }
         self.slopes = {
-            n: [f"{n}_m{j}" for j in range(2, len(plan.objects[n].analysis.free) + 1)]
+            n: [f"{n}_m{j}" for j in range(2, len(self.analyses[n].free) + 1)]
             for n, y in self.known.items()
             if y is not None
         }
@@ -190,7 +201,12 @@ class ReductorSet:
         self.ctx = ctx
         self.index = {v: i for i, v in enumerate(names)}
         self.gens = dict(zip(names, ctx.gens(), strict=False))
-        self.symbols = {n: tuple(self.gens[v] for v in self.coords[n]) for n in plan.order}
+        fixed = self.gauge.values
+        self.symbols = {
+            n: tuple(self.gens[v] if n not in fixed or fixed[n][j] is None
+                     else ctx.constant(fixed[n][j]) for j, v in enumerate(self.coords[n]))
+            for n in plan.order
+        }
         self.point = self._instance_point(names)
         self.rules: dict[str, Rule] = {}
         self._factor_cache: dict[int, tuple] = {}
@@ -201,15 +217,45 @@ class ReductorSet:
 
     # -- construction ---------------------------------------------------------------------
 
+    def _gauge(self, active, on: bool, goals) -> tuple[Gauge, dict, dict]:
+        """The gauge (:func:`~bracketalg.geometry.gauge.choose_gauge` on the points without
+        constraints), the plan's instance on its slice and each object's analysis there (the
+        solved coordinates are chosen where the gauge's zeros are: ``n.A + 1 = 0`` with
+        ``A = (1, 0)`` solves ``n_1``).  No gauge when an object's type changes there."""
+        plan = self.plan
+        ungauged = {n: plan.objects[n].analysis for n in plan.order}
+        if not on:
+            return no_gauge("switched off"), plan.realization, ungauged
+        free = [n for n in plan.order if not active[n]]
+        gauge = choose_gauge(self.config, free, goals)
+        if not gauge.fixes:
+            return gauge, plan.realization, ungauged
+        field = Field(self.p)
+        moved = gauge.normalize(plan.realization, self.config.kinds, field)
+        if moved is None:
+            return (no_gauge("the plan's instance has no image on the slice", gauge.invariance),
+                    plan.realization, ungauged)
+        analyses, before = {}, {}
+        for n in plan.order:
+            an = analysis_of(self.config, n, active[n], before, field)[0]
+            old = ungauged[n]
+            if (not an.consistent or an.dof != old.dof or len(an.free) != len(old.free)
+                    or (an.sphere is None) != (old.sphere is None)):
+                return (no_gauge(f"{n} is special on the slice", gauge.invariance),
+                        plan.realization, ungauged)
+            analyses[n] = an
+            before[n] = moved[n]
+        return gauge, moved, analyses
+
     def _instance_point(self, names: list[str]) -> list[int]:
         """Values mod p of every ring variable at the plan's instance (slopes included)."""
         value = {}
         for n in self.plan.order:
-            v = self.plan.realization[n]
+            v = self.realization[n]
             value.update({c: int(x) for c, x in zip(self.coords[n], v, strict=True)})
             if n in self.slopes:
-                free = self.plan.objects[n].analysis.free
-                y = self.plan.realization[self.known[n]]
+                free = self.analyses[n].free
+                y = self.realization[self.known[n]]
                 d = [v[f] - y[f] for f in free]
                 if d[0] == 0:
                     raise ValueError(f"{n}: degenerate instance for its slope parameters")
@@ -223,9 +269,17 @@ class ReductorSet:
         return x + self.ctx.constant(0) if not isinstance(x, flint.fmpz_mpoly) else x
 
     def _rule(self, name: str, cons: list[Constraint]) -> Rule:
-        cfg, an = self.config, self.plan.objects[name].analysis
+        cfg, an = self.config, self.analyses[name]
         xs_names = self.coords[name]
         n = len(xs_names)
+        fixed = self.gauge.values.get(name)
+        if fixed is not None:  # a gauged point: its fixed coordinates are constants
+            keep = [j for j, v in enumerate(fixed) if v is None]
+            set_ = [j for j, v in enumerate(fixed) if v is not None]
+            return Rule(name, "rational", tuple(xs_names[j] for j in keep),
+                        tuple(xs_names[j] for j in set_),
+                        tuple(self.ctx.constant(fixed[j]) for j in set_),
+                        self.ctx.constant(1), condition="")
         if not cons:
             return Rule(name, "free", tuple(xs_names), (), (), 1, condition="")
         unknown = [Form.variable(i) for i in range(n)]
@@ -413,6 +467,7 @@ class ReductorSet:
                 if r.kind != "free"
             ],
             "seed": self.plan.seed,
+            "gauge": self.gauge.to_json(),
         }
 
     def on_branch(self, rules: dict[str, Rule], point: Sequence[int]) -> ReductorSet:
@@ -434,7 +489,7 @@ class ReductorSet:
         :attr:`deadline` is checked after each elimination step
         (:class:`~bracketalg.errors.DeadlineExceeded`)."""
         deadline = self.deadline
-        conditions: dict[str, None] = {}
+        conditions: dict[str, None] = dict.fromkeys(self.gauge.conditions)
         implicit_used = False
         stripped = 0
         g, stripped = self._strip(poly) if poly != 0 else (poly, 0)
@@ -577,12 +632,11 @@ def _ratio(num, den, bounds) -> tuple[int, int]:
 
 
 def _active(config: Configuration, order: Sequence[str]) -> dict[str, list[Constraint]]:
-    from bracketalg.geometry.realize import active_constraints
-
     return active_constraints(config, order)
 
 
-def reductor_set(config: Configuration, plan: Plan | None = None, *, seed: int = 0) -> ReductorSet:
+def reductor_set(config: Configuration, plan: Plan | None = None, *, seed: int = 0,
+                 gauge: bool = True) -> ReductorSet:
     """The sparse reductor set of ``config`` (computing its constructive order if needed).
 
     Parameters
@@ -593,6 +647,9 @@ def reductor_set(config: Configuration, plan: Plan | None = None, *, seed: int =
         Its constructive order (mod p); planned with ``seed`` when absent.
     seed : int
         Seed of the planner's random instance.
+    gauge : bool
+        Fix the first free points' coordinates by the configuration's symmetry group
+        (:mod:`bracketalg.geometry.gauge`); False: every free coordinate a parameter.
 
     Returns
     -------
@@ -610,7 +667,9 @@ def reductor_set(config: Configuration, plan: Plan | None = None, *, seed: int =
     >>> red = reductor_set(parse_geo("dimension 2\\npoint A B M\\nmidpoint M A B"))
     >>> red.rules["M"].kind, red.reduce(red.as_poly(0)).remainder == 0
     ('rational', True)
+    >>> red.gauge.describe(), red.free_variables
+    ('gauge (direct similarity): A = (0, 0), B = (1, 0); gauge: A != B', [])
     """
     if plan is None:
         plan = make_plan(config, seed=seed)
-    return ReductorSet(config, plan)
+    return ReductorSet(config, plan, gauge=gauge)
