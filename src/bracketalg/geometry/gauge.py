@@ -379,7 +379,8 @@ def choose_gauge(
     ``free`` (in constructive order) it fixes.
 
     The points are chosen among ``free`` (points without any constraint on them in the
-    order): the pair that occurs together in the most hypotheses (then the most used), so
+    order), named ones before auxiliary ones (a translation's unit pair, a frame): the pair
+    that occurs together in the most hypotheses (then the most used, then the first), so
     that the constructions on it (a triangle's feet, centres, bisectors) get cheap; a third
     one for affine maps likewise.
 
@@ -426,10 +427,12 @@ def choose_gauge(
             for y in inside[i + 1:]:
                 pairs[frozenset((x, y))] += 1
     rank = {n: k for k, n in enumerate(points)}
+    named = {o.name for o in config.objects if not o.auxiliary}
 
     def score(pair) -> tuple:
         x, y = sorted(pair, key=rank.__getitem__)
-        return (pairs[frozenset(pair)], count[x] + count[y], -rank[x] - rank[y])
+        return ((x in named) + (y in named), pairs[frozenset(pair)], count[x] + count[y],
+                -rank[x] - rank[y])
 
     if len(points) == 1:
         return Gauge(group, (GaugeFix(points[0], (1, 0) if lines else (0, 0)),), group,
@@ -445,8 +448,8 @@ def choose_gauge(
         used = min(group, Group.SIMILARITY)
         return Gauge(used, (GaugeFix(a, at[0]), GaugeFix(b, at[1])), group)
     rest = [n for n in points if n not in (a, b)]
-    c = max(rest, key=lambda z: (pairs[frozenset((a, z))] + pairs[frozenset((b, z))],
-                                 count[z], -rank[z]))
+    c = max(rest, key=lambda z: (z in named, pairs[frozenset((a, z))]
+                                 + pairs[frozenset((b, z))], count[z], -rank[z]))
     used = Group.AFFINE
     reason = "" if group == Group.AFFINE else "projective maps: the affine gauge (3 points)"
     return Gauge(used, (GaugeFix(a, at[0]), GaugeFix(b, at[1]), GaugeFix(c, at[2])), group,
