@@ -5,7 +5,8 @@
 For every proved problem of ``benchmarks/prover_results.md`` whose method is not certified
 (or the ``--only`` ones), in this process (a SIGALRM stops flint's C code after
 ``--seconds`` per stage): the translation (free reading of the angles), the reductor's rules
-(rational, or with implicit quadratic rules), the number of free parameters, then
+(rational, or with implicit quadratic rules), the number of free parameters and of points
+the gauge fixes (:mod:`bracketalg.geometry.gauge`), then
 
 * the forward evaluation over ``Z`` of every coordinate (towers: gcd-cancelled fractions):
   seconds and the largest fraction (terms), or where it stopped (the size limit, the alarm);
@@ -48,10 +49,10 @@ def _alarm(signum, frame):
     raise _Alarm
 
 
-def uncertified() -> list[tuple[str, str, str]]:
+def uncertified(results: Path = RESULTS) -> list[tuple[str, str, str]]:
     """``(file, problem, note)`` for every proved, uncertified row of the results table."""
     out, current = [], None
-    for line in RESULTS.read_text().splitlines():
+    for line in results.read_text().splitlines():
         if line.startswith("### "):
             current = line[4:].strip()
         cells = [c.strip() for c in line.split("|")]
@@ -85,7 +86,8 @@ def profile(problem, seconds: float) -> tuple[str, str]:
     tr = choose_goals(tr, pr)
     red = pr.reductor
     implicit = [n for n, r in red.rules.items() if r.kind == "implicit"]
-    head = f"free={len(red.free_variables)} goals={len(tr.goals)} implicit={len(implicit)}"
+    head = (f"free={len(red.free_variables)} gauged={len(red.gauge.points)} "
+            f"goals={len(tr.goals)} implicit={len(implicit)}")
     st = red._state(400_000)
 
     def coordinates():
@@ -137,12 +139,14 @@ def main(argv=None) -> int:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--seconds", type=float, default=10.0)
     ap.add_argument("--only", nargs="*", default=None)
+    ap.add_argument("--results", type=Path, default=RESULTS,
+                    help="the results table whose uncertified rows are profiled")
     args = ap.parse_args(argv)
     if not DSL.is_dir():
         print(f"skipped: {DSL} is absent")
         return 0
     signal.signal(signal.SIGALRM, _alarm)
-    todo = uncertified()
+    todo = uncertified(args.results)
     if args.only:
         todo = [t for t in todo if t[1] in args.only]
     problems = {}
