@@ -196,6 +196,10 @@ def translate(problem: Problem, angles: str = "free") -> Translation:
     equalities = tuple(g for g in goals if not is_inequality_goal(g))  # signs: checked apart
     config = Configuration(2, tuple(objects), tuple(b.cons), equalities, problem.name)
     prefer = [p for p in b.free if p not in b.deferred] + b.first if b.first else []
+    # the first two named free points (a triangle's a b) built first: the gauge fixes them
+    # (geometry.gauge), and the lines and circles through them come after, as rational rules
+    pair = [p for p in b.free if p not in b.deferred and p not in b.aux][:2]
+    prefer = pair + prefer if len(pair) == 2 else prefer
     return Translation(
         problem.name,
         config,
