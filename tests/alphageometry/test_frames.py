@@ -273,7 +273,8 @@ def test_first_unit_length_is_the_unit():
     from bracketalg.alphageometry import make_prover
 
     prover = make_prover(translate(parse_problems(f"u\n{text} ? cong a b c d\n")[0]))
-    assert prover.reductor.rules["b"].kind == "free"
+    red = prover.reductor  # b is free: a parameter, or a gauged point (geometry.gauge)
+    assert red.rules["b"].kind == "free" or "b" in red.gauge.points
     for goal in ("cong a b c d", "lconst c e 2", "lconst a b 1"):
         r = prove_problem(parse_problems(f"u\n{text} ? {goal}\n")[0], seed=0)
         assert r.status == "proved" and "exact" in r.method, (goal, r.note)
