@@ -231,3 +231,19 @@ def test_gauge_is_recorded_in_the_reductor_json():
     assert data["conditions"] and "!=" in data["conditions"][0]
     off = reductor_set(cfg, gauge=False)
     assert off.to_json()["gauge"]["fixed"] == {}
+
+
+def test_values_move_off_a_line_through_the_origin():
+    # lines n.x + 1 = 0 cannot pass through the origin, and the perpendicular bisector of
+    # A = (1, 0), B = (0, 1) does: the next values of the gauge are taken, the proof stands
+    problem = parse_problem("a b c = triangle a b c; m = midpoint m a b; p = on_tline p m a b"
+                            " ? cong p a p b", "bisector")
+    tr = translate(problem)
+    pr = make_prover(tr)
+    gauge = pr.reductor.gauge
+    assert set(gauge.points) == {"a", "b"}
+    assert [f.values for f in gauge.fixes] not in ([(0, 0), (1, 0)], [(1, 0), (0, 1)])
+    assert all(pr.check(g, exact=True).holds for g in tr.goals)
+    false = translate(parse_problem("a b c = triangle a b c; m = midpoint m a b; "
+                                    "p = on_tline p m a b ? cong p a p c", "false"))
+    assert not any(make_prover(false).check(g).holds for g in false.goals)

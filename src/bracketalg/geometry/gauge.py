@@ -43,6 +43,8 @@ from bracketalg.geometry.dof import Field
 from bracketalg.geometry.model import Configuration, Constraint, Goal
 
 __all__ = [
+    "PLANE_VALUES",
+    "SPACE_VALUES",
     "Gauge",
     "GaugeFix",
     "Group",
@@ -370,19 +372,29 @@ def no_gauge(reason: str, invariance: Group = Group.NONE) -> Gauge:
     return Gauge(Group.NONE, (), invariance, reason)
 
 
+#: the values of the gauged points, tried in turn (:func:`choose_gauge`'s ``variant``): with
+#: lines or planes ``n.x + 1 = 0`` (which cannot pass through the origin) the origin must not
+#: be a point that constructions reach from A, B (the perpendicular bisector of A = (1, 0),
+#: B = (0, 1) passes through it: then the next values)
+PLANE_VALUES = (((0, 0), (1, 0), (0, 1)), ((1, 0), (0, 1), (1, 1)), ((1, 0), (0, 2), (2, 1)),
+                ((1, 1), (2, 3), (3, 1)))
+SPACE_VALUES = ((0, 0, 0), (1, 1, 1), (1, 2, 3))
+
+
 def choose_gauge(
     config: Configuration,
     free: Sequence[str],
     goals: Iterable[Goal] | None = None,
+    variant: int = 0,
 ) -> Gauge:
     """The gauge of ``config``: the group of :func:`invariance_group` and the free points
     ``free`` (in constructive order) it fixes.
 
     The points are chosen among ``free`` (points without any constraint on them in the
-    order), named ones before auxiliary ones (a translation's unit pair, a frame): the pair
-    that occurs together in the most hypotheses (then the most used, then the first), so
-    that the constructions on it (a triangle's feet, centres, bisectors) get cheap; a third
-    one for affine maps likewise.
+    order), named ones before auxiliary ones (a translation's unit pair, a frame), then the
+    first in the order (the planner builds what depends on them next: the lines and
+    circles through a triangle's first two vertices become constants), then the pair that
+    occurs together in the most hypotheses; a third one for affine maps likewise.
 
     Parameters
     ----------
@@ -392,6 +404,9 @@ def choose_gauge(
         Its free objects, in constructive order.
     goals : iterable of Goal, optional
         The goals to decide (``config.goals`` when None).
+    variant : int
+        Which values to try (:data:`PLANE_VALUES`, :data:`SPACE_VALUES`; without lines and
+        planes the origin comes first).  Past the last one: no gauge.
 
     Returns
     -------
@@ -415,12 +430,16 @@ def choose_gauge(
         return no_gauge("no free point", group)
     dim = config.dimension
     lines = any(o.kind in ("line", "plane") for o in config.objects)
+    values = SPACE_VALUES if dim == 3 else PLANE_VALUES
+    k = variant + (1 if lines else 0)
+    if k >= len(values):
+        return no_gauge("no values of the gauge keep the instance in the charts", group)
+    at = values[k]
     if dim == 3:
-        origin = (1, 1, 1) if lines else (0, 0, 0)
-        return Gauge(group, (GaugeFix(points[0], origin),), group,
+        return Gauge(group, (GaugeFix(points[0], at),), group,
                      "in space only the translations are fixed")
     count = Counter(a for c in config.constraints for a in set(c.args))
-    pairs = Counter()
+    pairs: Counter = Counter()
     for c in config.constraints:
         inside = sorted(set(c.args) & set(points))
         for i, x in enumerate(inside):
@@ -431,25 +450,23 @@ def choose_gauge(
 
     def score(pair) -> tuple:
         x, y = sorted(pair, key=rank.__getitem__)
-        return ((x in named) + (y in named), pairs[frozenset(pair)], count[x] + count[y],
-                -rank[x] - rank[y])
+        return ((x in named) + (y in named), -rank[x] - rank[y], pairs[frozenset(pair)],
+                count[x] + count[y])
 
     if len(points) == 1:
-        return Gauge(group, (GaugeFix(points[0], (1, 0) if lines else (0, 0)),), group,
+        return Gauge(group, (GaugeFix(points[0], at[0]),), group,
                      "one free point: a translation only")
     best = max((frozenset((x, y)) for i, x in enumerate(points) for y in points[i + 1:]),
                key=score)
     a, b = sorted(best, key=rank.__getitem__)
-    # a line ``n.x + 1 = 0`` cannot pass through the origin: keep the points off it then
-    at = ((1, 0), (0, 1), (1, 1)) if lines else ((0, 0), (1, 0), (0, 1))
     if group == Group.RIGID:
         return Gauge(group, (GaugeFix(a, at[0]), GaugeFix(b, (None, at[0][1]))), group)
     if group == Group.SIMILARITY or len(points) == 2:
         used = min(group, Group.SIMILARITY)
         return Gauge(used, (GaugeFix(a, at[0]), GaugeFix(b, at[1])), group)
     rest = [n for n in points if n not in (a, b)]
-    c = max(rest, key=lambda z: (z in named, pairs[frozenset((a, z))]
-                                 + pairs[frozenset((b, z))], count[z], -rank[z]))
+    c = max(rest, key=lambda z: (z in named, -rank[z], pairs[frozenset((a, z))]
+                                 + pairs[frozenset((b, z))], count[z]))
     used = Group.AFFINE
     reason = "" if group == Group.AFFINE else "projective maps: the affine gauge (3 points)"
     return Gauge(used, (GaugeFix(a, at[0]), GaugeFix(b, at[1]), GaugeFix(c, at[2])), group,

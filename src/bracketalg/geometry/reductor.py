@@ -37,7 +37,7 @@ from bracketalg.deadline import NEVER, Deadline
 from bracketalg.errors import TooExpensiveError
 from bracketalg.geometry.config import Configuration, Constraint
 from bracketalg.geometry.dof import Field, Form, constraint_equations, coordinate_names
-from bracketalg.geometry.gauge import Gauge, choose_gauge, no_gauge
+from bracketalg.geometry.gauge import PLANE_VALUES, Gauge, choose_gauge, no_gauge
 from bracketalg.geometry.placement import active_constraints, analysis_of
 from bracketalg.geometry.planner import Plan
 from bracketalg.geometry.planner import plan as make_plan
@@ -221,31 +221,45 @@ class ReductorSet:
         """The gauge (:func:`~bracketalg.geometry.gauge.choose_gauge` on the points without
         constraints), the plan's instance on its slice and each object's analysis there (the
         solved coordinates are chosen where the gauge's zeros are: ``n.A + 1 = 0`` with
-        ``A = (1, 0)`` solves ``n_1``).  No gauge when an object's type changes there."""
+        ``A = (1, 0)`` solves ``n_1``).  When the instance has no image there (a line through
+        the origin) or an object's type changes there, the next values are tried
+        (:data:`~bracketalg.geometry.gauge.PLANE_VALUES`), then no gauge."""
         plan = self.plan
         ungauged = {n: plan.objects[n].analysis for n in plan.order}
         if not on:
             return no_gauge("switched off"), plan.realization, ungauged
         free = [n for n in plan.order if not active[n]]
-        gauge = choose_gauge(self.config, free, goals)
-        if not gauge.fixes:
-            return gauge, plan.realization, ungauged
         field = Field(self.p)
-        moved = gauge.normalize(plan.realization, self.config.kinds, field)
-        if moved is None:
-            return (no_gauge("the plan's instance has no image on the slice", gauge.invariance),
-                    plan.realization, ungauged)
+        why = ""
+        for variant in range(len(PLANE_VALUES)):
+            gauge = choose_gauge(self.config, free, goals, variant)
+            if not gauge.fixes:
+                return (gauge if not why else no_gauge(why, gauge.invariance),
+                        plan.realization, ungauged)
+            moved = gauge.normalize(plan.realization, self.config.kinds, field)
+            if moved is None:
+                why = "the plan's instance has no image on the slice"
+                continue
+            analyses = self._analyses(active, moved, ungauged, field)
+            if analyses is None:
+                why = "an object is special on the slice"
+                continue
+            return gauge, moved, analyses
+        return no_gauge(why), plan.realization, ungauged
+
+    def _analyses(self, active, moved, ungauged, field) -> dict | None:
+        """Each object's analysis at the instance ``moved``; None when one's type differs
+        from the plan's there."""
         analyses, before = {}, {}
-        for n in plan.order:
+        for n in self.plan.order:
             an = analysis_of(self.config, n, active[n], before, field)[0]
             old = ungauged[n]
             if (not an.consistent or an.dof != old.dof or len(an.free) != len(old.free)
                     or (an.sphere is None) != (old.sphere is None)):
-                return (no_gauge(f"{n} is special on the slice", gauge.invariance),
-                        plan.realization, ungauged)
+                return None
             analyses[n] = an
             before[n] = moved[n]
-        return gauge, moved, analyses
+        return analyses
 
     def _instance_point(self, names: list[str]) -> list[int]:
         """Values mod p of every ring variable at the plan's instance (slopes included)."""
