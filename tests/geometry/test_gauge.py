@@ -247,3 +247,20 @@ def test_values_move_off_a_line_through_the_origin():
     false = translate(parse_problem("a b c = triangle a b c; m = midpoint m a b; "
                                     "p = on_tline p m a b ? cong p a p c", "false"))
     assert not any(make_prover(false).check(g).holds for g in false.goals)
+
+
+def test_a_goal_given_apart_gets_an_ungauged_reductor():
+    # the configuration's own goals allow the affine gauge (A, B, C at (0,0), (1,0), (0,1));
+    # |AB|^2 = 1 given apart does not: for_goal answers a reductor set without the gauge, on
+    # which it stays false
+    cfg = parse_geo("dimension 2\npoint A B C M\nmidpoint M A C\nprove collinear A M C\n")
+    red = reductor_set(cfg, seed=1)
+    assert red.gauge.group == Group.AFFINE and len(red.gauge.points) == 3
+    own = cfg.goals[0]
+    assert red.for_goal(own) is red
+    length = Goal("bracket", (), "|A B I| |A B J| - 1")
+    other = red.for_goal(length)
+    assert other is not red and not other.gauge.fixes and other is red.for_goal(length)
+    for r, holds in ((red, True), (other, False)):  # the gauged set would "prove" it
+        polys = goal_polynomials(r.config, length, r.symbols, r.gens[I_UNIT])
+        assert all(r.reduce(r.as_poly(q)).remainder == 0 for q in polys) is holds

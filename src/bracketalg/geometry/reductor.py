@@ -495,6 +495,20 @@ class ReductorSet:
         other.__dict__.pop("degree_bounds", None)
         return other
 
+    def for_goal(self, goal) -> ReductorSet:
+        """This reductor set when ``goal`` is invariant under the gauge's group
+        (:meth:`~bracketalg.geometry.gauge.Gauge.admits`), else one of the same class and plan
+        without the gauge (made once): a goal given apart from the configuration (on the
+        command line) may break the symmetry the gauge was chosen for."""
+        if self.gauge.admits(self.config, goal):
+            return self
+        other = self.__dict__.get("_ungauged")
+        if other is None:
+            other = type(self)(self.config, self.plan, gauge=False)
+            other.deadline = self.deadline
+            self.__dict__["_ungauged"] = other
+        return other
+
     # -- reduction ------------------------------------------------------------------------
 
     def reduce(self, poly, max_terms: int = 400_000) -> Reduction:
