@@ -493,13 +493,16 @@ class ReductorSet:
         other.point = list(point)
         other._factor_cache = {}
         other.__dict__.pop("degree_bounds", None)
+        other.__dict__.pop("_ungauged", None)  # (its ungauged set is not on the branch)
         return other
 
     def for_goal(self, goal) -> ReductorSet:
         """This reductor set when ``goal`` is invariant under the gauge's group
         (:meth:`~bracketalg.geometry.gauge.Gauge.admits`), else one of the same class and plan
         without the gauge (made once): a goal given apart from the configuration (on the
-        command line) may break the symmetry the gauge was chosen for."""
+        command line) may break the symmetry the gauge was chosen for.  On a copy of
+        :meth:`on_branch` the answer is the ungauged set of the whole configuration (its
+        branches are to be computed again)."""
         if self.gauge.admits(self.config, goal):
             return self
         other = self.__dict__.get("_ungauged")
