@@ -51,11 +51,19 @@ def test_prove_without_goals_exits_2(capsys):
 
 
 def test_reductor_json_counts(capsys):
-    assert main(["reductor", str(EXAMPLES / "place_des_arcades.mpl"), "--json"]) == 0
+    # the paper's 131 polynomials in 30 parameters without the gauge; with it (a translation
+    # in space) one free point's 3 coordinates are constants, recorded in the JSON
+    arcades = str(EXAMPLES / "place_des_arcades.mpl")
+    assert main(["reductor", arcades, "--json", "--no-gauge"]) == 0
     data = json.loads(capsys.readouterr().out)
     assert data["count"] == 131 and len(data["free_variables"]) == 30
     assert data["max_variables_per_polynomial"] <= 12
     assert all(e["variables"] <= 12 for e in data["polynomials"])
+    assert data["gauge"]["fixed"] == {}
+    assert main(["reductor", arcades, "--json"]) == 0
+    data = json.loads(capsys.readouterr().out)
+    assert data["count"] == 134 and len(data["free_variables"]) == 27
+    assert len(data["gauge"]["fixed"]) == 1
 
 
 def test_prove_circumcentre_and_sign_goals(capsys, tmp_path):

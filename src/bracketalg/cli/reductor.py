@@ -29,6 +29,9 @@ def register(subparsers) -> None:
     p.add_argument("file", help="configuration (.geo or .mpl)")
     p.add_argument("--json", action="store_true", help="print the result as JSON")
     p.add_argument("--seed", type=SEED, default=0, help="seed of the random instantiation")
+    p.add_argument("--no-gauge", dest="gauge", action="store_false",
+                   help="every free coordinate a parameter (default: the first free points "
+                   "fixed by the configuration's symmetry group, geometry.gauge)")
     p.set_defaults(func=run)
 
 
@@ -37,13 +40,16 @@ def run(args) -> int:
     triangular sets of ``geometry.triangular`` when the configuration needs blocks)."""
     config = read_configuration(args.file)
     try:
-        rs = reductor_set(config, seed=args.seed)
+        rs = reductor_set(config, seed=args.seed, gauge=args.gauge)
     except DegenerateOrderError:
         rs = TriangularSet(block_plan(config, seed=args.seed))
     data = rs.to_json()
     if args.json:
         print(json.dumps(data, indent=1))
         return 0
+    gauge = getattr(rs, "gauge", None)  # (the block triangular sets have none)
+    if gauge is not None:
+        print(gauge.describe())
     print(f"free variables ({len(data['free_variables'])}): {' '.join(data['free_variables'])}")
     print(
         f"dependent variables ({len(data['dependent_variables'])}): "
