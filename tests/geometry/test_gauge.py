@@ -9,8 +9,10 @@ from pathlib import Path
 import flint
 import pytest
 
+from bracketalg.algebra.linalg import PRIME_1_MOD_4
 from bracketalg.alphageometry.syntax import parse_problem
 from bracketalg.alphageometry.translate import translate
+from bracketalg.geometry.brackets import parse_bracket_expression
 from bracketalg.geometry.checker import Prover
 from bracketalg.geometry.config import Goal, read_configuration
 from bracketalg.geometry.dof import Field
@@ -24,8 +26,6 @@ from bracketalg.geometry.gauge import (
     goal_group,
     invariance_group,
 )
-from bracketalg.algebra.linalg import PRIME_1_MOD_4
-from bracketalg.geometry.brackets import parse_bracket_expression
 from bracketalg.geometry.goals import goal_polynomials, sign_polynomial
 from bracketalg.geometry.realize import sample_instances
 from bracketalg.geometry.reductor import I_UNIT, reductor_set
@@ -134,7 +134,9 @@ def test_sign_goals_keep_their_sign_under_similarities(kind):
         a, b, t = small(), small(), (small(), small())
         if a == b == 0:
             continue
-        move = lambda p: (a * p[0] - b * p[1] + t[0], b * p[0] + a * p[1] + t[1])  # noqa: E731
+        def move(p, a=a, b=b, t=t):
+            return (a * p[0] - b * p[1] + t[0], b * p[0] + a * p[1] + t[1])
+
         value = sign_polynomial(goal, x)[0]
         moved = sign_polynomial(goal, _moved(move, x))[0]
         assert (value > 0) == (moved > 0) and (value == 0) == (moved == 0)

@@ -5,9 +5,8 @@ from __future__ import annotations
 import random
 from pathlib import Path
 
-import pytest
-
 import flint
+import pytest
 import sympy
 
 from bracketalg.geometry.config import read_configuration

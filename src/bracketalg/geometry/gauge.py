@@ -37,8 +37,12 @@ from collections import Counter
 from collections.abc import Iterable, Mapping, Sequence
 from dataclasses import dataclass
 
-from bracketalg.geometry.brackets import Bracket, BracketExpression, HForm, QForm
-from bracketalg.geometry.brackets import parse_bracket_expression
+from bracketalg.geometry.brackets import (
+    Bracket,
+    BracketExpression,
+    QForm,
+    parse_bracket_expression,
+)
 from bracketalg.geometry.dof import Field
 from bracketalg.geometry.model import Configuration, Constraint, Goal
 
