@@ -228,6 +228,9 @@ class ReductorSet:
         ungauged = {n: plan.objects[n].analysis for n in plan.order}
         if not on:
             return no_gauge("switched off"), plan.realization, ungauged
+        if plan.blocks or plan.extension is not None:
+            return no_gauge("coupled blocks (a realization in an extension field)"), \
+                plan.realization, ungauged
         free = [n for n in plan.order if not active[n]]
         field = Field(self.p)
         why = ""
