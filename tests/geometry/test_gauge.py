@@ -162,8 +162,9 @@ def test_a_numeric_length_gets_no_similarity_gauge_and_stays_refuted():
         prover = Prover(cfg, seed=seed)
         gauge = prover.reductor.gauge
         assert gauge.group in (Group.RIGID, Group.NONE)
-        if gauge.fixes:
+        if len(gauge.fixes) > 1:
             assert None in gauge.fixes[1].values  # B = (u, 0)
+        # else a translation only (|b - a| has no square root mod p at the instance)
         for exact in (True, False):
             res = prover.check(cfg.goals[0], exact=exact)
             assert not res.holds

@@ -26,7 +26,7 @@ from __future__ import annotations
 
 import copy
 from collections.abc import Sequence
-from dataclasses import dataclass, field
+from dataclasses import dataclass, field, replace
 from functools import cached_property
 
 import flint
@@ -233,12 +233,20 @@ class ReductorSet:
                 plan.realization, ungauged
         free = [n for n in plan.order if not active[n]]
         field = Field(self.p)
-        why = ""
+        tries = []
         for variant in range(len(PLANE_VALUES)):
             gauge = choose_gauge(self.config, free, goals, variant)
             if not gauge.fixes:
-                return (gauge if not why else no_gauge(why, gauge.invariance),
-                        plan.realization, ungauged)
+                break
+            tries.append(gauge)
+        if not tries:
+            return gauge, plan.realization, ungauged
+        if len(tries[0].fixes) > 1:  # at last a translation only (a rigid motion's |b - a|
+            # may have no square root mod p)
+            tries.append(replace(tries[0], fixes=tries[0].fixes[:1],
+                                 reason="a translation only: the larger gauges do not fit"))
+        why = ""
+        for gauge in tries:
             moved = gauge.normalize(plan.realization, self.config.kinds, field)
             if moved is None:
                 why = "the plan's instance has no image on the slice"
@@ -248,7 +256,7 @@ class ReductorSet:
                 why = "an object is special on the slice"
                 continue
             return gauge, moved, analyses
-        return no_gauge(why), plan.realization, ungauged
+        return no_gauge(why, tries[0].invariance), plan.realization, ungauged
 
     def _analyses(self, active, moved, ungauged, field) -> dict | None:
         """Each object's analysis at the instance ``moved``; None when one's type differs
