@@ -162,6 +162,7 @@ def test_roots_in_the_field_of_an_earlier_root(shared_dir, monkeypatch):
     if red.rules["y"].kind != "implicit":
         pytest.skip("the planner built y rationally")
     brs = [b for b in branches(red) if any("field of" in c for c in b.choices)]
-    assert len(brs) == 2
+    # 2 without the gauge (y's roots); on the gauge's slice x's roots are in K(t) as well
+    assert len(brs) == (4 if len(red.gauge.points) == 2 else 2)
     for br in instantiate(red, brs, named=["a", "b", "c", "t", "x", "y"]):
         assert int(red.rules["y"].implicit(*br.point)) % red.p == 0
