@@ -55,6 +55,7 @@ import numpy as np
 
 from bracketalg.algebra.linalg import DEFAULT_PRIME
 from bracketalg.errors import InputError
+from bracketalg.invariants.exact_kernel import exact_nullspace, reduced_kernel
 from bracketalg.invariants.forms import FormSystem
 from bracketalg.parallel import map_unordered
 
@@ -74,6 +75,7 @@ __all__ = [
     "weight_spaces",
     "operator_matrix",
     "common_kernel",
+    "PARALLEL_BLOCK_ENTRIES",
     "swap_symmetry",
     "KernelSpace",
     "kernel_invariant_space",
@@ -490,13 +492,36 @@ def _components(mat: _Sparse) -> list[tuple[np.ndarray, np.ndarray]]:
     return out
 
 
+#: an exact block with at least this many entries (rows × columns) is worth a task of its own
+PARALLEL_BLOCK_ENTRIES = 200_000
+
+
 class _Field:
     """Dense linear algebra over GF(p) (``nmod_mat``) or exactly over ZZ (``fmpz_mat``);
     matrices are filled from their non-zero entries (building from dense lists costs more
-    than the elimination on these very sparse operators)."""
+    than the elimination on these very sparse operators).  Exact kernels are multi-modular
+    (:mod:`bracketalg.invariants.exact_kernel`), on ``executor``: the large blocks one task
+    each when there are several, else the primes of the one large block."""
 
-    def __init__(self, p: int | None):
-        self.p = p
+    def __init__(self, p: int | None, executor: Executor | None = None):
+        self.p, self.executor = p, executor
+
+    def kernels(self, blocks: Sequence[tuple]) -> list:
+        """The kernel bases (columns of a matrix) of the sparse ``blocks``, each
+        ``(nrows, ncols, rows, cols, vals)`` without duplicate entries."""
+        if self.p is not None:
+            return [self.kernel(self.sparse(*b)) for b in blocks]
+        big = [i for i, b in enumerate(blocks) if b[0] * b[1] >= PARALLEL_BLOCK_ENTRIES]
+        out: list = [None] * len(blocks)
+        if self.executor is not None and len(big) >= 2:
+            for i, (_free, vecs) in map_unordered(
+                    reduced_kernel, [blocks[i] for i in big], self.executor,
+                    cost=lambda b: b[0] * b[1] * min(b[0], b[1]), batch_size=1):
+                out[big[i]] = self.sparse(vecs.shape[1], len(vecs), *_nonzero_t(vecs))
+        for i, b in enumerate(blocks):
+            if out[i] is None:
+                out[i] = exact_nullspace(*b, self.executor if i in big else None)
+        return out
 
     def zeros(self, nrows: int, ncols: int):
         if self.p is None:
@@ -527,6 +552,12 @@ class _Field:
         return flat.reshape(mat.nrows(), mat.ncols())
 
 
+def _nonzero_t(vecs: np.ndarray):
+    """(rows, cols, values) of the non-zero entries of the transpose of ``vecs``."""
+    j, i = np.nonzero(vecs)
+    return i, j, vecs[j, i]
+
+
 def _stack(mats: Sequence[_Sparse]) -> _Sparse:
     offsets = np.cumsum([0] + [m.nrows for m in mats])
     return _Sparse(int(offsets[-1]), mats[0].ncols,
@@ -550,14 +581,16 @@ def _block_entries(mat: _Sparse, blocks: Sequence[np.ndarray]):
 
 
 def common_kernel(mats: Sequence[_Sparse], ncols: int, p: int | None = DEFAULT_PRIME,
-                  basis: bool = True) -> tuple[int, np.ndarray]:
+                  basis: bool = True, executor: Executor | None = None
+                  ) -> tuple[int, np.ndarray]:
     """Dimension of ``∩ ker M`` over GF(p) (over QQ when ``p`` is None) and, if ``basis``, a
     basis as the rows of an array of Python ints (residues mod p, or integers).
 
     The operator with the cheapest block structure goes first: its kernel is computed per
     connected component of its matrix; the others are then restricted to that kernel (one
-    matrix with as many columns as that kernel's dimension)."""
-    field = _Field(p)
+    matrix with as many columns as that kernel's dimension).  Over QQ the large kernels run
+    on ``executor`` (the result does not depend on it)."""
+    field = _Field(p, executor)
     mats = [m for m in mats if len(m.vals)]
     if not mats:
         return ncols, np.eye(ncols, dtype=np.int64).astype(object)[: ncols if basis else 0]
@@ -568,14 +601,18 @@ def common_kernel(mats: Sequence[_Sparse], ncols: int, p: int | None = DEFAULT_P
     rest = [m for i, m in enumerate(mats) if i != first]
 
     # stage 1: the kernel of the first operator, one block at a time
-    kernels = []
-    for cols, (rows, lcols, vals) in zip(blocks, _block_entries(mats[first], blocks), strict=True):
+    kernels: list = [None] * len(blocks)
+    todo, sparse = [], []
+    for b, (cols, (rows, lcols, vals)) in enumerate(
+            zip(blocks, _block_entries(mats[first], blocks), strict=True)):
         if not len(rows):
-            kernels.append(field.identity(len(cols)))
+            kernels[b] = field.identity(len(cols))
             continue
         urows, lrows = np.unique(rows, return_inverse=True)
-        block = field.sparse(len(urows), len(cols), lrows.ravel(), lcols, vals)
-        kernels.append(field.kernel(block))
+        todo.append(b)
+        sparse.append((len(urows), len(cols), lrows.ravel(), lcols, vals))
+    for b, kb in zip(todo, field.kernels(sparse), strict=True):
+        kernels[b] = kb
     sizes = [kb.ncols() for kb in kernels]
     offsets = np.cumsum([0] + sizes)
     k1 = int(offsets[-1])
@@ -599,10 +636,10 @@ def common_kernel(mats: Sequence[_Sparse], ncols: int, p: int | None = DEFAULT_P
                 tcols.append(j + offsets[b])
                 tvals.append(prod[i, j])
         used, trow = np.unique(np.concatenate(trows), return_inverse=True)
-        t = field.sparse(len(used), k1, trow.ravel(), np.concatenate(tcols), np.concatenate(tvals))
+        entries = (len(used), k1, trow.ravel(), np.concatenate(tcols), np.concatenate(tvals))
         if not basis:
-            return k1 - t.rank(), none
-        coeffs = field.kernel(t)
+            return k1 - field.sparse(*entries).rank(), none
+        (coeffs,) = field.kernels([entries])
     elif not basis:
         return k1, none
 
@@ -687,11 +724,12 @@ class KernelSpace:
 
 def kernel_invariant_space(system: FormSystem, group: str, degree: int | Sequence[int],
                            weight: int | None = None, p: int = DEFAULT_PRIME, exact: bool = False,
-                           basis: bool = True) -> KernelSpace:
+                           basis: bool = True, executor: Executor | None = None) -> KernelSpace:
     """The (relative) invariants of ``degree`` (an int: total degree, every split among joint
     forms; a tuple: one degree per form) as the common kernel of :func:`kernel_generators` on
     the weight spaces of :func:`weight_spaces`, restricted to the sign eigenspace of
-    :func:`swap_symmetry`; over GF(p), or over QQ with ``exact=True``."""
+    :func:`swap_symmetry`; over GF(p), or over QQ with ``exact=True`` (multi-modular, the
+    large kernels on ``executor``; the result does not depend on it)."""
     _check_group(group)
     gens = kernel_generators(system, group)
     modulus = None if exact else p
@@ -706,7 +744,7 @@ def kernel_invariant_space(system: FormSystem, group: str, degree: int | Sequenc
             count += len(monos)
             col_of, sign, ncols = swap_symmetry(system, group, monos, w)
             mats = [_fold_columns(operator_matrix(op, monos), col_of, sign, ncols) for op in gens]
-            d, vecs = common_kernel(mats, ncols, modulus, basis)
+            d, vecs = common_kernel(mats, ncols, modulus, basis, executor)
             dim += d
             weights += [w] * d
             scalings += [h] * d
