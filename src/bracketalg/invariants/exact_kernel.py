@@ -1,83 +1,72 @@
 """The exact kernel of a sparse integer matrix, multi-modularly (primes on an executor).
 
 The right kernel over QQ of an integer matrix ``A`` (m × n) is computed from its kernels
-modulo word-size primes (``nmod_mat``, dense; the primes are independent jobs for
-:func:`~bracketalg.parallel.map_unordered`), lifted by CRT and rational reconstruction, and
-then **verified exactly**; the answer is the kernel's reduced basis, the same as the
-``fmpz_mat`` nullspace's up to one positive or negative integer factor per vector.
+modulo primes below 2^31 (a sparse elimination per prime, :mod:`._modp_kernels`; the primes
+are independent jobs for :func:`~bracketalg.parallel.map_unordered`), lifted by CRT and
+rational reconstruction, and then **verified exactly**; the answer is the kernel's reduced
+basis, the same as the ``fmpz_mat`` nullspace's up to one integer factor per vector.
 
 **Reduced basis.**  Let ``R`` be the reduced row echelon form of ``A`` over QQ, with pivot
 columns ``P`` and free columns ``F``.  For each free column ``f`` the vector ``k_f`` with
 ``k_f[f] = 1``, ``k_f[g] = 0`` on the other free columns and ``k_f[p_i] = −R[i, f]`` on the
 pivots is in the kernel, and these vectors are a basis; since ``R[i, f] = 0`` for
 ``f < p_i``, ``k_f`` vanishes on the pivots after ``f`` (so ``f`` is the last non-zero
-coordinate of ``k_f``).  FLINT's ``nmod_mat_nullspace`` returns exactly these vectors for
-``A mod p``.
+coordinate of ``k_f``).  Conversely a kernel basis whose vectors have distinct last non-zero
+coordinates ``F`` and are 0 at each other's is the echelon form of its rows with the columns
+reversed -- unique -- so the sparse elimination (any pivot order) gives any basis mod p and
+that echelon form turns it into the reduced one (FLINT's ``nmod_mat_nullspace``'s).
 
-**Compression.**  A tall matrix (more rows than ``(1 + COMPRESS_SLACK)`` times its columns, as
-the Lie operators' are) is first replaced by ``B = C · A`` with a sparse random integer ``C``
-of ``n + COMPRESS_EXTRA`` rows (each row of ``A`` added to two rows of ``B`` with random
-coefficients, seeded): ``ker A ⊆ ker B`` always, with equality for almost every ``C``; the
-elimination mod p then costs about a third.
-
-**Why the result is exact.**  Let ``d_p`` be the nullity of ``B mod p`` and ``d`` the
+**Why the result is exact.**  Let ``d_p`` be the nullity of ``A mod p`` and ``d`` the
 smallest over the primes used.  Reduction mod p cannot raise a rank, so
-``d ≥ dim ker_QQ B ≥ dim ker_QQ A``.  The candidate basis (``d`` vectors, lifted from the
-primes that agree on the smallest nullity and on the lexicographically first pivot set) is
-accepted only if (1) ``A · k = 0`` exactly over ZZ for every vector (with the original ``A``,
-not ``B``) and (2) every ``k_f`` vanishes on the pivots after ``f``.  By (1) the ``d``
-vectors -- independent, the identity on ``F`` -- lie in ``ker A``, whose dimension is at most
-``d``: they span it.  By (2) the rows ``e_{p_i} − Σ_f k_f[p_i] e_f`` annihilate them, have
-their pivot at ``p_i`` and zeros at the free columns before it: they are a reduced echelon
-basis of the row space of ``A``, which is unique, so ``P`` is the pivot set of ``R`` and the
-vectors are the reduced basis.  An unlucky prime (one that divides a pivot minor: a larger
-nullity, or the same nullity with later pivots) is outvoted by the rule above once a good
-prime has been seen; a reconstruction from too few bits, an unlucky compression or only
-unlucky primes fail (1) or (2), and more primes are used (and, when the reconstruction is
-stable but wrong, the ``fmpz_mat`` nullspace of ``A`` itself).
+``d ≥ dim ker_QQ A``.  The candidate basis (``d`` vectors, lifted from the primes that agree
+on the smallest nullity and on the lexicographically first pivot set) is accepted only if
+(1) ``A · k = 0`` exactly over ZZ for every vector and (2) every ``k_f`` vanishes on the
+pivots after ``f``.  By (1) the ``d`` vectors -- independent, the identity on ``F`` -- lie
+in ``ker A``, whose dimension is at most ``d``: they span it.  By (2) the rows
+``e_{p_i} − Σ_f k_f[p_i] e_f`` annihilate them, have their pivot at ``p_i`` and zeros at the
+free columns before it: they are a reduced echelon basis of the row space of ``A``, which is
+unique, so ``P`` is the pivot set of ``R`` and the vectors are the reduced basis.  An unlucky
+prime (one that divides a pivot minor: a larger nullity, or the same nullity with later
+pivots -- mod-p independence of columns implies their independence over QQ, so a prime's
+pivot set is never lexicographically before ``P``) is outvoted by the rule above once a good
+prime has been seen; a reconstruction from too few bits or from unlucky primes only fails
+(1) or (2), and more primes are used (and, when the reconstruction is stable but wrong,
+the ``fmpz_mat`` nullspace of ``A`` itself).
 """
 
 from __future__ import annotations
 
+import functools
 import math
 from dataclasses import dataclass, field
 
 import flint
 import numpy as np
 
-from bracketalg.algebra.multimodular import prime
+from bracketalg.invariants._modp_kernels import MAX_PRIME, kernel_mod_p
 from bracketalg.parallel import map_unordered, worker_count
 
 __all__ = [
-    "COMPRESS_EXTRA",
-    "COMPRESS_SLACK",
     "MAX_PRIMES",
     "KernelStats",
     "exact_nullspace",
+    "modular_primes",
     "rational_reconstruction",
     "reduced_kernel",
 ]
 
-COMPRESS_SLACK = 0.2
-"""A matrix with more than ``(1 + COMPRESS_SLACK) · ncols`` rows is compressed first."""
-
-COMPRESS_EXTRA = 8
-"""Rows of the compressed matrix beyond its column count."""
-
-MAX_PRIMES = 24
-"""Primes (62-bit) tried before :func:`exact_nullspace` falls back to the ``fmpz_mat``
-nullspace (about 1,500 bits of numerator and denominator)."""
+MAX_PRIMES = 48
+"""Primes (31-bit) tried before :func:`exact_nullspace` falls back to the ``fmpz_mat``
+nullspace (about 740 bits of numerator and denominator)."""
 
 
 @dataclass
 class KernelStats:
     """What :func:`exact_nullspace` did: the primes it used, the candidate bases that failed
-    the exact check, whether the matrix was compressed and whether it fell back to the
-    ``fmpz_mat`` nullspace."""
+    the exact check and whether it fell back to the ``fmpz_mat`` nullspace."""
 
     primes: list[int] = field(default_factory=list)
     rejected: int = 0
-    compressed: bool = False
     fallback: bool = False
 
 
@@ -100,43 +89,35 @@ def rational_reconstruction(a: int, modulus: int, bound: int) -> tuple[int, int]
     return (r1, s1) if s1 > 0 else (-r1, -s1)
 
 
-def _compress(nrows: int, ncols: int, rows, cols, vals, seed: int):
-    """``C · A`` for a sparse random ``C`` of ``ncols + COMPRESS_EXTRA`` rows: row i of ``A``
-    goes to row ``π(i) mod nout`` (every row of the output is hit) and to a random one, with
-    random coefficients in [1, 2^20]."""
-    rng = np.random.default_rng(seed)
-    nout = ncols + COMPRESS_EXTRA
-    first = rng.permutation(nrows) % nout
-    second = rng.integers(0, nout, size=nrows)
-    c1 = rng.integers(1, 2**20, size=nrows)
-    c2 = rng.integers(1, 2**20, size=nrows)
-    big = vals.dtype == object
-    coef = (lambda c: c.astype(object)) if big else (lambda c: c)
-    out_rows = np.concatenate([first[rows], second[rows]])
-    out_vals = np.concatenate([vals * coef(c1)[rows], vals * coef(c2)[rows]])
-    key = out_rows.astype(np.int64) * ncols + np.concatenate([cols, cols])
-    uniq, inv = np.unique(key, return_inverse=True)
-    summed = np.zeros(len(uniq), object if big else np.int64)
-    np.add.at(summed, inv.ravel(), out_vals)
-    nz = summed != 0
-    return nout, uniq[nz] // ncols, uniq[nz] % ncols, summed[nz]
+@functools.lru_cache(maxsize=None)
+def modular_primes(count: int) -> tuple[int, ...]:
+    """The ``count`` largest primes below 2^31, descending (primality proved by flint's
+    ``fmpz.is_prime``).
+
+    >>> modular_primes(2)
+    (2147483647, 2147483629)
+    """
+    out, q = [], MAX_PRIME - 1
+    while len(out) < count:
+        if flint.fmpz(q).is_prime():
+            out.append(q)
+        q -= 2
+    return tuple(out)
 
 
 def _kernel_mod(shared, p: int):
     """The reduced kernel basis of the shared matrix mod ``p``: (free columns, the basis as
-    an (ncols × nullity) array of residues)."""
+    an (ncols × nullity) array of residues), from the sparse elimination's basis by the
+    echelon form of its rows with the columns reversed (the module docstring)."""
     nrows, ncols, rows, cols, vals = shared
-    mat = flint.nmod_mat(nrows, ncols, p)
-    for i, j, x in zip(rows.tolist(), cols.tolist(), (vals % p).tolist(), strict=True):
-        mat[i, j] = x
-    basis, nullity = mat.nullspace()
-    r = np.arange(nullity)
-    select = flint.nmod_mat(ncols, nullity, p)
-    for i in r.tolist():
-        select[i, i] = 1
-    entries = [int(x) for x in (basis * select).entries()] if nullity else []
-    arr = np.array(entries, dtype=np.uint64).reshape(ncols, nullity)
-    # the free column of a reduced kernel vector is its last non-zero coordinate
+    basis = kernel_mod_p(nrows, ncols, rows, cols, vals, p)
+    nullity = len(basis)
+    if nullity == 0:
+        return (), np.zeros((ncols, 0), np.uint64)
+    mat = flint.nmod_mat(nullity, ncols, basis[:, ::-1].ravel().tolist(), p)
+    rref, _rank = mat.rref()
+    arr = np.array([int(x) for x in rref.entries()], dtype=np.uint64).reshape(nullity, ncols)
+    arr = np.ascontiguousarray(arr[::-1, ::-1].T)  # free columns in increasing order
     free = tuple(int(ncols - 1 - np.argmax(arr[::-1, k] != 0)) for k in range(nullity))
     return free, arr
 
@@ -203,7 +184,7 @@ def _verified(free: tuple, vectors: np.ndarray, nrows: int, rows, cols, vals) ->
 
 
 def exact_nullspace(nrows: int, ncols: int, rows: np.ndarray, cols: np.ndarray,
-                    vals: np.ndarray, executor=None, *, primes=None, seed: int = 0,
+                    vals: np.ndarray, executor=None, *, primes=None,
                     stats: KernelStats | None = None) -> flint.fmpz_mat:
     """The right kernel over QQ of the integer matrix with entries ``vals`` at
     ``(rows, cols)`` (no duplicates), as the columns of an ``fmpz_mat`` (ncols × nullity):
@@ -219,10 +200,8 @@ def exact_nullspace(nrows: int, ncols: int, rows: np.ndarray, cols: np.ndarray,
     executor : optional
         Where the primes run (one job each, the matrix sent once; ``None``: here).
     primes : iterable of int, optional
-        The primes to use, in order (default: the 62-bit primes of
-        :func:`bracketalg.algebra.multimodular.prime`); a test may force unlucky ones.
-    seed : int
-        The compression's random seed (the result does not depend on it).
+        The primes (below 2^31) to use, in order (default: :func:`modular_primes`); a test
+        may force unlucky ones.
     stats : KernelStats, optional
         Filled in with what was done.
 
@@ -241,32 +220,29 @@ def exact_nullspace(nrows: int, ncols: int, rows: np.ndarray, cols: np.ndarray,
     [-5, 0, 2]
     """
     free, vectors = reduced_kernel(nrows, ncols, rows, cols, vals, executor, primes=primes,
-                                   seed=seed, stats=stats)
+                                   stats=stats)
     return _columns(vectors, free, ncols)
 
 
 def reduced_kernel(nrows: int, ncols: int, rows: np.ndarray, cols: np.ndarray,
-                   vals: np.ndarray, executor=None, *, primes=None, seed: int = 0,
+                   vals: np.ndarray, executor=None, *, primes=None,
                    stats: KernelStats | None = None) -> tuple[tuple[int, ...], np.ndarray]:
     """:func:`exact_nullspace` as plain values: the free columns and the vectors (the rows
     of an object array of Python ints, each with a positive free entry) -- picklable."""
     stats = stats if stats is not None else KernelStats()
     original = (nrows, ncols, np.asarray(rows), np.asarray(cols), np.asarray(vals))
-    work = original
-    if nrows > (1 + COMPRESS_SLACK) * ncols:
-        work = (ncols + COMPRESS_EXTRA, ncols, *_compress(*original, seed)[1:])
-        stats.compressed = True
-    source = iter(primes) if primes is not None else (prime(k) for k in range(MAX_PRIMES))
-    per_round = max(1, worker_count(executor))
+    source = iter(primes) if primes is not None else iter(modular_primes(MAX_PRIMES))
+    workers = worker_count(executor)
     results: list[tuple[int, tuple, np.ndarray]] = []
     last = None
     while len(results) < MAX_PRIMES:
-        batch = [p for _, p in zip(range(per_round if results else max(2, per_round)),
-                                   source, strict=False)]
+        # a round: two primes, or one per worker (the bits needed are not known before)
+        want = max(2, workers)
+        batch = [p for _, p in zip(range(want), source, strict=False)]
         if not batch:
             break
         for i, (free, arr) in sorted(map_unordered(_kernel_mod, batch, executor,
-                                                   shared=work, batch_size=1)):
+                                                   shared=original, batch_size=1)):
             results.append((batch[i], free, arr))
             stats.primes.append(batch[i])
         lifted = _lift(results, ncols)
@@ -276,7 +252,7 @@ def reduced_kernel(nrows: int, ncols: int, rows: np.ndarray, cols: np.ndarray,
             return _positive(*lifted)
         stats.rejected += 1
         if last is not None and _same(last, lifted):
-            break  # stable but wrong: an unlucky compression, or only unlucky primes
+            break  # stable but wrong: only unlucky primes
         last = lifted
     stats.fallback = True
     return _fmpz_nullspace(*original)

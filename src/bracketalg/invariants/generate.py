@@ -25,10 +25,10 @@ certifies it).
 
 from __future__ import annotations
 
-import functools
 import math
 import random
 import time
+from collections import OrderedDict
 from collections.abc import Callable, Sequence
 from concurrent.futures import Executor
 from dataclasses import dataclass
@@ -42,7 +42,7 @@ from bracketalg.invariants import umbral
 from bracketalg.invariants.dimensions import invariant_dimension, weight_multiplicities
 from bracketalg.invariants.forms import FormSystem
 from bracketalg.invariants.groups import XI, Bracket, check_group
-from bracketalg.invariants.lie import kernel_invariant_space
+from bracketalg.invariants.lie import kernel_invariant_space, primitive_part
 from bracketalg.invariants.tableaux import (
     Candidate,
     candidates,
@@ -170,13 +170,13 @@ def expansion_budget(system: FormSystem, group: str, degree: int, weight: int) -
 
 
 def exact_invariant(system: FormSystem, cand: Candidate, degree: int, group: str,
-                    seed: int = 0, *, expand: bool = True, kernel: bool = True
-                    ) -> Invariant | None:
+                    seed: int = 0, *, expand: bool = True, kernel: bool = True,
+                    executor: Executor | None = None) -> Invariant | None:
     """A candidate's exact primitive integer polynomial: by streaming expansion, or -- when an
     intermediate polynomial would pass :func:`expansion_budget` (or
     :data:`~bracketalg.invariants.umbral.DEFAULT_MAX_TERMS`) terms, or without ``expand`` --
-    by its coordinates in the exact kernel basis (:func:`kernel_coordinates`).  Without
-    ``kernel``, None instead of the kernel route."""
+    by its coordinates in the exact kernel basis (:func:`kernel_coordinates`, whose kernel
+    runs on ``executor``).  Without ``kernel``, None instead of the kernel route."""
     layout = LetterLayout.for_degrees(system, cand.degrees)
     budget = expansion_budget(system, group, degree, cand.weight)
     if budget is not None:
@@ -184,14 +184,14 @@ def exact_invariant(system: FormSystem, cand: Candidate, degree: int, group: str
     poly = None
     if expand:
         try:
-            poly = _primitive(UmbralEvaluator(layout).evaluate_exact(cand.monomial,
+            poly = primitive_part(UmbralEvaluator(layout).evaluate_exact(cand.monomial,
                                                                      max_terms=budget))
         except TooExpensiveError:
             poly = None
     if poly is None:
         if not kernel:
             return None
-        poly = kernel_coordinates(system, group, cand, degree, seed)
+        poly = kernel_coordinates(system, group, cand, degree, seed, executor=executor)
     return _tableau_invariant(system, cand, degree, poly)
 
 
@@ -211,24 +211,27 @@ def _expand_job(shared, cand: Candidate):
     return None if inv is None else (inv.polynomial.monoms(), inv.polynomial.coeffs())
 
 
-def _primitive(poly):
-    """The primitive part of an integer polynomial, leading coefficient positive."""
-    if poly.is_zero():
-        return poly
-    _content, out = poly.primitive()
-    return -out if int(out.leading_coefficient()) < 0 else out
-
-
 def _waring_applies(system: FormSystem, group: str) -> bool:
     """Whether tableaux can be evaluated at Waring points (one form, projective brackets)."""
     return group == "projective" and len(system.forms) == 1 and system.forms[0].degree > 1
 
 
-@functools.lru_cache(maxsize=4)
-def _exact_kernel(system: FormSystem, group: str, degree: int):
-    """The exact kernel basis of a degree, computed once for all the tableaux that need it."""
+#: the exact kernel bases kept by :func:`_exact_kernel` (the last few degrees)
+_KERNELS: OrderedDict = OrderedDict()
+_KERNELS_KEPT = 4
 
-    return kernel_invariant_space(system, group, degree, exact=True)
+
+def _exact_kernel(system: FormSystem, group: str, degree: int, executor: Executor | None):
+    """The exact kernel basis of a degree, computed once for all the tableaux that need it
+    (on ``executor``; kept by degree, not by executor: the basis does not depend on it)."""
+    key = (system, group, degree)
+    if key not in _KERNELS:
+        _KERNELS[key] = kernel_invariant_space(system, group, degree, exact=True,
+                                               executor=executor)
+        while len(_KERNELS) > _KERNELS_KEPT:
+            _KERNELS.popitem(last=False)
+    _KERNELS.move_to_end(key)
+    return _KERNELS[key]
 
 
 #: draws of evaluation points before :func:`kernel_coordinates` gives up
@@ -238,11 +241,11 @@ KERNEL_DRAWS = 10
 def clear_kernel_cache() -> None:
     """Forget the exact kernel bases kept for :func:`kernel_coordinates` (a benchmark that
     times one catalog several times in one process must not time the cache)."""
-    _exact_kernel.cache_clear()
+    _KERNELS.clear()
 
 
 def kernel_coordinates(system: FormSystem, group: str, cand: Candidate, degree: int,
-                       seed: int = 0, bound: int = 2**16):
+                       seed: int = 0, bound: int = 2**16, executor: Executor | None = None):
     """The candidate's invariant as Σ c_j K_j over the exact kernel basis K of its degree, as
     a primitive integer polynomial (leading coefficient positive).
 
@@ -252,8 +255,9 @@ def kernel_coordinates(system: FormSystem, group: str, cand: Candidate, degree: 
     checked (and new points drawn) rather than assumed.  One form under the projective group:
     the points are integer Waring points and the candidate's values are computed by
     :func:`~bracketalg.invariants.waring.waring_value` (exact, by CRT); otherwise coefficient
-    points in [−bound, bound] and the umbral evaluator."""
-    space = _exact_kernel(system, group, degree)
+    points in [−bound, bound] and the umbral evaluator.  The kernel (computed once per
+    degree) runs on ``executor``."""
+    space = _exact_kernel(system, group, degree, executor)
     basis = [b for b, w in zip(space.basis, space.weights) if w == cand.weight] or list(space.basis)
     m = len(basis)
     layout = LetterLayout.for_degrees(system, cand.degrees)
@@ -288,7 +292,7 @@ def kernel_coordinates(system: FormSystem, group: str, cand: Candidate, degree: 
             c = coords[j, 0] * den
             if c != 0:
                 out += b * int(c.p)
-        return _primitive(out)
+        return primitive_part(out)
     # det(K_j(x_i)) is a non-zero polynomial in the draw's integers (Waring points are
     # Zariski-dense: generic rank) of degree <= m * degree (coefficient points) or
     # m * degree * (form degree + 1) (Waring points: a weight times a power of a vector);
@@ -303,7 +307,7 @@ def kernel_coordinates(system: FormSystem, group: str, cand: Candidate, degree: 
 def product_invariant(system: FormSystem, a: Invariant, b: Invariant) -> Invariant:
     """The product of two invariants, with the concatenated symbol (letters renamed apart)."""
     # (Gauss's lemma: a no-op on primitive factors with positive leading coefficients)
-    poly = _primitive(a.polynomial * b.polynomial)
+    poly = primitive_part(a.polynomial * b.polynomial)
     degrees = tuple(x + y for x, y in zip(a.degrees, b.degrees)) if a.degrees and b.degrees else ()
     monomial = letter_form = None
     symbol = None
@@ -599,16 +603,17 @@ def invariant_space(
         )
     tableaux = [j for j, item in enumerate(kept) if not isinstance(item, tuple)]
     expanded: dict[int, Invariant] = {}
+    by_kernel = []
     for j, terms in map_unordered(_expand_job, [kept[j] for j in tableaux], executor,
                                 shared=(system, group, degree), batch_size=1):
-        # None: past the expansion budget -- by kernel coordinates here, one kernel for all
-        cand = kept[tableaux[j]]
-        if terms is None:
-            expanded[tableaux[j]] = exact_invariant(system, cand, degree, group, seed,
-                                                    expand=False)
+        if terms is None:  # past the expansion budget: by kernel coordinates, below
+            by_kernel.append(tableaux[j])
         else:
             expanded[tableaux[j]] = _tableau_invariant(
-                system, cand, degree, system.ring.zz.from_dict(dict(zip(*terms))))
+                system, kept[tableaux[j]], degree, system.ring.zz.from_dict(dict(zip(*terms))))
+    for j in sorted(by_kernel):  # one exact kernel for all, on the executor
+        expanded[j] = exact_invariant(system, kept[j], degree, group, seed, expand=False,
+                                      executor=executor)
     invariants = tuple(
         product_invariant(system, *item) if isinstance(item, tuple) else expanded[j]
         for j, item in enumerate(kept)

@@ -80,6 +80,7 @@ __all__ = [
     "KernelSpace",
     "kernel_invariant_space",
     "kernel_dimensions",
+    "primitive_part",
 ]
 
 
@@ -755,10 +756,25 @@ def kernel_invariant_space(system: FormSystem, group: str, degree: int | Sequenc
             exps = [tuple(m) for m in monos.tolist()]
             for v in vecs:
                 poly = ctx.from_dict({e: c for e, c in zip(exps, v, strict=True) if c})
-                polys.append(ring.to_zz_primitive(poly) if exact else poly)
+                polys.append(primitive_part(poly) if exact else poly)
     norm = tuple(map(int, degree)) if isinstance(degree, Sequence) else operator.index(degree)
     return KernelSpace(group, norm, dim, tuple(weights), tuple(scalings), tuple(polys),
                        modulus, count)
+
+
+def primitive_part(poly):
+    """The primitive part of an integer polynomial (``fmpz_mpoly``), leading coefficient
+    positive (the zero polynomial unchanged).
+
+    >>> import flint
+    >>> x, y = flint.fmpz_mpoly_ctx.get(("x", "y")).gens()
+    >>> primitive_part(-6 * x + 4 * y)
+    3*x - 2*y
+    """
+    if poly.is_zero():
+        return poly
+    _content, out = poly.primitive()
+    return -out if int(out.leading_coefficient()) < 0 else out
 
 
 def kernel_dimensions(system: FormSystem, group: str, max_degree: int, weight: int | None = None,

@@ -97,11 +97,13 @@ def weight_is_integral(system: FormSystem, group: str, degree: int) -> bool:
     )
 
 
-def kernel_space(system: FormSystem, group: str, degree: int, seed: int = 0) -> DegreeSpace:
-    """The degree's invariants by the weight-zero kernel method (exact; no bracket symbols)."""
+def kernel_space(system: FormSystem, group: str, degree: int, seed: int = 0,
+                 executor: Executor | None = None) -> DegreeSpace:
+    """The degree's invariants by the weight-zero kernel method (exact, multi-modular on
+    ``executor``; no bracket symbols)."""
 
     start = time.perf_counter()
-    space = kernel_invariant_space(system, group, degree, exact=True)
+    space = kernel_invariant_space(system, group, degree, exact=True, executor=executor)
     invariants = tuple(
         Invariant(degree=degree, weight=w, symbol=None, polynomial=poly)
         for w, poly in zip(space.weights, space.basis)
@@ -248,7 +250,7 @@ def build_catalog(
         if not weight_is_integral(system, group, degree):
             spaces.append(DegreeSpace(degree, 0, (), dimension_source="weight not integral"))
         elif method == "kernel":
-            spaces.append(kernel_space(system, group, degree, seed))
+            spaces.append(kernel_space(system, group, degree, seed, executor))
         else:
             spaces.append(
                 invariant_space(
