@@ -285,6 +285,7 @@ def test_kernel_coordinates_survive_singular_draws(monkeypatch):
 
     monkeypatch.setattr(generate, "random_waring_points", degenerate_first)
     monkeypatch.setattr(umbral, "DEFAULT_MAX_TERMS", 3)
+    generate.clear_kernel_cache()  # the draws of an earlier test are kept with the kernel
     via_kernel = invariant_space(system, "projective", 8, seed=4)
     assert [b for b in ranges if b < 2**20][:3] == [3, 12, 48]  # (screening: mod-p points)
     for a, b in zip(expanded.invariants, via_kernel.invariants, strict=True):

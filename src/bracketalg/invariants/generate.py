@@ -219,6 +219,9 @@ def _waring_applies(system: FormSystem, group: str) -> bool:
 #: the exact kernel bases kept by :func:`_exact_kernel` (the last few degrees)
 _KERNELS: OrderedDict = OrderedDict()
 _KERNELS_KEPT = 4
+#: the evaluation draws of :func:`kernel_coordinates`, per degree, weight and seed: (the
+#: draws so far, the random generator after them)
+_KERNEL_DRAWS: dict = {}
 
 
 def _exact_kernel(system: FormSystem, group: str, degree: int, executor: Executor | None):
@@ -229,7 +232,9 @@ def _exact_kernel(system: FormSystem, group: str, degree: int, executor: Executo
         _KERNELS[key] = kernel_invariant_space(system, group, degree, exact=True,
                                                executor=executor)
         while len(_KERNELS) > _KERNELS_KEPT:
-            _KERNELS.popitem(last=False)
+            old = _KERNELS.popitem(last=False)[0]
+            for k in [k for k in _KERNEL_DRAWS if k[:3] == old]:
+                del _KERNEL_DRAWS[k]
     _KERNELS.move_to_end(key)
     return _KERNELS[key]
 
@@ -242,6 +247,26 @@ def clear_kernel_cache() -> None:
     """Forget the exact kernel bases kept for :func:`kernel_coordinates` (a benchmark that
     times one catalog several times in one process must not time the cache)."""
     _KERNELS.clear()
+    _KERNEL_DRAWS.clear()
+
+
+def _kernel_draw(system: FormSystem, basis: list, waring: bool, rng: random.Random,
+                 attempt: int, bound: int):
+    """One draw of :func:`kernel_coordinates`: (Waring bound, Waring points, coefficient
+    points, the basis values there as an fmpz_mat -- None when singular)."""
+    m, form = len(basis), system.forms[0]
+    wbound, wpts = 0, []
+    if waring:
+        # small entries first (cheap exact values); the range grows with each singular
+        # draw, since entries in [-3, 3] can be singular every time (septic, degree 16)
+        wbound = 3 << (2 * attempt)
+        wpts = random_waring_points(form, m, rng, wbound)
+        points = [pt.coefficients(form) for pt in wpts]
+    else:
+        ncoef = len(system.coefficient_names)
+        points = [[rng.randint(-bound, bound) for _ in range(ncoef)] for _ in range(m)]
+    matrix = flint.fmpz_mat([[int(b(*pt)) for b in basis] for pt in points])
+    return wbound, wpts, points, (matrix if matrix.rank() == m else None)
 
 
 def kernel_coordinates(system: FormSystem, group: str, cand: Candidate, degree: int,
@@ -262,21 +287,18 @@ def kernel_coordinates(system: FormSystem, group: str, cand: Candidate, degree: 
     m = len(basis)
     layout = LetterLayout.for_degrees(system, cand.degrees)
     evaluator = UmbralEvaluator(layout)
-    rng = random.Random(seed * 104729 + degree)
-    ncoef = len(system.coefficient_names)
     waring = _waring_applies(system, group)
     form = system.forms[0]
+    # the draws depend on the degree, the weight and the seed only: kept with the kernel for
+    # the degree's other candidates (the basis evaluations cost as much as the solve)
+    draws = _KERNEL_DRAWS.setdefault(
+        (system, group, degree, cand.weight, seed, bound),
+        ([], random.Random(seed * 104729 + degree)))
     for attempt in range(KERNEL_DRAWS):
-        if waring:
-            # small entries first (cheap exact values); the range grows with each singular
-            # draw, since entries in [-3, 3] can be singular every time (septic, degree 16)
-            wbound = 3 << (2 * attempt)
-            wpts = random_waring_points(form, m, rng, wbound)
-            points = [pt.coefficients(form) for pt in wpts]
-        else:
-            points = [[rng.randint(-bound, bound) for _ in range(ncoef)] for _ in range(m)]
-        matrix = flint.fmpz_mat([[int(b(*pt)) for b in basis] for pt in points])
-        if matrix.rank() < m:
+        if attempt == len(draws[0]):
+            draws[0].append(_kernel_draw(system, basis, waring, draws[1], attempt, bound))
+        wbound, wpts, points, matrix = draws[0][attempt]
+        if matrix is None:
             continue
         if waring:
             values = [waring_value(cand.monomial, layout.nletters, form, pt) for pt in wpts]
