@@ -516,7 +516,7 @@ class _Field:
         out: list = [None] * len(blocks)
         if self.executor is not None and len(big) >= 2:
             for i, (_free, vecs) in map_unordered(
-                    reduced_kernel, [blocks[i] for i in big], self.executor,
+                    _block_kernel, [blocks[i] for i in big], self.executor,
                     cost=lambda b: b[0] * b[1] * min(b[0], b[1]), batch_size=1):
                 out[big[i]] = self.sparse(vecs.shape[1], len(vecs), *_nonzero_t(vecs))
         for i, b in enumerate(blocks):
@@ -551,6 +551,11 @@ class _Field:
         """The entries as an (nrows × ncols) array of Python ints."""
         flat = np.array([int(x) for x in mat.entries()], dtype=object)
         return flat.reshape(mat.nrows(), mat.ncols())
+
+
+def _block_kernel(block: tuple):
+    """One block's exact kernel on a worker (the primes there, in turn)."""
+    return reduced_kernel(*block)
 
 
 def _nonzero_t(vecs: np.ndarray):
