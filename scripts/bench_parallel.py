@@ -11,7 +11,7 @@ as on a real cluster (started once, warmed on a small job first, as are the othe
 the cluster's start-up is reported apart.  An ideally parallel peer (equal CPU-bound jobs) is
 measured at the start and at the end: the speed-up the machine allowed during the run.
 
-    python scripts/bench_parallel.py              # full: catalog septic through 16, discover
+    python scripts/bench_parallel.py              # full: catalog septic through 18, discover
                                                   # arcades degree 2 on 10 of its points,
                                                   # bench-prove on two public problem files
                                                   # (each 30-60 s serial), sized for ~7 minutes on a
@@ -170,7 +170,7 @@ def _warm_inputs(tmp: Path) -> None:
 def jobs(tmp: Path, quick: bool) -> list[Job]:
     _warm_inputs(tmp)
     arcades = str(EXAMPLES / "place_des_arcades.mpl")
-    septic = ["--form", "binary", "--degree", "7", "--max-degree", "12" if quick else "16"]
+    septic = ["--form", "binary", "--degree", "7", "--max-degree", "14" if quick else "18"]
     # degree 2 on the points p1..p10 (planes H1, H2, parts of H3, H4, H5): 6,975 components
     points = ",".join(f"p{k}" for k in range(1, 11))
     return [
