@@ -68,6 +68,13 @@ def register(subparsers) -> None:
     p.set_defaults(func=run, force_options={"max_monomials": "--max-monomials"})
 
 
+#: a partial ``--output`` is rewritten at most every this many seconds ...
+_CHECKPOINT_SECONDS = 0.5
+#: ... and at most this share of the time (the whole JSON is rewritten: 2 MB and ~0.4 s for
+#: the arcades at degree 2, which ran in the parent beside the workers every 0.5 s)
+_CHECKPOINT_SHARE = 0.05
+
+
 class _Stream:
     """Progress on stderr and the partial result rewritten (atomically) to ``--output``."""
 
@@ -75,6 +82,7 @@ class _Stream:
         self.args, self.group, self.names = args, group, names
         self.done: list[ComponentResult] = []
         self.last_write = 0.0
+        self.write_seconds = 0.0  # the last write's duration
         self.found = 0
         self.start = time.perf_counter()
         self.bar = Progress("discover", unit="component", quiet=args.quiet)
@@ -85,9 +93,11 @@ class _Stream:
         self.bar.total = total
         self.bar.update(status=f"degree {result.degree}, {self.found} relations")
         now = time.perf_counter()
-        if self.args.output and (now - self.last_write > 0.5 or done == total):
+        wait = max(_CHECKPOINT_SECONDS, self.write_seconds / _CHECKPOINT_SHARE)
+        if self.args.output and (now - self.last_write > wait or done == total):
             self.write(complete=False)
-            self.last_write = now
+            self.last_write = time.perf_counter()
+            self.write_seconds = self.last_write - now
 
     def write(self, complete: bool, final: Discovery | None = None) -> None:
         disc = final or Discovery(tuple(self.done), self.args.seed,
