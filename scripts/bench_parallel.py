@@ -40,6 +40,7 @@ from pathlib import Path
 import numpy as np
 
 from bracketalg.cli import main
+from bracketalg.invariants.exact_kernel import exact_nullspace
 from bracketalg.invariants.generate import clear_kernel_cache
 from bracketalg.parallel import MapStats, make_executor, map_unordered, recording
 
@@ -53,6 +54,11 @@ LIMITED = ("stopped at", "cut off by the time limit")
 
 def _noop(x: int) -> int:
     return x
+
+
+def _warm_kernel(_x: int) -> int:
+    """The exact kernel's numba code compiled (or loaded from its cache) in this process."""
+    return exact_nullspace(1, 2, np.array([0, 0]), np.array([0, 1]), np.array([1, 1])).ncols()
 
 
 def _spin(n: int) -> int:
@@ -263,6 +269,9 @@ def main_(argv: list[str] | None = None) -> int:
         with make_executor("dask", n) as client, make_executor("processes", n) as pool:
             start = time.perf_counter() - t
             address = client.scheduler.address
+            for ex in (None, pool, client):  # JIT everywhere before any timing
+                for _ in map_unordered(_warm_kernel, range(2 * n), ex, batch_size=1):
+                    pass
             overhead = {"processes": task_overhead(pool), "dask": task_overhead(client)}
             print(f"Dask LocalCluster of {n} worker processes at {address}: started in "
                   f"{start:.1f} s; per-task overhead (no-op tasks): processes "

@@ -319,7 +319,8 @@ def kernel_coordinates(system: FormSystem, group: str, cand: Candidate, degree: 
     # Zariski-dense: generic rank) of degree <= m * degree (coefficient points) or
     # m * degree * (form degree + 1) (Waring points: a weight times a power of a vector);
     # Schwartz-Zippel bounds the chance that the last draw was singular
-    last = (m * degree * (form.degree + 1), 2 * wbound + 1) if waring else (m * degree, 2 * bound + 1)
+    last = ((m * degree * (form.degree + 1), 2 * wbound + 1) if waring
+            else (m * degree, 2 * bound + 1))
     raise RuntimeError(
         f"degree {degree}: no non-singular evaluation matrix in {KERNEL_DRAWS} draws (the "
         f"last one singular with probability <= {last[0]}/{last[1]} by Schwartz-Zippel); "
