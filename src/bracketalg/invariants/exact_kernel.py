@@ -177,10 +177,13 @@ def _verified(free: tuple, vectors: np.ndarray, nrows: int, rows, cols, vals) ->
             return False
     if not len(vals) or not len(vectors):
         return True
-    prod = vectors[:, cols].T * vals.astype(object)[:, None]  # (nnz × nullity)
-    out = np.zeros((nrows, len(vectors)), dtype=object)
-    np.add.at(out, rows, prod)
-    return not out.any()
+    big = vals.astype(object)
+    for vec in vectors:  # one vector at a time: nnz Python integers, not nnz × nullity
+        out = np.zeros(nrows, dtype=object)
+        np.add.at(out, rows, vec[cols] * big)
+        if out.any():
+            return False
+    return True
 
 
 def exact_nullspace(nrows: int, ncols: int, rows: np.ndarray, cols: np.ndarray,
