@@ -36,6 +36,7 @@ the ``fmpz_mat`` nullspace of ``A`` itself).
 
 from __future__ import annotations
 
+import contextlib
 import functools
 import math
 from dataclasses import dataclass, field
@@ -44,7 +45,7 @@ import flint
 import numpy as np
 
 from bracketalg.invariants._modp_kernels import MAX_PRIME, kernel_mod_p
-from bracketalg.parallel import map_unordered, worker_count
+from bracketalg.parallel import map_unordered
 
 __all__ = [
     "MAX_PRIMES",
@@ -201,7 +202,8 @@ def exact_nullspace(nrows: int, ncols: int, rows: np.ndarray, cols: np.ndarray,
     rows, cols, vals : numpy.ndarray
         The non-zero entries (``vals``: int64, or Python ints in an object array).
     executor : optional
-        Where the primes run (one job each, the matrix sent once; ``None``: here).
+        Where the primes run (one job each, the matrix sent once, lifted as they come;
+        ``None``: here, one after the other).
     primes : iterable of int, optional
         The primes (below 2^31) to use, in order (default: :func:`modular_primes`); a test
         may force unlucky ones.
@@ -234,29 +236,26 @@ def reduced_kernel(nrows: int, ncols: int, rows: np.ndarray, cols: np.ndarray,
     of an object array of Python ints, each with a positive free entry) -- picklable."""
     stats = stats if stats is not None else KernelStats()
     original = (nrows, ncols, np.asarray(rows), np.asarray(cols), np.asarray(vals))
-    source = iter(primes) if primes is not None else iter(modular_primes(MAX_PRIMES))
-    workers = worker_count(executor)
+    chosen = list(primes) if primes is not None else list(modular_primes(MAX_PRIMES))
     results: list[tuple[int, tuple, np.ndarray]] = []
     last = None
-    while len(results) < MAX_PRIMES:
-        # a round: two primes, or one per worker (the bits needed are not known before)
-        want = max(2, workers)
-        batch = [p for _, p in zip(range(want), source, strict=False)]
-        if not batch:
-            break
-        for i, (free, arr) in sorted(map_unordered(_kernel_mod, batch, executor,
-                                                   shared=original, batch_size=1)):
-            results.append((batch[i], free, arr))
-            stats.primes.append(batch[i])
-        lifted = _lift(results, ncols)
-        if lifted is None:
-            continue
-        if _verified(*lifted, nrows, *original[2:]):
-            return _positive(*lifted)
-        stats.rejected += 1
-        if last is not None and _same(last, lifted):
-            break  # stable but wrong: only unlucky primes
-        last = lifted
+    # one stream of primes: each result is lifted as it comes while the workers go on with
+    # the next primes; the stream is closed (what has not started is cancelled) once a lift
+    # passes the check
+    with contextlib.closing(map_unordered(_kernel_mod, chosen, executor, shared=original,
+                                          batch_size=1)) as stream:
+        for i, (free, arr) in stream:
+            results.append((chosen[i], free, arr))
+            stats.primes.append(chosen[i])
+            lifted = _lift(results, ncols) if len(results) >= 2 else None
+            if lifted is None:
+                continue
+            if _verified(*lifted, nrows, *original[2:]):
+                return _positive(*lifted)
+            stats.rejected += 1
+            if last is not None and _same(last, lifted):
+                break  # stable but wrong: only unlucky primes
+            last = lifted
     stats.fallback = True
     return _fmpz_nullspace(*original)
 
