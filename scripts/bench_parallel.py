@@ -11,7 +11,7 @@ as on a real cluster (started once, warmed on a small job first, as are the othe
 the cluster's start-up is reported apart.  An ideally parallel peer (equal CPU-bound jobs) is
 measured at the start and at the end: the speed-up the machine allowed during the run.
 
-    python scripts/bench_parallel.py              # full: catalog septic through 16, discover
+    python scripts/bench_parallel.py              # full: catalog septic through 18, discover
                                                   # arcades degree 2 on 10 of its points,
                                                   # bench-prove on two public problem files
                                                   # (each 30-60 s serial), sized for ~7 minutes on a
@@ -40,6 +40,7 @@ from pathlib import Path
 import numpy as np
 
 from bracketalg.cli import main
+from bracketalg.invariants.exact_kernel import exact_nullspace
 from bracketalg.invariants.generate import clear_kernel_cache
 from bracketalg.parallel import MapStats, make_executor, map_unordered, recording
 
@@ -53,6 +54,11 @@ LIMITED = ("stopped at", "cut off by the time limit")
 
 def _noop(x: int) -> int:
     return x
+
+
+def _warm_kernel(_x: int) -> int:
+    """The exact kernel's numba code compiled (or loaded from its cache) in this process."""
+    return exact_nullspace(1, 2, np.array([0, 0]), np.array([0, 1]), np.array([1, 1])).ncols()
 
 
 def _spin(n: int) -> int:
@@ -170,7 +176,7 @@ def _warm_inputs(tmp: Path) -> None:
 def jobs(tmp: Path, quick: bool) -> list[Job]:
     _warm_inputs(tmp)
     arcades = str(EXAMPLES / "place_des_arcades.mpl")
-    septic = ["--form", "binary", "--degree", "7", "--max-degree", "12" if quick else "16"]
+    septic = ["--form", "binary", "--degree", "7", "--max-degree", "14" if quick else "18"]
     # degree 2 on the points p1..p10 (planes H1, H2, parts of H3, H4, H5): 6,975 components
     points = ",".join(f"p{k}" for k in range(1, 11))
     return [
@@ -263,6 +269,9 @@ def main_(argv: list[str] | None = None) -> int:
         with make_executor("dask", n) as client, make_executor("processes", n) as pool:
             start = time.perf_counter() - t
             address = client.scheduler.address
+            for ex in (None, pool, client):  # JIT everywhere before any timing
+                for _ in map_unordered(_warm_kernel, range(2 * n), ex, batch_size=1):
+                    pass
             overhead = {"processes": task_overhead(pool), "dask": task_overhead(client)}
             print(f"Dask LocalCluster of {n} worker processes at {address}: started in "
                   f"{start:.1f} s; per-task overhead (no-op tasks): processes "

@@ -25,15 +25,16 @@ certifies it).
 
 from __future__ import annotations
 
-import functools
 import math
 import random
 import time
+from collections import OrderedDict
 from collections.abc import Callable, Sequence
 from concurrent.futures import Executor
 from dataclasses import dataclass
 
 import flint
+import numpy as np
 
 from bracketalg.algebra.linalg import DEFAULT_PRIME, IncrementalEchelon
 from bracketalg.deadline import NEVER, Deadline
@@ -42,7 +43,7 @@ from bracketalg.invariants import umbral
 from bracketalg.invariants.dimensions import invariant_dimension, weight_multiplicities
 from bracketalg.invariants.forms import FormSystem
 from bracketalg.invariants.groups import XI, Bracket, check_group
-from bracketalg.invariants.lie import kernel_invariant_space
+from bracketalg.invariants.lie import kernel_invariant_space, primitive_part
 from bracketalg.invariants.tableaux import (
     Candidate,
     candidates,
@@ -170,13 +171,13 @@ def expansion_budget(system: FormSystem, group: str, degree: int, weight: int) -
 
 
 def exact_invariant(system: FormSystem, cand: Candidate, degree: int, group: str,
-                    seed: int = 0, *, expand: bool = True, kernel: bool = True
-                    ) -> Invariant | None:
+                    seed: int = 0, *, expand: bool = True, kernel: bool = True,
+                    executor: Executor | None = None) -> Invariant | None:
     """A candidate's exact primitive integer polynomial: by streaming expansion, or -- when an
     intermediate polynomial would pass :func:`expansion_budget` (or
     :data:`~bracketalg.invariants.umbral.DEFAULT_MAX_TERMS`) terms, or without ``expand`` --
-    by its coordinates in the exact kernel basis (:func:`kernel_coordinates`).  Without
-    ``kernel``, None instead of the kernel route."""
+    by its coordinates in the exact kernel basis (:func:`kernel_coordinates`, whose kernel
+    runs on ``executor``).  Without ``kernel``, None instead of the kernel route."""
     layout = LetterLayout.for_degrees(system, cand.degrees)
     budget = expansion_budget(system, group, degree, cand.weight)
     if budget is not None:
@@ -184,14 +185,14 @@ def exact_invariant(system: FormSystem, cand: Candidate, degree: int, group: str
     poly = None
     if expand:
         try:
-            poly = _primitive(UmbralEvaluator(layout).evaluate_exact(cand.monomial,
+            poly = primitive_part(UmbralEvaluator(layout).evaluate_exact(cand.monomial,
                                                                      max_terms=budget))
         except TooExpensiveError:
             poly = None
     if poly is None:
         if not kernel:
             return None
-        poly = kernel_coordinates(system, group, cand, degree, seed)
+        poly = kernel_coordinates(system, group, cand, degree, seed, executor=executor)
     return _tableau_invariant(system, cand, degree, poly)
 
 
@@ -204,19 +205,22 @@ def _tableau_invariant(system: FormSystem, cand: Candidate, degree: int, poly) -
 
 
 def _expand_job(shared, cand: Candidate):
-    """A kept tableau's exact polynomial by expansion as (monomials, coefficients) -- flint
-    polynomials do not pickle -- or None past the expansion budget."""
+    """A kept tableau's exact polynomial by expansion as (exponents, coefficients) -- flint
+    polynomials do not pickle; an integer array and Python integers ship 4× faster than
+    the ``fmpz`` coefficients -- or None past the expansion budget."""
     system, group, degree = shared
     inv = exact_invariant(system, cand, degree, group, kernel=False)
-    return None if inv is None else (inv.polynomial.monoms(), inv.polynomial.coeffs())
+    if inv is None:
+        return None
+    poly = inv.polynomial
+    return (np.array(poly.monoms(), dtype=np.int32).reshape(len(poly), len(system.ring.names)),
+            [int(c) for c in poly.coeffs()])
 
 
-def _primitive(poly):
-    """The primitive part of an integer polynomial, leading coefficient positive."""
-    if poly.is_zero():
-        return poly
-    _content, out = poly.primitive()
-    return -out if int(out.leading_coefficient()) < 0 else out
+def _from_terms(system: FormSystem, terms) -> flint.fmpz_mpoly:
+    """The polynomial of :func:`_expand_job`'s (exponents, coefficients)."""
+    exps, coeffs = terms
+    return system.ring.zz.from_dict(dict(zip(map(tuple, exps.tolist()), coeffs, strict=True)))
 
 
 def _waring_applies(system: FormSystem, group: str) -> bool:
@@ -224,11 +228,27 @@ def _waring_applies(system: FormSystem, group: str) -> bool:
     return group == "projective" and len(system.forms) == 1 and system.forms[0].degree > 1
 
 
-@functools.lru_cache(maxsize=4)
-def _exact_kernel(system: FormSystem, group: str, degree: int):
-    """The exact kernel basis of a degree, computed once for all the tableaux that need it."""
+#: the exact kernel bases kept by :func:`_exact_kernel` (the last few degrees)
+_KERNELS: OrderedDict = OrderedDict()
+_KERNELS_KEPT = 4
+#: the evaluation draws of :func:`kernel_coordinates`, per degree, weight and seed: (the
+#: draws so far, the random generator after them)
+_KERNEL_DRAWS: dict = {}
 
-    return kernel_invariant_space(system, group, degree, exact=True)
+
+def _exact_kernel(system: FormSystem, group: str, degree: int, executor: Executor | None):
+    """The exact kernel basis of a degree, computed once for all the tableaux that need it
+    (on ``executor``; kept by degree, not by executor: the basis does not depend on it)."""
+    key = (system, group, degree)
+    if key not in _KERNELS:
+        _KERNELS[key] = kernel_invariant_space(system, group, degree, exact=True,
+                                               executor=executor)
+        while len(_KERNELS) > _KERNELS_KEPT:
+            old = _KERNELS.popitem(last=False)[0]
+            for k in [k for k in _KERNEL_DRAWS if k[:3] == old]:
+                del _KERNEL_DRAWS[k]
+    _KERNELS.move_to_end(key)
+    return _KERNELS[key]
 
 
 #: draws of evaluation points before :func:`kernel_coordinates` gives up
@@ -238,11 +258,31 @@ KERNEL_DRAWS = 10
 def clear_kernel_cache() -> None:
     """Forget the exact kernel bases kept for :func:`kernel_coordinates` (a benchmark that
     times one catalog several times in one process must not time the cache)."""
-    _exact_kernel.cache_clear()
+    _KERNELS.clear()
+    _KERNEL_DRAWS.clear()
+
+
+def _kernel_draw(system: FormSystem, basis: list, waring: bool, rng: random.Random,
+                 attempt: int, bound: int):
+    """One draw of :func:`kernel_coordinates`: (Waring bound, Waring points, coefficient
+    points, the basis values there as an fmpz_mat -- None when singular)."""
+    m, form = len(basis), system.forms[0]
+    wbound, wpts = 0, []
+    if waring:
+        # small entries first (cheap exact values); the range grows with each singular
+        # draw, since entries in [-3, 3] can be singular every time (septic, degree 16)
+        wbound = 3 << (2 * attempt)
+        wpts = random_waring_points(form, m, rng, wbound)
+        points = [pt.coefficients(form) for pt in wpts]
+    else:
+        ncoef = len(system.coefficient_names)
+        points = [[rng.randint(-bound, bound) for _ in range(ncoef)] for _ in range(m)]
+    matrix = flint.fmpz_mat([[int(b(*pt)) for b in basis] for pt in points])
+    return wbound, wpts, points, (matrix if matrix.rank() == m else None)
 
 
 def kernel_coordinates(system: FormSystem, group: str, cand: Candidate, degree: int,
-                       seed: int = 0, bound: int = 2**16):
+                       seed: int = 0, bound: int = 2**16, executor: Executor | None = None):
     """The candidate's invariant as Σ c_j K_j over the exact kernel basis K of its degree, as
     a primitive integer polynomial (leading coefficient positive).
 
@@ -252,27 +292,25 @@ def kernel_coordinates(system: FormSystem, group: str, cand: Candidate, degree: 
     checked (and new points drawn) rather than assumed.  One form under the projective group:
     the points are integer Waring points and the candidate's values are computed by
     :func:`~bracketalg.invariants.waring.waring_value` (exact, by CRT); otherwise coefficient
-    points in [−bound, bound] and the umbral evaluator."""
-    space = _exact_kernel(system, group, degree)
+    points in [−bound, bound] and the umbral evaluator.  The kernel (computed once per
+    degree) runs on ``executor``."""
+    space = _exact_kernel(system, group, degree, executor)
     basis = [b for b, w in zip(space.basis, space.weights) if w == cand.weight] or list(space.basis)
     m = len(basis)
     layout = LetterLayout.for_degrees(system, cand.degrees)
     evaluator = UmbralEvaluator(layout)
-    rng = random.Random(seed * 104729 + degree)
-    ncoef = len(system.coefficient_names)
     waring = _waring_applies(system, group)
     form = system.forms[0]
+    # the draws depend on the degree, the weight and the seed only: kept with the kernel for
+    # the degree's other candidates (the basis evaluations cost as much as the solve)
+    draws = _KERNEL_DRAWS.setdefault(
+        (system, group, degree, cand.weight, seed, bound),
+        ([], random.Random(seed * 104729 + degree)))
     for attempt in range(KERNEL_DRAWS):
-        if waring:
-            # small entries first (cheap exact values); the range grows with each singular
-            # draw, since entries in [-3, 3] can be singular every time (septic, degree 16)
-            wbound = 3 << (2 * attempt)
-            wpts = random_waring_points(form, m, rng, wbound)
-            points = [pt.coefficients(form) for pt in wpts]
-        else:
-            points = [[rng.randint(-bound, bound) for _ in range(ncoef)] for _ in range(m)]
-        matrix = flint.fmpz_mat([[int(b(*pt)) for b in basis] for pt in points])
-        if matrix.rank() < m:
+        if attempt == len(draws[0]):
+            draws[0].append(_kernel_draw(system, basis, waring, draws[1], attempt, bound))
+        wbound, wpts, points, matrix = draws[0][attempt]
+        if matrix is None:
             continue
         if waring:
             values = [waring_value(cand.monomial, layout.nletters, form, pt) for pt in wpts]
@@ -288,12 +326,13 @@ def kernel_coordinates(system: FormSystem, group: str, cand: Candidate, degree: 
             c = coords[j, 0] * den
             if c != 0:
                 out += b * int(c.p)
-        return _primitive(out)
+        return primitive_part(out)
     # det(K_j(x_i)) is a non-zero polynomial in the draw's integers (Waring points are
     # Zariski-dense: generic rank) of degree <= m * degree (coefficient points) or
     # m * degree * (form degree + 1) (Waring points: a weight times a power of a vector);
     # Schwartz-Zippel bounds the chance that the last draw was singular
-    last = (m * degree * (form.degree + 1), 2 * wbound + 1) if waring else (m * degree, 2 * bound + 1)
+    last = ((m * degree * (form.degree + 1), 2 * wbound + 1) if waring
+            else (m * degree, 2 * bound + 1))
     raise RuntimeError(
         f"degree {degree}: no non-singular evaluation matrix in {KERNEL_DRAWS} draws (the "
         f"last one singular with probability <= {last[0]}/{last[1]} by Schwartz-Zippel); "
@@ -303,7 +342,7 @@ def kernel_coordinates(system: FormSystem, group: str, cand: Candidate, degree: 
 def product_invariant(system: FormSystem, a: Invariant, b: Invariant) -> Invariant:
     """The product of two invariants, with the concatenated symbol (letters renamed apart)."""
     # (Gauss's lemma: a no-op on primitive factors with positive leading coefficients)
-    poly = _primitive(a.polynomial * b.polynomial)
+    poly = primitive_part(a.polynomial * b.polynomial)
     degrees = tuple(x + y for x, y in zip(a.degrees, b.degrees)) if a.degrees and b.degrees else ()
     monomial = letter_form = None
     symbol = None
@@ -599,16 +638,17 @@ def invariant_space(
         )
     tableaux = [j for j, item in enumerate(kept) if not isinstance(item, tuple)]
     expanded: dict[int, Invariant] = {}
+    by_kernel = []
     for j, terms in map_unordered(_expand_job, [kept[j] for j in tableaux], executor,
                                 shared=(system, group, degree), batch_size=1):
-        # None: past the expansion budget -- by kernel coordinates here, one kernel for all
-        cand = kept[tableaux[j]]
-        if terms is None:
-            expanded[tableaux[j]] = exact_invariant(system, cand, degree, group, seed,
-                                                    expand=False)
+        if terms is None:  # past the expansion budget: by kernel coordinates, below
+            by_kernel.append(tableaux[j])
         else:
             expanded[tableaux[j]] = _tableau_invariant(
-                system, cand, degree, system.ring.zz.from_dict(dict(zip(*terms))))
+                system, kept[tableaux[j]], degree, _from_terms(system, terms))
+    for j in sorted(by_kernel):  # one exact kernel for all, on the executor
+        expanded[j] = exact_invariant(system, kept[j], degree, group, seed, expand=False,
+                                      executor=executor)
     invariants = tuple(
         product_invariant(system, *item) if isinstance(item, tuple) else expanded[j]
         for j, item in enumerate(kept)
