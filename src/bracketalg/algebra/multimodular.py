@@ -52,12 +52,15 @@ from bracketalg.deadline import NEVER, Deadline
 from bracketalg.errors import TooExpensiveError
 
 __all__ = [
+    "Bounds",
     "ModRing",
     "ModValue",
     "UnluckyPrime",
     "ZeroTest",
     "norm_bits",
     "prime",
+    "shared_bounds",
+    "substitute_bounds",
     "zero_test",
 ]
 
@@ -83,6 +86,135 @@ def norm_bits(poly) -> int:
 
 class UnluckyPrime(Exception):
     """An input denominator or a divisor vanishes modulo the prime: try another one."""
+
+
+class Bounds:
+    """Proved bounds of an uncancelled integer fraction ``N / D`` (see the module): bits
+    ``bn``, ``bd`` with ``||N||_1 <= 2**bn``, ``||D||_1 <= 2**bd``; per variable of the
+    context, degrees ``gn[j] >= deg_j N``, ``gd[j] >= deg_j D`` (numpy vectors; the imaginary
+    unit counts as a constant: its degree stays 0, the reduction modulo ``i^2 + 1`` changes no
+    other degree); total degrees ``tn >= deg N``, ``td >= deg D`` in the other variables.
+
+    The rules are those of the fractions: ``a/b + c/d = (ad + cb) / (bd)``:
+    ``deg_j(ad + cb) <= max(deg_j a + deg_j d, deg_j c + deg_j b)``, ``deg_j(bd) = deg_j b +
+    deg_j d`` (a product's degree is at most the sum in any grading); likewise for ``*``
+    and ``/``.  So the degree bounds hold for the same ``N`` whose coefficients ``bn`` bounds.
+    """
+
+    __slots__ = ("bd", "bn", "gd", "gn", "td", "tn")
+
+    def __init__(self, bn: int, bd: int, gn, gd, tn: int, td: int):
+        self.bn, self.bd, self.gn, self.gd, self.tn, self.td = bn, bd, gn, gd, tn, td
+
+    @classmethod
+    def constant(cls, nvars: int, bn: int = 0, bd: int = 0) -> Bounds:
+        z = np.zeros(nvars, dtype=np.int64)
+        return cls(bn, bd, z, z, 0, 0)
+
+    @classmethod
+    def of(cls, num, den, imaginary: int | None, bits: tuple[int, int] | None = None) -> Bounds:
+        """The bounds of the fraction ``num / den`` of ``fmpz_mpoly`` (taken as it is)."""
+        bn, bd = bits if bits is not None else (norm_bits(num), norm_bits(den))
+        gn, tn = _degrees(num, imaginary)
+        gd, td = _degrees(den, imaginary)
+        return cls(bn, bd, gn, gd, tn, td)
+
+    def __add__(self, o: Bounds) -> Bounds:
+        return Bounds(max(self.bn + o.bd, o.bn + self.bd) + 1, self.bd + o.bd,
+                      np.maximum(self.gn + o.gd, o.gn + self.gd), self.gd + o.gd,
+                      max(self.tn + o.td, o.tn + self.td), self.td + o.td)
+
+    def __mul__(self, o: Bounds) -> Bounds:
+        return Bounds(self.bn + o.bn, self.bd + o.bd, self.gn + o.gn, self.gd + o.gd,
+                      self.tn + o.tn, self.td + o.td)
+
+    def __truediv__(self, o: Bounds) -> Bounds:
+        return Bounds(self.bn + o.bd, self.bd + o.bn, self.gn + o.gd, self.gd + o.gn,
+                      self.tn + o.td, self.td + o.tn)
+
+    def __repr__(self) -> str:
+        return (f"Bounds(bits {self.bn}/{self.bd}, degrees {self.gn.tolist()}/"
+                f"{self.gd.tolist()}, total {self.tn}/{self.td})")
+
+
+def _degrees(poly, imaginary: int | None) -> tuple[np.ndarray, int]:
+    """Per-variable and total degrees of ``poly``, the imaginary unit's counted as 0."""
+    n = poly.context().nvars()
+    if poly == 0:
+        return np.zeros(n, dtype=np.int64), 0
+    exps = np.array(poly.monoms(), dtype=np.int64).reshape(-1, n)
+    if imaginary is not None:
+        exps[:, imaginary] = 0
+    return exps.max(axis=0), int(exps.sum(axis=1).max())
+
+
+def substitute_bounds(poly, values: Mapping, imaginary: int | None):
+    """The bounds of the uncancelled fraction ``b^E poly(a / b)`` of
+    :meth:`ModRing.substitute` (``values``: variable index -> a value with ``bounds`` and
+    ``tag``), with the support, the terms, and per tag ``(E, bd, gd, td)``.
+
+    ``||num||_1 <= sum_terms |c| prod 2^(bn_i e_i) prod 2^(bd_k (E_k - size_k))`` with
+    ``E_k`` the largest degree of a term in the variables of group ``k``; the degrees the
+    same way: per term, ``sum_i e_i gn_i + sum_k (E_k - size_k) gd_k`` plus the exponents of
+    the variables that stay; the denominator ``prod_k b_k^E_k``."""
+    n = poly.context().nvars()
+    terms = poly.to_dict()
+    support = [i for i, d in enumerate(poly.degrees()) if d > 0 and i in values]
+    if not support:
+        return Bounds.of(poly, poly.context().constant(1), imaginary), {}, support, terms
+    keys = np.array(list(terms), dtype=np.int64).reshape(-1, n)
+    exps = keys[:, support]
+    rest = keys.copy()
+    rest[:, support] = 0
+    if imaginary is not None:
+        rest[:, imaginary] = 0
+    cbits = np.array([abs(int(c)).bit_length() for c in terms.values()], dtype=np.int64)
+    vals = [values[i] for i in support]
+    groups: dict = {}
+    for k, v in enumerate(vals):
+        groups.setdefault(v.tag if v.tag is not None else ("own", support[k]), []).append(k)
+    bits = cbits + exps @ np.array([v.bounds.bn for v in vals], dtype=np.int64)
+    degs = rest + exps @ np.array([v.bounds.gn for v in vals], dtype=np.int64)
+    tot = rest.sum(axis=1) + exps @ np.array([v.bounds.tn for v in vals], dtype=np.int64)
+    powers, bd, gd, td = {}, 0, np.zeros(n, dtype=np.int64), 0
+    for key, cols in groups.items():
+        size = exps[:, cols].sum(axis=1)
+        top = int(size.max())
+        b = vals[cols[0]].bounds  # the group's shared denominator
+        bits = bits + b.bd * (top - size)
+        degs = degs + np.outer(top - size, b.gd)
+        tot = tot + b.td * (top - size)
+        bd, gd, td = bd + b.bd * top, gd + b.gd * top, td + b.td * top
+        powers[key] = (top, b.bd, b.gd, b.td)
+    bn = int(bits.max()) + max(len(terms) - 1, 0).bit_length()
+    return Bounds(bn, bd, degs.max(axis=0), gd, int(tot.max()), td), powers, support, terms
+
+
+def shared_bounds(q, q_pow: dict, parts: list) -> tuple[Bounds, list[Bounds]]:
+    """The bounds of a rule's values ``x_j = P_j / Q`` over one uncancelled denominator:
+    ``q`` and ``parts`` (``(value, powers)`` of :meth:`ModRing.substitute` for ``Q`` and each
+    ``P_j``) give ``x_j = (num_j prod b_k^(M_k - E_kj)) / (num_Q prod b_k^(M_k - E_kQ))``, ``M_k``
+    the largest power of group ``k``'s denominator ``b_k`` over them.  Returns the
+    denominator's bounds (as a :class:`Bounds` whose numerator part is unused) and each
+    ``x_j``'s."""
+    keys = set(q_pow).union(*(pw for _, pw in parts))
+    width = {k: (q_pow.get(k) or next(pw[k] for _, pw in parts if k in pw))[1:] for k in keys}
+    top = {k: max([q_pow.get(k, (0,))[0]] + [pw.get(k, (0,))[0] for _, pw in parts])
+           for k in keys}
+
+    def grown(b: Bounds, pw: dict) -> tuple[int, np.ndarray, int]:
+        bits, degs, tot = b.bn, b.gn, b.tn
+        for k in keys:
+            e = top[k] - pw.get(k, (0,))[0]
+            bits, degs, tot = bits + e * width[k][0], degs + e * width[k][1], tot + e * width[k][2]
+        return bits, degs, tot
+
+    bd, gd, td = grown(q.bounds, q_pow)
+    out = []
+    for a, pw in parts:
+        bn, gn, tn = grown(a.bounds, pw)
+        out.append(Bounds(bn, bd, gn, gd, tn, td))
+    return Bounds(0, bd, gd * 0, gd, 0, td), out
 
 
 class ModRing:
@@ -119,40 +251,40 @@ class ModRing:
         n, d = self.image(num), self.image(den)
         if d == 0:
             raise UnluckyPrime(f"a denominator vanishes modulo {self.p}")
-        bn, bd = bits if bits is not None else (norm_bits(num), norm_bits(den))
-        return ModValue(self, n, d, bn, bd)._cancelled().monic()
+        return ModValue(self, n, d, Bounds.of(num, den, self.imag, bits))._cancelled().monic()
+
+    def variable(self, i: int) -> ModValue:
+        """The variable ``i`` of the context itself (a free parameter)."""
+        b = Bounds.constant(self.zctx.nvars())
+        b.gn = b.gn.copy()
+        b.gn[i], b.tn = 1, 1
+        return ModValue(self, self.ctx.gens()[i], self.one, b)
+
+    def shared(self, q: ModValue, q_pow: dict, parts: list, tag) -> list[ModValue]:
+        """A rule's values ``P_j / Q`` (``q``, ``parts``: :meth:`substitute`'s results) over one
+        uncancelled denominator, tagged ``tag`` (see :func:`shared_bounds`)."""
+        if q.num == 0:
+            raise UnluckyPrime(f"a rule's denominator vanishes modulo {self.p}")
+        _, bounds = shared_bounds(q, q_pow, parts)
+        out = []
+        for (a, _), b in zip(parts, bounds, strict=True):
+            x = a / q  # the image; its bounds are the shared denominator's
+            out.append(ModValue(self, x.num, x.den, b, tag=tag).monic())
+        return out
 
     def substitute(self, poly, values: Mapping[int, ModValue]) -> tuple[ModValue, dict]:
         """``poly`` (an ``fmpz_mpoly`` of the integer context) at ``values`` (variable index ->
         value; the other variables stay), and, per tag, the power ``E`` of the shared
         denominator in the uncancelled fraction ``b^E poly(a / b)`` whose bounds it carries
-        (with that denominator's bit bound: ``tag -> (E, bd)``):
-        ``||num||_1 <= sum_terms |c| prod 2^(bn_i e_i) prod 2^(bd_k (E_k - size_k))``, with
-        ``E_k`` the largest degree of a term in the variables of tag ``k`` (values without a tag
-        each a group of their own); the image mod p is computed with a common denominator per
-        group of equal image denominators and cancelled."""
-        terms = poly.to_dict()
-        support = [i for i, d in enumerate(poly.degrees()) if d > 0 and i in values]
+        (with that denominator's bounds: ``tag -> (E, bd, gd, td)``; see
+        :func:`substitute_bounds`; values without a tag each a group of their own); the image
+        mod p is computed with a common denominator per group of equal image denominators and
+        cancelled."""
+        bounds, powers, support, terms = substitute_bounds(poly, values, self.imag)
         if not support:
-            return ModValue(self, self.image(poly), self.one, norm_bits(poly), 0), {}
-        exps = np.array(list(terms), dtype=np.int64)[:, support]
-        cbits = np.array([abs(int(c)).bit_length() for c in terms.values()], dtype=np.int64)
-        vals = [values[i] for i in support]
-        groups: dict = {}
-        for k, v in enumerate(vals):
-            groups.setdefault(v.tag if v.tag is not None else ("own", support[k]), []).append(k)
-        bits = cbits + exps @ np.array([v.bn for v in vals], dtype=np.int64)
-        powers, bd = {}, 0
-        for key, cols in groups.items():
-            size = exps[:, cols].sum(axis=1)
-            top = int(size.max())
-            w = vals[cols[0]].bd
-            bits = bits + w * (top - size)
-            bd += w * top
-            powers[key] = (top, w)
-        bn = int(bits.max()) + max(len(terms) - 1, 0).bit_length()
-        num, den = self._evaluate(terms, support, vals)
-        return ModValue(self, num, den, bn, bd), powers
+            return ModValue(self, self.image(poly), self.one, bounds), {}
+        num, den = self._evaluate(terms, support, [values[i] for i in support])
+        return ModValue(self, num, den, bounds), powers
 
     def _evaluate(self, terms: dict, support: list[int], vals: list[ModValue]):
         """The image ``(num, den)`` of ``sum c prod x^e`` at the values: a common power of
@@ -236,12 +368,13 @@ class ModRing:
         if b % self.p == 0:
             raise UnluckyPrime(f"a constant's denominator vanishes modulo {self.p}")
         return ModValue(self, self.ctx.constant(a % self.p), self.ctx.constant(b % self.p),
-                        abs(a).bit_length(), b.bit_length())
+                        Bounds.constant(self.zctx.nvars(), abs(a).bit_length(), b.bit_length()))
 
     def imaginary_unit(self) -> ModValue:
         if self.imag is None:
             raise ValueError("the ring has no imaginary unit")
-        return ModValue(self, self.ctx.gens()[self.imag], self.one, 0, 0)
+        return ModValue(self, self.ctx.gens()[self.imag], self.one,
+                        Bounds.constant(self.zctx.nvars()))
 
 
 class ModValue:
@@ -250,23 +383,33 @@ class ModValue:
     with integers; division by a value whose image is non-zero (:class:`UnluckyPrime`
     otherwise)."""
 
-    __slots__ = ("bd", "bn", "den", "num", "ring", "tag")
+    __slots__ = ("bounds", "den", "num", "ring", "tag")
 
-    def __init__(self, ring: ModRing, num, den, bn: int, bd: int, tag=None):
-        self.ring, self.num, self.den, self.bn, self.bd = ring, num, den, bn, bd
+    def __init__(self, ring: ModRing, num, den, bounds: Bounds, tag=None):
+        self.ring, self.num, self.den, self.bounds = ring, num, den, bounds
         #: values with one ``tag`` share their uncancelled integer denominator (None: their
         #: own); :meth:`ModRing.substitute` takes a common power of it
         self.tag = tag
 
+    @property
+    def bn(self) -> int:
+        """The bit bound of the uncancelled numerator: ``||N||_1 <= 2**bn``."""
+        return self.bounds.bn
+
+    @property
+    def bd(self) -> int:
+        """The bit bound of the uncancelled denominator."""
+        return self.bounds.bd
+
     def _cancelled(self) -> ModValue:
         num, den = self.num, self.den
         if num == 0:
-            return ModValue(self.ring, num, self.ring.one, self.bn, self.bd)
+            return ModValue(self.ring, num, self.ring.one, self.bounds)
         if not den.is_constant():
             g = num.gcd(den)
             if not g.is_one():
                 num, den = num / g, den / g
-        return ModValue(self.ring, num, den, self.bn, self.bd)
+        return ModValue(self.ring, num, den, self.bounds)
 
     def _lift(self, other) -> ModValue:
         if isinstance(other, ModValue):
@@ -275,12 +418,11 @@ class ModValue:
 
     def __add__(self, other) -> ModValue:
         o = self._lift(other)
-        bn = max(self.bn + o.bd, o.bn + self.bd) + 1
-        bd = self.bd + o.bd
+        bounds = self.bounds + o.bounds
         a, b = self, o
         if a.num == 0 or b.num == 0:  # the image is the other one's; the bounds are the sum's
             v = b if a.num == 0 else a
-            return ModValue(self.ring, v.num, v.den, bn, bd)
+            return ModValue(self.ring, v.num, v.den, bounds)
         if a.den == b.den:
             num, den = a.num + b.num, a.den
         else:
@@ -291,12 +433,12 @@ class ModValue:
                 h = num.gcd(g)
                 if not h.is_one():
                     num, den = num / h, den / h
-        return ModValue(self.ring, num, den, bn, bd)
+        return ModValue(self.ring, num, den, bounds)
 
     __radd__ = __add__
 
     def __neg__(self) -> ModValue:
-        return ModValue(self.ring, -self.num, self.den, self.bn, self.bd)
+        return ModValue(self.ring, -self.num, self.den, self.bounds)
 
     def __sub__(self, other) -> ModValue:
         return self + (-self._lift(other))
@@ -307,11 +449,11 @@ class ModValue:
     def __mul__(self, other) -> ModValue:
         o = self._lift(other)
         r = self.ring
-        bn, bd = self.bn + o.bn, self.bd + o.bd
+        bounds = self.bounds * o.bounds
         if self.num == 0 or o.num == 0:
-            return ModValue(r, r.ctx.constant(0), r.one, bn, bd)
+            return ModValue(r, r.ctx.constant(0), r.one, bounds)
         num, den = _cross(self.num, o.num, self.den, o.den)
-        return ModValue(r, r.reduce(num), r.reduce(den), bn, bd)
+        return ModValue(r, r.reduce(num), r.reduce(den), bounds)
 
     __rmul__ = __mul__
 
@@ -321,7 +463,7 @@ class ModValue:
             raise UnluckyPrime(f"a divisor vanishes modulo {self.ring.p}")
         r = self.ring
         num, den = _cross(self.num, o.den, self.den, o.num)
-        return ModValue(r, r.reduce(num), r.reduce(den), self.bn + o.bd, self.bd + o.bn)
+        return ModValue(r, r.reduce(num), r.reduce(den), self.bounds / o.bounds)
 
     def __pow__(self, e: int) -> ModValue:
         if e < 0:
@@ -343,7 +485,7 @@ class ModValue:
         if lc == 1:
             return self
         inv = pow(lc, -1, self.ring.p)
-        return ModValue(self.ring, self.num * inv, self.den * inv, self.bn, self.bd, self.tag)
+        return ModValue(self.ring, self.num * inv, self.den * inv, self.bounds, self.tag)
 
     def is_zero(self) -> bool:
         """Whether the image is zero (mod this prime only)."""

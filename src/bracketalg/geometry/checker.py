@@ -36,6 +36,7 @@ from dataclasses import dataclass, replace
 import flint
 import networkx as nx
 
+from bracketalg.algebra.grid import GridTest, GridValue, grid_test
 from bracketalg.algebra.linalg import PRIME_1_MOD_4
 from bracketalg.algebra.multimodular import ModValue, UnluckyPrime, ZeroTest, zero_test
 from bracketalg.algebra.towers import Element, Fraction, Tower, divide, substitute
@@ -219,6 +220,21 @@ class TowerReductorSet(ReductorSet):
         :attr:`certificate` set) when every value is zero; None when one is not (the exact
         remainder is then computed over ``Z``).  Rational rules only (:attr:`rational`)."""
         state = self._state(max_terms)
+        program, used, count = self._program(state, config, goal)
+        test = zero_test(program, self.ctx, imaginary=self.index[I_UNIT], deadline=self.deadline,
+                         budget=True, max_primes=MODULAR_PRIMES)
+        if not test.zero:
+            return None
+        self.certificate = test
+        self.route = f"{MULTIMODULAR}: {test.describe()}"
+        zero = self.ctx.constant(0)
+        return [state.reduction(zero, used) for _ in range(count[0])]
+
+    def _program(self, state: _Forward, config: Configuration, goal: Goal):
+        """The goal's values as a straight-line program over a ring of
+        :mod:`~bracketalg.algebra.multimodular` or :mod:`~bracketalg.algebra.grid` (the
+        coordinates rule by rule, :class:`_ModForward`), the rules it uses (filled by its
+        runs) and its number of values."""
         used: set[str] = set()
         count = [0]
 
@@ -227,19 +243,30 @@ class TowerReductorSet(ReductorSet):
             coords = _Coordinates(state.red, fwd.value)
             out = []
             for v in goal_polynomials(config, goal, coords, ring.imaginary_unit()):
-                if not isinstance(v, ModValue):
+                if not isinstance(v, (ModValue, GridValue)):
                     v = ring.constant(v)
                 out.append(v)
             count[0] = len(out)
             used.update(fwd.used)
             return out
 
-        test = zero_test(program, self.ctx, imaginary=self.index[I_UNIT], deadline=self.deadline,
-                         budget=True, max_primes=MODULAR_PRIMES)
+        return program, used, count
+
+    def _deterministic(self, config: Configuration, goal: Goal, max_terms: int
+                       ) -> list[Reduction] | None:
+        """The goal's values by the deterministic grid test of
+        :mod:`bracketalg.algebra.grid` (the same program as :meth:`_multimodular`, evaluated at
+        ``prod (d_j + 1)`` points modulo primes, from its proved degree and coefficient
+        bounds).  Zero reductions (and :attr:`certificate` set) when every value is zero;
+        None when one is not.  Rational rules only."""
+        state = self._state(max_terms)
+        program, used, count = self._program(state, config, goal)
+        test = grid_test(program, self.ctx, tuple(self.index[v] for v in self.free_variables), imaginary=self.index[I_UNIT],
+                         deadline=self.deadline, max_points=GRID_POINTS)
         if not test.zero:
             return None
         self.certificate = test
-        self.route = f"{MULTIMODULAR}: {test.describe()}"
+        self.route = f"{DETERMINISTIC}: {test.describe()}"
         zero = self.ctx.constant(0)
         return [state.reduction(zero, used) for _ in range(count[0])]
 
@@ -339,7 +366,7 @@ class _ModForward:
         r = red.rules[n]
         self.used.add(n)
         if role == "free":
-            self.values[i] = ModValue(ring, ring.ctx.gens()[i], ring.one, 0, 0)
+            self.values[i] = ring.variable(i)
             return self.values[i]
         if role == "implicit":
             raise _Degenerate(f"{n} is an implicit rule")
@@ -347,19 +374,9 @@ class _ModForward:
                      else (r.numerators, r.denominator))
         names = r.second if role == "second" else r.dependent
         q, q_pow = ring.substitute(den, self._args(den))
-        if q.num == 0:
-            raise UnluckyPrime(f"the denominator of {n}'s rule vanishes modulo {ring.p}")
         parts = [ring.substitute(num, self._args(num)) for num in nums[: len(names)]]
-        keys = set(q_pow).union(*(pw for _, pw in parts))
-        width = {k: (q_pow.get(k) or next(pw[k] for _, pw in parts if k in pw))[1] for k in keys}
-        top = {k: max([q_pow.get(k, (0, 0))[0]] + [pw.get(k, (0, 0))[0] for _, pw in parts])
-               for k in keys}
-        bd = q.bn + sum((top[k] - q_pow.get(k, (0, 0))[0]) * width[k] for k in keys)
-        for name, (a, pw) in zip(names, parts, strict=True):
-            j = red.index[name]
-            bn = a.bn + sum((top[k] - pw.get(k, (0, 0))[0]) * width[k] for k in keys)
-            x = a / q  # the image; its bounds are the shared denominator's
-            self.values[j] = ModValue(ring, x.num, x.den, bn, bd, tag=(n, role)).monic()
+        for name, x in zip(names, ring.shared(q, q_pow, parts, (n, role)), strict=True):
+            self.values[red.index[name]] = x
         red.deadline.check()
         return self.values[i]
 
