@@ -117,12 +117,10 @@ class GridRing:
                 if (j, e) not in cache:
                     if j in values:
                         base = values[j]
-                    elif j in self.points:
-                        base = GridValue(self, self.points[j], None, out.bounds)
                     elif j == self.imag:
                         base = self.imaginary_unit()
                     else:
-                        raise ValueError(f"variable {self.zctx.names()[j]} has no value")
+                        base = GridValue(self, self._at(j), None, out.bounds)
                     cache[(j, e)] = base ** e
                 term = term._times(cache[(j, e)])
             out = out._plus(term)
@@ -151,12 +149,22 @@ class GridRing:
             raise ValueError("the ring has no imaginary unit")
         return GridValue(self, self._const(0), self._const(1), Bounds.constant(self._n))
 
-    def variable(self, i: int) -> GridValue:
-        """The free parameter ``i`` at the points."""
+    def variable(self, i: int, total: int = 1) -> GridValue:
+        """The free parameter ``i`` at the points (``total``: its total degree, 0 for an
+        algebraic symbol that is not a free parameter)."""
         b = Bounds.constant(self._n)
         b.gn = b.gn.copy()
-        b.gn[i], b.tn = 1, 1
-        return GridValue(self, self.points[i], None, b)
+        b.gn[i], b.tn = 1, total
+        return GridValue(self, self._at(i), None, b)
+
+    def _at(self, i: int) -> np.ndarray:
+        """The values of variable ``i`` at the points (any variable when there are none: a
+        run for the bounds only)."""
+        if i in self.points:
+            return self.points[i]
+        if self.size == 0:
+            return self._const(0)
+        raise ValueError(f"variable {self.zctx.names()[i]} has no value")
 
     def substitute(self, poly, values: Mapping[int, GridValue]) -> tuple[GridValue, dict]:
         """``poly`` at ``values``, with the bounds of
@@ -334,7 +342,8 @@ def degree_bounds(program: Callable, ctx, free: Sequence[int], imaginary: int | 
 
 def grid_test(program: Callable[[GridRing], Sequence], ctx, free: Sequence[int],
               imaginary: int | None = None, deadline: Deadline = NEVER,
-              max_points: int = 1 << 24, chunk: int = 1 << 15, max_bad: int = 1 << 12,
+              max_points: int = 1 << 24, max_evaluations: int | None = None,
+              chunk: int = 1 << 15, max_bad: int = 1 << 12,
               degrees: Sequence[int] | None = None) -> GridTest:
     """Decide whether every value that ``program`` computes is zero, by evaluation at
     ``M = prod (d_j + 1)`` good points modulo primes whose product exceeds the coefficient
@@ -358,6 +367,8 @@ def grid_test(program: Callable[[GridRing], Sequence], ctx, free: Sequence[int],
         :class:`~bracketalg.errors.TooExpensiveError` raised when it exceeds what is left.
     max_points : int
         :class:`~bracketalg.errors.TooExpensiveError` when ``M`` exceeds it.
+    max_evaluations : int, optional
+        The same when ``M`` times the number of primes the bound asks for exceeds it.
     chunk : int
         Points evaluated at once.
     max_bad : int
@@ -388,6 +399,12 @@ def grid_test(program: Callable[[GridRing], Sequence], ctx, free: Sequence[int],
     if m > max_points:
         raise TooExpensiveError(f"the grid test needs {m} points (more than {max_points})",
                                 estimate=m, limit=max_points, parameter="max_points")
+    primes = -(-(bits + 1) // (grid_prime(0).bit_length() - 1))
+    if max_evaluations is not None and m * primes > max_evaluations:
+        raise TooExpensiveError(
+            f"the grid test needs {m} points at {primes} primes (more than {max_evaluations} "
+            "evaluations)", estimate=m * primes, limit=max_evaluations,
+            parameter="max_evaluations")
     exps, e = [], 1
     for d in degs:
         exps.append(e)
@@ -421,7 +438,6 @@ def grid_test(program: Callable[[GridRing], Sequence], ctx, free: Sequence[int],
             deadline.check()
             if per_prime is None:
                 rounds = -(-m // chunk)
-                primes = -(-(bits + 1) // (p.bit_length() - 1))
                 estimate = (time.perf_counter() - t0) * rounds * primes
                 if estimate > deadline.remaining():
                     raise TooExpensiveError(

@@ -253,11 +253,11 @@ class ModRing:
             raise UnluckyPrime(f"a denominator vanishes modulo {self.p}")
         return ModValue(self, n, d, Bounds.of(num, den, self.imag, bits))._cancelled().monic()
 
-    def variable(self, i: int) -> ModValue:
+    def variable(self, i: int, total: int = 1) -> ModValue:
         """The variable ``i`` of the context itself (a free parameter)."""
         b = Bounds.constant(self.zctx.nvars())
         b.gn = b.gn.copy()
-        b.gn[i], b.tn = 1, 1
+        b.gn[i], b.tn = 1, total
         return ModValue(self, self.ctx.gens()[i], self.one, b)
 
     def shared(self, q: ModValue, q_pow: dict, parts: list, tag) -> list[ModValue]:

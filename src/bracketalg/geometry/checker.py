@@ -35,8 +35,9 @@ from dataclasses import dataclass, replace
 
 import flint
 import networkx as nx
+import numpy as np
 
-from bracketalg.algebra.grid import GridTest, GridValue, grid_test
+from bracketalg.algebra.grid import GridRing, GridTest, GridValue, grid_prime, grid_test
 from bracketalg.algebra.linalg import PRIME_1_MOD_4
 from bracketalg.algebra.multimodular import ModValue, UnluckyPrime, ZeroTest, zero_test
 from bracketalg.algebra.towers import Element, Fraction, Tower, divide, substitute
@@ -139,8 +140,9 @@ class TowerReductorSet(ReductorSet):
 
     #: how the last :meth:`reduce` / :meth:`reduce_goal` was computed, in words
     route: str = "by elimination (resultants and pseudo-division)"
-    #: the multi-modular certificate of the last :meth:`reduce_goal` (None: another route)
-    certificate: ZeroTest | None = None
+    #: the multi-modular or grid certificate of the last :meth:`reduce_goal` (None: another
+    #: route)
+    certificate: ZeroTest | GridTest | None = None
 
     def on_branch(self, rules, point):
         other = super().on_branch(rules, point)
@@ -187,15 +189,23 @@ class TowerReductorSet(ReductorSet):
         backward = lambda: [super(TowerReductorSet, self).reduce(q, max_terms)  # noqa: E731
                             for q in polys]
         def modular() -> list[Reduction] | None:
-            """The multi-modular test with half the time left (the elimination keeps the
-            rest), None when it does not prove the goal; only under a deadline (without one
-            the elimination, unbounded, decides as before: the test rarely fits anyway)."""
+            """The deterministic grid test when its proved bounds ask for at most
+            :data:`GRID_EVALUATIONS` evaluations, else the multi-modular test, with half the
+            time left (the elimination keeps the rest); None when neither proves the goal.
+            The multi-modular test only under a deadline (without one the elimination,
+            unbounded, decides as before: the test rarely fits anyway)."""
+            if not self.rational:
+                return None
             outer = self.deadline
             left = outer.remaining()
-            if not self.rational or left == math.inf:  # no deadline: the elimination runs on
-                return None
             self.deadline = Deadline(MODULAR_SHARE * left)
             try:
+                try:
+                    return self._deterministic(config, goal, max_terms)
+                except (_Degenerate, UnluckyPrime, TooExpensiveError, ValueError):
+                    pass
+                if left == math.inf:  # no deadline: the elimination runs on
+                    return None
                 return self._multimodular(config, goal, max_terms)
             except (_Degenerate, UnluckyPrime, TooExpensiveError, DeadlineExceeded):
                 return None
@@ -252,6 +262,28 @@ class TowerReductorSet(ReductorSet):
 
         return program, used, count
 
+    def proved_degree(self, config: Configuration, goal: Goal) -> int:
+        """A proved bound ``D`` for the Schwartz-Zippel failure bound of ``goal``: along
+        rational rules, the total degree in the free parameters of the goal's uncancelled
+        numerators (:class:`~bracketalg.algebra.multimodular.Bounds`); with implicit rules,
+        the degree of their resultant by the rules' relations (:func:`resultant_degree`): a
+        random instance where the goal vanishes is a zero of that polynomial in the free
+        parameters, non-zero unless the goal vanishes on a component of the rules.  Raises
+        :class:`_Degenerate` for a rule kind the bounds do not follow.  Bounds only (vectors
+        of no point): not cut by :attr:`deadline`."""
+        state = getattr(self, "_forward", None) or _Forward(self, FORWARD_TERMS)
+        ring = GridRing(self.ctx, grid_prime(0), (), np.zeros((0, 0), dtype=np.int64),
+                        self.index[I_UNIT])
+        fwd = _ModForward(state, ring, algebraic=True)
+        coords = _Coordinates(state.red, fwd.value)
+        outer, self.deadline = self.deadline, NEVER  # bounds only: no arithmetic to cut
+        try:
+            values = [v for v in goal_polynomials(config, goal, coords, ring.imaginary_unit())
+                      if isinstance(v, GridValue)]
+        finally:
+            self.deadline = outer
+        return max((resultant_degree(v.bounds, fwd.relations) for v in values), default=0)
+
     def _deterministic(self, config: Configuration, goal: Goal, max_terms: int
                        ) -> list[Reduction] | None:
         """The goal's values by the deterministic grid test of
@@ -261,8 +293,9 @@ class TowerReductorSet(ReductorSet):
         None when one is not.  Rational rules only."""
         state = self._state(max_terms)
         program, used, count = self._program(state, config, goal)
-        test = grid_test(program, self.ctx, tuple(self.index[v] for v in self.free_variables), imaginary=self.index[I_UNIT],
-                         deadline=self.deadline, max_points=GRID_POINTS)
+        free = tuple(self.index[v] for v in self.free_variables)
+        test = grid_test(program, self.ctx, free, imaginary=self.index[I_UNIT],
+                         deadline=self.deadline, max_evaluations=GRID_EVALUATIONS)
         if not test.zero:
             return None
         self.certificate = test
@@ -314,6 +347,11 @@ ELIMINATION_SECONDS = 1.0
 MODULAR_SHARE = 0.5
 #: the most primes it uses
 MODULAR_PRIMES = 40
+#: the most point evaluations (points times primes) of the deterministic grid test
+GRID_EVALUATIONS = 2_000_000
+DETERMINISTIC = ("deterministic: the coordinates as fractions in the free parameters, the goal "
+                 "evaluated at enough points modulo primes from proved degree and coefficient "
+                 "bounds")
 MULTIMODULAR = ("multi-modular: the coordinates as fractions in the free parameters, the goal's "
                 "images modulo primes with a proved coefficient bound")
 #: the largest polynomial (terms) the forward evaluation builds (a gcd of larger ones may
@@ -321,6 +359,25 @@ MULTIMODULAR = ("multi-modular: the coordinates as fractions in the free paramet
 FORWARD_TERMS = 60_000
 #: the same for the many reductions of the branch decisions (which give up on a large one)
 BRANCH_TERMS = 20_000
+
+
+def resultant_degree(bounds, relations: list) -> int:
+    """A bound on the total degree in the free parameters of ``R``, the polynomial obtained
+    from a numerator ``F`` (its :class:`~bracketalg.algebra.multimodular.Bounds`) by the
+    resultants ``R_r = Res_{u_r}(R_{r+1}, Q_r)`` by the relations ``Q_r`` (``(index of u_r,
+    bounds of Q_r)``, last first): with ``m = deg_{u_r} R_{r+1}``, ``n = deg_{u_r} Q_r``,
+    Sylvester's matrix gives ``deg R_r <= n deg R_{r+1} + m deg Q_r`` in any grading of the
+    other variables (``n`` rows of ``R_{r+1}``'s coefficients, ``m`` of ``Q_r``'s); ``m = 0``
+    leaves ``R`` as it is.  Without relations: the numerator's own total degree."""
+    total, degs = bounds.tn, bounds.gn.copy()
+    for i, q in reversed(relations):
+        m, n = int(degs[i]), int(q.gn[i])
+        if m == 0:
+            continue
+        total = n * total + m * q.tn
+        degs = n * degs + m * q.gn
+        degs[i] = 0
+    return int(total)
 
 
 class _Coordinates(Mapping):
@@ -346,12 +403,19 @@ class _ModForward:
     bounds of their uncancelled integer fractions (:mod:`bracketalg.algebra.multimodular`):
     a rule's dependent values ``x_j = P_j / Q`` share one uncancelled denominator
     ``Q_num D^(M - E_Q)`` (``D`` the denominators shared by the arguments' groups, ``M`` the
-    largest power over ``P_j`` and ``Q``), so their bounds grow by the rule's degree only."""
+    largest power over ``P_j`` and ``Q``), so their bounds grow by the rule's degree only.
 
-    def __init__(self, state: _Forward, ring):
-        self.state, self.ring = state, ring
+    ``algebraic``: an implicit rule's variable ``u`` is kept as a symbol (degree 1 in ``u``,
+    0 in the free parameters' total degree) and the bounds of its relation's substituted
+    uncancelled numerator recorded in :attr:`relations` (for :func:`resultant_degree`; the
+    images are then not those of the tower: bounds only)."""
+
+    def __init__(self, state: _Forward, ring, algebraic: bool = False):
+        self.state, self.ring, self.algebraic = state, ring, algebraic
         self.values: dict[int, ModValue] = {}
         self.used: set[str] = set()
+        #: (variable index, bounds of its relation), in construction order
+        self.relations: list = []
 
     def _args(self, poly) -> dict[int, ModValue]:
         return {i: self.value(i) for i, d in enumerate(poly.degrees())
@@ -369,7 +433,12 @@ class _ModForward:
             self.values[i] = ring.variable(i)
             return self.values[i]
         if role == "implicit":
-            raise _Degenerate(f"{n} is an implicit rule")
+            if not self.algebraic:
+                raise _Degenerate(f"{n} is an implicit rule")
+            self.values[i] = ring.variable(i, total=0)
+            q, _ = ring.substitute(r.implicit, self._args(r.implicit))
+            self.relations.append((i, q.bounds))
+            return self.values[i]
         nums, den = ((r.second_numerators, r.second_denominator) if role == "second"
                      else (r.numerators, r.denominator))
         names = r.second if role == "second" else r.dependent
@@ -566,16 +635,8 @@ class Prover:
                     )
         polys = goal_polynomials(self.norm, goal, self.reductor.symbols, self.reductor.gens[I_UNIT])
         polys = [self.reductor.as_poly(q) for q in polys]
-        degree = max((self.reductor.degree_bound(q) for q in polys), default=0)
-        implicit = any(r.kind == "implicit" for r in self.reductor.rules.values())
+        degree, note = self._degree(goal, polys, trials)
         bound = min(1.0, (max(degree, 1) / self.p) ** trials)
-        note = (
-            f"Schwartz-Zippel: degree <= {degree} in the free parameters, "
-            f"{trials} trials mod p={self.p}"
-        )
-        if implicit:
-            note += (" (an implicit rule is involved: this bound is heuristic, not a theorem: the "
-                     "degree of the algebraic coordinates is not propagated)")
 
         def probabilistic(why: str) -> ProofResult:
             return ProofResult(text, True, "probabilistic", self._ancestors_conditions(goal),
@@ -591,6 +652,8 @@ class Prover:
             return probabilistic(f"{note}; {exc}")
         conditions = tuple(dict.fromkeys(c for r in reductions for c in r.conditions))
         method = "exact" if exact is True else "probabilistic+exact"
+        if isinstance(self.reductor.certificate, GridTest):
+            method = "deterministic"
         if all(r.remainder == 0 for r in reductions):
             return ProofResult(
                 text,
@@ -637,6 +700,35 @@ class Prover:
             None,
             note + "; exact pseudo-remainder by an implicit rule is non-zero (inconclusive)",
         )
+
+    def _degree(self, goal: Goal, polys: list, trials: int) -> tuple[int, str]:
+        """The proved degree bound of the Schwartz-Zippel failure bound and its note: along
+        rational rules the smaller of :meth:`ReductorSet.degree_bound` (the goal polynomial at
+        the coordinates' degree bounds) and the straight-line program's
+        (:meth:`TowerReductorSet.proved_degree`), both proved; with implicit rules the
+        latter's resultant degree, a bound for the goal's failing on every component of the
+        rules; where that program does not apply (an unknown rule kind), the former, which is
+        heuristic then (the algebraic coordinates' degrees are not propagated)."""
+        red = self.reductor
+        implicit = any(r.kind == "implicit" for r in red.rules.values())
+        plain = max((red.degree_bound(q) for q in polys), default=0)
+        try:
+            proved = red.proved_degree(self.norm, goal)
+        except _Degenerate:
+            proved = None
+        head = f"Schwartz-Zippel: {trials} trials mod p={self.p}, "
+        if proved is None and implicit:
+            return plain, head + (
+                f"degree <= {plain} in the free parameters (an implicit rule is involved: this "
+                "bound is heuristic, not a theorem: the degree of the algebraic coordinates is "
+                "not propagated)")
+        if not implicit:
+            degree = plain if proved is None else min(plain, proved)
+            return degree, head + f"proved degree <= {degree} in the free parameters"
+        return proved, head + (
+            f"proved degree <= {proved} of the resultant of the goal's numerator by the "
+            "implicit rules' relations (the bound holds unless the goal vanishes on a "
+            "component of the rules)")
 
     def _ancestors_conditions(self, goal: Goal) -> tuple[str, ...]:
         if self._graph is None:
