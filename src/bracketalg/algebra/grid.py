@@ -86,12 +86,13 @@ class GridRing:
     """Values of a program at points modulo ``p`` (below ``2**31``, ``3 mod 4``):
     ``points[j]`` the vector of values of the context's variable ``free[j]`` (the others but
     ``imaginary`` must not occur); :attr:`bad` marks the points where a denominator or a
-    divisor vanished.  The same interface as
+    divisor vanished; ``algebraic``: values in ``GF(p^2)`` of other variables (see
+    :attr:`algebraic`).  The same interface as
     :class:`~bracketalg.algebra.multimodular.ModRing` (``lift``, ``constant``,
     ``imaginary_unit``, ``variable``, ``substitute``, ``shared``)."""
 
     def __init__(self, ctx, p: int, free: Sequence[int], points: np.ndarray,
-                 imaginary: int | None = None):
+                 imaginary: int | None = None, algebraic: Mapping | None = None):
         if p % 4 != 3 or p >= 1 << 31:
             raise ValueError("the prime must be 3 mod 4 and below 2**31")
         self.zctx, self.p, self.imag = ctx, p, imaginary
@@ -99,6 +100,9 @@ class GridRing:
         self.size = int(points.shape[1]) if points.ndim == 2 else 0
         self.bad = np.zeros(self.size, dtype=bool)
         self._n = ctx.nvars()
+        #: variable index -> (real, imaginary parts) of its values in GF(p^2) at the points
+        #: (the roots of an algebraic variable's relation chosen by the caller)
+        self.algebraic = dict(algebraic or {})
 
     def _const(self, c: int) -> np.ndarray:
         return np.full(self.size, c % self.p, dtype=np.int64)
@@ -155,6 +159,10 @@ class GridRing:
         b = Bounds.constant(self._n)
         b.gn = b.gn.copy()
         b.gn[i], b.tn = 1, total
+        if i in self.algebraic:
+            re, im = self.algebraic[i]
+            return GridValue(self, np.asarray(re, dtype=np.int64) % self.p,
+                             None if im is None else np.asarray(im, dtype=np.int64) % self.p, b)
         return GridValue(self, self._at(i), None, b)
 
     def _at(self, i: int) -> np.ndarray:

@@ -271,18 +271,29 @@ class TowerReductorSet(ReductorSet):
         parameters, non-zero unless the goal vanishes on a component of the rules.  Raises
         :class:`_Degenerate` for a rule kind the bounds do not follow.  Bounds only (vectors
         of no point): not cut by :attr:`deadline`."""
-        state = getattr(self, "_forward", None) or _Forward(self, FORWARD_TERMS)
         ring = GridRing(self.ctx, grid_prime(0), (), np.zeros((0, 0), dtype=np.int64),
                         self.index[I_UNIT])
-        fwd = _ModForward(state, ring, algebraic=True)
-        coords = _Coordinates(state.red, fwd.value)
         outer, self.deadline = self.deadline, NEVER  # bounds only: no arithmetic to cut
         try:
-            values = [v for v in goal_polynomials(config, goal, coords, ring.imaginary_unit())
-                      if isinstance(v, GridValue)]
+            values, relations = self.goal_values(config, goal, ring, algebraic=True)
         finally:
             self.deadline = outer
-        return max((resultant_degree(v.bounds, fwd.relations) for v in values), default=0)
+        return max((resultant_degree(v.bounds, relations) for v in values
+                    if isinstance(v, GridValue)), default=0)
+
+    def goal_values(self, config: Configuration, goal: Goal, ring, algebraic: bool = False
+                    ) -> tuple[list, list]:
+        """The goal's values on ``ring`` (a :class:`~bracketalg.algebra.multimodular.ModRing`
+        or :class:`~bracketalg.algebra.grid.GridRing`; constants where a value does not
+        depend on the coordinates), the coordinates rule by rule (:class:`_ModForward`), and
+        the implicit rules' relations ``(variable index, value)`` when ``algebraic`` (their
+        variables taken as the ring's variables: at the roots the caller gives a
+        ``GridRing``)."""
+        state = getattr(self, "_forward", None) or _Forward(self, FORWARD_TERMS)
+        fwd = _ModForward(state, ring, algebraic=algebraic)
+        coords = _Coordinates(state.red, fwd.value)
+        values = list(goal_polynomials(config, goal, coords, ring.imaginary_unit()))
+        return values, fwd.relations
 
     def _deterministic(self, config: Configuration, goal: Goal, max_terms: int
                        ) -> list[Reduction] | None:
@@ -365,12 +376,13 @@ def resultant_degree(bounds, relations: list) -> int:
     """A bound on the total degree in the free parameters of ``R``, the polynomial obtained
     from a numerator ``F`` (its :class:`~bracketalg.algebra.multimodular.Bounds`) by the
     resultants ``R_r = Res_{u_r}(R_{r+1}, Q_r)`` by the relations ``Q_r`` (``(index of u_r,
-    bounds of Q_r)``, last first): with ``m = deg_{u_r} R_{r+1}``, ``n = deg_{u_r} Q_r``,
+    its value with ``bounds``)``, last first): with ``m = deg_{u_r} R_{r+1}``, ``n = deg_{u_r} Q_r``,
     Sylvester's matrix gives ``deg R_r <= n deg R_{r+1} + m deg Q_r`` in any grading of the
     other variables (``n`` rows of ``R_{r+1}``'s coefficients, ``m`` of ``Q_r``'s); ``m = 0``
     leaves ``R`` as it is.  Without relations: the numerator's own total degree."""
     total, degs = bounds.tn, bounds.gn.copy()
-    for i, q in reversed(relations):
+    for i, value in reversed(relations):
+        q = value.bounds
         m, n = int(degs[i]), int(q.gn[i])
         if m == 0:
             continue
@@ -408,13 +420,13 @@ class _ModForward:
     ``algebraic``: an implicit rule's variable ``u`` is kept as a symbol (degree 1 in ``u``,
     0 in the free parameters' total degree) and the bounds of its relation's substituted
     uncancelled numerator recorded in :attr:`relations` (for :func:`resultant_degree`; the
-    images are then not those of the tower: bounds only)."""
+    values are then not those of the tower: bounds only, or values at given roots)."""
 
     def __init__(self, state: _Forward, ring, algebraic: bool = False):
         self.state, self.ring, self.algebraic = state, ring, algebraic
         self.values: dict[int, ModValue] = {}
         self.used: set[str] = set()
-        #: (variable index, bounds of its relation), in construction order
+        #: (variable index, its relation's value), in construction order
         self.relations: list = []
 
     def _args(self, poly) -> dict[int, ModValue]:
@@ -437,7 +449,7 @@ class _ModForward:
                 raise _Degenerate(f"{n} is an implicit rule")
             self.values[i] = ring.variable(i, total=0)
             q, _ = ring.substitute(r.implicit, self._args(r.implicit))
-            self.relations.append((i, q.bounds))
+            self.relations.append((i, q))
             return self.values[i]
         nums, den = ((r.second_numerators, r.second_denominator) if role == "second"
                      else (r.numerators, r.denominator))
