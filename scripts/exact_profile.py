@@ -11,7 +11,10 @@ For every proved problem of ``benchmarks/prover_results.md`` whose method is not
   seconds and the largest fraction (terms), or where it stopped (the size limit, the alarm);
 * for rational rules, the multi-modular zero test of the first goal at one prime
   (:mod:`bracketalg.algebra.multimodular`): seconds per prime, the proved bound (bits) and
-  the primes it needs, so the estimated seconds of the certificate.
+  the primes it needs, so the estimated seconds of the certificate;
+* for rational rules, the deterministic grid test's size (:mod:`bracketalg.algebra.grid`):
+  the proved degree bounds per free parameter of the first goal's uncancelled numerator, the
+  points ``M = prod (d_j + 1)`` and the 31-bit primes its coefficient bound asks for.
 
 The last lines count the problems by category (the reason the certificate is missing).
 """
@@ -19,12 +22,14 @@ The last lines count the problems by category (the reason the certificate is mis
 from __future__ import annotations
 
 import argparse
+import math
 import signal
 import sys
 import time
 from collections import Counter
 from pathlib import Path
 
+from bracketalg.algebra.grid import degree_bounds
 from bracketalg.algebra.multimodular import ModRing, UnluckyPrime, prime
 from bracketalg.alphageometry import read_problems
 from bracketalg.alphageometry.translate import translate
@@ -114,6 +119,11 @@ def profile(problem, seconds: float) -> tuple[str, str]:
     equalities = [g for g in tr.goals if not is_inequality_goal(g)]
     if not equalities:
         return "rational, sign goals only", f"{head}; {forward}"
+    program, _, _ = red._program(st, pr.norm, equalities[0])
+    free = tuple(red.index[v] for v in red.free_variables)
+    degs, _, gbits = degree_bounds(program, red.ctx, free, red.index[I_UNIT])
+    head += (f"; grid: degrees <= {max(degs, default=0)} (max over {len(degs)}), "
+             f"{float(math.prod(d + 1 for d in degs)):.2g} points x {gbits // 30 + 1} primes")
     try:
         vals, t = _timed(seconds, lambda: goal_polynomials(
             pr.norm, equalities[0], _Coordinates(st.red, fwd.value), ring.imaginary_unit()))
