@@ -281,6 +281,32 @@ class TowerReductorSet(ReductorSet):
         return max((resultant_degree(v.bounds, relations) for v in values
                     if isinstance(v, GridValue)), default=0)
 
+    def proved_degree_of(self, polys) -> int | None:
+        """The proved degree bound of :meth:`proved_degree` for polynomials of the reductor's
+        ring (each substituted at the coordinates' values at once, the implicit rules' roots
+        kept as symbols): a bound on the degree of the resultant by the rules' relations,
+        which vanishes at an instance where the polynomial does.  None when a polynomial has
+        a variable that no rule defines (other than ``I``) or a rule kind is not followed."""
+        state = getattr(self, "_forward", None) or _Forward(self, FORWARD_TERMS)
+        ring = GridRing(self.ctx, grid_prime(0), (), np.zeros((0, 0), dtype=np.int64),
+                        self.index[I_UNIT])
+        fwd = _ModForward(state, ring, algebraic=True)
+        imag = self.index[I_UNIT]
+        outer, self.deadline = self.deadline, NEVER  # bounds only: no arithmetic to cut
+        try:
+            out = 0
+            for poly in polys:
+                support = [i for i, d in enumerate(poly.degrees()) if d > 0 and i != imag]
+                if any(i not in state.defs for i in support):
+                    return None
+                value, _ = ring.substitute(poly, {i: fwd.value(i) for i in support})
+                out = max(out, resultant_degree(value.bounds, fwd.relations))
+            return out
+        except _Degenerate:
+            return None
+        finally:
+            self.deadline = outer
+
     def goal_values(self, config: Configuration, goal: Goal, ring, algebraic: bool = False
                     ) -> tuple[list, list]:
         """The goal's values on ``ring`` (a :class:`~bracketalg.algebra.multimodular.ModRing`

@@ -735,6 +735,16 @@ class Enumeration:
     point: tuple[int, ...] | None = field(default=None, repr=False)  # the first witness
 
 
+def _proved_degree(red: ReductorSet, br: Branch, polys: Sequence) -> int | None:
+    """The proved degree of the resultant of ``polys`` by the branch's unsplit rules (see
+    :meth:`~bracketalg.geometry.checker.TowerReductorSet.proved_degree_of`): a random instance
+    of the branch where they vanish is a zero of it, non-zero unless they vanish on a
+    component of the branch.  None for a reductor set without it (the elimination's own)."""
+    sub = red.on_branch(br.rules, br.point)
+    degree_of = getattr(sub, "proved_degree_of", None)
+    return None if degree_of is None else degree_of(polys)
+
+
 def enumerate_roots(
     red: ReductorSet,
     br: Branch,
@@ -826,13 +836,15 @@ def enumerate_roots(
                f"a choice of roots making every goal vanish was found at {witnesses} of "
                f"{tries} instances mod p")
         return Enumeration(status, witnesses, False, 1.0, how)
-    degree = max((red.degree_bound(q) for q in parts), default=1) * paths
+    proved = None if br.alternatives else _proved_degree(red, br, parts)
+    degree = (max((red.degree_bound(q) for q in parts), default=1) * paths if proved is None
+              else proved)
     bound = min(1.0, math.comb(tries, instances) * (max(degree, 1) / p) ** instances)
     real = _real_choice(red, br, parts, named, rays or {}, positive, rng)
     chosen = ", ".join([*unsplit, *br.alternatives]) or "no rule"
     how = (f"some choice of the roots of {chosen} makes every goal "
            f"vanish at {witnesses} random instances mod p={p} (the norm of the goals vanishes; "
-           f"heuristic bound {bound:.1e})")
+           f"{'heuristic' if proved is None else 'proved'} bound {bound:.1e})")
     how += ("; a real instance with such a choice (the goals zero to 1e-7, named points "
             "distinct)" if real else "; no real instance with such a choice found")
     return Enumeration("holds", witnesses, real, bound, how, first[0])
@@ -990,9 +1002,12 @@ def decide(
             verdicts.append(BranchVerdict(br, "degenerate", br.degenerate))
         elif br.closed:
             if all(vanishes_at_point(red, br, polys) for polys in goal_polys):
-                # one instance: Schwartz-Zippel (heuristic degree bound with implicit rules)
-                degree = max((red.degree_bound(q) for polys in goal_polys for q in polys),
-                             default=1)
+                # one instance: Schwartz-Zippel, the resultant's proved degree where the
+                # branch's rules are followed (else the heuristic bound with implicit rules)
+                polys_all = [q for polys in goal_polys for q in polys]
+                degree = _proved_degree(red, br, polys_all)
+                if degree is None:
+                    degree = max((red.degree_bound(q) for q in polys_all), default=1)
                 verdicts.append(BranchVerdict(br, "holds", "vanishes at an instance mod p",
                                               min(1.0, max(degree, 1) / red.p),
                                               Evidence.SCREENED))
