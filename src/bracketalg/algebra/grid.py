@@ -55,7 +55,7 @@ from bracketalg.algebra.multimodular import Bounds, UnluckyPrime, shared_bounds,
 from bracketalg.deadline import NEVER, Deadline
 from bracketalg.errors import TooExpensiveError
 
-__all__ = ["GridRing", "GridTest", "GridValue", "grid_prime", "grid_test"]
+__all__ = ["GridRing", "GridTest", "GridValue", "degree_bounds", "grid_prime", "grid_test"]
 
 _PRIMES: list[int] = []
 
@@ -236,6 +236,8 @@ class GridValue:
         """``1 / self``, where it is non-zero; the zero points are marked bad (and get 1)."""
         r, p = self.ring, self.ring.p
         a, b = self.re, self.im
+        if r.size == 0:  # a run for the bounds only
+            return self
         norm = a if b is None else (a * a % p + b * b % p) % p  # a^2 + b^2 = 0 iff a = b = 0
         zero = norm == 0
         if zero.any():

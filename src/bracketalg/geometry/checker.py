@@ -6,8 +6,10 @@ Two checks, on the sparse reductor set of :mod:`bracketalg.geometry.reductor`:
   random instances (fresh free parameters along the constructive order).  A non-zero value is
   a counterexample (the goal is false on the generic component).  If all vanish, the goal
   holds except with probability at most ``(d / p) ** trials`` (Schwartz-Zippel), ``d`` a bound
-  on the degree of the goal as a rational function of the free parameters; the bound is
-  rigorous along rational rules and heuristic when an implicit (quadratic) rule is involved.
+  on the degree of the goal as a rational function of the free parameters, proved
+  (:meth:`TowerReductorSet.proved_degree`): along rational rules the straight-line program's
+  degree of the uncancelled numerator, with implicit (quadratic) rules the degree of its
+  resultant by their relations (the bound is then for the goal vanishing on some component).
 * **exact**: symbolic reduction by the reductor set on flint polynomials; zero means the goal
   holds on the generic component, under the non-degeneracy conditions of the rules used.
   :class:`TowerReductorSet` tries the elimination by resultants of
@@ -18,7 +20,8 @@ Two checks, on the sparse reductor set of :mod:`bracketalg.geometry.reductor`:
   goal, and the goal's brackets on those values.  No factorisation is needed.  With rational
   rules only, when those values outgrow their size limit, the multi-modular zero test of
   :mod:`bracketalg.algebra.multimodular` (images modulo primes with a proved coefficient
-  bound) decides instead.
+  bound) decides instead, or, when its proved degree bounds make it small, the
+  deterministic grid test of :mod:`bracketalg.algebra.grid` (method ``deterministic``).
 
 The default runs the probabilistic check and confirms a "holds" exactly when the reduction
 stays under a size limit; ``method`` says which was used.  The decision strategy over a
@@ -73,6 +76,7 @@ __all__ = [
     "Prover",
     "TowerReductorSet",
     "check_trials",
+    "resultant_degree",
 ]
 
 
