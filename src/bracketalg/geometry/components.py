@@ -768,9 +768,10 @@ def enumerate_roots(
     the values at the roots that lie in extensions of GF(p)); if some choice does at
     ``instances`` of at most ``tries`` uniform random instances, ``N`` is zero unless they all
     hit its zero set (Schwartz--Zippel: probability at most
-    ``C(tries, instances) (deg N / p)^instances``; ``deg N`` the proved degree of the
-    resultant by the unsplit rules (:func:`_proved_degree`, which ``N``'s numerator divides)
-    when the branch has no alternatives, else ``2^k`` times the degree bound, heuristic as
+    ``C(tries, instances) (deg N / p)^instances``; for ``deg N`` the proved degree of the
+    resultant by the unsplit rules (:func:`_proved_degree`: every witness instance is a zero
+    of it, and it is non-zero unless the goals vanish on a component) when the branch has no
+    alternatives, else ``2^k`` times the degree bound, heuristic as
     the degree bound of an implicit coordinate is).  Several goals must vanish at one choice: on
     one component.  The component must also have a *real* point: seeded real instances are
     searched for a choice of real roots where every goal is zero to :data:`FLOAT_ZERO`, the
