@@ -19,7 +19,7 @@ from bracketalg.errors import TooExpensiveError
 from bracketalg.geometry import checker
 from bracketalg.geometry.checker import Prover
 from bracketalg.geometry.formats.geo import parse_geo
-from bracketalg.geometry.goals import parse_goal
+from bracketalg.geometry.goals import goal_polynomials, parse_goal
 from bracketalg.geometry.reductor import I_UNIT, ReductorSet
 from tests.algebra._interpolation import numerator_degree
 
@@ -101,6 +101,10 @@ def test_implicit_degree_bound_against_the_norm_by_interpolation(goal):
     assert not red.rational
     g = parse_goal(goal, pr.config)
     bound = red.proved_degree(pr.norm, g)
+    # the bound of the expanded goal polynomials (the branch screens' one), same function
+    polys = [red.as_poly(q) for q in goal_polynomials(pr.norm, g, red.symbols,
+                                                      red.gens[I_UNIT])]
+    expanded = red.proved_degree_of(polys)
     p, rng = grid_prime(1), random.Random(7)
     k = 2 * bound + 10
     free, s, pts = _line(red, rng, p, 2 * k + 1)
@@ -137,7 +141,7 @@ def test_implicit_degree_bound_against_the_norm_by_interpolation(goal):
         part = norms[j * n:(j + 1) * n]
         assert all(b == 0 for _, b in part)  # the norm lies in GF(p)(t)
         deg = numerator_degree(s.tolist(), [a for a, _ in part], p, k)
-        assert deg <= bound
+        assert deg <= bound and deg <= expanded
         if goal == "perpendicular A P O1 O2":
             assert deg == -1  # zero on both branches: a theorem
         else:
