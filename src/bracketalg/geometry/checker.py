@@ -306,7 +306,7 @@ class TowerReductorSet(ReductorSet):
                 value, _ = ring.substitute(poly, {i: fwd.value(i) for i in support})
                 out = max(out, resultant_degree(value.bounds, fwd.relations))
             return out
-        except _Degenerate:
+        except (_Degenerate, UnluckyPrime):  # a rule not followed, a constant's denominator
             return None
         finally:
             self.deadline = outer
@@ -756,7 +756,7 @@ class Prover:
         plain = max((red.degree_bound(q) for q in polys), default=0)
         try:
             proved = red.proved_degree(self.norm, goal)
-        except _Degenerate:
+        except (_Degenerate, UnluckyPrime):  # a rule not followed, a constant's denominator
             proved = None
         head = f"Schwartz-Zippel: {trials} trials mod p={self.p}, "
         if proved is None and implicit:
