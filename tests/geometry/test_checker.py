@@ -5,19 +5,23 @@ interpolation along a random line of the free parameters (an independent oracle:
 reduced numerator by rational reconstruction): along rational rules of the goal itself, with
 an implicit (quadratic) rule of the norm ``v(u+) v(u-)`` over the rule's two roots (in
 ``GF(p^2)``), whose reduced numerator divides the resultant the bound is about.  And the grid
-test as the prover's route: an identity certified ``deterministic``, a false goal refused."""
+test as the prover's route: an identity certified ``deterministic``, a false goal refused.
+And the resultant degree bound against flint's resultants of random polynomials."""
 
 from __future__ import annotations
 
 import random
+from types import SimpleNamespace
 
+import flint
 import numpy as np
 import pytest
 
 from bracketalg.algebra.grid import GridRing, GridTest, grid_prime
+from bracketalg.algebra.multimodular import Bounds
 from bracketalg.errors import TooExpensiveError
 from bracketalg.geometry import checker
-from bracketalg.geometry.checker import Prover
+from bracketalg.geometry.checker import Prover, resultant_degree
 from bracketalg.geometry.formats.geo import parse_geo
 from bracketalg.geometry.goals import goal_polynomials, parse_goal
 from bracketalg.geometry.reductor import I_UNIT, ReductorSet
@@ -166,3 +170,39 @@ def test_deterministic_route_certifies_and_refuses(monkeypatch):
     g = parse_goal("equal_distance O A A C", pr.config)
     assert red._deterministic(pr.norm, g, 400_000) is None
     assert not pr.check(g).holds
+
+
+def _bounds_in_t(f, ts):
+    """Bounds of ``f`` with the total degree counted in the variables ``ts`` only (as the
+    program counts it: the implicit roots enter with total degree 0)."""
+    b = Bounds.of(f, f.context().constant(1), None)
+    b.tn = max((sum(m[j] for j in ts) for m in f.monoms()), default=0)
+    return b
+
+
+@pytest.mark.parametrize("seed", range(4))
+def test_resultant_degree_bounds_flints_resultants(seed):
+    # F(t, u1, u2) by Q2(t, u1, u2) (quadratic in u2), then by Q1(t, u1) (quadratic in u1)
+    ctx = flint.fmpz_mpoly_ctx.get(("t1", "t2", "u1", "u2"), "lex")
+    t1, t2, u1, u2 = ctx.gens()
+    rng = random.Random(seed)
+
+    def rand(gens, top):
+        f = ctx.constant(rng.randint(1, 5))
+        for _ in range(rng.randint(2, 5)):
+            m = ctx.constant(rng.randint(-9, 9))
+            for _ in range(rng.randint(1, top)):
+                m = m * rng.choice(gens)
+            f = f + m
+        return f
+
+    q1 = rand((t1, t2), 3) * u1 ** 2 + rand((t1, t2), 2) * u1 + rand((t1, t2), 3)
+    q2 = rand((t1, u1), 2) * u2 ** 2 + rand((t2, u1), 3) * u2 + rand((t1, t2, u1), 3)
+    f = rand((t1, t2, u1, u2), 4) + u2 * rand((t1, u1), 2)
+    r2 = f.resultant(q2, "u2") if f.degrees()[3] else f
+    r1 = r2.resultant(q1, "u1") if r2.degrees()[2] else r2
+    assert r1 != 0 and r1.degrees()[2] == r1.degrees()[3] == 0
+    true = max(sum(m[:2]) for m in r1.monoms())
+    rels = [(2, SimpleNamespace(bounds=_bounds_in_t(q1, (0, 1)))),
+            (3, SimpleNamespace(bounds=_bounds_in_t(q2, (0, 1))))]
+    assert true <= resultant_degree(_bounds_in_t(f, (0, 1)), rels)
