@@ -639,6 +639,7 @@ class Prover:
 
     def _set_prime(self, p: int) -> None:
         self.p, self.field = p, Field(p)
+        self._degrees: dict = {}  # (goal, trials) -> (failure bound, note), for this prime
         self.i_unit = flint.nmod(p - 1, p).sqrt()
         self._instances = []
 
@@ -677,21 +678,28 @@ class Prover:
                     )
         polys = goal_polynomials(self.norm, goal, self.reductor.symbols, self.reductor.gens[I_UNIT])
         polys = [self.reductor.as_poly(q) for q in polys]
-        degree, note = self._degree(goal, polys, trials)
-        bound = min(1.0, (max(degree, 1) / self.p) ** trials)
+
+        def degree() -> tuple[float, str]:
+            """The failure bound and its note (computed when a verdict needs them, once per
+            goal and number of trials)."""
+            key = (text, trials)
+            if key not in self._degrees:
+                d, note = self._degree(goal, polys, trials)
+                self._degrees[key] = (min(1.0, (max(d, 1) / self.p) ** trials), note)
+            return self._degrees[key]
 
         def probabilistic(why: str) -> ProofResult:
             return ProofResult(text, True, "probabilistic", self._ancestors_conditions(goal),
-                               time.perf_counter() - t0, bound, self.seed, None, why)
+                               time.perf_counter() - t0, degree()[0], self.seed, None, why)
 
         if exact is False:
-            return probabilistic(note)
+            return probabilistic(degree()[1])
         try:
             reductions = self.reductor.reduce_goal(self.norm, goal, max_terms)
         except TooExpensiveError as exc:
             if exact is True:
                 raise
-            return probabilistic(f"{note}; {exc}")
+            return probabilistic(f"{degree()[1]}; {exc}")
         conditions = tuple(dict.fromkeys(c for r in reductions for c in r.conditions))
         method = "exact" if exact is True else "probabilistic+exact"
         if isinstance(self.reductor.certificate, GridTest):
@@ -712,7 +720,7 @@ class Prover:
         if not any(r.implicit_used for r in reductions) and exact is not True:
             # the screen found the goal true at random instances, the reduction not: the
             # instances lie on another component than the rules' (no verdict is exact then)
-            return probabilistic(f"{note}; the exact remainder is non-zero (the random "
+            return probabilistic(f"{degree()[1]}; the exact remainder is non-zero (the random "
                                  "instances and the rules' component differ)")
         if not any(r.implicit_used for r in reductions):
             return ProofResult(
@@ -737,10 +745,10 @@ class Prover:
             "probabilistic",
             conditions,
             time.perf_counter() - t0,
-            bound,
+            degree()[0],
             self.seed,
             None,
-            note + "; exact pseudo-remainder by an implicit rule is non-zero (inconclusive)",
+            degree()[1] + "; exact pseudo-remainder by an implicit rule is non-zero (inconclusive)",
         )
 
     def _degree(self, goal: Goal, polys: list, trials: int) -> tuple[int, str]:
