@@ -40,9 +40,16 @@ import flint
 import networkx as nx
 import numpy as np
 
-from bracketalg.algebra.grid import GridRing, GridTest, GridValue, grid_prime, grid_test
+from bracketalg.algebra.grid import (
+    GridRing,
+    GridTest,
+    GridValue,
+    degree_bounds,
+    grid_prime,
+    grid_test,
+)
 from bracketalg.algebra.linalg import PRIME_1_MOD_4
-from bracketalg.algebra.multimodular import ModValue, UnluckyPrime, ZeroTest, zero_test
+from bracketalg.algebra.multimodular import ModValue, UnluckyPrime, ZeroTest, prime, zero_test
 from bracketalg.algebra.towers import Element, Fraction, Tower, divide, substitute
 from bracketalg.deadline import NEVER, Deadline
 from bracketalg.errors import (
@@ -192,22 +199,34 @@ class TowerReductorSet(ReductorSet):
 
         backward = lambda: [super(TowerReductorSet, self).reduce(q, max_terms)  # noqa: E731
                             for q in polys]
-        def modular() -> list[Reduction] | None:
+        def modular(quick: bool = False) -> list[Reduction] | None:
             """The deterministic grid test when its proved bounds ask for at most
             :data:`GRID_EVALUATIONS` evaluations, else the multi-modular test, with half the
             time left (the elimination keeps the rest); None when neither proves the goal.
             The multi-modular test only under a deadline (without one the elimination,
-            unbounded, decides as before: the test rarely fits anyway)."""
+            unbounded, decides as before: the test rarely fits anyway).  ``quick``: only
+            when the coefficient bound asks for at most :data:`QUICK_PRIMES` primes (the
+            coordinates the forward route has computed exactly enter with their own bounds),
+            before the forward evaluation of the goal, with :data:`QUICK_SHARE` of the time
+            left (the test stops after its first prime when the rest would not fit)."""
             if not self.rational:
                 return None
+            if quick:
+                try:
+                    bits = self._bits(config, goal, max_terms)
+                except (_Degenerate, UnluckyPrime, ValueError):
+                    return None
+                if bits // (prime(0).bit_length() - 1) + 1 > QUICK_PRIMES:
+                    return None
             outer = self.deadline
             left = outer.remaining()
-            self.deadline = Deadline(MODULAR_SHARE * left)
+            self.deadline = Deadline((QUICK_SHARE if quick else MODULAR_SHARE) * left)
             try:
-                try:
-                    return self._deterministic(config, goal, max_terms)
-                except (_Degenerate, UnluckyPrime, TooExpensiveError, ValueError):
-                    pass
+                if not quick:
+                    try:
+                        return self._deterministic(config, goal, max_terms)
+                    except (_Degenerate, UnluckyPrime, TooExpensiveError, ValueError):
+                        pass
                 if left == math.inf:  # no deadline: the elimination runs on
                     return None
                 return self._multimodular(config, goal, max_terms)
@@ -325,6 +344,13 @@ class TowerReductorSet(ReductorSet):
         values = list(goal_polynomials(config, goal, coords, ring.imaginary_unit()))
         return values, fwd.relations
 
+    def _bits(self, config: Configuration, goal: Goal, max_terms: int) -> int:
+        """The coefficient bound (bits) of the goal's straight-line program (a run for the
+        bounds only)."""
+        program, _, _ = self._program(self._state(max_terms), config, goal)
+        free = tuple(self.index[v] for v in self.free_variables)
+        return degree_bounds(program, self.ctx, free, self.index[I_UNIT])[2]
+
     def _deterministic(self, config: Configuration, goal: Goal, max_terms: int
                        ) -> list[Reduction] | None:
         """The goal's values by the deterministic grid test of
@@ -348,8 +374,10 @@ class TowerReductorSet(ReductorSet):
         """The elimination first, for at most :data:`ELIMINATION_SECONDS` (it is the faster
         one on small configurations), then the forward evaluation under the reductor's own
         deadline; the elimination again where a denominator vanishes at the instance.  When
-        the forward values grow past their size limit, ``modular()`` (the multi-modular zero
-        test, None when it does not prove the goal) before the elimination again."""
+        the forward values grow past their size limit, or (rational rules, under a deadline)
+        the forward evaluation outlasts :data:`FORWARD_SHARE` of the time left, ``modular()``
+        (the grid or multi-modular zero test, None when it does not prove the goal); then the
+        forward evaluation on, or the elimination again."""
         outer = self.deadline
         self.deadline = Deadline(min(ELIMINATION_SECONDS, outer.remaining()))
         too_large = False
@@ -364,19 +392,52 @@ class TowerReductorSet(ReductorSet):
             self.deadline = outer
         outer.check()
         state = self._state(max_terms)
+        left = outer.remaining()
+        # with rational rules under a deadline, the forward evaluation gets a share of the time
+        # and the multi-modular test (self-limiting: it estimates its primes' time after the
+        # first) the next try when that is over: with the forward route's exact coordinates
+        # as inputs its bound is small where the goal, not the coordinates, is the large part
+        split = modular is not None and self.rational and left != math.inf
+        outcome, error = None, None
+        if split:  # a few primes first, when the exact coordinates make the bound small
+            found = modular(quick=True)
+            if found is not None:
+                return found
+        self.deadline = Deadline(FORWARD_SHARE * left) if split else outer
         try:
             return forward(state)
+        except DeadlineExceeded:
+            if not split:
+                raise
+            outcome = "cut"
         except _Degenerate:
+            outcome = "degenerate"
+        except TooExpensiveError as exc:
+            outcome, error = "large", exc
+        finally:
+            self.deadline = outer
+        if outcome == "cut":
+            outer.check()
+            found = modular()
+            if found is not None:
+                return found
+            try:
+                return forward(state)  # on, under the reductor's own deadline
+            except _Degenerate:
+                outcome = "degenerate"
+            except TooExpensiveError as exc:
+                outcome, error = "large again", exc
+        if outcome == "degenerate":
             self.route = ELIMINATION
             return backward()
-        except TooExpensiveError:
+        if outcome == "large":
             found = modular() if modular is not None else None
             if found is not None:
                 return found
-            if too_large:
-                raise
-            self.route = ELIMINATION
-            return backward()  # the elimination again, under the reductor's own deadline
+        if too_large and error is not None:
+            raise error
+        self.route = ELIMINATION
+        return backward()  # the elimination again, under the reductor's own deadline
 
 
 ELIMINATION = TowerReductorSet.route
@@ -386,6 +447,13 @@ FORWARD = ("forward, the coordinates as fractions in the free parameters and the
 ELIMINATION_SECONDS = 1.0
 #: the share of the time left that the multi-modular test gets before the elimination
 MODULAR_SHARE = 0.5
+#: the share of the time left that the forward evaluation of a goal gets before the
+#: multi-modular test, with rational rules under a deadline (then the forward goes on)
+FORWARD_SHARE = 0.5
+#: the most primes for which the multi-modular test goes before the forward evaluation
+QUICK_PRIMES = 4
+#: the share of the time left that it gets then
+QUICK_SHARE = 0.9
 #: the most primes it uses
 MODULAR_PRIMES = 40
 #: the most point evaluations (points times primes) of the deterministic grid test
@@ -446,6 +514,8 @@ class _ModForward:
     a rule's dependent values ``x_j = P_j / Q`` share one uncancelled denominator
     ``Q_num D^(M - E_Q)`` (``D`` the denominators shared by the arguments' groups, ``M`` the
     largest power over ``P_j`` and ``Q``), so their bounds grow by the rule's degree only.
+    A coordinate whose exact value the forward route has computed (gcd-cancelled, in the
+    free parameters) enters as that fraction instead, with its own bounds.
 
     ``algebraic``: an implicit rule's variable ``u`` is kept as a symbol (degree 1 in ``u``,
     0 in the free parameters' total degree) and the bounds of its relation's substituted
@@ -471,6 +541,13 @@ class _ModForward:
         n, role = st.defs[i]
         r = red.rules[n]
         self.used.add(n)
+        exact = st.values.get(i)
+        if exact is not None and role in ("second", "dependent"):
+            # the forward route's exact (gcd-cancelled) value: its own bounds, far below the
+            # uncancelled program's (an input of the program like any other)
+            self.used.update(st.rules_of[i])
+            self.values[i] = ring.lift(exact.num, exact.den)
+            return self.values[i]
         if role == "free":
             self.values[i] = ring.variable(i)
             return self.values[i]
