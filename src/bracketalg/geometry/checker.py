@@ -6,8 +6,10 @@ Two checks, on the sparse reductor set of :mod:`bracketalg.geometry.reductor`:
   random instances (fresh free parameters along the constructive order).  A non-zero value is
   a counterexample (the goal is false on the generic component).  If all vanish, the goal
   holds except with probability at most ``(d / p) ** trials`` (Schwartz-Zippel), ``d`` a bound
-  on the degree of the goal as a rational function of the free parameters; the bound is
-  rigorous along rational rules and heuristic when an implicit (quadratic) rule is involved.
+  on the degree of the goal as a rational function of the free parameters, proved
+  (:meth:`TowerReductorSet.proved_degree`): along rational rules the straight-line program's
+  degree of the uncancelled numerator, with implicit (quadratic) rules the degree of its
+  resultant by their relations (the bound is then for the goal vanishing on some component).
 * **exact**: symbolic reduction by the reductor set on flint polynomials; zero means the goal
   holds on the generic component, under the non-degeneracy conditions of the rules used.
   :class:`TowerReductorSet` tries the elimination by resultants of
@@ -18,7 +20,8 @@ Two checks, on the sparse reductor set of :mod:`bracketalg.geometry.reductor`:
   goal, and the goal's brackets on those values.  No factorisation is needed.  With rational
   rules only, when those values outgrow their size limit, the multi-modular zero test of
   :mod:`bracketalg.algebra.multimodular` (images modulo primes with a proved coefficient
-  bound) decides instead.
+  bound) decides instead, or, when its proved degree bounds make it small, the
+  deterministic grid test of :mod:`bracketalg.algebra.grid` (method ``deterministic``).
 
 The default runs the probabilistic check and confirms a "holds" exactly when the reduction
 stays under a size limit; ``method`` says which was used.  The decision strategy over a
@@ -35,9 +38,18 @@ from dataclasses import dataclass, replace
 
 import flint
 import networkx as nx
+import numpy as np
 
+from bracketalg.algebra.grid import (
+    GridRing,
+    GridTest,
+    GridValue,
+    degree_bounds,
+    grid_prime,
+    grid_test,
+)
 from bracketalg.algebra.linalg import PRIME_1_MOD_4
-from bracketalg.algebra.multimodular import ModValue, UnluckyPrime, ZeroTest, zero_test
+from bracketalg.algebra.multimodular import ModValue, UnluckyPrime, ZeroTest, prime, zero_test
 from bracketalg.algebra.towers import Element, Fraction, Tower, divide, substitute
 from bracketalg.deadline import NEVER, Deadline
 from bracketalg.errors import (
@@ -71,6 +83,7 @@ __all__ = [
     "Prover",
     "TowerReductorSet",
     "check_trials",
+    "resultant_degree",
 ]
 
 
@@ -138,8 +151,9 @@ class TowerReductorSet(ReductorSet):
 
     #: how the last :meth:`reduce` / :meth:`reduce_goal` was computed, in words
     route: str = "by elimination (resultants and pseudo-division)"
-    #: the multi-modular certificate of the last :meth:`reduce_goal` (None: another route)
-    certificate: ZeroTest | None = None
+    #: the multi-modular or grid certificate of the last :meth:`reduce_goal` (None: another
+    #: route)
+    certificate: ZeroTest | GridTest | None = None
 
     def on_branch(self, rules, point):
         other = super().on_branch(rules, point)
@@ -185,16 +199,36 @@ class TowerReductorSet(ReductorSet):
 
         backward = lambda: [super(TowerReductorSet, self).reduce(q, max_terms)  # noqa: E731
                             for q in polys]
-        def modular() -> list[Reduction] | None:
-            """The multi-modular test with half the time left (the elimination keeps the
-            rest), None when it does not prove the goal; only under a deadline (without one
-            the elimination, unbounded, decides as before: the test rarely fits anyway)."""
+        def modular(quick: bool = False) -> list[Reduction] | None:
+            """The deterministic grid test when its proved bounds ask for at most
+            :data:`GRID_EVALUATIONS` evaluations, else the multi-modular test, with half the
+            time left (the elimination keeps the rest); None when neither proves the goal.
+            The multi-modular test only under a deadline (without one the elimination,
+            unbounded, decides as before: the test rarely fits anyway).  ``quick``: only
+            when the coefficient bound asks for at most :data:`QUICK_PRIMES` primes (the
+            coordinates the forward route has computed exactly enter with their own bounds),
+            before the forward evaluation of the goal, with :data:`QUICK_SHARE` of the time
+            left (the test stops after its first prime when the rest would not fit)."""
+            if not self.rational:
+                return None
+            if quick:
+                try:
+                    bits = self._bits(config, goal, max_terms)
+                except (_Degenerate, UnluckyPrime, ValueError):
+                    return None
+                if bits // (prime(0).bit_length() - 1) + 1 > QUICK_PRIMES:
+                    return None
             outer = self.deadline
             left = outer.remaining()
-            if not self.rational or left == math.inf:  # no deadline: the elimination runs on
-                return None
-            self.deadline = Deadline(MODULAR_SHARE * left)
+            self.deadline = Deadline((QUICK_SHARE if quick else MODULAR_SHARE) * left)
             try:
+                if not quick:
+                    try:
+                        return self._deterministic(config, goal, max_terms)
+                    except (_Degenerate, UnluckyPrime, TooExpensiveError, ValueError):
+                        pass
+                if left == math.inf:  # no deadline: the elimination runs on
+                    return None
                 return self._multimodular(config, goal, max_terms)
             except (_Degenerate, UnluckyPrime, TooExpensiveError, DeadlineExceeded):
                 return None
@@ -219,21 +253,7 @@ class TowerReductorSet(ReductorSet):
         :attr:`certificate` set) when every value is zero; None when one is not (the exact
         remainder is then computed over ``Z``).  Rational rules only (:attr:`rational`)."""
         state = self._state(max_terms)
-        used: set[str] = set()
-        count = [0]
-
-        def program(ring):
-            fwd = _ModForward(state, ring)
-            coords = _Coordinates(state.red, fwd.value)
-            out = []
-            for v in goal_polynomials(config, goal, coords, ring.imaginary_unit()):
-                if not isinstance(v, ModValue):
-                    v = ring.constant(v)
-                out.append(v)
-            count[0] = len(out)
-            used.update(fwd.used)
-            return out
-
+        program, used, count = self._program(state, config, goal)
         test = zero_test(program, self.ctx, imaginary=self.index[I_UNIT], deadline=self.deadline,
                          budget=True, max_primes=MODULAR_PRIMES)
         if not test.zero:
@@ -243,12 +263,121 @@ class TowerReductorSet(ReductorSet):
         zero = self.ctx.constant(0)
         return [state.reduction(zero, used) for _ in range(count[0])]
 
+    def _program(self, state: _Forward, config: Configuration, goal: Goal):
+        """The goal's values as a straight-line program over a ring of
+        :mod:`~bracketalg.algebra.multimodular` or :mod:`~bracketalg.algebra.grid` (the
+        coordinates rule by rule, :class:`_ModForward`), the rules it uses (filled by its
+        runs) and its number of values."""
+        used: set[str] = set()
+        count = [0]
+
+        def program(ring):
+            fwd = _ModForward(state, ring)
+            coords = _Coordinates(state.red, fwd.value)
+            out = []
+            for v in goal_polynomials(config, goal, coords, ring.imaginary_unit()):
+                if not isinstance(v, (ModValue, GridValue)):
+                    v = ring.constant(v)
+                out.append(v)
+            count[0] = len(out)
+            used.update(fwd.used)
+            return out
+
+        return program, used, count
+
+    def proved_degree(self, config: Configuration, goal: Goal) -> int:
+        """A proved bound ``D`` for the Schwartz-Zippel failure bound of ``goal``: along
+        rational rules, the total degree in the free parameters of the goal's uncancelled
+        numerators (:class:`~bracketalg.algebra.multimodular.Bounds`); with implicit rules,
+        the degree of their resultant by the rules' relations (:func:`resultant_degree`): a
+        random instance where the goal vanishes is a zero of that polynomial in the free
+        parameters, non-zero unless the goal vanishes on a component of the rules.  Raises
+        :class:`_Degenerate` for a rule kind the bounds do not follow.  Bounds only (vectors
+        of no point): not cut by :attr:`deadline`."""
+        ring = GridRing(self.ctx, grid_prime(0), (), np.zeros((0, 0), dtype=np.int64),
+                        self.index[I_UNIT])
+        outer, self.deadline = self.deadline, NEVER  # bounds only: no arithmetic to cut
+        try:
+            values, relations = self.goal_values(config, goal, ring, algebraic=True)
+        finally:
+            self.deadline = outer
+        return max((resultant_degree(v.bounds, relations) for v in values
+                    if isinstance(v, GridValue)), default=0)
+
+    def proved_degree_of(self, polys) -> int | None:
+        """The proved degree bound of :meth:`proved_degree` for polynomials of the reductor's
+        ring (each substituted at the coordinates' values at once, the implicit rules' roots
+        kept as symbols): a bound on the degree of the resultant by the rules' relations,
+        which vanishes at an instance where the polynomial does.  None when a polynomial has
+        a variable that no rule defines (other than ``I``) or a rule kind is not followed."""
+        state = getattr(self, "_forward", None) or _Forward(self, FORWARD_TERMS)
+        ring = GridRing(self.ctx, grid_prime(0), (), np.zeros((0, 0), dtype=np.int64),
+                        self.index[I_UNIT])
+        fwd = _ModForward(state, ring, algebraic=True)
+        imag = self.index[I_UNIT]
+        outer, self.deadline = self.deadline, NEVER  # bounds only: no arithmetic to cut
+        try:
+            out = 0
+            for poly in polys:
+                support = [i for i, d in enumerate(poly.degrees()) if d > 0 and i != imag]
+                if any(i not in state.defs for i in support):
+                    return None
+                value, _ = ring.substitute(poly, {i: fwd.value(i) for i in support})
+                out = max(out, resultant_degree(value.bounds, fwd.relations))
+            return out
+        except (_Degenerate, UnluckyPrime):  # a rule not followed, a constant's denominator
+            return None
+        finally:
+            self.deadline = outer
+
+    def goal_values(self, config: Configuration, goal: Goal, ring, algebraic: bool = False
+                    ) -> tuple[list, list]:
+        """The goal's values on ``ring`` (a :class:`~bracketalg.algebra.multimodular.ModRing`
+        or :class:`~bracketalg.algebra.grid.GridRing`; constants where a value does not
+        depend on the coordinates), the coordinates rule by rule (:class:`_ModForward`), and
+        the implicit rules' relations ``(variable index, value)`` when ``algebraic`` (their
+        variables taken as the ring's variables: at the roots the caller gives a
+        ``GridRing``)."""
+        state = getattr(self, "_forward", None) or _Forward(self, FORWARD_TERMS)
+        fwd = _ModForward(state, ring, algebraic=algebraic)
+        coords = _Coordinates(state.red, fwd.value)
+        values = list(goal_polynomials(config, goal, coords, ring.imaginary_unit()))
+        return values, fwd.relations
+
+    def _bits(self, config: Configuration, goal: Goal, max_terms: int) -> int:
+        """The coefficient bound (bits) of the goal's straight-line program (a run for the
+        bounds only)."""
+        program, _, _ = self._program(self._state(max_terms), config, goal)
+        free = tuple(self.index[v] for v in self.free_variables)
+        return degree_bounds(program, self.ctx, free, self.index[I_UNIT])[2]
+
+    def _deterministic(self, config: Configuration, goal: Goal, max_terms: int
+                       ) -> list[Reduction] | None:
+        """The goal's values by the deterministic grid test of
+        :mod:`bracketalg.algebra.grid` (the same program as :meth:`_multimodular`, evaluated at
+        ``prod (d_j + 1)`` points modulo primes, from its proved degree and coefficient
+        bounds).  Zero reductions (and :attr:`certificate` set) when every value is zero;
+        None when one is not.  Rational rules only."""
+        state = self._state(max_terms)
+        program, used, count = self._program(state, config, goal)
+        free = tuple(self.index[v] for v in self.free_variables)
+        test = grid_test(program, self.ctx, free, imaginary=self.index[I_UNIT],
+                         deadline=self.deadline, max_evaluations=GRID_EVALUATIONS)
+        if not test.zero:
+            return None
+        self.certificate = test
+        self.route = f"{DETERMINISTIC}: {test.describe()}"
+        zero = self.ctx.constant(0)
+        return [state.reduction(zero, used) for _ in range(count[0])]
+
     def _either(self, backward, forward, max_terms: int, modular=None):
         """The elimination first, for at most :data:`ELIMINATION_SECONDS` (it is the faster
         one on small configurations), then the forward evaluation under the reductor's own
         deadline; the elimination again where a denominator vanishes at the instance.  When
-        the forward values grow past their size limit, ``modular()`` (the multi-modular zero
-        test, None when it does not prove the goal) before the elimination again."""
+        the forward values grow past their size limit, or (rational rules, under a deadline)
+        the forward evaluation outlasts :data:`FORWARD_SHARE` of the time left, ``modular()``
+        (the grid or multi-modular zero test, None when it does not prove the goal); then the
+        forward evaluation on, or the elimination again."""
         outer = self.deadline
         self.deadline = Deadline(min(ELIMINATION_SECONDS, outer.remaining()))
         too_large = False
@@ -263,19 +392,52 @@ class TowerReductorSet(ReductorSet):
             self.deadline = outer
         outer.check()
         state = self._state(max_terms)
+        left = outer.remaining()
+        # with rational rules under a deadline, the forward evaluation gets a share of the time
+        # and the multi-modular test (self-limiting: it estimates its primes' time after the
+        # first) the next try when that is over: with the forward route's exact coordinates
+        # as inputs its bound is small where the goal, not the coordinates, is the large part
+        split = modular is not None and self.rational and left != math.inf
+        outcome, error = None, None
+        if split:  # a few primes first, when the exact coordinates make the bound small
+            found = modular(quick=True)
+            if found is not None:
+                return found
+        self.deadline = Deadline(FORWARD_SHARE * left) if split else outer
         try:
             return forward(state)
+        except DeadlineExceeded:
+            if not split:
+                raise
+            outcome = "cut"
         except _Degenerate:
+            outcome = "degenerate"
+        except TooExpensiveError as exc:
+            outcome, error = "large", exc
+        finally:
+            self.deadline = outer
+        if outcome == "cut":
+            outer.check()
+            found = modular()
+            if found is not None:
+                return found
+            try:
+                return forward(state)  # on, under the reductor's own deadline
+            except _Degenerate:
+                outcome = "degenerate"
+            except TooExpensiveError as exc:
+                outcome, error = "large again", exc
+        if outcome == "degenerate":
             self.route = ELIMINATION
             return backward()
-        except TooExpensiveError:
+        if outcome == "large":
             found = modular() if modular is not None else None
             if found is not None:
                 return found
-            if too_large:
-                raise
-            self.route = ELIMINATION
-            return backward()  # the elimination again, under the reductor's own deadline
+        if too_large and error is not None:
+            raise error
+        self.route = ELIMINATION
+        return backward()  # the elimination again, under the reductor's own deadline
 
 
 ELIMINATION = TowerReductorSet.route
@@ -285,8 +447,20 @@ FORWARD = ("forward, the coordinates as fractions in the free parameters and the
 ELIMINATION_SECONDS = 1.0
 #: the share of the time left that the multi-modular test gets before the elimination
 MODULAR_SHARE = 0.5
+#: the share of the time left that the forward evaluation of a goal gets before the
+#: multi-modular test, with rational rules under a deadline (then the forward goes on)
+FORWARD_SHARE = 0.5
+#: the most primes for which the multi-modular test goes before the forward evaluation
+QUICK_PRIMES = 4
+#: the share of the time left that it gets then
+QUICK_SHARE = 0.9
 #: the most primes it uses
 MODULAR_PRIMES = 40
+#: the most point evaluations (points times primes) of the deterministic grid test
+GRID_EVALUATIONS = 2_000_000
+DETERMINISTIC = ("deterministic: the coordinates as fractions in the free parameters, the goal "
+                 "evaluated at enough points modulo primes from proved degree and coefficient "
+                 "bounds")
 MULTIMODULAR = ("multi-modular: the coordinates as fractions in the free parameters, the goal's "
                 "images modulo primes with a proved coefficient bound")
 #: the largest polynomial (terms) the forward evaluation builds (a gcd of larger ones may
@@ -294,6 +468,26 @@ MULTIMODULAR = ("multi-modular: the coordinates as fractions in the free paramet
 FORWARD_TERMS = 60_000
 #: the same for the many reductions of the branch decisions (which give up on a large one)
 BRANCH_TERMS = 20_000
+
+
+def resultant_degree(bounds, relations: list) -> int:
+    """A bound on the total degree in the free parameters of ``R``, the polynomial obtained
+    from a numerator ``F`` (its :class:`~bracketalg.algebra.multimodular.Bounds`) by the
+    resultants ``R_r = Res_{u_r}(R_{r+1}, Q_r)`` by the relations ``Q_r`` (``(index of u_r,
+    its value with ``bounds``)``, last first): with ``m = deg_{u_r} R_{r+1}``, ``n = deg_{u_r} Q_r``,
+    Sylvester's matrix gives ``deg R_r <= n deg R_{r+1} + m deg Q_r`` in any grading of the
+    other variables (``n`` rows of ``R_{r+1}``'s coefficients, ``m`` of ``Q_r``'s); ``m = 0``
+    leaves ``R`` as it is.  Without relations: the numerator's own total degree."""
+    total, degs = bounds.tn, bounds.gn.copy()
+    for i, value in reversed(relations):
+        q = value.bounds
+        m, n = int(degs[i]), int(q.gn[i])
+        if m == 0:
+            continue
+        total = n * total + m * q.tn
+        degs = n * degs + m * q.gn
+        degs[i] = 0
+    return int(total)
 
 
 class _Coordinates(Mapping):
@@ -319,12 +513,21 @@ class _ModForward:
     bounds of their uncancelled integer fractions (:mod:`bracketalg.algebra.multimodular`):
     a rule's dependent values ``x_j = P_j / Q`` share one uncancelled denominator
     ``Q_num D^(M - E_Q)`` (``D`` the denominators shared by the arguments' groups, ``M`` the
-    largest power over ``P_j`` and ``Q``), so their bounds grow by the rule's degree only."""
+    largest power over ``P_j`` and ``Q``), so their bounds grow by the rule's degree only.
+    A coordinate whose exact value the forward route has computed (gcd-cancelled, in the
+    free parameters) enters as that fraction instead, with its own bounds.
 
-    def __init__(self, state: _Forward, ring):
-        self.state, self.ring = state, ring
+    ``algebraic``: an implicit rule's variable ``u`` is kept as a symbol (degree 1 in ``u``,
+    0 in the free parameters' total degree) and the bounds of its relation's substituted
+    uncancelled numerator recorded in :attr:`relations` (for :func:`resultant_degree`; the
+    values are then not those of the tower: bounds only, or values at given roots)."""
+
+    def __init__(self, state: _Forward, ring, algebraic: bool = False):
+        self.state, self.ring, self.algebraic = state, ring, algebraic
         self.values: dict[int, ModValue] = {}
         self.used: set[str] = set()
+        #: (variable index, its relation's value), in construction order
+        self.relations: list = []
 
     def _args(self, poly) -> dict[int, ModValue]:
         return {i: self.value(i) for i, d in enumerate(poly.degrees())
@@ -338,28 +541,30 @@ class _ModForward:
         n, role = st.defs[i]
         r = red.rules[n]
         self.used.add(n)
+        exact = st.values.get(i)
+        if exact is not None and role in ("second", "dependent"):
+            # the forward route's exact (gcd-cancelled) value: its own bounds, far below the
+            # uncancelled program's (an input of the program like any other)
+            self.used.update(st.rules_of[i])
+            self.values[i] = ring.lift(exact.num, exact.den)
+            return self.values[i]
         if role == "free":
-            self.values[i] = ModValue(ring, ring.ctx.gens()[i], ring.one, 0, 0)
+            self.values[i] = ring.variable(i)
             return self.values[i]
         if role == "implicit":
-            raise _Degenerate(f"{n} is an implicit rule")
+            if not self.algebraic:
+                raise _Degenerate(f"{n} is an implicit rule")
+            self.values[i] = ring.variable(i, total=0)
+            q, _ = ring.substitute(r.implicit, self._args(r.implicit))
+            self.relations.append((i, q))
+            return self.values[i]
         nums, den = ((r.second_numerators, r.second_denominator) if role == "second"
                      else (r.numerators, r.denominator))
         names = r.second if role == "second" else r.dependent
         q, q_pow = ring.substitute(den, self._args(den))
-        if q.num == 0:
-            raise UnluckyPrime(f"the denominator of {n}'s rule vanishes modulo {ring.p}")
         parts = [ring.substitute(num, self._args(num)) for num in nums[: len(names)]]
-        keys = set(q_pow).union(*(pw for _, pw in parts))
-        width = {k: (q_pow.get(k) or next(pw[k] for _, pw in parts if k in pw))[1] for k in keys}
-        top = {k: max([q_pow.get(k, (0, 0))[0]] + [pw.get(k, (0, 0))[0] for _, pw in parts])
-               for k in keys}
-        bd = q.bn + sum((top[k] - q_pow.get(k, (0, 0))[0]) * width[k] for k in keys)
-        for name, (a, pw) in zip(names, parts, strict=True):
-            j = red.index[name]
-            bn = a.bn + sum((top[k] - pw.get(k, (0, 0))[0]) * width[k] for k in keys)
-            x = a / q  # the image; its bounds are the shared denominator's
-            self.values[j] = ModValue(ring, x.num, x.den, bn, bd, tag=(n, role)).monic()
+        for name, x in zip(names, ring.shared(q, q_pow, parts, (n, role)), strict=True):
+            self.values[red.index[name]] = x
         red.deadline.check()
         return self.values[i]
 
@@ -511,6 +716,7 @@ class Prover:
 
     def _set_prime(self, p: int) -> None:
         self.p, self.field = p, Field(p)
+        self._degrees: dict = {}  # (goal, trials) -> (failure bound, note), for this prime
         self.i_unit = flint.nmod(p - 1, p).sqrt()
         self._instances = []
 
@@ -549,31 +755,32 @@ class Prover:
                     )
         polys = goal_polynomials(self.norm, goal, self.reductor.symbols, self.reductor.gens[I_UNIT])
         polys = [self.reductor.as_poly(q) for q in polys]
-        degree = max((self.reductor.degree_bound(q) for q in polys), default=0)
-        implicit = any(r.kind == "implicit" for r in self.reductor.rules.values())
-        bound = min(1.0, (max(degree, 1) / self.p) ** trials)
-        note = (
-            f"Schwartz-Zippel: degree <= {degree} in the free parameters, "
-            f"{trials} trials mod p={self.p}"
-        )
-        if implicit:
-            note += (" (an implicit rule is involved: this bound is heuristic, not a theorem: the "
-                     "degree of the algebraic coordinates is not propagated)")
+
+        def degree() -> tuple[float, str]:
+            """The failure bound and its note (computed when a verdict needs them, once per
+            goal and number of trials)."""
+            key = (text, trials)
+            if key not in self._degrees:
+                d, note = self._degree(goal, polys, trials)
+                self._degrees[key] = (min(1.0, (max(d, 1) / self.p) ** trials), note)
+            return self._degrees[key]
 
         def probabilistic(why: str) -> ProofResult:
             return ProofResult(text, True, "probabilistic", self._ancestors_conditions(goal),
-                               time.perf_counter() - t0, bound, self.seed, None, why)
+                               time.perf_counter() - t0, degree()[0], self.seed, None, why)
 
         if exact is False:
-            return probabilistic(note)
+            return probabilistic(degree()[1])
         try:
             reductions = self.reductor.reduce_goal(self.norm, goal, max_terms)
         except TooExpensiveError as exc:
             if exact is True:
                 raise
-            return probabilistic(f"{note}; {exc}")
+            return probabilistic(f"{degree()[1]}; {exc}")
         conditions = tuple(dict.fromkeys(c for r in reductions for c in r.conditions))
         method = "exact" if exact is True else "probabilistic+exact"
+        if isinstance(self.reductor.certificate, GridTest):
+            method = "deterministic"
         if all(r.remainder == 0 for r in reductions):
             return ProofResult(
                 text,
@@ -590,7 +797,7 @@ class Prover:
         if not any(r.implicit_used for r in reductions) and exact is not True:
             # the screen found the goal true at random instances, the reduction not: the
             # instances lie on another component than the rules' (no verdict is exact then)
-            return probabilistic(f"{note}; the exact remainder is non-zero (the random "
+            return probabilistic(f"{degree()[1]}; the exact remainder is non-zero (the random "
                                  "instances and the rules' component differ)")
         if not any(r.implicit_used for r in reductions):
             return ProofResult(
@@ -615,11 +822,40 @@ class Prover:
             "probabilistic",
             conditions,
             time.perf_counter() - t0,
-            bound,
+            degree()[0],
             self.seed,
             None,
-            note + "; exact pseudo-remainder by an implicit rule is non-zero (inconclusive)",
+            degree()[1] + "; exact pseudo-remainder by an implicit rule is non-zero (inconclusive)",
         )
+
+    def _degree(self, goal: Goal, polys: list, trials: int) -> tuple[int, str]:
+        """The proved degree bound of the Schwartz-Zippel failure bound and its note: along
+        rational rules the smaller of :meth:`ReductorSet.degree_bound` (the goal polynomial at
+        the coordinates' degree bounds) and the straight-line program's
+        (:meth:`TowerReductorSet.proved_degree`), both proved; with implicit rules the
+        latter's resultant degree, a bound for the goal's failing on every component of the
+        rules; where that program does not apply (an unknown rule kind), the former, which is
+        heuristic then (the algebraic coordinates' degrees are not propagated)."""
+        red = self.reductor
+        implicit = any(r.kind == "implicit" for r in red.rules.values())
+        plain = max((red.degree_bound(q) for q in polys), default=0)
+        try:
+            proved = red.proved_degree(self.norm, goal)
+        except (_Degenerate, UnluckyPrime):  # a rule not followed, a constant's denominator
+            proved = None
+        head = f"Schwartz-Zippel: {trials} trials mod p={self.p}, "
+        if proved is None and implicit:
+            return plain, head + (
+                f"degree <= {plain} in the free parameters (an implicit rule is involved: this "
+                "bound is heuristic, not a theorem: the degree of the algebraic coordinates is "
+                "not propagated)")
+        if not implicit:
+            degree = plain if proved is None else min(plain, proved)
+            return degree, head + f"proved degree <= {degree} in the free parameters"
+        return proved, head + (
+            f"proved degree <= {proved} of the resultant of the goal's numerator by the "
+            "implicit rules' relations (the bound holds unless the goal vanishes on a "
+            "component of the rules)")
 
     def _ancestors_conditions(self, goal: Goal) -> tuple[str, ...]:
         if self._graph is None:
