@@ -267,3 +267,19 @@ def test_a_goal_given_apart_gets_an_ungauged_reductor():
     for r, holds in ((red, True), (other, False)):  # the gauged set would "prove" it
         polys = goal_polynomials(r.config, length, r.symbols, r.gens[I_UNIT])
         assert all(r.reduce(r.as_poly(q)).remainder == 0 for q in polys) is holds
+
+
+def test_the_prover_decides_a_goal_given_apart_without_the_gauge():
+    # the prover's check uses for_goal: with exact=True there is no screen before the
+    # reduction, so on the gauged set |AB|^2 = 1 would come back "exact"
+    cfg = parse_geo("dimension 2\npoint A B C M\nmidpoint M A C\nprove collinear A M C\n")
+    prover = Prover(cfg, seed=1)
+    assert prover.reductor.gauge.group == Group.AFFINE
+    length = Goal("bracket", (), "|A B I| |A B J| - 1")
+    for exact in (True, False, "auto"):
+        assert not prover.check(length, exact=exact).holds
+    own = prover.check(cfg.goals[0])
+    assert own.holds and any(c.startswith("gauge:") for c in own.nondegeneracy)
+    # the screen's failure bound is the degree in the planner's (ungauged) parameters
+    screened = prover.check(cfg.goals[0], exact=False)
+    assert screened.holds and screened.failure_probability > 0

@@ -658,7 +658,7 @@ class _Forward:
         red = self.red
         if g != 0:
             g = g.primitive()[1]
-        conditions: dict[str, None] = {}
+        conditions: dict[str, None] = dict.fromkeys(red.gauge.conditions)
         for n in red.plan.order:
             r = red.rules[n]
             if n in used and r.kind != "free" and r.condition and not (
@@ -753,15 +753,15 @@ class Prover:
                         self._counterexample(goal, rng, inst),
                         "a generic instance violates the goal",
                     )
-        polys = goal_polynomials(self.norm, goal, self.reductor.symbols, self.reductor.gens[I_UNIT])
-        polys = [self.reductor.as_poly(q) for q in polys]
+        # the goal's reductor set: the gauged one when the goal keeps the gauge's symmetry
+        red = self.reductor.for_goal(goal)
 
         def degree() -> tuple[float, str]:
             """The failure bound and its note (computed when a verdict needs them, once per
             goal and number of trials)."""
             key = (text, trials)
             if key not in self._degrees:
-                d, note = self._degree(goal, polys, trials)
+                d, note = self._degree(goal, trials)
                 self._degrees[key] = (min(1.0, (max(d, 1) / self.p) ** trials), note)
             return self._degrees[key]
 
@@ -772,14 +772,14 @@ class Prover:
         if exact is False:
             return probabilistic(degree()[1])
         try:
-            reductions = self.reductor.reduce_goal(self.norm, goal, max_terms)
+            reductions = red.reduce_goal(self.norm, goal, max_terms)
         except TooExpensiveError as exc:
             if exact is True:
                 raise
             return probabilistic(f"{degree()[1]}; {exc}")
         conditions = tuple(dict.fromkeys(c for r in reductions for c in r.conditions))
         method = "exact" if exact is True else "probabilistic+exact"
-        if isinstance(self.reductor.certificate, GridTest):
+        if isinstance(red.certificate, GridTest):
             method = "deterministic"
         if all(r.remainder == 0 for r in reductions):
             return ProofResult(
@@ -792,7 +792,7 @@ class Prover:
                 self.seed,
                 None,
                 f"the reductor set reduces the goal to zero, "
-                f"{getattr(self.reductor, 'route', 'by elimination')}",
+                f"{getattr(red, 'route', 'by elimination')}",
             )
         if not any(r.implicit_used for r in reductions) and exact is not True:
             # the screen found the goal true at random instances, the reduction not: the
@@ -828,15 +828,19 @@ class Prover:
             degree()[1] + "; exact pseudo-remainder by an implicit rule is non-zero (inconclusive)",
         )
 
-    def _degree(self, goal: Goal, polys: list, trials: int) -> tuple[int, str]:
+    def _degree(self, goal: Goal, trials: int) -> tuple[int, str]:
         """The proved degree bound of the Schwartz-Zippel failure bound and its note: along
         rational rules the smaller of :meth:`ReductorSet.degree_bound` (the goal polynomial at
         the coordinates' degree bounds) and the straight-line program's
         (:meth:`TowerReductorSet.proved_degree`), both proved; with implicit rules the
         latter's resultant degree, a bound for the goal's failing on every component of the
         rules; where that program does not apply (an unknown rule kind), the former, which is
-        heuristic then (the algebraic coordinates' degrees are not propagated)."""
-        red = self.reductor
+        heuristic then (the algebraic coordinates' degrees are not propagated).  The screen's
+        instances are the planner's, not moved onto the gauge's slice: the degree is the one
+        in the parameters of the ungauged reductor set."""
+        red = self.reductor.ungauged()
+        polys = [red.as_poly(q) for q in
+                 goal_polynomials(self.norm, goal, red.symbols, red.gens[I_UNIT])]
         implicit = any(r.kind == "implicit" for r in red.rules.values())
         plain = max((red.degree_bound(q) for q in polys), default=0)
         try:
@@ -867,7 +871,7 @@ class Prover:
         objs = set(names)
         for n in names:
             objs |= nx.ancestors(g, n)
-        out = []
+        out = list(self.reductor.for_goal(goal).gauge.conditions)
         for n in self.plan.order:
             r = self.reductor.rules[n]
             if n in objs and r.condition and r.kind != "free" and not r.denominator.is_constant():

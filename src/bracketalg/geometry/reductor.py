@@ -516,6 +516,13 @@ class ReductorSet:
         branches are to be computed again)."""
         if self.gauge.admits(self.config, goal):
             return self
+        return self.ungauged()
+
+    def ungauged(self) -> ReductorSet:
+        """This reductor set without its gauge (itself when it has none; made once): the
+        parameters of instances drawn by the planner, which do not lie on the slice."""
+        if not self.gauge.fixes:
+            return self
         other = self.__dict__.get("_ungauged")
         if other is None:
             other = type(self)(self.config, self.plan, gauge=False)
