@@ -4,12 +4,12 @@ processes and a Dask LocalCluster of 2 worker processes.
 For each command: seconds, speed-up over serial, the tasks it made, the share of the workers'
 time that was overhead (the tasks times the per-task overhead measured on no-op tasks of the
 same executor, over workers x seconds), the parallel share of the serial run (the seconds
-computed in the process pool's tasks over the serial run's wall seconds, and the speed-up on
-the workers that it allows, Amdahl's bound) and whether the three outputs are identical (timings left out; the
-script exits 1 when one is not).  The Dask workers are separate processes reached over TCP,
-as on a real cluster (started once, warmed on a small job first, as are the other executors);
-the cluster's start-up is reported apart.  An ideally parallel peer (equal CPU-bound jobs) is
-measured at the start and at the end: the speed-up the machine allowed during the run.
+computed in the process pool's tasks over the serial run's wall seconds, and the speed-up on the
+workers that it allows, Amdahl's bound) and whether the three outputs are identical (timings
+left out; the script exits 1 when one is not).  The Dask workers are separate processes reached
+over TCP, as on a real cluster (started once, warmed on a small job first, as are the other
+executors); the cluster's start-up is reported apart.  An ideally parallel peer (equal CPU-bound
+jobs) is measured at the start and at the end: the speed-up the machine allowed during the run.
 
     python scripts/bench_parallel.py              # full: catalog septic through 18, discover
                                                   # arcades degree 2 on 10 of its points,

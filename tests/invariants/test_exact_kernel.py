@@ -12,12 +12,12 @@ import flint
 import numpy as np
 import pytest
 
+from bracketalg.algebra.linalg import rational_reconstruction
 from bracketalg.invariants import lie
 from bracketalg.invariants.exact_kernel import (
     KernelStats,
     exact_nullspace,
     modular_primes,
-    rational_reconstruction,
     reduced_kernel,
 )
 from bracketalg.invariants.forms import FormSystem

@@ -12,12 +12,14 @@ conventions live in one place:
 
 from __future__ import annotations
 
+import math
 from collections.abc import Iterable, Sequence
 from dataclasses import dataclass, field
 
 import flint
 
 __all__ = [
+    "rational_reconstruction",
     "DEFAULT_PRIME",
     "PRIME_1_MOD_4",
     "Row",
@@ -145,15 +147,11 @@ def _clear_row_denominators(rows):
 
 
 def _gcd(a: int, b: int) -> int:
-    import math
-
     return math.gcd(a, b)
 
 
 def primitive_vector(vec: Sequence[int]) -> list[int]:
     """Divide an integer vector by the gcd of its entries; first non-zero entry positive."""
-    import math
-
     g = 0
     for x in vec:
         g = math.gcd(g, int(x))
@@ -294,3 +292,22 @@ class IncrementalEchelon:
                 self.rows[piv] = [(a - c * b) % self.p for a, b in zip(row, v)]
         self.rows[pivot] = v
         return True
+
+
+def rational_reconstruction(a: int, modulus: int, bound: int) -> tuple[int, int] | None:
+    """``(n, d)`` with ``n ≡ a·d (mod modulus)``, ``|n| ≤ bound``, ``0 < d ≤ bound`` and
+    ``gcd(n, d) = 1`` (Wang's algorithm; unique when ``2·bound² < modulus``), or None.
+
+    Examples
+    --------
+    >>> m = 10007 * 10009
+    >>> rational_reconstruction(-3 * pow(7, -1, m) % m, m, 1000)
+    (-3, 7)
+    """
+    r0, r1, s0, s1 = modulus, a % modulus, 0, 1
+    while r1 > bound:
+        q = r0 // r1
+        r0, r1, s0, s1 = r1, r0 - q * r1, s1, s0 - q * s1
+    if s1 == 0 or abs(s1) > bound or math.gcd(r1, abs(s1)) != 1:
+        return None
+    return (r1, s1) if s1 > 0 else (-r1, -s1)

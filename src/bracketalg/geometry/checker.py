@@ -473,11 +473,11 @@ BRANCH_TERMS = 20_000
 def resultant_degree(bounds, relations: list) -> int:
     """A bound on the total degree in the free parameters of ``R``, the polynomial obtained
     from a numerator ``F`` (its :class:`~bracketalg.algebra.multimodular.Bounds`) by the
-    resultants ``R_r = Res_{u_r}(R_{r+1}, Q_r)`` by the relations ``Q_r`` (``(index of u_r,
-    its value with ``bounds``)``, last first): with ``m = deg_{u_r} R_{r+1}``, ``n = deg_{u_r} Q_r``,
-    Sylvester's matrix gives ``deg R_r <= n deg R_{r+1} + m deg Q_r`` in any grading of the
-    other variables (``n`` rows of ``R_{r+1}``'s coefficients, ``m`` of ``Q_r``'s); ``m = 0``
-    leaves ``R`` as it is.  Without relations: the numerator's own total degree."""
+    resultants ``R_r = Res_{u_r}(R_{r+1}, Q_r)`` by the relations ``Q_r`` (``(index of u_r, its
+    value with ``bounds``)``, last first): with ``m = deg_{u_r} R_{r+1}``, ``n = deg_{u_r}
+    Q_r``, Sylvester's matrix gives ``deg R_r <= n deg R_{r+1} + m deg Q_r`` in any grading of
+    the other variables (``n`` rows of ``R_{r+1}``'s coefficients, ``m`` of ``Q_r``'s); ``m =
+    0`` leaves ``R`` as it is.  Without relations: the numerator's own total degree."""
     total, degs = bounds.tn, bounds.gn.copy()
     for i, value in reversed(relations):
         q = value.bounds

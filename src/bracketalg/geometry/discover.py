@@ -55,6 +55,7 @@ from bracketalg.algebra.linalg import (
     PRIME_1_MOD_4,
     IncrementalEchelon,
     nullspace_exact,
+    rational_reconstruction,
     saturated_kernel_basis,
 )
 from bracketalg.errors import InputError, TooExpensiveError
@@ -268,21 +269,9 @@ def _matrix(rows: Sequence[Sequence[int]], ncols: int, p: int) -> flint.nmod_mat
     return flint.nmod_mat(len(rows), ncols, [x for r in rows for x in r], p)
 
 
-def _rational_reconstruct(a: int, p: int) -> tuple[int, int] | None:
-    """(n, d) with n / d = a mod p, |n|, d < sqrt(p / 2) (Wang's algorithm), or None."""
-    bound = math.isqrt(p // 2)
-    r0, r1, s0, s1 = p, a % p, 0, 1
-    while r1 > bound:
-        q = r0 // r1
-        r0, r1, s0, s1 = r1, r0 - q * r1, s1, s0 - q * s1
-    if s1 == 0 or abs(s1) > bound or math.gcd(r1, abs(s1)) != 1:
-        return None
-    return (r1, s1) if s1 > 0 else (-r1, -s1)
-
-
 def _small_ratio(a: int, b: int, p: int, limit: int = 1000) -> tuple[int, int] | None:
     """(u, v) small with u * a + v * b = 0 mod p, or None."""
-    rr = _rational_reconstruct(-b * pow(a, -1, p) % p, p)  # u / v = -b / a
+    rr = rational_reconstruction(-b * pow(a, -1, p) % p, p, math.isqrt(p // 2))  # u / v = -b / a
     if rr is None or abs(rr[0]) > limit or rr[1] > limit:
         return None
     return rr
@@ -480,7 +469,7 @@ def _short_integer_basis(vectors: Sequence[Sequence[int]], p: int) -> list[list[
     for row in red.tolist()[:rank]:
         fracs = []
         for x in row:
-            rr = _rational_reconstruct(int(x), p)
+            rr = rational_reconstruction(int(x), p, math.isqrt(p // 2))
             if rr is None:
                 break
             fracs.append(rr)
@@ -631,12 +620,12 @@ def run_components(layers: Sequence[Sequence[Component]], ctx: Context,
     """Analyse the components degree by degree (a degree needs the relations below it).
 
     Within a degree the components are independent jobs on ``executor`` (``None``: serial),
-    batched and submitted longest first by their estimated cost.  ``on_result(result, done, total)`` is
-    called as each component finishes.  ``verify(relation) -> (holds, method)``, when given,
-    checks every relation in this process (e.g. by the reductor set).  The result does not
-    depend on the executor.  ``done`` are components already analysed (and verified), by
-    support (:func:`components_from_json`): they are kept (and given to ``on_result``
-    first), and the others computed as in a run that never stopped.
+    batched and submitted longest first by their estimated cost.  ``on_result(result, done,
+    total)`` is called as each component finishes.  ``verify(relation) -> (holds, method)``,
+    when given, checks every relation in this process (e.g. by the reductor set).  The result
+    does not depend on the executor.  ``done`` are components already analysed (and verified),
+    by support (:func:`components_from_json`): they are kept (and given to ``on_result`` first),
+    and the others computed as in a run that never stopped.
     """
     start = time.perf_counter()
     rank = {x: k for k, x in enumerate(list(ctx.order) + ["I", "J"])}

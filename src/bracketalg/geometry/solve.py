@@ -125,10 +125,10 @@ class Elimination:
     eliminate the variable of lowest degree by resultants with its equation of lowest degree,
     and lift each point of the rest by the common roots of the equations in that variable.
 
-    A subclass gives the arithmetic (the hooks below): here the points' coordinates lie in
-    GF(p) or QQ (:class:`FieldElimination`); in :mod:`bracketalg.geometry.extension`, in
-    an extension of it adjoined on the way.  ``randomized`` collects the unknowns that got random values, ``inconsistent``
-    whether the system has no point at all (rather than none in the field).
+    A subclass gives the arithmetic (the hooks below): here the points' coordinates lie in GF(p)
+    or QQ (:class:`FieldElimination`); in :mod:`bracketalg.geometry.extension`, in an extension
+    of it adjoined on the way.  ``randomized`` collects the unknowns that got random values,
+    ``inconsistent`` whether the system has no point at all (rather than none in the field).
     """
 
     def __init__(self, rng: random.Random):

@@ -44,6 +44,7 @@ from dataclasses import dataclass, field
 import flint
 import numpy as np
 
+from bracketalg.algebra.linalg import rational_reconstruction
 from bracketalg.invariants._modp_kernels import MAX_PRIME, kernel_mod_p
 from bracketalg.parallel import map_unordered
 
@@ -52,7 +53,6 @@ __all__ = [
     "KernelStats",
     "exact_nullspace",
     "modular_primes",
-    "rational_reconstruction",
     "reduced_kernel",
 ]
 
@@ -69,25 +69,6 @@ class KernelStats:
     primes: list[int] = field(default_factory=list)
     rejected: int = 0
     fallback: bool = False
-
-
-def rational_reconstruction(a: int, modulus: int, bound: int) -> tuple[int, int] | None:
-    """``(n, d)`` with ``n ≡ a·d (mod modulus)``, ``|n| ≤ bound``, ``0 < d ≤ bound`` and
-    ``gcd(n, d) = 1`` (Wang's algorithm; unique when ``2·bound² < modulus``), or None.
-
-    Examples
-    --------
-    >>> m = 10007 * 10009
-    >>> rational_reconstruction(-3 * pow(7, -1, m) % m, m, 1000)
-    (-3, 7)
-    """
-    r0, r1, s0, s1 = modulus, a % modulus, 0, 1
-    while r1 > bound:
-        q = r0 // r1
-        r0, r1, s0, s1 = r1, r0 - q * r1, s1, s0 - q * s1
-    if s1 == 0 or abs(s1) > bound or math.gcd(r1, abs(s1)) != 1:
-        return None
-    return (r1, s1) if s1 > 0 else (-r1, -s1)
 
 
 @functools.lru_cache(maxsize=None)
