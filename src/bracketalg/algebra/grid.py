@@ -51,24 +51,34 @@ from dataclasses import dataclass
 import flint
 import numpy as np
 
-from bracketalg.algebra.multimodular import Bounds, UnluckyPrime, shared_bounds, substitute_bounds
+from bracketalg.algebra.multimodular import (
+    Bounds,
+    UnluckyPrime,
+    prime,
+    shared_bounds,
+    substitute_bounds,
+)
 from bracketalg.deadline import NEVER, Deadline
 from bracketalg.errors import TooExpensiveError
 
-__all__ = ["GridRing", "GridTest", "GridValue", "degree_bounds", "grid_prime", "grid_test"]
+__all__ = [
+    "GRID_BITS",
+    "GridRing",
+    "GridTest",
+    "GridValue",
+    "degree_bounds",
+    "grid_prime",
+    "grid_test",
+]
 
-_PRIMES: list[int] = []
+#: the primes of the grid test: below 2**31 (products of two residues fit numpy's int64)
+GRID_BITS = 31
 
 
 def grid_prime(k: int) -> int:
-    """The ``k``-th prime below ``2**31`` that is ``3 mod 4`` (descending; primality proved
-    by flint's ``fmpz.is_prime``)."""
-    c = _PRIMES[-1] - 4 if _PRIMES else (1 << 31) - 1  # 2**31 - 1 = 3 mod 4
-    while len(_PRIMES) <= k:
-        if flint.fmpz(c).is_prime():
-            _PRIMES.append(c)
-        c -= 4
-    return _PRIMES[k]
+    """The ``k``-th prime of the grid test (:func:`~bracketalg.algebra.multimodular.prime`
+    below ``2**GRID_BITS``)."""
+    return prime(k, GRID_BITS)
 
 
 def _powmod(base: np.ndarray, e: int, p: int) -> np.ndarray:

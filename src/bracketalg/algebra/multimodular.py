@@ -64,18 +64,24 @@ __all__ = [
     "zero_test",
 ]
 
-_PRIMES: list[int] = []
+_PRIMES: dict[int, list[int]] = {}  # bits -> the primes found so far, descending
 
 
-def prime(k: int) -> int:
-    """The ``k``-th prime below ``2**62`` that is ``3 mod 4`` (descending; primality proved
-    by flint's ``fmpz.is_prime``)."""
-    c = _PRIMES[-1] - 4 if _PRIMES else (1 << 62) - 1  # 2**62 - 1 = 3 mod 4
-    while len(_PRIMES) <= k:
+def prime(k: int, bits: int = 62) -> int:
+    """The ``k``-th prime below ``2**bits`` that is ``3 mod 4`` (descending; primality proved
+    by flint's ``fmpz.is_prime``): -1 is not a square mod such a prime, so GF(p)[i]/(i^2 + 1)
+    is the field GF(p^2).
+
+    >>> prime(0, 31), prime(1, 31)
+    (2147483647, 2147483587)
+    """
+    found = _PRIMES.setdefault(bits, [])
+    c = found[-1] - 4 if found else (1 << bits) - 1  # 2**bits - 1 = 3 mod 4
+    while len(found) <= k:
         if flint.fmpz(c).is_prime():
-            _PRIMES.append(c)
+            found.append(c)
         c -= 4
-    return _PRIMES[k]
+    return found[k]
 
 
 def norm_bits(poly) -> int:
