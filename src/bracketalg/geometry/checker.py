@@ -30,6 +30,7 @@ whole configuration (components, signs, other orders) is :mod:`bracketalg.geomet
 
 from __future__ import annotations
 
+import contextlib
 import math
 import random
 import time
@@ -294,13 +295,8 @@ class TowerReductorSet(ReductorSet):
         parameters, non-zero unless the goal vanishes on a component of the rules.  Raises
         :class:`_Degenerate` for a rule kind the bounds do not follow.  Bounds only (vectors
         of no point): not cut by :attr:`deadline`."""
-        ring = GridRing(self.ctx, grid_prime(0), (), np.zeros((0, 0), dtype=np.int64),
-                        self.index[I_UNIT])
-        outer, self.deadline = self.deadline, NEVER  # bounds only: no arithmetic to cut
-        try:
+        with self._bounds_only() as (_, ring):
             values, relations = self.goal_values(config, goal, ring, algebraic=True)
-        finally:
-            self.deadline = outer
         return max((resultant_degree(v.bounds, relations) for v in values
                     if isinstance(v, GridValue)), default=0)
 
@@ -310,23 +306,32 @@ class TowerReductorSet(ReductorSet):
         kept as symbols): a bound on the degree of the resultant by the rules' relations,
         which vanishes at an instance where the polynomial does.  None when a polynomial has
         a variable that no rule defines (other than ``I``) or a rule kind is not followed."""
+        imag = self.index[I_UNIT]
+        with self._bounds_only() as (state, ring):
+            fwd = _ModForward(state, ring, algebraic=True)
+            try:
+                out = 0
+                for poly in polys:
+                    support = [i for i, d in enumerate(poly.degrees()) if d > 0 and i != imag]
+                    if any(i not in state.defs for i in support):
+                        return None
+                    value, _ = ring.substitute(poly, {i: fwd.value(i) for i in support})
+                    out = max(out, resultant_degree(value.bounds, fwd.relations))
+                return out
+            except (_Degenerate, UnluckyPrime):  # a rule not followed, a constant's denominator
+                return None
+
+    @contextlib.contextmanager
+    def _bounds_only(self):
+        """The forward state (the one computed so far, or a new one) and a
+        :class:`~bracketalg.algebra.grid.GridRing` of no point, for a run of the straight-line
+        program on bounds only: no arithmetic to cut, so :attr:`deadline` is off meanwhile."""
         state = getattr(self, "_forward", None) or _Forward(self, FORWARD_TERMS)
         ring = GridRing(self.ctx, grid_prime(0), (), np.zeros((0, 0), dtype=np.int64),
                         self.index[I_UNIT])
-        fwd = _ModForward(state, ring, algebraic=True)
-        imag = self.index[I_UNIT]
-        outer, self.deadline = self.deadline, NEVER  # bounds only: no arithmetic to cut
+        outer, self.deadline = self.deadline, NEVER
         try:
-            out = 0
-            for poly in polys:
-                support = [i for i, d in enumerate(poly.degrees()) if d > 0 and i != imag]
-                if any(i not in state.defs for i in support):
-                    return None
-                value, _ = ring.substitute(poly, {i: fwd.value(i) for i in support})
-                out = max(out, resultant_degree(value.bounds, fwd.relations))
-            return out
-        except (_Degenerate, UnluckyPrime):  # a rule not followed, a constant's denominator
-            return None
+            yield state, ring
         finally:
             self.deadline = outer
 

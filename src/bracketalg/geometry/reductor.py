@@ -180,7 +180,7 @@ class ReductorSet:
         self.p = plan.p
         if self.p is None:
             raise ValueError("the reductor set needs a plan computed mod p")
-        active = _active(self.config, plan.order)
+        active = active_constraints(self.config, plan.order)
         self.gauge, self.realization, self.analyses = self._gauge(active, gauge, goals)
         # a point on a circle/sphere through a built point Y is Y + s (1, m_2, ..., m_k): the
         # slopes m_j are its parameters (the paper's "second intersection" rule)
@@ -678,10 +678,6 @@ def _ratio(num, den, bounds) -> tuple[int, int]:
     dn_n, dd_n = _bound(num, bounds)
     dn_d, dd_d = _bound(den, bounds)
     return dn_n + dd_d, dd_n + dn_d
-
-
-def _active(config: Configuration, order: Sequence[str]) -> dict[str, list[Constraint]]:
-    return active_constraints(config, order)
 
 
 def reductor_set(config: Configuration, plan: Plan | None = None, *, seed: int = 0,
