@@ -25,6 +25,7 @@ __all__ = [
     "pseudo_division",
     "PolynomialRing",
     "primitive_integer_polynomial",
+    "primitive_part",
     "polynomial_to_string",
     "parse_polynomial",
 ]
@@ -157,8 +158,25 @@ class PolynomialRing:
         )
 
 
+def primitive_part(poly):
+    """The primitive part of an integer polynomial (``fmpz_mpoly``), leading coefficient
+    positive (the zero polynomial unchanged).
+
+    >>> import flint
+    >>> x, y = flint.fmpz_mpoly_ctx.get(("x", "y")).gens()
+    >>> primitive_part(-6 * x + 4 * y)
+    3*x - 2*y
+    """
+    if poly.is_zero():
+        return poly
+    _content, out = poly.primitive()
+    return -out if int(out.leading_coefficient()) < 0 else out
+
+
 def primitive_integer_polynomial(poly, zz_ctx: flint.fmpz_mpoly_ctx) -> flint.fmpz_mpoly:
     """The primitive integer multiple of ``poly`` whose leading coefficient is positive."""
+    if isinstance(poly, flint.fmpz_mpoly) and poly.context() is zz_ctx:
+        return primitive_part(poly)
     terms = poly.to_dict()
     if not terms:
         return zz_ctx.from_dict({})

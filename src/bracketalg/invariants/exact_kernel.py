@@ -44,7 +44,7 @@ from dataclasses import dataclass, field
 import flint
 import numpy as np
 
-from bracketalg.algebra.linalg import rational_reconstruction
+from bracketalg.algebra.linalg import primitive_vector, rational_reconstruction
 from bracketalg.invariants._modp_kernels import MAX_PRIME, kernel_mod_p
 from bracketalg.parallel import map_unordered
 
@@ -139,11 +139,7 @@ def _lift(results: list[tuple[int, tuple, np.ndarray]], ncols: int):
         for n, d in nums:
             ints.append((n, run * d))
             run *= d
-        vec = [n * (den // dd) for n, dd in ints]
-        g = 0
-        for v in vec:
-            g = math.gcd(g, v)
-        vectors[k] = [v // g for v in vec] if g else vec
+        vectors[k] = primitive_vector([n * (den // dd) for n, dd in ints])
     return good[0][1], vectors
 
 
@@ -272,9 +268,6 @@ def _fmpz_nullspace(nrows: int, ncols: int, rows, cols, vals) -> tuple[tuple, np
                        dtype=object).reshape(nullity, ncols)
     free = []
     for k in range(nullity):
-        g = 0
-        for v in vectors[k].tolist():
-            g = math.gcd(g, v)
-        vectors[k] //= g
+        vectors[k] = primitive_vector(vectors[k].tolist())
         free.append(int(np.nonzero(vectors[k])[0][-1]))
     return _positive(tuple(free), vectors)

@@ -37,13 +37,14 @@ import flint
 import numpy as np
 
 from bracketalg.algebra.linalg import DEFAULT_PRIME, IncrementalEchelon
+from bracketalg.algebra.polynomials import primitive_part
 from bracketalg.deadline import NEVER, Deadline
 from bracketalg.errors import TooExpensiveError
 from bracketalg.invariants import umbral
 from bracketalg.invariants.dimensions import invariant_dimension, weight_multiplicities
 from bracketalg.invariants.forms import FormSystem
 from bracketalg.invariants.groups import XI, Bracket, check_group
-from bracketalg.invariants.lie import kernel_invariant_space, primitive_part
+from bracketalg.invariants.lie import kernel_invariant_space
 from bracketalg.invariants.tableaux import (
     Candidate,
     candidates,

@@ -54,6 +54,7 @@ import networkx as nx
 import numpy as np
 
 from bracketalg.algebra.linalg import DEFAULT_PRIME
+from bracketalg.algebra.polynomials import primitive_part
 from bracketalg.errors import InputError
 from bracketalg.invariants.exact_kernel import exact_nullspace, reduced_kernel
 from bracketalg.invariants.forms import FormSystem
@@ -80,7 +81,6 @@ __all__ = [
     "KernelSpace",
     "kernel_invariant_space",
     "kernel_dimensions",
-    "primitive_part",
 ]
 
 
@@ -765,21 +765,6 @@ def kernel_invariant_space(system: FormSystem, group: str, degree: int | Sequenc
     norm = tuple(map(int, degree)) if isinstance(degree, Sequence) else operator.index(degree)
     return KernelSpace(group, norm, dim, tuple(weights), tuple(scalings), tuple(polys),
                        modulus, count)
-
-
-def primitive_part(poly):
-    """The primitive part of an integer polynomial (``fmpz_mpoly``), leading coefficient
-    positive (the zero polynomial unchanged).
-
-    >>> import flint
-    >>> x, y = flint.fmpz_mpoly_ctx.get(("x", "y")).gens()
-    >>> primitive_part(-6 * x + 4 * y)
-    3*x - 2*y
-    """
-    if poly.is_zero():
-        return poly
-    _content, out = poly.primitive()
-    return -out if int(out.leading_coefficient()) < 0 else out
 
 
 def kernel_dimensions(system: FormSystem, group: str, max_degree: int, weight: int | None = None,
