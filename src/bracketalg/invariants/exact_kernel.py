@@ -52,6 +52,7 @@ __all__ = [
     "MAX_PRIMES",
     "KernelStats",
     "exact_nullspace",
+    "kernel_columns",
     "modular_primes",
     "reduced_kernel",
 ]
@@ -203,7 +204,7 @@ def exact_nullspace(nrows: int, ncols: int, rows: np.ndarray, cols: np.ndarray,
     """
     free, vectors = reduced_kernel(nrows, ncols, rows, cols, vals, executor, primes=primes,
                                    stats=stats)
-    return _columns(vectors, free, ncols)
+    return kernel_columns(vectors, ncols)
 
 
 def reduced_kernel(nrows: int, ncols: int, rows: np.ndarray, cols: np.ndarray,
@@ -249,8 +250,9 @@ def _positive(free: tuple, vectors: np.ndarray) -> tuple[tuple, np.ndarray]:
     return free, vectors
 
 
-def _columns(vectors: np.ndarray, free: tuple, ncols: int) -> flint.fmpz_mat:
-    """The vectors as the columns of an fmpz_mat."""
+def kernel_columns(vectors: np.ndarray, ncols: int) -> flint.fmpz_mat:
+    """The vectors of :func:`reduced_kernel` (rows of Python ints) as the columns of an
+    ``fmpz_mat`` (ncols × nullity), as :func:`exact_nullspace` returns them."""
     out = flint.fmpz_mat(ncols, len(vectors))
     for k in range(len(vectors)):
         for j in np.nonzero(vectors[k])[0].tolist():

@@ -56,7 +56,7 @@ import numpy as np
 from bracketalg.algebra.linalg import DEFAULT_PRIME
 from bracketalg.algebra.polynomials import primitive_part
 from bracketalg.errors import InputError
-from bracketalg.invariants.exact_kernel import exact_nullspace, reduced_kernel
+from bracketalg.invariants.exact_kernel import exact_nullspace, kernel_columns, reduced_kernel
 from bracketalg.invariants.forms import FormSystem
 from bracketalg.parallel import map_unordered
 
@@ -518,7 +518,7 @@ class _Field:
             for i, (_free, vecs) in map_unordered(
                     _block_kernel, [blocks[i] for i in big], self.executor,
                     cost=lambda b: b[0] * b[1] * min(b[0], b[1]), batch_size=1):
-                out[big[i]] = self.sparse(vecs.shape[1], len(vecs), *_nonzero_t(vecs))
+                out[big[i]] = kernel_columns(vecs, blocks[big[i]][1])
         for i, b in enumerate(blocks):
             if out[i] is None:
                 out[i] = exact_nullspace(*b, self.executor if i in big else None)
@@ -556,12 +556,6 @@ class _Field:
 def _block_kernel(block: tuple):
     """One block's exact kernel on a worker (the primes there, in turn)."""
     return reduced_kernel(*block)
-
-
-def _nonzero_t(vecs: np.ndarray):
-    """(rows, cols, values) of the non-zero entries of the transpose of ``vecs``."""
-    j, i = np.nonzero(vecs)
-    return i, j, vecs[j, i]
 
 
 def _stack(mats: Sequence[_Sparse]) -> _Sparse:
