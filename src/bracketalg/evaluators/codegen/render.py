@@ -52,7 +52,7 @@ C_CHUNK = 2000  # statements per C function (compile time grows faster than line
 DD_COMPILE_MAX = 5000  # operations of a program whose refinement gets a compiled dd kernel
 DD_UNIT = 8 * UNIT_ROUNDOFF**2  # error of one double-double operation (see _dd_rows)
 DD_COPIES = 2  # row blocks interleaved statement by statement in the compiled dd kernel
-_DD_NAME = re.compile(r"\b[hlpeqstuvwxyz]\d+\b")  # a statement of the dd kernel (its names)
+_DD_LETTERS = "hlpeqstuvwxyz"  # the dd kernel's variables: high, low part, temporaries
 
 # A kernel: (name, program, output positions, per-output bound factors or None).  A fused
 # kernel (factors given) returns values and error bounds from one pass over the rows.
@@ -389,28 +389,26 @@ def _kernel_c(kernel: Kernel, nc: int) -> tuple[list[tuple[int, list[str]]], lis
     return functions, driver
 
 
-def _dd_kernel_c(prog: Program, outs: Sequence[int], nc: int) -> tuple[list, list[str]]:
-    """The program in double-double arithmetic as straight-line C (``dd_all``: the outputs
-    ``outs`` on blocks of LANES rows, OpenMP over blocks): the operation sequences of the
-    interpreter ``dd_eval`` (TwoProduct by an exact fused multiply-subtract, TwoSum,
-    FastTwoSum), so the same error bound holds; a low part known to be zero (an input, a
-    constant that fits a double) is left out, which only drops exact additions of zero."""
+def _dd_statements(prog: Program, outs: Sequence[int], c: int, name: Callable[[int], str]
+                   ) -> tuple[list[tuple[int, str, tuple[int, ...]]], list[tuple[str, list[int]]]]:
+    """Copy ``c`` of the double-double program: its statements ``(key, right-hand side, keys
+    used)`` and output stores, on the rows ``c * LANES ..`` of a block; a key is
+    ``c * nkeys + kind * n + i`` (kind 0 the high part of op ``i``, 1 its low part, 2.. its
+    temporaries), named by ``name``."""
     ops = prog.ops
     n = len(ops)
-    # keys: kind * n + i; kinds 0 high part, 1 low part, 2.. temporaries of op i
-    letters = "hlpeqstuvwxyz"
-
-    def name(key: int) -> str:
-        return f"{letters[key // n]}{key % n}"
-
+    base = c * len(_DD_LETTERS) * n
+    xoff = f"{c} * LANES * NC + " if c else ""
+    ooff = f"{c} * LANES * NO + " if c else ""
     zero: dict[int, bool] = {}
     hi: dict[int, str] = {}
     lo: dict[int, str] = {}
     stmts: list[tuple[int, str, tuple[int, ...]]] = []
 
     def emit(kind: int, i: int, rhs: str, used: Sequence[int]) -> str:
-        stmts.append((kind * n + i, rhs, tuple(used)))
-        return name(kind * n + i)
+        key = base + kind * n + i
+        stmts.append((key, rhs, tuple(base + u for u in used)))
+        return name(key)
 
     def parts(x: int) -> tuple[str, str, list[int], list[int]]:
         h = hi[x]
@@ -421,14 +419,14 @@ def _dd_kernel_c(prog: Program, outs: Sequence[int], nc: int) -> tuple[list, lis
     for i in prog.live_ops(outs):
         op = ops[i]
         if op[0] == "var":
-            hi[i] = emit(0, i, f"ld(X + {op[1]})", [])
+            hi[i] = emit(0, i, f"ld(X + {xoff}{op[1]})", [])
             zero[i] = True
             continue
         if op[0] == "const":
-            c = op[1]
-            h = float(c)
+            value = op[1]
+            h = float(value)
             hi[i] = f"((vd){{}} + {h!r})"
-            low = float(c - int(h))
+            low = float(value - int(h))
             if low:
                 lo[i] = f"((vd){{}} + {low!r})"
             zero[i] = not low
@@ -488,26 +486,30 @@ def _dd_kernel_c(prog: Program, outs: Sequence[int], nc: int) -> tuple[list, lis
         node, den = prog.outputs[k], prog.denominators[k]
         h, lw, uh, ul = parts(node)
         val = f"({h} + {lw})" + (f" / {_literal(den)}" if den != 1 else "")
-        stores.append((f"st(O + {j}, {val});", uh + ul))
+        stores.append((f"st(O + {ooff}{j}, {val});", [base + u for u in uh + ul]))
+    return stmts, stores
+
+
+def _dd_kernel_c(prog: Program, outs: Sequence[int], nc: int) -> tuple[list, list[str]]:
+    """The program in double-double arithmetic as straight-line C (``dd_all``: the outputs
+    ``outs`` on blocks of DD_COPIES * LANES rows, OpenMP over blocks): the operation sequences
+    of the interpreter ``dd_eval`` (TwoProduct by an exact fused multiply-subtract, TwoSum,
+    FastTwoSum), so the same error bound holds; a low part known to be zero (an input, a
+    constant that fits a double) is left out, which only drops exact additions of zero."""
+    n = len(prog.ops)
+    nkeys = len(_DD_LETTERS) * n
+
+    def name(key: int) -> str:  # copy c's variables end in _c (copy 0: none)
+        c, k = divmod(key, nkeys)
+        return f"{_DD_LETTERS[k // n]}{k % n}" + (f"_{c}" if c else "")
+
     # DD_COPIES independent copies of the program, on consecutive LANES-row blocks,
     # statement by statement: a double-double operation is a chain of 6-10 dependent
     # additions, so one copy leaves the pipelines idle (about one instruction per cycle)
-    nkeys = len(letters) * n
-
-    def copy(text: str, c: int) -> str:
-        text = _DD_NAME.sub(lambda m: f"{m.group(0)}_{c}", text)
-        return text.replace("ld(X + ", f"ld(X + {c} * LANES * NC + ").replace(
-            "st(O + ", f"st(O + {c} * LANES * NO + ")
-
-    if DD_COPIES > 1:
-        stmts = [(key + c * nkeys, copy(rhs, c) if c else rhs,
-                  tuple(u + c * nkeys for u in used))
-                 for key, rhs, used in stmts for c in range(DD_COPIES)]
-        stores = [(copy(line, c) if c else line, [u + c * nkeys for u in used])
-                  for line, used in stores for c in range(DD_COPIES)]
-    functions, nspill = _chunks(
-        "dd_all", stmts, stores, nc, len(outs),
-        lambda key: name(key % nkeys) + (f"_{key // nkeys}" if key >= nkeys else ""))
+    copies = [_dd_statements(prog, outs, c, name) for c in range(DD_COPIES)]
+    stmts = [s for group in zip(*(st for st, _ in copies)) for s in group]
+    stores = [s for group in zip(*(so for _, so in copies)) for s in group]
+    functions, nspill = _chunks("dd_all", stmts, stores, nc, len(outs), name)
     names = [f"dd_all_{c}" for c in range(len(functions))]
     no = len(outs)
     rows = f"({DD_COPIES} * LANES)"
