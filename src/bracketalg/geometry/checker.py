@@ -183,6 +183,22 @@ class TowerReductorSet(ReductorSet):
         self.route = FORWARD
         return state
 
+    def relation(self, name: str, max_terms: int | None = None):
+        """The implicit rule of ``name`` on the forward values of the earlier coordinates: a
+        primitive polynomial in the free parameters, the rule's variable and the earlier
+        implicit variables that it involves (the relation the tower adjoins), or None where a
+        denominator or leading coefficient vanishes at :attr:`point` (the forward route does
+        not apply there).  ``max_terms`` (default :data:`FORWARD_TERMS`) bounds the values'
+        size (:class:`~bracketalg.errors.TooExpensiveError`)."""
+        max_terms = FORWARD_TERMS if max_terms is None else max_terms
+        state = self._state(max_terms, max_terms)
+        i = self.index[self.rules[name].implicit_var]
+        try:
+            state.element(i)
+        except _Degenerate:
+            return None
+        return dict(state.tower.relations).get(i)
+
     def reduce_goal(self, config: Configuration, goal: Goal, max_terms: int = 400_000
                     ) -> list[Reduction]:
         """The remainders of ``goal``'s polynomials.  Forward, the goal is evaluated

@@ -60,6 +60,14 @@ import flint
 from flint.utils.flint_exceptions import DomainError
 
 from bracketalg.errors import TooExpensiveError
+from bracketalg.geometry.instances import (
+    Coincidence,
+    FloatPolys,
+    NoInstance,
+    every_root,
+    modular_instance,
+    quadratic_coefficients,
+)
 from bracketalg.geometry.reductor import (
     I_UNIT,
     ReductorSet,
@@ -121,10 +129,6 @@ class Branch:
             text += (f" (each of {', '.join(self.alternatives)} either the second intersection "
                      "or the point it was drawn through)")
         return text
-
-
-class Coincidence(str):
-    """A reason for a degenerate branch that is a coincidence of two named points."""
 
 
 class Evidence(StrEnum):
@@ -322,7 +326,7 @@ def _branches(red: ReductorSet, auxiliary, max_branches: int, defer: bool) -> li
 
 
 def _split_implicit(red: ReductorSet, br: _Partial, n: str, r: Rule) -> list[_Partial]:
-    a, b, c = _triple(red, r)
+    a, b, c = quadratic_coefficients(red, r)
     u = r.implicit_var
     if a == 0:  # linear: one rational root
         return [_with_root(br, n, r, -c, b, f"{u} = -c/b (a linear rule)")]
@@ -388,7 +392,8 @@ def _factor_roots(red: ReductorSet, br: _Partial, n: str, r: Rule, coeffs):
         return None
     (im,) = used
     m = kept[im]
-    fm = _cleared([to_parameters(red, br.rules, x, keep=True) for x in _triple(red, red.rules[m])])
+    fm = _cleared([to_parameters(red, br.rules, x, keep=True)
+                   for x in quadratic_coefficients(red, red.rules[m])])
     ui = red.index[r.implicit_var]
     x, y = red.gens[r.implicit_var], red.gens[red.rules[m].implicit_var]
     A, B, C = _cleared([fa, fb, fc])
@@ -408,13 +413,6 @@ def _factor_roots(red: ReductorSet, br: _Partial, n: str, r: Rule, coeffs):
         # the two roots: -l0/l1 and -B/A + l0/l1 = (-B l1 + A l0) / (A l1)
         return [(-l0, l1, m), (-B * l1 + A * l0, A * l1, m)]
     return None
-
-
-def _triple(red: ReductorSet, r: Rule) -> tuple:
-    """``(a, b, c)`` of the implicit rule ``a u^2 + b u + c`` (zeros included)."""
-    cs = coefficients_in(r.implicit, red.index[r.implicit_var])
-    zero = red.ctx.constant(0)
-    return cs.get(2, zero), cs.get(1, zero), cs.get(0, zero)
 
 
 def _staged_root(red: ReductorSet, br: _Partial, n: str, delta):
@@ -490,7 +488,7 @@ def _residues(red: ReductorSet, rules, n: str, delta, tries: int = 12):
     order = red.plan.order[: red.plan.order.index(n)]
     zeros, last = True, None
     for _ in range(tries):
-        point, _ = _modular(red, rules, rng, (), tries=1, order=order)
+        point, _ = modular_instance(red, rules, rng, (), tries=1, order=order)
         if point is None:
             continue
         last = point
@@ -517,171 +515,6 @@ def _with_root(br: _Partial, n: str, r: Rule, num, den, text: str) -> _Partial:
 # -- instances ----------------------------------------------------------------------------
 
 
-class _NoInstance(Exception):
-    """A denominator or leading coefficient vanishes, or a root does not exist, here."""
-
-
-def _fill(red: ReductorSet, r: Rule, vec: list, ev, div, value=None) -> None:
-    """Set the coordinates of one object in ``vec``; ``value``: the chosen root of an
-    implicit rule."""
-    if r.kind == "implicit":
-        vec[red.index[r.implicit_var]] = value
-    if r.second:
-        d = ev(r.second_denominator, vec)
-        for v, num in zip(r.second, r.second_numerators, strict=True):
-            vec[red.index[v]] = div(ev(num, vec), d)
-    if r.dependent:
-        d = ev(r.denominator, vec)
-        for v, num in zip(r.dependent, r.numerators, strict=False):
-            vec[red.index[v]] = div(ev(num, vec), d)
-
-
-def _quadratic_at(red: ReductorSet, r: Rule, vec: list, ev) -> tuple:
-    """``(a, b, b^2 - 4ac)`` of an implicit rule at ``vec``."""
-    a, b, c = (ev(k, vec) for k in _triple(red, r))
-    if a == 0:
-        raise _NoInstance("the leading coefficient of an implicit rule vanishes")
-    return a, b, b * b - 4 * a * c
-
-
-def _forward(
-    red: ReductorSet,
-    rules: Mapping[str, Rule],
-    vec: list,
-    ev,
-    div,
-    sqrt,
-    order: Sequence[str] | None = None,
-):
-    """Fill ``vec`` (random values of every variable) with the branch's dependent values,
-    from the first object to the last (of ``order``, a prefix of the plan's); an unsplit
-    rule takes the root ``(-b + sqrt(D)) / 2a``."""
-    for n in red.plan.order if order is None else order:
-        r = rules[n]
-        value = None
-        if r.kind == "implicit":
-            a, b, disc = _quadratic_at(red, r, vec, ev)
-            value = div(-b + sqrt(disc), 2 * a)
-        _fill(red, r, vec, ev, div, value)
-    return vec
-
-
-def _every_root(
-    red: ReductorSet, rules, vec: list, ev, div, roots, leaf, start: int = 0, alternatives=None
-) -> bool:
-    """Depth-first over the choices of the roots of the implicit rules (``roots(D)``: the
-    square roots of ``D`` that exist in the field, none where it has none) and of the
-    ``alternatives`` (object -> its other rule), from the object ``start`` of the plan's order
-    on; True as soon as ``leaf(vec)`` is (``vec`` complete).  A path on which a denominator or
-    leading coefficient vanishes is dropped."""
-    alternatives = alternatives or {}
-    order = red.plan.order
-    for k in range(start, len(order)):
-        r = rules[order[k]]
-        if order[k] in alternatives:
-            for rule in (r, alternatives[order[k]]):
-                branch = list(vec)
-                try:
-                    _fill(red, rule, branch, ev, div)
-                except (_NoInstance, ZeroDivisionError, OverflowError):
-                    continue
-                if _every_root(red, rules, branch, ev, div, roots, leaf, k + 1, alternatives):
-                    return True
-            return False
-        if r.kind != "implicit":
-            try:
-                _fill(red, r, vec, ev, div)
-            except (_NoInstance, ZeroDivisionError, OverflowError):
-                return False
-            continue
-        try:
-            a, b, disc = _quadratic_at(red, r, vec, ev)
-        except _NoInstance:
-            return False
-        for root in roots(disc):
-            branch = list(vec)
-            try:
-                _fill(red, r, branch, ev, div, div(-b + root, 2 * a))
-            except (_NoInstance, ZeroDivisionError, OverflowError):
-                continue
-            if _every_root(red, rules, branch, ev, div, roots, leaf, k + 1, alternatives):
-                return True
-        return False
-    return leaf(vec)
-
-
-def _modular(
-    red: ReductorSet,
-    rules,
-    rng: random.Random,
-    named: Sequence[str],
-    tries: int = 8,
-    order: Sequence[str] | None = None,
-):
-    """An instance mod p of the branch, or the reason why none was found (a vanishing
-    denominator or two named points that coincide at every try)."""
-    p = red.p
-
-    def div(x, d):
-        if d % p == 0:
-            raise _NoInstance("a rule's denominator vanishes")
-        return x * pow(d, -1, p) % p
-
-    def sqrt(x):
-        return int(flint.nmod(x % p, p).sqrt())
-
-    why = ""
-    for _ in range(tries):
-        red.deadline.check()
-        vec = [rng.randrange(1, p) for _ in red.ring.names]
-        vec[red.index[I_UNIT]] = 0
-        try:
-            vec = _forward(red, rules, vec, lambda f, v: int(f(*v)) % p, div, sqrt, order)
-        except _NoInstance as exc:
-            why = str(exc)
-            continue
-        except DomainError:  # no square root mod p at this instance
-            continue
-        pts = {n: tuple(vec[red.index[c]] for c in red.coords[n]) for n in named}
-        same = [(x, y) for x, y in itertools.combinations(named, 2) if pts[x] == pts[y]]
-        if same:
-            why = Coincidence(f"{same[0][0]} = {same[0][1]}")
-            continue
-        return tuple(vec), ""
-    return None, why or "no instance mod p"
-
-
-class _FloatPolys:
-    """Floating-point evaluation of flint polynomials (terms cached per polynomial): the
-    value, and the scale ``sum |c m(vec)|`` against which a value counts as zero."""
-
-    def __init__(self) -> None:
-        self._cache: dict[int, tuple] = {}
-
-    def _terms(self, poly) -> list:
-        key = id(poly)
-        if key not in self._cache:
-            terms = [
-                (float(c), [(i, int(e)) for i, e in enumerate(exps) if e])
-                for exps, c in poly.to_dict().items()
-            ]
-            self._cache[key] = (poly, terms)  # the polynomial kept alive: ids stay unique
-        return self._cache[key][1]
-
-    def _monomials(self, poly, vec):
-        for c, mon in self._terms(poly):
-            t = c
-            for i, e in mon:
-                t *= vec[i] ** e
-            yield t
-
-    def __call__(self, poly, vec) -> float:
-        return sum(self._monomials(poly, vec))
-
-    def scale(self, poly, vec) -> float:
-        return sum(abs(t) for t in self._monomials(poly, vec))
-
-
 def _real_instance(red: ReductorSet, br: Branch, rays, rng: random.Random, draws: int = 12) -> bool:
     """Whether a seeded random real instance of the branch has real roots and satisfies the
     ray conditions (``d -> (b, a, c)``: ``(d - b).(c - b) > 0``)."""
@@ -702,7 +535,7 @@ def instantiate(
     for k, br in enumerate(brs):
         red.deadline.check()
         rng = random.Random(seed * 1000 + k)
-        point, why = _modular(red, br.rules, rng, [n for n in named if n in red.coords])
+        point, why = modular_instance(red, br.rules, rng, [n for n in named if n in red.coords])
         real = _real_instance(red, br, rays or {}, rng) if point is not None else False
         out.append(replace(br, point=point, degenerate=str(why) if point is None else "",
                            coincident=point is None and isinstance(why, Coincidence), real=real))
@@ -788,7 +621,7 @@ def enumerate_roots(
     def div(x, d):
         d %= p
         if d == 0:
-            raise _NoInstance("a denominator vanishes")
+            raise NoInstance("a denominator vanishes")
         return x * pow(d, -1, p) % p
 
     pruned = [False]
@@ -826,7 +659,7 @@ def enumerate_roots(
         vec = [rng.randrange(1, p) for _ in red.ring.names]
         vec[red.index[I_UNIT]] = 0
         pruned[0] = False
-        if _every_root(red, br.rules, vec, ev, div, roots, found, 0, br.alternatives):
+        if every_root(red, br.rules, vec, ev, div, roots, found, 0, br.alternatives):
             witnesses += 1
         elif not pruned[0]:
             refuting += 1
@@ -876,11 +709,11 @@ def _real_choice(red, br, parts, named, rays, positive, rng, draws: int = 24) ->
     """A seeded real instance of ``br`` and choice of its roots where the goal polynomials
     ``parts`` vanish (to :data:`FLOAT_ZERO`), the named points are distinct, the rays hold
     and every ``positive`` sign polynomial is positive (non-negative when not strict)."""
-    ev = _FloatPolys()
+    ev = FloatPolys()
 
     def div(x, d):
         if abs(d) < 1e-300:
-            raise _NoInstance("a denominator vanishes")
+            raise NoInstance("a denominator vanishes")
         return x / d
 
     def roots(x):
@@ -912,7 +745,7 @@ def _real_choice(red, br, parts, named, rays, positive, rng, draws: int = 24) ->
     for _ in range(draws):
         vec = [rng.uniform(-2.0, 2.0) for _ in red.ring.names]
         vec[red.index[I_UNIT]] = 0.0
-        if _every_root(red, br.rules, vec, ev, div, roots, leaf, 0, br.alternatives):
+        if every_root(red, br.rules, vec, ev, div, roots, leaf, 0, br.alternatives):
             return True
     return False
 
