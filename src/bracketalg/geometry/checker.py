@@ -157,6 +157,10 @@ class TowerReductorSet(ReductorSet):
     certificate: ZeroTest | GridTest | None = None
 
     def on_branch(self, rules, point):
+        # the copies share the forward values that rest on rational rules only (each reused
+        # where the copy has the same rule objects: :attr:`_Forward.shared`)
+        if getattr(self, "_shared", None) is None:
+            self._shared: dict = {}
         other = super().on_branch(rules, point)
         other._forward = None
         return other
@@ -198,6 +202,44 @@ class TowerReductorSet(ReductorSet):
         except _Degenerate:
             return None
         return dict(state.tower.relations).get(i)
+
+    def zero_test_of(self, polys, max_terms: int | None = None) -> ZeroTest | None:
+        """The multi-modular zero test (:func:`~bracketalg.algebra.multimodular.zero_test`) of
+        polynomials of the reductor's ring, each at the coordinates' values (substituted at
+        once, as :meth:`proved_degree_of` does), under :attr:`deadline`: the certificate when
+        every one is zero (their uncancelled numerators, with a proved coefficient bound);
+        None when one is not, or a rule is implicit (:attr:`rational`).  The coordinates'
+        exact forward values that fit in ``max_terms`` (default :data:`FORWARD_TERMS`) are
+        computed first and enter as inputs with their own bounds.
+
+        Raises
+        ------
+        TooExpensiveError
+            The bound asks for more than :data:`MODULAR_PRIMES` primes, or they do not fit
+            in the deadline.
+        UnluckyPrime
+            A denominator vanishes at every prime tried."""
+        if not self.rational:
+            return None
+        max_terms = FORWARD_TERMS if max_terms is None else max_terms
+        state = self._state(max_terms, max_terms)
+        imag = self.index[I_UNIT]
+        for i in sorted({i for poly in polys for i, d in enumerate(poly.degrees()) if d}):
+            if i != imag and i in state.defs:
+                with contextlib.suppress(TooExpensiveError, _Degenerate):
+                    state.element(i)
+
+        def program(ring):
+            fwd = _ModForward(state, ring)
+            out = []
+            for poly in polys:
+                support = [i for i, d in enumerate(poly.degrees()) if d > 0 and i != imag]
+                out.append(ring.substitute(poly, {i: fwd.value(i) for i in support})[0])
+            return out
+
+        test = zero_test(program, self.ctx, imaginary=imag, deadline=self.deadline,
+                         budget=True, max_primes=MODULAR_PRIMES)
+        return test if test.zero else None
 
     def reduce_goal(self, config: Configuration, goal: Goal, max_terms: int = 400_000
                     ) -> list[Reduction]:
@@ -600,6 +642,10 @@ class _Forward:
         self.tower.add(red.index[I_UNIT], i * i + 1)
         self.values: dict[int, Fraction] = {}
         self.rules_of: dict[int, set[str]] = {}  # the rules each value rests on
+        #: values resting on rational rules only, shared by a reductor's branch copies:
+        #: index -> (value, its rules' names, those rules)
+        shared = getattr(red, "_shared", None)
+        self.shared: dict = {} if shared is None else shared
         self.defs: dict[int, tuple[str, str]] = {}
         for n in red.plan.order:
             r = red.rules[n]
@@ -659,6 +705,10 @@ class _Forward:
             self.tower.add(i, rel)
             value, used = Fraction.of(gen), used | deps
         else:
+            hit = self.shared.get(i)
+            if hit is not None and all(red.rules[m] is rule for m, rule in hit[2].items()):
+                self.values[i], self.rules_of[i] = hit[0], hit[1]
+                return hit[0]
             nums, den = ((r.second_numerators, r.second_denominator) if role == "second"
                          else (r.numerators, r.denominator))
             names = r.second if role == "second" else r.dependent
@@ -667,6 +717,8 @@ class _Forward:
             num, deps_n = self._evaluate(nums[names.index(red.ring.names[i])])
             value = divide(num, d, self.tower)
             used = used | deps_d | deps_n
+            if all(red.rules[m].kind != "implicit" for m in used):
+                self.shared[i] = (value, used, {m: red.rules[m] for m in used})
         self.values[i], self.rules_of[i] = value, used
         return value
 

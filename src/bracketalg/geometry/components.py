@@ -59,7 +59,8 @@ from enum import StrEnum
 import flint
 from flint.utils.flint_exceptions import DomainError
 
-from bracketalg.errors import TooExpensiveError
+from bracketalg.algebra.multimodular import UnluckyPrime
+from bracketalg.errors import DeadlineExceeded, TooExpensiveError
 from bracketalg.geometry.instances import (
     Coincidence,
     FloatPolys,
@@ -75,6 +76,7 @@ from bracketalg.geometry.reductor import (
     coefficients_in,
     pseudo_remainder,
 )
+from bracketalg.geometry.splitting import SPLIT_TERMS, share_of, split_quadratic
 
 __all__ = [
     "ENUMERATED",
@@ -82,6 +84,7 @@ __all__ = [
     "MAX_BRANCHES",
     "MAX_SUBSETS",
     "MAX_TERMS",
+    "ZERO_TEST_SHARE",
     "Branch",
     "BranchVerdict",
     "Coincidence",
@@ -102,6 +105,9 @@ __all__ = [
 MAX_BRANCHES = 64
 MAX_SUBSETS = 64
 MAX_TERMS = 20_000
+
+#: the share of the time left that the multi-modular test of a branch may take
+ZERO_TEST_SHARE = 0.5
 
 
 @dataclass(frozen=True)
@@ -341,7 +347,17 @@ def _split_implicit(red: ReductorSet, br: _Partial, n: str, r: Rule) -> list[_Pa
             zero = False
         if zero:
             return [_with_root(br, n, r, -b, 2 * a, f"{u} = -b/(2a) (a double root)")]
-    found = _staged_root(red, br, n, delta)
+    split = None
+    if point is not None:  # the forward relation factored (geometry.splitting)
+        try:
+            split = split_quadratic(red, br.rules, point, n, [m for m, *_ in br.unsplit])
+        except TooExpensiveError:
+            split = None
+    if split is not None and split.roots:
+        return [_with_root(br, n, r, x.numerator, x.denominator, x.text) for x in split.roots]
+    found = "irreducible" if split is not None and split.irreducible else None
+    if found is None:
+        found = _staged_root(red, br, n, delta)
     if found is None:
         try:
             roots = _factor_roots(red, br, n, r, (a, b, c))
@@ -781,7 +797,7 @@ def reduce_on_branch(
     try:
         rems = [sub.reduce(q, max_terms).remainder for q in polys]
     except TooExpensiveError as exc:
-        return "unknown", str(exc)
+        return _zero_test(red, sub, br, polys, exc)
     if all(g == 0 for g in rems):
         return "holds", "reduces to zero on the branch"
     if br.closed:
@@ -796,6 +812,28 @@ def reduce_on_branch(
     except TooExpensiveError as exc:
         return "unknown", str(exc)
     return "unknown", "zero norm on a branch that may split further"
+
+
+def _zero_test(red: ReductorSet, sub: ReductorSet, br: Branch, polys: Sequence,
+               exc: TooExpensiveError):
+    """``reduce_on_branch``'s verdict when the reduction is too large: on a branch whose
+    rules are all rational (no unsplit root, no alternative), the multi-modular zero test of
+    the reductor set (``zero_test_of``, with a proved coefficient bound) where it has one,
+    in :data:`ZERO_TEST_SHARE` of the time left."""
+    test_of = getattr(sub, "zero_test_of", None)
+    if test_of is None or br.unsplit or br.alternatives:
+        return "unknown", str(exc)
+    sub.deadline = share_of(red.deadline, ZERO_TEST_SHARE)
+    try:
+        test = test_of(polys, SPLIT_TERMS)
+    except (TooExpensiveError, UnluckyPrime) as again:
+        return "unknown", f"{exc}; the multi-modular test: {again}"
+    except DeadlineExceeded:
+        red.deadline.check()  # over for the caller too; else the test's share only
+        return "unknown", f"{exc}; the multi-modular test did not end in its share of the time"
+    if test is None:
+        return "unknown", f"{exc}; the multi-modular test does not prove the goals zero"
+    return "holds", f"zero on the branch by the multi-modular test ({test.describe()})"
 
 
 @dataclass(frozen=True)

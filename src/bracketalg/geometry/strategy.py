@@ -57,6 +57,7 @@ from bracketalg.geometry.components import (
     enumerate_roots,
     instantiate,
     reduce_on_branch,
+    vanishes_at_point,
 )
 from bracketalg.geometry.components import decide as decide_on_branches
 from bracketalg.geometry.config import Configuration, Goal
@@ -593,8 +594,9 @@ def _signs_on_branches(tr, prover, seed, signs, t0) -> ProblemResult | None:
             continue  # degenerate, no real instance, or roots left quadratic
         if perf_counter() > budget:
             break
-        if polys and reduce_on_branch(red, br, polys)[0] != "holds":
-            continue
+        if polys and (not vanishes_at_point(red, br, polys)
+                      or reduce_on_branch(red, br, polys)[0] != "holds"):
+            continue  # false at the branch's instance (no reduction then), or not proved
         sub = red.on_branch(br.rules, br.point)
         proved = list(signs)
         for k, g in undecided:
