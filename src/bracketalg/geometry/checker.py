@@ -203,7 +203,8 @@ class TowerReductorSet(ReductorSet):
             return None
         return dict(state.tower.relations).get(i)
 
-    def zero_test_of(self, polys, max_terms: int | None = None) -> ZeroTest | None:
+    def zero_test_of(self, polys, max_terms: int | None = None,
+                     max_primes: int | None = None) -> ZeroTest | None:
         """The multi-modular zero test (:func:`~bracketalg.algebra.multimodular.zero_test`) of
         polynomials of the reductor's ring, each at the coordinates' values (substituted at
         once, as :meth:`proved_degree_of` does), under :attr:`deadline`: the certificate when
@@ -215,8 +216,8 @@ class TowerReductorSet(ReductorSet):
         Raises
         ------
         TooExpensiveError
-            The bound asks for more than :data:`MODULAR_PRIMES` primes, or they do not fit
-            in the deadline.
+            The bound asks for more than ``max_primes`` primes (known from a run on bounds
+            only, before any prime), or they do not fit in the deadline.
         UnluckyPrime
             A denominator vanishes at every prime tried."""
         if not self.rational:
@@ -237,8 +238,17 @@ class TowerReductorSet(ReductorSet):
                 out.append(ring.substitute(poly, {i: fwd.value(i) for i in support})[0])
             return out
 
+        free = tuple(self.index[v] for v in self.free_variables)
+        with self._bounds_only():
+            bits = degree_bounds(program, self.ctx, free, imag)[2]
+        needed = bits // (prime(0).bit_length() - 1) + 1
+        max_primes = MODULAR_PRIMES if max_primes is None else max_primes
+        if needed > max_primes:
+            raise TooExpensiveError(
+                f"the multi-modular test needs {needed} primes (a bound of 2^{bits})",
+                estimate=needed, limit=max_primes, parameter="max_primes")
         test = zero_test(program, self.ctx, imaginary=imag, deadline=self.deadline,
-                         budget=True, max_primes=MODULAR_PRIMES)
+                         budget=True, max_primes=max_primes)
         return test if test.zero else None
 
     def reduce_goal(self, config: Configuration, goal: Goal, max_terms: int = 400_000

@@ -65,6 +65,7 @@ from bracketalg.geometry.instances import (
     Coincidence,
     FloatPolys,
     NoInstance,
+    alternative_choices,
     every_root,
     modular_instance,
     quadratic_coefficients,
@@ -82,8 +83,10 @@ __all__ = [
     "ENUMERATED",
     "FLOAT_ZERO",
     "MAX_BRANCHES",
+    "MAX_RESOLVED",
     "MAX_SUBSETS",
     "MAX_TERMS",
+    "ZERO_TEST_PRIMES",
     "ZERO_TEST_SHARE",
     "Branch",
     "BranchVerdict",
@@ -107,7 +110,10 @@ MAX_SUBSETS = 64
 MAX_TERMS = 20_000
 
 #: the share of the time left that the multi-modular test of a branch may take
-ZERO_TEST_SHARE = 0.5
+ZERO_TEST_SHARE = 0.4
+
+#: the most primes the multi-modular test of a branch may need (its bound is known first)
+ZERO_TEST_PRIMES = 4
 
 
 @dataclass(frozen=True)
@@ -582,6 +588,9 @@ class Enumeration:
     failure_probability: float
     detail: str
     point: tuple[int, ...] | None = field(default=None, repr=False)  # the first witness
+    #: the sets of alternatives (objects taking ``x = Y``) that make every goal vanish at the
+    #: first witness (:func:`~bracketalg.geometry.instances.alternative_choices`)
+    choices: tuple[tuple[str, ...], ...] = ()
 
 
 def _proved_degree(red: ReductorSet, br: Branch, polys: Sequence) -> int | None:
@@ -699,7 +708,11 @@ def enumerate_roots(
            f"{'heuristic' if proved is None else 'proved'} bound {bound:.1e})")
     how += ("; a real instance with such a choice (the goals zero to 1e-7, named points "
             "distinct)" if real else "; no real instance with such a choice found")
-    return Enumeration("holds", witnesses, real, bound, how, first[0])
+    choices = ()
+    if br.alternatives:
+        choices = tuple(alternative_choices(red, br.rules, first[0], ev, div, roots, leaf,
+                                            br.alternatives))
+    return Enumeration("holds", witnesses, real, bound, how, first[0], choices)
 
 
 def real_witness(
@@ -819,13 +832,18 @@ def _zero_test(red: ReductorSet, sub: ReductorSet, br: Branch, polys: Sequence,
     """``reduce_on_branch``'s verdict when the reduction is too large: on a branch whose
     rules are all rational (no unsplit root, no alternative), the multi-modular zero test of
     the reductor set (``zero_test_of``, with a proved coefficient bound) where it has one,
-    in :data:`ZERO_TEST_SHARE` of the time left."""
+    in :data:`ZERO_TEST_SHARE` of the time left and with at most :data:`ZERO_TEST_PRIMES`
+    primes (without a deadline: the forward values up to
+    :data:`~bracketalg.geometry.splitting.SPLIT_TERMS` terms, the test's own prime limit)."""
     test_of = getattr(sub, "zero_test_of", None)
     if test_of is None or br.unsplit or br.alternatives:
         return "unknown", str(exc)
     sub.deadline = share_of(red.deadline, ZERO_TEST_SHARE)
     try:
-        test = test_of(polys, SPLIT_TERMS)
+        if red.deadline.remaining() == math.inf:  # no limit: the full test
+            test = test_of(polys, SPLIT_TERMS)
+        else:
+            test = test_of(polys, max_primes=ZERO_TEST_PRIMES)
     except (TooExpensiveError, UnluckyPrime) as again:
         return "unknown", f"{exc}; the multi-modular test: {again}"
     except DeadlineExceeded:
@@ -890,6 +908,10 @@ def decide(
                 verdicts.append(BranchVerdict(br, "fails", why))
         else:  # the instance's component is not known: every choice of the roots is tried
             found = enumerate_roots(red, br, goal_polys, named=named, rays=rays, seed=seed)
+            resolved = _resolved(red, br, found, goal_polys, named=named, rays=rays, seed=seed)
+            if resolved is not None:
+                verdicts.append(resolved)
+                continue
             status = "holds" if found.status == "holds" else "unknown"
             # the witness lies on the goals' component: factors are stripped there
             br = replace(br, real=found.real, point=found.point or br.point)
@@ -897,6 +919,41 @@ def decide(
                                           found.failure_probability, Evidence.ENUMERATED))
     dec = _summarize(tuple(verdicts), False)
     return confirm(red, dec, goal_polys) if exact else dec
+
+
+#: at most this many sets of alternatives are tried as a component of their own
+MAX_RESOLVED = 4
+
+
+def _resolved(red: ReductorSet, br: Branch, found: Enumeration, goal_polys, *, named, rays,
+              seed: int) -> BranchVerdict | None:
+    """The component of an open branch whose quadratics are all split (``br.unsplit`` empty)
+    on which the enumeration ``found`` made the goals vanish: the branch with each chosen
+    alternative ``x = Y`` as its rule and the other second intersections as they are --
+    rational rules, a field -- screened at its own instance (the verdict of a closed branch,
+    for :func:`confirm` to reduce exactly); None when no such choice has a real instance
+    where the goals vanish."""
+    if found.status != "holds" or br.unsplit or not br.alternatives:
+        return None
+    polys = [q for g in goal_polys for q in g]
+    for choice in found.choices[:MAX_RESOLVED]:
+        red.deadline.check()
+        rules = {**br.rules, **{x: br.alternatives[x] for x in choice}}
+        words = (*br.choices, *(f"{x} = {red.known[x]}" for x in choice))
+        if not choice:
+            words = (*words, "every point the second intersection")
+        (nb,) = instantiate(red, [Branch(rules, words, (), True)], named=named, rays=rays,
+                            seed=seed)
+        if nb.point is None or not nb.real:
+            continue
+        if all(vanishes_at_point(red, nb, g) for g in goal_polys):
+            degree = _proved_degree(red, nb, polys)
+            if degree is None:
+                degree = max((red.degree_bound(q) for q in polys), default=1)
+            return BranchVerdict(nb, "holds", "vanishes at an instance mod p of the component "
+                                 "the enumeration found", min(1.0, max(degree, 1) / red.p),
+                                 Evidence.SCREENED)
+    return None
 
 
 def confirm(red: ReductorSet, dec: Decision, goal_polys: Sequence[Sequence]) -> Decision:

@@ -18,6 +18,7 @@ from bracketalg.geometry.reductor import I_UNIT, ReductorSet, Rule, coefficients
 
 __all__ = [
     "Coincidence",
+    "alternative_choices",
     "FloatPolys",
     "NoInstance",
     "every_root",
@@ -90,35 +91,26 @@ def forward_fill(
 
 
 def every_root(
-    red: ReductorSet, rules, vec: list, ev, div, roots, leaf, start: int = 0, alternatives=None,
-    path: list | None = None,
+    red: ReductorSet, rules, vec: list, ev, div, roots, leaf, start: int = 0, alternatives=None
 ) -> bool:
     """Depth-first over the choices of the roots of the implicit rules (``roots(D)``: the
     square roots of ``D`` that exist in the field, none where it has none) and of the
     ``alternatives`` (object -> its other rule), from the object ``start`` of the plan's order
     on; True as soon as ``leaf(vec)`` is (``vec`` complete).  A path on which a denominator or
-    leading coefficient vanishes is dropped.  ``path``: a list that holds, while ``leaf`` is
-    called, the objects of ``alternatives`` whose other rule (``x = Y``) the path took."""
+    leading coefficient vanishes is dropped."""
     alternatives = alternatives or {}
     order = red.plan.order
     for k in range(start, len(order)):
         r = rules[order[k]]
         if order[k] in alternatives:
-            for other, rule in enumerate((r, alternatives[order[k]])):
+            for rule in (r, alternatives[order[k]]):
                 branch = list(vec)
                 try:
                     fill(red, rule, branch, ev, div)
                 except (NoInstance, ZeroDivisionError, OverflowError):
                     continue
-                if other and path is not None:
-                    path.append(order[k])
-                try:
-                    if every_root(red, rules, branch, ev, div, roots, leaf, k + 1, alternatives,
-                                  path):
-                        return True
-                finally:
-                    if other and path is not None:
-                        path.pop()
+                if every_root(red, rules, branch, ev, div, roots, leaf, k + 1, alternatives):
+                    return True
             return False
         if r.kind != "implicit":
             try:
@@ -136,10 +128,32 @@ def every_root(
                 fill(red, r, branch, ev, div, div(-b + root, 2 * a))
             except (NoInstance, ZeroDivisionError, OverflowError):
                 continue
-            if every_root(red, rules, branch, ev, div, roots, leaf, k + 1, alternatives, path):
+            if every_root(red, rules, branch, ev, div, roots, leaf, k + 1, alternatives):
                 return True
         return False
     return leaf(vec)
+
+
+def alternative_choices(
+    red: ReductorSet, rules, vec: Sequence, ev, div, roots, leaf, alternatives,
+    limit: int = 8, max_size: int = 3,
+) -> list[tuple[str, ...]]:
+    """The sets of objects of ``alternatives`` that, taking their other rule (``x = Y``)
+    while the others keep theirs, give a path of :func:`every_root` from the free values of
+    ``vec`` to a complete ``vec`` where ``leaf`` holds: the sets of the smallest size that has
+    any (up to ``max_size``, at most ``limit`` of them, each in the plan's order)."""
+    names = [n for n in red.plan.order if n in alternatives]
+    for size in range(min(max_size, len(names)) + 1):
+        found = []
+        for choice in itertools.combinations(names, size):
+            chosen = {**rules, **{x: alternatives[x] for x in choice}}
+            if every_root(red, chosen, list(vec), ev, div, roots, leaf):
+                found.append(choice)
+                if len(found) >= limit:
+                    break
+        if found:
+            return found
+    return []
 
 
 def modular_instance(
