@@ -5,6 +5,8 @@ the diagram, against complex-number constructions done here directly."""
 import cmath
 import random
 
+import pytest
+
 from bracketalg.alphageometry import (
     branch_setting,
     goal_polys,
@@ -15,11 +17,13 @@ from bracketalg.alphageometry import (
 )
 from bracketalg.geometry.components import (
     Branch,
+    Evidence,
     branches,
     decide,
     enumerate_roots,
     instantiate,
     real_witness,
+    vanishes_at_point,
 )
 from bracketalg.geometry.signs import DIAGRAM
 from tests.geometry._oracles import eqangle
@@ -98,7 +102,7 @@ def test_deferred_alternatives_agree_with_explicit_branches():
     text = ("a b c = triangle a b c; p q = segment p q; "
             "r = eqratio r b a b c q p q, eqratio6 r p q c a c b ? simtri a b c p q r")
     red, polys, named, aux = _setting(text)
-    explicit = decide(red, polys, named=named, auxiliary=aux, seed=0)
+    explicit = decide(red, polys, named=named, auxiliary=aux, seed=0, exact=False)
     deferred = branches(red, aux, max_branches=1)
     assert len(deferred) == 1 and deferred[0].alternatives
     assert not deferred[0].closed
@@ -186,3 +190,41 @@ def test_real_witness_in_floating_point():
     for goal, expected in ((EQANGLE, True), (PARA, True), ("perp a p b q", False)):
         red, polys, named, _ = _setting(CHORD.format(goal))
         assert real_witness(red, _generic(red, named), polys, named=named) is expected
+
+
+def test_deferred_alternatives_name_the_component_found():
+    # the similarity's goals do not hold with every point the second intersection (the
+    # generic branch fails at its instance mod p and at real instances); the enumeration
+    # finds the choice x = Y where they do, and that choice is a branch of rational rules of
+    # its own, screened there (confirm then reduces it exactly) and named in the verdict
+    red, polys, named, aux = _setting(SIMILAR.format("simtri a b c p q r"))
+    (br,) = instantiate(red, branches(red, aux, max_branches=1), named=named)
+    assert br.alternatives
+    generic = instantiate(red, [Branch(br.rules, (), (), True)], named=named)[0]
+    assert not all(vanishes_at_point(red, generic, g) for g in polys)
+    assert not real_witness(red, generic, polys, named=named)
+    dec = decide(red, polys, named=named, auxiliary=aux, seed=0, exact=False, brs=[br])
+    assert dec.status == "holds" and not dec.branch.alternatives
+    (verdict,) = dec.verdicts
+    assert verdict.evidence == Evidence.SCREENED and verdict.failure_probability < 1e-10
+    chosen = [c for c in dec.branch.choices if " = " in c]
+    assert chosen and all(c.split(" = ")[1] == red.known[c.split(" = ")[0]] for c in chosen)
+    assert real_witness(red, dec.branch, polys, named=named)
+
+
+def test_deferred_alternatives_of_a_false_goal_give_no_component():
+    # a goal false on every component: no choice of the alternatives makes it vanish
+    red, polys, named, aux = _setting(SIMILAR.format("cong p r a c"))
+    (br,) = instantiate(red, branches(red, aux, max_branches=1), named=named)
+    dec = decide(red, polys, named=named, auxiliary=aux, seed=0, exact=False, brs=[br])
+    assert dec.status != "holds"
+
+
+@pytest.mark.slow
+def test_explicit_alternative_branch_is_reduced_exactly():
+    # without a deadline the multi-modular test of the component r = Y (its exact forward
+    # values as inputs) confirms it: the verdict is exact and names the component
+    red, polys, named, aux = _setting(SIMILAR.format("simtri a b c p q r"))
+    dec = decide(red, polys, named=named, auxiliary=aux, seed=0)
+    assert dec.status == "holds" and dec.exact
+    assert any(c.startswith("r = ") for c in dec.branch.choices)

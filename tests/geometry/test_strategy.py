@@ -194,3 +194,32 @@ def test_a_deadline_cut_leaves_the_probabilistic_verdict():
 def test_deadlines_refuse_negative_seconds():
     with pytest.raises(ValueError):
         Deadline(-1)
+
+
+# r63 of newclid's minimal rules: r fixed by |br|/|bc|-type ratio and an angle (a quadratic
+# rule that splits into two rational roots over the free parameters, geometry.splitting)
+MIRROR = ("a b c = triangle a b c; p q = segment p q; "
+          "r = eqratio r b a b c q p q, on_aline0 r b c b a q p q ? {}; simtrir a b c p q r")
+
+
+def test_orientation_identity_on_a_split_branch_is_exact():
+    # numerically: the mirror similarity a b c -> p q r reverses the orientation, so
+    # [p r q] |ab|^2 = [a b c] |pq|^2 (the identity behind "sameclock a b c p r q")
+    rng = random.Random(8)
+
+    def area(x, y, z):
+        return ((y - x) * (z - x).conjugate()).imag
+
+    for _ in range(5):
+        a, b, c, p, q = (complex(rng.uniform(-2, 2), rng.uniform(-2, 2)) for _ in range(5))
+        r = p + (q - p) * ((c - a) / (b - a)).conjugate()
+        assert abs(area(p, r, q) * abs(a - b) ** 2 - area(a, b, c) * abs(p - q) ** 2) < 1e-9
+    res = prove_problem(parse_problem(MIRROR.format("sameclock a b c p r q")))
+    assert res.status == Status.PROVED and res.method == Method.EXACT, res.note
+    sign = [g for g in res.goals if g.goal.startswith("sameclock")][0]
+    assert sign.method == Method.EXACT and "linear factor" in sign.note
+
+
+def test_reversed_orientation_on_a_split_branch_is_not_proved():
+    res = prove_problem(parse_problem(MIRROR.format("sameclock a b c p q r")))
+    assert res.status != Status.PROVED, res.note

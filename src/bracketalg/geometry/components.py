@@ -833,17 +833,15 @@ def _zero_test(red: ReductorSet, sub: ReductorSet, br: Branch, polys: Sequence,
     rules are all rational (no unsplit root, no alternative), the multi-modular zero test of
     the reductor set (``zero_test_of``, with a proved coefficient bound) where it has one,
     in :data:`ZERO_TEST_SHARE` of the time left and with at most :data:`ZERO_TEST_PRIMES`
-    primes (without a deadline: the forward values up to
-    :data:`~bracketalg.geometry.splitting.SPLIT_TERMS` terms, the test's own prime limit)."""
+    primes (without a deadline, with the exact forward values up to
+    :data:`~bracketalg.geometry.splitting.SPLIT_TERMS` terms as its inputs)."""
     test_of = getattr(sub, "zero_test_of", None)
     if test_of is None or br.unsplit or br.alternatives:
         return "unknown", str(exc)
     sub.deadline = share_of(red.deadline, ZERO_TEST_SHARE)
     try:
-        if red.deadline.remaining() == math.inf:  # no limit: the full test
-            test = test_of(polys, SPLIT_TERMS)
-        else:
-            test = test_of(polys, max_primes=ZERO_TEST_PRIMES)
+        unlimited = red.deadline.remaining() == math.inf  # larger exact inputs then
+        test = test_of(polys, SPLIT_TERMS if unlimited else None, max_primes=ZERO_TEST_PRIMES)
     except (TooExpensiveError, UnluckyPrime) as again:
         return "unknown", f"{exc}; the multi-modular test: {again}"
     except DeadlineExceeded:

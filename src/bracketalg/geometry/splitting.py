@@ -150,8 +150,10 @@ def _split(red: ReductorSet, sub: ReductorSet, name: str, unsplit: Sequence[str]
                 continue
             lin = coefficients_in(g, i)
             zero = rel.context().constant(0)
-            text = (f"{u} = the double root of its rule" if e > 1 else
-                    f"{u} = the root of the linear factor {len(roots) + 1} of its rule")
+            factor = red.ring.to_string(g)
+            factor = f"({factor})" if len(factor) <= 60 else f"{len(roots) + 1}"
+            text = (f"{u} = the double root of its rule, of the factor {factor}" if e > 1 else
+                    f"{u} = the root of the linear factor {factor} of its rule")
             roots.append(Root(-lin.get(0, zero), lin[1], text))
         if roots:
             return Split(tuple(roots))
