@@ -60,6 +60,7 @@ import flint
 from flint.utils.flint_exceptions import DomainError
 
 from bracketalg.algebra.multimodular import UnluckyPrime
+from bracketalg.deadline import Deadline
 from bracketalg.errors import DeadlineExceeded, TooExpensiveError
 from bracketalg.geometry.instances import (
     Coincidence,
@@ -77,7 +78,7 @@ from bracketalg.geometry.reductor import (
     coefficients_in,
     pseudo_remainder,
 )
-from bracketalg.geometry.splitting import SPLIT_TERMS, share_of, split_quadratic
+from bracketalg.geometry.splitting import SPLIT_SHARE, SPLIT_TERMS, share_of, split_quadratic
 
 __all__ = [
     "ENUMERATED",
@@ -110,7 +111,7 @@ MAX_SUBSETS = 64
 MAX_TERMS = 20_000
 
 #: the share of the time left that the multi-modular test of a branch may take
-ZERO_TEST_SHARE = 0.4
+ZERO_TEST_SHARE = 0.25
 
 #: the most primes the multi-modular test of a branch may need (its bound is known first)
 ZERO_TEST_PRIMES = 4
@@ -301,6 +302,8 @@ def _same_point(red: ReductorSet, n: str, r: Rule) -> Rule:
 
 
 def _branches(red: ReductorSet, auxiliary, max_branches: int, defer: bool) -> list[Branch]:
+    # one share of the time left for every splitting of the rules on all branches together
+    splits = share_of(red.deadline, SPLIT_SHARE)
     partial = [_Partial(dict(red.rules), [], [])]
     deferred: list[str] = []
     for n in red.plan.order:
@@ -313,7 +316,7 @@ def _branches(red: ReductorSet, auxiliary, max_branches: int, defer: bool) -> li
             out = partial
         for br in [] if through and defer else partial:
             if r.kind == "implicit":
-                out.extend(_split_implicit(red, br, n, r))
+                out.extend(_split_implicit(red, br, n, r, splits))
             elif through:
                 out.append(br)
                 out.append(
@@ -337,7 +340,8 @@ def _branches(red: ReductorSet, auxiliary, max_branches: int, defer: bool) -> li
     ]
 
 
-def _split_implicit(red: ReductorSet, br: _Partial, n: str, r: Rule) -> list[_Partial]:
+def _split_implicit(red: ReductorSet, br: _Partial, n: str, r: Rule, splits: Deadline
+                    ) -> list[_Partial]:
     a, b, c = quadratic_coefficients(red, r)
     u = r.implicit_var
     if a == 0:  # linear: one rational root
@@ -356,7 +360,8 @@ def _split_implicit(red: ReductorSet, br: _Partial, n: str, r: Rule) -> list[_Pa
     split = None
     if point is not None:  # the forward relation factored (geometry.splitting)
         try:
-            split = split_quadratic(red, br.rules, point, n, [m for m, *_ in br.unsplit])
+            split = split_quadratic(red, br.rules, point, n, [m for m, *_ in br.unsplit],
+                                    deadline=splits)
         except TooExpensiveError:
             split = None
     if split is not None and split.roots:

@@ -38,13 +38,17 @@ from bracketalg.deadline import Deadline
 from bracketalg.errors import DeadlineExceeded
 from bracketalg.geometry.reductor import I_UNIT, ReductorSet, coefficients_in
 
-__all__ = ["SPLIT_SHARE", "SPLIT_SUBSETS", "SPLIT_TERMS", "Root", "Split", "share_of",
-           "split_quadratic"]
+__all__ = ["SPLIT_SHARE", "SPLIT_SUBSETS", "SPLIT_TERMS", "SPLIT_TERMS_TIMED", "Root", "Split",
+           "share_of", "split_quadratic"]
 
 #: the size limit (terms) of the forward values a relation is computed from
 SPLIT_TERMS = 400_000
 
-#: the share of the time left that one rule's splitting may take (then it stays quadratic)
+#: the same under a deadline: flint's products cannot be interrupted, and one past this size
+#: may take seconds (measured: r67 of newclid's minimal rules, 4.7 s at 400,000 terms)
+SPLIT_TERMS_TIMED = 100_000
+
+#: the share of the time left that splitting may take (then the rules stay quadratic)
 SPLIT_SHARE = 0.25
 
 #: at most this many subsets ``J`` of the earlier unsplit rules are tried
@@ -85,7 +89,9 @@ def share_of(deadline: Deadline, share: float) -> Deadline:
 
 def _relation(sub: ReductorSet, name: str):
     relation = getattr(sub, "relation", None)
-    return None if relation is None else relation(name, SPLIT_TERMS)
+    timed = sub.deadline.remaining() != math.inf
+    return None if relation is None else relation(name, SPLIT_TERMS_TIMED if timed
+                                                  else SPLIT_TERMS)
 
 
 def _square_root(poly):
@@ -112,22 +118,28 @@ def _quadratic(rel, i: int) -> tuple:
 
 
 def split_quadratic(
-    red: ReductorSet, rules, point: Sequence[int], name: str, unsplit: Sequence[str]
+    red: ReductorSet, rules, point: Sequence[int], name: str, unsplit: Sequence[str],
+    deadline: Deadline | None = None,
 ) -> Split | None:
     """The implicit rule of ``name`` on the branch ``rules`` (an instance mod p of the
     objects before it: ``point``), decided as the module docstring says; ``unsplit``: the
     earlier objects whose rules stay quadratic on the branch.  None when undecided (the
     relation involves earlier roots and is irreducible over ``Z``, a denominator vanishes at
-    ``point``, the reductor set has no forward relations, or the rule took more than
-    :data:`SPLIT_SHARE` of the time the reductor's deadline leaves).
+    ``point``, the reductor set has no forward relations, or the splitting outlasted
+    ``deadline``, by default :data:`SPLIT_SHARE` of the time the reductor's deadline leaves;
+    one deadline may serve several rules: an expired one splits nothing).
 
     Raises
     ------
     TooExpensiveError
-        When the forward values exceed :data:`SPLIT_TERMS` terms.
+        When the forward values exceed :data:`SPLIT_TERMS` terms (:data:`SPLIT_TERMS_TIMED`
+        under a deadline).
     """
+    deadline = share_of(red.deadline, SPLIT_SHARE) if deadline is None else deadline
+    if deadline.expired():
+        return None
     sub = red.on_branch(rules, point)
-    sub.deadline = share_of(red.deadline, SPLIT_SHARE)
+    sub.deadline = deadline
     try:
         return _split(red, sub, name, unsplit)
     except DeadlineExceeded:
