@@ -22,9 +22,16 @@ is tested in turn, on each branch built so far:
   ``sqrt(D_i) = T prod_J (2 a_j x_j + b_j) / (Q_i prod_J P_j)``, as ``(2 a x + b)^2 = D``
   modulo ``f``, and each sign is a *rational* rule: one branch each.  Reaching the free
   parameters with no such ``J`` (a multiquadratic tower over ``K``) proves irreducibility;
+* first of all, the rule's forward relation factored over ``Z[t, u]``, or over a
+  multiquadratic tower by Kummer theory (:mod:`bracketalg.geometry.splitting`): rational
+  roots, or a proof of irreducibility;
 * otherwise (too large, or an unsplit root met) the rule stays unsplit and the branch is
   *open* (it may split further): there a non-zero normal form is decided only by its norm
   ``Res_{x_1}(... Res_{x_k}(g, f_k) ...)`` -- non-zero: the goal fails at every root choice.
+
+On a branch of rational rules whose exact reduction is too large, the multi-modular zero
+test of the reductor set decides (``TowerReductorSet.zero_test_of``, a proved coefficient
+bound).
 
 On an open branch the goals are also decided without splitting, by *enumerating the roots*
 (:func:`enumerate_roots`): at random instances mod p every choice of the unsplit roots is
@@ -38,7 +45,9 @@ one of them is auxiliary (the point a circle was drawn through may be the intend
 internal bisector's auxiliary point may be a given point); two named points that coincide are a
 degenerate configuration and that branch is not considered.  When these choices would make more
 than :data:`MAX_BRANCHES` branches they are left to the instances (``Branch.alternatives``):
-the enumeration tries both ``x`` and ``Y`` there.
+the enumeration tries both ``x`` and ``Y`` there, and the smallest set of choices ``x = Y``
+that makes the goals vanish at its witness becomes a branch of its own (rational rules,
+screened, then reduced exactly by :func:`confirm`), named in the verdict.
 
 Each branch gets an instance mod ``p`` (for the reductor's factor stripping and for the
 non-degeneracy checks: no rule denominator or leading coefficient vanishes there, no two named
