@@ -66,7 +66,6 @@ from dataclasses import dataclass, field, replace
 from enum import StrEnum
 
 import flint
-from flint.utils.flint_exceptions import DomainError
 
 from bracketalg.algebra.multimodular import UnluckyPrime
 from bracketalg.deadline import Deadline
@@ -87,7 +86,13 @@ from bracketalg.geometry.reductor import (
     coefficients_in,
     pseudo_remainder,
 )
-from bracketalg.geometry.splitting import SPLIT_SHARE, SPLIT_TERMS, share_of, split_quadratic
+from bracketalg.geometry.splitting import (
+    SPLIT_SHARE,
+    SPLIT_TERMS,
+    share_of,
+    split_quadratic,
+    square_root,
+)
 
 __all__ = [
     "ENUMERATED",
@@ -259,18 +264,6 @@ def to_parameters(
                     return None
                 frac = _norm(frac, i, r.implicit)
     return frac
-
-
-def _square_root(poly):
-    """The square root of ``poly`` in ZZ[params], or None."""
-    if poly == 0:
-        return poly
-    if poly.leading_coefficient() < 0:
-        return None
-    try:
-        return poly.sqrt()
-    except DomainError:  # not a perfect square
-        return None
 
 
 # -- branches ------------------------------------------------------------------------------
@@ -502,7 +495,7 @@ def _staged_root(red: ReductorSet, br: _Partial, n: str, delta):
             for m, *_ in subset:
                 pj, qj = fracs[m]
                 prod, den = prod * pj * qj, den * pj
-            t = _square_root(prod)
+            t = square_root(prod)
             if t is not None:
                 return t, den, subset
     complete = len(subsets) == 2 ** len(unsplit) and not skipped

@@ -39,7 +39,7 @@ from bracketalg.errors import DeadlineExceeded
 from bracketalg.geometry.reductor import I_UNIT, ReductorSet, coefficients_in
 
 __all__ = ["SPLIT_SHARE", "SPLIT_SUBSETS", "SPLIT_TERMS", "SPLIT_TERMS_TIMED", "Root", "Split",
-           "share_of", "split_quadratic"]
+           "share_of", "split_quadratic", "square_root"]
 
 #: the size limit (terms) of the forward values a relation is computed from
 SPLIT_TERMS = 400_000
@@ -94,8 +94,17 @@ def _relation(sub: ReductorSet, name: str):
                                                   else SPLIT_TERMS)
 
 
-def _square_root(poly):
-    """The square root of ``poly`` in ``Z[t]``, or None."""
+def square_root(poly):
+    """The square root of the integer polynomial ``poly``, or None when it is no square.
+
+    Examples
+    --------
+    >>> import flint
+    >>> ctx = flint.fmpz_mpoly_ctx.get(("x", "y"))
+    >>> x, y = ctx.gens()
+    >>> square_root(4 * x**2 + 4 * x * y + y**2), square_root(-x**2), square_root(x * y)
+    (2*x + y, None, None)
+    """
     if poly == 0:
         return poly
     if poly.leading_coefficient() < 0:
@@ -199,7 +208,7 @@ def _multiquadratic(sub: ReductorSet, rel, i: int, u: str, unsplit: Sequence[str
         prod, den, lift = disc, red.ctx.constant(1), red.ctx.constant(1)
         for _, am, bm, dm, x in subset:
             prod, den, lift = prod * dm, den * dm, lift * (2 * am * x + bm)
-        t = _square_root(prod)
+        t = square_root(prod)
         if t is None:
             continue
         root = t * lift  # sqrt(D) = root / den
