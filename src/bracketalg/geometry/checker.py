@@ -157,6 +157,10 @@ class TowerReductorSet(ReductorSet):
     certificate: ZeroTest | GridTest | None = None
 
     def on_branch(self, rules, point):
+        # the copies share the forward values that rest on rational rules only (each reused
+        # where the copy has the same rule objects: :attr:`_Forward.shared`)
+        if getattr(self, "_shared", None) is None:
+            self._shared: dict = {}
         other = super().on_branch(rules, point)
         other._forward = None
         return other
@@ -182,6 +186,70 @@ class TowerReductorSet(ReductorSet):
             state.max_terms = max_terms
         self.route = FORWARD
         return state
+
+    def relation(self, name: str, max_terms: int | None = None):
+        """The implicit rule of ``name`` on the forward values of the earlier coordinates: a
+        primitive polynomial in the free parameters, the rule's variable and the earlier
+        implicit variables that it involves (the relation the tower adjoins), or None where a
+        denominator or leading coefficient vanishes at :attr:`point` (the forward route does
+        not apply there).  ``max_terms`` (default :data:`FORWARD_TERMS`) bounds the values'
+        size (:class:`~bracketalg.errors.TooExpensiveError`)."""
+        max_terms = FORWARD_TERMS if max_terms is None else max_terms
+        state = self._state(max_terms, max_terms)
+        i = self.index[self.rules[name].implicit_var]
+        try:
+            state.element(i)
+        except _Degenerate:
+            return None
+        return dict(state.tower.relations).get(i)
+
+    def zero_test_of(self, polys, max_terms: int | None = None,
+                     max_primes: int | None = None) -> ZeroTest | None:
+        """The multi-modular zero test (:func:`~bracketalg.algebra.multimodular.zero_test`) of
+        polynomials of the reductor's ring, each at the coordinates' values (substituted at
+        once, as :meth:`proved_degree_of` does), under :attr:`deadline`: the certificate when
+        every one is zero (their uncancelled numerators, with a proved coefficient bound);
+        None when one is not, or a rule is implicit (:attr:`rational`).  The coordinates'
+        exact forward values that fit in ``max_terms`` (default :data:`FORWARD_TERMS`) are
+        computed first and enter as inputs with their own bounds.
+
+        Raises
+        ------
+        TooExpensiveError
+            The bound asks for more than ``max_primes`` primes (known from a run on bounds
+            only, before any prime), or they do not fit in the deadline.
+        UnluckyPrime
+            A denominator vanishes at every prime tried."""
+        if not self.rational:
+            return None
+        max_terms = FORWARD_TERMS if max_terms is None else max_terms
+        state = self._state(max_terms, max_terms)
+        imag = self.index[I_UNIT]
+        for i in sorted({i for poly in polys for i, d in enumerate(poly.degrees()) if d}):
+            if i != imag and i in state.defs:
+                with contextlib.suppress(TooExpensiveError, _Degenerate):
+                    state.element(i)
+
+        def program(ring):
+            fwd = _ModForward(state, ring)
+            out = []
+            for poly in polys:
+                support = [i for i, d in enumerate(poly.degrees()) if d > 0 and i != imag]
+                out.append(ring.substitute(poly, {i: fwd.value(i) for i in support})[0])
+            return out
+
+        free = tuple(self.index[v] for v in self.free_variables)
+        with self._bounds_only():
+            bits = degree_bounds(program, self.ctx, free, imag)[2]
+        needed = bits // (prime(0).bit_length() - 1) + 1
+        max_primes = MODULAR_PRIMES if max_primes is None else max_primes
+        if needed > max_primes:
+            raise TooExpensiveError(
+                f"the multi-modular test needs {needed} primes (a bound of 2^{bits})",
+                estimate=needed, limit=max_primes, parameter="max_primes")
+        test = zero_test(program, self.ctx, imaginary=imag, deadline=self.deadline,
+                         budget=True, max_primes=max_primes)
+        return test if test.zero else None
 
     def reduce_goal(self, config: Configuration, goal: Goal, max_terms: int = 400_000
                     ) -> list[Reduction]:
@@ -584,6 +652,10 @@ class _Forward:
         self.tower.add(red.index[I_UNIT], i * i + 1)
         self.values: dict[int, Fraction] = {}
         self.rules_of: dict[int, set[str]] = {}  # the rules each value rests on
+        #: values resting on rational rules only, shared by a reductor's branch copies:
+        #: index -> (value, its rules' names, those rules)
+        shared = getattr(red, "_shared", None)
+        self.shared: dict = {} if shared is None else shared
         self.defs: dict[int, tuple[str, str]] = {}
         for n in red.plan.order:
             r = red.rules[n]
@@ -643,6 +715,10 @@ class _Forward:
             self.tower.add(i, rel)
             value, used = Fraction.of(gen), used | deps
         else:
+            hit = self.shared.get(i)
+            if hit is not None and all(red.rules[m] is rule for m, rule in hit[2].items()):
+                self.values[i], self.rules_of[i] = hit[0], hit[1]
+                return hit[0]
             nums, den = ((r.second_numerators, r.second_denominator) if role == "second"
                          else (r.numerators, r.denominator))
             names = r.second if role == "second" else r.dependent
@@ -651,6 +727,8 @@ class _Forward:
             num, deps_n = self._evaluate(nums[names.index(red.ring.names[i])])
             value = divide(num, d, self.tower)
             used = used | deps_d | deps_n
+            if all(red.rules[m].kind != "implicit" for m in used):
+                self.shared[i] = (value, used, {m: red.rules[m] for m in used})
         self.values[i], self.rules_of[i] = value, used
         return value
 

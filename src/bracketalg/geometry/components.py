@@ -22,9 +22,16 @@ is tested in turn, on each branch built so far:
   ``sqrt(D_i) = T prod_J (2 a_j x_j + b_j) / (Q_i prod_J P_j)``, as ``(2 a x + b)^2 = D``
   modulo ``f``, and each sign is a *rational* rule: one branch each.  Reaching the free
   parameters with no such ``J`` (a multiquadratic tower over ``K``) proves irreducibility;
+* first of all, the rule's forward relation factored over ``Z[t, u]``, or over a
+  multiquadratic tower by Kummer theory (:mod:`bracketalg.geometry.splitting`): rational
+  roots, or a proof of irreducibility;
 * otherwise (too large, or an unsplit root met) the rule stays unsplit and the branch is
   *open* (it may split further): there a non-zero normal form is decided only by its norm
   ``Res_{x_1}(... Res_{x_k}(g, f_k) ...)`` -- non-zero: the goal fails at every root choice.
+
+On a branch of rational rules whose exact reduction is too large, the multi-modular zero
+test of the reductor set decides (``TowerReductorSet.zero_test_of``, a proved coefficient
+bound).
 
 On an open branch the goals are also decided without splitting, by *enumerating the roots*
 (:func:`enumerate_roots`): at random instances mod p every choice of the unsplit roots is
@@ -38,7 +45,9 @@ one of them is auxiliary (the point a circle was drawn through may be the intend
 internal bisector's auxiliary point may be a given point); two named points that coincide are a
 degenerate configuration and that branch is not considered.  When these choices would make more
 than :data:`MAX_BRANCHES` branches they are left to the instances (``Branch.alternatives``):
-the enumeration tries both ``x`` and ``Y`` there.
+the enumeration tries both ``x`` and ``Y`` there, and the smallest set of choices ``x = Y``
+that makes the goals vanish at its witness becomes a branch of its own (rational rules,
+screened, then reduced exactly by :func:`confirm`), named in the verdict.
 
 Each branch gets an instance mod ``p`` (for the reductor's factor stripping and for the
 non-degeneracy checks: no rule denominator or leading coefficient vanishes there, no two named
@@ -57,9 +66,19 @@ from dataclasses import dataclass, field, replace
 from enum import StrEnum
 
 import flint
-from flint.utils.flint_exceptions import DomainError
 
-from bracketalg.errors import TooExpensiveError
+from bracketalg.algebra.multimodular import UnluckyPrime
+from bracketalg.deadline import Deadline
+from bracketalg.errors import DeadlineExceeded, TooExpensiveError
+from bracketalg.geometry.instances import (
+    Coincidence,
+    FloatPolys,
+    NoInstance,
+    alternative_choices,
+    every_root,
+    modular_instance,
+    quadratic_coefficients,
+)
 from bracketalg.geometry.reductor import (
     I_UNIT,
     ReductorSet,
@@ -67,13 +86,23 @@ from bracketalg.geometry.reductor import (
     coefficients_in,
     pseudo_remainder,
 )
+from bracketalg.geometry.splitting import (
+    SPLIT_SHARE,
+    SPLIT_TERMS,
+    share_of,
+    split_quadratic,
+    square_root,
+)
 
 __all__ = [
     "ENUMERATED",
     "FLOAT_ZERO",
     "MAX_BRANCHES",
+    "MAX_RESOLVED",
     "MAX_SUBSETS",
     "MAX_TERMS",
+    "ZERO_TEST_PRIMES",
+    "ZERO_TEST_SHARE",
     "Branch",
     "BranchVerdict",
     "Coincidence",
@@ -94,6 +123,12 @@ __all__ = [
 MAX_BRANCHES = 64
 MAX_SUBSETS = 64
 MAX_TERMS = 20_000
+
+#: the share of the time left that the multi-modular test of a branch may take
+ZERO_TEST_SHARE = 0.25
+
+#: the most primes the multi-modular test of a branch may need (its bound is known first)
+ZERO_TEST_PRIMES = 4
 
 
 @dataclass(frozen=True)
@@ -121,10 +156,6 @@ class Branch:
             text += (f" (each of {', '.join(self.alternatives)} either the second intersection "
                      "or the point it was drawn through)")
         return text
-
-
-class Coincidence(str):
-    """A reason for a degenerate branch that is a coincidence of two named points."""
 
 
 class Evidence(StrEnum):
@@ -235,18 +266,6 @@ def to_parameters(
     return frac
 
 
-def _square_root(poly):
-    """The square root of ``poly`` in ZZ[params], or None."""
-    if poly == 0:
-        return poly
-    if poly.leading_coefficient() < 0:
-        return None
-    try:
-        return poly.sqrt()
-    except DomainError:  # not a perfect square
-        return None
-
-
 # -- branches ------------------------------------------------------------------------------
 
 
@@ -285,6 +304,8 @@ def _same_point(red: ReductorSet, n: str, r: Rule) -> Rule:
 
 
 def _branches(red: ReductorSet, auxiliary, max_branches: int, defer: bool) -> list[Branch]:
+    # one share of the time left for every splitting of the rules on all branches together
+    splits = share_of(red.deadline, SPLIT_SHARE)
     partial = [_Partial(dict(red.rules), [], [])]
     deferred: list[str] = []
     for n in red.plan.order:
@@ -297,7 +318,7 @@ def _branches(red: ReductorSet, auxiliary, max_branches: int, defer: bool) -> li
             out = partial
         for br in [] if through and defer else partial:
             if r.kind == "implicit":
-                out.extend(_split_implicit(red, br, n, r))
+                out.extend(_split_implicit(red, br, n, r, splits))
             elif through:
                 out.append(br)
                 out.append(
@@ -321,8 +342,9 @@ def _branches(red: ReductorSet, auxiliary, max_branches: int, defer: bool) -> li
     ]
 
 
-def _split_implicit(red: ReductorSet, br: _Partial, n: str, r: Rule) -> list[_Partial]:
-    a, b, c = _triple(red, r)
+def _split_implicit(red: ReductorSet, br: _Partial, n: str, r: Rule, splits: Deadline
+                    ) -> list[_Partial]:
+    a, b, c = quadratic_coefficients(red, r)
     u = r.implicit_var
     if a == 0:  # linear: one rational root
         return [_with_root(br, n, r, -c, b, f"{u} = -c/b (a linear rule)")]
@@ -337,7 +359,18 @@ def _split_implicit(red: ReductorSet, br: _Partial, n: str, r: Rule) -> list[_Pa
             zero = False
         if zero:
             return [_with_root(br, n, r, -b, 2 * a, f"{u} = -b/(2a) (a double root)")]
-    found = _staged_root(red, br, n, delta)
+    split = None
+    if point is not None:  # the forward relation factored (geometry.splitting)
+        try:
+            split = split_quadratic(red, br.rules, point, n, [m for m, *_ in br.unsplit],
+                                    deadline=splits)
+        except TooExpensiveError:
+            split = None
+    if split is not None and split.roots:
+        return [_with_root(br, n, r, x.numerator, x.denominator, x.text) for x in split.roots]
+    found = "irreducible" if split is not None and split.irreducible else None
+    if found is None:
+        found = _staged_root(red, br, n, delta)
     if found is None:
         try:
             roots = _factor_roots(red, br, n, r, (a, b, c))
@@ -388,7 +421,8 @@ def _factor_roots(red: ReductorSet, br: _Partial, n: str, r: Rule, coeffs):
         return None
     (im,) = used
     m = kept[im]
-    fm = _cleared([to_parameters(red, br.rules, x, keep=True) for x in _triple(red, red.rules[m])])
+    fm = _cleared([to_parameters(red, br.rules, x, keep=True)
+                   for x in quadratic_coefficients(red, red.rules[m])])
     ui = red.index[r.implicit_var]
     x, y = red.gens[r.implicit_var], red.gens[red.rules[m].implicit_var]
     A, B, C = _cleared([fa, fb, fc])
@@ -408,13 +442,6 @@ def _factor_roots(red: ReductorSet, br: _Partial, n: str, r: Rule, coeffs):
         # the two roots: -l0/l1 and -B/A + l0/l1 = (-B l1 + A l0) / (A l1)
         return [(-l0, l1, m), (-B * l1 + A * l0, A * l1, m)]
     return None
-
-
-def _triple(red: ReductorSet, r: Rule) -> tuple:
-    """``(a, b, c)`` of the implicit rule ``a u^2 + b u + c`` (zeros included)."""
-    cs = coefficients_in(r.implicit, red.index[r.implicit_var])
-    zero = red.ctx.constant(0)
-    return cs.get(2, zero), cs.get(1, zero), cs.get(0, zero)
 
 
 def _staged_root(red: ReductorSet, br: _Partial, n: str, delta):
@@ -468,7 +495,7 @@ def _staged_root(red: ReductorSet, br: _Partial, n: str, delta):
             for m, *_ in subset:
                 pj, qj = fracs[m]
                 prod, den = prod * pj * qj, den * pj
-            t = _square_root(prod)
+            t = square_root(prod)
             if t is not None:
                 return t, den, subset
     complete = len(subsets) == 2 ** len(unsplit) and not skipped
@@ -490,7 +517,7 @@ def _residues(red: ReductorSet, rules, n: str, delta, tries: int = 12):
     order = red.plan.order[: red.plan.order.index(n)]
     zeros, last = True, None
     for _ in range(tries):
-        point, _ = _modular(red, rules, rng, (), tries=1, order=order)
+        point, _ = modular_instance(red, rules, rng, (), tries=1, order=order)
         if point is None:
             continue
         last = point
@@ -517,171 +544,6 @@ def _with_root(br: _Partial, n: str, r: Rule, num, den, text: str) -> _Partial:
 # -- instances ----------------------------------------------------------------------------
 
 
-class _NoInstance(Exception):
-    """A denominator or leading coefficient vanishes, or a root does not exist, here."""
-
-
-def _fill(red: ReductorSet, r: Rule, vec: list, ev, div, value=None) -> None:
-    """Set the coordinates of one object in ``vec``; ``value``: the chosen root of an
-    implicit rule."""
-    if r.kind == "implicit":
-        vec[red.index[r.implicit_var]] = value
-    if r.second:
-        d = ev(r.second_denominator, vec)
-        for v, num in zip(r.second, r.second_numerators, strict=True):
-            vec[red.index[v]] = div(ev(num, vec), d)
-    if r.dependent:
-        d = ev(r.denominator, vec)
-        for v, num in zip(r.dependent, r.numerators, strict=False):
-            vec[red.index[v]] = div(ev(num, vec), d)
-
-
-def _quadratic_at(red: ReductorSet, r: Rule, vec: list, ev) -> tuple:
-    """``(a, b, b^2 - 4ac)`` of an implicit rule at ``vec``."""
-    a, b, c = (ev(k, vec) for k in _triple(red, r))
-    if a == 0:
-        raise _NoInstance("the leading coefficient of an implicit rule vanishes")
-    return a, b, b * b - 4 * a * c
-
-
-def _forward(
-    red: ReductorSet,
-    rules: Mapping[str, Rule],
-    vec: list,
-    ev,
-    div,
-    sqrt,
-    order: Sequence[str] | None = None,
-):
-    """Fill ``vec`` (random values of every variable) with the branch's dependent values,
-    from the first object to the last (of ``order``, a prefix of the plan's); an unsplit
-    rule takes the root ``(-b + sqrt(D)) / 2a``."""
-    for n in red.plan.order if order is None else order:
-        r = rules[n]
-        value = None
-        if r.kind == "implicit":
-            a, b, disc = _quadratic_at(red, r, vec, ev)
-            value = div(-b + sqrt(disc), 2 * a)
-        _fill(red, r, vec, ev, div, value)
-    return vec
-
-
-def _every_root(
-    red: ReductorSet, rules, vec: list, ev, div, roots, leaf, start: int = 0, alternatives=None
-) -> bool:
-    """Depth-first over the choices of the roots of the implicit rules (``roots(D)``: the
-    square roots of ``D`` that exist in the field, none where it has none) and of the
-    ``alternatives`` (object -> its other rule), from the object ``start`` of the plan's order
-    on; True as soon as ``leaf(vec)`` is (``vec`` complete).  A path on which a denominator or
-    leading coefficient vanishes is dropped."""
-    alternatives = alternatives or {}
-    order = red.plan.order
-    for k in range(start, len(order)):
-        r = rules[order[k]]
-        if order[k] in alternatives:
-            for rule in (r, alternatives[order[k]]):
-                branch = list(vec)
-                try:
-                    _fill(red, rule, branch, ev, div)
-                except (_NoInstance, ZeroDivisionError, OverflowError):
-                    continue
-                if _every_root(red, rules, branch, ev, div, roots, leaf, k + 1, alternatives):
-                    return True
-            return False
-        if r.kind != "implicit":
-            try:
-                _fill(red, r, vec, ev, div)
-            except (_NoInstance, ZeroDivisionError, OverflowError):
-                return False
-            continue
-        try:
-            a, b, disc = _quadratic_at(red, r, vec, ev)
-        except _NoInstance:
-            return False
-        for root in roots(disc):
-            branch = list(vec)
-            try:
-                _fill(red, r, branch, ev, div, div(-b + root, 2 * a))
-            except (_NoInstance, ZeroDivisionError, OverflowError):
-                continue
-            if _every_root(red, rules, branch, ev, div, roots, leaf, k + 1, alternatives):
-                return True
-        return False
-    return leaf(vec)
-
-
-def _modular(
-    red: ReductorSet,
-    rules,
-    rng: random.Random,
-    named: Sequence[str],
-    tries: int = 8,
-    order: Sequence[str] | None = None,
-):
-    """An instance mod p of the branch, or the reason why none was found (a vanishing
-    denominator or two named points that coincide at every try)."""
-    p = red.p
-
-    def div(x, d):
-        if d % p == 0:
-            raise _NoInstance("a rule's denominator vanishes")
-        return x * pow(d, -1, p) % p
-
-    def sqrt(x):
-        return int(flint.nmod(x % p, p).sqrt())
-
-    why = ""
-    for _ in range(tries):
-        red.deadline.check()
-        vec = [rng.randrange(1, p) for _ in red.ring.names]
-        vec[red.index[I_UNIT]] = 0
-        try:
-            vec = _forward(red, rules, vec, lambda f, v: int(f(*v)) % p, div, sqrt, order)
-        except _NoInstance as exc:
-            why = str(exc)
-            continue
-        except DomainError:  # no square root mod p at this instance
-            continue
-        pts = {n: tuple(vec[red.index[c]] for c in red.coords[n]) for n in named}
-        same = [(x, y) for x, y in itertools.combinations(named, 2) if pts[x] == pts[y]]
-        if same:
-            why = Coincidence(f"{same[0][0]} = {same[0][1]}")
-            continue
-        return tuple(vec), ""
-    return None, why or "no instance mod p"
-
-
-class _FloatPolys:
-    """Floating-point evaluation of flint polynomials (terms cached per polynomial): the
-    value, and the scale ``sum |c m(vec)|`` against which a value counts as zero."""
-
-    def __init__(self) -> None:
-        self._cache: dict[int, tuple] = {}
-
-    def _terms(self, poly) -> list:
-        key = id(poly)
-        if key not in self._cache:
-            terms = [
-                (float(c), [(i, int(e)) for i, e in enumerate(exps) if e])
-                for exps, c in poly.to_dict().items()
-            ]
-            self._cache[key] = (poly, terms)  # the polynomial kept alive: ids stay unique
-        return self._cache[key][1]
-
-    def _monomials(self, poly, vec):
-        for c, mon in self._terms(poly):
-            t = c
-            for i, e in mon:
-                t *= vec[i] ** e
-            yield t
-
-    def __call__(self, poly, vec) -> float:
-        return sum(self._monomials(poly, vec))
-
-    def scale(self, poly, vec) -> float:
-        return sum(abs(t) for t in self._monomials(poly, vec))
-
-
 def _real_instance(red: ReductorSet, br: Branch, rays, rng: random.Random, draws: int = 12) -> bool:
     """Whether a seeded random real instance of the branch has real roots and satisfies the
     ray conditions (``d -> (b, a, c)``: ``(d - b).(c - b) > 0``)."""
@@ -702,7 +564,7 @@ def instantiate(
     for k, br in enumerate(brs):
         red.deadline.check()
         rng = random.Random(seed * 1000 + k)
-        point, why = _modular(red, br.rules, rng, [n for n in named if n in red.coords])
+        point, why = modular_instance(red, br.rules, rng, [n for n in named if n in red.coords])
         real = _real_instance(red, br, rays or {}, rng) if point is not None else False
         out.append(replace(br, point=point, degenerate=str(why) if point is None else "",
                            coincident=point is None and isinstance(why, Coincidence), real=real))
@@ -733,6 +595,9 @@ class Enumeration:
     failure_probability: float
     detail: str
     point: tuple[int, ...] | None = field(default=None, repr=False)  # the first witness
+    #: the sets of alternatives (objects taking ``x = Y``) that make every goal vanish at the
+    #: first witness (:func:`~bracketalg.geometry.instances.alternative_choices`)
+    choices: tuple[tuple[str, ...], ...] = ()
 
 
 def _proved_degree(red: ReductorSet, br: Branch, polys: Sequence) -> int | None:
@@ -788,7 +653,7 @@ def enumerate_roots(
     def div(x, d):
         d %= p
         if d == 0:
-            raise _NoInstance("a denominator vanishes")
+            raise NoInstance("a denominator vanishes")
         return x * pow(d, -1, p) % p
 
     pruned = [False]
@@ -826,7 +691,7 @@ def enumerate_roots(
         vec = [rng.randrange(1, p) for _ in red.ring.names]
         vec[red.index[I_UNIT]] = 0
         pruned[0] = False
-        if _every_root(red, br.rules, vec, ev, div, roots, found, 0, br.alternatives):
+        if every_root(red, br.rules, vec, ev, div, roots, found, 0, br.alternatives):
             witnesses += 1
         elif not pruned[0]:
             refuting += 1
@@ -850,7 +715,11 @@ def enumerate_roots(
            f"{'heuristic' if proved is None else 'proved'} bound {bound:.1e})")
     how += ("; a real instance with such a choice (the goals zero to 1e-7, named points "
             "distinct)" if real else "; no real instance with such a choice found")
-    return Enumeration("holds", witnesses, real, bound, how, first[0])
+    choices = ()
+    if br.alternatives:
+        choices = tuple(alternative_choices(red, br.rules, first[0], ev, div, roots, leaf,
+                                            br.alternatives))
+    return Enumeration("holds", witnesses, real, bound, how, first[0], choices)
 
 
 def real_witness(
@@ -876,11 +745,11 @@ def _real_choice(red, br, parts, named, rays, positive, rng, draws: int = 24) ->
     """A seeded real instance of ``br`` and choice of its roots where the goal polynomials
     ``parts`` vanish (to :data:`FLOAT_ZERO`), the named points are distinct, the rays hold
     and every ``positive`` sign polynomial is positive (non-negative when not strict)."""
-    ev = _FloatPolys()
+    ev = FloatPolys()
 
     def div(x, d):
         if abs(d) < 1e-300:
-            raise _NoInstance("a denominator vanishes")
+            raise NoInstance("a denominator vanishes")
         return x / d
 
     def roots(x):
@@ -912,7 +781,7 @@ def _real_choice(red, br, parts, named, rays, positive, rng, draws: int = 24) ->
     for _ in range(draws):
         vec = [rng.uniform(-2.0, 2.0) for _ in red.ring.names]
         vec[red.index[I_UNIT]] = 0.0
-        if _every_root(red, br.rules, vec, ev, div, roots, leaf, 0, br.alternatives):
+        if every_root(red, br.rules, vec, ev, div, roots, leaf, 0, br.alternatives):
             return True
     return False
 
@@ -948,7 +817,7 @@ def reduce_on_branch(
     try:
         rems = [sub.reduce(q, max_terms).remainder for q in polys]
     except TooExpensiveError as exc:
-        return "unknown", str(exc)
+        return _zero_test(red, sub, br, polys, exc)
     if all(g == 0 for g in rems):
         return "holds", "reduces to zero on the branch"
     if br.closed:
@@ -963,6 +832,31 @@ def reduce_on_branch(
     except TooExpensiveError as exc:
         return "unknown", str(exc)
     return "unknown", "zero norm on a branch that may split further"
+
+
+def _zero_test(red: ReductorSet, sub: ReductorSet, br: Branch, polys: Sequence,
+               exc: TooExpensiveError):
+    """``reduce_on_branch``'s verdict when the reduction is too large: on a branch whose
+    rules are all rational (no unsplit root, no alternative), the multi-modular zero test of
+    the reductor set (``zero_test_of``, with a proved coefficient bound) where it has one,
+    in :data:`ZERO_TEST_SHARE` of the time left and with at most :data:`ZERO_TEST_PRIMES`
+    primes (without a deadline, with the exact forward values up to
+    :data:`~bracketalg.geometry.splitting.SPLIT_TERMS` terms as its inputs)."""
+    test_of = getattr(sub, "zero_test_of", None)
+    if test_of is None or br.unsplit or br.alternatives:
+        return "unknown", str(exc)
+    sub.deadline = share_of(red.deadline, ZERO_TEST_SHARE)
+    try:
+        unlimited = red.deadline.remaining() == math.inf  # larger exact inputs then
+        test = test_of(polys, SPLIT_TERMS if unlimited else None, max_primes=ZERO_TEST_PRIMES)
+    except (TooExpensiveError, UnluckyPrime) as again:
+        return "unknown", f"{exc}; the multi-modular test: {again}"
+    except DeadlineExceeded:
+        red.deadline.check()  # over for the caller too; else the test's share only
+        return "unknown", f"{exc}; the multi-modular test did not end in its share of the time"
+    if test is None:
+        return "unknown", f"{exc}; the multi-modular test does not prove the goals zero"
+    return "holds", f"zero on the branch by the multi-modular test ({test.describe()})"
 
 
 @dataclass(frozen=True)
@@ -1019,6 +913,10 @@ def decide(
                 verdicts.append(BranchVerdict(br, "fails", why))
         else:  # the instance's component is not known: every choice of the roots is tried
             found = enumerate_roots(red, br, goal_polys, named=named, rays=rays, seed=seed)
+            resolved = _resolved(red, br, found, goal_polys, named=named, rays=rays, seed=seed)
+            if resolved is not None:
+                verdicts.append(resolved)
+                continue
             status = "holds" if found.status == "holds" else "unknown"
             # the witness lies on the goals' component: factors are stripped there
             br = replace(br, real=found.real, point=found.point or br.point)
@@ -1026,6 +924,41 @@ def decide(
                                           found.failure_probability, Evidence.ENUMERATED))
     dec = _summarize(tuple(verdicts), False)
     return confirm(red, dec, goal_polys) if exact else dec
+
+
+#: at most this many sets of alternatives are tried as a component of their own
+MAX_RESOLVED = 4
+
+
+def _resolved(red: ReductorSet, br: Branch, found: Enumeration, goal_polys, *, named, rays,
+              seed: int) -> BranchVerdict | None:
+    """The component of an open branch whose quadratics are all split (``br.unsplit`` empty)
+    on which the enumeration ``found`` made the goals vanish: the branch with each chosen
+    alternative ``x = Y`` as its rule and the other second intersections as they are --
+    rational rules, a field -- screened at its own instance (the verdict of a closed branch,
+    for :func:`confirm` to reduce exactly); None when no such choice has a real instance
+    where the goals vanish."""
+    if found.status != "holds" or br.unsplit or not br.alternatives:
+        return None
+    polys = [q for g in goal_polys for q in g]
+    for choice in found.choices[:MAX_RESOLVED]:
+        red.deadline.check()
+        rules = {**br.rules, **{x: br.alternatives[x] for x in choice}}
+        words = (*br.choices, *(f"{x} = {red.known[x]}" for x in choice))
+        if not choice:
+            words = (*words, "every point the second intersection")
+        (nb,) = instantiate(red, [Branch(rules, words, (), True)], named=named, rays=rays,
+                            seed=seed)
+        if nb.point is None or not nb.real:
+            continue
+        if all(vanishes_at_point(red, nb, g) for g in goal_polys):
+            degree = _proved_degree(red, nb, polys)
+            if degree is None:
+                degree = max((red.degree_bound(q) for q in polys), default=1)
+            return BranchVerdict(nb, "holds", "vanishes at an instance mod p of the component "
+                                 "the enumeration found", min(1.0, max(degree, 1) / red.p),
+                                 Evidence.SCREENED)
+    return None
 
 
 def confirm(red: ReductorSet, dec: Decision, goal_polys: Sequence[Sequence]) -> Decision:
