@@ -25,6 +25,7 @@ on python-flint ``fmpz_mpoly``; what remains is a polynomial in the free paramet
 from __future__ import annotations
 
 import copy
+import math
 from collections.abc import Sequence
 from dataclasses import dataclass, field, replace
 from functools import cached_property
@@ -44,6 +45,7 @@ from bracketalg.geometry.planner import plan as make_plan
 
 __all__ = [
     "I_UNIT",
+    "STRIP_TERMS_PER_SECOND",
     "S_TMP",
     "Reduction",
     "ReductorSet",
@@ -53,6 +55,7 @@ __all__ = [
     "display_name",
     "pseudo_remainder",
     "reductor_set",
+    "resultant_terms",
 ]
 
 I_UNIT = "i_unit"  # the symbolic square root of -1 (rule i_unit^2 + 1 = 0) for brackets with I, J
@@ -536,12 +539,39 @@ class ReductorSet:
         """Reduce ``poly`` (in the coordinates) to a polynomial in the free parameters.
 
         :attr:`deadline` is checked after each elimination step
-        (:class:`~bracketalg.errors.DeadlineExceeded`)."""
+        (:class:`~bracketalg.errors.DeadlineExceeded`).  Under a finite deadline, a step is
+        not started when it cannot fit (flint's C code is not interrupted): a resultant whose
+        proved term bound (:func:`resultant_terms`) exceeds ``max_terms`` raises
+        :class:`~bracketalg.errors.TooExpensiveError` before it is computed, and only a
+        polynomial of at most :data:`STRIP_TERMS_PER_SECOND` terms per second left is
+        factored (a larger one keeps its content only, as past the size limit)."""
         deadline = self.deadline
         conditions: dict[str, None] = dict.fromkeys(self.gauge.conditions)
         implicit_used = False
         stripped = 0
-        g, stripped = self._strip(poly) if poly != 0 else (poly, 0)
+        bounded = deadline.remaining() != float("inf")
+
+        def strip(g):
+            if not bounded:
+                return self._strip(g)
+            return self._strip(g, min(30000, int(STRIP_TERMS_PER_SECOND * deadline.remaining())))
+
+        def eliminate(g, v, den, num, n):
+            if bounded and resultant_terms(g, self.index[v], den, num) > max_terms:
+                raise TooExpensiveError(
+                    f"exact reduction would exceed {max_terms} terms at {n}; "
+                    "the probabilistic check still applies"
+                )
+            g = g.resultant(den * self.gens[v] - num, v)
+            deadline.check()
+            if len(g) > max_terms:
+                raise TooExpensiveError(
+                    f"exact reduction exceeds {max_terms} terms at {n}; "
+                    "the probabilistic check still applies"
+                )
+            return self._divide_out(g, den)
+
+        g, stripped = strip(poly) if poly != 0 else (poly, 0)
         for n in reversed(self.plan.order):
             r = self.rules[n]
             if r.kind == "free" or g == 0:
@@ -549,20 +579,12 @@ class ReductorSet:
             used = False
             for v, num in zip(r.dependent, r.numerators, strict=False):
                 if self.index[v] in _support(g):
-                    g = g.resultant(r.denominator * self.gens[v] - num, v)
-                    deadline.check()
-                    if len(g) > max_terms:
-                        raise TooExpensiveError(
-                            f"exact reduction exceeds {max_terms} terms at {n}; "
-                            "the probabilistic check still applies"
-                        )
-                    g, k = self._divide_out(g, r.denominator)
+                    g, k = eliminate(g, v, r.denominator, num, n)
                     stripped += k
                     used = True
             for v, num in zip(r.second, r.second_numerators, strict=True):
                 if self.index[v] in _support(g):
-                    g = g.resultant(r.second_denominator * self.gens[v] - num, v)
-                    g, k = self._divide_out(g, r.second_denominator)
+                    g, k = eliminate(g, v, r.second_denominator, num, n)
                     stripped += k
                     used = True
             if r.kind == "implicit" and self.index[r.implicit_var] in _support(g):
@@ -573,7 +595,7 @@ class ReductorSet:
                 if r.condition and not (r.denominator.is_constant() and not r.second):
                     conditions[r.condition] = None
                 if g != 0:
-                    g, k = self._strip(g)
+                    g, k = strip(g)
                     stripped += k
         if self.index[I_UNIT] in _support(g):
             i = self.gens[I_UNIT]
@@ -718,3 +740,32 @@ def reductor_set(config: Configuration, plan: Plan | None = None, *, seed: int =
     if plan is None:
         plan = make_plan(config, seed=seed)
     return ReductorSet(config, plan, gauge=gauge)
+
+
+#: under a finite deadline, the most terms per second left that the elimination factors (the
+#: factorisation is not interrupted; a larger polynomial keeps its content only)
+STRIP_TERMS_PER_SECOND = 10_000
+
+
+def resultant_terms(g, i: int, den, num) -> int:
+    """A proved bound on the number of terms of ``Res_{x_i}(g, den x_i - num)``.
+
+    With ``g = sum_j c_j x_i^j`` of degree ``k`` in ``x_i``, the resultant is
+    ``(-1)^k sum_j c_j num^j den^(k - j)`` (the Sylvester matrix of a linear polynomial): at
+    most ``sum_j len(c_j) M(num, j) M(den, k - j) <= len(g) max_j M(num, j) M(den, k - j)``
+    terms, ``M(f, j) = C(len(f) + j - 1, j)`` the number of multisets of ``j`` of ``f``'s
+    terms (a bound on the terms of ``f^j``).  No pass over ``g``'s terms.
+
+    Examples
+    --------
+    >>> import flint
+    >>> ctx = flint.fmpz_mpoly_ctx.get(("x", "y", "z"), "lex")
+    >>> x, y, z = ctx.gens()
+    >>> g = x**3 + y * x + 1
+    >>> r = g.resultant(z * x - (y + 1), "x")
+    >>> len(r), resultant_terms(g, 0, z, y + 1)
+    (7, 12)
+    """
+    k = g.degrees()[i]
+    return len(g) * max(math.comb(len(num) + j - 1, j) * math.comb(len(den) + k - j - 1, k - j)
+                        for j in range(k + 1))
