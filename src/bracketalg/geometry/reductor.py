@@ -744,7 +744,7 @@ def reductor_set(config: Configuration, plan: Plan | None = None, *, seed: int =
 
 #: under a finite deadline, the most terms per second left that the elimination factors (the
 #: factorisation is not interrupted; a larger polynomial keeps its content only)
-STRIP_TERMS_PER_SECOND = 10_000
+STRIP_TERMS_PER_SECOND = 3_000
 
 
 def resultant_terms(g, i: int, den, num) -> int:
@@ -766,6 +766,8 @@ def resultant_terms(g, i: int, den, num) -> int:
     >>> len(r), resultant_terms(g, 0, z, y + 1)
     (7, 12)
     """
+    def multisets(f, j: int) -> int:
+        return 1 if j == 0 else math.comb(len(f) + j - 1, j)
+
     k = g.degrees()[i]
-    return len(g) * max(math.comb(len(num) + j - 1, j) * math.comb(len(den) + k - j - 1, k - j)
-                        for j in range(k + 1))
+    return len(g) * max(multisets(num, j) * multisets(den, k - j) for j in range(k + 1))
