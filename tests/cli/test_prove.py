@@ -6,6 +6,7 @@ import json
 from pathlib import Path
 
 from bracketalg.cli import main
+from bracketalg.geometry import checker
 
 EXAMPLES = Path(__file__).resolve().parents[2] / "examples"
 
@@ -88,3 +89,29 @@ def test_prove_without_an_order_names_the_cause(capsys, tmp_path):
     assert len(err.strip().splitlines()) == 3 and "m cannot be built one at a time" in err
     assert main(["prove", "--verbose", str(f)]) == 3
     assert len(capsys.readouterr().err.strip().splitlines()) > 3
+
+
+def test_prove_no_gauge_same_verdicts(capsys, monkeypatch):
+    """``--no-gauge``: the provers the strategy builds fix no gauge (observed on each
+    reductor set), and every goal gets the verdict and certified method it gets with it."""
+    gauges = []
+    init = checker.Prover.__init__
+
+    def spy(self, *a, **k):
+        init(self, *a, **k)
+        gauges.append(bool(self.reductor.gauge.fixes))
+
+    monkeypatch.setattr(checker.Prover, "__init__", spy)
+    verdicts = {}
+    for flags in ([], ["--no-gauge"]):
+        gauges.clear()
+        assert main(["prove", str(EXAMPLES / "euler_line.geo"), "--json", *flags]) == 0
+        data = json.loads(capsys.readouterr().out)
+        verdicts[bool(flags)] = [(g["goal"], g["holds"], g["method"]) for g in data["goals"]]
+        assert gauges and all(gauges) != bool(flags) and any(gauges) != bool(flags)
+    assert verdicts[False] == verdicts[True]
+    assert all(m in ("exact", "probabilistic+exact") for _, _, m in verdicts[True])
+    # a false goal is refuted without the gauge too
+    rc = main(["prove", str(EXAMPLES / "euler_line.geo"), "perpendicular A B A C",
+               "--no-gauge"])
+    assert rc == 1 and "FALSE" in capsys.readouterr().out

@@ -11,7 +11,7 @@ from hypothesis import strategies as st
 
 from bracketalg.errors import InputError
 from bracketalg.geometry.config import read_configuration
-from bracketalg.geometry.prove import Prover, prove, prove_all
+from bracketalg.geometry.prove import Prover, prove, prove_all, prove_configuration
 from bracketalg.geometry.strategy import Task, make_prover
 
 EXAMPLES = Path(__file__).resolve().parents[2] / "examples"
@@ -194,3 +194,15 @@ def test_equilateral_triangle_goals():
     assert prove(cfg, "equal_distance C A C B", exact=True).holds
     res = prove(cfg, "perpendicular A B A C")
     assert not res.holds and res.counterexample["field"].startswith("GF(")  # no rational one
+
+
+def test_prove_with_and_without_the_gauge_same_status():
+    """``gauge=False`` keeps every verdict: Euler's line proved (certified) and a false
+    perpendicularity refuted, with and without the gauge."""
+    cfg = read_configuration(EXAMPLES / "euler_line.geo")
+    on, off = (prove_configuration(cfg, gauge=g) for g in (True, False))
+    assert on.status == off.status == "proved"
+    assert [r.holds for r in on.goals] == [r.holds for r in off.goals] == [True, True]
+    assert all(r.method in ("exact", "probabilistic+exact") for r in off.goals)
+    false = [prove_configuration(cfg, ["perpendicular A B A C"], gauge=g) for g in (True, False)]
+    assert [r.goals[0].holds for r in false] == [False, False]

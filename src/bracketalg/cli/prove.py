@@ -10,6 +10,7 @@ from bracketalg.alphageometry import find_problem, prove_problem, read_problems
 from bracketalg.cli import EXIT_FALSE, EXIT_INFEASIBLE, EXIT_OK
 from bracketalg.cli._options import SEED, int_range
 from bracketalg.errors import InfeasibleError, InputError
+from bracketalg.geometry.checker import gauge_switched
 from bracketalg.geometry.formats.geo import read_configuration
 from bracketalg.geometry.goals import parse_goal
 from bracketalg.geometry.strategy import Task, decide
@@ -43,6 +44,10 @@ def register(subparsers) -> None:
     p.add_argument("--seed", type=SEED, default=0, help="seed of the random instances")
     p.add_argument("--trials", type=int_range(1, 10_000), default=2,
                    help="random instances per goal (1 to 10000; default 2)")
+    p.add_argument("--no-gauge", dest="gauge", action="store_false",
+                   help="do not fix the coordinates of the first free points (the gauge the "
+                   "configuration's symmetry group allows): every free coordinate a parameter; "
+                   "the same verdicts, larger reductions")
     mode = p.add_mutually_exclusive_group()
     mode.add_argument("--exact", action="store_true",
                       help="accept certified verdicts only (exact reduction or deterministic "
@@ -53,8 +58,14 @@ def register(subparsers) -> None:
 
 def run(args) -> int:
     """Decide the goals (:func:`bracketalg.geometry.strategy.decide`); exit 0 when proved."""
-    if args.format == "alphageometry":
-        return run_problem(args)
+    with gauge_switched(getattr(args, "gauge", True)):
+        if args.format == "alphageometry":
+            return run_problem(args)
+        return _run_configuration(args)
+
+
+def _run_configuration(args) -> int:
+    """A native configuration file's goals (and those of the command line)."""
     config = read_configuration(args.file)
     goals = list(config.goals) + [parse_goal(g, config) for g in args.goals]
     if not goals:

@@ -20,7 +20,7 @@ from concurrent.futures import Executor
 
 from bracketalg.deadline import NEVER, Deadline
 from bracketalg.errors import DeadlineExceeded, InfeasibleError
-from bracketalg.geometry.checker import ProofResult, Prover, check_trials
+from bracketalg.geometry.checker import ProofResult, Prover, check_trials, gauge_switched
 from bracketalg.geometry.config import Configuration, Goal
 from bracketalg.geometry.goals import parse_goal, sign_goals
 from bracketalg.geometry.planner import Plan
@@ -40,6 +40,7 @@ def prove_configuration(
     exact: bool | str = "auto",
     plan: Plan | None = None,
     deadline: Deadline = NEVER,
+    gauge: bool = True,
 ) -> ProblemResult:
     """Decide the goals (default: the file's ``prove`` lines) together.
 
@@ -53,6 +54,10 @@ def prove_configuration(
         As for :func:`bracketalg.geometry.strategy.decide`.
     plan : Plan, optional
         A constructive order to use as is.
+    gauge : bool
+        Fix the coordinates of the first free points as the configuration's symmetry group
+        allows (:mod:`bracketalg.geometry.gauge`; default); False: every free coordinate is
+        a parameter (the verdicts are the same, the reductions larger).
 
     Returns
     -------
@@ -68,7 +73,8 @@ def prove_configuration(
     todo = None if goals is None else [parse_goal(g, config) if isinstance(g, str) else g
                                        for g in goals]
     task = Task.of(config, todo, plan=plan)
-    return decide(task, deadline, seed=seed, trials=trials, exact=exact)
+    with gauge_switched(gauge):
+        return decide(task, deadline, seed=seed, trials=trials, exact=exact)
 
 
 def prove(
@@ -80,6 +86,7 @@ def prove(
     exact: bool | str = "auto",
     plan: Plan | None = None,
     deadline: Deadline = NEVER,
+    gauge: bool = True,
 ):
     """Check ``goal`` (a :class:`Goal` or its ``.geo`` text, e.g. ``"collinear A B C"``).
 
@@ -89,7 +96,7 @@ def prove(
         The configuration.
     goal : Goal or str
         The goal.
-    seed, trials, exact, plan, deadline
+    seed, trials, exact, plan, deadline, gauge
         As for :func:`prove_configuration`.
 
     Returns
@@ -115,7 +122,7 @@ def prove(
     (True, False)
     """
     res = prove_configuration(config, [goal], seed=seed, trials=trials, exact=exact,
-                              plan=plan, deadline=deadline)
+                              plan=plan, deadline=deadline, gauge=gauge)
     if res.no_order:
         raise InfeasibleError(res.note)
     if res.status == Status.TIMEOUT:
