@@ -41,14 +41,30 @@ def is_identifier(name: str) -> bool:
 
 def coefficients_in(poly, index: int) -> dict[int, object]:
     """A flint ``fmpz_mpoly`` / ``fmpq_mpoly`` as a polynomial in variable ``index``:
-    degree -> coefficient (a polynomial of the same context, free of that variable)."""
-    ctx = poly.context()
-    parts: dict[int, dict] = {}
-    for exps, c in poly.to_dict().items():
-        e = list(exps)
-        d, e[index] = e[index], 0
-        parts.setdefault(d, {})[tuple(e)] = c
-    return {d: ctx.from_dict(t) for d, t in parts.items()}
+    degree -> coefficient (a polynomial of the same context, free of that variable; the
+    degrees with a zero coefficient left out).  In flint's C code, no pass over the terms
+    here: the constant coefficient by evaluation at 0, then ``(f - c) / x`` (exact).
+
+    >>> import flint
+    >>> ctx = flint.fmpz_mpoly_ctx.get(("x", "y"), "degrevlex")
+    >>> x, y = ctx.gens()
+    >>> coefficients_in(3 * x**2 * y + x**2 - 2 * y + 5, 0)
+    {0: -2*y + 5, 2: 3*y + 1}
+    """
+    if poly == 0:
+        return {}
+    name = poly.context().names()[index]
+    x = poly.context().gens()[index]
+    out = {}
+    for k in range(poly.degrees()[index] + 1):
+        c = poly.subs({name: 0})
+        if c != 0:
+            out[k] = c
+            poly = poly - c
+        if poly == 0:
+            break
+        poly = poly / x
+    return out
 
 
 def pseudo_division(poly, q, index: int):
