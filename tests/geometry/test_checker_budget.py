@@ -10,6 +10,7 @@ from __future__ import annotations
 
 import random
 import time
+from pathlib import Path
 
 import flint
 import pytest
@@ -21,9 +22,15 @@ from bracketalg.errors import TooExpensiveError
 from bracketalg.geometry.goals import goal_polynomials
 from bracketalg.geometry.reductor import I_UNIT, ReductorSet, resultant_terms
 from bracketalg.geometry.strategy import choose_goals, make_prover
+from bracketalg.geometry import checker
+from bracketalg.geometry.checker import FORWARD, Prover
+from bracketalg.geometry.config import read_configuration
 from bracketalg.geometry.verdicts import Method, Status
 from bracketalg.alphageometry.translate import translate
 
+EXAMPLES = Path(__file__).resolve().parents[2] / "examples"
+R37 = ("r37\na = free a; b = free b; p = free p; q = eqdistance q p a b; r = free r; "
+       "c = on_aline c b a p q r, eqangle3 c a b r q p ? contrir a b c p q r\n")
 R52 = ("r52\na b c = triangle a b c; p q = segment p q; r = simtri r a b c p q ? "
        "eqangle b a b c q p q r; eqangle a b a c p q p r; eqangle a c b c p r q r; "
        "eqratio b a b c q p q r; eqratio b c a c q r p r\n")
@@ -91,3 +98,35 @@ def test_r52_certified_within_the_benchmark_deadline_and_a_false_ratio_refuted()
     # rules, so the strategy says undecided rather than refuted)
     assert false.status in (Status.REFUTED, Status.UNDECIDED)
     assert any(not g.holds and g.counterexample for g in false.goals)
+
+
+@pytest.mark.parametrize("goal, holds", [
+    ("collinear D E F", True),   # Simson's theorem
+    ("collinear D E A", False),  # the same shape, false
+])
+def test_wide_forward_route_after_the_cap(monkeypatch, goal, holds):
+    """The forward values capped far below their size (30 terms), no quick modular test: the
+    second, wider forward try decides -- the theorem reduced to zero (route ``forward``, no
+    modular certificate), the false goal of the same shape a non-zero remainder (exact=True:
+    no screen first), as the elimination (an independent computation) says."""
+    monkeypatch.setattr(checker, "FORWARD_TERMS", 30)
+    monkeypatch.setattr(checker, "QUICK_PRIMES", 0)
+    monkeypatch.setattr(checker, "ELIMINATION_SECONDS", 0.0)
+    prover = Prover(read_configuration(EXAMPLES / "simson.geo"), deadline=Deadline(60.0))
+    res = prover.check(goal, exact=True)
+    red = prover.reductor.for_goal(prover.goal(goal))
+    assert res.holds is holds and res.method == "exact"
+    assert red.route == FORWARD and red.certificate is None
+    # the oracle: the elimination by resultants, without a deadline
+    red.deadline = checker.NEVER
+    polys = goal_polynomials(prover.norm, prover.goal(goal), red.symbols, red.gens[I_UNIT])
+    rems = [ReductorSet.reduce(red, red.as_poly(q)).remainder for q in polys]
+    assert all(r == 0 for r in rems) is holds
+
+
+@pytest.mark.slow
+def test_r37_certified_within_the_benchmark_deadline():
+    """``r37``: its coordinates outgrow FORWARD_TERMS and one prime of the multi-modular test
+    takes seconds; the wider forward try certifies it under the benchmark's 8 s."""
+    res = prove_problem(parse_problems(R37, "r37.txt")[0], deadline=Deadline(8.0, soft=True))
+    assert res.status == Status.PROVED and Method(res.method).certified, res.note

@@ -48,6 +48,7 @@ from fractions import Fraction
 import flint
 import numpy as np
 
+from bracketalg.algebra.polynomials import balanced_sum
 from bracketalg.deadline import NEVER, Deadline
 from bracketalg.errors import TooExpensiveError
 
@@ -324,7 +325,7 @@ class ModRing:
 
         gens = ctx.gens()
         rest = [i for i in range(ctx.nvars()) if i not in support]
-        num = ctx.constant(0)
+        summands = []
         for exps in keys:
             term = ctx.constant(int(terms[exps]) % p)
             size = [0] * len(dens)
@@ -339,8 +340,8 @@ class ModRing:
             for i in rest:
                 if exps[i]:
                     term = term * gens[i] ** exps[i]
-            num = num + self.reduce(term)
-        num = self.reduce(num)
+            summands.append(self.reduce(term))
+        num = self.reduce(balanced_sum(summands, ctx.constant(0)))
         if num == 0:
             return num, one
         # cancel against each group's denominator separately (much cheaper than one gcd with

@@ -36,7 +36,7 @@ from dataclasses import dataclass
 
 import flint
 
-from bracketalg.algebra.polynomials import pseudo_division
+from bracketalg.algebra.polynomials import balanced_sum, pseudo_division
 from bracketalg.errors import TooExpensiveError
 
 __all__ = ["Element", "Fraction", "Tower", "divide", "substitute"]
@@ -179,7 +179,7 @@ def substitute(poly, values: Mapping[int, Fraction], tower: Tower | None = None)
     limit = tower.max_terms if tower is not None else 400_000
     rest_vars = [i for i in range(ctx.nvars()) if i not in support]
     gens = ctx.gens()
-    num = ctx.constant(0)
+    summands = []
     for exps, c in terms.items():
         term = one * c
         size = [0] * len(dens)
@@ -194,10 +194,11 @@ def substitute(poly, values: Mapping[int, Fraction], tower: Tower | None = None)
         for i in rest_vars:
             if exps[i]:
                 term = term * gens[i] ** exps[i]
-        num = num + term
-        if len(num) > limit:
-            raise TooExpensiveError(f"a substitution exceeds {limit} terms", estimate=len(num),
+        if len(term) > limit:
+            raise TooExpensiveError(f"a substitution exceeds {limit} terms", estimate=len(term),
                                     limit=limit, parameter="max_terms")
+        summands.append(term)
+    num = balanced_sum(summands, ctx.constant(0), limit)
     # cancel against each group's denominator separately (cheaper than one gcd with the
     # product): the numerators ``values[i].num`` are prime to their denominators already
     den = one

@@ -464,14 +464,35 @@ class TowerReductorSet(ReductorSet):
         if outcome == "degenerate":
             self.route = ELIMINATION
             return backward()
-        if outcome == "large":
-            found = modular() if modular is not None else None
+        if outcome == "large":  # the forward route on with a wider cap, then the modular tests
+            found = self._wide(forward, state)
+            if found is None and modular is not None:
+                found = modular()
             if found is not None:
                 return found
         if too_large and error is not None:
             raise error
         self.route = ELIMINATION
         return backward()  # the elimination again, under the reductor's own deadline
+
+
+    def _wide(self, forward, state: _Forward) -> list[Reduction] | None:
+        """The forward evaluation on with its values capped at :data:`WIDE_FORWARD_TERMS`
+        instead of :data:`FORWARD_TERMS`, the values computed so far kept (exact whatever
+        the cap): with rational rules only (a remainder then decides), under a deadline
+        leaving at least :data:`WIDE_SECONDS`.  None when it is not tried or outgrows that
+        cap too (or meets a vanishing denominator)."""
+        left = self.deadline.remaining()
+        if not self.rational or left == math.inf or left < WIDE_SECONDS:
+            return None
+        cap = state.tower.max_terms
+        state.tower.max_terms = max(cap, WIDE_FORWARD_TERMS)
+        try:
+            return forward(state)
+        except (TooExpensiveError, _Degenerate):
+            return None
+        finally:
+            state.tower.max_terms = cap
 
 
 ELIMINATION = TowerReductorSet.route
@@ -502,6 +523,11 @@ MULTIMODULAR = ("multi-modular: the coordinates as fractions in the free paramet
 FORWARD_TERMS = 60_000
 #: the same for the many reductions of the branch decisions (which give up on a large one)
 BRANCH_TERMS = 20_000
+#: the cap of the forward evaluation's second try, with rational rules under a deadline, when
+#: neither the first nor the multi-modular test decided (``r37``: 2 goals certified in 6 s)
+WIDE_FORWARD_TERMS = 400_000
+#: the least time left (seconds) for that second try
+WIDE_SECONDS = 2.0
 
 
 def resultant_degree(bounds, relations: list) -> int:
