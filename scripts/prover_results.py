@@ -35,6 +35,18 @@ def _fmt(x) -> str:
     return "-" if x is None else f"{x:.3f}"
 
 
+def _why(result) -> str:
+    """For a proved problem without a note whose method is not certified: why, from its
+    first uncertified goal's note (the last clause: what stopped the exact route)."""
+    if result.status != Status.PROVED or Method(result.method).certified:
+        return ""
+    for g in result.goals:
+        method = getattr(g, "method", None)
+        if method is not None and not Method(method).certified and getattr(g, "note", ""):
+            return f"{g.goal}: {g.note.rsplit('; ', 1)[-1]}"
+    return ""
+
+
 def main(argv=None) -> int:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--timeout", type=float, default=10.0)
@@ -75,7 +87,7 @@ def main(argv=None) -> int:
                 "|---|---|---|---|---|"
             )
             for r in results:
-                note = ", ".join(r.unsupported) if r.unsupported else r.note
+                note = ", ".join(r.unsupported) if r.unsupported else r.note or _why(r)
                 note = note.replace("|", "/").replace("\n", " ")[:160]
                 details.append(f"| {r.name} | {r.status} | {r.method} | {r.seconds:.3f} | {note} |")
             print(rows[-1], flush=True)
