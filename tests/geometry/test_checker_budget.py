@@ -18,7 +18,7 @@ import pytest
 from bracketalg.alphageometry import parse_problems
 from bracketalg.alphageometry.prove import prove_problem
 from bracketalg.deadline import Deadline
-from bracketalg.errors import TooExpensiveError
+from bracketalg.errors import DeadlineExceeded
 from bracketalg.geometry.goals import goal_polynomials
 from bracketalg.geometry.reductor import I_UNIT, ReductorSet, resultant_terms
 from bracketalg.geometry.strategy import choose_goals, make_prover
@@ -82,7 +82,7 @@ def test_elimination_refuses_a_step_over_the_term_limit_under_a_deadline():
                                         red.gens[I_UNIT])[0])
     red.deadline = Deadline(5.0)
     t0 = time.perf_counter()
-    with pytest.raises(TooExpensiveError):
+    with pytest.raises(DeadlineExceeded):
         # the elimination itself (the forward route is the subclass's): refused before the
         # 25-million-term resultant
         ReductorSet.reduce(red, poly, max_terms=400_000)

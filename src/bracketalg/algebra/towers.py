@@ -194,11 +194,11 @@ def substitute(poly, values: Mapping[int, Fraction], tower: Tower | None = None)
         for i in rest_vars:
             if exps[i]:
                 term = term * gens[i] ** exps[i]
-        if len(term) > limit:
-            raise TooExpensiveError(f"a substitution exceeds {limit} terms", estimate=len(term),
-                                    limit=limit, parameter="max_terms")
         summands.append(term)
-    num = balanced_sum(summands, ctx.constant(0), limit)
+    num = balanced_sum(summands, ctx.constant(0))
+    if len(num) > limit:
+        raise TooExpensiveError(f"a substitution exceeds {limit} terms", estimate=len(num),
+                                limit=limit, parameter="max_terms")
     # cancel against each group's denominator separately (cheaper than one gcd with the
     # product): the numerators ``values[i].num`` are prime to their denominators already
     den = one

@@ -35,7 +35,7 @@ import flint
 from bracketalg.algebra.linalg import determinant
 from bracketalg.algebra.polynomials import PolynomialRing, coefficients_in, pseudo_division
 from bracketalg.deadline import NEVER, Deadline
-from bracketalg.errors import TooExpensiveError
+from bracketalg.errors import DeadlineExceeded, TooExpensiveError
 from bracketalg.geometry.config import Configuration, Constraint
 from bracketalg.geometry.dof import Field, Form, constraint_equations, coordinate_names
 from bracketalg.geometry.gauge import PLANE_VALUES, Gauge, choose_gauge, no_gauge
@@ -45,6 +45,7 @@ from bracketalg.geometry.planner import plan as make_plan
 
 __all__ = [
     "I_UNIT",
+    "GUARD_SECONDS",
     "STRIP_TERMS_PER_SECOND",
     "S_TMP",
     "Reduction",
@@ -539,17 +540,19 @@ class ReductorSet:
         """Reduce ``poly`` (in the coordinates) to a polynomial in the free parameters.
 
         :attr:`deadline` is checked after each elimination step
-        (:class:`~bracketalg.errors.DeadlineExceeded`).  Under a finite deadline, a step is
-        not started when it cannot fit (flint's C code is not interrupted): a resultant whose
-        proved term bound (:func:`resultant_terms`) exceeds ``max_terms`` raises
-        :class:`~bracketalg.errors.TooExpensiveError` before it is computed, and only a
-        polynomial of at most :data:`STRIP_TERMS_PER_SECOND` terms per second left is
-        factored (a larger one keeps its content only, as past the size limit)."""
+        (:class:`~bracketalg.errors.DeadlineExceeded`).  With less than
+        :data:`GUARD_SECONDS` left, a step is not started when it may not fit (flint's C code
+        is not interrupted): a resultant whose proved term bound (:func:`resultant_terms`)
+        exceeds ``max_terms`` raises :class:`~bracketalg.errors.DeadlineExceeded` before it
+        is computed (the time, not the size, is what it would exceed: without the guard it
+        may finish under ``max_terms``), and only a polynomial of at most
+        :data:`STRIP_TERMS_PER_SECOND` terms per second left is factored (a larger one keeps
+        its content only, as past the size limit)."""
         deadline = self.deadline
         conditions: dict[str, None] = dict.fromkeys(self.gauge.conditions)
         implicit_used = False
         stripped = 0
-        bounded = deadline.remaining() != float("inf")
+        bounded = deadline.remaining() < GUARD_SECONDS
 
         def strip(g):
             if not bounded:
@@ -557,10 +560,10 @@ class ReductorSet:
             return self._strip(g, min(30000, int(STRIP_TERMS_PER_SECOND * deadline.remaining())))
 
         def eliminate(g, v, den, num, n):
-            if bounded and resultant_terms(g, self.index[v], den, num) > max_terms:
-                raise TooExpensiveError(
-                    f"exact reduction would exceed {max_terms} terms at {n}; "
-                    "the probabilistic check still applies"
+            if bounded and (bound := resultant_terms(g, self.index[v], den, num)) > max_terms:
+                raise DeadlineExceeded(
+                    f"an elimination step at {n} of up to {bound} terms (over {max_terms}) "
+                    f"would outlast the {deadline.remaining():.3g} s left"
                 )
             g = g.resultant(den * self.gens[v] - num, v)
             deadline.check()
@@ -742,9 +745,12 @@ def reductor_set(config: Configuration, plan: Plan | None = None, *, seed: int =
     return ReductorSet(config, plan, gauge=gauge)
 
 
-#: under a finite deadline, the most terms per second left that the elimination factors (the
-#: factorisation is not interrupted; a larger polynomial keeps its content only)
+#: with less than :data:`GUARD_SECONDS` left, the most terms per second left that the
+#: elimination factors (the factorisation is not interrupted; a larger polynomial keeps its
+#: content only)
 STRIP_TERMS_PER_SECOND = 3_000
+#: the time left (seconds) under which the elimination starts no step that may not fit
+GUARD_SECONDS = 60.0
 
 
 def resultant_terms(g, i: int, den, num) -> int:
