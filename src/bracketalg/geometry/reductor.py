@@ -45,6 +45,7 @@ from bracketalg.geometry.planner import plan as make_plan
 
 __all__ = [
     "I_UNIT",
+    "GUARD_FACTOR",
     "GUARD_SECONDS",
     "STRIP_TERMS_PER_SECOND",
     "S_TMP",
@@ -543,9 +544,10 @@ class ReductorSet:
         (:class:`~bracketalg.errors.DeadlineExceeded`).  With less than
         :data:`GUARD_SECONDS` left, a step is not started when it may not fit (flint's C code
         is not interrupted): a resultant whose proved term bound (:func:`resultant_terms`)
-        exceeds ``max_terms`` raises :class:`~bracketalg.errors.DeadlineExceeded` before it
-        is computed (the time, not the size, is what it would exceed: without the guard it
-        may finish under ``max_terms``), and only a polynomial of at most
+        exceeds :data:`GUARD_FACTOR` times ``max_terms`` raises
+        :class:`~bracketalg.errors.DeadlineExceeded` before it is computed (the time, not the
+        size, is what it would exceed: the bound ignores cancellation, the result may stay
+        under ``max_terms``), and only a polynomial of at most
         :data:`STRIP_TERMS_PER_SECOND` terms per second left is factored (a larger one keeps
         its content only, as past the size limit)."""
         deadline = self.deadline
@@ -560,10 +562,11 @@ class ReductorSet:
             return self._strip(g, min(30000, int(STRIP_TERMS_PER_SECOND * deadline.remaining())))
 
         def eliminate(g, v, den, num, n):
-            if bounded and (bound := resultant_terms(g, self.index[v], den, num)) > max_terms:
+            bound = resultant_terms(g, self.index[v], den, num) if bounded else 0
+            if bound > GUARD_FACTOR * max_terms:
                 raise DeadlineExceeded(
-                    f"an elimination step at {n} of up to {bound} terms (over {max_terms}) "
-                    f"would outlast the {deadline.remaining():.3g} s left"
+                    f"an elimination step at {n} of up to {bound} terms (over {GUARD_FACTOR} "
+                    f"x {max_terms}) would outlast the {deadline.remaining():.3g} s left"
                 )
             g = g.resultant(den * self.gens[v] - num, v)
             deadline.check()
@@ -751,6 +754,10 @@ def reductor_set(config: Configuration, plan: Plan | None = None, *, seed: int =
 STRIP_TERMS_PER_SECOND = 3_000
 #: the time left (seconds) under which the elimination starts no step that may not fit
 GUARD_SECONDS = 60.0
+#: a resultant whose proved term bound exceeds this many times ``max_terms`` is such a step
+#: (the bound ignores cancellation: on ``imo_2004_p1_generalized`` a step bounded by 937 120
+#: terms stays under 400 000; ``r52``'s 25-million-term one is bounded far above)
+GUARD_FACTOR = 10
 
 
 def resultant_terms(g, i: int, den, num) -> int:
@@ -758,9 +765,11 @@ def resultant_terms(g, i: int, den, num) -> int:
 
     With ``g = sum_j c_j x_i^j`` of degree ``k`` in ``x_i``, the resultant is
     ``(-1)^k sum_j c_j num^j den^(k - j)`` (the Sylvester matrix of a linear polynomial): at
-    most ``sum_j len(c_j) M(num, j) M(den, k - j) <= len(g) max_j M(num, j) M(den, k - j)``
-    terms, ``M(f, j) = C(len(f) + j - 1, j)`` the number of multisets of ``j`` of ``f``'s
-    terms (a bound on the terms of ``f^j``).  No pass over ``g``'s terms.
+    most ``len(g) max_j M(num, j) M(den, k - j)`` terms, ``M(f, j) = C(len(f) + j - 1, j)``
+    the number of multisets of ``j`` of ``f``'s terms (a bound on the terms of ``f^j``); and
+    at most the number of monomials in its degree box, ``prod_v (d_v + 1)`` with ``d_v <=
+    deg_v g + k max(deg_v num, deg_v den)`` (the other variables; ``x_i`` is gone).  The
+    smaller of the two; no pass over ``g``'s terms.
 
     Examples
     --------
@@ -776,4 +785,10 @@ def resultant_terms(g, i: int, den, num) -> int:
         return 1 if j == 0 else math.comb(len(f) + j - 1, j)
 
     k = g.degrees()[i]
-    return len(g) * max(multisets(num, j) * multisets(den, k - j) for j in range(k + 1))
+    terms = len(g) * max(multisets(num, j) * multisets(den, k - j) for j in range(k + 1))
+    box = 1
+    for v, (dg, dn, dd) in enumerate(zip(g.degrees(), num.degrees(), den.degrees(),
+                                         strict=True)):
+        if v != i:
+            box *= max(dg, 0) + k * max(dn, dd, 0) + 1
+    return min(terms, box)
