@@ -48,7 +48,6 @@ from fractions import Fraction
 import flint
 import numpy as np
 
-from bracketalg.algebra.polynomials import balanced_sum
 from bracketalg.deadline import NEVER, Deadline
 from bracketalg.errors import TooExpensiveError
 
@@ -325,7 +324,7 @@ class ModRing:
 
         gens = ctx.gens()
         rest = [i for i in range(ctx.nvars()) if i not in support]
-        summands = []
+        num = ctx.constant(0)
         for exps in keys:
             term = ctx.constant(int(terms[exps]) % p)
             size = [0] * len(dens)
@@ -340,8 +339,8 @@ class ModRing:
             for i in rest:
                 if exps[i]:
                     term = term * gens[i] ** exps[i]
-            summands.append(self.reduce(term))
-        num = self.reduce(balanced_sum(summands, ctx.constant(0)))
+            num = num + self.reduce(term)
+        num = self.reduce(num)
         if num == 0:
             return num, one
         # cancel against each group's denominator separately (much cheaper than one gcd with

@@ -17,10 +17,9 @@ from functools import cached_property
 
 import flint
 
-from bracketalg.errors import InputError, SourceLocation, TooExpensiveError
+from bracketalg.errors import InputError, SourceLocation
 
 __all__ = [
-    "balanced_sum",
     "coefficients_in",
     "is_identifier",
     "pseudo_division",
@@ -66,29 +65,6 @@ def coefficients_in(poly, index: int) -> dict[int, object]:
             break
         poly = poly / x
     return out
-
-
-def balanced_sum(polys, zero, limit: int | None = None):
-    """The sum of ``polys`` (flint polynomials) added pairwise: ``T`` summands of ``S`` terms
-    cost ``O(T S log T)`` term operations, where adding them one by one into a growing sum
-    costs ``O(T^2 S)``.  ``zero``: the sum of none.  ``limit``: a partial sum of more terms
-    raises :class:`~bracketalg.errors.TooExpensiveError` (checked after each round).
-
-    >>> import flint
-    >>> ctx = flint.fmpz_mpoly_ctx.get(("x",), "lex")
-    >>> x, = ctx.gens()
-    >>> balanced_sum([x**k for k in range(5)], ctx.constant(0))
-    x^4 + x^3 + x^2 + x + 1
-    """
-    polys = list(polys)
-    while len(polys) > 1:
-        polys = [polys[k] + polys[k + 1] if k + 1 < len(polys) else polys[k]
-                 for k in range(0, len(polys), 2)]
-        big = max(len(q) for q in polys)
-        if limit is not None and big > limit:
-            raise TooExpensiveError(f"a substitution exceeds {limit} terms", estimate=big,
-                                    limit=limit, parameter="max_terms")
-    return polys[0] if polys else zero
 
 
 def pseudo_division(poly, q, index: int):

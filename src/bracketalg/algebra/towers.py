@@ -36,7 +36,7 @@ from dataclasses import dataclass
 
 import flint
 
-from bracketalg.algebra.polynomials import balanced_sum, pseudo_division
+from bracketalg.algebra.polynomials import pseudo_division
 from bracketalg.errors import TooExpensiveError
 
 __all__ = ["Element", "Fraction", "Tower", "divide", "substitute"]
@@ -179,7 +179,7 @@ def substitute(poly, values: Mapping[int, Fraction], tower: Tower | None = None)
     limit = tower.max_terms if tower is not None else 400_000
     rest_vars = [i for i in range(ctx.nvars()) if i not in support]
     gens = ctx.gens()
-    summands = []
+    num = ctx.constant(0)
     for exps, c in terms.items():
         term = one * c
         size = [0] * len(dens)
@@ -194,11 +194,10 @@ def substitute(poly, values: Mapping[int, Fraction], tower: Tower | None = None)
         for i in rest_vars:
             if exps[i]:
                 term = term * gens[i] ** exps[i]
-        summands.append(term)
-    num = balanced_sum(summands, ctx.constant(0))
-    if len(num) > limit:
-        raise TooExpensiveError(f"a substitution exceeds {limit} terms", estimate=len(num),
-                                limit=limit, parameter="max_terms")
+        num = num + term
+        if len(num) > limit:
+            raise TooExpensiveError(f"a substitution exceeds {limit} terms", estimate=len(num),
+                                    limit=limit, parameter="max_terms")
     # cancel against each group's denominator separately (cheaper than one gcd with the
     # product): the numerators ``values[i].num`` are prime to their denominators already
     den = one

@@ -524,7 +524,7 @@ FORWARD_TERMS = 60_000
 #: the same for the many reductions of the branch decisions (which give up on a large one)
 BRANCH_TERMS = 20_000
 #: the cap of the forward evaluation's second try, with rational rules under a deadline, when
-#: neither the first nor the multi-modular test decided (``r37``: 2 goals certified in 6 s)
+#: neither the first nor the multi-modular test decided (``r37``: certified in 4 to 7 s)
 WIDE_FORWARD_TERMS = 400_000
 #: the least time left (seconds) for that second try
 WIDE_SECONDS = 2.0
