@@ -17,16 +17,16 @@ import pytest
 
 from bracketalg.alphageometry import parse_problems
 from bracketalg.alphageometry.prove import prove_problem
+from bracketalg.alphageometry.translate import translate
 from bracketalg.deadline import Deadline
 from bracketalg.errors import DeadlineExceeded
-from bracketalg.geometry.goals import goal_polynomials
-from bracketalg.geometry.reductor import I_UNIT, ReductorSet, resultant_terms
-from bracketalg.geometry.strategy import choose_goals, make_prover
 from bracketalg.geometry import checker
 from bracketalg.geometry.checker import FORWARD, Prover
 from bracketalg.geometry.config import read_configuration
+from bracketalg.geometry.goals import goal_polynomials
+from bracketalg.geometry.reductor import I_UNIT, ReductorSet, resultant_terms
+from bracketalg.geometry.strategy import choose_goals, make_prover
 from bracketalg.geometry.verdicts import Method, Status
-from bracketalg.alphageometry.translate import translate
 
 EXAMPLES = Path(__file__).resolve().parents[2] / "examples"
 R37 = ("r37\na = free a; b = free b; p = free p; q = eqdistance q p a b; r = free r; "
