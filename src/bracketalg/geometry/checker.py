@@ -31,6 +31,7 @@ whole configuration (components, signs, other orders) is :mod:`bracketalg.geomet
 from __future__ import annotations
 
 import contextlib
+import contextvars
 import math
 import random
 import time
@@ -84,8 +85,36 @@ __all__ = [
     "Prover",
     "TowerReductorSet",
     "check_trials",
+    "gauge_switched",
     "resultant_degree",
 ]
+
+#: whether a :class:`Prover` built without an explicit ``gauge`` fixes a gauge (see
+#: :func:`gauge_switched`)
+_GAUGE: contextvars.ContextVar[bool] = contextvars.ContextVar("gauge", default=True)
+
+
+@contextlib.contextmanager
+def gauge_switched(on: bool):
+    """Within the block, every :class:`Prover` built without an explicit ``gauge`` (those of
+    the decision strategy included) fixes the gauge of :mod:`bracketalg.geometry.gauge` when
+    ``on``, none otherwise (every free coordinate a parameter).  A context variable: it holds
+    for this thread (and task) only, and the previous setting is restored on exit.
+
+    Examples
+    --------
+    >>> from bracketalg.geometry.formats.geo import parse_geo
+    >>> cfg = parse_geo("dimension 2\\npoint A B C M\\nmidpoint M B C")
+    >>> with gauge_switched(False):
+    ...     off = Prover(cfg).reductor.gauge.fixes
+    >>> bool(off), bool(Prover(cfg).reductor.gauge.fixes)
+    (False, True)
+    """
+    token = _GAUGE.set(bool(on))
+    try:
+        yield
+    finally:
+        _GAUGE.reset(token)
 
 
 @dataclass(frozen=True)
@@ -503,14 +532,35 @@ class TowerReductorSet(ReductorSet):
         if outcome == "degenerate":
             self.route = ELIMINATION
             return backward()
-        if outcome == "large":
-            found = modular() if modular is not None else None
+        if outcome == "large":  # the forward route on with a wider cap, then the modular tests
+            found = self._wide(forward, state)
+            if found is None and modular is not None:
+                found = modular()
             if found is not None:
                 return found
         if too_large and error is not None:
             raise error
         self.route = ELIMINATION
         return backward()  # the elimination again, under the reductor's own deadline
+
+
+    def _wide(self, forward, state: _Forward) -> list[Reduction] | None:
+        """The forward evaluation on with its values capped at :data:`WIDE_FORWARD_TERMS`
+        instead of :data:`FORWARD_TERMS`, the values computed so far kept (exact whatever
+        the cap): with rational rules only (a remainder then decides), under a deadline
+        leaving at least :data:`WIDE_SECONDS`.  None when it is not tried or outgrows that
+        cap too (or meets a vanishing denominator)."""
+        left = self.deadline.remaining()
+        if not self.rational or left == math.inf or left < WIDE_SECONDS:
+            return None
+        cap = state.tower.max_terms
+        state.tower.max_terms = max(cap, WIDE_FORWARD_TERMS)
+        try:
+            return forward(state)
+        except (TooExpensiveError, _Degenerate):
+            return None
+        finally:
+            state.tower.max_terms = cap
 
 
 ELIMINATION = TowerReductorSet.route
@@ -541,6 +591,11 @@ MULTIMODULAR = ("multi-modular: the coordinates as fractions in the free paramet
 FORWARD_TERMS = 60_000
 #: the same for the many reductions of the branch decisions (which give up on a large one)
 BRANCH_TERMS = 20_000
+#: the cap of the forward evaluation's second try, with rational rules under a deadline, when
+#: neither the first nor the multi-modular test decided (``r37``: certified in 4 to 7 s)
+WIDE_FORWARD_TERMS = 400_000
+#: the least time left (seconds) for that second try
+WIDE_SECONDS = 2.0
 
 
 def resultant_degree(bounds, relations: list) -> int:
@@ -752,7 +807,10 @@ class _Forward:
 
 
 class Prover:
-    """A configuration with its constructive order and reductor set, ready to check goals."""
+    """A configuration with its constructive order and reductor set, ready to check goals.
+
+    ``gauge``: whether the reductor set fixes a gauge (:mod:`bracketalg.geometry.gauge`);
+    None: the setting of :func:`gauge_switched` (on by default)."""
 
     def __init__(
         self,
@@ -762,11 +820,13 @@ class Prover:
         seed: int = 0,
         p: int = PRIME_1_MOD_4,
         deadline: Deadline = NEVER,
+        gauge: bool | None = None,
     ):
         self.config = config
         self.seed, self.p = seed, p
         self.plan = plan if plan is not None else make_plan(config, seed=seed)
-        self.reductor = TowerReductorSet(config, self.plan)
+        self.reductor = TowerReductorSet(config, self.plan,
+                                         gauge=_GAUGE.get() if gauge is None else gauge)
         self.reductor.deadline = deadline
         self.norm = self.plan.config
         self._set_prime(p)

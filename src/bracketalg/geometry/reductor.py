@@ -25,6 +25,7 @@ on python-flint ``fmpz_mpoly``; what remains is a polynomial in the free paramet
 from __future__ import annotations
 
 import copy
+import math
 from collections.abc import Sequence
 from dataclasses import dataclass, field, replace
 from functools import cached_property
@@ -34,7 +35,7 @@ import flint
 from bracketalg.algebra.linalg import determinant
 from bracketalg.algebra.polynomials import PolynomialRing, coefficients_in, pseudo_division
 from bracketalg.deadline import NEVER, Deadline
-from bracketalg.errors import TooExpensiveError
+from bracketalg.errors import DeadlineExceeded, TooExpensiveError
 from bracketalg.geometry.config import Configuration, Constraint
 from bracketalg.geometry.dof import Field, Form, constraint_equations, coordinate_names
 from bracketalg.geometry.gauge import PLANE_VALUES, Gauge, choose_gauge, no_gauge
@@ -44,6 +45,9 @@ from bracketalg.geometry.planner import plan as make_plan
 
 __all__ = [
     "I_UNIT",
+    "GUARD_FACTOR",
+    "GUARD_SECONDS",
+    "STRIP_TERMS_PER_SECOND",
     "S_TMP",
     "Reduction",
     "ReductorSet",
@@ -53,6 +57,7 @@ __all__ = [
     "display_name",
     "pseudo_remainder",
     "reductor_set",
+    "resultant_terms",
 ]
 
 I_UNIT = "i_unit"  # the symbolic square root of -1 (rule i_unit^2 + 1 = 0) for brackets with I, J
@@ -536,12 +541,43 @@ class ReductorSet:
         """Reduce ``poly`` (in the coordinates) to a polynomial in the free parameters.
 
         :attr:`deadline` is checked after each elimination step
-        (:class:`~bracketalg.errors.DeadlineExceeded`)."""
+        (:class:`~bracketalg.errors.DeadlineExceeded`).  With less than
+        :data:`GUARD_SECONDS` left, a step is not started when it may not fit (flint's C code
+        is not interrupted): a resultant whose proved term bound (:func:`resultant_terms`)
+        exceeds :data:`GUARD_FACTOR` times ``max_terms`` raises
+        :class:`~bracketalg.errors.DeadlineExceeded` before it is computed (the time, not the
+        size, is what it would exceed: the bound ignores cancellation, the result may stay
+        under ``max_terms``), and only a polynomial of at most
+        :data:`STRIP_TERMS_PER_SECOND` terms per second left is factored (a larger one keeps
+        its content only, as past the size limit)."""
         deadline = self.deadline
         conditions: dict[str, None] = dict.fromkeys(self.gauge.conditions)
         implicit_used = False
         stripped = 0
-        g, stripped = self._strip(poly) if poly != 0 else (poly, 0)
+        bounded = deadline.remaining() < GUARD_SECONDS
+
+        def strip(g):
+            if not bounded:
+                return self._strip(g)
+            return self._strip(g, min(30000, int(STRIP_TERMS_PER_SECOND * deadline.remaining())))
+
+        def eliminate(g, v, den, num, n):
+            bound = resultant_terms(g, self.index[v], den, num) if bounded else 0
+            if bound > GUARD_FACTOR * max_terms:
+                raise DeadlineExceeded(
+                    f"an elimination step at {n} of up to {bound} terms (over {GUARD_FACTOR} "
+                    f"x {max_terms}) would outlast the {deadline.remaining():.3g} s left"
+                )
+            g = g.resultant(den * self.gens[v] - num, v)
+            deadline.check()
+            if len(g) > max_terms:
+                raise TooExpensiveError(
+                    f"exact reduction exceeds {max_terms} terms at {n}; "
+                    "the probabilistic check still applies"
+                )
+            return self._divide_out(g, den)
+
+        g, stripped = strip(poly) if poly != 0 else (poly, 0)
         for n in reversed(self.plan.order):
             r = self.rules[n]
             if r.kind == "free" or g == 0:
@@ -549,20 +585,12 @@ class ReductorSet:
             used = False
             for v, num in zip(r.dependent, r.numerators, strict=False):
                 if self.index[v] in _support(g):
-                    g = g.resultant(r.denominator * self.gens[v] - num, v)
-                    deadline.check()
-                    if len(g) > max_terms:
-                        raise TooExpensiveError(
-                            f"exact reduction exceeds {max_terms} terms at {n}; "
-                            "the probabilistic check still applies"
-                        )
-                    g, k = self._divide_out(g, r.denominator)
+                    g, k = eliminate(g, v, r.denominator, num, n)
                     stripped += k
                     used = True
             for v, num in zip(r.second, r.second_numerators, strict=True):
                 if self.index[v] in _support(g):
-                    g = g.resultant(r.second_denominator * self.gens[v] - num, v)
-                    g, k = self._divide_out(g, r.second_denominator)
+                    g, k = eliminate(g, v, r.second_denominator, num, n)
                     stripped += k
                     used = True
             if r.kind == "implicit" and self.index[r.implicit_var] in _support(g):
@@ -573,7 +601,7 @@ class ReductorSet:
                 if r.condition and not (r.denominator.is_constant() and not r.second):
                     conditions[r.condition] = None
                 if g != 0:
-                    g, k = self._strip(g)
+                    g, k = strip(g)
                     stripped += k
         if self.index[I_UNIT] in _support(g):
             i = self.gens[I_UNIT]
@@ -718,3 +746,49 @@ def reductor_set(config: Configuration, plan: Plan | None = None, *, seed: int =
     if plan is None:
         plan = make_plan(config, seed=seed)
     return ReductorSet(config, plan, gauge=gauge)
+
+
+#: with less than :data:`GUARD_SECONDS` left, the most terms per second left that the
+#: elimination factors (the factorisation is not interrupted; a larger polynomial keeps its
+#: content only)
+STRIP_TERMS_PER_SECOND = 3_000
+#: the time left (seconds) under which the elimination starts no step that may not fit
+GUARD_SECONDS = 60.0
+#: a resultant whose proved term bound exceeds this many times ``max_terms`` is such a step
+#: (the bound ignores cancellation: on ``imo_2004_p1_generalized`` a step bounded by 937 120
+#: terms stays under 400 000; ``r52``'s 25-million-term one is bounded far above)
+GUARD_FACTOR = 10
+
+
+def resultant_terms(g, i: int, den, num) -> int:
+    """A proved bound on the number of terms of ``Res_{x_i}(g, den x_i - num)``.
+
+    With ``g = sum_j c_j x_i^j`` of degree ``k`` in ``x_i``, the resultant is
+    ``(-1)^k sum_j c_j num^j den^(k - j)`` (the Sylvester matrix of a linear polynomial): at
+    most ``len(g) max_j M(num, j) M(den, k - j)`` terms, ``M(f, j) = C(len(f) + j - 1, j)``
+    the number of multisets of ``j`` of ``f``'s terms (a bound on the terms of ``f^j``); and
+    at most the number of monomials in its degree box, ``prod_v (d_v + 1)`` with ``d_v <=
+    deg_v g + k max(deg_v num, deg_v den)`` (the other variables; ``x_i`` is gone).  The
+    smaller of the two; no pass over ``g``'s terms.
+
+    Examples
+    --------
+    >>> import flint
+    >>> ctx = flint.fmpz_mpoly_ctx.get(("x", "y", "z"), "lex")
+    >>> x, y, z = ctx.gens()
+    >>> g = x**3 + y * x + 1
+    >>> r = g.resultant(z * x - (y + 1), "x")
+    >>> len(r), resultant_terms(g, 0, z, y + 1)
+    (7, 12)
+    """
+    def multisets(f, j: int) -> int:
+        return 1 if j == 0 else math.comb(len(f) + j - 1, j)
+
+    k = g.degrees()[i]
+    terms = len(g) * max(multisets(num, j) * multisets(den, k - j) for j in range(k + 1))
+    box = 1
+    for v, (dg, dn, dd) in enumerate(zip(g.degrees(), num.degrees(), den.degrees(),
+                                         strict=True)):
+        if v != i:
+            box *= max(dg, 0) + k * max(dn, dd, 0) + 1
+    return min(terms, box)
