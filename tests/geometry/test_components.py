@@ -4,6 +4,7 @@ directly (complex numbers), independent of the translation and the reductor."""
 import cmath
 import random
 
+import flint
 import pytest
 
 from bracketalg.alphageometry import (
@@ -14,7 +15,13 @@ from bracketalg.alphageometry import (
     prove_problem,
     translate,
 )
-from bracketalg.geometry.components import branches, decide, instantiate, to_parameters
+from bracketalg.geometry.components import (
+    _substitute,
+    branches,
+    decide,
+    instantiate,
+    to_parameters,
+)
 from tests.geometry._oracles import eqangle
 
 
@@ -166,3 +173,16 @@ def test_roots_in_the_field_of_an_earlier_root(shared_dir, monkeypatch):
     assert len(brs) == (4 if len(red.gauge.points) == 2 else 2)
     for br in instantiate(red, brs, named=["a", "b", "c", "t", "x", "y"]):
         assert int(red.rules["y"].implicit(*br.point)) % red.p == 0
+
+
+def test_substituting_into_a_fraction_agrees_with_evaluation_and_keeps_zero():
+    # (x^2 y + 1) / (x + y) with x = (y + 3) / (2 y - 1), against evaluating both at y = 5;
+    # a zero numerator (degree -1 in flint) stays zero (2016 ISL G6 met it in a branch split)
+    ctx = flint.fmpz_mpoly_ctx.get(("x", "y"), "lex")
+    x, y = ctx.gens()
+    p, q = _substitute((x**2 * y + 1, x + y), 0, y + 3, 2 * y - 1)
+    assert p.degrees()[0] == q.degrees()[0] == 0
+    xv = flint.fmpq(5 + 3, 2 * 5 - 1)
+    assert flint.fmpq(p(0, 5)) / q(0, 5) == (xv**2 * 5 + 1) / (xv + 5)
+    zero = ctx.from_dict({})
+    assert _substitute((zero, x + 1), 0, y, y + 2)[0].is_zero()

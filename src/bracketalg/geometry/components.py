@@ -199,6 +199,8 @@ def _homogenized(poly, index: int, num, den, degree: int):
 def _substitute(frac: tuple, index: int, num, den) -> tuple:
     """The fraction ``P / Q`` with the variable ``index`` replaced by ``num / den``."""
     p, q = frac
+    if p.is_zero():  # (flint gives the zero polynomial degree -1)
+        return frac
     dp, dq = p.degrees()[index], q.degrees()[index]
     if dp == 0 and dq == 0:
         return frac
