@@ -132,10 +132,11 @@ class Task:
     def of(cls, config: Configuration, goals: Sequence[Goal] | None = None,
            plan: Plan | None = None) -> Task:
         """The task of a configuration file: its ``prove`` goals (or ``goals``), its points
-        in declaration order as the construction order."""
+        in declaration order as the construction order, the first two preferred (so that a
+        gauge can fix them: a planner starting from lines would leave only a translation)."""
         points = tuple(o.name for o in config.objects if o.kind == "point")
         todo = tuple(x for g in (config.goals if goals is None else goals) for x in sign_goals(g))
-        return cls(config.source, config, todo, sequence=points, plan=plan)
+        return cls(config.source, config, todo, prefer=points[:2], sequence=points, plan=plan)
 
 
 

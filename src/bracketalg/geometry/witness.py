@@ -39,6 +39,7 @@ from scipy.optimize import least_squares
 
 from bracketalg.errors import InfeasibleError
 from bracketalg.geometry.blocks import block_constraints
+from bracketalg.geometry.brackets import parse_bracket_expression
 from bracketalg.geometry.config import Goal
 from bracketalg.geometry.dof import constraint_equations, coordinate_names, ncoords
 from bracketalg.geometry.goals import (
@@ -313,10 +314,22 @@ def block_signs(plan: Plan, goals: list[Goal], equalities: list[Goal], seed: int
     return tuple(out)
 
 
+# the degree of each sign goal's polynomial in the coordinates of its points
+# (``nonnegative``: a bracket expression of any degree; 6 covers three plane brackets)
+_SIGN_DEGREE = {"same_orientation": 4, "opposite_orientation": 4, "same_arc": 4,
+                "opposite_arc": 4, "obtuse": 2, "acute": 2}
+
+
 def _sign_holds(plan: Plan, goal: Goal, values: dict) -> bool:
-    s = _scale(values)
+    """The sign goal at the real instance ``values``, with values within ``ZERO`` times the
+    scale of the goal's own points (to the polynomial's degree) counted as zero.  (The
+    scale of every object, lines included, made a rhombus's true ``sameclock`` fail: its
+    value 7.6 lay under a threshold of 50 built from a line's coefficient 27.2.)"""
     if goal.kind in GENERIC_GOAL_KINDS:
         return not _equalities_hold(plan, [negated_goal(goal)], values)
     poly, strict = sign_polynomial(goal, values)
-    eps = ZERO * s ** 6
+    names = (parse_bracket_expression(goal.text, goal.location).points
+             if goal.kind == "nonnegative" else goal.args)
+    s = _scale({n: values[n] for n in names})
+    eps = ZERO * s ** _SIGN_DEGREE.get(goal.kind, 6)
     return float(poly) > eps if strict else float(poly) > -eps
