@@ -346,3 +346,46 @@ def test_points_at_one_distance_from_a_centre_are_on_one_circle():
     det -= (v["B"][1] - v["C"][1]) * (v["D"][0] - v["C"][0])
     assert det == 0
     assert ReductorSet(cfg, plan(cfg, order=order)).rules["C"].kind == "second_intersection"
+
+
+def _circumcentre_holds(v, frac):
+    """The circumcentre's constraints and non-degeneracy, checked on the coordinates alone
+    (``frac`` maps a coordinate to an exact number): M, N the midpoints of AB, AC; a plane
+    line ``(a, b)`` is ``a x + b y + 1 = 0``; OM ⟂ AB, ON ⟂ AC by their normals."""
+    A, B, C, M, N, O = (tuple(map(frac, v[x])) for x in "ABCMNO")
+    lines = {n: tuple(map(frac, v[n])) for n in ("line_A_B", "line_A_C", "line_O_M", "line_O_N")}
+
+    def on(P, n):
+        a, b = lines[n]
+        return a * P[0] + b * P[1] + 1 == 0
+
+    def dot(u, w):
+        return u[0] * w[0] + u[1] * w[1]
+
+    def minus(P, Q):
+        return (P[0] - Q[0], P[1] - Q[1])
+
+    assert M == ((A[0] + B[0]) / 2, (A[1] + B[1]) / 2)
+    assert N == ((A[0] + C[0]) / 2, (A[1] + C[1]) / 2)
+    assert on(A, "line_A_B") and on(B, "line_A_B") and on(A, "line_A_C") and on(C, "line_A_C")
+    assert on(O, "line_O_M") and on(M, "line_O_M") and on(O, "line_O_N") and on(N, "line_O_N")
+    assert dot(lines["line_O_M"], lines["line_A_B"]) == 0
+    assert dot(lines["line_O_N"], lines["line_A_C"]) == 0
+    ab, ac = minus(B, A), minus(C, A)
+    assert ab[0] * ac[1] - ab[1] * ac[0] != 0  # a proper triangle
+    # the theorem, from the coordinates: O is equidistant from A, B and C
+    assert dot(minus(O, A), minus(O, A)) == dot(minus(O, B), minus(O, B)) \
+        == dot(minus(O, C), minus(O, C))
+
+
+@pytest.mark.parametrize("seed", range(4))
+def test_circumcentre_plans_at_every_seed(seed):
+    # the paper's search (alternatives of the least dof only) builds O on the first bisector
+    # before C and fails at every seed; the widened search waits for C
+    cfg = read_configuration(EXAMPLES / "circumcentre.geo")
+    over_q = plan(cfg, seed=seed, p=None)
+    _circumcentre_holds(over_q.realization, flint.fmpq)
+    assert over_q.free_parameters == 6
+    mod_p = plan(cfg, seed=seed)
+    _circumcentre_holds(mod_p.realization, lambda x: flint.nmod(int(x), mod_p.p))
+    assert jacobian_nullity(cfg, mod_p.realization) == 6

@@ -8,7 +8,8 @@ so the work grows with the number of constraints (plus a heap: n log n).  When a
 to a degenerate component (an object equal to another of its kind, or whose constraints have
 become inconsistent) the planner undoes the steps back to the last choice -- the other root
 of a quadratic, then an untried alternative of the same degree of freedom and dimension, as
-the paper does.  An auxiliary object that every order puts on another one (two
+the paper does; when that search has tried everything, it is run again with every unbuilt
+object as an alternative (an object of least dof may have to wait for one of more).  An auxiliary object that every order puts on another one (two
 descriptions of one line) is that object, when nothing else works (``Plan.identified``).
 """
 
@@ -495,8 +496,7 @@ def _plan_identifying(config, seed, p, prefer, order, max_backtracks, identify) 
 
 def _plan(config, seed, p, prefer, order, max_backtracks, identify) -> Plan:
     norm = config.normalized
-    rng = random.Random(seed)
-    search = _Search(norm, Field(p), rng, prefer, identify)
+    search = _Search(norm, Field(p), random.Random(seed), prefer, identify)
     backtracks = 0
     if order is not None:
         missing = set(search.names) - set(order) - {o.name for o in norm.objects if o.auxiliary}
@@ -522,25 +522,65 @@ def _plan(config, seed, p, prefer, order, max_backtracks, identify) -> Plan:
                     )
                 why = search.next_value()
         return _finish(norm, search, backtracks, seed, p)
+    try:
+        return _search_order(norm, search, seed, p, max_backtracks, widen=False)
+    except _Exhausted as tied:
+        if tied.spent:
+            raise tied.error from None
+        # every order of the paper's search failed: it tries the alternatives of one (dof,
+        # dimension) only, so that an object of least dof is always built first; but such an
+        # object may need to wait for one of more dof (the circumcentre's O, free on the
+        # first perpendicular bisector, must wait for C).  Widen the alternatives to every
+        # unbuilt object, least dof first, within the same budget.
+        search = _Search(norm, Field(p), random.Random(seed), prefer, identify)
+        try:
+            return _search_order(norm, search, seed, p, max_backtracks - tied.backtracks,
+                                 widen=True, failures=tied.failures,
+                                 backtracks=tied.backtracks)
+        except _Exhausted as wide:
+            raise wide.error from None
+
+
+class _Exhausted(Exception):
+    """The order search tried every alternative (or spent its budget): ``error`` is the
+    :class:`DegenerateOrderError` to raise, with the failures met, the backtracks and
+    whether the budget was spent."""
+
+    def __init__(self, error: DegenerateOrderError, failures: dict[str, None],
+                 backtracks: int, spent: bool):
+        super().__init__(str(error))
+        self.error, self.failures = error, failures
+        self.backtracks, self.spent = backtracks, spent
+
+
+def _search_order(norm: Configuration, search: _Search, seed: int, p, max_backtracks: int,
+                  widen: bool, failures: dict[str, None] | None = None,
+                  backtracks: int = 0) -> Plan:
+    """The backtracking search of :func:`plan` (no imposed order).  Each step builds the
+    preferred object, else the best one (least dof, then dimension, ...); on a failure the
+    last step with an untried alternative tries it: the other root of its object, then an
+    object of the step's (dof, dimension) group -- or, with ``widen``, any unbuilt object.
+    Raises :class:`_Exhausted` when no alternative is left or the budget is spent."""
     frames: list[tuple[set[str], Any]] = []  # (tried, group) per step
-    failures: dict[str, None] = {}  # distinct reasons, in the order met
+    failures = {} if failures is None else dict(failures)  # distinct reasons, in order met
+    budget = backtracks + max(0, max_backtracks)
     while len(search.order) < len(search.names):
         first = next((n for n in search.prefer if n not in search.values), None)
         best = search.select(set(), None)
         if first is None:
             first = best
-        frames.append(({first}, search.group_of(best)))
+        frames.append(({first}, None if widen else search.group_of(best)))
         why = search.build(first)
         while why is not None:
             backtracks += 1
             failures[why] = None
-            if backtracks > max_backtracks:
-                raise DegenerateOrderError(
+            if backtracks > budget:
+                raise _Exhausted(DegenerateOrderError(
                     f"no non-degenerate constructive order found after "
-                    f"{max_backtracks} backtracks; {_summary(failures)}",
+                    f"{budget} backtracks; {_summary(failures)}",
                     search.coincided,
                     _no_point_shown(failures, search.no_point),
-                )
+                ), failures, backtracks, spent=True)
             while frames:
                 tried, group = frames[-1]
                 while len(search.order) > len(frames):
@@ -557,10 +597,10 @@ def _plan(config, seed, p, prefer, order, max_backtracks, identify) -> Plan:
                     break
                 frames.pop()
             else:
-                raise DegenerateOrderError(
+                raise _Exhausted(DegenerateOrderError(
                     f"no non-degenerate realization: {_summary(failures)}", search.coincided,
                     _no_point_shown(failures, search.no_point),
-                )
+                ), failures, backtracks, spent=False)
     return _finish(norm, search, backtracks, seed, p)
 
 
