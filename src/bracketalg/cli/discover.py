@@ -15,7 +15,7 @@ from bracketalg.cli._options import (
     output_path,
 )
 from bracketalg.errors import InputError, SchemaError, SourceLocation
-from bracketalg.fileio import atomic_write_json, read_text
+from bracketalg.fileio import atomic_write_json, atomic_write_text, read_text
 from bracketalg.geometry.brackets import reserved_aliases
 from bracketalg.geometry.cayley.discovered import CayleyScope
 from bracketalg.geometry.config import read_configuration
@@ -70,17 +70,22 @@ def register(subparsers) -> None:
 
 #: a partial ``--output`` is rewritten at most every this many seconds ...
 _CHECKPOINT_SECONDS = 0.5
-#: ... and at most this share of the time (the whole JSON is rewritten: 2 MB and ~0.4 s for
-#: the arcades at degree 2, which ran in the parent beside the workers every 0.5 s)
+#: ... and at most this share of the time (it ran in the parent beside the workers)
 _CHECKPOINT_SHARE = 0.05
 
 
 class _Stream:
-    """Progress on stderr and the partial result rewritten (atomically) to ``--output``."""
+    """Progress on stderr and the partial result rewritten (atomically) to ``--output``.
+
+    Each component's JSON is encoded once, when it arrives: a checkpoint joins the texts
+    (re-encoding the whole result, 2 MB for the arcades at degree 2 on p1..p10, took ~0.2 s
+    of the parent's CPU per write, beside the workers)."""
 
     def __init__(self, args, group: str, names: tuple[tuple[str, str], ...] = ()):
         self.args, self.group, self.names = args, group, names
         self.done: list[ComponentResult] = []
+        self.texts: list[str] = []  # the components' JSON, as they finished
+        self.hypotheses: list[str] = []  # the JSON of their hypotheses
         self.last_write = 0.0
         self.write_seconds = 0.0  # the last write's duration
         self.found = 0
@@ -89,6 +94,10 @@ class _Stream:
 
     def __call__(self, result: ComponentResult, done: int, total: int) -> None:
         self.done.append(result)
+        if self.args.output:
+            part = Discovery((result,), self.args.seed, 0.0, self.group, self.names).to_json()
+            self.texts += map(json.dumps, part["components"])
+            self.hypotheses += map(json.dumps, part["hypotheses"])
         self.found += sum(1 for r in result.relations if not r.hypothesis)
         self.bar.total = total
         self.bar.update(status=f"degree {result.degree}, {self.found} relations")
@@ -100,10 +109,19 @@ class _Stream:
             self.write_seconds = self.last_write - now
 
     def write(self, complete: bool, final: Discovery | None = None) -> None:
-        disc = final or Discovery(tuple(self.done), self.args.seed,
-                                  time.perf_counter() - self.start, self.group, self.names)
-        atomic_write_json(self.args.output, dict(disc.to_json(), complete=complete,
-                                                 request=_request(self.args)))
+        """The final result (``final``), or the components finished so far (the JSON of
+        :meth:`Discovery.to_json`, as if they were the whole result)."""
+        if final is not None:
+            atomic_write_json(self.args.output, dict(final.to_json(), complete=complete,
+                                                     request=_request(self.args)))
+            return
+        rest = json.dumps({"group": self.group, "seed": self.args.seed,
+                           "seconds": round(time.perf_counter() - self.start, 3),
+                           "complete": complete, "request": _request(self.args)})
+        atomic_write_text(self.args.output,
+                          '{"components": [\n' + ",\n".join(self.texts) + '\n],\n'
+                          '"hypotheses": [\n' + ",\n".join(self.hypotheses) + '\n],\n'
+                          + rest[1:] + "\n")
 
 
 def _request(args) -> dict:

@@ -109,6 +109,7 @@ __all__ = [
     "Discovery",
     "Context",
     "Job",
+    "Verifier",
     "analyze_component",
     "HypothesisTable",
     "facts_of",
@@ -236,6 +237,8 @@ class Context:
     exact: tuple[dict, ...] = ()  # rational instances for verification (empty: none)
     facts: Facts = field(default_factory=Facts)
     is_hypothesis: Callable[[Property], bool] | None = None
+    #: checks each relation where its component is analysed (None: no verification)
+    verifier: Verifier | None = None
 
     @property
     def i_unit(self) -> int:
@@ -246,6 +249,76 @@ class Context:
 class Job:
     component: Component
     multiples: tuple[BracketExpression, ...]  # lower relations times complementary monomials
+
+
+class Verifier:
+    """The check of a relation on a configuration (:class:`~bracketalg.geometry.prove.
+    Prover`, or a :class:`~bracketalg.geometry.triangular.BlockProver` for a plan with
+    coupled blocks), run where the relation's component is analysed: in the workers, so
+    that verification is parallel too.
+
+    It travels as its inputs (the configuration, the seed, the prime, the mode): the plan
+    and the prover are built where it is first used, once per process (a plan's values are
+    ``nmod``s, which do not pickle), and the plan must have the ``order`` of the caller's.
+    A check depends only on the relation (each draws from its own seeded generator, on the
+    prover's first instances), so the verdicts are those of a serial run.
+
+    Parameters
+    ----------
+    config : Configuration
+        The configuration (with the internal aliases of reserved point names).
+    seed, p : int
+        Of the plan and the prover.
+    exact : bool
+        Symbolic reduction (up to :data:`EXACT_MAX_TERMS` terms) after the instances.
+    trials : int
+        Instances checked per relation.
+    order : tuple of str
+        The caller's plan order.
+    """
+
+    def __init__(self, config, seed: int, p: int, exact: bool, trials: int,
+                 order: tuple[str, ...]):
+        self.config, self.seed, self.p = config, seed, p
+        self.exact, self.trials, self.order = exact, trials, tuple(order)
+        self._prover: Any = None
+
+    def __getstate__(self) -> dict:
+        return {k: v for k, v in self.__dict__.items() if k != "_prover"}
+
+    def __setstate__(self, state: dict) -> None:
+        self.__dict__.update(state, _prover=None)
+
+    def prover(self, plan: Any = None) -> Any:
+        """This process's prover (built on the first call, from ``plan`` when given)."""
+        if self._prover is None:
+            from bracketalg.geometry.blocks import plan_with_blocks
+            from bracketalg.geometry.prove import Prover
+            from bracketalg.geometry.triangular import BlockProver
+
+            if plan is None:
+                plan = plan_with_blocks(self.config, seed=self.seed, p=self.p)
+            if tuple(plan.order) != self.order:  # a planner that is not deterministic
+                raise RuntimeError(f"the plan of this process has another order: "
+                                   f"{' '.join(plan.order)}")
+            self._prover = (BlockProver(self.config, plan, seed=self.seed, p=self.p)
+                            if plan.blocks else
+                            Prover(self.config, plan=plan, seed=self.seed, p=self.p))
+        return self._prover
+
+    def holds(self, goal: Any) -> bool:
+        """Whether ``goal`` (a goal or its text) holds on ``trials`` instances."""
+        return self.prover().check(goal, trials=self.trials, exact=False).holds
+
+    def __call__(self, expr: BracketExpression) -> tuple[bool, str]:
+        """``(holds, method)`` for a relation: ``method`` is ``"exact"`` when the symbolic
+        reduction decided, else ``"probabilistic"``."""
+        from bracketalg.geometry.config import Goal
+
+        res = self.prover().check(Goal("bracket", (), str(expr)), trials=self.trials,
+                                  exact="auto" if self.exact else False,
+                                  max_terms=EXACT_MAX_TERMS)
+        return res.holds, "exact" if "exact" in res.method else "probabilistic"
 
 
 def _evaluate_rows(monomials: Sequence[Monomial], instances: Sequence[Mapping], ctx: Context
@@ -601,7 +674,13 @@ def _mod_p(value: Any, p: int) -> int:
 
 
 def _analyze(ctx: Context, job: Job) -> ComponentResult:
-    return analyze_component(job, ctx)
+    """A component's result, its relations verified by ``ctx.verifier`` when there is one."""
+    cr = analyze_component(job, ctx)
+    if ctx.verifier is None or not cr.relations:
+        return cr
+    return replace(cr, relations=tuple(replace(r, verified=ok, verification=how)
+                                       for r in cr.relations
+                                       for ok, how in [ctx.verifier(r.relation)]))
 
 
 def _cost(job: Job) -> int:
@@ -615,15 +694,14 @@ def run_components(layers: Sequence[Sequence[Component]], ctx: Context,
                    executor: Executor | None = None,
                    on_result: Callable[[ComponentResult, int, int], None] | None = None,
                    seed: int = 0, group: str = "projective",
-                   verify: Callable[[BracketExpression], tuple[bool, str]] | None = None,
                    done: Mapping[Support, ComponentResult] | None = None) -> Discovery:
     """Analyse the components degree by degree (a degree needs the relations below it).
 
     Within a degree the components are independent jobs on ``executor`` (``None``: serial),
     batched and submitted longest first by their estimated cost.  ``on_result(result, done,
-    total)`` is called as each component finishes.  ``verify(relation) -> (holds, method)``,
-    when given, checks every relation in this process (e.g. by the reductor set).  The result
-    does not depend on the executor.  ``done`` are components already analysed (and verified),
+    total)`` is called as each component finishes.  ``ctx.verifier``, when given, checks
+    every relation in the job that found it (on the workers).  The result does not depend on
+    the executor.  ``done`` are components already analysed (and verified),
     by support (:func:`components_from_json`): they are kept (and given to ``on_result`` first),
     and the others computed as in a run that never stopped.
     """
@@ -644,10 +722,6 @@ def run_components(layers: Sequence[Sequence[Component]], ctx: Context,
         finished: dict[Support, ComponentResult] = {}
         # the context (instances, facts) is shared: sent to each worker once
         for _, cr in map_unordered(_analyze, jobs, executor, shared=ctx, cost=_cost):
-            if verify is not None:
-                cr = replace(cr, relations=tuple(
-                    replace(r, verified=ok, verification=how) for r in cr.relations
-                    for ok, how in [verify(r.relation)]))
             finished[cr.support] = cr
             results.append(cr)
             if on_result is not None:
@@ -736,9 +810,7 @@ def discover(config, degree: int, *, group: str = "projective",
     """
     from bracketalg.geometry.blocks import plan_with_blocks as make_plan
     from bracketalg.geometry.config import Goal
-    from bracketalg.geometry.prove import Prover
     from bracketalg.geometry.realize import sample_instances
-    from bracketalg.geometry.triangular import BlockProver
 
     all_points = [o.name for o in config.objects if o.kind == "point" and not o.auxiliary]
     names = list(points) if points else all_points
@@ -761,34 +833,20 @@ def discover(config, degree: int, *, group: str = "projective",
                          f"{', '.join(VERIFICATIONS)}")
     if verification == "auto":
         verification = "exact" if len(plan.order) <= EXACT_OBJECT_LIMIT else "probabilistic"
-    verify = None
-    provers: list[Prover | BlockProver] = []  # built on first use
-
-    def the_prover() -> Prover | BlockProver:
-        if not provers:  # a plan with coupled blocks has triangular sets, no rule per object
-            provers.append(BlockProver(config, plan, seed=seed, p=p) if plan.blocks
-                           else Prover(config, plan=plan, seed=seed, p=p))
-        return provers[0]
+    verifier = Verifier(config, seed, p, verification == "exact", verify_instances, plan.order)
+    verifier.prover(plan)  # this process's, of the plan above (built once)
 
     def holds(expr: BracketExpression | str) -> bool:
-        goal = expr if isinstance(expr, str) else Goal("bracket", (), str(expr))
-        return the_prover().check(goal, trials=verify_instances, exact=False).holds
-    if verification != "none":
-        prover = the_prover()
-        exact = verification == "exact"
-
-        def verify(expr: BracketExpression) -> tuple[bool, str]:
-            res = prover.check(Goal("bracket", (), str(expr)), trials=verify_instances,
-                               exact="auto" if exact else False, max_terms=EXACT_MAX_TERMS)
-            return res.holds, "exact" if "exact" in res.method else "probabilistic"
+        return verifier.holds(expr if isinstance(expr, str) else
+                              Goal("bracket", (), str(expr)))
     ctx = Context(
         dimension=config.dimension, order=tuple(names), p=p,
         instances=tuple({x: tuple(_mod_p(v, p) for v in inst[x]) for x in names}
                         for inst in instances),
         generic=tuple(generic_points(names, config.dimension, need, p, seed)),
-        facts=facts_of(config), is_hypothesis=HypothesisTable.from_configuration(config))
-    found = run_components(layers, ctx, executor, on_result, seed, group, verify=verify,
-                           done=done)
+        facts=facts_of(config), is_hypothesis=HypothesisTable.from_configuration(config),
+        verifier=None if verification == "none" else verifier)
+    found = run_components(layers, ctx, executor, on_result, seed, group, done=done)
     return replace(read_unmatched(found, config.dimension, holds, holds, ctx.is_hypothesis,
                                   scope=cayley),
                    names=tuple((a, u) for u, a in alias.items()))

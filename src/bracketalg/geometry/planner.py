@@ -9,8 +9,9 @@ to a degenerate component (an object equal to another of its kind, or whose cons
 become inconsistent) the planner undoes the steps back to the last choice -- the other root
 of a quadratic, then an untried alternative of the same degree of freedom and dimension, as
 the paper does; when that search has tried everything, it is run again with every unbuilt
-object as an alternative (an object of least dof may have to wait for one of more).  An auxiliary object that every order puts on another one (two
-descriptions of one line) is that object, when nothing else works (``Plan.identified``).
+object as an alternative (an object of least dof may have to wait for one of more).  An
+auxiliary object that every order puts on another one (two descriptions of one line) is that
+object, when nothing else works (``Plan.identified``).
 """
 
 from __future__ import annotations
