@@ -152,14 +152,16 @@ class ProcessPool(Executor):
 class MapStats:
     """What a :func:`map_unordered` run cost: filled in as it goes.
 
-    ``compute`` is the seconds the workers spent in the job function (measured there);
-    ``wall`` the seconds from the first submission to the last result; ``retried`` the
-    batches submitted again after their worker was lost.
+    ``compute`` is the seconds the workers spent in the job function (measured there), and
+    ``cpu`` the CPU seconds of it (``time.process_time``: below ``compute`` when a worker
+    waited for a core); ``wall`` the seconds from the first submission to the last result;
+    ``retried`` the batches submitted again after their worker was lost.
     """
 
     items: int = 0
     batches: int = 0
     compute: float = 0.0
+    cpu: float = 0.0
     wall: float = 0.0
     retried: int = 0
     workers: int = 1
@@ -238,18 +240,20 @@ class _Outcome:
     results: list
     seconds: float
     error: BaseException | None = None
+    cpu: float = 0.0
 
 
 def _run_batch(fn: Callable, shared: Any, batch: tuple[tuple[int, Any], ...]) -> _Outcome:
     value = _resolve(shared)
-    start = time.perf_counter()
+    start, cpu = time.perf_counter(), time.process_time()
     out: list = []
+    error = None
     try:
         for i, item in batch:
             out.append((i, fn(item) if value is _NOTHING else fn(value, item)))
     except Exception as exc:  # noqa: BLE001 - raised again by the caller, once
-        return _Outcome(out, time.perf_counter() - start, exc)
-    return _Outcome(out, time.perf_counter() - start)
+        error = exc
+    return _Outcome(out, time.perf_counter() - start, error, time.process_time() - cpu)
 
 
 def _is_dask(executor: Any) -> bool:
@@ -323,9 +327,10 @@ def map_unordered(
     start = time.perf_counter()
     if executor is None or isinstance(executor, SerialExecutor):
         for i, item in enumerate(items):
-            t = time.perf_counter()
+            t, cpu = time.perf_counter(), time.process_time()
             result = fn(item) if shared is _NOTHING else fn(shared, item)
             stats.compute += time.perf_counter() - t
+            stats.cpu += time.process_time() - cpu
             stats.batches += 1
             stats.wall = time.perf_counter() - start
             yield i, result
@@ -519,6 +524,7 @@ def _stream(fn, items, backend, shared, batcher, retries, stats, start):
                 batcher.learn(batch, outcome)
                 stats.batches += 1
                 stats.compute += outcome.seconds
+                stats.cpu += outcome.cpu
                 stats.wall = time.perf_counter() - start
                 yield from outcome.results
                 if outcome.error is not None:

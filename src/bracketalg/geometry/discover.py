@@ -184,17 +184,19 @@ def enumerate_components(points: Sequence[str], dimension: int, degree: int,
             f"{count} monomials of degree {degree} over {len(factors)} factors: restrict the "
             f"points (--points) or raise the limit (--max-monomials {count})")
     rank = {x: k for k, x in enumerate(list(points) + ["I", "J"])}
+    letters_of = [tuple(f.support) for f in factors]
+    key_of = {x: _support_key(x, rank) for ls in letters_of for x in ls}
     groups: dict[Support, list[tuple[Factor, ...]]] = {}
     for idx in combinations_with_replacement(range(len(factors)), degree):
-        fs = tuple(factors[i] for i in idx)
-        key = tuple(sorted(Counter(x for f in fs for x in f.support).items(),
-                           key=lambda xm: _support_key(xm[0], rank)))
-        groups.setdefault(key, []).append(fs)
+        count = Counter(x for i in idx for x in letters_of[i])
+        key = tuple(sorted(count.items(), key=lambda xm: key_of[xm[0]]))
+        groups.setdefault(key, []).append(tuple(factors[i] for i in idx))
     out = []
-    for key in sorted(groups, key=lambda s: [(_support_key(x, rank), m) for x, m in s]):
+    for key in sorted(groups, key=lambda s: [(key_of[x], m) for x, m in s]):
         monos = groups[key]
-        std = [m for m in monos if _is_standard(m, rank)]
-        rest = [m for m in monos if not _is_standard(m, rank)]
+        standard = [_is_standard(m, rank) for m in monos]
+        std = [m for m, ok in zip(monos, standard, strict=True) if ok]
+        rest = [m for m, ok in zip(monos, standard, strict=True) if not ok]
         out.append(Component(key, degree, tuple(Monomial(m) for m in std + rest), len(std)))
     return out
 
