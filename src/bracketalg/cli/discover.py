@@ -68,9 +68,10 @@ def register(subparsers) -> None:
     p.set_defaults(func=run, force_options={"max_monomials": "--max-monomials"})
 
 
-#: a partial ``--output`` is rewritten at most every this many seconds ...
-_CHECKPOINT_SECONDS = 0.5
-#: ... and at most this share of the time (it ran in the parent beside the workers)
+#: a partial ``--output`` is rewritten at most every this many seconds (each write is the
+#: whole file, synced: 2 MB for the arcades at degree 2 on p1..p10, ~15 ms of I/O) ...
+_CHECKPOINT_SECONDS = 2.0
+#: ... and at most this share of the time (it runs in the parent beside the workers)
 _CHECKPOINT_SHARE = 0.05
 
 

@@ -239,8 +239,12 @@ class Context:
     exact: tuple[dict, ...] = ()  # rational instances for verification (empty: none)
     facts: Facts = field(default_factory=Facts)
     is_hypothesis: Callable[[Property], bool] | None = None
-    #: checks each relation where its component is analysed (None: no verification)
+    #: the configuration's checker (None: no configuration), in the jobs: it verifies each
+    #: relation when ``verify``, and decides the Cayley readings' vanishing factors
     verifier: Verifier | None = None
+    verify: bool = False
+    #: the relations the jobs Cayley-factor (:func:`read_unmatched`; None: none, the caller's)
+    cayley: CayleyScope | None = None
 
     @property
     def i_unit(self) -> int:
@@ -309,7 +313,12 @@ class Verifier:
         return self._prover
 
     def holds(self, goal: Any) -> bool:
-        """Whether ``goal`` (a goal or its text) holds on ``trials`` instances."""
+        """Whether ``goal`` (a goal, its text, or a bracket expression) holds on ``trials``
+        instances."""
+        from bracketalg.geometry.config import Goal
+
+        if isinstance(goal, BracketExpression):
+            goal = Goal("bracket", (), str(goal))
         return self.prover().check(goal, trials=self.trials, exact=False).holds
 
     def __call__(self, expr: BracketExpression) -> tuple[bool, str]:
@@ -675,14 +684,25 @@ def _mod_p(value: Any, p: int) -> int:
     return int(value) % p
 
 
-def _analyze(ctx: Context, job: Job) -> ComponentResult:
-    """A component's result, its relations verified by ``ctx.verifier`` when there is one."""
+def _analyze(ctx: Context, job: Job) -> tuple[ComponentResult, ComponentResult]:
+    """A component's result, its relations verified when ``ctx.verify``, and the same with
+    the Cayley readings of ``ctx.cayley`` (:func:`_read`)."""
     cr = analyze_component(job, ctx)
-    if ctx.verifier is None or not cr.relations:
+    if ctx.verify and ctx.verifier is not None and cr.relations:
+        cr = replace(cr, relations=tuple(replace(r, verified=ok, verification=how)
+                                         for r in cr.relations
+                                         for ok, how in [ctx.verifier(r.relation)]))
+    return cr, _read(ctx, cr)
+
+
+def _read(ctx: Context, cr: ComponentResult) -> ComponentResult:
+    """``cr`` with the Cayley readings of its relations (:func:`read_unmatched`: each
+    relation's reading depends on it alone, so a component is read where it was found)."""
+    if ctx.cayley is None or not cr.relations:
         return cr
-    return replace(cr, relations=tuple(replace(r, verified=ok, verification=how)
-                                       for r in cr.relations
-                                       for ok, how in [ctx.verifier(r.relation)]))
+    holds = ctx.verifier.holds if ctx.verifier is not None else None
+    return read_unmatched(Discovery((cr,), 0, 0.0), ctx.dimension, holds, holds,
+                          ctx.is_hypothesis, scope=ctx.cayley).components[0]
 
 
 def _cost(job: Job) -> int:
@@ -701,38 +721,40 @@ def run_components(layers: Sequence[Sequence[Component]], ctx: Context,
 
     Within a degree the components are independent jobs on ``executor`` (``None``: serial),
     batched and submitted longest first by their estimated cost.  ``on_result(result, done,
-    total)`` is called as each component finishes.  ``ctx.verifier``, when given, checks
-    every relation in the job that found it (on the workers).  The result does not depend on
-    the executor.  ``done`` are components already analysed (and verified),
-    by support (:func:`components_from_json`): they are kept (and given to ``on_result`` first),
-    and the others computed as in a run that never stopped.
+    total)`` is called as each component finishes (before its Cayley readings: what a resumed
+    run reads back).  With ``ctx.verify`` every relation is checked, and with ``ctx.cayley``
+    Cayley-factored, in the job that found it (on the workers); a resumed component is read
+    here.  The result does not depend on the executor.  ``done`` are components already
+    analysed (and verified), by support (:func:`components_from_json`): they are kept (and
+    given to ``on_result`` first), and the others computed as in a run that never stopped.
     """
     start = time.perf_counter()
     rank = {x: k for k, x in enumerate(list(ctx.order) + ["I", "J"])}
     by_support = {c.support: c for layer in layers for c in layer}
     found: list[tuple[Support, int, BracketExpression]] = []
     done = done or {}
-    results: list[ComponentResult] = [done[c.support] for layer in layers for c in layer
-                                      if c.support in done]
+    readings: dict[Support, ComponentResult] = {}  # the components computed here, read
     total = sum(len(layer) for layer in layers)
     if on_result is not None:
-        for k, cr in enumerate(results):
+        kept = [done[c.support] for layer in layers for c in layer if c.support in done]
+        for k, cr in enumerate(kept):
             on_result(cr, k + 1, total)
     for layer in layers:
         jobs = [Job(c, _multiples(c, found, by_support, rank)) for c in layer
                 if c.support not in done]
         finished: dict[Support, ComponentResult] = {}
-        # the context (instances, facts) is shared: sent to each worker once
-        for _, cr in map_unordered(_analyze, jobs, executor, shared=ctx, cost=_cost):
+        # the context (instances, facts, checker) is shared: sent to each worker once
+        for _, (cr, with_cayley) in map_unordered(_analyze, jobs, executor, shared=ctx,
+                                                  cost=_cost):
             finished[cr.support] = cr
-            results.append(cr)
+            readings[cr.support] = with_cayley
             if on_result is not None:
-                on_result(cr, len(results), total)
+                on_result(cr, len(done) + len(readings), total)
         for c in layer:  # in plan order
             cr = done.get(c.support) or finished[c.support]
             found += [(cr.support, cr.degree, r.relation) for r in cr.relations]
-    order = {c.support: k for k, c in enumerate(c for layer in layers for c in layer)}
-    results.sort(key=lambda cr: order[cr.support])
+    results = [readings[c.support] if c.support in readings else _read(ctx, done[c.support])
+               for layer in layers for c in layer]
     return Discovery(tuple(results), seed, time.perf_counter() - start, group)
 
 
@@ -811,7 +833,6 @@ def discover(config, degree: int, *, group: str = "projective",
     by the constraints are flagged as hypotheses.
     """
     from bracketalg.geometry.blocks import plan_with_blocks as make_plan
-    from bracketalg.geometry.config import Goal
     from bracketalg.geometry.realize import sample_instances
 
     all_points = [o.name for o in config.objects if o.kind == "point" and not o.auxiliary]
@@ -837,18 +858,12 @@ def discover(config, degree: int, *, group: str = "projective",
         verification = "exact" if len(plan.order) <= EXACT_OBJECT_LIMIT else "probabilistic"
     verifier = Verifier(config, seed, p, verification == "exact", verify_instances, plan.order)
     verifier.prover(plan)  # this process's, of the plan above (built once)
-
-    def holds(expr: BracketExpression | str) -> bool:
-        return verifier.holds(expr if isinstance(expr, str) else
-                              Goal("bracket", (), str(expr)))
     ctx = Context(
         dimension=config.dimension, order=tuple(names), p=p,
         instances=tuple({x: tuple(_mod_p(v, p) for v in inst[x]) for x in names}
                         for inst in instances),
         generic=tuple(generic_points(names, config.dimension, need, p, seed)),
         facts=facts_of(config), is_hypothesis=HypothesisTable.from_configuration(config),
-        verifier=None if verification == "none" else verifier)
+        verifier=verifier, verify=verification != "none", cayley=cayley)
     found = run_components(layers, ctx, executor, on_result, seed, group, done=done)
-    return replace(read_unmatched(found, config.dimension, holds, holds, ctx.is_hypothesis,
-                                  scope=cayley),
-                   names=tuple((a, u) for u, a in alias.items()))
+    return replace(found, names=tuple((a, u) for u, a in alias.items()))
