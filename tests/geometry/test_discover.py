@@ -230,6 +230,25 @@ def test_processes_and_serial_agree():
     assert _strip(serial) == _strip(par)
 
 
+def test_verdicts_and_readings_made_in_the_workers_agree_with_serial_ones():
+    # the relations are verified and Cayley-read in the jobs: on a pool, each process plans
+    # and builds its own prover; the verdicts, methods and readings must be the serial ones
+    config = read_configuration(EXAMPLES / "triangle_medians.geo")
+    kwargs = dict(group="affine", seed=4, verification="exact", cayley=CayleyScope.ALL)
+    serial = discover(config, 2, **kwargs)
+    with make_executor("processes", 2) as pool:
+        par = discover(config, 2, executor=pool, **kwargs)
+    assert _strip(serial) == _strip(par)
+    rels = serial.theorems + serial.hypotheses
+    assert rels and all(r.verified for r in serial.theorems)
+    assert {r.verification for r in serial.theorems} == {"exact"}
+    assert any(r.cayley is not None and r.cayley.expression for r in rels)
+    # the oracle: every theorem holds at the instances of a prover of another seed
+    other = Prover(config, seed=99)
+    assert all(other.check(f"bracket {r.relation}", trials=3, exact=False).holds
+               for r in serial.theorems)
+
+
 def test_dask_and_serial_agree():
     pytest.importorskip("distributed")
     config = read_configuration(EXAMPLES / "triangle_medians.geo")

@@ -39,7 +39,9 @@ instances instead (probabilistic).  The kernel being complete holds with probabi
 
 from __future__ import annotations
 
+import hashlib
 import math
+import pickle
 import random
 import time
 from collections import Counter
@@ -257,6 +259,9 @@ class Job:
     multiples: tuple[BracketExpression, ...]  # lower relations times complementary monomials
 
 
+_PROVERS: dict[str, Any] = {}  # Verifier.digest -> prover, in each process
+
+
 class Verifier:
     """The check of a relation on a configuration (:class:`~bracketalg.geometry.prove.
     Prover`, or a :class:`~bracketalg.geometry.triangular.BlockProver` for a plan with
@@ -265,7 +270,9 @@ class Verifier:
 
     It travels as its inputs (the configuration, the seed, the prime, the mode): the plan
     and the prover are built where it is first used, once per process (a plan's values are
-    ``nmod``s, which do not pickle), and the plan must have the ``order`` of the caller's.
+    ``nmod``s, which do not pickle; kept by the digest of the inputs, so that the maps of
+    successive degrees, each with its own copy of the context on Dask, share one), and the
+    plan must have the ``order`` of the caller's.
     A check depends only on the relation (each draws from its own seeded generator, on the
     prover's first instances), so the verdicts are those of a serial run.
 
@@ -287,6 +294,8 @@ class Verifier:
                  order: tuple[str, ...]):
         self.config, self.seed, self.p = config, seed, p
         self.exact, self.trials, self.order = exact, trials, tuple(order)
+        self.digest = hashlib.sha256(pickle.dumps(
+            (config, seed, p, exact, trials, self.order))).hexdigest()
         self._prover: Any = None
 
     def __getstate__(self) -> dict:
@@ -297,6 +306,8 @@ class Verifier:
 
     def prover(self, plan: Any = None) -> Any:
         """This process's prover (built on the first call, from ``plan`` when given)."""
+        if self._prover is None:
+            self._prover = _PROVERS.get(self.digest)
         if self._prover is None:
             from bracketalg.geometry.blocks import plan_with_blocks
             from bracketalg.geometry.prove import Prover
@@ -310,6 +321,9 @@ class Verifier:
             self._prover = (BlockProver(self.config, plan, seed=self.seed, p=self.p)
                             if plan.blocks else
                             Prover(self.config, plan=plan, seed=self.seed, p=self.p))
+            while len(_PROVERS) >= 2:  # a process serves one request at a time
+                _PROVERS.pop(next(iter(_PROVERS)))
+            _PROVERS[self.digest] = self._prover
         return self._prover
 
     def holds(self, goal: Any) -> bool:
