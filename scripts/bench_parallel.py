@@ -5,8 +5,10 @@ For each command: seconds, speed-up over serial, the tasks it made, the share of
 time that was overhead (the tasks times the per-task overhead measured on no-op tasks of the
 same executor, over workers x seconds), the parallel share of the serial run (the seconds
 computed in the process pool's tasks over the serial run's wall seconds, and the speed-up on the
-workers that it allows, Amdahl's bound) and whether the three outputs are identical (timings
-left out; the script exits 1 when one is not).  The Dask workers are separate processes reached
+workers that it allows, Amdahl's bound), the CPU seconds of the pool's tasks over those of the
+serial run's (``cpu``: above 1 when the same jobs cost more two at a time) and whether the
+three outputs are identical (timings left out; the script exits 1 when one is not).  The
+Dask workers are separate processes reached
 over TCP, as on a real cluster (started once, warmed on a small job first, as are the other
 executors); the cluster's start-up is reported apart.  An ideally parallel peer (equal CPU-bound
 jobs) is measured at the start and at the end: the speed-up the machine allowed during the run.
@@ -282,7 +284,7 @@ def main_(argv: list[str] | None = None) -> int:
                      "dask": ["--scheduler", address]}
             head = (f"{'command':16} {'serial s':>9} {'proc s':>8} {'x':>5} {'dask s':>8} "
                     f"{'x':>5} {'tasks':>6} {'ovh proc':>8} {'ovh dask':>8} {'par.':>5} "
-                    f"{'bound':>5}  identical")
+                    f"{'bound':>5} {'cpu':>5}  identical")
             print(head)
             print("-" * len(head))
             executors = {"serial": None, "processes": pool, "dask": client}
@@ -302,10 +304,14 @@ def main_(argv: list[str] | None = None) -> int:
                 # the compute of the pool's tasks (a serial run may bypass the maps)
                 par = min(1.0, sum(s.compute for s in res["processes"][1]) / base)
                 bound = 1 / (1 - par + par / n)  # Amdahl: the serial rest stays serial
+                # the CPU seconds of the pool's tasks over the serial run's (same jobs): above
+                # 1 when the tasks cost more two at a time (memory, caches), not the load
+                cpu = (sum(s.cpu for s in res["processes"][1])
+                       / max(1e-9, sum(s.cpu for s in res["serial"][1])))
                 print(f"{job.name:16} {base:9.2f} {res['processes'][0]:8.2f} "
                       f"{base / res['processes'][0]:5.2f} {res['dask'][0]:8.2f} "
                       f"{base / res['dask'][0]:5.2f} {tasks:6d} {share['processes']:8.2%} "
-                      f"{share['dask']:8.2%} {par:5.0%} {bound:5.2f}  "
+                      f"{share['dask']:8.2%} {par:5.0%} {bound:5.2f} {cpu:5.2f}  "
                       f"{'yes' if same else 'NO'}{note}", flush=True)
             _peer_row("(ideal, at end)", ceiling(executors))
     print(f"load average at the end: {' '.join(f'{x:.2f}' for x in os.getloadavg())}")

@@ -257,3 +257,25 @@ def test_items_with_a_cost_run_longest_first():
         got = list(map_unordered(_square, items, one, cost=float, batch_size=1))
     assert [i for i, _ in got] == sorted(range(len(items)), key=lambda i: (-items[i], i))
     assert dict(got) == {i: x * x for i, x in enumerate(items)}
+
+
+def _sleep_or_spin(seconds: float) -> float:
+    """Sleep for ``seconds`` (no CPU) when positive, else spin for ``-seconds`` (all CPU)."""
+    if seconds > 0:
+        time.sleep(seconds)
+        return seconds
+    end = time.process_time() - seconds
+    while time.process_time() < end:
+        pass
+    return seconds
+
+
+@pytest.mark.parametrize("kind", ["serial", "processes"])
+def test_map_stats_tell_the_jobs_cpu_from_their_wall_seconds(kind):
+    # sleeping costs wall seconds and no CPU; spinning on process_time costs both
+    with make_executor(kind, 2) as ex:
+        slept, spun = MapStats(), MapStats()
+        list(map_unordered(_sleep_or_spin, [0.1, 0.1], ex, stats=slept))
+        list(map_unordered(_sleep_or_spin, [-0.1, -0.1], ex, stats=spun))
+    assert slept.compute >= 0.2 and slept.cpu < slept.compute / 2
+    assert spun.cpu >= 0.2 and spun.compute >= spun.cpu - 0.01
