@@ -286,26 +286,41 @@ class Verifier:
         Symbolic reduction (up to :data:`EXACT_MAX_TERMS` terms) after the instances.
     trials : int
         Instances checked per relation.
-    order : tuple of str
-        The caller's plan order.
+    plan : Plan
+        The caller's plan (its ``order`` is the one every process's must have); used in
+        this process, not shipped.
+
+    Examples
+    --------
+    >>> from bracketalg.geometry.blocks import plan_with_blocks
+    >>> from bracketalg.geometry.formats.geo import parse_geo
+    >>> cfg = parse_geo("dimension 2\\npoint A B M\\nmidpoint M A B")
+    >>> v = Verifier(cfg, 0, PRIME_1_MOD_4, False, 2,
+    ...              plan_with_blocks(cfg, seed=0, p=PRIME_1_MOD_4))
+    >>> copy = pickle.loads(pickle.dumps(v))  # plans again where it is used
+    >>> v.holds("equal_distance M A M B"), copy.holds("equal_distance M A M B")
+    (True, True)
+    >>> copy.holds("equal_distance A M A B")
+    False
     """
 
-    def __init__(self, config, seed: int, p: int, exact: bool, trials: int,
-                 order: tuple[str, ...]):
+    def __init__(self, config, seed: int, p: int, exact: bool, trials: int, plan: Any):
         self.config, self.seed, self.p = config, seed, p
-        self.exact, self.trials, self.order = exact, trials, tuple(order)
+        self.exact, self.trials, self.order = exact, trials, tuple(plan.order)
         self.digest = hashlib.sha256(pickle.dumps(
             (config, seed, p, exact, trials, self.order))).hexdigest()
+        self._plan: Any = plan
         self._prover: Any = None
 
     def __getstate__(self) -> dict:
-        return {k: v for k, v in self.__dict__.items() if k != "_prover"}
+        return {k: v for k, v in self.__dict__.items() if k not in ("_plan", "_prover")}
 
     def __setstate__(self, state: dict) -> None:
-        self.__dict__.update(state, _prover=None)
+        self.__dict__.update(state, _plan=None, _prover=None)
 
-    def prover(self, plan: Any = None) -> Any:
-        """This process's prover (built on the first call, from ``plan`` when given)."""
+    def prover(self) -> Any:
+        """This process's prover (built on the first call: in the caller's process from its
+        plan, elsewhere from a plan made again)."""
         if self._prover is None:
             self._prover = _PROVERS.get(self.digest)
         if self._prover is None:
@@ -313,6 +328,7 @@ class Verifier:
             from bracketalg.geometry.prove import Prover
             from bracketalg.geometry.triangular import BlockProver
 
+            plan = self._plan
             if plan is None:
                 plan = plan_with_blocks(self.config, seed=self.seed, p=self.p)
             if tuple(plan.order) != self.order:  # a planner that is not deterministic
@@ -870,8 +886,7 @@ def discover(config, degree: int, *, group: str = "projective",
                          f"{', '.join(VERIFICATIONS)}")
     if verification == "auto":
         verification = "exact" if len(plan.order) <= EXACT_OBJECT_LIMIT else "probabilistic"
-    verifier = Verifier(config, seed, p, verification == "exact", verify_instances, plan.order)
-    verifier.prover(plan)  # this process's, of the plan above (built once)
+    verifier = Verifier(config, seed, p, verification == "exact", verify_instances, plan)
     ctx = Context(
         dimension=config.dimension, order=tuple(names), p=p,
         instances=tuple({x: tuple(_mod_p(v, p) for v in inst[x]) for x in names}
