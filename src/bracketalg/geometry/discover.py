@@ -39,7 +39,9 @@ instances instead (probabilistic).  The kernel being complete holds with probabi
 
 from __future__ import annotations
 
+import hashlib
 import math
+import pickle
 import random
 import time
 from collections import Counter
@@ -109,6 +111,7 @@ __all__ = [
     "Discovery",
     "Context",
     "Job",
+    "Verifier",
     "analyze_component",
     "HypothesisTable",
     "facts_of",
@@ -183,17 +186,19 @@ def enumerate_components(points: Sequence[str], dimension: int, degree: int,
             f"{count} monomials of degree {degree} over {len(factors)} factors: restrict the "
             f"points (--points) or raise the limit (--max-monomials {count})")
     rank = {x: k for k, x in enumerate(list(points) + ["I", "J"])}
+    letters_of = [tuple(f.support) for f in factors]
+    key_of = {x: _support_key(x, rank) for ls in letters_of for x in ls}
     groups: dict[Support, list[tuple[Factor, ...]]] = {}
     for idx in combinations_with_replacement(range(len(factors)), degree):
-        fs = tuple(factors[i] for i in idx)
-        key = tuple(sorted(Counter(x for f in fs for x in f.support).items(),
-                           key=lambda xm: _support_key(xm[0], rank)))
-        groups.setdefault(key, []).append(fs)
+        count = Counter(x for i in idx for x in letters_of[i])
+        key = tuple(sorted(count.items(), key=lambda xm: key_of[xm[0]]))
+        groups.setdefault(key, []).append(tuple(factors[i] for i in idx))
     out = []
-    for key in sorted(groups, key=lambda s: [(_support_key(x, rank), m) for x, m in s]):
+    for key in sorted(groups, key=lambda s: [(key_of[x], m) for x, m in s]):
         monos = groups[key]
-        std = [m for m in monos if _is_standard(m, rank)]
-        rest = [m for m in monos if not _is_standard(m, rank)]
+        standard = [_is_standard(m, rank) for m in monos]
+        std = [m for m, ok in zip(monos, standard, strict=True) if ok]
+        rest = [m for m, ok in zip(monos, standard, strict=True) if not ok]
         out.append(Component(key, degree, tuple(Monomial(m) for m in std + rest), len(std)))
     return out
 
@@ -236,6 +241,12 @@ class Context:
     exact: tuple[dict, ...] = ()  # rational instances for verification (empty: none)
     facts: Facts = field(default_factory=Facts)
     is_hypothesis: Callable[[Property], bool] | None = None
+    #: the configuration's checker (None: no configuration), in the jobs: it verifies each
+    #: relation when ``verify``, and decides the Cayley readings' vanishing factors
+    verifier: Verifier | None = None
+    verify: bool = False
+    #: the relations the jobs Cayley-factor (:func:`read_unmatched`; None: none, the caller's)
+    cayley: CayleyScope | None = None
 
     @property
     def i_unit(self) -> int:
@@ -246,6 +257,109 @@ class Context:
 class Job:
     component: Component
     multiples: tuple[BracketExpression, ...]  # lower relations times complementary monomials
+
+
+_PROVERS: dict[str, Any] = {}  # Verifier.digest -> prover, in each process
+
+
+class Verifier:
+    """The check of a relation on a configuration (:class:`~bracketalg.geometry.prove.
+    Prover`, or a :class:`~bracketalg.geometry.triangular.BlockProver` for a plan with
+    coupled blocks), run where the relation's component is analysed: in the workers, so
+    that verification is parallel too.
+
+    It travels as its inputs (the configuration, the seed, the prime, the mode): the plan
+    and the prover are built where it is first used, once per process (a plan's values are
+    ``nmod``s, which do not pickle; kept by the digest of the inputs, so that the maps of
+    successive degrees, each with its own copy of the context on Dask, share one), and the
+    plan must have the ``order`` of the caller's.
+    A check depends only on the relation (each draws from its own seeded generator, on the
+    prover's first instances), so the verdicts are those of a serial run.
+
+    Parameters
+    ----------
+    config : Configuration
+        The configuration (with the internal aliases of reserved point names).
+    seed, p : int
+        Of the plan and the prover.
+    exact : bool
+        Symbolic reduction (up to :data:`EXACT_MAX_TERMS` terms) after the instances.
+    trials : int
+        Instances checked per relation.
+    plan : Plan
+        The caller's plan (its ``order`` is the one every process's must have); used in
+        this process, not shipped.
+
+    Examples
+    --------
+    >>> from bracketalg.geometry.blocks import plan_with_blocks
+    >>> from bracketalg.geometry.formats.geo import parse_geo
+    >>> cfg = parse_geo("dimension 2\\npoint A B M\\nmidpoint M A B")
+    >>> v = Verifier(cfg, 0, PRIME_1_MOD_4, False, 2,
+    ...              plan_with_blocks(cfg, seed=0, p=PRIME_1_MOD_4))
+    >>> copy = pickle.loads(pickle.dumps(v))  # plans again where it is used
+    >>> v.holds("equal_distance M A M B"), copy.holds("equal_distance M A M B")
+    (True, True)
+    >>> copy.holds("equal_distance A M A B")
+    False
+    """
+
+    def __init__(self, config, seed: int, p: int, exact: bool, trials: int, plan: Any):
+        self.config, self.seed, self.p = config, seed, p
+        self.exact, self.trials, self.order = exact, trials, tuple(plan.order)
+        self.digest = hashlib.sha256(pickle.dumps(
+            (config, seed, p, exact, trials, self.order))).hexdigest()
+        self._plan: Any = plan
+        self._prover: Any = None
+
+    def __getstate__(self) -> dict:
+        return {k: v for k, v in self.__dict__.items() if k not in ("_plan", "_prover")}
+
+    def __setstate__(self, state: dict) -> None:
+        self.__dict__.update(state, _plan=None, _prover=None)
+
+    def prover(self) -> Any:
+        """This process's prover (built on the first call: in the caller's process from its
+        plan, elsewhere from a plan made again)."""
+        if self._prover is None:
+            self._prover = _PROVERS.get(self.digest)
+        if self._prover is None:
+            from bracketalg.geometry.blocks import plan_with_blocks
+            from bracketalg.geometry.prove import Prover
+            from bracketalg.geometry.triangular import BlockProver
+
+            plan = self._plan
+            if plan is None:
+                plan = plan_with_blocks(self.config, seed=self.seed, p=self.p)
+            if tuple(plan.order) != self.order:  # a planner that is not deterministic
+                raise RuntimeError(f"the plan of this process has another order: "
+                                   f"{' '.join(plan.order)}")
+            self._prover = (BlockProver(self.config, plan, seed=self.seed, p=self.p)
+                            if plan.blocks else
+                            Prover(self.config, plan=plan, seed=self.seed, p=self.p))
+            while len(_PROVERS) >= 2:  # a process serves one request at a time
+                _PROVERS.pop(next(iter(_PROVERS)))
+            _PROVERS[self.digest] = self._prover
+        return self._prover
+
+    def holds(self, goal: Any) -> bool:
+        """Whether ``goal`` (a goal, its text, or a bracket expression) holds on ``trials``
+        instances."""
+        from bracketalg.geometry.config import Goal
+
+        if isinstance(goal, BracketExpression):
+            goal = Goal("bracket", (), str(goal))
+        return self.prover().check(goal, trials=self.trials, exact=False).holds
+
+    def __call__(self, expr: BracketExpression) -> tuple[bool, str]:
+        """``(holds, method)`` for a relation: ``method`` is ``"exact"`` when the symbolic
+        reduction decided, else ``"probabilistic"``."""
+        from bracketalg.geometry.config import Goal
+
+        res = self.prover().check(Goal("bracket", (), str(expr)), trials=self.trials,
+                                  exact="auto" if self.exact else False,
+                                  max_terms=EXACT_MAX_TERMS)
+        return res.holds, "exact" if "exact" in res.method else "probabilistic"
 
 
 def _evaluate_rows(monomials: Sequence[Monomial], instances: Sequence[Mapping], ctx: Context
@@ -600,8 +714,25 @@ def _mod_p(value: Any, p: int) -> int:
     return int(value) % p
 
 
-def _analyze(ctx: Context, job: Job) -> ComponentResult:
-    return analyze_component(job, ctx)
+def _analyze(ctx: Context, job: Job) -> tuple[ComponentResult, ComponentResult]:
+    """A component's result, its relations verified when ``ctx.verify``, and the same with
+    the Cayley readings of ``ctx.cayley`` (:func:`_read`)."""
+    cr = analyze_component(job, ctx)
+    if ctx.verify and ctx.verifier is not None and cr.relations:
+        cr = replace(cr, relations=tuple(replace(r, verified=ok, verification=how)
+                                         for r in cr.relations
+                                         for ok, how in [ctx.verifier(r.relation)]))
+    return cr, _read(ctx, cr)
+
+
+def _read(ctx: Context, cr: ComponentResult) -> ComponentResult:
+    """``cr`` with the Cayley readings of its relations (:func:`read_unmatched`: each
+    relation's reading depends on it alone, so a component is read where it was found)."""
+    if ctx.cayley is None or not cr.relations:
+        return cr
+    holds = ctx.verifier.holds if ctx.verifier is not None else None
+    return read_unmatched(Discovery((cr,), 0, 0.0), ctx.dimension, holds, holds,
+                          ctx.is_hypothesis, scope=ctx.cayley).components[0]
 
 
 def _cost(job: Job) -> int:
@@ -615,48 +746,45 @@ def run_components(layers: Sequence[Sequence[Component]], ctx: Context,
                    executor: Executor | None = None,
                    on_result: Callable[[ComponentResult, int, int], None] | None = None,
                    seed: int = 0, group: str = "projective",
-                   verify: Callable[[BracketExpression], tuple[bool, str]] | None = None,
                    done: Mapping[Support, ComponentResult] | None = None) -> Discovery:
     """Analyse the components degree by degree (a degree needs the relations below it).
 
     Within a degree the components are independent jobs on ``executor`` (``None``: serial),
     batched and submitted longest first by their estimated cost.  ``on_result(result, done,
-    total)`` is called as each component finishes.  ``verify(relation) -> (holds, method)``,
-    when given, checks every relation in this process (e.g. by the reductor set).  The result
-    does not depend on the executor.  ``done`` are components already analysed (and verified),
-    by support (:func:`components_from_json`): they are kept (and given to ``on_result`` first),
-    and the others computed as in a run that never stopped.
+    total)`` is called as each component finishes (before its Cayley readings: what a resumed
+    run reads back).  With ``ctx.verify`` every relation is checked, and with ``ctx.cayley``
+    Cayley-factored, in the job that found it (on the workers); a resumed component is read
+    here.  The result does not depend on the executor.  ``done`` are components already
+    analysed (and verified), by support (:func:`components_from_json`): they are kept (and
+    given to ``on_result`` first), and the others computed as in a run that never stopped.
     """
     start = time.perf_counter()
     rank = {x: k for k, x in enumerate(list(ctx.order) + ["I", "J"])}
     by_support = {c.support: c for layer in layers for c in layer}
     found: list[tuple[Support, int, BracketExpression]] = []
     done = done or {}
-    results: list[ComponentResult] = [done[c.support] for layer in layers for c in layer
-                                      if c.support in done]
+    readings: dict[Support, ComponentResult] = {}  # the components computed here, read
     total = sum(len(layer) for layer in layers)
     if on_result is not None:
-        for k, cr in enumerate(results):
+        kept = [done[c.support] for layer in layers for c in layer if c.support in done]
+        for k, cr in enumerate(kept):
             on_result(cr, k + 1, total)
     for layer in layers:
         jobs = [Job(c, _multiples(c, found, by_support, rank)) for c in layer
                 if c.support not in done]
         finished: dict[Support, ComponentResult] = {}
-        # the context (instances, facts) is shared: sent to each worker once
-        for _, cr in map_unordered(_analyze, jobs, executor, shared=ctx, cost=_cost):
-            if verify is not None:
-                cr = replace(cr, relations=tuple(
-                    replace(r, verified=ok, verification=how) for r in cr.relations
-                    for ok, how in [verify(r.relation)]))
+        # the context (instances, facts, checker) is shared: sent to each worker once
+        for _, (cr, with_cayley) in map_unordered(_analyze, jobs, executor, shared=ctx,
+                                                  cost=_cost):
             finished[cr.support] = cr
-            results.append(cr)
+            readings[cr.support] = with_cayley
             if on_result is not None:
-                on_result(cr, len(results), total)
+                on_result(cr, len(done) + len(readings), total)
         for c in layer:  # in plan order
             cr = done.get(c.support) or finished[c.support]
             found += [(cr.support, cr.degree, r.relation) for r in cr.relations]
-    order = {c.support: k for k, c in enumerate(c for layer in layers for c in layer)}
-    results.sort(key=lambda cr: order[cr.support])
+    results = [readings[c.support] if c.support in readings else _read(ctx, done[c.support])
+               for layer in layers for c in layer]
     return Discovery(tuple(results), seed, time.perf_counter() - start, group)
 
 
@@ -735,10 +863,7 @@ def discover(config, degree: int, *, group: str = "projective",
     by the constraints are flagged as hypotheses.
     """
     from bracketalg.geometry.blocks import plan_with_blocks as make_plan
-    from bracketalg.geometry.config import Goal
-    from bracketalg.geometry.prove import Prover
     from bracketalg.geometry.realize import sample_instances
-    from bracketalg.geometry.triangular import BlockProver
 
     all_points = [o.name for o in config.objects if o.kind == "point" and not o.auxiliary]
     names = list(points) if points else all_points
@@ -761,34 +886,13 @@ def discover(config, degree: int, *, group: str = "projective",
                          f"{', '.join(VERIFICATIONS)}")
     if verification == "auto":
         verification = "exact" if len(plan.order) <= EXACT_OBJECT_LIMIT else "probabilistic"
-    verify = None
-    provers: list[Prover | BlockProver] = []  # built on first use
-
-    def the_prover() -> Prover | BlockProver:
-        if not provers:  # a plan with coupled blocks has triangular sets, no rule per object
-            provers.append(BlockProver(config, plan, seed=seed, p=p) if plan.blocks
-                           else Prover(config, plan=plan, seed=seed, p=p))
-        return provers[0]
-
-    def holds(expr: BracketExpression | str) -> bool:
-        goal = expr if isinstance(expr, str) else Goal("bracket", (), str(expr))
-        return the_prover().check(goal, trials=verify_instances, exact=False).holds
-    if verification != "none":
-        prover = the_prover()
-        exact = verification == "exact"
-
-        def verify(expr: BracketExpression) -> tuple[bool, str]:
-            res = prover.check(Goal("bracket", (), str(expr)), trials=verify_instances,
-                               exact="auto" if exact else False, max_terms=EXACT_MAX_TERMS)
-            return res.holds, "exact" if "exact" in res.method else "probabilistic"
+    verifier = Verifier(config, seed, p, verification == "exact", verify_instances, plan)
     ctx = Context(
         dimension=config.dimension, order=tuple(names), p=p,
         instances=tuple({x: tuple(_mod_p(v, p) for v in inst[x]) for x in names}
                         for inst in instances),
         generic=tuple(generic_points(names, config.dimension, need, p, seed)),
-        facts=facts_of(config), is_hypothesis=HypothesisTable.from_configuration(config))
-    found = run_components(layers, ctx, executor, on_result, seed, group, verify=verify,
-                           done=done)
-    return replace(read_unmatched(found, config.dimension, holds, holds, ctx.is_hypothesis,
-                                  scope=cayley),
-                   names=tuple((a, u) for u, a in alias.items()))
+        facts=facts_of(config), is_hypothesis=HypothesisTable.from_configuration(config),
+        verifier=verifier, verify=verification != "none", cayley=cayley)
+    found = run_components(layers, ctx, executor, on_result, seed, group, done=done)
+    return replace(found, names=tuple((a, u) for u, a in alias.items()))
