@@ -30,7 +30,7 @@ import random
 import time
 from collections import OrderedDict
 from collections.abc import Callable, Sequence
-from concurrent.futures import Executor
+from concurrent.futures import Executor, ThreadPoolExecutor
 from dataclasses import dataclass
 
 import flint
@@ -263,10 +263,49 @@ def clear_kernel_cache() -> None:
     _KERNEL_DRAWS.clear()
 
 
+#: the prime of :func:`_kernel_draw`'s singularity screen (31 bits: products fit in int64)
+_SCREEN_PRIME = 2**31 - 1
+
+
+def _residues(basis: list, q: int) -> list[tuple[np.ndarray, np.ndarray]]:
+    """Each polynomial's exponents (terms × variables, int64) and coefficients mod ``q``."""
+    out = []
+    for b in basis:
+        exps = np.array(b.monoms(), dtype=np.int64).reshape(len(b), -1)
+        out.append((exps, np.array([int(c) % q for c in b.coeffs()], dtype=np.int64)))
+    return out
+
+
+def _values_mod(residues: list, points, q: int) -> list[list[int]]:
+    """``[[b(pt) mod q for b in basis] for pt in points]`` from :func:`_residues` (numpy: a
+    power table per coordinate, the monomials' values as products of its entries)."""
+    top = max((int(e.max()) for e, _ in residues if e.size), default=0)
+    rows = []
+    for pt in points:
+        base = np.array([int(x) % q for x in pt], dtype=np.int64)
+        table = np.ones((len(pt), top + 1), dtype=np.int64)
+        for k in range(1, top + 1):
+            table[:, k] = table[:, k - 1] * base % q
+        row = []
+        for exps, coeffs in residues:
+            vals = coeffs.copy()
+            for i in range(exps.shape[1]):
+                vals = vals * table[i, exps[:, i]] % q
+            row.append(int(vals.sum() % q))
+        rows.append(row)
+    return rows
+
+
 def _kernel_draw(system: FormSystem, basis: list, waring: bool, rng: random.Random,
-                 attempt: int, bound: int):
+                 attempt: int, bound: int, residues: list | None = None):
     """One draw of :func:`kernel_coordinates`: (Waring bound, Waring points, coefficient
-    points, the basis values there as an fmpz_mat -- None when singular)."""
+    points, the basis values there as an fmpz_mat -- None when singular).
+
+    The values are first taken mod the 31-bit :data:`_SCREEN_PRIME` (``residues``: the
+    basis as :func:`_residues`): a matrix of full rank mod a prime is non-singular over QQ,
+    and only then is it evaluated exactly; a draw singular mod the prime is rejected without
+    its exact values (det ≡ 0 mod q also when q divides a non-zero determinant: one more
+    reason for a new draw, never a wrong answer)."""
     m, form = len(basis), system.forms[0]
     wbound, wpts = 0, []
     if waring:
@@ -278,6 +317,12 @@ def _kernel_draw(system: FormSystem, basis: list, waring: bool, rng: random.Rand
     else:
         ncoef = len(system.coefficient_names)
         points = [[rng.randint(-bound, bound) for _ in range(ncoef)] for _ in range(m)]
+    if residues is not None:
+        screen = flint.nmod_mat(_values_mod(residues, points, _SCREEN_PRIME), _SCREEN_PRIME)
+        if screen.rank() < m:
+            return wbound, wpts, points, None
+        return wbound, wpts, points, flint.fmpz_mat([[int(b(*pt)) for b in basis]
+                                                     for pt in points])
     matrix = flint.fmpz_mat([[int(b(*pt)) for b in basis] for pt in points])
     return wbound, wpts, points, (matrix if matrix.rank() == m else None)
 
@@ -306,10 +351,11 @@ def kernel_coordinates(system: FormSystem, group: str, cand: Candidate, degree: 
     # the degree's other candidates (the basis evaluations cost as much as the solve)
     draws = _KERNEL_DRAWS.setdefault(
         (system, group, degree, cand.weight, seed, bound),
-        ([], random.Random(seed * 104729 + degree)))
+        ([], random.Random(seed * 104729 + degree), _residues(basis, _SCREEN_PRIME)))
     for attempt in range(KERNEL_DRAWS):
         if attempt == len(draws[0]):
-            draws[0].append(_kernel_draw(system, basis, waring, draws[1], attempt, bound))
+            draws[0].append(_kernel_draw(system, basis, waring, draws[1], attempt, bound,
+                                         draws[2]))
         wbound, wpts, points, matrix = draws[0][attempt]
         if matrix is None:
             continue
@@ -639,17 +685,15 @@ def invariant_space(
         )
     tableaux = [j for j, item in enumerate(kept) if not isinstance(item, tuple)]
     expanded: dict[int, Invariant] = {}
-    by_kernel = []
-    for j, terms in map_unordered(_expand_job, [kept[j] for j in tableaux], executor,
-                                shared=(system, group, degree), batch_size=1):
-        if terms is None:  # past the expansion budget: by kernel coordinates, below
-            by_kernel.append(tableaux[j])
-        else:
-            expanded[tableaux[j]] = _tableau_invariant(
-                system, kept[tableaux[j]], degree, _from_terms(system, terms))
-    for j in sorted(by_kernel):  # one exact kernel for all, on the executor
-        expanded[j] = exact_invariant(system, kept[j], degree, group, seed, expand=False,
-                                      executor=executor)
+    with _KernelRoute(system, group, degree, seed, executor) as by_kernel:
+        for j, terms in map_unordered(_expand_job, [kept[j] for j in tableaux], executor,
+                                      shared=(system, group, degree), batch_size=1):
+            if terms is None:  # past the expansion budget: by kernel coordinates
+                by_kernel.add(tableaux[j], kept[tableaux[j]])
+            else:
+                expanded[tableaux[j]] = _tableau_invariant(
+                    system, kept[tableaux[j]], degree, _from_terms(system, terms))
+        expanded.update(by_kernel.results())
     invariants = tuple(
         product_invariant(system, *item) if isinstance(item, tuple) else expanded[j]
         for j, item in enumerate(kept)
@@ -666,6 +710,50 @@ def invariant_space(
         dimension_source=source,
         seconds=time.perf_counter() - start,
     )
+
+
+class _KernelRoute:
+    """The tableaux of one degree that go by kernel coordinates (:func:`exact_invariant`
+    with ``expand=False``), as the expansions report them.
+
+    On an executor of several workers they are computed in one thread of this process as
+    they come, so that the degree's exact kernel (its primes tasks on ``executor``, its
+    lifts and exact check, the evaluation draws) overlaps the expansions still running
+    instead of starting after the last one; serially they wait for :meth:`results`.  Each
+    tableau's polynomial is the same either way (the unique primitive invariant with a
+    positive leading coefficient)."""
+
+    def __init__(self, system: FormSystem, group: str, degree: int, seed: int,
+                 executor: Executor | None):
+        self.args = (system, group, degree, seed, executor)
+        self.overlap = worker_count(executor) >= 2
+        self.thread: ThreadPoolExecutor | None = None
+        self.todo: dict[int, object] = {}  # position -> candidate, or its thread's future
+
+    def __enter__(self) -> _KernelRoute:
+        return self
+
+    def __exit__(self, *exc) -> None:
+        if self.thread is not None:  # on an error: what has not started is dropped
+            self.thread.shutdown(wait=True, cancel_futures=True)
+
+    def _job(self, cand: Candidate) -> Invariant:
+        system, group, degree, seed, executor = self.args
+        return exact_invariant(system, cand, degree, group, seed, expand=False,
+                               executor=executor)
+
+    def add(self, position: int, cand: Candidate) -> None:
+        if not self.overlap:
+            self.todo[position] = cand
+            return
+        if self.thread is None:
+            self.thread = ThreadPoolExecutor(1, thread_name_prefix="bracketalg-kernel")
+        self.todo[position] = self.thread.submit(self._job, cand)
+
+    def results(self) -> dict[int, Invariant]:
+        """Every added tableau's invariant, by position (one exact kernel for all)."""
+        return {j: (self.todo[j].result() if self.overlap else self._job(self.todo[j]))
+                for j in sorted(self.todo)}
 
 
 def _per_worker(job, items: list, shared, executor) -> list:

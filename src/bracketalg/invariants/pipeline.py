@@ -10,7 +10,7 @@ from __future__ import annotations
 import os
 import time
 from collections.abc import Callable, Sequence
-from concurrent.futures import Executor
+from concurrent.futures import Executor, ThreadPoolExecutor
 from pathlib import Path
 
 from bracketalg import __version__
@@ -28,6 +28,7 @@ from bracketalg.invariants.groups import check_group
 from bracketalg.invariants.lie import kernel_invariant_space
 from bracketalg.invariants.prune import prune
 from bracketalg.invariants.tableaux import multidegrees
+from bracketalg.parallel import worker_count
 
 __all__ = [
     "METHODS",
@@ -242,43 +243,82 @@ def build_catalog(
 
     texts: dict[tuple[int, int], tuple[str, int]] = {}
 
-    def current() -> Catalog:
-        return assemble_catalog(system, group, spaces, method=method, pruner=pruner, seed=seed,
+    def current(done: Sequence[DegreeSpace]) -> Catalog:
+        return assemble_catalog(system, group, done, method=method, pruner=pruner, seed=seed,
                                 seconds=time.perf_counter() - start, pruned=pruned, texts=texts)
 
-    for degree in range(len(spaces) + 1, max_degree + 1):
-        if not weight_is_integral(system, group, degree):
-            spaces.append(DegreeSpace(degree, 0, (), dimension_source="weight not integral"))
-        elif method == "kernel":
-            spaces.append(kernel_space(system, group, degree, seed, executor))
-        else:
-            spaces.append(
-                invariant_space(
-                    system,
-                    group,
-                    degree,
-                    lower=spaces,
-                    seed=seed,
-                    executor=executor,
-                    progress=progress,
-                    **extra_kwargs,
-                )
-            )
-        if progress:
-            s = spaces[-1]
-            progress(f"degree {degree}: dimension {s.dimension} ({s.seconds:.2f} s)\n")
+    def finish(done: tuple[DegreeSpace, ...]) -> None:
+        """A completed degree's pruning and checkpoint, in the order of the degrees."""
+        nonlocal pruned, catalog
         if pruner != "none":
-            pruned = run_pruner(spaces[-1:], pruner, group, seed, previous=pruned)
+            pruned = run_pruner(done[-1:], pruner, group, seed, previous=pruned)
         if output is not None:  # checkpoint: every completed degree is on disk
-            catalog = current()
+            catalog = current(done)
             write_catalog(catalog, output, "json")
         else:
             catalog = None
+
+    # with several workers, a degree's pruning and checkpoint (work of this process) run in
+    # one thread while the next degree's screening and expansions run on the workers: the
+    # next degree needs the bases below it, not their pruning
+    with _Finisher(finish, worker_count(executor) >= 2) as finisher:
+        for degree in range(len(spaces) + 1, max_degree + 1):
+            _next_degree(system, group, degree, spaces, method, seed, executor, progress,
+                         extra_kwargs)
+            finisher.submit(tuple(spaces))
     if catalog is None:  # the last degree, or nothing to compute (a resumed catalog)
-        catalog = current()
+        catalog = current(spaces)
     if output is not None and format != "json":
         write_catalog(catalog, output, format)
     return catalog
+
+
+class _Finisher:
+    """Runs ``finish(spaces)`` for each completed degree, in order: at once, or (``overlap``)
+    in one background thread, its errors raised again here (at the next degree at the
+    latest, or on leaving the block, which waits for it)."""
+
+    def __init__(self, finish: Callable[[tuple[DegreeSpace, ...]], None], overlap: bool):
+        self.finish = finish
+        self.thread = ThreadPoolExecutor(1, thread_name_prefix="bracketalg-catalog") \
+            if overlap else None
+        self.futures: list = []
+
+    def __enter__(self) -> _Finisher:
+        return self
+
+    def submit(self, done: tuple[DegreeSpace, ...]) -> None:
+        if self.thread is None:
+            self.finish(done)
+            return
+        for fut in [f for f in self.futures if f.done()]:
+            self.futures.remove(fut)
+            fut.result()  # raises the background error, if any
+        self.futures.append(self.thread.submit(self.finish, done))
+
+    def __exit__(self, exc_type, *exc) -> None:
+        if self.thread is None:
+            return
+        self.thread.shutdown(wait=True, cancel_futures=exc_type is not None)
+        if exc_type is None:
+            for fut in self.futures:
+                fut.result()
+
+
+def _next_degree(system: FormSystem, group: str, degree: int, spaces: list[DegreeSpace],
+                 method: str, seed: int, executor: Executor | None,
+                 progress: Callable[[str], None] | None, extra_kwargs: dict) -> None:
+    """Append the basis of ``degree`` to ``spaces``."""
+    if not weight_is_integral(system, group, degree):
+        spaces.append(DegreeSpace(degree, 0, (), dimension_source="weight not integral"))
+    elif method == "kernel":
+        spaces.append(kernel_space(system, group, degree, seed, executor))
+    else:
+        spaces.append(invariant_space(system, group, degree, lower=spaces, seed=seed,
+                                      executor=executor, progress=progress, **extra_kwargs))
+    if progress:
+        s = spaces[-1]
+        progress(f"degree {degree}: dimension {s.dimension} ({s.seconds:.2f} s)\n")
 
 
 def check_resume(resume: Catalog, system: FormSystem, group: str) -> None:

@@ -122,6 +122,9 @@ class PruneResult:
     minimal_relations_by_degree: dict[int, int] = field(default_factory=dict)
     syzygies: tuple = field(default=(), compare=False, repr=False)  # (degree, {exps: c mod p})
     stats: dict = field(default_factory=dict, compare=False)
+    #: the seeded points and what was evaluated there (generator values, Jacobian rows), for
+    #: a run continued from this result (:class:`_Values`; not part of the result's value)
+    cache: Any = field(default=None, compare=False, repr=False)
 
     @property
     def jacobian_rank(self) -> int:
@@ -207,9 +210,18 @@ class _Values:
     seed: int
     points: list[list[int]] = field(default_factory=list)
     gen_values: list[list[int]] = field(default_factory=list)
+    gradients: list[list[int]] = field(default_factory=list)  # Jacobian rows mod p, by generator
 
     def __post_init__(self) -> None:
         self.rng = random.Random(self.seed)
+
+    def continued(self, ngens: int) -> _Values:
+        """A copy for a run that continues with the first ``ngens`` generators (what was
+        evaluated for later ones, in a run that went on from the same result, is dropped)."""
+        out = _Values(self.nvars, self.seed, [list(p) for p in self.points],
+                      [list(v) for v in self.gen_values[:ngens]], list(self.gradients[:ngens]))
+        out.rng.setstate(self.rng.getstate())
+        return out
 
     def ensure(self, count: int) -> None:
         while len(self.points) < count:
@@ -562,7 +574,11 @@ def _drive(
         raise InputError("no invariant spaces given")
     polys = [g.polynomial for g in gens] + [inv.polynomial for s in todo for inv in s.invariants]
     nvars = polys[0].context().nvars() if polys else 0
-    values = _Values(nvars, seed)
+    cache = getattr(prior, "cache", None)
+    if cache is not None and cache.seed == seed and cache.nvars == nvars:
+        values = cache.continued(len(gens))  # the same seeded points: values already known
+    else:
+        values = _Values(nvars, seed)
     if prior is not None:
         result = replace(
             prior,
@@ -609,7 +625,7 @@ def _drive(
             minimal_relations_by_degree={**result.minimal_relations_by_degree, d: len(new_rel)},
             syzygies=result.syzygies + tuple((d, rel) for rel in new_rel),
             verified=result.verified and step.verified,
-            independent=algebraically_independent([g.polynomial for g in gens], seed=seed)
+            independent=_independent([g.polynomial for g in gens], seed, DEFAULT_PRIME, values)
             if on_degree is not None
             else (),
             seconds=(prior.seconds if prior else 0.0) + time.perf_counter() - start_time,
@@ -619,9 +635,10 @@ def _drive(
     stats = {"groebner": dict(gb.stats, basis=len(gb.elements))} if gb is not None else {}
     return replace(
         result,
-        independent=algebraically_independent([g.polynomial for g in gens], seed=seed),
+        independent=_independent([g.polynomial for g in gens], seed, DEFAULT_PRIME, values),
         seconds=(prior.seconds if prior else 0.0) + time.perf_counter() - start_time,
         stats=stats,
+        cache=values,
     )
 
 
@@ -638,14 +655,30 @@ def algebraically_independent(
     """
     if not polys:
         return ()
+    return _independent(polys, seed, p, _Values(polys[0].context().nvars(), seed))
+
+
+def _independent(polys: Sequence, seed: int, p: int, values: _Values) -> tuple[int, ...]:
+    """:func:`algebraically_independent`, the Jacobian rows of the first polynomials taken
+    from ``values.gradients`` (computed at the same point, for the same polynomials: a run
+    continued from a :class:`PruneResult` has the same generators first) and added there."""
+    if not polys:
+        return ()
     nvars = polys[0].context().nvars()
-    rng = random.Random(seed + 7919)
-    pt = [rng.randrange(p) for _ in range(nvars)]
+    pt: list[int] | None = None
     ech = IncrementalEchelon(ncols=nvars, p=p)
     out = []
     for k, f in enumerate(polys):
-        f = _integral(f)
-        grad = [int(f.derivative(j)(*pt)) % p for j in range(nvars)]
+        if k == len(values.gradients) or p != DEFAULT_PRIME:
+            if pt is None:
+                rng = random.Random(seed + 7919)
+                pt = [rng.randrange(p) for _ in range(nvars)]
+            f = _integral(f)
+            grad = [int(f.derivative(j)(*pt)) % p for j in range(nvars)]
+            if p == DEFAULT_PRIME:
+                values.gradients.append(grad)
+        else:
+            grad = values.gradients[k]
         if ech.add(grad):
             out.append(k)
             if ech.rank == nvars:
