@@ -98,3 +98,44 @@ def test_markdown_and_latex_render(tmp_path):
     assert "[ab]^4" in md and "| I2_1 |" in md
     tex = render_catalog(cat, "latex")
     assert "\\begin{align*}" in tex and "a_{2}^{2}" in tex
+
+
+def _without_seconds(catalog):
+    data = json.loads(json.dumps(catalog.to_json_dict()))  # a copy: the provenance is shared
+    data["provenance"].pop("seconds")
+    return data
+
+
+def test_catalog_on_workers_equals_the_serial_one(tmp_path, monkeypatch):
+    """With 2 workers the pruning and checkpoints run in a background thread and the kernel
+    tableaux in another: the catalog and its checkpoint file are the serial ones."""
+    from concurrent.futures import ThreadPoolExecutor
+
+    from bracketalg.invariants import generate, umbral
+
+    system = FormSystem.of("binary", [5])
+    serial = build_catalog(system, "projective", 8, output=tmp_path / "serial.json")
+    monkeypatch.setattr(umbral, "DEFAULT_MAX_TERMS", 40)  # some tableaux by the kernel
+    generate.clear_kernel_cache()
+    with ThreadPoolExecutor(2) as pool:
+        pooled = build_catalog(system, "projective", 8, executor=pool,
+                               output=tmp_path / "pooled.json")
+    assert _without_seconds(pooled) == _without_seconds(serial)
+    assert _without_seconds(read_catalog(tmp_path / "pooled.json")) == _without_seconds(serial)
+
+
+def test_an_error_of_the_background_pruning_is_raised(monkeypatch):
+    from concurrent.futures import ThreadPoolExecutor
+
+    from bracketalg.errors import BracketalgError
+    from bracketalg.invariants import pipeline
+
+    def failing(spaces, *args, **kwargs):
+        if spaces[-1].degree == 4:
+            raise BracketalgError("degree 4: pruning failed")
+        return real(spaces, *args, **kwargs)
+
+    real = pipeline.run_pruner
+    monkeypatch.setattr(pipeline, "run_pruner", failing)
+    with ThreadPoolExecutor(2) as pool, pytest.raises(BracketalgError, match="degree 4"):
+        build_catalog(FormSystem.of("binary", [4]), "projective", 6, executor=pool)

@@ -290,3 +290,56 @@ def test_kernel_coordinates_survive_singular_draws(monkeypatch):
     assert [b for b in ranges if b < 2**20][:3] == [3, 12, 48]  # (screening: mod-p points)
     for a, b in zip(expanded.invariants, via_kernel.invariants, strict=True):
         assert a.polynomial == b.polynomial
+
+
+def test_values_mod_the_screen_prime_are_the_exact_values_reduced():
+    """The kernel draws' singularity screen (numpy power tables mod a 31-bit prime) against
+    flint's exact evaluation, reduced: large coefficients, negative and large points."""
+    from bracketalg.invariants import generate
+
+    rng = random.Random(5)
+    ctx = flint.fmpz_mpoly_ctx.get(("a", "b", "c"), "degrevlex")
+    polys = [ctx.from_dict({tuple(rng.randint(0, 7) for _ in range(3)):
+                            rng.randint(-10**30, 10**30) for _ in range(25)}) for _ in range(4)]
+    points = [[rng.randint(-10**25, 10**25) for _ in range(3)] for _ in range(6)]
+    q = generate._SCREEN_PRIME
+    assert generate._values_mod(generate._residues(polys, q), points, q) == [
+        [int(f(*pt)) % q for f in polys] for pt in points]
+
+
+@pytest.mark.parametrize("kind", ["threads", "dask"])
+def test_kernel_route_overlapped_on_workers_equals_the_expansion(monkeypatch, kind):
+    """On an executor of 2 workers the kernel-coordinate tableaux are computed in a thread of
+    their own while the expansions run (the kernel's primes on the workers); the invariants
+    are those of the serial expansion (a different algorithm)."""
+    import threading
+    from concurrent.futures import ThreadPoolExecutor
+
+    from bracketalg.invariants import generate, umbral
+
+    system = FormSystem.of("binary", [5])
+    expanded = invariant_space(system, "projective", 8, seed=4)
+    monkeypatch.setattr(umbral, "DEFAULT_MAX_TERMS", 3)  # every tableau by the kernel
+    generate.clear_kernel_cache()
+    threads = []
+    job = generate._KernelRoute._job
+
+    def recorded(self, cand):
+        threads.append(threading.current_thread().name)
+        return job(self, cand)
+
+    monkeypatch.setattr(generate._KernelRoute, "_job", recorded)
+    if kind == "threads":
+        with ThreadPoolExecutor(2) as pool:
+            via_kernel = invariant_space(system, "projective", 8, seed=4, executor=pool)
+    else:
+        distributed = pytest.importorskip("distributed", reason="the dask extra is missing")
+        with distributed.LocalCluster(n_workers=2, threads_per_worker=1, processes=False,
+                                      dashboard_address=None) as cluster, \
+                distributed.Client(cluster) as client:
+            via_kernel = invariant_space(system, "projective", 8, seed=4, executor=client)
+    assert threads and all(t.startswith("bracketalg-kernel") for t in threads)
+    for a, b in zip(expanded.invariants, via_kernel.invariants, strict=True):
+        assert a.polynomial == b.polynomial
+        if b.text is not None:
+            assert b.text == system.ring.to_string(b.polynomial)

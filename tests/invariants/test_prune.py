@@ -307,3 +307,40 @@ def test_rational_input_polynomials_give_the_same_generators():
     for method in ("linear", "groebner"):
         res = prune(rational, method, group="projective")
         assert res.flags == prune(spaces, method, group="projective").flags
+
+
+def test_a_continued_run_reuses_the_points_values_and_agrees():
+    """Pruning degree by degree, each run continued from the last result (which carries the
+    seeded points' values and Jacobian rows), equals one run over all degrees and a
+    continuation whose carried values were dropped."""
+    from dataclasses import replace
+
+    spaces = kernel_spaces("binary", 5, 12)
+    full = prune(spaces, "linear", group="projective")
+    step = None
+    for space in spaces:
+        step = prune([space], "linear", group="projective", previous=step)
+    assert step.cache is not None and len(step.cache.gradients) == len(step.generators)
+    for attr in ("flags", "generator_degrees", "relations_by_degree", "independent",
+                 "subalgebra_dimensions", "minimal_relations_by_degree"):
+        assert getattr(step, attr) == getattr(full, attr)
+    part = prune(spaces[:8], "linear", group="projective")
+    fresh = prune(spaces[8:], "linear", group="projective", previous=replace(part, cache=None))
+    carried = prune(spaces[8:], "linear", group="projective", previous=part)
+    assert fresh.flags == carried.flags and fresh.independent == carried.independent
+
+
+def test_values_shipped_to_workers_are_the_local_ones(monkeypatch):
+    """evaluate_at_points on 2 workers (polynomials as exponent arrays and integers, the
+    points sent once) gives flint's values computed here."""
+    from concurrent.futures import ThreadPoolExecutor
+
+    from bracketalg.invariants import prune as prune_module
+
+    space = kernel_spaces("binary", 5, 8)[7]
+    polys = [inv.polynomial for inv in space.invariants]
+    points = [[(-1) ** k * (k + 2) ** 9 for k in range(j, j + 6)] for j in range(4)]
+    local = prune_module.evaluate_at_points(polys, points)
+    monkeypatch.setattr(prune_module, "SHIP_TERM_VALUES", 0)
+    with ThreadPoolExecutor(2) as pool:
+        assert prune_module.evaluate_at_points(polys, points, pool) == local

@@ -31,7 +31,7 @@ import time
 from collections import OrderedDict
 from collections.abc import Callable, Sequence
 from concurrent.futures import Executor, ThreadPoolExecutor
-from dataclasses import dataclass
+from dataclasses import dataclass, field, replace
 
 import flint
 import numpy as np
@@ -104,6 +104,9 @@ class Invariant:
     degrees: tuple[int, ...] = ()
     monomial: tuple[Bracket, ...] | None = None
     letter_form: tuple[int, ...] | None = None
+    #: the polynomial's catalog text when it was printed already (by the worker that
+    #: expanded it, or the thread that found its kernel coordinates); None: not yet
+    text: str | None = field(default=None, compare=False, repr=False)
 
 
 @dataclass(frozen=True)
@@ -197,30 +200,32 @@ def exact_invariant(system: FormSystem, cand: Candidate, degree: int, group: str
     return _tableau_invariant(system, cand, degree, poly)
 
 
-def _tableau_invariant(system: FormSystem, cand: Candidate, degree: int, poly) -> Invariant:
+def _tableau_invariant(system: FormSystem, cand: Candidate, degree: int, poly,
+                       text: str | None = None) -> Invariant:
     layout = LetterLayout.for_degrees(system, cand.degrees)
     return Invariant(degree=degree, weight=cand.weight,
                      symbol=symbol_string(cand.monomial, layout.letter_form), polynomial=poly,
                      degrees=cand.degrees, monomial=cand.monomial,
-                     letter_form=layout.letter_form)
+                     letter_form=layout.letter_form, text=text)
 
 
 def _expand_job(shared, cand: Candidate):
-    """A kept tableau's exact polynomial by expansion as (exponents, coefficients) -- flint
-    polynomials do not pickle; an integer array and Python integers ship 4× faster than
-    the ``fmpz`` coefficients -- or None past the expansion budget."""
+    """A kept tableau's exact polynomial by expansion as (exponents, coefficients, catalog
+    text) -- flint polynomials do not pickle; an integer array and Python integers ship 4×
+    faster than the ``fmpz`` coefficients; the text is printed here, not by the catalog's
+    process -- or None past the expansion budget."""
     system, group, degree = shared
     inv = exact_invariant(system, cand, degree, group, kernel=False)
     if inv is None:
         return None
     poly = inv.polynomial
     return (np.array(poly.monoms(), dtype=np.int32).reshape(len(poly), len(system.ring.names)),
-            [int(c) for c in poly.coeffs()])
+            [int(c) for c in poly.coeffs()], system.ring.to_string(poly))
 
 
 def _from_terms(system: FormSystem, terms) -> flint.fmpz_mpoly:
-    """The polynomial of :func:`_expand_job`'s (exponents, coefficients)."""
-    exps, coeffs = terms
+    """The polynomial of :func:`_expand_job`'s (exponents, coefficients, text)."""
+    exps, coeffs = terms[:2]
     return system.ring.zz.from_dict(dict(zip(map(tuple, exps.tolist()), coeffs, strict=True)))
 
 
@@ -692,7 +697,7 @@ def invariant_space(
                 by_kernel.add(tableaux[j], kept[tableaux[j]])
             else:
                 expanded[tableaux[j]] = _tableau_invariant(
-                    system, kept[tableaux[j]], degree, _from_terms(system, terms))
+                    system, kept[tableaux[j]], degree, _from_terms(system, terms), terms[2])
         expanded.update(by_kernel.results())
     invariants = tuple(
         product_invariant(system, *item) if isinstance(item, tuple) else expanded[j]
@@ -739,8 +744,9 @@ class _KernelRoute:
 
     def _job(self, cand: Candidate) -> Invariant:
         system, group, degree, seed, executor = self.args
-        return exact_invariant(system, cand, degree, group, seed, expand=False,
-                               executor=executor)
+        inv = exact_invariant(system, cand, degree, group, seed, expand=False,
+                              executor=executor)
+        return replace(inv, text=system.ring.to_string(inv.polynomial)) if self.overlap else inv
 
     def add(self, position: int, cand: Candidate) -> None:
         if not self.overlap:

@@ -162,7 +162,8 @@ def _catalog_invariants(
         for j, inv in enumerate(space.invariants):
             key = (space.degree, j)
             if key not in texts:
-                texts[key] = (system.ring.to_string(inv.polynomial), len(inv.polynomial))
+                text = inv.text if inv.text is not None else system.ring.to_string(inv.polynomial)
+                texts[key] = (text, len(inv.polynomial))
             text, terms = texts[key]
             out.append(
                 CatalogInvariant(
@@ -251,7 +252,8 @@ def build_catalog(
         """A completed degree's pruning and checkpoint, in the order of the degrees."""
         nonlocal pruned, catalog
         if pruner != "none":
-            pruned = run_pruner(done[-1:], pruner, group, seed, previous=pruned)
+            pruned = run_pruner(done[-1:], pruner, group, seed, previous=pruned,
+                                executor=executor)
         if output is not None:  # checkpoint: every completed degree is on disk
             catalog = current(done)
             write_catalog(catalog, output, "json")
@@ -403,10 +405,14 @@ def assemble_catalog(
     )
 
 
-def run_pruner(spaces: Sequence[DegreeSpace], pruner: str, group: str, seed: int, previous=None):
-    """Prune ``spaces`` (consecutive degrees, continuing ``previous`` when given)."""
+def run_pruner(spaces: Sequence[DegreeSpace], pruner: str, group: str, seed: int, previous=None,
+               executor: Executor | None = None):
+    """Prune ``spaces`` (consecutive degrees, continuing ``previous`` when given; the exact
+    values of the bases at the pruner's points computed on ``executor``, one job per
+    polynomial)."""
 
-    return prune(spaces, method=pruner, group=group, seed=seed, previous=previous)
+    return prune(spaces, method=pruner, group=group, seed=seed, previous=previous,
+                 executor=executor)
 
 
 def default_output_name(system: FormSystem, group: str) -> Path:

@@ -40,6 +40,7 @@ from dataclasses import dataclass, field, replace
 from typing import Any
 
 import flint
+import numpy as np
 
 from bracketalg.algebra.groebner import GB_PRIME, TruncatedGroebner
 from bracketalg.algebra.linalg import (
@@ -52,12 +53,13 @@ from bracketalg.algebra.linalg import (
 )
 from bracketalg.algebra.polynomials import primitive_integer_polynomial
 from bracketalg.errors import BracketalgError, InputError
-from bracketalg.parallel import map_unordered
+from bracketalg.parallel import map_unordered, worker_count
 
 __all__ = [
     "REDUCTIVE_GROUPS",
     "METHODS",
     "POINT_RANGE",
+    "SHIP_TERM_VALUES",
     "Generator",
     "PruneResult",
     "evaluate_at_points",
@@ -73,6 +75,9 @@ REDUCTIVE_GROUPS = frozenset({"projective"})
 METHODS = ("linear", "groebner")
 #: Integer evaluation points are drawn from [-POINT_RANGE, POINT_RANGE].
 POINT_RANGE = 2**15
+#: :func:`evaluate_at_points` hands its polynomials to the executor (one job each) only
+#: from this many term evaluations (terms × points) on: below, shipping costs more
+SHIP_TERM_VALUES = 500_000
 
 
 @dataclass(frozen=True)
@@ -171,10 +176,12 @@ class PruneResult:
 # --- evaluation at points -----------------------------------------------------------------------
 
 
-def _evaluate_job(job):
-    nvars, terms, points = job
+def _evaluate_job(shared, job) -> list[int]:
+    """One polynomial's exact values at the shared points (on a worker)."""
+    nvars, points = shared
+    exps, coeffs = job
     ctx = flint.fmpz_mpoly_ctx.get(tuple(f"v{i}" for i in range(nvars)), "degrevlex")
-    poly = ctx.from_dict(dict(terms))
+    poly = ctx.from_dict(dict(zip(map(tuple, exps.tolist()), coeffs, strict=True)))
     return [int(poly(*pt)) for pt in points]
 
 
@@ -192,12 +199,17 @@ def evaluate_at_points(
     """Exact integer values ``[[f(pt) for pt in points] for f in polys]`` (rational polynomials
     are replaced by their primitive integer multiples)."""
     polys = [_integral(f) for f in polys]
-    if executor is None or not polys:
+    if (worker_count(executor) < 2 or not polys
+            or sum(map(len, polys)) * len(points) < SHIP_TERM_VALUES):
         return [[int(f(*pt)) for pt in points] for f in polys]
     nvars = polys[0].context().nvars()
-    jobs = [(nvars, [(e, int(c)) for e, c in f.to_dict().items()], list(points)) for f in polys]
+    # exponents as an int32 array and Python-int coefficients (flint polynomials do not
+    # pickle); the points travel once, as the map's shared value
+    jobs = [(np.array(f.monoms(), dtype=np.int32).reshape(len(f), nvars),
+             [int(c) for c in f.coeffs()]) for f in polys]
     out: list = [None] * len(jobs)
-    for i, vals in map_unordered(_evaluate_job, jobs, executor):
+    for i, vals in map_unordered(_evaluate_job, jobs, executor, shared=(nvars, list(points)),
+                                 cost=lambda job: len(job[1])):
         out[i] = vals
     return out
 
