@@ -36,7 +36,6 @@ the ``fmpz_mat`` nullspace of ``A`` itself).
 
 from __future__ import annotations
 
-import contextlib
 import functools
 import math
 from dataclasses import dataclass, field
@@ -46,7 +45,7 @@ import numpy as np
 
 from bracketalg.algebra.linalg import primitive_vector, rational_reconstruction
 from bracketalg.invariants._modp_kernels import MAX_PRIME, kernel_mod_p
-from bracketalg.parallel import map_unordered
+from bracketalg.parallel import map_unordered, worker_count
 
 __all__ = [
     "MAX_PRIMES",
@@ -180,8 +179,8 @@ def exact_nullspace(nrows: int, ncols: int, rows: np.ndarray, cols: np.ndarray,
     rows, cols, vals : numpy.ndarray
         The non-zero entries (``vals``: int64, or Python ints in an object array).
     executor : optional
-        Where the primes run (one job each, the matrix sent once, lifted as they come;
-        ``None``: here, one after the other).
+        Where the primes run (one job each, the matrix sent once per round of one prime per
+        worker, lifted after each round; ``None``: here, one after the other).
     primes : iterable of int, optional
         The primes (below 2^31) to use, in order (default: :func:`modular_primes`); a test
         may force unlucky ones.
@@ -217,23 +216,25 @@ def reduced_kernel(nrows: int, ncols: int, rows: np.ndarray, cols: np.ndarray,
     chosen = list(primes) if primes is not None else list(modular_primes(MAX_PRIMES))
     results: list[tuple[int, tuple, np.ndarray]] = []
     last = None
-    # one stream of primes: each result is lifted as it comes while the workers go on with
-    # the next primes; the stream is closed (what has not started is cancelled) once a lift
-    # passes the check
-    with contextlib.closing(map_unordered(_kernel_mod, chosen, executor, shared=original,
-                                          batch_size=1)) as stream:
-        for i, (free, arr) in stream:
-            results.append((chosen[i], free, arr))
-            stats.primes.append(chosen[i])
-            lifted = _lift(results, ncols) if len(results) >= 2 else None
-            if lifted is None:
-                continue
-            if _verified(*lifted, nrows, *original[2:]):
-                return _positive(*lifted)
-            stats.rejected += 1
-            if last is not None and _same(last, lifted):
-                break  # stable but wrong: only unlucky primes
-            last = lifted
+    # in rounds of one prime per worker (one at a time serially), lifted after each round:
+    # a stream with more primes in flight computes up to two per worker that the verified
+    # lift no longer needs, and a pool cannot stop a prime that has started
+    width = worker_count(executor)
+    for start in range(0, len(chosen), width):
+        batch = chosen[start:start + width]
+        for i, (free, arr) in sorted(map_unordered(_kernel_mod, batch, executor,
+                                                   shared=original, batch_size=1)):
+            results.append((batch[i], free, arr))
+            stats.primes.append(batch[i])
+        lifted = _lift(results, ncols) if len(results) >= 2 else None
+        if lifted is None:
+            continue
+        if _verified(*lifted, nrows, *original[2:]):
+            return _positive(*lifted)
+        stats.rejected += 1
+        if last is not None and _same(last, lifted):
+            break  # stable but wrong: only unlucky primes
+        last = lifted
     stats.fallback = True
     return _fmpz_nullspace(*original)
 
