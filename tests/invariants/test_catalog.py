@@ -108,18 +108,28 @@ def _without_seconds(catalog):
 
 def test_catalog_on_workers_equals_the_serial_one(tmp_path, monkeypatch):
     """With 2 workers the pruning and checkpoints run in a background thread and the kernel
-    tableaux in another: the catalog and its checkpoint file are the serial ones."""
+    tableaux in another (started at once on degree 8, after degree 4 needed it): the catalog
+    and its checkpoint file are the serial ones (by expansion: another algorithm)."""
     from concurrent.futures import ThreadPoolExecutor
 
     from bracketalg.invariants import generate, umbral
 
     system = FormSystem.of("binary", [5])
     serial = build_catalog(system, "projective", 8, output=tmp_path / "serial.json")
-    monkeypatch.setattr(umbral, "DEFAULT_MAX_TERMS", 40)  # some tableaux by the kernel
+    monkeypatch.setattr(umbral, "DEFAULT_MAX_TERMS", 40)  # degrees 4 and 8 by the kernel
     generate.clear_kernel_cache()
+    prefetched = []
+    prepare = generate._prepare_kernel
+
+    def recorded(system, group, degree, *args):
+        prefetched.append(degree)
+        return prepare(system, group, degree, *args)
+
+    monkeypatch.setattr(generate, "_prepare_kernel", recorded)
     with ThreadPoolExecutor(2) as pool:
         pooled = build_catalog(system, "projective", 8, executor=pool,
                                output=tmp_path / "pooled.json")
+    assert prefetched == [8]  # after degree 4 needed the kernel route (6 has no invariant)
     assert _without_seconds(pooled) == _without_seconds(serial)
     assert _without_seconds(read_catalog(tmp_path / "pooled.json")) == _without_seconds(serial)
 

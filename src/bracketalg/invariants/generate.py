@@ -121,6 +121,7 @@ class DegreeSpace:
     zero: int = 0  # evaluated to zero
     dependent: int = 0  # evaluated to a combination of earlier ones
     products: int = 0  # basis elements that are products of lower-degree ones
+    by_kernel: int = 0  # kept tableaux past the expansion budget (by kernel coordinates)
     dimension_source: str = ""  # "exhaustive", "kernel", "character formula", "given"
     seconds: float = 0.0
 
@@ -332,6 +333,32 @@ def _kernel_draw(system: FormSystem, basis: list, waring: bool, rng: random.Rand
     return wbound, wpts, points, (matrix if matrix.rank() == m else None)
 
 
+def _draw(system: FormSystem, group: str, degree: int, weight: int, seed: int, bound: int,
+          basis: list, attempt: int):
+    """The ``attempt``-th evaluation draw of a degree and weight (:func:`_kernel_draw`), kept
+    with the kernel: the draws depend on the degree, the weight and the seed only, and are
+    shared by the degree's candidates (the basis evaluations cost as much as the solve)."""
+    draws = _KERNEL_DRAWS.setdefault(
+        (system, group, degree, weight, seed, bound),
+        ([], random.Random(seed * 104729 + degree), _residues(basis, _SCREEN_PRIME)))
+    while len(draws[0]) <= attempt:
+        draws[0].append(_kernel_draw(system, basis, _waring_applies(system, group), draws[1],
+                                     len(draws[0]), bound, draws[2]))
+    return draws[0][attempt]
+
+
+def _prepare_kernel(system: FormSystem, group: str, degree: int, seed: int,
+                    executor: Executor | None, bound: int = 2**16) -> None:
+    """The degree's exact kernel and, for each of its weights, its first non-singular draw:
+    what :func:`kernel_coordinates` needs before any candidate of the degree (kept)."""
+    space = _exact_kernel(system, group, degree, executor)
+    for weight in sorted(set(space.weights)):
+        basis = [b for b, w in zip(space.basis, space.weights) if w == weight]
+        for attempt in range(KERNEL_DRAWS):
+            if _draw(system, group, degree, weight, seed, bound, basis, attempt)[3] is not None:
+                break
+
+
 def kernel_coordinates(system: FormSystem, group: str, cand: Candidate, degree: int,
                        seed: int = 0, bound: int = 2**16, executor: Executor | None = None):
     """The candidate's invariant as Σ c_j K_j over the exact kernel basis K of its degree, as
@@ -352,16 +379,9 @@ def kernel_coordinates(system: FormSystem, group: str, cand: Candidate, degree: 
     evaluator = UmbralEvaluator(layout)
     waring = _waring_applies(system, group)
     form = system.forms[0]
-    # the draws depend on the degree, the weight and the seed only: kept with the kernel for
-    # the degree's other candidates (the basis evaluations cost as much as the solve)
-    draws = _KERNEL_DRAWS.setdefault(
-        (system, group, degree, cand.weight, seed, bound),
-        ([], random.Random(seed * 104729 + degree), _residues(basis, _SCREEN_PRIME)))
     for attempt in range(KERNEL_DRAWS):
-        if attempt == len(draws[0]):
-            draws[0].append(_kernel_draw(system, basis, waring, draws[1], attempt, bound,
-                                         draws[2]))
-        wbound, wpts, points, matrix = draws[0][attempt]
+        wbound, wpts, points, matrix = _draw(system, group, degree, cand.weight, seed, bound,
+                                             basis, attempt)
         if matrix is None:
             continue
         if waring:
@@ -690,7 +710,10 @@ def invariant_space(
         )
     tableaux = [j for j, item in enumerate(kept) if not isinstance(item, tuple)]
     expanded: dict[int, Invariant] = {}
-    with _KernelRoute(system, group, degree, seed, executor) as by_kernel:
+    # a degree after one whose tableaux passed the budget starts its kernel at once, beside
+    # its expansions (larger degrees expand larger intermediates); its result is the same
+    prefetch = any(s.by_kernel for s in lower)
+    with _KernelRoute(system, group, degree, seed, executor, prefetch) as by_kernel:
         for j, terms in map_unordered(_expand_job, [kept[j] for j in tableaux], executor,
                                       shared=(system, group, degree), batch_size=1):
             if terms is None:  # past the expansion budget: by kernel coordinates
@@ -712,6 +735,7 @@ def invariant_space(
         zero=counts["zero"],
         dependent=counts["dependent"],
         products=counts["products"],
+        by_kernel=len(by_kernel.todo),
         dimension_source=source,
         seconds=time.perf_counter() - start,
     )
@@ -724,16 +748,25 @@ class _KernelRoute:
     On an executor of several workers they are computed in one thread of this process as
     they come, so that the degree's exact kernel (its primes tasks on ``executor``, its
     lifts and exact check, the evaluation draws) overlaps the expansions still running
-    instead of starting after the last one; serially they wait for :meth:`results`.  Each
+    instead of starting after the last one; serially they wait for :meth:`results`.  With
+    ``prefetch`` (a lower degree needed the kernel route) the thread starts on the kernel
+    and its draws at once (:func:`_prepare_kernel`), beside the first expansions.  Each
     tableau's polynomial is the same either way (the unique primitive invariant with a
     positive leading coefficient)."""
 
     def __init__(self, system: FormSystem, group: str, degree: int, seed: int,
-                 executor: Executor | None):
+                 executor: Executor | None, prefetch: bool = False):
         self.args = (system, group, degree, seed, executor)
         self.overlap = worker_count(executor) >= 2
         self.thread: ThreadPoolExecutor | None = None
         self.todo: dict[int, object] = {}  # position -> candidate, or its thread's future
+        if self.overlap and prefetch:
+            self._start().submit(_prepare_kernel, *self.args)
+
+    def _start(self) -> ThreadPoolExecutor:
+        if self.thread is None:
+            self.thread = ThreadPoolExecutor(1, thread_name_prefix="bracketalg-kernel")
+        return self.thread
 
     def __enter__(self) -> _KernelRoute:
         return self
@@ -752,9 +785,7 @@ class _KernelRoute:
         if not self.overlap:
             self.todo[position] = cand
             return
-        if self.thread is None:
-            self.thread = ThreadPoolExecutor(1, thread_name_prefix="bracketalg-kernel")
-        self.todo[position] = self.thread.submit(self._job, cand)
+        self.todo[position] = self._start().submit(self._job, cand)
 
     def results(self) -> dict[int, Invariant]:
         """Every added tableau's invariant, by position (one exact kernel for all)."""
