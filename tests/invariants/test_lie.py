@@ -517,3 +517,32 @@ def test_products_of_invariants_verify(choice, exponents, scalar):
     res = verify_invariant(poly, system, "projective")
     assert res.ok and res.weight == weight
     assert verify_by_group_elements(poly, system, "projective", weight, samples=1, seed=weight).ok
+
+
+def test_components_are_networkx_components_in_the_same_order():
+    """lie._components (scipy's connected_components) against networkx's BFS on random
+    sparse bipartite graphs and on an operator matrix: the same components, each sorted,
+    in the order of their smallest column (empty columns are components of their own)."""
+    import numpy as np
+
+    nx = pytest.importorskip("networkx", reason="the oracle needs networkx")
+    from bracketalg.invariants import lie
+
+    rng = np.random.default_rng(3)
+    system = FormSystem.of("binary", [5])
+    _, _, monos = lie.weight_spaces(system, "projective", (8,))[0]
+    mats = [lie.operator_matrix(lie.polarization(system, 0, 1), monos)]
+    for nrows, ncols, nnz in [(0, 4, 0), (5, 9, 6), (40, 30, 35), (200, 150, 260)]:
+        rows, cols = rng.integers(0, max(nrows, 1), nnz), rng.integers(0, ncols, nnz)
+        mats.append(lie._Sparse(nrows, ncols, rows, cols, np.ones(nnz, np.int64)))
+    for mat in mats:
+        g = nx.Graph()
+        g.add_nodes_from(range(mat.ncols))
+        g.add_edges_from(zip(mat.cols.tolist(), (mat.rows + mat.ncols).tolist()))
+        expected = []
+        for comp in nx.connected_components(g):
+            nodes = np.fromiter(comp, np.int64)
+            expected.append((sorted(nodes[nodes >= mat.ncols] - mat.ncols),
+                             sorted(nodes[nodes < mat.ncols])))
+        got = [(r.tolist(), c.tolist()) for r, c in lie._components(mat)]
+        assert got == [([int(x) for x in r], [int(x) for x in c]) for r, c in expected]

@@ -50,8 +50,9 @@ from functools import partial
 from itertools import product
 
 import flint
-import networkx as nx
 import numpy as np
+from scipy.sparse import coo_matrix
+from scipy.sparse.csgraph import connected_components
 
 from bracketalg.algebra.linalg import DEFAULT_PRIME
 from bracketalg.algebra.polynomials import primitive_part
@@ -481,15 +482,21 @@ def operator_matrix(op: Derivation, monomials: np.ndarray) -> _Sparse:
 
 
 def _components(mat: _Sparse) -> list[tuple[np.ndarray, np.ndarray]]:
-    """(rows, cols) of the connected components of the bipartite graph of ``mat``."""
-    g = nx.Graph()
-    g.add_nodes_from(range(mat.ncols))
-    g.add_edges_from(zip(mat.cols.tolist(), (mat.rows + mat.ncols).tolist(), strict=True))
+    """(rows, cols) of the connected components of the bipartite graph of ``mat`` (columns
+    are the nodes 0..ncols-1, rows the nodes after), each sorted, the components in the order
+    of their smallest column (an empty column is a component of its own, an empty row in
+    none)."""
+    n = mat.ncols + mat.nrows
+    graph = coo_matrix((np.ones(len(mat.cols), np.int8), (mat.cols, mat.rows + mat.ncols)),
+                       shape=(n, n))
+    count, labels = connected_components(graph, directed=False)
+    by_label = np.argsort(labels, kind="stable")  # nodes grouped by component, ascending
+    bounds = np.searchsorted(labels[by_label], np.arange(count + 1))
     out = []
-    for comp in nx.connected_components(g):
-        nodes = np.fromiter(comp, np.int64)
-        out.append((np.sort(nodes[nodes >= mat.ncols] - mat.ncols),
-                    np.sort(nodes[nodes < mat.ncols])))
+    for c in np.argsort(by_label[bounds[:-1]], kind="stable"):  # by smallest node
+        nodes = by_label[bounds[c]:bounds[c + 1]]
+        if nodes[0] < mat.ncols:  # a row without entries is in no component
+            out.append((nodes[nodes >= mat.ncols] - mat.ncols, nodes[nodes < mat.ncols]))
     return out
 
 
