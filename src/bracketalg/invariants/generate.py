@@ -771,9 +771,9 @@ class _KernelRoute:
     def __enter__(self) -> _KernelRoute:
         return self
 
-    def __exit__(self, *exc) -> None:
-        if self.thread is not None:  # on an error: what has not started is dropped
-            self.thread.shutdown(wait=True, cancel_futures=True)
+    def __exit__(self, exc_type, *exc) -> None:
+        if self.thread is not None:  # on an error (Ctrl-C): not waited for, the rest dropped
+            self.thread.shutdown(wait=exc_type is None, cancel_futures=True)
 
     def _job(self, cand: Candidate) -> Invariant:
         system, group, degree, seed, executor = self.args

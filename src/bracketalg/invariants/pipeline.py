@@ -301,7 +301,9 @@ class _Finisher:
     def __exit__(self, exc_type, *exc) -> None:
         if self.thread is None:
             return
-        self.thread.shutdown(wait=True, cancel_futures=exc_type is not None)
+        # on an error (Ctrl-C) the checkpoint being written is finished (atomically) by the
+        # thread, not waited for here
+        self.thread.shutdown(wait=exc_type is None, cancel_futures=exc_type is not None)
         if exc_type is None:
             for fut in self.futures:
                 fut.result()
