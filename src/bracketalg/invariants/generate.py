@@ -30,8 +30,8 @@ import random
 import time
 from collections import OrderedDict
 from collections.abc import Callable, Sequence
-from concurrent.futures import Executor
-from dataclasses import dataclass
+from concurrent.futures import Executor, ThreadPoolExecutor
+from dataclasses import dataclass, field, replace
 
 import flint
 import numpy as np
@@ -104,6 +104,9 @@ class Invariant:
     degrees: tuple[int, ...] = ()
     monomial: tuple[Bracket, ...] | None = None
     letter_form: tuple[int, ...] | None = None
+    #: the polynomial's catalog text when it was printed already (by the worker that
+    #: expanded it, or the thread that found its kernel coordinates); None: not yet
+    text: str | None = field(default=None, compare=False, repr=False)
 
 
 @dataclass(frozen=True)
@@ -118,6 +121,7 @@ class DegreeSpace:
     zero: int = 0  # evaluated to zero
     dependent: int = 0  # evaluated to a combination of earlier ones
     products: int = 0  # basis elements that are products of lower-degree ones
+    by_kernel: int = 0  # kept tableaux past the expansion budget (by kernel coordinates)
     dimension_source: str = ""  # "exhaustive", "kernel", "character formula", "given"
     seconds: float = 0.0
 
@@ -197,30 +201,32 @@ def exact_invariant(system: FormSystem, cand: Candidate, degree: int, group: str
     return _tableau_invariant(system, cand, degree, poly)
 
 
-def _tableau_invariant(system: FormSystem, cand: Candidate, degree: int, poly) -> Invariant:
+def _tableau_invariant(system: FormSystem, cand: Candidate, degree: int, poly,
+                       text: str | None = None) -> Invariant:
     layout = LetterLayout.for_degrees(system, cand.degrees)
     return Invariant(degree=degree, weight=cand.weight,
                      symbol=symbol_string(cand.monomial, layout.letter_form), polynomial=poly,
                      degrees=cand.degrees, monomial=cand.monomial,
-                     letter_form=layout.letter_form)
+                     letter_form=layout.letter_form, text=text)
 
 
 def _expand_job(shared, cand: Candidate):
-    """A kept tableau's exact polynomial by expansion as (exponents, coefficients) -- flint
-    polynomials do not pickle; an integer array and Python integers ship 4× faster than
-    the ``fmpz`` coefficients -- or None past the expansion budget."""
+    """A kept tableau's exact polynomial by expansion as (exponents, coefficients, catalog
+    text) -- flint polynomials do not pickle; an integer array and Python integers ship 4×
+    faster than the ``fmpz`` coefficients; the text is printed here, not by the catalog's
+    process -- or None past the expansion budget."""
     system, group, degree = shared
     inv = exact_invariant(system, cand, degree, group, kernel=False)
     if inv is None:
         return None
     poly = inv.polynomial
     return (np.array(poly.monoms(), dtype=np.int32).reshape(len(poly), len(system.ring.names)),
-            [int(c) for c in poly.coeffs()])
+            [int(c) for c in poly.coeffs()], system.ring.to_string(poly))
 
 
 def _from_terms(system: FormSystem, terms) -> flint.fmpz_mpoly:
-    """The polynomial of :func:`_expand_job`'s (exponents, coefficients)."""
-    exps, coeffs = terms
+    """The polynomial of :func:`_expand_job`'s (exponents, coefficients, text)."""
+    exps, coeffs = terms[:2]
     return system.ring.zz.from_dict(dict(zip(map(tuple, exps.tolist()), coeffs, strict=True)))
 
 
@@ -263,10 +269,49 @@ def clear_kernel_cache() -> None:
     _KERNEL_DRAWS.clear()
 
 
+#: the prime of :func:`_kernel_draw`'s singularity screen (31 bits: products fit in int64)
+_SCREEN_PRIME = 2**31 - 1
+
+
+def _residues(basis: list, q: int) -> list[tuple[np.ndarray, np.ndarray]]:
+    """Each polynomial's exponents (terms × variables, int64) and coefficients mod ``q``."""
+    out = []
+    for b in basis:
+        exps = np.array(b.monoms(), dtype=np.int64).reshape(len(b), -1)
+        out.append((exps, np.array([int(c) % q for c in b.coeffs()], dtype=np.int64)))
+    return out
+
+
+def _values_mod(residues: list, points, q: int) -> list[list[int]]:
+    """``[[b(pt) mod q for b in basis] for pt in points]`` from :func:`_residues` (numpy: a
+    power table per coordinate, the monomials' values as products of its entries)."""
+    top = max((int(e.max()) for e, _ in residues if e.size), default=0)
+    rows = []
+    for pt in points:
+        base = np.array([int(x) % q for x in pt], dtype=np.int64)
+        table = np.ones((len(pt), top + 1), dtype=np.int64)
+        for k in range(1, top + 1):
+            table[:, k] = table[:, k - 1] * base % q
+        row = []
+        for exps, coeffs in residues:
+            vals = coeffs.copy()
+            for i in range(exps.shape[1]):
+                vals = vals * table[i, exps[:, i]] % q
+            row.append(int(vals.sum() % q))
+        rows.append(row)
+    return rows
+
+
 def _kernel_draw(system: FormSystem, basis: list, waring: bool, rng: random.Random,
-                 attempt: int, bound: int):
+                 attempt: int, bound: int, residues: list | None = None):
     """One draw of :func:`kernel_coordinates`: (Waring bound, Waring points, coefficient
-    points, the basis values there as an fmpz_mat -- None when singular)."""
+    points, the basis values there as an fmpz_mat -- None when singular).
+
+    The values are first taken mod the 31-bit :data:`_SCREEN_PRIME` (``residues``: the
+    basis as :func:`_residues`): a matrix of full rank mod a prime is non-singular over QQ,
+    and only then is it evaluated exactly; a draw singular mod the prime is rejected without
+    its exact values (det ≡ 0 mod q also when q divides a non-zero determinant: one more
+    reason for a new draw, never a wrong answer)."""
     m, form = len(basis), system.forms[0]
     wbound, wpts = 0, []
     if waring:
@@ -278,8 +323,40 @@ def _kernel_draw(system: FormSystem, basis: list, waring: bool, rng: random.Rand
     else:
         ncoef = len(system.coefficient_names)
         points = [[rng.randint(-bound, bound) for _ in range(ncoef)] for _ in range(m)]
+    if residues is not None:
+        screen = flint.nmod_mat(_values_mod(residues, points, _SCREEN_PRIME), _SCREEN_PRIME)
+        if screen.rank() < m:
+            return wbound, wpts, points, None
+        return wbound, wpts, points, flint.fmpz_mat([[int(b(*pt)) for b in basis]
+                                                     for pt in points])
     matrix = flint.fmpz_mat([[int(b(*pt)) for b in basis] for pt in points])
     return wbound, wpts, points, (matrix if matrix.rank() == m else None)
+
+
+def _draw(system: FormSystem, group: str, degree: int, weight: int, seed: int, bound: int,
+          basis: list, attempt: int):
+    """The ``attempt``-th evaluation draw of a degree and weight (:func:`_kernel_draw`), kept
+    with the kernel: the draws depend on the degree, the weight and the seed only, and are
+    shared by the degree's candidates (the basis evaluations cost as much as the solve)."""
+    draws = _KERNEL_DRAWS.setdefault(
+        (system, group, degree, weight, seed, bound),
+        ([], random.Random(seed * 104729 + degree), _residues(basis, _SCREEN_PRIME)))
+    while len(draws[0]) <= attempt:
+        draws[0].append(_kernel_draw(system, basis, _waring_applies(system, group), draws[1],
+                                     len(draws[0]), bound, draws[2]))
+    return draws[0][attempt]
+
+
+def _prepare_kernel(system: FormSystem, group: str, degree: int, seed: int,
+                    executor: Executor | None, bound: int = 2**16) -> None:
+    """The degree's exact kernel and, for each of its weights, its first non-singular draw:
+    what :func:`kernel_coordinates` needs before any candidate of the degree (kept)."""
+    space = _exact_kernel(system, group, degree, executor)
+    for weight in sorted(set(space.weights)):
+        basis = [b for b, w in zip(space.basis, space.weights) if w == weight]
+        for attempt in range(KERNEL_DRAWS):
+            if _draw(system, group, degree, weight, seed, bound, basis, attempt)[3] is not None:
+                break
 
 
 def kernel_coordinates(system: FormSystem, group: str, cand: Candidate, degree: int,
@@ -302,15 +379,9 @@ def kernel_coordinates(system: FormSystem, group: str, cand: Candidate, degree: 
     evaluator = UmbralEvaluator(layout)
     waring = _waring_applies(system, group)
     form = system.forms[0]
-    # the draws depend on the degree, the weight and the seed only: kept with the kernel for
-    # the degree's other candidates (the basis evaluations cost as much as the solve)
-    draws = _KERNEL_DRAWS.setdefault(
-        (system, group, degree, cand.weight, seed, bound),
-        ([], random.Random(seed * 104729 + degree)))
     for attempt in range(KERNEL_DRAWS):
-        if attempt == len(draws[0]):
-            draws[0].append(_kernel_draw(system, basis, waring, draws[1], attempt, bound))
-        wbound, wpts, points, matrix = draws[0][attempt]
+        wbound, wpts, points, matrix = _draw(system, group, degree, cand.weight, seed, bound,
+                                             basis, attempt)
         if matrix is None:
             continue
         if waring:
@@ -639,17 +710,18 @@ def invariant_space(
         )
     tableaux = [j for j, item in enumerate(kept) if not isinstance(item, tuple)]
     expanded: dict[int, Invariant] = {}
-    by_kernel = []
-    for j, terms in map_unordered(_expand_job, [kept[j] for j in tableaux], executor,
-                                shared=(system, group, degree), batch_size=1):
-        if terms is None:  # past the expansion budget: by kernel coordinates, below
-            by_kernel.append(tableaux[j])
-        else:
-            expanded[tableaux[j]] = _tableau_invariant(
-                system, kept[tableaux[j]], degree, _from_terms(system, terms))
-    for j in sorted(by_kernel):  # one exact kernel for all, on the executor
-        expanded[j] = exact_invariant(system, kept[j], degree, group, seed, expand=False,
-                                      executor=executor)
+    # a degree after one whose tableaux passed the budget starts its kernel at once, beside
+    # its expansions (larger degrees expand larger intermediates); its result is the same
+    prefetch = any(s.by_kernel for s in lower)
+    with _KernelRoute(system, group, degree, seed, executor, prefetch) as by_kernel:
+        for j, terms in map_unordered(_expand_job, [kept[j] for j in tableaux], executor,
+                                      shared=(system, group, degree), batch_size=1):
+            if terms is None:  # past the expansion budget: by kernel coordinates
+                by_kernel.add(tableaux[j], kept[tableaux[j]])
+            else:
+                expanded[tableaux[j]] = _tableau_invariant(
+                    system, kept[tableaux[j]], degree, _from_terms(system, terms), terms[2])
+        expanded.update(by_kernel.results())
     invariants = tuple(
         product_invariant(system, *item) if isinstance(item, tuple) else expanded[j]
         for j, item in enumerate(kept)
@@ -663,9 +735,62 @@ def invariant_space(
         zero=counts["zero"],
         dependent=counts["dependent"],
         products=counts["products"],
+        by_kernel=len(by_kernel.todo),
         dimension_source=source,
         seconds=time.perf_counter() - start,
     )
+
+
+class _KernelRoute:
+    """The tableaux of one degree that go by kernel coordinates (:func:`exact_invariant`
+    with ``expand=False``), as the expansions report them.
+
+    On an executor of several workers they are computed in one thread of this process as
+    they come, so that the degree's exact kernel (its primes tasks on ``executor``, its
+    lifts and exact check, the evaluation draws) overlaps the expansions still running
+    instead of starting after the last one; serially they wait for :meth:`results`.  With
+    ``prefetch`` (a lower degree needed the kernel route) the thread starts on the kernel
+    and its draws at once (:func:`_prepare_kernel`), beside the first expansions.  Each
+    tableau's polynomial is the same either way (the unique primitive invariant with a
+    positive leading coefficient)."""
+
+    def __init__(self, system: FormSystem, group: str, degree: int, seed: int,
+                 executor: Executor | None, prefetch: bool = False):
+        self.args = (system, group, degree, seed, executor)
+        self.overlap = worker_count(executor) >= 2
+        self.thread: ThreadPoolExecutor | None = None
+        self.todo: dict[int, object] = {}  # position -> candidate, or its thread's future
+        if self.overlap and prefetch:
+            self._start().submit(_prepare_kernel, *self.args)
+
+    def _start(self) -> ThreadPoolExecutor:
+        if self.thread is None:
+            self.thread = ThreadPoolExecutor(1, thread_name_prefix="bracketalg-kernel")
+        return self.thread
+
+    def __enter__(self) -> _KernelRoute:
+        return self
+
+    def __exit__(self, exc_type, *exc) -> None:
+        if self.thread is not None:  # on an error (Ctrl-C): not waited for, the rest dropped
+            self.thread.shutdown(wait=exc_type is None, cancel_futures=True)
+
+    def _job(self, cand: Candidate) -> Invariant:
+        system, group, degree, seed, executor = self.args
+        inv = exact_invariant(system, cand, degree, group, seed, expand=False,
+                              executor=executor)
+        return replace(inv, text=system.ring.to_string(inv.polynomial)) if self.overlap else inv
+
+    def add(self, position: int, cand: Candidate) -> None:
+        if not self.overlap:
+            self.todo[position] = cand
+            return
+        self.todo[position] = self._start().submit(self._job, cand)
+
+    def results(self) -> dict[int, Invariant]:
+        """Every added tableau's invariant, by position (one exact kernel for all)."""
+        return {j: (self.todo[j].result() if self.overlap else self._job(self.todo[j]))
+                for j in sorted(self.todo)}
 
 
 def _per_worker(job, items: list, shared, executor) -> list:

@@ -40,6 +40,7 @@ from dataclasses import dataclass, field, replace
 from typing import Any
 
 import flint
+import numpy as np
 
 from bracketalg.algebra.groebner import GB_PRIME, TruncatedGroebner
 from bracketalg.algebra.linalg import (
@@ -52,12 +53,13 @@ from bracketalg.algebra.linalg import (
 )
 from bracketalg.algebra.polynomials import primitive_integer_polynomial
 from bracketalg.errors import BracketalgError, InputError
-from bracketalg.parallel import map_unordered
+from bracketalg.parallel import map_unordered, worker_count
 
 __all__ = [
     "REDUCTIVE_GROUPS",
     "METHODS",
     "POINT_RANGE",
+    "SHIP_TERM_VALUES",
     "Generator",
     "PruneResult",
     "evaluate_at_points",
@@ -73,6 +75,9 @@ REDUCTIVE_GROUPS = frozenset({"projective"})
 METHODS = ("linear", "groebner")
 #: Integer evaluation points are drawn from [-POINT_RANGE, POINT_RANGE].
 POINT_RANGE = 2**15
+#: :func:`evaluate_at_points` hands its polynomials to the executor (one job each) only
+#: from this many term evaluations (terms × points) on: below, shipping costs more
+SHIP_TERM_VALUES = 500_000
 
 
 @dataclass(frozen=True)
@@ -122,6 +127,9 @@ class PruneResult:
     minimal_relations_by_degree: dict[int, int] = field(default_factory=dict)
     syzygies: tuple = field(default=(), compare=False, repr=False)  # (degree, {exps: c mod p})
     stats: dict = field(default_factory=dict, compare=False)
+    #: the seeded points and what was evaluated there (generator values, Jacobian rows), for
+    #: a run continued from this result (:class:`_Values`; not part of the result's value)
+    cache: Any = field(default=None, compare=False, repr=False)
 
     @property
     def jacobian_rank(self) -> int:
@@ -168,10 +176,12 @@ class PruneResult:
 # --- evaluation at points -----------------------------------------------------------------------
 
 
-def _evaluate_job(job):
-    nvars, terms, points = job
+def _evaluate_job(shared, job) -> list[int]:
+    """One polynomial's exact values at the shared points (on a worker)."""
+    nvars, points = shared
+    exps, coeffs = job
     ctx = flint.fmpz_mpoly_ctx.get(tuple(f"v{i}" for i in range(nvars)), "degrevlex")
-    poly = ctx.from_dict(dict(terms))
+    poly = ctx.from_dict(dict(zip(map(tuple, exps.tolist()), coeffs, strict=True)))
     return [int(poly(*pt)) for pt in points]
 
 
@@ -189,12 +199,17 @@ def evaluate_at_points(
     """Exact integer values ``[[f(pt) for pt in points] for f in polys]`` (rational polynomials
     are replaced by their primitive integer multiples)."""
     polys = [_integral(f) for f in polys]
-    if executor is None or not polys:
+    if (worker_count(executor) < 2 or not polys
+            or sum(map(len, polys)) * len(points) < SHIP_TERM_VALUES):
         return [[int(f(*pt)) for pt in points] for f in polys]
     nvars = polys[0].context().nvars()
-    jobs = [(nvars, [(e, int(c)) for e, c in f.to_dict().items()], list(points)) for f in polys]
+    # exponents as an int32 array and Python-int coefficients (flint polynomials do not
+    # pickle); the points travel once, as the map's shared value
+    jobs = [(np.array(f.monoms(), dtype=np.int32).reshape(len(f), nvars),
+             [int(c) for c in f.coeffs()]) for f in polys]
     out: list = [None] * len(jobs)
-    for i, vals in map_unordered(_evaluate_job, jobs, executor):
+    for i, vals in map_unordered(_evaluate_job, jobs, executor, shared=(nvars, list(points)),
+                                 cost=lambda job: len(job[1])):
         out[i] = vals
     return out
 
@@ -207,9 +222,18 @@ class _Values:
     seed: int
     points: list[list[int]] = field(default_factory=list)
     gen_values: list[list[int]] = field(default_factory=list)
+    gradients: list[list[int]] = field(default_factory=list)  # Jacobian rows mod p, by generator
 
     def __post_init__(self) -> None:
         self.rng = random.Random(self.seed)
+
+    def continued(self, ngens: int) -> _Values:
+        """A copy for a run that continues with the first ``ngens`` generators (what was
+        evaluated for later ones, in a run that went on from the same result, is dropped)."""
+        out = _Values(self.nvars, self.seed, [list(p) for p in self.points],
+                      [list(v) for v in self.gen_values[:ngens]], list(self.gradients[:ngens]))
+        out.rng.setstate(self.rng.getstate())
+        return out
 
     def ensure(self, count: int) -> None:
         while len(self.points) < count:
@@ -562,7 +586,11 @@ def _drive(
         raise InputError("no invariant spaces given")
     polys = [g.polynomial for g in gens] + [inv.polynomial for s in todo for inv in s.invariants]
     nvars = polys[0].context().nvars() if polys else 0
-    values = _Values(nvars, seed)
+    cache = getattr(prior, "cache", None)
+    if cache is not None and cache.seed == seed and cache.nvars == nvars:
+        values = cache.continued(len(gens))  # the same seeded points: values already known
+    else:
+        values = _Values(nvars, seed)
     if prior is not None:
         result = replace(
             prior,
@@ -609,7 +637,7 @@ def _drive(
             minimal_relations_by_degree={**result.minimal_relations_by_degree, d: len(new_rel)},
             syzygies=result.syzygies + tuple((d, rel) for rel in new_rel),
             verified=result.verified and step.verified,
-            independent=algebraically_independent([g.polynomial for g in gens], seed=seed)
+            independent=_independent([g.polynomial for g in gens], seed, DEFAULT_PRIME, values)
             if on_degree is not None
             else (),
             seconds=(prior.seconds if prior else 0.0) + time.perf_counter() - start_time,
@@ -619,9 +647,10 @@ def _drive(
     stats = {"groebner": dict(gb.stats, basis=len(gb.elements))} if gb is not None else {}
     return replace(
         result,
-        independent=algebraically_independent([g.polynomial for g in gens], seed=seed),
+        independent=_independent([g.polynomial for g in gens], seed, DEFAULT_PRIME, values),
         seconds=(prior.seconds if prior else 0.0) + time.perf_counter() - start_time,
         stats=stats,
+        cache=values,
     )
 
 
@@ -638,14 +667,30 @@ def algebraically_independent(
     """
     if not polys:
         return ()
+    return _independent(polys, seed, p, _Values(polys[0].context().nvars(), seed))
+
+
+def _independent(polys: Sequence, seed: int, p: int, values: _Values) -> tuple[int, ...]:
+    """:func:`algebraically_independent`, the Jacobian rows of the first polynomials taken
+    from ``values.gradients`` (computed at the same point, for the same polynomials: a run
+    continued from a :class:`PruneResult` has the same generators first) and added there."""
+    if not polys:
+        return ()
     nvars = polys[0].context().nvars()
-    rng = random.Random(seed + 7919)
-    pt = [rng.randrange(p) for _ in range(nvars)]
+    pt: list[int] | None = None
     ech = IncrementalEchelon(ncols=nvars, p=p)
     out = []
     for k, f in enumerate(polys):
-        f = _integral(f)
-        grad = [int(f.derivative(j)(*pt)) % p for j in range(nvars)]
+        if k == len(values.gradients) or p != DEFAULT_PRIME:
+            if pt is None:
+                rng = random.Random(seed + 7919)
+                pt = [rng.randrange(p) for _ in range(nvars)]
+            f = _integral(f)
+            grad = [int(f.derivative(j)(*pt)) % p for j in range(nvars)]
+            if p == DEFAULT_PRIME:
+                values.gradients.append(grad)
+        else:
+            grad = values.gradients[k]
         if ech.add(grad):
             out.append(k)
             if ech.rank == nvars:
