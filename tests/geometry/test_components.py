@@ -16,6 +16,7 @@ from bracketalg.alphageometry import (
     translate,
 )
 from bracketalg.geometry.components import (
+    UndefinedOnBranch,
     _substitute,
     branches,
     decide,
@@ -186,3 +187,6 @@ def test_substituting_into_a_fraction_agrees_with_evaluation_and_keeps_zero():
     assert flint.fmpq(p(0, 5)) / q(0, 5) == (xv**2 * 5 + 1) / (xv + 5)
     zero = ctx.from_dict({})
     assert _substitute((zero, x + 1), 0, y, y + 2)[0].is_zero()
+    # a denominator that vanishes identically at x = 1 / y: undefined, not a zero division
+    with pytest.raises(UndefinedOnBranch):
+        _substitute((x + 2, x * y - 1), 0, ctx.constant(1), y)

@@ -32,6 +32,7 @@ def prove_problem(
     progress: Callable[[ProblemResult], None] | None = None,
     angles: str | None = None,
     deadline: Deadline = NEVER,
+    gauge: bool = True,
 ) -> ProblemResult:
     """Translate ``problem`` and decide its goals (:func:`bracketalg.geometry.strategy.decide`).
 
@@ -49,6 +50,8 @@ def prove_problem(
     deadline : Deadline
         Over during an exact reduction: the probabilistic verdicts stand; elsewhere the
         result is ``timeout``.
+    gauge : bool
+        Whether the provers fix a gauge (:class:`~bracketalg.geometry.strategy.Task`).
 
     Returns
     -------
@@ -74,10 +77,11 @@ def prove_problem(
             problem.name, Status.UNSUPPORTED, 0.0,
             unsupported=(f"reading error: {problem.error}",),
         )
-    return _prove_fixed_angles(problem, seed, trials, exact, progress, angles, deadline)
+    return _prove_fixed_angles(problem, seed, trials, exact, progress, angles, deadline, gauge)
 
 
-def _prove_reading(problem, angles, seed, trials, exact, progress, deadline) -> ProblemResult:
+def _prove_reading(problem, angles, seed, trials, exact, progress, deadline,
+                   gauge: bool = True) -> ProblemResult:
     """One reading of the fixed angles, translated and decided."""
     t0 = perf_counter()
     tr = translate(problem, angles)
@@ -86,12 +90,14 @@ def _prove_reading(problem, angles, seed, trials, exact, progress, deadline) -> 
                              unsupported=tr.unsupported)
     if not tr.goals:
         raise InputError(f"problem {problem.name!r} has no goal ('? predicate ...')")
-    return decide(tr, deadline, seed=seed, trials=trials, exact=exact, progress=progress)
+    return decide(replace(tr, gauge=gauge), deadline, seed=seed, trials=trials, exact=exact,
+                  progress=progress)
 
 
 
 
-def _prove_fixed_angles(problem, seed, trials, exact, progress, angles, deadline) -> ProblemResult:
+def _prove_fixed_angles(problem, seed, trials, exact, progress, angles, deadline,
+                        gauge: bool = True) -> ProblemResult:
     """:func:`_prove_reading` with the fixed angles free (an identity in free angles holds at
     their real values), then, unless proved and when some angle is a multiple of 15 or 36
     degrees (or is computed), with the exact frame (``angles`` given: that reading only); the
@@ -113,7 +119,7 @@ def _prove_fixed_angles(problem, seed, trials, exact, progress, angles, deadline
         modes = [angles]
     result = None
     for mode in modes:
-        res = _prove_reading(problem, mode, seed, trials, exact, progress, deadline)
+        res = _prove_reading(problem, mode, seed, trials, exact, progress, deadline, gauge)
         if (not values and len(modes) == 1) or res.status == Status.TIMEOUT:  # one reading
             return res
         res = replace(res, seconds=perf_counter() - t0)

@@ -10,7 +10,6 @@ from bracketalg.alphageometry import find_problem, prove_problem, read_problems
 from bracketalg.cli import EXIT_FALSE, EXIT_INFEASIBLE, EXIT_OK
 from bracketalg.cli._options import SEED, int_range
 from bracketalg.errors import InfeasibleError, InputError
-from bracketalg.geometry.checker import gauge_switched
 from bracketalg.geometry.formats.geo import read_configuration
 from bracketalg.geometry.goals import parse_goal
 from bracketalg.geometry.strategy import Task, decide
@@ -58,10 +57,9 @@ def register(subparsers) -> None:
 
 def run(args) -> int:
     """Decide the goals (:func:`bracketalg.geometry.strategy.decide`); exit 0 when proved."""
-    with gauge_switched(getattr(args, "gauge", True)):
-        if args.format == "alphageometry":
-            return run_problem(args)
-        return _run_configuration(args)
+    if args.format == "alphageometry":
+        return run_problem(args)
+    return _run_configuration(args)
 
 
 def _run_configuration(args) -> int:
@@ -73,7 +71,8 @@ def _run_configuration(args) -> int:
             f"{args.file}: no goals (add 'prove ...' lines or give goals on the command line)"
         )
     exact = False if args.probabilistic else "auto"
-    res = decide(Task.of(config, goals), seed=args.seed, trials=args.trials, exact=exact)
+    res = decide(Task.of(config, goals, gauge=args.gauge), seed=args.seed, trials=args.trials,
+                 exact=exact)
     if res.no_order:  # not a verdict on the goals: the configuration has no realization
         if args.verbose:
             print(res.trace, file=sys.stderr)
@@ -108,7 +107,8 @@ def run_problem(args) -> int:
         raise InputError("with --format alphageometry the goals come from the problem line")
     problem = find_problem(read_problems(args.file), args.name)
     exact = False if args.probabilistic else "auto"
-    res = prove_problem(problem, seed=args.seed, trials=args.trials, exact=exact)
+    res = prove_problem(problem, seed=args.seed, trials=args.trials, exact=exact,
+                        gauge=args.gauge)
     if args.json:
         print(json.dumps({**res.to_json(), "seed": args.seed}, indent=1))
         return exit_status(res, args.exact)

@@ -31,7 +31,6 @@ whole configuration (components, signs, other orders) is :mod:`bracketalg.geomet
 from __future__ import annotations
 
 import contextlib
-import contextvars
 import math
 import random
 import time
@@ -85,37 +84,8 @@ __all__ = [
     "Prover",
     "TowerReductorSet",
     "check_trials",
-    "gauge_switched",
     "resultant_degree",
 ]
-
-#: whether a :class:`Prover` built without an explicit ``gauge`` fixes a gauge (see
-#: :func:`gauge_switched`)
-_GAUGE: contextvars.ContextVar[bool] = contextvars.ContextVar("gauge", default=True)
-
-
-@contextlib.contextmanager
-def gauge_switched(on: bool):
-    """Within the block, every :class:`Prover` built without an explicit ``gauge`` (those of
-    the decision strategy included) fixes the gauge of :mod:`bracketalg.geometry.gauge` when
-    ``on``, none otherwise (every free coordinate a parameter).  A context variable: it holds
-    for this thread (and task) only, and the previous setting is restored on exit.
-
-    Examples
-    --------
-    >>> from bracketalg.geometry.formats.geo import parse_geo
-    >>> cfg = parse_geo("dimension 2\\npoint A B C M\\nmidpoint M B C")
-    >>> with gauge_switched(False):
-    ...     off = Prover(cfg).reductor.gauge.fixes
-    >>> bool(off), bool(Prover(cfg).reductor.gauge.fixes)
-    (False, True)
-    """
-    token = _GAUGE.set(bool(on))
-    try:
-        yield
-    finally:
-        _GAUGE.reset(token)
-
 
 @dataclass(frozen=True)
 class ProofResult:
@@ -809,8 +779,8 @@ class _Forward:
 class Prover:
     """A configuration with its constructive order and reductor set, ready to check goals.
 
-    ``gauge``: whether the reductor set fixes a gauge (:mod:`bracketalg.geometry.gauge`);
-    None: the setting of :func:`gauge_switched` (on by default)."""
+    ``gauge``: whether the reductor set fixes a gauge (:mod:`bracketalg.geometry.gauge`;
+    on by default)."""
 
     def __init__(
         self,
@@ -820,13 +790,12 @@ class Prover:
         seed: int = 0,
         p: int = PRIME_1_MOD_4,
         deadline: Deadline = NEVER,
-        gauge: bool | None = None,
+        gauge: bool = True,
     ):
         self.config = config
         self.seed, self.p = seed, p
         self.plan = plan if plan is not None else make_plan(config, seed=seed)
-        self.reductor = TowerReductorSet(config, self.plan,
-                                         gauge=_GAUGE.get() if gauge is None else gauge)
+        self.reductor = TowerReductorSet(config, self.plan, gauge=gauge)
         self.reductor.deadline = deadline
         self.norm = self.plan.config
         self._set_prime(p)

@@ -109,6 +109,7 @@ __all__ = [
     "Decision",
     "Enumeration",
     "Evidence",
+    "UndefinedOnBranch",
     "branches",
     "confirm",
     "decide",
@@ -186,6 +187,11 @@ class BranchVerdict:
 # -- exact substitution down to the free parameters -----------------------------------------
 
 
+class UndefinedOnBranch(Exception):
+    """A fraction's denominator vanishes identically once a branch's rules are substituted
+    (the branch is degenerate for it): the computation that needed it cannot go that way."""
+
+
 def _homogenized(poly, index: int, num, den, degree: int):
     """``den^degree * poly(v = num / den)`` for the variable ``index`` (of degree ``degree``
     in ``poly``): ``(-1)^degree Res_v(poly, den v - num)``."""
@@ -207,6 +213,8 @@ def _substitute(frac: tuple, index: int, num, den) -> tuple:
     p2, q2 = _homogenized(p, index, num, den, dp), _homogenized(q, index, num, den, dq)
     if len(p2) + len(q2) > MAX_TERMS:
         raise TooExpensiveError(f"a substitution exceeds {MAX_TERMS} terms")
+    if q2.is_zero():  # Q vanishes at v = num / den: the fraction is undefined there
+        raise UndefinedOnBranch("a denominator vanishes identically under a rule of the branch")
     if dp > dq:
         q2 = q2 * den ** (dp - dq)
     elif dq > dp:
@@ -376,7 +384,7 @@ def _split_implicit(red: ReductorSet, br: _Partial, n: str, r: Rule, splits: Dea
     if found is None:
         try:
             roots = _factor_roots(red, br, n, r, (a, b, c))
-        except TooExpensiveError:
+        except (TooExpensiveError, UndefinedOnBranch):
             roots = None
         if roots is not None:
             return [
@@ -480,7 +488,7 @@ def _staged_root(red: ReductorSet, br: _Partial, n: str, delta):
                     for v, num in zip(r.second, r.second_numerators, strict=True):
                         f = _substitute(f, red.index[v], num, r.second_denominator)
                     fracs[key] = f
-            except TooExpensiveError:
+            except (TooExpensiveError, UndefinedOnBranch):
                 return None
             if r.kind in ("free", "implicit") and obj != stages[-1]:
                 continue  # nothing substituted: the same fractions
@@ -831,7 +839,7 @@ def reduce_on_branch(
             norm = to_parameters(sub, br.rules, g, norm=True)[0] if g != 0 else g
             if any(q != 0 for q in _split_i(red, norm)):
                 return "fails", "the norm of the normal form is non-zero"
-    except TooExpensiveError as exc:
+    except (TooExpensiveError, UndefinedOnBranch) as exc:
         return "unknown", str(exc)
     return "unknown", "zero norm on a branch that may split further"
 

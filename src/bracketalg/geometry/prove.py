@@ -20,7 +20,7 @@ from concurrent.futures import Executor
 
 from bracketalg.deadline import NEVER, Deadline
 from bracketalg.errors import DeadlineExceeded, InfeasibleError
-from bracketalg.geometry.checker import ProofResult, Prover, check_trials, gauge_switched
+from bracketalg.geometry.checker import ProofResult, Prover, check_trials
 from bracketalg.geometry.config import Configuration, Goal
 from bracketalg.geometry.goals import parse_goal, sign_goals
 from bracketalg.geometry.planner import Plan
@@ -72,9 +72,8 @@ def prove_configuration(
     check_trials(trials)
     todo = None if goals is None else [parse_goal(g, config) if isinstance(g, str) else g
                                        for g in goals]
-    task = Task.of(config, todo, plan=plan)
-    with gauge_switched(gauge):
-        return decide(task, deadline, seed=seed, trials=trials, exact=exact)
+    task = Task.of(config, todo, plan=plan, gauge=gauge)
+    return decide(task, deadline, seed=seed, trials=trials, exact=exact)
 
 
 def prove(

@@ -114,7 +114,8 @@ class Task:
     candidate readings (index in ``goals``, candidates): the first that vanishes at the first
     random instance is used; ``rays``: ``(d, b, a, c)``, the bisector point ``d`` on ray
     ``b c``; ``problem_order_first``: try the author's order before the planner's;
-    ``plan``: a constructive order to use as is.
+    ``plan``: a constructive order to use as is; ``gauge``: whether the provers fix a gauge
+    (:mod:`bracketalg.geometry.gauge`; the verdicts are the same, the reductions smaller).
     """
 
     name: str
@@ -127,16 +128,18 @@ class Task:
     rays: tuple[tuple[str, str, str, str], ...] = ()
     problem_order_first: bool = False
     plan: Plan | None = field(default=None, compare=False)
+    gauge: bool = True
 
     @classmethod
     def of(cls, config: Configuration, goals: Sequence[Goal] | None = None,
-           plan: Plan | None = None) -> Task:
+           plan: Plan | None = None, gauge: bool = True) -> Task:
         """The task of a configuration file: its ``prove`` goals (or ``goals``), its points
         in declaration order as the construction order, the first two preferred (so that a
         gauge can fix them: a planner starting from lines would leave only a translation)."""
         points = tuple(o.name for o in config.objects if o.kind == "point")
         todo = tuple(x for g in (config.goals if goals is None else goals) for x in sign_goals(g))
-        return cls(config.source, config, todo, prefer=points[:2], sequence=points, plan=plan)
+        return cls(config.source, config, todo, prefer=points[:2], sequence=points, plan=plan,
+                   gauge=gauge)
 
 
 
@@ -225,12 +228,12 @@ def make_prover(tr: Task, seed: int = 0, attempts: int = 3, deadline: Deadline =
         of objects that cannot be built one at a time (three lines), ``trace`` every failure.
     """
     if tr.plan is not None:
-        return Prover(tr.config, seed=seed, plan=tr.plan, deadline=deadline)
+        return Prover(tr.config, seed=seed, plan=tr.plan, deadline=deadline, gauge=tr.gauge)
 
     def prover(given, k: int, identify: bool):
         pl = plan(tr.config, seed=seed + k, prefer=tr.prefer, order=given, max_backtracks=200,
                   identify=identify)
-        return Prover(tr.config, seed=seed + k, plan=pl, deadline=deadline)
+        return Prover(tr.config, seed=seed + k, plan=pl, deadline=deadline, gauge=tr.gauge)
 
     def coincided(exc: InfeasibleError) -> bool:
         return isinstance(exc, DegenerateOrderError) and exc.coincided
@@ -750,7 +753,7 @@ def _confirm_in_problem_order(tr, results, seed, trials, exact, t0, deadline) ->
     name = tr.name
     try:
         pl = plan(tr.config, seed=seed, order=construction_order(tr.config, tr.sequence))
-        prover = Prover(tr.config, seed=seed, plan=pl, deadline=deadline)
+        prover = Prover(tr.config, seed=seed, plan=pl, deadline=deadline, gauge=tr.gauge)
     except InfeasibleError as exc:
         return ProblemResult(name, Status.UNDECIDED, perf_counter() - t0, Method.NONE, (),
                              results, f"a goal fails in the planner's order, and the "
