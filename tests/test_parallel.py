@@ -159,6 +159,22 @@ def test_a_killed_pool_process_is_retried_not_dropped(tmp_path):
     assert got == {i: 10 * i for i in range(12)} and stats.retried >= 1
 
 
+def test_maps_on_two_threads_recover_from_lost_workers_on_one_pool(tmp_path):
+    """Two maps on one pool from two threads (as the catalog's kernel thread and its main
+    thread), each losing a worker once: the pool is restarted for them (not twice for one
+    loss), and neither map drops a result."""
+    with make_executor("processes", 2) as pool:
+        def run(k):
+            return dict(map_unordered(_kill_once, range(12), pool,
+                                      shared=str(tmp_path / f"killed-{k}"), batch_size=1))
+
+        with ThreadPoolExecutor(2) as threads:
+            got = list(threads.map(run, range(2)))
+        assert got == [{i: 10 * i for i in range(12)}] * 2
+        assert (tmp_path / "killed-0").exists() and (tmp_path / "killed-1").exists()
+        assert 1 <= pool.restarts <= 2 and pool.generation == pool.restarts
+
+
 def test_a_job_that_always_kills_its_worker_is_an_error(tmp_path):
     with make_executor("processes", 2) as pool, pytest.raises(WorkersLostError) as err:
         dict(map_unordered(_always_kill, range(4), pool, shared=None, batch_size=1, retries=1))
@@ -264,15 +280,15 @@ def _sleep_or_spin(seconds: float) -> float:
     if seconds > 0:
         time.sleep(seconds)
         return seconds
-    end = time.process_time() - seconds
-    while time.process_time() < end:
+    end = time.thread_time() - seconds  # this thread's CPU (what MapStats.cpu counts)
+    while time.thread_time() < end:
         pass
     return seconds
 
 
 @pytest.mark.parametrize("kind", ["serial", "processes"])
 def test_map_stats_tell_the_jobs_cpu_from_their_wall_seconds(kind):
-    # sleeping costs wall seconds and no CPU; spinning on process_time costs both
+    # sleeping costs wall seconds and no CPU; spinning on thread_time costs both
     with make_executor(kind, 2) as ex:
         slept, spun = MapStats(), MapStats()
         list(map_unordered(_sleep_or_spin, [0.1, 0.1], ex, stats=slept))

@@ -119,18 +119,27 @@ class ProcessPool(Executor):
         self.workers = max(1, int(workers))
         self._pool = self._start()
         self.restarts = 0
+        self.generation = 0  # which pool: one more at each restart
+        self._lock = threading.Lock()  # several threads' maps may share the pool
 
     def _start(self) -> ProcessPoolExecutor:
         return ProcessPoolExecutor(max_workers=self.workers, initializer=_pool_process_start)
 
     def submit(self, fn: Callable[..., R], /, *args: Any, **kwargs: Any) -> Future[R]:
-        return self._pool.submit(fn, *args, **kwargs)
+        with self._lock:
+            return self._pool.submit(fn, *args, **kwargs)
 
-    def restart(self) -> None:
-        """Replace a broken pool by a fresh one (its pending jobs are lost: resubmit them)."""
-        self._stop(wait=False)
-        self._pool = self._start()
-        self.restarts += 1
+    def restart(self, seen: int | None = None) -> None:
+        """Replace a broken pool by a fresh one (its pending jobs are lost: resubmit them).
+        ``seen``: the :attr:`generation` whose pool the caller found broken; when another
+        caller (a map on another thread) has replaced it already, nothing is done."""
+        with self._lock:
+            if seen is not None and seen != self.generation:
+                return
+            self._stop(wait=False)
+            self._pool = self._start()
+            self.restarts += 1
+            self.generation += 1
 
     def _stop(self, wait: bool) -> None:
         processes = list((getattr(self._pool, "_processes", None) or {}).values())
@@ -153,8 +162,10 @@ class MapStats:
     """What a :func:`map_unordered` run cost: filled in as it goes.
 
     ``compute`` is the seconds the workers spent in the job function (measured there), and
-    ``cpu`` the CPU seconds of it (``time.process_time``: below ``compute`` when a worker
-    waited for a core); ``wall`` the seconds from the first submission to the last result;
+    ``cpu`` the CPU seconds of it (``time.thread_time`` of the thread running the job: below
+    ``compute`` when a worker waited for a core; not ``process_time``, which also counts the
+    process's other threads -- a BLAS pool spinning in a fresh worker, the catalog's kernel
+    thread beside a serial map); ``wall`` the seconds from the first submission to the last result;
     ``retried`` the batches submitted again after their worker was lost.
     """
 
@@ -245,7 +256,7 @@ class _Outcome:
 
 def _run_batch(fn: Callable, shared: Any, batch: tuple[tuple[int, Any], ...]) -> _Outcome:
     value = _resolve(shared)
-    start, cpu = time.perf_counter(), time.process_time()
+    start, cpu = time.perf_counter(), time.thread_time()
     out: list = []
     error = None
     try:
@@ -253,7 +264,7 @@ def _run_batch(fn: Callable, shared: Any, batch: tuple[tuple[int, Any], ...]) ->
             out.append((i, fn(item) if value is _NOTHING else fn(value, item)))
     except Exception as exc:  # noqa: BLE001 - raised again by the caller, once
         error = exc
-    return _Outcome(out, time.perf_counter() - start, error, time.process_time() - cpu)
+    return _Outcome(out, time.perf_counter() - start, error, time.thread_time() - cpu)
 
 
 def _is_dask(executor: Any) -> bool:
@@ -327,10 +338,10 @@ def map_unordered(
     start = time.perf_counter()
     if executor is None or isinstance(executor, SerialExecutor):
         for i, item in enumerate(items):
-            t, cpu = time.perf_counter(), time.process_time()
+            t, cpu = time.perf_counter(), time.thread_time()
             result = fn(item) if shared is _NOTHING else fn(shared, item)
             stats.compute += time.perf_counter() - t
-            stats.cpu += time.process_time() - cpu
+            stats.cpu += time.thread_time() - cpu
             stats.batches += 1
             stats.wall = time.perf_counter() - start
             yield i, result
@@ -401,6 +412,7 @@ class _PoolBackend:
 
     def __init__(self, executor: Executor):
         self.executor, self.cleanup = executor, None
+        self.generation = 0
 
     def share(self, shared: Any) -> Any:
         if shared is _NOTHING or not isinstance(self.executor,
@@ -414,6 +426,10 @@ class _PoolBackend:
         return _SharedFile(path, hashlib.sha256(payload).hexdigest())
 
     def submit(self, *args: Any) -> Future:
+        # the pool this map submitted to last (a restart by another map's thread is not
+        # repeated: see ProcessPool.restart)
+        self.generation = (self.executor.generation if isinstance(self.executor, ProcessPool)
+                           else 0)
         return self.executor.submit(_run_batch, *args)
 
     def wait(self, futures: list) -> list:
@@ -432,7 +448,7 @@ class _PoolBackend:
             raise WorkersLostError("a worker process died and this pool cannot be restarted")
         lost = list(pending.values())
         pending.clear()
-        self.executor.restart()
+        self.executor.restart(seen=self.generation)
         return lost
 
     def close(self, pending: list) -> None:
