@@ -25,6 +25,7 @@ certifies it).
 
 from __future__ import annotations
 
+import itertools
 import math
 import random
 import time
@@ -276,9 +277,12 @@ _SCREEN_PRIME = 2**31 - 1
 def _residues(basis: list, q: int) -> list[tuple[np.ndarray, np.ndarray]]:
     """Each polynomial's exponents (terms × variables, int64) and coefficients mod ``q``."""
     out = []
-    for b in basis:
-        exps = np.array(b.monoms(), dtype=np.int64).reshape(len(b), -1)
-        out.append((exps, np.array([int(c) % q for c in b.coeffs()], dtype=np.int64)))
+    for b in basis:  # fromiter over the flattened tuples: ~3x np.array on the list of tuples
+        nvars = len(b.context().names())
+        exps = np.fromiter(itertools.chain.from_iterable(b.monoms()), dtype=np.int64,
+                           count=len(b) * nvars).reshape(len(b), nvars)
+        coeffs = np.fromiter((int(c % q) for c in b.coeffs()), dtype=np.int64, count=len(b))
+        out.append((exps, coeffs))
     return out
 
 
@@ -338,9 +342,11 @@ def _draw(system: FormSystem, group: str, degree: int, weight: int, seed: int, b
     """The ``attempt``-th evaluation draw of a degree and weight (:func:`_kernel_draw`), kept
     with the kernel: the draws depend on the degree, the weight and the seed only, and are
     shared by the degree's candidates (the basis evaluations cost as much as the solve)."""
-    draws = _KERNEL_DRAWS.setdefault(
-        (system, group, degree, weight, seed, bound),
-        ([], random.Random(seed * 104729 + degree), _residues(basis, _SCREEN_PRIME)))
+    key = (system, group, degree, weight, seed, bound)
+    draws = _KERNEL_DRAWS.get(key)
+    if draws is None:  # (setdefault would compute the residues at every call)
+        draws = _KERNEL_DRAWS.setdefault(
+            key, ([], random.Random(seed * 104729 + degree), _residues(basis, _SCREEN_PRIME)))
     while len(draws[0]) <= attempt:
         draws[0].append(_kernel_draw(system, basis, _waring_applies(system, group), draws[1],
                                      len(draws[0]), bound, draws[2]))
