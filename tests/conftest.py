@@ -29,3 +29,14 @@ def shared_dir() -> Path:
     if not SHARED.is_dir():
         pytest.skip("../shared is absent: this test reads the project's shared reference files")
     return SHARED
+
+
+@pytest.fixture(scope="module")
+def cluster():
+    """A client of a 2-worker Dask cluster of threads of this process (no external service);
+    the test skips when the dask extra is missing."""
+    distributed = pytest.importorskip("distributed", reason="the dask extra is not installed")
+    with (distributed.LocalCluster(n_workers=2, threads_per_worker=1, processes=False,
+                                   dashboard_address=None) as c,
+          distributed.Client(c) as client):
+        yield client

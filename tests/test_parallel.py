@@ -21,7 +21,7 @@ from bracketalg.parallel import (
     worker_count,
 )
 
-distributed = pytest.importorskip("distributed", reason="the dask extra is not installed")
+pytest.importorskip("distributed", reason="the dask extra is not installed")
 
 
 def _square(x: int) -> int:
@@ -80,15 +80,6 @@ def _slow_mark(folder: str, x: int) -> int:
     Path(folder, str(x)).touch()
     time.sleep(0.05)
     return x
-
-
-@pytest.fixture(scope="module")
-def cluster():
-    """A 2-worker Dask cluster of threads of this process (no external service)."""
-    with (distributed.LocalCluster(n_workers=2, threads_per_worker=1, processes=False,
-                                   dashboard_address=None) as c,
-          distributed.Client(c) as client):
-        yield client
 
 
 def test_a_scheduler_this_process_already_has_a_client_of_is_used_through_it(cluster):

@@ -7,7 +7,6 @@ from __future__ import annotations
 import math
 import random
 
-import distributed
 import flint
 import numpy as np
 import pytest
@@ -144,15 +143,6 @@ def test_rational_reconstruction_recovers_small_fractions():
         g = math.gcd(n, d)
         n, d = n // g, d // g
         assert rational_reconstruction(n * pow(d, -1, m) % m, m, bound) == (n, d)
-
-
-@pytest.fixture(scope="module")
-def cluster():
-    """A 2-worker Dask cluster of threads of this process (no external service)."""
-    with (distributed.LocalCluster(n_workers=2, threads_per_worker=1, processes=False,
-                                   dashboard_address=None) as c,
-          distributed.Client(c) as client):
-        yield client
 
 
 def test_every_executor_gives_the_same_kernel_space(cluster):

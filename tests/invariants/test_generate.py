@@ -308,7 +308,7 @@ def test_values_mod_the_screen_prime_are_the_exact_values_reduced():
 
 
 @pytest.mark.parametrize("kind", ["threads", "dask"])
-def test_kernel_route_overlapped_on_workers_equals_the_expansion(monkeypatch, kind):
+def test_kernel_route_overlapped_on_workers_equals_the_expansion(monkeypatch, request, kind):
     """On an executor of 2 workers the kernel-coordinate tableaux are computed in a thread of
     their own while the expansions run (the kernel's primes on the workers); the invariants
     are those of the serial expansion (a different algorithm)."""
@@ -333,11 +333,8 @@ def test_kernel_route_overlapped_on_workers_equals_the_expansion(monkeypatch, ki
         with ThreadPoolExecutor(2) as pool:
             via_kernel = invariant_space(system, "projective", 8, seed=4, executor=pool)
     else:
-        distributed = pytest.importorskip("distributed", reason="the dask extra is missing")
-        with distributed.LocalCluster(n_workers=2, threads_per_worker=1, processes=False,
-                                      dashboard_address=None) as cluster, \
-                distributed.Client(cluster) as client:
-            via_kernel = invariant_space(system, "projective", 8, seed=4, executor=client)
+        client = request.getfixturevalue("cluster")  # tests/conftest.py
+        via_kernel = invariant_space(system, "projective", 8, seed=4, executor=client)
     assert threads and all(t.startswith("bracketalg-kernel") for t in threads)
     for a, b in zip(expanded.invariants, via_kernel.invariants, strict=True):
         assert a.polynomial == b.polynomial
