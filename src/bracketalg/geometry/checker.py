@@ -154,12 +154,17 @@ class TowerReductorSet(ReductorSet):
     #: the multi-modular or grid certificate of the last :meth:`reduce_goal` (None: another
     #: route)
     certificate: ZeroTest | GridTest | None = None
+    #: the forward values of the last limits (:meth:`_state`); None: not computed yet
+    _forward: _Forward | None = None
+    #: the values resting on rational rules only, shared with the branch copies
+    #: (:attr:`_Forward.shared`); made by the first :meth:`on_branch`
+    _shared: dict | None = None
 
     def on_branch(self, rules, point):
         # the copies share the forward values that rest on rational rules only (each reused
         # where the copy has the same rule objects: :attr:`_Forward.shared`)
-        if getattr(self, "_shared", None) is None:
-            self._shared: dict = {}
+        if self._shared is None:
+            self._shared = {}
         other = super().on_branch(rules, point)
         other._forward = None
         return other
@@ -179,7 +184,7 @@ class TowerReductorSet(ReductorSet):
         """The forward values for ``max_terms``, built at most ``cap`` terms large (default
         :data:`FORWARD_TERMS`); shared by the calls with the same limits."""
         cap = min(max_terms, FORWARD_TERMS if cap is None else cap)
-        state = getattr(self, "_forward", None)
+        state = self._forward
         if state is None or state.max_terms != max_terms or state.tower.max_terms != cap:
             state = self._forward = _Forward(self, cap)
             state.max_terms = max_terms
@@ -393,7 +398,7 @@ class TowerReductorSet(ReductorSet):
         """The forward state (the one computed so far, or a new one) and a
         :class:`~bracketalg.algebra.grid.GridRing` of no point, for a run of the straight-line
         program on bounds only: no arithmetic to cut, so :attr:`deadline` is off meanwhile."""
-        state = getattr(self, "_forward", None) or _Forward(self, FORWARD_TERMS)
+        state = self._forward or _Forward(self, FORWARD_TERMS)
         ring = GridRing(self.ctx, grid_prime(0), (), np.zeros((0, 0), dtype=np.int64),
                         self.index[I_UNIT])
         outer, self.deadline = self.deadline, NEVER
@@ -410,7 +415,7 @@ class TowerReductorSet(ReductorSet):
         the implicit rules' relations ``(variable index, value)`` when ``algebraic`` (their
         variables taken as the ring's variables: at the roots the caller gives a
         ``GridRing``)."""
-        state = getattr(self, "_forward", None) or _Forward(self, FORWARD_TERMS)
+        state = self._forward or _Forward(self, FORWARD_TERMS)
         fwd = _ModForward(state, ring, algebraic=algebraic)
         coords = _Coordinates(state.red, fwd.value)
         values = list(goal_polynomials(config, goal, coords, ring.imaginary_unit()))
@@ -679,8 +684,7 @@ class _Forward:
         self.rules_of: dict[int, set[str]] = {}  # the rules each value rests on
         #: values resting on rational rules only, shared by a reductor's branch copies:
         #: index -> (value, its rules' names, those rules)
-        shared = getattr(red, "_shared", None)
-        self.shared: dict = {} if shared is None else shared
+        self.shared: dict = {} if red._shared is None else red._shared
         self.defs: dict[int, tuple[str, str]] = {}
         for n in red.plan.order:
             r = red.rules[n]

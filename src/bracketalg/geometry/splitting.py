@@ -19,7 +19,7 @@ decides the rule over that field:
   D_j`` modulo the relation of ``x_j``, and each sign is a rational rule.  No subset: the rule
   is **irreducible** over the tower, its quotient a field.
 
-Where the relation involves earlier roots and does not factor, nothing is decided (None).
+Where the relation involves earlier roots, nothing is decided (None).
 The roots are *rational rules* (polynomials over ``Z`` in the free parameters and earlier
 unsplit roots): on such a branch the exact reductions of :mod:`bracketalg.geometry.checker`
 apply as on any rational rule.
@@ -133,7 +133,7 @@ def split_quadratic(
     """The implicit rule of ``name`` on the branch ``rules`` (an instance mod p of the
     objects before it: ``point``), decided as the module docstring says; ``unsplit``: the
     earlier objects whose rules stay quadratic on the branch.  None when undecided (the
-    relation involves earlier roots and is irreducible over ``Z``, a denominator vanishes at
+    relation involves earlier roots, a denominator vanishes at
     ``point``, the reductor set has no forward relations, or the splitting outlasted
     ``deadline``, by default :data:`SPLIT_SHARE` of the time the reductor's deadline leaves;
     one deadline may serve several rules: an expired one splits nothing).
@@ -162,50 +162,47 @@ def _split(red: ReductorSet, sub: ReductorSet, name: str, unsplit: Sequence[str]
         return None
     u = red.rules[name].implicit_var
     i = red.index[u]
-    involved = [j for j, d in enumerate(rel.degrees()) if d and j in _algebraic(red, unsplit)]
+    algebraic = _algebraic(red, unsplit)
+    if any(d and j in algebraic for j, d in enumerate(rel.degrees())):
+        return None  # it involves earlier roots: factoring over Z would not decide it
     roots = []
-    if not involved:
-        _, factors = rel.factor()
-        for g, e in factors:
-            if g.degrees()[i] != 1:
-                continue
-            lin = coefficients_in(g, i)
-            zero = rel.context().constant(0)
-            factor = red.ring.to_string(g)
-            factor = f"({factor})" if len(factor) <= 60 else f"{len(roots) + 1}"
-            text = (f"{u} = the double root of its rule, of the factor {factor}" if e > 1 else
-                    f"{u} = the root of the linear factor {factor} of its rule")
-            roots.append(Root(-lin.get(0, zero), lin[1], text))
-        if roots:
-            return Split(tuple(roots))
-    if involved:  # irreducible over Z, perhaps not over the earlier roots: undecided
-        return None
+    zero = rel.context().constant(0)
+    for g, e in rel.factor()[1]:
+        if g.degrees()[i] != 1:
+            continue
+        lin = coefficients_in(g, i)
+        factor = red.ring.to_string(g)
+        factor = f"({factor})" if len(factor) <= 60 else f"{len(roots) + 1}"
+        text = (f"{u} = the double root of its rule, of the factor {factor}" if e > 1 else
+                f"{u} = the root of the linear factor {factor} of its rule")
+        roots.append(Root(-lin.get(0, zero), lin[1], text))
+    if roots:
+        return Split(tuple(roots))
     return _multiquadratic(sub, rel, i, u, unsplit)
 
 
 def _multiquadratic(sub: ReductorSet, rel, i: int, u: str, unsplit: Sequence[str]):
     """``rel`` (irreducible over ``Z[t]``) over the multiquadratic tower of the ``unsplit``
     rules, when each of their relations is free of earlier roots (else None)."""
-    red = sub
     a, b, c = _quadratic(rel, i)
     disc = b * b - 4 * a * c
-    algebraic = _algebraic(red, unsplit)
+    algebraic = _algebraic(sub, unsplit)
     earlier = []
     for m in unsplit:
         relm = _relation(sub, m)
         if relm is None:
             return None
-        im = red.index[red.rules[m].implicit_var]
+        im = sub.index[sub.rules[m].implicit_var]
         if any(d and j in algebraic and j != im for j, d in enumerate(relm.degrees())):
             return None
         am, bm, cm = _quadratic(relm, im)
-        earlier.append((m, am, bm, bm * bm - 4 * am * cm, red.gens[red.rules[m].implicit_var]))
+        earlier.append((m, am, bm, bm * bm - 4 * am * cm, sub.gens[sub.rules[m].implicit_var]))
     subsets = list(itertools.chain.from_iterable(
         itertools.combinations(earlier, k) for k in range(1, len(earlier) + 1)))
     complete = len(subsets) <= SPLIT_SUBSETS
     for subset in subsets[:SPLIT_SUBSETS]:
-        red.deadline.check()
-        prod, den, lift = disc, red.ctx.constant(1), red.ctx.constant(1)
+        sub.deadline.check()
+        prod, den, lift = disc, sub.ctx.constant(1), sub.ctx.constant(1)
         for _, am, bm, dm, x in subset:
             prod, den, lift = prod * dm, den * dm, lift * (2 * am * x + bm)
         t = square_root(prod)
