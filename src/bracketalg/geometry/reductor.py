@@ -47,6 +47,7 @@ __all__ = [
     "I_UNIT",
     "GUARD_FACTOR",
     "GUARD_SECONDS",
+    "STRIP_TERMS",
     "STRIP_TERMS_PER_SECOND",
     "S_TMP",
     "Reduction",
@@ -61,6 +62,21 @@ __all__ = [
 ]
 
 I_UNIT = "i_unit"  # the symbolic square root of -1 (rule i_unit^2 + 1 = 0) for brackets with I, J
+
+#: the most terms of a polynomial that the elimination factors (a larger one keeps its
+#: content only: factoring is the expensive step)
+STRIP_TERMS = 30_000
+#: with less than :data:`GUARD_SECONDS` left, the most terms per second left that the
+#: elimination factors (the factorisation is not interrupted; a larger polynomial keeps its
+#: content only)
+STRIP_TERMS_PER_SECOND = 3_000
+#: the time left (seconds) under which the elimination starts no step that may not fit
+GUARD_SECONDS = 60.0
+#: a resultant whose proved term bound exceeds this many times ``max_terms`` is such a step
+#: (the bound ignores cancellation: on ``imo_2004_p1_generalized`` a step bounded by 937 120
+#: terms stays under 400 000; ``r52``'s 25-million-term one is bounded far above)
+GUARD_FACTOR = 10
+
 S_TMP = "s_tmp"  # the distance parameter along a secant, eliminated while building a rule
 
 
@@ -559,7 +575,8 @@ class ReductorSet:
         def strip(g):
             if not bounded:
                 return self._strip(g)
-            return self._strip(g, min(30000, int(STRIP_TERMS_PER_SECOND * deadline.remaining())))
+            return self._strip(g, min(STRIP_TERMS, int(STRIP_TERMS_PER_SECOND
+                                                       * deadline.remaining())))
 
         def eliminate(g, v, den, num, n):
             bound = resultant_terms(g, self.index[v], den, num) if bounded else 0
@@ -628,7 +645,7 @@ class ReductorSet:
                 g, dropped = q, dropped + 1
         return g, dropped
 
-    def _strip(self, g, full_below: int = 30000):
+    def _strip(self, g, full_below: int = STRIP_TERMS):
         """Drop the irreducible factors of ``g`` that do not vanish at the plan's instance.
 
         Such a factor is non-zero on the generic component (the instance lies on it and
@@ -746,18 +763,6 @@ def reductor_set(config: Configuration, plan: Plan | None = None, *, seed: int =
     if plan is None:
         plan = make_plan(config, seed=seed)
     return ReductorSet(config, plan, gauge=gauge)
-
-
-#: with less than :data:`GUARD_SECONDS` left, the most terms per second left that the
-#: elimination factors (the factorisation is not interrupted; a larger polynomial keeps its
-#: content only)
-STRIP_TERMS_PER_SECOND = 3_000
-#: the time left (seconds) under which the elimination starts no step that may not fit
-GUARD_SECONDS = 60.0
-#: a resultant whose proved term bound exceeds this many times ``max_terms`` is such a step
-#: (the bound ignores cancellation: on ``imo_2004_p1_generalized`` a step bounded by 937 120
-#: terms stays under 400 000; ``r52``'s 25-million-term one is bounded far above)
-GUARD_FACTOR = 10
 
 
 def resultant_terms(g, i: int, den, num) -> int:
