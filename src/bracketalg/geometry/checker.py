@@ -518,7 +518,6 @@ class TowerReductorSet(ReductorSet):
         self.route = ELIMINATION
         return backward()  # the elimination again, under the reductor's own deadline
 
-
     def _wide(self, forward, state: _Forward) -> list[Reduction] | None:
         """The forward evaluation on with its values capped at :data:`WIDE_FORWARD_TERMS`
         instead of :data:`FORWARD_TERMS`, the values computed so far kept (exact whatever
@@ -683,7 +682,7 @@ class _Forward:
         self.values: dict[int, Fraction] = {}
         self.rules_of: dict[int, set[str]] = {}  # the rules each value rests on
         #: values resting on rational rules only, shared by a reductor's branch copies:
-        #: index -> (value, its rules' names, those rules)
+        #: index -> (value, the rules it rests on by name)
         self.shared: dict = {} if red._shared is None else red._shared
         self.defs: dict[int, tuple[str, str]] = {}
         for n in red.plan.order:
@@ -745,8 +744,8 @@ class _Forward:
             value, used = Fraction.of(gen), used | deps
         else:
             hit = self.shared.get(i)
-            if hit is not None and all(red.rules[m] is rule for m, rule in hit[2].items()):
-                self.values[i], self.rules_of[i] = hit[0], hit[1]
+            if hit is not None and all(red.rules[m] is rule for m, rule in hit[1].items()):
+                self.values[i], self.rules_of[i] = hit[0], set(hit[1])
                 return hit[0]
             nums, den = ((r.second_numerators, r.second_denominator) if role == "second"
                          else (r.numerators, r.denominator))
@@ -757,7 +756,7 @@ class _Forward:
             value = divide(num, d, self.tower)
             used = used | deps_d | deps_n
             if all(red.rules[m].kind != "implicit" for m in used):
-                self.shared[i] = (value, used, {m: red.rules[m] for m in used})
+                self.shared[i] = (value, {m: red.rules[m] for m in used})
         self.values[i], self.rules_of[i] = value, used
         return value
 
