@@ -535,9 +535,8 @@ def _plan(config, seed, p, prefer, order, max_backtracks, identify) -> Plan:
         # unbuilt object, least dof first, within the same budget.
         search = _Search(norm, Field(p), random.Random(seed), prefer, identify)
         try:
-            return _search_order(norm, search, seed, p, max_backtracks - tied.backtracks,
-                                 widen=True, failures=tied.failures,
-                                 backtracks=tied.backtracks)
+            return _search_order(norm, search, seed, p, max_backtracks, widen=True,
+                                 failures=tied.failures, backtracks=tied.backtracks)
         except _Exhausted as wide:
             raise wide.error from None
 
@@ -561,10 +560,10 @@ def _search_order(norm: Configuration, search: _Search, seed: int, p, max_backtr
     preferred object, else the best one (least dof, then dimension, ...); on a failure the
     last step with an untried alternative tries it: the other root of its object, then an
     object of the step's (dof, dimension) group -- or, with ``widen``, any unbuilt object.
-    Raises :class:`_Exhausted` when no alternative is left or the budget is spent."""
+    Raises :class:`_Exhausted` when no alternative is left or the budget is spent
+    (``max_backtracks`` in all, counted from ``backtracks``, those of an earlier search)."""
     frames: list[tuple[set[str], Any]] = []  # (tried, group) per step
     failures = {} if failures is None else dict(failures)  # distinct reasons, in order met
-    budget = backtracks + max(0, max_backtracks)
     while len(search.order) < len(search.names):
         first = next((n for n in search.prefer if n not in search.values), None)
         best = search.select(set(), None)
@@ -575,10 +574,10 @@ def _search_order(norm: Configuration, search: _Search, seed: int, p, max_backtr
         while why is not None:
             backtracks += 1
             failures[why] = None
-            if backtracks > budget:
+            if backtracks > max_backtracks:
                 raise _Exhausted(DegenerateOrderError(
                     f"no non-degenerate constructive order found after "
-                    f"{budget} backtracks; {_summary(failures)}",
+                    f"{max_backtracks} backtracks; {_summary(failures)}",
                     search.coincided,
                     _no_point_shown(failures, search.no_point),
                 ), failures, backtracks, spent=True)
