@@ -61,6 +61,7 @@ from bracketalg.algebra.linalg import (
     saturated_kernel_basis,
 )
 from bracketalg.errors import InputError, TooExpensiveError
+from bracketalg.geometry.blocks import plan_with_blocks
 from bracketalg.geometry.brackets import (
     Bracket,
     BracketExpression,
@@ -75,6 +76,8 @@ from bracketalg.geometry.brackets import (
     sqrt_minus_one,
 )
 from bracketalg.geometry.cayley.discovered import CayleyScope, read_unmatched
+from bracketalg.geometry.checker import Prover
+from bracketalg.geometry.config import Goal
 from bracketalg.geometry.discovery import (
     Component,
     ComponentResult,
@@ -92,6 +95,8 @@ from bracketalg.geometry.interpret import (
     ratio_reading,
     read,
 )
+from bracketalg.geometry.realize import sample_instances
+from bracketalg.geometry.triangular import BlockProver
 from bracketalg.parallel import map_unordered
 
 __all__ = [
@@ -324,10 +329,6 @@ class Verifier:
         if self._prover is None:
             self._prover = _PROVERS.get(self.digest)
         if self._prover is None:
-            from bracketalg.geometry.blocks import plan_with_blocks
-            from bracketalg.geometry.prove import Prover
-            from bracketalg.geometry.triangular import BlockProver
-
             plan = self._plan
             if plan is None:
                 plan = plan_with_blocks(self.config, seed=self.seed, p=self.p)
@@ -345,8 +346,6 @@ class Verifier:
     def holds(self, goal: Any) -> bool:
         """Whether ``goal`` (a goal, its text, or a bracket expression) holds on ``trials``
         instances."""
-        from bracketalg.geometry.config import Goal
-
         if isinstance(goal, BracketExpression):
             goal = Goal("bracket", (), str(goal))
         return self.prover().check(goal, trials=self.trials, exact=False).holds
@@ -354,8 +353,6 @@ class Verifier:
     def __call__(self, expr: BracketExpression) -> tuple[bool, str]:
         """``(holds, method)`` for a relation: ``method`` is ``"exact"`` when the symbolic
         reduction decided, else ``"probabilistic"``."""
-        from bracketalg.geometry.config import Goal
-
         res = self.prover().check(Goal("bracket", (), str(expr)), trials=self.trials,
                                   exact="auto" if self.exact else False,
                                   max_terms=EXACT_MAX_TERMS)
@@ -862,9 +859,6 @@ def discover(config, degree: int, *, group: str = "projective",
     :data:`EXACT_OBJECT_LIMIT` objects, else probabilistic) or ``"none"``.  Relations stated
     by the constraints are flagged as hypotheses.
     """
-    from bracketalg.geometry.blocks import plan_with_blocks as make_plan
-    from bracketalg.geometry.realize import sample_instances
-
     all_points = [o.name for o in config.objects if o.kind == "point" and not o.auxiliary]
     names = list(points) if points else all_points
     unknown = [x for x in names if x not in all_points]
@@ -879,7 +873,7 @@ def discover(config, degree: int, *, group: str = "projective",
             if resume is not None else None)  # read before any work
     need = instances_needed(layers)
     p = PRIME_1_MOD_4
-    plan = make_plan(config, seed=seed, p=p)
+    plan = plan_with_blocks(config, seed=seed, p=p)
     instances = sample_instances(config, need, p=p, seed=seed, plan=plan)
     if verification not in VERIFICATIONS:
         raise InputError(f"unknown verification {verification!r}: expected one of "
