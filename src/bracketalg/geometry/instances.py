@@ -27,6 +27,7 @@ __all__ = [
     "modular_instance",
     "quadratic_at",
     "quadratic_coefficients",
+    "quadratic_in",
 ]
 
 
@@ -34,11 +35,16 @@ class Coincidence(str):
     """A reason for a degenerate branch that is a coincidence of two named points."""
 
 
+def quadratic_in(poly, i: int) -> tuple:
+    """``(a, b, c)`` of ``poly = a x_i^2 + b x_i + c`` (zeros included)."""
+    cs = coefficients_in(poly, i)
+    zero = poly.context().constant(0)
+    return cs.get(2, zero), cs.get(1, zero), cs.get(0, zero)
+
+
 def quadratic_coefficients(red: ReductorSet, r: Rule) -> tuple:
     """``(a, b, c)`` of the implicit rule ``a u^2 + b u + c`` (zeros included)."""
-    cs = coefficients_in(r.implicit, red.index[r.implicit_var])
-    zero = red.ctx.constant(0)
-    return cs.get(2, zero), cs.get(1, zero), cs.get(0, zero)
+    return quadratic_in(r.implicit, red.index[r.implicit_var])
 
 
 class NoInstance(Exception):

@@ -36,6 +36,7 @@ from flint.utils.flint_exceptions import DomainError
 
 from bracketalg.deadline import Deadline
 from bracketalg.errors import DeadlineExceeded
+from bracketalg.geometry.instances import quadratic_in
 from bracketalg.geometry.reductor import I_UNIT, ReductorSet, coefficients_in
 
 __all__ = ["SPLIT_SHARE", "SPLIT_SUBSETS", "SPLIT_TERMS", "SPLIT_TERMS_TIMED", "Root", "Split",
@@ -120,12 +121,6 @@ def _algebraic(red: ReductorSet, unsplit: Sequence[str]) -> set[int]:
     return {red.index[I_UNIT], *(red.index[red.rules[m].implicit_var] for m in unsplit)}
 
 
-def _quadratic(rel, i: int) -> tuple:
-    cs = coefficients_in(rel, i)
-    zero = rel.context().constant(0)
-    return cs.get(2, zero), cs.get(1, zero), cs.get(0, zero)
-
-
 def split_quadratic(
     red: ReductorSet, rules, point: Sequence[int], name: str, unsplit: Sequence[str],
     deadline: Deadline | None = None,
@@ -184,7 +179,7 @@ def _split(red: ReductorSet, sub: ReductorSet, name: str, unsplit: Sequence[str]
 def _multiquadratic(sub: ReductorSet, rel, i: int, u: str, unsplit: Sequence[str]):
     """``rel`` (irreducible over ``Z[t]``) over the multiquadratic tower of the ``unsplit``
     rules, when each of their relations is free of earlier roots (else None)."""
-    a, b, c = _quadratic(rel, i)
+    a, b, c = quadratic_in(rel, i)
     disc = b * b - 4 * a * c
     algebraic = _algebraic(sub, unsplit)
     earlier = []
@@ -195,7 +190,7 @@ def _multiquadratic(sub: ReductorSet, rel, i: int, u: str, unsplit: Sequence[str
         im = sub.index[sub.rules[m].implicit_var]
         if any(d and j in algebraic and j != im for j, d in enumerate(relm.degrees())):
             return None
-        am, bm, cm = _quadratic(relm, im)
+        am, bm, cm = quadratic_in(relm, im)
         earlier.append((m, am, bm, bm * bm - 4 * am * cm, sub.gens[sub.rules[m].implicit_var]))
     subsets = list(itertools.chain.from_iterable(
         itertools.combinations(earlier, k) for k in range(1, len(earlier) + 1)))
